@@ -1,0 +1,33 @@
+# The `voxwall` command. Each subcommand lives in its own commands/<Name>Command.cpp and
+# registers itself (see Command.h), so modules add commands without touching main.cpp.
+file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cpp)
+add_executable(voxwall ${app_srcs})
+target_include_directories(voxwall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set(app_modules core io wavelet store)
+foreach(m wall view render cluster)
+  if(TARGET voxwall_${m})
+    list(APPEND app_modules ${m})
+  endif()
+endforeach()
+foreach(m ${app_modules})
+  target_link_libraries(voxwall PRIVATE voxwall::${m})
+endforeach()
+target_link_libraries(voxwall PRIVATE CLI11::CLI11)
+
+# Command-line tests: run the built executable, check exit codes, messages and outputs.
+file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*.cpp)
+if(cli_tests)
+  add_executable(app_tests ${cli_tests})
+  set_target_properties(app_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_link_libraries(app_tests PRIVATE ${app_modules} GTest::gtest GTest::gtest_main)
+  foreach(m ${app_modules})
+    target_link_libraries(app_tests PRIVATE voxwall::${m})
+  endforeach()
+  target_compile_definitions(app_tests PRIVATE
+    VOXWALL_MRI_HEAD="${VOXWALL_MRI_HEAD}"
+    VOXWALL_EXE="$<TARGET_FILE:voxwall>"
+    VOXWALL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(app_tests voxwall)
+  include(GoogleTest)
+  gtest_discover_tests(app_tests PROPERTIES LABELS "cli" DISCOVERY_TIMEOUT 60)
+endif()

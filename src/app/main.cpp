@@ -1,0 +1,87 @@
+// voxwall — giga-scale multiresolution volume rendering on display walls.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "Command.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/core/Log.h"
+
+namespace voxwall::app {
+
+std::vector<RegisteredCommand>& commandRegistry() {
+    static std::vector<RegisteredCommand> registry;
+    return registry;
+}
+
+CommandRegistration::CommandRegistration(std::string name, CommandSetup setup) {
+    commandRegistry().push_back({std::move(name), std::move(setup)});
+}
+
+std::vector<double> parseList(const std::string& option, const std::string& text, size_t n) {
+    std::vector<double> out;
+    size_t pos = 0;
+    while (pos <= text.size()) {
+        const size_t comma = text.find(',', pos);
+        const std::string part = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+        try {
+            size_t used = 0;
+            out.push_back(std::stod(part, &used));
+            if (used != part.size()) throw std::invalid_argument(part);
+        } catch (const std::exception&) {
+            throw ValueError(fmt::format("{}: '{}' is not a list of {} numbers", option, text, n));
+        }
+        if (comma == std::string::npos) break;
+        pos = comma + 1;
+    }
+    if (out.size() != n) throw ValueError(fmt::format("{}: '{}' is not a list of {} numbers", option, text, n));
+    return out;
+}
+
+}  // namespace voxwall::app
+
+int main(int argc, char** argv) {
+    using namespace voxwall;
+    CLI::App cli{"voxwall: giga-scale multiresolution volume rendering on tiled display walls"};
+    cli.require_subcommand(1);
+    int verbosity = 1;
+    cli.add_flag_function("-v,--verbose", [&](int64_t n) { verbosity = 1 + int(n); }, "More log output");
+    cli.add_flag_function("-q,--quiet", [&](int64_t) { verbosity = 0; }, "Only warnings and errors");
+
+    auto& registry = app::commandRegistry();
+    std::sort(registry.begin(), registry.end(), [](auto& a, auto& b) { return a.name < b.name; });
+    std::map<CLI::App*, app::CommandRun> runs;
+    try {
+        for (auto& cmd : registry) {
+            const size_t before = cli.get_subcommands({}).size();
+            auto run = cmd.setup(cli);
+            auto subs = cli.get_subcommands({});
+            if (subs.size() > before) runs[subs.back()] = std::move(run);
+        }
+        cli.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        if (e.get_exit_code() == 0) return cli.exit(e);
+        std::fprintf(stderr, "voxwall: %s\n", e.what());
+        return kExitUsage;
+    }
+    initLogging(verbosity);
+    try {
+        for (auto* sub : cli.get_subcommands())
+            if (auto it = runs.find(sub); it != runs.end()) return it->second();
+        std::fprintf(stderr, "voxwall: no command given\n");
+        return kExitUsage;
+    } catch (const Error& e) {
+        std::fprintf(stderr, "voxwall: error: %s\n", e.what());
+        return e.exitCode();
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "voxwall: error: out of memory\n");
+        return kExitRuntime;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "voxwall: error: %s\n", e.what());
+        return kExitInternal;
+    }
+}

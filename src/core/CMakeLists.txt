@@ -1,0 +1,1 @@
+voxwall_module(NAME core LIBS fmt::fmt spdlog::spdlog Threads::Threads)

@@ -1,0 +1,95 @@
+#include "voxwall/core/FileUtil.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall {
+
+namespace fs = std::filesystem;
+
+InputFile::InputFile(const fs::path& path) : mPath(path) {
+    mFd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (mFd < 0) fail<IoError>(path, "cannot open: {}", std::strerror(errno));
+    struct stat st {};
+    if (::fstat(mFd, &st) != 0) fail<IoError>(path, "cannot stat: {}", std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) {
+        ::close(mFd);
+        mFd = -1;
+        fail<IoError>(path, "is a directory, expected a file");
+    }
+    mSize = uint64_t(st.st_size);
+}
+
+InputFile::InputFile(InputFile&& o) noexcept : mPath(std::move(o.mPath)), mFd(o.mFd), mSize(o.mSize) {
+    o.mFd = -1;
+}
+
+InputFile::~InputFile() {
+    if (mFd >= 0) ::close(mFd);
+}
+
+void InputFile::readAt(uint64_t offset, std::span<std::byte> dst) const {
+    size_t done = 0;
+    while (done < dst.size()) {
+        const ssize_t n = ::pread(mFd, dst.data() + done, dst.size() - done, off_t(offset + done));
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            fail<IoError>(mPath, "read error at byte {}: {}", offset + done, std::strerror(errno));
+        }
+        if (n == 0)
+            fail<FormatError>(mPath, "truncated: needed {} bytes at offset {}, file has {}",
+                              dst.size(), offset, mSize);
+        done += size_t(n);
+    }
+}
+
+std::vector<std::byte> readFile(const fs::path& path) {
+    InputFile f(path);
+    std::vector<std::byte> data(f.size());
+    f.readAt(0, data);
+    return data;
+}
+
+std::string readTextFile(const fs::path& path) {
+    auto bytes = readFile(path);
+    return std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+}
+
+void writeFileAtomic(const fs::path& path, std::span<const std::byte> data) {
+    const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid());
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) fail<IoError>(path, "cannot create: {}", std::strerror(errno));
+    size_t done = 0;
+    while (done < data.size()) {
+        const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            const int err = errno;
+            ::close(fd);
+            ::unlink(tmp.c_str());
+            fail<IoError>(path, "write failed: {}", std::strerror(err));
+        }
+        done += size_t(n);
+    }
+    if (::close(fd) != 0) {
+        ::unlink(tmp.c_str());
+        fail<IoError>(path, "write failed: {}", std::strerror(errno));
+    }
+    if (::rename(tmp.c_str(), path.c_str()) != 0) {
+        const int err = errno;
+        ::unlink(tmp.c_str());
+        fail<IoError>(path, "cannot rename into place: {}", std::strerror(err));
+    }
+}
+
+void writeFileAtomic(const fs::path& path, const std::string& text) {
+    writeFileAtomic(path, std::as_bytes(std::span(text.data(), text.size())));
+}
+
+}  // namespace voxwall

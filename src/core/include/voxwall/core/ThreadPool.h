@@ -1,0 +1,51 @@
+// voxwall/core/ThreadPool.h — a fixed pool of worker threads.
+#pragma once
+
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <future>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace voxwall {
+
+class ThreadPool {
+public:
+    /// threads == 0 means one per hardware core.
+    explicit ThreadPool(unsigned threads = 0);
+    ~ThreadPool();
+    ThreadPool(const ThreadPool&) = delete;
+    ThreadPool& operator=(const ThreadPool&) = delete;
+
+    unsigned size() const { return static_cast<unsigned>(mWorkers.size()); }
+
+    /// Runs fn on a worker; the future carries its result or exception.
+    template <class F>
+    auto submit(F&& fn) -> std::future<decltype(fn())> {
+        using R = decltype(fn());
+        auto task = std::make_shared<std::packaged_task<R()>>(std::forward<F>(fn));
+        auto fut = task->get_future();
+        enqueue([task] { (*task)(); });
+        return fut;
+    }
+
+    /// Calls fn(i) for i in [0, n) across the pool and waits; rethrows the first exception.
+    void parallelFor(size_t n, const std::function<void(size_t)>& fn);
+
+    static unsigned hardwareThreads();
+
+private:
+    void enqueue(std::function<void()> job);
+    void run();
+
+    std::vector<std::thread> mWorkers;
+    std::deque<std::function<void()>> mJobs;
+    std::mutex mMutex;
+    std::condition_variable mCv;
+    bool mStop = false;
+};
+
+}  // namespace voxwall

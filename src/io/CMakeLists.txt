@@ -1,0 +1,1 @@
+voxwall_module(NAME io DEPENDS core LIBS ZLIB::ZLIB)

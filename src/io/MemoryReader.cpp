@@ -1,0 +1,30 @@
+#include "voxwall/io/MemoryReader.h"
+
+#include <cstring>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::io {
+
+MemoryReader::MemoryReader(VolumeInfo info, std::vector<std::byte> data, std::filesystem::path name)
+    : mInfo(std::move(info)), mData(std::move(data)), mName(std::move(name)) {
+    VOXWALL_CHECK(mData.size() == mInfo.totalBytes());
+}
+
+void MemoryReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    VOXWALL_CHECK(z0 >= 0 && z0 + count <= mInfo.dims.z);
+    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    std::memcpy(dst.data(), mData.data() + uint64_t(z0) * mInfo.sliceBytes(), dst.size());
+}
+
+GeneratedReader::GeneratedReader(VolumeInfo info, SliceFn fill, std::filesystem::path name)
+    : mInfo(std::move(info)), mFill(std::move(fill)), mName(std::move(name)) {}
+
+void GeneratedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    VOXWALL_CHECK(z0 >= 0 && z0 + count <= mInfo.dims.z);
+    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    const size_t sb = mInfo.sliceBytes();
+    for (int64_t i = 0; i < count; ++i) mFill(z0 + i, dst.subspan(size_t(i) * sb, sb));
+}
+
+}  // namespace voxwall::io

@@ -1,0 +1,109 @@
+#include "voxwall/io/Phantom.h"
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "voxwall/io/MemoryReader.h"
+
+namespace voxwall::io {
+namespace {
+
+struct Ellipsoid {
+    double value, a, b, c, x0, y0, z0, phiDeg;
+};
+
+// Kak & Slaney's 3D head, with the higher-contrast values of the "modified" 2D phantom.
+constexpr Ellipsoid kShepp[] = {
+    {1.0, .6900, .920, .810, 0, 0, 0, 0},        {-0.8, .6624, .874, .780, 0, -.0184, 0, 0},
+    {-0.2, .1100, .310, .220, .22, 0, 0, -18},   {-0.2, .1600, .410, .280, -.22, 0, 0, 18},
+    {0.1, .2100, .250, .410, 0, .35, -.15, 0},   {0.1, .0460, .046, .050, 0, .1, .25, 0},
+    {0.1, .0460, .046, .050, 0, -.1, .25, 0},    {0.1, .0460, .023, .050, -.08, -.605, 0, 0},
+    {0.1, .0230, .023, .020, 0, -.606, 0, 0},    {0.1, .0230, .046, .020, .06, -.605, 0, 0},
+};
+
+template <class T>
+void store(std::span<std::byte> slice, size_t i, double v01, SampleType type) {
+    const double m = sampleMax(type);
+    const T s = T(std::lround(std::clamp(v01, 0.0, 1.0) * m));
+    std::memcpy(slice.data() + i * sizeof(T), &s, sizeof(T));
+}
+
+void put(std::span<std::byte> slice, size_t i, double v01, SampleType type) {
+    if (type == SampleType::UInt8)
+        store<uint8_t>(slice, i, v01, type);
+    else
+        store<uint16_t>(slice, i, v01, type);
+}
+
+// Normalised coordinate in [-1, 1] of voxel centre i along an axis of n voxels.
+double norm(int64_t i, int64_t n) { return n <= 1 ? 0.0 : (2.0 * (double(i) + 0.5) / double(n)) - 1.0; }
+
+uint32_t hash3(uint32_t x, uint32_t y, uint32_t z, uint32_t seed) {
+    uint32_t h = x * 0x8da6b343u ^ y * 0xd8163841u ^ z * 0xcb1ab31fu ^ seed * 0x9e3779b9u;
+    h ^= h >> 13;
+    h *= 0x5bd1e995u;
+    h ^= h >> 15;
+    return h;
+}
+
+VolumeInfo makeInfo(Vec3i dims, SampleType type, const char* format) {
+    VolumeInfo info;
+    info.dims = dims;
+    info.sampleType = type;
+    info.format = format;
+    return info;
+}
+
+}  // namespace
+
+std::unique_ptr<VolumeReader> sheppLogan3D(Vec3i dims, SampleType type) {
+    auto fill = [dims, type](int64_t z, std::span<std::byte> slice) {
+        const double zn = norm(z, dims.z);
+        for (int64_t y = 0; y < dims.y; ++y) {
+            const double yn = -norm(y, dims.y);  // y up in the phantom's frame
+            for (int64_t x = 0; x < dims.x; ++x) {
+                const double xn = norm(x, dims.x);
+                double v = 0;
+                for (const auto& e : kShepp) {
+                    const double phi = e.phiDeg * std::numbers::pi / 180.0;
+                    const double dx = xn - e.x0, dy = yn - e.y0, dz = zn - e.z0;
+                    const double u = dx * std::cos(phi) + dy * std::sin(phi);
+                    const double w = -dx * std::sin(phi) + dy * std::cos(phi);
+                    if ((u * u) / (e.a * e.a) + (w * w) / (e.b * e.b) + (dz * dz) / (e.c * e.c) <= 1.0)
+                        v += e.value;
+                }
+                put(slice, size_t(y * dims.x + x), v, type);
+            }
+        }
+    };
+    return std::make_unique<GeneratedReader>(makeInfo(dims, type, "shepp-logan"), fill,
+                                             "<shepp-logan " + toString(dims) + ">");
+}
+
+std::unique_ptr<VolumeReader> synthetic(Vec3i dims, SampleType type, uint32_t seed) {
+    auto fill = [dims, type, seed](int64_t z, std::span<std::byte> slice) {
+        const double zn = norm(z, dims.z);
+        for (int64_t y = 0; y < dims.y; ++y) {
+            const double yn = norm(y, dims.y);
+            for (int64_t x = 0; x < dims.x; ++x) {
+                const double xn = norm(x, dims.x);
+                // Radius in the outer ellipsoid's frame: 0 at the centre, 1 on its surface.
+                const double r = std::sqrt(xn * xn / 0.81 + yn * yn / 0.64 + zn * zn / 0.72);
+                double v = 0;
+                if (r <= 1.0) {
+                    const double shells = 0.35 + 0.25 * std::cos(r * 18.0);      // nested layers
+                    const double texture = 0.1 * std::sin(xn * 40.0) * std::sin(yn * 33.0 + zn * 21.0);
+                    const double noise = (double(hash3(uint32_t(x), uint32_t(y), uint32_t(z), seed) & 0xff) / 255.0 - 0.5) * 0.08;
+                    const double core = r < 0.25 ? 0.3 : 0.0;                     // a bright centre
+                    v = std::clamp(shells + texture + noise + core, 0.02, 1.0);
+                }
+                put(slice, size_t(y * dims.x + x), v, type);
+            }
+        }
+    };
+    return std::make_unique<GeneratedReader>(makeInfo(dims, type, "synthetic"), fill,
+                                             "<synthetic " + toString(dims) + ">");
+}
+
+}  // namespace voxwall::io

@@ -1,0 +1,19 @@
+// voxwall/io/Phantom.h — deterministic built-in volumes, generated slice by slice.
+//
+// sheppLogan3D: the 3D Shepp–Logan head phantom (Kak & Slaney's ellipsoids, the "modified"
+// contrast), for the demo and exact tests. synthetic: nested ellipsoid shells with texture and
+// hash noise on an empty background, the structured stand-in for giga-scale data in benchmarks.
+// Both are pure functions of (dims, type, seed): the same call gives the same bytes.
+#pragma once
+
+#include <memory>
+
+#include "voxwall/io/VolumeReader.h"
+
+namespace voxwall::io {
+
+std::unique_ptr<VolumeReader> sheppLogan3D(Vec3i dims, SampleType type = SampleType::UInt8);
+std::unique_ptr<VolumeReader> synthetic(Vec3i dims, SampleType type = SampleType::UInt8,
+                                        uint32_t seed = 1);
+
+}  // namespace voxwall::io

@@ -1,0 +1,58 @@
+// voxwall/store/VolumeStore.h — reading a store: subvolumes at a wavelet level.
+//
+// readBox(level, box) assembles the level-`level` samples of a level-0 box from the bricks it
+// touches, reading from each brick file only the prefix that level needs (the coarsest level
+// first in every file, then each finer level's detail coefficients). Bricks that were not stored
+// (empty) read as 0. This is the loader the renderer uses for tile textures and the fallback.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "voxwall/store/Manifest.h"
+
+namespace voxwall::store {
+
+/// What a read cost; fields add up over calls.
+struct ReadStats {
+    uint64_t bytesRead = 0;    ///< brick-file bytes read
+    uint64_t bricksRead = 0;   ///< brick files opened
+    uint64_t bricksEmpty = 0;  ///< touched bricks that were not stored (zeros)
+};
+
+/// Samples of one subvolume at one level: x fastest; `box` is in level-`level` voxels.
+struct LevelVolume {
+    int level = 0;
+    Box3i box;                   ///< level-k voxel box (half-open)
+    SampleType sampleType = SampleType::UInt8;
+    std::vector<std::byte> data; ///< box.volume() samples
+    Vec3i dims() const { return box.size(); }
+};
+
+class VolumeStore {
+public:
+    /// Opens STORE (reads and validates the manifest). IoError / FormatError.
+    explicit VolumeStore(std::filesystem::path dir);
+
+    const Manifest& manifest() const { return mManifest; }
+    const std::filesystem::path& dir() const { return mDir; }
+
+    /// The level-k samples covering level-0 box `box0` (clamped to the volume): the level-k box
+    /// is toLevel(box0, k) clamped to levelDims(k). threads == 0: all cores. Throws FormatError
+    /// naming the brick file if a brick is corrupt or truncated.
+    LevelVolume readBox(int level, const Box3i& box0, ReadStats* stats = nullptr, unsigned threads = 0) const;
+    /// The whole volume at level k.
+    LevelVolume readLevel(int level, ReadStats* stats = nullptr, unsigned threads = 0) const {
+        return readBox(level, mManifest.volumeBox(), stats, threads);
+    }
+    /// Decoded samples of one stored brick at level k (its full padded brick extent at that level).
+    std::vector<int32_t> readBrick(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
+
+private:
+    std::filesystem::path mDir;
+    Manifest mManifest;
+};
+
+}  // namespace voxwall::store

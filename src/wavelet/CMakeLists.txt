@@ -1,0 +1,1 @@
+voxwall_module(NAME wavelet DEPENDS core LIBS PkgConfig::ZSTD)
