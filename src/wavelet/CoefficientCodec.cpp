@@ -1,0 +1,78 @@
+#include "voxwall/wavelet/CoefficientCodec.h"
+
+#include <zstd.h>
+
+#include <memory>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::wavelet {
+namespace {
+
+struct CCtxDeleter {
+    void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+};
+struct DCtxDeleter {
+    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
+};
+
+// One context per thread: creating them per brick costs more than compressing a small band.
+ZSTD_CCtx* threadCCtx() {
+    thread_local std::unique_ptr<ZSTD_CCtx, CCtxDeleter> ctx(ZSTD_createCCtx());
+    return ctx.get();
+}
+ZSTD_DCtx* threadDCtx() {
+    thread_local std::unique_ptr<ZSTD_DCtx, DCtxDeleter> ctx(ZSTD_createDCtx());
+    return ctx.get();
+}
+
+inline uint32_t zigzag(int32_t v) { return (uint32_t(v) << 1) ^ uint32_t(v >> 31); }
+inline int32_t unzigzag(uint32_t u) { return int32_t(u >> 1) ^ -int32_t(u & 1); }
+
+}  // namespace
+
+size_t encodeBand(std::span<const int32_t> values, int planes, int zstdLevel, std::vector<std::byte>& out) {
+    VOXWALL_CHECK(planes >= 1 && planes <= 4);
+    const size_t n = values.size();
+    thread_local std::vector<uint8_t> shuffled;
+    shuffled.resize(n * size_t(planes));
+    uint8_t* p = shuffled.data();
+    for (size_t i = 0; i < n; ++i) {
+        const uint32_t u = zigzag(values[i]);
+        for (int b = 0; b < planes; ++b) p[size_t(b) * n + i] = uint8_t(u >> (8 * b));
+    }
+    const size_t bound = ZSTD_compressBound(shuffled.size());
+    const size_t start = out.size();
+    out.resize(start + bound);
+    ZSTD_CCtx* cctx = threadCCtx();
+    ZSTD_CCtx_reset(cctx, ZSTD_reset_session_and_parameters);
+    ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, zstdLevel);
+    ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 1);
+    const size_t written = ZSTD_compress2(cctx, out.data() + start, bound, shuffled.data(), shuffled.size());
+    if (ZSTD_isError(written)) throw InternalError(std::string("zstd compression failed: ") + ZSTD_getErrorName(written));
+    out.resize(start + written);
+    return written;
+}
+
+void decodeBand(std::span<const std::byte> coded, int planes, std::span<int32_t> out) {
+    const size_t n = out.size();
+    const size_t expected = n * size_t(planes);
+    const unsigned long long frame = ZSTD_getFrameContentSize(coded.data(), coded.size());
+    if (frame == ZSTD_CONTENTSIZE_ERROR || frame == ZSTD_CONTENTSIZE_UNKNOWN)
+        throw FormatError("corrupt coefficient chunk (not a zstd frame)");
+    if (frame != expected)
+        throw FormatError(fmt::format("coefficient chunk holds {} bytes, expected {}", frame, expected));
+    thread_local std::vector<uint8_t> shuffled;
+    shuffled.resize(expected);
+    const size_t got = ZSTD_decompressDCtx(threadDCtx(), shuffled.data(), expected, coded.data(), coded.size());
+    if (ZSTD_isError(got)) throw FormatError(std::string("corrupt coefficient chunk: ") + ZSTD_getErrorName(got));
+    if (got != expected) throw FormatError("coefficient chunk is short");
+    const uint8_t* p = shuffled.data();
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t u = 0;
+        for (int b = 0; b < planes; ++b) u |= uint32_t(p[size_t(b) * n + i]) << (8 * b);
+        out[i] = unzigzag(u);
+    }
+}
+
+}  // namespace voxwall::wavelet

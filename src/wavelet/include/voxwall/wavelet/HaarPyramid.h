@@ -1,0 +1,46 @@
+// voxwall/wavelet/HaarPyramid.h — the 3D non-standard integer Haar pyramid of one brick.
+//
+// Convention (DESIGN.md, "Wavelet"): level 0 is full resolution; one step transforms x, then y,
+// then z of the current low-pass block and the next step recurses into the low-low-low octant
+// only (the non-standard decomposition). Each 1D step is the integer S-transform with a rounding
+// offset c, exactly reversible:
+//
+//     h = a - b            l = floor((a + b + c) / 2)        (a at even, b at odd position)
+//
+// c alternates with the parity of the output position (the sum of the step's output-grid
+// coordinates), so that the pairs that are averaged again by the next 1D step, and the eight
+// children averaged by the next level, carry opposite offsets: rounding errors cancel instead of
+// accumulating, and coarse levels are not darker than fine ones (plain floor((a+b)/2) loses about
+// 0.75 grey values per level).
+//
+// Bands: band 0 is the coarsest low-pass (dims / 2^levels); band j (1..levels) holds the detail
+// coefficients that refine level (levels - j + 1) to level (levels - j): its seven octants
+// (ox,oy,oz) != (0,0,0) in order 1..7 (bit 0 = x high-pass), each (dims / 2^(levels-j+1)), x fastest.
+// Reading bands 0..j reconstructs level (levels - j): the coarse-first file layout of a brick.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "voxwall/core/Vec3.h"
+
+namespace voxwall::wavelet {
+
+class HaarPyramid {
+public:
+    /// Forward transform of `data` (dims, each a multiple of 2^levels, x fastest). Returns
+    /// levels + 1 bands as described above. `data` is used as scratch.
+    static std::vector<std::vector<int32_t>> forward(std::vector<int32_t>& data, Vec3i dims, int levels);
+
+    /// One inverse step: from the low-pass `low` (dims lowDims) and the seven detail octants
+    /// `details` (7 * lowDims.product() values) to the low-pass of the next finer level
+    /// (2 * lowDims), written to `out`.
+    static void inverseStep(std::span<const int32_t> low, Vec3i lowDims, std::span<const int32_t> details,
+                            std::vector<int32_t>& out);
+
+    /// Number of coefficients in band j of a brick of `dims` with `levels` steps.
+    static size_t bandSize(Vec3i dims, int levels, int band);
+};
+
+}  // namespace voxwall::wavelet
