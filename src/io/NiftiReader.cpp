@@ -1,0 +1,256 @@
+// NiftiReader.cpp — NIfTI-1 (348-byte) and NIfTI-2 (540-byte) headers, per the NIfTI specs.
+#include "voxwall/io/NiftiReader.h"
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Header {
+    int version = 1;
+    bool swap = false;
+    int datatype = 0;
+    int64_t dim[8]{};
+    double pixdim[8]{};
+    double voxOffset = 0;
+    double sclSlope = 0, sclInter = 0;
+    int xyzUnits = 0;
+    std::string magic;
+};
+
+template <class T>
+T get(const std::byte* p, bool swap) {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    if (swap) {
+        auto* b = reinterpret_cast<std::byte*>(&v);
+        std::reverse(b, b + sizeof(T));
+    }
+    return v;
+}
+
+Header parseHeader(const fs::path& path, GzipStream& in) {
+    std::byte buf[540]{};
+    const size_t got = in.readSome(std::span(buf, 348));
+    if (got < 348) fail<FormatError>(path, "truncated NIfTI header ({} of 348 bytes)", got);
+    Header h;
+    const int32_t sz = get<int32_t>(buf, false);
+    if (sz == 348 || sz == 540) {
+        h.swap = false;
+    } else if (int32_t(__builtin_bswap32(uint32_t(sz))) == 348 || int32_t(__builtin_bswap32(uint32_t(sz))) == 540) {
+        h.swap = true;
+    } else {
+        fail<FormatError>(path, "not a NIfTI file (sizeof_hdr is {}, expected 348 or 540)", sz);
+    }
+    const int32_t size = h.swap ? int32_t(__builtin_bswap32(uint32_t(sz))) : sz;
+    const bool s = h.swap;
+    if (size == 348) {
+        h.version = 1;
+        h.magic.assign(reinterpret_cast<const char*>(buf + 344), 3);
+        if (h.magic != "n+1" && h.magic != "ni1")
+            fail<FormatError>(path, "NIfTI-1 header without 'n+1'/'ni1' magic (ANALYZE 7.5 is not supported)");
+        for (int i = 0; i < 8; ++i) h.dim[i] = get<int16_t>(buf + 40 + 2 * i, s);
+        h.datatype = get<int16_t>(buf + 70, s);
+        for (int i = 0; i < 8; ++i) h.pixdim[i] = get<float>(buf + 76 + 4 * i, s);
+        h.voxOffset = get<float>(buf + 108, s);
+        h.sclSlope = get<float>(buf + 112, s);
+        h.sclInter = get<float>(buf + 116, s);
+        h.xyzUnits = int(uint8_t(buf[123])) & 0x07;
+    } else {
+        const size_t more = in.readSome(std::span(buf + 348, 540 - 348));
+        if (more < 540 - 348) fail<FormatError>(path, "truncated NIfTI-2 header ({} of 540 bytes)", 348 + more);
+        h.version = 2;
+        h.magic.assign(reinterpret_cast<const char*>(buf + 4), 3);
+        if (h.magic != "n+2" && h.magic != "ni2")
+            fail<FormatError>(path, "NIfTI-2 header without 'n+2'/'ni2' magic");
+        h.datatype = get<int16_t>(buf + 12, s);
+        for (int i = 0; i < 8; ++i) h.dim[i] = get<int64_t>(buf + 16 + 8 * i, s);
+        for (int i = 0; i < 8; ++i) h.pixdim[i] = get<double>(buf + 104 + 8 * i, s);
+        h.voxOffset = double(get<int64_t>(buf + 168, s));
+        h.sclSlope = get<double>(buf + 176, s);
+        h.sclInter = get<double>(buf + 184, s);
+        h.xyzUnits = get<int32_t>(buf + 500, s) & 0x07;
+    }
+    return h;
+}
+
+// NIfTI datatype codes (nifti1.h DT_*).
+struct TypeInfo {
+    ScalarType type;
+    int channels;
+};
+std::optional<TypeInfo> mapDatatype(int code) {
+    switch (code) {
+        case 2: return TypeInfo{ScalarType::UInt8, 1};
+        case 4: return TypeInfo{ScalarType::Int16, 1};
+        case 8: return TypeInfo{ScalarType::Int32, 1};
+        case 16: return TypeInfo{ScalarType::Float32, 1};
+        case 64: return TypeInfo{ScalarType::Float64, 1};
+        case 256: return TypeInfo{ScalarType::Int8, 1};
+        case 512: return TypeInfo{ScalarType::UInt16, 1};
+        case 768: return TypeInfo{ScalarType::UInt32, 1};
+        case 128: return TypeInfo{ScalarType::UInt8, 3};   // RGB24
+        case 2304: return TypeInfo{ScalarType::UInt8, 4};  // RGBA32
+        default: return std::nullopt;
+    }
+}
+
+const char* datatypeName(int code) {
+    switch (code) {
+        case 1: return "binary";
+        case 32: return "complex64";
+        case 1024: return "int64";
+        case 1280: return "uint64";
+        case 1536: return "float128";
+        case 1792: return "complex128";
+        case 2048: return "complex256";
+        default: return "unknown";
+    }
+}
+
+bool endsWith(const std::string& s, std::string_view suffix) {
+    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// The .img (or .img.gz) beside a .hdr (or .hdr.gz).
+fs::path pairedImage(const fs::path& hdr) {
+    std::string s = hdr.string();
+    const bool gz = endsWith(s, ".gz");
+    if (gz) s.resize(s.size() - 3);
+    s.resize(s.size() - 4);
+    for (const char* ext : {".img", ".img.gz", ".IMG"}) {
+        fs::path p = s + ext;
+        std::error_code ec;
+        if (fs::exists(p, ec)) return p;
+    }
+    return s + ".img";
+}
+
+}  // namespace
+
+bool NiftiReader::looksLike(const fs::path& path) {
+    try {
+        GzipStream in(path);
+        std::byte buf[348];
+        if (in.readSome(buf) < 348) return false;
+        const int32_t sz = get<int32_t>(buf, false);
+        const int32_t sw = int32_t(__builtin_bswap32(uint32_t(sz)));
+        if (sz == 348 || sw == 348) return std::memcmp(buf + 344, "n+1", 3) == 0 || std::memcmp(buf + 344, "ni1", 3) == 0;
+        if (sz == 540 || sw == 540) return std::memcmp(buf + 4, "n+2", 3) == 0 || std::memcmp(buf + 4, "ni2", 3) == 0;
+    } catch (const Error&) {
+    }
+    return false;
+}
+
+NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : mPath(input) {
+    fs::path hdrPath = input;
+    {
+        std::string s = input.string();
+        const std::string base = endsWith(s, ".gz") ? s.substr(0, s.size() - 3) : s;
+        if (endsWith(base, ".img")) {  // given the data half of a pair: read the header beside it
+            fs::path h = base.substr(0, base.size() - 4) + ".hdr";
+            std::error_code ec;
+            if (!fs::exists(h, ec)) h = base.substr(0, base.size() - 4) + ".hdr.gz";
+            if (!fs::exists(h, ec)) fail<IoError>(input, "NIfTI image without its .hdr header");
+            hdrPath = h;
+            mPath = h;
+        }
+    }
+    auto header = std::make_unique<GzipStream>(hdrPath);
+    const Header h = parseHeader(hdrPath, *header);
+    mSwap = h.swap;
+    const bool pair = h.magic == "ni1" || h.magic == "ni2";
+    const auto ti = mapDatatype(h.datatype);
+    if (!ti)
+        fail<FormatError>(mPath, "unsupported NIfTI datatype {} ({})", h.datatype, datatypeName(h.datatype));
+    const int64_t ndim = h.dim[0];
+    if (ndim < 1 || ndim > 7) fail<FormatError>(mPath, "invalid dim[0] = {} (must be 1..7)", ndim);
+    int64_t d[8];
+    for (int i = 1; i < 8; ++i) {
+        d[i] = i <= ndim ? h.dim[i] : 1;
+        if (d[i] <= 0) fail<FormatError>(mPath, "invalid dim[{}] = {}", i, d[i]);
+    }
+    int64_t volumes = 1;
+    for (int i = 4; i < 8; ++i) volumes *= d[i];
+    int64_t volume = 0;
+    if (options.volume) {
+        volume = *options.volume;
+        if (volume < 0 || volume >= volumes)
+            fail<ValueError>(mPath, "--volume {} out of range: the file has {} volume(s) (0..{})", volume,
+                             volumes, volumes - 1);
+    } else if (volumes > 1) {
+        fail<FormatError>(mPath, "4D data with {} volumes: choose one with --volume N (0..{})", volumes,
+                          volumes - 1);
+    }
+    mChannels = ti->channels;
+    if (mChannels > 1) {
+        if (!options.channel)
+            fail<FormatError>(mPath, "RGB data ({} channels): choose one with --channel N (0..{})", mChannels,
+                              mChannels - 1);
+        mChannel = *options.channel;
+        if (mChannel < 0 || mChannel >= mChannels)
+            fail<ValueError>(mPath, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
+    }
+    mInfo.dims = {d[1], d[2], d[3]};
+    mInfo.type = ti->type;
+    mInfo.format = h.version == 1 ? "nifti1" : "nifti2";
+    const double unit = h.xyzUnits == 1 ? 1000.0 : h.xyzUnits == 3 ? 0.001 : 1.0;  // metres, microns
+    for (int i = 0; i < 3; ++i) {
+        const double p = std::abs(h.pixdim[i + 1]);
+        mInfo.spacing[size_t(i)] = std::isfinite(p) && p > 0 ? p * unit : 1.0;
+    }
+    // scl_slope 0 (or not finite) means "no scaling" per the spec.
+    if (std::isfinite(h.sclSlope) && h.sclSlope != 0.0) {
+        mInfo.slope = h.sclSlope;
+        mInfo.intercept = std::isfinite(h.sclInter) ? h.sclInter : 0.0;
+    }
+    const uint64_t voxelBytes = scalarBytes(mInfo.type) * uint64_t(mChannels);
+    const uint64_t volumeBytes = uint64_t(mInfo.dims.product()) * voxelBytes;
+    if (!(h.voxOffset >= 0) || h.voxOffset > 1e18) fail<FormatError>(mPath, "invalid vox_offset {}", h.voxOffset);
+    const uint64_t voxOffset = pair ? uint64_t(h.voxOffset) : std::max<uint64_t>(uint64_t(h.voxOffset), h.version == 1 ? 348 : 540);
+    mDataOffset = voxOffset + uint64_t(volume) * volumeBytes;
+    const uint64_t needed = voxOffset + uint64_t(volumes) * volumeBytes;
+    if (pair) {
+        const fs::path img = pairedImage(hdrPath);
+        header.reset();
+        mData = std::make_unique<GzipStream>(img);
+    } else {
+        mData = std::move(header);
+    }
+    // Sizes disagreeing with an uncompressed file are caught now; gzipped data when it ends.
+    if (!mData->compressed()) {
+        std::error_code ec;
+        const uint64_t size = fs::file_size(mData->path(), ec);
+        if (!ec && size < needed)
+            fail<FormatError>(mData->path(), "truncated: header says {} data bytes from offset {}, file has {} bytes",
+                              needed - voxOffset, voxOffset, size);
+    }
+    if (mChannels > 1) mPixels.resize(mInfo.sliceSamples() * voxelBytes);
+}
+
+void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
+    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    const uint64_t sliceBytes = mInfo.sliceBytes() * uint64_t(mChannels);
+    mData->seek(mDataOffset + uint64_t(z0) * sliceBytes);
+    if (mChannels == 1) {
+        mData->read(dst);
+    } else {
+        const size_t n = mInfo.sliceSamples();
+        for (int64_t i = 0; i < count; ++i) {
+            mData->read(mPixels);
+            std::byte* out = dst.data() + size_t(i) * n;
+            for (size_t k = 0; k < n; ++k) out[k] = mPixels[k * size_t(mChannels) + size_t(mChannel)];
+        }
+    }
+    if (mSwap) byteSwap(dst, scalarBytes(mInfo.type));
+}
+
+}  // namespace voxwall::io

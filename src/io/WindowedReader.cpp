@@ -1,0 +1,191 @@
+// WindowedReader.cpp — pass-through or windowed mapping of source samples to uint8/uint16.
+#include "voxwall/io/WindowedReader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::io {
+
+namespace {
+
+template <class T>
+T load(const std::byte* p) {
+    T v;
+    std::memcpy(&v, p, sizeof(T));
+    return v;
+}
+
+// Calls f(double rawValue) for each sample of a slice of the given type.
+template <class F>
+void forEachSample(ScalarType type, std::span<const std::byte> data, F&& f) {
+    const size_t n = data.size() / scalarBytes(type);
+    const std::byte* p = data.data();
+    auto loop = [&]<class T>(T*) {
+        for (size_t i = 0; i < n; ++i) f(double(load<T>(p + i * sizeof(T))));
+    };
+    switch (type) {
+        case ScalarType::UInt8: loop((uint8_t*)nullptr); break;
+        case ScalarType::Int8: loop((int8_t*)nullptr); break;
+        case ScalarType::UInt16: loop((uint16_t*)nullptr); break;
+        case ScalarType::Int16: loop((int16_t*)nullptr); break;
+        case ScalarType::UInt32: loop((uint32_t*)nullptr); break;
+        case ScalarType::Int32: loop((int32_t*)nullptr); break;
+        case ScalarType::Float32: loop((float*)nullptr); break;
+        case ScalarType::Float64: loop((double*)nullptr); break;
+    }
+}
+
+bool isInteger(ScalarType t) { return t != ScalarType::Float32 && t != ScalarType::Float64; }
+
+}  // namespace
+
+std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
+    const SourceInfo& si = source.info();
+    std::vector<std::byte> slice(si.sliceBytes());
+    // Pass 1: range of the raw samples (finite ones only).
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    uint64_t total = 0;
+    for (int64_t z = 0; z < si.dims.z; ++z) {
+        source.readSlices(z, 1, slice);
+        forEachSample(si.type, slice, [&](double v) {
+            if (!std::isfinite(v)) return;
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+            ++total;
+        });
+    }
+    if (total == 0) fail<FormatError>(source.source(), "no finite sample values to window");
+    // Pass 2: histogram. Integer data of range <= 2^20 gets one bin per value (exact).
+    const bool exact = isInteger(si.type) && hi - lo < double(1 << 20);
+    const size_t bins = exact ? size_t(hi - lo) + 1 : size_t(1) << 20;
+    const double scale = hi > lo ? double(bins) / (hi - lo) : 0.0;
+    std::vector<uint64_t> hist(bins, 0);
+    for (int64_t z = 0; z < si.dims.z; ++z) {
+        source.readSlices(z, 1, slice);
+        forEachSample(si.type, slice, [&](double v) {
+            if (!std::isfinite(v)) return;
+            const size_t b = exact ? size_t(v - lo) : std::min(bins - 1, size_t((v - lo) * scale));
+            ++hist[b];
+        });
+    }
+    auto rankValue = [&](uint64_t rank, bool upperEdge) {
+        uint64_t seen = 0;
+        for (size_t b = 0; b < bins; ++b) {
+            seen += hist[b];
+            if (seen > rank) {
+                if (exact) return lo + double(b);
+                const double edge = lo + double(b + (upperEdge ? 1 : 0)) / scale;
+                return std::clamp(edge, lo, hi);
+            }
+        }
+        return hi;
+    };
+    const uint64_t rLo = uint64_t(std::floor(0.001 * double(total - 1)));
+    const uint64_t rHi = uint64_t(std::ceil(0.999 * double(total - 1)));
+    double wLo = rankValue(rLo, false), wHi = rankValue(rHi, true);
+    if (scale == 0.0) wLo = wHi = lo;
+    // In the file's values (slope may be negative).
+    double a = si.slope * wLo + si.intercept, b = si.slope * wHi + si.intercept;
+    if (a > b) std::swap(a, b);
+    return {a, b};
+}
+
+WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const ReaderOptions& options)
+    : mSource(std::move(source)) {
+    const SourceInfo& si = mSource->info();
+    mInfo.dims = si.dims;
+    mInfo.spacing = si.spacing;
+    mInfo.format = si.format;
+    if (si.dims.x <= 0 || si.dims.y <= 0 || si.dims.z <= 0)
+        fail<FormatError>(mSource->source(), "invalid dimensions {}", toString(si.dims));
+    if (si.type == ScalarType::UInt8 || si.type == ScalarType::UInt16) {
+        mPassThrough = true;
+        mInfo.sampleType = si.type == ScalarType::UInt8 ? SampleType::UInt8 : SampleType::UInt16;
+        mInfo.mapping.slope = si.slope;
+        mInfo.mapping.intercept = si.intercept;
+        return;
+    }
+    mPassThrough = false;
+    mInfo.sampleType = options.type.value_or(SampleType::UInt16);
+    std::array<double, 2> w;
+    if (options.window) {
+        w = *options.window;
+        if (!(w[0] < w[1]) || !std::isfinite(w[0]) || !std::isfinite(w[1]))
+            fail<ValueError>(mSource->source(), "--window needs LO < HI, got {},{}", w[0], w[1]);
+    } else {
+        w = percentileWindow(*mSource);
+        if (!(w[0] < w[1])) w[1] = w[0] + 1;  // a constant volume: any non-empty window
+    }
+    mLo = w[0];
+    mHi = w[1];
+    const double maxOut = sampleMax(mInfo.sampleType);
+    mInfo.mapping.slope = (mHi - mLo) / maxOut;
+    mInfo.mapping.intercept = mLo;
+    mInfo.mapping.originalType = std::string(scalarTypeName(si.type));
+    mInfo.mapping.window = w;
+    mSlice.resize(si.sliceBytes());
+    // 8/16-bit sources: one table lookup per sample instead of the arithmetic.
+    if (scalarBytes(si.type) <= 2) {
+        const size_t n = size_t(1) << (8 * scalarBytes(si.type));
+        mLut.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            double raw;
+            if (si.type == ScalarType::Int8)
+                raw = double(int8_t(uint8_t(i)));
+            else
+                raw = double(int16_t(uint16_t(i)));
+            const double v = si.slope * raw + si.intercept;
+            mLut[i] = uint16_t(std::lround(std::clamp((v - mLo) / (mHi - mLo), 0.0, 1.0) * maxOut));
+        }
+    }
+}
+
+void WindowedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
+    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    if (mPassThrough) {
+        mSource->readSlices(z0, count, dst);
+        return;
+    }
+    const SourceInfo& si = mSource->info();
+    const size_t n = si.sliceSamples();
+    const double maxOut = sampleMax(mInfo.sampleType);
+    const double lo = mLo, range = mHi - mLo, slope = si.slope, inter = si.intercept;
+    const bool out8 = mInfo.sampleType == SampleType::UInt8;
+    for (int64_t i = 0; i < count; ++i) {
+        mSource->readSlices(z0 + i, 1, mSlice);
+        std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
+        auto put = [&](size_t k, uint16_t s) {
+            if (out8)
+                out[k] = std::byte(s);
+            else
+                std::memcpy(out + 2 * k, &s, 2);
+        };
+        if (!mLut.empty()) {
+            if (scalarBytes(si.type) == 1)
+                for (size_t k = 0; k < n; ++k) put(k, mLut[uint8_t(mSlice[k])]);
+            else
+                for (size_t k = 0; k < n; ++k) put(k, mLut[load<uint16_t>(mSlice.data() + 2 * k)]);
+            continue;
+        }
+        size_t k = 0;
+        forEachSample(si.type, mSlice, [&](double raw) {
+            const double v = slope * raw + inter;
+            // NaN fails both comparisons of clamp's intent; map it to 0 explicitly.
+            const double t = std::isnan(v) ? 0.0 : std::clamp((v - lo) / range, 0.0, 1.0);
+            put(k++, uint16_t(std::lround(t * maxOut)));
+        });
+    }
+}
+
+std::unique_ptr<VolumeReader> toVolumeReader(std::unique_ptr<SourceReader> source,
+                                             const ReaderOptions& options) {
+    return std::make_unique<WindowedReader>(std::move(source), options);
+}
+
+}  // namespace voxwall::io

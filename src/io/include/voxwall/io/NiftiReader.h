@@ -1,0 +1,40 @@
+// voxwall/io/NiftiReader.h — NIfTI-1 and NIfTI-2: `.nii`, `.nii.gz`, and `.hdr`/`.img` pairs
+// (each part optionally gzipped), either byte order.
+//
+// Streams the data through zlib forward, one slab at a time. Datatypes uint8, int8, uint16,
+// int16, uint32, int32, float32, float64; scl_slope/scl_inter are applied (slope 0 means none).
+// 4D data needs options.volume (0-based index along dim[4..7]); RGB24/RGBA32 need
+// options.channel. Spacing is pixdim[1..3] in mm (xyzt_units metres/microns converted).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "voxwall/io/GzipStream.h"
+#include "voxwall/io/SourceReader.h"
+#include "voxwall/io/VolumeReader.h"
+
+namespace voxwall::io {
+
+class NiftiReader final : public SourceReader {
+public:
+    NiftiReader(const std::filesystem::path& path, const ReaderOptions& options);
+    const SourceInfo& info() const override { return mInfo; }
+    void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
+    const std::filesystem::path& source() const override { return mPath; }
+
+    /// True if the file starts like a NIfTI-1/2 header (either byte order, gzipped or not).
+    static bool looksLike(const std::filesystem::path& path);
+
+private:
+    std::filesystem::path mPath;  // the header file, for messages
+    std::unique_ptr<GzipStream> mData;
+    SourceInfo mInfo;
+    uint64_t mDataOffset = 0;     // of the chosen volume, in the (uncompressed) data file
+    bool mSwap = false;
+    int mChannels = 1;            // interleaved samples per voxel (RGB)
+    int mChannel = 0;
+    std::vector<std::byte> mPixels;  // one slice of interleaved RGB, when mChannels > 1
+};
+
+}  // namespace voxwall::io

@@ -1,0 +1,69 @@
+// voxwall/io/SourceReader.h — a format reader's view of its file: samples of the file's own
+// scalar type (int16, float32, ...), before they are mapped to the stored uint8/uint16.
+//
+// Every format reader implements SourceReader; toVolumeReader (WindowedReader.h) turns it into
+// the VolumeReader the converter sees, passing uint8/uint16 through and windowing the rest.
+// Unlike VolumeReader, a SourceReader may be asked to start again at z = 0: the default window
+// needs a first streaming pass over the data.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "voxwall/core/Vec3.h"
+
+namespace voxwall::io {
+
+enum class ScalarType : uint8_t { UInt8, Int8, UInt16, Int16, UInt32, Int32, Float32, Float64 };
+
+constexpr size_t scalarBytes(ScalarType t) {
+    switch (t) {
+        case ScalarType::UInt8:
+        case ScalarType::Int8: return 1;
+        case ScalarType::UInt16:
+        case ScalarType::Int16: return 2;
+        case ScalarType::UInt32:
+        case ScalarType::Int32:
+        case ScalarType::Float32: return 4;
+        case ScalarType::Float64: return 8;
+    }
+    return 1;
+}
+
+std::string_view scalarTypeName(ScalarType t);
+std::optional<ScalarType> parseScalarType(std::string_view name);
+
+/// Reverses the byte order of each sample of `bytes` bytes in place (no-op for 1).
+void byteSwap(std::span<std::byte> data, size_t bytes);
+
+struct SourceInfo {
+    Vec3i dims;
+    ScalarType type = ScalarType::UInt8;
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};
+    std::string format;
+    /// The file's own value scaling (NIfTI scl_slope/scl_inter, DICOM rescale): value =
+    /// slope*sample + intercept. Windows are given in these values.
+    double slope = 1.0;
+    double intercept = 0.0;
+
+    uint64_t sliceSamples() const { return uint64_t(dims.x) * uint64_t(dims.y); }
+    uint64_t sliceBytes() const { return sliceSamples() * scalarBytes(type); }
+};
+
+class SourceReader {
+public:
+    virtual ~SourceReader() = default;
+    virtual const SourceInfo& info() const = 0;
+    /// Fills dst (count * sliceBytes()) with slices [z0, z0+count), native endian. Calls come
+    /// with increasing z0, except that a reader may be restarted at z0 = 0.
+    virtual void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) = 0;
+    virtual const std::filesystem::path& source() const = 0;
+};
+
+}  // namespace voxwall::io

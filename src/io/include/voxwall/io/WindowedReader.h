@@ -1,0 +1,43 @@
+// voxwall/io/WindowedReader.h — turns a format's SourceReader into the VolumeReader the
+// converter sees.
+//
+// uint8 and uint16 samples pass through as they are (a file's own slope/intercept is recorded in
+// VolumeInfo::mapping). Every other type (int8, int16, int32, uint32, float32, float64) is mapped
+// to uint16, or uint8 when options.type says so, through a window [LO, HI] of the file's values
+// (after its slope/intercept): LO -> 0, HI -> max, linear and rounded in between, clamped
+// outside, NaN -> 0. The window is options.window, or by default the 0.1 and 99.9 percentiles,
+// found by two streaming passes (min/max, then a histogram of at most 2^20 bins, exact for
+// integer data of smaller range) holding one slice at a time.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "voxwall/io/SourceReader.h"
+#include "voxwall/io/VolumeReader.h"
+
+namespace voxwall::io {
+
+class WindowedReader final : public VolumeReader {
+public:
+    WindowedReader(std::unique_ptr<SourceReader> source, const ReaderOptions& options);
+    const VolumeInfo& info() const override { return mInfo; }
+    void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
+    const std::filesystem::path& source() const override { return mSource->source(); }
+
+    /// The default window of a source: its 0.1 and 99.9 percentile values.
+    static std::array<double, 2> percentileWindow(SourceReader& source);
+
+private:
+    std::unique_ptr<SourceReader> mSource;
+    VolumeInfo mInfo;
+    bool mPassThrough = true;
+    double mLo = 0, mHi = 1;
+    std::vector<uint16_t> mLut;  // 8/16-bit sources: stored value per raw sample
+    std::vector<std::byte> mSlice;
+};
+
+std::unique_ptr<VolumeReader> toVolumeReader(std::unique_ptr<SourceReader> source,
+                                             const ReaderOptions& options);
+
+}  // namespace voxwall::io
