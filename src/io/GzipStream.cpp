@@ -1,8 +1,13 @@
-// GzipStream.cpp — zlib gzFile wrapper; gzread reads plain files as they are.
+// GzipStream.cpp — zlib gzFile over a file descriptor positioned at the stream's start; plain
+// pread for raw streams.
 #include "voxwall/io/GzipStream.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -14,28 +19,69 @@ namespace {
 gzFile gz(void* f) { return static_cast<gzFile>(f); }
 }  // namespace
 
-GzipStream::GzipStream(const std::filesystem::path& path) : mPath(path) {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) fail<IoError>(path, "is a directory, expected a file");
-    mFile = gzopen(path.c_str(), "rb");
-    if (!mFile) fail<IoError>(path, "cannot open: {}", std::strerror(errno));
-    gzbuffer(gz(mFile), 1 << 18);  // larger than the 8 KiB default: fewer syscalls
-    mCompressed = gzdirect(gz(mFile)) == 0;
+GzipStream::GzipStream(const std::filesystem::path& path, uint64_t start, Mode mode)
+    : mPath(path), mStart(start) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail<IoError>(path, "cannot open: {}", std::strerror(errno));
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || S_ISDIR(st.st_mode)) {
+        ::close(fd);
+        fail<IoError>(path, "is a directory or unreadable, expected a file");
+    }
+    if (mode == Mode::Raw) {
+        mFd = fd;
+        return;
+    }
+    // gzdopen remembers the descriptor's current offset as the stream start (for rewinds).
+    if (::lseek(fd, off_t(start), SEEK_SET) < 0) {
+        ::close(fd);
+        fail<IoError>(path, "cannot seek to byte {}", start);
+    }
+    mGz = gzdopen(fd, "rb");
+    if (!mGz) {
+        ::close(fd);
+        fail<IoError>(path, "cannot open");
+    }
+    gzbuffer(gz(mGz), 1 << 18);  // larger than the 8 KiB default: fewer syscalls
+    // gzdirect only knows after the first read: peek by reading nothing useful.
+    std::byte probe;
+    const int n = gzread(gz(mGz), &probe, 1);
+    mCompressed = n >= 0 && gzdirect(gz(mGz)) == 0;
+    gzrewind(gz(mGz));
+    if (mode == Mode::Gzip && n > 0 && !mCompressed) {
+        gzclose(gz(mGz));
+        mGz = nullptr;
+        fail<FormatError>(path, "expected gzip-compressed data at byte {}", start);
+    }
 }
 
 GzipStream::~GzipStream() {
-    if (mFile) gzclose(gz(mFile));
+    if (mGz) gzclose(gz(mGz));
+    if (mFd >= 0) ::close(mFd);
 }
 
 size_t GzipStream::readSome(std::span<std::byte> dst) {
     size_t done = 0;
+    if (mFd >= 0) {
+        while (done < dst.size()) {
+            const ssize_t n = ::pread(mFd, dst.data() + done, dst.size() - done, off_t(mStart + mPos + done));
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                fail<IoError>(mPath, "read error at byte {}: {}", mStart + mPos + done, std::strerror(errno));
+            }
+            if (n == 0) break;
+            done += size_t(n);
+        }
+        mPos += done;
+        return done;
+    }
     while (done < dst.size()) {
         const unsigned want = unsigned(std::min<size_t>(dst.size() - done, 1u << 30));
-        const int n = gzread(gz(mFile), dst.data() + done, want);
+        const int n = gzread(gz(mGz), dst.data() + done, want);
         if (n < 0) {
             int err = 0;
-            const char* msg = gzerror(gz(mFile), &err);
-            fail<FormatError>(mPath, "corrupt compressed data at byte {}: {}", mPos + done,
+            const char* msg = gzerror(gz(mGz), &err);
+            fail<FormatError>(mPath, "corrupt compressed data near byte {}: {}", mPos + done,
                               err == Z_ERRNO ? std::strerror(errno) : msg);
         }
         if (n == 0) break;
@@ -49,10 +95,11 @@ void GzipStream::read(std::span<std::byte> dst) {
     const uint64_t start = mPos;
     const size_t n = readSome(dst);
     if (n != dst.size()) {
-        int err = 0;
-        const char* msg = gzerror(gz(mFile), &err);
-        if (err != Z_OK && err != Z_BUF_ERROR)
-            fail<FormatError>(mPath, "corrupt compressed data: {}", msg);
+        if (mGz) {
+            int err = 0;
+            const char* msg = gzerror(gz(mGz), &err);
+            if (err != Z_OK && err != Z_BUF_ERROR) fail<FormatError>(mPath, "corrupt compressed data: {}", msg);
+        }
         fail<FormatError>(mPath, "truncated: needed {} bytes at offset {}, data ends at {}",
                           dst.size(), start, start + n);
     }
@@ -60,10 +107,14 @@ void GzipStream::read(std::span<std::byte> dst) {
 
 void GzipStream::seek(uint64_t offset) {
     if (offset == mPos) return;
-    const z_off_t r = gzseek(gz(mFile), z_off_t(offset), SEEK_SET);
+    if (mFd >= 0) {
+        mPos = offset;
+        return;
+    }
+    const z_off_t r = gzseek(gz(mGz), z_off_t(offset), SEEK_SET);
     if (r < 0 || uint64_t(r) != offset) {
         int err = 0;
-        const char* msg = gzerror(gz(mFile), &err);
+        const char* msg = gzerror(gz(mGz), &err);
         fail<FormatError>(mPath, "truncated or corrupt: cannot reach byte {} ({})", offset,
                           err == Z_OK ? "end of data" : msg);
     }

@@ -220,7 +220,8 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     if (pair) {
         const fs::path img = pairedImage(hdrPath);
         header.reset();
-        mData = std::make_unique<GzipStream>(img);
+        const bool gz = endsWith(img.string(), ".gz");
+        mData = std::make_unique<GzipStream>(img, 0, gz ? GzipStream::Mode::Gzip : GzipStream::Mode::Raw);
     } else {
         mData = std::move(header);
     }

@@ -8,6 +8,7 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/io/NiftiReader.h"
+#include "voxwall/io/NrrdReader.h"
 #include "voxwall/io/RawReader.h"
 #include "voxwall/io/WindowedReader.h"
 
@@ -41,6 +42,7 @@ std::string detectFile(const fs::path& path) {
     if (endsWith(name, ".nii") || endsWith(name, ".nii.gz") || endsWith(name, ".hdr") ||
         endsWith(name, ".hdr.gz") || endsWith(name, ".img") || endsWith(name, ".img.gz"))
         return "nifti";
+    if (endsWith(name, ".nrrd") || endsWith(name, ".nhdr") || NrrdReader::looksLike(path)) return "nrrd";
     if (NiftiReader::looksLike(path)) return "nifti";
     return "";
 }
@@ -64,6 +66,7 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
                                            options.type.value_or(SampleType::UInt8),
                                            options.bigEndian, options.headerBytes);
     }
+    if (format == "nrrd") return toVolumeReader(std::make_unique<NrrdReader>(input, options), options);
     if (format == "nifti") return toVolumeReader(std::make_unique<NiftiReader>(input, options), options);
     if (format.empty())
         fail<FormatError>(input, "unknown input format (give --format, or --dims/--type for raw)");

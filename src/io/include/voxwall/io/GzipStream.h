@@ -1,5 +1,8 @@
-// voxwall/io/GzipStream.h — forward reading of a file that may or may not be gzip-compressed
-// (zlib's transparent mode), with errors that name the file.
+// voxwall/io/GzipStream.h — forward reading of a byte stream that may be gzip-compressed, from
+// a starting offset in a file, with errors that name the file.
+//
+// Auto lets zlib decide (gzip magic, else the bytes as they are); Raw never decompresses (raw
+// samples may start with the gzip magic by chance); Gzip insists on compressed data.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +13,8 @@ namespace voxwall::io {
 
 class GzipStream {
 public:
-    explicit GzipStream(const std::filesystem::path& path);
+    enum class Mode { Auto, Raw, Gzip };
+    explicit GzipStream(const std::filesystem::path& path, uint64_t start = 0, Mode mode = Mode::Auto);
     ~GzipStream();
     GzipStream(const GzipStream&) = delete;
     GzipStream& operator=(const GzipStream&) = delete;
@@ -19,7 +23,7 @@ public:
     void read(std::span<std::byte> dst);
     /// Reads up to dst.size() bytes; returns how many (fewer only at the end).
     size_t readSome(std::span<std::byte> dst);
-    /// Moves to an uncompressed offset; cheap forward, a rewind and re-read backward.
+    /// Moves to an offset of the (uncompressed) stream; cheap forward, a rewind backward.
     void seek(uint64_t offset);
     uint64_t tell() const { return mPos; }
     bool compressed() const { return mCompressed; }
@@ -27,7 +31,9 @@ public:
 
 private:
     std::filesystem::path mPath;
-    void* mFile = nullptr;  // gzFile, kept out of the header so zlib.h stays private
+    void* mGz = nullptr;  // gzFile, kept out of the header so zlib.h stays private
+    int mFd = -1;         // Raw mode
+    uint64_t mStart = 0;
     uint64_t mPos = 0;
     bool mCompressed = false;
 };
