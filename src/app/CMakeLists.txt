@@ -13,6 +13,7 @@ foreach(m ${app_modules})
   target_link_libraries(voxwall PRIVATE voxwall::${m})
 endforeach()
 target_link_libraries(voxwall PRIVATE CLI11::CLI11)
+target_compile_definitions(voxwall PRIVATE VOXWALL_VERSION="${PROJECT_VERSION}")
 
 # Command-line tests: run the built executable, check exit codes, messages and outputs.
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*.cpp)

@@ -31,14 +31,16 @@ inline int32_t unzigzag(uint32_t u) { return int32_t(u >> 1) ^ -int32_t(u & 1); 
 
 }  // namespace
 
-size_t encodeBand(std::span<const int32_t> values, int planes, int zstdLevel, std::vector<std::byte>& out) {
+size_t encodeBand(std::span<const int32_t> values, BandKind kind, int planes, int zstdLevel,
+                  std::vector<std::byte>& out) {
     VOXWALL_CHECK(planes >= 1 && planes <= 4);
     const size_t n = values.size();
     thread_local std::vector<uint8_t> shuffled;
     shuffled.resize(n * size_t(planes));
     uint8_t* p = shuffled.data();
+    const bool signedValues = kind == BandKind::Detail;
     for (size_t i = 0; i < n; ++i) {
-        const uint32_t u = zigzag(values[i]);
+        const uint32_t u = signedValues ? zigzag(values[i]) : uint32_t(values[i]);
         for (int b = 0; b < planes; ++b) p[size_t(b) * n + i] = uint8_t(u >> (8 * b));
     }
     const size_t bound = ZSTD_compressBound(shuffled.size());
@@ -54,7 +56,7 @@ size_t encodeBand(std::span<const int32_t> values, int planes, int zstdLevel, st
     return written;
 }
 
-void decodeBand(std::span<const std::byte> coded, int planes, std::span<int32_t> out) {
+void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std::span<int32_t> out) {
     const size_t n = out.size();
     const size_t expected = n * size_t(planes);
     const unsigned long long frame = ZSTD_getFrameContentSize(coded.data(), coded.size());
@@ -71,7 +73,7 @@ void decodeBand(std::span<const std::byte> coded, int planes, std::span<int32_t>
     for (size_t i = 0; i < n; ++i) {
         uint32_t u = 0;
         for (int b = 0; b < planes; ++b) u |= uint32_t(p[size_t(b) * n + i]) << (8 * b);
-        out[i] = unzigzag(u);
+        out[i] = kind == BandKind::Detail ? unzigzag(u) : int32_t(u);
     }
 }
 

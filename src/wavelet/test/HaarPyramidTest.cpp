@@ -89,14 +89,23 @@ TEST(HaarPyramid, ConstantBlockHasZeroDetails) {
 TEST(CoefficientCodec, RoundTripAndCorruptionDetected) {
     std::vector<int32_t> v{0, -1, 1, 1020, -1020, 5, 262140, -262140};
     std::vector<std::byte> coded;
-    wavelet::encodeBand(v, 3, 1, coded);
+    wavelet::encodeBand(v, wavelet::BandKind::Detail, 3, 1, coded);
     std::vector<int32_t> back(v.size());
-    wavelet::decodeBand(coded, 3, back);
+    wavelet::decodeBand(coded, wavelet::BandKind::Detail, 3, back);
     EXPECT_EQ(back, v);
     coded[coded.size() / 2] ^= std::byte{0x5a};
-    EXPECT_THROW(wavelet::decodeBand(coded, 3, back), FormatError);
+    EXPECT_THROW(wavelet::decodeBand(coded, wavelet::BandKind::Detail, 3, back), FormatError);
     std::vector<int32_t> wrongSize(v.size() + 1);
     coded.clear();
-    wavelet::encodeBand(v, 3, 1, coded);
-    EXPECT_THROW(wavelet::decodeBand(coded, 3, wrongSize), FormatError);
+    wavelet::encodeBand(v, wavelet::BandKind::Detail, 3, 1, coded);
+    EXPECT_THROW(wavelet::decodeBand(coded, wavelet::BandKind::Detail, 3, wrongSize), FormatError);
+}
+
+TEST(CoefficientCodec, LowPassUsesTheFullSampleRange) {
+    std::vector<int32_t> v{0, 1, 127, 128, 200, 255};
+    std::vector<std::byte> coded;
+    wavelet::encodeBand(v, wavelet::BandKind::LowPass, 1, 1, coded);
+    std::vector<int32_t> back(v.size());
+    wavelet::decodeBand(coded, wavelet::BandKind::LowPass, 1, back);
+    EXPECT_EQ(back, v);
 }

@@ -1,10 +1,12 @@
 // voxwall/wavelet/CoefficientCodec.h — lossless coding of one band of integer coefficients.
 //
-// Coefficients are zig-zag mapped to unsigned (0,-1,1,-2,... -> 0,1,2,3,...), split into byte
+// Signed coefficients (details) are zig-zag mapped to unsigned (0,-1,1,-2,... -> 0,1,2,3,...);
+// the low-pass, which is in the sample range, is stored as it is. Values are then split into byte
 // planes (all low bytes, then all next bytes, ...: the high planes of detail coefficients are
 // almost all zero and compress to nearly nothing), and compressed as one zstd frame with its
 // content checksum on, so a corrupt chunk is detected at decode time. `planes` is how many bytes
-// each value needs: 2 for the details of 8-bit data (|c| <= 1020), 3 for 16-bit data.
+// each value needs: the sample size for the low-pass, 2 for the details of 8-bit data
+// (|c| <= 1020), 3 for 16-bit data.
 #pragma once
 
 #include <cstddef>
@@ -14,12 +16,16 @@
 
 namespace voxwall::wavelet {
 
-/// Appends the coded band to `out`; returns the number of bytes appended.
-size_t encodeBand(std::span<const int32_t> values, int planes, int zstdLevel, std::vector<std::byte>& out);
+enum class BandKind { LowPass, Detail };
+
+/// Appends the coded band to `out`; returns the number of bytes appended. Values must fit in
+/// `planes` bytes (unsigned for LowPass, after zig-zag for Detail).
+size_t encodeBand(std::span<const int32_t> values, BandKind kind, int planes, int zstdLevel,
+                  std::vector<std::byte>& out);
 
 /// Decodes a band coded by encodeBand into exactly out.size() values. Throws FormatError
 /// (without a file name: the caller adds it) on corrupt, truncated or mismatched input.
-void decodeBand(std::span<const std::byte> coded, int planes, std::span<int32_t> out);
+void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std::span<int32_t> out);
 
 /// Bytes per value needed for the bands of a brick of `sampleBytes`-byte samples.
 constexpr int lowPlanes(size_t sampleBytes) { return int(sampleBytes); }

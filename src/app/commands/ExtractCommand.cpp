@@ -1,0 +1,131 @@
+// voxwall extract STORE OUT --level K [--box x0,y0,z0,x1,y1,z1] — a subvolume at a level, as raw
+// samples (x fastest) or NIfTI-1 when OUT ends in .nii. Streams one brick layer at a time, reading
+// only the bricks the box touches and only their level-K prefix.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "Command.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/store/VolumeStore.h"
+
+namespace voxwall::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ExtractCli {
+    std::string store, out, box;
+    int level = 0;
+    bool force = false;
+};
+
+// A 352-byte single-file NIfTI-1 header (348 + 4-byte empty extension) for a level-k volume.
+std::vector<std::byte> niftiHeader(const store::Manifest& m, Vec3i dims, int level) {
+    std::vector<std::byte> h(352, std::byte{0});
+    auto put = [&](size_t at, const auto& v) { std::memcpy(h.data() + at, &v, sizeof v); };
+    put(0, int32_t{348});
+    const int16_t dim[8] = {3, int16_t(dims.x), int16_t(dims.y), int16_t(dims.z), 1, 1, 1, 1};
+    put(40, dim);
+    const bool u8 = m.sampleType == SampleType::UInt8;
+    put(70, int16_t(u8 ? 2 : 512));  // DT_UINT8 / DT_UINT16
+    put(72, int16_t(u8 ? 8 : 16));
+    const float s = float(int64_t{1} << level);
+    const float pixdim[8] = {1.f, float(m.spacing[0]) * s, float(m.spacing[1]) * s, float(m.spacing[2]) * s, 1, 1, 1, 1};
+    put(76, pixdim);
+    put(108, 352.f);                            // vox_offset
+    put(112, float(m.mapping.slope));           // scl_slope: stored -> original values
+    put(116, float(m.mapping.intercept));
+    h[123] = std::byte{2};                      // xyzt_units: mm
+    put(254, int16_t{0});
+    std::memcpy(h.data() + 344, "n+1\0", 4);
+    return h;
+}
+
+class OutputFile {
+public:
+    OutputFile(fs::path path, bool force) : mPath(std::move(path)), mTmp(mPath.string() + ".partial") {
+        std::error_code ec;
+        if (fs::exists(mPath, ec) && !force) fail<IoError>(mPath, "already exists (use --force to replace it)");
+        mFd = ::open(mTmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (mFd < 0) fail<IoError>(mPath, "cannot create: {}", std::strerror(errno));
+    }
+    ~OutputFile() {
+        if (mFd >= 0) {
+            ::close(mFd);
+            ::unlink(mTmp.c_str());
+        }
+    }
+    void write(std::span<const std::byte> data) {
+        size_t done = 0;
+        while (done < data.size()) {
+            const ssize_t n = ::write(mFd, data.data() + done, data.size() - done);
+            if (n < 0 && errno == EINTR) continue;
+            if (n < 0) fail<IoError>(mPath, "write failed: {}", std::strerror(errno));
+            done += size_t(n);
+        }
+    }
+    void commit() {
+        const int fd = mFd;
+        mFd = -1;
+        if (::close(fd) != 0 || ::rename(mTmp.c_str(), mPath.c_str()) != 0) {
+            ::unlink(mTmp.c_str());
+            fail<IoError>(mPath, "cannot finish writing: {}", std::strerror(errno));
+        }
+    }
+
+private:
+    fs::path mPath, mTmp;
+    int mFd = -1;
+};
+
+int runExtract(const ExtractCli& c) {
+    store::VolumeStore store(c.store);
+    const auto& m = store.manifest();
+    if (c.level < 0 || c.level > m.levels)
+        throw ValueError(fmt::format("--level {}: the store has levels 0..{}", c.level, m.levels));
+    Box3i box = m.volumeBox();
+    if (!c.box.empty()) {
+        const auto v = parseList("--box", c.box, 6);
+        for (double x : v)
+            if (x != std::floor(x)) throw ValueError(fmt::format("--box: '{}' must be integers", c.box));
+        box = {{int64_t(v[0]), int64_t(v[1]), int64_t(v[2])}, {int64_t(v[3]), int64_t(v[4]), int64_t(v[5])}};
+        if (box.empty() || !m.volumeBox().contains(box))
+            throw ValueError(fmt::format("--box {}: must be non-empty and inside the volume {}", toString(box),
+                                         toString(m.volumeBox())));
+    }
+    const Box3i levelBox = toLevel(box, c.level);
+    const bool nifti = fs::path(c.out).extension() == ".nii";
+    OutputFile out(c.out, c.force);
+    if (nifti) out.write(niftiHeader(m, levelBox.size(), c.level));
+    store::ReadStats stats;
+    // One brick layer at a time: its level-k slab follows the previous one exactly, because layer
+    // boundaries are multiples of 2^levels.
+    for (int64_t z = box.lo.z; z < box.hi.z;) {
+        const int64_t layerEnd = std::min(box.hi.z, (z / m.brickSize.z + 1) * m.brickSize.z);
+        const Box3i part{{box.lo.x, box.lo.y, z}, {box.hi.x, box.hi.y, layerEnd}};
+        out.write(store.readBox(c.level, part, &stats).data);
+        z = layerEnd;
+    }
+    out.commit();
+    fmt::print("{}: level {} box {} -> {} voxels ({}), {} bricks read, {} bytes read\n", c.out, c.level,
+               toString(box), toString(levelBox.size()), sampleTypeName(m.sampleType), stats.bricksRead,
+               stats.bytesRead);
+    return 0;
+}
+
+CommandRegistration reg("extract", [](CLI::App& parent) -> CommandRun {
+    auto* sub = parent.add_subcommand("extract", "Write a subvolume at a wavelet level as raw or NIfTI");
+    auto c = std::make_shared<ExtractCli>();
+    sub->add_option("STORE", c->store, "Store folder")->required();
+    sub->add_option("OUT", c->out, "Output file (.nii for NIfTI-1, anything else raw)")->required();
+    sub->add_option("--level", c->level, "Wavelet level (0 = full resolution)")->required();
+    sub->add_option("--box", c->box, "x0,y0,z0,x1,y1,z1 in level-0 voxels, half-open (default: all)");
+    sub->add_flag("--force", c->force, "Replace an existing OUT");
+    return [c] { return runExtract(*c); };
+});
+
+}  // namespace
+}  // namespace voxwall::app

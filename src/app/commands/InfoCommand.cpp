@@ -1,0 +1,80 @@
+// voxwall info STORE [--json] — what a store holds.
+#include "Command.h"
+#include "voxwall/store/Manifest.h"
+
+namespace voxwall::app {
+namespace {
+
+struct InfoCli {
+    std::string store;
+    bool json = false;
+};
+
+nlohmann::json summary(const store::Manifest& m) {
+    nlohmann::json j;
+    j["dims"] = {m.dims.x, m.dims.y, m.dims.z};
+    j["sample_type"] = std::string(sampleTypeName(m.sampleType));
+    j["spacing"] = m.spacing;
+    j["depth"] = m.depth;
+    j["levels"] = m.levels;
+    j["brick_size"] = {m.brickSize.x, m.brickSize.y, m.brickSize.z};
+    j["bricks_total"] = m.bricksTotal();
+    j["bricks_stored"] = m.bricks.size();
+    j["bytes_raw"] = m.bytesRaw();
+    j["bytes_stored"] = m.bytesStored();
+    std::vector<uint64_t> perLevel;
+    std::vector<std::array<int64_t, 3>> levelDims;
+    for (int k = 0; k <= m.levels; ++k) {
+        perLevel.push_back(m.bytesForLevel(k));
+        const Vec3i d = m.levelDims(k);
+        levelDims.push_back({d.x, d.y, d.z});
+    }
+    j["bytes_per_level"] = perLevel;
+    j["level_dims"] = levelDims;
+    j["background"] = m.background;
+    j["threshold"] = m.threshold;
+    j["max_error"] = m.maxError;
+    j["lossless"] = m.maxError == 0;
+    j["value_mapping"] = m.toJson()["value_mapping"];
+    j["source"] = m.source;
+    return j;
+}
+
+int runInfo(const InfoCli& c) {
+    const auto m = store::Manifest::load(c.store);
+    const auto j = summary(m);
+    if (c.json) {
+        fmt::print("{}\n", j.dump(2));
+        return 0;
+    }
+    fmt::print("store        {}\n", c.store);
+    fmt::print("volume       {} {}, spacing {} x {} x {}\n", toString(m.dims), sampleTypeName(m.sampleType),
+               m.spacing[0], m.spacing[1], m.spacing[2]);
+    if (!m.mapping.originalType.empty()) {
+        fmt::print("value map    original {} = {} * stored + {}", m.mapping.originalType, m.mapping.slope,
+                   m.mapping.intercept);
+        if (m.mapping.window) fmt::print(", window [{}, {}]", (*m.mapping.window)[0], (*m.mapping.window)[1]);
+        fmt::print("\n");
+    }
+    fmt::print("octree       depth {}, bricks of {}, {} of {} stored\n", m.depth, toString(m.brickSize),
+               m.bricks.size(), m.bricksTotal());
+    fmt::print("size         {:.2f} MB raw, {:.2f} MB stored ({:.1f}%), {}\n", double(m.bytesRaw()) / 1e6,
+               double(m.bytesStored()) / 1e6, 100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
+               m.maxError == 0 ? std::string("lossless")
+                               : fmt::format("lossy (threshold {}, max error {})", m.threshold, m.maxError));
+    for (int k = 0; k <= m.levels; ++k)
+        fmt::print("level {}      {:>14} voxels, {:10.3f} MB to read\n", k, toString(m.levelDims(k)),
+                   double(m.bytesForLevel(k)) / 1e6);
+    return 0;
+}
+
+CommandRegistration reg("info", [](CLI::App& parent) -> CommandRun {
+    auto* sub = parent.add_subcommand("info", "Summarise a store");
+    auto c = std::make_shared<InfoCli>();
+    sub->add_option("STORE", c->store, "Store folder")->required();
+    sub->add_flag("--json", c->json, "Machine-readable output");
+    return [c] { return runInfo(*c); };
+});
+
+}  // namespace
+}  // namespace voxwall::app

@@ -1,0 +1,133 @@
+#include "voxwall/store/BrickFile.h"
+
+#include <cstring>
+
+#include "voxwall/core/Error.h"
+#include "voxwall/wavelet/CoefficientCodec.h"
+#include "voxwall/wavelet/HaarPyramid.h"
+
+namespace voxwall::store {
+
+using wavelet::HaarPyramid;
+
+namespace {
+
+constexpr char kMagic[4] = {'V', 'X', 'W', 'B'};
+constexpr uint8_t kVersion = 1;
+
+template <class T>
+void putLE(std::vector<std::byte>& out, size_t at, T v) {
+    for (size_t i = 0; i < sizeof(T); ++i) out[at + i] = std::byte(uint8_t(uint64_t(v) >> (8 * i)));
+}
+template <class T>
+T getLE(std::span<const std::byte> in, size_t at) {
+    uint64_t v = 0;
+    for (size_t i = 0; i < sizeof(T); ++i) v |= uint64_t(uint8_t(in[at + i])) << (8 * i);
+    return T(v);
+}
+
+void clampToSamples(std::vector<int32_t>& v, SampleType type) {
+    const int32_t hi = int32_t(sampleMax(type));
+    for (auto& x : v) x = std::clamp(x, 0, hi);
+}
+
+}  // namespace
+
+uint64_t BrickHeader::prefixBytes(int level) const {
+    uint64_t n = headerBytes(levels);
+    for (int j = 0; j <= levels - level; ++j) n += chunkBytes[size_t(j)];
+    return n;
+}
+
+EncodedBrick encodeBrick(std::vector<int32_t>& values, Vec3i dims, int levels, SampleType type,
+                         uint32_t threshold, int zstdLevel) {
+    const size_t sb = sampleBytes(type);
+    std::vector<int32_t> original;
+    if (threshold > 0) original = values;
+    auto bands = HaarPyramid::forward(values, dims, levels);
+    if (threshold > 0) {
+        const int32_t t = int32_t(threshold);
+        for (size_t j = 1; j < bands.size(); ++j)
+            for (auto& c : bands[j])
+                if (c >= -t && c <= t) c = 0;
+    }
+    EncodedBrick enc;
+    enc.header.dims = dims;
+    enc.header.levels = levels;
+    enc.header.sampleBytes = int(sb);
+    const size_t hdr = BrickHeader::headerBytes(levels);
+    enc.bytes.resize(hdr);
+    for (size_t j = 0; j < bands.size(); ++j) {
+        const auto kind = j == 0 ? wavelet::BandKind::LowPass : wavelet::BandKind::Detail;
+        const int planes = j == 0 ? wavelet::lowPlanes(sb) : wavelet::detailPlanes(sb);
+        enc.header.chunkBytes.push_back(wavelet::encodeBand(bands[j], kind, planes, zstdLevel, enc.bytes));
+    }
+    std::memcpy(enc.bytes.data(), kMagic, 4);
+    putLE<uint8_t>(enc.bytes, 4, kVersion);
+    putLE<uint8_t>(enc.bytes, 5, uint8_t(levels));
+    putLE<uint8_t>(enc.bytes, 6, uint8_t(sb));
+    putLE<uint8_t>(enc.bytes, 7, 0);
+    putLE<uint32_t>(enc.bytes, 8, uint32_t(dims.x));
+    putLE<uint32_t>(enc.bytes, 12, uint32_t(dims.y));
+    putLE<uint32_t>(enc.bytes, 16, uint32_t(dims.z));
+    putLE<uint32_t>(enc.bytes, 20, uint32_t(levels + 1));
+    for (size_t j = 0; j < bands.size(); ++j) putLE<uint64_t>(enc.bytes, 24 + 8 * j, enc.header.chunkBytes[j]);
+
+    if (threshold > 0) {
+        // The error the user accepted: decode level 0 from what was written and compare.
+        const auto decoded = decodeBrick(enc.bytes, enc.header, 0, type, "<encoded brick>");
+        for (size_t i = 0; i < decoded.size(); ++i)
+            enc.maxError = std::max(enc.maxError, uint32_t(std::abs(decoded[i] - original[i])));
+    }
+    return enc;
+}
+
+BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::filesystem::path& file) {
+    if (prefix.size() < 24 || std::memcmp(prefix.data(), kMagic, 4) != 0)
+        fail<FormatError>(file, "not a voxwall brick file (bad magic)");
+    if (getLE<uint8_t>(prefix, 4) != kVersion)
+        fail<FormatError>(file, "unsupported brick version {}", getLE<uint8_t>(prefix, 4));
+    BrickHeader h;
+    h.levels = getLE<uint8_t>(prefix, 5);
+    h.sampleBytes = getLE<uint8_t>(prefix, 6);
+    h.dims = {getLE<uint32_t>(prefix, 8), getLE<uint32_t>(prefix, 12), getLE<uint32_t>(prefix, 16)};
+    const uint32_t chunks = getLE<uint32_t>(prefix, 20);
+    const int64_t m = int64_t{1} << std::min(h.levels, 30);
+    if (h.levels > 12 || (h.sampleBytes != 1 && h.sampleBytes != 2) || chunks != uint32_t(h.levels + 1) ||
+        h.dims.x <= 0 || h.dims.y <= 0 || h.dims.z <= 0 || h.dims.x % m || h.dims.y % m || h.dims.z % m)
+        fail<FormatError>(file, "corrupt brick header");
+    if (prefix.size() < BrickHeader::headerBytes(h.levels)) fail<FormatError>(file, "truncated brick header");
+    for (uint32_t j = 0; j < chunks; ++j) h.chunkBytes.push_back(getLE<uint64_t>(prefix, 24 + 8 * j));
+    return h;
+}
+
+std::vector<int32_t> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level,
+                                 SampleType type, const std::filesystem::path& file) {
+    VOXWALL_CHECK(level >= 0 && level <= h.levels);
+    if (prefix.size() < h.prefixBytes(level))
+        fail<FormatError>(file, "truncated: level {} needs {} bytes, have {}", level, h.prefixBytes(level),
+                          prefix.size());
+    const size_t sb = size_t(h.sampleBytes);
+    size_t at = BrickHeader::headerBytes(h.levels);
+    Vec3i d = ceilDiv(h.dims, int64_t{1} << h.levels);
+    std::vector<int32_t> cur(size_t(d.product())), next, details;
+    try {
+        wavelet::decodeBand(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass, wavelet::lowPlanes(sb), cur);
+        at += h.chunkBytes[0];
+        for (int j = 1; j <= h.levels - level; ++j) {
+            details.resize(7 * cur.size());
+            wavelet::decodeBand(prefix.subspan(at, h.chunkBytes[size_t(j)]), wavelet::BandKind::Detail,
+                                wavelet::detailPlanes(sb), details);
+            at += h.chunkBytes[size_t(j)];
+            HaarPyramid::inverseStep(cur, d, details, next);
+            cur.swap(next);
+            d = d * 2;
+        }
+    } catch (const FormatError& e) {
+        fail<FormatError>(file, "corrupt brick: {}", e.what());
+    }
+    clampToSamples(cur, type);
+    return cur;
+}
+
+}  // namespace voxwall::store

@@ -1,0 +1,131 @@
+#include "voxwall/store/VolumeStore.h"
+
+#include <atomic>
+#include <cstring>
+#include <mutex>
+#include <unordered_map>
+
+#include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
+#include "voxwall/core/ThreadPool.h"
+#include "voxwall/store/BrickFile.h"
+
+namespace voxwall::store {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+int64_t linearIndex(Vec3i idx, int64_t grid) { return (idx.z * grid + idx.y) * grid + idx.x; }
+
+// One shared pool per process: stores are opened per tile and per frame, threads are not.
+ThreadPool& sharedPool() {
+    static ThreadPool pool(0);
+    return pool;
+}
+
+template <class T>
+void copyOut(const std::vector<int32_t>& brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
+             LevelVolume& out) {
+    const Vec3i od = out.box.size();
+    T* dst = reinterpret_cast<T*>(out.data.data());
+    for (int64_t z = region.lo.z; z < region.hi.z; ++z)
+        for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
+            const int32_t* s = brick.data() + ((z - brickOrigin.z) * brickDims.y + (y - brickOrigin.y)) * brickDims.x +
+                               (region.lo.x - brickOrigin.x);
+            T* d = dst + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x);
+            for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x) d[x] = T(s[x]);
+        }
+}
+
+}  // namespace
+
+VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifest::load(mDir)) {}
+
+std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level, ReadStats* stats) const {
+    if (level < 0 || level > mManifest.levels)
+        throw ValueError(fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
+    const fs::path file = brickFilePath(mDir, brick.path);
+    InputFile in(file);
+    const uint64_t want = brick.prefixBytes[size_t(level)];
+    if (in.size() != brick.fileBytes())
+        fail<FormatError>(file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
+                          brick.fileBytes());
+    std::vector<std::byte> prefix(want);
+    in.readAt(0, prefix);
+    const BrickHeader h = parseBrickHeader(prefix, file);
+    if (h.dims != mManifest.brickSize || h.levels != mManifest.levels ||
+        h.sampleBytes != int(sampleBytes(mManifest.sampleType)) || h.prefixBytes(level) != want)
+        fail<FormatError>(file, "brick header disagrees with the manifest");
+    auto values = decodeBrick(prefix, h, level, mManifest.sampleType, file);
+    if (stats) {
+        stats->bytesRead += want;
+        stats->bricksRead += 1;
+    }
+    return values;
+}
+
+LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats, unsigned threads) const {
+    const Manifest& m = mManifest;
+    if (level < 0 || level > m.levels)
+        throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})", mDir.string(), level, m.levels));
+    const Box3i box0 = intersect(box0In, m.volumeBox());
+    LevelVolume out;
+    out.level = level;
+    out.sampleType = m.sampleType;
+    out.box = intersect(toLevel(box0, level), {{0, 0, 0}, m.levelDims(level)});
+    if (box0.empty()) {
+        out.box = {};
+        return out;
+    }
+    out.data.assign(size_t(out.box.volume()) * sampleBytes(m.sampleType), std::byte{0});
+
+    // The stored bricks the box touches; untouched and unstored bricks cost nothing.
+    static_assert(sizeof(size_t) >= 8);
+    std::unordered_map<int64_t, size_t> byIndex;
+    byIndex.reserve(m.bricks.size());
+    const int64_t grid = m.gridSize();
+    for (size_t i = 0; i < m.bricks.size(); ++i) byIndex.emplace(linearIndex(m.bricks[i].index, grid), i);
+    const Vec3i g0{box0.lo.x / m.brickSize.x, box0.lo.y / m.brickSize.y, box0.lo.z / m.brickSize.z};
+    const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y, (box0.hi.z - 1) / m.brickSize.z};
+    std::vector<const BrickRecord*> touched;
+    uint64_t empty = 0;
+    for (int64_t z = g0.z; z <= g1.z; ++z)
+        for (int64_t y = g0.y; y <= g1.y; ++y)
+            for (int64_t x = g0.x; x <= g1.x; ++x) {
+                auto it = byIndex.find(linearIndex({x, y, z}, grid));
+                if (it == byIndex.end())
+                    ++empty;
+                else
+                    touched.push_back(&m.bricks[it->second]);
+            }
+
+    const int64_t s = int64_t{1} << level;
+    const Vec3i brickDims = ceilDiv(m.brickSize, s);
+    std::mutex statsMutex;
+    auto work = [&](size_t i) {
+        const BrickRecord& b = *touched[i];
+        ReadStats local;
+        const auto values = readBrick(b, level, &local);
+        const Vec3i origin{b.index.x * brickDims.x, b.index.y * brickDims.y, b.index.z * brickDims.z};
+        const Box3i region = intersect(out.box, {origin, origin + brickDims});
+        if (m.sampleType == SampleType::UInt8)
+            copyOut<uint8_t>(values, brickDims, origin, region, out);
+        else
+            copyOut<uint16_t>(values, brickDims, origin, region, out);
+        if (stats) {
+            std::lock_guard lock(statsMutex);
+            stats->bytesRead += local.bytesRead;
+            stats->bricksRead += local.bricksRead;
+        }
+    };
+    if (threads == 1 || touched.size() <= 1) {
+        for (size_t i = 0; i < touched.size(); ++i) work(i);
+    } else {
+        sharedPool().parallelFor(touched.size(), work);
+    }
+    if (stats) stats->bricksEmpty += empty;
+    return out;
+}
+
+}  // namespace voxwall::store

@@ -1,0 +1,53 @@
+// voxwall/store/BrickFile.h — the on-disk layout of one brick (an octree leaf).
+//
+//   "VXWB"  u8 version  u8 levels  u8 sampleBytes  u8 0
+//   u32 dims.x  u32 dims.y  u32 dims.z          (padded brick dims, multiples of 2^levels)
+//   u32 chunkCount (= levels + 1)  u64 chunkBytes[chunkCount]
+//   chunk 0: the coarsest low-pass (level `levels`), chunk j: the detail coefficients that refine
+//   level (levels-j+1) to (levels-j); each chunk one zstd frame (see CoefficientCodec.h).
+//
+// Reading level k needs the header and chunks 0..levels-k: a prefix of the file and nothing else.
+// All integers little-endian.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include "voxwall/core/SampleType.h"
+#include "voxwall/core/Vec3.h"
+
+namespace voxwall::store {
+
+struct BrickHeader {
+    Vec3i dims;
+    int levels = 0;
+    int sampleBytes = 1;
+    std::vector<uint64_t> chunkBytes;
+
+    static size_t headerBytes(int levels) { return 24 + 8 * size_t(levels + 1); }
+    /// Bytes of the file prefix that level k needs.
+    uint64_t prefixBytes(int level) const;
+};
+
+struct EncodedBrick {
+    std::vector<std::byte> bytes;
+    BrickHeader header;
+    uint32_t maxError = 0;  ///< max |decoded - original| at level 0 (0 unless threshold > 0)
+};
+
+/// Encodes a brick (samples in `values`, padded dims; used as scratch). Detail coefficients with
+/// |c| <= threshold are zeroed (threshold 0: lossless).
+EncodedBrick encodeBrick(std::vector<int32_t>& values, Vec3i dims, int levels, SampleType type,
+                         uint32_t threshold, int zstdLevel);
+
+/// Parses and checks the header at the start of `prefix`; FormatError naming `file`.
+BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::filesystem::path& file);
+
+/// Decodes level k from a prefix of at least header.prefixBytes(k) bytes: dims ceil(dims/2^k),
+/// values clamped to the sample range. FormatError naming `file` on corrupt data.
+std::vector<int32_t> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& header, int level,
+                                 SampleType type, const std::filesystem::path& file);
+
+}  // namespace voxwall::store

@@ -1,0 +1,44 @@
+// voxwall/store/Converter.h — slices in, octree-wavelet store out (the paper's VolCon + Compress
+// in one streaming pass).
+//
+// The input is read one brick layer (a slab of brickSize.z slices) at a time, so peak memory is
+// about two slabs (the one being encoded and the next one being read) plus one brick of scratch
+// per thread, whatever the volume size. Bricks of a slab are encoded in parallel. Every file is
+// written under a temporary name and renamed; the manifest comes last, so an interrupted convert
+// never leaves a folder that reads as a store; a failed one removes what it wrote.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "voxwall/io/VolumeReader.h"
+#include "voxwall/store/Manifest.h"
+
+namespace voxwall::store {
+
+struct ConvertOptions {
+    std::optional<int> depth;  ///< octree depth; default defaultDepth(dims)
+    int levels = 3;            ///< wavelet steps: levels 0..levels are stored
+    uint32_t background = 0;   ///< bricks with every voxel <= background are not stored
+    uint32_t threshold = 0;    ///< zero detail coefficients with |c| <= threshold (0: lossless)
+    unsigned threads = 0;      ///< 0: all cores
+    int zstdLevel = 1;
+    bool force = false;        ///< replace an existing store
+    bool quiet = false;        ///< no progress output
+    nlohmann::json source;     ///< recorded in the manifest (input path, format, ...)
+};
+
+struct ConvertStats {
+    double seconds = 0;
+    uint64_t slabBytes = 0;  ///< bytes of one input slab (the converter holds two)
+};
+
+/// Converts `reader` into a new store at `storeDir`. Throws IoError if storeDir exists (unless
+/// force), ValueError on bad options, and whatever the reader throws; never leaves a store behind
+/// on failure.
+Manifest convertVolume(io::VolumeReader& reader, const std::filesystem::path& storeDir,
+                       const ConvertOptions& options, ConvertStats* stats = nullptr);
+
+}  // namespace voxwall::store

@@ -1,0 +1,57 @@
+// Helpers shared by the store tests: volumes in memory and temporary folders.
+#pragma once
+
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "voxwall/io/MemoryReader.h"
+
+namespace voxwall::test {
+
+struct TempDir {
+    std::filesystem::path path;
+    TempDir() {
+        static int counter = 0;
+        path = std::filesystem::temp_directory_path() /
+               ("voxwall-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        std::filesystem::remove_all(path);
+        std::filesystem::create_directories(path);
+    }
+    ~TempDir() { std::filesystem::remove_all(path); }
+};
+
+/// A smooth-ish random volume: an ellipsoid of noisy values on a zero background.
+inline std::vector<std::byte> blobVolume(Vec3i d, SampleType t, uint32_t seed) {
+    std::mt19937 rng(seed);
+    const uint32_t maxv = sampleMax(t);
+    std::uniform_int_distribution<uint32_t> dist(0, maxv);
+    std::vector<std::byte> data(size_t(d.product()) * sampleBytes(t));
+    for (int64_t z = 0; z < d.z; ++z)
+        for (int64_t y = 0; y < d.y; ++y)
+            for (int64_t x = 0; x < d.x; ++x) {
+                const double u = (x + 0.5) / d.x - 0.5, v = (y + 0.5) / d.y - 0.5, w = (z + 0.5) / d.z - 0.5;
+                const uint32_t val = (u * u + v * v + w * w < 0.16) ? dist(rng) : 0;
+                const size_t i = size_t((z * d.y + y) * d.x + x);
+                if (t == SampleType::UInt8)
+                    data[i] = std::byte(val);
+                else {
+                    data[2 * i] = std::byte(val & 0xff);
+                    data[2 * i + 1] = std::byte(val >> 8);
+                }
+            }
+    return data;
+}
+
+inline io::MemoryReader memoryReader(Vec3i d, SampleType t, std::vector<std::byte> data) {
+    io::VolumeInfo info;
+    info.dims = d;
+    info.sampleType = t;
+    info.format = "memory";
+    return io::MemoryReader(info, std::move(data));
+}
+
+}  // namespace voxwall::test

@@ -1,0 +1,168 @@
+#include "voxwall/store/VolumeStore.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "StoreTestUtil.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
+#include "voxwall/io/VolumeReader.h"
+#include "voxwall/store/BrickFile.h"
+#include "voxwall/store/Converter.h"
+
+using namespace voxwall;
+using namespace voxwall::store;
+using voxwall::test::TempDir;
+
+namespace {
+
+ConvertOptions quiet(int depth, int levels) {
+    ConvertOptions o;
+    o.depth = depth;
+    o.levels = levels;
+    o.quiet = true;
+    return o;
+}
+
+// Box-filter mean of the level-k voxel (x,y,z), with the store's edge replication beyond the volume.
+template <class Get>
+double boxMean(Get get, Vec3i dims, int k, int64_t x, int64_t y, int64_t z) {
+    const int64_t s = int64_t{1} << k;
+    double sum = 0;
+    for (int64_t c = 0; c < s; ++c)
+        for (int64_t b = 0; b < s; ++b)
+            for (int64_t a = 0; a < s; ++a)
+                sum += get(std::min(x * s + a, dims.x - 1), std::min(y * s + b, dims.y - 1),
+                           std::min(z * s + c, dims.z - 1));
+    return sum / double(s * s * s);
+}
+
+}  // namespace
+
+TEST(VolumeStore, ReadBoxMatchesTheSourceAndReadsOnlyTouchedBricks) {
+    const Vec3i d{40, 36, 50};
+    auto data = test::blobVolume(d, SampleType::UInt16, 3);
+    TempDir tmp;
+    auto reader = test::memoryReader(d, SampleType::UInt16, data);
+    const Manifest m = convertVolume(reader, tmp.path / "s", quiet(2, 2));
+    VolumeStore store(tmp.path / "s");
+    const Box3i box{{5, 9, 14}, {23, 30, 33}};
+    for (int k = 0; k <= 2; ++k) {
+        ReadStats stats;
+        const auto v = store.readBox(k, box, &stats);
+        EXPECT_EQ(v.box, toLevel(box, k));
+        // Exactly the stored bricks that intersect the box, each read up to its level-k prefix.
+        uint64_t expectBytes = 0, expectBricks = 0;
+        for (const auto& b : m.bricks)
+            if (!intersect(b.box, box).empty()) {
+                expectBytes += b.prefixBytes[size_t(k)];
+                ++expectBricks;
+            }
+        EXPECT_EQ(stats.bytesRead, expectBytes) << "level " << k;
+        EXPECT_EQ(stats.bricksRead, expectBricks);
+        if (k == 0) {
+            const uint16_t* src = reinterpret_cast<const uint16_t*>(data.data());
+            const uint16_t* got = reinterpret_cast<const uint16_t*>(v.data.data());
+            for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+                for (int64_t y = box.lo.y; y < box.hi.y; ++y)
+                    for (int64_t x = box.lo.x; x < box.hi.x; ++x)
+                        ASSERT_EQ(got[((z - box.lo.z) * 21 + (y - box.lo.y)) * 18 + (x - box.lo.x)],
+                                  src[(z * d.y + y) * d.x + x]);
+        }
+    }
+    // Level 2 reads strictly fewer bytes than level 0 for the same box.
+    ReadStats s0, s2;
+    store.readBox(0, box, &s0);
+    store.readBox(2, box, &s2);
+    EXPECT_LT(s2.bytesRead, s0.bytesRead);
+}
+
+TEST(VolumeStore, RealMriHeadLosslessAndLevelsAreUnbiasedBoxMeans) {
+    io::ReaderOptions ro;
+    std::unique_ptr<io::VolumeReader> reader;
+    reader = io::openVolume(VOXWALL_MRI_HEAD, ro);
+    const auto info = reader->info();
+    std::vector<std::byte> orig(info.totalBytes());
+    reader->readSlices(0, info.dims.z, orig);
+    reader = io::openVolume(VOXWALL_MRI_HEAD, ro);
+    TempDir tmp;
+    const Manifest m = convertVolume(*reader, tmp.path / "s", quiet(2, 3));
+    EXPECT_LT(m.bytesStored(), m.bytesRaw() / 2) << "stored size must be well below raw";
+    VolumeStore store(tmp.path / "s");
+    EXPECT_TRUE(store.readLevel(0).data == orig);
+
+    const Vec3i d = info.dims;
+    const size_t sb = sampleBytes(info.sampleType);
+    auto get = [&](int64_t x, int64_t y, int64_t z) -> double {
+        const size_t i = size_t((z * d.y + y) * d.x + x);
+        if (sb == 1) return double(uint8_t(orig[i]));
+        uint16_t v;
+        std::memcpy(&v, &orig[2 * i], 2);
+        return v;
+    };
+    for (int k = 1; k <= 3; ++k) {
+        const auto v = store.readLevel(k);
+        const Vec3i ld = v.dims();
+        double sumErr = 0, maxErr = 0;
+        int64_t n = 0;
+        for (int64_t z = 0; z < ld.z; ++z)
+            for (int64_t y = 0; y < ld.y; ++y)
+                for (int64_t x = 0; x < ld.x; ++x) {
+                    const size_t i = size_t((z * ld.y + y) * ld.x + x);
+                    double got;
+                    if (sb == 1)
+                        got = double(uint8_t(v.data[i]));
+                    else {
+                        uint16_t u;
+                        std::memcpy(&u, &v.data[2 * i], 2);
+                        got = u;
+                    }
+                    const double mean = boxMean(get, d, k, x, y, z);
+                    // Empty (unstored) bricks read as 0 by design; they are all-background anyway.
+                    const double err = got - mean;
+                    sumErr += err;
+                    maxErr = std::max(maxErr, std::abs(err));
+                    ++n;
+                }
+        EXPECT_LE(maxErr, 1.5) << "level " << k;
+        EXPECT_LT(std::abs(sumErr / double(n)), 0.1) << "level " << k;
+    }
+}
+
+TEST(VolumeStore, CorruptAndTruncatedBricksGiveAClearError) {
+    const Vec3i d{32, 32, 32};
+    TempDir tmp;
+    auto reader = test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 9));
+    const Manifest m = convertVolume(reader, tmp.path / "s", quiet(1, 2));
+    const auto file = brickFilePath(tmp.path / "s", m.bricks[0].path);
+    auto bytes = readFile(file);
+    // Flip bytes inside the coarsest chunk: the zstd checksum catches it.
+    auto corrupt = bytes;
+    corrupt[BrickHeader::headerBytes(2) + 10] ^= std::byte{0xff};
+    corrupt[BrickHeader::headerBytes(2) + 11] ^= std::byte{0xff};
+    writeFileAtomic(file, corrupt);
+    VolumeStore store(tmp.path / "s");
+    try {
+        store.readLevel(2);
+        FAIL() << "corrupt brick not detected";
+    } catch (const FormatError& e) {
+        EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    }
+    // Truncated file.
+    writeFileAtomic(file, std::span(bytes).first(bytes.size() / 2));
+    EXPECT_THROW(store.readLevel(0), FormatError);
+    // Missing file.
+    std::filesystem::remove(file);
+    EXPECT_THROW(store.readLevel(0), IoError);
+}
+
+TEST(VolumeStore, BadLevelIsAValueError) {
+    TempDir tmp;
+    auto reader = test::memoryReader({8, 8, 8}, SampleType::UInt8, std::vector<std::byte>(512, std::byte{1}));
+    convertVolume(reader, tmp.path / "s", quiet(0, 1));
+    VolumeStore store(tmp.path / "s");
+    EXPECT_THROW(store.readLevel(2), ValueError);
+    EXPECT_THROW(store.readLevel(-1), ValueError);
+}
