@@ -1,0 +1,117 @@
+// WallPlan: per-tile frustum clipping of the stored bricks and level selection (paper 6.1).
+#include "voxwall/view/WallPlan.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::view {
+
+namespace {
+
+// Rectangles that only touch (up to rounding) do not overlap: a volume edge lying exactly on a
+// tile border belongs to one side only.
+constexpr double kTouchPx = 1e-6;
+
+bool overlaps(const wall::Rect& a, const wall::Rect& b) {
+    return std::min(a.right(), b.right()) - std::max(a.x, b.x) > kTouchPx &&
+           std::min(a.bottom(), b.bottom()) - std::max(a.y, b.y) > kTouchPx;
+}
+
+glm::dvec3 toObject(Vec3i v, Vec3i dims) {
+    return {double(v.x) / double(dims.x), double(v.y) / double(dims.y), double(v.z) / double(dims.z)};
+}
+
+TileView makeTileView(const WallCamera& camera, const wall::Wall& wall, const wall::Tile& tile) {
+    return {tile.col, tile.row, wall.tileWidthPx, wall.tileHeightPx, camera.tileObjectToClip(tile)};
+}
+
+/// Finest level whose voxels cover at least one tile pixel: k with v0 * 2^k >= 1.
+int screenLevelFor(double pixelsPerVoxel, int maxLevel) {
+    int k = 0;
+    while (k < maxLevel && pixelsPerVoxel * double(int64_t{1} << k) < 1.0 - 1e-9) ++k;
+    return k;
+}
+
+}  // namespace
+
+const char* lodName(PlanOptions::Lod lod) { return lod == PlanOptions::Screen ? "screen" : "budget"; }
+
+int levelForBudget(Vec3i size, uint64_t budget, int maxLevel) {
+    VOXWALL_CHECK(maxLevel >= 0 && maxLevel < 62);
+    int level = 0;
+    while (level < maxLevel && uint64_t(ceilDiv(size, int64_t{1} << level).product()) > budget) ++level;
+    return level;
+}
+
+glm::dvec3 volumeExtent(const store::Manifest& m) {
+    return {double(m.dims.x) * m.spacing[0], double(m.dims.y) * m.spacing[1], double(m.dims.z) * m.spacing[2]};
+}
+
+TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 extent, int col, int row) {
+    const wall::Tile& tile = wall.tile(col, row);
+    return makeTileView(WallCamera(wall, params, extent), wall, tile);
+}
+
+WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const ViewParams& params,
+                  const PlanOptions& options) {
+    const WallCamera camera(wall, params, volumeExtent(manifest));
+    const Vec3i dims = manifest.dims;
+
+    // Project every stored brick once (the paper's gluProject of its 8 corners).
+    std::vector<std::optional<wall::Rect>> brickRects;
+    brickRects.reserve(manifest.bricks.size());
+    for (const auto& b : manifest.bricks)
+        brickRects.push_back(camera.projectBoxToWallPixels(toObject(b.box.lo, dims), toObject(b.box.hi, dims)));
+
+    // A level-0 voxel's smallest edge in world units, for the screen policy.
+    const glm::dvec3 axis = camera.objectAxisLengths();
+    const double voxelEdge =
+        std::min({axis.x / double(dims.x), axis.y / double(dims.y), axis.z / double(dims.z)});
+
+    WallPlan plan;
+    plan.budget = options.budget;
+    plan.lod = lodName(options.lod);
+    double levelSum = 0, percentSum = 0;
+    for (const auto& tile : wall.tiles) {
+        TilePlan tp;
+        tp.col = tile.col;
+        tp.row = tile.row;
+        tp.node = tile.node;
+        tp.view = makeTileView(camera, wall, tile);
+        const wall::Rect tileRect = wall.tileRectPx(tile);
+        Box3i box;
+        for (size_t i = 0; i < manifest.bricks.size(); ++i) {
+            if (!brickRects[i] || !overlaps(*brickRects[i], tileRect)) continue;
+            tp.brickIndices.push_back(i);
+            box = unite(box, manifest.bricks[i].box);
+        }
+        tp.bricks = int(tp.brickIndices.size());
+        if (!tp.brickIndices.empty()) {
+            box = intersect(box, manifest.volumeBox());
+            tp.box = box;
+            const int budgetLevel = levelForBudget(box.size(), options.budget, manifest.levels);
+            const double depth = camera.minDepth(toObject(box.lo, dims), toObject(box.hi, dims));
+            const int screenLevel = screenLevelFor(camera.worldLengthToPixels(voxelEdge, depth), manifest.levels);
+            tp.budgetLevel = budgetLevel;
+            tp.screenLevel = screenLevel;
+            const int level = options.lod == PlanOptions::Screen ? std::max(budgetLevel, screenLevel) : budgetLevel;
+            tp.level = level;
+            tp.voxels = toLevel(box, level).volume();
+            tp.overBudget = uint64_t(tp.voxels) > options.budget;
+            for (size_t i : tp.brickIndices) tp.bytes += manifest.bricks[i].prefixBytes.at(size_t(level));
+            ++plan.tilesWithData;
+            levelSum += level;
+            percentSum += 100.0 * double(tp.voxels) / double(box.volume());
+        }
+        plan.tiles.push_back(std::move(tp));
+    }
+    if (plan.tilesWithData > 0) {
+        plan.averageLevel = levelSum / plan.tilesWithData;
+        plan.percentVoxels = percentSum / plan.tilesWithData;
+    }
+    return plan;
+}
+
+}  // namespace voxwall::view

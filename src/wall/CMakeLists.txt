@@ -1,0 +1,1 @@
+voxwall_module(NAME wall DEPENDS core LIBS nlohmann_json::nlohmann_json)
