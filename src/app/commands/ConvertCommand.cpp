@@ -70,7 +70,7 @@ int runConvert(const ConvertCli& c) {
                   {"format", info.format},
                   {"tool", "voxwall " VOXWALL_VERSION},
                   {"created", isoNow()}};
-    spdlog::info("{}: {} {} ({} format), spacing {}x{}x{}", c.input, toString(info.dims),
+    spdlog::debug("{}: {} {} ({} format), spacing {}x{}x{}", c.input, toString(info.dims),
                  sampleTypeName(info.sampleType), info.format, info.spacing[0], info.spacing[1], info.spacing[2]);
     store::ConvertStats stats;
     const auto m = store::convertVolume(*reader, c.store, opt, &stats);

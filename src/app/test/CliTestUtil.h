@@ -1,0 +1,63 @@
+// Helpers for command-line tests: run the built `voxwall` and capture exit code and output.
+#pragma once
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace voxwall::test {
+
+struct CliResult {
+    int exitCode = -1;
+    std::string out;  ///< stdout and stderr together
+    int lines() const {
+        int n = 0;
+        for (char c : out) n += c == '\n';
+        return n;
+    }
+};
+
+/// Runs `voxwall ARGS` through the shell (args are passed as written: quote what needs it).
+inline CliResult runVoxwall(const std::string& args) {
+    CliResult r;
+    const std::string cmd = std::string(VOXWALL_EXE) + " " + args + " 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf{};
+    size_t n;
+    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int status = ::pclose(p);
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return r;
+}
+
+struct CliTempDir {
+    std::filesystem::path path;
+    CliTempDir() {
+        static int counter = 0;
+        path = std::filesystem::temp_directory_path() /
+               ("voxwall-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        std::filesystem::remove_all(path);
+        std::filesystem::create_directories(path);
+    }
+    ~CliTempDir() { std::filesystem::remove_all(path); }
+    std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+inline void writeBytes(const std::filesystem::path& p, const std::vector<unsigned char>& bytes) {
+    std::ofstream f(p, std::ios::binary);
+    f.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+}
+
+inline std::vector<unsigned char> readBytes(const std::filesystem::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace voxwall::test
