@@ -1,0 +1,8 @@
+# render: the only module that touches OpenGL (4.5 core through libepoxy; EGL headless, GLFW
+# windows). Shaders are C++ raw strings in Shaders.h, so the library is self-contained.
+find_package(glm CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+voxwall_module(NAME render DEPENDS core store view
+  LIBS glm::glm PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG nlohmann_json::nlohmann_json)

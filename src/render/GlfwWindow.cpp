@@ -1,0 +1,77 @@
+// GlfwWindow.cpp — GLFW window with a 4.5 core context; errors become RuntimeError.
+#include "voxwall/render/GlfwWindow.h"
+
+#include <epoxy/gl.h>
+#include <GLFW/glfw3.h>
+
+#include <cstdlib>
+#include <mutex>
+
+#include <fmt/format.h>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::render {
+
+namespace {
+
+std::mutex gGlfwMutex;
+int gWindows = 0;
+std::string gLastError;
+
+void onGlfwError(int code, const char* text) { gLastError = fmt::format("{} (0x{:x})", text, code); }
+
+std::string displayName() {
+    const char* d = std::getenv("DISPLAY");
+    return d && *d ? fmt::format("DISPLAY={}", d) : std::string("DISPLAY unset");
+}
+
+}  // namespace
+
+GlfwWindow::GlfwWindow(int width, int height, const std::string& title, bool visible) {
+    std::lock_guard lock(gGlfwMutex);
+    glfwSetErrorCallback(onGlfwError);
+    gLastError.clear();
+    if (gWindows == 0 && !glfwInit())
+        throw RuntimeError(fmt::format("cannot initialise GLFW ({}): {}", displayName(), gLastError));
+    glfwDefaultWindowHints();
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+    glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
+    mWindow = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
+    if (!mWindow) {
+        if (gWindows == 0) glfwTerminate();
+        throw RuntimeError(fmt::format("cannot create a {}x{} window with OpenGL 4.5 core ({}): {}",
+                                       width, height, displayName(), gLastError));
+    }
+    ++gWindows;
+    glfwMakeContextCurrent(mWindow);
+    glfwSwapInterval(0);
+}
+
+GlfwWindow::~GlfwWindow() {
+    std::lock_guard lock(gGlfwMutex);
+    glfwDestroyWindow(mWindow);
+    if (--gWindows == 0) glfwTerminate();
+}
+
+void GlfwWindow::makeCurrent() { glfwMakeContextCurrent(mWindow); }
+
+std::string GlfwWindow::description() const {
+    return fmt::format("GLFW window ({}): {}, {}", displayName(), currentGlRenderer(),
+                       currentGlVersion());
+}
+
+std::array<int, 2> GlfwWindow::framebufferSize() const {
+    std::array<int, 2> s{0, 0};
+    glfwGetFramebufferSize(mWindow, &s[0], &s[1]);
+    return s;
+}
+
+bool GlfwWindow::shouldClose() const { return glfwWindowShouldClose(mWindow); }
+void GlfwWindow::swapBuffers() { glfwSwapBuffers(mWindow); }
+void GlfwWindow::pollEvents() { glfwPollEvents(); }
+
+}  // namespace voxwall::render

@@ -1,0 +1,22 @@
+// RayCaster.h (private) — single-pass GPU ray casting: one fragment per pixel marches its ray
+// front to back over the shared plane stack, with early ray termination and empty-space
+// skipping (cells the transfer function makes invisible are jumped over in one step).
+#pragma once
+
+#include "DrawSetup.h"
+#include "GlUtil.h"
+#include "voxwall/render/Framebuffer.h"
+
+namespace voxwall::render {
+
+class RayCaster {
+public:
+    RayCaster();
+    void draw(const DrawSetup& s, Framebuffer& target);
+
+private:
+    gl::Program mProgram;
+    gl::VertexArray mVao;
+};
+
+}  // namespace voxwall::render

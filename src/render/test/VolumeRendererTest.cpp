@@ -1,0 +1,77 @@
+// VolumeRendererTest.cpp — analytic images of both methods on llvmpipe.
+#include "voxwall/render/VolumeRenderer.h"
+
+#include <cmath>
+
+#include "RenderTestUtil.h"
+
+namespace voxwall::render::test {
+namespace {
+
+RenderParams params(Method m, Mode mode = Mode::Composite) {
+    RenderParams p;
+    p.method = m;
+    p.mode = mode;
+    return p;
+}
+
+class Methods : public ::testing::TestWithParam<Method> {};
+
+// A volume of constant density seen face-on: every ray crosses L = 1 volume unit of material,
+// so the opacity is 1 - exp(-tau L) with tau = -ln(1 - alpha) / opacityUnit. Tolerance 0.002:
+// the samples sum to L exactly (the stack is symmetric about the centre); what is left is float
+// rounding of ~64 compositing steps.
+TEST_P(Methods, ConstantCubeFaceOnHasAnalyticOpacity) {
+    const Vec3i dims{32, 32, 32};
+    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
+    for (float alpha : {0.002f, 0.01f}) {
+        RenderParams p = params(GetParam());
+        const auto img = renderVolume(vol, dims, constantTf(alpha), p, faceOn(), 32, 32);
+        const double tau = -std::log(1.0 - alpha) / p.opacityUnit;
+        const double expected = 1.0 - std::exp(-tau * 1.0);
+        EXPECT_NEAR(img.at(16, 16)[3], expected, 0.002) << "alpha " << alpha;
+        EXPECT_NEAR(img.at(16, 16)[0], expected, 0.002);  // white, premultiplied
+        EXPECT_NEAR(img.at(1, 30)[3], expected, 0.002);   // the same at every pixel
+    }
+}
+
+// One bright voxel, nearest-neighbour sampling, each voxel covering 2x2 pixels: exactly those
+// 4 pixels light up.
+TEST_P(Methods, MipOfOneBrightVoxelLightsExactlyItsPixels) {
+    const Vec3i dims{16, 16, 16};
+    const auto vol = makeVolume(dims, [](auto x, auto y, auto z) { return uint8_t(x == 5 && y == 9 && z == 3 ? 255 : 0); });
+    RenderParams p = params(GetParam(), Mode::Mip);
+    p.interpolation = Interpolation::Nearest;
+    const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"), p, faceOn(), 32, 32);
+    int lit = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const bool expectLit = x / 2 == 5 && (31 - y) / 2 == 9;  // image rows go top-down
+            const float v = img.at(x, y)[0];
+            if (expectLit) EXPECT_NEAR(v, 1.0, 1e-3) << x << "," << y;
+            else EXPECT_EQ(v, 0.0f) << x << "," << y;
+            lit += v > 0;
+        }
+    EXPECT_EQ(lit, 4);
+}
+
+TEST_P(Methods, EmptyVolumeRendersBackground) {
+    const Vec3i dims{16, 16, 16};
+    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(0); });
+    for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+        const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"), params(GetParam(), mode),
+                                      faceOn(), 24, 24);
+        const Image out = img.toImage({0.2f, 0.4f, 0.6f});
+        for (int y = 0; y < 24; ++y)
+            for (int x = 0; x < 24; ++x) {
+                ASSERT_EQ(out.at(x, y)[0], 51) << modeName(mode);
+                ASSERT_EQ(out.at(x, y)[2], 153) << modeName(mode);
+            }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Both, Methods, ::testing::Values(Method::Slice, Method::Raycast),
+                         [](const auto& info) { return std::string(methodName(info.param)); });
+
+}  // namespace
+}  // namespace voxwall::render::test
