@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <vector>
 
 #include "voxwall/io/MemoryReader.h"
 
@@ -84,18 +85,28 @@ std::unique_ptr<VolumeReader> sheppLogan3D(Vec3i dims, SampleType type) {
 std::unique_ptr<VolumeReader> synthetic(Vec3i dims, SampleType type, uint32_t seed) {
     auto fill = [dims, type, seed](int64_t z, std::span<std::byte> slice) {
         const double zn = norm(z, dims.z);
+        // Separable parts per row and column: the generator must keep up with the converter.
+        std::vector<double> xs(size_t(dims.x)), sx(size_t(dims.x));
+        for (int64_t x = 0; x < dims.x; ++x) {
+            xs[size_t(x)] = norm(x, dims.x);
+            sx[size_t(x)] = std::sin(xs[size_t(x)] * 40.0);
+        }
         for (int64_t y = 0; y < dims.y; ++y) {
             const double yn = norm(y, dims.y);
+            const double syz = 0.1 * std::sin(yn * 33.0 + zn * 21.0);
+            const double ryz = yn * yn / 0.64 + zn * zn / 0.72;
             for (int64_t x = 0; x < dims.x; ++x) {
-                const double xn = norm(x, dims.x);
+                const double xn = xs[size_t(x)];
                 // Radius in the outer ellipsoid's frame: 0 at the centre, 1 on its surface.
-                const double r = std::sqrt(xn * xn / 0.81 + yn * yn / 0.64 + zn * zn / 0.72);
+                const double r2 = xn * xn / 0.81 + ryz;
                 double v = 0;
-                if (r <= 1.0) {
-                    const double shells = 0.35 + 0.25 * std::cos(r * 18.0);      // nested layers
-                    const double texture = 0.1 * std::sin(xn * 40.0) * std::sin(yn * 33.0 + zn * 21.0);
-                    const double noise = (double(hash3(uint32_t(x), uint32_t(y), uint32_t(z), seed) & 0xff) / 255.0 - 0.5) * 0.08;
-                    const double core = r < 0.25 ? 0.3 : 0.0;                     // a bright centre
+                if (r2 <= 1.0) {
+                    const double r = std::sqrt(r2);
+                    const double shells = 0.35 + 0.25 * std::cos(r * 18.0);  // nested layers
+                    const double texture = sx[size_t(x)] * syz;
+                    const double noise =
+                        (double(hash3(uint32_t(x), uint32_t(y), uint32_t(z), seed) & 0xff) / 255.0 - 0.5) * 0.08;
+                    const double core = r < 0.25 ? 0.3 : 0.0;  // a bright centre
                     v = std::clamp(shells + texture + noise + core, 0.02, 1.0);
                 }
                 put(slice, size_t(y * dims.x + x), v, type);

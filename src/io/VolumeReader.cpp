@@ -5,11 +5,16 @@
 #include <cctype>
 #include <cstring>
 #include <fstream>
+#include <map>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/io/DicomSeriesReader.h"
 #include "voxwall/io/NiftiReader.h"
 #include "voxwall/io/NrrdReader.h"
+#include "voxwall/io/PngSliceCodec.h"
 #include "voxwall/io/RawReader.h"
+#include "voxwall/io/RawSliceCodec.h"
+#include "voxwall/io/TiffReader.h"
 #include "voxwall/io/WindowedReader.h"
 
 namespace voxwall::io {
@@ -27,24 +32,84 @@ bool endsWith(const std::string& s, std::string_view suffix) {
     return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-// The first bytes of a file (fewer if it is shorter); empty if it cannot be read.
-std::string head(const fs::path& path, size_t n) {
-    std::ifstream f(path, std::ios::binary);
-    std::string s(n, '\0');
-    f.read(s.data(), std::streamsize(n));
-    s.resize(size_t(std::max<std::streamsize>(f.gcount(), 0)));
-    return s;
+std::string ext(const fs::path& p) { return lower(p.extension().string()); }
+
+bool isTiffName(const fs::path& p) { return ext(p) == ".tif" || ext(p) == ".tiff"; }
+bool isPngName(const fs::path& p) { return ext(p) == ".png"; }
+
+std::string canonicalFormat(const std::string& given) {
+    static const std::map<std::string, std::string> kAliases = {
+        {"nii", "nifti"}, {"nifti1", "nifti"}, {"nifti2", "nifti"}, {"nhdr", "nrrd"},
+        {"tif", "tiff"},  {"dcm", "dicom"},    {"raw-slices", "raw"}};
+    const std::string f = lower(given);
+    const auto it = kAliases.find(f);
+    return it == kAliases.end() ? f : it->second;
 }
 
 std::string detectFile(const fs::path& path) {
     const std::string name = lower(path.filename().string());
-    const std::string magic = head(path, 8);
-    if (endsWith(name, ".nii") || endsWith(name, ".nii.gz") || endsWith(name, ".hdr") ||
-        endsWith(name, ".hdr.gz") || endsWith(name, ".img") || endsWith(name, ".img.gz"))
-        return "nifti";
     if (endsWith(name, ".nrrd") || endsWith(name, ".nhdr") || NrrdReader::looksLike(path)) return "nrrd";
-    if (NiftiReader::looksLike(path)) return "nifti";
+    if (TiffReader::looksLike(path)) return "tiff";
+    if (PngSliceCodec::looksLike(path)) return "png";
+    if (DicomSeriesReader::looksLike(path)) return "dicom";
+    if (endsWith(name, ".nii") || endsWith(name, ".nii.gz") || endsWith(name, ".hdr") ||
+        endsWith(name, ".hdr.gz") || endsWith(name, ".img") || endsWith(name, ".img.gz") ||
+        NiftiReader::looksLike(path))
+        return "nifti";
+    if (isTiffName(path)) return "tiff";
+    if (isPngName(path)) return "png";
     return "";
+}
+
+// The format of a folder's slices: by the names, else by the first files' content.
+std::string detectFolder(const fs::path& folder) {
+    std::map<std::string, int> votes;
+    std::error_code ec;
+    int looked = 0;
+    for (const auto& e : fs::directory_iterator(folder, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.empty() || name[0] == '.' || !e.is_regular_file(ec)) continue;
+        if (isTiffName(e.path()))
+            ++votes["tiff"];
+        else if (isPngName(e.path()))
+            ++votes["png"];
+        else if (ext(e.path()) == ".dcm" || ext(e.path()) == ".ima" || (looked < 8 && DicomSeriesReader::looksLike(e.path())))
+            ++votes["dicom"];
+        else if (looked < 8 && TiffReader::looksLike(e.path()))
+            ++votes["tiff"];
+        else if (looked < 8 && PngSliceCodec::looksLike(e.path()))
+            ++votes["png"];
+        ++looked;
+    }
+    if (looked == 0) fail<FormatError>(folder, "empty folder: no slice files");
+    std::string best;
+    int most = 0;
+    for (const auto& [f, n] : votes)
+        if (n > most) best = f, most = n;
+    if (best.empty())
+        fail<FormatError>(folder, "cannot tell the slice format (give --format, or --dims X,Y --type for raw slices)");
+    return best;
+}
+
+// Raw slices: the files with the folder's most common extension.
+std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOptions& o) {
+    if (!o.dims || o.dims->x <= 0 || o.dims->y <= 0)
+        fail<ValueError>(folder, "a folder of raw slices needs --dims X,Y and --type");
+    std::map<std::string, int> exts;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(folder, ec))
+        if (e.is_regular_file(ec) && e.path().filename().string()[0] != '.') ++exts[ext(e.path())];
+    std::string common;
+    int most = 0;
+    for (const auto& [x, n] : exts)
+        if (n > most) common = x, most = n;
+    auto files = listSlices(folder, [&](const fs::path& p) { return ext(p) == common; }, "raw");
+    if (o.dims->z > 0 && o.dims->z != int64_t(files.size()))
+        fail<FormatError>(folder, "--dims says {} slices, the folder has {} files", o.dims->z, files.size());
+    const ScalarType type = o.type.value_or(SampleType::UInt8) == SampleType::UInt8 ? ScalarType::UInt8 : ScalarType::UInt16;
+    return std::make_unique<SliceStackReader>(
+        folder, std::move(files),
+        std::make_unique<RawSliceCodec>(o.dims->x, o.dims->y, type, o.bigEndian, o.headerBytes));
 }
 
 }  // namespace
@@ -52,25 +117,40 @@ std::string detectFile(const fs::path& path) {
 std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOptions& options) {
     std::error_code ec;
     if (!fs::exists(input, ec)) fail<IoError>(input, "no such file or folder");
-    std::string format = lower(options.format);
-    if (format == "nii" || format == "nifti1" || format == "nifti2") format = "nifti";
+    const bool folder = fs::is_directory(input, ec);
+    std::string format = canonicalFormat(options.format);
     if (format.empty()) {
         if (options.dims)
             format = "raw";
-        else if (!fs::is_directory(input, ec))
-            format = detectFile(input);
+        else
+            format = folder ? detectFolder(input) : detectFile(input);
     }
+    const int channel = options.channel.value_or(-1);
     if (format == "raw") {
+        if (folder) return toVolumeReader(rawFolder(input, options), options);
         if (!options.dims) fail<ValueError>(input, "raw input needs --dims X,Y,Z and --type");
-        return std::make_unique<RawReader>(input, *options.dims,
-                                           options.type.value_or(SampleType::UInt8),
+        return std::make_unique<RawReader>(input, *options.dims, options.type.value_or(SampleType::UInt8),
                                            options.bigEndian, options.headerBytes);
     }
     if (format == "nrrd") return toVolumeReader(std::make_unique<NrrdReader>(input, options), options);
     if (format == "nifti") return toVolumeReader(std::make_unique<NiftiReader>(input, options), options);
+    if (format == "dicom") return toVolumeReader(std::make_unique<DicomSeriesReader>(input, options), options);
+    if (format == "tiff") {
+        if (!folder) return toVolumeReader(std::make_unique<TiffReader>(input, options), options);
+        auto files = listSlices(input, isTiffName, "TIFF (.tif/.tiff)");
+        return toVolumeReader(std::make_unique<SliceStackReader>(input, std::move(files),
+                                                                 std::make_unique<TiffSliceCodec>(channel)),
+                              options);
+    }
+    if (format == "png") {
+        std::vector<fs::path> files = folder ? listSlices(input, isPngName, "PNG (.png)") : std::vector<fs::path>{input};
+        return toVolumeReader(std::make_unique<SliceStackReader>(folder ? input : input, std::move(files),
+                                                                 std::make_unique<PngSliceCodec>(channel)),
+                              options);
+    }
     if (format.empty())
         fail<FormatError>(input, "unknown input format (give --format, or --dims/--type for raw)");
-    fail<ValueError>(input, "unsupported --format '{}'", format);
+    fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom)", format);
 }
 
 }  // namespace voxwall::io

@@ -1,0 +1,264 @@
+// DicomSeriesReader.cpp — gdcm::Scanner for the series layout, gdcm::ImageReader per slice.
+#include "voxwall/io/DicomSeriesReader.h"
+
+#include <gdcmImageReader.h>
+#include <gdcmScanner.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "voxwall/core/Error.h"
+#include "voxwall/io/SliceFolder.h"
+
+namespace voxwall::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const gdcm::Tag kSeriesUid(0x0020, 0x000e);
+const gdcm::Tag kPosition(0x0020, 0x0032);
+const gdcm::Tag kOrientation(0x0020, 0x0037);
+const gdcm::Tag kInstance(0x0020, 0x0013);
+const gdcm::Tag kRows(0x0028, 0x0010);
+const gdcm::Tag kColumns(0x0028, 0x0011);
+const gdcm::Tag kSlope(0x0028, 0x1053);
+const gdcm::Tag kIntercept(0x0028, 0x1052);
+const gdcm::Tag kFrames(0x0028, 0x0008);
+
+std::vector<double> numbers(const char* s) {
+    std::vector<double> v;
+    if (!s) return v;
+    std::string t(s);
+    std::replace(t.begin(), t.end(), '\\', ' ');
+    std::istringstream in(t);
+    for (double d; in >> d;) v.push_back(d);
+    return v;
+}
+
+std::string trimmed(const char* s) {
+    if (!s) return "";
+    std::string t(s);
+    while (!t.empty() && (t.back() == ' ' || t.back() == '\0')) t.pop_back();
+    return t;
+}
+
+struct Layout {
+    int64_t width = 0, height = 0;
+    ScalarType type = ScalarType::UInt16;
+    int channels = 1;
+    double slope = 1, intercept = 0;
+    std::array<double, 2> spacing{1, 1};
+};
+
+Layout layoutOf(const fs::path& file, const gdcm::Image& img) {
+    Layout l;
+    if (img.GetNumberOfDimensions() > 2 && img.GetDimension(2) > 1)
+        fail<FormatError>(file, "multi-frame DICOM ({} frames) is not supported; give a folder of single-frame slices",
+                          img.GetDimension(2));
+    l.width = img.GetDimension(0);
+    l.height = img.GetDimension(1);
+    const gdcm::PixelFormat& pf = img.GetPixelFormat();
+    l.channels = pf.GetSamplesPerPixel();
+    switch (pf.GetScalarType()) {
+        case gdcm::PixelFormat::UINT8: l.type = ScalarType::UInt8; break;
+        case gdcm::PixelFormat::INT8: l.type = ScalarType::Int8; break;
+        case gdcm::PixelFormat::UINT12:
+        case gdcm::PixelFormat::UINT16: l.type = ScalarType::UInt16; break;
+        case gdcm::PixelFormat::INT12:
+        case gdcm::PixelFormat::INT16: l.type = ScalarType::Int16; break;
+        case gdcm::PixelFormat::UINT32: l.type = ScalarType::UInt32; break;
+        case gdcm::PixelFormat::INT32: l.type = ScalarType::Int32; break;
+        case gdcm::PixelFormat::FLOAT32: l.type = ScalarType::Float32; break;
+        case gdcm::PixelFormat::FLOAT64: l.type = ScalarType::Float64; break;
+        default: fail<FormatError>(file, "unsupported DICOM pixel format {}", pf.GetScalarTypeAsString());
+    }
+    l.slope = img.GetSlope();
+    l.intercept = img.GetIntercept();
+    if (!(l.slope != 0) || !std::isfinite(l.slope)) l.slope = 1;
+    if (!std::isfinite(l.intercept)) l.intercept = 0;
+    const double sx = img.GetSpacing(0), sy = img.GetSpacing(1);
+    l.spacing = {sx > 0 ? sx : 1.0, sy > 0 ? sy : 1.0};
+    return l;
+}
+
+}  // namespace
+
+bool DicomSeriesReader::looksLike(const fs::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    char buf[132]{};
+    f.read(buf, 132);
+    return f.gcount() == 132 && std::memcmp(buf + 128, "DICM", 4) == 0;
+}
+
+DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options) : mInput(input) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    if (fs::is_directory(input, ec)) {
+        files = listSlices(input, [](const fs::path& p) {
+            const std::string n = p.filename().string();
+            return n != "DICOMDIR" && (looksLike(p) || p.extension() == ".dcm" || p.extension() == ".DCM");
+        }, "DICOM");
+    } else {
+        files = {input};
+    }
+    gdcm::Scanner scanner;
+    for (const auto& t : {kSeriesUid, kPosition, kOrientation, kInstance, kRows, kColumns, kSlope, kIntercept, kFrames})
+        scanner.AddTag(t);
+    std::vector<std::string> names;
+    for (const auto& f : files) names.push_back(f.string());
+    if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
+    // Group by series.
+    std::map<std::string, std::vector<fs::path>> series;
+    for (const auto& f : files) {
+        if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
+        series[trimmed(scanner.GetValue(f.c_str(), kSeriesUid))].push_back(f);
+    }
+    std::string uid;
+    if (!options.series.empty()) {
+        if (!series.count(options.series)) {
+            std::string list;
+            for (const auto& [u, v] : series) list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
+            fail<ValueError>(input, "no series with UID {}; the folder has: {}", options.series, list);
+        }
+        uid = options.series;
+    } else if (series.size() > 1) {
+        std::string list;
+        for (const auto& [u, v] : series) list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
+        fail<FormatError>(input, "{} DICOM series in one folder; choose one with --series UID: {}", series.size(), list);
+    } else {
+        uid = series.begin()->first;
+    }
+    const auto& chosen = series[uid];
+    // Order along the slice normal.
+    const auto orient = numbers(scanner.GetValue(chosen[0].c_str(), kOrientation));
+    std::array<double, 3> normal{0, 0, 1};
+    if (orient.size() == 6) {
+        normal = {orient[1] * orient[5] - orient[2] * orient[4], orient[2] * orient[3] - orient[0] * orient[5],
+                  orient[0] * orient[4] - orient[1] * orient[3]};
+    }
+    struct Keyed {
+        fs::path file;
+        double key;
+        bool hasPosition;
+    };
+    std::vector<Keyed> keyed;
+    bool allPositions = true;
+    for (const auto& f : chosen) {
+        const auto pos = numbers(scanner.GetValue(f.c_str(), kPosition));
+        if (pos.size() == 3) {
+            keyed.push_back({f, pos[0] * normal[0] + pos[1] * normal[1] + pos[2] * normal[2], true});
+        } else {
+            allPositions = false;
+            const auto inst = numbers(scanner.GetValue(f.c_str(), kInstance));
+            keyed.push_back({f, inst.empty() ? 0.0 : inst[0], false});
+        }
+        const auto frames = numbers(scanner.GetValue(f.c_str(), kFrames));
+        if (!frames.empty() && frames[0] > 1)
+            fail<FormatError>(f, "multi-frame DICOM ({} frames) is not supported; give a folder of single-frame slices",
+                              frames[0]);
+    }
+    std::stable_sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) { return a.key < b.key; });
+    double dz = 1.0;
+    if (allPositions && keyed.size() > 1) {
+        std::vector<double> gaps;
+        for (size_t i = 1; i < keyed.size(); ++i) {
+            const double g = keyed[i].key - keyed[i - 1].key;
+            if (g < 1e-6)
+                fail<FormatError>(keyed[i].file, "same image position as {} (a duplicate slice?)",
+                                  keyed[i - 1].file.filename().string());
+            gaps.push_back(g);
+        }
+        std::nth_element(gaps.begin(), gaps.begin() + ptrdiff_t(gaps.size() / 2), gaps.end());
+        dz = gaps[gaps.size() / 2];
+    }
+    // The first slice gives the layout; every slice must agree (rows/columns from the scan).
+    gdcm::ImageReader reader;
+    reader.SetFileName(keyed[0].file.c_str());
+    if (!reader.Read()) fail<FormatError>(keyed[0].file, "cannot read DICOM image");
+    const Layout l = layoutOf(keyed[0].file, reader.GetImage());
+    for (const auto& k : keyed) {
+        const auto rows = numbers(scanner.GetValue(k.file.c_str(), kRows));
+        const auto cols = numbers(scanner.GetValue(k.file.c_str(), kColumns));
+        if (rows.size() != 1 || cols.size() != 1 || int64_t(rows[0]) != l.height || int64_t(cols[0]) != l.width)
+            fail<FormatError>(k.file, "slice is {}x{}, but {} is {}x{}", cols.empty() ? 0 : cols[0],
+                              rows.empty() ? 0 : rows[0], keyed[0].file.filename().string(), l.width, l.height);
+        Slice s{k.file, 1, 0};
+        const auto sl = numbers(scanner.GetValue(k.file.c_str(), kSlope));
+        const auto in = numbers(scanner.GetValue(k.file.c_str(), kIntercept));
+        s.slope = sl.empty() || sl[0] == 0 ? 1.0 : sl[0];
+        s.intercept = in.empty() ? 0.0 : in[0];
+        mSlices.push_back(s);
+    }
+    mChannels = l.channels;
+    if (mChannels > 1) {
+        if (!options.channel)
+            fail<FormatError>(keyed[0].file, "colour DICOM ({} samples per pixel): choose one with --channel N (0..{})",
+                              mChannels, mChannels - 1);
+        mChannel = *options.channel;
+        if (mChannel < 0 || mChannel >= mChannels)
+            fail<ValueError>(keyed[0].file, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
+    }
+    mStored = l.type;
+    mInfo.dims = {l.width, l.height, int64_t(mSlices.size())};
+    mInfo.spacing = {l.spacing[1], l.spacing[0], dz};  // Pixel Spacing is row (y) then column (x)
+    mInfo.format = "dicom";
+    for (const auto& s : mSlices)
+        if (s.slope != mSlices[0].slope || s.intercept != mSlices[0].intercept) mPerSliceRescale = true;
+    if (mPerSliceRescale) {
+        mInfo.type = ScalarType::Float32;
+    } else {
+        mInfo.type = mStored;
+        mInfo.slope = mSlices[0].slope;
+        mInfo.intercept = mSlices[0].intercept;
+    }
+}
+
+void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
+    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    const size_t n = mInfo.sliceSamples(), bytes = scalarBytes(mStored);
+    for (int64_t i = 0; i < count; ++i) {
+        const Slice& s = mSlices[size_t(z0 + i)];
+        gdcm::ImageReader reader;
+        reader.SetFileName(s.file.c_str());
+        if (!reader.Read()) fail<FormatError>(s.file, "cannot read DICOM image (corrupt or truncated?)");
+        const gdcm::Image& img = reader.GetImage();
+        const Layout l = layoutOf(s.file, img);
+        if (l.width != mInfo.dims.x || l.height != mInfo.dims.y || l.type != mStored || l.channels != mChannels)
+            fail<FormatError>(s.file, "slice is {}x{} {}, the series is {}x{} {}", l.width, l.height,
+                              scalarTypeName(l.type), mInfo.dims.x, mInfo.dims.y, scalarTypeName(mStored));
+        const size_t len = img.GetBufferLength();
+        if (len < n * bytes * size_t(mChannels)) fail<FormatError>(s.file, "pixel data too short ({} bytes)", len);
+        mBuffer.resize(len);
+        if (!img.GetBuffer(mBuffer.data())) fail<FormatError>(s.file, "cannot decode pixel data");
+        std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
+        const auto* in = reinterpret_cast<const std::byte*>(mBuffer.data());
+        for (size_t k = 0; k < n; ++k) {
+            const std::byte* src = in + (k * size_t(mChannels) + size_t(mChannel)) * bytes;
+            if (!mPerSliceRescale) {
+                std::memcpy(out + k * bytes, src, bytes);
+                continue;
+            }
+            double raw = 0;
+            switch (mStored) {
+                case ScalarType::UInt8: raw = double(uint8_t(*src)); break;
+                case ScalarType::Int8: raw = double(int8_t(*src)); break;
+                case ScalarType::UInt16: { uint16_t v; std::memcpy(&v, src, 2); raw = v; break; }
+                case ScalarType::Int16: { int16_t v; std::memcpy(&v, src, 2); raw = v; break; }
+                case ScalarType::UInt32: { uint32_t v; std::memcpy(&v, src, 4); raw = v; break; }
+                case ScalarType::Int32: { int32_t v; std::memcpy(&v, src, 4); raw = v; break; }
+                case ScalarType::Float32: { float v; std::memcpy(&v, src, 4); raw = v; break; }
+                case ScalarType::Float64: { double v; std::memcpy(&v, src, 8); raw = v; break; }
+            }
+            const float v = float(s.slope * raw + s.intercept);
+            std::memcpy(out + k * 4, &v, 4);
+        }
+    }
+}
+
+}  // namespace voxwall::io

@@ -1,0 +1,159 @@
+// PngSliceCodec.cpp — libpng's classic API. Everything between setjmp and the libpng calls is
+// plain C data (PngJob), so the longjmp of an error skips no C++ destructor.
+#include "voxwall/io/PngSliceCodec.h"
+
+#include <png.h>
+
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct PngJob {
+    FILE* fp = nullptr;
+    png_structp png = nullptr;
+    png_infop info = nullptr;
+    char error[256] = {};
+    // header
+    png_uint_32 width = 0, height = 0;
+    int bitDepth = 0, colorType = 0, channels = 0;
+    png_uint_32 ppmX = 0, ppmY = 0;
+    int physUnit = -1;
+    // decode
+    png_bytep* rows = nullptr;
+};
+
+extern "C" void pngOnError(png_structp png, png_const_charp msg) {
+    auto* job = static_cast<PngJob*>(png_get_error_ptr(png));
+    std::snprintf(job->error, sizeof job->error, "%s", msg ? msg : "libpng error");
+    png_longjmp(png, 1);
+}
+extern "C" void pngOnWarning(png_structp, png_const_charp) {}
+
+// Reads the header, then (if rows is set) the image with our transforms. Returns false on a
+// libpng error (message in job.error). Only C data lives in this frame.
+bool runPng(PngJob& job, bool decode) {
+    job.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &job, pngOnError, pngOnWarning);
+    if (!job.png) {
+        std::snprintf(job.error, sizeof job.error, "out of memory");
+        return false;
+    }
+    job.info = png_create_info_struct(job.png);
+    if (!job.info) {
+        std::snprintf(job.error, sizeof job.error, "out of memory");
+        return false;
+    }
+    if (setjmp(png_jmpbuf(job.png))) return false;
+    png_init_io(job.png, job.fp);
+    png_read_info(job.png, job.info);
+    job.width = png_get_image_width(job.png, job.info);
+    job.height = png_get_image_height(job.png, job.info);
+    job.bitDepth = png_get_bit_depth(job.png, job.info);
+    job.colorType = png_get_color_type(job.png, job.info);
+    job.channels = png_get_channels(job.png, job.info);
+    int unit = 0;
+    if (png_get_pHYs(job.png, job.info, &job.ppmX, &job.ppmY, &unit)) job.physUnit = unit;
+    if (!decode) return true;
+    if (job.colorType == PNG_COLOR_TYPE_GRAY && job.bitDepth < 8) png_set_expand_gray_1_2_4_to_8(job.png);
+    if (job.bitDepth == 16) {
+        const uint16_t one = 1;
+        unsigned char first;
+        std::memcpy(&first, &one, 1);
+        if (first == 1) png_set_swap(job.png);  // PNG is big-endian; we are not
+    }
+    png_read_update_info(job.png, job.info);
+    png_read_image(job.png, job.rows);
+    png_read_end(job.png, nullptr);
+    return true;
+}
+
+struct PngResult {
+    PngJob job;
+    ~PngResult() {
+        if (job.png) png_destroy_read_struct(&job.png, job.info ? &job.info : nullptr, nullptr);
+        if (job.fp) std::fclose(job.fp);
+    }
+};
+
+void openPng(const fs::path& file, PngResult& r) {
+    r.job.fp = std::fopen(file.c_str(), "rb");
+    if (!r.job.fp) fail<IoError>(file, "cannot open: {}", std::strerror(errno));
+    unsigned char sig[8];
+    if (std::fread(sig, 1, 8, r.job.fp) != 8 || png_sig_cmp(sig, 0, 8) != 0)
+        fail<FormatError>(file, "not a PNG file");
+    std::rewind(r.job.fp);
+}
+
+SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
+    if (j.colorType == PNG_COLOR_TYPE_PALETTE) fail<FormatError>(file, "palette (indexed colour) PNG is not supported");
+    if (j.channels > 1) {
+        if (channel < 0)
+            fail<FormatError>(file, "{} PNG ({} channels): choose one with --channel N (0..{})",
+                              j.colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? "gray+alpha" : "RGB", j.channels,
+                              j.channels - 1);
+        if (channel >= j.channels) fail<ValueError>(file, "--channel {} out of range (0..{})", channel, j.channels - 1);
+    }
+    SliceLayout l;
+    l.width = j.width;
+    l.height = j.height;
+    l.type = j.bitDepth == 16 ? ScalarType::UInt16 : ScalarType::UInt8;
+    if (j.physUnit == PNG_RESOLUTION_METER && j.ppmX > 0 && j.ppmY > 0)
+        l.spacing = std::array<double, 3>{1000.0 / j.ppmX, 1000.0 / j.ppmY, 1.0};
+    return l;
+}
+
+}  // namespace
+
+bool PngSliceCodec::looksLike(const fs::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    unsigned char sig[8]{};
+    f.read(reinterpret_cast<char*>(sig), 8);
+    return f.gcount() == 8 && png_sig_cmp(sig, 0, 8) == 0;
+}
+
+SliceLayout PngSliceCodec::probe(const fs::path& file) {
+    PngResult r;
+    openPng(file, r);
+    if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
+    return layoutOf(file, r.job, mChannel);
+}
+
+void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout, std::span<std::byte> dst) {
+    PngResult r;
+    openPng(file, r);
+    if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
+    const SliceLayout l = layoutOf(file, r.job, mChannel);
+    if (!(l == layout))
+        fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", l.width, l.height,
+                          scalarTypeName(l.type), layout.width, layout.height, scalarTypeName(layout.type));
+    // Start again for the decoding pass, now that the layout is known to fit.
+    png_destroy_read_struct(&r.job.png, &r.job.info, nullptr);
+    r.job.png = nullptr;
+    r.job.info = nullptr;
+    std::rewind(r.job.fp);
+    const size_t bytes = scalarBytes(l.type), ch = size_t(r.job.channels), w = size_t(l.width);
+    std::vector<std::byte> pixels;
+    std::vector<png_bytep> rows(size_t(l.height));
+    if (ch == 1) {
+        for (size_t y = 0; y < rows.size(); ++y) rows[y] = reinterpret_cast<png_bytep>(dst.data() + y * w * bytes);
+    } else {
+        pixels.resize(w * size_t(l.height) * ch * bytes);
+        for (size_t y = 0; y < rows.size(); ++y) rows[y] = reinterpret_cast<png_bytep>(pixels.data() + y * w * ch * bytes);
+    }
+    r.job.rows = rows.data();
+    if (!runPng(r.job, true)) fail<FormatError>(file, "corrupt or truncated PNG: {}", r.job.error);
+    if (ch > 1)
+        for (size_t i = 0; i < w * size_t(l.height); ++i)
+            std::memcpy(dst.data() + i * bytes, pixels.data() + (i * ch + size_t(mChannel)) * bytes, bytes);
+}
+
+}  // namespace voxwall::io

@@ -1,0 +1,43 @@
+// voxwall/io/DicomSeriesReader.h — a DICOM series: a folder of single-frame slices (GDCM).
+//
+// Slices are ordered by Image Position (Patient) along the slice normal (the cross product of
+// the Image Orientation cosines), not by file name; without positions, by Instance Number.
+// Spacing: Pixel Spacing for x/y, the median distance between positions for z. Rescale
+// slope/intercept are the value mapping (per-slice values that differ are applied here, giving
+// float samples). Signed 8/12/16-bit and unsigned samples; colour needs options.channel. A
+// folder with several series needs options.series (Series Instance UID); the error lists them.
+#pragma once
+
+#include <vector>
+
+#include "voxwall/io/SourceReader.h"
+#include "voxwall/io/VolumeReader.h"
+
+namespace voxwall::io {
+
+class DicomSeriesReader final : public SourceReader {
+public:
+    /// `input` is a folder (every DICOM file in it) or one DICOM file (a one-slice series).
+    DicomSeriesReader(const std::filesystem::path& input, const ReaderOptions& options);
+    const SourceInfo& info() const override { return mInfo; }
+    void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
+    const std::filesystem::path& source() const override { return mInput; }
+
+    /// "DICM" at byte 128 (the DICOM Part 10 preamble).
+    static bool looksLike(const std::filesystem::path& path);
+
+private:
+    struct Slice {
+        std::filesystem::path file;
+        double slope = 1, intercept = 0;
+    };
+    std::filesystem::path mInput;
+    std::vector<Slice> mSlices;
+    SourceInfo mInfo;
+    ScalarType mStored = ScalarType::UInt16;  // sample type in the files
+    int mChannels = 1, mChannel = 0;
+    bool mPerSliceRescale = false;            // samples become float32 values
+    std::vector<char> mBuffer;
+};
+
+}  // namespace voxwall::io

@@ -1,0 +1,24 @@
+// voxwall/io/PngSliceCodec.h — one PNG per slice (libpng): 8/16-bit grayscale (1/2/4-bit gray
+// is expanded to 8); gray+alpha/RGB/RGBA need a channel; palette images are refused. Spacing
+// from the pHYs chunk when its unit is the metre (converted to mm). libpng's errors come back
+// through setjmp/longjmp confined to C-only frames, then thrown as FormatError naming the file.
+#pragma once
+
+#include "voxwall/io/SliceFolder.h"
+
+namespace voxwall::io {
+
+class PngSliceCodec final : public SliceCodec {
+public:
+    explicit PngSliceCodec(int channel) : mChannel(channel) {}
+    std::string name() const override { return "png"; }
+    SliceLayout probe(const std::filesystem::path& file) override;
+    void decode(const std::filesystem::path& file, const SliceLayout& layout, std::span<std::byte> dst) override;
+
+    static bool looksLike(const std::filesystem::path& path);
+
+private:
+    int mChannel;  // -1: none given
+};
+
+}  // namespace voxwall::io
