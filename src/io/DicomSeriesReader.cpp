@@ -3,6 +3,7 @@
 
 #include <gdcmImageReader.h>
 #include <gdcmScanner.h>
+#include <gdcmTrace.h>
 
 #include <algorithm>
 #include <cmath>
@@ -86,6 +87,28 @@ Layout layoutOf(const fs::path& file, const gdcm::Image& img) {
     return l;
 }
 
+// Finds the (7FE0,0010) element header near the end of the file (little-endian, explicit or
+// implicit VR, declaring `expected` bytes, or one more for even padding) and checks that the file
+// holds its whole value.
+void checkPixelDataComplete(const fs::path& file, uint64_t expected) {
+    std::ifstream f(file, std::ios::binary | std::ios::ate);
+    const uint64_t size = uint64_t(f.tellg());
+    const uint64_t window = std::min<uint64_t>(size, expected + 4096);
+    std::vector<unsigned char> tail(window);
+    f.seekg(std::streamoff(size - window));
+    f.read(reinterpret_cast<char*>(tail.data()), std::streamsize(window));
+    auto le32 = [&](size_t i) { return uint32_t(tail[i]) | uint32_t(tail[i + 1]) << 8 | uint32_t(tail[i + 2]) << 16 | uint32_t(tail[i + 3]) << 24; };
+    for (size_t i = 0; i + 8 <= window; ++i) {
+        if (tail[i] != 0xe0 || tail[i + 1] != 0x7f || tail[i + 2] != 0x10 || tail[i + 3] != 0x00) continue;
+        const bool explicitVr = (tail[i + 4] == 'O' && (tail[i + 5] == 'W' || tail[i + 5] == 'B')) && i + 12 <= window;
+        const uint64_t len = explicitVr ? le32(i + 8) : le32(i + 4);
+        if (len != expected && len != expected + 1) continue;
+        const uint64_t end = size - window + i + (explicitVr ? 12 : 8) + len;
+        if (end > size) fail<FormatError>(file, "truncated pixel data: the file ends {} bytes short", end - size);
+        return;
+    }
+}
+
 }  // namespace
 
 bool DicomSeriesReader::looksLike(const fs::path& path) {
@@ -96,6 +119,10 @@ bool DicomSeriesReader::looksLike(const fs::path& path) {
 }
 
 DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options) : mInput(input) {
+    // GDCM reports oddities on stderr; our errors say what matters, once, naming the file.
+    gdcm::Trace::WarningOff();
+    gdcm::Trace::ErrorOff();
+    gdcm::Trace::DebugOff();
     std::error_code ec;
     std::vector<fs::path> files;
     if (fs::is_directory(input, ec)) {
@@ -205,7 +232,7 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     }
     mStored = l.type;
     mInfo.dims = {l.width, l.height, int64_t(mSlices.size())};
-    mInfo.spacing = {l.spacing[1], l.spacing[0], dz};  // Pixel Spacing is row (y) then column (x)
+    mInfo.spacing = {l.spacing[0], l.spacing[1], dz};  // GDCM gives x (column) then y (row) spacing
     mInfo.format = "dicom";
     for (const auto& s : mSlices)
         if (s.slope != mSlices[0].slope || s.intercept != mSlices[0].intercept) mPerSliceRescale = true;
@@ -232,6 +259,9 @@ void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byt
         if (l.width != mInfo.dims.x || l.height != mInfo.dims.y || l.type != mStored || l.channels != mChannels)
             fail<FormatError>(s.file, "slice is {}x{} {}, the series is {}x{} {}", l.width, l.height,
                               scalarTypeName(l.type), mInfo.dims.x, mInfo.dims.y, scalarTypeName(mStored));
+        // GDCM pads incomplete uncompressed pixel data and carries on ("use at own risk").
+        if (!reader.GetFile().GetHeader().GetDataSetTransferSyntax().IsEncapsulated())
+            checkPixelDataComplete(s.file, n * bytes * size_t(mChannels));
         const size_t len = img.GetBufferLength();
         if (len < n * bytes * size_t(mChannels)) fail<FormatError>(s.file, "pixel data too short ({} bytes)", len);
         mBuffer.resize(len);
