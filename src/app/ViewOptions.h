@@ -1,0 +1,42 @@
+// app/ViewOptions.h — the command-line options shared by the commands that look at a volume on a
+// wall (plan, render): --wall, --view, --rotate, --zoom, --pan, --projection, --budget, --lod.
+//
+// Flags given on the command line override the values of a --view file. Values are checked
+// when resolved (ValueError naming the option), so a command registers the options once and
+// resolves them in its run function.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <string>
+
+#include "voxwall/view/ViewParams.h"
+#include "voxwall/view/WallPlan.h"
+#include "voxwall/wall/Wall.h"
+
+namespace voxwall::app {
+
+struct ViewCli {
+    std::string wall = "desktop";  ///< preset name or wall file
+    std::string viewFile;          ///< --view FILE (empty: none)
+    std::string rotate;            ///< "AX,AY,AZ" degrees (empty: from the view file / 0)
+    std::string zoom;
+    std::string pan;               ///< "X,Y" canvas fractions
+    std::string projection;        ///< ortho | perspective
+    std::string budget;            ///< voxels per tile, N or N with suffix k/M/G (powers of 1024)
+    std::string lod;               ///< budget | screen
+};
+
+/// Registers the options on sub, storing into cli (which must outlive the parse).
+void addViewOptions(CLI::App* sub, ViewCli& cli);
+
+wall::Wall resolveWall(const ViewCli& cli);
+/// The --view file (if any), then the flags over it.
+view::ViewParams resolveView(const ViewCli& cli);
+view::PlanOptions resolvePlanOptions(const ViewCli& cli);
+
+/// "16777216", "16M", "4k", "1G" -> voxels; ValueError naming option otherwise.
+uint64_t parseVoxelCount(const std::string& option, const std::string& text);
+
+}  // namespace voxwall::app
