@@ -144,3 +144,19 @@ TEST(WallCamera, PanMovesByCanvasFractions) {
     EXPECT_NEAR(r.x + r.width / 2, 300, 1e-9);  // a quarter of 400 px right of the centre
     EXPECT_NEAR(r.y + r.height / 2, 0, 1e-9);   // half of 200 px up: the top edge
 }
+
+TEST(WallCamera, RotationIsRightHandedAboutTheVolumeCentre) {
+    // 90 degrees about z turns object +x into world +y: the centre of the volume's +x face
+    // moves from the right of the centre to above it.
+    const auto wall = makeWall(4, 2);
+    ViewParams v;
+    v.rotateDeg = {0, 0, 90};
+    const WallCamera cam(wall, v, {1, 1, 1});
+    const glm::dvec4 p = cam.model() * glm::dvec4(1, 0.5, 0.5, 1);
+    EXPECT_NEAR(p.x, 0, 1e-12);
+    EXPECT_NEAR(p.y, 1, 1e-12);  // half the 2 m cube
+    EXPECT_NEAR(p.z, 0, 1e-12);
+    v.rotateDeg = {90, 0, 0};  // +y becomes +z (towards the viewer)
+    const glm::dvec4 q = WallCamera(wall, v, {1, 1, 1}).model() * glm::dvec4(0.5, 1, 0.5, 1);
+    EXPECT_NEAR(q.z, 1, 1e-12);
+}

@@ -10,8 +10,8 @@
 //     M = T(pan) * R * S(s * extent * scale) * T(-0.5, -0.5, -0.5)
 //   extent = dims * spacing (physical size, so anisotropic voxels come out right), scale = the
 //   extra per-axis scale, s = zoom * canvasHeight / max(extent * scale), R = Rz * Ry * Rx
-//   (rotate about world x first, then y, then z, degrees, counter-clockwise looking down the
-//   axis), T(pan) = (pan.x * canvasWidth, pan.y * canvasHeight, pan.z * canvasHeight).
+//   (rotate about world x first, then y, then z, degrees, right-handed: counter-clockwise seen from the
+//   positive axis), T(pan) = (pan.x * canvasWidth, pan.y * canvasHeight, pan.z * canvasHeight).
 //   So ZOOM 1 = the volume's longest (scaled) physical edge spans exactly the canvas height,
 //   centred on the canvas, whatever the rotation; at rotation 0 object x points right, y up, z
 //   towards the viewer.
