@@ -41,27 +41,40 @@ void prepareStoreDir(const fs::path& dir, bool force) {
     if (ec) fail<IoError>(dir, "cannot create: {}", ec.message());
 }
 
+// Value range of the brick's voxels inside the volume, straight from the slab: empty bricks are
+// recognised without gathering them.
 template <class T>
-void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
-                 Vec3i bs, std::vector<int32_t>& out, uint32_t& lo, uint32_t& hi) {
+void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0, uint32_t& lo,
+                uint32_t& hi) {
+    const T* src = reinterpret_cast<const T*>(slab);
+    T mn = std::numeric_limits<T>::max(), mx = 0;
+    for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+        for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
+            const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
+            for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
+                mn = std::min(mn, row[x]);
+                mx = std::max(mx, row[x]);
+            }
+        }
+    lo = mn;
+    hi = mx;
+}
+
+template <class T>
+void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0, Vec3i bs,
+                 std::vector<int32_t>& out) {
     // The brick's voxels inside the volume, then edge replication out to the padded size: far
     // edges are padded with their last voxel so that coarse levels there are not darkened.
     const Vec3i n = box.size();
     const T* src = reinterpret_cast<const T*>(slab);
     out.resize(size_t(bs.product()));
-    T mn = std::numeric_limits<T>::max(), mx = 0;
     for (int64_t z = 0; z < bs.z; ++z) {
         const int64_t sz = box.lo.z + std::min(z, n.z - 1) - slabZ0;
         for (int64_t y = 0; y < bs.y; ++y) {
             int32_t* dst = out.data() + (z * bs.y + y) * bs.x;
             if (z < n.z && y < n.y) {
                 const T* row = src + (sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x;
-                for (int64_t x = 0; x < n.x; ++x) {
-                    const T v = row[x];
-                    dst[x] = v;
-                    mn = std::min(mn, v);
-                    mx = std::max(mx, v);
-                }
+                for (int64_t x = 0; x < n.x; ++x) dst[x] = row[x];
                 for (int64_t x = n.x; x < bs.x; ++x) dst[x] = dst[n.x - 1];
             } else {
                 const int64_t ry = std::min(y, n.y - 1), rz = std::min(z, n.z - 1);
@@ -69,8 +82,6 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
             }
         }
     }
-    lo = mn;
-    hi = mx;
 }
 
 }  // namespace
@@ -131,12 +142,17 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
                 const Vec3i idx = cells[i];
                 const Box3i box = m.brickBox(idx);
                 thread_local std::vector<int32_t> values;
+                const bool u8 = info.sampleType == SampleType::UInt8;
                 uint32_t lo = 0, hi = 0;
-                if (info.sampleType == SampleType::UInt8)
-                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, values, lo, hi);
+                if (u8)
+                    rangeTyped<uint8_t>(current.data(), info, box, slabZ0, lo, hi);
                 else
-                    gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, values, lo, hi);
+                    rangeTyped<uint16_t>(current.data(), info, box, slabZ0, lo, hi);
                 if (hi <= opt.background) return;  // empty: not stored, reads back as 0
+                if (u8)
+                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, values);
+                else
+                    gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, values);
                 BrickRecord rec;
                 rec.index = idx;
                 rec.path = octantPath(idx, depth);

@@ -43,16 +43,18 @@ size_t encodeBand(std::span<const int32_t> values, BandKind kind, int planes, in
         const uint32_t u = signedValues ? zigzag(values[i]) : uint32_t(values[i]);
         for (int b = 0; b < planes; ++b) p[size_t(b) * n + i] = uint8_t(u >> (8 * b));
     }
+    // Compress into reused scratch, then append only what was written: growing `out` by the
+    // bound would zero-fill megabytes per band.
+    thread_local std::vector<std::byte> scratch;
     const size_t bound = ZSTD_compressBound(shuffled.size());
-    const size_t start = out.size();
-    out.resize(start + bound);
+    if (scratch.size() < bound) scratch.resize(bound);
     ZSTD_CCtx* cctx = threadCCtx();
     ZSTD_CCtx_reset(cctx, ZSTD_reset_session_and_parameters);
     ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, zstdLevel);
     ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 1);
-    const size_t written = ZSTD_compress2(cctx, out.data() + start, bound, shuffled.data(), shuffled.size());
+    const size_t written = ZSTD_compress2(cctx, scratch.data(), bound, shuffled.data(), shuffled.size());
     if (ZSTD_isError(written)) throw InternalError(std::string("zstd compression failed: ") + ZSTD_getErrorName(written));
-    out.resize(start + written);
+    out.insert(out.end(), scratch.begin(), scratch.begin() + std::ptrdiff_t(written));
     return written;
 }
 

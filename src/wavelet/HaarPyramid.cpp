@@ -144,7 +144,13 @@ std::vector<std::vector<int32_t>> HaarPyramid::forward(std::vector<int32_t>& dat
     VOXWALL_CHECK(dims.x % m == 0 && dims.y % m == 0 && dims.z % m == 0);
     VOXWALL_CHECK(data.size() == size_t(dims.product()));
     std::vector<std::vector<int32_t>> bands(size_t(levels) + 1);
-    std::vector<int32_t> block(data.size()), tmp(data.size());
+    // Scratch reused across bricks on this thread: fresh zeroed pages per brick cost more than
+    // the transform itself.
+    thread_local std::vector<int32_t> block, tmp;
+    if (block.size() < data.size()) {
+        block.resize(data.size());
+        tmp.resize(data.size());
+    }
     Vec3i d = dims;
     int32_t* cur = data.data();
     for (int s = 0; s < levels; ++s) {
@@ -167,7 +173,8 @@ void HaarPyramid::inverseStep(std::span<const int32_t> low, Vec3i lowDims, std::
     VOXWALL_CHECK(low.size() == oct && details.size() == 7 * oct);
     const Vec3i d = lowDims * 2;
     out.resize(size_t(d.product()));
-    std::vector<int32_t> tmp(out.size());
+    thread_local std::vector<int32_t> tmp;
+    if (tmp.size() < out.size()) tmp.resize(out.size());
     insertOctant(out.data(), low.data(), d, 0);
     for (int o = 1; o < 8; ++o)
         insertOctant(out.data(), details.data() + size_t(o - 1) * oct, d, o);
