@@ -11,22 +11,29 @@
 namespace voxwall::app {
 
 void addViewOptions(CLI::App* sub, ViewCli& c) {
-    sub->add_option("--wall", c.wall, "Wall: a preset (" + fmt::format("{}", fmt::join(wall::Wall::presetNames(), ", ")) +
-                                          ") or a wall file (docs/WALLS.md)")
+    sub->add_option("--wall", c.wall,
+                    "Wall: a preset (" +
+                        fmt::format("{}", fmt::join(wall::Wall::presetNames(), ", ")) +
+                        ") or a wall file (docs/WALLS.md)")
         ->capture_default_str();
     sub->add_option("--view", c.viewFile, "View file (JSON, docs/WALLS.md); flags override it");
     sub->add_option("--rotate", c.rotate, "Rotation AX,AY,AZ in degrees (about x, then y, then z)");
     sub->add_option("--zoom", c.zoom, "Zoom; 1 = the volume's longest edge spans the wall height");
     sub->add_option("--pan", c.pan, "Pan X,Y in wall widths / heights (y up)");
     sub->add_option("--projection", c.projection, "ortho (default) or perspective");
-    sub->add_option("--budget", c.budget, "Max voxels per tile texture (e.g. 16777216, 16M; default 16M)");
-    sub->add_option("--lod", c.lod, "Level policy: budget (the paper) or screen (also no finer than a pixel)");
+    sub->add_option("--budget", c.budget,
+                    "Max voxels per tile texture (e.g. 16777216, 16M; default 16M)");
+    sub->add_option("--lod", c.lod,
+                    "Level policy: budget (the paper) or screen (also no finer than a pixel)");
 }
 
-wall::Wall resolveWall(const ViewCli& c) { return wall::Wall::resolve(c.wall); }
+wall::Wall resolveWall(const ViewCli& c) {
+    return wall::Wall::resolve(c.wall);
+}
 
 view::ViewParams resolveView(const ViewCli& c) {
-    view::ViewParams p = c.viewFile.empty() ? view::ViewParams{} : view::ViewParams::load(c.viewFile);
+    view::ViewParams p =
+        c.viewFile.empty() ? view::ViewParams{} : view::ViewParams::load(c.viewFile);
     if (!c.rotate.empty()) {
         const auto r = parseList("--rotate", c.rotate, 3);
         p.rotateDeg = {r[0], r[1], r[2]};
@@ -44,7 +51,9 @@ view::ViewParams resolveView(const ViewCli& c) {
     }
     if (!c.projection.empty()) {
         const auto proj = view::parseProjection(c.projection);
-        if (!proj) throw ValueError(fmt::format("--projection: '{}' is not ortho or perspective", c.projection));
+        if (!proj)
+            throw ValueError(
+                fmt::format("--projection: '{}' is not ortho or perspective", c.projection));
         p.projection = *proj;
     }
     p.validate("view");
@@ -56,17 +65,28 @@ uint64_t parseVoxelCount(const std::string& option, const std::string& text) {
     uint64_t unit = 1;
     if (!digits.empty()) {
         switch (digits.back()) {
-            case 'k': case 'K': unit = uint64_t{1} << 10; break;
-            case 'm': case 'M': unit = uint64_t{1} << 20; break;
-            case 'g': case 'G': unit = uint64_t{1} << 30; break;
-            default: break;
+            case 'k':
+            case 'K':
+                unit = uint64_t{1} << 10;
+                break;
+            case 'm':
+            case 'M':
+                unit = uint64_t{1} << 20;
+                break;
+            case 'g':
+            case 'G':
+                unit = uint64_t{1} << 30;
+                break;
+            default:
+                break;
         }
         if (unit != 1) digits.pop_back();
     }
     const bool allDigits = !digits.empty() && digits.size() <= 12 &&
                            digits.find_first_not_of("0123456789") == std::string::npos;
     if (!allDigits || std::stoull(digits) == 0)
-        throw ValueError(fmt::format("{}: '{}' is not a positive voxel count (e.g. 16777216 or 16M)", option, text));
+        throw ValueError(fmt::format(
+            "{}: '{}' is not a positive voxel count (e.g. 16777216 or 16M)", option, text));
     return std::stoull(digits) * unit;
 }
 
@@ -74,9 +94,12 @@ view::PlanOptions resolvePlanOptions(const ViewCli& c) {
     view::PlanOptions o;
     if (!c.budget.empty()) o.budget = parseVoxelCount("--budget", c.budget);
     if (!c.lod.empty()) {
-        if (c.lod == "budget") o.lod = view::PlanOptions::Budget;
-        else if (c.lod == "screen") o.lod = view::PlanOptions::Screen;
-        else throw ValueError(fmt::format("--lod: '{}' is not budget or screen", c.lod));
+        if (c.lod == "budget")
+            o.lod = view::PlanOptions::Budget;
+        else if (c.lod == "screen")
+            o.lod = view::PlanOptions::Screen;
+        else
+            throw ValueError(fmt::format("--lod: '{}' is not budget or screen", c.lod));
     }
     return o;
 }

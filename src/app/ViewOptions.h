@@ -22,10 +22,10 @@ struct ViewCli {
     std::string viewFile;          ///< --view FILE (empty: none)
     std::string rotate;            ///< "AX,AY,AZ" degrees (empty: from the view file / 0)
     std::string zoom;
-    std::string pan;               ///< "X,Y" canvas fractions
-    std::string projection;        ///< ortho | perspective
-    std::string budget;            ///< voxels per tile, N or N with suffix k/M/G (powers of 1024)
-    std::string lod;               ///< budget | screen
+    std::string pan;         ///< "X,Y" canvas fractions
+    std::string projection;  ///< ortho | perspective
+    std::string budget;      ///< voxels per tile, N or N with suffix k/M/G (powers of 1024)
+    std::string lod;         ///< budget | screen
 };
 
 /// Registers the options on sub, storing into cli (which must outlive the parse).

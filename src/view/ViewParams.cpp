@@ -23,7 +23,9 @@ std::optional<Projection> parseProjection(const std::string& text) {
 }
 
 void ViewParams::validate(const std::string& where) const {
-    auto finite = [](glm::dvec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); };
+    auto finite = [](glm::dvec3 v) {
+        return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+    };
     if (!(zoom > 0) || !std::isfinite(zoom))
         throw ValueError(fmt::format("{}: zoom must be a positive number (got {})", where, zoom));
     if (!finite(rotateDeg)) throw ValueError(fmt::format("{}: rotation must be finite", where));
@@ -31,7 +33,8 @@ void ViewParams::validate(const std::string& where) const {
     if (!finite(scale) || !(scale.x > 0 && scale.y > 0 && scale.z > 0))
         throw ValueError(fmt::format("{}: scale must be positive on every axis", where));
     if (eye && (!finite(*eye) || !(eye->z > 0)))
-        throw ValueError(fmt::format("{}: the eye must be in front of the wall (z > 0 metres)", where));
+        throw ValueError(
+            fmt::format("{}: the eye must be in front of the wall (z > 0 metres)", where));
 }
 
 json ViewParams::toJson() const {
@@ -48,7 +51,8 @@ json ViewParams::toJson() const {
 
 ViewParams ViewParams::fromJson(const json& j, const fs::path& where) {
     if (!j.is_object()) fail<FormatError>(where, "a view file must be a JSON object");
-    static const std::set<std::string> known = {"format", "projection", "rotate", "zoom", "scale", "pan", "eye"};
+    static const std::set<std::string> known = {"format", "projection", "rotate", "zoom",
+                                                "scale",  "pan",        "eye"};
     for (auto it = j.begin(); it != j.end(); ++it)
         if (!known.count(it.key())) fail<FormatError>(where, "unknown key '{}'", it.key());
     auto vec = [&](const char* key, size_t minSize, size_t maxSize) {
@@ -57,16 +61,21 @@ ViewParams ViewParams::fromJson(const json& j, const fs::path& where) {
         for (size_t i = 0; ok && i < a.size(); ++i) ok = a[i].is_number();
         if (!ok)
             fail<FormatError>(where, "'{}' must be an array of {} numbers", key,
-                              minSize == maxSize ? fmt::format("{}", minSize) : fmt::format("{} or {}", minSize, maxSize));
+                              minSize == maxSize ? fmt::format("{}", minSize)
+                                                 : fmt::format("{} or {}", minSize, maxSize));
         glm::dvec3 v(0.0);
         for (size_t i = 0; i < a.size(); ++i) v[int(i)] = a[i].get<double>();
         return v;
     };
     ViewParams p;
-    if (j.contains("format") && j["format"] != "voxwall-view") fail<FormatError>(where, "'format' must be \"voxwall-view\"");
+    if (j.contains("format") && j["format"] != "voxwall-view")
+        fail<FormatError>(where, "'format' must be \"voxwall-view\"");
     if (j.contains("projection")) {
-        const auto proj = j["projection"].is_string() ? parseProjection(j["projection"].get<std::string>()) : std::nullopt;
-        if (!proj) fail<FormatError>(where, "'projection' must be \"orthographic\" or \"perspective\"");
+        const auto proj = j["projection"].is_string()
+                              ? parseProjection(j["projection"].get<std::string>())
+                              : std::nullopt;
+        if (!proj)
+            fail<FormatError>(where, "'projection' must be \"orthographic\" or \"perspective\"");
         p.projection = *proj;
     }
     if (j.contains("rotate")) p.rotateDeg = vec("rotate", 3, 3);

@@ -11,7 +11,9 @@
 namespace voxwall::view {
 
 WallCamera::WallCamera(const wall::Wall& wall, const ViewParams& params, glm::dvec3 volumeExtent)
-    : mWall(wall), mCanvas(wall.canvas()), mPerspective(params.projection == Projection::Perspective) {
+    : mWall(wall),
+      mCanvas(wall.canvas()),
+      mPerspective(params.projection == Projection::Perspective) {
     params.validate("view");
     if (!(volumeExtent.x > 0 && volumeExtent.y > 0 && volumeExtent.z > 0))
         throw ValueError(fmt::format("volume extent {}x{}x{} must be positive", volumeExtent.x,
@@ -120,7 +122,8 @@ double WallCamera::minDepth(glm::dvec3 lo, glm::dvec3 hi) const {
 
 double WallCamera::worldLengthToPixels(double worldLength, double depth) const {
     const double pitch = std::min(mWall.pitchX(), mWall.pitchY());
-    // A length at eye depth `depth` appears on the wall plane (depth eye.z) magnified by eye.z/depth.
+    // A length at eye depth `depth` appears on the wall plane (depth eye.z) magnified by
+    // eye.z/depth.
     const double magnification = mPerspective ? mEye.z / depth : 1.0;
     return worldLength * magnification / pitch;
 }

@@ -20,7 +20,8 @@ bool overlaps(const wall::Rect& a, const wall::Rect& b) {
 }
 
 glm::dvec3 toObject(Vec3i v, Vec3i dims) {
-    return {double(v.x) / double(dims.x), double(v.y) / double(dims.y), double(v.z) / double(dims.z)};
+    return {double(v.x) / double(dims.x), double(v.y) / double(dims.y),
+            double(v.z) / double(dims.z)};
 }
 
 TileView makeTileView(const WallCamera& camera, const wall::Wall& wall, const wall::Tile& tile) {
@@ -36,20 +37,25 @@ int screenLevelFor(double pixelsPerVoxel, int maxLevel) {
 
 }  // namespace
 
-const char* lodName(PlanOptions::Lod lod) { return lod == PlanOptions::Screen ? "screen" : "budget"; }
+const char* lodName(PlanOptions::Lod lod) {
+    return lod == PlanOptions::Screen ? "screen" : "budget";
+}
 
 int levelForBudget(Vec3i size, uint64_t budget, int maxLevel) {
     VOXWALL_CHECK(maxLevel >= 0 && maxLevel < 62);
     int level = 0;
-    while (level < maxLevel && uint64_t(ceilDiv(size, int64_t{1} << level).product()) > budget) ++level;
+    while (level < maxLevel && uint64_t(ceilDiv(size, int64_t{1} << level).product()) > budget)
+        ++level;
     return level;
 }
 
 glm::dvec3 volumeExtent(const store::Manifest& m) {
-    return {double(m.dims.x) * m.spacing[0], double(m.dims.y) * m.spacing[1], double(m.dims.z) * m.spacing[2]};
+    return {double(m.dims.x) * m.spacing[0], double(m.dims.y) * m.spacing[1],
+            double(m.dims.z) * m.spacing[2]};
 }
 
-TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 extent, int col, int row) {
+TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 extent, int col,
+                  int row) {
     const wall::Tile& tile = wall.tile(col, row);
     return makeTileView(WallCamera(wall, params, extent), wall, tile);
 }
@@ -63,7 +69,8 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
     std::vector<std::optional<wall::Rect>> brickRects;
     brickRects.reserve(manifest.bricks.size());
     for (const auto& b : manifest.bricks)
-        brickRects.push_back(camera.projectBoxToWallPixels(toObject(b.box.lo, dims), toObject(b.box.hi, dims)));
+        brickRects.push_back(
+            camera.projectBoxToWallPixels(toObject(b.box.lo, dims), toObject(b.box.hi, dims)));
 
     // A level-0 voxel's smallest edge in world units, for the screen policy.
     const glm::dvec3 axis = camera.objectAxisLengths();
@@ -93,14 +100,18 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
             tp.box = box;
             const int budgetLevel = levelForBudget(box.size(), options.budget, manifest.levels);
             const double depth = camera.minDepth(toObject(box.lo, dims), toObject(box.hi, dims));
-            const int screenLevel = screenLevelFor(camera.worldLengthToPixels(voxelEdge, depth), manifest.levels);
+            const int screenLevel =
+                screenLevelFor(camera.worldLengthToPixels(voxelEdge, depth), manifest.levels);
             tp.budgetLevel = budgetLevel;
             tp.screenLevel = screenLevel;
-            const int level = options.lod == PlanOptions::Screen ? std::max(budgetLevel, screenLevel) : budgetLevel;
+            const int level = options.lod == PlanOptions::Screen
+                                  ? std::max(budgetLevel, screenLevel)
+                                  : budgetLevel;
             tp.level = level;
             tp.voxels = toLevel(box, level).volume();
             tp.overBudget = uint64_t(tp.voxels) > options.budget;
-            for (size_t i : tp.brickIndices) tp.bytes += manifest.bricks[i].prefixBytes.at(size_t(level));
+            for (size_t i : tp.brickIndices)
+                tp.bytes += manifest.bricks[i].prefixBytes.at(size_t(level));
             ++plan.tilesWithData;
             levelSum += level;
             percentSum += 100.0 * double(tp.voxels) / double(box.volume());

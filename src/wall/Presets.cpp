@@ -50,7 +50,8 @@ Wall Wall::preset(const std::string& name) {
     const auto& texts = presetTexts();
     const auto it = texts.find(name);
     if (it == texts.end())
-        throw ValueError(fmt::format("no wall preset '{}' (presets: {})", name, fmt::join(presetNames(), ", ")));
+        throw ValueError(
+            fmt::format("no wall preset '{}' (presets: {})", name, fmt::join(presetNames(), ", ")));
     return fromJson(nlohmann::json::parse(it->second), "preset:" + name);
 }
 

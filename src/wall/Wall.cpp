@@ -23,7 +23,7 @@ constexpr double kOverlapTolerance = 1e-9;
 
 /// Reads one JSON object, naming keys by their dotted path and rejecting unknown ones (typos).
 class ObjectReader {
-public:
+  public:
     ObjectReader(const json& j, std::string context, const fs::path& where)
         : mJson(j), mContext(std::move(context)), mWhere(where) {
         if (!j.is_object()) fail<FormatError>(mWhere, "{} must be an object", name());
@@ -40,8 +40,8 @@ public:
     int integer(const char* key, int lo, int hi) {
         const json& v = at(key);
         if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
-            fail<FormatError>(mWhere, "{} must be an integer in [{}, {}] (got {})", keyName(key), lo,
-                              hi, v.dump());
+            fail<FormatError>(mWhere, "{} must be an integer in [{}, {}] (got {})", keyName(key),
+                              lo, hi, v.dump());
         return v.get<int>();
     }
     int integer(const char* key, int lo, int hi, int fallback) {
@@ -61,7 +61,8 @@ public:
     std::string string(const char* key, bool allowEmpty) {
         const json& v = at(key);
         if (!v.is_string() || (!allowEmpty && v.get<std::string>().empty()))
-            fail<FormatError>(mWhere, "{} must be a{} string", keyName(key), allowEmpty ? "" : " non-empty");
+            fail<FormatError>(mWhere, "{} must be a{} string", keyName(key),
+                              allowEmpty ? "" : " non-empty");
         return v.get<std::string>();
     }
 
@@ -75,17 +76,21 @@ public:
     std::string keyName(const char* key) const {
         return mContext.empty() ? fmt::format("'{}'", key) : fmt::format("'{}.{}'", mContext, key);
     }
-    std::string name() const { return mContext.empty() ? std::string("the wall") : "'" + mContext + "'"; }
+    std::string name() const {
+        return mContext.empty() ? std::string("the wall") : "'" + mContext + "'";
+    }
     const std::string& context() const { return mContext; }
 
-private:
+  private:
     const json& mJson;
     std::string mContext;
     const fs::path& mWhere;
     std::set<std::string> mSeen;
 };
 
-std::string defaultHost(int node) { return fmt::format("node{:02}", node); }
+std::string defaultHost(int node) {
+    return fmt::format("node{:02}", node);
+}
 
 }  // namespace
 
@@ -97,22 +102,23 @@ const Tile* Wall::findTile(int col, int row) const {
 
 const Tile& Wall::tile(int col, int row) const {
     if (const Tile* t = findTile(col, row)) return *t;
-    throw ValueError(fmt::format("wall '{}' has no tile ({},{}) (layout {}x{})", name, col, row,
-                                 columns, rows));
+    throw ValueError(
+        fmt::format("wall '{}' has no tile ({},{}) (layout {}x{})", name, col, row, columns, rows));
 }
 
 std::vector<size_t> Wall::tilesOfNode(int node) const {
     std::vector<size_t> out;
     for (size_t i = 0; i < tiles.size(); ++i)
         if (tiles[i].node == node) out.push_back(i);
-    std::sort(out.begin(), out.end(), [&](size_t a, size_t b) { return tiles[a].display < tiles[b].display; });
+    std::sort(out.begin(), out.end(),
+              [&](size_t a, size_t b) { return tiles[a].display < tiles[b].display; });
     return out;
 }
 
 Rect Wall::tileRect(const Tile& t) const {
     if (t.position) return {(*t.position)[0], (*t.position)[1], tileWidthM, tileHeightM};
-    return {t.col * (tileWidthM + bezel.left + bezel.right), t.row * (tileHeightM + bezel.top + bezel.bottom),
-            tileWidthM, tileHeightM};
+    return {t.col * (tileWidthM + bezel.left + bezel.right),
+            t.row * (tileHeightM + bezel.top + bezel.bottom), tileWidthM, tileHeightM};
 }
 
 Rect Wall::canvas() const {
@@ -128,7 +134,8 @@ Rect Wall::canvas() const {
 
 Rect Wall::tileRectPx(const Tile& t) const {
     const Rect c = canvas(), r = tileRect(t);
-    return {(r.x - c.x) / pitchX(), (r.y - c.y) / pitchY(), double(tileWidthPx), double(tileHeightPx)};
+    return {(r.x - c.x) / pitchX(), (r.y - c.y) / pitchY(), double(tileWidthPx),
+            double(tileHeightPx)};
 }
 
 std::array<double, 2> Wall::canvasPx() const {
@@ -144,14 +151,18 @@ double Wall::defaultViewingDistance() const {
 
 void Wall::validate(const fs::path& where) const {
     if (columns < 1 || rows < 1 || columns > kMaxGrid || rows > kMaxGrid)
-        fail<FormatError>(where, "layout {}x{} is out of range (1..{} per axis)", columns, rows, kMaxGrid);
-    if (tileWidthPx < 1 || tileHeightPx < 1 || tileWidthPx > kMaxPixels || tileHeightPx > kMaxPixels)
+        fail<FormatError>(where, "layout {}x{} is out of range (1..{} per axis)", columns, rows,
+                          kMaxGrid);
+    if (tileWidthPx < 1 || tileHeightPx < 1 || tileWidthPx > kMaxPixels ||
+        tileHeightPx > kMaxPixels)
         fail<FormatError>(where, "tile resolution {}x{} is out of range (1..{})", tileWidthPx,
                           tileHeightPx, kMaxPixels);
-    if (!(tileWidthM > 0) || !(tileHeightM > 0) || !std::isfinite(tileWidthM) || !std::isfinite(tileHeightM))
+    if (!(tileWidthM > 0) || !(tileHeightM > 0) || !std::isfinite(tileWidthM) ||
+        !std::isfinite(tileHeightM))
         fail<FormatError>(where, "tile size {} x {} m must be positive", tileWidthM, tileHeightM);
     for (double b : {bezel.left, bezel.right, bezel.top, bezel.bottom})
-        if (!(b >= 0) || !std::isfinite(b)) fail<FormatError>(where, "bezels must be non-negative lengths");
+        if (!(b >= 0) || !std::isfinite(b))
+            fail<FormatError>(where, "bezels must be non-negative lengths");
     if (viewingDistance && !(*viewingDistance > 0))
         fail<FormatError>(where, "viewing distance must be positive");
     if (nodes.empty()) fail<FormatError>(where, "the wall has no nodes");
@@ -161,15 +172,19 @@ void Wall::validate(const fs::path& where) const {
     std::vector<int> tilesPerNode(nodes.size(), 0);
     for (const auto& t : tiles) {
         if (t.col < 0 || t.col >= columns || t.row < 0 || t.row >= rows)
-            fail<FormatError>(where, "tile ({},{}) is outside the {}x{} layout", t.col, t.row, columns, rows);
+            fail<FormatError>(where, "tile ({},{}) is outside the {}x{} layout", t.col, t.row,
+                              columns, rows);
         if (t.node < 0 || size_t(t.node) >= nodes.size())
-            fail<FormatError>(where, "tile ({},{}) is on node {}, which does not exist", t.col, t.row, t.node);
+            fail<FormatError>(where, "tile ({},{}) is on node {}, which does not exist", t.col,
+                              t.row, t.node);
         if (auto [it, fresh] = cells.emplace(std::pair{t.col, t.row}, &t); !fresh)
             fail<FormatError>(where, "tile ({},{}) is on two nodes: '{}' and '{}'", t.col, t.row,
                               nodes[size_t(it->second->node)].host, nodes[size_t(t.node)].host);
-        if (t.display < 0) fail<FormatError>(where, "tile ({},{}) has a negative display index", t.col, t.row);
+        if (t.display < 0)
+            fail<FormatError>(where, "tile ({},{}) has a negative display index", t.col, t.row);
         if (++displays[{t.node, t.display}] > 1)
-            fail<FormatError>(where, "node '{}' drives display {} twice", nodes[size_t(t.node)].host, t.display);
+            fail<FormatError>(where, "node '{}' drives display {} twice",
+                              nodes[size_t(t.node)].host, t.display);
         if (t.position && (!std::isfinite((*t.position)[0]) || !std::isfinite((*t.position)[1])))
             fail<FormatError>(where, "tile ({},{}) has a non-finite position", t.col, t.row);
         ++tilesPerNode[size_t(t.node)];
@@ -179,7 +194,8 @@ void Wall::validate(const fs::path& where) const {
             if (!cells.count({c, r})) fail<FormatError>(where, "tile ({},{}) is on no node", c, r);
     for (size_t n = 0; n < nodes.size(); ++n) {
         if (nodes[n].host.empty()) fail<FormatError>(where, "node {} has no host name", n);
-        if (tilesPerNode[n] == 0) fail<FormatError>(where, "node '{}' drives no tile", nodes[n].host);
+        if (tilesPerNode[n] == 0)
+            fail<FormatError>(where, "node '{}' drives no tile", nodes[n].host);
     }
     // Overlaps: only explicit positions can make tiles overlap, but check all pairs anyway
     // (n^2 over at most a few thousand tiles).
@@ -190,8 +206,8 @@ void Wall::validate(const fs::path& where) const {
             const double ox = std::min(a.right(), b.right()) - std::max(a.x, b.x);
             const double oy = std::min(a.bottom(), b.bottom()) - std::max(a.y, b.y);
             if (ox > kOverlapTolerance && oy > kOverlapTolerance)
-                fail<FormatError>(where, "tiles ({},{}) and ({},{}) overlap", tiles[i].col, tiles[i].row,
-                                  tiles[k].col, tiles[k].row);
+                fail<FormatError>(where, "tiles ({},{}) and ({},{}) overlap", tiles[i].col,
+                                  tiles[i].row, tiles[k].col, tiles[k].row);
         }
     }
 }
@@ -206,7 +222,10 @@ json Wall::toJson() const {
     json dims = {{"tile_width", tileWidthM},
                  {"tile_height", tileHeightM},
                  {"tile_borders",
-                  {{"left", bezel.left}, {"right", bezel.right}, {"top", bezel.top}, {"bottom", bezel.bottom}}}};
+                  {{"left", bezel.left},
+                   {"right", bezel.right},
+                   {"top", bezel.top},
+                   {"bottom", bezel.bottom}}}};
     if (viewingDistance) dims["viewing_distance"] = *viewingDistance;
     j["dimensions"] = dims;
     json arr = json::array();
@@ -267,7 +286,8 @@ Wall Wall::fromJson(const json& j, const fs::path& where) {
         if (top.has("tiles_per_node"))
             fail<FormatError>(where, "give either 'nodes' or 'tiles_per_node', not both");
         const json& nodes = top.at("nodes");
-        if (!nodes.is_array() || nodes.empty()) fail<FormatError>(where, "'nodes' must be a non-empty array");
+        if (!nodes.is_array() || nodes.empty())
+            fail<FormatError>(where, "'nodes' must be a non-empty array");
         for (size_t n = 0; n < nodes.size(); ++n) {
             const std::string ctx = fmt::format("nodes[{}]", n);
             ObjectReader node(nodes[n], ctx, where);
@@ -285,7 +305,8 @@ Wall Wall::fromJson(const json& j, const fs::path& where) {
                 if (jt.has("position")) {
                     const json& p = jt.at("position");
                     if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
-                        fail<FormatError>(where, "'{}.tiles[{}].position' must be [x, y] in metres", ctx, i);
+                        fail<FormatError>(where, "'{}.tiles[{}].position' must be [x, y] in metres",
+                                          ctx, i);
                     t.position = std::array<double, 2>{p[0].get<double>(), p[1].get<double>()};
                 }
                 jt.finish();
@@ -310,8 +331,9 @@ Wall Wall::fromJson(const json& j, const fs::path& where) {
         }
     }
     top.finish();
-    std::sort(w.tiles.begin(), w.tiles.end(),
-              [](const Tile& a, const Tile& b) { return std::pair{a.row, a.col} < std::pair{b.row, b.col}; });
+    std::sort(w.tiles.begin(), w.tiles.end(), [](const Tile& a, const Tile& b) {
+        return std::pair{a.row, a.col} < std::pair{b.row, b.col};
+    });
     w.validate(where);
     return w;
 }
@@ -325,7 +347,8 @@ Wall Wall::load(const fs::path& path) {
 
 Wall Wall::resolve(const std::string& presetOrFile) {
     const auto names = presetNames();
-    if (std::find(names.begin(), names.end(), presetOrFile) != names.end()) return preset(presetOrFile);
+    if (std::find(names.begin(), names.end(), presetOrFile) != names.end())
+        return preset(presetOrFile);
     std::error_code ec;
     if (fs::exists(presetOrFile, ec)) return load(presetOrFile);
     throw ValueError(fmt::format("--wall: '{}' is neither a preset ({}) nor a file", presetOrFile,

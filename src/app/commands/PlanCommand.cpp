@@ -18,7 +18,9 @@ struct PlanCli {
     bool json = false;
 };
 
-nlohmann::json vec(Vec3i v) { return {v.x, v.y, v.z}; }
+nlohmann::json vec(Vec3i v) {
+    return {v.x, v.y, v.z};
+}
 
 template <class T>
 nlohmann::json orNull(const std::optional<T>& v) {
@@ -45,7 +47,8 @@ nlohmann::json planJson(const PlanCli& c, const store::Manifest& m, const wall::
         jt["row"] = t.row;
         jt["node"] = t.node;
         jt["host"] = w.nodes.at(size_t(t.node)).host;
-        jt["box"] = t.box ? nlohmann::json{{"lo", vec(t.box->lo)}, {"hi", vec(t.box->hi)}} : nlohmann::json(nullptr);
+        jt["box"] = t.box ? nlohmann::json{{"lo", vec(t.box->lo)}, {"hi", vec(t.box->hi)}}
+                          : nlohmann::json(nullptr);
         jt["level"] = orNull(t.level);
         jt["budget_level"] = orNull(t.budgetLevel);
         jt["screen_level"] = orNull(t.screenLevel);
@@ -58,15 +61,19 @@ nlohmann::json planJson(const PlanCli& c, const store::Manifest& m, const wall::
     }
     j["tiles"] = tiles;
     j["tiles_with_data"] = plan.tilesWithData;
-    j["average_level"] = plan.tilesWithData ? nlohmann::json(plan.averageLevel) : nlohmann::json(nullptr);
-    j["percent_voxels"] = plan.tilesWithData ? nlohmann::json(plan.percentVoxels) : nlohmann::json(nullptr);
+    j["average_level"] =
+        plan.tilesWithData ? nlohmann::json(plan.averageLevel) : nlohmann::json(nullptr);
+    j["percent_voxels"] =
+        plan.tilesWithData ? nlohmann::json(plan.percentVoxels) : nlohmann::json(nullptr);
     j["bytes_total"] = bytes;
     return j;
 }
 
 std::string humanBytes(uint64_t b) {
-    if (b >= (uint64_t{1} << 30)) return fmt::format("{:.2f} GiB", double(b) / double(uint64_t{1} << 30));
-    if (b >= (uint64_t{1} << 20)) return fmt::format("{:.1f} MiB", double(b) / double(uint64_t{1} << 20));
+    if (b >= (uint64_t{1} << 30))
+        return fmt::format("{:.2f} GiB", double(b) / double(uint64_t{1} << 30));
+    if (b >= (uint64_t{1} << 20))
+        return fmt::format("{:.1f} MiB", double(b) / double(uint64_t{1} << 20));
     if (b >= 1024) return fmt::format("{:.1f} KiB", double(b) / 1024);
     return fmt::format("{} B", b);
 }
@@ -81,39 +88,46 @@ int runPlan(const PlanCli& c) {
         fmt::print("{}\n", planJson(c, m, w, v, plan).dump(2));
         return 0;
     }
-    fmt::print("store   {}: {}, depth {}, levels 0..{}, {} bricks stored\n", c.store, toString(m.dims), m.depth,
-               m.levels, m.bricks.size());
-    fmt::print("wall    {}: {} x {} tiles of {} x {} px\n", w.name, w.columns, w.rows, w.tileWidthPx, w.tileHeightPx);
-    fmt::print("view    {}, zoom {}, rotate {},{},{}, pan {},{}\n", view::projectionName(v.projection), v.zoom,
-               v.rotateDeg.x, v.rotateDeg.y, v.rotateDeg.z, v.pan.x, v.pan.y);
+    fmt::print("store   {}: {}, depth {}, levels 0..{}, {} bricks stored\n", c.store,
+               toString(m.dims), m.depth, m.levels, m.bricks.size());
+    fmt::print("wall    {}: {} x {} tiles of {} x {} px\n", w.name, w.columns, w.rows,
+               w.tileWidthPx, w.tileHeightPx);
+    fmt::print("view    {}, zoom {}, rotate {},{},{}, pan {},{}\n",
+               view::projectionName(v.projection), v.zoom, v.rotateDeg.x, v.rotateDeg.y,
+               v.rotateDeg.z, v.pan.x, v.pan.y);
     fmt::print("budget  {} voxels per tile, lod {}\n\n", plan.budget, plan.lod);
-    fmt::print("{:>9} {:>4} {:>5} {:>6} {:>6}  {:<40} {:>12} {:>11} {:>6}\n", "tile", "node", "level", "budget",
-               "screen", "box (level-0 voxels, half-open)", "voxels", "bytes", "bricks");
+    fmt::print("{:>9} {:>4} {:>5} {:>6} {:>6}  {:<40} {:>12} {:>11} {:>6}\n", "tile", "node",
+               "level", "budget", "screen", "box (level-0 voxels, half-open)", "voxels", "bytes",
+               "bricks");
     uint64_t bytes = 0;
     for (const auto& t : plan.tiles) {
         const std::string tile = fmt::format("({},{})", t.col, t.row);
         if (!t.box) {
-            fmt::print("{:>9} {:>4} {:>5} {:>6} {:>6}  {:<40} {:>12} {:>11} {:>6}\n", tile, t.node, "-", "-", "-",
-                       "(no data)", 0, 0, 0);
+            fmt::print("{:>9} {:>4} {:>5} {:>6} {:>6}  {:<40} {:>12} {:>11} {:>6}\n", tile, t.node,
+                       "-", "-", "-", "(no data)", 0, 0, 0);
             continue;
         }
-        fmt::print("{:>9} {:>4} {:>5} {:>6} {:>6}  {:<40} {:>12} {:>11} {:>6}{}\n", tile, t.node, *t.level,
-                   *t.budgetLevel, *t.screenLevel, toString(*t.box), t.voxels, t.bytes, t.bricks,
-                   t.overBudget ? "  over budget" : "");
+        fmt::print("{:>9} {:>4} {:>5} {:>6} {:>6}  {:<40} {:>12} {:>11} {:>6}{}\n", tile, t.node,
+                   *t.level, *t.budgetLevel, *t.screenLevel, toString(*t.box), t.voxels, t.bytes,
+                   t.bricks, t.overBudget ? "  over budget" : "");
         bytes += t.bytes;
     }
     fmt::print("\n");
     if (plan.tilesWithData == 0) {
         fmt::print("no tile shows any data\n");
     } else {
-        fmt::print("average level {:.3f} over {} of {} tiles; {:.2f}% of the original voxels shown; {} to read\n",
-                   plan.averageLevel, plan.tilesWithData, plan.tiles.size(), plan.percentVoxels, humanBytes(bytes));
+        fmt::print(
+            "average level {:.3f} over {} of {} tiles; {:.2f}% of the original voxels shown; {} to "
+            "read\n",
+            plan.averageLevel, plan.tilesWithData, plan.tiles.size(), plan.percentVoxels,
+            humanBytes(bytes));
     }
     return 0;
 }
 
 CommandRegistration reg("plan", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("plan", "Per tile of a wall: subvolume, wavelet level, voxels and bytes to load");
+    auto* sub = parent.add_subcommand(
+        "plan", "Per tile of a wall: subvolume, wavelet level, voxels and bytes to load");
     auto c = std::make_shared<PlanCli>();
     sub->add_option("STORE", c->store, "Store folder (made by voxwall convert)")->required();
     addViewOptions(sub, c->view);

@@ -23,13 +23,17 @@ int runWall(const WallCli& c) {
     const auto px = w.canvasPx();
     const auto canvas = w.canvas();
     fmt::print("wall         {}{}\n", w.name, w.description.empty() ? "" : " — " + w.description);
-    fmt::print("layout       {} x {} tiles of {} x {} px, pixels {:.4g} x {:.4g} mm\n", w.columns, w.rows,
-               w.tileWidthPx, w.tileHeightPx, w.pitchX() * 1000, w.pitchY() * 1000);
-    fmt::print("tile         {:.4g} x {:.4g} m active, bezels left {:.4g} right {:.4g} top {:.4g} bottom {:.4g} mm\n",
-               w.tileWidthM, w.tileHeightM, w.bezel.left * 1000, w.bezel.right * 1000, w.bezel.top * 1000,
-               w.bezel.bottom * 1000);
-    fmt::print("size         {:.0f} x {:.0f} px with bezels, {:.4g} x {:.4g} m; {} tiles, {:.1f} Mpx shown\n", px[0],
-               px[1], canvas.width, canvas.height, w.tiles.size(), double(w.pixelCount()) / 1e6);
+    fmt::print("layout       {} x {} tiles of {} x {} px, pixels {:.4g} x {:.4g} mm\n", w.columns,
+               w.rows, w.tileWidthPx, w.tileHeightPx, w.pitchX() * 1000, w.pitchY() * 1000);
+    fmt::print(
+        "tile         {:.4g} x {:.4g} m active, bezels left {:.4g} right {:.4g} top {:.4g} bottom "
+        "{:.4g} mm\n",
+        w.tileWidthM, w.tileHeightM, w.bezel.left * 1000, w.bezel.right * 1000, w.bezel.top * 1000,
+        w.bezel.bottom * 1000);
+    fmt::print(
+        "size         {:.0f} x {:.0f} px with bezels, {:.4g} x {:.4g} m; {} tiles, {:.1f} Mpx "
+        "shown\n",
+        px[0], px[1], canvas.width, canvas.height, w.tiles.size(), double(w.pixelCount()) / 1e6);
     fmt::print("viewer       {:.4g} m from the wall{}\n", w.defaultViewingDistance(),
                w.viewingDistance ? "" : " (default: the wall's larger side)");
     fmt::print("nodes        {}\n", w.nodes.size());
@@ -38,7 +42,8 @@ int runWall(const WallCli& c) {
         for (size_t i : w.tilesOfNode(int(n))) {
             const auto& t = w.tiles[i];
             line += fmt::format("  display {}: tile ({},{})", t.display, t.col, t.row);
-            if (t.position) line += fmt::format(" at ({:.4g}, {:.4g}) m", (*t.position)[0], (*t.position)[1]);
+            if (t.position)
+                line += fmt::format(" at ({:.4g}, {:.4g}) m", (*t.position)[0], (*t.position)[1]);
         }
         fmt::print("  {:>3} {:<16}{}\n", n, w.nodes[n].host, line);
     }
@@ -46,10 +51,12 @@ int runWall(const WallCli& c) {
 }
 
 CommandRegistration reg("wall", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("wall", "Print and validate a wall (preset name or wall file)");
+    auto* sub =
+        parent.add_subcommand("wall", "Print and validate a wall (preset name or wall file)");
     auto c = std::make_shared<WallCli>();
-    sub->add_option("WALL", c->wall, "Preset (" + fmt::format("{}", fmt::join(wall::Wall::presetNames(), ", ")) +
-                                         ") or wall file (docs/WALLS.md)")
+    sub->add_option("WALL", c->wall,
+                    "Preset (" + fmt::format("{}", fmt::join(wall::Wall::presetNames(), ", ")) +
+                        ") or wall file (docs/WALLS.md)")
         ->required();
     sub->add_flag("--json", c->json, "Print the wall as canonical JSON (a valid wall file)");
     return [c] { return runWall(*c); };

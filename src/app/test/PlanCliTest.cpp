@@ -43,7 +43,7 @@ PlanRun runPlanCli(const std::string& args, const fs::path& dir) {
 }
 
 class PlanCli : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         mDir = fs::temp_directory_path() / ("voxwall-plancli-" + std::to_string(::getpid()));
         fs::remove_all(mDir);
@@ -62,10 +62,12 @@ protected:
                     b.path = store::octantPath(b.index, m.depth);
                     b.box = m.brickBox(b.index);
                     b.maxValue = 200;
-                    for (int k = 0; k <= m.levels; ++k) b.prefixBytes.push_back(uint64_t(toLevel(b.box, k).volume()));
+                    for (int k = 0; k <= m.levels; ++k)
+                        b.prefixBytes.push_back(uint64_t(toLevel(b.box, k).volume()));
                     m.bricks.push_back(b);
                 }
-        std::sort(m.bricks.begin(), m.bricks.end(), [](auto& a, auto& b) { return a.path < b.path; });
+        std::sort(m.bricks.begin(), m.bricks.end(),
+                  [](auto& a, auto& b) { return a.path < b.path; });
         m.saveAtomic(mDir / "store");
     }
     void TearDown() override { fs::remove_all(mDir); }
@@ -81,7 +83,8 @@ TEST_F(PlanCli, JsonHasTheIssuesKeys) {
     const PlanRun r = run("plan " + store() + " --wall desktop --json");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
-    for (const char* key : {"tiles", "average_level", "percent_voxels", "budget"}) EXPECT_TRUE(j.contains(key)) << key;
+    for (const char* key : {"tiles", "average_level", "percent_voxels", "budget"})
+        EXPECT_TRUE(j.contains(key)) << key;
     ASSERT_EQ(j["tiles"].size(), 1u);
     const auto& t = j["tiles"][0];
     for (const char* key : {"col", "row", "node", "box", "level", "voxels", "bytes", "bricks"})
@@ -130,7 +133,8 @@ TEST_F(PlanCli, HiperwallOffVolumeTilesHaveNullLevel) {
 }
 
 TEST_F(PlanCli, TableIsReadable) {
-    const PlanRun r = run("plan " + store() + " --wall hiperwall --zoom 0.5 --projection perspective");
+    const PlanRun r =
+        run("plan " + store() + " --wall hiperwall --zoom 0.5 --projection perspective");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.out.find("average level"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("(no data)"), std::string::npos) << r.out;
@@ -138,11 +142,12 @@ TEST_F(PlanCli, TableIsReadable) {
 
 TEST_F(PlanCli, ViewFileAndFlagsOverIt) {
     std::ofstream(mDir / "view.json") << R"({"zoom": 0.1, "pan": [0.4, 0]})";
-    const PlanRun r = run("plan " + store() + " --wall hiperwall --view " + (mDir / "view.json").string() + " --json");
+    const PlanRun r = run("plan " + store() + " --wall hiperwall --view " +
+                          (mDir / "view.json").string() + " --json");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_EQ(nlohmann::json::parse(r.out)["view"]["zoom"], 0.1);
-    const PlanRun f = run("plan " + store() + " --wall hiperwall --view " + (mDir / "view.json").string() +
-                          " --zoom 3 --json");
+    const PlanRun f = run("plan " + store() + " --wall hiperwall --view " +
+                          (mDir / "view.json").string() + " --zoom 3 --json");
     ASSERT_EQ(f.exitCode, 0) << f.err;
     EXPECT_EQ(nlohmann::json::parse(f.out)["view"]["zoom"], 3.0);
     EXPECT_EQ(nlohmann::json::parse(f.out)["view"]["pan"][0], 0.4);
@@ -154,13 +159,15 @@ TEST_F(PlanCli, ErrorsExitWithOneLine) {
         int code;
         std::string mention;
     };
-    std::ofstream(mDir / "bad-wall.json") << R"({"layout": {"columns": 2, "rows": 1}, "resolution": {"width": 10, "height": 10},
+    std::ofstream(mDir / "bad-wall.json")
+        << R"({"layout": {"columns": 2, "rows": 1}, "resolution": {"width": 10, "height": 10},
         "nodes": [{"host": "a", "tiles": [{"column": 0, "row": 0}]}]})";
     std::ofstream(mDir / "bad-view.json") << R"({"zoom": -1})";
     const std::vector<Case> cases = {
         {"plan " + (mDir / "nope").string() + " --json", 3, "nope"},
         {"plan " + store() + " --wall nowall", 2, "nowall"},
-        {"plan " + store() + " --wall " + (mDir / "bad-wall.json").string(), 4, "tile (1,0) is on no node"},
+        {"plan " + store() + " --wall " + (mDir / "bad-wall.json").string(), 4,
+         "tile (1,0) is on no node"},
         {"plan " + store() + " --view " + (mDir / "bad-view.json").string(), 4, "zoom"},
         {"plan " + store() + " --zoom 0", 2, "--zoom"},
         {"plan " + store() + " --rotate 1,2", 2, "--rotate"},

@@ -25,7 +25,9 @@ TEST(LevelForBudget, FitsAndNextFinerDoesNot) {
             for (uint64_t budget : {1ull, 100ull, 4096ull, 1ull << 20}) {
                 const Vec3i size{x, 50, z};
                 const int k = levelForBudget(size, budget, 10);
-                const auto at = [&](int l) { return uint64_t(ceilDiv(size, int64_t{1} << l).product()); };
+                const auto at = [&](int l) {
+                    return uint64_t(ceilDiv(size, int64_t{1} << l).product());
+                };
                 if (k < 10) {
                     EXPECT_LE(at(k), budget);
                 }

@@ -11,7 +11,8 @@ namespace voxwall::test {
 
 /// A manifest of dims with every brick stored (or those for which keep(box) is true).
 /// prefixBytes[k] = voxels of the brick at level k (8-bit samples, no compression).
-inline store::Manifest makeManifest(Vec3i dims, int depth, int levels, std::array<double, 3> spacing = {1, 1, 1},
+inline store::Manifest makeManifest(Vec3i dims, int depth, int levels,
+                                    std::array<double, 3> spacing = {1, 1, 1},
                                     const std::function<bool(const Box3i&)>& keep = {}) {
     store::Manifest m;
     m.dims = dims;
@@ -29,7 +30,8 @@ inline store::Manifest makeManifest(Vec3i dims, int depth, int levels, std::arra
                 if (b.box.empty() || (keep && !keep(b.box))) continue;
                 b.path = store::octantPath(b.index, depth);
                 b.maxValue = 255;
-                for (int k = 0; k <= levels; ++k) b.prefixBytes.push_back(uint64_t(toLevel(b.box, k).volume()));
+                for (int k = 0; k <= levels; ++k)
+                    b.prefixBytes.push_back(uint64_t(toLevel(b.box, k).volume()));
                 m.bricks.push_back(b);
             }
     std::sort(m.bricks.begin(), m.bricks.end(), [](auto& a, auto& b) { return a.path < b.path; });
@@ -37,14 +39,17 @@ inline store::Manifest makeManifest(Vec3i dims, int depth, int levels, std::arra
 }
 
 /// columns x rows tiles of tileM x tileM metres and px x px pixels, square bezels, one node each.
-inline wall::Wall makeWall(int columns, int rows, double tileM = 1.0, int px = 100, double bezel = 0) {
-    nlohmann::json j = {{"layout", {{"columns", columns}, {"rows", rows}}},
-                        {"resolution", {{"width", px}, {"height", px}}},
-                        {"dimensions",
-                         {{"tile_width", tileM},
-                          {"tile_height", tileM},
-                          {"tile_borders", {{"left", bezel}, {"right", bezel}, {"top", bezel}, {"bottom", bezel}}}}},
-                        {"tiles_per_node", 1}};
+inline wall::Wall makeWall(int columns, int rows, double tileM = 1.0, int px = 100,
+                           double bezel = 0) {
+    nlohmann::json j = {
+        {"layout", {{"columns", columns}, {"rows", rows}}},
+        {"resolution", {{"width", px}, {"height", px}}},
+        {"dimensions",
+         {{"tile_width", tileM},
+          {"tile_height", tileM},
+          {"tile_borders",
+           {{"left", bezel}, {"right", bezel}, {"top", bezel}, {"bottom", bezel}}}}},
+        {"tiles_per_node", 1}};
     return wall::Wall::fromJson(j, "test-wall");
 }
 

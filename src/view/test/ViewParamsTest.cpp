@@ -22,7 +22,8 @@ TEST(ViewParams, JsonRoundTrip) {
 }
 
 TEST(ViewParams, DefaultsAndShortPan) {
-    const ViewParams p = ViewParams::fromJson(json::parse(R"({"pan": [0.5, 0.25], "projection": "ortho"})"), "v");
+    const ViewParams p =
+        ViewParams::fromJson(json::parse(R"({"pan": [0.5, 0.25], "projection": "ortho"})"), "v");
     EXPECT_EQ(p.pan, glm::dvec3(0.5, 0.25, 0));
     EXPECT_EQ(p.zoom, 1);
     EXPECT_EQ(p.projection, Projection::Orthographic);
@@ -37,8 +38,10 @@ TEST(ViewParams, BadFilesFailClearly) {
         }
         return std::string();
     };
-    EXPECT_NE(err(R"({"zoom": 0})").find("v.json: zoom must be a positive number"), std::string::npos);
-    EXPECT_NE(err(R"({"rotate": [1, 2]})").find("'rotate' must be an array of 3 numbers"), std::string::npos);
+    EXPECT_NE(err(R"({"zoom": 0})").find("v.json: zoom must be a positive number"),
+              std::string::npos);
+    EXPECT_NE(err(R"({"rotate": [1, 2]})").find("'rotate' must be an array of 3 numbers"),
+              std::string::npos);
     EXPECT_NE(err(R"({"projection": "fisheye"})").find("'projection'"), std::string::npos);
     EXPECT_NE(err(R"({"eye": [0, 0, -1]})").find("in front of the wall"), std::string::npos);
     EXPECT_NE(err(R"({"zoon": 2})").find("unknown key 'zoon'"), std::string::npos);

@@ -46,7 +46,8 @@ TEST(WallCamera, BezelCompensationMovesContentByTheBezelWidth) {
     const auto bezels = makeWall(2, 1, 1.0, 100, 0.05);
     for (const auto* w : {&plain, &bezels}) {
         const WallCamera cam(*w, {}, {1, 1, 1});
-        const glm::dmat4 a = cam.tileObjectToClip(w->tile(0, 0)), b = cam.tileObjectToClip(w->tile(1, 0));
+        const glm::dmat4 a = cam.tileObjectToClip(w->tile(0, 0)),
+                         b = cam.tileObjectToClip(w->tile(1, 0));
         // The content at the right edge of the left tile appears mullion pixels left of the
         // right tile's first pixel: NDC -1 - 2 * 10 / 100.
         const glm::dvec3 p = unproject(a, {1, 0.3, 0.1});
@@ -75,13 +76,15 @@ TEST(WallCamera, NeighbouringTilesShareTheirEdges) {
         for (double y : {-0.9, 0.0, 0.7})
             for (double z : {-0.5, 0.2, 0.9}) {
                 // Horizontal neighbours: x = +1 of the left tile is x = -1 of the right one.
-                const glm::dmat4 a = cam.tileObjectToClip(wall.tile(0, 0)), b = cam.tileObjectToClip(wall.tile(1, 0));
+                const glm::dmat4 a = cam.tileObjectToClip(wall.tile(0, 0)),
+                                 b = cam.tileObjectToClip(wall.tile(1, 0));
                 const glm::dvec3 q = ndc(b, unproject(a, {1, y, z}));
                 EXPECT_NEAR(q.x, -1, 1e-9);
                 EXPECT_NEAR(q.y, y, 1e-9);
                 EXPECT_NEAR(q.z, z, 1e-9);
                 // Vertical neighbours: the bottom edge of row 0 is the top edge of row 1.
-                const glm::dmat4 c = cam.tileObjectToClip(wall.tile(2, 0)), d = cam.tileObjectToClip(wall.tile(2, 1));
+                const glm::dmat4 c = cam.tileObjectToClip(wall.tile(2, 0)),
+                                 d = cam.tileObjectToClip(wall.tile(2, 1));
                 const glm::dvec3 r = ndc(d, unproject(c, {y, -1, z}));
                 EXPECT_NEAR(r.x, y, 1e-9);
                 EXPECT_NEAR(r.y, 1, 1e-9);
@@ -112,7 +115,8 @@ TEST(WallCamera, PerspectiveSubFrustaMeetAtTheEye) {
             const double s = -nearP.z / dir.z;
             const glm::dvec3 onWall = nearP + s * dir;
             const auto rect = wall.tileRect(t);
-            const double cornerX = (xy.x < 0 ? rect.x : rect.right()) - 1.0;  // canvas centre at x = 1 m
+            const double cornerX =
+                (xy.x < 0 ? rect.x : rect.right()) - 1.0;  // canvas centre at x = 1 m
             EXPECT_NEAR(onWall.x, cornerX, 1e-9);
         }
     }
@@ -124,12 +128,14 @@ TEST(WallCamera, AnisotropicSpacingScalesThePhysicalSize) {
     const WallCamera cam(wall, {}, {64, 64, 64});
     ViewParams turned;
     turned.rotateDeg = {90, 0, 0};
-    const auto a = *WallCamera(wall, turned, {64.0 * 1, 64.0 * 1, 32.0 * 2}).projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
+    const auto a = *WallCamera(wall, turned, {64.0 * 1, 64.0 * 1, 32.0 * 2})
+                        .projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
     EXPECT_NEAR(a.width, 200, 1e-9);
     EXPECT_NEAR(a.height, 200, 1e-9);
     ViewParams stretched;
     stretched.scale = {1, 0.5, 1};
-    const auto b = *WallCamera(wall, stretched, {64, 64, 64}).projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
+    const auto b = *WallCamera(wall, stretched, {64, 64, 64})
+                        .projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
     EXPECT_NEAR(b.width, 200, 1e-9);
     EXPECT_NEAR(b.height, 100, 1e-9);
     (void)cam;
@@ -140,7 +146,8 @@ TEST(WallCamera, PanMovesByCanvasFractions) {
     ViewParams v;
     v.pan = {0.25, 0.5, 0};
     v.zoom = 0.5;
-    const auto r = *WallCamera(wall, v, {1, 1, 1}).projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
+    const auto r =
+        *WallCamera(wall, v, {1, 1, 1}).projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
     EXPECT_NEAR(r.x + r.width / 2, 300, 1e-9);  // a quarter of 400 px right of the centre
     EXPECT_NEAR(r.y + r.height / 2, 0, 1e-9);   // half of 200 px up: the top edge
 }

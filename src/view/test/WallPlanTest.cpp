@@ -82,7 +82,8 @@ TEST(WallPlan, NinetyDegreeRotationSwapsTheExtents) {
     EXPECT_NEAR(b.height, a.width, 1e-9);
     ViewParams aboutX;
     aboutX.rotateDeg = {90, 0, 0};  // y and z swap: 8 m x 2 m on the wall
-    const auto c = *WallCamera(wall, aboutX, {64, 32, 16}).projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
+    const auto c = *WallCamera(wall, aboutX, {64, 32, 16})
+                        .projectBoxToWallPixels(glm::dvec3(0), glm::dvec3(1));
     EXPECT_NEAR(c.width, 800, 1e-9);
     EXPECT_NEAR(c.height, 200, 1e-9);
 }
@@ -103,7 +104,8 @@ TEST(WallPlan, ZoomingInLowersLevels) {
         for (const auto& t : plan.tiles) {
             ASSERT_TRUE(t.level) << zooms[i];
             EXPECT_EQ(*t.level, expected[i]) << "zoom " << zooms[i];
-            EXPECT_EQ(t.box->size(), (Vec3i{int64_t(128 / zooms[i]), int64_t(128 / zooms[i]), 256}));
+            EXPECT_EQ(t.box->size(),
+                      (Vec3i{int64_t(128 / zooms[i]), int64_t(128 / zooms[i]), 256}));
         }
         EXPECT_DOUBLE_EQ(plan.averageLevel, expected[i]);
         EXPECT_DOUBLE_EQ(plan.percentVoxels, 100.0 / std::pow(8.0, expected[i]));
@@ -134,7 +136,8 @@ TEST(WallPlan, TileOffTheVolumeGetsNothing) {
 
 TEST(WallPlan, EmptyBricksAreNeverConsidered) {
     // Only the bricks with x >= 32 are stored: the left columns show nothing.
-    const auto m = makeManifest({64, 64, 64}, 2, 2, {1, 1, 1}, [](const Box3i& b) { return b.lo.x >= 32; });
+    const auto m =
+        makeManifest({64, 64, 64}, 2, 2, {1, 1, 1}, [](const Box3i& b) { return b.lo.x >= 32; });
     const WallPlan plan = planWall(m, makeWall(4, 2), {}, {});
     EXPECT_FALSE(tileAt(plan, 1, 0).box);
     EXPECT_EQ(*tileAt(plan, 2, 0).box, (Box3i{{32, 32, 0}, {64, 64, 64}}));
@@ -146,7 +149,8 @@ TEST(WallPlan, ChosenLevelFitsTheBudgetAndTheNextFinerDoesNot) {
     ViewParams v;
     v.rotateDeg = {20, 35, 10};
     v.zoom = 1.7;
-    for (uint64_t budget : {uint64_t(1) << 12, uint64_t(1) << 15, uint64_t(1) << 18, uint64_t(1) << 24}) {
+    for (uint64_t budget :
+         {uint64_t(1) << 12, uint64_t(1) << 15, uint64_t(1) << 18, uint64_t(1) << 24}) {
         const WallPlan plan = planWall(m, wall, v, {budget, PlanOptions::Budget});
         for (const auto& t : plan.tiles) {
             if (!t.box) continue;
@@ -187,7 +191,9 @@ TEST(WallPlan, ClippingIsConservative) {
             const Vec3i voxel{int64_t(p.x * 96), int64_t(p.y * 80), int64_t(p.z * 64)};
             for (const auto& t : plan.tiles) {
                 const glm::dvec4 c = t.view.objectToClip * glm::dvec4(p, 1);
-                if (c.w <= 0 || std::abs(c.x) >= c.w || std::abs(c.y) >= c.w || std::abs(c.z) >= c.w) continue;
+                if (c.w <= 0 || std::abs(c.x) >= c.w || std::abs(c.y) >= c.w ||
+                    std::abs(c.z) >= c.w)
+                    continue;
                 ++hits;
                 ASSERT_TRUE(t.box) << "tile " << t.col << "," << t.row;
                 EXPECT_TRUE(t.box->contains(voxel)) << toString(*t.box) << " " << toString(voxel);
@@ -225,7 +231,8 @@ TEST(WallPlan, DeeperOctreeNeverGivesALargerSubvolume) {
     for (const auto& v : views) {
         std::optional<WallPlan> previous;
         for (int depth = 1; depth <= 4; ++depth) {
-            const WallPlan plan = planWall(makeManifest(dims, depth, 2), wall, v, {1 << 16, PlanOptions::Budget});
+            const WallPlan plan =
+                planWall(makeManifest(dims, depth, 2), wall, v, {1 << 16, PlanOptions::Budget});
             if (previous) {
                 for (size_t i = 0; i < plan.tiles.size(); ++i) {
                     const auto& now = plan.tiles[i];
@@ -279,6 +286,7 @@ TEST(WallPlan, TileViewWithoutAManifestMatchesThePlan) {
     EXPECT_EQ(tv.widthPx, 2560);
     EXPECT_EQ(tv.heightPx, 1600);
     for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) EXPECT_DOUBLE_EQ(tv.objectToClip[c][r], t.view.objectToClip[c][r]);
+        for (int r = 0; r < 4; ++r)
+            EXPECT_DOUBLE_EQ(tv.objectToClip[c][r], t.view.objectToClip[c][r]);
     EXPECT_THROW(tileView(wall, v, volumeExtent(m), 10, 0), ValueError);
 }

@@ -59,13 +59,14 @@ TEST(Wall, JsonRoundTrip) {
 }
 
 TEST(Wall, TileRectanglesIncludeMullions) {
-    nlohmann::json j = {{"layout", {{"columns", 3}, {"rows", 2}}},
-                        {"resolution", {{"width", 100}, {"height", 50}}},
-                        {"dimensions",
-                         {{"tile_width", 1.0},
-                          {"tile_height", 0.5},
-                          {"tile_borders", {{"left", 0.01}, {"right", 0.02}, {"top", 0.03}, {"bottom", 0.04}}}}},
-                        {"tiles_per_node", 3}};
+    nlohmann::json j = {
+        {"layout", {{"columns", 3}, {"rows", 2}}},
+        {"resolution", {{"width", 100}, {"height", 50}}},
+        {"dimensions",
+         {{"tile_width", 1.0},
+          {"tile_height", 0.5},
+          {"tile_borders", {{"left", 0.01}, {"right", 0.02}, {"top", 0.03}, {"bottom", 0.04}}}}},
+        {"tiles_per_node", 3}};
     const Wall w = Wall::fromJson(j, "test");
     EXPECT_EQ(w.nodes.size(), 2u);
     const Rect r = w.tileRect(w.tile(2, 1));
@@ -91,7 +92,9 @@ TEST(Wall, MissingDimensionsMeanQuarterMillimetrePixels) {
 
 TEST(Wall, ResolveTakesPresetOrFile) {
     EXPECT_EQ(Wall::resolve("hiperwall").name, "hiperwall");
-    EXPECT_EQ(Wall::resolve(std::string(VOXWALL_SOURCE_DIR) + "/walls/example-irregular.json").tiles.size(), 2u);
+    EXPECT_EQ(Wall::resolve(std::string(VOXWALL_SOURCE_DIR) + "/walls/example-irregular.json")
+                  .tiles.size(),
+              2u);
     try {
         Wall::resolve("no-such-wall");
         FAIL();

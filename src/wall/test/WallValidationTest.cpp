@@ -43,7 +43,9 @@ void expectError(const json& j, const std::string& part) {
 
 }  // namespace
 
-TEST(WallValidation, BaseIsValid) { EXPECT_EQ(errorOf(twoByOne()), ""); }
+TEST(WallValidation, BaseIsValid) {
+    EXPECT_EQ(errorOf(twoByOne()), "");
+}
 
 TEST(WallValidation, TileOnNoNode) {
     json j = twoByOne();
@@ -126,7 +128,8 @@ TEST(WallValidation, FilesFailWithTheirName) {
         Wall::load(bad);
         FAIL();
     } catch (const FormatError& e) {
-        EXPECT_NE(std::string(e.what()).find("broken.json: not valid JSON"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("broken.json: not valid JSON"), std::string::npos)
+            << e.what();
     }
     EXPECT_THROW(Wall::load(dir / "missing.json"), IoError);
     std::filesystem::remove_all(dir);

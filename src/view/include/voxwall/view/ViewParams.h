@@ -10,8 +10,8 @@
 //     M = T(pan) * R * S(s * extent * scale) * T(-0.5, -0.5, -0.5)
 //   extent = dims * spacing (physical size, so anisotropic voxels come out right), scale = the
 //   extra per-axis scale, s = zoom * canvasHeight / max(extent * scale), R = Rz * Ry * Rx
-//   (rotate about world x first, then y, then z, degrees, right-handed: counter-clockwise seen from the
-//   positive axis), T(pan) = (pan.x * canvasWidth, pan.y * canvasHeight, pan.z * canvasHeight).
+//   (rotate about world x first, then y, then z, degrees, right-handed: counter-clockwise seen from
+//   the positive axis), T(pan) = (pan.x * canvasWidth, pan.y * canvasHeight, pan.z * canvasHeight).
 //   So ZOOM 1 = the volume's longest (scaled) physical edge spans exactly the canvas height,
 //   centred on the canvas, whatever the rotation; at rotation 0 object x points right, y up, z
 //   towards the viewer.
@@ -35,12 +35,12 @@ const char* projectionName(Projection p);
 std::optional<Projection> parseProjection(const std::string& text);
 
 struct ViewParams {
-    glm::dvec3 rotateDeg{0.0};       ///< degrees about world x, then y, then z
-    double zoom = 1.0;               ///< > 0; 1 = longest edge spans the canvas height
-    glm::dvec3 scale{1.0};           ///< extra per-axis scale of the volume (object axes), > 0
-    glm::dvec3 pan{0.0};             ///< x: canvas widths, y: canvas heights (up), z: canvas heights
+    glm::dvec3 rotateDeg{0.0};  ///< degrees about world x, then y, then z
+    double zoom = 1.0;          ///< > 0; 1 = longest edge spans the canvas height
+    glm::dvec3 scale{1.0};      ///< extra per-axis scale of the volume (object axes), > 0
+    glm::dvec3 pan{0.0};        ///< x: canvas widths, y: canvas heights (up), z: canvas heights
     Projection projection = Projection::Orthographic;
-    std::optional<glm::dvec3> eye;   ///< perspective eye, world metres; z > 0
+    std::optional<glm::dvec3> eye;  ///< perspective eye, world metres; z > 0
 
     /// ValueError naming `where` if a value is out of range (zoom <= 0, scale <= 0, ...).
     void validate(const std::string& where) const;

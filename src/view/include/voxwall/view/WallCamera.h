@@ -25,7 +25,7 @@
 namespace voxwall::view {
 
 class WallCamera {
-public:
+  public:
     /// volumeExtent: the volume's physical size, dims * spacing (any unit: only ratios matter).
     WallCamera(const wall::Wall& wall, const ViewParams& params, glm::dvec3 volumeExtent);
 
@@ -55,7 +55,7 @@ public:
     /// World length of one object-space unit along each object axis (s * extent * scale).
     glm::dvec3 objectAxisLengths() const { return mAxisLengths; }
 
-private:
+  private:
     glm::dvec4 eyeToWallPixels(glm::dvec4 eyePoint) const;
 
     wall::Wall mWall;

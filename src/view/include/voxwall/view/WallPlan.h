@@ -54,13 +54,13 @@ const char* lodName(PlanOptions::Lod lod);
 struct TilePlan {
     int col = 0, row = 0, node = 0;
     TileView view;
-    std::optional<Box3i> box;    ///< level-0 voxels, half-open; nullopt: the tile shows no data
-    std::optional<int> level;    ///< chosen level (nullopt with box)
-    int64_t voxels = 0;          ///< voxels of box at level
-    uint64_t bytes = 0;          ///< brick-file bytes to read: sum of prefixBytes[level]
-    int bricks = 0;              ///< number of intersecting stored bricks
+    std::optional<Box3i> box;  ///< level-0 voxels, half-open; nullopt: the tile shows no data
+    std::optional<int> level;  ///< chosen level (nullopt with box)
+    int64_t voxels = 0;        ///< voxels of box at level
+    uint64_t bytes = 0;        ///< brick-file bytes to read: sum of prefixBytes[level]
+    int bricks = 0;            ///< number of intersecting stored bricks
     std::vector<size_t> brickIndices;  ///< into manifest.bricks, ascending
-    bool overBudget = false;     ///< even level manifest.levels exceeds the budget
+    bool overBudget = false;           ///< even level manifest.levels exceeds the budget
     // Both policies, whatever lod chose (nullopt with box):
     std::optional<int> budgetLevel;  ///< finest level within the budget (clamped)
     std::optional<int> screenLevel;  ///< finest level whose voxels are >= one tile pixel (clamped)
@@ -87,7 +87,8 @@ glm::dvec3 volumeExtent(const store::Manifest& manifest);
 
 /// A tile's view without a manifest: volumeExtent = dims * spacing (any unit, only ratios
 /// matter). ValueError if (col, row) is not a tile of the wall or the view is invalid.
-TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 volumeExtent, int col, int row);
+TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 volumeExtent,
+                  int col, int row);
 
 /// Clips the manifest's stored bricks against every tile and picks each tile's level.
 WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const ViewParams& params,

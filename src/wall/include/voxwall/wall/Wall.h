@@ -41,9 +41,9 @@ struct Bezel {
 
 struct Tile {
     int col = 0, row = 0;
-    int node = 0;       ///< index into Wall::nodes
-    std::string host;   ///< the node's host (copy of nodes[node].host)
-    int display = 0;    ///< output index on that node (0, 1, ...)
+    int node = 0;      ///< index into Wall::nodes
+    std::string host;  ///< the node's host (copy of nodes[node].host)
+    int display = 0;   ///< output index on that node (0, 1, ...)
     /// Explicit top-left of the active area in wall metres (irregular walls); else the grid's.
     std::optional<std::array<double, 2>> position;
 };
@@ -56,7 +56,7 @@ struct Wall {
     std::string name;
     std::string description;
     int columns = 1, rows = 1;
-    int tileWidthPx = 1920, tileHeightPx = 1080;  ///< pixels per tile
+    int tileWidthPx = 1920, tileHeightPx = 1080;   ///< pixels per tile
     double tileWidthM = 0.48, tileHeightM = 0.27;  ///< active area per tile, metres
     Bezel bezel;
     /// Preferred distance of a viewer from the wall (metres); default eye for perspective.
@@ -83,7 +83,9 @@ struct Wall {
     /// Canvas size in pixels, bezels included (the whole-wall viewport).
     std::array<double, 2> canvasPx() const;
     /// Sum of the tiles' pixels, bezels excluded.
-    int64_t pixelCount() const { return int64_t(tileWidthPx) * tileHeightPx * int64_t(tiles.size()); }
+    int64_t pixelCount() const {
+        return int64_t(tileWidthPx) * tileHeightPx * int64_t(tiles.size());
+    }
     /// The viewer distance used when none is given: viewingDistance, else the canvas's larger side.
     double defaultViewingDistance() const;
 
