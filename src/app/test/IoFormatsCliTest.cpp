@@ -1,0 +1,228 @@
+// IoFormatsCliTest.cpp — `voxwall convert` on every input format: the real MRI head through a
+// TIFF stack, a multi-page TIFF and a PNG folder gives the same store content as the NIfTI; each
+// input error gives a non-zero exit and one line naming the file, and leaves no store.
+#include <gtest/gtest.h>
+#include <png.h>
+#include <tiffio.h>
+#include <zlib.h>
+
+#include <cstring>
+
+#include "CliTestUtil.h"
+#include "voxwall/io/VolumeReader.h"
+
+namespace voxwall::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Head {
+    Vec3i dims;
+    std::vector<unsigned char> voxels;
+};
+
+const Head& mriHead() {
+    static const Head head = [] {
+        Head h;
+        auto r = io::openVolume(VOXWALL_MRI_HEAD, {});
+        h.dims = r->info().dims;
+        h.voxels.resize(r->info().totalBytes());
+        r->readSlices(0, h.dims.z, std::as_writable_bytes(std::span(h.voxels)));
+        return h;
+    }();
+    return head;
+}
+
+void writeTiffPage(TIFF* t, const Head& h, int64_t z, uint16_t compression) {
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, uint32_t(h.dims.x));
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, uint32_t(h.dims.y));
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 8);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+    TIFFSetField(t, TIFFTAG_COMPRESSION, compression);
+    TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, 16u);
+    const size_t slice = size_t(h.dims.x * h.dims.y);
+    for (int64_t y = 0; y < h.dims.y; ++y)
+        TIFFWriteScanline(t, const_cast<unsigned char*>(h.voxels.data() + size_t(z) * slice + size_t(y * h.dims.x)),
+                          uint32_t(y), 0);
+    TIFFWriteDirectory(t);
+}
+
+void writePng(const fs::path& p, const Head& h, int64_t z) {
+    FILE* fp = std::fopen(p.c_str(), "wb");
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png_create_info_struct(png);
+    if (setjmp(png_jmpbuf(png))) {
+        std::fclose(fp);
+        return;
+    }
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, uint32_t(h.dims.x), uint32_t(h.dims.y), 8, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    const size_t slice = size_t(h.dims.x * h.dims.y);
+    for (int64_t y = 0; y < h.dims.y; ++y)
+        png_write_row(png, h.voxels.data() + size_t(z) * slice + size_t(y * h.dims.x));
+    png_write_end(png, nullptr);
+    png_destroy_write_struct(&png, &info);
+    std::fclose(fp);
+}
+
+std::vector<unsigned char> convertAndExtract(const CliTempDir& dir, const std::string& input, const std::string& name,
+                                             const std::string& extra = "") {
+    const std::string store = dir / ("store-" + name);
+    const auto c = runVoxwall("convert '" + input + "' '" + store + "' --no-progress --threads 2 " + extra);
+    EXPECT_EQ(c.exitCode, 0) << c.out;
+    const std::string out = dir / (name + ".raw");
+    const auto e = runVoxwall("extract '" + store + "' '" + out + "' --level 0");
+    EXPECT_EQ(e.exitCode, 0) << e.out;
+    return readBytes(out);
+}
+
+TEST(IoFormatsCli, MriHeadThroughTiffStackAndPngFolderGivesTheSameStore) {
+    if (!fs::exists(VOXWALL_MRI_HEAD)) GTEST_SKIP() << "mricron-data not installed";
+    const Head& h = mriHead();
+    CliTempDir dir;
+    fs::create_directories(dir.path / "tif");
+    fs::create_directories(dir.path / "png");
+    TIFF* multi = TIFFOpen((dir / "head.tif").c_str(), "w8");  // BigTIFF, LZW
+    for (int64_t z = 0; z < h.dims.z; ++z) {
+        // Unpadded numbers: the natural sort must put slice2 before slice10.
+        TIFF* t = TIFFOpen((dir.path / "tif" / fmt::format("slice{}.tif", z)).c_str(), "w");
+        writeTiffPage(t, h, z, COMPRESSION_ADOBE_DEFLATE);
+        TIFFClose(t);
+        writeTiffPage(multi, h, z, COMPRESSION_LZW);
+        writePng(dir.path / "png" / fmt::format("head_{}.png", z), h, z);
+    }
+    TIFFClose(multi);
+    const auto fromNifti = convertAndExtract(dir, VOXWALL_MRI_HEAD, "nii");
+    ASSERT_EQ(fromNifti, h.voxels);
+    EXPECT_EQ(convertAndExtract(dir, dir / "tif", "tif"), fromNifti);
+    EXPECT_EQ(convertAndExtract(dir, dir / "head.tif", "multi"), fromNifti);
+    EXPECT_EQ(convertAndExtract(dir, dir / "png", "png"), fromNifti);
+    // The brick files are the same bytes too (the store content, not only its decoding).
+    for (const char* other : {"tif", "multi", "png"})
+        for (const auto& e : fs::recursive_directory_iterator(dir.path / "store-nii")) {
+            if (!e.is_regular_file() || e.path().filename() == "manifest.json") continue;
+            const fs::path rel = fs::relative(e.path(), dir.path / "store-nii");
+            EXPECT_EQ(readBytes(e.path()), readBytes(dir.path / ("store-" + std::string(other)) / rel)) << other << " " << rel;
+        }
+}
+
+// One line on stderr naming the file, a non-zero exit, and no store.
+void expectCliError(const CliTempDir& dir, const std::string& input, const std::string& names,
+                    const std::string& extra = "", const std::string& mentions = "") {
+    const std::string store = dir / "bad-store";
+    const auto r = runVoxwall("convert '" + input + "' '" + store + "' --no-progress " + extra);
+    EXPECT_NE(r.exitCode, 0) << input;
+    EXPECT_NE(r.exitCode, 1) << "an internal error, not an input error: " << r.out;
+    EXPECT_EQ(r.lines(), 1) << r.out;
+    EXPECT_NE(r.out.find(names), std::string::npos) << r.out;
+    if (!mentions.empty()) {
+        EXPECT_NE(r.out.find(mentions), std::string::npos) << r.out;
+    }
+    EXPECT_FALSE(fs::exists(store)) << r.out;
+}
+
+void writeGray(const fs::path& p, uint32_t w, uint32_t hgt, uint16_t spp = 1) {
+    TIFF* t = TIFFOpen(p.c_str(), "w");
+    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, w);
+    TIFFSetField(t, TIFFTAG_IMAGELENGTH, hgt);
+    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 8);
+    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, spp);
+    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, spp == 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK);
+    std::vector<unsigned char> row(w * spp, 7);
+    for (uint32_t y = 0; y < hgt; ++y) TIFFWriteScanline(t, row.data(), y, 0);
+    TIFFClose(t);
+}
+
+std::vector<unsigned char> nifti1(int16_t datatype, int16_t bitpix, std::array<int16_t, 5> dim, size_t dataBytes) {
+    std::vector<unsigned char> h(352 + dataBytes, 0);
+    const int32_t size = 348;
+    std::memcpy(h.data(), &size, 4);
+    int16_t d[8] = {dim[0], dim[1], dim[2], dim[3], dim[4], 1, 1, 1};
+    std::memcpy(h.data() + 40, d, 16);
+    std::memcpy(h.data() + 70, &datatype, 2);
+    std::memcpy(h.data() + 72, &bitpix, 2);
+    const float pix[8] = {1, 1, 1, 1, 1, 1, 1, 1}, off = 352;
+    std::memcpy(h.data() + 76, pix, 32);
+    std::memcpy(h.data() + 108, &off, 4);
+    std::memcpy(h.data() + 344, "n+1", 4);
+    return h;
+}
+
+TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
+    CliTempDir dir;
+    // Slices of different size.
+    fs::create_directories(dir.path / "sizes");
+    writeGray(dir.path / "sizes" / "s1.tif", 8, 8);
+    writeGray(dir.path / "sizes" / "s2.tif", 8, 9);
+    expectCliError(dir, dir / "sizes", "s2.tif");
+    // A missing slice in a numbered sequence.
+    fs::create_directories(dir.path / "gap");
+    for (int i : {1, 2, 3, 5}) writeGray(dir.path / "gap" / fmt::format("z{}.tif", i), 4, 4);
+    expectCliError(dir, dir / "gap", "z4.tif", "", "missing slice");
+    // An empty folder.
+    fs::create_directories(dir.path / "empty");
+    expectCliError(dir, dir / "empty", "empty", "", "empty folder");
+    // RGB without --channel; with it, fine.
+    fs::create_directories(dir.path / "rgb");
+    writeGray(dir.path / "rgb" / "c.tif", 4, 4, 3);
+    expectCliError(dir, dir / "rgb/c.tif", "c.tif", "", "--channel");
+    EXPECT_EQ(runVoxwall("convert '" + dir / "rgb/c.tif" + "' '" + dir / "rgb-store" + "' --channel 1 --no-progress").exitCode, 0);
+    // 4D NIfTI without --volume; with it, fine.
+    writeBytes(dir.path / "t.nii", nifti1(2, 8, {4, 2, 2, 2, 3}, 24));
+    expectCliError(dir, dir / "t.nii", "t.nii", "", "--volume");
+    EXPECT_EQ(runVoxwall("convert '" + dir / "t.nii" + "' '" + dir / "t-store" + "' --volume 2 --no-progress").exitCode, 0);
+    // A truncated NIfTI, plain and gzipped (the latter found while converting).
+    auto full = nifti1(512, 16, {3, 16, 16, 16, 1}, 16 * 16 * 16 * 2);
+    for (size_t i = 352; i < full.size(); ++i) full[i] = (unsigned char)(i * 13);
+    writeBytes(dir.path / "cut.nii", std::vector<unsigned char>(full.begin(), full.end() - 100));
+    expectCliError(dir, dir / "cut.nii", "cut.nii", "", "truncated");
+    gzFile gz = gzopen((dir / "cut.nii.gz").c_str(), "wb");
+    gzwrite(gz, full.data(), unsigned(full.size() - 100));
+    gzclose(gz);
+    expectCliError(dir, dir / "cut.nii.gz", "cut.nii.gz", "", "truncated");
+    // Unsupported datatype and a corrupt header.
+    writeBytes(dir.path / "cplx.nii", nifti1(32, 64, {3, 2, 2, 2, 1}, 64));
+    expectCliError(dir, dir / "cplx.nii", "cplx.nii", "", "datatype");
+    writeBytes(dir.path / "junk.nii", std::vector<unsigned char>(400, 'j'));
+    expectCliError(dir, dir / "junk.nii", "junk.nii");
+    // Unsupported TIFF compression (an unknown scheme id patched into the directory).
+    writeGray(dir.path / "unk.tif", 4, 4);
+    auto b = readBytes(dir.path / "unk.tif");
+    uint32_t ifd;
+    std::memcpy(&ifd, b.data() + 4, 4);
+    uint16_t n;
+    std::memcpy(&n, b.data() + ifd, 2);
+    for (uint16_t i = 0; i < n; ++i) {
+        uint16_t tag;
+        std::memcpy(&tag, b.data() + ifd + 2 + 12 * i, 2);
+        if (tag == 259) {
+            const uint16_t v = 60000;
+            std::memcpy(b.data() + ifd + 2 + 12 * i + 8, &v, 2);
+        }
+    }
+    writeBytes(dir.path / "unk.tif", b);
+    expectCliError(dir, dir / "unk.tif", "unk.tif", "", "compression");
+    // A NRRD whose sizes disagree with its data.
+    std::string nrrd = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n" + std::string(100, 'x');
+    writeBytes(dir.path / "short.nrrd", std::vector<unsigned char>(nrrd.begin(), nrrd.end()));
+    expectCliError(dir, dir / "short.nrrd", "short.nrrd", "", "truncated");
+}
+
+TEST(IoFormatsCli, Int16WindowIsRecordedAndExactAtTheEnds) {
+    CliTempDir dir;
+    auto h = nifti1(4, 16, {3, 4, 1, 1, 1}, 8);
+    const int16_t v[4] = {-500, -100, 300, 900};
+    std::memcpy(h.data() + 352, v, 8);
+    writeBytes(dir.path / "ct.nii", h);
+    const auto out = convertAndExtract(dir, dir / "ct.nii", "ct", "--window -100,300 --type uint8");
+    EXPECT_EQ(out, (std::vector<unsigned char>{0, 0, 255, 255}));
+    const auto info = runVoxwall("info '" + dir / "store-ct" + "' --json");
+    EXPECT_NE(info.out.find("int16"), std::string::npos) << info.out;
+    EXPECT_NE(info.out.find("-100"), std::string::npos) << info.out;
+}
+
+}  // namespace
+}  // namespace voxwall::test
