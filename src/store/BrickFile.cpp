@@ -1,6 +1,7 @@
 #include "voxwall/store/BrickFile.h"
 
 #include <cstring>
+#include <limits>
 
 #include "voxwall/core/Error.h"
 #include "voxwall/wavelet/CoefficientCodec.h"
@@ -8,7 +9,6 @@
 
 namespace voxwall::store {
 
-using wavelet::HaarPyramid;
 
 namespace {
 
@@ -26,9 +26,10 @@ T getLE(std::span<const std::byte> in, size_t at) {
     return T(v);
 }
 
-void clampToSamples(std::vector<int32_t>& v, SampleType type) {
-    const int32_t hi = int32_t(sampleMax(type));
-    for (auto& x : v) x = std::clamp(x, 0, hi);
+template <class C>
+void clampToSamples(std::vector<C>& v, SampleType type) {
+    const C hi = C(std::min<uint32_t>(sampleMax(type), uint32_t(std::numeric_limits<C>::max())));
+    for (auto& x : v) x = std::clamp<C>(x, 0, hi);
 }
 
 }  // namespace
@@ -39,14 +40,15 @@ uint64_t BrickHeader::prefixBytes(int level) const {
     return n;
 }
 
-EncodedBrick encodeBrick(std::vector<int32_t>& values, Vec3i dims, int levels, SampleType type,
-                         uint32_t threshold, int zstdLevel) {
+template <class C>
+EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleType type, uint32_t threshold,
+                         int zstdLevel) {
     const size_t sb = sampleBytes(type);
-    std::vector<int32_t> original;
+    std::vector<C> original;
     if (threshold > 0) original = values;
-    auto bands = HaarPyramid::forward(values, dims, levels);
+    auto bands = wavelet::HaarPyramid<C>::forward(values, dims, levels);
     if (threshold > 0) {
-        const int32_t t = int32_t(threshold);
+        const int32_t t = int32_t(std::min<uint32_t>(threshold, 1u << 30));
         for (size_t j = 1; j < bands.size(); ++j)
             for (auto& c : bands[j])
                 if (c >= -t && c <= t) c = 0;
@@ -60,7 +62,8 @@ EncodedBrick encodeBrick(std::vector<int32_t>& values, Vec3i dims, int levels, S
     for (size_t j = 0; j < bands.size(); ++j) {
         const auto kind = j == 0 ? wavelet::BandKind::LowPass : wavelet::BandKind::Detail;
         const int planes = j == 0 ? wavelet::lowPlanes(sb) : wavelet::detailPlanes(sb);
-        enc.header.chunkBytes.push_back(wavelet::encodeBand(bands[j], kind, planes, zstdLevel, enc.bytes));
+        enc.header.chunkBytes.push_back(
+            wavelet::encodeBand<C>(bands[j], kind, planes, zstdLevel, enc.bytes));
     }
     std::memcpy(enc.bytes.data(), kMagic, 4);
     putLE<uint8_t>(enc.bytes, 4, kVersion);
@@ -75,9 +78,9 @@ EncodedBrick encodeBrick(std::vector<int32_t>& values, Vec3i dims, int levels, S
 
     if (threshold > 0) {
         // The error the user accepted: decode level 0 from what was written and compare.
-        const auto decoded = decodeBrick(enc.bytes, enc.header, 0, type, "<encoded brick>");
+        const auto decoded = decodeBrick<C>(enc.bytes, enc.header, 0, type, "<encoded brick>");
         for (size_t i = 0; i < decoded.size(); ++i)
-            enc.maxError = std::max(enc.maxError, uint32_t(std::abs(decoded[i] - original[i])));
+            enc.maxError = std::max(enc.maxError, uint32_t(std::abs(int32_t(decoded[i]) - int32_t(original[i]))));
     }
     return enc;
 }
@@ -101,8 +104,9 @@ BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::files
     return h;
 }
 
-std::vector<int32_t> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level,
-                                 SampleType type, const std::filesystem::path& file) {
+template <class C>
+std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
+                           const std::filesystem::path& file) {
     VOXWALL_CHECK(level >= 0 && level <= h.levels);
     if (prefix.size() < h.prefixBytes(level))
         fail<FormatError>(file, "truncated: level {} needs {} bytes, have {}", level, h.prefixBytes(level),
@@ -110,16 +114,17 @@ std::vector<int32_t> decodeBrick(std::span<const std::byte> prefix, const BrickH
     const size_t sb = size_t(h.sampleBytes);
     size_t at = BrickHeader::headerBytes(h.levels);
     Vec3i d = ceilDiv(h.dims, int64_t{1} << h.levels);
-    std::vector<int32_t> cur(size_t(d.product())), next, details;
+    std::vector<C> cur(size_t(d.product())), next;
+    thread_local std::vector<C> details;
     try {
-        wavelet::decodeBand(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass, wavelet::lowPlanes(sb), cur);
+        wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass, wavelet::lowPlanes(sb), cur);
         at += h.chunkBytes[0];
         for (int j = 1; j <= h.levels - level; ++j) {
             details.resize(7 * cur.size());
-            wavelet::decodeBand(prefix.subspan(at, h.chunkBytes[size_t(j)]), wavelet::BandKind::Detail,
+            wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[size_t(j)]), wavelet::BandKind::Detail,
                                 wavelet::detailPlanes(sb), details);
             at += h.chunkBytes[size_t(j)];
-            HaarPyramid::inverseStep(cur, d, details, next);
+            wavelet::HaarPyramid<C>::inverseStep(cur, d, std::span<const C>(details.data(), 7 * cur.size()), next);
             cur.swap(next);
             d = d * 2;
         }
@@ -129,5 +134,12 @@ std::vector<int32_t> decodeBrick(std::span<const std::byte> prefix, const BrickH
     clampToSamples(cur, type);
     return cur;
 }
+
+template EncodedBrick encodeBrick<int16_t>(std::vector<int16_t>&, Vec3i, int, SampleType, uint32_t, int);
+template EncodedBrick encodeBrick<int32_t>(std::vector<int32_t>&, Vec3i, int, SampleType, uint32_t, int);
+template std::vector<int16_t> decodeBrick<int16_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
+                                                   const std::filesystem::path&);
+template std::vector<int32_t> decodeBrick<int32_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
+                                                   const std::filesystem::path&);
 
 }  // namespace voxwall::store

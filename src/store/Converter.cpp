@@ -60,9 +60,9 @@ void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& 
     hi = mx;
 }
 
-template <class T>
+template <class T, class C>
 void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0, Vec3i bs,
-                 std::vector<int32_t>& out) {
+                 std::vector<C>& out) {
     // The brick's voxels inside the volume, then edge replication out to the padded size: far
     // edges are padded with their last voxel so that coarse levels there are not darkened.
     const Vec3i n = box.size();
@@ -71,14 +71,14 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
     for (int64_t z = 0; z < bs.z; ++z) {
         const int64_t sz = box.lo.z + std::min(z, n.z - 1) - slabZ0;
         for (int64_t y = 0; y < bs.y; ++y) {
-            int32_t* dst = out.data() + (z * bs.y + y) * bs.x;
+            C* dst = out.data() + (z * bs.y + y) * bs.x;
             if (z < n.z && y < n.y) {
                 const T* row = src + (sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x;
-                for (int64_t x = 0; x < n.x; ++x) dst[x] = row[x];
+                for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x]);
                 for (int64_t x = n.x; x < bs.x; ++x) dst[x] = dst[n.x - 1];
             } else {
                 const int64_t ry = std::min(y, n.y - 1), rz = std::min(z, n.z - 1);
-                std::memcpy(dst, out.data() + (rz * bs.y + ry) * bs.x, size_t(bs.x) * sizeof(int32_t));
+                std::memcpy(dst, out.data() + (rz * bs.y + ry) * bs.x, size_t(bs.x) * sizeof(C));
             }
         }
     }
@@ -141,7 +141,8 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
             pool.parallelFor(cells.size(), [&](size_t i) {
                 const Vec3i idx = cells[i];
                 const Box3i box = m.brickBox(idx);
-                thread_local std::vector<int32_t> values;
+                thread_local std::vector<int16_t> values8;
+                thread_local std::vector<int32_t> values16;
                 const bool u8 = info.sampleType == SampleType::UInt8;
                 uint32_t lo = 0, hi = 0;
                 if (u8)
@@ -149,17 +150,20 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
                 else
                     rangeTyped<uint16_t>(current.data(), info, box, slabZ0, lo, hi);
                 if (hi <= opt.background) return;  // empty: not stored, reads back as 0
-                if (u8)
-                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, values);
-                else
-                    gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, values);
+                EncodedBrick enc;
+                if (u8) {
+                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, values8);
+                    enc = encodeBrick(values8, bs, opt.levels, info.sampleType, opt.threshold, opt.zstdLevel);
+                } else {
+                    gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, values16);
+                    enc = encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold, opt.zstdLevel);
+                }
                 BrickRecord rec;
                 rec.index = idx;
                 rec.path = octantPath(idx, depth);
                 rec.box = box;
                 rec.minValue = lo;
                 rec.maxValue = hi;
-                EncodedBrick enc = encodeBrick(values, bs, opt.levels, info.sampleType, opt.threshold, opt.zstdLevel);
                 for (int k = 0; k <= opt.levels; ++k) rec.prefixBytes.push_back(enc.header.prefixBytes(k));
                 writeFileAtomic(brickFilePath(storeDir, rec.path), enc.bytes);
                 std::lock_guard lock(recordsMutex);

@@ -24,14 +24,14 @@ ThreadPool& sharedPool() {
     return pool;
 }
 
-template <class T>
-void copyOut(const std::vector<int32_t>& brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
+template <class T, class C>
+void copyOut(const std::vector<C>& brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
              LevelVolume& out) {
     const Vec3i od = out.box.size();
     T* dst = reinterpret_cast<T*>(out.data.data());
     for (int64_t z = region.lo.z; z < region.hi.z; ++z)
         for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
-            const int32_t* s = brick.data() + ((z - brickOrigin.z) * brickDims.y + (y - brickOrigin.y)) * brickDims.x +
+            const C* s = brick.data() + ((z - brickOrigin.z) * brickDims.y + (y - brickOrigin.y)) * brickDims.x +
                                (region.lo.x - brickOrigin.x);
             T* d = dst + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x);
             for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x) d[x] = T(s[x]);
@@ -42,7 +42,8 @@ void copyOut(const std::vector<int32_t>& brick, Vec3i brickDims, Vec3i brickOrig
 
 VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifest::load(mDir)) {}
 
-std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level, ReadStats* stats) const {
+template <class C>
+std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const {
     if (level < 0 || level > mManifest.levels)
         throw ValueError(fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
     const fs::path file = brickFilePath(mDir, brick.path);
@@ -51,18 +52,27 @@ std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
     if (in.size() != brick.fileBytes())
         fail<FormatError>(file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
                           brick.fileBytes());
-    std::vector<std::byte> prefix(want);
+    thread_local std::vector<std::byte> prefix;
+    prefix.resize(want);
     in.readAt(0, prefix);
     const BrickHeader h = parseBrickHeader(prefix, file);
     if (h.dims != mManifest.brickSize || h.levels != mManifest.levels ||
         h.sampleBytes != int(sampleBytes(mManifest.sampleType)) || h.prefixBytes(level) != want)
         fail<FormatError>(file, "brick header disagrees with the manifest");
-    auto values = decodeBrick(prefix, h, level, mManifest.sampleType, file);
+    auto values = decodeBrick<C>(prefix, h, level, mManifest.sampleType, file);
     if (stats) {
         stats->bytesRead += want;
         stats->bricksRead += 1;
     }
     return values;
+}
+
+std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level, ReadStats* stats) const {
+    if (mManifest.sampleType == SampleType::UInt8) {
+        const auto v = decodeBrickAt<int16_t>(brick, level, stats);
+        return {v.begin(), v.end()};
+    }
+    return decodeBrickAt<int32_t>(brick, level, stats);
 }
 
 LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats, unsigned threads) const {
@@ -106,13 +116,12 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
     auto work = [&](size_t i) {
         const BrickRecord& b = *touched[i];
         ReadStats local;
-        const auto values = readBrick(b, level, &local);
         const Vec3i origin{b.index.x * brickDims.x, b.index.y * brickDims.y, b.index.z * brickDims.z};
         const Box3i region = intersect(out.box, {origin, origin + brickDims});
         if (m.sampleType == SampleType::UInt8)
-            copyOut<uint8_t>(values, brickDims, origin, region, out);
+            copyOut<uint8_t>(decodeBrickAt<int16_t>(b, level, &local), brickDims, origin, region, out);
         else
-            copyOut<uint16_t>(values, brickDims, origin, region, out);
+            copyOut<uint16_t>(decodeBrickAt<int32_t>(b, level, &local), brickDims, origin, region, out);
         if (stats) {
             std::lock_guard lock(statsMutex);
             stats->bytesRead += local.bytesRead;

@@ -31,17 +31,22 @@ inline int32_t unzigzag(uint32_t u) { return int32_t(u >> 1) ^ -int32_t(u & 1); 
 
 }  // namespace
 
-size_t encodeBand(std::span<const int32_t> values, BandKind kind, int planes, int zstdLevel,
-                  std::vector<std::byte>& out) {
+template <class C>
+size_t encodeBand(std::span<const C> values, BandKind kind, int planes, int zstdLevel, std::vector<std::byte>& out) {
     VOXWALL_CHECK(planes >= 1 && planes <= 4);
     const size_t n = values.size();
     thread_local std::vector<uint8_t> shuffled;
     shuffled.resize(n * size_t(planes));
     uint8_t* p = shuffled.data();
     const bool signedValues = kind == BandKind::Detail;
-    for (size_t i = 0; i < n; ++i) {
-        const uint32_t u = signedValues ? zigzag(values[i]) : uint32_t(values[i]);
-        for (int b = 0; b < planes; ++b) p[size_t(b) * n + i] = uint8_t(u >> (8 * b));
+    // One pass per plane, so each loop is a plain vectorisable map.
+    for (int b = 0; b < planes; ++b) {
+        uint8_t* dst = p + size_t(b) * n;
+        const int shift = 8 * b;
+        if (signedValues)
+            for (size_t i = 0; i < n; ++i) dst[i] = uint8_t(zigzag(int32_t(values[i])) >> shift);
+        else
+            for (size_t i = 0; i < n; ++i) dst[i] = uint8_t(uint32_t(values[i]) >> shift);
     }
     // Compress into reused scratch, then append only what was written: growing `out` by the
     // bound would zero-fill megabytes per band.
@@ -58,7 +63,8 @@ size_t encodeBand(std::span<const int32_t> values, BandKind kind, int planes, in
     return written;
 }
 
-void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std::span<int32_t> out) {
+template <class C>
+void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std::span<C> out) {
     const size_t n = out.size();
     const size_t expected = n * size_t(planes);
     const unsigned long long frame = ZSTD_getFrameContentSize(coded.data(), coded.size());
@@ -72,11 +78,22 @@ void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std
     if (ZSTD_isError(got)) throw FormatError(std::string("corrupt coefficient chunk: ") + ZSTD_getErrorName(got));
     if (got != expected) throw FormatError("coefficient chunk is short");
     const uint8_t* p = shuffled.data();
-    for (size_t i = 0; i < n; ++i) {
-        uint32_t u = 0;
-        for (int b = 0; b < planes; ++b) u |= uint32_t(p[size_t(b) * n + i]) << (8 * b);
-        out[i] = kind == BandKind::Detail ? unzigzag(u) : int32_t(u);
+    thread_local std::vector<uint32_t> words;
+    words.assign(p, p + n);
+    for (int b = 1; b < planes; ++b) {
+        const uint8_t* src = p + size_t(b) * n;
+        const int shift = 8 * b;
+        for (size_t i = 0; i < n; ++i) words[i] |= uint32_t(src[i]) << shift;
     }
+    if (kind == BandKind::Detail)
+        for (size_t i = 0; i < n; ++i) out[i] = C(unzigzag(words[i]));
+    else
+        for (size_t i = 0; i < n; ++i) out[i] = C(words[i]);
 }
+
+template size_t encodeBand<int16_t>(std::span<const int16_t>, BandKind, int, int, std::vector<std::byte>&);
+template size_t encodeBand<int32_t>(std::span<const int32_t>, BandKind, int, int, std::vector<std::byte>&);
+template void decodeBand<int16_t>(std::span<const std::byte>, BandKind, int, std::span<int16_t>);
+template void decodeBand<int32_t>(std::span<const std::byte>, BandKind, int, std::span<int32_t>);
 
 }  // namespace voxwall::wavelet

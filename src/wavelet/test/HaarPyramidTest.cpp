@@ -8,7 +8,8 @@
 #include "voxwall/wavelet/CoefficientCodec.h"
 
 using namespace voxwall;
-using wavelet::HaarPyramid;
+using HaarPyramid = wavelet::HaarPyramid<int32_t>;
+using HaarPyramid16 = wavelet::HaarPyramid<int16_t>;
 
 namespace {
 
@@ -89,23 +90,46 @@ TEST(HaarPyramid, ConstantBlockHasZeroDetails) {
 TEST(CoefficientCodec, RoundTripAndCorruptionDetected) {
     std::vector<int32_t> v{0, -1, 1, 1020, -1020, 5, 262140, -262140};
     std::vector<std::byte> coded;
-    wavelet::encodeBand(v, wavelet::BandKind::Detail, 3, 1, coded);
+    wavelet::encodeBand<int32_t>(v, wavelet::BandKind::Detail, 3, 1, coded);
     std::vector<int32_t> back(v.size());
-    wavelet::decodeBand(coded, wavelet::BandKind::Detail, 3, back);
+    wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, back);
     EXPECT_EQ(back, v);
     coded[coded.size() / 2] ^= std::byte{0x5a};
-    EXPECT_THROW(wavelet::decodeBand(coded, wavelet::BandKind::Detail, 3, back), FormatError);
+    EXPECT_THROW(wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, back), FormatError);
     std::vector<int32_t> wrongSize(v.size() + 1);
     coded.clear();
-    wavelet::encodeBand(v, wavelet::BandKind::Detail, 3, 1, coded);
-    EXPECT_THROW(wavelet::decodeBand(coded, wavelet::BandKind::Detail, 3, wrongSize), FormatError);
+    wavelet::encodeBand<int32_t>(v, wavelet::BandKind::Detail, 3, 1, coded);
+    EXPECT_THROW(wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, wrongSize), FormatError);
 }
 
 TEST(CoefficientCodec, LowPassUsesTheFullSampleRange) {
     std::vector<int32_t> v{0, 1, 127, 128, 200, 255};
     std::vector<std::byte> coded;
-    wavelet::encodeBand(v, wavelet::BandKind::LowPass, 1, 1, coded);
+    wavelet::encodeBand<int32_t>(v, wavelet::BandKind::LowPass, 1, 1, coded);
     std::vector<int32_t> back(v.size());
-    wavelet::decodeBand(coded, wavelet::BandKind::LowPass, 1, back);
+    wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::LowPass, 1, back);
     EXPECT_EQ(back, v);
+}
+
+TEST(HaarPyramid, NarrowCoefficientsMatchWideOnesFor8BitData) {
+    // Extreme 8-bit data (0/255 checkerboards and ramps) must not overflow int16 coefficients.
+    const Vec3i d{16, 16, 16};
+    std::vector<int32_t> wide(size_t(d.product()));
+    for (size_t i = 0; i < wide.size(); ++i) wide[i] = ((i ^ (i >> 4) ^ (i >> 8)) & 1) ? 255 : (i % 7 == 0 ? 0 : int32_t(i % 256));
+    std::vector<int16_t> narrow(wide.begin(), wide.end());
+    const auto orig = narrow;
+    auto bw = HaarPyramid::forward(wide, d, 4);
+    auto bn = HaarPyramid16::forward(narrow, d, 4);
+    for (size_t j = 0; j < bw.size(); ++j) {
+        ASSERT_EQ(bw[j].size(), bn[j].size());
+        for (size_t i = 0; i < bw[j].size(); ++i) ASSERT_EQ(bw[j][i], bn[j][i]) << "band " << j;
+    }
+    std::vector<int16_t> cur = bn[0], next;
+    Vec3i cd{1, 1, 1};
+    for (int j = 1; j <= 4; ++j) {
+        HaarPyramid16::inverseStep(cur, cd, bn[size_t(j)], next);
+        cur.swap(next);
+        cd = cd * 2;
+    }
+    EXPECT_EQ(cur, orig);
 }

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "voxwall/core/SampleType.h"
@@ -37,17 +38,23 @@ struct EncodedBrick {
     uint32_t maxError = 0;  ///< max |decoded - original| at level 0 (0 unless threshold > 0)
 };
 
+/// Coefficient type for a sample type: int16_t holds every coefficient of 8-bit data.
+template <SampleType T>
+using CoefficientFor = std::conditional_t<T == SampleType::UInt8, int16_t, int32_t>;
+
 /// Encodes a brick (samples in `values`, padded dims; used as scratch). Detail coefficients with
-/// |c| <= threshold are zeroed (threshold 0: lossless).
-EncodedBrick encodeBrick(std::vector<int32_t>& values, Vec3i dims, int levels, SampleType type,
-                         uint32_t threshold, int zstdLevel);
+/// |c| <= threshold are zeroed (threshold 0: lossless). C: int16_t for uint8, int32_t for uint16.
+template <class C>
+EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleType type, uint32_t threshold,
+                         int zstdLevel);
 
 /// Parses and checks the header at the start of `prefix`; FormatError naming `file`.
 BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::filesystem::path& file);
 
 /// Decodes level k from a prefix of at least header.prefixBytes(k) bytes: dims ceil(dims/2^k),
 /// values clamped to the sample range. FormatError naming `file` on corrupt data.
-std::vector<int32_t> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& header, int level,
-                                 SampleType type, const std::filesystem::path& file);
+template <class C>
+std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& header, int level, SampleType type,
+                           const std::filesystem::path& file);
 
 }  // namespace voxwall::store

@@ -51,6 +51,9 @@ public:
     std::vector<int32_t> readBrick(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
 
 private:
+    template <class C>
+    std::vector<C> decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const;
+
     std::filesystem::path mDir;
     Manifest mManifest;
 };

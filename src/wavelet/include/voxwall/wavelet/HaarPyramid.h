@@ -27,20 +27,26 @@
 
 namespace voxwall::wavelet {
 
+/// C is the coefficient type: int16_t suffices for 8-bit samples (|c| <= 4 * 255 at every level,
+/// because the low-pass stays in the sample range), int32_t for 16-bit ones. The narrow type
+/// halves the memory traffic of the transform, which is what bounds its speed.
+template <class C>
 class HaarPyramid {
 public:
     /// Forward transform of `data` (dims, each a multiple of 2^levels, x fastest). Returns
     /// levels + 1 bands as described above. `data` is used as scratch.
-    static std::vector<std::vector<int32_t>> forward(std::vector<int32_t>& data, Vec3i dims, int levels);
+    static std::vector<std::vector<C>> forward(std::vector<C>& data, Vec3i dims, int levels);
 
     /// One inverse step: from the low-pass `low` (dims lowDims) and the seven detail octants
     /// `details` (7 * lowDims.product() values) to the low-pass of the next finer level
     /// (2 * lowDims), written to `out`.
-    static void inverseStep(std::span<const int32_t> low, Vec3i lowDims, std::span<const int32_t> details,
-                            std::vector<int32_t>& out);
+    static void inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details, std::vector<C>& out);
 
     /// Number of coefficients in band j of a brick of `dims` with `levels` steps.
     static size_t bandSize(Vec3i dims, int levels, int band);
 };
+
+extern template class HaarPyramid<int16_t>;
+extern template class HaarPyramid<int32_t>;
 
 }  // namespace voxwall::wavelet
