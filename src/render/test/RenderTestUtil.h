@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <memory>
@@ -66,6 +67,92 @@ inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims
     fb.clear();
     renderer.render(tex, objectToClip, params, fb);
     return fb.read();
+}
+
+}  // namespace voxwall::render::test
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "voxwall/io/MemoryReader.h"
+#include "voxwall/io/Phantom.h"
+#include "voxwall/store/Converter.h"
+#include "voxwall/wall/Wall.h"
+
+namespace voxwall::render::test {
+
+struct TempDir {
+    std::filesystem::path path;
+    TempDir() {
+        static int counter = 0;
+        path = std::filesystem::temp_directory_path() /
+               ("voxwall-render-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        std::filesystem::remove_all(path);
+        std::filesystem::create_directories(path);
+    }
+    ~TempDir() { std::filesystem::remove_all(path); }
+};
+
+/// A store of the synthetic benchmark volume (nested textured shells) in dir/name.
+inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 2, int depth = 2) {
+    auto reader = io::synthetic(dims);
+    store::ConvertOptions opt;
+    opt.levels = levels;
+    opt.depth = depth;
+    opt.quiet = true;
+    opt.threads = 2;
+    const auto path = dir.path / "synthetic.store";
+    store::convertVolume(*reader, path, opt);
+    return path;
+}
+
+/// A store of in-memory uint8 samples (x fastest) in dir/name.
+inline std::filesystem::path memoryStore(const TempDir& dir, Vec3i dims, std::vector<std::byte> samples,
+                                         int levels = 2, int depth = 2) {
+    io::VolumeInfo info;
+    info.dims = dims;
+    info.sampleType = SampleType::UInt8;
+    info.format = "memory";
+    io::MemoryReader reader(info, std::move(samples));
+    store::ConvertOptions opt;
+    opt.levels = levels;
+    opt.depth = depth;
+    opt.quiet = true;
+    opt.threads = 2;
+    const auto path = dir.path / "memory.store";
+    store::convertVolume(reader, path, opt);
+    return path;
+}
+
+/// Smooth blobs (a few Gaussians) on an empty background: content a coarser level keeps.
+inline std::vector<std::byte> smoothBlobs(Vec3i d) {
+    return makeVolume(d, [d](int64_t x, int64_t y, int64_t z) {
+        const double u = (x + 0.5) / d.x, v = (y + 0.5) / d.y, w = (z + 0.5) / d.z;
+        auto g = [&](double cx, double cy, double cz, double r) {
+            const double q = ((u - cx) * (u - cx) + (v - cy) * (v - cy) + (w - cz) * (w - cz)) / (r * r);
+            return std::exp(-q);
+        };
+        const double f = 0.9 * g(0.4, 0.5, 0.5, 0.22) + 0.7 * g(0.68, 0.35, 0.6, 0.12) + 0.8 * g(0.55, 0.72, 0.35, 0.1);
+        return uint8_t(std::lround(std::min(f, 1.0) * 255.0));
+    });
+}
+
+/// cols x rows tiles of w x h pixels, 1 mm pixels, no bezels, all on one node.
+inline wall::Wall gridWall(int cols, int rows, int w, int h) {
+    wall::Wall wall;
+    wall.name = "test";
+    wall.columns = cols;
+    wall.rows = rows;
+    wall.tileWidthPx = w;
+    wall.tileHeightPx = h;
+    wall.tileWidthM = w * 1e-3;
+    wall.tileHeightM = h * 1e-3;
+    wall.nodes = {{"localhost"}};
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) wall.tiles.push_back({c, r, 0, "localhost", r * cols + c, std::nullopt});
+    wall.validate("test wall");
+    return wall;
 }
 
 }  // namespace voxwall::render::test

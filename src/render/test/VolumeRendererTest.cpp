@@ -71,7 +71,7 @@ TEST_P(Methods, EmptyVolumeRendersBackground) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Both, Methods, ::testing::Values(Method::Slice, Method::Raycast),
-                         [](const auto& info) { return std::string(methodName(info.param)); });
+                         [](const auto& tp) { return std::string(methodName(tp.param)); });
 
 }  // namespace
 }  // namespace voxwall::render::test
