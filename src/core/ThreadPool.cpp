@@ -9,6 +9,11 @@ unsigned ThreadPool::hardwareThreads() {
     return n == 0 ? 1 : n;
 }
 
+ThreadPool& ThreadPool::shared() {
+    static ThreadPool pool(0);
+    return pool;
+}
+
 ThreadPool::ThreadPool(unsigned threads) {
     if (threads == 0) threads = hardwareThreads();
     mWorkers.reserve(threads);
@@ -48,26 +53,46 @@ void ThreadPool::run() {
 
 void ThreadPool::parallelFor(size_t n, const std::function<void(size_t)>& fn) {
     if (n == 0) return;
-    // Work stealing by a shared counter keeps uneven items (empty vs full bricks) balanced.
-    std::atomic<size_t> next{0};
-    const size_t workers = std::min<size_t>(n, mWorkers.size());
-    std::vector<std::future<void>> futures;
-    futures.reserve(workers);
-    for (size_t w = 0; w < workers; ++w) {
-        futures.push_back(submit([&] {
-            for (size_t i; (i = next.fetch_add(1)) < n;) fn(i);
-        }));
-    }
-    std::exception_ptr first;
-    for (auto& f : futures) {
-        try {
-            f.get();
-        } catch (...) {
-            if (!first) first = std::current_exception();
-            next.store(n);
+    // Items are claimed from a shared counter (uneven items, such as empty and full bricks, stay
+    // balanced) by the workers and by the calling thread itself. The caller waits for items, not
+    // for workers: a call from inside a pool task, or on a busy pool, still completes, and helper
+    // tasks that start after the work is gone return at once (they own the state with us).
+    struct State {
+        std::atomic<size_t> next{0};
+        std::atomic<bool> failed{false};
+        size_t n = 0, finished = 0;
+        std::function<void(size_t)> fn;
+        std::exception_ptr error;
+        std::mutex mutex;
+        std::condition_variable cv;
+    };
+    auto st = std::make_shared<State>();
+    st->n = n;
+    st->fn = fn;
+    auto drain = [](const std::shared_ptr<State>& s) {
+        size_t mine = 0;
+        for (size_t i; (i = s->next.fetch_add(1)) < s->n; ++mine) {
+            if (s->failed.load()) continue;  // after an error the rest is skipped, but counted
+            try {
+                s->fn(i);
+            } catch (...) {
+                std::lock_guard lock(s->mutex);
+                if (!s->error) s->error = std::current_exception();
+                s->failed.store(true);
+            }
         }
-    }
-    if (first) std::rethrow_exception(first);
+        if (mine > 0) {
+            std::lock_guard lock(s->mutex);
+            s->finished += mine;
+            s->cv.notify_all();
+        }
+    };
+    const size_t helpers = std::min<size_t>(n - 1, mWorkers.size());
+    for (size_t w = 0; w < helpers; ++w) enqueue([st, drain] { drain(st); });
+    drain(st);
+    std::unique_lock lock(st->mutex);
+    st->cv.wait(lock, [&] { return st->finished == st->n; });
+    if (st->error) std::rethrow_exception(st->error);
 }
 
 }  // namespace voxwall

@@ -18,12 +18,6 @@ namespace {
 
 int64_t linearIndex(Vec3i idx, int64_t grid) { return (idx.z * grid + idx.y) * grid + idx.x; }
 
-// One shared pool per process: stores are opened per tile and per frame, threads are not.
-ThreadPool& sharedPool() {
-    static ThreadPool pool(0);
-    return pool;
-}
-
 template <class T, class C>
 void copyOut(const std::vector<C>& brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
              LevelVolume& out) {
@@ -131,7 +125,7 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
     if (threads == 1 || touched.size() <= 1) {
         for (size_t i = 0; i < touched.size(); ++i) work(i);
     } else {
-        sharedPool().parallelFor(touched.size(), work);
+        ThreadPool::shared().parallelFor(touched.size(), work);
     }
     if (stats) stats->bricksEmpty += empty;
     return out;

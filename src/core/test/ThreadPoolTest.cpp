@@ -24,3 +24,11 @@ TEST(ThreadPool, SubmitReturnsValue) {
     ThreadPool pool(1);
     EXPECT_EQ(pool.submit([] { return 42; }).get(), 42);
 }
+
+TEST(ThreadPool, NestedParallelForOnTheSamePoolCompletes) {
+    // A parallelFor issued from inside a pool task must not wait for busy workers.
+    ThreadPool pool(2);
+    std::atomic<int> total{0};
+    pool.parallelFor(4, [&](size_t) { pool.parallelFor(8, [&](size_t) { total++; }); });
+    EXPECT_EQ(total.load(), 32);
+}

@@ -36,6 +36,9 @@ public:
     void parallelFor(size_t n, const std::function<void(size_t)>& fn);
 
     static unsigned hardwareThreads();
+    /// One pool per process, one thread per core, for work that runs often (loading tiles):
+    /// creating threads per call would cost more than small loads.
+    static ThreadPool& shared();
 
 private:
     void enqueue(std::function<void()> job);
