@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstring>
 #include <mutex>
+#include <type_traits>
 #include <unordered_map>
 
 #include "voxwall/core/Error.h"
@@ -19,13 +20,13 @@ namespace {
 int64_t linearIndex(Vec3i idx, int64_t grid) { return (idx.z * grid + idx.y) * grid + idx.x; }
 
 template <class T, class C>
-void copyOut(const std::vector<C>& brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
+void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
              LevelVolume& out) {
     const Vec3i od = out.box.size();
     T* dst = reinterpret_cast<T*>(out.data.data());
     for (int64_t z = region.lo.z; z < region.hi.z; ++z)
         for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
-            const C* s = brick.data() + ((z - brickOrigin.z) * brickDims.y + (y - brickOrigin.y)) * brickDims.x +
+            const C* s = brick + ((z - brickOrigin.z) * brickDims.y + (y - brickOrigin.y)) * brickDims.x +
                                (region.lo.x - brickOrigin.x);
             T* d = dst + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x);
             for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x) d[x] = T(s[x]);
@@ -34,7 +35,12 @@ void copyOut(const std::vector<C>& brick, Vec3i brickDims, Vec3i brickOrigin, co
 
 }  // namespace
 
-VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifest::load(mDir)) {}
+VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifest::load(mDir)) {
+    // Indexed once: a box then touches only its own grid cells, whatever the store's size.
+    mIndex.reserve(mManifest.bricks.size());
+    for (size_t i = 0; i < mManifest.bricks.size(); ++i)
+        mIndex.emplace(linearIndex(mManifest.bricks[i].index, mManifest.gridSize()), i);
+}
 
 template <class C>
 std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const {
@@ -69,6 +75,64 @@ std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
     return decodeBrickAt<int32_t>(brick, level, stats);
 }
 
+std::vector<const BrickRecord*> VolumeStore::bricksTouching(const Box3i& box0In, uint64_t* emptyTouched) const {
+    const Manifest& m = mManifest;
+    const Box3i box0 = intersect(box0In, m.volumeBox());
+    std::vector<const BrickRecord*> touched;
+    if (box0.empty()) return touched;
+    const int64_t grid = m.gridSize();
+    const Vec3i g0{box0.lo.x / m.brickSize.x, box0.lo.y / m.brickSize.y, box0.lo.z / m.brickSize.z};
+    const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y, (box0.hi.z - 1) / m.brickSize.z};
+    uint64_t empty = 0;
+    for (int64_t z = g0.z; z <= g1.z; ++z)
+        for (int64_t y = g0.y; y <= g1.y; ++y)
+            for (int64_t x = g0.x; x <= g1.x; ++x) {
+                auto it = mIndex.find(linearIndex({x, y, z}, grid));
+                if (it == mIndex.end())
+                    ++empty;
+                else
+                    touched.push_back(&m.bricks[it->second]);
+            }
+    if (emptyTouched) *emptyTouched = empty;
+    return touched;
+}
+
+template <class T>
+BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const {
+    if (auto hit = mCache->find(brick.path, level)) {
+        if (stats) stats->cacheHits += 1;
+        return hit;
+    }
+    using C = std::conditional_t<std::is_same_v<T, uint8_t>, int16_t, int32_t>;
+    const auto values = decodeBrickAt<C>(brick, level, stats);
+    auto samples = std::make_shared<std::vector<std::byte>>(values.size() * sizeof(T));
+    T* dst = reinterpret_cast<T*>(samples->data());
+    for (size_t i = 0; i < values.size(); ++i) dst[i] = T(values[i]);  // decodeBrick clamped already
+    if (stats) stats->cacheMisses += 1;
+    mCache->insert(brick.path, level, samples);
+    return samples;
+}
+
+void VolumeStore::prefetch(int level, const Box3i& box0, ReadStats* stats) const {
+    if (!mCache || level < 0 || level > mManifest.levels) return;
+    const auto touched = bricksTouching(box0);
+    std::mutex statsMutex;
+    ThreadPool::shared().parallelFor(touched.size(), [&](size_t i) {
+        if (mCache->contains(touched[i]->path, level)) return;
+        ReadStats local;
+        if (mManifest.sampleType == SampleType::UInt8)
+            cachedSamples<uint8_t>(*touched[i], level, &local);
+        else
+            cachedSamples<uint16_t>(*touched[i], level, &local);
+        if (stats) {
+            std::lock_guard lock(statsMutex);
+            stats->bytesRead += local.bytesRead;
+            stats->bricksRead += local.bricksRead;
+            stats->cacheMisses += local.cacheMisses;
+        }
+    });
+}
+
 LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats, unsigned threads) const {
     const Manifest& m = mManifest;
     if (level < 0 || level > m.levels)
@@ -84,25 +148,8 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
     }
     out.data.assign(size_t(out.box.volume()) * sampleBytes(m.sampleType), std::byte{0});
 
-    // The stored bricks the box touches; untouched and unstored bricks cost nothing.
-    static_assert(sizeof(size_t) >= 8);
-    std::unordered_map<int64_t, size_t> byIndex;
-    byIndex.reserve(m.bricks.size());
-    const int64_t grid = m.gridSize();
-    for (size_t i = 0; i < m.bricks.size(); ++i) byIndex.emplace(linearIndex(m.bricks[i].index, grid), i);
-    const Vec3i g0{box0.lo.x / m.brickSize.x, box0.lo.y / m.brickSize.y, box0.lo.z / m.brickSize.z};
-    const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y, (box0.hi.z - 1) / m.brickSize.z};
-    std::vector<const BrickRecord*> touched;
     uint64_t empty = 0;
-    for (int64_t z = g0.z; z <= g1.z; ++z)
-        for (int64_t y = g0.y; y <= g1.y; ++y)
-            for (int64_t x = g0.x; x <= g1.x; ++x) {
-                auto it = byIndex.find(linearIndex({x, y, z}, grid));
-                if (it == byIndex.end())
-                    ++empty;
-                else
-                    touched.push_back(&m.bricks[it->second]);
-            }
+    const std::vector<const BrickRecord*> touched = bricksTouching(box0, &empty);
 
     const int64_t s = int64_t{1} << level;
     const Vec3i brickDims = ceilDiv(m.brickSize, s);
@@ -112,14 +159,24 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
         ReadStats local;
         const Vec3i origin{b.index.x * brickDims.x, b.index.y * brickDims.y, b.index.z * brickDims.z};
         const Box3i region = intersect(out.box, {origin, origin + brickDims});
-        if (m.sampleType == SampleType::UInt8)
-            copyOut<uint8_t>(decodeBrickAt<int16_t>(b, level, &local), brickDims, origin, region, out);
-        else
-            copyOut<uint16_t>(decodeBrickAt<int32_t>(b, level, &local), brickDims, origin, region, out);
+        const bool u8 = m.sampleType == SampleType::UInt8;
+        if (mCache) {
+            const auto samples = u8 ? cachedSamples<uint8_t>(b, level, &local) : cachedSamples<uint16_t>(b, level, &local);
+            if (u8)
+                copyOut<uint8_t>(reinterpret_cast<const uint8_t*>(samples->data()), brickDims, origin, region, out);
+            else
+                copyOut<uint16_t>(reinterpret_cast<const uint16_t*>(samples->data()), brickDims, origin, region, out);
+        } else if (u8) {
+            copyOut<uint8_t>(decodeBrickAt<int16_t>(b, level, &local).data(), brickDims, origin, region, out);
+        } else {
+            copyOut<uint16_t>(decodeBrickAt<int32_t>(b, level, &local).data(), brickDims, origin, region, out);
+        }
         if (stats) {
             std::lock_guard lock(statsMutex);
             stats->bytesRead += local.bytesRead;
             stats->bricksRead += local.bricksRead;
+            stats->cacheHits += local.cacheHits;
+            stats->cacheMisses += local.cacheMisses;
         }
     };
     if (threads == 1 || touched.size() <= 1) {

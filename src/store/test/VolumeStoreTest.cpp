@@ -166,3 +166,53 @@ TEST(VolumeStore, BadLevelIsAValueError) {
     EXPECT_THROW(store.readLevel(2), ValueError);
     EXPECT_THROW(store.readLevel(-1), ValueError);
 }
+
+TEST(VolumeStore, CacheServesRepeatedReadsWithoutFileReads) {
+    const Vec3i d{40, 40, 40};
+    TempDir tmp;
+    auto reader = test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 8));
+    convertVolume(reader, tmp.path / "s", quiet(2, 2));
+    VolumeStore store(tmp.path / "s");
+    const Box3i box{{0, 0, 0}, {25, 25, 25}};
+    const auto uncached = store.readBox(1, box);
+    store.setCache(std::make_shared<BrickCache>(64u << 20));
+    ReadStats first, second;
+    EXPECT_TRUE(store.readBox(1, box, &first).data == uncached.data);
+    EXPECT_GT(first.bytesRead, 0u);
+    EXPECT_EQ(first.cacheHits, 0u);
+    EXPECT_EQ(first.cacheMisses, first.bricksRead);
+    EXPECT_TRUE(store.readBox(1, box, &second).data == uncached.data);
+    EXPECT_EQ(second.bytesRead, 0u);  // all from RAM
+    EXPECT_EQ(second.cacheHits, first.cacheMisses);
+    // A shifted box (a small pan) reuses the overlap and reads only the new bricks.
+    ReadStats pan;
+    store.readBox(1, {{10, 0, 0}, {35, 25, 25}}, &pan);
+    EXPECT_GT(pan.cacheHits, 0u);
+    EXPECT_LT(pan.bytesRead, first.bytesRead + 1);
+    // Prefetch fills the cache for a later read at another level.
+    ReadStats pre, after;
+    store.prefetch(0, box, &pre);
+    EXPECT_GT(pre.bytesRead, 0u);
+    store.readBox(0, box, &after);
+    EXPECT_EQ(after.bytesRead, 0u);
+}
+
+TEST(BrickCache, EvictsLeastRecentlyUsedWithinTheLimit) {
+    BrickCache cache(300);
+    auto blob = [](size_t n) { return std::make_shared<const std::vector<std::byte>>(n); };
+    cache.insert("0", 0, blob(100));
+    cache.insert("1", 0, blob(100));
+    cache.insert("2", 0, blob(100));
+    EXPECT_NE(cache.find("0", 0), nullptr);  // "0" is now the most recent; "1" the least
+    cache.insert("3", 0, blob(100));
+    EXPECT_FALSE(cache.contains("1", 0));
+    EXPECT_TRUE(cache.contains("0", 0));
+    EXPECT_TRUE(cache.contains("3", 0));
+    EXPECT_EQ(cache.stats().bytesCached, 300u);
+    EXPECT_EQ(cache.stats().evictions, 1u);
+    cache.insert("big", 1, blob(301));  // larger than the limit: not kept, nothing evicted
+    EXPECT_FALSE(cache.contains("big", 1));
+    EXPECT_EQ(cache.stats().bytesCached, 300u);
+    EXPECT_EQ(cache.find("nope", 0), nullptr);
+    EXPECT_EQ(cache.stats().misses, 1u);
+}

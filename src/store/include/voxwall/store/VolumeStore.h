@@ -7,10 +7,12 @@
 #pragma once
 
 #include <atomic>
+#include <unordered_map>
 #include <cstdint>
 #include <filesystem>
 #include <vector>
 
+#include "voxwall/store/BrickCache.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::store {
@@ -20,6 +22,8 @@ struct ReadStats {
     uint64_t bytesRead = 0;    ///< brick-file bytes read
     uint64_t bricksRead = 0;   ///< brick files opened
     uint64_t bricksEmpty = 0;  ///< touched bricks that were not stored (zeros)
+    uint64_t cacheHits = 0;    ///< bricks served from the BrickCache (no file read)
+    uint64_t cacheMisses = 0;  ///< bricks looked up in the cache and decoded from their file
 };
 
 /// Samples of one subvolume at one level: x fastest; `box` is in level-`level` voxels.
@@ -47,6 +51,16 @@ public:
     LevelVolume readLevel(int level, ReadStats* stats = nullptr, unsigned threads = 0) const {
         return readBox(level, mManifest.volumeBox(), stats, threads);
     }
+    /// Decoded bricks are kept in (and served from) `cache` from now on; null turns caching off.
+    /// One cache may serve several stores only if their brick paths differ (one store per cache).
+    void setCache(std::shared_ptr<BrickCache> cache) { mCache = std::move(cache); }
+    const std::shared_ptr<BrickCache>& cache() const { return mCache; }
+    /// Decodes the bricks a box touches at level k into the cache without assembling anything
+    /// (prefetch, e.g. of a hull around a tile's frustum). No-op without a cache.
+    void prefetch(int level, const Box3i& box0, ReadStats* stats = nullptr) const;
+    /// The stored bricks that level-0 box `box0` touches.
+    std::vector<const BrickRecord*> bricksTouching(const Box3i& box0, uint64_t* emptyTouched = nullptr) const;
+
     /// Decoded samples of one stored brick at level k (its full padded brick extent at that level).
     std::vector<int32_t> readBrick(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
 
@@ -54,8 +68,13 @@ private:
     template <class C>
     std::vector<C> decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const;
 
+    template <class T>
+    BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;
+
     std::filesystem::path mDir;
     Manifest mManifest;
+    std::shared_ptr<BrickCache> mCache;
+    std::unordered_map<int64_t, size_t> mIndex;  ///< linear grid index -> manifest.bricks slot
 };
 
 }  // namespace voxwall::store
