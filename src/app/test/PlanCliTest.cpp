@@ -199,3 +199,36 @@ TEST_F(PlanCli, WallCommandPrintsAndRoundTrips) {
     ASSERT_EQ(again.exitCode, 0) << again.err;
     EXPECT_EQ(nlohmann::json::parse(again.out), nlohmann::json::parse(j.out));
 }
+
+TEST_F(PlanCli, AgreesWithAConvertedStore) {
+    // A real store: 40x24x16 uint8, non-zero only for x >= 20 (the left bricks are not stored).
+    std::vector<char> raw(40 * 24 * 16, 0);
+    for (int z = 0; z < 16; ++z)
+        for (int y = 0; y < 24; ++y)
+            for (int x = 20; x < 40; ++x)
+                raw[size_t((z * 24 + y) * 40 + x)] = char(1 + (x + y + z) % 200);
+    std::ofstream(mDir / "vol.raw", std::ios::binary)
+        .write(raw.data(), std::streamsize(raw.size()));
+    const std::string conv = (mDir / "conv").string();
+    const PlanRun c =
+        run("convert " + (mDir / "vol.raw").string() + " " + conv +
+            " --dims 40,24,16 --type uint8 --depth 2 --levels 2 --no-progress --threads 1");
+    ASSERT_EQ(c.exitCode, 0) << c.err;
+    const store::Manifest m = store::Manifest::load(conv);
+    const PlanRun r = run("plan " + conv + " --wall desktop --budget 512 --json");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto t = nlohmann::json::parse(r.out)["tiles"][0];
+    // The whole volume is on the desktop, but only the stored bricks count.
+    uint64_t bytes = 0;
+    int64_t loX = 1 << 30;
+    for (const auto& b : m.bricks) {
+        bytes += b.prefixBytes.at(size_t(t["level"].get<int>()));
+        loX = std::min(loX, b.box.lo.x);
+    }
+    EXPECT_EQ(t["bricks"], m.bricks.size());
+    EXPECT_EQ(t["bytes"], bytes);
+    EXPECT_EQ(t["box"]["lo"][0], loX);
+    EXPECT_EQ(loX, 12);  // bricks are 12 wide (10 rounded up to 4): [0,12) is empty, not stored
+    EXPECT_EQ(t["box"]["hi"], nlohmann::json({40, 24, 16}));
+    EXPECT_LE(t["voxels"].get<int64_t>(), 512);
+}
