@@ -8,7 +8,6 @@
 #include <cstring>
 #include <fstream>
 #include <mutex>
-#include <regex>
 
 #include "voxwall/core/Error.h"
 
@@ -72,10 +71,9 @@ std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
     char* desc = nullptr;
     if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc && std::string_view(desc).rfind("ImageJ=", 0) == 0) {
         const std::string d(desc);
-        std::smatch m;
-        static const std::regex kSpacing(R"(spacing=([0-9.eE+-]+))");
         double z = 1.0;
-        if (std::regex_search(d, m, kSpacing)) z = std::strtod(m[1].str().c_str(), nullptr);
+        const size_t at = d.find("\nspacing=");
+        if (at != std::string::npos) z = std::strtod(d.c_str() + at + 9, nullptr);
         if (!(z > 0)) z = 1.0;
         if (haveRes) return std::array<double, 3>{1.0 / xr, 1.0 / yr, z};
         return std::array<double, 3>{1.0, 1.0, z};
@@ -209,8 +207,20 @@ TiffReader::TiffReader(const fs::path& path, const ReaderOptions& options)
     : mPath(path), mChannel(options.channel.value_or(-1)) {
     TIFF* t = openTiff(path);
     mTiff = t;
+    try {
+        scanPages();
+    } catch (...) {
+        TIFFClose(t);  // the destructor does not run for a constructor that throws
+        mTiff = nullptr;
+        throw;
+    }
+}
+
+void TiffReader::scanPages() {
+    TIFF* t = static_cast<TIFF*>(mTiff);
+    const fs::path& path = mPath;
     PageLayout first;
-    uint16_t dir = 0;
+    uint32_t dir = 0;
     do {
         if (!reducedResolution(t)) {
             const PageLayout p = probePage(t, path, mChannel);

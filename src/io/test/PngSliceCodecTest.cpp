@@ -118,7 +118,8 @@ TEST(PngSliceCodec, Errors) {
         readAll(*r);
     }, dir / "cut" / "c2.png");
     auto c = b;
-    for (size_t i = 60; i < 120; ++i) c[i] = std::byte(0x5a);
+    ASSERT_GT(c.size(), 70u);
+    for (size_t i = 45; i < c.size() - 12; ++i) c[i] = std::byte(0x5a);  // the IDAT data, not its CRC
     writeBytes(dir / "bad.png", c.data(), c.size());
     expectError<FormatError>([&] {
         auto r = openVolume(dir / "bad.png", {});

@@ -27,9 +27,11 @@ public:
     static bool looksLike(const std::filesystem::path& path);
 
 private:
+    void scanPages();
+
     std::filesystem::path mPath;
     void* mTiff = nullptr;  // TIFF*, kept out of the header
-    std::vector<uint16_t> mPages;  // directory index of each z (full-resolution pages)
+    std::vector<uint32_t> mPages;  // directory index of each z (full-resolution pages)
     int64_t mCurrent = -1;         // directory index libtiff is on
     int mChannel = 0;
     SourceInfo mInfo;
