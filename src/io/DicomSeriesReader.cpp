@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "voxwall/core/Error.h"
-#include "voxwall/io/SliceFolder.h"
+#include "voxwall/io/SliceStackReader.h"
 
 namespace voxwall::io {
 
@@ -59,24 +59,44 @@ struct Layout {
 Layout layoutOf(const fs::path& file, const gdcm::Image& img) {
     Layout l;
     if (img.GetNumberOfDimensions() > 2 && img.GetDimension(2) > 1)
-        fail<FormatError>(file, "multi-frame DICOM ({} frames) is not supported; give a folder of single-frame slices",
-                          img.GetDimension(2));
+        fail<FormatError>(
+            file,
+            "multi-frame DICOM ({} frames) is not supported; give a folder of single-frame slices",
+            img.GetDimension(2));
     l.width = img.GetDimension(0);
     l.height = img.GetDimension(1);
     const gdcm::PixelFormat& pf = img.GetPixelFormat();
     l.channels = pf.GetSamplesPerPixel();
     switch (pf.GetScalarType()) {
-        case gdcm::PixelFormat::UINT8: l.type = ScalarType::UInt8; break;
-        case gdcm::PixelFormat::INT8: l.type = ScalarType::Int8; break;
+        case gdcm::PixelFormat::UINT8:
+            l.type = ScalarType::UInt8;
+            break;
+        case gdcm::PixelFormat::INT8:
+            l.type = ScalarType::Int8;
+            break;
         case gdcm::PixelFormat::UINT12:
-        case gdcm::PixelFormat::UINT16: l.type = ScalarType::UInt16; break;
+        case gdcm::PixelFormat::UINT16:
+            l.type = ScalarType::UInt16;
+            break;
         case gdcm::PixelFormat::INT12:
-        case gdcm::PixelFormat::INT16: l.type = ScalarType::Int16; break;
-        case gdcm::PixelFormat::UINT32: l.type = ScalarType::UInt32; break;
-        case gdcm::PixelFormat::INT32: l.type = ScalarType::Int32; break;
-        case gdcm::PixelFormat::FLOAT32: l.type = ScalarType::Float32; break;
-        case gdcm::PixelFormat::FLOAT64: l.type = ScalarType::Float64; break;
-        default: fail<FormatError>(file, "unsupported DICOM pixel format {}", pf.GetScalarTypeAsString());
+        case gdcm::PixelFormat::INT16:
+            l.type = ScalarType::Int16;
+            break;
+        case gdcm::PixelFormat::UINT32:
+            l.type = ScalarType::UInt32;
+            break;
+        case gdcm::PixelFormat::INT32:
+            l.type = ScalarType::Int32;
+            break;
+        case gdcm::PixelFormat::FLOAT32:
+            l.type = ScalarType::Float32;
+            break;
+        case gdcm::PixelFormat::FLOAT64:
+            l.type = ScalarType::Float64;
+            break;
+        default:
+            fail<FormatError>(file, "unsupported DICOM pixel format {}",
+                              pf.GetScalarTypeAsString());
     }
     l.slope = img.GetSlope();
     l.intercept = img.GetIntercept();
@@ -93,19 +113,42 @@ Layout layoutOf(const fs::path& file, const gdcm::Image& img) {
 void checkPixelDataComplete(const fs::path& file, uint64_t expected) {
     std::ifstream f(file, std::ios::binary | std::ios::ate);
     const uint64_t size = uint64_t(f.tellg());
+    auto le32 = [](const unsigned char* p) {
+        return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+    };
+    auto isHeader = [&](const unsigned char* p, bool explicitVr, uint64_t& len) {
+        if (p[0] != 0xe0 || p[1] != 0x7f || p[2] != 0x10 || p[3] != 0x00) return false;
+        if (explicitVr && !(p[4] == 'O' && (p[5] == 'W' || p[5] == 'B'))) return false;
+        len = explicitVr ? le32(p + 8) : le32(p + 4);
+        return len == expected || len == expected + 1;
+    };
+    // The usual case, cheaply: the element is the last one, its header just before its value.
+    for (const uint64_t pad : {uint64_t{0}, uint64_t{1}})
+        for (const bool explicitVr : {true, false}) {
+            const uint64_t hdr = explicitVr ? 12 : 8;
+            if (size < expected + pad + hdr) continue;
+            unsigned char h[12];
+            f.seekg(std::streamoff(size - expected - pad - hdr));
+            f.read(reinterpret_cast<char*>(h), std::streamsize(hdr));
+            uint64_t len = 0;
+            if (f && isHeader(h, explicitVr, len) && len == expected + pad) return;
+            f.clear();
+        }
+    // Otherwise search the tail: a truncated file has the header closer to its end.
     const uint64_t window = std::min<uint64_t>(size, expected + 4096);
     std::vector<unsigned char> tail(window);
     f.seekg(std::streamoff(size - window));
     f.read(reinterpret_cast<char*>(tail.data()), std::streamsize(window));
-    auto le32 = [&](size_t i) { return uint32_t(tail[i]) | uint32_t(tail[i + 1]) << 8 | uint32_t(tail[i + 2]) << 16 | uint32_t(tail[i + 3]) << 24; };
-    for (size_t i = 0; i + 8 <= window; ++i) {
-        if (tail[i] != 0xe0 || tail[i + 1] != 0x7f || tail[i + 2] != 0x10 || tail[i + 3] != 0x00) continue;
-        const bool explicitVr = (tail[i + 4] == 'O' && (tail[i + 5] == 'W' || tail[i + 5] == 'B')) && i + 12 <= window;
-        const uint64_t len = explicitVr ? le32(i + 8) : le32(i + 4);
-        if (len != expected && len != expected + 1) continue;
-        const uint64_t end = size - window + i + (explicitVr ? 12 : 8) + len;
-        if (end > size) fail<FormatError>(file, "truncated pixel data: the file ends {} bytes short", end - size);
-        return;
+    for (size_t i = 0; i + 12 <= window; ++i) {
+        uint64_t len = 0;
+        for (const bool explicitVr : {true, false}) {
+            if (!isHeader(tail.data() + i, explicitVr, len)) continue;
+            const uint64_t end = size - window + i + (explicitVr ? 12 : 8) + len;
+            if (end > size)
+                fail<FormatError>(file, "truncated pixel data: the file ends {} bytes short",
+                                  end - size);
+            return;
+        }
     }
 }
 
@@ -118,7 +161,8 @@ bool DicomSeriesReader::looksLike(const fs::path& path) {
     return f.gcount() == 132 && std::memcmp(buf + 128, "DICM", 4) == 0;
 }
 
-DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options) : mInput(input) {
+DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options)
+    : mInput(input) {
     // GDCM reports oddities on stderr; our errors say what matters, once, naming the file.
     gdcm::Trace::WarningOff();
     gdcm::Trace::ErrorOff();
@@ -126,15 +170,20 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     std::error_code ec;
     std::vector<fs::path> files;
     if (fs::is_directory(input, ec)) {
-        files = listSlices(input, [](const fs::path& p) {
-            const std::string n = p.filename().string();
-            return n != "DICOMDIR" && (looksLike(p) || p.extension() == ".dcm" || p.extension() == ".DCM");
-        }, "DICOM");
+        files = listSlices(
+            input,
+            [](const fs::path& p) {
+                const std::string n = p.filename().string();
+                return n != "DICOMDIR" &&
+                       (looksLike(p) || p.extension() == ".dcm" || p.extension() == ".DCM");
+            },
+            "DICOM");
     } else {
         files = {input};
     }
     gdcm::Scanner scanner;
-    for (const auto& t : {kSeriesUid, kPosition, kOrientation, kInstance, kRows, kColumns, kSlope, kIntercept, kFrames})
+    for (const auto& t : {kSeriesUid, kPosition, kOrientation, kInstance, kRows, kColumns, kSlope,
+                          kIntercept, kFrames})
         scanner.AddTag(t);
     std::vector<std::string> names;
     for (const auto& f : files) names.push_back(f.string());
@@ -149,14 +198,18 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     if (!options.series.empty()) {
         if (!series.count(options.series)) {
             std::string list;
-            for (const auto& [u, v] : series) list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-            fail<ValueError>(input, "no series with UID {}; the folder has: {}", options.series, list);
+            for (const auto& [u, v] : series)
+                list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
+            fail<ValueError>(input, "no series with UID {}; the folder has: {}", options.series,
+                             list);
         }
         uid = options.series;
     } else if (series.size() > 1) {
         std::string list;
-        for (const auto& [u, v] : series) list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-        fail<FormatError>(input, "{} DICOM series in one folder; choose one with --series UID: {}", series.size(), list);
+        for (const auto& [u, v] : series)
+            list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
+        fail<FormatError>(input, "{} DICOM series in one folder; choose one with --series UID: {}",
+                          series.size(), list);
     } else {
         uid = series.begin()->first;
     }
@@ -165,7 +218,8 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     const auto orient = numbers(scanner.GetValue(chosen[0].c_str(), kOrientation));
     std::array<double, 3> normal{0, 0, 1};
     if (orient.size() == 6) {
-        normal = {orient[1] * orient[5] - orient[2] * orient[4], orient[2] * orient[3] - orient[0] * orient[5],
+        normal = {orient[1] * orient[5] - orient[2] * orient[4],
+                  orient[2] * orient[3] - orient[0] * orient[5],
                   orient[0] * orient[4] - orient[1] * orient[3]};
     }
     struct Keyed {
@@ -178,7 +232,8 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     for (const auto& f : chosen) {
         const auto pos = numbers(scanner.GetValue(f.c_str(), kPosition));
         if (pos.size() == 3) {
-            keyed.push_back({f, pos[0] * normal[0] + pos[1] * normal[1] + pos[2] * normal[2], true});
+            keyed.push_back(
+                {f, pos[0] * normal[0] + pos[1] * normal[1] + pos[2] * normal[2], true});
         } else {
             allPositions = false;
             const auto inst = numbers(scanner.GetValue(f.c_str(), kInstance));
@@ -186,10 +241,13 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
         }
         const auto frames = numbers(scanner.GetValue(f.c_str(), kFrames));
         if (!frames.empty() && frames[0] > 1)
-            fail<FormatError>(f, "multi-frame DICOM ({} frames) is not supported; give a folder of single-frame slices",
+            fail<FormatError>(f,
+                              "multi-frame DICOM ({} frames) is not supported; give a folder of "
+                              "single-frame slices",
                               frames[0]);
     }
-    std::stable_sort(keyed.begin(), keyed.end(), [](const Keyed& a, const Keyed& b) { return a.key < b.key; });
+    std::stable_sort(keyed.begin(), keyed.end(),
+                     [](const Keyed& a, const Keyed& b) { return a.key < b.key; });
     double dz = 1.0;
     if (allPositions && keyed.size() > 1) {
         std::vector<double> gaps;
@@ -211,9 +269,11 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     for (const auto& k : keyed) {
         const auto rows = numbers(scanner.GetValue(k.file.c_str(), kRows));
         const auto cols = numbers(scanner.GetValue(k.file.c_str(), kColumns));
-        if (rows.size() != 1 || cols.size() != 1 || int64_t(rows[0]) != l.height || int64_t(cols[0]) != l.width)
+        if (rows.size() != 1 || cols.size() != 1 || int64_t(rows[0]) != l.height ||
+            int64_t(cols[0]) != l.width)
             fail<FormatError>(k.file, "slice is {}x{}, but {} is {}x{}", cols.empty() ? 0 : cols[0],
-                              rows.empty() ? 0 : rows[0], keyed[0].file.filename().string(), l.width, l.height);
+                              rows.empty() ? 0 : rows[0], keyed[0].file.filename().string(),
+                              l.width, l.height);
         Slice s{k.file, 1, 0};
         const auto sl = numbers(scanner.GetValue(k.file.c_str(), kSlope));
         const auto in = numbers(scanner.GetValue(k.file.c_str(), kIntercept));
@@ -224,18 +284,22 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     mChannels = l.channels;
     if (mChannels > 1) {
         if (!options.channel)
-            fail<FormatError>(keyed[0].file, "colour DICOM ({} samples per pixel): choose one with --channel N (0..{})",
-                              mChannels, mChannels - 1);
+            fail<FormatError>(
+                keyed[0].file,
+                "colour DICOM ({} samples per pixel): choose one with --channel N (0..{})",
+                mChannels, mChannels - 1);
         mChannel = *options.channel;
         if (mChannel < 0 || mChannel >= mChannels)
-            fail<ValueError>(keyed[0].file, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
+            fail<ValueError>(keyed[0].file, "--channel {} out of range (0..{})", mChannel,
+                             mChannels - 1);
     }
     mStored = l.type;
     mInfo.dims = {l.width, l.height, int64_t(mSlices.size())};
     mInfo.spacing = {l.spacing[0], l.spacing[1], dz};  // GDCM gives x (column) then y (row) spacing
     mInfo.format = "dicom";
     for (const auto& s : mSlices)
-        if (s.slope != mSlices[0].slope || s.intercept != mSlices[0].intercept) mPerSliceRescale = true;
+        if (s.slope != mSlices[0].slope || s.intercept != mSlices[0].intercept)
+            mPerSliceRescale = true;
     if (mPerSliceRescale) {
         mInfo.type = ScalarType::Float32;
     } else {
@@ -253,17 +317,21 @@ void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byt
         const Slice& s = mSlices[size_t(z0 + i)];
         gdcm::ImageReader reader;
         reader.SetFileName(s.file.c_str());
-        if (!reader.Read()) fail<FormatError>(s.file, "cannot read DICOM image (corrupt or truncated?)");
+        if (!reader.Read())
+            fail<FormatError>(s.file, "cannot read DICOM image (corrupt or truncated?)");
         const gdcm::Image& img = reader.GetImage();
         const Layout l = layoutOf(s.file, img);
-        if (l.width != mInfo.dims.x || l.height != mInfo.dims.y || l.type != mStored || l.channels != mChannels)
-            fail<FormatError>(s.file, "slice is {}x{} {}, the series is {}x{} {}", l.width, l.height,
-                              scalarTypeName(l.type), mInfo.dims.x, mInfo.dims.y, scalarTypeName(mStored));
+        if (l.width != mInfo.dims.x || l.height != mInfo.dims.y || l.type != mStored ||
+            l.channels != mChannels)
+            fail<FormatError>(s.file, "slice is {}x{} {}, the series is {}x{} {}", l.width,
+                              l.height, scalarTypeName(l.type), mInfo.dims.x, mInfo.dims.y,
+                              scalarTypeName(mStored));
         // GDCM pads incomplete uncompressed pixel data and carries on ("use at own risk").
         if (!reader.GetFile().GetHeader().GetDataSetTransferSyntax().IsEncapsulated())
             checkPixelDataComplete(s.file, n * bytes * size_t(mChannels));
         const size_t len = img.GetBufferLength();
-        if (len < n * bytes * size_t(mChannels)) fail<FormatError>(s.file, "pixel data too short ({} bytes)", len);
+        if (len < n * bytes * size_t(mChannels))
+            fail<FormatError>(s.file, "pixel data too short ({} bytes)", len);
         mBuffer.resize(len);
         if (!img.GetBuffer(mBuffer.data())) fail<FormatError>(s.file, "cannot decode pixel data");
         std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
@@ -276,14 +344,48 @@ void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byt
             }
             double raw = 0;
             switch (mStored) {
-                case ScalarType::UInt8: raw = double(uint8_t(*src)); break;
-                case ScalarType::Int8: raw = double(int8_t(*src)); break;
-                case ScalarType::UInt16: { uint16_t v; std::memcpy(&v, src, 2); raw = v; break; }
-                case ScalarType::Int16: { int16_t v; std::memcpy(&v, src, 2); raw = v; break; }
-                case ScalarType::UInt32: { uint32_t v; std::memcpy(&v, src, 4); raw = v; break; }
-                case ScalarType::Int32: { int32_t v; std::memcpy(&v, src, 4); raw = v; break; }
-                case ScalarType::Float32: { float v; std::memcpy(&v, src, 4); raw = v; break; }
-                case ScalarType::Float64: { double v; std::memcpy(&v, src, 8); raw = v; break; }
+                case ScalarType::UInt8:
+                    raw = double(uint8_t(*src));
+                    break;
+                case ScalarType::Int8:
+                    raw = double(int8_t(*src));
+                    break;
+                case ScalarType::UInt16: {
+                    uint16_t v;
+                    std::memcpy(&v, src, 2);
+                    raw = v;
+                    break;
+                }
+                case ScalarType::Int16: {
+                    int16_t v;
+                    std::memcpy(&v, src, 2);
+                    raw = v;
+                    break;
+                }
+                case ScalarType::UInt32: {
+                    uint32_t v;
+                    std::memcpy(&v, src, 4);
+                    raw = v;
+                    break;
+                }
+                case ScalarType::Int32: {
+                    int32_t v;
+                    std::memcpy(&v, src, 4);
+                    raw = v;
+                    break;
+                }
+                case ScalarType::Float32: {
+                    float v;
+                    std::memcpy(&v, src, 4);
+                    raw = v;
+                    break;
+                }
+                case ScalarType::Float64: {
+                    double v;
+                    std::memcpy(&v, src, 8);
+                    raw = v;
+                    break;
+                }
             }
             const float v = float(s.slope * raw + s.intercept);
             std::memcpy(out + k * 4, &v, 4);

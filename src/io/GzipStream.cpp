@@ -16,7 +16,9 @@
 namespace voxwall::io {
 
 namespace {
-gzFile gz(void* f) { return static_cast<gzFile>(f); }
+gzFile gz(void* f) {
+    return static_cast<gzFile>(f);
+}
 }  // namespace
 
 GzipStream::GzipStream(const std::filesystem::path& path, uint64_t start, Mode mode)
@@ -64,10 +66,12 @@ size_t GzipStream::readSome(std::span<std::byte> dst) {
     size_t done = 0;
     if (mFd >= 0) {
         while (done < dst.size()) {
-            const ssize_t n = ::pread(mFd, dst.data() + done, dst.size() - done, off_t(mStart + mPos + done));
+            const ssize_t n =
+                ::pread(mFd, dst.data() + done, dst.size() - done, off_t(mStart + mPos + done));
             if (n < 0) {
                 if (errno == EINTR) continue;
-                fail<IoError>(mPath, "read error at byte {}: {}", mStart + mPos + done, std::strerror(errno));
+                fail<IoError>(mPath, "read error at byte {}: {}", mStart + mPos + done,
+                              std::strerror(errno));
             }
             if (n == 0) break;
             done += size_t(n);
@@ -98,7 +102,8 @@ void GzipStream::read(std::span<std::byte> dst) {
         if (mGz) {
             int err = 0;
             const char* msg = gzerror(gz(mGz), &err);
-            if (err != Z_OK && err != Z_BUF_ERROR) fail<FormatError>(mPath, "corrupt compressed data: {}", msg);
+            if (err != Z_OK && err != Z_BUF_ERROR)
+                fail<FormatError>(mPath, "corrupt compressed data: {}", msg);
         }
         fail<FormatError>(mPath, "truncated: needed {} bytes at offset {}, data ends at {}",
                           dst.size(), start, start + n);

@@ -44,7 +44,8 @@ Header parseHeader(const fs::path& path, GzipStream& in) {
     const int32_t sz = get<int32_t>(buf, false);
     if (sz == 348 || sz == 540) {
         h.swap = false;
-    } else if (int32_t(__builtin_bswap32(uint32_t(sz))) == 348 || int32_t(__builtin_bswap32(uint32_t(sz))) == 540) {
+    } else if (int32_t(__builtin_bswap32(uint32_t(sz))) == 348 ||
+               int32_t(__builtin_bswap32(uint32_t(sz))) == 540) {
         h.swap = true;
     } else {
         fail<FormatError>(path, "not a NIfTI file (sizeof_hdr is {}, expected 348 or 540)", sz);
@@ -55,7 +56,8 @@ Header parseHeader(const fs::path& path, GzipStream& in) {
         h.version = 1;
         h.magic.assign(reinterpret_cast<const char*>(buf + 344), 3);
         if (h.magic != "n+1" && h.magic != "ni1")
-            fail<FormatError>(path, "NIfTI-1 header without 'n+1'/'ni1' magic (ANALYZE 7.5 is not supported)");
+            fail<FormatError>(
+                path, "NIfTI-1 header without 'n+1'/'ni1' magic (ANALYZE 7.5 is not supported)");
         for (int i = 0; i < 8; ++i) h.dim[i] = get<int16_t>(buf + 40 + 2 * i, s);
         h.datatype = get<int16_t>(buf + 70, s);
         for (int i = 0; i < 8; ++i) h.pixdim[i] = get<float>(buf + 76 + 4 * i, s);
@@ -65,7 +67,8 @@ Header parseHeader(const fs::path& path, GzipStream& in) {
         h.xyzUnits = int(uint8_t(buf[123])) & 0x07;
     } else {
         const size_t more = in.readSome(std::span(buf + 348, 540 - 348));
-        if (more < 540 - 348) fail<FormatError>(path, "truncated NIfTI-2 header ({} of 540 bytes)", 348 + more);
+        if (more < 540 - 348)
+            fail<FormatError>(path, "truncated NIfTI-2 header ({} of 540 bytes)", 348 + more);
         h.version = 2;
         h.magic.assign(reinterpret_cast<const char*>(buf + 4), 3);
         if (h.magic != "n+2" && h.magic != "ni2")
@@ -88,35 +91,55 @@ struct TypeInfo {
 };
 std::optional<TypeInfo> mapDatatype(int code) {
     switch (code) {
-        case 2: return TypeInfo{ScalarType::UInt8, 1};
-        case 4: return TypeInfo{ScalarType::Int16, 1};
-        case 8: return TypeInfo{ScalarType::Int32, 1};
-        case 16: return TypeInfo{ScalarType::Float32, 1};
-        case 64: return TypeInfo{ScalarType::Float64, 1};
-        case 256: return TypeInfo{ScalarType::Int8, 1};
-        case 512: return TypeInfo{ScalarType::UInt16, 1};
-        case 768: return TypeInfo{ScalarType::UInt32, 1};
-        case 128: return TypeInfo{ScalarType::UInt8, 3};   // RGB24
-        case 2304: return TypeInfo{ScalarType::UInt8, 4};  // RGBA32
-        default: return std::nullopt;
+        case 2:
+            return TypeInfo{ScalarType::UInt8, 1};
+        case 4:
+            return TypeInfo{ScalarType::Int16, 1};
+        case 8:
+            return TypeInfo{ScalarType::Int32, 1};
+        case 16:
+            return TypeInfo{ScalarType::Float32, 1};
+        case 64:
+            return TypeInfo{ScalarType::Float64, 1};
+        case 256:
+            return TypeInfo{ScalarType::Int8, 1};
+        case 512:
+            return TypeInfo{ScalarType::UInt16, 1};
+        case 768:
+            return TypeInfo{ScalarType::UInt32, 1};
+        case 128:
+            return TypeInfo{ScalarType::UInt8, 3};  // RGB24
+        case 2304:
+            return TypeInfo{ScalarType::UInt8, 4};  // RGBA32
+        default:
+            return std::nullopt;
     }
 }
 
 const char* datatypeName(int code) {
     switch (code) {
-        case 1: return "binary";
-        case 32: return "complex64";
-        case 1024: return "int64";
-        case 1280: return "uint64";
-        case 1536: return "float128";
-        case 1792: return "complex128";
-        case 2048: return "complex256";
-        default: return "unknown";
+        case 1:
+            return "binary";
+        case 32:
+            return "complex64";
+        case 1024:
+            return "int64";
+        case 1280:
+            return "uint64";
+        case 1536:
+            return "float128";
+        case 1792:
+            return "complex128";
+        case 2048:
+            return "complex256";
+        default:
+            return "unknown";
     }
 }
 
 bool endsWith(const std::string& s, std::string_view suffix) {
-    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+    return s.size() >= suffix.size() &&
+           s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 // The .img (or .img.gz) beside a .hdr (or .hdr.gz).
@@ -142,8 +165,10 @@ bool NiftiReader::looksLike(const fs::path& path) {
         if (in.readSome(buf) < 348) return false;
         const int32_t sz = get<int32_t>(buf, false);
         const int32_t sw = int32_t(__builtin_bswap32(uint32_t(sz)));
-        if (sz == 348 || sw == 348) return std::memcmp(buf + 344, "n+1", 3) == 0 || std::memcmp(buf + 344, "ni1", 3) == 0;
-        if (sz == 540 || sw == 540) return std::memcmp(buf + 4, "n+2", 3) == 0 || std::memcmp(buf + 4, "ni2", 3) == 0;
+        if (sz == 348 || sw == 348)
+            return std::memcmp(buf + 344, "n+1", 3) == 0 || std::memcmp(buf + 344, "ni1", 3) == 0;
+        if (sz == 540 || sw == 540)
+            return std::memcmp(buf + 4, "n+2", 3) == 0 || std::memcmp(buf + 4, "ni2", 3) == 0;
     } catch (const Error&) {
     }
     return false;
@@ -169,7 +194,8 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     const bool pair = h.magic == "ni1" || h.magic == "ni2";
     const auto ti = mapDatatype(h.datatype);
     if (!ti)
-        fail<FormatError>(mPath, "unsupported NIfTI datatype {} ({})", h.datatype, datatypeName(h.datatype));
+        fail<FormatError>(mPath, "unsupported NIfTI datatype {} ({})", h.datatype,
+                          datatypeName(h.datatype));
     const int64_t ndim = h.dim[0];
     if (ndim < 1 || ndim > 7) fail<FormatError>(mPath, "invalid dim[0] = {} (must be 1..7)", ndim);
     int64_t d[8];
@@ -183,17 +209,17 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     if (options.volume) {
         volume = *options.volume;
         if (volume < 0 || volume >= volumes)
-            fail<ValueError>(mPath, "--volume {} out of range: the file has {} volume(s) (0..{})", volume,
-                             volumes, volumes - 1);
+            fail<ValueError>(mPath, "--volume {} out of range: the file has {} volume(s) (0..{})",
+                             volume, volumes, volumes - 1);
     } else if (volumes > 1) {
-        fail<FormatError>(mPath, "4D data with {} volumes: choose one with --volume N (0..{})", volumes,
-                          volumes - 1);
+        fail<FormatError>(mPath, "4D data with {} volumes: choose one with --volume N (0..{})",
+                          volumes, volumes - 1);
     }
     mChannels = ti->channels;
     if (mChannels > 1) {
         if (!options.channel)
-            fail<FormatError>(mPath, "RGB data ({} channels): choose one with --channel N (0..{})", mChannels,
-                              mChannels - 1);
+            fail<FormatError>(mPath, "RGB data ({} channels): choose one with --channel N (0..{})",
+                              mChannels, mChannels - 1);
         mChannel = *options.channel;
         if (mChannel < 0 || mChannel >= mChannels)
             fail<ValueError>(mPath, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
@@ -201,7 +227,9 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     mInfo.dims = {d[1], d[2], d[3]};
     mInfo.type = ti->type;
     mInfo.format = h.version == 1 ? "nifti1" : "nifti2";
-    const double unit = h.xyzUnits == 1 ? 1000.0 : h.xyzUnits == 3 ? 0.001 : 1.0;  // metres, microns
+    const double unit = h.xyzUnits == 1   ? 1000.0
+                        : h.xyzUnits == 3 ? 0.001
+                                          : 1.0;  // metres, microns
     for (int i = 0; i < 3; ++i) {
         const double p = std::abs(h.pixdim[i + 1]);
         mInfo.spacing[size_t(i)] = std::isfinite(p) && p > 0 ? p * unit : 1.0;
@@ -213,15 +241,19 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     }
     const uint64_t voxelBytes = scalarBytes(mInfo.type) * uint64_t(mChannels);
     const uint64_t volumeBytes = uint64_t(mInfo.dims.product()) * voxelBytes;
-    if (!(h.voxOffset >= 0) || h.voxOffset > 1e18) fail<FormatError>(mPath, "invalid vox_offset {}", h.voxOffset);
-    const uint64_t voxOffset = pair ? uint64_t(h.voxOffset) : std::max<uint64_t>(uint64_t(h.voxOffset), h.version == 1 ? 348 : 540);
+    if (!(h.voxOffset >= 0) || h.voxOffset > 1e18)
+        fail<FormatError>(mPath, "invalid vox_offset {}", h.voxOffset);
+    const uint64_t voxOffset =
+        pair ? uint64_t(h.voxOffset)
+             : std::max<uint64_t>(uint64_t(h.voxOffset), h.version == 1 ? 348 : 540);
     mDataOffset = voxOffset + uint64_t(volume) * volumeBytes;
     const uint64_t needed = voxOffset + uint64_t(volumes) * volumeBytes;
     if (pair) {
         const fs::path img = pairedImage(hdrPath);
         header.reset();
         const bool gz = endsWith(img.string(), ".gz");
-        mData = std::make_unique<GzipStream>(img, 0, gz ? GzipStream::Mode::Gzip : GzipStream::Mode::Raw);
+        mData = std::make_unique<GzipStream>(img, 0,
+                                             gz ? GzipStream::Mode::Gzip : GzipStream::Mode::Raw);
     } else {
         mData = std::move(header);
     }
@@ -230,8 +262,10 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
         std::error_code ec;
         const uint64_t size = fs::file_size(mData->path(), ec);
         if (!ec && size < needed)
-            fail<FormatError>(mData->path(), "truncated: header says {} data bytes from offset {}, file has {} bytes",
-                              needed - voxOffset, voxOffset, size);
+            fail<FormatError>(
+                mData->path(),
+                "truncated: header says {} data bytes from offset {}, file has {} bytes",
+                needed - voxOffset, voxOffset, size);
     }
     if (mChannels > 1) mPixels.resize(mInfo.sliceSamples() * voxelBytes);
 }
@@ -248,7 +282,8 @@ void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst
         for (int64_t i = 0; i < count; ++i) {
             mData->read(mPixels);
             std::byte* out = dst.data() + size_t(i) * n;
-            for (size_t k = 0; k < n; ++k) out[k] = mPixels[k * size_t(mChannels) + size_t(mChannel)];
+            for (size_t k = 0; k < n; ++k)
+                out[k] = mPixels[k * size_t(mChannels) + size_t(mChannel)];
         }
     }
     if (mSwap) byteSwap(dst, scalarBytes(mInfo.type));

@@ -32,34 +32,51 @@ std::vector<std::string> words(const std::string& s) {
 
 std::optional<ScalarType> nrrdType(std::string t) {
     static const std::map<std::string, ScalarType> kTypes = {
-        {"signed char", ScalarType::Int8},      {"int8", ScalarType::Int8},
-        {"int8_t", ScalarType::Int8},           {"uchar", ScalarType::UInt8},
-        {"unsigned char", ScalarType::UInt8},   {"uint8", ScalarType::UInt8},
-        {"uint8_t", ScalarType::UInt8},         {"short", ScalarType::Int16},
-        {"short int", ScalarType::Int16},       {"signed short", ScalarType::Int16},
-        {"signed short int", ScalarType::Int16}, {"int16", ScalarType::Int16},
-        {"int16_t", ScalarType::Int16},         {"ushort", ScalarType::UInt16},
-        {"unsigned short", ScalarType::UInt16}, {"unsigned short int", ScalarType::UInt16},
-        {"uint16", ScalarType::UInt16},         {"uint16_t", ScalarType::UInt16},
-        {"int", ScalarType::Int32},             {"signed int", ScalarType::Int32},
-        {"int32", ScalarType::Int32},           {"int32_t", ScalarType::Int32},
-        {"uint", ScalarType::UInt32},           {"unsigned int", ScalarType::UInt32},
-        {"uint32", ScalarType::UInt32},         {"uint32_t", ScalarType::UInt32},
-        {"float", ScalarType::Float32},         {"double", ScalarType::Float64},
+        {"signed char", ScalarType::Int8},
+        {"int8", ScalarType::Int8},
+        {"int8_t", ScalarType::Int8},
+        {"uchar", ScalarType::UInt8},
+        {"unsigned char", ScalarType::UInt8},
+        {"uint8", ScalarType::UInt8},
+        {"uint8_t", ScalarType::UInt8},
+        {"short", ScalarType::Int16},
+        {"short int", ScalarType::Int16},
+        {"signed short", ScalarType::Int16},
+        {"signed short int", ScalarType::Int16},
+        {"int16", ScalarType::Int16},
+        {"int16_t", ScalarType::Int16},
+        {"ushort", ScalarType::UInt16},
+        {"unsigned short", ScalarType::UInt16},
+        {"unsigned short int", ScalarType::UInt16},
+        {"uint16", ScalarType::UInt16},
+        {"uint16_t", ScalarType::UInt16},
+        {"int", ScalarType::Int32},
+        {"signed int", ScalarType::Int32},
+        {"int32", ScalarType::Int32},
+        {"int32_t", ScalarType::Int32},
+        {"uint", ScalarType::UInt32},
+        {"unsigned int", ScalarType::UInt32},
+        {"uint32", ScalarType::UInt32},
+        {"uint32_t", ScalarType::UInt32},
+        {"float", ScalarType::Float32},
+        {"double", ScalarType::Float64},
     };
-    std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(t.begin(), t.end(), t.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     const auto it = kTypes.find(t);
     if (it == kTypes.end()) return std::nullopt;
     return it->second;
 }
 
 bool nonSpatialKind(const std::string& k) {
-    static const char* kinds[] = {"rgb-color", "rgba-color", "hsv-color", "xyz-color", "3-color", "4-color",
-                                  "vector", "covariant-vector", "normal", "list", "point", "stub",
-                                  "scalar", "complex", "2-vector", "3-vector", "4-vector",
-                                  "3-gradient", "3-normal", "4-color", "quaternion"};
+    static const char* kinds[] = {
+        "rgb-color", "rgba-color",       "hsv-color", "xyz-color", "3-color",  "4-color",
+        "vector",    "covariant-vector", "normal",    "list",      "point",    "stub",
+        "scalar",    "complex",          "2-vector",  "3-vector",  "4-vector", "3-gradient",
+        "3-normal",  "4-color",          "quaternion"};
     std::string l = k;
-    std::transform(l.begin(), l.end(), l.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(l.begin(), l.end(), l.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     return std::find(std::begin(kinds), std::end(kinds), l) != std::end(kinds);
 }
 
@@ -72,7 +89,8 @@ std::vector<std::optional<double>> directionLengths(const fs::path& path, const 
             ++i;
         } else if (v[i] == '(') {
             const size_t j = v.find(')', i);
-            if (j == std::string::npos) fail<FormatError>(path, "malformed space directions '{}'", v);
+            if (j == std::string::npos)
+                fail<FormatError>(path, "malformed space directions '{}'", v);
             std::string inner = v.substr(i + 1, j - i - 1);
             std::replace(inner.begin(), inner.end(), ',', ' ');
             double sum = 0;
@@ -125,19 +143,24 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
         if (line[0] == '#') continue;
         if (line.find(":=") != std::string::npos) continue;  // key/value pairs: not ours
         const size_t c = line.find(": ");
-        if (c == std::string::npos) fail<FormatError>(path, "malformed NRRD header line '{}'", line);
+        if (c == std::string::npos)
+            fail<FormatError>(path, "malformed NRRD header line '{}'", line);
         std::string key = line.substr(0, c);
-        std::transform(key.begin(), key.end(), key.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+        std::transform(key.begin(), key.end(), key.begin(),
+                       [](unsigned char ch) { return char(std::tolower(ch)); });
         fields[key] = trim(line.substr(c + 2));
         if (key == "data file" || key == "datafile") {
             // "LIST" means file names follow, one a line: not supported (one data file only).
-            if (fields[key] == "LIST") fail<FormatError>(path, "multi-file NRRD data ('data file: LIST') is not supported");
+            if (fields[key] == "LIST")
+                fail<FormatError>(path,
+                                  "multi-file NRRD data ('data file: LIST') is not supported");
         }
     }
     const uint64_t headerEnd = blankSeen ? uint64_t(f.tellg()) : 0;
     auto need = [&](const char* key) -> const std::string& {
         const auto it = fields.find(key);
-        if (it == fields.end()) fail<FormatError>(path, "NRRD header lacks the required '{}' field", key);
+        if (it == fields.end())
+            fail<FormatError>(path, "NRRD header lacks the required '{}' field", key);
         return it->second;
     };
     const auto type = nrrdType(need("type"));
@@ -156,11 +179,13 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     if (fields.count("space directions")) {
         auto d = directionLengths(path, fields["space directions"]);
         if (int64_t(d.size()) != ndim)
-            fail<FormatError>(path, "'space directions' has {} entries for dimension {}", d.size(), ndim);
+            fail<FormatError>(path, "'space directions' has {} entries for dimension {}", d.size(),
+                              ndim);
         lengths = d;
     } else if (fields.count("spacings")) {
         const auto w = words(fields["spacings"]);
-        if (int64_t(w.size()) != ndim) fail<FormatError>(path, "'spacings' has {} values for dimension {}", w.size(), ndim);
+        if (int64_t(w.size()) != ndim)
+            fail<FormatError>(path, "'spacings' has {} values for dimension {}", w.size(), ndim);
         for (size_t i = 0; i < w.size(); ++i) {
             const double v = std::strtod(w[i].c_str(), nullptr);
             if (std::isfinite(v)) lengths[i] = std::abs(v);
@@ -169,7 +194,8 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     // A leading non-spatial axis holds channels.
     size_t axis = 0;
     const bool hasDirections = fields.count("space directions") > 0;
-    if (ndim >= 3 && ((!kinds.empty() && nonSpatialKind(kinds[0])) || (hasDirections && !lengths[0]))) {
+    if (ndim >= 3 &&
+        ((!kinds.empty() && nonSpatialKind(kinds[0])) || (hasDirections && !lengths[0]))) {
         mChannels = sizes[0];
         axis = 1;
     }
@@ -184,24 +210,29 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     }
     if (mChannels > 1) {
         if (!options.channel)
-            fail<FormatError>(path, "RGB/vector data ({} channels): choose one with --channel N (0..{})", mChannels, mChannels - 1);
+            fail<FormatError>(path,
+                              "RGB/vector data ({} channels): choose one with --channel N (0..{})",
+                              mChannels, mChannels - 1);
         mChannel = *options.channel;
         if (mChannel < 0 || mChannel >= mChannels)
             fail<ValueError>(path, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
     }
     int64_t volume = 0;
     if (volumes > 1 && !options.volume)
-        fail<FormatError>(path, "4D data with {} volumes: choose one with --volume N (0..{})", volumes, volumes - 1);
+        fail<FormatError>(path, "4D data with {} volumes: choose one with --volume N (0..{})",
+                          volumes, volumes - 1);
     if (options.volume) {
         volume = *options.volume;
         if (volume < 0 || volume >= volumes)
-            fail<ValueError>(path, "--volume {} out of range: the file has {} volume(s)", volume, volumes);
+            fail<ValueError>(path, "--volume {} out of range: the file has {} volume(s)", volume,
+                             volumes);
     }
     mInfo.type = *type;
     mInfo.format = "nrrd";
     const size_t bytes = scalarBytes(*type);
     std::string endian = fields.count("endian") ? fields["endian"] : "little";
-    if (bytes > 1 && !fields.count("endian")) fail<FormatError>(path, "NRRD header lacks 'endian' for {}-byte samples", bytes);
+    if (bytes > 1 && !fields.count("endian"))
+        fail<FormatError>(path, "NRRD header lacks 'endian' for {}-byte samples", bytes);
     if (endian != "little" && endian != "big") fail<FormatError>(path, "bad endian '{}'", endian);
     mSwap = (endian == "big") != (std::endian::native == std::endian::big);
     std::string encoding = need("encoding");
@@ -215,37 +246,50 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     // Detached or attached data.
     fs::path dataPath = path;
     uint64_t start = headerEnd;
-    std::string dataFile = fields.count("data file") ? fields["data file"] : fields.count("datafile") ? fields["datafile"] : "";
+    std::string dataFile = fields.count("data file")  ? fields["data file"]
+                           : fields.count("datafile") ? fields["datafile"]
+                                                      : "";
     if (!dataFile.empty()) {
-        if (words(dataFile).size() > 1) fail<FormatError>(path, "multi-file NRRD data ('data file: {}') is not supported", dataFile);
-        dataPath = fs::path(dataFile).is_absolute() ? fs::path(dataFile) : path.parent_path() / dataFile;
+        if (words(dataFile).size() > 1)
+            fail<FormatError>(path, "multi-file NRRD data ('data file: {}') is not supported",
+                              dataFile);
+        dataPath =
+            fs::path(dataFile).is_absolute() ? fs::path(dataFile) : path.parent_path() / dataFile;
         start = 0;
         std::error_code ec;
-        if (!fs::exists(dataPath, ec)) fail<IoError>(dataPath, "NRRD data file named by {} does not exist", path.string());
+        if (!fs::exists(dataPath, ec))
+            fail<IoError>(dataPath, "NRRD data file named by {} does not exist", path.string());
     } else if (!blankSeen) {
-        fail<FormatError>(path, "NRRD header has neither attached data (after a blank line) nor a 'data file'");
+        fail<FormatError>(
+            path, "NRRD header has neither attached data (after a blank line) nor a 'data file'");
     }
     const uint64_t voxelBytes = bytes * uint64_t(mChannels);
     const uint64_t volumeBytes = uint64_t(mInfo.dims.product()) * voxelBytes;
     const uint64_t totalBytes = volumeBytes * uint64_t(volumes);
     // line skip / byte skip apply to the data file (byte skip after decompression for gzip).
-    int64_t lineSkip = fields.count("line skip") ? parseInt(path, "line skip", fields["line skip"]) : 0;
+    int64_t lineSkip =
+        fields.count("line skip") ? parseInt(path, "line skip", fields["line skip"]) : 0;
     if (fields.count("lineskip")) lineSkip = parseInt(path, "lineskip", fields["lineskip"]);
-    int64_t byteSkip = fields.count("byte skip") ? parseInt(path, "byte skip", fields["byte skip"]) : 0;
+    int64_t byteSkip =
+        fields.count("byte skip") ? parseInt(path, "byte skip", fields["byte skip"]) : 0;
     if (fields.count("byteskip")) byteSkip = parseInt(path, "byteskip", fields["byteskip"]);
     if (lineSkip > 0) {
         std::ifstream d(dataPath, std::ios::binary);
         d.seekg(std::streamoff(start));
         for (int64_t i = 0; i < lineSkip; ++i)
-            if (!std::getline(d, line)) fail<FormatError>(dataPath, "truncated: fewer than {} lines to skip", lineSkip);
+            if (!std::getline(d, line))
+                fail<FormatError>(dataPath, "truncated: fewer than {} lines to skip", lineSkip);
         start = uint64_t(d.tellg());
     }
     std::error_code ec;
     const uint64_t fileSize = fs::file_size(dataPath, ec);
     uint64_t skip = 0;
     if (byteSkip == -1) {
-        if (mode != GzipStream::Mode::Raw) fail<FormatError>(path, "'byte skip: -1' needs raw encoding");
-        if (fileSize < totalBytes) fail<FormatError>(dataPath, "truncated: {} data bytes expected, file has {}", totalBytes, fileSize);
+        if (mode != GzipStream::Mode::Raw)
+            fail<FormatError>(path, "'byte skip: -1' needs raw encoding");
+        if (fileSize < totalBytes)
+            fail<FormatError>(dataPath, "truncated: {} data bytes expected, file has {}",
+                              totalBytes, fileSize);
         start = fileSize - totalBytes;
     } else if (byteSkip < 0) {
         fail<FormatError>(path, "bad byte skip {}", byteSkip);
@@ -256,8 +300,9 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
         start += skip;
         skip = 0;
         if (!ec && fileSize < start + totalBytes)
-            fail<FormatError>(dataPath, "truncated: header says {} data bytes from offset {}, file has {} bytes",
-                              totalBytes, start, fileSize);
+            fail<FormatError>(
+                dataPath, "truncated: header says {} data bytes from offset {}, file has {} bytes",
+                totalBytes, start, fileSize);
     }
     mData = std::make_unique<GzipStream>(dataPath, start, mode);
     mDataOffset = skip + uint64_t(volume) * volumeBytes;
@@ -278,7 +323,9 @@ void NrrdReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
             mData->read(mPixels);
             std::byte* out = dst.data() + size_t(i) * n * bytes;
             for (size_t k = 0; k < n; ++k)
-                std::memcpy(out + k * bytes, mPixels.data() + (k * size_t(mChannels) + size_t(mChannel)) * bytes, bytes);
+                std::memcpy(out + k * bytes,
+                            mPixels.data() + (k * size_t(mChannels) + size_t(mChannel)) * bytes,
+                            bytes);
         }
     }
     if (mSwap) byteSwap(dst, bytes);

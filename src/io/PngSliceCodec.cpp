@@ -63,7 +63,8 @@ bool runPng(PngJob& job, bool decode) {
     int unit = 0;
     if (png_get_pHYs(job.png, job.info, &job.ppmX, &job.ppmY, &unit)) job.physUnit = unit;
     if (!decode) return true;
-    if (job.colorType == PNG_COLOR_TYPE_GRAY && job.bitDepth < 8) png_set_expand_gray_1_2_4_to_8(job.png);
+    if (job.colorType == PNG_COLOR_TYPE_GRAY && job.bitDepth < 8)
+        png_set_expand_gray_1_2_4_to_8(job.png);
     if (job.bitDepth == 16) {
         const uint16_t one = 1;
         unsigned char first;
@@ -94,13 +95,15 @@ void openPng(const fs::path& file, PngResult& r) {
 }
 
 SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
-    if (j.colorType == PNG_COLOR_TYPE_PALETTE) fail<FormatError>(file, "palette (indexed colour) PNG is not supported");
+    if (j.colorType == PNG_COLOR_TYPE_PALETTE)
+        fail<FormatError>(file, "palette (indexed colour) PNG is not supported");
     if (j.channels > 1) {
         if (channel < 0)
             fail<FormatError>(file, "{} PNG ({} channels): choose one with --channel N (0..{})",
-                              j.colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? "gray+alpha" : "RGB", j.channels,
-                              j.channels - 1);
-        if (channel >= j.channels) fail<ValueError>(file, "--channel {} out of range (0..{})", channel, j.channels - 1);
+                              j.colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? "gray+alpha" : "RGB",
+                              j.channels, j.channels - 1);
+        if (channel >= j.channels)
+            fail<ValueError>(file, "--channel {} out of range (0..{})", channel, j.channels - 1);
     }
     SliceLayout l;
     l.width = j.width;
@@ -127,14 +130,16 @@ SliceLayout PngSliceCodec::probe(const fs::path& file) {
     return layoutOf(file, r.job, mChannel);
 }
 
-void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout, std::span<std::byte> dst) {
+void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
+                           std::span<std::byte> dst) {
     PngResult r;
     openPng(file, r);
     if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
     const SliceLayout l = layoutOf(file, r.job, mChannel);
     if (!(l == layout))
         fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", l.width, l.height,
-                          scalarTypeName(l.type), layout.width, layout.height, scalarTypeName(layout.type));
+                          scalarTypeName(l.type), layout.width, layout.height,
+                          scalarTypeName(layout.type));
     // Start again for the decoding pass, now that the layout is known to fit.
     png_destroy_read_struct(&r.job.png, &r.job.info, nullptr);
     r.job.png = nullptr;
@@ -144,16 +149,19 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout, std:
     std::vector<std::byte> pixels;
     std::vector<png_bytep> rows(size_t(l.height));
     if (ch == 1) {
-        for (size_t y = 0; y < rows.size(); ++y) rows[y] = reinterpret_cast<png_bytep>(dst.data() + y * w * bytes);
+        for (size_t y = 0; y < rows.size(); ++y)
+            rows[y] = reinterpret_cast<png_bytep>(dst.data() + y * w * bytes);
     } else {
         pixels.resize(w * size_t(l.height) * ch * bytes);
-        for (size_t y = 0; y < rows.size(); ++y) rows[y] = reinterpret_cast<png_bytep>(pixels.data() + y * w * ch * bytes);
+        for (size_t y = 0; y < rows.size(); ++y)
+            rows[y] = reinterpret_cast<png_bytep>(pixels.data() + y * w * ch * bytes);
     }
     r.job.rows = rows.data();
     if (!runPng(r.job, true)) fail<FormatError>(file, "corrupt or truncated PNG: {}", r.job.error);
     if (ch > 1)
         for (size_t i = 0; i < w * size_t(l.height); ++i)
-            std::memcpy(dst.data() + i * bytes, pixels.data() + (i * ch + size_t(mChannel)) * bytes, bytes);
+            std::memcpy(dst.data() + i * bytes, pixels.data() + (i * ch + size_t(mChannel)) * bytes,
+                        bytes);
 }
 
 }  // namespace voxwall::io

@@ -10,7 +10,8 @@ namespace voxwall::io {
 
 namespace fs = std::filesystem;
 
-RawSliceCodec::RawSliceCodec(int64_t width, int64_t height, ScalarType type, bool bigEndian, uint64_t headerBytes)
+RawSliceCodec::RawSliceCodec(int64_t width, int64_t height, ScalarType type, bool bigEndian,
+                             uint64_t headerBytes)
     : mSwap(bigEndian != (std::endian::native == std::endian::big)), mHeader(headerBytes) {
     mLayout.width = width;
     mLayout.height = height;
@@ -21,10 +22,12 @@ SliceLayout RawSliceCodec::probe(const fs::path& file) {
     std::error_code ec;
     const uint64_t size = fs::file_size(file, ec);
     if (ec) fail<IoError>(file, "cannot read: {}", ec.message());
-    const uint64_t expected = mHeader + uint64_t(mLayout.width * mLayout.height) * scalarBytes(mLayout.type);
+    const uint64_t expected =
+        mHeader + uint64_t(mLayout.width * mLayout.height) * scalarBytes(mLayout.type);
     if (size != expected)
-        fail<FormatError>(file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", size,
-                          mLayout.width, mLayout.height, scalarTypeName(mLayout.type), expected);
+        fail<FormatError>(
+            file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", size,
+            mLayout.width, mLayout.height, scalarTypeName(mLayout.type), expected);
     return mLayout;
 }
 
@@ -32,8 +35,9 @@ void RawSliceCodec::decode(const fs::path& file, const SliceLayout&, std::span<s
     InputFile f(file);
     const uint64_t expected = mHeader + dst.size();
     if (f.size() != expected)
-        fail<FormatError>(file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", f.size(),
-                          mLayout.width, mLayout.height, scalarTypeName(mLayout.type), expected);
+        fail<FormatError>(
+            file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", f.size(),
+            mLayout.width, mLayout.height, scalarTypeName(mLayout.type), expected);
     f.readAt(mHeader, dst);
     if (mSwap) byteSwap(dst, scalarBytes(mLayout.type));
 }

@@ -1,5 +1,5 @@
-// SliceFolder.cpp — natural sort, numbered-sequence check, and the slice stack reader.
-#include "voxwall/io/SliceFolder.h"
+// SliceStackReader.cpp — natural sort, numbered-sequence check, and the slice stack reader.
+#include "voxwall/io/SliceStackReader.h"
 
 #include <algorithm>
 #include <cctype>
@@ -13,7 +13,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool isDigit(char c) { return c >= '0' && c <= '9'; }
+bool isDigit(char c) {
+    return c >= '0' && c <= '9';
+}
 
 // Splits "slice0042.tif" into ("slice", 42, ".tif") at its last digit run.
 struct Numbered {
@@ -63,7 +65,8 @@ bool naturalLess(const std::string& a, const std::string& b) {
     return a.size() - i < b.size() - j;
 }
 
-std::vector<fs::path> listSlices(const fs::path& folder, const std::function<bool(const fs::path&)>& accept,
+std::vector<fs::path> listSlices(const fs::path& folder,
+                                 const std::function<bool(const fs::path&)>& accept,
                                  const std::string& what) {
     std::vector<fs::path> files;
     std::error_code ec;
@@ -84,25 +87,29 @@ std::vector<fs::path> listSlices(const fs::path& folder, const std::function<boo
     for (const auto& f : files) {
         auto n = lastNumber(f.filename().string());
         if (!n) return files;
-        if (!nums.empty() && (n->prefix != nums[0].prefix || n->suffix != nums[0].suffix)) return files;
+        if (!nums.empty() && (n->prefix != nums[0].prefix || n->suffix != nums[0].suffix))
+            return files;
         nums.push_back(*n);
     }
-    std::sort(nums.begin(), nums.end(), [](const Numbered& a, const Numbered& b) { return a.number < b.number; });
+    std::sort(nums.begin(), nums.end(),
+              [](const Numbered& a, const Numbered& b) { return a.number < b.number; });
     for (size_t i = 1; i < nums.size(); ++i) {
         if (nums[i].number == nums[i - 1].number)
             fail<FormatError>(folder, "slice number {} appears twice", nums[i].number);
         if (nums[i].number != nums[i - 1].number + 1) {
             const auto& p = nums[i - 1];
-            const std::string missing = p.prefix + fmt::format("{:0{}}", p.number + 1, p.digits) + p.suffix;
-            fail<FormatError>(folder / missing, "missing slice in the numbered sequence {}..{} ({} files)",
+            const std::string missing =
+                p.prefix + fmt::format("{:0{}}", p.number + 1, p.digits) + p.suffix;
+            fail<FormatError>(folder / missing,
+                              "missing slice in the numbered sequence {}..{} ({} files)",
                               nums.front().number, nums.back().number, nums.size());
         }
     }
     return files;
 }
 
-SliceStackReader::SliceStackReader(fs::path folder, std::vector<fs::path> files, std::unique_ptr<SliceCodec> codec,
-                                   bool checkAll)
+SliceStackReader::SliceStackReader(fs::path folder, std::vector<fs::path> files,
+                                   std::unique_ptr<SliceCodec> codec, bool checkAll)
     : mFolder(std::move(folder)), mFiles(std::move(files)), mCodec(std::move(codec)) {
     VOXWALL_CHECK(!mFiles.empty());
     mLayout = mCodec->probe(mFiles[0]);
@@ -110,9 +117,9 @@ SliceStackReader::SliceStackReader(fs::path folder, std::vector<fs::path> files,
         for (size_t i = 1; i < mFiles.size(); ++i) {
             const SliceLayout l = mCodec->probe(mFiles[i]);
             if (!(l == mLayout))
-                fail<FormatError>(mFiles[i], "slice is {}x{} {}, but {} is {}x{} {}", l.width, l.height,
-                                  scalarTypeName(l.type), mFiles[0].filename().string(), mLayout.width,
-                                  mLayout.height, scalarTypeName(mLayout.type));
+                fail<FormatError>(mFiles[i], "slice is {}x{} {}, but {} is {}x{} {}", l.width,
+                                  l.height, scalarTypeName(l.type), mFiles[0].filename().string(),
+                                  mLayout.width, mLayout.height, scalarTypeName(mLayout.type));
         }
     }
     mInfo.dims = {mLayout.width, mLayout.height, int64_t(mFiles.size())};

@@ -27,7 +27,8 @@ void onTiffError(const char* module, const char* fmt, va_list ap) {
     for (char& c : tLastError)
         if (c == '\n' || c == '\r') c = ' ';
 }
-void onTiffWarning(const char*, const char*, va_list) {}  // unknown tags etc.: not the user's problem
+void onTiffWarning(const char*, const char*, va_list) {
+}  // unknown tags etc.: not the user's problem
 
 void installHandlers() {
     static std::once_flag once;
@@ -37,12 +38,15 @@ void installHandlers() {
     });
 }
 
-std::string lastError() { return tLastError.empty() ? std::string("unknown libtiff error") : tLastError; }
+std::string lastError() {
+    return tLastError.empty() ? std::string("unknown libtiff error") : tLastError;
+}
 
 TIFF* openTiff(const fs::path& path) {
     installHandlers();
     tLastError.clear();
-    TIFF* t = TIFFOpen(path.c_str(), "rm");  // m: no memory mapping, so truncation is an error not SIGBUS
+    TIFF* t =
+        TIFFOpen(path.c_str(), "rm");  // m: no memory mapping, so truncation is an error not SIGBUS
     if (!t) fail<FormatError>(path, "cannot read as TIFF: {}", lastError());
     return t;
 }
@@ -66,10 +70,11 @@ std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
     float xr = 0, yr = 0;
     uint16_t unit = RESUNIT_INCH;
     TIFFGetFieldDefaulted(t, TIFFTAG_RESOLUTIONUNIT, &unit);
-    const bool haveRes = TIFFGetField(t, TIFFTAG_XRESOLUTION, &xr) && TIFFGetField(t, TIFFTAG_YRESOLUTION, &yr) &&
-                         xr > 0 && yr > 0;
+    const bool haveRes = TIFFGetField(t, TIFFTAG_XRESOLUTION, &xr) &&
+                         TIFFGetField(t, TIFFTAG_YRESOLUTION, &yr) && xr > 0 && yr > 0;
     char* desc = nullptr;
-    if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc && std::string_view(desc).rfind("ImageJ=", 0) == 0) {
+    if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc &&
+        std::string_view(desc).rfind("ImageJ=", 0) == 0) {
         const std::string d(desc);
         double z = 1.0;
         const size_t at = d.find("\nspacing=");
@@ -78,7 +83,8 @@ std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
         if (haveRes) return std::array<double, 3>{1.0 / xr, 1.0 / yr, z};
         return std::array<double, 3>{1.0, 1.0, z};
     }
-    if (haveRes && unit == RESUNIT_CENTIMETER) return std::array<double, 3>{10.0 / xr, 10.0 / yr, 1.0};
+    if (haveRes && unit == RESUNIT_CENTIMETER)
+        return std::array<double, 3>{10.0 / xr, 10.0 / yr, 1.0};
     return std::nullopt;
 }
 
@@ -86,34 +92,50 @@ PageLayout probePage(TIFF* t, const fs::path& path, int channel) {
     PageLayout p;
     uint32_t w = 0, h = 0;
     uint16_t fmt = SAMPLEFORMAT_UINT, compression = COMPRESSION_NONE;
-    if (!TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w) || !TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h) || w == 0 || h == 0)
+    if (!TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w) || !TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h) ||
+        w == 0 || h == 0)
         fail<FormatError>(path, "TIFF page without image size");
     TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &p.bps);
     TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &p.spp);
     TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &fmt);
     TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &p.planar);
     TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
-    if (!TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &p.photometric)) p.photometric = PHOTOMETRIC_MINISBLACK;
+    if (!TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &p.photometric))
+        p.photometric = PHOTOMETRIC_MINISBLACK;
     if (!TIFFIsCODECConfigured(compression))
         fail<FormatError>(path, "unsupported TIFF compression {}", compression);
-    if (p.photometric == PHOTOMETRIC_PALETTE) fail<FormatError>(path, "palette (indexed colour) TIFF is not supported");
-    if (p.photometric == PHOTOMETRIC_YCBCR || compression == COMPRESSION_OJPEG || compression == COMPRESSION_JPEG)
+    if (p.photometric == PHOTOMETRIC_PALETTE)
+        fail<FormatError>(path, "palette (indexed colour) TIFF is not supported");
+    if (p.photometric == PHOTOMETRIC_YCBCR || compression == COMPRESSION_OJPEG ||
+        compression == COMPRESSION_JPEG)
         fail<FormatError>(path, "JPEG/YCbCr TIFF is not supported (lossy colour)");
     if (p.spp > 1) {
         if (channel < 0)
-            fail<FormatError>(path, "RGB/multi-channel TIFF ({} samples per pixel): choose one with --channel N (0..{})",
+            fail<FormatError>(path,
+                              "RGB/multi-channel TIFF ({} samples per pixel): choose one with "
+                              "--channel N (0..{})",
                               p.spp, p.spp - 1);
-        if (channel >= p.spp) fail<ValueError>(path, "--channel {} out of range (0..{})", channel, p.spp - 1);
+        if (channel >= p.spp)
+            fail<ValueError>(path, "--channel {} out of range (0..{})", channel, p.spp - 1);
     }
     std::optional<ScalarType> type;
     if (fmt == SAMPLEFORMAT_UINT || fmt == SAMPLEFORMAT_VOID) {
-        type = p.bps == 8 ? ScalarType::UInt8 : p.bps == 16 ? ScalarType::UInt16 : p.bps == 32 ? ScalarType::UInt32 : std::optional<ScalarType>{};
+        type = p.bps == 8    ? ScalarType::UInt8
+               : p.bps == 16 ? ScalarType::UInt16
+               : p.bps == 32 ? ScalarType::UInt32
+                             : std::optional<ScalarType>{};
     } else if (fmt == SAMPLEFORMAT_INT) {
-        type = p.bps == 8 ? ScalarType::Int8 : p.bps == 16 ? ScalarType::Int16 : p.bps == 32 ? ScalarType::Int32 : std::optional<ScalarType>{};
+        type = p.bps == 8    ? ScalarType::Int8
+               : p.bps == 16 ? ScalarType::Int16
+               : p.bps == 32 ? ScalarType::Int32
+                             : std::optional<ScalarType>{};
     } else if (fmt == SAMPLEFORMAT_IEEEFP) {
-        type = p.bps == 32 ? ScalarType::Float32 : p.bps == 64 ? ScalarType::Float64 : std::optional<ScalarType>{};
+        type = p.bps == 32   ? ScalarType::Float32
+               : p.bps == 64 ? ScalarType::Float64
+                             : std::optional<ScalarType>{};
     }
-    if (!type) fail<FormatError>(path, "unsupported TIFF samples: {} bits, sample format {}", p.bps, fmt);
+    if (!type)
+        fail<FormatError>(path, "unsupported TIFF samples: {} bits, sample format {}", p.bps, fmt);
     p.slice.width = w;
     p.slice.height = h;
     p.slice.type = *type;
@@ -121,15 +143,18 @@ PageLayout probePage(TIFF* t, const fs::path& path, int channel) {
 }
 
 // Copies channel `ch` of `n` interleaved samples of `bytes` bytes.
-void pickChannel(const std::byte* src, std::byte* dst, size_t n, size_t spp, size_t ch, size_t bytes) {
+void pickChannel(const std::byte* src, std::byte* dst, size_t n, size_t spp, size_t ch,
+                 size_t bytes) {
     if (spp == 1) {
         std::memcpy(dst, src, n * bytes);
         return;
     }
-    for (size_t i = 0; i < n; ++i) std::memcpy(dst + i * bytes, src + (i * spp + ch) * bytes, bytes);
+    for (size_t i = 0; i < n; ++i)
+        std::memcpy(dst + i * bytes, src + (i * spp + ch) * bytes, bytes);
 }
 
-void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel, std::span<std::byte> dst) {
+void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
+                std::span<std::byte> dst) {
     const size_t bytes = scalarBytes(p.slice.type);
     const size_t w = size_t(p.slice.width), h = size_t(p.slice.height);
     VOXWALL_CHECK(dst.size() == w * h * bytes);
@@ -144,16 +169,18 @@ void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
         TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
         if (tw == 0 || th == 0) fail<FormatError>(path, "tiled TIFF without tile size");
         std::vector<std::byte> tile(size_t(TIFFTileSize(t)));
-        if (tile.size() < size_t(tw) * th * spp * bytes) fail<FormatError>(path, "inconsistent TIFF tile size");
+        if (tile.size() < size_t(tw) * th * spp * bytes)
+            fail<FormatError>(path, "inconsistent TIFF tile size");
         for (uint32_t y0 = 0; y0 < h; y0 += th)
             for (uint32_t x0 = 0; x0 < w; x0 += tw) {
                 const ttile_t idx = TIFFComputeTile(t, x0, y0, 0, plane);
                 if (TIFFReadEncodedTile(t, idx, tile.data(), tmsize_t(tile.size())) < 0)
-                    fail<FormatError>(path, "corrupt or truncated TIFF tile {}: {}", idx, lastError());
+                    fail<FormatError>(path, "corrupt or truncated TIFF tile {}: {}", idx,
+                                      lastError());
                 const size_t cw = std::min<size_t>(tw, w - x0), chh = std::min<size_t>(th, h - y0);
                 for (size_t y = 0; y < chh; ++y)
-                    pickChannel(tile.data() + y * tw * spp * bytes, dst.data() + ((y0 + y) * w + x0) * bytes, cw,
-                                spp, ch, bytes);
+                    pickChannel(tile.data() + y * tw * spp * bytes,
+                                dst.data() + ((y0 + y) * w + x0) * bytes, cw, spp, ch, bytes);
             }
     } else {
         uint32_t rps = 0;
@@ -169,7 +196,8 @@ void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
                 fail<FormatError>(path, "corrupt or truncated TIFF strip {}: {}", idx,
                                   got < 0 ? lastError() : fmt::format("{} of {} bytes", got, want));
             for (size_t y = 0; y < rows; ++y)
-                pickChannel(strip.data() + y * w * spp * bytes, dst.data() + (y0 + y) * w * bytes, w, spp, ch, bytes);
+                pickChannel(strip.data() + y * w * spp * bytes, dst.data() + (y0 + y) * w * bytes,
+                            w, spp, ch, bytes);
         }
     }
     if (p.photometric == PHOTOMETRIC_MINISWHITE) {
@@ -228,8 +256,9 @@ void TiffReader::scanPages() {
                 first = p;
                 mInfo.spacing = tiffSpacing(t).value_or(mInfo.spacing);
             } else if (!(p.slice == first.slice)) {
-                fail<FormatError>(path, "page {} is {}x{} {}, page 0 is {}x{} {}", mPages.size(), p.slice.width,
-                                  p.slice.height, scalarTypeName(p.slice.type), first.slice.width, first.slice.height,
+                fail<FormatError>(path, "page {} is {}x{} {}, page 0 is {}x{} {}", mPages.size(),
+                                  p.slice.width, p.slice.height, scalarTypeName(p.slice.type),
+                                  first.slice.width, first.slice.height,
                                   scalarTypeName(first.slice.type));
             }
             mPages.push_back(dir);
@@ -237,7 +266,8 @@ void TiffReader::scanPages() {
         ++dir;
         tLastError.clear();
     } while (TIFFReadDirectory(t));
-    if (!tLastError.empty()) fail<FormatError>(path, "corrupt TIFF directory {}: {}", dir, tLastError);
+    if (!tLastError.empty())
+        fail<FormatError>(path, "corrupt TIFF directory {}: {}", dir, tLastError);
     mCurrent = dir - 1;
     if (mPages.empty()) fail<FormatError>(path, "TIFF has no full-resolution page");
     mInfo.dims = {first.slice.width, first.slice.height, int64_t(mPages.size())};
@@ -257,11 +287,13 @@ void TiffReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
         const int64_t want = mPages[size_t(z0 + i)];
         tLastError.clear();
         // The next page is one TIFFReadDirectory away; anything else is a (slower) seek.
-        const bool ok = want == mCurrent + 1 ? TIFFReadDirectory(t) == 1 : TIFFSetDirectory(t, tdir_t(want)) == 1;
+        const bool ok = want == mCurrent + 1 ? TIFFReadDirectory(t) == 1
+                                             : TIFFSetDirectory(t, tdir_t(want)) == 1;
         if (!ok) fail<FormatError>(mPath, "cannot read TIFF page {}: {}", want, lastError());
         mCurrent = want;
         const PageLayout p = probePage(t, mPath, mChannel);
-        decodePage(t, mPath, p, mChannel, dst.subspan(size_t(i) * mInfo.sliceBytes(), mInfo.sliceBytes()));
+        decodePage(t, mPath, p, mChannel,
+                   dst.subspan(size_t(i) * mInfo.sliceBytes(), mInfo.sliceBytes()));
     }
 }
 
@@ -275,12 +307,14 @@ SliceLayout TiffSliceCodec::probe(const fs::path& file) {
     return l;
 }
 
-void TiffSliceCodec::decode(const fs::path& file, const SliceLayout& layout, std::span<std::byte> dst) {
+void TiffSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
+                            std::span<std::byte> dst) {
     TiffCloser c{openTiff(file)};
     const PageLayout p = probePage(c.t, file, mChannel);
     if (!(p.slice == layout))
-        fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", p.slice.width, p.slice.height,
-                          scalarTypeName(p.slice.type), layout.width, layout.height, scalarTypeName(layout.type));
+        fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", p.slice.width,
+                          p.slice.height, scalarTypeName(p.slice.type), layout.width, layout.height,
+                          scalarTypeName(layout.type));
     decodePage(c.t, file, p, mChannel, dst);
 }
 

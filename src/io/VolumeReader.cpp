@@ -24,22 +24,30 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string lower(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(s.begin(), s.end(), s.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     return s;
 }
 
 bool endsWith(const std::string& s, std::string_view suffix) {
-    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+    return s.size() >= suffix.size() &&
+           s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-std::string ext(const fs::path& p) { return lower(p.extension().string()); }
+std::string ext(const fs::path& p) {
+    return lower(p.extension().string());
+}
 
-bool isTiffName(const fs::path& p) { return ext(p) == ".tif" || ext(p) == ".tiff"; }
-bool isPngName(const fs::path& p) { return ext(p) == ".png"; }
+bool isTiffName(const fs::path& p) {
+    return ext(p) == ".tif" || ext(p) == ".tiff";
+}
+bool isPngName(const fs::path& p) {
+    return ext(p) == ".png";
+}
 
 std::string canonicalFormat(const std::string& given) {
     static const std::map<std::string, std::string> kAliases = {
-        {"nii", "nifti"}, {"nifti1", "nifti"}, {"nifti2", "nifti"}, {"nhdr", "nrrd"},
+        {"nii", "nifti"}, {"nifti1", "nifti"}, {"nifti2", "nifti"},  {"nhdr", "nrrd"},
         {"tif", "tiff"},  {"dcm", "dicom"},    {"raw-slices", "raw"}};
     const std::string f = lower(given);
     const auto it = kAliases.find(f);
@@ -48,7 +56,8 @@ std::string canonicalFormat(const std::string& given) {
 
 std::string detectFile(const fs::path& path) {
     const std::string name = lower(path.filename().string());
-    if (endsWith(name, ".nrrd") || endsWith(name, ".nhdr") || NrrdReader::looksLike(path)) return "nrrd";
+    if (endsWith(name, ".nrrd") || endsWith(name, ".nhdr") || NrrdReader::looksLike(path))
+        return "nrrd";
     if (TiffReader::looksLike(path)) return "tiff";
     if (PngSliceCodec::looksLike(path)) return "png";
     if (DicomSeriesReader::looksLike(path)) return "dicom";
@@ -73,7 +82,8 @@ std::string detectFolder(const fs::path& folder) {
             ++votes["tiff"];
         else if (isPngName(e.path()))
             ++votes["png"];
-        else if (ext(e.path()) == ".dcm" || ext(e.path()) == ".ima" || (looked < 8 && DicomSeriesReader::looksLike(e.path())))
+        else if (ext(e.path()) == ".dcm" || ext(e.path()) == ".ima" ||
+                 (looked < 8 && DicomSeriesReader::looksLike(e.path())))
             ++votes["dicom"];
         else if (looked < 8 && TiffReader::looksLike(e.path()))
             ++votes["tiff"];
@@ -87,7 +97,9 @@ std::string detectFolder(const fs::path& folder) {
     for (const auto& [f, n] : votes)
         if (n > most) best = f, most = n;
     if (best.empty())
-        fail<FormatError>(folder, "cannot tell the slice format (give --format, or --dims X,Y --type for raw slices)");
+        fail<FormatError>(
+            folder,
+            "cannot tell the slice format (give --format, or --dims X,Y --type for raw slices)");
     return best;
 }
 
@@ -103,10 +115,14 @@ std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOpti
     int most = 0;
     for (const auto& [x, n] : exts)
         if (n > most) common = x, most = n;
-    auto files = listSlices(folder, [&](const fs::path& p) { return ext(p) == common; }, "raw");
+    auto files = listSlices(
+        folder, [&](const fs::path& p) { return ext(p) == common; }, "raw");
     if (o.dims->z > 0 && o.dims->z != int64_t(files.size()))
-        fail<FormatError>(folder, "--dims says {} slices, the folder has {} files", o.dims->z, files.size());
-    const ScalarType type = o.type.value_or(SampleType::UInt8) == SampleType::UInt8 ? ScalarType::UInt8 : ScalarType::UInt16;
+        fail<FormatError>(folder, "--dims says {} slices, the folder has {} files", o.dims->z,
+                          files.size());
+    const ScalarType type = o.type.value_or(SampleType::UInt8) == SampleType::UInt8
+                                ? ScalarType::UInt8
+                                : ScalarType::UInt16;
     return std::make_unique<SliceStackReader>(
         folder, std::move(files),
         std::make_unique<RawSliceCodec>(o.dims->x, o.dims->y, type, o.bigEndian, o.headerBytes));
@@ -129,28 +145,36 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
     if (format == "raw") {
         if (folder) return toVolumeReader(rawFolder(input, options), options);
         if (!options.dims) fail<ValueError>(input, "raw input needs --dims X,Y,Z and --type");
-        return std::make_unique<RawReader>(input, *options.dims, options.type.value_or(SampleType::UInt8),
+        return std::make_unique<RawReader>(input, *options.dims,
+                                           options.type.value_or(SampleType::UInt8),
                                            options.bigEndian, options.headerBytes);
     }
-    if (format == "nrrd") return toVolumeReader(std::make_unique<NrrdReader>(input, options), options);
-    if (format == "nifti") return toVolumeReader(std::make_unique<NiftiReader>(input, options), options);
-    if (format == "dicom") return toVolumeReader(std::make_unique<DicomSeriesReader>(input, options), options);
+    if (format == "nrrd")
+        return toVolumeReader(std::make_unique<NrrdReader>(input, options), options);
+    if (format == "nifti")
+        return toVolumeReader(std::make_unique<NiftiReader>(input, options), options);
+    if (format == "dicom")
+        return toVolumeReader(std::make_unique<DicomSeriesReader>(input, options), options);
     if (format == "tiff") {
         if (!folder) return toVolumeReader(std::make_unique<TiffReader>(input, options), options);
         auto files = listSlices(input, isTiffName, "TIFF (.tif/.tiff)");
-        return toVolumeReader(std::make_unique<SliceStackReader>(input, std::move(files),
-                                                                 std::make_unique<TiffSliceCodec>(channel)),
-                              options);
+        return toVolumeReader(
+            std::make_unique<SliceStackReader>(input, std::move(files),
+                                               std::make_unique<TiffSliceCodec>(channel)),
+            options);
     }
     if (format == "png") {
-        std::vector<fs::path> files = folder ? listSlices(input, isPngName, "PNG (.png)") : std::vector<fs::path>{input};
-        return toVolumeReader(std::make_unique<SliceStackReader>(folder ? input : input, std::move(files),
-                                                                 std::make_unique<PngSliceCodec>(channel)),
-                              options);
+        std::vector<fs::path> files =
+            folder ? listSlices(input, isPngName, "PNG (.png)") : std::vector<fs::path>{input};
+        return toVolumeReader(
+            std::make_unique<SliceStackReader>(folder ? input : input, std::move(files),
+                                               std::make_unique<PngSliceCodec>(channel)),
+            options);
     }
     if (format.empty())
         fail<FormatError>(input, "unknown input format (give --format, or --dims/--type for raw)");
-    fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom)", format);
+    fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom)",
+                     format);
 }
 
 }  // namespace voxwall::io

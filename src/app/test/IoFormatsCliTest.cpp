@@ -43,8 +43,10 @@ void writeTiffPage(TIFF* t, const Head& h, int64_t z, uint16_t compression) {
     TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, 16u);
     const size_t slice = size_t(h.dims.x * h.dims.y);
     for (int64_t y = 0; y < h.dims.y; ++y)
-        TIFFWriteScanline(t, const_cast<unsigned char*>(h.voxels.data() + size_t(z) * slice + size_t(y * h.dims.x)),
-                          uint32_t(y), 0);
+        TIFFWriteScanline(
+            t,
+            const_cast<unsigned char*>(h.voxels.data() + size_t(z) * slice + size_t(y * h.dims.x)),
+            uint32_t(y), 0);
     TIFFWriteDirectory(t);
 }
 
@@ -57,8 +59,8 @@ void writePng(const fs::path& p, const Head& h, int64_t z) {
         return;
     }
     png_init_io(png, fp);
-    png_set_IHDR(png, info, uint32_t(h.dims.x), uint32_t(h.dims.y), 8, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, uint32_t(h.dims.x), uint32_t(h.dims.y), 8, PNG_COLOR_TYPE_GRAY,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
     const size_t slice = size_t(h.dims.x * h.dims.y);
     for (int64_t y = 0; y < h.dims.y; ++y)
@@ -68,10 +70,12 @@ void writePng(const fs::path& p, const Head& h, int64_t z) {
     std::fclose(fp);
 }
 
-std::vector<unsigned char> convertAndExtract(const CliTempDir& dir, const std::string& input, const std::string& name,
+std::vector<unsigned char> convertAndExtract(const CliTempDir& dir, const std::string& input,
+                                             const std::string& name,
                                              const std::string& extra = "") {
     const std::string store = dir / ("store-" + name);
-    const auto c = runVoxwall("convert '" + input + "' '" + store + "' --no-progress --threads 2 " + extra);
+    const auto c =
+        runVoxwall("convert '" + input + "' '" + store + "' --no-progress --threads 2 " + extra);
     EXPECT_EQ(c.exitCode, 0) << c.out;
     const std::string out = dir / (name + ".raw");
     const auto e = runVoxwall("extract '" + store + "' '" + out + "' --level 0");
@@ -105,7 +109,9 @@ TEST(IoFormatsCli, MriHeadThroughTiffStackAndPngFolderGivesTheSameStore) {
         for (const auto& e : fs::recursive_directory_iterator(dir.path / "store-nii")) {
             if (!e.is_regular_file() || e.path().filename() == "manifest.json") continue;
             const fs::path rel = fs::relative(e.path(), dir.path / "store-nii");
-            EXPECT_EQ(readBytes(e.path()), readBytes(dir.path / ("store-" + std::string(other)) / rel)) << other << " " << rel;
+            EXPECT_EQ(readBytes(e.path()),
+                      readBytes(dir.path / ("store-" + std::string(other)) / rel))
+                << other << " " << rel;
         }
 }
 
@@ -136,7 +142,8 @@ void writeGray(const fs::path& p, uint32_t w, uint32_t hgt, uint16_t spp = 1) {
     TIFFClose(t);
 }
 
-std::vector<unsigned char> nifti1(int16_t datatype, int16_t bitpix, std::array<int16_t, 5> dim, size_t dataBytes) {
+std::vector<unsigned char> nifti1(int16_t datatype, int16_t bitpix, std::array<int16_t, 5> dim,
+                                  size_t dataBytes) {
     std::vector<unsigned char> h(352 + dataBytes, 0);
     const int32_t size = 348;
     std::memcpy(h.data(), &size, 4);
@@ -169,11 +176,17 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
     fs::create_directories(dir.path / "rgb");
     writeGray(dir.path / "rgb" / "c.tif", 4, 4, 3);
     expectCliError(dir, dir / "rgb/c.tif", "c.tif", "", "--channel");
-    EXPECT_EQ(runVoxwall("convert '" + dir / "rgb/c.tif" + "' '" + dir / "rgb-store" + "' --channel 1 --no-progress").exitCode, 0);
+    EXPECT_EQ(runVoxwall("convert '" + dir / "rgb/c.tif" + "' '" + dir / "rgb-store" +
+                         "' --channel 1 --no-progress")
+                  .exitCode,
+              0);
     // 4D NIfTI without --volume; with it, fine.
     writeBytes(dir.path / "t.nii", nifti1(2, 8, {4, 2, 2, 2, 3}, 24));
     expectCliError(dir, dir / "t.nii", "t.nii", "", "--volume");
-    EXPECT_EQ(runVoxwall("convert '" + dir / "t.nii" + "' '" + dir / "t-store" + "' --volume 2 --no-progress").exitCode, 0);
+    EXPECT_EQ(runVoxwall("convert '" + dir / "t.nii" + "' '" + dir / "t-store" +
+                         "' --volume 2 --no-progress")
+                  .exitCode,
+              0);
     // A truncated NIfTI, plain and gzipped (the latter found while converting).
     auto full = nifti1(512, 16, {3, 16, 16, 16, 1}, 16 * 16 * 16 * 2);
     for (size_t i = 352; i < full.size(); ++i) full[i] = (unsigned char)(i * 13);
@@ -206,7 +219,8 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
     writeBytes(dir.path / "unk.tif", b);
     expectCliError(dir, dir / "unk.tif", "unk.tif", "", "compression");
     // A NRRD whose sizes disagree with its data.
-    std::string nrrd = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n" + std::string(100, 'x');
+    std::string nrrd = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n" +
+                       std::string(100, 'x');
     writeBytes(dir.path / "short.nrrd", std::vector<unsigned char>(nrrd.begin(), nrrd.end()));
     expectCliError(dir, dir / "short.nrrd", "short.nrrd", "", "truncated");
 }

@@ -80,13 +80,15 @@ TEST(DicomSeriesReader, SortedByPositionAlongTheNormal) {
         const int z = order[k];
         DicomSlice s;
         s.orientation = cosines;
-        s.position = {10.0, 5.0 + 0.6 * 2.5 * z, -20.0 + 0.8 * 2.5 * z};  // 2.5 mm apart along the normal
+        s.position = {10.0, 5.0 + 0.6 * 2.5 * z,
+                      -20.0 + 0.8 * 2.5 * z};  // 2.5 mm apart along the normal
         s.slope = 1, s.intercept = -1024;
         s.instance = 10 - z;  // instance numbers disagree with the positions: positions win
         writeDicom(dir / fmt::format("IM{}.dcm", k), s, int16Slice(z, 12));
     }
     ReaderOptions o;
-    o.window = std::array<double, 2>{-2024.0, 176.0};  // raw -1000 -> -2024 -> 0 ... raw 1200 -> 176
+    o.window =
+        std::array<double, 2>{-2024.0, 176.0};  // raw -1000 -> -2024 -> 0 ... raw 1200 -> 176
     auto r = openVolume(dir.path(), o);
     EXPECT_EQ(r->info().format, "dicom");
     EXPECT_EQ(r->info().dims, (Vec3i{4, 3, 5}));
@@ -157,7 +159,8 @@ TEST(DicomSeriesReader, Errors) {
     fs::remove(dir / "b.dcm");
     s.width = 4, s.height = 3, s.position = {0, 0, 0};
     writeDicom(dir / "c.dcm", s, int16Slice(1, 12));
-    expectError<FormatError>([&] { openVolume(dir.path(), {}); }, dir / "c.dcm", "same image position");
+    expectError<FormatError>([&] { openVolume(dir.path(), {}); }, dir / "c.dcm",
+                             "same image position");
     fs::remove(dir / "c.dcm");
     // Truncated pixel data.
     s.position = {0, 0, 1};
@@ -166,10 +169,12 @@ TEST(DicomSeriesReader, Errors) {
     writeBytes(dir / "d.dcm", b.data(), b.size() - 10);
     ReaderOptions o;
     o.window = std::array<double, 2>{-1000, 1000};
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir.path(), o);
-        readAll(*r);
-    }, dir / "d.dcm");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir.path(), o);
+            readAll(*r);
+        },
+        dir / "d.dcm");
 }
 
 }  // namespace

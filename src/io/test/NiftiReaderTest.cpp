@@ -187,6 +187,31 @@ TEST(NiftiReader, Float32DefaultWindowIsThePercentileRange) {
     EXPECT_EQ(v[7], 65535);
 }
 
+TEST(NiftiReader, Int16DefaultWindowIsTheExactPercentiles) {
+    TempDir dir;
+    Nifti1Spec s;
+    s.dim[1] = 100, s.dim[2] = 100, s.dim[3] = 1;
+    s.datatype = 4, s.bitpix = 16;
+    s.sclSlope = 1.0f, s.sclInter = -1000.0f;
+    std::vector<int16_t> raw(10000);
+    for (size_t i = 0; i < raw.size(); ++i)
+        raw[i] = int16_t((i * 7919) % 10000);  // 0..9999, shuffled
+    writeNifti1(dir / "p.nii", s, raw);
+    auto r = openVolume(dir / "p.nii", {});
+    // Ranks floor(0.001 * 9999) = 9 and ceil(0.999 * 9999) = 9990, plus the intercept.
+    ASSERT_TRUE(r->info().mapping.window);
+    EXPECT_EQ(*r->info().mapping.window, (std::array<double, 2>{9 - 1000.0, 9990 - 1000.0}));
+    const auto v = readAllAs<uint16_t>(*r);
+    for (size_t i = 0; i < raw.size(); ++i) {
+        if (raw[i] <= 9) {
+            EXPECT_EQ(v[i], 0);
+        }
+        if (raw[i] >= 9990) {
+            EXPECT_EQ(v[i], 65535);
+        }
+    }
+}
+
 TEST(NiftiReader, Float64AndInt8AndInt32WithExplicitWindow) {
     TempDir dir;
     ReaderOptions o;
@@ -195,13 +220,16 @@ TEST(NiftiReader, Float64AndInt8AndInt32WithExplicitWindow) {
     s.dim[1] = 3;
     s.datatype = 64, s.bitpix = 64;
     writeNifti1(dir / "d.nii", s, std::vector<double>{-10, 0, 10});
-    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "d.nii", o)), (std::vector<uint16_t>{0, 32768, 65535}));
+    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "d.nii", o)),
+              (std::vector<uint16_t>{0, 32768, 65535}));
     s.datatype = 256, s.bitpix = 8;
     writeNifti1(dir / "b.nii", s, std::vector<int8_t>{-10, 0, 10});
-    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "b.nii", o)), (std::vector<uint16_t>{0, 32768, 65535}));
+    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "b.nii", o)),
+              (std::vector<uint16_t>{0, 32768, 65535}));
     s.datatype = 8, s.bitpix = 32;
     writeNifti1(dir / "i.nii", s, std::vector<int32_t>{-10, 0, 10});
-    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "i.nii", o)), (std::vector<uint16_t>{0, 32768, 65535}));
+    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "i.nii", o)),
+              (std::vector<uint16_t>{0, 32768, 65535}));
 }
 
 TEST(NiftiReader, FourDimensionalNeedsVolume) {
@@ -241,22 +269,27 @@ TEST(NiftiReader, Errors) {
     // Truncated, uncompressed: caught at open.
     auto b = readBytes(dir / "ok.nii");
     writeBytes(dir / "short.nii", b.data(), b.size() - 10);
-    expectError<FormatError>([&] { openVolume(dir / "short.nii", {}); }, dir / "short.nii", "truncated");
+    expectError<FormatError>([&] { openVolume(dir / "short.nii", {}); }, dir / "short.nii",
+                             "truncated");
     // Truncated, gzipped: caught when the data ends.
     gzipFile(dir / "short.nii", dir / "short.nii.gz");
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir / "short.nii.gz", {});
-        readAll(*r);
-    }, dir / "short.nii.gz", "truncated");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir / "short.nii.gz", {});
+            readAll(*r);
+        },
+        dir / "short.nii.gz", "truncated");
     // Corrupt gzip stream.
     gzipFile(dir / "ok.nii", dir / "bad.nii.gz");
     auto g = readBytes(dir / "bad.nii.gz");
     for (size_t i = 20; i < g.size() - 8; i += 3) g[i] = std::byte(0x55);
     writeBytes(dir / "bad.nii.gz", g.data(), g.size());
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir / "bad.nii.gz", {});
-        readAll(*r);
-    }, dir / "bad.nii.gz");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir / "bad.nii.gz", {});
+            readAll(*r);
+        },
+        dir / "bad.nii.gz");
     // Unsupported datatype (complex64).
     s.datatype = 32, s.bitpix = 64;
     writeNifti1(dir / "c.nii", s, std::vector<uint64_t>(64));
@@ -273,8 +306,8 @@ TEST(NiftiReader, Errors) {
 }
 
 // NIfTI-2, written per the spec's 540-byte layout.
-std::vector<uint8_t> nifti2Header(Vec3i d, int16_t datatype, int16_t bitpix, std::array<double, 3> sp,
-                                  double slope, double inter) {
+std::vector<uint8_t> nifti2Header(Vec3i d, int16_t datatype, int16_t bitpix,
+                                  std::array<double, 3> sp, double slope, double inter) {
     std::vector<uint8_t> h(544, 0);
     put<int32_t>(h, 0, 540, false);
     std::memcpy(h.data() + 4, "n+2\0\r\n\032\n", 8);
@@ -328,7 +361,8 @@ img.header.set_slope_inter(2.0, 5.0)
 nib.save(img, '{0}/nb2.nii.gz')
 u = np.arange(4*3*2, dtype=np.uint16).reshape((2,3,4)).transpose() * 1000
 nib.save(nib.Nifti1Image(u, np.eye(4)), '{0}/nb1.nii')
-)", dir.path().string());
+)",
+                                           dir.path().string());
     writeText(dir / "w.py", script);
     ASSERT_EQ(std::system(("/usr/bin/python3 " + (dir / "w.py").string()).c_str()), 0);
     auto r1 = openVolume(dir / "nb1.nii", {});

@@ -10,23 +10,25 @@ namespace voxwall::io::test {
 namespace {
 
 // Writes a PNG of the given colour type and depth; samples as 16-bit values, packed by libpng.
-void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int depth, const std::vector<uint16_t>& samples,
-              uint32_t ppm = 0) {
+void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int depth,
+              const std::vector<uint16_t>& samples, uint32_t ppm = 0) {
     FILE* fp = std::fopen(p.c_str(), "wb");
     ASSERT_TRUE(fp);
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
     png_infop info = png_create_info_struct(png);
     ASSERT_EQ(setjmp(png_jmpbuf(png)), 0);
     png_init_io(png, fp);
-    png_set_IHDR(png, info, w, h, depth, colorType, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-                 PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, w, h, depth, colorType, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (colorType == PNG_COLOR_TYPE_PALETTE) {
         png_color pal[2] = {{0, 0, 0}, {255, 255, 255}};
         png_set_PLTE(png, info, pal, 2);
     }
     if (ppm) png_set_pHYs(png, info, ppm, ppm * 2, PNG_RESOLUTION_METER);
     png_write_info(png, info);
-    const int ch = colorType == PNG_COLOR_TYPE_RGB ? 3 : colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? 2 : 1;
+    const int ch = colorType == PNG_COLOR_TYPE_RGB          ? 3
+                   : colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? 2
+                                                            : 1;
     const size_t rowBytes = png_get_rowbytes(png, info);
     std::vector<uint8_t> row(rowBytes);
     for (uint32_t y = 0; y < h; ++y) {
@@ -83,15 +85,18 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     TempDir dir;
     writePng(dir / "g4.png", 3, 1, PNG_COLOR_TYPE_GRAY, 4, {0, 7, 15});
     // Low bit depths are expanded to 8 bits by bit replication (libpng): 7 -> 0x77, 15 -> 0xff.
-    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "g4.png", {})), (std::vector<uint8_t>{0, 0x77, 0xff}));
+    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "g4.png", {})),
+              (std::vector<uint8_t>{0, 0x77, 0xff}));
     writePng(dir / "rgb.png", 2, 1, PNG_COLOR_TYPE_RGB, 8, {1, 2, 3, 4, 5, 6});
-    expectError<FormatError>([&] { openVolume(dir / "rgb.png", {}); }, dir / "rgb.png", "--channel");
+    expectError<FormatError>([&] { openVolume(dir / "rgb.png", {}); }, dir / "rgb.png",
+                             "--channel");
     ReaderOptions o;
     o.channel = 2;
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.png", o)), (std::vector<uint8_t>{3, 6}));
     writePng(dir / "ga.png", 2, 1, PNG_COLOR_TYPE_GRAY_ALPHA, 16, {1000, 1, 2000, 2});
     o.channel = 0;
-    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "ga.png", o)), (std::vector<uint16_t>{1000, 2000}));
+    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "ga.png", o)),
+              (std::vector<uint16_t>{1000, 2000}));
     o.channel = 5;
     expectError<ValueError>([&] { openVolume(dir / "ga.png", o); }, dir / "ga.png", "--channel");
 }
@@ -100,7 +105,8 @@ TEST(PngSliceCodec, Errors) {
     TempDir dir;
     fs::create_directories(dir / "pal");
     writePng(dir / "pal" / "p1.png", 2, 2, PNG_COLOR_TYPE_PALETTE, 1, {0, 1, 1, 0});
-    expectError<FormatError>([&] { openVolume(dir / "pal", {}); }, dir / "pal" / "p1.png", "palette");
+    expectError<FormatError>([&] { openVolume(dir / "pal", {}); }, dir / "pal" / "p1.png",
+                             "palette");
     // Different sizes, different types.
     fs::create_directories(dir / "mix");
     writePng(dir / "mix" / "a1.png", 2, 2, PNG_COLOR_TYPE_GRAY, 8, {1, 2, 3, 4});
@@ -113,22 +119,28 @@ TEST(PngSliceCodec, Errors) {
     writePng(dir / "cut" / "c1.png", 64, 64, PNG_COLOR_TYPE_GRAY, 8, big);
     auto b = readBytes(dir / "cut" / "c1.png");
     writeBytes(dir / "cut" / "c2.png", b.data(), b.size() / 2);
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir / "cut", {});
-        readAll(*r);
-    }, dir / "cut" / "c2.png");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir / "cut", {});
+            readAll(*r);
+        },
+        dir / "cut" / "c2.png");
     auto c = b;
     ASSERT_GT(c.size(), 70u);
-    for (size_t i = 45; i < c.size() - 12; ++i) c[i] = std::byte(0x5a);  // the IDAT data, not its CRC
+    for (size_t i = 45; i < c.size() - 12; ++i)
+        c[i] = std::byte(0x5a);  // the IDAT data, not its CRC
     writeBytes(dir / "bad.png", c.data(), c.size());
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir / "bad.png", {});
-        readAll(*r);
-    }, dir / "bad.png");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir / "bad.png", {});
+            readAll(*r);
+        },
+        dir / "bad.png");
     writeText(dir / "notpng.png", "hello, not a png file at all");
     ReaderOptions png;
     png.format = "png";
-    expectError<FormatError>([&] { openVolume(dir / "notpng.png", png); }, dir / "notpng.png", "not a PNG");
+    expectError<FormatError>([&] { openVolume(dir / "notpng.png", png); }, dir / "notpng.png",
+                             "not a PNG");
 }
 
 }  // namespace

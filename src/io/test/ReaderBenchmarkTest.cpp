@@ -51,7 +51,8 @@ void tiffPage(TIFF* t, Vec3i d, const uint16_t* s, uint16_t compression) {
     TIFFSetField(t, TIFFTAG_COMPRESSION, compression);
     if (compression == COMPRESSION_ADOBE_DEFLATE) TIFFSetField(t, TIFFTAG_ZIPQUALITY, 1);
     TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, 32u);
-    for (int64_t y = 0; y < d.y; ++y) TIFFWriteScanline(t, const_cast<uint16_t*>(s + y * d.x), uint32_t(y), 0);
+    for (int64_t y = 0; y < d.y; ++y)
+        TIFFWriteScanline(t, const_cast<uint16_t*>(s + y * d.x), uint32_t(y), 0);
     TIFFWriteDirectory(t);
 }
 
@@ -65,8 +66,8 @@ void pngSlice(const fs::path& p, Vec3i d, const uint16_t* s) {
     }
     png_init_io(png, fp);
     png_set_compression_level(png, 1);
-    png_set_IHDR(png, info, uint32_t(d.x), uint32_t(d.y), 16, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_IHDR(png, info, uint32_t(d.x), uint32_t(d.y), 16, PNG_COLOR_TYPE_GRAY,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
     png_set_swap(png);
     for (int64_t y = 0; y < d.y; ++y)
@@ -107,7 +108,8 @@ TEST(ReaderBenchmark, DISABLED_Generate) {
     int64_t x = 512, y = 512, z = 2048;
     std::sscanf(env("VOXWALL_BENCH_DIMS", "512,512,2048").c_str(), "%ld,%ld,%ld", &x, &y, &z);
     const Vec3i d{x, y, z};
-    for (const char* sub : {"tiff", "tiff-deflate", "png", "dicom"}) fs::create_directories(dir / sub);
+    for (const char* sub : {"tiff", "tiff-deflate", "png", "dicom"})
+        fs::create_directories(dir / sub);
     auto gen = synthetic(d, SampleType::UInt16, 7);
     std::vector<uint16_t> slice(size_t(d.x * d.y));
     auto bytes = std::as_writable_bytes(std::span(slice));
@@ -138,8 +140,10 @@ TEST(ReaderBenchmark, DISABLED_Generate) {
     gzclose(gz);
     std::fclose(raw);
     std::fclose(nii);
-    writeText(dir / "vol.nhdr", fmt::format("NRRD0004\ntype: uint16\ndimension: 3\nsizes: {} {} {}\nendian: little\n"
-                                            "encoding: raw\nspacings: 1 1 1\ndata file: vol.raw\n", d.x, d.y, d.z));
+    writeText(dir / "vol.nhdr",
+              fmt::format("NRRD0004\ntype: uint16\ndimension: 3\nsizes: {} {} {}\nendian: little\n"
+                          "encoding: raw\nspacings: 1 1 1\ndata file: vol.raw\n",
+                          d.x, d.y, d.z));
 }
 
 TEST(ReaderBenchmark, DISABLED_Read) {
@@ -157,7 +161,8 @@ TEST(ReaderBenchmark, DISABLED_Read) {
         sum += uint64_t(buf[0]);  // keep the reads observable
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("RESULT %llu %.3f %llu\n", (unsigned long long)info.totalBytes(), s, (unsigned long long)sum);
+    std::printf("RESULT %llu %.3f %llu\n", (unsigned long long)info.totalBytes(), s,
+                (unsigned long long)sum);
 }
 
 }  // namespace

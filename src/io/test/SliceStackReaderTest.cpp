@@ -1,22 +1,23 @@
-// SliceFolderTest.cpp — natural order, numbered sequences, and raw slice folders.
-#include "voxwall/io/SliceFolder.h"
+// SliceStackReaderTest.cpp — natural order, numbered sequences, and raw slice folders.
+#include "voxwall/io/SliceStackReader.h"
 
 #include "TestFiles.h"
 
 namespace voxwall::io::test {
 namespace {
 
-TEST(SliceFolder, NaturalOrder) {
-    std::vector<std::string> names = {"slice10.raw", "slice2.raw", "slice1.raw", "slice02b.raw", "a", "slice100.raw"};
+TEST(SliceStackReader, NaturalOrder) {
+    std::vector<std::string> names = {"slice10.raw",  "slice2.raw", "slice1.raw",
+                                      "slice02b.raw", "a",          "slice100.raw"};
     std::sort(names.begin(), names.end(), naturalLess);
-    EXPECT_EQ(names, (std::vector<std::string>{"a", "slice1.raw", "slice2.raw", "slice02b.raw", "slice10.raw",
-                                               "slice100.raw"}));
+    EXPECT_EQ(names, (std::vector<std::string>{"a", "slice1.raw", "slice2.raw", "slice02b.raw",
+                                               "slice10.raw", "slice100.raw"}));
     EXPECT_TRUE(naturalLess("img_009", "img_010"));
     EXPECT_FALSE(naturalLess("x10", "x9"));
     EXPECT_TRUE(naturalLess("x", "x1"));
 }
 
-TEST(SliceFolder, RawSlicesInNaturalOrder) {
+TEST(SliceStackReader, RawSlicesInNaturalOrder) {
     TempDir dir;
     std::vector<uint16_t> expected;
     for (int z = 0; z < 12; ++z) {
@@ -45,13 +46,14 @@ TEST(SliceFolder, RawSlicesInNaturalOrder) {
     expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir / "slice0.raw", "--dims");
 }
 
-TEST(SliceFolder, Errors) {
+TEST(SliceStackReader, Errors) {
     TempDir dir;
     ReaderOptions o;
     o.dims = Vec3i{2, 2, 0};
     expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir.path(), "empty");
     for (int z : {0, 1, 2, 5}) writeText(dir / fmt::format("s{:04}.raw", z), "abcd");
-    expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir / "s0003.raw", "missing slice");
+    expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir / "s0003.raw",
+                             "missing slice");
     fs::remove(dir / "s0005.raw");
     writeText(dir / "s0003.raw", "abc");  // one byte short
     expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir / "s0003.raw", "size 3");

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 
 /// A fresh temporary folder, removed at the end of the test.
 class TempDir {
-public:
+  public:
     TempDir() {
         const auto* t = ::testing::UnitTest::GetInstance()->current_test_info();
         mPath = fs::temp_directory_path() /
@@ -34,7 +34,7 @@ public:
     const fs::path& path() const { return mPath; }
     fs::path operator/(const std::string& name) const { return mPath / name; }
 
-private:
+  private:
     static int& counter() {
         static int c = 0;
         return c;
@@ -50,7 +50,9 @@ template <class T>
 void writeVector(const fs::path& p, const std::vector<T>& v) {
     writeBytes(p, v.data(), v.size() * sizeof(T));
 }
-inline void writeText(const fs::path& p, const std::string& s) { writeBytes(p, s.data(), s.size()); }
+inline void writeText(const fs::path& p, const std::string& s) {
+    writeBytes(p, s.data(), s.size());
+}
 
 inline std::vector<std::byte> readBytes(const fs::path& p) {
     std::ifstream f(p, std::ios::binary);
@@ -65,8 +67,9 @@ inline std::vector<std::byte> readAll(VolumeReader& r, int64_t slab = 3) {
     std::vector<std::byte> out(r.info().totalBytes());
     for (int64_t z = 0; z < r.info().dims.z; z += slab) {
         const int64_t n = std::min(slab, r.info().dims.z - z);
-        r.readSlices(z, n, std::span(out).subspan(size_t(z) * r.info().sliceBytes(),
-                                                  size_t(n) * r.info().sliceBytes()));
+        r.readSlices(z, n,
+                     std::span(out).subspan(size_t(z) * r.info().sliceBytes(),
+                                            size_t(n) * r.info().sliceBytes()));
     }
     return out;
 }

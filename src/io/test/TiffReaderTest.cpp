@@ -21,7 +21,8 @@ struct TiffSpec {
 };
 
 // Writes pages of width*height*spp samples (interleaved) of bps/8 bytes each.
-void writeTiff(const fs::path& p, const TiffSpec& s, const std::vector<std::vector<uint8_t>>& pages) {
+void writeTiff(const fs::path& p, const TiffSpec& s,
+               const std::vector<std::vector<uint8_t>>& pages) {
     TIFF* t = TIFFOpen(p.c_str(), s.bigTiff ? "w8" : "w");
     ASSERT_TRUE(t);
     const size_t bytes = s.bps / 8;
@@ -32,13 +33,16 @@ void writeTiff(const fs::path& p, const TiffSpec& s, const std::vector<std::vect
         TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, s.spp);
         TIFFSetField(t, TIFFTAG_SAMPLEFORMAT, s.sampleFormat);
         TIFFSetField(t, TIFFTAG_PHOTOMETRIC, s.spp == 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK);
-        TIFFSetField(t, TIFFTAG_PLANARCONFIG, s.separate ? PLANARCONFIG_SEPARATE : PLANARCONFIG_CONTIG);
+        TIFFSetField(t, TIFFTAG_PLANARCONFIG,
+                     s.separate ? PLANARCONFIG_SEPARATE : PLANARCONFIG_CONTIG);
         TIFFSetField(t, TIFFTAG_COMPRESSION, s.compression);
         if (pages.size() > 1) {
             TIFFSetField(t, TIFFTAG_SUBFILETYPE, FILETYPE_PAGE);
-            TIFFSetField(t, TIFFTAG_PAGENUMBER, uint16_t(&page - pages.data()), uint16_t(pages.size()));
+            TIFFSetField(t, TIFFTAG_PAGENUMBER, uint16_t(&page - pages.data()),
+                         uint16_t(pages.size()));
         }
-        if (!s.description.empty()) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, s.description.c_str());
+        if (!s.description.empty())
+            TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, s.description.c_str());
         if (s.xres > 0) {
             TIFFSetField(t, TIFFTAG_XRESOLUTION, s.xres);
             TIFFSetField(t, TIFFTAG_YRESOLUTION, s.yres);
@@ -62,8 +66,11 @@ void writeTiff(const fs::path& p, const TiffSpec& s, const std::vector<std::vect
                             for (uint32_t x = x0; x < std::min(s.width, x0 + s.tile); ++x)
                                 for (size_t c = 0; c < spp; ++c)
                                     for (size_t b = 0; b < bytes; ++b)
-                                        tile[(((y - y0) * s.tile + (x - x0)) * spp + c) * bytes + b] =
-                                            s.separate ? sample(pl, x, y, b) : page[((y * s.width + x) * spp + c) * bytes + b];
+                                        tile[(((y - y0) * s.tile + (x - x0)) * spp + c) * bytes +
+                                             b] =
+                                            s.separate
+                                                ? sample(pl, x, y, b)
+                                                : page[((y * s.width + x) * spp + c) * bytes + b];
                         ASSERT_GE(TIFFWriteTile(t, tile.data(), x0, y0, 0, uint16_t(pl)), 0);
                     }
         } else {
@@ -75,7 +82,8 @@ void writeTiff(const fs::path& p, const TiffSpec& s, const std::vector<std::vect
                         for (size_t c = 0; c < spp; ++c)
                             for (size_t b = 0; b < bytes; ++b)
                                 row[(x * spp + c) * bytes + b] =
-                                    s.separate ? sample(pl, x, y, b) : page[((y * s.width + x) * spp + c) * bytes + b];
+                                    s.separate ? sample(pl, x, y, b)
+                                               : page[((y * s.width + x) * spp + c) * bytes + b];
                     ASSERT_EQ(TIFFWriteScanline(t, row.data(), y, uint16_t(pl)), 1);
                 }
         }
@@ -154,7 +162,8 @@ TEST(TiffReader, Folder8BitNaturalOrderAndSpacing) {
         std::vector<uint8_t> p(36);
         for (size_t i = 0; i < p.size(); ++i) p[i] = uint8_t(z * 20 + int(i));
         expected.insert(expected.end(), p.begin(), p.end());
-        writeTiff(dir / fmt::format("slice{}.tif", z + 1), s, {p});  // slice1..slice12: natural order
+        writeTiff(dir / fmt::format("slice{}.tif", z + 1), s,
+                  {p});  // slice1..slice12: natural order
     }
     writeText(dir / "notes.txt", "not a slice");
     auto r = openVolume(dir.path(), {});
@@ -175,7 +184,9 @@ TEST(TiffReader, RgbNeedsChannelContigAndSeparate) {
         expectError<FormatError>([&] { openVolume(p, {}); }, p, "--channel");
         ReaderOptions o;
         o.channel = 1;
-        EXPECT_EQ(readAllAs<uint8_t>(*openVolume(p, o)), (std::vector<uint8_t>{1, 4, 7, 10, 13, 16})) << p;
+        EXPECT_EQ(readAllAs<uint8_t>(*openVolume(p, o)),
+                  (std::vector<uint8_t>{1, 4, 7, 10, 13, 16}))
+            << p;
     }
 }
 
@@ -186,7 +197,8 @@ TEST(TiffReader, SignedAndFloatAreWindowed) {
     writeTiff(dir / "i16.tif", s, {asBytes(std::vector<int16_t>{-1000, 0, 1000, 2000})});
     ReaderOptions o;
     o.window = std::array<double, 2>{-1000, 1000};
-    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "i16.tif", o)), (std::vector<uint16_t>{0, 32768, 65535, 65535}));
+    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "i16.tif", o)),
+              (std::vector<uint16_t>{0, 32768, 65535, 65535}));
     s.bps = 32, s.sampleFormat = SAMPLEFORMAT_IEEEFP;
     writeTiff(dir / "f.tif", s, {asBytes(std::vector<float>{0.f, 0.25f, 0.5f, 1.f})});
     o.window = std::array<double, 2>{0, 1};
@@ -208,18 +220,21 @@ TEST(TiffReader, Errors) {
     TiffSpec s2 = s;
     s2.width = 4, s2.height = 16;
     writeTiff(dir / "sizes" / "a2.tif", s2, {p});
-    expectError<FormatError>([&] { openVolume(dir / "sizes", {}); }, dir / "sizes" / "a2.tif", "8x8");
+    expectError<FormatError>([&] { openVolume(dir / "sizes", {}); }, dir / "sizes" / "a2.tif",
+                             "8x8");
     // Slices of different type.
     fs::create_directories(dir / "types");
     writeTiff(dir / "types" / "a1.tif", s, {p});
     TiffSpec s16 = s;
     s16.bps = 16, s16.width = 4;
     writeTiff(dir / "types" / "a2.tif", s16, {p});
-    expectError<FormatError>([&] { openVolume(dir / "types", {}); }, dir / "types" / "a2.tif", "uint16");
+    expectError<FormatError>([&] { openVolume(dir / "types", {}); }, dir / "types" / "a2.tif",
+                             "uint16");
     // Missing slice in a numbered sequence.
     fs::create_directories(dir / "gap");
     for (int i : {1, 2, 4}) writeTiff(dir / "gap" / fmt::format("img_{:03}.tif", i), s, {p});
-    expectError<FormatError>([&] { openVolume(dir / "gap", {}); }, dir / "gap" / "img_003.tif", "missing slice");
+    expectError<FormatError>([&] { openVolume(dir / "gap", {}); }, dir / "gap" / "img_003.tif",
+                             "missing slice");
     // Empty folder.
     fs::create_directories(dir / "empty");
     expectError<FormatError>([&] { openVolume(dir / "empty", {}); }, dir / "empty", "empty");
@@ -234,15 +249,19 @@ TEST(TiffReader, Errors) {
     auto corrupt = b;
     for (size_t i = 8; i < 30; ++i) corrupt[i] = std::byte(0xff);
     writeBytes(dir / "corrupt.tif", corrupt.data(), corrupt.size());
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir / "corrupt.tif", {});
-        readAll(*r);
-    }, dir / "corrupt.tif");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir / "corrupt.tif", {});
+            readAll(*r);
+        },
+        dir / "corrupt.tif");
     writeBytes(dir / "cut.tif", b.data(), b.size() / 2);
-    expectError<FormatError>([&] {
-        auto r = openVolume(dir / "cut.tif", {});
-        readAll(*r);
-    }, dir / "cut.tif");
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(dir / "cut.tif", {});
+            readAll(*r);
+        },
+        dir / "cut.tif");
     writeBytes(dir / "hdr.tif", b.data(), 6);
     expectError<FormatError>([&] { openVolume(dir / "hdr.tif", {}); }, dir / "hdr.tif");
     // Unsupported compression: a codec libtiff lacks (Pixar log with no zlib? use an unknown id).
@@ -261,7 +280,8 @@ TEST(TiffReader, Errors) {
         }
     }
     writeBytes(dir / "unk.tif", unk.data(), unk.size());
-    expectError<FormatError>([&] { openVolume(dir / "unk.tif", {}); }, dir / "unk.tif", "compression");
+    expectError<FormatError>([&] { openVolume(dir / "unk.tif", {}); }, dir / "unk.tif",
+                             "compression");
     // Pages of different size in one file.
     TIFF* t = TIFFOpen((dir / "mixed.tif").c_str(), "w");
     for (uint32_t w : {8u, 6u}) {
@@ -274,7 +294,8 @@ TEST(TiffReader, Errors) {
         TIFFWriteDirectory(t);
     }
     TIFFClose(t);
-    expectError<FormatError>([&] { openVolume(dir / "mixed.tif", {}); }, dir / "mixed.tif", "page 1");
+    expectError<FormatError>([&] { openVolume(dir / "mixed.tif", {}); }, dir / "mixed.tif",
+                             "page 1");
 }
 
 }  // namespace

@@ -16,7 +16,7 @@
 namespace voxwall::io {
 
 class DicomSeriesReader final : public SourceReader {
-public:
+  public:
     /// `input` is a folder (every DICOM file in it) or one DICOM file (a one-slice series).
     DicomSeriesReader(const std::filesystem::path& input, const ReaderOptions& options);
     const SourceInfo& info() const override { return mInfo; }
@@ -26,7 +26,7 @@ public:
     /// "DICM" at byte 128 (the DICOM Part 10 preamble).
     static bool looksLike(const std::filesystem::path& path);
 
-private:
+  private:
     struct Slice {
         std::filesystem::path file;
         double slope = 1, intercept = 0;
@@ -36,7 +36,7 @@ private:
     SourceInfo mInfo;
     ScalarType mStored = ScalarType::UInt16;  // sample type in the files
     int mChannels = 1, mChannel = 0;
-    bool mPerSliceRescale = false;            // samples become float32 values
+    bool mPerSliceRescale = false;  // samples become float32 values
     std::vector<char> mBuffer;
 };
 

@@ -12,9 +12,10 @@
 namespace voxwall::io {
 
 class GzipStream {
-public:
+  public:
     enum class Mode { Auto, Raw, Gzip };
-    explicit GzipStream(const std::filesystem::path& path, uint64_t start = 0, Mode mode = Mode::Auto);
+    explicit GzipStream(const std::filesystem::path& path, uint64_t start = 0,
+                        Mode mode = Mode::Auto);
     ~GzipStream();
     GzipStream(const GzipStream&) = delete;
     GzipStream& operator=(const GzipStream&) = delete;
@@ -29,7 +30,7 @@ public:
     bool compressed() const { return mCompressed; }
     const std::filesystem::path& path() const { return mPath; }
 
-private:
+  private:
     std::filesystem::path mPath;
     void* mGz = nullptr;  // gzFile, kept out of the header so zlib.h stays private
     int mFd = -1;         // Raw mode

@@ -17,7 +17,7 @@
 namespace voxwall::io {
 
 class NiftiReader final : public SourceReader {
-public:
+  public:
     NiftiReader(const std::filesystem::path& path, const ReaderOptions& options);
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
@@ -26,13 +26,13 @@ public:
     /// True if the file starts like a NIfTI-1/2 header (either byte order, gzipped or not).
     static bool looksLike(const std::filesystem::path& path);
 
-private:
+  private:
     std::filesystem::path mPath;  // the header file, for messages
     std::unique_ptr<GzipStream> mData;
     SourceInfo mInfo;
-    uint64_t mDataOffset = 0;     // of the chosen volume, in the (uncompressed) data file
+    uint64_t mDataOffset = 0;  // of the chosen volume, in the (uncompressed) data file
     bool mSwap = false;
-    int mChannels = 1;            // interleaved samples per voxel (RGB)
+    int mChannels = 1;  // interleaved samples per voxel (RGB)
     int mChannel = 0;
     std::vector<std::byte> mPixels;  // one slice of interleaved RGB, when mChannels > 1
 };

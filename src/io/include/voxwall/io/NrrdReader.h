@@ -17,7 +17,7 @@
 namespace voxwall::io {
 
 class NrrdReader final : public SourceReader {
-public:
+  public:
     NrrdReader(const std::filesystem::path& path, const ReaderOptions& options);
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
@@ -25,7 +25,7 @@ public:
 
     static bool looksLike(const std::filesystem::path& path);
 
-private:
+  private:
     std::filesystem::path mPath;
     std::unique_ptr<GzipStream> mData;
     SourceInfo mInfo;

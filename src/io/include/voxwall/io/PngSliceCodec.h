@@ -4,20 +4,21 @@
 // through setjmp/longjmp confined to C-only frames, then thrown as FormatError naming the file.
 #pragma once
 
-#include "voxwall/io/SliceFolder.h"
+#include "voxwall/io/SliceStackReader.h"
 
 namespace voxwall::io {
 
 class PngSliceCodec final : public SliceCodec {
-public:
+  public:
     explicit PngSliceCodec(int channel) : mChannel(channel) {}
     std::string name() const override { return "png"; }
     SliceLayout probe(const std::filesystem::path& file) override;
-    void decode(const std::filesystem::path& file, const SliceLayout& layout, std::span<std::byte> dst) override;
+    void decode(const std::filesystem::path& file, const SliceLayout& layout,
+                std::span<std::byte> dst) override;
 
     static bool looksLike(const std::filesystem::path& path);
 
-private:
+  private:
     int mChannel;  // -1: none given
 };
 

@@ -2,18 +2,20 @@
 // be the number of files), --type, --big-endian, and --header-bytes skipped in each file.
 #pragma once
 
-#include "voxwall/io/SliceFolder.h"
+#include "voxwall/io/SliceStackReader.h"
 
 namespace voxwall::io {
 
 class RawSliceCodec final : public SliceCodec {
-public:
-    RawSliceCodec(int64_t width, int64_t height, ScalarType type, bool bigEndian, uint64_t headerBytes);
+  public:
+    RawSliceCodec(int64_t width, int64_t height, ScalarType type, bool bigEndian,
+                  uint64_t headerBytes);
     std::string name() const override { return "raw-slices"; }
     SliceLayout probe(const std::filesystem::path& file) override;
-    void decode(const std::filesystem::path& file, const SliceLayout& layout, std::span<std::byte> dst) override;
+    void decode(const std::filesystem::path& file, const SliceLayout& layout,
+                std::span<std::byte> dst) override;
 
-private:
+  private:
     SliceLayout mLayout;
     bool mSwap;
     uint64_t mHeader;

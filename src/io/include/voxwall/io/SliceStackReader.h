@@ -1,4 +1,4 @@
-// voxwall/io/SliceFolder.h — the slice files of a folder, in order, and a reader that stacks
+// voxwall/io/SliceStackReader.h — the slice files of a folder, in order, and a reader that stacks
 // them: one file per z, opened only when z reaches it.
 //
 // Order is the natural sort of file names ("slice2" before "slice10"). When every name has a
@@ -19,9 +19,9 @@ bool naturalLess(const std::string& a, const std::string& b);
 
 /// Non-hidden regular files of `folder` that `accept` takes, naturally sorted; FormatError when
 /// there are none ("no `what` files") or the numbered sequence has a gap.
-std::vector<std::filesystem::path> listSlices(const std::filesystem::path& folder,
-                                              const std::function<bool(const std::filesystem::path&)>& accept,
-                                              const std::string& what);
+std::vector<std::filesystem::path> listSlices(
+    const std::filesystem::path& folder,
+    const std::function<bool(const std::filesystem::path&)>& accept, const std::string& what);
 
 /// What one slice file holds.
 struct SliceLayout {
@@ -35,26 +35,27 @@ struct SliceLayout {
 
 /// Reads one slice file of a format.
 class SliceCodec {
-public:
+  public:
     virtual ~SliceCodec() = default;
     virtual std::string name() const = 0;  ///< the format, e.g. "tiff"
     /// Reads the file's header only.
     virtual SliceLayout probe(const std::filesystem::path& file) = 0;
     /// Decodes the file's samples into dst (width*height samples of the probed type).
-    virtual void decode(const std::filesystem::path& file, const SliceLayout& layout, std::span<std::byte> dst) = 0;
+    virtual void decode(const std::filesystem::path& file, const SliceLayout& layout,
+                        std::span<std::byte> dst) = 0;
 };
 
 /// A stack of slice files, one per z. Every file's header is checked at construction (size and
 /// type must agree: an error now is better than a half-converted volume).
 class SliceStackReader final : public SourceReader {
-public:
+  public:
     SliceStackReader(std::filesystem::path folder, std::vector<std::filesystem::path> files,
                      std::unique_ptr<SliceCodec> codec, bool checkAll = true);
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mFolder; }
 
-private:
+  private:
     std::filesystem::path mFolder;
     std::vector<std::filesystem::path> mFiles;
     std::unique_ptr<SliceCodec> mCodec;

@@ -25,13 +25,17 @@ enum class ScalarType : uint8_t { UInt8, Int8, UInt16, Int16, UInt32, Int32, Flo
 constexpr size_t scalarBytes(ScalarType t) {
     switch (t) {
         case ScalarType::UInt8:
-        case ScalarType::Int8: return 1;
+        case ScalarType::Int8:
+            return 1;
         case ScalarType::UInt16:
-        case ScalarType::Int16: return 2;
+        case ScalarType::Int16:
+            return 2;
         case ScalarType::UInt32:
         case ScalarType::Int32:
-        case ScalarType::Float32: return 4;
-        case ScalarType::Float64: return 8;
+        case ScalarType::Float32:
+            return 4;
+        case ScalarType::Float64:
+            return 8;
     }
     return 1;
 }
@@ -57,7 +61,7 @@ struct SourceInfo {
 };
 
 class SourceReader {
-public:
+  public:
     virtual ~SourceReader() = default;
     virtual const SourceInfo& info() const = 0;
     /// Fills dst (count * sliceBytes()) with slices [z0, z0+count), native endian. Calls come

@@ -11,13 +11,13 @@
 #include <memory>
 #include <vector>
 
-#include "voxwall/io/SliceFolder.h"
+#include "voxwall/io/SliceStackReader.h"
 #include "voxwall/io/VolumeReader.h"
 
 namespace voxwall::io {
 
 class TiffReader final : public SourceReader {
-public:
+  public:
     TiffReader(const std::filesystem::path& path, const ReaderOptions& options);
     ~TiffReader() override;
     const SourceInfo& info() const override { return mInfo; }
@@ -26,11 +26,11 @@ public:
 
     static bool looksLike(const std::filesystem::path& path);
 
-private:
+  private:
     void scanPages();
 
     std::filesystem::path mPath;
-    void* mTiff = nullptr;  // TIFF*, kept out of the header
+    void* mTiff = nullptr;         // TIFF*, kept out of the header
     std::vector<uint32_t> mPages;  // directory index of each z (full-resolution pages)
     int64_t mCurrent = -1;         // directory index libtiff is on
     int mChannel = 0;
@@ -38,13 +38,14 @@ private:
 };
 
 class TiffSliceCodec final : public SliceCodec {
-public:
+  public:
     explicit TiffSliceCodec(int channel) : mChannel(channel) {}
     std::string name() const override { return "tiff"; }
     SliceLayout probe(const std::filesystem::path& file) override;
-    void decode(const std::filesystem::path& file, const SliceLayout& layout, std::span<std::byte> dst) override;
+    void decode(const std::filesystem::path& file, const SliceLayout& layout,
+                std::span<std::byte> dst) override;
 
-private:
+  private:
     int mChannel;  // -1: none given
 };
 

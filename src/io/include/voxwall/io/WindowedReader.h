@@ -19,7 +19,7 @@
 namespace voxwall::io {
 
 class WindowedReader final : public VolumeReader {
-public:
+  public:
     WindowedReader(std::unique_ptr<SourceReader> source, const ReaderOptions& options);
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
@@ -28,7 +28,7 @@ public:
     /// The default window of a source: its 0.1 and 99.9 percentile values.
     static std::array<double, 2> percentileWindow(SourceReader& source);
 
-private:
+  private:
     std::unique_ptr<SourceReader> mSource;
     VolumeInfo mInfo;
     bool mPassThrough = true;
