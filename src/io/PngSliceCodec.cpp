@@ -71,6 +71,7 @@ bool runPng(PngJob& job, bool decode) {
         std::memcpy(&first, &one, 1);
         if (first == 1) png_set_swap(job.png);  // PNG is big-endian; we are not
     }
+    png_set_interlace_handling(job.png);  // Adam7: png_read_image then runs every pass
     png_read_update_info(job.png, job.info);
     png_read_image(job.png, job.rows);
     png_read_end(job.png, nullptr);

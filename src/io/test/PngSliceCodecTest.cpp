@@ -11,14 +11,15 @@ namespace {
 
 // Writes a PNG of the given colour type and depth; samples as 16-bit values, packed by libpng.
 void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int depth,
-              const std::vector<uint16_t>& samples, uint32_t ppm = 0) {
+              const std::vector<uint16_t>& samples, uint32_t ppm = 0, bool interlaced = false) {
     FILE* fp = std::fopen(p.c_str(), "wb");
     ASSERT_TRUE(fp);
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
     png_infop info = png_create_info_struct(png);
     ASSERT_EQ(setjmp(png_jmpbuf(png)), 0);
     png_init_io(png, fp);
-    png_set_IHDR(png, info, w, h, depth, colorType, PNG_INTERLACE_NONE,
+    png_set_IHDR(png, info, w, h, depth, colorType,
+                 interlaced ? PNG_INTERLACE_ADAM7 : PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (colorType == PNG_COLOR_TYPE_PALETTE) {
         png_color pal[2] = {{0, 0, 0}, {255, 255, 255}};
@@ -30,9 +31,11 @@ void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int dept
                    : colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? 2
                                                             : 1;
     const size_t rowBytes = png_get_rowbytes(png, info);
-    std::vector<uint8_t> row(rowBytes);
+    std::vector<uint8_t> image(rowBytes * h, 0);
+    std::vector<png_bytep> rows(h);
     for (uint32_t y = 0; y < h; ++y) {
-        std::fill(row.begin(), row.end(), 0);
+        uint8_t* row = image.data() + y * rowBytes;
+        rows[y] = row;
         for (uint32_t i = 0; i < w * uint32_t(ch); ++i) {
             const uint16_t v = samples[y * w * uint32_t(ch) + i];
             if (depth == 16) {
@@ -45,8 +48,8 @@ void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int dept
                 row[bit / 8] |= uint8_t(v << (8 - depth - bit % 8));
             }
         }
-        png_write_row(png, row.data());
     }
+    png_write_image(png, rows.data());  // all Adam7 passes when interlaced
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
     std::fclose(fp);
@@ -83,6 +86,10 @@ TEST(PngSliceCodec, Gray16And8FoldersWithSpacing) {
 
 TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     TempDir dir;
+    std::vector<uint16_t> il(13 * 9);
+    for (size_t i = 0; i < il.size(); ++i) il[i] = uint16_t(i * 509);
+    writePng(dir / "adam7.png", 13, 9, PNG_COLOR_TYPE_GRAY, 16, il, 0, true);
+    EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "adam7.png", {})), il);
     writePng(dir / "g4.png", 3, 1, PNG_COLOR_TYPE_GRAY, 4, {0, 7, 15});
     // Low bit depths are expanded to 8 bits by bit replication (libpng): 7 -> 0x77, 15 -> 0xff.
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "g4.png", {})),

@@ -13,7 +13,8 @@ struct TiffSpec {
     uint32_t width = 7, height = 5;
     uint16_t bps = 8, spp = 1, sampleFormat = SAMPLEFORMAT_UINT;
     uint16_t compression = COMPRESSION_NONE;
-    bool tiled = false, bigTiff = false, separate = false;
+    bool tiled = false, bigTiff = false, separate = false, bigEndian = false;
+    uint16_t predictor = 1;
     uint32_t tile = 16, rowsPerStrip = 2;
     std::string description;
     float xres = 0, yres = 0;
@@ -23,7 +24,8 @@ struct TiffSpec {
 // Writes pages of width*height*spp samples (interleaved) of bps/8 bytes each.
 void writeTiff(const fs::path& p, const TiffSpec& s,
                const std::vector<std::vector<uint8_t>>& pages) {
-    TIFF* t = TIFFOpen(p.c_str(), s.bigTiff ? "w8" : "w");
+    TIFF* t =
+        TIFFOpen(p.c_str(), s.bigTiff ? (s.bigEndian ? "w8b" : "w8") : (s.bigEndian ? "wb" : "w"));
     ASSERT_TRUE(t);
     const size_t bytes = s.bps / 8;
     for (const auto& page : pages) {
@@ -36,6 +38,7 @@ void writeTiff(const fs::path& p, const TiffSpec& s,
         TIFFSetField(t, TIFFTAG_PLANARCONFIG,
                      s.separate ? PLANARCONFIG_SEPARATE : PLANARCONFIG_CONTIG);
         TIFFSetField(t, TIFFTAG_COMPRESSION, s.compression);
+        if (s.predictor != 1) TIFFSetField(t, TIFFTAG_PREDICTOR, s.predictor);
         if (pages.size() > 1) {
             TIFFSetField(t, TIFFTAG_SUBFILETYPE, FILETYPE_PAGE);
             TIFFSetField(t, TIFFTAG_PAGENUMBER, uint16_t(&page - pages.data()),
@@ -131,6 +134,13 @@ TEST(TiffReader, MultiPageStripsTilesBigTiffAndCompressions) {
     big.tiled = true;
     big.compression = COMPRESSION_ADOBE_DEFLATE;
     cases.push_back({"big.tif", big});
+    TiffSpec predictor = base;  // horizontal differencing, as microscopes often write
+    predictor.compression = COMPRESSION_LZW;
+    predictor.predictor = PREDICTOR_HORIZONTAL;
+    cases.push_back({"predictor.tif", predictor});
+    TiffSpec motorola = deflate;  // big-endian ("MM") file
+    motorola.bigEndian = true;
+    cases.push_back({"motorola.tif", motorola});
     TiffSpec packbits = base;
     packbits.compression = COMPRESSION_PACKBITS;
     cases.push_back({"packbits.tiff", packbits});
