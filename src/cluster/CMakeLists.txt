@@ -1,0 +1,24 @@
+# cluster: MPI master/worker rendering (rank 0 the front-end, ranks 1..N-1 the render nodes),
+# frame state, swap barrier, synchronized progressive refinement. Only this module includes
+# <mpi.h>, and only in its private sources: the public headers are MPI-free.
+find_package(MPI REQUIRED COMPONENTS CXX)
+voxwall_module(NAME cluster DEPENDS core view render store LIBS MPI::MPI_CXX)
+
+# Multi-rank tests: a driver that launches `mpirun ... voxwall render ...` and checks the
+# outputs. Label "mpi" (not "unit": the ASan job skips them). RUN_SERIAL because five llvmpipe
+# ranks already oversubscribe a 2-core machine.
+file(GLOB mpi_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/mpi/*.cpp)
+if(mpi_tests)
+  add_executable(cluster_mpi_tests ${mpi_tests})
+  set_target_properties(cluster_mpi_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_link_libraries(cluster_mpi_tests PRIVATE voxwall::render nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_compile_definitions(cluster_mpi_tests PRIVATE
+    VOXWALL_EXE="$<TARGET_FILE:voxwall>"
+    VOXWALL_MPIRUN="${MPIEXEC_EXECUTABLE}"
+    VOXWALL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(cluster_mpi_tests voxwall)
+  include(GoogleTest)
+  gtest_discover_tests(cluster_mpi_tests
+    PROPERTIES LABELS "mpi;cluster" RUN_SERIAL TRUE TIMEOUT 90 ENVIRONMENT "LP_NUM_THREADS=1"
+    DISCOVERY_TIMEOUT 60)
+endif()

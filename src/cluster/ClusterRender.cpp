@@ -1,0 +1,226 @@
+// ClusterRender.cpp — choosing the single-process or the MPI path, the start-up checks of an
+// MPI job (store on every node, the same store everywhere, a renderer on every node), and the
+// single-process transport.
+#include "voxwall/cluster/ClusterRender.h"
+
+#include <cstdlib>
+#include <new>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "ClusterMaster.h"
+#include "ClusterWorker.h"
+#include "MpiSession.h"
+#include "MpiTransport.h"
+#include "voxwall/cluster/TileAssignment.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/render/FallbackTexture.h"
+
+namespace voxwall::cluster {
+
+namespace {
+
+/// One process is front-end and node: frames go straight to the NodeRenderer.
+class LocalTransport final : public FrameTransport {
+public:
+    LocalTransport(NodeRenderer& node, const RenderRequest& request) : mNode(node), mRequest(request) {}
+
+    NodeReport runFrame(const FrameState& state) override {
+        mTiles = mNode.renderFrame(state);
+        return {mNode.readyFor(state.targetLevel - 1), mNode.finestLevel()};
+    }
+    std::vector<TilePacket> collectTiles() override {
+        std::vector<TilePacket> out;
+        for (const auto& t : mTiles) {
+            TilePacket p;
+            p.width = t.image.width;
+            p.height = t.image.height;
+            p.host = "localhost";
+            p.frame = t;
+            out.push_back(std::move(p));
+        }
+        return out;
+    }
+    void finish() override {
+        const auto& job = mRequest.job;
+        if (job.writeTiles)
+            for (const auto& t : mTiles)
+                render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
+    }
+    int ranks() const override { return 1; }
+
+private:
+    NodeRenderer& mNode;
+    const RenderRequest& mRequest;
+    std::vector<TileFrame> mTiles;
+};
+
+/// FNV-1a of the canonical manifest: two nodes with this hash read the same bricks.
+uint64_t manifestHash(const store::Manifest& m) {
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : m.toJson().dump()) {
+        h ^= c;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
+    const auto& job = request.job;
+    NodeSetup s;
+    s.wall = job.wall;
+    s.plan = job.plan;
+    s.options = job.options;
+    s.tf = job.tf;
+    s.tiles = std::move(tiles);
+    return s;
+}
+
+double frameTimeout(const ClusterOptions& o) {
+    if (const char* env = std::getenv("VOXWALL_FRAME_TIMEOUT")) {
+        char* end = nullptr;
+        const double v = std::strtod(env, &end);
+        if (end != env && v > 0) return v;
+    }
+    return o.frameTimeoutS;
+}
+
+void checkTiles(const RenderRequest& request) {
+    const auto& job = request.job;
+    if (!job.options.tiles.empty())
+        throw ValueError("--tiles is not supported with a camera path or under mpirun (every tile is drawn)");
+}
+
+int runLocal(const RenderRequest& request) {
+    checkTiles(request);
+    const auto& job = request.job;
+    const store::VolumeStore store(job.storeDir);
+    NodeRenderer node(store, nodeSetup(request, assignAllTiles(job.wall).tiles[0]), job.platform);
+    LocalTransport transport(node, request);
+    ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(), node.glDescription());
+    return master.run();
+}
+
+int runMpi(MpiSession& mpi, const RenderRequest& request) {
+    const auto& job = request.job;
+    // Meeting 1: every rank has opened the store, and it is the same store.
+    RankStatus st;
+    std::optional<store::VolumeStore> store;
+    try {
+        checkTiles(request);
+        store.emplace(job.storeDir);
+        st.manifestHash = manifestHash(store->manifest());
+    } catch (const Error& e) {
+        st.code = e.exitCode();
+        st.message = e.what();
+    }
+    const auto all = mpi.meet(st);
+    if (const int rc = mpi.verdict(all)) return rc;
+    for (const auto& r : all)
+        if (r.status.manifestHash != all[0].status.manifestHash) {
+            if (mpi.rank() == 0)
+                std::fprintf(stderr,
+                             "voxwall: error: %s: the store %s differs from the one %s reads (manifest hash %016llx, "
+                             "rank 0 has %016llx); every node must read the same store\n",
+                             mpi.who(r.rank).c_str(), job.storeDir.string().c_str(), mpi.who(0).c_str(),
+                             static_cast<unsigned long long>(r.status.manifestHash),
+                             static_cast<unsigned long long>(all[0].status.manifestHash));
+            return kExitFormat;
+        }
+
+    std::vector<std::string> workerHosts;
+    for (int r = 1; r < mpi.size(); ++r) workerHosts.push_back(mpi.hostOf(r));
+    const TileAssignment assignment = assignTiles(job.wall, workerHosts);
+
+    if (mpi.rank() == 0) {
+        if (!assignment.warning.empty()) spdlog::warn("{}", assignment.warning);
+        const auto nodes = mpi.meet({});
+        if (const int rc = mpi.verdict(nodes)) return rc;
+        int fallbackLevel = 0;
+        for (const auto& n : nodes)
+            if (n.rank > 0) fallbackLevel = std::max(fallbackLevel, n.status.fallbackLevel);
+        MpiTransport transport(mpi, frameTimeout(request.cluster));
+        ClusterMaster master(request, store->manifest(), transport, fallbackLevel, nodes.at(1).status.info);
+        nlohmann::json ranks = nlohmann::json::array();
+        for (int r = 1; r < mpi.size(); ++r) {
+            nlohmann::json tiles = nlohmann::json::array();
+            for (size_t i : assignment.tiles[size_t(r - 1)]) tiles.push_back({job.wall.tiles[i].col, job.wall.tiles[i].row});
+            ranks.push_back({{"rank", r}, {"host", mpi.hostOf(r)}, {"tiles", std::move(tiles)}});
+        }
+        master.extraStats["assignment"] = {{"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
+        try {
+            return master.run();
+        } catch (const Error& e) {
+            mpi.abortJob(fmt::format("{}: {}", mpi.who(), e.what()), e.exitCode());
+        }
+    }
+
+    // A render node. Meeting 2: every node has a GL context and its fallback texture.
+    std::unique_ptr<NodeRenderer> node;
+    RankStatus mine;
+    try {
+        node = std::make_unique<NodeRenderer>(*store, nodeSetup(request, assignment.tiles[size_t(mpi.rank() - 1)]),
+                                              job.platform);
+        mine.fallbackLevel = node->fallbackLevel();
+        mine.info = node->glDescription();
+    } catch (const Error& e) {
+        mine.code = e.exitCode();
+        mine.message = e.what();
+    }
+    if (const int rc = mpi.verdict(mpi.meet(mine))) return rc;
+    try {
+        ClusterWorker worker(mpi, *node, request);
+        return worker.run();
+    } catch (const Error& e) {
+        mpi.abortJob(fmt::format("{}: {}", mpi.who(), e.what()), e.exitCode());
+    } catch (const std::exception& e) {
+        mpi.abortJob(fmt::format("{}: {}", mpi.who(), e.what()), kExitInternal);
+    }
+}
+
+int failEarly(MpiSession& mpi, const std::string& message, int code) {
+    // Before the ranks have met, the others are waiting at the first meeting: join it with the
+    // error so that they all stop together. After it, they are in the frame loop: abort.
+    if (mpi.meetings() == 0) {
+        RankStatus s;
+        s.code = code;
+        s.message = message;
+        return mpi.verdict(mpi.meet(s));
+    }
+    mpi.abortJob(fmt::format("{}: {}", mpi.who(), message), code);
+}
+
+}  // namespace
+
+int launchedRanks() {
+    for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "PMI_SIZE", "MPI_LOCALNRANKS"}) {
+        if (const char* v = std::getenv(var)) {
+            const int n = std::atoi(v);
+            if (n > 0) return n;
+        }
+    }
+    return 1;
+}
+
+int guardLaunch(const std::function<int()>& body) {
+    if (launchedRanks() <= 1) return body();
+    MpiSession session;
+    try {
+        return body();
+    } catch (const Error& e) {
+        return failEarly(session, e.what(), e.exitCode());
+    } catch (const std::bad_alloc&) {
+        return failEarly(session, "out of memory", kExitRuntime);
+    } catch (const std::exception& e) {
+        return failEarly(session, e.what(), kExitInternal);
+    }
+}
+
+int runDistributedRender(const RenderRequest& request) {
+    MpiSession* mpi = MpiSession::current();
+    if (!mpi || mpi->size() == 1) return runLocal(request);
+    return runMpi(*mpi, request);
+}
+
+}  // namespace voxwall::cluster

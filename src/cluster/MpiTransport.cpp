@@ -1,0 +1,37 @@
+// MpiTransport.cpp — the front-end's side of each frame.
+#include "MpiTransport.h"
+
+#include <fmt/format.h>
+
+#include "TilePackets.h"
+
+namespace voxwall::cluster {
+
+NodeReport MpiTransport::runFrame(const FrameState& state) {
+    mFrame = state.frame;
+    mChannel.broadcast(&state, mTimeoutS);
+    // The front-end draws nothing: it is ready for any level and uses none.
+    const auto r = mChannel.reportAndSwap(state.frame, {true, INT_MAX}, mTimeoutS);
+    return {r.ready, r.finest};
+}
+
+std::vector<TilePacket> MpiTransport::collectTiles() {
+    std::vector<TilePacket> all;
+    for (int r = 1; r < mMpi.size(); ++r) {
+        const std::string bytes =
+            mMpi.receive(r, kTagTiles, mTimeoutS, fmt::format("did not send its tiles of frame {}", mFrame));
+        auto tiles = unpackTiles(bytes, r, mMpi.hostOf(r));
+        for (auto& t : tiles) all.push_back(std::move(t));
+    }
+    return all;
+}
+
+void MpiTransport::finish() {
+    FrameState quit;
+    quit.quit = true;
+    quit.frame = mFrame + 1;
+    mChannel.broadcast(&quit, mTimeoutS);
+    mChannel.finalBarrier(mTimeoutS);
+}
+
+}  // namespace voxwall::cluster

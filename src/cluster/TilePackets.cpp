@@ -1,0 +1,86 @@
+// TilePackets.cpp — header + pixels, no copies beyond the one into the message.
+#include "TilePackets.h"
+
+#include <cstdint>
+#include <cstring>
+
+#include <nlohmann/json.hpp>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::cluster {
+
+std::string packTiles(const std::vector<TilePacket>& tiles) {
+    nlohmann::json h = nlohmann::json::array();
+    size_t pixels = 0;
+    for (const auto& p : tiles) {
+        const auto& f = p.frame;
+        nlohmann::json t{{"col", f.col},           {"row", f.row},         {"fallback", f.fallback},
+                         {"voxels", f.voxels},     {"load_ms", f.loadMs},  {"upload_ms", f.uploadMs},
+                         {"render_ms", f.renderMs}, {"warnings", f.warnings}, {"w", f.image.width},
+                         {"h", f.image.height},    {"full_w", p.width},    {"full_h", p.height}};
+        t["level"] = f.level ? nlohmann::json(*f.level) : nlohmann::json(nullptr);
+        if (f.box)
+            t["box"] = {f.box->lo.x, f.box->lo.y, f.box->lo.z, f.box->hi.x, f.box->hi.y, f.box->hi.z};
+        h.push_back(std::move(t));
+        pixels += f.image.rgba.size();
+    }
+    const std::string header = h.dump();
+    const uint32_t n = uint32_t(header.size());
+    std::string out;
+    out.reserve(4 + header.size() + pixels);
+    out.append(reinterpret_cast<const char*>(&n), 4);
+    out += header;
+    for (const auto& p : tiles) out.append(reinterpret_cast<const char*>(p.frame.image.rgba.data()), p.frame.image.rgba.size());
+    return out;
+}
+
+std::vector<TilePacket> unpackTiles(std::string_view bytes, int rank, const std::string& host) {
+    auto bad = [&](const std::string& why) {
+        return FormatError(fmt::format("tiles from rank {} (host {}) are malformed: {}", rank, host, why));
+    };
+    if (bytes.size() < 4) throw bad("short message");
+    uint32_t n;
+    std::memcpy(&n, bytes.data(), 4);
+    if (4 + size_t(n) > bytes.size()) throw bad("short header");
+    std::vector<TilePacket> out;
+    size_t at = 4 + n;
+    try {
+        const auto h = nlohmann::json::parse(bytes.substr(4, n));
+        for (const auto& t : h) {
+            TilePacket p;
+            p.rank = rank;
+            p.host = host;
+            p.width = t.at("full_w");
+            p.height = t.at("full_h");
+            auto& f = p.frame;
+            f.col = t.at("col");
+            f.row = t.at("row");
+            f.fallback = t.at("fallback");
+            f.voxels = t.at("voxels");
+            f.loadMs = t.at("load_ms");
+            f.uploadMs = t.at("upload_ms");
+            f.renderMs = t.at("render_ms");
+            f.warnings = t.at("warnings").get<std::vector<std::string>>();
+            if (!t.at("level").is_null()) f.level = t["level"].get<int>();
+            if (t.contains("box")) {
+                const auto& b = t["box"];
+                f.box = Box3i{{b[0], b[1], b[2]}, {b[3], b[4], b[5]}};
+            }
+            const int w = t.at("w"), hgt = t.at("h");
+            const size_t len = size_t(w) * size_t(hgt) * 4;
+            if (at + len > bytes.size()) throw bad("short pixels");
+            f.image.width = w;
+            f.image.height = hgt;
+            f.image.rgba.assign(reinterpret_cast<const uint8_t*>(bytes.data() + at),
+                                reinterpret_cast<const uint8_t*>(bytes.data() + at + len));
+            at += len;
+            out.push_back(std::move(p));
+        }
+    } catch (const nlohmann::json::exception& e) {
+        throw bad(e.what());
+    }
+    return out;
+}
+
+}  // namespace voxwall::cluster

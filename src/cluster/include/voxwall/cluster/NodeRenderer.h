@@ -1,0 +1,84 @@
+// voxwall/cluster/NodeRenderer.h — one render node's share of the wall: its tiles, their
+// progressively refined textures and the resident fallback texture. MPI-free: ClusterWorker
+// drives it from frame states received over MPI, and a single process drives it directly.
+//
+// Per still view each tile's subvolume (the plan's box, paper 6.1) is loaded on a loader thread
+// with store::ProgressiveBox: first at the level below the fallback's, then one level finer at
+// a time, reading only each brick's next detail chunk, down to the tile's budget level. Loads
+// for the next level run while the current one is shown. The texture uploaded for level k holds
+// the plan's box widened by one level-k voxel on each side (as WallRenderer does), so a tile's
+// final picture is the one a single-process `voxwall render` draws.
+#pragma once
+
+#include <climits>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "voxwall/cluster/FrameState.h"
+#include "voxwall/render/GlContext.h"
+#include "voxwall/render/Image.h"
+#include "voxwall/render/WallRenderer.h"
+#include "voxwall/store/VolumeStore.h"
+#include "voxwall/view/WallPlan.h"
+#include "voxwall/wall/Wall.h"
+
+namespace voxwall::cluster {
+
+struct NodeSetup {
+    wall::Wall wall;
+    view::PlanOptions plan;
+    render::WallRenderOptions options;  ///< params, scale, fallback budget, texture bytes
+    render::TransferFunction tf;
+    std::vector<size_t> tiles;  ///< indices into wall.tiles this node draws
+};
+
+/// One tile of one frame, as drawn.
+struct TileFrame {
+    int col = 0, row = 0;
+    std::optional<int> level;  ///< nullopt: the tile shows no data
+    bool fallback = false;     ///< drawn from the fallback texture
+    std::optional<Box3i> box;  ///< level-0 voxels of the texture (nullopt: fallback / no data)
+    int64_t voxels = 0;
+    double loadMs = 0;    ///< loader time spent on the level drawn (0 when reused)
+    double uploadMs = 0;  ///< 0 when the texture was already resident
+    double renderMs = 0;  ///< draw and read back
+    std::vector<std::string> warnings;
+    render::Image image;  ///< 8-bit, over the background
+};
+
+class NodeRenderer {
+public:
+    /// Makes its own headless GL context, loads the fallback texture. RuntimeError for GL,
+    /// store errors as VolumeStore's.
+    NodeRenderer(const store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
+    ~NodeRenderer();
+    NodeRenderer(const NodeRenderer&) = delete;
+    NodeRenderer& operator=(const NodeRenderer&) = delete;
+
+    /// Draws every tile of this node for the frame. Rethrows a loader thread's error.
+    std::vector<TileFrame> renderFrame(const FrameState& state);
+
+    /// Every tile that shows data has level max(level, its budget level) loaded (or level is at
+    /// or above the fallback's). What the front-end's refinement clock waits for.
+    bool readyFor(int level) const;
+    /// The finest level any of this node's tiles uses (INT_MAX if none shows data), for the
+    /// current still view.
+    int finestLevel() const;
+    int fallbackLevel() const;
+    std::string glDescription() const;
+    const NodeSetup& setup() const { return mSetup; }
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> mImpl;
+    NodeSetup mSetup;
+};
+
+/// The tile's size in a WallMosaic of this wall (WallMosaic's rounding), so that nodes send
+/// their tiles already downscaled and the front-end places them without resampling again.
+std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col, int row);
+
+}  // namespace voxwall::cluster

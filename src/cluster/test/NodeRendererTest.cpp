@@ -1,0 +1,115 @@
+// NodeRendererTest.cpp — a node's frames: the final picture equals WallRenderer's, the
+// fallback while interacting, and levels that follow the target only when loaded.
+#include "voxwall/cluster/NodeRenderer.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+#include "ClusterTestUtil.h"
+#include "voxwall/render/EglContext.h"
+
+using namespace voxwall;
+using namespace voxwall::cluster;
+
+namespace {
+
+struct Fixture {
+    test::TempDir dir;
+    store::VolumeStore store;
+    wall::Wall wall = test::gridWall(2, 2, 48, 32);
+    view::ViewParams view;
+    NodeSetup setup;
+
+    Fixture() : store((setenv("LP_NUM_THREADS", "1", 0), test::syntheticStore(dir, {64, 56, 48}))) {
+        view.rotateDeg = {20, 35, 0};
+        setup.wall = wall;
+        setup.plan.budget = 20000;  // small: the tiles need different levels
+        setup.options.fallbackBudget = 3000;
+        setup.options.loadThreads = 1;
+        setup.tf = render::TransferFunction::preset("hot");
+        for (size_t i = 0; i < wall.tiles.size(); ++i) setup.tiles.push_back(i);
+    }
+};
+
+int maxDiff(const render::Image& a, const render::Image& b) {
+    int m = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    return m;
+}
+
+}  // namespace
+
+TEST(NodeRenderer, PlainFrameEqualsWallRenderer) {
+    Fixture f;
+    std::vector<render::Image> want;
+    std::vector<std::optional<int>> levels;
+    {
+        render::EglContext ctx;
+        render::WallRenderer wr(f.store, f.setup.tf);
+        const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.setup.plan);
+        wr.render(plan, f.setup.options, [&](render::TileResult& r) {
+            want.push_back(r.image.toImage());
+            levels.push_back(r.level);
+        });
+    }
+    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    FrameState s;
+    s.view = f.view;
+    s.waitForLoads = true;
+    const auto tiles = node.renderFrame(s);
+    ASSERT_EQ(tiles.size(), want.size());
+    for (size_t i = 0; i < tiles.size(); ++i) {
+        EXPECT_EQ(tiles[i].level, levels[i]) << "tile " << i;
+        EXPECT_FALSE(tiles[i].fallback);
+        EXPECT_LE(maxDiff(tiles[i].image, want[i]), 1) << "tile " << i;
+    }
+}
+
+TEST(NodeRenderer, InteractingShowsTheFallbackThenLevelsFollowTheTarget) {
+    Fixture f;
+    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    const int fb = node.fallbackLevel();
+    ASSERT_GE(fb, 2);
+    FrameState s;
+    s.view = f.view;
+    s.interacting = true;
+    s.targetLevel = fb;
+    for (const auto& t : node.renderFrame(s)) {
+        EXPECT_TRUE(t.fallback);
+        EXPECT_EQ(t.level, fb);
+    }
+    // Still: the target steps from the fallback level down, once the node is ready.
+    s.interacting = false;
+    int frames = 0;
+    while (true) {
+        const auto tiles = node.renderFrame(s);
+        for (const auto& t : tiles) {
+            if (!t.level) continue;
+            if (s.targetLevel >= fb) {
+                EXPECT_TRUE(t.fallback);
+            } else {
+                EXPECT_FALSE(t.fallback);
+                EXPECT_GE(*t.level, s.targetLevel);
+            }
+        }
+        if (s.targetLevel <= node.finestLevel()) break;
+        // Wait for the loads the way the front-end does (readiness), then step.
+        for (int i = 0; i < 500 && !node.readyFor(s.targetLevel - 1); ++i)
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        ASSERT_TRUE(node.readyFor(s.targetLevel - 1));
+        --s.targetLevel;
+        ++frames;
+    }
+    EXPECT_EQ(frames, fb - node.finestLevel());
+    EXPECT_LT(node.finestLevel(), fb);
+}
+
+TEST(NodeRenderer, MosaicTileSizeMatchesWallMosaic) {
+    const auto wall = wall::Wall::preset("hiperwall");
+    const auto [w, h] = mosaicTileSize(wall, 0.05, 4096, 3, 2);
+    EXPECT_NEAR(w, 2560 * 0.05, 1);
+    EXPECT_NEAR(h, 1600 * 0.05, 1);
+}
