@@ -142,11 +142,17 @@ fs::path brickFilePath(const fs::path& storeDir, const std::string& octant) {
 }
 
 int defaultDepth(Vec3i dims) {
-    // Bricks of at most 64 voxels per edge: fine enough that clipping against a tile keeps little
-    // outside its frustum, large enough (256 KiB at 8 bits) for efficient reads and compression.
-    const int64_t longest = std::max({dims.x, dims.y, dims.z});
+    // Bricks of at most 64^3 voxels (256 KiB at 8 bits): fine enough that clipping against a tile
+    // keeps little outside its frustum, large enough for one sequential read and good compression.
+    // Counting voxels rather than the longest edge keeps elongated volumes (a 1k x 1k x 3k stack)
+    // from being cut into tens of thousands of needle-thin bricks.
+    constexpr int64_t kMaxBrickVoxels = 64 * 64 * 64;
     int depth = 0;
-    while (depth < 6 && ceilDiv(longest, int64_t{1} << depth) > 64) ++depth;
+    while (depth < 6) {
+        const int64_t g = int64_t{1} << depth;
+        if (ceilDiv(dims.x, g) * ceilDiv(dims.y, g) * ceilDiv(dims.z, g) <= kMaxBrickVoxels) break;
+        ++depth;
+    }
     return depth;
 }
 

@@ -202,3 +202,15 @@ TEST(StoreCli, DemoConvertsThePhantom) {
     EXPECT_EQ(j["dims"], nlohmann::json({48, 48, 48}));
     EXPECT_LT(j["bytes_stored"].get<double>(), j["bytes_raw"].get<double>());
 }
+
+TEST(StoreCli, ProgressIsPlainLinesWhenNotATerminal) {
+    CliTempDir t;
+    writeBytes(t / "v.raw", rawVolume16(false));
+    auto r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type uint16 --depth 2");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    // Not a terminal (a pipe): no carriage-return bar, one line per step ending at 100%.
+    EXPECT_EQ(r.out.find('\r'), std::string::npos);
+    EXPECT_NE(r.out.find("convert: 100%"), std::string::npos) << r.out;
+    r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s2") + " --dims 13,7,30 --type uint16 --no-progress");
+    EXPECT_EQ(r.out.find("convert:"), std::string::npos) << r.out;
+}

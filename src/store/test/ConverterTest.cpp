@@ -174,10 +174,12 @@ TEST(Converter, InterruptedConvertDoesNotReadAsAStore) {
     EXPECT_THROW(VolumeStore(tmp.path / "s"), FormatError);
 }
 
-TEST(Converter, DefaultDepthKeepsBricksAtMost64) {
+TEST(Converter, DefaultDepthKeepsBricksAtMost64Cubed) {
     EXPECT_EQ(defaultDepth({64, 64, 64}), 0);
-    EXPECT_EQ(defaultDepth({181, 217, 181}), 2);
-    EXPECT_EQ(defaultDepth({1024, 1024, 753}), 4);
+    EXPECT_EQ(defaultDepth({65, 64, 64}), 1);
+    EXPECT_EQ(defaultDepth({181, 217, 181}), 2);     // 91x109x91 at depth 1 is too big
+    EXPECT_EQ(defaultDepth({1024, 1024, 753}), 4);   // 64x64x48
+    EXPECT_EQ(defaultDepth({1024, 1024, 3072}), 5);  // 32x32x96, not 16x16x48
     EXPECT_EQ(defaultDepth({1, 1, 1}), 0);
 }
 

@@ -71,7 +71,7 @@ struct Manifest {
 /// The brick file of a record: STORE/bricks/<path>.vxb
 std::filesystem::path brickFilePath(const std::filesystem::path& storeDir, const std::string& octant);
 
-/// Default octree depth for a volume: the smallest depth whose bricks have at most 64^3... see README.
+/// Default octree depth: the smallest depth whose bricks hold at most 64^3 voxels (README).
 int defaultDepth(Vec3i dims);
 /// Brick size for (dims, depth, levels): ceil(dim / 2^depth) rounded up to a multiple of 2^levels.
 Vec3i brickSizeFor(Vec3i dims, int depth, int levels);
