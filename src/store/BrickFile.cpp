@@ -106,7 +106,7 @@ BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::files
 
 template <class C>
 std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
-                           const std::filesystem::path& file) {
+                           const std::filesystem::path& file, bool clamp) {
     VOXWALL_CHECK(level >= 0 && level <= h.levels);
     if (prefix.size() < h.prefixBytes(level))
         fail<FormatError>(file, "truncated: level {} needs {} bytes, have {}", level, h.prefixBytes(level),
@@ -131,15 +131,15 @@ std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader&
     } catch (const FormatError& e) {
         fail<FormatError>(file, "corrupt brick: {}", e.what());
     }
-    clampToSamples(cur, type);
+    if (clamp) clampToSamples(cur, type);
     return cur;
 }
 
 template EncodedBrick encodeBrick<int16_t>(std::vector<int16_t>&, Vec3i, int, SampleType, uint32_t, int);
 template EncodedBrick encodeBrick<int32_t>(std::vector<int32_t>&, Vec3i, int, SampleType, uint32_t, int);
 template std::vector<int16_t> decodeBrick<int16_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
-                                                   const std::filesystem::path&);
+                                                   const std::filesystem::path&, bool);
 template std::vector<int32_t> decodeBrick<int32_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
-                                                   const std::filesystem::path&);
+                                                   const std::filesystem::path&, bool);
 
 }  // namespace voxwall::store

@@ -26,21 +26,6 @@ struct BrickState {
     std::vector<C> low;
 };
 
-template <class T, class C>
-void copyOut(const std::vector<C>& brick, Vec3i brickDims, Vec3i origin, const Box3i& region, LevelVolume& out,
-             int32_t maxValue) {
-    const Vec3i od = out.box.size();
-    T* dst = reinterpret_cast<T*>(out.data.data());
-    for (int64_t z = region.lo.z; z < region.hi.z; ++z)
-        for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
-            const C* s = brick.data() + ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
-                         (region.lo.x - origin.x);
-            T* d = dst + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x);
-            for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x)
-                d[x] = T(std::clamp<int32_t>(int32_t(s[x]), 0, maxValue));
-        }
-}
-
 }  // namespace
 
 struct ProgressiveBox::Impl {
@@ -66,43 +51,14 @@ void ProgressiveBox::Impl::load(std::vector<BrickState<C>>& states, int startLev
     std::mutex statsMutex;
     ThreadPool::shared().parallelFor(states.size(), [&](size_t i) {
         auto& s = states[i];
-        InputFile in(s.file);
-        if (in.size() != s.record->fileBytes())
-            fail<FormatError>(s.file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
-                              in.size(), s.record->fileBytes());
-        const uint64_t want = s.record->prefixBytes[size_t(startLevel)];
-        std::vector<std::byte> prefix(want);
-        in.readAt(0, prefix);
-        s.header = parseBrickHeader(prefix, s.file);
-        if (s.header.dims != m.brickSize || s.header.levels != m.levels ||
-            s.header.sampleBytes != int(sampleBytes(m.sampleType)) || s.header.prefixBytes(startLevel) != want)
-            fail<FormatError>(s.file, "brick header disagrees with the manifest");
-        // decodeBrick clamps; the coarsest band plus details up to startLevel decode exactly here.
-        const size_t sb = size_t(s.header.sampleBytes);
-        size_t at = BrickHeader::headerBytes(s.header.levels);
-        Vec3i d = ceilDiv(s.header.dims, int64_t{1} << s.header.levels);
-        s.low.resize(size_t(d.product()));
-        std::vector<C> details, next;
-        try {
-            wavelet::decodeBand<C>(std::span(prefix).subspan(at, s.header.chunkBytes[0]), wavelet::BandKind::LowPass,
-                                   wavelet::lowPlanes(sb), s.low);
-            at += s.header.chunkBytes[0];
-            for (int j = 1; j <= s.header.levels - startLevel; ++j) {
-                details.resize(7 * s.low.size());
-                wavelet::decodeBand<C>(std::span(prefix).subspan(at, s.header.chunkBytes[size_t(j)]),
-                                       wavelet::BandKind::Detail, wavelet::detailPlanes(sb), details);
-                at += s.header.chunkBytes[size_t(j)];
-                wavelet::HaarPyramid<C>::inverseStep(s.low, d, details, next);
-                s.low.swap(next);
-                d = d * 2;
-            }
-        } catch (const FormatError& e) {
-            fail<FormatError>(s.file, "corrupt brick: {}", e.what());
-        }
+        ReadStats local;
+        auto prefix = store->readPrefix(*s.record, startLevel, &local);
+        s.header = prefix.header;
+        s.low = decodeBrick<C>(prefix.bytes, s.header, startLevel, m.sampleType, s.file, /*clamp=*/false);
         if (stats) {
             std::lock_guard lock(statsMutex);
-            stats->bytesRead += want;
-            stats->bricksRead += 1;
+            stats->bytesRead += local.bytesRead;
+            stats->bricksRead += local.bricksRead;
         }
     });
     level = startLevel;
@@ -151,9 +107,11 @@ void ProgressiveBox::Impl::assemble(const std::vector<BrickState<C>>& states) {
                            s.record->index.z * brickDims.z};
         const Box3i region = intersect(volume.box, {origin, origin + brickDims});
         if (m.sampleType == SampleType::UInt8)
-            copyOut<uint8_t>(s.low, brickDims, origin, region, volume, maxValue);
+            copyBrickRegion(s.low.data(), brickDims, origin, region, reinterpret_cast<uint8_t*>(volume.data.data()),
+                            volume.box, maxValue);
         else
-            copyOut<uint16_t>(s.low, brickDims, origin, region, volume, maxValue);
+            copyBrickRegion(s.low.data(), brickDims, origin, region, reinterpret_cast<uint16_t*>(volume.data.data()),
+                            volume.box, maxValue);
     }
 }
 

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <type_traits>
 #include <unordered_map>
@@ -20,17 +21,9 @@ namespace {
 int64_t linearIndex(Vec3i idx, int64_t grid) { return (idx.z * grid + idx.y) * grid + idx.x; }
 
 template <class T, class C>
-void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
-             LevelVolume& out) {
-    const Vec3i od = out.box.size();
-    T* dst = reinterpret_cast<T*>(out.data.data());
-    for (int64_t z = region.lo.z; z < region.hi.z; ++z)
-        for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
-            const C* s = brick + ((z - brickOrigin.z) * brickDims.y + (y - brickOrigin.y)) * brickDims.x +
-                               (region.lo.x - brickOrigin.x);
-            T* d = dst + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x);
-            for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x) d[x] = T(s[x]);
-        }
+void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region, LevelVolume& out) {
+    copyBrickRegion(brick, brickDims, brickOrigin, region, reinterpret_cast<T*>(out.data.data()), out.box,
+                    int32_t(std::numeric_limits<T>::max()));
 }
 
 }  // namespace
@@ -42,29 +35,33 @@ VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifes
         mIndex.emplace(linearIndex(mManifest.bricks[i].index, mManifest.gridSize()), i);
 }
 
-template <class C>
-std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const {
+VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int level, ReadStats* stats) const {
     if (level < 0 || level > mManifest.levels)
         throw ValueError(fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
-    const fs::path file = brickFilePath(mDir, brick.path);
-    InputFile in(file);
+    BrickPrefix p;
+    p.file = brickFilePath(mDir, brick.path);
+    InputFile in(p.file);
     const uint64_t want = brick.prefixBytes[size_t(level)];
     if (in.size() != brick.fileBytes())
-        fail<FormatError>(file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
+        fail<FormatError>(p.file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
                           brick.fileBytes());
-    thread_local std::vector<std::byte> prefix;
-    prefix.resize(want);
-    in.readAt(0, prefix);
-    const BrickHeader h = parseBrickHeader(prefix, file);
-    if (h.dims != mManifest.brickSize || h.levels != mManifest.levels ||
-        h.sampleBytes != int(sampleBytes(mManifest.sampleType)) || h.prefixBytes(level) != want)
-        fail<FormatError>(file, "brick header disagrees with the manifest");
-    auto values = decodeBrick<C>(prefix, h, level, mManifest.sampleType, file);
+    p.bytes.resize(want);
+    in.readAt(0, p.bytes);
+    p.header = parseBrickHeader(p.bytes, p.file);
+    if (p.header.dims != mManifest.brickSize || p.header.levels != mManifest.levels ||
+        p.header.sampleBytes != int(sampleBytes(mManifest.sampleType)) || p.header.prefixBytes(level) != want)
+        fail<FormatError>(p.file, "brick header disagrees with the manifest");
     if (stats) {
         stats->bytesRead += want;
         stats->bricksRead += 1;
     }
-    return values;
+    return p;
+}
+
+template <class C>
+std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const {
+    const BrickPrefix p = readPrefix(brick, level, stats);
+    return decodeBrick<C>(p.bytes, p.header, level, mManifest.sampleType, p.file);
 }
 
 std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level, ReadStats* stats) const {

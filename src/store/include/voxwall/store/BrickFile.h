@@ -10,6 +10,7 @@
 // All integers little-endian.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -52,9 +53,25 @@ EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleT
 BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::filesystem::path& file);
 
 /// Decodes level k from a prefix of at least header.prefixBytes(k) bytes: dims ceil(dims/2^k),
-/// values clamped to the sample range. FormatError naming `file` on corrupt data.
+/// values clamped to the sample range unless `clamp` is false (a lossy store's coarse levels are
+/// refined further from their unclamped values). FormatError naming `file` on corrupt data.
 template <class C>
 std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& header, int level, SampleType type,
-                           const std::filesystem::path& file);
+                           const std::filesystem::path& file, bool clamp = true);
+
+/// Copies `region` (level-k voxels) of a decoded brick whose level-k origin is `origin` into the
+/// samples of `out` (dims outDims, origin outOrigin), clamping to [0, maxValue].
+template <class T, class C>
+void copyBrickRegion(const C* brick, Vec3i brickDims, Vec3i origin, const Box3i& region, T* out, const Box3i& outBox,
+                     int32_t maxValue) {
+    const Vec3i od = outBox.size();
+    for (int64_t z = region.lo.z; z < region.hi.z; ++z)
+        for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
+            const C* s = brick + ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x + (region.lo.x - origin.x);
+            T* d = out + ((z - outBox.lo.z) * od.y + (y - outBox.lo.y)) * od.x + (region.lo.x - outBox.lo.x);
+            for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x)
+                d[x] = T(std::clamp<int32_t>(int32_t(s[x]), 0, maxValue));
+        }
+}
 
 }  // namespace voxwall::store

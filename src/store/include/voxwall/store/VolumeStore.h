@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "voxwall/store/BrickCache.h"
+#include "voxwall/store/BrickFile.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::store {
@@ -60,6 +61,15 @@ public:
     void prefetch(int level, const Box3i& box0, ReadStats* stats = nullptr) const;
     /// The stored bricks that level-0 box `box0` touches.
     std::vector<const BrickRecord*> bricksTouching(const Box3i& box0, uint64_t* emptyTouched = nullptr) const;
+
+    /// The checked file prefix that level k of a stored brick needs: its header agrees with the
+    /// manifest and the file has the size the manifest records. FormatError / IoError naming it.
+    struct BrickPrefix {
+        std::filesystem::path file;
+        BrickHeader header;
+        std::vector<std::byte> bytes;
+    };
+    BrickPrefix readPrefix(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
 
     /// Decoded samples of one stored brick at level k (its full padded brick extent at that level).
     std::vector<int32_t> readBrick(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
