@@ -1,0 +1,132 @@
+// voxwall view STORE [--wall W] [view options] [--cache-mb N] [--refine-ms MS] [--script FILE]
+// [--frames N] [--screenshot FILE] [--log FILE] — the interactive viewer (docs/VIEWER.md).
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "Command.h"
+#include "ViewOptions.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/store/VolumeStore.h"
+#include "voxwall/viewer/Viewer.h"
+
+namespace voxwall::app {
+namespace {
+
+struct ViewCommandCli {
+    std::string store;
+    ViewCli view;
+    std::string method = "raycast", mode = "composite", tf = "gray";
+    double samples = 2.0;
+    std::string fallbackBudget;
+    double minFps = 10, refineMs = 250, settleMs = 150, cacheMb = 256;
+    bool noPrefetch = false, windowed = false, noHud = false, levels = false;
+    int windowWidth = 1280, frames = 0;
+    std::string script, screenshot, log;
+};
+
+int runView(const ViewCommandCli& c) {
+    viewer::ViewerOptions o;
+    o.wall = resolveWall(c.view);
+    o.view = resolveView(c.view);
+    o.plan = resolvePlanOptions(c.view);
+    auto method = render::parseMethod(c.method);
+    if (!method) throw ValueError(fmt::format("--method: '{}' is not slice or raycast", c.method));
+    auto mode = render::parseMode(c.mode);
+    if (!mode) throw ValueError(fmt::format("--mode: '{}' is not composite, mip or iso", c.mode));
+    o.params.method = *method;
+    o.params.mode = *mode;
+    if (!(c.samples > 0 && c.samples <= 16))
+        throw ValueError(fmt::format("--samples: {} is not in (0, 16]", c.samples));
+    o.params.samplesPerVoxel = c.samples;
+    o.tf = c.tf;
+    if (!c.fallbackBudget.empty())
+        o.fallbackBudget = parseVoxelCount("--fallback-budget", c.fallbackBudget);
+    if (!(c.minFps > 0)) throw ValueError("--min-fps: must be positive");
+    if (!(c.refineMs >= 0)) throw ValueError("--refine-ms: must be >= 0");
+    if (!(c.settleMs >= 0)) throw ValueError("--settle-ms: must be >= 0");
+    if (!(c.cacheMb >= 0)) throw ValueError("--cache-mb: must be >= 0 (0: no cache)");
+    if (c.frames < 0) throw ValueError("--frames: must be >= 0");
+    o.minFps = c.minFps;
+    o.refineMs = c.refineMs;
+    o.settleMs = c.settleMs;
+    o.cacheBytes = uint64_t(c.cacheMb * 1024 * 1024);
+    o.prefetch = !c.noPrefetch;
+    o.windowWidth = c.windowWidth;
+    o.hud = !c.noHud;
+    o.levelOverlay = c.levels;
+    o.frames = c.frames;
+    o.script = c.script;
+    o.screenshot = c.screenshot;
+    o.log = c.log;
+    // One process drives the whole wall in one window; --windowed only matters for a cluster's
+    // per-tile windows, so it is accepted (scripts run the same either way).
+    (void)c.windowed;
+
+    store::VolumeStore store(c.store);
+    viewer::Viewer v(store, std::move(o));
+    const auto s = v.run();
+    fmt::print(
+        "viewed {} frames ({} rendered, {} from the level-{} fallback: mean {:.1f} ms, max {:.1f} "
+        "ms)\n",
+        s.frames, s.renderedFrames, s.fallbackFrames, s.fallbackLevel, s.meanFallbackMs,
+        s.maxFallbackMs);
+    fmt::print(
+        "  {} refinements in {} steps read {:.2f} MB ({} cache hits, {} misses); prefetch read "
+        "{:.2f} MB\n",
+        s.refinements, s.refineSteps, double(s.refineStats.bytesRead) / (1024.0 * 1024.0),
+        s.refineStats.cacheHits, s.refineStats.cacheMisses,
+        double(s.prefetchStats.bytesRead) / (1024.0 * 1024.0));
+    fmt::print("  cache holds {:.2f} MB after {} evictions; {}\n",
+               double(s.cache.bytesCached) / (1024.0 * 1024.0), s.cache.evictions, s.gl);
+    return 0;
+}
+
+CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
+    auto* sub = parent.add_subcommand("view",
+                                      "Interactive viewer: the whole wall in a window, fallback "
+                                      "while moving, refinement when still");
+    auto c = std::make_shared<ViewCommandCli>();
+    sub->add_option("STORE", c->store, "Store folder (made by voxwall convert)")->required();
+    addViewOptions(sub, c->view);
+    sub->add_option("--method", c->method, "slice or raycast (key M toggles)")
+        ->capture_default_str();
+    sub->add_option("--mode", c->mode, "composite, mip or iso (key O cycles)")
+        ->capture_default_str();
+    sub->add_option("--tf", c->tf, "Transfer function preset or file (key T cycles the presets)")
+        ->capture_default_str();
+    sub->add_option("--samples", c->samples, "Samples per voxel edge of the rendered level")
+        ->capture_default_str();
+    sub->add_option(
+        "--fallback-budget", c->fallbackBudget,
+        "Max voxels of the fallback texture (default 16M; made coarser until --min-fps holds)");
+    sub->add_option("--min-fps", c->minFps,
+                    "Frame rate the fallback must reach while the view moves")
+        ->capture_default_str();
+    sub->add_option("--refine-ms", c->refineMs,
+                    "Time between refinement steps after an interaction")
+        ->capture_default_str();
+    sub->add_option("--settle-ms", c->settleMs,
+                    "After a wheel notch, still for this long counts as released")
+        ->capture_default_str();
+    sub->add_option("--cache-mb", c->cacheMb, "Decoded-brick cache in MiB (0: none)")
+        ->capture_default_str();
+    sub->add_flag("--no-prefetch", c->noPrefetch,
+                  "Do not prefetch the hull around each tile while idle");
+    sub->add_option("--window-width", c->windowWidth, "Width of the wall in the window, pixels")
+        ->capture_default_str();
+    sub->add_flag("--windowed", c->windowed,
+                  "Windows instead of fullscreen (cluster tiles; one window here anyway)");
+    sub->add_flag("--no-hud", c->noHud, "Start with the heads-up display off (key H)");
+    sub->add_flag("--levels", c->levels, "Start with the level overlay on (key L)");
+    sub->add_option("--frames", c->frames, "Exit after this many frames (0: until closed)")
+        ->capture_default_str();
+    sub->add_option("--script", c->script, "Timed input events, JSON (docs/VIEWER.md)");
+    sub->add_option("--screenshot", c->screenshot, "Write the whole wall to this PNG at exit");
+    sub->add_option("--log", c->log,
+                    "Write events as JSON lines (frames, refinement steps, cache, prefetch)");
+    return [c] { return runView(*c); };
+});
+
+}  // namespace
+}  // namespace voxwall::app

@@ -1,0 +1,42 @@
+// ImagePresenter.cpp — an RGBA8 texture in an FBO, blitted (y flipped) to the default framebuffer.
+#include "voxwall/render/ImagePresenter.h"
+
+#include "GlUtil.h"
+
+namespace voxwall::render {
+
+struct ImagePresenter::Impl {
+    gl::Texture texture;
+    gl::Framebuffer fbo;
+    int width = 0, height = 0;
+};
+
+ImagePresenter::ImagePresenter() : mImpl(std::make_unique<Impl>()) {
+    GLuint fbo = 0;
+    glCreateFramebuffers(1, &fbo);
+    mImpl->fbo = gl::Framebuffer(fbo);
+}
+
+ImagePresenter::~ImagePresenter() = default;
+
+void ImagePresenter::present(const Image& image, int w, int h) {
+    if (image.width < 1 || image.height < 1 || w < 1 || h < 1) return;
+    auto& m = *mImpl;
+    if (m.width != image.width || m.height != image.height) {
+        // Immutable storage: a new size needs a new texture.
+        m.texture = gl::createTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(m.texture.get(), 1, GL_RGBA8, image.width, image.height);
+        glNamedFramebufferTexture(m.fbo.get(), GL_COLOR_ATTACHMENT0, m.texture.get(), 0);
+        m.width = image.width;
+        m.height = image.height;
+    }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage2D(m.texture.get(), 0, 0, 0, image.width, image.height, GL_RGBA,
+                        GL_UNSIGNED_BYTE, image.rgba.data());
+    // Image rows go top-down, GL rows bottom-up: flip in the blit.
+    glBlitNamedFramebuffer(m.fbo.get(), 0, 0, 0, m.width, m.height, 0, h, w, 0, GL_COLOR_BUFFER_BIT,
+                           m.width == w && m.height == h ? GL_NEAREST : GL_LINEAR);
+    gl::check("presenting an image");
+}
+
+}  // namespace voxwall::render

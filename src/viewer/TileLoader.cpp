@@ -1,0 +1,262 @@
+// TileLoader.cpp — the worker: cache-or-progressive per tile and level, then the idle prefetch.
+#include "voxwall/viewer/TileLoader.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include <spdlog/spdlog.h>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::viewer {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+void add(store::ReadStats& a, const store::ReadStats& b) {
+    a.bytesRead += b.bytesRead;
+    a.bricksRead += b.bricksRead;
+    a.bricksEmpty += b.bricksEmpty;
+    a.cacheHits += b.cacheHits;
+    a.cacheMisses += b.cacheMisses;
+}
+}  // namespace
+
+Box3i TileLoader::widen(const Box3i& box, int level, Vec3i dims) {
+    const int64_t s = int64_t{1} << level;
+    Box3i b{{(box.lo.x / s - 1) * s, (box.lo.y / s - 1) * s, (box.lo.z / s - 1) * s},
+            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s,
+             (ceilDiv(box.hi.z, s) + 1) * s}};
+    return intersect(b, {{0, 0, 0}, dims});
+}
+
+Box3i TileLoader::levelBox(const store::Manifest& m, const Box3i& box0, int level) {
+    return intersect(toLevel(intersect(box0, m.volumeBox()), level),
+                     {{0, 0, 0}, m.levelDims(level)});
+}
+
+store::LevelVolume TileLoader::crop(const store::LevelVolume& v, const Box3i& b) {
+    VOXWALL_CHECK(v.box.contains(b));
+    if (b == v.box) return v;
+    store::LevelVolume out;
+    out.level = v.level;
+    out.box = b;
+    out.sampleType = v.sampleType;
+    const size_t sb = sampleBytes(v.sampleType);
+    out.data.resize(size_t(b.volume()) * sb);
+    const Vec3i vd = v.box.size(), od = b.size();
+    const size_t rowBytes = size_t(od.x) * sb;
+    for (int64_t z = 0; z < od.z; ++z)
+        for (int64_t y = 0; y < od.y; ++y) {
+            const int64_t sz = z + b.lo.z - v.box.lo.z, sy = y + b.lo.y - v.box.lo.y,
+                          sx = b.lo.x - v.box.lo.x;
+            std::memcpy(&out.data[size_t((z * od.y + y) * od.x) * sb],
+                        &v.data[size_t((sz * vd.y + sy) * vd.x + sx) * sb], rowBytes);
+        }
+    return out;
+}
+
+TileLoader::TileLoader(const store::VolumeStore& store, bool prefetch)
+    : mStore(store), mPrefetch(prefetch) {
+    mThread = std::thread([this] { run(); });
+}
+
+TileLoader::~TileLoader() {
+    {
+        std::lock_guard lock(mMutex);
+        mQuit = true;
+        ++mGeneration;
+    }
+    mCv.notify_all();
+    mThread.join();
+}
+
+uint64_t TileLoader::start(std::vector<TileRequest> tiles, int startLevel) {
+    uint64_t g;
+    {
+        std::lock_guard lock(mMutex);
+        g = ++mGeneration;
+        mJobTiles = std::move(tiles);
+        mJobStart = startLevel;
+        mHasJob = true;
+        mReady.clear();
+        mPrefetchReport.reset();
+    }
+    mCv.notify_all();
+    return g;
+}
+
+void TileLoader::cancel() {
+    {
+        std::lock_guard lock(mMutex);
+        ++mGeneration;
+        mHasJob = false;
+        mReady.clear();
+        mPrefetchReport.reset();
+    }
+    mCv.notify_all();
+}
+
+std::optional<LevelBatch> TileLoader::take() {
+    std::optional<LevelBatch> b;
+    {
+        std::lock_guard lock(mMutex);
+        while (!mReady.empty() && mReady.front().generation != mGeneration.load())
+            mReady.pop_front();
+        if (!mReady.empty()) {
+            b = std::move(mReady.front());
+            mReady.pop_front();
+        }
+    }
+    if (b) mCv.notify_all();
+    return b;
+}
+
+std::optional<PrefetchReport> TileLoader::takePrefetchReport() {
+    std::lock_guard lock(mMutex);
+    std::optional<PrefetchReport> r;
+    if (mPrefetchReport && mPrefetchReport->generation == mGeneration.load())
+        r = std::move(mPrefetchReport);
+    mPrefetchReport.reset();
+    return r;
+}
+
+void TileLoader::rethrow() {
+    std::exception_ptr e;
+    {
+        std::lock_guard lock(mMutex);
+        std::swap(e, mError);
+    }
+    if (e) std::rethrow_exception(e);
+}
+
+void TileLoader::run() {
+    for (;;) {
+        std::vector<TileState> tiles;
+        int startLevel;
+        uint64_t generation;
+        {
+            std::unique_lock lock(mMutex);
+            mCv.wait(lock, [&] { return mQuit || mHasJob; });
+            if (mQuit) return;
+            mHasJob = false;
+            generation = mGeneration.load();
+            for (auto& r : mJobTiles) tiles.push_back({r, std::nullopt, -1});
+            startLevel = mJobStart;
+        }
+        try {
+            mState = State::Loading;
+            refine(tiles, startLevel, generation);
+            if (mPrefetch && mStore.cache() && !cancelled(generation)) {
+                mState = State::Prefetching;
+                prefetch(tiles, startLevel, generation);
+            }
+        } catch (...) {
+            std::lock_guard lock(mMutex);
+            mError = std::current_exception();
+        }
+        mState = State::Idle;
+    }
+}
+
+bool TileLoader::allCached(const Box3i& box0, int level) const {
+    const auto& cache = mStore.cache();
+    if (!cache) return false;
+    for (const auto* b : mStore.bricksTouching(box0))
+        if (!cache->contains(b->path, level)) return false;
+    return true;
+}
+
+void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t generation) {
+    if (tiles.empty()) return;
+    const auto& m = mStore.manifest();
+    const Vec3i dims = m.dims;
+    int finest = startLevel;
+    for (const auto& t : tiles) finest = std::min(finest, t.request.budgetLevel);
+    for (int target = startLevel; target >= finest; --target) {
+        LevelBatch batch;
+        batch.generation = generation;
+        batch.level = target;
+        const auto t0 = Clock::now();
+        for (auto& t : tiles) {
+            if (cancelled(generation)) return;
+            const int k = std::max(target, t.request.budgetLevel);
+            batch.tileLevels.push_back(k);
+            if (k == t.produced) {
+                batch.tiles.emplace_back(std::nullopt);
+                continue;
+            }
+            const Box3i box = widen(t.request.box, k, dims);
+            store::ReadStats stats;
+            if (allCached(box, k)) {
+                batch.tiles.emplace_back(mStore.readBox(k, box, &stats));
+                ++batch.fromCache;
+            } else {
+                if (!t.progressive || t.progressive->level() < k) {
+                    // Widened at the tile's first level, which covers every finer widening.
+                    const int first = std::max(startLevel, t.request.budgetLevel);
+                    t.progressive.emplace(mStore, widen(t.request.box, first, dims), k, &stats);
+                } else {
+                    t.progressive->refineTo(k, &stats);
+                }
+                batch.tiles.emplace_back(crop(t.progressive->volume(), levelBox(m, box, k)));
+                ++batch.progressive;
+            }
+            add(batch.stats, stats);
+            t.produced = k;
+        }
+        batch.loadMs = msSince(t0);
+        std::unique_lock lock(mMutex);
+        if (cancelled(generation)) return;
+        mReady.push_back(std::move(batch));
+        // One level ahead of the screen at most: the next level's detail, not the whole pyramid.
+        mCv.wait(lock, [&] { return mQuit || cancelled(generation) || mReady.empty(); });
+        if (mQuit || cancelled(generation)) return;
+    }
+}
+
+void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
+                          uint64_t generation) {
+    const auto& m = mStore.manifest();
+    const auto& cache = mStore.cache();
+    PrefetchReport report;
+    report.generation = generation;
+    const auto t0 = Clock::now();
+    auto fetch = [&](const Box3i& box0, int k) {
+        if (cancelled(generation) || report.cacheFull) return;
+        // Bytes the missing bricks will take: stop rather than evict what the wall shows.
+        const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
+        uint64_t missing = 0;
+        for (const auto* b : mStore.bricksTouching(box0))
+            if (!cache->contains(b->path, k)) ++missing;
+        if (missing == 0) return;
+        const uint64_t need = missing * uint64_t(bd.product()) * sampleBytes(m.sampleType);
+        if (cache->stats().bytesCached + need > cache->byteLimit()) {
+            report.cacheFull = true;
+            return;
+        }
+        store::ReadStats s;
+        mStore.prefetch(k, box0, &s);
+        add(report.stats, s);
+        ++report.boxes;
+    };
+    // First what the wall shows now (the same view again is free), then the hull.
+    for (const auto& t : tiles)
+        for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k)
+            fetch(widen(t.request.box, k, m.dims), k);
+    for (const auto& t : tiles) {
+        const Box3i hull = intersect(
+            Box3i{t.request.box.lo - m.brickSize, t.request.box.hi + m.brickSize}, m.volumeBox());
+        for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k)
+            fetch(hull, k);
+    }
+    report.ms = msSince(t0);
+    std::lock_guard lock(mMutex);
+    if (!cancelled(generation)) mPrefetchReport = report;
+}
+
+}  // namespace voxwall::viewer

@@ -1,0 +1,120 @@
+// voxwall/viewer/TileLoader.h — loads the tiles' subvolumes level by level on a worker thread,
+// so that the window stays responsive while bricks are read (paper section 5.2).
+//
+// For target levels start, start-1, ..., finest it produces one LevelBatch: each tile's samples
+// at max(target, its budget level), or "unchanged" where that level did not change. A tile's
+// level comes from:
+// - the BrickCache (VolumeStore::readBox) when every brick it touches is cached at that level;
+// - otherwise its ProgressiveBox, which reads only the next level's detail chunk of each brick
+//   (or, the first time, the coarse prefix of the start level).
+// It works at most one level ahead of what the window shows: computing level k-1 while k is on
+// screen is the prefetch of the next level's detail. When every level is done, it prefetches
+// into the cache, while idle, each tile's own box and a hull one brick wide around it, at every
+// level of its refinement, so that a small rotation or pan (or the same view again) is read
+// from RAM. Prefetch stops before it would evict (the cache's byte limit), so it never pushes
+// out what the wall shows. ProgressiveBox does not fill the cache; the idle prefetch re-reads
+// those prefixes once, off the interactive path.
+//
+// Boxes: each tile's planned box is widened by one voxel of the level on each side (as the
+// WallRenderer does), so trilinear interpolation at a tile's edge matches its neighbour's.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "voxwall/core/Vec3.h"
+#include "voxwall/store/ProgressiveBox.h"
+#include "voxwall/store/VolumeStore.h"
+
+namespace voxwall::viewer {
+
+struct TileRequest {
+    int col = 0, row = 0;
+    Box3i box;            ///< the plan's level-0 box
+    int budgetLevel = 0;  ///< where this tile stops
+};
+
+struct LevelBatch {
+    uint64_t generation = 0;
+    int level = 0;  ///< the target level
+    /// Per request: the samples at max(level, budgetLevel), or nullopt if unchanged.
+    std::vector<std::optional<store::LevelVolume>> tiles;
+    std::vector<int> tileLevels;  ///< per request
+    store::ReadStats stats;       ///< what producing this batch read
+    int fromCache = 0, progressive = 0;
+    double loadMs = 0;
+};
+
+struct PrefetchReport {
+    uint64_t generation = 0;
+    store::ReadStats stats;
+    int boxes = 0;           ///< (box, level) pairs prefetched
+    bool cacheFull = false;  ///< stopped early: the next box would have evicted
+    double ms = 0;
+};
+
+class TileLoader {
+  public:
+    enum class State { Idle, Loading, Prefetching };
+
+    /// The store must outlive the loader; its cache (if any) is used and prefetched into.
+    explicit TileLoader(const store::VolumeStore& store, bool prefetch = true);
+    ~TileLoader();
+    TileLoader(const TileLoader&) = delete;
+    TileLoader& operator=(const TileLoader&) = delete;
+
+    /// Drops any work in progress and starts refining `tiles` from startLevel. Returns the new
+    /// generation (batches of older ones are never handed out).
+    uint64_t start(std::vector<TileRequest> tiles, int startLevel);
+    /// Drops any work in progress (an interaction began).
+    void cancel();
+
+    /// The next finished level of the current generation, if there is one.
+    std::optional<LevelBatch> take();
+    std::optional<PrefetchReport> takePrefetchReport();
+    State state() const { return mState.load(); }
+    /// Worker errors (a corrupt brick, ...) are rethrown here, on the caller's thread.
+    void rethrow();
+
+    /// A level-0 box widened by one level-k voxel on each side, on the level-k grid, clamped.
+    static Box3i widen(const Box3i& box, int level, Vec3i dims);
+    /// The level-k box of `box` (level-k voxels), clamped to the level's dims.
+    static Box3i levelBox(const store::Manifest& m, const Box3i& box0, int level);
+    /// The part of v inside levelBox (level-k voxels; must be inside v.box).
+    static store::LevelVolume crop(const store::LevelVolume& v, const Box3i& levelBox);
+
+  private:
+    struct TileState {
+        TileRequest request;
+        std::optional<store::ProgressiveBox> progressive;
+        int produced = -1;  ///< level last handed out (-1: none)
+    };
+    void run();
+    bool cancelled(uint64_t generation) const { return mGeneration.load() != generation; }
+    void refine(std::vector<TileState>& tiles, int startLevel, uint64_t generation);
+    void prefetch(const std::vector<TileState>& tiles, int startLevel, uint64_t generation);
+    bool allCached(const Box3i& box0, int level) const;
+
+    const store::VolumeStore& mStore;
+    bool mPrefetch;
+    mutable std::mutex mMutex;
+    std::condition_variable mCv;
+    bool mQuit = false;
+    bool mHasJob = false;
+    std::vector<TileRequest> mJobTiles;
+    int mJobStart = 0;
+    std::atomic<uint64_t> mGeneration{0};
+    std::atomic<State> mState{State::Idle};
+    std::deque<LevelBatch> mReady;
+    std::optional<PrefetchReport> mPrefetchReport;
+    std::exception_ptr mError;
+    std::thread mThread;  ///< last: started once everything it uses exists
+};
+
+}  // namespace voxwall::viewer

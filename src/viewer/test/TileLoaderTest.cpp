@@ -1,0 +1,164 @@
+// TileLoader: levels in order with each tile stopping at its budget level, the same samples
+// as readBox, the next level's detail only, the cache used once warm, prefetch, cancel.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include <unistd.h>
+
+#include "voxwall/io/Phantom.h"
+#include "voxwall/store/Converter.h"
+#include "voxwall/viewer/TileLoader.h"
+
+namespace fs = std::filesystem;
+using namespace voxwall;
+using viewer::LevelBatch;
+using viewer::TileLoader;
+using viewer::TileRequest;
+
+namespace {
+
+struct PhantomStore {
+    fs::path dir;
+    PhantomStore() {
+        dir = fs::temp_directory_path() / ("voxwall-viewer-" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        auto reader = io::sheppLogan3D({48, 48, 48});
+        store::ConvertOptions o;
+        o.depth = 2;  // 16^3 bricks
+        o.levels = 3;
+        o.quiet = true;
+        store::convertVolume(*reader, dir, o);
+    }
+    ~PhantomStore() { fs::remove_all(dir); }
+};
+
+const PhantomStore& phantom() {
+    static PhantomStore s;
+    return s;
+}
+
+LevelBatch waitFor(TileLoader& l) {
+    for (int i = 0; i < 2000; ++i) {
+        l.rethrow();
+        if (auto b = l.take()) return std::move(*b);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    throw std::runtime_error("no batch");
+}
+
+void waitIdle(TileLoader& l) {
+    for (int i = 0; i < 2000 && l.state() != TileLoader::State::Idle; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    l.rethrow();
+}
+
+std::vector<TileRequest> twoTiles() {
+    return {{0, 0, Box3i{{0, 0, 0}, {32, 48, 48}}, 0}, {1, 0, Box3i{{16, 0, 0}, {48, 48, 48}}, 1}};
+}
+
+}  // namespace
+
+TEST(TileLoader, RefinesInOrderAndMatchesReadBox) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    l.start(twoTiles(), 3);
+    std::vector<int> levels;
+    std::vector<std::vector<int>> tileLevels;
+    for (int k = 3; k >= 0; --k) {
+        LevelBatch b = waitFor(l);
+        levels.push_back(b.level);
+        tileLevels.push_back(b.tileLevels);
+        for (size_t i = 0; i < b.tiles.size(); ++i) {
+            if (!b.tiles[i]) continue;
+            const TileRequest req = twoTiles()[i];
+            const auto expected = s.readBox(
+                b.tileLevels[i], TileLoader::widen(req.box, b.tileLevels[i], s.manifest().dims));
+            EXPECT_EQ(b.tiles[i]->box, expected.box);
+            EXPECT_TRUE(b.tiles[i]->data == expected.data) << "level " << b.tileLevels[i];
+        }
+        // Tile 1 stops at level 1: unchanged at level 0.
+        if (b.level == 0) {
+            EXPECT_FALSE(b.tiles[1].has_value());
+        }
+    }
+    EXPECT_EQ(levels, (std::vector<int>{3, 2, 1, 0}));
+    EXPECT_EQ(tileLevels.back(), (std::vector<int>{0, 1}));
+}
+
+TEST(TileLoader, ReadsOnlyTheNextDetail) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    const std::vector<TileRequest> one{{0, 0, s.manifest().volumeBox(), 0}};
+    l.start(one, 3);
+    uint64_t total = 0;
+    for (int k = 3; k >= 0; --k) total += waitFor(l).stats.bytesRead;
+    // Exactly the level-0 prefix of every brick, once (ProgressiveBox's promise).
+    uint64_t full = 0;
+    for (const auto& b : s.manifest().bricks) full += b.prefixBytes[0];
+    EXPECT_EQ(total, full);
+}
+
+TEST(TileLoader, PrefetchMakesTheSameViewFree) {
+    store::VolumeStore s(phantom().dir);
+    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
+    TileLoader l(s, true);
+    uint64_t first = 0, second = 0;
+    l.start(twoTiles(), 3);
+    for (int k = 3; k >= 0; --k) first += waitFor(l).stats.bytesRead;
+    waitIdle(l);
+    auto report = l.takePrefetchReport();
+    ASSERT_TRUE(report);
+    EXPECT_GT(report->boxes, 0);
+    EXPECT_FALSE(report->cacheFull);
+    l.start(twoTiles(), 3);
+    int fromCache = 0;
+    for (int k = 3; k >= 0; --k) {
+        auto b = waitFor(l);
+        second += b.stats.bytesRead;
+        fromCache += b.fromCache;
+        EXPECT_EQ(b.progressive, 0);
+    }
+    EXPECT_GT(first, 0u);
+    EXPECT_EQ(second, 0u);
+    EXPECT_GT(fromCache, 0);
+}
+
+TEST(TileLoader, PrefetchStopsBeforeEvicting) {
+    store::VolumeStore s(phantom().dir);
+    s.setCache(std::make_shared<store::BrickCache>(20000));  // a few coarse bricks at most
+    TileLoader l(s, true);
+    l.start(twoTiles(), 3);
+    for (int k = 3; k >= 0; --k) waitFor(l);
+    waitIdle(l);
+    auto report = l.takePrefetchReport();
+    ASSERT_TRUE(report);
+    EXPECT_TRUE(report->cacheFull);
+    EXPECT_EQ(s.cache()->stats().evictions, 0u);
+}
+
+TEST(TileLoader, CancelDropsOldBatches) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    l.start(twoTiles(), 3);
+    waitFor(l);
+    l.cancel();
+    EXPECT_FALSE(l.take().has_value());
+    const uint64_t g = l.start(twoTiles(), 2);
+    const auto b = waitFor(l);
+    EXPECT_EQ(b.generation, g);
+    EXPECT_EQ(b.level, 2);
+}
+
+TEST(TileLoader, CropMatchesTheSubBox) {
+    store::LevelVolume v;
+    v.box = {{0, 0, 0}, {4, 3, 2}};
+    v.data.resize(24);
+    for (size_t i = 0; i < 24; ++i) v.data[i] = std::byte(i);
+    const auto c = TileLoader::crop(v, {{1, 1, 1}, {3, 3, 2}});
+    ASSERT_EQ(c.data.size(), 4u);
+    EXPECT_EQ(int(c.data[0]), 12 + 4 + 1);
+    EXPECT_EQ(int(c.data[3]), 12 + 8 + 2);
+}
