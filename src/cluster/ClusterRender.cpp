@@ -151,8 +151,12 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
         master.extraStats["assignment"] = {{"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
             return master.run();
+        } catch (const NodeLostError& e) {
+            mpi.abortJob(fmt::format("{}; ending the job", e.what()), e.exitCode());
         } catch (const Error& e) {
-            mpi.abortJob(fmt::format("{}: {}", mpi.who(), e.what()), e.exitCode());
+            mpi.abortJob(fmt::format("{}, the front-end: {}", mpi.who(), e.what()), e.exitCode());
+        } catch (const std::exception& e) {
+            mpi.abortJob(fmt::format("{}, the front-end: {}", mpi.who(), e.what()), kExitInternal);
         }
     }
 

@@ -132,7 +132,7 @@ void MpiSession::waitAll(std::vector<MPI_Request>& requests, const std::vector<i
             std::vector<std::string> late;
             for (size_t i = 0; i < requests.size(); ++i)
                 if (requests[i] != MPI_REQUEST_NULL && i < owner.size() && owner[i] >= 0) late.push_back(who(owner[i]));
-            throw RuntimeError(fmt::format("{}: {} within {:.0f} s (hung, or lost its node)",
+            throw NodeLostError(fmt::format("{} {} within {:.0f} s (hung, or lost its node)",
                                            late.empty() ? "the render nodes" : fmt::format("{}", fmt::join(late, ", ")),
                                            what, *timeoutS));
         }
@@ -149,7 +149,7 @@ std::string MpiSession::receive(int source, int tag, std::optional<double> timeo
         MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &status);
         if (flag) break;
         if (timeoutS && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > *timeoutS)
-            throw RuntimeError(fmt::format("{}: {} within {:.0f} s (hung, or lost its node)", who(source), what, *timeoutS));
+            throw NodeLostError(fmt::format("{} {} within {:.0f} s (hung, or lost its node)", who(source), what, *timeoutS));
         backoff.pause();
     }
     int count = 0;

@@ -15,7 +15,15 @@
 #include <string>
 #include <vector>
 
+#include "voxwall/core/Error.h"
+
 namespace voxwall::cluster {
+
+/// A node that did not answer in time: the message names it, not the rank that noticed.
+class NodeLostError : public RuntimeError {
+public:
+    using RuntimeError::RuntimeError;
+};
 
 /// What a rank says at a start-up meeting.
 struct RankStatus {
@@ -59,7 +67,7 @@ public:
     /// cleanly, none hangs).
     int verdict(const std::vector<RankInfo>& all) const;
 
-    /// Waits for all requests, sleeping between tests. With a deadline (seconds), RuntimeError
+    /// Waits for all requests, sleeping between tests. With a deadline (seconds), NodeLostError
     /// naming the ranks whose request (owner[i], -1 for a collective) is still pending.
     void waitAll(std::vector<MPI_Request>& requests, const std::vector<int>& owner, std::optional<double> timeoutS,
                  const std::string& what) const;

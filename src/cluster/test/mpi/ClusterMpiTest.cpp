@@ -1,0 +1,268 @@
+// ClusterMpiTest.cpp — `voxwall render` under `mpirun -np N`: the same mosaic as one process,
+// levels that switch on every tile in the same frame, and faults that end the job quickly with
+// one message naming the rank. Runs the built voxwall through mpirun (label "mpi").
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <vector>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "voxwall/render/Image.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Run {
+    int exitCode = -1;
+    std::string out;
+    double seconds = 0;
+};
+
+Run shell(const std::string& cmd) {
+    Run r;
+    const auto t0 = std::chrono::steady_clock::now();
+    FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf{};
+    size_t n;
+    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int status = ::pclose(p);
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+const std::string kExe = std::getenv("VOXWALL_TEST_EXE") ? std::getenv("VOXWALL_TEST_EXE") : VOXWALL_EXE;
+const std::string kWall = std::string(VOXWALL_SOURCE_DIR) + "/src/cluster/test/data/wall-4x2.json";
+
+std::string mpirun(int np, const std::string& env = "") {
+    return std::string(VOXWALL_MPIRUN) + " --allow-run-as-root --oversubscribe -x LP_NUM_THREADS=1 " + env + " -np " +
+           std::to_string(np) + " ";
+}
+
+/// A 4x2 wall at small scale: view and budgets such that every tile shows data, levels differ
+/// between tiles, and the fallback is coarser than all of them.
+const std::string kWallArgs = " --wall " + kWall + " --zoom 1.9 --budget 24k --fallback-budget 3k ";
+const std::string kView = kWallArgs + "--rotate 15,35,0 ";
+
+class ClusterMpi : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        sDir = fs::temp_directory_path() / ("voxwall-cluster-mpi-" + std::to_string(::getpid()));
+        fs::remove_all(sDir);
+        fs::create_directories(sDir);
+        const std::string raw = (sDir / "vol.raw").string();
+        ASSERT_EQ(shell(kExe + " synth " + raw + " --dims 96,80,72").exitCode, 0);
+        ASSERT_EQ(shell(kExe + " convert " + raw + " " + store() + " --dims 96,80,72 --levels 4 --depth 2 --no-progress").exitCode, 0);
+        // The same volume converted differently: another store, another manifest.
+        ASSERT_EQ(shell(kExe + " convert " + raw + " " + (sDir / "other.store").string() +
+                        " --dims 96,80,72 --levels 3 --depth 2 --no-progress").exitCode, 0);
+        std::ofstream(sDir / "path.json") << R"([
+  {"view": {"rotate": [0, 0, 0]}, "interacting": true, "frames": 3, "to": {"rotate": [15, 35, 0]}},
+  {"until": "refined"},
+  {"frames": 2},
+  {"interacting": true, "frames": 2, "to": {"rotate": [25, 60, 0]}},
+  {"frames": 1},
+  {"until": "refined"}
+])";
+    }
+    static void TearDownTestSuite() { fs::remove_all(sDir); }
+    void SetUp() override {
+        // Until the render command dispatches to the cluster module (a separate commit).
+        if (shell(kExe + " render --help").out.find("--camera-path") == std::string::npos)
+            GTEST_SKIP() << "voxwall render has no --camera-path yet";
+    }
+    static std::string store() { return (sDir / "s.store").string(); }
+    static std::string dir(const std::string& name) { return (sDir / name).string(); }
+    static json stats(const std::string& out) { return json::parse(std::ifstream(fs::path(out) / "stats.json")); }
+    static fs::path sDir;
+};
+fs::path ClusterMpi::sDir;
+
+int maxDiff(const voxwall::render::Image& a, const voxwall::render::Image& b) {
+    if (a.width != b.width || a.height != b.height) return 999;
+    int m = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    return m;
+}
+
+int countLines(const std::string& text, const std::string& what) {
+    int n = 0;
+    for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+}
+
+TEST_F(ClusterMpi, FiveRanksGiveTheMosaicOfOneProcess) {
+    const auto one = shell(kExe + " -q render " + store() + kView + "--out " + dir("one"));
+    ASSERT_EQ(one.exitCode, 0) << one.out;
+    const auto five = shell(mpirun(5) + kExe + " -q render " + store() + kView + "--out " + dir("five"));
+    ASSERT_EQ(five.exitCode, 0) << five.out;
+    using voxwall::render::readPng;
+    const auto a = readPng(dir("one") + "/wall.png"), b = readPng(dir("five") + "/wall.png");
+    EXPECT_LE(maxDiff(a, b), 2);
+    EXPECT_GT(voxwall::render::psnr(a, b), 45.0);
+    // Every tile image, written by the rank that drew it, equals the single-process one.
+    const json s1 = stats(dir("one")), s5 = stats(dir("five"));
+    EXPECT_EQ(s5["ranks"], 5);
+    std::map<std::pair<int, int>, json> levels1;
+    for (const auto& t : s1["tiles"]) levels1[{t["col"], t["row"]}] = t["level"];
+    std::set<int> ranks, tileLevels;
+    ASSERT_EQ(s5["tiles"].size(), 8u);
+    for (const auto& t : s5["tiles"]) {
+        const int c = t["col"], r = t["row"];
+        EXPECT_EQ(t["level"], (levels1[{c, r}])) << c << "," << r;
+        ASSERT_FALSE(t["level"].is_null()) << "every tile should show data";
+        tileLevels.insert(t["level"].get<int>());
+        ranks.insert(t["rank"].get<int>());
+        const std::string name = "/tile_" + std::to_string(c) + "_" + std::to_string(r) + ".png";
+        EXPECT_LE(maxDiff(readPng(dir("one") + name), readPng(dir("five") + name)), 2) << name;
+    }
+    EXPECT_EQ(ranks, (std::set<int>{1, 2, 3, 4}));  // the config's 4 nodes, one rank each
+    EXPECT_GE(tileLevels.size(), 2u) << "the test view should give tiles different levels";
+    // Node n's tiles are column n: rank n+1 draws them.
+    for (const auto& t : s5["tiles"]) EXPECT_EQ(t["rank"].get<int>(), t["col"].get<int>() + 1);
+}
+
+TEST_F(ClusterMpi, OtherRankCountsSpreadTheTilesWithAWarning) {
+    const auto three = shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("three"));
+    ASSERT_EQ(three.exitCode, 0) << three.out;
+    EXPECT_NE(three.out.find("4 nodes but there are 2 render ranks"), std::string::npos) << three.out;
+    const auto one = shell(kExe + " -q render " + store() + kView + "--out " + dir("one3"));
+    ASSERT_EQ(one.exitCode, 0) << one.out;
+    using voxwall::render::readPng;
+    EXPECT_LE(maxDiff(readPng(dir("one3") + "/wall.png"), readPng(dir("three") + "/wall.png")), 2);
+}
+
+using Levels = std::map<std::pair<int, int>, int>;
+
+/// Checks the refinement invariants of a camera-path run; returns the last frame's levels.
+/// A still run is the frames between two interactions (the view does not change in it). In it
+/// every tile's level must be a function of the frame's target alone — the fallback's level
+/// while the target is at or above it, else max(target, the tile's final level) — which says
+/// that all tiles switch in the same frame and that they only go finer, since the target only
+/// decreases.
+Levels checkRefinement(const json& s) {
+    const int fb = s["fallback_level"];
+    const auto& frames = s["frames"];
+    EXPECT_EQ(frames.size(), s["frame_count"].get<size_t>());
+    std::vector<std::vector<size_t>> runs;
+    bool inRun = false;
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const auto& f = frames[i];
+        if (f["interacting"]) {
+            inRun = false;
+            for (const auto& t : f["tiles"]) {
+                EXPECT_TRUE(t["fallback"].get<bool>()) << "frame " << i << ": interacting shows the fallback";
+                EXPECT_EQ(t["level"], fb);
+            }
+            continue;
+        }
+        if (!inRun) runs.emplace_back();
+        inRun = true;
+        runs.back().push_back(i);
+    }
+    EXPECT_EQ(runs.size(), 2u);
+    Levels last;
+    int steps = 0;
+    for (const auto& run : runs) {
+        Levels final;
+        for (const auto& t : frames[run.back()]["tiles"]) final[{t["col"], t["row"]}] = t["level"];
+        EXPECT_TRUE(frames[run.back()]["full_detail"].get<bool>());
+        int prevTarget = INT32_MAX;
+        for (size_t i : run) {
+            const auto& f = frames[i];
+            const int target = f["target"];
+            EXPECT_LE(target, prevTarget) << "frame " << i << ": the target went coarser while still";
+            if (target < prevTarget && prevTarget != INT32_MAX) ++steps;
+            prevTarget = target;
+            EXPECT_EQ(f["tiles"].size(), 8u);
+            for (const auto& t : f["tiles"]) {
+                const std::pair<int, int> k{t["col"], t["row"]};
+                const int want = target >= fb ? fb : std::max(target, final[k]);
+                EXPECT_EQ(t["level"].get<int>(), want) << "frame " << i << " tile " << k.first << "," << k.second;
+                EXPECT_EQ(t["fallback"].get<bool>(), target >= fb) << "frame " << i;
+            }
+        }
+        last = final;
+    }
+    EXPECT_GE(steps, 4) << "the still runs should refine in several steps";
+    EXPECT_EQ(s["refinements"].size(), 2u);
+    return last;
+}
+
+TEST_F(ClusterMpi, CameraPathSwitchesEveryTileInTheSameFrame) {
+    const std::string args = " -q render " + store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 20 ";
+    const auto five = shell(mpirun(5) + kExe + args + "--out " + dir("path5"));
+    ASSERT_EQ(five.exitCode, 0) << five.out;
+    const json s = stats(dir("path5"));
+    const auto last = checkRefinement(s);
+    // Each tile stops at its own budget level: that of a plain render of the final view.
+    const auto plain = shell(kExe + " -q render " + store() + kWallArgs + "--rotate 25,60,0 --out " + dir("plain"));
+    ASSERT_EQ(plain.exitCode, 0) << plain.out;
+    for (const auto& t : stats(dir("plain"))["tiles"])
+        EXPECT_EQ((last.at({t["col"], t["row"]})), t["level"].get<int>()) << t["col"] << "," << t["row"];
+    // One mosaic per frame.
+    const int frames = s["frame_count"];
+    EXPECT_TRUE(fs::exists(dir("path5") + "/frames/frame_0000.png"));
+    char name[64];
+    std::snprintf(name, sizeof name, "/frames/frame_%04d.png", frames - 1);
+    EXPECT_TRUE(fs::exists(dir("path5") + name));
+    // One process (no mpirun) runs the same path to the same last picture.
+    const auto one = shell(kExe + args + "--out " + dir("path1"));
+    ASSERT_EQ(one.exitCode, 0) << one.out;
+    checkRefinement(stats(dir("path1")));
+    using voxwall::render::readPng;
+    EXPECT_LE(maxDiff(readPng(dir("path1") + "/wall.png"), readPng(dir("path5") + "/wall.png")), 2);
+}
+
+TEST_F(ClusterMpi, MissingStoreOnOneRankEndsTheJobWithOneMessage) {
+    const auto r = shell(mpirun(4) + kExe + " -q render " + store() + kView + "--out " + dir("m") + " : -np 1 " + kExe +
+                         " -q render " + dir("nowhere.store") + kView + "--out " + dir("m"));
+    EXPECT_NE(r.exitCode, 0) << r.out;
+    EXPECT_LT(r.seconds, 30);
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 4 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("nowhere.store"), std::string::npos) << r.out;
+}
+
+TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
+    const auto r = shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("d") + " : -np 2 " + kExe +
+                         " -q render " + dir("other.store") + kView + "--out " + dir("d"));
+    EXPECT_NE(r.exitCode, 0) << r.out;
+    EXPECT_LT(r.seconds, 30);
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("differs"), std::string::npos) << r.out;
+}
+
+TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {
+    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=kill:2:4") + kExe + " -q render " + store() + kView +
+                         "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("k"));
+    EXPECT_NE(r.exitCode, 0) << r.out;
+    EXPECT_LT(r.seconds, 30);
+    EXPECT_NE(r.out.find("rank 2"), std::string::npos) << r.out;  // Open MPI names the dead rank
+}
+
+TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
+    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2 -x VOXWALL_FRAME_TIMEOUT=3") + kExe + " -q render " +
+                         store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("h"));
+    EXPECT_NE(r.exitCode, 0) << r.out;
+    EXPECT_LT(r.seconds, 30);
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not finish frame 2 within 3 s"), std::string::npos) << r.out;
+}
+
+}  // namespace
