@@ -21,7 +21,7 @@ void applyDrawSetup(GLuint p, const DrawSetup& s) {
     setUniform(p, "uEye", glm::vec4(s.eye));
     setUniform(p, "uWindow", glm::vec2(s.window));
     setUniform(p, "uOpacityUnit", float(s.opacityUnit));
-    setUniform(p, "uMode", int(s.mode));
+    setUniform(p, "uLutStep", float(s.lutStep));
     setUniform(p, "uIso", float(s.iso));
     setUniform(p, "uIsoColor", glm::vec3(s.isoColor));
     setUniform(p, "uGridScale", glm::vec3(s.gridScale));

@@ -27,6 +27,7 @@ struct DrawSetup {
     glm::ivec3 gridSize{1};
     bool skip = false;
     double opaque = 2.0;
+    double lutStep = 0;  ///< > 0: lutTex holds alpha corrected for this step (orthographic)
     GLuint volumeTex = 0, lutTex = 0, occupancyTex = 0;
     int width = 1, height = 1;
 };

@@ -5,9 +5,7 @@
 
 namespace voxwall::render {
 
-RayCaster::RayCaster()
-    : mProgram(gl::buildProgram("ray caster", shaders::kFullscreenVertex,
-                                std::string(shaders::kCommon) + shaders::kRaycastFragment)) {
+RayCaster::RayCaster() {
     GLuint vao = 0;
     glCreateVertexArrays(1, &vao);
     mVao = gl::VertexArray(vao);
@@ -21,9 +19,13 @@ void RayCaster::draw(const DrawSetup& s, Framebuffer& target) {
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glUseProgram(mProgram.get());
-    applyDrawSetup(mProgram.get(), s);
-    gl::setUniform(mProgram.get(), "uViewport", glm::vec2(float(s.width), float(s.height)));
+    auto& prog = mPrograms[int(s.mode)];
+    if (!prog)
+        prog = gl::buildProgram("ray caster", shaders::kFullscreenVertex,
+                                shaders::programSource(int(s.mode), shaders::kRaycastFragment));
+    glUseProgram(prog.get());
+    applyDrawSetup(prog.get(), s);
+    gl::setUniform(prog.get(), "uViewport", glm::vec2(float(s.width), float(s.height)));
     glBindVertexArray(mVao.get());
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);

@@ -15,7 +15,7 @@ public:
     void draw(const DrawSetup& s, Framebuffer& target);
 
 private:
-    gl::Program mProgram;
+    gl::Program mPrograms[3];  ///< per Mode, built on first use
     gl::VertexArray mVao;
 };
 

@@ -105,6 +105,8 @@ RenderJob::Summary RenderJob::run() const {
     j["mean_render_ms"] = round3(s.meanRenderMs);
     j["total_ms"] = round3(s.totalMs);
     writeFileAtomic(s.statsJson, j.dump(2) + "\n");
+    const auto w = renderer.renderer().window();
+    writeFileAtomic(outDir / "tf.json", tf.toParaView(w[0], w[1]).dump(1) + "\n");
     return s;
 }
 

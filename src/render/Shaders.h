@@ -6,10 +6,13 @@
 // dot(uPlaneNormal, x) = uPlaneC0 + k * uPlaneDc (see RenderParams.h).
 #pragma once
 
+#include <string>
+
 namespace voxwall::render::shaders {
 
+// Prefixed by programSource(): "#version 450 core" and "#define uMode <mode>", so that each mode
+// is its own program and the per-sample branches on it fold away at compile time.
 inline constexpr const char* kCommon = R"glsl(
-#version 450 core
 uniform sampler3D uVolume;
 uniform sampler1D uLut;
 uniform usampler3D uOccupancy;
@@ -26,7 +29,7 @@ uniform float uPlaneDc;
 uniform vec4 uEye;          // object space, homogeneous: w = 0 is orthographic, xyz = forward
 uniform vec2 uWindow;       // u = v * x + y, v = sample / sample max
 uniform float uOpacityUnit;
-uniform int uMode;          // 0 composite, 1 mip, 2 iso
+uniform float uLutStep;     // > 0: the LUT's alpha is already corrected for this step length
 uniform float uIso;         // in v units
 uniform vec3 uIsoColor;
 uniform vec3 uTexelSize;    // one texel in texture coordinates
@@ -45,7 +48,11 @@ vec4 classify(float v) {
 }
 
 // Opacity of one sample standing for `len` volume units of material.
-float correctAlpha(float a, float len) { return 1.0 - pow(max(1.0 - a, 0.0), len / uOpacityUnit); }
+// (Orthographic views have one step length for every ray: the LUT is then corrected once on the
+// CPU instead of a pow() per sample.)
+float correctAlpha(float a, float len) {
+    return uLutStep > 0.0 ? a : 1.0 - pow(max(1.0 - a, 0.0), len / uOpacityUnit);
+}
 
 // Object-space direction of the ray through obj, pointing away from the viewer.
 vec3 rayDir(vec3 obj) { return uEye.w == 0.0 ? uEye.xyz : obj - uEye.xyz / uEye.w; }
@@ -150,17 +157,19 @@ void main() {
     float len = stepLength(d);
     vec4 acc = vec4(0.0);
     float vMax = 0.0, tPrev = -1.0, vPrev = 0.0;
+    ivec3 lastCell = ivec3(-1);  // the occupancy is fetched once per cell, not per sample
     for (int guard = 0; k <= kEnd && guard < 65536; ++guard) {
         float t = (uPlaneC0 + float(k) * uPlaneDc - so) / sd;
         vec3 x = o + t * d;
         if (uSkip != 0) {
             ivec3 cell = clamp(ivec3(floor(x * uGridScale)), ivec3(0), uGridSize - 1);
-            if (texelFetch(uOccupancy, cell, 0).r == 0u) {
+            if (cell != lastCell && texelFetch(uOccupancy, cell, 0).r == 0u) {
                 float tc = cellExit(o, d, cell);
                 k = max(k + 1, int(ceil((so + tc * sd - uPlaneC0) / uPlaneDc)));
                 tPrev = -1.0;
                 continue;
             }
+            lastCell = cell;
         }
         float v = sampleValue(x);
         if (uMode == 0) {
@@ -189,5 +198,9 @@ void main() {
     oColor = acc;
 }
 )glsl";
+
+inline std::string programSource(int mode, const char* body) {
+    return "#version 450 core\n#define uMode " + std::to_string(mode) + "\n" + kCommon + body;
+}
 
 }  // namespace voxwall::render::shaders

@@ -9,11 +9,7 @@
 
 namespace voxwall::render {
 
-TextureSlicer::TextureSlicer()
-    : mSlice(gl::buildProgram("slicer", shaders::kSliceVertex,
-                              std::string(shaders::kCommon) + shaders::kSliceFragment)),
-      mResolve(gl::buildProgram("MIP resolve", shaders::kFullscreenVertex,
-                                std::string(shaders::kCommon) + shaders::kMipResolveFragment)) {
+TextureSlicer::TextureSlicer() {
     GLuint vao = 0, empty = 0, vbo = 0;
     glCreateVertexArrays(1, &vao);
     glCreateVertexArrays(1, &empty);
@@ -106,8 +102,12 @@ void TextureSlicer::draw(const DrawSetup& s, Framebuffer& target) {
         glBlendEquation(GL_FUNC_ADD);
         glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     }
-    glUseProgram(mSlice.get());
-    applyDrawSetup(mSlice.get(), s);
+    auto& slice = mSlice[int(s.mode)];
+    if (!slice)
+        slice = gl::buildProgram("slicer", shaders::kSliceVertex,
+                                 shaders::programSource(int(s.mode), shaders::kSliceFragment));
+    glUseProgram(slice.get());
+    applyDrawSetup(slice.get(), s);
     glBindVertexArray(mVao.get());
     glDrawArrays(GL_TRIANGLES, 0, GLsizei(tris.size()));
     glBlendEquation(GL_FUNC_ADD);
@@ -115,6 +115,9 @@ void TextureSlicer::draw(const DrawSetup& s, Framebuffer& target) {
         // Classify the largest value; composited over what the target already holds.
         target.bind();
         glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+        if (!mResolve)
+            mResolve = gl::buildProgram("MIP resolve", shaders::kFullscreenVertex,
+                                        shaders::programSource(int(Mode::Mip), shaders::kMipResolveFragment));
         glUseProgram(mResolve.get());
         applyDrawSetup(mResolve.get(), s);
         gl::setUniform(mResolve.get(), "uMip", 3);

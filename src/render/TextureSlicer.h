@@ -27,7 +27,7 @@ public:
     int lastPlaneCount() const { return mPlanes; }
 
 private:
-    gl::Program mSlice, mResolve;
+    gl::Program mSlice[3], mResolve;  ///< slice programs per Mode, built on first use
     gl::VertexArray mVao, mEmptyVao;
     gl::Buffer mVbo;
     size_t mVboBytes = 0;

@@ -109,6 +109,19 @@ double TransferFunction::halfOpacityPoint() const {
     return 0.5;
 }
 
+nlohmann::json TransferFunction::toParaView(double lo, double hi) const {
+    nlohmann::json rgb = nlohmann::json::array(), alpha = nlohmann::json::array();
+    constexpr int kPoints = 256;
+    for (int i = 0; i < kPoints; ++i) {
+        const double u = double(i) / (kPoints - 1);
+        const auto c = sample(u);
+        const double x = lo + u * (hi - lo);
+        for (double v : {x, double(c[0]), double(c[1]), double(c[2])}) rgb.push_back(v);
+        for (double v : {x, double(c[3]), 0.5, 0.0}) alpha.push_back(v);
+    }
+    return nlohmann::json::array({{{"Name", mName}, {"ColorSpace", "RGB"}, {"RGBPoints", rgb}, {"Points", alpha}}});
+}
+
 void TransferFunction::scaleOpacity(double s) {
     for (auto& e : mLut) e[3] = float(std::clamp(e[3] * s, 0.0, 1.0));
 }

@@ -14,6 +14,8 @@ namespace voxwall::render {
 
 struct VolumeRenderer::Impl {
     gl::Texture lut;
+    gl::Texture lutCorrected;  ///< alpha corrected for lutStep (orthographic views)
+    double lutStep = -1, lutUnit = -1;
     TextureSlicer slicer;
     RayCaster raycaster;
     int planes = 0;
@@ -23,9 +25,13 @@ VolumeRenderer::VolumeRenderer(VolumeInfo volume) : mImpl(std::make_unique<Impl>
     VOXWALL_CHECK(volume.dims.x > 0 && volume.dims.y > 0 && volume.dims.z > 0);
     mImpl->lut = gl::createTexture(GL_TEXTURE_1D);
     glTextureStorage1D(mImpl->lut.get(), 1, GL_RGBA32F, TransferFunction::kLutSize);
-    glTextureParameteri(mImpl->lut.get(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(mImpl->lut.get(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTextureParameteri(mImpl->lut.get(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    mImpl->lutCorrected = gl::createTexture(GL_TEXTURE_1D);
+    glTextureStorage1D(mImpl->lutCorrected.get(), 1, GL_RGBA32F, TransferFunction::kLutSize);
+    for (GLuint t : {mImpl->lut.get(), mImpl->lutCorrected.get()}) {
+        glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(t, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    }
     setTransferFunction(mTf);
 }
 
@@ -37,6 +43,7 @@ void VolumeRenderer::setTransferFunction(const TransferFunction& tf) {
                         mTf.lut().data());
     gl::check("uploading the transfer function");
     mEmptyKey = {};
+    mImpl->lutStep = -1;
 }
 
 std::array<double, 2> VolumeRenderer::window() const {
@@ -108,6 +115,21 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
     s.opaque = params.earlyTermination ? RenderParams::kOpaque : 2.0;
     s.volumeTex = texture.id();
     s.lutTex = mImpl->lut.get();
+    if (!perspective && params.mode == Mode::Composite) {
+        // Every ray has the same step: correct the table once instead of every sample.
+        const glm::dvec3 fwd(s.eye);
+        const double len = s.planeDc * glm::length(fwd * s.worldScale) / glm::dot(s.planeNormal, fwd);
+        if (len != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
+            std::vector<std::array<float, 4>> lut = mTf.lut();
+            for (auto& e : lut) e[3] = float(1.0 - std::pow(std::max(1.0 - e[3], 0.0), len / params.opacityUnit));
+            glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize, GL_RGBA, GL_FLOAT,
+                                lut.data());
+            mImpl->lutStep = len;
+            mImpl->lutUnit = params.opacityUnit;
+        }
+        s.lutTex = mImpl->lutCorrected.get();
+        s.lutStep = len;
+    }
     s.width = target.width();
     s.height = target.height();
     texture.setInterpolation(params.interpolation);

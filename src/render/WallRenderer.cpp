@@ -90,10 +90,14 @@ void WallRenderer::render(const view::WallPlan& plan, const WallRenderOptions& o
             }
             r.level = tex->level();
             r.voxels = tex->dims().product();
-            const auto t0 = Clock::now();
-            mRenderer->render(*tex, tp.view.objectToClip, o.params, *fb);
-            glFinish();
-            r.renderMs = msSince(t0);
+            for (int i = 0; i < std::max(o.repeat, 1); ++i) {
+                fb->clear();
+                const auto t0 = Clock::now();
+                mRenderer->render(*tex, tp.view.objectToClip, o.params, *fb);
+                glFinish();
+                const double ms = msSince(t0);
+                r.renderMs = i == 0 ? ms : std::min(r.renderMs, ms);
+            }
         }
         const auto t1 = Clock::now();
         r.image = fb->read();

@@ -3,6 +3,7 @@
 
 #include "Command.h"
 #include "voxwall/io/Phantom.h"
+#include "voxwall/render/RenderJob.h"
 #include "voxwall/store/Converter.h"
 
 namespace voxwall::app {
@@ -30,6 +31,24 @@ int runDemo(const DemoCli& c) {
         fmt::print("  level {}: {} voxels, {:.2f} MB to read\n", k, toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6);
     fmt::print("see it with: voxwall info {}\n", storeDir.string());
     // --- render step (added by the render module) ---
+    // The paper's wall at 1/20 of its pixels, with a per-tile budget of 1/16 of the volume so
+    // that tiles showing more of it pick coarser wavelet levels (levels.png, the paper's Fig. 5b).
+    render::RenderJob job;
+    job.storeDir = storeDir;
+    job.wall = wall::Wall::preset("hiperwall");
+    job.view.rotateDeg = {0, 25, 0};
+    job.plan.budget = std::max<uint64_t>(uint64_t(m.dims.product()) / 16, 4096);
+    job.tf = render::TransferFunction::preset("hot");
+    job.tf.setWindow(0, 100);  // the phantom's soft tissue; the skull (255) saturates
+    job.tf.scaleOpacity(0.08);
+    job.options.scale = 0.05;
+    job.outDir = out / "render";
+    const auto r = job.run();
+    fmt::print("rendered the {} wall ({} tiles, {} showing data) with {} on {}\n", job.wall.name, r.tilesRendered,
+               r.tilesWithData, render::methodName(job.options.params.method), r.gl);
+    fmt::print("  wall:   {}\n  levels: {}\n  tiles:  {}/tile_<col>_<row>.png, stats: {}\n", r.wallPng.string(),
+               r.levelsPng.string(), job.outDir.string(), r.statsJson.string());
+    fmt::print("render it yourself: voxwall render {} --wall hiperwall --scale 0.1 --out OUT\n", storeDir.string());
     return 0;
 }
 

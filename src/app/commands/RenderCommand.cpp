@@ -30,6 +30,8 @@ struct RenderCli {
     std::string fallbackBudget, textureMb;
     std::vector<std::string> tiles;
     std::string glPlatform = "auto";
+    unsigned loadThreads = 0;
+    int repeat = 1;
 };
 
 int runRender(const RenderCli& c) {
@@ -68,6 +70,9 @@ int runRender(const RenderCli& c) {
         o.params.background = {float(b[0]), float(b[1]), float(b[2])};
     }
     o.fallbackOnly = c.fallback;
+    o.loadThreads = c.loadThreads;
+    if (c.repeat < 1 || c.repeat > 100) throw ValueError(fmt::format("--repeat: {} is not in 1..100", c.repeat));
+    o.repeat = c.repeat;
     if (!c.fallbackBudget.empty()) o.fallbackBudget = parseVoxelCount("--fallback-budget", c.fallbackBudget);
     for (const auto& t : c.tiles) {
         const auto v = parseList("--tiles", t, 2);
@@ -113,7 +118,7 @@ int runRender(const RenderCli& c) {
     fmt::print("  mean render {:.1f} ms per tile at {}x{} px; total {:.1f} s\n", s.meanRenderMs,
                std::lround(job.wall.tileWidthPx * c.scale), std::lround(job.wall.tileHeightPx * c.scale),
                s.totalMs / 1000);
-    fmt::print("  wall:   {}\n  levels: {}\n  stats:  {}\n", s.wallPng.string(), s.levelsPng.string(), s.statsJson.string());
+    fmt::print("  wall:   {}\n  levels: {}\n  stats:  {} (and tf.json, the transfer function as ParaView JSON)\n", s.wallPng.string(), s.levelsPng.string(), s.statsJson.string());
     if (job.writeTiles) fmt::print("  tiles:  {}/tile_<col>_<row>.png\n", c.out);
     return 0;
 }
@@ -143,6 +148,8 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
     sub->add_flag("--no-skip", c->noSkip, "Ray casting without empty-space skipping");
     sub->add_flag("--no-early-termination", c->noEarly, "Ray casting without early ray termination");
     sub->add_flag("--no-tile-images", c->noTiles, "Write only wall.png, levels.png and stats.json");
+    sub->add_option("--load-threads", c->loadThreads, "Threads reading bricks (0: all cores)")->capture_default_str();
+    sub->add_option("--repeat", c->repeat, "Draw each tile N times; render_ms is the fastest (benchmarks)")->capture_default_str();
     sub->add_option("--gl-platform", c->glPlatform, "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")->capture_default_str();
     return [c] { return runRender(*c); };
 });

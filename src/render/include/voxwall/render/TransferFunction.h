@@ -14,6 +14,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace voxwall::render {
 
 class TransferFunction {
@@ -52,6 +54,10 @@ public:
     float maxAlpha(double u0, double u1) const;
     /// Smallest u whose alpha reaches half the table's largest alpha (the default iso value).
     double halfOpacityPoint() const;
+
+    /// ParaView colour-map JSON of the table over [lo, hi] (stored values): 256 RGB and opacity
+    /// points, so that other tools (VTK, ParaView) can render with the same function.
+    nlohmann::json toParaView(double lo, double hi) const;
 
     /// Multiplies every alpha by s (clamped to 1).
     void scaleOpacity(double s);

@@ -33,6 +33,7 @@ struct WallRenderOptions {
     uint64_t textureBytes = UINT64_MAX;          ///< per texture (tile and fallback)
     std::vector<std::pair<int, int>> tiles;      ///< (col, row) subset; empty: all
     unsigned loadThreads = 0;                    ///< store reader threads (0: all cores)
+    int repeat = 1;                              ///< draws per tile; renderMs is the fastest (benchmarks)
 };
 
 struct TileResult {

@@ -1,0 +1,146 @@
+#!/usr/bin/python3
+"""VTK's GPU ray caster on the same volume, image size, view and transfer function as
+`voxwall render` (the comparison half of bench/render.sh).
+
+Reads a raw volume (what `voxwall extract` writes) and the tf.json that `voxwall render` wrote
+(ParaView colour-map JSON in stored values). The view matches voxwall's default: orthographic,
+looking down -z, the longest physical edge spanning the image height. The TF's alpha is the
+opacity per voxwall opacity unit (1/256 of the longest edge), which is VTK's scalar opacity unit
+distance. Prints one JSON line: the fastest of --repeat frames in ms, and writes a PNG.
+Run under Xvfb (VTK 9.1 from Debian renders offscreen through GLX).
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import vtkmodules.all as vtk
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--raw", required=True)
+    ap.add_argument("--dims", required=True)
+    ap.add_argument("--spacing", default="1,1,1")
+    ap.add_argument("--type", default="uint8", choices=["uint8", "uint16"])
+    ap.add_argument("--tf", required=True)
+    ap.add_argument("--width", type=int, default=640)
+    ap.add_argument("--height", type=int, default=400)
+    ap.add_argument("--samples", type=float, default=2.0, help="samples per voxel edge")
+    ap.add_argument("--opacity-unit", type=float, default=1.0 / 256)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--png", default="")
+    ap.add_argument("--compare", default="", help="voxwall's PNG of the same view: report PSNR")
+    a = ap.parse_args()
+    dims = [int(v) for v in a.dims.split(",")]
+    spacing = [float(v) for v in a.spacing.split(",")]
+
+    reader = vtk.vtkImageReader2()
+    reader.SetFileName(a.raw)
+    reader.SetFileDimensionality(3)
+    reader.SetDataExtent(0, dims[0] - 1, 0, dims[1] - 1, 0, dims[2] - 1)
+    reader.SetDataSpacing(*spacing)
+    # voxwall puts voxel i's centre at (i + 0.5) * spacing: the volume spans [0, dims * spacing].
+    reader.SetDataOrigin(*[s / 2 for s in spacing])
+    if a.type == "uint8":
+        reader.SetDataScalarTypeToUnsignedChar()
+    else:
+        reader.SetDataScalarTypeToUnsignedShort()
+    reader.SetDataByteOrderToLittleEndian()
+    reader.Update()
+
+    cmap = json.load(open(a.tf))[0]
+    color = vtk.vtkColorTransferFunction()
+    rgb = cmap["RGBPoints"]
+    for i in range(0, len(rgb), 4):
+        color.AddRGBPoint(rgb[i], rgb[i + 1], rgb[i + 2], rgb[i + 3])
+    opacity = vtk.vtkPiecewiseFunction()
+    pts = cmap["Points"]
+    for i in range(0, len(pts), 4):
+        opacity.AddPoint(pts[i], pts[i + 1])
+
+    extent = [d * s for d, s in zip(dims, spacing)]
+    longest = max(extent)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(longest * a.opacity_unit)
+    prop.SetInterpolationTypeToLinear()
+    prop.ShadeOff()
+
+    mapper = vtk.vtkGPUVolumeRayCastMapper()
+    mapper.SetInputConnection(reader.GetOutputPort())
+    mapper.SetAutoAdjustSampleDistances(0)
+    mapper.SetSampleDistance(min(spacing) / a.samples)
+    mapper.SetBlendModeToComposite()
+
+    volume = vtk.vtkVolume()
+    volume.SetMapper(mapper)
+    volume.SetProperty(prop)
+
+    ren = vtk.vtkRenderer()
+    ren.SetBackground(0, 0, 0)
+    ren.AddVolume(volume)
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.SetSize(a.width, a.height)
+    win.AddRenderer(ren)
+
+    cam = ren.GetActiveCamera()
+    centre = [e / 2 for e in extent]
+    cam.SetFocalPoint(*centre)
+    cam.SetPosition(centre[0], centre[1], centre[2] + 4 * longest)
+    cam.SetViewUp(0, 1, 0)
+    cam.ParallelProjectionOn()
+    cam.SetParallelScale(longest / 2)  # voxwall zoom 1: the longest edge spans the height
+    ren.ResetCameraClippingRange()
+
+    times = []
+    for _ in range(a.repeat + 1):  # the first frame compiles shaders and uploads the texture
+        t0 = time.perf_counter()
+        win.Render()
+        if hasattr(win, "WaitForCompletion"):
+            win.WaitForCompletion()
+        times.append((time.perf_counter() - t0) * 1000.0)
+    result = {"ms": round(min(times[1:]), 1), "first_ms": round(times[0], 1),
+              "frames_ms": [round(t, 1) for t in times[1:]]}
+    if a.png:
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(win)
+        grab.ReadFrontBufferOff()
+        w = vtk.vtkPNGWriter()
+        w.SetFileName(a.png)
+        w.SetInputConnection(grab.GetOutputPort())
+        w.Write()
+        if a.compare:
+            result["psnr_vs_voxwall"] = round(psnr(a.png, a.compare), 2)
+    print(json.dumps(result), flush=True)
+    # VTK 9.1's offscreen GLX teardown corrupts the heap on exit here; the work is done.
+    os._exit(0)
+
+
+def rgb(png):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    r = vtk.vtkPNGReader()
+    r.SetFileName(png)
+    r.Update()
+    image = r.GetOutput()
+    d = image.GetDimensions()
+    arr = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(d[1], d[0], -1)
+    return arr[:, :, :3].astype("float64")
+
+
+def psnr(vtkPng, voxwallPng):
+    # Both readers give rows bottom-up; the offscreen grab is itself upside down relative to
+    # the screen (checked with a volume bright only top-left), hence the flip.
+    import numpy as np
+    a, b = rgb(vtkPng)[::-1], rgb(voxwallPng)
+    if a.shape != b.shape:
+        return float("nan")
+    mse = np.mean((a - b) ** 2)
+    return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
