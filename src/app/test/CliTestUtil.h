@@ -15,7 +15,8 @@ namespace voxwall::test {
 
 struct CliResult {
     int exitCode = -1;
-    std::string out;  ///< stdout and stderr together
+    std::string out;  ///< stdout and stderr together (runVoxwall), or stdout only (runVoxwallSplit)
+    std::string err;  ///< stderr (runVoxwallSplit only)
     int lines() const {
         int n = 0;
         for (char c : out) n += c == '\n';
@@ -23,10 +24,11 @@ struct CliResult {
     }
 };
 
-/// Runs `voxwall ARGS` through the shell (args are passed as written: quote what needs it).
-inline CliResult runVoxwall(const std::string& args) {
+/// Runs `voxwall ARGS` through the shell (args are passed as written: quote what needs it);
+/// `redirect` says where stderr goes.
+inline CliResult runShell(const std::string& args, const std::string& redirect) {
     CliResult r;
-    const std::string cmd = std::string(VOXWALL_EXE) + " " + args + " 2>&1";
+    const std::string cmd = std::string(VOXWALL_EXE) + " " + args + " " + redirect;
     FILE* p = ::popen(cmd.c_str(), "r");
     if (!p) return r;
     std::array<char, 4096> buf{};
@@ -34,6 +36,18 @@ inline CliResult runVoxwall(const std::string& args) {
     while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
     const int status = ::pclose(p);
     r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return r;
+}
+
+/// stdout and stderr together in `out`.
+inline CliResult runVoxwall(const std::string& args) { return runShell(args, "2>&1"); }
+
+/// stdout in `out`, stderr in `err` (through a file next to `scratch`).
+inline CliResult runVoxwallSplit(const std::string& args, const std::filesystem::path& scratchDir) {
+    const auto errFile = scratchDir / "stderr.txt";
+    CliResult r = runShell(args, "2>" + errFile.string());
+    std::ifstream f(errFile);
+    r.err.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
     return r;
 }
 

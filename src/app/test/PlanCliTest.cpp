@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "CliTestUtil.h"
 #include "voxwall/store/Manifest.h"
 #include "voxwall/store/OctantPath.h"
 
@@ -20,27 +21,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct PlanRun {
-    int exitCode = -1;
-    std::string out;  ///< stdout only
-    std::string err;  ///< stderr only
-};
+using PlanRun = test::CliResult;
 
-PlanRun runPlanCli(const std::string& args, const fs::path& dir) {
-    PlanRun r;
-    const fs::path errFile = dir / "stderr.txt";
-    const std::string cmd = std::string(VOXWALL_EXE) + " " + args + " 2>" + errFile.string();
-    FILE* p = ::popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf{};
-    size_t n;
-    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = ::pclose(p);
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::ifstream f(errFile);
-    r.err.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-    return r;
-}
+PlanRun runPlanCli(const std::string& args, const fs::path& dir) { return test::runVoxwallSplit(args, dir); }
 
 class PlanCli : public ::testing::Test {
   protected:
