@@ -40,6 +40,9 @@ GlfwWindow::GlfwWindow(int width, int height, const std::string& title, bool vis
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
     glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
+    // EGL, not GLX: a process may also hold headless EglContexts, and GLX refuses (BadAccess,
+    // fatal under Xlib) to make a context current on a thread where an EGL one is current.
+    glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_EGL_CONTEXT_API);
     mWindow = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
     if (!mWindow) {
         if (gWindows == 0) glfwTerminate();
