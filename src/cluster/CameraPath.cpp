@@ -17,7 +17,8 @@ T lerp(const T& a, const T& b, double t) {
 }
 
 /// The keys of `over` on top of `base`'s JSON, parsed as a view.
-view::ViewParams overlay(const view::ViewParams& base, const nlohmann::json& over, const std::string& where) {
+view::ViewParams overlay(const view::ViewParams& base, const nlohmann::json& over,
+                         const std::string& where) {
     if (!over.is_object()) throw FormatError(fmt::format("{}: a view must be an object", where));
     nlohmann::json j = base.toJson();
     for (const auto& [k, v] : over.items()) j[k] = v;
@@ -51,17 +52,23 @@ CameraPath CameraPath::fromJson(const nlohmann::json& j, const view::ViewParams&
         const std::string at = fileMessage(where, fmt::format("segment {}", i));
         if (!s.is_object()) throw FormatError(at + ": not an object");
         for (const auto& [k, v] : s.items())
-            if (k != "view" && k != "to" && k != "interacting" && k != "frames" && k != "until" && k != "max_frames")
-                throw FormatError(fmt::format("{}: unknown key '{}' (view, to, interacting, frames, until, max_frames)", at, k));
+            if (k != "view" && k != "to" && k != "interacting" && k != "frames" && k != "until" &&
+                k != "max_frames")
+                throw FormatError(fmt::format(
+                    "{}: unknown key '{}' (view, to, interacting, frames, until, max_frames)", at,
+                    k));
         CameraSegment seg;
         try {
             seg.interacting = s.value("interacting", false);
             seg.from = s.contains("view") ? overlay(current, s["view"], at + " view") : current;
             seg.to = s.contains("to") ? overlay(seg.from, s["to"], at + " to") : seg.from;
             if (s.contains("until")) {
-                if (s["until"] != "refined") throw FormatError(at + ": 'until' can only be \"refined\"");
-                if (seg.interacting) throw FormatError(at + ": 'until: refined' needs a still segment");
-                if (s.contains("frames")) throw FormatError(at + ": give 'frames' or 'until', not both");
+                if (s["until"] != "refined")
+                    throw FormatError(at + ": 'until' can only be \"refined\"");
+                if (seg.interacting)
+                    throw FormatError(at + ": 'until: refined' needs a still segment");
+                if (s.contains("frames"))
+                    throw FormatError(at + ": give 'frames' or 'until', not both");
                 seg.untilRefined = true;
                 seg.frames = s.value("max_frames", 1000);
             } else {
@@ -72,7 +79,8 @@ CameraPath CameraPath::fromJson(const nlohmann::json& j, const view::ViewParams&
         }
         if (seg.frames < 1) throw FormatError(at + ": frames must be at least 1");
         if (!seg.interacting && s.contains("to"))
-            throw FormatError(at + ": only an interacting segment can move ('to'); a still one refines");
+            throw FormatError(at +
+                              ": only an interacting segment can move ('to'); a still one refines");
         current = seg.to;
         path.mSegments.push_back(std::move(seg));
     }

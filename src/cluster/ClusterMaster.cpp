@@ -17,8 +17,12 @@ namespace voxwall::cluster {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double round3(double v) { return std::round(v * 1000.0) / 1000.0; }
-nlohmann::json vec(Vec3i v) { return {v.x, v.y, v.z}; }
+double round3(double v) {
+    return std::round(v * 1000.0) / 1000.0;
+}
+nlohmann::json vec(Vec3i v) {
+    return {v.x, v.y, v.z};
+}
 
 nlohmann::json tileJson(const TilePacket& p) {
     const auto& f = p.frame;
@@ -26,7 +30,8 @@ nlohmann::json tileJson(const TilePacket& p) {
     t["col"] = f.col;
     t["row"] = f.row;
     t["level"] = f.level ? nlohmann::json(*f.level) : nlohmann::json(nullptr);
-    t["box"] = f.box ? nlohmann::json{{"lo", vec(f.box->lo)}, {"hi", vec(f.box->hi)}} : nlohmann::json(nullptr);
+    t["box"] = f.box ? nlohmann::json{{"lo", vec(f.box->lo)}, {"hi", vec(f.box->hi)}}
+                     : nlohmann::json(nullptr);
     t["voxels"] = f.voxels;
     t["width"] = p.width;
     t["height"] = p.height;
@@ -42,22 +47,30 @@ nlohmann::json tileJson(const TilePacket& p) {
 
 }  // namespace
 
-ClusterMaster::ClusterMaster(const RenderRequest& request, const store::Manifest& manifest, FrameTransport& transport,
-                             int fallbackLevel, std::string gl)
-    : mRequest(request), mManifest(manifest), mTransport(transport), mFallbackLevel(fallbackLevel), mGl(std::move(gl)) {}
+ClusterMaster::ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
+                             FrameTransport& transport, int fallbackLevel, std::string gl)
+    : mRequest(request),
+      mManifest(manifest),
+      mTransport(transport),
+      mFallbackLevel(fallbackLevel),
+      mGl(std::move(gl)) {}
 
 int ClusterMaster::run() {
     const auto& job = mRequest.job;
     const auto& co = mRequest.cluster;
     const auto tStart = Clock::now();
-    auto nowMs = [&] { return std::chrono::duration<double, std::milli>(Clock::now() - tStart).count(); };
+    auto nowMs = [&] {
+        return std::chrono::duration<double, std::milli>(Clock::now() - tStart).count();
+    };
 
     const bool scripted = !co.cameraPath.empty();
-    const CameraPath path = scripted ? CameraPath::load(co.cameraPath, job.view) : CameraPath::single(job.view);
+    const CameraPath path =
+        scripted ? CameraPath::load(co.cameraPath, job.view) : CameraPath::single(job.view);
     const bool fallbackOnly = job.options.fallbackOnly;
     std::error_code ec;
     std::filesystem::create_directories(job.outDir, ec);
-    if (ec || !std::filesystem::is_directory(job.outDir)) fail<IoError>(job.outDir, "cannot create the output folder");
+    if (ec || !std::filesystem::is_directory(job.outDir))
+        fail<IoError>(job.outDir, "cannot create the output folder");
     const auto framesDir = job.outDir / "frames";
     if (scripted) {
         std::filesystem::create_directories(framesDir, ec);
@@ -110,14 +123,17 @@ int ClusterMaster::run() {
                 mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
                 ft.push_back({{"col", p.frame.col},
                               {"row", p.frame.row},
-                              {"level", p.frame.level ? nlohmann::json(*p.frame.level) : nlohmann::json(nullptr)},
+                              {"level", p.frame.level ? nlohmann::json(*p.frame.level)
+                                                      : nlohmann::json(nullptr)},
                               {"fallback", p.frame.fallback}});
             }
             const int finest = std::clamp(report.finestLevel, 0, mFallbackLevel);
             const bool full = !st.interacting && (st.waitForLoads || st.targetLevel <= finest);
             if (scripted) {
-                writePng(framesDir / fmt::format("frame_{:04}.png", frameCount), mosaic.wallImage());
-                writePng(framesDir / fmt::format("levels_{:04}.png", frameCount), mosaic.levelsImage(mManifest.levels));
+                writePng(framesDir / fmt::format("frame_{:04}.png", frameCount),
+                         mosaic.wallImage());
+                writePng(framesDir / fmt::format("levels_{:04}.png", frameCount),
+                         mosaic.levelsImage(mManifest.levels));
                 frames.push_back({{"frame", frameCount},
                                   {"segment", si},
                                   {"interacting", st.interacting},
@@ -127,8 +143,9 @@ int ClusterMaster::run() {
                                   {"at_ms", round3(t0)},
                                   {"tiles", std::move(ft)}});
             }
-            spdlog::debug("frame {}: {} target {}, {:.1f} ms{}", frameCount, st.interacting ? "interacting" : "still",
-                          st.targetLevel, frameMs, full ? ", full detail" : "");
+            spdlog::debug("frame {}: {} target {}, {:.1f} ms{}", frameCount,
+                          st.interacting ? "interacting" : "still", st.targetLevel, frameMs,
+                          full ? ", full detail" : "");
             if (refining && full) {
                 const double ms = nowMs() - stillStartMs;
                 refinements.push_back({{"segment", si},
@@ -194,11 +211,14 @@ int ClusterMaster::run() {
     for (const auto& [k, v] : extraStats.items()) j[k] = v;
     writeFileAtomic(statsJson, j.dump(2) + "\n");
 
-    fmt::print("rendered {} tiles of the {} wall ({} with data) on {} rank{} with {}\n", lastTiles.size(), job.wall.name,
-               withData, mTransport.ranks(), mTransport.ranks() == 1 ? "" : "s", mGl);
-    fmt::print("  {} frame{}, mean {:.1f} ms per frame; total {:.1f} s\n", frameCount, frameCount == 1 ? "" : "s",
-               frameCount ? frameMsSum / double(frameCount) : 0.0, nowMs() / 1000);
-    fmt::print("  wall:   {}\n  levels: {}\n  stats:  {}\n", wallPng.string(), levelsPng.string(), statsJson.string());
+    fmt::print("rendered {} tiles of the {} wall ({} with data) on {} rank{} with {}\n",
+               lastTiles.size(), job.wall.name, withData, mTransport.ranks(),
+               mTransport.ranks() == 1 ? "" : "s", mGl);
+    fmt::print("  {} frame{}, mean {:.1f} ms per frame; total {:.1f} s\n", frameCount,
+               frameCount == 1 ? "" : "s", frameCount ? frameMsSum / double(frameCount) : 0.0,
+               nowMs() / 1000);
+    fmt::print("  wall:   {}\n  levels: {}\n  stats:  {}\n", wallPng.string(), levelsPng.string(),
+               statsJson.string());
     if (scripted) fmt::print("  frames: {}/frame_<n>.png, levels_<n>.png\n", framesDir.string());
     if (job.writeTiles) fmt::print("  tiles:  {}/tile_<col>_<row>.png\n", job.outDir.string());
     return 0;

@@ -15,10 +15,10 @@
 namespace voxwall::cluster {
 
 class ClusterMaster {
-public:
+  public:
     /// fallbackLevel: the nodes' fallback texture level; gl: what the nodes render with.
-    ClusterMaster(const RenderRequest& request, const store::Manifest& manifest, FrameTransport& transport,
-                  int fallbackLevel, std::string gl);
+    ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
+                  FrameTransport& transport, int fallbackLevel, std::string gl);
 
     /// Renders the camera path (or one still frame), writes the outputs, prints the summary.
     int run();
@@ -26,7 +26,7 @@ public:
     /// Extra top-level stats (ranks, tile assignment), merged into stats.json.
     nlohmann::json extraStats;
 
-private:
+  private:
     const RenderRequest& mRequest;
     const store::Manifest& mManifest;
     FrameTransport& mTransport;

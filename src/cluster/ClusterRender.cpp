@@ -23,8 +23,9 @@ namespace {
 
 /// One process is front-end and node: frames go straight to the NodeRenderer.
 class LocalTransport final : public FrameTransport {
-public:
-    LocalTransport(NodeRenderer& node, const RenderRequest& request) : mNode(node), mRequest(request) {}
+  public:
+    LocalTransport(NodeRenderer& node, const RenderRequest& request)
+        : mNode(node), mRequest(request) {}
 
     NodeReport runFrame(const FrameState& state) override {
         mTiles = mNode.renderFrame(state);
@@ -50,7 +51,7 @@ public:
     }
     int ranks() const override { return 1; }
 
-private:
+  private:
     NodeRenderer& mNode;
     const RenderRequest& mRequest;
     std::vector<TileFrame> mTiles;
@@ -89,7 +90,8 @@ double frameTimeout(const ClusterOptions& o) {
 void checkTiles(const RenderRequest& request) {
     const auto& job = request.job;
     if (!job.options.tiles.empty())
-        throw ValueError("--tiles is not supported with a camera path or under mpirun (every tile is drawn)");
+        throw ValueError(
+            "--tiles is not supported with a camera path or under mpirun (every tile is drawn)");
 }
 
 int runLocal(const RenderRequest& request) {
@@ -98,7 +100,8 @@ int runLocal(const RenderRequest& request) {
     const store::VolumeStore store(job.storeDir);
     NodeRenderer node(store, nodeSetup(request, assignAllTiles(job.wall).tiles[0]), job.platform);
     LocalTransport transport(node, request);
-    ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(), node.glDescription());
+    ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(),
+                         node.glDescription());
     return master.run();
 }
 
@@ -121,9 +124,11 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
         if (r.status.manifestHash != all[0].status.manifestHash) {
             if (mpi.rank() == 0)
                 std::fprintf(stderr,
-                             "voxwall: error: %s: the store %s differs from the one %s reads (manifest hash %016llx, "
+                             "voxwall: error: %s: the store %s differs from the one %s reads "
+                             "(manifest hash %016llx, "
                              "rank 0 has %016llx); every node must read the same store\n",
-                             mpi.who(r.rank).c_str(), job.storeDir.string().c_str(), mpi.who(0).c_str(),
+                             mpi.who(r.rank).c_str(), job.storeDir.string().c_str(),
+                             mpi.who(0).c_str(),
                              static_cast<unsigned long long>(r.status.manifestHash),
                              static_cast<unsigned long long>(all[0].status.manifestHash));
             return kExitFormat;
@@ -141,14 +146,17 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
         for (const auto& n : nodes)
             if (n.rank > 0) fallbackLevel = std::max(fallbackLevel, n.status.fallbackLevel);
         MpiTransport transport(mpi, frameTimeout(request.cluster));
-        ClusterMaster master(request, store->manifest(), transport, fallbackLevel, nodes.at(1).status.info);
+        ClusterMaster master(request, store->manifest(), transport, fallbackLevel,
+                             nodes.at(1).status.info);
         nlohmann::json ranks = nlohmann::json::array();
         for (int r = 1; r < mpi.size(); ++r) {
             nlohmann::json tiles = nlohmann::json::array();
-            for (size_t i : assignment.tiles[size_t(r - 1)]) tiles.push_back({job.wall.tiles[i].col, job.wall.tiles[i].row});
+            for (size_t i : assignment.tiles[size_t(r - 1)])
+                tiles.push_back({job.wall.tiles[i].col, job.wall.tiles[i].row});
             ranks.push_back({{"rank", r}, {"host", mpi.hostOf(r)}, {"tiles", std::move(tiles)}});
         }
-        master.extraStats["assignment"] = {{"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
+        master.extraStats["assignment"] = {
+            {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
             return master.run();
         } catch (const NodeLostError& e) {
@@ -164,8 +172,8 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
     std::unique_ptr<NodeRenderer> node;
     RankStatus mine;
     try {
-        node = std::make_unique<NodeRenderer>(*store, nodeSetup(request, assignment.tiles[size_t(mpi.rank() - 1)]),
-                                              job.platform);
+        node = std::make_unique<NodeRenderer>(
+            *store, nodeSetup(request, assignment.tiles[size_t(mpi.rank() - 1)]), job.platform);
         mine.fallbackLevel = node->fallbackLevel();
         mine.info = node->glDescription();
     } catch (const Error& e) {

@@ -54,7 +54,8 @@ int ClusterWorker::run() {
             p.width = t.image.width;
             p.height = t.image.height;
             p.frame = t;
-            const auto [w, h] = mosaicTileSize(job.wall, job.options.scale, mRequest.cluster.mosaicWidth, t.col, t.row);
+            const auto [w, h] = mosaicTileSize(job.wall, job.options.scale,
+                                               mRequest.cluster.mosaicWidth, t.col, t.row);
             if (w != t.image.width || h != t.image.height) p.frame.image = t.image.resized(w, h);
             packets.push_back(std::move(p));
         }
@@ -62,7 +63,8 @@ int ClusterWorker::run() {
         last = std::move(tiles);
     }
     if (job.writeTiles)
-        for (const auto& t : last) render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
+        for (const auto& t : last)
+            render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
     channel.finalBarrier(std::nullopt);
     return 0;
 }

@@ -10,13 +10,13 @@
 namespace voxwall::cluster {
 
 class ClusterWorker {
-public:
+  public:
     ClusterWorker(MpiSession& mpi, NodeRenderer& node, const RenderRequest& request);
     /// Runs frames until the front-end says quit; returns 0. Throws on errors (the caller
     /// aborts the job with the message).
     int run();
 
-private:
+  private:
     MpiSession& mMpi;
     NodeRenderer& mNode;
     const RenderRequest& mRequest;

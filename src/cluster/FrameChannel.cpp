@@ -18,7 +18,8 @@ FrameState FrameChannel::broadcast(const FrameState* state, std::optional<double
     return state ? *state : FrameState::parse(bytes);
 }
 
-FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine, std::optional<double> timeoutS) {
+FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine,
+                                                 std::optional<double> timeoutS) {
     std::vector<MPI_Request> reqs;
     std::vector<int> owner;
     // The "rendered" notes tell the front-end which node is missing if the frame stalls: the
@@ -27,7 +28,8 @@ FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine, std
     if (mMpi.rank() == 0) {
         for (int r = 1; r < mMpi.size(); ++r) {
             reqs.emplace_back();
-            MPI_Irecv(&notes[size_t(r)], 1, MPI_INT64_T, r, kTagRendered, MPI_COMM_WORLD, &reqs.back());
+            MPI_Irecv(&notes[size_t(r)], 1, MPI_INT64_T, r, kTagRendered, MPI_COMM_WORLD,
+                      &reqs.back());
             owner.push_back(r);
         }
     } else {

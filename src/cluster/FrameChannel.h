@@ -14,7 +14,7 @@
 namespace voxwall::cluster {
 
 class FrameChannel {
-public:
+  public:
     explicit FrameChannel(MpiSession& mpi) : mMpi(mpi), mBarrier(MPI_COMM_WORLD) {}
 
     /// Rank 0 passes the state; every rank gets it (two MPI_Ibcast: size, bytes).
@@ -32,7 +32,7 @@ public:
     /// The end of the job: every rank has written its files.
     void finalBarrier(std::optional<double> timeoutS);
 
-private:
+  private:
     MpiSession& mMpi;
     SwapBarrier mBarrier;
 };

@@ -23,16 +23,17 @@ render::TransferFunction transferFunctionFromJson(const nlohmann::json& j) {
     points.reserve(lut.size());
     const double n = double(lut.size() > 1 ? lut.size() - 1 : 1);
     for (size_t i = 0; i < lut.size(); ++i)
-        points.push_back({double(i) / n, lut[i][0].get<float>(), lut[i][1].get<float>(), lut[i][2].get<float>(),
-                          lut[i][3].get<float>()});
+        points.push_back({double(i) / n, lut[i][0].get<float>(), lut[i][1].get<float>(),
+                          lut[i][2].get<float>(), lut[i][3].get<float>()});
     render::TransferFunction tf(j.at("name").get<std::string>(), std::move(points));
-    if (j.contains("window")) tf.setWindow(j["window"][0].get<double>(), j["window"][1].get<double>());
+    if (j.contains("window"))
+        tf.setWindow(j["window"][0].get<double>(), j["window"][1].get<double>());
     return tf;
 }
 
 nlohmann::json FrameState::toJson() const {
-    nlohmann::json j{{"frame", frame},         {"view", view.toJson()},          {"interacting", interacting},
-                     {"target", targetLevel},  {"wait", waitForLoads},           {"quit", quit}};
+    nlohmann::json j{{"frame", frame},        {"view", view.toJson()}, {"interacting", interacting},
+                     {"target", targetLevel}, {"wait", waitForLoads},  {"quit", quit}};
     if (tf) j["tf"] = transferFunctionToJson(*tf);
     return j;
 }

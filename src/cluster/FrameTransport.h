@@ -13,8 +13,8 @@ namespace voxwall::cluster {
 
 /// The nodes' combined answer after a frame (a reduction over all nodes).
 struct NodeReport {
-    bool readyForNext = true;  ///< every node has level target-1 loaded for its tiles
-    int finestLevel = INT_MAX; ///< the finest level any tile of any node uses
+    bool readyForNext = true;   ///< every node has level target-1 loaded for its tiles
+    int finestLevel = INT_MAX;  ///< the finest level any tile of any node uses
 };
 
 /// One tile as the front-end receives it.
@@ -26,7 +26,7 @@ struct TilePacket {
 };
 
 class FrameTransport {
-public:
+  public:
     virtual ~FrameTransport() = default;
     /// Sends the frame state; every node draws it, reports, and meets the swap barrier.
     virtual NodeReport runFrame(const FrameState& state) = 0;

@@ -20,7 +20,8 @@ std::string hostfileFor(const wall::Wall& wall, const std::string& frontEndHost)
         ++slots[n.host];
     }
     std::string out = fmt::format(
-        "# Open MPI hostfile for the {} wall: rank 0 is the front-end on {}, then one rank per node.\n"
+        "# Open MPI hostfile for the {} wall: rank 0 is the front-end on {}, then one rank per "
+        "node.\n"
         "# mpirun --hostfile THIS_FILE -np {} voxwall render STORE --wall {} ...\n",
         wall.name, frontEndHost, wall.nodes.size() + 1, wall.name);
     for (const auto& h : hosts) out += fmt::format("{} slots={}\n", h, slots[h]);

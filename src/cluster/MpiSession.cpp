@@ -37,13 +37,13 @@ void copyString(char* dst, size_t n, const std::string& s) {
 
 /// Sleeps a little longer each time: quick answers stay quick, long waits cost no CPU.
 class Backoff {
-public:
+  public:
     void pause() {
         std::this_thread::sleep_for(std::chrono::microseconds(mUs));
         mUs = std::min(mUs * 2, 2000);
     }
 
-private:
+  private:
     int mUs = 20;
 };
 
@@ -63,8 +63,8 @@ MpiSession::MpiSession() {
     std::vector<char> all(size_t(mSize) * MPI_MAX_PROCESSOR_NAME, '\0');
     std::vector<char> mine(MPI_MAX_PROCESSOR_NAME, '\0');
     std::memcpy(mine.data(), name, size_t(len));
-    MPI_Allgather(mine.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, all.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR,
-                  MPI_COMM_WORLD);
+    MPI_Allgather(mine.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, all.data(), MPI_MAX_PROCESSOR_NAME,
+                  MPI_CHAR, MPI_COMM_WORLD);
     for (int r = 0; r < mSize; ++r) mHosts.emplace_back(&all[size_t(r) * MPI_MAX_PROCESSOR_NAME]);
     gSession = this;
 }
@@ -76,10 +76,13 @@ MpiSession::~MpiSession() {
     if (!finalized) MPI_Finalize();
 }
 
-MpiSession* MpiSession::current() { return gSession; }
+MpiSession* MpiSession::current() {
+    return gSession;
+}
 
 std::string MpiSession::who(int rank) const {
-    return fmt::format("rank {} (host {})", rank, rank >= 0 && rank < mSize ? mHosts[size_t(rank)] : "?");
+    return fmt::format("rank {} (host {})", rank,
+                       rank >= 0 && rank < mSize ? mHosts[size_t(rank)] : "?");
 }
 
 std::vector<RankInfo> MpiSession::meet(const RankStatus& s) {
@@ -92,14 +95,16 @@ std::vector<RankInfo> MpiSession::meet(const RankStatus& s) {
     copyString(mine.info, sizeof mine.info, s.info);
     std::vector<StatusRecord> all(static_cast<size_t>(mSize));
     MPI_Request req;
-    MPI_Iallgather(&mine, sizeof mine, MPI_BYTE, all.data(), sizeof mine, MPI_BYTE, MPI_COMM_WORLD, &req);
+    MPI_Iallgather(&mine, sizeof mine, MPI_BYTE, all.data(), sizeof mine, MPI_BYTE, MPI_COMM_WORLD,
+                   &req);
     std::vector<MPI_Request> reqs{req};
     waitAll(reqs, {-1}, std::nullopt, "start-up");
     ++mMeetings;
     std::vector<RankInfo> out;
     for (int r = 0; r < mSize; ++r) {
         const auto& rec = all[size_t(r)];
-        out.push_back({r, rec.host, {rec.code, rec.message, rec.manifestHash, rec.fallbackLevel, rec.info}});
+        out.push_back(
+            {r, rec.host, {rec.code, rec.message, rec.manifestHash, rec.fallbackLevel, rec.info}});
     }
     return out;
 }
@@ -108,7 +113,8 @@ int MpiSession::verdict(const std::vector<RankInfo>& all) const {
     for (const auto& r : all)
         if (r.status.code != 0) {
             if (mRank == 0)
-                std::fprintf(stderr, "voxwall: error: %s: %s\n", who(r.rank).c_str(), r.status.message.c_str());
+                std::fprintf(stderr, "voxwall: error: %s: %s\n", who(r.rank).c_str(),
+                             r.status.message.c_str());
             return r.status.code;
         }
     return 0;
@@ -128,19 +134,23 @@ void MpiSession::waitAll(std::vector<MPI_Request>& requests, const std::vector<i
         }
         if (all) return;
         if (timeoutS &&
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > *timeoutS) {
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >
+                *timeoutS) {
             std::vector<std::string> late;
             for (size_t i = 0; i < requests.size(); ++i)
-                if (requests[i] != MPI_REQUEST_NULL && i < owner.size() && owner[i] >= 0) late.push_back(who(owner[i]));
-            throw NodeLostError(fmt::format("{} {} within {:.0f} s (hung, or lost its node)",
-                                           late.empty() ? "the render nodes" : fmt::format("{}", fmt::join(late, ", ")),
-                                           what, *timeoutS));
+                if (requests[i] != MPI_REQUEST_NULL && i < owner.size() && owner[i] >= 0)
+                    late.push_back(who(owner[i]));
+            throw NodeLostError(fmt::format(
+                "{} {} within {:.0f} s (hung, or lost its node)",
+                late.empty() ? "the render nodes" : fmt::format("{}", fmt::join(late, ", ")), what,
+                *timeoutS));
         }
         backoff.pause();
     }
 }
 
-std::string MpiSession::receive(int source, int tag, std::optional<double> timeoutS, const std::string& what) const {
+std::string MpiSession::receive(int source, int tag, std::optional<double> timeoutS,
+                                const std::string& what) const {
     const auto t0 = std::chrono::steady_clock::now();
     Backoff backoff;
     MPI_Status status;
@@ -148,8 +158,11 @@ std::string MpiSession::receive(int source, int tag, std::optional<double> timeo
         int flag = 0;
         MPI_Iprobe(source, tag, MPI_COMM_WORLD, &flag, &status);
         if (flag) break;
-        if (timeoutS && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > *timeoutS)
-            throw NodeLostError(fmt::format("{} {} within {:.0f} s (hung, or lost its node)", who(source), what, *timeoutS));
+        if (timeoutS &&
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >
+                *timeoutS)
+            throw NodeLostError(fmt::format("{} {} within {:.0f} s (hung, or lost its node)",
+                                            who(source), what, *timeoutS));
         backoff.pause();
     }
     int count = 0;

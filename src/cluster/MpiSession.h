@@ -21,17 +21,17 @@ namespace voxwall::cluster {
 
 /// A node that did not answer in time: the message names it, not the rank that noticed.
 class NodeLostError : public RuntimeError {
-public:
+  public:
     using RuntimeError::RuntimeError;
 };
 
 /// What a rank says at a start-up meeting.
 struct RankStatus {
-    int code = 0;           ///< 0 ok, else an ExitCode
-    std::string message;    ///< the error (code != 0)
+    int code = 0;         ///< 0 ok, else an ExitCode
+    std::string message;  ///< the error (code != 0)
     uint64_t manifestHash = 0;
     int fallbackLevel = 0;
-    std::string info;       ///< e.g. the GL renderer
+    std::string info;  ///< e.g. the GL renderer
 };
 
 struct RankInfo {
@@ -41,7 +41,7 @@ struct RankInfo {
 };
 
 class MpiSession {
-public:
+  public:
     /// MPI_Init_thread (funneled: the loader threads never call MPI).
     MpiSession();
     ~MpiSession();
@@ -69,17 +69,18 @@ public:
 
     /// Waits for all requests, sleeping between tests. With a deadline (seconds), NodeLostError
     /// naming the ranks whose request (owner[i], -1 for a collective) is still pending.
-    void waitAll(std::vector<MPI_Request>& requests, const std::vector<int>& owner, std::optional<double> timeoutS,
-                 const std::string& what) const;
+    void waitAll(std::vector<MPI_Request>& requests, const std::vector<int>& owner,
+                 std::optional<double> timeoutS, const std::string& what) const;
     /// Waits for a message from `source` with `tag` and receives it (any size).
-    std::string receive(int source, int tag, std::optional<double> timeoutS, const std::string& what) const;
+    std::string receive(int source, int tag, std::optional<double> timeoutS,
+                        const std::string& what) const;
     /// Sends bytes to `dest`, polling until sent.
     void send(const std::string& bytes, int dest, int tag) const;
 
     /// Prints "voxwall: error: <message>" and ends every rank (MPI_Abort with `code`).
     [[noreturn]] void abortJob(const std::string& message, int code) const;
 
-private:
+  private:
     int mRank = 0, mSize = 1;
     std::string mHost;
     std::vector<std::string> mHosts;

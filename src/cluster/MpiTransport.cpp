@@ -18,8 +18,8 @@ NodeReport MpiTransport::runFrame(const FrameState& state) {
 std::vector<TilePacket> MpiTransport::collectTiles() {
     std::vector<TilePacket> all;
     for (int r = 1; r < mMpi.size(); ++r) {
-        const std::string bytes =
-            mMpi.receive(r, kTagTiles, mTimeoutS, fmt::format("did not send its tiles of frame {}", mFrame));
+        const std::string bytes = mMpi.receive(
+            r, kTagTiles, mTimeoutS, fmt::format("did not send its tiles of frame {}", mFrame));
         auto tiles = unpackTiles(bytes, r, mMpi.hostOf(r));
         for (auto& t : tiles) all.push_back(std::move(t));
     }

@@ -11,15 +11,16 @@
 namespace voxwall::cluster {
 
 class MpiTransport final : public FrameTransport {
-public:
-    MpiTransport(MpiSession& mpi, double timeoutS) : mMpi(mpi), mChannel(mpi), mTimeoutS(timeoutS) {}
+  public:
+    MpiTransport(MpiSession& mpi, double timeoutS)
+        : mMpi(mpi), mChannel(mpi), mTimeoutS(timeoutS) {}
 
     NodeReport runFrame(const FrameState& state) override;
     std::vector<TilePacket> collectTiles() override;
     void finish() override;
     int ranks() const override { return mMpi.size(); }
 
-private:
+  private:
     MpiSession& mMpi;
     FrameChannel mChannel;
     double mTimeoutS;

@@ -17,10 +17,13 @@ namespace voxwall::cluster {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 }  // namespace
 
-std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col, int row) {
+std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col,
+                                   int row) {
     // WallMosaic's rectangle: edges rounded, not sizes.
     const auto canvas = wall.canvasPx();
     const double f = tileScale * std::min(1.0, maxWidth / (canvas[0] * tileScale));
@@ -42,7 +45,8 @@ struct NodeRenderer::Impl {
         Box3i textureBox0;
     };
 
-    Impl(const store::VolumeStore& s, render::GlPlatform platform) : store(s), context(platform), loader(s) {}
+    Impl(const store::VolumeStore& s, render::GlPlatform platform)
+        : store(s), context(platform), loader(s) {}
 
     const store::VolumeStore& store;
     render::EglContext context;  // before everything that needs GL, destroyed after it
@@ -65,7 +69,8 @@ struct NodeRenderer::Impl {
     }
 };
 
-NodeRenderer::NodeRenderer(const store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform)
+NodeRenderer::NodeRenderer(const store::VolumeStore& store, NodeSetup setup,
+                           render::GlPlatform platform)
     : mImpl(std::make_unique<Impl>(store, platform)), mSetup(std::move(setup)) {
     auto& m = *mImpl;
     m.wallRenderer = std::make_unique<render::WallRenderer>(store, mSetup.tf);
@@ -81,8 +86,12 @@ NodeRenderer::NodeRenderer(const store::VolumeStore& store, NodeSetup setup, ren
 
 NodeRenderer::~NodeRenderer() = default;
 
-int NodeRenderer::fallbackLevel() const { return mImpl->fallbackLevel; }
-std::string NodeRenderer::glDescription() const { return mImpl->context.description(); }
+int NodeRenderer::fallbackLevel() const {
+    return mImpl->fallbackLevel;
+}
+std::string NodeRenderer::glDescription() const {
+    return mImpl->context.description();
+}
 
 bool NodeRenderer::readyFor(int level) const {
     const auto& m = *mImpl;
@@ -118,7 +127,8 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
         // interactive rates); every tile draws the resident fallback texture.
         if (!m.plannedView.empty()) m.dropPlan();
         const glm::dvec3 extent = view::volumeExtent(manifest);
-        for (auto& t : m.tiles) t.view = view::tileView(mSetup.wall, state.view, extent, t.col, t.row);
+        for (auto& t : m.tiles)
+            t.view = view::tileView(mSetup.wall, state.view, extent, t.col, t.row);
     } else if (const std::string key = state.view.toJson().dump(); key != m.plannedView) {
         m.dropPlan();
         const auto plan = view::planWall(manifest, mSetup.wall, state.view, mSetup.plan);
@@ -133,7 +143,8 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
             // Progressive: start one level below the fallback (the fallback shows that level
             // already); a plain render loads the final level at once.
             const int finalLevel = *tp.level;
-            const int start = state.waitForLoads ? finalLevel : std::max(finalLevel, m.fallbackLevel - 1);
+            const int start =
+                state.waitForLoads ? finalLevel : std::max(finalLevel, m.fallbackLevel - 1);
             if (!state.waitForLoads && finalLevel >= m.fallbackLevel) continue;
             requests.push_back({s, *tp.box, start, finalLevel});
         }
@@ -157,23 +168,27 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
         const bool showsData = state.interacting || t.planBox.has_value();
         if (showsData) {
             const bool useFallback =
-                state.interacting || (!state.waitForLoads && (state.targetLevel >= m.fallbackLevel ||
-                                                              *t.budgetLevel >= m.fallbackLevel));
+                state.interacting ||
+                (!state.waitForLoads &&
+                 (state.targetLevel >= m.fallbackLevel || *t.budgetLevel >= m.fallbackLevel));
             if (useFallback) {
                 tex = &m.wallRenderer->fallback(o).texture();
                 f.fallback = true;
             } else {
-                const int level = state.waitForLoads ? *t.budgetLevel : std::max(state.targetLevel, *t.budgetLevel);
+                const int level = state.waitForLoads ? *t.budgetLevel
+                                                     : std::max(state.targetLevel, *t.budgetLevel);
                 if (t.textureLevel != level) {
                     // Normally loaded already: the front-end steps only when every node is ready.
                     LoadedLevel loaded = m.loader.take(s, level);
                     f.loadMs = loaded.loadMs;
                     f.warnings = std::move(loaded.warnings);
                     const int64_t scaleK = int64_t{1} << loaded.volume.level;
-                    t.textureBox0 = intersect({loaded.volume.box.lo * scaleK, loaded.volume.box.hi * scaleK},
-                                              manifest.volumeBox());
+                    t.textureBox0 =
+                        intersect({loaded.volume.box.lo * scaleK, loaded.volume.box.hi * scaleK},
+                                  manifest.volumeBox());
                     t.texture.reset();
-                    t.texture.emplace(render::uploadOrCoarser(std::move(loaded.volume), dims, f.warnings, &f.uploadMs));
+                    t.texture.emplace(render::uploadOrCoarser(std::move(loaded.volume), dims,
+                                                              f.warnings, &f.uploadMs));
                     t.textureLevel = level;
                 }
                 tex = &*t.texture;

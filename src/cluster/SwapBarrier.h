@@ -8,7 +8,7 @@
 namespace voxwall::cluster {
 
 class SwapBarrier {
-public:
+  public:
     explicit SwapBarrier(MPI_Comm comm) : mComm(comm) {}
     /// Arrives at the barrier; the request completes once every rank has arrived.
     MPI_Request arrive() const {
@@ -17,7 +17,7 @@ public:
         return r;
     }
 
-private:
+  private:
     MPI_Comm mComm;
 };
 

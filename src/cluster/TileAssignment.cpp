@@ -30,8 +30,9 @@ TileAssignment assignTiles(const wall::Wall& wall, const std::vector<std::string
                 }
         }
         // Every rank on the same host as every node (one machine) says nothing: use rank order.
-        const bool oneHost = std::all_of(workerHosts.begin(), workerHosts.end(),
-                                         [&](const std::string& h) { return h == workerHosts.front(); });
+        const bool oneHost =
+            std::all_of(workerHosts.begin(), workerHosts.end(),
+                        [&](const std::string& h) { return h == workerHosts.front(); });
         a.byHost = all && !oneHost;
         for (size_t w = 0; w < workers; ++w)
             a.tiles[w] = wall.tilesOfNode(a.byHost ? nodeOfWorker[w] : int(w));
@@ -48,7 +49,8 @@ TileAssignment assignTiles(const wall::Wall& wall, const std::vector<std::string
         a.tiles[w].assign(order.begin() + long(begin), order.begin() + long(end));
     }
     a.warning = fmt::format(
-        "the {} wall has {} nodes but there are {} render ranks (mpirun -np {}); spreading its {} tiles over them{}",
+        "the {} wall has {} nodes but there are {} render ranks (mpirun -np {}); spreading its {} "
+        "tiles over them{}",
         wall.name, nodes, workers, workers + 1, t, workers > t ? " (some ranks draw nothing)" : "");
     return a;
 }

@@ -21,7 +21,8 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 Box3i widenForLevel(const Box3i& box, int level, Vec3i dims) {
     const int64_t s = int64_t{1} << level;
     Box3i b{{(box.lo.x / s - 1) * s, (box.lo.y / s - 1) * s, (box.lo.z / s - 1) * s},
-            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s, (ceilDiv(box.hi.z, s) + 1) * s}};
+            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s,
+             (ceilDiv(box.hi.z, s) + 1) * s}};
     return intersect(b, {{0, 0, 0}, dims});
 }
 
@@ -38,14 +39,16 @@ store::LevelVolume cropLevelVolume(const store::LevelVolume& v, const Box3i& box
     const size_t row = size_t(d.x) * bps;
     for (int64_t z = 0; z < d.z; ++z)
         for (int64_t y = 0; y < d.y; ++y) {
-            const int64_t sz = box.lo.z - v.box.lo.z + z, sy = box.lo.y - v.box.lo.y + y, sx = box.lo.x - v.box.lo.x;
-            std::memcpy(&out.data[size_t((z * d.y + y) * d.x) * bps], &v.data[size_t((sz * s.y + sy) * s.x + sx) * bps],
-                        row);
+            const int64_t sz = box.lo.z - v.box.lo.z + z, sy = box.lo.y - v.box.lo.y + y,
+                          sx = box.lo.x - v.box.lo.x;
+            std::memcpy(&out.data[size_t((z * d.y + y) * d.x) * bps],
+                        &v.data[size_t((sz * s.y + sy) * s.x + sx) * bps], row);
         }
     return out;
 }
 
-TileLoader::TileLoader(const store::VolumeStore& store) : mStore(store), mThread([this] { run(); }) {}
+TileLoader::TileLoader(const store::VolumeStore& store)
+    : mStore(store), mThread([this] { run(); }) {}
 
 TileLoader::~TileLoader() {
     {
@@ -84,7 +87,8 @@ LoadedLevel TileLoader::take(size_t slot, int level) {
     if (mError) std::rethrow_exception(std::exchange(mError, nullptr));
     LoadedLevel out = std::move(mResults.at({slot, level}));
     for (auto it = mResults.begin(); it != mResults.end();)
-        it = it->first.first == slot && it->first.second >= level ? mResults.erase(it) : std::next(it);
+        it = it->first.first == slot && it->first.second >= level ? mResults.erase(it)
+                                                                  : std::next(it);
     return out;
 }
 
@@ -139,18 +143,21 @@ void TileLoader::load(uint64_t generation, std::vector<LoadRequest> requests) {
                     // The box is widened for the start level: it holds every finer level's
                     // widened box, so one ProgressiveBox serves all levels of the tile.
                     if (!boxes[i])
-                        boxes[i].emplace(mStore, widenForLevel(r.planBox, r.startLevel, dims), r.startLevel);
+                        boxes[i].emplace(mStore, widenForLevel(r.planBox, r.startLevel, dims),
+                                         r.startLevel);
                     else
                         boxes[i]->refine();
                     // readBox's level-k box for box0, so the texture is the one WallRenderer makes.
-                    const Box3i boxK = intersect(toLevel(box0, k), {{0, 0, 0}, mStore.manifest().levelDims(k)});
+                    const Box3i boxK =
+                        intersect(toLevel(box0, k), {{0, 0, 0}, mStore.manifest().levelDims(k)});
                     out.volume = cropLevelVolume(boxes[i]->volume(), boxK);
                 } catch (const FormatError& e) {
                     // A corrupt brick: from here on this tile reads each level on its own, going
                     // coarser where needed (the single-process renderer's rule).
                     tolerant[i] = true;
                     boxes[i].reset();
-                    out.warnings.push_back(fmt::format("progressive load failed ({}); reading level by level", e.what()));
+                    out.warnings.push_back(fmt::format(
+                        "progressive load failed ({}); reading level by level", e.what()));
                 }
             }
             if (tolerant[i]) out.volume = render::readLevelOrCoarser(mStore, k, box0, out.warnings);

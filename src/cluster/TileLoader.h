@@ -22,8 +22,8 @@
 namespace voxwall::cluster {
 
 struct LoadRequest {
-    size_t slot = 0;   ///< the node's tile slot
-    Box3i planBox;     ///< level-0 box from the plan (unwidened)
+    size_t slot = 0;                     ///< the node's tile slot
+    Box3i planBox;                       ///< level-0 box from the plan (unwidened)
     int startLevel = 0, finalLevel = 0;  ///< startLevel >= finalLevel
 };
 
@@ -41,7 +41,7 @@ Box3i widenForLevel(const Box3i& box, int level, Vec3i dims);
 store::LevelVolume cropLevelVolume(const store::LevelVolume& v, const Box3i& box);
 
 class TileLoader {
-public:
+  public:
     explicit TileLoader(const store::VolumeStore& store);
     ~TileLoader();
     TileLoader(const TileLoader&) = delete;
@@ -58,7 +58,7 @@ public:
     /// Rethrows an error the loader thread hit (an unreadable store), once.
     void rethrowIfFailed();
 
-private:
+  private:
     void run();
     void load(uint64_t generation, std::vector<LoadRequest> requests);
     bool stale(uint64_t generation) const;

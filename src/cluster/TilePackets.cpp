@@ -15,13 +15,22 @@ std::string packTiles(const std::vector<TilePacket>& tiles) {
     size_t pixels = 0;
     for (const auto& p : tiles) {
         const auto& f = p.frame;
-        nlohmann::json t{{"col", f.col},           {"row", f.row},         {"fallback", f.fallback},
-                         {"voxels", f.voxels},     {"load_ms", f.loadMs},  {"upload_ms", f.uploadMs},
-                         {"render_ms", f.renderMs}, {"warnings", f.warnings}, {"w", f.image.width},
-                         {"h", f.image.height},    {"full_w", p.width},    {"full_h", p.height}};
+        nlohmann::json t{{"col", f.col},
+                         {"row", f.row},
+                         {"fallback", f.fallback},
+                         {"voxels", f.voxels},
+                         {"load_ms", f.loadMs},
+                         {"upload_ms", f.uploadMs},
+                         {"render_ms", f.renderMs},
+                         {"warnings", f.warnings},
+                         {"w", f.image.width},
+                         {"h", f.image.height},
+                         {"full_w", p.width},
+                         {"full_h", p.height}};
         t["level"] = f.level ? nlohmann::json(*f.level) : nlohmann::json(nullptr);
         if (f.box)
-            t["box"] = {f.box->lo.x, f.box->lo.y, f.box->lo.z, f.box->hi.x, f.box->hi.y, f.box->hi.z};
+            t["box"] = {f.box->lo.x, f.box->lo.y, f.box->lo.z,
+                        f.box->hi.x, f.box->hi.y, f.box->hi.z};
         h.push_back(std::move(t));
         pixels += f.image.rgba.size();
     }
@@ -31,13 +40,16 @@ std::string packTiles(const std::vector<TilePacket>& tiles) {
     out.reserve(4 + header.size() + pixels);
     out.append(reinterpret_cast<const char*>(&n), 4);
     out += header;
-    for (const auto& p : tiles) out.append(reinterpret_cast<const char*>(p.frame.image.rgba.data()), p.frame.image.rgba.size());
+    for (const auto& p : tiles)
+        out.append(reinterpret_cast<const char*>(p.frame.image.rgba.data()),
+                   p.frame.image.rgba.size());
     return out;
 }
 
 std::vector<TilePacket> unpackTiles(std::string_view bytes, int rank, const std::string& host) {
     auto bad = [&](const std::string& why) {
-        return FormatError(fmt::format("tiles from rank {} (host {}) are malformed: {}", rank, host, why));
+        return FormatError(
+            fmt::format("tiles from rank {} (host {}) are malformed: {}", rank, host, why));
     };
     if (bytes.size() < 4) throw bad("short message");
     uint32_t n;

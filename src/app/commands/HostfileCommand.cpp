@@ -27,15 +27,19 @@ int runHostfile(const HostfileCli& c) {
         return 0;
     }
     writeFileAtomic(c.out, text);
-    fmt::print("wrote {}: {} ranks (front-end + {} nodes)\n", c.out, cluster::ranksFor(w), w.nodes.size());
+    fmt::print("wrote {}: {} ranks (front-end + {} nodes)\n", c.out, cluster::ranksFor(w),
+               w.nodes.size());
     return 0;
 }
 
 CommandRegistration reg("hostfile", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("hostfile", "Print an Open MPI hostfile for a wall (rank 0 the front-end, one rank per node)");
+    auto* sub = parent.add_subcommand(
+        "hostfile",
+        "Print an Open MPI hostfile for a wall (rank 0 the front-end, one rank per node)");
     auto c = std::make_shared<HostfileCli>();
     sub->add_option("WALL", c->wall, "Wall preset or file")->required();
-    sub->add_option("--front-end", c->frontEnd, "Host of the front-end (rank 0)")->capture_default_str();
+    sub->add_option("--front-end", c->frontEnd, "Host of the front-end (rank 0)")
+        ->capture_default_str();
     sub->add_option("--out", c->out, "Write to this file instead of stdout");
     return [c] { return runHostfile(*c); };
 });

@@ -35,7 +35,8 @@ TEST(CameraPath, SegmentsStartFromThePreviousEndAndInterpolate) {
 }
 
 TEST(CameraPath, AcceptsAnObjectWithSegments) {
-    const auto path = CameraPath::fromJson(json::parse(R"({"segments": [{"view": {"zoom": 2}}]})"), {}, "p");
+    const auto path =
+        CameraPath::fromJson(json::parse(R"({"segments": [{"view": {"zoom": 2}}]})"), {}, "p");
     EXPECT_DOUBLE_EQ(path.segments()[0].from.zoom, 2);
 }
 
@@ -50,9 +51,11 @@ TEST(CameraPath, ErrorsNameTheFileAndSegment) {
     };
     EXPECT_NE(err("[]").find("path.json"), std::string::npos);
     EXPECT_NE(err(R"([{"frame": 3}])").find("segment 0: unknown key 'frame'"), std::string::npos);
-    EXPECT_NE(err(R"([{}, {"frames": 2, "to": {"zoom": 2}}])").find("segment 1"), std::string::npos);
+    EXPECT_NE(err(R"([{}, {"frames": 2, "to": {"zoom": 2}}])").find("segment 1"),
+              std::string::npos);
     EXPECT_NE(err(R"([{"frames": 0}])").find("at least 1"), std::string::npos);
-    EXPECT_NE(err(R"([{"interacting": true, "until": "refined"}])").find("still"), std::string::npos);
+    EXPECT_NE(err(R"([{"interacting": true, "until": "refined"}])").find("still"),
+              std::string::npos);
     EXPECT_NE(err(R"([{"view": {"zoom": -1}}])").find("segment 0"), std::string::npos);
     EXPECT_NE(err(R"([{"frames": "x"}])").find("segment 0"), std::string::npos);
 }

@@ -24,8 +24,8 @@ struct TempDir {
     ~TempDir() { std::filesystem::remove_all(path); }
 };
 
-inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 3, int depth = 2,
-                                            const std::string& name = "s.store") {
+inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 3,
+                                            int depth = 2, const std::string& name = "s.store") {
     auto reader = io::synthetic(dims);
     store::ConvertOptions opt;
     opt.levels = levels;

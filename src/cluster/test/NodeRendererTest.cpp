@@ -36,7 +36,8 @@ struct Fixture {
 
 int maxDiff(const render::Image& a, const render::Image& b) {
     int m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    for (size_t i = 0; i < a.rgba.size(); ++i)
+        m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
     return m;
 }
 

@@ -13,7 +13,8 @@ TEST(TileLoader, WidenedBoxesNestAndCropMatchesReadBox) {
     const store::VolumeStore store(test::syntheticStore(dir, {60, 52, 44}));
     const Vec3i dims = store.manifest().dims;
     const Box3i plan{{13, 20, 7}, {41, 50, 30}};
-    for (int k = 0; k <= 2; ++k) EXPECT_TRUE(widenForLevel(plan, k + 1, dims).contains(widenForLevel(plan, k, dims)));
+    for (int k = 0; k <= 2; ++k)
+        EXPECT_TRUE(widenForLevel(plan, k + 1, dims).contains(widenForLevel(plan, k, dims)));
     const auto big = store.readBox(1, widenForLevel(plan, 3, dims));
     const Box3i box0 = widenForLevel(plan, 1, dims);
     const auto direct = store.readBox(1, box0);

@@ -12,8 +12,8 @@
 #include <fstream>
 #include <map>
 #include <set>
-#include <vector>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -44,31 +44,38 @@ Run shell(const std::string& cmd) {
     return r;
 }
 
-const std::string kExe = std::getenv("VOXWALL_TEST_EXE") ? std::getenv("VOXWALL_TEST_EXE") : VOXWALL_EXE;
+const std::string kExe =
+    std::getenv("VOXWALL_TEST_EXE") ? std::getenv("VOXWALL_TEST_EXE") : VOXWALL_EXE;
 const std::string kWall = std::string(VOXWALL_SOURCE_DIR) + "/src/cluster/test/data/wall-4x2.json";
 
 std::string mpirun(int np, const std::string& env = "") {
-    return std::string(VOXWALL_MPIRUN) + " --allow-run-as-root --oversubscribe -x LP_NUM_THREADS=1 " + env + " -np " +
+    return std::string(VOXWALL_MPIRUN) +
+           " --allow-run-as-root --oversubscribe -x LP_NUM_THREADS=1 " + env + " -np " +
            std::to_string(np) + " ";
 }
 
 /// A 4x2 wall at small scale: view and budgets such that every tile shows data, levels differ
 /// between tiles, and the fallback is coarser than all of them.
-const std::string kWallArgs = " --wall " + kWall + " --zoom 1.9 --budget 24k --fallback-budget 3k ";
+const std::string kWallArgs = " --wall " + kWall + " --zoom 1.9 --budget 24k --fallback-budget 500 ";
 const std::string kView = kWallArgs + "--rotate 15,35,0 ";
 
 class ClusterMpi : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         sDir = fs::temp_directory_path() / ("voxwall-cluster-mpi-" + std::to_string(::getpid()));
         fs::remove_all(sDir);
         fs::create_directories(sDir);
         const std::string raw = (sDir / "vol.raw").string();
         ASSERT_EQ(shell(kExe + " synth " + raw + " --dims 96,80,72").exitCode, 0);
-        ASSERT_EQ(shell(kExe + " convert " + raw + " " + store() + " --dims 96,80,72 --levels 4 --depth 2 --no-progress").exitCode, 0);
+        ASSERT_EQ(shell(kExe + " convert " + raw + " " + store() +
+                        " --dims 96,80,72 --levels 4 --depth 2 --no-progress")
+                      .exitCode,
+                  0);
         // The same volume converted differently: another store, another manifest.
         ASSERT_EQ(shell(kExe + " convert " + raw + " " + (sDir / "other.store").string() +
-                        " --dims 96,80,72 --levels 3 --depth 2 --no-progress").exitCode, 0);
+                        " --dims 96,80,72 --levels 3 --depth 2 --no-progress")
+                      .exitCode,
+                  0);
         std::ofstream(sDir / "path.json") << R"([
   {"view": {"rotate": [0, 0, 0]}, "interacting": true, "frames": 3, "to": {"rotate": [15, 35, 0]}},
   {"until": "refined"},
@@ -86,7 +93,9 @@ protected:
     }
     static std::string store() { return (sDir / "s.store").string(); }
     static std::string dir(const std::string& name) { return (sDir / name).string(); }
-    static json stats(const std::string& out) { return json::parse(std::ifstream(fs::path(out) / "stats.json")); }
+    static json stats(const std::string& out) {
+        return json::parse(std::ifstream(fs::path(out) / "stats.json"));
+    }
     static fs::path sDir;
 };
 fs::path ClusterMpi::sDir;
@@ -94,7 +103,8 @@ fs::path ClusterMpi::sDir;
 int maxDiff(const voxwall::render::Image& a, const voxwall::render::Image& b) {
     if (a.width != b.width || a.height != b.height) return 999;
     int m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    for (size_t i = 0; i < a.rgba.size(); ++i)
+        m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
     return m;
 }
 
@@ -107,7 +117,8 @@ int countLines(const std::string& text, const std::string& what) {
 TEST_F(ClusterMpi, FiveRanksGiveTheMosaicOfOneProcess) {
     const auto one = shell(kExe + " -q render " + store() + kView + "--out " + dir("one"));
     ASSERT_EQ(one.exitCode, 0) << one.out;
-    const auto five = shell(mpirun(5) + kExe + " -q render " + store() + kView + "--out " + dir("five"));
+    const auto five =
+        shell(mpirun(5) + kExe + " -q render " + store() + kView + "--out " + dir("five"));
     ASSERT_EQ(five.exitCode, 0) << five.out;
     using voxwall::render::readPng;
     const auto a = readPng(dir("one") + "/wall.png"), b = readPng(dir("five") + "/wall.png");
@@ -136,9 +147,11 @@ TEST_F(ClusterMpi, FiveRanksGiveTheMosaicOfOneProcess) {
 }
 
 TEST_F(ClusterMpi, OtherRankCountsSpreadTheTilesWithAWarning) {
-    const auto three = shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("three"));
+    const auto three =
+        shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("three"));
     ASSERT_EQ(three.exitCode, 0) << three.out;
-    EXPECT_NE(three.out.find("4 nodes but there are 2 render ranks"), std::string::npos) << three.out;
+    EXPECT_NE(three.out.find("4 nodes but there are 2 render ranks"), std::string::npos)
+        << three.out;
     const auto one = shell(kExe + " -q render " + store() + kView + "--out " + dir("one3"));
     ASSERT_EQ(one.exitCode, 0) << one.out;
     using voxwall::render::readPng;
@@ -164,7 +177,8 @@ Levels checkRefinement(const json& s) {
         if (f["interacting"]) {
             inRun = false;
             for (const auto& t : f["tiles"]) {
-                EXPECT_TRUE(t["fallback"].get<bool>()) << "frame " << i << ": interacting shows the fallback";
+                EXPECT_TRUE(t["fallback"].get<bool>())
+                    << "frame " << i << ": interacting shows the fallback";
                 EXPECT_EQ(t["level"], fb);
             }
             continue;
@@ -184,35 +198,40 @@ Levels checkRefinement(const json& s) {
         for (size_t i : run) {
             const auto& f = frames[i];
             const int target = f["target"];
-            EXPECT_LE(target, prevTarget) << "frame " << i << ": the target went coarser while still";
+            EXPECT_LE(target, prevTarget)
+                << "frame " << i << ": the target went coarser while still";
             if (target < prevTarget && prevTarget != INT32_MAX) ++steps;
             prevTarget = target;
             EXPECT_EQ(f["tiles"].size(), 8u);
             for (const auto& t : f["tiles"]) {
                 const std::pair<int, int> k{t["col"], t["row"]};
                 const int want = target >= fb ? fb : std::max(target, final[k]);
-                EXPECT_EQ(t["level"].get<int>(), want) << "frame " << i << " tile " << k.first << "," << k.second;
+                EXPECT_EQ(t["level"].get<int>(), want)
+                    << "frame " << i << " tile " << k.first << "," << k.second;
                 EXPECT_EQ(t["fallback"].get<bool>(), target >= fb) << "frame " << i;
             }
         }
         last = final;
     }
-    EXPECT_GE(steps, 4) << "the still runs should refine in several steps";
+    EXPECT_GE(steps, 6) << "the still runs should refine in several steps";
     EXPECT_EQ(s["refinements"].size(), 2u);
     return last;
 }
 
 TEST_F(ClusterMpi, CameraPathSwitchesEveryTileInTheSameFrame) {
-    const std::string args = " -q render " + store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 20 ";
+    const std::string args =
+        " -q render " + store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 20 ";
     const auto five = shell(mpirun(5) + kExe + args + "--out " + dir("path5"));
     ASSERT_EQ(five.exitCode, 0) << five.out;
     const json s = stats(dir("path5"));
     const auto last = checkRefinement(s);
     // Each tile stops at its own budget level: that of a plain render of the final view.
-    const auto plain = shell(kExe + " -q render " + store() + kWallArgs + "--rotate 25,60,0 --out " + dir("plain"));
+    const auto plain = shell(kExe + " -q render " + store() + kWallArgs +
+                             "--rotate 25,60,0 --out " + dir("plain"));
     ASSERT_EQ(plain.exitCode, 0) << plain.out;
     for (const auto& t : stats(dir("plain"))["tiles"])
-        EXPECT_EQ((last.at({t["col"], t["row"]})), t["level"].get<int>()) << t["col"] << "," << t["row"];
+        EXPECT_EQ((last.at({t["col"], t["row"]})), t["level"].get<int>())
+            << t["col"] << "," << t["row"];
     // One mosaic per frame.
     const int frames = s["frame_count"];
     EXPECT_TRUE(fs::exists(dir("path5") + "/frames/frame_0000.png"));
@@ -228,8 +247,9 @@ TEST_F(ClusterMpi, CameraPathSwitchesEveryTileInTheSameFrame) {
 }
 
 TEST_F(ClusterMpi, MissingStoreOnOneRankEndsTheJobWithOneMessage) {
-    const auto r = shell(mpirun(4) + kExe + " -q render " + store() + kView + "--out " + dir("m") + " : -np 1 " + kExe +
-                         " -q render " + dir("nowhere.store") + kView + "--out " + dir("m"));
+    const auto r = shell(mpirun(4) + kExe + " -q render " + store() + kView + "--out " + dir("m") +
+                         " : -np 1 " + kExe + " -q render " + dir("nowhere.store") + kView +
+                         "--out " + dir("m"));
     EXPECT_NE(r.exitCode, 0) << r.out;
     EXPECT_LT(r.seconds, 30);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
@@ -238,8 +258,9 @@ TEST_F(ClusterMpi, MissingStoreOnOneRankEndsTheJobWithOneMessage) {
 }
 
 TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
-    const auto r = shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("d") + " : -np 2 " + kExe +
-                         " -q render " + dir("other.store") + kView + "--out " + dir("d"));
+    const auto r = shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("d") +
+                         " : -np 2 " + kExe + " -q render " + dir("other.store") + kView +
+                         "--out " + dir("d"));
     EXPECT_NE(r.exitCode, 0) << r.out;
     EXPECT_LT(r.seconds, 30);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
@@ -248,16 +269,18 @@ TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
 }
 
 TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {
-    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=kill:2:4") + kExe + " -q render " + store() + kView +
-                         "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("k"));
+    const auto r =
+        shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=kill:2:4") + kExe + " -q render " + store() +
+              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("k"));
     EXPECT_NE(r.exitCode, 0) << r.out;
     EXPECT_LT(r.seconds, 30);
     EXPECT_NE(r.out.find("rank 2"), std::string::npos) << r.out;  // Open MPI names the dead rank
 }
 
 TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
-    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2 -x VOXWALL_FRAME_TIMEOUT=3") + kExe + " -q render " +
-                         store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("h"));
+    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2 -x VOXWALL_FRAME_TIMEOUT=3") +
+                         kExe + " -q render " + store() + kView + "--camera-path " +
+                         dir("path.json") + " --refine-ms 0 --out " + dir("h"));
     EXPECT_NE(r.exitCode, 0) << r.out;
     EXPECT_LT(r.seconds, 30);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;

@@ -27,7 +27,7 @@ struct CameraSegment {
 };
 
 class CameraPath {
-public:
+  public:
     /// base: the command line's view. FormatError naming `where` and the segment otherwise.
     static CameraPath fromJson(const nlohmann::json& j, const view::ViewParams& base,
                                const std::filesystem::path& where);
@@ -37,7 +37,7 @@ public:
 
     const std::vector<CameraSegment>& segments() const { return mSegments; }
 
-private:
+  private:
     std::vector<CameraSegment> mSegments;
 };
 

@@ -15,9 +15,9 @@
 namespace voxwall::cluster {
 
 struct ClusterOptions {
-    double refineMs = 250;               ///< --refine-ms: time between refinement steps
-    std::filesystem::path cameraPath;    ///< --camera-path (empty: one still frame)
-    int mosaicWidth = 4096;              ///< wall.png / frame mosaics at most this wide
+    double refineMs = 250;             ///< --refine-ms: time between refinement steps
+    std::filesystem::path cameraPath;  ///< --camera-path (empty: one still frame)
+    int mosaicWidth = 4096;            ///< wall.png / frame mosaics at most this wide
     /// A frame whose nodes have not all answered within this many seconds ends the job (a hung
     /// or lost node). $VOXWALL_FRAME_TIMEOUT overrides it.
     double frameTimeoutS = 60;

@@ -30,7 +30,7 @@ struct FrameState {
     /// Plain (single-picture) render: each node waits for its tiles' final levels instead of
     /// showing what is loaded; targetLevel is then 0.
     bool waitForLoads = false;
-    bool quit = false;         ///< no frame: the nodes write their last tiles and leave
+    bool quit = false;  ///< no frame: the nodes write their last tiles and leave
     std::optional<render::TransferFunction> tf;  ///< set on frame 0 and when it changes
 
     nlohmann::json toJson() const;

@@ -12,6 +12,8 @@ namespace voxwall::cluster {
 /// The hostfile text (with a comment header giving the mpirun line).
 std::string hostfileFor(const wall::Wall& wall, const std::string& frontEndHost);
 /// Ranks a launch of this wall needs: one per node plus the front-end.
-inline int ranksFor(const wall::Wall& wall) { return int(wall.nodes.size()) + 1; }
+inline int ranksFor(const wall::Wall& wall) {
+    return int(wall.nodes.size()) + 1;
+}
 
 }  // namespace voxwall::cluster

@@ -50,7 +50,7 @@ struct TileFrame {
 };
 
 class NodeRenderer {
-public:
+  public:
     /// Makes its own headless GL context, loads the fallback texture. RuntimeError for GL,
     /// store errors as VolumeStore's.
     NodeRenderer(const store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
@@ -71,7 +71,7 @@ public:
     std::string glDescription() const;
     const NodeSetup& setup() const { return mSetup; }
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
     NodeSetup mSetup;
@@ -79,6 +79,7 @@ private:
 
 /// The tile's size in a WallMosaic of this wall (WallMosaic's rounding), so that nodes send
 /// their tiles already downscaled and the front-end places them without resampling again.
-std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col, int row);
+std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col,
+                                   int row);
 
 }  // namespace voxwall::cluster

@@ -11,7 +11,7 @@
 namespace voxwall::cluster {
 
 class RefinementClock {
-public:
+  public:
     /// fallbackLevel: the level of the resident fallback texture (the coarsest shown).
     RefinementClock(int fallbackLevel, double refineMs);
 
@@ -28,7 +28,7 @@ public:
     /// When the last step happened (or interaction stopped), ms.
     double lastStepMs() const { return mLastStepMs; }
 
-private:
+  private:
     int mFallbackLevel;
     double mRefineMs;
     int mTarget;

@@ -18,8 +18,8 @@ namespace voxwall::cluster {
 struct TileAssignment {
     /// tiles[w]: indices into wall.tiles drawn by worker w (MPI rank w+1), in display order.
     std::vector<std::vector<size_t>> tiles;
-    bool byHost = false;   ///< ranks matched to nodes by host name
-    std::string warning;   ///< non-empty when the rank count differs from the node count
+    bool byHost = false;  ///< ranks matched to nodes by host name
+    std::string warning;  ///< non-empty when the rank count differs from the node count
 };
 
 /// workerHosts[w]: host name of worker w (rank w+1). At least one worker.
