@@ -129,8 +129,9 @@ std::vector<InputEvent> InputScript::poll(double nowS, const Status& status) {
         }
         ++mNext;
         mStepStart = -1;
-        // A drag ends the frame: the release must be seen before what follows it.
-        if (st.type == "drag") return out;
+        // An event ends the frame: the viewer must apply it (a release, a reset) before a
+        // following wait looks at its status.
+        if (st.type != "wait") return out;
     }
     return out;
 }

@@ -145,7 +145,7 @@ void TileLoader::run() {
             if (mQuit) return;
             mHasJob = false;
             generation = mGeneration.load();
-            for (auto& r : mJobTiles) tiles.push_back({r, std::nullopt, -1});
+            for (auto& r : mJobTiles) tiles.emplace_back().request = r;
             startLevel = mJobStart;
         }
         try {
@@ -161,6 +161,40 @@ void TileLoader::run() {
         }
         mState = State::Idle;
     }
+}
+
+int TileLoader::cacheBricks(const store::LevelVolume& v, const Box3i& box0) {
+    const auto& cache = mStore.cache();
+    if (!cache) return 0;
+    const auto& m = mStore.manifest();
+    const int k = v.level;
+    const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
+    const size_t sb = sampleBytes(v.sampleType);
+    const Vec3i vd = v.box.size();
+    int inserted = 0;
+    for (const auto* b : mStore.bricksTouching(box0)) {
+        if (cache->contains(b->path, k)) continue;
+        const Vec3i origin{b->index.x * bd.x, b->index.y * bd.y, b->index.z * bd.z};
+        const Box3i region = intersect({origin, origin + bd}, v.box);
+        // Only whole bricks (box0 is brick-aligned, so all of them): the entry is the brick's
+        // padded extent at level k; the padding past the volume's edge is never read.
+        if (region != intersect({origin, origin + bd}, {{0, 0, 0}, m.levelDims(k)})) continue;
+        auto samples =
+            std::make_shared<std::vector<std::byte>>(size_t(bd.product()) * sb, std::byte{0});
+        const Vec3i rd = region.size();
+        for (int64_t z = 0; z < rd.z; ++z)
+            for (int64_t y = 0; y < rd.y; ++y) {
+                const int64_t vz = region.lo.z + z - v.box.lo.z, vy = region.lo.y + y - v.box.lo.y,
+                              vx = region.lo.x - v.box.lo.x;
+                const int64_t bz = region.lo.z + z - origin.z, by = region.lo.y + y - origin.y,
+                              bx = region.lo.x - origin.x;
+                std::memcpy(&(*samples)[size_t((bz * bd.y + by) * bd.x + bx) * sb],
+                            &v.data[size_t((vz * vd.y + vy) * vd.x + vx) * sb], size_t(rd.x) * sb);
+            }
+        cache->insert(b->path, k, std::move(samples));
+        ++inserted;
+    }
+    return inserted;
 }
 
 bool TileLoader::allCached(const Box3i& box0, int level) const {
@@ -197,12 +231,17 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
                 ++batch.fromCache;
             } else {
                 if (!t.progressive || t.progressive->level() < k) {
-                    // Widened at the tile's first level, which covers every finer widening.
+                    // Widened at the tile's first level, which covers every finer widening, and
+                    // grown to whole bricks so that every level it decodes can go into the cache.
                     const int first = std::max(startLevel, t.request.budgetLevel);
-                    t.progressive.emplace(mStore, widen(t.request.box, first, dims), k, &stats);
+                    t.progressiveBox = widen(t.request.box, first, dims);
+                    for (const auto* b : mStore.bricksTouching(t.progressiveBox))
+                        t.progressiveBox = unite(t.progressiveBox, b->box);
+                    t.progressive.emplace(mStore, t.progressiveBox, k, &stats);
                 } else {
                     t.progressive->refineTo(k, &stats);
                 }
+                batch.cachedBricks += cacheBricks(t.progressive->volume(), t.progressiveBox);
                 batch.tiles.emplace_back(crop(t.progressive->volume(), levelBox(m, box, k)));
                 ++batch.progressive;
             }
@@ -225,6 +264,7 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
     const auto& cache = mStore.cache();
     PrefetchReport report;
     report.generation = generation;
+    const uint64_t evictions0 = cache->stats().evictions;
     const auto t0 = Clock::now();
     auto fetch = [&](const Box3i& box0, int k) {
         if (cancelled(generation) || report.cacheFull) return;
@@ -249,12 +289,15 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
         for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k)
             fetch(widen(t.request.box, k, m.dims), k);
     for (const auto& t : tiles) {
-        const Box3i hull = intersect(
-            Box3i{t.request.box.lo - m.brickSize, t.request.box.hi + m.brickSize}, m.volumeBox());
-        for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k)
-            fetch(hull, k);
+        // The ring of bricks around those the tile reads (its box widened by a voxel already
+        // reaches into the neighbouring bricks).
+        for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k) {
+            const Box3i w = widen(t.request.box, k, m.dims);
+            fetch(intersect(Box3i{w.lo - m.brickSize, w.hi + m.brickSize}, m.volumeBox()), k);
+        }
     }
     report.ms = msSince(t0);
+    report.evictions = cache->stats().evictions - evictions0;
     std::lock_guard lock(mMutex);
     if (!cancelled(generation)) mPrefetchReport = report;
 }

@@ -158,6 +158,8 @@ struct Viewer::Impl {
 // --- setup -------------------------------------------------------------------------------
 
 void Viewer::Impl::setup() {
+    // Bad scripts and log paths fail before a window opens.
+    if (!o.script.empty()) script = InputScript::load(o.script);
     log.open(o.log);
     const auto canvas = o.wall.canvasPx();
     factor = std::min(1.0, double(o.windowWidth) / canvas[0]);
@@ -200,7 +202,6 @@ void Viewer::Impl::setup() {
     }
     initialView = o.view;
     trackball.reset(o.view.rotateDeg);
-    if (!o.script.empty()) script = InputScript::load(o.script);
 
     log.write("start", {{"wall", o.wall.name},
                         {"tiles", slots.size()},

@@ -8,6 +8,8 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
+
 #include "voxwall/io/Phantom.h"
 #include "voxwall/store/Converter.h"
 #include "voxwall/viewer/TileLoader.h"
@@ -22,12 +24,12 @@ namespace {
 
 struct PhantomStore {
     fs::path dir;
-    PhantomStore() {
-        dir = fs::temp_directory_path() / ("voxwall-viewer-" + std::to_string(::getpid()));
+    PhantomStore(int size, int depth) {
+        dir = fs::temp_directory_path() / fmt::format("voxwall-viewer-{}-{}", ::getpid(), size);
         fs::remove_all(dir);
-        auto reader = io::sheppLogan3D({48, 48, 48});
+        auto reader = io::sheppLogan3D({size, size, size});
         store::ConvertOptions o;
-        o.depth = 2;  // 16^3 bricks
+        o.depth = depth;
         o.levels = 3;
         o.quiet = true;
         store::convertVolume(*reader, dir, o);
@@ -35,8 +37,15 @@ struct PhantomStore {
     ~PhantomStore() { fs::remove_all(dir); }
 };
 
+/// 48^3 in 16^3 bricks.
 const PhantomStore& phantom() {
-    static PhantomStore s;
+    static PhantomStore s(48, 2);
+    return s;
+}
+
+/// 64^3 in 8^3 bricks: enough bricks for a hull around a tile to matter.
+const PhantomStore& finePhantom() {
+    static PhantomStore s(64, 3);
     return s;
 }
 
@@ -101,18 +110,20 @@ TEST(TileLoader, ReadsOnlyTheNextDetail) {
     EXPECT_EQ(total, full);
 }
 
-TEST(TileLoader, PrefetchMakesTheSameViewFree) {
+TEST(TileLoader, RefinementFillsTheCache) {
     store::VolumeStore s(phantom().dir);
     s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
-    TileLoader l(s, true);
+    TileLoader l(s, false);
     uint64_t first = 0, second = 0;
+    int cached = 0;
     l.start(twoTiles(), 3);
-    for (int k = 3; k >= 0; --k) first += waitFor(l).stats.bytesRead;
-    waitIdle(l);
-    auto report = l.takePrefetchReport();
-    ASSERT_TRUE(report);
-    EXPECT_GT(report->boxes, 0);
-    EXPECT_FALSE(report->cacheFull);
+    for (int k = 3; k >= 0; --k) {
+        auto b = waitFor(l);
+        first += b.stats.bytesRead;
+        cached += b.cachedBricks;
+    }
+    EXPECT_GT(cached, 0);
+    // The same tiles again (the same view after a reset): every level from RAM, identical samples.
     l.start(twoTiles(), 3);
     int fromCache = 0;
     for (int k = 3; k >= 0; --k) {
@@ -120,23 +131,55 @@ TEST(TileLoader, PrefetchMakesTheSameViewFree) {
         second += b.stats.bytesRead;
         fromCache += b.fromCache;
         EXPECT_EQ(b.progressive, 0);
+        for (size_t i = 0; i < b.tiles.size(); ++i) {
+            if (!b.tiles[i]) continue;
+            const TileRequest req = twoTiles()[i];
+            store::VolumeStore plain(phantom().dir);
+            const auto expected = plain.readBox(
+                b.tileLevels[i], TileLoader::widen(req.box, b.tileLevels[i], s.manifest().dims));
+            EXPECT_TRUE(b.tiles[i]->data == expected.data) << "level " << b.tileLevels[i];
+        }
     }
     EXPECT_GT(first, 0u);
     EXPECT_EQ(second, 0u);
     EXPECT_GT(fromCache, 0);
 }
 
-TEST(TileLoader, PrefetchStopsBeforeEvicting) {
-    store::VolumeStore s(phantom().dir);
-    s.setCache(std::make_shared<store::BrickCache>(20000));  // a few coarse bricks at most
+TEST(TileLoader, PrefetchReadsTheHullSoAPanIsFree) {
+    store::VolumeStore s(finePhantom().dir);
+    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
     TileLoader l(s, true);
-    l.start(twoTiles(), 3);
+    const std::vector<TileRequest> tile{{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}};
+    l.start(tile, 3);
+    for (int k = 3; k >= 0; --k) waitFor(l);
+    waitIdle(l);
+    auto report = l.takePrefetchReport();
+    ASSERT_TRUE(report);
+    EXPECT_GT(report->boxes, 0);
+    EXPECT_GT(report->stats.bytesRead, 0u);
+    EXPECT_FALSE(report->cacheFull);
+    // Moved by one brick: inside the hull, nothing to read.
+    const std::vector<TileRequest> moved{{0, 0, Box3i{{32, 24, 24}, {48, 40, 40}}, 0}};
+    l.start(moved, 3);
+    uint64_t bytes = 0;
+    for (int k = 3; k >= 0; --k) bytes += waitFor(l).stats.bytesRead;
+    EXPECT_EQ(bytes, 0u);
+}
+
+TEST(TileLoader, PrefetchStopsBeforeEvicting) {
+    store::VolumeStore s(finePhantom().dir);
+    // Room for the tile's own 64 bricks at every level (585 bytes each), not for its hull.
+    s.setCache(std::make_shared<store::BrickCache>(40000));
+    TileLoader l(s, true);
+    const std::vector<TileRequest> tile{{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}};
+    l.start(tile, 3);
     for (int k = 3; k >= 0; --k) waitFor(l);
     waitIdle(l);
     auto report = l.takePrefetchReport();
     ASSERT_TRUE(report);
     EXPECT_TRUE(report->cacheFull);
-    EXPECT_EQ(s.cache()->stats().evictions, 0u);
+    EXPECT_EQ(report->evictions, 0u);
+    EXPECT_LE(s.cache()->stats().bytesCached, 40000u);
 }
 
 TEST(TileLoader, CancelDropsOldBatches) {

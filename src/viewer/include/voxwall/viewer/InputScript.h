@@ -36,9 +36,10 @@ class InputScript {
     static InputScript load(const std::filesystem::path& path);
     static InputScript fromJson(const nlohmann::json& j, const std::string& where);
 
-    /// The events due in this frame at time nowS (seconds since the viewer started). A drag
-    /// yields one move per call; a wait holds everything after it until its condition holds
-    /// (RuntimeError after its timeout).
+    /// The events due in this frame at time nowS (seconds since the viewer started): at most
+    /// one script event per frame (a drag: one move per frame), so that status reflects it
+    /// before the next wait is checked; a wait holds everything after it until its condition
+    /// holds (RuntimeError after its timeout).
     std::vector<InputEvent> poll(double nowS, const Status& status);
     bool finished() const { return mNext >= mSteps.size(); }
     size_t size() const { return mSteps.size(); }

@@ -6,14 +6,15 @@
 // level comes from:
 // - the BrickCache (VolumeStore::readBox) when every brick it touches is cached at that level;
 // - otherwise its ProgressiveBox, which reads only the next level's detail chunk of each brick
-//   (or, the first time, the coarse prefix of the start level).
+//   (or, the first time, the coarse prefix of the start level). Its box is grown to whole
+//   bricks, and each level it decodes is put into the cache brick by brick (the cache's entry
+//   is a brick's padded extent at a level), so the same bricks are never read twice.
 // It works at most one level ahead of what the window shows: computing level k-1 while k is on
 // screen is the prefetch of the next level's detail. When every level is done, it prefetches
 // into the cache, while idle, each tile's own box and a hull one brick wide around it, at every
 // level of its refinement, so that a small rotation or pan (or the same view again) is read
 // from RAM. Prefetch stops before it would evict (the cache's byte limit), so it never pushes
-// out what the wall shows. ProgressiveBox does not fill the cache; the idle prefetch re-reads
-// those prefixes once, off the interactive path.
+// out what the wall shows.
 //
 // Boxes: each tile's planned box is widened by one voxel of the level on each side (as the
 // WallRenderer does), so trilinear interpolation at a tile's edge matches its neighbour's.
@@ -48,6 +49,7 @@ struct LevelBatch {
     std::vector<int> tileLevels;  ///< per request
     store::ReadStats stats;       ///< what producing this batch read
     int fromCache = 0, progressive = 0;
+    int cachedBricks = 0;  ///< bricks the progressive tiles put into the cache
     double loadMs = 0;
 };
 
@@ -56,6 +58,8 @@ struct PrefetchReport {
     store::ReadStats stats;
     int boxes = 0;           ///< (box, level) pairs prefetched
     bool cacheFull = false;  ///< stopped early: the next box would have evicted
+    uint64_t evictions =
+        0;  ///< cache evictions while prefetching (0 unless the wall read meanwhile)
     double ms = 0;
 };
 
@@ -93,13 +97,16 @@ class TileLoader {
     struct TileState {
         TileRequest request;
         std::optional<store::ProgressiveBox> progressive;
-        int produced = -1;  ///< level last handed out (-1: none)
+        Box3i progressiveBox;  ///< its level-0 box (whole bricks)
+        int produced = -1;     ///< level last handed out (-1: none)
     };
     void run();
     bool cancelled(uint64_t generation) const { return mGeneration.load() != generation; }
     void refine(std::vector<TileState>& tiles, int startLevel, uint64_t generation);
     void prefetch(const std::vector<TileState>& tiles, int startLevel, uint64_t generation);
     bool allCached(const Box3i& box0, int level) const;
+    /// Puts the whole bricks of v (level-0 box box0) into the store's cache; returns how many.
+    int cacheBricks(const store::LevelVolume& v, const Box3i& box0);
 
     const store::VolumeStore& mStore;
     bool mPrefetch;

@@ -1,0 +1,269 @@
+// CLI tests of `voxwall view` under Xvfb: scripted drags, the fallback while dragging, levels
+// refining in order after the release, the cache (the same drag again reads fewer bytes) and the
+// hull prefetch, asserted on the viewer's JSON event log and its screenshot.
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "CliTestUtil.h"
+#include "voxwall/render/Image.h"
+
+using namespace voxwall::test;
+using nlohmann::json;
+
+namespace {
+
+/// An Xvfb server on a display it picks itself (-displayfd), so parallel tests never collide;
+/// killed (by its pid) when the test ends.
+class XvfbServer {
+  public:
+    XvfbServer() {
+        int fds[2];
+        if (::pipe(fds) != 0) return;
+        mPid = ::fork();
+        if (mPid == 0) {
+            ::close(fds[0]);
+            const int devnull = ::open("/dev/null", O_WRONLY);
+            ::dup2(devnull, 1);
+            ::dup2(devnull, 2);
+            const std::string fd = std::to_string(fds[1]);
+            ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24",
+                     "-nolisten", "tcp", static_cast<char*>(nullptr));
+            ::_exit(127);
+        }
+        ::close(fds[1]);
+        std::string number;
+        pollfd p{fds[0], POLLIN, 0};
+        while (::poll(&p, 1, 15000) > 0) {
+            char c;
+            if (::read(fds[0], &c, 1) != 1 || c == '\n') break;
+            number += c;
+        }
+        ::close(fds[0]);
+        if (!number.empty()) mDisplay = ":" + number;
+    }
+    ~XvfbServer() {
+        if (mPid > 0) {
+            ::kill(mPid, SIGTERM);
+            ::waitpid(mPid, nullptr, 0);
+        }
+    }
+    const std::string& display() const { return mDisplay; }
+
+  private:
+    pid_t mPid = -1;
+    std::string mDisplay;
+};
+
+std::vector<json> readLog(const std::string& path) {
+    std::vector<json> events;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line))
+        if (!line.empty()) events.push_back(json::parse(line));
+    return events;
+}
+
+std::vector<json> ofType(const std::vector<json>& log, const std::string& type) {
+    std::vector<json> out;
+    for (const auto& e : log)
+        if (e["event"] == type) out.push_back(e);
+    return out;
+}
+
+/// Bytes read by the refinement steps of each refinement (1 = the start-up view).
+std::map<int, uint64_t> bytesPerRefinement(const std::vector<json>& log) {
+    std::map<int, uint64_t> bytes;
+    for (const auto& e : ofType(log, "refine"))
+        bytes[e["refinement"].get<int>()] += e["stats"]["bytesRead"].get<uint64_t>();
+    return bytes;
+}
+
+/// Fraction of pixels that are neither the black background nor the bezel grey.
+double contentFraction(const voxwall::render::Image& img) {
+    int64_t n = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.at(x, y);
+            const bool bezel = p[0] == 58 && p[1] == 58 && p[2] == 62;
+            if (!bezel && std::max({p[0], p[1], p[2]}) > 40) ++n;
+        }
+    return double(n) / (double(img.width) * img.height);
+}
+
+class ViewCli : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        if (!mX.display().empty()) {
+            ::setenv("DISPLAY", mX.display().c_str(), 1);
+            ::setenv("LP_NUM_THREADS", "1", 1);  // several llvmpipe users share two cores
+        }
+        ASSERT_FALSE(mX.display().empty()) << "Xvfb did not start (is it installed?)";
+        // 64^3 phantom in 8^3 bricks: enough bricks for views to differ in what they read.
+        const auto synth = runVoxwall("synth " + mDir / "p.nii" +
+                                      " --dims 64,64,64 --kind shepp-logan --no-progress");
+        ASSERT_EQ(synth.exitCode, 0) << synth.out;
+        const auto conv = runVoxwall("convert " + mDir / "p.nii" + " " + mDir / "p.store" +
+                                     " --depth 3 --levels 3 --no-progress");
+        ASSERT_EQ(conv.exitCode, 0) << conv.out;
+        std::ofstream(mDir / "wall.json") << R"({
+  "format": "voxwall-wall", "name": "test-2x1",
+  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 320, "height": 200},
+  "dimensions": {"tile_width": 0.32, "tile_height": 0.2,
+                 "tile_borders": {"left": 0.01, "right": 0.01, "top": 0.01, "bottom": 0.01}},
+  "nodes": [{"host": "localhost", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]}]
+})";
+        // Drag, release, wait; reset; the same drag again.
+        std::ofstream(mDir / "script.json") << R"({"events": [
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "key", "key": "r"},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "key", "key": "l"},
+  {"type": "screenshot", "file": ")" + mDir / "levels.png" +
+                                                   R"("},
+  {"type": "quit"}
+]})";
+    }
+
+    CliResult view(const std::string& extra, const std::string& logName) {
+        return runVoxwall(
+            "view " + mDir / "p.store" + " --wall " + mDir / "wall.json" +
+            " --windowed --window-width 400 --zoom 2.5 --fallback-budget 512 --refine-ms 40"
+            " --cache-mb 64 --frames 3000 --script " +
+            mDir / "script.json" + " --log " + mDir / logName + " --screenshot " +
+            mDir / (logName + ".png") + " " + extra);
+    }
+
+    XvfbServer mX;
+    CliTempDir mDir;
+};
+
+}  // namespace
+
+TEST_F(ViewCli, FallbackWhileDraggingThenLevelsInOrderAndTheCacheWorks) {
+    // Without the hull prefetch, so that what the second drag saves is the cache's doing alone.
+    const auto r = view("--no-prefetch", "log.jsonl");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    const auto log = readLog(mDir / "log.jsonl");
+    ASSERT_FALSE(log.empty());
+
+    // The fallback is level 3 (8^3 voxels within 512).
+    const auto fallback = ofType(log, "fallback");
+    ASSERT_FALSE(fallback.empty());
+    EXPECT_EQ(fallback.back()["level"], 3);
+
+    // Every frame drawn while the mouse was down shows the fallback; there are such frames.
+    int dragFrames = 0;
+    for (const auto& f : ofType(log, "frame"))
+        if (f["dragging"].get<bool>()) {
+            ++dragFrames;
+            EXPECT_EQ(f["shown"], "fallback") << f.dump();
+            EXPECT_EQ(f["level"], 3);
+        }
+    EXPECT_GE(dragFrames, 10);  // two drags of 6 moves
+
+    // Four refinements (start-up, drag, reset, the same drag), each stepping 2, 1, 0 in order,
+    // each step after its release, tiles never finer than the target.
+    const auto starts = ofType(log, "refine-start");
+    ASSERT_EQ(starts.size(), 4u);
+    for (const auto& s : starts) {
+        const int n = s["refinement"];
+        EXPECT_EQ(s["startLevel"], 2);
+        std::vector<int> levels;
+        for (const auto& e : ofType(log, "refine"))
+            if (e["refinement"] == n) {
+                levels.push_back(e["level"]);
+                EXPECT_GE(e["frame"].get<int>(), s["frame"].get<int>());
+                for (const auto& tl : e["tileLevels"])
+                    EXPECT_GE(tl.get<int>(), e["level"].get<int>());
+            }
+        const int finest = s["finest"];
+        std::vector<int> expected;
+        for (int k = 2; k >= finest; --k) expected.push_back(k);
+        EXPECT_EQ(levels, expected) << "refinement " << n;
+    }
+    EXPECT_EQ(ofType(log, "refined").size(), 4u);
+
+    // Between a release and its first step the wall shows the fallback, then tiles.
+    const auto frames = ofType(log, "frame");
+    EXPECT_EQ(frames.back()["shown"], "tiles");
+    EXPECT_EQ(frames.back()["level"], starts.back()["finest"]);
+
+    // The cache: the drag reads new bricks; the reset view and the same drag again read fewer
+    // (here none: every brick is still cached), served as cache hits.
+    const auto bytes = bytesPerRefinement(log);
+    ASSERT_EQ(bytes.size(), 4u);
+    EXPECT_GT(bytes.at(1), 0u);
+    EXPECT_GT(bytes.at(2), 0u) << "the drag should bring new bricks into view";
+    EXPECT_LT(bytes.at(3), bytes.at(1));
+    EXPECT_LT(bytes.at(4), bytes.at(2));
+    uint64_t hits4 = 0;
+    for (const auto& e : ofType(log, "refine"))
+        if (e["refinement"] == 4) hits4 += e["stats"]["cacheHits"].get<uint64_t>();
+    EXPECT_GT(hits4, 0u);
+    EXPECT_TRUE(ofType(log, "prefetch").empty());
+
+    // The whole-wall screenshot shows the volume, not just background and bezels.
+    const auto shot = voxwall::render::readPng(mDir / "log.jsonl.png");
+    EXPECT_EQ(shot.width, 400);
+    EXPECT_GT(contentFraction(shot), 0.05);
+    // The level overlay screenshot tints finest-level tiles red (level 0).
+    const auto levels = voxwall::render::readPng(mDir / "levels.png");
+    int64_t red = 0;
+    for (int y = 0; y < levels.height; ++y)
+        for (int x = 0; x < levels.width; ++x) {
+            const uint8_t* p = levels.at(x, y);
+            if (p[0] > 70 && p[0] > 2.5 * p[1] && p[0] > 2.5 * p[2]) ++red;
+        }
+    EXPECT_GT(double(red) / (double(levels.width) * levels.height), 0.2);
+    // The human log has a line per refinement step with the cache numbers.
+    EXPECT_NE(r.out.find("refine: level 0"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("cache hits"), std::string::npos);
+}
+
+TEST_F(ViewCli, HullPrefetchMakesTheDragCheaper) {
+    const auto plain = view("--no-prefetch", "plain.jsonl");
+    ASSERT_EQ(plain.exitCode, 0) << plain.out;
+    const auto r = view("", "prefetch.jsonl");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    const auto log = readLog(mDir / "prefetch.jsonl");
+    const auto prefetch = ofType(log, "prefetch");
+    ASSERT_FALSE(prefetch.empty());
+    EXPECT_GT(prefetch.front()["stats"]["bytesRead"].get<uint64_t>(), 0u);
+    for (const auto& p : prefetch) EXPECT_EQ(p["evictions"], 0);
+    // After the start-up view's hull was prefetched, the drag reads less than without it.
+    const auto withHull = bytesPerRefinement(log),
+               without = bytesPerRefinement(readLog(mDir / "plain.jsonl"));
+    EXPECT_LT(withHull.at(2), without.at(2));
+    EXPECT_EQ(withHull.at(1), without.at(1));
+}
+
+TEST_F(ViewCli, ErrorsAreOneLine) {
+    const auto badScript = mDir / "bad.json";
+    std::ofstream(badScript) << R"({"events": [{"type": "jump"}]})";
+    auto r = runVoxwall("view " + mDir / "p.store" + " --wall " + mDir / "wall.json" +
+                        " --script " + badScript);
+    EXPECT_EQ(r.exitCode, 4) << r.out;
+    EXPECT_NE(r.out.find("unknown type 'jump'"), std::string::npos) << r.out;
+    r = runVoxwall("view " + mDir / "missing.store");
+    EXPECT_EQ(r.exitCode, 3) << r.out;
+    r = runVoxwall("view " + mDir / "p.store" + " --refine-ms -1");
+    EXPECT_EQ(r.exitCode, 2) << r.out;
+    ::setenv("DISPLAY", ":9999", 1);
+    r = runVoxwall("view " + mDir / "p.store" + " --frames 1");
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_NE(r.out.find("DISPLAY=:9999"), std::string::npos) << r.out;
+}
