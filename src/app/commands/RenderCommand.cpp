@@ -7,6 +7,7 @@
 
 #include "Command.h"
 #include "ViewOptions.h"
+#include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/RenderJob.h"
 
@@ -32,6 +33,8 @@ struct RenderCli {
     std::string glPlatform = "auto";
     unsigned loadThreads = 0;
     int repeat = 1;
+    double refineMs = 250;   // cluster: --refine-ms
+    std::string cameraPath;  // cluster: --camera-path
 };
 
 int runRender(const RenderCli& c) {
@@ -112,6 +115,10 @@ int runRender(const RenderCli& c) {
         o.params.iso = *c.iso / vmax;
     }
 
+    // Under mpirun, or for a frame sequence, the cluster module runs the job (docs/CLUSTER.md).
+    if (!(c.refineMs >= 0)) throw ValueError("--refine-ms: must be >= 0");
+    if (!c.cameraPath.empty() || cluster::launchedRanks() > 1)
+        return cluster::runDistributedRender({std::move(job), {c.refineMs, c.cameraPath}});
     const auto s = job.run();
     fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {} on {}\n", s.tilesRendered, job.wall.name,
                s.tilesWithData, c.method, c.mode, s.gl);
@@ -151,7 +158,9 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--load-threads", c->loadThreads, "Threads reading bricks (0: all cores)")->capture_default_str();
     sub->add_option("--repeat", c->repeat, "Draw each tile N times; render_ms is the fastest (benchmarks)")->capture_default_str();
     sub->add_option("--gl-platform", c->glPlatform, "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")->capture_default_str();
-    return [c] { return runRender(*c); };
+    sub->add_option("--refine-ms", c->refineMs, "Progressive refinement: ms between wavelet-level steps once the view is still")->capture_default_str();
+    sub->add_option("--camera-path", c->cameraPath, "JSON list of views and interacting segments: render a numbered frame sequence (docs/CLUSTER.md)");
+    return [c] { return cluster::guardLaunch([&] { return runRender(*c); }); };
 });
 
 }  // namespace
