@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "RenderTestUtil.h"
+#include "voxwall/view/WallPlan.h"
 
 namespace voxwall::render::test {
 namespace {
@@ -67,6 +68,54 @@ TEST_P(Methods, EmptyVolumeRendersBackground) {
                 ASSERT_EQ(out.at(x, y)[0], 51) << modeName(mode);
                 ASSERT_EQ(out.at(x, y)[2], 153) << modeName(mode);
             }
+    }
+}
+
+glm::dmat4 obliqueView(view::Projection proj) {
+    view::ViewParams v;
+    v.rotateDeg = {30, -35, 10};
+    v.projection = proj;
+    return view::tileView(gridWall(1, 1, 64, 64), v, {1, 1, 1}, 0, 0).objectToClip;
+}
+
+int maxDiff(const Image& a, const Image& b) {
+    int m = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    return m;
+}
+
+// Both methods sample the same planes: the pictures differ only by blending order and float
+// rounding. Tolerance: 3/255 per channel, PSNR above 45 dB.
+TEST(VolumeRenderer, SliceAndRaycastAgree) {
+    const Vec3i dims{48, 48, 48};
+    const auto vol = smoothBlobs(dims);
+    for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective}) {
+        const auto m = obliqueView(proj);
+        const auto tf = TransferFunction::preset("hot");
+        const Image a = renderVolume(vol, dims, tf, params(Method::Slice), m, 64, 64).toImage();
+        const Image b = renderVolume(vol, dims, tf, params(Method::Raycast), m, 64, 64).toImage();
+        EXPECT_LE(maxDiff(a, b), 3);
+        EXPECT_GT(psnr(a, b), 45.0);
+        int lit = 0;
+        for (size_t i = 0; i < a.rgba.size(); i += 4) lit += a.rgba[i] > 30;
+        EXPECT_GT(lit, 300);  // a real picture, not two black squares
+    }
+}
+
+// Empty-space skipping and early termination only save work: the picture stays the same.
+TEST(VolumeRenderer, SkippingAndEarlyTerminationDoNotChangeThePicture) {
+    const Vec3i dims{48, 48, 48};
+    const auto vol = smoothBlobs(dims);
+    const auto m = obliqueView(view::Projection::Orthographic);
+    const auto tf = TransferFunction::preset("ct-soft");
+    RenderParams fast = params(Method::Raycast), slow = fast;
+    slow.emptySpaceSkipping = false;
+    slow.earlyTermination = false;
+    for (Mode mode : {Mode::Composite, Mode::Iso}) {
+        fast.mode = slow.mode = mode;
+        const Image a = renderVolume(vol, dims, tf, fast, m, 64, 64).toImage();
+        const Image b = renderVolume(vol, dims, tf, slow, m, 64, 64).toImage();
+        EXPECT_LE(maxDiff(a, b), 1) << modeName(mode);
     }
 }
 
