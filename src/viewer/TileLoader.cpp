@@ -84,7 +84,6 @@ uint64_t TileLoader::start(std::vector<TileRequest> tiles, int startLevel) {
         mJobStart = startLevel;
         mHasJob = true;
         mReady.clear();
-        mPrefetchReport.reset();
     }
     mCv.notify_all();
     return g;
@@ -96,7 +95,6 @@ void TileLoader::cancel() {
         ++mGeneration;
         mHasJob = false;
         mReady.clear();
-        mPrefetchReport.reset();
     }
     mCv.notify_all();
 }
@@ -119,9 +117,7 @@ std::optional<LevelBatch> TileLoader::take() {
 std::optional<PrefetchReport> TileLoader::takePrefetchReport() {
     std::lock_guard lock(mMutex);
     std::optional<PrefetchReport> r;
-    if (mPrefetchReport && mPrefetchReport->generation == mGeneration.load())
-        r = std::move(mPrefetchReport);
-    mPrefetchReport.reset();
+    std::swap(r, mPrefetchReport);
     return r;
 }
 
@@ -298,8 +294,10 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
     }
     report.ms = msSince(t0);
     report.evictions = cache->stats().evictions - evictions0;
+    report.cancelled = cancelled(generation);
+    // Reported even when cancelled: what it read was read.
     std::lock_guard lock(mMutex);
-    if (!cancelled(generation)) mPrefetchReport = report;
+    mPrefetchReport = report;
 }
 
 }  // namespace voxwall::viewer

@@ -677,6 +677,7 @@ ViewerSummary Viewer::run() {
             m.log.write("prefetch", {{"refinement", m.summary.refinements},
                                      {"boxes", r->boxes},
                                      {"cacheFull", r->cacheFull},
+                                     {"cancelled", r->cancelled},
                                      {"stats", statsJson(r->stats)},
                                      {"ms", r->ms},
                                      {"bytesCached", cs.bytesCached},

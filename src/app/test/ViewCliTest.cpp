@@ -242,8 +242,13 @@ TEST_F(ViewCli, HullPrefetchMakesTheDragCheaper) {
     const auto log = readLog(mDir / "prefetch.jsonl");
     const auto prefetch = ofType(log, "prefetch");
     ASSERT_FALSE(prefetch.empty());
-    EXPECT_GT(prefetch.front()["stats"]["bytesRead"].get<uint64_t>(), 0u);
-    for (const auto& p : prefetch) EXPECT_EQ(p["evictions"], 0);
+    uint64_t prefetched = 0;
+    for (const auto& p : prefetch) {
+        prefetched += p["stats"]["bytesRead"].get<uint64_t>();
+        EXPECT_EQ(p["evictions"], 0);
+        EXPECT_FALSE(p["cacheFull"].get<bool>());
+    }
+    EXPECT_GT(prefetched, 0u);
     // After the start-up view's hull was prefetched, the drag reads less than without it.
     const auto withHull = bytesPerRefinement(log),
                without = bytesPerRefinement(readLog(mDir / "plain.jsonl"));

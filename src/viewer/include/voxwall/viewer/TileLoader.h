@@ -58,8 +58,8 @@ struct PrefetchReport {
     store::ReadStats stats;
     int boxes = 0;           ///< (box, level) pairs prefetched
     bool cacheFull = false;  ///< stopped early: the next box would have evicted
-    uint64_t evictions =
-        0;  ///< cache evictions while prefetching (0 unless the wall read meanwhile)
+    uint64_t evictions = 0;  ///< cache evictions meanwhile (0 unless the wall read too)
+    bool cancelled = false;  ///< an interaction stopped it part way
     double ms = 0;
 };
 
@@ -81,6 +81,7 @@ class TileLoader {
 
     /// The next finished level of the current generation, if there is one.
     std::optional<LevelBatch> take();
+    /// The last finished (or cancelled) prefetch, of any generation, once.
     std::optional<PrefetchReport> takePrefetchReport();
     State state() const { return mState.load(); }
     /// Worker errors (a corrupt brick, ...) are rethrown here, on the caller's thread.
