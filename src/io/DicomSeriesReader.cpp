@@ -30,6 +30,11 @@ const gdcm::Tag kColumns(0x0028, 0x0011);
 const gdcm::Tag kSlope(0x0028, 0x1053);
 const gdcm::Tag kIntercept(0x0028, 0x1052);
 const gdcm::Tag kFrames(0x0028, 0x0008);
+const gdcm::Tag kSamples(0x0028, 0x0002);
+const gdcm::Tag kBitsAllocated(0x0028, 0x0100);
+const gdcm::Tag kBitsStored(0x0028, 0x0101);
+const gdcm::Tag kHighBit(0x0028, 0x0102);
+const gdcm::Tag kPixelRepresentation(0x0028, 0x0103);
 
 std::vector<double> numbers(const char* s) {
     std::vector<double> v;
@@ -152,6 +157,56 @@ void checkPixelDataComplete(const fs::path& file, uint64_t expected) {
     }
 }
 
+// Walks the File Meta Information (group 0002, always explicit VR little endian) before GDCM
+// sees the file: Debian's GDCM asserts (aborts) on some malformed meta elements instead of
+// reporting them.
+void checkFileMeta(const fs::path& file) {
+    std::ifstream f(file, std::ios::binary);
+    std::vector<unsigned char> b(64 * 1024);
+    f.read(reinterpret_cast<char*>(b.data()), std::streamsize(b.size()));
+    b.resize(size_t(f.gcount()));
+    if (b.size() < 132 || std::memcmp(b.data() + 128, "DICM", 4) != 0)
+        return;  // no meta: GDCM guesses
+    static const char* kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
+                                 "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
+                                 "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
+                                 "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    const bool whole = f.eof();  // the file is shorter than the buffer: b is all of it
+    size_t i = 132;
+    while (true) {
+        if (i + 8 > b.size()) {
+            if (whole)
+                fail<FormatError>(file,
+                                  "truncated DICOM file (it ends in the file meta information)");
+            return;
+        }
+        const uint16_t group = uint16_t(b[i] | b[i + 1] << 8);
+        if (group != 0x0002) return;  // end of the meta group
+        const char vr[2] = {char(b[i + 4]), char(b[i + 5])};
+        bool known = false;
+        for (const char* k : kVrs) known = known || (k[0] == vr[0] && k[1] == vr[1]);
+        if (!known) fail<FormatError>(file, "corrupt DICOM file meta information at byte {}", i);
+        static const char* kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                                      "SV", "UC", "UN", "UR", "UT", "UV"};
+        bool longForm = false;
+        for (const char* k : kLong) longForm = longForm || (k[0] == vr[0] && k[1] == vr[1]);
+        uint64_t len;
+        size_t hdr;
+        if (longForm) {
+            if (i + 12 > b.size()) fail<FormatError>(file, "truncated DICOM file meta information");
+            len = uint32_t(b[i + 8]) | uint32_t(b[i + 9]) << 8 | uint32_t(b[i + 10]) << 16 |
+                  uint32_t(b[i + 11]) << 24;
+            hdr = 12;
+        } else {
+            len = uint32_t(b[i + 6]) | uint32_t(b[i + 7]) << 8;
+            hdr = 8;
+        }
+        if (len == 0xffffffffu || i + hdr + len > b.size())
+            fail<FormatError>(file, "corrupt DICOM file meta information at byte {}", i);
+        i += hdr + size_t(len);
+    }
+}
+
 }  // namespace
 
 bool DicomSeriesReader::looksLike(const fs::path& path) {
@@ -181,9 +236,11 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     } else {
         files = {input};
     }
+    for (const auto& f : files) checkFileMeta(f);
     gdcm::Scanner scanner;
-    for (const auto& t : {kSeriesUid, kPosition, kOrientation, kInstance, kRows, kColumns, kSlope,
-                          kIntercept, kFrames})
+    for (const auto& t :
+         {kSeriesUid, kPosition, kOrientation, kInstance, kRows, kColumns, kSlope, kIntercept,
+          kFrames, kSamples, kBitsAllocated, kBitsStored, kHighBit, kPixelRepresentation})
         scanner.AddTag(t);
     std::vector<std::string> names;
     for (const auto& f : files) names.push_back(f.string());
@@ -192,6 +249,25 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     std::map<std::string, std::vector<fs::path>> series;
     for (const auto& f : files) {
         if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
+        // Debian's GDCM asserts (aborts) on some impossible pixel descriptions: refuse them first.
+        auto value = [&](const gdcm::Tag& t) -> std::optional<double> {
+            const auto v = numbers(scanner.GetValue(f.c_str(), t));
+            if (v.empty()) return std::nullopt;
+            return v[0];
+        };
+        const auto spp = value(kSamples), ba = value(kBitsAllocated), bs = value(kBitsStored),
+                   hb = value(kHighBit), pr = value(kPixelRepresentation), rows = value(kRows),
+                   cols = value(kColumns);
+        const bool bad =
+            (spp && *spp != 1 && *spp != 3 && *spp != 4) ||
+            (ba && *ba != 1 && *ba != 8 && *ba != 12 && *ba != 16 && *ba != 32 && *ba != 64) ||
+            (bs && (*bs < 1 || (ba && *bs > *ba))) || (hb && (*hb < 0 || (ba && *hb >= *ba))) ||
+            (pr && *pr != 0 && *pr != 1) || (rows && *rows < 1) || (cols && *cols < 1);
+        if (bad)
+            fail<FormatError>(f,
+                              "corrupt DICOM pixel description (samples {}, bits allocated {}, "
+                              "stored {}, high bit {})",
+                              spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
         series[trimmed(scanner.GetValue(f.c_str(), kSeriesUid))].push_back(f);
     }
     std::string uid;
