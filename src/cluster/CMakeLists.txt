@@ -18,7 +18,8 @@ if(mpi_tests)
     VOXWALL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(cluster_mpi_tests voxwall)
   include(GoogleTest)
+  # One label only: a list here would be split into property/value pairs by gtest_discover_tests.
   gtest_discover_tests(cluster_mpi_tests
-    PROPERTIES LABELS "mpi;cluster" RUN_SERIAL TRUE TIMEOUT 90 ENVIRONMENT "LP_NUM_THREADS=1"
+    PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 90 ENVIRONMENT LP_NUM_THREADS=1
     DISCOVERY_TIMEOUT 60)
 endif()

@@ -11,6 +11,7 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/render/WallMosaic.h"
+#include "voxwall/render/WallRenderer.h"
 
 namespace voxwall::cluster {
 
@@ -191,6 +192,11 @@ int ClusterMaster::run() {
     j["method"] = std::string(render::methodName(job.options.params.method));
     j["mode"] = std::string(render::modeName(job.options.params.mode));
     j["tf"] = job.tf.name();
+    // VolumeRenderer::window()'s rule: the TF's window, else the stored value range.
+    std::array<double, 2> window = render::volumeInfo(mManifest).valueRange;
+    if (!(window[1] > window[0])) window = {window[0], window[0] + 1};
+    if (job.tf.window()) window = *job.tf.window();
+    j["window"] = window;
     j["scale"] = job.options.scale;
     j["gl"] = mGl;
     j["ranks"] = mTransport.ranks();
@@ -210,6 +216,8 @@ int ClusterMaster::run() {
     j["total_ms"] = round3(nowMs());
     for (const auto& [k, v] : extraStats.items()) j[k] = v;
     writeFileAtomic(statsJson, j.dump(2) + "\n");
+    // As RenderJob: the transfer function over the window the nodes used, for other tools.
+    writeFileAtomic(job.outDir / "tf.json", job.tf.toParaView(window[0], window[1]).dump(1) + "\n");
 
     fmt::print("rendered {} tiles of the {} wall ({} with data) on {} rank{} with {}\n",
                lastTiles.size(), job.wall.name, withData, mTransport.ranks(),

@@ -44,8 +44,7 @@ Run shell(const std::string& cmd) {
     return r;
 }
 
-const std::string kExe =
-    std::getenv("VOXWALL_TEST_EXE") ? std::getenv("VOXWALL_TEST_EXE") : VOXWALL_EXE;
+const std::string kExe = VOXWALL_EXE;
 const std::string kWall = std::string(VOXWALL_SOURCE_DIR) + "/src/cluster/test/data/wall-4x2.json";
 
 std::string mpirun(int np, const std::string& env = "") {
@@ -56,7 +55,8 @@ std::string mpirun(int np, const std::string& env = "") {
 
 /// A 4x2 wall at small scale: view and budgets such that every tile shows data, levels differ
 /// between tiles, and the fallback is coarser than all of them.
-const std::string kWallArgs = " --wall " + kWall + " --zoom 1.9 --budget 24k --fallback-budget 500 ";
+const std::string kWallArgs =
+    " --wall " + kWall + " --zoom 1.9 --budget 24k --fallback-budget 500 ";
 const std::string kView = kWallArgs + "--rotate 15,35,0 ";
 
 class ClusterMpi : public ::testing::Test {
@@ -86,11 +86,6 @@ class ClusterMpi : public ::testing::Test {
 ])";
     }
     static void TearDownTestSuite() { fs::remove_all(sDir); }
-    void SetUp() override {
-        // Until the render command dispatches to the cluster module (a separate commit).
-        if (shell(kExe + " render --help").out.find("--camera-path") == std::string::npos)
-            GTEST_SKIP() << "voxwall render has no --camera-path yet";
-    }
     static std::string store() { return (sDir / "s.store").string(); }
     static std::string dir(const std::string& name) { return (sDir / name).string(); }
     static json stats(const std::string& out) {
