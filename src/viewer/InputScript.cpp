@@ -75,6 +75,7 @@ InputScript InputScript::fromJson(const nlohmann::json& j, const std::string& wh
             } else if (st.type == "screenshot") {
                 st.event.kind = InputEvent::Kind::Screenshot;
                 st.event.file = e.at("file").get<std::string>();
+                st.event.window = e.value("window", false);
             } else if (st.type == "quit") {
                 st.event.kind = InputEvent::Kind::Quit;
             } else {

@@ -46,6 +46,7 @@ std::string upper(std::string s) {
 }
 
 std::string megabytes(uint64_t bytes) {
+    if (bytes < 1024 * 1024) return fmt::format("{:.1f} KB", double(bytes) / 1024.0);
     return fmt::format("{:.2f} MB", double(bytes) / (1024.0 * 1024.0));
 }
 
@@ -115,7 +116,7 @@ struct Viewer::Impl {
     glm::dvec2 lastPos{0.5};
     double lastChangeMs = 0;
     bool renderDirty = true, composeDirty = true;
-    std::vector<std::string> screenshots;
+    std::vector<std::pair<std::string, bool>> screenshots;  ///< file, whole window (HUD)
 
     // Measurements.
     ViewerSummary summary;
@@ -150,7 +151,7 @@ struct Viewer::Impl {
     render::Image wallPicture() const {
         return o.levelOverlay ? mosaic->levelsImage(manifest.levels) : mosaic->wallImage();
     }
-    void saveScreenshot(const std::filesystem::path& file);
+    void saveScreenshot(const std::filesystem::path& file, bool wholeWindow = false);
     InputScript::Status status() const;
     double fps() const;
 };
@@ -367,7 +368,7 @@ void Viewer::Impl::apply(const InputEvent& e, double now) {
             onKey(e.key);
             break;
         case K::Screenshot:
-            screenshots.push_back(e.file);
+            screenshots.emplace_back(e.file, e.window);
             break;
         case K::Quit:
             quit = true;
@@ -400,7 +401,7 @@ void Viewer::Impl::onKey(char key) {
             composeDirty = true;
             break;
         case 's':
-            screenshots.push_back(fmt::format("voxwall-view-{:04d}.png", summary.frames));
+            screenshots.emplace_back(fmt::format("voxwall-view-{:04d}.png", summary.frames), false);
             break;
         case 'r':
             o.view = initialView;
@@ -576,15 +577,10 @@ void Viewer::Impl::drawHud(render::Image& img) {
                                 megabytes(summary.refineStats.bytesRead)));
     lines.push_back(fmt::format("CACHE {} / {}  PREFETCH {}", megabytes(cache.bytesCached),
                                 megabytes(o.cacheBytes), megabytes(totalPrefetch.bytesRead)));
-    int w = 0;
-    for (const auto& l : lines) w = std::max(w, render::bitmapTextWidth(l, sc));
-    shade(img, 0, 0, w + 8 * sc, int(lines.size()) * lh + 6 * sc);
-    for (size_t i = 0; i < lines.size(); ++i)
-        render::drawBitmapText(img, 4 * sc, 4 * sc + int(i) * lh, lines[i], kText, sc);
     // Per tile: its level and whether it is still loading.
     const int next = clock.nextLevel();
     for (const auto& s : slots) {
-        if (s.row == 0 && s.col == 0) continue;  // under the HUD box
+        if (o.levelOverlay) break;  // the overlay labels every tile already
         std::string label;
         bool loading = false;
         if (interacting || !clock.active() || clock.showingFallback()) {
@@ -597,12 +593,22 @@ void Viewer::Impl::drawHud(render::Image& img) {
             for (size_t i = 0; i < requestSlot.size(); ++i)
                 if (&slots[requestSlot[i]] == &s && next >= 0 && s.level > next) loading = true;
         }
-        if (loading) label += " LOADING";
+        // Loading: the level being loaded in brackets, dropped where the tile is too narrow.
+        if (loading) {
+            const std::string full = fmt::format("{} (L{})", label, next);
+            if (render::bitmapTextWidth(full, sc) + 6 * sc <= s.w) label = full;
+        }
         const int tw = render::bitmapTextWidth(label, sc);
         shade(img, s.x, s.y, tw + 6 * sc, lh + 2 * sc);
-        render::drawBitmapText(img, s.x + 3 * sc, s.y + 3 * sc, label, loading ? kLoading : kText,
-                               sc);
+        const render::Rgba8 colour = loading ? kLoading : s.hasData || interacting ? kText : kDim;
+        render::drawBitmapText(img, s.x + 3 * sc, s.y + 3 * sc, label, colour, sc);
     }
+    // The wall-wide box last, over the tile labels it covers.
+    int w = 0;
+    for (const auto& l : lines) w = std::max(w, render::bitmapTextWidth(l, sc));
+    img.fillRect(0, 0, w + 8 * sc, int(lines.size()) * lh + 6 * sc, {16, 16, 20, 255});
+    for (size_t i = 0; i < lines.size(); ++i)
+        render::drawBitmapText(img, 4 * sc, 4 * sc + int(i) * lh, lines[i], kText, sc);
 }
 
 void Viewer::Impl::compose() {
@@ -619,11 +625,12 @@ void Viewer::Impl::compose() {
     composeDirty = false;
 }
 
-void Viewer::Impl::saveScreenshot(const std::filesystem::path& file) {
-    render::writePng(file, wallPicture());
-    log.write(
-        "screenshot",
-        {{"file", file.string()}, {"frame", summary.frames}, {"fallback", showingFallback()}});
+void Viewer::Impl::saveScreenshot(const std::filesystem::path& file, bool wholeWindow) {
+    render::writePng(file, wholeWindow ? composed : wallPicture());
+    log.write("screenshot", {{"file", file.string()},
+                             {"frame", summary.frames},
+                             {"fallback", showingFallback()},
+                             {"window", wholeWindow}});
     spdlog::info("screenshot: {}", file.string());
 }
 
@@ -710,7 +717,7 @@ ViewerSummary Viewer::run() {
         if (m.o.hud && (m.presentTimes.empty() || frameStart - m.presentTimes.back() > 0))
             m.composeDirty = true;
         if (m.composeDirty) m.compose();
-        for (const auto& f : m.screenshots) m.saveScreenshot(f);
+        for (const auto& [f, whole] : m.screenshots) m.saveScreenshot(f, whole);
         m.screenshots.clear();
         const auto fbSize = m.window->framebufferSize();
         m.presenter->present(m.composed, fbSize[0], fbSize[1]);

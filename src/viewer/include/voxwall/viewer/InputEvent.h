@@ -16,9 +16,10 @@ struct InputEvent {
     Kind kind = Kind::Move;
     Button button = Button::Left;
     glm::dvec2 pos{0.5, 0.5};
-    double wheel = 0;  ///< notches, > 0 zooms in
-    char key = 0;      ///< lower-case letter or digit (Key)
-    std::string file;  ///< Screenshot
+    double wheel = 0;     ///< notches, > 0 zooms in
+    char key = 0;         ///< lower-case letter or digit (Key)
+    std::string file;     ///< Screenshot
+    bool window = false;  ///< Screenshot: the whole window (HUD, help line), not just the wall
 };
 
 }  // namespace voxwall::viewer

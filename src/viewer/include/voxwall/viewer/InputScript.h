@@ -9,7 +9,8 @@
 //   {"type": "key", "key": "m"}               one of the viewer's keys (docs/VIEWER.md)
 //   {"type": "wait", "until": "refined"|"idle", "timeout": 30}
 //       refined: every tile at its budget level; idle: that and prefetch finished
-//   {"type": "screenshot", "file": "wall.png"}
+//   {"type": "screenshot", "file": "wall.png", "window": false}
+//       the whole wall (as the level overlay shows it when on); window: the window, HUD included
 //   {"type": "quit"}
 // FormatError naming the file and the event on anything else.
 #pragma once
