@@ -5,9 +5,11 @@
 #include <chrono>
 #include <cstring>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/render/FallbackTexture.h"
 
 namespace voxwall::viewer {
 
@@ -215,32 +217,46 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
         for (auto& t : tiles) {
             if (cancelled(generation)) return;
             const int k = std::max(target, t.request.budgetLevel);
-            batch.tileLevels.push_back(k);
-            if (k == t.produced) {
+            if (k == t.produced || t.broken) {
+                batch.tileLevels.push_back(t.shown);
                 batch.tiles.emplace_back(std::nullopt);
                 continue;
             }
             const Box3i box = widen(t.request.box, k, dims);
             store::ReadStats stats;
-            if (allCached(box, k)) {
-                batch.tiles.emplace_back(mStore.readBox(k, box, &stats));
-                ++batch.fromCache;
-            } else {
-                if (!t.progressive || t.progressive->level() < k) {
-                    // Widened at the tile's first level, which covers every finer widening, and
-                    // grown to whole bricks so that every level it decodes can go into the cache.
-                    const int first = std::max(startLevel, t.request.budgetLevel);
-                    t.progressiveBox = widen(t.request.box, first, dims);
-                    for (const auto* b : mStore.bricksTouching(t.progressiveBox))
-                        t.progressiveBox = unite(t.progressiveBox, b->box);
-                    t.progressive.emplace(mStore, t.progressiveBox, k, &stats);
+            try {
+                if (allCached(box, k)) {
+                    batch.tiles.emplace_back(mStore.readBox(k, box, &stats));
+                    ++batch.fromCache;
                 } else {
-                    t.progressive->refineTo(k, &stats);
+                    if (!t.progressive || t.progressive->level() < k) {
+                        // Widened at the tile's first level, which covers every finer widening,
+                        // and grown to whole bricks so that every level it decodes can go into
+                        // the cache.
+                        const int first = std::max(startLevel, t.request.budgetLevel);
+                        t.progressiveBox = widen(t.request.box, first, dims);
+                        for (const auto* b : mStore.bricksTouching(t.progressiveBox))
+                            t.progressiveBox = unite(t.progressiveBox, b->box);
+                        t.progressive.emplace(mStore, t.progressiveBox, k, &stats);
+                    } else {
+                        t.progressive->refineTo(k, &stats);
+                    }
+                    batch.cachedBricks += cacheBricks(t.progressive->volume(), t.progressiveBox);
+                    batch.tiles.emplace_back(crop(t.progressive->volume(), levelBox(m, box, k)));
+                    ++batch.progressive;
                 }
-                batch.cachedBricks += cacheBricks(t.progressive->volume(), t.progressiveBox);
-                batch.tiles.emplace_back(crop(t.progressive->volume(), levelBox(m, box, k)));
-                ++batch.progressive;
+            } catch (const FormatError& e) {
+                // A corrupt or truncated brick: the first coarser level that reads (a shorter
+                // prefix of every file), as the renderer does; this tile refines no further.
+                batch.warnings.push_back(fmt::format("tile ({},{}) level {}: {}", t.request.col,
+                                                     t.request.row, k, e.what()));
+                t.progressive.reset();
+                t.broken = true;
+                batch.tiles.emplace_back(
+                    render::readLevelOrCoarser(mStore, k, box, batch.warnings));
             }
+            t.shown = batch.tiles.back()->level;
+            batch.tileLevels.push_back(t.shown);
             add(batch.stats, stats);
             t.produced = k;
         }

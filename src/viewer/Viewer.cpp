@@ -484,6 +484,7 @@ void Viewer::Impl::applyBatch(LevelBatch& b, double now) {
             s.level = s.texture->level();
         }
     }
+    for (const auto& w : b.warnings) spdlog::warn("{}", w);
     for (const auto& w : warnings) spdlog::warn("{}", w);
     const double uploadMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -498,6 +499,7 @@ void Viewer::Impl::applyBatch(LevelBatch& b, double now) {
                          {"fromCache", b.fromCache},
                          {"progressive", b.progressive},
                          {"stats", statsJson(b.stats)},
+                         {"warnings", b.warnings},
                          {"loadMs", b.loadMs},
                          {"uploadMs", uploadMs},
                          {"sinceReleaseMs", now - releaseMs}});

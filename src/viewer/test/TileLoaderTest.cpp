@@ -2,8 +2,10 @@
 // as readBox, the next level's detail only, the cache used once warm, prefetch, cancel.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include <unistd.h>
@@ -193,6 +195,44 @@ TEST(TileLoader, CancelDropsOldBatches) {
     const auto b = waitFor(l);
     EXPECT_EQ(b.generation, g);
     EXPECT_EQ(b.level, 2);
+}
+
+TEST(TileLoader, ACorruptBrickGivesACoarserLevelAndAWarning) {
+    const fs::path dir =
+        fs::temp_directory_path() / fmt::format("voxwall-viewer-corrupt-{}", ::getpid());
+    fs::remove_all(dir);
+    fs::copy(phantom().dir, dir, fs::copy_options::recursive);
+    store::VolumeStore s(dir);
+    // Garble the level-0 detail chunk (the end of the file) of the biggest brick.
+    const auto& bricks = s.manifest().bricks;
+    const auto big = std::max_element(
+        bricks.begin(), bricks.end(),
+        [](const auto& a, const auto& b) { return a.fileBytes() < b.fileBytes(); });
+    fs::path file;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.path().stem() == big->path) file = e.path();
+    ASSERT_FALSE(file.empty());
+    {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        const uint64_t chunk = big->prefixBytes[0] - big->prefixBytes[1];
+        f.seekp(std::streamoff(big->prefixBytes[1]));
+        const std::string junk(chunk, char(0x5a));
+        f.write(junk.data(), std::streamsize(junk.size()));
+    }
+    TileLoader l(s, false);
+    const std::vector<TileRequest> one{{0, 0, s.manifest().volumeBox(), 0}};
+    l.start(one, 2);
+    std::vector<int> shown;
+    std::vector<std::string> warnings;
+    for (int k = 2; k >= 0; --k) {
+        auto b = waitFor(l);
+        shown.push_back(b.tileLevels[0]);
+        warnings.insert(warnings.end(), b.warnings.begin(), b.warnings.end());
+    }
+    EXPECT_EQ(shown, (std::vector<int>{2, 1, 1}));
+    ASSERT_FALSE(warnings.empty());
+    EXPECT_NE(warnings.front().find(big->path), std::string::npos) << warnings.front();
+    fs::remove_all(dir);
 }
 
 TEST(TileLoader, CropMatchesTheSubBox) {

@@ -16,6 +16,9 @@
 // from RAM. Prefetch stops before it would evict (the cache's byte limit), so it never pushes
 // out what the wall shows.
 //
+// A brick that does not decode (corrupt, truncated) makes that tile take the first coarser
+// level that does (render::readLevelOrCoarser) and stay there, with a warning in the batch.
+//
 // Boxes: each tile's planned box is widened by one voxel of the level on each side (as the
 // WallRenderer does), so trilinear interpolation at a tile's edge matches its neighbour's.
 #pragma once
@@ -26,6 +29,7 @@
 #include <deque>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -46,8 +50,9 @@ struct LevelBatch {
     int level = 0;  ///< the target level
     /// Per request: the samples at max(level, budgetLevel), or nullopt if unchanged.
     std::vector<std::optional<store::LevelVolume>> tiles;
-    std::vector<int> tileLevels;  ///< per request
-    store::ReadStats stats;       ///< what producing this batch read
+    std::vector<int> tileLevels;        ///< per request: the level it shows after this batch
+    std::vector<std::string> warnings;  ///< bad bricks and the coarser levels used instead
+    store::ReadStats stats;             ///< what producing this batch read
     int fromCache = 0, progressive = 0;
     int cachedBricks = 0;  ///< bricks the progressive tiles put into the cache
     double loadMs = 0;
@@ -100,6 +105,8 @@ class TileLoader {
         std::optional<store::ProgressiveBox> progressive;
         Box3i progressiveBox;  ///< its level-0 box (whole bricks)
         int produced = -1;     ///< level last handed out (-1: none)
+        int shown = -1;        ///< level of what was handed out (coarser after a bad brick)
+        bool broken = false;   ///< a bad brick: kept at the coarser level it got
     };
     void run();
     bool cancelled(uint64_t generation) const { return mGeneration.load() != generation; }
