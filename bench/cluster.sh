@@ -15,7 +15,7 @@ set -euo pipefail
 DIMS=${1:-256,256,256}
 WORK=${2:-/tmp/voxwall-bench-cluster}
 VOXWALL=${VOXWALL:-$(cd "$(dirname "$0")/.." && pwd)/build/voxwall}
-MPIRUN=${MPIRUN:-mpirun --allow-run-as-root --oversubscribe}
+MPIRUN=${MPIRUN:-mpirun --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none}
 RANKS=${RANKS:-1 3 5 9}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 mkdir -p "$WORK"

@@ -47,10 +47,13 @@ Run shell(const std::string& cmd) {
 const std::string kExe = VOXWALL_EXE;
 const std::string kWall = std::string(VOXWALL_SOURCE_DIR) + "/src/cluster/test/data/wall-4x2.json";
 
+/// --mca ...single_copy_mechanism none: containers (CI) often forbid the cross-memory attach that
+/// Open MPI's shared-memory transport uses for large messages such as tile images.
 std::string mpirun(int np, const std::string& env = "") {
     return std::string(VOXWALL_MPIRUN) +
-           " --allow-run-as-root --oversubscribe -x LP_NUM_THREADS=1 " + env + " -np " +
-           std::to_string(np) + " ";
+           " --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none -x "
+           "LP_NUM_THREADS=1 " +
+           env + " -np " + std::to_string(np) + " ";
 }
 
 /// A 4x2 wall at small scale: view and budgets such that every tile shows data, levels differ
