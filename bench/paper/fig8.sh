@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Paper Fig. 8: (a) time to load the mandible-sized volume, whole and a subvolume, at wavelet
+# levels 0..3 from the store (octree depth 3, `voxwall extract`), next to loading the same region
+# from one raw file per slice (bench/paper/slices.py: the paper's "unoptimized system", full
+# resolution only); (b) load time against octree depth 1..5 at levels 0..3, for the skull-sized
+# volume (whole, as in the paper) and the mandible-sized one (the subvolume).
+#
+#   bench/paper/fig8.sh
+#
+# Every load is a whole command (process start, read, decode, write the result to a raw file in
+# $WORK, as the slice reader also writes its box), timed by GNU time; warm = files in the page
+# cache, cold = the files to be read evicted first (posix_fadvise DONTNEED). REPS runs each, the
+# median is kept. Rows of $RESULTS/fig8.tsv: part name depth level region cache wall_s cpu_s
+#   maxrss_kb bricks_read bytes_read out_voxels (files read for the slice reader; out_voxels of
+#   rows before 2026-12-12T19:20Z hold only the z extent: report.py recomputes it)
+source "$(dirname "$0")/common.sh"
+REPS=${REPS:-3}
+OUT=$RESULTS/fig8.tsv
+BOX=256,256,94,768,768,281          # mandible centre, 512x512x187 = 1/8 of the volume
+echo "# fig8 reps=$REPS box=$BOX; $(machine_line)" >>"$OUT"
+
+median() { sort -n | awk '{a[NR]=$0} END {print a[int((NR+1)/2)]}'; }
+
+# run_rep PART NAME DEPTH LEVEL REGION CACHE EVICT_PATH CMD...
+run_rep() {
+  local part=$1 name=$2 depth=$3 level=$4 region=$5 cache=$6 ev=$7; shift 7
+  local rows=()
+  for ((i = 0; i < REPS; i++)); do
+    rm -f "$WORK/x.raw"
+    [[ $cache == cold ]] && evict "$ev"
+    rows+=("$(measure "$part" "$@")")
+  done
+  local best; best=$(printf '%s\n' "${rows[@]}" | awk '{print $2, $0}' | sort -n | awk -v n=${#rows[@]} 'NR==int((n+1)/2){print $0}')
+  read -r _ _ wall cpu rss <<<"$best"
+  local info bricks=- bytes=- vox=-
+  info=$(cat "$WORK/last.out")
+  if [[ $info =~ ([0-9]+)x([0-9]+)x([0-9]+)\ voxels.*\ ([0-9]+)\ bricks\ read,\ ([0-9]+)\ bytes\ read ]]; then
+    vox=$((BASH_REMATCH[1] * BASH_REMATCH[2] * BASH_REMATCH[3])); bricks=${BASH_REMATCH[4]}; bytes=${BASH_REMATCH[5]}
+  elif [[ $info =~ ^([0-9]+)\ bytes\ read.*box\ ([0-9]+)\ bytes ]]; then
+    bytes=${BASH_REMATCH[1]}; vox=${BASH_REMATCH[2]}; bricks=$(echo "$region" | grep -q whole && echo "${DIMS[$name]##*,}" || echo 187)
+  fi
+  echo -e "$part\t$name\t$depth\t$level\t$region\t$cache\t$wall\t$cpu\t$rss\t$bricks\t$bytes\t$vox" >>"$OUT"
+  rm -f "$WORK/x.raw"
+}
+
+# (a) mandible, depth 3, levels 0..3 vs slice files
+name=mandible; dims=${DIMS[$name]}
+synth $name
+sl=$WORK/$name-slices; [[ -d $sl ]] || "$PY" "$PAPER_DIR/slices.py" split "$WORK/$name.raw" "$dims" "$sl"
+s=$(store $name 3 3)
+for cache in warm cold; do
+  for region in whole box; do
+    if [[ $region == whole ]]; then b=0,0,0,$dims; bopt=(); else b=$BOX; bopt=(--box "$BOX"); fi
+    [[ $cache == warm ]] && cat "$sl"/* >/dev/null
+    run_rep a $name - raw-slices $region $cache "$sl" "$PY" "$PAPER_DIR/slices.py" read "$sl" "$dims" "$b" --out "$WORK/x.raw"
+    for level in 0 1 2 3; do
+      [[ $cache == warm ]] && cat "$s"/bricks/* >/dev/null
+      run_rep a $name 3 $level $region $cache "$s" "$VOXWALL" extract "$s" "$WORK/x.raw" --level $level "${bopt[@]}" --force
+    done
+  done
+done
+
+# (b) load time vs octree depth
+for name in skull mandible; do
+  if [[ $name == skull ]]; then region=whole; bopt=(); else region=box; bopt=(--box "$BOX"); fi
+  for depth in 1 2 3 4 5; do
+    s=$(store $name $depth 3)
+    for cache in warm cold; do
+      for level in 0 1 2 3; do
+        [[ $cache == warm ]] && cat "$s"/bricks/* >/dev/null
+        run_rep b $name $depth $level $region $cache "$s" "$VOXWALL" extract "$s" "$WORK/x.raw" --level $level "${bopt[@]}" --force
+      done
+    done
+  done
+done
+echo "wrote $OUT"
