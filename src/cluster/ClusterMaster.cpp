@@ -84,7 +84,9 @@ int ClusterMaster::run() {
     nlohmann::json frames = nlohmann::json::array(), refinements = nlohmann::json::array();
     std::vector<TilePacket> lastTiles;
     std::optional<render::WallMosaic> lastMosaic;
-    double frameMsSum = 0, stillStartMs = 0;
+    // stillFrameMs: the frames' own time since the view came to rest, without the front-end's
+    // mosaics and PNG files (a wall shows frames, it does not write them).
+    double frameMsSum = 0, stillStartMs = 0, stillFrameMs = 0;
     int64_t frameCount = 0, stillStartFrame = 0;
     bool refining = false;
 
@@ -101,6 +103,7 @@ int ClusterMaster::run() {
                 clock.interact(t0);
                 refining = !st.interacting;
                 stillStartMs = t0;
+                stillFrameMs = 0;
                 stillStartFrame = frameCount;
             }
             lastView = st.interacting ? std::string() : key;
@@ -117,6 +120,7 @@ int ClusterMaster::run() {
             std::vector<TilePacket> tiles = mTransport.collectTiles();
             const double frameMs = nowMs() - t0;
             frameMsSum += frameMs;
+            stillFrameMs += frameMs;
 
             render::WallMosaic mosaic(job.wall, job.options.scale, co.mosaicWidth);
             nlohmann::json ft = nlohmann::json::array();
@@ -148,11 +152,12 @@ int ClusterMaster::run() {
                           st.interacting ? "interacting" : "still", st.targetLevel, frameMs,
                           full ? ", full detail" : "");
             if (refining && full) {
-                const double ms = nowMs() - stillStartMs;
+                const double ms = stillFrameMs;
                 refinements.push_back({{"segment", si},
                                        {"first_frame", stillStartFrame},
                                        {"frames", frameCount - stillStartFrame + 1},
-                                       {"ms", round3(ms)}});
+                                       {"ms", round3(ms)},
+                                       {"wall_ms", round3(nowMs() - stillStartMs)}});
                 spdlog::info("full detail {:.0f} ms after the view came to rest ({} frames)", ms,
                              frameCount - stillStartFrame + 1);
                 refining = false;
