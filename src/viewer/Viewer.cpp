@@ -716,8 +716,7 @@ ViewerSummary Viewer::run() {
                                   {"ms", ms}});
         }
         // The HUD's fps and loading state change without a new render.
-        if (m.o.hud && (m.presentTimes.empty() || frameStart - m.presentTimes.back() > 0))
-            m.composeDirty = true;
+        if (m.o.hud) m.composeDirty = true;
         if (m.composeDirty) m.compose();
         for (const auto& [f, whole] : m.screenshots) m.saveScreenshot(f, whole);
         m.screenshots.clear();
