@@ -102,7 +102,8 @@ series = {}
 for r in f7:
     name, depth, cache, bricks, twd, lvl, pct, byt, clip, load, up, ren, sd, wall, cpu, rss, nrun, tmin, tmax = r
     tot = float(clip) + float(load) + float(up) + float(ren)
-    print(f"| {LABEL[name]} | {depth} | {cache} | {bricks} | {twd} | {f(lvl, 2)} | {f(pct, 1)} | {int(byt) / 1e6:.1f} | {f(clip, 3)} | {f(load, 1)} | {f(up, 1)} | {f(ren, 1)} | {tot:.1f} ({f(sd, 1)}){f" [{float(tmin):.0f}–{float(tmax):.0f}, {nrun} runs]" if int(nrun) > 1 else ""} | {float(clip) + float(load):.1f} | {tot * int(twd) / 50:.1f} | {float(wall):.1f} | {float(cpu):.1f} | {int(float(rss)) // 1024} |")
+    rng = f" [{float(tmin):.0f}–{float(tmax):.0f}, {nrun} runs]" if int(nrun) > 1 else ""
+    print(f"| {LABEL[name]} | {depth} | {cache} | {bricks} | {twd} | {f(lvl, 2)} | {f(pct, 1)} | {int(byt) / 1e6:.1f} | {f(clip, 3)} | {f(load, 1)} | {f(up, 1)} | {f(ren, 1)} | {tot:.1f} ({f(sd, 1)}){rng} | {float(clip) + float(load):.1f} | {tot * int(twd) / 50:.1f} | {float(wall):.1f} | {float(cpu):.1f} | {int(float(rss)) // 1024} |")
     series.setdefault((name, cache), []).append((int(depth), tot, float(clip) + float(load), float(lvl), float(pct), float(load), float(ren), float(sd), float(tmin), float(tmax)))
 for (name, cache), pts in series.items():
     with open(os.path.join(DAT, f"fig7-{name}-{cache}.dat"), "w") as g:
