@@ -158,8 +158,9 @@ int ClusterMaster::run() {
                                        {"frames", frameCount - stillStartFrame + 1},
                                        {"ms", round3(ms)},
                                        {"wall_ms", round3(nowMs() - stillStartMs)}});
-                spdlog::info("full detail {:.0f} ms after the view came to rest ({} frames)", ms,
-                             frameCount - stillStartFrame + 1);
+                if (scripted)
+                    spdlog::info("full detail {:.0f} ms after the view came to rest ({} frames)",
+                                 ms, frameCount - stillStartFrame + 1);
                 refining = false;
             }
             clock.update(nowMs(), report.readyForNext, report.finestLevel);

@@ -168,7 +168,10 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
         }
     }
 
-    // A render node. Meeting 2: every node has a GL context and its fallback texture.
+    // A render node. Its info lines would repeat the front-end's N-1 times: warnings and errors
+    // only, unless debugging (-vv).
+    if (spdlog::get_level() > spdlog::level::debug) spdlog::set_level(spdlog::level::warn);
+    // Meeting 2: every node has a GL context and its fallback texture.
     std::unique_ptr<NodeRenderer> node;
     RankStatus mine;
     try {
