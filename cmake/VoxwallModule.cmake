@@ -2,7 +2,7 @@
 #
 # Every module looks alike: sources in src/<name>/*.cpp, public headers in
 # src/<name>/include/voxwall/<name>/, unit tests in src/<name>/test/*Test.cpp, built into one
-# test binary <name>_tests registered with ctest (label "unit", plus the module name).
+# test binary <name>_tests registered with ctest (label "unit"; select a module with -R).
 function(voxwall_module)
   cmake_parse_arguments(M "" "NAME" "DEPENDS;LIBS;TEST_LIBS" ${ARGN})
   set(dir ${CMAKE_CURRENT_SOURCE_DIR})
@@ -34,7 +34,7 @@ function(voxwall_module)
       VOXWALL_BINARY_DIR="${CMAKE_BINARY_DIR}")
     include(GoogleTest)
     gtest_discover_tests(${M_NAME}_tests
-      PROPERTIES LABELS "unit;${M_NAME}"
+      PROPERTIES LABELS unit
       DISCOVERY_TIMEOUT 60)
   endif()
 endfunction()
