@@ -48,7 +48,9 @@ const char* rowsOf(char c) {
 
 }  // namespace
 
-int textWidth(std::string_view text, int scale) { return int(text.size()) * 6 * scale - (text.empty() ? 0 : scale); }
+int textWidth(std::string_view text, int scale) {
+    return int(text.size()) * 6 * scale - (text.empty() ? 0 : scale);
+}
 
 void drawText(Image& img, int x, int y, std::string_view text, Rgba8 color, int scale) {
     for (size_t i = 0; i < text.size(); ++i) {

@@ -25,10 +25,14 @@ std::optional<GlPlatform> parseGlPlatform(std::string_view name) {
 
 std::string_view glPlatformName(GlPlatform p) {
     switch (p) {
-        case GlPlatform::Auto: return "auto";
-        case GlPlatform::Device: return "device";
-        case GlPlatform::Surfaceless: return "surfaceless";
-        case GlPlatform::Pbuffer: return "pbuffer";
+        case GlPlatform::Auto:
+            return "auto";
+        case GlPlatform::Device:
+            return "device";
+        case GlPlatform::Surfaceless:
+            return "surfaceless";
+        case GlPlatform::Pbuffer:
+            return "pbuffer";
     }
     return "?";
 }
@@ -47,22 +51,38 @@ namespace {
 
 const char* eglErrorName(EGLint e) {
     switch (e) {
-        case EGL_SUCCESS: return "EGL_SUCCESS";
-        case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-        case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-        case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-        case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-        case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-        case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-        case EGL_BAD_CURRENT_SURFACE: return "EGL_BAD_CURRENT_SURFACE";
-        case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-        case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-        case EGL_BAD_NATIVE_PIXMAP: return "EGL_BAD_NATIVE_PIXMAP";
-        case EGL_BAD_NATIVE_WINDOW: return "EGL_BAD_NATIVE_WINDOW";
-        case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-        case EGL_BAD_SURFACE: return "EGL_BAD_SURFACE";
-        case EGL_CONTEXT_LOST: return "EGL_CONTEXT_LOST";
-        default: return "unknown EGL error";
+        case EGL_SUCCESS:
+            return "EGL_SUCCESS";
+        case EGL_NOT_INITIALIZED:
+            return "EGL_NOT_INITIALIZED";
+        case EGL_BAD_ACCESS:
+            return "EGL_BAD_ACCESS";
+        case EGL_BAD_ALLOC:
+            return "EGL_BAD_ALLOC";
+        case EGL_BAD_ATTRIBUTE:
+            return "EGL_BAD_ATTRIBUTE";
+        case EGL_BAD_CONFIG:
+            return "EGL_BAD_CONFIG";
+        case EGL_BAD_CONTEXT:
+            return "EGL_BAD_CONTEXT";
+        case EGL_BAD_CURRENT_SURFACE:
+            return "EGL_BAD_CURRENT_SURFACE";
+        case EGL_BAD_DISPLAY:
+            return "EGL_BAD_DISPLAY";
+        case EGL_BAD_MATCH:
+            return "EGL_BAD_MATCH";
+        case EGL_BAD_NATIVE_PIXMAP:
+            return "EGL_BAD_NATIVE_PIXMAP";
+        case EGL_BAD_NATIVE_WINDOW:
+            return "EGL_BAD_NATIVE_WINDOW";
+        case EGL_BAD_PARAMETER:
+            return "EGL_BAD_PARAMETER";
+        case EGL_BAD_SURFACE:
+            return "EGL_BAD_SURFACE";
+        case EGL_CONTEXT_LOST:
+            return "EGL_CONTEXT_LOST";
+        default:
+            return "unknown EGL error";
     }
 }
 
@@ -117,9 +137,16 @@ struct EglContext::Impl {
             release();
             return f;
         }
-        const EGLint configAttribs[] = {EGL_SURFACE_TYPE, needPbuffer ? EGL_PBUFFER_BIT : 0,
-                                        EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                                        EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
+        const EGLint configAttribs[] = {EGL_SURFACE_TYPE,
+                                        needPbuffer ? EGL_PBUFFER_BIT : 0,
+                                        EGL_RENDERABLE_TYPE,
+                                        EGL_OPENGL_BIT,
+                                        EGL_RED_SIZE,
+                                        8,
+                                        EGL_GREEN_SIZE,
+                                        8,
+                                        EGL_BLUE_SIZE,
+                                        8,
                                         EGL_NONE};
         EGLConfig config = nullptr;
         EGLint count = 0;
@@ -130,9 +157,13 @@ struct EglContext::Impl {
             release();
             return f;
         }
-        const EGLint contextAttribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+        const EGLint contextAttribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                         4,
+                                         EGL_CONTEXT_MINOR_VERSION,
+                                         5,
                                          EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                         EGL_NONE};
         context = eglCreateContext(display, config, EGL_NO_CONTEXT, contextAttribs);
         if (context == EGL_NO_CONTEXT) {
             std::string f = eglFailure("eglCreateContext(OpenGL 4.5 core)");
@@ -195,13 +226,15 @@ struct EglContext::Impl {
                 failures += f + "; ";
             }
         }
-        return failures.empty() ? "no hardware EGL device" : failures.substr(0, failures.size() - 2);
+        return failures.empty() ? "no hardware EGL device"
+                                : failures.substr(0, failures.size() - 2);
     }
 
     std::string trySurfaceless() {
         if (!hasClientExtension("EGL_MESA_platform_surfaceless"))
             return "EGL_MESA_platform_surfaceless not supported";
-        display = eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+        display =
+            eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
         if (display == EGL_NO_DISPLAY) return eglFailure("eglGetPlatformDisplayEXT(surfaceless)");
         return finish(false);
     }
@@ -219,7 +252,8 @@ EglContext::EglContext(GlPlatform platform) : mImpl(std::make_unique<Impl>()) {
             auto p = parseGlPlatform(env);
             if (!p)
                 throw ValueError(fmt::format(
-                    "VOXWALL_GL_PLATFORM='{}': expected auto, device, surfaceless or pbuffer", env));
+                    "VOXWALL_GL_PLATFORM='{}': expected auto, device, surfaceless or pbuffer",
+                    env));
             platform = *p;
         }
     }
@@ -242,18 +276,22 @@ EglContext::EglContext(GlPlatform platform) : mImpl(std::make_unique<Impl>()) {
         spdlog::debug("EGL {}: {}", glPlatformName(p), f);
         failures += fmt::format("{}{}: {}", failures.empty() ? "" : "; ", glPlatformName(p), f);
     }
-    throw RuntimeError(fmt::format("cannot create an OpenGL 4.5 core context through EGL ({})",
-                                   failures));
+    throw RuntimeError(
+        fmt::format("cannot create an OpenGL 4.5 core context through EGL ({})", failures));
 }
 
-EglContext::~EglContext() { mImpl->release(); }
+EglContext::~EglContext() {
+    mImpl->release();
+}
 
 void EglContext::makeCurrent() {
     if (!eglMakeCurrent(mImpl->display, mImpl->surface, mImpl->surface, mImpl->context))
         throw RuntimeError(mImpl->eglFailure("eglMakeCurrent"));
 }
 
-GlPlatform EglContext::platform() const { return mImpl->platform; }
+GlPlatform EglContext::platform() const {
+    return mImpl->platform;
+}
 
 std::string EglContext::description() const {
     std::string where(glPlatformName(mImpl->platform));

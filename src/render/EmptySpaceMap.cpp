@@ -26,8 +26,8 @@ EmptySpaceMap::EmptySpaceMap(EmptySpaceMap&&) noexcept = default;
 EmptySpaceMap& EmptySpaceMap::operator=(EmptySpaceMap&&) noexcept = default;
 
 void EmptySpaceMap::setRange(Vec3i cell, uint32_t lo, uint32_t hi) {
-    VOXWALL_CHECK(cell.x >= 0 && cell.y >= 0 && cell.z >= 0 && cell.x < mGrid.x && cell.y < mGrid.y &&
-                  cell.z < mGrid.z);
+    VOXWALL_CHECK(cell.x >= 0 && cell.y >= 0 && cell.z >= 0 && cell.x < mGrid.x &&
+                  cell.y < mGrid.y && cell.z < mGrid.z);
     mMin[index(cell)] = lo;
     mMax[index(cell)] = hi;
 }
@@ -36,14 +36,15 @@ EmptySpaceMap EmptySpaceMap::fromManifest(const store::Manifest& m) {
     EmptySpaceMap map(m.dims, m.brickSize);
     // Bricks that were not stored read as 0: their range stays [0, 0].
     for (const auto& b : m.bricks) {
-        if (b.index.x >= map.mGrid.x || b.index.y >= map.mGrid.y || b.index.z >= map.mGrid.z) continue;
+        if (b.index.x >= map.mGrid.x || b.index.y >= map.mGrid.y || b.index.z >= map.mGrid.z)
+            continue;
         map.setRange(b.index, b.minValue, b.maxValue);
     }
     return map;
 }
 
-EmptySpaceMap EmptySpaceMap::fromSamples(Vec3i dims, SampleType type, std::span<const std::byte> samples,
-                                         int64_t cellEdge) {
+EmptySpaceMap EmptySpaceMap::fromSamples(Vec3i dims, SampleType type,
+                                         std::span<const std::byte> samples, int64_t cellEdge) {
     VOXWALL_CHECK(samples.size() == uint64_t(dims.product()) * sampleBytes(type));
     EmptySpaceMap map(dims, Vec3i::splat(cellEdge));
     std::fill(map.mMin.begin(), map.mMin.end(), UINT32_MAX);
@@ -85,29 +86,35 @@ std::vector<uint8_t> EmptySpaceMap::visibility(const TransferFunction& tf, doubl
         for (int64_t y = 0; y < mGrid.y; ++y)
             for (int64_t x = 0; x < mGrid.x; ++x) {
                 if (!own[index({x, y, z})]) continue;
-                for (int64_t dz = std::max<int64_t>(z - 1, 0); dz <= std::min(z + 1, mGrid.z - 1); ++dz)
-                    for (int64_t dy = std::max<int64_t>(y - 1, 0); dy <= std::min(y + 1, mGrid.y - 1); ++dy)
-                        for (int64_t dx = std::max<int64_t>(x - 1, 0); dx <= std::min(x + 1, mGrid.x - 1); ++dx)
+                for (int64_t dz = std::max<int64_t>(z - 1, 0); dz <= std::min(z + 1, mGrid.z - 1);
+                     ++dz)
+                    for (int64_t dy = std::max<int64_t>(y - 1, 0);
+                         dy <= std::min(y + 1, mGrid.y - 1); ++dy)
+                        for (int64_t dx = std::max<int64_t>(x - 1, 0);
+                             dx <= std::min(x + 1, mGrid.x - 1); ++dx)
                             out[index({dx, dy, dz})] = 1;
             }
     return out;
 }
 
-uint32_t EmptySpaceMap::texture() const { return mGl->tex.get(); }
+uint32_t EmptySpaceMap::texture() const {
+    return mGl->tex.get();
+}
 
-uint32_t EmptySpaceMap::upload(const TransferFunction& tf, double windowLo, double windowHi, Mode mode,
-                               double isoValue) {
+uint32_t EmptySpaceMap::upload(const TransferFunction& tf, double windowLo, double windowHi,
+                               Mode mode, double isoValue) {
     const auto vis = visibility(tf, windowLo, windowHi, mode, isoValue);
     mVisibleFraction = double(std::count(vis.begin(), vis.end(), uint8_t{1})) / double(vis.size());
     if (!mGl->tex) {
         mGl->tex = gl::createTexture(GL_TEXTURE_3D);
-        glTextureStorage3D(mGl->tex.get(), 1, GL_R8UI, GLsizei(mGrid.x), GLsizei(mGrid.y), GLsizei(mGrid.z));
+        glTextureStorage3D(mGl->tex.get(), 1, GL_R8UI, GLsizei(mGrid.x), GLsizei(mGrid.y),
+                           GLsizei(mGrid.z));
         glTextureParameteri(mGl->tex.get(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glTextureParameteri(mGl->tex.get(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     }
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTextureSubImage3D(mGl->tex.get(), 0, 0, 0, 0, GLsizei(mGrid.x), GLsizei(mGrid.y), GLsizei(mGrid.z),
-                        GL_RED_INTEGER, GL_UNSIGNED_BYTE, vis.data());
+    glTextureSubImage3D(mGl->tex.get(), 0, 0, 0, 0, GLsizei(mGrid.x), GLsizei(mGrid.y),
+                        GLsizei(mGrid.z), GL_RED_INTEGER, GL_UNSIGNED_BYTE, vis.data());
     gl::check("uploading the empty-space map");
     return mGl->tex.get();
 }

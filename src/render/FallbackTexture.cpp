@@ -3,21 +3,17 @@
 
 #include <epoxy/gl.h>
 
-#include <chrono>
 #include <cstring>
 
 #include <fmt/format.h>
 
+#include "Stopwatch.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/view/WallPlan.h"
 
 namespace voxwall::render {
 
 namespace {
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// 2x2x2 box filter of a level-k volume into level k+1 (the store's level rule: ceil dims).
 store::LevelVolume halve(const store::LevelVolume& v) {
@@ -41,9 +37,11 @@ store::LevelVolume halve(const store::LevelVolume& v) {
     for (int64_t z = 0; z < o.z; ++z)
         for (int64_t y = 0; y < o.y; ++y)
             for (int64_t x = 0; x < o.x; ++x) {
-                const int64_t gx = (out.box.lo.x + x) * 2, gy = (out.box.lo.y + y) * 2, gz = (out.box.lo.z + z) * 2;
+                const int64_t gx = (out.box.lo.x + x) * 2, gy = (out.box.lo.y + y) * 2,
+                              gz = (out.box.lo.z + z) * 2;
                 uint32_t sum = 0;
-                for (int c = 0; c < 8; ++c) sum += get(gx + (c & 1), gy + ((c >> 1) & 1), gz + (c >> 2));
+                for (int c = 0; c < 8; ++c)
+                    sum += get(gx + (c & 1), gy + ((c >> 1) & 1), gz + (c >> 2));
                 const uint32_t mean = (sum + 4) / 8;
                 const size_t i = size_t((z * o.y + y) * o.x + x);
                 if (bps == 1) {
@@ -59,36 +57,39 @@ store::LevelVolume halve(const store::LevelVolume& v) {
 }  // namespace
 
 store::LevelVolume readLevelOrCoarser(const store::VolumeStore& store, int level, const Box3i& box0,
-                                      std::vector<std::string>& warnings, double* loadMs, unsigned threads) {
+                                      std::vector<std::string>& warnings, double* loadMs,
+                                      unsigned threads) {
     const int levels = store.manifest().levels;
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch watch;
     for (int k = level;; ++k) {
         try {
             auto v = store.readBox(k, box0, nullptr, threads);
-            if (loadMs) *loadMs = msSince(t0);
+            if (loadMs) *loadMs = watch.ms();
             return v;
         } catch (const FormatError& e) {
             if (k >= levels) throw;
-            std::string w = fmt::format("level {} unreadable ({}); trying level {}", k, e.what(), k + 1);
+            std::string w =
+                fmt::format("level {} unreadable ({}); trying level {}", k, e.what(), k + 1);
             warnings.push_back(std::move(w));
         }
     }
 }
 
-VolumeTexture uploadOrCoarser(store::LevelVolume v, Vec3i volumeDims, std::vector<std::string>& warnings,
-                              double* uploadMs) {
+VolumeTexture uploadOrCoarser(store::LevelVolume v, Vec3i volumeDims,
+                              std::vector<std::string>& warnings, double* uploadMs) {
     const int limit = VolumeTexture::maxSize();
     const Vec3i d = v.box.size();
     if (d.x > limit || d.y > limit || d.z > limit) {
-        std::string w = fmt::format("a {} texture exceeds GL_MAX_3D_TEXTURE_SIZE {}; using level {}", toString(d),
-                                    limit, v.level + 1);
+        std::string w =
+            fmt::format("a {} texture exceeds GL_MAX_3D_TEXTURE_SIZE {}; using level {}",
+                        toString(d), limit, v.level + 1);
         warnings.push_back(std::move(w));
         return uploadOrCoarser(halve(v), volumeDims, warnings, uploadMs);
     }
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch watch;
     VolumeTexture tex(v, volumeDims);
     glFinish();  // the upload time includes the driver's copy, not only the call
-    if (uploadMs) *uploadMs = msSince(t0);
+    if (uploadMs) *uploadMs = watch.ms();
     return tex;
 }
 
@@ -97,9 +98,11 @@ int FallbackTexture::levelFor(const store::Manifest& m, uint64_t voxelBudget, ui
     return view::levelForBudget(m.dims, std::min(voxelBudget, byByte), m.levels);
 }
 
-FallbackTexture::FallbackTexture(const store::VolumeStore& store, uint64_t voxelBudget, uint64_t byteBudget)
-    : mTexture(uploadOrCoarser(readLevelOrCoarser(store, levelFor(store.manifest(), voxelBudget, byteBudget),
-                                                  store.manifest().volumeBox(), mWarnings, &mTimes.loadMs),
-                               store.manifest().dims, mWarnings, &mTimes.uploadMs)) {}
+FallbackTexture::FallbackTexture(const store::VolumeStore& store, uint64_t voxelBudget,
+                                 uint64_t byteBudget)
+    : mTexture(uploadOrCoarser(
+          readLevelOrCoarser(store, levelFor(store.manifest(), voxelBudget, byteBudget),
+                             store.manifest().volumeBox(), mWarnings, &mTimes.loadMs),
+          store.manifest().dims, mWarnings, &mTimes.uploadMs)) {}
 
 }  // namespace voxwall::render

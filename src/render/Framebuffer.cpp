@@ -43,9 +43,15 @@ Framebuffer::~Framebuffer() = default;
 Framebuffer::Framebuffer(Framebuffer&&) noexcept = default;
 Framebuffer& Framebuffer::operator=(Framebuffer&&) noexcept = default;
 
-int Framebuffer::width() const { return mImpl->width; }
-int Framebuffer::height() const { return mImpl->height; }
-uint32_t Framebuffer::colorTexture() const { return mImpl->color.get(); }
+int Framebuffer::width() const {
+    return mImpl->width;
+}
+int Framebuffer::height() const {
+    return mImpl->height;
+}
+uint32_t Framebuffer::colorTexture() const {
+    return mImpl->color.get();
+}
 
 void Framebuffer::bind() const {
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, mImpl->fbo.get());

@@ -7,11 +7,21 @@
 
 namespace voxwall::render::gl {
 
-void deleteTexture(GLuint id) { glDeleteTextures(1, &id); }
-void deleteBuffer(GLuint id) { glDeleteBuffers(1, &id); }
-void deleteFramebuffer(GLuint id) { glDeleteFramebuffers(1, &id); }
-void deleteVertexArray(GLuint id) { glDeleteVertexArrays(1, &id); }
-void deleteProgram(GLuint id) { glDeleteProgram(id); }
+void deleteTexture(GLuint id) {
+    glDeleteTextures(1, &id);
+}
+void deleteBuffer(GLuint id) {
+    glDeleteBuffers(1, &id);
+}
+void deleteFramebuffer(GLuint id) {
+    glDeleteFramebuffers(1, &id);
+}
+void deleteVertexArray(GLuint id) {
+    glDeleteVertexArrays(1, &id);
+}
+void deleteProgram(GLuint id) {
+    glDeleteProgram(id);
+}
 
 Texture createTexture(GLenum target) {
     GLuint id = 0;
@@ -23,12 +33,18 @@ namespace {
 
 const char* glErrorName(GLenum e) {
     switch (e) {
-        case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
-        case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
-        case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
-        case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
-        case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
-        default: return "unknown GL error";
+        case GL_INVALID_ENUM:
+            return "GL_INVALID_ENUM";
+        case GL_INVALID_VALUE:
+            return "GL_INVALID_VALUE";
+        case GL_INVALID_OPERATION:
+            return "GL_INVALID_OPERATION";
+        case GL_INVALID_FRAMEBUFFER_OPERATION:
+            return "GL_INVALID_FRAMEBUFFER_OPERATION";
+        case GL_OUT_OF_MEMORY:
+            return "GL_OUT_OF_MEMORY";
+        default:
+            return "unknown GL error";
     }
 }
 
@@ -53,7 +69,8 @@ GLuint compile(const std::string& name, GLenum type, const std::string& source) 
 
 }  // namespace
 
-Program buildProgram(const std::string& name, const std::string& vertex, const std::string& fragment) {
+Program buildProgram(const std::string& name, const std::string& vertex,
+                     const std::string& fragment) {
     GLuint vs = compile(name, GL_VERTEX_SHADER, vertex);
     GLuint fs = 0;
     try {

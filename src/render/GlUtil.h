@@ -13,7 +13,7 @@ namespace voxwall::render::gl {
 /// Owns one GL object name; Delete is called with the name when it is non-zero.
 template <void (*Delete)(GLuint)>
 class Handle {
-public:
+  public:
     Handle() = default;
     explicit Handle(GLuint id) : mId(id) {}
     ~Handle() { reset(); }
@@ -34,7 +34,7 @@ public:
         mId = 0;
     }
 
-private:
+  private:
     GLuint mId = 0;
 };
 
@@ -53,17 +53,32 @@ using Program = Handle<deleteProgram>;
 Texture createTexture(GLenum target);
 
 /// Compiles and links; RuntimeError with the driver's log (and `name`) on failure.
-Program buildProgram(const std::string& name, const std::string& vertex, const std::string& fragment);
+Program buildProgram(const std::string& name, const std::string& vertex,
+                     const std::string& fragment);
 
 /// Throws RuntimeError("what: GL_OUT_OF_MEMORY") if glGetError reports anything.
 void check(const char* what);
 
-inline void setUniform(GLuint prog, const char* name, float v) { glProgramUniform1f(prog, glGetUniformLocation(prog, name), v); }
-inline void setUniform(GLuint prog, const char* name, int v) { glProgramUniform1i(prog, glGetUniformLocation(prog, name), v); }
-inline void setUniform(GLuint prog, const char* name, const glm::vec2& v) { glProgramUniform2f(prog, glGetUniformLocation(prog, name), v.x, v.y); }
-inline void setUniform(GLuint prog, const char* name, const glm::vec3& v) { glProgramUniform3f(prog, glGetUniformLocation(prog, name), v.x, v.y, v.z); }
-inline void setUniform(GLuint prog, const char* name, const glm::vec4& v) { glProgramUniform4f(prog, glGetUniformLocation(prog, name), v.x, v.y, v.z, v.w); }
-inline void setUniform(GLuint prog, const char* name, const glm::ivec3& v) { glProgramUniform3i(prog, glGetUniformLocation(prog, name), v.x, v.y, v.z); }
-inline void setUniform(GLuint prog, const char* name, const glm::mat4& m) { glProgramUniformMatrix4fv(prog, glGetUniformLocation(prog, name), 1, GL_FALSE, &m[0][0]); }
+inline void setUniform(GLuint prog, const char* name, float v) {
+    glProgramUniform1f(prog, glGetUniformLocation(prog, name), v);
+}
+inline void setUniform(GLuint prog, const char* name, int v) {
+    glProgramUniform1i(prog, glGetUniformLocation(prog, name), v);
+}
+inline void setUniform(GLuint prog, const char* name, const glm::vec2& v) {
+    glProgramUniform2f(prog, glGetUniformLocation(prog, name), v.x, v.y);
+}
+inline void setUniform(GLuint prog, const char* name, const glm::vec3& v) {
+    glProgramUniform3f(prog, glGetUniformLocation(prog, name), v.x, v.y, v.z);
+}
+inline void setUniform(GLuint prog, const char* name, const glm::vec4& v) {
+    glProgramUniform4f(prog, glGetUniformLocation(prog, name), v.x, v.y, v.z, v.w);
+}
+inline void setUniform(GLuint prog, const char* name, const glm::ivec3& v) {
+    glProgramUniform3i(prog, glGetUniformLocation(prog, name), v.x, v.y, v.z);
+}
+inline void setUniform(GLuint prog, const char* name, const glm::mat4& m) {
+    glProgramUniformMatrix4fv(prog, glGetUniformLocation(prog, name), 1, GL_FALSE, &m[0][0]);
+}
 
 }  // namespace voxwall::render::gl

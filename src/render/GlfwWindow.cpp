@@ -1,7 +1,8 @@
 // GlfwWindow.cpp — GLFW window with a 4.5 core context; errors become RuntimeError.
 #include "voxwall/render/GlfwWindow.h"
 
-#include <epoxy/gl.h>
+#include <epoxy/gl.h>  // before GLFW, which would include GL/gl.h itself
+
 #include <GLFW/glfw3.h>
 
 #include <cstdlib>
@@ -19,7 +20,9 @@ std::mutex gGlfwMutex;
 int gWindows = 0;
 std::string gLastError;
 
-void onGlfwError(int code, const char* text) { gLastError = fmt::format("{} (0x{:x})", text, code); }
+void onGlfwError(int code, const char* text) {
+    gLastError = fmt::format("{} (0x{:x})", text, code);
+}
 
 std::string displayName() {
     const char* d = std::getenv("DISPLAY");
@@ -33,7 +36,8 @@ GlfwWindow::GlfwWindow(int width, int height, const std::string& title, bool vis
     glfwSetErrorCallback(onGlfwError);
     gLastError.clear();
     if (gWindows == 0 && !glfwInit())
-        throw RuntimeError(fmt::format("cannot initialise GLFW ({}): {}", displayName(), gLastError));
+        throw RuntimeError(
+            fmt::format("cannot initialise GLFW ({}): {}", displayName(), gLastError));
     glfwDefaultWindowHints();
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
@@ -60,7 +64,9 @@ GlfwWindow::~GlfwWindow() {
     if (--gWindows == 0) glfwTerminate();
 }
 
-void GlfwWindow::makeCurrent() { glfwMakeContextCurrent(mWindow); }
+void GlfwWindow::makeCurrent() {
+    glfwMakeContextCurrent(mWindow);
+}
 
 std::string GlfwWindow::description() const {
     return fmt::format("GLFW window ({}): {}, {}", displayName(), currentGlRenderer(),
@@ -73,8 +79,14 @@ std::array<int, 2> GlfwWindow::framebufferSize() const {
     return s;
 }
 
-bool GlfwWindow::shouldClose() const { return glfwWindowShouldClose(mWindow); }
-void GlfwWindow::swapBuffers() { glfwSwapBuffers(mWindow); }
-void GlfwWindow::pollEvents() { glfwPollEvents(); }
+bool GlfwWindow::shouldClose() const {
+    return glfwWindowShouldClose(mWindow);
+}
+void GlfwWindow::swapBuffers() {
+    glfwSwapBuffers(mWindow);
+}
+void GlfwWindow::pollEvents() {
+    glfwPollEvents();
+}
 
 }  // namespace voxwall::render

@@ -26,7 +26,8 @@ void Image::blit(const Image& src, int x, int y) {
     const int x0 = std::max(x, 0), y0 = std::max(y, 0);
     const int x1 = std::min(x + src.width, width), y1 = std::min(y + src.height, height);
     if (x1 <= x0) return;
-    for (int j = y0; j < y1; ++j) std::copy_n(src.at(x0 - x, j - y), size_t(x1 - x0) * 4, at(x0, j));
+    for (int j = y0; j < y1; ++j)
+        std::copy_n(src.at(x0 - x, j - y), size_t(x1 - x0) * 4, at(x0, j));
 }
 
 Image Image::resized(int w, int h) const {

@@ -10,11 +10,11 @@
 namespace voxwall::render {
 
 class RayCaster {
-public:
+  public:
     RayCaster();
     void draw(const DrawSetup& s, Framebuffer& target);
 
-private:
+  private:
     gl::Program mPrograms[3];  ///< per Mode, built on first use
     gl::VertexArray mVao;
 };

@@ -1,11 +1,10 @@
 // RenderJob.cpp — plan, render, write images and stats.
 #include "voxwall/render/RenderJob.h"
 
-#include <chrono>
-
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "Stopwatch.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/render/EglContext.h"
@@ -15,31 +14,34 @@ namespace voxwall::render {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-nlohmann::json vec(Vec3i v) { return {v.x, v.y, v.z}; }
-double round3(double v) { return std::round(v * 1000.0) / 1000.0; }
+nlohmann::json vec(Vec3i v) {
+    return {v.x, v.y, v.z};
+}
+double round3(double v) {
+    return std::round(v * 1000.0) / 1000.0;
+}
 
 }  // namespace
 
 RenderJob::Summary RenderJob::run() const {
-    const auto t0 = Clock::now();
+    const Stopwatch total;
     const store::VolumeStore store(storeDir);
     const auto& m = store.manifest();
     for (const auto& [c, r] : options.tiles)
         if (!wall.findTile(c, r))
-            throw ValueError(fmt::format("--tiles: ({},{}) is not a tile of the {} wall ({} x {})", c, r, wall.name,
-                                         wall.columns, wall.rows));
+            throw ValueError(fmt::format("--tiles: ({},{}) is not a tile of the {} wall ({} x {})",
+                                         c, r, wall.name, wall.columns, wall.rows));
     std::error_code ec;
     std::filesystem::create_directories(outDir, ec);
-    if (ec || !std::filesystem::is_directory(outDir)) fail<IoError>(outDir, "cannot create the output folder");
+    if (ec || !std::filesystem::is_directory(outDir))
+        fail<IoError>(outDir, "cannot create the output folder");
 
     EglContext ctx(platform);
     Summary s;
     s.gl = ctx.description();
-    const auto tPlan = Clock::now();
+    const Stopwatch planning;
     const view::WallPlan wallPlan = view::planWall(m, wall, view, plan);
-    const double clipMs = msSince(tPlan) / double(std::max<size_t>(wallPlan.tiles.size(), 1));
+    const double clipMs = planning.ms() / double(std::max<size_t>(wallPlan.tiles.size(), 1));
 
     WallRenderer renderer(store, tf);
     WallMosaic mosaic(wall, options.scale);
@@ -55,7 +57,8 @@ RenderJob::Summary RenderJob::run() const {
             t["col"] = r.col;
             t["row"] = r.row;
             t["level"] = r.level ? nlohmann::json(*r.level) : nlohmann::json(nullptr);
-            t["box"] = r.box ? nlohmann::json{{"lo", vec(r.box->lo)}, {"hi", vec(r.box->hi)}} : nlohmann::json(nullptr);
+            t["box"] = r.box ? nlohmann::json{{"lo", vec(r.box->lo)}, {"hi", vec(r.box->hi)}}
+                             : nlohmann::json(nullptr);
             t["voxels"] = r.voxels;
             t["width"] = img.width;
             t["height"] = img.height;
@@ -72,8 +75,10 @@ RenderJob::Summary RenderJob::run() const {
                 ++s.tilesWithData;
                 renderSum += r.renderMs;
             }
-            spdlog::debug("tile ({},{}): level {}, load {:.1f} ms, upload {:.1f} ms, render {:.1f} ms", r.col, r.row,
-                          r.level ? fmt::format("{}", *r.level) : "-", r.loadMs, r.uploadMs, r.renderMs);
+            spdlog::debug(
+                "tile ({},{}): level {}, load {:.1f} ms, upload {:.1f} ms, render {:.1f} ms", r.col,
+                r.row, r.level ? fmt::format("{}", *r.level) : "-", r.loadMs, r.uploadMs,
+                r.renderMs);
         },
         clipMs);
 
@@ -83,7 +88,7 @@ RenderJob::Summary RenderJob::run() const {
     writePng(s.wallPng, mosaic.wallImage());
     writePng(s.levelsPng, mosaic.levelsImage(m.levels));
     s.meanRenderMs = s.tilesWithData ? renderSum / s.tilesWithData : 0;
-    s.totalMs = msSince(t0);
+    s.totalMs = total.ms();
 
     auto& j = s.stats;
     j["store"] = storeDir.string();

@@ -16,7 +16,9 @@ std::optional<Mode> parseMode(std::string_view s) {
     return std::nullopt;
 }
 
-std::string_view methodName(Method m) { return m == Method::Slice ? "slice" : "raycast"; }
+std::string_view methodName(Method m) {
+    return m == Method::Slice ? "slice" : "raycast";
+}
 
 std::string_view modeName(Mode m) {
     return m == Mode::Composite ? "composite" : m == Mode::Mip ? "mip" : "iso";

@@ -86,7 +86,8 @@ void TextureSlicer::draw(const DrawSetup& s, Framebuffer& target) {
 
     const bool mip = s.mode == Mode::Mip;
     if (mip) {
-        if (!mScratch || mScratch->width() != target.width() || mScratch->height() != target.height())
+        if (!mScratch || mScratch->width() != target.width() ||
+            mScratch->height() != target.height())
             mScratch = std::make_unique<Framebuffer>(target.width(), target.height());
         mScratch->bind();
         mScratch->clear();
@@ -116,8 +117,9 @@ void TextureSlicer::draw(const DrawSetup& s, Framebuffer& target) {
         target.bind();
         glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
         if (!mResolve)
-            mResolve = gl::buildProgram("MIP resolve", shaders::kFullscreenVertex,
-                                        shaders::programSource(int(Mode::Mip), shaders::kMipResolveFragment));
+            mResolve = gl::buildProgram(
+                "MIP resolve", shaders::kFullscreenVertex,
+                shaders::programSource(int(Mode::Mip), shaders::kMipResolveFragment));
         glUseProgram(mResolve.get());
         applyDrawSetup(mResolve.get(), s);
         gl::setUniform(mResolve.get(), "uMip", 3);

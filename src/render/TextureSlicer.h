@@ -18,7 +18,7 @@
 namespace voxwall::render {
 
 class TextureSlicer {
-public:
+  public:
     TextureSlicer();
     void draw(const DrawSetup& s, Framebuffer& target);
     /// Triangles (3 object-space corners each) of the planes cutting the box, back to front.
@@ -26,7 +26,7 @@ public:
     /// Planes drawn by the last draw().
     int lastPlaneCount() const { return mPlanes; }
 
-private:
+  private:
     gl::Program mSlice[3], mResolve;  ///< slice programs per Mode, built on first use
     gl::VertexArray mVao, mEmptyVao;
     gl::Buffer mVbo;

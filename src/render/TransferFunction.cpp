@@ -28,30 +28,50 @@ struct Preset {
 const std::vector<Preset>& presets() {
     static const std::vector<Preset> all = {
         {"gray", {{0.0, 0, 0, 0, 0}, {1.0, 1, 1, 1, 0.5f}}},
-        {"hot", {{0.0, 0, 0, 0, 0}, {0.35, 0.9f, 0, 0, 0.05f}, {0.7, 1, 0.8f, 0, 0.3f}, {1.0, 1, 1, 1, 0.6f}}},
-        {"ct-bone", {{0.0, 0, 0, 0, 0}, {0.40, 0.8f, 0.6f, 0.4f, 0}, {0.55, 0.95f, 0.85f, 0.7f, 0.4f},
-                     {1.0, 1, 1, 0.95f, 0.9f}}},
-        {"ct-soft", {{0.0, 0, 0, 0, 0}, {0.12, 0.6f, 0.3f, 0.2f, 0}, {0.25, 0.85f, 0.5f, 0.4f, 0.02f},
-                     {0.45, 0.9f, 0.7f, 0.6f, 0.04f}, {0.6, 1, 0.95f, 0.85f, 0.5f}, {1.0, 1, 1, 1, 0.8f}}},
-        {"mri", {{0.0, 0, 0, 0, 0}, {0.12, 0.3f, 0.15f, 0.1f, 0}, {0.3, 0.75f, 0.5f, 0.4f, 0.03f},
-                 {0.6, 0.95f, 0.85f, 0.75f, 0.15f}, {1.0, 1, 1, 1, 0.4f}}},
+        {"hot",
+         {{0.0, 0, 0, 0, 0},
+          {0.35, 0.9f, 0, 0, 0.05f},
+          {0.7, 1, 0.8f, 0, 0.3f},
+          {1.0, 1, 1, 1, 0.6f}}},
+        {"ct-bone",
+         {{0.0, 0, 0, 0, 0},
+          {0.40, 0.8f, 0.6f, 0.4f, 0},
+          {0.55, 0.95f, 0.85f, 0.7f, 0.4f},
+          {1.0, 1, 1, 0.95f, 0.9f}}},
+        {"ct-soft",
+         {{0.0, 0, 0, 0, 0},
+          {0.12, 0.6f, 0.3f, 0.2f, 0},
+          {0.25, 0.85f, 0.5f, 0.4f, 0.02f},
+          {0.45, 0.9f, 0.7f, 0.6f, 0.04f},
+          {0.6, 1, 0.95f, 0.85f, 0.5f},
+          {1.0, 1, 1, 1, 0.8f}}},
+        {"mri",
+         {{0.0, 0, 0, 0, 0},
+          {0.12, 0.3f, 0.15f, 0.1f, 0},
+          {0.3, 0.75f, 0.5f, 0.4f, 0.03f},
+          {0.6, 0.95f, 0.85f, 0.75f, 0.15f},
+          {1.0, 1, 1, 1, 0.4f}}},
     };
     return all;
 }
 
-float lerp(float a, float b, double t) { return float(a + (b - a) * t); }
+float lerp(float a, float b, double t) {
+    return float(a + (b - a) * t);
+}
 
 }  // namespace
 
 TransferFunction::TransferFunction() : TransferFunction(preset("gray")) {}
 
-TransferFunction::TransferFunction(std::string name, std::vector<Point> points) : mName(std::move(name)) {
+TransferFunction::TransferFunction(std::string name, std::vector<Point> points)
+    : mName(std::move(name)) {
     build(std::move(points));
 }
 
 void TransferFunction::build(std::vector<Point> points) {
     VOXWALL_CHECK(!points.empty());
-    std::stable_sort(points.begin(), points.end(), [](const P& a, const P& b) { return a.x < b.x; });
+    std::stable_sort(points.begin(), points.end(),
+                     [](const P& a, const P& b) { return a.x < b.x; });
     const double x0 = points.front().x, x1 = points.back().x;
     const double span = x1 > x0 ? x1 - x0 : 1.0;
     mLut.assign(kLutSize, {});
@@ -62,15 +82,17 @@ void TransferFunction::build(std::vector<Point> points) {
         const P& a = points[seg];
         const P& b = points[std::min(seg + 1, points.size() - 1)];
         const double t = b.x > a.x ? std::clamp((x - a.x) / (b.x - a.x), 0.0, 1.0) : 0.0;
-        mLut[size_t(i)] = {lerp(a.r, b.r, t), lerp(a.g, b.g, t), lerp(a.b, b.b, t), lerp(a.a, b.a, t)};
+        mLut[size_t(i)] = {lerp(a.r, b.r, t), lerp(a.g, b.g, t), lerp(a.b, b.b, t),
+                           lerp(a.a, b.a, t)};
     }
 }
 
 TransferFunction TransferFunction::preset(std::string_view name) {
     for (const auto& p : presets())
         if (name == p.name) return TransferFunction(p.name, p.points);
-    throw ValueError(fmt::format("unknown transfer function '{}' (presets: {}; or a .json/.1dt file)",
-                                 name, fmt::join(presetNames(), ", ")));
+    throw ValueError(
+        fmt::format("unknown transfer function '{}' (presets: {}; or a .json/.1dt file)", name,
+                    fmt::join(presetNames(), ", ")));
 }
 
 std::vector<std::string> TransferFunction::presetNames() {
@@ -119,7 +141,8 @@ nlohmann::json TransferFunction::toParaView(double lo, double hi) const {
         for (double v : {x, double(c[0]), double(c[1]), double(c[2])}) rgb.push_back(v);
         for (double v : {x, double(c[3]), 0.5, 0.0}) alpha.push_back(v);
     }
-    return nlohmann::json::array({{{"Name", mName}, {"ColorSpace", "RGB"}, {"RGBPoints", rgb}, {"Points", alpha}}});
+    return nlohmann::json::array(
+        {{{"Name", mName}, {"ColorSpace", "RGB"}, {"RGBPoints", rgb}, {"Points", alpha}}});
 }
 
 void TransferFunction::scaleOpacity(double s) {
@@ -152,7 +175,8 @@ TransferFunction TransferFunction::loadParaView(const std::filesystem::path& pat
             v.push_back(e.get<double>());
         }
         if (v.empty() || v.size() % stride != 0)
-            fail<FormatError>(path, "\"{}\" has {} numbers, not a multiple of {}", key, v.size(), stride);
+            fail<FormatError>(path, "\"{}\" has {} numbers, not a multiple of {}", key, v.size(),
+                              stride);
         return v;
     };
     const auto rgb = numbers("RGBPoints", 4);
@@ -164,7 +188,8 @@ TransferFunction TransferFunction::loadParaView(const std::filesystem::path& pat
         if (x <= rgb[0]) return rgb[c];
         for (size_t i = 4; i < rgb.size(); i += 4)
             if (x <= rgb[i]) {
-                const double t = rgb[i] > rgb[i - 4] ? (x - rgb[i - 4]) / (rgb[i] - rgb[i - 4]) : 1.0;
+                const double t =
+                    rgb[i] > rgb[i - 4] ? (x - rgb[i - 4]) / (rgb[i] - rgb[i - 4]) : 1.0;
                 return rgb[i - 4 + c] + t * (rgb[i + c] - rgb[i - 4 + c]);
             }
         return rgb[rgb.size() - 4 + c];
@@ -174,7 +199,8 @@ TransferFunction TransferFunction::loadParaView(const std::filesystem::path& pat
         if (x <= alpha[0]) return alpha[1];
         for (size_t i = 4; i < alpha.size(); i += 4)
             if (x <= alpha[i]) {
-                const double t = alpha[i] > alpha[i - 4] ? (x - alpha[i - 4]) / (alpha[i] - alpha[i - 4]) : 1.0;
+                const double t =
+                    alpha[i] > alpha[i - 4] ? (x - alpha[i - 4]) / (alpha[i] - alpha[i - 4]) : 1.0;
                 return alpha[i - 3] + t * (alpha[i + 1] - alpha[i - 3]);
             }
         return alpha[alpha.size() - 3];
@@ -211,7 +237,9 @@ TransferFunction TransferFunction::load1dt(const std::filesystem::path& path) {
         std::istringstream ls(line);
         std::string rest;
         if (!(ls >> count) || (ls >> rest) || count < 2 || count > (1 << 20))
-            fail<FormatError>(path, "line {}: expected the number of entries (2..1048576), got '{}'", lineNo, line);
+            fail<FormatError>(path,
+                              "line {}: expected the number of entries (2..1048576), got '{}'",
+                              lineNo, line);
     }
     std::vector<Point> pts;
     for (long i = 0; i < count; ++i) {
@@ -226,7 +254,8 @@ TransferFunction TransferFunction::load1dt(const std::filesystem::path& path) {
                 fail<FormatError>(path, "line {}: value {} is outside [0, 1]", lineNo, v);
         pts.push_back({double(i), c[0], c[1], c[2], c[3]});
     }
-    if (nextLine()) fail<FormatError>(path, "line {}: more entries than the {} announced", lineNo, count);
+    if (nextLine())
+        fail<FormatError>(path, "line {}: more entries than the {} announced", lineNo, count);
     TransferFunction tf(path.stem().string(), std::move(pts));
     tf.setWindow(0, double(count - 1));
     return tf;
@@ -237,8 +266,7 @@ TransferFunction TransferFunction::resolve(const std::string& presetOrFile) {
         if (presetOrFile == p.name) return preset(presetOrFile);
     const std::filesystem::path path(presetOrFile);
     if (!std::filesystem::exists(path)) {
-        if (path.has_extension())
-            fail<IoError>(path, "no such transfer function file");
+        if (path.has_extension()) fail<IoError>(path, "no such transfer function file");
         preset(presetOrFile);  // throws the list of presets
     }
     const std::string ext = path.extension().string();
@@ -247,7 +275,8 @@ TransferFunction TransferFunction::resolve(const std::string& presetOrFile) {
     // No telling extension: JSON starts with [ or {.
     const std::string text = readTextFile(path);
     const size_t first = text.find_first_not_of(" \t\r\n");
-    if (first != std::string::npos && (text[first] == '[' || text[first] == '{')) return loadParaView(path);
+    if (first != std::string::npos && (text[first] == '[' || text[first] == '{'))
+        return loadParaView(path);
     return load1dt(path);
 }
 

@@ -21,7 +21,8 @@ struct VolumeRenderer::Impl {
     int planes = 0;
 };
 
-VolumeRenderer::VolumeRenderer(VolumeInfo volume) : mImpl(std::make_unique<Impl>()), mVolume(volume) {
+VolumeRenderer::VolumeRenderer(VolumeInfo volume)
+    : mImpl(std::make_unique<Impl>()), mVolume(volume) {
     VOXWALL_CHECK(volume.dims.x > 0 && volume.dims.y > 0 && volume.dims.z > 0);
     mImpl->lut = gl::createTexture(GL_TEXTURE_1D);
     glTextureStorage1D(mImpl->lut.get(), 1, GL_RGBA32F, TransferFunction::kLutSize);
@@ -54,7 +55,8 @@ std::array<double, 2> VolumeRenderer::window() const {
 }
 
 glm::dvec3 VolumeRenderer::worldScale() const {
-    const glm::dvec3 extent = glm::dvec3(mVolume.dims.x, mVolume.dims.y, mVolume.dims.z) * mVolume.spacing;
+    const glm::dvec3 extent =
+        glm::dvec3(mVolume.dims.x, mVolume.dims.y, mVolume.dims.z) * mVolume.spacing;
     return extent / std::max({extent.x, extent.y, extent.z});
 }
 
@@ -64,7 +66,9 @@ double VolumeRenderer::isoValue(const RenderParams& params) const {
     return (w[0] + mTf.halfOpacityPoint() * (w[1] - w[0])) / double(sampleMax(mVolume.sampleType));
 }
 
-int VolumeRenderer::lastPlaneCount() const { return mImpl->planes; }
+int VolumeRenderer::lastPlaneCount() const {
+    return mImpl->planes;
+}
 
 void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                             const RenderParams& params, Framebuffer& target) {
@@ -82,8 +86,10 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
     // Eye: the object-space point (perspective) or direction (orthographic) that clip space
     // sends to infinity along z; the same for every tile of a wall.
     s.eye = s.clipToObject * glm::dvec4(0, 0, 1, 0);
-    const glm::dvec4 row2(objectToClip[0][2], objectToClip[1][2], objectToClip[2][2], objectToClip[3][2]);
-    const glm::dvec4 row3(objectToClip[0][3], objectToClip[1][3], objectToClip[2][3], objectToClip[3][3]);
+    const glm::dvec4 row2(objectToClip[0][2], objectToClip[1][2], objectToClip[2][2],
+                          objectToClip[3][2]);
+    const glm::dvec4 row3(objectToClip[0][3], objectToClip[1][3], objectToClip[2][3],
+                          objectToClip[3][3]);
     const bool perspective = glm::length(glm::dvec3(row3)) > 1e-12 * glm::length(glm::dvec3(row2));
     if (perspective) {
         // Planes of constant eye depth: clip w grows with depth.
@@ -95,7 +101,8 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
     }
     // Plane spacing: 1/samplesPerVoxel of this level's smallest voxel edge, in volume units.
     const glm::dvec3 texelWorld = texture.texelSize() * s.worldScale;
-    const double step = std::min({texelWorld.x, texelWorld.y, texelWorld.z}) / params.samplesPerVoxel;
+    const double step =
+        std::min({texelWorld.x, texelWorld.y, texelWorld.z}) / params.samplesPerVoxel;
     s.planeDc = step * glm::length(s.planeNormal / s.worldScale);
     // Anchored at the volume centre, half a step off it, so a stack is symmetric about it.
     s.planeC0 = glm::dot(s.planeNormal, glm::dvec3(0.5)) + 0.5 * s.planeDc;
@@ -118,12 +125,14 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
     if (!perspective && params.mode == Mode::Composite) {
         // Every ray has the same step: correct the table once instead of every sample.
         const glm::dvec3 fwd(s.eye);
-        const double len = s.planeDc * glm::length(fwd * s.worldScale) / glm::dot(s.planeNormal, fwd);
+        const double len =
+            s.planeDc * glm::length(fwd * s.worldScale) / glm::dot(s.planeNormal, fwd);
         if (len != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
             std::vector<std::array<float, 4>> lut = mTf.lut();
-            for (auto& e : lut) e[3] = float(1.0 - std::pow(std::max(1.0 - e[3], 0.0), len / params.opacityUnit));
-            glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize, GL_RGBA, GL_FLOAT,
-                                lut.data());
+            for (auto& e : lut)
+                e[3] = float(1.0 - std::pow(std::max(1.0 - e[3], 0.0), len / params.opacityUnit));
+            glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize,
+                                GL_RGBA, GL_FLOAT, lut.data());
             mImpl->lutStep = len;
             mImpl->lutUnit = params.opacityUnit;
         }

@@ -26,7 +26,8 @@ VolumeTexture::VolumeTexture(SampleType type, int level, const Box3i& box, Vec3i
     const Vec3i d = box.size();
     const int limit = maxSize();
     if (d.x > limit || d.y > limit || d.z > limit)
-        throw RuntimeError(fmt::format("a {} texture exceeds GL_MAX_3D_TEXTURE_SIZE {}", toString(d), limit));
+        throw RuntimeError(
+            fmt::format("a {} texture exceeds GL_MAX_3D_TEXTURE_SIZE {}", toString(d), limit));
     const double s = double(int64_t{1} << level);
     for (int a = 0; a < 3; ++a) {
         mP[a] = double(box.lo[a]) * s / double(volumeDims[a]);
@@ -51,7 +52,9 @@ VolumeTexture::~VolumeTexture() = default;
 VolumeTexture::VolumeTexture(VolumeTexture&&) noexcept = default;
 VolumeTexture& VolumeTexture::operator=(VolumeTexture&&) noexcept = default;
 
-uint32_t VolumeTexture::id() const { return mGl->tex.get(); }
+uint32_t VolumeTexture::id() const {
+    return mGl->tex.get();
+}
 
 void VolumeTexture::setInterpolation(Interpolation i) const {
     const GLint f = i == Interpolation::Linear ? GL_LINEAR : GL_NEAREST;

@@ -18,9 +18,9 @@ constexpr Rgba8 kText{235, 235, 235, 255};
 }  // namespace
 
 Rgba8 WallMosaic::levelColor(int level) {
-    static constexpr Rgba8 kColors[] = {{230, 40, 40, 255},  {245, 140, 30, 255}, {240, 220, 40, 255},
-                                        {80, 200, 60, 255},  {40, 190, 210, 255}, {50, 90, 230, 255},
-                                        {150, 70, 220, 255}, {220, 80, 190, 255}};
+    static constexpr Rgba8 kColors[] = {
+        {230, 40, 40, 255},  {245, 140, 30, 255}, {240, 220, 40, 255}, {80, 200, 60, 255},
+        {40, 190, 210, 255}, {50, 90, 230, 255},  {150, 70, 220, 255}, {220, 80, 190, 255}};
     return kColors[size_t(std::clamp(level, 0, 7))];
 }
 
@@ -41,7 +41,8 @@ WallMosaic::Rect WallMosaic::tileRect(int col, int row) const {
     const auto px = mWallDesc.tileRectPx(mWallDesc.tile(col, row));
     // Round the edges, not the sizes, so neighbours without a bezel meet exactly.
     const int x0 = int(std::lround(px.x * mFactor)), y0 = int(std::lround(px.y * mFactor));
-    const int x1 = int(std::lround(px.right() * mFactor)), y1 = int(std::lround(px.bottom() * mFactor));
+    const int x1 = int(std::lround(px.right() * mFactor)),
+              y1 = int(std::lround(px.bottom() * mFactor));
     return {x0, y0, std::max(1, x1 - x0), std::max(1, y1 - y0)};
 }
 
@@ -53,7 +54,8 @@ void WallMosaic::place(int col, int row, const Image& tile, std::optional<int> l
     Image tinted = small;
     const Rgba8 c = level ? levelColor(*level) : kNoData;
     for (size_t i = 0; i < tinted.rgba.size(); i += 4) {
-        const double lum = (0.3 * small.rgba[i] + 0.59 * small.rgba[i + 1] + 0.11 * small.rgba[i + 2]) / 255.0;
+        const double lum =
+            (0.3 * small.rgba[i] + 0.59 * small.rgba[i + 1] + 0.11 * small.rgba[i + 2]) / 255.0;
         const double k = 0.35 + 0.65 * lum;
         for (size_t ch = 0; ch < 3; ++ch) tinted.rgba[i + ch] = uint8_t(std::lround(c[ch] * k));
     }
@@ -80,7 +82,8 @@ Image WallMosaic::levelsImage(int maxLevel) const {
         drawText(out, x, y, text, kText, scale);
         x += textWidth(text, scale) + 8 * scale;
     };
-    for (int k = 0; k <= std::min(maxLevel, 7); ++k) entry(levelColor(k), fmt::format("{}{}", k, k == 0 ? " (FULL)" : ""));
+    for (int k = 0; k <= std::min(maxLevel, 7); ++k)
+        entry(levelColor(k), fmt::format("{}{}", k, k == 0 ? " (FULL)" : ""));
     entry(kNoData, "NO DATA");
     return out;
 }

@@ -4,25 +4,23 @@
 #include <epoxy/gl.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
 
+#include "Stopwatch.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
 /// The plan's box widened by one level-k voxel per side, on the level-k grid, clamped.
 Box3i widen(const Box3i& box, int level, Vec3i dims) {
     const int64_t s = int64_t{1} << level;
     Box3i b{{(box.lo.x / s - 1) * s, (box.lo.y / s - 1) * s, (box.lo.z / s - 1) * s},
-            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s, (ceilDiv(box.hi.z, s) + 1) * s}};
+            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s,
+             (ceilDiv(box.hi.z, s) + 1) * s}};
     return intersect(b, {{0, 0, 0}, dims});
 }
 
@@ -42,7 +40,8 @@ VolumeInfo volumeInfo(const store::Manifest& m) {
 WallRenderer::WallRenderer(const store::VolumeStore& store, const TransferFunction& tf)
     : mStore(store), mRenderer(std::make_unique<VolumeRenderer>(volumeInfo(store.manifest()))) {
     mRenderer->setTransferFunction(tf);
-    mRenderer->setEmptySpaceMap(std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromManifest(store.manifest())));
+    mRenderer->setEmptySpaceMap(
+        std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromManifest(store.manifest())));
 }
 
 WallRenderer::~WallRenderer() = default;
@@ -50,9 +49,10 @@ WallRenderer::~WallRenderer() = default;
 const FallbackTexture& WallRenderer::fallback(const WallRenderOptions& o) {
     if (!mFallback) {
         mFallback = std::make_unique<FallbackTexture>(mStore, o.fallbackBudget, o.textureBytes);
-        spdlog::info("fallback texture: level {}, {} voxels, {:.0f} ms to load, {:.0f} ms to upload",
-                     mFallback->level(), toString(mFallback->texture().dims()), mFallback->times().loadMs,
-                     mFallback->times().uploadMs);
+        spdlog::info(
+            "fallback texture: level {}, {} voxels, {:.0f} ms to load, {:.0f} ms to upload",
+            mFallback->level(), toString(mFallback->texture().dims()), mFallback->times().loadMs,
+            mFallback->times().uploadMs);
         for (const auto& w : mFallback->warnings()) spdlog::warn("fallback texture: {}", w);
     }
     return *mFallback;
@@ -84,7 +84,8 @@ void WallRenderer::render(const view::WallPlan& plan, const WallRenderOptions& o
                 r.box = mStore.manifest().volumeBox();
             } else {
                 r.box = widen(*tp.box, *tp.level, dims);
-                auto v = readLevelOrCoarser(mStore, *tp.level, *r.box, r.warnings, &r.loadMs, o.loadThreads);
+                auto v = readLevelOrCoarser(mStore, *tp.level, *r.box, r.warnings, &r.loadMs,
+                                            o.loadThreads);
                 own.emplace(uploadOrCoarser(std::move(v), dims, r.warnings, &r.uploadMs));
                 tex = &*own;
             }
@@ -92,16 +93,16 @@ void WallRenderer::render(const view::WallPlan& plan, const WallRenderOptions& o
             r.voxels = tex->dims().product();
             for (int i = 0; i < std::max(o.repeat, 1); ++i) {
                 fb->clear();
-                const auto t0 = Clock::now();
+                const Stopwatch watch;
                 mRenderer->render(*tex, tp.view.objectToClip, o.params, *fb);
                 glFinish();
-                const double ms = msSince(t0);
+                const double ms = watch.ms();
                 r.renderMs = i == 0 ? ms : std::min(r.renderMs, ms);
             }
         }
-        const auto t1 = Clock::now();
+        const Stopwatch reading;
         r.image = fb->read();
-        r.readMs = msSince(t1);
+        r.readMs = reading.ms();
         for (const auto& wmsg : r.warnings) spdlog::warn("tile ({},{}): {}", r.col, r.row, wmsg);
         sink(r);
     }

@@ -47,11 +47,14 @@ int runRender(const RenderCli& c) {
     job.outDir = c.out;
     job.writeTiles = !c.noTiles;
     auto platform = parseGlPlatform(c.glPlatform);
-    if (!platform) throw ValueError(fmt::format("--gl-platform: '{}' is not auto, device, surfaceless or pbuffer", c.glPlatform));
+    if (!platform)
+        throw ValueError(fmt::format(
+            "--gl-platform: '{}' is not auto, device, surfaceless or pbuffer", c.glPlatform));
     job.platform = *platform;
 
     auto& o = job.options;
-    if (!(c.scale > 0 && c.scale <= 4)) throw ValueError(fmt::format("--scale: {} is not in (0, 4]", c.scale));
+    if (!(c.scale > 0 && c.scale <= 4))
+        throw ValueError(fmt::format("--scale: {} is not in (0, 4]", c.scale));
     o.scale = c.scale;
     auto method = parseMethod(c.method);
     if (!method) throw ValueError(fmt::format("--method: '{}' is not slice or raycast", c.method));
@@ -62,21 +65,26 @@ int runRender(const RenderCli& c) {
     o.params.interpolation = c.nearest ? Interpolation::Nearest : Interpolation::Linear;
     o.params.emptySpaceSkipping = !c.noSkip;
     o.params.earlyTermination = !c.noEarly;
-    if (!(c.samples > 0 && c.samples <= 16)) throw ValueError(fmt::format("--samples: {} is not in (0, 16]", c.samples));
+    if (!(c.samples > 0 && c.samples <= 16))
+        throw ValueError(fmt::format("--samples: {} is not in (0, 16]", c.samples));
     o.params.samplesPerVoxel = c.samples;
     if (!(c.opacityUnit > 0)) throw ValueError("--opacity-unit: must be positive");
     o.params.opacityUnit = c.opacityUnit;
     if (!c.background.empty()) {
         const auto b = parseList("--background", c.background, 3);
         for (double v : b)
-            if (!(v >= 0 && v <= 1)) throw ValueError(fmt::format("--background: '{}' is not three values in [0, 1]", c.background));
+            if (!(v >= 0 && v <= 1))
+                throw ValueError(
+                    fmt::format("--background: '{}' is not three values in [0, 1]", c.background));
         o.params.background = {float(b[0]), float(b[1]), float(b[2])};
     }
     o.fallbackOnly = c.fallback;
     o.loadThreads = c.loadThreads;
-    if (c.repeat < 1 || c.repeat > 100) throw ValueError(fmt::format("--repeat: {} is not in 1..100", c.repeat));
+    if (c.repeat < 1 || c.repeat > 100)
+        throw ValueError(fmt::format("--repeat: {} is not in 1..100", c.repeat));
     o.repeat = c.repeat;
-    if (!c.fallbackBudget.empty()) o.fallbackBudget = parseVoxelCount("--fallback-budget", c.fallbackBudget);
+    if (!c.fallbackBudget.empty())
+        o.fallbackBudget = parseVoxelCount("--fallback-budget", c.fallbackBudget);
     for (const auto& t : c.tiles) {
         const auto v = parseList("--tiles", t, 2);
         if (v[0] < 0 || v[1] < 0 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
@@ -87,12 +95,15 @@ int runRender(const RenderCli& c) {
     job.tf = TransferFunction::resolve(c.tf);
     if (!c.window.empty()) {
         const auto w = parseList("--window", c.window, 2);
-        if (!(w[1] > w[0])) throw ValueError(fmt::format("--window: '{}' is not LO,HI with LO < HI", c.window));
+        if (!(w[1] > w[0]))
+            throw ValueError(fmt::format("--window: '{}' is not LO,HI with LO < HI", c.window));
         job.tf.setWindow(w[0], w[1]);
     }
     if (!c.windowLevel.empty()) {
         const auto w = parseList("--window-level", c.windowLevel, 2);
-        if (!(w[0] > 0)) throw ValueError(fmt::format("--window-level: '{}' is not WIDTH,LEVEL with WIDTH > 0", c.windowLevel));
+        if (!(w[0] > 0))
+            throw ValueError(fmt::format("--window-level: '{}' is not WIDTH,LEVEL with WIDTH > 0",
+                                         c.windowLevel));
         job.tf.setWindowLevel(w[0], w[1]);
     }
     if (!(c.opacity >= 0)) throw ValueError("--opacity: must be >= 0");
@@ -103,7 +114,8 @@ int runRender(const RenderCli& c) {
     const store::Manifest manifest = store::Manifest::load(c.store);
     if (!c.textureMb.empty()) {
         const double mb = parseList("--texture-mb", c.textureMb, 1)[0];
-        if (!(mb > 0)) throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
+        if (!(mb > 0))
+            throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
         o.textureBytes = uint64_t(mb * 1024 * 1024);
         const uint64_t voxels = o.textureBytes / sampleBytes(manifest.sampleType);
         if (c.view.budget.empty() || voxels < job.plan.budget) job.plan.budget = voxels;
@@ -111,7 +123,8 @@ int runRender(const RenderCli& c) {
     if (c.iso) {
         const double vmax = sampleMax(manifest.sampleType);
         if (!(*c.iso >= 0 && *c.iso <= vmax))
-            throw ValueError(fmt::format("--iso: {} is outside the stored values 0..{}", *c.iso, vmax));
+            throw ValueError(
+                fmt::format("--iso: {} is outside the stored values 0..{}", *c.iso, vmax));
         o.params.iso = *c.iso / vmax;
     }
 
@@ -120,46 +133,82 @@ int runRender(const RenderCli& c) {
     if (!c.cameraPath.empty() || cluster::launchedRanks() > 1)
         return cluster::runDistributedRender({std::move(job), {c.refineMs, c.cameraPath}});
     const auto s = job.run();
-    fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {} on {}\n", s.tilesRendered, job.wall.name,
-               s.tilesWithData, c.method, c.mode, s.gl);
+    fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {} on {}\n",
+               s.tilesRendered, job.wall.name, s.tilesWithData, c.method, c.mode, s.gl);
     fmt::print("  mean render {:.1f} ms per tile at {}x{} px; total {:.1f} s\n", s.meanRenderMs,
-               std::lround(job.wall.tileWidthPx * c.scale), std::lround(job.wall.tileHeightPx * c.scale),
-               s.totalMs / 1000);
-    fmt::print("  wall:   {}\n  levels: {}\n  stats:  {} (and tf.json, the transfer function as ParaView JSON)\n", s.wallPng.string(), s.levelsPng.string(), s.statsJson.string());
+               std::lround(job.wall.tileWidthPx * c.scale),
+               std::lround(job.wall.tileHeightPx * c.scale), s.totalMs / 1000);
+    fmt::print(
+        "  wall:   {}\n  levels: {}\n  stats:  {} (and tf.json, the transfer function as ParaView "
+        "JSON)\n",
+        s.wallPng.string(), s.levelsPng.string(), s.statsJson.string());
     if (job.writeTiles) fmt::print("  tiles:  {}/tile_<col>_<row>.png\n", c.out);
     return 0;
 }
 
 CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("render", "Render a wall's tiles from a store to PNG images (headless OpenGL)");
+    auto* sub = parent.add_subcommand(
+        "render", "Render a wall's tiles from a store to PNG images (headless OpenGL)");
     auto c = std::make_shared<RenderCli>();
     sub->add_option("STORE", c->store, "Store folder (made by voxwall convert)")->required();
     addViewOptions(sub, c->view);
-    sub->add_option("--out", c->out, "Output folder for tile_<col>_<row>.png, wall.png, levels.png, stats.json")->capture_default_str();
-    sub->add_option("--scale", c->scale, "Shrink every tile's pixels by this factor (previews)")->capture_default_str();
-    sub->add_option("--method", c->method, "slice (the paper's view-aligned texture slicing) or raycast")->capture_default_str();
-    sub->add_option("--mode", c->mode, "composite (emission-absorption), mip, or iso (shaded isosurface)")->capture_default_str();
-    sub->add_option("--tf", c->tf, "Transfer function: gray, ct-bone, ct-soft, mri, hot, or a ParaView .json / ImageVis3D .1dt file")->capture_default_str();
-    sub->add_option("--window", c->window, "LO,HI: stored values mapped onto the transfer function (default: the data range)");
-    sub->add_option("--window-level", c->windowLevel, "WIDTH,LEVEL: the same as a radiology window");
-    sub->add_option("--opacity", c->opacity, "Multiply the transfer function's opacity")->capture_default_str();
-    sub->add_option("--opacity-unit", c->opacityUnit, "Length (longest volume edge = 1) over which the TF's alpha applies")->capture_default_str();
-    sub->add_option("--iso", c->iso, "Iso value for --mode iso, in stored values (default: the TF's half-opacity point)");
-    sub->add_option("--samples", c->samples, "Samples per voxel edge of the rendered level")->capture_default_str();
+    sub->add_option("--out", c->out,
+                    "Output folder for tile_<col>_<row>.png, wall.png, levels.png, stats.json")
+        ->capture_default_str();
+    sub->add_option("--scale", c->scale, "Shrink every tile's pixels by this factor (previews)")
+        ->capture_default_str();
+    sub->add_option("--method", c->method,
+                    "slice (the paper's view-aligned texture slicing) or raycast")
+        ->capture_default_str();
+    sub->add_option("--mode", c->mode,
+                    "composite (emission-absorption), mip, or iso (shaded isosurface)")
+        ->capture_default_str();
+    sub->add_option("--tf", c->tf,
+                    "Transfer function: gray, ct-bone, ct-soft, mri, hot, or a ParaView .json / "
+                    "ImageVis3D .1dt file")
+        ->capture_default_str();
+    sub->add_option(
+        "--window", c->window,
+        "LO,HI: stored values mapped onto the transfer function (default: the data range)");
+    sub->add_option("--window-level", c->windowLevel,
+                    "WIDTH,LEVEL: the same as a radiology window");
+    sub->add_option("--opacity", c->opacity, "Multiply the transfer function's opacity")
+        ->capture_default_str();
+    sub->add_option("--opacity-unit", c->opacityUnit,
+                    "Length (longest volume edge = 1) over which the TF's alpha applies")
+        ->capture_default_str();
+    sub->add_option(
+        "--iso", c->iso,
+        "Iso value for --mode iso, in stored values (default: the TF's half-opacity point)");
+    sub->add_option("--samples", c->samples, "Samples per voxel edge of the rendered level")
+        ->capture_default_str();
     sub->add_option("--background", c->background, "R,G,B in [0, 1] (default 0,0,0)");
-    sub->add_flag("--fallback", c->fallback, "Draw every tile from the resident fallback texture (the interaction view)");
-    sub->add_option("--fallback-budget", c->fallbackBudget, "Max voxels of the fallback texture (default 16M)");
-    sub->add_option("--texture-mb", c->textureMb, "Max MiB per texture (caps --budget for tiles and the fallback)");
+    sub->add_flag("--fallback", c->fallback,
+                  "Draw every tile from the resident fallback texture (the interaction view)");
+    sub->add_option("--fallback-budget", c->fallbackBudget,
+                    "Max voxels of the fallback texture (default 16M)");
+    sub->add_option("--texture-mb", c->textureMb,
+                    "Max MiB per texture (caps --budget for tiles and the fallback)");
     sub->add_option("--tiles", c->tiles, "Render only these tiles: COL,ROW ...");
     sub->add_flag("--nearest", c->nearest, "Nearest-voxel sampling instead of trilinear");
     sub->add_flag("--no-skip", c->noSkip, "Ray casting without empty-space skipping");
-    sub->add_flag("--no-early-termination", c->noEarly, "Ray casting without early ray termination");
+    sub->add_flag("--no-early-termination", c->noEarly,
+                  "Ray casting without early ray termination");
     sub->add_flag("--no-tile-images", c->noTiles, "Write only wall.png, levels.png and stats.json");
-    sub->add_option("--load-threads", c->loadThreads, "Threads reading bricks (0: all cores)")->capture_default_str();
-    sub->add_option("--repeat", c->repeat, "Draw each tile N times; render_ms is the fastest (benchmarks)")->capture_default_str();
-    sub->add_option("--gl-platform", c->glPlatform, "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")->capture_default_str();
-    sub->add_option("--refine-ms", c->refineMs, "Progressive refinement: ms between wavelet-level steps once the view is still")->capture_default_str();
-    sub->add_option("--camera-path", c->cameraPath, "JSON list of views and interacting segments: render a numbered frame sequence (docs/CLUSTER.md)");
+    sub->add_option("--load-threads", c->loadThreads, "Threads reading bricks (0: all cores)")
+        ->capture_default_str();
+    sub->add_option("--repeat", c->repeat,
+                    "Draw each tile N times; render_ms is the fastest (benchmarks)")
+        ->capture_default_str();
+    sub->add_option("--gl-platform", c->glPlatform,
+                    "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")
+        ->capture_default_str();
+    sub->add_option("--refine-ms", c->refineMs,
+                    "Progressive refinement: ms between wavelet-level steps once the view is still")
+        ->capture_default_str();
+    sub->add_option("--camera-path", c->cameraPath,
+                    "JSON list of views and interacting segments: render a numbered frame sequence "
+                    "(docs/CLUSTER.md)");
     return [c] { return cluster::guardLaunch([&] { return runRender(*c); }); };
 });
 

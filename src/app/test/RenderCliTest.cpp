@@ -15,7 +15,8 @@ namespace {
 void expectOneLineError(const CliResult& r, int code, const std::string& mention) {
     EXPECT_EQ(r.exitCode, code) << r.out;
     EXPECT_EQ(r.lines(), 1) << r.out;
-    EXPECT_NE(r.out.find(mention), std::string::npos) << "message should name '" << mention << "': " << r.out;
+    EXPECT_NE(r.out.find(mention), std::string::npos)
+        << "message should name '" << mention << "': " << r.out;
 }
 
 /// A small phantom store, made by the demo.
@@ -30,12 +31,15 @@ std::string phantomStore(const CliTempDir& t) {
 TEST(RenderCli, HiperwallWritesTilesMosaicsAndStats) {
     CliTempDir t;
     const std::string store = phantomStore(t);
-    const auto r = runVoxwall("-q render " + store + " --wall hiperwall --scale 0.02 --out " + (t / "out"));
+    const auto r =
+        runVoxwall("-q render " + store + " --wall hiperwall --scale 0.02 --out " + (t / "out"));
     ASSERT_EQ(r.exitCode, 0) << r.out;
     EXPECT_NE(r.out.find("wall.png"), std::string::npos) << r.out;
     for (int row = 0; row < 5; ++row)
         for (int col = 0; col < 10; ++col)
-            EXPECT_TRUE(fs::exists(t.path / "out" / ("tile_" + std::to_string(col) + "_" + std::to_string(row) + ".png")));
+            EXPECT_TRUE(
+                fs::exists(t.path / "out" /
+                           ("tile_" + std::to_string(col) + "_" + std::to_string(row) + ".png")));
     const auto tile = voxwall::render::readPng(t.path / "out/tile_4_2.png");
     EXPECT_EQ(tile.width, 51);  // 2560 * 0.02
     EXPECT_EQ(tile.height, 32);
@@ -48,7 +52,8 @@ TEST(RenderCli, HiperwallWritesTilesMosaicsAndStats) {
     ASSERT_EQ(j["tiles"].size(), 50u);
     int withData = 0;
     for (const auto& tj : j["tiles"]) {
-        for (const char* key : {"col", "row", "level", "box", "voxels", "clip_ms", "load_ms", "upload_ms", "render_ms"})
+        for (const char* key : {"col", "row", "level", "box", "voxels", "clip_ms", "load_ms",
+                                "upload_ms", "render_ms"})
             EXPECT_TRUE(tj.contains(key)) << key;
         withData += !tj["level"].is_null();
     }
@@ -59,10 +64,12 @@ TEST(RenderCli, HiperwallWritesTilesMosaicsAndStats) {
 TEST(RenderCli, TileSubsetMethodsAndModes) {
     CliTempDir t;
     const std::string store = phantomStore(t);
-    for (const char* opts : {"--method slice --mode composite --tf hot", "--method raycast --mode mip",
-                             "--method raycast --mode iso --rotate 20,30,0", "--method slice --mode iso --fallback",
-                             "--projection perspective --window-level 120,80 --tf ct-soft"}) {
-        const auto r = runVoxwall("-q render " + store + " --wall hiperwall --scale 0.03 --tiles 4,2 5,2 --out " +
+    for (const char* opts :
+         {"--method slice --mode composite --tf hot", "--method raycast --mode mip",
+          "--method raycast --mode iso --rotate 20,30,0", "--method slice --mode iso --fallback",
+          "--projection perspective --window-level 120,80 --tf ct-soft"}) {
+        const auto r = runVoxwall("-q render " + store +
+                                  " --wall hiperwall --scale 0.03 --tiles 4,2 5,2 --out " +
                                   (t / "sub") + " " + opts);
         ASSERT_EQ(r.exitCode, 0) << opts << ": " << r.out;
         const auto j = nlohmann::json::parse(readBytes(t.path / "sub/stats.json"));
@@ -77,12 +84,14 @@ TEST(RenderCli, TileSubsetMethodsAndModes) {
 }
 
 TEST(RenderCli, MriHead) {
-    if (!fs::exists(VOXWALL_MRI_HEAD)) GTEST_SKIP() << VOXWALL_MRI_HEAD << " not installed (mricron-data)";
+    if (!fs::exists(VOXWALL_MRI_HEAD))
+        GTEST_SKIP() << VOXWALL_MRI_HEAD << " not installed (mricron-data)";
     CliTempDir t;
-    auto r = runVoxwall("-q convert " + std::string(VOXWALL_MRI_HEAD) + " " + (t / "mri.store") + " --no-progress");
+    auto r = runVoxwall("-q convert " + std::string(VOXWALL_MRI_HEAD) + " " + (t / "mri.store") +
+                        " --no-progress");
     ASSERT_EQ(r.exitCode, 0) << r.out;
-    r = runVoxwall("-q render " + (t / "mri.store") + " --wall desktop --scale 0.1 --tf mri --rotate -90,0,0 --out " +
-                   (t / "out"));
+    r = runVoxwall("-q render " + (t / "mri.store") +
+                   " --wall desktop --scale 0.1 --tf mri --rotate -90,0,0 --out " + (t / "out"));
     ASSERT_EQ(r.exitCode, 0) << r.out;
     const auto img = voxwall::render::readPng(t.path / "out/tile_0_0.png");
     // The head fills the middle of the picture; the corners are background.
@@ -93,16 +102,20 @@ TEST(RenderCli, MriHead) {
 TEST(RenderCli, Errors) {
     CliTempDir t;
     // Unreadable / not a store.
-    expectOneLineError(runVoxwall("render " + (t / "missing") + " --out " + (t / "o")), 3, "missing");
+    expectOneLineError(runVoxwall("render " + (t / "missing") + " --out " + (t / "o")), 3,
+                       "missing");
     fs::create_directories(t.path / "half/bricks");
-    expectOneLineError(runVoxwall("render " + (t / "half") + " --out " + (t / "o")), 4, "manifest.json");
+    expectOneLineError(runVoxwall("render " + (t / "half") + " --out " + (t / "o")), 4,
+                       "manifest.json");
     const std::string store = phantomStore(t);
     // Bad options.
     expectOneLineError(runVoxwall("render " + store + " --method splat"), 2, "--method");
     expectOneLineError(runVoxwall("render " + store + " --mode xray"), 2, "--mode");
     expectOneLineError(runVoxwall("render " + store + " --tf rainbow"), 2, "rainbow");
     expectOneLineError(runVoxwall("render " + store + " --scale 0"), 2, "--scale");
-    expectOneLineError(runVoxwall("render " + store + " --wall hiperwall --tiles 11,0 --out " + (t / "o")), 2, "--tiles");
+    expectOneLineError(
+        runVoxwall("render " + store + " --wall hiperwall --tiles 11,0 --out " + (t / "o")), 2,
+        "--tiles");
     // Bad transfer-function files.
     std::ofstream(t.path / "bad.json") << "{ \"Name\": \"x\", \"RGBPoints\": [0, 1, 0] }";
     expectOneLineError(runVoxwall("render " + store + " --tf " + (t / "bad.json")), 4, "bad.json");
@@ -115,8 +128,9 @@ TEST(RenderCli, NoGlContextIsAClearError) {
     CliTempDir t;
     const std::string store = phantomStore(t);
     // glvnd finds no EGL vendor: every platform fails; the message names them and EGL's error.
-    const std::string cmd = "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json " + std::string(VOXWALL_EXE) +
-                            " render " + store + " --scale 0.05 --out " + (t / "o2") + " 2>&1";
+    const std::string cmd = "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json " +
+                            std::string(VOXWALL_EXE) + " render " + store + " --scale 0.05 --out " +
+                            (t / "o2") + " 2>&1";
     CliResult e;
     FILE* p = ::popen(cmd.c_str(), "r");
     ASSERT_NE(p, nullptr);

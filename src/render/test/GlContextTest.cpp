@@ -17,7 +17,8 @@ TEST(EglContext, MakesAnOpenGL45CoreContext) {
 }
 
 TEST(EglContext, PlatformNames) {
-    for (auto p : {GlPlatform::Auto, GlPlatform::Device, GlPlatform::Surfaceless, GlPlatform::Pbuffer})
+    for (auto p :
+         {GlPlatform::Auto, GlPlatform::Device, GlPlatform::Surfaceless, GlPlatform::Pbuffer})
         EXPECT_EQ(parseGlPlatform(glPlatformName(p)), p);
     EXPECT_FALSE(parseGlPlatform("wayland"));
 }
@@ -26,20 +27,20 @@ TEST(EglContext, PlatformNames) {
 TEST(GlfwWindow, RendersIntoAWindow) {
     if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no X display (run under xvfb-run for this test)";
     {
-    GlfwWindow win(64, 48, "voxwall test", false);
-    EXPECT_NE(win.description().find("4.5"), std::string::npos) << win.description();
-    const Vec3i dims{16, 16, 16};
-    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
-    VolumeRenderer renderer({dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}});
-    renderer.setTransferFunction(constantTf(0.01f));
-    VolumeTexture tex(SampleType::UInt8, 0, {{0, 0, 0}, dims}, dims, vol);
-    Framebuffer fb(64, 48);
-    fb.clear();
-    renderer.render(tex, faceOn(), RenderParams{}, fb);
-    const auto img = fb.read();
-    EXPECT_GT(img.at(32, 24)[3], 0.9f);
-    fb.blitToDefault(64, 48);
-    win.swapBuffers();
+        GlfwWindow win(64, 48, "voxwall test", false);
+        EXPECT_NE(win.description().find("4.5"), std::string::npos) << win.description();
+        const Vec3i dims{16, 16, 16};
+        const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
+        VolumeRenderer renderer({dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}});
+        renderer.setTransferFunction(constantTf(0.01f));
+        VolumeTexture tex(SampleType::UInt8, 0, {{0, 0, 0}, dims}, dims, vol);
+        Framebuffer fb(64, 48);
+        fb.clear();
+        renderer.render(tex, faceOn(), RenderParams{}, fb);
+        const auto img = fb.read();
+        EXPECT_GT(img.at(32, 24)[3], 0.9f);
+        fb.blitToDefault(64, 48);
+        win.swapBuffers();
     }
     context();  // back to the shared headless context for the other tests
 }
@@ -50,6 +51,7 @@ TEST(GlfwWindow, RendersIntoAWindow) {
 // Under LeakSanitizer (CI's ASan run): Mesa and LLVM keep process-lifetime allocations (the
 // JIT, driver singletons) that are not ours to free.
 extern "C" const char* __lsan_default_suppressions() {
-    return "leak:libEGL_mesa\nleak:swrast_dri\nleak:libLLVM\nleak:libglapi\nleak:libgallium\nleak:libEGL.so\n"
+    return "leak:libEGL_mesa\nleak:swrast_dri\nleak:libLLVM\nleak:libglapi\nleak:libgallium\nleak:"
+           "libEGL.so\n"
            "leak:libGLX_mesa\nleak:libglfw\nleak:libX11\n";
 }

@@ -30,11 +30,13 @@ inline EglContext& context() {
 }
 
 /// uint8 volume with value f(x, y, z).
-inline std::vector<std::byte> makeVolume(Vec3i d, const std::function<uint8_t(int64_t, int64_t, int64_t)>& f) {
+inline std::vector<std::byte> makeVolume(
+    Vec3i d, const std::function<uint8_t(int64_t, int64_t, int64_t)>& f) {
     std::vector<std::byte> v(size_t(d.product()));
     for (int64_t z = 0; z < d.z; ++z)
         for (int64_t y = 0; y < d.y; ++y)
-            for (int64_t x = 0; x < d.x; ++x) v[size_t((z * d.y + y) * d.x + x)] = std::byte(f(x, y, z));
+            for (int64_t x = 0; x < d.x; ++x)
+                v[size_t((z * d.y + y) * d.x + x)] = std::byte(f(x, y, z));
     return v;
 }
 
@@ -54,8 +56,9 @@ inline TransferFunction constantTf(float a) {
 }
 
 /// Renders a whole in-memory volume at level 0 into a w x h image.
-inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims, const TransferFunction& tf,
-                               const RenderParams& params, const glm::dmat4& objectToClip, int w, int h) {
+inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims,
+                               const TransferFunction& tf, const RenderParams& params,
+                               const glm::dmat4& objectToClip, int w, int h) {
     context();
     VolumeInfo info{dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}};
     VolumeRenderer renderer(info);
@@ -94,8 +97,17 @@ struct TempDir {
     ~TempDir() { std::filesystem::remove_all(path); }
 };
 
+/// Largest per-channel difference of two images of the same size.
+inline int maxDiff(const Image& a, const Image& b) {
+    int m = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i)
+        m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    return m;
+}
+
 /// A store of the synthetic benchmark volume (nested textured shells) in dir/name.
-inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 2, int depth = 2) {
+inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 2,
+                                            int depth = 2) {
     auto reader = io::synthetic(dims);
     store::ConvertOptions opt;
     opt.levels = levels;
@@ -108,8 +120,9 @@ inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int 
 }
 
 /// A store of in-memory uint8 samples (x fastest) in dir/name.
-inline std::filesystem::path memoryStore(const TempDir& dir, Vec3i dims, std::vector<std::byte> samples,
-                                         int levels = 2, int depth = 2) {
+inline std::filesystem::path memoryStore(const TempDir& dir, Vec3i dims,
+                                         std::vector<std::byte> samples, int levels = 2,
+                                         int depth = 2) {
     io::VolumeInfo info;
     info.dims = dims;
     info.sampleType = SampleType::UInt8;
@@ -130,10 +143,12 @@ inline std::vector<std::byte> smoothBlobs(Vec3i d) {
     return makeVolume(d, [d](int64_t x, int64_t y, int64_t z) {
         const double u = (x + 0.5) / d.x, v = (y + 0.5) / d.y, w = (z + 0.5) / d.z;
         auto g = [&](double cx, double cy, double cz, double r) {
-            const double q = ((u - cx) * (u - cx) + (v - cy) * (v - cy) + (w - cz) * (w - cz)) / (r * r);
+            const double q =
+                ((u - cx) * (u - cx) + (v - cy) * (v - cy) + (w - cz) * (w - cz)) / (r * r);
             return std::exp(-q);
         };
-        const double f = 0.9 * g(0.4, 0.5, 0.5, 0.22) + 0.7 * g(0.68, 0.35, 0.6, 0.12) + 0.8 * g(0.55, 0.72, 0.35, 0.1);
+        const double f = 0.9 * g(0.4, 0.5, 0.5, 0.22) + 0.7 * g(0.68, 0.35, 0.6, 0.12) +
+                         0.8 * g(0.55, 0.72, 0.35, 0.1);
         return uint8_t(std::lround(std::min(f, 1.0) * 255.0));
     });
 }
@@ -150,7 +165,8 @@ inline wall::Wall gridWall(int cols, int rows, int w, int h) {
     wall.tileHeightM = h * 1e-3;
     wall.nodes = {{"localhost"}};
     for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < cols; ++c) wall.tiles.push_back({c, r, 0, "localhost", r * cols + c, std::nullopt});
+        for (int c = 0; c < cols; ++c)
+            wall.tiles.push_back({c, r, 0, "localhost", r * cols + c, std::nullopt});
     wall.validate("test wall");
     return wall;
 }

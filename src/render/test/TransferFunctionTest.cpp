@@ -11,7 +11,9 @@
 namespace voxwall::render::test {
 namespace {
 
-void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
+void write(const std::filesystem::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+}
 
 TEST(TransferFunction, PresetsAndUnknownNames) {
     for (const auto& name : TransferFunction::presetNames()) {
@@ -44,7 +46,8 @@ TEST(TransferFunction, ParaViewJsonRoundTripsAndSetsTheWindow) {
     EXPECT_DOUBLE_EQ((*back.window())[0], 10);
     EXPECT_DOUBLE_EQ((*back.window())[1], 1000);
     for (double u : {0.0, 0.3, 0.5, 0.62, 0.9, 1.0})
-        for (int c = 0; c < 4; ++c) EXPECT_NEAR(back.sample(u)[size_t(c)], tf.sample(u)[size_t(c)], 0.01) << u;
+        for (int c = 0; c < 4; ++c)
+            EXPECT_NEAR(back.sample(u)[size_t(c)], tf.sample(u)[size_t(c)], 0.01) << u;
     // A normalized map (x in [0, 1], no opacity points): rescaled to the window, alpha a ramp.
     write(dir.path / "cool.json", R"([{"Name": "cool", "RGBPoints": [0, 0, 0, 1, 1, 1, 0, 0]}])");
     const auto cool = TransferFunction::loadParaView(dir.path / "cool.json");

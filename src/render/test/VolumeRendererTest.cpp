@@ -40,7 +40,8 @@ TEST_P(Methods, ConstantCubeFaceOnHasAnalyticOpacity) {
 // 4 pixels light up.
 TEST_P(Methods, MipOfOneBrightVoxelLightsExactlyItsPixels) {
     const Vec3i dims{16, 16, 16};
-    const auto vol = makeVolume(dims, [](auto x, auto y, auto z) { return uint8_t(x == 5 && y == 9 && z == 3 ? 255 : 0); });
+    const auto vol = makeVolume(
+        dims, [](auto x, auto y, auto z) { return uint8_t(x == 5 && y == 9 && z == 3 ? 255 : 0); });
     RenderParams p = params(GetParam(), Mode::Mip);
     p.interpolation = Interpolation::Nearest;
     const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"), p, faceOn(), 32, 32);
@@ -49,8 +50,10 @@ TEST_P(Methods, MipOfOneBrightVoxelLightsExactlyItsPixels) {
         for (int x = 0; x < 32; ++x) {
             const bool expectLit = x / 2 == 5 && (31 - y) / 2 == 9;  // image rows go top-down
             const float v = img.at(x, y)[0];
-            if (expectLit) EXPECT_NEAR(v, 1.0, 1e-3) << x << "," << y;
-            else EXPECT_EQ(v, 0.0f) << x << "," << y;
+            if (expectLit)
+                EXPECT_NEAR(v, 1.0, 1e-3) << x << "," << y;
+            else
+                EXPECT_EQ(v, 0.0f) << x << "," << y;
             lit += v > 0;
         }
     EXPECT_EQ(lit, 4);
@@ -60,8 +63,8 @@ TEST_P(Methods, EmptyVolumeRendersBackground) {
     const Vec3i dims{16, 16, 16};
     const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(0); });
     for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
-        const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"), params(GetParam(), mode),
-                                      faceOn(), 24, 24);
+        const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"),
+                                      params(GetParam(), mode), faceOn(), 24, 24);
         const Image out = img.toImage({0.2f, 0.4f, 0.6f});
         for (int y = 0; y < 24; ++y)
             for (int x = 0; x < 24; ++x) {
@@ -76,12 +79,6 @@ glm::dmat4 obliqueView(view::Projection proj) {
     v.rotateDeg = {30, -35, 10};
     v.projection = proj;
     return view::tileView(gridWall(1, 1, 64, 64), v, {1, 1, 1}, 0, 0).objectToClip;
-}
-
-int maxDiff(const Image& a, const Image& b) {
-    int m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
-    return m;
 }
 
 // Both methods sample the same planes: the pictures differ only by blending order and float

@@ -11,8 +11,9 @@ namespace voxwall::render::test {
 namespace {
 
 /// Renders every tile of `wall` and stitches them into one image (no bezels: tiles abut).
-Image renderWall(const store::VolumeStore& store, const wall::Wall& wall, const view::ViewParams& view,
-                 const RenderParams& params, uint64_t budget, std::vector<TileResult>* results = nullptr) {
+Image renderWall(const store::VolumeStore& store, const wall::Wall& wall,
+                 const view::ViewParams& view, const RenderParams& params, uint64_t budget,
+                 std::vector<TileResult>* results = nullptr) {
     context();
     view::PlanOptions po;
     po.budget = budget;
@@ -27,12 +28,6 @@ Image renderWall(const store::VolumeStore& store, const wall::Wall& wall, const 
         if (results) results->push_back(r);
     });
     return out;
-}
-
-int maxDiff(const Image& a, const Image& b) {
-    int m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
-    return m;
 }
 
 view::ViewParams oblique(view::Projection proj) {
@@ -72,7 +67,9 @@ INSTANTIATE_TEST_SUITE_P(Both, Seams,
                                                               view::Projection::Perspective)),
                          [](const auto& tp) {
                              return std::string(methodName(std::get<0>(tp.param))) +
-                                    (std::get<1>(tp.param) == view::Projection::Orthographic ? "_ortho" : "_persp");
+                                    (std::get<1>(tp.param) == view::Projection::Orthographic
+                                         ? "_ortho"
+                                         : "_persp");
                          });
 
 // Level 1 has 1/8 of the voxels; with opacity corrected for its doubled plane spacing it must
@@ -93,8 +90,12 @@ TEST(WallRenderer, LevelOneLooksLikeLevelZero) {
         ASSERT_EQ(*r1[0].level, 1);
         EXPECT_GT(psnr(level0, level1), 35.0) << methodName(m);
         if (std::getenv("VOXWALL_TEST_IMAGES")) {
-            writePng(std::string(std::getenv("VOXWALL_TEST_IMAGES")) + "/level0_" + std::string(methodName(m)) + ".png", level0);
-            writePng(std::string(std::getenv("VOXWALL_TEST_IMAGES")) + "/level1_" + std::string(methodName(m)) + ".png", level1);
+            writePng(std::string(std::getenv("VOXWALL_TEST_IMAGES")) + "/level0_" +
+                         std::string(methodName(m)) + ".png",
+                     level0);
+            writePng(std::string(std::getenv("VOXWALL_TEST_IMAGES")) + "/level1_" +
+                         std::string(methodName(m)) + ".png",
+                     level1);
         }
     }
 }

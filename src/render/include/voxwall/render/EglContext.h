@@ -13,7 +13,7 @@
 namespace voxwall::render {
 
 class EglContext final : public GlContext {
-public:
+  public:
     /// platform Auto also honours $VOXWALL_GL_PLATFORM (device|surfaceless|pbuffer).
     explicit EglContext(GlPlatform platform = GlPlatform::Auto);
     ~EglContext() override;
@@ -25,7 +25,7 @@ public:
     /// The platform that worked (never Auto).
     GlPlatform platform() const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
 };

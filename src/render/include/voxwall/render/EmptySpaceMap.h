@@ -21,13 +21,13 @@
 namespace voxwall::render {
 
 class EmptySpaceMap {
-public:
+  public:
     /// Cells of cellSize level-0 voxels over a volume of `dims`, all with range [0, 0].
     EmptySpaceMap(Vec3i dims, Vec3i cellSize);
     static EmptySpaceMap fromManifest(const store::Manifest& m);
     /// From level-0 samples (x fastest) of the whole volume.
-    static EmptySpaceMap fromSamples(Vec3i dims, SampleType type, std::span<const std::byte> samples,
-                                     int64_t cellEdge = 16);
+    static EmptySpaceMap fromSamples(Vec3i dims, SampleType type,
+                                     std::span<const std::byte> samples, int64_t cellEdge = 16);
     ~EmptySpaceMap();
     EmptySpaceMap(EmptySpaceMap&&) noexcept;
     EmptySpaceMap& operator=(EmptySpaceMap&&) noexcept;
@@ -47,7 +47,7 @@ public:
     /// Fraction of cells visible at the last upload.
     double visibleFraction() const { return mVisibleFraction; }
 
-private:
+  private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
     Vec3i mDims, mCell, mGrid;
     std::vector<uint32_t> mMin, mMax;

@@ -28,14 +28,15 @@ store::LevelVolume readLevelOrCoarser(const store::VolumeStore& store, int level
                                       unsigned threads = 0);
 
 /// Uploads v; if the driver refuses it (too large), halves it on the CPU and retries, warning.
-VolumeTexture uploadOrCoarser(store::LevelVolume v, Vec3i volumeDims, std::vector<std::string>& warnings,
-                              double* uploadMs = nullptr);
+VolumeTexture uploadOrCoarser(store::LevelVolume v, Vec3i volumeDims,
+                              std::vector<std::string>& warnings, double* uploadMs = nullptr);
 
 class FallbackTexture {
-public:
+  public:
     /// The level is the finest with at most voxelBudget voxels and byteBudget bytes (the
     /// store's coarsest level if none fits).
-    FallbackTexture(const store::VolumeStore& store, uint64_t voxelBudget, uint64_t byteBudget = UINT64_MAX);
+    FallbackTexture(const store::VolumeStore& store, uint64_t voxelBudget,
+                    uint64_t byteBudget = UINT64_MAX);
 
     const VolumeTexture& texture() const { return mTexture; }
     int level() const { return mTexture.level(); }
@@ -45,7 +46,7 @@ public:
     /// Level chosen for these budgets (what the constructor loads, barring corrupt bricks).
     static int levelFor(const store::Manifest& m, uint64_t voxelBudget, uint64_t byteBudget);
 
-private:
+  private:
     std::vector<std::string> mWarnings;
     LoadTimes mTimes;
     VolumeTexture mTexture;

@@ -13,7 +13,7 @@
 namespace voxwall::render {
 
 class Framebuffer {
-public:
+  public:
     /// RuntimeError if the driver cannot make a complete framebuffer of that size.
     Framebuffer(int width, int height);
     ~Framebuffer();
@@ -32,7 +32,7 @@ public:
     /// Copies to the default framebuffer (a window) of size w x h.
     void blitToDefault(int w, int h) const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
 };

@@ -17,7 +17,7 @@ std::optional<GlPlatform> parseGlPlatform(std::string_view name);
 std::string_view glPlatformName(GlPlatform p);
 
 class GlContext {
-public:
+  public:
     virtual ~GlContext() = default;
     /// Makes this context current on the calling thread.
     virtual void makeCurrent() = 0;

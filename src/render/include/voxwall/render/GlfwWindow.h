@@ -12,7 +12,7 @@ struct GLFWwindow;
 namespace voxwall::render {
 
 class GlfwWindow final : public GlContext {
-public:
+  public:
     /// RuntimeError naming the display and GLFW's error if no window or context can be made.
     GlfwWindow(int width, int height, const std::string& title, bool visible = true);
     ~GlfwWindow() override;
@@ -28,7 +28,7 @@ public:
     void pollEvents();
     GLFWwindow* handle() const { return mWindow; }
 
-private:
+  private:
     GLFWwindow* mWindow = nullptr;
 };
 

@@ -20,7 +20,9 @@ struct Image {
     Image() = default;
     Image(int w, int h, Rgba8 fill = {0, 0, 0, 255});
     uint8_t* at(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
-    const uint8_t* at(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+    const uint8_t* at(int x, int y) const {
+        return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
+    }
     void fillRect(int x, int y, int w, int h, Rgba8 c);
     /// Copies src with its top-left at (x, y), clipped to this image.
     void blit(const Image& src, int x, int y);
@@ -32,7 +34,9 @@ struct Image {
 struct FloatImage {
     int width = 0, height = 0;
     std::vector<float> rgba;
-    const float* at(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+    const float* at(int x, int y) const {
+        return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
+    }
     /// Composites over an opaque background (linear 0..1) and quantises to 8 bits.
     Image toImage(std::array<float, 3> background = {0, 0, 0}) const;
 };

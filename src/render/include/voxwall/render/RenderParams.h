@@ -29,12 +29,12 @@ struct RenderParams {
     Method method = Method::Raycast;
     Mode mode = Mode::Composite;
     Interpolation interpolation = Interpolation::Linear;
-    double samplesPerVoxel = 2.0;        ///< planes per voxel edge of the rendered level
-    double opacityUnit = 1.0 / 256.0;    ///< volume units; the TF's alpha is per this length
+    double samplesPerVoxel = 2.0;      ///< planes per voxel edge of the rendered level
+    double opacityUnit = 1.0 / 256.0;  ///< volume units; the TF's alpha is per this length
     /// Iso value as a fraction of the sample type's maximum; nullopt = the TF's half-opacity point.
     std::optional<double> iso;
-    bool earlyTermination = true;        ///< ray casting: stop once opacity reaches kOpaque
-    bool emptySpaceSkipping = true;      ///< ray casting: jump over cells the TF makes invisible
+    bool earlyTermination = true;    ///< ray casting: stop once opacity reaches kOpaque
+    bool emptySpaceSkipping = true;  ///< ray casting: jump over cells the TF makes invisible
     std::array<float, 3> background{0, 0, 0};
 
     /// Above this accumulated opacity a ray stops: the rest changes an 8-bit pixel by < 1/255.

@@ -19,11 +19,11 @@
 namespace voxwall::render {
 
 class TransferFunction {
-public:
+  public:
     static constexpr int kLutSize = 1024;
 
     struct Point {
-        double x;           ///< position; in [0, 1] for presets
+        double x;  ///< position; in [0, 1] for presets
         float r, g, b, a;
     };
 
@@ -66,9 +66,11 @@ public:
     const std::optional<std::array<double, 2>>& window() const { return mWindow; }
     void setWindow(double lo, double hi);
     /// Radiology's window width / level (centre).
-    void setWindowLevel(double width, double level) { setWindow(level - width / 2, level + width / 2); }
+    void setWindowLevel(double width, double level) {
+        setWindow(level - width / 2, level + width / 2);
+    }
 
-private:
+  private:
     void build(std::vector<Point> points);
 
     std::string mName;

@@ -20,14 +20,14 @@ namespace voxwall::render {
 
 /// What is known about the volume as a whole.
 struct VolumeInfo {
-    Vec3i dims;                         ///< level-0 voxels
+    Vec3i dims;  ///< level-0 voxels
     glm::dvec3 spacing{1.0};
     SampleType sampleType = SampleType::UInt8;
     std::array<double, 2> valueRange{0, 255};  ///< stored values; the default window
 };
 
 class VolumeRenderer {
-public:
+  public:
     explicit VolumeRenderer(VolumeInfo volume);
     ~VolumeRenderer();
 
@@ -37,7 +37,10 @@ public:
     const TransferFunction& transferFunction() const { return mTf; }
     std::array<double, 2> window() const;
     /// Cell value ranges for empty-space skipping (ray casting); none: no skipping.
-    void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) { mEmptySpace = std::move(map); mEmptyKey = {}; }
+    void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) {
+        mEmptySpace = std::move(map);
+        mEmptyKey = {};
+    }
 
     /// Draws `texture` (placed in object space by its p, q) seen through objectToClip.
     void render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
@@ -50,7 +53,7 @@ public:
     /// Planes the slicer drew in the last render (0 for ray casting).
     int lastPlaneCount() const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
     VolumeInfo mVolume;

@@ -22,7 +22,7 @@
 namespace voxwall::render {
 
 class VolumeTexture {
-public:
+  public:
     /// Uploads the samples (x fastest) of the level-`level` box `box` of a volume whose level-0
     /// size is volumeDims. RuntimeError if the driver refuses the size (GL_MAX_3D_TEXTURE_SIZE,
     /// out of memory).
@@ -36,12 +36,12 @@ public:
 
     SampleType sampleType() const { return mType; }
     int level() const { return mLevel; }
-    const Box3i& box() const { return mBox; }   ///< level-k voxels
+    const Box3i& box() const { return mBox; }  ///< level-k voxels
     Vec3i dims() const { return mBox.size(); }
     Vec3i volumeDims() const { return mVolumeDims; }
     uint64_t bytes() const { return uint64_t(mBox.volume()) * sampleBytes(mType); }
-    glm::dvec3 p() const { return mP; }         ///< normalized low corner
-    glm::dvec3 q() const { return mQ; }         ///< normalized high corner
+    glm::dvec3 p() const { return mP; }  ///< normalized low corner
+    glm::dvec3 q() const { return mQ; }  ///< normalized high corner
     glm::dvec3 texScale() const { return 1.0 / (mQ - mP); }
     glm::dvec3 texTranslation() const { return -mP / (mQ - mP); }
     /// Edge of one texel in object space.
@@ -53,7 +53,7 @@ public:
     /// Largest 3D texture edge the current context accepts.
     static int maxSize();
 
-private:
+  private:
     SampleType mType;
     int mLevel;
     Box3i mBox;

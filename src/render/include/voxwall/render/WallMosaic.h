@@ -11,7 +11,7 @@
 namespace voxwall::render {
 
 class WallMosaic {
-public:
+  public:
     /// tileScale: the tiles' render scale (--scale); the mosaic shrinks further to fit maxWidth.
     WallMosaic(const wall::Wall& wall, double tileScale, int maxWidth = 4096);
 
@@ -27,7 +27,7 @@ public:
     /// The colour of level k in levels.png (0 = finest, red; then orange, yellow, ...).
     static Rgba8 levelColor(int level);
 
-private:
+  private:
     struct Rect {
         int x, y, w, h;
     };

@@ -27,28 +27,28 @@ namespace voxwall::render {
 
 struct WallRenderOptions {
     RenderParams params;
-    double scale = 1.0;                          ///< tile pixels are widthPx*scale x heightPx*scale
-    bool fallbackOnly = false;                   ///< draw every tile from the fallback texture
-    uint64_t fallbackBudget = uint64_t{1} << 24; ///< voxels
-    uint64_t textureBytes = UINT64_MAX;          ///< per texture (tile and fallback)
-    std::vector<std::pair<int, int>> tiles;      ///< (col, row) subset; empty: all
-    unsigned loadThreads = 0;                    ///< store reader threads (0: all cores)
-    int repeat = 1;                              ///< draws per tile; renderMs is the fastest (benchmarks)
+    double scale = 1.0;         ///< tile pixels are widthPx*scale x heightPx*scale
+    bool fallbackOnly = false;  ///< draw every tile from the fallback texture
+    uint64_t fallbackBudget = uint64_t{1} << 24;  ///< voxels
+    uint64_t textureBytes = UINT64_MAX;           ///< per texture (tile and fallback)
+    std::vector<std::pair<int, int>> tiles;       ///< (col, row) subset; empty: all
+    unsigned loadThreads = 0;                     ///< store reader threads (0: all cores)
+    int repeat = 1;  ///< draws per tile; renderMs is the fastest (benchmarks)
 };
 
 struct TileResult {
     int col = 0, row = 0;
-    std::optional<Box3i> box;   ///< level-0 voxels loaded (the plan's, widened); nullopt: no data
-    std::optional<int> level;   ///< level drawn (coarser than planned after a bad brick)
-    int64_t voxels = 0;         ///< voxels in the texture
-    bool fallback = false;      ///< drawn from the fallback texture
+    std::optional<Box3i> box;  ///< level-0 voxels loaded (the plan's, widened); nullopt: no data
+    std::optional<int> level;  ///< level drawn (coarser than planned after a bad brick)
+    int64_t voxels = 0;        ///< voxels in the texture
+    bool fallback = false;     ///< drawn from the fallback texture
     double clipMs = 0, loadMs = 0, uploadMs = 0, renderMs = 0, readMs = 0;
     std::vector<std::string> warnings;
-    FloatImage image;           ///< widthPx*scale x heightPx*scale, premultiplied
+    FloatImage image;  ///< widthPx*scale x heightPx*scale, premultiplied
 };
 
 class WallRenderer {
-public:
+  public:
     /// Needs a current GL context. The store and TF are used for every tile.
     WallRenderer(const store::VolumeStore& store, const TransferFunction& tf);
     ~WallRenderer();
@@ -62,7 +62,7 @@ public:
     const FallbackTexture& fallback(const WallRenderOptions& options);
     VolumeRenderer& renderer() { return *mRenderer; }
 
-private:
+  private:
     const store::VolumeStore& mStore;
     std::unique_ptr<VolumeRenderer> mRenderer;
     std::unique_ptr<FallbackTexture> mFallback;
