@@ -49,9 +49,9 @@ TEST(GlfwWindow, RendersIntoAWindow) {
 }  // namespace voxwall::render::test
 
 // Under LeakSanitizer (CI's ASan run): Mesa and LLVM keep process-lifetime allocations (the
-// JIT, driver singletons) that are not ours to free.
+// JIT, driver singletons) that are not ours to free; some are reported from the driver after it
+// was unloaded, hence the unknown module.
 extern "C" const char* __lsan_default_suppressions() {
-    return "leak:libEGL_mesa\nleak:swrast_dri\nleak:libLLVM\nleak:libglapi\nleak:libgallium\nleak:"
-           "libEGL.so\n"
-           "leak:libGLX_mesa\nleak:libglfw\nleak:libX11\n";
+    return "leak:libEGL_mesa\nleak:swrast_dri\nleak:libLLVM\nleak:libglapi\nleak:libgallium\n"
+           "leak:libEGL.so\nleak:libGLX_mesa\nleak:libglfw\nleak:libX11\nleak:<unknown module>\n";
 }

@@ -20,10 +20,12 @@
 namespace voxwall::render::test {
 
 /// The context all tests share (made on first use; llvmpipe threads limited for CI's 2 cores).
+/// Never destroyed: terminating EGL at exit unloads the driver before LeakSanitizer looks, and
+/// its process-lifetime allocations then show up as leaks of an unknown module.
 inline EglContext& context() {
-    static std::unique_ptr<EglContext> ctx = [] {
+    static EglContext* ctx = [] {
         setenv("LP_NUM_THREADS", "2", 0);
-        return std::make_unique<EglContext>();
+        return new EglContext();
     }();
     ctx->makeCurrent();
     return *ctx;
