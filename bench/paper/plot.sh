@@ -26,7 +26,7 @@ GP
 gnuplot <<GP
 $common
 set output "$IMG/paper-fig7a.png"
-set multiplot layout 1,2 title "Fig. 7(a): mean time per tile (hiperwall, 50 tiles; warm page cache; llvmpipe)"
+set multiplot layout 1,2 title "Fig. 7(a): mean time per tile with data (hiperwall; warm, mean of 2 runs; dashed: cold; llvmpipe at 64x40 px)"
 set xlabel "octree depth"; set xrange [0.7:5.3]; set xtics 1
 set ylabel "clip + load + upload + render, ms"; set title "total per tile (bars: range over runs)"
 plot "fig7-skull-warm.dat" u 1:2:9:10 w yerrorlines lw 2 pt 7 $c_skull t "skull-sized", \

@@ -160,8 +160,8 @@ for region in ["whole", "box"]:
             g.write(f"-0.3 {base.get((region, cache), 'NaN')}\n3.3 {base.get((region, cache), 'NaN')}\n")
 print()
 print("(b) load time against octree depth (skull-sized: whole volume; mandible-sized: the box)\n")
-print("| data set | region | cache | depth | level 0 s | level 1 s | level 2 s | level 3 s | bricks read (level 0) | MB read (level 0) |")
-print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|")
+print("| data set | region | cache | depth | level 0 s | level 1 s | level 2 s | level 3 s | CPU s, levels 0/1/2/3 | bricks read | MB read (level 0) |")
+print("|---|---|---|---:|---:|---:|---:|---:|---|---:|---:|")
 b = [r for r in f8 if r[0] == "b"]
 tab = {}
 for r in b:
@@ -170,7 +170,8 @@ for key in sorted(tab, key=lambda k: (order[k[0]], k[2] != "warm", k[3])):
     name, reg, cache, depth = key
     L = tab[key]
     cells = " | ".join(L[l][6] if l in L else "–" for l in range(4))
-    print(f"| {LABEL[name]} | {reg} | {cache} | {depth} | {cells} | {L[0][9] if 0 in L else ''} | {int(L[0][10]) / 1e6:.2f} |")
+    cpus = " / ".join(f"{float(L[l][7]):.2f}" if l in L else "–" for l in range(4))
+    print(f"| {LABEL[name]} | {reg} | {cache} | {depth} | {cells} | {cpus} | {L[0][9] if 0 in L else ''} | {int(L[0][10]) / 1e6:.2f} |")
 for name in ["skull", "mandible"]:
     for cache in ["warm", "cold"]:
         with open(os.path.join(DAT, f"fig8b-{name}-{cache}.dat"), "w") as g:
@@ -188,5 +189,6 @@ if sc:
         print(f"Machine: {h.split(' ', 1)[1]}\n")
     print("| step | dims | wall s | CPU s | peak RSS MB | bytes | note |")
     print("|---|---|---:|---:|---:|---:|---|")
-    for r in sc[-3:]:
-        print(f"| {r[0]} | {r[1].replace(',', '×')} | {r[2]} | {r[3]} | {int(r[4]) // 1024} | {int(r[5]) / 1e6:.1f} MB | {r[6]} |")
+    for r in sc:
+        rss = f"{int(r[4]) // 1024}" if r[4].isdigit() else "–"
+        print(f"| {r[0]} | {r[1].replace(',', '×')} | {r[2] or '–'} | {r[3] or '–'} | {rss} | {int(r[5]) / 1e6:.1f} MB | {r[6]} |")

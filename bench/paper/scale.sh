@@ -19,6 +19,7 @@ D=${1:-1024,1024,3072}
 OUT=$RESULTS/scale.tsv
 echo "# scale $(machine_line)" >>"$OUT"
 raw=$WORK/big.raw; s=$WORK/stores/big
+if [[ ${RENDER_ONLY:-0} != 1 || ! -f $s/manifest.json ]]; then   # RENDER_ONLY=1: reuse the store
 [[ -f $raw ]] || "$VOXWALL" synth "$raw" --dims "$D" --force --no-progress >/dev/null
 bytes=$(stat -c %s "$raw")
 cat "$raw" >/dev/null
@@ -29,12 +30,16 @@ read -r l w c m <<<"$r"
 depth=$("$PY" -c "import json; print(json.load(open('$s/manifest.json'))['depth'])")
 echo -e "$l\t$D\t$w\t$c\t$m\t$(du -sb "$s" | cut -f1)\tstore bytes, depth $depth" >>"$OUT"
 rm -f "$raw"
+fi
 
 VIEW=(--wall hiperwall --rotate 20,30,0 --zoom 2.5)
 "$VOXWALL" plan "$s" "${VIEW[@]}" --json >"$WORK/plan-big.json"
 planbytes=$("$PY" -c "import json; print(json.load(open('$WORK/plan-big.json'))['bytes_total'])")
 sbytes=$(du -sb "$s" | cut -f1)
-limit_kb=$((sbytes * 2 / 1024))
+# LIMITS: multiples of the store's size for ulimit -v (0.9 hung at start on 2026-12-12: Mesa
+# under an address space below ~600 MB; see docs/PAPER.md).
+for f in ${LIMITS:-2}; do
+limit_kb=$(echo "$sbytes * $f / 1024" | bc | cut -d. -f1)
 evict "$s"
 ( while :; do evict "$s"; sleep 0.2; done ) & evpid=$!
 rm -rf "$WORK/render-big"
@@ -48,4 +53,5 @@ read -r l w c m <<<"$r"
 echo -e "$l\t$D\t$w\t$c\t$m\t$planbytes\trc=$rc; store $sbytes B; ulimit -v $limit_kb kB; plan reads $planbytes B; resident after: $resident B" >>"$OUT"
 [[ -f $WORK/render-big/stats.json ]] && cp "$WORK/render-big/stats.json" "$RESULTS/scale-render-stats.json"
 cp "$WORK/render-big/wall.png" "$WORK/wall-big.png" 2>/dev/null || true
+done
 echo "wrote $OUT"
