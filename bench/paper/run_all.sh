@@ -8,4 +8,5 @@ CACHES=warm ./fig7.sh skull mandible toga mri
 ./fig8.sh
 ./scale.sh
 CACHES=cold ./fig7.sh mandible toga
+CACHES=warm ./fig7.sh skull mandible toga mri    # a second warm run: Fig. 7 shows the mean and range
 ./plot.sh
