@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "voxwall/core/Vec3.h"
+
 namespace voxwall::app {
 
 using CommandRun = std::function<int()>;
@@ -28,5 +30,8 @@ std::vector<RegisteredCommand>& commandRegistry();
 
 /// Parses "a,b,c" into exactly n numbers; ValueError naming the option otherwise.
 std::vector<double> parseList(const std::string& option, const std::string& text, size_t n);
+
+/// Parses n (2 or 3) positive integer extents "X,Y[,Z]"; a missing Z is 0. ValueError otherwise.
+Vec3i parseDims(const std::string& option, const std::string& text, size_t n);
 
 }  // namespace voxwall::app

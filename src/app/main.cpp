@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 
@@ -40,6 +41,14 @@ std::vector<double> parseList(const std::string& option, const std::string& text
     }
     if (out.size() != n) throw ValueError(fmt::format("{}: '{}' is not a list of {} numbers", option, text, n));
     return out;
+}
+
+Vec3i parseDims(const std::string& option, const std::string& text, size_t n) {
+    const auto v = parseList(option, text, n);
+    for (double x : v)
+        if (x < 1 || x != std::floor(x) || x > 1e7)
+            throw ValueError(fmt::format("{}: '{}' must be positive integers", option, text));
+    return {int64_t(v[0]), int64_t(v[1]), n == 3 ? int64_t(v[2]) : 0};
 }
 
 }  // namespace voxwall::app

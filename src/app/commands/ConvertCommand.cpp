@@ -34,11 +34,7 @@ int runConvert(const ConvertCli& c) {
     if (!c.dims.empty()) {
         // X,Y,Z for a raw volume; X,Y for a folder of raw slices (z from the file count).
         const size_t n = std::count(c.dims.begin(), c.dims.end(), ',') + 1;
-        const auto v = parseList("--dims", c.dims, n == 2 ? 2 : 3);
-        for (double x : v)
-            if (x < 1 || x != std::floor(x) || x > 1e7)
-                throw ValueError(fmt::format("--dims: '{}' must be positive integers", c.dims));
-        ro.dims = Vec3i{int64_t(v[0]), int64_t(v[1]), v.size() == 3 ? int64_t(v[2]) : 0};
+        ro.dims = parseDims("--dims", c.dims, n == 2 ? 2 : 3);
     }
     if (!c.type.empty()) {
         ro.type = parseSampleType(c.type);

@@ -21,10 +21,7 @@ struct SynthCli {
 };
 
 int runSynth(const SynthCli& c) {
-    const auto v = parseList("--dims", c.dims, 3);
-    for (double x : v)
-        if (x < 1 || x != std::floor(x)) throw ValueError(fmt::format("--dims: '{}' must be positive integers", c.dims));
-    const Vec3i dims{int64_t(v[0]), int64_t(v[1]), int64_t(v[2])};
+    const Vec3i dims = parseDims("--dims", c.dims, 3);
     const auto type = parseSampleType(c.type);
     if (!type) throw ValueError(fmt::format("--type: '{}' is not uint8 or uint16", c.type));
     std::unique_ptr<io::VolumeReader> gen;

@@ -1,6 +1,7 @@
 // Helpers for command-line tests: run the built `voxwall` and capture exit code and output.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -72,6 +73,20 @@ inline void writeBytes(const std::filesystem::path& p, const std::vector<unsigne
 inline std::vector<unsigned char> readBytes(const std::filesystem::path& p) {
     std::ifstream f(p, std::ios::binary);
     return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+/// The shape of every error: exit `code`, exactly one line, naming `mention` (a file or option).
+inline void expectOneLineError(const CliResult& r, int code, const std::string& mention) {
+    EXPECT_EQ(r.exitCode, code) << r.out;
+    EXPECT_EQ(r.lines(), 1) << r.out;
+    EXPECT_NE(r.out.find(mention), std::string::npos) << "message should name '" << mention << "': " << r.out;
+}
+
+/// A small (32^3) Shepp-Logan phantom store made by `voxwall demo` in `t`; returns its path.
+inline std::string phantomStore(const CliTempDir& t) {
+    const auto r = runVoxwall("-q demo --out " + (t / "demo") + " --size 32");
+    EXPECT_EQ(r.exitCode, 0) << r.out;
+    return t / "demo/phantom.store";
 }
 
 }  // namespace voxwall::test

@@ -12,23 +12,6 @@
 using namespace voxwall::test;
 namespace fs = std::filesystem;
 
-namespace {
-
-void expectOneLineError(const CliResult& r, int code, const std::string& mention) {
-    EXPECT_EQ(r.exitCode, code) << r.out;
-    EXPECT_EQ(r.lines(), 1) << r.out;
-    EXPECT_NE(r.out.find(mention), std::string::npos)
-        << "message should name '" << mention << "': " << r.out;
-}
-
-std::string phantomStore(const CliTempDir& t) {
-    const auto r = runVoxwall("-q demo --out " + (t / "demo") + " --size 32");
-    EXPECT_EQ(r.exitCode, 0) << r.out;
-    return t / "demo/phantom.store";
-}
-
-}  // namespace
-
 TEST(ClusterCli, HostfileListsTheFrontEndThenTheNodes) {
     const auto r = runVoxwall("hostfile hiperwall --front-end fe");
     ASSERT_EQ(r.exitCode, 0) << r.out;

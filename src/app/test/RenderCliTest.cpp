@@ -10,24 +10,6 @@
 using namespace voxwall::test;
 namespace fs = std::filesystem;
 
-namespace {
-
-void expectOneLineError(const CliResult& r, int code, const std::string& mention) {
-    EXPECT_EQ(r.exitCode, code) << r.out;
-    EXPECT_EQ(r.lines(), 1) << r.out;
-    EXPECT_NE(r.out.find(mention), std::string::npos)
-        << "message should name '" << mention << "': " << r.out;
-}
-
-/// A small phantom store, made by the demo.
-std::string phantomStore(const CliTempDir& t) {
-    const auto r = runVoxwall("-q demo --out " + (t / "demo") + " --size 32");
-    EXPECT_EQ(r.exitCode, 0) << r.out;
-    return t / "demo/phantom.store";
-}
-
-}  // namespace
-
 TEST(RenderCli, HiperwallWritesTilesMosaicsAndStats) {
     CliTempDir t;
     const std::string store = phantomStore(t);

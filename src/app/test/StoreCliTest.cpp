@@ -28,12 +28,6 @@ std::vector<unsigned char> rawVolume16(bool bigEndian) {
     return b;
 }
 
-void expectOneLineError(const CliResult& r, int code, const std::string& mention) {
-    EXPECT_EQ(r.exitCode, code) << r.out;
-    EXPECT_EQ(r.lines(), 1) << r.out;
-    EXPECT_NE(r.out.find(mention), std::string::npos) << "message should name '" << mention << "': " << r.out;
-}
-
 }  // namespace
 
 TEST(StoreCli, RawRoundTripIsByteEqualBothEndiannesses) {
