@@ -267,25 +267,14 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
                 "truncated: header says {} data bytes from offset {}, file has {} bytes",
                 needed - voxOffset, voxOffset, size);
     }
-    if (mChannels > 1) mPixels.resize(mInfo.sliceSamples() * voxelBytes);
 }
 
 void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     const uint64_t sliceBytes = mInfo.sliceBytes() * uint64_t(mChannels);
-    mData->seek(mDataOffset + uint64_t(z0) * sliceBytes);
-    if (mChannels == 1) {
-        mData->read(dst);
-    } else {
-        const size_t n = mInfo.sliceSamples();
-        for (int64_t i = 0; i < count; ++i) {
-            mData->read(mPixels);
-            std::byte* out = dst.data() + size_t(i) * n;
-            for (size_t k = 0; k < n; ++k)
-                out[k] = mPixels[k * size_t(mChannels) + size_t(mChannel)];
-        }
-    }
+    readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, mInfo.sliceSamples(),
+                      scalarBytes(mInfo.type), size_t(mChannels), size_t(mChannel), count, dst, mPixels);
     if (mSwap) byteSwap(dst, scalarBytes(mInfo.type));
 }
 

@@ -306,28 +306,15 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     }
     mData = std::make_unique<GzipStream>(dataPath, start, mode);
     mDataOffset = skip + uint64_t(volume) * volumeBytes;
-    if (mChannels > 1) mPixels.resize(mInfo.sliceSamples() * voxelBytes);
 }
 
 void NrrdReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     const uint64_t sliceBytes = mInfo.sliceBytes() * uint64_t(mChannels);
-    mData->seek(mDataOffset + uint64_t(z0) * sliceBytes);
     const size_t bytes = scalarBytes(mInfo.type);
-    if (mChannels == 1) {
-        mData->read(dst);
-    } else {
-        const size_t n = mInfo.sliceSamples();
-        for (int64_t i = 0; i < count; ++i) {
-            mData->read(mPixels);
-            std::byte* out = dst.data() + size_t(i) * n * bytes;
-            for (size_t k = 0; k < n; ++k)
-                std::memcpy(out + k * bytes,
-                            mPixels.data() + (k * size_t(mChannels) + size_t(mChannel)) * bytes,
-                            bytes);
-        }
-    }
+    readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, mInfo.sliceSamples(), bytes,
+                      size_t(mChannels), size_t(mChannel), count, dst, mPixels);
     if (mSwap) byteSwap(dst, bytes);
 }
 

@@ -98,7 +98,7 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--volume", c->volume, "4D input: which volume (0-based)");
     sub->add_option("--channel", c->channel, "RGB input: which channel (0-based)");
     sub->add_option("--series", c->series, "DICOM: series instance UID to convert");
-    sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64 voxels per edge)");
+    sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64^3 voxels)");
     sub->add_option("--levels", c->levels, "Wavelet levels (default 3)")->check(CLI::Range(0, 8));
     sub->add_option("--background", c->background, "Bricks with all voxels <= V are not stored (default 0)");
     sub->add_option("--threshold", c->threshold, "Zero detail coefficients with |c| <= T (lossy; default 0)");
