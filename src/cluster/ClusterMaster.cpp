@@ -117,7 +117,7 @@ int ClusterMaster::run() {
             if (frameCount == 0) st.tf = job.tf;
 
             const NodeReport report = mTransport.runFrame(st);
-            std::vector<TilePacket> tiles = mTransport.collectTiles();
+            std::vector<TilePacket> tiles = mTransport.collectTiles().tiles;
             const double frameMs = nowMs() - t0;
             frameMsSum += frameMs;
             stillFrameMs += frameMs;

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "FrameTransport.h"
+#include "voxwall/cluster/FrameTransport.h"
 #include "voxwall/cluster/CameraPath.h"
 #include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/store/Manifest.h"

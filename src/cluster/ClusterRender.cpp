@@ -13,6 +13,7 @@
 #include "ClusterWorker.h"
 #include "MpiSession.h"
 #include "MpiTransport.h"
+#include "NodeWindows.h"
 #include "voxwall/cluster/TileAssignment.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/FallbackTexture.h"
@@ -31,15 +32,16 @@ class LocalTransport final : public FrameTransport {
         mTiles = mNode.renderFrame(state);
         return {mNode.readyFor(state.targetLevel - 1), mNode.finestLevel()};
     }
-    std::vector<TilePacket> collectTiles() override {
-        std::vector<TilePacket> out;
+    FrameTiles collectTiles() override {
+        FrameTiles out;
+        out.nodes = mNode.stats();
         for (const auto& t : mTiles) {
             TilePacket p;
             p.width = t.image.width;
             p.height = t.image.height;
             p.host = "localhost";
             p.frame = t;
-            out.push_back(std::move(p));
+            out.tiles.push_back(std::move(p));
         }
         return out;
     }
@@ -70,6 +72,8 @@ uint64_t manifestHash(const store::Manifest& m) {
 NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
     const auto& job = request.job;
     NodeSetup s;
+    s.cacheBytes = request.cluster.cacheBytes;
+    s.prefetch = request.cluster.prefetch;
     s.wall = job.wall;
     s.plan = job.plan;
     s.options = job.options;
@@ -97,7 +101,7 @@ void checkTiles(const RenderRequest& request) {
 int runLocal(const RenderRequest& request) {
     checkTiles(request);
     const auto& job = request.job;
-    const store::VolumeStore store(job.storeDir);
+    store::VolumeStore store(job.storeDir);
     NodeRenderer node(store, nodeSetup(request, assignAllTiles(job.wall).tiles[0]), job.platform);
     LocalTransport transport(node, request);
     ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(),
@@ -105,7 +109,7 @@ int runLocal(const RenderRequest& request) {
     return master.run();
 }
 
-int runMpi(MpiSession& mpi, const RenderRequest& request) {
+int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontEnd) {
     const auto& job = request.job;
     // Meeting 1: every rank has opened the store, and it is the same store.
     RankStatus st;
@@ -146,8 +150,6 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
         for (const auto& n : nodes)
             if (n.rank > 0) fallbackLevel = std::max(fallbackLevel, n.status.fallbackLevel);
         MpiTransport transport(mpi, frameTimeout(request.cluster));
-        ClusterMaster master(request, store->manifest(), transport, fallbackLevel,
-                             nodes.at(1).status.info);
         nlohmann::json ranks = nlohmann::json::array();
         for (int r = 1; r < mpi.size(); ++r) {
             nlohmann::json tiles = nlohmann::json::array();
@@ -155,9 +157,16 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
                 tiles.push_back({job.wall.tiles[i].col, job.wall.tiles[i].row});
             ranks.push_back({{"rank", r}, {"host", mpi.hostOf(r)}, {"tiles", std::move(tiles)}});
         }
-        master.extraStats["assignment"] = {
+        ClusterInfo info;
+        info.ranks = mpi.size();
+        info.fallbackLevel = fallbackLevel;
+        info.gl = nodes.at(1).status.info;
+        info.assignment = {
             {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
+            if (frontEnd) return (*frontEnd)(transport, info);
+            ClusterMaster master(request, store->manifest(), transport, fallbackLevel, info.gl);
+            master.extraStats["assignment"] = info.assignment;
             return master.run();
         } catch (const NodeLostError& e) {
             mpi.abortJob(fmt::format("{}; ending the job", e.what()), e.exitCode());
@@ -171,21 +180,24 @@ int runMpi(MpiSession& mpi, const RenderRequest& request) {
     // A render node. Its info lines would repeat the front-end's N-1 times: warnings and errors
     // only, unless debugging (-vv).
     if (spdlog::get_level() > spdlog::level::debug) spdlog::set_level(spdlog::level::warn);
-    // Meeting 2: every node has a GL context and its fallback texture.
+    // Meeting 2: every node has a GL context, its fallback texture and its windows.
     std::unique_ptr<NodeRenderer> node;
+    std::unique_ptr<NodeWindows> windows;
     RankStatus mine;
     try {
-        node = std::make_unique<NodeRenderer>(
-            *store, nodeSetup(request, assignment.tiles[size_t(mpi.rank() - 1)]), job.platform);
+        const auto& myTiles = assignment.tiles[size_t(mpi.rank() - 1)];
+        node = std::make_unique<NodeRenderer>(*store, nodeSetup(request, myTiles), job.platform);
         mine.fallbackLevel = node->fallbackLevel();
         mine.info = node->glDescription();
+        if (request.cluster.windows.enabled)
+            windows = std::make_unique<NodeWindows>(job.wall, myTiles, request.cluster.windows);
     } catch (const Error& e) {
         mine.code = e.exitCode();
         mine.message = e.what();
     }
     if (const int rc = mpi.verdict(mpi.meet(mine))) return rc;
     try {
-        ClusterWorker worker(mpi, *node, request);
+        ClusterWorker worker(mpi, *node, request, windows.get());
         return worker.run();
     } catch (const Error& e) {
         mpi.abortJob(fmt::format("{}: {}", mpi.who(), e.what()), e.exitCode());
@@ -235,7 +247,13 @@ int guardLaunch(const std::function<int()>& body) {
 int runDistributedRender(const RenderRequest& request) {
     MpiSession* mpi = MpiSession::current();
     if (!mpi || mpi->size() == 1) return runLocal(request);
-    return runMpi(*mpi, request);
+    return runMpi(*mpi, request, nullptr);
+}
+
+int runDistributedFrontEnd(const RenderRequest& request, const FrontEnd& frontEnd) {
+    MpiSession* mpi = MpiSession::current();
+    VOXWALL_CHECK(mpi && mpi->size() > 1);
+    return runMpi(*mpi, request, &frontEnd);
 }
 
 }  // namespace voxwall::cluster

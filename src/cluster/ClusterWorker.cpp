@@ -32,8 +32,9 @@ void injectFault(int rank, int64_t frame) {
 
 }  // namespace
 
-ClusterWorker::ClusterWorker(MpiSession& mpi, NodeRenderer& node, const RenderRequest& request)
-    : mMpi(mpi), mNode(node), mRequest(request) {}
+ClusterWorker::ClusterWorker(MpiSession& mpi, NodeRenderer& node, const RenderRequest& request,
+                             NodeWindows* windows)
+    : mMpi(mpi), mNode(node), mRequest(request), mWindows(windows) {}
 
 int ClusterWorker::run() {
     FrameChannel channel(mMpi);
@@ -44,8 +45,10 @@ int ClusterWorker::run() {
         if (state.quit) break;
         injectFault(mMpi.rank(), state.frame);
         std::vector<TileFrame> tiles = mNode.renderFrame(state);
+        if (mWindows) mWindows->draw(tiles);
         FrameChannel::Report mine{mNode.readyFor(state.targetLevel - 1), mNode.finestLevel()};
         channel.reportAndSwap(state.frame, mine, std::nullopt);
+        if (mWindows) mWindows->swap();  // every monitor of the wall changes now
         // Present: headless, that is handing the front-end this frame's tiles, downscaled to
         // their size in the mosaic (a 2560x1600 tile would be 16 MiB of RGBA).
         std::vector<TilePacket> packets;
@@ -59,7 +62,7 @@ int ClusterWorker::run() {
             if (w != t.image.width || h != t.image.height) p.frame.image = t.image.resized(w, h);
             packets.push_back(std::move(p));
         }
-        mMpi.send(packTiles(packets), 0, kTagTiles);
+        mMpi.send(packTiles(packets, mNode.stats()), 0, kTagTiles);
         last = std::move(tiles);
     }
     if (job.writeTiles)

@@ -35,6 +35,8 @@ nlohmann::json FrameState::toJson() const {
     nlohmann::json j{{"frame", frame},        {"view", view.toJson()}, {"interacting", interacting},
                      {"target", targetLevel}, {"wait", waitForLoads},  {"quit", quit}};
     if (tf) j["tf"] = transferFunctionToJson(*tf);
+    if (method) j["method"] = render::methodName(*method);
+    if (mode) j["mode"] = render::modeName(*mode);
     return j;
 }
 
@@ -48,6 +50,14 @@ FrameState FrameState::fromJson(const nlohmann::json& j) {
         s.waitForLoads = j.at("wait").get<bool>();
         s.quit = j.at("quit").get<bool>();
         if (j.contains("tf")) s.tf = transferFunctionFromJson(j["tf"]);
+        if (j.contains("method")) {
+            s.method = render::parseMethod(j["method"].get<std::string>());
+            if (!s.method) throw FormatError("frame state from the front-end names an unknown method");
+        }
+        if (j.contains("mode")) {
+            s.mode = render::parseMode(j["mode"].get<std::string>());
+            if (!s.mode) throw FormatError("frame state from the front-end names an unknown mode");
+        }
         return s;
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(fmt::format("frame state from the front-end is malformed: {}", e.what()));

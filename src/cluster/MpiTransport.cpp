@@ -15,13 +15,14 @@ NodeReport MpiTransport::runFrame(const FrameState& state) {
     return {r.ready, r.finest};
 }
 
-std::vector<TilePacket> MpiTransport::collectTiles() {
-    std::vector<TilePacket> all;
+FrameTiles MpiTransport::collectTiles() {
+    FrameTiles all;
     for (int r = 1; r < mMpi.size(); ++r) {
         const std::string bytes = mMpi.receive(
             r, kTagTiles, mTimeoutS, fmt::format("did not send its tiles of frame {}", mFrame));
-        auto tiles = unpackTiles(bytes, r, mMpi.hostOf(r));
-        for (auto& t : tiles) all.push_back(std::move(t));
+        FrameTiles node = unpackTiles(bytes, r, mMpi.hostOf(r));
+        for (auto& t : node.tiles) all.tiles.push_back(std::move(t));
+        addNodeStats(all.nodes, node.nodes);
     }
     return all;
 }

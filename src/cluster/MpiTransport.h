@@ -5,7 +5,7 @@
 #include <optional>
 
 #include "FrameChannel.h"
-#include "FrameTransport.h"
+#include "voxwall/cluster/FrameTransport.h"
 #include "MpiSession.h"
 
 namespace voxwall::cluster {
@@ -16,7 +16,7 @@ class MpiTransport final : public FrameTransport {
         : mMpi(mpi), mChannel(mpi), mTimeoutS(timeoutS) {}
 
     NodeReport runFrame(const FrameState& state) override;
-    std::vector<TilePacket> collectTiles() override;
+    FrameTiles collectTiles() override;
     void finish() override;
     int ranks() const override { return mMpi.size(); }
 

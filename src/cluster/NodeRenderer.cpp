@@ -7,7 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "TileLoader.h"
+#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/EglContext.h"
 #include "voxwall/render/FallbackTexture.h"
@@ -41,40 +41,93 @@ struct NodeRenderer::Impl {
         std::optional<Box3i> planBox;
         std::optional<int> budgetLevel;
         std::optional<render::VolumeTexture> texture;
-        int textureLevel = -1;  ///< the level asked for (the texture may be coarser after bad data)
         Box3i textureBox0;
+        double loadMs = 0, uploadMs = 0;  ///< of the batch that last changed the texture
+        std::vector<std::string> warnings;
+        bool fresh = false;  ///< changed since the last frame (its times go into that frame)
     };
 
-    Impl(const store::VolumeStore& s, render::GlPlatform platform)
-        : store(s), context(platform), loader(s) {}
+    Impl(store::VolumeStore& s, render::GlPlatform platform) : store(s), context(platform) {}
 
-    const store::VolumeStore& store;
+    store::VolumeStore& store;
     render::EglContext context;  // before everything that needs GL, destroyed after it
     std::unique_ptr<render::WallRenderer> wallRenderer;
     std::unique_ptr<render::Framebuffer> framebuffer;
+    std::unique_ptr<TileLoader> loader;
     std::vector<Tile> tiles;
+    render::RenderParams params;
     std::string plannedView;  ///< JSON of the still view the tiles are planned for ("" none)
     int fallbackLevel = 0;
-    TileLoader loader;
+    // The loads of the planned view: request i is tiles[requestTile[i]]; batches come for
+    // levels startLevel, startLevel-1, ..., loadFinest; appliedLevel is the last one uploaded
+    // (INT_MAX: none), pending the next one, taken from the loader but not shown yet.
+    std::vector<size_t> requestTile;
+    int loadFinest = INT_MAX, appliedLevel = INT_MAX;
+    std::optional<LevelBatch> pending;
+    NodeStats stats;
+    // The last frame, reused while the state does not change (a wall at rest).
+    std::string lastKey;
+    std::vector<TileFrame> lastFrame;
 
     void dropPlan() {
-        loader.cancel();
+        loader->cancel();
         plannedView.clear();
+        requestTile.clear();
+        pending.reset();
+        loadFinest = appliedLevel = INT_MAX;
         for (auto& t : tiles) {
             t.texture.reset();  // the old view's boxes: free the texture memory for the new ones
-            t.textureLevel = -1;
             t.planBox.reset();
             t.budgetLevel.reset();
         }
     }
+
+    /// The level the loads have (or will have) for target `level`.
+    int loadLevel(int level) const { return std::max(level, loadFinest); }
+
+    void poll() {
+        if (!pending && !requestTile.empty() && appliedLevel > loadFinest) pending = loader->take();
+        if (auto r = loader->takePrefetchReport()) add(stats.prefetch, r->stats);
+    }
+
+    /// Uploads batches until the textures are at loadLevel(level), waiting for loads if needed.
+    void applyUpTo(int level) {
+        const int want = loadLevel(level);
+        const Vec3i dims = store.manifest().dims;
+        while (!requestTile.empty() && appliedLevel > want) {
+            LevelBatch b = pending ? std::move(*pending) : loader->wait();
+            pending.reset();
+            for (size_t i = 0; i < b.tiles.size(); ++i) {
+                if (!b.tiles[i]) continue;
+                Tile& t = tiles[requestTile[i]];
+                store::LevelVolume v = std::move(*b.tiles[i]);
+                const int64_t scaleK = int64_t{1} << v.level;
+                t.textureBox0 =
+                    intersect({v.box.lo * scaleK, v.box.hi * scaleK}, store.manifest().volumeBox());
+                t.warnings = b.tileWarnings[i];
+                t.texture.reset();
+                t.texture.emplace(render::uploadOrCoarser(std::move(v), dims, t.warnings,
+                                                          &t.uploadMs));
+                t.loadMs = b.tileMs[i];
+                t.fresh = true;
+            }
+            add(stats.refine, b.stats);
+            ++stats.refineSteps;
+            appliedLevel = b.level;
+        }
+    }
 };
 
-NodeRenderer::NodeRenderer(const store::VolumeStore& store, NodeSetup setup,
+NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup,
                            render::GlPlatform platform)
     : mImpl(std::make_unique<Impl>(store, platform)), mSetup(std::move(setup)) {
     auto& m = *mImpl;
     m.wallRenderer = std::make_unique<render::WallRenderer>(store, mSetup.tf);
     m.fallbackLevel = m.wallRenderer->fallback(mSetup.options).level();
+    // After the fallback: its bricks are resident on the GPU already.
+    if (mSetup.cacheBytes > 0) store.setCache(std::make_shared<store::BrickCache>(mSetup.cacheBytes));
+    m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch);
+    m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
         Impl::Tile t;
         t.index = i;
@@ -84,7 +137,9 @@ NodeRenderer::NodeRenderer(const store::VolumeStore& store, NodeSetup setup,
     }
 }
 
-NodeRenderer::~NodeRenderer() = default;
+NodeRenderer::~NodeRenderer() {
+    if (mImpl) mImpl->loader.reset();  // joins its thread before the store's cache goes
+}
 
 int NodeRenderer::fallbackLevel() const {
     return mImpl->fallbackLevel;
@@ -93,18 +148,28 @@ std::string NodeRenderer::glDescription() const {
     return mImpl->context.description();
 }
 
-bool NodeRenderer::readyFor(int level) const {
+NodeStats NodeRenderer::stats() const {
     const auto& m = *mImpl;
+    NodeStats s = m.stats;
+    if (const auto& c = m.store.cache()) {
+        const auto cs = c->stats();
+        s.cacheBytes = cs.bytesCached;
+        s.cacheLimit = c->byteLimit();
+        s.evictions = cs.evictions;
+    }
+    s.loading = m.loader->state() == TileLoader::State::Loading;
+    s.prefetching = m.loader->state() == TileLoader::State::Prefetching;
+    return s;
+}
+
+bool NodeRenderer::readyFor(int level) {
+    auto& m = *mImpl;
     if (level >= m.fallbackLevel) return true;
     if (m.plannedView.empty()) return false;
-    for (size_t s = 0; s < m.tiles.size(); ++s) {
-        const auto& t = m.tiles[s];
-        if (!t.planBox) continue;
-        const int l = std::max(level, *t.budgetLevel);
-        if (l >= m.fallbackLevel) continue;
-        if (t.textureLevel != l && !m.loader.has(s, l)) return false;
-    }
-    return true;
+    m.poll();
+    if (m.requestTile.empty()) return true;  // no tile of this node shows a loaded level
+    const int want = m.loadLevel(level);
+    return m.appliedLevel <= want || (m.pending && m.pending->level == want);
 }
 
 int NodeRenderer::finestLevel() const {
@@ -116,9 +181,17 @@ int NodeRenderer::finestLevel() const {
 
 std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     auto& m = *mImpl;
-    m.loader.rethrowIfFailed();
+    m.context.makeCurrent();  // a node may also present into windows of its own
+    m.loader->rethrow();
+    m.poll();
     auto& renderer = m.wallRenderer->renderer();
-    if (state.tf) renderer.setTransferFunction(*state.tf);
+    bool changed = false;
+    if (state.tf) {
+        renderer.setTransferFunction(*state.tf);
+        changed = true;
+    }
+    if (state.method) m.params.method = *state.method;
+    if (state.mode) m.params.mode = *state.mode;
     const auto& manifest = m.store.manifest();
     const auto& o = mSetup.options;
 
@@ -132,7 +205,7 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     } else if (const std::string key = state.view.toJson().dump(); key != m.plannedView) {
         m.dropPlan();
         const auto plan = view::planWall(manifest, mSetup.wall, state.view, mSetup.plan);
-        std::vector<LoadRequest> requests;
+        std::vector<TileRequest> requests;
         for (size_t s = 0; s < m.tiles.size(); ++s) {
             auto& t = m.tiles[s];
             const auto& tp = plan.tiles[t.index];
@@ -140,20 +213,45 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
             t.planBox = tp.box;
             t.budgetLevel = tp.level;
             if (!tp.box) continue;
-            // Progressive: start one level below the fallback (the fallback shows that level
-            // already); a plain render loads the final level at once.
-            const int finalLevel = *tp.level;
-            const int start =
-                state.waitForLoads ? finalLevel : std::max(finalLevel, m.fallbackLevel - 1);
-            if (!state.waitForLoads && finalLevel >= m.fallbackLevel) continue;
-            requests.push_back({s, *tp.box, start, finalLevel});
+            // A tile whose budget level is the fallback's or coarser shows the fallback.
+            if (!state.waitForLoads && *tp.level >= m.fallbackLevel) continue;
+            requests.push_back({t.col, t.row, *tp.box, *tp.level});
+            m.requestTile.push_back(s);
+            m.loadFinest = std::min(m.loadFinest, *tp.level);
         }
-        m.loader.start(std::move(requests));
+        if (!requests.empty()) {
+            // Progressive: start one level below the fallback (the fallback shows that level
+            // already); a plain render loads every tile's final level at once.
+            const int start =
+                state.waitForLoads ? m.loadFinest : std::max(m.loadFinest, m.fallbackLevel - 1);
+            m.loader->start(std::move(requests), start);
+        }
         m.plannedView = key;
+        changed = true;
+    }
+    const bool fallbackFrame = state.interacting || (!state.waitForLoads && state.targetLevel >= m.fallbackLevel);
+    if (!fallbackFrame) {
+        const int before = m.appliedLevel;
+        // Normally loaded already: the front-end steps only when every node is ready.
+        m.applyUpTo(state.waitForLoads ? 0 : state.targetLevel);
+        changed = changed || m.appliedLevel != before;
+    }
+
+    // The wall at rest: the same state draws the same pictures.
+    nlohmann::json keyJson = state.toJson();
+    keyJson.erase("frame");
+    keyJson.erase("tf");
+    keyJson.erase("method");
+    keyJson.erase("mode");
+    keyJson["params"] = {render::methodName(m.params.method), render::modeName(m.params.mode)};
+    const std::string frameKey = keyJson.dump();
+    if (!changed && frameKey == m.lastKey && !m.lastFrame.empty()) {
+        auto out = m.lastFrame;
+        for (auto& f : out) f.loadMs = f.uploadMs = f.renderMs = 0, f.warnings.clear();
+        return out;
     }
 
     std::vector<TileFrame> out;
-    const Vec3i dims = manifest.dims;
     for (size_t s = 0; s < m.tiles.size(); ++s) {
         auto& t = m.tiles[s];
         TileFrame f;
@@ -167,43 +265,31 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
         const render::VolumeTexture* tex = nullptr;
         const bool showsData = state.interacting || t.planBox.has_value();
         if (showsData) {
-            const bool useFallback =
-                state.interacting ||
-                (!state.waitForLoads &&
-                 (state.targetLevel >= m.fallbackLevel || *t.budgetLevel >= m.fallbackLevel));
-            if (useFallback) {
+            if (fallbackFrame || !t.texture) {
                 tex = &m.wallRenderer->fallback(o).texture();
                 f.fallback = true;
             } else {
-                const int level = state.waitForLoads ? *t.budgetLevel
-                                                     : std::max(state.targetLevel, *t.budgetLevel);
-                if (t.textureLevel != level) {
-                    // Normally loaded already: the front-end steps only when every node is ready.
-                    LoadedLevel loaded = m.loader.take(s, level);
-                    f.loadMs = loaded.loadMs;
-                    f.warnings = std::move(loaded.warnings);
-                    const int64_t scaleK = int64_t{1} << loaded.volume.level;
-                    t.textureBox0 =
-                        intersect({loaded.volume.box.lo * scaleK, loaded.volume.box.hi * scaleK},
-                                  manifest.volumeBox());
-                    t.texture.reset();
-                    t.texture.emplace(render::uploadOrCoarser(std::move(loaded.volume), dims,
-                                                              f.warnings, &f.uploadMs));
-                    t.textureLevel = level;
-                }
                 tex = &*t.texture;
                 f.box = t.textureBox0;
+                if (t.fresh) {
+                    f.loadMs = t.loadMs;
+                    f.uploadMs = t.uploadMs;
+                    f.warnings = t.warnings;
+                    t.fresh = false;
+                }
             }
             f.level = tex->level();
             f.voxels = tex->dims().product();
         }
         const auto t0 = Clock::now();
-        if (tex) renderer.render(*tex, t.view.objectToClip, o.params, *m.framebuffer);
-        f.image = m.framebuffer->read().toImage(o.params.background);
+        if (tex) renderer.render(*tex, t.view.objectToClip, m.params, *m.framebuffer);
+        f.image = m.framebuffer->read().toImage(m.params.background);
         f.renderMs = msSince(t0);
         for (const auto& wmsg : f.warnings) spdlog::warn("tile ({},{}): {}", f.col, f.row, wmsg);
         out.push_back(std::move(f));
     }
+    m.lastKey = frameKey;
+    m.lastFrame = out;
     return out;
 }
 

@@ -1,24 +1,27 @@
-// TileLoader.cpp — progressive tile loads on a background thread.
-#include "TileLoader.h"
+// TileLoader.cpp — the worker: cache-or-progressive per tile and level, then the idle prefetch.
+#include "voxwall/cluster/TileLoader.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cstring>
-#include <optional>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "voxwall/core/Error.h"
 #include "voxwall/render/FallbackTexture.h"
-#include "voxwall/store/ProgressiveBox.h"
 
 namespace voxwall::cluster {
 
 namespace {
-double msSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+
 }  // namespace
 
-Box3i widenForLevel(const Box3i& box, int level, Vec3i dims) {
+Box3i TileLoader::widen(const Box3i& box, int level, Vec3i dims) {
     const int64_t s = int64_t{1} << level;
     Box3i b{{(box.lo.x / s - 1) * s, (box.lo.y / s - 1) * s, (box.lo.z / s - 1) * s},
             {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s,
@@ -26,147 +29,314 @@ Box3i widenForLevel(const Box3i& box, int level, Vec3i dims) {
     return intersect(b, {{0, 0, 0}, dims});
 }
 
-store::LevelVolume cropLevelVolume(const store::LevelVolume& v, const Box3i& box) {
-    VOXWALL_CHECK(v.box.contains(box));
-    if (v.box == box) return v;
+Box3i TileLoader::levelBox(const store::Manifest& m, const Box3i& box0, int level) {
+    return intersect(toLevel(intersect(box0, m.volumeBox()), level),
+                     {{0, 0, 0}, m.levelDims(level)});
+}
+
+store::LevelVolume TileLoader::crop(const store::LevelVolume& v, const Box3i& b) {
+    VOXWALL_CHECK(v.box.contains(b));
+    if (b == v.box) return v;
     store::LevelVolume out;
     out.level = v.level;
+    out.box = b;
     out.sampleType = v.sampleType;
-    out.box = box;
-    const size_t bps = sampleBytes(v.sampleType);
-    const Vec3i s = v.box.size(), d = box.size();
-    out.data.resize(size_t(d.product()) * bps);
-    const size_t row = size_t(d.x) * bps;
-    for (int64_t z = 0; z < d.z; ++z)
-        for (int64_t y = 0; y < d.y; ++y) {
-            const int64_t sz = box.lo.z - v.box.lo.z + z, sy = box.lo.y - v.box.lo.y + y,
-                          sx = box.lo.x - v.box.lo.x;
-            std::memcpy(&out.data[size_t((z * d.y + y) * d.x) * bps],
-                        &v.data[size_t((sz * s.y + sy) * s.x + sx) * bps], row);
+    const size_t sb = sampleBytes(v.sampleType);
+    out.data.resize(size_t(b.volume()) * sb);
+    const Vec3i vd = v.box.size(), od = b.size();
+    const size_t rowBytes = size_t(od.x) * sb;
+    for (int64_t z = 0; z < od.z; ++z)
+        for (int64_t y = 0; y < od.y; ++y) {
+            const int64_t sz = z + b.lo.z - v.box.lo.z, sy = y + b.lo.y - v.box.lo.y,
+                          sx = b.lo.x - v.box.lo.x;
+            std::memcpy(&out.data[size_t((z * od.y + y) * od.x) * sb],
+                        &v.data[size_t((sz * vd.y + sy) * vd.x + sx) * sb], rowBytes);
         }
     return out;
 }
 
-TileLoader::TileLoader(const store::VolumeStore& store)
-    : mStore(store), mThread([this] { run(); }) {}
+TileLoader::TileLoader(const store::VolumeStore& store, bool prefetch)
+    : mStore(store), mPrefetch(prefetch) {
+    mThread = std::thread([this] { run(); });
+}
 
 TileLoader::~TileLoader() {
     {
         std::lock_guard lock(mMutex);
-        mStop = true;
+        mQuit = true;
         ++mGeneration;
     }
-    mWork.notify_all();
+    mCv.notify_all();
     mThread.join();
 }
 
-void TileLoader::start(std::vector<LoadRequest> requests) {
+uint64_t TileLoader::start(std::vector<TileRequest> tiles, int startLevel) {
+    uint64_t g;
+    {
+        std::lock_guard lock(mMutex);
+        g = ++mGeneration;
+        mJobTiles = std::move(tiles);
+        mJobStart = startLevel;
+        mHasJob = true;
+        mReady.clear();
+    }
+    mCv.notify_all();
+    return g;
+}
+
+void TileLoader::cancel() {
     {
         std::lock_guard lock(mMutex);
         ++mGeneration;
-        mResults.clear();
-        mPending = std::move(requests);
-        mHasWork = true;
+        mHasJob = false;
+        mReady.clear();
     }
-    mWork.notify_all();
+    mCv.notify_all();
 }
 
-bool TileLoader::stale(uint64_t generation) const {
-    std::lock_guard lock(mMutex);
-    return generation != mGeneration;
+std::optional<LevelBatch> TileLoader::take() {
+    std::optional<LevelBatch> b;
+    {
+        std::lock_guard lock(mMutex);
+        while (!mReady.empty() && mReady.front().generation != mGeneration.load())
+            mReady.pop_front();
+        if (!mReady.empty()) {
+            b = std::move(mReady.front());
+            mReady.pop_front();
+        }
+    }
+    if (b) mCv.notify_all();
+    return b;
 }
 
-bool TileLoader::has(size_t slot, int level) const {
-    std::lock_guard lock(mMutex);
-    return mResults.count({slot, level}) != 0;
-}
-
-LoadedLevel TileLoader::take(size_t slot, int level) {
+LevelBatch TileLoader::wait() {
     std::unique_lock lock(mMutex);
-    mDone.wait(lock, [&] { return mError || mResults.count({slot, level}); });
-    if (mError) std::rethrow_exception(std::exchange(mError, nullptr));
-    LoadedLevel out = std::move(mResults.at({slot, level}));
-    for (auto it = mResults.begin(); it != mResults.end();)
-        it = it->first.first == slot && it->first.second >= level ? mResults.erase(it)
-                                                                  : std::next(it);
-    return out;
+    for (;;) {
+        while (!mReady.empty() && mReady.front().generation != mGeneration.load())
+            mReady.pop_front();
+        if (!mReady.empty()) {
+            LevelBatch b = std::move(mReady.front());
+            mReady.pop_front();
+            lock.unlock();
+            mCv.notify_all();  // the worker goes on with the next level
+            return b;
+        }
+        if (mError) {
+            std::exception_ptr e;
+            std::swap(e, mError);
+            std::rethrow_exception(e);
+        }
+        mCv.wait(lock);
+    }
 }
 
-void TileLoader::rethrowIfFailed() {
+std::optional<PrefetchReport> TileLoader::takePrefetchReport() {
     std::lock_guard lock(mMutex);
-    if (mError) std::rethrow_exception(std::exchange(mError, nullptr));
+    std::optional<PrefetchReport> r;
+    std::swap(r, mPrefetchReport);
+    return r;
+}
+
+void TileLoader::rethrow() {
+    std::exception_ptr e;
+    {
+        std::lock_guard lock(mMutex);
+        std::swap(e, mError);
+    }
+    if (e) std::rethrow_exception(e);
 }
 
 void TileLoader::run() {
     for (;;) {
-        std::vector<LoadRequest> requests;
+        std::vector<TileState> tiles;
+        int startLevel;
         uint64_t generation;
         {
             std::unique_lock lock(mMutex);
-            mWork.wait(lock, [&] { return mStop || mHasWork; });
-            if (mStop) return;
-            requests = std::move(mPending);
-            mHasWork = false;
-            generation = mGeneration;
+            mCv.wait(lock, [&] { return mQuit || mHasJob; });
+            if (mQuit) return;
+            mHasJob = false;
+            generation = mGeneration.load();
+            for (auto& r : mJobTiles) tiles.emplace_back().request = r;
+            startLevel = mJobStart;
         }
         try {
-            load(generation, std::move(requests));
+            mState = State::Loading;
+            refine(tiles, startLevel, generation);
+            if (mPrefetch && mStore.cache() && !cancelled(generation)) {
+                mState = State::Prefetching;
+                prefetch(tiles, startLevel, generation);
+            }
         } catch (...) {
             std::lock_guard lock(mMutex);
-            if (generation == mGeneration) mError = std::current_exception();
-            mDone.notify_all();
+            mError = std::current_exception();
+            mCv.notify_all();
         }
+        mState = State::Idle;
     }
 }
 
-void TileLoader::load(uint64_t generation, std::vector<LoadRequest> requests) {
-    if (requests.empty()) return;
-    const Vec3i dims = mStore.manifest().dims;
-    int top = 0, bottom = INT32_MAX;
-    for (const auto& r : requests) {
-        VOXWALL_CHECK(r.startLevel >= r.finalLevel);
-        top = std::max(top, r.startLevel);
-        bottom = std::min(bottom, r.finalLevel);
-    }
-    std::vector<std::optional<store::ProgressiveBox>> boxes(requests.size());
-    std::vector<bool> tolerant(requests.size(), false);
-    for (int k = top; k >= bottom; --k)
-        for (size_t i = 0; i < requests.size(); ++i) {
-            const auto& r = requests[i];
-            if (k > r.startLevel || k < r.finalLevel) continue;
-            if (stale(generation)) return;
-            LoadedLevel out;
-            const auto t0 = std::chrono::steady_clock::now();
-            const Box3i box0 = widenForLevel(r.planBox, k, dims);
-            if (!tolerant[i]) {
-                try {
-                    // The box is widened for the start level: it holds every finer level's
-                    // widened box, so one ProgressiveBox serves all levels of the tile.
-                    if (!boxes[i])
-                        boxes[i].emplace(mStore, widenForLevel(r.planBox, r.startLevel, dims),
-                                         r.startLevel);
-                    else
-                        boxes[i]->refine();
-                    // readBox's level-k box for box0, so the texture is the one WallRenderer makes.
-                    const Box3i boxK =
-                        intersect(toLevel(box0, k), {{0, 0, 0}, mStore.manifest().levelDims(k)});
-                    out.volume = cropLevelVolume(boxes[i]->volume(), boxK);
-                } catch (const FormatError& e) {
-                    // A corrupt brick: from here on this tile reads each level on its own, going
-                    // coarser where needed (the single-process renderer's rule).
-                    tolerant[i] = true;
-                    boxes[i].reset();
-                    out.warnings.push_back(fmt::format(
-                        "progressive load failed ({}); reading level by level", e.what()));
-                }
+int TileLoader::cacheBricks(const store::LevelVolume& v, const Box3i& box0) {
+    const auto& cache = mStore.cache();
+    if (!cache) return 0;
+    const auto& m = mStore.manifest();
+    const int k = v.level;
+    const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
+    const size_t sb = sampleBytes(v.sampleType);
+    const Vec3i vd = v.box.size();
+    int inserted = 0;
+    for (const auto* b : mStore.bricksTouching(box0)) {
+        if (cache->contains(b->path, k)) continue;
+        const Vec3i origin{b->index.x * bd.x, b->index.y * bd.y, b->index.z * bd.z};
+        const Box3i region = intersect({origin, origin + bd}, v.box);
+        // Only whole bricks (box0 is brick-aligned, so all of them): the entry is the brick's
+        // padded extent at level k; the padding past the volume's edge is never read.
+        if (region != intersect({origin, origin + bd}, {{0, 0, 0}, m.levelDims(k)})) continue;
+        auto samples =
+            std::make_shared<std::vector<std::byte>>(size_t(bd.product()) * sb, std::byte{0});
+        const Vec3i rd = region.size();
+        for (int64_t z = 0; z < rd.z; ++z)
+            for (int64_t y = 0; y < rd.y; ++y) {
+                const int64_t vz = region.lo.z + z - v.box.lo.z, vy = region.lo.y + y - v.box.lo.y,
+                              vx = region.lo.x - v.box.lo.x;
+                const int64_t bz = region.lo.z + z - origin.z, by = region.lo.y + y - origin.y,
+                              bx = region.lo.x - origin.x;
+                std::memcpy(&(*samples)[size_t((bz * bd.y + by) * bd.x + bx) * sb],
+                            &v.data[size_t((vz * vd.y + vy) * vd.x + vx) * sb], size_t(rd.x) * sb);
             }
-            if (tolerant[i]) out.volume = render::readLevelOrCoarser(mStore, k, box0, out.warnings);
-            out.loadMs = msSince(t0);
-            std::lock_guard lock(mMutex);
-            if (generation != mGeneration) return;
-            mResults[{r.slot, k}] = std::move(out);
-            mDone.notify_all();
+        cache->insert(b->path, k, std::move(samples));
+        ++inserted;
+    }
+    return inserted;
+}
+
+bool TileLoader::allCached(const Box3i& box0, int level) const {
+    const auto& cache = mStore.cache();
+    if (!cache) return false;
+    for (const auto* b : mStore.bricksTouching(box0))
+        if (!cache->contains(b->path, level)) return false;
+    return true;
+}
+
+void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t generation) {
+    if (tiles.empty()) return;
+    const auto& m = mStore.manifest();
+    const Vec3i dims = m.dims;
+    int finest = startLevel;
+    for (const auto& t : tiles) finest = std::min(finest, t.request.budgetLevel);
+    for (int target = startLevel; target >= finest; --target) {
+        LevelBatch batch;
+        batch.generation = generation;
+        batch.level = target;
+        const auto t0 = Clock::now();
+        for (auto& t : tiles) {
+            if (cancelled(generation)) return;
+            const int k = std::max(target, t.request.budgetLevel);
+            if (k == t.produced || t.broken) {
+                batch.tileLevels.push_back(t.shown);
+                batch.tiles.emplace_back(std::nullopt);
+                batch.tileMs.push_back(0);
+                batch.tileWarnings.emplace_back();
+                continue;
+            }
+            const auto tileStart = Clock::now();
+            const size_t warningsBefore = batch.warnings.size();
+            const Box3i box = widen(t.request.box, k, dims);
+            store::ReadStats stats;
+            try {
+                if (allCached(box, k)) {
+                    batch.tiles.emplace_back(mStore.readBox(k, box, &stats));
+                    ++batch.fromCache;
+                } else {
+                    if (!t.progressive || t.progressive->level() < k) {
+                        // Widened at the tile's first level, which covers every finer widening,
+                        // and grown to whole bricks so that every level it decodes can go into
+                        // the cache.
+                        const int first = std::max(startLevel, t.request.budgetLevel);
+                        t.progressiveBox = widen(t.request.box, first, dims);
+                        for (const auto* b : mStore.bricksTouching(t.progressiveBox))
+                            t.progressiveBox = unite(t.progressiveBox, b->box);
+                        t.progressive.emplace(mStore, t.progressiveBox, k, &stats);
+                    } else {
+                        t.progressive->refineTo(k, &stats);
+                    }
+                    batch.cachedBricks += cacheBricks(t.progressive->volume(), t.progressiveBox);
+                    batch.tiles.emplace_back(crop(t.progressive->volume(), levelBox(m, box, k)));
+                    ++batch.progressive;
+                }
+            } catch (const FormatError& e) {
+                // A corrupt or truncated brick: the first coarser level that reads (a shorter
+                // prefix of every file), as the renderer does; this tile refines no further.
+                batch.warnings.push_back(fmt::format("tile ({},{}) level {}: {}", t.request.col,
+                                                     t.request.row, k, e.what()));
+                t.progressive.reset();
+                t.broken = true;
+                batch.tiles.emplace_back(
+                    render::readLevelOrCoarser(mStore, k, box, batch.warnings));
+            }
+            t.shown = batch.tiles.back()->level;
+            batch.tileLevels.push_back(t.shown);
+            batch.tileMs.push_back(msSince(tileStart));
+            batch.tileWarnings.emplace_back(batch.warnings.begin() + std::ptrdiff_t(warningsBefore),
+                                            batch.warnings.end());
+            add(batch.stats, stats);
+            t.produced = k;
         }
+        batch.loadMs = msSince(t0);
+        std::unique_lock lock(mMutex);
+        if (cancelled(generation)) return;
+        mReady.push_back(std::move(batch));
+        mCv.notify_all();  // a caller in wait()
+        // One level ahead of the screen at most: the next level's detail, not the whole pyramid.
+        mCv.wait(lock, [&] { return mQuit || cancelled(generation) || mReady.empty(); });
+        if (mQuit || cancelled(generation)) return;
+    }
+}
+
+void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
+                          uint64_t generation) {
+    const auto& m = mStore.manifest();
+    const auto& cache = mStore.cache();
+    PrefetchReport report;
+    report.generation = generation;
+    const uint64_t evictions0 = cache->stats().evictions;
+    const auto t0 = Clock::now();
+    auto fetch = [&](const Box3i& box0, int k) {
+        if (cancelled(generation) || report.cacheFull) return;
+        // Bytes the missing bricks will take: stop rather than evict what the wall shows.
+        const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
+        uint64_t missing = 0;
+        for (const auto* b : mStore.bricksTouching(box0))
+            if (!cache->contains(b->path, k)) ++missing;
+        if (missing == 0) return;
+        const uint64_t need = missing * uint64_t(bd.product()) * sampleBytes(m.sampleType);
+        if (cache->stats().bytesCached + need > cache->byteLimit()) {
+            report.cacheFull = true;
+            return;
+        }
+        store::ReadStats s;
+        mStore.prefetch(k, box0, &s);
+        add(report.stats, s);
+        ++report.boxes;
+    };
+    // First what the wall shows now (the same view again is free), then the hull.
+    for (const auto& t : tiles)
+        for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k)
+            fetch(widen(t.request.box, k, m.dims), k);
+    for (const auto& t : tiles) {
+        // The ring of bricks around those the tile reads (its box widened by a voxel already
+        // reaches into the neighbouring bricks).
+        for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k) {
+            const Box3i w = widen(t.request.box, k, m.dims);
+            fetch(intersect(Box3i{w.lo - m.brickSize, w.hi + m.brickSize}, m.volumeBox()), k);
+        }
+    }
+    report.ms = msSince(t0);
+    report.evictions = cache->stats().evictions - evictions0;
+    report.cancelled = cancelled(generation);
+    // Reported even when cancelled: what it read was read.
+    std::lock_guard lock(mMutex);
+    mPrefetchReport = report;
 }
 
 }  // namespace voxwall::cluster

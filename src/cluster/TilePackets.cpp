@@ -1,16 +1,47 @@
 // TilePackets.cpp — header + pixels, no copies beyond the one into the message.
 #include "TilePackets.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 
 #include <nlohmann/json.hpp>
 
+#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::cluster {
 
-std::string packTiles(const std::vector<TilePacket>& tiles) {
+namespace {
+
+nlohmann::json readStatsJson(const store::ReadStats& s) {
+    return {s.bytesRead, s.bricksRead, s.bricksEmpty, s.cacheHits, s.cacheMisses};
+}
+
+store::ReadStats readStatsFromJson(const nlohmann::json& j) {
+    store::ReadStats s;
+    s.bytesRead = j.at(0);
+    s.bricksRead = j.at(1);
+    s.bricksEmpty = j.at(2);
+    s.cacheHits = j.at(3);
+    s.cacheMisses = j.at(4);
+    return s;
+}
+
+}  // namespace
+
+void addNodeStats(NodeStats& a, const NodeStats& b) {
+    add(a.refine, b.refine);
+    add(a.prefetch, b.prefetch);
+    a.cacheBytes += b.cacheBytes;
+    a.cacheLimit += b.cacheLimit;
+    a.evictions += b.evictions;
+    a.refineSteps = std::max(a.refineSteps, b.refineSteps);
+    a.loading = a.loading || b.loading;
+    a.prefetching = a.prefetching || b.prefetching;
+}
+
+std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats) {
     nlohmann::json h = nlohmann::json::array();
     size_t pixels = 0;
     for (const auto& p : tiles) {
@@ -34,7 +65,16 @@ std::string packTiles(const std::vector<TilePacket>& tiles) {
         h.push_back(std::move(t));
         pixels += f.image.rgba.size();
     }
-    const std::string header = h.dump();
+    const std::string header =
+        nlohmann::json{{"tiles", std::move(h)},
+                       {"node",
+                        {{"refine", readStatsJson(stats.refine)},
+                         {"prefetch", readStatsJson(stats.prefetch)},
+                         {"cache", {stats.cacheBytes, stats.cacheLimit, stats.evictions}},
+                         {"steps", stats.refineSteps},
+                         {"loading", stats.loading},
+                         {"prefetching", stats.prefetching}}}}
+            .dump();
     const uint32_t n = uint32_t(header.size());
     std::string out;
     out.reserve(4 + header.size() + pixels);
@@ -46,7 +86,7 @@ std::string packTiles(const std::vector<TilePacket>& tiles) {
     return out;
 }
 
-std::vector<TilePacket> unpackTiles(std::string_view bytes, int rank, const std::string& host) {
+FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host) {
     auto bad = [&](const std::string& why) {
         return FormatError(
             fmt::format("tiles from rank {} (host {}) are malformed: {}", rank, host, why));
@@ -55,11 +95,20 @@ std::vector<TilePacket> unpackTiles(std::string_view bytes, int rank, const std:
     uint32_t n;
     std::memcpy(&n, bytes.data(), 4);
     if (4 + size_t(n) > bytes.size()) throw bad("short header");
-    std::vector<TilePacket> out;
+    FrameTiles out;
     size_t at = 4 + n;
     try {
-        const auto h = nlohmann::json::parse(bytes.substr(4, n));
-        for (const auto& t : h) {
+        const auto header = nlohmann::json::parse(bytes.substr(4, n));
+        const auto& node = header.at("node");
+        out.nodes.refine = readStatsFromJson(node.at("refine"));
+        out.nodes.prefetch = readStatsFromJson(node.at("prefetch"));
+        out.nodes.cacheBytes = node.at("cache").at(0);
+        out.nodes.cacheLimit = node.at("cache").at(1);
+        out.nodes.evictions = node.at("cache").at(2);
+        out.nodes.refineSteps = node.at("steps");
+        out.nodes.loading = node.at("loading");
+        out.nodes.prefetching = node.at("prefetching");
+        for (const auto& t : header.at("tiles")) {
             TilePacket p;
             p.rank = rank;
             p.host = host;
@@ -87,7 +136,7 @@ std::vector<TilePacket> unpackTiles(std::string_view bytes, int rank, const std:
             f.image.rgba.assign(reinterpret_cast<const uint8_t*>(bytes.data() + at),
                                 reinterpret_cast<const uint8_t*>(bytes.data() + at + len));
             at += len;
-            out.push_back(std::move(p));
+            out.tiles.push_back(std::move(p));
         }
     } catch (const nlohmann::json::exception& e) {
         throw bad(e.what());

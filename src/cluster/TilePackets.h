@@ -6,12 +6,12 @@
 #include <string_view>
 #include <vector>
 
-#include "FrameTransport.h"
+#include "voxwall/cluster/FrameTransport.h"
 
 namespace voxwall::cluster {
 
-std::string packTiles(const std::vector<TilePacket>& tiles);
+std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats);
 /// FormatError if the bytes are not a packet (a version mismatch between nodes).
-std::vector<TilePacket> unpackTiles(std::string_view bytes, int rank, const std::string& host);
+FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host);
 
 }  // namespace voxwall::cluster

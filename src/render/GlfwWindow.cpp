@@ -31,8 +31,13 @@ std::string displayName() {
 
 }  // namespace
 
-GlfwWindow::GlfwWindow(int width, int height, const std::string& title, bool visible) {
+GlfwWindow::GlfwWindow(int width, int height, const std::string& title, bool visible)
+    : GlfwWindow(width, height, title, WindowPlacement{-1, std::nullopt, visible, true}) {}
+
+GlfwWindow::GlfwWindow(int width, int height, const std::string& title,
+                       const WindowPlacement& placement) {
     std::lock_guard lock(gGlfwMutex);
+    const bool visible = placement.visible;
     glfwSetErrorCallback(onGlfwError);
     gLastError.clear();
     if (gWindows == 0 && !glfwInit())
@@ -47,7 +52,31 @@ GlfwWindow::GlfwWindow(int width, int height, const std::string& title, bool vis
     // EGL, not GLX: a process may also hold headless EglContexts, and GLX refuses (BadAccess,
     // fatal under Xlib) to make a context current on a thread where an EGL one is current.
     glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_EGL_CONTEXT_API);
-    mWindow = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
+    glfwWindowHint(GLFW_DECORATED, placement.decorated ? GLFW_TRUE : GLFW_FALSE);
+    GLFWmonitor* monitor = nullptr;
+    if (placement.monitor >= 0) {
+        int count = 0;
+        GLFWmonitor** monitors = glfwGetMonitors(&count);
+        if (placement.monitor >= count) {
+            if (gWindows == 0) glfwTerminate();
+            throw RuntimeError(fmt::format(
+                "cannot open a fullscreen window on monitor {}: {} has {} monitor{} (use "
+                "--windowed, or fix the wall file's display numbers)",
+                placement.monitor, displayName(), count, count == 1 ? "" : "s"));
+        }
+        monitor = monitors[placement.monitor];
+        if (const GLFWvidmode* mode = glfwGetVideoMode(monitor)) {
+            width = mode->width;
+            height = mode->height;
+        }
+    } else if (placement.position) {
+        glfwWindowHint(GLFW_VISIBLE, GLFW_FALSE);  // shown once it is in place (GLFW 3.3)
+    }
+    mWindow = glfwCreateWindow(width, height, title.c_str(), monitor, nullptr);
+    if (mWindow && !monitor && placement.position) {
+        glfwSetWindowPos(mWindow, (*placement.position)[0], (*placement.position)[1]);
+        if (visible) glfwShowWindow(mWindow);
+    }
     if (!mWindow) {
         if (gWindows == 0) glfwTerminate();
         throw RuntimeError(fmt::format("cannot create a {}x{} window with OpenGL 4.5 core ({}): {}",

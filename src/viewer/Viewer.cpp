@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/BitmapText.h"
 #include "voxwall/render/FallbackTexture.h"
@@ -28,10 +29,14 @@
 #include "voxwall/viewer/EventLog.h"
 #include "voxwall/viewer/InputScript.h"
 #include "voxwall/viewer/RefinementClock.h"
-#include "voxwall/viewer/TileLoader.h"
 #include "voxwall/viewer/Trackball.h"
 
 namespace voxwall::viewer {
+
+using cluster::LevelBatch;
+using cluster::TileLoader;
+using cluster::TileRequest;
+using cluster::add;
 
 namespace {
 
@@ -67,13 +72,6 @@ nlohmann::json statsJson(const store::ReadStats& s) {
             {"cacheMisses", s.cacheMisses}};
 }
 
-void add(store::ReadStats& a, const store::ReadStats& b) {
-    a.bytesRead += b.bytesRead;
-    a.bricksRead += b.bricksRead;
-    a.bricksEmpty += b.bricksEmpty;
-    a.cacheHits += b.cacheHits;
-    a.cacheMisses += b.cacheMisses;
-}
 
 }  // namespace
 

@@ -130,8 +130,12 @@ int runRender(const RenderCli& c) {
 
     // Under mpirun, or for a frame sequence, the cluster module runs the job (docs/CLUSTER.md).
     if (!(c.refineMs >= 0)) throw ValueError("--refine-ms: must be >= 0");
-    if (!c.cameraPath.empty() || cluster::launchedRanks() > 1)
-        return cluster::runDistributedRender({std::move(job), {c.refineMs, c.cameraPath}});
+    if (!c.cameraPath.empty() || cluster::launchedRanks() > 1) {
+        cluster::RenderRequest request{std::move(job), {}};
+        request.cluster.refineMs = c.refineMs;
+        request.cluster.cameraPath = c.cameraPath;
+        return cluster::runDistributedRender(request);
+    }
     const auto s = job.run();
     fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {} on {}\n",
                s.tilesRendered, job.wall.name, s.tilesWithData, c.method, c.mode, s.gl);

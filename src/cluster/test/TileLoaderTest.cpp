@@ -1,58 +1,247 @@
-// TileLoaderTest.cpp — progressive tile loads give readBox's volumes, level by level.
-#include "../TileLoader.h"
-
+// TileLoader: levels in order with each tile stopping at its budget level, the same samples
+// as readBox, the next level's detail only, the cache used once warm, prefetch, cancel.
 #include <gtest/gtest.h>
 
-#include "ClusterTestUtil.h"
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
 
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include "voxwall/io/Phantom.h"
+#include "voxwall/store/Converter.h"
+#include "voxwall/cluster/TileLoader.h"
+
+namespace fs = std::filesystem;
 using namespace voxwall;
-using namespace voxwall::cluster;
+using cluster::LevelBatch;
+using cluster::TileLoader;
+using cluster::TileRequest;
 
-TEST(TileLoader, WidenedBoxesNestAndCropMatchesReadBox) {
-    test::TempDir dir;
-    const store::VolumeStore store(test::syntheticStore(dir, {60, 52, 44}));
-    const Vec3i dims = store.manifest().dims;
-    const Box3i plan{{13, 20, 7}, {41, 50, 30}};
-    for (int k = 0; k <= 2; ++k)
-        EXPECT_TRUE(widenForLevel(plan, k + 1, dims).contains(widenForLevel(plan, k, dims)));
-    const auto big = store.readBox(1, widenForLevel(plan, 3, dims));
-    const Box3i box0 = widenForLevel(plan, 1, dims);
-    const auto direct = store.readBox(1, box0);
-    const auto cropped = cropLevelVolume(big, direct.box);
-    EXPECT_EQ(cropped.box, direct.box);
-    EXPECT_TRUE(cropped.data == direct.data);
+namespace {
+
+struct PhantomStore {
+    fs::path dir;
+    PhantomStore(int size, int depth) {
+        dir = fs::temp_directory_path() / fmt::format("voxwall-loader-{}-{}", ::getpid(), size);
+        fs::remove_all(dir);
+        auto reader = io::sheppLogan3D({size, size, size});
+        store::ConvertOptions o;
+        o.depth = depth;
+        o.levels = 3;
+        o.quiet = true;
+        store::convertVolume(*reader, dir, o);
+    }
+    ~PhantomStore() { fs::remove_all(dir); }
+};
+
+/// 48^3 in 16^3 bricks.
+const PhantomStore& phantom() {
+    static PhantomStore s(48, 2);
+    return s;
 }
 
-TEST(TileLoader, LoadsEveryLevelCoarseFirstAsReadBoxWould) {
-    test::TempDir dir;
-    const store::VolumeStore store(test::syntheticStore(dir, {60, 52, 44}));
-    const Vec3i dims = store.manifest().dims;
-    TileLoader loader(store);
-    const Box3i a{{0, 0, 0}, {30, 26, 44}}, b{{30, 20, 10}, {60, 52, 40}};
-    loader.start({{0, a, 2, 0}, {1, b, 2, 1}});
-    for (int k = 2; k >= 0; --k)
-        for (size_t slot : {0u, 1u}) {
-            const Box3i plan = slot == 0 ? a : b;
-            if (slot == 1 && k < 1) {
-                EXPECT_FALSE(loader.has(slot, k));  // below its final level: never loaded
-                continue;
-            }
-            const LoadedLevel got = loader.take(slot, k);
-            const auto want = store.readBox(k, widenForLevel(plan, k, dims));
-            EXPECT_EQ(got.volume.level, k);
-            EXPECT_EQ(got.volume.box, want.box) << "slot " << slot << " level " << k;
-            EXPECT_TRUE(got.volume.data == want.data) << "slot " << slot << " level " << k;
+/// 64^3 in 8^3 bricks: enough bricks for a hull around a tile to matter.
+const PhantomStore& finePhantom() {
+    static PhantomStore s(64, 3);
+    return s;
+}
+
+LevelBatch waitFor(TileLoader& l) {
+    for (int i = 0; i < 2000; ++i) {
+        l.rethrow();
+        if (auto b = l.take()) return std::move(*b);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    throw std::runtime_error("no batch");
+}
+
+void waitIdle(TileLoader& l) {
+    for (int i = 0; i < 2000 && l.state() != TileLoader::State::Idle; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    l.rethrow();
+}
+
+std::vector<TileRequest> twoTiles() {
+    return {{0, 0, Box3i{{0, 0, 0}, {32, 48, 48}}, 0}, {1, 0, Box3i{{16, 0, 0}, {48, 48, 48}}, 1}};
+}
+
+}  // namespace
+
+TEST(TileLoader, RefinesInOrderAndMatchesReadBox) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    l.start(twoTiles(), 3);
+    std::vector<int> levels;
+    std::vector<std::vector<int>> tileLevels;
+    for (int k = 3; k >= 0; --k) {
+        LevelBatch b = waitFor(l);
+        levels.push_back(b.level);
+        tileLevels.push_back(b.tileLevels);
+        for (size_t i = 0; i < b.tiles.size(); ++i) {
+            if (!b.tiles[i]) continue;
+            const TileRequest req = twoTiles()[i];
+            const auto expected = s.readBox(
+                b.tileLevels[i], TileLoader::widen(req.box, b.tileLevels[i], s.manifest().dims));
+            EXPECT_EQ(b.tiles[i]->box, expected.box);
+            EXPECT_TRUE(b.tiles[i]->data == expected.data) << "level " << b.tileLevels[i];
         }
+        // Tile 1 stops at level 1: unchanged at level 0.
+        if (b.level == 0) {
+            EXPECT_FALSE(b.tiles[1].has_value());
+        }
+    }
+    EXPECT_EQ(levels, (std::vector<int>{3, 2, 1, 0}));
+    EXPECT_EQ(tileLevels.back(), (std::vector<int>{0, 1}));
 }
 
-TEST(TileLoader, ANewGenerationDropsTheOldOne) {
-    test::TempDir dir;
-    const store::VolumeStore store(test::syntheticStore(dir, {40, 40, 40}));
-    TileLoader loader(store);
-    loader.start({{0, {{0, 0, 0}, {40, 40, 40}}, 3, 0}});
-    loader.start({{5, {{0, 0, 0}, {20, 20, 20}}, 1, 1}});
-    const auto got = loader.take(5, 1);
-    EXPECT_EQ(got.volume.level, 1);
-    EXPECT_FALSE(loader.has(0, 3));
-    EXPECT_FALSE(loader.has(0, 0));
+TEST(TileLoader, ReadsOnlyTheNextDetail) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    const std::vector<TileRequest> one{{0, 0, s.manifest().volumeBox(), 0}};
+    l.start(one, 3);
+    uint64_t total = 0;
+    for (int k = 3; k >= 0; --k) total += waitFor(l).stats.bytesRead;
+    // Exactly the level-0 prefix of every brick, once (ProgressiveBox's promise).
+    uint64_t full = 0;
+    for (const auto& b : s.manifest().bricks) full += b.prefixBytes[0];
+    EXPECT_EQ(total, full);
+}
+
+TEST(TileLoader, RefinementFillsTheCache) {
+    store::VolumeStore s(phantom().dir);
+    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
+    TileLoader l(s, false);
+    uint64_t first = 0, second = 0;
+    int cached = 0;
+    l.start(twoTiles(), 3);
+    for (int k = 3; k >= 0; --k) {
+        auto b = waitFor(l);
+        first += b.stats.bytesRead;
+        cached += b.cachedBricks;
+    }
+    EXPECT_GT(cached, 0);
+    // The same tiles again (the same view after a reset): every level from RAM, identical samples.
+    l.start(twoTiles(), 3);
+    int fromCache = 0;
+    for (int k = 3; k >= 0; --k) {
+        auto b = waitFor(l);
+        second += b.stats.bytesRead;
+        fromCache += b.fromCache;
+        EXPECT_EQ(b.progressive, 0);
+        for (size_t i = 0; i < b.tiles.size(); ++i) {
+            if (!b.tiles[i]) continue;
+            const TileRequest req = twoTiles()[i];
+            store::VolumeStore plain(phantom().dir);
+            const auto expected = plain.readBox(
+                b.tileLevels[i], TileLoader::widen(req.box, b.tileLevels[i], s.manifest().dims));
+            EXPECT_TRUE(b.tiles[i]->data == expected.data) << "level " << b.tileLevels[i];
+        }
+    }
+    EXPECT_GT(first, 0u);
+    EXPECT_EQ(second, 0u);
+    EXPECT_GT(fromCache, 0);
+}
+
+TEST(TileLoader, PrefetchReadsTheHullSoAPanIsFree) {
+    store::VolumeStore s(finePhantom().dir);
+    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
+    TileLoader l(s, true);
+    const std::vector<TileRequest> tile{{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}};
+    l.start(tile, 3);
+    for (int k = 3; k >= 0; --k) waitFor(l);
+    waitIdle(l);
+    auto report = l.takePrefetchReport();
+    ASSERT_TRUE(report);
+    EXPECT_GT(report->boxes, 0);
+    EXPECT_GT(report->stats.bytesRead, 0u);
+    EXPECT_FALSE(report->cacheFull);
+    // Moved by one brick: inside the hull, nothing to read.
+    const std::vector<TileRequest> moved{{0, 0, Box3i{{32, 24, 24}, {48, 40, 40}}, 0}};
+    l.start(moved, 3);
+    uint64_t bytes = 0;
+    for (int k = 3; k >= 0; --k) bytes += waitFor(l).stats.bytesRead;
+    EXPECT_EQ(bytes, 0u);
+}
+
+TEST(TileLoader, PrefetchStopsBeforeEvicting) {
+    store::VolumeStore s(finePhantom().dir);
+    // Room for the tile's own 64 bricks at every level (585 bytes each), not for its hull.
+    s.setCache(std::make_shared<store::BrickCache>(40000));
+    TileLoader l(s, true);
+    const std::vector<TileRequest> tile{{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}};
+    l.start(tile, 3);
+    for (int k = 3; k >= 0; --k) waitFor(l);
+    waitIdle(l);
+    auto report = l.takePrefetchReport();
+    ASSERT_TRUE(report);
+    EXPECT_TRUE(report->cacheFull);
+    EXPECT_EQ(report->evictions, 0u);
+    EXPECT_LE(s.cache()->stats().bytesCached, 40000u);
+}
+
+TEST(TileLoader, CancelDropsOldBatches) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    l.start(twoTiles(), 3);
+    waitFor(l);
+    l.cancel();
+    EXPECT_FALSE(l.take().has_value());
+    const uint64_t g = l.start(twoTiles(), 2);
+    const auto b = waitFor(l);
+    EXPECT_EQ(b.generation, g);
+    EXPECT_EQ(b.level, 2);
+}
+
+TEST(TileLoader, ACorruptBrickGivesACoarserLevelAndAWarning) {
+    const fs::path dir =
+        fs::temp_directory_path() / fmt::format("voxwall-viewer-corrupt-{}", ::getpid());
+    fs::remove_all(dir);
+    fs::copy(phantom().dir, dir, fs::copy_options::recursive);
+    store::VolumeStore s(dir);
+    // Garble the level-0 detail chunk (the end of the file) of the biggest brick.
+    const auto& bricks = s.manifest().bricks;
+    const auto big = std::max_element(
+        bricks.begin(), bricks.end(),
+        [](const auto& a, const auto& b) { return a.fileBytes() < b.fileBytes(); });
+    fs::path file;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.path().stem() == big->path) file = e.path();
+    ASSERT_FALSE(file.empty());
+    {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        const uint64_t chunk = big->prefixBytes[0] - big->prefixBytes[1];
+        f.seekp(std::streamoff(big->prefixBytes[1]));
+        const std::string junk(chunk, char(0x5a));
+        f.write(junk.data(), std::streamsize(junk.size()));
+    }
+    TileLoader l(s, false);
+    const std::vector<TileRequest> one{{0, 0, s.manifest().volumeBox(), 0}};
+    l.start(one, 2);
+    std::vector<int> shown;
+    std::vector<std::string> warnings;
+    for (int k = 2; k >= 0; --k) {
+        auto b = waitFor(l);
+        shown.push_back(b.tileLevels[0]);
+        warnings.insert(warnings.end(), b.warnings.begin(), b.warnings.end());
+    }
+    EXPECT_EQ(shown, (std::vector<int>{2, 1, 1}));
+    ASSERT_FALSE(warnings.empty());
+    EXPECT_NE(warnings.front().find(big->path), std::string::npos) << warnings.front();
+    fs::remove_all(dir);
+}
+
+TEST(TileLoader, CropMatchesTheSubBox) {
+    store::LevelVolume v;
+    v.box = {{0, 0, 0}, {4, 3, 2}};
+    v.data.resize(24);
+    for (size_t i = 0; i < 24; ++i) v.data[i] = std::byte(i);
+    const auto c = TileLoader::crop(v, {{1, 1, 1}, {3, 3, 2}});
+    ASSERT_EQ(c.data.size(), 4u);
+    EXPECT_EQ(int(c.data[0]), 12 + 4 + 1);
+    EXPECT_EQ(int(c.data[3]), 12 + 8 + 2);
 }

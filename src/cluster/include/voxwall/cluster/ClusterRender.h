@@ -1,18 +1,30 @@
-// voxwall/cluster/ClusterRender.h — `voxwall render` on a cluster: the entry points the render
-// command calls. MPI-free header; the MPI code is private to the module.
+// voxwall/cluster/ClusterRender.h — `voxwall render` and `voxwall view` on a cluster: the entry
+// points the commands call. MPI-free header; the MPI code is private to the module.
 //
-// Under `mpirun -np N` (N > 1) rank 0 is the front-end (view state, refinement clock, mosaic,
-// wall.png / levels.png / stats.json) and ranks 1..N-1 are render nodes (ClusterWorker). Without
-// mpirun, or with -np 1, one process is front-end and node at once, without MPI; that path is
+// Under `mpirun -np N` (N > 1) rank 0 is the front-end (view state, refinement clock, mosaic;
+// for render wall.png / levels.png / stats.json, for view the control window) and ranks 1..N-1
+// are render nodes (ClusterWorker, with a window per tile for view). Without mpirun, or with
+// -np 1, a render is one process that is front-end and node at once, without MPI; that path is
 // only taken for a camera path (a plain render stays RenderJob::run).
 #pragma once
 
 #include <filesystem>
 #include <functional>
 
+#include <nlohmann/json.hpp>
+
+#include "voxwall/cluster/FrameTransport.h"
 #include "voxwall/render/RenderJob.h"
 
 namespace voxwall::cluster {
+
+/// The render nodes' windows (`voxwall view` on a cluster; `render` opens none).
+struct WindowOptions {
+    bool enabled = false;   ///< one window per tile on each node
+    bool windowed = false;  ///< --windowed: windows at the tiles' wall positions, scaled;
+                            ///< else fullscreen on the monitor each tile's `display` names
+    double scale = 1.0;     ///< windowed: window pixels per tile pixel
+};
 
 struct ClusterOptions {
     double refineMs = 250;             ///< --refine-ms: time between refinement steps
@@ -21,6 +33,9 @@ struct ClusterOptions {
     /// A frame whose nodes have not all answered within this many seconds ends the job (a hung
     /// or lost node). $VOXWALL_FRAME_TIMEOUT overrides it.
     double frameTimeoutS = 60;
+    WindowOptions windows;
+    uint64_t cacheBytes = 0;  ///< each node's BrickCache (0: none)
+    bool prefetch = false;    ///< each node prefetches its tiles' hulls while idle
 };
 
 struct RenderRequest {
@@ -43,5 +58,22 @@ int guardLaunch(const std::function<int()>& body);
 /// the summary on the front-end; returns the exit code. Faults end every rank: one message and
 /// MPI_Abort.
 int runDistributedRender(const RenderRequest& request);
+
+/// What the front-end learns about the nodes at start-up.
+struct ClusterInfo {
+    int ranks = 1;
+    int fallbackLevel = 0;  ///< the nodes' fallback texture level (the coarsest of them)
+    std::string gl;         ///< what the nodes render with
+    nlohmann::json assignment;  ///< tiles per rank and host
+};
+
+/// An interactive front-end: runs its own frame loop over the transport, and must end with
+/// transport.finish(). Returns the exit code.
+using FrontEnd = std::function<int(FrameTransport& transport, const ClusterInfo& info)>;
+
+/// `voxwall view` under mpirun (launchedRanks() > 1): the same start-up checks as a render,
+/// then rank 0 runs frontEnd and ranks 1..N-1 draw their tiles into their windows
+/// (request.cluster.windows) each frame until it finishes. Faults end every rank as above.
+int runDistributedFrontEnd(const RenderRequest& request, const FrontEnd& frontEnd);
 
 }  // namespace voxwall::cluster

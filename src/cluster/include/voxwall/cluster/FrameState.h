@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TransferFunction.h"
 #include "voxwall/view/ViewParams.h"
 
@@ -32,6 +33,8 @@ struct FrameState {
     bool waitForLoads = false;
     bool quit = false;  ///< no frame: the nodes write their last tiles and leave
     std::optional<render::TransferFunction> tf;  ///< set on frame 0 and when it changes
+    std::optional<render::Method> method;        ///< set when it changes (viewer key M)
+    std::optional<render::Mode> mode;            ///< set when it changes (viewer key O)
 
     nlohmann::json toJson() const;
     /// FormatError if a key is missing or malformed (a version mismatch between nodes).

@@ -2,12 +2,14 @@
 // progressively refined textures and the resident fallback texture. MPI-free: ClusterWorker
 // drives it from frame states received over MPI, and a single process drives it directly.
 //
-// Per still view each tile's subvolume (the plan's box, paper 6.1) is loaded on a loader thread
-// with store::ProgressiveBox: first at the level below the fallback's, then one level finer at
-// a time, reading only each brick's next detail chunk, down to the tile's budget level. Loads
-// for the next level run while the current one is shown. The texture uploaded for level k holds
-// the plan's box widened by one level-k voxel on each side (as WallRenderer does), so a tile's
-// final picture is the one a single-process `voxwall render` draws.
+// Per still view each tile's subvolume (the plan's box, paper 6.1) is loaded by a TileLoader
+// (the viewer's): first at the level below the fallback's, then one level finer at a time,
+// reading only each brick's next detail chunk (or taking it from the node's BrickCache), down
+// to the tile's budget level; when done, it prefetches the hull around each tile into the
+// cache. The next level loads while the current one is shown. The texture uploaded for level k
+// holds the plan's box widened by one level-k voxel on each side (as WallRenderer does), so a
+// tile's final picture is the one a single-process `voxwall render` draws. A frame whose state
+// equals the last one's (the wall at rest) reuses the last pictures.
 #pragma once
 
 #include <climits>
@@ -33,6 +35,17 @@ struct NodeSetup {
     render::WallRenderOptions options;  ///< params, scale, fallback budget, texture bytes
     render::TransferFunction tf;
     std::vector<size_t> tiles;  ///< indices into wall.tiles this node draws
+    uint64_t cacheBytes = 0;    ///< BrickCache of decoded bricks on this node (0: none)
+    bool prefetch = false;      ///< prefetch each tile's hull into the cache while idle
+};
+
+/// What a node's loads read so far (cumulative) and its cache, for HUDs and logs.
+struct NodeStats {
+    store::ReadStats refine;    ///< the tiles' level loads
+    store::ReadStats prefetch;  ///< idle prefetch
+    uint64_t cacheBytes = 0, cacheLimit = 0, evictions = 0;
+    int refineSteps = 0;        ///< level batches applied
+    bool loading = false, prefetching = false;
 };
 
 /// One tile of one frame, as drawn.
@@ -51,24 +64,27 @@ struct TileFrame {
 
 class NodeRenderer {
   public:
-    /// Makes its own headless GL context, loads the fallback texture. RuntimeError for GL,
-    /// store errors as VolumeStore's.
-    NodeRenderer(const store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
+    /// Makes its own headless GL context, loads the fallback texture, then gives the store a
+    /// BrickCache of setup.cacheBytes (if any). RuntimeError for GL, store errors as
+    /// VolumeStore's.
+    NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
     ~NodeRenderer();
     NodeRenderer(const NodeRenderer&) = delete;
     NodeRenderer& operator=(const NodeRenderer&) = delete;
 
-    /// Draws every tile of this node for the frame. Rethrows a loader thread's error.
+    /// Draws every tile of this node for the frame (making its context current first).
+    /// Rethrows a loader thread's error.
     std::vector<TileFrame> renderFrame(const FrameState& state);
 
     /// Every tile that shows data has level max(level, its budget level) loaded (or level is at
     /// or above the fallback's). What the front-end's refinement clock waits for.
-    bool readyFor(int level) const;
+    bool readyFor(int level);
     /// The finest level any of this node's tiles uses (INT_MAX if none shows data), for the
     /// current still view.
     int finestLevel() const;
     int fallbackLevel() const;
     std::string glDescription() const;
+    NodeStats stats() const;
     const NodeSetup& setup() const { return mSetup; }
 
   private:

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include "voxwall/render/GlContext.h"
@@ -11,10 +12,22 @@ struct GLFWwindow;
 
 namespace voxwall::render {
 
+/// Where a window goes: a window of its own (optionally at a screen position), or fullscreen on
+/// one of the display's monitors.
+struct WindowPlacement {
+    int monitor = -1;  ///< fullscreen on monitor `monitor` (0, 1, ... in GLFW's order); -1: none
+    std::optional<std::array<int, 2>> position;  ///< top-left in screen pixels (windows only)
+    bool visible = true;
+    bool decorated = true;
+};
+
 class GlfwWindow final : public GlContext {
   public:
     /// RuntimeError naming the display and GLFW's error if no window or context can be made.
     GlfwWindow(int width, int height, const std::string& title, bool visible = true);
+    /// Fullscreen takes the monitor's current video mode (width and height are ignored);
+    /// RuntimeError naming the display when it has no such monitor.
+    GlfwWindow(int width, int height, const std::string& title, const WindowPlacement& placement);
     ~GlfwWindow() override;
     GlfwWindow(const GlfwWindow&) = delete;
     GlfwWindow& operator=(const GlfwWindow&) = delete;

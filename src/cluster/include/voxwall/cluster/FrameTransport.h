@@ -1,6 +1,7 @@
-// FrameTransport.h — how the front-end reaches the render nodes: over MPI (MpiTransport) or,
-// in a single process, by calling the one NodeRenderer directly (LocalTransport). MPI-free, so
-// ClusterMaster, which holds the frame loop and the refinement clock, never sees MPI.
+// voxwall/cluster/FrameTransport.h — how a front-end reaches the render nodes: over MPI
+// (MpiTransport) or, in a single process, by calling the one NodeRenderer directly
+// (LocalTransport). MPI-free, so the front-ends that hold a frame loop and the refinement clock
+// (ClusterMaster for `render`, the viewer's ClusterViewer for `view`) never see MPI.
 #pragma once
 
 #include <string>
@@ -25,13 +26,22 @@ struct TilePacket {
     TileFrame frame;
 };
 
+/// A frame's tiles from every node, and the nodes' load and cache statistics summed.
+struct FrameTiles {
+    std::vector<TilePacket> tiles;
+    NodeStats nodes;  ///< sums over the nodes; loading/prefetching: any node is
+};
+
+/// a += b for the statistics of two nodes.
+void addNodeStats(NodeStats& a, const NodeStats& b);
+
 class FrameTransport {
   public:
     virtual ~FrameTransport() = default;
     /// Sends the frame state; every node draws it, reports, and meets the swap barrier.
     virtual NodeReport runFrame(const FrameState& state) = 0;
     /// The frame's tiles, after the barrier (each node presents them).
-    virtual std::vector<TilePacket> collectTiles() = 0;
+    virtual FrameTiles collectTiles() = 0;
     /// Ends the nodes' loops; they write their last frame's tile images when writeTiles.
     virtual void finish() = 0;
     virtual int ranks() const = 0;

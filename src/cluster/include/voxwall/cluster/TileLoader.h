@@ -1,5 +1,6 @@
-// voxwall/viewer/TileLoader.h — loads the tiles' subvolumes level by level on a worker thread,
-// so that the window stays responsive while bricks are read (paper section 5.2).
+// voxwall/cluster/TileLoader.h — loads tiles' subvolumes level by level on a worker thread, for
+// the viewer's window and for every render node of a cluster, so that drawing never waits on a
+// read (paper section 5.2).
 //
 // For target levels start, start-1, ..., finest it produces one LevelBatch: each tile's samples
 // at max(target, its budget level), or "unchanged" where that level did not change. A tile's
@@ -37,7 +38,16 @@
 #include "voxwall/store/ProgressiveBox.h"
 #include "voxwall/store/VolumeStore.h"
 
-namespace voxwall::viewer {
+namespace voxwall::cluster {
+
+/// a += b, field by field.
+inline void add(store::ReadStats& a, const store::ReadStats& b) {
+    a.bytesRead += b.bytesRead;
+    a.bricksRead += b.bricksRead;
+    a.bricksEmpty += b.bricksEmpty;
+    a.cacheHits += b.cacheHits;
+    a.cacheMisses += b.cacheMisses;
+}
 
 struct TileRequest {
     int col = 0, row = 0;
@@ -51,7 +61,9 @@ struct LevelBatch {
     /// Per request: the samples at max(level, budgetLevel), or nullopt if unchanged.
     std::vector<std::optional<store::LevelVolume>> tiles;
     std::vector<int> tileLevels;        ///< per request: the level it shows after this batch
+    std::vector<double> tileMs;         ///< per request: time spent loading it (0: unchanged)
     std::vector<std::string> warnings;  ///< bad bricks and the coarser levels used instead
+    std::vector<std::vector<std::string>> tileWarnings;  ///< per request: its part of warnings
     store::ReadStats stats;             ///< what producing this batch read
     int fromCache = 0, progressive = 0;
     int cachedBricks = 0;  ///< bricks the progressive tiles put into the cache
@@ -86,6 +98,10 @@ class TileLoader {
 
     /// The next finished level of the current generation, if there is one.
     std::optional<LevelBatch> take();
+    /// Waits for the next level of the current generation (rethrows the worker's error). Only
+    /// for a level that will come: after start(), one call per level from startLevel down to the
+    /// finest budget level.
+    LevelBatch wait();
     /// The last finished (or cancelled) prefetch, of any generation, once.
     std::optional<PrefetchReport> takePrefetchReport();
     State state() const { return mState.load(); }
@@ -132,4 +148,4 @@ class TileLoader {
     std::thread mThread;  ///< last: started once everything it uses exists
 };
 
-}  // namespace voxwall::viewer
+}  // namespace voxwall::cluster

@@ -1,0 +1,47 @@
+// NodeWindows.h — a render node's windows for `voxwall view` on a cluster: one per tile it
+// drives, fullscreen on the monitor the wall file names for the tile (its `display`), or, with
+// --windowed, plain windows laid out where the tiles sit on the wall, scaled, for testing a
+// wall on one screen.
+//
+// The node renders offscreen as always (NodeRenderer); each frame's pictures are drawn into the
+// windows' back buffers before the swap barrier and shown by swap() after it, so every monitor
+// of the wall changes in the same instant (paper 5.2).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "voxwall/cluster/ClusterRender.h"
+#include "voxwall/cluster/NodeRenderer.h"
+#include "voxwall/render/GlfwWindow.h"
+#include "voxwall/render/ImagePresenter.h"
+#include "voxwall/wall/Wall.h"
+
+namespace voxwall::cluster {
+
+class NodeWindows {
+  public:
+    /// RuntimeError (naming the display) when a window cannot be opened.
+    NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tiles,
+                const WindowOptions& options);
+    ~NodeWindows();
+    NodeWindows(const NodeWindows&) = delete;
+    NodeWindows& operator=(const NodeWindows&) = delete;
+
+    /// Draws each tile's picture into its window's back buffer (scaled to the window).
+    void draw(const std::vector<TileFrame>& frames);
+    /// Shows what draw() drew, in every window; then handles the windows' events.
+    void swap();
+    std::string description() const;
+
+  private:
+    struct Window {
+        int col = 0, row = 0;
+        std::unique_ptr<render::GlfwWindow> window;
+        std::unique_ptr<render::ImagePresenter> presenter;
+    };
+    std::vector<Window> mWindows;
+};
+
+}  // namespace voxwall::cluster
