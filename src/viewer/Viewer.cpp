@@ -28,8 +28,8 @@
 #include "voxwall/render/WallRenderer.h"
 #include "voxwall/viewer/EventLog.h"
 #include "voxwall/viewer/InputScript.h"
+#include "voxwall/viewer/Interaction.h"
 #include "voxwall/viewer/RefinementClock.h"
-#include "voxwall/viewer/Trackball.h"
 
 namespace voxwall::viewer {
 
@@ -96,25 +96,15 @@ struct Viewer::Impl {
     std::unique_ptr<render::WallMosaic> mosaic;
     std::unique_ptr<TileLoader> loader;
     std::optional<InputScript> script;
+    Interaction in;
     RefinementClock clock;
-    Trackball trackball;
-    view::ViewParams initialView;
     glm::dvec3 extent{1.0};
     std::vector<TileSlot> slots;
     std::vector<size_t> requestSlot;  ///< loader request index -> slot
-    std::vector<std::string> tfNames;
-    size_t tfIndex = 0;
     double factor = 1;  ///< window pixels per wall pixel
     int wallW = 1, wallH = 1, stripH = 0, textScale = 1;
 
-    // Interaction.
-    std::deque<InputEvent> pending;  ///< from GLFW callbacks
-    bool dragging = false, movedInDrag = false, interacting = false, quit = false;
-    InputEvent::Button dragButton = InputEvent::Button::Left;
-    glm::dvec2 lastPos{0.5};
-    double lastChangeMs = 0;
     bool renderDirty = true, composeDirty = true;
-    std::vector<std::pair<std::string, bool>> screenshots;  ///< file, whole window (HUD)
 
     // Measurements.
     ViewerSummary summary;
@@ -126,28 +116,30 @@ struct Viewer::Impl {
     render::Image composed;
 
     Impl(store::VolumeStore& s, ViewerOptions opts)
-        : store(s), manifest(s.manifest()), o(std::move(opts)), clock(o.refineMs) {}
+        : store(s),
+          manifest(s.manifest()),
+          o(std::move(opts)),
+          in(o.view, o.params, o.tf, o.settleMs, o.hud, o.levelOverlay),
+          clock(o.refineMs) {}
 
     // --- setup ---------------------------------------------------------------------------
     void setup();
     void loadFallback(uint64_t budget);
     void calibrateFallback();
-    void installCallbacks();
 
     // --- per frame -----------------------------------------------------------------------
-    void apply(const InputEvent& e, double now);
-    void onKey(char key);
-    void viewChanged(double now);
+    void handle(const InputEvent& e, double now);
+    void beginInteraction();
     void startRefinement(double now);
     void applyBatch(LevelBatch& b, double now);
     bool showingFallback() const {
-        return interacting || !clock.active() || clock.showingFallback();
+        return in.interacting || !clock.active() || clock.showingFallback();
     }
     double renderWall();
     void compose();
     void drawHud(render::Image& img);
     render::Image wallPicture() const {
-        return o.levelOverlay ? mosaic->levelsImage(manifest.levels) : mosaic->wallImage();
+        return in.levelOverlay ? mosaic->levelsImage(manifest.levels) : mosaic->wallImage();
     }
     void saveScreenshot(const std::filesystem::path& file, bool wholeWindow = false);
     InputScript::Status status() const;
@@ -174,15 +166,7 @@ void Viewer::Impl::setup() {
     summary.gl = window->description();
     presenter = std::make_unique<render::ImagePresenter>();
     renderer = std::make_unique<render::VolumeRenderer>(render::volumeInfo(manifest));
-    tfNames = render::TransferFunction::presetNames();
-    const auto it = std::find(tfNames.begin(), tfNames.end(), o.tf);
-    if (it == tfNames.end()) {
-        tfNames.insert(tfNames.begin(), o.tf);  // a file: first in the cycle
-        tfIndex = 0;
-    } else {
-        tfIndex = size_t(it - tfNames.begin());
-    }
-    renderer->setTransferFunction(render::TransferFunction::resolve(tfNames[tfIndex]));
+    renderer->setTransferFunction(render::TransferFunction::resolve(in.tfName()));
     renderer->setEmptySpaceMap(
         std::make_shared<render::EmptySpaceMap>(render::EmptySpaceMap::fromManifest(manifest)));
     mosaic = std::make_unique<render::WallMosaic>(o.wall, factor, 1 << 30);
@@ -199,8 +183,6 @@ void Viewer::Impl::setup() {
         s.h = std::max(1, int(std::lround(px.bottom() * factor)) - s.y);
         slots.push_back(std::move(s));
     }
-    initialView = o.view;
-    trackball.reset(o.view.rotateDeg);
 
     log.write("start", {{"wall", o.wall.name},
                         {"tiles", slots.size()},
@@ -216,7 +198,7 @@ void Viewer::Impl::setup() {
     // The cache is set after the fallback is read: its bricks are resident on the GPU already.
     if (o.cacheBytes > 0) store.setCache(std::make_shared<store::BrickCache>(o.cacheBytes));
     loader = std::make_unique<TileLoader>(store, o.prefetch);
-    installCallbacks();
+    in.attach(*window, double(wallH) / (wallH + stripH));
 }
 
 void Viewer::Impl::loadFallback(uint64_t budget) {
@@ -253,184 +235,40 @@ void Viewer::Impl::calibrateFallback() {
     }
 }
 
-void Viewer::Impl::installCallbacks() {
-    GLFWwindow* w = window->handle();
-    glfwSetWindowUserPointer(w, this);
-    glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) {
-        auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(win));
-        InputEvent e;
-        e.kind = InputEvent::Kind::Move;
-        int ww = 1, wh = 1;
-        glfwGetWindowSize(win, &ww, &wh);
-        const double wallFrac = double(self->wallH) / (self->wallH + self->stripH);
-        e.pos = {x / std::max(1, ww), y / std::max(1.0, wh * wallFrac)};
-        self->pending.push_back(e);
-    });
-    glfwSetMouseButtonCallback(w, [](GLFWwindow* win, int button, int action, int) {
-        auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(win));
-        if (button != GLFW_MOUSE_BUTTON_LEFT && button != GLFW_MOUSE_BUTTON_RIGHT) return;
-        double x = 0, y = 0;
-        glfwGetCursorPos(win, &x, &y);
-        int ww = 1, wh = 1;
-        glfwGetWindowSize(win, &ww, &wh);
-        const double wallFrac = double(self->wallH) / (self->wallH + self->stripH);
-        InputEvent e;
-        e.kind = action == GLFW_PRESS ? InputEvent::Kind::Press : InputEvent::Kind::Release;
-        e.button =
-            button == GLFW_MOUSE_BUTTON_LEFT ? InputEvent::Button::Left : InputEvent::Button::Right;
-        e.pos = {x / std::max(1, ww), y / std::max(1.0, wh * wallFrac)};
-        self->pending.push_back(e);
-    });
-    glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) {
-        auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(win));
-        InputEvent e;
-        e.kind = InputEvent::Kind::Wheel;
-        e.wheel = dy;
-        self->pending.push_back(e);
-    });
-    glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int, int action, int) {
-        if (action != GLFW_PRESS) return;
-        auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(win));
-        InputEvent e;
-        e.kind = InputEvent::Kind::Key;
-        if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z)
-            e.key = char('a' + (key - GLFW_KEY_A));
-        else if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9)
-            e.key = char('0' + (key - GLFW_KEY_0));
-        else if (key == GLFW_KEY_ESCAPE)
-            e.key = 'q';
-        else
-            return;
-        self->pending.push_back(e);
-    });
-}
-
 // --- input ---------------------------------------------------------------------------------
 
-void Viewer::Impl::viewChanged(double now) {
-    if (!interacting) {
-        interacting = true;
-        loader->cancel();
-        clock.stop();
-        // The old view's textures are of no use now; the fallback draws every tile.
-        for (auto& s : slots) {
-            s.texture.reset();
-            s.level = -1;
-        }
-        log.write("interaction", {{"frame", summary.frames}});
+void Viewer::Impl::beginInteraction() {
+    loader->cancel();
+    clock.stop();
+    // The old view's textures are of no use now; the fallback draws every tile.
+    for (auto& s : slots) {
+        s.texture.reset();
+        s.level = -1;
     }
-    lastChangeMs = now;
-    renderDirty = true;
+    log.write("interaction", {{"frame", summary.frames}});
 }
 
-void Viewer::Impl::apply(const InputEvent& e, double now) {
-    using K = InputEvent::Kind;
-    const double aspect = double(wallW) / wallH;
-    auto ball = [&](glm::dvec2 p) { return glm::dvec2((2 * p.x - 1) * aspect, 1 - 2 * p.y); };
-    switch (e.kind) {
-        case K::Press:
-            dragging = true;
-            movedInDrag = false;
-            dragButton = e.button;
-            lastPos = e.pos;
-            break;
-        case K::Move:
-            if (dragging && e.pos != lastPos) {
-                if (dragButton == InputEvent::Button::Left) {
-                    trackball.drag(ball(lastPos), ball(e.pos));
-                    o.view.rotateDeg = trackball.eulerDeg();
-                } else {
-                    // Pan in canvas widths / heights (y up): the window shows the whole canvas.
-                    o.view.pan.x += e.pos.x - lastPos.x;
-                    o.view.pan.y -= e.pos.y - lastPos.y;
-                }
-                lastPos = e.pos;
-                movedInDrag = true;
-                viewChanged(now);
-            }
-            break;
-        case K::Release:
-            if (dragging) {
-                dragging = false;
-                // Released: refine now rather than after the wheel's settle time.
-                if (movedInDrag) lastChangeMs = now - o.settleMs;
-            }
-            break;
-        case K::Wheel:
-            if (e.wheel != 0) {
-                o.view.zoom = std::clamp(o.view.zoom * std::pow(1.15, e.wheel), 1e-3, 1e3);
-                viewChanged(now);
-            }
-            break;
-        case K::Key:
-            onKey(e.key);
-            break;
-        case K::Screenshot:
-            screenshots.emplace_back(e.file, e.window);
-            break;
-        case K::Quit:
-            quit = true;
-            break;
+void Viewer::Impl::handle(const InputEvent& e, double now) {
+    const auto c = in.apply(e, now, double(wallW) / wallH, summary.frames);
+    if (c.began) beginInteraction();
+    if (c.view || c.params) renderDirty = true;
+    if (c.tf) {
+        renderer->setTransferFunction(render::TransferFunction::resolve(in.tfName()));
+        renderDirty = true;
     }
-}
-
-void Viewer::Impl::onKey(char key) {
-    using render::Method;
-    using render::Mode;
-    switch (key) {
-        case 't':
-            tfIndex = (tfIndex + 1) % tfNames.size();
-            renderer->setTransferFunction(render::TransferFunction::resolve(tfNames[tfIndex]));
-            break;
-        case 'm':
-            o.params.method = o.params.method == Method::Slice ? Method::Raycast : Method::Slice;
-            break;
-        case 'o':
-            o.params.mode = o.params.mode == Mode::Composite ? Mode::Mip
-                            : o.params.mode == Mode::Mip     ? Mode::Iso
-                                                             : Mode::Composite;
-            break;
-        case 'l':
-            o.levelOverlay = !o.levelOverlay;
-            composeDirty = true;
-            break;
-        case 'h':
-            o.hud = !o.hud;
-            composeDirty = true;
-            break;
-        case 's':
-            screenshots.emplace_back(fmt::format("voxwall-view-{:04d}.png", summary.frames), false);
-            break;
-        case 'r':
-            o.view = initialView;
-            trackball.reset(initialView.rotateDeg);
-            viewChanged(log.nowMs());
-            lastChangeMs -= o.settleMs;  // a reset is a finished interaction
-            break;
-        case 'q':
-            quit = true;
-            break;
-        default:
-            return;
-    }
-    log.write("key", {{"key", std::string(1, key)},
-                      {"tf", tfNames[tfIndex]},
-                      {"method", render::methodName(o.params.method)},
-                      {"mode", render::modeName(o.params.mode)},
-                      {"overlay", o.levelOverlay},
-                      {"hud", o.hud}});
-    if (key == 't' || key == 'm' || key == 'o') renderDirty = true;
+    if (c.display) composeDirty = true;
+    if (c.key) log.write("key", in.keyState(e.key));
 }
 
 // --- refinement ----------------------------------------------------------------------------
 
 void Viewer::Impl::startRefinement(double now) {
-    interacting = false;
+    in.refining();
     releaseMs = now;
     refinementStats = {};
     ++summary.refinements;
     const auto t0 = std::chrono::steady_clock::now();
-    const view::WallPlan plan = view::planWall(manifest, o.wall, o.view, o.plan);
+    const view::WallPlan plan = view::planWall(manifest, o.wall, in.view, o.plan);
     const double clipMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     std::vector<TileRequest> requests;
@@ -458,7 +296,7 @@ void Viewer::Impl::startRefinement(double now) {
                                {"budgetLevels", budgetLevels},
                                {"tilesWithData", requests.size()},
                                {"clipMs", clipMs},
-                               {"view", o.view.toJson()}});
+                               {"view", in.view.toJson()}});
     spdlog::info("released: refining {} tiles from level {} to {} (clipping took {:.1f} ms)",
                  requests.size(), start, finest, clipMs);
     if (requests.empty()) {
@@ -532,11 +370,11 @@ double Viewer::Impl::renderWall() {
             fb ? &fallback->texture() : (s.hasData && s.texture ? &*s.texture : nullptr);
         std::optional<int> level;
         if (tex) {
-            const auto tv = view::tileView(o.wall, o.view, extent, s.col, s.row);
-            renderer->render(*tex, tv.objectToClip, o.params, *s.fb);
+            const auto tv = view::tileView(o.wall, in.view, extent, s.col, s.row);
+            renderer->render(*tex, tv.objectToClip, in.params, *s.fb);
             level = tex->level();
         }
-        mosaic->place(s.col, s.row, s.fb->read().toImage(o.params.background), level);
+        mosaic->place(s.col, s.row, s.fb->read().toImage(in.params.background), level);
     }
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -556,7 +394,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
     const int lh = (render::bitmapTextHeight() + 4) * sc;
     std::vector<std::string> lines;
     const auto cache = store.cache() ? store.cache()->stats() : store::CacheStats{};
-    if (interacting)
+    if (in.interacting)
         lines.push_back(fmt::format("FALLBACK L{}  MOVING", fallback->level()));
     else if (clock.done())
         lines.push_back(
@@ -570,8 +408,8 @@ void Viewer::Impl::drawHud(render::Image& img) {
     else
         lines.push_back(fmt::format("FALLBACK L{}", fallback->level()));
     lines.push_back(fmt::format("FPS {:.1f}  FRAME {:.1f} MS", fps(), lastRenderMs));
-    lines.push_back(upper(fmt::format("{}  {}  TF {}", render::methodName(o.params.method),
-                                      render::modeName(o.params.mode), tfNames[tfIndex])));
+    lines.push_back(upper(fmt::format("{}  {}  TF {}", render::methodName(in.params.method),
+                                      render::modeName(in.params.mode), in.tfName())));
     lines.push_back(fmt::format("CACHE HITS {}  MISSES {}  READ {}", summary.refineStats.cacheHits,
                                 summary.refineStats.cacheMisses,
                                 megabytes(summary.refineStats.bytesRead)));
@@ -580,12 +418,12 @@ void Viewer::Impl::drawHud(render::Image& img) {
     // Per tile: its level and whether it is still loading.
     const int next = clock.nextLevel();
     for (const auto& s : slots) {
-        if (o.levelOverlay) break;  // the overlay labels every tile already
+        if (in.levelOverlay) break;  // the overlay labels every tile already
         std::string label;
         bool loading = false;
-        if (interacting || !clock.active() || clock.showingFallback()) {
+        if (in.interacting || !clock.active() || clock.showingFallback()) {
             label = "FALLBACK";
-            loading = !interacting && clock.active();
+            loading = !in.interacting && clock.active();
         } else if (!s.hasData) {
             label = "NO DATA";
         } else {
@@ -600,7 +438,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
         }
         const int tw = render::bitmapTextWidth(label, sc);
         shade(img, s.x, s.y, tw + 6 * sc, lh + 2 * sc);
-        const render::Rgba8 colour = loading ? kLoading : s.hasData || interacting ? kText : kDim;
+        const render::Rgba8 colour = loading ? kLoading : s.hasData || in.interacting ? kText : kDim;
         render::drawBitmapText(img, s.x + 3 * sc, s.y + 3 * sc, label, colour, sc);
     }
     // The wall-wide box last, over the tile labels it covers.
@@ -614,13 +452,13 @@ void Viewer::Impl::drawHud(render::Image& img) {
 void Viewer::Impl::compose() {
     render::Image img(wallW, wallH + stripH, {0, 0, 0, 255});
     img.blit(wallPicture(), 0, 0);
-    if (!o.levelOverlay) {
+    if (!in.levelOverlay) {
         const std::string help = "DRAG: ROTATE  RIGHT-DRAG: PAN  WHEEL: ZOOM  T M O L H S R Q";
         const int sc = std::max(1, wallW / 600);
         render::drawBitmapText(img, 4 * sc, wallH + (stripH - render::bitmapTextHeight(sc)) / 2,
                                help, kDim, sc);
     }
-    if (o.hud) drawHud(img);
+    if (in.hud) drawHud(img);
     composed = std::move(img);
     composeDirty = false;
 }
@@ -636,7 +474,7 @@ void Viewer::Impl::saveScreenshot(const std::filesystem::path& file, bool wholeW
 
 InputScript::Status Viewer::Impl::status() const {
     InputScript::Status st;
-    st.refined = !interacting && !dragging && clock.done();
+    st.refined = !in.interacting && !in.dragging && clock.done();
     st.idle = st.refined && loader->state() == TileLoader::State::Idle;
     return st;
 }
@@ -656,22 +494,19 @@ Viewer::~Viewer() = default;
 ViewerSummary Viewer::run() {
     Impl& m = *mImpl;
     // The start-up view counts as a finished interaction: refine it at once.
-    m.interacting = true;
-    m.lastChangeMs = -m.o.settleMs;
-    while (!m.quit && !m.window->shouldClose()) {
+    m.in.startSettled();
+    while (!m.in.quit && !m.window->shouldClose()) {
         const double frameStart = m.log.nowMs();
         m.window->pollEvents();
-        std::vector<InputEvent> events(m.pending.begin(), m.pending.end());
-        m.pending.clear();
+        std::vector<InputEvent> events = m.in.takePending();
         if (m.script) {
             auto scripted = m.script->poll(frameStart / 1000.0, m.status());
             events.insert(events.end(), scripted.begin(), scripted.end());
         }
-        for (const auto& e : events) m.apply(e, frameStart);
+        for (const auto& e : events) m.handle(e, frameStart);
 
-        if (m.interacting && !m.dragging && frameStart - m.lastChangeMs >= m.o.settleMs)
-            m.startRefinement(frameStart);
-        if (!m.interacting && m.clock.due(frameStart)) {
+        if (m.in.settled(frameStart)) m.startRefinement(frameStart);
+        if (!m.in.interacting && m.clock.due(frameStart)) {
             if (auto batch = m.loader->take()) {
                 VOXWALL_CHECK(batch->level == m.clock.nextLevel());
                 m.applyBatch(*batch, frameStart);
@@ -709,15 +544,15 @@ ViewerSummary Viewer::run() {
             m.log.write("frame", {{"frame", m.summary.frames},
                                   {"shown", fb ? "fallback" : "tiles"},
                                   {"level", fb ? m.fallback->level() : m.clock.shownLevel()},
-                                  {"dragging", m.dragging},
-                                  {"interacting", m.interacting},
+                                  {"dragging", m.in.dragging},
+                                  {"interacting", m.in.interacting},
                                   {"ms", ms}});
         }
         // The HUD's fps and loading state change without a new render.
-        if (m.o.hud) m.composeDirty = true;
+        if (m.in.hud) m.composeDirty = true;
         if (m.composeDirty) m.compose();
-        for (const auto& [f, whole] : m.screenshots) m.saveScreenshot(f, whole);
-        m.screenshots.clear();
+        for (const auto& [f, whole] : m.in.screenshots) m.saveScreenshot(f, whole);
+        m.in.screenshots.clear();
         const auto fbSize = m.window->framebufferSize();
         m.presenter->present(m.composed, fbSize[0], fbSize[1]);
         m.window->swapBuffers();
@@ -728,7 +563,7 @@ ViewerSummary Viewer::run() {
         if (m.o.frames > 0 && m.summary.frames >= m.o.frames) break;
         // Nothing moving and nothing to draw: do not spin the (shared) CPU.
         const double spent = m.log.nowMs() - frameStart;
-        if (!m.dragging && spent < kIdleFrameMs)
+        if (!m.in.dragging && spent < kIdleFrameMs)
             std::this_thread::sleep_for(
                 std::chrono::duration<double, std::milli>(kIdleFrameMs - spent));
     }
