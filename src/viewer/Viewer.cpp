@@ -26,6 +26,7 @@
 #include "voxwall/render/VolumeRenderer.h"
 #include "voxwall/render/WallMosaic.h"
 #include "voxwall/render/WallRenderer.h"
+#include "Hud.h"
 #include "voxwall/viewer/EventLog.h"
 #include "voxwall/viewer/InputScript.h"
 #include "voxwall/viewer/Interaction.h"
@@ -40,38 +41,12 @@ using cluster::add;
 
 namespace {
 
-constexpr render::Rgba8 kText{235, 235, 235, 255};
-constexpr render::Rgba8 kDim{150, 150, 160, 255};
-constexpr render::Rgba8 kLoading{250, 200, 60, 255};
 constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when nothing changes
-
-std::string upper(std::string s) {
-    for (auto& c : s) c = char(std::toupper(static_cast<unsigned char>(c)));
-    return s;
-}
-
-std::string megabytes(uint64_t bytes) {
-    if (bytes < 1024 * 1024) return fmt::format("{:.1f} KB", double(bytes) / 1024.0);
-    return fmt::format("{:.2f} MB", double(bytes) / (1024.0 * 1024.0));
-}
-
-/// Darkens a rectangle so that HUD text stays readable over a bright volume.
-void shade(render::Image& img, int x, int y, int w, int h) {
-    for (int j = std::max(0, y); j < std::min(img.height, y + h); ++j)
-        for (int i = std::max(0, x); i < std::min(img.width, x + w); ++i) {
-            uint8_t* p = img.at(i, j);
-            for (int c = 0; c < 3; ++c) p[c] = uint8_t(p[c] * 2 / 7);
-        }
-}
-
-nlohmann::json statsJson(const store::ReadStats& s) {
-    return {{"bytesRead", s.bytesRead},
-            {"bricksRead", s.bricksRead},
-            {"bricksEmpty", s.bricksEmpty},
-            {"cacheHits", s.cacheHits},
-            {"cacheMisses", s.cacheMisses}};
-}
-
+using hud::kDim;
+using hud::kLoading;
+using hud::kText;
+using hud::megabytes;
+using hud::statsJson;
 
 }  // namespace
 
@@ -391,7 +366,6 @@ double Viewer::Impl::fps() const {
 
 void Viewer::Impl::drawHud(render::Image& img) {
     const int sc = textScale;
-    const int lh = (render::bitmapTextHeight() + 4) * sc;
     std::vector<std::string> lines;
     const auto cache = store.cache() ? store.cache()->stats() : store::CacheStats{};
     if (in.interacting)
@@ -408,7 +382,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
     else
         lines.push_back(fmt::format("FALLBACK L{}", fallback->level()));
     lines.push_back(fmt::format("FPS {:.1f}  FRAME {:.1f} MS", fps(), lastRenderMs));
-    lines.push_back(upper(fmt::format("{}  {}  TF {}", render::methodName(in.params.method),
+    lines.push_back(hud::upper(fmt::format("{}  {}  TF {}", render::methodName(in.params.method),
                                       render::modeName(in.params.mode), in.tfName())));
     lines.push_back(fmt::format("CACHE HITS {}  MISSES {}  READ {}", summary.refineStats.cacheHits,
                                 summary.refineStats.cacheMisses,
@@ -436,28 +410,14 @@ void Viewer::Impl::drawHud(render::Image& img) {
             const std::string full = fmt::format("{} (L{})", label, next);
             if (render::bitmapTextWidth(full, sc) + 6 * sc <= s.w) label = full;
         }
-        const int tw = render::bitmapTextWidth(label, sc);
-        shade(img, s.x, s.y, tw + 6 * sc, lh + 2 * sc);
-        const render::Rgba8 colour = loading ? kLoading : s.hasData || in.interacting ? kText : kDim;
-        render::drawBitmapText(img, s.x + 3 * sc, s.y + 3 * sc, label, colour, sc);
+        hud::tileLabel(img, s.x, s.y, label,
+                       loading ? kLoading : s.hasData || in.interacting ? kText : kDim, sc);
     }
-    // The wall-wide box last, over the tile labels it covers.
-    int w = 0;
-    for (const auto& l : lines) w = std::max(w, render::bitmapTextWidth(l, sc));
-    img.fillRect(0, 0, w + 8 * sc, int(lines.size()) * lh + 6 * sc, {16, 16, 20, 255});
-    for (size_t i = 0; i < lines.size(); ++i)
-        render::drawBitmapText(img, 4 * sc, 4 * sc + int(i) * lh, lines[i], kText, sc);
+    hud::box(img, lines, sc);
 }
 
 void Viewer::Impl::compose() {
-    render::Image img(wallW, wallH + stripH, {0, 0, 0, 255});
-    img.blit(wallPicture(), 0, 0);
-    if (!in.levelOverlay) {
-        const std::string help = "DRAG: ROTATE  RIGHT-DRAG: PAN  WHEEL: ZOOM  T M O L H S R Q";
-        const int sc = std::max(1, wallW / 600);
-        render::drawBitmapText(img, 4 * sc, wallH + (stripH - render::bitmapTextHeight(sc)) / 2,
-                               help, kDim, sc);
-    }
+    render::Image img = hud::window(wallPicture(), wallH, stripH, !in.levelOverlay);
     if (in.hud) drawHud(img);
     composed = std::move(img);
     composeDirty = false;
