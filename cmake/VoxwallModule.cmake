@@ -28,6 +28,7 @@ function(voxwall_module)
     add_executable(${M_NAME}_tests ${tests})
     set_target_properties(${M_NAME}_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     target_link_libraries(${M_NAME}_tests PRIVATE voxwall::${M_NAME} ${M_TEST_LIBS} GTest::gtest GTest::gtest_main)
+    target_include_directories(${M_NAME}_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
     target_compile_definitions(${M_NAME}_tests PRIVATE
       VOXWALL_MRI_HEAD="${VOXWALL_MRI_HEAD}"
       VOXWALL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

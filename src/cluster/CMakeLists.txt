@@ -4,14 +4,15 @@
 find_package(MPI REQUIRED COMPONENTS CXX)
 voxwall_module(NAME cluster DEPENDS core view render store LIBS MPI::MPI_CXX)
 
-# Multi-rank tests: a driver that launches `mpirun ... voxwall render ...` and checks the
-# outputs. Label "mpi" (not "unit": the ASan job skips them). RUN_SERIAL because five llvmpipe
+# Multi-rank tests: a driver that launches `mpirun ... voxwall render|view ...` and checks the
+# outputs (the viewer's under its own Xvfb). Label "mpi" (not "unit": the ASan job skips them). RUN_SERIAL because five llvmpipe
 # ranks already oversubscribe a 2-core machine.
 file(GLOB mpi_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/mpi/*.cpp)
 if(mpi_tests)
   add_executable(cluster_mpi_tests ${mpi_tests})
   set_target_properties(cluster_mpi_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_link_libraries(cluster_mpi_tests PRIVATE voxwall::render nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_include_directories(cluster_mpi_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
   target_compile_definitions(cluster_mpi_tests PRIVATE
     VOXWALL_EXE="$<TARGET_FILE:voxwall>"
     VOXWALL_MPIRUN="${MPIEXEC_EXECUTABLE}"

@@ -138,7 +138,10 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup,
 }
 
 NodeRenderer::~NodeRenderer() {
-    if (mImpl) mImpl->loader.reset();  // joins its thread before the store's cache goes
+    if (!mImpl) return;
+    mImpl->loader.reset();  // joins its thread before the store's cache goes
+    // The textures are freed in this node's context (windows of its own may have been current).
+    mImpl->context.makeCurrent();
 }
 
 int NodeRenderer::fallbackLevel() const {

@@ -1,13 +1,16 @@
 // voxwall view STORE [--wall W] [view options] [--cache-mb N] [--refine-ms MS] [--script FILE]
 // [--frames N] [--screenshot FILE] [--log FILE] — the interactive viewer (docs/VIEWER.md).
+#include <cmath>
 #include <memory>
 
 #include <fmt/format.h>
 
 #include "Command.h"
 #include "ViewOptions.h"
+#include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/store/VolumeStore.h"
+#include "voxwall/viewer/ClusterViewer.h"
 #include "voxwall/viewer/Viewer.h"
 
 namespace voxwall::app {
@@ -24,6 +27,51 @@ struct ViewCommandCli {
     int windowWidth = 1280, frames = 0;
     std::string script, screenshot, log;
 };
+
+void printSummary(const viewer::ViewerSummary& s) {
+    fmt::print(
+        "viewed {} frames ({} rendered, {} from the level-{} fallback: mean {:.1f} ms, max {:.1f} "
+        "ms)\n",
+        s.frames, s.renderedFrames, s.fallbackFrames, s.fallbackLevel, s.meanFallbackMs,
+        s.maxFallbackMs);
+    fmt::print(
+        "  {} refinements in {} steps read {:.2f} MB ({} cache hits, {} misses); prefetch read "
+        "{:.2f} MB\n",
+        s.refinements, s.refineSteps, double(s.refineStats.bytesRead) / (1024.0 * 1024.0),
+        s.refineStats.cacheHits, s.refineStats.cacheMisses,
+        double(s.prefetchStats.bytesRead) / (1024.0 * 1024.0));
+    fmt::print("  cache holds {:.2f} MB after {} evictions; {}\n",
+               double(s.cache.bytesCached) / (1024.0 * 1024.0), s.cache.evictions, s.gl);
+}
+
+/// Under mpirun: rank 0 runs the control window, the others a window per tile.
+int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
+    const double factor = viewer::controlWindowFactor(o);
+    cluster::RenderRequest r;
+    auto& job = r.job;
+    job.storeDir = c.store;
+    job.wall = o.wall;
+    job.view = o.view;
+    job.plan = o.plan;
+    job.tf = render::TransferFunction::resolve(o.tf);
+    job.options.params = o.params;
+    job.options.fallbackBudget = o.fallbackBudget;
+    // Windowed: tiles drawn at the windows' size; fullscreen: at the monitors' own resolution.
+    job.options.scale = c.windowed ? factor : 1.0;
+    job.writeTiles = false;
+    r.cluster.refineMs = o.refineMs;
+    r.cluster.mosaicWidth = std::max(1, int(std::lround(factor * o.wall.canvasPx()[0])));
+    r.cluster.windows = {true, c.windowed, factor};
+    r.cluster.cacheBytes = o.cacheBytes;
+    r.cluster.prefetch = o.prefetch;
+    return cluster::runDistributedFrontEnd(
+        r, [&](cluster::FrameTransport& transport, const cluster::ClusterInfo& info) {
+            const store::VolumeStore store(c.store);
+            printSummary(
+                viewer::runClusterViewer(transport, info, store.manifest(), o, job.options.scale));
+            return 0;
+        });
+}
 
 int runView(const ViewCommandCli& c) {
     viewer::ViewerOptions o;
@@ -59,28 +107,17 @@ int runView(const ViewCommandCli& c) {
     o.script = c.script;
     o.screenshot = c.screenshot;
     o.log = c.log;
-    // One process drives the whole wall in one window; --windowed only matters for a cluster's
-    // per-tile windows, so it is accepted (scripts run the same either way).
-    (void)c.windowed;
 
+    if (cluster::launchedRanks() > 1) return runClusterView(c, o);
+
+    // One process drives the whole wall in one window (--windowed is for a cluster's per-tile
+    // windows; accepted here so that scripts run the same either way).
     store::VolumeStore store(c.store);
     viewer::Viewer v(store, std::move(o));
-    const auto s = v.run();
-    fmt::print(
-        "viewed {} frames ({} rendered, {} from the level-{} fallback: mean {:.1f} ms, max {:.1f} "
-        "ms)\n",
-        s.frames, s.renderedFrames, s.fallbackFrames, s.fallbackLevel, s.meanFallbackMs,
-        s.maxFallbackMs);
-    fmt::print(
-        "  {} refinements in {} steps read {:.2f} MB ({} cache hits, {} misses); prefetch read "
-        "{:.2f} MB\n",
-        s.refinements, s.refineSteps, double(s.refineStats.bytesRead) / (1024.0 * 1024.0),
-        s.refineStats.cacheHits, s.refineStats.cacheMisses,
-        double(s.prefetchStats.bytesRead) / (1024.0 * 1024.0));
-    fmt::print("  cache holds {:.2f} MB after {} evictions; {}\n",
-               double(s.cache.bytesCached) / (1024.0 * 1024.0), s.cache.evictions, s.gl);
+    printSummary(v.run());
     return 0;
 }
+
 
 CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     auto* sub = parent.add_subcommand("view",
@@ -116,7 +153,7 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--window-width", c->windowWidth, "Width of the wall in the window, pixels")
         ->capture_default_str();
     sub->add_flag("--windowed", c->windowed,
-                  "Windows instead of fullscreen (cluster tiles; one window here anyway)");
+                  "Under mpirun: tile windows laid out as on the wall, scaled, instead of fullscreen");
     sub->add_flag("--no-hud", c->noHud, "Start with the heads-up display off (key H)");
     sub->add_flag("--levels", c->levels, "Start with the level overlay on (key L)");
     sub->add_option("--frames", c->frames, "Exit after this many frames (0: until closed)")
@@ -125,7 +162,7 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--screenshot", c->screenshot, "Write the whole wall to this PNG at exit");
     sub->add_option("--log", c->log,
                     "Write events as JSON lines (frames, refinement steps, cache, prefetch)");
-    return [c] { return runView(*c); };
+    return [c] { return cluster::guardLaunch([&] { return runView(*c); }); };
 });
 
 }  // namespace

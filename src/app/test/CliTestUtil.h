@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "voxwall/test/Shell.h"
+
 namespace voxwall::test {
 
 struct CliResult {
@@ -28,15 +30,10 @@ struct CliResult {
 /// Runs `voxwall ARGS` through the shell (args are passed as written: quote what needs it);
 /// `redirect` says where stderr goes.
 inline CliResult runShell(const std::string& args, const std::string& redirect) {
+    const auto s = runShellCommand(std::string(VOXWALL_EXE) + " " + args + " " + redirect);
     CliResult r;
-    const std::string cmd = std::string(VOXWALL_EXE) + " " + args + " " + redirect;
-    FILE* p = ::popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf{};
-    size_t n;
-    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = ::pclose(p);
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.exitCode = s.exitCode;
+    r.out = s.out;
     return r;
 }
 

@@ -1,11 +1,6 @@
 // CLI tests of `voxwall view` under Xvfb: scripted drags, the fallback while dragging, levels
 // refining in order after the release, the cache (the same drag again reads fewer bytes) and the
 // hull prefetch, asserted on the viewer's JSON event log and its screenshot.
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -16,89 +11,13 @@
 
 #include "CliTestUtil.h"
 #include "voxwall/render/Image.h"
+#include "voxwall/test/ViewLog.h"
+#include "voxwall/test/XvfbServer.h"
 
 using namespace voxwall::test;
 using nlohmann::json;
 
 namespace {
-
-/// An Xvfb server on a display it picks itself (-displayfd), so parallel tests never collide;
-/// killed (by its pid) when the test ends.
-class XvfbServer {
-  public:
-    XvfbServer() {
-        int fds[2];
-        if (::pipe(fds) != 0) return;
-        mPid = ::fork();
-        if (mPid == 0) {
-            ::close(fds[0]);
-            const int devnull = ::open("/dev/null", O_WRONLY);
-            ::dup2(devnull, 1);
-            ::dup2(devnull, 2);
-            const std::string fd = std::to_string(fds[1]);
-            ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24",
-                     "-nolisten", "tcp", static_cast<char*>(nullptr));
-            ::_exit(127);
-        }
-        ::close(fds[1]);
-        std::string number;
-        pollfd p{fds[0], POLLIN, 0};
-        while (::poll(&p, 1, 15000) > 0) {
-            char c;
-            if (::read(fds[0], &c, 1) != 1 || c == '\n') break;
-            number += c;
-        }
-        ::close(fds[0]);
-        if (!number.empty()) mDisplay = ":" + number;
-    }
-    ~XvfbServer() {
-        if (mPid > 0) {
-            ::kill(mPid, SIGTERM);
-            ::waitpid(mPid, nullptr, 0);
-        }
-    }
-    const std::string& display() const { return mDisplay; }
-
-  private:
-    pid_t mPid = -1;
-    std::string mDisplay;
-};
-
-std::vector<json> readLog(const std::string& path) {
-    std::vector<json> events;
-    std::ifstream in(path);
-    std::string line;
-    while (std::getline(in, line))
-        if (!line.empty()) events.push_back(json::parse(line));
-    return events;
-}
-
-std::vector<json> ofType(const std::vector<json>& log, const std::string& type) {
-    std::vector<json> out;
-    for (const auto& e : log)
-        if (e["event"] == type) out.push_back(e);
-    return out;
-}
-
-/// Bytes read by the refinement steps of each refinement (1 = the start-up view).
-std::map<int, uint64_t> bytesPerRefinement(const std::vector<json>& log) {
-    std::map<int, uint64_t> bytes;
-    for (const auto& e : ofType(log, "refine"))
-        bytes[e["refinement"].get<int>()] += e["stats"]["bytesRead"].get<uint64_t>();
-    return bytes;
-}
-
-/// Fraction of pixels that are neither the black background nor the bezel grey.
-double contentFraction(const voxwall::render::Image& img) {
-    int64_t n = 0;
-    for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x) {
-            const uint8_t* p = img.at(x, y);
-            const bool bezel = p[0] == 58 && p[1] == 58 && p[2] == 62;
-            if (!bezel && std::max({p[0], p[1], p[2]}) > 40) ++n;
-        }
-    return double(n) / (double(img.width) * img.height);
-}
 
 class ViewCli : public ::testing::Test {
   protected:

@@ -6,6 +6,7 @@
 #include "RenderTestUtil.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/GlfwWindow.h"
+#include "voxwall/test/XvfbServer.h"
 
 namespace voxwall::render::test {
 namespace {
@@ -23,9 +24,11 @@ TEST(EglContext, PlatformNames) {
     EXPECT_FALSE(parseGlPlatform("wayland"));
 }
 
-// The viewer's path: the same renderer into a window. Needs an X server (CI: xvfb-run).
+// The viewer's path: the same renderer into a window, on an Xvfb of its own.
 TEST(GlfwWindow, RendersIntoAWindow) {
-    if (!std::getenv("DISPLAY")) GTEST_SKIP() << "no X display (run under xvfb-run for this test)";
+    voxwall::test::XvfbServer x;
+    ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
+    ::setenv("DISPLAY", x.display().c_str(), 1);
     {
         GlfwWindow win(64, 48, "voxwall test", false);
         EXPECT_NE(win.description().find("4.5"), std::string::npos) << win.description();
@@ -43,6 +46,35 @@ TEST(GlfwWindow, RendersIntoAWindow) {
         win.swapBuffers();
     }
     context();  // back to the shared headless context for the other tests
+    ::unsetenv("DISPLAY");
+}
+
+// Fullscreen on a monitor the display does not have: a clear error naming the display.
+TEST(GlfwWindow, AMissingMonitorIsAClearError) {
+    voxwall::test::XvfbServer x;
+    ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
+    ::setenv("DISPLAY", x.display().c_str(), 1);
+    WindowPlacement place;
+    place.monitor = 3;
+    try {
+        GlfwWindow win(64, 48, "voxwall test", place);
+        ADD_FAILURE() << "a window on monitor 3 of a one-monitor display";
+    } catch (const RuntimeError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("monitor 3"), std::string::npos) << what;
+        EXPECT_NE(what.find("DISPLAY=" + x.display()), std::string::npos) << what;
+        EXPECT_NE(what.find("1 monitor"), std::string::npos) << what;
+    }
+    // Monitor 0 exists: fullscreen at its size.
+    place.monitor = 0;
+    {
+        GlfwWindow win(64, 48, "voxwall test", place);
+        const auto size = win.framebufferSize();
+        EXPECT_EQ(size[0], 1024);
+        EXPECT_EQ(size[1], 768);
+    }
+    context();
+    ::unsetenv("DISPLAY");
 }
 
 }  // namespace

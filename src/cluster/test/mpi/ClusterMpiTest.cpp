@@ -18,43 +18,15 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/render/Image.h"
+#include "MpiTestUtil.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using namespace voxwall::test;
 
-struct Run {
-    int exitCode = -1;
-    std::string out;
-    double seconds = 0;
-};
-
-Run shell(const std::string& cmd) {
-    Run r;
-    const auto t0 = std::chrono::steady_clock::now();
-    FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf{};
-    size_t n;
-    while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = ::pclose(p);
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return r;
-}
-
-const std::string kExe = VOXWALL_EXE;
 const std::string kWall = std::string(VOXWALL_SOURCE_DIR) + "/src/cluster/test/data/wall-4x2.json";
-
-/// --mca ...single_copy_mechanism none: containers (CI) often forbid the cross-memory attach that
-/// Open MPI's shared-memory transport uses for large messages such as tile images.
-std::string mpirun(int np, const std::string& env = "") {
-    return std::string(VOXWALL_MPIRUN) +
-           " --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none -x "
-           "LP_NUM_THREADS=1 " +
-           env + " -np " + std::to_string(np) + " ";
-}
 
 /// A 4x2 wall at small scale: view and budgets such that every tile shows data, levels differ
 /// between tiles, and the fallback is coarser than all of them.

@@ -1,0 +1,152 @@
+// ViewMpiTest.cpp — `voxwall view` under `mpirun -np 3` on its own Xvfb: a window per tile on the
+// render nodes (--windowed), the control window on rank 0. Scripted drag, release, wait: the
+// fallback while dragging, the levels refining after the release in order and together on every
+// tile, the same drag again read from the nodes' caches, a screenshot of the whole wall that
+// shows the volume on every tile. Label "mpi".
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "MpiTestUtil.h"
+#include "voxwall/render/Image.h"
+#include "voxwall/test/ViewLog.h"
+#include "voxwall/test/XvfbServer.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace voxwall::test;
+
+class ViewMpi : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        ASSERT_FALSE(mX.display().empty()) << "Xvfb did not start (is it installed?)";
+        mDir = fs::temp_directory_path() / ("voxwall-view-mpi-" + std::to_string(::getpid()));
+        fs::remove_all(mDir);
+        fs::create_directories(mDir);
+        const auto nii = (mDir / "p.nii").string();
+        ASSERT_EQ(shell(kExe + " synth " + nii + " --dims 64,64,64 --kind shepp-logan --no-progress")
+                      .exitCode,
+                  0);
+        ASSERT_EQ(shell(kExe + " convert " + nii + " " + store() +
+                        " --depth 3 --levels 3 --no-progress")
+                      .exitCode,
+                  0);
+        // 2x2 tiles on two nodes (both this machine: rank order decides).
+        std::ofstream(mDir / "wall.json") << R"({
+  "format": "voxwall-wall", "name": "test-2x2",
+  "layout": {"columns": 2, "rows": 2}, "resolution": {"width": 320, "height": 200},
+  "dimensions": {"tile_width": 0.32, "tile_height": 0.2,
+                 "tile_borders": {"left": 0.01, "right": 0.01, "top": 0.01, "bottom": 0.01}},
+  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]},
+            {"host": "nodeB", "tiles": [{"column": 0, "row": 1, "display": 0}, {"column": 1, "row": 1, "display": 1}]}]
+})";
+        std::ofstream(mDir / "script.json") << R"({"events": [
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "key", "key": "r"},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "quit"}
+]})";
+    }
+    void TearDown() override { fs::remove_all(mDir); }
+
+    std::string store() const { return (mDir / "p.store").string(); }
+
+    ShellResult view(int np, const std::string& extra) {
+        return shell(mpirun(np, "-x DISPLAY=" + mX.display()) + kExe + " view " + store() +
+                     " --wall " + (mDir / "wall.json").string() +
+                     " --window-width 400 --zoom 2.5 --fallback-budget 512 --refine-ms 40"
+                     " --cache-mb 64 --frames 3000 " +
+                     extra);
+    }
+
+    XvfbServer mX;
+    fs::path mDir;
+};
+
+TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks) {
+    const auto log = (mDir / "log.jsonl").string(), shot = (mDir / "wall.png").string();
+    const ShellResult r = view(3, "--windowed --script " + (mDir / "script.json").string() + " --log " +
+                              log + " --screenshot " + shot);
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    const auto events = readLog(log);
+    ASSERT_FALSE(events.empty());
+    const auto start = ofType(events, "start");
+    ASSERT_EQ(start.size(), 1u);
+    EXPECT_EQ(start[0]["ranks"], 3);
+    EXPECT_EQ(start[0]["assignment"]["ranks"].size(), 2u);
+    const int fallback = ofType(events, "fallback").at(0)["level"];
+    EXPECT_EQ(fallback, 3);
+
+    // Every frame drawn while dragging is the fallback.
+    int dragFrames = 0;
+    for (const auto& f : ofType(events, "frame"))
+        if (f["dragging"].get<bool>()) {
+            ++dragFrames;
+            EXPECT_EQ(f["shown"], "fallback") << f.dump();
+            EXPECT_EQ(f["level"], fallback);
+        }
+    EXPECT_GE(dragFrames, 10);  // two drags of 6 moves
+
+    // Four refinements (start-up, drag, reset, the same drag), each 2 -> 1 -> 0, every tile of
+    // both nodes at the step's level in the frame that shows it.
+    const auto starts = ofType(events, "refine-start");
+    ASSERT_EQ(starts.size(), 4u);
+    for (int n = 1; n <= 4; ++n) {
+        std::vector<int> levels;
+        for (const auto& e : ofType(events, "refine"))
+            if (e["refinement"] == n) {
+                levels.push_back(e["level"]);
+                ASSERT_EQ(e["tileLevels"].size(), 4u);
+                for (const auto& tl : e["tileLevels"]) EXPECT_EQ(tl, e["level"]) << e.dump();
+            }
+        EXPECT_EQ(levels, (std::vector<int>{2, 1, 0})) << "refinement " << n;
+    }
+    EXPECT_EQ(ofType(events, "refined").size(), 4u);
+
+    // The caches: the reset view and the same drag again read nothing new from the files.
+    const auto bytes = bytesPerRefinement(events);
+    ASSERT_EQ(bytes.size(), 4u);
+    EXPECT_GT(bytes.at(1), 0u);
+    EXPECT_GT(bytes.at(2), 0u) << "the drag should bring new bricks into view";
+    EXPECT_LT(bytes.at(3), bytes.at(1));
+    EXPECT_LT(bytes.at(4), bytes.at(2));
+    uint64_t hits = 0;
+    for (const auto& e : ofType(events, "refine"))
+        if (e["refinement"] == 4) hits += e["stats"]["cacheHits"].get<uint64_t>();
+    EXPECT_GT(hits, 0u);
+
+    // The control window's wall: the volume on all four tiles.
+    const auto img = voxwall::render::readPng(shot);
+    EXPECT_EQ(img.width, 400);
+    EXPECT_GT(contentFraction(img), 0.3);
+    for (int ty = 0; ty < 2; ++ty)
+        for (int tx = 0; tx < 2; ++tx) {
+            int lit = 0;
+            for (int y = ty * img.height / 2; y < (ty + 1) * img.height / 2; ++y)
+                for (int x = tx * img.width / 2; x < (tx + 1) * img.width / 2; ++x)
+                    lit += img.at(x, y)[0] > 40;
+            EXPECT_GT(lit, img.width * img.height / 40) << "tile " << tx << "," << ty;
+        }
+    EXPECT_NE(r.out.find("refined in"), std::string::npos) << r.out;
+}
+
+TEST_F(ViewMpi, FullscreenOnAMissingMonitorEndsTheJobWithOneLine) {
+    // The wall file puts the second tile of each node on display 1; Xvfb has one monitor.
+    const ShellResult r = view(3, "");
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_NE(r.out.find("monitor 1"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--windowed"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("rank"), std::string::npos) << r.out;
+}
+
+}  // namespace

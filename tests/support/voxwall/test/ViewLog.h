@@ -1,0 +1,57 @@
+// voxwall/test/ViewLog.h — reading `voxwall view --log` files and screenshots in tests (test
+// support, header-only): the JSON lines, events of one type, bytes read per refinement, and how
+// much of a picture is neither background nor bezel.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "voxwall/render/Image.h"
+
+namespace voxwall::test {
+
+using nlohmann::json;
+
+std::vector<json> readLog(const std::string& path) {
+    std::vector<json> events;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line))
+        if (!line.empty()) events.push_back(json::parse(line));
+    return events;
+}
+
+std::vector<json> ofType(const std::vector<json>& log, const std::string& type) {
+    std::vector<json> out;
+    for (const auto& e : log)
+        if (e["event"] == type) out.push_back(e);
+    return out;
+}
+
+/// Bytes read by the refinement steps of each refinement (1 = the start-up view).
+std::map<int, uint64_t> bytesPerRefinement(const std::vector<json>& log) {
+    std::map<int, uint64_t> bytes;
+    for (const auto& e : ofType(log, "refine"))
+        bytes[e["refinement"].get<int>()] += e["stats"]["bytesRead"].get<uint64_t>();
+    return bytes;
+}
+
+/// Fraction of pixels that are neither the black background nor the bezel grey.
+double contentFraction(const render::Image& img) {
+    int64_t n = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.at(x, y);
+            const bool bezel = p[0] == 58 && p[1] == 58 && p[2] == 62;
+            if (!bezel && std::max({p[0], p[1], p[2]}) > 40) ++n;
+        }
+    return double(n) / (double(img.width) * img.height);
+}
+
+}  // namespace voxwall::test
