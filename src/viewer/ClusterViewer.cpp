@@ -57,9 +57,11 @@ class Front {
         mWallH = wall.height;
         mStripH = (render::bitmapTextHeight() + 6) * std::max(1, mWallW / 600) * 2;
         mTextScale = mWallW >= 1200 ? 2 : 1;
+        render::WindowPlacement place;
+        if (o.besideTileWindows) place.position = std::array<int, 2>{mWallW + 16, 0};
         mWindow = std::make_unique<render::GlfwWindow>(
             mWallW, mWallH + mStripH,
-            fmt::format("voxwall view: {} wall, {} ranks", o.wall.name, info.ranks));
+            fmt::format("voxwall view: {} wall, {} ranks", o.wall.name, info.ranks), place);
         mPresenter = std::make_unique<render::ImagePresenter>();
         mIn.attach(*mWindow, double(mWallH) / (mWallH + mStripH));
         mSummary.gl = info.gl;

@@ -108,6 +108,7 @@ int runView(const ViewCommandCli& c) {
     o.screenshot = c.screenshot;
     o.log = c.log;
 
+    o.besideTileWindows = c.windowed;
     if (cluster::launchedRanks() > 1) return runClusterView(c, o);
 
     // One process drives the whole wall in one window (--windowed is for a cluster's per-tile

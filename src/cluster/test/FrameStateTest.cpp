@@ -44,3 +44,18 @@ TEST(FrameState, MalformedIsAFormatError) {
     EXPECT_THROW(FrameState::parse("{"), FormatError);
     EXPECT_THROW(FrameState::parse(R"({"frame": 1})"), FormatError);
 }
+
+TEST(FrameState, MethodAndModeTravelOnlyWhenSet) {
+    FrameState s;
+    s.method = render::Method::Slice;
+    s.mode = render::Mode::Iso;
+    const FrameState r = FrameState::parse(s.serialize());
+    EXPECT_EQ(r.method, render::Method::Slice);
+    EXPECT_EQ(r.mode, render::Mode::Iso);
+    const FrameState none = FrameState::parse(FrameState{}.serialize());
+    EXPECT_FALSE(none.method);
+    EXPECT_FALSE(none.mode);
+    auto j = s.toJson();
+    j["mode"] = "volume";
+    EXPECT_THROW(FrameState::fromJson(j), FormatError);
+}

@@ -114,3 +114,38 @@ TEST(NodeRenderer, MosaicTileSizeMatchesWallMosaic) {
     EXPECT_NEAR(w, 2560 * 0.05, 1);
     EXPECT_NEAR(h, 1600 * 0.05, 1);
 }
+
+TEST(NodeRenderer, TheSameStateReusesThePicturesAndTheCacheServesAReturn) {
+    Fixture f;
+    f.setup.cacheBytes = 64 << 20;
+    f.setup.prefetch = false;
+    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    FrameState s;
+    s.view = f.view;
+    s.waitForLoads = true;
+    const auto first = node.renderFrame(s);
+    const auto again = node.renderFrame(s);
+    ASSERT_EQ(first.size(), again.size());
+    for (size_t i = 0; i < first.size(); ++i) {
+        EXPECT_TRUE(first[i].image.rgba == again[i].image.rgba);
+        EXPECT_EQ(again[i].renderMs, 0);  // reused, not drawn
+    }
+    const NodeStats one = node.stats();
+    EXPECT_GT(one.refine.bytesRead, 0u);
+    EXPECT_GT(one.cacheBytes, 0u);
+    EXPECT_EQ(one.cacheLimit, uint64_t(64) << 20);
+    // Move away (interacting) and come back to the same still view: every brick from the cache.
+    s.interacting = true;
+    s.view.rotateDeg.y += 40;
+    node.renderFrame(s);
+    s.interacting = false;
+    s.view = f.view;
+    const auto back = node.renderFrame(s);
+    const NodeStats two = node.stats();
+    EXPECT_EQ(two.refine.bytesRead, one.refine.bytesRead);
+    EXPECT_GT(two.refine.cacheHits, one.refine.cacheHits);
+    for (size_t i = 0; i < first.size(); ++i) {
+        EXPECT_EQ(back[i].level, first[i].level);
+        EXPECT_LE(maxDiff(back[i].image, first[i].image), 1);
+    }
+}

@@ -245,3 +245,20 @@ TEST(TileLoader, CropMatchesTheSubBox) {
     EXPECT_EQ(int(c.data[0]), 12 + 4 + 1);
     EXPECT_EQ(int(c.data[3]), 12 + 8 + 2);
 }
+
+TEST(TileLoader, WaitBlocksForEachLevelWithPerTileTimesAndWarnings) {
+    store::VolumeStore s(phantom().dir);
+    TileLoader l(s, false);
+    l.start(twoTiles(), 2);
+    for (int k = 2; k >= 0; --k) {
+        const LevelBatch b = l.wait();  // no polling: the worker wakes us
+        EXPECT_EQ(b.level, k);
+        ASSERT_EQ(b.tileMs.size(), 2u);
+        ASSERT_EQ(b.tileWarnings.size(), 2u);
+        for (size_t i = 0; i < 2; ++i) {
+            EXPECT_EQ(b.tiles[i].has_value(), b.tileMs[i] > 0) << "level " << k << " tile " << i;
+            EXPECT_TRUE(b.tileWarnings[i].empty());
+        }
+    }
+    EXPECT_TRUE(l.take() == std::nullopt);
+}

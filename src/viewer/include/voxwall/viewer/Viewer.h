@@ -38,6 +38,9 @@ struct ViewerOptions {
     uint64_t cacheBytes = uint64_t{256} << 20;  ///< BrickCache limit; 0: no cache
     bool prefetch = true;
     int windowWidth = 1280;  ///< wall area width in pixels (never above the wall's)
+    /// Cluster, --windowed: the nodes' tile windows fill the screen's top-left at this scale,
+    /// so the control window opens to their right.
+    bool besideTileWindows = false;
     bool hud = true, levelOverlay = false;
     int frames = 0;  ///< exit after this many frames (0: until closed)
     std::filesystem::path script, screenshot, log;
