@@ -14,6 +14,7 @@
 #include "MpiSession.h"
 #include "MpiTransport.h"
 #include "NodeWindows.h"
+#include "voxwall/cluster/LocalTransport.h"
 #include "voxwall/cluster/TileAssignment.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/FallbackTexture.h"
@@ -21,43 +22,6 @@
 namespace voxwall::cluster {
 
 namespace {
-
-/// One process is front-end and node: frames go straight to the NodeRenderer.
-class LocalTransport final : public FrameTransport {
-  public:
-    LocalTransport(NodeRenderer& node, const RenderRequest& request)
-        : mNode(node), mRequest(request) {}
-
-    NodeReport runFrame(const FrameState& state) override {
-        mTiles = mNode.renderFrame(state);
-        return {mNode.readyFor(state.targetLevel - 1), mNode.finestLevel()};
-    }
-    FrameTiles collectTiles() override {
-        FrameTiles out;
-        out.nodes = mNode.stats();
-        for (const auto& t : mTiles) {
-            TilePacket p;
-            p.width = t.image.width;
-            p.height = t.image.height;
-            p.host = "localhost";
-            p.frame = t;
-            out.tiles.push_back(std::move(p));
-        }
-        return out;
-    }
-    void finish() override {
-        const auto& job = mRequest.job;
-        if (job.writeTiles)
-            for (const auto& t : mTiles)
-                render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
-    }
-    int ranks() const override { return 1; }
-
-  private:
-    NodeRenderer& mNode;
-    const RenderRequest& mRequest;
-    std::vector<TileFrame> mTiles;
-};
 
 /// FNV-1a of the canonical manifest: two nodes with this hash read the same bricks.
 uint64_t manifestHash(const store::Manifest& m) {
@@ -103,7 +67,11 @@ int runLocal(const RenderRequest& request) {
     const auto& job = request.job;
     store::VolumeStore store(job.storeDir);
     NodeRenderer node(store, nodeSetup(request, assignAllTiles(job.wall).tiles[0]), job.platform);
-    LocalTransport transport(node, request);
+    LocalTransport transport(node, [&](const std::vector<TileFrame>& tiles) {
+        if (job.writeTiles)
+            for (const auto& t : tiles)
+                render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
+    });
     ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(),
                          node.glDescription());
     return master.run();

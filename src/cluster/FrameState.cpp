@@ -37,6 +37,7 @@ nlohmann::json FrameState::toJson() const {
     if (tf) j["tf"] = transferFunctionToJson(*tf);
     if (method) j["method"] = render::methodName(*method);
     if (mode) j["mode"] = render::modeName(*mode);
+    if (fallbackBudget) j["fallback_budget"] = *fallbackBudget;
     return j;
 }
 
@@ -58,6 +59,7 @@ FrameState FrameState::fromJson(const nlohmann::json& j) {
             s.mode = render::parseMode(j["mode"].get<std::string>());
             if (!s.mode) throw FormatError("frame state from the front-end names an unknown mode");
         }
+        if (j.contains("fallback_budget")) s.fallbackBudget = j["fallback_budget"].get<uint64_t>();
         return s;
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(fmt::format("frame state from the front-end is malformed: {}", e.what()));

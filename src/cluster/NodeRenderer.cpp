@@ -87,7 +87,10 @@ struct NodeRenderer::Impl {
 
     void poll() {
         if (!pending && !requestTile.empty() && appliedLevel > loadFinest) pending = loader->take();
-        if (auto r = loader->takePrefetchReport()) add(stats.prefetch, r->stats);
+        if (auto r = loader->takePrefetchReport()) {
+            add(stats.prefetch, r->stats);
+            stats.cacheFull = r->cacheFull;
+        }
     }
 
     /// Uploads batches until the textures are at loadLevel(level), waiting for loads if needed.
@@ -160,6 +163,7 @@ NodeStats NodeRenderer::stats() const {
         s.cacheLimit = c->byteLimit();
         s.evictions = cs.evictions;
     }
+    s.fallbackLevel = m.fallbackLevel;
     s.loading = m.loader->state() == TileLoader::State::Loading;
     s.prefetching = m.loader->state() == TileLoader::State::Prefetching;
     return s;
@@ -195,6 +199,13 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     }
     if (state.method) m.params.method = *state.method;
     if (state.mode) m.params.mode = *state.mode;
+    if (state.fallbackBudget && *state.fallbackBudget != mSetup.options.fallbackBudget) {
+        m.dropPlan();  // which tiles load depends on the fallback's level
+        m.wallRenderer->dropFallback();
+        mSetup.options.fallbackBudget = *state.fallbackBudget;
+        m.fallbackLevel = m.wallRenderer->fallback(mSetup.options).level();
+        changed = true;
+    }
     const auto& manifest = m.store.manifest();
     const auto& o = mSetup.options;
 
@@ -240,7 +251,7 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
         changed = changed || m.appliedLevel != before;
     }
 
-    // The wall at rest: the same state draws the same pictures.
+    // The wall at rest: the same still state draws the same pictures.
     nlohmann::json keyJson = state.toJson();
     keyJson.erase("frame");
     keyJson.erase("tf");
@@ -248,7 +259,7 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     keyJson.erase("mode");
     keyJson["params"] = {render::methodName(m.params.method), render::modeName(m.params.mode)};
     const std::string frameKey = keyJson.dump();
-    if (!changed && frameKey == m.lastKey && !m.lastFrame.empty()) {
+    if (!changed && !state.interacting && frameKey == m.lastKey && !m.lastFrame.empty()) {
         auto out = m.lastFrame;
         for (auto& f : out) f.loadMs = f.uploadMs = f.renderMs = 0, f.warnings.clear();
         return out;

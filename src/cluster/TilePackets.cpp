@@ -39,6 +39,8 @@ void addNodeStats(NodeStats& a, const NodeStats& b) {
     a.refineSteps = std::max(a.refineSteps, b.refineSteps);
     a.loading = a.loading || b.loading;
     a.prefetching = a.prefetching || b.prefetching;
+    a.cacheFull = a.cacheFull || b.cacheFull;
+    a.fallbackLevel = std::max(a.fallbackLevel, b.fallbackLevel);
 }
 
 std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats) {
@@ -73,7 +75,9 @@ std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& sta
                          {"cache", {stats.cacheBytes, stats.cacheLimit, stats.evictions}},
                          {"steps", stats.refineSteps},
                          {"loading", stats.loading},
-                         {"prefetching", stats.prefetching}}}}
+                         {"prefetching", stats.prefetching},
+                         {"cache_full", stats.cacheFull},
+                         {"fallback_level", stats.fallbackLevel}}}}
             .dump();
     const uint32_t n = uint32_t(header.size());
     std::string out;
@@ -108,6 +112,8 @@ FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host
         out.nodes.refineSteps = node.at("steps");
         out.nodes.loading = node.at("loading");
         out.nodes.prefetching = node.at("prefetching");
+        out.nodes.cacheFull = node.at("cache_full");
+        out.nodes.fallbackLevel = node.at("fallback_level");
         for (const auto& t : header.at("tiles")) {
             TilePacket p;
             p.rank = rank;

@@ -1,12 +1,10 @@
-// Viewer.cpp — the frame loop: input, interaction state, refinement switches, tile renders,
-// composition, HUD.
+// Viewer.cpp — the front-end's loop: input, frame states, the fallback's calibration, the
+// refinement clock, the window's mosaic and HUD, the event log.
 #include "voxwall/viewer/Viewer.h"
-
-#define GLFW_INCLUDE_NONE
-#include <GLFW/glfw3.h>
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <deque>
 #include <optional>
@@ -15,536 +13,492 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "voxwall/cluster/TileLoader.h"
+#include "Hud.h"
+#include "voxwall/cluster/LocalTransport.h"
+#include "voxwall/cluster/NodeRenderer.h"
+#include "voxwall/cluster/RefinementClock.h"
 #include "voxwall/core/Error.h"
-#include "voxwall/render/BitmapText.h"
-#include "voxwall/render/FallbackTexture.h"
-#include "voxwall/render/Framebuffer.h"
 #include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/ImagePresenter.h"
 #include "voxwall/render/TransferFunction.h"
-#include "voxwall/render/VolumeRenderer.h"
 #include "voxwall/render/WallMosaic.h"
-#include "voxwall/render/WallRenderer.h"
-#include "Hud.h"
 #include "voxwall/viewer/EventLog.h"
 #include "voxwall/viewer/InputScript.h"
 #include "voxwall/viewer/Interaction.h"
-#include "voxwall/viewer/RefinementClock.h"
 
 namespace voxwall::viewer {
-
-using cluster::LevelBatch;
-using cluster::TileLoader;
-using cluster::TileRequest;
-using cluster::add;
 
 namespace {
 
 constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when nothing changes
-using hud::kDim;
-using hud::kLoading;
-using hud::kText;
-using hud::megabytes;
-using hud::statsJson;
+/// At rest the nodes still get a frame this often: their windows stay responsive, and their
+/// prefetch progress reaches the HUD. The frame is the last one, which the nodes reuse.
+constexpr double kHeartbeatMs = 200;
+
+store::ReadStats minus(const store::ReadStats& a, const store::ReadStats& b) {
+    return {a.bytesRead - b.bytesRead, a.bricksRead - b.bricksRead, a.bricksEmpty - b.bricksEmpty,
+            a.cacheHits - b.cacheHits, a.cacheMisses - b.cacheMisses};
+}
+
+void checkOptions(const ViewerOptions& o) {
+    if (!(o.minFps > 0)) throw ValueError("--min-fps must be positive");
+    if (!(o.refineMs >= 0)) throw ValueError("--refine-ms must be >= 0");
+    if (o.windowWidth < 16) throw ValueError("--window-width must be at least 16");
+}
 
 }  // namespace
 
-struct Viewer::Impl {
-    struct TileSlot {
-        int col = 0, row = 0;
-        int x = 0, y = 0, w = 1, h = 1;  ///< rectangle in the wall area (window pixels)
-        std::optional<render::VolumeTexture> texture;
-        int level = -1;       ///< level of texture (-1: none)
-        bool hasData = true;  ///< the last plan gave this tile a box
-        std::unique_ptr<render::Framebuffer> fb;
-    };
+double controlWindowFactor(const ViewerOptions& options) {
+    return std::min(1.0, double(options.windowWidth) / options.wall.canvasPx()[0]);
+}
 
-    store::VolumeStore& store;
-    const store::Manifest& manifest;
-    ViewerOptions o;
-    EventLog log;
-    std::unique_ptr<render::GlfwWindow> window;
-    std::unique_ptr<render::ImagePresenter> presenter;
-    std::unique_ptr<render::VolumeRenderer> renderer;
-    std::unique_ptr<render::FallbackTexture> fallback;
-    std::unique_ptr<render::WallMosaic> mosaic;
-    std::unique_ptr<TileLoader> loader;
-    std::optional<InputScript> script;
-    Interaction in;
-    RefinementClock clock;
-    glm::dvec3 extent{1.0};
-    std::vector<TileSlot> slots;
-    std::vector<size_t> requestSlot;  ///< loader request index -> slot
-    double factor = 1;  ///< window pixels per wall pixel
-    int wallW = 1, wallH = 1, stripH = 0, textScale = 1;
+/// One machine: this process is the render node too.
+struct Viewer::Local {
+    std::unique_ptr<cluster::NodeRenderer> node;
+    std::unique_ptr<cluster::LocalTransport> transport;
+    cluster::ClusterInfo info;
 
-    bool renderDirty = true, composeDirty = true;
-
-    // Measurements.
-    ViewerSummary summary;
-    double fallbackMsSum = 0;
-    double lastRenderMs = 0;
-    std::deque<double> presentTimes;
-    double releaseMs = 0;
-    store::ReadStats refinementStats, totalPrefetch;
-    render::Image composed;
-
-    Impl(store::VolumeStore& s, ViewerOptions opts)
-        : store(s),
-          manifest(s.manifest()),
-          o(std::move(opts)),
-          in(o.view, o.params, o.tf, o.settleMs, o.hud, o.levelOverlay),
-          clock(o.refineMs) {}
-
-    // --- setup ---------------------------------------------------------------------------
-    void setup();
-    void loadFallback(uint64_t budget);
-    void calibrateFallback();
-
-    // --- per frame -----------------------------------------------------------------------
-    void handle(const InputEvent& e, double now);
-    void beginInteraction();
-    void startRefinement(double now);
-    void applyBatch(LevelBatch& b, double now);
-    bool showingFallback() const {
-        return in.interacting || !clock.active() || clock.showingFallback();
+    Local(store::VolumeStore& store, const ViewerOptions& o) {
+        cluster::NodeSetup setup;
+        setup.wall = o.wall;
+        setup.plan = o.plan;
+        setup.options.params = o.params;
+        setup.options.scale = controlWindowFactor(o);
+        setup.options.fallbackBudget = o.fallbackBudget;
+        setup.tf = render::TransferFunction::resolve(o.tf);
+        for (size_t i = 0; i < o.wall.tiles.size(); ++i) setup.tiles.push_back(i);
+        setup.cacheBytes = o.cacheBytes;
+        setup.prefetch = o.prefetch;
+        node = std::make_unique<cluster::NodeRenderer>(store, std::move(setup), o.platform);
+        transport = std::make_unique<cluster::LocalTransport>(*node);
+        info.ranks = 1;
+        info.fallbackLevel = node->fallbackLevel();
+        info.gl = node->glDescription();
     }
-    double renderWall();
+};
+
+struct Viewer::Impl {
+    Impl(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
+         const store::Manifest& manifest, ViewerOptions options, double tileScale,
+         int mosaicWidth);
+
+    ViewerSummary run();
+    void calibrateFallback();
+    void handle(const InputEvent& e, double now);
+    /// Sends the frame (unless nothing changed and a heartbeat is not due); true if sent.
+    bool frame(double now);
+    cluster::NodeReport sendFrame(cluster::FrameState st, double* ms);
+    void released(double now);
     void compose();
     void drawHud(render::Image& img);
     render::Image wallPicture() const {
-        return in.levelOverlay ? mosaic->levelsImage(manifest.levels) : mosaic->wallImage();
+        return in.levelOverlay ? mosaic.levelsImage(manifest.levels) : mosaic.wallImage();
     }
-    void saveScreenshot(const std::filesystem::path& file, bool wholeWindow = false);
-    InputScript::Status status() const;
-    double fps() const;
+    void screenshot(const std::filesystem::path& file, bool wholeWindow);
+    InputScript::Status status() const {
+        InputScript::Status st;
+        st.refined = !in.interacting && !in.dragging && !refining && clock.refined();
+        st.idle = st.refined && !nodes.loading && !nodes.prefetching;
+        return st;
+    }
+    double fps() const {
+        if (presentTimes.size() < 2) return 0;
+        return 1000.0 * double(presentTimes.size() - 1) /
+               std::max(1e-3, presentTimes.back() - presentTimes.front());
+    }
+    int fallbackLevel() const { return nodes.fallbackLevel; }
+
+    cluster::FrameTransport& transport;
+    const cluster::ClusterInfo info;
+    const store::Manifest& manifest;
+    const ViewerOptions o;
+    EventLog log;
+    std::optional<InputScript> script;
+    Interaction in;
+    cluster::RefinementClock clock;
+    render::WallMosaic mosaic;
+    std::unique_ptr<render::GlfwWindow> window;
+    std::unique_ptr<render::ImagePresenter> presenter;
+    int wallW = 1, wallH = 1, stripH = 0, textScale = 1;
+
+    // Frames sent.
+    int64_t frameNo = 0;
+    bool tfDirty = true, paramsDirty = true;
+    std::optional<uint64_t> fallbackBudget;  ///< to send (calibration)
+    std::string lastKey;
+    double lastFrameMs = -1e9, lastRenderMs = 0;
+    std::vector<cluster::TilePacket> tiles;
+    cluster::NodeStats nodes, atRelease, atStep;
+    // The refinement after a release: started once the nodes have planned the still view.
+    bool refining = false, refineStarted = false;
+    int shownTarget = INT_MAX;  ///< the finest target drawn since the release
+    double releaseMs = 0;
+
+    ViewerSummary summary;
+    double fallbackMsSum = 0;
+    std::deque<double> presentTimes;
+    render::Image composed;
+    bool composeDirty = true;
 };
 
-// --- setup -------------------------------------------------------------------------------
-
-void Viewer::Impl::setup() {
+Viewer::Impl::Impl(cluster::FrameTransport& t, const cluster::ClusterInfo& i,
+                   const store::Manifest& m, ViewerOptions options, double tileScale,
+                   int mosaicWidth)
+    : transport(t),
+      info(i),
+      manifest(m),
+      o(std::move(options)),
+      in(o.view, o.params, o.tf, o.settleMs, o.hud, o.levelOverlay),
+      clock(i.fallbackLevel, o.refineMs),
+      mosaic(o.wall, tileScale, mosaicWidth) {
+    checkOptions(o);
     // Bad scripts and log paths fail before a window opens.
     if (!o.script.empty()) script = InputScript::load(o.script);
     log.open(o.log);
-    const auto canvas = o.wall.canvasPx();
-    factor = std::min(1.0, double(o.windowWidth) / canvas[0]);
-    wallW = std::max(1, int(std::lround(canvas[0] * factor)));
-    wallH = std::max(1, int(std::lround(canvas[1] * factor)));
-    // The same strip WallMosaic::levelsImage adds for its legend, so both pictures fit.
-    const int legendScale = std::max(1, wallW / 600);
-    stripH = (render::bitmapTextHeight() + 6) * legendScale * 2;
+    nodes.fallbackLevel = info.fallbackLevel;
+    const render::Image wall = mosaic.wallImage();
+    wallW = wall.width;
+    wallH = wall.height;
+    // The strip WallMosaic::levelsImage adds for its legend, so both pictures fit.
+    stripH = (render::bitmapTextHeight() + 6) * std::max(1, wallW / 600) * 2;
     textScale = wallW >= 1200 ? 2 : 1;
-
-    window = std::make_unique<render::GlfwWindow>(wallW, wallH + stripH,
-                                                  fmt::format("voxwall view: {}", o.wall.name));
-    summary.gl = window->description();
+    render::WindowPlacement place;
+    if (o.besideTileWindows) place.position = std::array<int, 2>{wallW + 16, 0};
+    window = std::make_unique<render::GlfwWindow>(
+        wallW, wallH + stripH,
+        info.ranks > 1 ? fmt::format("voxwall view: {} wall, {} ranks", o.wall.name, info.ranks)
+                       : fmt::format("voxwall view: {}", o.wall.name),
+        place);
     presenter = std::make_unique<render::ImagePresenter>();
-    renderer = std::make_unique<render::VolumeRenderer>(render::volumeInfo(manifest));
-    renderer->setTransferFunction(render::TransferFunction::resolve(in.tfName()));
-    renderer->setEmptySpaceMap(
-        std::make_shared<render::EmptySpaceMap>(render::EmptySpaceMap::fromManifest(manifest)));
-    mosaic = std::make_unique<render::WallMosaic>(o.wall, factor, 1 << 30);
-    extent = view::volumeExtent(manifest);
-    for (const auto& t : o.wall.tiles) {
-        TileSlot s;
-        s.col = t.col;
-        s.row = t.row;
-        const auto px = o.wall.tileRectPx(t);
-        // Round the edges as WallMosaic does, so each render lands on its rectangle unscaled.
-        s.x = int(std::lround(px.x * factor));
-        s.y = int(std::lround(px.y * factor));
-        s.w = std::max(1, int(std::lround(px.right() * factor)) - s.x);
-        s.h = std::max(1, int(std::lround(px.bottom() * factor)) - s.y);
-        slots.push_back(std::move(s));
-    }
-
+    in.attach(*window, double(wallH) / (wallH + stripH));
+    summary.gl = info.gl;
     log.write("start", {{"wall", o.wall.name},
-                        {"tiles", slots.size()},
+                        {"tiles", o.wall.tiles.size()},
+                        {"ranks", info.ranks},
                         {"window", {wallW, wallH + stripH}},
-                        {"factor", factor},
-                        {"gl", summary.gl},
+                        {"factor", mosaic.factor()},
+                        {"gl", info.gl},
+                        {"control", window->description()},
                         {"levels", manifest.levels},
                         {"cacheBytes", o.cacheBytes},
-                        {"refineMs", o.refineMs}});
-    spdlog::info("view: {} wall ({} tiles) in a {}x{} window ({:.3f} of its pixels), {}",
-                 o.wall.name, slots.size(), wallW, wallH + stripH, factor, summary.gl);
-    calibrateFallback();
-    // The cache is set after the fallback is read: its bricks are resident on the GPU already.
-    if (o.cacheBytes > 0) store.setCache(std::make_shared<store::BrickCache>(o.cacheBytes));
-    loader = std::make_unique<TileLoader>(store, o.prefetch);
-    in.attach(*window, double(wallH) / (wallH + stripH));
+                        {"refineMs", o.refineMs},
+                        {"assignment", info.assignment}});
+    spdlog::info("view: {} wall ({} tiles) in a {}x{} window ({:.3f} of its pixels), {}{}",
+                 o.wall.name, o.wall.tiles.size(), wallW, wallH + stripH, mosaic.factor(),
+                 info.gl,
+                 info.ranks > 1 ? fmt::format(", {} render nodes", info.ranks - 1) : "");
 }
 
-void Viewer::Impl::loadFallback(uint64_t budget) {
-    fallback.reset();
-    fallback = std::make_unique<render::FallbackTexture>(store, budget);
-    for (const auto& w : fallback->warnings()) spdlog::warn("fallback texture: {}", w);
-    summary.fallbackLevel = fallback->level();
+cluster::NodeReport Viewer::Impl::sendFrame(cluster::FrameState st, double* ms) {
+    st.frame = frameNo++;
+    if (tfDirty) st.tf = render::TransferFunction::resolve(in.tfName());
+    if (paramsDirty) {
+        st.method = in.params.method;
+        st.mode = in.params.mode;
+    }
+    st.fallbackBudget = fallbackBudget;
+    const auto t0 = std::chrono::steady_clock::now();
+    const cluster::NodeReport report = transport.runFrame(st);
+    cluster::FrameTiles got = transport.collectTiles();
+    *ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    tfDirty = paramsDirty = false;
+    fallbackBudget.reset();
+    // Prefetch finished on some node since the last frame: what it read.
+    const store::ReadStats pre = minus(got.nodes.prefetch, nodes.prefetch);
+    if (pre.bytesRead > 0 || pre.bricksRead > 0 || got.nodes.cacheFull != nodes.cacheFull) {
+        log.write("prefetch", {{"refinement", summary.refinements},
+                               {"stats", hud::statsJson(pre)},
+                               {"cacheFull", got.nodes.cacheFull},
+                               {"evictions", got.nodes.evictions - nodes.evictions},
+                               {"bytesCached", got.nodes.cacheBytes}});
+        spdlog::info("prefetch: read {} in {} bricks; caches hold {}{}",
+                     hud::megabytes(pre.bytesRead), pre.bricksRead,
+                     hud::megabytes(got.nodes.cacheBytes),
+                     got.nodes.cacheFull ? " (full: stopped)" : "");
+    }
+    nodes = got.nodes;
+    tiles = std::move(got.tiles);
+    return report;
 }
 
 void Viewer::Impl::calibrateFallback() {
-    uint64_t budget = o.fallbackBudget;
+    // Whole-wall fallback frames at the start-up view, coarser until one meets --min-fps
+    // (paper 5.2: the fallback is chosen for a minimum frame rate while moving).
     for (;;) {
-        loadFallback(budget);
-        renderWall();  // warms shaders and the driver
-        const double ms = renderWall();
-        const int level = fallback->level();
+        cluster::FrameState st;
+        st.view = in.view;
+        st.interacting = true;
+        st.targetLevel = fallbackLevel();
+        double ms = 0;
+        sendFrame(st, &ms);  // warms shaders and the driver
+        sendFrame(st, &ms);
+        const int level = fallbackLevel();
         const bool ok = ms <= 1000.0 / o.minFps;
+        const bool last = level >= manifest.levels;
         log.write("fallback", {{"level", level},
-                               {"dims",
-                                {fallback->texture().dims().x, fallback->texture().dims().y,
-                                 fallback->texture().dims().z}},
-                               {"loadMs", fallback->times().loadMs},
                                {"frameMs", ms},
                                {"minFps", o.minFps},
-                               {"accepted", ok || level >= manifest.levels}});
-        spdlog::info(
-            "fallback texture: level {}, {} voxels, loaded in {:.0f} ms; a wall frame takes {:.1f} "
-            "ms{}",
-            level, toString(fallback->texture().dims()), fallback->times().loadMs, ms,
-            ok ? "" : fmt::format(" (over 1/{} s)", o.minFps));
-        if (ok || level >= manifest.levels) break;
-        // Coarser until the interaction frame rate holds (paper 5.2: chosen for a minimum rate).
-        budget = uint64_t(manifest.levelDims(level + 1).product());
+                               {"accepted", ok || last}});
+        spdlog::info("fallback texture: level {}; a wall frame takes {:.1f} ms{}", level, ms,
+                     ok ? "" : fmt::format(" (over 1/{} s)", o.minFps));
+        if (ok || last) break;
+        fallbackBudget = uint64_t(manifest.levelDims(level + 1).product());
     }
-}
-
-// --- input ---------------------------------------------------------------------------------
-
-void Viewer::Impl::beginInteraction() {
-    loader->cancel();
-    clock.stop();
-    // The old view's textures are of no use now; the fallback draws every tile.
-    for (auto& s : slots) {
-        s.texture.reset();
-        s.level = -1;
-    }
-    log.write("interaction", {{"frame", summary.frames}});
+    summary.fallbackLevel = fallbackLevel();
+    clock = cluster::RefinementClock(fallbackLevel(), o.refineMs);
+    for (const auto& p : tiles) mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
 }
 
 void Viewer::Impl::handle(const InputEvent& e, double now) {
     const auto c = in.apply(e, now, double(wallW) / wallH, summary.frames);
-    if (c.began) beginInteraction();
-    if (c.view || c.params) renderDirty = true;
-    if (c.tf) {
-        renderer->setTransferFunction(render::TransferFunction::resolve(in.tfName()));
-        renderDirty = true;
+    if (c.began) {
+        refining = false;
+        log.write("interaction", {{"frame", summary.frames}});
     }
+    if (c.tf) tfDirty = true;
+    if (c.params) paramsDirty = true;
     if (c.display) composeDirty = true;
     if (c.key) log.write("key", in.keyState(e.key));
 }
 
-// --- refinement ----------------------------------------------------------------------------
-
-void Viewer::Impl::startRefinement(double now) {
+void Viewer::Impl::released(double now) {
     in.refining();
+    clock.interact(now);  // refineMs counts from the release
+    refining = true;
+    refineStarted = false;
+    shownTarget = INT_MAX;
     releaseMs = now;
-    refinementStats = {};
+    atRelease = atStep = nodes;
     ++summary.refinements;
-    const auto t0 = std::chrono::steady_clock::now();
-    const view::WallPlan plan = view::planWall(manifest, o.wall, in.view, o.plan);
-    const double clipMs =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    std::vector<TileRequest> requests;
-    requestSlot.clear();
-    int finest = manifest.levels;
-    nlohmann::json budgetLevels = nlohmann::json::array();
-    for (const auto& tp : plan.tiles) {
-        const auto it = std::find_if(slots.begin(), slots.end(), [&](const TileSlot& s) {
-            return s.col == tp.col && s.row == tp.row;
-        });
-        VOXWALL_CHECK(it != slots.end());
-        it->hasData = tp.box.has_value();
-        budgetLevels.push_back(tp.level ? nlohmann::json(*tp.level) : nlohmann::json(nullptr));
-        if (!tp.box) continue;
-        requests.push_back({tp.col, tp.row, *tp.box, *tp.level});
-        requestSlot.push_back(size_t(it - slots.begin()));
-        finest = std::min(finest, *tp.level);
-    }
-    const int start = RefinementClock::startLevel(fallback->level(), finest);
-    clock.start(start, finest, now);
-    log.write("refine-start", {{"refinement", summary.refinements},
-                               {"frame", summary.frames},
-                               {"startLevel", start},
-                               {"finest", finest},
-                               {"budgetLevels", budgetLevels},
-                               {"tilesWithData", requests.size()},
-                               {"clipMs", clipMs},
-                               {"view", in.view.toJson()}});
-    spdlog::info("released: refining {} tiles from level {} to {} (clipping took {:.1f} ms)",
-                 requests.size(), start, finest, clipMs);
-    if (requests.empty()) {
-        clock.start(0, 0, now);
-        clock.switched(now);  // nothing to load: the wall shows no data
-    } else {
-        loader->start(std::move(requests), start);
-    }
-    renderDirty = true;
 }
 
-void Viewer::Impl::applyBatch(LevelBatch& b, double now) {
-    std::vector<std::string> warnings;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (size_t i = 0; i < b.tiles.size(); ++i) {
-        TileSlot& s = slots[requestSlot[i]];
-        if (b.tiles[i]) {
-            s.texture.reset();  // free the old one first: GPU memory holds one per tile
-            s.texture.emplace(
-                render::uploadOrCoarser(std::move(*b.tiles[i]), manifest.dims, warnings));
-            s.level = s.texture->level();
+bool Viewer::Impl::frame(double now) {
+    cluster::FrameState st;
+    st.view = in.view;
+    st.interacting = in.interacting;
+    st.targetLevel = clock.target();
+    const std::string key = nlohmann::json{{"view", st.view.toJson()},
+                                           {"interacting", st.interacting},
+                                           {"target", st.targetLevel}}
+                                .dump();
+    const bool same = !tfDirty && !paramsDirty && key == lastKey;
+    // At rest (nothing changed, the clock has nothing to step): heartbeats only.
+    if (same && (in.interacting || clock.refined()) && now - lastFrameMs < kHeartbeatMs)
+        return false;
+    double ms = 0;
+    const cluster::NodeReport report = sendFrame(st, &ms);
+    lastKey = key;
+    lastFrameMs = now;
+    if (same) {
+        // A heartbeat, or waiting for loads: the same picture (the nodes reused theirs).
+    } else {
+        for (const auto& p : tiles)
+            mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
+        composeDirty = true;
+        lastRenderMs = ms;
+        const bool fallback = st.interacting || st.targetLevel >= fallbackLevel();
+        ++summary.renderedFrames;
+        if (fallback) {
+            ++summary.fallbackFrames;
+            fallbackMsSum += ms;
+            summary.maxFallbackMs = std::max(summary.maxFallbackMs, ms);
         }
+        log.write("frame", {{"frame", summary.frames},
+                            {"shown", fallback ? "fallback" : "tiles"},
+                            {"level", fallback ? fallbackLevel() : st.targetLevel},
+                            {"target", st.targetLevel},
+                            {"dragging", in.dragging},
+                            {"interacting", st.interacting},
+                            {"ms", ms}});
     }
-    for (const auto& w : b.warnings) spdlog::warn("{}", w);
-    for (const auto& w : warnings) spdlog::warn("{}", w);
-    const double uploadMs =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    clock.switched(now);
-    ++summary.refineSteps;
-    add(summary.refineStats, b.stats);
-    add(refinementStats, b.stats);
-    log.write("refine", {{"refinement", summary.refinements},
-                         {"frame", summary.frames},
-                         {"level", b.level},
-                         {"tileLevels", b.tileLevels},
-                         {"fromCache", b.fromCache},
-                         {"progressive", b.progressive},
-                         {"stats", statsJson(b.stats)},
-                         {"warnings", b.warnings},
-                         {"loadMs", b.loadMs},
-                         {"uploadMs", uploadMs},
-                         {"sinceReleaseMs", now - releaseMs}});
-    spdlog::info(
-        "refine: level {} ({} tiles progressive, {} from cache): cache hits {}, misses {}, read {} "
-        "in {} bricks; "
-        "load {:.1f} ms, upload {:.1f} ms",
-        b.level, b.progressive, b.fromCache, b.stats.cacheHits, b.stats.cacheMisses,
-        megabytes(b.stats.bytesRead), b.stats.bricksRead, b.loadMs, uploadMs);
-    if (clock.done()) {
+    if (st.interacting) return true;
+    const int finest = std::clamp(report.finestLevel, 0, fallbackLevel());
+    if (refining && !refineStarted) {
+        // The nodes have planned the still view: now the levels to come are known.
+        refineStarted = true;
+        const int start = std::max(fallbackLevel() - 1, finest);
+        log.write("refine-start", {{"refinement", summary.refinements},
+                                   {"frame", summary.frames},
+                                   {"startLevel", start},
+                                   {"finest", finest},
+                                   {"view", in.view.toJson()}});
+        spdlog::info("released: refining from level {} to {}", start, finest);
+    }
+    const bool fallback = st.targetLevel >= fallbackLevel();
+    if (refining && !fallback && st.targetLevel < shownTarget) {
+        // A refinement step, drawn on every tile of every node in this frame.
+        shownTarget = st.targetLevel;
+        ++summary.refineSteps;
+        nlohmann::json levels = nlohmann::json::array();
+        for (const auto& p : tiles)
+            levels.push_back(p.frame.level ? nlohmann::json(*p.frame.level)
+                                           : nlohmann::json(nullptr));
+        const store::ReadStats read = minus(nodes.refine, atStep.refine);
+        atStep = nodes;
+        log.write("refine", {{"refinement", summary.refinements},
+                             {"frame", summary.frames},
+                             {"level", st.targetLevel},
+                             {"tileLevels", std::move(levels)},
+                             {"stats", hud::statsJson(read)},
+                             {"ms", ms},
+                             {"sinceReleaseMs", now - releaseMs}});
+        spdlog::info("refine: level {}: cache hits {}, misses {}, read {} in {} bricks",
+                     st.targetLevel, read.cacheHits, read.cacheMisses,
+                     hud::megabytes(read.bytesRead), read.bricksRead);
+    }
+    clock.update(now, report.readyForNext, report.finestLevel);
+    if (refining && clock.refined() && clock.target() >= st.targetLevel) {
+        const store::ReadStats read = minus(nodes.refine, atRelease.refine);
         log.write("refined", {{"refinement", summary.refinements},
-                              {"level", b.level},
-                              {"stats", statsJson(refinementStats)},
+                              {"level", st.targetLevel},
+                              {"stats", hud::statsJson(read)},
                               {"sinceReleaseMs", now - releaseMs}});
         spdlog::info("refined in {:.0f} ms: read {} ({} cache hits, {} misses)", now - releaseMs,
-                     megabytes(refinementStats.bytesRead), refinementStats.cacheHits,
-                     refinementStats.cacheMisses);
+                     hud::megabytes(read.bytesRead), read.cacheHits, read.cacheMisses);
+        refining = false;
     }
-    renderDirty = true;
-}
-
-// --- drawing -------------------------------------------------------------------------------
-
-double Viewer::Impl::renderWall() {
-    const auto t0 = std::chrono::steady_clock::now();
-    const bool fb = !loader || showingFallback();
-    for (auto& s : slots) {
-        if (!s.fb || s.fb->width() != s.w || s.fb->height() != s.h)
-            s.fb = std::make_unique<render::Framebuffer>(s.w, s.h);
-        s.fb->clear();
-        const render::VolumeTexture* tex =
-            fb ? &fallback->texture() : (s.hasData && s.texture ? &*s.texture : nullptr);
-        std::optional<int> level;
-        if (tex) {
-            const auto tv = view::tileView(o.wall, in.view, extent, s.col, s.row);
-            renderer->render(*tex, tv.objectToClip, in.params, *s.fb);
-            level = tex->level();
-        }
-        mosaic->place(s.col, s.row, s.fb->read().toImage(in.params.background), level);
-    }
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    lastRenderMs = ms;
-    composeDirty = true;
-    return ms;
-}
-
-double Viewer::Impl::fps() const {
-    if (presentTimes.size() < 2) return 0;
-    return 1000.0 * double(presentTimes.size() - 1) /
-           std::max(1e-3, presentTimes.back() - presentTimes.front());
+    return true;
 }
 
 void Viewer::Impl::drawHud(render::Image& img) {
     const int sc = textScale;
+    const int f = fallbackLevel(), target = clock.target();
     std::vector<std::string> lines;
-    const auto cache = store.cache() ? store.cache()->stats() : store::CacheStats{};
     if (in.interacting)
-        lines.push_back(fmt::format("FALLBACK L{}  MOVING", fallback->level()));
-    else if (clock.done())
-        lines.push_back(
-            fmt::format("LEVEL {}  DONE{}", clock.shownLevel(),
-                        loader->state() == TileLoader::State::Prefetching ? "  PREFETCHING" : ""));
-    else if (clock.active())
-        lines.push_back(
-            clock.showingFallback()
-                ? fmt::format("FALLBACK L{}  LOADING L{}", fallback->level(), clock.nextLevel())
-                : fmt::format("LEVEL {}  LOADING L{}", clock.shownLevel(), clock.nextLevel()));
+        lines.push_back(fmt::format("FALLBACK L{}  MOVING", f));
+    else if (clock.refined())
+        lines.push_back(fmt::format("LEVEL {}  DONE{}", std::min(target, f),
+                                    nodes.prefetching ? "  PREFETCHING" : ""));
+    else if (target >= f)
+        lines.push_back(fmt::format("FALLBACK L{}  LOADING L{}", f, target - 1));
     else
-        lines.push_back(fmt::format("FALLBACK L{}", fallback->level()));
-    lines.push_back(fmt::format("FPS {:.1f}  FRAME {:.1f} MS", fps(), lastRenderMs));
+        lines.push_back(fmt::format("LEVEL {}  LOADING L{}", target, target - 1));
+    lines.push_back(fmt::format("FPS {:.1f}  FRAME {:.1f} MS{}", fps(), lastRenderMs,
+                                info.ranks > 1 ? fmt::format("  {} RANKS", info.ranks) : ""));
     lines.push_back(hud::upper(fmt::format("{}  {}  TF {}", render::methodName(in.params.method),
-                                      render::modeName(in.params.mode), in.tfName())));
-    lines.push_back(fmt::format("CACHE HITS {}  MISSES {}  READ {}", summary.refineStats.cacheHits,
-                                summary.refineStats.cacheMisses,
-                                megabytes(summary.refineStats.bytesRead)));
-    lines.push_back(fmt::format("CACHE {} / {}  PREFETCH {}", megabytes(cache.bytesCached),
-                                megabytes(o.cacheBytes), megabytes(totalPrefetch.bytesRead)));
-    // Per tile: its level and whether it is still loading.
-    const int next = clock.nextLevel();
-    for (const auto& s : slots) {
-        if (in.levelOverlay) break;  // the overlay labels every tile already
-        std::string label;
-        bool loading = false;
-        if (in.interacting || !clock.active() || clock.showingFallback()) {
-            label = "FALLBACK";
-            loading = !in.interacting && clock.active();
-        } else if (!s.hasData) {
-            label = "NO DATA";
-        } else {
-            label = fmt::format("L{}", s.level);
-            for (size_t i = 0; i < requestSlot.size(); ++i)
-                if (&slots[requestSlot[i]] == &s && next >= 0 && s.level > next) loading = true;
+                                           render::modeName(in.params.mode), in.tfName())));
+    lines.push_back(fmt::format("CACHE HITS {}  MISSES {}  READ {}", nodes.refine.cacheHits,
+                                nodes.refine.cacheMisses, hud::megabytes(nodes.refine.bytesRead)));
+    lines.push_back(fmt::format("CACHE {} / {}  PREFETCH {}", hud::megabytes(nodes.cacheBytes),
+                                hud::megabytes(nodes.cacheLimit),
+                                hud::megabytes(nodes.prefetch.bytesRead)));
+    if (!in.levelOverlay) {  // the overlay labels every tile already
+        const double k = mosaic.factor();
+        const bool loadingNow = !in.interacting && !clock.refined();
+        for (const auto& p : tiles) {
+            const auto px = o.wall.tileRectPx(o.wall.tile(p.frame.col, p.frame.row));
+            const int x = int(std::lround(px.x * k)), y = int(std::lround(px.y * k));
+            const int w = int(std::lround(px.right() * k)) - x;
+            std::string label = !p.frame.level    ? std::string("NO DATA")
+                                : p.frame.fallback ? std::string("FALLBACK")
+                                                   : fmt::format("L{}", *p.frame.level);
+            // Still refining: a tile at the target (or on the fallback) may get the next level.
+            const bool loading =
+                loadingNow && p.frame.level && (p.frame.fallback || *p.frame.level <= target);
+            if (loading) {
+                const std::string full = fmt::format("{} (L{})", label, target - 1);
+                if (render::bitmapTextWidth(full, sc) + 6 * sc <= w) label = full;
+            }
+            hud::tileLabel(img, x, y, label,
+                           loading ? hud::kLoading : p.frame.level ? hud::kText : hud::kDim, sc);
         }
-        // Loading: the level being loaded in brackets, dropped where the tile is too narrow.
-        if (loading) {
-            const std::string full = fmt::format("{} (L{})", label, next);
-            if (render::bitmapTextWidth(full, sc) + 6 * sc <= s.w) label = full;
-        }
-        hud::tileLabel(img, s.x, s.y, label,
-                       loading ? kLoading : s.hasData || in.interacting ? kText : kDim, sc);
     }
     hud::box(img, lines, sc);
 }
 
 void Viewer::Impl::compose() {
-    render::Image img = hud::window(wallPicture(), wallH, stripH, !in.levelOverlay);
-    if (in.hud) drawHud(img);
-    composed = std::move(img);
+    composed = hud::window(wallPicture(), wallH, stripH, !in.levelOverlay);
+    if (in.hud) drawHud(composed);
     composeDirty = false;
 }
 
-void Viewer::Impl::saveScreenshot(const std::filesystem::path& file, bool wholeWindow) {
+void Viewer::Impl::screenshot(const std::filesystem::path& file, bool wholeWindow) {
     render::writePng(file, wholeWindow ? composed : wallPicture());
     log.write("screenshot", {{"file", file.string()},
                              {"frame", summary.frames},
-                             {"fallback", showingFallback()},
+                             {"fallback", in.interacting},
                              {"window", wholeWindow}});
     spdlog::info("screenshot: {}", file.string());
 }
 
-InputScript::Status Viewer::Impl::status() const {
-    InputScript::Status st;
-    st.refined = !in.interacting && !in.dragging && clock.done();
-    st.idle = st.refined && loader->state() == TileLoader::State::Idle;
-    return st;
-}
-
-// --- the loop ------------------------------------------------------------------------------
-
-Viewer::Viewer(store::VolumeStore& store, ViewerOptions options)
-    : mImpl(std::make_unique<Impl>(store, std::move(options))) {
-    if (!(mImpl->o.minFps > 0)) throw ValueError("--min-fps must be positive");
-    if (!(mImpl->o.refineMs >= 0)) throw ValueError("--refine-ms must be >= 0");
-    if (mImpl->o.windowWidth < 16) throw ValueError("--window-width must be at least 16");
-    mImpl->setup();
-}
-
-Viewer::~Viewer() = default;
-
-ViewerSummary Viewer::run() {
-    Impl& m = *mImpl;
-    // The start-up view counts as a finished interaction: refine it at once.
-    m.in.startSettled();
-    while (!m.in.quit && !m.window->shouldClose()) {
-        const double frameStart = m.log.nowMs();
-        m.window->pollEvents();
-        std::vector<InputEvent> events = m.in.takePending();
-        if (m.script) {
-            auto scripted = m.script->poll(frameStart / 1000.0, m.status());
+ViewerSummary Viewer::Impl::run() {
+    calibrateFallback();
+    in.startSettled();  // the start-up view counts as a finished interaction
+    while (!in.quit && !window->shouldClose()) {
+        const double now = log.nowMs();
+        window->pollEvents();
+        std::vector<InputEvent> events = in.takePending();
+        if (script) {
+            auto scripted = script->poll(now / 1000.0, status());
             events.insert(events.end(), scripted.begin(), scripted.end());
         }
-        for (const auto& e : events) m.handle(e, frameStart);
+        for (const auto& e : events) handle(e, now);
+        if (in.settled(now)) released(now);
+        if (in.interacting) clock.interact(now);
+        frame(now);
 
-        if (m.in.settled(frameStart)) m.startRefinement(frameStart);
-        if (!m.in.interacting && m.clock.due(frameStart)) {
-            if (auto batch = m.loader->take()) {
-                VOXWALL_CHECK(batch->level == m.clock.nextLevel());
-                m.applyBatch(*batch, frameStart);
-            }
-        }
-        if (auto r = m.loader->takePrefetchReport()) {
-            add(m.summary.prefetchStats, r->stats);
-            add(m.totalPrefetch, r->stats);
-            const auto cs = m.store.cache()->stats();
-            m.log.write("prefetch", {{"refinement", m.summary.refinements},
-                                     {"boxes", r->boxes},
-                                     {"cacheFull", r->cacheFull},
-                                     {"cancelled", r->cancelled},
-                                     {"stats", statsJson(r->stats)},
-                                     {"ms", r->ms},
-                                     {"bytesCached", cs.bytesCached},
-                                     {"evictions", cs.evictions}});
-            spdlog::info("prefetch: {} boxes, read {} in {} bricks, {:.0f} ms; cache holds {}{}",
-                         r->boxes, megabytes(r->stats.bytesRead), r->stats.bricksRead, r->ms,
-                         megabytes(cs.bytesCached), r->cacheFull ? " (full: stopped)" : "");
-            m.composeDirty = true;
-        }
-        m.loader->rethrow();
-
-        if (m.renderDirty) {
-            const bool fb = m.showingFallback();
-            const double ms = m.renderWall();
-            m.renderDirty = false;
-            ++m.summary.renderedFrames;
-            if (fb) {
-                ++m.summary.fallbackFrames;
-                m.fallbackMsSum += ms;
-                m.summary.maxFallbackMs = std::max(m.summary.maxFallbackMs, ms);
-            }
-            m.log.write("frame", {{"frame", m.summary.frames},
-                                  {"shown", fb ? "fallback" : "tiles"},
-                                  {"level", fb ? m.fallback->level() : m.clock.shownLevel()},
-                                  {"dragging", m.in.dragging},
-                                  {"interacting", m.in.interacting},
-                                  {"ms", ms}});
-        }
-        // The HUD's fps and loading state change without a new render.
-        if (m.in.hud) m.composeDirty = true;
-        if (m.composeDirty) m.compose();
-        for (const auto& [f, whole] : m.in.screenshots) m.saveScreenshot(f, whole);
-        m.in.screenshots.clear();
-        const auto fbSize = m.window->framebufferSize();
-        m.presenter->present(m.composed, fbSize[0], fbSize[1]);
-        m.window->swapBuffers();
-        ++m.summary.frames;
-        m.presentTimes.push_back(m.log.nowMs());
-        while (m.presentTimes.size() > 2 && m.presentTimes.back() - m.presentTimes.front() > 1000)
-            m.presentTimes.pop_front();
-        if (m.o.frames > 0 && m.summary.frames >= m.o.frames) break;
+        if (in.hud) composeDirty = true;  // fps and loading state change between frames
+        if (composeDirty) compose();
+        for (const auto& [file, whole] : in.screenshots) screenshot(file, whole);
+        in.screenshots.clear();
+        window->makeCurrent();  // a local node renders in a context of its own
+        const auto fb = window->framebufferSize();
+        presenter->present(composed, fb[0], fb[1]);
+        window->swapBuffers();
+        ++summary.frames;
+        presentTimes.push_back(log.nowMs());
+        while (presentTimes.size() > 2 && presentTimes.back() - presentTimes.front() > 1000)
+            presentTimes.pop_front();
+        if (o.frames > 0 && summary.frames >= o.frames) break;
         // Nothing moving and nothing to draw: do not spin the (shared) CPU.
-        const double spent = m.log.nowMs() - frameStart;
-        if (!m.in.dragging && spent < kIdleFrameMs)
+        const double spent = log.nowMs() - now;
+        if (!in.dragging && spent < kIdleFrameMs)
             std::this_thread::sleep_for(
                 std::chrono::duration<double, std::milli>(kIdleFrameMs - spent));
     }
-    m.loader->cancel();
-    if (!m.o.screenshot.empty()) m.saveScreenshot(m.o.screenshot);
-    m.summary.meanFallbackMs =
-        m.summary.fallbackFrames ? m.fallbackMsSum / m.summary.fallbackFrames : 0;
-    if (m.store.cache()) m.summary.cache = m.store.cache()->stats();
-    const auto& s = m.summary;
-    m.log.write("exit", {{"frames", s.frames},
-                         {"renderedFrames", s.renderedFrames},
-                         {"fallbackFrames", s.fallbackFrames},
-                         {"maxFallbackMs", s.maxFallbackMs},
-                         {"meanFallbackMs", s.meanFallbackMs},
-                         {"refinements", s.refinements},
-                         {"refineSteps", s.refineSteps},
-                         {"refineStats", statsJson(s.refineStats)},
-                         {"prefetchStats", statsJson(s.prefetchStats)},
-                         {"bytesCached", s.cache.bytesCached},
-                         {"evictions", s.cache.evictions}});
+    if (!o.screenshot.empty()) screenshot(o.screenshot, false);
+    transport.finish();
+    auto& s = summary;
+    s.meanFallbackMs = s.fallbackFrames ? fallbackMsSum / s.fallbackFrames : 0;
+    s.refineStats = nodes.refine;
+    s.prefetchStats = nodes.prefetch;
+    s.cache.bytesCached = nodes.cacheBytes;
+    s.cache.evictions = nodes.evictions;
+    log.write("exit", {{"frames", s.frames},
+                       {"renderedFrames", s.renderedFrames},
+                       {"fallbackFrames", s.fallbackFrames},
+                       {"maxFallbackMs", s.maxFallbackMs},
+                       {"meanFallbackMs", s.meanFallbackMs},
+                       {"refinements", s.refinements},
+                       {"refineSteps", s.refineSteps},
+                       {"refineStats", hud::statsJson(s.refineStats)},
+                       {"prefetchStats", hud::statsJson(s.prefetchStats)},
+                       {"bytesCached", s.cache.bytesCached},
+                       {"evictions", s.cache.evictions}});
     return s;
+}
+
+Viewer::Viewer(store::VolumeStore& store, ViewerOptions options) {
+    checkOptions(options);
+    const double factor = controlWindowFactor(options);
+    mLocal = std::make_unique<Local>(store, options);
+    mImpl = std::make_unique<Impl>(*mLocal->transport, mLocal->info, store.manifest(),
+                                   std::move(options), factor, 1 << 30);
+}
+
+Viewer::Viewer(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
+               const store::Manifest& manifest, ViewerOptions options, double tileScale,
+               int mosaicWidth)
+    : mImpl(std::make_unique<Impl>(transport, info, manifest, std::move(options), tileScale,
+                                   mosaicWidth)) {}
+
+Viewer::~Viewer() {
+    mImpl.reset();  // the window first, then the local node
+    mLocal.reset();
+}
+
+ViewerSummary Viewer::run() {
+    return mImpl->run();
 }
 
 }  // namespace voxwall::viewer

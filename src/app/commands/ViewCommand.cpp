@@ -10,7 +10,6 @@
 #include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/store/VolumeStore.h"
-#include "voxwall/viewer/ClusterViewer.h"
 #include "voxwall/viewer/Viewer.h"
 
 namespace voxwall::app {
@@ -60,15 +59,18 @@ int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     job.options.scale = c.windowed ? factor : 1.0;
     job.writeTiles = false;
     r.cluster.refineMs = o.refineMs;
-    r.cluster.mosaicWidth = std::max(1, int(std::lround(factor * o.wall.canvasPx()[0])));
+    // The nodes send their tiles scaled to the control window's mosaic.
+    r.cluster.mosaicWidth =
+        c.windowed ? 1 << 30 : std::max(1, int(std::lround(factor * o.wall.canvasPx()[0])));
     r.cluster.windows = {true, c.windowed, factor};
     r.cluster.cacheBytes = o.cacheBytes;
     r.cluster.prefetch = o.prefetch;
     return cluster::runDistributedFrontEnd(
         r, [&](cluster::FrameTransport& transport, const cluster::ClusterInfo& info) {
             const store::VolumeStore store(c.store);
-            printSummary(
-                viewer::runClusterViewer(transport, info, store.manifest(), o, job.options.scale));
+            viewer::Viewer v(transport, info, store.manifest(), o, job.options.scale,
+                             r.cluster.mosaicWidth);
+            printSummary(v.run());
             return 0;
         });
 }

@@ -35,6 +35,9 @@ struct FrameState {
     std::optional<render::TransferFunction> tf;  ///< set on frame 0 and when it changes
     std::optional<render::Method> method;        ///< set when it changes (viewer key M)
     std::optional<render::Mode> mode;            ///< set when it changes (viewer key O)
+    /// Set when it changes: the fallback texture's voxel budget (the viewer makes it coarser
+    /// until a fallback frame of the whole wall meets --min-fps).
+    std::optional<uint64_t> fallbackBudget;
 
     nlohmann::json toJson() const;
     /// FormatError if a key is missing or malformed (a version mismatch between nodes).

@@ -8,8 +8,8 @@
 // to the tile's budget level; when done, it prefetches the hull around each tile into the
 // cache. The next level loads while the current one is shown. The texture uploaded for level k
 // holds the plan's box widened by one level-k voxel on each side (as WallRenderer does), so a
-// tile's final picture is the one a single-process `voxwall render` draws. A frame whose state
-// equals the last one's (the wall at rest) reuses the last pictures.
+// tile's final picture is the one a single-process `voxwall render` draws. A still frame whose
+// state equals the last one's (the wall at rest) reuses the last pictures.
 #pragma once
 
 #include <climits>
@@ -46,6 +46,8 @@ struct NodeStats {
     uint64_t cacheBytes = 0, cacheLimit = 0, evictions = 0;
     int refineSteps = 0;        ///< level batches applied
     bool loading = false, prefetching = false;
+    bool cacheFull = false;     ///< the last prefetch stopped rather than evict
+    int fallbackLevel = 0;      ///< of the fallback texture now (the coarsest of the nodes)
 };
 
 /// One tile of one frame, as drawn.

@@ -60,6 +60,8 @@ class WallRenderer {
                 const std::function<void(TileResult&)>& sink, double clipMs = 0);
 
     const FallbackTexture& fallback(const WallRenderOptions& options);
+    /// Frees the fallback texture; the next fallback() loads it again (with a new budget).
+    void dropFallback() { mFallback.reset(); }
     VolumeRenderer& renderer() { return *mRenderer; }
 
   private:

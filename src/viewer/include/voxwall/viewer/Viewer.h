@@ -1,14 +1,19 @@
-// voxwall/viewer/Viewer.h — the interactive viewer on one machine: one window showing the whole
-// wall scaled down, bezels drawn (paper section 5.2, with the caching and prefetch of its
-// future work).
+// voxwall/viewer/Viewer.h — `voxwall view`: the interactive front-end (paper section 5.2, with
+// the caching and prefetch of its future work), on one machine or on a cluster.
 //
-// While the view moves every tile draws the resident fallback texture, whose level is made
-// coarser at start-up until a whole-wall frame meets --min-fps. When the interaction ends the
-// wall is planned (frustum clipping, level per tile), a TileLoader reads the tiles level by
-// level on a worker thread, and a RefinementClock switches all tiles to the next level in the
-// same frame. The wall is composed on the CPU (WallMosaic) from per-tile renders at the
-// window's scale and shown through the render module's ImagePresenter, so the viewer itself
-// issues no GL calls.
+// Its window shows the whole wall scaled down, bezels drawn, composed from the tiles the render
+// node(s) drew this frame, with a heads-up display; input (Interaction) moves the view. Each
+// frame it sends the nodes a cluster::FrameState through a FrameTransport: the view, whether it
+// is moving (then every tile draws the resident fallback texture, made coarser at start-up
+// until a whole-wall frame meets --min-fps), the refinement clock's target level
+// (cluster::RefinementClock: one level finer each --refine-ms once every node has it loaded, so
+// all tiles switch in the same frame), and the transfer function, method and mode when a key
+// changed them. The nodes plan their tiles when the view comes to rest, load them level by level
+// through a BrickCache, and prefetch the hull around each tile while idle (cluster::TileLoader).
+//
+// On one machine the node is a NodeRenderer in this process that draws every tile at the
+// window's scale (LocalTransport); under mpirun the nodes are ranks 1..N-1, each drawing its
+// tiles into its own windows and swapping after the swap barrier (docs/CLUSTER.md).
 #pragma once
 
 #include <cstdint>
@@ -16,6 +21,9 @@
 #include <memory>
 #include <string>
 
+#include "voxwall/cluster/ClusterRender.h"
+#include "voxwall/cluster/FrameTransport.h"
+#include "voxwall/render/GlContext.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/store/BrickCache.h"
 #include "voxwall/store/VolumeStore.h"
@@ -38,6 +46,7 @@ struct ViewerOptions {
     uint64_t cacheBytes = uint64_t{256} << 20;  ///< BrickCache limit; 0: no cache
     bool prefetch = true;
     int windowWidth = 1280;  ///< wall area width in pixels (never above the wall's)
+    render::GlPlatform platform = render::GlPlatform::Auto;  ///< the local node's context
     /// Cluster, --windowed: the nodes' tile windows fill the screen's top-left at this scale,
     /// so the control window opens to their right.
     bool besideTileWindows = false;
@@ -58,19 +67,30 @@ struct ViewerSummary {
 
 class Viewer {
   public:
-    /// Sets the store's cache (options.cacheBytes). Opens the window: RuntimeError without a
-    /// display.
+    /// On one machine: a NodeRenderer here draws every tile; sets the store's cache
+    /// (options.cacheBytes). Opens the window: RuntimeError without a display.
     Viewer(store::VolumeStore& store, ViewerOptions options);
+    /// The cluster's front-end (rank 0): the nodes behind transport draw the tiles at tileScale
+    /// and send them scaled to a WallMosaic of mosaicWidth (cluster::ClusterOptions).
+    Viewer(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
+           const store::Manifest& manifest, ViewerOptions options, double tileScale,
+           int mosaicWidth);
     ~Viewer();
     Viewer(const Viewer&) = delete;
     Viewer& operator=(const Viewer&) = delete;
 
-    /// Runs until the window closes, a quit key or script event, or options.frames frames.
+    /// Runs until the window closes, a quit key or script event, or options.frames frames;
+    /// then ends the nodes (transport finish).
     ViewerSummary run();
 
   private:
+    struct Local;
     struct Impl;
+    std::unique_ptr<Local> mLocal;  ///< the one-machine node and transport (else null)
     std::unique_ptr<Impl> mImpl;
 };
+
+/// Window pixels per wall pixel for these options: the wall's canvas shrunk to windowWidth.
+double controlWindowFactor(const ViewerOptions& options);
 
 }  // namespace voxwall::viewer
