@@ -127,8 +127,6 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup,
     auto& m = *mImpl;
     m.wallRenderer = std::make_unique<render::WallRenderer>(store, mSetup.tf);
     m.fallbackLevel = m.wallRenderer->fallback(mSetup.options).level();
-    // After the fallback: its bricks are resident on the GPU already.
-    if (mSetup.cacheBytes > 0) store.setCache(std::make_shared<store::BrickCache>(mSetup.cacheBytes));
     m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
@@ -218,6 +216,11 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
             t.view = view::tileView(mSetup.wall, state.view, extent, t.col, t.row);
     } else if (const std::string key = state.view.toJson().dump(); key != m.plannedView) {
         m.dropPlan();
+        // The cache from the first plan on: the fallback (and the viewer's coarser ones while it
+        // calibrates) are resident on the GPU, their bricks need no RAM copy. The loader has
+        // never run yet, so no thread reads the store's cache pointer while it is set.
+        if (mSetup.cacheBytes > 0 && !m.store.cache())
+            m.store.setCache(std::make_shared<store::BrickCache>(mSetup.cacheBytes));
         const auto plan = view::planWall(manifest, mSetup.wall, state.view, mSetup.plan);
         std::vector<TileRequest> requests;
         for (size_t s = 0; s < m.tiles.size(); ++s) {

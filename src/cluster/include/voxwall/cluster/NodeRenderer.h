@@ -66,9 +66,9 @@ struct TileFrame {
 
 class NodeRenderer {
   public:
-    /// Makes its own headless GL context, loads the fallback texture, then gives the store a
-    /// BrickCache of setup.cacheBytes (if any). RuntimeError for GL, store errors as
-    /// VolumeStore's.
+    /// Makes its own headless GL context, loads the fallback texture; gives the store a
+    /// BrickCache of setup.cacheBytes (if any) at the first still frame. RuntimeError for GL,
+    /// store errors as VolumeStore's.
     NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
     ~NodeRenderer();
     NodeRenderer(const NodeRenderer&) = delete;
