@@ -121,19 +121,8 @@ TEST_F(ViewCli, FallbackWhileDraggingThenLevelsInOrderAndTheCacheWorks) {
     EXPECT_EQ(frames.back()["shown"], "tiles");
     EXPECT_EQ(frames.back()["level"], starts.back()["finest"]);
 
-    // The cache: the drag reads new bricks; the reset view and the same drag again read fewer
-    // (here none: every brick is still cached), served as cache hits.
-    const auto bytes = bytesPerRefinement(log);
-    ASSERT_EQ(bytes.size(), 4u);
-    EXPECT_GT(bytes.at(1), 0u);
-    EXPECT_GT(bytes.at(2), 0u) << "the drag should bring new bricks into view";
-    EXPECT_LT(bytes.at(3), bytes.at(1));
-    EXPECT_LT(bytes.at(4), bytes.at(2));
-    uint64_t hits4 = 0;
-    for (const auto& e : ofType(log, "refine"))
-        if (e["refinement"] == 4) hits4 += e["stats"]["cacheHits"].get<uint64_t>();
-    EXPECT_GT(hits4, 0u);
-    EXPECT_TRUE(ofType(log, "prefetch").empty());
+    // The cache: the reset view and the same drag again read fewer bytes.
+    expectTheCacheServesTheReturn(log);
 
     // The whole-wall screenshot shows the volume, not just background and bezels.
     const auto shot = voxwall::render::readPng(mDir / "log.jsonl.png");

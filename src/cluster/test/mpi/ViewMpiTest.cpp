@@ -75,7 +75,7 @@ class ViewMpi : public ::testing::Test {
 
 TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks) {
     const auto log = (mDir / "log.jsonl").string(), shot = (mDir / "wall.png").string();
-    const ShellResult r = view(3, "--windowed --script " + (mDir / "script.json").string() + " --log " +
+    const ShellResult r = view(3, "--windowed --no-prefetch --script " + (mDir / "script.json").string() + " --log " +
                               log + " --screenshot " + shot);
     ASSERT_EQ(r.exitCode, 0) << r.out;
     const auto events = readLog(log);
@@ -113,17 +113,8 @@ TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks)
     }
     EXPECT_EQ(ofType(events, "refined").size(), 4u);
 
-    // The caches: the reset view and the same drag again read nothing new from the files.
-    const auto bytes = bytesPerRefinement(events);
-    ASSERT_EQ(bytes.size(), 4u);
-    EXPECT_GT(bytes.at(1), 0u);
-    EXPECT_GT(bytes.at(2), 0u) << "the drag should bring new bricks into view";
-    EXPECT_LT(bytes.at(3), bytes.at(1));
-    EXPECT_LT(bytes.at(4), bytes.at(2));
-    uint64_t hits = 0;
-    for (const auto& e : ofType(events, "refine"))
-        if (e["refinement"] == 4) hits += e["stats"]["cacheHits"].get<uint64_t>();
-    EXPECT_GT(hits, 0u);
+    // The caches: the reset view and the same drag again read fewer bytes.
+    expectTheCacheServesTheReturn(events);
 
     // The control window's wall: the volume on all four tiles.
     const auto img = voxwall::render::readPng(shot);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "voxwall/render/Image.h"
@@ -52,6 +53,23 @@ double contentFraction(const render::Image& img) {
             if (!bezel && std::max({p[0], p[1], p[2]}) > 40) ++n;
         }
     return double(n) / (double(img.width) * img.height);
+}
+
+/// The session of the viewer tests (refine, drag, reset, the same drag again) with the cache on
+/// and no prefetch: the drag reads new bricks; the reset view and the same drag again read fewer
+/// (every brick is still cached), served as cache hits.
+inline void expectTheCacheServesTheReturn(const std::vector<json>& log) {
+    const auto bytes = bytesPerRefinement(log);
+    ASSERT_EQ(bytes.size(), 4u);
+    EXPECT_GT(bytes.at(1), 0u);
+    EXPECT_GT(bytes.at(2), 0u) << "the drag should bring new bricks into view";
+    EXPECT_LT(bytes.at(3), bytes.at(1));
+    EXPECT_LT(bytes.at(4), bytes.at(2));
+    uint64_t hits4 = 0;
+    for (const auto& e : ofType(log, "refine"))
+        if (e["refinement"] == 4) hits4 += e["stats"]["cacheHits"].get<uint64_t>();
+    EXPECT_GT(hits4, 0u);
+    EXPECT_TRUE(ofType(log, "prefetch").empty());
 }
 
 }  // namespace voxwall::test
