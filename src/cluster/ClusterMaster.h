@@ -7,9 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "voxwall/cluster/FrameTransport.h"
 #include "voxwall/cluster/CameraPath.h"
 #include "voxwall/cluster/ClusterRender.h"
+#include "voxwall/cluster/FrameTransport.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::cluster {

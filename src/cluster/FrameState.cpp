@@ -53,7 +53,8 @@ FrameState FrameState::fromJson(const nlohmann::json& j) {
         if (j.contains("tf")) s.tf = transferFunctionFromJson(j["tf"]);
         if (j.contains("method")) {
             s.method = render::parseMethod(j["method"].get<std::string>());
-            if (!s.method) throw FormatError("frame state from the front-end names an unknown method");
+            if (!s.method)
+                throw FormatError("frame state from the front-end names an unknown method");
         }
         if (j.contains("mode")) {
             s.mode = render::parseMode(j["mode"].get<std::string>());

@@ -5,8 +5,8 @@
 #include <optional>
 
 #include "FrameChannel.h"
-#include "voxwall/cluster/FrameTransport.h"
 #include "MpiSession.h"
+#include "voxwall/cluster/FrameTransport.h"
 
 namespace voxwall::cluster {
 

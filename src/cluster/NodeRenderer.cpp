@@ -109,8 +109,8 @@ struct NodeRenderer::Impl {
                     intersect({v.box.lo * scaleK, v.box.hi * scaleK}, store.manifest().volumeBox());
                 t.warnings = b.tileWarnings[i];
                 t.texture.reset();
-                t.texture.emplace(render::uploadOrCoarser(std::move(v), dims, t.warnings,
-                                                          &t.uploadMs));
+                t.texture.emplace(
+                    render::uploadOrCoarser(std::move(v), dims, t.warnings, &t.uploadMs));
                 t.loadMs = b.tileMs[i];
                 t.fresh = true;
             }
@@ -121,8 +121,7 @@ struct NodeRenderer::Impl {
     }
 };
 
-NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup,
-                           render::GlPlatform platform)
+NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform)
     : mImpl(std::make_unique<Impl>(store, platform)), mSetup(std::move(setup)) {
     auto& m = *mImpl;
     m.wallRenderer = std::make_unique<render::WallRenderer>(store, mSetup.tf);
@@ -246,7 +245,8 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
         m.plannedView = key;
         changed = true;
     }
-    const bool fallbackFrame = state.interacting || (!state.waitForLoads && state.targetLevel >= m.fallbackLevel);
+    const bool fallbackFrame =
+        state.interacting || (!state.waitForLoads && state.targetLevel >= m.fallbackLevel);
     if (!fallbackFrame) {
         const int before = m.appliedLevel;
         // Normally loaded already: the front-end steps only when every node is ready.

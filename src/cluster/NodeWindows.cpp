@@ -30,8 +30,7 @@ NodeWindows::NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tile
             place.decorated = false;
         }
         w.window = std::make_unique<render::GlfwWindow>(
-            width, height, fmt::format("voxwall: {} tile ({},{})", wall.name, t.col, t.row),
-            place);
+            width, height, fmt::format("voxwall: {} tile ({},{})", wall.name, t.col, t.row), place);
         w.presenter = std::make_unique<render::ImagePresenter>();
         mWindows.push_back(std::move(w));
     }

@@ -67,18 +67,18 @@ std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& sta
         h.push_back(std::move(t));
         pixels += f.image.rgba.size();
     }
-    const std::string header =
-        nlohmann::json{{"tiles", std::move(h)},
-                       {"node",
-                        {{"refine", readStatsJson(stats.refine)},
-                         {"prefetch", readStatsJson(stats.prefetch)},
-                         {"cache", {stats.cacheBytes, stats.cacheLimit, stats.evictions}},
-                         {"steps", stats.refineSteps},
-                         {"loading", stats.loading},
-                         {"prefetching", stats.prefetching},
-                         {"cache_full", stats.cacheFull},
-                         {"fallback_level", stats.fallbackLevel}}}}
-            .dump();
+    const std::string header = nlohmann::json{
+        {"tiles", std::move(h)},
+        {"node",
+         {{"refine", readStatsJson(stats.refine)},
+          {"prefetch", readStatsJson(stats.prefetch)},
+          {"cache", {stats.cacheBytes, stats.cacheLimit, stats.evictions}},
+          {"steps", stats.refineSteps},
+          {"loading", stats.loading},
+          {"prefetching", stats.prefetching},
+          {"cache_full", stats.cacheFull},
+          {"fallback_level",
+           stats.fallbackLevel}}}}.dump();
     const uint32_t n = uint32_t(header.size());
     std::string out;
     out.reserve(4 + header.size() + pixels);

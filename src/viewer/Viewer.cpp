@@ -79,8 +79,7 @@ struct Viewer::Local {
 
 struct Viewer::Impl {
     Impl(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
-         const store::Manifest& manifest, ViewerOptions options, double tileScale,
-         int mosaicWidth);
+         const store::Manifest& manifest, ViewerOptions options, double tileScale, int mosaicWidth);
 
     ViewerSummary run();
     void calibrateFallback();
@@ -184,8 +183,7 @@ Viewer::Impl::Impl(cluster::FrameTransport& t, const cluster::ClusterInfo& i,
                         {"refineMs", o.refineMs},
                         {"assignment", info.assignment}});
     spdlog::info("view: {} wall ({} tiles) in a {}x{} window ({:.3f} of its pixels), {}{}",
-                 o.wall.name, o.wall.tiles.size(), wallW, wallH + stripH, mosaic.factor(),
-                 info.gl,
+                 o.wall.name, o.wall.tiles.size(), wallW, wallH + stripH, mosaic.factor(), info.gl,
                  info.ranks > 1 ? fmt::format(", {} render nodes", info.ranks - 1) : "");
 }
 
@@ -235,10 +233,9 @@ void Viewer::Impl::calibrateFallback() {
         const int level = fallbackLevel();
         const bool ok = ms <= 1000.0 / o.minFps;
         const bool last = level >= manifest.levels;
-        log.write("fallback", {{"level", level},
-                               {"frameMs", ms},
-                               {"minFps", o.minFps},
-                               {"accepted", ok || last}});
+        log.write(
+            "fallback",
+            {{"level", level}, {"frameMs", ms}, {"minFps", o.minFps}, {"accepted", ok || last}});
         spdlog::info("fallback texture: level {}; a wall frame takes {:.1f} ms{}", level, ms,
                      ok ? "" : fmt::format(" (over 1/{} s)", o.minFps));
         if (ok || last) break;
@@ -246,7 +243,8 @@ void Viewer::Impl::calibrateFallback() {
     }
     summary.fallbackLevel = fallbackLevel();
     clock = cluster::RefinementClock(fallbackLevel(), o.refineMs);
-    for (const auto& p : tiles) mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
+    for (const auto& p : tiles)
+        mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
 }
 
 void Viewer::Impl::handle(const InputEvent& e, double now) {
@@ -277,10 +275,11 @@ bool Viewer::Impl::frame(double now) {
     st.view = in.view;
     st.interacting = in.interacting;
     st.targetLevel = clock.target();
-    const std::string key = nlohmann::json{{"view", st.view.toJson()},
-                                           {"interacting", st.interacting},
-                                           {"target", st.targetLevel}}
-                                .dump();
+    const std::string key = nlohmann::json{
+        {"view", st.view.toJson()},
+        {"interacting", st.interacting},
+        {"target",
+         st.targetLevel}}.dump();
     const bool same = !tfDirty && !paramsDirty && key == lastKey;
     // At rest (nothing changed, the clock has nothing to step): heartbeats only.
     if (same && (in.interacting || clock.refined()) && now - lastFrameMs < kHeartbeatMs)
@@ -389,7 +388,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
             const auto px = o.wall.tileRectPx(o.wall.tile(p.frame.col, p.frame.row));
             const int x = int(std::lround(px.x * k)), y = int(std::lround(px.y * k));
             const int w = int(std::lround(px.right() * k)) - x;
-            std::string label = !p.frame.level    ? std::string("NO DATA")
+            std::string label = !p.frame.level     ? std::string("NO DATA")
                                 : p.frame.fallback ? std::string("FALLBACK")
                                                    : fmt::format("L{}", *p.frame.level);
             // Still refining: a tile at the target (or on the fallback) may get the next level.
@@ -400,7 +399,10 @@ void Viewer::Impl::drawHud(render::Image& img) {
                 if (render::bitmapTextWidth(full, sc) + 6 * sc <= w) label = full;
             }
             hud::tileLabel(img, x, y, label,
-                           loading ? hud::kLoading : p.frame.level ? hud::kText : hud::kDim, sc);
+                           loading         ? hud::kLoading
+                           : p.frame.level ? hud::kText
+                                           : hud::kDim,
+                           sc);
         }
     }
     hud::box(img, lines, sc);

@@ -121,7 +121,6 @@ int runView(const ViewCommandCli& c) {
     return 0;
 }
 
-
 CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     auto* sub = parent.add_subcommand("view",
                                       "Interactive viewer: the whole wall in a window, fallback "
@@ -155,8 +154,9 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
                   "Do not prefetch the hull around each tile while idle");
     sub->add_option("--window-width", c->windowWidth, "Width of the wall in the window, pixels")
         ->capture_default_str();
-    sub->add_flag("--windowed", c->windowed,
-                  "Under mpirun: tile windows laid out as on the wall, scaled, instead of fullscreen");
+    sub->add_flag(
+        "--windowed", c->windowed,
+        "Under mpirun: tile windows laid out as on the wall, scaled, instead of fullscreen");
     sub->add_flag("--no-hud", c->noHud, "Start with the heads-up display off (key H)");
     sub->add_flag("--levels", c->levels, "Start with the level overlay on (key L)");
     sub->add_option("--frames", c->frames, "Exit after this many frames (0: until closed)")

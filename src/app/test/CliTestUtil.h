@@ -38,7 +38,9 @@ inline CliResult runShell(const std::string& args, const std::string& redirect) 
 }
 
 /// stdout and stderr together in `out`.
-inline CliResult runVoxwall(const std::string& args) { return runShell(args, "2>&1"); }
+inline CliResult runVoxwall(const std::string& args) {
+    return runShell(args, "2>&1");
+}
 
 /// stdout in `out`, stderr in `err` (through a file next to `scratch`).
 inline CliResult runVoxwallSplit(const std::string& args, const std::filesystem::path& scratchDir) {
@@ -76,7 +78,8 @@ inline std::vector<unsigned char> readBytes(const std::filesystem::path& p) {
 inline void expectOneLineError(const CliResult& r, int code, const std::string& mention) {
     EXPECT_EQ(r.exitCode, code) << r.out;
     EXPECT_EQ(r.lines(), 1) << r.out;
-    EXPECT_NE(r.out.find(mention), std::string::npos) << "message should name '" << mention << "': " << r.out;
+    EXPECT_NE(r.out.find(mention), std::string::npos)
+        << "message should name '" << mention << "': " << r.out;
 }
 
 /// A small (32^3) Shepp-Logan phantom store made by `voxwall demo` in `t`; returns its path.

@@ -12,9 +12,9 @@
 
 #include <fmt/format.h>
 
+#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/io/Phantom.h"
 #include "voxwall/store/Converter.h"
-#include "voxwall/cluster/TileLoader.h"
 
 namespace fs = std::filesystem;
 using namespace voxwall;

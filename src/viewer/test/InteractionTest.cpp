@@ -46,7 +46,7 @@ TEST(Interaction, ADragRotatesAndTheReleaseSettlesAtOnce) {
     EXPECT_GT(std::abs(in.view.rotateDeg.y), 1.0);
     EXPECT_NEAR(in.view.rotateDeg.x, 0, 1e-9);
     EXPECT_FALSE(in.apply(ev(K::Move, {0.7, 0.5}), 20, 1.6, 2).began);  // still the same one
-    EXPECT_FALSE(in.settled(1000));  // the button is held
+    EXPECT_FALSE(in.settled(1000));                                     // the button is held
     in.apply(ev(K::Release, {0.7, 0.5}), 30, 1.6, 3);
     EXPECT_TRUE(in.settled(30));  // released after moving: refine now
     in.refining();
@@ -57,8 +57,13 @@ TEST(Interaction, ADragRotatesAndTheReleaseSettlesAtOnce) {
 TEST(Interaction, RightDragPansAndTheWheelZoomsThenSettles) {
     Interaction in = make();
     using K = InputEvent::Kind;
-    in.apply([] { auto e = ev(K::Press, {0.5, 0.5}); e.button = InputEvent::Button::Right; return e; }(),
-             0, 1.6, 0);
+    in.apply(
+        [] {
+            auto e = ev(K::Press, {0.5, 0.5});
+            e.button = InputEvent::Button::Right;
+            return e;
+        }(),
+        0, 1.6, 0);
     in.apply(ev(K::Move, {0.6, 0.4}), 5, 1.6, 0);
     in.apply(ev(K::Release, {0.6, 0.4}), 6, 1.6, 0);
     EXPECT_NEAR(in.view.pan.x, 0.1, 1e-12);

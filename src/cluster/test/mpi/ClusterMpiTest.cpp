@@ -17,8 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "voxwall/render/Image.h"
 #include "MpiTestUtil.h"
+#include "voxwall/render/Image.h"
 
 namespace {
 

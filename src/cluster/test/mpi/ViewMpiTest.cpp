@@ -30,13 +30,14 @@ class ViewMpi : public ::testing::Test {
         fs::remove_all(mDir);
         fs::create_directories(mDir);
         const auto nii = (mDir / "p.nii").string();
-        ASSERT_EQ(shell(kExe + " synth " + nii + " --dims 64,64,64 --kind shepp-logan --no-progress")
-                      .exitCode,
-                  0);
-        ASSERT_EQ(shell(kExe + " convert " + nii + " " + store() +
-                        " --depth 3 --levels 3 --no-progress")
-                      .exitCode,
-                  0);
+        ASSERT_EQ(
+            shell(kExe + " synth " + nii + " --dims 64,64,64 --kind shepp-logan --no-progress")
+                .exitCode,
+            0);
+        ASSERT_EQ(
+            shell(kExe + " convert " + nii + " " + store() + " --depth 3 --levels 3 --no-progress")
+                .exitCode,
+            0);
         // 2x2 tiles on two nodes (both this machine: rank order decides).
         std::ofstream(mDir / "wall.json") << R"({
   "format": "voxwall-wall", "name": "test-2x2",
@@ -75,8 +76,9 @@ class ViewMpi : public ::testing::Test {
 
 TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks) {
     const auto log = (mDir / "log.jsonl").string(), shot = (mDir / "wall.png").string();
-    const ShellResult r = view(3, "--windowed --no-prefetch --script " + (mDir / "script.json").string() + " --log " +
-                              log + " --screenshot " + shot);
+    const ShellResult r =
+        view(3, "--windowed --no-prefetch --script " + (mDir / "script.json").string() + " --log " +
+                    log + " --screenshot " + shot);
     ASSERT_EQ(r.exitCode, 0) << r.out;
     const auto events = readLog(log);
     ASSERT_FALSE(events.empty());

@@ -62,8 +62,8 @@ int runDistributedRender(const RenderRequest& request);
 /// What the front-end learns about the nodes at start-up.
 struct ClusterInfo {
     int ranks = 1;
-    int fallbackLevel = 0;  ///< the nodes' fallback texture level (the coarsest of them)
-    std::string gl;         ///< what the nodes render with
+    int fallbackLevel = 0;      ///< the nodes' fallback texture level (the coarsest of them)
+    std::string gl;             ///< what the nodes render with
     nlohmann::json assignment;  ///< tiles per rank and host
 };
 

@@ -44,10 +44,10 @@ struct NodeStats {
     store::ReadStats refine;    ///< the tiles' level loads
     store::ReadStats prefetch;  ///< idle prefetch
     uint64_t cacheBytes = 0, cacheLimit = 0, evictions = 0;
-    int refineSteps = 0;        ///< level batches applied
+    int refineSteps = 0;  ///< level batches applied
     bool loading = false, prefetching = false;
-    bool cacheFull = false;     ///< the last prefetch stopped rather than evict
-    int fallbackLevel = 0;      ///< of the fallback texture now (the coarsest of the nodes)
+    bool cacheFull = false;  ///< the last prefetch stopped rather than evict
+    int fallbackLevel = 0;   ///< of the fallback texture now (the coarsest of the nodes)
 };
 
 /// One tile of one frame, as drawn.

@@ -64,7 +64,7 @@ struct LevelBatch {
     std::vector<double> tileMs;         ///< per request: time spent loading it (0: unchanged)
     std::vector<std::string> warnings;  ///< bad bricks and the coarser levels used instead
     std::vector<std::vector<std::string>> tileWarnings;  ///< per request: its part of warnings
-    store::ReadStats stats;             ///< what producing this batch read
+    store::ReadStats stats;                              ///< what producing this batch read
     int fromCache = 0, progressive = 0;
     int cachedBricks = 0;  ///< bricks the progressive tiles put into the cache
     double loadMs = 0;
