@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "voxwall/test/Shell.h"
+#include "voxwall/test/TempDir.h"
 
 namespace voxwall::test {
 
@@ -51,18 +52,8 @@ inline CliResult runVoxwallSplit(const std::string& args, const std::filesystem:
     return r;
 }
 
-struct CliTempDir {
-    std::filesystem::path path;
-    CliTempDir() {
-        static int counter = 0;
-        path = std::filesystem::temp_directory_path() /
-               ("voxwall-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        std::filesystem::remove_all(path);
-        std::filesystem::create_directories(path);
-    }
-    ~CliTempDir() { std::filesystem::remove_all(path); }
-    std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
+
+using CliTempDir = TempDir;
 
 inline void writeBytes(const std::filesystem::path& p, const std::vector<unsigned char>& bytes) {
     std::ofstream f(p, std::ios::binary);

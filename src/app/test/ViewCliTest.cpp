@@ -41,20 +41,10 @@ class ViewCli : public ::testing::Test {
                  "tile_borders": {"left": 0.01, "right": 0.01, "top": 0.01, "bottom": 0.01}},
   "nodes": [{"host": "localhost", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]}]
 })";
-        // Drag, release, wait; reset; the same drag again.
-        std::ofstream(mDir / "script.json") << R"({"events": [
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "key", "key": "r"},
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "key", "key": "l"},
-  {"type": "screenshot", "file": ")" + mDir / "levels.png" +
-                                                   R"("},
-  {"type": "quit"}
-]})";
+        // Drag, release, wait; reset; the same drag again; the level overlay's screenshot.
+        std::ofstream(mDir / "script.json") << viewSessionScript(
+            R"({"type": "key", "key": "l"}, {"type": "screenshot", "file": ")" +
+            mDir / "levels.png" + R"("},)");
     }
 
     CliResult view(const std::string& extra, const std::string& logName) {

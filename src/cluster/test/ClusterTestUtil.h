@@ -8,21 +8,12 @@
 
 #include "voxwall/io/Phantom.h"
 #include "voxwall/store/Converter.h"
+#include "voxwall/test/TempDir.h"
 #include "voxwall/wall/Wall.h"
 
-namespace voxwall::cluster::test {
+namespace voxwall::test {
 
-struct TempDir {
-    std::filesystem::path path;
-    TempDir() {
-        static int counter = 0;
-        path = std::filesystem::temp_directory_path() /
-               ("voxwall-cluster-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        std::filesystem::remove_all(path);
-        std::filesystem::create_directories(path);
-    }
-    ~TempDir() { std::filesystem::remove_all(path); }
-};
+
 
 inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 3,
                                             int depth = 2, const std::string& name = "s.store") {
@@ -58,4 +49,4 @@ inline wall::Wall gridWall(int cols, int rows, int w, int h, int perNode = 2) {
     return wall;
 }
 
-}  // namespace voxwall::cluster::test
+}  // namespace voxwall::test

@@ -19,7 +19,7 @@ TEST(Hostfile, FrontEndFirstThenOneSlotPerNode) {
 }
 
 TEST(Hostfile, HostsWithSeveralNodesGetSeveralSlots) {
-    auto wall = cluster::test::gridWall(4, 1, 32, 20, 1);  // 4 nodes
+    auto wall = test::gridWall(4, 1, 32, 20, 1);  // 4 nodes
     for (auto& n : wall.nodes) n.host = "box";
     const std::string text = cluster::hostfileFor(wall, "box");
     EXPECT_NE(text.find("box slots=5\n"), std::string::npos) << text;

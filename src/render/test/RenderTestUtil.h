@@ -16,8 +16,11 @@
 #include "voxwall/render/Framebuffer.h"
 #include "voxwall/render/VolumeRenderer.h"
 #include "voxwall/render/VolumeTexture.h"
+#include "voxwall/test/TempDir.h"
 
 namespace voxwall::render::test {
+
+using voxwall::test::TempDir;
 
 /// The context all tests share (made on first use; llvmpipe threads limited for CI's 2 cores).
 /// Never destroyed: terminating EGL at exit unloads the driver before LeakSanitizer looks, and
@@ -81,23 +84,13 @@ inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims
 #include <filesystem>
 
 #include "voxwall/io/MemoryReader.h"
+#include "voxwall/test/TempDir.h"
 #include "voxwall/io/Phantom.h"
 #include "voxwall/store/Converter.h"
 #include "voxwall/wall/Wall.h"
 
 namespace voxwall::render::test {
 
-struct TempDir {
-    std::filesystem::path path;
-    TempDir() {
-        static int counter = 0;
-        path = std::filesystem::temp_directory_path() /
-               ("voxwall-render-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        std::filesystem::remove_all(path);
-        std::filesystem::create_directories(path);
-    }
-    ~TempDir() { std::filesystem::remove_all(path); }
-};
 
 /// Largest per-channel difference of two images of the same size.
 inline int maxDiff(const Image& a, const Image& b) {

@@ -47,16 +47,7 @@ class ViewMpi : public ::testing::Test {
   "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]},
             {"host": "nodeB", "tiles": [{"column": 0, "row": 1, "display": 0}, {"column": 1, "row": 1, "display": 1}]}]
 })";
-        std::ofstream(mDir / "script.json") << R"({"events": [
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "key", "key": "r"},
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
-  {"type": "wait", "until": "idle", "timeout": 60},
-  {"type": "quit"}
-]})";
+        std::ofstream(mDir / "script.json") << viewSessionScript();
     }
     void TearDown() override { fs::remove_all(mDir); }
 

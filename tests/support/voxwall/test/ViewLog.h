@@ -55,6 +55,23 @@ double contentFraction(const render::Image& img) {
     return double(n) / (double(img.width) * img.height);
 }
 
+/// The viewer tests' --script: refine the start-up view, drag, reset, the same drag again, each
+/// followed by waiting until idle; then `more` (further events, each followed by a comma) and
+/// quit.
+inline std::string viewSessionScript(const std::string& more = "") {
+    return R"({"events": [
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "key", "key": "r"},
+  {"type": "wait", "until": "idle", "timeout": 60},
+  {"type": "drag", "from": [0.5, 0.55], "to": [0.5, 0.3], "frames": 6},
+  {"type": "wait", "until": "idle", "timeout": 60},
+)" + more + R"(
+  {"type": "quit"}
+]})";
+}
+
 /// The session of the viewer tests (refine, drag, reset, the same drag again) with the cache on
 /// and no prefetch: the drag reads new bricks; the reset view and the same drag again read fewer
 /// (every brick is still cached), served as cache hits.
