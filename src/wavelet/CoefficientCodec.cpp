@@ -3,6 +3,7 @@
 #include <zstd.h>
 
 #include <memory>
+#include <type_traits>
 
 #include "voxwall/core/Error.h"
 
@@ -27,7 +28,38 @@ ZSTD_DCtx* threadDCtx() {
 }
 
 inline uint32_t zigzag(int32_t v) { return (uint32_t(v) << 1) ^ uint32_t(v >> 31); }
-inline int32_t unzigzag(uint32_t u) { return int32_t(u >> 1) ^ -int32_t(u & 1); }
+
+// Byte planes back to values and zig-zag undone in one pass, branch-free per element: a plain
+// loop over contiguous arrays that the compiler vectorises. 16-bit coefficients from at most two
+// planes are merged in 16-bit lanes (the result is the same: the value fits), everything else in
+// 32-bit ones.
+template <class C, int P, bool Detail>
+void mergePlanesAs(const uint8_t* __restrict p, size_t n, C* __restrict out) {
+    using U = std::conditional_t<(sizeof(C) == 2 && P <= 2), uint16_t, uint32_t>;
+    using S = std::make_signed_t<U>;
+    const uint8_t* __restrict p0 = p;
+    const uint8_t* __restrict p1 = p + (P > 1 ? n : 0);
+    const uint8_t* __restrict p2 = p + (P > 2 ? 2 * n : 0);
+    const uint8_t* __restrict p3 = p + (P > 3 ? 3 * n : 0);
+    for (size_t i = 0; i < n; ++i) {
+        U u = U(p0[i]);
+        if constexpr (P > 1) u = U(u | U(U(p1[i]) << 8));
+        if constexpr (P > 2) u = U(u | U(U(p2[i]) << 16));
+        if constexpr (P > 3) u = U(u | U(U(p3[i]) << 24));
+        if constexpr (Detail)
+            out[i] = C(S(U(u >> 1) ^ U(-U(u & 1))));  // unzigzag
+        else
+            out[i] = C(u);
+    }
+}
+
+template <class C, int P>
+void mergePlanes(const uint8_t* p, size_t n, bool detail, C* out) {
+    if (detail)
+        mergePlanesAs<C, P, true>(p, n, out);
+    else
+        mergePlanesAs<C, P, false>(p, n, out);
+}
 
 }  // namespace
 
@@ -72,23 +104,22 @@ void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std
         throw FormatError("corrupt coefficient chunk (not a zstd frame)");
     if (frame != expected)
         throw FormatError(fmt::format("coefficient chunk holds {} bytes, expected {}", frame, expected));
+    // Grown only, never shrunk: bands alternate between small and large, and regrowing a vector
+    // zero-fills the new tail (half a megabyte per 64^3 brick).
     thread_local std::vector<uint8_t> shuffled;
-    shuffled.resize(expected);
+    if (shuffled.size() < expected) shuffled.resize(expected);
     const size_t got = ZSTD_decompressDCtx(threadDCtx(), shuffled.data(), expected, coded.data(), coded.size());
     if (ZSTD_isError(got)) throw FormatError(std::string("corrupt coefficient chunk: ") + ZSTD_getErrorName(got));
     if (got != expected) throw FormatError("coefficient chunk is short");
     const uint8_t* p = shuffled.data();
-    thread_local std::vector<uint32_t> words;
-    words.assign(p, p + n);
-    for (int b = 1; b < planes; ++b) {
-        const uint8_t* src = p + size_t(b) * n;
-        const int shift = 8 * b;
-        for (size_t i = 0; i < n; ++i) words[i] |= uint32_t(src[i]) << shift;
+    const bool detail = kind == BandKind::Detail;
+    switch (planes) {
+        case 1: mergePlanes<C, 1>(p, n, detail, out.data()); break;
+        case 2: mergePlanes<C, 2>(p, n, detail, out.data()); break;
+        case 3: mergePlanes<C, 3>(p, n, detail, out.data()); break;
+        case 4: mergePlanes<C, 4>(p, n, detail, out.data()); break;
+        default: VOXWALL_CHECK(planes >= 1 && planes <= 4);
     }
-    if (kind == BandKind::Detail)
-        for (size_t i = 0; i < n; ++i) out[i] = C(unzigzag(words[i]));
-    else
-        for (size_t i = 0; i < n; ++i) out[i] = C(words[i]);
 }
 
 template size_t encodeBand<int16_t>(std::span<const int16_t>, BandKind, int, int, std::vector<std::byte>&);

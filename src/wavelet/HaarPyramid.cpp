@@ -1,6 +1,8 @@
 #include "voxwall/wavelet/HaarPyramid.h"
 
+#include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include "voxwall/core/Error.h"
 
@@ -16,18 +18,6 @@ inline void liftRows(const C* __restrict a, const C* __restrict b, C* __restrict
         const C c = C((x + parity) & 1);
         lo[x] = C(C(a[x] + b[x] + c) >> 1);
         hi[x] = C(a[x] - b[x]);
-    }
-}
-
-template <class C>
-inline void unliftRows(const C* __restrict lo, const C* __restrict hi, C* __restrict a, C* __restrict b, int64_t n,
-                       int parity) {
-    for (int64_t x = 0; x < n; ++x) {
-        const C c = C((x + parity) & 1);
-        const C h = hi[x];
-        const C s = C(2 * lo[x] + ((h + c) & 1) - c);  // a + b
-        a[x] = C(C(s + h) >> 1);
-        b[x] = C(C(s - h) >> 1);
     }
 }
 
@@ -70,43 +60,88 @@ void forwardStep(const C* in, C* out, C* tmp, Vec3i d) {
     std::memcpy(out, tmp, size_t(d.product()) * sizeof(C));
 }
 
+// The inverse S-transform of one pair: from low-pass l and high-pass h (offset c) back to a, b.
 template <class C>
-void inverseStepInPlace(C* buf, C* tmp, Vec3i d) {
-    const int64_t nx = d.x, ny = d.y, nz = d.z, hx = nx / 2, hy = ny / 2, hz = nz / 2;
-    const int64_t plane = nx * ny;
-    // z
+inline void unlift(C l, C h, C c, C& a, C& b) {
+    const C s = C(2 * l + ((h + c) & 1) - c);  // a + b
+    a = C(C(s + h) >> 1);
+    b = C(C(s - h) >> 1);
+}
+
+// One inverse step fused over all three axes. Output rows (2j, 2k), (2j+1, 2k), (2j, 2k+1) and
+// (2j+1, 2k+1) (y, z) depend only on row (j, k) of the eight octants, so each group of four
+// output rows is made from eight contiguous input rows in one pass: undo z, then y, per octant
+// half-row (x low and x high halves are independent until the x step), then x, interleaving the
+// two halves. Every coefficient is read once and every output value written once, all with unit
+// stride and no scratch; the arithmetic is exactly that of the axis-by-axis inverse (z, y, x).
+//
+// Offsets c, as in the forward transform: the z step at output (x, y, k) uses (x + y + k) & 1,
+// the y step at (x, j, z) uses (x + j + z) & 1, the x step at (i, y, z) uses (i + y + z) & 1;
+// here x = ox * hx + i and y = oy * hy + j for the octant half-rows.
+template <class C, class Out, class Store>
+inline void unliftRowGroup(const C* __restrict s0, const C* __restrict s1, const C* __restrict s2,
+                           const C* __restrict s3, const C* __restrict s4, const C* __restrict s5,
+                           const C* __restrict s6, const C* __restrict s7, Out* __restrict o00,
+                           Out* __restrict o01, Out* __restrict o10, Out* __restrict o11, int64_t hx,
+                           int pz0, int pz1, int py0, int py1, Store store) {
+    // s<o>: octant o's row (bit 0 = x, bit 1 = y, bit 2 = z high half); o<zz><yb>: output row
+    // (2j + yb, 2k + zz). pz<ox>: z-step offset parity of octant half ox for oy = 0 (oy = 1 adds
+    // hy); py<ox>: y-step parity for zz = 0 (zz = 1 flips it). Both include ox * hx.
+    for (int64_t i = 0; i < hx; ++i) {
+        const C ci = C(i & 1);
+        C y00[2], y01[2], y10[2], y11[2];  // [ox]: y-step outputs (zz, yb)
+        {
+            // ox = 0: octants 0 (oy0 oz0), 2 (oy1 oz0), 4 (oy0 oz1), 6 (oy1 oz1)
+            C z0a, z1a, z0b, z1b;  // z<zz><oy: a = 0, b = 1>
+            unlift(s0[i], s4[i], C(ci ^ C(pz0 & 1)), z0a, z1a);
+            unlift(s2[i], s6[i], C(ci ^ C((pz0 >> 1) & 1)), z0b, z1b);
+            unlift(z0a, z0b, C(ci ^ C(py0)), y00[0], y01[0]);
+            unlift(z1a, z1b, C(ci ^ C(py0 ^ 1)), y10[0], y11[0]);
+        }
+        {
+            C z0a, z1a, z0b, z1b;
+            unlift(s1[i], s5[i], C(ci ^ C(pz1 & 1)), z0a, z1a);
+            unlift(s3[i], s7[i], C(ci ^ C((pz1 >> 1) & 1)), z0b, z1b);
+            unlift(z0a, z0b, C(ci ^ C(py1)), y00[1], y01[1]);
+            unlift(z1a, z1b, C(ci ^ C(py1 ^ 1)), y10[1], y11[1]);
+        }
+        C a, b;
+        unlift(y00[0], y00[1], ci, a, b);
+        o00[2 * i] = store(a);
+        o00[2 * i + 1] = store(b);
+        unlift(y01[0], y01[1], C(ci ^ 1), a, b);
+        o01[2 * i] = store(a);
+        o01[2 * i + 1] = store(b);
+        unlift(y10[0], y10[1], C(ci ^ 1), a, b);
+        o10[2 * i] = store(a);
+        o10[2 * i + 1] = store(b);
+        unlift(y11[0], y11[1], ci, a, b);
+        o11[2 * i] = store(a);
+        o11[2 * i + 1] = store(b);
+    }
+}
+
+template <class C, class Out, class Store>
+void inverseFused(const C* low, const C* details, Vec3i h, Out* out, int64_t rowStride,
+                  int64_t planeStride, Store store) {
+    const int64_t hx = h.x, hy = h.y, hz = h.z, oct = h.product();
+    const C* src[8] = {low};
+    for (int o = 1; o < 8; ++o) src[o] = details + (o - 1) * oct;
     for (int64_t k = 0; k < hz; ++k) {
-        for (int64_t y = 0; y < ny; ++y) {
-            C* a = tmp + (2 * k * ny + y) * nx;
-            unliftRows(buf + (k * ny + y) * nx, buf + ((hz + k) * ny + y) * nx, a, a + plane, nx,
-                       int((y + k) & 1));
-        }
-    }
-    // y
-    for (int64_t z = 0; z < nz; ++z) {
         for (int64_t j = 0; j < hy; ++j) {
-            C* a = buf + (z * ny + 2 * j) * nx;
-            unliftRows(tmp + (z * ny + j) * nx, tmp + (z * ny + hy + j) * nx, a, a + nx, nx,
-                       int((j + z) & 1));
+            const int64_t r = (k * hy + j) * hx;
+            Out* o00 = out + 2 * k * planeStride + 2 * j * rowStride;
+            // z parity (x + y + k) at i = 0, packed: bit 0 for oy = 0, bit 1 for oy = 1.
+            auto pz = [&](int64_t ox) {
+                const int64_t base = ox * hx + j + k;
+                return int((base & 1) | (((base + hy) & 1) << 1));
+            };
+            const int py0 = int(j & 1), py1 = int((hx + j) & 1);
+            unliftRowGroup(src[0] + r, src[1] + r, src[2] + r, src[3] + r, src[4] + r, src[5] + r,
+                           src[6] + r, src[7] + r, o00, o00 + rowStride, o00 + planeStride,
+                           o00 + planeStride + rowStride, hx, pz(0), pz(1), py0, py1, store);
         }
     }
-    // x
-    for (int64_t z = 0; z < nz; ++z) {
-        for (int64_t y = 0; y < ny; ++y) {
-            const C* lo = buf + (z * ny + y) * nx;
-            const C* hi = lo + hx;
-            C* row = tmp + (z * ny + y) * nx;
-            const int parity = int((y + z) & 1);
-            for (int64_t i = 0; i < hx; ++i) {
-                const C c = C((i + parity) & 1);
-                const C h = hi[i];
-                const C s = C(2 * lo[i] + ((h + c) & 1) - c);
-                row[2 * i] = C(C(s + h) >> 1);
-                row[2 * i + 1] = C(C(s - h) >> 1);
-            }
-        }
-    }
-    std::memcpy(buf, tmp, size_t(d.product()) * sizeof(C));
 }
 
 // Octant o (bit 0 = x, bit 1 = y, bit 2 = z high half) of a block of dims d, as a compact array.
@@ -128,14 +163,6 @@ void extractOctant(const C* block, C* compact, Vec3i d, int o) {
     for (int64_t z = 0; z < q.h.z; ++z)
         for (int64_t y = 0; y < q.h.y; ++y)
             std::memcpy(compact + q.compactOffset(y, z), block + q.blockOffset(d, y, z), size_t(q.h.x) * sizeof(C));
-}
-
-template <class C>
-void insertOctant(C* block, const C* compact, Vec3i d, int o) {
-    const Octant q(d, o);
-    for (int64_t z = 0; z < q.h.z; ++z)
-        for (int64_t y = 0; y < q.h.y; ++y)
-            std::memcpy(block + q.blockOffset(d, y, z), compact + q.compactOffset(y, z), size_t(q.h.x) * sizeof(C));
 }
 
 }  // namespace
@@ -178,19 +205,36 @@ std::vector<std::vector<C>> HaarPyramid<C>::forward(std::vector<C>& data, Vec3i 
 
 template <class C>
 void HaarPyramid<C>::inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details, std::vector<C>& out) {
+    out.resize(8 * size_t(lowDims.product()));
+    inverseStepTo(low, lowDims, details, out.data());
+}
+
+template <class C>
+void HaarPyramid<C>::inverseStepTo(std::span<const C> low, Vec3i lowDims, std::span<const C> details, C* out) {
     const size_t oct = size_t(lowDims.product());
     VOXWALL_CHECK(low.size() == oct && details.size() == 7 * oct);
-    const Vec3i d = lowDims * 2;
-    out.resize(size_t(d.product()));
-    thread_local std::vector<C> tmp;
-    if (tmp.size() < out.size()) tmp.resize(out.size());
-    insertOctant(out.data(), low.data(), d, 0);
-    for (int o = 1; o < 8; ++o)
-        insertOctant(out.data(), details.data() + size_t(o - 1) * oct, d, o);
-    inverseStepInPlace(out.data(), tmp.data(), d);
+    const int64_t nx = 2 * lowDims.x, ny = 2 * lowDims.y;
+    inverseFused(low.data(), details.data(), lowDims, out, nx, nx * ny, [](C v) { return v; });
+}
+
+template <class C>
+template <class T>
+void HaarPyramid<C>::inverseStepToSamples(std::span<const C> low, Vec3i lowDims, std::span<const C> details, T* out,
+                                          int64_t rowStride, int64_t planeStride, C maxValue) {
+    const size_t oct = size_t(lowDims.product());
+    VOXWALL_CHECK(low.size() == oct && details.size() == 7 * oct);
+    VOXWALL_CHECK(maxValue >= 0 && int64_t(maxValue) <= int64_t(std::numeric_limits<T>::max()));
+    inverseFused(low.data(), details.data(), lowDims, out, rowStride, planeStride,
+                 [maxValue](C v) { return T(std::clamp<C>(v, C(0), maxValue)); });
 }
 
 template class HaarPyramid<int16_t>;
 template class HaarPyramid<int32_t>;
+template void HaarPyramid<int16_t>::inverseStepToSamples<uint8_t>(std::span<const int16_t>, Vec3i,
+                                                                  std::span<const int16_t>, uint8_t*, int64_t,
+                                                                  int64_t, int16_t);
+template void HaarPyramid<int32_t>::inverseStepToSamples<uint16_t>(std::span<const int32_t>, Vec3i,
+                                                                   std::span<const int32_t>, uint16_t*, int64_t,
+                                                                   int64_t, int32_t);
 
 }  // namespace voxwall::wavelet

@@ -42,11 +42,28 @@ public:
     /// (2 * lowDims), written to `out`.
     static void inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details, std::vector<C>& out);
 
+    /// inverseStep into `out` (8 * lowDims.product() values, x fastest), which must not overlap
+    /// the inputs: for callers that keep their own scratch.
+    static void inverseStepTo(std::span<const C> low, Vec3i lowDims, std::span<const C> details, C* out);
+
+    /// inverseStep whose values go straight to samples: value v of voxel (x, y, z) of the finer
+    /// block becomes T(clamp(v, 0, maxValue)) at out[x + y * rowStride + z * planeStride] (a box
+    /// inside a larger volume). Instantiated for <int16_t>: uint8_t, <int32_t>: uint16_t.
+    template <class T>
+    static void inverseStepToSamples(std::span<const C> low, Vec3i lowDims, std::span<const C> details, T* out,
+                                     int64_t rowStride, int64_t planeStride, C maxValue);
+
     /// Number of coefficients in band j of a brick of `dims` with `levels` steps.
     static size_t bandSize(Vec3i dims, int levels, int band);
 };
 
 extern template class HaarPyramid<int16_t>;
 extern template class HaarPyramid<int32_t>;
+extern template void HaarPyramid<int16_t>::inverseStepToSamples<uint8_t>(std::span<const int16_t>, Vec3i,
+                                                                         std::span<const int16_t>, uint8_t*, int64_t,
+                                                                         int64_t, int16_t);
+extern template void HaarPyramid<int32_t>::inverseStepToSamples<uint16_t>(std::span<const int32_t>, Vec3i,
+                                                                          std::span<const int32_t>, uint16_t*,
+                                                                          int64_t, int64_t, int32_t);
 
 }  // namespace voxwall::wavelet
