@@ -2,13 +2,13 @@
 
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "voxwall/core/Error.h"
 #include "voxwall/wavelet/CoefficientCodec.h"
 #include "voxwall/wavelet/HaarPyramid.h"
 
 namespace voxwall::store {
-
 
 namespace {
 
@@ -104,9 +104,15 @@ BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::files
     return h;
 }
 
-template <class C>
-std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
-                           const std::filesystem::path& file, bool clamp) {
+namespace {
+
+// Decodes band 0 and refines it to one level above `level`, then hands the last step to `finish`:
+// finish(low, lowDims, details), details empty when level is the coarsest stored one (then `low`
+// is the answer). Band and step buffers are per-thread scratch that only grows, so a brick costs
+// no allocation or zero-fill once the thread has decoded one like it.
+template <class C, class Finish>
+void decodeLevels(std::span<const std::byte> prefix, const BrickHeader& h, int level, const std::filesystem::path& file,
+                  Finish&& finish) {
     VOXWALL_CHECK(level >= 0 && level <= h.levels);
     if (prefix.size() < h.prefixBytes(level))
         fail<FormatError>(file, "truncated: level {} needs {} bytes, have {}", level, h.prefixBytes(level),
@@ -114,31 +120,83 @@ std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader&
     const size_t sb = size_t(h.sampleBytes);
     size_t at = BrickHeader::headerBytes(h.levels);
     Vec3i d = ceilDiv(h.dims, int64_t{1} << h.levels);
-    std::vector<C> cur(size_t(d.product())), next;
-    thread_local std::vector<C> details;
+    thread_local std::vector<C> curBuf, nextBuf, detailBuf;
+    auto grow = [](std::vector<C>& v, size_t n) {
+        if (v.size() < n) v.resize(n);
+    };
+    const int steps = h.levels - level;
     try {
-        wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass, wavelet::lowPlanes(sb), cur);
+        size_t n = size_t(d.product());
+        grow(curBuf, n);
+        wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass, wavelet::lowPlanes(sb),
+                               std::span<C>(curBuf.data(), n));
         at += h.chunkBytes[0];
-        for (int j = 1; j <= h.levels - level; ++j) {
-            details.resize(7 * cur.size());
+        for (int j = 1; j <= steps; ++j) {
+            grow(detailBuf, 7 * n);
+            const std::span<C> details(detailBuf.data(), 7 * n);
             wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[size_t(j)]), wavelet::BandKind::Detail,
-                                wavelet::detailPlanes(sb), details);
+                                   wavelet::detailPlanes(sb), details);
             at += h.chunkBytes[size_t(j)];
-            wavelet::HaarPyramid<C>::inverseStep(cur, d, std::span<const C>(details.data(), 7 * cur.size()), next);
-            cur.swap(next);
+            const std::span<const C> low(curBuf.data(), n);
+            if (j == steps) {
+                finish(low, d, std::span<const C>(details));
+                return;
+            }
+            grow(nextBuf, 8 * n);
+            wavelet::HaarPyramid<C>::inverseStepTo(low, d, details, nextBuf.data());
+            curBuf.swap(nextBuf);
             d = d * 2;
+            n *= 8;
         }
     } catch (const FormatError& e) {
         fail<FormatError>(file, "corrupt brick: {}", e.what());
     }
-    if (clamp) clampToSamples(cur, type);
-    return cur;
+    finish(std::span<const C>(curBuf.data(), size_t(d.product())), d, std::span<const C>());
+}
+
+}  // namespace
+
+template <class C>
+std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
+                           const std::filesystem::path& file, bool clamp) {
+    std::vector<C> out;
+    decodeLevels<C>(prefix, h, level, file, [&](std::span<const C> low, Vec3i d, std::span<const C> details) {
+        if (details.empty())
+            out.assign(low.begin(), low.end());
+        else
+            wavelet::HaarPyramid<C>::inverseStep(low, d, details, out);
+    });
+    if (clamp) clampToSamples(out, type);
+    return out;
+}
+
+template <class T>
+void decodeBrickSamples(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
+                        const std::filesystem::path& file, T* out, int64_t rowStride, int64_t planeStride) {
+    using C = std::conditional_t<std::is_same_v<T, uint8_t>, int16_t, int32_t>;
+    const C maxValue = C(std::min<uint32_t>(sampleMax(type), uint32_t(std::numeric_limits<T>::max())));
+    decodeLevels<C>(prefix, h, level, file, [&](std::span<const C> low, Vec3i d, std::span<const C> details) {
+        if (!details.empty()) {
+            wavelet::HaarPyramid<C>::inverseStepToSamples(low, d, details, out, rowStride, planeStride, maxValue);
+            return;
+        }
+        for (int64_t z = 0; z < d.z; ++z)
+            for (int64_t y = 0; y < d.y; ++y) {
+                const C* s = low.data() + (z * d.y + y) * d.x;
+                T* row = out + z * planeStride + y * rowStride;
+                for (int64_t x = 0; x < d.x; ++x) row[x] = T(std::clamp<C>(s[x], C(0), maxValue));
+            }
+    });
 }
 
 template EncodedBrick encodeBrick<int16_t>(std::vector<int16_t>&, Vec3i, int, SampleType, uint32_t, int);
 template EncodedBrick encodeBrick<int32_t>(std::vector<int32_t>&, Vec3i, int, SampleType, uint32_t, int);
 template std::vector<int16_t> decodeBrick<int16_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
                                                    const std::filesystem::path&, bool);
+template void decodeBrickSamples<uint8_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
+                                          const std::filesystem::path&, uint8_t*, int64_t, int64_t);
+template void decodeBrickSamples<uint16_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
+                                           const std::filesystem::path&, uint16_t*, int64_t, int64_t);
 template std::vector<int32_t> decodeBrick<int32_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
                                                    const std::filesystem::path&, bool);
 

@@ -1,5 +1,9 @@
 #include "voxwall/store/VolumeStore.h"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include <atomic>
 #include <cstring>
 #include <limits>
@@ -17,6 +21,22 @@ namespace voxwall::store {
 namespace fs = std::filesystem;
 
 namespace {
+
+// A box of tens of megabytes is written brick by brick in rows far apart, then zero-filled and
+// faulted in page by page: transparent huge pages (where the kernel has them on request) make
+// that 512 times fewer faults. Advice only: nothing changes where it is not honoured.
+void adviseHugePages(void* data, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+    if (bytes < 4 * kHuge) return;
+    const uintptr_t lo = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+    const uintptr_t hi = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(kHuge - 1);
+    if (hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#else
+    (void)data;
+    (void)bytes;
+#endif
+}
 
 int64_t linearIndex(Vec3i idx, int64_t grid) { return (idx.z * grid + idx.y) * grid + idx.x; }
 
@@ -36,26 +56,33 @@ VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifes
 }
 
 VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int level, ReadStats* stats) const {
-    if (level < 0 || level > mManifest.levels)
-        throw ValueError(fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
     BrickPrefix p;
     p.file = brickFilePath(mDir, brick.path);
-    InputFile in(p.file);
+    p.header = readPrefixInto(brick, level, p.file, p.bytes, stats);
+    return p;
+}
+
+BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, const fs::path& file,
+                                        std::vector<std::byte>& bytes, ReadStats* stats) const {
+    if (level < 0 || level > mManifest.levels)
+        throw ValueError(fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
+    InputFile in(file);
     const uint64_t want = brick.prefixBytes[size_t(level)];
     if (in.size() != brick.fileBytes())
-        fail<FormatError>(p.file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
+        fail<FormatError>(file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
                           brick.fileBytes());
-    p.bytes.resize(want);
-    in.readAt(0, p.bytes);
-    p.header = parseBrickHeader(p.bytes, p.file);
-    if (p.header.dims != mManifest.brickSize || p.header.levels != mManifest.levels ||
-        p.header.sampleBytes != int(sampleBytes(mManifest.sampleType)) || p.header.prefixBytes(level) != want)
-        fail<FormatError>(p.file, "brick header disagrees with the manifest");
+    if (bytes.size() < want) bytes.resize(want);
+    const std::span<std::byte> prefix(bytes.data(), want);
+    in.readAt(0, prefix);
+    BrickHeader header = parseBrickHeader(prefix, file);
+    if (header.dims != mManifest.brickSize || header.levels != mManifest.levels ||
+        header.sampleBytes != int(sampleBytes(mManifest.sampleType)) || header.prefixBytes(level) != want)
+        fail<FormatError>(file, "brick header disagrees with the manifest");
     if (stats) {
         stats->bytesRead += want;
         stats->bricksRead += 1;
     }
-    return p;
+    return header;
 }
 
 template <class C>
@@ -95,16 +122,50 @@ std::vector<const BrickRecord*> VolumeStore::bricksTouching(const Box3i& box0In,
 }
 
 template <class T>
+void VolumeStore::decodeSamplesAt(const BrickRecord& brick, int level, T* out, int64_t rowStride, int64_t planeStride,
+                                  ReadStats* stats) const {
+    // The prefix goes to per-thread scratch that only grows: no allocation or zero-fill per brick.
+    thread_local std::vector<std::byte> bytes;
+    const fs::path file = brickFilePath(mDir, brick.path);
+    const BrickHeader header = readPrefixInto(brick, level, file, bytes, stats);
+    decodeBrickSamples<T>(std::span<const std::byte>(bytes.data(), brick.prefixBytes[size_t(level)]), header, level,
+                          mManifest.sampleType, file, out, rowStride, planeStride);
+}
+
+template <class T>
+void VolumeStore::decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin, const Box3i& region,
+                            LevelVolume& out, ReadStats* stats) const {
+    const Vec3i od = out.box.size();
+    T* base = reinterpret_cast<T*>(out.data.data());
+    if (region == Box3i{origin, origin + brickDims}) {
+        // The common case, a brick wholly inside the box: its last inverse step writes the output.
+        T* at = base + ((region.lo.z - out.box.lo.z) * od.y + (region.lo.y - out.box.lo.y)) * od.x +
+                (region.lo.x - out.box.lo.x);
+        decodeSamplesAt<T>(brick, level, at, od.x, od.x * od.y, stats);
+        return;
+    }
+    // A brick cut by the box (or padded at the volume's far edge): decode whole, copy its part.
+    thread_local std::vector<T> scratch;
+    if (scratch.size() < size_t(brickDims.product())) scratch.resize(size_t(brickDims.product()));
+    decodeSamplesAt<T>(brick, level, scratch.data(), brickDims.x, brickDims.x * brickDims.y, stats);
+    const int64_t w = region.hi.x - region.lo.x;
+    for (int64_t z = region.lo.z; z < region.hi.z; ++z)
+        for (int64_t y = region.lo.y; y < region.hi.y; ++y)
+            std::memcpy(base + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x),
+                        scratch.data() + ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
+                            (region.lo.x - origin.x),
+                        size_t(w) * sizeof(T));
+}
+
+template <class T>
 BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const {
     if (auto hit = mCache->find(brick.path, level)) {
         if (stats) stats->cacheHits += 1;
         return hit;
     }
-    using C = std::conditional_t<std::is_same_v<T, uint8_t>, int16_t, int32_t>;
-    const auto values = decodeBrickAt<C>(brick, level, stats);
-    auto samples = std::make_shared<std::vector<std::byte>>(values.size() * sizeof(T));
-    T* dst = reinterpret_cast<T*>(samples->data());
-    for (size_t i = 0; i < values.size(); ++i) dst[i] = T(values[i]);  // decodeBrick clamped already
+    const Vec3i d = ceilDiv(mManifest.brickSize, int64_t{1} << level);
+    auto samples = std::make_shared<std::vector<std::byte>>(size_t(d.product()) * sizeof(T));
+    decodeSamplesAt<T>(brick, level, reinterpret_cast<T*>(samples->data()), d.x, d.x * d.y, stats);
     if (stats) stats->cacheMisses += 1;
     mCache->insert(brick.path, level, samples);
     return samples;
@@ -143,7 +204,10 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
         out.box = {};
         return out;
     }
-    out.data.assign(size_t(out.box.volume()) * sampleBytes(m.sampleType), std::byte{0});
+    const size_t outBytes = size_t(out.box.volume()) * sampleBytes(m.sampleType);
+    out.data.reserve(outBytes);
+    adviseHugePages(out.data.data(), outBytes);
+    out.data.assign(outBytes, std::byte{0});
 
     uint64_t empty = 0;
     const std::vector<const BrickRecord*> touched = bricksTouching(box0, &empty);
@@ -164,9 +228,9 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
             else
                 copyOut<uint16_t>(reinterpret_cast<const uint16_t*>(samples->data()), brickDims, origin, region, out);
         } else if (u8) {
-            copyOut<uint8_t>(decodeBrickAt<int16_t>(b, level, &local).data(), brickDims, origin, region, out);
+            decodeOut<uint8_t>(b, level, brickDims, origin, region, out, &local);
         } else {
-            copyOut<uint16_t>(decodeBrickAt<int32_t>(b, level, &local).data(), brickDims, origin, region, out);
+            decodeOut<uint16_t>(b, level, brickDims, origin, region, out, &local);
         }
         if (stats) {
             std::lock_guard lock(statsMutex);

@@ -197,6 +197,55 @@ TEST(VolumeStore, CacheServesRepeatedReadsWithoutFileReads) {
     EXPECT_EQ(after.bytesRead, 0u);
 }
 
+namespace {
+
+// readBox assembled the plain way: each touched brick decoded whole by readBrick, clamped and
+// copied into the box.
+template <class T>
+std::vector<std::byte> readBoxReference(const VolumeStore& store, int level, const Box3i& box0) {
+    const Manifest& m = store.manifest();
+    const Box3i box = intersect(toLevel(intersect(box0, m.volumeBox()), level), {{0, 0, 0}, m.levelDims(level)});
+    std::vector<std::byte> out(size_t(box.volume()) * sizeof(T), std::byte{0});
+    const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << level);
+    for (const BrickRecord* b : store.bricksTouching(box0)) {
+        const Vec3i origin{b->index.x * bd.x, b->index.y * bd.y, b->index.z * bd.z};
+        const auto values = store.readBrick(*b, level);
+        copyBrickRegion(values.data(), bd, origin, intersect(box, {origin, origin + bd}),
+                        reinterpret_cast<T*>(out.data()), box, int32_t(sampleMax(m.sampleType)));
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST(VolumeStore, ReadBoxMatchesWholeBrickDecodeOnOddDims) {
+    // Dims that are not a multiple of the brick (far bricks padded), boxes that cut bricks and
+    // boxes that hold whole ones, both sample types, lossless and lossy, with and without cache.
+    const Vec3i d{37, 20, 45};
+    for (SampleType t : {SampleType::UInt8, SampleType::UInt16})
+        for (uint32_t threshold : {0u, 30u}) {
+            TempDir tmp;
+            auto reader = test::memoryReader(d, t, test::blobVolume(d, t, 17));
+            ConvertOptions o = quiet(2, 2);
+            o.threshold = threshold;
+            convertVolume(reader, tmp.path / "s", o);
+            VolumeStore store(tmp.path / "s");
+            const Box3i boxes[] = {store.manifest().volumeBox(), {{3, 1, 7}, {30, 19, 44}}, {{12, 8, 12}, {13, 9, 13}}};
+            for (int cached = 0; cached < 2; ++cached) {
+                if (cached) store.setCache(std::make_shared<BrickCache>(64u << 20));
+                for (const Box3i& box : boxes)
+                    for (int k = 0; k <= 2; ++k) {
+                        const auto expect = t == SampleType::UInt8 ? readBoxReference<uint8_t>(store, k, box)
+                                                                   : readBoxReference<uint16_t>(store, k, box);
+                        EXPECT_TRUE(store.readBox(k, box).data == expect)
+                            << sampleTypeName(t) << " threshold " << threshold << " box " << toString(box) << " level "
+                            << k << (cached ? " cached" : "");
+                        EXPECT_TRUE(store.readBox(k, box, nullptr, 1).data == expect);
+                    }
+            }
+        }
+}
+
 TEST(BrickCache, EvictsLeastRecentlyUsedWithinTheLimit) {
     BrickCache cache(300);
     auto blob = [](size_t n) { return std::make_shared<const std::vector<std::byte>>(n); };

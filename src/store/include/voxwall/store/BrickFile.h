@@ -59,6 +59,13 @@ template <class C>
 std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& header, int level, SampleType type,
                            const std::filesystem::path& file, bool clamp = true);
 
+/// decodeBrick (clamped) straight into samples T (uint8_t, uint16_t) of a larger volume: voxel
+/// (x, y, z) of the level-k brick goes to out[x + y * rowStride + z * planeStride]. The same values
+/// as decodeBrick then copyBrickRegion of the whole brick, without the intermediate brick.
+template <class T>
+void decodeBrickSamples(std::span<const std::byte> prefix, const BrickHeader& header, int level, SampleType type,
+                        const std::filesystem::path& file, T* out, int64_t rowStride, int64_t planeStride);
+
 /// Copies `region` (level-k voxels) of a decoded brick whose level-k origin is `origin` into the
 /// samples of `out` (dims outDims, origin outOrigin), clamping to [0, maxValue].
 template <class T, class C>

@@ -75,8 +75,21 @@ public:
     std::vector<int32_t> readBrick(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
 
 private:
+    /// readPrefix into `bytes` (grown if needed; the prefix is its first prefixBytes[level] bytes).
+    BrickHeader readPrefixInto(const BrickRecord& brick, int level, const std::filesystem::path& file,
+                               std::vector<std::byte>& bytes, ReadStats* stats) const;
+
     template <class C>
     std::vector<C> decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const;
+
+    /// Decodes a brick at level k straight into samples (see decodeBrickSamples).
+    template <class T>
+    void decodeSamplesAt(const BrickRecord& brick, int level, T* out, int64_t rowStride, int64_t planeStride,
+                         ReadStats* stats) const;
+    /// Decodes a brick into `region` of `out`: in place when the region is the whole brick.
+    template <class T>
+    void decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin, const Box3i& region,
+                   LevelVolume& out, ReadStats* stats) const;
 
     template <class T>
     BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;
