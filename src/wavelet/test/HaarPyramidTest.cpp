@@ -240,10 +240,11 @@ void expectSamplesMatchReference(C maxValue, int64_t lo, int64_t hi, uint32_t se
 }  // namespace
 
 TEST(HaarPyramid, FusedInverseMatchesAxisByAxisReference) {
-    // int16: the whole range (the arithmetic wraps alike); int32: as wide as stays defined.
+    // int16: the whole range (int arithmetic, wrapped alike on the way back to int16); int32: as
+    // wide as three steps stay within int (each can grow a value by half again).
     expectFusedMatchesReference<int16_t>(-32768, 32767, 11);
     expectFusedMatchesReference<int16_t>(-1020, 1020, 12);
-    expectFusedMatchesReference<int32_t>(-(int64_t{1} << 29), int64_t{1} << 29, 13);
+    expectFusedMatchesReference<int32_t>(-(int64_t{1} << 27), int64_t{1} << 27, 13);
     expectFusedMatchesReference<int32_t>(-262140, 262140, 14);
 }
 
