@@ -1,5 +1,6 @@
 // voxwall view STORE [--wall W] [view options] [--cache-mb N] [--refine-ms MS] [--script FILE]
-// [--frames N] [--screenshot FILE] [--log FILE] — the interactive viewer (docs/VIEWER.md).
+// [--frames N] [--screenshot FILE] [--log FILE] [--windowed] — the interactive viewer, on one
+// machine or under mpirun (docs/VIEWER.md).
 #include <cmath>
 #include <memory>
 
@@ -123,8 +124,9 @@ int runView(const ViewCommandCli& c) {
 
 CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     auto* sub = parent.add_subcommand("view",
-                                      "Interactive viewer: the whole wall in a window, fallback "
-                                      "while moving, refinement when still");
+                                      "Interactive viewer: the whole wall in a window (under "
+                                      "mpirun: a window per tile on each node, the control window "
+                                      "on rank 0); fallback while moving, refinement when still");
     auto c = std::make_shared<ViewCommandCli>();
     sub->add_option("STORE", c->store, "Store folder (made by voxwall convert)")->required();
     addViewOptions(sub, c->view);
