@@ -5,7 +5,7 @@
 # resolution only); (b) load time against octree depth 1..5 at levels 0..3, for the skull-sized
 # volume (whole, as in the paper) and the mandible-sized one (the subvolume).
 #
-#   bench/paper/fig8.sh
+#   bench/paper/fig8.sh            PARTS=a or PARTS=b: only that part (default both)
 #
 # Every load is a whole command (process start, read, decode, write the result to a raw file in
 # $WORK, as the slice reader also writes its box), timed by GNU time; warm = files in the page
@@ -15,6 +15,7 @@
 #   rows before 2026-12-12T19:20Z hold only the z extent: report.py recomputes it)
 source "$(dirname "$0")/common.sh"
 REPS=${REPS:-3}
+PARTS=${PARTS:-ab}
 OUT=$RESULTS/fig8.tsv
 BOX=256,256,94,768,768,281          # mandible centre, 512x512x187 = 1/8 of the volume
 echo "# fig8 reps=$REPS box=$BOX; $(machine_line)" >>"$OUT"
@@ -44,6 +45,7 @@ run_rep() {
 }
 
 # (a) mandible, depth 3, levels 0..3 vs slice files
+if [[ $PARTS == *a* ]]; then
 name=mandible; dims=${DIMS[$name]}
 synth $name
 sl=$WORK/$name-slices; [[ -d $sl ]] || "$PY" "$PAPER_DIR/slices.py" split "$WORK/$name.raw" "$dims" "$sl"
@@ -59,9 +61,10 @@ for cache in warm cold; do
     done
   done
 done
+fi
 
 # (b) load time vs octree depth
-for name in skull mandible; do
+[[ $PARTS == *b* ]] && for name in skull mandible; do
   if [[ $name == skull ]]; then region=whole; bopt=(); else region=box; bopt=(--box "$BOX"); fi
   for depth in 1 2 3 4 5; do
     s=$(store $name $depth 3)
