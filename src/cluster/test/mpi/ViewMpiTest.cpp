@@ -124,6 +124,33 @@ TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks)
     EXPECT_NE(r.out.find("refined in"), std::string::npos) << r.out;
 }
 
+TEST_F(ViewMpi, FullscreenTileWindowsOnTheConfiguredMonitor) {
+    // Two nodes, one tile each on display 0: each node's window covers Xvfb's one monitor.
+    std::ofstream(mDir / "wall-2x1.json") << R"({
+  "format": "voxwall-wall", "name": "test-2x1",
+  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 320, "height": 200},
+  "dimensions": {"tile_width": 0.32, "tile_height": 0.2},
+  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}]},
+            {"host": "nodeB", "tiles": [{"column": 1, "row": 0, "display": 0}]}]
+})";
+    std::ofstream(mDir / "quick.json") << R"({"events": [
+  {"type": "wait", "until": "refined", "timeout": 60}, {"type": "quit"}]})";
+    const auto log = (mDir / "full.jsonl").string(), shot = (mDir / "full.png").string();
+    const ShellResult r =
+        shell(mpirun(3, "-x DISPLAY=" + mX.display()) + kExe + " view " + store() + " --wall " +
+              (mDir / "wall-2x1.json").string() +
+              " --window-width 320 --zoom 2.5 --fallback-budget 512 --refine-ms 40 --script " +
+              (mDir / "quick.json").string() + " --log " + log + " --screenshot " + shot);
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    const auto events = readLog(log);
+    ASSERT_EQ(ofType(events, "refined").size(), 1u);
+    // Fullscreen tiles render at the wall file's tile resolution (scale 1), fill the monitor,
+    // and come back downscaled to the control window's mosaic: 320 px wide.
+    const auto img = voxwall::render::readPng(shot);
+    EXPECT_EQ(img.width, 320);
+    EXPECT_GT(contentFraction(img), 0.2);
+}
+
 TEST_F(ViewMpi, FullscreenOnAMissingMonitorEndsTheJobWithOneLine) {
     // The wall file puts the second tile of each node on display 1; Xvfb has one monitor.
     const ShellResult r = view(3, "");
