@@ -1,9 +1,13 @@
 // voxwall — giga-scale multiresolution volume rendering on display walls.
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <map>
 
 #include <fmt/format.h>
@@ -53,8 +57,44 @@ Vec3i parseDims(const std::string& option, const std::string& text, size_t n) {
 
 }  // namespace voxwall::app
 
+namespace {
+
+// The last word of a process that crashes anyway: one line on stderr saying so, then the
+// default action (the exit status and a core dump stay what they would be). Our own code turns
+// its errors into exceptions; what ends here is mostly the OpenGL driver, e.g. Mesa's shader
+// compiler when `ulimit -v` leaves it no memory, which is worth saying.
+char gCrashNote[256] = "";
+
+void onCrash(int sig) {
+    const char* what = sig == SIGSEGV ? "a segmentation fault"
+                       : sig == SIGBUS ? "a bus error"
+                       : sig == SIGILL ? "an illegal instruction"
+                                       : "an arithmetic fault";
+    auto put = [](const char* text) { (void)!::write(2, text, std::strlen(text)); };
+    put("voxwall: error: the process crashed with ");
+    put(what);
+    put(gCrashNote);
+    put("\n");
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+}
+
+void installCrashReport() {
+    rlimit as{};
+    if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY)
+        std::snprintf(gCrashNote, sizeof gCrashNote,
+                      " (the address space is limited to %llu MiB, ulimit -v: a library such as "
+                      "the OpenGL driver may have run out of memory)",
+                      static_cast<unsigned long long>(as.rlim_cur >> 20));
+    for (int sig : {SIGSEGV, SIGBUS, SIGILL, SIGFPE}) std::signal(sig, onCrash);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
     using namespace voxwall;
+    installCrashReport();
+    if (std::getenv("VOXWALL_DEBUG_CRASH")) std::raise(SIGSEGV);  // the crash report's test
     CLI::App cli{"voxwall: giga-scale multiresolution volume rendering on tiled display walls"};
     cli.require_subcommand(1);
     int verbosity = 1;

@@ -1,6 +1,9 @@
 #include "voxwall/core/ThreadPool.h"
 
 #include <atomic>
+#include <system_error>
+
+#include <spdlog/spdlog.h>
 
 namespace voxwall {
 
@@ -17,7 +20,18 @@ ThreadPool& ThreadPool::shared() {
 ThreadPool::ThreadPool(unsigned threads) {
     if (threads == 0) threads = hardwareThreads();
     mWorkers.reserve(threads);
-    for (unsigned i = 0; i < threads; ++i) mWorkers.emplace_back([this] { run(); });
+    for (unsigned i = 0; i < threads; ++i) {
+        try {
+            mWorkers.emplace_back([this] { run(); });
+        } catch (const std::system_error& e) {
+            // No thread to be had (a memory or process limit): work with the ones there are.
+            // parallelFor's caller drains the items itself and submit runs jobs inline without
+            // workers, so the pool stays correct, only slower.
+            spdlog::warn("could start only {} of {} worker threads ({}); going on with fewer",
+                         mWorkers.size(), threads, e.what());
+            break;
+        }
+    }
 }
 
 ThreadPool::~ThreadPool() {
@@ -30,6 +44,10 @@ ThreadPool::~ThreadPool() {
 }
 
 void ThreadPool::enqueue(std::function<void()> job) {
+    if (mWorkers.empty()) {
+        job();  // no worker could be started
+        return;
+    }
     {
         std::lock_guard lock(mMutex);
         mJobs.push_back(std::move(job));

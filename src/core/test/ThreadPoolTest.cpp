@@ -4,6 +4,12 @@
 
 #include <atomic>
 #include <stdexcept>
+#include <fstream>
+#include <string>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 using voxwall::ThreadPool;
 
@@ -31,4 +37,36 @@ TEST(ThreadPool, NestedParallelForOnTheSamePoolCompletes) {
     std::atomic<int> total{0};
     pool.parallelFor(4, [&](size_t) { pool.parallelFor(8, [&](size_t) { total++; }); });
     EXPECT_EQ(total.load(), 32);
+}
+
+// A pool asked for more threads than the address-space limit allows: it starts what it can
+// (or none) and still does all the work, instead of std::terminate from a half-built vector of
+// threads (what `ulimit -v` near the store's size used to give).
+TEST(ThreadPool, ThreadsThatCannotStartAreLeftOut) {
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "AddressSanitizer reserves terabytes of address space: RLIMIT_AS cannot bite";
+#endif
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        long vmKb = 0;
+        std::ifstream status("/proc/self/status");
+        for (std::string line; std::getline(status, line);)
+            if (line.rfind("VmSize:", 0) == 0) vmKb = std::stol(line.substr(7));
+        // Room for a few 8 MiB thread stacks at most.
+        const rlim_t limit = rlim_t(vmKb + 20 * 1024) * 1024;
+        const rlimit rl{limit, limit};
+        if (vmKb == 0 || ::setrlimit(RLIMIT_AS, &rl) != 0) ::_exit(3);
+        ThreadPool pool(64);
+        if (pool.size() < 1 || pool.size() >= 64) ::_exit(4);  // the limit must bite
+        std::atomic<long> sum{0};
+        pool.parallelFor(1000, [&](size_t i) { sum += long(i); });
+        if (sum != 999L * 1000 / 2) ::_exit(5);
+        if (pool.submit([] { return 7; }).get() != 7) ::_exit(6);
+        ::_exit(0);
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFEXITED(status)) << "the child died of signal " << WTERMSIG(status);
+    EXPECT_EQ(WEXITSTATUS(status), 0);
 }

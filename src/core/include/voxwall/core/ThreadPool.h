@@ -14,13 +14,16 @@ namespace voxwall {
 
 class ThreadPool {
 public:
-    /// threads == 0 means one per hardware core.
+    /// threads == 0 means one per hardware core. Threads that cannot be started (a memory or
+    /// process limit) are left out with a warning; the pool then works with fewer, or with the
+    /// calling thread alone.
     explicit ThreadPool(unsigned threads = 0);
     ~ThreadPool();
     ThreadPool(const ThreadPool&) = delete;
     ThreadPool& operator=(const ThreadPool&) = delete;
 
-    unsigned size() const { return static_cast<unsigned>(mWorkers.size()); }
+    /// Threads that do the work: the workers, or 1 (the caller) when none could be started.
+    unsigned size() const { return mWorkers.empty() ? 1u : static_cast<unsigned>(mWorkers.size()); }
 
     /// Runs fn on a worker; the future carries its result or exception.
     template <class F>
