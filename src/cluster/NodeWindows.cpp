@@ -63,6 +63,12 @@ void NodeWindows::swap() {
     if (!mWindows.empty()) mWindows.front().window->pollEvents();
 }
 
+std::vector<GLFWwindow*> NodeWindows::handles() const {
+    std::vector<GLFWwindow*> out;
+    for (const auto& w : mWindows) out.push_back(w.window->handle());
+    return out;
+}
+
 std::string NodeWindows::description() const {
     return mWindows.empty() ? std::string("no windows") : mWindows.front().window->description();
 }

@@ -34,6 +34,8 @@ class NodeWindows {
     /// Shows what draw() drew, in every window; then handles the windows' events.
     void swap();
     std::string description() const;
+    /// The GLFW windows, in the order of the tiles given (for tests).
+    std::vector<GLFWwindow*> handles() const;
 
   private:
     struct Window {
