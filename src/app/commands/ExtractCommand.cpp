@@ -6,6 +6,8 @@
 
 #include <cerrno>
 #include <cstring>
+#include <future>
+#include <system_error>
 
 #include "Command.h"
 #include "voxwall/core/Error.h"
@@ -102,12 +104,35 @@ int runExtract(const ExtractCli& c) {
     if (nifti) out.write(niftiHeader(m, levelBox.size(), c.level));
     store::ReadStats stats;
     // One brick layer at a time: its level-k slab follows the previous one exactly, because layer
-    // boundaries are multiples of 2^levels.
-    for (int64_t z = box.lo.z; z < box.hi.z;) {
+    // boundaries are multiples of 2^levels. Layer i+1 is decoded (on all cores) while layer i is
+    // written, so the kernel's copy into the page cache or the disk no longer waits for the decoder
+    // and vice versa. Only one decode runs at a time, so `stats` needs no lock; errors surface in
+    // layer order, as in a serial loop: a failed write is thrown before the next layer's result is
+    // looked at, and the pending decode is waited for (its result dropped) as `next` unwinds,
+    // before `out` removes the partial file.
+    auto layerBox = [&](int64_t z) {
         const int64_t layerEnd = std::min(box.hi.z, (z / m.brickSize.z + 1) * m.brickSize.z);
-        const Box3i part{{box.lo.x, box.lo.y, z}, {box.hi.x, box.hi.y, layerEnd}};
-        out.write(store.readBox(c.level, part, &stats).data);
-        z = layerEnd;
+        return Box3i{{box.lo.x, box.lo.y, z}, {box.hi.x, box.hi.y, layerEnd}};
+    };
+    auto decode = [&](Box3i part) { return store.readBox(c.level, part, &stats); };
+    auto start = [&](Box3i part) {
+        try {
+            return std::async(std::launch::async, decode, part);
+        } catch (const std::system_error&) {
+            return std::async(std::launch::deferred, decode, part);  // no thread: decode at get()
+        }
+    };
+    Box3i part = layerBox(box.lo.z);
+    std::future<store::LevelVolume> next = start(part);
+    for (;;) {
+        const store::LevelVolume layer = next.get();
+        const bool last = part.hi.z >= box.hi.z;
+        if (!last) {
+            part = layerBox(part.hi.z);
+            next = start(part);
+        }
+        out.write(layer.data);
+        if (last) break;
     }
     out.commit();
     fmt::print("{}: level {} box {} -> {} voxels ({}), {} bricks read, {} bytes read\n", c.out, c.level,
