@@ -21,14 +21,15 @@ std::vector<unsigned char> layeredVolume() {
     std::vector<unsigned char> b;
     for (int z = 0; z < kZ; ++z)
         for (int y = 0; y < kY; ++y)
-            for (int x = 0; x < kX; ++x) b.push_back((unsigned char)(1 + (x * 7 + y * 3 + z * 11) % 250));
+            for (int x = 0; x < kX; ++x)
+                b.push_back((unsigned char)(1 + (x * 7 + y * 3 + z * 11) % 250));
     return b;
 }
 
 std::string makeStore(const CliTempDir& t) {
     writeBytes(t / "v.raw", layeredVolume());
-    const auto r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 40,24,70 --type uint8 --depth 3 " +
-                              "--levels 2 --no-progress");
+    const auto r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
+                              " --dims 40,24,70 --type uint8 --depth 3 --levels 2 --no-progress");
     EXPECT_EQ(r.exitCode, 0) << r.out;
     return t / "s";
 }
@@ -41,8 +42,8 @@ std::string cat(std::initializer_list<std::string_view> parts) {
     return s;
 }
 
-std::vector<unsigned char> extract(const CliTempDir& t, const std::string& store, const std::string& name,
-                                   const std::string& args) {
+std::vector<unsigned char> extract(const CliTempDir& t, const std::string& store,
+                                   const std::string& name, const std::string& args) {
     const auto r = runVoxwall("extract " + store + " " + (t / name) + " " + args);
     EXPECT_EQ(r.exitCode, 0) << r.out;
     return readBytes(t / name);
@@ -71,12 +72,15 @@ TEST(ExtractCli, LevelIsTheSameWhateverTheLayerCount) {
         const auto whole = extract(t, store, cat({"w", l, ".raw"}), lv);
         std::vector<unsigned char> pieces;
         for (int i = 0; i + 1 < int(std::size(cuts)); ++i) {
-            const std::string box = cat({"0,0,", std::to_string(cuts[i]), ",", std::to_string(kX), ",",
-                                         std::to_string(kY), ",", std::to_string(cuts[i + 1])});
-            const auto p = extract(t, store, cat({"p", l, "_", std::to_string(i), ".raw"}), cat({lv, " --box ", box}));
+            const std::string box =
+                cat({"0,0,", std::to_string(cuts[i]), ",", std::to_string(kX), ",",
+                     std::to_string(kY), ",", std::to_string(cuts[i + 1])});
+            const auto p = extract(t, store, cat({"p", l, "_", std::to_string(i), ".raw"}),
+                                   cat({lv, " --box ", box}));
             pieces.insert(pieces.end(), p.begin(), p.end());
         }
-        EXPECT_EQ(whole.size(), size_t(((kX >> level)) * (kY >> level) * ((kZ + (1 << level) - 1) >> level)))
+        EXPECT_EQ(whole.size(),
+                  size_t(((kX >> level)) * (kY >> level) * ((kZ + (1 << level) - 1) >> level)))
             << "level " << level;
         EXPECT_EQ(whole, pieces) << "level " << level;
         const auto nii = extract(t, store, cat({"w", l, ".nii"}), lv);
@@ -96,7 +100,8 @@ TEST(ExtractCli, CorruptBrickInALaterLayerLeavesNoOutput) {
     for (size_t i = 40; i < 60 && i < bytes.size(); ++i) bytes[i] ^= 0x5a;
     writeBytes(brick, bytes);
     for (const char* out : {"o.raw", "o.nii"}) {
-        expectOneLineError(runVoxwall("extract " + store + " " + (t / out) + " --level 0"), 4, "404.vxb");
+        expectOneLineError(runVoxwall("extract " + store + " " + (t / out) + " --level 0"), 4,
+                           "404.vxb");
         EXPECT_FALSE(fs::exists(t.path / out)) << out;
         EXPECT_FALSE(fs::exists(t.path / (std::string(out) + ".partial"))) << out;
     }
