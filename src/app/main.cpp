@@ -79,6 +79,14 @@ void onCrash(int sig) {
     std::raise(sig);
 }
 
+/// Under mpirun every rank parses the same command line: a usage error is printed by rank 0
+/// only (every rank still exits with it), as the errors after start-up are.
+bool firstRank() {
+    for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"})
+        if (const char* v = std::getenv(var)) return std::atoi(v) == 0;
+    return true;
+}
+
 void installCrashReport() {
     rlimit as{};
     if (::getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY)
@@ -113,8 +121,8 @@ int main(int argc, char** argv) {
         }
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        if (e.get_exit_code() == 0) return cli.exit(e);
-        std::fprintf(stderr, "voxwall: %s\n", e.what());
+        if (e.get_exit_code() == 0) return firstRank() ? cli.exit(e) : 0;
+        if (firstRank()) std::fprintf(stderr, "voxwall: %s\n", e.what());
         return kExitUsage;
     }
     initLogging(verbosity);

@@ -161,3 +161,16 @@ TEST_F(ViewMpi, FullscreenOnAMissingMonitorEndsTheJobWithOneLine) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(ViewMpiUsage, AUsageErrorIsPrintedOnceNotOncePerRank) {
+    const ShellResult r = shell(mpirun(3) + kExe + " view /nonexistent --frames x");
+    EXPECT_EQ(r.exitCode, 2) << r.out;
+    const std::string line = "voxwall: Could not convert: --frames = x";
+    const size_t first = r.out.find(line);
+    ASSERT_NE(first, std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find(line, first + 1), std::string::npos) << r.out;
+}
+
+}  // namespace
