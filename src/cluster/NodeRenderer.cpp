@@ -2,25 +2,20 @@
 #include "voxwall/cluster/NodeRenderer.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
 
 #include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/render/EglContext.h"
 #include "voxwall/render/FallbackTexture.h"
 #include "voxwall/render/Framebuffer.h"
 
 namespace voxwall::cluster {
 
-namespace {
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-}  // namespace
+namespace {}  // namespace
 
 std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col,
                                    int row) {
@@ -298,10 +293,10 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
             f.level = tex->level();
             f.voxels = tex->dims().product();
         }
-        const auto t0 = Clock::now();
+        const Stopwatch drawing;
         if (tex) renderer.render(*tex, t.view.objectToClip, m.params, *m.framebuffer);
         f.image = m.framebuffer->read().toImage(m.params.background);
-        f.renderMs = msSince(t0);
+        f.renderMs = drawing.ms();
         for (const auto& wmsg : f.warnings) spdlog::warn("tile ({},{}): {}", f.col, f.row, wmsg);
         out.push_back(std::move(f));
     }

@@ -2,24 +2,18 @@
 #include "voxwall/cluster/TileLoader.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/render/FallbackTexture.h"
 
 namespace voxwall::cluster {
 
-namespace {
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Box3i TileLoader::widen(const Box3i& box, int level, Vec3i dims) {
     const int64_t s = int64_t{1} << level;
@@ -228,7 +222,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
         LevelBatch batch;
         batch.generation = generation;
         batch.level = target;
-        const auto t0 = Clock::now();
+        const Stopwatch batchTime;
         for (auto& t : tiles) {
             if (cancelled(generation)) return;
             const int k = std::max(target, t.request.budgetLevel);
@@ -239,7 +233,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
                 batch.tileWarnings.emplace_back();
                 continue;
             }
-            const auto tileStart = Clock::now();
+            const Stopwatch tileTime;
             const size_t warningsBefore = batch.warnings.size();
             const Box3i box = widen(t.request.box, k, dims);
             store::ReadStats stats;
@@ -276,13 +270,13 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
             }
             t.shown = batch.tiles.back()->level;
             batch.tileLevels.push_back(t.shown);
-            batch.tileMs.push_back(msSince(tileStart));
+            batch.tileMs.push_back(tileTime.ms());
             batch.tileWarnings.emplace_back(batch.warnings.begin() + std::ptrdiff_t(warningsBefore),
                                             batch.warnings.end());
             add(batch.stats, stats);
             t.produced = k;
         }
-        batch.loadMs = msSince(t0);
+        batch.loadMs = batchTime.ms();
         std::unique_lock lock(mMutex);
         if (cancelled(generation)) return;
         mReady.push_back(std::move(batch));
@@ -300,7 +294,7 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
     PrefetchReport report;
     report.generation = generation;
     const uint64_t evictions0 = cache->stats().evictions;
-    const auto t0 = Clock::now();
+    const Stopwatch prefetchTime;
     auto fetch = [&](const Box3i& box0, int k) {
         if (cancelled(generation) || report.cacheFull) return;
         // Bytes the missing bricks will take: stop rather than evict what the wall shows.
@@ -331,7 +325,7 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
             fetch(intersect(Box3i{w.lo - m.brickSize, w.hi + m.brickSize}, m.volumeBox()), k);
         }
     }
-    report.ms = msSince(t0);
+    report.ms = prefetchTime.ms();
     report.evictions = cache->stats().evictions - evictions0;
     report.cancelled = cancelled(generation);
     // Reported even when cancelled: what it read was read.

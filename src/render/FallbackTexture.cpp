@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "Stopwatch.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/view/WallPlan.h"
 

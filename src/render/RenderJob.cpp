@@ -4,7 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "Stopwatch.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/render/EglContext.h"

@@ -8,7 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "Stopwatch.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {

@@ -18,6 +18,7 @@
 #include "voxwall/cluster/NodeRenderer.h"
 #include "voxwall/cluster/RefinementClock.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/ImagePresenter.h"
 #include "voxwall/render/TransferFunction.h"
@@ -195,10 +196,10 @@ cluster::NodeReport Viewer::Impl::sendFrame(cluster::FrameState st, double* ms) 
         st.mode = in.params.mode;
     }
     st.fallbackBudget = fallbackBudget;
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch frameTime;
     const cluster::NodeReport report = transport.runFrame(st);
     cluster::FrameTiles got = transport.collectTiles();
-    *ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    *ms = frameTime.ms();
     tfDirty = paramsDirty = false;
     fallbackBudget.reset();
     // Prefetch finished on some node since the last frame: what it read.

@@ -2,8 +2,8 @@
 // progressively refined textures and the resident fallback texture. MPI-free: ClusterWorker
 // drives it from frame states received over MPI, and a single process drives it directly.
 //
-// Per still view each tile's subvolume (the plan's box, paper 6.1) is loaded by a TileLoader
-// (the viewer's): first at the level below the fallback's, then one level finer at a time,
+// Per still view each tile's subvolume (the plan's box, paper 6.1) is loaded by a TileLoader:
+// first at the level below the fallback's, then one level finer at a time,
 // reading only each brick's next detail chunk (or taking it from the node's BrickCache), down
 // to the tile's budget level; when done, it prefetches the hull around each tile into the
 // cache. The next level loads while the current one is shown. The texture uploaded for level k

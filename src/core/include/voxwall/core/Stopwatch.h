@@ -1,9 +1,10 @@
-// Stopwatch.h (private) — milliseconds since a start point, for the per-tile timings.
+// voxwall/core/Stopwatch.h — milliseconds since a start point, for per-tile and per-frame
+// timings.
 #pragma once
 
 #include <chrono>
 
-namespace voxwall::render {
+namespace voxwall {
 
 class Stopwatch {
   public:
@@ -17,4 +18,4 @@ class Stopwatch {
     std::chrono::steady_clock::time_point mStart;
 };
 
-}  // namespace voxwall::render
+}  // namespace voxwall
