@@ -132,7 +132,7 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
         info.assignment = {
             {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
-            if (frontEnd) return (*frontEnd)(transport, info);
+            if (frontEnd) return (*frontEnd)(transport, info, store->manifest());
             ClusterMaster master(request, store->manifest(), transport, fallbackLevel, info.gl);
             master.extraStats["assignment"] = info.assignment;
             return master.run();

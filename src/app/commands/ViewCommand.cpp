@@ -66,14 +66,13 @@ int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     r.cluster.windows = {true, c.windowed, factor};
     r.cluster.cacheBytes = o.cacheBytes;
     r.cluster.prefetch = o.prefetch;
-    return cluster::runDistributedFrontEnd(
-        r, [&](cluster::FrameTransport& transport, const cluster::ClusterInfo& info) {
-            const store::VolumeStore store(c.store);
-            viewer::Viewer v(transport, info, store.manifest(), o, job.options.scale,
-                             r.cluster.mosaicWidth);
-            printSummary(v.run());
-            return 0;
-        });
+    return cluster::runDistributedFrontEnd(r, [&](cluster::FrameTransport& transport,
+                                                  const cluster::ClusterInfo& info,
+                                                  const store::Manifest& manifest) {
+        viewer::Viewer v(transport, info, manifest, o, job.options.scale, r.cluster.mosaicWidth);
+        printSummary(v.run());
+        return 0;
+    });
 }
 
 int runView(const ViewCommandCli& c) {

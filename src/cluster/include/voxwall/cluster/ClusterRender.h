@@ -15,6 +15,7 @@
 
 #include "voxwall/cluster/FrameTransport.h"
 #include "voxwall/render/RenderJob.h"
+#include "voxwall/store/Manifest.h"
 
 namespace voxwall::cluster {
 
@@ -68,8 +69,9 @@ struct ClusterInfo {
 };
 
 /// An interactive front-end: runs its own frame loop over the transport, and must end with
-/// transport.finish(). Returns the exit code.
-using FrontEnd = std::function<int(FrameTransport& transport, const ClusterInfo& info)>;
+/// transport.finish(). manifest: the store's, as rank 0 opened it. Returns the exit code.
+using FrontEnd = std::function<int(FrameTransport& transport, const ClusterInfo& info,
+                                   const store::Manifest& manifest)>;
 
 /// `voxwall view` under mpirun (launchedRanks() > 1): the same start-up checks as a render,
 /// then rank 0 runs frontEnd and ranks 1..N-1 draw their tiles into their windows
