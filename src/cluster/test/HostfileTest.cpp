@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ClusterTestUtil.h"
+#include "voxwall/test/TestData.h"
 
 using namespace voxwall;
 

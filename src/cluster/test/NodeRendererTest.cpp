@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <thread>
 
-#include "ClusterTestUtil.h"
 #include "voxwall/render/EglContext.h"
+#include "voxwall/test/TestData.h"
 
 using namespace voxwall;
 using namespace voxwall::cluster;
@@ -19,11 +19,12 @@ namespace {
 struct Fixture {
     test::TempDir dir;
     store::VolumeStore store;
-    wall::Wall wall = test::gridWall(2, 2, 48, 32);
+    wall::Wall wall = test::gridWall(2, 2, 48, 32, 2);
     view::ViewParams view;
     NodeSetup setup;
 
-    Fixture() : store((setenv("LP_NUM_THREADS", "1", 0), test::syntheticStore(dir, {64, 56, 48}))) {
+    Fixture()
+        : store((setenv("LP_NUM_THREADS", "1", 0), test::syntheticStore(dir, {64, 56, 48}, 3))) {
         view.rotateDeg = {20, 35, 0};
         setup.wall = wall;
         setup.plan.budget = 20000;  // small: the tiles need different levels
@@ -33,13 +34,6 @@ struct Fixture {
         for (size_t i = 0; i < wall.tiles.size(); ++i) setup.tiles.push_back(i);
     }
 };
-
-int maxDiff(const render::Image& a, const render::Image& b) {
-    int m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i)
-        m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
-    return m;
-}
 
 }  // namespace
 
@@ -65,7 +59,7 @@ TEST(NodeRenderer, PlainFrameEqualsWallRenderer) {
     for (size_t i = 0; i < tiles.size(); ++i) {
         EXPECT_EQ(tiles[i].level, levels[i]) << "tile " << i;
         EXPECT_FALSE(tiles[i].fallback);
-        EXPECT_LE(maxDiff(tiles[i].image, want[i]), 1) << "tile " << i;
+        EXPECT_LE(test::maxDiff(tiles[i].image, want[i]), 1) << "tile " << i;
     }
 }
 
@@ -146,6 +140,6 @@ TEST(NodeRenderer, TheSameStateReusesThePicturesAndTheCacheServesAReturn) {
     EXPECT_GT(two.refine.cacheHits, one.refine.cacheHits);
     for (size_t i = 0; i < first.size(); ++i) {
         EXPECT_EQ(back[i].level, first[i].level);
-        EXPECT_LE(maxDiff(back[i].image, first[i].image), 1);
+        EXPECT_LE(test::maxDiff(back[i].image, first[i].image), 1);
     }
 }

@@ -9,8 +9,8 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "ClusterTestUtil.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/test/TestData.h"
 #include "voxwall/test/XvfbServer.h"
 
 using namespace voxwall;

@@ -5,7 +5,7 @@
 
 #include <set>
 
-#include "ClusterTestUtil.h"
+#include "voxwall/test/TestData.h"
 
 using namespace voxwall;
 using namespace voxwall::cluster;
@@ -20,7 +20,7 @@ std::set<size_t> all(const TileAssignment& a) {
 }  // namespace
 
 TEST(TileAssignment, OneRankPerNodeInRankOrderOnOneMachine) {
-    const auto wall = test::gridWall(4, 2, 32, 20);  // 4 nodes, 2 tiles each
+    const auto wall = test::gridWall(4, 2, 32, 20, 2);  // 4 nodes, 2 tiles each
     const auto a = assignTiles(wall, {"vm", "vm", "vm", "vm"});
     EXPECT_TRUE(a.warning.empty());
     EXPECT_FALSE(a.byHost);
@@ -30,7 +30,7 @@ TEST(TileAssignment, OneRankPerNodeInRankOrderOnOneMachine) {
 }
 
 TEST(TileAssignment, RanksFindTheirNodeByHost) {
-    const auto wall = test::gridWall(4, 2, 32, 20);
+    const auto wall = test::gridWall(4, 2, 32, 20, 2);
     const auto a = assignTiles(wall, {"node02", "node00", "node03", "node01"});
     EXPECT_TRUE(a.byHost);
     EXPECT_EQ(a.tiles[0], wall.tilesOfNode(2));
@@ -40,7 +40,7 @@ TEST(TileAssignment, RanksFindTheirNodeByHost) {
 }
 
 TEST(TileAssignment, OtherRankCountsSpreadTheTilesWithAWarning) {
-    const auto wall = test::gridWall(10, 5, 32, 20);  // 25 nodes, like the hiperwall
+    const auto wall = test::gridWall(10, 5, 32, 20, 2);  // 25 nodes, like the hiperwall
     for (size_t workers : {1u, 2u, 4u, 8u, 60u}) {
         const auto a = assignTiles(wall, std::vector<std::string>(workers, "vm"));
         EXPECT_FALSE(a.warning.empty());
@@ -60,6 +60,6 @@ TEST(TileAssignment, OtherRankCountsSpreadTheTilesWithAWarning) {
 }
 
 TEST(TileAssignment, AllTilesToOneProcess) {
-    const auto wall = test::gridWall(3, 2, 32, 20);
+    const auto wall = test::gridWall(3, 2, 32, 20, 2);
     EXPECT_EQ(all(assignAllTiles(wall)).size(), 6u);
 }

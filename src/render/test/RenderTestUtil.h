@@ -84,35 +84,13 @@ inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims
 #include <filesystem>
 
 #include "voxwall/io/MemoryReader.h"
-#include "voxwall/test/TempDir.h"
-#include "voxwall/io/Phantom.h"
-#include "voxwall/store/Converter.h"
-#include "voxwall/wall/Wall.h"
+#include "voxwall/test/TestData.h"
 
 namespace voxwall::render::test {
 
-
-/// Largest per-channel difference of two images of the same size.
-inline int maxDiff(const Image& a, const Image& b) {
-    int m = 0;
-    for (size_t i = 0; i < a.rgba.size(); ++i)
-        m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
-    return m;
-}
-
-/// A store of the synthetic benchmark volume (nested textured shells) in dir/name.
-inline std::filesystem::path syntheticStore(const TempDir& dir, Vec3i dims, int levels = 2,
-                                            int depth = 2) {
-    auto reader = io::synthetic(dims);
-    store::ConvertOptions opt;
-    opt.levels = levels;
-    opt.depth = depth;
-    opt.quiet = true;
-    opt.threads = 2;
-    const auto path = dir.path / "synthetic.store";
-    store::convertVolume(*reader, path, opt);
-    return path;
-}
+using voxwall::test::gridWall;
+using voxwall::test::maxDiff;
+using voxwall::test::syntheticStore;
 
 /// A store of in-memory uint8 samples (x fastest) in dir/name.
 inline std::filesystem::path memoryStore(const TempDir& dir, Vec3i dims,
@@ -123,14 +101,7 @@ inline std::filesystem::path memoryStore(const TempDir& dir, Vec3i dims,
     info.sampleType = SampleType::UInt8;
     info.format = "memory";
     io::MemoryReader reader(info, std::move(samples));
-    store::ConvertOptions opt;
-    opt.levels = levels;
-    opt.depth = depth;
-    opt.quiet = true;
-    opt.threads = 2;
-    const auto path = dir.path / "memory.store";
-    store::convertVolume(reader, path, opt);
-    return path;
+    return voxwall::test::convertForTest(reader, dir.path / "memory.store", levels, depth);
 }
 
 /// Smooth blobs (a few Gaussians) on an empty background: content a coarser level keeps.
@@ -146,24 +117,6 @@ inline std::vector<std::byte> smoothBlobs(Vec3i d) {
                          0.8 * g(0.55, 0.72, 0.35, 0.1);
         return uint8_t(std::lround(std::min(f, 1.0) * 255.0));
     });
-}
-
-/// cols x rows tiles of w x h pixels, 1 mm pixels, no bezels, all on one node.
-inline wall::Wall gridWall(int cols, int rows, int w, int h) {
-    wall::Wall wall;
-    wall.name = "test";
-    wall.columns = cols;
-    wall.rows = rows;
-    wall.tileWidthPx = w;
-    wall.tileHeightPx = h;
-    wall.tileWidthM = w * 1e-3;
-    wall.tileHeightM = h * 1e-3;
-    wall.nodes = {{"localhost"}};
-    for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < cols; ++c)
-            wall.tiles.push_back({c, r, 0, "localhost", r * cols + c, std::nullopt});
-    wall.validate("test wall");
-    return wall;
 }
 
 }  // namespace voxwall::render::test

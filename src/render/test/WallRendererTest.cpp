@@ -45,7 +45,7 @@ class Seams : public ::testing::TestWithParam<std::tuple<Method, view::Projectio
 // Tolerance: 2/255 per channel (float rounding of different texture placements).
 TEST_P(Seams, OneTileAndFourTilesGiveTheSamePicture) {
     TempDir dir;
-    const store::VolumeStore store(syntheticStore(dir, {40, 48, 36}));
+    const store::VolumeStore store(syntheticStore(dir, {40, 48, 36}, 2));
     RenderParams p;
     p.method = std::get<0>(GetParam());
     const auto view = oblique(std::get<1>(GetParam()));
