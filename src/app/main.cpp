@@ -32,7 +32,8 @@ std::vector<double> parseList(const std::string& option, const std::string& text
     size_t pos = 0;
     while (pos <= text.size()) {
         const size_t comma = text.find(',', pos);
-        const std::string part = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+        const std::string part =
+            text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
         try {
             size_t used = 0;
             out.push_back(std::stod(part, &used));
@@ -43,7 +44,8 @@ std::vector<double> parseList(const std::string& option, const std::string& text
         if (comma == std::string::npos) break;
         pos = comma + 1;
     }
-    if (out.size() != n) throw ValueError(fmt::format("{}: '{}' is not a list of {} numbers", option, text, n));
+    if (out.size() != n)
+        throw ValueError(fmt::format("{}: '{}' is not a list of {} numbers", option, text, n));
     return out;
 }
 
@@ -66,7 +68,7 @@ namespace {
 char gCrashNote[256] = "";
 
 void onCrash(int sig) {
-    const char* what = sig == SIGSEGV ? "a segmentation fault"
+    const char* what = sig == SIGSEGV  ? "a segmentation fault"
                        : sig == SIGBUS ? "a bus error"
                        : sig == SIGILL ? "an illegal instruction"
                                        : "an arithmetic fault";
@@ -106,8 +108,10 @@ int main(int argc, char** argv) {
     CLI::App cli{"voxwall: giga-scale multiresolution volume rendering on tiled display walls"};
     cli.require_subcommand(1);
     int verbosity = 1;
-    cli.add_flag_function("-v,--verbose", [&](int64_t n) { verbosity = 1 + int(n); }, "More log output");
-    cli.add_flag_function("-q,--quiet", [&](int64_t) { verbosity = 0; }, "Only warnings and errors");
+    cli.add_flag_function(
+        "-v,--verbose", [&](int64_t n) { verbosity = 1 + int(n); }, "More log output");
+    cli.add_flag_function(
+        "-q,--quiet", [&](int64_t) { verbosity = 0; }, "Only warnings and errors");
 
     auto& registry = app::commandRegistry();
     std::sort(registry.begin(), registry.end(), [](auto& a, auto& b) { return a.name < b.name; });

@@ -26,7 +26,8 @@ InputFile::InputFile(const fs::path& path) : mPath(path) {
     mSize = uint64_t(st.st_size);
 }
 
-InputFile::InputFile(InputFile&& o) noexcept : mPath(std::move(o.mPath)), mFd(o.mFd), mSize(o.mSize) {
+InputFile::InputFile(InputFile&& o) noexcept
+    : mPath(std::move(o.mPath)), mFd(o.mFd), mSize(o.mSize) {
     o.mFd = -1;
 }
 

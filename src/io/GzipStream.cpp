@@ -126,8 +126,9 @@ void GzipStream::seek(uint64_t offset) {
     mPos = offset;
 }
 
-void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes, size_t channels,
-                       size_t channel, int64_t count, std::span<std::byte> dst, std::vector<std::byte>& scratch) {
+void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
+                       size_t channels, size_t channel, int64_t count, std::span<std::byte> dst,
+                       std::vector<std::byte>& scratch) {
     in.seek(offset);
     if (channels == 1) {
         in.read(dst);
@@ -138,7 +139,8 @@ void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t s
         in.read(scratch);
         std::byte* out = dst.data() + size_t(i) * samples * sampleBytes;
         for (size_t k = 0; k < samples; ++k)
-            std::memcpy(out + k * sampleBytes, scratch.data() + (k * channels + channel) * sampleBytes, sampleBytes);
+            std::memcpy(out + k * sampleBytes,
+                        scratch.data() + (k * channels + channel) * sampleBytes, sampleBytes);
     }
 }
 

@@ -274,7 +274,8 @@ void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     const uint64_t sliceBytes = mInfo.sliceBytes() * uint64_t(mChannels);
     readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, mInfo.sliceSamples(),
-                      scalarBytes(mInfo.type), size_t(mChannels), size_t(mChannel), count, dst, mPixels);
+                      scalarBytes(mInfo.type), size_t(mChannels), size_t(mChannel), count, dst,
+                      mPixels);
     if (mSwap) byteSwap(dst, scalarBytes(mInfo.type));
 }
 

@@ -16,11 +16,11 @@ struct Ellipsoid {
 
 // Kak & Slaney's 3D head, with the higher-contrast values of the "modified" 2D phantom.
 constexpr Ellipsoid kShepp[] = {
-    {1.0, .6900, .920, .810, 0, 0, 0, 0},        {-0.8, .6624, .874, .780, 0, -.0184, 0, 0},
-    {-0.2, .1100, .310, .220, .22, 0, 0, -18},   {-0.2, .1600, .410, .280, -.22, 0, 0, 18},
-    {0.1, .2100, .250, .410, 0, .35, -.15, 0},   {0.1, .0460, .046, .050, 0, .1, .25, 0},
-    {0.1, .0460, .046, .050, 0, -.1, .25, 0},    {0.1, .0460, .023, .050, -.08, -.605, 0, 0},
-    {0.1, .0230, .023, .020, 0, -.606, 0, 0},    {0.1, .0230, .046, .020, .06, -.605, 0, 0},
+    {1.0, .6900, .920, .810, 0, 0, 0, 0},      {-0.8, .6624, .874, .780, 0, -.0184, 0, 0},
+    {-0.2, .1100, .310, .220, .22, 0, 0, -18}, {-0.2, .1600, .410, .280, -.22, 0, 0, 18},
+    {0.1, .2100, .250, .410, 0, .35, -.15, 0}, {0.1, .0460, .046, .050, 0, .1, .25, 0},
+    {0.1, .0460, .046, .050, 0, -.1, .25, 0},  {0.1, .0460, .023, .050, -.08, -.605, 0, 0},
+    {0.1, .0230, .023, .020, 0, -.606, 0, 0},  {0.1, .0230, .046, .020, .06, -.605, 0, 0},
 };
 
 template <class T>
@@ -38,7 +38,9 @@ void put(std::span<std::byte> slice, size_t i, double v01, SampleType type) {
 }
 
 // Normalised coordinate in [-1, 1] of voxel centre i along an axis of n voxels.
-double norm(int64_t i, int64_t n) { return n <= 1 ? 0.0 : (2.0 * (double(i) + 0.5) / double(n)) - 1.0; }
+double norm(int64_t i, int64_t n) {
+    return n <= 1 ? 0.0 : (2.0 * (double(i) + 0.5) / double(n)) - 1.0;
+}
 
 uint32_t hash3(uint32_t x, uint32_t y, uint32_t z, uint32_t seed) {
     uint32_t h = x * 0x8da6b343u ^ y * 0xd8163841u ^ z * 0xcb1ab31fu ^ seed * 0x9e3779b9u;
@@ -71,7 +73,8 @@ std::unique_ptr<VolumeReader> sheppLogan3D(Vec3i dims, SampleType type) {
                     const double dx = xn - e.x0, dy = yn - e.y0, dz = zn - e.z0;
                     const double u = dx * std::cos(phi) + dy * std::sin(phi);
                     const double w = -dx * std::sin(phi) + dy * std::cos(phi);
-                    if ((u * u) / (e.a * e.a) + (w * w) / (e.b * e.b) + (dz * dz) / (e.c * e.c) <= 1.0)
+                    if ((u * u) / (e.a * e.a) + (w * w) / (e.b * e.b) + (dz * dz) / (e.c * e.c) <=
+                        1.0)
                         v += e.value;
                 }
                 put(slice, size_t(y * dims.x + x), v, type);
@@ -105,7 +108,9 @@ std::unique_ptr<VolumeReader> synthetic(Vec3i dims, SampleType type, uint32_t se
                     const double shells = 0.35 + 0.25 * std::cos(r * 18.0);  // nested layers
                     const double texture = sx[size_t(x)] * syz;
                     const double noise =
-                        (double(hash3(uint32_t(x), uint32_t(y), uint32_t(z), seed) & 0xff) / 255.0 - 0.5) * 0.08;
+                        (double(hash3(uint32_t(x), uint32_t(y), uint32_t(z), seed) & 0xff) / 255.0 -
+                         0.5) *
+                        0.08;
                     const double core = r < 0.25 ? 0.3 : 0.0;  // a bright centre
                     v = std::clamp(shells + texture + noise + core, 0.02, 1.0);
                 }

@@ -13,7 +13,9 @@ void byteSwap16(std::span<std::byte> data) {
 
 RawReader::RawReader(const std::filesystem::path& path, Vec3i dims, SampleType type, bool bigEndian,
                      uint64_t headerBytes)
-    : mFile(path), mSwap(bigEndian != (std::endian::native == std::endian::big)), mHeader(headerBytes) {
+    : mFile(path),
+      mSwap(bigEndian != (std::endian::native == std::endian::big)),
+      mHeader(headerBytes) {
     if (dims.x <= 0 || dims.y <= 0 || dims.z <= 0)
         fail<ValueError>(path, "--dims must be positive, got {}", toString(dims));
     mInfo.dims = dims;

@@ -7,8 +7,8 @@
 
 #include <fmt/format.h>
 
-#include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/view/WallPlan.h"
 
 namespace voxwall::render {

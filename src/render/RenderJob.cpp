@@ -4,9 +4,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/Stopwatch.h"
 #include "voxwall/render/EglContext.h"
 #include "voxwall/render/WallMosaic.h"
 

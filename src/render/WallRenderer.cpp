@@ -8,8 +8,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/Stopwatch.h"
 
 namespace voxwall::render {
 

@@ -41,8 +41,8 @@ uint64_t BrickHeader::prefixBytes(int level) const {
 }
 
 template <class C>
-EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleType type, uint32_t threshold,
-                         int zstdLevel) {
+EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleType type,
+                         uint32_t threshold, int zstdLevel) {
     const size_t sb = sampleBytes(type);
     std::vector<C> original;
     if (threshold > 0) original = values;
@@ -74,13 +74,15 @@ EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleT
     putLE<uint32_t>(enc.bytes, 12, uint32_t(dims.y));
     putLE<uint32_t>(enc.bytes, 16, uint32_t(dims.z));
     putLE<uint32_t>(enc.bytes, 20, uint32_t(levels + 1));
-    for (size_t j = 0; j < bands.size(); ++j) putLE<uint64_t>(enc.bytes, 24 + 8 * j, enc.header.chunkBytes[j]);
+    for (size_t j = 0; j < bands.size(); ++j)
+        putLE<uint64_t>(enc.bytes, 24 + 8 * j, enc.header.chunkBytes[j]);
 
     if (threshold > 0) {
         // The error the user accepted: decode level 0 from what was written and compare.
         const auto decoded = decodeBrick<C>(enc.bytes, enc.header, 0, type, "<encoded brick>");
         for (size_t i = 0; i < decoded.size(); ++i)
-            enc.maxError = std::max(enc.maxError, uint32_t(std::abs(int32_t(decoded[i]) - int32_t(original[i]))));
+            enc.maxError = std::max(enc.maxError,
+                                    uint32_t(std::abs(int32_t(decoded[i]) - int32_t(original[i]))));
     }
     return enc;
 }
@@ -96,11 +98,14 @@ BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::files
     h.dims = {getLE<uint32_t>(prefix, 8), getLE<uint32_t>(prefix, 12), getLE<uint32_t>(prefix, 16)};
     const uint32_t chunks = getLE<uint32_t>(prefix, 20);
     const int64_t m = int64_t{1} << std::min(h.levels, 30);
-    if (h.levels > 12 || (h.sampleBytes != 1 && h.sampleBytes != 2) || chunks != uint32_t(h.levels + 1) ||
-        h.dims.x <= 0 || h.dims.y <= 0 || h.dims.z <= 0 || h.dims.x % m || h.dims.y % m || h.dims.z % m)
+    if (h.levels > 12 || (h.sampleBytes != 1 && h.sampleBytes != 2) ||
+        chunks != uint32_t(h.levels + 1) || h.dims.x <= 0 || h.dims.y <= 0 || h.dims.z <= 0 ||
+        h.dims.x % m || h.dims.y % m || h.dims.z % m)
         fail<FormatError>(file, "corrupt brick header");
-    if (prefix.size() < BrickHeader::headerBytes(h.levels)) fail<FormatError>(file, "truncated brick header");
-    for (uint32_t j = 0; j < chunks; ++j) h.chunkBytes.push_back(getLE<uint64_t>(prefix, 24 + 8 * j));
+    if (prefix.size() < BrickHeader::headerBytes(h.levels))
+        fail<FormatError>(file, "truncated brick header");
+    for (uint32_t j = 0; j < chunks; ++j)
+        h.chunkBytes.push_back(getLE<uint64_t>(prefix, 24 + 8 * j));
     return h;
 }
 
@@ -111,12 +116,12 @@ namespace {
 // is the answer). Band and step buffers are per-thread scratch that only grows, so a brick costs
 // no allocation or zero-fill once the thread has decoded one like it.
 template <class C, class Finish>
-void decodeLevels(std::span<const std::byte> prefix, const BrickHeader& h, int level, const std::filesystem::path& file,
-                  Finish&& finish) {
+void decodeLevels(std::span<const std::byte> prefix, const BrickHeader& h, int level,
+                  const std::filesystem::path& file, Finish&& finish) {
     VOXWALL_CHECK(level >= 0 && level <= h.levels);
     if (prefix.size() < h.prefixBytes(level))
-        fail<FormatError>(file, "truncated: level {} needs {} bytes, have {}", level, h.prefixBytes(level),
-                          prefix.size());
+        fail<FormatError>(file, "truncated: level {} needs {} bytes, have {}", level,
+                          h.prefixBytes(level), prefix.size());
     const size_t sb = size_t(h.sampleBytes);
     size_t at = BrickHeader::headerBytes(h.levels);
     Vec3i d = ceilDiv(h.dims, int64_t{1} << h.levels);
@@ -128,14 +133,14 @@ void decodeLevels(std::span<const std::byte> prefix, const BrickHeader& h, int l
     try {
         size_t n = size_t(d.product());
         grow(curBuf, n);
-        wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass, wavelet::lowPlanes(sb),
-                               std::span<C>(curBuf.data(), n));
+        wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass,
+                               wavelet::lowPlanes(sb), std::span<C>(curBuf.data(), n));
         at += h.chunkBytes[0];
         for (int j = 1; j <= steps; ++j) {
             grow(detailBuf, 7 * n);
             const std::span<C> details(detailBuf.data(), 7 * n);
-            wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[size_t(j)]), wavelet::BandKind::Detail,
-                                   wavelet::detailPlanes(sb), details);
+            wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[size_t(j)]),
+                                   wavelet::BandKind::Detail, wavelet::detailPlanes(sb), details);
             at += h.chunkBytes[size_t(j)];
             const std::span<const C> low(curBuf.data(), n);
             if (j == steps) {
@@ -157,47 +162,59 @@ void decodeLevels(std::span<const std::byte> prefix, const BrickHeader& h, int l
 }  // namespace
 
 template <class C>
-std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
-                           const std::filesystem::path& file, bool clamp) {
+std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& h, int level,
+                           SampleType type, const std::filesystem::path& file, bool clamp) {
     std::vector<C> out;
-    decodeLevels<C>(prefix, h, level, file, [&](std::span<const C> low, Vec3i d, std::span<const C> details) {
-        if (details.empty())
-            out.assign(low.begin(), low.end());
-        else
-            wavelet::HaarPyramid<C>::inverseStep(low, d, details, out);
-    });
+    decodeLevels<C>(prefix, h, level, file,
+                    [&](std::span<const C> low, Vec3i d, std::span<const C> details) {
+                        if (details.empty())
+                            out.assign(low.begin(), low.end());
+                        else
+                            wavelet::HaarPyramid<C>::inverseStep(low, d, details, out);
+                    });
     if (clamp) clampToSamples(out, type);
     return out;
 }
 
 template <class T>
-void decodeBrickSamples(std::span<const std::byte> prefix, const BrickHeader& h, int level, SampleType type,
-                        const std::filesystem::path& file, T* out, int64_t rowStride, int64_t planeStride) {
+void decodeBrickSamples(std::span<const std::byte> prefix, const BrickHeader& h, int level,
+                        SampleType type, const std::filesystem::path& file, T* out,
+                        int64_t rowStride, int64_t planeStride) {
     using C = std::conditional_t<std::is_same_v<T, uint8_t>, int16_t, int32_t>;
-    const C maxValue = C(std::min<uint32_t>(sampleMax(type), uint32_t(std::numeric_limits<T>::max())));
-    decodeLevels<C>(prefix, h, level, file, [&](std::span<const C> low, Vec3i d, std::span<const C> details) {
-        if (!details.empty()) {
-            wavelet::HaarPyramid<C>::inverseStepToSamples(low, d, details, out, rowStride, planeStride, maxValue);
-            return;
-        }
-        for (int64_t z = 0; z < d.z; ++z)
-            for (int64_t y = 0; y < d.y; ++y) {
-                const C* s = low.data() + (z * d.y + y) * d.x;
-                T* row = out + z * planeStride + y * rowStride;
-                for (int64_t x = 0; x < d.x; ++x) row[x] = T(std::clamp<C>(s[x], C(0), maxValue));
-            }
-    });
+    const C maxValue =
+        C(std::min<uint32_t>(sampleMax(type), uint32_t(std::numeric_limits<T>::max())));
+    decodeLevels<C>(prefix, h, level, file,
+                    [&](std::span<const C> low, Vec3i d, std::span<const C> details) {
+                        if (!details.empty()) {
+                            wavelet::HaarPyramid<C>::inverseStepToSamples(
+                                low, d, details, out, rowStride, planeStride, maxValue);
+                            return;
+                        }
+                        for (int64_t z = 0; z < d.z; ++z)
+                            for (int64_t y = 0; y < d.y; ++y) {
+                                const C* s = low.data() + (z * d.y + y) * d.x;
+                                T* row = out + z * planeStride + y * rowStride;
+                                for (int64_t x = 0; x < d.x; ++x)
+                                    row[x] = T(std::clamp<C>(s[x], C(0), maxValue));
+                            }
+                    });
 }
 
-template EncodedBrick encodeBrick<int16_t>(std::vector<int16_t>&, Vec3i, int, SampleType, uint32_t, int);
-template EncodedBrick encodeBrick<int32_t>(std::vector<int32_t>&, Vec3i, int, SampleType, uint32_t, int);
-template std::vector<int16_t> decodeBrick<int16_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
-                                                   const std::filesystem::path&, bool);
-template void decodeBrickSamples<uint8_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
-                                          const std::filesystem::path&, uint8_t*, int64_t, int64_t);
-template void decodeBrickSamples<uint16_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
-                                           const std::filesystem::path&, uint16_t*, int64_t, int64_t);
-template std::vector<int32_t> decodeBrick<int32_t>(std::span<const std::byte>, const BrickHeader&, int, SampleType,
-                                                   const std::filesystem::path&, bool);
+template EncodedBrick encodeBrick<int16_t>(std::vector<int16_t>&, Vec3i, int, SampleType, uint32_t,
+                                           int);
+template EncodedBrick encodeBrick<int32_t>(std::vector<int32_t>&, Vec3i, int, SampleType, uint32_t,
+                                           int);
+template std::vector<int16_t> decodeBrick<int16_t>(std::span<const std::byte>, const BrickHeader&,
+                                                   int, SampleType, const std::filesystem::path&,
+                                                   bool);
+template void decodeBrickSamples<uint8_t>(std::span<const std::byte>, const BrickHeader&, int,
+                                          SampleType, const std::filesystem::path&, uint8_t*,
+                                          int64_t, int64_t);
+template void decodeBrickSamples<uint16_t>(std::span<const std::byte>, const BrickHeader&, int,
+                                           SampleType, const std::filesystem::path&, uint16_t*,
+                                           int64_t, int64_t);
+template std::vector<int32_t> decodeBrick<int32_t>(std::span<const std::byte>, const BrickHeader&,
+                                                   int, SampleType, const std::filesystem::path&,
+                                                   bool);
 
 }  // namespace voxwall::store

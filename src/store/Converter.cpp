@@ -30,8 +30,10 @@ void prepareStoreDir(const fs::path& dir, bool force) {
     std::error_code ec;
     if (fs::exists(dir, ec)) {
         if (!force) fail<IoError>(dir, "already exists (use --force to replace it)");
-        if (!fs::is_directory(dir, ec)) fail<IoError>(dir, "exists and is not a folder; not replacing it");
-        if (!looksLikeStore(dir)) fail<IoError>(dir, "exists and is not a voxwall store; not replacing it");
+        if (!fs::is_directory(dir, ec))
+            fail<IoError>(dir, "exists and is not a folder; not replacing it");
+        if (!looksLikeStore(dir))
+            fail<IoError>(dir, "exists and is not a voxwall store; not replacing it");
         // The manifest goes first, so the old store stops reading as complete at once.
         fs::remove(dir / kManifestName, ec);
         fs::remove_all(dir, ec);
@@ -44,8 +46,8 @@ void prepareStoreDir(const fs::path& dir, bool force) {
 // Value range of the brick's voxels inside the volume, straight from the slab: empty bricks are
 // recognised without gathering them.
 template <class T>
-void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0, uint32_t& lo,
-                uint32_t& hi) {
+void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
+                uint32_t& lo, uint32_t& hi) {
     const T* src = reinterpret_cast<const T*>(slab);
     T mn = std::numeric_limits<T>::max(), mx = 0;
     for (int64_t z = box.lo.z; z < box.hi.z; ++z)
@@ -61,8 +63,8 @@ void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& 
 }
 
 template <class T, class C>
-void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0, Vec3i bs,
-                 std::vector<C>& out) {
+void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box,
+                 int64_t slabZ0, Vec3i bs, std::vector<C>& out) {
     // The brick's voxels inside the volume, then edge replication out to the padded size: far
     // edges are padded with their last voxel so that coarse levels there are not darkened.
     const Vec3i n = box.size();
@@ -86,15 +88,17 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
 
 }  // namespace
 
-Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const ConvertOptions& opt,
-                       ConvertStats* stats) {
+Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
+                       const ConvertOptions& opt, ConvertStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
     const io::VolumeInfo& info = reader.info();
     if (info.dims.x <= 0 || info.dims.y <= 0 || info.dims.z <= 0)
         fail<FormatError>(reader.source(), "volume has no voxels ({})", toString(info.dims));
-    if (opt.levels < 0 || opt.levels > 8) throw ValueError(fmt::format("--levels must be 0..8, got {}", opt.levels));
+    if (opt.levels < 0 || opt.levels > 8)
+        throw ValueError(fmt::format("--levels must be 0..8, got {}", opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));
-    if (depth < 0 || depth > 8) throw ValueError(fmt::format("--depth must be 0..8, got {}", depth));
+    if (depth < 0 || depth > 8)
+        throw ValueError(fmt::format("--depth must be 0..8, got {}", depth));
     if (opt.background > sampleMax(info.sampleType))
         throw ValueError(fmt::format("--background {} is out of range for {}", opt.background,
                                      sampleTypeName(info.sampleType)));
@@ -132,7 +136,8 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
         std::future<void> pending = std::async(std::launch::async, readSlab, 0, current.data());
         for (int64_t gz = 0; gz < layers; ++gz) {
             pending.get();
-            if (gz + 1 < layers) pending = std::async(std::launch::async, readSlab, gz + 1, next.data());
+            if (gz + 1 < layers)
+                pending = std::async(std::launch::async, readSlab, gz + 1, next.data());
             const int64_t slabZ0 = gz * bs.z;
             std::vector<Vec3i> cells;
             for (int64_t gy = 0; gy < grid; ++gy)
@@ -153,10 +158,12 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
                 EncodedBrick enc;
                 if (u8) {
                     gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, values8);
-                    enc = encodeBrick(values8, bs, opt.levels, info.sampleType, opt.threshold, opt.zstdLevel);
+                    enc = encodeBrick(values8, bs, opt.levels, info.sampleType, opt.threshold,
+                                      opt.zstdLevel);
                 } else {
                     gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, values16);
-                    enc = encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold, opt.zstdLevel);
+                    enc = encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold,
+                                      opt.zstdLevel);
                 }
                 BrickRecord rec;
                 rec.index = idx;
@@ -164,7 +171,8 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
                 rec.box = box;
                 rec.minValue = lo;
                 rec.maxValue = hi;
-                for (int k = 0; k <= opt.levels; ++k) rec.prefixBytes.push_back(enc.header.prefixBytes(k));
+                for (int k = 0; k <= opt.levels; ++k)
+                    rec.prefixBytes.push_back(enc.header.prefixBytes(k));
                 writeFileAtomic(brickFilePath(storeDir, rec.path), enc.bytes);
                 std::lock_guard lock(recordsMutex);
                 maxError = std::max(maxError, enc.maxError);
@@ -175,11 +183,13 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir, const
             progress.advance(uint64_t(z1 - slabZ0) * info.sliceBytes());
         }
         progress.finish();
-        std::sort(m.bricks.begin(), m.bricks.end(), [](auto& a, auto& b) { return a.path < b.path; });
+        std::sort(m.bricks.begin(), m.bricks.end(),
+                  [](auto& a, auto& b) { return a.path < b.path; });
         m.maxError = maxError;
         m.saveAtomic(storeDir);
         if (stats) {
-            stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            stats->seconds =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             stats->slabBytes = slabCap;
         }
     } catch (...) {

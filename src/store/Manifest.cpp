@@ -11,11 +11,14 @@ using nlohmann::json;
 
 namespace {
 
-json vecJson(Vec3i v) { return json::array({v.x, v.y, v.z}); }
+json vecJson(Vec3i v) {
+    return json::array({v.x, v.y, v.z});
+}
 
 Vec3i vecFrom(const json& j, const char* key, const fs::path& where) {
     const json& a = j.at(key);
-    if (!a.is_array() || a.size() != 3) fail<FormatError>(where, "'{}' must be an array of 3 integers", key);
+    if (!a.is_array() || a.size() != 3)
+        fail<FormatError>(where, "'{}' must be an array of 3 integers", key);
     return {a[0].get<int64_t>(), a[1].get<int64_t>(), a[2].get<int64_t>()};
 }
 
@@ -72,10 +75,12 @@ json Manifest::toJson() const {
 Manifest Manifest::fromJson(const json& j, const fs::path& where) {
     Manifest m;
     try {
-        if (j.value("format", "") != "voxwall-store") fail<FormatError>(where, "not a voxwall store manifest");
+        if (j.value("format", "") != "voxwall-store")
+            fail<FormatError>(where, "not a voxwall store manifest");
         m.formatVersion = j.at("format_version").get<int>();
         if (m.formatVersion != kFormatVersion)
-            fail<FormatError>(where, "store format version {} is not supported (this voxwall reads {})",
+            fail<FormatError>(where,
+                              "store format version {} is not supported (this voxwall reads {})",
                               m.formatVersion, kFormatVersion);
         m.dims = vecFrom(j, "dims", where);
         const auto t = parseSampleType(j.at("sample_type").get<std::string>());
@@ -100,7 +105,8 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             m.levels < 0 || m.levels > 12)
             fail<FormatError>(where, "dims, depth or levels out of range");
         if (brickSizeFor(m.dims, m.depth, m.levels) != m.brickSize)
-            fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels", toString(m.brickSize));
+            fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels",
+                              toString(m.brickSize));
         for (const auto& jb : j.at("bricks")) {
             BrickRecord b;
             b.path = jb.at("path").get<std::string>();
@@ -126,7 +132,8 @@ Manifest Manifest::load(const fs::path& storeDir) {
     std::error_code ec;
     if (!fs::is_directory(storeDir, ec)) fail<IoError>(storeDir, "no such store (not a folder)");
     if (!fs::exists(file, ec))
-        fail<FormatError>(storeDir, "not a complete store: {} is missing (an interrupted convert?)", kManifestName);
+        fail<FormatError>(storeDir, "not a complete store: {} is missing (an interrupted convert?)",
+                          kManifestName);
     const std::string text = readTextFile(file);
     json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) fail<FormatError>(file, "manifest is not valid JSON");

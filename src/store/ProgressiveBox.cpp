@@ -44,17 +44,20 @@ struct ProgressiveBox::Impl {
 };
 
 template <class C>
-void ProgressiveBox::Impl::load(std::vector<BrickState<C>>& states, int startLevel, ReadStats* stats) {
+void ProgressiveBox::Impl::load(std::vector<BrickState<C>>& states, int startLevel,
+                                ReadStats* stats) {
     const Manifest& m = store->manifest();
     for (const auto& b : m.bricks)
-        if (!intersect(b.box, box0).empty()) states.push_back({&b, brickFilePath(store->dir(), b.path), {}, {}});
+        if (!intersect(b.box, box0).empty())
+            states.push_back({&b, brickFilePath(store->dir(), b.path), {}, {}});
     std::mutex statsMutex;
     ThreadPool::shared().parallelFor(states.size(), [&](size_t i) {
         auto& s = states[i];
         ReadStats local;
         auto prefix = store->readPrefix(*s.record, startLevel, &local);
         s.header = prefix.header;
-        s.low = decodeBrick<C>(prefix.bytes, s.header, startLevel, m.sampleType, s.file, /*clamp=*/false);
+        s.low = decodeBrick<C>(prefix.bytes, s.header, startLevel, m.sampleType, s.file,
+                               /*clamp=*/false);
         if (stats) {
             std::lock_guard lock(statsMutex);
             stats->bytesRead += local.bytesRead;
@@ -77,8 +80,8 @@ void ProgressiveBox::Impl::step(std::vector<BrickState<C>>& states, ReadStats* s
         const Vec3i d = ceilDiv(s.header.dims, int64_t{1} << level);
         std::vector<C> details(7 * s.low.size()), next;
         try {
-            wavelet::decodeBand<C>(chunk, wavelet::BandKind::Detail, wavelet::detailPlanes(size_t(s.header.sampleBytes)),
-                                   details);
+            wavelet::decodeBand<C>(chunk, wavelet::BandKind::Detail,
+                                   wavelet::detailPlanes(size_t(s.header.sampleBytes)), details);
         } catch (const FormatError& e) {
             fail<FormatError>(s.file, "corrupt brick: {}", e.what());
         }
@@ -107,20 +110,21 @@ void ProgressiveBox::Impl::assemble(const std::vector<BrickState<C>>& states) {
                            s.record->index.z * brickDims.z};
         const Box3i region = intersect(volume.box, {origin, origin + brickDims});
         if (m.sampleType == SampleType::UInt8)
-            copyBrickRegion(s.low.data(), brickDims, origin, region, reinterpret_cast<uint8_t*>(volume.data.data()),
-                            volume.box, maxValue);
+            copyBrickRegion(s.low.data(), brickDims, origin, region,
+                            reinterpret_cast<uint8_t*>(volume.data.data()), volume.box, maxValue);
         else
-            copyBrickRegion(s.low.data(), brickDims, origin, region, reinterpret_cast<uint16_t*>(volume.data.data()),
-                            volume.box, maxValue);
+            copyBrickRegion(s.low.data(), brickDims, origin, region,
+                            reinterpret_cast<uint16_t*>(volume.data.data()), volume.box, maxValue);
     }
 }
 
-ProgressiveBox::ProgressiveBox(const VolumeStore& store, const Box3i& box0, int startLevel, ReadStats* stats)
+ProgressiveBox::ProgressiveBox(const VolumeStore& store, const Box3i& box0, int startLevel,
+                               ReadStats* stats)
     : mImpl(std::make_unique<Impl>()) {
     const Manifest& m = store.manifest();
     if (startLevel < 0 || startLevel > m.levels)
-        throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})", store.dir().string(),
-                                     startLevel, m.levels));
+        throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
+                                     store.dir().string(), startLevel, m.levels));
     mImpl->store = &store;
     mImpl->box0 = intersect(box0, m.volumeBox());
     if (m.sampleType == SampleType::UInt8)
@@ -139,8 +143,12 @@ ProgressiveBox::~ProgressiveBox() = default;
 ProgressiveBox::ProgressiveBox(ProgressiveBox&&) noexcept = default;
 ProgressiveBox& ProgressiveBox::operator=(ProgressiveBox&&) noexcept = default;
 
-int ProgressiveBox::level() const { return mImpl->level; }
-const LevelVolume& ProgressiveBox::volume() const { return mImpl->volume; }
+int ProgressiveBox::level() const {
+    return mImpl->level;
+}
+const LevelVolume& ProgressiveBox::volume() const {
+    return mImpl->volume;
+}
 
 void ProgressiveBox::refine(ReadStats* stats) {
     if (mImpl->level <= 0) throw ValueError("already at level 0: nothing to refine");

@@ -38,12 +38,15 @@ void adviseHugePages(void* data, size_t bytes) {
 #endif
 }
 
-int64_t linearIndex(Vec3i idx, int64_t grid) { return (idx.z * grid + idx.y) * grid + idx.x; }
+int64_t linearIndex(Vec3i idx, int64_t grid) {
+    return (idx.z * grid + idx.y) * grid + idx.x;
+}
 
 template <class T, class C>
-void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region, LevelVolume& out) {
-    copyBrickRegion(brick, brickDims, brickOrigin, region, reinterpret_cast<T*>(out.data.data()), out.box,
-                    int32_t(std::numeric_limits<T>::max()));
+void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
+             LevelVolume& out) {
+    copyBrickRegion(brick, brickDims, brickOrigin, region, reinterpret_cast<T*>(out.data.data()),
+                    out.box, int32_t(std::numeric_limits<T>::max()));
 }
 
 }  // namespace
@@ -55,7 +58,8 @@ VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifes
         mIndex.emplace(linearIndex(mManifest.bricks[i].index, mManifest.gridSize()), i);
 }
 
-VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int level, ReadStats* stats) const {
+VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int level,
+                                                 ReadStats* stats) const {
     BrickPrefix p;
     p.file = brickFilePath(mDir, brick.path);
     p.header = readPrefixInto(brick, level, p.file, p.bytes, stats);
@@ -65,18 +69,21 @@ VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int l
 BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, const fs::path& file,
                                         std::vector<std::byte>& bytes, ReadStats* stats) const {
     if (level < 0 || level > mManifest.levels)
-        throw ValueError(fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
+        throw ValueError(
+            fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
     InputFile in(file);
     const uint64_t want = brick.prefixBytes[size_t(level)];
     if (in.size() != brick.fileBytes())
-        fail<FormatError>(file, "brick file is {} bytes, the manifest says {} (truncated or replaced?)", in.size(),
-                          brick.fileBytes());
+        fail<FormatError>(file,
+                          "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
+                          in.size(), brick.fileBytes());
     if (bytes.size() < want) bytes.resize(want);
     const std::span<std::byte> prefix(bytes.data(), want);
     in.readAt(0, prefix);
     BrickHeader header = parseBrickHeader(prefix, file);
     if (header.dims != mManifest.brickSize || header.levels != mManifest.levels ||
-        header.sampleBytes != int(sampleBytes(mManifest.sampleType)) || header.prefixBytes(level) != want)
+        header.sampleBytes != int(sampleBytes(mManifest.sampleType)) ||
+        header.prefixBytes(level) != want)
         fail<FormatError>(file, "brick header disagrees with the manifest");
     if (stats) {
         stats->bytesRead += want;
@@ -86,12 +93,14 @@ BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, con
 }
 
 template <class C>
-std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const {
+std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level,
+                                          ReadStats* stats) const {
     const BrickPrefix p = readPrefix(brick, level, stats);
     return decodeBrick<C>(p.bytes, p.header, level, mManifest.sampleType, p.file);
 }
 
-std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level, ReadStats* stats) const {
+std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
+                                            ReadStats* stats) const {
     if (mManifest.sampleType == SampleType::UInt8) {
         const auto v = decodeBrickAt<int16_t>(brick, level, stats);
         return {v.begin(), v.end()};
@@ -99,14 +108,16 @@ std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
     return decodeBrickAt<int32_t>(brick, level, stats);
 }
 
-std::vector<const BrickRecord*> VolumeStore::bricksTouching(const Box3i& box0In, uint64_t* emptyTouched) const {
+std::vector<const BrickRecord*> VolumeStore::bricksTouching(const Box3i& box0In,
+                                                            uint64_t* emptyTouched) const {
     const Manifest& m = mManifest;
     const Box3i box0 = intersect(box0In, m.volumeBox());
     std::vector<const BrickRecord*> touched;
     if (box0.empty()) return touched;
     const int64_t grid = m.gridSize();
     const Vec3i g0{box0.lo.x / m.brickSize.x, box0.lo.y / m.brickSize.y, box0.lo.z / m.brickSize.z};
-    const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y, (box0.hi.z - 1) / m.brickSize.z};
+    const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y,
+                   (box0.hi.z - 1) / m.brickSize.z};
     uint64_t empty = 0;
     for (int64_t z = g0.z; z <= g1.z; ++z)
         for (int64_t y = g0.y; y <= g1.y; ++y)
@@ -122,19 +133,20 @@ std::vector<const BrickRecord*> VolumeStore::bricksTouching(const Box3i& box0In,
 }
 
 template <class T>
-void VolumeStore::decodeSamplesAt(const BrickRecord& brick, int level, T* out, int64_t rowStride, int64_t planeStride,
-                                  ReadStats* stats) const {
+void VolumeStore::decodeSamplesAt(const BrickRecord& brick, int level, T* out, int64_t rowStride,
+                                  int64_t planeStride, ReadStats* stats) const {
     // The prefix goes to per-thread scratch that only grows: no allocation or zero-fill per brick.
     thread_local std::vector<std::byte> bytes;
     const fs::path file = brickFilePath(mDir, brick.path);
     const BrickHeader header = readPrefixInto(brick, level, file, bytes, stats);
-    decodeBrickSamples<T>(std::span<const std::byte>(bytes.data(), brick.prefixBytes[size_t(level)]), header, level,
-                          mManifest.sampleType, file, out, rowStride, planeStride);
+    decodeBrickSamples<T>(
+        std::span<const std::byte>(bytes.data(), brick.prefixBytes[size_t(level)]), header, level,
+        mManifest.sampleType, file, out, rowStride, planeStride);
 }
 
 template <class T>
-void VolumeStore::decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin, const Box3i& region,
-                            LevelVolume& out, ReadStats* stats) const {
+void VolumeStore::decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin,
+                            const Box3i& region, LevelVolume& out, ReadStats* stats) const {
     const Vec3i od = out.box.size();
     T* base = reinterpret_cast<T*>(out.data.data());
     if (region == Box3i{origin, origin + brickDims}) {
@@ -151,14 +163,17 @@ void VolumeStore::decodeOut(const BrickRecord& brick, int level, Vec3i brickDims
     const int64_t w = region.hi.x - region.lo.x;
     for (int64_t z = region.lo.z; z < region.hi.z; ++z)
         for (int64_t y = region.lo.y; y < region.hi.y; ++y)
-            std::memcpy(base + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x + (region.lo.x - out.box.lo.x),
-                        scratch.data() + ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
+            std::memcpy(base + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x +
+                            (region.lo.x - out.box.lo.x),
+                        scratch.data() +
+                            ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
                             (region.lo.x - origin.x),
                         size_t(w) * sizeof(T));
 }
 
 template <class T>
-BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const {
+BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int level,
+                                               ReadStats* stats) const {
     if (auto hit = mCache->find(brick.path, level)) {
         if (stats) stats->cacheHits += 1;
         return hit;
@@ -191,10 +206,12 @@ void VolumeStore::prefetch(int level, const Box3i& box0, ReadStats* stats) const
     });
 }
 
-LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats, unsigned threads) const {
+LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats,
+                                 unsigned threads) const {
     const Manifest& m = mManifest;
     if (level < 0 || level > m.levels)
-        throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})", mDir.string(), level, m.levels));
+        throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
+                                     mDir.string(), level, m.levels));
     const Box3i box0 = intersect(box0In, m.volumeBox());
     LevelVolume out;
     out.level = level;
@@ -218,15 +235,19 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
     auto work = [&](size_t i) {
         const BrickRecord& b = *touched[i];
         ReadStats local;
-        const Vec3i origin{b.index.x * brickDims.x, b.index.y * brickDims.y, b.index.z * brickDims.z};
+        const Vec3i origin{b.index.x * brickDims.x, b.index.y * brickDims.y,
+                           b.index.z * brickDims.z};
         const Box3i region = intersect(out.box, {origin, origin + brickDims});
         const bool u8 = m.sampleType == SampleType::UInt8;
         if (mCache) {
-            const auto samples = u8 ? cachedSamples<uint8_t>(b, level, &local) : cachedSamples<uint16_t>(b, level, &local);
+            const auto samples = u8 ? cachedSamples<uint8_t>(b, level, &local)
+                                    : cachedSamples<uint16_t>(b, level, &local);
             if (u8)
-                copyOut<uint8_t>(reinterpret_cast<const uint8_t*>(samples->data()), brickDims, origin, region, out);
+                copyOut<uint8_t>(reinterpret_cast<const uint8_t*>(samples->data()), brickDims,
+                                 origin, region, out);
             else
-                copyOut<uint16_t>(reinterpret_cast<const uint16_t*>(samples->data()), brickDims, origin, region, out);
+                copyOut<uint16_t>(reinterpret_cast<const uint16_t*>(samples->data()), brickDims,
+                                  origin, region, out);
         } else if (u8) {
             decodeOut<uint8_t>(b, level, brickDims, origin, region, out, &local);
         } else {

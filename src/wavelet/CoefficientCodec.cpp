@@ -27,7 +27,9 @@ ZSTD_DCtx* threadDCtx() {
     return ctx.get();
 }
 
-inline uint32_t zigzag(int32_t v) { return (uint32_t(v) << 1) ^ uint32_t(v >> 31); }
+inline uint32_t zigzag(int32_t v) {
+    return (uint32_t(v) << 1) ^ uint32_t(v >> 31);
+}
 
 // Byte planes back to values and zig-zag undone in one pass, branch-free per element: a plain
 // loop over contiguous arrays that the compiler vectorises. 16-bit coefficients from at most two
@@ -64,7 +66,8 @@ void mergePlanes(const uint8_t* p, size_t n, bool detail, C* out) {
 }  // namespace
 
 template <class C>
-size_t encodeBand(std::span<const C> values, BandKind kind, int planes, int zstdLevel, std::vector<std::byte>& out) {
+size_t encodeBand(std::span<const C> values, BandKind kind, int planes, int zstdLevel,
+                  std::vector<std::byte>& out) {
     VOXWALL_CHECK(planes >= 1 && planes <= 4);
     const size_t n = values.size();
     thread_local std::vector<uint8_t> shuffled;
@@ -89,8 +92,10 @@ size_t encodeBand(std::span<const C> values, BandKind kind, int planes, int zstd
     ZSTD_CCtx_reset(cctx, ZSTD_reset_session_and_parameters);
     ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, zstdLevel);
     ZSTD_CCtx_setParameter(cctx, ZSTD_c_checksumFlag, 1);
-    const size_t written = ZSTD_compress2(cctx, scratch.data(), bound, shuffled.data(), shuffled.size());
-    if (ZSTD_isError(written)) throw InternalError(std::string("zstd compression failed: ") + ZSTD_getErrorName(written));
+    const size_t written =
+        ZSTD_compress2(cctx, scratch.data(), bound, shuffled.data(), shuffled.size());
+    if (ZSTD_isError(written))
+        throw InternalError(std::string("zstd compression failed: ") + ZSTD_getErrorName(written));
     out.insert(out.end(), scratch.begin(), scratch.begin() + std::ptrdiff_t(written));
     return written;
 }
@@ -103,27 +108,41 @@ void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std
     if (frame == ZSTD_CONTENTSIZE_ERROR || frame == ZSTD_CONTENTSIZE_UNKNOWN)
         throw FormatError("corrupt coefficient chunk (not a zstd frame)");
     if (frame != expected)
-        throw FormatError(fmt::format("coefficient chunk holds {} bytes, expected {}", frame, expected));
+        throw FormatError(
+            fmt::format("coefficient chunk holds {} bytes, expected {}", frame, expected));
     // Grown only, never shrunk: bands alternate between small and large, and regrowing a vector
     // zero-fills the new tail (half a megabyte per 64^3 brick).
     thread_local std::vector<uint8_t> shuffled;
     if (shuffled.size() < expected) shuffled.resize(expected);
-    const size_t got = ZSTD_decompressDCtx(threadDCtx(), shuffled.data(), expected, coded.data(), coded.size());
-    if (ZSTD_isError(got)) throw FormatError(std::string("corrupt coefficient chunk: ") + ZSTD_getErrorName(got));
+    const size_t got =
+        ZSTD_decompressDCtx(threadDCtx(), shuffled.data(), expected, coded.data(), coded.size());
+    if (ZSTD_isError(got))
+        throw FormatError(std::string("corrupt coefficient chunk: ") + ZSTD_getErrorName(got));
     if (got != expected) throw FormatError("coefficient chunk is short");
     const uint8_t* p = shuffled.data();
     const bool detail = kind == BandKind::Detail;
     switch (planes) {
-        case 1: mergePlanes<C, 1>(p, n, detail, out.data()); break;
-        case 2: mergePlanes<C, 2>(p, n, detail, out.data()); break;
-        case 3: mergePlanes<C, 3>(p, n, detail, out.data()); break;
-        case 4: mergePlanes<C, 4>(p, n, detail, out.data()); break;
-        default: VOXWALL_CHECK(planes >= 1 && planes <= 4);
+        case 1:
+            mergePlanes<C, 1>(p, n, detail, out.data());
+            break;
+        case 2:
+            mergePlanes<C, 2>(p, n, detail, out.data());
+            break;
+        case 3:
+            mergePlanes<C, 3>(p, n, detail, out.data());
+            break;
+        case 4:
+            mergePlanes<C, 4>(p, n, detail, out.data());
+            break;
+        default:
+            VOXWALL_CHECK(planes >= 1 && planes <= 4);
     }
 }
 
-template size_t encodeBand<int16_t>(std::span<const int16_t>, BandKind, int, int, std::vector<std::byte>&);
-template size_t encodeBand<int32_t>(std::span<const int32_t>, BandKind, int, int, std::vector<std::byte>&);
+template size_t encodeBand<int16_t>(std::span<const int16_t>, BandKind, int, int,
+                                    std::vector<std::byte>&);
+template size_t encodeBand<int32_t>(std::span<const int32_t>, BandKind, int, int,
+                                    std::vector<std::byte>&);
 template void decodeBand<int16_t>(std::span<const std::byte>, BandKind, int, std::span<int16_t>);
 template void decodeBand<int32_t>(std::span<const std::byte>, BandKind, int, std::span<int32_t>);
 

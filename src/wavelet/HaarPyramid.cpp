@@ -12,8 +12,8 @@ namespace {
 // Lifting of two rows element-wise: a from rowA, b from rowB, offset c = (x + parity) & 1.
 // Arithmetic is in C: a + b + 1 fits, since samples and coefficients are bounded (see header).
 template <class C>
-inline void liftRows(const C* __restrict a, const C* __restrict b, C* __restrict lo, C* __restrict hi, int64_t n,
-                     int parity) {
+inline void liftRows(const C* __restrict a, const C* __restrict b, C* __restrict lo,
+                     C* __restrict hi, int64_t n, int parity) {
     for (int64_t x = 0; x < n; ++x) {
         const C c = C((x + parity) & 1);
         lo[x] = C(C(a[x] + b[x] + c) >> 1);
@@ -45,7 +45,8 @@ void forwardStep(const C* in, C* out, C* tmp, Vec3i d) {
     for (int64_t z = 0; z < nz; ++z) {
         for (int64_t j = 0; j < hy; ++j) {
             const C* a = tmp + (z * ny + 2 * j) * nx;
-            liftRows(a, a + nx, out + (z * ny + j) * nx, out + (z * ny + hy + j) * nx, nx, int((j + z) & 1));
+            liftRows(a, a + nx, out + (z * ny + j) * nx, out + (z * ny + hy + j) * nx, nx,
+                     int((j + z) & 1));
         }
     }
     // z: pairs of planes, out -> tmp, then copy back so the result is in `out`.
@@ -82,8 +83,8 @@ template <class C, class Out, class Store>
 inline void unliftRowGroup(const C* __restrict s0, const C* __restrict s1, const C* __restrict s2,
                            const C* __restrict s3, const C* __restrict s4, const C* __restrict s5,
                            const C* __restrict s6, const C* __restrict s7, Out* __restrict o00,
-                           Out* __restrict o01, Out* __restrict o10, Out* __restrict o11, int64_t hx,
-                           int pz0, int pz1, int py0, int py1, Store store) {
+                           Out* __restrict o01, Out* __restrict o10, Out* __restrict o11,
+                           int64_t hx, int pz0, int pz1, int py0, int py1, Store store) {
     // s<o>: octant o's row (bit 0 = x, bit 1 = y, bit 2 = z high half); o<zz><yb>: output row
     // (2j + yb, 2k + zz). pz<ox>: z-step offset parity of octant half ox for oy = 0 (oy = 1 adds
     // hy); py<ox>: y-step parity for zz = 0 (zz = 1 flips it). Both include ox * hx.
@@ -153,7 +154,9 @@ struct Octant {
           ox((o & 1) ? d.x / 2 : 0),
           oy((o & 2) ? d.y / 2 : 0),
           oz((o & 4) ? d.z / 2 : 0) {}
-    int64_t blockOffset(Vec3i d, int64_t y, int64_t z) const { return ((z + oz) * d.y + (y + oy)) * d.x + ox; }
+    int64_t blockOffset(Vec3i d, int64_t y, int64_t z) const {
+        return ((z + oz) * d.y + (y + oy)) * d.x + ox;
+    }
     int64_t compactOffset(int64_t y, int64_t z) const { return (z * h.y + y) * h.x; }
 };
 
@@ -162,7 +165,8 @@ void extractOctant(const C* block, C* compact, Vec3i d, int o) {
     const Octant q(d, o);
     for (int64_t z = 0; z < q.h.z; ++z)
         for (int64_t y = 0; y < q.h.y; ++y)
-            std::memcpy(compact + q.compactOffset(y, z), block + q.blockOffset(d, y, z), size_t(q.h.x) * sizeof(C));
+            std::memcpy(compact + q.compactOffset(y, z), block + q.blockOffset(d, y, z),
+                        size_t(q.h.x) * sizeof(C));
 }
 
 }  // namespace
@@ -195,7 +199,8 @@ std::vector<std::vector<C>> HaarPyramid<C>::forward(std::vector<C>& data, Vec3i 
         const size_t oct = size_t(h.product());
         auto& detail = bands[size_t(levels - s)];
         detail.resize(7 * oct);
-        for (int o = 1; o < 8; ++o) extractOctant(block.data(), detail.data() + size_t(o - 1) * oct, d, o);
+        for (int o = 1; o < 8; ++o)
+            extractOctant(block.data(), detail.data() + size_t(o - 1) * oct, d, o);
         extractOctant(block.data(), cur, d, 0);  // the low-low-low octant is the next block
         d = h;
     }
@@ -204,13 +209,15 @@ std::vector<std::vector<C>> HaarPyramid<C>::forward(std::vector<C>& data, Vec3i 
 }
 
 template <class C>
-void HaarPyramid<C>::inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details, std::vector<C>& out) {
+void HaarPyramid<C>::inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details,
+                                 std::vector<C>& out) {
     out.resize(8 * size_t(lowDims.product()));
     inverseStepTo(low, lowDims, details, out.data());
 }
 
 template <class C>
-void HaarPyramid<C>::inverseStepTo(std::span<const C> low, Vec3i lowDims, std::span<const C> details, C* out) {
+void HaarPyramid<C>::inverseStepTo(std::span<const C> low, Vec3i lowDims,
+                                   std::span<const C> details, C* out) {
     const size_t oct = size_t(lowDims.product());
     VOXWALL_CHECK(low.size() == oct && details.size() == 7 * oct);
     const int64_t nx = 2 * lowDims.x, ny = 2 * lowDims.y;
@@ -219,8 +226,9 @@ void HaarPyramid<C>::inverseStepTo(std::span<const C> low, Vec3i lowDims, std::s
 
 template <class C>
 template <class T>
-void HaarPyramid<C>::inverseStepToSamples(std::span<const C> low, Vec3i lowDims, std::span<const C> details, T* out,
-                                          int64_t rowStride, int64_t planeStride, C maxValue) {
+void HaarPyramid<C>::inverseStepToSamples(std::span<const C> low, Vec3i lowDims,
+                                          std::span<const C> details, T* out, int64_t rowStride,
+                                          int64_t planeStride, C maxValue) {
     const size_t oct = size_t(lowDims.product());
     VOXWALL_CHECK(low.size() == oct && details.size() == 7 * oct);
     VOXWALL_CHECK(maxValue >= 0 && int64_t(maxValue) <= int64_t(std::numeric_limits<T>::max()));
@@ -231,10 +239,12 @@ void HaarPyramid<C>::inverseStepToSamples(std::span<const C> low, Vec3i lowDims,
 template class HaarPyramid<int16_t>;
 template class HaarPyramid<int32_t>;
 template void HaarPyramid<int16_t>::inverseStepToSamples<uint8_t>(std::span<const int16_t>, Vec3i,
-                                                                  std::span<const int16_t>, uint8_t*, int64_t,
-                                                                  int64_t, int16_t);
+                                                                  std::span<const int16_t>,
+                                                                  uint8_t*, int64_t, int64_t,
+                                                                  int16_t);
 template void HaarPyramid<int32_t>::inverseStepToSamples<uint16_t>(std::span<const int32_t>, Vec3i,
-                                                                   std::span<const int32_t>, uint16_t*, int64_t,
-                                                                   int64_t, int32_t);
+                                                                   std::span<const int32_t>,
+                                                                   uint16_t*, int64_t, int64_t,
+                                                                   int32_t);
 
 }  // namespace voxwall::wavelet

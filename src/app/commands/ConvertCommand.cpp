@@ -44,7 +44,8 @@ int runConvert(const ConvertCli& c) {
     ro.headerBytes = c.headerBytes;
     if (!c.window.empty()) {
         const auto w = parseList("--window", c.window, 2);
-        if (!(w[0] < w[1])) throw ValueError(fmt::format("--window: LO must be below HI, got '{}'", c.window));
+        if (!(w[0] < w[1]))
+            throw ValueError(fmt::format("--window: LO must be below HI, got '{}'", c.window));
         ro.window = std::array<double, 2>{w[0], w[1]};
     }
     if (c.volume >= 0) ro.volume = c.volume;
@@ -67,15 +68,19 @@ int runConvert(const ConvertCli& c) {
                   {"tool", "voxwall " VOXWALL_VERSION},
                   {"created", isoNow()}};
     spdlog::debug("{}: {} {} ({} format), spacing {}x{}x{}", c.input, toString(info.dims),
-                 sampleTypeName(info.sampleType), info.format, info.spacing[0], info.spacing[1], info.spacing[2]);
+                  sampleTypeName(info.sampleType), info.format, info.spacing[0], info.spacing[1],
+                  info.spacing[2]);
     store::ConvertStats stats;
     const auto m = store::convertVolume(*reader, c.store, opt, &stats);
     const double mb = double(m.bytesRaw()) / 1e6;
-    fmt::print("{}: {} bricks of {} stored ({} empty skipped), depth {}, {} levels, {:.1f} MB -> {:.1f} MB "
-               "({:.1f}%) in {:.2f} s ({:.0f} MB/s)\n",
-               c.store, m.bricks.size(), m.bricksTotal(), m.bricksTotal() - int64_t(m.bricks.size()), m.depth,
-               m.levels, mb, double(m.bytesStored()) / 1e6, 100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
-               stats.seconds, mb / std::max(stats.seconds, 1e-9));
+    fmt::print(
+        "{}: {} bricks of {} stored ({} empty skipped), depth {}, {} levels, {:.1f} MB -> {:.1f} "
+        "MB "
+        "({:.1f}%) in {:.2f} s ({:.0f} MB/s)\n",
+        c.store, m.bricks.size(), m.bricksTotal(), m.bricksTotal() - int64_t(m.bricks.size()),
+        m.depth, m.levels, mb, double(m.bytesStored()) / 1e6,
+        100.0 * double(m.bytesStored()) / double(m.bytesRaw()), stats.seconds,
+        mb / std::max(stats.seconds, 1e-9));
     if (c.threshold > 0)
         fmt::print("threshold {}: maximum error {} (of {} at level 0)\n", c.threshold, m.maxError,
                    sampleMax(m.sampleType));
@@ -85,25 +90,32 @@ int runConvert(const ConvertCli& c) {
 }
 
 CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("convert", "Convert a volume (file or folder of slices) into a store");
+    auto* sub = parent.add_subcommand("convert",
+                                      "Convert a volume (file or folder of slices) into a store");
     auto c = std::make_shared<ConvertCli>();
     sub->add_option("INPUT", c->input, "Input volume file or folder of slices")->required();
     sub->add_option("STORE", c->store, "Output store folder")->required();
-    sub->add_option("--format", c->format, "Force the input format (raw, nifti, nrrd, tiff, png, dicom, ...)");
+    sub->add_option("--format", c->format,
+                    "Force the input format (raw, nifti, nrrd, tiff, png, dicom, ...)");
     sub->add_option("--dims", c->dims, "Raw input: X,Y,Z (or X,Y for a folder of raw slices)");
-    sub->add_option("--type", c->type, "Raw input sample type; windowed input output type: uint8|uint16");
+    sub->add_option("--type", c->type,
+                    "Raw input sample type; windowed input output type: uint8|uint16");
     sub->add_flag("--big-endian", c->bigEndian, "Raw input is big-endian");
     sub->add_option("--header-bytes", c->headerBytes, "Raw input: bytes to skip at the start");
-    sub->add_option("--window", c->window, "LO,HI window mapping int16/float input to the output type");
+    sub->add_option("--window", c->window,
+                    "LO,HI window mapping int16/float input to the output type");
     sub->add_option("--volume", c->volume, "4D input: which volume (0-based)");
     sub->add_option("--channel", c->channel, "RGB input: which channel (0-based)");
     sub->add_option("--series", c->series, "DICOM: series instance UID to convert");
     sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64^3 voxels)");
     sub->add_option("--levels", c->levels, "Wavelet levels (default 3)")->check(CLI::Range(0, 8));
-    sub->add_option("--background", c->background, "Bricks with all voxels <= V are not stored (default 0)");
-    sub->add_option("--threshold", c->threshold, "Zero detail coefficients with |c| <= T (lossy; default 0)");
+    sub->add_option("--background", c->background,
+                    "Bricks with all voxels <= V are not stored (default 0)");
+    sub->add_option("--threshold", c->threshold,
+                    "Zero detail coefficients with |c| <= T (lossy; default 0)");
     sub->add_option("--threads", c->threads, "Worker threads (default: all cores)");
-    sub->add_option("--zstd-level", c->zstdLevel, "zstd level for brick chunks (default 1)")->check(CLI::Range(1, 19));
+    sub->add_option("--zstd-level", c->zstdLevel, "zstd level for brick chunks (default 1)")
+        ->check(CLI::Range(1, 19));
     sub->add_flag("--force", c->force, "Replace an existing store");
     sub->add_flag("--no-progress", c->quiet, "No progress output");
     return [c] { return runConvert(*c); };

@@ -24,11 +24,14 @@ int runDemo(const DemoCli& c) {
     std::filesystem::create_directories(out);
     const auto m = store::convertVolume(*phantom, storeDir, opt);
     fmt::print("demo store: {}\n", storeDir.string());
-    fmt::print("  {} {} voxels, octree depth {} ({} of {} bricks stored), {} wavelet levels\n", toString(m.dims),
-               sampleTypeName(m.sampleType), m.depth, m.bricks.size(), m.bricksTotal(), m.levels);
-    fmt::print("  {:.1f} MB raw -> {:.1f} MB stored, lossless\n", double(m.bytesRaw()) / 1e6, double(m.bytesStored()) / 1e6);
+    fmt::print("  {} {} voxels, octree depth {} ({} of {} bricks stored), {} wavelet levels\n",
+               toString(m.dims), sampleTypeName(m.sampleType), m.depth, m.bricks.size(),
+               m.bricksTotal(), m.levels);
+    fmt::print("  {:.1f} MB raw -> {:.1f} MB stored, lossless\n", double(m.bytesRaw()) / 1e6,
+               double(m.bytesStored()) / 1e6);
     for (int k = 0; k <= m.levels; ++k)
-        fmt::print("  level {}: {} voxels, {:.2f} MB to read\n", k, toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6);
+        fmt::print("  level {}: {} voxels, {:.2f} MB to read\n", k, toString(m.levelDims(k)),
+                   double(m.bytesForLevel(k)) / 1e6);
     fmt::print("see it with: voxwall info {}\n", storeDir.string());
     // --- render step (added by the render module) ---
     // The paper's wall at 1/20 of its pixels, with a per-tile budget of 1/16 of the volume so
@@ -44,19 +47,23 @@ int runDemo(const DemoCli& c) {
     job.options.scale = 0.05;
     job.outDir = out / "render";
     const auto r = job.run();
-    fmt::print("rendered the {} wall ({} tiles, {} showing data) with {} on {}\n", job.wall.name, r.tilesRendered,
-               r.tilesWithData, render::methodName(job.options.params.method), r.gl);
-    fmt::print("  wall:   {}\n  levels: {}\n  tiles:  {}/tile_<col>_<row>.png, stats: {}\n", r.wallPng.string(),
-               r.levelsPng.string(), job.outDir.string(), r.statsJson.string());
-    fmt::print("render it yourself: voxwall render {} --wall hiperwall --scale 0.1 --out OUT\n", storeDir.string());
+    fmt::print("rendered the {} wall ({} tiles, {} showing data) with {} on {}\n", job.wall.name,
+               r.tilesRendered, r.tilesWithData, render::methodName(job.options.params.method),
+               r.gl);
+    fmt::print("  wall:   {}\n  levels: {}\n  tiles:  {}/tile_<col>_<row>.png, stats: {}\n",
+               r.wallPng.string(), r.levelsPng.string(), job.outDir.string(), r.statsJson.string());
+    fmt::print("render it yourself: voxwall render {} --wall hiperwall --scale 0.1 --out OUT\n",
+               storeDir.string());
     return 0;
 }
 
 CommandRegistration reg("demo", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("demo", "Generate a phantom, convert it, and show what voxwall does");
+    auto* sub =
+        parent.add_subcommand("demo", "Generate a phantom, convert it, and show what voxwall does");
     auto c = std::make_shared<DemoCli>();
     sub->add_option("--out", c->out, "Output folder (default voxwall-demo)");
-    sub->add_option("--size", c->size, "Phantom edge in voxels (default 256)")->check(CLI::Range(8, 2048));
+    sub->add_option("--size", c->size, "Phantom edge in voxels (default 256)")
+        ->check(CLI::Range(8, 2048));
     return [c] { return runDemo(*c); };
 });
 

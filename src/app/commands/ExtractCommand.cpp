@@ -35,22 +35,25 @@ std::vector<std::byte> niftiHeader(const store::Manifest& m, Vec3i dims, int lev
     put(70, int16_t(u8 ? 2 : 512));  // DT_UINT8 / DT_UINT16
     put(72, int16_t(u8 ? 8 : 16));
     const float s = float(int64_t{1} << level);
-    const float pixdim[8] = {1.f, float(m.spacing[0]) * s, float(m.spacing[1]) * s, float(m.spacing[2]) * s, 1, 1, 1, 1};
+    const float pixdim[8] = {
+        1.f, float(m.spacing[0]) * s, float(m.spacing[1]) * s, float(m.spacing[2]) * s, 1, 1, 1, 1};
     put(76, pixdim);
-    put(108, 352.f);                            // vox_offset
-    put(112, float(m.mapping.slope));           // scl_slope: stored -> original values
+    put(108, 352.f);                   // vox_offset
+    put(112, float(m.mapping.slope));  // scl_slope: stored -> original values
     put(116, float(m.mapping.intercept));
-    h[123] = std::byte{2};                      // xyzt_units: mm
+    h[123] = std::byte{2};  // xyzt_units: mm
     put(254, int16_t{0});
     std::memcpy(h.data() + 344, "n+1\0", 4);
     return h;
 }
 
 class OutputFile {
-public:
-    OutputFile(fs::path path, bool force) : mPath(std::move(path)), mTmp(mPath.string() + ".partial") {
+  public:
+    OutputFile(fs::path path, bool force)
+        : mPath(std::move(path)), mTmp(mPath.string() + ".partial") {
         std::error_code ec;
-        if (fs::exists(mPath, ec) && !force) fail<IoError>(mPath, "already exists (use --force to replace it)");
+        if (fs::exists(mPath, ec) && !force)
+            fail<IoError>(mPath, "already exists (use --force to replace it)");
         mFd = ::open(mTmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
         if (mFd < 0) fail<IoError>(mPath, "cannot create: {}", std::strerror(errno));
     }
@@ -78,7 +81,7 @@ public:
         }
     }
 
-private:
+  private:
     fs::path mPath, mTmp;
     int mFd = -1;
 };
@@ -92,11 +95,13 @@ int runExtract(const ExtractCli& c) {
     if (!c.box.empty()) {
         const auto v = parseList("--box", c.box, 6);
         for (double x : v)
-            if (x != std::floor(x)) throw ValueError(fmt::format("--box: '{}' must be integers", c.box));
-        box = {{int64_t(v[0]), int64_t(v[1]), int64_t(v[2])}, {int64_t(v[3]), int64_t(v[4]), int64_t(v[5])}};
+            if (x != std::floor(x))
+                throw ValueError(fmt::format("--box: '{}' must be integers", c.box));
+        box = {{int64_t(v[0]), int64_t(v[1]), int64_t(v[2])},
+               {int64_t(v[3]), int64_t(v[4]), int64_t(v[5])}};
         if (box.empty() || !m.volumeBox().contains(box))
-            throw ValueError(fmt::format("--box {}: must be non-empty and inside the volume {}", toString(box),
-                                         toString(m.volumeBox())));
+            throw ValueError(fmt::format("--box {}: must be non-empty and inside the volume {}",
+                                         toString(box), toString(m.volumeBox())));
     }
     const Box3i levelBox = toLevel(box, c.level);
     const bool nifti = fs::path(c.out).extension() == ".nii";
@@ -135,19 +140,21 @@ int runExtract(const ExtractCli& c) {
         if (last) break;
     }
     out.commit();
-    fmt::print("{}: level {} box {} -> {} voxels ({}), {} bricks read, {} bytes read\n", c.out, c.level,
-               toString(box), toString(levelBox.size()), sampleTypeName(m.sampleType), stats.bricksRead,
-               stats.bytesRead);
+    fmt::print("{}: level {} box {} -> {} voxels ({}), {} bricks read, {} bytes read\n", c.out,
+               c.level, toString(box), toString(levelBox.size()), sampleTypeName(m.sampleType),
+               stats.bricksRead, stats.bytesRead);
     return 0;
 }
 
 CommandRegistration reg("extract", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("extract", "Write a subvolume at a wavelet level as raw or NIfTI");
+    auto* sub =
+        parent.add_subcommand("extract", "Write a subvolume at a wavelet level as raw or NIfTI");
     auto c = std::make_shared<ExtractCli>();
     sub->add_option("STORE", c->store, "Store folder")->required();
     sub->add_option("OUT", c->out, "Output file (.nii for NIfTI-1, anything else raw)")->required();
     sub->add_option("--level", c->level, "Wavelet level (0 = full resolution)")->required();
-    sub->add_option("--box", c->box, "x0,y0,z0,x1,y1,z1 in level-0 voxels, half-open (default: all)");
+    sub->add_option("--box", c->box,
+                    "x0,y0,z0,x1,y1,z1 in level-0 voxels, half-open (default: all)");
     sub->add_flag("--force", c->force, "Replace an existing OUT");
     return [c] { return runExtract(*c); };
 });

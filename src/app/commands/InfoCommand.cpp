@@ -48,23 +48,26 @@ int runInfo(const InfoCli& c) {
         return 0;
     }
     fmt::print("store        {}\n", c.store);
-    fmt::print("volume       {} {}, spacing {} x {} x {}\n", toString(m.dims), sampleTypeName(m.sampleType),
-               m.spacing[0], m.spacing[1], m.spacing[2]);
+    fmt::print("volume       {} {}, spacing {} x {} x {}\n", toString(m.dims),
+               sampleTypeName(m.sampleType), m.spacing[0], m.spacing[1], m.spacing[2]);
     if (!m.mapping.originalType.empty()) {
-        fmt::print("value map    original {} = {} * stored + {}", m.mapping.originalType, m.mapping.slope,
-                   m.mapping.intercept);
-        if (m.mapping.window) fmt::print(", window [{}, {}]", (*m.mapping.window)[0], (*m.mapping.window)[1]);
+        fmt::print("value map    original {} = {} * stored + {}", m.mapping.originalType,
+                   m.mapping.slope, m.mapping.intercept);
+        if (m.mapping.window)
+            fmt::print(", window [{}, {}]", (*m.mapping.window)[0], (*m.mapping.window)[1]);
         fmt::print("\n");
     }
-    fmt::print("octree       depth {}, bricks of {}, {} of {} stored\n", m.depth, toString(m.brickSize),
-               m.bricks.size(), m.bricksTotal());
-    fmt::print("size         {:.2f} MB raw, {:.2f} MB stored ({:.1f}%), {}\n", double(m.bytesRaw()) / 1e6,
-               double(m.bytesStored()) / 1e6, 100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
-               m.maxError == 0 ? std::string("lossless")
-                               : fmt::format("lossy (threshold {}, max error {})", m.threshold, m.maxError));
+    fmt::print("octree       depth {}, bricks of {}, {} of {} stored\n", m.depth,
+               toString(m.brickSize), m.bricks.size(), m.bricksTotal());
+    fmt::print("size         {:.2f} MB raw, {:.2f} MB stored ({:.1f}%), {}\n",
+               double(m.bytesRaw()) / 1e6, double(m.bytesStored()) / 1e6,
+               100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
+               m.maxError == 0
+                   ? std::string("lossless")
+                   : fmt::format("lossy (threshold {}, max error {})", m.threshold, m.maxError));
     for (int k = 0; k <= m.levels; ++k)
-        fmt::print("level {}      {:>14} voxels, {:10.3f} MB to read\n", k, toString(m.levelDims(k)),
-                   double(m.bytesForLevel(k)) / 1e6);
+        fmt::print("level {}      {:>14} voxels, {:10.3f} MB to read\n", k,
+                   toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6);
     return 0;
 }
 

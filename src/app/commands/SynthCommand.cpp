@@ -33,7 +33,8 @@ int runSynth(const SynthCli& c) {
         throw ValueError(fmt::format("--kind: '{}' is not synthetic or shepp-logan", c.kind));
     const std::filesystem::path out = c.out;
     std::error_code ec;
-    if (std::filesystem::exists(out, ec) && !c.force) fail<IoError>(out, "already exists (use --force to replace it)");
+    if (std::filesystem::exists(out, ec) && !c.force)
+        fail<IoError>(out, "already exists (use --force to replace it)");
     const std::filesystem::path tmp = out.string() + ".partial";
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) fail<IoError>(out, "cannot create");
@@ -64,7 +65,9 @@ int runSynth(const SynthCli& c) {
         pool.parallelFor(parts, [&](size_t p) {
             const int64_t a = z0 + int64_t(p) * chunk, b = std::min(z1, a + chunk);
             io::VolumeReader& r = *gen;  // GeneratedReader is stateless per slice
-            r.readSlices(a, b - a, std::span(buf.data() + size_t(a - z0) * info.sliceBytes(), size_t(b - a) * info.sliceBytes()));
+            r.readSlices(a, b - a,
+                         std::span(buf.data() + size_t(a - z0) * info.sliceBytes(),
+                                   size_t(b - a) * info.sliceBytes()));
         });
         f.write(reinterpret_cast<const char*>(buf.data()), std::streamsize(buf.size()));
         if (!f) fail<IoError>(out, "write failed (disk full?)");
@@ -74,13 +77,14 @@ int runSynth(const SynthCli& c) {
     progress.finish();
     std::filesystem::rename(tmp, out, ec);
     if (ec) fail<IoError>(out, "cannot rename into place: {}", ec.message());
-    fmt::print("{}: {} {} {} volume, {:.1f} MB\n", out.string(), toString(dims), sampleTypeName(*type), c.kind,
-               double(info.totalBytes()) / 1e6);
+    fmt::print("{}: {} {} {} volume, {:.1f} MB\n", out.string(), toString(dims),
+               sampleTypeName(*type), c.kind, double(info.totalBytes()) / 1e6);
     return 0;
 }
 
 CommandRegistration reg("synth", [](CLI::App& parent) -> CommandRun {
-    auto* sub = parent.add_subcommand("synth", "Write a deterministic synthetic volume (raw or .nii)");
+    auto* sub =
+        parent.add_subcommand("synth", "Write a deterministic synthetic volume (raw or .nii)");
     auto c = std::make_shared<SynthCli>();
     sub->add_option("OUT", c->out, "Output file (.nii for NIfTI-1, otherwise raw)")->required();
     sub->add_option("--dims", c->dims, "X,Y,Z (default 256,256,113, the paper's skull)");

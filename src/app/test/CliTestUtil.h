@@ -52,7 +52,6 @@ inline CliResult runVoxwallSplit(const std::string& args, const std::filesystem:
     return r;
 }
 
-
 using CliTempDir = TempDir;
 
 inline void writeBytes(const std::filesystem::path& p, const std::vector<unsigned char>& bytes) {

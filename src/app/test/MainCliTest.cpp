@@ -9,8 +9,8 @@
 using namespace voxwall::test;
 
 TEST(MainCli, ACrashSaysSoInOneLineAndKeepsItsSignal) {
-    const auto r = runShellCommand("ulimit -c 0; VOXWALL_DEBUG_CRASH=1 " + std::string(VOXWALL_EXE) +
-                                   " info /nonexistent 2>&1");
+    const auto r = runShellCommand("ulimit -c 0; VOXWALL_DEBUG_CRASH=1 " +
+                                   std::string(VOXWALL_EXE) + " info /nonexistent 2>&1");
     EXPECT_EQ(r.exitCode, 128 + 11) << r.out;
     EXPECT_NE(r.out.find("voxwall: error: the process crashed with a segmentation fault"),
               std::string::npos)

@@ -23,7 +23,9 @@ namespace {
 
 using PlanRun = test::CliResult;
 
-PlanRun runPlanCli(const std::string& args, const fs::path& dir) { return test::runVoxwallSplit(args, dir); }
+PlanRun runPlanCli(const std::string& args, const fs::path& dir) {
+    return test::runVoxwallSplit(args, dir);
+}
 
 class PlanCli : public ::testing::Test {
   protected:

@@ -16,7 +16,8 @@ std::vector<unsigned char> rawVolume16(bool bigEndian) {
     for (int z = 0; z < 30; ++z)
         for (int y = 0; y < 7; ++y)
             for (int x = 0; x < 13; ++x) {
-                const unsigned v = (z >= 3 && z < 25) ? unsigned((x + 3 * y + 5 * z) * 97) & 0xffff : 0;
+                const unsigned v =
+                    (z >= 3 && z < 25) ? unsigned((x + 3 * y + 5 * z) * 97) & 0xffff : 0;
                 if (bigEndian) {
                     b.push_back((unsigned char)(v >> 8));
                     b.push_back((unsigned char)(v & 0xff));
@@ -88,7 +89,8 @@ TEST(StoreCli, ExtractBoxAtLevelAndNifti) {
                   .exitCode,
               0);
     // Level 0 box: exact sub-array.
-    auto r = runVoxwall("extract " + (t / "s") + " " + (t / "box.raw") + " --level 0 --box 2,1,4,9,6,27");
+    auto r = runVoxwall("extract " + (t / "s") + " " + (t / "box.raw") +
+                        " --level 0 --box 2,1,4,9,6,27");
     ASSERT_EQ(r.exitCode, 0) << r.out;
     const auto box = readBytes(t / "box.raw");
     ASSERT_EQ(box.size(), size_t(7 * 5 * 23 * 2));
@@ -121,20 +123,27 @@ TEST(StoreCli, InputErrorsAreOneLineWithTheFile) {
     CliTempDir t;
     writeBytes(t / "v.raw", rawVolume16(false));
     // Missing input.
-    expectOneLineError(runVoxwall("convert " + (t / "nope.raw") + " " + (t / "s") + " --dims 2,2,2"), 3, "nope.raw");
+    expectOneLineError(
+        runVoxwall("convert " + (t / "nope.raw") + " " + (t / "s") + " --dims 2,2,2"), 3,
+        "nope.raw");
     // Sizes disagree with the file (truncated / wrong dims).
-    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,31 --type uint16"),
-                       4, "v.raw");
+    expectOneLineError(
+        runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,31 --type uint16"),
+        4, "v.raw");
     // Unsupported sample type.
-    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type float64"),
-                       2, "--type");
+    expectOneLineError(
+        runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type float64"),
+        2, "--type");
     // Bad option values.
-    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,x,30"), 2, "--dims");
-    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type uint16 --depth 11"),
+    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,x,30"),
+                       2, "--dims");
+    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
+                                  " --dims 13,7,30 --type uint16 --depth 11"),
                        2, "--depth");
     // Unknown format.
     writeBytes(t / "mystery.bin", {1, 2, 3, 4});
-    expectOneLineError(runVoxwall("convert " + (t / "mystery.bin") + " " + (t / "s")), 4, "mystery.bin");
+    expectOneLineError(runVoxwall("convert " + (t / "mystery.bin") + " " + (t / "s")), 4,
+                       "mystery.bin");
     // No store was left behind by any of these.
     EXPECT_FALSE(fs::exists(t.path / "s"));
 }
@@ -142,21 +151,27 @@ TEST(StoreCli, InputErrorsAreOneLineWithTheFile) {
 TEST(StoreCli, OutputErrors) {
     CliTempDir t;
     writeBytes(t / "v.raw", rawVolume16(false));
-    const std::string conv = "convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type uint16 --no-progress";
+    const std::string conv = "convert " + (t / "v.raw") + " " + (t / "s") +
+                             " --dims 13,7,30 --type uint16 --no-progress";
     ASSERT_EQ(runVoxwall(conv).exitCode, 0);
     // Existing store refused, replaced with --force.
     expectOneLineError(runVoxwall(conv), 3, (t / "s"));
     EXPECT_EQ(runVoxwall(conv + " --force").exitCode, 0);
     // Unwritable output location.
-    expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " /proc/voxwall-store --dims 13,7,30 --type uint16"), 3,
-                       "/proc/voxwall-store");
+    expectOneLineError(runVoxwall("convert " + (t / "v.raw") +
+                                  " /proc/voxwall-store --dims 13,7,30 --type uint16"),
+                       3, "/proc/voxwall-store");
     // Extract: existing output, bad level, bad box, unwritable output.
     writeBytes(t / "exists.raw", {0});
-    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "exists.raw") + " --level 0"), 3, "exists.raw");
-    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 9"), 2, "--level");
-    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 0 --box 0,0,0,99,1,1"), 2,
-                       "--box");
-    expectOneLineError(runVoxwall("extract " + (t / "s") + " /proc/nope/o.raw --level 0"), 3, "/proc/nope/o.raw");
+    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "exists.raw") + " --level 0"),
+                       3, "exists.raw");
+    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 9"), 2,
+                       "--level");
+    expectOneLineError(
+        runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 0 --box 0,0,0,99,1,1"),
+        2, "--box");
+    expectOneLineError(runVoxwall("extract " + (t / "s") + " /proc/nope/o.raw --level 0"), 3,
+                       "/proc/nope/o.raw");
 }
 
 TEST(StoreCli, StoreErrors) {
@@ -167,7 +182,8 @@ TEST(StoreCli, StoreErrors) {
     expectOneLineError(runVoxwall("info " + (t / "half")), 4, "manifest.json");
     // A corrupt and a truncated brick at extract.
     writeBytes(t / "v.raw", rawVolume16(false));
-    ASSERT_EQ(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type uint16 --depth 1 --no-progress")
+    ASSERT_EQ(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
+                         " --dims 13,7,30 --type uint16 --depth 1 --no-progress")
                   .exitCode,
               0);
     fs::path brick;
@@ -176,10 +192,12 @@ TEST(StoreCli, StoreErrors) {
     auto bad = bytes;
     for (size_t i = 60; i < 80 && i < bad.size(); ++i) bad[i] ^= 0xa5;
     writeBytes(brick, bad);
-    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 0"), 4, brick.filename().string());
+    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 0"), 4,
+                       brick.filename().string());
     bytes.resize(bytes.size() - 7);
     writeBytes(brick, bytes);
-    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 0"), 4, brick.filename().string());
+    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "o.raw") + " --level 0"), 4,
+                       brick.filename().string());
     EXPECT_FALSE(fs::exists(t.path / "o.raw"));
     // A manifest that is not JSON.
     std::ofstream(t.path / "s/manifest.json") << "{ nope";
@@ -200,11 +218,13 @@ TEST(StoreCli, DemoConvertsThePhantom) {
 TEST(StoreCli, ProgressIsPlainLinesWhenNotATerminal) {
     CliTempDir t;
     writeBytes(t / "v.raw", rawVolume16(false));
-    auto r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,7,30 --type uint16 --depth 2");
+    auto r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
+                        " --dims 13,7,30 --type uint16 --depth 2");
     ASSERT_EQ(r.exitCode, 0) << r.out;
     // Not a terminal (a pipe): no carriage-return bar, one line per step ending at 100%.
     EXPECT_EQ(r.out.find('\r'), std::string::npos);
     EXPECT_NE(r.out.find("convert: 100%"), std::string::npos) << r.out;
-    r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s2") + " --dims 13,7,30 --type uint16 --no-progress");
+    r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s2") +
+                   " --dims 13,7,30 --type uint16 --no-progress");
     EXPECT_EQ(r.out.find("convert:"), std::string::npos) << r.out;
 }

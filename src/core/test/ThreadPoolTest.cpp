@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
-#include <stdexcept>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include <sys/resource.h>
@@ -22,7 +22,10 @@ TEST(ThreadPool, ParallelForVisitsEveryIndexOnce) {
 
 TEST(ThreadPool, ParallelForRethrows) {
     ThreadPool pool(2);
-    EXPECT_THROW(pool.parallelFor(100, [](size_t i) { if (i == 57) throw std::runtime_error("x"); }),
+    EXPECT_THROW(pool.parallelFor(100,
+                                  [](size_t i) {
+                                      if (i == 57) throw std::runtime_error("x");
+                                  }),
                  std::runtime_error);
 }
 

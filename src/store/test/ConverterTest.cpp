@@ -43,7 +43,8 @@ TEST_P(OddSizes, RoundTripIsByteEqualAtLevel0) {
     ASSERT_EQ(v.box, m.volumeBox());
     EXPECT_TRUE(v.data == data);
     // Every level has the contract's dims.
-    for (int k = 0; k <= levels; ++k) EXPECT_EQ(store.readLevel(k).dims(), ceilDiv(dims, int64_t{1} << k));
+    for (int k = 0; k <= levels; ++k)
+        EXPECT_EQ(store.readLevel(k).dims(), ceilDiv(dims, int64_t{1} << k));
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -70,7 +71,8 @@ TEST(Converter, EmptyBricksAreSkippedAndReadAsZero) {
     EXPECT_EQ(m.bricks[0].maxValue, 200u);
     EXPECT_TRUE(std::filesystem::exists(tmp.path / "s/bricks/5.vxb"));
     size_t files = 0;
-    for ([[maybe_unused]] auto& e : std::filesystem::directory_iterator(tmp.path / "s/bricks")) ++files;
+    for ([[maybe_unused]] auto& e : std::filesystem::directory_iterator(tmp.path / "s/bricks"))
+        ++files;
     EXPECT_EQ(files, 1u);
     VolumeStore store(tmp.path / "s");
     EXPECT_TRUE(store.readLevel(0).data == data);
@@ -79,7 +81,7 @@ TEST(Converter, EmptyBricksAreSkippedAndReadAsZero) {
 TEST(Converter, BackgroundThresholdSkipsDimBricks) {
     const Vec3i d{16, 16, 16};
     std::vector<std::byte> data(size_t(d.product()), std::byte{3});  // all "noise" at 3
-    data[0] = std::byte{9};                                         // one real voxel in brick 0
+    data[0] = std::byte{9};                                          // one real voxel in brick 0
     TempDir tmp;
     auto reader = test::memoryReader(d, SampleType::UInt8, data);
     auto opt = quiet(1, 1);
@@ -126,7 +128,8 @@ TEST(Converter, ThresholdReportsItsMaximumError) {
 
 TEST(Converter, ExistingStoreIsRefusedUnlessForced) {
     TempDir tmp;
-    auto reader = test::memoryReader({4, 4, 4}, SampleType::UInt8, std::vector<std::byte>(64, std::byte{1}));
+    auto reader =
+        test::memoryReader({4, 4, 4}, SampleType::UInt8, std::vector<std::byte>(64, std::byte{1}));
     convertVolume(reader, tmp.path / "s", quiet());
     EXPECT_THROW(convertVolume(reader, tmp.path / "s", quiet()), IoError);
     auto opt = quiet();
@@ -141,7 +144,7 @@ TEST(Converter, ExistingStoreIsRefusedUnlessForced) {
 
 namespace {
 class FailingReader final : public io::VolumeReader {
-public:
+  public:
     FailingReader() {
         mInfo.dims = {16, 16, 64};
         mInfo.sampleType = SampleType::UInt8;
@@ -154,7 +157,7 @@ public:
     }
     const std::filesystem::path& source() const override { return mPath; }
 
-private:
+  private:
     io::VolumeInfo mInfo;
     std::filesystem::path mPath = "failing.raw";
 };

@@ -41,12 +41,14 @@ TEST_P(ProgressiveBoxTypes, EveryLevelEqualsReadBoxAndNothingIsReadTwice) {
     EXPECT_THROW(pb.refine(), ValueError);
 }
 
-INSTANTIATE_TEST_SUITE_P(Store, ProgressiveBoxTypes, ::testing::Values(SampleType::UInt8, SampleType::UInt16));
+INSTANTIATE_TEST_SUITE_P(Store, ProgressiveBoxTypes,
+                         ::testing::Values(SampleType::UInt8, SampleType::UInt16));
 
 TEST(ProgressiveBox, LossyStoreRefinesExactlyAsItDecodes) {
     const Vec3i d{32, 32, 32};
     TempDir tmp;
-    auto reader = test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 4));
+    auto reader =
+        test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 4));
     ConvertOptions opt;
     opt.depth = 1;
     opt.levels = 2;

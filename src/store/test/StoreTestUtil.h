@@ -33,7 +33,8 @@ inline std::vector<std::byte> blobVolume(Vec3i d, SampleType t, uint32_t seed) {
     for (int64_t z = 0; z < d.z; ++z)
         for (int64_t y = 0; y < d.y; ++y)
             for (int64_t x = 0; x < d.x; ++x) {
-                const double u = (x + 0.5) / d.x - 0.5, v = (y + 0.5) / d.y - 0.5, w = (z + 0.5) / d.z - 0.5;
+                const double u = (x + 0.5) / d.x - 0.5, v = (y + 0.5) / d.y - 0.5,
+                             w = (z + 0.5) / d.z - 0.5;
                 const uint32_t val = (u * u + v * v + w * w < 0.16) ? dist(rng) : 0;
                 const size_t i = size_t((z * d.y + y) * d.x + x);
                 if (t == SampleType::UInt8)

@@ -26,7 +26,8 @@ ConvertOptions quiet(int depth, int levels) {
     return o;
 }
 
-// Box-filter mean of the level-k voxel (x,y,z), with the store's edge replication beyond the volume.
+// Box-filter mean of the level-k voxel (x,y,z), with the store's edge replication beyond the
+// volume.
 template <class Get>
 double boxMean(Get get, Vec3i dims, int k, int64_t x, int64_t y, int64_t z) {
     const int64_t s = int64_t{1} << k;
@@ -134,7 +135,8 @@ TEST(VolumeStore, RealMriHeadLosslessAndLevelsAreUnbiasedBoxMeans) {
 TEST(VolumeStore, CorruptAndTruncatedBricksGiveAClearError) {
     const Vec3i d{32, 32, 32};
     TempDir tmp;
-    auto reader = test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 9));
+    auto reader =
+        test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 9));
     const Manifest m = convertVolume(reader, tmp.path / "s", quiet(1, 2));
     const auto file = brickFilePath(tmp.path / "s", m.bricks[0].path);
     auto bytes = readFile(file);
@@ -160,7 +162,8 @@ TEST(VolumeStore, CorruptAndTruncatedBricksGiveAClearError) {
 
 TEST(VolumeStore, BadLevelIsAValueError) {
     TempDir tmp;
-    auto reader = test::memoryReader({8, 8, 8}, SampleType::UInt8, std::vector<std::byte>(512, std::byte{1}));
+    auto reader =
+        test::memoryReader({8, 8, 8}, SampleType::UInt8, std::vector<std::byte>(512, std::byte{1}));
     convertVolume(reader, tmp.path / "s", quiet(0, 1));
     VolumeStore store(tmp.path / "s");
     EXPECT_THROW(store.readLevel(2), ValueError);
@@ -170,7 +173,8 @@ TEST(VolumeStore, BadLevelIsAValueError) {
 TEST(VolumeStore, CacheServesRepeatedReadsWithoutFileReads) {
     const Vec3i d{40, 40, 40};
     TempDir tmp;
-    auto reader = test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 8));
+    auto reader =
+        test::memoryReader(d, SampleType::UInt8, test::blobVolume(d, SampleType::UInt8, 8));
     convertVolume(reader, tmp.path / "s", quiet(2, 2));
     VolumeStore store(tmp.path / "s");
     const Box3i box{{0, 0, 0}, {25, 25, 25}};
@@ -204,7 +208,8 @@ namespace {
 template <class T>
 std::vector<std::byte> readBoxReference(const VolumeStore& store, int level, const Box3i& box0) {
     const Manifest& m = store.manifest();
-    const Box3i box = intersect(toLevel(intersect(box0, m.volumeBox()), level), {{0, 0, 0}, m.levelDims(level)});
+    const Box3i box =
+        intersect(toLevel(intersect(box0, m.volumeBox()), level), {{0, 0, 0}, m.levelDims(level)});
     std::vector<std::byte> out(size_t(box.volume()) * sizeof(T), std::byte{0});
     const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << level);
     for (const BrickRecord* b : store.bricksTouching(box0)) {
@@ -230,16 +235,19 @@ TEST(VolumeStore, ReadBoxMatchesWholeBrickDecodeOnOddDims) {
             o.threshold = threshold;
             convertVolume(reader, tmp.path / "s", o);
             VolumeStore store(tmp.path / "s");
-            const Box3i boxes[] = {store.manifest().volumeBox(), {{3, 1, 7}, {30, 19, 44}}, {{12, 8, 12}, {13, 9, 13}}};
+            const Box3i boxes[] = {store.manifest().volumeBox(),
+                                   {{3, 1, 7}, {30, 19, 44}},
+                                   {{12, 8, 12}, {13, 9, 13}}};
             for (int cached = 0; cached < 2; ++cached) {
                 if (cached) store.setCache(std::make_shared<BrickCache>(64u << 20));
                 for (const Box3i& box : boxes)
                     for (int k = 0; k <= 2; ++k) {
-                        const auto expect = t == SampleType::UInt8 ? readBoxReference<uint8_t>(store, k, box)
-                                                                   : readBoxReference<uint16_t>(store, k, box);
+                        const auto expect = t == SampleType::UInt8
+                                                ? readBoxReference<uint8_t>(store, k, box)
+                                                : readBoxReference<uint16_t>(store, k, box);
                         EXPECT_TRUE(store.readBox(k, box).data == expect)
-                            << sampleTypeName(t) << " threshold " << threshold << " box " << toString(box) << " level "
-                            << k << (cached ? " cached" : "");
+                            << sampleTypeName(t) << " threshold " << threshold << " box "
+                            << toString(box) << " level " << k << (cached ? " cached" : "");
                         EXPECT_TRUE(store.readBox(k, box, nullptr, 1).data == expect);
                     }
             }

@@ -22,7 +22,8 @@ std::vector<int32_t> randomBlock(Vec3i d, int maxValue, uint32_t seed) {
 }
 
 // Reconstructs level `level` from the bands (coarse first).
-std::vector<int32_t> reconstruct(const std::vector<std::vector<int32_t>>& bands, Vec3i dims, int levels, int level) {
+std::vector<int32_t> reconstruct(const std::vector<std::vector<int32_t>>& bands, Vec3i dims,
+                                 int levels, int level) {
     std::vector<int32_t> cur = bands[0], next;
     Vec3i d = ceilDiv(dims, int64_t{1} << levels);
     for (int j = 1; j <= levels - level; ++j) {
@@ -42,7 +43,8 @@ TEST(HaarPyramid, RoundTripIsLossless) {
         auto work = orig;
         auto bands = HaarPyramid::forward(work, d, levels);
         ASSERT_EQ(bands.size(), size_t(levels + 1));
-        for (int j = 0; j <= levels; ++j) EXPECT_EQ(bands[size_t(j)].size(), HaarPyramid::bandSize(d, levels, j));
+        for (int j = 0; j <= levels; ++j)
+            EXPECT_EQ(bands[size_t(j)].size(), HaarPyramid::bandSize(d, levels, j));
         EXPECT_EQ(reconstruct(bands, d, levels, 0), orig) << "levels " << levels;
     }
 }
@@ -67,7 +69,8 @@ TEST(HaarPyramid, CoarseLevelIsUnbiasedBoxMean) {
                     for (int64_t k = 0; k < s; ++k)
                         for (int64_t j = 0; j < s; ++j)
                             for (int64_t i = 0; i < s; ++i)
-                                mean += orig[size_t(((z * s + k) * d.y + y * s + j) * d.x + x * s + i)];
+                                mean +=
+                                    orig[size_t(((z * s + k) * d.y + y * s + j) * d.x + x * s + i)];
                     mean /= double(s * s * s);
                     const double err = coarse[size_t((z * cd.y + y) * cd.x + x)] - mean;
                     sumErr += err;
@@ -95,11 +98,13 @@ TEST(CoefficientCodec, RoundTripAndCorruptionDetected) {
     wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, back);
     EXPECT_EQ(back, v);
     coded[coded.size() / 2] ^= std::byte{0x5a};
-    EXPECT_THROW(wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, back), FormatError);
+    EXPECT_THROW(wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, back),
+                 FormatError);
     std::vector<int32_t> wrongSize(v.size() + 1);
     coded.clear();
     wavelet::encodeBand<int32_t>(v, wavelet::BandKind::Detail, 3, 1, coded);
-    EXPECT_THROW(wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, wrongSize), FormatError);
+    EXPECT_THROW(wavelet::decodeBand<int32_t>(coded, wavelet::BandKind::Detail, 3, wrongSize),
+                 FormatError);
 }
 
 TEST(CoefficientCodec, LowPassUsesTheFullSampleRange) {
@@ -115,7 +120,8 @@ TEST(HaarPyramid, NarrowCoefficientsMatchWideOnesFor8BitData) {
     // Extreme 8-bit data (0/255 checkerboards and ramps) must not overflow int16 coefficients.
     const Vec3i d{16, 16, 16};
     std::vector<int32_t> wide(size_t(d.product()));
-    for (size_t i = 0; i < wide.size(); ++i) wide[i] = ((i ^ (i >> 4) ^ (i >> 8)) & 1) ? 255 : (i % 7 == 0 ? 0 : int32_t(i % 256));
+    for (size_t i = 0; i < wide.size(); ++i)
+        wide[i] = ((i ^ (i >> 4) ^ (i >> 8)) & 1) ? 255 : (i % 7 == 0 ? 0 : int32_t(i % 256));
     std::vector<int16_t> narrow(wide.begin(), wide.end());
     const auto orig = narrow;
     auto bw = HaarPyramid::forward(wide, d, 4);
@@ -151,7 +157,8 @@ void unliftRow(const C* lo, const C* hi, C* a, C* b, int64_t n, int parity) {
 }
 
 template <class C>
-std::vector<C> referenceInverseStep(const std::vector<C>& low, Vec3i h, const std::vector<C>& details) {
+std::vector<C> referenceInverseStep(const std::vector<C>& low, Vec3i h,
+                                    const std::vector<C>& details) {
     const Vec3i d = h * 2;
     const int64_t nx = d.x, ny = d.y, nz = d.z, hx = h.x, hy = h.y, hz = h.z, plane = nx * ny;
     std::vector<C> buf(size_t(d.product())), tmp(buf.size());
@@ -160,20 +167,20 @@ std::vector<C> referenceInverseStep(const std::vector<C>& low, Vec3i h, const st
         for (int64_t z = 0; z < hz; ++z)
             for (int64_t y = 0; y < hy; ++y)
                 for (int64_t x = 0; x < hx; ++x)
-                    buf[size_t(((z + (o & 4 ? hz : 0)) * ny + y + (o & 2 ? hy : 0)) * nx + x + (o & 1 ? hx : 0))] =
-                        src[(z * hy + y) * hx + x];
+                    buf[size_t(((z + (o & 4 ? hz : 0)) * ny + y + (o & 2 ? hy : 0)) * nx + x +
+                               (o & 1 ? hx : 0))] = src[(z * hy + y) * hx + x];
     }
     for (int64_t k = 0; k < hz; ++k)
         for (int64_t y = 0; y < ny; ++y) {
             C* a = tmp.data() + (2 * k * ny + y) * nx;
-            unliftRow(buf.data() + (k * ny + y) * nx, buf.data() + ((hz + k) * ny + y) * nx, a, a + plane, nx,
-                      int((y + k) & 1));
+            unliftRow(buf.data() + (k * ny + y) * nx, buf.data() + ((hz + k) * ny + y) * nx, a,
+                      a + plane, nx, int((y + k) & 1));
         }
     for (int64_t z = 0; z < nz; ++z)
         for (int64_t j = 0; j < hy; ++j) {
             C* a = buf.data() + (z * ny + 2 * j) * nx;
-            unliftRow(tmp.data() + (z * ny + j) * nx, tmp.data() + (z * ny + hy + j) * nx, a, a + nx, nx,
-                      int((j + z) & 1));
+            unliftRow(tmp.data() + (z * ny + j) * nx, tmp.data() + (z * ny + hy + j) * nx, a,
+                      a + nx, nx, int((j + z) & 1));
         }
     for (int64_t z = 0; z < nz; ++z)
         for (int64_t y = 0; y < ny; ++y) {
@@ -199,7 +206,7 @@ std::vector<C> randomValues(size_t n, int64_t lo, int64_t hi, std::mt19937& rng)
 }
 
 // Odd, flat, single-voxel and brick-like low-pass shapes.
-const Vec3i kLowDims[] = {{1, 1, 1}, {1, 1, 2}, {3, 1, 1}, {1, 5, 1}, {3, 5, 7},
+const Vec3i kLowDims[] = {{1, 1, 1}, {1, 1, 2}, {3, 1, 1},  {1, 5, 1}, {3, 5, 7},
                           {2, 3, 2}, {8, 8, 8}, {17, 9, 5}, {32, 4, 3}};
 
 template <class C>
@@ -207,7 +214,8 @@ void expectFusedMatchesReference(int64_t lo, int64_t hi, uint32_t seed) {
     std::mt19937 rng(seed);
     for (const Vec3i h : kLowDims) {
         const size_t oct = size_t(h.product());
-        const auto low = randomValues<C>(oct, lo, hi, rng), details = randomValues<C>(7 * oct, lo, hi, rng);
+        const auto low = randomValues<C>(oct, lo, hi, rng),
+                   details = randomValues<C>(7 * oct, lo, hi, rng);
         std::vector<C> fused;
         wavelet::HaarPyramid<C>::inverseStep(low, h, details, fused);
         ASSERT_EQ(fused, referenceInverseStep(low, h, details)) << toString(h);
@@ -222,10 +230,12 @@ void expectSamplesMatchReference(C maxValue, int64_t lo, int64_t hi, uint32_t se
     for (const Vec3i h : kLowDims) {
         const Vec3i d = h * 2, big = d + Vec3i{3, 2, 1}, at{2, 1, 1};
         const size_t oct = size_t(h.product());
-        const auto low = randomValues<C>(oct, lo, hi, rng), details = randomValues<C>(7 * oct, lo, hi, rng);
+        const auto low = randomValues<C>(oct, lo, hi, rng),
+                   details = randomValues<C>(7 * oct, lo, hi, rng);
         std::vector<T> got(size_t(big.product()), T(0xAB));
         T* origin = got.data() + (at.z * big.y + at.y) * big.x + at.x;
-        wavelet::HaarPyramid<C>::inverseStepToSamples(low, h, details, origin, big.x, big.x * big.y, maxValue);
+        wavelet::HaarPyramid<C>::inverseStepToSamples(low, h, details, origin, big.x, big.x * big.y,
+                                                      maxValue);
         const auto ref = referenceInverseStep(low, h, details);
         std::vector<T> expect(got.size(), T(0xAB));
         for (int64_t z = 0; z < d.z; ++z)
@@ -299,7 +309,8 @@ TEST(CoefficientCodec, MergedPlanesMatchEveryWidth) {
             ASSERT_EQ(backDet, det) << n << " " << planes;
         }
         for (int planes = 1; planes <= 4; ++planes) {
-            const int64_t top = planes == 4 ? int64_t{0x7fffffff} : (int64_t{1} << (8 * planes)) - 1;
+            const int64_t top =
+                planes == 4 ? int64_t{0x7fffffff} : (int64_t{1} << (8 * planes)) - 1;
             const auto low = randomValues<int32_t>(n, 0, top, rng);
             const auto det = randomValues<int32_t>(n, -(top + 1) / 2, top / 2, rng);
             std::vector<std::byte> a, b;

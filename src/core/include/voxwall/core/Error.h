@@ -25,41 +25,41 @@ enum ExitCode : int {
 };
 
 class Error : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
     virtual int exitCode() const noexcept { return kExitInternal; }
 };
 
 /// A bad option value or an impossible combination of options.
 class ValueError : public Error {
-public:
+  public:
     using Error::Error;
     int exitCode() const noexcept override { return kExitUsage; }
 };
 
 /// A file that cannot be opened, read or written, or an output that already exists.
 class IoError : public Error {
-public:
+  public:
     using Error::Error;
     int exitCode() const noexcept override { return kExitIo; }
 };
 
 /// Content that is corrupt, truncated, inconsistent or of an unsupported kind.
 class FormatError : public Error {
-public:
+  public:
     using Error::Error;
     int exitCode() const noexcept override { return kExitFormat; }
 };
 
 /// The environment failed: no GL context, an MPI peer died.
 class RuntimeError : public Error {
-public:
+  public:
     using Error::Error;
     int exitCode() const noexcept override { return kExitRuntime; }
 };
 
 class InternalError : public Error {
-public:
+  public:
     using Error::Error;
 };
 
@@ -76,9 +76,9 @@ template <class E, class... Args>
 
 }  // namespace voxwall
 
-#define VOXWALL_CHECK(cond)                                                                 \
-    do {                                                                                    \
-        if (!(cond))                                                                        \
-            throw ::voxwall::InternalError(                                                 \
+#define VOXWALL_CHECK(cond)                                                                     \
+    do {                                                                                        \
+        if (!(cond))                                                                            \
+            throw ::voxwall::InternalError(                                                     \
                 ::fmt::format("internal check failed: {} ({}:{})", #cond, __FILE__, __LINE__)); \
     } while (0)

@@ -21,7 +21,7 @@ void writeFileAtomic(const std::filesystem::path& path, const std::string& text)
 
 /// A read-only file descriptor with positional reads.
 class InputFile {
-public:
+  public:
     explicit InputFile(const std::filesystem::path& path);
     ~InputFile();
     InputFile(InputFile&& o) noexcept;
@@ -33,7 +33,7 @@ public:
     /// Reads exactly dst.size() bytes at offset; FormatError("truncated") if the file is shorter.
     void readAt(uint64_t offset, std::span<std::byte> dst) const;
 
-private:
+  private:
     std::filesystem::path mPath;
     int mFd = -1;
     uint64_t mSize = 0;

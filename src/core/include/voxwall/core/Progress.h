@@ -12,7 +12,7 @@
 namespace voxwall {
 
 class Progress {
-public:
+  public:
     /// total in arbitrary units (bytes, bricks). quiet: report nothing.
     Progress(std::string label, uint64_t total, bool quiet = false);
     ~Progress();
@@ -21,7 +21,7 @@ public:
     /// Prints the final line (once).
     void finish();
 
-private:
+  private:
     void draw(bool final);
 
     std::string mLabel;

@@ -13,7 +13,7 @@
 namespace voxwall {
 
 class ThreadPool {
-public:
+  public:
     /// threads == 0 means one per hardware core. Threads that cannot be started (a memory or
     /// process limit) are left out with a warning; the pool then works with fewer, or with the
     /// calling thread alone.
@@ -43,7 +43,7 @@ public:
     /// creating threads per call would cost more than small loads.
     static ThreadPool& shared();
 
-private:
+  private:
     void enqueue(std::function<void()> job);
     void run();
 

@@ -26,10 +26,18 @@ struct Vec3i {
 };
 
 /// ceil(a / b) for a >= 0, b > 0.
-constexpr int64_t ceilDiv(int64_t a, int64_t b) { return (a + b - 1) / b; }
-constexpr Vec3i ceilDiv(Vec3i a, int64_t b) { return {ceilDiv(a.x, b), ceilDiv(a.y, b), ceilDiv(a.z, b)}; }
-constexpr Vec3i min(Vec3i a, Vec3i b) { return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)}; }
-constexpr Vec3i max(Vec3i a, Vec3i b) { return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)}; }
+constexpr int64_t ceilDiv(int64_t a, int64_t b) {
+    return (a + b - 1) / b;
+}
+constexpr Vec3i ceilDiv(Vec3i a, int64_t b) {
+    return {ceilDiv(a.x, b), ceilDiv(a.y, b), ceilDiv(a.z, b)};
+}
+constexpr Vec3i min(Vec3i a, Vec3i b) {
+    return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)};
+}
+constexpr Vec3i max(Vec3i a, Vec3i b) {
+    return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)};
+}
 
 /// Half-open box [lo, hi).
 struct Box3i {
@@ -48,7 +56,9 @@ struct Box3i {
     friend constexpr bool operator==(const Box3i&, const Box3i&) = default;
 };
 
-constexpr Box3i intersect(const Box3i& a, const Box3i& b) { return {max(a.lo, b.lo), min(a.hi, b.hi)}; }
+constexpr Box3i intersect(const Box3i& a, const Box3i& b) {
+    return {max(a.lo, b.lo), min(a.hi, b.hi)};
+}
 /// Smallest box containing both; an empty operand is ignored.
 constexpr Box3i unite(const Box3i& a, const Box3i& b) {
     if (a.empty()) return b;
@@ -62,7 +72,9 @@ constexpr Box3i toLevel(const Box3i& b, int level) {
     return {{b.lo.x / s, b.lo.y / s, b.lo.z / s}, ceilDiv(b.hi, s)};
 }
 
-inline std::string toString(Vec3i v) { return fmt::format("{}x{}x{}", v.x, v.y, v.z); }
+inline std::string toString(Vec3i v) {
+    return fmt::format("{}x{}x{}", v.x, v.y, v.z);
+}
 inline std::string toString(const Box3i& b) {
     return fmt::format("[{},{},{})-[{},{},{})", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
 }

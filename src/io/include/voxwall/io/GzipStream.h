@@ -44,7 +44,8 @@ class GzipStream {
 /// voxel is `channels` interleaved samples of `sampleBytes` bytes; only channel `channel` is kept
 /// (with one channel, the slices are read straight into dst). `scratch` holds one interleaved
 /// slice between calls. Bytes are left in file order: the caller swaps them if needed.
-void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes, size_t channels,
-                       size_t channel, int64_t count, std::span<std::byte> dst, std::vector<std::byte>& scratch);
+void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
+                       size_t channels, size_t channel, int64_t count, std::span<std::byte> dst,
+                       std::vector<std::byte>& scratch);
 
 }  // namespace voxwall::io

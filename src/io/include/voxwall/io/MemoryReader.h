@@ -10,13 +10,14 @@
 namespace voxwall::io {
 
 class MemoryReader final : public VolumeReader {
-public:
-    MemoryReader(VolumeInfo info, std::vector<std::byte> data, std::filesystem::path name = "<memory>");
+  public:
+    MemoryReader(VolumeInfo info, std::vector<std::byte> data,
+                 std::filesystem::path name = "<memory>");
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mName; }
 
-private:
+  private:
     VolumeInfo mInfo;
     std::vector<std::byte> mData;
     std::filesystem::path mName;
@@ -24,14 +25,14 @@ private:
 
 /// Generates each slice on demand: fill(z, slice) writes dims.x*dims.y samples of slice z.
 class GeneratedReader final : public VolumeReader {
-public:
+  public:
     using SliceFn = std::function<void(int64_t z, std::span<std::byte> slice)>;
     GeneratedReader(VolumeInfo info, SliceFn fill, std::filesystem::path name);
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mName; }
 
-private:
+  private:
     VolumeInfo mInfo;
     SliceFn mFill;
     std::filesystem::path mName;

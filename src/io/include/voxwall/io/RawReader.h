@@ -7,7 +7,7 @@
 namespace voxwall::io {
 
 class RawReader final : public VolumeReader {
-public:
+  public:
     /// Validates that the file holds exactly headerBytes + dims.product() samples.
     RawReader(const std::filesystem::path& path, Vec3i dims, SampleType type, bool bigEndian,
               uint64_t headerBytes = 0);
@@ -15,7 +15,7 @@ public:
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mFile.path(); }
 
-private:
+  private:
     InputFile mFile;
     VolumeInfo mInfo;
     bool mSwap;

@@ -25,7 +25,7 @@ namespace voxwall::io {
 struct ValueMapping {
     double slope = 1.0;
     double intercept = 0.0;
-    std::string originalType;            ///< e.g. "int16", "float32"; empty when stored as is
+    std::string originalType;  ///< e.g. "int16", "float32"; empty when stored as is
     std::optional<std::array<double, 2>> window;  ///< the [lo, hi] window, in original values
 };
 
@@ -42,7 +42,7 @@ struct VolumeInfo {
 };
 
 class VolumeReader {
-public:
+  public:
     virtual ~VolumeReader() = default;
     virtual const VolumeInfo& info() const = 0;
     /// Fills dst (exactly count * info().sliceBytes() bytes) with slices [z0, z0+count).
@@ -53,19 +53,20 @@ public:
 
 /// What the command line says about the input; a format reader uses what applies to it.
 struct ReaderOptions {
-    std::string format;                 ///< "" = detect from name and content
-    std::optional<Vec3i> dims;          ///< raw: --dims X,Y,Z (X,Y for raw slice folders)
-    std::optional<SampleType> type;     ///< raw: --type; windowed inputs: output type
-    bool bigEndian = false;             ///< raw: --big-endian
-    uint64_t headerBytes = 0;           ///< raw: bytes to skip at the start
+    std::string format;                           ///< "" = detect from name and content
+    std::optional<Vec3i> dims;                    ///< raw: --dims X,Y,Z (X,Y for raw slice folders)
+    std::optional<SampleType> type;               ///< raw: --type; windowed inputs: output type
+    bool bigEndian = false;                       ///< raw: --big-endian
+    uint64_t headerBytes = 0;                     ///< raw: bytes to skip at the start
     std::optional<std::array<double, 2>> window;  ///< --window LO,HI for int16/float input
-    std::optional<int> volume;          ///< 4D input: --volume N
-    std::optional<int> channel;         ///< RGB input: --channel N
-    std::string series;                 ///< DICOM: --series UID
+    std::optional<int> volume;                    ///< 4D input: --volume N
+    std::optional<int> channel;                   ///< RGB input: --channel N
+    std::string series;                           ///< DICOM: --series UID
 };
 
 /// Opens INPUT (a file or a folder); picks the format from options.format, the name and the
 /// content. Throws IoError / FormatError / ValueError with the file and the problem.
-std::unique_ptr<VolumeReader> openVolume(const std::filesystem::path& input, const ReaderOptions& options);
+std::unique_ptr<VolumeReader> openVolume(const std::filesystem::path& input,
+                                         const ReaderOptions& options);
 
 }  // namespace voxwall::io

@@ -22,7 +22,7 @@ struct CacheStats {
 };
 
 class BrickCache {
-public:
+  public:
     using Samples = std::shared_ptr<const std::vector<std::byte>>;
 
     explicit BrickCache(uint64_t byteLimit) : mLimit(byteLimit) {}
@@ -38,13 +38,15 @@ public:
     uint64_t byteLimit() const { return mLimit; }
     void clear();
 
-private:
+  private:
     using Key = std::string;  // "<path>@<level>"
     struct Entry {
         Key key;
         Samples samples;
     };
-    static Key key(const std::string& brick, int level) { return brick + "@" + std::to_string(level); }
+    static Key key(const std::string& brick, int level) {
+        return brick + "@" + std::to_string(level);
+    }
 
     uint64_t mLimit;
     mutable std::mutex mMutex;

@@ -25,9 +25,9 @@ struct ConvertOptions {
     uint32_t threshold = 0;    ///< zero detail coefficients with |c| <= threshold (0: lossless)
     unsigned threads = 0;      ///< 0: all cores
     int zstdLevel = 1;
-    bool force = false;        ///< replace an existing store
-    bool quiet = false;        ///< no progress output
-    nlohmann::json source;     ///< recorded in the manifest (input path, format, ...)
+    bool force = false;     ///< replace an existing store
+    bool quiet = false;     ///< no progress output
+    nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)
 };
 
 struct ConvertStats {

@@ -25,9 +25,9 @@ inline constexpr int kFormatVersion = 1;
 inline constexpr const char* kManifestName = "manifest.json";
 
 struct BrickRecord {
-    std::string path;   ///< octant path, also the file name stem
-    Vec3i index;        ///< grid index (0 .. 2^depth-1 per axis)
-    Box3i box;          ///< level-0 voxels covered, clamped to the volume
+    std::string path;                     ///< octant path, also the file name stem
+    Vec3i index;                          ///< grid index (0 .. 2^depth-1 per axis)
+    Box3i box;                            ///< level-0 voxels covered, clamped to the volume
     uint32_t minValue = 0, maxValue = 0;  ///< value range of the brick's voxels (level 0)
     /// prefixBytes[k]: bytes of the brick file to read for level k (k = 0..levels).
     /// prefixBytes[levels] is the coarsest; prefixBytes[0] is the whole file.
@@ -47,7 +47,7 @@ struct Manifest {
     uint32_t threshold = 0;   ///< detail coefficients with |c| <= threshold were zeroed
     uint32_t maxError = 0;    ///< max |stored - original| at level 0 (0: lossless)
     io::ValueMapping mapping;
-    nlohmann::json source;    ///< how the store was made (input, format, tool version, time)
+    nlohmann::json source;  ///< how the store was made (input, format, tool version, time)
     std::vector<BrickRecord> bricks;  ///< stored (non-empty) bricks, sorted by path
 
     int64_t gridSize() const { return int64_t{1} << depth; }
@@ -69,7 +69,8 @@ struct Manifest {
 };
 
 /// The brick file of a record: STORE/bricks/<path>.vxb
-std::filesystem::path brickFilePath(const std::filesystem::path& storeDir, const std::string& octant);
+std::filesystem::path brickFilePath(const std::filesystem::path& storeDir,
+                                    const std::string& octant);
 
 /// Default octree depth: the smallest depth whose bricks hold at most 64^3 voxels (README).
 int defaultDepth(Vec3i dims);

@@ -14,9 +14,10 @@
 namespace voxwall::store {
 
 class ProgressiveBox {
-public:
+  public:
     /// Loads level-0 box `box0` (clamped to the volume) at `startLevel`. Throws like readBox.
-    ProgressiveBox(const VolumeStore& store, const Box3i& box0, int startLevel, ReadStats* stats = nullptr);
+    ProgressiveBox(const VolumeStore& store, const Box3i& box0, int startLevel,
+                   ReadStats* stats = nullptr);
     ~ProgressiveBox();
     ProgressiveBox(ProgressiveBox&&) noexcept;
     ProgressiveBox& operator=(ProgressiveBox&&) noexcept;
@@ -29,7 +30,7 @@ public:
     /// Refines until level() == target (target <= level()).
     void refineTo(int target, ReadStats* stats = nullptr);
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
 };

@@ -7,9 +7,9 @@
 #pragma once
 
 #include <atomic>
-#include <unordered_map>
 #include <cstdint>
 #include <filesystem>
+#include <unordered_map>
 #include <vector>
 
 #include "voxwall/store/BrickCache.h"
@@ -30,14 +30,14 @@ struct ReadStats {
 /// Samples of one subvolume at one level: x fastest; `box` is in level-`level` voxels.
 struct LevelVolume {
     int level = 0;
-    Box3i box;                   ///< level-k voxel box (half-open)
+    Box3i box;  ///< level-k voxel box (half-open)
     SampleType sampleType = SampleType::UInt8;
-    std::vector<std::byte> data; ///< box.volume() samples
+    std::vector<std::byte> data;  ///< box.volume() samples
     Vec3i dims() const { return box.size(); }
 };
 
 class VolumeStore {
-public:
+  public:
     /// Opens STORE (reads and validates the manifest). IoError / FormatError.
     explicit VolumeStore(std::filesystem::path dir);
 
@@ -47,7 +47,8 @@ public:
     /// The level-k samples covering level-0 box `box0` (clamped to the volume): the level-k box
     /// is toLevel(box0, k) clamped to levelDims(k). threads == 0: all cores. Throws FormatError
     /// naming the brick file if a brick is corrupt or truncated.
-    LevelVolume readBox(int level, const Box3i& box0, ReadStats* stats = nullptr, unsigned threads = 0) const;
+    LevelVolume readBox(int level, const Box3i& box0, ReadStats* stats = nullptr,
+                        unsigned threads = 0) const;
     /// The whole volume at level k.
     LevelVolume readLevel(int level, ReadStats* stats = nullptr, unsigned threads = 0) const {
         return readBox(level, mManifest.volumeBox(), stats, threads);
@@ -60,7 +61,8 @@ public:
     /// (prefetch, e.g. of a hull around a tile's frustum). No-op without a cache.
     void prefetch(int level, const Box3i& box0, ReadStats* stats = nullptr) const;
     /// The stored bricks that level-0 box `box0` touches.
-    std::vector<const BrickRecord*> bricksTouching(const Box3i& box0, uint64_t* emptyTouched = nullptr) const;
+    std::vector<const BrickRecord*> bricksTouching(const Box3i& box0,
+                                                   uint64_t* emptyTouched = nullptr) const;
 
     /// The checked file prefix that level k of a stored brick needs: its header agrees with the
     /// manifest and the file has the size the manifest records. FormatError / IoError naming it.
@@ -72,24 +74,26 @@ public:
     BrickPrefix readPrefix(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
 
     /// Decoded samples of one stored brick at level k (its full padded brick extent at that level).
-    std::vector<int32_t> readBrick(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
+    std::vector<int32_t> readBrick(const BrickRecord& brick, int level,
+                                   ReadStats* stats = nullptr) const;
 
-private:
+  private:
     /// readPrefix into `bytes` (grown if needed; the prefix is its first prefixBytes[level] bytes).
-    BrickHeader readPrefixInto(const BrickRecord& brick, int level, const std::filesystem::path& file,
-                               std::vector<std::byte>& bytes, ReadStats* stats) const;
+    BrickHeader readPrefixInto(const BrickRecord& brick, int level,
+                               const std::filesystem::path& file, std::vector<std::byte>& bytes,
+                               ReadStats* stats) const;
 
     template <class C>
     std::vector<C> decodeBrickAt(const BrickRecord& brick, int level, ReadStats* stats) const;
 
     /// Decodes a brick at level k straight into samples (see decodeBrickSamples).
     template <class T>
-    void decodeSamplesAt(const BrickRecord& brick, int level, T* out, int64_t rowStride, int64_t planeStride,
-                         ReadStats* stats) const;
+    void decodeSamplesAt(const BrickRecord& brick, int level, T* out, int64_t rowStride,
+                         int64_t planeStride, ReadStats* stats) const;
     /// Decodes a brick into `region` of `out`: in place when the region is the whole brick.
     template <class T>
-    void decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin, const Box3i& region,
-                   LevelVolume& out, ReadStats* stats) const;
+    void decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin,
+                   const Box3i& region, LevelVolume& out, ReadStats* stats) const;
 
     template <class T>
     BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;

@@ -21,7 +21,8 @@ enum class BandKind { LowPass, Detail };
 /// Appends the coded band to `out`; returns the number of bytes appended. Values must fit in
 /// `planes` bytes (unsigned for LowPass, after zig-zag for Detail).
 template <class C>
-size_t encodeBand(std::span<const C> values, BandKind kind, int planes, int zstdLevel, std::vector<std::byte>& out);
+size_t encodeBand(std::span<const C> values, BandKind kind, int planes, int zstdLevel,
+                  std::vector<std::byte>& out);
 
 /// Decodes a band coded by encodeBand into exactly out.size() values. Throws FormatError
 /// (without a file name: the caller adds it) on corrupt, truncated or mismatched input.
@@ -29,7 +30,11 @@ template <class C>
 void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std::span<C> out);
 
 /// Bytes per value needed for the bands of a brick of `sampleBytes`-byte samples.
-constexpr int lowPlanes(size_t sampleBytes) { return int(sampleBytes); }
-constexpr int detailPlanes(size_t sampleBytes) { return sampleBytes == 1 ? 2 : 3; }
+constexpr int lowPlanes(size_t sampleBytes) {
+    return int(sampleBytes);
+}
+constexpr int detailPlanes(size_t sampleBytes) {
+    return sampleBytes == 1 ? 2 : 3;
+}
 
 }  // namespace voxwall::wavelet

@@ -15,8 +15,9 @@
 //
 // Bands: band 0 is the coarsest low-pass (dims / 2^levels); band j (1..levels) holds the detail
 // coefficients that refine level (levels - j + 1) to level (levels - j): its seven octants
-// (ox,oy,oz) != (0,0,0) in order 1..7 (bit 0 = x high-pass), each (dims / 2^(levels-j+1)), x fastest.
-// Reading bands 0..j reconstructs level (levels - j): the coarse-first file layout of a brick.
+// (ox,oy,oz) != (0,0,0) in order 1..7 (bit 0 = x high-pass), each (dims / 2^(levels-j+1)), x
+// fastest. Reading bands 0..j reconstructs level (levels - j): the coarse-first file layout of a
+// brick.
 #pragma once
 
 #include <cstdint>
@@ -32,7 +33,7 @@ namespace voxwall::wavelet {
 /// halves the memory traffic of the transform, which is what bounds its speed.
 template <class C>
 class HaarPyramid {
-public:
+  public:
     /// Forward transform of `data` (dims, each a multiple of 2^levels, x fastest). Returns
     /// levels + 1 bands as described above. `data` is used as scratch.
     static std::vector<std::vector<C>> forward(std::vector<C>& data, Vec3i dims, int levels);
@@ -40,18 +41,21 @@ public:
     /// One inverse step: from the low-pass `low` (dims lowDims) and the seven detail octants
     /// `details` (7 * lowDims.product() values) to the low-pass of the next finer level
     /// (2 * lowDims), written to `out`.
-    static void inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details, std::vector<C>& out);
+    static void inverseStep(std::span<const C> low, Vec3i lowDims, std::span<const C> details,
+                            std::vector<C>& out);
 
     /// inverseStep into `out` (8 * lowDims.product() values, x fastest), which must not overlap
     /// the inputs: for callers that keep their own scratch.
-    static void inverseStepTo(std::span<const C> low, Vec3i lowDims, std::span<const C> details, C* out);
+    static void inverseStepTo(std::span<const C> low, Vec3i lowDims, std::span<const C> details,
+                              C* out);
 
     /// inverseStep whose values go straight to samples: value v of voxel (x, y, z) of the finer
     /// block becomes T(clamp(v, 0, maxValue)) at out[x + y * rowStride + z * planeStride] (a box
     /// inside a larger volume). Instantiated for <int16_t>: uint8_t, <int32_t>: uint16_t.
     template <class T>
-    static void inverseStepToSamples(std::span<const C> low, Vec3i lowDims, std::span<const C> details, T* out,
-                                     int64_t rowStride, int64_t planeStride, C maxValue);
+    static void inverseStepToSamples(std::span<const C> low, Vec3i lowDims,
+                                     std::span<const C> details, T* out, int64_t rowStride,
+                                     int64_t planeStride, C maxValue);
 
     /// Number of coefficients in band j of a brick of `dims` with `levels` steps.
     static size_t bandSize(Vec3i dims, int levels, int band);
@@ -59,11 +63,12 @@ public:
 
 extern template class HaarPyramid<int16_t>;
 extern template class HaarPyramid<int32_t>;
-extern template void HaarPyramid<int16_t>::inverseStepToSamples<uint8_t>(std::span<const int16_t>, Vec3i,
-                                                                         std::span<const int16_t>, uint8_t*, int64_t,
-                                                                         int64_t, int16_t);
-extern template void HaarPyramid<int32_t>::inverseStepToSamples<uint16_t>(std::span<const int32_t>, Vec3i,
-                                                                          std::span<const int32_t>, uint16_t*,
-                                                                          int64_t, int64_t, int32_t);
+extern template void HaarPyramid<int16_t>::inverseStepToSamples<uint8_t>(
+    std::span<const int16_t>, Vec3i, std::span<const int16_t>, uint8_t*, int64_t, int64_t, int16_t);
+extern template void HaarPyramid<int32_t>::inverseStepToSamples<uint16_t>(std::span<const int32_t>,
+                                                                          Vec3i,
+                                                                          std::span<const int32_t>,
+                                                                          uint16_t*, int64_t,
+                                                                          int64_t, int32_t);
 
 }  // namespace voxwall::wavelet
