@@ -10,6 +10,8 @@
 
 #include <fmt/format.h>
 
+#include "voxwall/core/Error.h"
+
 namespace voxwall {
 
 struct Vec3i {
@@ -17,7 +19,13 @@ struct Vec3i {
 
     constexpr int64_t& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
     constexpr int64_t operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
-    constexpr int64_t product() const { return x * y * z; }
+    /// x*y*z; InternalError where it overflows (dims from files are bounded first: Checked.h).
+    constexpr int64_t product() const {
+        int64_t xy = 0, r = 0;
+        if (__builtin_mul_overflow(x, y, &xy) || __builtin_mul_overflow(xy, z, &r))
+            throw InternalError(fmt::format("voxel count {}x{}x{} overflows", x, y, z));
+        return r;
+    }
     friend constexpr bool operator==(const Vec3i&, const Vec3i&) = default;
     friend constexpr Vec3i operator+(Vec3i a, Vec3i b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
     friend constexpr Vec3i operator-(Vec3i a, Vec3i b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
