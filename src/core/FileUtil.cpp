@@ -13,15 +13,28 @@ namespace voxwall {
 
 namespace fs = std::filesystem;
 
+void checkRegularFile(const fs::path& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0)
+        fail<IoError>(path, "cannot open: {}", std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) fail<IoError>(path, "is a directory, expected a file");
+    if (!S_ISREG(st.st_mode)) fail<IoError>(path, "not a regular file (a FIFO, socket or device)");
+}
+
 InputFile::InputFile(const fs::path& path) : mPath(path) {
-    mFd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    // O_NONBLOCK: opening a FIFO for reading would otherwise block until a writer comes; the
+    // fstat below then refuses it. Regular files ignore the flag.
+    mFd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (mFd < 0) fail<IoError>(path, "cannot open: {}", std::strerror(errno));
     struct stat st {};
-    if (::fstat(mFd, &st) != 0) fail<IoError>(path, "cannot stat: {}", std::strerror(errno));
-    if (S_ISDIR(st.st_mode)) {
+    const bool statted = ::fstat(mFd, &st) == 0;
+    const int err = errno;
+    if (!statted || !S_ISREG(st.st_mode)) {
         ::close(mFd);
         mFd = -1;
-        fail<IoError>(path, "is a directory, expected a file");
+        if (!statted) fail<IoError>(path, "cannot stat: {}", std::strerror(err));
+        if (S_ISDIR(st.st_mode)) fail<IoError>(path, "is a directory, expected a file");
+        fail<IoError>(path, "not a regular file (a FIFO, socket or device)");
     }
     mSize = uint64_t(st.st_size);
 }

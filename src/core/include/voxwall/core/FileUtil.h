@@ -19,7 +19,12 @@ std::string readTextFile(const std::filesystem::path& path);
 void writeFileAtomic(const std::filesystem::path& path, std::span<const std::byte> data);
 void writeFileAtomic(const std::filesystem::path& path, const std::string& text);
 
-/// A read-only file descriptor with positional reads.
+/// IoError naming the file unless it is a regular file (missing, a folder, a FIFO, a socket or a
+/// device): call before handing a path to a library that opens it itself (libtiff, GDCM, zlib),
+/// since opening a FIFO blocks forever.
+void checkRegularFile(const std::filesystem::path& path);
+
+/// A read-only file descriptor with positional reads; only regular files are opened.
 class InputFile {
   public:
     explicit InputFile(const std::filesystem::path& path);
