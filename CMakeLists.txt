@@ -22,6 +22,10 @@ if(VOXWALL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+option(VOXWALL_FUZZ "Build the libFuzzer targets in fuzz/ (clang; docs/FUZZING.md)" OFF)
+if(VOXWALL_FUZZ)
+  include(fuzz/Flags.cmake)  # instruments every module, adds fuzz/
+endif()
 
 enable_testing()
 find_package(Threads REQUIRED)

@@ -1,0 +1,25 @@
+# fuzz/ — libFuzzer targets (VOXWALL_FUZZ=ON; docs/FUZZING.md). One executable per target,
+# fuzz/<name>.cpp -> build-fuzz/fuzz/fuzz_<name>, its seeds in fuzz/corpus/<name>/ and the
+# reproducers of what it found in fuzz/findings/<name>/.
+function(voxwall_fuzz_target name)
+  add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+  target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
+  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(fuzz_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+  add_dependencies(fuzz_all fuzz_${name})
+endfunction()
+
+add_custom_target(fuzz_all)
+voxwall_fuzz_target(brick voxwall::store)
+voxwall_fuzz_target(manifest voxwall::store)
+voxwall_fuzz_target(nifti voxwall::io)
+voxwall_fuzz_target(nrrd voxwall::io)
+voxwall_fuzz_target(tiff voxwall::io)
+voxwall_fuzz_target(png voxwall::io)
+voxwall_fuzz_target(raw voxwall::io)
+
+# The seed writer of fuzz/make_corpus.sh (voxwall's own brick encoder and manifest writer).
+add_executable(fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds.cpp)
+target_link_libraries(fuzz_seeds PRIVATE voxwall::store)
+set_target_properties(fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)

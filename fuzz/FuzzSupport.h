@@ -1,0 +1,103 @@
+// fuzz/FuzzSupport.h — what the libFuzzer targets share: the input as a file, the rule for
+// exceptions, and a bounded read of a reader's volume.
+//
+// Findings are what DESIGN.md's Trust contract forbids: a signal, a sanitizer report, a
+// libFuzzer out-of-memory (-malloc_limit_mb / -rss_limit_mb), a timeout, and any exception other
+// than the voxwall errors that name a bad input (FormatError, IoError, ValueError,
+// RuntimeError): InternalError, std::bad_alloc, std::length_error, a json exception, ... all
+// escape LLVMFuzzerTestOneInput and abort, which libFuzzer reports as a crash.
+#pragma once
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "voxwall/core/Error.h"
+#include "voxwall/io/VolumeReader.h"
+
+namespace voxwall::fuzz {
+
+namespace fs = std::filesystem;
+
+/// Runs f(); a voxwall error that blames the input is the expected way to refuse it (printed
+/// when VOXWALL_FUZZ_VERBOSE is set: to see why a seed is refused).
+template <class F>
+void expectOnlyInputErrors(F&& f) {
+    try {
+        f();
+    } catch (const InternalError&) {
+        throw;  // a failed internal check on hostile input is a bug: let it abort
+    } catch (const Error& e) {
+        static const bool verbose = std::getenv("VOXWALL_FUZZ_VERBOSE") != nullptr;
+        if (verbose) std::fprintf(stderr, "refused: %s\n", e.what());
+    }
+}
+
+/// A private folder under $VOXWALL_FUZZ_SCRATCH, else /dev/shm (RAM), else $TMPDIR; removed at
+/// a normal exit (a crash leaves it: the scripts point VOXWALL_FUZZ_SCRATCH at a folder they
+/// clean).
+inline const fs::path& scratchDir() {
+    static const fs::path dir = [] {
+        std::error_code ec;
+        const char* env = std::getenv("VOXWALL_FUZZ_SCRATCH");
+        fs::path base = env && *env                        ? fs::path(env)
+                        : fs::is_directory("/dev/shm", ec) ? fs::path("/dev/shm")
+                                                           : fs::temp_directory_path();
+        fs::path d = base / ("voxwall-fuzz-" + std::to_string(::getpid()));
+        fs::create_directories(d);
+        std::atexit([] {
+            std::error_code e;
+            fs::remove_all(scratchDir(), e);
+        });
+        return d;
+    }();
+    return dir;
+}
+
+/// Writes the input to scratchDir()/name (replacing the last input) and returns the path.
+inline fs::path writeInput(std::span<const uint8_t> data, const std::string& name) {
+    const fs::path p = scratchDir() / name;
+    FILE* f = std::fopen(p.c_str(), "wb");
+    if (!f) std::abort();
+    if (!data.empty() && std::fwrite(data.data(), 1, data.size(), f) != data.size()) std::abort();
+    std::fclose(f);
+    return p;
+}
+
+/// The most the targets themselves allocate to read a volume: larger volumes are only opened
+/// (their header parsed and checked), smaller ones are read to the end in slabs.
+inline constexpr uint64_t kReadBytes = uint64_t{16} << 20;
+inline constexpr uint64_t kSlabBytes = uint64_t{1} << 20;
+
+/// Opens `path` as `options.format` says (the converter's own entry, openVolume) and, when the
+/// volume is small, reads all of it as the converter would (increasing z, slab by slab).
+inline void openAndRead(const fs::path& path, const io::ReaderOptions& options) {
+    expectOnlyInputErrors([&] {
+        auto reader = io::openVolume(path, options);
+        const io::VolumeInfo& info = reader->info();
+        const Vec3i d = info.dims;
+        if (d.x <= 0 || d.y <= 0 || d.z <= 0)
+            fail<InternalError>(path, "reader accepted dims {}", toString(d));
+        // In 128 bits: an unbounded header must not make the target itself wrap.
+        const unsigned __int128 slice =
+            (unsigned __int128)uint64_t(d.x) * uint64_t(d.y) * sampleBytes(info.sampleType);
+        if (slice == 0 || slice * uint64_t(d.z) > kReadBytes) return;
+        const int64_t perSlab = std::max<int64_t>(1, int64_t(kSlabBytes / uint64_t(slice)));
+        std::vector<std::byte> slab;
+        for (int64_t z = 0; z < d.z; z += perSlab) {
+            const int64_t n = std::min(perSlab, d.z - z);
+            slab.resize(size_t(n) * size_t(slice));
+            reader->readSlices(z, n, slab);
+        }
+    });
+}
+
+}  // namespace voxwall::fuzz

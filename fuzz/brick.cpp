@@ -1,0 +1,60 @@
+// fuzz/brick.cpp — the brick decoder (src/store BrickFile): the input is a brick file's bytes.
+//
+// Like VolumeStore::readPrefixInto and decodeSamplesAt: parse the header, then for every level
+// from the coarsest to the finest hand the decoder exactly the prefix the header says that level
+// needs (a hostile manifest's prefix_bytes agree with a hostile header), both ways the store
+// decodes: decodeBrick (the whole brick, clamped and unclamped) and decodeBrickSamples (straight
+// into a volume's samples). The manifest-like setup is a small store: a brick of at most 64^3
+// voxels (a real store compares the header's dims with the manifest's brick_size first).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "FuzzSupport.h"
+#include "voxwall/core/Checked.h"
+#include "voxwall/store/BrickFile.h"
+
+using namespace voxwall;
+using namespace voxwall::store;
+
+namespace {
+
+template <class T, class C>
+void decodeAll(std::span<const std::byte> bytes, const BrickHeader& h, SampleType type) {
+    const std::filesystem::path file = "fuzz.vxb";
+    for (int level = h.levels; level >= 0; --level) {
+        const uint64_t want = h.prefixBytes(level);
+        if (want > bytes.size()) return;  // the store reads exactly the prefix or fails
+        const auto prefix = bytes.first(size_t(want));
+        fuzz::expectOnlyInputErrors([&] {
+            const std::vector<C> a = decodeBrick<C>(prefix, h, level, type, file, true);
+            const std::vector<C> b = decodeBrick<C>(prefix, h, level, type, file, false);
+            const Vec3i d = ceilDiv(h.dims, int64_t{1} << level);
+            const size_t n = size_t(d.x * d.y * d.z);
+            if (a.size() != n || b.size() != n)
+                fail<InternalError>(file, "decodeBrick gave {} values for level {} dims {}",
+                                    a.size(), level, toString(d));
+            std::vector<T> out(n);
+            decodeBrickSamples<T>(prefix, h, level, type, file, out.data(), d.x, d.x * d.y);
+            for (size_t i = 0; i < n; ++i)
+                if (int64_t(out[i]) != int64_t(a[i]))
+                    fail<InternalError>(file, "decodeBrickSamples disagrees with decodeBrick");
+        });
+    }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(data), size);
+    fuzz::expectOnlyInputErrors([&] {
+        const BrickHeader h = parseBrickHeader(bytes, "fuzz.vxb");
+        const auto voxels = productChecked(h.dims);
+        if (!voxels || *voxels > 64 * 64 * 64) return;  // not this small store's brick_size
+        if (h.sampleBytes == 1)
+            decodeAll<uint8_t, int16_t>(bytes, h, SampleType::UInt8);
+        else
+            decodeAll<uint16_t, int32_t>(bytes, h, SampleType::UInt16);
+    });
+    return 0;
+}

@@ -1,0 +1,146 @@
+// fuzz/seeds.cpp — writes the brick and manifest seeds of the checked-in corpus with voxwall's
+// own encoder (run by fuzz/make_corpus.sh; not a fuzz target).
+//
+//   fuzz_seeds OUT   writes OUT/brick/*.vxb and OUT/manifest/*.json
+//
+// Bricks: uint8 and uint16, levels 0..3, smooth data and noise, lossless and lossy (threshold),
+// so that every chunk kind and plane count is in the corpus. Manifests: the manifests of small
+// stores of the same shapes (dims not multiples of the brick size, empty bricks left out).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "voxwall/store/BrickFile.h"
+#include "voxwall/store/Manifest.h"
+#include "voxwall/store/OctantPath.h"
+
+using namespace voxwall;
+using namespace voxwall::store;
+namespace fs = std::filesystem;
+
+namespace {
+
+void writeFile(const fs::path& p, const void* data, size_t n) {
+    std::ofstream f(p, std::ios::binary);
+    f.write(static_cast<const char*>(data), std::streamsize(n));
+    if (!f) throw std::runtime_error("cannot write " + p.string());
+}
+
+template <class C>
+EncodedBrick makeBrick(Vec3i dims, int levels, SampleType type, bool noise, uint32_t threshold,
+                       uint32_t seed) {
+    std::mt19937 rng(seed);
+    const int32_t hi = int32_t(sampleMax(type));
+    std::vector<C> v(size_t(dims.product()));
+    for (int64_t z = 0; z < dims.z; ++z)
+        for (int64_t y = 0; y < dims.y; ++y)
+            for (int64_t x = 0; x < dims.x; ++x) {
+                const int32_t smooth = int32_t((x * 7 + y * 5 + z * 3) % (hi + 1));
+                v[size_t((z * dims.y + y) * dims.x + x)] =
+                    C(noise ? int32_t(rng() % uint32_t(hi + 1)) : smooth);
+            }
+    return encodeBrick<C>(v, dims, levels, type, threshold, 3);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc != 2) {
+        std::fprintf(stderr, "usage: fuzz_seeds OUT\n");
+        return 2;
+    }
+    const fs::path out = argv[1];
+    fs::create_directories(out / "brick");
+    fs::create_directories(out / "manifest");
+
+    struct Shape {
+        Vec3i dims;
+        int levels;
+        SampleType type;
+        bool noise;
+        uint32_t threshold;
+    };
+    const std::vector<Shape> bricks = {
+        {{8, 8, 8}, 0, SampleType::UInt8, false, 0},
+        {{8, 8, 8}, 2, SampleType::UInt8, false, 0},
+        {{16, 8, 8}, 3, SampleType::UInt8, true, 0},
+        {{8, 8, 8}, 2, SampleType::UInt8, true, 9},
+        {{8, 8, 8}, 1, SampleType::UInt16, false, 0},
+        {{16, 16, 8}, 3, SampleType::UInt16, true, 0},
+        {{8, 8, 8}, 2, SampleType::UInt16, true, 300},
+    };
+    uint32_t seed = 1;
+    for (const auto& s : bricks) {
+        const EncodedBrick b =
+            s.type == SampleType::UInt8
+                ? makeBrick<int16_t>(s.dims, s.levels, s.type, s.noise, s.threshold, seed)
+                : makeBrick<int32_t>(s.dims, s.levels, s.type, s.noise, s.threshold, seed);
+        const std::string name = std::string(sampleTypeName(s.type)) + "_" +
+                                 std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" +
+                                 std::to_string(s.dims.z) + "_l" + std::to_string(s.levels) +
+                                 (s.noise ? "_noise" : "_smooth") + (s.threshold ? "_lossy" : "") +
+                                 ".vxb";
+        writeFile(out / "brick" / name, b.bytes.data(), b.bytes.size());
+        ++seed;
+    }
+
+    struct Store {
+        Vec3i dims;
+        int depth, levels;
+        SampleType type;
+        uint32_t threshold;
+        bool mapping;
+    };
+    const std::vector<Store> stores = {
+        {{16, 16, 16}, 0, 2, SampleType::UInt8, 0, false},
+        {{37, 20, 9}, 1, 2, SampleType::UInt8, 4, false},
+        {{30, 30, 30}, 2, 1, SampleType::UInt16, 0, true},
+    };
+    int n = 0;
+    for (const auto& s : stores) {
+        Manifest m;
+        m.dims = s.dims;
+        m.sampleType = s.type;
+        m.spacing = {0.5, 1.0, 2.5};
+        m.depth = s.depth;
+        m.levels = s.levels;
+        m.brickSize = brickSizeFor(s.dims, s.depth, s.levels);
+        m.threshold = s.threshold;
+        m.maxError = s.threshold ? s.threshold / 2 : 0;
+        if (s.mapping) {
+            m.mapping.slope = 0.25;
+            m.mapping.intercept = -1024;
+            m.mapping.originalType = "int16";
+            m.mapping.window = std::array<double, 2>{-1024, 3071};
+        }
+        m.source = {{"input", "phantom"}, {"format", "phantom"}, {"tool", "voxwall 0.1.0"}};
+        const int64_t g = m.gridSize();
+        for (int64_t z = 0; z < g; ++z)
+            for (int64_t y = 0; y < g; ++y)
+                for (int64_t x = 0; x < g; ++x) {
+                    if ((x + y + z) % 3 == 1) continue;  // an empty brick, not stored
+                    BrickRecord b;
+                    b.index = {x, y, z};
+                    b.path = octantPath(b.index, m.depth);
+                    b.box = m.brickBox(b.index);
+                    if (b.box.empty()) continue;
+                    b.minValue = uint32_t(x);
+                    b.maxValue = 200 + uint32_t(y + z);
+                    uint64_t bytes = 40 + 8 * uint64_t(m.levels);
+                    for (int k = m.levels; k >= 0; --k) {
+                        bytes += 100 * uint64_t(m.levels - k + 1);
+                        b.prefixBytes.insert(b.prefixBytes.begin(), bytes);
+                    }
+                    m.bricks.push_back(b);
+                }
+        std::sort(m.bricks.begin(), m.bricks.end(),
+                  [](const BrickRecord& a, const BrickRecord& b) { return a.path < b.path; });
+        const std::string text = m.toJson().dump(1);
+        writeFile(out / "manifest" / ("store" + std::to_string(n++) + ".json"), text.data(),
+                  text.size());
+    }
+    return 0;
+}
