@@ -51,11 +51,16 @@ why() {
     cut -c1-200 || echo "exit status $2"
 }
 
-# 1. Regression: every checked-in input of every target, once, each in its own process.
+# 1. Regression: every checked-in input of every target once, in one process per target; where
+#    that fails, each input in its own process, to name every input that fails.
 fail=0
 for t in $FUZZ_TARGETS; do
-  for f in fuzz/corpus/"$t"/* fuzz/findings/"$t"/*; do
-    [ -f "$f" ] || continue
+  inputs=()
+  for f in fuzz/corpus/"$t"/* fuzz/findings/"$t"/*; do [ -f "$f" ] && inputs+=("$f"); done
+  [ ${#inputs[@]} = 0 ] && continue
+  # shellcheck disable=SC2086
+  "$FUZZ_BUILD/fuzz/fuzz_$t" $LIMITS "${inputs[@]}" >"$FUZZ_OUT/regress-$t.log" 2>&1 && continue
+  for f in "${inputs[@]}"; do
     log="$FUZZ_OUT/regress-$t-$(basename "$f").log"
     rc=0
     # shellcheck disable=SC2086
@@ -73,8 +78,10 @@ regressed=$(date +%s)
 fuzz_one() {
   local t=$1
   mkdir -p "$FUZZ_OUT/$t/work" "$FUZZ_OUT/$t/artifacts"
+  local dict=()
+  [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
   # shellcheck disable=SC2086
-  "$FUZZ_BUILD/fuzz/fuzz_$t" $LIMITS -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
+  "$FUZZ_BUILD/fuzz/fuzz_$t" $LIMITS "${dict[@]}" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
     -artifact_prefix="$FUZZ_OUT/$t/artifacts/" "$FUZZ_OUT/$t/work" "fuzz/corpus/$t" \
     >"$FUZZ_OUT/$t/log" 2>&1
   echo $? >"$FUZZ_OUT/$t/rc"

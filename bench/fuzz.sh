@@ -39,7 +39,9 @@ echo "fuzz: $per s per target ($*), $FUZZ_JOBS jobs; findings in $FUZZ_FINDINGS"
 for t in "$@"; do
   mkdir -p "$FUZZ_FINDINGS/$t" "$FUZZ_WORK/$t"
   log=$FUZZ_FINDINGS/$t.log
-  "$FUZZ_BUILD/fuzz/fuzz_$t" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
+  dict=()
+  [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
+  "$FUZZ_BUILD/fuzz/fuzz_$t" "${dict[@]}" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
     -max_total_time="$per" -fork="$FUZZ_JOBS" -ignore_crashes=1 -ignore_ooms=1 \
     -ignore_timeouts=1 -print_final_stats=1 -artifact_prefix="$FUZZ_FINDINGS/$t/" \
     "$FUZZ_WORK/$t" "fuzz/corpus/$t" >"$log" 2>&1 || true
