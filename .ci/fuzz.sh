@@ -6,7 +6,7 @@
 # crashes (a signal, a sanitizer report, an uncaught non-voxwall exception, more than 2 GB
 # allocated, 10 s on one input); prints execs/s and coverage per target.
 #
-#   FUZZ_SECONDS=30     fuzzing time per target (7 targets, FUZZ_JOBS at a time)
+#   FUZZ_SECONDS=45     fuzzing time per target (7 targets, FUZZ_JOBS at a time)
 #   FUZZ_JOBS=2         targets fuzzed at once (one core each)
 #   FUZZ_TARGETS="..."  a subset (default: all of fuzz/CMakeLists.txt)
 #   FUZZ_BUILD=build-fuzz, FUZZ_OUT=$FUZZ_BUILD/ci   (logs, new inputs, crash artifacts)
@@ -14,7 +14,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-FUZZ_SECONDS=${FUZZ_SECONDS:-30}
+FUZZ_SECONDS=${FUZZ_SECONDS:-45}
 FUZZ_JOBS=${FUZZ_JOBS:-2}
 FUZZ_BUILD=${FUZZ_BUILD:-build-fuzz}
 FUZZ_OUT=${FUZZ_OUT:-$FUZZ_BUILD/ci}

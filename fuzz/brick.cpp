@@ -24,7 +24,7 @@ void decodeAll(std::span<const std::byte> bytes, const BrickHeader& h, SampleTyp
     const std::filesystem::path file = "fuzz.vxb";
     for (int level = h.levels; level >= 0; --level) {
         const uint64_t want = h.prefixBytes(level);
-        if (want > bytes.size()) return;  // the store reads exactly the prefix or fails
+        if (want > bytes.size()) continue;  // the store fails this level, may read others
         const auto prefix = bytes.first(size_t(want));
         fuzz::expectOnlyInputErrors([&] {
             const std::vector<C> a = decodeBrick<C>(prefix, h, level, type, file, true);
