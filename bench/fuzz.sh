@@ -8,15 +8,15 @@
 # fuzz/findings/<target>/ (small files), where .ci/fuzz.sh runs it as a regression input.
 #
 #   FUZZ_TOTAL_SECONDS=3600  FUZZ_JOBS=2  FUZZ_TARGETS="brick nifti"  FUZZ_BUILD=build-fuzz
-#   FUZZ_FINDINGS=bench/out/fuzz-findings-<date>   FUZZ_WORK=bench/out/fuzz-corpus
+#   FUZZ_FINDINGS=$FUZZ_BUILD/findings-<date>   FUZZ_WORK=$FUZZ_BUILD/corpus-work (both ignored by git)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 FUZZ_TOTAL_SECONDS=${FUZZ_TOTAL_SECONDS:-3600}
 FUZZ_JOBS=${FUZZ_JOBS:-2}
 FUZZ_BUILD=${FUZZ_BUILD:-build-fuzz}
-FUZZ_FINDINGS=${FUZZ_FINDINGS:-bench/out/fuzz-findings-$(date +%Y%m%d-%H%M%S)}
-FUZZ_WORK=${FUZZ_WORK:-bench/out/fuzz-corpus}
+FUZZ_FINDINGS=${FUZZ_FINDINGS:-$FUZZ_BUILD/findings-$(date +%Y%m%d-%H%M%S)}
+FUZZ_WORK=${FUZZ_WORK:-$FUZZ_BUILD/corpus-work}
 all_targets=$(sed -n 's/^voxwall_fuzz_target(\([a-z0-9_]*\) .*/\1/p' fuzz/CMakeLists.txt | tr '\n' ' ')
 FUZZ_TARGETS=${FUZZ_TARGETS:-$all_targets}
 # shellcheck disable=SC2086
