@@ -18,6 +18,7 @@ voxwall_fuzz_target(nrrd voxwall::io)
 voxwall_fuzz_target(tiff voxwall::io)
 voxwall_fuzz_target(png voxwall::io)
 voxwall_fuzz_target(raw voxwall::io)
+voxwall_fuzz_target(convert voxwall::store)
 
 # The seed writer of fuzz/make_corpus.sh (voxwall's own brick encoder and manifest writer).
 add_executable(fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds.cpp)

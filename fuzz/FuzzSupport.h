@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "voxwall/core/Error.h"
@@ -98,6 +100,25 @@ inline void openAndRead(const fs::path& path, const io::ReaderOptions& options) 
             reader->readSlices(z, n, slab);
         }
     });
+}
+
+/// NRRD: true if a header line (before the first blank line) is a 'data file' naming another
+/// folder; such inputs are skipped, so that a target never reads files outside its scratch folder.
+inline bool namesOtherFolder(std::string_view text) {
+    size_t at = 0;
+    while (at < text.size()) {
+        size_t end = text.find('\n', at);
+        if (end == std::string_view::npos) end = text.size();
+        std::string line(text.substr(at, end - at));
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        if (line.empty() && at > 0) return false;  // the data starts
+        for (auto& c : line) c = char(std::tolower(static_cast<unsigned char>(c)));
+        if ((line.rfind("data file", 0) == 0 || line.rfind("datafile", 0) == 0) &&
+            line.find('/') != std::string::npos)
+            return true;
+        at = end + 1;
+    }
+    return false;
 }
 
 }  // namespace voxwall::fuzz

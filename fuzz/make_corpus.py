@@ -219,3 +219,10 @@ put("raw", "uint16_be_3x3x3.bin", raw((3, 3, 3), True, True, 0, samples("H", ran
 put("raw", "uint16_header16.bin", raw((2, 2, 2), True, False, 16, b"H" * 16 +
     samples("H", range(8))))
 put("raw", "uint8_1x1x1.bin", raw((1, 1, 1), False, False, 0, b"\x2a"))
+
+# --- convert: every reader seed above, behind the byte that picks its format ----------------
+for i, target in enumerate(["nifti", "nrrd", "tiff", "png", "raw"]):
+    d = os.path.join(OUT, target)
+    for name in sorted(os.listdir(d)):
+        with open(os.path.join(d, name), "rb") as f:
+            put("convert", f"{target}_{name}", bytes([i]) + f.read())

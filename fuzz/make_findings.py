@@ -49,6 +49,10 @@ put("nifti", "nifti2-volumes-overflow.nii",
 put("nifti", "gz-16384x16384.nii.gz", gzip.compress(mc.nifti1((16384, 16384, 1), "uint8",
     b"\0" * 64), mtime=0))
 
+# The same, converted: the converter's slabs are sized from the header (fuzz/convert.cpp).
+put("convert", "gz-16384x16384.nii.gz", b"\0" + gzip.compress(mc.nifti1((16384, 16384, 1),
+    "uint8", b"\0" * 64), mtime=0))
+
 # NRRD sizes 2^32 x 2^32 x 1 (item 3) and 99999999999999999999 (item 10).
 put("nrrd", "sizes-2e32.nrrd", mc.nrrd([("type", "uint8"), ("dimension", 3),
     ("sizes", "4294967296 4294967296 1"), ("encoding", "raw")], b"\0" * 16))
