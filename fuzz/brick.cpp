@@ -6,7 +6,12 @@
 // decodes: decodeBrick (the whole brick, clamped and unclamped) and decodeBrickSamples (straight
 // into a volume's samples). The manifest-like setup is a small store: a brick of at most 64^3
 // voxels (a real store compares the header's dims with the manifest's brick_size first).
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -19,13 +24,38 @@ using namespace voxwall::store;
 
 namespace {
 
+// Each prefix is copied to the end of a buffer that an inaccessible page follows: libzstd is
+// not instrumented, so ASan sees none of its reads, but one past the prefix faults here (SEGV).
+class GuardedCopy {
+  public:
+    static constexpr size_t kCapacity = size_t{1} << 20;
+    GuardedCopy() : mPage(size_t(::sysconf(_SC_PAGESIZE))) {
+        void* p = ::mmap(nullptr, kCapacity + mPage, PROT_READ | PROT_WRITE,
+                         MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (p == MAP_FAILED || ::mprotect(static_cast<std::byte*>(p) + kCapacity, mPage, PROT_NONE))
+            std::abort();
+        mBase = static_cast<std::byte*>(p);
+    }
+    std::span<const std::byte> place(std::span<const std::byte> s) {
+        if (s.size() > kCapacity) return s;
+        std::byte* at = mBase + kCapacity - s.size();
+        if (!s.empty()) std::memcpy(at, s.data(), s.size());
+        return {at, s.size()};
+    }
+
+  private:
+    size_t mPage;
+    std::byte* mBase = nullptr;
+};
+
 template <class T, class C>
 void decodeAll(std::span<const std::byte> bytes, const BrickHeader& h, SampleType type) {
     const std::filesystem::path file = "fuzz.vxb";
     for (int level = h.levels; level >= 0; --level) {
         const uint64_t want = h.prefixBytes(level);
         if (want > bytes.size()) continue;  // the store fails this level, may read others
-        const auto prefix = bytes.first(size_t(want));
+        static GuardedCopy guarded;
+        const auto prefix = guarded.place(bytes.first(size_t(want)));
         fuzz::expectOnlyInputErrors([&] {
             const std::vector<C> a = decodeBrick<C>(prefix, h, level, type, file, true);
             const std::vector<C> b = decodeBrick<C>(prefix, h, level, type, file, false);

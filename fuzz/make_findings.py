@@ -40,6 +40,17 @@ struct.pack_into("<Q", b, 24, (1 << 64) - 1)
 b += struct.pack("<II", 0x184D2A50, 0x7FFFFFF0)
 put("brick", "chunk-size-sum-wraps.vxb", bytes(b))
 
+# The same wrap, a little: a valid 1-level brick cut after its chunk 0, chunk 0's size 100 bytes
+# more than the file has and chunk 1's 2^64 - 100, so that level 0's prefix (their sum) is the
+# file: zstd is handed a chunk 0 that runs 100 bytes past the buffer (caught by fuzz_brick's
+# guard page; in the store it reads whatever lies beyond the prefix in the scratch buffer).
+with open(os.path.join(HERE, "corpus", "brick", "uint16_8x8x8_l1_smooth.vxb"), "rb") as f:
+    b = bytearray(f.read())
+assert b[5] == 1
+(c0,) = struct.unpack_from("<Q", b, 24)
+struct.pack_into("<QQ", b, 24, c0 + 100, (1 << 64) - 100)
+put("brick", "chunk-past-end.vxb", bytes(b[:40 + c0]))
+
 # NIfTI-2 dims 2^32 x 2^32 x 1 (item 3).
 put("nifti", "nifti2-dims-2e32.nii", mc.nifti2((1 << 32, 1 << 32, 1), "uint8", b"\0" * 16))
 # NIfTI-2 dim[4] = 2^62, dim[5] = 4: the volume count overflows int64 (item 3).
