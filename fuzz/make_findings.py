@@ -78,6 +78,8 @@ put("tiff", "tile-65520.tif", mc.tiff([([(256, 3, [16]), (257, 3, [16]), (258, 3
     (259, 3, [1]), (262, 3, [1]), (277, 3, [1]), (322, 3, [65520]), (323, 3, [65520]),
     (324, 4, [("data", 0)]), (325, 4, [64])], [b"\0" * 64])]))
 
+put("convert", "width-2147483647.tif", b"\2" + mc.tiff([wide]))
+
 # raw --dims 4194304,4194304,1048576 on an empty file: the product wraps to 0 (item 3).
 put("raw", "dims-product-wraps.bin", mc.raw((4194304, 4194304, 1048576), False, False, 0, b""))
 
