@@ -6,11 +6,12 @@
 # crashes (a signal, a sanitizer report, an uncaught non-voxwall exception, more than 2 GB
 # allocated, 10 s on one input); prints execs/s and coverage per target.
 #
-#   FUZZ_SECONDS=45     fuzzing time per target (7 targets, FUZZ_JOBS at a time)
+#   FUZZ_SECONDS=45     fuzzing time per target (FUZZ_JOBS targets at a time)
 #   FUZZ_JOBS=2         targets fuzzed at once (one core each)
 #   FUZZ_TARGETS="..."  a subset (default: all of fuzz/CMakeLists.txt)
 #   FUZZ_BUILD=build-fuzz, FUZZ_OUT=$FUZZ_BUILD/ci   (logs, new inputs, crash artifacts)
-# With the defaults the whole job (build included) takes about 6 minutes on 2 cores.
+# With the defaults: 8 targets x 45 s, 2 at a time = 3 min of fuzzing, plus the build and the
+# regression inputs (docs/FUZZING.md has the measured times).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -24,7 +25,9 @@ start=$(date +%s)
 
 # libFuzzer is in clang's runtime package (Debian: libclang-rt-dev); CI as root installs it.
 if [ "$(id -u)" = 0 ] && ! dpkg -s libclang-rt-dev >/dev/null 2>&1; then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends clang libclang-rt-dev
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update
+  apt-get install -y --no-install-recommends clang libclang-rt-dev
 fi
 
 launcher=()
