@@ -79,6 +79,17 @@ inline fs::path writeInput(std::span<const uint8_t> data, const std::string& nam
 inline constexpr uint64_t kReadBytes = uint64_t{16} << 20;
 inline constexpr uint64_t kSlabBytes = uint64_t{1} << 20;
 
+/// The options of a windowed input (int16, int32, float, ...: uint8/uint16 pass through and
+/// ignore them), chosen by the input's size so that an input always takes the same path: even
+/// sizes take the default percentile window (two passes and a 2^20-bin histogram, some 30 ms an
+/// input under the sanitizers: fuzzing slows 10-fold where every input took it), odd sizes
+/// --window -1000,1000; sizes 2 and 3 modulo 4 ask for uint8 output, 0 and 1 for uint16.
+inline io::ReaderOptions windowFor(io::ReaderOptions o, size_t size) {
+    if (size % 2) o.window = std::array<double, 2>{-1000.0, 1000.0};
+    o.type = size % 4 >= 2 ? SampleType::UInt8 : SampleType::UInt16;
+    return o;
+}
+
 /// Opens `path` as `options.format` says (the converter's own entry, openVolume) and, when the
 /// volume is small, reads all of it as the converter would (increasing z, slab by slab).
 inline void openAndRead(const fs::path& path, const io::ReaderOptions& options) {

@@ -51,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }();
     (void)once;
     const int f = data[0] % 5;
-    io::ReaderOptions options;
+    io::ReaderOptions options = fuzz::windowFor({}, size);
     options.format = kFormats[f];
     options.volume = f <= 1 ? std::optional<int>(0) : std::nullopt;
     options.channel = 0;

@@ -3,8 +3,8 @@
 // target keeps beside it. Headers naming any other folder ('/' in the name) are skipped, so
 // that the fuzzer never reads files outside its scratch folder.
 //
-// openVolume with --format nrrd --volume 0 --channel 0, then the whole volume is read when it is
-// small (FuzzSupport.h).
+// openVolume with --format nrrd --volume 0 --channel 0, with windowFor's window options, then the
+// whole volume is read when it is small (FuzzSupport.h).
 #include "FuzzSupport.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -20,6 +20,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }();
     if (voxwall::fuzz::namesOtherFolder({reinterpret_cast<const char*>(data), size})) return 0;
     const auto path = voxwall::fuzz::writeInput({data, size}, "input.nrrd");
-    voxwall::fuzz::openAndRead(path, options);
+    voxwall::fuzz::openAndRead(path, voxwall::fuzz::windowFor(options, size));
     return 0;
 }
