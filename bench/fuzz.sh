@@ -53,7 +53,9 @@ for t in "$@"; do
   # Fork mode's progress lines: "#N: cov: C ft: F corp: K exec/s E oom/timeout/crash: a/b/c"
   last=$(grep -E '^#[0-9]+' "$log" | tail -1)
   execs=$(sed -n 's/^#\([0-9]*\).*/\1/p' <<<"$last")
-  rate=$(sed -n 's/.* exec\/s:\{0,1\} \([0-9]*\).*/\1/p' <<<"$last")
+  # (its exec/s is the last job's: the average is execs / time)
+  secs=$(sed -n 's/.* time: \([0-9]*\)s.*/\1/p' <<<"$last")
+  rate=$([ -n "$execs" ] && [ "${secs:-0}" -gt 0 ] && echo $((execs / secs)))
   cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
   corp=$(sed -n 's/.* corp: \([0-9]*\).*/\1/p' <<<"$last")
