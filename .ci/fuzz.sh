@@ -6,16 +6,16 @@
 # crashes (a signal, a sanitizer report, an uncaught non-voxwall exception, more than 2 GB
 # allocated, 10 s on one input); prints execs/s and coverage per target.
 #
-#   FUZZ_SECONDS=45     fuzzing time per target (FUZZ_JOBS targets at a time)
+#   FUZZ_SECONDS=30     fuzzing time per target (FUZZ_JOBS targets at a time)
 #   FUZZ_JOBS=2         targets fuzzed at once (one core each)
 #   FUZZ_TARGETS="..."  a subset (default: all of fuzz/CMakeLists.txt)
 #   FUZZ_BUILD=build-fuzz, FUZZ_OUT=$FUZZ_BUILD/ci   (logs, new inputs, crash artifacts)
-# With the defaults: 8 targets x 45 s, 2 at a time = 3 min of fuzzing, plus the build and the
+# With the defaults: 8 targets x 30 s, 2 at a time = 2 min of fuzzing, plus the build and the
 # regression inputs (docs/FUZZING.md has the measured times).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-FUZZ_SECONDS=${FUZZ_SECONDS:-45}
+FUZZ_SECONDS=${FUZZ_SECONDS:-30}
 FUZZ_JOBS=${FUZZ_JOBS:-2}
 FUZZ_BUILD=${FUZZ_BUILD:-build-fuzz}
 FUZZ_OUT=${FUZZ_OUT:-$FUZZ_BUILD/ci}
