@@ -80,13 +80,14 @@ inline constexpr uint64_t kReadBytes = uint64_t{16} << 20;
 inline constexpr uint64_t kSlabBytes = uint64_t{1} << 20;
 
 /// The options of a windowed input (int16, int32, float, ...: uint8/uint16 pass through and
-/// ignore them), chosen by the input's size so that an input always takes the same path: even
-/// sizes take the default percentile window (two passes and a 2^20-bin histogram, some 30 ms an
-/// input under the sanitizers: fuzzing slows 10-fold where every input took it), odd sizes
-/// --window -1000,1000; sizes 2 and 3 modulo 4 ask for uint8 output, 0 and 1 for uint16.
+/// ignore them), chosen by the input's size so that an input always takes the same path: sizes
+/// that are multiples of 8 take the default percentile window (two passes and a zero-filled
+/// 2^20-bin histogram: some 30 ms an input under the sanitizers, and fuzzing ran 10-fold slower
+/// where every windowed input took it), the others --window -1000,1000; bit 3 of the size asks
+/// for uint8 output instead of uint16.
 inline io::ReaderOptions windowFor(io::ReaderOptions o, size_t size) {
-    if (size % 2) o.window = std::array<double, 2>{-1000.0, 1000.0};
-    o.type = size % 4 >= 2 ? SampleType::UInt8 : SampleType::UInt16;
+    if (size % 8 != 0) o.window = std::array<double, 2>{-1000.0, 1000.0};
+    o.type = (size >> 3) & 1 ? SampleType::UInt8 : SampleType::UInt16;
     return o;
 }
 

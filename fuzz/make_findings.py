@@ -60,10 +60,10 @@ put("nifti", "nifti2-volumes-overflow.nii",
 put("nifti", "gz-16384x16384.nii.gz", gzip.compress(mc.nifti1((16384, 16384, 1), "uint8",
     b"\0" * 64), mtime=0))
 
-# float64 samples -1e308 and 1e308, auto-windowed (an even size: FuzzSupport.h windowFor): hi - lo
-# overflows to inf, size_t(NaN) (item 5).
+# float64 samples -1e308 and 1e308, auto-windowed (a size that is a multiple of 8: FuzzSupport.h
+# windowFor): hi - lo overflows to inf, size_t(NaN) (item 5).
 win = mc.nifti1((2, 2, 1), "float64", mc.samples("d", [-1e308, 1e308, 0.0, 5.0]))
-assert len(win) % 2 == 0
+assert len(win) % 8 == 0
 put("nifti", "window-1e308.nii", win)
 
 # The same, converted: the converter's slabs are sized from the header (fuzz/convert.cpp).
