@@ -23,4 +23,5 @@ voxwall_fuzz_target(convert voxwall::store)
 # The seed writer of fuzz/make_corpus.sh (voxwall's own brick encoder and manifest writer).
 add_executable(fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds.cpp)
 target_link_libraries(fuzz_seeds PRIVATE voxwall::store)
+target_include_directories(fuzz_seeds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)

@@ -4,8 +4,8 @@
 //   fuzz_seeds OUT   writes OUT/brick/*.vxb and OUT/manifest/*.json
 //
 // Bricks: uint8 and uint16, levels 0..3, smooth data and noise, lossless and lossy (threshold),
-// so that every chunk kind and plane count is in the corpus. Manifests: the manifests of small
-// stores of the same shapes (dims not multiples of the brick size, empty bricks left out).
+// so that every chunk kind and plane count is in the corpus. Manifests: those of SeedStores.h's
+// small real stores (dims not multiples of the brick size, empty bricks left out).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "SeedStores.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/Manifest.h"
 #include "voxwall/store/OctantPath.h"
@@ -87,58 +88,9 @@ int main(int argc, char** argv) {
         ++seed;
     }
 
-    struct Store {
-        Vec3i dims;
-        int depth, levels;
-        SampleType type;
-        uint32_t threshold;
-        bool mapping;
-    };
-    const std::vector<Store> stores = {
-        {{16, 16, 16}, 0, 2, SampleType::UInt8, 0, false},
-        {{37, 20, 9}, 1, 2, SampleType::UInt8, 4, false},
-        {{30, 30, 30}, 2, 1, SampleType::UInt16, 0, true},
-    };
     int n = 0;
-    for (const auto& s : stores) {
-        Manifest m;
-        m.dims = s.dims;
-        m.sampleType = s.type;
-        m.spacing = {0.5, 1.0, 2.5};
-        m.depth = s.depth;
-        m.levels = s.levels;
-        m.brickSize = brickSizeFor(s.dims, s.depth, s.levels);
-        m.threshold = s.threshold;
-        m.maxError = s.threshold ? s.threshold / 2 : 0;
-        if (s.mapping) {
-            m.mapping.slope = 0.25;
-            m.mapping.intercept = -1024;
-            m.mapping.originalType = "int16";
-            m.mapping.window = std::array<double, 2>{-1024, 3071};
-        }
-        m.source = {{"input", "phantom"}, {"format", "phantom"}, {"tool", "voxwall 0.1.0"}};
-        const int64_t g = m.gridSize();
-        for (int64_t z = 0; z < g; ++z)
-            for (int64_t y = 0; y < g; ++y)
-                for (int64_t x = 0; x < g; ++x) {
-                    if ((x + y + z) % 3 == 1) continue;  // an empty brick, not stored
-                    BrickRecord b;
-                    b.index = {x, y, z};
-                    b.path = octantPath(b.index, m.depth);
-                    b.box = m.brickBox(b.index);
-                    if (b.box.empty()) continue;
-                    b.minValue = uint32_t(x);
-                    b.maxValue = 200 + uint32_t(y + z);
-                    uint64_t bytes = 40 + 8 * uint64_t(m.levels);
-                    for (int k = m.levels; k >= 0; --k) {
-                        bytes += 100 * uint64_t(m.levels - k + 1);
-                        b.prefixBytes.insert(b.prefixBytes.begin(), bytes);
-                    }
-                    m.bricks.push_back(b);
-                }
-        std::sort(m.bricks.begin(), m.bricks.end(),
-                  [](const BrickRecord& a, const BrickRecord& b) { return a.path < b.path; });
-        const std::string text = m.toJson().dump(1);
+    for (const auto& st : fuzz::seedStores()) {
+        const std::string text = st.manifest.toJson().dump(1);
         writeFile(out / "manifest" / ("store" + std::to_string(n++) + ".json"), text.data(),
                   text.size());
     }
