@@ -32,8 +32,10 @@ fi
 
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+mkdir -p "$FUZZ_BUILD"
 cmake -S . -B "$FUZZ_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVOXWALL_FUZZ=ON \
-  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ "${launcher[@]}" >/dev/null
+  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ "${launcher[@]}" \
+  >"$FUZZ_BUILD/fuzz-configure.log" 2>&1 || { cat "$FUZZ_BUILD/fuzz-configure.log"; exit 1; }
 targets=()
 for t in $FUZZ_TARGETS; do targets+=("fuzz_$t"); done
 cmake --build "$FUZZ_BUILD" --target "${targets[@]}" -- -j"${FUZZ_JOBS}"
@@ -50,8 +52,12 @@ LIMITS="-rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10"
 
 # One line per failure: the sanitizer's or libFuzzer's own summary of what happened.
 why() {
-  grep -m1 -E '^SUMMARY: |ERROR: libFuzzer|runtime error|terminate called|==ERROR' "$1" |
-    cut -c1-200 || echo "exit status $2"
+  local w
+  w=$(grep -m1 -E '^SUMMARY: |ERROR: libFuzzer|runtime error|terminate called|==ERROR' "$1") ||
+    w="exit status $2"
+  # An uncaught exception: its what() is on the next line.
+  [[ $w == terminate* ]] && w="$w:$(grep -m1 -A1 '^terminate called' "$1" | tail -1)"
+  cut -c1-240 <<<"$w"
 }
 
 # 1. Regression: every checked-in input of every target once, in one process per target; where
