@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the checked-in seed corpus fuzz/corpus/<target>/ (deterministic; about 200 KB):
+# Regenerates the checked-in seed corpus fuzz/corpus/<target>/ (deterministic; about 35 KB):
 # the reader seeds with fuzz/make_corpus.py, the brick and manifest seeds with fuzz_seeds
 # (voxwall's own encoder). Usage: fuzz/make_corpus.sh [BUILD_DIR]   (default build-fuzz)
 set -euo pipefail
