@@ -12,7 +12,10 @@
 #include <map>
 #include <sstream>
 
+#include "ForkedCall.h"
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
 #include "voxwall/io/SliceStackReader.h"
 
 namespace voxwall::io {
@@ -210,48 +213,145 @@ void checkFileMeta(const fs::path& file) {
 }  // namespace
 
 bool DicomSeriesReader::looksLike(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
     std::ifstream f(path, std::ios::binary);
     char buf[132]{};
     f.read(buf, 132);
     return f.gcount() == 132 && std::memcmp(buf + 128, "DICM", 4) == 0;
 }
 
-DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options)
-    : mInput(input) {
-    // GDCM reports oddities on stderr; our errors say what matters, once, naming the file.
-    gdcm::Trace::WarningOff();
-    gdcm::Trace::ErrorOff();
-    gdcm::Trace::DebugOff();
-    std::error_code ec;
-    std::vector<fs::path> files;
-    if (fs::is_directory(input, ec)) {
-        files = listSlices(
-            input,
-            [](const fs::path& p) {
-                const std::string n = p.filename().string();
-                return n != "DICOMDIR" &&
-                       (looksLike(p) || p.extension() == ".dcm" || p.extension() == ".DCM");
-            },
-            "DICOM");
-    } else {
-        files = {input};
+namespace {
+
+// What the header scan finds, as it crosses from the forked child to the reader.
+struct Scanned {
+    std::vector<std::pair<fs::path, std::array<double, 2>>> slices;  // file, slope/intercept
+    SourceInfo info;
+    ScalarType stored = ScalarType::UInt16;
+    int32_t channels = 1, channel = 0;
+    bool perSliceRescale = false;
+};
+
+struct Out {
+    std::vector<std::byte> b;
+    template <class T>
+    void put(const T& v) {
+        const size_t at = b.size();
+        b.resize(at + sizeof(T));
+        std::memcpy(b.data() + at, &v, sizeof(T));
     }
-    for (const auto& f : files) checkFileMeta(f);
-    gdcm::Scanner scanner;
-    for (const auto& t :
-         {kSeriesUid, kPosition, kOrientation, kInstance, kRows, kColumns, kSlope, kIntercept,
-          kFrames, kSamples, kBitsAllocated, kBitsStored, kHighBit, kPixelRepresentation})
-        scanner.AddTag(t);
-    std::vector<std::string> names;
-    for (const auto& f : files) names.push_back(f.string());
-    if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
+    void put(const std::string& s) {
+        put(uint64_t(s.size()));
+        const size_t at = b.size();
+        b.resize(at + s.size());
+        std::memcpy(b.data() + at, s.data(), s.size());
+    }
+};
+
+struct In {
+    std::span<const std::byte> b;
+    size_t at = 0;
+    template <class T>
+    T get() {
+        VOXWALL_CHECK(at + sizeof(T) <= b.size());
+        T v;
+        std::memcpy(&v, b.data() + at, sizeof(T));
+        at += sizeof(T);
+        return v;
+    }
+    std::string str() {
+        const auto n = get<uint64_t>();
+        VOXWALL_CHECK(n <= b.size() - at);
+        std::string s(reinterpret_cast<const char*>(b.data() + at), size_t(n));
+        at += size_t(n);
+        return s;
+    }
+};
+
+std::vector<std::byte> encode(const Scanned& s) {
+    Out o;
+    o.put(uint64_t(s.slices.size()));
+    for (const auto& [f, si] : s.slices) {
+        o.put(f.string());
+        o.put(si[0]);
+        o.put(si[1]);
+    }
+    o.put(s.info.dims.x);
+    o.put(s.info.dims.y);
+    o.put(s.info.dims.z);
+    o.put(uint8_t(s.info.type));
+    for (double d : s.info.spacing) o.put(d);
+    o.put(s.info.format);
+    o.put(s.info.slope);
+    o.put(s.info.intercept);
+    o.put(uint8_t(s.stored));
+    o.put(s.channels);
+    o.put(s.channel);
+    o.put(uint8_t(s.perSliceRescale));
+    return std::move(o.b);
+}
+
+Scanned decode(std::span<const std::byte> b) {
+    In in{b};
+    Scanned s;
+    const auto n = in.get<uint64_t>();
+    for (uint64_t i = 0; i < n; ++i) {
+        fs::path f = in.str();
+        const double slope = in.get<double>(), intercept = in.get<double>();
+        s.slices.push_back({f, {slope, intercept}});
+    }
+    s.info.dims.x = in.get<int64_t>();
+    s.info.dims.y = in.get<int64_t>();
+    s.info.dims.z = in.get<int64_t>();
+    s.info.type = ScalarType(in.get<uint8_t>());
+    for (double& d : s.info.spacing) d = in.get<double>();
+    s.info.format = in.str();
+    s.info.slope = in.get<double>();
+    s.info.intercept = in.get<double>();
+    s.stored = ScalarType(in.get<uint8_t>());
+    s.channels = in.get<int32_t>();
+    s.channel = in.get<int32_t>();
+    s.perSliceRescale = in.get<uint8_t>() != 0;
+    return s;
+}
+
+// The header scan, run in the forked child: every GDCM call on the files happens here.
+Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
+                   const ReaderOptions& options, ForkedChannel& ch) {
+    // One scanner per file: a crash then names the file it happened on.
+    std::map<fs::path, std::map<gdcm::Tag, std::string>> values;
+    const gdcm::Tag tags[] = {
+        kSeriesUid, kPosition,           kOrientation, kInstance, kRows,          kColumns,
+        kSlope,     kIntercept,          kFrames,      kSamples,  kBitsAllocated, kBitsStored,
+        kHighBit,   kPixelRepresentation};
+    for (size_t i = 0; i < files.size(); ++i) {
+        const fs::path& f = files[i];
+        ch.progress(uint32_t(i));
+        checkRegularFile(f);  // GDCM's open of a FIFO would block forever
+        checkFileMeta(f);
+        gdcm::Scanner scanner;
+        for (const auto& t : tags) scanner.AddTag(t);
+        if (!scanner.Scan({f.string()}) || !scanner.IsKey(f.c_str()))
+            fail<FormatError>(f, "not a readable DICOM file");
+        auto& v = values[f];
+        for (const auto& t : tags)
+            if (const char* s = scanner.GetValue(f.c_str(), t)) v[t] = s;
+    }
+    auto get = [&](const fs::path& f, const gdcm::Tag& t) -> const char* {
+        const auto& v = values.at(f);
+        const auto it = v.find(t);
+        return it == v.end() ? nullptr : it->second.c_str();
+    };
+    auto indexOf = [&](const fs::path& f) {
+        return uint32_t(std::find(files.begin(), files.end(), f) - files.begin());
+    };
+    Scanned out;
     // Group by series.
     std::map<std::string, std::vector<fs::path>> series;
     for (const auto& f : files) {
-        if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
         // Debian's GDCM asserts (aborts) on some impossible pixel descriptions: refuse them first.
         auto value = [&](const gdcm::Tag& t) -> std::optional<double> {
-            const auto v = numbers(scanner.GetValue(f.c_str(), t));
+            const auto v = numbers(get(f, t));
             if (v.empty()) return std::nullopt;
             return v[0];
         };
@@ -268,7 +368,7 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
                               "corrupt DICOM pixel description (samples {}, bits allocated {}, "
                               "stored {}, high bit {})",
                               spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
-        series[trimmed(scanner.GetValue(f.c_str(), kSeriesUid))].push_back(f);
+        series[trimmed(get(f, kSeriesUid))].push_back(f);
     }
     std::string uid;
     if (!options.series.empty()) {
@@ -291,7 +391,7 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     }
     const auto& chosen = series[uid];
     // Order along the slice normal.
-    const auto orient = numbers(scanner.GetValue(chosen[0].c_str(), kOrientation));
+    const auto orient = numbers(get(chosen[0], kOrientation));
     std::array<double, 3> normal{0, 0, 1};
     if (orient.size() == 6) {
         normal = {orient[1] * orient[5] - orient[2] * orient[4],
@@ -306,16 +406,16 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     std::vector<Keyed> keyed;
     bool allPositions = true;
     for (const auto& f : chosen) {
-        const auto pos = numbers(scanner.GetValue(f.c_str(), kPosition));
+        const auto pos = numbers(get(f, kPosition));
         if (pos.size() == 3) {
             keyed.push_back(
                 {f, pos[0] * normal[0] + pos[1] * normal[1] + pos[2] * normal[2], true});
         } else {
             allPositions = false;
-            const auto inst = numbers(scanner.GetValue(f.c_str(), kInstance));
+            const auto inst = numbers(get(f, kInstance));
             keyed.push_back({f, inst.empty() ? 0.0 : inst[0], false});
         }
-        const auto frames = numbers(scanner.GetValue(f.c_str(), kFrames));
+        const auto frames = numbers(get(f, kFrames));
         if (!frames.empty() && frames[0] > 1)
             fail<FormatError>(f,
                               "multi-frame DICOM ({} frames) is not supported; give a folder of "
@@ -338,58 +438,112 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
         dz = gaps[gaps.size() / 2];
     }
     // The first slice gives the layout; every slice must agree (rows/columns from the scan).
+    ch.progress(indexOf(keyed[0].file));
     gdcm::ImageReader reader;
     reader.SetFileName(keyed[0].file.c_str());
     if (!reader.Read()) fail<FormatError>(keyed[0].file, "cannot read DICOM image");
     const Layout l = layoutOf(keyed[0].file, reader.GetImage());
     for (const auto& k : keyed) {
-        const auto rows = numbers(scanner.GetValue(k.file.c_str(), kRows));
-        const auto cols = numbers(scanner.GetValue(k.file.c_str(), kColumns));
+        const auto rows = numbers(get(k.file, kRows));
+        const auto cols = numbers(get(k.file, kColumns));
         if (rows.size() != 1 || cols.size() != 1 || int64_t(rows[0]) != l.height ||
             int64_t(cols[0]) != l.width)
             fail<FormatError>(k.file, "slice is {}x{}, but {} is {}x{}", cols.empty() ? 0 : cols[0],
                               rows.empty() ? 0 : rows[0], keyed[0].file.filename().string(),
                               l.width, l.height);
-        Slice s{k.file, 1, 0};
-        const auto sl = numbers(scanner.GetValue(k.file.c_str(), kSlope));
-        const auto in = numbers(scanner.GetValue(k.file.c_str(), kIntercept));
-        s.slope = sl.empty() || sl[0] == 0 ? 1.0 : sl[0];
-        s.intercept = in.empty() ? 0.0 : in[0];
-        mSlices.push_back(s);
+        const auto sl = numbers(get(k.file, kSlope));
+        const auto in = numbers(get(k.file, kIntercept));
+        out.slices.push_back(
+            {k.file, {sl.empty() || sl[0] == 0 ? 1.0 : sl[0], in.empty() ? 0.0 : in[0]}});
     }
-    mChannels = l.channels;
-    if (mChannels > 1) {
+    out.channels = l.channels;
+    if (out.channels > 1) {
         if (!options.channel)
             fail<FormatError>(
                 keyed[0].file,
                 "colour DICOM ({} samples per pixel): choose one with --channel N (0..{})",
-                mChannels, mChannels - 1);
-        mChannel = *options.channel;
-        if (mChannel < 0 || mChannel >= mChannels)
-            fail<ValueError>(keyed[0].file, "--channel {} out of range (0..{})", mChannel,
-                             mChannels - 1);
+                out.channels, out.channels - 1);
+        out.channel = *options.channel;
+        if (out.channel < 0 || out.channel >= out.channels)
+            fail<ValueError>(keyed[0].file, "--channel {} out of range (0..{})", out.channel,
+                             out.channels - 1);
     }
-    mStored = l.type;
-    mInfo.dims = {l.width, l.height, int64_t(mSlices.size())};
-    mInfo.spacing = {l.spacing[0], l.spacing[1], dz};  // GDCM gives x (column) then y (row) spacing
-    mInfo.format = "dicom";
-    for (const auto& s : mSlices)
-        if (s.slope != mSlices[0].slope || s.intercept != mSlices[0].intercept)
-            mPerSliceRescale = true;
-    if (mPerSliceRescale) {
-        mInfo.type = ScalarType::Float32;
+    out.stored = l.type;
+    out.info.dims = {l.width, l.height, int64_t(out.slices.size())};
+    checkDims(keyed[0].file, out.info.dims);
+    out.info.spacing = {l.spacing[0], l.spacing[1],
+                        dz};  // GDCM gives x (column) then y (row) spacing
+    out.info.format = "dicom";
+    for (const auto& s : out.slices)
+        if (s.second != out.slices[0].second) out.perSliceRescale = true;
+    if (out.perSliceRescale) {
+        out.info.type = ScalarType::Float32;
     } else {
-        mInfo.type = mStored;
-        mInfo.slope = mSlices[0].slope;
-        mInfo.intercept = mSlices[0].intercept;
+        out.info.type = out.stored;
+        out.info.slope = out.slices[0].second[0];
+        out.info.intercept = out.slices[0].second[1];
     }
+    return out;
+}
+
+}  // namespace
+
+DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options)
+    : mInput(input) {
+    // GDCM reports oddities on stderr; our errors say what matters, once, naming the file.
+    gdcm::Trace::WarningOff();
+    gdcm::Trace::ErrorOff();
+    gdcm::Trace::DebugOff();
+    std::error_code ec;
+    std::vector<fs::path> files;
+    if (fs::is_directory(input, ec)) {
+        files = listSlices(
+            input,
+            [](const fs::path& p) {
+                const std::string n = p.filename().string();
+                return n != "DICOMDIR" &&
+                       (looksLike(p) || p.extension() == ".dcm" || p.extension() == ".DCM");
+            },
+            "DICOM");
+    } else {
+        files = {input};
+    }
+    // GDCM runs in a forked child (ForkedCall.h says why): an abort there is an error here.
+    const auto bytes = runForked(files, input, "GDCM", [&](ForkedChannel& ch) {
+        return encode(scanSeries(input, files, options, ch));
+    });
+    Scanned s = decode(bytes);
+    for (auto& [f, si] : s.slices) {
+        mSlices.push_back({f, si[0], si[1]});
+        mFiles.push_back(f);
+    }
+    mInfo = s.info;
+    mStored = s.stored;
+    mChannels = s.channels;
+    mChannel = s.channel;
+    mPerSliceRescale = s.perSliceRescale;
 }
 
 void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    if (count == 0) return;
+    // Decoded in a forked child (ForkedCall.h): the slices come back through a pipe into dst.
+    runForked(
+        mFiles, mInput, "GDCM",
+        [&](ForkedChannel& ch) {
+            std::vector<std::byte> out(dst.size());
+            decodeSlices(z0, count, out, ch);
+            return out;
+        },
+        dst);
+}
+
+void DicomSeriesReader::decodeSlices(int64_t z0, int64_t count, std::span<std::byte> dst,
+                                     ForkedChannel& ch) {
     const size_t n = mInfo.sliceSamples(), bytes = scalarBytes(mStored);
     for (int64_t i = 0; i < count; ++i) {
+        ch.progress(uint32_t(z0 + i));
         const Slice& s = mSlices[size_t(z0 + i)];
         gdcm::ImageReader reader;
         reader.SetFileName(s.file.c_str());

@@ -23,13 +23,18 @@ gzFile gz(void* f) {
 
 GzipStream::GzipStream(const std::filesystem::path& path, uint64_t start, Mode mode)
     : mPath(path), mStart(start) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    // O_NONBLOCK: a FIFO would otherwise block this open until a writer comes; the fstat then
+    // refuses anything but a regular file. (Regular files ignore the flag.)
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0) fail<IoError>(path, "cannot open: {}", std::strerror(errno));
     struct stat st {};
-    if (::fstat(fd, &st) != 0 || S_ISDIR(st.st_mode)) {
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        const bool dir = S_ISDIR(st.st_mode);
         ::close(fd);
-        fail<IoError>(path, "is a directory or unreadable, expected a file");
+        if (dir) fail<IoError>(path, "is a directory, expected a file");
+        fail<IoError>(path, "not a regular file (a FIFO, socket or device)");
     }
+    mFileSize = uint64_t(st.st_size);
     if (mode == Mode::Raw) {
         mFd = fd;
         return;
@@ -55,6 +60,11 @@ GzipStream::GzipStream(const std::filesystem::path& path, uint64_t start, Mode m
         mGz = nullptr;
         fail<FormatError>(path, "expected gzip-compressed data at byte {}", start);
     }
+}
+
+uint64_t GzipStream::maxSize() const {
+    const uint64_t rest = mFileSize > mStart ? mFileSize - mStart : 0;
+    return mCompressed ? maxInflated(rest) : rest;
 }
 
 GzipStream::~GzipStream() {
@@ -128,7 +138,7 @@ void GzipStream::seek(uint64_t offset) {
 
 void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
                        size_t channels, size_t channel, int64_t count, std::span<std::byte> dst,
-                       std::vector<std::byte>& scratch) {
+                       LazyBuffer& scratch) {
     in.seek(offset);
     if (channels == 1) {
         in.read(dst);
@@ -136,7 +146,7 @@ void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t s
     }
     scratch.resize(samples * channels * sampleBytes);
     for (int64_t i = 0; i < count; ++i) {
-        in.read(scratch);
+        in.read(scratch.span());
         std::byte* out = dst.data() + size_t(i) * samples * sampleBytes;
         for (size_t k = 0; k < samples; ++k)
             std::memcpy(out + k * sampleBytes,

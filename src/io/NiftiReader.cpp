@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::io {
@@ -203,8 +204,17 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
         d[i] = i <= ndim ? h.dim[i] : 1;
         if (d[i] <= 0) fail<FormatError>(mPath, "invalid dim[{}] = {}", i, d[i]);
     }
+    // Bounded before any product: each axis and the voxel count of one volume (checkDims), then
+    // the count of volumes and the bytes of all of them without wrapping.
+    const int64_t voxels = checkDims(mPath, {d[1], d[2], d[3]});
     int64_t volumes = 1;
-    for (int i = 4; i < 8; ++i) volumes *= d[i];
+    for (int i = 4; i < 8; ++i) {
+        const auto v = mulChecked(volumes, d[i]);
+        if (!v || *v > kMaxVoxels / voxels)
+            fail<FormatError>(mPath, "dims {}x{}x{}x{}x{}x{}x{} hold more than {} voxels", d[1],
+                              d[2], d[3], d[4], d[5], d[6], d[7], kMaxVoxels);
+        volumes = *v;
+    }
     int64_t volume = 0;
     if (options.volume) {
         volume = *options.volume;
@@ -239,15 +249,16 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
         mInfo.slope = h.sclSlope;
         mInfo.intercept = std::isfinite(h.sclInter) ? h.sclInter : 0.0;
     }
-    const uint64_t voxelBytes = scalarBytes(mInfo.type) * uint64_t(mChannels);
-    const uint64_t volumeBytes = uint64_t(mInfo.dims.product()) * voxelBytes;
+    const int64_t voxelBytes = int64_t(scalarBytes(mInfo.type)) * mChannels;
+    const uint64_t volumeBytes = uint64_t(checkedBytes(mPath, voxels, voxelBytes));
+    const uint64_t allBytes = uint64_t(checkedBytes(mPath, voxels * volumes, voxelBytes));
     if (!(h.voxOffset >= 0) || h.voxOffset > 1e18)
         fail<FormatError>(mPath, "invalid vox_offset {}", h.voxOffset);
     const uint64_t voxOffset =
         pair ? uint64_t(h.voxOffset)
              : std::max<uint64_t>(uint64_t(h.voxOffset), h.version == 1 ? 348 : 540);
-    mDataOffset = voxOffset + uint64_t(volume) * volumeBytes;
-    const uint64_t needed = voxOffset + uint64_t(volumes) * volumeBytes;
+    mDataOffset = voxOffset + uint64_t(volume) * volumeBytes;  // < voxOffset + allBytes
+    const uint64_t needed = voxOffset + allBytes;              // both below 2^60 + 2^63: no wrap
     if (pair) {
         const fs::path img = pairedImage(hdrPath);
         header.reset();
@@ -257,16 +268,16 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     } else {
         mData = std::move(header);
     }
-    // Sizes disagreeing with an uncompressed file are caught now; gzipped data when it ends.
-    if (!mData->compressed()) {
-        std::error_code ec;
-        const uint64_t size = fs::file_size(mData->path(), ec);
-        if (!ec && size < needed)
-            fail<FormatError>(
-                mData->path(),
-                "truncated: header says {} data bytes from offset {}, file has {} bytes",
-                needed - voxOffset, voxOffset, size);
-    }
+    // Sizes the file cannot hold are caught now, before anything is allocated for them: an
+    // uncompressed file by its size, a gzipped one by the most its size can inflate to (the
+    // exact length shows only when the stream ends).
+    const uint64_t holds = mData->maxSize();
+    if (holds < needed)
+        fail<FormatError>(
+            mData->path(),
+            "truncated: header says {} data bytes from offset {}, the file {} {} bytes",
+            needed - voxOffset, voxOffset, mData->compressed() ? "can inflate to at most" : "has",
+            holds);
 }
 
 void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {

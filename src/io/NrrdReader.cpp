@@ -3,12 +3,15 @@
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
 
 namespace voxwall::io {
 
@@ -112,14 +115,19 @@ std::vector<std::optional<double>> directionLengths(const fs::path& path, const 
 
 int64_t parseInt(const fs::path& path, const std::string& field, const std::string& s) {
     char* end = nullptr;
+    errno = 0;
     const long long v = std::strtoll(s.c_str(), &end, 10);
     if (end == s.c_str() || *end != '\0') fail<FormatError>(path, "bad {} value '{}'", field, s);
+    // strtoll saturates at LLONG_MAX: without this, 99999999999999999999 reads as 2^63 - 1.
+    if (errno == ERANGE) fail<FormatError>(path, "{} value '{}' is out of range", field, s);
     return v;
 }
 
 }  // namespace
 
 bool NrrdReader::looksLike(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
     std::ifstream f(path, std::ios::binary);
     char m[8]{};
     f.read(m, 8);
@@ -127,6 +135,7 @@ bool NrrdReader::looksLike(const fs::path& path) {
 }
 
 NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPath(path) {
+    checkRegularFile(path);  // before the open: a FIFO would block it forever
     std::ifstream f(path, std::ios::binary);
     if (!f) fail<IoError>(path, "cannot open");
     std::string line;
@@ -172,7 +181,8 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     if (int64_t(sizes.size()) != ndim)
         fail<FormatError>(path, "'sizes' has {} values for dimension {}", sizes.size(), ndim);
     for (auto s : sizes)
-        if (s <= 0) fail<FormatError>(path, "bad NRRD size {}", s);
+        if (s <= 0 || s > kMaxDim)
+            fail<FormatError>(path, "bad NRRD size {} (each axis 1..{})", s, kMaxDim);
     std::vector<std::string> kinds;
     if (fields.count("kinds")) kinds = words(fields["kinds"]);
     std::vector<std::optional<double>> lengths(static_cast<size_t>(ndim));
@@ -259,13 +269,21 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
         std::error_code ec;
         if (!fs::exists(dataPath, ec))
             fail<IoError>(dataPath, "NRRD data file named by {} does not exist", path.string());
+        checkRegularFile(dataPath);  // a FIFO would block the open below forever
     } else if (!blankSeen) {
         fail<FormatError>(
             path, "NRRD header has neither attached data (after a blank line) nor a 'data file'");
     }
+    // Bounded before any product (each size is already at most kMaxDim): the voxels of one
+    // volume, then of all volumes and channels, then their bytes, none wrapping.
+    const int64_t voxels = checkDims(path, mInfo.dims, "sizes");
+    const auto all = mulChecked(voxels, volumes);
+    const auto allSamples = all ? mulChecked(*all, mChannels) : std::nullopt;
+    if (!allSamples || *allSamples > kMaxVoxels)
+        fail<FormatError>(path, "sizes '{}' hold more than {} samples", need("sizes"), kMaxVoxels);
     const uint64_t voxelBytes = bytes * uint64_t(mChannels);
-    const uint64_t volumeBytes = uint64_t(mInfo.dims.product()) * voxelBytes;
-    const uint64_t totalBytes = volumeBytes * uint64_t(volumes);
+    const uint64_t volumeBytes = uint64_t(voxels) * voxelBytes;
+    const uint64_t totalBytes = uint64_t(checkedBytes(path, *allSamples, int64_t(bytes)));
     // line skip / byte skip apply to the data file (byte skip after decompression for gzip).
     int64_t lineSkip =
         fields.count("line skip") ? parseInt(path, "line skip", fields["line skip"]) : 0;
@@ -296,15 +314,23 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
     } else {
         skip = uint64_t(byteSkip);
     }
+    const auto end = addChecked(skip, totalBytes);
+    if (!end) fail<FormatError>(path, "byte skip {} is out of range", byteSkip);
     if (mode == GzipStream::Mode::Raw) {
         start += skip;
         skip = 0;
-        if (!ec && fileSize < start + totalBytes)
+        if (!ec && (fileSize < start || fileSize - start < totalBytes))
             fail<FormatError>(
                 dataPath, "truncated: header says {} data bytes from offset {}, file has {} bytes",
                 totalBytes, start, fileSize);
     }
     mData = std::make_unique<GzipStream>(dataPath, start, mode);
+    // A gzip stream's length shows only at its end, but its file size bounds it: a header
+    // claiming more than the file can inflate to is caught before anything is allocated.
+    if (mData->maxSize() < skip + totalBytes)  // (skip is 0 for raw data: in start now)
+        fail<FormatError>(
+            dataPath, "truncated: header says {} data bytes, the file can inflate to at most {}",
+            skip + totalBytes, mData->maxSize());
     mDataOffset = skip + uint64_t(volume) * volumeBytes;
 }
 

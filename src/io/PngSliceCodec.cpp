@@ -10,7 +10,10 @@
 #include <fstream>
 #include <vector>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
+#include "voxwall/io/ReadLimits.h"
 
 namespace voxwall::io {
 
@@ -87,6 +90,7 @@ struct PngResult {
 };
 
 void openPng(const fs::path& file, PngResult& r) {
+    checkRegularFile(file);  // fopen of a FIFO would block forever
     r.job.fp = std::fopen(file.c_str(), "rb");
     if (!r.job.fp) fail<IoError>(file, "cannot open: {}", std::strerror(errno));
     unsigned char sig[8];
@@ -106,6 +110,19 @@ SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
         if (channel >= j.channels)
             fail<ValueError>(file, "--channel {} out of range (0..{})", channel, j.channels - 1);
     }
+    checkDims(file, {int64_t(j.width), int64_t(j.height), 1}, "PNG size");
+    // The image data is one zlib stream of a filter byte and the packed samples per row: a file
+    // too small to inflate to that is truncated, known before any buffer is allocated.
+    std::error_code ec;
+    const uint64_t fileSize = fs::file_size(file, ec);
+    const uint64_t rowBytes =
+        (uint64_t(j.width) * uint64_t(j.channels) * uint64_t(j.bitDepth) + 7) / 8;
+    const uint64_t needed = uint64_t(j.height) * (1 + rowBytes);
+    if (!ec && maxInflated(fileSize) < needed)
+        fail<FormatError>(file,
+                          "truncated: a {}x{} PNG needs {} bytes of image data, a file of {} "
+                          "bytes can inflate to at most {}",
+                          j.width, j.height, needed, fileSize, maxInflated(fileSize));
     SliceLayout l;
     l.width = j.width;
     l.height = j.height;
@@ -118,6 +135,8 @@ SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
 }  // namespace
 
 bool PngSliceCodec::looksLike(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
     std::ifstream f(path, std::ios::binary);
     unsigned char sig[8]{};
     f.read(reinterpret_cast<char*>(sig), 8);
@@ -147,7 +166,7 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
     r.job.info = nullptr;
     std::rewind(r.job.fp);
     const size_t bytes = scalarBytes(l.type), ch = size_t(r.job.channels), w = size_t(l.width);
-    std::vector<std::byte> pixels;
+    LazyBuffer pixels;  // filled only as rows decode
     std::vector<png_bytep> rows(size_t(l.height));
     if (ch == 1) {
         for (size_t y = 0; y < rows.size(); ++y)

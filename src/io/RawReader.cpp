@@ -3,6 +3,7 @@
 #include <bit>
 #include <cstring>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::io {
@@ -18,13 +19,21 @@ RawReader::RawReader(const std::filesystem::path& path, Vec3i dims, SampleType t
       mHeader(headerBytes) {
     if (dims.x <= 0 || dims.y <= 0 || dims.z <= 0)
         fail<ValueError>(path, "--dims must be positive, got {}", toString(dims));
+    // Bounded before the product: 4194304,4194304,1048576 would wrap to 0 bytes and "match" an
+    // empty file.
+    const int64_t voxels = checkDims(path, dims, "--dims");
     mInfo.dims = dims;
     mInfo.sampleType = type;
     mInfo.format = "raw";
-    const uint64_t expected = mHeader + mInfo.totalBytes();
-    if (mFile.size() != expected)
-        fail<FormatError>(path, "size {} bytes does not match --dims {} of {} ({} bytes expected)",
-                          mFile.size(), toString(dims), sampleTypeName(type), expected);
+    const uint64_t data = uint64_t(checkedBytes(path, voxels, int64_t(sampleBytes(type))));
+    if (mHeader > mFile.size())
+        fail<FormatError>(path, "--header-bytes {} is more than the file's {} bytes", mHeader,
+                          mFile.size());
+    if (mFile.size() - mHeader != data)
+        fail<FormatError>(path,
+                          "size {} bytes does not match --dims {} of {} ({} bytes expected after "
+                          "{} header bytes)",
+                          mFile.size(), toString(dims), sampleTypeName(type), data, mHeader);
     if (sampleBytes(type) == 1) mSwap = false;
 }
 

@@ -3,6 +3,7 @@
 
 #include <bit>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 
@@ -19,11 +20,17 @@ RawSliceCodec::RawSliceCodec(int64_t width, int64_t height, ScalarType type, boo
 }
 
 SliceLayout RawSliceCodec::probe(const fs::path& file) {
+    checkRegularFile(file);
     std::error_code ec;
     const uint64_t size = fs::file_size(file, ec);
     if (ec) fail<IoError>(file, "cannot read: {}", ec.message());
-    const uint64_t expected =
-        mHeader + uint64_t(mLayout.width * mLayout.height) * scalarBytes(mLayout.type);
+    checkDims(file, {mLayout.width, mLayout.height, 1}, "--dims");
+    const uint64_t data = uint64_t(
+        checkedBytes(file, mLayout.width * mLayout.height, int64_t(scalarBytes(mLayout.type))));
+    if (mHeader > size)
+        fail<FormatError>(file, "--header-bytes {} is more than the file's {} bytes", mHeader,
+                          size);
+    const uint64_t expected = mHeader + data;
     if (size != expected)
         fail<FormatError>(
             file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", size,
@@ -33,11 +40,10 @@ SliceLayout RawSliceCodec::probe(const fs::path& file) {
 
 void RawSliceCodec::decode(const fs::path& file, const SliceLayout&, std::span<std::byte> dst) {
     InputFile f(file);
-    const uint64_t expected = mHeader + dst.size();
-    if (f.size() != expected)
+    if (f.size() < mHeader || f.size() - mHeader != dst.size())
         fail<FormatError>(
             file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", f.size(),
-            mLayout.width, mLayout.height, scalarTypeName(mLayout.type), expected);
+            mLayout.width, mLayout.height, scalarTypeName(mLayout.type), mHeader + dst.size());
     f.readAt(mHeader, dst);
     if (mSwap) byteSwap(dst, scalarBytes(mLayout.type));
 }

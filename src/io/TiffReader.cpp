@@ -4,12 +4,16 @@
 
 #include <tiffio.h>
 
+#include <algorithm>
 #include <cstdarg>
 #include <cstring>
 #include <fstream>
 #include <mutex>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
+#include "voxwall/io/ReadLimits.h"
 
 namespace voxwall::io {
 
@@ -44,11 +48,81 @@ std::string lastError() {
 
 TIFF* openTiff(const fs::path& path) {
     installHandlers();
+    checkRegularFile(path);  // libtiff's open of a FIFO would block forever
+    std::error_code ec;
+    const uint64_t size = fs::file_size(path, ec);
     tLastError.clear();
-    TIFF* t =
-        TIFFOpen(path.c_str(), "rm");  // m: no memory mapping, so truncation is an error not SIGBUS
+    // libtiff's own allocations (strip offset arrays, estimated byte counts, codec buffers) are
+    // bounded by what a file of this size can need: a few-byte header claiming 2^31 strips is
+    // refused instead of costing gigabytes. Sample buffers are ours (decodePage).
+    TIFFOpenOptions* opts = TIFFOpenOptionsAlloc();
+    TIFFOpenOptionsSetMaxSingleMemAlloc(
+        opts, tmsize_t(std::max<uint64_t>(uint64_t(256) << 20, ec ? 0 : 4 * size)));
+    // m: no memory mapping, so truncation is an error not SIGBUS
+    TIFF* t = TIFFOpenExt(path.c_str(), "rm", opts);
+    TIFFOpenOptionsFree(opts);
     if (!t) fail<FormatError>(path, "cannot read as TIFF: {}", lastError());
     return t;
+}
+
+// The most a strip or tile of `encoded` bytes can decode to with this compression: the codec's
+// largest expansion (uncompressed 1, PackBits 64, LZW below 4096 from its 9..12-bit codes of at
+// most 4096 bytes, Deflate 1032). Other codecs (ZSTD, LZMA, ...) have no useful bound; their
+// buffers still cost memory only as they decode (LazyBuffer).
+std::optional<uint64_t> maxDecoded(uint16_t compression, uint64_t encoded) {
+    switch (compression) {
+        case COMPRESSION_NONE:
+            return encoded;
+        case COMPRESSION_PACKBITS:
+            return encoded * 64 + 128;
+        case COMPRESSION_LZW:
+            return encoded * 4096 + 4096;
+        case COMPRESSION_ADOBE_DEFLATE:
+        case COMPRESSION_DEFLATE:
+            return maxInflated(encoded);
+        default:
+            return std::nullopt;
+    }
+}
+
+// Every strip or tile of the current page must lie inside the file and be able to decode to the
+// size it is meant to have: checked from the directory alone, before any buffer is allocated.
+void checkStriles(TIFF* t, const fs::path& path) {
+    std::error_code ec;
+    const uint64_t fileSize = fs::file_size(path, ec);
+    if (ec) fail<IoError>(path, "cannot read: {}", ec.message());
+    uint16_t compression = COMPRESSION_NONE;
+    TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
+    const bool tiled = TIFFIsTiled(t);
+    const uint32_t n = tiled ? TIFFNumberOfTiles(t) : TIFFNumberOfStrips(t);
+    const char* what = tiled ? "tile" : "strip";
+    uint32_t h = 0, rps = 0;
+    TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
+    TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rps);
+    rps = std::min<uint32_t>(std::max<uint32_t>(rps, 1), std::max<uint32_t>(h, 1));
+    const uint64_t perPlane = std::max<uint64_t>(1, (uint64_t(h) + rps - 1) / rps);
+    for (uint32_t i = 0; i < n; ++i) {
+        const uint64_t row0 = (i % perPlane) * rps;
+        const uint64_t decodedBytes =
+            tiled ? uint64_t(TIFFTileSize64(t))
+                  : uint64_t(TIFFVStripSize64(
+                        t, uint32_t(std::min<uint64_t>(rps, h > row0 ? h - row0 : 0))));
+        int err = 0;
+        const uint64_t off = TIFFGetStrileOffsetWithErr(t, i, &err);
+        const uint64_t len = err ? 0 : TIFFGetStrileByteCountWithErr(t, i, &err);
+        if (err) fail<FormatError>(path, "corrupt TIFF {} table: {}", what, lastError());
+        if (off > fileSize || len > fileSize - off)
+            fail<FormatError>(path,
+                              "truncated: TIFF {} {} at byte {} ({} bytes) ends past the end of "
+                              "the file ({} bytes)",
+                              what, i, off, len, fileSize);
+        const auto most = maxDecoded(compression, len);
+        if (most && *most < decodedBytes)
+            fail<FormatError>(path,
+                              "truncated: TIFF {} {} needs {} decoded bytes, its {} stored bytes "
+                              "can hold at most {}",
+                              what, i, decodedBytes, len, *most);
+    }
 }
 
 struct TiffCloser {
@@ -136,6 +210,8 @@ PageLayout probePage(TIFF* t, const fs::path& path, int channel) {
     }
     if (!type)
         fail<FormatError>(path, "unsupported TIFF samples: {} bits, sample format {}", p.bps, fmt);
+    checkDims(path, {int64_t(w), int64_t(h), 1}, "TIFF page size");
+    checkStriles(t, path);
     p.slice.width = w;
     p.slice.height = h;
     p.slice.type = *type;
@@ -168,7 +244,9 @@ void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
         TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
         TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
         if (tw == 0 || th == 0) fail<FormatError>(path, "tiled TIFF without tile size");
-        std::vector<std::byte> tile(size_t(TIFFTileSize(t)));
+        const tmsize_t tileBytes = TIFFTileSize(t);
+        if (tileBytes <= 0) fail<FormatError>(path, "TIFF tile size {}x{} is too large", tw, th);
+        LazyBuffer tile{size_t(tileBytes)};  // checkStriles: its stored bytes can fill it
         if (tile.size() < size_t(tw) * th * spp * bytes)
             fail<FormatError>(path, "inconsistent TIFF tile size");
         for (uint32_t y0 = 0; y0 < h; y0 += th)
@@ -186,7 +264,7 @@ void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
         uint32_t rps = 0;
         TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rps);
         rps = std::min<uint32_t>(std::max<uint32_t>(rps, 1), uint32_t(h));
-        std::vector<std::byte> strip(size_t(rps) * w * spp * bytes);
+        LazyBuffer strip(size_t(rps) * w * spp * bytes);  // filled only as it decodes
         for (uint32_t y0 = 0; y0 < h; y0 += rps) {
             const tstrip_t idx = TIFFComputeStrip(t, y0, plane);
             const size_t rows = std::min<size_t>(rps, h - y0);
@@ -222,6 +300,8 @@ bool reducedResolution(TIFF* t) {
 }  // namespace
 
 bool TiffReader::looksLike(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
     std::ifstream f(path, std::ios::binary);
     unsigned char m[4]{};
     f.read(reinterpret_cast<char*>(m), 4);

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
 #include "voxwall/io/DicomSeriesReader.h"
 #include "voxwall/io/NiftiReader.h"
 #include "voxwall/io/NrrdReader.h"
@@ -134,6 +135,8 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
     std::error_code ec;
     if (!fs::exists(input, ec)) fail<IoError>(input, "no such file or folder");
     const bool folder = fs::is_directory(input, ec);
+    // Before anything opens it (detection reads its first bytes): a FIFO would block forever.
+    if (!folder) checkRegularFile(input);
     std::string format = canonicalFormat(options.format);
     if (format.empty()) {
         if (options.dims)

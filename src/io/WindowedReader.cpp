@@ -7,6 +7,7 @@
 #include <limits>
 #include <vector>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::io {
@@ -60,17 +61,32 @@ bool isInteger(ScalarType t) {
     return t != ScalarType::Float32 && t != ScalarType::Float64;
 }
 
+// Where v lies in [lo, hi], as a fraction clamped to [0, 1] (NaN to 0). Computed on halves:
+// hi - lo of finite doubles near +-1e308 overflows to inf, and inf/inf is NaN, whose conversion
+// to an integer is undefined; halved, every difference of finite values stays finite.
+double fraction(double v, double lo, double hi) {
+    const double range = 0.5 * hi - 0.5 * lo;
+    if (!(range > 0)) return 0.0;
+    const double t = (0.5 * v - 0.5 * lo) / range;
+    return std::isnan(t) ? 0.0 : std::clamp(t, 0.0, 1.0);
+}
+
+// lo + t * (hi - lo) without forming hi - lo.
+double lerp(double lo, double hi, double t) {
+    return std::clamp(lo * (1.0 - t) + hi * t, lo, hi);
+}
+
 }  // namespace
 
 std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
     const SourceInfo& si = source.info();
-    std::vector<std::byte> slice(si.sliceBytes());
+    LazyBuffer slice(si.sliceBytes());
     // Pass 1: range of the raw samples (finite ones only).
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     uint64_t total = 0;
     for (int64_t z = 0; z < si.dims.z; ++z) {
-        source.readSlices(z, 1, slice);
-        forEachSample(si.type, slice, [&](double v) {
+        source.readSlices(z, 1, slice.span());
+        forEachSample(si.type, slice.span(), [&](double v) {
             if (!std::isfinite(v)) return;
             lo = std::min(lo, v);
             hi = std::max(hi, v);
@@ -79,15 +95,17 @@ std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
     }
     if (total == 0) fail<FormatError>(source.source(), "no finite sample values to window");
     // Pass 2: histogram. Integer data of range <= 2^20 gets one bin per value (exact).
+    // (Integer samples are at most 32-bit: hi - lo is exact there.)
     const bool exact = isInteger(si.type) && hi - lo < double(1 << 20);
     const size_t bins = exact ? size_t(hi - lo) + 1 : size_t(1) << 20;
-    const double scale = hi > lo ? double(bins) / (hi - lo) : 0.0;
+    const bool constant = !(hi > lo);
     std::vector<uint64_t> hist(bins, 0);
     for (int64_t z = 0; z < si.dims.z; ++z) {
-        source.readSlices(z, 1, slice);
-        forEachSample(si.type, slice, [&](double v) {
+        source.readSlices(z, 1, slice.span());
+        forEachSample(si.type, slice.span(), [&](double v) {
             if (!std::isfinite(v)) return;
-            const size_t b = exact ? size_t(v - lo) : std::min(bins - 1, size_t((v - lo) * scale));
+            const size_t b = exact ? size_t(v - lo)
+                                   : std::min(bins - 1, size_t(fraction(v, lo, hi) * double(bins)));
             ++hist[b];
         });
     }
@@ -97,8 +115,7 @@ std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
             seen += hist[b];
             if (seen > rank) {
                 if (exact) return lo + double(b);
-                const double edge = lo + double(b + (upperEdge ? 1 : 0)) / scale;
-                return std::clamp(edge, lo, hi);
+                return lerp(lo, hi, double(b + (upperEdge ? 1 : 0)) / double(bins));
             }
         }
         return hi;
@@ -106,10 +123,15 @@ std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
     const uint64_t rLo = uint64_t(std::floor(0.001 * double(total - 1)));
     const uint64_t rHi = uint64_t(std::ceil(0.999 * double(total - 1)));
     double wLo = rankValue(rLo, false), wHi = rankValue(rHi, true);
-    if (scale == 0.0) wLo = wHi = lo;
+    if (constant) wLo = wHi = lo;
     // In the file's values (slope may be negative).
     double a = si.slope * wLo + si.intercept, b = si.slope * wHi + si.intercept;
     if (a > b) std::swap(a, b);
+    if (!std::isfinite(a) || !std::isfinite(b))
+        fail<FormatError>(source.source(),
+                          "the default window {},{} (scaled by the file's slope {} and intercept "
+                          "{}) is not finite: give --window LO,HI",
+                          wLo, wHi, si.slope, si.intercept);
     return {a, b};
 }
 
@@ -119,8 +141,9 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
     mInfo.dims = si.dims;
     mInfo.spacing = si.spacing;
     mInfo.format = si.format;
-    if (si.dims.x <= 0 || si.dims.y <= 0 || si.dims.z <= 0)
-        fail<FormatError>(mSource->source(), "invalid dimensions {}", toString(si.dims));
+    checkDims(mSource->source(), si.dims);
+    checkSliceFits(mSource->source(), std::max<uint64_t>(si.sliceBytes(), si.sliceSamples() * 2),
+                   fmt::format("{}x{} {}", si.dims.x, si.dims.y, scalarTypeName(si.type)));
     if (si.type == ScalarType::UInt8 || si.type == ScalarType::UInt16) {
         mPassThrough = true;
         mInfo.sampleType = si.type == ScalarType::UInt8 ? SampleType::UInt8 : SampleType::UInt16;
@@ -137,16 +160,19 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
             fail<ValueError>(mSource->source(), "--window needs LO < HI, got {},{}", w[0], w[1]);
     } else {
         w = percentileWindow(*mSource);
-        if (!(w[0] < w[1])) w[1] = w[0] + 1;  // a constant volume: any non-empty window
+        if (!(w[0] < w[1])) {  // a constant volume: any non-empty window (w + 1 == w near 1e308)
+            w[1] = std::max(w[0] + 1, std::nextafter(w[0], HUGE_VAL));
+            if (!std::isfinite(w[1])) w = {std::nextafter(w[0], -HUGE_VAL), w[0]};
+        }
     }
     mLo = w[0];
     mHi = w[1];
     const double maxOut = sampleMax(mInfo.sampleType);
-    mInfo.mapping.slope = (mHi - mLo) / maxOut;
+    mInfo.mapping.slope = mHi / maxOut - mLo / maxOut;  // mHi - mLo may overflow to inf
     mInfo.mapping.intercept = mLo;
     mInfo.mapping.originalType = std::string(scalarTypeName(si.type));
     mInfo.mapping.window = w;
-    mSlice.resize(si.sliceBytes());
+    mSlice.resize(si.sliceBytes());  // lazily: resident as slices are read
     // 8/16-bit sources: one table lookup per sample instead of the arithmetic.
     if (scalarBytes(si.type) <= 2) {
         const size_t n = size_t(1) << (8 * scalarBytes(si.type));
@@ -158,7 +184,7 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
             else
                 raw = double(int16_t(uint16_t(i)));
             const double v = si.slope * raw + si.intercept;
-            mLut[i] = uint16_t(std::lround(std::clamp((v - mLo) / (mHi - mLo), 0.0, 1.0) * maxOut));
+            mLut[i] = uint16_t(std::lround(fraction(v, mLo, mHi) * maxOut));
         }
     }
 }
@@ -173,10 +199,10 @@ void WindowedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> 
     const SourceInfo& si = mSource->info();
     const size_t n = si.sliceSamples();
     const double maxOut = sampleMax(mInfo.sampleType);
-    const double lo = mLo, range = mHi - mLo, slope = si.slope, inter = si.intercept;
+    const double lo = mLo, hi = mHi, slope = si.slope, inter = si.intercept;
     const bool out8 = mInfo.sampleType == SampleType::UInt8;
     for (int64_t i = 0; i < count; ++i) {
-        mSource->readSlices(z0 + i, 1, mSlice);
+        mSource->readSlices(z0 + i, 1, mSlice.span());
         std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
         auto put = [&](size_t k, uint16_t s) {
             if (out8)
@@ -186,17 +212,15 @@ void WindowedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> 
         };
         if (!mLut.empty()) {
             if (scalarBytes(si.type) == 1)
-                for (size_t k = 0; k < n; ++k) put(k, mLut[uint8_t(mSlice[k])]);
+                for (size_t k = 0; k < n; ++k) put(k, mLut[uint8_t(mSlice.data()[k])]);
             else
                 for (size_t k = 0; k < n; ++k) put(k, mLut[load<uint16_t>(mSlice.data() + 2 * k)]);
             continue;
         }
         size_t k = 0;
-        forEachSample(si.type, mSlice, [&](double raw) {
+        forEachSample(si.type, mSlice.span(), [&](double raw) {
             const double v = slope * raw + inter;
-            // NaN fails both comparisons of clamp's intent; map it to 0 explicitly.
-            const double t = std::isnan(v) ? 0.0 : std::clamp((v - lo) / range, 0.0, 1.0);
-            put(k++, uint16_t(std::lround(t * maxOut)));
+            put(k++, uint16_t(std::lround(fraction(v, lo, hi) * maxOut)));  // NaN -> 0
         });
     }
 }

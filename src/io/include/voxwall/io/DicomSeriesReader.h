@@ -15,6 +15,8 @@
 
 namespace voxwall::io {
 
+class ForkedChannel;
+
 class DicomSeriesReader final : public SourceReader {
   public:
     /// `input` is a folder (every DICOM file in it) or one DICOM file (a one-slice series).
@@ -27,12 +29,15 @@ class DicomSeriesReader final : public SourceReader {
     static bool looksLike(const std::filesystem::path& path);
 
   private:
+    void decodeSlices(int64_t z0, int64_t count, std::span<std::byte> dst, ForkedChannel& ch);
+
     struct Slice {
         std::filesystem::path file;
         double slope = 1, intercept = 0;
     };
     std::filesystem::path mInput;
     std::vector<Slice> mSlices;
+    std::vector<std::filesystem::path> mFiles;  // of mSlices, for messages
     SourceInfo mInfo;
     ScalarType mStored = ScalarType::UInt16;  // sample type in the files
     int mChannels = 1, mChannel = 0;

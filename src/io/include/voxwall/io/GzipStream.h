@@ -10,6 +10,8 @@
 #include <span>
 #include <vector>
 
+#include "voxwall/io/ReadLimits.h"
+
 namespace voxwall::io {
 
 class GzipStream {
@@ -29,6 +31,9 @@ class GzipStream {
     void seek(uint64_t offset);
     uint64_t tell() const { return mPos; }
     bool compressed() const { return mCompressed; }
+    /// The most stream bytes the file can hold from the start: its remaining size for raw data,
+    /// maxInflated of it for gzip. A header needing more is truncated, known before reading.
+    uint64_t maxSize() const;
     const std::filesystem::path& path() const { return mPath; }
 
   private:
@@ -37,6 +42,7 @@ class GzipStream {
     int mFd = -1;         // Raw mode
     uint64_t mStart = 0;
     uint64_t mPos = 0;
+    uint64_t mFileSize = 0;
     bool mCompressed = false;
 };
 
@@ -46,6 +52,6 @@ class GzipStream {
 /// slice between calls. Bytes are left in file order: the caller swaps them if needed.
 void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
                        size_t channels, size_t channel, int64_t count, std::span<std::byte> dst,
-                       std::vector<std::byte>& scratch);
+                       LazyBuffer& scratch);
 
 }  // namespace voxwall::io

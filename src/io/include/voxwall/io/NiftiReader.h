@@ -34,7 +34,7 @@ class NiftiReader final : public SourceReader {
     bool mSwap = false;
     int mChannels = 1;  // interleaved samples per voxel (RGB)
     int mChannel = 0;
-    std::vector<std::byte> mPixels;  // one slice of interleaved RGB, when mChannels > 1
+    LazyBuffer mPixels;  // one slice of interleaved RGB, when mChannels > 1
 };
 
 }  // namespace voxwall::io

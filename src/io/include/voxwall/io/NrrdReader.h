@@ -33,7 +33,7 @@ class NrrdReader final : public SourceReader {
     bool mSwap = false;
     int64_t mChannels = 1;
     int64_t mChannel = 0;
-    std::vector<std::byte> mPixels;
+    LazyBuffer mPixels;
 };
 
 }  // namespace voxwall::io

@@ -13,6 +13,7 @@
 #include <memory>
 #include <vector>
 
+#include "voxwall/io/ReadLimits.h"
 #include "voxwall/io/SourceReader.h"
 #include "voxwall/io/VolumeReader.h"
 
@@ -34,7 +35,7 @@ class WindowedReader final : public VolumeReader {
     bool mPassThrough = true;
     double mLo = 0, mHi = 1;
     std::vector<uint16_t> mLut;  // 8/16-bit sources: stored value per raw sample
-    std::vector<std::byte> mSlice;
+    LazyBuffer mSlice;
 };
 
 std::unique_ptr<VolumeReader> toVolumeReader(std::unique_ptr<SourceReader> source,

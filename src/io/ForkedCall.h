@@ -1,0 +1,50 @@
+// ForkedCall.h — runs work in a forked child process, so that an abort or a crash inside a
+// library ends the child, not voxwall; its result comes back through a pipe.
+//
+// Why a child process: GDCM asserts (abort()) on some real files (an RT Dose without Number of
+// Frames) and no pre-check of ours can foresee every such case. Catching SIGABRT in-process is
+// not enough: the handler runs with GDCM's objects half-built and its locks possibly held, the
+// only ways out (longjmp, or carrying on) skip C++ destructors or leave the heap in whatever
+// state the failed assertion found; a SIGSEGV from a library bug may already have corrupted our
+// memory. A separate address space cannot be harmed: whatever the child does, the parent gets a
+// result, an error, or a signal death it turns into a one-line FormatError naming the file.
+//
+// fork without exec (not a helper executable) keeps one binary and the tests in-process; the
+// child runs only the calling thread, and touches the heap (glibc makes malloc fork-safe), its
+// own GDCM objects and the pipe, then leaves with _exit (no atexit handlers, no stdio flushes of
+// the parent's buffers). The child's stderr (an assertion's message) is captured: its last line
+// goes into the error instead of onto the terminal.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace voxwall::io {
+
+/// The child's side of a forked call.
+class ForkedChannel {
+  public:
+    explicit ForkedChannel(int fd) : mFd(fd) {}
+    /// Says the child now works on items[index]: a crash from here on names that file.
+    void progress(uint32_t index);
+    void send(char type, std::span<const std::byte> payload);
+
+  private:
+    int mFd;
+};
+
+/// Runs work(channel) in a forked child and returns the bytes it returned; with `into` of that
+/// exact size they are written there instead (and an empty vector is returned). A voxwall::Error
+/// thrown in the child is thrown here again, same class and message. A child that dies (a signal,
+/// or an exit without a result) gives FormatError naming items[its last progress], or `whole`
+/// before any; `library` names what crashed ("GDCM").
+std::vector<std::byte> runForked(const std::vector<std::filesystem::path>& items,
+                                 const std::filesystem::path& whole, const char* library,
+                                 const std::function<std::vector<std::byte>(ForkedChannel&)>& work,
+                                 std::span<std::byte> into = {});
+
+}  // namespace voxwall::io
