@@ -163,28 +163,30 @@ void checkPixelDataComplete(const fs::path& file, uint64_t expected) {
 // Walks the File Meta Information (group 0002, always explicit VR little endian) before GDCM
 // sees the file: Debian's GDCM asserts (aborts) on some malformed meta elements instead of
 // reporting them.
-void checkFileMeta(const fs::path& file) {
+// Returns the Transfer Syntax UID found there ("" if none).
+std::string checkFileMeta(const fs::path& file) {
     std::ifstream f(file, std::ios::binary);
     std::vector<unsigned char> b(64 * 1024);
     f.read(reinterpret_cast<char*>(b.data()), std::streamsize(b.size()));
     b.resize(size_t(f.gcount()));
     if (b.size() < 132 || std::memcmp(b.data() + 128, "DICM", 4) != 0)
-        return;  // no meta: GDCM guesses
+        return "";  // no meta: GDCM guesses
     static const char* kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
                                  "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
                                  "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
                                  "UI", "UL", "UN", "UR", "US", "UT", "UV"};
     const bool whole = f.eof();  // the file is shorter than the buffer: b is all of it
     size_t i = 132;
+    std::string ts;
     while (true) {
         if (i + 8 > b.size()) {
             if (whole)
                 fail<FormatError>(file,
                                   "truncated DICOM file (it ends in the file meta information)");
-            return;
+            return ts;
         }
         const uint16_t group = uint16_t(b[i] | b[i + 1] << 8);
-        if (group != 0x0002) return;  // end of the meta group
+        if (group != 0x0002) return ts;  // end of the meta group
         const char vr[2] = {char(b[i + 4]), char(b[i + 5])};
         bool known = false;
         for (const char* k : kVrs) known = known || (k[0] == vr[0] && k[1] == vr[1]);
@@ -206,6 +208,10 @@ void checkFileMeta(const fs::path& file) {
         }
         if (len == 0xffffffffu || i + hdr + len > b.size())
             fail<FormatError>(file, "corrupt DICOM file meta information at byte {}", i);
+        const uint16_t element = uint16_t(b[i + 2] | b[i + 3] << 8);
+        if (element == 0x0010)
+            ts = trimmed(std::string(reinterpret_cast<const char*>(b.data() + i + hdr), size_t(len))
+                             .c_str());
         i += hdr + size_t(len);
     }
 }
@@ -320,6 +326,7 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
                    const ReaderOptions& options, ForkedChannel& ch) {
     // One scanner per file: a crash then names the file it happened on.
     std::map<fs::path, std::map<gdcm::Tag, std::string>> values;
+    std::map<fs::path, std::string> transferSyntax;
     const gdcm::Tag tags[] = {
         kSeriesUid, kPosition,           kOrientation, kInstance, kRows,          kColumns,
         kSlope,     kIntercept,          kFrames,      kSamples,  kBitsAllocated, kBitsStored,
@@ -328,7 +335,7 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
         const fs::path& f = files[i];
         ch.progress(uint32_t(i));
         checkRegularFile(f);  // GDCM's open of a FIFO would block forever
-        checkFileMeta(f);
+        transferSyntax[f] = checkFileMeta(f);
         gdcm::Scanner scanner;
         for (const auto& t : tags) scanner.AddTag(t);
         if (!scanner.Scan({f.string()}) || !scanner.IsKey(f.c_str()))
@@ -368,6 +375,20 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
                               "corrupt DICOM pixel description (samples {}, bits allocated {}, "
                               "stored {}, high bit {})",
                               spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
+        // Uncompressed pixel data must be in the file: checked before GDCM allocates for it.
+        const std::string& ts = transferSyntax[f];
+        const bool plain =
+            ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2";
+        if (plain && rows && cols && ba && *ba >= 8) {
+            const double need = *rows * *cols * spp.value_or(1) * std::floor(*ba / 8);
+            std::error_code ec;
+            const auto size = fs::file_size(f, ec);
+            if (!ec && double(size) < need)
+                fail<FormatError>(f,
+                                  "truncated: {}x{} pixels of {} bits need {} bytes, the file has "
+                                  "{}",
+                                  *cols, *rows, *ba, need, size);
+        }
         series[trimmed(get(f, kSeriesUid))].push_back(f);
     }
     std::string uid;
