@@ -5,6 +5,7 @@
 
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/io/ReadLimits.h"
 
 namespace voxwall::io {
 
@@ -34,6 +35,8 @@ RawReader::RawReader(const std::filesystem::path& path, Vec3i dims, SampleType t
                           "size {} bytes does not match --dims {} of {} ({} bytes expected after "
                           "{} header bytes)",
                           mFile.size(), toString(dims), sampleTypeName(type), data, mHeader);
+    checkSliceFits(path, mInfo.sliceBytes(),
+                   fmt::format("{}x{} {}", dims.x, dims.y, sampleTypeName(type)));
     if (sampleBytes(type) == 1) mSwap = false;
 }
 

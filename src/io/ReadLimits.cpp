@@ -30,8 +30,8 @@ void checkSliceFits(const std::filesystem::path& file, uint64_t sliceBytes,
     const uint64_t limit = usableMemory() / 4;
     if (sliceBytes > limit)
         fail<FormatError>(file,
-                          "one slice of {} is {:.1f} GB; slices of up to {:.1f} GB (a quarter of "
-                          "the memory this process may use) can be converted",
+                          "one slice of {} takes {:.1f} GB; slices of up to {:.1f} GB (a quarter "
+                          "of the memory this process may use) can be converted",
                           what, double(sliceBytes) / 1e9, double(limit) / 1e9);
 }
 

@@ -142,17 +142,20 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
     mInfo.spacing = si.spacing;
     mInfo.format = si.format;
     checkDims(mSource->source(), si.dims);
-    checkSliceFits(mSource->source(), std::max<uint64_t>(si.sliceBytes(), si.sliceSamples() * 2),
-                   fmt::format("{}x{} {}", si.dims.x, si.dims.y, scalarTypeName(si.type)));
+    const std::string sliceName =
+        fmt::format("{}x{} {}", si.dims.x, si.dims.y, scalarTypeName(si.type));
     if (si.type == ScalarType::UInt8 || si.type == ScalarType::UInt16) {
         mPassThrough = true;
         mInfo.sampleType = si.type == ScalarType::UInt8 ? SampleType::UInt8 : SampleType::UInt16;
         mInfo.mapping.slope = si.slope;
         mInfo.mapping.intercept = si.intercept;
+        checkSliceFits(mSource->source(), si.sliceBytes(), sliceName);
         return;
     }
     mPassThrough = false;
     mInfo.sampleType = options.type.value_or(SampleType::UInt16);
+    // A windowed slice is held twice: as read (mSlice) and as stored.
+    checkSliceFits(mSource->source(), si.sliceBytes() + mInfo.sliceBytes(), sliceName);
     std::array<double, 2> w;
     if (options.window) {
         w = *options.window;
