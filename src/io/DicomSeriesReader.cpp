@@ -321,27 +321,50 @@ Scanned decode(std::span<const std::byte> b) {
     return s;
 }
 
+const gdcm::Tag kScanTags[] = {
+    kSeriesUid, kPosition,           kOrientation, kInstance, kRows,          kColumns,
+    kSlope,     kIntercept,          kFrames,      kSamples,  kBitsAllocated, kBitsStored,
+    kHighBit,   kPixelRepresentation};
+
+// After a GDCM crash in the scan of all files: scans each alone, each in its own child, and
+// returns the first that crashes GDCM (nullopt if none does alone).
+std::optional<fs::path> blameScan(const std::vector<fs::path>& files) {
+    for (const auto& f : files) {
+        try {
+            runForked({f}, f, "GDCM", [&](ForkedChannel& ch) {
+                ch.progress(0);
+                gdcm::Scanner scanner;
+                for (const auto& t : kScanTags) scanner.AddTag(t);
+                scanner.Scan({f.string()});
+                return std::vector<std::byte>{};
+            });
+        } catch (const FormatError&) {
+            return f;
+        }
+    }
+    return std::nullopt;
+}
+
 // The header scan, run in the forked child: every GDCM call on the files happens here.
 Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
                    const ReaderOptions& options, ForkedChannel& ch) {
-    // One scanner per file: a crash then names the file it happened on.
+    // One scanner for all files (one per file costs ~80 ms each); a crash inside it names no
+    // file, and the reader then finds the file by scanning each alone (blameScan).
     std::map<fs::path, std::map<gdcm::Tag, std::string>> values;
     std::map<fs::path, std::string> transferSyntax;
-    const gdcm::Tag tags[] = {
-        kSeriesUid, kPosition,           kOrientation, kInstance, kRows,          kColumns,
-        kSlope,     kIntercept,          kFrames,      kSamples,  kBitsAllocated, kBitsStored,
-        kHighBit,   kPixelRepresentation};
-    for (size_t i = 0; i < files.size(); ++i) {
-        const fs::path& f = files[i];
-        ch.progress(uint32_t(i));
+    std::vector<std::string> names;
+    for (const auto& f : files) {
         checkRegularFile(f);  // GDCM's open of a FIFO would block forever
         transferSyntax[f] = checkFileMeta(f);
-        gdcm::Scanner scanner;
-        for (const auto& t : tags) scanner.AddTag(t);
-        if (!scanner.Scan({f.string()}) || !scanner.IsKey(f.c_str()))
-            fail<FormatError>(f, "not a readable DICOM file");
+        names.push_back(f.string());
+    }
+    gdcm::Scanner scanner;
+    for (const auto& t : kScanTags) scanner.AddTag(t);
+    if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
+    for (const auto& f : files) {
+        if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
         auto& v = values[f];
-        for (const auto& t : tags)
+        for (const auto& t : kScanTags)
             if (const char* s = scanner.GetValue(f.c_str(), t)) v[t] = s;
     }
     auto get = [&](const fs::path& f, const gdcm::Tag& t) -> const char* {
@@ -530,9 +553,10 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
         files = {input};
     }
     // GDCM runs in a forked child (ForkedCall.h says why): an abort there is an error here.
-    const auto bytes = runForked(files, input, "GDCM", [&](ForkedChannel& ch) {
-        return encode(scanSeries(input, files, options, ch));
-    });
+    const auto bytes = runForked(
+        files, input, "GDCM",
+        [&](ForkedChannel& ch) { return encode(scanSeries(input, files, options, ch)); }, {},
+        [&] { return blameScan(files); });
     Scanned s = decode(bytes);
     for (auto& [f, si] : s.slices) {
         mSlices.push_back({f, si[0], si[1]});
@@ -548,16 +572,29 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
 void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
-    if (count == 0) return;
-    // Decoded in a forked child (ForkedCall.h): the slices come back through a pipe into dst.
-    runForked(
-        mFiles, mInput, "GDCM",
-        [&](ForkedChannel& ch) {
-            std::vector<std::byte> out(dst.size());
-            decodeSlices(z0, count, out, ch);
-            return out;
-        },
-        dst);
+    // Slices are decoded in a forked child (ForkedCall.h), a batch of up to 64 MB at a time into
+    // mCache, so that the window's slice-by-slice passes cost one fork per batch, not per slice.
+    const uint64_t sliceBytes = mInfo.sliceBytes();
+    const int64_t batch = std::max<int64_t>(1, int64_t((uint64_t(64) << 20) / sliceBytes));
+    for (int64_t z = z0; z < z0 + count; ++z) {
+        if (z < mCacheZ0 || z >= mCacheZ0 + mCacheCount) {
+            const int64_t n = std::min(std::max(batch, z0 + count - z), mInfo.dims.z - z);
+            mCache.resize(size_t(uint64_t(n) * sliceBytes));
+            mCacheCount = 0;
+            runForked(
+                mFiles, mInput, "GDCM",
+                [&](ForkedChannel& ch) {
+                    std::vector<std::byte> out(mCache.size());
+                    decodeSlices(z, n, out, ch);
+                    return out;
+                },
+                mCache.span());
+            mCacheZ0 = z;
+            mCacheCount = n;
+        }
+        std::memcpy(dst.data() + uint64_t(z - z0) * sliceBytes,
+                    mCache.data() + uint64_t(z - mCacheZ0) * sliceBytes, sliceBytes);
+    }
 }
 
 void DicomSeriesReader::decodeSlices(int64_t z0, int64_t count, std::span<std::byte> dst,

@@ -11,6 +11,7 @@
 
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -90,7 +91,8 @@ void ForkedChannel::send(char type, std::span<const std::byte> payload) {
 std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::path& whole,
                                  const char* library,
                                  const std::function<std::vector<std::byte>(ForkedChannel&)>& work,
-                                 std::span<std::byte> into) {
+                                 std::span<std::byte> into,
+                                 const std::function<std::optional<fs::path>()>& blame) {
     int msg[2], err[2];
     if (::pipe2(msg, O_CLOEXEC) != 0)
         fail<RuntimeError>(whole, "cannot create a pipe: {}", std::strerror(errno));
@@ -101,6 +103,8 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
         fail<RuntimeError>(whole, "cannot create a pipe: {}", std::strerror(e));
     }
     Fd msgRead{msg[0]}, msgWrite{msg[1]}, errRead{err[0]}, errWrite{err[1]};
+    // Nothing buffered is left to be written twice, should the library call exit() in the child.
+    std::fflush(nullptr);
     const pid_t pid = ::fork();
     if (pid < 0)
         fail<RuntimeError>(whole, "cannot fork a {} reader: {}", library, std::strerror(errno));
@@ -212,7 +216,9 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
     }
     if (childError) rethrow(childError->first, childError->second);
     if (haveResult && WIFEXITED(status) && WEXITSTATUS(status) == 0) return result;
-    const fs::path& file = current && *current < items.size() ? items[*current] : whole;
+    fs::path file = current && *current < items.size() ? items[*current] : whole;
+    if (!(current && *current < items.size()) && blame)
+        if (const auto found = blame()) file = *found;
     const std::string said = lastLine(stderrText);
     if (WIFSIGNALED(status)) {
         const int sig = WTERMSIG(status);

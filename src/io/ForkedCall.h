@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -41,10 +42,11 @@ class ForkedChannel {
 /// exact size they are written there instead (and an empty vector is returned). A voxwall::Error
 /// thrown in the child is thrown here again, same class and message. A child that dies (a signal,
 /// or an exit without a result) gives FormatError naming items[its last progress], or `whole`
-/// before any; `library` names what crashed ("GDCM").
-std::vector<std::byte> runForked(const std::vector<std::filesystem::path>& items,
-                                 const std::filesystem::path& whole, const char* library,
-                                 const std::function<std::vector<std::byte>(ForkedChannel&)>& work,
-                                 std::span<std::byte> into = {});
+/// before any (or what `blame`, called then, finds); `library` names what crashed ("GDCM").
+std::vector<std::byte> runForked(
+    const std::vector<std::filesystem::path>& items, const std::filesystem::path& whole,
+    const char* library, const std::function<std::vector<std::byte>(ForkedChannel&)>& work,
+    std::span<std::byte> into = {},
+    const std::function<std::optional<std::filesystem::path>()>& blame = {});
 
 }  // namespace voxwall::io

@@ -10,6 +10,7 @@
 
 #include <vector>
 
+#include "voxwall/io/ReadLimits.h"
 #include "voxwall/io/SourceReader.h"
 #include "voxwall/io/VolumeReader.h"
 
@@ -43,6 +44,8 @@ class DicomSeriesReader final : public SourceReader {
     int mChannels = 1, mChannel = 0;
     bool mPerSliceRescale = false;  // samples become float32 values
     std::vector<char> mBuffer;
+    LazyBuffer mCache;  // decoded slices [mCacheZ0, mCacheZ0 + mCacheCount)
+    int64_t mCacheZ0 = 0, mCacheCount = 0;
 };
 
 }  // namespace voxwall::io
