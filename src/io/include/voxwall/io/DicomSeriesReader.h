@@ -10,10 +10,13 @@
 
 #include <vector>
 
+#include "voxwall/io/ReadLimits.h"
 #include "voxwall/io/SourceReader.h"
 #include "voxwall/io/VolumeReader.h"
 
 namespace voxwall::io {
+
+class ForkedChannel;
 
 class DicomSeriesReader final : public SourceReader {
   public:
@@ -27,17 +30,22 @@ class DicomSeriesReader final : public SourceReader {
     static bool looksLike(const std::filesystem::path& path);
 
   private:
+    void decodeSlices(int64_t z0, int64_t count, std::span<std::byte> dst, ForkedChannel& ch);
+
     struct Slice {
         std::filesystem::path file;
         double slope = 1, intercept = 0;
     };
     std::filesystem::path mInput;
     std::vector<Slice> mSlices;
+    std::vector<std::filesystem::path> mFiles;  // of mSlices, for messages
     SourceInfo mInfo;
     ScalarType mStored = ScalarType::UInt16;  // sample type in the files
     int mChannels = 1, mChannel = 0;
     bool mPerSliceRescale = false;  // samples become float32 values
     std::vector<char> mBuffer;
+    LazyBuffer mCache;  // decoded slices [mCacheZ0, mCacheZ0 + mCacheCount)
+    int64_t mCacheZ0 = 0, mCacheCount = 0;
 };
 
 }  // namespace voxwall::io
