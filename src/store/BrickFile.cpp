@@ -4,6 +4,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/wavelet/CoefficientCodec.h"
 #include "voxwall/wavelet/HaarPyramid.h"
@@ -35,8 +36,13 @@ void clampToSamples(std::vector<C>& v, SampleType type) {
 }  // namespace
 
 uint64_t BrickHeader::prefixBytes(int level) const {
+    // Chunk sizes come from the file: a sum that wraps saturates, so it never fits any prefix.
     uint64_t n = headerBytes(levels);
-    for (int j = 0; j <= levels - level; ++j) n += chunkBytes[size_t(j)];
+    for (int j = 0; j <= levels - level; ++j) {
+        const auto sum = addChecked(n, chunkBytes[size_t(j)]);
+        if (!sum) return UINT64_MAX;
+        n = *sum;
+    }
     return n;
 }
 
@@ -102,6 +108,7 @@ BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::files
         chunks != uint32_t(h.levels + 1) || h.dims.x <= 0 || h.dims.y <= 0 || h.dims.z <= 0 ||
         h.dims.x % m || h.dims.y % m || h.dims.z % m)
         fail<FormatError>(file, "corrupt brick header");
+    checkDims(file, h.dims, "brick dims");
     if (prefix.size() < BrickHeader::headerBytes(h.levels))
         fail<FormatError>(file, "truncated brick header");
     for (uint32_t j = 0; j < chunks; ++j)
@@ -130,18 +137,31 @@ void decodeLevels(std::span<const std::byte> prefix, const BrickHeader& h, int l
         if (v.size() < n) v.resize(n);
     };
     const int steps = h.levels - level;
+    // Each chunk is bounded by the bytes actually there before it is looked at: chunk sizes come
+    // from the file, and a sum that wraps would otherwise pass the check above.
+    auto chunk = [&](int j) {
+        const uint64_t bytes = h.chunkBytes[size_t(j)];
+        if (at > prefix.size() || bytes > prefix.size() - at)
+            throw FormatError(
+                fmt::format("chunk {} of {} bytes at offset {} runs past the {} "
+                            "bytes read",
+                            j, bytes, at, prefix.size()));
+        const auto span = prefix.subspan(at, size_t(bytes));
+        at += size_t(bytes);
+        return span;
+    };
     try {
+        const auto low0 = chunk(0);
         size_t n = size_t(d.product());
         grow(curBuf, n);
-        wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[0]), wavelet::BandKind::LowPass,
-                               wavelet::lowPlanes(sb), std::span<C>(curBuf.data(), n));
-        at += h.chunkBytes[0];
+        wavelet::decodeBand<C>(low0, wavelet::BandKind::LowPass, wavelet::lowPlanes(sb),
+                               std::span<C>(curBuf.data(), n));
         for (int j = 1; j <= steps; ++j) {
+            const auto band = chunk(j);
             grow(detailBuf, 7 * n);
             const std::span<C> details(detailBuf.data(), 7 * n);
-            wavelet::decodeBand<C>(prefix.subspan(at, h.chunkBytes[size_t(j)]),
-                                   wavelet::BandKind::Detail, wavelet::detailPlanes(sb), details);
-            at += h.chunkBytes[size_t(j)];
+            wavelet::decodeBand<C>(band, wavelet::BandKind::Detail, wavelet::detailPlanes(sb),
+                                   details);
             const std::span<const C> low(curBuf.data(), n);
             if (j == steps) {
                 finish(low, d, std::span<const C>(details));

@@ -13,35 +13,13 @@
 #include "voxwall/core/ThreadPool.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
+#include "voxwall/store/StoreOutput.h"
 
 namespace voxwall::store {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-bool looksLikeStore(const fs::path& dir) {
-    std::error_code ec;
-    if (fs::is_empty(dir, ec)) return true;
-    return fs::exists(dir / kManifestName, ec) || fs::is_directory(dir / "bricks", ec);
-}
-
-void prepareStoreDir(const fs::path& dir, bool force) {
-    std::error_code ec;
-    if (fs::exists(dir, ec)) {
-        if (!force) fail<IoError>(dir, "already exists (use --force to replace it)");
-        if (!fs::is_directory(dir, ec))
-            fail<IoError>(dir, "exists and is not a folder; not replacing it");
-        if (!looksLikeStore(dir))
-            fail<IoError>(dir, "exists and is not a voxwall store; not replacing it");
-        // The manifest goes first, so the old store stops reading as complete at once.
-        fs::remove(dir / kManifestName, ec);
-        fs::remove_all(dir, ec);
-        if (ec) fail<IoError>(dir, "cannot remove the old store: {}", ec.message());
-    }
-    fs::create_directories(dir / "bricks", ec);
-    if (ec) fail<IoError>(dir, "cannot create: {}", ec.message());
-}
 
 // Value range of the brick's voxels inside the volume, straight from the slab: empty bricks are
 // recognised without gathering them.
@@ -94,14 +72,15 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     const io::VolumeInfo& info = reader.info();
     if (info.dims.x <= 0 || info.dims.y <= 0 || info.dims.z <= 0)
         fail<FormatError>(reader.source(), "volume has no voxels ({})", toString(info.dims));
-    if (opt.levels < 0 || opt.levels > 8)
-        throw ValueError(fmt::format("--levels must be 0..8, got {}", opt.levels));
+    if (opt.levels < 0 || opt.levels > kMaxLevels)
+        throw ValueError(fmt::format("--levels must be 0..{}, got {}", kMaxLevels, opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));
-    if (depth < 0 || depth > 8)
-        throw ValueError(fmt::format("--depth must be 0..8, got {}", depth));
+    if (depth < 0 || depth > kMaxDepth)
+        throw ValueError(fmt::format("--depth must be 0..{}, got {}", kMaxDepth, depth));
     if (opt.background > sampleMax(info.sampleType))
         throw ValueError(fmt::format("--background {} is out of range for {}", opt.background,
                                      sampleTypeName(info.sampleType)));
+    if (opt.threads > 1024) throw ValueError(fmt::format("threads: {} is above 1024", opt.threads));
     if (opt.zstdLevel < 1 || opt.zstdLevel > 19) throw ValueError("--zstd-level must be 1..19");
 
     Manifest m;
@@ -116,8 +95,10 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     m.mapping = info.mapping;
     m.source = opt.source;
 
-    prepareStoreDir(storeDir, opt.force);
-    try {
+    // Written into STORE.partial, locked, and moved into place at the end (StoreOutput.h).
+    StoreOutput output(storeDir, opt.force);
+    const fs::path workDir = output.dir();
+    {
         const int64_t grid = m.gridSize();
         const Vec3i bs = m.brickSize;
         const uint64_t slabCap = uint64_t(bs.z) * info.sliceBytes();
@@ -173,7 +154,7 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 rec.maxValue = hi;
                 for (int k = 0; k <= opt.levels; ++k)
                     rec.prefixBytes.push_back(enc.header.prefixBytes(k));
-                writeFileAtomic(brickFilePath(storeDir, rec.path), enc.bytes);
+                writeFileAtomic(brickFilePath(workDir, rec.path), enc.bytes);
                 std::lock_guard lock(recordsMutex);
                 maxError = std::max(maxError, enc.maxError);
                 m.bricks.push_back(std::move(rec));
@@ -186,16 +167,13 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
         std::sort(m.bricks.begin(), m.bricks.end(),
                   [](auto& a, auto& b) { return a.path < b.path; });
         m.maxError = maxError;
-        m.saveAtomic(storeDir);
+        m.saveAtomic(workDir);
+        output.commit();
         if (stats) {
             stats->seconds =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             stats->slabBytes = slabCap;
         }
-    } catch (...) {
-        std::error_code ec;
-        fs::remove_all(storeDir, ec);
-        throw;
     }
     return m;
 }

@@ -1,7 +1,12 @@
 #include "voxwall/store/Manifest.h"
 
+#include <cmath>
+#include <unordered_set>
+
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
 
 namespace voxwall::store {
@@ -15,11 +20,31 @@ json vecJson(Vec3i v) {
     return json::array({v.x, v.y, v.z});
 }
 
+// Strict readers: a manifest is a file like any other, so 3.7 is not a level, -1 is not a byte
+// count and null is not a list of bricks (nlohmann's get<> would convert all of them silently).
+int64_t intValue(const json& v, const std::string& what, const fs::path& where) {
+    if (!v.is_number_integer() ||
+        (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(INT64_MAX)))
+        fail<FormatError>(where, "'{}' must be an integer, got {}", what, v.dump());
+    return v.get<int64_t>();
+}
+
+int64_t intFrom(const json& j, const char* key, int64_t lo, int64_t hi, const fs::path& where) {
+    const int64_t v = intValue(j.at(key), key, where);
+    if (v < lo || v > hi) fail<FormatError>(where, "'{}' is {}, must be {}..{}", key, v, lo, hi);
+    return v;
+}
+
+uint32_t uintFrom(const json& j, const char* key, uint32_t dflt, const fs::path& where) {
+    if (!j.contains(key)) return dflt;
+    return uint32_t(intFrom(j, key, 0, UINT32_MAX, where));
+}
+
 Vec3i vecFrom(const json& j, const char* key, const fs::path& where) {
     const json& a = j.at(key);
     if (!a.is_array() || a.size() != 3)
         fail<FormatError>(where, "'{}' must be an array of 3 integers", key);
-    return {a[0].get<int64_t>(), a[1].get<int64_t>(), a[2].get<int64_t>()};
+    return {intValue(a[0], key, where), intValue(a[1], key, where), intValue(a[2], key, where)};
 }
 
 }  // namespace
@@ -75,24 +100,36 @@ json Manifest::toJson() const {
 Manifest Manifest::fromJson(const json& j, const fs::path& where) {
     Manifest m;
     try {
-        if (j.value("format", "") != "voxwall-store")
+        if (!j.is_object() || j.value("format", "") != "voxwall-store")
             fail<FormatError>(where, "not a voxwall store manifest");
-        m.formatVersion = j.at("format_version").get<int>();
+        m.formatVersion = int(intFrom(j, "format_version", 0, INT32_MAX, where));
         if (m.formatVersion != kFormatVersion)
             fail<FormatError>(where,
                               "store format version {} is not supported (this voxwall reads {})",
                               m.formatVersion, kFormatVersion);
         m.dims = vecFrom(j, "dims", where);
-        const auto t = parseSampleType(j.at("sample_type").get<std::string>());
-        if (!t) fail<FormatError>(where, "unknown sample_type");
+        checkDims(where, m.dims, "dims");
+        const json& st = j.at("sample_type");
+        const auto t = st.is_string() ? parseSampleType(st.get<std::string>()) : std::nullopt;
+        if (!t) fail<FormatError>(where, "unknown sample_type {}", st.dump());
         m.sampleType = *t;
-        m.spacing = j.at("spacing").get<std::array<double, 3>>();
-        m.depth = j.at("depth").get<int>();
-        m.levels = j.at("levels").get<int>();
+        const json& sp = j.at("spacing");
+        if (!sp.is_array() || sp.size() != 3)
+            fail<FormatError>(where, "'spacing' must be an array of 3 numbers");
+        for (size_t a = 0; a < 3; ++a) {
+            if (!sp[a].is_number() || !std::isfinite(sp[a].get<double>()) ||
+                !(sp[a].get<double>() > 0))
+                fail<FormatError>(where, "'spacing' {} must be 3 finite numbers above 0",
+                                  sp.dump());
+            m.spacing[a] = sp[a].get<double>();
+        }
+        m.depth = int(intFrom(j, "depth", 0, kMaxDepth, where));
+        m.levels = int(intFrom(j, "levels", 0, kMaxLevels, where));
         m.brickSize = vecFrom(j, "brick_size", where);
-        m.background = j.value("background", 0u);
-        m.threshold = j.value("threshold", 0u);
-        m.maxError = j.value("max_error", 0u);
+        checkDims(where, m.brickSize, "brick_size");
+        m.background = uintFrom(j, "background", 0, where);
+        m.threshold = uintFrom(j, "threshold", 0, where);
+        m.maxError = uintFrom(j, "max_error", 0, where);
         if (j.contains("value_mapping")) {
             const auto& vm = j["value_mapping"];
             m.mapping.slope = vm.value("slope", 1.0);
@@ -101,24 +138,47 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             if (vm.contains("window")) m.mapping.window = vm["window"].get<std::array<double, 2>>();
         }
         m.source = j.value("source", json::object());
-        if (m.dims.x <= 0 || m.dims.y <= 0 || m.dims.z <= 0 || m.depth < 0 || m.depth > 12 ||
-            m.levels < 0 || m.levels > 12)
-            fail<FormatError>(where, "dims, depth or levels out of range");
         if (brickSizeFor(m.dims, m.depth, m.levels) != m.brickSize)
             fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels",
                               toString(m.brickSize));
-        for (const auto& jb : j.at("bricks")) {
+        // A brick file is at most its coefficients (4 bytes each at most) plus zstd's and the
+        // header's overhead; anything larger is not a size this store can have.
+        const uint64_t maxBrickBytes =
+            uint64_t(checkedBytes(where, m.brickSize.product(), 8)) + 65536;
+        const uint64_t headerBytes = 24 + 8 * uint64_t(m.levels + 1);
+        const json& bricks = j.at("bricks");
+        if (!bricks.is_array()) fail<FormatError>(where, "'bricks' must be an array");
+        std::unordered_set<std::string> seen;
+        for (const auto& jb : bricks) {
+            if (!jb.is_object()) fail<FormatError>(where, "a brick record is not an object");
             BrickRecord b;
+            if (!jb.at("path").is_string())
+                fail<FormatError>(where, "a brick path is not a string");
             b.path = jb.at("path").get<std::string>();
             const auto idx = octantIndex(b.path, m.depth);
             if (!idx) fail<FormatError>(where, "bad brick path '{}' for depth {}", b.path, m.depth);
+            if (!seen.insert(b.path).second)
+                fail<FormatError>(where, "brick '{}' is listed twice", b.path);
             b.index = *idx;
             b.box = m.brickBox(b.index);
-            b.minValue = jb.at("min").get<uint32_t>();
-            b.maxValue = jb.at("max").get<uint32_t>();
-            b.prefixBytes = jb.at("prefix_bytes").get<std::vector<uint64_t>>();
-            if (b.prefixBytes.size() != size_t(m.levels + 1) || b.box.empty())
+            const uint32_t maxv = sampleMax(m.sampleType);
+            b.minValue = uint32_t(intFrom(jb, "min", 0, maxv, where));
+            b.maxValue = uint32_t(intFrom(jb, "max", b.minValue, maxv, where));
+            const json& pb = jb.at("prefix_bytes");
+            if (!pb.is_array() || pb.size() != size_t(m.levels + 1) || b.box.empty())
                 fail<FormatError>(where, "brick '{}' has a bad record", b.path);
+            // Level k reads a prefix of the file: sizes shrink toward the coarsest level, which
+            // still holds the header; the whole file is bounded by the brick's size.
+            for (size_t k = 0; k < pb.size(); ++k) {
+                const int64_t v = intValue(pb[k], "prefix_bytes", where);
+                const uint64_t hi = k == 0 ? maxBrickBytes : b.prefixBytes.back();
+                if (v < int64_t(headerBytes) || uint64_t(v) > hi)
+                    fail<FormatError>(where,
+                                      "brick '{}': prefix_bytes[{}] = {} is not in {}..{} (prefix "
+                                      "sizes shrink toward the coarsest level)",
+                                      b.path, k, v, headerBytes, hi);
+                b.prefixBytes.push_back(uint64_t(v));
+            }
             m.bricks.push_back(std::move(b));
         }
     } catch (const json::exception& e) {
@@ -134,10 +194,38 @@ Manifest Manifest::load(const fs::path& storeDir) {
     if (!fs::exists(file, ec))
         fail<FormatError>(storeDir, "not a complete store: {} is missing (an interrupted convert?)",
                           kManifestName);
-    const std::string text = readTextFile(file);
+    const std::string text = readTextFile(file);  // regular files only: a FIFO is refused
     json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) fail<FormatError>(file, "manifest is not valid JSON");
-    return fromJson(j, file);
+    Manifest m = fromJson(j, file);
+    m.checkFirstBrick(storeDir);
+    return m;
+}
+
+void Manifest::checkFirstBrick(const fs::path& storeDir) const {
+    // The manifest's brick size and levels decide what readers allocate: one real brick file must
+    // agree before anything is allocated for them. Its size, header and prefix sizes are compared
+    // here; every other brick is compared the same way when it is read.
+    if (bricks.empty()) return;
+    const BrickRecord& b = bricks.front();
+    const fs::path file = brickFilePath(storeDir, b.path);
+    InputFile in(file);
+    if (in.size() != b.fileBytes())
+        fail<FormatError>(file,
+                          "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
+                          in.size(), b.fileBytes());
+    std::vector<std::byte> head(BrickHeader::headerBytes(levels));
+    in.readAt(0, head);
+    const BrickHeader h = parseBrickHeader(head, file);
+    bool agrees =
+        h.dims == brickSize && h.levels == levels && h.sampleBytes == int(sampleBytes(sampleType));
+    for (int k = 0; agrees && k <= levels; ++k)
+        agrees = h.prefixBytes(k) == b.prefixBytes[size_t(k)];
+    if (!agrees)
+        fail<FormatError>(file,
+                          "brick header (dims {}, {} levels) disagrees with the manifest "
+                          "(brick_size {}, {} levels)",
+                          toString(h.dims), h.levels, toString(brickSize), levels);
 }
 
 void Manifest::saveAtomic(const fs::path& storeDir) const {

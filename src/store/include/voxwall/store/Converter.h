@@ -3,9 +3,10 @@
 //
 // The input is read one brick layer (a slab of brickSize.z slices) at a time, so peak memory is
 // about two slabs (the one being encoded and the next one being read) plus one brick of scratch
-// per thread, whatever the volume size. Bricks of a slab are encoded in parallel. Every file is
-// written under a temporary name and renamed; the manifest comes last, so an interrupted convert
-// never leaves a folder that reads as a store; a failed one removes what it wrote.
+// per thread, whatever the volume size. Bricks of a slab are encoded in parallel. The store is
+// written into STORE.partial, locked against a second convert, and moved into place by one rename
+// after its manifest (StoreOutput.h): an interrupted convert never leaves a folder that reads as
+// a store, a failed one removes what it wrote, and --force replaces only a proven store.
 #pragma once
 
 #include <filesystem>
@@ -36,8 +37,9 @@ struct ConvertStats {
 };
 
 /// Converts `reader` into a new store at `storeDir`. Throws IoError if storeDir exists (unless
-/// force), ValueError on bad options, and whatever the reader throws; never leaves a store behind
-/// on failure.
+/// force, and then unless it is a store of only its own files) or another convert is writing it,
+/// ValueError on bad options, and whatever the reader throws; never leaves a store behind on
+/// failure.
 Manifest convertVolume(io::VolumeReader& reader, const std::filesystem::path& storeDir,
                        const ConvertOptions& options, ConvertStats* stats = nullptr);
 

@@ -23,6 +23,10 @@ namespace voxwall::store {
 
 inline constexpr int kFormatVersion = 1;
 inline constexpr const char* kManifestName = "manifest.json";
+/// Largest octree depth and number of wavelet levels a store may have (what convert writes):
+/// with dims bounded by checkDims they keep the grid, the padding and every brick size finite.
+inline constexpr int kMaxDepth = 8;
+inline constexpr int kMaxLevels = 8;
 
 struct BrickRecord {
     std::string path;                     ///< octant path, also the file name stem
@@ -63,8 +67,12 @@ struct Manifest {
 
     nlohmann::json toJson() const;
     static Manifest fromJson(const nlohmann::json& j, const std::filesystem::path& where);
-    /// Loads STORE/manifest.json; IoError / FormatError naming the file.
+    /// Loads STORE/manifest.json and checks it (every count and size bounded, integers strict)
+    /// and the header of its first brick against it; IoError / FormatError naming the file.
     static Manifest load(const std::filesystem::path& storeDir);
+    /// FormatError / IoError naming the brick file unless the first stored brick's file has the
+    /// size, dims, levels and prefix sizes this manifest says (what readers allocate for).
+    void checkFirstBrick(const std::filesystem::path& storeDir) const;
     void saveAtomic(const std::filesystem::path& storeDir) const;
 };
 
