@@ -21,10 +21,29 @@ void checkRegularFile(const fs::path& path) {
     if (!S_ISREG(st.st_mode)) fail<IoError>(path, "not a regular file (a FIFO, socket or device)");
 }
 
+Directory::Directory(const fs::path& path) : mPath(path) {
+    mFd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (mFd < 0) fail<IoError>(path, "cannot open folder: {}", std::strerror(errno));
+}
+
+Directory::~Directory() {
+    if (mFd >= 0) ::close(mFd);
+}
+
 InputFile::InputFile(const fs::path& path) : mPath(path) {
+    openAt(AT_FDCWD, path.c_str());
+}
+
+InputFile::InputFile(const Directory& dir, const fs::path& relative)
+    : mPath(dir.path() / relative) {
+    openAt(dir.fd(), relative.c_str());
+}
+
+void InputFile::openAt(int dirFd, const char* name) {
+    const fs::path& path = mPath;
     // O_NONBLOCK: opening a FIFO for reading would otherwise block until a writer comes; the
     // fstat below then refuses it. Regular files ignore the flag.
-    mFd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    mFd = ::openat(dirFd, name, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (mFd < 0) fail<IoError>(path, "cannot open: {}", std::strerror(errno));
     struct stat st {};
     const bool statted = ::fstat(mFd, &st) == 0;

@@ -1,6 +1,11 @@
 #include "voxwall/store/Manifest.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+
+#include <cerrno>
 #include <cmath>
+#include <span>
 #include <unordered_set>
 
 #include "voxwall/core/Checked.h"
@@ -187,29 +192,41 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
     return m;
 }
 
-Manifest Manifest::load(const fs::path& storeDir) {
-    const fs::path file = storeDir / kManifestName;
+std::shared_ptr<const Directory> openStoreDir(const fs::path& storeDir) {
     std::error_code ec;
     if (!fs::is_directory(storeDir, ec)) fail<IoError>(storeDir, "no such store (not a folder)");
-    if (!fs::exists(file, ec))
-        fail<FormatError>(storeDir, "not a complete store: {} is missing (an interrupted convert?)",
+    return std::make_shared<const Directory>(storeDir);
+}
+
+Manifest Manifest::load(const fs::path& storeDir) {
+    return load(*openStoreDir(storeDir));
+}
+
+Manifest Manifest::load(const Directory& dir) {
+    const fs::path file = dir.path() / kManifestName;
+    struct stat st {};
+    if (::fstatat(dir.fd(), kManifestName, &st, AT_SYMLINK_NOFOLLOW) != 0 && errno == ENOENT)
+        fail<FormatError>(dir.path(),
+                          "not a complete store: {} is missing (an interrupted convert?)",
                           kManifestName);
-    const std::string text = readTextFile(file);  // regular files only: a FIFO is refused
+    const InputFile in(dir, kManifestName);  // regular files only: a FIFO is refused
+    std::string text(size_t(in.size()), '\0');
+    in.readAt(0, std::as_writable_bytes(std::span(text.data(), text.size())));
     json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) fail<FormatError>(file, "manifest is not valid JSON");
     Manifest m = fromJson(j, file);
-    m.checkFirstBrick(storeDir);
+    m.checkFirstBrick(dir);
     return m;
 }
 
-void Manifest::checkFirstBrick(const fs::path& storeDir) const {
+void Manifest::checkFirstBrick(const Directory& dir) const {
     // The manifest's brick size and levels decide what readers allocate: one real brick file must
     // agree before anything is allocated for them. Its size, header and prefix sizes are compared
     // here; every other brick is compared the same way when it is read.
     if (bricks.empty()) return;
     const BrickRecord& b = bricks.front();
-    const fs::path file = brickFilePath(storeDir, b.path);
-    InputFile in(file);
+    const InputFile in(dir, brickFileName(b.path));
+    const fs::path& file = in.path();
     if (in.size() != b.fileBytes())
         fail<FormatError>(file,
                           "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
@@ -232,8 +249,12 @@ void Manifest::saveAtomic(const fs::path& storeDir) const {
     writeFileAtomic(storeDir / kManifestName, toJson().dump(1) + "\n");
 }
 
+fs::path brickFileName(const std::string& octant) {
+    return fs::path("bricks") / (octant + ".vxb");
+}
+
 fs::path brickFilePath(const fs::path& storeDir, const std::string& octant) {
-    return storeDir / "bricks" / (octant + ".vxb");
+    return storeDir / brickFileName(octant);
 }
 
 int defaultDepth(Vec3i dims) {

@@ -51,7 +51,8 @@ void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& re
 
 }  // namespace
 
-VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mManifest(Manifest::load(mDir)) {
+VolumeStore::VolumeStore(fs::path dir)
+    : mDir(std::move(dir)), mStoreDir(openStoreDir(mDir)), mManifest(Manifest::load(*mStoreDir)) {
     // Indexed once: a box then touches only its own grid cells, whatever the store's size.
     mIndex.reserve(mManifest.bricks.size());
     for (size_t i = 0; i < mManifest.bricks.size(); ++i)
@@ -71,7 +72,7 @@ BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, con
     if (level < 0 || level > mManifest.levels)
         throw ValueError(
             fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
-    InputFile in(file);
+    const InputFile in(*mStoreDir, brickFileName(brick.path));
     const uint64_t want = brick.prefixBytes[size_t(level)];
     if (in.size() != brick.fileBytes())
         fail<FormatError>(file,

@@ -185,3 +185,20 @@ TEST(StoreOutput, ForeignEntriesAreFound) {
     touch(s / "bricks/.vxb");
     EXPECT_EQ(firstForeignEntry(s), s / "bricks/.vxb");
 }
+
+TEST(StoreOutput, AReaderOfTheReplacedStoreSeesItOrAnErrorNeverTheNewBricks) {
+    // Both stores have bricks of the same names and sizes (constant volumes): read by path, the
+    // old reader would decode the new bricks against the old manifest without noticing.
+    test::TempDir tmp;
+    const fs::path s = tmp.path / "s";
+    convertConstant(s, 1, false);
+    const VolumeStore old(s);
+    convertConstant(s, 2, true);
+    try {
+        const auto v = old.readLevel(0);
+        for (std::byte b : v.data) ASSERT_EQ(uint8_t(b), 1);
+    } catch (const IoError&) {
+        // The old store's bricks are gone: an error, not a mix.
+    }
+    EXPECT_EQ(firstSample(s), 2);
+}

@@ -24,10 +24,31 @@ void writeFileAtomic(const std::filesystem::path& path, const std::string& text)
 /// since opening a FIFO blocks forever.
 void checkRegularFile(const std::filesystem::path& path);
 
+/// An open folder. Files opened through it (InputFile(dir, name)) are found in that folder even
+/// after its path has been renamed or replaced: a reader that opened a store keeps reading that
+/// store while `convert --force` swaps a new one into its place, never a mix of the two.
+class Directory {
+  public:
+    /// IoError naming the path unless it is a folder that can be opened.
+    explicit Directory(const std::filesystem::path& path);
+    ~Directory();
+    Directory(const Directory&) = delete;
+    Directory& operator=(const Directory&) = delete;
+
+    int fd() const { return mFd; }
+    const std::filesystem::path& path() const { return mPath; }
+
+  private:
+    std::filesystem::path mPath;
+    int mFd = -1;
+};
+
 /// A read-only file descriptor with positional reads; only regular files are opened.
 class InputFile {
   public:
     explicit InputFile(const std::filesystem::path& path);
+    /// `relative` inside `dir` (named dir.path() / relative in errors).
+    InputFile(const Directory& dir, const std::filesystem::path& relative);
     ~InputFile();
     InputFile(InputFile&& o) noexcept;
     InputFile& operator=(InputFile&&) = delete;
@@ -39,6 +60,8 @@ class InputFile {
     void readAt(uint64_t offset, std::span<std::byte> dst) const;
 
   private:
+    void openAt(int dirFd, const char* name);
+
     std::filesystem::path mPath;
     int mFd = -1;
     uint64_t mSize = 0;

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,10 @@
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/Vec3.h"
 #include "voxwall/io/VolumeReader.h"
+
+namespace voxwall {
+class Directory;
+}
 
 namespace voxwall::store {
 
@@ -70,12 +75,20 @@ struct Manifest {
     /// Loads STORE/manifest.json and checks it (every count and size bounded, integers strict)
     /// and the header of its first brick against it; IoError / FormatError naming the file.
     static Manifest load(const std::filesystem::path& storeDir);
+    /// The same, from an open store folder (see openStoreDir).
+    static Manifest load(const Directory& storeDir);
     /// FormatError / IoError naming the brick file unless the first stored brick's file has the
     /// size, dims, levels and prefix sizes this manifest says (what readers allocate for).
-    void checkFirstBrick(const std::filesystem::path& storeDir) const;
+    void checkFirstBrick(const Directory& storeDir) const;
     void saveAtomic(const std::filesystem::path& storeDir) const;
 };
 
+/// Opens a store's folder; IoError "no such store" unless it is one. A reader that reads the
+/// manifest and the bricks through it sees one store even while convert --force replaces it.
+std::shared_ptr<const Directory> openStoreDir(const std::filesystem::path& storeDir);
+
+/// A record's brick file relative to the store folder: bricks/<path>.vxb
+std::filesystem::path brickFileName(const std::string& octant);
 /// The brick file of a record: STORE/bricks/<path>.vxb
 std::filesystem::path brickFilePath(const std::filesystem::path& storeDir,
                                     const std::string& octant);

@@ -99,6 +99,9 @@ class VolumeStore {
     BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;
 
     std::filesystem::path mDir;
+    /// The store's folder, opened once: the manifest and every brick are read through it, so a
+    /// store replaced at mDir while this one reads is never mixed into it.
+    std::shared_ptr<const Directory> mStoreDir;
     Manifest mManifest;
     std::shared_ptr<BrickCache> mCache;
     std::unordered_map<int64_t, size_t> mIndex;  ///< linear grid index -> manifest.bricks slot
