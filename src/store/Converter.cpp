@@ -3,10 +3,12 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <future>
 #include <mutex>
 
+#include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/core/Progress.h"
@@ -72,6 +74,13 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     const io::VolumeInfo& info = reader.info();
     if (info.dims.x <= 0 || info.dims.y <= 0 || info.dims.z <= 0)
         fail<FormatError>(reader.source(), "volume has no voxels ({})", toString(info.dims));
+    // What the store's manifest may not hold, it may not be given: a manifest is checked on load.
+    checkDims(reader.source(), info.dims, "dims");
+    for (double sp : info.spacing)
+        if (!std::isfinite(sp) || !(sp > 0))
+            fail<FormatError>(reader.source(),
+                              "voxel spacing {}x{}x{} is not 3 finite sizes above 0",
+                              info.spacing[0], info.spacing[1], info.spacing[2]);
     if (opt.levels < 0 || opt.levels > kMaxLevels)
         throw ValueError(fmt::format("--levels must be 0..{}, got {}", kMaxLevels, opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));

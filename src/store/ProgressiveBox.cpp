@@ -75,8 +75,12 @@ void ProgressiveBox::Impl::step(std::vector<BrickState<C>>& states, ReadStats* s
         auto& s = states[i];
         // Only the chunk that refines `level` to `finer`: bytes [prefix(level), prefix(finer)).
         const uint64_t from = s.header.prefixBytes(level), to = s.header.prefixBytes(finer);
+        // The header's sizes were checked against the manifest for the level first read only:
+        // the finer prefix must be the manifest's too (bounded by the file's real size).
+        if (to != s.record->prefixBytes[size_t(finer)] || to < from)
+            fail<FormatError>(s.file, "brick header disagrees with the manifest");
         std::vector<std::byte> chunk(to - from);
-        InputFile(s.file).readAt(from, chunk);
+        InputFile(*store->storeDir(), brickFileName(s.record->path)).readAt(from, chunk);
         const Vec3i d = ceilDiv(s.header.dims, int64_t{1} << level);
         std::vector<C> details(7 * s.low.size()), next;
         try {

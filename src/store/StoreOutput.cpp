@@ -116,7 +116,10 @@ void checkReplaceable(const fs::path& target, bool replace) {
 
 StoreOutput::StoreOutput(fs::path target, bool replace)
     : mTarget(std::move(target)), mReplace(replace) {
-    while (!mTarget.empty() && !mTarget.has_filename()) mTarget = mTarget.parent_path();
+    while (!mTarget.has_filename() && mTarget.has_relative_path())  // "out/" is "out"
+        mTarget = mTarget.parent_path();
+    if (!mTarget.has_filename())
+        fail<IoError>(mTarget, "is not a folder a store can be written to");
     mDir = mTarget.string() + ".partial";
     checkReplaceable(mTarget, replace);
     const fs::path marker = mDir / kConvertMarker;
@@ -221,6 +224,7 @@ void StoreOutput::commit() {
     }
     if (exchanged) {
         removeStoreFiles(mDir);
+        ::unlink((mDir / kConvertMarker).c_str());  // a marker the old store still held
         if (::rmdir(mDir.c_str()) != 0)
             spdlog::warn("{}: the old store's folder is not empty; left in place", mDir.string());
     }

@@ -57,3 +57,23 @@ TEST(FileUtil, RegularFilesAndFoldersAreTold) {
     EXPECT_THROW(checkRegularFile(file.parent_path() / "missing"), IoError);
     fs::remove_all(file.parent_path());
 }
+
+TEST(FileUtil, FilesOpenedThroughADirectoryStayInIt) {
+    // A reader that opened a folder keeps reading that folder after another one takes its path.
+    const fs::path file = scratch("a/data.raw");
+    const fs::path dir = file.parent_path();
+    fs::remove_all(dir.string() + "-moved");
+    fs::create_directories(dir);
+    writeFileAtomic(file, std::string("old"));
+    const Directory opened(dir);
+    fs::rename(dir, dir.string() + "-moved");
+    fs::create_directories(dir);
+    writeFileAtomic(file, std::string("new!"));
+    const InputFile f(opened, "data.raw");
+    EXPECT_EQ(f.size(), 3u);
+    EXPECT_EQ(f.path(), dir / "data.raw");
+    EXPECT_THROW(InputFile(opened, "missing"), IoError);
+    EXPECT_THROW(Directory{file}, IoError);
+    fs::remove_all(dir);
+    fs::remove_all(dir.string() + "-moved");
+}

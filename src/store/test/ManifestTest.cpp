@@ -6,6 +6,7 @@
 
 #include <fstream>
 #include <functional>
+#include <limits>
 
 #include <sys/stat.h>
 
@@ -207,5 +208,22 @@ TEST(Manifest, AFifoInPlaceOfTheManifestOrABrickIsRefusedAtOnce) {
         ADD_FAILURE() << "a FIFO manifest loaded";
     } catch (const IoError& e) {
         EXPECT_NE(std::string(e.what()).find(kManifestName), std::string::npos) << e.what();
+    }
+}
+
+TEST(Manifest, ConvertRefusesASpacingTheManifestCouldNotHold) {
+    // A reader's spacing goes into the manifest: what load refuses, convert must not write.
+    test::TempDir tmp;
+    for (double bad : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
+        io::VolumeInfo info;
+        info.dims = {4, 4, 4};
+        info.sampleType = SampleType::UInt8;
+        info.spacing = {1, bad, 1};
+        io::MemoryReader reader(info, std::vector<std::byte>(64, std::byte{1}));
+        ConvertOptions o;
+        o.quiet = true;
+        EXPECT_THROW(convertVolume(reader, tmp.path / "s", o), FormatError) << bad;
+        EXPECT_FALSE(fs::exists(tmp.path / "s"));
+        EXPECT_FALSE(fs::exists(tmp.path / "s.partial"));
     }
 }

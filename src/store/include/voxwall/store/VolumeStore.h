@@ -43,6 +43,8 @@ class VolumeStore {
 
     const Manifest& manifest() const { return mManifest; }
     const std::filesystem::path& dir() const { return mDir; }
+    /// The store's folder as opened: read bricks through it (InputFile(dir, brickFileName(...))).
+    const std::shared_ptr<const Directory>& storeDir() const { return mStoreDir; }
 
     /// The level-k samples covering level-0 box `box0` (clamped to the volume): the level-k box
     /// is toLevel(box0, k) clamped to levelDims(k). threads == 0: all cores. Throws FormatError
