@@ -113,7 +113,8 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
                     "Bricks with all voxels <= V are not stored (default 0)");
     sub->add_option("--threshold", c->threshold,
                     "Zero detail coefficients with |c| <= T (lossy; default 0)");
-    sub->add_option("--threads", c->threads, "Worker threads (default: all cores)");
+    sub->add_option("--threads", c->threads, "Worker threads, 0..1024 (default 0: all cores)")
+        ->check(CLI::Range(0u, 1024u));
     sub->add_option("--zstd-level", c->zstdLevel, "zstd level for brick chunks (default 1)")
         ->check(CLI::Range(1, 19));
     sub->add_flag("--force", c->force, "Replace an existing store");

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstring>
 #include <future>
 #include <system_error>
@@ -47,6 +48,25 @@ std::vector<std::byte> niftiHeader(const store::Manifest& m, Vec3i dims, int lev
     return h;
 }
 
+// The partial file a signal must not leave behind: SIGINT / SIGTERM / SIGHUP delete it, then end
+// the process as the signal would have (a static buffer: a handler may only unlink and raise).
+char gPartialPath[4096];
+volatile std::sig_atomic_t gPartialArmed = 0;
+
+extern "C" void removePartialAndDie(int sig) {
+    if (gPartialArmed) ::unlink(gPartialPath);
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+}
+
+void armPartialRemoval(const fs::path& tmp) {
+    const std::string s = tmp.string();
+    if (s.size() >= sizeof gPartialPath) return;
+    std::memcpy(gPartialPath, s.c_str(), s.size() + 1);
+    gPartialArmed = 1;
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, removePartialAndDie);
+}
+
 class OutputFile {
   public:
     OutputFile(fs::path path, bool force)
@@ -56,12 +76,14 @@ class OutputFile {
             fail<IoError>(mPath, "already exists (use --force to replace it)");
         mFd = ::open(mTmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
         if (mFd < 0) fail<IoError>(mPath, "cannot create: {}", std::strerror(errno));
+        armPartialRemoval(mTmp);
     }
     ~OutputFile() {
         if (mFd >= 0) {
             ::close(mFd);
             ::unlink(mTmp.c_str());
         }
+        gPartialArmed = 0;
     }
     void write(std::span<const std::byte> data) {
         size_t done = 0;
@@ -75,6 +97,7 @@ class OutputFile {
     void commit() {
         const int fd = mFd;
         mFd = -1;
+        gPartialArmed = 0;  // from here on the file is renamed into place, or removed below
         if (::close(fd) != 0 || ::rename(mTmp.c_str(), mPath.c_str()) != 0) {
             ::unlink(mTmp.c_str());
             fail<IoError>(mPath, "cannot finish writing: {}", std::strerror(errno));
