@@ -214,9 +214,7 @@ Manifest Manifest::load(const Directory& dir) {
     in.readAt(0, std::as_writable_bytes(std::span(text.data(), text.size())));
     json j = json::parse(text, nullptr, false);
     if (j.is_discarded()) fail<FormatError>(file, "manifest is not valid JSON");
-    Manifest m = fromJson(j, file);
-    m.checkFirstBrick(dir);
-    return m;
+    return fromJson(j, file);
 }
 
 void Manifest::checkFirstBrick(const Directory& dir) const {

@@ -53,6 +53,7 @@ void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& re
 
 VolumeStore::VolumeStore(fs::path dir)
     : mDir(std::move(dir)), mStoreDir(openStoreDir(mDir)), mManifest(Manifest::load(*mStoreDir)) {
+    mManifest.checkFirstBrick(*mStoreDir);  // what readBox allocates for, shown by a real file
     // Indexed once: a box then touches only its own grid cells, whatever the store's size.
     mIndex.reserve(mManifest.bricks.size());
     for (size_t i = 0; i < mManifest.bricks.size(); ++i)

@@ -43,11 +43,12 @@ void writeManifest(const fs::path& store, const json& j) {
     std::ofstream(store / kManifestName) << j.dump(1);
 }
 
-// Manifest::load must fail with FormatError naming `mention` (the manifest unless said otherwise).
+// Opening the store for reading (Manifest::load, then the first brick) must fail with FormatError
+// naming `mention` (the manifest unless said otherwise).
 void expectCorrupt(const fs::path& store, const std::string& what,
                    const std::string& mention = kManifestName) {
     try {
-        Manifest::load(store);
+        VolumeStore{store};
         ADD_FAILURE() << what << ": loaded";
     } catch (const FormatError& e) {
         EXPECT_NE(std::string(e.what()).find(mention), std::string::npos)
@@ -200,7 +201,8 @@ TEST(Manifest, AFifoInPlaceOfTheManifestOrABrickIsRefusedAtOnce) {
     EXPECT_THROW(store.readLevel(0), IoError);
     fs::remove(brickFilePath(s, first));
     ASSERT_EQ(::mkfifo(brickFilePath(s, first).c_str(), 0644), 0);
-    EXPECT_THROW(Manifest::load(s), IoError);
+    EXPECT_THROW(VolumeStore{s}, IoError);
+    EXPECT_NO_THROW(Manifest::load(s));  // the manifest alone reads no brick
     fs::remove(s / kManifestName);
     ASSERT_EQ(::mkfifo((s / kManifestName).c_str(), 0644), 0);
     try {

@@ -72,8 +72,9 @@ struct Manifest {
 
     nlohmann::json toJson() const;
     static Manifest fromJson(const nlohmann::json& j, const std::filesystem::path& where);
-    /// Loads STORE/manifest.json and checks it (every count and size bounded, integers strict)
-    /// and the header of its first brick against it; IoError / FormatError naming the file.
+    /// Loads STORE/manifest.json and checks it (every count and size bounded, integers strict);
+    /// IoError / FormatError naming the file. Reads nothing else: `plan` and `info` need no
+    /// bricks; a reader checks its first brick (checkFirstBrick) before allocating for it.
     static Manifest load(const std::filesystem::path& storeDir);
     /// The same, from an open store folder (see openStoreDir).
     static Manifest load(const Directory& storeDir);
