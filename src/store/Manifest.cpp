@@ -30,7 +30,7 @@ json vecJson(Vec3i v) {
 int64_t intValue(const json& v, const std::string& what, const fs::path& where) {
     if (!v.is_number_integer() ||
         (v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(INT64_MAX)))
-        fail<FormatError>(where, "'{}' must be an integer, got {}", what, v.dump());
+        fail<FormatError>(where, "'{}' must be an integer below 2^63, got {}", what, v.dump());
     return v.get<int64_t>();
 }
 
