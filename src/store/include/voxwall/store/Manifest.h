@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,10 +20,18 @@
 #include "voxwall/core/Vec3.h"
 #include "voxwall/io/VolumeReader.h"
 
+namespace voxwall {
+class Directory;
+}
+
 namespace voxwall::store {
 
 inline constexpr int kFormatVersion = 1;
 inline constexpr const char* kManifestName = "manifest.json";
+/// Largest octree depth and number of wavelet levels a store may have (what convert writes):
+/// with dims bounded by checkDims they keep the grid, the padding and every brick size finite.
+inline constexpr int kMaxDepth = 8;
+inline constexpr int kMaxLevels = 8;
 
 struct BrickRecord {
     std::string path;                     ///< octant path, also the file name stem
@@ -63,11 +72,24 @@ struct Manifest {
 
     nlohmann::json toJson() const;
     static Manifest fromJson(const nlohmann::json& j, const std::filesystem::path& where);
-    /// Loads STORE/manifest.json; IoError / FormatError naming the file.
+    /// Loads STORE/manifest.json and checks it (every count and size bounded, integers strict);
+    /// IoError / FormatError naming the file. Reads nothing else: `plan` and `info` need no
+    /// bricks; a reader checks its first brick (checkFirstBrick) before allocating for it.
     static Manifest load(const std::filesystem::path& storeDir);
+    /// The same, from an open store folder (see openStoreDir).
+    static Manifest load(const Directory& storeDir);
+    /// FormatError / IoError naming the brick file unless the first stored brick's file has the
+    /// size, dims, levels and prefix sizes this manifest says (what readers allocate for).
+    void checkFirstBrick(const Directory& storeDir) const;
     void saveAtomic(const std::filesystem::path& storeDir) const;
 };
 
+/// Opens a store's folder; IoError "no such store" unless it is one. A reader that reads the
+/// manifest and the bricks through it sees one store even while convert --force replaces it.
+std::shared_ptr<const Directory> openStoreDir(const std::filesystem::path& storeDir);
+
+/// A record's brick file relative to the store folder: bricks/<path>.vxb
+std::filesystem::path brickFileName(const std::string& octant);
 /// The brick file of a record: STORE/bricks/<path>.vxb
 std::filesystem::path brickFilePath(const std::filesystem::path& storeDir,
                                     const std::string& octant);

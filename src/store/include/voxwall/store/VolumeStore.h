@@ -43,6 +43,8 @@ class VolumeStore {
 
     const Manifest& manifest() const { return mManifest; }
     const std::filesystem::path& dir() const { return mDir; }
+    /// The store's folder as opened: read bricks through it (InputFile(dir, brickFileName(...))).
+    const std::shared_ptr<const Directory>& storeDir() const { return mStoreDir; }
 
     /// The level-k samples covering level-0 box `box0` (clamped to the volume): the level-k box
     /// is toLevel(box0, k) clamped to levelDims(k). threads == 0: all cores. Throws FormatError
@@ -99,6 +101,9 @@ class VolumeStore {
     BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;
 
     std::filesystem::path mDir;
+    /// The store's folder, opened once: the manifest and every brick are read through it, so a
+    /// store replaced at mDir while this one reads is never mixed into it.
+    std::shared_ptr<const Directory> mStoreDir;
     Manifest mManifest;
     std::shared_ptr<BrickCache> mCache;
     std::unordered_map<int64_t, size_t> mIndex;  ///< linear grid index -> manifest.bricks slot
