@@ -48,22 +48,15 @@ void VolumeRenderer::setTransferFunction(const TransferFunction& tf) {
 }
 
 std::array<double, 2> VolumeRenderer::window() const {
-    if (mTf.window()) return *mTf.window();
-    auto r = mVolume.valueRange;
-    if (!(r[1] > r[0])) r = {r[0], r[0] + 1};
-    return r;
+    return windowOf(mVolume, mTf);
 }
 
 glm::dvec3 VolumeRenderer::worldScale() const {
-    const glm::dvec3 extent =
-        glm::dvec3(mVolume.dims.x, mVolume.dims.y, mVolume.dims.z) * mVolume.spacing;
-    return extent / std::max({extent.x, extent.y, extent.z});
+    return worldScaleOf(mVolume);
 }
 
 double VolumeRenderer::isoValue(const RenderParams& params) const {
-    if (params.iso) return *params.iso;
-    const auto w = window();
-    return (w[0] + mTf.halfOpacityPoint() * (w[1] - w[0])) / double(sampleMax(mVolume.sampleType));
+    return isoValueOf(mVolume, mTf, params);
 }
 
 int VolumeRenderer::lastPlaneCount() const {
@@ -72,75 +65,24 @@ int VolumeRenderer::lastPlaneCount() const {
 
 void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                             const RenderParams& params, Framebuffer& target) {
-    VOXWALL_CHECK(params.samplesPerVoxel > 0 && params.opacityUnit > 0);
+    const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
     DrawSetup s;
-    s.objectToClip = objectToClip;
-    s.clipToObject = glm::inverse(objectToClip);
-    s.texScale = texture.texScale();
-    s.texOffset = texture.texTranslation();
-    s.texelSize = 1.0 / glm::dvec3(texture.dims().x, texture.dims().y, texture.dims().z);
-    s.boxMin = glm::max(texture.p(), glm::dvec3(0.0));
-    s.boxMax = glm::min(texture.q(), glm::dvec3(1.0));
-    s.worldScale = worldScale();
-
-    // Eye: the object-space point (perspective) or direction (orthographic) that clip space
-    // sends to infinity along z; the same for every tile of a wall.
-    s.eye = s.clipToObject * glm::dvec4(0, 0, 1, 0);
-    const glm::dvec4 row2(objectToClip[0][2], objectToClip[1][2], objectToClip[2][2],
-                          objectToClip[3][2]);
-    const glm::dvec4 row3(objectToClip[0][3], objectToClip[1][3], objectToClip[2][3],
-                          objectToClip[3][3]);
-    const bool perspective = glm::length(glm::dvec3(row3)) > 1e-12 * glm::length(glm::dvec3(row2));
-    if (perspective) {
-        // Planes of constant eye depth: clip w grows with depth.
-        s.planeNormal = glm::dvec3(row3);
-    } else {
-        s.eye.w = 0;
-        s.planeNormal = glm::dvec3(row2);  // NDC z grows with depth
-        if (glm::dot(s.planeNormal, glm::dvec3(s.eye)) < 0) s.eye = -s.eye;
-    }
-    // Plane spacing: 1/samplesPerVoxel of this level's smallest voxel edge, in volume units.
-    const glm::dvec3 texelWorld = texture.texelSize() * s.worldScale;
-    const double step =
-        std::min({texelWorld.x, texelWorld.y, texelWorld.z}) / params.samplesPerVoxel;
-    s.planeDc = step * glm::length(s.planeNormal / s.worldScale);
-    // Anchored at the volume centre, half a step off it, so a stack is symmetric about it.
-    s.planeC0 = glm::dot(s.planeNormal, glm::dvec3(0.5)) + 0.5 * s.planeDc;
-
-    const auto w = window();
-    const double vmax = sampleMax(texture.sampleType());
-    s.window = {vmax / (w[1] - w[0]), -w[0] / (w[1] - w[0])};
-    s.opacityUnit = params.opacityUnit;
-    s.mode = params.mode;
-    s.iso = isoValue(params);
-    {
-        const double u = (s.iso * vmax - w[0]) / (w[1] - w[0]);
-        const auto c = mTf.sample(u);
-        s.isoColor = {c[0], c[1], c[2]};
-        if (c[0] + c[1] + c[2] < 0.05f) s.isoColor = glm::dvec3(0.9);  // a black TF would hide it
-    }
-    s.opaque = params.earlyTermination ? RenderParams::kOpaque : 2.0;
+    static_cast<Sampling&>(s) =
+        planSampling(mVolume, mTf, level, objectToClip, params, target.width(), target.height());
     s.volumeTex = texture.id();
     s.lutTex = mImpl->lut.get();
-    if (!perspective && params.mode == Mode::Composite) {
-        // Every ray has the same step: correct the table once instead of every sample.
-        const glm::dvec3 fwd(s.eye);
-        const double len =
-            s.planeDc * glm::length(fwd * s.worldScale) / glm::dot(s.planeNormal, fwd);
-        if (len != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
-            std::vector<std::array<float, 4>> lut = mTf.lut();
-            for (auto& e : lut)
-                e[3] = float(1.0 - std::pow(std::max(1.0 - e[3], 0.0), len / params.opacityUnit));
+    if (s.lutStep > 0) {
+        if (s.lutStep != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
+            const auto lut = correctedLut(mTf, s.lutStep, params.opacityUnit);
             glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize,
                                 GL_RGBA, GL_FLOAT, lut.data());
-            mImpl->lutStep = len;
+            mImpl->lutStep = s.lutStep;
             mImpl->lutUnit = params.opacityUnit;
         }
         s.lutTex = mImpl->lutCorrected.get();
-        s.lutStep = len;
     }
-    s.width = target.width();
-    s.height = target.height();
+    const auto w = window();
+    const double vmax = sampleMax(texture.sampleType());
     texture.setInterpolation(params.interpolation);
 
     if (mEmptySpace && params.emptySpaceSkipping && params.method == Method::Raycast &&

@@ -13,18 +13,11 @@
 #include "voxwall/render/EmptySpaceMap.h"
 #include "voxwall/render/Framebuffer.h"
 #include "voxwall/render/RenderParams.h"
+#include "voxwall/render/Sampling.h"
 #include "voxwall/render/TransferFunction.h"
 #include "voxwall/render/VolumeTexture.h"
 
 namespace voxwall::render {
-
-/// What is known about the volume as a whole.
-struct VolumeInfo {
-    Vec3i dims;  ///< level-0 voxels
-    glm::dvec3 spacing{1.0};
-    SampleType sampleType = SampleType::UInt8;
-    std::array<double, 2> valueRange{0, 255};  ///< stored values; the default window
-};
 
 class VolumeRenderer {
   public:

@@ -1,0 +1,319 @@
+// CpuRayCaster.cpp — the per-ray loop of the GL ray caster (Shaders.h kRaycastFragment), in C++,
+// templated on sample type, interpolation and mode so that the per-sample branches fold away.
+#include "voxwall/render/CpuRayCaster.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+
+#include "voxwall/core/Error.h"
+
+namespace voxwall::render {
+
+namespace {
+
+constexpr int kBlock = 16;  // pixels per block edge: a block is one work item
+constexpr int kLut = TransferFunction::kLutSize;
+
+/// The samples of one level volume, read with GL's texture conventions in texel coordinates
+/// (texel centre i at coordinate i; clamp to edge).
+template <class T>
+struct Texels {
+    const T* data;
+    int nx, ny, nz;
+    size_t sy, sz;
+
+    float at(int x, int y, int z) const {
+        return float(data[size_t(x) + size_t(y) * sy + size_t(z) * sz]);
+    }
+
+    float nearest(glm::vec3 s) const {
+        const int x = std::clamp(int(std::floor(s.x + 0.5f)), 0, nx - 1);
+        const int y = std::clamp(int(std::floor(s.y + 0.5f)), 0, ny - 1);
+        const int z = std::clamp(int(std::floor(s.z + 0.5f)), 0, nz - 1);
+        return at(x, y, z);
+    }
+
+    float linear(glm::vec3 s) const {
+        const float x = std::clamp(s.x, 0.0f, float(nx - 1));
+        const float y = std::clamp(s.y, 0.0f, float(ny - 1));
+        const float z = std::clamp(s.z, 0.0f, float(nz - 1));
+        const int x0 = int(x), y0 = int(y), z0 = int(z);
+        const float fx = x - float(x0), fy = y - float(y0), fz = z - float(z0);
+        const size_t dx = x0 + 1 < nx ? 1 : 0, dy = y0 + 1 < ny ? sy : 0, dz = z0 + 1 < nz ? sz : 0;
+        const T* p = data + size_t(x0) + size_t(y0) * sy + size_t(z0) * sz;
+        const float c00 = float(p[0]) + fx * (float(p[dx]) - float(p[0]));
+        const float c10 = float(p[dy]) + fx * (float(p[dy + dx]) - float(p[dy]));
+        const float c01 = float(p[dz]) + fx * (float(p[dz + dx]) - float(p[dz]));
+        const float c11 = float(p[dz + dy]) + fx * (float(p[dz + dy + dx]) - float(p[dz + dy]));
+        const float c0 = c00 + fy * (c10 - c00);
+        const float c1 = c01 + fy * (c11 - c01);
+        return c0 + fz * (c1 - c0);
+    }
+
+    template <bool kLinear>
+    float sample(glm::vec3 s) const {
+        if constexpr (kLinear)
+            return linear(s);
+        else
+            return nearest(s);
+    }
+};
+
+/// The LUT as GL reads it: u in [0, 1] at entry u * (kLut - 1), linear between entries.
+struct Lut {
+    const std::array<float, 4>* e;
+    glm::vec4 operator()(float u) const {
+        const float f = std::clamp(u, 0.0f, 1.0f) * float(kLut - 1);
+        const int i = std::min(int(f), kLut - 2);
+        const float w = f - float(i);
+        const auto& a = e[i];
+        const auto& b = e[i + 1];
+        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]),
+                a[3] + w * (b[3] - a[3])};
+    }
+};
+
+/// Everything the per-ray loop reads, in float as the GL shader has it.
+struct RayContext {
+    Sampling s;
+    glm::vec3 texA, texB;  ///< texel coordinate of object point x: x * texA + texB
+    glm::vec3 boxMin, boxMax, worldScale, planeNormal, gridScale, isoColor;
+    glm::ivec3 gridSize;
+    float c0, dc, opaque, opacityUnit, vScale, vOffset, isoRaw, gradScale;
+    const uint8_t* visible = nullptr;  ///< nullptr: no skipping
+    Lut lut;
+};
+
+glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
+    const glm::vec3 v = -glm::normalize(d * c.worldScale);
+    if (glm::dot(g, g) < 1e-12f) return c.isoColor * 0.6f;
+    const glm::vec3 n = -glm::normalize(g);
+    const float diffuse = std::abs(glm::dot(n, v));
+    const float specular = std::pow(diffuse, 40.0f);
+    return c.isoColor * (0.2f + 0.8f * diffuse) + glm::vec3(0.25f * specular);
+}
+
+/// Ray parameter where the ray leaves empty-space cell `cell`.
+float cellExit(const RayContext& c, glm::vec3 o, glm::vec3 d, glm::ivec3 cell) {
+    const glm::vec3 lo = glm::vec3(cell) / c.gridScale, hi = glm::vec3(cell + 1) / c.gridScale;
+    const glm::vec3 t = (glm::mix(lo, hi, glm::step(glm::vec3(0.0f), d)) - o) / d;
+    return std::min({t.x, t.y, t.z});
+}
+
+/// One ray through viewport point (fx, fy) (pixel centres at +0.5); premultiplied RGBA.
+template <class T, bool kLinear, Mode kMode>
+glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, float fx, float fy,
+                  uint64_t& samples) {
+    const glm::dvec2 ndc(fx / c.s.width * 2.0 - 1.0, fy / c.s.height * 2.0 - 1.0);
+    const glm::dvec4 a = c.s.clipToObject * glm::dvec4(ndc, -1.0, 1.0);
+    const glm::dvec4 b = c.s.clipToObject * glm::dvec4(ndc, 1.0, 1.0);
+    const glm::dvec3 od = glm::dvec3(a) / a.w;
+    glm::dvec3 dd = glm::dvec3(b) / b.w - od;  // t in [0, 1] spans near to far
+    for (int i = 0; i < 3; ++i)
+        if (std::abs(dd[i]) < 1e-9) dd[i] = 1e-9;
+    const glm::vec3 o(od), d(dd);
+    const glm::vec3 t0 = (c.boxMin - o) / d, t1 = (c.boxMax - o) / d;
+    const glm::vec3 tlo = glm::min(t0, t1), thi = glm::max(t0, t1);
+    const float tEnter = std::max({tlo.x, tlo.y, tlo.z, 0.0f});
+    const float tExit = std::min({thi.x, thi.y, thi.z, 1.0f});
+    if (tEnter >= tExit) return glm::vec4(0.0f);
+
+    const float so = glm::dot(c.planeNormal, o), sd = glm::dot(c.planeNormal, d);
+    int k = int(std::ceil((so + tEnter * sd - c.c0) / c.dc));
+    const int kEnd = int(std::floor((so + tExit * sd - c.c0) / c.dc));
+    const float len = c.dc * glm::length(d * c.worldScale) / sd;
+    const float lenUnits = len / c.opacityUnit;
+    const glm::vec3 texO = o * c.texA + c.texB, texD = d * c.texA;
+    glm::vec4 acc(0.0f);
+    float vMax = 0, tPrev = -1, vPrev = 0;
+    glm::ivec3 lastCell(-1);
+    int taken = 0;
+    for (int guard = 0; k <= kEnd && guard < 65536; ++guard) {
+        const float t = (c.c0 + float(k) * c.dc - so) / sd;
+        if constexpr (kMode != Mode::Mip) {
+            if (c.visible) {
+                const glm::ivec3 cell =
+                    glm::clamp(glm::ivec3(glm::floor((o + t * d) * c.gridScale)), glm::ivec3(0),
+                               c.gridSize - 1);
+                if (cell != lastCell &&
+                    !c.visible[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) *
+                                   size_t(c.gridSize.x) +
+                               size_t(cell.x)]) {
+                    const float tc = cellExit(c, o, d, cell);
+                    k = std::max(k + 1, int(std::ceil((so + tc * sd - c.c0) / c.dc)));
+                    tPrev = -1;
+                    continue;
+                }
+                lastCell = cell;
+            }
+        }
+        const float raw = vol.template sample<kLinear>(texO + t * texD);
+        ++taken;
+        if constexpr (kMode == Mode::Composite) {
+            const glm::vec4 col = c.lut(raw * c.vScale + c.vOffset);
+            if (col.a > 0) {
+                const float al = c.s.lutStep > 0
+                                     ? col.a
+                                     : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
+                acc += (1.0f - acc.a) * glm::vec4(glm::vec3(col) * al, al);
+                if (acc.a >= c.opaque) break;
+            }
+        } else if constexpr (kMode == Mode::Mip) {
+            vMax = std::max(vMax, raw);
+        } else {
+            if (raw >= c.isoRaw) {
+                // Refine the crossing between the previous sample and this one.
+                const float th = tPrev >= 0 && raw > vPrev
+                                     ? tPrev + (t - tPrev) * (c.isoRaw - vPrev) / (raw - vPrev)
+                                     : t;
+                const glm::vec3 p = texO + th * texD;
+                const glm::vec3 g(vol.template sample<kLinear>(p + glm::vec3(1, 0, 0)) -
+                                      vol.template sample<kLinear>(p - glm::vec3(1, 0, 0)),
+                                  vol.template sample<kLinear>(p + glm::vec3(0, 1, 0)) -
+                                      vol.template sample<kLinear>(p - glm::vec3(0, 1, 0)),
+                                  vol.template sample<kLinear>(p + glm::vec3(0, 0, 1)) -
+                                      vol.template sample<kLinear>(p - glm::vec3(0, 0, 1)));
+                // GL's gradient: normalized values over texture coordinates, in volume units.
+                const glm::vec3 gw = g * c.gradScale * 0.5f * glm::vec3(vol.nx, vol.ny, vol.nz) *
+                                     glm::vec3(c.s.texScale) / c.worldScale;
+                acc = glm::vec4(shade(c, gw, d), 1.0f);
+                break;
+            }
+        }
+        tPrev = t;
+        vPrev = raw;
+        ++k;
+    }
+    samples += uint64_t(taken);
+    if constexpr (kMode == Mode::Mip) {
+        const glm::vec4 col = c.lut(vMax * c.vScale + c.vOffset);
+        acc = col.a > 0 ? glm::vec4(glm::vec3(col), 1.0f) : glm::vec4(0.0f);
+    }
+    return acc;
+}
+
+template <class T, bool kLinear, Mode kMode>
+uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, FloatImage& target) {
+    uint64_t samples = 0;
+    const int x1 = std::min(bx + kBlock, target.width), y1 = std::min(by + kBlock, target.height);
+    for (int py = by; py < y1; ++py) {           // py counts from the bottom, as gl_FragCoord does
+        const int row = target.height - 1 - py;  // images go top-down
+        for (int px = bx; px < x1; ++px) {
+            const glm::vec4 src =
+                castRay<T, kLinear, kMode>(c, vol, float(px) + 0.5f, float(py) + 0.5f, samples);
+            float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
+            const float keep = 1.0f - src.a;
+            for (int i = 0; i < 4; ++i) dst[i] = src[i] + keep * dst[i];
+        }
+    }
+    return samples;
+}
+
+}  // namespace
+
+CpuRayCaster::CpuRayCaster(VolumeInfo volume, ThreadPool* pool)
+    : mVolume(volume), mPool(pool ? pool : &ThreadPool::shared()) {
+    VOXWALL_CHECK(volume.dims.x > 0 && volume.dims.y > 0 && volume.dims.z > 0);
+}
+
+void CpuRayCaster::setTransferFunction(const TransferFunction& tf) {
+    mTf = tf;
+    mVisibleKey = {};
+    mCorrectedStep = -1;
+}
+
+void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte> samples,
+                          const glm::dmat4& objectToClip, const RenderParams& params,
+                          FloatImage& target) {
+    VOXWALL_CHECK(samples.size() == size_t(level.dims.product()) * sampleBytes(level.sampleType));
+    VOXWALL_CHECK(target.width > 0 && target.height > 0 &&
+                  target.rgba.size() == size_t(target.width) * size_t(target.height) * 4);
+    RayContext c;
+    c.s = planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height);
+    const Sampling& s = c.s;
+    const glm::dvec3 n(level.dims.x, level.dims.y, level.dims.z);
+    c.texA = glm::vec3(s.texScale * n);
+    c.texB = glm::vec3(s.texOffset * n - 0.5);
+    c.boxMin = glm::vec3(s.boxMin);
+    c.boxMax = glm::vec3(s.boxMax);
+    c.worldScale = glm::vec3(s.worldScale);
+    c.planeNormal = glm::vec3(s.planeNormal);
+    c.c0 = float(s.planeC0);
+    c.dc = float(s.planeDc);
+    c.opaque = float(s.opaque);
+    c.opacityUnit = float(s.opacityUnit);
+    c.isoColor = glm::vec3(s.isoColor);
+    const double vmax = sampleMax(level.sampleType);
+    // Classification works on raw sample values: u = raw / vmax * window.x + window.y.
+    c.vScale = float(s.window.x / vmax);
+    c.vOffset = float(s.window.y);
+    c.isoRaw = float(s.iso * vmax);
+    c.gradScale = float(1.0 / vmax);
+
+    if (s.lutStep > 0) {
+        if (s.lutStep != mCorrectedStep || params.opacityUnit != mCorrectedUnit) {
+            mCorrected = correctedLut(mTf, s.lutStep, params.opacityUnit);
+            mCorrectedStep = s.lutStep;
+            mCorrectedUnit = params.opacityUnit;
+        }
+        c.lut.e = mCorrected.data();
+    } else {
+        c.lut.e = mTf.lut().data();
+    }
+
+    // The same cells, visibility and skipping rule as the GL ray caster.
+    if (mEmptySpace && params.emptySpaceSkipping && params.mode != Mode::Mip) {
+        const auto w = windowOf(mVolume, mTf);
+        const std::array<double, 4> key{double(params.mode) + 1, s.iso, w[0], w[1]};
+        if (key != mVisibleKey) {
+            mVisible = mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax);
+            mVisibleKey = key;
+        }
+        const Vec3i g = mEmptySpace->grid(), cs = mEmptySpace->cellSize(), d = mEmptySpace->dims();
+        c.gridScale =
+            glm::vec3(float(d.x) / float(cs.x), float(d.y) / float(cs.y), float(d.z) / float(cs.z));
+        c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
+        c.visible = mVisible.data();
+    }
+
+    const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
+    std::atomic<uint64_t> total{0};
+    auto run = [&]<class T>(const T* data) {
+        const Texels<T> vol{data,
+                            int(level.dims.x),
+                            int(level.dims.y),
+                            int(level.dims.z),
+                            size_t(level.dims.x),
+                            size_t(level.dims.x * level.dims.y)};
+        auto draw = [&]<bool kLinear, Mode kMode>() {
+            mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
+                const int bx = int(i % size_t(bw)) * kBlock, by = int(i / size_t(bw)) * kBlock;
+                total += drawBlock<T, kLinear, kMode>(c, vol, bx, by, target);
+            });
+        };
+        const bool linear = params.interpolation == Interpolation::Linear;
+        switch (params.mode) {
+            case Mode::Composite:
+                linear ? draw.template operator()<true, Mode::Composite>()
+                       : draw.template operator()<false, Mode::Composite>();
+                break;
+            case Mode::Mip:
+                linear ? draw.template operator()<true, Mode::Mip>()
+                       : draw.template operator()<false, Mode::Mip>();
+                break;
+            case Mode::Iso:
+                linear ? draw.template operator()<true, Mode::Iso>()
+                       : draw.template operator()<false, Mode::Iso>();
+                break;
+        }
+    };
+    if (level.sampleType == SampleType::UInt8)
+        run(reinterpret_cast<const uint8_t*>(samples.data()));
+    else
+        run(reinterpret_cast<const uint16_t*>(samples.data()));
+    mLastSamples = total;
+}
+
+}  // namespace voxwall::render

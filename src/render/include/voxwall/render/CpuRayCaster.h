@@ -1,0 +1,65 @@
+// voxwall/render/CpuRayCaster.h — the CPU backend: ray casting of a level volume straight from
+// its uint8/uint16 samples (no float copy, no GL), on every core.
+//
+// It draws from the same Sampling plan as the GL backend (Sampling.h): rays through pixel
+// centres, samples where the shared plane stack cuts each ray, GL's texture conventions
+// (trilinear with clamp-to-edge, texel centres at (i + 0.5) / n; a 1024-entry LUT read
+// linearly), the same opacity correction, early ray termination and empty-space skipping over
+// the same cell map, so a tile looks the same whichever backend drew it. The image is split into
+// 16 x 16 pixel blocks shared out over a thread pool; each block composites over what the target
+// holds, like GL's (ONE, ONE_MINUS_SRC_ALPHA) blend.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/EmptySpaceMap.h"
+#include "voxwall/render/Image.h"
+#include "voxwall/render/RenderParams.h"
+#include "voxwall/render/Sampling.h"
+#include "voxwall/render/TransferFunction.h"
+
+namespace voxwall::render {
+
+class CpuRayCaster {
+  public:
+    /// pool: the threads to draw with (nullptr: ThreadPool::shared(), one per core).
+    explicit CpuRayCaster(VolumeInfo volume, ThreadPool* pool = nullptr);
+
+    const VolumeInfo& volume() const { return mVolume; }
+    void setTransferFunction(const TransferFunction& tf);
+    const TransferFunction& transferFunction() const { return mTf; }
+    /// Cell value ranges for empty-space skipping; none: no skipping.
+    void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) {
+        mEmptySpace = std::move(map);
+        mVisibleKey = {};
+    }
+
+    /// Draws the level volume `samples` (x fastest, level.dims voxels of level.sampleType) seen
+    /// through objectToClip, over target (premultiplied RGBA, rows top-down; its size is the
+    /// viewport). Method::Slice is drawn by ray casting: it samples the same planes.
+    void render(const LevelPlacement& level, std::span<const std::byte> samples,
+                const glm::dmat4& objectToClip, const RenderParams& params, FloatImage& target);
+
+    /// Samples taken in the last render() (for samples-per-second figures).
+    uint64_t lastSampleCount() const { return mLastSamples; }
+
+  private:
+    VolumeInfo mVolume;
+    TransferFunction mTf;
+    ThreadPool* mPool;
+    std::shared_ptr<EmptySpaceMap> mEmptySpace;
+    std::vector<uint8_t> mVisible;                 ///< the map's visibility for mVisibleKey
+    std::array<double, 4> mVisibleKey{};           ///< mode, iso, window
+    std::vector<std::array<float, 4>> mCorrected;  ///< LUT corrected for mCorrectedStep
+    double mCorrectedStep = -1, mCorrectedUnit = -1;
+    uint64_t mLastSamples = 0;
+};
+
+}  // namespace voxwall::render

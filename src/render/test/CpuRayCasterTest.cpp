@@ -1,0 +1,218 @@
+// CpuRayCasterTest.cpp — the CPU backend: the GL tests' analytic cases with the same tolerances,
+// and the same tile drawn by both backends.
+#include "voxwall/render/CpuRayCaster.h"
+
+#include <cmath>
+
+#include "RenderTestUtil.h"
+#include "voxwall/view/WallPlan.h"
+
+namespace voxwall::render::test {
+namespace {
+
+RenderParams params(Mode mode = Mode::Composite) {
+    RenderParams p;
+    p.method = Method::Raycast;
+    p.mode = mode;
+    return p;
+}
+
+/// renderVolume (RenderTestUtil.h) on the CPU backend: no GL context is made.
+FloatImage renderCpu(const std::vector<std::byte>& samples, Vec3i dims, const TransferFunction& tf,
+                     const RenderParams& p, const glm::dmat4& objectToClip, int w, int h,
+                     SampleType type = SampleType::UInt8) {
+    const double vmax = sampleMax(type);
+    VolumeInfo info{dims, glm::dvec3(1.0), type, {0, vmax}};
+    CpuRayCaster caster(info);
+    caster.setTransferFunction(tf);
+    caster.setEmptySpaceMap(
+        std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromSamples(dims, type, samples, 8)));
+    FloatImage img{w, h, std::vector<float>(size_t(w) * size_t(h) * 4, 0.0f)};
+    caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), samples, objectToClip, p, img);
+    return img;
+}
+
+glm::dmat4 obliqueView(view::Projection proj, int w = 64, int h = 64) {
+    view::ViewParams v;
+    v.rotateDeg = {30, -35, 10};
+    v.projection = proj;
+    return view::tileView(gridWall(1, 1, w, h), v, {1, 1, 1}, 0, 0).objectToClip;
+}
+
+double meanDiff(const Image& a, const Image& b) {
+    double sum = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) sum += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
+    return sum / double(a.rgba.size());
+}
+
+// As ConstantCubeFaceOnHasAnalyticOpacity for GL: opacity 1 - exp(-tau L) with L = 1.
+TEST(CpuRayCaster, ConstantCubeFaceOnHasAnalyticOpacity) {
+    const Vec3i dims{32, 32, 32};
+    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
+    for (float alpha : {0.002f, 0.01f}) {
+        const RenderParams p = params();
+        const auto img = renderCpu(vol, dims, constantTf(alpha), p, faceOn(), 32, 32);
+        const double tau = -std::log(1.0 - alpha) / p.opacityUnit;
+        const double expected = 1.0 - std::exp(-tau * 1.0);
+        EXPECT_NEAR(img.at(16, 16)[3], expected, 0.002) << "alpha " << alpha;
+        EXPECT_NEAR(img.at(16, 16)[0], expected, 0.002);
+        EXPECT_NEAR(img.at(1, 30)[3], expected, 0.002);
+    }
+}
+
+// The same in perspective: the per-sample correction (pow) instead of the corrected table. A
+// ray through the centre of a face-on perspective view crosses L = 1 as well.
+TEST(CpuRayCaster, ConstantCubeInPerspectiveHasAnalyticOpacityOnAxis) {
+    const Vec3i dims{32, 32, 32};
+    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
+    view::ViewParams v;
+    v.projection = view::Projection::Perspective;
+    const auto m = view::tileView(gridWall(1, 1, 32, 32), v, {1, 1, 1}, 0, 0).objectToClip;
+    const float alpha = 0.01f;
+    const RenderParams p = params();
+    const auto img = renderCpu(vol, dims, constantTf(alpha), p, m, 32, 32);
+    const double expected = 1.0 - std::exp(std::log(1.0 - alpha) / p.opacityUnit);
+    // Pixel (16, 16)'s centre is half a pixel off the axis: the path differs by < 1e-4.
+    EXPECT_NEAR(img.at(16, 16)[3], expected, 0.002);
+}
+
+TEST(CpuRayCaster, MipOfOneBrightVoxelLightsExactlyItsPixels) {
+    const Vec3i dims{16, 16, 16};
+    const auto vol = makeVolume(
+        dims, [](auto x, auto y, auto z) { return uint8_t(x == 5 && y == 9 && z == 3 ? 255 : 0); });
+    RenderParams p = params(Mode::Mip);
+    p.interpolation = Interpolation::Nearest;
+    const auto img = renderCpu(vol, dims, TransferFunction::preset("gray"), p, faceOn(), 32, 32);
+    int lit = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+            const bool expectLit = x / 2 == 5 && (31 - y) / 2 == 9;
+            const float v = img.at(x, y)[0];
+            if (expectLit)
+                EXPECT_NEAR(v, 1.0, 1e-3) << x << "," << y;
+            else
+                EXPECT_EQ(v, 0.0f) << x << "," << y;
+            lit += v > 0;
+        }
+    EXPECT_EQ(lit, 4);
+}
+
+TEST(CpuRayCaster, EmptyVolumeRendersBackground) {
+    const Vec3i dims{16, 16, 16};
+    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(0); });
+    for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+        const auto img =
+            renderCpu(vol, dims, TransferFunction::preset("gray"), params(mode), faceOn(), 24, 24);
+        const Image out = img.toImage({0.2f, 0.4f, 0.6f});
+        for (int y = 0; y < 24; ++y)
+            for (int x = 0; x < 24; ++x) {
+                ASSERT_EQ(out.at(x, y)[0], 51) << modeName(mode);
+                ASSERT_EQ(out.at(x, y)[2], 153) << modeName(mode);
+            }
+    }
+}
+
+// A cone of values falling linearly from the centre, v = 255 (1 - r / 24): the iso surface at
+// v = 0.5 is the sphere r = 12 voxels. Face-on, one pixel per voxel, it covers pi r^2 pixels,
+// and the pixel at its centre faces the headlight (diffuse 1: colour + 0.25 specular).
+TEST(CpuRayCaster, IsoSurfaceOfASphereHasItsRadius) {
+    const Vec3i dims{48, 48, 48};
+    const auto vol = makeVolume(dims, [](int64_t x, int64_t y, int64_t z) {
+        const double r =
+            std::sqrt((x + 0.5 - 24) * (x + 0.5 - 24) + (y + 0.5 - 24) * (y + 0.5 - 24) +
+                      (z + 0.5 - 24) * (z + 0.5 - 24));
+        return uint8_t(std::lround(std::clamp(255.0 * (1.0 - r / 24.0), 0.0, 255.0)));
+    });
+    RenderParams p = params(Mode::Iso);
+    p.iso = 0.5;
+    const auto img = renderCpu(vol, dims, TransferFunction::preset("gray"), p, faceOn(), 48, 48);
+    int lit = 0;
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 48; ++x) lit += img.at(x, y)[3] > 0.5f;
+    const double expected = M_PI * 12.0 * 12.0;  // 452 pixels
+    EXPECT_NEAR(lit, expected, 0.04 * expected);
+    // The gray TF's colour at 0.5 is 0.5: centre pixel 0.5 * 1.0 + 0.25.
+    EXPECT_NEAR(img.at(24, 24)[0], 0.75, 0.03);
+    EXPECT_NEAR(img.at(24, 24)[3], 1.0, 1e-6);
+    // Away from the centre the surface tilts away: darker, as diffuse = cos(angle).
+    EXPECT_LT(img.at(24 + 10, 24)[0], img.at(24, 24)[0] - 0.1f);
+}
+
+// The whole point of one Sampling plan: the CPU and GL ray casters draw the same tile. Issue
+// 13's tolerance: mean difference <= 2/255 and PSNR >= 40 dB, every mode, both projections.
+TEST(CpuRayCaster, AgreesWithTheGlRayCaster) {
+    const Vec3i dims{48, 48, 48};
+    const auto vol = smoothBlobs(dims);
+    const auto tf = TransferFunction::preset("hot");
+    for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+        for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+            const auto m = obliqueView(proj);
+            const Image gl = renderVolume(vol, dims, tf, params(mode), m, 64, 64).toImage();
+            const Image cpu = renderCpu(vol, dims, tf, params(mode), m, 64, 64).toImage();
+            const std::string what = fmt::format("{} {}", modeName(mode), int(proj));
+            EXPECT_LE(meanDiff(gl, cpu), 2.0) << what;
+            EXPECT_GE(psnr(gl, cpu), 40.0) << what;
+            int lit = 0;
+            for (size_t i = 0; i < cpu.rgba.size(); i += 4) lit += cpu.rgba[i] > 30;
+            EXPECT_GT(lit, 200) << what;  // a real picture, not two black squares
+        }
+}
+
+TEST(CpuRayCaster, SkippingAndEarlyTerminationDoNotChangeThePicture) {
+    const Vec3i dims{48, 48, 48};
+    const auto vol = smoothBlobs(dims);
+    const auto m = obliqueView(view::Projection::Orthographic);
+    const auto tf = TransferFunction::preset("ct-soft");
+    RenderParams fast = params(), slow = fast;
+    slow.emptySpaceSkipping = false;
+    slow.earlyTermination = false;
+    for (Mode mode : {Mode::Composite, Mode::Iso}) {
+        fast.mode = slow.mode = mode;
+        const Image a = renderCpu(vol, dims, tf, fast, m, 64, 64).toImage();
+        const Image b = renderCpu(vol, dims, tf, slow, m, 64, 64).toImage();
+        EXPECT_LE(maxDiff(a, b), 1) << modeName(mode);
+    }
+}
+
+// uint16 samples v * 257 are the uint8 volume v scaled to the wider type: the same picture.
+TEST(CpuRayCaster, Uint16SamplesRenderLikeTheirUint8Equivalent) {
+    const Vec3i dims{32, 32, 32};
+    const auto vol8 = smoothBlobs(dims);
+    std::vector<std::byte> vol16(vol8.size() * 2);
+    for (size_t i = 0; i < vol8.size(); ++i) {
+        const uint16_t v = uint16_t(uint16_t(vol8[i]) * 257);
+        std::memcpy(&vol16[i * 2], &v, 2);
+    }
+    const auto m = obliqueView(view::Projection::Perspective);
+    const auto tf = TransferFunction::preset("hot");
+    for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+        const Image a = renderCpu(vol8, dims, tf, params(mode), m, 48, 48).toImage();
+        const Image b =
+            renderCpu(vol16, dims, tf, params(mode), m, 48, 48, SampleType::UInt16).toImage();
+        EXPECT_LE(maxDiff(a, b), 1) << modeName(mode);
+    }
+}
+
+// A tile's picture does not depend on how many threads drew it (blocks are independent).
+TEST(CpuRayCaster, OneThreadAndManyDrawTheSamePicture) {
+    const Vec3i dims{32, 32, 32};
+    const auto vol = smoothBlobs(dims);
+    const auto m = obliqueView(view::Projection::Perspective, 70, 50);
+    VolumeInfo info{dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}};
+    ThreadPool one(1), four(4);
+    std::vector<float> pictures[2];
+    int i = 0;
+    for (ThreadPool* pool : {&one, &four}) {
+        CpuRayCaster caster(info, pool);
+        caster.setTransferFunction(TransferFunction::preset("mri"));
+        FloatImage img{70, 50, std::vector<float>(70 * 50 * 4, 0.0f)};
+        caster.render(placeLevel(SampleType::UInt8, 0, {{0, 0, 0}, dims}, dims), vol, m, params(),
+                      img);
+        EXPECT_GT(caster.lastSampleCount(), 70u * 50u);
+        pictures[i++] = img.rgba;
+    }
+    EXPECT_EQ(pictures[0], pictures[1]);
+}
+
+}  // namespace
+}  // namespace voxwall::render::test
