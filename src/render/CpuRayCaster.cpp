@@ -28,17 +28,19 @@ struct Texels {
         return float(data[size_t(x) + size_t(y) * sy + size_t(z) * sz]);
     }
 
+    // Clamping with min/max (not std::clamp, not floor: both compile to branches or libm calls
+    // without SSE4.1) keeps the per-sample code branch-free; coordinates are >= 0 after the
+    // clamp, so truncation is floor.
+    static float clampTo(float v, int n) { return std::min(std::max(v, 0.0f), float(n - 1)); }
+
     float nearest(glm::vec3 s) const {
-        const int x = std::clamp(int(std::floor(s.x + 0.5f)), 0, nx - 1);
-        const int y = std::clamp(int(std::floor(s.y + 0.5f)), 0, ny - 1);
-        const int z = std::clamp(int(std::floor(s.z + 0.5f)), 0, nz - 1);
+        const int x = int(clampTo(s.x + 0.5f, nx)), y = int(clampTo(s.y + 0.5f, ny));
+        const int z = int(clampTo(s.z + 0.5f, nz));
         return at(x, y, z);
     }
 
     float linear(glm::vec3 s) const {
-        const float x = std::clamp(s.x, 0.0f, float(nx - 1));
-        const float y = std::clamp(s.y, 0.0f, float(ny - 1));
-        const float z = std::clamp(s.z, 0.0f, float(nz - 1));
+        const float x = clampTo(s.x, nx), y = clampTo(s.y, ny), z = clampTo(s.z, nz);
         const int x0 = int(x), y0 = int(y), z0 = int(z);
         const float fx = x - float(x0), fy = y - float(y0), fz = z - float(z0);
         const size_t dx = x0 + 1 < nx ? 1 : 0, dy = y0 + 1 < ny ? sy : 0, dz = z0 + 1 < nz ? sz : 0;
@@ -62,16 +64,39 @@ struct Texels {
 };
 
 /// The LUT as GL reads it: u in [0, 1] at entry u * (kLut - 1), linear between entries.
+/// `alpha`, where set, replaces the table's alpha (one corrected for a step length).
 struct Lut {
-    const std::array<float, 4>* e;
+    const std::array<float, 4>* e = nullptr;
+    const float* alpha = nullptr;
     glm::vec4 operator()(float u) const {
         const float f = std::clamp(u, 0.0f, 1.0f) * float(kLut - 1);
         const int i = std::min(int(f), kLut - 2);
         const float w = f - float(i);
         const auto& a = e[i];
         const auto& b = e[i + 1];
-        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]),
-                a[3] + w * (b[3] - a[3])};
+        const float al =
+            alpha ? alpha[i] + w * (alpha[i + 1] - alpha[i]) : a[3] + w * (b[3] - a[3]);
+        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]), al};
+    }
+};
+
+/// Perspective composite: the step differs from ray to ray, so instead of a pow() per sample
+/// (the GL shader's way) rays take alpha from one of `count` tables corrected for steps on a
+/// geometric grid of ratio 1 + kStepRatio from `lo`: the nearest is within kStepRatio / 2 of the
+/// ray's own step, which changes a ray's opacity by less than 0.37 * kStepRatio / 2 (< 0.05/255).
+constexpr double kStepRatio = 1e-3;
+constexpr int kMaxStepTables = 1024;  // 4 MB of tables at most; past that, pow() per sample
+
+struct StepTables {
+    double lo = 0;
+    int count = 0;
+    const float* alphas = nullptr;  ///< count x kLut
+    /// The table for a step of `len` volume units, or nullptr outside the grid.
+    const float* find(float len) const {
+        if (count == 0) return nullptr;
+        const double bin = std::round(std::log(double(len) / lo) / std::log1p(kStepRatio));
+        if (!(bin >= 0 && bin < count)) return nullptr;
+        return alphas + size_t(bin) * kLut;
     }
 };
 
@@ -83,7 +108,8 @@ struct RayContext {
     glm::ivec3 gridSize;
     float c0, dc, opaque, opacityUnit, vScale, vOffset, isoRaw, gradScale;
     const uint8_t* visible = nullptr;  ///< nullptr: no skipping
-    Lut lut;
+    Lut lut;                           ///< corrected for lutStep where lutStep > 0
+    StepTables steps;
 };
 
 glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
@@ -102,30 +128,53 @@ float cellExit(const RayContext& c, glm::vec3 o, glm::vec3 d, glm::ivec3 cell) {
     return std::min({t.x, t.y, t.z});
 }
 
-/// One ray through viewport point (fx, fy) (pixel centres at +0.5); premultiplied RGBA.
-template <class T, bool kLinear, Mode kMode>
-glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, float fx, float fy,
-                  uint64_t& samples) {
+/// The ray through viewport point (fx, fy) (pixel centres at +0.5), clipped to the drawn box.
+struct Ray {
+    glm::vec3 o, d;  ///< object space; t in [0, 1] spans near to far
+    float tEnter = 0, tExit = 0;
+    bool hits() const { return tEnter < tExit; }
+    /// Volume units between neighbouring planes along the ray.
+    float step(const RayContext& c) const {
+        return c.dc * glm::length(d * c.worldScale) / glm::dot(c.planeNormal, d);
+    }
+};
+
+Ray makeRay(const RayContext& c, float fx, float fy) {
     const glm::dvec2 ndc(fx / c.s.width * 2.0 - 1.0, fy / c.s.height * 2.0 - 1.0);
     const glm::dvec4 a = c.s.clipToObject * glm::dvec4(ndc, -1.0, 1.0);
     const glm::dvec4 b = c.s.clipToObject * glm::dvec4(ndc, 1.0, 1.0);
     const glm::dvec3 od = glm::dvec3(a) / a.w;
-    glm::dvec3 dd = glm::dvec3(b) / b.w - od;  // t in [0, 1] spans near to far
+    glm::dvec3 dd = glm::dvec3(b) / b.w - od;
     for (int i = 0; i < 3; ++i)
         if (std::abs(dd[i]) < 1e-9) dd[i] = 1e-9;
-    const glm::vec3 o(od), d(dd);
-    const glm::vec3 t0 = (c.boxMin - o) / d, t1 = (c.boxMax - o) / d;
+    Ray r{glm::vec3(od), glm::vec3(dd)};
+    const glm::vec3 t0 = (c.boxMin - r.o) / r.d, t1 = (c.boxMax - r.o) / r.d;
     const glm::vec3 tlo = glm::min(t0, t1), thi = glm::max(t0, t1);
-    const float tEnter = std::max({tlo.x, tlo.y, tlo.z, 0.0f});
-    const float tExit = std::min({thi.x, thi.y, thi.z, 1.0f});
-    if (tEnter >= tExit) return glm::vec4(0.0f);
+    r.tEnter = std::max({tlo.x, tlo.y, tlo.z, 0.0f});
+    r.tExit = std::min({thi.x, thi.y, thi.z, 1.0f});
+    return r;
+}
 
+/// Marches one ray; premultiplied RGBA.
+template <class T, bool kLinear, Mode kMode>
+glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, const Ray& ray, uint64_t& samples) {
+    if (!ray.hits()) return glm::vec4(0.0f);
+    const glm::vec3 o = ray.o, d = ray.d;
+    const float tEnter = ray.tEnter, tExit = ray.tExit;
     const float so = glm::dot(c.planeNormal, o), sd = glm::dot(c.planeNormal, d);
     int k = int(std::ceil((so + tEnter * sd - c.c0) / c.dc));
     const int kEnd = int(std::floor((so + tExit * sd - c.c0) / c.dc));
-    const float len = c.dc * glm::length(d * c.worldScale) / sd;
+    const float len = ray.step(c);
     const float lenUnits = len / c.opacityUnit;
+    Lut lut = c.lut;
+    bool corrected = c.s.lutStep > 0;
+    if constexpr (kMode == Mode::Composite) {
+        if (!corrected && (lut.alpha = c.steps.find(len))) corrected = true;
+    }
     const glm::vec3 texO = o * c.texA + c.texB, texD = d * c.texA;
+    // Cell coordinates along the ray; a cell's index is looked up only when the cell changes.
+    const glm::vec3 cellO = o * c.gridScale, cellD = d * c.gridScale;
+    const glm::ivec3 cellMax = c.gridSize - 1;
     glm::vec4 acc(0.0f);
     float vMax = 0, tPrev = -1, vPrev = 0;
     glm::ivec3 lastCell(-1);
@@ -134,9 +183,11 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, float fx, float fy,
         const float t = (c.c0 + float(k) * c.dc - so) / sd;
         if constexpr (kMode != Mode::Mip) {
             if (c.visible) {
-                const glm::ivec3 cell =
-                    glm::clamp(glm::ivec3(glm::floor((o + t * d) * c.gridScale)), glm::ivec3(0),
-                               c.gridSize - 1);
+                // Truncation after clamping at 0 is floor, as in Texels.
+                const glm::ivec3 cell(
+                    std::min(int(std::max(cellO.x + t * cellD.x, 0.0f)), cellMax.x),
+                    std::min(int(std::max(cellO.y + t * cellD.y, 0.0f)), cellMax.y),
+                    std::min(int(std::max(cellO.z + t * cellD.z, 0.0f)), cellMax.z));
                 if (cell != lastCell &&
                     !c.visible[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) *
                                    size_t(c.gridSize.x) +
@@ -152,11 +203,10 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, float fx, float fy,
         const float raw = vol.template sample<kLinear>(texO + t * texD);
         ++taken;
         if constexpr (kMode == Mode::Composite) {
-            const glm::vec4 col = c.lut(raw * c.vScale + c.vOffset);
+            const glm::vec4 col = lut(raw * c.vScale + c.vOffset);
             if (col.a > 0) {
-                const float al = c.s.lutStep > 0
-                                     ? col.a
-                                     : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
+                const float al =
+                    corrected ? col.a : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
                 acc += (1.0f - acc.a) * glm::vec4(glm::vec3(col) * al, al);
                 if (acc.a >= c.opaque) break;
             }
@@ -194,6 +244,43 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, float fx, float fy,
     return acc;
 }
 
+/// The step tables for this view (StepTables): steps sampled over a 9 x 9 grid of rays, widened
+/// by 1% for the rays between; tables built into `storage` (reused while the key holds).
+StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPool& pool,
+                      std::vector<float>& storage, std::array<double, 3>& key) {
+    float lo = 1e30f, hi = 0;
+    for (int j = 0; j <= 8; ++j)
+        for (int i = 0; i <= 8; ++i) {
+            const Ray r =
+                makeRay(c, float(c.s.width) * float(i) / 8, float(c.s.height) * float(j) / 8);
+            const float len = r.step(c);
+            if (!(len > 0)) return {};  // a degenerate view: pow() per sample
+            lo = std::min(lo, len);
+            hi = std::max(hi, len);
+        }
+    StepTables t;
+    t.lo = double(lo) / 1.01;
+    t.count = int(std::ceil(std::log(double(hi) * 1.01 / t.lo) / std::log1p(kStepRatio))) + 1;
+    if (t.count > kMaxStepTables) return {};
+    const std::array<double, 3> want{t.lo, double(t.count), c.s.opacityUnit};
+    if (want != key) {
+        storage.resize(size_t(t.count) * kLut);
+        std::vector<float> log1ma(kLut);
+        for (int i = 0; i < kLut; ++i)
+            log1ma[size_t(i)] =
+                float(std::log2(std::max(1.0 - double(tf.lut()[size_t(i)][3]), 0.0)));
+        pool.parallelFor(size_t(t.count), [&](size_t b) {
+            const float units =
+                float(t.lo * std::pow(1.0 + kStepRatio, double(b)) / c.s.opacityUnit);
+            float* out = &storage[b * kLut];
+            for (int i = 0; i < kLut; ++i) out[i] = 1.0f - std::exp2(log1ma[size_t(i)] * units);
+        });
+        key = want;
+    }
+    t.alphas = storage.data();
+    return t;
+}
+
 template <class T, bool kLinear, Mode kMode>
 uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, FloatImage& target) {
     uint64_t samples = 0;
@@ -201,8 +288,8 @@ uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, Fl
     for (int py = by; py < y1; ++py) {           // py counts from the bottom, as gl_FragCoord does
         const int row = target.height - 1 - py;  // images go top-down
         for (int px = bx; px < x1; ++px) {
-            const glm::vec4 src =
-                castRay<T, kLinear, kMode>(c, vol, float(px) + 0.5f, float(py) + 0.5f, samples);
+            const Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+            const glm::vec4 src = castRay<T, kLinear, kMode>(c, vol, ray, samples);
             float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
             const float keep = 1.0f - src.a;
             for (int i = 0; i < 4; ++i) dst[i] = src[i] + keep * dst[i];
@@ -222,6 +309,7 @@ void CpuRayCaster::setTransferFunction(const TransferFunction& tf) {
     mTf = tf;
     mVisibleKey = {};
     mCorrectedStep = -1;
+    mStepKey = {};
 }
 
 void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte> samples,
@@ -262,6 +350,9 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     } else {
         c.lut.e = mTf.lut().data();
     }
+
+    if (params.mode == Mode::Composite && s.lutStep <= 0)
+        c.steps = stepTables(c, mTf, *mPool, mStepAlphas, mStepKey);
 
     // The same cells, visibility and skipping rule as the GL ray caster.
     if (mEmptySpace && params.emptySpaceSkipping && params.mode != Mode::Mip) {
