@@ -1,16 +1,59 @@
-# voxwall_module(NAME <name> [DEPENDS <modules...>] [LIBS <targets...>] [TEST_LIBS <targets...>])
+# voxwall_module(NAME <name>
+#                [DEPENDS <modules...>]          voxwall modules its public headers include
+#                [PRIVATE_DEPENDS <modules...>]  voxwall modules only its sources use
+#                [LIBS <targets...>]             libraries its public headers include
+#                [PRIVATE_LIBS <targets...>]     libraries only its sources use
+#                [TEST_LIBS <targets...>])
 #
 # Every module looks alike: sources in src/<name>/*.cpp, public headers in
 # src/<name>/include/voxwall/<name>/, unit tests in src/<name>/test/*Test.cpp, built into one
 # test binary <name>_tests registered with ctest (label "unit"; select a module with -R).
+# PUBLIC dependencies reach whoever links the module; PRIVATE ones (GDCM and libtiff in io, MPI
+# in cluster, epoxy in render) do not: their include paths stay inside the module (a static
+# library still brings them to the link). The test binary is white-box: it gets both.
+#
+# The modules each module may use: docs/ARCHITECTURE.md and DESIGN.md's table, written once.
+# A module that names any other fails at configure time.
+set(VOXWALL_ALLOWED_core "")
+set(VOXWALL_ALLOWED_io core)
+set(VOXWALL_ALLOWED_wavelet core)
+set(VOXWALL_ALLOWED_store core io wavelet)
+set(VOXWALL_ALLOWED_wall core)
+set(VOXWALL_ALLOWED_view core wall store)
+# render: "never store" in DESIGN.md; today it still reads the store for the fallback texture and
+# the plain render (the load stage has not moved into store yet), so store is allowed here.
+set(VOXWALL_ALLOWED_render core wall view store)
+set(VOXWALL_ALLOWED_node core wall store view render)
+set(VOXWALL_ALLOWED_cluster core wall store view render node)
+set(VOXWALL_ALLOWED_viewer core wall store view render node)
+
+function(voxwall_check_module_deps name)
+  if(NOT DEFINED VOXWALL_ALLOWED_${name})
+    message(FATAL_ERROR "voxwall_module(${name}): not in the table of allowed dependencies "
+                        "(cmake/VoxwallModule.cmake)")
+  endif()
+  foreach(dep ${ARGN})
+    if(NOT dep IN_LIST VOXWALL_ALLOWED_${name})
+      message(FATAL_ERROR "voxwall_module(${name}): may not depend on ${dep} "
+                          "(allowed: ${VOXWALL_ALLOWED_${name}}; cmake/VoxwallModule.cmake)")
+    endif()
+  endforeach()
+endfunction()
+
 function(voxwall_module)
-  cmake_parse_arguments(M "" "NAME" "DEPENDS;LIBS;TEST_LIBS" ${ARGN})
+  cmake_parse_arguments(M "" "NAME" "DEPENDS;PRIVATE_DEPENDS;LIBS;PRIVATE_LIBS;TEST_LIBS" ${ARGN})
+  voxwall_check_module_deps(${M_NAME} ${M_DEPENDS} ${M_PRIVATE_DEPENDS})
   set(dir ${CMAKE_CURRENT_SOURCE_DIR})
   file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+  set(private_deps "")
+  foreach(dep ${M_PRIVATE_DEPENDS})
+    list(APPEND private_deps voxwall::${dep})
+  endforeach()
   if(srcs)
     add_library(voxwall_${M_NAME} STATIC ${srcs})
     set(scope PUBLIC)
     target_include_directories(voxwall_${M_NAME} PRIVATE ${dir})
+    target_link_libraries(voxwall_${M_NAME} PRIVATE ${private_deps} ${M_PRIVATE_LIBS})
   else()
     # A module still being written (headers only) must not break everyone's build.
     add_library(voxwall_${M_NAME} INTERFACE)
@@ -27,7 +70,8 @@ function(voxwall_module)
   if(tests)
     add_executable(${M_NAME}_tests ${tests})
     set_target_properties(${M_NAME}_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-    target_link_libraries(${M_NAME}_tests PRIVATE voxwall::${M_NAME} ${M_TEST_LIBS} GTest::gtest GTest::gtest_main)
+    target_link_libraries(${M_NAME}_tests PRIVATE voxwall::${M_NAME} ${private_deps}
+      ${M_PRIVATE_LIBS} ${M_TEST_LIBS} GTest::gtest GTest::gtest_main)
     target_include_directories(${M_NAME}_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
     target_compile_definitions(${M_NAME}_tests PRIVATE
       VOXWALL_MRI_HEAD="${VOXWALL_MRI_HEAD}"

@@ -1,8 +1,11 @@
-# cluster: MPI master/worker rendering (rank 0 the front-end, ranks 1..N-1 the render nodes),
-# frame state, swap barrier, synchronized progressive refinement. Only this module includes
-# <mpi.h>, and only in its private sources: the public headers are MPI-free.
+# cluster: MPI only — the session and its deadline waits, the frame channel and swap barrier, the
+# MPI transport, the render-node worker loop, the MPI front-end start-up and the nodes' windows
+# (rank 0 the front-end, ranks 1..N-1 the render nodes). The MPI-free engine they drive is the
+# node module. Only this module includes <mpi.h>, and only in its private sources: the public
+# headers are MPI-free, and MPI is a private dependency.
 find_package(MPI REQUIRED COMPONENTS CXX)
-voxwall_module(NAME cluster DEPENDS core view render store LIBS MPI::MPI_CXX)
+voxwall_module(NAME cluster DEPENDS core wall node PRIVATE_DEPENDS render
+  PRIVATE_LIBS MPI::MPI_CXX nlohmann_json::nlohmann_json)
 
 # Multi-rank tests: a driver that launches `mpirun ... voxwall render|view ...` and checks the
 # outputs (the viewer's under its own Xvfb). Label "mpi" (not "unit": the ASan job skips them). RUN_SERIAL because five llvmpipe

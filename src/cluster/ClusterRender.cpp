@@ -9,14 +9,13 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "ClusterMaster.h"
 #include "ClusterWorker.h"
 #include "MpiSession.h"
 #include "MpiTransport.h"
 #include "NodeWindows.h"
-#include "voxwall/cluster/LocalTransport.h"
-#include "voxwall/cluster/TileAssignment.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/node/ClusterMaster.h"
+#include "voxwall/node/TileAssignment.h"
 #include "voxwall/render/FallbackTexture.h"
 
 namespace voxwall::cluster {
@@ -33,20 +32,7 @@ uint64_t manifestHash(const store::Manifest& m) {
     return h;
 }
 
-NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
-    const auto& job = request.job;
-    NodeSetup s;
-    s.cacheBytes = request.cluster.cacheBytes;
-    s.prefetch = request.cluster.prefetch;
-    s.wall = job.wall;
-    s.plan = job.plan;
-    s.options = job.options;
-    s.tf = job.tf;
-    s.tiles = std::move(tiles);
-    return s;
-}
-
-double frameTimeout(const ClusterOptions& o) {
+double frameTimeout(const node::ClusterOptions& o) {
     if (const char* env = std::getenv("VOXWALL_FRAME_TIMEOUT")) {
         char* end = nullptr;
         const double v = std::strtod(env, &end);
@@ -55,35 +41,13 @@ double frameTimeout(const ClusterOptions& o) {
     return o.frameTimeoutS;
 }
 
-void checkTiles(const RenderRequest& request) {
-    const auto& job = request.job;
-    if (!job.options.tiles.empty())
-        throw ValueError(
-            "--tiles is not supported with a camera path or under mpirun (every tile is drawn)");
-}
-
-int runLocal(const RenderRequest& request) {
-    checkTiles(request);
-    const auto& job = request.job;
-    store::VolumeStore store(job.storeDir);
-    NodeRenderer node(store, nodeSetup(request, assignAllTiles(job.wall).tiles[0]), job.platform);
-    LocalTransport transport(node, [&](const std::vector<TileFrame>& tiles) {
-        if (job.writeTiles)
-            for (const auto& t : tiles)
-                render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
-    });
-    ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(),
-                         node.glDescription());
-    return master.run();
-}
-
-int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontEnd) {
+int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::FrontEnd* frontEnd) {
     const auto& job = request.job;
     // Meeting 1: every rank has opened the store, and it is the same store.
     RankStatus st;
     std::optional<store::VolumeStore> store;
     try {
-        checkTiles(request);
+        node::checkAllTiles(request);
         store.emplace(job.storeDir);
         st.manifestHash = manifestHash(store->manifest());
     } catch (const Error& e) {
@@ -108,7 +72,7 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
 
     std::vector<std::string> workerHosts;
     for (int r = 1; r < mpi.size(); ++r) workerHosts.push_back(mpi.hostOf(r));
-    const TileAssignment assignment = assignTiles(job.wall, workerHosts);
+    const node::TileAssignment assignment = node::assignTiles(job.wall, workerHosts);
 
     if (mpi.rank() == 0) {
         if (!assignment.warning.empty()) spdlog::warn("{}", assignment.warning);
@@ -125,7 +89,7 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
                 tiles.push_back({job.wall.tiles[i].col, job.wall.tiles[i].row});
             ranks.push_back({{"rank", r}, {"host", mpi.hostOf(r)}, {"tiles", std::move(tiles)}});
         }
-        ClusterInfo info;
+        node::ClusterInfo info;
         info.ranks = mpi.size();
         info.fallbackLevel = fallbackLevel;
         info.gl = nodes.at(1).status.info;
@@ -133,7 +97,8 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
             {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
             if (frontEnd) return (*frontEnd)(transport, info, store->manifest());
-            ClusterMaster master(request, store->manifest(), transport, fallbackLevel, info.gl);
+            node::ClusterMaster master(request, store->manifest(), transport, fallbackLevel,
+                                       info.gl);
             master.extraStats["assignment"] = info.assignment;
             return master.run();
         } catch (const NodeLostError& e) {
@@ -149,12 +114,13 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
     // only, unless debugging (-vv).
     if (spdlog::get_level() > spdlog::level::debug) spdlog::set_level(spdlog::level::warn);
     // Meeting 2: every node has a GL context, its fallback texture and its windows.
-    std::unique_ptr<NodeRenderer> node;
+    std::unique_ptr<node::NodeRenderer> node;
     std::unique_ptr<NodeWindows> windows;
     RankStatus mine;
     try {
         const auto& myTiles = assignment.tiles[size_t(mpi.rank() - 1)];
-        node = std::make_unique<NodeRenderer>(*store, nodeSetup(request, myTiles), job.platform);
+        node = std::make_unique<node::NodeRenderer>(*store, node::nodeSetup(request, myTiles),
+                                                    job.platform);
         mine.fallbackLevel = node->fallbackLevel();
         mine.info = node->glDescription();
         if (request.cluster.windows.enabled)
@@ -212,13 +178,13 @@ int guardLaunch(const std::function<int()>& body) {
     }
 }
 
-int runDistributedRender(const RenderRequest& request) {
+int runDistributedRender(const node::RenderRequest& request) {
     MpiSession* mpi = MpiSession::current();
-    if (!mpi || mpi->size() == 1) return runLocal(request);
+    if (!mpi || mpi->size() == 1) return node::runLocalRender(request);
     return runMpi(*mpi, request, nullptr);
 }
 
-int runDistributedFrontEnd(const RenderRequest& request, const FrontEnd& frontEnd) {
+int runDistributedFrontEnd(const node::RenderRequest& request, const node::FrontEnd& frontEnd) {
     MpiSession* mpi = MpiSession::current();
     VOXWALL_CHECK(mpi && mpi->size() > 1);
     return runMpi(*mpi, request, &frontEnd);

@@ -5,7 +5,8 @@
 
 namespace voxwall::cluster {
 
-FrameState FrameChannel::broadcast(const FrameState* state, std::optional<double> timeoutS) {
+node::FrameState FrameChannel::broadcast(const node::FrameState* state,
+                                         std::optional<double> timeoutS) {
     std::string bytes = state ? state->serialize() : std::string();
     uint64_t size = bytes.size();
     MPI_Request r;
@@ -15,7 +16,7 @@ FrameState FrameChannel::broadcast(const FrameState* state, std::optional<double
     bytes.resize(size);
     MPI_Ibcast(bytes.data(), int(size), MPI_BYTE, 0, MPI_COMM_WORLD, &reqs[0]);
     mMpi.waitAll(reqs, {-1}, timeoutS, "did not take the frame state");
-    return state ? *state : FrameState::parse(bytes);
+    return state ? *state : node::FrameState::parse(bytes);
 }
 
 FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine,

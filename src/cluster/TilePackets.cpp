@@ -7,8 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/node/TileLoader.h"
 
 namespace voxwall::cluster {
 
@@ -30,20 +30,7 @@ store::ReadStats readStatsFromJson(const nlohmann::json& j) {
 
 }  // namespace
 
-void addNodeStats(NodeStats& a, const NodeStats& b) {
-    add(a.refine, b.refine);
-    add(a.prefetch, b.prefetch);
-    a.cacheBytes += b.cacheBytes;
-    a.cacheLimit += b.cacheLimit;
-    a.evictions += b.evictions;
-    a.refineSteps = std::max(a.refineSteps, b.refineSteps);
-    a.loading = a.loading || b.loading;
-    a.prefetching = a.prefetching || b.prefetching;
-    a.cacheFull = a.cacheFull || b.cacheFull;
-    a.fallbackLevel = std::max(a.fallbackLevel, b.fallbackLevel);
-}
-
-std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats) {
+std::string packTiles(const std::vector<node::TilePacket>& tiles, const node::NodeStats& stats) {
     nlohmann::json h = nlohmann::json::array();
     size_t pixels = 0;
     for (const auto& p : tiles) {
@@ -90,7 +77,7 @@ std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& sta
     return out;
 }
 
-FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host) {
+node::FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host) {
     auto bad = [&](const std::string& why) {
         return FormatError(
             fmt::format("tiles from rank {} (host {}) are malformed: {}", rank, host, why));
@@ -99,7 +86,7 @@ FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host
     uint32_t n;
     std::memcpy(&n, bytes.data(), 4);
     if (4 + size_t(n) > bytes.size()) throw bad("short header");
-    FrameTiles out;
+    node::FrameTiles out;
     size_t at = 4 + n;
     try {
         const auto header = nlohmann::json::parse(bytes.substr(4, n));
@@ -115,7 +102,7 @@ FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host
         out.nodes.cacheFull = node.at("cache_full");
         out.nodes.fallbackLevel = node.at("fallback_level");
         for (const auto& t : header.at("tiles")) {
-            TilePacket p;
+            node::TilePacket p;
             p.rank = rank;
             p.host = host;
             p.width = t.at("full_w");

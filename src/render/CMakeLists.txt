@@ -4,5 +4,6 @@ find_package(glm CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
-voxwall_module(NAME render DEPENDS core store view
-  LIBS glm::glm PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG nlohmann_json::nlohmann_json)
+voxwall_module(NAME render DEPENDS core wall store view
+  LIBS glm::glm nlohmann_json::nlohmann_json
+  PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG)

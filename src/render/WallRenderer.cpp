@@ -13,19 +13,6 @@
 
 namespace voxwall::render {
 
-namespace {
-
-/// The plan's box widened by one level-k voxel per side, on the level-k grid, clamped.
-Box3i widen(const Box3i& box, int level, Vec3i dims) {
-    const int64_t s = int64_t{1} << level;
-    Box3i b{{(box.lo.x / s - 1) * s, (box.lo.y / s - 1) * s, (box.lo.z / s - 1) * s},
-            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s,
-             (ceilDiv(box.hi.z, s) + 1) * s}};
-    return intersect(b, {{0, 0, 0}, dims});
-}
-
-}  // namespace
-
 VolumeInfo volumeInfo(const store::Manifest& m) {
     VolumeInfo info;
     info.dims = m.dims;
@@ -83,7 +70,7 @@ void WallRenderer::render(const view::WallPlan& plan, const WallRenderOptions& o
                 r.fallback = true;
                 r.box = mStore.manifest().volumeBox();
             } else {
-                r.box = widen(*tp.box, *tp.level, dims);
+                r.box = store::widenBox(*tp.box, *tp.level, dims);
                 auto v = readLevelOrCoarser(mStore, *tp.level, *r.box, r.warnings, &r.loadMs,
                                             o.loadThreads);
                 own.emplace(uploadOrCoarser(std::move(v), dims, r.warnings, &r.uploadMs));

@@ -60,8 +60,7 @@ void ProgressiveBox::Impl::load(std::vector<BrickState<C>>& states, int startLev
                                /*clamp=*/false);
         if (stats) {
             std::lock_guard lock(statsMutex);
-            stats->bytesRead += local.bytesRead;
-            stats->bricksRead += local.bricksRead;
+            *stats += local;  // a prefix read: bytes and bricks only
         }
     });
     level = startLevel;

@@ -255,16 +255,19 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
         }
         if (stats) {
             std::lock_guard lock(statsMutex);
-            stats->bytesRead += local.bytesRead;
-            stats->bricksRead += local.bricksRead;
-            stats->cacheHits += local.cacheHits;
-            stats->cacheMisses += local.cacheMisses;
+            *stats += local;  // local.bricksEmpty stays 0: empty bricks are counted below
         }
     };
     if (threads == 1 || touched.size() <= 1) {
         for (size_t i = 0; i < touched.size(); ++i) work(i);
-    } else {
+    } else if (threads == 0 || threads >= touched.size()) {
         ThreadPool::shared().parallelFor(touched.size(), work);
+    } else {
+        // `threads` tasks, each a stride of the bricks: at most that many read at once (the
+        // shared pool has one thread per core; --load-threads 3 means 3, not all of them).
+        ThreadPool::shared().parallelFor(threads, [&](size_t t) {
+            for (size_t i = t; i < touched.size(); i += threads) work(i);
+        });
     }
     if (stats) stats->bricksEmpty += empty;
     return out;

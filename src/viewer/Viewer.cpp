@@ -14,11 +14,11 @@
 #include <spdlog/spdlog.h>
 
 #include "Hud.h"
-#include "voxwall/cluster/LocalTransport.h"
-#include "voxwall/cluster/NodeRenderer.h"
-#include "voxwall/cluster/RefinementClock.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Stopwatch.h"
+#include "voxwall/node/LocalTransport.h"
+#include "voxwall/node/NodeRenderer.h"
+#include "voxwall/node/RefinementClock.h"
 #include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/ImagePresenter.h"
 #include "voxwall/render/TransferFunction.h"
@@ -36,11 +36,6 @@ constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when
 /// prefetch progress reaches the HUD. The frame is the last one, which the nodes reuse.
 constexpr double kHeartbeatMs = 200;
 
-store::ReadStats minus(const store::ReadStats& a, const store::ReadStats& b) {
-    return {a.bytesRead - b.bytesRead, a.bricksRead - b.bricksRead, a.bricksEmpty - b.bricksEmpty,
-            a.cacheHits - b.cacheHits, a.cacheMisses - b.cacheMisses};
-}
-
 void checkOptions(const ViewerOptions& o) {
     if (!(o.minFps > 0)) throw ValueError("--min-fps must be positive");
     if (!(o.refineMs >= 0)) throw ValueError("--refine-ms must be >= 0");
@@ -55,12 +50,12 @@ double controlWindowFactor(const ViewerOptions& options) {
 
 /// One machine: this process is the render node too.
 struct Viewer::Local {
-    std::unique_ptr<cluster::NodeRenderer> node;
-    std::unique_ptr<cluster::LocalTransport> transport;
-    cluster::ClusterInfo info;
+    std::unique_ptr<node::NodeRenderer> node;
+    std::unique_ptr<node::LocalTransport> transport;
+    node::ClusterInfo info;
 
     Local(store::VolumeStore& store, const ViewerOptions& o) {
-        cluster::NodeSetup setup;
+        node::NodeSetup setup;
         setup.wall = o.wall;
         setup.plan = o.plan;
         setup.options.params = o.params;
@@ -70,8 +65,8 @@ struct Viewer::Local {
         for (size_t i = 0; i < o.wall.tiles.size(); ++i) setup.tiles.push_back(i);
         setup.cacheBytes = o.cacheBytes;
         setup.prefetch = o.prefetch;
-        node = std::make_unique<cluster::NodeRenderer>(store, std::move(setup), o.platform);
-        transport = std::make_unique<cluster::LocalTransport>(*node);
+        node = std::make_unique<node::NodeRenderer>(store, std::move(setup), o.platform);
+        transport = std::make_unique<node::LocalTransport>(*node);
         info.ranks = 1;
         info.fallbackLevel = node->fallbackLevel();
         info.gl = node->glDescription();
@@ -79,7 +74,7 @@ struct Viewer::Local {
 };
 
 struct Viewer::Impl {
-    Impl(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
+    Impl(node::FrameTransport& transport, const node::ClusterInfo& info,
          const store::Manifest& manifest, ViewerOptions options, double tileScale, int mosaicWidth);
 
     ViewerSummary run();
@@ -87,7 +82,7 @@ struct Viewer::Impl {
     void handle(const InputEvent& e, double now);
     /// Sends the frame (unless nothing changed and a heartbeat is not due); true if sent.
     bool frame(double now);
-    cluster::NodeReport sendFrame(cluster::FrameState st, double* ms);
+    node::NodeReport sendFrame(node::FrameState st, double* ms);
     void released(double now);
     void compose();
     void drawHud(render::Image& img);
@@ -108,14 +103,14 @@ struct Viewer::Impl {
     }
     int fallbackLevel() const { return nodes.fallbackLevel; }
 
-    cluster::FrameTransport& transport;
-    const cluster::ClusterInfo info;
+    node::FrameTransport& transport;
+    const node::ClusterInfo info;
     const store::Manifest& manifest;
     const ViewerOptions o;
     EventLog log;
     std::optional<InputScript> script;
     Interaction in;
-    cluster::RefinementClock clock;
+    node::RefinementClock clock;
     render::WallMosaic mosaic;
     std::unique_ptr<render::GlfwWindow> window;
     std::unique_ptr<render::ImagePresenter> presenter;
@@ -127,8 +122,8 @@ struct Viewer::Impl {
     std::optional<uint64_t> fallbackBudget;  ///< to send (calibration)
     std::string lastKey;
     double lastFrameMs = -1e9, lastRenderMs = 0;
-    std::vector<cluster::TilePacket> tiles;
-    cluster::NodeStats nodes, atRelease, atStep;
+    std::vector<node::TilePacket> tiles;
+    node::NodeStats nodes, atRelease, atStep;
     // The refinement after a release: started once the nodes have planned the still view.
     bool refining = false, refineStarted = false;
     int shownTarget = INT_MAX;  ///< the finest target drawn since the release
@@ -141,9 +136,8 @@ struct Viewer::Impl {
     bool composeDirty = true;
 };
 
-Viewer::Impl::Impl(cluster::FrameTransport& t, const cluster::ClusterInfo& i,
-                   const store::Manifest& m, ViewerOptions options, double tileScale,
-                   int mosaicWidth)
+Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const store::Manifest& m,
+                   ViewerOptions options, double tileScale, int mosaicWidth)
     : transport(t),
       info(i),
       manifest(m),
@@ -188,7 +182,7 @@ Viewer::Impl::Impl(cluster::FrameTransport& t, const cluster::ClusterInfo& i,
                  info.ranks > 1 ? fmt::format(", {} render nodes", info.ranks - 1) : "");
 }
 
-cluster::NodeReport Viewer::Impl::sendFrame(cluster::FrameState st, double* ms) {
+node::NodeReport Viewer::Impl::sendFrame(node::FrameState st, double* ms) {
     st.frame = frameNo++;
     if (tfDirty) st.tf = render::TransferFunction::resolve(in.tfName());
     if (paramsDirty) {
@@ -197,13 +191,13 @@ cluster::NodeReport Viewer::Impl::sendFrame(cluster::FrameState st, double* ms) 
     }
     st.fallbackBudget = fallbackBudget;
     const Stopwatch frameTime;
-    const cluster::NodeReport report = transport.runFrame(st);
-    cluster::FrameTiles got = transport.collectTiles();
+    const node::NodeReport report = transport.runFrame(st);
+    node::FrameTiles got = transport.collectTiles();
     *ms = frameTime.ms();
     tfDirty = paramsDirty = false;
     fallbackBudget.reset();
     // Prefetch finished on some node since the last frame: what it read.
-    const store::ReadStats pre = minus(got.nodes.prefetch, nodes.prefetch);
+    const store::ReadStats pre = got.nodes.prefetch - nodes.prefetch;
     if (pre.bytesRead > 0 || pre.bricksRead > 0 || got.nodes.cacheFull != nodes.cacheFull) {
         log.write("prefetch", {{"refinement", summary.refinements},
                                {"stats", hud::statsJson(pre)},
@@ -224,7 +218,7 @@ void Viewer::Impl::calibrateFallback() {
     // Whole-wall fallback frames at the start-up view, coarser until one meets --min-fps
     // (paper 5.2: the fallback is chosen for a minimum frame rate while moving).
     for (;;) {
-        cluster::FrameState st;
+        node::FrameState st;
         st.view = in.view;
         st.interacting = true;
         st.targetLevel = fallbackLevel();
@@ -243,7 +237,7 @@ void Viewer::Impl::calibrateFallback() {
         fallbackBudget = uint64_t(manifest.levelDims(level + 1).product());
     }
     summary.fallbackLevel = fallbackLevel();
-    clock = cluster::RefinementClock(fallbackLevel(), o.refineMs);
+    clock = node::RefinementClock(fallbackLevel(), o.refineMs);
     for (const auto& p : tiles)
         mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
 }
@@ -272,7 +266,7 @@ void Viewer::Impl::released(double now) {
 }
 
 bool Viewer::Impl::frame(double now) {
-    cluster::FrameState st;
+    node::FrameState st;
     st.view = in.view;
     st.interacting = in.interacting;
     st.targetLevel = clock.target();
@@ -286,7 +280,7 @@ bool Viewer::Impl::frame(double now) {
     if (same && (in.interacting || clock.refined()) && now - lastFrameMs < kHeartbeatMs)
         return false;
     double ms = 0;
-    const cluster::NodeReport report = sendFrame(st, &ms);
+    const node::NodeReport report = sendFrame(st, &ms);
     lastKey = key;
     lastFrameMs = now;
     if (same) {
@@ -333,7 +327,7 @@ bool Viewer::Impl::frame(double now) {
         for (const auto& p : tiles)
             levels.push_back(p.frame.level ? nlohmann::json(*p.frame.level)
                                            : nlohmann::json(nullptr));
-        const store::ReadStats read = minus(nodes.refine, atStep.refine);
+        const store::ReadStats read = nodes.refine - atStep.refine;
         atStep = nodes;
         log.write("refine", {{"refinement", summary.refinements},
                              {"frame", summary.frames},
@@ -348,7 +342,7 @@ bool Viewer::Impl::frame(double now) {
     }
     clock.update(now, report.readyForNext, report.finestLevel);
     if (refining && clock.refined() && clock.target() >= st.targetLevel) {
-        const store::ReadStats read = minus(nodes.refine, atRelease.refine);
+        const store::ReadStats read = nodes.refine - atRelease.refine;
         log.write("refined", {{"refinement", summary.refinements},
                               {"level", st.targetLevel},
                               {"stats", hud::statsJson(read)},
@@ -489,7 +483,7 @@ Viewer::Viewer(store::VolumeStore& store, ViewerOptions options) {
                                    std::move(options), factor, 1 << 30);
 }
 
-Viewer::Viewer(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
+Viewer::Viewer(node::FrameTransport& transport, const node::ClusterInfo& info,
                const store::Manifest& manifest, ViewerOptions options, double tileScale,
                int mosaicWidth)
     : mImpl(std::make_unique<Impl>(transport, info, manifest, std::move(options), tileScale,

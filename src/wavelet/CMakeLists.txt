@@ -1,1 +1,1 @@
-voxwall_module(NAME wavelet DEPENDS core LIBS PkgConfig::ZSTD)
+voxwall_module(NAME wavelet DEPENDS core PRIVATE_LIBS PkgConfig::ZSTD)

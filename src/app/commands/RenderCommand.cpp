@@ -131,7 +131,7 @@ int runRender(const RenderCli& c) {
     // Under mpirun, or for a frame sequence, the cluster module runs the job (docs/CLUSTER.md).
     if (!(c.refineMs >= 0)) throw ValueError("--refine-ms: must be >= 0");
     if (!c.cameraPath.empty() || cluster::launchedRanks() > 1) {
-        cluster::RenderRequest request{std::move(job), {}};
+        node::RenderRequest request{std::move(job), {}};
         request.cluster.refineMs = c.refineMs;
         request.cluster.cameraPath = c.cameraPath;
         return cluster::runDistributedRender(request);

@@ -47,7 +47,7 @@ void printSummary(const viewer::ViewerSummary& s) {
 /// Under mpirun: rank 0 runs the control window, the others a window per tile.
 int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     const double factor = viewer::controlWindowFactor(o);
-    cluster::RenderRequest r;
+    node::RenderRequest r;
     auto& job = r.job;
     job.storeDir = c.store;
     job.wall = o.wall;
@@ -66,8 +66,8 @@ int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     r.cluster.windows = {true, c.windowed, factor};
     r.cluster.cacheBytes = o.cacheBytes;
     r.cluster.prefetch = o.prefetch;
-    return cluster::runDistributedFrontEnd(r, [&](cluster::FrameTransport& transport,
-                                                  const cluster::ClusterInfo& info,
+    return cluster::runDistributedFrontEnd(r, [&](node::FrameTransport& transport,
+                                                  const node::ClusterInfo& info,
                                                   const store::Manifest& manifest) {
         viewer::Viewer v(transport, info, manifest, o, job.options.scale, r.cluster.mosaicWidth);
         printSummary(v.run());

@@ -32,7 +32,7 @@ class NodeWindowsTest : public ::testing::Test {
 
 TEST_F(NodeWindowsTest, WindowedTilesSitWhereTheyAreOnTheWall) {
     const auto wall = test::gridWall(3, 2, 200, 100, 2);
-    WindowOptions o;
+    node::WindowOptions o;
     o.enabled = o.windowed = true;
     o.scale = 0.5;
     NodeWindows w(wall, {1, 2}, o);  // node 0 drives tiles 0 and 1; draw tiles 1 and 2 here
@@ -49,7 +49,7 @@ TEST_F(NodeWindowsTest, WindowedTilesSitWhereTheyAreOnTheWall) {
         EXPECT_EQ(wh, int(std::lround(px.bottom() * 0.5)) - y);
     }
     // Drawing and swapping frames of any size works (each picture is scaled to its window).
-    TileFrame f;
+    node::TileFrame f;
     f.col = 1;
     f.row = 0;
     f.image = render::Image(37, 19, {200, 10, 10, 255});
@@ -59,7 +59,7 @@ TEST_F(NodeWindowsTest, WindowedTilesSitWhereTheyAreOnTheWall) {
 
 TEST_F(NodeWindowsTest, FullscreenCoversTheMonitorAndAMissingOneIsAnError) {
     auto wall = test::gridWall(2, 1, 200, 100, 2);  // one node, tiles on displays 0 and 1
-    WindowOptions o;
+    node::WindowOptions o;
     o.enabled = true;
     {
         NodeWindows w(wall, {0}, o);

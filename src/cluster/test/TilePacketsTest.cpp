@@ -9,7 +9,7 @@ using namespace voxwall;
 using namespace voxwall::cluster;
 
 TEST(TilePackets, RoundTripTilesAndNodeStats) {
-    std::vector<TilePacket> tiles(2);
+    std::vector<node::TilePacket> tiles(2);
     for (int i = 0; i < 2; ++i) {
         auto& f = tiles[size_t(i)].frame;
         f.col = i;
@@ -24,7 +24,7 @@ TEST(TilePackets, RoundTripTilesAndNodeStats) {
         tiles[size_t(i)].width = 30;
         tiles[size_t(i)].height = 20;
     }
-    NodeStats st;
+    node::NodeStats st;
     st.refine = {1000, 10, 2, 7, 3};
     st.prefetch = {500, 5, 0, 0, 5};
     st.cacheBytes = 4096;
@@ -32,7 +32,7 @@ TEST(TilePackets, RoundTripTilesAndNodeStats) {
     st.evictions = 1;
     st.refineSteps = 3;
     st.prefetching = true;
-    const FrameTiles got = unpackTiles(packTiles(tiles, st), 4, "node07");
+    const node::FrameTiles got = unpackTiles(packTiles(tiles, st), 4, "node07");
     ASSERT_EQ(got.tiles.size(), 2u);
     for (size_t i = 0; i < 2; ++i) {
         const auto &a = tiles[i].frame, &b = got.tiles[i].frame;
@@ -59,17 +59,17 @@ TEST(TilePackets, RoundTripTilesAndNodeStats) {
     EXPECT_TRUE(got.nodes.prefetching);
 
     // Summing two nodes: bytes add up, states are "any".
-    NodeStats sum = got.nodes;
-    NodeStats other;
+    node::NodeStats sum = got.nodes;
+    node::NodeStats other;
     other.refine.bytesRead = 24;
     other.loading = true;
-    addNodeStats(sum, other);
+    node::addNodeStats(sum, other);
     EXPECT_EQ(sum.refine.bytesRead, 1024u);
     EXPECT_TRUE(sum.loading && sum.prefetching);
 }
 
 TEST(TilePackets, ShortOrMalformedIsAFormatErrorNamingTheRank) {
-    std::string cut = packTiles({}, NodeStats{});
+    std::string cut = packTiles({}, node::NodeStats{});
     cut.resize(cut.size() - 3);
     for (const std::string& bad : {std::string("ab"), cut, std::string("\x05\0\0\0[1,2]", 9)}) {
         try {

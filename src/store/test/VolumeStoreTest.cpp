@@ -273,3 +273,43 @@ TEST(BrickCache, EvictsLeastRecentlyUsedWithinTheLimit) {
     EXPECT_EQ(cache.find("nope", 0), nullptr);
     EXPECT_EQ(cache.stats().misses, 1u);
 }
+
+TEST(VolumeStore, ReadBoxOnAFewThreadsReadsWhatOneThreadReads) {
+    // --load-threads 3: three strides of the bricks instead of one task per brick; every brick
+    // is still read exactly once.
+    const Vec3i d{40, 36, 50};
+    auto data = test::blobVolume(d, SampleType::UInt8, 5);
+    TempDir tmp;
+    auto reader = test::memoryReader(d, SampleType::UInt8, data);
+    convertVolume(reader, tmp.path / "s", quiet(3, 2));
+    VolumeStore store(tmp.path / "s");
+    const Box3i box{{3, 2, 1}, {39, 35, 47}};
+    ReadStats one;
+    const auto ref = store.readBox(0, box, &one, 1);
+    ASSERT_GT(one.bricksRead, 3u);
+    for (unsigned threads : {2u, 3u, 0u}) {
+        ReadStats s;
+        const auto v = store.readBox(0, box, &s, threads);
+        EXPECT_EQ(v.box, ref.box) << threads << " threads";
+        EXPECT_TRUE(v.data == ref.data) << threads << " threads";
+        EXPECT_EQ(s, one) << threads << " threads";
+    }
+}
+
+TEST(ReadStats, AddAndSubtractFieldByField) {
+    const ReadStats a{100, 4, 1, 2, 3}, b{30, 1, 0, 1, 2};
+    ReadStats sum = a;
+    sum += b;
+    EXPECT_EQ(sum, (ReadStats{130, 5, 1, 3, 5}));
+    EXPECT_EQ(a + b, sum);
+    EXPECT_EQ(sum - b, a);
+    EXPECT_NE(a, b);
+}
+
+TEST(VolumeStore, WidenBoxAddsOneLevelVoxelPerSideOnTheLevelGrid) {
+    const Vec3i dims{100, 60, 40};
+    // Level 0: one voxel each side, clamped at the volume's edges.
+    EXPECT_EQ(widenBox({{0, 10, 5}, {50, 60, 39}}, 0, dims), (Box3i{{0, 9, 4}, {51, 60, 40}}));
+    // Level 2 (4-voxel grid): lo rounded down then one cell out, hi rounded up then one out.
+    EXPECT_EQ(widenBox({{9, 13, 8}, {30, 21, 16}}, 2, dims), (Box3i{{4, 8, 4}, {36, 28, 20}}));
+}

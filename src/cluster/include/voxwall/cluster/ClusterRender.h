@@ -5,44 +5,15 @@
 // for render wall.png / levels.png / stats.json, for view the control window) and ranks 1..N-1
 // are render nodes (ClusterWorker, with a window per tile for view). Without mpirun, or with
 // -np 1, a render is one process that is front-end and node at once, without MPI; that path is
-// only taken for a camera path (a plain render stays RenderJob::run).
+// only taken for a camera path (a plain render stays RenderJob::run). The request, its options
+// and the local path are the node module's (voxwall/node/RenderRequest.h).
 #pragma once
 
-#include <filesystem>
 #include <functional>
 
-#include <nlohmann/json.hpp>
-
-#include "voxwall/cluster/FrameTransport.h"
-#include "voxwall/render/RenderJob.h"
-#include "voxwall/store/Manifest.h"
+#include "voxwall/node/RenderRequest.h"
 
 namespace voxwall::cluster {
-
-/// The render nodes' windows (`voxwall view` on a cluster; `render` opens none).
-struct WindowOptions {
-    bool enabled = false;   ///< one window per tile on each node
-    bool windowed = false;  ///< --windowed: windows at the tiles' wall positions, scaled;
-                            ///< else fullscreen on the monitor each tile's `display` names
-    double scale = 1.0;     ///< windowed: window pixels per tile pixel
-};
-
-struct ClusterOptions {
-    double refineMs = 250;             ///< --refine-ms: time between refinement steps
-    std::filesystem::path cameraPath;  ///< --camera-path (empty: one still frame)
-    int mosaicWidth = 4096;            ///< wall.png / frame mosaics at most this wide
-    /// A frame whose nodes have not all answered within this many seconds ends the job (a hung
-    /// or lost node). $VOXWALL_FRAME_TIMEOUT overrides it.
-    double frameTimeoutS = 60;
-    WindowOptions windows;
-    uint64_t cacheBytes = 0;  ///< each node's BrickCache (0: none)
-    bool prefetch = false;    ///< each node prefetches its tiles' hulls while idle
-};
-
-struct RenderRequest {
-    render::RenderJob job;
-    ClusterOptions cluster;
-};
 
 /// Ranks of the MPI job this process belongs to, from the launcher's environment
 /// (OMPI_COMM_WORLD_SIZE, PMI_SIZE, PMIX_SIZE); 1 when not started by mpirun.
@@ -58,24 +29,11 @@ int guardLaunch(const std::function<int()>& body);
 /// Renders the request on the ranks there are (one process when launchedRanks() == 1). Prints
 /// the summary on the front-end; returns the exit code. Faults end every rank: one message and
 /// MPI_Abort.
-int runDistributedRender(const RenderRequest& request);
-
-/// What the front-end learns about the nodes at start-up.
-struct ClusterInfo {
-    int ranks = 1;
-    int fallbackLevel = 0;      ///< the nodes' fallback texture level (the coarsest of them)
-    std::string gl;             ///< what the nodes render with
-    nlohmann::json assignment;  ///< tiles per rank and host
-};
-
-/// An interactive front-end: runs its own frame loop over the transport, and must end with
-/// transport.finish(). manifest: the store's, as rank 0 opened it. Returns the exit code.
-using FrontEnd = std::function<int(FrameTransport& transport, const ClusterInfo& info,
-                                   const store::Manifest& manifest)>;
+int runDistributedRender(const node::RenderRequest& request);
 
 /// `voxwall view` under mpirun (launchedRanks() > 1): the same start-up checks as a render,
 /// then rank 0 runs frontEnd and ranks 1..N-1 draw their tiles into their windows
 /// (request.cluster.windows) each frame until it finishes. Faults end every rank as above.
-int runDistributedFrontEnd(const RenderRequest& request, const FrontEnd& frontEnd);
+int runDistributedFrontEnd(const node::RenderRequest& request, const node::FrontEnd& frontEnd);
 
 }  // namespace voxwall::cluster

@@ -25,7 +25,35 @@ struct ReadStats {
     uint64_t bricksEmpty = 0;  ///< touched bricks that were not stored (zeros)
     uint64_t cacheHits = 0;    ///< bricks served from the BrickCache (no file read)
     uint64_t cacheMisses = 0;  ///< bricks looked up in the cache and decoded from their file
+
+    /// Field by field: what two reads read together, and what was read between two totals.
+    ReadStats& operator+=(const ReadStats& o) {
+        bytesRead += o.bytesRead;
+        bricksRead += o.bricksRead;
+        bricksEmpty += o.bricksEmpty;
+        cacheHits += o.cacheHits;
+        cacheMisses += o.cacheMisses;
+        return *this;
+    }
+    friend ReadStats operator+(ReadStats a, const ReadStats& b) { return a += b; }
+    friend ReadStats operator-(const ReadStats& a, const ReadStats& b) {
+        return {a.bytesRead - b.bytesRead, a.bricksRead - b.bricksRead,
+                a.bricksEmpty - b.bricksEmpty, a.cacheHits - b.cacheHits,
+                a.cacheMisses - b.cacheMisses};
+    }
+    bool operator==(const ReadStats&) const = default;
 };
+
+/// The level-0 box widened by one level-k voxel on each side, on the level-k grid, clamped to
+/// dims: what a tile reads at level k, so that the samples at its edges have their neighbours
+/// (paper 6.2). The one definition of a box's margin (the plain render and the tile loader).
+inline Box3i widenBox(const Box3i& box0, int level, Vec3i dims) {
+    const int64_t s = int64_t{1} << level;
+    Box3i b{{(box0.lo.x / s - 1) * s, (box0.lo.y / s - 1) * s, (box0.lo.z / s - 1) * s},
+            {(ceilDiv(box0.hi.x, s) + 1) * s, (ceilDiv(box0.hi.y, s) + 1) * s,
+             (ceilDiv(box0.hi.z, s) + 1) * s}};
+    return intersect(b, {{0, 0, 0}, dims});
+}
 
 /// Samples of one subvolume at one level: x fastest; `box` is in level-`level` voxels.
 struct LevelVolume {

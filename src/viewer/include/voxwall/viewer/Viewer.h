@@ -3,13 +3,13 @@
 //
 // Its window shows the whole wall scaled down, bezels drawn, composed from the tiles the render
 // node(s) drew this frame, with a heads-up display; input (Interaction) moves the view. Each
-// frame it sends the nodes a cluster::FrameState through a FrameTransport: the view, whether it
+// frame it sends the nodes a node::FrameState through a FrameTransport: the view, whether it
 // is moving (then every tile draws the resident fallback texture, made coarser at start-up
 // until a whole-wall frame meets --min-fps), the refinement clock's target level
-// (cluster::RefinementClock: one level finer each --refine-ms once every node has it loaded, so
+// (node::RefinementClock: one level finer each --refine-ms once every node has it loaded, so
 // all tiles switch in the same frame), and the transfer function, method and mode when a key
 // changed them. The nodes plan their tiles when the view comes to rest, load them level by level
-// through a BrickCache, and prefetch the hull around each tile while idle (cluster::TileLoader).
+// through a BrickCache, and prefetch the hull around each tile while idle (node::TileLoader).
 //
 // On one machine the node is a NodeRenderer in this process that draws every tile at the
 // window's scale (LocalTransport); under mpirun the nodes are ranks 1..N-1, each drawing its
@@ -21,8 +21,8 @@
 #include <memory>
 #include <string>
 
-#include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/cluster/FrameTransport.h"
+#include "voxwall/node/FrameTransport.h"
+#include "voxwall/node/RenderRequest.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/store/BrickCache.h"
@@ -71,8 +71,8 @@ class Viewer {
     /// (options.cacheBytes). Opens the window: RuntimeError without a display.
     Viewer(store::VolumeStore& store, ViewerOptions options);
     /// The cluster's front-end (rank 0): the nodes behind transport draw the tiles at tileScale
-    /// and send them scaled to a WallMosaic of mosaicWidth (cluster::ClusterOptions).
-    Viewer(cluster::FrameTransport& transport, const cluster::ClusterInfo& info,
+    /// and send them scaled to a WallMosaic of mosaicWidth (node::ClusterOptions).
+    Viewer(node::FrameTransport& transport, const node::ClusterInfo& info,
            const store::Manifest& manifest, ViewerOptions options, double tileScale,
            int mosaicWidth);
     ~Viewer();

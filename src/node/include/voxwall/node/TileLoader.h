@@ -1,4 +1,4 @@
-// voxwall/cluster/TileLoader.h — loads tiles' subvolumes level by level on a worker thread, for
+// voxwall/node/TileLoader.h — loads tiles' subvolumes level by level on a worker thread, for
 // the viewer's window and for every render node of a cluster, so that drawing never waits on a
 // read (paper section 5.2).
 //
@@ -38,16 +38,7 @@
 #include "voxwall/store/ProgressiveBox.h"
 #include "voxwall/store/VolumeStore.h"
 
-namespace voxwall::cluster {
-
-/// a += b, field by field.
-inline void add(store::ReadStats& a, const store::ReadStats& b) {
-    a.bytesRead += b.bytesRead;
-    a.bricksRead += b.bricksRead;
-    a.bricksEmpty += b.bricksEmpty;
-    a.cacheHits += b.cacheHits;
-    a.cacheMisses += b.cacheMisses;
-}
+namespace voxwall::node {
 
 struct TileRequest {
     int col = 0, row = 0;
@@ -108,8 +99,6 @@ class TileLoader {
     /// Worker errors (a corrupt brick, ...) are rethrown here, on the caller's thread.
     void rethrow();
 
-    /// A level-0 box widened by one level-k voxel on each side, on the level-k grid, clamped.
-    static Box3i widen(const Box3i& box, int level, Vec3i dims);
     /// The level-k box of `box` (level-k voxels), clamped to the level's dims.
     static Box3i levelBox(const store::Manifest& m, const Box3i& box0, int level);
     /// The part of v inside levelBox (level-k voxels; must be inside v.box).
@@ -148,4 +137,4 @@ class TileLoader {
     std::thread mThread;  ///< last: started once everything it uses exists
 };
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

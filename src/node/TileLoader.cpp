@@ -1,5 +1,5 @@
 // TileLoader.cpp — the worker: cache-or-progressive per tile and level, then the idle prefetch.
-#include "voxwall/cluster/TileLoader.h"
+#include "voxwall/node/TileLoader.h"
 
 #include <algorithm>
 #include <cstring>
@@ -11,17 +11,7 @@
 #include "voxwall/core/Stopwatch.h"
 #include "voxwall/render/FallbackTexture.h"
 
-namespace voxwall::cluster {
-
-namespace {}  // namespace
-
-Box3i TileLoader::widen(const Box3i& box, int level, Vec3i dims) {
-    const int64_t s = int64_t{1} << level;
-    Box3i b{{(box.lo.x / s - 1) * s, (box.lo.y / s - 1) * s, (box.lo.z / s - 1) * s},
-            {(ceilDiv(box.hi.x, s) + 1) * s, (ceilDiv(box.hi.y, s) + 1) * s,
-             (ceilDiv(box.hi.z, s) + 1) * s}};
-    return intersect(b, {{0, 0, 0}, dims});
-}
+namespace voxwall::node {
 
 Box3i TileLoader::levelBox(const store::Manifest& m, const Box3i& box0, int level) {
     return intersect(toLevel(intersect(box0, m.volumeBox()), level),
@@ -235,7 +225,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
             }
             const Stopwatch tileTime;
             const size_t warningsBefore = batch.warnings.size();
-            const Box3i box = widen(t.request.box, k, dims);
+            const Box3i box = store::widenBox(t.request.box, k, dims);
             store::ReadStats stats;
             try {
                 if (allCached(box, k)) {
@@ -247,7 +237,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
                         // and grown to whole bricks so that every level it decodes can go into
                         // the cache.
                         const int first = std::max(startLevel, t.request.budgetLevel);
-                        t.progressiveBox = widen(t.request.box, first, dims);
+                        t.progressiveBox = store::widenBox(t.request.box, first, dims);
                         for (const auto* b : mStore.bricksTouching(t.progressiveBox))
                             t.progressiveBox = unite(t.progressiveBox, b->box);
                         t.progressive.emplace(mStore, t.progressiveBox, k, &stats);
@@ -273,7 +263,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
             batch.tileMs.push_back(tileTime.ms());
             batch.tileWarnings.emplace_back(batch.warnings.begin() + std::ptrdiff_t(warningsBefore),
                                             batch.warnings.end());
-            add(batch.stats, stats);
+            batch.stats += stats;
             t.produced = k;
         }
         batch.loadMs = batchTime.ms();
@@ -310,18 +300,18 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
         }
         store::ReadStats s;
         mStore.prefetch(k, box0, &s);
-        add(report.stats, s);
+        report.stats += s;
         ++report.boxes;
     };
     // First what the wall shows now (the same view again is free), then the hull.
     for (const auto& t : tiles)
         for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k)
-            fetch(widen(t.request.box, k, m.dims), k);
+            fetch(store::widenBox(t.request.box, k, m.dims), k);
     for (const auto& t : tiles) {
         // The ring of bricks around those the tile reads (its box widened by a voxel already
         // reaches into the neighbouring bricks).
         for (int k = t.request.budgetLevel; k <= std::max(startLevel, t.request.budgetLevel); ++k) {
-            const Box3i w = widen(t.request.box, k, m.dims);
+            const Box3i w = store::widenBox(t.request.box, k, m.dims);
             fetch(intersect(Box3i{w.lo - m.brickSize, w.hi + m.brickSize}, m.volumeBox()), k);
         }
     }
@@ -333,4 +323,4 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
     mPrefetchReport = report;
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

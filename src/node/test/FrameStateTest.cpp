@@ -1,12 +1,12 @@
 // FrameStateTest.cpp — frame states survive the wire exactly, transfer function included.
-#include "voxwall/cluster/FrameState.h"
+#include "voxwall/node/FrameState.h"
 
 #include <gtest/gtest.h>
 
 #include "voxwall/core/Error.h"
 
 using namespace voxwall;
-using namespace voxwall::cluster;
+using namespace voxwall::node;
 
 TEST(FrameState, RoundTripsWithTheTransferFunctionTable) {
     FrameState s;

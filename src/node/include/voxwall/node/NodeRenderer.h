@@ -1,4 +1,4 @@
-// voxwall/cluster/NodeRenderer.h — one render node's share of the wall: its tiles, their
+// voxwall/node/NodeRenderer.h — one render node's share of the wall: its tiles, their
 // progressively refined textures and the resident fallback texture. MPI-free: ClusterWorker
 // drives it from frame states received over MPI, and a single process drives it directly.
 //
@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "voxwall/cluster/FrameState.h"
+#include "voxwall/node/FrameState.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/WallRenderer.h"
@@ -27,7 +27,7 @@
 #include "voxwall/view/WallPlan.h"
 #include "voxwall/wall/Wall.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 struct NodeSetup {
     wall::Wall wall;
@@ -100,4 +100,4 @@ class NodeRenderer {
 std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col,
                                    int row);
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

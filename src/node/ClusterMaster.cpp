@@ -1,5 +1,5 @@
 // ClusterMaster.cpp — frames, refinement steps, mosaics, stats.json.
-#include "ClusterMaster.h"
+#include "voxwall/node/ClusterMaster.h"
 
 #include <chrono>
 #include <cmath>
@@ -7,13 +7,13 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "voxwall/cluster/RefinementClock.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/node/RefinementClock.h"
 #include "voxwall/render/WallMosaic.h"
 #include "voxwall/render/WallRenderer.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 namespace {
 
@@ -238,4 +238,4 @@ int ClusterMaster::run() {
     return 0;
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

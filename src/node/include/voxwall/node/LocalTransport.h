@@ -1,4 +1,4 @@
-// voxwall/cluster/LocalTransport.h — the FrameTransport of one process that is front-end and
+// voxwall/node/LocalTransport.h — the FrameTransport of one process that is front-end and
 // render node at once: frames go straight to one NodeRenderer that draws every tile (`voxwall
 // render --camera-path` without mpirun, and `voxwall view` on one machine).
 #pragma once
@@ -8,10 +8,10 @@
 #include <utility>
 #include <vector>
 
-#include "voxwall/cluster/FrameTransport.h"
-#include "voxwall/cluster/NodeRenderer.h"
+#include "voxwall/node/FrameTransport.h"
+#include "voxwall/node/NodeRenderer.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 class LocalTransport final : public FrameTransport {
   public:
@@ -48,4 +48,4 @@ class LocalTransport final : public FrameTransport {
     std::vector<TileFrame> mTiles;
 };
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

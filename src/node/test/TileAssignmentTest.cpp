@@ -1,5 +1,5 @@
 // TileAssignmentTest.cpp — nodes to ranks: by host, by order, spread with a warning.
-#include "voxwall/cluster/TileAssignment.h"
+#include "voxwall/node/TileAssignment.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include "voxwall/test/TestData.h"
 
 using namespace voxwall;
-using namespace voxwall::cluster;
+using namespace voxwall::node;
 
 namespace {
 std::set<size_t> all(const TileAssignment& a) {

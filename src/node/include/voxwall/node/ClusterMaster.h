@@ -1,18 +1,18 @@
-// ClusterMaster.h — the front-end (rank 0): the frame loop over a camera path, the refinement
-// clock, the mosaic and stats. The master side of the OSPRay-style split (ClusterWorker is the
-// other); it talks to the nodes only through a FrameTransport.
+// voxwall/node/ClusterMaster.h — the front-end (rank 0): the frame loop over a camera path, the
+// refinement clock, the mosaic and stats. The master side of the OSPRay-style split (ClusterWorker
+// is the other); it talks to the nodes only through a FrameTransport.
 #pragma once
 
 #include <string>
 
 #include <nlohmann/json.hpp>
 
-#include "voxwall/cluster/CameraPath.h"
-#include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/cluster/FrameTransport.h"
+#include "voxwall/node/CameraPath.h"
+#include "voxwall/node/FrameTransport.h"
+#include "voxwall/node/RenderRequest.h"
 #include "voxwall/store/Manifest.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 class ClusterMaster {
   public:
@@ -34,4 +34,4 @@ class ClusterMaster {
     std::string mGl;
 };
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

@@ -1,4 +1,4 @@
-// voxwall/cluster/CameraPath.h — a scripted sequence of views for `voxwall render --camera-path`.
+// voxwall/node/CameraPath.h — a scripted sequence of views for `voxwall render --camera-path`.
 //
 // A JSON list of segments (docs/CLUSTER.md). Each segment shows `frames` frames; its `view`
 // keys override the view it starts from (the previous segment's end, the command line's for the
@@ -15,7 +15,7 @@
 
 #include "voxwall/view/ViewParams.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 struct CameraSegment {
     view::ViewParams from, to;  ///< to == from unless interacting with a `to`
@@ -41,4 +41,4 @@ class CameraPath {
     std::vector<CameraSegment> mSegments;
 };
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

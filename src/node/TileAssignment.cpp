@@ -1,5 +1,5 @@
 // TileAssignment.cpp — nodes to ranks by host, by rank order, or spread when counts differ.
-#include "voxwall/cluster/TileAssignment.h"
+#include "voxwall/node/TileAssignment.h"
 
 #include <algorithm>
 #include <numeric>
@@ -8,7 +8,7 @@
 
 #include "voxwall/core/Error.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 TileAssignment assignTiles(const wall::Wall& wall, const std::vector<std::string>& workerHosts) {
     VOXWALL_CHECK(!workerHosts.empty());
@@ -63,4 +63,4 @@ TileAssignment assignAllTiles(const wall::Wall& wall) {
     return a;
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

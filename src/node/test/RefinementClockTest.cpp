@@ -1,9 +1,9 @@
 // RefinementClockTest.cpp — the level counter steps on time and readiness, and only finer.
-#include "voxwall/cluster/RefinementClock.h"
+#include "voxwall/node/RefinementClock.h"
 
 #include <gtest/gtest.h>
 
-using voxwall::cluster::RefinementClock;
+using voxwall::node::RefinementClock;
 
 TEST(RefinementClock, StartsAtTheFallbackLevel) {
     RefinementClock c(3, 100);

@@ -1,6 +1,6 @@
 // NodeRendererTest.cpp — a node's frames: the final picture equals WallRenderer's, the
 // fallback while interacting, and levels that follow the target only when loaded.
-#include "voxwall/cluster/NodeRenderer.h"
+#include "voxwall/node/NodeRenderer.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include "voxwall/test/TestData.h"
 
 using namespace voxwall;
-using namespace voxwall::cluster;
+using namespace voxwall::node;
 
 namespace {
 

@@ -1,4 +1,4 @@
-// voxwall/cluster/FrameTransport.h — how a front-end reaches the render nodes: over MPI
+// voxwall/node/FrameTransport.h — how a front-end reaches the render nodes: over MPI
 // (MpiTransport) or, in a single process, by calling the one NodeRenderer directly
 // (LocalTransport). MPI-free, so the front-ends that hold a frame loop and the refinement clock
 // (ClusterMaster for `render`, the viewer's ClusterViewer for `view`) never see MPI.
@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "voxwall/cluster/FrameState.h"
-#include "voxwall/cluster/NodeRenderer.h"
+#include "voxwall/node/FrameState.h"
+#include "voxwall/node/NodeRenderer.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 /// The nodes' combined answer after a frame (a reduction over all nodes).
 struct NodeReport {
@@ -47,4 +47,4 @@ class FrameTransport {
     virtual int ranks() const = 0;
 };
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

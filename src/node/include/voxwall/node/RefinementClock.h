@@ -1,4 +1,4 @@
-// voxwall/cluster/RefinementClock.h — the front-end's counter of the detail level (paper 5.2).
+// voxwall/node/RefinementClock.h — the front-end's counter of the detail level (paper 5.2).
 //
 // While the user interacts the target is the fallback texture's level. Once the view is still,
 // the target steps one level finer each time both (a) refineMs have passed since the last step
@@ -8,7 +8,7 @@
 // budget level). Time is passed in, so the clock is tested without sleeping.
 #pragma once
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 class RefinementClock {
   public:
@@ -36,4 +36,4 @@ class RefinementClock {
     bool mRefined = false;
 };
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

@@ -1,12 +1,12 @@
 // CameraPathTest.cpp — camera path files: segments, overrides, interpolation, errors.
-#include "voxwall/cluster/CameraPath.h"
+#include "voxwall/node/CameraPath.h"
 
 #include <gtest/gtest.h>
 
 #include "voxwall/core/Error.h"
 
 using namespace voxwall;
-using namespace voxwall::cluster;
+using namespace voxwall::node;
 using nlohmann::json;
 
 TEST(CameraPath, SegmentsStartFromThePreviousEndAndInterpolate) {

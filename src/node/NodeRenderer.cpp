@@ -1,21 +1,33 @@
 // NodeRenderer.cpp — a node's frame: plan on a new still view, show fallback or loaded levels.
-#include "voxwall/cluster/NodeRenderer.h"
+#include "voxwall/node/NodeRenderer.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
 
-#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Stopwatch.h"
+#include "voxwall/node/FrameTransport.h"
+#include "voxwall/node/TileLoader.h"
 #include "voxwall/render/EglContext.h"
 #include "voxwall/render/FallbackTexture.h"
 #include "voxwall/render/Framebuffer.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
-namespace {}  // namespace
+void addNodeStats(NodeStats& a, const NodeStats& b) {
+    a.refine += b.refine;
+    a.prefetch += b.prefetch;
+    a.cacheBytes += b.cacheBytes;
+    a.cacheLimit += b.cacheLimit;
+    a.evictions += b.evictions;
+    a.refineSteps = std::max(a.refineSteps, b.refineSteps);
+    a.loading = a.loading || b.loading;
+    a.prefetching = a.prefetching || b.prefetching;
+    a.cacheFull = a.cacheFull || b.cacheFull;
+    a.fallbackLevel = std::max(a.fallbackLevel, b.fallbackLevel);
+}
 
 std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int maxWidth, int col,
                                    int row) {
@@ -83,7 +95,7 @@ struct NodeRenderer::Impl {
     void poll() {
         if (!pending && !requestTile.empty() && appliedLevel > loadFinest) pending = loader->take();
         if (auto r = loader->takePrefetchReport()) {
-            add(stats.prefetch, r->stats);
+            stats.prefetch += r->stats;
             stats.cacheFull = r->cacheFull;
         }
     }
@@ -109,7 +121,7 @@ struct NodeRenderer::Impl {
                 t.loadMs = b.tileMs[i];
                 t.fresh = true;
             }
-            add(stats.refine, b.stats);
+            stats.refine += b.stats;
             ++stats.refineSteps;
             appliedLevel = b.level;
         }
@@ -305,4 +317,4 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     return out;
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

@@ -12,15 +12,15 @@
 
 #include <fmt/format.h>
 
-#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/io/Phantom.h"
+#include "voxwall/node/TileLoader.h"
 #include "voxwall/store/Converter.h"
 
 namespace fs = std::filesystem;
 using namespace voxwall;
-using cluster::LevelBatch;
-using cluster::TileLoader;
-using cluster::TileRequest;
+using node::LevelBatch;
+using node::TileLoader;
+using node::TileRequest;
 
 namespace {
 
@@ -86,7 +86,7 @@ TEST(TileLoader, RefinesInOrderAndMatchesReadBox) {
             if (!b.tiles[i]) continue;
             const TileRequest req = twoTiles()[i];
             const auto expected = s.readBox(
-                b.tileLevels[i], TileLoader::widen(req.box, b.tileLevels[i], s.manifest().dims));
+                b.tileLevels[i], store::widenBox(req.box, b.tileLevels[i], s.manifest().dims));
             EXPECT_EQ(b.tiles[i]->box, expected.box);
             EXPECT_TRUE(b.tiles[i]->data == expected.data) << "level " << b.tileLevels[i];
         }
@@ -138,7 +138,7 @@ TEST(TileLoader, RefinementFillsTheCache) {
             const TileRequest req = twoTiles()[i];
             store::VolumeStore plain(phantom().dir);
             const auto expected = plain.readBox(
-                b.tileLevels[i], TileLoader::widen(req.box, b.tileLevels[i], s.manifest().dims));
+                b.tileLevels[i], store::widenBox(req.box, b.tileLevels[i], s.manifest().dims));
             EXPECT_TRUE(b.tiles[i]->data == expected.data) << "level " << b.tileLevels[i];
         }
     }

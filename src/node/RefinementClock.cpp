@@ -1,9 +1,9 @@
 // RefinementClock.cpp — the level counter of paper 5.2, gated by the nodes' load reports.
-#include "voxwall/cluster/RefinementClock.h"
+#include "voxwall/node/RefinementClock.h"
 
 #include <algorithm>
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 RefinementClock::RefinementClock(int fallbackLevel, double refineMs)
     : mFallbackLevel(fallbackLevel), mRefineMs(refineMs), mTarget(fallbackLevel) {}
@@ -30,4 +30,4 @@ void RefinementClock::update(double nowMs, bool allReadyForNext, int finestLevel
     mRefined = mTarget <= finest;
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

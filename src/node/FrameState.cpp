@@ -1,11 +1,11 @@
 // FrameState.cpp — frame states as JSON (small, versionless between nodes of one build).
-#include "voxwall/cluster/FrameState.h"
+#include "voxwall/node/FrameState.h"
 
 #include <fmt/format.h>
 
 #include "voxwall/core/Error.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 nlohmann::json transferFunctionToJson(const render::TransferFunction& tf) {
     nlohmann::json lut = nlohmann::json::array();
@@ -77,4 +77,4 @@ FrameState FrameState::parse(std::string_view bytes) {
     return fromJson(j);
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

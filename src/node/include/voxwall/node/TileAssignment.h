@@ -1,4 +1,4 @@
-// voxwall/cluster/TileAssignment.h — which render rank draws which tiles.
+// voxwall/node/TileAssignment.h — which render rank draws which tiles.
 //
 // The wall config maps tiles to nodes (wall.tiles[i].node). With one render rank per node, rank
 // r (1..N-1) is a node: the node on the rank's own host when every rank's host names a node
@@ -13,7 +13,7 @@
 
 #include "voxwall/wall/Wall.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 struct TileAssignment {
     /// tiles[w]: indices into wall.tiles drawn by worker w (MPI rank w+1), in display order.
@@ -28,4 +28,4 @@ TileAssignment assignTiles(const wall::Wall& wall, const std::vector<std::string
 /// Every tile to one worker: the single-process case.
 TileAssignment assignAllTiles(const wall::Wall& wall);
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

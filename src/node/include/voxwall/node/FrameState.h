@@ -1,4 +1,4 @@
-// voxwall/cluster/FrameState.h — what the front-end broadcasts to every render node each frame.
+// voxwall/node/FrameState.h — what the front-end broadcasts to every render node each frame.
 //
 // The paper's master-slave loop (sections 4.2, 5.2): the master owns the view and the
 // refinement counter, the slaves only draw what they are told. A frame state is complete (no
@@ -21,7 +21,7 @@
 #include "voxwall/render/TransferFunction.h"
 #include "voxwall/view/ViewParams.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 struct FrameState {
     int64_t frame = 0;
@@ -50,4 +50,4 @@ struct FrameState {
 nlohmann::json transferFunctionToJson(const render::TransferFunction& tf);
 render::TransferFunction transferFunctionFromJson(const nlohmann::json& j);
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node

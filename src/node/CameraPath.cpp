@@ -1,5 +1,5 @@
 // CameraPath.cpp — parsing camera paths and interpolating their views.
-#include "voxwall/cluster/CameraPath.h"
+#include "voxwall/node/CameraPath.h"
 
 #include <fstream>
 
@@ -7,7 +7,7 @@
 
 #include "voxwall/core/Error.h"
 
-namespace voxwall::cluster {
+namespace voxwall::node {
 
 namespace {
 
@@ -107,4 +107,4 @@ CameraPath CameraPath::single(const view::ViewParams& v) {
     return path;
 }
 
-}  // namespace voxwall::cluster
+}  // namespace voxwall::node
