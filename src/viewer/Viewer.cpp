@@ -36,10 +36,15 @@ constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when
 /// prefetch progress reaches the HUD. The frame is the last one, which the nodes reuse.
 constexpr double kHeartbeatMs = 200;
 
+/// The command line checks its flags; this reports a library caller's values.
 void checkOptions(const ViewerOptions& o) {
-    if (!(o.minFps > 0)) throw ValueError("--min-fps must be positive");
-    if (!(o.refineMs >= 0)) throw ValueError("--refine-ms must be >= 0");
-    if (o.windowWidth < 16) throw ValueError("--window-width must be at least 16");
+    if (!(o.minFps > 0))
+        throw ValueError(fmt::format("viewer: minimum frame rate {} is not positive", o.minFps));
+    if (!(o.refineMs >= 0))
+        throw ValueError(fmt::format("viewer: refinement step {} ms is negative", o.refineMs));
+    if (o.windowWidth < 16)
+        throw ValueError(
+            fmt::format("viewer: window width {} px is under the minimum of 16", o.windowWidth));
 }
 
 }  // namespace

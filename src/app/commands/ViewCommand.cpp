@@ -28,6 +28,21 @@ struct ViewCommandCli {
     std::string script, screenshot, log;
 };
 
+/// A number accepted by `accept` (CLI11's PositiveNumber and NonNegativeNumber let NaN through).
+CLI::Validator numberThat(bool (*accept)(double), const std::string& what) {
+    return CLI::Validator(
+        [accept, what](std::string& text) -> std::string {
+            // Not a number: CLI11's own conversion error says so ("Could not convert").
+            double v = 0;
+            if (!CLI::detail::lexical_cast(text, v) || accept(v)) return {};
+            return fmt::format("'{}' {}", text, what);
+        },
+        "", "");
+}
+const CLI::Validator kPositive = numberThat([](double v) { return v > 0; }, "must be positive");
+const CLI::Validator kNonNegative = numberThat([](double v) { return v >= 0; }, "must be >= 0");
+const CLI::Validator kAtLeast16 = numberThat([](double v) { return v >= 16; }, "must be >= 16");
+
 void printSummary(const viewer::ViewerSummary& s) {
     fmt::print(
         "viewed {} frames ({} rendered, {} from the level-{} fallback: mean {:.1f} ms, max {:.1f} "
@@ -92,11 +107,6 @@ int runView(const ViewCommandCli& c) {
     o.tf = c.tf;
     if (!c.fallbackBudget.empty())
         o.fallbackBudget = parseVoxelCount("--fallback-budget", c.fallbackBudget);
-    if (!(c.minFps > 0)) throw ValueError("--min-fps: must be positive");
-    if (!(c.refineMs >= 0)) throw ValueError("--refine-ms: must be >= 0");
-    if (!(c.settleMs >= 0)) throw ValueError("--settle-ms: must be >= 0");
-    if (!(c.cacheMb >= 0)) throw ValueError("--cache-mb: must be >= 0 (0: no cache)");
-    if (c.frames < 0) throw ValueError("--frames: must be >= 0");
     o.minFps = c.minFps;
     o.refineMs = c.refineMs;
     o.settleMs = c.settleMs;
@@ -142,18 +152,23 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
         "Max voxels of the fallback texture (default 16M; made coarser until --min-fps holds)");
     sub->add_option("--min-fps", c->minFps,
                     "Frame rate the fallback must reach while the view moves")
+        ->check(kPositive)
         ->capture_default_str();
     sub->add_option("--refine-ms", c->refineMs,
                     "Time between refinement steps after an interaction")
+        ->check(kNonNegative)
         ->capture_default_str();
     sub->add_option("--settle-ms", c->settleMs,
                     "After a wheel notch, still for this long counts as released")
+        ->check(kNonNegative)
         ->capture_default_str();
     sub->add_option("--cache-mb", c->cacheMb, "Decoded-brick cache in MiB (0: none)")
+        ->check(kNonNegative)
         ->capture_default_str();
     sub->add_flag("--no-prefetch", c->noPrefetch,
                   "Do not prefetch the hull around each tile while idle");
     sub->add_option("--window-width", c->windowWidth, "Width of the wall in the window, pixels")
+        ->check(kAtLeast16)
         ->capture_default_str();
     sub->add_flag(
         "--windowed", c->windowed,
@@ -161,6 +176,7 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     sub->add_flag("--no-hud", c->noHud, "Start with the heads-up display off (key H)");
     sub->add_flag("--levels", c->levels, "Start with the level overlay on (key L)");
     sub->add_option("--frames", c->frames, "Exit after this many frames (0: until closed)")
+        ->check(kNonNegative)
         ->capture_default_str();
     sub->add_option("--script", c->script, "Timed input events, JSON (docs/VIEWER.md)");
     sub->add_option("--screenshot", c->screenshot, "Write the whole wall to this PNG at exit");
