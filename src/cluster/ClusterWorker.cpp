@@ -32,33 +32,33 @@ void injectFault(int rank, int64_t frame) {
 
 }  // namespace
 
-ClusterWorker::ClusterWorker(MpiSession& mpi, node::NodeRenderer& node,
-                             const node::RenderRequest& request, NodeWindows* windows)
+ClusterWorker::ClusterWorker(MpiSession& mpi, NodeRenderer& node, const RenderRequest& request,
+                             NodeWindows* windows)
     : mMpi(mpi), mNode(node), mRequest(request), mWindows(windows) {}
 
 int ClusterWorker::run() {
     FrameChannel channel(mMpi);
     const auto& job = mRequest.job;
-    std::vector<node::TileFrame> last;
+    std::vector<TileFrame> last;
     for (;;) {
-        const node::FrameState state = channel.broadcast(nullptr, std::nullopt);
+        const FrameState state = channel.broadcast(nullptr, std::nullopt);
         if (state.quit) break;
         injectFault(mMpi.rank(), state.frame);
-        std::vector<node::TileFrame> tiles = mNode.renderFrame(state);
+        std::vector<TileFrame> tiles = mNode.renderFrame(state);
         if (mWindows) mWindows->draw(tiles);
         FrameChannel::Report mine{mNode.readyFor(state.targetLevel - 1), mNode.finestLevel()};
         channel.reportAndSwap(state.frame, mine, std::nullopt);
         if (mWindows) mWindows->swap();  // every monitor of the wall changes now
         // Present: headless, that is handing the front-end this frame's tiles, downscaled to
         // their size in the mosaic (a 2560x1600 tile would be 16 MiB of RGBA).
-        std::vector<node::TilePacket> packets;
+        std::vector<TilePacket> packets;
         for (const auto& t : tiles) {
-            node::TilePacket p;
+            TilePacket p;
             p.width = t.image.width;
             p.height = t.image.height;
             p.frame = t;
-            const auto [w, h] = node::mosaicTileSize(job.wall, job.options.scale,
-                                                     mRequest.cluster.mosaicWidth, t.col, t.row);
+            const auto [w, h] = mosaicTileSize(job.wall, job.options.scale,
+                                               mRequest.cluster.mosaicWidth, t.col, t.row);
             if (w != t.image.width || h != t.image.height) p.frame.image = t.image.resized(w, h);
             packets.push_back(std::move(p));
         }

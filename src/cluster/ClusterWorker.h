@@ -5,16 +5,16 @@
 #pragma once
 
 #include "MpiSession.h"
+#include "NodeNames.h"
 #include "NodeWindows.h"
 #include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/node/NodeRenderer.h"
 
 namespace voxwall::cluster {
 
 class ClusterWorker {
   public:
     /// windows: the node's tile windows (`voxwall view`), or null (headless `render`).
-    ClusterWorker(MpiSession& mpi, node::NodeRenderer& node, const node::RenderRequest& request,
+    ClusterWorker(MpiSession& mpi, NodeRenderer& node, const RenderRequest& request,
                   NodeWindows* windows = nullptr);
     /// Runs frames until the front-end says quit; returns 0. Throws on errors (the caller
     /// aborts the job with the message).
@@ -22,8 +22,8 @@ class ClusterWorker {
 
   private:
     MpiSession& mMpi;
-    node::NodeRenderer& mNode;
-    const node::RenderRequest& mRequest;
+    NodeRenderer& mNode;
+    const RenderRequest& mRequest;
     NodeWindows* mWindows;
 };
 

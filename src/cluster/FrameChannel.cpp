@@ -5,8 +5,7 @@
 
 namespace voxwall::cluster {
 
-node::FrameState FrameChannel::broadcast(const node::FrameState* state,
-                                         std::optional<double> timeoutS) {
+FrameState FrameChannel::broadcast(const FrameState* state, std::optional<double> timeoutS) {
     std::string bytes = state ? state->serialize() : std::string();
     uint64_t size = bytes.size();
     MPI_Request r;
@@ -16,7 +15,7 @@ node::FrameState FrameChannel::broadcast(const node::FrameState* state,
     bytes.resize(size);
     MPI_Ibcast(bytes.data(), int(size), MPI_BYTE, 0, MPI_COMM_WORLD, &reqs[0]);
     mMpi.waitAll(reqs, {-1}, timeoutS, "did not take the frame state");
-    return state ? *state : node::FrameState::parse(bytes);
+    return state ? *state : FrameState::parse(bytes);
 }
 
 FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine,

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "MpiSession.h"
+#include "NodeNames.h"
 #include "SwapBarrier.h"
-#include "voxwall/node/FrameState.h"
 
 namespace voxwall::cluster {
 
@@ -18,7 +18,7 @@ class FrameChannel {
     explicit FrameChannel(MpiSession& mpi) : mMpi(mpi), mBarrier(MPI_COMM_WORLD) {}
 
     /// Rank 0 passes the state; every rank gets it (two MPI_Ibcast: size, bytes).
-    node::FrameState broadcast(const node::FrameState* state, std::optional<double> timeoutS);
+    FrameState broadcast(const FrameState* state, std::optional<double> timeoutS);
 
     /// After drawing: a node says "rendered" to the front-end, the readiness reduction (every
     /// node loaded the next level; the finest level used) and the swap barrier. The front-end

@@ -7,7 +7,7 @@
 
 namespace voxwall::cluster {
 
-node::NodeReport MpiTransport::runFrame(const node::FrameState& state) {
+NodeReport MpiTransport::runFrame(const FrameState& state) {
     mFrame = state.frame;
     mChannel.broadcast(&state, mTimeoutS);
     // The front-end draws nothing: it is ready for any level and uses none.
@@ -15,20 +15,20 @@ node::NodeReport MpiTransport::runFrame(const node::FrameState& state) {
     return {r.ready, r.finest};
 }
 
-node::FrameTiles MpiTransport::collectTiles() {
-    node::FrameTiles all;
+FrameTiles MpiTransport::collectTiles() {
+    FrameTiles all;
     for (int r = 1; r < mMpi.size(); ++r) {
         const std::string bytes = mMpi.receive(
             r, kTagTiles, mTimeoutS, fmt::format("did not send its tiles of frame {}", mFrame));
-        node::FrameTiles node = unpackTiles(bytes, r, mMpi.hostOf(r));
+        FrameTiles node = unpackTiles(bytes, r, mMpi.hostOf(r));
         for (auto& t : node.tiles) all.tiles.push_back(std::move(t));
-        node::addNodeStats(all.nodes, node.nodes);
+        addNodeStats(all.nodes, node.nodes);
     }
     return all;
 }
 
 void MpiTransport::finish() {
-    node::FrameState quit;
+    FrameState quit;
     quit.quit = true;
     quit.frame = mFrame + 1;
     mChannel.broadcast(&quit, mTimeoutS);

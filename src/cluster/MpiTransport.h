@@ -6,17 +6,17 @@
 
 #include "FrameChannel.h"
 #include "MpiSession.h"
-#include "voxwall/node/FrameTransport.h"
+#include "NodeNames.h"
 
 namespace voxwall::cluster {
 
-class MpiTransport final : public node::FrameTransport {
+class MpiTransport final : public FrameTransport {
   public:
     MpiTransport(MpiSession& mpi, double timeoutS)
         : mMpi(mpi), mChannel(mpi), mTimeoutS(timeoutS) {}
 
-    node::NodeReport runFrame(const node::FrameState& state) override;
-    node::FrameTiles collectTiles() override;
+    NodeReport runFrame(const FrameState& state) override;
+    FrameTiles collectTiles() override;
     void finish() override;
     int ranks() const override { return mMpi.size(); }
 

@@ -8,7 +8,7 @@
 namespace voxwall::cluster {
 
 NodeWindows::NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tiles,
-                         const node::WindowOptions& options) {
+                         const WindowOptions& options) {
     for (size_t i : tiles) {
         const auto& t = wall.tiles[i];
         Window w;
@@ -44,7 +44,7 @@ NodeWindows::~NodeWindows() {
     }
 }
 
-void NodeWindows::draw(const std::vector<node::TileFrame>& frames) {
+void NodeWindows::draw(const std::vector<TileFrame>& frames) {
     for (auto& w : mWindows)
         for (const auto& f : frames)
             if (f.col == w.col && f.row == w.row) {

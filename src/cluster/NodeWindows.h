@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "NodeNames.h"
 #include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/node/NodeRenderer.h"
 #include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/ImagePresenter.h"
 #include "voxwall/wall/Wall.h"
@@ -24,13 +24,13 @@ class NodeWindows {
   public:
     /// RuntimeError (naming the display) when a window cannot be opened.
     NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tiles,
-                const node::WindowOptions& options);
+                const WindowOptions& options);
     ~NodeWindows();
     NodeWindows(const NodeWindows&) = delete;
     NodeWindows& operator=(const NodeWindows&) = delete;
 
     /// Draws each tile's picture into its window's back buffer (scaled to the window).
-    void draw(const std::vector<node::TileFrame>& frames);
+    void draw(const std::vector<TileFrame>& frames);
     /// Shows what draw() drew, in every window; then handles the windows' events.
     void swap();
     std::string description() const;

@@ -30,7 +30,7 @@ store::ReadStats readStatsFromJson(const nlohmann::json& j) {
 
 }  // namespace
 
-std::string packTiles(const std::vector<node::TilePacket>& tiles, const node::NodeStats& stats) {
+std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats) {
     nlohmann::json h = nlohmann::json::array();
     size_t pixels = 0;
     for (const auto& p : tiles) {
@@ -77,7 +77,7 @@ std::string packTiles(const std::vector<node::TilePacket>& tiles, const node::No
     return out;
 }
 
-node::FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host) {
+FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host) {
     auto bad = [&](const std::string& why) {
         return FormatError(
             fmt::format("tiles from rank {} (host {}) are malformed: {}", rank, host, why));
@@ -86,7 +86,7 @@ node::FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string
     uint32_t n;
     std::memcpy(&n, bytes.data(), 4);
     if (4 + size_t(n) > bytes.size()) throw bad("short header");
-    node::FrameTiles out;
+    FrameTiles out;
     size_t at = 4 + n;
     try {
         const auto header = nlohmann::json::parse(bytes.substr(4, n));
@@ -102,7 +102,7 @@ node::FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string
         out.nodes.cacheFull = node.at("cache_full");
         out.nodes.fallbackLevel = node.at("fallback_level");
         for (const auto& t : header.at("tiles")) {
-            node::TilePacket p;
+            TilePacket p;
             p.rank = rank;
             p.host = host;
             p.width = t.at("full_w");

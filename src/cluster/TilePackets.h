@@ -6,12 +6,12 @@
 #include <string_view>
 #include <vector>
 
-#include "voxwall/node/FrameTransport.h"
+#include "NodeNames.h"
 
 namespace voxwall::cluster {
 
-std::string packTiles(const std::vector<node::TilePacket>& tiles, const node::NodeStats& stats);
+std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats);
 /// FormatError if the bytes are not a packet (a version mismatch between nodes).
-node::FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host);
+FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host);
 
 }  // namespace voxwall::cluster
