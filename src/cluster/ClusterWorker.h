@@ -5,9 +5,9 @@
 #pragma once
 
 #include "MpiSession.h"
+#include "NodeNames.h"
 #include "NodeWindows.h"
 #include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/cluster/NodeRenderer.h"
 
 namespace voxwall::cluster {
 

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "MpiSession.h"
+#include "NodeNames.h"
 #include "SwapBarrier.h"
-#include "voxwall/cluster/FrameState.h"
 
 namespace voxwall::cluster {
 

@@ -6,7 +6,7 @@
 
 #include "FrameChannel.h"
 #include "MpiSession.h"
-#include "voxwall/cluster/FrameTransport.h"
+#include "NodeNames.h"
 
 namespace voxwall::cluster {
 

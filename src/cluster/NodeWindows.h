@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "NodeNames.h"
 #include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/cluster/NodeRenderer.h"
 #include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/ImagePresenter.h"
 #include "voxwall/wall/Wall.h"

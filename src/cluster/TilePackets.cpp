@@ -7,8 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "voxwall/cluster/TileLoader.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/node/TileLoader.h"
 
 namespace voxwall::cluster {
 
@@ -29,19 +29,6 @@ store::ReadStats readStatsFromJson(const nlohmann::json& j) {
 }
 
 }  // namespace
-
-void addNodeStats(NodeStats& a, const NodeStats& b) {
-    add(a.refine, b.refine);
-    add(a.prefetch, b.prefetch);
-    a.cacheBytes += b.cacheBytes;
-    a.cacheLimit += b.cacheLimit;
-    a.evictions += b.evictions;
-    a.refineSteps = std::max(a.refineSteps, b.refineSteps);
-    a.loading = a.loading || b.loading;
-    a.prefetching = a.prefetching || b.prefetching;
-    a.cacheFull = a.cacheFull || b.cacheFull;
-    a.fallbackLevel = std::max(a.fallbackLevel, b.fallbackLevel);
-}
 
 std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& stats) {
     nlohmann::json h = nlohmann::json::array();

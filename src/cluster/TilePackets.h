@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-#include "voxwall/cluster/FrameTransport.h"
+#include "NodeNames.h"
 
 namespace voxwall::cluster {
 
