@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include "Command.h"
+#include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Log.h"
 
@@ -81,8 +82,7 @@ void onCrash(int sig) {
     std::raise(sig);
 }
 
-/// Under mpirun every rank parses the same command line: a usage error is printed by rank 0
-/// only (every rank still exits with it), as the errors after start-up are.
+/// Under mpirun every rank parses the same command line: --help is printed by rank 0 only.
 bool firstRank() {
     for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"})
         if (const char* v = std::getenv(var)) return std::atoi(v) == 0;
@@ -126,8 +126,8 @@ int main(int argc, char** argv) {
         cli.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         if (e.get_exit_code() == 0) return firstRank() ? cli.exit(e) : 0;
-        if (firstRank()) std::fprintf(stderr, "voxwall: %s\n", e.what());
-        return kExitUsage;
+        // Under mpirun rank 0 prints it once, before any rank exits (see failLaunch).
+        return cluster::failLaunch(e.what(), kExitUsage);
     }
     initLogging(verbosity);
     try {

@@ -46,15 +46,6 @@ NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
     return s;
 }
 
-double frameTimeout(const ClusterOptions& o) {
-    if (const char* env = std::getenv("VOXWALL_FRAME_TIMEOUT")) {
-        char* end = nullptr;
-        const double v = std::strtod(env, &end);
-        if (end != env && v > 0) return v;
-    }
-    return o.frameTimeoutS;
-}
-
 void checkTiles(const RenderRequest& request) {
     const auto& job = request.job;
     if (!job.options.tiles.empty())
@@ -86,25 +77,13 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
         checkTiles(request);
         store.emplace(job.storeDir);
         st.manifestHash = manifestHash(store->manifest());
+        st.store = job.storeDir.string();
     } catch (const Error& e) {
         st.code = e.exitCode();
         st.message = e.what();
     }
-    const auto all = mpi.meet(st);
-    if (const int rc = mpi.verdict(all)) return rc;
-    for (const auto& r : all)
-        if (r.status.manifestHash != all[0].status.manifestHash) {
-            if (mpi.rank() == 0)
-                std::fprintf(stderr,
-                             "voxwall: error: %s: the store %s differs from the one %s reads "
-                             "(manifest hash %016llx, "
-                             "rank 0 has %016llx); every node must read the same store\n",
-                             mpi.who(r.rank).c_str(), job.storeDir.string().c_str(),
-                             mpi.who(0).c_str(),
-                             static_cast<unsigned long long>(r.status.manifestHash),
-                             static_cast<unsigned long long>(all[0].status.manifestHash));
-            return kExitFormat;
-        }
+    // (The verdict also compares the manifest hashes: the same store everywhere.)
+    if (const int rc = mpi.verdict(mpi.meet(st))) return rc;
 
     std::vector<std::string> workerHosts;
     for (int r = 1; r < mpi.size(); ++r) workerHosts.push_back(mpi.hostOf(r));
@@ -117,7 +96,7 @@ int runMpi(MpiSession& mpi, const RenderRequest& request, const FrontEnd* frontE
         int fallbackLevel = 0;
         for (const auto& n : nodes)
             if (n.rank > 0) fallbackLevel = std::max(fallbackLevel, n.status.fallbackLevel);
-        MpiTransport transport(mpi, frameTimeout(request.cluster));
+        MpiTransport transport(mpi);
         nlohmann::json ranks = nlohmann::json::array();
         for (int r = 1; r < mpi.size(); ++r) {
             nlohmann::json tiles = nlohmann::json::array();
@@ -210,6 +189,21 @@ int guardLaunch(const std::function<int()>& body) {
     } catch (const std::exception& e) {
         return failEarly(session, e.what(), kExitInternal);
     }
+}
+
+int failLaunch(const std::string& message, int code) {
+    if (launchedRanks() <= 1) {
+        std::fprintf(stderr, "voxwall: %s\n", message.c_str());
+        return code;
+    }
+    // Every rank meets (the others at their first meeting) and rank 0 prints the line before
+    // any rank exits: Open MPI kills the job at the first non-zero exit.
+    MpiSession session;
+    RankStatus s;
+    s.code = code;
+    s.message = message;
+    s.plain = true;
+    return session.verdict(session.meet(s));
 }
 
 int runDistributedRender(const RenderRequest& request) {

@@ -1,9 +1,5 @@
-// ClusterWorker.cpp — the render node's frame loop, and the test hook for faults.
+// ClusterWorker.cpp — the render node's frame loop.
 #include "ClusterWorker.h"
-
-#include <csignal>
-#include <cstdlib>
-#include <thread>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -14,24 +10,6 @@
 
 namespace voxwall::cluster {
 
-namespace {
-
-/// $VOXWALL_DEBUG_FAULT = "kill:RANK:FRAME" or "hang:RANK:FRAME": that rank dies (SIGKILL) or
-/// stops answering before drawing that frame. For the fault tests only.
-void injectFault(int rank, int64_t frame) {
-    const char* env = std::getenv("VOXWALL_DEBUG_FAULT");
-    if (!env) return;
-    char kind[16] = {};
-    int r = -1;
-    long long f = -1;
-    if (std::sscanf(env, "%15[a-z]:%d:%lld", kind, &r, &f) != 3 || r != rank || f != frame) return;
-    if (std::string(kind) == "kill") std::raise(SIGKILL);
-    if (std::string(kind) == "hang")
-        for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
-}
-
-}  // namespace
-
 ClusterWorker::ClusterWorker(MpiSession& mpi, NodeRenderer& node, const RenderRequest& request,
                              NodeWindows* windows)
     : mMpi(mpi), mNode(node), mRequest(request), mWindows(windows) {}
@@ -41,13 +19,13 @@ int ClusterWorker::run() {
     const auto& job = mRequest.job;
     std::vector<TileFrame> last;
     for (;;) {
-        const FrameState state = channel.broadcast(nullptr, std::nullopt);
+        const FrameState state = channel.broadcast(nullptr);
         if (state.quit) break;
-        injectFault(mMpi.rank(), state.frame);
+        mMpi.faultPoint(state.frame);  // the fault tests' hook
         std::vector<TileFrame> tiles = mNode.renderFrame(state);
         if (mWindows) mWindows->draw(tiles);
         FrameChannel::Report mine{mNode.readyFor(state.targetLevel - 1), mNode.finestLevel()};
-        channel.reportAndSwap(state.frame, mine, std::nullopt);
+        channel.reportAndSwap(state.frame, mine);
         if (mWindows) mWindows->swap();  // every monitor of the wall changes now
         // Present: headless, that is handing the front-end this frame's tiles, downscaled to
         // their size in the mosaic (a 2560x1600 tile would be 16 MiB of RGBA).
@@ -62,13 +40,14 @@ int ClusterWorker::run() {
             if (w != t.image.width || h != t.image.height) p.frame.image = t.image.resized(w, h);
             packets.push_back(std::move(p));
         }
-        mMpi.send(packTiles(packets, mNode.stats()), 0, kTagTiles);
+        mMpi.send(packTiles(packets, mNode.stats()), 0, kTagTiles,
+                  fmt::format("did not take the tiles of frame {}", state.frame));
         last = std::move(tiles);
     }
     if (job.writeTiles)
         for (const auto& t : last)
             render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
-    channel.finalBarrier(std::nullopt);
+    channel.finalBarrier();
     return 0;
 }
 

@@ -5,51 +5,37 @@
 
 namespace voxwall::cluster {
 
-FrameState FrameChannel::broadcast(const FrameState* state, std::optional<double> timeoutS) {
-    std::string bytes = state ? state->serialize() : std::string();
-    uint64_t size = bytes.size();
-    MPI_Request r;
-    MPI_Ibcast(&size, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD, &r);
-    std::vector<MPI_Request> reqs{r};
-    mMpi.waitAll(reqs, {-1}, timeoutS, "did not take the frame state");
-    bytes.resize(size);
-    MPI_Ibcast(bytes.data(), int(size), MPI_BYTE, 0, MPI_COMM_WORLD, &reqs[0]);
-    mMpi.waitAll(reqs, {-1}, timeoutS, "did not take the frame state");
-    return state ? *state : FrameState::parse(bytes);
-}
-
-FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine,
-                                                 std::optional<double> timeoutS) {
+FrameState FrameChannel::broadcast(const FrameState* state) {
+    if (mMpi.rank() != 0) {
+        const std::string bytes =
+            mMpi.receive(0, kTagFrame, fmt::format("did not send frame {}", mNext));
+        FrameState s = FrameState::parse(bytes);
+        mNext = s.frame + 1;
+        return s;
+    }
+    const std::string bytes = state->serialize();
     std::vector<MPI_Request> reqs;
     std::vector<int> owner;
-    // The "rendered" notes tell the front-end which node is missing if the frame stalls: the
-    // reduction and the barrier alone would only say that someone is.
-    std::vector<int64_t> notes(size_t(mMpi.size()), frame);
-    if (mMpi.rank() == 0) {
-        for (int r = 1; r < mMpi.size(); ++r) {
-            reqs.emplace_back();
-            MPI_Irecv(&notes[size_t(r)], 1, MPI_INT64_T, r, kTagRendered, MPI_COMM_WORLD,
-                      &reqs.back());
-            owner.push_back(r);
-        }
-    } else {
+    for (int r = 1; r < mMpi.size(); ++r) {
         reqs.emplace_back();
-        MPI_Isend(&notes[0], 1, MPI_INT64_T, 0, kTagRendered, MPI_COMM_WORLD, &reqs.back());
-        owner.push_back(0);
+        MPI_Isend(bytes.data(), int(bytes.size()), MPI_BYTE, r, kTagFrame, MPI_COMM_WORLD,
+                  &reqs.back());
+        owner.push_back(r);
     }
-    int in[2] = {mine.ready ? 1 : 0, mine.finest}, out[2] = {0, 0};
-    reqs.emplace_back();
-    MPI_Iallreduce(in, out, 2, MPI_INT, MPI_MIN, MPI_COMM_WORLD, &reqs.back());
-    owner.push_back(-1);
-    reqs.push_back(mBarrier.arrive());
-    owner.push_back(-1);
-    mMpi.waitAll(reqs, owner, timeoutS, fmt::format("did not finish frame {}", frame));
-    return {out[0] != 0, out[1]};
+    mMpi.waitAll(reqs, owner, mMpi.deadline(),
+                 fmt::format("did not take the state of frame {}", state->frame));
+    return *state;
 }
 
-void FrameChannel::finalBarrier(std::optional<double> timeoutS) {
-    std::vector<MPI_Request> reqs{mBarrier.arrive()};
-    mMpi.waitAll(reqs, {-1}, timeoutS, "did not finish writing its tiles");
+FrameChannel::Report FrameChannel::reportAndSwap(int64_t frame, Report mine) {
+    const auto all = mBarrier.arrive(kTagRendered, {frame, mine.ready ? 1 : 0, mine.finest},
+                                     fmt::format("did not finish frame {}", frame),
+                                     fmt::format("the swap barrier of frame {}", frame));
+    return {all.ready != 0, int(all.finest)};
+}
+
+void FrameChannel::finalBarrier() {
+    mBarrier.arrive(kTagDone, {}, "did not finish writing its tiles", "the final barrier");
 }
 
 }  // namespace voxwall::cluster

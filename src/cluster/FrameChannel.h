@@ -1,9 +1,9 @@
-// FrameChannel.h — the collective steps of a frame that the front-end and the nodes share, so
-// both sides post exactly the same MPI operations in the same order.
+// FrameChannel.h — the steps of a frame that the front-end and the nodes share, so both sides
+// post matching MPI operations in the same order. Every step is point to point between rank 0
+// and each node, with the session's deadline on both sides (MpiSession.h).
 #pragma once
 
 #include <climits>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,26 +15,26 @@ namespace voxwall::cluster {
 
 class FrameChannel {
   public:
-    explicit FrameChannel(MpiSession& mpi) : mMpi(mpi), mBarrier(MPI_COMM_WORLD) {}
+    explicit FrameChannel(MpiSession& mpi) : mMpi(mpi), mBarrier(mpi) {}
 
-    /// Rank 0 passes the state; every rank gets it (two MPI_Ibcast: size, bytes).
-    FrameState broadcast(const FrameState* state, std::optional<double> timeoutS);
+    /// Rank 0 passes the state and sends it to every node; a node gets it.
+    FrameState broadcast(const FrameState* state);
 
-    /// After drawing: a node says "rendered" to the front-end, the readiness reduction (every
-    /// node loaded the next level; the finest level used) and the swap barrier. The front-end
-    /// waits with a deadline and names the nodes that did not report.
+    /// After drawing: the swap barrier, with the readiness reduction (every node loaded the
+    /// next level; the finest level used). Rank 0 names the nodes that did not report.
     struct Report {
         bool ready = true;
         int finest = INT_MAX;
     };
-    Report reportAndSwap(int64_t frame, Report mine, std::optional<double> timeoutS);
+    Report reportAndSwap(int64_t frame, Report mine);
 
     /// The end of the job: every rank has written its files.
-    void finalBarrier(std::optional<double> timeoutS);
+    void finalBarrier();
 
   private:
     MpiSession& mMpi;
     SwapBarrier mBarrier;
+    int64_t mNext = 0;  ///< a node: the frame it waits for
 };
 
 }  // namespace voxwall::cluster

@@ -1,8 +1,6 @@
 // MpiTransport.h — the front-end's FrameTransport over MPI: broadcast, reduction, swap barrier
-// and tile gathering, each with the frame deadline.
+// and tile gathering, each with the session's deadline.
 #pragma once
-
-#include <optional>
 
 #include "FrameChannel.h"
 #include "MpiSession.h"
@@ -12,8 +10,7 @@ namespace voxwall::cluster {
 
 class MpiTransport final : public FrameTransport {
   public:
-    MpiTransport(MpiSession& mpi, double timeoutS)
-        : mMpi(mpi), mChannel(mpi), mTimeoutS(timeoutS) {}
+    explicit MpiTransport(MpiSession& mpi) : mMpi(mpi), mChannel(mpi) {}
 
     NodeReport runFrame(const FrameState& state) override;
     FrameTiles collectTiles() override;
@@ -23,7 +20,6 @@ class MpiTransport final : public FrameTransport {
   private:
     MpiSession& mMpi;
     FrameChannel mChannel;
-    double mTimeoutS;
     int64_t mFrame = 0;
 };
 

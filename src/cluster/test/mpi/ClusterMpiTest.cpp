@@ -7,12 +7,14 @@
 
 #include <array>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -82,6 +84,48 @@ int countLines(const std::string& text, const std::string& what) {
     int n = 0;
     for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
     return n;
+}
+
+/// The processes (other than this one) whose command line mentions `marker`: what a test's
+/// mpirun left behind.
+std::vector<pid_t> processesMentioning(const std::string& marker) {
+    std::vector<pid_t> out;
+    for (const auto& e : fs::directory_iterator("/proc")) {
+        const std::string name = e.path().filename();
+        if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+        const pid_t pid = std::stoi(name);
+        if (pid == ::getpid()) continue;
+        std::ifstream in(e.path() / "cmdline", std::ios::binary);
+        const std::string cmd((std::istreambuf_iterator<char>(in)), {});
+        if (cmd.find(marker) != std::string::npos) out.push_back(pid);
+    }
+    return out;
+}
+
+/// A stopped rank must not outlive its job: none may be left, and any that is gets SIGCONT and
+/// SIGKILL so that no test leaves a process behind.
+void expectNoRankLeft(const std::string& marker) {
+    auto left = processesMentioning(marker);
+    for (int i = 0; i < 50 && !left.empty(); ++i) {  // mpirun's kills may take a moment
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        left = processesMentioning(marker);
+    }
+    EXPECT_TRUE(left.empty()) << left.size() << " processes left behind";
+    for (pid_t pid : left) {
+        ::kill(pid, SIGCONT);
+        ::kill(pid, SIGKILL);
+    }
+}
+
+/// The deadline the stop tests set (VOXWALL_MPI_DEADLINE), and how much longer than it a job
+/// may take to end on this (loaded, 2-core) machine: start-up, rank 1's 5 s more, the abort.
+constexpr int kDeadline = 3;
+constexpr double kMargin = 20;
+
+/// mpirun under `timeout`, so that a regression hangs no test run.
+std::string boundedMpirun(int np, const std::string& env) {
+    return "timeout -k 5 120 " +
+           mpirun(np, env + " -x VOXWALL_MPI_DEADLINE=" + std::to_string(kDeadline));
 }
 
 TEST_F(ClusterMpi, FiveRanksGiveTheMosaicOfOneProcess) {
@@ -236,6 +280,10 @@ TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("differs"), std::string::npos) << r.out;
+    // The store rank 3 opened, not rank 0's: "the store .../other.store differs from ...".
+    EXPECT_NE(r.out.find("the store " + dir("other.store") + " differs"), std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("(" + store() + ";"), std::string::npos) << r.out;
 }
 
 TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {
@@ -248,14 +296,57 @@ TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {
 }
 
 TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
-    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2 -x VOXWALL_FRAME_TIMEOUT=3") +
-                         kExe + " -q render " + store() + kView + "--camera-path " +
-                         dir("path.json") + " --refine-ms 0 --out " + dir("h"));
-    EXPECT_NE(r.exitCode, 0) << r.out;
-    EXPECT_LT(r.seconds, 30);
+    const auto r =
+        shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2") + kExe + " -q render " + store() +
+              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("h"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_LT(r.seconds, kDeadline + kMargin);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("did not finish frame 2 within 3 s"), std::string::npos) << r.out;
+    expectNoRankLeft(dir("h"));
+}
+
+// SIGSTOP (the process itself, at a fault point) on a node before the first start-up meeting:
+// the front-end names it after the deadline.
+TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
+    const auto r = shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:2:start") + kExe +
+                         " -q render " + store() + kView + "--out " + dir("ss"));
+    expectNoRankLeft(dir("ss"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 2 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not come to start-up meeting 1 within 3 s"), std::string::npos)
+        << r.out;
+}
+
+// SIGSTOP on a node mid-run (before drawing frame 2 of a camera path).
+TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
+    const auto r =
+        shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:3:2") + kExe + " -q render " + store() +
+              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sm"));
+    expectNoRankLeft(dir("sm"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not finish frame 2 within 3 s"), std::string::npos) << r.out;
+}
+
+// SIGSTOP on the front-end mid-run (before it sends frame 2): the nodes' deadline ends the job,
+// rank 1 naming rank 0.
+TEST_F(ClusterMpi, FrontEndStoppedMidRunEndsTheJobNamingIt) {
+    const auto r =
+        shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:0:2") + kExe + " -q render " + store() +
+              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sf"));
+    expectNoRankLeft(dir("sf"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
+    EXPECT_GE(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 1 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(": rank 0 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not send frame 2 within 8 s"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -31,9 +31,6 @@ struct ClusterOptions {
     double refineMs = 250;             ///< --refine-ms: time between refinement steps
     std::filesystem::path cameraPath;  ///< --camera-path (empty: one still frame)
     int mosaicWidth = 4096;            ///< wall.png / frame mosaics at most this wide
-    /// A frame whose nodes have not all answered within this many seconds ends the job (a hung
-    /// or lost node). $VOXWALL_FRAME_TIMEOUT overrides it.
-    double frameTimeoutS = 60;
     WindowOptions windows;
     uint64_t cacheBytes = 0;  ///< each node's BrickCache (0: none)
     bool prefetch = false;    ///< each node prefetches its tiles' hulls while idle
@@ -54,6 +51,11 @@ int launchedRanks();
 /// and host and every rank exits with that error's code instead of hanging. Without MPI it just
 /// calls body.
 int guardLaunch(const std::function<int()>& body);
+
+/// A command line that did not parse (usage error, exit code): without MPI prints
+/// "voxwall: <message>"; under mpirun every rank calls it and rank 0 prints that line once,
+/// before any rank exits (as guardLaunch does for errors). Returns code.
+int failLaunch(const std::string& message, int code);
 
 /// Renders the request on the ranks there are (one process when launchedRanks() == 1). Prints
 /// the summary on the front-end; returns the exit code. Faults end every rank: one message and
