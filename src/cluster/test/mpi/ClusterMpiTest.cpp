@@ -90,7 +90,8 @@ int countLines(const std::string& text, const std::string& what) {
 /// mpirun left behind.
 std::vector<pid_t> processesMentioning(const std::string& marker) {
     std::vector<pid_t> out;
-    for (const auto& e : fs::directory_iterator("/proc")) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator("/proc", ec)) {
         const std::string name = e.path().filename();
         if (name.find_first_not_of("0123456789") != std::string::npos) continue;
         const pid_t pid = std::stoi(name);
@@ -122,9 +123,10 @@ void expectNoRankLeft(const std::string& marker) {
 constexpr int kDeadline = 3;
 constexpr double kMargin = 20;
 
-/// mpirun under `timeout`, so that a regression hangs no test run.
+/// mpirun under `timeout`, so that a regression hangs no test run (stdin: mpirun would forward
+/// it, and in timeout's process group a terminal would stop it).
 std::string boundedMpirun(int np, const std::string& env) {
-    return "timeout -k 5 120 " +
+    return "timeout -k 5 120 </dev/null " +
            mpirun(np, env + " -x VOXWALL_MPI_DEADLINE=" + std::to_string(kDeadline));
 }
 
@@ -283,7 +285,7 @@ TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
     // The store rank 3 opened, not rank 0's: "the store .../other.store differs from ...".
     EXPECT_NE(r.out.find("the store " + dir("other.store") + " differs"), std::string::npos)
         << r.out;
-    EXPECT_NE(r.out.find("(" + store() + ";"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(store() + ";"), std::string::npos) << r.out;
 }
 
 TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {

@@ -173,12 +173,12 @@ TEST(ViewMpiUsage, AUsageErrorIsPrintedOnceNotOncePerRank) {
     EXPECT_EQ(r.out.find(line, first + 1), std::string::npos) << r.out;
 }
 
-// A start-up error (a missing wall file, before the store is opened): one line from rank 0, every
-// rank exits with its code (3), none before the line is out.
+// A start-up error (a wall that is no preset and no file, before the store is opened): one line
+// from rank 0, every rank exits with its code (2: the --wall value), none before the line is out.
 TEST(ViewMpiUsage, AStartUpErrorIsPrintedOnceWithItsCode) {
     const ShellResult r =
         shell(mpirun(3) + kExe + " view /nonexistent --wall /nonexistent-wall-file.json");
-    EXPECT_EQ(r.exitCode, 3) << r.out;
+    EXPECT_EQ(r.exitCode, 2) << r.out;
     const std::string line = "voxwall: error: rank 0 (host ";
     const size_t first = r.out.find(line);
     ASSERT_NE(first, std::string::npos) << r.out;
