@@ -55,8 +55,11 @@ class Backoff {
 
 /// How much longer than the front-end a rank waits (see MpiSession.h).
 double extraWaitS(int rank) {
-    return rank == 0 ? 0 : rank == 1 ? 5 : 8;
+    return rank == 0 ? 0 : rank == 1 ? 3 : 5;
 }
+/// Start-up (MPI_Init, the meetings, MPI_Finalize) waits this much longer than a frame step:
+/// the ranks start at different times, open the store and make their GL contexts.
+constexpr double kStartExtraS = 5;
 
 int launcherRank() {
     for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"})
@@ -108,24 +111,25 @@ double mpiDeadlineS() {
         const double v = std::strtod(env, &end);
         if (end != env && *end == '\0' && v > 0 && v < 1e6) return v;
     }
-    return 20;
+    return 15;
 }
 
 MpiSession::MpiSession() {
     const int guess = launcherRank();
-    mDeadlineS = mpiDeadlineS() + extraWaitS(guess);
+    const double initS = mpiDeadlineS() + extraWaitS(guess) + kStartExtraS;
     int provided = 0;
     {
-        Watchdog dog(mDeadlineS,
+        Watchdog dog(initS,
                      fmt::format("rank {} (host {}): MPI start-up (MPI_Init) did not finish "
                                  "within {:.0f} s: a rank did not start, or is stopped or hung",
-                                 guess, hostName(), mDeadlineS));
+                                 guess, hostName(), initS));
         if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
             throw RuntimeError("MPI_Init_thread failed");
     }
     MPI_Comm_rank(MPI_COMM_WORLD, &mRank);
     MPI_Comm_size(MPI_COMM_WORLD, &mSize);
     mDeadlineS = mpiDeadlineS() + extraWaitS(mRank);
+    mStartDeadlineS = mDeadlineS + kStartExtraS;
     char name[MPI_MAX_PROCESSOR_NAME] = {};
     int len = 0;
     MPI_Get_processor_name(name, &len);
@@ -153,10 +157,10 @@ MpiSession::~MpiSession() {
     int finalized = 0;
     MPI_Finalized(&finalized);
     if (finalized) return;
-    Watchdog dog(mDeadlineS,
+    Watchdog dog(mStartDeadlineS,
                  fmt::format("{}: MPI_Finalize did not finish within {:.0f} s: a rank is stopped, "
                              "hung or lost",
-                             who(), mDeadlineS));
+                             who(), mStartDeadlineS));
     MPI_Finalize();
 }
 
@@ -185,7 +189,7 @@ void MpiSession::gatherAtRoot(const char* mine, size_t n, std::vector<char>& all
         MPI_Isend(mine, int(n), MPI_BYTE, 0, tag, MPI_COMM_WORLD, &reqs.back());
         owner.push_back(0);
     }
-    waitAll(reqs, owner, mDeadlineS, what);
+    waitAll(reqs, owner, mStartDeadlineS, what);
 }
 
 void MpiSession::shareFromRoot(std::vector<char>& all, int tag, const std::string& what) const {
@@ -202,7 +206,7 @@ void MpiSession::shareFromRoot(std::vector<char>& all, int tag, const std::strin
         MPI_Irecv(all.data(), int(all.size()), MPI_BYTE, 0, tag, MPI_COMM_WORLD, &reqs.back());
         owner.push_back(0);
     }
-    waitAll(reqs, owner, mDeadlineS, what);
+    waitAll(reqs, owner, mStartDeadlineS, what);
 }
 
 std::vector<RankInfo> MpiSession::meet(const RankStatus& s) {

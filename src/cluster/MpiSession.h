@@ -8,10 +8,11 @@
 // wait turns a stopped, hung or lost rank into one error line naming it instead of a hang.
 //
 // Deadlines: every wait, on every rank, has one (there is no wait without: the deadline is not
-// optional). The front-end waits deadline() = $VOXWALL_MPI_DEADLINE seconds (default 20) for
-// the nodes; a node waits a little longer for the front-end (5 s more on rank 1, 8 s more on
+// optional). The front-end waits deadline() = $VOXWALL_MPI_DEADLINE seconds (default 15) for
+// the nodes; a node waits a little longer for the front-end (3 s more on rank 1, 5 s more on
 // the others), so that when a node is lost the front-end, which knows which one, speaks first,
-// and when the front-end is lost rank 1 does, once. Every exchange goes through rank 0 point to
+// and when the front-end is lost rank 1 does, once. Start-up (MPI_Init, the meetings) and
+// MPI_Finalize wait 5 s more than that. Every exchange goes through rank 0 point to
 // point (no collective whose late member nobody can name): rank 0 always knows who is late.
 #pragma once
 
@@ -48,7 +49,7 @@ struct RankInfo {
     RankStatus status;
 };
 
-/// $VOXWALL_MPI_DEADLINE (seconds, > 0), else 20.
+/// $VOXWALL_MPI_DEADLINE (seconds, > 0), else 15.
 double mpiDeadlineS();
 
 class MpiSession {
@@ -115,7 +116,7 @@ class MpiSession {
     int mRank = 0, mSize = 1;
     std::string mHost;
     std::vector<std::string> mHosts;
-    double mDeadlineS = 20;
+    double mDeadlineS = 15, mStartDeadlineS = 20;
     int mMeetings = 0;
 };
 

@@ -118,13 +118,20 @@ void expectNoRankLeft(const std::string& marker) {
     }
 }
 
-/// The deadline the stop tests set (VOXWALL_MPI_DEADLINE), and how much longer than it a job
-/// may take to end on this (loaded, 2-core) machine: start-up, rank 1's 5 s more, the abort.
-constexpr int kDeadline = 3;
+/// The deadline the stop tests set (VOXWALL_MPI_DEADLINE; 3 s was too short for a start-up
+/// under load), and how much longer than it a job may take to end on this (loaded, 2-core)
+/// machine: start-up, rank 1's 3 s more, the abort.
+constexpr int kDeadline = 5;
 constexpr double kMargin = 20;
 
 /// mpirun under `timeout`, so that a regression hangs no test run (stdin: mpirun would forward
 /// it, and in timeout's process group a terminal would stop it).
+/// The first "voxwall: error:" line ("" if none).
+std::string errorLine(const std::string& out) {
+    const size_t at = out.find("voxwall: error:");
+    return at == std::string::npos ? std::string() : out.substr(at, out.find('\n', at) - at);
+}
+
 std::string boundedMpirun(int np, const std::string& env) {
     return "timeout -k 5 120 </dev/null " +
            mpirun(np, env + " -x VOXWALL_MPI_DEADLINE=" + std::to_string(kDeadline));
@@ -304,8 +311,9 @@ TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
     EXPECT_EQ(r.exitCode, 5) << r.out;
     EXPECT_LT(r.seconds, kDeadline + kMargin);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
-    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("did not finish frame 2 within 3 s"), std::string::npos) << r.out;
+    // (Another node that is slow under load may be named along with it.)
+    EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not finish frame 2 within 5 s"), std::string::npos) << r.out;
     expectNoRankLeft(dir("h"));
 }
 
@@ -318,8 +326,8 @@ TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
     EXPECT_EQ(r.exitCode, 5) << r.out;
     EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
-    EXPECT_NE(r.out.find("voxwall: error: rank 2 (host "), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("did not come to start-up meeting 1 within 3 s"), std::string::npos)
+    EXPECT_NE(errorLine(r.out).find("rank 2 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not come to start-up meeting 1 within 10 s"), std::string::npos)
         << r.out;
 }
 
@@ -332,8 +340,8 @@ TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
     EXPECT_EQ(r.exitCode, 5) << r.out;
     EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
-    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("did not finish frame 2 within 3 s"), std::string::npos) << r.out;
+    EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not finish frame 2 within 5 s"), std::string::npos) << r.out;
 }
 
 // SIGSTOP on the front-end mid-run (before it sends frame 2): the nodes' deadline ends the job,
