@@ -1,17 +1,20 @@
 // ClusterMpiTest.cpp — `voxwall render` under `mpirun -np N`: the same mosaic as one process,
 // levels that switch on every tile in the same frame, and faults that end the job quickly with
 // one message naming the rank. Runs the built voxwall through mpirun (label "mpi").
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -86,6 +89,18 @@ int countLines(const std::string& text, const std::string& what) {
     return n;
 }
 
+/// A /proc file's text ("" if the process is gone: no stream, which throws on ESRCH).
+std::string readProcFile(const std::string& path) {
+    std::string out;
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0) return out;
+    char buf[4096];
+    ssize_t n;
+    while ((n = ::read(fd, buf, sizeof buf)) > 0) out.append(buf, size_t(n));
+    ::close(fd);
+    return out;
+}
+
 /// The processes (other than this one) whose command line mentions `marker`: what a test's
 /// mpirun left behind.
 std::vector<pid_t> processesMentioning(const std::string& marker) {
@@ -96,8 +111,7 @@ std::vector<pid_t> processesMentioning(const std::string& marker) {
         if (name.find_first_not_of("0123456789") != std::string::npos) continue;
         const pid_t pid = std::stoi(name);
         if (pid == ::getpid()) continue;
-        std::ifstream in(e.path() / "cmdline", std::ios::binary);
-        const std::string cmd((std::istreambuf_iterator<char>(in)), {});
+        const std::string cmd = readProcFile(e.path() / "cmdline");
         if (cmd.find(marker) != std::string::npos) out.push_back(pid);
     }
     return out;
@@ -118,11 +132,51 @@ void expectNoRankLeft(const std::string& marker) {
     }
 }
 
+/// Whether a process whose command line mentions `marker` is stopped (state T).
+bool anyStopped(const std::string& marker) {
+    for (pid_t pid : processesMentioning(marker)) {
+        const std::string stat = readProcFile("/proc/" + std::to_string(pid) + "/stat");
+        const size_t paren = stat.rfind(") ");
+        if (paren != std::string::npos && paren + 2 < stat.size() && stat[paren + 2] == 'T')
+            return true;
+    }
+    return false;
+}
+
+/// A run of a job in which a rank stops, and how long the job went on after the stop: from
+/// when a watcher thread first saw a stopped process of the job (polling /proc every 20 ms) to
+/// the end of the run; -1 if it never saw one.
+struct StoppedRun {
+    Run run;
+    double afterStopS = -1;
+};
+
+StoppedRun runWatchingForStop(const std::string& cmd, const std::string& marker) {
+    using Clock = std::chrono::steady_clock;
+    std::atomic<bool> done{false};
+    std::optional<Clock::time_point> seen;
+    std::thread watcher([&] {
+        while (!done) {
+            if (!seen && anyStopped(marker)) seen = Clock::now();
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    });
+    StoppedRun r;
+    r.run = shell(cmd);
+    const auto end = Clock::now();
+    done = true;
+    watcher.join();
+    if (seen) r.afterStopS = std::chrono::duration<double>(end - *seen).count();
+    return r;
+}
+
 /// The deadline the stop tests set (VOXWALL_MPI_DEADLINE; 3 s was too short for a start-up
-/// under load), and how much longer than it a job may take to end on this (loaded, 2-core)
-/// machine: start-up, rank 1's 3 s more, the abort.
+/// under load), and how much longer than the wait that notices a stop the job may go on after
+/// it on this (loaded, 2-core) machine: the abort and Open MPI's kills. kJobS bounds a whole
+/// job (start-up, frames, the wait) loosely: under `stress` one took 26 s.
 constexpr int kDeadline = 5;
-constexpr double kMargin = 20;
+constexpr double kMargin = 10;
+constexpr double kJobS = 60;
 
 /// mpirun under `timeout`, so that a regression hangs no test run (stdin: mpirun would forward
 /// it, and in timeout's process group a terminal would stop it).
@@ -309,7 +363,7 @@ TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
         shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2") + kExe + " -q render " + store() +
               kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("h"));
     EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_LT(r.seconds, kDeadline + kMargin);
+    EXPECT_LT(r.seconds, kJobS);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     // (Another node that is slow under load may be named along with it.)
     EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
@@ -320,11 +374,15 @@ TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
 // SIGSTOP (the process itself, at a fault point) on a node before the first start-up meeting:
 // the front-end names it after the deadline.
 TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
-    const auto r = shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:2:start") + kExe +
-                         " -q render " + store() + kView + "--out " + dir("ss"));
+    const auto [r, afterStopS] =
+        runWatchingForStop(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:2:start") + kExe +
+                               " -q render " + store() + kView + "--out " + dir("ss"),
+                           dir("ss"));
     expectNoRankLeft(dir("ss"));
     EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, kDeadline + 5 + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(errorLine(r.out).find("rank 2 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("did not come to start-up meeting 1 within 10 s"), std::string::npos)
@@ -333,12 +391,15 @@ TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
 
 // SIGSTOP on a node mid-run (before drawing frame 2 of a camera path).
 TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
-    const auto r =
-        shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:3:2") + kExe + " -q render " + store() +
-              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sm"));
+    const auto [r, afterStopS] = runWatchingForStop(
+        boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:3:2") + kExe + " -q render " + store() +
+            kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sm"),
+        dir("sm"));
     expectNoRankLeft(dir("sm"));
     EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, kDeadline + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("did not finish frame 2 within 5 s"), std::string::npos) << r.out;
@@ -347,12 +408,15 @@ TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
 // SIGSTOP on the front-end mid-run (before it sends frame 2): the nodes' deadline ends the job,
 // rank 1 naming rank 0.
 TEST_F(ClusterMpi, FrontEndStoppedMidRunEndsTheJobNamingIt) {
-    const auto r =
-        shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:0:2") + kExe + " -q render " + store() +
-              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sf"));
+    const auto [r, afterStopS] = runWatchingForStop(
+        boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:0:2") + kExe + " -q render " + store() +
+            kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sf"),
+        dir("sf"));
     expectNoRankLeft(dir("sf"));
     EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_LT(r.seconds, kDeadline + kMargin) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, kDeadline + 3 + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
     EXPECT_GE(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(r.out.find("voxwall: error: rank 1 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(": rank 0 (host "), std::string::npos) << r.out;
