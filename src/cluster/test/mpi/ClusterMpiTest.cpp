@@ -1,18 +1,23 @@
 // ClusterMpiTest.cpp — `voxwall render` under `mpirun -np N`: the same mosaic as one process,
 // levels that switch on every tile in the same frame, and faults that end the job quickly with
 // one message naming the rank. Runs the built voxwall through mpirun (label "mpi").
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -82,6 +87,108 @@ int countLines(const std::string& text, const std::string& what) {
     int n = 0;
     for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
     return n;
+}
+
+/// A /proc file's text ("" if the process is gone: no stream, which throws on ESRCH).
+std::string readProcFile(const std::string& path) {
+    std::string out;
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0) return out;
+    char buf[4096];
+    ssize_t n;
+    while ((n = ::read(fd, buf, sizeof buf)) > 0) out.append(buf, size_t(n));
+    ::close(fd);
+    return out;
+}
+
+/// The processes (other than this one) whose command line mentions `marker`: what a test's
+/// mpirun left behind.
+std::vector<pid_t> processesMentioning(const std::string& marker) {
+    std::vector<pid_t> out;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator("/proc", ec)) {
+        const std::string name = e.path().filename();
+        if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+        const pid_t pid = std::stoi(name);
+        if (pid == ::getpid()) continue;
+        const std::string cmd = readProcFile(e.path() / "cmdline");
+        if (cmd.find(marker) != std::string::npos) out.push_back(pid);
+    }
+    return out;
+}
+
+/// A stopped rank must not outlive its job: none may be left, and any that is gets SIGCONT and
+/// SIGKILL so that no test leaves a process behind.
+void expectNoRankLeft(const std::string& marker) {
+    auto left = processesMentioning(marker);
+    for (int i = 0; i < 50 && !left.empty(); ++i) {  // mpirun's kills may take a moment
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        left = processesMentioning(marker);
+    }
+    EXPECT_TRUE(left.empty()) << left.size() << " processes left behind";
+    for (pid_t pid : left) {
+        ::kill(pid, SIGCONT);
+        ::kill(pid, SIGKILL);
+    }
+}
+
+/// Whether a process whose command line mentions `marker` is stopped (state T).
+bool anyStopped(const std::string& marker) {
+    for (pid_t pid : processesMentioning(marker)) {
+        const std::string stat = readProcFile("/proc/" + std::to_string(pid) + "/stat");
+        const size_t paren = stat.rfind(") ");
+        if (paren != std::string::npos && paren + 2 < stat.size() && stat[paren + 2] == 'T')
+            return true;
+    }
+    return false;
+}
+
+/// A run of a job in which a rank stops, and how long the job went on after the stop: from
+/// when a watcher thread first saw a stopped process of the job (polling /proc every 20 ms) to
+/// the end of the run; -1 if it never saw one.
+struct StoppedRun {
+    Run run;
+    double afterStopS = -1;
+};
+
+StoppedRun runWatchingForStop(const std::string& cmd, const std::string& marker) {
+    using Clock = std::chrono::steady_clock;
+    std::atomic<bool> done{false};
+    std::optional<Clock::time_point> seen;
+    std::thread watcher([&] {
+        while (!done) {
+            if (!seen && anyStopped(marker)) seen = Clock::now();
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    });
+    StoppedRun r;
+    r.run = shell(cmd);
+    const auto end = Clock::now();
+    done = true;
+    watcher.join();
+    if (seen) r.afterStopS = std::chrono::duration<double>(end - *seen).count();
+    return r;
+}
+
+/// The deadline the stop tests set (VOXWALL_MPI_DEADLINE; 3 s was too short for a start-up
+/// under load), and how much longer than the wait that notices a stop the job may go on after
+/// it on this (loaded, 2-core) machine: the abort and Open MPI's kills. kJobS bounds a whole
+/// job (start-up, frames, the wait) loosely: under `stress` one took 26 s.
+constexpr int kDeadline = 5;
+constexpr double kMargin = 10;
+constexpr double kJobS = 60;
+
+/// mpirun under `timeout`, so that a regression hangs no test run (stdin: mpirun would forward
+/// it, and in timeout's process group a terminal would stop it).
+/// The first "voxwall: error:" line ("" if none).
+std::string errorLine(const std::string& out) {
+    const size_t at = out.find("voxwall: error:");
+    return at == std::string::npos ? std::string() : out.substr(at, out.find('\n', at) - at);
+}
+
+std::string boundedMpirun(int np, const std::string& env) {
+    return "timeout -k 5 120 </dev/null " +
+           mpirun(np, env + " -x VOXWALL_MPI_DEADLINE=" + std::to_string(kDeadline));
 }
 
 TEST_F(ClusterMpi, FiveRanksGiveTheMosaicOfOneProcess) {
@@ -236,6 +343,10 @@ TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("differs"), std::string::npos) << r.out;
+    // The store rank 3 opened, not rank 0's: "the store .../other.store differs from ...".
+    EXPECT_NE(r.out.find("the store " + dir("other.store") + " differs"), std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find(store() + ";"), std::string::npos) << r.out;
 }
 
 TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {
@@ -248,14 +359,68 @@ TEST_F(ClusterMpi, KilledRankEndsTheJobQuickly) {
 }
 
 TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
-    const auto r = shell(mpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2 -x VOXWALL_FRAME_TIMEOUT=3") +
-                         kExe + " -q render " + store() + kView + "--camera-path " +
-                         dir("path.json") + " --refine-ms 0 --out " + dir("h"));
-    EXPECT_NE(r.exitCode, 0) << r.out;
-    EXPECT_LT(r.seconds, 30);
+    const auto r =
+        shell(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=hang:3:2") + kExe + " -q render " + store() +
+              kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("h"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_LT(r.seconds, kJobS);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
-    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("did not finish frame 2 within 3 s"), std::string::npos) << r.out;
+    // (Another node that is slow under load may be named along with it.)
+    EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not finish frame 2 within 5 s"), std::string::npos) << r.out;
+    expectNoRankLeft(dir("h"));
+}
+
+// SIGSTOP (the process itself, at a fault point) on a node before the first start-up meeting:
+// the front-end names it after the deadline.
+TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
+    const auto [r, afterStopS] =
+        runWatchingForStop(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:2:start") + kExe +
+                               " -q render " + store() + kView + "--out " + dir("ss"),
+                           dir("ss"));
+    expectNoRankLeft(dir("ss"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, kDeadline + 5 + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(errorLine(r.out).find("rank 2 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not come to start-up meeting 1 within 10 s"), std::string::npos)
+        << r.out;
+}
+
+// SIGSTOP on a node mid-run (before drawing frame 2 of a camera path).
+TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
+    const auto [r, afterStopS] = runWatchingForStop(
+        boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:3:2") + kExe + " -q render " + store() +
+            kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sm"),
+        dir("sm"));
+    expectNoRankLeft(dir("sm"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, kDeadline + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
+    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not finish frame 2 within 5 s"), std::string::npos) << r.out;
+}
+
+// SIGSTOP on the front-end mid-run (before it sends frame 2): the nodes' deadline ends the job,
+// rank 1 naming rank 0.
+TEST_F(ClusterMpi, FrontEndStoppedMidRunEndsTheJobNamingIt) {
+    const auto [r, afterStopS] = runWatchingForStop(
+        boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:0:2") + kExe + " -q render " + store() +
+            kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sf"),
+        dir("sf"));
+    expectNoRankLeft(dir("sf"));
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, kDeadline + 3 + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
+    EXPECT_GE(countLines(r.out, "voxwall: error:"), 1) << r.out;
+    EXPECT_NE(r.out.find("voxwall: error: rank 1 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(": rank 0 (host "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("did not send frame 2 within 8 s"), std::string::npos) << r.out;
 }
 
 }  // namespace

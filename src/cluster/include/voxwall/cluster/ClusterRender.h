@@ -26,6 +26,11 @@ int launchedRanks();
 /// calls body.
 int guardLaunch(const std::function<int()>& body);
 
+/// A command line that did not parse (usage error, exit code): without MPI prints
+/// "voxwall: <message>"; under mpirun every rank calls it and rank 0 prints that line once,
+/// before any rank exits (as guardLaunch does for errors). Returns code.
+int failLaunch(const std::string& message, int code);
+
 /// Renders the request on the ranks there are (one process when launchedRanks() == 1). Prints
 /// the summary on the front-end; returns the exit code. Faults end every rank: one message and
 /// MPI_Abort.
