@@ -20,11 +20,14 @@ file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*.cpp)
 if(cli_tests)
   add_executable(app_tests ${cli_tests})
   set_target_properties(app_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  # The tests craft input files themselves (gzip, TIFF, PNG), with the libraries io keeps private.
+  # The tests craft input files themselves (gzip, TIFF, PNG, DICOM), with the libraries io keeps
+  # private.
   find_package(TIFF REQUIRED)
   find_package(PNG REQUIRED)
+  find_package(GDCM REQUIRED)
   target_link_libraries(app_tests PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
-    ZLIB::ZLIB TIFF::TIFF PNG::PNG)
+    ZLIB::ZLIB TIFF::TIFF PNG::PNG gdcmMSFF)
+  target_include_directories(app_tests PRIVATE ${GDCM_INCLUDE_DIRS})
   target_include_directories(app_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
   foreach(m ${app_modules})
     target_link_libraries(app_tests PRIVATE voxwall::${m})

@@ -1,5 +1,6 @@
-// CpuRayCasterTest.cpp — the CPU backend: the GL tests' analytic cases with the same tolerances,
-// and the same tile drawn by both backends.
+// CpuRayCasterTest.cpp — the CPU backend beyond the analytic cases it shares with GL
+// (VolumeRendererTest's Methods suite runs those on every backend): perspective opacity, iso
+// radius, the same tile drawn by both backends, sample types, threads.
 #include "voxwall/render/CpuRayCaster.h"
 
 #include <cmath>
@@ -17,21 +18,6 @@ RenderParams params(Mode mode = Mode::Composite) {
     return p;
 }
 
-/// renderVolume (RenderTestUtil.h) on the CPU backend: no GL context is made.
-FloatImage renderCpu(const std::vector<std::byte>& samples, Vec3i dims, const TransferFunction& tf,
-                     const RenderParams& p, const glm::dmat4& objectToClip, int w, int h,
-                     SampleType type = SampleType::UInt8) {
-    const double vmax = sampleMax(type);
-    VolumeInfo info{dims, glm::dvec3(1.0), type, {0, vmax}};
-    CpuRayCaster caster(info);
-    caster.setTransferFunction(tf);
-    caster.setEmptySpaceMap(
-        std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromSamples(dims, type, samples, 8)));
-    FloatImage img{w, h, std::vector<float>(size_t(w) * size_t(h) * 4, 0.0f)};
-    caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), samples, objectToClip, p, img);
-    return img;
-}
-
 glm::dmat4 obliqueView(view::Projection proj, int w = 64, int h = 64) {
     view::ViewParams v;
     v.rotateDeg = {30, -35, 10};
@@ -43,21 +29,6 @@ double meanDiff(const Image& a, const Image& b) {
     double sum = 0;
     for (size_t i = 0; i < a.rgba.size(); ++i) sum += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
     return sum / double(a.rgba.size());
-}
-
-// As ConstantCubeFaceOnHasAnalyticOpacity for GL: opacity 1 - exp(-tau L) with L = 1.
-TEST(CpuRayCaster, ConstantCubeFaceOnHasAnalyticOpacity) {
-    const Vec3i dims{32, 32, 32};
-    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
-    for (float alpha : {0.002f, 0.01f}) {
-        const RenderParams p = params();
-        const auto img = renderCpu(vol, dims, constantTf(alpha), p, faceOn(), 32, 32);
-        const double tau = -std::log(1.0 - alpha) / p.opacityUnit;
-        const double expected = 1.0 - std::exp(-tau * 1.0);
-        EXPECT_NEAR(img.at(16, 16)[3], expected, 0.002) << "alpha " << alpha;
-        EXPECT_NEAR(img.at(16, 16)[0], expected, 0.002);
-        EXPECT_NEAR(img.at(1, 30)[3], expected, 0.002);
-    }
 }
 
 // The same in perspective: the per-sample correction (pow) instead of the corrected table. A
@@ -74,42 +45,6 @@ TEST(CpuRayCaster, ConstantCubeInPerspectiveHasAnalyticOpacityOnAxis) {
     const double expected = 1.0 - std::exp(std::log(1.0 - alpha) / p.opacityUnit);
     // Pixel (16, 16)'s centre is half a pixel off the axis: the path differs by < 1e-4.
     EXPECT_NEAR(img.at(16, 16)[3], expected, 0.002);
-}
-
-TEST(CpuRayCaster, MipOfOneBrightVoxelLightsExactlyItsPixels) {
-    const Vec3i dims{16, 16, 16};
-    const auto vol = makeVolume(
-        dims, [](auto x, auto y, auto z) { return uint8_t(x == 5 && y == 9 && z == 3 ? 255 : 0); });
-    RenderParams p = params(Mode::Mip);
-    p.interpolation = Interpolation::Nearest;
-    const auto img = renderCpu(vol, dims, TransferFunction::preset("gray"), p, faceOn(), 32, 32);
-    int lit = 0;
-    for (int y = 0; y < 32; ++y)
-        for (int x = 0; x < 32; ++x) {
-            const bool expectLit = x / 2 == 5 && (31 - y) / 2 == 9;
-            const float v = img.at(x, y)[0];
-            if (expectLit)
-                EXPECT_NEAR(v, 1.0, 1e-3) << x << "," << y;
-            else
-                EXPECT_EQ(v, 0.0f) << x << "," << y;
-            lit += v > 0;
-        }
-    EXPECT_EQ(lit, 4);
-}
-
-TEST(CpuRayCaster, EmptyVolumeRendersBackground) {
-    const Vec3i dims{16, 16, 16};
-    const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(0); });
-    for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
-        const auto img =
-            renderCpu(vol, dims, TransferFunction::preset("gray"), params(mode), faceOn(), 24, 24);
-        const Image out = img.toImage({0.2f, 0.4f, 0.6f});
-        for (int y = 0; y < 24; ++y)
-            for (int x = 0; x < 24; ++x) {
-                ASSERT_EQ(out.at(x, y)[0], 51) << modeName(mode);
-                ASSERT_EQ(out.at(x, y)[2], 153) << modeName(mode);
-            }
-    }
 }
 
 // A cone of values falling linearly from the centre, v = 255 (1 - r / 24): the iso surface at

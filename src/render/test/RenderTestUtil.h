@@ -12,6 +12,7 @@
 
 #include <glm/glm.hpp>
 
+#include "voxwall/render/CpuRayCaster.h"
 #include "voxwall/render/EglContext.h"
 #include "voxwall/render/Framebuffer.h"
 #include "voxwall/render/VolumeRenderer.h"
@@ -75,6 +76,22 @@ inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims
     fb.clear();
     renderer.render(tex, objectToClip, params, fb);
     return fb.read();
+}
+
+/// renderVolume (RenderTestUtil.h) on the CPU backend: no GL context is made.
+inline FloatImage renderCpu(const std::vector<std::byte>& samples, Vec3i dims,
+                            const TransferFunction& tf, const RenderParams& p,
+                            const glm::dmat4& objectToClip, int w, int h,
+                            SampleType type = SampleType::UInt8) {
+    const double vmax = sampleMax(type);
+    VolumeInfo info{dims, glm::dvec3(1.0), type, {0, vmax}};
+    CpuRayCaster caster(info);
+    caster.setTransferFunction(tf);
+    caster.setEmptySpaceMap(
+        std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromSamples(dims, type, samples, 8)));
+    FloatImage img{w, h, std::vector<float>(size_t(w) * size_t(h) * 4, 0.0f)};
+    caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), samples, objectToClip, p, img);
+    return img;
 }
 
 }  // namespace voxwall::render::test

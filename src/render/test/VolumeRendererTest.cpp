@@ -16,7 +16,19 @@ RenderParams params(Method m, Mode mode = Mode::Composite) {
     return p;
 }
 
-class Methods : public ::testing::TestWithParam<Method> {};
+/// A way to draw a tile: one of GL's methods, or the CPU ray caster (same plan, same tolerances).
+struct Backend {
+    Method method;
+    bool cpu = false;
+};
+
+class Methods : public ::testing::TestWithParam<Backend> {};
+
+FloatImage draw(const Backend& b, const std::vector<std::byte>& vol, Vec3i dims,
+                const TransferFunction& tf, const RenderParams& p, const glm::dmat4& m, int w,
+                int h) {
+    return b.cpu ? renderCpu(vol, dims, tf, p, m, w, h) : renderVolume(vol, dims, tf, p, m, w, h);
+}
 
 // A volume of constant density seen face-on: every ray crosses L = 1 volume unit of material,
 // so the opacity is 1 - exp(-tau L) with tau = -ln(1 - alpha) / opacityUnit. Tolerance 0.002:
@@ -26,8 +38,8 @@ TEST_P(Methods, ConstantCubeFaceOnHasAnalyticOpacity) {
     const Vec3i dims{32, 32, 32};
     const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(200); });
     for (float alpha : {0.002f, 0.01f}) {
-        RenderParams p = params(GetParam());
-        const auto img = renderVolume(vol, dims, constantTf(alpha), p, faceOn(), 32, 32);
+        RenderParams p = params(GetParam().method);
+        const auto img = draw(GetParam(), vol, dims, constantTf(alpha), p, faceOn(), 32, 32);
         const double tau = -std::log(1.0 - alpha) / p.opacityUnit;
         const double expected = 1.0 - std::exp(-tau * 1.0);
         EXPECT_NEAR(img.at(16, 16)[3], expected, 0.002) << "alpha " << alpha;
@@ -42,9 +54,10 @@ TEST_P(Methods, MipOfOneBrightVoxelLightsExactlyItsPixels) {
     const Vec3i dims{16, 16, 16};
     const auto vol = makeVolume(
         dims, [](auto x, auto y, auto z) { return uint8_t(x == 5 && y == 9 && z == 3 ? 255 : 0); });
-    RenderParams p = params(GetParam(), Mode::Mip);
+    RenderParams p = params(GetParam().method, Mode::Mip);
     p.interpolation = Interpolation::Nearest;
-    const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"), p, faceOn(), 32, 32);
+    const auto img =
+        draw(GetParam(), vol, dims, TransferFunction::preset("gray"), p, faceOn(), 32, 32);
     int lit = 0;
     for (int y = 0; y < 32; ++y)
         for (int x = 0; x < 32; ++x) {
@@ -63,8 +76,8 @@ TEST_P(Methods, EmptyVolumeRendersBackground) {
     const Vec3i dims{16, 16, 16};
     const auto vol = makeVolume(dims, [](auto, auto, auto) { return uint8_t(0); });
     for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
-        const auto img = renderVolume(vol, dims, TransferFunction::preset("gray"),
-                                      params(GetParam(), mode), faceOn(), 24, 24);
+        const auto img = draw(GetParam(), vol, dims, TransferFunction::preset("gray"),
+                              params(GetParam().method, mode), faceOn(), 24, 24);
         const Image out = img.toImage({0.2f, 0.4f, 0.6f});
         for (int y = 0; y < 24; ++y)
             for (int x = 0; x < 24; ++x) {
@@ -116,8 +129,13 @@ TEST(VolumeRenderer, SkippingAndEarlyTerminationDoNotChangeThePicture) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Both, Methods, ::testing::Values(Method::Slice, Method::Raycast),
-                         [](const auto& tp) { return std::string(methodName(tp.param)); });
+INSTANTIATE_TEST_SUITE_P(Both, Methods,
+                         ::testing::Values(Backend{Method::Slice}, Backend{Method::Raycast},
+                                           Backend{Method::Raycast, true}),
+                         [](const auto& tp) {
+                             return tp.param.cpu ? std::string("cpu")
+                                                 : std::string(methodName(tp.param.method));
+                         });
 
 }  // namespace
 }  // namespace voxwall::render::test
