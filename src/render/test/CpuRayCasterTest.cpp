@@ -93,22 +93,6 @@ TEST(CpuRayCaster, AgreesWithTheGlRayCaster) {
         }
 }
 
-TEST(CpuRayCaster, SkippingAndEarlyTerminationDoNotChangeThePicture) {
-    const Vec3i dims{48, 48, 48};
-    const auto vol = smoothBlobs(dims);
-    const auto m = obliqueView(view::Projection::Orthographic);
-    const auto tf = TransferFunction::preset("ct-soft");
-    RenderParams fast = params(), slow = fast;
-    slow.emptySpaceSkipping = false;
-    slow.earlyTermination = false;
-    for (Mode mode : {Mode::Composite, Mode::Iso}) {
-        fast.mode = slow.mode = mode;
-        const Image a = renderCpu(vol, dims, tf, fast, m, 64, 64).toImage();
-        const Image b = renderCpu(vol, dims, tf, slow, m, 64, 64).toImage();
-        EXPECT_LE(maxDiff(a, b), 1) << modeName(mode);
-    }
-}
-
 // uint16 samples v * 257 are the uint8 volume v scaled to the wider type: the same picture.
 TEST(CpuRayCaster, Uint16SamplesRenderLikeTheirUint8Equivalent) {
     const Vec3i dims{32, 32, 32};

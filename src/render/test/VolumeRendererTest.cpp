@@ -112,7 +112,8 @@ TEST(VolumeRenderer, SliceAndRaycastAgree) {
     }
 }
 
-// Empty-space skipping and early termination only save work: the picture stays the same.
+// Empty-space skipping and early termination only save work: the picture stays the same, on the
+// GL ray caster and on the CPU one.
 TEST(VolumeRenderer, SkippingAndEarlyTerminationDoNotChangeThePicture) {
     const Vec3i dims{48, 48, 48};
     const auto vol = smoothBlobs(dims);
@@ -121,12 +122,13 @@ TEST(VolumeRenderer, SkippingAndEarlyTerminationDoNotChangeThePicture) {
     RenderParams fast = params(Method::Raycast), slow = fast;
     slow.emptySpaceSkipping = false;
     slow.earlyTermination = false;
-    for (Mode mode : {Mode::Composite, Mode::Iso}) {
-        fast.mode = slow.mode = mode;
-        const Image a = renderVolume(vol, dims, tf, fast, m, 64, 64).toImage();
-        const Image b = renderVolume(vol, dims, tf, slow, m, 64, 64).toImage();
-        EXPECT_LE(maxDiff(a, b), 1) << modeName(mode);
-    }
+    for (const Backend backend : {Backend{Method::Raycast}, Backend{Method::Raycast, true}})
+        for (Mode mode : {Mode::Composite, Mode::Iso}) {
+            fast.mode = slow.mode = mode;
+            const Image a = draw(backend, vol, dims, tf, fast, m, 64, 64).toImage();
+            const Image b = draw(backend, vol, dims, tf, slow, m, 64, 64).toImage();
+            EXPECT_LE(maxDiff(a, b), 1) << modeName(mode) << (backend.cpu ? " cpu" : " gl");
+        }
 }
 
 INSTANTIATE_TEST_SUITE_P(Both, Methods,
