@@ -83,3 +83,16 @@ function(voxwall_module)
       DISCOVERY_TIMEOUT 60)
   endif()
 endfunction()
+
+# voxwall_xvfb_tests(<test names...>)
+#
+# Tests that start an Xvfb of their own (tests/support/voxwall/test/XvfbServer.h) share one
+# RESOURCE_LOCK, so ctest -j never runs two of them at once: with two side by side, GLFW was seen
+# to fail "Failed to open display" on a server that had just answered an X11 connection setup (1 in
+# 4 runs of these 7 tests at -j2, never in 6 serial runs). Call it in the directory that discovers
+# the tests, after gtest_discover_tests: ctest reads the include files in the order they were added.
+function(voxwall_xvfb_tests)
+  set(file ${CMAKE_CURRENT_BINARY_DIR}/xvfb_tests.cmake)
+  file(WRITE ${file} "set_tests_properties(${ARGN} PROPERTIES RESOURCE_LOCK xvfb)\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${file})
+endfunction()

@@ -39,4 +39,6 @@ if(cli_tests)
   add_dependencies(app_tests voxwall)
   include(GoogleTest)
   gtest_discover_tests(app_tests PROPERTIES LABELS "cli" DISCOVERY_TIMEOUT 60)
+  voxwall_xvfb_tests(ViewCli.FallbackWhileDraggingThenLevelsInOrderAndTheCacheWorks
+    ViewCli.HullPrefetchMakesTheDragCheaper ViewCli.ErrorsAreOneLine)
 endif()

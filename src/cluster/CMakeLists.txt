@@ -27,3 +27,5 @@ if(mpi_tests)
     PROPERTIES LABELS mpi RUN_SERIAL TRUE TIMEOUT 90 ENVIRONMENT LP_NUM_THREADS=1
     DISCOVERY_TIMEOUT 60)
 endif()
+voxwall_xvfb_tests(NodeWindowsTest.WindowedTilesSitWhereTheyAreOnTheWall
+  NodeWindowsTest.FullscreenCoversTheMonitorAndAMissingOneIsAnError)

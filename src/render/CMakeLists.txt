@@ -7,3 +7,4 @@ pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 voxwall_module(NAME render DEPENDS core wall store view
   LIBS glm::glm nlohmann_json::nlohmann_json
   PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG)
+voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError)
