@@ -2,6 +2,7 @@
 #include "ViewOptions.h"
 
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -102,6 +103,17 @@ view::PlanOptions resolvePlanOptions(const ViewCli& c) {
             throw ValueError(fmt::format("--lod: '{}' is not budget or screen", c.lod));
     }
     return o;
+}
+
+void addRendererOption(CLI::App* sub, render::Renderer& renderer) {
+    using render::Renderer;
+    const std::map<std::string, Renderer> names{
+        {"auto", Renderer::Auto}, {"cpu", Renderer::Cpu}, {"gl", Renderer::Gl}};
+    sub->add_option("--renderer", renderer,
+                    "cpu, gl or auto: what draws the tiles on each node (auto: gl on a hardware "
+                    "GL device, cpu where the only GL is a software rasterizer or there is none)")
+        ->transform(CLI::CheckedTransformer(names, CLI::ignore_case))
+        ->default_str("auto");
 }
 
 }  // namespace voxwall::app

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <string>
 
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/view/ViewParams.h"
 #include "voxwall/view/WallPlan.h"
 #include "voxwall/wall/Wall.h"
@@ -35,6 +36,9 @@ wall::Wall resolveWall(const ViewCli& cli);
 /// The --view file (if any), then the flags over it.
 view::ViewParams resolveView(const ViewCli& cli);
 view::PlanOptions resolvePlanOptions(const ViewCli& cli);
+
+/// --renderer cpu|gl|auto (CLI11 checks the name), into `renderer`.
+void addRendererOption(CLI::App* sub, render::Renderer& renderer);
 
 /// "16777216", "16M", "4k", "1G" -> voxels; ValueError naming option otherwise.
 uint64_t parseVoxelCount(const std::string& option, const std::string& text);

@@ -4,6 +4,7 @@
 #include "voxwall/cluster/ClusterRender.h"
 
 #include <cstdlib>
+#include <map>
 #include <new>
 
 #include <fmt/format.h>
@@ -30,6 +31,18 @@ uint64_t manifestHash(const store::Manifest& m) {
         h *= 1099511628211ull;
     }
     return h;
+}
+
+/// What the render nodes draw with: "cpu" or "gl" when they agree, else e.g. "cpu 2, gl 1".
+std::string nodeRenderers(const std::vector<RankInfo>& nodes) {
+    std::map<std::string, int> count;
+    for (const auto& n : nodes)
+        if (n.rank > 0) ++count[n.status.renderer];
+    if (count.size() == 1) return count.begin()->first;
+    std::string out;
+    for (const auto& [name, k] : count)
+        out += fmt::format("{}{} {}", out.empty() ? "" : ", ", name, k);
+    return out;
 }
 
 int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::FrontEnd* frontEnd) {
@@ -72,12 +85,13 @@ int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::Fron
         info.ranks = mpi.size();
         info.fallbackLevel = fallbackLevel;
         info.gl = nodes.at(1).status.info;
+        info.renderer = nodeRenderers(nodes);
         info.assignment = {
             {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
             if (frontEnd) return (*frontEnd)(transport, info, store->manifest());
             node::ClusterMaster master(request, store->manifest(), transport, fallbackLevel,
-                                       info.gl);
+                                       info.gl, info.renderer);
             master.extraStats["assignment"] = info.assignment;
             return master.run();
         } catch (const NodeLostError& e) {
@@ -102,6 +116,7 @@ int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::Fron
                                                     job.platform);
         mine.fallbackLevel = node->fallbackLevel();
         mine.info = node->glDescription();
+        mine.renderer = std::string(render::rendererName(node->renderer()));
         if (request.cluster.windows.enabled)
             windows = std::make_unique<NodeWindows>(job.wall, myTiles, request.cluster.windows);
     } catch (const Error& e) {

@@ -33,6 +33,7 @@ struct StatusRecord {
     char message[640];
     char store[512];
     char info[256];
+    char renderer[16];
 };
 
 void copyString(char* dst, size_t n, const std::string& s) {
@@ -220,6 +221,7 @@ std::vector<RankInfo> MpiSession::meet(const RankStatus& s) {
     copyString(mine.message, sizeof mine.message, s.message);
     copyString(mine.store, sizeof mine.store, s.store);
     copyString(mine.info, sizeof mine.info, s.info);
+    copyString(mine.renderer, sizeof mine.renderer, s.renderer);
     const int n = ++mMeetings;
     std::vector<char> bytes(size_t(mSize) * sizeof mine);
     auto table = [&] {
@@ -230,7 +232,7 @@ std::vector<RankInfo> MpiSession::meet(const RankStatus& s) {
             out.push_back({r,
                            rec.host,
                            {rec.code, rec.message, rec.plain != 0, rec.manifestHash, rec.store,
-                            rec.fallbackLevel, rec.info}});
+                            rec.fallbackLevel, rec.info, rec.renderer}});
         }
         return out;
     };

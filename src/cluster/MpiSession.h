@@ -40,7 +40,8 @@ struct RankStatus {
     uint64_t manifestHash = 0;
     std::string store;  ///< the store this rank opened (meeting 1)
     int fallbackLevel = 0;
-    std::string info;  ///< e.g. the GL renderer
+    std::string info;      ///< e.g. the GL renderer
+    std::string renderer;  ///< "cpu" or "gl": what this node draws with (meeting 2)
 };
 
 struct RankInfo {

@@ -10,6 +10,7 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/node/RefinementClock.h"
+#include "voxwall/render/Sampling.h"
 #include "voxwall/render/WallMosaic.h"
 #include "voxwall/render/WallRenderer.h"
 
@@ -49,12 +50,14 @@ nlohmann::json tileJson(const TilePacket& p) {
 }  // namespace
 
 ClusterMaster::ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
-                             FrameTransport& transport, int fallbackLevel, std::string gl)
+                             FrameTransport& transport, int fallbackLevel, std::string gl,
+                             std::string renderer)
     : mRequest(request),
       mManifest(manifest),
       mTransport(transport),
       mFallbackLevel(fallbackLevel),
-      mGl(std::move(gl)) {}
+      mGl(std::move(gl)),
+      mRenderer(std::move(renderer)) {}
 
 int ClusterMaster::run() {
     const auto& job = mRequest.job;
@@ -80,7 +83,7 @@ int ClusterMaster::run() {
 
     RefinementClock clock(mFallbackLevel, co.refineMs);
     clock.interact(nowMs());
-    std::string lastView;
+    std::optional<view::ViewParams> lastView;  ///< the still view (none while interacting)
     nlohmann::json frames = nlohmann::json::array(), refinements = nlohmann::json::array();
     std::vector<TilePacket> lastTiles;
     std::optional<render::WallMosaic> lastMosaic;
@@ -97,16 +100,15 @@ int ClusterMaster::run() {
             st.frame = frameCount;
             st.view = seg.viewAt(i);
             st.interacting = seg.interacting || fallbackOnly;
-            const std::string key = st.view.toJson().dump();
             const double t0 = nowMs();
-            if (st.interacting || key != lastView) {
+            if (st.interacting || st.view != lastView) {
                 clock.interact(t0);
                 refining = !st.interacting;
                 stillStartMs = t0;
                 stillFrameMs = 0;
                 stillStartFrame = frameCount;
             }
-            lastView = st.interacting ? std::string() : key;
+            lastView = st.interacting ? std::nullopt : std::optional(st.view);
             if (!scripted && !st.interacting) {
                 // One picture: straight to each tile's final level, as RenderJob draws it.
                 st.waitForLoads = true;
@@ -198,12 +200,10 @@ int ClusterMaster::run() {
     j["method"] = std::string(render::methodName(job.options.params.method));
     j["mode"] = std::string(render::modeName(job.options.params.mode));
     j["tf"] = job.tf.name();
-    // VolumeRenderer::window()'s rule: the TF's window, else the stored value range.
-    std::array<double, 2> window = render::volumeInfo(mManifest).valueRange;
-    if (!(window[1] > window[0])) window = {window[0], window[0] + 1};
-    if (job.tf.window()) window = *job.tf.window();
+    const std::array<double, 2> window = render::windowOf(render::volumeInfo(mManifest), job.tf);
     j["window"] = window;
     j["scale"] = job.options.scale;
+    j["renderer"] = mRenderer;
     j["gl"] = mGl;
     j["ranks"] = mTransport.ranks();
     j["fallback_level"] = mFallbackLevel;
@@ -225,9 +225,9 @@ int ClusterMaster::run() {
     // As RenderJob: the transfer function over the window the nodes used, for other tools.
     writeFileAtomic(job.outDir / "tf.json", job.tf.toParaView(window[0], window[1]).dump(1) + "\n");
 
-    fmt::print("rendered {} tiles of the {} wall ({} with data) on {} rank{} with {}\n",
+    fmt::print("rendered {} tiles of the {} wall ({} with data) on {} rank{}, renderer {} ({})\n",
                lastTiles.size(), job.wall.name, withData, mTransport.ranks(),
-               mTransport.ranks() == 1 ? "" : "s", mGl);
+               mTransport.ranks() == 1 ? "" : "s", mRenderer, mGl);
     fmt::print("  {} frame{}, mean {:.1f} ms per frame; total {:.1f} s\n", frameCount,
                frameCount == 1 ? "" : "s", frameCount ? frameMsSum / double(frameCount) : 0.0,
                nowMs() / 1000);

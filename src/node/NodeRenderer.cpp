@@ -10,9 +10,8 @@
 #include "voxwall/core/Stopwatch.h"
 #include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/TileLoader.h"
-#include "voxwall/render/EglContext.h"
 #include "voxwall/render/FallbackTexture.h"
-#include "voxwall/render/Framebuffer.h"
+#include "voxwall/render/TileBackend.h"
 
 namespace voxwall::node {
 
@@ -40,6 +39,22 @@ std::pair<int, int> mosaicTileSize(const wall::Wall& wall, double tileScale, int
     return {std::max(1, x1 - x0), std::max(1, y1 - y0)};
 }
 
+namespace {
+
+/// What a frame's pictures depend on besides the loads: the same key (and nothing loaded or
+/// changed since) draws the same pictures.
+struct FrameKey {
+    view::ViewParams view;
+    bool interacting = false, waitForLoads = false;
+    int targetLevel = 0;
+    std::optional<uint64_t> fallbackBudget;
+    render::Method method{};
+    render::Mode mode{};
+    bool operator==(const FrameKey&) const = default;
+};
+
+}  // namespace
+
 struct NodeRenderer::Impl {
     struct Tile {
         size_t index = 0;
@@ -47,23 +62,24 @@ struct NodeRenderer::Impl {
         view::TileView view;
         std::optional<Box3i> planBox;
         std::optional<int> budgetLevel;
-        std::optional<render::VolumeTexture> texture;
+        std::unique_ptr<render::TileVolume> texture;
         Box3i textureBox0;
         double loadMs = 0, uploadMs = 0;  ///< of the batch that last changed the texture
         std::vector<std::string> warnings;
         bool fresh = false;  ///< changed since the last frame (its times go into that frame)
     };
 
-    Impl(store::VolumeStore& s, render::GlPlatform platform) : store(s), context(platform) {}
+    Impl(store::VolumeStore& s, render::Renderer renderer, render::GlPlatform platform)
+        : store(s),
+          backend(render::makeTileBackend(renderer, render::volumeInfo(s.manifest()), platform)) {}
 
     store::VolumeStore& store;
-    render::EglContext context;  // before everything that needs GL, destroyed after it
-    std::unique_ptr<render::WallRenderer> wallRenderer;
-    std::unique_ptr<render::Framebuffer> framebuffer;
+    std::unique_ptr<render::TileBackend> backend;  // destroyed after everything it holds
+    std::unique_ptr<render::FallbackTexture> fallback;
     std::unique_ptr<TileLoader> loader;
     std::vector<Tile> tiles;
     render::RenderParams params;
-    std::string plannedView;  ///< JSON of the still view the tiles are planned for ("" none)
+    std::optional<view::ViewParams> plannedView;  ///< the still view the tiles are planned for
     int fallbackLevel = 0;
     // The loads of the planned view: request i is tiles[requestTile[i]]; batches come for
     // levels startLevel, startLevel-1, ..., loadFinest; appliedLevel is the last one uploaded
@@ -73,12 +89,12 @@ struct NodeRenderer::Impl {
     std::optional<LevelBatch> pending;
     NodeStats stats;
     // The last frame, reused while the state does not change (a wall at rest).
-    std::string lastKey;
+    std::optional<FrameKey> lastKey;
     std::vector<TileFrame> lastFrame;
 
     void dropPlan() {
         loader->cancel();
-        plannedView.clear();
+        plannedView.reset();
         requestTile.clear();
         pending.reset();
         loadFinest = appliedLevel = INT_MAX;
@@ -103,7 +119,6 @@ struct NodeRenderer::Impl {
     /// Uploads batches until the textures are at loadLevel(level), waiting for loads if needed.
     void applyUpTo(int level) {
         const int want = loadLevel(level);
-        const Vec3i dims = store.manifest().dims;
         while (!requestTile.empty() && appliedLevel > want) {
             LevelBatch b = pending ? std::move(*pending) : loader->wait();
             pending.reset();
@@ -116,8 +131,7 @@ struct NodeRenderer::Impl {
                     intersect({v.box.lo * scaleK, v.box.hi * scaleK}, store.manifest().volumeBox());
                 t.warnings = b.tileWarnings[i];
                 t.texture.reset();
-                t.texture.emplace(
-                    render::uploadOrCoarser(std::move(v), dims, t.warnings, &t.uploadMs));
+                t.texture = backend->upload(render::levelData(std::move(v)), &t.uploadMs);
                 t.loadMs = b.tileMs[i];
                 t.fresh = true;
             }
@@ -126,13 +140,124 @@ struct NodeRenderer::Impl {
             appliedLevel = b.level;
         }
     }
+
+    /// The resident fallback for the options' budgets, drawn while the view moves.
+    void loadFallback(const render::WallRenderOptions& o) {
+        fallback.reset();
+        fallback = std::make_unique<render::FallbackTexture>(store, *backend, o.fallbackBudget,
+                                                             o.textureBytes);
+        fallbackLevel = fallback->level();
+        spdlog::info(
+            "fallback texture: level {}, {} voxels, {:.0f} ms to load, {:.0f} ms to upload",
+            fallbackLevel, toString(fallback->texture().dims()), fallback->times().loadMs,
+            fallback->times().uploadMs);
+        for (const auto& w : fallback->warnings()) spdlog::warn("fallback texture: {}", w);
+    }
+
+    /// The frame's TF, method, mode and fallback budget; true if the pictures change.
+    bool applySettings(const FrameState& state, NodeSetup& setup) {
+        bool changed = false;
+        if (state.tf) {
+            backend->setTransferFunction(*state.tf);
+            changed = true;
+        }
+        if (state.method) params.method = *state.method;
+        if (state.mode) params.mode = *state.mode;
+        if (state.fallbackBudget && *state.fallbackBudget != setup.options.fallbackBudget) {
+            dropPlan();  // which tiles load depends on the fallback's level
+            setup.options.fallbackBudget = *state.fallbackBudget;
+            loadFallback(setup.options);
+            changed = true;
+        }
+        return changed;
+    }
+
+    /// Moving: no clipping, no loads (the paper's point: clipping is too slow for interactive
+    /// rates); every tile draws the resident fallback, seen through its frustum of the view.
+    void followView(const FrameState& state, const NodeSetup& setup) {
+        if (plannedView) dropPlan();
+        const glm::dvec3 extent = view::volumeExtent(store.manifest());
+        for (auto& t : tiles) t.view = view::tileView(setup.wall, state.view, extent, t.col, t.row);
+    }
+
+    /// A new still view: plan the tiles (box and budget level each) and start their loads.
+    /// Returns true (the pictures change).
+    bool planStillView(const FrameState& state, const NodeSetup& setup) {
+        dropPlan();
+        // The cache from the first plan on: the fallback (and the viewer's coarser ones while it
+        // calibrates) are resident in the backend, their bricks need no RAM copy. The loader has
+        // never run yet, so no thread reads the store's cache pointer while it is set.
+        if (setup.cacheBytes > 0 && !store.cache())
+            store.setCache(std::make_shared<store::BrickCache>(setup.cacheBytes));
+        const auto plan = view::planWall(store.manifest(), setup.wall, state.view, setup.plan);
+        std::vector<TileRequest> requests;
+        for (size_t s = 0; s < tiles.size(); ++s) {
+            auto& t = tiles[s];
+            const auto& tp = plan.tiles[t.index];
+            t.view = tp.view;
+            t.planBox = tp.box;
+            t.budgetLevel = tp.level;
+            if (!tp.box) continue;
+            // A tile whose budget level is the fallback's or coarser shows the fallback.
+            if (!state.waitForLoads && *tp.level >= fallbackLevel) continue;
+            requests.push_back({t.col, t.row, *tp.box, *tp.level});
+            requestTile.push_back(s);
+            loadFinest = std::min(loadFinest, *tp.level);
+        }
+        if (!requests.empty()) {
+            // Progressive: start one level below the fallback (the fallback shows that level
+            // already); a plain render loads every tile's final level at once.
+            const int start =
+                state.waitForLoads ? loadFinest : std::max(loadFinest, fallbackLevel - 1);
+            loader->start(std::move(requests), start);
+        }
+        plannedView = state.view;
+        return true;
+    }
+
+    /// One tile's picture: its loaded level, or the fallback, or nothing (no data in view).
+    TileFrame drawTile(Tile& t, bool interacting, bool fallbackFrame, const NodeSetup& setup) {
+        TileFrame f;
+        f.col = t.col;
+        f.row = t.row;
+        const double scale = setup.options.scale;
+        const int w = std::max(1, int(std::lround(t.view.widthPx * scale)));
+        const int h = std::max(1, int(std::lround(t.view.heightPx * scale)));
+        backend->begin(w, h);
+        const render::TileVolume* vol = nullptr;
+        if (interacting || t.planBox) {
+            if (fallbackFrame || !t.texture) {
+                vol = &fallback->texture();
+                f.fallback = true;
+            } else {
+                vol = t.texture.get();
+                f.box = t.textureBox0;
+                if (t.fresh) {
+                    f.loadMs = t.loadMs;
+                    f.uploadMs = t.uploadMs;
+                    f.warnings = t.warnings;
+                    t.fresh = false;
+                }
+            }
+            f.level = vol->level();
+            f.voxels = vol->dims().product();
+        }
+        const Stopwatch drawing;
+        if (vol) backend->draw(*vol, t.view.objectToClip, params);
+        f.image = backend->read().toImage(params.background);
+        f.renderMs = drawing.ms();
+        for (const auto& wmsg : f.warnings) spdlog::warn("tile ({},{}): {}", f.col, f.row, wmsg);
+        return f;
+    }
 };
 
 NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform)
-    : mImpl(std::make_unique<Impl>(store, platform)), mSetup(std::move(setup)) {
+    : mImpl(std::make_unique<Impl>(store, setup.renderer, platform)), mSetup(std::move(setup)) {
     auto& m = *mImpl;
-    m.wallRenderer = std::make_unique<render::WallRenderer>(store, mSetup.tf);
-    m.fallbackLevel = m.wallRenderer->fallback(mSetup.options).level();
+    m.backend->setTransferFunction(mSetup.tf);
+    m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(
+        render::EmptySpaceMap::fromManifest(store.manifest())));
+    m.loadFallback(mSetup.options);
     m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
@@ -148,14 +273,17 @@ NodeRenderer::~NodeRenderer() {
     if (!mImpl) return;
     mImpl->loader.reset();  // joins its thread before the store's cache goes
     // The textures are freed in this node's context (windows of its own may have been current).
-    mImpl->context.makeCurrent();
+    mImpl->backend->makeCurrent();
 }
 
 int NodeRenderer::fallbackLevel() const {
     return mImpl->fallbackLevel;
 }
 std::string NodeRenderer::glDescription() const {
-    return mImpl->context.description();
+    return mImpl->backend->description();
+}
+render::Renderer NodeRenderer::renderer() const {
+    return mImpl->backend->kind();
 }
 
 NodeStats NodeRenderer::stats() const {
@@ -176,7 +304,7 @@ NodeStats NodeRenderer::stats() const {
 bool NodeRenderer::readyFor(int level) {
     auto& m = *mImpl;
     if (level >= m.fallbackLevel) return true;
-    if (m.plannedView.empty()) return false;
+    if (!m.plannedView) return false;
     m.poll();
     if (m.requestTile.empty()) return true;  // no tile of this node shows a loaded level
     const int want = m.loadLevel(level);
@@ -192,66 +320,14 @@ int NodeRenderer::finestLevel() const {
 
 std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     auto& m = *mImpl;
-    m.context.makeCurrent();  // a node may also present into windows of its own
+    m.backend->makeCurrent();  // a node may also present into windows of its own
     m.loader->rethrow();
     m.poll();
-    auto& renderer = m.wallRenderer->renderer();
-    bool changed = false;
-    if (state.tf) {
-        renderer.setTransferFunction(*state.tf);
-        changed = true;
-    }
-    if (state.method) m.params.method = *state.method;
-    if (state.mode) m.params.mode = *state.mode;
-    if (state.fallbackBudget && *state.fallbackBudget != mSetup.options.fallbackBudget) {
-        m.dropPlan();  // which tiles load depends on the fallback's level
-        m.wallRenderer->dropFallback();
-        mSetup.options.fallbackBudget = *state.fallbackBudget;
-        m.fallbackLevel = m.wallRenderer->fallback(mSetup.options).level();
-        changed = true;
-    }
-    const auto& manifest = m.store.manifest();
-    const auto& o = mSetup.options;
-
-    if (state.interacting) {
-        // Moving: no clipping, no loads (the paper's point: clipping is too slow for
-        // interactive rates); every tile draws the resident fallback texture.
-        if (!m.plannedView.empty()) m.dropPlan();
-        const glm::dvec3 extent = view::volumeExtent(manifest);
-        for (auto& t : m.tiles)
-            t.view = view::tileView(mSetup.wall, state.view, extent, t.col, t.row);
-    } else if (const std::string key = state.view.toJson().dump(); key != m.plannedView) {
-        m.dropPlan();
-        // The cache from the first plan on: the fallback (and the viewer's coarser ones while it
-        // calibrates) are resident on the GPU, their bricks need no RAM copy. The loader has
-        // never run yet, so no thread reads the store's cache pointer while it is set.
-        if (mSetup.cacheBytes > 0 && !m.store.cache())
-            m.store.setCache(std::make_shared<store::BrickCache>(mSetup.cacheBytes));
-        const auto plan = view::planWall(manifest, mSetup.wall, state.view, mSetup.plan);
-        std::vector<TileRequest> requests;
-        for (size_t s = 0; s < m.tiles.size(); ++s) {
-            auto& t = m.tiles[s];
-            const auto& tp = plan.tiles[t.index];
-            t.view = tp.view;
-            t.planBox = tp.box;
-            t.budgetLevel = tp.level;
-            if (!tp.box) continue;
-            // A tile whose budget level is the fallback's or coarser shows the fallback.
-            if (!state.waitForLoads && *tp.level >= m.fallbackLevel) continue;
-            requests.push_back({t.col, t.row, *tp.box, *tp.level});
-            m.requestTile.push_back(s);
-            m.loadFinest = std::min(m.loadFinest, *tp.level);
-        }
-        if (!requests.empty()) {
-            // Progressive: start one level below the fallback (the fallback shows that level
-            // already); a plain render loads every tile's final level at once.
-            const int start =
-                state.waitForLoads ? m.loadFinest : std::max(m.loadFinest, m.fallbackLevel - 1);
-            m.loader->start(std::move(requests), start);
-        }
-        m.plannedView = key;
-        changed = true;
-    }
+    bool changed = m.applySettings(state, mSetup);
+    if (state.interacting)
+        m.followView(state, mSetup);
+    else if (state.view != m.plannedView)
+        changed = m.planStillView(state, mSetup) || changed;
     const bool fallbackFrame =
         state.interacting || (!state.waitForLoads && state.targetLevel >= m.fallbackLevel);
     if (!fallbackFrame) {
@@ -262,57 +338,17 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     }
 
     // The wall at rest: the same still state draws the same pictures.
-    nlohmann::json keyJson = state.toJson();
-    keyJson.erase("frame");
-    keyJson.erase("tf");
-    keyJson.erase("method");
-    keyJson.erase("mode");
-    keyJson["params"] = {render::methodName(m.params.method), render::modeName(m.params.mode)};
-    const std::string frameKey = keyJson.dump();
-    if (!changed && !state.interacting && frameKey == m.lastKey && !m.lastFrame.empty()) {
+    const FrameKey key{state.view,        state.interacting,    state.waitForLoads,
+                       state.targetLevel, state.fallbackBudget, m.params.method,
+                       m.params.mode};
+    if (!changed && !state.interacting && key == m.lastKey && !m.lastFrame.empty()) {
         auto out = m.lastFrame;
         for (auto& f : out) f.loadMs = f.uploadMs = f.renderMs = 0, f.warnings.clear();
         return out;
     }
-
     std::vector<TileFrame> out;
-    for (size_t s = 0; s < m.tiles.size(); ++s) {
-        auto& t = m.tiles[s];
-        TileFrame f;
-        f.col = t.col;
-        f.row = t.row;
-        const int w = std::max(1, int(std::lround(t.view.widthPx * o.scale)));
-        const int h = std::max(1, int(std::lround(t.view.heightPx * o.scale)));
-        if (!m.framebuffer || m.framebuffer->width() != w || m.framebuffer->height() != h)
-            m.framebuffer = std::make_unique<render::Framebuffer>(w, h);
-        m.framebuffer->clear();
-        const render::VolumeTexture* tex = nullptr;
-        const bool showsData = state.interacting || t.planBox.has_value();
-        if (showsData) {
-            if (fallbackFrame || !t.texture) {
-                tex = &m.wallRenderer->fallback(o).texture();
-                f.fallback = true;
-            } else {
-                tex = &*t.texture;
-                f.box = t.textureBox0;
-                if (t.fresh) {
-                    f.loadMs = t.loadMs;
-                    f.uploadMs = t.uploadMs;
-                    f.warnings = t.warnings;
-                    t.fresh = false;
-                }
-            }
-            f.level = tex->level();
-            f.voxels = tex->dims().product();
-        }
-        const Stopwatch drawing;
-        if (tex) renderer.render(*tex, t.view.objectToClip, m.params, *m.framebuffer);
-        f.image = m.framebuffer->read().toImage(m.params.background);
-        f.renderMs = drawing.ms();
-        for (const auto& wmsg : f.warnings) spdlog::warn("tile ({},{}): {}", f.col, f.row, wmsg);
-        out.push_back(std::move(f));
-    }
-    m.lastKey = frameKey;
+    for (auto& t : m.tiles) out.push_back(m.drawTile(t, state.interacting, fallbackFrame, mSetup));
+    m.lastKey = key;
     m.lastFrame = out;
     return out;
 }

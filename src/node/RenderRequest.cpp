@@ -21,6 +21,7 @@ NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
     s.options = job.options;
     s.tf = job.tf;
     s.tiles = std::move(tiles);
+    s.renderer = job.renderer;
     return s;
 }
 
@@ -42,7 +43,7 @@ int runLocalRender(const RenderRequest& request) {
                 render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
     });
     ClusterMaster master(request, store.manifest(), transport, node.fallbackLevel(),
-                         node.glDescription());
+                         node.glDescription(), std::string(render::rendererName(node.renderer())));
     return master.run();
 }
 

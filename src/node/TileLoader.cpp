@@ -9,13 +9,12 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Stopwatch.h"
-#include "voxwall/render/FallbackTexture.h"
+#include "voxwall/store/LevelReader.h"
 
 namespace voxwall::node {
 
 Box3i TileLoader::levelBox(const store::Manifest& m, const Box3i& box0, int level) {
-    return intersect(toLevel(intersect(box0, m.volumeBox()), level),
-                     {{0, 0, 0}, m.levelDims(level)});
+    return store::levelBox(m, box0, level);
 }
 
 store::LevelVolume TileLoader::crop(const store::LevelVolume& v, const Box3i& b) {
@@ -255,8 +254,11 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
                                                      t.request.row, k, e.what()));
                 t.progressive.reset();
                 t.broken = true;
-                batch.tiles.emplace_back(
-                    render::readLevelOrCoarser(mStore, k, box, batch.warnings));
+                auto read = store::readLevelOrCoarser(mStore, k, box);
+                batch.warnings.insert(batch.warnings.end(), read.warnings.begin(),
+                                      read.warnings.end());
+                stats += read.stats;
+                batch.tiles.emplace_back(std::move(read.volume));
             }
             t.shown = batch.tiles.back()->level;
             batch.tileLevels.push_back(t.shown);

@@ -7,7 +7,7 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/core/Stopwatch.h"
-#include "voxwall/render/EglContext.h"
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/render/WallMosaic.h"
 
 namespace voxwall::render {
@@ -36,18 +36,19 @@ RenderJob::Summary RenderJob::run() const {
     if (ec || !std::filesystem::is_directory(outDir))
         fail<IoError>(outDir, "cannot create the output folder");
 
-    EglContext ctx(platform);
+    const auto backend = makeTileBackend(renderer, volumeInfo(m), platform);
     Summary s;
-    s.gl = ctx.description();
+    s.renderer = std::string(rendererName(backend->kind()));
+    s.gl = backend->description();
     const Stopwatch planning;
     const view::WallPlan wallPlan = view::planWall(m, wall, view, plan);
     const double clipMs = planning.ms() / double(std::max<size_t>(wallPlan.tiles.size(), 1));
 
-    WallRenderer renderer(store, tf);
+    WallRenderer wallRenderer(store, *backend, tf);
     WallMosaic mosaic(wall, options.scale);
     nlohmann::json tiles = nlohmann::json::array();
     double renderSum = 0;
-    renderer.render(
+    wallRenderer.render(
         wallPlan, options,
         [&](TileResult& r) {
             const Image img = r.image.toImage(options.params.background);
@@ -101,8 +102,9 @@ RenderJob::Summary RenderJob::run() const {
     j["method"] = std::string(methodName(options.params.method));
     j["mode"] = std::string(modeName(options.params.mode));
     j["tf"] = tf.name();
-    j["window"] = renderer.renderer().window();
+    j["window"] = backend->window();
     j["scale"] = options.scale;
+    j["renderer"] = s.renderer;
     j["gl"] = s.gl;
     j["tiles"] = std::move(tiles);
     j["tiles_rendered"] = s.tilesRendered;
@@ -110,7 +112,7 @@ RenderJob::Summary RenderJob::run() const {
     j["mean_render_ms"] = round3(s.meanRenderMs);
     j["total_ms"] = round3(s.totalMs);
     writeFileAtomic(s.statsJson, j.dump(2) + "\n");
-    const auto w = renderer.renderer().window();
+    const auto w = backend->window();
     writeFileAtomic(outDir / "tf.json", tf.toParaView(w[0], w[1]).dump(1) + "\n");
     return s;
 }

@@ -1,8 +1,6 @@
 // WallRenderer.cpp — the per-tile load/upload/draw/read loop, with timings.
 #include "voxwall/render/WallRenderer.h"
 
-#include <epoxy/gl.h>
-
 #include <algorithm>
 #include <cmath>
 
@@ -24,10 +22,11 @@ VolumeInfo volumeInfo(const store::Manifest& m) {
     return info;
 }
 
-WallRenderer::WallRenderer(const store::VolumeStore& store, const TransferFunction& tf)
-    : mStore(store), mRenderer(std::make_unique<VolumeRenderer>(volumeInfo(store.manifest()))) {
-    mRenderer->setTransferFunction(tf);
-    mRenderer->setEmptySpaceMap(
+WallRenderer::WallRenderer(const store::VolumeStore& store, TileBackend& backend,
+                           const TransferFunction& tf)
+    : mStore(store), mBackend(backend) {
+    mBackend.setTransferFunction(tf);
+    mBackend.setEmptySpaceMap(
         std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromManifest(store.manifest())));
 }
 
@@ -35,7 +34,8 @@ WallRenderer::~WallRenderer() = default;
 
 const FallbackTexture& WallRenderer::fallback(const WallRenderOptions& o) {
     if (!mFallback) {
-        mFallback = std::make_unique<FallbackTexture>(mStore, o.fallbackBudget, o.textureBytes);
+        mFallback =
+            std::make_unique<FallbackTexture>(mStore, mBackend, o.fallbackBudget, o.textureBytes);
         spdlog::info(
             "fallback texture: level {}, {} voxels, {:.0f} ms to load, {:.0f} ms to upload",
             mFallback->level(), toString(mFallback->texture().dims()), mFallback->times().loadMs,
@@ -49,7 +49,6 @@ void WallRenderer::render(const view::WallPlan& plan, const WallRenderOptions& o
                           const std::function<void(TileResult&)>& sink, double clipMs) {
     VOXWALL_CHECK(o.scale > 0);
     const Vec3i dims = mStore.manifest().dims;
-    std::unique_ptr<Framebuffer> fb;
     for (const auto& tp : plan.tiles) {
         if (!o.tiles.empty() &&
             std::find(o.tiles.begin(), o.tiles.end(), std::pair{tp.col, tp.row}) == o.tiles.end())
@@ -60,35 +59,36 @@ void WallRenderer::render(const view::WallPlan& plan, const WallRenderOptions& o
         r.clipMs = clipMs;
         const int w = std::max(1, int(std::lround(tp.view.widthPx * o.scale)));
         const int h = std::max(1, int(std::lround(tp.view.heightPx * o.scale)));
-        if (!fb || fb->width() != w || fb->height() != h) fb = std::make_unique<Framebuffer>(w, h);
-        fb->clear();
+        mBackend.begin(w, h);
         if (tp.box) {
-            std::optional<VolumeTexture> own;
-            const VolumeTexture* tex = nullptr;
+            std::unique_ptr<TileVolume> own;
+            const TileVolume* vol = nullptr;
             if (o.fallbackOnly) {
-                tex = &fallback(o).texture();
+                vol = &fallback(o).texture();
                 r.fallback = true;
                 r.box = mStore.manifest().volumeBox();
             } else {
                 r.box = store::widenBox(*tp.box, *tp.level, dims);
-                auto v = readLevelOrCoarser(mStore, *tp.level, *r.box, r.warnings, &r.loadMs,
-                                            o.loadThreads);
-                own.emplace(uploadOrCoarser(std::move(v), dims, r.warnings, &r.uploadMs));
-                tex = &*own;
+                auto read = store::readLevelOrCoarser(
+                    mStore, *tp.level, *r.box,
+                    {.threads = o.loadThreads, .maxEdge = mBackend.maxVolumeEdge()});
+                r.loadMs = read.ms;
+                r.warnings = std::move(read.warnings);
+                own = mBackend.upload(levelData(std::move(read.volume)), &r.uploadMs);
+                vol = own.get();
             }
-            r.level = tex->level();
-            r.voxels = tex->dims().product();
+            r.level = vol->level();
+            r.voxels = vol->dims().product();
             for (int i = 0; i < std::max(o.repeat, 1); ++i) {
-                fb->clear();
+                if (i > 0) mBackend.begin(w, h);
                 const Stopwatch watch;
-                mRenderer->render(*tex, tp.view.objectToClip, o.params, *fb);
-                glFinish();
+                mBackend.draw(*vol, tp.view.objectToClip, o.params);
                 const double ms = watch.ms();
                 r.renderMs = i == 0 ? ms : std::min(r.renderMs, ms);
             }
         }
         const Stopwatch reading;
-        r.image = fb->read();
+        r.image = mBackend.read();
         r.readMs = reading.ms();
         for (const auto& wmsg : r.warnings) spdlog::warn("tile ({},{}): {}", r.col, r.row, wmsg);
         sink(r);

@@ -70,11 +70,13 @@ struct Viewer::Local {
         for (size_t i = 0; i < o.wall.tiles.size(); ++i) setup.tiles.push_back(i);
         setup.cacheBytes = o.cacheBytes;
         setup.prefetch = o.prefetch;
+        setup.renderer = o.renderer;
         node = std::make_unique<node::NodeRenderer>(store, std::move(setup), o.platform);
         transport = std::make_unique<node::LocalTransport>(*node);
         info.ranks = 1;
         info.fallbackLevel = node->fallbackLevel();
         info.gl = node->glDescription();
+        info.renderer = std::string(render::rendererName(node->renderer()));
     }
 };
 
@@ -125,7 +127,14 @@ struct Viewer::Impl {
     int64_t frameNo = 0;
     bool tfDirty = true, paramsDirty = true;
     std::optional<uint64_t> fallbackBudget;  ///< to send (calibration)
-    std::string lastKey;
+    /// What the last frame sent: the same again (and nothing else changed) is a heartbeat.
+    struct SentFrame {
+        view::ViewParams view;
+        bool interacting = false;
+        int targetLevel = 0;
+        bool operator==(const SentFrame&) const = default;
+    };
+    std::optional<SentFrame> lastKey;
     double lastFrameMs = -1e9, lastRenderMs = 0;
     std::vector<node::TilePacket> tiles;
     node::NodeStats nodes, atRelease, atStep;
@@ -171,11 +180,13 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const st
     presenter = std::make_unique<render::ImagePresenter>();
     in.attach(*window, double(wallH) / (wallH + stripH));
     summary.gl = info.gl;
+    summary.renderer = info.renderer;
     log.write("start", {{"wall", o.wall.name},
                         {"tiles", o.wall.tiles.size()},
                         {"ranks", info.ranks},
                         {"window", {wallW, wallH + stripH}},
                         {"factor", mosaic.factor()},
+                        {"renderer", info.renderer},
                         {"gl", info.gl},
                         {"control", window->description()},
                         {"levels", manifest.levels},
@@ -275,11 +286,7 @@ bool Viewer::Impl::frame(double now) {
     st.view = in.view;
     st.interacting = in.interacting;
     st.targetLevel = clock.target();
-    const std::string key = nlohmann::json{
-        {"view", st.view.toJson()},
-        {"interacting", st.interacting},
-        {"target",
-         st.targetLevel}}.dump();
+    const SentFrame key{st.view, st.interacting, st.targetLevel};
     const bool same = !tfDirty && !paramsDirty && key == lastKey;
     // At rest (nothing changed, the clock has nothing to step): heartbeats only.
     if (same && (in.interacting || clock.refined()) && now - lastFrameMs < kHeartbeatMs)
@@ -374,8 +381,9 @@ void Viewer::Impl::drawHud(render::Image& img) {
         lines.push_back(fmt::format("LEVEL {}  LOADING L{}", target, target - 1));
     lines.push_back(fmt::format("FPS {:.1f}  FRAME {:.1f} MS{}", fps(), lastRenderMs,
                                 info.ranks > 1 ? fmt::format("  {} RANKS", info.ranks) : ""));
-    lines.push_back(hud::upper(fmt::format("{}  {}  TF {}", render::methodName(in.params.method),
-                                           render::modeName(in.params.mode), in.tfName())));
+    lines.push_back(
+        hud::upper(fmt::format("{}  {}  TF {}  {}", render::methodName(in.params.method),
+                               render::modeName(in.params.mode), in.tfName(), info.renderer)));
     lines.push_back(fmt::format("CACHE HITS {}  MISSES {}  READ {}", nodes.refine.cacheHits,
                                 nodes.refine.cacheMisses, hud::megabytes(nodes.refine.bytesRead)));
     lines.push_back(fmt::format("CACHE {} / {}  PREFETCH {}", hud::megabytes(nodes.cacheBytes),

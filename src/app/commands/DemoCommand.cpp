@@ -47,9 +47,9 @@ int runDemo(const DemoCli& c) {
     job.options.scale = 0.05;
     job.outDir = out / "render";
     const auto r = job.run();
-    fmt::print("rendered the {} wall ({} tiles, {} showing data) with {} on {}\n", job.wall.name,
-               r.tilesRendered, r.tilesWithData, render::methodName(job.options.params.method),
-               r.gl);
+    fmt::print("rendered the {} wall ({} tiles, {} showing data) with {}, renderer {} ({})\n",
+               job.wall.name, r.tilesRendered, r.tilesWithData,
+               render::methodName(job.options.params.method), r.renderer, r.gl);
     fmt::print("  wall:   {}\n  levels: {}\n  tiles:  {}/tile_<col>_<row>.png, stats: {}\n",
                r.wallPng.string(), r.levelsPng.string(), job.outDir.string(), r.statsJson.string());
     fmt::print("render it yourself: voxwall render {} --wall hiperwall --scale 0.1 --out OUT\n",

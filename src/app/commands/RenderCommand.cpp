@@ -31,6 +31,7 @@ struct RenderCli {
     std::string fallbackBudget, textureMb;
     std::vector<std::string> tiles;
     std::string glPlatform = "auto";
+    render::Renderer renderer = render::Renderer::Auto;
     unsigned loadThreads = 0;
     int repeat = 1;
     double refineMs = 250;   // cluster: --refine-ms
@@ -51,6 +52,7 @@ int runRender(const RenderCli& c) {
         throw ValueError(fmt::format(
             "--gl-platform: '{}' is not auto, device, surfaceless or pbuffer", c.glPlatform));
     job.platform = *platform;
+    job.renderer = c.renderer;
 
     auto& o = job.options;
     if (!(c.scale > 0 && c.scale <= 4))
@@ -137,8 +139,8 @@ int runRender(const RenderCli& c) {
         return cluster::runDistributedRender(request);
     }
     const auto s = job.run();
-    fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {} on {}\n",
-               s.tilesRendered, job.wall.name, s.tilesWithData, c.method, c.mode, s.gl);
+    fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {}, renderer {} ({})\n",
+               s.tilesRendered, job.wall.name, s.tilesWithData, c.method, c.mode, s.renderer, s.gl);
     fmt::print("  mean render {:.1f} ms per tile at {}x{} px; total {:.1f} s\n", s.meanRenderMs,
                std::lround(job.wall.tileWidthPx * c.scale),
                std::lround(job.wall.tileHeightPx * c.scale), s.totalMs / 1000);
@@ -207,6 +209,7 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--gl-platform", c->glPlatform,
                     "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")
         ->capture_default_str();
+    addRendererOption(sub, c->renderer);
     sub->add_option("--refine-ms", c->refineMs,
                     "Progressive refinement: ms between wavelet-level steps once the view is still")
         ->capture_default_str();

@@ -26,6 +26,7 @@ struct ViewCommandCli {
     bool noPrefetch = false, windowed = false, noHud = false, levels = false;
     int windowWidth = 1280, frames = 0;
     std::string script, screenshot, log;
+    render::Renderer renderer = render::Renderer::Auto;
 };
 
 /// A number accepted by `accept` (CLI11's PositiveNumber and NonNegativeNumber let NaN through).
@@ -55,8 +56,9 @@ void printSummary(const viewer::ViewerSummary& s) {
         s.refinements, s.refineSteps, double(s.refineStats.bytesRead) / (1024.0 * 1024.0),
         s.refineStats.cacheHits, s.refineStats.cacheMisses,
         double(s.prefetchStats.bytesRead) / (1024.0 * 1024.0));
-    fmt::print("  cache holds {:.2f} MB after {} evictions; {}\n",
-               double(s.cache.bytesCached) / (1024.0 * 1024.0), s.cache.evictions, s.gl);
+    fmt::print("  cache holds {:.2f} MB after {} evictions; renderer {} ({})\n",
+               double(s.cache.bytesCached) / (1024.0 * 1024.0), s.cache.evictions, s.renderer,
+               s.gl);
 }
 
 /// Under mpirun: rank 0 runs the control window, the others a window per tile.
@@ -74,6 +76,7 @@ int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     // Windowed: tiles drawn at the windows' size; fullscreen: at the monitors' own resolution.
     job.options.scale = c.windowed ? factor : 1.0;
     job.writeTiles = false;
+    job.renderer = o.renderer;
     r.cluster.refineMs = o.refineMs;
     // The nodes send their tiles scaled to the control window's mosaic.
     r.cluster.mosaicWidth =
@@ -121,6 +124,7 @@ int runView(const ViewCommandCli& c) {
     o.log = c.log;
 
     o.besideTileWindows = c.windowed;
+    o.renderer = c.renderer;
     if (cluster::launchedRanks() > 1) return runClusterView(c, o);
 
     // One process drives the whole wall in one window (--windowed is for a cluster's per-tile
@@ -173,6 +177,7 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     sub->add_flag(
         "--windowed", c->windowed,
         "Under mpirun: tile windows laid out as on the wall, scaled, instead of fullscreen");
+    addRendererOption(sub, c->renderer);
     sub->add_flag("--no-hud", c->noHud, "Start with the heads-up display off (key H)");
     sub->add_flag("--levels", c->levels, "Start with the level overlay on (key L)");
     sub->add_option("--frames", c->frames, "Exit after this many frames (0: until closed)")

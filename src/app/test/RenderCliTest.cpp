@@ -2,6 +2,8 @@
 // every error case (one line, the right exit code, never a signal).
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <nlohmann/json.hpp>
 
 #include "CliTestUtil.h"
@@ -106,22 +108,68 @@ TEST(RenderCli, Errors) {
     expectOneLineError(runVoxwall("render " + store + " --tf " + (t / "none.1dt")), 3, "none.1dt");
 }
 
-TEST(RenderCli, NoGlContextIsAClearError) {
-    CliTempDir t;
-    const std::string store = phantomStore(t);
-    // glvnd finds no EGL vendor: every platform fails; the message names them and EGL's error.
-    const std::string cmd = "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json " +
-                            std::string(VOXWALL_EXE) + " render " + store + " --scale 0.05 --out " +
-                            (t / "o2") + " 2>&1";
+/// `voxwall ARGS` (stdout and stderr) on a machine without a GL driver: glvnd finds no EGL
+/// vendor library and Mesa no DRI driver.
+CliResult runWithoutGl(const std::string& args) {
+    const std::string cmd =
+        "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json LIBGL_DRIVERS_PATH=/nonexistent " +
+        std::string(VOXWALL_EXE) + " " + args + " 2>&1";
     CliResult e;
     FILE* p = ::popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
+    if (!p) return e;
     char buf[4096];
     size_t n;
     while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) e.out.append(buf, n);
     const int status = ::pclose(p);
     e.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    expectOneLineError(e, 5, "EGL");
+    return e;
+}
+
+TEST(RenderCli, NoGlContextIsAClearError) {
+    CliTempDir t;
+    const std::string store = phantomStore(t);
+    // --renderer gl: every EGL platform fails; the message names them and EGL's error.
+    expectOneLineError(
+        runWithoutGl("render " + store + " --renderer gl --scale 0.05 --out " + (t / "o2")), 5,
+        "EGL");
+}
+
+TEST(RenderCli, CpuRendererNeedsNoGlDriver) {
+    CliTempDir t;
+    const std::string store = phantomStore(t);
+    for (const char* renderer : {"cpu", "auto"}) {
+        const auto out = t / (std::string("o-") + renderer);
+        const auto r = runWithoutGl("render " + store + " --renderer " + renderer +
+                                    " --wall hiperwall --scale 0.03 --tiles 4,2 5,2 --out " + out);
+        ASSERT_EQ(r.exitCode, 0) << renderer << ": " << r.out;
+        EXPECT_NE(r.out.find("renderer cpu"), std::string::npos) << r.out;  // the summary
+        const auto j = nlohmann::json::parse(readBytes(fs::path(out) / "stats.json"));
+        EXPECT_EQ(j["renderer"], "cpu") << renderer;
+        const auto img = voxwall::render::readPng(fs::path(out) / "tile_4_2.png");
+        int lit = 0;
+        for (size_t i = 0; i < img.rgba.size(); i += 4) lit += img.rgba[i] > 10;
+        EXPECT_GT(lit, 20) << renderer;  // the phantom's centre is in this tile
+        EXPECT_TRUE(fs::exists(fs::path(out) / "wall.png"));
+        EXPECT_TRUE(fs::exists(fs::path(out) / "levels.png"));
+    }
+    // A camera path (the node engine in one process) too.
+    std::ofstream(t.path / "path.json")
+        << R"([{"frames": 1, "interacting": true}, {"until": "refined"}])";
+    const auto p =
+        runWithoutGl("-q render " + store + " --renderer cpu --wall hiperwall --scale 0.02 " +
+                     "--camera-path " + (t / "path.json") + " --refine-ms 0 --out " + (t / "path"));
+    ASSERT_EQ(p.exitCode, 0) << p.out;
+    EXPECT_EQ(nlohmann::json::parse(readBytes(t.path / "path/stats.json"))["renderer"], "cpu");
+}
+
+TEST(RenderCli, RendererFlag) {
+    CliTempDir t;
+    const std::string store = phantomStore(t);
+    const auto r =
+        runVoxwall("-q render " + store + " --renderer GL --scale 0.05 --out " + (t / "gl"));
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_EQ(nlohmann::json::parse(readBytes(t.path / "gl/stats.json"))["renderer"], "gl");
+    expectOneLineError(runVoxwall("render " + store + " --renderer vulkan"), 2, "--renderer");
 }
 
 TEST(RenderCli, CorruptBrickAfterConvert) {

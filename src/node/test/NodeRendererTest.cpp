@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <thread>
 
-#include "voxwall/render/EglContext.h"
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/test/TestData.h"
 
 using namespace voxwall;
@@ -31,6 +31,7 @@ struct Fixture {
         setup.options.fallbackBudget = 3000;
         setup.options.loadThreads = 1;
         setup.tf = render::TransferFunction::preset("hot");
+        setup.renderer = render::Renderer::Gl;
         for (size_t i = 0; i < wall.tiles.size(); ++i) setup.tiles.push_back(i);
     }
 };
@@ -42,8 +43,9 @@ TEST(NodeRenderer, PlainFrameEqualsWallRenderer) {
     std::vector<render::Image> want;
     std::vector<std::optional<int>> levels;
     {
-        render::EglContext ctx;
-        render::WallRenderer wr(f.store, f.setup.tf);
+        const auto backend =
+            render::makeTileBackend(render::Renderer::Gl, render::volumeInfo(f.store.manifest()));
+        render::WallRenderer wr(f.store, *backend, f.setup.tf);
         const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.setup.plan);
         wr.render(plan, f.setup.options, [&](render::TileResult& r) {
             want.push_back(r.image.toImage());

@@ -18,7 +18,8 @@ Image renderWall(const store::VolumeStore& store, const wall::Wall& wall,
     view::PlanOptions po;
     po.budget = budget;
     const auto plan = view::planWall(store.manifest(), wall, view, po);
-    WallRenderer renderer(store, TransferFunction::preset("hot"));
+    const auto backend = makeTileBackend(Renderer::Gl, volumeInfo(store.manifest()));
+    WallRenderer renderer(store, *backend, TransferFunction::preset("hot"));
     WallRenderOptions o;
     o.params = params;
     o.loadThreads = 2;

@@ -235,6 +235,15 @@ TEST_F(ClusterMpi, OtherRankCountsSpreadTheTilesWithAWarning) {
     EXPECT_LE(maxDiff(readPng(dir("one3") + "/wall.png"), readPng(dir("three") + "/wall.png")), 2);
 }
 
+// --renderer is each node's own: here one node draws with GL, the other on the CPU.
+TEST_F(ClusterMpi, EachNodeHasItsOwnRenderer) {
+    const auto r = shell(mpirun(2) + kExe + " -q render " + store() + kView +
+                         "--renderer gl --out " + dir("mixed") + " : -np 1 " + kExe +
+                         " -q render " + store() + kView + "--renderer cpu --out " + dir("mixed"));
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_EQ(stats(dir("mixed"))["renderer"], "cpu 1, gl 1");
+}
+
 using Levels = std::map<std::pair<int, int>, int>;
 
 /// Checks the refinement invariants of a camera-path run; returns the last frame's levels.

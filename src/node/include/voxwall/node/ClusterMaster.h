@@ -16,9 +16,11 @@ namespace voxwall::node {
 
 class ClusterMaster {
   public:
-    /// fallbackLevel: the nodes' fallback texture level; gl: what the nodes render with.
+    /// fallbackLevel: the nodes' fallback texture level; gl: what the nodes render with;
+    /// renderer: "cpu" or "gl".
     ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
-                  FrameTransport& transport, int fallbackLevel, std::string gl);
+                  FrameTransport& transport, int fallbackLevel, std::string gl,
+                  std::string renderer);
 
     /// Renders the camera path (or one still frame), writes the outputs, prints the summary.
     int run();
@@ -31,7 +33,7 @@ class ClusterMaster {
     const store::Manifest& mManifest;
     FrameTransport& mTransport;
     int mFallbackLevel;
-    std::string mGl;
+    std::string mGl, mRenderer;
 };
 
 }  // namespace voxwall::node

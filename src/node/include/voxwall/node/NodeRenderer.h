@@ -37,6 +37,7 @@ struct NodeSetup {
     std::vector<size_t> tiles;  ///< indices into wall.tiles this node draws
     uint64_t cacheBytes = 0;    ///< BrickCache of decoded bricks on this node (0: none)
     bool prefetch = false;      ///< prefetch each tile's hull into the cache while idle
+    render::Renderer renderer = render::Renderer::Auto;  ///< what draws the tiles on this node
 };
 
 /// What a node's loads read so far (cumulative) and its cache, for HUDs and logs.
@@ -66,9 +67,9 @@ struct TileFrame {
 
 class NodeRenderer {
   public:
-    /// Makes its own headless GL context, loads the fallback texture; gives the store a
-    /// BrickCache of setup.cacheBytes (if any) at the first still frame. RuntimeError for GL,
-    /// store errors as VolumeStore's.
+    /// Makes its backend (setup.renderer: a headless GL context, or the CPU), loads the fallback;
+    /// gives the store a BrickCache of setup.cacheBytes (if any) at the first still frame.
+    /// RuntimeError for GL, store errors as VolumeStore's.
     NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
     ~NodeRenderer();
     NodeRenderer(const NodeRenderer&) = delete;
@@ -85,7 +86,10 @@ class NodeRenderer {
     /// current still view.
     int finestLevel() const;
     int fallbackLevel() const;
+    /// What draws the tiles: the GL context's description, or the CPU ray caster's.
     std::string glDescription() const;
+    /// Cpu or Gl: what `auto` (or the request) chose on this node.
+    render::Renderer renderer() const;
     NodeStats stats() const;
     const NodeSetup& setup() const { return mSetup; }
 

@@ -44,7 +44,8 @@ struct RenderRequest {
 struct ClusterInfo {
     int ranks = 1;
     int fallbackLevel = 0;      ///< the nodes' fallback texture level (the coarsest of them)
-    std::string gl;             ///< what the nodes render with
+    std::string gl;             ///< what the nodes render with (a node's description)
+    std::string renderer;       ///< "cpu" or "gl" (or a count of each where nodes differ)
     nlohmann::json assignment;  ///< tiles per rank and host
 };
 

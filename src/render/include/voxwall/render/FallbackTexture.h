@@ -1,45 +1,39 @@
-// voxwall/render/FallbackTexture.h — the paper's resident fallback texture: the whole volume at
+// voxwall/render/FallbackTexture.h — the paper's resident fallback volume: the whole volume at
 // the finest level within a budget, loaded once and shown while the view moves (section 5.2).
+// Held by the node's TileBackend (a GL texture, or the samples on the CPU).
 //
-// Also home of readLevelOrCoarser, the loader both the fallback and the tile textures use: a
-// brick that cannot be read at level k (corrupt, truncated) is tried at k+1, k+2, ... with a
-// warning, because a coarser level reads a shorter prefix of every brick file.
+// The read is the store's tolerant one (store::readLevelOrCoarser): a coarser level where a
+// brick is bad or the volume exceeds the backend's largest edge.
 #pragma once
 
 #include <cstdint>
-#include <optional>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "voxwall/render/VolumeTexture.h"
+#include "voxwall/render/TileBackend.h"
+#include "voxwall/store/LevelReader.h"
 #include "voxwall/store/VolumeStore.h"
 
 namespace voxwall::render {
 
 struct LoadTimes {
     double loadMs = 0;    ///< reading and decoding brick prefixes
-    double uploadMs = 0;  ///< glTexSubImage3D until the driver is done
+    double uploadMs = 0;  ///< the backend's copy (a texture upload until the driver is done)
 };
 
-/// Reads box0 (level-0 voxels) at `level`, or at the first coarser level that reads without a
-/// FormatError (each failure appended to warnings). Rethrows the last error if none does.
-store::LevelVolume readLevelOrCoarser(const store::VolumeStore& store, int level, const Box3i& box0,
-                                      std::vector<std::string>& warnings, double* loadMs = nullptr,
-                                      unsigned threads = 0);
-
-/// Uploads v; if the driver refuses it (too large), halves it on the CPU and retries, warning.
-VolumeTexture uploadOrCoarser(store::LevelVolume v, Vec3i volumeDims,
-                              std::vector<std::string>& warnings, double* uploadMs = nullptr);
+/// The samples of a store's level volume as a backend takes them (moved, not copied).
+LevelData levelData(store::LevelVolume&& v);
 
 class FallbackTexture {
   public:
     /// The level is the finest with at most voxelBudget voxels and byteBudget bytes (the
     /// store's coarsest level if none fits).
-    FallbackTexture(const store::VolumeStore& store, uint64_t voxelBudget,
+    FallbackTexture(const store::VolumeStore& store, TileBackend& backend, uint64_t voxelBudget,
                     uint64_t byteBudget = UINT64_MAX);
 
-    const VolumeTexture& texture() const { return mTexture; }
-    int level() const { return mTexture.level(); }
+    const TileVolume& texture() const { return *mVolume; }
+    int level() const { return mVolume->level(); }
     const LoadTimes& times() const { return mTimes; }
     const std::vector<std::string>& warnings() const { return mWarnings; }
 
@@ -49,7 +43,7 @@ class FallbackTexture {
   private:
     std::vector<std::string> mWarnings;
     LoadTimes mTimes;
-    VolumeTexture mTexture;
+    std::unique_ptr<TileVolume> mVolume;
 };
 
 }  // namespace voxwall::render

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/render/GlContext.h"
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/render/TransferFunction.h"
 #include "voxwall/render/WallRenderer.h"
 #include "voxwall/store/VolumeStore.h"
@@ -27,12 +28,14 @@ struct RenderJob {
     WallRenderOptions options;
     std::filesystem::path outDir;
     GlPlatform platform = GlPlatform::Auto;
-    bool writeTiles = true;  ///< tile_<col>_<row>.png (the mosaics are always written)
+    Renderer renderer = Renderer::Auto;  ///< per node (auto: GL on a hardware device)
+    bool writeTiles = true;              ///< tile_<col>_<row>.png (the mosaics are always written)
 
     struct Summary {
         int tilesRendered = 0, tilesWithData = 0;
         double meanRenderMs = 0, totalMs = 0;
-        std::string gl;
+        std::string renderer;  ///< "cpu" or "gl": what drew the tiles
+        std::string gl;        ///< the backend's description
         std::filesystem::path wallPng, levelsPng, statsJson;
         nlohmann::json stats;
     };

@@ -18,8 +18,8 @@
 #include "voxwall/render/FallbackTexture.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/RenderParams.h"
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/render/TransferFunction.h"
-#include "voxwall/render/VolumeRenderer.h"
 #include "voxwall/store/VolumeStore.h"
 #include "voxwall/view/WallPlan.h"
 
@@ -49,8 +49,8 @@ struct TileResult {
 
 class WallRenderer {
   public:
-    /// Needs a current GL context. The store and TF are used for every tile.
-    WallRenderer(const store::VolumeStore& store, const TransferFunction& tf);
+    /// Draws with `backend` (which outlives it). The store and TF are used for every tile.
+    WallRenderer(const store::VolumeStore& store, TileBackend& backend, const TransferFunction& tf);
     ~WallRenderer();
 
     /// Renders the plan's tiles in order, handing each to `sink` as soon as it is done (so
@@ -62,11 +62,11 @@ class WallRenderer {
     const FallbackTexture& fallback(const WallRenderOptions& options);
     /// Frees the fallback texture; the next fallback() loads it again (with a new budget).
     void dropFallback() { mFallback.reset(); }
-    VolumeRenderer& renderer() { return *mRenderer; }
+    TileBackend& backend() { return mBackend; }
 
   private:
     const store::VolumeStore& mStore;
-    std::unique_ptr<VolumeRenderer> mRenderer;
+    TileBackend& mBackend;
     std::unique_ptr<FallbackTexture> mFallback;
 };
 

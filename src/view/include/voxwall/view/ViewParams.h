@@ -49,6 +49,7 @@ struct ViewParams {
     /// Keys: rotate [3], zoom, scale [3], pan [2 or 3], projection, eye [3]; all optional.
     static ViewParams fromJson(const nlohmann::json& j, const std::filesystem::path& where);
     static ViewParams load(const std::filesystem::path& path);
+    bool operator==(const ViewParams&) const = default;
 };
 
 }  // namespace voxwall::view

@@ -25,6 +25,7 @@
 #include "voxwall/node/RenderRequest.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/RenderParams.h"
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/store/BrickCache.h"
 #include "voxwall/store/VolumeStore.h"
 #include "voxwall/view/ViewParams.h"
@@ -47,6 +48,7 @@ struct ViewerOptions {
     bool prefetch = true;
     int windowWidth = 1280;  ///< wall area width in pixels (never above the wall's)
     render::GlPlatform platform = render::GlPlatform::Auto;  ///< the local node's context
+    render::Renderer renderer = render::Renderer::Auto;      ///< what draws the local tiles
     /// Cluster, --windowed: the nodes' tile windows fill the screen's top-left at this scale,
     /// so the control window opens to their right.
     bool besideTileWindows = false;
@@ -62,6 +64,7 @@ struct ViewerSummary {
     double maxFallbackMs = 0, meanFallbackMs = 0;
     store::ReadStats refineStats, prefetchStats;
     store::CacheStats cache;
+    std::string renderer;  ///< "cpu" or "gl" (the nodes')
     std::string gl;
 };
 
