@@ -20,9 +20,9 @@ set(VOXWALL_ALLOWED_wavelet core)
 set(VOXWALL_ALLOWED_store core io wavelet)
 set(VOXWALL_ALLOWED_wall core)
 set(VOXWALL_ALLOWED_view core wall store)
-# render: "never store" in DESIGN.md; today it still reads the store for the fallback texture and
-# the plain render (the load stage has not moved into store yet), so store is allowed here.
-set(VOXWALL_ALLOWED_render core wall view store)
+# render: "never store" (DESIGN.md): it draws render::LevelData; node reads the store (and plans
+# with view) for it.
+set(VOXWALL_ALLOWED_render core wall)
 set(VOXWALL_ALLOWED_node core wall store view render)
 set(VOXWALL_ALLOWED_cluster core wall store view render node)
 set(VOXWALL_ALLOWED_viewer core wall store view render node)

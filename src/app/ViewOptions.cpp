@@ -116,4 +116,19 @@ void addRendererOption(CLI::App* sub, render::Renderer& renderer) {
         ->default_str("auto");
 }
 
+void addMethodModeOptions(CLI::App* sub, render::RenderParams& params,
+                          const std::string& methodHelp, const std::string& modeHelp) {
+    using render::Method, render::Mode;
+    const std::map<std::string, Method> methods{{"slice", Method::Slice},
+                                                {"raycast", Method::Raycast}};
+    const std::map<std::string, Mode> modes{
+        {"composite", Mode::Composite}, {"mip", Mode::Mip}, {"iso", Mode::Iso}};
+    sub->add_option("--method", params.method, methodHelp)
+        ->transform(CLI::CheckedTransformer(methods, CLI::ignore_case))
+        ->default_str(std::string(render::methodName(params.method)));
+    sub->add_option("--mode", params.mode, modeHelp)
+        ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case))
+        ->default_str(std::string(render::modeName(params.mode)));
+}
+
 }  // namespace voxwall::app

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <string>
 
+#include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TileBackend.h"
 #include "voxwall/view/ViewParams.h"
 #include "voxwall/view/WallPlan.h"
@@ -39,6 +40,9 @@ view::PlanOptions resolvePlanOptions(const ViewCli& cli);
 
 /// --renderer cpu|gl|auto (CLI11 checks the name), into `renderer`.
 void addRendererOption(CLI::App* sub, render::Renderer& renderer);
+/// --method slice|raycast and --mode composite|mip|iso (CLI11 checks the names).
+void addMethodModeOptions(CLI::App* sub, render::RenderParams& params,
+                          const std::string& methodHelp, const std::string& modeHelp);
 
 /// "16777216", "16M", "4k", "1G" -> voxels; ValueError naming option otherwise.
 uint64_t parseVoxelCount(const std::string& option, const std::string& text);

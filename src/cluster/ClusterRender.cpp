@@ -17,7 +17,6 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/node/ClusterMaster.h"
 #include "voxwall/node/TileAssignment.h"
-#include "voxwall/render/FallbackTexture.h"
 
 namespace voxwall::cluster {
 
@@ -90,10 +89,10 @@ int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::Fron
             {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
         try {
             if (frontEnd) return (*frontEnd)(transport, info, store->manifest());
-            node::ClusterMaster master(request, store->manifest(), transport, fallbackLevel,
-                                       info.gl, info.renderer);
+            node::ClusterMaster master(request, store->manifest(), transport, info);
             master.extraStats["assignment"] = info.assignment;
-            return master.run();
+            master.run();
+            return 0;
         } catch (const NodeLostError& e) {
             mpi.abortJob(fmt::format("{}; ending the job", e.what()), e.exitCode());
         } catch (const Error& e) {

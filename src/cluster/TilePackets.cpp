@@ -35,18 +35,13 @@ std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& sta
     size_t pixels = 0;
     for (const auto& p : tiles) {
         const auto& f = p.frame;
-        nlohmann::json t{{"col", f.col},
-                         {"row", f.row},
-                         {"fallback", f.fallback},
-                         {"voxels", f.voxels},
-                         {"load_ms", f.loadMs},
-                         {"upload_ms", f.uploadMs},
-                         {"render_ms", f.renderMs},
-                         {"warnings", f.warnings},
-                         {"w", f.image.width},
-                         {"h", f.image.height},
-                         {"full_w", p.width},
-                         {"full_h", p.height}};
+        nlohmann::json t{{"col", f.col},           {"row", f.row},
+                         {"fallback", f.fallback}, {"voxels", f.voxels},
+                         {"load_ms", f.loadMs},    {"upload_ms", f.uploadMs},
+                         {"clip_ms", f.clipMs},    {"render_ms", f.renderMs},
+                         {"read_ms", f.readMs},    {"warnings", f.warnings},
+                         {"w", f.image.width},     {"h", f.image.height},
+                         {"full_w", p.width},      {"full_h", p.height}};
         t["level"] = f.level ? nlohmann::json(*f.level) : nlohmann::json(nullptr);
         if (f.box)
             t["box"] = {f.box->lo.x, f.box->lo.y, f.box->lo.z,
@@ -114,7 +109,9 @@ FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host
             f.voxels = t.at("voxels");
             f.loadMs = t.at("load_ms");
             f.uploadMs = t.at("upload_ms");
+            f.clipMs = t.at("clip_ms");
             f.renderMs = t.at("render_ms");
+            f.readMs = t.at("read_ms");
             f.warnings = t.at("warnings").get<std::vector<std::string>>();
             if (!t.at("level").is_null()) f.level = t["level"].get<int>();
             if (t.contains("box")) {

@@ -1,4 +1,4 @@
-// ClusterMaster.cpp — frames, refinement steps, mosaics, stats.json.
+// ClusterMaster.cpp — frames, refinement steps, mosaics, the outputs and the summary.
 #include "voxwall/node/ClusterMaster.h"
 
 #include <chrono>
@@ -9,10 +9,9 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/node/LevelVolumes.h"
 #include "voxwall/node/RefinementClock.h"
 #include "voxwall/render/Sampling.h"
-#include "voxwall/render/WallMosaic.h"
-#include "voxwall/render/WallRenderer.h"
 
 namespace voxwall::node {
 
@@ -25,22 +24,27 @@ double round3(double v) {
 nlohmann::json vec(Vec3i v) {
     return {v.x, v.y, v.z};
 }
+nlohmann::json levelJson(const std::optional<int>& level) {
+    return level ? nlohmann::json(*level) : nlohmann::json(nullptr);
+}
 
 nlohmann::json tileJson(const TilePacket& p) {
     const auto& f = p.frame;
     nlohmann::json t;
     t["col"] = f.col;
     t["row"] = f.row;
-    t["level"] = f.level ? nlohmann::json(*f.level) : nlohmann::json(nullptr);
+    t["level"] = levelJson(f.level);
     t["box"] = f.box ? nlohmann::json{{"lo", vec(f.box->lo)}, {"hi", vec(f.box->hi)}}
                      : nlohmann::json(nullptr);
     t["voxels"] = f.voxels;
     t["width"] = p.width;
     t["height"] = p.height;
     t["fallback"] = f.fallback;
+    t["clip_ms"] = round3(f.clipMs);
     t["load_ms"] = round3(f.loadMs);
     t["upload_ms"] = round3(f.uploadMs);
     t["render_ms"] = round3(f.renderMs);
+    t["read_ms"] = round3(f.readMs);
     t["warnings"] = f.warnings;
     t["rank"] = p.rank;
     t["host"] = p.host;
@@ -49,40 +53,102 @@ nlohmann::json tileJson(const TilePacket& p) {
 
 }  // namespace
 
-ClusterMaster::ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
-                             FrameTransport& transport, int fallbackLevel, std::string gl,
-                             std::string renderer)
-    : mRequest(request),
-      mManifest(manifest),
-      mTransport(transport),
-      mFallbackLevel(fallbackLevel),
-      mGl(std::move(gl)),
-      mRenderer(std::move(renderer)) {}
-
-int ClusterMaster::run() {
-    const auto& job = mRequest.job;
-    const auto& co = mRequest.cluster;
-    const auto tStart = Clock::now();
-    auto nowMs = [&] {
-        return std::chrono::duration<double, std::milli>(Clock::now() - tStart).count();
-    };
-
-    const bool scripted = !co.cameraPath.empty();
-    const CameraPath path =
-        scripted ? CameraPath::load(co.cameraPath, job.view) : CameraPath::single(job.view);
-    const bool fallbackOnly = job.options.fallbackOnly;
-    std::error_code ec;
-    std::filesystem::create_directories(job.outDir, ec);
-    if (ec || !std::filesystem::is_directory(job.outDir))
-        fail<IoError>(job.outDir, "cannot create the output folder");
-    const auto framesDir = job.outDir / "frames";
-    if (scripted) {
-        std::filesystem::create_directories(framesDir, ec);
-        if (ec) fail<IoError>(framesDir, "cannot create the frames folder");
+/// The frame loop's state: the clock, the frames and refinements so far, the last mosaic.
+struct ClusterMaster::Loop {
+    Loop(const RenderRequest& r, const store::Manifest& m, int fallback)
+        : request(r),
+          manifest(m),
+          scripted(!r.cluster.cameraPath.empty()),
+          clock(fallback, r.cluster.refineMs),
+          fallbackLevel(fallback) {
+        clock.interact(nowMs());
     }
 
-    RefinementClock clock(mFallbackLevel, co.refineMs);
-    clock.interact(nowMs());
+    double nowMs() const {
+        return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    }
+
+    /// The state of frame i of segment seg; restarts the clock on a new or moving view.
+    FrameState nextState(const CameraSegment& seg, int i, double t0) {
+        FrameState st;
+        st.frame = frameCount;
+        st.view = seg.viewAt(i);
+        st.interacting = seg.interacting || request.job.options.fallbackOnly;
+        if (st.interacting || st.view != lastView) {
+            clock.interact(t0);
+            refining = !st.interacting;
+            stillStartMs = t0;
+            stillFrameMs = 0;
+            stillStartFrame = frameCount;
+        }
+        lastView = st.interacting ? std::nullopt : std::optional(st.view);
+        if (!scripted && !st.interacting) {
+            // One picture: straight to each tile's final level.
+            st.waitForLoads = true;
+            st.targetLevel = 0;
+        } else {
+            st.targetLevel = clock.target();
+        }
+        if (frameCount == 0) st.tf = request.job.tf;
+        return st;
+    }
+
+    /// Places the tiles, writes the frame's images (camera path) and its stats row; true when
+    /// the frame shows every tile at its full detail.
+    bool record(const FrameState& st, std::vector<TilePacket> tiles, const NodeReport& report,
+                size_t segment, double t0, double frameMs, const std::filesystem::path& framesDir) {
+        const auto& job = request.job;
+        render::WallMosaic mosaic(job.wall, job.options.scale, request.cluster.mosaicWidth);
+        nlohmann::json ft = nlohmann::json::array();
+        for (const auto& p : tiles) {
+            mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
+            ft.push_back({{"col", p.frame.col},
+                          {"row", p.frame.row},
+                          {"level", levelJson(p.frame.level)},
+                          {"fallback", p.frame.fallback}});
+        }
+        const int finest = std::clamp(report.finestLevel, 0, fallbackLevel);
+        const bool full = !st.interacting && (st.waitForLoads || st.targetLevel <= finest);
+        if (scripted) {
+            writePng(framesDir / fmt::format("frame_{:04}.png", frameCount), mosaic.wallImage());
+            writePng(framesDir / fmt::format("levels_{:04}.png", frameCount),
+                     mosaic.levelsImage(manifest.levels));
+            frames.push_back({{"frame", frameCount},
+                              {"segment", segment},
+                              {"interacting", st.interacting},
+                              {"target", st.targetLevel},
+                              {"full_detail", full},
+                              {"ms", round3(frameMs)},
+                              {"at_ms", round3(t0)},
+                              {"tiles", std::move(ft)}});
+        }
+        spdlog::debug("frame {}: {} target {}, {:.1f} ms{}", frameCount,
+                      st.interacting ? "interacting" : "still", st.targetLevel, frameMs,
+                      full ? ", full detail" : "");
+        if (refining && full) {
+            refinements.push_back({{"segment", segment},
+                                   {"first_frame", stillStartFrame},
+                                   {"frames", frameCount - stillStartFrame + 1},
+                                   {"ms", round3(stillFrameMs)},
+                                   {"wall_ms", round3(nowMs() - stillStartMs)}});
+            if (scripted)
+                spdlog::info("full detail {:.0f} ms after the view came to rest ({} frames)",
+                             stillFrameMs, frameCount - stillStartFrame + 1);
+            refining = false;
+        }
+        clock.update(nowMs(), report.readyForNext, report.finestLevel);
+        lastTiles = std::move(tiles);
+        lastMosaic.emplace(std::move(mosaic));
+        ++frameCount;
+        return full;
+    }
+
+    const RenderRequest& request;
+    const store::Manifest& manifest;
+    const bool scripted;
+    const Clock::time_point start = Clock::now();
+    RefinementClock clock;
+    int fallbackLevel;
     std::optional<view::ViewParams> lastView;  ///< the still view (none while interacting)
     nlohmann::json frames = nlohmann::json::array(), refinements = nlohmann::json::array();
     std::vector<TilePacket> lastTiles;
@@ -92,103 +158,82 @@ int ClusterMaster::run() {
     double frameMsSum = 0, stillStartMs = 0, stillFrameMs = 0;
     int64_t frameCount = 0, stillStartFrame = 0;
     bool refining = false;
+};
 
+ClusterMaster::ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
+                             FrameTransport& transport, ClusterInfo nodes)
+    : mRequest(request), mManifest(manifest), mTransport(transport), mNodes(std::move(nodes)) {}
+
+void ClusterMaster::makeFolders(bool scripted) const {
+    const auto& out = mRequest.job.outDir;
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec || !std::filesystem::is_directory(out))
+        fail<IoError>(out, "cannot create the output folder");
+    if (scripted) {
+        std::filesystem::create_directories(out / "frames", ec);
+        if (ec) fail<IoError>(out / "frames", "cannot create the frames folder");
+    }
+}
+
+RenderSummary ClusterMaster::run(bool quiet) {
+    const auto& job = mRequest.job;
+    const auto& co = mRequest.cluster;
+    Loop loop(mRequest, mManifest, mNodes.fallbackLevel);
+    const CameraPath path =
+        loop.scripted ? CameraPath::load(co.cameraPath, job.view) : CameraPath::single(job.view);
+    makeFolders(loop.scripted);
     for (size_t si = 0; si < path.segments().size(); ++si) {
         const auto& seg = path.segments()[si];
         for (int i = 0; i < seg.frames; ++i) {
-            FrameState st;
-            st.frame = frameCount;
-            st.view = seg.viewAt(i);
-            st.interacting = seg.interacting || fallbackOnly;
-            const double t0 = nowMs();
-            if (st.interacting || st.view != lastView) {
-                clock.interact(t0);
-                refining = !st.interacting;
-                stillStartMs = t0;
-                stillFrameMs = 0;
-                stillStartFrame = frameCount;
-            }
-            lastView = st.interacting ? std::nullopt : std::optional(st.view);
-            if (!scripted && !st.interacting) {
-                // One picture: straight to each tile's final level, as RenderJob draws it.
-                st.waitForLoads = true;
-                st.targetLevel = 0;
-            } else {
-                st.targetLevel = clock.target();
-            }
-            if (frameCount == 0) st.tf = job.tf;
-
+            const double t0 = loop.nowMs();
+            const FrameState st = loop.nextState(seg, i, t0);
             const NodeReport report = mTransport.runFrame(st);
             std::vector<TilePacket> tiles = mTransport.collectTiles().tiles;
-            const double frameMs = nowMs() - t0;
-            frameMsSum += frameMs;
-            stillFrameMs += frameMs;
-
-            render::WallMosaic mosaic(job.wall, job.options.scale, co.mosaicWidth);
-            nlohmann::json ft = nlohmann::json::array();
-            for (const auto& p : tiles) {
-                mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
-                ft.push_back({{"col", p.frame.col},
-                              {"row", p.frame.row},
-                              {"level", p.frame.level ? nlohmann::json(*p.frame.level)
-                                                      : nlohmann::json(nullptr)},
-                              {"fallback", p.frame.fallback}});
-            }
-            const int finest = std::clamp(report.finestLevel, 0, mFallbackLevel);
-            const bool full = !st.interacting && (st.waitForLoads || st.targetLevel <= finest);
-            if (scripted) {
-                writePng(framesDir / fmt::format("frame_{:04}.png", frameCount),
-                         mosaic.wallImage());
-                writePng(framesDir / fmt::format("levels_{:04}.png", frameCount),
-                         mosaic.levelsImage(mManifest.levels));
-                frames.push_back({{"frame", frameCount},
-                                  {"segment", si},
-                                  {"interacting", st.interacting},
-                                  {"target", st.targetLevel},
-                                  {"full_detail", full},
-                                  {"ms", round3(frameMs)},
-                                  {"at_ms", round3(t0)},
-                                  {"tiles", std::move(ft)}});
-            }
-            spdlog::debug("frame {}: {} target {}, {:.1f} ms{}", frameCount,
-                          st.interacting ? "interacting" : "still", st.targetLevel, frameMs,
-                          full ? ", full detail" : "");
-            if (refining && full) {
-                const double ms = stillFrameMs;
-                refinements.push_back({{"segment", si},
-                                       {"first_frame", stillStartFrame},
-                                       {"frames", frameCount - stillStartFrame + 1},
-                                       {"ms", round3(ms)},
-                                       {"wall_ms", round3(nowMs() - stillStartMs)}});
-                if (scripted)
-                    spdlog::info("full detail {:.0f} ms after the view came to rest ({} frames)",
-                                 ms, frameCount - stillStartFrame + 1);
-                refining = false;
-            }
-            clock.update(nowMs(), report.readyForNext, report.finestLevel);
-            lastTiles = std::move(tiles);
-            lastMosaic.emplace(std::move(mosaic));
-            ++frameCount;
+            const double frameMs = loop.nowMs() - t0;
+            loop.frameMsSum += frameMs;
+            loop.stillFrameMs += frameMs;
+            const bool full =
+                loop.record(st, std::move(tiles), report, si, t0, frameMs, job.outDir / "frames");
             if (seg.untilRefined && full) break;
         }
     }
     mTransport.finish();
+    RenderSummary s = writeOutputs(loop);
+    if (!quiet) printSummary(s, job.wall.name);
+    return s;
+}
 
-    const auto wallPng = job.outDir / "wall.png", levelsPng = job.outDir / "levels.png",
-               statsJson = job.outDir / "stats.json";
-    writePng(wallPng, lastMosaic->wallImage());
-    writePng(levelsPng, lastMosaic->levelsImage(mManifest.levels));
+RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
+    const auto& job = mRequest.job;
+    RenderSummary s;
+    s.wallPng = job.outDir / "wall.png";
+    s.levelsPng = job.outDir / "levels.png";
+    s.statsJson = job.outDir / "stats.json";
+    if (loop.scripted) s.framesDir = job.outDir / "frames";
+    if (job.writeTiles) s.tilesDir = job.outDir;
+    writePng(s.wallPng, loop.lastMosaic->wallImage());
+    writePng(s.levelsPng, loop.lastMosaic->levelsImage(mManifest.levels));
 
     nlohmann::json tiles = nlohmann::json::array();
-    int withData = 0;
     double renderSum = 0;
-    for (const auto& p : lastTiles) {
+    for (const auto& p : loop.lastTiles) {
         tiles.push_back(tileJson(p));
+        if (s.tilesRendered++ == 0) s.tileWidth = p.width, s.tileHeight = p.height;
         if (p.frame.level) {
-            ++withData;
+            ++s.tilesWithData;
             renderSum += p.frame.renderMs;
         }
     }
+    s.ranks = mTransport.ranks();
+    s.frames = loop.frameCount;
+    s.meanRenderMs = s.tilesWithData ? renderSum / s.tilesWithData : 0;
+    s.meanFrameMs = s.frames ? loop.frameMsSum / double(s.frames) : 0;
+    s.method = render::methodName(job.options.params.method);
+    s.mode = render::modeName(job.options.params.mode);
+    s.renderer = mNodes.renderer;
+    s.gl = mNodes.gl;
+
     nlohmann::json j;
     j["store"] = job.storeDir.string();
     j["dims"] = vec(mManifest.dims);
@@ -197,45 +242,55 @@ int ClusterMaster::run() {
     j["view"] = job.view.toJson();
     j["budget"] = job.plan.budget;
     j["lod"] = view::lodName(job.plan.lod);
-    j["method"] = std::string(render::methodName(job.options.params.method));
-    j["mode"] = std::string(render::modeName(job.options.params.mode));
+    j["method"] = s.method;
+    j["mode"] = s.mode;
     j["tf"] = job.tf.name();
-    const std::array<double, 2> window = render::windowOf(render::volumeInfo(mManifest), job.tf);
+    const auto window = render::windowOf(volumeInfo(mManifest), job.tf);
     j["window"] = window;
     j["scale"] = job.options.scale;
-    j["renderer"] = mRenderer;
-    j["gl"] = mGl;
-    j["ranks"] = mTransport.ranks();
-    j["fallback_level"] = mFallbackLevel;
-    j["refine_ms"] = co.refineMs;
+    j["renderer"] = s.renderer;
+    j["gl"] = s.gl;
+    j["ranks"] = s.ranks;
+    j["fallback_level"] = mNodes.fallbackLevel;
+    j["refine_ms"] = mRequest.cluster.refineMs;
     j["tiles"] = std::move(tiles);
-    j["tiles_rendered"] = lastTiles.size();
-    j["tiles_with_data"] = withData;
-    j["mean_render_ms"] = round3(withData ? renderSum / withData : 0);
-    j["frame_count"] = frameCount;
-    j["mean_frame_ms"] = round3(frameCount ? frameMsSum / double(frameCount) : 0);
-    if (scripted) {
-        j["camera_path"] = co.cameraPath.string();
-        j["frames"] = std::move(frames);
+    j["tiles_rendered"] = s.tilesRendered;
+    j["tiles_with_data"] = s.tilesWithData;
+    j["mean_render_ms"] = round3(s.meanRenderMs);
+    j["frame_count"] = s.frames;
+    j["mean_frame_ms"] = round3(s.meanFrameMs);
+    if (loop.scripted) {
+        j["camera_path"] = mRequest.cluster.cameraPath.string();
+        j["frames"] = loop.frames;
     }
-    j["refinements"] = std::move(refinements);
-    j["total_ms"] = round3(nowMs());
+    j["refinements"] = loop.refinements;
+    s.totalMs = loop.nowMs();
+    j["total_ms"] = round3(s.totalMs);
     for (const auto& [k, v] : extraStats.items()) j[k] = v;
-    writeFileAtomic(statsJson, j.dump(2) + "\n");
-    // As RenderJob: the transfer function over the window the nodes used, for other tools.
+    writeFileAtomic(s.statsJson, j.dump(2) + "\n");
+    // The transfer function over the window the nodes used, for other tools (ParaView, VTK).
     writeFileAtomic(job.outDir / "tf.json", job.tf.toParaView(window[0], window[1]).dump(1) + "\n");
+    return s;
+}
 
-    fmt::print("rendered {} tiles of the {} wall ({} with data) on {} rank{}, renderer {} ({})\n",
-               lastTiles.size(), job.wall.name, withData, mTransport.ranks(),
-               mTransport.ranks() == 1 ? "" : "s", mRenderer, mGl);
-    fmt::print("  {} frame{}, mean {:.1f} ms per frame; total {:.1f} s\n", frameCount,
-               frameCount == 1 ? "" : "s", frameCount ? frameMsSum / double(frameCount) : 0.0,
-               nowMs() / 1000);
-    fmt::print("  wall:   {}\n  levels: {}\n  stats:  {}\n", wallPng.string(), levelsPng.string(),
-               statsJson.string());
-    if (scripted) fmt::print("  frames: {}/frame_<n>.png, levels_<n>.png\n", framesDir.string());
-    if (job.writeTiles) fmt::print("  tiles:  {}/tile_<col>_<row>.png\n", job.outDir.string());
-    return 0;
+void printSummary(const RenderSummary& s, const std::string& wallName) {
+    fmt::print(
+        "rendered {} tiles of the {} wall ({} with data) with {} / {} on {} rank{}, "
+        "renderer {} ({})\n",
+        s.tilesRendered, wallName, s.tilesWithData, s.method, s.mode, s.ranks,
+        s.ranks == 1 ? "" : "s", s.renderer, s.gl);
+    fmt::print(
+        "  mean render {:.1f} ms per tile at {}x{} px; {} frame{}, mean {:.1f} ms per frame; "
+        "total {:.1f} s\n",
+        s.meanRenderMs, s.tileWidth, s.tileHeight, s.frames, s.frames == 1 ? "" : "s",
+        s.meanFrameMs, s.totalMs / 1000);
+    fmt::print(
+        "  wall:   {}\n  levels: {}\n  stats:  {} (and tf.json, the transfer function as "
+        "ParaView JSON)\n",
+        s.wallPng.string(), s.levelsPng.string(), s.statsJson.string());
+    if (!s.framesDir.empty())
+        fmt::print("  frames: {}/frame_<n>.png, levels_<n>.png\n", s.framesDir.string());
+    if (!s.tilesDir.empty()) fmt::print("  tiles:  {}/tile_<col>_<row>.png\n", s.tilesDir.string());
 }
 
 }  // namespace voxwall::node

@@ -3,14 +3,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Stopwatch.h"
 #include "voxwall/node/FrameTransport.h"
+#include "voxwall/node/LevelVolumes.h"
 #include "voxwall/node/TileLoader.h"
-#include "voxwall/render/FallbackTexture.h"
 #include "voxwall/render/TileBackend.h"
 
 namespace voxwall::node {
@@ -65,17 +66,18 @@ struct NodeRenderer::Impl {
         std::unique_ptr<render::TileVolume> texture;
         Box3i textureBox0;
         double loadMs = 0, uploadMs = 0;  ///< of the batch that last changed the texture
+        double clipMs = 0;                ///< of the plan, until a frame reports it
         std::vector<std::string> warnings;
         bool fresh = false;  ///< changed since the last frame (its times go into that frame)
     };
 
     Impl(store::VolumeStore& s, render::Renderer renderer, render::GlPlatform platform)
         : store(s),
-          backend(render::makeTileBackend(renderer, render::volumeInfo(s.manifest()), platform)) {}
+          backend(render::makeTileBackend(renderer, volumeInfo(s.manifest()), platform)) {}
 
     store::VolumeStore& store;
     std::unique_ptr<render::TileBackend> backend;  // destroyed after everything it holds
-    std::unique_ptr<render::FallbackTexture> fallback;
+    std::unique_ptr<FallbackVolume> fallback;
     std::unique_ptr<TileLoader> loader;
     std::vector<Tile> tiles;
     render::RenderParams params;
@@ -131,7 +133,7 @@ struct NodeRenderer::Impl {
                     intersect({v.box.lo * scaleK, v.box.hi * scaleK}, store.manifest().volumeBox());
                 t.warnings = b.tileWarnings[i];
                 t.texture.reset();
-                t.texture = backend->upload(render::levelData(std::move(v)), &t.uploadMs);
+                t.texture = backend->upload(levelData(std::move(v)), &t.uploadMs);
                 t.loadMs = b.tileMs[i];
                 t.fresh = true;
             }
@@ -142,14 +144,14 @@ struct NodeRenderer::Impl {
     }
 
     /// The resident fallback for the options' budgets, drawn while the view moves.
-    void loadFallback(const render::WallRenderOptions& o) {
+    void loadFallback(const RenderOptions& o) {
         fallback.reset();
-        fallback = std::make_unique<render::FallbackTexture>(store, *backend, o.fallbackBudget,
-                                                             o.textureBytes);
+        fallback =
+            std::make_unique<FallbackVolume>(store, *backend, o.fallbackBudget, o.textureBytes);
         fallbackLevel = fallback->level();
         spdlog::info(
             "fallback texture: level {}, {} voxels, {:.0f} ms to load, {:.0f} ms to upload",
-            fallbackLevel, toString(fallback->texture().dims()), fallback->times().loadMs,
+            fallbackLevel, toString(fallback->volume().dims()), fallback->times().loadMs,
             fallback->times().uploadMs);
         for (const auto& w : fallback->warnings()) spdlog::warn("fallback texture: {}", w);
     }
@@ -189,7 +191,9 @@ struct NodeRenderer::Impl {
         // never run yet, so no thread reads the store's cache pointer while it is set.
         if (setup.cacheBytes > 0 && !store.cache())
             store.setCache(std::make_shared<store::BrickCache>(setup.cacheBytes));
+        const Stopwatch planning;
         const auto plan = view::planWall(store.manifest(), setup.wall, state.view, setup.plan);
+        const double clipMs = planning.ms() / double(std::max<size_t>(plan.tiles.size(), 1));
         std::vector<TileRequest> requests;
         for (size_t s = 0; s < tiles.size(); ++s) {
             auto& t = tiles[s];
@@ -197,6 +201,7 @@ struct NodeRenderer::Impl {
             t.view = tp.view;
             t.planBox = tp.box;
             t.budgetLevel = tp.level;
+            t.clipMs = clipMs;
             if (!tp.box) continue;
             // A tile whose budget level is the fallback's or coarser shows the fallback.
             if (!state.waitForLoads && *tp.level >= fallbackLevel) continue;
@@ -216,10 +221,13 @@ struct NodeRenderer::Impl {
     }
 
     /// One tile's picture: its loaded level, or the fallback, or nothing (no data in view).
-    TileFrame drawTile(Tile& t, bool interacting, bool fallbackFrame, const NodeSetup& setup) {
+    TileFrame drawTile(Tile& t, const FrameState& state, bool fallbackFrame,
+                       const NodeSetup& setup) {
+        const bool interacting = state.interacting;
         TileFrame f;
         f.col = t.col;
         f.row = t.row;
+        f.clipMs = std::exchange(t.clipMs, 0.0);
         const double scale = setup.options.scale;
         const int w = std::max(1, int(std::lround(t.view.widthPx * scale)));
         const int h = std::max(1, int(std::lround(t.view.heightPx * scale)));
@@ -227,7 +235,7 @@ struct NodeRenderer::Impl {
         const render::TileVolume* vol = nullptr;
         if (interacting || t.planBox) {
             if (fallbackFrame || !t.texture) {
-                vol = &fallback->texture();
+                vol = &fallback->volume();
                 f.fallback = true;
             } else {
                 vol = t.texture.get();
@@ -242,10 +250,18 @@ struct NodeRenderer::Impl {
             f.level = vol->level();
             f.voxels = vol->dims().product();
         }
-        const Stopwatch drawing;
-        if (vol) backend->draw(*vol, t.view.objectToClip, params);
+        // A plain render may draw a tile several times (benchmarks): the fastest counts.
+        const int draws = vol ? (state.waitForLoads ? std::max(setup.options.repeat, 1) : 1) : 0;
+        for (int i = 0; i < draws; ++i) {
+            if (i > 0) backend->begin(w, h);
+            const Stopwatch drawing;
+            backend->draw(*vol, t.view.objectToClip, params);
+            const double ms = drawing.ms();
+            f.renderMs = i == 0 ? ms : std::min(f.renderMs, ms);
+        }
+        const Stopwatch reading;
         f.image = backend->read().toImage(params.background);
-        f.renderMs = drawing.ms();
+        f.readMs = reading.ms();
         for (const auto& wmsg : f.warnings) spdlog::warn("tile ({},{}): {}", f.col, f.row, wmsg);
         return f;
     }
@@ -255,10 +271,10 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
     : mImpl(std::make_unique<Impl>(store, setup.renderer, platform)), mSetup(std::move(setup)) {
     auto& m = *mImpl;
     m.backend->setTransferFunction(mSetup.tf);
-    m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(
-        render::EmptySpaceMap::fromManifest(store.manifest())));
+    m.backend->setEmptySpaceMap(
+        std::make_shared<render::EmptySpaceMap>(emptySpaceMap(store.manifest())));
     m.loadFallback(mSetup.options);
-    m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch);
+    m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch, mSetup.options.loadThreads);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
         Impl::Tile t;
@@ -343,11 +359,12 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
                        m.params.mode};
     if (!changed && !state.interacting && key == m.lastKey && !m.lastFrame.empty()) {
         auto out = m.lastFrame;
-        for (auto& f : out) f.loadMs = f.uploadMs = f.renderMs = 0, f.warnings.clear();
+        for (auto& f : out)
+            f.clipMs = f.loadMs = f.uploadMs = f.renderMs = f.readMs = 0, f.warnings.clear();
         return out;
     }
     std::vector<TileFrame> out;
-    for (auto& t : m.tiles) out.push_back(m.drawTile(t, state.interacting, fallbackFrame, mSetup));
+    for (auto& t : m.tiles) out.push_back(m.drawTile(t, state, fallbackFrame, mSetup));
     m.lastKey = key;
     m.lastFrame = out;
     return out;

@@ -38,8 +38,8 @@ store::LevelVolume TileLoader::crop(const store::LevelVolume& v, const Box3i& b)
     return out;
 }
 
-TileLoader::TileLoader(const store::VolumeStore& store, bool prefetch)
-    : mStore(store), mPrefetch(prefetch) {
+TileLoader::TileLoader(const store::VolumeStore& store, bool prefetch, unsigned threads)
+    : mStore(store), mPrefetch(prefetch), mThreads(threads) {
     mThread = std::thread([this] { run(); });
 }
 
@@ -228,7 +228,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
             store::ReadStats stats;
             try {
                 if (allCached(box, k)) {
-                    batch.tiles.emplace_back(mStore.readBox(k, box, &stats));
+                    batch.tiles.emplace_back(mStore.readBox(k, box, &stats, mThreads));
                     ++batch.fromCache;
                 } else {
                     if (!t.progressive || t.progressive->level() < k) {
@@ -254,7 +254,7 @@ void TileLoader::refine(std::vector<TileState>& tiles, int startLevel, uint64_t 
                                                      t.request.row, k, e.what()));
                 t.progressive.reset();
                 t.broken = true;
-                auto read = store::readLevelOrCoarser(mStore, k, box);
+                auto read = store::readLevelOrCoarser(mStore, k, box, {.threads = mThreads});
                 batch.warnings.insert(batch.warnings.end(), read.warnings.begin(),
                                       read.warnings.end());
                 stats += read.stats;

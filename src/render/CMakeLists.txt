@@ -4,7 +4,10 @@ find_package(glm CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
-voxwall_module(NAME render DEPENDS core wall store view
+# Level volumes come in as render::LevelData (TileBackend.h): render never includes a store
+# header. Its tests (white-box) build views, stores and walls: view (and through it store, io).
+voxwall_module(NAME render DEPENDS core wall
   LIBS glm::glm nlohmann_json::nlohmann_json
-  PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG)
+  PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG
+  TEST_LIBS voxwall::view)
 voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError)

@@ -32,17 +32,6 @@ void EmptySpaceMap::setRange(Vec3i cell, uint32_t lo, uint32_t hi) {
     mMax[index(cell)] = hi;
 }
 
-EmptySpaceMap EmptySpaceMap::fromManifest(const store::Manifest& m) {
-    EmptySpaceMap map(m.dims, m.brickSize);
-    // Bricks that were not stored read as 0: their range stays [0, 0].
-    for (const auto& b : m.bricks) {
-        if (b.index.x >= map.mGrid.x || b.index.y >= map.mGrid.y || b.index.z >= map.mGrid.z)
-            continue;
-        map.setRange(b.index, b.minValue, b.maxValue);
-    }
-    return map;
-}
-
 EmptySpaceMap EmptySpaceMap::fromSamples(Vec3i dims, SampleType type,
                                          std::span<const std::byte> samples, int64_t cellEdge) {
     VOXWALL_CHECK(samples.size() == uint64_t(dims.product()) * sampleBytes(type));

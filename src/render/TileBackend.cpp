@@ -22,15 +22,8 @@
 namespace voxwall::render {
 
 std::string_view rendererName(Renderer r) {
-    switch (r) {
-        case Renderer::Cpu:
-            return "cpu";
-        case Renderer::Gl:
-            return "gl";
-        case Renderer::Auto:
-            break;
-    }
-    return "auto";
+    constexpr std::string_view names[] = {"auto", "cpu", "gl"};  // the enum's order
+    return names[size_t(r)];
 }
 
 bool isSoftwareGl(std::string_view description) {

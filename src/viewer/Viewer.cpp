@@ -36,15 +36,11 @@ constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when
 /// prefetch progress reaches the HUD. The frame is the last one, which the nodes reuse.
 constexpr double kHeartbeatMs = 200;
 
-/// The command line checks its flags; this reports a library caller's values.
+/// The options' contract (the command's validators check the flags, once, with their names).
 void checkOptions(const ViewerOptions& o) {
-    if (!(o.minFps > 0))
-        throw ValueError(fmt::format("viewer: minimum frame rate {} is not positive", o.minFps));
-    if (!(o.refineMs >= 0))
-        throw ValueError(fmt::format("viewer: refinement step {} ms is negative", o.refineMs));
-    if (o.windowWidth < 16)
-        throw ValueError(
-            fmt::format("viewer: window width {} px is under the minimum of 16", o.windowWidth));
+    VOXWALL_CHECK(o.minFps > 0);
+    VOXWALL_CHECK(o.refineMs >= 0);
+    VOXWALL_CHECK(o.windowWidth >= 16);
 }
 
 }  // namespace

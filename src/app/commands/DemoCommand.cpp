@@ -3,7 +3,7 @@
 
 #include "Command.h"
 #include "voxwall/io/Phantom.h"
-#include "voxwall/render/RenderJob.h"
+#include "voxwall/node/RenderRequest.h"
 #include "voxwall/store/Converter.h"
 
 namespace voxwall::app {
@@ -36,7 +36,8 @@ int runDemo(const DemoCli& c) {
     // --- render step (added by the render module) ---
     // The paper's wall at 1/20 of its pixels, with a per-tile budget of 1/16 of the volume so
     // that tiles showing more of it pick coarser wavelet levels (levels.png, the paper's Fig. 5b).
-    render::RenderJob job;
+    node::RenderRequest request;
+    auto& job = request.job;
     job.storeDir = storeDir;
     job.wall = wall::Wall::preset("hiperwall");
     job.view.rotateDeg = {0, 25, 0};
@@ -46,12 +47,7 @@ int runDemo(const DemoCli& c) {
     job.tf.scaleOpacity(0.08);
     job.options.scale = 0.05;
     job.outDir = out / "render";
-    const auto r = job.run();
-    fmt::print("rendered the {} wall ({} tiles, {} showing data) with {}, renderer {} ({})\n",
-               job.wall.name, r.tilesRendered, r.tilesWithData,
-               render::methodName(job.options.params.method), r.renderer, r.gl);
-    fmt::print("  wall:   {}\n  levels: {}\n  tiles:  {}/tile_<col>_<row>.png, stats: {}\n",
-               r.wallPng.string(), r.levelsPng.string(), job.outDir.string(), r.statsJson.string());
+    node::runLocalRender(request);  // one frame of the node engine, its summary
     fmt::print("render it yourself: voxwall render {} --wall hiperwall --scale 0.1 --out OUT\n",
                storeDir.string());
     return 0;

@@ -9,7 +9,7 @@
 #include "ViewOptions.h"
 #include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
-#include "voxwall/render/RenderJob.h"
+#include "voxwall/store/Manifest.h"
 
 namespace voxwall::app {
 namespace {
@@ -19,8 +19,7 @@ struct RenderCli {
     ViewCli view;
     std::string out = "voxwall-render";
     double scale = 1.0;
-    std::string method = "raycast";
-    std::string mode = "composite";
+    render::RenderParams params;  // --method, --mode
     std::string tf = "gray";
     std::string window, windowLevel, background;
     double opacity = 1.0;
@@ -38,33 +37,16 @@ struct RenderCli {
     std::string cameraPath;  // cluster: --camera-path
 };
 
-int runRender(const RenderCli& c) {
-    using namespace render;
-    RenderJob job;
-    job.storeDir = c.store;
-    job.wall = resolveWall(c.view);
-    job.view = resolveView(c.view);
-    job.plan = resolvePlanOptions(c.view);
-    job.outDir = c.out;
-    job.writeTiles = !c.noTiles;
-    auto platform = parseGlPlatform(c.glPlatform);
-    if (!platform)
-        throw ValueError(fmt::format(
-            "--gl-platform: '{}' is not auto, device, surfaceless or pbuffer", c.glPlatform));
-    job.platform = *platform;
-    job.renderer = c.renderer;
-
-    auto& o = job.options;
+/// How the tiles are drawn: method, mode, sampling, scale, fallback, the tiles picked.
+node::RenderOptions renderOptions(const RenderCli& c, const wall::Wall& wall) {
+    node::RenderOptions o;
     if (!(c.scale > 0 && c.scale <= 4))
         throw ValueError(fmt::format("--scale: {} is not in (0, 4]", c.scale));
     o.scale = c.scale;
-    auto method = parseMethod(c.method);
-    if (!method) throw ValueError(fmt::format("--method: '{}' is not slice or raycast", c.method));
-    auto mode = parseMode(c.mode);
-    if (!mode) throw ValueError(fmt::format("--mode: '{}' is not composite, mip or iso", c.mode));
-    o.params.method = *method;
-    o.params.mode = *mode;
-    o.params.interpolation = c.nearest ? Interpolation::Nearest : Interpolation::Linear;
+    o.params.method = c.params.method;
+    o.params.mode = c.params.mode;
+    o.params.interpolation =
+        c.nearest ? render::Interpolation::Nearest : render::Interpolation::Linear;
     o.params.emptySpaceSkipping = !c.noSkip;
     o.params.earlyTermination = !c.noEarly;
     if (!(c.samples > 0 && c.samples <= 16))
@@ -91,35 +73,46 @@ int runRender(const RenderCli& c) {
         const auto v = parseList("--tiles", t, 2);
         if (v[0] < 0 || v[1] < 0 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]))
             throw ValueError(fmt::format("--tiles: '{}' is not COL,ROW", t));
-        o.tiles.emplace_back(int(v[0]), int(v[1]));
+        const int col = int(v[0]), row = int(v[1]);
+        if (!wall.findTile(col, row))
+            throw ValueError(fmt::format("--tiles: ({},{}) is not a tile of the {} wall ({} x {})",
+                                         col, row, wall.name, wall.columns, wall.rows));
+        o.tiles.emplace_back(col, row);
     }
+    return o;
+}
 
-    job.tf = TransferFunction::resolve(c.tf);
+/// The TF with its window and opacity.
+render::TransferFunction transferFunction(const RenderCli& c) {
+    auto tf = render::TransferFunction::resolve(c.tf);
     if (!c.window.empty()) {
         const auto w = parseList("--window", c.window, 2);
         if (!(w[1] > w[0]))
             throw ValueError(fmt::format("--window: '{}' is not LO,HI with LO < HI", c.window));
-        job.tf.setWindow(w[0], w[1]);
+        tf.setWindow(w[0], w[1]);
     }
     if (!c.windowLevel.empty()) {
         const auto w = parseList("--window-level", c.windowLevel, 2);
         if (!(w[0] > 0))
             throw ValueError(fmt::format("--window-level: '{}' is not WIDTH,LEVEL with WIDTH > 0",
                                          c.windowLevel));
-        job.tf.setWindowLevel(w[0], w[1]);
+        tf.setWindowLevel(w[0], w[1]);
     }
     if (!(c.opacity >= 0)) throw ValueError("--opacity: must be >= 0");
-    if (c.opacity != 1.0) job.tf.scaleOpacity(c.opacity);
+    if (c.opacity != 1.0) tf.scaleOpacity(c.opacity);
+    return tf;
+}
 
+/// What needs the store's manifest: --texture-mb caps the plan's budget, --iso in stored values.
+void applyManifest(const RenderCli& c, const store::Manifest& manifest, node::RenderJob& job) {
     // --texture-mb: a byte budget per texture; an 8-bit texture holds twice the voxels of a
     // 16-bit one, and 4x the paper's RGBA textures.
-    const store::Manifest manifest = store::Manifest::load(c.store);
     if (!c.textureMb.empty()) {
         const double mb = parseList("--texture-mb", c.textureMb, 1)[0];
         if (!(mb > 0))
             throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
-        o.textureBytes = uint64_t(mb * 1024 * 1024);
-        const uint64_t voxels = o.textureBytes / sampleBytes(manifest.sampleType);
+        job.options.textureBytes = uint64_t(mb * 1024 * 1024);
+        const uint64_t voxels = job.options.textureBytes / sampleBytes(manifest.sampleType);
         if (c.view.budget.empty() || voxels < job.plan.budget) job.plan.budget = voxels;
     }
     if (c.iso) {
@@ -127,34 +120,39 @@ int runRender(const RenderCli& c) {
         if (!(*c.iso >= 0 && *c.iso <= vmax))
             throw ValueError(
                 fmt::format("--iso: {} is outside the stored values 0..{}", *c.iso, vmax));
-        o.params.iso = *c.iso / vmax;
+        job.options.params.iso = *c.iso / vmax;
     }
+}
 
-    // Under mpirun, or for a frame sequence, the cluster module runs the job (docs/CLUSTER.md).
+/// One frame of the node engine (or a camera path), in this process or under mpirun: the same
+/// outputs and summary either way (docs/ARCHITECTURE.md).
+int runRender(const RenderCli& c) {
+    node::RenderRequest request;
+    auto& job = request.job;
+    job.storeDir = c.store;
+    job.wall = resolveWall(c.view);
+    job.view = resolveView(c.view);
+    job.plan = resolvePlanOptions(c.view);
+    job.outDir = c.out;
+    job.writeTiles = !c.noTiles;
+    auto platform = render::parseGlPlatform(c.glPlatform);
+    if (!platform)
+        throw ValueError(fmt::format(
+            "--gl-platform: '{}' is not auto, device, surfaceless or pbuffer", c.glPlatform));
+    job.platform = *platform;
+    job.renderer = c.renderer;
+    job.options = renderOptions(c, job.wall);
+    job.tf = transferFunction(c);
+    applyManifest(c, store::Manifest::load(c.store), job);
     if (!(c.refineMs >= 0)) throw ValueError("--refine-ms: must be >= 0");
-    if (!c.cameraPath.empty() || cluster::launchedRanks() > 1) {
-        node::RenderRequest request{std::move(job), {}};
-        request.cluster.refineMs = c.refineMs;
-        request.cluster.cameraPath = c.cameraPath;
-        return cluster::runDistributedRender(request);
-    }
-    const auto s = job.run();
-    fmt::print("rendered {} tiles of the {} wall ({} with data) with {} / {}, renderer {} ({})\n",
-               s.tilesRendered, job.wall.name, s.tilesWithData, c.method, c.mode, s.renderer, s.gl);
-    fmt::print("  mean render {:.1f} ms per tile at {}x{} px; total {:.1f} s\n", s.meanRenderMs,
-               std::lround(job.wall.tileWidthPx * c.scale),
-               std::lround(job.wall.tileHeightPx * c.scale), s.totalMs / 1000);
-    fmt::print(
-        "  wall:   {}\n  levels: {}\n  stats:  {} (and tf.json, the transfer function as ParaView "
-        "JSON)\n",
-        s.wallPng.string(), s.levelsPng.string(), s.statsJson.string());
-    if (job.writeTiles) fmt::print("  tiles:  {}/tile_<col>_<row>.png\n", c.out);
-    return 0;
+    request.cluster.refineMs = c.refineMs;
+    request.cluster.cameraPath = c.cameraPath;
+    return cluster::runDistributedRender(request);
 }
 
 CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
     auto* sub = parent.add_subcommand(
-        "render", "Render a wall's tiles from a store to PNG images (headless OpenGL)");
+        "render", "Render a wall's tiles from a store to PNG images (headless: GL or the CPU)");
     auto c = std::make_shared<RenderCli>();
     sub->add_option("STORE", c->store, "Store folder (made by voxwall convert)")->required();
     addViewOptions(sub, c->view);
@@ -163,12 +161,9 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
         ->capture_default_str();
     sub->add_option("--scale", c->scale, "Shrink every tile's pixels by this factor (previews)")
         ->capture_default_str();
-    sub->add_option("--method", c->method,
-                    "slice (the paper's view-aligned texture slicing) or raycast")
-        ->capture_default_str();
-    sub->add_option("--mode", c->mode,
-                    "composite (emission-absorption), mip, or iso (shaded isosurface)")
-        ->capture_default_str();
+    addMethodModeOptions(sub, c->params,
+                         "slice (the paper's view-aligned texture slicing) or raycast",
+                         "composite (emission-absorption), mip, or iso (shaded isosurface)");
     sub->add_option("--tf", c->tf,
                     "Transfer function: gray, ct-bone, ct-soft, mri, hot, or a ParaView .json / "
                     "ImageVis3D .1dt file")

@@ -19,7 +19,8 @@ namespace {
 struct ViewCommandCli {
     std::string store;
     ViewCli view;
-    std::string method = "raycast", mode = "composite", tf = "gray";
+    render::RenderParams params;  // --method, --mode
+    std::string tf = "gray";
     double samples = 2.0;
     std::string fallbackBudget;
     double minFps = 10, refineMs = 250, settleMs = 150, cacheMb = 256;
@@ -98,12 +99,8 @@ int runView(const ViewCommandCli& c) {
     o.wall = resolveWall(c.view);
     o.view = resolveView(c.view);
     o.plan = resolvePlanOptions(c.view);
-    auto method = render::parseMethod(c.method);
-    if (!method) throw ValueError(fmt::format("--method: '{}' is not slice or raycast", c.method));
-    auto mode = render::parseMode(c.mode);
-    if (!mode) throw ValueError(fmt::format("--mode: '{}' is not composite, mip or iso", c.mode));
-    o.params.method = *method;
-    o.params.mode = *mode;
+    o.params.method = c.params.method;
+    o.params.mode = c.params.mode;
     if (!(c.samples > 0 && c.samples <= 16))
         throw ValueError(fmt::format("--samples: {} is not in (0, 16]", c.samples));
     o.params.samplesPerVoxel = c.samples;
@@ -143,10 +140,8 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     auto c = std::make_shared<ViewCommandCli>();
     sub->add_option("STORE", c->store, "Store folder (made by voxwall convert)")->required();
     addViewOptions(sub, c->view);
-    sub->add_option("--method", c->method, "slice or raycast (key M toggles)")
-        ->capture_default_str();
-    sub->add_option("--mode", c->mode, "composite, mip or iso (key O cycles)")
-        ->capture_default_str();
+    addMethodModeOptions(sub, c->params, "slice or raycast (key M toggles)",
+                         "composite, mip or iso (key O cycles)");
     sub->add_option("--tf", c->tf, "Transfer function preset or file (key T cycles the presets)")
         ->capture_default_str();
     sub->add_option("--samples", c->samples, "Samples per voxel edge of the rendered level")

@@ -160,14 +160,10 @@ TEST(RenderCli, CpuRendererNeedsNoGlDriver) {
                      "--camera-path " + (t / "path.json") + " --refine-ms 0 --out " + (t / "path"));
     ASSERT_EQ(p.exitCode, 0) << p.out;
     EXPECT_EQ(nlohmann::json::parse(readBytes(t.path / "path/stats.json"))["renderer"], "cpu");
-}
-
-TEST(RenderCli, RendererFlag) {
-    CliTempDir t;
-    const std::string store = phantomStore(t);
-    const auto r =
+    // With a GL driver, --renderer gl (any case) draws with GL; an unknown name is a usage error.
+    const auto g =
         runVoxwall("-q render " + store + " --renderer GL --scale 0.05 --out " + (t / "gl"));
-    ASSERT_EQ(r.exitCode, 0) << r.out;
+    ASSERT_EQ(g.exitCode, 0) << g.out;
     EXPECT_EQ(nlohmann::json::parse(readBytes(t.path / "gl/stats.json"))["renderer"], "gl");
     expectOneLineError(runVoxwall("render " + store + " --renderer vulkan"), 2, "--renderer");
 }

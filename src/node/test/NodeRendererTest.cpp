@@ -1,14 +1,19 @@
-// NodeRendererTest.cpp — a node's frames: the final picture equals WallRenderer's, the
-// fallback while interacting, and levels that follow the target only when loaded.
+// NodeRendererTest.cpp — a node's frames: a plain render's frame (planned levels, seamless
+// tiles, level 1 like level 0, corrupt bricks), the CPU backend, the fallback while interacting,
+// and levels that follow the target only when loaded.
 #include "voxwall/node/NodeRenderer.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
 #include <thread>
 
+#include "../../render/test/RenderTestUtil.h"
+#include "voxwall/core/Error.h"
 #include "voxwall/render/TileBackend.h"
+#include "voxwall/store/LevelReader.h"
 #include "voxwall/test/TestData.h"
 
 using namespace voxwall;
@@ -38,30 +43,46 @@ struct Fixture {
 
 }  // namespace
 
-TEST(NodeRenderer, PlainFrameEqualsWallRenderer) {
+// A plain render's frame: every tile at the level the plan gives it, its texture the plan's box
+// widened by one voxel of that level (what the single-process `voxwall render` always drew).
+TEST(NodeRenderer, PlainFrameShowsEveryTileAtItsPlannedLevel) {
     Fixture f;
-    std::vector<render::Image> want;
-    std::vector<std::optional<int>> levels;
-    {
-        const auto backend =
-            render::makeTileBackend(render::Renderer::Gl, render::volumeInfo(f.store.manifest()));
-        render::WallRenderer wr(f.store, *backend, f.setup.tf);
-        const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.setup.plan);
-        wr.render(plan, f.setup.options, [&](render::TileResult& r) {
-            want.push_back(r.image.toImage());
-            levels.push_back(r.level);
-        });
-    }
+    const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.setup.plan);
     NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    EXPECT_EQ(node.renderer(), render::Renderer::Gl);
     FrameState s;
     s.view = f.view;
     s.waitForLoads = true;
     const auto tiles = node.renderFrame(s);
-    ASSERT_EQ(tiles.size(), want.size());
+    ASSERT_EQ(tiles.size(), plan.tiles.size());
     for (size_t i = 0; i < tiles.size(); ++i) {
-        EXPECT_EQ(tiles[i].level, levels[i]) << "tile " << i;
+        const auto& tp = plan.tiles[i];
+        EXPECT_EQ(tiles[i].level, tp.level) << "tile " << i;
         EXPECT_FALSE(tiles[i].fallback);
-        EXPECT_LE(test::maxDiff(tiles[i].image, want[i]), 1) << "tile " << i;
+        if (!tp.box) continue;
+        EXPECT_EQ(tiles[i].box, store::widenBox(*tp.box, *tp.level, f.store.manifest().dims));
+    }
+}
+
+// The CPU backend draws the same frame from the same loads: the same levels and boxes, and a
+// picture close to GL's.
+TEST(NodeRenderer, CpuBackendDrawsTheSameFrame) {
+    Fixture f;
+    FrameState s;
+    s.view = f.view;
+    s.waitForLoads = true;
+    NodeRenderer gl(f.store, f.setup, render::GlPlatform::Auto);
+    const auto a = gl.renderFrame(s);
+    f.setup.renderer = render::Renderer::Cpu;
+    NodeRenderer cpu(f.store, f.setup, render::GlPlatform::Auto);
+    EXPECT_EQ(cpu.renderer(), render::Renderer::Cpu);
+    EXPECT_EQ(cpu.fallbackLevel(), gl.fallbackLevel());
+    const auto b = cpu.renderFrame(s);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(a[i].level, b[i].level);
+        EXPECT_EQ(a[i].box, b[i].box);
+        EXPECT_GT(render::psnr(a[i].image, b[i].image), 30.0) << "tile " << i;
     }
 }
 
@@ -145,3 +166,136 @@ TEST(NodeRenderer, TheSameStateReusesThePicturesAndTheCacheServesAReturn) {
         EXPECT_LE(test::maxDiff(back[i].image, first[i].image), 1);
     }
 }
+
+// --- A plain render's frame (one still frame that waits for its loads): what `voxwall render`
+// draws. These were WallRenderer's tests before the plain render became the node engine's.
+
+namespace plain {
+
+using render::test::memoryStore;
+using render::test::smoothBlobs;
+
+/// Draws every tile of `wall` as one plain-render frame and stitches them into one image (no
+/// bezels: tiles abut).
+render::Image renderWall(store::VolumeStore& store, const wall::Wall& wall,
+                         const view::ViewParams& view, const render::RenderParams& params,
+                         uint64_t budget, std::vector<TileFrame>* results = nullptr) {
+    NodeSetup setup;
+    setup.wall = wall;
+    setup.plan.budget = budget;
+    setup.options.params = params;
+    setup.options.loadThreads = 2;
+    setup.tf = render::TransferFunction::preset("hot");
+    setup.renderer = render::Renderer::Gl;
+    for (size_t i = 0; i < wall.tiles.size(); ++i) setup.tiles.push_back(i);
+    NodeRenderer node(store, setup, render::GlPlatform::Auto);
+    FrameState s;
+    s.view = view;
+    s.waitForLoads = true;
+    render::Image out(int(wall.columns * wall.tileWidthPx), int(wall.rows * wall.tileHeightPx));
+    for (auto& f : node.renderFrame(s)) {
+        out.blit(f.image, int(f.col * wall.tileWidthPx), int(f.row * wall.tileHeightPx));
+        if (results) results->push_back(f);
+    }
+    return out;
+}
+
+view::ViewParams oblique(view::Projection proj) {
+    view::ViewParams v;
+    v.rotateDeg = {25, 40, 10};
+    v.zoom = 1.1;
+    v.projection = proj;
+    return v;
+}
+
+class Seams : public ::testing::TestWithParam<std::tuple<render::Method, view::Projection>> {};
+
+// One tile of 96x64 and 2x2 tiles of 48x32 over the same canvas must give the same picture:
+// the tiles share the plane stack and each texture reaches one voxel past what its tile sees.
+// Tolerance: 2/255 per channel (float rounding of different texture placements).
+TEST_P(Seams, OneTileAndFourTilesGiveTheSamePicture) {
+    test::TempDir dir;
+    store::VolumeStore store(test::syntheticStore(dir, {40, 48, 36}, 2));
+    render::RenderParams p;
+    p.method = std::get<0>(GetParam());
+    const auto view = oblique(std::get<1>(GetParam()));
+    std::vector<TileFrame> four;
+    const auto one = renderWall(store, test::gridWall(1, 1, 96, 64), view, p, 1 << 24);
+    const auto tiled = renderWall(store, test::gridWall(2, 2, 48, 32), view, p, 1 << 24, &four);
+    // The four tiles really loaded different subvolumes.
+    ASSERT_EQ(four.size(), 4u);
+    EXPECT_NE(four[0].box, four[3].box);
+    EXPECT_LE(test::maxDiff(one, tiled), 2) << "PSNR " << render::psnr(one, tiled);
+    double lit = 0;
+    for (size_t i = 0; i < one.rgba.size(); i += 4) lit += one.rgba[i] > 20;
+    EXPECT_GT(lit / (96 * 64), 0.2);  // not a trivially black comparison
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Both, Seams,
+    ::testing::Combine(::testing::Values(render::Method::Slice, render::Method::Raycast),
+                       ::testing::Values(view::Projection::Orthographic,
+                                         view::Projection::Perspective)),
+    [](const auto& tp) {
+        return std::string(render::methodName(std::get<0>(tp.param))) +
+               (std::get<1>(tp.param) == view::Projection::Orthographic ? "_ortho" : "_persp");
+    });
+
+// Level 1 has 1/8 of the voxels; with opacity corrected for its doubled plane spacing it must
+// look like level 0 (PSNR > 35 dB on smooth content).
+TEST(PlainFrame, LevelOneLooksLikeLevelZero) {
+    test::TempDir dir;
+    const Vec3i dims{64, 64, 64};
+    store::VolumeStore store(memoryStore(dir, dims, smoothBlobs(dims)));
+    const auto wall = test::gridWall(1, 1, 96, 96);
+    const auto view = oblique(view::Projection::Orthographic);
+    for (render::Method m : {render::Method::Raycast, render::Method::Slice}) {
+        render::RenderParams p;
+        p.method = m;
+        std::vector<TileFrame> r0, r1;
+        const auto level0 = renderWall(store, wall, view, p, 1 << 24, &r0);
+        const auto level1 = renderWall(store, wall, view, p, 64 * 64 * 64 / 8, &r1);
+        ASSERT_EQ(*r0[0].level, 0);
+        ASSERT_EQ(*r1[0].level, 1);
+        EXPECT_GT(render::psnr(level0, level1), 35.0) << render::methodName(m);
+    }
+}
+
+// A brick corrupted after convert: the tile falls back to a coarser level with a warning, or,
+// where even the coarsest prefix is damaged, a FormatError names the brick file.
+TEST(PlainFrame, CorruptBrickGivesCoarserLevelOrClearError) {
+    test::TempDir dir;
+    const auto path = test::syntheticStore(dir, {32, 32, 32}, 2, 1);
+    store::VolumeStore store(path);
+    const auto& brick = store.manifest().bricks.front();
+    const auto file = store::brickFilePath(path, brick.path);
+    // Damage the finest level's detail coefficients only (the end of the file).
+    {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        const uint64_t at = (brick.prefixBytes[1] + brick.prefixBytes[0]) / 2;
+        f.seekp(std::streamoff(at));
+        for (int i = 0; i < 16; ++i) f.put(char(0x5a ^ i));
+    }
+    std::vector<TileFrame> results;
+    render::RenderParams p;
+    renderWall(store, test::gridWall(1, 1, 32, 32), view::ViewParams{}, p, 1 << 24, &results);
+    ASSERT_EQ(results.size(), 1u);
+    EXPECT_GE(*results[0].level, 1);
+    ASSERT_FALSE(results[0].warnings.empty());
+    EXPECT_NE(results[0].warnings[0].find(brick.path), std::string::npos) << results[0].warnings[0];
+
+    // Now the header too: nothing can be read.
+    {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        for (int i = 0; i < 8; ++i) f.put(char(0xff));
+    }
+    try {
+        store::VolumeStore again(path);
+        renderWall(again, test::gridWall(1, 1, 32, 32), view::ViewParams{}, p, 1 << 24);
+        FAIL() << "expected a FormatError";
+    } catch (const voxwall::FormatError& e) {
+        EXPECT_NE(std::string(e.what()).find(brick.path), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace plain

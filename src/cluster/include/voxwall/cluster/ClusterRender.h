@@ -4,9 +4,9 @@
 // Under `mpirun -np N` (N > 1) rank 0 is the front-end (view state, refinement clock, mosaic;
 // for render wall.png / levels.png / stats.json, for view the control window) and ranks 1..N-1
 // are render nodes (ClusterWorker, with a window per tile for view). Without mpirun, or with
-// -np 1, a render is one process that is front-end and node at once, without MPI; that path is
-// only taken for a camera path (a plain render stays RenderJob::run). The request, its options
-// and the local path are the node module's (voxwall/node/RenderRequest.h).
+// -np 1, a render is one process that is front-end and node at once, without MPI (one frame of
+// the node engine for a plain render, or the camera path). The request, its options and the
+// local path are the node module's (voxwall/node/RenderRequest.h).
 #pragma once
 
 #include <functional>

@@ -1,39 +1,60 @@
-// voxwall/node/ClusterMaster.h — the front-end (rank 0): the frame loop over a camera path, the
-// refinement clock, the mosaic and stats. The master side of the OSPRay-style split (ClusterWorker
-// is the other); it talks to the nodes only through a FrameTransport.
+// voxwall/node/ClusterMaster.h — the front-end of `voxwall render` (rank 0 under mpirun, or the
+// one process): the frame loop over a camera path (or one still frame that waits for its loads),
+// the refinement clock, the mosaics, and the one output writer: tile PNGs (the nodes write
+// theirs), wall.png, levels.png, stats.json, tf.json and the summary. It talks to the nodes only
+// through a FrameTransport, so one process and mpirun write the same outputs.
 #pragma once
 
+#include <filesystem>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "voxwall/node/CameraPath.h"
 #include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/RenderRequest.h"
+#include "voxwall/render/WallMosaic.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::node {
 
+/// What a render did, for the summary line (and the demo).
+struct RenderSummary {
+    int tilesRendered = 0, tilesWithData = 0, ranks = 1;
+    int64_t frames = 0;
+    double meanRenderMs = 0, meanFrameMs = 0, totalMs = 0;
+    int tileWidth = 0, tileHeight = 0;  ///< of the first tile drawn
+    std::string method, mode, renderer, gl;
+    std::filesystem::path wallPng, levelsPng, statsJson, framesDir, tilesDir;
+};
+
+/// The one summary of `voxwall render`, one process or mpirun alike.
+void printSummary(const RenderSummary& s, const std::string& wallName);
+
 class ClusterMaster {
   public:
-    /// fallbackLevel: the nodes' fallback texture level; gl: what the nodes render with;
-    /// renderer: "cpu" or "gl".
+    /// nodes: what the front-end learnt at start-up (fallback level, renderer, assignment).
     ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
-                  FrameTransport& transport, int fallbackLevel, std::string gl,
-                  std::string renderer);
+                  FrameTransport& transport, ClusterInfo nodes);
 
-    /// Renders the camera path (or one still frame), writes the outputs, prints the summary.
-    int run();
+    /// Renders the camera path (or one still frame), writes the outputs, prints the summary
+    /// unless quiet.
+    RenderSummary run(bool quiet = false);
 
     /// Extra top-level stats (ranks, tile assignment), merged into stats.json.
     nlohmann::json extraStats;
 
   private:
+    struct Loop;
+    void makeFolders(bool scripted) const;
+    RenderSummary writeOutputs(const Loop& loop) const;
+
     const RenderRequest& mRequest;
     const store::Manifest& mManifest;
     FrameTransport& mTransport;
-    int mFallbackLevel;
-    std::string mGl, mRenderer;
+    ClusterInfo mNodes;
 };
 
 }  // namespace voxwall::node

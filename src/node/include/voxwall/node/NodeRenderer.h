@@ -7,7 +7,7 @@
 // reading only each brick's next detail chunk (or taking it from the node's BrickCache), down
 // to the tile's budget level; when done, it prefetches the hull around each tile into the
 // cache. The next level loads while the current one is shown. The texture uploaded for level k
-// holds the plan's box widened by one level-k voxel on each side (as WallRenderer does), so a
+// holds the plan's box widened by one level-k voxel on each side (store::widenBox), so a
 // tile's final picture is the one a single-process `voxwall render` draws. A still frame whose
 // state equals the last one's (the wall at rest) reuses the last pictures.
 #pragma once
@@ -22,17 +22,31 @@
 #include "voxwall/node/FrameState.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/Image.h"
-#include "voxwall/render/WallRenderer.h"
+#include "voxwall/render/RenderParams.h"
+#include "voxwall/render/TileBackend.h"
+#include "voxwall/render/TransferFunction.h"
 #include "voxwall/store/VolumeStore.h"
 #include "voxwall/view/WallPlan.h"
 #include "voxwall/wall/Wall.h"
 
 namespace voxwall::node {
 
+/// How the tiles are drawn: the same for every node of a job.
+struct RenderOptions {
+    render::RenderParams params;
+    double scale = 1.0;         ///< tile pixels are widthPx*scale x heightPx*scale
+    bool fallbackOnly = false;  ///< draw every tile from the fallback volume
+    uint64_t fallbackBudget = uint64_t{1} << 24;  ///< voxels
+    uint64_t textureBytes = UINT64_MAX;           ///< per texture (tile and fallback)
+    std::vector<std::pair<int, int>> tiles;       ///< (col, row) subset; empty: all
+    unsigned loadThreads = 0;                     ///< store reader threads (0: all cores)
+    int repeat = 1;  ///< draws per tile of a plain render; renderMs is the fastest (benchmarks)
+};
+
 struct NodeSetup {
     wall::Wall wall;
     view::PlanOptions plan;
-    render::WallRenderOptions options;  ///< params, scale, fallback budget, texture bytes
+    RenderOptions options;  ///< params, scale, fallback budget, texture bytes
     render::TransferFunction tf;
     std::vector<size_t> tiles;  ///< indices into wall.tiles this node draws
     uint64_t cacheBytes = 0;    ///< BrickCache of decoded bricks on this node (0: none)
@@ -59,8 +73,10 @@ struct TileFrame {
     std::optional<Box3i> box;  ///< level-0 voxels of the texture (nullopt: fallback / no data)
     int64_t voxels = 0;
     double loadMs = 0;    ///< loader time spent on the level drawn (0 when reused)
+    double clipMs = 0;    ///< planning time per tile of the view (0 after the first frame)
     double uploadMs = 0;  ///< 0 when the texture was already resident
-    double renderMs = 0;  ///< draw and read back
+    double renderMs = 0;  ///< the draw (the fastest of options.repeat for a plain render)
+    double readMs = 0;    ///< reading the picture back
     std::vector<std::string> warnings;
     render::Image image;  ///< 8-bit, over the background
 };

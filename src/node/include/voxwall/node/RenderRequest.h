@@ -13,10 +13,31 @@
 
 #include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/NodeRenderer.h"
-#include "voxwall/render/RenderJob.h"
+#include "voxwall/render/GlContext.h"
+#include "voxwall/render/TileBackend.h"
+#include "voxwall/render/TransferFunction.h"
 #include "voxwall/store/Manifest.h"
+#include "voxwall/view/ViewParams.h"
+#include "voxwall/view/WallPlan.h"
+#include "voxwall/wall/Wall.h"
 
 namespace voxwall::node {
+
+/// A whole `voxwall render` (or what a `view` shares with it): the store, the wall and view, the
+/// plan, the TF, how tiles are drawn, and where the outputs go.
+struct RenderJob {
+    std::filesystem::path storeDir;
+    wall::Wall wall;
+    view::ViewParams view;
+    view::PlanOptions plan;
+    render::TransferFunction tf;
+    RenderOptions options;
+    std::filesystem::path outDir;
+    render::GlPlatform platform = render::GlPlatform::Auto;
+    render::Renderer renderer =
+        render::Renderer::Auto;  ///< per node (auto: GL on a hardware device)
+    bool writeTiles = true;      ///< tile_<col>_<row>.png (the mosaics are always written)
+};
 
 /// The render nodes' windows (`voxwall view` on a cluster; `render` opens none).
 struct WindowOptions {
@@ -36,7 +57,7 @@ struct ClusterOptions {
 };
 
 struct RenderRequest {
-    render::RenderJob job;
+    RenderJob job;
     ClusterOptions cluster;
 };
 
@@ -57,12 +78,18 @@ using FrontEnd = std::function<int(FrameTransport& transport, const ClusterInfo&
 /// The NodeRenderer setup of a node that draws `tiles` (indices into request.job.wall.tiles).
 NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles);
 
+/// The indices into wall.tiles of the (col, row) tiles picked (all of them if none is);
+/// ValueError naming a pick that is not a tile of the wall.
+std::vector<size_t> pickedTiles(const wall::Wall& wall,
+                                const std::vector<std::pair<int, int>>& picks);
+
 /// ValueError if the request picks tiles (--tiles): a camera path and an MPI job draw them all.
 void checkAllTiles(const RenderRequest& request);
 
-/// The request in this process, without MPI: one NodeRenderer draws every tile over a
-/// LocalTransport, and ClusterMaster runs the frames, writes the outputs and prints the summary.
-/// Returns the exit code.
+/// The request in this process, without MPI: one NodeRenderer draws every tile (or the picked
+/// ones of a plain render) over a LocalTransport, and ClusterMaster runs the frames (one still
+/// frame that waits for its loads, or the camera path), writes the outputs and prints the
+/// summary. Returns the exit code.
 int runLocalRender(const RenderRequest& request);
 
 }  // namespace voxwall::node

@@ -18,10 +18,10 @@
 // out what the wall shows.
 //
 // A brick that does not decode (corrupt, truncated) makes that tile take the first coarser
-// level that does (render::readLevelOrCoarser) and stay there, with a warning in the batch.
+// level that does (store::readLevelOrCoarser) and stay there, with a warning in the batch.
 //
-// Boxes: each tile's planned box is widened by one voxel of the level on each side (as the
-// WallRenderer does), so trilinear interpolation at a tile's edge matches its neighbour's.
+// Boxes: each tile's planned box is widened by one voxel of the level on each side (as
+// the plain render does), so trilinear interpolation at a tile's edge matches its neighbour's.
 #pragma once
 
 #include <atomic>
@@ -76,7 +76,9 @@ class TileLoader {
     enum class State { Idle, Loading, Prefetching };
 
     /// The store must outlive the loader; its cache (if any) is used and prefetched into.
-    explicit TileLoader(const store::VolumeStore& store, bool prefetch = true);
+    /// threads: reader threads of a read from the cache or after a bad brick (0: all cores).
+    explicit TileLoader(const store::VolumeStore& store, bool prefetch = true,
+                        unsigned threads = 0);
     ~TileLoader();
     TileLoader(const TileLoader&) = delete;
     TileLoader& operator=(const TileLoader&) = delete;
@@ -123,6 +125,7 @@ class TileLoader {
 
     const store::VolumeStore& mStore;
     bool mPrefetch;
+    unsigned mThreads;
     mutable std::mutex mMutex;
     std::condition_variable mCv;
     bool mQuit = false;

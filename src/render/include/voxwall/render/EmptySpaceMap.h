@@ -16,7 +16,6 @@
 #include "voxwall/core/Vec3.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TransferFunction.h"
-#include "voxwall/store/Manifest.h"
 
 namespace voxwall::render {
 
@@ -24,7 +23,6 @@ class EmptySpaceMap {
   public:
     /// Cells of cellSize level-0 voxels over a volume of `dims`, all with range [0, 0].
     EmptySpaceMap(Vec3i dims, Vec3i cellSize);
-    static EmptySpaceMap fromManifest(const store::Manifest& m);
     /// From level-0 samples (x fastest) of the whole volume.
     static EmptySpaceMap fromSamples(Vec3i dims, SampleType type,
                                      std::span<const std::byte> samples, int64_t cellEdge = 16);

@@ -17,7 +17,6 @@
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/Vec3.h"
 #include "voxwall/render/RenderParams.h"
-#include "voxwall/store/VolumeStore.h"
 
 namespace voxwall::render {
 
@@ -28,8 +27,6 @@ class VolumeTexture {
     /// out of memory).
     VolumeTexture(SampleType type, int level, const Box3i& box, Vec3i volumeDims,
                   std::span<const std::byte> samples);
-    VolumeTexture(const store::LevelVolume& v, Vec3i volumeDims)
-        : VolumeTexture(v.sampleType, v.level, v.box, volumeDims, v.data) {}
     ~VolumeTexture();
     VolumeTexture(VolumeTexture&&) noexcept;
     VolumeTexture& operator=(VolumeTexture&&) noexcept;
