@@ -9,9 +9,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -75,6 +79,22 @@ struct Fd {
 
 }  // namespace
 
+double forkedTimeoutSeconds(const char* library) {
+    std::string name = "VOXWALL_";
+    for (const char* c = library; *c; ++c)
+        name += std::isalnum(static_cast<unsigned char>(*c))
+                    ? char(std::toupper(static_cast<unsigned char>(*c)))
+                    : '_';
+    name += "_TIMEOUT";
+    const char* v = std::getenv(name.c_str());
+    if (!v || !*v) return kForkedTimeoutDefault;
+    char* end = nullptr;
+    const double s = std::strtod(v, &end);
+    if (end == v || *end != '\0' || !(s > 0) || !std::isfinite(s))
+        fail<ValueError>(name, "not a positive number of seconds: '{}'", v);
+    return s;
+}
+
 void ForkedChannel::progress(uint32_t index) {
     send('P', std::as_bytes(std::span(&index, 1)));
 }
@@ -93,6 +113,7 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
                                  const std::function<std::vector<std::byte>(ForkedChannel&)>& work,
                                  std::span<std::byte> into,
                                  const std::function<std::optional<fs::path>()>& blame) {
+    const double timeout = forkedTimeoutSeconds(library);  // before the fork: errors here
     int msg[2], err[2];
     if (::pipe2(msg, O_CLOEXEC) != 0)
         fail<RuntimeError>(whole, "cannot create a pipe: {}", std::strerror(errno));
@@ -146,6 +167,12 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
     bool haveResult = false;
     std::optional<std::pair<int, std::string>> childError;
     std::optional<uint32_t> current;
+    // A child silent for `timeout` seconds (no message, no stderr) is hung: killed, an error.
+    using Clock = std::chrono::steady_clock;
+    const auto quiet = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(std::min(timeout, 1e7)));
+    auto deadline = Clock::now() + quiet;
+    bool timedOut = false;
     auto finishMessage = [&] {
         if (type == 'P' && payload.size() == 4) {
             uint32_t i;
@@ -165,10 +192,19 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
     };
     while (msgRead.fd >= 0 || errRead.fd >= 0) {
         pollfd fds[2] = {{msgRead.fd, POLLIN, 0}, {errRead.fd, POLLIN, 0}};
-        if (::poll(fds, 2, -1) < 0) {
+        const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
+        if (left.count() <= 0) {
+            ::kill(pid, SIGKILL);
+            timedOut = true;
+            break;
+        }
+        const int ready = ::poll(fds, 2, int(std::min<int64_t>(left.count(), 1 << 30)));
+        if (ready < 0) {
             if (errno == EINTR) continue;
             break;
         }
+        if (ready == 0) continue;
+        deadline = Clock::now() + quiet;
         if (errRead.fd >= 0 && (fds[1].revents & (POLLIN | POLLHUP | POLLERR))) {
             char buf[4096];
             const ssize_t n = ::read(errRead.fd, buf, sizeof buf);
@@ -215,6 +251,13 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
     if (childError) rethrow(childError->first, childError->second);
+    if (timedOut) {
+        fs::path file = current && *current < items.size() ? items[*current] : whole;
+        fail<FormatError>(file,
+                          "{} was stopped after {} s without progress reading it (a hang in {}?; "
+                          "VOXWALL_{}_TIMEOUT sets the limit)",
+                          library, timeout, library, library);
+    }
     if (haveResult && WIFEXITED(status) && WEXITSTATUS(status) == 0) return result;
     fs::path file = current && *current < items.size() ? items[*current] : whole;
     if (!(current && *current < items.size()) && blame)

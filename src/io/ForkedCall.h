@@ -38,11 +38,17 @@ class ForkedChannel {
     int mFd;
 };
 
+/// Seconds a forked child may go without a message or stderr output before it is killed as hung:
+/// the environment's VOXWALL_<LIBRARY>_TIMEOUT (e.g. VOXWALL_GDCM_TIMEOUT), else the default.
+inline constexpr double kForkedTimeoutDefault = 120;
+double forkedTimeoutSeconds(const char* library);
+
 /// Runs work(channel) in a forked child and returns the bytes it returned; with `into` of that
 /// exact size they are written there instead (and an empty vector is returned). A voxwall::Error
 /// thrown in the child is thrown here again, same class and message. A child that dies (a signal,
 /// or an exit without a result) gives FormatError naming items[its last progress], or `whole`
-/// before any (or what `blame`, called then, finds); `library` names what crashed ("GDCM").
+/// before any (or what `blame`, called then, finds); `library` names what crashed ("GDCM"). A
+/// child silent for forkedTimeoutSeconds(library) is killed (SIGKILL): FormatError, one line.
 std::vector<std::byte> runForked(
     const std::vector<std::filesystem::path>& items, const std::filesystem::path& whole,
     const char* library, const std::function<std::vector<std::byte>(ForkedChannel&)>& work,

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <vector>
 
+#include "Resolution.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -31,6 +32,8 @@ struct PngJob {
     int bitDepth = 0, colorType = 0, channels = 0;
     png_uint_32 ppmX = 0, ppmY = 0;
     int physUnit = -1;
+    png_color palette[256] = {};
+    int paletteSize = 0;
     // decode
     png_bytep* rows = nullptr;
 };
@@ -65,7 +68,16 @@ bool runPng(PngJob& job, bool decode) {
     job.channels = png_get_channels(job.png, job.info);
     int unit = 0;
     if (png_get_pHYs(job.png, job.info, &job.ppmX, &job.ppmY, &unit)) job.physUnit = unit;
+    png_colorp pal = nullptr;
+    int palSize = 0;
+    if (job.colorType == PNG_COLOR_TYPE_PALETTE &&
+        png_get_PLTE(job.png, job.info, &pal, &palSize) && pal && palSize > 0) {
+        job.paletteSize = palSize > 256 ? 256 : palSize;
+        std::memcpy(job.palette, pal, size_t(job.paletteSize) * sizeof(png_color));
+    }
     if (!decode) return true;
+    if (job.colorType == PNG_COLOR_TYPE_PALETTE && job.bitDepth < 8)
+        png_set_packing(job.png);  // one index per byte
     if (job.colorType == PNG_COLOR_TYPE_GRAY && job.bitDepth < 8)
         png_set_expand_gray_1_2_4_to_8(job.png);
     if (job.bitDepth == 16) {
@@ -99,9 +111,31 @@ void openPng(const fs::path& file, PngResult& r) {
     std::rewind(r.job.fp);
 }
 
+// Palette (indexed colour) PNGs, all here: a palette whose every entry is grey (r = g = b) reads as
+// 8-bit grey, each index replaced by its entry; a colour palette is refused until colour channels
+// are read. With `indices` empty it only checks; otherwise `indices` (one byte per pixel, as
+// decoded with png_set_packing) become the grey values.
+void paletteToGrey(const fs::path& file, const PngJob& j, std::span<std::byte> indices) {
+    if (j.paletteSize == 0) fail<FormatError>(file, "palette PNG without a palette (PLTE)");
+    for (int i = 0; i < j.paletteSize; ++i) {
+        const png_color& c = j.palette[i];
+        if (c.red != c.green || c.red != c.blue)
+            fail<FormatError>(file,
+                              "colour palette PNG (entry {} is {},{},{}) is not supported; only "
+                              "grey palettes (r = g = b) are read",
+                              i, c.red, c.green, c.blue);
+    }
+    for (std::byte& b : indices) {
+        const int idx = int(b);
+        if (idx >= j.paletteSize)
+            fail<FormatError>(file, "palette index {} past the palette's {} entries", idx,
+                              j.paletteSize);
+        b = std::byte(j.palette[idx].red);
+    }
+}
+
 SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
-    if (j.colorType == PNG_COLOR_TYPE_PALETTE)
-        fail<FormatError>(file, "palette (indexed colour) PNG is not supported");
+    if (j.colorType == PNG_COLOR_TYPE_PALETTE) paletteToGrey(file, j, {});
     if (j.channels > 1) {
         if (channel < 0)
             fail<FormatError>(file, "{} PNG ({} channels): choose one with --channel N (0..{})",
@@ -127,8 +161,12 @@ SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
     l.width = j.width;
     l.height = j.height;
     l.type = j.bitDepth == 16 ? ScalarType::UInt16 : ScalarType::UInt8;
-    if (j.physUnit == PNG_RESOLUTION_METER && j.ppmX > 0 && j.ppmY > 0)
-        l.spacing = std::array<double, 3>{1000.0 / j.ppmX, 1000.0 / j.ppmY, 1.0};
+    // pHYs in pixels per metre (Resolution.h: 72/96 dpi are display defaults, not a size).
+    if (j.physUnit == PNG_RESOLUTION_METER) {
+        const auto x = pixelSizeMm(j.ppmX, ResolutionUnit::Metre);
+        const auto y = pixelSizeMm(j.ppmY, ResolutionUnit::Metre);
+        if (x && y) l.spacing = std::array<double, 3>{*x, *y, 1.0};
+    }
     return l;
 }
 
@@ -178,6 +216,8 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
     }
     r.job.rows = rows.data();
     if (!runPng(r.job, true)) fail<FormatError>(file, "corrupt or truncated PNG: {}", r.job.error);
+    if (r.job.colorType == PNG_COLOR_TYPE_PALETTE)
+        paletteToGrey(file, r.job, dst.first(w * size_t(l.height)));
     if (ch > 1)
         for (size_t i = 0; i < w * size_t(l.height); ++i)
             std::memcpy(dst.data() + i * bytes, pixels.data() + (i * ch + size_t(mChannel)) * bytes,

@@ -67,7 +67,7 @@ bool naturalLess(const std::string& a, const std::string& b) {
 
 std::vector<fs::path> listSlices(const fs::path& folder,
                                  const std::function<bool(const fs::path&)>& accept,
-                                 const std::string& what) {
+                                 const std::string& what, bool numberedSequence) {
     std::vector<fs::path> files;
     std::error_code ec;
     fs::directory_iterator it(folder, ec);
@@ -82,6 +82,7 @@ std::vector<fs::path> listSlices(const fs::path& folder,
     std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
         return naturalLess(a.filename().string(), b.filename().string());
     });
+    if (!numberedSequence) return files;
     // A numbered sequence (same prefix and suffix around a number) must have no gaps.
     std::vector<Numbered> nums;
     for (const auto& f : files) {

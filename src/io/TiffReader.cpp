@@ -10,6 +10,7 @@
 #include <fstream>
 #include <mutex>
 
+#include "Resolution.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -138,8 +139,8 @@ struct PageLayout {
 };
 
 // Voxel size, where the file records one: ImageJ stacks (pixels per ImageJ unit, "spacing=" for
-// z, in ImageJ's unit, usually microns), or a centimetre ResolutionUnit (converted to mm). Inch
-// resolutions are left alone: they are nearly always display DPI, not voxel sizes.
+// z, in ImageJ's unit, usually microns), else X/YResolution in inch or centimetre units by the
+// rule PNG follows too (Resolution.h: 72 and 96 dpi are display defaults, not voxel sizes).
 std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
     float xr = 0, yr = 0;
     uint16_t unit = RESUNIT_INCH;
@@ -157,8 +158,12 @@ std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
         if (haveRes) return std::array<double, 3>{1.0 / xr, 1.0 / yr, z};
         return std::array<double, 3>{1.0, 1.0, z};
     }
-    if (haveRes && unit == RESUNIT_CENTIMETER)
-        return std::array<double, 3>{10.0 / xr, 10.0 / yr, 1.0};
+    if (!haveRes) return std::nullopt;
+    const ResolutionUnit u = unit == RESUNIT_CENTIMETER ? ResolutionUnit::Centimetre
+                             : unit == RESUNIT_INCH     ? ResolutionUnit::Inch
+                                                        : ResolutionUnit::None;
+    const auto x = pixelSizeMm(xr, u), y = pixelSizeMm(yr, u);
+    if (x && y) return std::array<double, 3>{*x, *y, 1.0};
     return std::nullopt;
 }
 

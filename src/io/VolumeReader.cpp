@@ -57,11 +57,12 @@ std::string canonicalFormat(const std::string& given) {
 
 std::string detectFile(const fs::path& path) {
     const std::string name = lower(path.filename().string());
+    // "DICM" at byte 128 first: a dual-format file's preamble may begin with TIFF magic.
+    if (DicomSeriesReader::looksLike(path)) return "dicom";
     if (endsWith(name, ".nrrd") || endsWith(name, ".nhdr") || NrrdReader::looksLike(path))
         return "nrrd";
     if (TiffReader::looksLike(path)) return "tiff";
     if (PngSliceCodec::looksLike(path)) return "png";
-    if (DicomSeriesReader::looksLike(path)) return "dicom";
     if (endsWith(name, ".nii") || endsWith(name, ".nii.gz") || endsWith(name, ".hdr") ||
         endsWith(name, ".hdr.gz") || endsWith(name, ".img") || endsWith(name, ".img.gz") ||
         NiftiReader::looksLike(path))

@@ -125,9 +125,9 @@ TEST(HostileInputCli, AFifoInputIsExit3AtOnce) {
 TEST(HostileInputCli, AGdcmAbortIsExit4NamingTheFile) {
     CliTempDir t;
     // An RT Dose without Number of Frames: GDCM asserts and aborts (this was exit 134, with
-    // GDCM's assertion on stderr).
+    // GDCM's assertion on stderr); now refused by the scan before GDCM reads the image.
     write(t / "dose.dcm", hostile::rtDoseWithoutNumberOfFrames());
-    expectRefused(t, t / "dose.dcm", "", 4, "GDCM crashed");
+    expectRefused(t, t / "dose.dcm", "", 4, "without Number of Frames");
     fs::create_directories(t / "series");
     write(t / "series/dose.dcm", hostile::rtDoseWithoutNumberOfFrames());
     expectRefused(t, t / "series", "", 4, "series/dose.dcm");

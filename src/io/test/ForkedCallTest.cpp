@@ -2,6 +2,8 @@
 // (abort, segfault) becomes a one-line FormatError naming the file it was on.
 #include "../ForkedCall.h"
 
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdlib>
 
@@ -89,6 +91,31 @@ TEST(ForkedCall, AChildsDeathNamesTheFileItWasOn) {
                       [](ForkedChannel&) -> std::vector<std::byte> { std::_Exit(0); });
         },
         "/data", "without a result");
+}
+
+// A hang inside the library (here a child that never returns: the stand-in for a GDCM loop on a
+// crafted file) ends with one line once the child has been silent for VOXWALL_<LIB>_TIMEOUT s.
+TEST(ForkedCall, AHungChildIsKilledAfterTheTimeout) {
+    ::setenv("VOXWALL_LIB_TIMEOUT", "0.2", 1);
+    expectError<FormatError>(
+        [] {
+            runForked(kItems, "/data", "lib", [](ForkedChannel& ch) -> std::vector<std::byte> {
+                ch.progress(2);
+                for (;;) ::pause();
+            });
+        },
+        "/data/c.dcm", "lib was stopped after 0.2 s without progress");
+    // A child that answers in time is not touched by the limit (a generous one: no timed test).
+    ::setenv("VOXWALL_LIB_TIMEOUT", "60", 1);
+    const auto r = runForked(kItems, "/data", "lib", [](ForkedChannel& ch) {
+        for (uint32_t i = 0; i < 3; ++i) ch.progress(i);
+        return std::vector<std::byte>{std::byte(9)};
+    });
+    EXPECT_EQ(r, std::vector<std::byte>{std::byte(9)});
+    ::setenv("VOXWALL_LIB_TIMEOUT", "soon", 1);
+    expectError<ValueError>([] { forkedTimeoutSeconds("lib"); }, "VOXWALL_LIB_TIMEOUT", "soon");
+    ::unsetenv("VOXWALL_LIB_TIMEOUT");
+    EXPECT_EQ(forkedTimeoutSeconds("lib"), kForkedTimeoutDefault);
 }
 
 }  // namespace

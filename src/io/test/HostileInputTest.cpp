@@ -221,16 +221,17 @@ TEST(HostileInput, WindowsOverFloat64NearTheLimitsStayFinite) {
 TEST(HostileInput, GdcmAbortingOnAFileIsAnErrorNamingIt) {
     TempDir d;
     // GDCM asserts on this RT Dose (no Number of Frames) and aborts: it used to end the process
-    // with SIGABRT (exit 134). GDCM now runs in a forked child.
+    // with SIGABRT (exit 134). GDCM now runs in a forked child (a signal there is one line:
+    // ForkedCallTest), and the scan refuses this file before GDCM reads its image.
     const fs::path p = d / "dose.dcm";
     write(p, hostile::rtDoseWithoutNumberOfFrames());
-    expectError<FormatError>([&] { openVolume(p, {}); }, p, "GDCM crashed");
+    expectError<FormatError>([&] { openVolume(p, {}); }, p, "without Number of Frames");
     // The same in a folder: the message names the file, not only the folder.
     const fs::path dir = d / "series";
     fs::create_directories(dir);
     write(dir / "dose.dcm", hostile::rtDoseWithoutNumberOfFrames());
     expectError<FormatError>([&] { openVolume(dir, withFormat("dicom")); }, dir / "dose.dcm",
-                             "SIGABRT");
+                             "an incomplete RT Dose");
 }
 
 }  // namespace

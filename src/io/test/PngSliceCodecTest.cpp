@@ -11,7 +11,8 @@ namespace {
 
 // Writes a PNG of the given colour type and depth; samples as 16-bit values, packed by libpng.
 void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int depth,
-              const std::vector<uint16_t>& samples, uint32_t ppm = 0, bool interlaced = false) {
+              const std::vector<uint16_t>& samples, uint32_t ppm = 0, bool interlaced = false,
+              std::vector<png_color> palette = {{0, 0, 0}, {255, 255, 255}}) {
     FILE* fp = std::fopen(p.c_str(), "wb");
     ASSERT_TRUE(fp);
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
@@ -22,8 +23,7 @@ void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int dept
                  interlaced ? PNG_INTERLACE_ADAM7 : PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (colorType == PNG_COLOR_TYPE_PALETTE) {
-        png_color pal[2] = {{0, 0, 0}, {255, 255, 255}};
-        png_set_PLTE(png, info, pal, 2);
+        png_set_PLTE(png, info, palette.data(), int(palette.size()));
     }
     if (ppm) png_set_pHYs(png, info, ppm, ppm * 2, PNG_RESOLUTION_METER);
     png_write_info(png, info);
@@ -84,6 +84,53 @@ TEST(PngSliceCodec, Gray16And8FoldersWithSpacing) {
     EXPECT_EQ(readAllAs<uint8_t>(*r8, 4), expected8);
 }
 
+// Issue 15 item 9: ImageMagick and GIMP save grey images with few levels as palette PNGs (here a
+// 4-bit palette of 16 non-linear grey levels, and an 8-bit one): read as 8-bit grey.
+TEST(PngSliceCodec, GreyPalettesReadAsGrey) {
+    TempDir dir;
+    std::vector<png_color> pal16;
+    for (int i = 0; i < 16; ++i) {
+        const auto g = png_byte((i * i) % 251);
+        pal16.push_back({g, g, g});
+    }
+    std::vector<uint16_t> idx(5 * 3);
+    std::vector<uint8_t> expected;
+    for (size_t i = 0; i < idx.size(); ++i) {
+        idx[i] = uint16_t((i * 7) % 16);
+        expected.push_back(uint8_t((idx[i] * idx[i]) % 251));
+    }
+    writePng(dir / "p4.png", 5, 3, PNG_COLOR_TYPE_PALETTE, 4, idx, 0, false, pal16);
+    auto r = openVolume(dir / "p4.png", {});
+    EXPECT_EQ(r->info().sampleType, SampleType::UInt8);
+    EXPECT_EQ(readAllAs<uint8_t>(*r), expected);
+    writePng(dir / "p8.png", 5, 3, PNG_COLOR_TYPE_PALETTE, 8, idx, 0, true, pal16);  // Adam7
+    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "p8.png", {})), expected);
+    // An index past the palette (libpng accepts it) is an error, not a guess.
+    writePng(dir / "short.png", 2, 1, PNG_COLOR_TYPE_PALETTE, 8, {0, 3}, 0, false,
+             {{0, 0, 0}, {9, 9, 9}});
+    expectError<FormatError>([&] { readAll(*openVolume(dir / "short.png", {})); },
+                             dir / "short.png", "palette index 3 past the palette's 2 entries");
+}
+
+// Issue 15 item 8: pHYs follows the rule TIFF follows (Resolution.h). libpng, GIMP and ImageMagick
+// write 2835 pixels/m (72 dpi) or 3780 (96 dpi) by default: display defaults, spacing unknown
+// (1), where it used to become 0.35 mm; a microscope's 4000/m (0.25 mm) is physical.
+TEST(PngSliceCodec, DisplayDpiIsNoSpacing) {
+    TempDir dir;
+    for (const uint32_t ppm : {2835u, 3780u}) {
+        const fs::path p = dir / fmt::format("d{}.png", ppm);
+        // writePng's y is 2 * ppm (144/192 dpi): one display default axis makes both unknown.
+        writePng(p, 2, 1, PNG_COLOR_TYPE_GRAY, 8, {1, 2}, ppm);
+        EXPECT_EQ(openVolume(p, {})->info().spacing, (std::array<double, 3>{1, 1, 1})) << p;
+    }
+    writePng(dir / "m.png", 2, 1, PNG_COLOR_TYPE_GRAY, 8, {1, 2}, 1417);  // 36 dpi and 72 dpi
+    EXPECT_EQ(openVolume(dir / "m.png", {})->info().spacing, (std::array<double, 3>{1, 1, 1}));
+    writePng(dir / "um.png", 2, 1, PNG_COLOR_TYPE_GRAY, 8, {1, 2}, 200000);  // 5 um, 2.5 um
+    const auto sp = openVolume(dir / "um.png", {})->info().spacing;
+    EXPECT_DOUBLE_EQ(sp[0], 0.005);
+    EXPECT_DOUBLE_EQ(sp[1], 0.0025);
+}
+
 TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     TempDir dir;
     std::vector<uint16_t> il(13 * 9);
@@ -111,9 +158,10 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
 TEST(PngSliceCodec, Errors) {
     TempDir dir;
     fs::create_directories(dir / "pal");
-    writePng(dir / "pal" / "p1.png", 2, 2, PNG_COLOR_TYPE_PALETTE, 1, {0, 1, 1, 0});
+    writePng(dir / "pal" / "p1.png", 2, 2, PNG_COLOR_TYPE_PALETTE, 1, {0, 1, 1, 0}, 0, false,
+             {{0, 0, 0}, {255, 0, 0}});
     expectError<FormatError>([&] { openVolume(dir / "pal", {}); }, dir / "pal" / "p1.png",
-                             "palette");
+                             "colour palette PNG (entry 1 is 255,0,0) is not supported");
     // Different sizes, different types.
     fs::create_directories(dir / "mix");
     writePng(dir / "mix" / "a1.png", 2, 2, PNG_COLOR_TYPE_GRAY, 8, {1, 2, 3, 4});

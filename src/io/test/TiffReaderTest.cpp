@@ -182,6 +182,35 @@ TEST(TiffReader, Folder8BitNaturalOrderAndSpacing) {
     EXPECT_EQ(readAllAs<uint8_t>(*r, 5), expected);
 }
 
+// Issue 15 item 8: X/YResolution by the rule PNG's pHYs follows (Resolution.h): 72 and 96 dpi
+// (what ImageMagick, GIMP and scanners' drivers write by default) are display resolutions, spacing
+// unknown (1); other inch and centimetre resolutions are physical; no unit is aspect only.
+TEST(TiffReader, ResolutionRuleSharedWithPng) {
+    TempDir dir;
+    struct Case {
+        float xres, yres;
+        uint16_t unit;
+        std::array<double, 3> spacing;
+    };
+    const Case cases[] = {
+        {72, 72, RESUNIT_INCH, {1, 1, 1}},
+        {96, 96, RESUNIT_INCH, {1, 1, 1}},
+        {28.35f, 28.35f, RESUNIT_CENTIMETER, {1, 1, 1}},  // 72 dpi written per centimetre
+        {254, 127, RESUNIT_INCH, {0.1, 0.2, 1}},          // a 254 dpi film scan: 0.1 mm
+        {40, 20, RESUNIT_CENTIMETER, {0.25, 0.5, 1}},
+        {300, 300, RESUNIT_NONE, {1, 1, 1}},
+    };
+    for (const Case& c : cases) {
+        TiffSpec s;
+        s.width = 2, s.height = 1;
+        s.xres = c.xres, s.yres = c.yres, s.resUnit = c.unit;
+        const fs::path p = dir / fmt::format("r{}-{}.tif", c.xres, c.unit);
+        writeTiff(p, s, {{1, 2}});
+        const auto sp = openVolume(p, {})->info().spacing;
+        for (int a = 0; a < 3; ++a) EXPECT_NEAR(sp[size_t(a)], c.spacing[size_t(a)], 1e-6) << p;
+    }
+}
+
 TEST(TiffReader, RgbNeedsChannelContigAndSeparate) {
     TempDir dir;
     for (bool separate : {false, true}) {

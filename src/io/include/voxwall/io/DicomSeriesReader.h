@@ -34,6 +34,7 @@ class DicomSeriesReader final : public SourceReader {
 
     struct Slice {
         std::filesystem::path file;
+        uint32_t frame = 0;  // of a multi-frame file
         double slope = 1, intercept = 0;
     };
     std::filesystem::path mInput;
@@ -42,6 +43,7 @@ class DicomSeriesReader final : public SourceReader {
     SourceInfo mInfo;
     ScalarType mStored = ScalarType::UInt16;  // sample type in the files
     int mChannels = 1, mChannel = 0;
+    uint32_t mFramesPerFile = 1;    // frames of the (one) multi-frame file, else 1
     bool mPerSliceRescale = false;  // samples become float32 values
     std::vector<char> mBuffer;
     LazyBuffer mCache;  // decoded slices [mCacheZ0, mCacheZ0 + mCacheCount)

@@ -18,10 +18,13 @@ namespace voxwall::io {
 bool naturalLess(const std::string& a, const std::string& b);
 
 /// Non-hidden regular files of `folder` that `accept` takes, naturally sorted; FormatError when
-/// there are none ("no `what` files") or the numbered sequence has a gap.
+/// there are none ("no `what` files") or, with `numberedSequence`, the numbered sequence has a
+/// gap. Formats whose files say where they lie (DICOM: Image Position) pass false: their names
+/// (1, 5, 9 ... from a PACS export) order nothing.
 std::vector<std::filesystem::path> listSlices(
     const std::filesystem::path& folder,
-    const std::function<bool(const std::filesystem::path&)>& accept, const std::string& what);
+    const std::function<bool(const std::filesystem::path&)>& accept, const std::string& what,
+    bool numberedSequence = true);
 
 /// What one slice file holds.
 struct SliceLayout {
