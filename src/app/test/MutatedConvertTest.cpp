@@ -22,8 +22,8 @@ void writeFile(const fs::path& p, const std::vector<std::byte>& b) {
 // Returns how many mutants converted.
 int mutateAndConvert(const TempDir& dir, const std::string& name,
                      const std::vector<std::byte>& seed, const std::string& format,
-                     std::mt19937& rng) {
-    EXPECT_FALSE(seed.empty());
+                     std::mt19937& rng, int iterations = mutation::mutationCount()) {
+    EXPECT_FALSE(seed.empty()) << name;
     if (seed.empty()) return 0;
     io::ReaderOptions o;
     o.format = format;
@@ -32,7 +32,6 @@ int mutateAndConvert(const TempDir& dir, const std::string& name,
     opt.quiet = true;
     opt.force = true;
     int converted = 0, failed = 0;
-    const int iterations = mutation::mutationCount();
     for (int iter = 0; iter < iterations; ++iter) {
         const auto b = mutation::mutant(seed, iter, rng);
         const fs::path p = dir.path / fmt::format("{}-{}", iter, name);
@@ -77,6 +76,19 @@ TEST(MutatedConvert, EveryFormatConvertsOrFailsCleanly) {
         0);
     mutateAndConvert(dir, "a.png", pngFile(dir.path), "png", rng);
     EXPECT_GT(mutateAndConvert(dir, "a.dcm", dicomFile(dir.path), "dicom", rng), 0);
+    // DICOM as other writers encode it (issue 15): implicit VR, big endian and a multi-frame RT
+    // Dose open and convert; encapsulated (JPEG-LS, 12 of 16 bits) only fails cleanly. A quarter
+    // of the mutants each (two GDCM forks per mutant).
+    const int some = std::max(10, mutationCount() / 4);
+    using TS = gdcm::TransferSyntax;
+    EXPECT_GT(mutateAndConvert(dir, "i.dcm", dicomFile(dir.path, TS::ImplicitVRLittleEndian),
+                               "dicom", rng, some),
+              0);
+    EXPECT_GT(mutateAndConvert(dir, "b.dcm", dicomFile(dir.path, TS::ExplicitVRBigEndian), "dicom",
+                               rng, some),
+              0);
+    EXPECT_GT(mutateAndConvert(dir, "m.dcm", multiFrameDicomFile(), "dicom", rng, some), 0);
+    mutateAndConvert(dir, "j.dcm", dicomFile(dir.path, TS::JPEGLSLossless, 12), "dicom", rng, some);
 }
 
 }  // namespace

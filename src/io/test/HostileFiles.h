@@ -191,7 +191,8 @@ inline std::string u16(uint16_t v) {
 /// An RT Dose (explicit VR little endian) with a Grid Frame Offset Vector of two frames but no
 /// Number of Frames: Debian's GDCM 3.0 asserts on it (gdcmAttribute.h: Tag(0028,0008) ==
 /// de.GetTag()) and aborts the process.
-inline Bytes rtDoseWithoutNumberOfFrames() {
+/// With `numberOfFrames`, the same file made valid (Number of Frames 2): a multi-frame RT Dose.
+inline Bytes rtDoseWithoutNumberOfFrames(bool numberOfFrames = false) {
     using detail::element;
     using detail::u16;
     const std::string sop = "1.2.840.10008.5.1.4.1.1.481.2";
@@ -214,6 +215,7 @@ inline Bytes rtDoseWithoutNumberOfFrames() {
     element(b, 0x20, 0x37, "DS", "1\\0\\0\\0\\1\\0");
     element(b, 0x28, 2, "US", u16(1));
     element(b, 0x28, 4, "CS", "MONOCHROME2");
+    if (numberOfFrames) element(b, 0x28, 8, "IS", "2");
     element(b, 0x28, 9, "AT", u16(0x3004) + u16(0x000c));
     element(b, 0x28, 0x10, "US", u16(4));
     element(b, 0x28, 0x11, "US", u16(4));

@@ -9,12 +9,12 @@ namespace voxwall::io::test {
 namespace {
 
 void mutateAndRead(const TempDir& dir, const std::string& name, const std::vector<std::byte>& seed,
-                   const std::string& format, std::mt19937& rng) {
-    ASSERT_FALSE(seed.empty());
+                   const std::string& format, std::mt19937& rng,
+                   int iterations = mutation::mutationCount()) {
+    ASSERT_FALSE(seed.empty()) << name;
     ReaderOptions o;
     o.format = format;
     int ok = 0, failed = 0;
-    const int iterations = mutation::mutationCount();
     for (int iter = 0; iter < iterations; ++iter) {
         const auto b = mutation::mutant(seed, iter, rng);
         const fs::path p = dir / fmt::format("{}-{}", iter, name);
@@ -54,6 +54,17 @@ TEST(MutatedInput, EveryFormatFailsCleanly) {
     mutateAndRead(dir, "u.tif", tiffFile(dir.path(), false, COMPRESSION_NONE), "tiff", rng);
     mutateAndRead(dir, "a.png", pngFile(dir.path()), "png", rng);
     mutateAndRead(dir, "a.dcm", dicomFile(dir.path()), "dicom", rng);
+    // DICOM as other writers encode it (issue 15): implicit VR, big endian, encapsulated (RLE,
+    // JPEG-LS with Bits Stored 12), a multi-frame RT Dose; a quarter of the mutants each (each
+    // mutant costs two GDCM forks), VOXWALL_MUTATIONS=N for more.
+    const int some = std::max(10, mutationCount() / 4);
+    using TS = gdcm::TransferSyntax;
+    mutateAndRead(dir, "i.dcm", dicomFile(dir.path(), TS::ImplicitVRLittleEndian), "dicom", rng,
+                  some);
+    mutateAndRead(dir, "b.dcm", dicomFile(dir.path(), TS::ExplicitVRBigEndian), "dicom", rng, some);
+    mutateAndRead(dir, "r.dcm", dicomFile(dir.path(), TS::RLELossless), "dicom", rng, some);
+    mutateAndRead(dir, "j.dcm", dicomFile(dir.path(), TS::JPEGLSLossless, 12), "dicom", rng, some);
+    mutateAndRead(dir, "m.dcm", multiFrameDicomFile(), "dicom", rng, some);
 }
 
 }  // namespace

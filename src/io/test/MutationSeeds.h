@@ -3,11 +3,14 @@
 #pragma once
 
 #include <gdcmAttribute.h>
+#include <gdcmImageChangeTransferSyntax.h>
 #include <gdcmImageWriter.h>
 #include <gdcmTrace.h>
 #include <png.h>
 #include <tiffio.h>
 #include <zlib.h>
+
+#include "HostileFiles.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -107,28 +110,51 @@ inline std::vector<std::byte> pngFile(const fs::path& dir) {
     return readFileBytes(p);
 }
 
-inline std::vector<std::byte> dicomFile(const fs::path& dir) {
+/// A small CT image (int16, 8x6) in transfer syntax `ts` (default explicit VR little endian;
+/// implicit VR, explicit big endian, and encapsulated ones via GDCM's transcoder) with Bits Stored
+/// `bitsStored`.
+inline std::vector<std::byte> dicomFile(
+    const fs::path& dir,
+    gdcm::TransferSyntax::TSType ts = gdcm::TransferSyntax::ExplicitVRLittleEndian,
+    unsigned short bitsStored = 16) {
     gdcm::Trace::WarningOff();
-    const fs::path p = dir / "seed.dcm";
+    const fs::path p =
+        dir / ("seed-" + std::to_string(int(ts)) + "-" + std::to_string(bitsStored) + ".dcm");
     gdcm::ImageWriter w;
     gdcm::Image& im = w.GetImage();
     im.SetNumberOfDimensions(2);
     im.SetDimension(0, 8);
     im.SetDimension(1, 6);
-    im.SetPixelFormat(gdcm::PixelFormat(gdcm::PixelFormat::INT16));
+    im.SetPixelFormat(gdcm::PixelFormat(1, 16, bitsStored, bitsStored - 1, 1));
     im.SetPhotometricInterpretation(gdcm::PhotometricInterpretation::MONOCHROME2);
     im.SetIntercept(-1024);
     std::vector<int16_t> px(48);
-    for (size_t i = 0; i < px.size(); ++i) px[i] = int16_t(i * 40 - 900);
+    for (size_t i = 0; i < px.size(); ++i) px[i] = int16_t(int(i % 97) * 40 - 900);
     gdcm::DataElement pd(gdcm::Tag(0x7fe0, 0x0010));
     pd.SetByteValue(reinterpret_cast<const char*>(px.data()), uint32_t(px.size() * 2));
     im.SetDataElement(pd);
     gdcm::Attribute<0x0008, 0x0016> sop;
     sop.SetValue("1.2.840.10008.5.1.4.1.1.2");
     w.GetFile().GetDataSet().Replace(sop.GetAsDataElement());
+    if (ts != gdcm::TransferSyntax::ExplicitVRLittleEndian) {
+        gdcm::ImageChangeTransferSyntax change;
+        change.SetTransferSyntax(ts);
+        change.SetInput(im);
+        if (!change.Change()) return {};
+        w.SetImage(change.GetOutput());
+    }
     w.SetFileName(p.c_str());
-    w.Write();
+    if (!w.Write()) return {};
     return readFileBytes(p);
+}
+
+/// A multi-frame RT Dose (2 frames of 4x4, Grid Frame Offset Vector; HostileFiles.h's file with
+/// its Number of Frames).
+inline std::vector<std::byte> multiFrameDicomFile() {
+    const auto b = hostile::rtDoseWithoutNumberOfFrames(true);
+    std::vector<std::byte> out(b.size());
+    std::memcpy(out.data(), b.data(), b.size());
+    return out;
 }
 
 inline std::vector<std::byte> gzipped(const std::vector<std::byte>& in) {
