@@ -54,7 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     io::ReaderOptions options = fuzz::windowFor({}, size);
     options.format = kFormats[f];
     options.volume = f <= 1 ? std::optional<int>(0) : std::nullopt;
-    options.channel = 0;
+    options.channels = {0};
     const uint8_t* file = data + 1;
     size_t fileSize = size - 1;
     if (f == 4) {

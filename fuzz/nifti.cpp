@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         voxwall::io::ReaderOptions o;
         o.format = "nifti";
         o.volume = 0;
-        o.channel = 0;
+        o.channels = {0};
         return o;
     }();
     const bool gz = size >= 2 && data[0] == 0x1f && data[1] == 0x8b;

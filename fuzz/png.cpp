@@ -9,7 +9,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     static const voxwall::io::ReaderOptions options = [] {
         voxwall::io::ReaderOptions o;
         o.format = "png";
-        o.channel = 0;
+        o.channels = {0};
         return o;
     }();
     const auto path = voxwall::fuzz::writeInput({data, size}, "input.png");

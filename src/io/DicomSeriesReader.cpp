@@ -502,15 +502,7 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
     }
     out.channels = l.channels;
     if (out.channels > 1) {
-        if (!options.channel)
-            fail<FormatError>(
-                keyed[0].file,
-                "colour DICOM ({} samples per pixel): choose one with --channel N (0..{})",
-                out.channels, out.channels - 1);
-        out.channel = *options.channel;
-        if (out.channel < 0 || out.channel >= out.channels)
-            fail<ValueError>(keyed[0].file, "--channel {} out of range (0..{})", out.channel,
-                             out.channels - 1);
+        out.channel = requireOneChannel(keyed[0].file, options, out.channels, "colour DICOM");
     }
     out.stored = l.type;
     out.info.dims = {l.width, l.height, int64_t(out.slices.size())};

@@ -227,12 +227,7 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     }
     mChannels = ti->channels;
     if (mChannels > 1) {
-        if (!options.channel)
-            fail<FormatError>(mPath, "RGB data ({} channels): choose one with --channel N (0..{})",
-                              mChannels, mChannels - 1);
-        mChannel = *options.channel;
-        if (mChannel < 0 || mChannel >= mChannels)
-            fail<ValueError>(mPath, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
+        mChannel = requireOneChannel(mPath, options, mChannels, "RGB data");
     }
     mInfo.dims = {d[1], d[2], d[3]};
     mInfo.type = ti->type;

@@ -219,13 +219,8 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
         if (l && *l > 0) mInfo.spacing[size_t(i)] = *l;
     }
     if (mChannels > 1) {
-        if (!options.channel)
-            fail<FormatError>(path,
-                              "RGB/vector data ({} channels): choose one with --channel N (0..{})",
-                              mChannels, mChannels - 1);
-        mChannel = *options.channel;
-        if (mChannel < 0 || mChannel >= mChannels)
-            fail<ValueError>(path, "--channel {} out of range (0..{})", mChannel, mChannels - 1);
+        mChannel = requireOneChannel(path, options, int(std::min<int64_t>(mChannels, 1 << 30)),
+                                     "RGB/vector data");
     }
     int64_t volume = 0;
     if (volumes > 1 && !options.volume)

@@ -312,7 +312,7 @@ bool TiffReader::looksLike(const fs::path& path) {
 }
 
 TiffReader::TiffReader(const fs::path& path, const ReaderOptions& options)
-    : mPath(path), mChannel(options.channel.value_or(-1)) {
+    : mPath(path), mChannel(options.channels.size() == 1 ? options.channels[0] : -1) {
     TIFF* t = openTiff(path);
     mTiff = t;
     try {

@@ -131,6 +131,70 @@ std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOpti
 
 }  // namespace
 
+std::string_view toString(Interpretation i) {
+    switch (i) {
+        case Interpretation::Grey:
+            return "grey";
+        case Interpretation::Rgb:
+            return "rgb";
+        case Interpretation::Rgba:
+            return "rgba";
+        case Interpretation::Multichannel:
+            return "multichannel";
+    }
+    return "?";
+}
+
+std::optional<Interpretation> parseInterpretation(std::string_view name) {
+    for (auto i : {Interpretation::Grey, Interpretation::Rgb, Interpretation::Rgba,
+                   Interpretation::Multichannel})
+        if (name == toString(i)) return i;
+    return std::nullopt;
+}
+
+std::vector<ChannelInfo> defaultChannels(int count, Interpretation i) {
+    VOXWALL_CHECK(count >= 1 && count <= kMaxChannels);
+    using C = std::array<uint8_t, 3>;
+    if (i == Interpretation::Grey && count == 1) return {ChannelInfo{"grey"}};
+    if ((i == Interpretation::Rgb && count == 3) || (i == Interpretation::Rgba && count == 4)) {
+        std::vector<ChannelInfo> c{
+            {"R", C{255, 0, 0}}, {"G", C{0, 255, 0}}, {"B", C{0, 0, 255}}, {"A", C{255, 255, 255}}};
+        c.resize(size_t(count));
+        return c;
+    }
+    static constexpr std::array<C, 6> palette{C{0, 255, 0},   C{255, 0, 255}, C{0, 255, 255},
+                                              C{255, 255, 0}, C{255, 0, 0},   C{0, 0, 255}};
+    std::vector<ChannelInfo> c;
+    for (int k = 0; k < count; ++k)
+        c.push_back({fmt::format("ch{}", k), palette[size_t(k) % palette.size()]});
+    return c;
+}
+
+std::vector<int> selectChannels(const fs::path& file, const ReaderOptions& options, int available) {
+    std::vector<int> out;
+    if (options.channels.empty()) {
+        for (int k = 0; k < available; ++k) out.push_back(k);
+        return out;
+    }
+    for (int k : options.channels) {
+        if (k < 0 || k >= available)
+            fail<ValueError>(file, "--channel {} out of range: the input has {} channel(s) (0..{})",
+                             k, available, available - 1);
+        if (std::find(out.begin(), out.end(), k) != out.end())
+            fail<ValueError>(file, "--channel {} given twice", k);
+        out.push_back(k);
+    }
+    return out;
+}
+
+int requireOneChannel(const fs::path& file, const ReaderOptions& options, int available,
+                      std::string_view what) {
+    if (options.channels.size() != 1)
+        fail<FormatError>(file, "{} ({} channels): choose one with --channel K (0..{})", what,
+                          available, available - 1);
+    return selectChannels(file, options, available)[0];
+}
+
 std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOptions& options) {
     std::error_code ec;
     if (!fs::exists(input, ec)) fail<IoError>(input, "no such file or folder");
@@ -144,7 +208,7 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
         else
             format = folder ? detectFolder(input) : detectFile(input);
     }
-    const int channel = options.channel.value_or(-1);
+    const int channel = options.channels.size() == 1 ? options.channels[0] : -1;
     if (format == "raw") {
         if (folder) return toVolumeReader(rawFolder(input, options), options);
         if (!options.dims) fail<ValueError>(input, "raw input needs --dims X,Y,Z and --type");

@@ -141,6 +141,9 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
     mInfo.dims = si.dims;
     mInfo.spacing = si.spacing;
     mInfo.format = si.format;
+    VOXWALL_CHECK(si.channelCount() >= 1 && si.channelCount() <= kMaxChannels);
+    mInfo.channels = si.channels;
+    mInfo.interpretation = si.interpretation;
     checkDims(mSource->source(), si.dims);
     const std::string sliceName =
         fmt::format("{}x{} {}", si.dims.x, si.dims.y, scalarTypeName(si.type));
@@ -200,7 +203,7 @@ void WindowedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> 
         return;
     }
     const SourceInfo& si = mSource->info();
-    const size_t n = si.sliceSamples();
+    const size_t n = si.sliceSamples() * size_t(si.channelCount());
     const double maxOut = sampleMax(mInfo.sampleType);
     const double lo = mLo, hi = mHi, slope = si.slope, inter = si.intercept;
     const bool out8 = mInfo.sampleType == SampleType::UInt8;

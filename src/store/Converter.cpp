@@ -81,6 +81,10 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
             fail<FormatError>(reader.source(),
                               "voxel spacing {}x{}x{} is not 3 finite sizes above 0",
                               info.spacing[0], info.spacing[1], info.spacing[2]);
+    if (info.channelCount() != 1)  // until the store holds channels (issue 14)
+        fail<FormatError>(reader.source(),
+                          "{} channels: the store holds one, choose it with --channel K",
+                          info.channelCount());
     if (opt.levels < 0 || opt.levels > kMaxLevels)
         throw ValueError(fmt::format("--levels must be 0..{}, got {}", kMaxLevels, opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));

@@ -1,6 +1,7 @@
 // voxwall convert INPUT STORE — slices or a volume file into an octree-wavelet store.
 #include <spdlog/spdlog.h>
 
+#include <charconv>
 #include <chrono>
 #include <ctime>
 
@@ -13,13 +14,36 @@ namespace voxwall::app {
 namespace {
 
 struct ConvertCli {
-    std::string input, store, format, dims, type, window, series;
+    std::string input, store, format, dims, type, window, series, channels;
     bool bigEndian = false, force = false, quiet = false;
     uint64_t headerBytes = 0;
-    int depth = -1, levels = 3, volume = -1, channel = -1, zstdLevel = 1;
+    int depth = -1, levels = 3, volume = -1, time = -1, zstdLevel = 1;
     uint32_t background = 0, threshold = 0;
     unsigned threads = 0;
 };
+
+// "K[,K...]": 1..kMaxChannels channel indices, each a non-negative integer.
+std::vector<int> parseChannels(const std::string& text) {
+    std::vector<int> out;
+    size_t at = 0;
+    while (true) {
+        const size_t comma = std::min(text.find(',', at), text.size());
+        int k = -1;
+        const char* b = text.data() + at;
+        const char* e = text.data() + comma;
+        const auto r = std::from_chars(b, e, k);
+        if (b == e || r.ec != std::errc() || r.ptr != e || k < 0)
+            throw ValueError(fmt::format(
+                "--channel: '{}' is not a list of channel numbers K[,K...] (0-based)", text));
+        out.push_back(k);
+        if (comma == text.size()) break;
+        at = comma + 1;
+    }
+    if (out.size() > size_t(io::kMaxChannels))
+        throw ValueError(
+            fmt::format("--channel: {} channels given, at most {}", out.size(), io::kMaxChannels));
+    return out;
+}
 
 std::string isoNow() {
     const std::time_t t = std::time(nullptr);
@@ -49,7 +73,8 @@ int runConvert(const ConvertCli& c) {
         ro.window = std::array<double, 2>{w[0], w[1]};
     }
     if (c.volume >= 0) ro.volume = c.volume;
-    if (c.channel >= 0) ro.channel = c.channel;
+    if (!c.channels.empty()) ro.channels = parseChannels(c.channels);
+    if (c.time >= 0) ro.time = c.time;
     ro.series = c.series;
 
     auto reader = io::openVolume(c.input, ro);
@@ -105,7 +130,10 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--window", c->window,
                     "LO,HI window mapping int16/float input to the output type");
     sub->add_option("--volume", c->volume, "4D input: which volume (0-based)");
-    sub->add_option("--channel", c->channel, "RGB input: which channel (0-based)");
+    sub->add_option("--channel", c->channels,
+                    "Multi-channel input: which channels, K[,K...] (0-based; default all)");
+    sub->add_option("--time", c->time,
+                    "Time series (ImageJ hyperstack, OME-TIFF): which time point (0-based)");
     sub->add_option("--series", c->series, "DICOM: series instance UID to convert");
     sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64^3 voxels)");
     sub->add_option("--levels", c->levels, "Wavelet levels (default 3)")->check(CLI::Range(0, 8));

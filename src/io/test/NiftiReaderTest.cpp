@@ -257,7 +257,7 @@ TEST(NiftiReader, RgbNeedsChannel) {
     writeNifti1(dir / "rgb.nii", s, std::vector<uint8_t>{1, 2, 3, 4, 5, 6});
     expectError<FormatError>([&] { openVolume(dir / "rgb.nii", {}); }, dir / "rgb.nii", "RGB");
     ReaderOptions o;
-    o.channel = 1;
+    o.channels = {1};
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.nii", o)), (std::vector<uint8_t>{2, 5}));
 }
 

@@ -111,7 +111,7 @@ TEST(NrrdReader, ChannelsAndVolumes) {
     expectError<FormatError>([&] { openVolume(dir / "rgb.nrrd", {}); }, dir / "rgb.nrrd",
                              "--channel");
     ReaderOptions o;
-    o.channel = 2;
+    o.channels = {2};
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.nrrd", o)), (std::vector<uint8_t>{3, 6}));
     std::string t = "NRRD0004\ntype: uchar\ndimension: 4\nsizes: 2 1 1 3\nencoding: raw\n\n";
     t += std::string("\x01\x02\x03\x04\x05\x06", 6);

@@ -98,13 +98,13 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     expectError<FormatError>([&] { openVolume(dir / "rgb.png", {}); }, dir / "rgb.png",
                              "--channel");
     ReaderOptions o;
-    o.channel = 2;
+    o.channels = {2};
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.png", o)), (std::vector<uint8_t>{3, 6}));
     writePng(dir / "ga.png", 2, 1, PNG_COLOR_TYPE_GRAY_ALPHA, 16, {1000, 1, 2000, 2});
-    o.channel = 0;
+    o.channels = {0};
     EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "ga.png", o)),
               (std::vector<uint16_t>{1000, 2000}));
-    o.channel = 5;
+    o.channels = {5};
     expectError<ValueError>([&] { openVolume(dir / "ga.png", o); }, dir / "ga.png", "--channel");
 }
 

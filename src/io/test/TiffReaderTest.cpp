@@ -193,7 +193,7 @@ TEST(TiffReader, RgbNeedsChannelContigAndSeparate) {
         writeTiff(p, s, {rgb});
         expectError<FormatError>([&] { openVolume(p, {}); }, p, "--channel");
         ReaderOptions o;
-        o.channel = 1;
+        o.channels = {1};
         EXPECT_EQ(readAllAs<uint8_t>(*openVolume(p, o)),
                   (std::vector<uint8_t>{1, 4, 7, 10, 13, 16}))
             << p;

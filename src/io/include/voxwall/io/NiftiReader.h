@@ -4,7 +4,7 @@
 // Streams the data through zlib forward, one slab at a time. Datatypes uint8, int8, uint16,
 // int16, uint32, int32, float32, float64; scl_slope/scl_inter are applied (slope 0 means none).
 // 4D data needs options.volume (0-based index along dim[4..7]); RGB24/RGBA32 need
-// options.channel. Spacing is pixdim[1..3] in mm (xyzt_units metres/microns converted).
+// options.channels. Spacing is pixdim[1..3] in mm (xyzt_units metres/microns converted).
 #pragma once
 
 #include <memory>

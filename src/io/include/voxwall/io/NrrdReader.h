@@ -3,7 +3,7 @@
 //
 // Encodings raw and gzip; either endianness; types int8..uint32, float, double. Axes: 2 or 3
 // spatial axes, optionally a leading non-spatial axis (kinds RGB-color, vector, ..., or a space
-// direction of "none") taken as channels (options.channel), and a trailing 4th axis taken as
+// direction of "none") taken as channels (options.channels), and a trailing 4th axis taken as
 // volumes (options.volume). Spacing from "space directions" (vector lengths) or "spacings".
 #pragma once
 

@@ -15,8 +15,10 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "voxwall/core/Vec3.h"
+#include "voxwall/io/VolumeReader.h"
 
 namespace voxwall::io {
 
@@ -55,16 +57,24 @@ struct SourceInfo {
     /// slope*sample + intercept. Windows are given in these values.
     double slope = 1.0;
     double intercept = 0.0;
+    /// C = 1..kMaxChannels samples per voxel, voxel-interleaved (channel fastest).
+    std::vector<ChannelInfo> channels{ChannelInfo{"grey"}};
+    Interpretation interpretation = Interpretation::Grey;
 
+    int channelCount() const { return int(channels.size()); }
+    /// Voxels per slice (each of channelCount() samples).
     uint64_t sliceSamples() const { return uint64_t(dims.x) * uint64_t(dims.y); }
-    uint64_t sliceBytes() const { return sliceSamples() * scalarBytes(type); }
+    uint64_t sliceBytes() const {
+        return sliceSamples() * uint64_t(channelCount()) * scalarBytes(type);
+    }
 };
 
 class SourceReader {
   public:
     virtual ~SourceReader() = default;
     virtual const SourceInfo& info() const = 0;
-    /// Fills dst (count * sliceBytes()) with slices [z0, z0+count), native endian. Calls come
+    /// Fills dst (count * sliceBytes()) with slices [z0, z0+count), native endian, channels
+    /// voxel-interleaved. Calls come
     /// with increasing z0, except that a reader may be restarted at z0 = 0.
     virtual void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) = 0;
     virtual const std::filesystem::path& source() const = 0;

@@ -3,9 +3,10 @@
 //
 // Grayscale 8/16-bit (also signed, 32-bit and float samples, which are windowed), strips or
 // tiles, classic or BigTIFF, any compression libtiff was built with (LZW, Deflate, PackBits,
-// ...). More than one sample per pixel (RGB) needs options.channel. Reduced-resolution pages
-// (thumbnails) are skipped. Spacing from ImageJ's description (spacing=) and X/YResolution
-// with a centimetre or inch unit. libtiff's messages are captured into the thrown errors.
+// ...). More than one sample per pixel (RGB) needs one channel in options.channels.
+// Reduced-resolution pages (thumbnails) are skipped. Spacing from ImageJ's description (spacing=)
+// and X/YResolution with a centimetre or inch unit. libtiff's messages are captured into the thrown
+// errors.
 #pragma once
 
 #include <memory>

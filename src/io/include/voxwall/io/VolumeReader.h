@@ -1,9 +1,10 @@
 // voxwall/io/VolumeReader.h — the streaming input interface every format implements.
 //
-// A reader describes a volume (dims, sample type, spacing) and hands it out as consecutive
-// z-slabs, so the converter never holds the whole volume: readSlices(z0, n) fills n slices of
-// dims.x*dims.y samples each, x fastest, then y, then z, in the stored sample type (uint8 or
-// uint16, native endian). Calls come with increasing z0 (a reader may rely on that to stream a
+// A reader describes a volume (dims, sample type, spacing, channels) and hands it out as
+// consecutive z-slabs, so the converter never holds the whole volume: readSlices(z0, n) fills n
+// slices of dims.x*dims.y voxels each, a voxel being C = channelCount() samples, voxel-interleaved
+// (channel fastest, then x, then y, then z), in the stored sample type (uint8 or uint16, native
+// endian). Calls come with increasing z0 (a reader may rely on that to stream a
 // compressed file forward); truncated or corrupt input throws FormatError naming the file.
 #pragma once
 
@@ -14,6 +15,8 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/Vec3.h"
@@ -29,15 +32,44 @@ struct ValueMapping {
     std::optional<std::array<double, 2>> window;  ///< the [lo, hi] window, in original values
 };
 
+/// The most channels a volume may have (the store's bound).
+inline constexpr int kMaxChannels = 16;
+
+/// One channel of a volume: a name and a display colour (RGB, 0..255).
+struct ChannelInfo {
+    std::string name;
+    std::array<uint8_t, 3> colour{255, 255, 255};
+    bool operator==(const ChannelInfo&) const = default;
+};
+
+/// What the channels are: one grey channel, 8-bit colour (R,G,B[,A]), or independent channels
+/// (fluorescence microscopy, vector data) each shown in its own colour.
+enum class Interpretation { Grey, Rgb, Rgba, Multichannel };
+
+/// "grey", "rgb", "rgba", "multichannel".
+std::string_view toString(Interpretation i);
+/// The inverse of toString; nullopt for anything else.
+std::optional<Interpretation> parseInterpretation(std::string_view name);
+
+/// Default channels for `count` channels read as `i`: Grey -> {"grey", white}; Rgb/Rgba -> R, G,
+/// B (red, green, blue) [, A (white)]; Multichannel -> ch0, ch1, ... coloured green, magenta,
+/// cyan, yellow, red, blue, then repeating. count must be 1..kMaxChannels.
+std::vector<ChannelInfo> defaultChannels(int count, Interpretation i);
+
 struct VolumeInfo {
     Vec3i dims;
     SampleType sampleType = SampleType::UInt8;
     std::array<double, 3> spacing{1.0, 1.0, 1.0};  ///< voxel size (mm for medical data)
     std::string format;                            ///< "raw", "nifti1", ...
     ValueMapping mapping;
+    std::vector<ChannelInfo> channels{ChannelInfo{"grey"}};  ///< C = 1..kMaxChannels
+    Interpretation interpretation = Interpretation::Grey;
 
+    int channelCount() const { return int(channels.size()); }
+    /// Voxels per slice (each of channelCount() samples).
     uint64_t sliceSamples() const { return uint64_t(dims.x) * uint64_t(dims.y); }
-    uint64_t sliceBytes() const { return sliceSamples() * sampleBytes(sampleType); }
+    uint64_t voxelBytes() const { return uint64_t(channelCount()) * sampleBytes(sampleType); }
+    uint64_t sliceBytes() const { return sliceSamples() * voxelBytes(); }
     uint64_t totalBytes() const { return sliceBytes() * uint64_t(dims.z); }
 };
 
@@ -60,12 +92,24 @@ struct ReaderOptions {
     uint64_t headerBytes = 0;                     ///< raw: bytes to skip at the start
     std::optional<std::array<double, 2>> window;  ///< --window LO,HI for int16/float input
     std::optional<int> volume;                    ///< 4D input: --volume N
-    std::optional<int> channel;                   ///< RGB input: --channel N
+    std::vector<int> channels;                    ///< --channel K[,K...]; empty = every channel
+    std::optional<int> time;                      ///< time series (hyperstacks, OME): --time T
     std::string series;                           ///< DICOM: --series UID
 };
 
 /// Opens INPUT (a file or a folder); picks the format from options.format, the name and the
 /// content. Throws IoError / FormatError / ValueError with the file and the problem.
+/// The channels options.channels chooses of `available` (empty: all of them, 0..available-1);
+/// ValueError naming `file` when one is out of range or repeated.
+std::vector<int> selectChannels(const std::filesystem::path& file, const ReaderOptions& options,
+                                int available);
+
+/// For a reader that gives one channel of `available` (> 1): the one options.channels names.
+/// FormatError "`what` (N channels): choose one with --channel K (0..N-1)" when none or several
+/// are named; ValueError when it is out of range.
+int requireOneChannel(const std::filesystem::path& file, const ReaderOptions& options,
+                      int available, std::string_view what);
+
 std::unique_ptr<VolumeReader> openVolume(const std::filesystem::path& input,
                                          const ReaderOptions& options);
 
