@@ -255,8 +255,9 @@ struct Scanned {
     std::vector<FrameRef> frames;
     SourceInfo info;
     ScalarType stored = ScalarType::UInt16;
-    int32_t channels = 1, channel = 0;
-    uint32_t framesPerFile = 1;  // of the multi-frame file, or 1
+    int32_t channels = 1;           // samples per pixel in the files
+    std::vector<int32_t> selected;  // of them, in output order
+    uint32_t framesPerFile = 1;     // of the multi-frame file, or 1
     bool perSliceRescale = false;
     std::string warning;  // printed by the parent (the child's stderr is not the terminal)
 };
@@ -316,7 +317,14 @@ std::vector<std::byte> encode(const Scanned& s) {
     o.put(s.info.intercept);
     o.put(uint8_t(s.stored));
     o.put(s.channels);
-    o.put(s.channel);
+    o.put(uint64_t(s.selected.size()));
+    for (const int32_t k : s.selected) o.put(k);
+    o.put(uint64_t(s.info.channels.size()));
+    for (const auto& c : s.info.channels) {
+        o.put(c.name);
+        o.put(c.colour);
+    }
+    o.put(uint8_t(s.info.interpretation));
     o.put(s.framesPerFile);
     o.put(uint8_t(s.perSliceRescale));
     o.put(s.warning);
@@ -345,7 +353,19 @@ Scanned decode(std::span<const std::byte> b) {
     s.info.intercept = in.get<double>();
     s.stored = ScalarType(in.get<uint8_t>());
     s.channels = in.get<int32_t>();
-    s.channel = in.get<int32_t>();
+    const auto selected = in.get<uint64_t>();
+    VOXWALL_CHECK(selected <= 64);
+    for (uint64_t i = 0; i < selected; ++i) s.selected.push_back(in.get<int32_t>());
+    const auto channels = in.get<uint64_t>();
+    VOXWALL_CHECK(channels >= 1 && channels <= uint64_t(kMaxChannels));
+    s.info.channels.clear();
+    for (uint64_t i = 0; i < channels; ++i) {
+        ChannelInfo c;
+        c.name = in.str();
+        c.colour = in.get<std::array<uint8_t, 3>>();
+        s.info.channels.push_back(std::move(c));
+    }
+    s.info.interpretation = Interpretation(in.get<uint8_t>());
     s.framesPerFile = in.get<uint32_t>();
     s.perSliceRescale = in.get<uint8_t>() != 0;
     s.warning = in.str();
@@ -836,18 +856,11 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
                               l.width, l.height);
         out.frames.push_back({c.file, c.frame, c.slope, c.intercept});
     }
+    // Colour: every channel (R, G, B[, A]) unless --channel K[,K...] chooses.
     out.channels = l.channels;
-    if (out.channels > 1) {
-        if (!options.channel)
-            fail<FormatError>(
-                stack[0].file,
-                "colour DICOM ({} samples per pixel): choose one with --channel N (0..{})",
-                out.channels, out.channels - 1);
-        out.channel = *options.channel;
-        if (out.channel < 0 || out.channel >= out.channels)
-            fail<ValueError>(stack[0].file, "--channel {} out of range (0..{})", out.channel,
-                             out.channels - 1);
-    }
+    out.selected.clear();
+    for (const int k : selectChannels(stack[0].file, options, out.channels))
+        out.selected.push_back(k);
     out.stored = l.type;
     out.info.dims = {l.width, l.height, int64_t(out.frames.size())};
     checkDims(stack[0].file, out.info.dims);
@@ -856,6 +869,21 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
     const auto sp = stack[0].spacing.value_or(l.spacing);
     out.info.spacing = {sp[0], sp[1], dz};
     out.info.format = "dicom";
+    const int c = int(out.selected.size());
+    bool inOrder = c == out.channels;  // every channel, in the file's order
+    for (int k = 0; k < c; ++k) inOrder = inOrder && out.selected[size_t(k)] == k;
+    if (c == 1) {
+        out.info.channels = defaultChannels(1, Interpretation::Grey);
+        out.info.interpretation = Interpretation::Grey;
+    } else if (inOrder && (c == 3 || c == 4)) {
+        out.info.interpretation = c == 3 ? Interpretation::Rgb : Interpretation::Rgba;
+        out.info.channels = defaultChannels(c, out.info.interpretation);
+    } else {  // a subset of R, G, B, A: each keeps its name and colour
+        const auto rgba = defaultChannels(4, Interpretation::Rgba);
+        out.info.channels.clear();
+        for (const int k : out.selected) out.info.channels.push_back(rgba[size_t(k)]);
+        out.info.interpretation = Interpretation::Multichannel;
+    }
     for (const auto& s : out.frames)
         if (s.slope != out.frames[0].slope || s.intercept != out.frames[0].intercept)
             out.perSliceRescale = true;
@@ -905,7 +933,7 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     mInfo = s.info;
     mStored = s.stored;
     mChannels = s.channels;
-    mChannel = s.channel;
+    mSelected.assign(s.selected.begin(), s.selected.end());
     mFramesPerFile = s.framesPerFile;
     mPerSliceRescale = s.perSliceRescale;
 }
@@ -1062,18 +1090,22 @@ void DicomSeriesReader::decodeSlices(int64_t z0, int64_t count, std::span<std::b
         VOXWALL_CHECK(s.frame < mFramesPerFile);
         std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
         const auto* in = reinterpret_cast<const std::byte*>(mBuffer.data()) + s.frame * frameBytes;
-        for (size_t k = 0; k < n; ++k) {
-            // Planar Configuration 1: all of channel 0, then all of channel 1, ...
-            const size_t at =
-                planar ? size_t(mChannel) * n + k : k * size_t(mChannels) + size_t(mChannel);
-            const std::byte* src = in + at * bytes;
-            if (!mPerSliceRescale) {
-                std::memcpy(out + k * bytes, src, bytes);
-                continue;
+        const size_t c = mSelected.size();
+        const size_t outBytes = mPerSliceRescale ? 4 : bytes;
+        for (size_t k = 0; k < n; ++k)
+            for (size_t j = 0; j < c; ++j) {
+                // Planar Configuration 1: all of channel 0, then all of channel 1, ...
+                const size_t ch = size_t(mSelected[j]);
+                const size_t at = planar ? ch * n + k : k * size_t(mChannels) + ch;
+                const std::byte* src = in + at * bytes;
+                std::byte* to = out + (k * c + j) * outBytes;
+                if (!mPerSliceRescale) {
+                    std::memcpy(to, src, bytes);
+                    continue;
+                }
+                const float v = float(s.slope * sampleAt(mStored, src) + s.intercept);
+                std::memcpy(to, &v, 4);
             }
-            const float v = float(s.slope * sampleAt(mStored, src) + s.intercept);
-            std::memcpy(out + k * 4, &v, 4);
-        }
     }
 }
 

@@ -202,7 +202,8 @@ void pydicom(const TempDir& dir, const std::string& args) {
 // The stored samples of a DICOM input, as the reader gives them (before any window).
 template <class T>
 std::vector<T> samples(DicomSeriesReader& r) {
-    std::vector<T> v(size_t(r.info().dims.z) * r.info().sliceSamples());
+    std::vector<T> v(size_t(r.info().dims.z) * r.info().sliceSamples() *
+                     size_t(r.info().channelCount()));
     r.readSlices(0, r.info().dims.z, std::as_writable_bytes(std::span(v)));
     return v;
 }
@@ -415,21 +416,46 @@ TEST(DicomScannerFiles, SignedThirteenBitsAreSignExtended) {
     }
 }
 
-// RGB Secondary Capture with Planar Configuration 1 (R plane, G plane, B plane) and 0.
+// RGB Secondary Capture with Planar Configuration 1 (R plane, G plane, B plane; it was read as
+// interleaved, channels scrambled) and 0.
 TEST(DicomScannerFiles, PlanarConfigurationOneIsDeplanarised) {
     TempDir dir;
     for (const char* kind : {"planar0", "planar1"}) {
         const fs::path p = dir / (std::string(kind) + ".dcm");
         pydicom(dir, std::string(kind) + " " + p.string());
+        // Every channel by default, voxel-interleaved: R G B R G B ...
+        DicomSeriesReader all(p, {});
+        EXPECT_EQ(all.info().interpretation, Interpretation::Rgb);
+        EXPECT_EQ(all.info().channelCount(), 3);
+        const auto rgb = samples<uint8_t>(all);
+        ASSERT_EQ(rgb.size(), 18u);
+        for (int i = 0; i < 6; ++i)
+            for (int c = 0; c < 3; ++c)
+                EXPECT_EQ(rgb[size_t(i * 3 + c)], (c == 0   ? 10
+                                                   : c == 1 ? 100
+                                                            : 200) +
+                                                      i)
+                    << kind << " " << i << " " << c;
+        // --channel K: that one, grey; --channel 2,0: B and R.
         for (int c = 0; c < 3; ++c) {
             ReaderOptions o;
-            o.channel = c;
+            o.channels = {c};
             DicomSeriesReader r(p, o);
             const auto v = samples<uint8_t>(r);
             ASSERT_EQ(v.size(), 6u);
             for (int i = 0; i < 6; ++i)
                 EXPECT_EQ(v[size_t(i)], (c == 0 ? 10 : c == 1 ? 100 : 200) + i) << kind << c;
         }
+        ReaderOptions o;
+        o.channels = {2, 0};
+        DicomSeriesReader br(p, o);
+        EXPECT_EQ(br.info().interpretation, Interpretation::Multichannel);
+        EXPECT_EQ(br.info().channels[0].name, "B");
+        const auto v = samples<uint8_t>(br);
+        ASSERT_EQ(v.size(), 12u);
+        EXPECT_EQ(v[0], 200);
+        EXPECT_EQ(v[1], 10);
+        EXPECT_EQ(v[11], 15);
     }
 }
 

@@ -1,11 +1,16 @@
-// voxwall/io/DicomSeriesReader.h — a DICOM series: a folder of single-frame slices (GDCM).
+// voxwall/io/DicomSeriesReader.h — a DICOM series: a folder of single-frame slices, or one
+// (single- or multi-frame) file (GDCM).
 //
 // Slices are ordered by Image Position (Patient) along the slice normal (the cross product of
 // the Image Orientation cosines), not by file name; without positions, by Instance Number.
 // Spacing: Pixel Spacing for x/y, the median distance between positions for z. Rescale
 // slope/intercept are the value mapping (per-slice values that differ are applied here, giving
-// float samples). Signed 8/12/16-bit and unsigned samples; colour needs options.channel. A
-// folder with several series needs options.series (Series Instance UID); the error lists them.
+// float samples). Signed 8/12/16-bit and unsigned samples (Bits Stored < Bits Allocated: masked
+// or sign-extended). Colour (planar configuration 0 or 1): every channel, voxel-interleaved, or
+// those options.channels names. A folder with several series needs options.series (Series
+// Instance UID); the error lists them. One multi-frame file (Enhanced MR/CT/PET, RT Dose, NM, US
+// cine) is a volume of its frames sorted by position; several stacks, time points or
+// orientations (a localizer) are listed, options.volume picks one (docs/FORMATS.md, "DICOM").
 #pragma once
 
 #include <vector>
@@ -42,9 +47,10 @@ class DicomSeriesReader final : public SourceReader {
     std::vector<std::filesystem::path> mFiles;  // of mSlices, for messages
     SourceInfo mInfo;
     ScalarType mStored = ScalarType::UInt16;  // sample type in the files
-    int mChannels = 1, mChannel = 0;
-    uint32_t mFramesPerFile = 1;    // frames of the (one) multi-frame file, else 1
-    bool mPerSliceRescale = false;  // samples become float32 values
+    int mChannels = 1;                        // samples per pixel in the files
+    std::vector<int> mSelected;               // the channels read, in output order
+    uint32_t mFramesPerFile = 1;              // frames of the (one) multi-frame file, else 1
+    bool mPerSliceRescale = false;            // samples become float32 values
     std::vector<char> mBuffer;
     LazyBuffer mCache;  // decoded slices [mCacheZ0, mCacheZ0 + mCacheCount)
     int64_t mCacheZ0 = 0, mCacheCount = 0;
