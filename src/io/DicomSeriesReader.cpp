@@ -655,8 +655,13 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
                               "corrupt DICOM pixel description (samples {}, bits allocated {}, "
                               "stored {}, high bit {})",
                               spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
-        if (frames && !(*frames >= 1 && *frames <= 1e7))
-            fail<FormatError>(f, "corrupt Number of Frames ({})", *frames);
+        // Every frame takes at least 8 bytes of the file (an encapsulated fragment's item
+        // header): a larger count is corrupt, refused before anything is sized by it.
+        std::error_code sizeEc;
+        const auto fileSize = fs::file_size(f, sizeEc);
+        if (frames && !(*frames >= 1 && *frames <= 1e7 && (sizeEc || *frames <= fileSize / 8.0)))
+            fail<FormatError>(f, "corrupt Number of Frames ({}) for a file of {} bytes", *frames,
+                              sizeEc ? 0 : fileSize);
         // GDCM asserts (aborts) on an RT Dose whose Grid Frame Offset Vector has no Number of
         // Frames beside it.
         if (!frames && get(f, kGridFrameOffsets) && !numbers(get(f, kGridFrameOffsets)).empty())
