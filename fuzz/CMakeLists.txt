@@ -17,6 +17,7 @@ voxwall_fuzz_target(nifti voxwall::io)
 voxwall_fuzz_target(nrrd voxwall::io)
 voxwall_fuzz_target(tiff voxwall::io)
 voxwall_fuzz_target(png voxwall::io)
+voxwall_fuzz_target(dicom voxwall::io)
 voxwall_fuzz_target(raw voxwall::io)
 voxwall_fuzz_target(convert voxwall::store)
 

@@ -2,7 +2,8 @@
 """Writes the reader seeds of the checked-in fuzz corpus (fuzz/corpus/<target>/), by hand with
 the standard library only (struct, zlib, gzip): small valid NIfTI-1/-2 (.nii, .nii.gz), NRRD
 (attached, gzip, detached), TIFF (strips, tiles, multi-page, Deflate, BigTIFF, RGB, float), PNG
-(gray 1/8/16-bit, RGB, gray+alpha, pHYs) and raw inputs. fuzz/make_corpus.sh runs it (and
+(gray 1/8/16-bit, RGB, gray+alpha, pHYs), DICOM (CT int16/12-bit, implicit VR, big endian,
+planar RGB, multi-frame RT Dose and US cine) and raw inputs. fuzz/make_corpus.sh runs it (and
 fuzz_seeds for the brick and manifest seeds). Deterministic: the same bytes on every run."""
 import gzip
 import os
@@ -219,6 +220,75 @@ put("raw", "uint16_be_3x3x3.bin", raw((3, 3, 3), True, True, 0, samples("H", ran
 put("raw", "uint16_header16.bin", raw((2, 2, 2), True, False, 16, b"H" * 16 +
     samples("H", range(8))))
 put("raw", "uint8_1x1x1.bin", raw((1, 1, 1), False, False, 0, b"\x2a"))
+
+# --- DICOM (Part 10 files; explicit VR little endian unless said) ----------------------------
+def dcm_el(g, e, vr, value, big=False, implicit=False):
+    if isinstance(value, str):
+        value = value.encode()
+    if len(value) % 2:
+        value += b"\0" if vr in ("UI", "OB") else b" "
+    o = ">" if big else "<"
+    if implicit:
+        return struct.pack(o + "HHI", g, e, len(value)) + value
+    if vr in ("OB", "OW", "SQ", "UN", "UT"):
+        return struct.pack(o + "HH", g, e) + vr.encode() + b"\0\0" + struct.pack(o + "I",
+                                                                               len(value)) + value
+    return struct.pack(o + "HH", g, e) + vr.encode() + struct.pack(o + "H", len(value)) + value
+
+
+def dicom(sop, ts, elements, big=False, implicit=False):
+    """elements: (group, element, VR, value) in ascending tag order, pixel data last."""
+    meta = (dcm_el(2, 1, "OB", b"\0\1") + dcm_el(2, 2, "UI", sop) +
+            dcm_el(2, 3, "UI", "1.2.826.0.1.3680043.2.1125.16.1") + dcm_el(2, 0x10, "UI", ts))
+    out = b"\0" * 128 + b"DICM" + dcm_el(2, 0, "UL", struct.pack("<I", len(meta))) + meta
+    for g, e, vr, v in [(8, 0x16, "UI", sop), (8, 0x18, "UI", "1.2.826.0.1.3680043.2.1125.16.2")]:
+        out += dcm_el(g, e, vr, v, big, implicit)
+    for g, e, vr, v in elements:
+        out += dcm_el(g, e, vr, v, big, implicit)
+    return out
+
+
+def us(v, big=False):
+    return struct.pack(">H" if big else "<H", v)
+
+
+def image(rows, cols, bits, stored, signed, spp=1, photometric="MONOCHROME2", big=False,
+          extra=()):
+    el = [(0x28, 2, "US", us(spp, big)), (0x28, 4, "CS", photometric)]
+    el += [x for x in extra if x[0] == 0x28 and x[1] < 0x10]
+    el += [(0x28, 0x10, "US", us(rows, big)), (0x28, 0x11, "US", us(cols, big))]
+    el += [x for x in extra if x[0] == 0x28 and 0x11 < x[1] < 0x100]
+    el += [(0x28, 0x100, "US", us(bits, big)), (0x28, 0x101, "US", us(stored, big)),
+           (0x28, 0x102, "US", us(stored - 1, big)), (0x28, 0x103, "US", us(int(signed), big))]
+    el += [x for x in extra if x[0] == 0x28 and x[1] > 0x103]
+    return el
+
+
+CT = "1.2.840.10008.5.1.4.1.1.2"
+EVRLE, IVRLE, EVRBE = "1.2.840.10008.1.2.1", "1.2.840.10008.1.2", "1.2.840.10008.1.2.2"
+geo = [(0x20, 0xE, "UI", "1.2.826.0.1.3680043.2.1125.16.3"), (0x20, 0x32, "DS", "0\\0\\0"),
+       (0x20, 0x37, "DS", "1\\0\\0\\0\\1\\0")]
+ct12 = samples("h", [(v * 37 - 2000) & 0x0FFF for v in range(12)])
+put("dicom", "ct_int16_4x3.dcm", dicom(CT, EVRLE, [(8, 0x60, "CS", "CT")] + geo + image(
+    3, 4, 16, 16, True, extra=[(0x28, 0x30, "DS", "0.7\\0.5"), (0x28, 0x1052, "DS", "-1024"),
+                               (0x28, 0x1053, "DS", "1")]) +
+    [(0x7FE0, 0x10, "OW", samples("h", [v * 100 - 600 for v in range(12)]))]))
+put("dicom", "ct_12bit_masked.dcm", dicom(CT, EVRLE, geo + image(3, 4, 16, 12, True) +
+    [(0x7FE0, 0x10, "OW", ct12)]))
+put("dicom", "ct_implicit.dcm", dicom(CT, IVRLE, geo + image(3, 4, 16, 16, False) +
+    [(0x7FE0, 0x10, "OW", samples("H", range(12)))], implicit=True))
+put("dicom", "ct_big_endian.dcm", dicom(CT, EVRBE, geo + image(3, 4, 16, 16, False, big=True) +
+    [(0x7FE0, 0x10, "OW", samples("H", range(12), big=True))], big=True))
+put("dicom", "rgb_planar1.dcm", dicom("1.2.840.10008.5.1.4.1.1.7", EVRLE, image(
+    2, 3, 8, 8, False, spp=3, photometric="RGB", extra=[(0x28, 6, "US", us(1))]) +
+    [(0x7FE0, 0x10, "OB", ramp(18))]))
+put("dicom", "rtdose_2frames.dcm", dicom("1.2.840.10008.5.1.4.1.1.481.2", EVRLE, [
+    (8, 0x60, "CS", "RTDOSE")] + geo + image(4, 4, 16, 16, False, extra=[
+        (0x28, 8, "IS", "2"), (0x28, 9, "AT", us(0x3004) + us(0x000C)),
+        (0x28, 0x30, "DS", "2\\2")]) + [(0x3004, 0xC, "DS", "0\\2.5"),
+                                          (0x7FE0, 0x10, "OW", samples("H", range(32)))]))
+put("dicom", "us_cine_3frames.dcm", dicom("1.2.840.10008.5.1.4.1.1.3.1", EVRLE, image(
+    3, 4, 8, 8, False, extra=[(0x28, 8, "IS", "3")]) + [(0x7FE0, 0x10, "OB", ramp(36))]))
 
 # --- convert: every reader seed above, behind the byte that picks its format ----------------
 for i, target in enumerate(["nifti", "nrrd", "tiff", "png", "raw"]):

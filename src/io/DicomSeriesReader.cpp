@@ -434,7 +434,6 @@ std::optional<std::array<double, 2>> spacingOf(const std::vector<double>& v) {
 }
 
 std::string orientationKey(const std::array<double, 6>& o) {
-    // Rounded, so that writers' last digits do not split one stack.
     return fmt::format("{:.3f}\\{:.3f}\\{:.3f}\\{:.3f}\\{:.3f}\\{:.3f}", o[0] + 0.0, o[1] + 0.0,
                        o[2] + 0.0, o[3] + 0.0, o[4] + 0.0, o[5] + 0.0);
 }
@@ -743,11 +742,25 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
         if (!c.spacing) c.spacing = spacingOf(numbers(get(f, kNominalScannedPixelSpacing)));
         all.push_back(std::move(c));
     }
-    // Frames of different orientations are different stacks (a localizer's three planes).
-    for (auto& c : all)
-        if (c.hasOrientation)
-            c.group +=
-                (c.group.empty() ? "" : ", ") + ("orientation " + orientationKey(c.orientation));
+    // Frames of different orientations are different stacks (a localizer's three planes):
+    // cosines within 0.001 of a stack's first are that stack (writers' last digits differ).
+    std::vector<std::array<double, 6>> orientations;
+    for (auto& c : all) {
+        if (!c.hasOrientation) continue;
+        std::optional<size_t> same;
+        for (size_t g = 0; g < orientations.size() && !same; ++g) {
+            double d = 0;
+            for (size_t k = 0; k < 6; ++k)
+                d = std::max(d, std::abs(orientations[g][k] - c.orientation[k]));
+            if (d < 1e-3) same = g;
+        }
+        if (!same) {
+            same = orientations.size();
+            orientations.push_back(c.orientation);
+        }
+        c.group +=
+            (c.group.empty() ? "" : ", ") + ("orientation " + orientationKey(orientations[*same]));
+    }
     std::map<std::string, std::vector<Candidate>> groups;
     std::vector<std::string> groupOrder;  // as they first appear
     for (auto& c : all) {
@@ -788,10 +801,10 @@ Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
                 second = n;
             }
         }
-        bool orientationOnly = !multiFrame;
-        if (!orientationOnly || most == second || most < 2)
+        // (Multi-frame groups are stacks, time points or volumes: never one picked silently.)
+        if (multiFrame || most == second || most < 2)
             fail<FormatError>(where,
-                              "{} stacks of different orientation, time or stack in one {}; "
+                              "{} volumes in one {} (stacks, time points or orientations); "
                               "choose one with --volume N: {}",
                               groupOrder.size(), multiFrame ? "file" : "series", listGroups());
         std::string dropped;

@@ -175,7 +175,8 @@ kind, path = sys.argv[1], sys.argv[2]
 if kind == "slices":  # slices FOLDER NAME:Z:PLANE ...: a series, one file each
     import os
     uid = "1.2.826.0.1.3680043.2.1125.15"
-    planes = {"ax": [1, 0, 0, 0, 1, 0], "sag": [0, 1, 0, 0, 0, -1], "cor": [1, 0, 0, 0, 0, -1]}
+    planes = {"ax": [1, 0, 0, 0, 1, 0], "sag": [0, 1, 0, 0, 0, -1], "cor": [1, 0, 0, 0, 0, -1],
+              "ax~": [1, 0.0006, 0, -0.0006, 1, 0]}  # axial, as a writer rounds it
     for spec in sys.argv[3:]:
         name, z, plane = spec.split(":")
         ct_slice(os.path.join(path, name), float(z), planes[plane], uid)
@@ -264,12 +265,12 @@ TEST(DicomScannerFiles, LocalizerPlanesAreNotOneVolume) {
     fs::create_directories(dir / "loc");
     pydicom(dir, "slices " + (dir / "loc").string() + " a:0:ax b:0:sag c:0:cor");
     expectError<FormatError>([&] { DicomSeriesReader(dir / "loc", {}); }, dir / "loc",
-                             "3 stacks of different orientation");
+                             "3 volumes in one series (stacks, time points or orientations)");
     fs::create_directories(dir / "mix");
     pydicom(dir, "slices " + (dir / "mix").string() +
-                     " s0:0:ax s1:1:ax s2:2:ax s3:3:ax scout1:0:sag scout2:0:cor");
-    DicomSeriesReader r(dir / "mix", {});
-    EXPECT_EQ(r.info().dims, (Vec3i{4, 3, 4}));
+                     " s0:0:ax s1:1:ax~ s2:2:ax s3:3:ax s4:4:ax~ scout1:0:sag scout2:0:cor");
+    DicomSeriesReader r(dir / "mix", {});  // (cosines 0.0006 apart are one stack)
+    EXPECT_EQ(r.info().dims, (Vec3i{4, 3, 5}));
     EXPECT_EQ(samples<int16_t>(r)[12], 100);
     ReaderOptions o;
     o.volume = 1;  // the groups in order of the (naturally sorted) files: s0.., scout1, scout2
