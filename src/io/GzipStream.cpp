@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include "ChannelCopy.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::io {
@@ -137,20 +138,21 @@ void GzipStream::seek(uint64_t offset) {
 }
 
 void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
-                       size_t channels, size_t channel, int64_t count, std::span<std::byte> dst,
-                       LazyBuffer& scratch) {
+                       size_t channels, std::span<const int> keep, int64_t count,
+                       std::span<std::byte> dst, LazyBuffer& scratch) {
     in.seek(offset);
-    if (channels == 1) {
+    bool all = keep.size() == channels;
+    for (size_t j = 0; all && j < keep.size(); ++j) all = keep[j] == int(j);
+    if (all) {
         in.read(dst);
         return;
     }
     scratch.resize(samples * channels * sampleBytes);
+    const size_t outSlice = samples * keep.size() * sampleBytes;
     for (int64_t i = 0; i < count; ++i) {
         in.read(scratch.span());
-        std::byte* out = dst.data() + size_t(i) * samples * sampleBytes;
-        for (size_t k = 0; k < samples; ++k)
-            std::memcpy(out + k * sampleBytes,
-                        scratch.data() + (k * channels + channel) * sampleBytes, sampleBytes);
+        copyChannels(scratch.data(), channels, keep, samples, sampleBytes,
+                     dst.data() + size_t(i) * outSlice, keep.size());
     }
 }
 

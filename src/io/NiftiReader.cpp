@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "ChannelCopy.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 
@@ -215,6 +216,20 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
                               d[2], d[3], d[4], d[5], d[6], d[7], kMaxVoxels);
         volumes = *v;
     }
+    // dim[5] holds the components of vector data: channels, one whole 4D series after another.
+    const int64_t planes = d[5], stored = volumes;  // stored: every volume of every channel
+    if (planes > 1) {
+        if (ti->channels > 1)
+            fail<FormatError>(mPath, "{} data with {} components in dim[5] is not supported",
+                              datatypeName(h.datatype), planes);
+        if (d[6] * d[7] > 1)
+            fail<FormatError>(
+                mPath,
+                "dims {}x{}x{}x{}x{}x{}x{}: channels in dim[5] with dim[6..7] above 1 "
+                "are not supported",
+                d[1], d[2], d[3], d[4], d[5], d[6], d[7]);
+        volumes = d[4];
+    }
     int64_t volume = 0;
     if (options.volume) {
         volume = *options.volume;
@@ -226,9 +241,11 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
                           volumes, volumes - 1);
     }
     mChannels = ti->channels;
-    if (mChannels > 1) {
-        mChannel = requireOneChannel(mPath, options, mChannels, "RGB data");
-    }
+    mPlanar = planes > 1;
+    mKeep = applyChannels(
+        mPath, options,
+        fileChannels(mPath, mPlanar ? planes : mChannels, !mPlanar, ti->type == ScalarType::UInt8),
+        mInfo);
     mInfo.dims = {d[1], d[2], d[3]};
     mInfo.type = ti->type;
     mInfo.format = h.version == 1 ? "nifti1" : "nifti2";
@@ -246,14 +263,15 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     }
     const int64_t voxelBytes = int64_t(scalarBytes(mInfo.type)) * mChannels;
     const uint64_t volumeBytes = uint64_t(checkedBytes(mPath, voxels, voxelBytes));
-    const uint64_t allBytes = uint64_t(checkedBytes(mPath, voxels * volumes, voxelBytes));
+    const uint64_t allBytes = uint64_t(checkedBytes(mPath, voxels * stored, voxelBytes));
     if (!(h.voxOffset >= 0) || h.voxOffset > 1e18)
         fail<FormatError>(mPath, "invalid vox_offset {}", h.voxOffset);
     const uint64_t voxOffset =
         pair ? uint64_t(h.voxOffset)
              : std::max<uint64_t>(uint64_t(h.voxOffset), h.version == 1 ? 348 : 540);
     mDataOffset = voxOffset + uint64_t(volume) * volumeBytes;  // < voxOffset + allBytes
-    const uint64_t needed = voxOffset + allBytes;              // both below 2^60 + 2^63: no wrap
+    // Channel c of volume t (dim[5] channels) starts (c * dim[4] + t) volumes in.
+    const uint64_t needed = voxOffset + allBytes;  // both below 2^60 + 2^63: no wrap
     if (pair) {
         const fs::path img = pairedImage(hdrPath);
         header.reset();
@@ -262,6 +280,17 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
                                              gz ? GzipStream::Mode::Gzip : GzipStream::Mode::Raw);
     } else {
         mData = std::move(header);
+    }
+    if (mPlanar) {
+        // One stream per channel read, each going forward through its own part of the file.
+        for (size_t j = 0; j < mKeep.size(); ++j) {
+            mPlaneOffset.push_back(
+                voxOffset + (uint64_t(mKeep[j]) * uint64_t(d[4]) + uint64_t(volume)) * volumeBytes);
+            if (j > 0)
+                mPlanes.push_back(std::make_unique<GzipStream>(
+                    mData->path(), 0,
+                    mData->compressed() ? GzipStream::Mode::Gzip : GzipStream::Mode::Raw));
+        }
     }
     // Sizes the file cannot hold are caught now, before anything is allocated for them: an
     // uncompressed file by its size, a gzipped one by the most its size can inflate to (the
@@ -278,11 +307,29 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
 void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
-    const uint64_t sliceBytes = mInfo.sliceBytes() * uint64_t(mChannels);
-    readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, mInfo.sliceSamples(),
-                      scalarBytes(mInfo.type), size_t(mChannels), size_t(mChannel), count, dst,
-                      mPixels);
-    if (mSwap) byteSwap(dst, scalarBytes(mInfo.type));
+    const size_t bytes = scalarBytes(mInfo.type), samples = size_t(mInfo.sliceSamples());
+    if (!mPlanar) {
+        const uint64_t sliceBytes = samples * uint64_t(mChannels) * bytes;
+        readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, samples, bytes,
+                          size_t(mChannels), mKeep, count, dst, mPixels);
+    } else if (mKeep.size() == 1) {
+        const int keep0 = 0;
+        readChannelSlices(*mData, mPlaneOffset[0] + uint64_t(z0) * samples * bytes, samples, bytes,
+                          1, std::span(&keep0, 1), count, dst, mPixels);
+    } else {
+        const size_t c = mKeep.size(), plane = samples * bytes;
+        const int keep0 = 0;
+        mPixels.resize(plane);
+        for (int64_t i = 0; i < count; ++i)
+            for (size_t j = 0; j < c; ++j) {
+                GzipStream& in = j == 0 ? *mData : *mPlanes[j - 1];
+                in.seek(mPlaneOffset[j] + uint64_t(z0 + i) * plane);
+                in.read(mPixels.span());
+                copyChannels(mPixels.data(), 1, std::span(&keep0, 1), samples, bytes,
+                             dst.data() + size_t(i) * c * plane, c, j);
+            }
+    }
+    if (mSwap) byteSwap(dst, bytes);
 }
 
 }  // namespace voxwall::io

@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include "ChannelCopy.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -218,9 +219,15 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
         const auto& l = lengths[axis + size_t(i)];
         if (l && *l > 0) mInfo.spacing[size_t(i)] = *l;
     }
-    if (mChannels > 1) {
-        mChannel = requireOneChannel(path, options, int(std::min<int64_t>(mChannels, 1 << 30)),
-                                     "RGB/vector data");
+    {
+        std::string k0 = kinds.empty() || axis == 0 ? std::string() : kinds[0];
+        std::transform(k0.begin(), k0.end(), k0.begin(),
+                       [](unsigned char c) { return char(std::tolower(c)); });
+        const bool colour =
+            k0 == "rgb-color" || k0 == "rgba-color" || k0 == "3-color" || k0 == "4-color";
+        mKeep =
+            applyChannels(path, options,
+                          fileChannels(path, mChannels, colour, *type == ScalarType::UInt8), mInfo);
     }
     int64_t volume = 0;
     if (volumes > 1 && !options.volume)
@@ -332,10 +339,10 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
 void NrrdReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
-    const uint64_t sliceBytes = mInfo.sliceBytes() * uint64_t(mChannels);
     const size_t bytes = scalarBytes(mInfo.type);
+    const uint64_t sliceBytes = mInfo.sliceSamples() * uint64_t(mChannels) * bytes;
     readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, mInfo.sliceSamples(), bytes,
-                      size_t(mChannels), size_t(mChannel), count, dst, mPixels);
+                      size_t(mChannels), mKeep, count, dst, mPixels);
     if (mSwap) byteSwap(dst, bytes);
 }
 

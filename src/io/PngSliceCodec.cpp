@@ -10,6 +10,7 @@
 #include <fstream>
 #include <vector>
 
+#include "ChannelCopy.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -31,6 +32,7 @@ struct PngJob {
     int bitDepth = 0, colorType = 0, channels = 0;
     png_uint_32 ppmX = 0, ppmY = 0;
     int physUnit = -1;
+    bool hasTrns = false;
     // decode
     png_bytep* rows = nullptr;
 };
@@ -41,6 +43,18 @@ extern "C" void pngOnError(png_structp png, png_const_charp msg) {
     png_longjmp(png, 1);
 }
 extern "C" void pngOnWarning(png_structp, png_const_charp) {}
+
+// Palette (indexed colour) images, all in this one function: the samples they decode to (RGB, or
+// RGBA with a tRNS chunk; 0 for other images), and with `decode` libpng's expansion to those.
+// Only C calls: runPng's frame may be left by longjmp.
+int palette(PngJob& job, bool decode) {
+    if (job.colorType != PNG_COLOR_TYPE_PALETTE) return 0;
+    if (decode) {
+        png_set_palette_to_rgb(job.png);
+        if (job.hasTrns) png_set_tRNS_to_alpha(job.png);
+    }
+    return job.hasTrns ? 4 : 3;
+}
 
 // Reads the header, then (if rows is set) the image with our transforms. Returns false on a
 // libpng error (message in job.error). Only C data lives in this frame.
@@ -65,7 +79,9 @@ bool runPng(PngJob& job, bool decode) {
     job.channels = png_get_channels(job.png, job.info);
     int unit = 0;
     if (png_get_pHYs(job.png, job.info, &job.ppmX, &job.ppmY, &unit)) job.physUnit = unit;
+    job.hasTrns = png_get_valid(job.png, job.info, PNG_INFO_tRNS) != 0;
     if (!decode) return true;
+    palette(job, true);
     if (job.colorType == PNG_COLOR_TYPE_GRAY && job.bitDepth < 8)
         png_set_expand_gray_1_2_4_to_8(job.png);
     if (job.bitDepth == 16) {
@@ -99,17 +115,21 @@ void openPng(const fs::path& file, PngResult& r) {
     std::rewind(r.job.fp);
 }
 
-SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
-    if (j.colorType == PNG_COLOR_TYPE_PALETTE)
-        fail<FormatError>(file, "palette (indexed colour) PNG is not supported");
-    if (j.channels > 1) {
-        if (channel < 0)
-            fail<FormatError>(file, "{} PNG ({} channels): choose one with --channel N (0..{})",
-                              j.colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? "gray+alpha" : "RGB",
-                              j.channels, j.channels - 1);
-        if (channel >= j.channels)
-            fail<ValueError>(file, "--channel {} out of range (0..{})", channel, j.channels - 1);
-    }
+// The samples per pixel libpng decodes to (with our transforms).
+int decodedChannels(PngJob& j) {
+    const int p = palette(j, false);
+    return p > 0 ? p : j.channels;
+}
+
+// The layout, and (into keep) the decoded samples options chooses.
+SliceLayout layoutOf(const fs::path& file, PngJob& j, const ReaderOptions& options,
+                     std::vector<int>* keep = nullptr) {
+    const int dc = decodedChannels(j);
+    const bool colour = (j.colorType & PNG_COLOR_MASK_COLOR) != 0;
+    SliceLayout l;
+    const std::vector<int> k =
+        applyChannels(file, options, fileChannels(file, dc, colour, j.bitDepth != 16), l);
+    if (keep) *keep = k;
     checkDims(file, {int64_t(j.width), int64_t(j.height), 1}, "PNG size");
     // The image data is one zlib stream of a filter byte and the packed samples per row: a file
     // too small to inflate to that is truncated, known before any buffer is allocated.
@@ -123,7 +143,6 @@ SliceLayout layoutOf(const fs::path& file, const PngJob& j, int channel) {
                           "truncated: a {}x{} PNG needs {} bytes of image data, a file of {} "
                           "bytes can inflate to at most {}",
                           j.width, j.height, needed, fileSize, maxInflated(fileSize));
-    SliceLayout l;
     l.width = j.width;
     l.height = j.height;
     l.type = j.bitDepth == 16 ? ScalarType::UInt16 : ScalarType::UInt8;
@@ -147,7 +166,7 @@ SliceLayout PngSliceCodec::probe(const fs::path& file) {
     PngResult r;
     openPng(file, r);
     if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
-    return layoutOf(file, r.job, mChannel);
+    return layoutOf(file, r.job, mOptions);
 }
 
 void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
@@ -155,7 +174,8 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
     PngResult r;
     openPng(file, r);
     if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
-    const SliceLayout l = layoutOf(file, r.job, mChannel);
+    std::vector<int> keep;
+    const SliceLayout l = layoutOf(file, r.job, mOptions, &keep);
     if (!(l == layout))
         fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", l.width, l.height,
                           scalarTypeName(l.type), layout.width, layout.height,
@@ -165,12 +185,15 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
     r.job.png = nullptr;
     r.job.info = nullptr;
     std::rewind(r.job.fp);
-    const size_t bytes = scalarBytes(l.type), ch = size_t(r.job.channels), w = size_t(l.width);
+    const size_t bytes = scalarBytes(l.type), ch = size_t(decodedChannels(r.job)),
+                 w = size_t(l.width);
+    bool direct = keep.size() == ch;
+    for (size_t j = 0; direct && j < keep.size(); ++j) direct = keep[j] == int(j);
     LazyBuffer pixels;  // filled only as rows decode
     std::vector<png_bytep> rows(size_t(l.height));
-    if (ch == 1) {
+    if (direct) {
         for (size_t y = 0; y < rows.size(); ++y)
-            rows[y] = reinterpret_cast<png_bytep>(dst.data() + y * w * bytes);
+            rows[y] = reinterpret_cast<png_bytep>(dst.data() + y * w * ch * bytes);
     } else {
         pixels.resize(w * size_t(l.height) * ch * bytes);
         for (size_t y = 0; y < rows.size(); ++y)
@@ -178,10 +201,8 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
     }
     r.job.rows = rows.data();
     if (!runPng(r.job, true)) fail<FormatError>(file, "corrupt or truncated PNG: {}", r.job.error);
-    if (ch > 1)
-        for (size_t i = 0; i < w * size_t(l.height); ++i)
-            std::memcpy(dst.data() + i * bytes, pixels.data() + (i * ch + size_t(mChannel)) * bytes,
-                        bytes);
+    if (!direct)
+        copyChannels(pixels.data(), ch, keep, w * size_t(l.height), bytes, dst.data(), keep.size());
 }
 
 }  // namespace voxwall::io

@@ -117,13 +117,18 @@ SliceStackReader::SliceStackReader(fs::path folder, std::vector<fs::path> files,
         for (size_t i = 1; i < mFiles.size(); ++i) {
             const SliceLayout l = mCodec->probe(mFiles[i]);
             if (!(l == mLayout))
-                fail<FormatError>(mFiles[i], "slice is {}x{} {}, but {} is {}x{} {}", l.width,
-                                  l.height, scalarTypeName(l.type), mFiles[0].filename().string(),
-                                  mLayout.width, mLayout.height, scalarTypeName(mLayout.type));
+                fail<FormatError>(mFiles[i],
+                                  "slice is {}x{} {} ({} {}), but {} is {}x{} {} ({} {})", l.width,
+                                  l.height, scalarTypeName(l.type), l.channels.size(),
+                                  toString(l.interpretation), mFiles[0].filename().string(),
+                                  mLayout.width, mLayout.height, scalarTypeName(mLayout.type),
+                                  mLayout.channels.size(), toString(mLayout.interpretation));
         }
     }
     mInfo.dims = {mLayout.width, mLayout.height, int64_t(mFiles.size())};
     mInfo.type = mLayout.type;
+    mInfo.channels = mLayout.channels;
+    mInfo.interpretation = mLayout.interpretation;
     mInfo.format = mCodec->name();
     if (mLayout.spacing) mInfo.spacing = *mLayout.spacing;
 }

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <mutex>
 
+#include "ChannelCopy.h"
+#include "TiffLayout.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -162,7 +164,7 @@ std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
     return std::nullopt;
 }
 
-PageLayout probePage(TIFF* t, const fs::path& path, int channel) {
+PageLayout probePage(TIFF* t, const fs::path& path) {
     PageLayout p;
     uint32_t w = 0, h = 0;
     uint16_t fmt = SAMPLEFORMAT_UINT, compression = COMPRESSION_NONE;
@@ -183,15 +185,7 @@ PageLayout probePage(TIFF* t, const fs::path& path, int channel) {
     if (p.photometric == PHOTOMETRIC_YCBCR || compression == COMPRESSION_OJPEG ||
         compression == COMPRESSION_JPEG)
         fail<FormatError>(path, "JPEG/YCbCr TIFF is not supported (lossy colour)");
-    if (p.spp > 1) {
-        if (channel < 0)
-            fail<FormatError>(path,
-                              "RGB/multi-channel TIFF ({} samples per pixel): choose one with "
-                              "--channel N (0..{})",
-                              p.spp, p.spp - 1);
-        if (channel >= p.spp)
-            fail<ValueError>(path, "--channel {} out of range (0..{})", channel, p.spp - 1);
-    }
+    if (p.spp < 1) fail<FormatError>(path, "TIFF page with 0 samples per pixel");
     std::optional<ScalarType> type;
     if (fmt == SAMPLEFORMAT_UINT || fmt == SAMPLEFORMAT_VOID) {
         type = p.bps == 8    ? ScalarType::UInt8
@@ -218,26 +212,29 @@ PageLayout probePage(TIFF* t, const fs::path& path, int channel) {
     return p;
 }
 
-// Copies channel `ch` of `n` interleaved samples of `bytes` bytes.
-void pickChannel(const std::byte* src, std::byte* dst, size_t n, size_t spp, size_t ch,
-                 size_t bytes) {
-    if (spp == 1) {
-        std::memcpy(dst, src, n * bytes);
-        return;
-    }
-    for (size_t i = 0; i < n; ++i)
-        std::memcpy(dst + i * bytes, src + (i * spp + ch) * bytes, bytes);
+// 0 is white: invert unsigned data so that bright stays bright.
+void invertMinIsWhite(const PageLayout& p, std::byte* data, size_t samples) {
+    if (p.photometric != PHOTOMETRIC_MINISWHITE) return;
+    if (p.slice.type == ScalarType::UInt8)
+        for (size_t i = 0; i < samples; ++i) data[i] = std::byte(255 - uint8_t(data[i]));
+    else if (p.slice.type == ScalarType::UInt16)
+        for (size_t i = 0; i < samples; ++i) {
+            uint16_t v;
+            std::memcpy(&v, data + 2 * i, 2);
+            v = uint16_t(65535 - v);
+            std::memcpy(data + 2 * i, &v, 2);
+        }
 }
 
-void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
-                std::span<std::byte> dst) {
+constexpr int kFirst = 0;
+
+// Decodes one plane of a page (all of a chunky page: spp samples per voxel) and copies samples
+// keep[0..] of it into channels dstFirst.. of dst.
+void decodePlane(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t plane, size_t spp,
+                 std::span<const int> keep, std::span<std::byte> dst, size_t dstChannels,
+                 size_t dstFirst) {
     const size_t bytes = scalarBytes(p.slice.type);
     const size_t w = size_t(p.slice.width), h = size_t(p.slice.height);
-    VOXWALL_CHECK(dst.size() == w * h * bytes);
-    const bool separate = p.planar == PLANARCONFIG_SEPARATE && p.spp > 1;
-    const size_t spp = separate ? 1 : p.spp;  // samples interleaved in what we read
-    const uint16_t plane = separate ? uint16_t(channel) : 0;
-    const size_t ch = separate ? 0 : size_t(std::max(channel, 0));
     tLastError.clear();
     if (TIFFIsTiled(t)) {
         uint32_t tw = 0, th = 0;
@@ -256,9 +253,11 @@ void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
                     fail<FormatError>(path, "corrupt or truncated TIFF tile {}: {}", idx,
                                       lastError());
                 const size_t cw = std::min<size_t>(tw, w - x0), chh = std::min<size_t>(th, h - y0);
+                invertMinIsWhite(p, tile.data(), size_t(tw) * th * spp);
                 for (size_t y = 0; y < chh; ++y)
-                    pickChannel(tile.data() + y * tw * spp * bytes,
-                                dst.data() + ((y0 + y) * w + x0) * bytes, cw, spp, ch, bytes);
+                    copyChannels(tile.data() + y * tw * spp * bytes, spp, keep, cw, bytes,
+                                 dst.data() + ((y0 + y) * w + x0) * dstChannels * bytes,
+                                 dstChannels, dstFirst);
             }
     } else {
         uint32_t rps = 0;
@@ -273,23 +272,30 @@ void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, int channel,
             if (got < want)
                 fail<FormatError>(path, "corrupt or truncated TIFF strip {}: {}", idx,
                                   got < 0 ? lastError() : fmt::format("{} of {} bytes", got, want));
-            for (size_t y = 0; y < rows; ++y)
-                pickChannel(strip.data() + y * w * spp * bytes, dst.data() + (y0 + y) * w * bytes,
-                            w, spp, ch, bytes);
+            invertMinIsWhite(p, strip.data(), rows * w * spp);
+            copyChannels(strip.data(), spp, keep, rows * w, bytes,
+                         dst.data() + y0 * w * dstChannels * bytes, dstChannels, dstFirst);
         }
     }
-    if (p.photometric == PHOTOMETRIC_MINISWHITE) {
-        // 0 is white: invert unsigned data so that bright stays bright.
-        if (p.slice.type == ScalarType::UInt8)
-            for (auto& b : dst) b = std::byte(255 - uint8_t(b));
-        else if (p.slice.type == ScalarType::UInt16)
-            for (size_t i = 0; i < w * h; ++i) {
-                uint16_t v;
-                std::memcpy(&v, dst.data() + 2 * i, 2);
-                v = uint16_t(65535 - v);
-                std::memcpy(dst.data() + 2 * i, &v, 2);
-            }
+}
+
+// Decodes samples keep[0..] of the page into channels dstFirst.. of dst, a slice of dstChannels
+// interleaved samples per voxel. Chunky pages are read once; planar ones (PlanarConfig 2) one
+// plane per kept sample.
+void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, std::span<const int> keep,
+                std::span<std::byte> dst, size_t dstChannels, size_t dstFirst) {
+    const size_t bytes = scalarBytes(p.slice.type);
+    const size_t w = size_t(p.slice.width), h = size_t(p.slice.height);
+    VOXWALL_CHECK(dst.size() == w * h * dstChannels * bytes);
+    VOXWALL_CHECK(dstFirst + keep.size() <= dstChannels);
+    const bool separate = p.planar == PLANARCONFIG_SEPARATE && p.spp > 1;
+    if (separate) {
+        for (size_t j = 0; j < keep.size(); ++j)
+            decodePlane(t, path, p, uint16_t(keep[j]), 1, std::span(&kFirst, 1), dst, dstChannels,
+                        dstFirst + j);
+        return;
     }
+    decodePlane(t, path, p, 0, p.spp, keep, dst, dstChannels, dstFirst);
 }
 
 bool reducedResolution(TIFF* t) {
@@ -311,12 +317,11 @@ bool TiffReader::looksLike(const fs::path& path) {
     return ii || mm;
 }
 
-TiffReader::TiffReader(const fs::path& path, const ReaderOptions& options)
-    : mPath(path), mChannel(options.channels.size() == 1 ? options.channels[0] : -1) {
+TiffReader::TiffReader(const fs::path& path, const ReaderOptions& options) : mPath(path) {
     TIFF* t = openTiff(path);
     mTiff = t;
     try {
-        scanPages();
+        scanPages(options);
     } catch (...) {
         TIFFClose(t);  // the destructor does not run for a constructor that throws
         mTiff = nullptr;
@@ -324,22 +329,25 @@ TiffReader::TiffReader(const fs::path& path, const ReaderOptions& options)
     }
 }
 
-void TiffReader::scanPages() {
+void TiffReader::scanPages(const ReaderOptions& options) {
     TIFF* t = static_cast<TIFF*>(mTiff);
     const fs::path& path = mPath;
     PageLayout first;
+    std::string description;
     uint32_t dir = 0;
     do {
         if (!reducedResolution(t)) {
-            const PageLayout p = probePage(t, path, mChannel);
+            const PageLayout p = probePage(t, path);
             if (mPages.empty()) {
                 first = p;
                 mInfo.spacing = tiffSpacing(t).value_or(mInfo.spacing);
-            } else if (!(p.slice == first.slice)) {
-                fail<FormatError>(path, "page {} is {}x{} {}, page 0 is {}x{} {}", mPages.size(),
-                                  p.slice.width, p.slice.height, scalarTypeName(p.slice.type),
-                                  first.slice.width, first.slice.height,
-                                  scalarTypeName(first.slice.type));
+                char* desc = nullptr;
+                if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc) description = desc;
+            } else if (!(p.slice == first.slice) || p.spp != first.spp) {
+                fail<FormatError>(path, "page {} is {}x{} {} ({} samples), page 0 is {}x{} {} ({})",
+                                  mPages.size(), p.slice.width, p.slice.height,
+                                  scalarTypeName(p.slice.type), p.spp, first.slice.width,
+                                  first.slice.height, scalarTypeName(first.slice.type), first.spp);
             }
             mPages.push_back(dir);
         }
@@ -350,9 +358,56 @@ void TiffReader::scanPages() {
         fail<FormatError>(path, "corrupt TIFF directory {}: {}", dir, tLastError);
     mCurrent = dir - 1;
     if (mPages.empty()) fail<FormatError>(path, "TIFF has no full-resolution page");
-    mInfo.dims = {first.slice.width, first.slice.height, int64_t(mPages.size())};
+    const int64_t pages = int64_t(mPages.size());
+    mSpp = first.spp;
+    // Which page holds channel c of slice z at time t: a plain stack is a page per z.
+    TiffStackLayout layout;
+    layout.z = pages;
+    if (auto l = tiffStackLayout(path, description, pages, first.spp, first.slice.width,
+                                 first.slice.height))
+        layout = *l;
+    const bool eightBit = first.slice.type == ScalarType::UInt8;
+    FileChannels fc;
+    if (layout.c > 1) {
+        fc = fileChannels(path, layout.c, false, eightBit);
+        for (size_t k = 0; k < fc.all.size() && k < layout.names.size(); ++k) {
+            if (!layout.names[k].empty()) fc.all[k].name = layout.names[k];
+            if (layout.colours[k]) fc.all[k].colour = *layout.colours[k];
+        }
+    } else {
+        fc = fileChannels(path, first.spp, first.photometric == PHOTOMETRIC_RGB, eightBit);
+    }
+    const std::vector<int> keep = applyChannels(path, options, fc, mInfo);
+    std::vector<int> pageChannels{0};
+    if (layout.c > 1) {
+        pageChannels = keep;
+        mKeep = {0};
+    } else {
+        mKeep = keep;
+    }
+    int64_t time = 0;
+    if (options.time) {
+        time = *options.time;
+        if (time < 0 || time >= layout.t)
+            fail<ValueError>(path, "--time {} out of range: the file has {} time point(s) (0..{})",
+                             time, layout.t, layout.t - 1);
+    } else if (layout.t > 1) {
+        fail<FormatError>(path, "{}: {} time points, choose one with --time T (0..{})",
+                          layout.found, layout.t, layout.t - 1);
+    }
+    mPagesPerZ = pageChannels.size();
+    for (int64_t z = 0; z < layout.z; ++z)
+        for (int c : pageChannels) {
+            const int64_t pg = layout.page(c, z, time);
+            if (pg < 0 || pg >= pages)
+                fail<FormatError>(path, "{}: channel {} slice {} time {} is page {} of {}",
+                                  layout.found, c, z, time, pg, pages);
+            mPlanes.push_back(mPages[size_t(pg)]);
+        }
+    if (layout.spacingMm) mInfo.spacing = *layout.spacingMm;
+    mInfo.dims = {first.slice.width, first.slice.height, layout.z};
     mInfo.type = first.slice.type;
-    mInfo.format = "tiff";
+    mInfo.format = layout.kind == "OME-TIFF" ? "ome-tiff" : "tiff";
 }
 
 TiffReader::~TiffReader() {
@@ -363,23 +418,42 @@ void TiffReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     TIFF* t = static_cast<TIFF*>(mTiff);
+    const size_t channels = size_t(mInfo.channelCount());
     for (int64_t i = 0; i < count; ++i) {
-        const int64_t want = mPages[size_t(z0 + i)];
-        tLastError.clear();
-        // The next page is one TIFFReadDirectory away; anything else is a (slower) seek.
-        const bool ok = want == mCurrent + 1 ? TIFFReadDirectory(t) == 1
-                                             : TIFFSetDirectory(t, tdir_t(want)) == 1;
-        if (!ok) fail<FormatError>(mPath, "cannot read TIFF page {}: {}", want, lastError());
-        mCurrent = want;
-        const PageLayout p = probePage(t, mPath, mChannel);
-        decodePage(t, mPath, p, mChannel,
-                   dst.subspan(size_t(i) * mInfo.sliceBytes(), mInfo.sliceBytes()));
+        const auto slice = dst.subspan(size_t(i) * mInfo.sliceBytes(), mInfo.sliceBytes());
+        for (size_t j = 0; j < mPagesPerZ; ++j) {
+            const int64_t want = mPlanes[size_t(z0 + i) * mPagesPerZ + j];
+            tLastError.clear();
+            // The next page is one TIFFReadDirectory away; anything else is a (slower) seek.
+            const bool ok = want == mCurrent + 1 ? TIFFReadDirectory(t) == 1
+                                                 : TIFFSetDirectory(t, tdir_t(want)) == 1;
+            if (!ok) fail<FormatError>(mPath, "cannot read TIFF page {}: {}", want, lastError());
+            mCurrent = want;
+            const PageLayout p = probePage(t, mPath);
+            if (p.spp != mSpp || p.slice.width != mInfo.dims.x || p.slice.height != mInfo.dims.y ||
+                p.slice.type != mInfo.type)
+                fail<FormatError>(mPath, "TIFF page {} changed since it was first read", want);
+            decodePage(t, mPath, p, mKeep, slice, channels, mPagesPerZ > 1 ? j : 0);
+        }
     }
 }
 
+namespace {
+// A single-page slice file's channels, as ReaderOptions chooses them.
+std::vector<int> sliceChannels(const fs::path& file, const ReaderOptions& options,
+                               const PageLayout& p, SliceLayout& l) {
+    return applyChannels(file, options,
+                         fileChannels(file, p.spp, p.photometric == PHOTOMETRIC_RGB,
+                                      p.slice.type == ScalarType::UInt8),
+                         l);
+}
+}  // namespace
+
 SliceLayout TiffSliceCodec::probe(const fs::path& file) {
     TiffCloser c{openTiff(file)};
-    SliceLayout l = probePage(c.t, file, mChannel).slice;
+    const PageLayout p = probePage(c.t, file);
+    SliceLayout l = p.slice;
+    sliceChannels(file, mOptions, p, l);
     if (TIFFNumberOfDirectories(c.t) > 1)
         fail<FormatError>(file, "has {} pages; in a folder of TIFF slices each file holds one page",
                           TIFFNumberOfDirectories(c.t));
@@ -390,12 +464,15 @@ SliceLayout TiffSliceCodec::probe(const fs::path& file) {
 void TiffSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
                             std::span<std::byte> dst) {
     TiffCloser c{openTiff(file)};
-    const PageLayout p = probePage(c.t, file, mChannel);
-    if (!(p.slice == layout))
-        fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", p.slice.width,
-                          p.slice.height, scalarTypeName(p.slice.type), layout.width, layout.height,
-                          scalarTypeName(layout.type));
-    decodePage(c.t, file, p, mChannel, dst);
+    const PageLayout p = probePage(c.t, file);
+    SliceLayout l = p.slice;
+    const std::vector<int> keep = sliceChannels(file, mOptions, p, l);
+    if (!(l == layout))
+        fail<FormatError>(file, "slice is {}x{} {} ({} channels), the others are {}x{} {} ({})",
+                          l.width, l.height, scalarTypeName(l.type), l.channels.size(),
+                          layout.width, layout.height, scalarTypeName(layout.type),
+                          layout.channels.size());
+    decodePage(c.t, file, p, keep, dst, keep.size(), 0);
 }
 
 }  // namespace voxwall::io

@@ -195,6 +195,30 @@ int requireOneChannel(const fs::path& file, const ReaderOptions& options, int av
     return selectChannels(file, options, available)[0];
 }
 
+ChannelChoice chooseChannels(const fs::path& file, const ReaderOptions& options,
+                             const std::vector<ChannelInfo>& all, Interpretation whole) {
+    const int n = int(all.size());
+    VOXWALL_CHECK(n >= 1);
+    if (options.channels.empty() && n > kMaxChannels)
+        fail<FormatError>(file,
+                          "{} channels: at most {} are read, choose them with --channel K[,K...]",
+                          n, kMaxChannels);
+    ChannelChoice c;
+    c.index = selectChannels(file, options, n);
+    for (int k : c.index) c.channels.push_back(all[size_t(k)]);
+    bool identity = int(c.index.size()) == n;
+    for (size_t j = 0; identity && j < c.index.size(); ++j) identity = c.index[j] == int(j);
+    if (identity)
+        c.interpretation = whole;
+    else if (c.index.size() == 1)
+        c.interpretation = Interpretation::Grey;
+    else if (whole == Interpretation::Rgba && c.index == std::vector<int>{0, 1, 2})
+        c.interpretation = Interpretation::Rgb;
+    else
+        c.interpretation = Interpretation::Multichannel;
+    return c;
+}
+
 std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOptions& options) {
     std::error_code ec;
     if (!fs::exists(input, ec)) fail<IoError>(input, "no such file or folder");
@@ -208,7 +232,6 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
         else
             format = folder ? detectFolder(input) : detectFile(input);
     }
-    const int channel = options.channels.size() == 1 ? options.channels[0] : -1;
     if (format == "raw") {
         if (folder) return toVolumeReader(rawFolder(input, options), options);
         if (!options.dims) fail<ValueError>(input, "raw input needs --dims X,Y,Z and --type");
@@ -227,7 +250,7 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
         auto files = listSlices(input, isTiffName, "TIFF (.tif/.tiff)");
         return toVolumeReader(
             std::make_unique<SliceStackReader>(input, std::move(files),
-                                               std::make_unique<TiffSliceCodec>(channel)),
+                                               std::make_unique<TiffSliceCodec>(options)),
             options);
     }
     if (format == "png") {
@@ -235,7 +258,7 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
             folder ? listSlices(input, isPngName, "PNG (.png)") : std::vector<fs::path>{input};
         return toVolumeReader(
             std::make_unique<SliceStackReader>(folder ? input : input, std::move(files),
-                                               std::make_unique<PngSliceCodec>(channel)),
+                                               std::make_unique<PngSliceCodec>(options)),
             options);
     }
     if (format.empty())

@@ -249,13 +249,15 @@ TEST(NiftiReader, FourDimensionalNeedsVolume) {
     expectError<ValueError>([&] { openVolume(dir / "t.nii", o); }, dir / "t.nii", "--volume");
 }
 
-TEST(NiftiReader, RgbNeedsChannel) {
+TEST(NiftiReader, RgbAllChannelsOrOne) {
     TempDir dir;
     Nifti1Spec s;
     s.dim[1] = 2, s.dim[2] = 1, s.dim[3] = 1;
     s.datatype = 128, s.bitpix = 24;
     writeNifti1(dir / "rgb.nii", s, std::vector<uint8_t>{1, 2, 3, 4, 5, 6});
-    expectError<FormatError>([&] { openVolume(dir / "rgb.nii", {}); }, dir / "rgb.nii", "RGB");
+    auto all = openVolume(dir / "rgb.nii", {});
+    EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
+    EXPECT_EQ(readAllAs<uint8_t>(*all), (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
     ReaderOptions o;
     o.channels = {1};
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.nii", o)), (std::vector<uint8_t>{2, 5}));

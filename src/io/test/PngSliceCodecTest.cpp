@@ -95,8 +95,9 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "g4.png", {})),
               (std::vector<uint8_t>{0, 0x77, 0xff}));
     writePng(dir / "rgb.png", 2, 1, PNG_COLOR_TYPE_RGB, 8, {1, 2, 3, 4, 5, 6});
-    expectError<FormatError>([&] { openVolume(dir / "rgb.png", {}); }, dir / "rgb.png",
-                             "--channel");
+    auto all = openVolume(dir / "rgb.png", {});
+    EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
+    EXPECT_EQ(readAllAs<uint8_t>(*all), (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
     ReaderOptions o;
     o.channels = {2};
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.png", o)), (std::vector<uint8_t>{3, 6}));
@@ -110,10 +111,6 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
 
 TEST(PngSliceCodec, Errors) {
     TempDir dir;
-    fs::create_directories(dir / "pal");
-    writePng(dir / "pal" / "p1.png", 2, 2, PNG_COLOR_TYPE_PALETTE, 1, {0, 1, 1, 0});
-    expectError<FormatError>([&] { openVolume(dir / "pal", {}); }, dir / "pal" / "p1.png",
-                             "palette");
     // Different sizes, different types.
     fs::create_directories(dir / "mix");
     writePng(dir / "mix" / "a1.png", 2, 2, PNG_COLOR_TYPE_GRAY, 8, {1, 2, 3, 4});

@@ -182,7 +182,7 @@ TEST(TiffReader, Folder8BitNaturalOrderAndSpacing) {
     EXPECT_EQ(readAllAs<uint8_t>(*r, 5), expected);
 }
 
-TEST(TiffReader, RgbNeedsChannelContigAndSeparate) {
+TEST(TiffReader, RgbAllChannelsOrOneContigAndSeparate) {
     TempDir dir;
     for (bool separate : {false, true}) {
         TiffSpec s;
@@ -191,7 +191,9 @@ TEST(TiffReader, RgbNeedsChannelContigAndSeparate) {
         for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = uint8_t(i);
         const fs::path p = dir / (separate ? "sep.tif" : "rgb.tif");
         writeTiff(p, s, {rgb});
-        expectError<FormatError>([&] { openVolume(p, {}); }, p, "--channel");
+        auto all = openVolume(p, {});
+        EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
+        EXPECT_EQ(readAllAs<uint8_t>(*all), rgb) << p;
         ReaderOptions o;
         o.channels = {1};
         EXPECT_EQ(readAllAs<uint8_t>(*openVolume(p, o)),

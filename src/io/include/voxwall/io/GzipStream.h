@@ -47,11 +47,12 @@ class GzipStream {
 };
 
 /// Reads `count` z-slices of `samples` voxels from `in` at stream offset `offset` into dst. Each
-/// voxel is `channels` interleaved samples of `sampleBytes` bytes; only channel `channel` is kept
-/// (with one channel, the slices are read straight into dst). `scratch` holds one interleaved
-/// slice between calls. Bytes are left in file order: the caller swaps them if needed.
+/// voxel is `channels` interleaved samples of `sampleBytes` bytes; channels keep[0..] are kept,
+/// interleaved in that order (all of them in order: the slices are read straight into dst).
+/// `scratch` holds one interleaved slice between calls. Bytes are left in file order: the caller
+/// swaps them if needed.
 void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
-                       size_t channels, size_t channel, int64_t count, std::span<std::byte> dst,
-                       LazyBuffer& scratch);
+                       size_t channels, std::span<const int> keep, int64_t count,
+                       std::span<std::byte> dst, LazyBuffer& scratch);
 
 }  // namespace voxwall::io

@@ -3,8 +3,10 @@
 //
 // Streams the data through zlib forward, one slab at a time. Datatypes uint8, int8, uint16,
 // int16, uint32, int32, float32, float64; scl_slope/scl_inter are applied (slope 0 means none).
-// 4D data needs options.volume (0-based index along dim[4..7]); RGB24/RGBA32 need
-// options.channels. Spacing is pixdim[1..3] in mm (xyzt_units metres/microns converted).
+// 4D data needs options.volume (0-based index along dim[4..7], or dim[4] alone with channels).
+// Channels: RGB24/RGBA32 (`rgb`/`rgba`) and 5D vector data (dim[5] = channels, `multichannel`),
+// all of them or those options.channels names. Spacing is pixdim[1..3] in mm (xyzt_units
+// metres/microns converted).
 #pragma once
 
 #include <memory>
@@ -32,9 +34,12 @@ class NiftiReader final : public SourceReader {
     SourceInfo mInfo;
     uint64_t mDataOffset = 0;  // of the chosen volume, in the (uncompressed) data file
     bool mSwap = false;
-    int mChannels = 1;  // interleaved samples per voxel (RGB)
-    int mChannel = 0;
-    LazyBuffer mPixels;  // one slice of interleaved RGB, when mChannels > 1
+    int mChannels = 1;                   // interleaved samples per voxel (RGB24/RGBA32)
+    bool mPlanar = false;                // channels in dim[5], each a whole series
+    std::vector<int> mKeep;              // the channels read, in order
+    std::vector<uint64_t> mPlaneOffset;  // planar: where channel mKeep[j] starts
+    std::vector<std::unique_ptr<GzipStream>> mPlanes;  // planar: streams of mKeep[1..]
+    LazyBuffer mPixels;  // one file slice, when channels are picked out of it
 };
 
 }  // namespace voxwall::io

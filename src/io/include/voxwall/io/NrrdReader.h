@@ -3,8 +3,10 @@
 //
 // Encodings raw and gzip; either endianness; types int8..uint32, float, double. Axes: 2 or 3
 // spatial axes, optionally a leading non-spatial axis (kinds RGB-color, vector, ..., or a space
-// direction of "none") taken as channels (options.channels), and a trailing 4th axis taken as
-// volumes (options.volume). Spacing from "space directions" (vector lengths) or "spacings".
+// direction of "none") taken as channels: all of them, or those options.channels names (kind
+// RGB-color/RGBA-color of uint8 is `rgb`/`rgba`, anything else `multichannel`), and a trailing 4th
+// axis taken as volumes (options.volume). Spacing from "space directions" (vector lengths) or
+// "spacings".
 #pragma once
 
 #include <memory>
@@ -31,8 +33,8 @@ class NrrdReader final : public SourceReader {
     SourceInfo mInfo;
     uint64_t mDataOffset = 0;  // of the chosen volume, in the (uncompressed) data stream
     bool mSwap = false;
-    int64_t mChannels = 1;
-    int64_t mChannel = 0;
+    int64_t mChannels = 1;   // interleaved samples per voxel in the file
+    std::vector<int> mKeep;  // the ones read, in order
     LazyBuffer mPixels;
 };
 

@@ -1,5 +1,7 @@
 // voxwall/io/PngSliceCodec.h — one PNG per slice (libpng): 8/16-bit grayscale (1/2/4-bit gray
-// is expanded to 8); gray+alpha/RGB/RGBA need a channel; palette images are refused. Spacing
+// is expanded to 8); gray+alpha, RGB and RGBA give every channel (or those options.channels
+// names); palette images are expanded to RGB (RGBA with a tRNS chunk). 8-bit RGB(A) is
+// `rgb`/`rgba`, 16-bit colour and gray+alpha `multichannel`. Spacing
 // from the pHYs chunk when its unit is the metre (converted to mm). libpng's errors come back
 // through setjmp/longjmp confined to C-only frames, then thrown as FormatError naming the file.
 #pragma once
@@ -10,7 +12,7 @@ namespace voxwall::io {
 
 class PngSliceCodec final : public SliceCodec {
   public:
-    explicit PngSliceCodec(int channel) : mChannel(channel) {}
+    explicit PngSliceCodec(ReaderOptions options) : mOptions(std::move(options)) {}
     std::string name() const override { return "png"; }
     SliceLayout probe(const std::filesystem::path& file) override;
     void decode(const std::filesystem::path& file, const SliceLayout& layout,
@@ -19,7 +21,7 @@ class PngSliceCodec final : public SliceCodec {
     static bool looksLike(const std::filesystem::path& path);
 
   private:
-    int mChannel;  // -1: none given
+    ReaderOptions mOptions;  // channels
 };
 
 }  // namespace voxwall::io

@@ -28,8 +28,12 @@ struct SliceLayout {
     int64_t width = 0, height = 0;
     ScalarType type = ScalarType::UInt8;
     std::optional<std::array<double, 3>> spacing;  ///< if the file records it
+    /// The channels decoded (voxel-interleaved), as the codec's options chose them.
+    std::vector<ChannelInfo> channels{ChannelInfo{"grey"}};
+    Interpretation interpretation = Interpretation::Grey;
     bool operator==(const SliceLayout& o) const {
-        return width == o.width && height == o.height && type == o.type;
+        return width == o.width && height == o.height && type == o.type &&
+               channels.size() == o.channels.size() && interpretation == o.interpretation;
     }
 };
 
@@ -40,7 +44,7 @@ class SliceCodec {
     virtual std::string name() const = 0;  ///< the format, e.g. "tiff"
     /// Reads the file's header only.
     virtual SliceLayout probe(const std::filesystem::path& file) = 0;
-    /// Decodes the file's samples into dst (width*height samples of the probed type).
+    /// Decodes the file's samples into dst (width*height voxels of the probed channels and type).
     virtual void decode(const std::filesystem::path& file, const SliceLayout& layout,
                         std::span<std::byte> dst) = 0;
 };

@@ -3,10 +3,14 @@
 //
 // Grayscale 8/16-bit (also signed, 32-bit and float samples, which are windowed), strips or
 // tiles, classic or BigTIFF, any compression libtiff was built with (LZW, Deflate, PackBits,
-// ...). More than one sample per pixel (RGB) needs one channel in options.channels.
-// Reduced-resolution pages (thumbnails) are skipped. Spacing from ImageJ's description (spacing=)
-// and X/YResolution with a centimetre or inch unit. libtiff's messages are captured into the thrown
-// errors.
+// ...). Channels: every sample of a pixel (RGB/RGBA, chunky or planar), or those
+// options.channels names; 8-bit RGB(A) is `rgb`/`rgba`, anything else `multichannel`. ImageJ
+// hyperstacks (channels=/slices=/frames=, pages c fastest, then z, then t) and OME-TIFF (OME-XML
+// SizeC/Z/T, DimensionOrder, TiffData, physical sizes, channel names and colours) are read in
+// their real axis order, one time point (options.time) at a time; a description that does not
+// match the pages is refused (TiffLayout.h). Reduced-resolution pages (thumbnails) are skipped.
+// Spacing from ImageJ's description (spacing=), OME physical sizes (in mm) and X/YResolution
+// with a centimetre or inch unit. libtiff's messages are captured into the thrown errors.
 #pragma once
 
 #include <memory>
@@ -28,26 +32,29 @@ class TiffReader final : public SourceReader {
     static bool looksLike(const std::filesystem::path& path);
 
   private:
-    void scanPages();
+    void scanPages(const ReaderOptions& options);
 
     std::filesystem::path mPath;
-    void* mTiff = nullptr;         // TIFF*, kept out of the header
-    std::vector<uint32_t> mPages;  // directory index of each z (full-resolution pages)
-    int64_t mCurrent = -1;         // directory index libtiff is on
-    int mChannel = 0;
+    void* mTiff = nullptr;          // TIFF*, kept out of the header
+    std::vector<uint32_t> mPages;   // directory index of each z (full-resolution pages)
+    int64_t mCurrent = -1;          // directory index libtiff is on
+    int mSpp = 1;                   // samples per pixel of every page
+    std::vector<int> mKeep;         // samples of a page read (channels stored in samples)
+    size_t mPagesPerZ = 1;          // pages read per slice (channels stored as pages)
+    std::vector<uint32_t> mPlanes;  // directory of each (z, page channel), z slowest
     SourceInfo mInfo;
 };
 
 class TiffSliceCodec final : public SliceCodec {
   public:
-    explicit TiffSliceCodec(int channel) : mChannel(channel) {}
+    explicit TiffSliceCodec(ReaderOptions options) : mOptions(std::move(options)) {}
     std::string name() const override { return "tiff"; }
     SliceLayout probe(const std::filesystem::path& file) override;
     void decode(const std::filesystem::path& file, const SliceLayout& layout,
                 std::span<std::byte> dst) override;
 
   private:
-    int mChannel;  // -1: none given
+    ReaderOptions mOptions;  // channels
 };
 
 }  // namespace voxwall::io

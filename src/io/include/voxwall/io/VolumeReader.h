@@ -110,6 +110,20 @@ std::vector<int> selectChannels(const std::filesystem::path& file, const ReaderO
 int requireOneChannel(const std::filesystem::path& file, const ReaderOptions& options,
                       int available, std::string_view what);
 
+/// The channels a reader gives out of a file's: which (in output order) and what they are.
+struct ChannelChoice {
+    std::vector<int> index;             ///< of the file's channels, 1..kMaxChannels of them
+    std::vector<ChannelInfo> channels;  ///< one per index
+    Interpretation interpretation = Interpretation::Grey;
+};
+
+/// Applies options.channels to a file's channels `all` that together are `whole`: every channel
+/// by default (FormatError when there are more than kMaxChannels), or the chosen ones. All of
+/// them in order keep `whole`; R,G,B of an RGBA file are `rgb`; one channel is `grey`; any other
+/// choice is `multichannel`, each channel keeping its name and colour.
+ChannelChoice chooseChannels(const std::filesystem::path& file, const ReaderOptions& options,
+                             const std::vector<ChannelInfo>& all, Interpretation whole);
+
 std::unique_ptr<VolumeReader> openVolume(const std::filesystem::path& input,
                                          const ReaderOptions& options);
 
