@@ -164,7 +164,8 @@ std::optional<TiffStackLayout> ome(const fs::path& path, std::string_view desc, 
     const std::string err = ok ? "" : XML_ErrorString(XML_GetErrorCode(parser));
     const auto line = XML_GetCurrentLineNumber(parser);
     XML_ParserFree(parser);
-    if (!ok) fail<FormatError>(path, "OME-XML description is not valid XML: {} (line {})", err, line);
+    if (!ok)
+        fail<FormatError>(path, "OME-XML description is not valid XML: {} (line {})", err, line);
     if (!p.done) fail<FormatError>(path, "OME-XML description without an Image's Pixels");
     auto& px = p.pixels;
     auto need = [&](const char* key) {
@@ -181,10 +182,9 @@ std::optional<TiffStackLayout> ome(const fs::path& path, std::string_view desc, 
     l.found = fmt::format("OME-XML SizeC={} SizeZ={} SizeT={} DimensionOrder={}", sizeC, l.z, l.t,
                           order.empty() ? "(none)" : order);
     if (p.images > 1) l.found += fmt::format(" (first of {} images)", p.images);
-    const bool orderOk = order.size() == 5 && order.substr(0, 2) == "XY" &&
-                         order.find('C') != std::string::npos &&
-                         order.find('Z') != std::string::npos &&
-                         order.find('T') != std::string::npos;
+    const bool orderOk =
+        order.size() == 5 && order.substr(0, 2) == "XY" && order.find('C') != std::string::npos &&
+        order.find('Z') != std::string::npos && order.find('T') != std::string::npos;
     if (!orderOk) fail<FormatError>(path, "{}: DimensionOrder is not XY and C, Z, T", l.found);
     l.order = {order[2], order[3], order[4]};
     if (sizeX != width || sizeY != height)

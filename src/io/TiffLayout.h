@@ -17,7 +17,7 @@
 namespace voxwall::io {
 
 struct TiffStackLayout {
-    std::string kind;          ///< "ImageJ hyperstack" or "OME-TIFF", for messages
+    std::string kind;             ///< "ImageJ hyperstack" or "OME-TIFF", for messages
     int64_t c = 1, z = 1, t = 1;  ///< channels stored as pages, slices, time points
     /// The plane order after XY, fastest first, as three letters ('C', 'Z', 'T').
     std::array<char, 3> order{'C', 'Z', 'T'};
@@ -39,7 +39,7 @@ struct TiffStackLayout {
 /// file's own name (OME TiffData may name others). FormatError naming `path` when the
 /// description is one of these but does not match the pages: never a guess.
 std::optional<TiffStackLayout> tiffStackLayout(const std::filesystem::path& path,
-                                               std::string_view description, int64_t pages,
-                                               int spp, int64_t width, int64_t height);
+                                               std::string_view description, int64_t pages, int spp,
+                                               int64_t width, int64_t height);
 
 }  // namespace voxwall::io
