@@ -42,8 +42,9 @@ std::vector<std::string> names(const VolumeInfo& i) {
 }
 
 bool havePython(const char* module) {
-    return std::system(fmt::format("/usr/bin/python3 -c 'import {}' > /dev/null 2>&1", module)
-                           .c_str()) == 0;
+    return std::system(
+               fmt::format("/usr/bin/python3 -c 'import {}' > /dev/null 2>&1", module).c_str()) ==
+           0;
 }
 
 void runPython(const TempDir& dir, const std::string& script) {
@@ -101,9 +102,8 @@ TEST(ChannelReaders, TiffRgbaChunkyAndPlanarAndChannelChoice) {
         auto two = openVolume(p, o);
         EXPECT_EQ(two->info().interpretation, Interpretation::Multichannel);
         EXPECT_EQ(names(two->info()), (std::vector<std::string>{"B", "R"}));
-        expectVoxels<uint8_t>(*two, [](int c, int x, int y, int z) {
-            return f8(c == 0 ? 2 : 0, x, y, z);
-        });
+        expectVoxels<uint8_t>(
+            *two, [](int c, int x, int y, int z) { return f8(c == 0 ? 2 : 0, x, y, z); });
         o.channels = {0, 1, 2};
         EXPECT_EQ(openVolume(p, o)->info().interpretation, Interpretation::Rgb);
         o.channels = {1};
@@ -164,8 +164,9 @@ TEST(ChannelReaders, PngRgbaPaletteAnd16BitRgb) {
             png_set_tRNS(png, info, alpha, 6, nullptr);
         }
         png_write_info(png, info);
-        const int ch = colorType == PNG_COLOR_TYPE_RGBA ? 4 : colorType == PNG_COLOR_TYPE_RGB ? 3
-                                                                                                : 1;
+        const int ch = colorType == PNG_COLOR_TYPE_RGBA  ? 4
+                       : colorType == PNG_COLOR_TYPE_RGB ? 3
+                                                         : 1;
         std::vector<uint8_t> image(size_t(w * h * ch * (depth / 8)));
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
@@ -305,7 +306,8 @@ tifffile.imwrite(D + '/c.ome.tif', b, ome=True, metadata={'axes': 'TCZYX',
     'Channel': {'Name': ['DAPI', 'GFP', 'RFP']}})
 )");
     const fs::path p = dir / "c.ome.tif";
-    expectError<FormatError>([&] { openVolume(p, {}); }, p, "2 time points, choose one with --time");
+    expectError<FormatError>([&] { openVolume(p, {}); }, p,
+                             "2 time points, choose one with --time");
     ReaderOptions o;
     o.time = 1;
     auto r = openVolume(p, o);
@@ -387,6 +389,10 @@ TEST(ChannelReaders, NrrdChannelAxisAndBounds) {
     expectVoxels<uint16_t>(*openVolume(dir / "v17.nrrd", o), [](int c, int x, int y, int z) {
         return f16(c == 0 ? 16 : 3, x, y, z);
     });
+    // --time is for time series only: never silently ignored.
+    ReaderOptions t;
+    t.time = 0;
+    expectError<ValueError>([&] { openVolume(dir / "v3.nrrd", t); }, dir / "v3.nrrd", "--volume");
 }
 
 TEST(ChannelReaders, InterpretationNamesAndDefaults) {

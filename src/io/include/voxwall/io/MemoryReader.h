@@ -23,7 +23,8 @@ class MemoryReader final : public VolumeReader {
     std::filesystem::path mName;
 };
 
-/// Generates each slice on demand: fill(z, slice) writes dims.x*dims.y samples of slice z.
+/// Generates each slice on demand: fill(z, slice) writes the dims.x*dims.y voxels of slice z
+/// (channelCount() interleaved samples each).
 class GeneratedReader final : public VolumeReader {
   public:
     using SliceFn = std::function<void(int64_t z, std::span<std::byte> slice)>;
