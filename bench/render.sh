@@ -1,29 +1,40 @@
 #!/usr/bin/env bash
-# bench/render.sh [BUILD_DIR] — ms per tile of `voxwall render` (slice and raycast) at 2560x1600
-# and 640x400, on the real MRI head and the 256^3 Shepp-Logan phantom, side by side with VTK's
-# GPU ray caster (Debian python3-vtk9, offscreen under Xvfb) on the same volume, image size,
-# view and transfer function (voxwall writes its TF as tf.json; render_vtk.py reads it).
-# Prints a Markdown table (docs/BENCHMARKS.md "Rendering") and the PSNR of VTK's picture
-# against voxwall's ray-cast one. Runs unchanged on an NVIDIA GPU (EGL device platform); the
-# VTK column needs an X server there. A few minutes on 2 cores with llvmpipe.
+# bench/render.sh [BUILD_DIR] — ms per tile at 640x400 and 2560x1600 on the real MRI head (the
+# 0.5 mm ch2better template, 301x370x316) and the 256^3 Shepp-Logan phantom, four renderers on
+# the same volume, image size, view, transfer function and sample distance (2 per voxel):
+#   voxwall CPU  the CPU ray caster (CpuRayCaster, Highway SIMD) through voxwall_cpu_bench
+#                (`voxwall render --renderer cpu` once that flag exists: RENDERER_FLAG=1)
+#   voxwall GL   `voxwall render --method raycast` (llvmpipe without a GPU)
+#   VTK fixed    vtkFixedPointVolumeRayCastMapper (VTK's CPU ray caster, every core)
+#   VTK GPU      vtkGPUVolumeRayCastMapper (llvmpipe under Xvfb)
+# Runs alternate (ROUNDS rounds of the four, in turn) so that a change in load hits all four;
+# the table has each renderer's median over the rounds (each round: the fastest of REPEAT
+# frames at 640x400, one frame at 2560x1600). voxwall's TF is written as tf.json and read by
+# render_vtk.py. PSNR columns: voxwall CPU against voxwall GL, and VTK fixed-point against
+# voxwall CPU (the same view; VTK does not jitter its rays). Also prints the CPU renderer's
+# samples/s per core and resident bytes. docs/BENCHMARKS.md "Rendering".
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 V=${VOXWALL:-$build/voxwall}
-MRI=${VOXWALL_MRI_HEAD:-/usr/share/mricron/templates/ch2.nii.gz}
+CB=${VOXWALL_CPU_BENCH:-$build/voxwall_cpu_bench}
+MRI=${VOXWALL_MRI_HEAD:-/usr/share/mricron/templates/ch2better.nii.gz}
 PY=/usr/bin/python3
-SIZES=${SIZES:-"2560x1600 640x400"}
+SIZES=${SIZES:-"640x400 2560x1600"}
+VOLS=${VOLS:-"mri phantom"}
+ROUNDS=${ROUNDS:-3}
 work=$(mktemp -d /tmp/voxwall-render-bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
-"$V" -q demo --out "$work/demo" --size 256 >/dev/null 2>&1
-"$V" -q extract "$work/demo/phantom.store" "$work/phantom.raw" --level 0 >/dev/null
-vols="phantom"
-if [ -f "$MRI" ]; then
-  "$V" -q convert "$MRI" "$work/mri.store" --no-progress >/dev/null
-  "$V" -q extract "$work/mri.store" "$work/mri.raw" --level 0 >/dev/null
-  vols="mri phantom"
-fi
+for v in $VOLS; do
+  case $v in
+    phantom)
+      "$V" -q demo --out "$work/demo" --size 256 >/dev/null 2>&1
+      ln -s "$work/demo/phantom.store" "$work/phantom.store" ;;
+    mri) "$V" -q convert "$MRI" "$work/mri.store" --no-progress >/dev/null ;;
+  esac
+  "$V" -q extract "$work/$v.store" "$work/$v.raw" --level 0 >/dev/null
+done
 
 wallfile() {  # a 1x1 wall of W x H pixels
   cat > "$work/wall_$1x$2.json" <<JSON
@@ -36,35 +47,62 @@ JSON
   echo "$work/wall_$1x$2.json"
 }
 json() { "$PY" -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
+median() { "$PY" -c "import statistics,sys; print(round(statistics.median(map(float,sys.argv[1:])),1))" "$@"; }
 
-gl=""
-echo "| volume | image | voxwall slice ms | voxwall raycast ms | VTK GPU ray caster ms | VTK / raycast | PSNR VTK vs raycast |"
-echo "| --- | --- | ---: | ---: | ---: | ---: | ---: |"
-for vol in $vols; do
-  store="$work/$vol.store"; [ "$vol" = phantom ] && store="$work/demo/phantom.store"
+echo "| volume | image | voxwall CPU ms | voxwall GL ms | VTK fixed-point ms | VTK GPU ms | VTK fixed / CPU | GL / CPU | PSNR CPU vs GL | PSNR VTK fixed vs CPU |"
+echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+notes=""
+for vol in $VOLS; do
+  store="$work/$vol.store"
   tf=mri; [ "$vol" = phantom ] && tf=ct-soft
   dims=$(json "$store/manifest.json" '",".join(map(str,d["dims"]))')
   spacing=$(json "$store/manifest.json" '",".join(map(str,d["spacing"]))')
   for size in $SIZES; do
     w=${size%x*}; h=${size#*x}
     wall=$(wallfile "$w" "$h")
-    repeat=1; [ "$w" -le 1000 ] && repeat=3
-    declare -A ms
-    for method in slice raycast; do
-      out="$work/out-$vol-$size-$method"
-      "$V" -q render "$store" --wall "$wall" --method "$method" --tf "$tf" --repeat "$repeat" --out "$out" >/dev/null
-      ms[$method]=$(json "$out/stats.json" 'd["tiles"][0]["render_ms"]')
-      gl=$(json "$out/stats.json" 'd["gl"]')
+    repeat=1; [ "$w" -le 1000 ] && repeat=${REPEAT:-3}
+    gl="$work/gl-$vol-$size"
+    cpu=() glms=() vfix=() vgpu=()
+    for round in $(seq "$ROUNDS"); do
+      # voxwall CPU
+      if [ -n "${RENDERER_FLAG:-}" ]; then
+        "$V" -q render "$store" --wall "$wall" --renderer cpu --tf "$tf" --repeat "$repeat" --out "$work/cpu-$vol-$size" >/dev/null
+        cpu+=("$(json "$work/cpu-$vol-$size/stats.json" 'd["tiles"][0]["render_ms"]')")
+        cp "$work/cpu-$vol-$size/tile_0_0.png" "$work/cpu-$vol-$size.png"
+      else
+        [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --method raycast --tf "$tf" --repeat 1 --out "$gl" >/dev/null
+        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" \
+              --repeat "$repeat" --png "$work/cpu-$vol-$size.png")
+        cpu+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])")")
+        echo "$out" > "$work/cpu-$vol-$size.json"
+      fi
+      # voxwall GL
+      "$V" -q render "$store" --wall "$wall" --method raycast --tf "$tf" --repeat "$repeat" --out "$gl" >/dev/null
+      glms+=("$(json "$gl/stats.json" 'd["tiles"][0]["render_ms"]')")
+      # VTK, both mappers
+      for mapper in fixed gpu; do
+        r=$(xvfb-run -a -s "-screen 0 ${w}x${h}x24" "$PY" "$here/render_vtk.py" --mapper "$mapper" --raw "$work/$vol.raw" \
+            --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --width "$w" --height "$h" --repeat "$repeat" \
+            --png "$work/vtk-$mapper-$vol-$size.png" --compare "$work/cpu-$vol-$size.png" | tail -1)
+        ms=$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['ms'])")
+        if [ "$mapper" = fixed ]; then
+          vfix+=("$ms")
+          vpsnr=$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin).get('psnr_vs_voxwall','-'))")
+        else vgpu+=("$ms"); fi
+      done
     done
-    vtk=$(xvfb-run -a -s "-screen 0 ${w}x${h}x24" "$PY" "$here/render_vtk.py" --raw "$work/$vol.raw" --dims "$dims" \
-          --spacing "$spacing" --tf "$work/out-$vol-$size-raycast/tf.json" --width "$w" --height "$h" \
-          --repeat "$repeat" --png "$work/vtk-$vol-$size.png" --compare "$work/out-$vol-$size-raycast/tile_0_0.png" | tail -1)
-    vms=$(echo "$vtk" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['ms'])")
-    vpsnr=$(echo "$vtk" | "$PY" -c "import json,sys; print(json.load(sys.stdin).get('psnr_vs_voxwall','-'))")
-    ratio=$("$PY" -c "print(f'{$vms / ${ms[raycast]}:.2f}')")
-    echo "| $vol ${dims//,/x} | ${w}x${h} | ${ms[slice]} | ${ms[raycast]} | $vms | $ratio | $vpsnr dB |"
-    if [ -n "${KEEP:-}" ]; then cp "$work/vtk-$vol-$size.png" "$work/out-$vol-$size-raycast/tile_0_0.png" "$KEEP/" 2>/dev/null || true; fi
+    mc=$(median "${cpu[@]}"); mg=$(median "${glms[@]}"); mf=$(median "${vfix[@]}"); mv=$(median "${vgpu[@]}")
+    cpsnr=$("$PY" "$here/render_vtk.py" --psnr-only "$work/cpu-$vol-$size.png" "$gl/tile_0_0.png")
+    echo "| $vol ${dims//,/x} | ${w}x${h} | $mc | $mg | $mf | $mv | $("$PY" -c "print(f'{$mf / $mc:.2f}')") | $("$PY" -c "print(f'{$mg / $mc:.2f}')") | $cpsnr dB | $vpsnr dB |"
+    if [ -f "$work/cpu-$vol-$size.json" ]; then
+      notes+="$vol $size CPU: $("$PY" -c "
+import json,sys; d=json.load(open(sys.argv[1])); ms=float(sys.argv[2])
+print(f\"{d['samples']/1e6:.1f} M samples, {d['samples']/(ms/1000)/d['threads']/1e6:.1f} M samples/s per core ({d['threads']} threads, {d['simd']}), resident {d['rss_after_render']/1e6:.1f} MB with {d['data_bytes']/1e6:.1f} MB of level data and a {d['image_bytes']/1e6:.1f} MB float image (RSS over data+image+binary baseline: {(d['rss_after_render']-d['rss_before_load'])/(d['data_bytes']+d['image_bytes']):.3f})\")
+" "$work/cpu-$vol-$size.json" "$mc")"$'\n'
+    fi
+    if [ -n "${KEEP:-}" ]; then cp "$work"/*-"$vol-$size".png "$gl/tile_0_0.png" "$KEEP/" 2>/dev/null || true; cp "$gl/tile_0_0.png" "$KEEP/gl-$vol-$size.png"; fi
   done
 done
 echo
-echo "voxwall: $gl; $(nproc) cores, LP_NUM_THREADS=${LP_NUM_THREADS:-default}; $(date -u +%Y-%m-%d)"
+printf "%s" "$notes"
+echo "voxwall GL: $(json "$work/gl-$(echo $VOLS | cut -d' ' -f1)-$(echo $SIZES | cut -d' ' -f1)/stats.json" 'd["gl"]'); $(nproc) cores, LP_NUM_THREADS=${LP_NUM_THREADS:-default}; load $(cut -d' ' -f1-3 /proc/loadavg); $ROUNDS rounds; $(date -u +%Y-%m-%dT%H:%MZ)"

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""VTK's GPU ray caster on the same volume, image size, view and transfer function as
+"""VTK's GPU ray caster (--mapper gpu) or its CPU fixed-point ray caster (--mapper fixed,
+vtkFixedPointVolumeRayCastMapper, every core) on the same volume, image size, view and transfer function as
 `voxwall render` (the comparison half of bench/render.sh).
 
 Reads a raw volume (what `voxwall extract` writes) and the tf.json that `voxwall render` wrote
@@ -19,6 +20,13 @@ import vtkmodules.all as vtk
 
 
 def main():
+    if len(sys.argv) == 4 and sys.argv[1] == "--psnr-only":
+        # Two voxwall PNGs (same orientation): their PSNR in dB.
+        import numpy as np
+        a, b = rgb(sys.argv[2]), rgb(sys.argv[3])
+        mse = np.mean((a - b) ** 2) if a.shape == b.shape else float("nan")
+        print(round(float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse), 2))
+        return 0
     ap = argparse.ArgumentParser()
     ap.add_argument("--raw", required=True)
     ap.add_argument("--dims", required=True)
@@ -30,6 +38,8 @@ def main():
     ap.add_argument("--samples", type=float, default=2.0, help="samples per voxel edge")
     ap.add_argument("--opacity-unit", type=float, default=1.0 / 256)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--mapper", default="gpu", choices=["gpu", "fixed"])
+    ap.add_argument("--mode", default="composite", choices=["composite", "mip"])
     ap.add_argument("--png", default="")
     ap.add_argument("--compare", default="", help="voxwall's PNG of the same view: report PSNR")
     a = ap.parse_args()
@@ -69,11 +79,20 @@ def main():
     prop.SetInterpolationTypeToLinear()
     prop.ShadeOff()
 
-    mapper = vtk.vtkGPUVolumeRayCastMapper()
+    if a.mapper == "gpu":
+        mapper = vtk.vtkGPUVolumeRayCastMapper()
+    else:
+        mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+        mapper.SetImageSampleDistance(1.0)  # one ray per pixel, as voxwall
+        mapper.SetAutoAdjustSampleDistances(0)
+        mapper.SetNumberOfThreads(os.cpu_count() or 1)
     mapper.SetInputConnection(reader.GetOutputPort())
     mapper.SetAutoAdjustSampleDistances(0)
     mapper.SetSampleDistance(min(spacing) / a.samples)
-    mapper.SetBlendModeToComposite()
+    if a.mode == "mip":
+        mapper.SetBlendModeToMaximumIntensity()
+    else:
+        mapper.SetBlendModeToComposite()
 
     volume = vtk.vtkVolume()
     volume.SetMapper(mapper)

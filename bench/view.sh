@@ -9,12 +9,18 @@
 # Wall: hiperwall (10x5 tiles) in a 1280-px window; cluster runs use --windowed (50 tile
 # windows of 128x80 on the same Xvfb). Session: wait idle, drag, wait idle, reset, wait idle,
 # the same drag again, wait idle. Prints a Markdown table (docs/BENCHMARKS.md).
+#
+# Then the CPU renderer's fallback frame: the same 50 tiles at window scale (128x80 each), view
+# (--zoom 2.2 --rotate 20,30,0) and TF, drawn from the store's level L extracted whole, L = 0..3,
+# by voxwall_cpu_bench --all-tiles (CpuRayCaster, every core); fps = 1000 / median frame ms.
+# CPU_THREADS (default: every core) sets its thread count. RANKS="" skips the viewer runs.
 set -euo pipefail
 DIMS=${1:-128,128,128}
 WORK=${2:-/tmp/voxwall-bench-view}
 VOXWALL=${VOXWALL:-$(cd "$(dirname "$0")/.." && pwd)/build/voxwall}
 MPIRUN=${MPIRUN:-mpirun --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none}
-RANKS=${RANKS:-1 3 5}
+RANKS=${RANKS-1 3 5}
+CPU_BENCH=${VOXWALL_CPU_BENCH:-$(dirname "$VOXWALL")/voxwall_cpu_bench}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 mkdir -p "$WORK"
 
@@ -59,5 +65,23 @@ full = "/".join(f'{e["sinceReleaseMs"]:.0f}' for e in done)
 kb = "/".join(f'{e["stats"]["bytesRead"] / 1024:.0f}' for e in done)
 pre = [e for e in ev if e["event"] == "exit"][-1]["prefetchStats"]["bytesRead"] / 1024
 print(f'| {sys.argv[2]} | {fb["level"]} | {fb["frameMs"]:.0f} | {sum(drag) / max(1, len(drag)):.0f} | {full} | {kb} | {pre:.0f} |')
+PY
+done
+
+echo
+echo "CPU renderer, 50-tile fallback frame (128x80 tiles, $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg)):"
+echo
+echo "| level | level dims | frame ms (median of 10) | fps | M samples per frame | M samples/s per core |"
+echo "| --- | --- | ---: | ---: | ---: | ---: |"
+for level in 0 1 2 3; do
+  rm -f "$WORK/level$level.raw"
+  "$VOXWALL" -q extract "$WORK/store" "$WORK/level$level.raw" --level "$level" >/dev/null
+  ldims=$(python3 -c "import math,sys; d=[int(v) for v in sys.argv[1].split(',')]; print(','.join(str(math.ceil(v / 2**int(sys.argv[2]))) for v in d))" "$DIMS" "$level")
+  r=$("$CPU_BENCH" --raw "$WORK/level$level.raw" --dims "$ldims" --wall hiperwall --all-tiles --tile-size 128x80 \
+      --zoom 2.2 --rotate 20,30,0 --tf "${TF:-gray}" --repeat 10 ${CPU_THREADS:+--threads $CPU_THREADS})
+  python3 - "$r" "$level" "$ldims" <<'PY'
+import json, sys
+d = json.loads(sys.argv[1])
+print(f'| {sys.argv[2]} | {sys.argv[3].replace(",", "x")} | {d["ms"]:.1f} | {d["fps"]:.0f} | {d["samples"] / 1e6:.2f} | {d["samples_per_s_per_thread"] / 1e6:.1f} |')
 PY
 done

@@ -4,7 +4,13 @@ find_package(glm CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+# Google Highway: the CPU ray caster's SIMD loop, one build per x86 target, picked at run time.
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
 voxwall_module(NAME render DEPENDS core wall store view
   LIBS glm::glm nlohmann_json::nlohmann_json
-  PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG)
+  PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG PkgConfig::HWY)
 voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError)
+
+# voxwall_cpu_bench: the CPU ray caster timed on one tile (bench/render.sh, bench/view.sh).
+add_executable(voxwall_cpu_bench bench/CpuRenderBench.cpp)
+target_link_libraries(voxwall_cpu_bench PRIVATE voxwall::render)

@@ -7,242 +7,14 @@
 #include <cmath>
 #include <cstring>
 
+#include "CpuRayCasterKernel.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
 
 namespace {
 
-constexpr int kBlock = 16;  // pixels per block edge: a block is one work item
-constexpr int kLut = TransferFunction::kLutSize;
-
-/// The samples of one level volume, read with GL's texture conventions in texel coordinates
-/// (texel centre i at coordinate i; clamp to edge).
-template <class T>
-struct Texels {
-    const T* data;
-    int nx, ny, nz;
-    size_t sy, sz;
-
-    float at(int x, int y, int z) const {
-        return float(data[size_t(x) + size_t(y) * sy + size_t(z) * sz]);
-    }
-
-    // Clamping with min/max (not std::clamp, not floor: both compile to branches or libm calls
-    // without SSE4.1) keeps the per-sample code branch-free; coordinates are >= 0 after the
-    // clamp, so truncation is floor.
-    static float clampTo(float v, int n) { return std::min(std::max(v, 0.0f), float(n - 1)); }
-
-    float nearest(glm::vec3 s) const {
-        const int x = int(clampTo(s.x + 0.5f, nx)), y = int(clampTo(s.y + 0.5f, ny));
-        const int z = int(clampTo(s.z + 0.5f, nz));
-        return at(x, y, z);
-    }
-
-    float linear(glm::vec3 s) const {
-        const float x = clampTo(s.x, nx), y = clampTo(s.y, ny), z = clampTo(s.z, nz);
-        const int x0 = int(x), y0 = int(y), z0 = int(z);
-        const float fx = x - float(x0), fy = y - float(y0), fz = z - float(z0);
-        const size_t dx = x0 + 1 < nx ? 1 : 0, dy = y0 + 1 < ny ? sy : 0, dz = z0 + 1 < nz ? sz : 0;
-        const T* p = data + size_t(x0) + size_t(y0) * sy + size_t(z0) * sz;
-        const float c00 = float(p[0]) + fx * (float(p[dx]) - float(p[0]));
-        const float c10 = float(p[dy]) + fx * (float(p[dy + dx]) - float(p[dy]));
-        const float c01 = float(p[dz]) + fx * (float(p[dz + dx]) - float(p[dz]));
-        const float c11 = float(p[dz + dy]) + fx * (float(p[dz + dy + dx]) - float(p[dz + dy]));
-        const float c0 = c00 + fy * (c10 - c00);
-        const float c1 = c01 + fy * (c11 - c01);
-        return c0 + fz * (c1 - c0);
-    }
-
-    template <bool kLinear>
-    float sample(glm::vec3 s) const {
-        if constexpr (kLinear)
-            return linear(s);
-        else
-            return nearest(s);
-    }
-};
-
-/// The LUT as GL reads it: u in [0, 1] at entry u * (kLut - 1), linear between entries.
-/// `alpha`, where set, replaces the table's alpha (one corrected for a step length).
-struct Lut {
-    const std::array<float, 4>* e = nullptr;
-    const float* alpha = nullptr;
-    glm::vec4 operator()(float u) const {
-        const float f = std::clamp(u, 0.0f, 1.0f) * float(kLut - 1);
-        const int i = std::min(int(f), kLut - 2);
-        const float w = f - float(i);
-        const auto& a = e[i];
-        const auto& b = e[i + 1];
-        const float al =
-            alpha ? alpha[i] + w * (alpha[i + 1] - alpha[i]) : a[3] + w * (b[3] - a[3]);
-        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]), al};
-    }
-};
-
-/// Perspective composite: the step differs from ray to ray, so instead of a pow() per sample
-/// (the GL shader's way) rays take alpha from one of `count` tables corrected for steps on a
-/// geometric grid of ratio 1 + kStepRatio from `lo`: the nearest is within kStepRatio / 2 of the
-/// ray's own step, which changes a ray's opacity by less than 0.37 * kStepRatio / 2 (< 0.05/255).
-constexpr double kStepRatio = 1e-3;
-constexpr int kMaxStepTables = 1024;  // 4 MB of tables at most; past that, pow() per sample
-
-struct StepTables {
-    double lo = 0;
-    int count = 0;
-    const float* alphas = nullptr;  ///< count x kLut
-    /// The table for a step of `len` volume units, or nullptr outside the grid.
-    const float* find(float len) const {
-        if (count == 0) return nullptr;
-        const double bin = std::round(std::log(double(len) / lo) / std::log1p(kStepRatio));
-        if (!(bin >= 0 && bin < count)) return nullptr;
-        return alphas + size_t(bin) * kLut;
-    }
-};
-
-/// Everything the per-ray loop reads, in float as the GL shader has it.
-struct RayContext {
-    Sampling s;
-    glm::vec3 texA, texB;  ///< texel coordinate of object point x: x * texA + texB
-    glm::vec3 boxMin, boxMax, worldScale, planeNormal, gridScale, isoColor;
-    glm::ivec3 gridSize;
-    float c0, dc, opaque, opacityUnit, vScale, vOffset, isoRaw, gradScale;
-    const uint8_t* visible = nullptr;  ///< nullptr: no skipping
-    Lut lut;                           ///< corrected for lutStep where lutStep > 0
-    StepTables steps;
-};
-
-glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
-    const glm::vec3 v = -glm::normalize(d * c.worldScale);
-    if (glm::dot(g, g) < 1e-12f) return c.isoColor * 0.6f;
-    const glm::vec3 n = -glm::normalize(g);
-    const float diffuse = std::abs(glm::dot(n, v));
-    const float specular = std::pow(diffuse, 40.0f);
-    return c.isoColor * (0.2f + 0.8f * diffuse) + glm::vec3(0.25f * specular);
-}
-
-/// Ray parameter where the ray leaves empty-space cell `cell`.
-float cellExit(const RayContext& c, glm::vec3 o, glm::vec3 d, glm::ivec3 cell) {
-    const glm::vec3 lo = glm::vec3(cell) / c.gridScale, hi = glm::vec3(cell + 1) / c.gridScale;
-    const glm::vec3 t = (glm::mix(lo, hi, glm::step(glm::vec3(0.0f), d)) - o) / d;
-    return std::min({t.x, t.y, t.z});
-}
-
-/// The ray through viewport point (fx, fy) (pixel centres at +0.5), clipped to the drawn box.
-struct Ray {
-    glm::vec3 o, d;  ///< object space; t in [0, 1] spans near to far
-    float tEnter = 0, tExit = 0;
-    bool hits() const { return tEnter < tExit; }
-    /// Volume units between neighbouring planes along the ray.
-    float step(const RayContext& c) const {
-        return c.dc * glm::length(d * c.worldScale) / glm::dot(c.planeNormal, d);
-    }
-};
-
-Ray makeRay(const RayContext& c, float fx, float fy) {
-    const glm::dvec2 ndc(fx / c.s.width * 2.0 - 1.0, fy / c.s.height * 2.0 - 1.0);
-    const glm::dvec4 a = c.s.clipToObject * glm::dvec4(ndc, -1.0, 1.0);
-    const glm::dvec4 b = c.s.clipToObject * glm::dvec4(ndc, 1.0, 1.0);
-    const glm::dvec3 od = glm::dvec3(a) / a.w;
-    glm::dvec3 dd = glm::dvec3(b) / b.w - od;
-    for (int i = 0; i < 3; ++i)
-        if (std::abs(dd[i]) < 1e-9) dd[i] = 1e-9;
-    Ray r{glm::vec3(od), glm::vec3(dd)};
-    const glm::vec3 t0 = (c.boxMin - r.o) / r.d, t1 = (c.boxMax - r.o) / r.d;
-    const glm::vec3 tlo = glm::min(t0, t1), thi = glm::max(t0, t1);
-    r.tEnter = std::max({tlo.x, tlo.y, tlo.z, 0.0f});
-    r.tExit = std::min({thi.x, thi.y, thi.z, 1.0f});
-    return r;
-}
-
-/// Marches one ray; premultiplied RGBA.
-template <class T, bool kLinear, Mode kMode>
-glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, const Ray& ray, uint64_t& samples) {
-    if (!ray.hits()) return glm::vec4(0.0f);
-    const glm::vec3 o = ray.o, d = ray.d;
-    const float tEnter = ray.tEnter, tExit = ray.tExit;
-    const float so = glm::dot(c.planeNormal, o), sd = glm::dot(c.planeNormal, d);
-    int k = int(std::ceil((so + tEnter * sd - c.c0) / c.dc));
-    const int kEnd = int(std::floor((so + tExit * sd - c.c0) / c.dc));
-    const float len = ray.step(c);
-    const float lenUnits = len / c.opacityUnit;
-    Lut lut = c.lut;
-    bool corrected = c.s.lutStep > 0;
-    if constexpr (kMode == Mode::Composite) {
-        if (!corrected && (lut.alpha = c.steps.find(len))) corrected = true;
-    }
-    const glm::vec3 texO = o * c.texA + c.texB, texD = d * c.texA;
-    // Cell coordinates along the ray; a cell's index is looked up only when the cell changes.
-    const glm::vec3 cellO = o * c.gridScale, cellD = d * c.gridScale;
-    const glm::ivec3 cellMax = c.gridSize - 1;
-    glm::vec4 acc(0.0f);
-    float vMax = 0, tPrev = -1, vPrev = 0;
-    glm::ivec3 lastCell(-1);
-    int taken = 0;
-    for (int guard = 0; k <= kEnd && guard < 65536; ++guard) {
-        const float t = (c.c0 + float(k) * c.dc - so) / sd;
-        if constexpr (kMode != Mode::Mip) {
-            if (c.visible) {
-                // Truncation after clamping at 0 is floor, as in Texels.
-                const glm::ivec3 cell(
-                    std::min(int(std::max(cellO.x + t * cellD.x, 0.0f)), cellMax.x),
-                    std::min(int(std::max(cellO.y + t * cellD.y, 0.0f)), cellMax.y),
-                    std::min(int(std::max(cellO.z + t * cellD.z, 0.0f)), cellMax.z));
-                if (cell != lastCell &&
-                    !c.visible[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) *
-                                   size_t(c.gridSize.x) +
-                               size_t(cell.x)]) {
-                    const float tc = cellExit(c, o, d, cell);
-                    k = std::max(k + 1, int(std::ceil((so + tc * sd - c.c0) / c.dc)));
-                    tPrev = -1;
-                    continue;
-                }
-                lastCell = cell;
-            }
-        }
-        const float raw = vol.template sample<kLinear>(texO + t * texD);
-        ++taken;
-        if constexpr (kMode == Mode::Composite) {
-            const glm::vec4 col = lut(raw * c.vScale + c.vOffset);
-            if (col.a > 0) {
-                const float al =
-                    corrected ? col.a : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
-                acc += (1.0f - acc.a) * glm::vec4(glm::vec3(col) * al, al);
-                if (acc.a >= c.opaque) break;
-            }
-        } else if constexpr (kMode == Mode::Mip) {
-            vMax = std::max(vMax, raw);
-        } else {
-            if (raw >= c.isoRaw) {
-                // Refine the crossing between the previous sample and this one.
-                const float th = tPrev >= 0 && raw > vPrev
-                                     ? tPrev + (t - tPrev) * (c.isoRaw - vPrev) / (raw - vPrev)
-                                     : t;
-                const glm::vec3 p = texO + th * texD;
-                const glm::vec3 g(vol.template sample<kLinear>(p + glm::vec3(1, 0, 0)) -
-                                      vol.template sample<kLinear>(p - glm::vec3(1, 0, 0)),
-                                  vol.template sample<kLinear>(p + glm::vec3(0, 1, 0)) -
-                                      vol.template sample<kLinear>(p - glm::vec3(0, 1, 0)),
-                                  vol.template sample<kLinear>(p + glm::vec3(0, 0, 1)) -
-                                      vol.template sample<kLinear>(p - glm::vec3(0, 0, 1)));
-                // GL's gradient: normalized values over texture coordinates, in volume units.
-                const glm::vec3 gw = g * c.gradScale * 0.5f * glm::vec3(vol.nx, vol.ny, vol.nz) *
-                                     glm::vec3(c.s.texScale) / c.worldScale;
-                acc = glm::vec4(shade(c, gw, d), 1.0f);
-                break;
-            }
-        }
-        tPrev = t;
-        vPrev = raw;
-        ++k;
-    }
-    samples += uint64_t(taken);
-    if constexpr (kMode == Mode::Mip) {
-        const glm::vec4 col = c.lut(vMax * c.vScale + c.vOffset);
-        acc = col.a > 0 ? glm::vec4(glm::vec3(col), 1.0f) : glm::vec4(0.0f);
-    }
-    return acc;
-}
+using namespace cpu;
 
 /// The step tables for this view (StepTables): steps sampled over a 9 x 9 grid of rays, widened
 /// by 1% for the rays between; tables built into `storage` (reused while the key holds).
@@ -288,7 +60,8 @@ uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, Fl
     for (int py = by; py < y1; ++py) {           // py counts from the bottom, as gl_FragCoord does
         const int row = target.height - 1 - py;  // images go top-down
         for (int px = bx; px < x1; ++px) {
-            const Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+            Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+            if (c.s.jitter) ray.jitter = rayJitter(px, py);
             const glm::vec4 src = castRay<T, kLinear, kMode>(c, vol, ray, samples);
             float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
             const float keep = 1.0f - src.a;
@@ -299,6 +72,8 @@ uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, Fl
 }
 
 }  // namespace
+
+std::string CpuRayCaster::simdTarget() { return simdTargetName(); }
 
 CpuRayCaster::CpuRayCaster(VolumeInfo volume, ThreadPool* pool)
     : mVolume(volume), mPool(pool ? pool : &ThreadPool::shared()) {
@@ -320,6 +95,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
                   target.rgba.size() == size_t(target.width) * size_t(target.height) * 4);
     RayContext c;
     c.s = planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height);
+    if (!mJitter) c.s.jitter = false;
     const Sampling& s = c.s;
     const glm::dvec3 n(level.dims.x, level.dims.y, level.dims.z);
     c.texA = glm::vec3(s.texScale * n);
@@ -371,6 +147,19 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
 
     const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
     std::atomic<uint64_t> total{0};
+    const size_t bytes = samples.size();
+    if (mSimd && params.interpolation == Interpolation::Linear && level.dims.x >= 2 &&
+        level.dims.y >= 2 && level.dims.z >= 2 && bytes < (size_t(1) << 31)) {
+        mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
+            const SimdBlock b{samples.data(),         bytes,
+                              level.sampleType,       int(level.dims.x),
+                              int(level.dims.y),      int(level.dims.z),
+                              int(i % size_t(bw)) * kBlock, int(i / size_t(bw)) * kBlock};
+            total += drawBlockSimd(c, b, target);
+        });
+        mLastSamples = total;
+        return;
+    }
     auto run = [&]<class T>(const T* data) {
         const Texels<T> vol{data,
                             int(level.dims.x),

@@ -106,6 +106,7 @@ Sampling planSampling(const VolumeInfo& volume, const TransferFunction& tf,
         const glm::dvec3 fwd(s.eye);
         s.lutStep = s.planeDc * glm::length(fwd * s.worldScale) / glm::dot(s.planeNormal, fwd);
     }
+    s.jitter = params.method == Method::Raycast;
     s.width = width;
     s.height = height;
     return s;

@@ -137,8 +137,22 @@ float cellExit(vec3 o, vec3 d, ivec3 cell) {
     return min(min(t.x, t.y), t.z);
 }
 
+// Where a pixel's ray starts, as a fraction of a plane step: a hash of the pixel (fixed seed),
+// so that neighbouring rays sample different depths (no wood-grain rings) and images reproduce.
+// The same function as rayJitter() in Sampling.cpp, bit for bit.
+float rayJitter(ivec2 p) {
+    uint x = (uint(p.x) | (uint(p.y) << 16)) ^ 0x9e3779b9u;
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return float(x >> 8) * (1.0 / 16777216.0);
+}
+
 void main() {
     vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
+    float j = rayJitter(ivec2(gl_FragCoord.xy));
     vec4 a = uClipToObject * vec4(ndc, -1.0, 1.0);
     vec4 b = uClipToObject * vec4(ndc, 1.0, 1.0);
     vec3 o = a.xyz / a.w;
@@ -152,20 +166,20 @@ void main() {
     if (tEnter >= tExit) return;
 
     float so = dot(uPlaneNormal, o), sd = dot(uPlaneNormal, d);
-    int k = int(ceil((so + tEnter * sd - uPlaneC0) / uPlaneDc));
-    int kEnd = int(floor((so + tExit * sd - uPlaneC0) / uPlaneDc));
+    int k = int(ceil((so + tEnter * sd - uPlaneC0) / uPlaneDc - j));
+    int kEnd = int(floor((so + tExit * sd - uPlaneC0) / uPlaneDc - j));
     float len = stepLength(d);
     vec4 acc = vec4(0.0);
     float vMax = 0.0, tPrev = -1.0, vPrev = 0.0;
     ivec3 lastCell = ivec3(-1);  // the occupancy is fetched once per cell, not per sample
     for (int guard = 0; k <= kEnd && guard < 65536; ++guard) {
-        float t = (uPlaneC0 + float(k) * uPlaneDc - so) / sd;
+        float t = (uPlaneC0 + (float(k) + j) * uPlaneDc - so) / sd;
         vec3 x = o + t * d;
         if (uSkip != 0) {
             ivec3 cell = clamp(ivec3(floor(x * uGridScale)), ivec3(0), uGridSize - 1);
             if (cell != lastCell && texelFetch(uOccupancy, cell, 0).r == 0u) {
                 float tc = cellExit(o, d, cell);
-                k = max(k + 1, int(ceil((so + tc * sd - uPlaneC0) / uPlaneDc)));
+                k = max(k + 1, int(ceil((so + tc * sd - uPlaneC0) / uPlaneDc - j)));
                 tPrev = -1.0;
                 continue;
             }

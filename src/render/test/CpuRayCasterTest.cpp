@@ -4,8 +4,14 @@
 #include "voxwall/render/CpuRayCaster.h"
 
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include <hwy/targets.h>
 
 #include "RenderTestUtil.h"
+#include "voxwall/io/Phantom.h"
+#include "voxwall/io/VolumeReader.h"
 #include "voxwall/view/WallPlan.h"
 
 namespace voxwall::render::test {
@@ -93,6 +99,102 @@ TEST(CpuRayCaster, AgreesWithTheGlRayCaster) {
         }
 }
 
+/// All slices of a reader's volume.
+std::vector<std::byte> readAll(io::VolumeReader& r) {
+    std::vector<std::byte> v(size_t(r.info().sliceBytes()) * size_t(r.info().dims.z));
+    r.readSlices(0, r.info().dims.z, v);
+    return v;
+}
+
+// The same on real data: the MRI head (Debian's mricron-data, the ch2 template) with the mri TF
+// and the Shepp-Logan phantom with ct-soft, every mode, both projections, with jittered rays.
+TEST(CpuRayCaster, AgreesWithTheGlRayCasterOnTheMriHeadAndThePhantom) {
+    ASSERT_TRUE(std::filesystem::exists(VOXWALL_MRI_HEAD)) << "mricron-data is a test dependency";
+    struct Case {
+        std::string name;
+        std::vector<std::byte> samples;
+        Vec3i dims;
+        TransferFunction tf;
+    };
+    std::vector<Case> cases;
+    {
+        auto r = io::openVolume(VOXWALL_MRI_HEAD, {});
+        ASSERT_EQ(r->info().sampleType, SampleType::UInt8);
+        cases.push_back({"mri", readAll(*r), r->info().dims, TransferFunction::preset("mri")});
+    }
+    {
+        auto r = io::sheppLogan3D({96, 96, 96});
+        cases.push_back({"phantom", readAll(*r), r->info().dims, TransferFunction::preset("ct-soft")});
+    }
+    for (const Case& cs : cases)
+        for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+            for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+                const auto m = obliqueView(proj, 96, 80);
+                const Image gl =
+                    renderVolume(cs.samples, cs.dims, cs.tf, params(mode), m, 96, 80).toImage();
+                const Image cpu =
+                    renderCpu(cs.samples, cs.dims, cs.tf, params(mode), m, 96, 80).toImage();
+                const std::string what = fmt::format("{} {} {}", cs.name, modeName(mode), int(proj));
+                if (getenv("DUMPDIR")) {
+                    writePng(fmt::format("{}/{}-gl.png", getenv("DUMPDIR"), what), gl);
+                    writePng(fmt::format("{}/{}-cpu.png", getenv("DUMPDIR"), what), cpu);
+                }
+                EXPECT_LE(meanDiff(gl, cpu), 2.0) << what;
+                EXPECT_GE(psnr(gl, cpu), 40.0) << what;
+                int lit = 0;
+                for (size_t i = 0; i < cpu.rgba.size(); i += 4) lit += cpu.rgba[i] > 30;
+                EXPECT_GT(lit, 300) << what;
+            }
+}
+
+// The Highway loop (CpuRayCasterSimd.cpp) draws what the scalar loop draws, on every SIMD
+// target Highway compiled that this CPU runs (each forced in turn), for both sample types,
+// every mode, both projections, with and without empty-space skipping.
+TEST(CpuRayCaster, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
+    const Vec3i dims{40, 36, 44};
+    const auto vol8 = smoothBlobs(dims);
+    std::vector<std::byte> vol16(vol8.size() * 2);
+    for (size_t i = 0; i < vol8.size(); ++i) {
+        const uint16_t v = uint16_t(uint16_t(vol8[i]) * 257 + (i % 7));
+        std::memcpy(&vol16[i * 2], &v, 2);
+    }
+    const auto targets = hwy::SupportedAndGeneratedTargets();
+    ASSERT_FALSE(targets.empty());
+    auto draw = [&](const std::vector<std::byte>& vol, SampleType type, Mode mode,
+                    const glm::dmat4& m, bool simd, bool skip) {
+        VolumeInfo info{dims, glm::dvec3(1.0), type, {0, double(sampleMax(type))}};
+        CpuRayCaster caster(info);
+        caster.setTransferFunction(TransferFunction::preset("hot"));
+        caster.setSimd(simd);
+        if (skip)
+            caster.setEmptySpaceMap(std::make_shared<EmptySpaceMap>(
+                EmptySpaceMap::fromSamples(dims, type, vol, 8)));
+        FloatImage img{60, 52, std::vector<float>(60 * 52 * 4, 0.0f)};
+        caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), vol, m, params(mode), img);
+        return img.toImage();
+    };
+    int compared = 0;
+    for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+        for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso})
+            for (SampleType type : {SampleType::UInt8, SampleType::UInt16})
+                for (bool skip : {false, true}) {
+                    const auto m = obliqueView(proj, 60, 52);
+                    const auto& vol = type == SampleType::UInt8 ? vol8 : vol16;
+                    const Image scalar = draw(vol, type, mode, m, false, skip);
+                    for (int64_t target : targets) {
+                        hwy::SetSupportedTargetsForTest(target);
+                        EXPECT_EQ(CpuRayCaster::simdTarget(), hwy::TargetName(target));
+                        const Image simd = draw(vol, type, mode, m, true, skip);
+                        EXPECT_LE(maxDiff(scalar, simd), 1)
+                            << hwy::TargetName(target) << " " << modeName(mode) << " "
+                            << int(proj) << " " << sampleTypeName(type) << " skip " << skip;
+                        ++compared;
+                    }
+                    hwy::SetSupportedTargetsForTest(0);
+                }
+    EXPECT_GE(compared, 24);
+}
+
 // uint16 samples v * 257 are the uint8 volume v scaled to the wider type: the same picture.
 TEST(CpuRayCaster, Uint16SamplesRenderLikeTheirUint8Equivalent) {
     const Vec3i dims{32, 32, 32};
@@ -112,17 +214,20 @@ TEST(CpuRayCaster, Uint16SamplesRenderLikeTheirUint8Equivalent) {
     }
 }
 
-// A tile's picture does not depend on how many threads drew it (blocks are independent).
+// A tile's picture does not depend on how many threads drew it (blocks are independent),
+// bit for bit, in both loops.
 TEST(CpuRayCaster, OneThreadAndManyDrawTheSamePicture) {
     const Vec3i dims{32, 32, 32};
     const auto vol = smoothBlobs(dims);
     const auto m = obliqueView(view::Projection::Perspective, 70, 50);
     VolumeInfo info{dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}};
-    ThreadPool one(1), four(4);
-    std::vector<float> pictures[2];
+    ThreadPool one(1), three(3), four(4);
+    std::vector<float> pictures[4];
     int i = 0;
-    for (ThreadPool* pool : {&one, &four}) {
+    for (auto [pool, simd] : {std::pair{&one, true}, std::pair{&four, true},
+                              std::pair{&three, false}, std::pair{&one, false}}) {
         CpuRayCaster caster(info, pool);
+        caster.setSimd(simd);
         caster.setTransferFunction(TransferFunction::preset("mri"));
         FloatImage img{70, 50, std::vector<float>(70 * 50 * 4, 0.0f)};
         caster.render(placeLevel(SampleType::UInt8, 0, {{0, 0, 0}, dims}, dims), vol, m, params(),
@@ -130,7 +235,8 @@ TEST(CpuRayCaster, OneThreadAndManyDrawTheSamePicture) {
         EXPECT_GT(caster.lastSampleCount(), 70u * 50u);
         pictures[i++] = img.rgba;
     }
-    EXPECT_EQ(pictures[0], pictures[1]);
+    EXPECT_EQ(pictures[0], pictures[1]);  // the Highway loop
+    EXPECT_EQ(pictures[2], pictures[3]);  // the scalar loop
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -47,6 +48,18 @@ class CpuRayCaster {
     void render(const LevelPlacement& level, std::span<const std::byte> samples,
                 const glm::dmat4& objectToClip, const RenderParams& params, FloatImage& target);
 
+    /// Trilinear rays go through the Highway loop (CpuRayCasterSimd.cpp: samples N at a time,
+    /// N the lanes of the widest SIMD target this CPU has) unless set off: then, and for nearest
+    /// sampling, through the scalar loop. The two agree within float rounding.
+    void setSimd(bool on) { mSimd = on; }
+    bool simd() const { return mSimd; }
+    /// The SIMD target the Highway loop runs on here (Highway's name: "AVX2", "AVX3", ...).
+    static std::string simdTarget();
+
+    /// Ray casting starts each ray at rayJitter() of its pixel (Sampling.h), as the GL ray
+    /// caster does; off: every ray on the plane stack itself (the picture before jitter).
+    void setJitter(bool on) { mJitter = on; }
+
     /// Samples taken in the last render() (for samples-per-second figures).
     uint64_t lastSampleCount() const { return mLastSamples; }
 
@@ -62,6 +75,8 @@ class CpuRayCaster {
     std::vector<float> mStepAlphas;    ///< perspective: alpha tables per step (CpuRayCaster.cpp)
     std::array<double, 3> mStepKey{};  ///< first step, count, opacity unit of mStepAlphas
     uint64_t mLastSamples = 0;
+    bool mSimd = true;
+    bool mJitter = true;
 };
 
 }  // namespace voxwall::render

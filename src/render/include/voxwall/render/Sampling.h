@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include <glm/glm.hpp>
 
@@ -67,8 +68,25 @@ struct Sampling {
     glm::dvec3 gridScale{1.0};
     glm::ivec3 gridSize{1};
     bool skip = false;
+    /// Rays start at rayJitter() of their pixel (the ray caster; slices lie on the planes).
+    bool jitter = false;
     int width = 1, height = 1;
 };
+
+/// Where the ray through pixel (px, py) (counted from the bottom left, as gl_FragCoord) starts,
+/// as a fraction in [0, 1) of a plane step: samples lie on the planes planeC0 + (k + jitter) *
+/// planeDc. A hash of the pixel with a fixed seed, the same in the GL ray caster's shader
+/// (Shaders.h) bit for bit: neighbouring rays sample different depths, so the plane stack does
+/// not show as rings, and every image reproduces.
+inline float rayJitter(int px, int py) {
+    uint32_t x = (uint32_t(px) | (uint32_t(py) << 16)) ^ 0x9e3779b9u;
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return float(x >> 8) * (1.0f / 16777216.0f);
+}
 
 /// The plan of one tile draw of `level` seen through objectToClip into a width x height target.
 Sampling planSampling(const VolumeInfo& volume, const TransferFunction& tf,

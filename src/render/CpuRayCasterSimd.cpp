@@ -1,0 +1,378 @@
+// CpuRayCasterSimd.cpp — the CPU ray caster's loop vectorised along each ray with Google
+// Highway: one ray at a time, N consecutive samples of it (N = the lanes of the widest target
+// the CPU has, chosen at run time through HWY_DYNAMIC_DISPATCH) take their positions, trilinear
+// gathers straight from the uint8/uint16 level data and TF lookups together; the composite over
+// them stays a scalar front-to-back loop, so early termination, the opacity correction and the
+// result are those of the scalar loop (castRay, CpuRayCasterKernel.h).
+//
+// Why along the ray rather than packets of N rays: rays of one block enter, leave, skip empty
+// cells and terminate at different samples; along one ray the control flow stays the scalar
+// loop's, and only the per-sample work (about 90% of the scalar profile: position, 8 voxel
+// reads and 7 lerps, the LUT) goes into lanes. A packet costs at most N - 1 samples past the
+// termination sample and past the start of an empty cell.
+//
+// Reads: one 32-bit gather at voxel (x0, y, z) holds both x0 and x0 + 1 (x0 is kept <= nx - 2, the
+// fraction then 1 at the last voxel), so a trilinear sample is 4 gathers, not 8. uint8 reads
+// near the end of the data are shifted back so no gather passes the last byte.
+#include "CpuRayCasterKernel.h"
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "CpuRayCasterSimd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+HWY_BEFORE_NAMESPACE();
+namespace voxwall::render::cpu::HWY_NAMESPACE {
+
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using DU = hn::RebindToUnsigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using VU = hn::Vec<DU>;
+
+/// The level data as Highway reads it: byte strides and the last safe gather offset.
+template <class T>
+struct SimdVolume {
+    const uint32_t* base;  ///< the samples, read 4 bytes at a byte offset
+    VF maxX, maxY, maxZ;   ///< n - 1 (clamp to edge)
+    VI lastX, lastY, lastZ;  ///< n - 2 (x0 <= n - 2, so x0 + 1 is always in the volume)
+    VI sx, sy, sz;           ///< byte strides
+    VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
+    VU mask;                 ///< one sample's bits
+
+    explicit SimdVolume(const Texels<T>& v, size_t bytes) {
+        const DF df;
+        const DI di;
+        base = reinterpret_cast<const uint32_t*>(v.data);
+        maxX = hn::Set(df, float(v.nx - 1));
+        maxY = hn::Set(df, float(v.ny - 1));
+        maxZ = hn::Set(df, float(v.nz - 1));
+        lastX = hn::Set(di, v.nx - 2);
+        lastY = hn::Set(di, v.ny - 2);
+        lastZ = hn::Set(di, v.nz - 2);
+        sx = hn::Set(di, int32_t(sizeof(T)));
+        sy = hn::Set(di, int32_t(v.sy * sizeof(T)));
+        sz = hn::Set(di, int32_t(v.sz * sizeof(T)));
+        maxOffset = hn::Set(di, int32_t(bytes - 4));
+        mask = hn::Set(DU(), sizeof(T) == 1 ? 0xffu : 0xffffu);
+    }
+
+    /// The samples at byte offset `off` and the next one along x.
+    HWY_INLINE void pair(VI off, VF& lo, VF& hi) const {
+        const DF df;
+        const DI di;
+        const DU du;
+        VU w;
+        if constexpr (sizeof(T) == 1) {
+            // A 4-byte read at the last voxels would pass the end: read earlier and shift.
+            const VI safe = hn::Min(off, maxOffset);
+            w = hn::GatherOffset(du, base, safe);
+            w = w >> hn::BitCast(du, hn::ShiftLeft<3>(hn::Sub(off, safe)));
+        } else {
+            w = hn::GatherOffset(du, base, off);  // x0 <= nx - 2: both samples are in the data
+        }
+        constexpr int kBits = 8 * int(sizeof(T));
+        lo = hn::ConvertTo(df, hn::BitCast(di, hn::And(w, mask)));
+        hi = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kBits>(w), mask)));
+    }
+
+    /// Trilinear samples at texel coordinates (x, y, z), GL's clamp to edge.
+    HWY_INLINE VF linear(VF x, VF y, VF z) const {
+        const DF df;
+        const DI di;
+        const VF zero = hn::Zero(df);
+        x = hn::Min(hn::Max(x, zero), maxX);
+        y = hn::Min(hn::Max(y, zero), maxY);
+        z = hn::Min(hn::Max(z, zero), maxZ);
+        const VI x0 = hn::Min(hn::ConvertTo(di, x), lastX);
+        const VI y0 = hn::Min(hn::ConvertTo(di, y), lastY);
+        const VI z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
+        // GL's 8-bit filter weights (Texels::weight).
+        const VF k256 = hn::Set(df, 256.0f), kInv = hn::Set(df, 1.0f / 256.0f);
+        auto weight = [&](VF f) {
+            return hn::Mul(hn::ConvertTo(df, hn::ConvertTo(di, hn::Mul(f, k256))), kInv);
+        };
+        const VF fx = weight(hn::Sub(x, hn::ConvertTo(df, x0)));
+        const VF fy = weight(hn::Sub(y, hn::ConvertTo(df, y0)));
+        const VF fz = weight(hn::Sub(z, hn::ConvertTo(df, z0)));
+        const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
+        VF a, b;
+        pair(off, a, b);
+        const VF c00 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        pair(hn::Add(off, sy), a, b);
+        const VF c10 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        pair(hn::Add(off, sz), a, b);
+        const VF c01 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        pair(hn::Add(hn::Add(off, sy), sz), a, b);
+        const VF c11 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        const VF c0 = hn::MulAdd(fy, hn::Sub(c10, c00), c00);
+        const VF c1 = hn::MulAdd(fy, hn::Sub(c11, c01), c01);
+        return hn::MulAdd(fz, hn::Sub(c1, c0), c0);
+    }
+};
+
+/// One ray of a block between segments: castRay's locals (CpuRayCasterKernel.h).
+struct RayState {
+    glm::vec3 o, d, texO, texD, cellO, cellD;
+    float so, sd, j, lenUnits;
+    const float* alphaTable;
+    bool corrected, active;
+    int k, kEnd, guard;
+    glm::vec4 acc;
+    float tPrev, vPrev, vMax;
+    glm::ivec3 lastCell;
+    uint64_t taken;
+};
+
+template <Mode kMode>
+void startRay(const RayContext& c, const Ray& ray, RayState& r) {
+    r.active = ray.hits();
+    r.acc = glm::vec4(0.0f);
+    r.taken = 0;
+    if (!r.active) return;
+    r.o = ray.o;
+    r.d = ray.d;
+    r.so = glm::dot(c.planeNormal, r.o);
+    r.sd = glm::dot(c.planeNormal, r.d);
+    r.j = ray.jitter;
+    r.k = int(std::ceil((r.so + ray.tEnter * r.sd - c.c0) / c.dc - r.j));
+    r.kEnd = int(std::floor((r.so + ray.tExit * r.sd - c.c0) / c.dc - r.j));
+    r.guard = 0;
+    const float len = ray.step(c);
+    r.lenUnits = len / c.opacityUnit;
+    r.alphaTable = c.lut.alpha;
+    r.corrected = c.s.lutStep > 0;
+    if constexpr (kMode == Mode::Composite) {
+        if (!r.corrected && (r.alphaTable = c.steps.find(len))) r.corrected = true;
+    }
+    r.texO = r.o * c.texA + c.texB;
+    r.texD = r.d * c.texA;
+    r.cellO = r.o * c.gridScale;
+    r.cellD = r.d * c.gridScale;
+    r.tPrev = -1;
+    r.vPrev = 0;
+    r.vMax = 0;
+    r.lastCell = glm::ivec3(-1);
+}
+
+/// Ends a ray: its colour in r.acc (MIP classifies its maximum here).
+template <Mode kMode>
+void finishRay(const RayContext& c, RayState& r) {
+    r.active = false;
+    if constexpr (kMode == Mode::Mip) {
+        const glm::vec4 col = c.lut(r.vMax * c.vScale + c.vOffset);
+        r.acc = col.a > 0 ? glm::vec4(glm::vec3(col), 1.0f) : glm::vec4(0.0f);
+    }
+}
+
+/// castRay (CpuRayCasterKernel.h) with the samples taken N at a time, resumable: marches r on
+/// by about `budget` samples (or skips), then returns; finishRay() once the ray is done.
+template <class T, Mode kMode>
+void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv, RayState& r,
+              int budget) {
+    const DF df;
+    const DI di;
+    const int n = int(hn::Lanes(df));
+    constexpr size_t kMax = hn::MaxLanes(DF());
+    HWY_ALIGN float tb[kMax], vb[kMax], rb[kMax], gb[kMax], bb[kMax], ab[kMax];
+    const glm::ivec3 cellMax = c.gridSize - 1;
+    const float so = r.so, sd = r.sd, j = r.j;
+
+    const VF iota = hn::Iota(df, 0.0f);
+    const VF vc0 = hn::Set(df, c.c0), vdc = hn::Set(df, c.dc), vj = hn::Set(df, j);
+    const VF vso = hn::Set(df, so), vsd = hn::Set(df, sd);
+    const VF oX = hn::Set(df, r.texO.x), oY = hn::Set(df, r.texO.y), oZ = hn::Set(df, r.texO.z);
+    const VF dX = hn::Set(df, r.texD.x), dY = hn::Set(df, r.texD.y), dZ = hn::Set(df, r.texD.z);
+    const VF vScale = hn::Set(df, c.vScale), vOffset = hn::Set(df, c.vOffset);
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), lutMax = hn::Set(df, float(kLut - 1));
+    const VI lutLast = hn::Set(di, kLut - 2);
+    const float* lutF = reinterpret_cast<const float*>(c.lut.e);
+
+    for (int spent = 0; spent < budget; ) {
+        if (!(r.k <= r.kEnd && r.guard < 65536)) return finishRay<kMode>(c, r);
+        if constexpr (kMode != Mode::Mip) {
+            if (c.visible) {
+                // The scalar loop's skip, checked once per packet at its first sample.
+                const float t = (c.c0 + (float(r.k) + j) * c.dc - so) / sd;
+                const glm::ivec3 cell(
+                    std::min(int(std::max(r.cellO.x + t * r.cellD.x, 0.0f)), cellMax.x),
+                    std::min(int(std::max(r.cellO.y + t * r.cellD.y, 0.0f)), cellMax.y),
+                    std::min(int(std::max(r.cellO.z + t * r.cellD.z, 0.0f)), cellMax.z));
+                if (cell != r.lastCell &&
+                    !c.visible[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) *
+                                   size_t(c.gridSize.x) +
+                               size_t(cell.x)]) {
+                    const float tc = cellExit(c, r.o, r.d, cell);
+                    r.k = std::max(r.k + 1, int(std::ceil((so + tc * sd - c.c0) / c.dc - j)));
+                    r.tPrev = -1;
+                    ++r.guard;
+                    ++spent;
+                    continue;
+                }
+                r.lastCell = cell;
+            }
+        }
+        const int m = std::min({n, r.kEnd - r.k + 1, 65536 - r.guard});
+        const auto valid = hn::FirstN(df, size_t(m));
+        const VF kf = hn::Add(hn::Set(df, float(r.k)), iota);
+        const VF t = hn::Div(hn::Sub(hn::Add(vc0, hn::Mul(hn::Add(kf, vj), vdc)), vso), vsd);
+        const VF v = sv.linear(hn::MulAdd(t, dX, oX), hn::MulAdd(t, dY, oY),
+                               hn::MulAdd(t, dZ, oZ));
+        if constexpr (kMode == Mode::Composite) {
+            VF u = hn::MulAdd(v, vScale, vOffset);
+            u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
+            const VI i = hn::Min(hn::ConvertTo(di, u), lutLast);
+            const VF w = hn::Sub(u, hn::ConvertTo(df, i));
+            const VI i4 = hn::ShiftLeft<2>(i);
+            const VI four = hn::Set(di, 4);
+            VF a0, a1;
+            if (r.alphaTable) {
+                a0 = hn::GatherIndex(df, r.alphaTable, i);
+                a1 = hn::GatherIndex(df, r.alphaTable, hn::Add(i, hn::Set(di, 1)));
+            } else {
+                const VI i3 = hn::Add(i4, hn::Set(di, 3));
+                a0 = hn::GatherIndex(df, lutF, i3);
+                a1 = hn::GatherIndex(df, lutF, hn::Add(i3, four));
+            }
+            const VF al = hn::IfThenElseZero(valid, hn::MulAdd(w, hn::Sub(a1, a0), a0));
+            if (!hn::AllFalse(df, hn::Gt(al, zero))) {
+                auto channel = [&](int ch, float* out) {
+                    const VI ic = hn::Add(i4, hn::Set(di, ch));
+                    const VF e0 = hn::GatherIndex(df, lutF, ic);
+                    const VF e1 = hn::GatherIndex(df, lutF, hn::Add(ic, four));
+                    hn::Store(hn::MulAdd(w, hn::Sub(e1, e0), e0), df, out);
+                };
+                channel(0, rb);
+                channel(1, gb);
+                channel(2, bb);
+                hn::Store(al, df, ab);
+                glm::vec4 acc = r.acc;
+                for (int l = 0; l < m; ++l) {
+                    const float a = ab[l];
+                    if (!(a > 0)) continue;
+                    const float ac =
+                        r.corrected ? a : 1.0f - std::pow(std::max(1.0f - a, 0.0f), r.lenUnits);
+                    acc += (1.0f - acc.a) * glm::vec4(rb[l] * ac, gb[l] * ac, bb[l] * ac, ac);
+                    if (acc.a >= c.opaque) {
+                        r.acc = acc;
+                        r.taken += uint64_t(l + 1);
+                        return finishRay<kMode>(c, r);
+                    }
+                }
+                r.acc = acc;
+            }
+        } else if constexpr (kMode == Mode::Mip) {
+            r.vMax = std::max(r.vMax, hn::GetLane(hn::MaxOfLanes(df, hn::IfThenElseZero(valid, v))));
+        } else {
+            const auto hit = hn::And(hn::Ge(v, hn::Set(df, c.isoRaw)), valid);
+            hn::Store(t, df, tb);
+            hn::Store(v, df, vb);
+            const intptr_t l = hn::FindFirstTrue(df, hit);
+            if (l >= 0) {
+                if (l > 0) {
+                    r.tPrev = tb[l - 1];
+                    r.vPrev = vb[l - 1];
+                }
+                const float raw = vb[l], th0 = tb[l];
+                // Refine the crossing between the previous sample and this one.
+                const float th =
+                    r.tPrev >= 0 && raw > r.vPrev
+                        ? r.tPrev + (th0 - r.tPrev) * (c.isoRaw - r.vPrev) / (raw - r.vPrev)
+                        : th0;
+                r.taken += uint64_t(l + 1);
+                r.acc = isoColor<T, true>(c, vol, r.texO + th * r.texD, r.d);
+                return finishRay<kMode>(c, r);
+            }
+            r.tPrev = tb[m - 1];
+            r.vPrev = vb[m - 1];
+        }
+        r.taken += uint64_t(m);
+        r.k += m;
+        r.guard += m;
+        spent += m;
+    }
+}
+
+/// Samples per ray between turns: the rays of a block march through the same depth range one
+/// after the other, so the voxels one ray brought into the cache serve its neighbours.
+constexpr int kSegment = 32;
+
+template <class T, Mode kMode>
+uint64_t drawBlockT(const RayContext& c, const T* data, size_t bytes, int nx, int ny, int nz,
+                    int bx, int by, FloatImage& target) {
+    const Texels<T> vol{data, nx, ny, nz, size_t(nx), size_t(nx) * size_t(ny)};
+    const SimdVolume<T> sv(vol, bytes);
+    const int x1 = std::min(bx + kBlock, target.width), y1 = std::min(by + kBlock, target.height);
+    const int bw = x1 - bx, count = bw * (y1 - by);
+    RayState rays[kBlock * kBlock];
+    int active[kBlock * kBlock];
+    int live = 0;
+    for (int i = 0; i < count; ++i) {
+        const int px = bx + i % bw, py = by + i / bw;
+        Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+        if (c.s.jitter) ray.jitter = rayJitter(px, py);
+        startRay<kMode>(c, ray, rays[i]);
+        if (rays[i].active) active[live++] = i;
+    }
+    while (live > 0) {
+        int still = 0;
+        for (int a = 0; a < live; ++a) {
+            RayState& r = rays[active[a]];
+            marchRay<T, kMode>(c, vol, sv, r, kSegment);
+            if (r.active) active[still++] = active[a];
+        }
+        live = still;
+    }
+    uint64_t samples = 0;
+    for (int i = 0; i < count; ++i) {
+        const int px = bx + i % bw, py = by + i / bw;
+        const int row = target.height - 1 - py;  // py counts from the bottom; images go top-down
+        const glm::vec4 src = rays[i].acc;
+        samples += rays[i].taken;
+        float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
+        const float keep = 1.0f - src.a;
+        for (int ch = 0; ch < 4; ++ch) dst[ch] = src[ch] + keep * dst[ch];
+    }
+    return samples;
+}
+
+uint64_t DrawBlockSimd(const RayContext& c, const SimdBlock& b, FloatImage& target) {
+    auto run = [&]<class T>(const T* data) {
+        switch (c.s.mode) {
+            case Mode::Composite:
+                return drawBlockT<T, Mode::Composite>(c, data, b.bytes, b.nx, b.ny, b.nz, b.bx,
+                                                      b.by, target);
+            case Mode::Mip:
+                return drawBlockT<T, Mode::Mip>(c, data, b.bytes, b.nx, b.ny, b.nz, b.bx, b.by,
+                                                target);
+            case Mode::Iso:
+                break;
+        }
+        return drawBlockT<T, Mode::Iso>(c, data, b.bytes, b.nx, b.ny, b.nz, b.bx, b.by, target);
+    };
+    return b.type == SampleType::UInt8 ? run(static_cast<const uint8_t*>(b.data))
+                                       : run(static_cast<const uint16_t*>(b.data));
+}
+
+int64_t CompiledTarget() { return HWY_TARGET; }
+
+}  // namespace voxwall::render::cpu::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace voxwall::render::cpu {
+
+HWY_EXPORT(DrawBlockSimd);
+HWY_EXPORT(CompiledTarget);
+
+uint64_t drawBlockSimd(const RayContext& c, const SimdBlock& b, FloatImage& target) {
+    return HWY_DYNAMIC_DISPATCH(DrawBlockSimd)(c, b, target);
+}
+
+std::string simdTargetName() { return hwy::TargetName(HWY_DYNAMIC_DISPATCH(CompiledTarget)()); }
+
+}  // namespace voxwall::render::cpu
+#endif
