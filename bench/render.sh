@@ -18,6 +18,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 V=${VOXWALL:-$build/voxwall}
 CB=${VOXWALL_CPU_BENCH:-$build/voxwall_cpu_bench}
+CELL=${CELL:-8}  # voxwall_cpu_bench: empty-space cells of 8 voxels (fewest samples on the MRI head)
 MRI=${VOXWALL_MRI_HEAD:-/usr/share/mricron/templates/ch2better.nii.gz}
 PY=/usr/bin/python3
 SIZES=${SIZES:-"640x400 2560x1600"}
@@ -71,7 +72,7 @@ for vol in $VOLS; do
         cp "$work/cpu-$vol-$size/tile_0_0.png" "$work/cpu-$vol-$size.png"
       else
         [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --method raycast --tf "$tf" --repeat 1 --out "$gl" >/dev/null
-        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" \
+        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --cell "$CELL" \
               --repeat "$repeat" --png "$work/cpu-$vol-$size.png")
         cpu+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])")")
         echo "$out" > "$work/cpu-$vol-$size.json"

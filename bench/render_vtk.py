@@ -20,13 +20,6 @@ import vtkmodules.all as vtk
 
 
 def main():
-    if len(sys.argv) == 4 and sys.argv[1] == "--psnr-only":
-        # Two voxwall PNGs (same orientation): their PSNR in dB.
-        import numpy as np
-        a, b = rgb(sys.argv[2]), rgb(sys.argv[3])
-        mse = np.mean((a - b) ** 2) if a.shape == b.shape else float("nan")
-        print(round(float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse), 2))
-        return 0
     ap = argparse.ArgumentParser()
     ap.add_argument("--raw", required=True)
     ap.add_argument("--dims", required=True)
@@ -161,5 +154,16 @@ def psnr(vtkPng, voxwallPng):
     return float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse)
 
 
+def psnr_only(a_png, b_png):
+    """--psnr-only A B: the PSNR in dB of two voxwall PNGs (same orientation)."""
+    import numpy as np
+    a, b = rgb(a_png), rgb(b_png)
+    mse = np.mean((a - b) ** 2) if a.shape == b.shape else float("nan")
+    print(round(float("inf") if mse == 0 else 10 * np.log10(255.0 ** 2 / mse), 2))
+    return 0
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 4 and sys.argv[1] == "--psnr-only":
+        sys.exit(psnr_only(sys.argv[2], sys.argv[3]))
     sys.exit(main())

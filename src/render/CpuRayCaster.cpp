@@ -61,7 +61,8 @@ uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, Fl
         const int row = target.height - 1 - py;  // images go top-down
         for (int px = bx; px < x1; ++px) {
             Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
-            if (c.s.jitter) ray.jitter = rayJitter(px, py);
+            if (c.s.jitter)
+                ray.jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
             const glm::vec4 src = castRay<T, kLinear, kMode>(c, vol, ray, samples);
             float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
             const float keep = 1.0f - src.a;
@@ -73,7 +74,9 @@ uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, Fl
 
 }  // namespace
 
-std::string CpuRayCaster::simdTarget() { return simdTargetName(); }
+std::string CpuRayCaster::simdTarget() {
+    return simdTargetName();
+}
 
 CpuRayCaster::CpuRayCaster(VolumeInfo volume, ThreadPool* pool)
     : mVolume(volume), mPool(pool ? pool : &ThreadPool::shared()) {
@@ -95,7 +98,6 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
                   target.rgba.size() == size_t(target.width) * size_t(target.height) * 4);
     RayContext c;
     c.s = planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height);
-    if (!mJitter) c.s.jitter = false;
     const Sampling& s = c.s;
     const glm::dvec3 n(level.dims.x, level.dims.y, level.dims.z);
     c.texA = glm::vec3(s.texScale * n);
@@ -151,10 +153,14 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     if (mSimd && params.interpolation == Interpolation::Linear && level.dims.x >= 2 &&
         level.dims.y >= 2 && level.dims.z >= 2 && bytes < (size_t(1) << 31)) {
         mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
-            const SimdBlock b{samples.data(),         bytes,
-                              level.sampleType,       int(level.dims.x),
-                              int(level.dims.y),      int(level.dims.z),
-                              int(i % size_t(bw)) * kBlock, int(i / size_t(bw)) * kBlock};
+            const SimdBlock b{samples.data(),
+                              bytes,
+                              level.sampleType,
+                              int(level.dims.x),
+                              int(level.dims.y),
+                              int(level.dims.z),
+                              int(i % size_t(bw)) * kBlock,
+                              int(i / size_t(bw)) * kBlock};
             total += drawBlockSimd(c, b, target);
         });
         mLastSamples = total;

@@ -39,9 +39,6 @@ struct Texels {
     // clamp, so truncation is floor.
     static float clampTo(float v, int n) { return std::min(std::max(v, 0.0f), float(n - 1)); }
 
-    /// A filter weight as GL hardware (and llvmpipe) takes it: 8 fractional bits, truncated.
-    static float weight(float f) { return float(int(f * 256.0f)) * (1.0f / 256.0f); }
-
     float nearest(glm::vec3 s) const {
         const int x = int(clampTo(s.x + 0.5f, nx)), y = int(clampTo(s.y + 0.5f, ny));
         const int z = int(clampTo(s.z + 0.5f, nz));
@@ -51,8 +48,7 @@ struct Texels {
     float linear(glm::vec3 s) const {
         const float x = clampTo(s.x, nx), y = clampTo(s.y, ny), z = clampTo(s.z, nz);
         const int x0 = int(x), y0 = int(y), z0 = int(z);
-        const float fx = weight(x - float(x0)), fy = weight(y - float(y0));
-        const float fz = weight(z - float(z0));
+        const float fx = x - float(x0), fy = y - float(y0), fz = z - float(z0);
         const size_t dx = x0 + 1 < nx ? 1 : 0, dy = y0 + 1 < ny ? sy : 0, dz = z0 + 1 < nz ? sz : 0;
         const T* p = data + size_t(x0) + size_t(y0) * sy + size_t(z0) * sz;
         const float c00 = float(p[0]) + fx * (float(p[dx]) - float(p[0]));

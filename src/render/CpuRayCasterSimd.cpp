@@ -36,12 +36,16 @@ using VU = hn::Vec<DU>;
 /// The level data as Highway reads it: byte strides and the last safe gather offset.
 template <class T>
 struct SimdVolume {
-    const uint32_t* base;  ///< the samples, read 4 bytes at a byte offset
-    VF maxX, maxY, maxZ;   ///< n - 1 (clamp to edge)
+    const uint32_t* base;    ///< the samples, read 4 bytes at a byte offset
+    VF maxX, maxY, maxZ;     ///< n - 1 (clamp to edge)
     VI lastX, lastY, lastZ;  ///< n - 2 (x0 <= n - 2, so x0 + 1 is always in the volume)
     VI sx, sy, sz;           ///< byte strides
     VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
     VU mask;                 ///< one sample's bits
+    /// Lane shifts for prefix products: lane i takes lane i - 2^s (kShifts steps cover N).
+    static constexpr int kShifts = 5;
+    using Shift = decltype(hn::SetTableIndices(DF(), static_cast<const int32_t*>(nullptr)));
+    Shift shift[kShifts];
 
     explicit SimdVolume(const Texels<T>& v, size_t bytes) {
         const DF df;
@@ -58,6 +62,30 @@ struct SimdVolume {
         sz = hn::Set(di, int32_t(v.sz * sizeof(T)));
         maxOffset = hn::Set(di, int32_t(bytes - 4));
         mask = hn::Set(DU(), sizeof(T) == 1 ? 0xffu : 0xffffu);
+        HWY_ALIGN int32_t idx[hn::MaxLanes(DF())];
+        const int n = int(hn::Lanes(df));
+        for (int st = 0; st < kShifts; ++st) {
+            for (int i = 0; i < n; ++i) idx[i] = std::max(i - (1 << st), 0);
+            shift[st] = hn::SetTableIndices(df, idx);
+        }
+    }
+
+    /// Lane i: the product of lanes 0..i of p.
+    HWY_INLINE VF prefixProduct(VF p) const {
+        const DF df;
+        const VF one = hn::Set(df, 1.0f);
+        const size_t n = hn::Lanes(df);
+        for (int st = 0; st < kShifts && (size_t(1) << st) < n; ++st)
+            p = hn::Mul(p, hn::IfThenElse(hn::FirstN(df, size_t(1) << st), one,
+                                          hn::TableLookupLanes(p, shift[st])));
+        return p;
+    }
+    /// Lane i: lane i - 1 of p, lane 0: 1.
+    HWY_INLINE VF shiftOne(VF p) const {
+        const DF df;
+        if (hn::Lanes(df) == 1) return hn::Set(df, 1.0f);
+        return hn::IfThenElse(hn::FirstN(df, 1), hn::Set(df, 1.0f),
+                              hn::TableLookupLanes(p, shift[0]));
     }
 
     /// The samples at byte offset `off` and the next one along x.
@@ -90,14 +118,9 @@ struct SimdVolume {
         const VI x0 = hn::Min(hn::ConvertTo(di, x), lastX);
         const VI y0 = hn::Min(hn::ConvertTo(di, y), lastY);
         const VI z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
-        // GL's 8-bit filter weights (Texels::weight).
-        const VF k256 = hn::Set(df, 256.0f), kInv = hn::Set(df, 1.0f / 256.0f);
-        auto weight = [&](VF f) {
-            return hn::Mul(hn::ConvertTo(df, hn::ConvertTo(di, hn::Mul(f, k256))), kInv);
-        };
-        const VF fx = weight(hn::Sub(x, hn::ConvertTo(df, x0)));
-        const VF fy = weight(hn::Sub(y, hn::ConvertTo(df, y0)));
-        const VF fz = weight(hn::Sub(z, hn::ConvertTo(df, z0)));
+        const VF fx = hn::Sub(x, hn::ConvertTo(df, x0));
+        const VF fy = hn::Sub(y, hn::ConvertTo(df, y0));
+        const VF fz = hn::Sub(z, hn::ConvertTo(df, z0));
         const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
         VF a, b;
         pair(off, a, b);
@@ -191,7 +214,7 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
     const VI lutLast = hn::Set(di, kLut - 2);
     const float* lutF = reinterpret_cast<const float*>(c.lut.e);
 
-    for (int spent = 0; spent < budget; ) {
+    for (int spent = 0; spent < budget;) {
         if (!(r.k <= r.kEnd && r.guard < 65536)) return finishRay<kMode>(c, r);
         if constexpr (kMode != Mode::Mip) {
             if (c.visible) {
@@ -219,8 +242,7 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
         const auto valid = hn::FirstN(df, size_t(m));
         const VF kf = hn::Add(hn::Set(df, float(r.k)), iota);
         const VF t = hn::Div(hn::Sub(hn::Add(vc0, hn::Mul(hn::Add(kf, vj), vdc)), vso), vsd);
-        const VF v = sv.linear(hn::MulAdd(t, dX, oX), hn::MulAdd(t, dY, oY),
-                               hn::MulAdd(t, dZ, oZ));
+        const VF v = sv.linear(hn::MulAdd(t, dX, oX), hn::MulAdd(t, dY, oY), hn::MulAdd(t, dZ, oZ));
         if constexpr (kMode == Mode::Composite) {
             VF u = hn::MulAdd(v, vScale, vOffset);
             u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
@@ -239,33 +261,58 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
             }
             const VF al = hn::IfThenElseZero(valid, hn::MulAdd(w, hn::Sub(a1, a0), a0));
             if (!hn::AllFalse(df, hn::Gt(al, zero))) {
-                auto channel = [&](int ch, float* out) {
+                auto channel = [&](int ch) {
                     const VI ic = hn::Add(i4, hn::Set(di, ch));
                     const VF e0 = hn::GatherIndex(df, lutF, ic);
                     const VF e1 = hn::GatherIndex(df, lutF, hn::Add(ic, four));
-                    hn::Store(hn::MulAdd(w, hn::Sub(e1, e0), e0), df, out);
+                    return hn::MulAdd(w, hn::Sub(e1, e0), e0);
                 };
-                channel(0, rb);
-                channel(1, gb);
-                channel(2, bb);
-                hn::Store(al, df, ab);
-                glm::vec4 acc = r.acc;
-                for (int l = 0; l < m; ++l) {
-                    const float a = ab[l];
-                    if (!(a > 0)) continue;
-                    const float ac =
-                        r.corrected ? a : 1.0f - std::pow(std::max(1.0f - a, 0.0f), r.lenUnits);
-                    acc += (1.0f - acc.a) * glm::vec4(rb[l] * ac, gb[l] * ac, bb[l] * ac, ac);
-                    if (acc.a >= c.opaque) {
-                        r.acc = acc;
+                const VF red = channel(0), green = channel(1), blue = channel(2);
+                if (r.corrected) {
+                    // Front to back over the packet at once: with the transmittance T before
+                    // each sample (a prefix product of 1 - alpha), the colour gains T a c and
+                    // the opacity is 1 - T after the last sample; the scalar loop's sums.
+                    const VF tIn = hn::Set(df, 1.0f - r.acc.a);
+                    const VF after = hn::Mul(tIn, sv.prefixProduct(hn::Sub(one, al)));
+                    const VF before = sv.shiftOne(after);
+                    const VF before0 = hn::IfThenElse(hn::FirstN(df, 1), tIn, before);
+                    VF wgt = hn::Mul(before0, al);
+                    hn::Store(after, df, ab);
+                    const intptr_t l = hn::FindFirstTrue(
+                        df, hn::And(valid, hn::Ge(hn::Sub(one, after), hn::Set(df, c.opaque))));
+                    if (l >= 0) wgt = hn::IfThenElseZero(hn::FirstN(df, size_t(l) + 1), wgt);
+                    r.acc.r += hn::GetLane(hn::SumOfLanes(df, hn::Mul(wgt, red)));
+                    r.acc.g += hn::GetLane(hn::SumOfLanes(df, hn::Mul(wgt, green)));
+                    r.acc.b += hn::GetLane(hn::SumOfLanes(df, hn::Mul(wgt, blue)));
+                    r.acc.a = 1.0f - ab[l >= 0 ? l : m - 1];
+                    if (l >= 0) {
                         r.taken += uint64_t(l + 1);
                         return finishRay<kMode>(c, r);
                     }
+                } else {
+                    // A step without a table: pow() per sample, one after the other.
+                    hn::Store(red, df, rb);
+                    hn::Store(green, df, gb);
+                    hn::Store(blue, df, bb);
+                    hn::Store(al, df, ab);
+                    glm::vec4 acc = r.acc;
+                    for (int l = 0; l < m; ++l) {
+                        const float a = ab[l];
+                        if (!(a > 0)) continue;
+                        const float ac = 1.0f - std::pow(std::max(1.0f - a, 0.0f), r.lenUnits);
+                        acc += (1.0f - acc.a) * glm::vec4(rb[l] * ac, gb[l] * ac, bb[l] * ac, ac);
+                        if (acc.a >= c.opaque) {
+                            r.acc = acc;
+                            r.taken += uint64_t(l + 1);
+                            return finishRay<kMode>(c, r);
+                        }
+                    }
+                    r.acc = acc;
                 }
-                r.acc = acc;
             }
         } else if constexpr (kMode == Mode::Mip) {
-            r.vMax = std::max(r.vMax, hn::GetLane(hn::MaxOfLanes(df, hn::IfThenElseZero(valid, v))));
+            r.vMax =
+                std::max(r.vMax, hn::GetLane(hn::MaxOfLanes(df, hn::IfThenElseZero(valid, v))));
         } else {
             const auto hit = hn::And(hn::Ge(v, hn::Set(df, c.isoRaw)), valid);
             hn::Store(t, df, tb);
@@ -313,7 +360,7 @@ uint64_t drawBlockT(const RayContext& c, const T* data, size_t bytes, int nx, in
     for (int i = 0; i < count; ++i) {
         const int px = bx + i % bw, py = by + i / bw;
         Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
-        if (c.s.jitter) ray.jitter = rayJitter(px, py);
+        if (c.s.jitter) ray.jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
         startRay<kMode>(c, ray, rays[i]);
         if (rays[i].active) active[live++] = i;
     }
@@ -357,7 +404,9 @@ uint64_t DrawBlockSimd(const RayContext& c, const SimdBlock& b, FloatImage& targ
                                        : run(static_cast<const uint16_t*>(b.data));
 }
 
-int64_t CompiledTarget() { return HWY_TARGET; }
+int64_t CompiledTarget() {
+    return HWY_TARGET;
+}
 
 }  // namespace voxwall::render::cpu::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
@@ -372,7 +421,9 @@ uint64_t drawBlockSimd(const RayContext& c, const SimdBlock& b, FloatImage& targ
     return HWY_DYNAMIC_DISPATCH(DrawBlockSimd)(c, b, target);
 }
 
-std::string simdTargetName() { return hwy::TargetName(HWY_DYNAMIC_DISPATCH(CompiledTarget)()); }
+std::string simdTargetName() {
+    return hwy::TargetName(HWY_DYNAMIC_DISPATCH(CompiledTarget)());
+}
 
 }  // namespace voxwall::render::cpu
 #endif

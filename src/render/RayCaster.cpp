@@ -26,6 +26,9 @@ void RayCaster::draw(const DrawSetup& s, Framebuffer& target) {
     glUseProgram(prog.get());
     applyDrawSetup(prog.get(), s);
     gl::setUniform(prog.get(), "uViewport", glm::vec2(float(s.width), float(s.height)));
+    glUniform1i(glGetUniformLocation(prog.get(), "uJitter"), s.jitter ? 1 : 0);
+    glUniform2i(glGetUniformLocation(prog.get(), "uJitterOrigin"), s.jitterOrigin.x,
+                s.jitterOrigin.y);
     glBindVertexArray(mVao.get());
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);

@@ -106,7 +106,8 @@ Sampling planSampling(const VolumeInfo& volume, const TransferFunction& tf,
         const glm::dvec3 fwd(s.eye);
         s.lutStep = s.planeDc * glm::length(fwd * s.worldScale) / glm::dot(s.planeNormal, fwd);
     }
-    s.jitter = params.method == Method::Raycast;
+    s.jitter = params.jitter && params.method == Method::Raycast;
+    s.jitterOrigin = {params.jitterOrigin[0], params.jitterOrigin[1]};
     s.width = width;
     s.height = height;
     return s;

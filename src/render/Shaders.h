@@ -128,6 +128,8 @@ void main() {
 
 inline constexpr const char* kRaycastFragment = R"glsl(
 uniform vec2 uViewport;
+uniform int uJitter;
+uniform ivec2 uJitterOrigin;  // the tile's bottom-left pixel on the wall canvas
 out vec4 oColor;
 
 // Ray parameter where the ray leaves empty-space cell `cell`.
@@ -152,7 +154,7 @@ float rayJitter(ivec2 p) {
 
 void main() {
     vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
-    float j = rayJitter(ivec2(gl_FragCoord.xy));
+    float j = uJitter != 0 ? rayJitter(ivec2(gl_FragCoord.xy) + uJitterOrigin) : 0.0;
     vec4 a = uClipToObject * vec4(ndc, -1.0, 1.0);
     vec4 b = uClipToObject * vec4(ndc, 1.0, 1.0);
     vec3 o = a.xyz / a.w;

@@ -4,10 +4,11 @@
 //
 //   voxwall_cpu_bench --raw F --dims X,Y,Z [--spacing X,Y,Z] [--type uint8|uint16] --tf TF
 //                     --wall WALL.json [--col C --row R] [--mode composite|mip|iso]
-//                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--no-jitter]
+//                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--jitter]
 //                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z]
-//                     [--all-tiles] [--tile-size WxH]
-// --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
+//                     [--all-tiles] [--tile-size WxH] [--cell EDGE]
+// --cell: the empty-space cells' edge in voxels (default 16); --wall takes a file or a preset;
+// --all-tiles draws every tile of the wall per frame (at
 // --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame.
 //
 // Prints one JSON line: median and fastest frame ms, samples per frame, samples/s per thread,
@@ -57,9 +58,10 @@ int run(int argc, char** argv) {
     std::vector<double> dimsD, spacing{1, 1, 1};
     int repeat = 5, col = 0, row = 0;
     unsigned threads = 0;
-    bool scalar = false, skip = true, jitter = true;
+    bool scalar = false, skip = true, jitter = false;
     std::string tfOut;
     bool allTiles = false;
+    int cellEdge = 16;
     int tileW = 0, tileH = 0;
     view::ViewParams viewParams;
     for (int i = 1; i < argc; ++i) {
@@ -68,35 +70,55 @@ int run(int argc, char** argv) {
             if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
             return argv[++i];
         };
-        if (a == "--raw") raw = next();
-        else if (a == "--dims") dimsD = triple(next());
-        else if (a == "--spacing") spacing = triple(next());
-        else if (a == "--type") type = next();
-        else if (a == "--tf") tfName = next();
-        else if (a == "--wall") wallPath = next();
-        else if (a == "--col") col = std::stoi(next());
-        else if (a == "--row") row = std::stoi(next());
-        else if (a == "--mode") modeName = next();
-        else if (a == "--repeat") repeat = std::max(1, std::stoi(next()));
-        else if (a == "--threads") threads = unsigned(std::stoi(next()));
-        else if (a == "--png") png = next();
-        else if (a == "--scalar") scalar = true;
-        else if (a == "--no-skip") skip = false;
-        else if (a == "--all-tiles") allTiles = true;
+        if (a == "--raw")
+            raw = next();
+        else if (a == "--dims")
+            dimsD = triple(next());
+        else if (a == "--spacing")
+            spacing = triple(next());
+        else if (a == "--type")
+            type = next();
+        else if (a == "--tf")
+            tfName = next();
+        else if (a == "--wall")
+            wallPath = next();
+        else if (a == "--col")
+            col = std::stoi(next());
+        else if (a == "--row")
+            row = std::stoi(next());
+        else if (a == "--mode")
+            modeName = next();
+        else if (a == "--repeat")
+            repeat = std::max(1, std::stoi(next()));
+        else if (a == "--threads")
+            threads = unsigned(std::stoi(next()));
+        else if (a == "--png")
+            png = next();
+        else if (a == "--scalar")
+            scalar = true;
+        else if (a == "--no-skip")
+            skip = false;
+        else if (a == "--all-tiles")
+            allTiles = true;
+        else if (a == "--cell")
+            cellEdge = std::stoi(next());
         else if (a == "--tile-size") {
             const std::string v = next();
             const auto x = v.find('x');
             if (x == std::string::npos) throw std::runtime_error("--tile-size WxH: " + v);
             tileW = std::stoi(v.substr(0, x));
             tileH = std::stoi(v.substr(x + 1));
-        } else if (a == "--zoom") viewParams.zoom = std::stod(next());
+        } else if (a == "--zoom")
+            viewParams.zoom = std::stod(next());
         else if (a == "--rotate") {
             const auto r = triple(next());
             viewParams.rotateDeg = {r[0], r[1], r[2]};
-        }
-        else if (a == "--no-jitter") jitter = false;
-        else if (a == "--tf-out") tfOut = next();
-        else throw std::runtime_error("unknown argument " + a);
+        } else if (a == "--jitter")
+            jitter = true;
+        else if (a == "--tf-out")
+            tfOut = next();
+        else
+            throw std::runtime_error("unknown argument " + a);
     }
     if (raw.empty() || dimsD.empty() || wallPath.empty())
         throw std::runtime_error("--raw, --dims and --wall are required");
@@ -117,9 +139,10 @@ int run(int argc, char** argv) {
     if (!mode) throw std::runtime_error("unknown mode " + modeName);
     p.mode = *mode;
     p.emptySpaceSkipping = skip;
+    p.jitter = jitter;
     const wall::Wall wall = wall::Wall::resolve(wallPath);
-    const glm::dvec3 extent = glm::dvec3(dims.x, dims.y, dims.z) *
-                              glm::dvec3(spacing[0], spacing[1], spacing[2]);
+    const glm::dvec3 extent =
+        glm::dvec3(dims.x, dims.y, dims.z) * glm::dvec3(spacing[0], spacing[1], spacing[2]);
     // The tiles drawn per frame: one, or every tile of the wall (the viewer's fallback frame).
     std::vector<glm::dmat4> views;
     if (allTiles) {
@@ -133,20 +156,20 @@ int run(int argc, char** argv) {
     uint32_t lo = 0xffffffffu, hi = 0;
     if (st == SampleType::UInt8)
         for (auto b : samples) lo = std::min(lo, uint32_t(b)), hi = std::max(hi, uint32_t(b));
-    render::VolumeInfo info{dims, glm::dvec3(spacing[0], spacing[1], spacing[2]), st,
-                            {double(lo), double(hi)}};
+    render::VolumeInfo info{
+        dims, glm::dvec3(spacing[0], spacing[1], spacing[2]), st, {double(lo), double(hi)}};
     if (st != SampleType::UInt8) info.valueRange = {0, 65535};
     ThreadPool pool(threads);
     render::CpuRayCaster caster(info, &pool);
     caster.setTransferFunction(render::TransferFunction::resolve(tfName));
     caster.setSimd(!scalar);
-    caster.setJitter(jitter);
     if (!tfOut.empty()) {
         const auto win = render::windowOf(info, caster.transferFunction());
-        std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1) << "\n";
+        std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
+                             << "\n";
     }
     caster.setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(
-        render::EmptySpaceMap::fromSamples(dims, st, samples, 16)));
+        render::EmptySpaceMap::fromSamples(dims, st, samples, cellEdge)));
     const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
     const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
     render::FloatImage img{w, h, {}};

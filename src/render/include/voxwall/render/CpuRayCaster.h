@@ -56,10 +56,6 @@ class CpuRayCaster {
     /// The SIMD target the Highway loop runs on here (Highway's name: "AVX2", "AVX3", ...).
     static std::string simdTarget();
 
-    /// Ray casting starts each ray at rayJitter() of its pixel (Sampling.h), as the GL ray
-    /// caster does; off: every ray on the plane stack itself (the picture before jitter).
-    void setJitter(bool on) { mJitter = on; }
-
     /// Samples taken in the last render() (for samples-per-second figures).
     uint64_t lastSampleCount() const { return mLastSamples; }
 
@@ -76,7 +72,6 @@ class CpuRayCaster {
     std::array<double, 3> mStepKey{};  ///< first step, count, opacity unit of mStepAlphas
     uint64_t mLastSamples = 0;
     bool mSimd = true;
-    bool mJitter = true;
 };
 
 }  // namespace voxwall::render

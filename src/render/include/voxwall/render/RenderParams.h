@@ -35,6 +35,10 @@ struct RenderParams {
     std::optional<double> iso;
     bool earlyTermination = true;    ///< ray casting: stop once opacity reaches kOpaque
     bool emptySpaceSkipping = true;  ///< ray casting: jump over cells the TF makes invisible
+    /// Ray casting: start each ray at rayJitter() of its pixel on the wall canvas (Sampling.h),
+    /// jitterOrigin being the tile's bottom-left pixel there, so that tiles join without seams.
+    bool jitter = false;
+    std::array<int, 2> jitterOrigin{0, 0};
     std::array<float, 3> background{0, 0, 0};
 
     /// Above this accumulated opacity a ray stops: the rest changes an 8-bit pixel by < 1/255.

@@ -68,8 +68,10 @@ struct Sampling {
     glm::dvec3 gridScale{1.0};
     glm::ivec3 gridSize{1};
     bool skip = false;
-    /// Rays start at rayJitter() of their pixel (the ray caster; slices lie on the planes).
+    /// Rays start at rayJitter() of their canvas pixel, pixel + jitterOrigin (the ray caster
+    /// with RenderParams::jitter; slices lie on the planes).
     bool jitter = false;
+    glm::ivec2 jitterOrigin{0};
     int width = 1, height = 1;
 };
 
