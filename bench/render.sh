@@ -24,6 +24,7 @@ PY=/usr/bin/python3
 SIZES=${SIZES:-"640x400 2560x1600"}
 VOLS=${VOLS:-"mri phantom"}
 ROUNDS=${ROUNDS:-3}
+BUDGET=${BUDGET:-1G}  # voxels per tile: level 0 of both volumes (the default 16M would draw the head at level 1)
 work=$(mktemp -d /tmp/voxwall-render-bench.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 
@@ -67,18 +68,18 @@ for vol in $VOLS; do
     for round in $(seq "$ROUNDS"); do
       # voxwall CPU
       if [ -n "${RENDERER_FLAG:-}" ]; then
-        "$V" -q render "$store" --wall "$wall" --renderer cpu --tf "$tf" --repeat "$repeat" --out "$work/cpu-$vol-$size" >/dev/null
+        "$V" -q render "$store" --wall "$wall" --budget "$BUDGET" --renderer cpu --tf "$tf" --repeat "$repeat" --out "$work/cpu-$vol-$size" >/dev/null
         cpu+=("$(json "$work/cpu-$vol-$size/stats.json" 'd["tiles"][0]["render_ms"]')")
         cp "$work/cpu-$vol-$size/tile_0_0.png" "$work/cpu-$vol-$size.png"
       else
-        [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --method raycast --tf "$tf" --repeat 1 --out "$gl" >/dev/null
+        [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --method raycast --budget "$BUDGET" --tf "$tf" --repeat 1 --out "$gl" >/dev/null
         out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --cell "$CELL" \
               --repeat "$repeat" --png "$work/cpu-$vol-$size.png")
         cpu+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])")")
         echo "$out" > "$work/cpu-$vol-$size.json"
       fi
       # voxwall GL
-      "$V" -q render "$store" --wall "$wall" --method raycast --tf "$tf" --repeat "$repeat" --out "$gl" >/dev/null
+      "$V" -q render "$store" --wall "$wall" --method raycast --budget "$BUDGET" --tf "$tf" --repeat "$repeat" --out "$gl" >/dev/null
       glms+=("$(json "$gl/stats.json" 'd["tiles"][0]["render_ms"]')")
       # VTK, both mappers
       for mapper in fixed gpu; do

@@ -30,25 +30,43 @@ StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPoo
             lo = std::min(lo, len);
             hi = std::max(hi, len);
         }
-    StepTables t;
-    t.lo = double(lo) / 1.01;
-    t.count = int(std::ceil(std::log(double(hi) * 1.01 / t.lo) / std::log1p(kStepRatio))) + 1;
-    if (t.count > kMaxStepTables) return {};
-    const std::array<double, 3> want{t.lo, double(t.count), c.s.opacityUnit};
-    if (want != key) {
-        storage.resize(size_t(t.count) * kLut);
+    // The grid is absolute (bins of exp(b * log1p(kStepRatio))), so the tiles of one wall share
+    // their tables: the range held grows to cover each new tile and only missing bins are built.
+    const int bLo = StepTables::binOf(double(lo) / 1.01),
+              bHi = StepTables::binOf(double(hi) * 1.01);
+    int newLo = bLo, newHi = bHi;
+    const bool same = key[2] == c.s.opacityUnit && key[1] > 0;
+    const int heldLo = int(key[0]), heldHi = int(key[0]) + int(key[1]) - 1;
+    if (same) {
+        newLo = std::min(newLo, heldLo);
+        newHi = std::max(newHi, heldHi);
+        if (newHi - newLo + 1 > kMaxStepTables) newLo = bLo, newHi = bHi;  // start over
+    }
+    if (newHi - newLo + 1 > kMaxStepTables) return {};
+    const bool keep = same && newLo <= heldLo && newHi >= heldHi;
+    if (!(keep && newLo == heldLo && newHi == heldHi)) {
+        std::vector<float> grown(size_t(newHi - newLo + 1) * kLut);
+        if (keep)
+            std::copy(storage.begin(), storage.end(),
+                      grown.begin() + size_t(heldLo - newLo) * kLut);
         std::vector<float> log1ma(kLut);
         for (int i = 0; i < kLut; ++i)
             log1ma[size_t(i)] =
                 float(std::log2(std::max(1.0 - double(tf.lut()[size_t(i)][3]), 0.0)));
-        pool.parallelFor(size_t(t.count), [&](size_t b) {
+        pool.parallelFor(size_t(newHi - newLo + 1), [&](size_t b) {
+            const int bin = newLo + int(b);
+            if (keep && bin >= heldLo && bin <= heldHi) return;
             const float units =
-                float(t.lo * std::pow(1.0 + kStepRatio, double(b)) / c.s.opacityUnit);
-            float* out = &storage[b * kLut];
+                float(std::exp(double(bin) * std::log1p(kStepRatio)) / c.s.opacityUnit);
+            float* out = &grown[b * kLut];
             for (int i = 0; i < kLut; ++i) out[i] = 1.0f - std::exp2(log1ma[size_t(i)] * units);
         });
-        key = want;
+        storage = std::move(grown);
+        key = {double(newLo), double(newHi - newLo + 1), c.s.opacityUnit};
     }
+    StepTables t;
+    t.binLo = int(key[0]);
+    t.count = int(key[1]);
     t.alphas = storage.data();
     return t;
 }

@@ -94,13 +94,16 @@ constexpr double kStepRatio = 1e-3;
 constexpr int kMaxStepTables = 1024;  // 4 MB of tables at most; past that, pow() per sample
 
 struct StepTables {
-    double lo = 0;
+    int binLo = 0;  ///< table b is for the step exp(b * log1p(kStepRatio)) (a grid for all tiles)
     int count = 0;
-    const float* alphas = nullptr;  ///< count x kLut
-    /// The table for a step of `len` volume units, or nullptr outside the grid.
+    const float* alphas = nullptr;  ///< count x kLut, for bins binLo ... binLo + count - 1
+    static int binOf(double len) {
+        return int(std::lround(std::log(len) / std::log1p(kStepRatio)));
+    }
+    /// The table for a step of `len` volume units, or nullptr outside the tables held.
     const float* find(float len) const {
-        if (count == 0) return nullptr;
-        const double bin = std::round(std::log(double(len) / lo) / std::log1p(kStepRatio));
+        if (count == 0 || !(len > 0)) return nullptr;
+        const int bin = binOf(double(len)) - binLo;
         if (!(bin >= 0 && bin < count)) return nullptr;
         return alphas + size_t(bin) * kLut;
     }

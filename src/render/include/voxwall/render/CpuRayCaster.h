@@ -69,7 +69,7 @@ class CpuRayCaster {
     std::vector<std::array<float, 4>> mCorrected;  ///< LUT corrected for mCorrectedStep
     double mCorrectedStep = -1, mCorrectedUnit = -1;
     std::vector<float> mStepAlphas;    ///< perspective: alpha tables per step (CpuRayCaster.cpp)
-    std::array<double, 3> mStepKey{};  ///< first step, count, opacity unit of mStepAlphas
+    std::array<double, 3> mStepKey{};  ///< first bin, count, opacity unit of mStepAlphas
     uint64_t mLastSamples = 0;
     bool mSimd = true;
 };
