@@ -141,7 +141,7 @@ float cellExit(vec3 o, vec3 d, ivec3 cell) {
 
 // Where a pixel's ray starts, as a fraction of a plane step: a hash of the pixel (fixed seed),
 // so that neighbouring rays sample different depths (no wood-grain rings) and images reproduce.
-// The same function as rayJitter() in Sampling.cpp, bit for bit.
+// The same function as rayJitter() in Sampling.h, bit for bit.
 float rayJitter(ivec2 p) {
     uint x = (uint(p.x) | (uint(p.y) << 16)) ^ 0x9e3779b9u;
     x ^= x >> 16;
