@@ -1,0 +1,984 @@
+// ZarrReader.cpp — Zarr v2 (.zarray/.zattrs/.zgroup) and v3 (zarr.json) arrays and OME-Zarr
+// (NGFF 0.4 and 0.5) multiscales, per the Zarr v2 and v3 core specs and NGFF.
+#include "voxwall/io/ZarrReader.h"
+
+#include <blosc.h>
+#include <sys/stat.h>
+#include <zlib.h>
+#include <zstd.h>
+#include <zstd_errors.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "voxwall/core/Checked.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
+
+namespace voxwall::io {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+constexpr uint64_t kMaxJsonBytes = uint64_t{16} << 20;
+constexpr int kMaxJsonDepth = 64;
+constexpr int64_t kMaxChunksPerRow = int64_t{1} << 22;
+
+enum class Codec { None, Blosc, Zstd, Gzip, Zlib };
+
+bool pathExists(const fs::path& p) {
+    struct stat st {};
+    return ::stat(p.c_str(), &st) == 0;
+}
+
+// A JSON metadata file: bounded in size and nesting before nlohmann builds anything from it.
+json readJson(const fs::path& file) {
+    const InputFile in(file);
+    if (in.size() > kMaxJsonBytes)
+        fail<FormatError>(file, "metadata of {} bytes (at most {} MiB)", in.size(),
+                          kMaxJsonBytes >> 20);
+    std::string text(size_t(in.size()), '\0');
+    in.readAt(0, std::as_writable_bytes(std::span(text.data(), text.size())));
+    bool tooDeep = false;
+    json j = json::parse(
+        text,
+        [&](int depth, json::parse_event_t, json&) {
+            if (depth > kMaxJsonDepth) tooDeep = true;
+            return !tooDeep;
+        },
+        false);
+    if (tooDeep) fail<FormatError>(file, "JSON nested deeper than {} levels", kMaxJsonDepth);
+    if (j.is_discarded() || !j.is_object()) fail<FormatError>(file, "not a valid JSON object");
+    return j;
+}
+
+const json* member(const json& j, const char* key) {
+    if (!j.is_object()) return nullptr;
+    const auto it = j.find(key);
+    return it == j.end() || it->is_null() ? nullptr : &*it;
+}
+
+std::string stringOf(const fs::path& file, const json& j, const char* key) {
+    const json* v = member(j, key);
+    if (!v || !v->is_string()) fail<FormatError>(file, "'{}' missing or not a string", key);
+    return v->get<std::string>();
+}
+
+std::vector<int64_t> intsOf(const fs::path& file, const json& j, const char* key, int64_t lo) {
+    const json* v = member(j, key);
+    if (!v || !v->is_array()) fail<FormatError>(file, "'{}' missing or not an array", key);
+    if (v->size() > 32) fail<FormatError>(file, "'{}' has {} entries", key, v->size());
+    std::vector<int64_t> out;
+    for (const json& e : *v) {
+        if (!e.is_number_integer() || e.get<int64_t>() < lo || e.get<int64_t>() > kMaxDim)
+            fail<FormatError>(file, "'{}' entry {} is not an integer in {}..{}", key, e.dump(), lo,
+                              kMaxDim);
+        out.push_back(e.get<int64_t>());
+    }
+    return out;
+}
+
+std::string join(const std::vector<int64_t>& v, const char* sep) {
+    std::string s;
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + std::to_string(v[i]);
+    return s;
+}
+
+struct DType {
+    ScalarType type;
+    bool bigEndian;
+};
+
+// v2 dtypes: "<u2", ">f4", "|u1", ...
+DType parseV2Dtype(const fs::path& file, const json& j) {
+    if (!j.is_string()) fail<FormatError>(file, "dtype {} is not supported (structured)", j.dump());
+    const std::string s = j.get<std::string>();
+    static const std::map<std::string, ScalarType> kTypes = {
+        {"u1", ScalarType::UInt8},   {"i1", ScalarType::Int8},   {"u2", ScalarType::UInt16},
+        {"i2", ScalarType::Int16},   {"u4", ScalarType::UInt32}, {"i4", ScalarType::Int32},
+        {"f4", ScalarType::Float32}, {"f8", ScalarType::Float64}};
+    const auto it = s.size() == 3 ? kTypes.find(s.substr(1)) : kTypes.end();
+    if (it == kTypes.end() || (s[0] != '<' && s[0] != '>' && s[0] != '|'))
+        fail<FormatError>(file,
+                          "dtype '{}' is not supported (u1, i1, u2, i2, u4, i4, f4, f8 of either "
+                          "byte order)",
+                          s);
+    return {it->second, s[0] == '>' && scalarBytes(it->second) > 1};
+}
+
+ScalarType parseV3Dtype(const fs::path& file, const json& j) {
+    static const std::map<std::string, ScalarType> kTypes = {
+        {"uint8", ScalarType::UInt8},     {"int8", ScalarType::Int8},
+        {"uint16", ScalarType::UInt16},   {"int16", ScalarType::Int16},
+        {"uint32", ScalarType::UInt32},   {"int32", ScalarType::Int32},
+        {"float32", ScalarType::Float32}, {"float64", ScalarType::Float64}};
+    const auto it = j.is_string() ? kTypes.find(j.get<std::string>()) : kTypes.end();
+    if (it == kTypes.end())
+        fail<FormatError>(file,
+                          "data_type {} is not supported (uint8, int8, uint16, int16, uint32, "
+                          "int32, float32, float64)",
+                          j.dump());
+    return it->second;
+}
+
+template <class T>
+void putSample(std::vector<std::byte>& out, double v) {
+    T t{};
+    if constexpr (std::is_integral_v<T>) {
+        if (std::isfinite(v))
+            t = T(std::clamp(v, double(std::numeric_limits<T>::lowest()),
+                             double(std::numeric_limits<T>::max())));
+    } else {
+        t = T(v);
+    }
+    out.resize(sizeof(T));
+    std::memcpy(out.data(), &t, sizeof(T));
+}
+
+// One sample of the fill value, native endian. null (v2: "undefined") reads as 0.
+std::vector<std::byte> parseFill(const fs::path& file, const json* j, ScalarType type) {
+    std::vector<std::byte> out(scalarBytes(type), std::byte{0});
+    if (!j) return out;
+    double v = 0;
+    if (j->is_number()) {
+        v = j->get<double>();
+    } else if (j->is_boolean()) {
+        v = j->get<bool>() ? 1 : 0;
+    } else if (j->is_string()) {
+        const std::string s = j->get<std::string>();
+        if (s == "NaN")
+            v = std::numeric_limits<double>::quiet_NaN();
+        else if (s == "Infinity")
+            v = std::numeric_limits<double>::infinity();
+        else if (s == "-Infinity")
+            v = -std::numeric_limits<double>::infinity();
+        else if (s.size() > 2 && s.size() <= 18 && s.compare(0, 2, "0x") == 0 &&
+                 (type == ScalarType::Float32 || type == ScalarType::Float64)) {
+            // v3: the float's bits in hex.
+            const uint64_t bits = std::stoull(s.substr(2), nullptr, 16);
+            if (type == ScalarType::Float32) {
+                const uint32_t b32 = uint32_t(bits);
+                std::memcpy(out.data(), &b32, 4);
+            } else {
+                std::memcpy(out.data(), &bits, 8);
+            }
+            return out;
+        } else {
+            fail<FormatError>(file, "fill_value {} is not supported", j->dump());
+        }
+    } else {
+        fail<FormatError>(file, "fill_value {} is not supported", j->dump());
+    }
+    switch (type) {
+        case ScalarType::UInt8:
+            putSample<uint8_t>(out, v);
+            break;
+        case ScalarType::Int8:
+            putSample<int8_t>(out, v);
+            break;
+        case ScalarType::UInt16:
+            putSample<uint16_t>(out, v);
+            break;
+        case ScalarType::Int16:
+            putSample<int16_t>(out, v);
+            break;
+        case ScalarType::UInt32:
+            putSample<uint32_t>(out, v);
+            break;
+        case ScalarType::Int32:
+            putSample<int32_t>(out, v);
+            break;
+        case ScalarType::Float32:
+            putSample<float>(out, v);
+            break;
+        case ScalarType::Float64:
+            putSample<double>(out, v);
+            break;
+    }
+    return out;
+}
+
+Codec parseCompressorId(const fs::path& file, const std::string& id) {
+    if (id == "blosc") return Codec::Blosc;
+    if (id == "zstd") return Codec::Zstd;
+    if (id == "gzip") return Codec::Gzip;
+    if (id == "zlib") return Codec::Zlib;
+    fail<FormatError>(file, "compressor '{}' is not supported (blosc, zstd, gzip, zlib or none)",
+                      id);
+}
+
+// Metres per unit of the NGFF (UDUNITS-2) length units, and a few common spellings.
+std::optional<double> unitInMm(const std::string& unit) {
+    static const std::map<std::string, double> kUnits = {
+        {"angstrom", 1e-7},    {"attometer", 1e-15},  {"centimeter", 10.0},  {"decimeter", 100.0},
+        {"exameter", 1e21},    {"femtometer", 1e-12}, {"foot", 304.8},       {"gigameter", 1e12},
+        {"hectometer", 1e5},   {"inch", 25.4},        {"kilometer", 1e6},    {"megameter", 1e9},
+        {"meter", 1000.0},     {"micrometer", 1e-3},  {"mile", 1609344.0},   {"millimeter", 1.0},
+        {"nanometer", 1e-6},   {"parsec", 3.0857e19}, {"petameter", 1e18},   {"picometer", 1e-9},
+        {"terameter", 1e15},   {"yard", 914.4},       {"yoctometer", 1e-21}, {"yottameter", 1e27},
+        {"zeptometer", 1e-18}, {"zettameter", 1e24},  {"micron", 1e-3},      {"um", 1e-3},
+        {"nm", 1e-6},          {"mm", 1.0},           {"cm", 10.0},          {"m", 1000.0}};
+    const auto it = kUnits.find(unit);
+    if (it == kUnits.end()) return std::nullopt;
+    return it->second;
+}
+
+}  // namespace
+
+struct ZarrReader::Array {
+    fs::path dir;
+    int version = 2;
+    std::vector<int64_t> shape, chunks;
+    ScalarType type = ScalarType::UInt8;
+    bool bigEndian = false;
+    std::vector<int> order;  // stored (C-order) axis k is array axis order[k]
+    Codec codec = Codec::None;
+    std::string keyPrefix;  // v3 default encoding: "c/"
+    std::string separator = ".";
+    std::vector<std::byte> fill;
+    std::vector<std::string> dimensionNames;
+    int64_t chunkSamples = 0;
+    uint64_t chunkBytes = 0;
+    std::vector<int64_t> strides;  // in samples, of each array axis in a decoded chunk
+
+    fs::path chunkPath(const std::vector<int64_t>& index) const {
+        return dir / (keyPrefix + join(index, separator.c_str()));
+    }
+};
+
+namespace {
+
+using Array = ZarrReader::Array;
+
+void finishArray(Array& a, const fs::path& file) {
+    const size_t n = a.shape.size();
+    if (n < 2 || n > 5)
+        fail<FormatError>(file, "{}-dimensional array: 2 to 5 axes (t c z y x) are read", n);
+    if (a.chunks.size() != n)
+        fail<FormatError>(file, "chunks [{}] do not match shape [{}]", join(a.chunks, ","),
+                          join(a.shape, ","));
+    int64_t samples = 1;
+    for (size_t d = 0; d < n; ++d) {
+        if (a.shape[d] < 1) fail<FormatError>(file, "empty array (shape [{}])", join(a.shape, ","));
+        const auto s = mulChecked(samples, a.chunks[d]);
+        if (!s || uint64_t(*s) * scalarBytes(a.type) > ZarrReader::kMaxChunkBytes)
+            fail<FormatError>(file, "chunks [{}] of {} take more than {} GiB each",
+                              join(a.chunks, ","), scalarTypeName(a.type),
+                              ZarrReader::kMaxChunkBytes >> 30);
+        samples = *s;
+    }
+    a.chunkSamples = samples;
+    a.chunkBytes = uint64_t(samples) * scalarBytes(a.type);
+    if (a.order.empty())
+        for (size_t d = 0; d < n; ++d) a.order.push_back(int(d));
+    a.strides.assign(n, 0);
+    int64_t stride = 1;
+    for (size_t k = n; k-- > 0;) {
+        a.strides[size_t(a.order[k])] = stride;
+        stride *= a.chunks[size_t(a.order[k])];
+    }
+}
+
+Array readV2Array(const fs::path& dir) {
+    const fs::path file = dir / ".zarray";
+    if (!pathExists(file)) fail<FormatError>(file, "missing: not a Zarr v2 array");
+    const json j = readJson(file);
+    Array a;
+    a.dir = dir;
+    a.version = 2;
+    const json* fmt = member(j, "zarr_format");
+    if (!fmt || !fmt->is_number_integer() || fmt->get<int64_t>() != 2)
+        fail<FormatError>(file, "zarr_format is not 2");
+    a.shape = intsOf(file, j, "shape", 0);
+    a.chunks = intsOf(file, j, "chunks", 1);
+    const json* dt = member(j, "dtype");
+    if (!dt) fail<FormatError>(file, "'dtype' missing");
+    const DType t = parseV2Dtype(file, *dt);
+    a.type = t.type;
+    a.bigEndian = t.bigEndian;
+    const std::string order = member(j, "order") ? stringOf(file, j, "order") : "C";
+    if (order != "C" && order != "F") fail<FormatError>(file, "order '{}' is not C or F", order);
+    if (order == "F")
+        for (size_t d = a.shape.size(); d-- > 0;) a.order.push_back(int(d));
+    if (const json* f = member(j, "filters"); f && !(f->is_array() && f->empty()))
+        fail<FormatError>(file, "filters {} are not supported", f->dump());
+    if (const json* c = member(j, "compressor")) {
+        if (!c->is_object()) fail<FormatError>(file, "compressor is not an object");
+        a.codec = parseCompressorId(file, stringOf(file, *c, "id"));
+    }
+    if (const json* s = member(j, "dimension_separator")) {
+        if (!s->is_string() || (*s != "." && *s != "/"))
+            fail<FormatError>(file, "dimension_separator {} is not '.' or '/'", s->dump());
+        a.separator = s->get<std::string>();
+    }
+    a.fill = parseFill(file, member(j, "fill_value"), a.type);
+    // xarray's convention for axis names.
+    const fs::path attrs = dir / ".zattrs";
+    if (pathExists(attrs)) {
+        const json at = readJson(attrs);
+        if (const json* names = member(at, "_ARRAY_DIMENSIONS"); names && names->is_array())
+            for (const json& e : *names)
+                if (e.is_string()) a.dimensionNames.push_back(e.get<std::string>());
+    }
+    finishArray(a, file);
+    return a;
+}
+
+Array readV3Array(const fs::path& dir, const json& j, const fs::path& file) {
+    Array a;
+    a.dir = dir;
+    a.version = 3;
+    a.shape = intsOf(file, j, "shape", 0);
+    a.type = parseV3Dtype(file, j.value("data_type", json()));
+    const json* grid = member(j, "chunk_grid");
+    if (!grid || stringOf(file, *grid, "name") != "regular")
+        fail<FormatError>(file, "chunk_grid is not 'regular'");
+    const json* gridConf = member(*grid, "configuration");
+    if (!gridConf) fail<FormatError>(file, "chunk_grid has no configuration");
+    a.chunks = intsOf(file, *gridConf, "chunk_shape", 1);
+    a.keyPrefix = "c/";
+    a.separator = "/";
+    if (const json* enc = member(j, "chunk_key_encoding")) {
+        const std::string name = stringOf(file, *enc, "name");
+        if (name != "default" && name != "v2")
+            fail<FormatError>(file, "chunk_key_encoding '{}' is not supported", name);
+        a.keyPrefix = name == "default" ? "c/" : "";
+        a.separator = name == "default" ? "/" : ".";
+        if (const json* conf = member(*enc, "configuration"); conf && member(*conf, "separator")) {
+            const std::string sep = stringOf(file, *conf, "separator");
+            if (sep != "." && sep != "/")
+                fail<FormatError>(file, "chunk key separator '{}' is not '.' or '/'", sep);
+            a.separator = sep;
+        }
+        if (name == "default") a.keyPrefix = "c" + a.separator;
+    }
+    const json* codecs = member(j, "codecs");
+    if (!codecs || !codecs->is_array()) fail<FormatError>(file, "'codecs' missing");
+    // array -> array (transpose), then array -> bytes (bytes), then bytes -> bytes (one codec).
+    int stage = 0;
+    for (const json& c : *codecs) {
+        const std::string name = stringOf(file, c, "name");
+        const json* conf = member(c, "configuration");
+        if (name == "transpose" && stage == 0) {
+            if (!a.order.empty()) fail<FormatError>(file, "more than one transpose codec");
+            const json* ord = conf ? member(*conf, "order") : nullptr;
+            if (!ord || !ord->is_array() || ord->size() != a.shape.size())
+                fail<FormatError>(file, "transpose order must list the {} axes", a.shape.size());
+            std::set<int> seen;
+            for (const json& e : *ord) {
+                if (!e.is_number_integer() || e.get<int64_t>() < 0 ||
+                    e.get<int64_t>() >= int64_t(a.shape.size()) ||
+                    !seen.insert(e.get<int>()).second)
+                    fail<FormatError>(file, "transpose order {} is not a permutation", ord->dump());
+                a.order.push_back(e.get<int>());
+            }
+        } else if (name == "bytes" && stage == 0) {
+            stage = 1;
+            const std::string endian =
+                conf && member(*conf, "endian") ? stringOf(file, *conf, "endian") : "little";
+            if (endian != "little" && endian != "big")
+                fail<FormatError>(file, "bytes endian '{}' is not little or big", endian);
+            a.bigEndian = endian == "big" && scalarBytes(a.type) > 1;
+        } else if (stage == 1 && (name == "blosc" || name == "zstd" || name == "gzip")) {
+            stage = 2;
+            a.codec = parseCompressorId(file, name);
+        } else if (name == "sharding_indexed") {
+            fail<FormatError>(file, "sharded arrays (sharding_indexed) are not supported");
+        } else {
+            fail<FormatError>(file,
+                              "codec '{}' {} is not supported (transpose, bytes, then one of "
+                              "blosc, zstd, gzip)",
+                              name, stage == 0 ? "before 'bytes'" : "here");
+        }
+    }
+    if (stage == 0) fail<FormatError>(file, "codecs lack the 'bytes' codec");
+    a.fill = parseFill(file, member(j, "fill_value"), a.type);
+    if (const json* names = member(j, "dimension_names"); names && names->is_array())
+        for (const json& e : *names)
+            a.dimensionNames.push_back(e.is_string() ? e.get<std::string>() : "");
+    finishArray(a, file);
+    return a;
+}
+
+// A dataset path from the multiscale: relative, inside the group.
+fs::path datasetDir(const fs::path& group, const fs::path& file, const std::string& path) {
+    const fs::path p(path);
+    if (path.empty() || p.is_absolute())
+        fail<FormatError>(file, "dataset path '{}' is not a relative path", path);
+    for (const auto& part : p)
+        if (part == "..") fail<FormatError>(file, "dataset path '{}' leaves the group", path);
+    return group / p;
+}
+
+// The product of the 'scale' transforms of a coordinateTransformations list.
+void applyScale(const fs::path& file, const json* transforms, std::vector<double>& scale) {
+    if (!transforms) return;
+    if (!transforms->is_array()) fail<FormatError>(file, "coordinateTransformations is not a list");
+    for (const json& t : *transforms) {
+        if (stringOf(file, t, "type") != "scale") continue;
+        const json* s = member(t, "scale");
+        if (!s) fail<FormatError>(file, "a scale transform by 'path' is not supported");
+        if (!s->is_array() || s->size() != scale.size())
+            fail<FormatError>(file, "scale {} does not have {} entries", s->dump(), scale.size());
+        for (size_t i = 0; i < scale.size(); ++i) {
+            if (!(*s)[i].is_number()) fail<FormatError>(file, "scale {} is not numbers", s->dump());
+            scale[i] *= (*s)[i].get<double>();
+        }
+    }
+}
+
+// OME's omero.channels: label and color ("RRGGBB" hex) of each channel, where given.
+std::vector<ChannelInfo> channelInfos(const json& omero, const std::vector<int>& chosen,
+                                      int64_t available) {
+    if (available == 1 && chosen.size() == 1 && !member(omero, "channels"))
+        return {ChannelInfo{"grey"}};
+    const auto defaults =
+        defaultChannels(int(chosen.size()),
+                        chosen.size() > 1 ? Interpretation::Multichannel : Interpretation::Grey);
+    std::vector<ChannelInfo> out;
+    const json* list = member(omero, "channels");
+    for (size_t k = 0; k < chosen.size(); ++k) {
+        ChannelInfo ch = defaults[k];
+        if (chosen.size() > 1 || available > 1) ch.name = fmt::format("ch{}", chosen[k]);
+        if (list && list->is_array() && size_t(chosen[k]) < list->size()) {
+            const json& c = (*list)[size_t(chosen[k])];
+            if (const json* label = member(c, "label");
+                label && label->is_string() && !label->get<std::string>().empty())
+                ch.name = label->get<std::string>().substr(0, 256);
+            if (const json* colour = member(c, "color"); colour && colour->is_string()) {
+                const std::string hex = colour->get<std::string>();
+                if (hex.size() == 6 &&
+                    hex.find_first_not_of("0123456789abcdefABCDEF") == std::string::npos) {
+                    const unsigned long v = std::stoul(hex, nullptr, 16);
+                    ch.colour = {uint8_t(v >> 16), uint8_t(v >> 8), uint8_t(v)};
+                }
+            }
+        }
+        out.push_back(std::move(ch));
+    }
+    return out;
+}
+
+}  // namespace
+
+bool ZarrReader::isUrl(const std::string& input) {
+    for (const char* scheme : {"http://", "https://", "s3://", "gs://"})
+        if (input.size() >= std::strlen(scheme) &&
+            std::equal(scheme, scheme + std::strlen(scheme), input.begin(), [](char a, char b) {
+                return a == std::tolower(static_cast<unsigned char>(b));
+            }))
+            return true;
+    return false;
+}
+
+bool ZarrReader::looksLike(const fs::path& path) {
+    std::string name = path.filename().string();
+    if (name == ".zarray" || name == ".zgroup" || name == "zarr.json") return true;
+    if (name.empty()) name = path.parent_path().filename().string();
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    if (name.size() > 5 && name.compare(name.size() - 5, 5, ".zarr") == 0) return true;
+    return pathExists(path / ".zarray") || pathExists(path / ".zgroup") ||
+           pathExists(path / "zarr.json");
+}
+
+ZarrReader::~ZarrReader() = default;
+
+ZarrReader::ZarrReader(const fs::path& input, const ReaderOptions& options) : mPath(input) {
+    if (isUrl(input.string()))
+        fail<IoError>(input,
+                      "only local folders are read (no http, s3 or gs client): download the "
+                      "Zarr folder first");
+    fs::path dir = input;
+    {
+        const std::string fname = input.filename().string();
+        if (fname == ".zarray" || fname == ".zattrs" || fname == ".zgroup" || fname == "zarr.json")
+            dir = input.parent_path();
+    }
+    struct stat st {};
+    if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+        fail<IoError>(input, "not a folder (a Zarr array or group is a folder)");
+    mPath = dir;
+
+    // Find the array: the folder itself, or a multiscale level of the group in it.
+    std::optional<Array> array;
+    json ms;  // the multiscale, when there is one
+    json omero;
+    fs::path attrsFile;
+    const fs::path v3file = dir / "zarr.json";
+    if (pathExists(v3file)) {
+        const json j = readJson(v3file);
+        const json* fmt = member(j, "zarr_format");
+        if (!fmt || !fmt->is_number_integer() || fmt->get<int64_t>() != 3)
+            fail<FormatError>(v3file, "zarr_format is not 3");
+        const std::string node = stringOf(v3file, j, "node_type");
+        if (node == "array") {
+            array = readV3Array(dir, j, v3file);
+        } else if (node == "group") {
+            const json* attrs = member(j, "attributes");
+            const json* ome = attrs ? member(*attrs, "ome") : nullptr;
+            const json* holder = ome ? ome : attrs;
+            const json* m = holder ? member(*holder, "multiscales") : nullptr;
+            if (!m)
+                fail<FormatError>(v3file,
+                                  "a Zarr group without OME-Zarr multiscales: give the folder of "
+                                  "one of its arrays");
+            if (!m->is_array() || m->empty())
+                fail<FormatError>(v3file, "multiscales is not a non-empty list");
+            ms = (*m)[0];
+            if (const json* o = member(*holder, "omero")) omero = *o;
+            attrsFile = v3file;
+        } else {
+            fail<FormatError>(v3file, "node_type '{}' is not array or group", node);
+        }
+    } else if (pathExists(dir / ".zarray")) {
+        array = readV2Array(dir);
+    } else if (pathExists(dir / ".zgroup")) {
+        attrsFile = dir / ".zattrs";
+        if (!pathExists(attrsFile))
+            fail<FormatError>(attrsFile,
+                              "missing: a Zarr group without OME-Zarr multiscales (give the "
+                              "folder of one of its arrays)");
+        const json attrs = readJson(attrsFile);
+        const json* m = member(attrs, "multiscales");
+        if (!m)
+            fail<FormatError>(attrsFile,
+                              "no OME-Zarr multiscales: give the folder of one of the group's "
+                              "arrays");
+        if (!m->is_array() || m->empty())
+            fail<FormatError>(attrsFile, "multiscales is not a non-empty list");
+        ms = (*m)[0];
+        if (const json* o = member(attrs, "omero")) omero = *o;
+    } else {
+        fail<FormatError>(dir / ".zarray",
+                          "missing: not a Zarr folder (no .zarray, .zgroup or zarr.json)");
+    }
+
+    std::vector<std::string> axisNames, axisTypes, axisUnits;
+    std::vector<double> scale;
+    fs::path arrayFile;
+    if (array) {
+        if (options.scaleLevel && *options.scaleLevel != 0)
+            fail<ValueError>(dir, "--scale-level {}: a plain Zarr array has one level (0)",
+                             *options.scaleLevel);
+        axisNames = array->dimensionNames;
+        mInfo.format = "zarr";
+    } else {
+        const json* datasets = member(ms, "datasets");
+        if (!datasets || !datasets->is_array() || datasets->empty())
+            fail<FormatError>(attrsFile, "multiscales[0].datasets is not a non-empty list");
+        const int levels = int(std::min<size_t>(datasets->size(), 1000));
+        const int level = options.scaleLevel.value_or(0);
+        if (level < 0 || level >= levels)
+            fail<ValueError>(dir,
+                             "--scale-level {} out of range: the multiscale has {} level(s) "
+                             "(0..{})",
+                             level, levels, levels - 1);
+        const json& ds = (*datasets)[size_t(level)];
+        const fs::path adir = datasetDir(dir, attrsFile, stringOf(attrsFile, ds, "path"));
+        const fs::path v3a = adir / "zarr.json";
+        if (pathExists(v3a)) {
+            const json j = readJson(v3a);
+            if (!member(j, "node_type") || stringOf(v3a, j, "node_type") != "array")
+                fail<FormatError>(v3a, "node_type is not 'array'");
+            array = readV3Array(adir, j, v3a);
+        } else {
+            array = readV2Array(adir);  // names adir/.zarray when missing
+        }
+        const size_t n = array->shape.size();
+        if (const json* axes = member(ms, "axes")) {
+            if (!axes->is_array() || axes->size() != n)
+                fail<FormatError>(attrsFile, "multiscales axes {} do not match the {} dimensions",
+                                  axes->dump(), n);
+            for (const json& ax : *axes) {
+                if (ax.is_string()) {  // NGFF 0.3
+                    axisNames.push_back(ax.get<std::string>());
+                    axisTypes.emplace_back();
+                    axisUnits.emplace_back();
+                } else {
+                    axisNames.push_back(ax.value("name", std::string()));
+                    const json* t = member(ax, "type");
+                    const json* u = member(ax, "unit");
+                    axisTypes.push_back(t && t->is_string() ? t->get<std::string>() : "");
+                    axisUnits.push_back(u && u->is_string() ? u->get<std::string>() : "");
+                }
+            }
+        }
+        scale.assign(n, 1.0);
+        applyScale(attrsFile, member(ds, "coordinateTransformations"), scale);
+        applyScale(attrsFile, member(ms, "coordinateTransformations"), scale);
+        mInfo.format = "ome-zarr";
+    }
+    mArray = std::make_unique<Array>(std::move(*array));
+    const Array& a = *mArray;
+    arrayFile = a.dir / (a.version == 3 ? "zarr.json" : ".zarray");
+    const size_t n = a.shape.size();
+
+    // Axis roles: by name (t c z y x), else by NGFF type, else by rank.
+    std::vector<int> roles(n, -1);  // 0 t, 1 c, 2 z, 3 y, 4 x
+    const std::string kRoles = "tczyx";
+    bool named = axisNames.size() == n;
+    if (named) {
+        std::vector<size_t> space;
+        for (size_t d = 0; d < n; ++d) {
+            std::string s = axisNames[d];
+            std::transform(s.begin(), s.end(), s.begin(),
+                           [](unsigned char c) { return char(std::tolower(c)); });
+            const std::string type = d < axisTypes.size() ? axisTypes[d] : "";
+            if (s.size() == 1 && kRoles.find(s[0]) != std::string::npos)
+                roles[d] = int(kRoles.find(s[0]));
+            else if (type == "time")
+                roles[d] = 0;
+            else if (type == "channel")
+                roles[d] = 1;
+            else if (type == "space")
+                space.push_back(d);
+            else
+                named = false;
+        }
+        // Unnamed spatial axes are z, y, x from the last.
+        for (size_t k = 0; k < space.size(); ++k)
+            if (space.size() <= 3) roles[space[k]] = int(5 - space.size() + k);
+    }
+    if (!named || std::count(roles.begin(), roles.end(), -1) > 0) {
+        static const char* kByRank[] = {"", "", "yx", "zyx", "czyx", "tczyx"};
+        if (!axisNames.empty() && axisNames.size() == n && !named) {
+            std::string list;
+            for (const auto& s : axisNames) list += (list.empty() ? "" : ",") + s;
+            fail<FormatError>(attrsFile.empty() ? arrayFile : attrsFile,
+                              "axes [{}] are not t, c, z, y, x", list);
+        }
+        for (size_t d = 0; d < n; ++d) roles[d] = int(kRoles.find(kByRank[n][d]));
+    }
+    std::array<int, 5> dimOf{-1, -1, -1, -1, -1};
+    for (size_t d = 0; d < n; ++d) {
+        if (dimOf[size_t(roles[d])] >= 0)
+            fail<FormatError>(attrsFile.empty() ? arrayFile : attrsFile, "axis '{}' appears twice",
+                              kRoles[size_t(roles[d])]);
+        dimOf[size_t(roles[d])] = int(d);
+    }
+    if (dimOf[3] < 0 || dimOf[4] < 0)
+        fail<FormatError>(attrsFile.empty() ? arrayFile : attrsFile, "axes lack y or x");
+    mDimOf = dimOf;
+    auto extent = [&](int role) {
+        return dimOf[size_t(role)] < 0 ? 1 : a.shape[size_t(dimOf[size_t(role)])];
+    };
+    mInfo.dims = {extent(4), extent(3), extent(2)};
+    mInfo.type = a.type;
+    checkDims(arrayFile, mInfo.dims, "shape (x, y, z)");
+    // Chunk counts fit in int64: every axis is at most kMaxDim and there are at most 5.
+    {
+        int64_t rowChunks = 1;
+        for (const int role : {3, 4}) {
+            const size_t d = size_t(dimOf[size_t(role)]);
+            rowChunks *= (a.shape[d] + a.chunks[d] - 1) / a.chunks[d];
+            if (rowChunks > kMaxChunksPerRow)
+                fail<FormatError>(arrayFile,
+                                  "chunks [{}] make more than {} chunks per z-row of shape [{}]",
+                                  join(a.chunks, ","), kMaxChunksPerRow, join(a.shape, ","));
+        }
+    }
+
+    // Time.
+    const int64_t times = extent(0);
+    if (options.time) {
+        if (*options.time < 0 || *options.time >= times)
+            fail<ValueError>(dir, "--time {} out of range: the array has {} time point(s) (0..{})",
+                             *options.time, times, times - 1);
+        mTime = *options.time;
+    } else if (times > 1) {
+        fail<FormatError>(dir, "{} time points: choose one with --time T (0..{})", times,
+                          times - 1);
+    }
+    // Channels.
+    const int64_t channels = extent(1);
+    if (options.channels.empty() && channels > kMaxChannels)
+        fail<FormatError>(dir,
+                          "{} channels (at most {} are read): choose some with --channel K[,K...]",
+                          channels, kMaxChannels);
+    mChannels = selectChannels(dir, options, int(channels));
+    if (mChannels.size() > size_t(kMaxChannels))
+        fail<ValueError>(dir, "{} channels chosen (at most {})", mChannels.size(), kMaxChannels);
+    mInfo.channels = channelInfos(omero, mChannels, channels);
+    mInfo.interpretation =
+        mChannels.size() > 1 ? Interpretation::Multichannel : Interpretation::Grey;
+
+    // Spacing: x, y, z of the scale, in mm.
+    if (!scale.empty()) {
+        for (int k = 0; k < 3; ++k) {
+            const int d = dimOf[size_t(4 - k)];
+            if (d < 0) continue;
+            double s = std::abs(scale[size_t(d)]);
+            const std::string unit = size_t(d) < axisUnits.size() ? axisUnits[size_t(d)] : "";
+            if (!unit.empty()) {
+                const auto mm = unitInMm(unit);
+                if (!mm) fail<FormatError>(attrsFile, "axis unit '{}' is not a length unit", unit);
+                s *= *mm;
+            }
+            mInfo.spacing[size_t(k)] = std::isfinite(s) && s > 0 ? s : 1.0;
+        }
+    }
+    const uint64_t voxelBytes = scalarBytes(a.type) * mChannels.size();
+    checkSliceFits(arrayFile, mInfo.sliceSamples() * voxelBytes,
+                   fmt::format("{}x{}x{} {}", mInfo.dims.x, mInfo.dims.y, mChannels.size(),
+                               scalarTypeName(a.type)));
+}
+
+void ZarrReader::decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out, bool& present) {
+    const Array& a = *mArray;
+    const fs::path file = a.chunkPath(index);
+    struct stat st {};
+    if (::stat(file.c_str(), &st) != 0) {
+        if (errno != ENOENT && errno != ENOTDIR)
+            fail<IoError>(file, "cannot open chunk: {}", std::strerror(errno));
+        present = false;
+        return;
+    }
+    present = true;
+    const InputFile in(file);  // regular files only
+    const uint64_t want = a.chunkBytes;
+    // No codec makes a chunk much larger than its data (blosc and zstd add a header, deflate
+    // stored blocks 5 bytes per 64 KiB).
+    const uint64_t most = a.codec == Codec::None ? want : want + want / 16 + 65536;
+    if (in.size() > most || (a.codec == Codec::None && in.size() != want))
+        fail<FormatError>(file, "chunk file of {} bytes; a chunk of [{}] {} is {} bytes{}",
+                          in.size(), join(a.chunks, ","), scalarTypeName(a.type), want,
+                          a.codec == Codec::None ? "" : " before compression");
+    out.resize(size_t(want));
+    if (a.codec == Codec::None) {
+        in.readAt(0, out.span());
+    } else {
+        mFile.resize(size_t(in.size()));
+        in.readAt(0, mFile);
+        const std::byte* src = mFile.data();
+        const size_t srcSize = mFile.size();
+        switch (a.codec) {
+            case Codec::Blosc: {
+                size_t nbytes = 0;
+                if (srcSize < BLOSC_MIN_HEADER_LENGTH ||
+                    blosc_cbuffer_validate(src, srcSize, &nbytes) != 0)
+                    fail<FormatError>(file, "corrupt blosc chunk (bad header or truncated)");
+                if (nbytes != want)
+                    fail<FormatError>(file, "blosc chunk decompresses to {} bytes, expected {}",
+                                      nbytes, want);
+                const int got = blosc_decompress_ctx(src, out.data(), out.size(), 1);
+                if (got < 0 || uint64_t(got) != want)
+                    fail<FormatError>(file, "corrupt blosc chunk (decompression failed)");
+                break;
+            }
+            case Codec::Zstd: {
+                const unsigned long long size = ZSTD_getFrameContentSize(src, srcSize);
+                if (size == ZSTD_CONTENTSIZE_ERROR)
+                    fail<FormatError>(file, "corrupt zstd chunk (not a zstd frame)");
+                if (size != ZSTD_CONTENTSIZE_UNKNOWN && size != want)
+                    fail<FormatError>(file, "zstd chunk decompresses to {} bytes, expected {}",
+                                      size, want);
+                const size_t got = ZSTD_decompress(out.data(), out.size(), src, srcSize);
+                if (ZSTD_isError(got))
+                    fail<FormatError>(file, "corrupt zstd chunk: {}{}", ZSTD_getErrorName(got),
+                                      ZSTD_getErrorCode(got) == ZSTD_error_dstSize_tooSmall
+                                          ? fmt::format(" (more than {} bytes)", want)
+                                          : "");
+                if (got != want)
+                    fail<FormatError>(file, "zstd chunk decompresses to {} bytes, expected {}", got,
+                                      want);
+                break;
+            }
+            case Codec::Gzip:
+            case Codec::Zlib: {
+                z_stream zs{};
+                if (inflateInit2(&zs, 15 + 32) != Z_OK)  // zlib or gzip header, detected
+                    fail<FormatError>(file, "zlib: cannot start inflate");
+                zs.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(src));
+                zs.avail_in = uInt(srcSize);
+                zs.next_out = reinterpret_cast<Bytef*>(out.data());
+                zs.avail_out = uInt(out.size());
+                int rc = inflate(&zs, Z_FINISH);
+                uint64_t total = zs.total_out;
+                bool more = false;
+                if (rc == Z_BUF_ERROR && zs.avail_out == 0) {  // output full, stream not ended
+                    Bytef extra[1];
+                    zs.next_out = extra;
+                    zs.avail_out = 1;
+                    rc = inflate(&zs, Z_FINISH);
+                    more = zs.avail_out == 0;
+                }
+                inflateEnd(&zs);
+                if (more)
+                    fail<FormatError>(file, "{} chunk decompresses to more than {} bytes",
+                                      a.codec == Codec::Gzip ? "gzip" : "zlib", want);
+                if (rc != Z_STREAM_END)
+                    fail<FormatError>(file, "corrupt or truncated {} chunk ({} of {} bytes)",
+                                      a.codec == Codec::Gzip ? "gzip" : "zlib", total, want);
+                if (total != want)
+                    fail<FormatError>(file, "{} chunk decompresses to {} bytes, expected {}",
+                                      a.codec == Codec::Gzip ? "gzip" : "zlib", total, want);
+                break;
+            }
+            case Codec::None:
+                break;
+        }
+    }
+    if (a.bigEndian) byteSwap(out.span(), scalarBytes(a.type));
+}
+
+namespace {
+
+// Copies rows of `n` samples of `Bytes` bytes from src (stride `srcStride` samples) to dst
+// (stride `dstStride` samples).
+template <size_t Bytes>
+void copyRun(std::byte* dst, int64_t dstStride, const std::byte* src, int64_t srcStride,
+             int64_t n) {
+    if (dstStride == 1 && srcStride == 1) {
+        std::memcpy(dst, src, size_t(n) * Bytes);
+        return;
+    }
+    for (int64_t i = 0; i < n; ++i)
+        std::memcpy(dst + i * dstStride * int64_t(Bytes), src + i * srcStride * int64_t(Bytes),
+                    Bytes);
+}
+
+template <size_t Bytes>
+void fillRun(std::byte* dst, int64_t dstStride, const std::byte* value, int64_t n) {
+    for (int64_t i = 0; i < n; ++i) std::memcpy(dst + i * dstStride * int64_t(Bytes), value, Bytes);
+}
+
+}  // namespace
+
+void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* chunk, int64_t z0,
+                           int64_t count, std::span<std::byte> dst) {
+    const Array& a = *mArray;
+    const size_t bytes = scalarBytes(a.type);
+    auto originOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{0} : index[size_t(d)] * a.chunks[size_t(d)];
+    };
+    auto chunkOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{1} : a.chunks[size_t(d)];
+    };
+    auto strideOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{0} : a.strides[size_t(d)];
+    };
+    const int64_t X = mInfo.dims.x, Y = mInfo.dims.y, Z = mInfo.dims.z;
+    const int64_t ox = originOf(4), oy = originOf(3), oz = originOf(2), oc = originOf(1),
+                  ot = originOf(0);
+    const int64_t xs = ox, xe = std::min(ox + chunkOf(4), X);
+    const int64_t ys = oy, ye = std::min(oy + chunkOf(3), Y);
+    const int64_t zs = std::max(oz, z0), ze = std::min({oz + chunkOf(2), Z, z0 + count});
+    const int64_t C = int64_t(mChannels.size());
+    const int64_t tOff = (mTime - ot) * strideOf(0);
+    for (int64_t k = 0; k < C; ++k) {
+        const int64_t c = mChannels[size_t(k)];
+        if (c < oc || c >= oc + chunkOf(1)) continue;
+        const int64_t cOff = tOff + (c - oc) * strideOf(1);
+        for (int64_t z = zs; z < ze; ++z)
+            for (int64_t y = ys; y < ye; ++y) {
+                std::byte* out =
+                    dst.data() + ((((z - z0) * Y + y) * X + xs) * C + k) * int64_t(bytes);
+                const int64_t n = xe - xs;
+                if (!chunk) {
+                    switch (bytes) {
+                        case 1:
+                            fillRun<1>(out, C, a.fill.data(), n);
+                            break;
+                        case 2:
+                            fillRun<2>(out, C, a.fill.data(), n);
+                            break;
+                        case 4:
+                            fillRun<4>(out, C, a.fill.data(), n);
+                            break;
+                        default:
+                            fillRun<8>(out, C, a.fill.data(), n);
+                    }
+                    continue;
+                }
+                const std::byte* in =
+                    chunk +
+                    (cOff + (z - oz) * strideOf(2) + (y - oy) * strideOf(3)) * int64_t(bytes);
+                switch (bytes) {
+                    case 1:
+                        copyRun<1>(out, C, in, strideOf(4), n);
+                        break;
+                    case 2:
+                        copyRun<2>(out, C, in, strideOf(4), n);
+                        break;
+                    case 4:
+                        copyRun<4>(out, C, in, strideOf(4), n);
+                        break;
+                    default:
+                        copyRun<8>(out, C, in, strideOf(4), n);
+                }
+            }
+    }
+}
+
+void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
+    const uint64_t voxelBytes = scalarBytes(mInfo.type) * mChannels.size();
+    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceSamples() * voxelBytes);
+    if (count == 0) return;
+    const Array& a = *mArray;
+    auto chunkOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{1} : a.chunks[size_t(d)];
+    };
+    const int64_t cz = chunkOf(2), cy = chunkOf(3), cx = chunkOf(4), cc = chunkOf(1),
+                  ct = chunkOf(0);
+    const int64_t nx = (mInfo.dims.x + cx - 1) / cx, ny = (mInfo.dims.y + cy - 1) / cy;
+    std::set<int64_t> cChunks;
+    for (const int c : mChannels) cChunks.insert(c / cc);
+    // The chunks of one z-row, in the array's axis order.
+    std::vector<std::vector<int64_t>> rowChunks;
+    rowChunks.reserve(size_t(nx * ny) * cChunks.size());
+    const size_t n = a.shape.size();
+    const uint64_t rowBytes = uint64_t(nx * ny) * cChunks.size() * a.chunkBytes;  // < 2^22*16*2^31
+    for (int64_t row = z0 / cz; row * cz < z0 + count; ++row) {
+        const int64_t rowZ0 = row * cz, rowZ1 = std::min(rowZ0 + cz, mInfo.dims.z);
+        const bool whole = z0 <= rowZ0 && z0 + count >= rowZ1;
+        const bool cache = !whole && rowBytes <= kMaxRowCacheBytes;
+        if (cache && mCachedRow != row) {
+            mRowCache.clear();
+            mCachedRow = -1;
+        }
+        rowChunks.clear();
+        for (const int64_t ci : cChunks)
+            for (int64_t yi = 0; yi < ny; ++yi)
+                for (int64_t xi = 0; xi < nx; ++xi) {
+                    std::vector<int64_t> idx(n, 0);
+                    const int64_t byRole[5] = {mTime / ct, ci, row, yi, xi};
+                    for (int role = 0; role < 5; ++role)
+                        if (mDimOf[size_t(role)] >= 0)
+                            idx[size_t(mDimOf[size_t(role)])] = byRole[role];
+                    rowChunks.push_back(std::move(idx));
+                }
+        for (const auto& idx : rowChunks) {
+            if (cache) {
+                auto it = mRowCache.find(idx);
+                if (it == mRowCache.end()) {
+                    LazyBuffer buf;
+                    bool present = false;
+                    decodeChunk(idx, buf, present);
+                    it = mRowCache.emplace(idx, std::move(buf)).first;
+                }
+                copyChunk(idx, it->second.size() ? it->second.data() : nullptr, z0, count, dst);
+            } else {
+                bool present = false;
+                decodeChunk(idx, mChunk, present);
+                copyChunk(idx, present ? mChunk.data() : nullptr, z0, count, dst);
+            }
+        }
+        if (cache) mCachedRow = row;
+    }
+}
+
+}  // namespace voxwall::io
