@@ -161,6 +161,7 @@ std::vector<std::byte> parseFill(const fs::path& file, const json* j, ScalarType
         else if (s == "-Infinity")
             v = -std::numeric_limits<double>::infinity();
         else if (s.size() > 2 && s.size() <= 18 && s.compare(0, 2, "0x") == 0 &&
+                 s.find_first_not_of("0123456789abcdefABCDEF", 2) == std::string::npos &&
                  (type == ScalarType::Float32 || type == ScalarType::Float64)) {
             // v3: the float's bits in hex.
             const uint64_t bits = std::stoull(s.substr(2), nullptr, 16);
@@ -604,7 +605,10 @@ ZarrReader::ZarrReader(const fs::path& input, const ReaderOptions& options) : mP
                     axisTypes.emplace_back();
                     axisUnits.emplace_back();
                 } else {
-                    axisNames.push_back(ax.value("name", std::string()));
+                    if (!ax.is_object())
+                        fail<FormatError>(attrsFile, "axis {} is not an object", ax.dump());
+                    const json* name = member(ax, "name");
+                    axisNames.push_back(name && name->is_string() ? name->get<std::string>() : "");
                     const json* t = member(ax, "type");
                     const json* u = member(ax, "unit");
                     axisTypes.push_back(t && t->is_string() ? t->get<std::string>() : "");

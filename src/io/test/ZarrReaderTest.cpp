@@ -6,6 +6,7 @@
 #include <blosc.h>
 #include <zlib.h>
 
+#include "MutationSeeds.h"
 #include "TestFiles.h"
 
 namespace voxwall::io::test {
@@ -306,6 +307,50 @@ TEST_F(ZarrReaderTest, HostileMetadataIsOneLineNamingTheFile) {
     expectError<FormatError>([&] { openVolume(d, {}); }, d / "0" / ".zarray", "missing");
     writeText(d / ".zattrs", R"({"multiscales": [{"datasets": [{"path": "../../etc"}]}]})");
     expectError<FormatError>([&] { openVolume(d, {}); }, d / ".zattrs", "leaves the group");
+}
+
+// Randomly changed or cut metadata and chunk files: each array reads to its end or fails with a
+// voxwall error (as MutatedInputTest does for the file formats).
+TEST_F(ZarrReaderTest, MutatedMetadataAndChunksFailCleanly) {
+    std::mt19937 rng(4321);
+    int failed = 0;
+    const std::pair<const char*, const char*> targets[] = {{"blosc-zstd-shuffle.zarr", ".zarray"},
+                                                           {"blosc-lz4-bitshuffle.zarr", "1.1.1"},
+                                                           {"zlib.zarr", "0.0.0"},
+                                                           {"zstd.zarr", "2.2.2"},
+                                                           {"gzip.zarr", "1.0.2"},
+                                                           {"ome.zarr", ".zattrs"},
+                                                           {"v3-ome.zarr", "zarr.json"},
+                                                           {"v3-transpose.zarr", "zarr.json"}};
+    for (const auto& [array, file] : targets) {
+        const fs::path dir = copyOf(array);
+        const auto seed = readBytes(dir / file);
+        for (int iter = 0; iter < mutation::mutationCount(); ++iter) {
+            const auto b = mutation::mutant(seed, iter, rng);
+            writeBytes(dir / file, b.data(), b.size());
+            try {
+                ReaderOptions o;  // a window given: no percentile pass over a huge float volume
+                o.window = std::array<double, 2>{-1000.0, 1000.0};
+                auto r = openVolume(dir, o);
+                // Missing chunks are the fill value: a mutated shape may describe a large volume
+                // of few files, legitimately; its first slab is read then.
+                if (r->info().totalBytes() <= (64u << 20)) {
+                    readAll(*r, 2);
+                } else if (r->info().sliceBytes() <= (64u << 20)) {
+                    std::vector<std::byte> slice(r->info().sliceBytes());
+                    r->readSlices(0, 1, slice);
+                }
+            } catch (const InternalError& e) {
+                ADD_FAILURE() << "internal error on " << array << "/" << file << ": " << e.what();
+            } catch (const Error&) {
+                ++failed;
+            } catch (const std::exception& e) {
+                ADD_FAILURE() << "non-voxwall exception on " << array << "/" << file << ": "
+                              << e.what();
+            }
+        }
+    }
+    EXPECT_GT(failed, 0);
 }
 
 TEST_F(ZarrReaderTest, UrlsAreRefused) {
