@@ -744,6 +744,7 @@ void ZarrReader::decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out,
         if (errno != ENOENT && errno != ENOTDIR)
             fail<IoError>(file, "cannot open chunk: {}", std::strerror(errno));
         present = false;
+        if (&out != &mChunk) out.resize(0);
         return;
     }
     present = true;
@@ -949,8 +950,14 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
     for (int64_t row = z0 / cz; row * cz < z0 + count; ++row) {
         const int64_t rowZ0 = row * cz, rowZ1 = std::min(rowZ0 + cz, mInfo.dims.z);
         const bool whole = z0 <= rowZ0 && z0 + count >= rowZ1;
-        const bool cache = !whole && rowBytes <= kMaxRowCacheBytes;
+        // Uncompressed chunks are read again rather than kept: a copy costs less than the
+        // memory of a row of chunks (and its page faults).
+        const bool cache = !whole && a.codec != Codec::None && rowBytes <= kMaxRowCacheBytes;
         if (cache && mCachedRow != row) {
+            // The buffers are kept for the next row: fresh ones would cost a page fault per 4 KiB
+            // again (a chunk is decoded or read straight into them).
+            for (auto& [key, buf] : mRowCache)
+                if (buf.size()) mSpare.push_back(std::move(buf));
             mRowCache.clear();
             mCachedRow = -1;
         }
@@ -970,6 +977,10 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
                 auto it = mRowCache.find(idx);
                 if (it == mRowCache.end()) {
                     LazyBuffer buf;
+                    if (!mSpare.empty()) {
+                        buf = std::move(mSpare.back());
+                        mSpare.pop_back();
+                    }
                     bool present = false;
                     decodeChunk(idx, buf, present);
                     it = mRowCache.emplace(idx, std::move(buf)).first;

@@ -9,12 +9,12 @@
 // (options.channels chooses some, names and colours from `omero.channels`).
 //
 // Streaming: readSlices decodes only the chunks that intersect the z range asked for; when a
-// slab covers part of a z-row of chunks, that row's decoded chunks are kept (at most one row,
-// and none when a row would take more than kMaxRowCacheBytes) so the next slab does not decode
-// them again. Codecs: blosc (every inner codec, shuffle and bitshuffle), zstd, gzip, zlib, none;
-// v3 also `bytes` (endian) and `transpose`. Missing chunk files are the fill value. Every size
-// is checked before allocation: shape and chunk products, the chunk file's size, and the size
-// a chunk decompresses to against the chunk's size.
+// slab covers part of a z-row of compressed chunks, that row's decoded chunks are kept (at most
+// one row, and none when a row would take more than kMaxRowCacheBytes) so the next slab does not
+// decode them again; uncompressed chunks are read again instead. Codecs: blosc (every inner codec,
+// shuffle and bitshuffle), zstd, gzip, zlib, none; v3 also `bytes` (endian) and `transpose`.
+// Missing chunk files are the fill value. Every size is checked before allocation: shape and chunk
+// products, the chunk file's size, and the size a chunk decompresses to against the chunk's size.
 #pragma once
 
 #include <array>
@@ -64,6 +64,7 @@ class ZarrReader final : public SourceReader {
     // The decoded chunks of one z-row, by chunk index (empty buffer: the chunk is missing).
     int64_t mCachedRow = -1;
     std::map<std::vector<int64_t>, LazyBuffer> mRowCache;
+    std::vector<LazyBuffer> mSpare;  // buffers of the previous row, reused
     LazyBuffer mChunk;
     std::vector<std::byte> mFile;
 };
