@@ -17,6 +17,7 @@
 #include "voxwall/io/RawSliceCodec.h"
 #include "voxwall/io/TiffReader.h"
 #include "voxwall/io/WindowedReader.h"
+#include "voxwall/io/ZarrReader.h"
 
 namespace voxwall::io {
 
@@ -48,8 +49,8 @@ bool isPngName(const fs::path& p) {
 
 std::string canonicalFormat(const std::string& given) {
     static const std::map<std::string, std::string> kAliases = {
-        {"nii", "nifti"}, {"nifti1", "nifti"}, {"nifti2", "nifti"},  {"nhdr", "nrrd"},
-        {"tif", "tiff"},  {"dcm", "dicom"},    {"raw-slices", "raw"}};
+        {"nii", "nifti"}, {"nifti1", "nifti"}, {"nifti2", "nifti"},   {"nhdr", "nrrd"},
+        {"tif", "tiff"},  {"dcm", "dicom"},    {"raw-slices", "raw"}, {"ome-zarr", "zarr"}};
     const std::string f = lower(given);
     const auto it = kAliases.find(f);
     return it == kAliases.end() ? f : it->second;
@@ -220,6 +221,10 @@ ChannelChoice chooseChannels(const fs::path& file, const ReaderOptions& options,
 }
 
 std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOptions& options) {
+    if (ZarrReader::isUrl(input.string()))
+        fail<IoError>(input,
+                      "only local folders are read (no http, s3 or gs client): download the "
+                      "Zarr folder first");
     std::error_code ec;
     if (!fs::exists(input, ec)) fail<IoError>(input, "no such file or folder");
     const bool folder = fs::is_directory(input, ec);
@@ -230,7 +235,9 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
         if (options.dims)
             format = "raw";
         else
-            format = folder ? detectFolder(input) : detectFile(input);
+            format = ZarrReader::looksLike(input) ? "zarr"
+                     : folder                     ? detectFolder(input)
+                                                  : detectFile(input);
     }
     if (format == "raw") {
         if (folder) return toVolumeReader(rawFolder(input, options), options);
@@ -239,6 +246,8 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
                                            options.type.value_or(SampleType::UInt8),
                                            options.bigEndian, options.headerBytes);
     }
+    if (format == "zarr")
+        return toVolumeReader(std::make_unique<ZarrReader>(input, options), options);
     if (format == "nrrd")
         return toVolumeReader(std::make_unique<NrrdReader>(input, options), options);
     if (format == "nifti")
@@ -263,7 +272,7 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
     }
     if (format.empty())
         fail<FormatError>(input, "unknown input format (give --format, or --dims/--type for raw)");
-    fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom)",
+    fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom, zarr)",
                      format);
 }
 

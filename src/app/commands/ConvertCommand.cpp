@@ -20,6 +20,7 @@ struct ConvertCli {
     int depth = -1, levels = 3, volume = -1, time = -1, zstdLevel = 1;
     uint32_t background = 0, threshold = 0;
     unsigned threads = 0;
+    int scaleLevel = -1;
 };
 
 // "K[,K...]": 1..kMaxChannels channel indices, each a non-negative integer.
@@ -76,6 +77,7 @@ int runConvert(const ConvertCli& c) {
     if (!c.channels.empty()) ro.channels = parseChannels(c.channels);
     if (c.time >= 0) ro.time = c.time;
     ro.series = c.series;
+    if (c.scaleLevel >= 0) ro.scaleLevel = c.scaleLevel;
 
     auto reader = io::openVolume(c.input, ro);
     const auto& info = reader->info();
@@ -135,6 +137,9 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--time", c->time,
                     "Time series (ImageJ hyperstack, OME-TIFF): which time point (0-based)");
     sub->add_option("--series", c->series, "DICOM: series instance UID to convert");
+    sub->add_option("--scale-level", c->scaleLevel,
+                    "OME-Zarr: which level of the multiscale (default 0, the finest)")
+        ->check(CLI::Range(0, 1000));
     sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64^3 voxels)");
     sub->add_option("--levels", c->levels, "Wavelet levels (default 3)")->check(CLI::Range(0, 8));
     sub->add_option("--background", c->background,

@@ -95,6 +95,7 @@ struct ReaderOptions {
     std::vector<int> channels;                    ///< --channel K[,K...]; empty = every channel
     std::optional<int> time;                      ///< time series (hyperstacks, OME): --time T
     std::string series;                           ///< DICOM: --series UID
+    std::optional<int> scaleLevel;                ///< OME-Zarr: --scale-level N (0 = finest)
 };
 
 /// Opens INPUT (a file or a folder); picks the format from options.format, the name and the
