@@ -57,18 +57,21 @@ void decodeAll(std::span<const std::byte> bytes, const BrickHeader& h, SampleTyp
         static GuardedCopy guarded;
         const auto prefix = guarded.place(bytes.first(size_t(want)));
         fuzz::expectOnlyInputErrors([&] {
-            const std::vector<C> a = decodeBrick<C>(prefix, h, level, type, file, true);
-            const std::vector<C> b = decodeBrick<C>(prefix, h, level, type, file, false);
             const Vec3i d = ceilDiv(h.dims, int64_t{1} << level);
-            const size_t n = size_t(d.x * d.y * d.z);
-            if (a.size() != n || b.size() != n)
-                fail<InternalError>(file, "decodeBrick gave {} values for level {} dims {}",
-                                    a.size(), level, toString(d));
-            std::vector<T> out(n);
+            const size_t n = size_t(d.x * d.y * d.z), nch = size_t(h.channels);
+            std::vector<T> out(n * nch);
             decodeBrickSamples<T>(prefix, h, level, type, file, out.data(), d.x, d.x * d.y);
-            for (size_t i = 0; i < n; ++i)
-                if (int64_t(out[i]) != int64_t(a[i]))
-                    fail<InternalError>(file, "decodeBrickSamples disagrees with decodeBrick");
+            for (int c = 0; c < h.channels; ++c) {
+                const std::vector<C> a = decodeBrick<C>(prefix, h, level, type, file, true, c);
+                const std::vector<C> b = decodeBrick<C>(prefix, h, level, type, file, false, c);
+                if (a.size() != n || b.size() != n)
+                    fail<InternalError>(file, "decodeBrick gave {} values for level {} dims {}",
+                                        a.size(), level, toString(d));
+                if (h.rct && c < 3) continue;  // Y, Cb, Cr: the samples are R, G, B
+                for (size_t i = 0; i < n; ++i)
+                    if (int64_t(out[i * nch + size_t(c)]) != int64_t(a[i]))
+                        fail<InternalError>(file, "decodeBrickSamples disagrees with decodeBrick");
+            }
         });
     }
 }

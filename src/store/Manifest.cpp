@@ -52,7 +52,43 @@ Vec3i vecFrom(const json& j, const char* key, const fs::path& where) {
     return {intValue(a[0], key, where), intValue(a[1], key, where), intValue(a[2], key, where)};
 }
 
+bool printableName(const std::string& s) {
+    if (s.empty() || s.size() > kMaxChannelName) return false;
+    for (unsigned char ch : s)
+        if (ch < 0x20 || ch == 0x7f) return false;
+    return true;
+}
+
+int requiredChannels(const std::string& interpretation) {
+    if (interpretation == "grey") return 1;
+    if (interpretation == "rgb") return 3;
+    if (interpretation == "rgba") return 4;
+    if (interpretation == "multichannel") return 0;  // any
+    return -1;
+}
+
 }  // namespace
+
+std::string colourText(const std::array<uint8_t, 3>& rgb) {
+    return fmt::format("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2]);
+}
+
+std::optional<std::array<uint8_t, 3>> parseColour(std::string_view t) {
+    if (t.size() != 7 || t[0] != '#') return std::nullopt;
+    auto hex = [](char c) -> int {
+        if (c >= '0' && c <= '9') return c - '0';
+        if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+        if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+        return -1;
+    };
+    std::array<uint8_t, 3> rgb{};
+    for (size_t i = 0; i < 3; ++i) {
+        const int hi = hex(t[1 + 2 * i]), lo = hex(t[2 + 2 * i]);
+        if (hi < 0 || lo < 0) return std::nullopt;
+        rgb[i] = uint8_t(hi * 16 + lo);
+    }
+    return rgb;
+}
 
 Box3i Manifest::brickBox(Vec3i idx) const {
     const Vec3i lo{idx.x * brickSize.x, idx.y * brickSize.y, idx.z * brickSize.z};
@@ -74,7 +110,8 @@ uint64_t Manifest::bytesForLevel(int level) const {
 json Manifest::toJson() const {
     json j;
     j["format"] = "voxwall-store";
-    j["format_version"] = formatVersion;
+    // Single-channel stores stay version 1: voxwall before channels reads them.
+    j["format_version"] = channels.size() == 1 ? kFormatVersionSingle : kFormatVersion;
     j["dims"] = vecJson(dims);
     j["sample_type"] = std::string(sampleTypeName(sampleType));
     j["spacing"] = spacing;
@@ -90,13 +127,24 @@ json Manifest::toJson() const {
     m["original_type"] = mapping.originalType;
     if (mapping.window) m["window"] = *mapping.window;
     j["value_mapping"] = m;
+    json ch = json::array();
+    for (const auto& c : channels)
+        ch.push_back({{"name", c.name}, {"colour", colourText(c.colour)}});
+    j["channels"] = std::move(ch);
+    j["interpretation"] = interpretation;
+    j["colour_transform"] = rct ? "rct" : "none";
     j["source"] = source;
     json arr = json::array();
     for (const auto& b : bricks) {
-        arr.push_back({{"path", b.path},
-                       {"min", b.minValue},
-                       {"max", b.maxValue},
-                       {"prefix_bytes", b.prefixBytes}});
+        json r = {{"path", b.path},
+                  {"min", b.minValue},
+                  {"max", b.maxValue},
+                  {"prefix_bytes", b.prefixBytes}};
+        if (channels.size() > 1) {
+            r["channel_min"] = b.channelMin;
+            r["channel_max"] = b.channelMax;
+        }
+        arr.push_back(std::move(r));
     }
     j["bricks"] = std::move(arr);
     return j;
@@ -108,10 +156,11 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
         if (!j.is_object() || j.value("format", "") != "voxwall-store")
             fail<FormatError>(where, "not a voxwall store manifest");
         m.formatVersion = int(intFrom(j, "format_version", 0, INT32_MAX, where));
-        if (m.formatVersion != kFormatVersion)
+        if (m.formatVersion != kFormatVersionSingle && m.formatVersion != kFormatVersion)
             fail<FormatError>(where,
-                              "store format version {} is not supported (this voxwall reads {})",
-                              m.formatVersion, kFormatVersion);
+                              "store format version {} is not supported (this voxwall reads {} "
+                              "and {})",
+                              m.formatVersion, kFormatVersionSingle, kFormatVersion);
         m.dims = vecFrom(j, "dims", where);
         checkDims(where, m.dims, "dims");
         const json& st = j.at("sample_type");
@@ -142,6 +191,62 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             m.mapping.originalType = vm.value("original_type", "");
             if (vm.contains("window")) m.mapping.window = vm["window"].get<std::array<double, 2>>();
         }
+        if (j.contains("channels")) {
+            const json& ch = j["channels"];
+            if (!ch.is_array() || ch.empty() || ch.size() > size_t(kMaxStoreChannels))
+                fail<FormatError>(where, "'channels' must be an array of 1..{} channels",
+                                  kMaxStoreChannels);
+            m.channels.clear();
+            for (const auto& c : ch) {
+                if (!c.is_object() || !c.contains("name") || !c["name"].is_string() ||
+                    !c.contains("colour") || !c["colour"].is_string())
+                    fail<FormatError>(where,
+                                      "a channel must be {{\"name\": text, \"colour\": "
+                                      "\"#rrggbb\"}}");
+                StoreChannel sc;
+                sc.name = c["name"].get<std::string>();
+                if (!printableName(sc.name))
+                    fail<FormatError>(where,
+                                      "channel name {} must be 1..{} bytes without control "
+                                      "characters",
+                                      c["name"].dump().substr(0, 80), kMaxChannelName);
+                const auto colour = parseColour(c["colour"].get<std::string>());
+                if (!colour)
+                    fail<FormatError>(where, "channel '{}': colour {} is not \"#rrggbb\"", sc.name,
+                                      c["colour"].dump().substr(0, 80));
+                sc.colour = *colour;
+                m.channels.push_back(std::move(sc));
+            }
+        }
+        const size_t nch = m.channels.size();
+        if (m.formatVersion == kFormatVersionSingle && nch != 1)
+            fail<FormatError>(where, "format_version 1 stores hold one channel, this lists {}",
+                              nch);
+        m.interpretation = nch == 1 ? "grey" : "multichannel";
+        if (j.contains("interpretation")) {
+            const json& in = j["interpretation"];
+            if (!in.is_string() || requiredChannels(in.get<std::string>()) < 0)
+                fail<FormatError>(where,
+                                  "'interpretation' {} is not grey, rgb, rgba or multichannel",
+                                  in.dump().substr(0, 80));
+            m.interpretation = in.get<std::string>();
+        }
+        if (const int need = requiredChannels(m.interpretation); need > 0 && size_t(need) != nch)
+            fail<FormatError>(where, "interpretation {} needs {} channels, the store has {}",
+                              m.interpretation, need, nch);
+        if (j.contains("colour_transform")) {
+            const json& ct = j["colour_transform"];
+            if (ct != "rct" && ct != "none")
+                fail<FormatError>(where, "'colour_transform' {} is not rct or none",
+                                  ct.dump().substr(0, 80));
+            m.rct = ct == "rct";
+        }
+        if (m.rct && (m.sampleType != SampleType::UInt8 ||
+                      (m.interpretation != "rgb" && m.interpretation != "rgba")))
+            fail<FormatError>(where,
+                              "colour_transform rct is for uint8 rgb or rgba stores, this one is "
+                              "{} {}",
+                              sampleTypeName(m.sampleType), m.interpretation);
         m.source = j.value("source", json::object());
         if (brickSizeFor(m.dims, m.depth, m.levels) != m.brickSize)
             fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels",
@@ -149,8 +254,9 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
         // A brick file is at most its coefficients (4 bytes each at most) plus zstd's and the
         // header's overhead; anything larger is not a size this store can have.
         const uint64_t maxBrickBytes =
-            uint64_t(checkedBytes(where, m.brickSize.product(), 8)) + 65536;
-        const uint64_t headerBytes = 24 + 8 * uint64_t(m.levels + 1);
+            uint64_t(checkedBytes(where, m.brickSize.product(), 8 * int64_t(nch))) +
+            65536 * uint64_t(nch);
+        const uint64_t headerBytes = BrickHeader::headerBytes(m.levels, int(nch));
         const json& bricks = j.at("bricks");
         if (!bricks.is_array()) fail<FormatError>(where, "'bricks' must be an array");
         std::unordered_set<std::string> seen;
@@ -169,6 +275,34 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             const uint32_t maxv = sampleMax(m.sampleType);
             b.minValue = uint32_t(intFrom(jb, "min", 0, maxv, where));
             b.maxValue = uint32_t(intFrom(jb, "max", b.minValue, maxv, where));
+            if (nch > 1) {
+                const json &cmin = jb.at("channel_min"), &cmax = jb.at("channel_max");
+                if (!cmin.is_array() || !cmax.is_array() || cmin.size() != nch ||
+                    cmax.size() != nch)
+                    fail<FormatError>(where,
+                                      "brick '{}': channel_min and channel_max must list {} "
+                                      "values",
+                                      b.path, nch);
+                uint32_t lo = UINT32_MAX, hi = 0;
+                for (size_t c = 0; c < nch; ++c) {
+                    const int64_t mn = intValue(cmin[c], "channel_min", where);
+                    const int64_t mx = intValue(cmax[c], "channel_max", where);
+                    if (mn < 0 || mn > mx || mx > int64_t(maxv))
+                        fail<FormatError>(where,
+                                          "brick '{}': channel {} range {}..{} is not in "
+                                          "0..{}",
+                                          b.path, c, mn, mx, maxv);
+                    b.channelMin.push_back(uint32_t(mn));
+                    b.channelMax.push_back(uint32_t(mx));
+                    lo = std::min(lo, uint32_t(mn));
+                    hi = std::max(hi, uint32_t(mx));
+                }
+                if (lo != b.minValue || hi != b.maxValue)
+                    fail<FormatError>(where,
+                                      "brick '{}': min/max {}..{} disagree with the channel "
+                                      "ranges {}..{}",
+                                      b.path, b.minValue, b.maxValue, lo, hi);
+            }
             const json& pb = jb.at("prefix_bytes");
             if (!pb.is_array() || pb.size() != size_t(m.levels + 1) || b.box.empty())
                 fail<FormatError>(where, "brick '{}' has a bad record", b.path);
@@ -190,6 +324,15 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
         fail<FormatError>(where, "malformed manifest: {}", e.what());
     }
     return m;
+}
+
+void requireSingleChannel(const Manifest& m, const fs::path& storeDir, const char* what) {
+    if (m.channelCount() == 1) return;
+    throw ValueError(fmt::format(
+        "{}: {} channels ({}); {} shows single-channel stores for now: take one with "
+        "'voxwall extract {} OUT.nii --level 0 --channel K' or 'voxwall convert INPUT OUT "
+        "--channel K'",
+        storeDir.string(), m.channelCount(), m.interpretation, what, storeDir.string()));
 }
 
 std::shared_ptr<const Directory> openStoreDir(const fs::path& storeDir) {
@@ -229,18 +372,20 @@ void Manifest::checkFirstBrick(const Directory& dir) const {
         fail<FormatError>(file,
                           "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
                           in.size(), b.fileBytes());
-    std::vector<std::byte> head(BrickHeader::headerBytes(levels));
+    std::vector<std::byte> head(BrickHeader::headerBytes(levels, channelCount()));
     in.readAt(0, head);
     const BrickHeader h = parseBrickHeader(head, file);
-    bool agrees =
-        h.dims == brickSize && h.levels == levels && h.sampleBytes == int(sampleBytes(sampleType));
+    bool agrees = h.dims == brickSize && h.levels == levels &&
+                  h.sampleBytes == int(sampleBytes(sampleType)) && h.channels == channelCount() &&
+                  h.rct == rct;
     for (int k = 0; agrees && k <= levels; ++k)
         agrees = h.prefixBytes(k) == b.prefixBytes[size_t(k)];
     if (!agrees)
         fail<FormatError>(file,
-                          "brick header (dims {}, {} levels) disagrees with the manifest "
-                          "(brick_size {}, {} levels)",
-                          toString(h.dims), h.levels, toString(brickSize), levels);
+                          "brick header (dims {}, {} levels, {} channels) disagrees with the "
+                          "manifest (brick_size {}, {} levels, {} channels)",
+                          toString(h.dims), h.levels, h.channels, toString(brickSize), levels,
+                          channelCount());
 }
 
 void Manifest::saveAtomic(const fs::path& storeDir) const {

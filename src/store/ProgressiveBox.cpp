@@ -128,6 +128,11 @@ ProgressiveBox::ProgressiveBox(const VolumeStore& store, const Box3i& box0, int 
     if (startLevel < 0 || startLevel > m.levels)
         throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
                                      store.dir().string(), startLevel, m.levels));
+    if (m.channelCount() > 1)
+        throw ValueError(fmt::format(
+            "{}: progressive refinement reads single-channel stores, this one has {} channels "
+            "(extract --channel K or convert --channel K gives one)",
+            store.dir().string(), m.channelCount()));
     mImpl->store = &store;
     mImpl->box0 = intersect(box0, m.volumeBox());
     if (m.sampleType == SampleType::UInt8)

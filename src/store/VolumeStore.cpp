@@ -46,7 +46,7 @@ template <class T, class C>
 void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
              LevelVolume& out) {
     copyBrickRegion(brick, brickDims, brickOrigin, region, reinterpret_cast<T*>(out.data.data()),
-                    out.box, int32_t(std::numeric_limits<T>::max()));
+                    out.box, int32_t(std::numeric_limits<T>::max()), out.channels);
 }
 
 }  // namespace
@@ -85,6 +85,7 @@ BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, con
     BrickHeader header = parseBrickHeader(prefix, file);
     if (header.dims != mManifest.brickSize || header.levels != mManifest.levels ||
         header.sampleBytes != int(sampleBytes(mManifest.sampleType)) ||
+        header.channels != mManifest.channelCount() || header.rct != mManifest.rct ||
         header.prefixBytes(level) != want)
         fail<FormatError>(file, "brick header disagrees with the manifest");
     if (stats) {
@@ -103,6 +104,19 @@ std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level,
 
 std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
                                             ReadStats* stats) const {
+    if (mManifest.channelCount() > 1) {
+        // Interleaved samples, colour transform undone (decodeBrick is one stored channel).
+        const Vec3i d = ceilDiv(mManifest.brickSize, int64_t{1} << level);
+        const size_t n = size_t(d.product()) * size_t(mManifest.channelCount());
+        if (mManifest.sampleType == SampleType::UInt8) {
+            std::vector<uint8_t> v(n);
+            decodeSamplesAt<uint8_t>(brick, level, v.data(), d.x, d.x * d.y, stats);
+            return {v.begin(), v.end()};
+        }
+        std::vector<uint16_t> v(n);
+        decodeSamplesAt<uint16_t>(brick, level, v.data(), d.x, d.x * d.y, stats);
+        return {v.begin(), v.end()};
+    }
     if (mManifest.sampleType == SampleType::UInt8) {
         const auto v = decodeBrickAt<int16_t>(brick, level, stats);
         return {v.begin(), v.end()};
@@ -150,27 +164,33 @@ template <class T>
 void VolumeStore::decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin,
                             const Box3i& region, LevelVolume& out, ReadStats* stats) const {
     const Vec3i od = out.box.size();
+    const int64_t nch = out.channels;
     T* base = reinterpret_cast<T*>(out.data.data());
     if (region == Box3i{origin, origin + brickDims}) {
         // The common case, a brick wholly inside the box: its last inverse step writes the output.
-        T* at = base + ((region.lo.z - out.box.lo.z) * od.y + (region.lo.y - out.box.lo.y)) * od.x +
-                (region.lo.x - out.box.lo.x);
+        T* at =
+            base + (((region.lo.z - out.box.lo.z) * od.y + (region.lo.y - out.box.lo.y)) * od.x +
+                    (region.lo.x - out.box.lo.x)) *
+                       nch;
         decodeSamplesAt<T>(brick, level, at, od.x, od.x * od.y, stats);
         return;
     }
     // A brick cut by the box (or padded at the volume's far edge): decode whole, copy its part.
     thread_local std::vector<T> scratch;
-    if (scratch.size() < size_t(brickDims.product())) scratch.resize(size_t(brickDims.product()));
+    const size_t brickSamples = size_t(brickDims.product()) * size_t(nch);
+    if (scratch.size() < brickSamples) scratch.resize(brickSamples);
     decodeSamplesAt<T>(brick, level, scratch.data(), brickDims.x, brickDims.x * brickDims.y, stats);
     const int64_t w = region.hi.x - region.lo.x;
     for (int64_t z = region.lo.z; z < region.hi.z; ++z)
         for (int64_t y = region.lo.y; y < region.hi.y; ++y)
-            std::memcpy(base + ((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x +
-                            (region.lo.x - out.box.lo.x),
-                        scratch.data() +
-                            ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
-                            (region.lo.x - origin.x),
-                        size_t(w) * sizeof(T));
+            std::memcpy(
+                base + (((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x +
+                        (region.lo.x - out.box.lo.x)) *
+                           nch,
+                scratch.data() + (((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
+                                  (region.lo.x - origin.x)) *
+                                     nch,
+                size_t(w * nch) * sizeof(T));
 }
 
 template <class T>
@@ -181,7 +201,8 @@ BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int lev
         return hit;
     }
     const Vec3i d = ceilDiv(mManifest.brickSize, int64_t{1} << level);
-    auto samples = std::make_shared<std::vector<std::byte>>(size_t(d.product()) * sizeof(T));
+    auto samples = std::make_shared<std::vector<std::byte>>(
+        size_t(d.product()) * size_t(mManifest.channelCount()) * sizeof(T));
     decodeSamplesAt<T>(brick, level, reinterpret_cast<T*>(samples->data()), d.x, d.x * d.y, stats);
     if (stats) stats->cacheMisses += 1;
     mCache->insert(brick.path, level, samples);
@@ -218,12 +239,13 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
     LevelVolume out;
     out.level = level;
     out.sampleType = m.sampleType;
+    out.channels = m.channelCount();
     out.box = intersect(toLevel(box0, level), {{0, 0, 0}, m.levelDims(level)});
     if (box0.empty()) {
         out.box = {};
         return out;
     }
-    const size_t outBytes = size_t(out.box.volume()) * sampleBytes(m.sampleType);
+    const size_t outBytes = size_t(out.box.volume()) * size_t(m.voxelBytes());
     out.data.reserve(outBytes);
     adviseHugePages(out.data.data(), outBytes);
     out.data.assign(outBytes, std::byte{0});

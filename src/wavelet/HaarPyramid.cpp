@@ -180,19 +180,25 @@ size_t HaarPyramid<C>::bandSize(Vec3i dims, int levels, int band) {
 
 template <class C>
 std::vector<std::vector<C>> HaarPyramid<C>::forward(std::vector<C>& data, Vec3i dims, int levels) {
+    VOXWALL_CHECK(data.size() == size_t(dims.product()));
+    return forward(data.data(), dims, levels);
+}
+
+template <class C>
+std::vector<std::vector<C>> HaarPyramid<C>::forward(C* data, Vec3i dims, int levels) {
     const int64_t m = int64_t{1} << levels;
     VOXWALL_CHECK(dims.x % m == 0 && dims.y % m == 0 && dims.z % m == 0);
-    VOXWALL_CHECK(data.size() == size_t(dims.product()));
+    const size_t count = size_t(dims.product());
     std::vector<std::vector<C>> bands(size_t(levels) + 1);
     // Scratch reused across bricks on this thread: fresh zeroed pages per brick cost more than
     // the transform itself.
     thread_local std::vector<C> block, tmp;
-    if (block.size() < data.size()) {
-        block.resize(data.size());
-        tmp.resize(data.size());
+    if (block.size() < count) {
+        block.resize(count);
+        tmp.resize(count);
     }
     Vec3i d = dims;
-    C* cur = data.data();
+    C* cur = data;
     for (int s = 0; s < levels; ++s) {
         forwardStep(cur, block.data(), tmp.data(), d);
         const Vec3i h{d.x / 2, d.y / 2, d.z / 2};

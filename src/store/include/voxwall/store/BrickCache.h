@@ -2,8 +2,9 @@
 //
 // The paper's future work (section 10): memory caching so that a small rotation or pan reuses
 // what is loaded. Entries are one brick at one level, as samples (uint8 or uint16, the brick's
-// padded extent at that level), keyed by (octant path, level). The byte limit counts sample
-// bytes; inserting beyond it evicts the least recently used entries. Thread-safe.
+// padded extent at that level, every channel: C interleaved samples per voxel), keyed by
+// (octant path, level). The byte limit counts sample bytes (C per voxel); inserting beyond it
+// evicts the least recently used entries. Thread-safe.
 #pragma once
 
 #include <cstdint>

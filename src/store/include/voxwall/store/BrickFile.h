@@ -1,13 +1,21 @@
 // voxwall/store/BrickFile.h — the on-disk layout of one brick (an octree leaf).
 //
-//   "VXWB"  u8 version  u8 levels  u8 sampleBytes  u8 0
+//   "VXWB"  u8 version  u8 levels  u8 sampleBytes  u8 channels
 //   u32 dims.x  u32 dims.y  u32 dims.z          (padded brick dims, multiples of 2^levels)
-//   u32 chunkCount (= levels + 1)  u64 chunkBytes[chunkCount]
-//   chunk 0: the coarsest low-pass (level `levels`), chunk j: the detail coefficients that refine
-//   level (levels-j+1) to (levels-j); each chunk one zstd frame (see CoefficientCodec.h).
+//   u32 chunkCount (= (levels + 1) * C)  u64 chunkBytes[chunkCount]
+//   chunks, coarsest level first and every channel at each level: the coarsest low-pass (level
+//   `levels`) of channels 0..C-1, then the details that refine level `levels` to `levels`-1 of
+//   channels 0..C-1, ... (chunk index j * C + c: band j of channel c); each chunk one zstd frame
+//   (see CoefficientCodec.h).
 //
-// Reading level k needs the header and chunks 0..levels-k: a prefix of the file and nothing else.
-// All integers little-endian.
+// Version 1 (every single-channel brick, written exactly as before channels existed): the
+// channels byte is 0 and C = 1. Version 2 (C > 1): bits 0-4 of the channels byte are C (2..16) and
+// bit 7 says that channels 0-2 hold the reversible colour transform Y, Cb, Cr of R, G, B
+// (ColourTransform.h; 8-bit data only); the low-pass of Cb and Cr is then signed and coded like
+// details.
+//
+// Reading level k needs the header and chunks 0..(levels-k+1)*C-1: a prefix of the file, for all
+// channels, and nothing else. All integers little-endian.
 #pragma once
 
 #include <algorithm>
@@ -22,14 +30,20 @@
 
 namespace voxwall::store {
 
+inline constexpr int kMaxChannels = 16;
+
 struct BrickHeader {
     Vec3i dims;
     int levels = 0;
     int sampleBytes = 1;
-    std::vector<uint64_t> chunkBytes;
+    int channels = 1;
+    bool rct = false;                  ///< channels 0-2 hold Y, Cb, Cr (ColourTransform.h)
+    std::vector<uint64_t> chunkBytes;  ///< (levels + 1) * channels: index band * channels + c
 
-    static size_t headerBytes(int levels) { return 24 + 8 * size_t(levels + 1); }
-    /// Bytes of the file prefix that level k needs.
+    static size_t headerBytes(int levels, int channels = 1) {
+        return 24 + 8 * size_t(levels + 1) * size_t(channels);
+    }
+    /// Bytes of the file prefix that level k needs (every channel).
     uint64_t prefixBytes(int level) const;
 };
 
@@ -45,41 +59,51 @@ using CoefficientFor = std::conditional_t<T == SampleType::UInt8, int16_t, int32
 
 /// Encodes a brick (samples in `values`, padded dims; used as scratch). Detail coefficients with
 /// |c| <= threshold are zeroed (threshold 0: lossless). C: int16_t for uint8, int32_t for uint16.
+/// With channels > 1, `values` holds the channels one after the other (planar: channel c at
+/// c * dims.product()), already colour transformed when `rct` (then threshold must be 0).
 template <class C>
 EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleType type,
-                         uint32_t threshold, int zstdLevel);
+                         uint32_t threshold, int zstdLevel, int channels = 1, bool rct = false);
 
 /// Parses and checks the header at the start of `prefix`; FormatError naming `file`.
 BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::filesystem::path& file);
 
-/// Decodes level k from a prefix of at least header.prefixBytes(k) bytes: dims ceil(dims/2^k),
-/// values clamped to the sample range unless `clamp` is false (a lossy store's coarse levels are
-/// refined further from their unclamped values). FormatError naming `file` on corrupt data.
+/// Decodes level k of channel `channel` from a prefix of at least header.prefixBytes(k) bytes:
+/// dims ceil(dims/2^k), values clamped to the sample range unless `clamp` is false (a lossy
+/// store's coarse levels are refined further from their unclamped values). The values are the
+/// stored ones: Y, Cb, Cr for channels 0-2 of an RCT brick (never clamped then). FormatError
+/// naming `file` on corrupt data.
 template <class C>
 std::vector<C> decodeBrick(std::span<const std::byte> prefix, const BrickHeader& header, int level,
-                           SampleType type, const std::filesystem::path& file, bool clamp = true);
+                           SampleType type, const std::filesystem::path& file, bool clamp = true,
+                           int channel = 0);
 
-/// decodeBrick (clamped) straight into samples T (uint8_t, uint16_t) of a larger volume: voxel
-/// (x, y, z) of the level-k brick goes to out[x + y * rowStride + z * planeStride]. The same values
-/// as decodeBrick then copyBrickRegion of the whole brick, without the intermediate brick.
+/// The samples of every channel (colour transform undone, clamped) straight into samples T
+/// (uint8_t, uint16_t) of a larger volume, interleaved: sample c of voxel (x, y, z) of the
+/// level-k brick goes to out[(x + y * rowStride + z * planeStride) * C + c]. For C = 1 the same
+/// values as decodeBrick then copyBrickRegion of the whole brick, without the intermediate brick.
 template <class T>
 void decodeBrickSamples(std::span<const std::byte> prefix, const BrickHeader& header, int level,
                         SampleType type, const std::filesystem::path& file, T* out,
                         int64_t rowStride, int64_t planeStride);
 
 /// Copies `region` (level-k voxels) of a decoded brick whose level-k origin is `origin` into the
-/// samples of `out` (dims outDims, origin outOrigin), clamping to [0, maxValue].
+/// samples of `out` (box outBox), clamping to [0, maxValue]. Both hold `channels` interleaved
+/// samples per voxel.
 template <class T, class C>
 void copyBrickRegion(const C* brick, Vec3i brickDims, Vec3i origin, const Box3i& region, T* out,
-                     const Box3i& outBox, int32_t maxValue) {
+                     const Box3i& outBox, int32_t maxValue, int channels = 1) {
     const Vec3i od = outBox.size();
+    const int64_t n = channels;
     for (int64_t z = region.lo.z; z < region.hi.z; ++z)
         for (int64_t y = region.lo.y; y < region.hi.y; ++y) {
-            const C* s = brick + ((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
-                         (region.lo.x - origin.x);
-            T* d = out + ((z - outBox.lo.z) * od.y + (y - outBox.lo.y)) * od.x +
-                   (region.lo.x - outBox.lo.x);
-            for (int64_t x = 0; x < region.hi.x - region.lo.x; ++x)
+            const C* s = brick + (((z - origin.z) * brickDims.y + (y - origin.y)) * brickDims.x +
+                                  (region.lo.x - origin.x)) *
+                                     n;
+            T* d = out + (((z - outBox.lo.z) * od.y + (y - outBox.lo.y)) * od.x +
+                          (region.lo.x - outBox.lo.x)) *
+                             n;
+            for (int64_t x = 0; x < (region.hi.x - region.lo.x) * n; ++x)
                 d[x] = T(std::clamp<int32_t>(int32_t(s[x]), 0, maxValue));
         }
 }

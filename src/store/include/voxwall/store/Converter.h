@@ -7,6 +7,10 @@
 // written into STORE.partial, locked against a second convert, and moved into place by one rename
 // after its manifest (StoreOutput.h): an interrupted convert never leaves a folder that reads as
 // a store, a failed one removes what it wrote, and --force replaces only a proven store.
+//
+// Channels: every channel of the reader (samples interleaved, channel fastest) goes into the
+// store; a brick is empty (not stored) only if every channel is at most the background. The
+// threshold (lossy coding) is for single-channel input only.
 #pragma once
 
 #include <filesystem>
@@ -19,6 +23,10 @@
 
 namespace voxwall::store {
 
+/// The reversible colour transform of 8-bit rgb/rgba input (ColourTransform.h): Auto tries it on
+/// the first (up to 8) non-empty bricks and keeps it if they code smaller with it than without.
+enum class ColourTransformChoice { Auto, None, Rct };
+
 struct ConvertOptions {
     std::optional<int> depth;  ///< octree depth; default defaultDepth(dims)
     int levels = 3;            ///< wavelet steps: levels 0..levels are stored
@@ -26,6 +34,7 @@ struct ConvertOptions {
     uint32_t threshold = 0;    ///< zero detail coefficients with |c| <= threshold (0: lossless)
     unsigned threads = 0;      ///< 0: all cores
     int zstdLevel = 1;
+    ColourTransformChoice colourTransform = ColourTransformChoice::Auto;
     bool force = false;     ///< replace an existing store
     bool quiet = false;     ///< no progress output
     nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)

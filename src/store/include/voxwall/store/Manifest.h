@@ -5,13 +5,23 @@
 // is not a store. Levels: 0 is full resolution, level k is downsampled by 2^k per axis, with dims
 // ceil(dim/2^k); levels 0..levels are available. Brick boxes are in level-0 voxels, half-open,
 // on a regular grid of brickSize (a multiple of 2^levels), clamped to the volume.
+//
+// Channels (DESIGN.md): a store holds C = 1..16 channels of one sample type, named in
+// "channels" ([{"name", "colour": "#rrggbb"}]) with an "interpretation" (grey: C = 1, rgb: C = 3,
+// rgba: C = 4, multichannel: any C) and a "colour_transform" ("rct": rgb/rgba 8-bit bricks hold
+// Y, Cb, Cr instead of R, G, B; "none"). Single-channel stores are format_version 1 (readable by
+// voxwall before channels existed; a manifest without "channels" is one grey channel); stores
+// with C > 1 are format_version 2, and their brick records carry per-channel value ranges
+// ("channel_min", "channel_max"; "min"/"max" are the range over all channels).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -26,7 +36,10 @@ class Directory;
 
 namespace voxwall::store {
 
-inline constexpr int kFormatVersion = 1;
+inline constexpr int kFormatVersion = 2;        ///< the newest version this voxwall reads
+inline constexpr int kFormatVersionSingle = 1;  ///< what single-channel stores are written as
+inline constexpr int kMaxStoreChannels = 16;
+inline constexpr size_t kMaxChannelName = 64;
 inline constexpr const char* kManifestName = "manifest.json";
 /// Largest octree depth and number of wavelet levels a store may have (what convert writes):
 /// with dims bounded by checkDims they keep the grid, the padding and every brick size finite.
@@ -37,15 +50,29 @@ struct BrickRecord {
     std::string path;                     ///< octant path, also the file name stem
     Vec3i index;                          ///< grid index (0 .. 2^depth-1 per axis)
     Box3i box;                            ///< level-0 voxels covered, clamped to the volume
-    uint32_t minValue = 0, maxValue = 0;  ///< value range of the brick's voxels (level 0)
+    uint32_t minValue = 0, maxValue = 0;  ///< value range of the brick's voxels (level 0), all
+                                          ///< channels
+    /// Per-channel ranges (C entries each) for C > 1; empty for single-channel stores.
+    std::vector<uint32_t> channelMin, channelMax;
     /// prefixBytes[k]: bytes of the brick file to read for level k (k = 0..levels).
     /// prefixBytes[levels] is the coarsest; prefixBytes[0] is the whole file.
     std::vector<uint64_t> prefixBytes;
     uint64_t fileBytes() const { return prefixBytes.empty() ? 0 : prefixBytes.front(); }
 };
 
+/// One channel of a store: its name and display colour.
+struct StoreChannel {
+    std::string name;
+    std::array<uint8_t, 3> colour{255, 255, 255};
+    bool operator==(const StoreChannel&) const = default;
+};
+
+/// "#rrggbb"; parseColour is nullopt unless the text is exactly that (hex digits either case).
+std::string colourText(const std::array<uint8_t, 3>& rgb);
+std::optional<std::array<uint8_t, 3>> parseColour(std::string_view text);
+
 struct Manifest {
-    int formatVersion = kFormatVersion;
+    int formatVersion = kFormatVersionSingle;
     Vec3i dims;
     SampleType sampleType = SampleType::UInt8;
     std::array<double, 3> spacing{1, 1, 1};
@@ -56,6 +83,9 @@ struct Manifest {
     uint32_t threshold = 0;   ///< detail coefficients with |c| <= threshold were zeroed
     uint32_t maxError = 0;    ///< max |stored - original| at level 0 (0: lossless)
     io::ValueMapping mapping;
+    std::vector<StoreChannel> channels{{"intensity", {255, 255, 255}}};  ///< 1..16
+    std::string interpretation = "grey";  ///< grey | rgb | rgba | multichannel
+    bool rct = false;                     ///< colour_transform "rct" (BrickFile.h)
     nlohmann::json source;  ///< how the store was made (input, format, tool version, time)
     std::vector<BrickRecord> bricks;  ///< stored (non-empty) bricks, sorted by path
 
@@ -65,7 +95,10 @@ struct Manifest {
     Box3i volumeBox() const { return {{0, 0, 0}, dims}; }
     /// Level-0 box of the brick at grid index idx, clamped to the volume (may be empty).
     Box3i brickBox(Vec3i idx) const;
-    uint64_t bytesRaw() const { return uint64_t(dims.product()) * sampleBytes(sampleType); }
+    int channelCount() const { return int(channels.size()); }
+    /// Bytes of one voxel: every channel's sample (what byte budgets count per voxel).
+    uint64_t voxelBytes() const { return sampleBytes(sampleType) * channels.size(); }
+    uint64_t bytesRaw() const { return uint64_t(dims.product()) * voxelBytes(); }
     uint64_t bytesStored() const;
     /// Bytes to read for level k from every stored brick.
     uint64_t bytesForLevel(int level) const;
@@ -83,6 +116,11 @@ struct Manifest {
     void checkFirstBrick(const Directory& storeDir) const;
     void saveAtomic(const std::filesystem::path& storeDir) const;
 };
+
+/// For code that shows one channel only (rendering, for now): ValueError naming the store unless
+/// it has a single channel, saying how to get one (extract --channel K, convert --channel K).
+void requireSingleChannel(const Manifest& m, const std::filesystem::path& storeDir,
+                          const char* what);
 
 /// Opens a store's folder; IoError "no such store" unless it is one. A reader that reads the
 /// manifest and the bricks through it sees one store even while convert --force replaces it.

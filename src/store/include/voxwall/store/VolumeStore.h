@@ -4,6 +4,11 @@
 // touches, reading from each brick file only the prefix that level needs (the coarsest level
 // first in every file, then each finer level's detail coefficients). Bricks that were not stored
 // (empty) read as 0. This is the loader the renderer uses for tile textures and the fallback.
+//
+// Channels: a store of C channels reads as C samples per voxel, interleaved: sample c of level-k
+// voxel (x, y, z) of a LevelVolume is data[((z * ny + y) * nx + x) * C + c] (channel fastest,
+// then x, y, z: the layout VolumeReader::readSlices hands to the converter). R, G, B come back
+// as R, G, B whether or not the store holds them colour transformed.
 #pragma once
 
 #include <atomic>
@@ -55,12 +60,14 @@ inline Box3i widenBox(const Box3i& box0, int level, Vec3i dims) {
     return intersect(b, {{0, 0, 0}, dims});
 }
 
-/// Samples of one subvolume at one level: x fastest; `box` is in level-`level` voxels.
+/// Samples of one subvolume at one level: channel fastest, then x; `box` is in level-`level`
+/// voxels.
 struct LevelVolume {
     int level = 0;
     Box3i box;  ///< level-k voxel box (half-open)
     SampleType sampleType = SampleType::UInt8;
-    std::vector<std::byte> data;  ///< box.volume() samples
+    int channels = 1;             ///< samples per voxel
+    std::vector<std::byte> data;  ///< box.volume() * channels samples
     Vec3i dims() const { return box.size(); }
 };
 
@@ -103,7 +110,8 @@ class VolumeStore {
     };
     BrickPrefix readPrefix(const BrickRecord& brick, int level, ReadStats* stats = nullptr) const;
 
-    /// Decoded samples of one stored brick at level k (its full padded brick extent at that level).
+    /// Decoded samples of one stored brick at level k (its full padded brick extent at that level;
+    /// C interleaved samples per voxel).
     std::vector<int32_t> readBrick(const BrickRecord& brick, int level,
                                    ReadStats* stats = nullptr) const;
 
