@@ -65,12 +65,13 @@ EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleT
     VOXWALL_CHECK(channels == 1 || threshold == 0);
     std::vector<C> original;
     if (threshold > 0) original = values;
-    // bands[c][j]: band j of channel c.
-    std::vector<std::vector<std::vector<C>>> bands;
-    bands.resize(size_t(channels));
+    // bands[c][j]: band j of channel c; per-thread storage reused across bricks (a fresh band
+    // per brick is a fresh mmap-ed, page-faulted allocation).
+    thread_local std::vector<std::vector<std::vector<C>>> bands;
+    if (bands.size() < size_t(channels)) bands.resize(size_t(channels));
     for (int c = 0; c < channels; ++c)
-        bands[size_t(c)] =
-            wavelet::HaarPyramid<C>::forward(values.data() + size_t(c) * n, dims, levels);
+        wavelet::HaarPyramid<C>::forwardInto(values.data() + size_t(c) * n, dims, levels,
+                                             bands[size_t(c)]);
     if (threshold > 0) {
         const int32_t t = int32_t(std::min<uint32_t>(threshold, 1u << 30));
         for (size_t j = 1; j < bands[0].size(); ++j)
@@ -84,6 +85,7 @@ EncodedBrick encodeBrick(std::vector<C>& values, Vec3i dims, int levels, SampleT
     enc.header.channels = channels;
     enc.header.rct = rct;
     const size_t hdr = BrickHeader::headerBytes(levels, channels);
+    enc.bytes.reserve(hdr + n * sb * size_t(channels));  // more than most bricks code to
     enc.bytes.resize(hdr);
     for (size_t j = 0; j <= size_t(levels); ++j)
         for (int c = 0; c < channels; ++c) {

@@ -21,8 +21,8 @@ inline void liftRows(const C* __restrict a, const C* __restrict b, C* __restrict
     }
 }
 
-// One forward step on block `in` of dims d (all even) into `out` (same dims), octant layout:
-// after it, out holds [L|H] halves along every axis.
+// One forward step on block `in` of dims d (all even), octant layout: the result, [L|H] halves
+// along every axis, is in `tmp` (`out` is scratch for the y pass; no copy back).
 template <class C>
 void forwardStep(const C* in, C* out, C* tmp, Vec3i d) {
     const int64_t nx = d.x, ny = d.y, nz = d.z, hx = nx / 2, hy = ny / 2, hz = nz / 2;
@@ -49,7 +49,7 @@ void forwardStep(const C* in, C* out, C* tmp, Vec3i d) {
                      int((j + z) & 1));
         }
     }
-    // z: pairs of planes, out -> tmp, then copy back so the result is in `out`.
+    // z: pairs of planes, out -> tmp.
     const int64_t plane = nx * ny;
     for (int64_t k = 0; k < hz; ++k) {
         for (int64_t y = 0; y < ny; ++y) {
@@ -58,7 +58,6 @@ void forwardStep(const C* in, C* out, C* tmp, Vec3i d) {
                      int((y + k) & 1));
         }
     }
-    std::memcpy(out, tmp, size_t(d.product()) * sizeof(C));
 }
 
 // The inverse S-transform of one pair: from low-pass l and high-pass h (offset c) back to a, b.
@@ -181,15 +180,18 @@ size_t HaarPyramid<C>::bandSize(Vec3i dims, int levels, int band) {
 template <class C>
 std::vector<std::vector<C>> HaarPyramid<C>::forward(std::vector<C>& data, Vec3i dims, int levels) {
     VOXWALL_CHECK(data.size() == size_t(dims.product()));
-    return forward(data.data(), dims, levels);
+    std::vector<std::vector<C>> bands;
+    forwardInto(data.data(), dims, levels, bands);
+    return bands;
 }
 
 template <class C>
-std::vector<std::vector<C>> HaarPyramid<C>::forward(C* data, Vec3i dims, int levels) {
+void HaarPyramid<C>::forwardInto(C* data, Vec3i dims, int levels,
+                                 std::vector<std::vector<C>>& bands) {
     const int64_t m = int64_t{1} << levels;
     VOXWALL_CHECK(dims.x % m == 0 && dims.y % m == 0 && dims.z % m == 0);
     const size_t count = size_t(dims.product());
-    std::vector<std::vector<C>> bands(size_t(levels) + 1);
+    bands.resize(size_t(levels) + 1);
     // Scratch reused across bricks on this thread: fresh zeroed pages per brick cost more than
     // the transform itself.
     thread_local std::vector<C> block, tmp;
@@ -200,18 +202,17 @@ std::vector<std::vector<C>> HaarPyramid<C>::forward(C* data, Vec3i dims, int lev
     Vec3i d = dims;
     C* cur = data;
     for (int s = 0; s < levels; ++s) {
-        forwardStep(cur, block.data(), tmp.data(), d);
+        forwardStep(cur, block.data(), tmp.data(), d);  // result in tmp
         const Vec3i h{d.x / 2, d.y / 2, d.z / 2};
         const size_t oct = size_t(h.product());
         auto& detail = bands[size_t(levels - s)];
         detail.resize(7 * oct);
         for (int o = 1; o < 8; ++o)
-            extractOctant(block.data(), detail.data() + size_t(o - 1) * oct, d, o);
-        extractOctant(block.data(), cur, d, 0);  // the low-low-low octant is the next block
+            extractOctant(tmp.data(), detail.data() + size_t(o - 1) * oct, d, o);
+        extractOctant(tmp.data(), cur, d, 0);  // the low-low-low octant is the next block
         d = h;
     }
     bands[0].assign(cur, cur + d.product());
-    return bands;
 }
 
 template <class C>

@@ -37,8 +37,9 @@ class HaarPyramid {
     /// Forward transform of `data` (dims, each a multiple of 2^levels, x fastest). Returns
     /// levels + 1 bands as described above. `data` is used as scratch.
     static std::vector<std::vector<C>> forward(std::vector<C>& data, Vec3i dims, int levels);
-    /// The same on dims.product() values at `data` (one channel of a multi-channel brick).
-    static std::vector<std::vector<C>> forward(C* data, Vec3i dims, int levels);
+    /// The same on dims.product() values at `data` (one channel of a multi-channel brick), into
+    /// `bands` (resized; a caller that reuses it across bricks allocates nothing per brick).
+    static void forwardInto(C* data, Vec3i dims, int levels, std::vector<std::vector<C>>& bands);
 
     /// One inverse step: from the low-pass `low` (dims lowDims) and the seven detail octants
     /// `details` (7 * lowDims.product() values) to the low-pass of the next finer level
