@@ -1,6 +1,11 @@
 #include "voxwall/store/Converter.h"
 
 #include <spdlog/spdlog.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+#include <cstdlib>
 
 #include <chrono>
 #include <cmath>
@@ -16,6 +21,7 @@
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
 #include "voxwall/store/StoreOutput.h"
+#include "voxwall/wavelet/ColourTransform.h"
 
 namespace voxwall::store {
 
@@ -23,50 +29,131 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Value range of the brick's voxels inside the volume, straight from the slab: empty bricks are
-// recognised without gathering them.
+// Value range of each channel of the brick's voxels inside the volume, straight from the slab
+// (samples interleaved, nch per voxel): empty bricks are recognised without gathering them.
 template <class T>
 void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
-                uint32_t& lo, uint32_t& hi) {
+                int nch, uint32_t* lo, uint32_t* hi) {
     const T* src = reinterpret_cast<const T*>(slab);
-    T mn = std::numeric_limits<T>::max(), mx = 0;
+    if (nch == 1) {
+        T mn = std::numeric_limits<T>::max(), mx = 0;
+        for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+            for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
+                const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
+                for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
+                    mn = std::min(mn, row[x]);
+                    mx = std::max(mx, row[x]);
+                }
+            }
+        lo[0] = mn;
+        hi[0] = mx;
+        return;
+    }
+    std::array<T, kMaxStoreChannels> mn, mx;
+    mn.fill(std::numeric_limits<T>::max());
+    mx.fill(0);
     for (int64_t z = box.lo.z; z < box.hi.z; ++z)
         for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
-            const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
-            for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
-                mn = std::min(mn, row[x]);
-                mx = std::max(mx, row[x]);
-            }
+            const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x * nch;
+            for (int64_t x = box.lo.x; x < box.hi.x; ++x)
+                for (int c = 0; c < nch; ++c) {
+                    const T v = row[x * nch + c];
+                    mn[size_t(c)] = std::min(mn[size_t(c)], v);
+                    mx[size_t(c)] = std::max(mx[size_t(c)], v);
+                }
         }
-    lo = mn;
-    hi = mx;
+    for (int c = 0; c < nch; ++c) {
+        lo[c] = mn[size_t(c)];
+        hi[c] = mx[size_t(c)];
+    }
 }
 
+// The brick's voxels inside the volume, then edge replication out to the padded size: far edges
+// are padded with their last voxel so that coarse levels there are not darkened. Channels go to
+// consecutive blocks of bs.product() values (planar), colour transformed when `rct`.
 template <class T, class C>
 void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box,
-                 int64_t slabZ0, Vec3i bs, std::vector<C>& out) {
-    // The brick's voxels inside the volume, then edge replication out to the padded size: far
-    // edges are padded with their last voxel so that coarse levels there are not darkened.
+                 int64_t slabZ0, Vec3i bs, int nch, bool rct, std::vector<C>& out) {
     const Vec3i n = box.size();
     const T* src = reinterpret_cast<const T*>(slab);
-    out.resize(size_t(bs.product()));
-    for (int64_t z = 0; z < bs.z; ++z) {
-        const int64_t sz = box.lo.z + std::min(z, n.z - 1) - slabZ0;
-        for (int64_t y = 0; y < bs.y; ++y) {
-            C* dst = out.data() + (z * bs.y + y) * bs.x;
-            if (z < n.z && y < n.y) {
-                const T* row = src + (sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x;
-                for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x]);
-                for (int64_t x = n.x; x < bs.x; ++x) dst[x] = dst[n.x - 1];
-            } else {
-                const int64_t ry = std::min(y, n.y - 1), rz = std::min(z, n.z - 1);
-                std::memcpy(dst, out.data() + (rz * bs.y + ry) * bs.x, size_t(bs.x) * sizeof(C));
+    const size_t block = size_t(bs.product());
+    out.resize(block * size_t(nch));
+    for (int c = 0; c < nch; ++c) {
+        C* blk = out.data() + size_t(c) * block;
+        for (int64_t z = 0; z < bs.z; ++z) {
+            const int64_t sz = box.lo.z + std::min(z, n.z - 1) - slabZ0;
+            for (int64_t y = 0; y < bs.y; ++y) {
+                C* dst = blk + (z * bs.y + y) * bs.x;
+                if (z < n.z && y < n.y) {
+                    const T* row =
+                        src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
+                    if (nch == 1)
+                        for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x]);
+                    else
+                        for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x * nch + c]);
+                    for (int64_t x = n.x; x < bs.x; ++x) dst[x] = dst[n.x - 1];
+                } else {
+                    const int64_t ry = std::min(y, n.y - 1), rz = std::min(z, n.z - 1);
+                    std::memcpy(dst, blk + (rz * bs.y + ry) * bs.x, size_t(bs.x) * sizeof(C));
+                }
             }
+        }
+    }
+    if (rct) {
+        C *r = out.data(), *g = r + block, *b = g + block;
+        for (size_t i = 0; i < block; ++i) {
+            C y, cb, cr;
+            wavelet::rctForward(r[i], g[i], b[i], y, cb, cr);
+            r[i] = y;
+            g[i] = cb;
+            b[i] = cr;
         }
     }
 }
 
+std::string interpretationName(io::Interpretation i) {
+    switch (i) {
+        case io::Interpretation::Grey:
+            return "grey";
+        case io::Interpretation::Rgb:
+            return "rgb";
+        case io::Interpretation::Rgba:
+            return "rgba";
+        case io::Interpretation::Multichannel:
+            break;
+    }
+    return "multichannel";
+}
+
 }  // namespace
+
+// A slab's bytes, uninitialised, 2 MiB aligned and advised onto transparent huge pages.
+class SlabBuffer {
+  public:
+    explicit SlabBuffer(size_t bytes) {
+        constexpr size_t kHuge = size_t{2} << 20;
+        const size_t rounded = std::max(kHuge, (bytes + kHuge - 1) / kHuge * kHuge);
+        mData = static_cast<std::byte*>(std::aligned_alloc(kHuge, rounded));
+        if (!mData) throw std::bad_alloc();
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+        ::madvise(mData, rounded, MADV_HUGEPAGE);
+#endif
+    }
+    ~SlabBuffer() {
+        std::free(mData);
+    }
+    SlabBuffer(const SlabBuffer&) = delete;
+    SlabBuffer& operator=(const SlabBuffer&) = delete;
+    std::byte* data() const {
+        return mData;
+    }
+    void swap(SlabBuffer& o) noexcept {
+        std::swap(mData, o.mData);
+    }
+
+  private:
+    std::byte* mData = nullptr;
+};
 
 Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                        const ConvertOptions& opt, ConvertStats* stats) {
@@ -81,10 +168,6 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
             fail<FormatError>(reader.source(),
                               "voxel spacing {}x{}x{} is not 3 finite sizes above 0",
                               info.spacing[0], info.spacing[1], info.spacing[2]);
-    if (info.channelCount() != 1)  // until the store holds channels (issue 14)
-        fail<FormatError>(reader.source(),
-                          "{} channels: the store holds one, choose it with --channel K",
-                          info.channelCount());
     if (opt.levels < 0 || opt.levels > kMaxLevels)
         throw ValueError(fmt::format("--levels must be 0..{}, got {}", kMaxLevels, opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));
@@ -95,6 +178,14 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                                      sampleTypeName(info.sampleType)));
     if (opt.threads > 1024) throw ValueError(fmt::format("threads: {} is above 1024", opt.threads));
     if (opt.zstdLevel < 1 || opt.zstdLevel > 19) throw ValueError("--zstd-level must be 1..19");
+    const int nch = int(info.channelCount());
+    if (nch < 1 || nch > kMaxStoreChannels)
+        fail<FormatError>(reader.source(), "{} channels: a store holds 1..{}", nch,
+                          kMaxStoreChannels);
+    if (opt.threshold > 0 && nch > 1)
+        throw ValueError(fmt::format(
+            "--threshold (lossy coding) is for single-channel input; {} has {} channels",
+            reader.source().string(), nch));
 
     Manifest m;
     m.dims = info.dims;
@@ -107,6 +198,31 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     m.threshold = opt.threshold;
     m.mapping = info.mapping;
     m.source = opt.source;
+    m.formatVersion = nch == 1 ? kFormatVersionSingle : kFormatVersion;
+    m.interpretation = nch == 1 ? "grey" : interpretationName(info.interpretation);
+    if ((m.interpretation == "rgb" && nch != 3) || (m.interpretation == "rgba" && nch != 4))
+        m.interpretation = "multichannel";
+    m.channels.clear();
+    for (int c = 0; c < nch; ++c) {
+        const auto& ic = info.channels[size_t(c)];
+        StoreChannel sc;
+        sc.name =
+            ic.name.empty() ? fmt::format("channel {}", c) : ic.name.substr(0, kMaxChannelName);
+        for (char& ch : sc.name)
+            if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
+        sc.colour = {ic.colour[0], ic.colour[1], ic.colour[2]};
+        m.channels.push_back(std::move(sc));
+    }
+    // The colour transform: only for 8-bit colour, lossless; Auto decides on the first bricks.
+    const bool rctEligible = info.sampleType == SampleType::UInt8 &&
+                             (m.interpretation == "rgb" || m.interpretation == "rgba");
+    if (opt.colourTransform == ColourTransformChoice::Rct && !rctEligible)
+        throw ValueError(fmt::format(
+            "the colour transform is for uint8 rgb or rgba input; {} is "
+            "{} {}",
+            reader.source().string(), sampleTypeName(info.sampleType), m.interpretation));
+    bool rctDecided = !rctEligible || opt.colourTransform != ColourTransformChoice::Auto;
+    m.rct = rctEligible && opt.colourTransform == ColourTransformChoice::Rct;
 
     // Written into STORE.partial, locked, and moved into place at the end (StoreOutput.h).
     StoreOutput output(storeDir, opt.force);
@@ -120,7 +236,9 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
         std::mutex recordsMutex;
         uint32_t maxError = 0;
 
-        std::vector<std::byte> current(slabCap), next(slabCap);
+        // Not zero-filled (the reader overwrites every byte) and on huge pages where the kernel
+        // has them: zeroing and faulting in two slabs page by page cost a tenth of a convert.
+        SlabBuffer current(slabCap), next(slabCap);
         // The buffer is bound when the read is launched: the vectors swap while it runs.
         auto readSlab = [&](int64_t gz, std::byte* buf) {
             const int64_t z0 = gz * bs.z, z1 = std::min(z0 + bs.z, info.dims.z);
@@ -137,34 +255,67 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
             for (int64_t gy = 0; gy < grid; ++gy)
                 for (int64_t gx = 0; gx < grid; ++gx)
                     if (!m.brickBox({gx, gy, gz}).empty()) cells.push_back({gx, gy, gz});
+            const bool u8 = info.sampleType == SampleType::UInt8;
+            // Per-channel value ranges; a brick is empty only if every channel is background.
+            auto ranges = [&](const Box3i& box, uint32_t* lo, uint32_t* hi) {
+                if (u8)
+                    rangeTyped<uint8_t>(current.data(), info, box, slabZ0, nch, lo, hi);
+                else
+                    rangeTyped<uint16_t>(current.data(), info, box, slabZ0, nch, lo, hi);
+                return *std::max_element(hi, hi + nch) > opt.background;
+            };
+            auto encode = [&](const Box3i& box, bool rct) {
+                thread_local std::vector<int16_t> values8;
+                thread_local std::vector<int32_t> values16;
+                if (u8) {
+                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, nch, rct, values8);
+                    return encodeBrick(values8, bs, opt.levels, info.sampleType, opt.threshold,
+                                       opt.zstdLevel, nch, rct);
+                }
+                gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, nch, rct, values16);
+                return encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold,
+                                   opt.zstdLevel, nch, rct);
+            };
+            if (!rctDecided) {
+                // The first up to 8 non-empty bricks (in grid order: deterministic) coded both
+                // ways; the transform stays if it makes them smaller.
+                std::vector<Box3i> trial;
+                std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
+                for (const Vec3i& idx : cells)
+                    if (trial.size() < 8 && ranges(m.brickBox(idx), lo.data(), hi.data()))
+                        trial.push_back(m.brickBox(idx));
+                if (!trial.empty()) {
+                    std::vector<uint64_t> with(trial.size()), without(trial.size());
+                    pool.parallelFor(trial.size(), [&](size_t i) {
+                        with[i] = encode(trial[i], true).bytes.size();
+                        without[i] = encode(trial[i], false).bytes.size();
+                    });
+                    uint64_t a = 0, b = 0;
+                    for (size_t i = 0; i < trial.size(); ++i) {
+                        a += with[i];
+                        b += without[i];
+                    }
+                    m.rct = a < b;
+                    rctDecided = true;
+                }
+            }
             pool.parallelFor(cells.size(), [&](size_t i) {
                 const Vec3i idx = cells[i];
                 const Box3i box = m.brickBox(idx);
-                thread_local std::vector<int16_t> values8;
-                thread_local std::vector<int32_t> values16;
-                const bool u8 = info.sampleType == SampleType::UInt8;
-                uint32_t lo = 0, hi = 0;
-                if (u8)
-                    rangeTyped<uint8_t>(current.data(), info, box, slabZ0, lo, hi);
-                else
-                    rangeTyped<uint16_t>(current.data(), info, box, slabZ0, lo, hi);
-                if (hi <= opt.background) return;  // empty: not stored, reads back as 0
-                EncodedBrick enc;
-                if (u8) {
-                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, values8);
-                    enc = encodeBrick(values8, bs, opt.levels, info.sampleType, opt.threshold,
-                                      opt.zstdLevel);
-                } else {
-                    gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, values16);
-                    enc = encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold,
-                                      opt.zstdLevel);
-                }
+                std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
+                if (!ranges(box, lo.data(), hi.data()))
+                    return;  // empty: not stored, reads back as 0
+                const EncodedBrick enc = encode(box, m.rct);
                 BrickRecord rec;
                 rec.index = idx;
                 rec.path = octantPath(idx, depth);
                 rec.box = box;
-                rec.minValue = lo;
-                rec.maxValue = hi;
+                rec.minValue = *std::min_element(lo.begin(), lo.begin() + nch);
+                rec.maxValue = *std::max_element(hi.begin(), hi.begin() + nch);
+                if (nch > 1) {
+                    rec.channelMin.assign(lo.begin(), lo.begin() + nch);
+                    rec.channelMax.assign(hi.begin(), hi.begin() + nch);
+                }
                 for (int k = 0; k <= opt.levels; ++k)
                     rec.prefixBytes.push_back(enc.header.prefixBytes(k));
                 writeFileAtomic(brickFilePath(workDir, rec.path), enc.bytes);
