@@ -14,6 +14,12 @@ nlohmann::json summary(const store::Manifest& m) {
     nlohmann::json j;
     j["dims"] = {m.dims.x, m.dims.y, m.dims.z};
     j["sample_type"] = std::string(sampleTypeName(m.sampleType));
+    nlohmann::json ch = nlohmann::json::array();
+    for (const auto& c : m.channels)
+        ch.push_back({{"name", c.name}, {"colour", store::colourText(c.colour)}});
+    j["channels"] = std::move(ch);
+    j["interpretation"] = m.interpretation;
+    j["colour_transform"] = m.rct ? "rct" : "none";
     j["spacing"] = m.spacing;
     j["depth"] = m.depth;
     j["levels"] = m.levels;
@@ -50,6 +56,12 @@ int runInfo(const InfoCli& c) {
     fmt::print("store        {}\n", c.store);
     fmt::print("volume       {} {}, spacing {} x {} x {}\n", toString(m.dims),
                sampleTypeName(m.sampleType), m.spacing[0], m.spacing[1], m.spacing[2]);
+    fmt::print("channels     {} ({}{})\n", m.channelCount(), m.interpretation,
+               m.rct ? ", stored colour transformed (rct)" : "");
+    if (m.channelCount() > 1)
+        for (int k = 0; k < m.channelCount(); ++k)
+            fmt::print("channel {:<4} {} {}\n", k, store::colourText(m.channels[size_t(k)].colour),
+                       m.channels[size_t(k)].name);
     if (!m.mapping.originalType.empty()) {
         fmt::print("value map    original {} = {} * stored + {}", m.mapping.originalType,
                    m.mapping.slope, m.mapping.intercept);

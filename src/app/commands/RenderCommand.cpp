@@ -110,14 +110,15 @@ int runRender(const RenderCli& c) {
     if (c.opacity != 1.0) job.tf.scaleOpacity(c.opacity);
 
     // --texture-mb: a byte budget per texture; an 8-bit texture holds twice the voxels of a
-    // 16-bit one, and 4x the paper's RGBA textures.
+    // 16-bit one, and 4x the paper's RGBA textures (bytes count every channel's sample).
     const store::Manifest manifest = store::Manifest::load(c.store);
+    store::requireSingleChannel(manifest, c.store, "render");  // colour rendering: issue 14
     if (!c.textureMb.empty()) {
         const double mb = parseList("--texture-mb", c.textureMb, 1)[0];
         if (!(mb > 0))
             throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
         o.textureBytes = uint64_t(mb * 1024 * 1024);
-        const uint64_t voxels = o.textureBytes / sampleBytes(manifest.sampleType);
+        const uint64_t voxels = o.textureBytes / manifest.voxelBytes();  // C samples per voxel
         if (c.view.budget.empty() || voxels < job.plan.budget) job.plan.budget = voxels;
     }
     if (c.iso) {

@@ -121,6 +121,8 @@ int runView(const ViewCommandCli& c) {
     o.log = c.log;
 
     o.besideTileWindows = c.windowed;
+    // Colour rendering is issue 14's next step: a C > 1 store is refused in one line.
+    store::requireSingleChannel(store::Manifest::load(c.store), c.store, "view");
     if (cluster::launchedRanks() > 1) return runClusterView(c, o);
 
     // One process drives the whole wall in one window (--windowed is for a cluster's per-tile
