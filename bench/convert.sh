@@ -93,7 +93,9 @@ PY
     run convert "$i"
     stored=$("$VOXWALL" info "$WORK/$i.store" --json | /usr/bin/python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["bytes_stored"], j.get("colour_transform", "none"))')
     read -r sb ct <<<"$stored"
-    echo "| $i${ct/none/}$( [[ $ct == rct ]] && echo ' (rct)') | $(echo "scale=1; $bytes / 1000000" | bc) | $c | $z1 | $z3 | $(echo "scale=2; $c / $z1" | bc) | $(echo "scale=2; $c / $z3" | bc) | $(echo "scale=1; $sb * 100 / $bytes" | bc) | $(echo "scale=1; $s1 * 100 / $bytes" | bc) | $(echo "scale=1; $s3 * 100 / $bytes" | bc) |"
+    label=$i
+    if [[ $ct == rct ]]; then label="$i (rct)"; fi
+    echo "| $label | $(echo "scale=1; $bytes / 1000000" | bc) | $c | $z1 | $z3 | $(echo "scale=2; $c / $z1" | bc) | $(echo "scale=2; $c / $z3" | bc) | $(echo "scale=1; $sb * 100 / $bytes" | bc) | $(echo "scale=1; $s1 * 100 / $bytes" | bc) | $(echo "scale=1; $s3 * 100 / $bytes" | bc) |"
     rm -rf "$WORK/$i.store"
   done
   rm -f "$WORK/out.zst" "$WORK/time.txt"
