@@ -39,7 +39,7 @@ render::EmptySpaceMap emptySpaceMap(const store::Manifest& m) {
 }
 
 int FallbackVolume::levelFor(const store::Manifest& m, uint64_t voxelBudget, uint64_t byteBudget) {
-    const uint64_t byByte = byteBudget / sampleBytes(m.sampleType);
+    const uint64_t byByte = byteBudget / m.voxelBytes();  // C samples per voxel
     return view::levelForBudget(m.dims, std::min(voxelBudget, byByte), m.levels);
 }
 

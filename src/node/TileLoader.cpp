@@ -295,7 +295,7 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
         for (const auto* b : mStore.bricksTouching(box0))
             if (!cache->contains(b->path, k)) ++missing;
         if (missing == 0) return;
-        const uint64_t need = missing * uint64_t(bd.product()) * sampleBytes(m.sampleType);
+        const uint64_t need = missing * uint64_t(bd.product()) * m.voxelBytes();
         if (cache->stats().bytesCached + need > cache->byteLimit()) {
             report.cacheFull = true;
             return;

@@ -106,13 +106,14 @@ render::TransferFunction transferFunction(const RenderCli& c) {
 /// What needs the store's manifest: --texture-mb caps the plan's budget, --iso in stored values.
 void applyManifest(const RenderCli& c, const store::Manifest& manifest, node::RenderJob& job) {
     // --texture-mb: a byte budget per texture; an 8-bit texture holds twice the voxels of a
-    // 16-bit one, and 4x the paper's RGBA textures.
+    // 16-bit one, and 4x the paper's RGBA textures (bytes count every channel's sample).
+    store::requireSingleChannel(manifest, c.store, "render");  // colour rendering: issue 14
     if (!c.textureMb.empty()) {
         const double mb = parseList("--texture-mb", c.textureMb, 1)[0];
         if (!(mb > 0))
             throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
         job.options.textureBytes = uint64_t(mb * 1024 * 1024);
-        const uint64_t voxels = job.options.textureBytes / sampleBytes(manifest.sampleType);
+        const uint64_t voxels = job.options.textureBytes / manifest.voxelBytes();  // C samples per voxel
         if (c.view.budget.empty() || voxels < job.plan.budget) job.plan.budget = voxels;
     }
     if (c.iso) {
