@@ -239,7 +239,8 @@ void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
     r.job.rows = rows.data();
     if (!runPng(r.job, true)) fail<FormatError>(file, "corrupt or truncated PNG: {}", r.job.error);
     if (r.job.greyPalette)
-        paletteToGrey(file, r.job, std::span(direct ? dst.data() : pixels.data(), w * size_t(l.height)));
+        paletteToGrey(file, r.job,
+                      std::span(direct ? dst.data() : pixels.data(), w * size_t(l.height)));
     if (!direct)
         copyChannels(pixels.data(), ch, keep, w * size_t(l.height), bytes, dst.data(), keep.size());
 }

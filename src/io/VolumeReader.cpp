@@ -240,12 +240,12 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
                      : folder                     ? detectFolder(input)
                                                   : detectFile(input);
     }
-    // Only multi-page TIFF (ImageJ hyperstacks, OME-TIFF) has time points to choose: anywhere
-    // else --time would be silently ignored.
-    if (options.time && !(format == "tiff" && !folder))
-        fail<ValueError>(input,
-                         "--time applies to ImageJ hyperstacks and OME-TIFF, not to {} input{}",
-                         format, format == "nifti" || format == "nrrd" ? " (4D: --volume N)" : "");
+    // Only multi-page TIFF (ImageJ hyperstacks, OME-TIFF) and Zarr (a `t` axis) have time points
+    // to choose: anywhere else --time would be silently ignored.
+    if (options.time && !(format == "tiff" && !folder) && format != "zarr")
+        fail<ValueError>(
+            input, "--time applies to ImageJ hyperstacks, OME-TIFF and Zarr, not to {} input{}",
+            format, format == "nifti" || format == "nrrd" ? " (4D: --volume N)" : "");
     if (format == "raw") {
         if (folder) return toVolumeReader(rawFolder(input, options), options);
         if (!options.dims) fail<ValueError>(input, "raw input needs --dims X,Y,Z and --type");

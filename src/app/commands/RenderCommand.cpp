@@ -113,7 +113,8 @@ void applyManifest(const RenderCli& c, const store::Manifest& manifest, node::Re
         if (!(mb > 0))
             throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
         job.options.textureBytes = uint64_t(mb * 1024 * 1024);
-        const uint64_t voxels = job.options.textureBytes / manifest.voxelBytes();  // C samples per voxel
+        const uint64_t voxels =
+            job.options.textureBytes / manifest.voxelBytes();  // C samples per voxel
         if (c.view.budget.empty() || voxels < job.plan.budget) job.plan.budget = voxels;
     }
     if (c.iso) {

@@ -172,10 +172,10 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
     // An empty folder.
     fs::create_directories(dir.path / "empty");
     expectCliError(dir, dir / "empty", "empty", "", "empty folder");
-    // RGB without --channel; with it, fine.
+    // RGB: every channel by default (issue 14), one with --channel; a channel it lacks is an error.
     fs::create_directories(dir.path / "rgb");
     writeGray(dir.path / "rgb" / "c.tif", 4, 4, 3);
-    expectCliError(dir, dir / "rgb/c.tif", "c.tif", "", "--channel");
+    expectCliError(dir, dir / "rgb/c.tif", "c.tif", "--channel 3", "--channel");
     EXPECT_EQ(runVoxwall("convert '" + dir / "rgb/c.tif" + "' '" + dir / "rgb-store" +
                          "' --channel 1 --no-progress")
                   .exitCode,
