@@ -62,9 +62,11 @@ inline std::vector<std::byte> readBytes(const fs::path& p) {
     return b;
 }
 
-/// Reads a whole volume through the streaming interface, in slabs of `slab` slices.
-inline std::vector<std::byte> readAll(VolumeReader& r, int64_t slab = 3) {
-    std::vector<std::byte> out(r.info().totalBytes());
+/// Reads a whole volume through the streaming interface (a VolumeReader or a SourceReader), in
+/// slabs of `slab` slices.
+template <class Reader>
+std::vector<std::byte> readAll(Reader& r, int64_t slab = 3) {
+    std::vector<std::byte> out(r.info().sliceBytes() * uint64_t(r.info().dims.z));
     for (int64_t z = 0; z < r.info().dims.z; z += slab) {
         const int64_t n = std::min(slab, r.info().dims.z - z);
         r.readSlices(z, n,

@@ -42,17 +42,6 @@ class ZarrReaderTest : public ::testing::Test {
 TempDir* ZarrReaderTest::sDir = nullptr;
 bool ZarrReaderTest::sWritten = false;
 
-std::vector<std::byte> readSource(SourceReader& r, int64_t slab) {
-    std::vector<std::byte> out(r.info().sliceBytes() * uint64_t(r.info().dims.z));
-    for (int64_t z = 0; z < r.info().dims.z; z += slab) {
-        const int64_t n = std::min(slab, r.info().dims.z - z);
-        r.readSlices(z, n,
-                     std::span(out).subspan(size_t(z) * r.info().sliceBytes(),
-                                            size_t(n) * r.info().sliceBytes()));
-    }
-    return out;
-}
-
 TEST_F(ZarrReaderTest, EveryCodecDtypeAndOrderMatchesNumpy) {
     struct Case {
         const char* name;
@@ -89,7 +78,7 @@ TEST_F(ZarrReaderTest, EveryCodecDtypeAndOrderMatchesNumpy) {
             EXPECT_EQ(r.info().type, c.type);
             EXPECT_EQ(r.info().format, "zarr");
             EXPECT_EQ(r.info().channelCount(), 1);
-            EXPECT_EQ(readSource(r, slab), want) << "slab " << slab;
+            EXPECT_EQ(readAll(r, slab), want) << "slab " << slab;
         }
     }
 }
@@ -123,14 +112,14 @@ TEST_F(ZarrReaderTest, Uint16ThroughOpenVolumeAndWindowedInt16) {
 TEST_F(ZarrReaderTest, TwoDimensionalArrayIsOneSlice) {
     ZarrReader r(fixture("yx.zarr"), {});
     EXPECT_EQ(r.info().dims, (Vec3i{13, 10, 1}));
-    EXPECT_EQ(readSource(r, 1), readBytes(fixture("yx.zarr.expected")));
+    EXPECT_EQ(readAll(r, 1), readBytes(fixture("yx.zarr.expected")));
 }
 
 TEST_F(ZarrReaderTest, MissingChunksReadAsTheFillValue) {
     // python-zarr wrote 2 of the 27 chunks (the others are all 42, its fill value).
     for (const int64_t slab : {1, 7}) {
         ZarrReader r(fixture("sparse.zarr"), {});
-        EXPECT_EQ(readSource(r, slab), readBytes(fixture("sparse.zarr.expected")));
+        EXPECT_EQ(readAll(r, slab), readBytes(fixture("sparse.zarr.expected")));
     }
     // v3: chunk c/1/1/2 is absent, its fill value is 9.
     EXPECT_FALSE(fs::exists(fixture("v3-zstd.zarr") / "c" / "1" / "1" / "2"));
@@ -235,35 +224,29 @@ TEST_F(ZarrReaderTest, TruncatedAndWrongSizeChunksNameTheFile) {
     auto chunk = readBytes(b / "0.0.0");
     chunk.resize(chunk.size() / 2);
     writeVector(b / "0.0.0", chunk);
-    expectError<FormatError>(
-        [&] { readSource(*std::make_unique<ZarrReader>(b, ReaderOptions{}), 7); }, b / "0.0.0",
-        "corrupt blosc chunk");
+    expectError<FormatError>([&] { readAll(*std::make_unique<ZarrReader>(b, ReaderOptions{}), 7); },
+                             b / "0.0.0", "corrupt blosc chunk");
     writeVector(b / "0.0.0", bloscOf(100));  // a chunk is 3*4*5*2 = 120 bytes
-    expectError<FormatError>(
-        [&] { readSource(*std::make_unique<ZarrReader>(b, ReaderOptions{}), 7); }, b / "0.0.0",
-        "blosc chunk decompresses to 100 bytes, expected 120");
+    expectError<FormatError>([&] { readAll(*std::make_unique<ZarrReader>(b, ReaderOptions{}), 7); },
+                             b / "0.0.0", "blosc chunk decompresses to 100 bytes, expected 120");
 
     const fs::path z = copyOf("zlib.zarr");
     auto zc = readBytes(z / "0.1.0");
     zc.resize(zc.size() - 6);
     writeVector(z / "0.1.0", zc);
-    expectError<FormatError>(
-        [&] { readSource(*std::make_unique<ZarrReader>(z, ReaderOptions{}), 3); }, z / "0.1.0",
-        "corrupt or truncated zlib chunk");
+    expectError<FormatError>([&] { readAll(*std::make_unique<ZarrReader>(z, ReaderOptions{}), 3); },
+                             z / "0.1.0", "corrupt or truncated zlib chunk");
     writeVector(z / "0.1.0", zlibOf(118));
-    expectError<FormatError>(
-        [&] { readSource(*std::make_unique<ZarrReader>(z, ReaderOptions{}), 3); }, z / "0.1.0",
-        "zlib chunk decompresses to 118 bytes, expected 120");
+    expectError<FormatError>([&] { readAll(*std::make_unique<ZarrReader>(z, ReaderOptions{}), 3); },
+                             z / "0.1.0", "zlib chunk decompresses to 118 bytes, expected 120");
     writeVector(z / "0.1.0", zlibOf(4000));
-    expectError<FormatError>(
-        [&] { readSource(*std::make_unique<ZarrReader>(z, ReaderOptions{}), 3); }, z / "0.1.0",
-        "zlib chunk decompresses to more than 120 bytes");
+    expectError<FormatError>([&] { readAll(*std::make_unique<ZarrReader>(z, ReaderOptions{}), 3); },
+                             z / "0.1.0", "zlib chunk decompresses to more than 120 bytes");
 
     const fs::path s = copyOf("zstd.zarr");
     writeText(s / "0.0.1", "not zstd at all");
-    expectError<FormatError>(
-        [&] { readSource(*std::make_unique<ZarrReader>(s, ReaderOptions{}), 7); }, s / "0.0.1",
-        "corrupt zstd chunk");
+    expectError<FormatError>([&] { readAll(*std::make_unique<ZarrReader>(s, ReaderOptions{}), 7); },
+                             s / "0.0.1", "corrupt zstd chunk");
 }
 
 std::string zarray(const std::string& shape, const std::string& chunks,
