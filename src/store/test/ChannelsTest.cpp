@@ -20,6 +20,7 @@ using namespace voxwall;
 using namespace voxwall::store;
 using nlohmann::json;
 namespace fs = std::filesystem;
+using test::quiet;
 using test::TempDir;
 
 namespace {
@@ -76,14 +77,6 @@ io::MemoryReader channelReader(Vec3i d, SampleType t, int nch, io::Interpretatio
         info.channels[size_t(c)].colour = {uint8_t(40 * c), 255, uint8_t(255 - 30 * c)};
     }
     return io::MemoryReader(info, std::move(data));
-}
-
-ConvertOptions quiet(int depth, int levels) {
-    ConvertOptions o;
-    o.depth = depth;
-    o.levels = levels;
-    o.quiet = true;
-    return o;
 }
 
 double sampleAt(const std::vector<std::byte>& data, SampleType t, size_t i) {

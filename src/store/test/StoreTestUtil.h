@@ -1,4 +1,4 @@
-// Helpers shared by the store tests: volumes in memory and temporary folders.
+// Helpers shared by the store tests: volumes in memory, temporary folders, convert options.
 #pragma once
 
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "voxwall/io/MemoryReader.h"
+#include "voxwall/store/Converter.h"
 
 namespace voxwall::test {
 
@@ -53,6 +54,15 @@ inline io::MemoryReader memoryReader(Vec3i d, SampleType t, std::vector<std::byt
     info.sampleType = t;
     info.format = "memory";
     return io::MemoryReader(info, std::move(data));
+}
+
+/// Convert options for a test store: the octree depth and wavelet levels, no progress output.
+inline store::ConvertOptions quiet(int depth, int levels) {
+    store::ConvertOptions o;
+    o.depth = depth;
+    o.levels = levels;
+    o.quiet = true;
+    return o;
 }
 
 }  // namespace voxwall::test

@@ -14,17 +14,10 @@
 
 using namespace voxwall;
 using namespace voxwall::store;
+using voxwall::test::quiet;
 using voxwall::test::TempDir;
 
 namespace {
-
-ConvertOptions quiet(int depth, int levels) {
-    ConvertOptions o;
-    o.depth = depth;
-    o.levels = levels;
-    o.quiet = true;
-    return o;
-}
 
 // Box-filter mean of the level-k voxel (x,y,z), with the store's edge replication beyond the
 // volume.
