@@ -44,10 +44,30 @@ class GlVolume final : public TileVolume {
     VolumeTexture texture;
 };
 
+/// settings, checked against a volume of `count` channels. Colour drawing itself: issue 14
+/// (until then only Grey is drawn).
+ChannelSettings checkedChannels(const ChannelSettings& settings, int count) {
+    const int expected = settings.interpretation == Interpretation::Grey  ? 1
+                         : settings.interpretation == Interpretation::Rgb ? 3
+                         : settings.interpretation == Interpretation::Rgba
+                             ? 4
+                             : int(settings.channels.size());
+    if (expected != count)
+        throw ValueError(fmt::format("{} channel settings for a volume of {} channel(s)",
+                                     interpretationName(settings.interpretation), count));
+    if (settings.interpretation != Interpretation::Grey)
+        throw ValueError(fmt::format("{} volumes are not drawn yet (one channel only)",
+                                     interpretationName(settings.interpretation)));
+    return settings;
+}
+
 class GlBackend final : public TileBackend {
   public:
     GlBackend(std::unique_ptr<EglContext> context, const VolumeInfo& volume)
-        : mContext(std::move(context)), mVolumeDims(volume.dims), mRenderer(volume) {}
+        : mContext(std::move(context)),
+          mVolumeDims(volume.dims),
+          mChannelCount(volume.channels),
+          mRenderer(volume) {}
     ~GlBackend() override {
         // The textures and framebuffers go in this context (a window's may have been current).
         mContext->makeCurrent();
@@ -66,6 +86,10 @@ class GlBackend final : public TileBackend {
     void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) override {
         mRenderer.setEmptySpaceMap(std::move(map));
     }
+    void setChannels(const ChannelSettings& settings) override {
+        mChannels = checkedChannels(settings, mChannelCount);
+    }
+    const ChannelSettings& channels() const override { return mChannels; }
     int maxVolumeEdge() const override { return VolumeTexture::maxSize(); }
     std::unique_ptr<TileVolume> upload(LevelData data, double* uploadMs) override {
         const Stopwatch watch;
@@ -94,6 +118,8 @@ class GlBackend final : public TileBackend {
   private:
     std::unique_ptr<EglContext> mContext;  // before everything that needs GL, destroyed after
     Vec3i mVolumeDims;
+    int mChannelCount;
+    ChannelSettings mChannels;
     VolumeRenderer mRenderer;
     std::unique_ptr<Framebuffer> mTarget;
 };
@@ -128,11 +154,16 @@ class CpuBackend final : public TileBackend {
     void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) override {
         mCaster.setEmptySpaceMap(std::move(map));
     }
+    void setChannels(const ChannelSettings& settings) override {
+        mChannels = checkedChannels(settings, mVolume.channels);
+    }
+    const ChannelSettings& channels() const override { return mChannels; }
     int maxVolumeEdge() const override { return INT_MAX; }
     std::unique_ptr<TileVolume> upload(LevelData data, double* uploadMs) override {
         VOXWALL_CHECK(!data.box.empty() && data.level >= 0);
-        VOXWALL_CHECK(data.samples.size() ==
-                      uint64_t(data.box.volume()) * sampleBytes(data.sampleType));
+        VOXWALL_CHECK(data.samples.size() == uint64_t(data.box.volume()) *
+                                                 sampleBytes(data.sampleType) *
+                                                 uint64_t(data.channels));
         if (uploadMs) *uploadMs = 0;  // the samples are drawn where they are
         return std::make_unique<CpuVolume>(std::move(data), mVolume.dims);
     }
@@ -152,6 +183,7 @@ class CpuBackend final : public TileBackend {
   private:
     VolumeInfo mVolume;
     CpuRayCaster mCaster;
+    ChannelSettings mChannels;
     FloatImage mTarget;
 };
 

@@ -27,6 +27,7 @@ struct VolumeInfo {
     glm::dvec3 spacing{1.0};
     SampleType sampleType = SampleType::UInt8;
     std::array<double, 2> valueRange{0, 255};  ///< stored values; the default window
+    int channels = 1;                          ///< samples per voxel, interleaved (Channels.h)
 };
 
 /// A level volume's place in object space: its sample type, voxel dims and normalized corners.

@@ -19,6 +19,7 @@
 
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/Vec3.h"
+#include "voxwall/render/Channels.h"
 #include "voxwall/render/EmptySpaceMap.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/Image.h"
@@ -32,12 +33,13 @@ enum class Renderer { Auto, Cpu, Gl };
 std::string_view rendererName(Renderer r);  ///< "auto", "cpu", "gl"
 
 /// A level volume as a reader hands it over: the level-`level` voxel box `box` (half-open) of a
-/// volume, its samples x fastest.
+/// volume, its voxels x fastest, each `channels` interleaved samples (Channels.h).
 struct LevelData {
     int level = 0;
     Box3i box;
     SampleType sampleType = SampleType::UInt8;
-    std::vector<std::byte> samples;  ///< box.volume() samples
+    int channels = 1;
+    std::vector<std::byte> samples;  ///< box.volume() * channels samples
     Vec3i dims() const { return box.size(); }
 };
 
@@ -49,15 +51,17 @@ class TileVolume {
     const Box3i& box() const { return mBox; }  ///< level-k voxels
     Vec3i dims() const { return mBox.size(); }
     SampleType sampleType() const { return mType; }
+    int channels() const { return mChannels; }
 
   protected:
-    TileVolume(int level, const Box3i& box, SampleType type)
-        : mLevel(level), mBox(box), mType(type) {}
+    TileVolume(int level, const Box3i& box, SampleType type, int channels = 1)
+        : mLevel(level), mBox(box), mType(type), mChannels(channels) {}
 
   private:
     int mLevel;
     Box3i mBox;
     SampleType mType;
+    int mChannels;
 };
 
 class TileBackend {
@@ -75,6 +79,10 @@ class TileBackend {
     /// The TF's window, or the volume's value range (windowOf).
     virtual std::array<double, 2> window() const = 0;
     virtual void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) = 0;
+    /// How a colour / multi-channel volume is shown (Channels.h); Grey by default. ValueError
+    /// unless it matches the volume's channel count (VolumeInfo::channels).
+    virtual void setChannels(const ChannelSettings& settings) = 0;
+    virtual const ChannelSettings& channels() const = 0;
 
     /// The largest volume edge upload() takes (GL_MAX_3D_TEXTURE_SIZE on GL): readers pick a
     /// coarser level for a box that is larger.
