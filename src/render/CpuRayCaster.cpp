@@ -111,9 +111,13 @@ void CpuRayCaster::setTransferFunction(const TransferFunction& tf) {
 void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte> samples,
                           const glm::dmat4& objectToClip, const RenderParams& params,
                           FloatImage& target) {
-    VOXWALL_CHECK(samples.size() == size_t(level.dims.product()) * sampleBytes(level.sampleType));
+    VOXWALL_CHECK(samples.size() == size_t(level.dims.product()) * sampleBytes(level.sampleType) *
+                                        size_t(mVolume.channels));
     VOXWALL_CHECK(target.width > 0 && target.height > 0 &&
                   target.rgba.size() == size_t(target.width) * size_t(target.height) * 4);
+    if (mChannels.interpretation != Interpretation::Grey)
+        return renderColour(level, samples, objectToClip, params, target);
+    VOXWALL_CHECK(mVolume.channels == 1);
     RayContext c;
     c.s = planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height);
     const Sampling& s = c.s;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <climits>
+#include <cmath>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -44,8 +45,8 @@ class GlVolume final : public TileVolume {
     VolumeTexture texture;
 };
 
-/// settings, checked against a volume of `count` channels. Colour drawing itself: issue 14
-/// (until then only Grey is drawn).
+/// settings, checked against a volume of `count` channels (Channels.h): the interpretation's
+/// channel count, 1 to kMaxDrawnChannels channels, a colour window lo < hi.
 ChannelSettings checkedChannels(const ChannelSettings& settings, int count) {
     const int expected = settings.interpretation == Interpretation::Grey  ? 1
                          : settings.interpretation == Interpretation::Rgb ? 3
@@ -55,9 +56,17 @@ ChannelSettings checkedChannels(const ChannelSettings& settings, int count) {
     if (expected != count)
         throw ValueError(fmt::format("{} channel settings for a volume of {} channel(s)",
                                      interpretationName(settings.interpretation), count));
-    if (settings.interpretation != Interpretation::Grey)
-        throw ValueError(fmt::format("{} volumes are not drawn yet (one channel only)",
-                                     interpretationName(settings.interpretation)));
+    if (count < 1 || count > kMaxDrawnChannels)
+        throw ValueError(
+            fmt::format("{} channels: at most {} are drawn", count, kMaxDrawnChannels));
+    const auto& w = settings.window;
+    if (!(std::isfinite(w[0]) && std::isfinite(w[1]) && w[0] < w[1]))
+        throw ValueError(
+            fmt::format("colour window [{}, {}]: needs lo < hi (stored values)", w[0], w[1]));
+    for (const auto& ch : settings.channels)
+        if (const auto& cw = ch.tf.window(); cw && !((*cw)[0] < (*cw)[1]))
+            throw ValueError(fmt::format("channel {}: window [{}, {}] needs lo < hi", ch.name,
+                                         (*cw)[0], (*cw)[1]));
     return settings;
 }
 
@@ -87,7 +96,11 @@ class GlBackend final : public TileBackend {
         mRenderer.setEmptySpaceMap(std::move(map));
     }
     void setChannels(const ChannelSettings& settings) override {
-        mChannels = checkedChannels(settings, mChannelCount);
+        const ChannelSettings checked = checkedChannels(settings, mChannelCount);
+        if (checked.interpretation != Interpretation::Grey)
+            throw ValueError(fmt::format("{} volumes are not drawn by the GL backend yet",
+                                         interpretationName(checked.interpretation)));
+        mChannels = checked;
     }
     const ChannelSettings& channels() const override { return mChannels; }
     int maxVolumeEdge() const override { return VolumeTexture::maxSize(); }
@@ -127,7 +140,7 @@ class GlBackend final : public TileBackend {
 class CpuVolume final : public TileVolume {
   public:
     CpuVolume(LevelData d, Vec3i volumeDims)
-        : TileVolume(d.level, d.box, d.sampleType),
+        : TileVolume(d.level, d.box, d.sampleType, d.channels),
           placement(placeLevel(d.sampleType, d.level, d.box, volumeDims)),
           samples(std::move(d.samples)) {}
     LevelPlacement placement;
@@ -156,11 +169,13 @@ class CpuBackend final : public TileBackend {
     }
     void setChannels(const ChannelSettings& settings) override {
         mChannels = checkedChannels(settings, mVolume.channels);
+        mCaster.setChannels(mChannels);
     }
     const ChannelSettings& channels() const override { return mChannels; }
     int maxVolumeEdge() const override { return INT_MAX; }
     std::unique_ptr<TileVolume> upload(LevelData data, double* uploadMs) override {
         VOXWALL_CHECK(!data.box.empty() && data.level >= 0);
+        VOXWALL_CHECK(data.channels == mVolume.channels);
         VOXWALL_CHECK(data.samples.size() == uint64_t(data.box.volume()) *
                                                  sampleBytes(data.sampleType) *
                                                  uint64_t(data.channels));

@@ -31,6 +31,9 @@
 
 namespace voxwall::render {
 
+/// The most channels a backend draws (TileBackend::setChannels refuses more).
+inline constexpr int kMaxDrawnChannels = 16;
+
 enum class Interpretation { Grey, Rgb, Rgba, Multichannel };
 enum class ChannelBlend { Additive, Max };
 

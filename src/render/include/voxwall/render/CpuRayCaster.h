@@ -20,6 +20,7 @@
 #include <glm/glm.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/Channels.h"
 #include "voxwall/render/EmptySpaceMap.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/RenderParams.h"
@@ -42,9 +43,17 @@ class CpuRayCaster {
         mVisibleKey = {};
     }
 
-    /// Draws the level volume `samples` (x fastest, level.dims voxels of level.sampleType) seen
-    /// through objectToClip, over target (premultiplied RGBA, rows top-down; its size is the
-    /// viewport). Method::Slice is drawn by ray casting: it samples the same planes.
+    /// How the channels of a colour / multi-channel volume are shown (Channels.h); Grey by
+    /// default. Not validated here (TileBackend::setChannels does): it must match
+    /// volume().channels. Rgb, Rgba and Multichannel go through the scalar loop of
+    /// CpuRayCasterColour.cpp, without empty-space skipping (the map holds one channel's ranges).
+    void setChannels(const ChannelSettings& settings) { mChannels = settings; }
+    const ChannelSettings& channels() const { return mChannels; }
+
+    /// Draws the level volume `samples` (x fastest, level.dims voxels of level.sampleType, each
+    /// volume().channels interleaved samples) seen through objectToClip, over target
+    /// (premultiplied RGBA, rows top-down; its size is the viewport). Method::Slice is drawn by
+    /// ray casting: it samples the same planes.
     void render(const LevelPlacement& level, std::span<const std::byte> samples,
                 const glm::dmat4& objectToClip, const RenderParams& params, FloatImage& target);
 
@@ -60,7 +69,13 @@ class CpuRayCaster {
     uint64_t lastSampleCount() const { return mLastSamples; }
 
   private:
+    /// render() for Rgb, Rgba and Multichannel (CpuRayCasterColour.cpp).
+    void renderColour(const LevelPlacement& level, std::span<const std::byte> samples,
+                      const glm::dmat4& objectToClip, const RenderParams& params,
+                      FloatImage& target);
+
     VolumeInfo mVolume;
+    ChannelSettings mChannels;
     TransferFunction mTf;
     ThreadPool* mPool;
     std::shared_ptr<EmptySpaceMap> mEmptySpace;
