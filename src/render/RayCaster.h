@@ -13,9 +13,12 @@ class RayCaster {
   public:
     RayCaster();
     void draw(const DrawSetup& s, Framebuffer& target);
+    /// A colour or multi-channel volume (kRaycastColourFragment); no empty-space skipping.
+    void drawColour(const DrawSetup& s, const ColourSetup& c, Framebuffer& target);
 
   private:
-    gl::Program mPrograms[3];  ///< per Mode, built on first use
+    gl::Program mPrograms[3];           ///< per Mode, built on first use
+    gl::Program mColourPrograms[3][3];  ///< per interpretation (rgb, rgba, multi) and Mode
     gl::VertexArray mVao;
 };
 

@@ -215,6 +215,192 @@ void main() {
 }
 )glsl";
 
+// The ray caster for colour and multi-channel volumes (Channels.h), prefixed by
+// colourProgramSource(): "#define uInterp" 0 rgb, 1 rgba, 2 multichannel. Channel c is component
+// c % 4 of texture c / 4 (uVolume, uVolume1..3). Rgb / Rgba march once over the colour: its
+// colour from the data through uColourWindow, opacity from the LUT over the luminance (rgb) or
+// from A (rgba, corrected per sample); MIP keeps the largest luminance, iso shades the data's
+// colour on the luminance surface. Multichannel marches each listed channel with its own layer
+// of uChLut and window, and combines the premultiplied pictures (additive clamped, or max).
+// No empty-space skipping. The CPU loop (CpuRayCasterColour.cpp) is the same in C++.
+inline constexpr const char* kRaycastColourFragment = R"glsl(
+uniform vec2 uViewport;
+uniform int uJitter;
+uniform ivec2 uJitterOrigin;
+uniform sampler3D uVolume1;
+uniform sampler3D uVolume2;
+uniform sampler3D uVolume3;
+uniform sampler1DArray uChLut;  // layer c: channel c's table (alpha corrected where uLutStep > 0)
+uniform vec2 uColourWindow;     // rgb / rgba: colour = clamp(v * x + y)
+uniform int uChCount;           // multichannel: channels marched, uChList[0 .. uChCount)
+uniform int uChList[16];
+uniform vec2 uChWindow[16];     // channel c: u = v * x + y
+uniform float uChIso[16];
+uniform vec3 uChIsoColor[16];
+uniform int uBlend;             // 0 additive, 1 max
+out vec4 oColor;
+
+const vec3 kLum = vec3(0.2126, 0.7152, 0.0722);
+
+float rayJitter(ivec2 p) {
+    uint x = (uint(p.x) | (uint(p.y) << 16)) ^ 0x9e3779b9u;
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return float(x >> 8) * (1.0 / 16777216.0);
+}
+
+vec4 groupAt(vec3 t, int g) {
+    return g == 0 ? texture(uVolume, t)
+         : g == 1 ? texture(uVolume1, t)
+         : g == 2 ? texture(uVolume2, t)
+                  : texture(uVolume3, t);
+}
+float channelAt(vec3 t, int c) { return groupAt(t, c >> 2)[c & 3]; }
+float lumAt(vec3 t) { return dot(texture(uVolume, t).rgb, kLum); }
+vec3 colourOf(vec3 v) { return clamp(v * uColourWindow.x + uColourWindow.y, 0.0, 1.0); }
+
+// shade() of kCommon for a gradient g of texture differences (central, one texel each way).
+vec3 light(vec3 g, vec3 d, vec3 color) {
+    g = g / (2.0 * uTexelSize) * uTexScale / uWorldScale;
+    vec3 v = -normalize(d * uWorldScale);
+    if (dot(g, g) < 1e-12) return color * 0.6;
+    vec3 n = -normalize(g);
+    float diffuse = abs(dot(n, v));
+    float specular = pow(diffuse, 40.0);
+    return color * (0.2 + 0.8 * diffuse) + vec3(0.25 * specular);
+}
+vec3 lumGradient(vec3 t) {
+    return vec3(lumAt(t + vec3(uTexelSize.x, 0, 0)) - lumAt(t - vec3(uTexelSize.x, 0, 0)),
+                lumAt(t + vec3(0, uTexelSize.y, 0)) - lumAt(t - vec3(0, uTexelSize.y, 0)),
+                lumAt(t + vec3(0, 0, uTexelSize.z)) - lumAt(t - vec3(0, 0, uTexelSize.z)));
+}
+vec3 channelGradient(vec3 t, int c) {
+    return vec3(channelAt(t + vec3(uTexelSize.x, 0, 0), c) - channelAt(t - vec3(uTexelSize.x, 0, 0), c),
+                channelAt(t + vec3(0, uTexelSize.y, 0), c) - channelAt(t - vec3(0, uTexelSize.y, 0), c),
+                channelAt(t + vec3(0, 0, uTexelSize.z), c) - channelAt(t - vec3(0, 0, uTexelSize.z), c));
+}
+
+vec4 classifyChannel(float v, int c) {
+    float u = clamp(v * uChWindow[c].x + uChWindow[c].y, 0.0, 1.0);
+    return texture(uChLut, vec2((u * (kLutSize - 1.0) + 0.5) / kLutSize, float(c)));
+}
+
+// Rgb / Rgba: one march over the colour.
+vec4 marchColour(vec3 o, vec3 d, float so, float sd, int k, int kEnd, float j, float len) {
+    vec4 acc = vec4(0.0);
+    vec4 best = vec4(0.0);
+    float yMax = 0.0, tPrev = -1.0, yPrev = 0.0;
+    for (int guard = 0; k <= kEnd && guard < 65536; ++guard, ++k) {
+        float t = (uPlaneC0 + (float(k) + j) * uPlaneDc - so) / sd;
+        vec3 tex = (o + t * d) * uTexScale + uTexOffset;
+        vec4 v = texture(uVolume, tex);
+        float y = dot(v.rgb, kLum);
+        if (uMode == 0) {
+            float a;
+            if (uInterp == 1) {
+                a = clamp(v.a * uColourWindow.x + uColourWindow.y, 0.0, 1.0);
+                if (a > 0.0) a = 1.0 - pow(max(1.0 - a, 0.0), len / uOpacityUnit);
+            } else {
+                a = classify(y).a;
+                if (a > 0.0) a = correctAlpha(a, len);
+            }
+            if (a > 0.0) {
+                acc += (1.0 - acc.a) * vec4(colourOf(v.rgb) * a, a);
+                if (acc.a >= uOpaque) break;
+            }
+        } else if (uMode == 1) {
+            if (y > yMax) { yMax = y; best = v; }
+        } else if (y >= uIso) {
+            float th = tPrev >= 0.0 && y > yPrev ? mix(tPrev, t, (uIso - yPrev) / (y - yPrev)) : t;
+            vec3 th3 = (o + th * d) * uTexScale + uTexOffset;
+            return vec4(light(lumGradient(th3), d, colourOf(texture(uVolume, th3).rgb)), 1.0);
+        }
+        tPrev = t;
+        yPrev = y;
+    }
+    if (uMode == 1) {
+        vec3 rgb = colourOf(best.rgb);
+        if (uInterp == 1) {
+            float a = clamp(best.a * uColourWindow.x + uColourWindow.y, 0.0, 1.0);
+            return vec4(rgb * a, a);
+        }
+        return classify(yMax).a > 0.0 ? vec4(rgb, 1.0) : vec4(0.0);
+    }
+    return acc;
+}
+
+// Multichannel: channel c marched as a grey volume with its own table.
+vec4 marchChannel(int c, vec3 o, vec3 d, float so, float sd, int k, int kEnd, float j, float len) {
+    vec4 acc = vec4(0.0);
+    float vMax = 0.0, tPrev = -1.0, vPrev = 0.0;
+    float iso = uChIso[c];
+    for (int guard = 0; k <= kEnd && guard < 65536; ++guard, ++k) {
+        float t = (uPlaneC0 + (float(k) + j) * uPlaneDc - so) / sd;
+        vec3 tex = (o + t * d) * uTexScale + uTexOffset;
+        float v = channelAt(tex, c);
+        if (uMode == 0) {
+            vec4 col = classifyChannel(v, c);
+            if (col.a > 0.0) {
+                float al = correctAlpha(col.a, len);
+                acc += (1.0 - acc.a) * vec4(col.rgb * al, al);
+                if (acc.a >= uOpaque) break;
+            }
+        } else if (uMode == 1) {
+            vMax = max(vMax, v);
+        } else if (v >= iso) {
+            float th = tPrev >= 0.0 && v > vPrev ? mix(tPrev, t, (iso - vPrev) / (v - vPrev)) : t;
+            vec3 th3 = (o + th * d) * uTexScale + uTexOffset;
+            return vec4(light(channelGradient(th3, c), d, uChIsoColor[c]), 1.0);
+        }
+        tPrev = t;
+        vPrev = v;
+    }
+    if (uMode == 1) {
+        vec4 col = classifyChannel(vMax, c);
+        return col.a > 0.0 ? vec4(col.rgb, 1.0) : vec4(0.0);
+    }
+    return acc;
+}
+
+void main() {
+    vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
+    float j = uJitter != 0 ? rayJitter(ivec2(gl_FragCoord.xy) + uJitterOrigin) : 0.0;
+    vec4 a = uClipToObject * vec4(ndc, -1.0, 1.0);
+    vec4 b = uClipToObject * vec4(ndc, 1.0, 1.0);
+    vec3 o = a.xyz / a.w;
+    vec3 d = b.xyz / b.w - o;
+    d = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
+    vec3 t0 = (uBoxMin - o) / d, t1 = (uBoxMax - o) / d;
+    vec3 tlo = min(t0, t1), thi = max(t0, t1);
+    float tEnter = max(max(tlo.x, tlo.y), max(tlo.z, 0.0));
+    float tExit = min(min(thi.x, thi.y), min(thi.z, 1.0));
+    oColor = vec4(0.0);
+    if (tEnter >= tExit) return;
+    float so = dot(uPlaneNormal, o), sd = dot(uPlaneNormal, d);
+    int k = int(ceil((so + tEnter * sd - uPlaneC0) / uPlaneDc - j));
+    int kEnd = int(floor((so + tExit * sd - uPlaneC0) / uPlaneDc - j));
+    float len = stepLength(d);
+#if uInterp < 2
+    oColor = marchColour(o, d, so, sd, k, kEnd, j, len);
+#else
+    vec4 total = vec4(0.0);
+    for (int i = 0; i < uChCount; ++i) {
+        vec4 p = marchChannel(uChList[i], o, d, so, sd, k, kEnd, j, len);
+        total = uBlend == 0 ? min(total + p, vec4(1.0)) : max(total, p);
+    }
+    oColor = total;
+#endif
+}
+)glsl";
+
+inline std::string colourProgramSource(int mode, int interp) {
+    return "#version 450 core\n#define uMode " + std::to_string(mode) + "\n#define uInterp " +
+           std::to_string(interp) + "\n" + kCommon + kRaycastColourFragment;
+}
+
 inline std::string programSource(int mode, const char* body) {
     return "#version 450 core\n#define uMode " + std::to_string(mode) + "\n" + kCommon + body;
 }

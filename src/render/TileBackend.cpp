@@ -40,8 +40,8 @@ namespace {
 class GlVolume final : public TileVolume {
   public:
     GlVolume(const LevelData& d, Vec3i volumeDims)
-        : TileVolume(d.level, d.box, d.sampleType),
-          texture(d.sampleType, d.level, d.box, volumeDims, d.samples) {}
+        : TileVolume(d.level, d.box, d.sampleType, d.channels),
+          texture(d.sampleType, d.level, d.box, volumeDims, d.samples, d.channels) {}
     VolumeTexture texture;
 };
 
@@ -96,15 +96,13 @@ class GlBackend final : public TileBackend {
         mRenderer.setEmptySpaceMap(std::move(map));
     }
     void setChannels(const ChannelSettings& settings) override {
-        const ChannelSettings checked = checkedChannels(settings, mChannelCount);
-        if (checked.interpretation != Interpretation::Grey)
-            throw ValueError(fmt::format("{} volumes are not drawn by the GL backend yet",
-                                         interpretationName(checked.interpretation)));
-        mChannels = checked;
+        mChannels = checkedChannels(settings, mChannelCount);
+        mRenderer.setChannels(mChannels);
     }
     const ChannelSettings& channels() const override { return mChannels; }
     int maxVolumeEdge() const override { return VolumeTexture::maxSize(); }
     std::unique_ptr<TileVolume> upload(LevelData data, double* uploadMs) override {
+        VOXWALL_CHECK(data.channels == mChannelCount);
         const Stopwatch watch;
         auto v = std::make_unique<GlVolume>(data, mVolumeDims);
         glFinish();  // the upload time includes the driver's copy, not only the call

@@ -10,12 +10,16 @@
 #include "TextureSlicer.h"
 #include "voxwall/core/Error.h"
 
+#include <fmt/format.h>
+
 namespace voxwall::render {
 
 struct VolumeRenderer::Impl {
     gl::Texture lut;
     gl::Texture lutCorrected;  ///< alpha corrected for lutStep (orthographic views)
     double lutStep = -1, lutUnit = -1;
+    gl::Texture channelLuts;  ///< GL_TEXTURE_1D_ARRAY, one layer per channel (multichannel)
+    double channelLutStep = -2, channelLutUnit = -1;  ///< what channelLuts is corrected for
     TextureSlicer slicer;
     RayCaster raycaster;
     int planes = 0;
@@ -63,8 +67,89 @@ int VolumeRenderer::lastPlaneCount() const {
     return mImpl->planes;
 }
 
+void VolumeRenderer::setChannels(const ChannelSettings& settings) {
+    mChannels = settings;
+    mImpl->channelLuts = {};
+    mImpl->channelLutStep = -2;
+    if (settings.interpretation != Interpretation::Multichannel || settings.channels.empty())
+        return;
+    mImpl->channelLuts = gl::createTexture(GL_TEXTURE_1D_ARRAY);
+    const GLuint t = mImpl->channelLuts.get();
+    glTextureStorage2D(t, 1, GL_RGBA32F, TransferFunction::kLutSize,
+                       GLsizei(settings.channels.size()));
+    glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(t, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    gl::check("creating the channel tables");
+}
+
+void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4& objectToClip,
+                                  const RenderParams& params, Framebuffer& target) {
+    const ChannelSettings& cs = mChannels;
+    if (params.method == Method::Slice)
+        throw ValueError(fmt::format(
+            "--method slice draws one channel only: {} volumes are drawn by --method raycast",
+            interpretationName(cs.interpretation)));
+    VOXWALL_CHECK(texture.channels() == mVolume.channels);
+    const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
+    DrawSetup s;
+    static_cast<Sampling&>(s) =
+        planSampling(mVolume, mTf, level, objectToClip, params, target.width(), target.height());
+    s.volumeTex = texture.id(0);
+    s.lutTex = mImpl->lut.get();
+    if (s.lutStep > 0) {
+        if (s.lutStep != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
+            const auto lut = correctedLut(mTf, s.lutStep, params.opacityUnit);
+            glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize,
+                                GL_RGBA, GL_FLOAT, lut.data());
+            mImpl->lutStep = s.lutStep;
+            mImpl->lutUnit = params.opacityUnit;
+        }
+        s.lutTex = mImpl->lutCorrected.get();
+    }
+    texture.setInterpolation(params.interpolation);
+    const double vmax = sampleMax(texture.sampleType());
+    ColourSetup c;
+    c.interp = cs.interpretation == Interpretation::Rgb    ? 0
+               : cs.interpretation == Interpretation::Rgba ? 1
+                                                           : 2;
+    for (int g = 0; g < texture.groups(); ++g) c.groups[g] = texture.id(g);
+    const double w0 = cs.window[0], w1 = cs.window[1];
+    c.colourWindow = glm::vec2(float(vmax / (w1 - w0)), float(-w0 / (w1 - w0)));
+    c.blend = cs.blend == ChannelBlend::Max ? 1 : 0;
+    if (c.interp == 2) {
+        VOXWALL_CHECK(int(cs.channels.size()) == texture.channels() && mImpl->channelLuts);
+        // The tables, corrected for this step where every ray has it (orthographic composite).
+        if (s.lutStep != mImpl->channelLutStep || params.opacityUnit != mImpl->channelLutUnit) {
+            for (size_t ch = 0; ch < cs.channels.size(); ++ch) {
+                const auto& tf = cs.channels[ch].tf;
+                const auto lut =
+                    s.lutStep > 0 ? correctedLut(tf, s.lutStep, params.opacityUnit) : tf.lut();
+                glTextureSubImage2D(mImpl->channelLuts.get(), 0, 0, GLint(ch),
+                                    TransferFunction::kLutSize, 1, GL_RGBA, GL_FLOAT, lut.data());
+            }
+            mImpl->channelLutStep = s.lutStep;
+            mImpl->channelLutUnit = params.opacityUnit;
+        }
+        c.channelLuts = mImpl->channelLuts.get();
+        for (size_t ch = 0; ch < cs.channels.size(); ++ch) {
+            const Sampling sc = planSampling(mVolume, cs.channels[ch].tf, level, objectToClip,
+                                             params, target.width(), target.height());
+            if (cs.channels[ch].visible) c.list.push_back(int(ch));
+            c.windows.emplace_back(glm::vec2(sc.window));
+            c.isos.push_back(float(sc.iso));
+            c.isoColours.emplace_back(glm::vec3(sc.isoColor));
+        }
+        if (c.list.empty()) return;  // every channel hidden: nothing to draw
+    }
+    mImpl->raycaster.drawColour(s, c, target);
+    mImpl->planes = 0;
+}
+
 void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                             const RenderParams& params, Framebuffer& target) {
+    if (mChannels.interpretation != Interpretation::Grey)
+        return renderColour(texture, objectToClip, params, target);
     const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
     DrawSetup s;
     static_cast<Sampling&>(s) =

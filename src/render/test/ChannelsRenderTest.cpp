@@ -5,6 +5,8 @@
 // setChannels.
 #include <cmath>
 #include <functional>
+#include <map>
+#include <tuple>
 
 #include "RenderTestUtil.h"
 #include "voxwall/core/Error.h"
@@ -56,18 +58,32 @@ Vol channelOf(const Vol& v, int c) {
     });
 }
 
-/// Draws the whole volume at level 0 through a fresh backend.
+/// A backend for this volume, made current. GL backends are kept for the whole test binary, like
+/// context(): destroying one terminates the EGL display that every context of the process shares.
+TileBackend* backend(Renderer r, const VolumeInfo& info) {
+    static std::map<std::tuple<Renderer, int64_t, int64_t, int64_t, SampleType, int>,
+                    std::unique_ptr<TileBackend>>* kept =
+        new std::map<std::tuple<Renderer, int64_t, int64_t, int64_t, SampleType, int>,
+                     std::unique_ptr<TileBackend>>();
+    if (r == Renderer::Gl) setenv("LP_NUM_THREADS", "2", 0);  // as context() has it
+    auto& b = (*kept)[{r, info.dims.x, info.dims.y, info.dims.z, info.sampleType, info.channels}];
+    if (!b) b = makeTileBackend(r, info);
+    b->makeCurrent();
+    return b.get();
+}
+
+/// Draws the whole volume at level 0 through the backend for its kind.
 FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
                     const RenderParams& p, const glm::dmat4& m, int w, int h,
                     bool allEmptyMap = false) {
-    if (r == Renderer::Gl) context();  // LP_NUM_THREADS as the other GL tests have it
     VolumeInfo info{v.dims, glm::dvec3(1.0), v.type, {0, double(sampleMax(v.type))}, v.channels};
-    auto b = makeTileBackend(r, info);
+    TileBackend* b = backend(r, info);
     b->setTransferFunction(tf);
     b->setChannels(cs);
     // A map whose every cell is empty for the TF: C > 1 draws without skipping, so it must not
     // hide anything.
-    if (allEmptyMap) b->setEmptySpaceMap(std::make_shared<EmptySpaceMap>(v.dims, Vec3i{8, 8, 8}));
+    b->setEmptySpaceMap(allEmptyMap ? std::make_shared<EmptySpaceMap>(v.dims, Vec3i{8, 8, 8})
+                                    : nullptr);
     auto tv = b->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, v.channels, v.samples});
     b->begin(w, h);
     b->draw(*tv, m, p);
@@ -108,7 +124,7 @@ double maxAbsDiff(const FloatImage& a, const FloatImage& b) {
     return d;
 }
 
-[[maybe_unused]] double meanDiff(const Image& a, const Image& b) {
+double meanDiff(const Image& a, const Image& b) {
     double sum = 0;
     for (size_t i = 0; i < a.rgba.size(); ++i) sum += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
     return sum / double(a.rgba.size());
@@ -299,10 +315,94 @@ TEST_P(Channels, AdditiveAndMaxBlendingGiveTheAnalyticSumsAndMaxima) {
     }
 }
 
+/// nch smooth blobs, one per channel, each centred elsewhere (stored values up to 0.9 vmax).
+Vol blobs(int nch, SampleType type) {
+    const Vec3i dims{40, 36, 32};
+    const double vmax = sampleMax(type);
+    return makeChannels(dims, nch, type, [&](auto x, auto y, auto z, auto* o) {
+        for (int c = 0; c < nch; ++c) {
+            const double a = 2.0 * M_PI * c / nch;
+            const double cx = 20 + 8 * std::cos(a), cy = 18 + 8 * std::sin(a), cz = 16 + c % 3;
+            const double r2 = ((x + 0.5 - cx) * (x + 0.5 - cx) + (y + 0.5 - cy) * (y + 0.5 - cy) +
+                               (z + 0.5 - cz) * (z + 0.5 - cz)) /
+                              100.0;
+            o[c] = uint16_t(std::lround(0.9 * vmax * std::exp(-r2)));
+        }
+    });
+}
+
+// Issue 13's tolerance between the backends (mean difference <= 2/255, PSNR >= 40 dB) for rgb,
+// rgba and multichannel (2, 3 and 6 channels: six use two textures on GL), uint8 and uint16,
+// every mode, both projections, jittered trilinear rays, additive and max.
+TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
+    const std::array<float, 3> colours[] = {{0, 1, 0}, {1, 0, 1}, {0, 1, 1},
+                                            {1, 1, 0}, {1, 0, 0}, {0, 0, 1}};
+    struct Case {
+        Interpretation interp;
+        int nch;
+    };
+    for (Case k : {Case{Interpretation::Rgb, 3}, Case{Interpretation::Rgba, 4},
+                   Case{Interpretation::Multichannel, 2}, Case{Interpretation::Multichannel, 3},
+                   Case{Interpretation::Multichannel, 6}})
+        for (SampleType type : {SampleType::UInt8, SampleType::UInt16}) {
+            const Vol v = blobs(k.nch, type);
+            const double vmax = sampleMax(type);
+            ChannelSettings cs = colourSettings(k.interp, vmax);
+            cs.blend = k.nch == 3 ? ChannelBlend::Max : ChannelBlend::Additive;
+            if (k.interp == Interpretation::Multichannel)
+                for (int c = 0; c < k.nch; ++c) {
+                    cs.channels.push_back(style("c", colours[c], channelRamp(colours[c])));
+                    cs.channels.back().tf.scaleOpacity(0.3);
+                    cs.channels.back().tf.setWindow(0.1 * vmax, 0.9 * vmax);
+                }
+            // rgb: opacity from a ramp over the luminance.
+            TransferFunction tf("ramp", {{0.0, 1, 1, 1, 0}, {1.0, 1, 1, 1, 0.5f}});
+            for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+                for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+                    view::ViewParams vp;
+                    vp.rotateDeg = {30, -35, 10};
+                    vp.projection = proj;
+                    const auto m = view::tileView(voxwall::test::gridWall(1, 1, 64, 56), vp,
+                                                  {1.25, 1.125, 1}, 0, 0)
+                                       .objectToClip;
+                    RenderParams p;
+                    p.mode = mode;
+                    p.jitter = true;
+                    p.iso = 0.3;
+                    const Image gl = drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56).toImage();
+                    const Image cpu = drawWith(Renderer::Cpu, v, cs, tf, p, m, 64, 56).toImage();
+                    const std::string what =
+                        fmt::format("{} {} {} {} {}", interpretationName(k.interp), k.nch,
+                                    sampleTypeName(type), modeName(mode), int(proj));
+                    EXPECT_LE(meanDiff(gl, cpu), 2.0) << what;
+                    EXPECT_GE(psnr(gl, cpu), 40.0) << what;
+                    std::printf("%s: mean diff %.3f/255, PSNR %.1f dB\n", what.c_str(),
+                                meanDiff(gl, cpu), psnr(gl, cpu));
+                    int lit = 0;
+                    for (size_t i = 0; i < cpu.rgba.size(); i += 4)
+                        lit += cpu.rgba[i] + cpu.rgba[i + 1] + cpu.rgba[i + 2] > 60;
+                    EXPECT_GT(lit, 150) << what;  // a real picture
+                }
+        }
+}
+
+// The slicer draws one channel: a colour volume with --method slice is a one-line ValueError
+// on GL (the CPU backend ray casts every method).
+TEST(ChannelsAgree, GlSlicingRefusesColourInOneLine) {
+    const Vol v = blobs(3, SampleType::UInt8);
+    RenderParams p;
+    p.method = Method::Slice;
+    try {
+        drawWith(Renderer::Gl, v, colourSettings(Interpretation::Rgb), {}, p, faceOn(), 16, 16);
+        ADD_FAILURE() << "sliced";
+    } catch (const ValueError& e) {
+        EXPECT_NE(std::string(e.what()).find("--method raycast"), std::string::npos) << e.what();
+    }
+}
+
 TEST_P(Channels, SetChannelsRefusesWhatDoesNotFitTheVolume) {
-    if (GetParam() == Renderer::Gl) context();
     VolumeInfo info{{8, 8, 8}, glm::dvec3(1.0), SampleType::UInt8, {0, 255}, 3};
-    auto b = makeTileBackend(GetParam(), info);
+    TileBackend* b = backend(GetParam(), info);
     EXPECT_THROW(b->setChannels(colourSettings(Interpretation::Rgba)), ValueError);
     EXPECT_THROW(b->setChannels(ChannelSettings{}), ValueError);  // grey for 3 channels
     auto bad = colourSettings(Interpretation::Rgb);
@@ -312,7 +412,7 @@ TEST_P(Channels, SetChannelsRefusesWhatDoesNotFitTheVolume) {
     EXPECT_EQ(b->channels().interpretation, Interpretation::Rgb);
 
     info.channels = 17;
-    auto b17 = makeTileBackend(GetParam(), info);
+    TileBackend* b17 = backend(GetParam(), info);
     ChannelSettings many;
     many.interpretation = Interpretation::Multichannel;
     many.channels.assign(17, style("c", {1, 1, 1}, channelRamp({1, 1, 1})));
@@ -324,7 +424,7 @@ TEST_P(Channels, SetChannelsRefusesWhatDoesNotFitTheVolume) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Both, Channels, ::testing::Values(Renderer::Cpu),
+INSTANTIATE_TEST_SUITE_P(Both, Channels, ::testing::Values(Renderer::Cpu, Renderer::Gl),
                          [](const auto& i) { return std::string(rendererName(i.param)); });
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include <glm/glm.hpp>
 
+#include "voxwall/render/Channels.h"
 #include "voxwall/render/EmptySpaceMap.h"
 #include "voxwall/render/Framebuffer.h"
 #include "voxwall/render/RenderParams.h"
@@ -35,7 +36,14 @@ class VolumeRenderer {
         mEmptyKey = {};
     }
 
+    /// How a colour / multi-channel volume is shown (Channels.h); Grey by default. Not
+    /// validated here (TileBackend::setChannels does). Rgb, Rgba and Multichannel are ray cast
+    /// (kRaycastColourFragment) without empty-space skipping; Method::Slice refuses them.
+    void setChannels(const ChannelSettings& settings);
+    const ChannelSettings& channels() const { return mChannels; }
+
     /// Draws `texture` (placed in object space by its p, q) seen through objectToClip.
+    /// ValueError for Method::Slice with a colour / multi-channel interpretation.
     void render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                 const RenderParams& params, Framebuffer& target);
 
@@ -47,10 +55,14 @@ class VolumeRenderer {
     int lastPlaneCount() const;
 
   private:
+    void renderColour(const VolumeTexture& texture, const glm::dmat4& objectToClip,
+                      const RenderParams& params, Framebuffer& target);
+
     struct Impl;
     std::unique_ptr<Impl> mImpl;
     VolumeInfo mVolume;
     TransferFunction mTf;
+    ChannelSettings mChannels;
     std::shared_ptr<EmptySpaceMap> mEmptySpace;
     std::array<double, 4> mEmptyKey{};  ///< mode, iso, window the map was uploaded for
 };
