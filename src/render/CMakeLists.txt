@@ -17,3 +17,7 @@ voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsACl
 # voxwall_cpu_bench: the CPU ray caster timed on one tile (bench/render.sh, bench/view.sh).
 add_executable(voxwall_cpu_bench bench/CpuRenderBench.cpp)
 target_link_libraries(voxwall_cpu_bench PRIVATE voxwall::render voxwall::view)
+
+# voxwall_channels_bench: render time per channel count, CPU and GL (docs/BENCHMARKS.md).
+add_executable(voxwall_channels_bench bench/ChannelsRenderBench.cpp)
+target_link_libraries(voxwall_channels_bench PRIVATE voxwall::render voxwall::view)

@@ -193,57 +193,79 @@ glm::vec4 castColour(const Pass& P, ColourWindow cw, const Voxels<T>& vol, const
     return acc;
 }
 
-/// Multichannel: one channel marched as a grey volume with its own TF (castRay without skipping,
-/// one pow() per sample in perspective); premultiplied RGBA.
+/// Multichannel: every pass's channel marched as a grey volume with its own TF (castRay without
+/// skipping, one pow() per sample in perspective), all in one walk down the ray so that each
+/// sample position's trilinear weights serve every channel; each channel stops on its own
+/// (early termination, its iso crossing) as its own march would. The pictures are combined:
+/// additive (sum clamped to 1) or max; premultiplied RGBA.
 template <class T, bool kLinear, Mode kMode>
-glm::vec4 castChannel(const Pass& P, const Voxels<T>& vol, const Ray& ray, uint64_t& samples) {
+glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
+                       const Voxels<T>& vol, const Ray& ray, uint64_t& samples) {
     if (!ray.hits()) return glm::vec4(0.0f);
-    const RayContext& c = P.c;
-    const int ch = P.channel;
+    const RayContext& c = passes.front().c;  // the geometry is the same for every pass
+    const int n = int(passes.size());
     const glm::ivec3 dims(vol.nx, vol.ny, vol.nz);
     March m(c, ray);
     const float lenUnits = ray.step(c) / c.opacityUnit;
     const bool corrected = c.s.lutStep > 0;
-    const Lut lut{P.lut.data()};
     const glm::vec3 texO = ray.o * c.texA + c.texB, texD = ray.d * c.texA;
-    glm::vec4 acc(0.0f);
-    float vMax = 0, tPrev = -1, vPrev = 0;
-    int taken = 0;
-    for (int guard = 0; m.k <= m.kEnd && guard < 65536; ++guard, ++m.k) {
+    glm::vec4 acc[kMaxDrawnChannels];
+    float vMax[kMaxDrawnChannels], vPrev[kMaxDrawnChannels];
+    bool done[kMaxDrawnChannels];
+    for (int i = 0; i < n; ++i)
+        acc[i] = glm::vec4(0.0f), vMax[i] = 0, vPrev[i] = 0, done[i] = false;
+    int live = n;
+    float tPrev = -1;
+    uint64_t taken = 0;
+    for (int guard = 0; m.k <= m.kEnd && guard < 65536 && live > 0; ++guard, ++m.k) {
         const float t = m.t(c, m.k);
-        const float raw = vol.template one<kLinear>(texO + t * texD, ch);
-        ++taken;
-        if constexpr (kMode == Mode::Composite) {
-            const glm::vec4 col = lut(raw * c.vScale + c.vOffset);
-            if (col.a > 0) {
-                const float al =
-                    corrected ? col.a : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
-                acc += (1.0f - acc.a) * glm::vec4(glm::vec3(col) * al, al);
-                if (acc.a >= c.opaque) break;
+        float v[kMaxDrawnChannels];
+        vol.template sample<kLinear>(texO + t * texD, 0, nch, v);
+        for (int i = 0; i < n; ++i) {
+            if (done[i]) continue;
+            const Pass& P = passes[size_t(i)];
+            const float raw = v[P.channel];
+            ++taken;
+            if constexpr (kMode == Mode::Composite) {
+                const glm::vec4 col = Lut{P.lut.data()}(raw * P.c.vScale + P.c.vOffset);
+                if (col.a > 0) {
+                    const float al =
+                        corrected ? col.a : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
+                    acc[i] += (1.0f - acc[i].a) * glm::vec4(glm::vec3(col) * al, al);
+                    if (acc[i].a >= c.opaque) done[i] = true, --live;
+                }
+            } else if constexpr (kMode == Mode::Mip) {
+                vMax[i] = std::max(vMax[i], raw);
+            } else {
+                const float iso = P.c.isoRaw;
+                if (raw >= iso) {
+                    const float th = tPrev >= 0 && raw > vPrev[i]
+                                         ? tPrev + (t - tPrev) * (iso - vPrev[i]) / (raw - vPrev[i])
+                                         : t;
+                    const int ch = P.channel;
+                    const glm::vec3 g = gradientAt(P.c, texO + th * texD, dims, [&](glm::vec3 q) {
+                        return vol.template one<kLinear>(q, ch);
+                    });
+                    acc[i] = glm::vec4(shadeColour(P.c, g, ray.d, P.c.isoColor), 1.0f);
+                    done[i] = true, --live;
+                }
             }
-        } else if constexpr (kMode == Mode::Mip) {
-            vMax = std::max(vMax, raw);
-        } else {
-            if (raw >= c.isoRaw) {
-                const float th = tPrev >= 0 && raw > vPrev
-                                     ? tPrev + (t - tPrev) * (c.isoRaw - vPrev) / (raw - vPrev)
-                                     : t;
-                const glm::vec3 g = gradientAt(c, texO + th * texD, dims, [&](glm::vec3 q) {
-                    return vol.template one<kLinear>(q, ch);
-                });
-                acc = glm::vec4(shadeColour(c, g, ray.d, c.isoColor), 1.0f);
-                break;
-            }
+            vPrev[i] = raw;
         }
         tPrev = t;
-        vPrev = raw;
     }
-    samples += uint64_t(taken);
-    if constexpr (kMode == Mode::Mip) {
-        const glm::vec4 col = lut(vMax * c.vScale + c.vOffset);
-        acc = col.a > 0 ? glm::vec4(glm::vec3(col), 1.0f) : glm::vec4(0.0f);
+    samples += taken;
+    glm::vec4 sum(0.0f);
+    for (int i = 0; i < n; ++i) {
+        glm::vec4 q = acc[i];
+        if constexpr (kMode == Mode::Mip) {
+            const Pass& P = passes[size_t(i)];
+            const glm::vec4 col = Lut{P.lut.data()}(vMax[i] * P.c.vScale + P.c.vOffset);
+            q = col.a > 0 ? glm::vec4(glm::vec3(col), 1.0f) : glm::vec4(0.0f);
+        }
+        sum = additive ? glm::min(sum + q, glm::vec4(1.0f)) : glm::max(sum, q);
     }
-    return acc;
+    return sum;
 }
 
 /// The ray context of one pass, as CpuRayCaster::render sets it up.
@@ -326,14 +348,8 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
                         return castColour<T, kLinear, kMode, false>(passes[0], cw, vol, ray, n);
                     case Interpretation::Rgba:
                         return castColour<T, kLinear, kMode, true>(passes[0], cw, vol, ray, n);
-                    default: {
-                        glm::vec4 sum(0.0f);
-                        for (const Pass& p : passes) {
-                            const glm::vec4 q = castChannel<T, kLinear, kMode>(p, vol, ray, n);
-                            sum = additive ? glm::min(sum + q, glm::vec4(1.0f)) : glm::max(sum, q);
-                        }
-                        return sum;
-                    }
+                    default:
+                        return castChannels<T, kLinear, kMode>(passes, nch, additive, vol, ray, n);
                 }
             };
             mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
