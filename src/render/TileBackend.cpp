@@ -70,6 +70,15 @@ ChannelSettings checkedChannels(const ChannelSettings& settings, int count) {
     return settings;
 }
 
+/// A C > 1 volume is drawn only under settings for C channels (never as grey: that would show
+/// channel 0 alone, or read past it).
+void checkDrawable(const TileVolume& volume, const ChannelSettings& settings) {
+    if (volume.channels() > 1 && settings.interpretation == Interpretation::Grey)
+        throw ValueError(fmt::format(
+            "a {}-channel volume is drawn as rgb, rgba or multichannel (setChannels), not grey",
+            volume.channels()));
+}
+
 class GlBackend final : public TileBackend {
   public:
     GlBackend(std::unique_ptr<EglContext> context, const VolumeInfo& volume)
@@ -117,6 +126,7 @@ class GlBackend final : public TileBackend {
     void draw(const TileVolume& volume, const glm::dmat4& objectToClip,
               const RenderParams& params) override {
         VOXWALL_CHECK(mTarget);
+        checkDrawable(volume, mChannels);
         mRenderer.render(static_cast<const GlVolume&>(volume).texture, objectToClip, params,
                          *mTarget);
         glFinish();
@@ -189,6 +199,7 @@ class CpuBackend final : public TileBackend {
     void draw(const TileVolume& volume, const glm::dmat4& objectToClip,
               const RenderParams& params) override {
         const auto& v = static_cast<const CpuVolume&>(volume);
+        checkDrawable(volume, mChannels);
         mCaster.render(v.placement, v.samples, objectToClip, params, mTarget);
     }
     FloatImage read() override { return mTarget; }

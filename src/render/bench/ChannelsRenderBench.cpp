@@ -1,7 +1,8 @@
 // ChannelsRenderBench.cpp — voxwall_channels_bench: render time per channel count (issue 14).
 // One 640 x 400 tile of a synthetic volume (one smooth blob per channel, uint8) drawn through
 // TileBackend by the CPU and the GL backend, composite, jittered trilinear rays, an oblique
-// orthographic view: grey (1 channel), multichannel 2, 3, 4, rgb (3) and rgba (4). The cases
+// orthographic view: grey (1 channel; with and without empty-space skipping, which C > 1 does
+// not have), multichannel 2, 3, 4, rgb (3) and rgba (4). The cases
 // are run in alternation, `--rounds` times, and each reports its median frame and its ratio to
 // grey on the same backend (docs/BENCHMARKS.md).
 //
@@ -32,6 +33,7 @@ struct Case {
     std::string name;
     Interpretation interp;
     int channels;
+    bool skip = true;  ///< empty-space skipping (grey only: C > 1 draws without)
 };
 
 std::vector<std::byte> blobs(int edge, int nch) {
@@ -91,6 +93,7 @@ int run(int argc, char** argv) {
             throw std::runtime_error("unknown argument " + a);
     }
     const std::vector<Case> cases{{"grey", Interpretation::Grey, 1},
+                                  {"grey, no skipping", Interpretation::Grey, 1, false},
                                   {"multichannel", Interpretation::Multichannel, 2},
                                   {"multichannel", Interpretation::Multichannel, 3},
                                   {"rgb", Interpretation::Rgb, 3},
@@ -128,8 +131,12 @@ int run(int argc, char** argv) {
             hd.backend->makeCurrent();
             hd.backend->setTransferFunction(tf);
             hd.backend->setChannels(settingsFor(k));
-            hd.volume = hd.backend->upload(LevelData{
-                0, {{0, 0, 0}, dims}, SampleType::UInt8, k.channels, blobs(edge, k.channels)});
+            auto samples = blobs(edge, k.channels);
+            if (k.channels == 1)  // the map of 16^3 cells the node engine has from its bricks
+                hd.backend->setEmptySpaceMap(std::make_shared<EmptySpaceMap>(
+                    EmptySpaceMap::fromSamples(dims, SampleType::UInt8, samples, 16)));
+            hd.volume = hd.backend->upload(
+                LevelData{0, {{0, 0, 0}, dims}, SampleType::UInt8, k.channels, std::move(samples)});
             held.push_back(std::move(hd));
         }
         std::vector<std::vector<double>> ms(cases.size());
@@ -138,8 +145,10 @@ int run(int argc, char** argv) {
                 TileBackend& b = *held[c].backend;
                 b.makeCurrent();
                 const auto t0 = std::chrono::steady_clock::now();
+                RenderParams pc = p;
+                pc.emptySpaceSkipping = cases[c].skip;
                 b.begin(w, h);
-                b.draw(*held[c].volume, m, p);
+                b.draw(*held[c].volume, m, pc);
                 (void)b.read();
                 const auto t1 = std::chrono::steady_clock::now();
                 if (round >= 0)

@@ -411,6 +411,18 @@ TEST_P(Channels, SetChannelsRefusesWhatDoesNotFitTheVolume) {
     b->setChannels(colourSettings(Interpretation::Rgb));
     EXPECT_EQ(b->channels().interpretation, Interpretation::Rgb);
 
+    // A 3-channel volume drawn before setChannels (grey) is refused, not drawn as channel 0.
+    const Vol v = makeChannels({5, 5, 5}, 3, SampleType::UInt8,
+                               [](auto, auto, auto, auto* o) { o[0] = o[1] = o[2] = 100; });
+    VolumeInfo vi{v.dims, glm::dvec3(1.0), v.type, {0, 255}, 3};
+    TileBackend* b3 = backend(GetParam(), vi);  // a fresh one: no other test draws 5^3
+    auto tv = b3->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, 3, v.samples});
+    b3->begin(8, 8);
+    EXPECT_THROW(b3->draw(*tv, faceOn(), RenderParams{}), ValueError);
+    b3->setChannels(colourSettings(Interpretation::Rgb));
+    b3->draw(*tv, faceOn(), RenderParams{});
+    EXPECT_GT(b3->read().at(4, 4)[3], 0.0f);
+
     info.channels = 17;
     TileBackend* b17 = backend(GetParam(), info);
     ChannelSettings many;
