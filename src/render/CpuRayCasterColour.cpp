@@ -85,10 +85,6 @@ struct ColourWindow {
     float operator()(float raw) const { return std::clamp(raw * scale + offset, 0.0f, 1.0f); }
 };
 
-inline float clamp01(float v) {
-    return std::clamp(v, 0.0f, 1.0f);
-}
-
 /// Blinn-Phong with a headlight (kernel's shade) in a given colour.
 glm::vec3 shadeColour(const RayContext& c, glm::vec3 g, glm::vec3 d, glm::vec3 colour) {
     const glm::vec3 v = -glm::normalize(d * c.worldScale);

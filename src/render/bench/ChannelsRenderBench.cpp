@@ -6,9 +6,10 @@
 // are run in alternation, `--rounds` times, and each reports its median frame and its ratio to
 // grey on the same backend (docs/BENCHMARKS.md).
 //
-//   voxwall_channels_bench [--edge N] [--rounds R] [--backends cpu,gl]
+//   voxwall_channels_bench [--edge N] [--rounds R] [--backends cpu,gl] [--png-dir DIR]
 //
-// Prints one JSON line per backend and case.
+// Prints one JSON line per backend and case; --png-dir: each case's last frame as
+// DIR/channels-<backend>-<case>-<C>.png (the pictures in docs/images).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/Image.h"
 #include "voxwall/render/TileBackend.h"
 #include "voxwall/view/WallPlan.h"
 #include "voxwall/wall/Wall.h"
@@ -73,6 +75,7 @@ ChannelSettings settingsFor(const Case& k) {
 
 int run(int argc, char** argv) {
     int edge = 160, rounds = 5;
+    std::string pngDir;
     std::vector<Renderer> backends{Renderer::Cpu, Renderer::Gl};
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -82,6 +85,8 @@ int run(int argc, char** argv) {
         };
         if (a == "--edge")
             edge = std::stoi(next());
+        else if (a == "--png-dir")
+            pngDir = next();
         else if (a == "--rounds")
             rounds = std::max(1, std::stoi(next()));
         else if (a == "--backends") {
@@ -149,7 +154,15 @@ int run(int argc, char** argv) {
                 pc.emptySpaceSkipping = cases[c].skip;
                 b.begin(w, h);
                 b.draw(*held[c].volume, m, pc);
-                (void)b.read();
+                const FloatImage img = b.read();
+                if (round == rounds - 1 && !pngDir.empty()) {
+                    std::string name = cases[c].name;
+                    std::replace(name.begin(), name.end(), ' ', '-');
+                    std::replace(name.begin(), name.end(), ',', '-');
+                    writePng(pngDir + "/channels-" + std::string(rendererName(r)) + "-" + name +
+                                 "-" + std::to_string(cases[c].channels) + ".png",
+                             img.toImage());
+                }
                 const auto t1 = std::chrono::steady_clock::now();
                 if (round >= 0)
                     ms[c].push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
