@@ -12,6 +12,7 @@
 //   data's colour.
 // - Rgba (C = 4): colour as Rgb; opacity from the alpha channel mapped through `window` to
 //   [0, 1], taken like the TF's alpha (the opacity of one opacity unit, corrected per sample).
+//   MIP keeps the sample of largest luminance with its own A; iso as Rgb (opaque).
 // - Multichannel (any C): channel c is classified by its own TF (`ChannelStyle::tf`: colour
 //   and opacity over u_c = (v_c - lo_c) / (hi_c - lo_c), its window), each visible channel is
 //   ray cast on its own in the frame's mode (composite, MIP, iso), and the channels' pictures
@@ -19,6 +20,7 @@
 //   the largest per component. A hidden channel contributes nothing, so turning a channel off
 //   removes exactly its picture. This is how fluorescence viewers (napari, BigDataViewer,
 //   Neuroglancer) blend channels.
+// C > 1 is ray cast without empty-space skipping on both backends; GL slicing draws Grey only.
 #pragma once
 
 #include <array>
