@@ -111,8 +111,10 @@ int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::Fron
     RankStatus mine;
     try {
         const auto& myTiles = assignment.tiles[size_t(mpi.rank() - 1)];
-        node = std::make_unique<node::NodeRenderer>(*store, node::nodeSetup(request, myTiles),
-                                                    job.platform);
+        auto setup = node::nodeSetup(request, myTiles);
+        setup.windows = request.cluster.windows.enabled;
+        setup.readBack = false;  // the worker reads what it sends and writes (ClusterWorker)
+        node = std::make_unique<node::NodeRenderer>(*store, std::move(setup), job.platform);
         mine.fallbackLevel = node->fallbackLevel();
         mine.info = node->glDescription();
         mine.renderer = std::string(render::rendererName(node->renderer()));

@@ -15,6 +15,7 @@ NodeWindows::NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tile
         w.col = t.col;
         w.row = t.row;
         render::WindowPlacement place;
+        place.share = true;  // with the node's GL context: its pictures are drawn in-GPU
         const auto px = wall.tileRectPx(t);
         int width = wall.tileWidthPx, height = wall.tileHeightPx;
         if (options.windowed) {
@@ -44,13 +45,16 @@ NodeWindows::~NodeWindows() {
     }
 }
 
-void NodeWindows::draw(const std::vector<TileFrame>& frames) {
+void NodeWindows::draw(const std::vector<TileFrame>& frames, std::array<float, 3> background) {
     for (auto& w : mWindows)
         for (const auto& f : frames)
             if (f.col == w.col && f.row == w.row) {
                 w.window->makeCurrent();
                 const auto size = w.window->framebufferSize();
-                w.presenter->present(f.image, size[0], size[1]);
+                if (f.picture)
+                    w.presenter->present(*f.picture, background, size[0], size[1]);
+                else
+                    w.presenter->present(f.image, size[0], size[1]);
             }
 }
 

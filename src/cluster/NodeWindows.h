@@ -3,11 +3,15 @@
 // --windowed, plain windows laid out where the tiles sit on the wall, scaled, for testing a
 // wall on one screen.
 //
-// The node renders offscreen as always (NodeRenderer); each frame's pictures are drawn into the
-// windows' back buffers before the swap barrier and shown by swap() after it, so every monitor
-// of the wall changes in the same instant (paper 5.2).
+// The node renders each tile into a render target of its backend (NodeRenderer); each frame's
+// pictures are drawn into the windows' back buffers before the swap barrier and shown by swap()
+// after it, so every monitor of the wall changes in the same instant (paper 5.2). The windows
+// share objects with the node's GL context (NodeSetup::windows: a hidden sharing window), so a
+// GL picture goes from its texture to the window in-GPU, no readback; a CPU picture is one
+// texture upload per window and frame.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,8 +33,9 @@ class NodeWindows {
     NodeWindows(const NodeWindows&) = delete;
     NodeWindows& operator=(const NodeWindows&) = delete;
 
-    /// Draws each tile's picture into its window's back buffer (scaled to the window).
-    void draw(const std::vector<TileFrame>& frames);
+    /// Draws each tile's picture (TileFrame::picture, else ::image) over `background` into its
+    /// window's back buffer, scaled to the window.
+    void draw(const std::vector<TileFrame>& frames, std::array<float, 3> background = {0, 0, 0});
     /// Shows what draw() drew, in every window; then handles the windows' events.
     void swap();
     std::string description() const;

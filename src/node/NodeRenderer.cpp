@@ -71,9 +71,10 @@ struct NodeRenderer::Impl {
         bool fresh = false;  ///< changed since the last frame (its times go into that frame)
     };
 
-    Impl(store::VolumeStore& s, render::Renderer renderer, render::GlPlatform platform)
+    Impl(store::VolumeStore& s, render::Renderer renderer, render::GlPlatform platform,
+         bool windows)
         : store(s),
-          backend(render::makeTileBackend(renderer, volumeInfo(s.manifest()), platform)) {}
+          backend(render::makeTileBackend(renderer, volumeInfo(s.manifest()), platform, windows)) {}
 
     store::VolumeStore& store;
     std::unique_ptr<render::TileBackend> backend;  // destroyed after everything it holds
@@ -259,16 +260,21 @@ struct NodeRenderer::Impl {
             const double ms = drawing.ms();
             f.renderMs = i == 0 ? ms : std::min(f.renderMs, ms);
         }
-        const Stopwatch reading;
-        f.image = backend->read().toImage(params.background);
-        f.readMs = reading.ms();
+        if (!setup.readBack) {
+            f.picture = backend->picture();  // read back by whoever needs its pixels
+        } else {
+            const Stopwatch reading;
+            f.image = backend->read().toImage(params.background);
+            f.readMs = reading.ms();
+        }
         for (const auto& wmsg : f.warnings) spdlog::warn("tile ({},{}): {}", f.col, f.row, wmsg);
         return f;
     }
 };
 
 NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform)
-    : mImpl(std::make_unique<Impl>(store, setup.renderer, platform)), mSetup(std::move(setup)) {
+    : mImpl(std::make_unique<Impl>(store, setup.renderer, platform, setup.windows)),
+      mSetup(std::move(setup)) {
     auto& m = *mImpl;
     m.backend->setTransferFunction(mSetup.tf);
     m.backend->setEmptySpaceMap(

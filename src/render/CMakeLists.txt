@@ -12,7 +12,9 @@ voxwall_module(NAME render DEPENDS core wall
   LIBS glm::glm nlohmann_json::nlohmann_json
   PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG PkgConfig::HWY
   TEST_LIBS voxwall::view)
-voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError)
+voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError
+  TilePictureWindow.GlPictureIsDrawnInAWindowWithoutAReadback
+  TilePictureWindow.CpuPictureInAWindowIsItsImage)
 
 # voxwall_cpu_bench: the CPU ray caster timed on one tile (bench/render.sh, bench/view.sh).
 add_executable(voxwall_cpu_bench bench/CpuRenderBench.cpp)

@@ -6,6 +6,8 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <vector>
 
 #include <fmt/format.h>
@@ -86,6 +88,26 @@ const char* eglErrorName(EGLint e) {
     }
 }
 
+// EGL hands out one EGLDisplay per platform and native display, and eglTerminate ends every
+// context on it: count the contexts of this process on each, terminate with the last.
+std::mutex gDisplayMutex;
+std::map<EGLDisplay, int> gDisplayUsers;
+
+bool initializeDisplay(EGLDisplay display, EGLint* major, EGLint* minor) {
+    std::lock_guard lock(gDisplayMutex);
+    if (!eglInitialize(display, major, minor)) return false;
+    ++gDisplayUsers[display];
+    return true;
+}
+
+void terminateDisplay(EGLDisplay display) {
+    std::lock_guard lock(gDisplayMutex);
+    auto it = gDisplayUsers.find(display);
+    if (it != gDisplayUsers.end() && --it->second > 0) return;
+    if (it != gDisplayUsers.end()) gDisplayUsers.erase(it);
+    eglTerminate(display);
+}
+
 struct Attempt {
     std::string failure;  ///< empty on success
 };
@@ -114,7 +136,7 @@ struct EglContext::Impl {
         eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         if (surface != EGL_NO_SURFACE) eglDestroySurface(display, surface);
         if (context != EGL_NO_CONTEXT) eglDestroyContext(display, context);
-        eglTerminate(display);
+        terminateDisplay(display);
         display = EGL_NO_DISPLAY;
         context = EGL_NO_CONTEXT;
         surface = EGL_NO_SURFACE;
@@ -127,7 +149,7 @@ struct EglContext::Impl {
     /// Initializes `display` and creates a current 4.5 core context; a message on failure.
     std::string finish(bool needPbuffer) {
         EGLint major = 0, minor = 0;
-        if (!eglInitialize(display, &major, &minor)) {
+        if (!initializeDisplay(display, &major, &minor)) {
             std::string f = eglFailure("eglInitialize");
             display = EGL_NO_DISPLAY;
             return f;

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "GlUtil.h"
+#include "PictureDrawer.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
@@ -73,6 +74,7 @@ FloatImage Framebuffer::read() const {
     glGetTextureImage(mImpl->color.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(raw.size() * sizeof(float)),
                       raw.data());
     gl::check("reading the render target");
+    countReadback(raw.size() * sizeof(float));
     // GL rows go bottom-up; images go top-down.
     const size_t row = size_t(img.width) * 4;
     for (int y = 0; y < img.height; ++y)

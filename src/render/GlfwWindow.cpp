@@ -5,11 +5,14 @@
 
 #include <GLFW/glfw3.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <mutex>
+#include <vector>
 
 #include <fmt/format.h>
 
+#include "PictureDrawer.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
@@ -19,6 +22,8 @@ namespace {
 std::mutex gGlfwMutex;
 int gWindows = 0;
 std::string gLastError;
+// The live sharing windows: one share group, as each new one shares with the first.
+std::vector<GLFWwindow*> gSharing;
 
 void onGlfwError(int code, const char* text) {
     gLastError = fmt::format("{} (0x{:x})", text, code);
@@ -72,7 +77,8 @@ GlfwWindow::GlfwWindow(int width, int height, const std::string& title,
     } else if (placement.position) {
         glfwWindowHint(GLFW_VISIBLE, GLFW_FALSE);  // shown once it is in place (GLFW 3.3)
     }
-    mWindow = glfwCreateWindow(width, height, title.c_str(), monitor, nullptr);
+    GLFWwindow* share = placement.share && !gSharing.empty() ? gSharing.front() : nullptr;
+    mWindow = glfwCreateWindow(width, height, title.c_str(), monitor, share);
     if (mWindow && !monitor && placement.position) {
         glfwSetWindowPos(mWindow, (*placement.position)[0], (*placement.position)[1]);
         if (visible) glfwShowWindow(mWindow);
@@ -83,14 +89,22 @@ GlfwWindow::GlfwWindow(int width, int height, const std::string& title,
                                        width, height, displayName(), gLastError));
     }
     ++gWindows;
+    if (placement.share) gSharing.push_back(mWindow);
     glfwMakeContextCurrent(mWindow);
     glfwSwapInterval(0);
 }
 
 GlfwWindow::~GlfwWindow() {
     std::lock_guard lock(gGlfwMutex);
+    std::erase(gSharing, mWindow);
     glfwDestroyWindow(mWindow);
     if (--gWindows == 0) glfwTerminate();
+}
+
+bool currentContextIsSharingWindow() {
+    std::lock_guard lock(gGlfwMutex);
+    GLFWwindow* current = gSharing.empty() ? nullptr : glfwGetCurrentContext();
+    return current && std::find(gSharing.begin(), gSharing.end(), current) != gSharing.end();
 }
 
 void GlfwWindow::makeCurrent() {

@@ -1,7 +1,14 @@
 // ImagePresenter.cpp — an RGBA8 texture in an FBO, blitted (y flipped) to the default framebuffer.
 #include "voxwall/render/ImagePresenter.h"
 
+#include <epoxy/gl.h>  // before GLFW, which would include GL/gl.h itself
+
+#include <GLFW/glfw3.h>
+
+#include <optional>
+
 #include "GlUtil.h"
+#include "PictureDrawer.h"
 
 namespace voxwall::render {
 
@@ -9,6 +16,7 @@ struct ImagePresenter::Impl {
     gl::Texture texture;
     gl::Framebuffer fbo;
     int width = 0, height = 0;
+    std::optional<PictureDrawer> drawer;  // made on the first GL picture, in this context
 };
 
 ImagePresenter::ImagePresenter() : mImpl(std::make_unique<Impl>()) {
@@ -37,6 +45,33 @@ void ImagePresenter::present(const Image& image, int w, int h) {
     glBlitNamedFramebuffer(m.fbo.get(), 0, 0, 0, m.width, m.height, 0, h, w, 0, GL_COLOR_BUFFER_BIT,
                            m.width == w && m.height == h ? GL_NEAREST : GL_LINEAR);
     gl::check("presenting an image");
+}
+
+}  // namespace voxwall::render
+
+namespace voxwall::render {
+
+void ImagePresenter::present(const TilePicture& picture, std::array<float, 3> background, int w,
+                             int h) {
+    if (w < 1 || h < 1) return;
+    const auto* gl = dynamic_cast<const GlTilePicture*>(&picture);
+    if (gl && gl->sharedWithWindows() && currentContextIsSharingWindow()) {
+        auto& m = *mImpl;
+        if (!m.drawer) m.drawer.emplace();
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+        m.drawer->draw(gl->texture(), picture.width(), picture.height(), background, w, h, false);
+        return;
+    }
+    if (const auto* cpu = dynamic_cast<const CpuTilePicture*>(&picture))
+        present(cpu->composited(background), w, h);  // the pixels as they are: one upload
+    else {
+        // A GL picture this context cannot see: read back in its backend's context, then
+        // uploaded here.
+        GLFWwindow* here = glfwGetCurrentContext();
+        const Image image = picture.image(background);
+        glfwMakeContextCurrent(here);
+        present(image, w, h);
+    }
 }
 
 }  // namespace voxwall::render

@@ -10,12 +10,15 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "PictureDrawer.h"
+
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Stopwatch.h"
 #include "voxwall/core/ThreadPool.h"
 #include "voxwall/render/CpuRayCaster.h"
 #include "voxwall/render/EglContext.h"
 #include "voxwall/render/Framebuffer.h"
+#include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/VolumeRenderer.h"
 #include "voxwall/render/VolumeTexture.h"
 
@@ -61,13 +64,99 @@ ChannelSettings checkedChannels(const ChannelSettings& settings, int count) {
     return settings;
 }
 
+/// What reads a GL backend's pictures back: in its context, into an RGBA8 target of the size
+/// asked (only that many pixels leave the GPU).
+struct GlReader {
+    GlContext* context = nullptr;  ///< the backend's
+    bool sharedWithWindows = false;
+    std::optional<PictureDrawer> drawer;
+    gl::Texture texture;
+    gl::Framebuffer fbo;
+    int width = 0, height = 0;
+
+    Image read(const Framebuffer& src, std::array<float, 3> background, int w, int h) {
+        VOXWALL_CHECK(w > 0 && h > 0);
+        context->makeCurrent();
+        if (!drawer) drawer.emplace();
+        if (!fbo) {
+            GLuint id = 0;
+            glCreateFramebuffers(1, &id);
+            fbo = gl::Framebuffer(id);
+        }
+        if (w != width || h != height) {
+            texture = gl::createTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(texture.get(), 1, GL_RGBA8, w, h);
+            glNamedFramebufferTexture(fbo.get(), GL_COLOR_ATTACHMENT0, texture.get(), 0);
+            width = w;
+            height = h;
+        }
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo.get());
+        // The target's row 0 is the picture's top row: the pixels come back as an Image's.
+        drawer->draw(src.colorTexture(), src.width(), src.height(), background, w, h, true);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+        Image out(w, h);
+        glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        glGetTextureImage(texture.get(), 0, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(out.rgba.size()),
+                          out.rgba.data());
+        gl::check("reading a tile picture back");
+        countReadback(out.rgba.size());
+        return out;
+    }
+};
+
+class GlPicture final : public GlTilePicture {
+  public:
+    GlPicture(std::shared_ptr<const Framebuffer> target, GlReader* reader)
+        : GlTilePicture(target->width(), target->height()),
+          mTarget(std::move(target)),
+          mReader(reader) {}
+    FloatImage read() const override {
+        mReader->context->makeCurrent();
+        return mTarget->read();
+    }
+    Image image(std::array<float, 3> background, int w, int h) const override {
+        // A wall at rest sends the same picture every frame: read it once.
+        if (!mLast || mLastBackground != background || mLast->width != w || mLast->height != h) {
+            mLast = mReader->read(*mTarget, background, w, h);
+            mLastBackground = background;
+        }
+        return *mLast;
+    }
+    GLuint texture() const override { return mTarget->colorTexture(); }
+    bool sharedWithWindows() const override { return mReader->sharedWithWindows; }
+
+  private:
+    std::shared_ptr<const Framebuffer> mTarget;
+    GlReader* mReader;
+    mutable std::optional<Image> mLast;
+    mutable std::array<float, 3> mLastBackground{};
+};
+
+/// Targets that pictures may still hold: begin() takes one nobody holds (use_count 1), so a
+/// picture is never drawn over, and frees the free ones of other sizes.
+template <class Target, class Make>
+std::shared_ptr<Target> takeTarget(std::vector<std::shared_ptr<Target>>& pool, int w, int h,
+                                   Make make) {
+    std::erase_if(pool, [&](const auto& t) {
+        return t.use_count() == 1 && (t->width != w || t->height != h);
+    });
+    for (auto& t : pool)
+        if (t.use_count() == 1) return t;
+    pool.push_back(make());
+    return pool.back();
+}
+
 class GlBackend final : public TileBackend {
   public:
-    GlBackend(std::unique_ptr<EglContext> context, const VolumeInfo& volume)
+    GlBackend(std::unique_ptr<GlContext> context, bool sharedWithWindows, const VolumeInfo& volume)
         : mContext(std::move(context)),
           mVolumeDims(volume.dims),
           mChannelCount(volume.channels),
-          mRenderer(volume) {}
+          mRenderer(volume),
+          mReader(std::make_unique<GlReader>()) {
+        mReader->context = mContext.get();
+        mReader->sharedWithWindows = sharedWithWindows;
+    }
     ~GlBackend() override {
         // The textures and framebuffers go in this context (a window's may have been current).
         mContext->makeCurrent();
@@ -99,29 +188,43 @@ class GlBackend final : public TileBackend {
         return v;
     }
     void begin(int width, int height) override {
-        if (!mTarget || mTarget->width() != width || mTarget->height() != height)
-            mTarget = std::make_unique<Framebuffer>(width, height);
-        mTarget->clear();
+        mTarget.reset();
+        mTarget = takeTarget(mTargets, width, height,
+                             [&] { return std::make_shared<SizedFramebuffer>(width, height); });
+        mTarget->fb.clear();
     }
     void draw(const TileVolume& volume, const glm::dmat4& objectToClip,
               const RenderParams& params) override {
         VOXWALL_CHECK(mTarget);
         mRenderer.render(static_cast<const GlVolume&>(volume).texture, objectToClip, params,
-                         *mTarget);
-        glFinish();
+                         mTarget->fb);
+        glFinish();  // also what lets a window's context (or a reader) use the target now
     }
     FloatImage read() override {
         VOXWALL_CHECK(mTarget);
-        return mTarget->read();
+        return mTarget->fb.read();
+    }
+    std::shared_ptr<const TilePicture> picture() override {
+        VOXWALL_CHECK(mTarget);
+        // The picture holds the target (aliasing the pool's entry) until it is dropped.
+        return std::make_shared<GlPicture>(
+            std::shared_ptr<const Framebuffer>(mTarget, &mTarget->fb), mReader.get());
     }
 
   private:
-    std::unique_ptr<EglContext> mContext;  // before everything that needs GL, destroyed after
+    struct SizedFramebuffer {
+        SizedFramebuffer(int w, int h) : width(w), height(h), fb(w, h) {}
+        int width, height;
+        Framebuffer fb;
+    };
+    std::unique_ptr<GlContext> mContext;  // before everything that needs GL, destroyed after
     Vec3i mVolumeDims;
     int mChannelCount;
     ChannelSettings mChannels;
     VolumeRenderer mRenderer;
-    std::unique_ptr<Framebuffer> mTarget;
+    std::unique_ptr<GlReader> mReader;  // pictures point at it
+    std::vector<std::shared_ptr<SizedFramebuffer>> mTargets;
+    std::shared_ptr<SizedFramebuffer> mTarget;
 };
 
 class CpuVolume final : public TileVolume {
@@ -132,6 +235,31 @@ class CpuVolume final : public TileVolume {
           samples(std::move(d.samples)) {}
     LevelPlacement placement;
     std::vector<std::byte> samples;
+};
+
+/// The CPU's pixels are where they are: an image is made once per background (a node's windows
+/// upload it once per frame; the front-end's copy is downscaled from it).
+class CpuPicture final : public CpuTilePicture {
+  public:
+    explicit CpuPicture(std::shared_ptr<const FloatImage> target)
+        : CpuTilePicture(target->width, target->height), mTarget(std::move(target)) {}
+    FloatImage read() const override { return *mTarget; }
+    const Image& composited(std::array<float, 3> background) const override {
+        if (!mImage || mBackground != background) {
+            mImage = mTarget->toImage(background);
+            mBackground = background;
+        }
+        return *mImage;
+    }
+    Image image(std::array<float, 3> background, int w, int h) const override {
+        const Image& full = composited(background);
+        return w == width() && h == height() ? full : full.resized(w, h);
+    }
+
+  private:
+    std::shared_ptr<const FloatImage> mTarget;
+    mutable std::optional<Image> mImage;
+    mutable std::array<float, 3> mBackground{};
 };
 
 class CpuBackend final : public TileBackend {
@@ -169,32 +297,63 @@ class CpuBackend final : public TileBackend {
     }
     void begin(int width, int height) override {
         VOXWALL_CHECK(width > 0 && height > 0);
-        mTarget.width = width;
-        mTarget.height = height;
-        mTarget.rgba.assign(size_t(width) * size_t(height) * 4, 0.0f);
+        mTarget.reset();
+        mTarget = takeTarget(mTargets, width, height, [&] {
+            auto t = std::make_shared<FloatImage>();
+            t->width = width;
+            t->height = height;
+            return t;
+        });
+        mTarget->rgba.assign(size_t(width) * size_t(height) * 4, 0.0f);
     }
     void draw(const TileVolume& volume, const glm::dmat4& objectToClip,
               const RenderParams& params) override {
         const auto& v = static_cast<const CpuVolume&>(volume);
-        mCaster.render(v.placement, v.samples, objectToClip, params, mTarget);
+        VOXWALL_CHECK(mTarget);
+        mCaster.render(v.placement, v.samples, objectToClip, params, *mTarget);
     }
-    FloatImage read() override { return mTarget; }
+    FloatImage read() override {
+        VOXWALL_CHECK(mTarget);
+        return *mTarget;
+    }
+    std::shared_ptr<const TilePicture> picture() override {
+        VOXWALL_CHECK(mTarget);
+        return std::make_shared<CpuPicture>(mTarget);
+    }
 
   private:
     VolumeInfo mVolume;
     CpuRayCaster mCaster;
     ChannelSettings mChannels;
-    FloatImage mTarget;
+    std::vector<std::shared_ptr<FloatImage>> mTargets;  // see takeTarget
+    std::shared_ptr<FloatImage> mTarget;
 };
 
 }  // namespace
 
 std::unique_ptr<TileBackend> makeTileBackend(Renderer renderer, const VolumeInfo& volume,
-                                             GlPlatform platform) {
+                                             GlPlatform platform, bool windows) {
     if (renderer == Renderer::Cpu) return std::make_unique<CpuBackend>(volume);
-    std::unique_ptr<EglContext> context;
+    std::unique_ptr<GlContext> context;
+    bool shared = false;
+    if (windows) {
+        // The node's tile windows share this hidden window's objects: they draw its pictures
+        // straight from their textures.
+        try {
+            WindowPlacement hidden;
+            hidden.visible = false;
+            hidden.share = true;
+            context = std::make_unique<GlfwWindow>(16, 16, "voxwall: node context", hidden);
+            shared = true;
+        } catch (const RuntimeError& e) {
+            spdlog::warn(
+                "no window context to share with the tile windows ({}); drawing "
+                "headless and reading each picture back",
+                e.what());
+        }
+    }
     try {
-        context = std::make_unique<EglContext>(platform);
+        if (!context) context = std::make_unique<EglContext>(platform);
     } catch (const RuntimeError& e) {
         if (renderer == Renderer::Gl) throw;
         spdlog::info("renderer auto: no GL context ({}); drawing on the CPU", e.what());
@@ -206,7 +365,7 @@ std::unique_ptr<TileBackend> makeTileBackend(Renderer renderer, const VolumeInfo
         context.reset();
         return std::make_unique<CpuBackend>(volume);
     }
-    return std::make_unique<GlBackend>(std::move(context), volume);
+    return std::make_unique<GlBackend>(std::move(context), shared, volume);
 }
 
 }  // namespace voxwall::render

@@ -52,6 +52,8 @@ struct NodeSetup {
     uint64_t cacheBytes = 0;    ///< BrickCache of decoded bricks on this node (0: none)
     bool prefetch = false;      ///< prefetch each tile's hull into the cache while idle
     render::Renderer renderer = render::Renderer::Auto;  ///< what draws the tiles on this node
+    bool windows = false;  ///< tile windows of its own: a GL context shares objects with them
+    bool readBack = true;  ///< false: TileFrame::picture, not ::image (read what is needed)
 };
 
 /// What a node's loads read so far (cumulative) and its cache, for HUDs and logs.
@@ -78,7 +80,9 @@ struct TileFrame {
     double renderMs = 0;  ///< the draw (the fastest of options.repeat for a plain render)
     double readMs = 0;    ///< reading the picture back
     std::vector<std::string> warnings;
-    render::Image image;  ///< 8-bit, over the background
+    render::Image image;  ///< 8-bit, over the background (empty without setup.readBack)
+    /// Without setup.readBack: the picture where the backend drew it (TilePicture.h).
+    std::shared_ptr<const render::TilePicture> picture;
 };
 
 class NodeRenderer {

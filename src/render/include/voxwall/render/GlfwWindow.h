@@ -1,5 +1,6 @@
 // voxwall/render/GlfwWindow.h — an OpenGL 4.5 core context with a window (GLFW), for the
-// viewer. The renderer draws into a Framebuffer as it does headless, then blits it here.
+// viewer and a node's tile windows. The renderer draws into a Framebuffer as it does headless,
+// then draws it here (a tile picture in-GPU when the contexts share objects, see TilePicture).
 #pragma once
 
 #include <array>
@@ -19,6 +20,9 @@ struct WindowPlacement {
     std::optional<std::array<int, 2>> position;  ///< top-left in screen pixels (windows only)
     bool visible = true;
     bool decorated = true;
+    /// Shares textures and buffers with the process's other sharing windows: a node's GL
+    /// backend (a hidden one) and its tile windows, which draw the backend's pictures in-GPU.
+    bool share = false;
 };
 
 class GlfwWindow final : public GlContext {

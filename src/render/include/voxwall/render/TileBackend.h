@@ -25,6 +25,7 @@
 #include "voxwall/render/Image.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/Sampling.h"
+#include "voxwall/render/TilePicture.h"
 #include "voxwall/render/TransferFunction.h"
 
 namespace voxwall::render {
@@ -91,19 +92,25 @@ class TileBackend {
     /// time until the copy is done. RuntimeError if the driver refuses it.
     virtual std::unique_ptr<TileVolume> upload(LevelData data, double* uploadMs = nullptr) = 0;
 
-    /// A fresh, transparent width x height target (tile pixels).
+    /// A fresh, transparent width x height target (tile pixels); not one a held picture() shows.
     virtual void begin(int width, int height) = 0;
     /// Composites `volume` seen through objectToClip over the target; returns when it is drawn.
     virtual void draw(const TileVolume& volume, const glm::dmat4& objectToClip,
                       const RenderParams& params) = 0;
     /// The target's pixels (premultiplied RGBA, rows top-down).
     virtual FloatImage read() = 0;
+    /// The target as drawn, left where it is (TilePicture.h): read back only what is needed.
+    virtual std::shared_ptr<const TilePicture> picture() = 0;
 };
 
 /// The backend for `renderer` on this node. volume: dims, spacing, sample type, value range of
 /// what it will draw. Gl: RuntimeError naming each EGL platform tried when there is no context.
+/// windows: the node shows its tiles in windows of its own (sharing GlfwWindows): a GL context
+/// is then a hidden sharing GlfwWindow, so that they draw its pictures without a readback (a
+/// headless EGL context, with a warning, where no window can be made).
 std::unique_ptr<TileBackend> makeTileBackend(Renderer renderer, const VolumeInfo& volume,
-                                             GlPlatform platform = GlPlatform::Auto);
+                                             GlPlatform platform = GlPlatform::Auto,
+                                             bool windows = false);
 
 /// Whether a GL renderer (GL_RENDERER, EGL vendor) is a software rasterizer: llvmpipe,
 /// softpipe, swrast.
