@@ -28,4 +28,5 @@ if(mpi_tests)
     DISCOVERY_TIMEOUT 60)
 endif()
 voxwall_xvfb_tests(NodeWindowsTest.WindowedTilesSitWhereTheyAreOnTheWall
-  NodeWindowsTest.FullscreenCoversTheMonitorAndAMissingOneIsAnError)
+  NodeWindowsTest.FullscreenCoversTheMonitorAndAMissingOneIsAnError
+  NodeWindowsTest.GlPicturesAreDrawnIntoTheWindowsWithoutAReadback)

@@ -1,7 +1,9 @@
 // NodeWindowsTest.cpp — a node's tile windows on an Xvfb of their own: --windowed puts each
 // where its tile sits on the wall, scaled; fullscreen covers the tile's monitor; a monitor the
-// display lacks is a RuntimeError naming it.
+// display lacks is a RuntimeError naming it; a GL node's pictures reach its windows in-GPU.
 #include "../NodeWindows.h"
+
+#include <epoxy/gl.h>
 
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
@@ -10,6 +12,7 @@
 #include <cstdlib>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/render/TileBackend.h"
 #include "voxwall/test/TestData.h"
 #include "voxwall/test/XvfbServer.h"
 
@@ -74,4 +77,66 @@ TEST_F(NodeWindowsTest, FullscreenCoversTheMonitorAndAMissingOneIsAnError) {
     } catch (const RuntimeError& e) {
         EXPECT_NE(std::string(e.what()).find("monitor 1"), std::string::npos) << e.what();
     }
+}
+
+// The node's path with a GL backend made for windows (NodeSetup::windows): each tile's picture
+// goes from the backend's render target into its window without a readback, and the window
+// shows the pixels the picture reads back as.
+TEST_F(NodeWindowsTest, GlPicturesAreDrawnIntoTheWindowsWithoutAReadback) {
+    const auto wall = test::gridWall(2, 1, 64, 48, 2);
+    const Vec3i dims{16, 16, 16};
+    auto backend = render::makeTileBackend(render::Renderer::Gl,
+                                           {dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}},
+                                           render::GlPlatform::Auto, /*windows=*/true);
+    backend->setTransferFunction(
+        render::TransferFunction("ramp", {{0.0, 1, 0.5, 0.2, 0.0}, {1.0, 0.2, 0.6, 1, 0.2}}));
+    render::LevelData d;
+    d.box = {{0, 0, 0}, dims};
+    d.samples.resize(size_t(dims.product()));
+    for (size_t i = 0; i < d.samples.size(); ++i) d.samples[i] = std::byte((i * 37) % 256);
+    auto volume = backend->upload(std::move(d));
+    glm::dmat4 faceOn(1.0);  // object x, y in [0,1] fill the tile
+    faceOn[0][0] = faceOn[1][1] = 2;
+    faceOn[2][2] = -2;
+    faceOn[3] = glm::dvec4(-1, -1, 1, 1);
+    std::vector<node::TileFrame> frames;
+    for (int col = 0; col < 2; ++col) {
+        backend->begin(64, 48);
+        if (col == 1) backend->draw(*volume, faceOn, render::RenderParams{});  // tile 0: empty
+        node::TileFrame f;
+        f.col = col;
+        f.picture = backend->picture();
+        frames.push_back(f);
+    }
+    const std::array<float, 3> background{0.1f, 0.3f, 0.5f};
+    node::WindowOptions o;
+    o.enabled = o.windowed = true;
+    NodeWindows w(wall, {0, 1}, o);
+    const auto before = render::readbacks();
+    w.draw(frames, background);
+    EXPECT_EQ(render::readbacks().count, before.count) << "the windows read the pictures back";
+    for (size_t k = 0; k < 2; ++k) {
+        glfwMakeContextCurrent(w.handles()[k]);
+        glFinish();
+        render::Image shown(64, 48);
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+        glReadBuffer(GL_BACK);
+        glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        glReadPixels(0, 0, 64, 48, GL_RGBA, GL_UNSIGNED_BYTE, shown.rgba.data());
+        const render::Image expected = frames[k].picture->image(background);
+        int worst = 0;
+        for (int y = 0; y < 48; ++y)  // the window's rows go bottom-up
+            for (int x = 0; x < 64; ++x)
+                for (int c = 0; c < 3; ++c)
+                    worst =
+                        std::max(worst, std::abs(shown.at(x, 47 - y)[c] - expected.at(x, y)[c]));
+        EXPECT_LE(worst, 1) << "tile " << k;
+        if (k == 0) {
+            EXPECT_EQ(expected.at(3, 3)[2], uint8_t(std::lround(0.5f * 255)));
+        }
+    }
+    w.swap();
+    backend->makeCurrent();
+    frames.clear();
+    volume.reset();
 }

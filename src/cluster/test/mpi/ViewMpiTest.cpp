@@ -151,6 +151,29 @@ TEST_F(ViewMpi, FullscreenTileWindowsOnTheConfiguredMonitor) {
     EXPECT_GT(contentFraction(img), 0.2);
 }
 
+// --renderer gl: each node's GL context is a hidden window that shares its objects with the
+// node's tile windows (the pictures go into them in-GPU; only the mosaic's downscaled tiles are
+// read back), and the wall refines as with the CPU.
+TEST_F(ViewMpi, GlNodesDrawIntoTheWindowsThatShareTheirContext) {
+    std::ofstream(mDir / "quick.json") << R"({"events": [
+  {"type": "wait", "until": "refined", "timeout": 60}, {"type": "quit"}]})";
+    const auto log = (mDir / "gl.jsonl").string(), shot = (mDir / "gl.png").string();
+    const ShellResult r =
+        view(3, "--windowed --renderer gl --script " + (mDir / "quick.json").string() + " --log " +
+                    log + " --screenshot " + shot);
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    const auto events = readLog(log);
+    const auto start = ofType(events, "start");
+    ASSERT_EQ(start.size(), 1u);
+    EXPECT_EQ(start[0]["renderer"], "gl");
+    EXPECT_NE(start[0]["gl"].get<std::string>().find("GLFW window"), std::string::npos)
+        << start[0].dump();
+    ASSERT_EQ(ofType(events, "refined").size(), 1u);
+    const auto img = voxwall::render::readPng(shot);
+    EXPECT_EQ(img.width, 400);
+    EXPECT_GT(contentFraction(img), 0.3);
+}
+
 TEST_F(ViewMpi, FullscreenOnAMissingMonitorEndsTheJobWithOneLine) {
     // The wall file puts the second tile of each node on display 1; Xvfb has one monitor.
     const ShellResult r = view(3, "");
