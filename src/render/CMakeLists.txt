@@ -19,3 +19,8 @@ voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsACl
 # voxwall_cpu_bench: the CPU ray caster timed on one tile (bench/render.sh, bench/view.sh).
 add_executable(voxwall_cpu_bench bench/CpuRenderBench.cpp)
 target_link_libraries(voxwall_cpu_bench PRIVATE voxwall::render voxwall::view)
+
+# voxwall_present_bench: a node's windowed GL frame, readback + upload against in-GPU pictures
+# (bench/node_windows.sh, under Xvfb).
+add_executable(voxwall_present_bench bench/PresentBench.cpp)
+target_link_libraries(voxwall_present_bench PRIVATE voxwall::render nlohmann_json::nlohmann_json)

@@ -17,6 +17,7 @@ struct ImagePresenter::Impl {
     gl::Framebuffer fbo;
     int width = 0, height = 0;
     std::optional<PictureDrawer> drawer;  // made on the first GL picture, in this context
+    gl::Framebuffer pictureFbo;           // this context's view of a shared picture texture
 };
 
 ImagePresenter::ImagePresenter() : mImpl(std::make_unique<Impl>()) {
@@ -57,6 +58,21 @@ void ImagePresenter::present(const TilePicture& picture, std::array<float, 3> ba
     const auto* gl = dynamic_cast<const GlTilePicture*>(&picture);
     if (gl && gl->sharedWithWindows() && currentContextIsSharingWindow()) {
         auto& m = *mImpl;
+        if (background == std::array<float, 3>{0, 0, 0} && picture.width() == w &&
+            picture.height() == h) {
+            // Over black the composite is the premultiplied colour itself: a blit (the
+            // conversion to the window's 8 bits clamps and rounds as toImage does).
+            if (!m.pictureFbo) {
+                GLuint fbo = 0;
+                glCreateFramebuffers(1, &fbo);
+                m.pictureFbo = gl::Framebuffer(fbo);
+            }
+            glNamedFramebufferTexture(m.pictureFbo.get(), GL_COLOR_ATTACHMENT0, gl->texture(), 0);
+            glBlitNamedFramebuffer(m.pictureFbo.get(), 0, 0, 0, w, h, 0, 0, w, h,
+                                   GL_COLOR_BUFFER_BIT, GL_NEAREST);
+            gl::check("presenting a tile picture");
+            return;
+        }
         if (!m.drawer) m.drawer.emplace();
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
         m.drawer->draw(gl->texture(), picture.width(), picture.height(), background, w, h, false);

@@ -91,6 +91,19 @@ TEST_F(TilePictureWindow, GlPictureIsDrawnInAWindowWithoutAReadback) {
         EXPECT_EQ(readbacks().count, before.count) << "presenting read the picture back";
         const Image shown = readWindow(64, 48);
         EXPECT_LE(voxwall::test::maxDiff(shown, offscreen), 1);
+        // Over black (a blit) and scaled to another window size (area-averaged in-GPU).
+        presenter.present(*picture, {0, 0, 0}, 64, 48);
+        const Image black = readWindow(64, 48);
+        backend->makeCurrent();
+        const Image offscreenBlack = backend->read().toImage();
+        window.makeCurrent();
+        EXPECT_LE(voxwall::test::maxDiff(black, offscreenBlack), 1);
+        presenter.present(*picture, kBackground, 32, 24);
+        Image half = readWindow(64, 48);
+        Image corner(32, 24);  // the bottom-left 32x24 of the window: rows 24..47 top-down
+        for (int y = 0; y < 24; ++y) std::copy_n(half.at(0, 24 + y), 32 * 4, corner.at(0, y));
+        EXPECT_LE(voxwall::test::maxDiff(corner, offscreen.resized(32, 24)), 1);
+        EXPECT_EQ(readbacks().count, before.count + 1);  // the test's own read() only
         // The picture is not trivial: transparent (background) and lit pixels.
         EXPECT_NE(offscreen.at(0, 0)[2], offscreen.at(63, 47)[2]);
 
