@@ -45,20 +45,27 @@ int main(int argc, char** argv) {
     float grey = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i], v = argv[i + 1];
-        if (a == "--tiles") tiles = std::stoi(v);
-        else if (a == "--size") std::sscanf(v.c_str(), "%dx%d", &w, &h);
-        else if (a == "--mosaic-div") div = std::stoi(v);
-        else if (a == "--frames") frames = std::stoi(v);
-        else if (a == "--dims") edge = std::stoi(v);
-        else if (a == "--background") grey = std::stof(v);
+        if (a == "--tiles")
+            tiles = std::stoi(v);
+        else if (a == "--size")
+            std::sscanf(v.c_str(), "%dx%d", &w, &h);
+        else if (a == "--mosaic-div")
+            div = std::stoi(v);
+        else if (a == "--frames")
+            frames = std::stoi(v);
+        else if (a == "--dims")
+            edge = std::stoi(v);
+        else if (a == "--background")
+            grey = std::stof(v);
         else {
             std::cerr << "unknown option " << a << "\n";
             return 2;
         }
     }
     const Vec3i dims{edge, edge, edge};
-    auto backend = makeTileBackend(Renderer::Gl, {dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}},
-                                   GlPlatform::Auto, /*windows=*/true);
+    auto backend =
+        makeTileBackend(Renderer::Gl, {dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}},
+                        GlPlatform::Auto, /*windows=*/true);
     backend->setTransferFunction(
         TransferFunction("ramp", {{0.0, 1, 0.5, 0.2, 0.0}, {1.0, 0.2, 0.6, 1, 0.05}}));
     LevelData d;

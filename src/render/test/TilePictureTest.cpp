@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <optional>
 
 #include "RenderTestUtil.h"
 #include "voxwall/render/GlfwWindow.h"
@@ -84,7 +85,8 @@ TEST_F(TilePictureWindow, GlPictureIsDrawnInAWindowWithoutAReadback) {
         WindowPlacement place;
         place.share = true;
         GlfwWindow window(64, 48, "voxwall test: tile window", place);
-        ImagePresenter presenter;
+        std::optional<ImagePresenter> shared(std::in_place);
+        ImagePresenter& presenter = *shared;
         const Readbacks before = readbacks();
         presenter.present(*picture, kBackground, 64, 48);
         glFinish();
@@ -110,13 +112,16 @@ TEST_F(TilePictureWindow, GlPictureIsDrawnInAWindowWithoutAReadback) {
         // A window that does not share: the picture is read back once and uploaded.
         WindowPlacement alone;
         GlfwWindow other(64, 48, "voxwall test: another window", alone);
-        ImagePresenter otherPresenter;
+        std::optional<ImagePresenter> otherPresenter(std::in_place);
         const Readbacks before2 = readbacks();
-        otherPresenter.present(*picture, kBackground, 64, 48);
+        otherPresenter->present(*picture, kBackground, 64, 48);
         EXPECT_EQ(readbacks().count, before2.count + 1);
         EXPECT_LE(voxwall::test::maxDiff(readWindow(64, 48), offscreen), 1);
-        backend->makeCurrent();
+        otherPresenter.reset();  // each presenter's GL objects go in its own context
+        window.makeCurrent();
+        shared.reset();
     }
+    backend->makeCurrent();
     volume.reset();
 }
 
