@@ -299,3 +299,33 @@ TEST(PlainFrame, CorruptBrickGivesCoarserLevelOrClearError) {
 }
 
 }  // namespace plain
+
+// Without readBack (a render node): a frame reads nothing back; each tile holds its picture,
+// which reads back (at its size or the mosaic's) as the read-back frame's image, and the wall
+// at rest hands the same pictures again.
+TEST(NodeRenderer, WithoutReadBackAFrameReadsNothingBackAndHoldsItsPictures) {
+    Fixture f;
+    FrameState s;
+    s.view = f.view;
+    s.waitForLoads = true;
+    NodeRenderer reading(f.store, f.setup, render::GlPlatform::Auto);
+    const auto expected = reading.renderFrame(s);
+    f.setup.readBack = false;
+    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    const auto before = render::readbacks();
+    const auto tiles = node.renderFrame(s);
+    EXPECT_EQ(render::readbacks().count, before.count);
+    ASSERT_EQ(tiles.size(), expected.size());
+    for (size_t i = 0; i < tiles.size(); ++i) {
+        ASSERT_TRUE(tiles[i].picture) << "tile " << i;
+        EXPECT_EQ(tiles[i].image.width, 0);
+        EXPECT_EQ(tiles[i].readMs, 0.0);
+        const auto bg = f.setup.options.params.background;
+        EXPECT_LE(test::maxDiff(tiles[i].picture->image(bg), expected[i].image), 1) << i;
+        EXPECT_LE(
+            test::maxDiff(tiles[i].picture->image(bg, 12, 8), expected[i].image.resized(12, 8)), 1)
+            << i;
+    }
+    const auto again = node.renderFrame(s);
+    for (size_t i = 0; i < again.size(); ++i) EXPECT_EQ(again[i].picture, tiles[i].picture);
+}
