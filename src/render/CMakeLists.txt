@@ -12,7 +12,9 @@ voxwall_module(NAME render DEPENDS core wall
   LIBS glm::glm nlohmann_json::nlohmann_json
   PRIVATE_LIBS PkgConfig::EPOXY PkgConfig::GLFW PNG::PNG PkgConfig::HWY
   TEST_LIBS voxwall::view)
-voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError)
+voxwall_xvfb_tests(GlfwWindow.RendersIntoAWindow GlfwWindow.AMissingMonitorIsAClearError
+  TilePictureWindow.GlPictureIsDrawnInAWindowWithoutAReadback
+  TilePictureWindow.CpuPictureInAWindowIsItsImage)
 
 # voxwall_cpu_bench: the CPU ray caster timed on one tile (bench/render.sh, bench/view.sh).
 add_executable(voxwall_cpu_bench bench/CpuRenderBench.cpp)
@@ -21,3 +23,8 @@ target_link_libraries(voxwall_cpu_bench PRIVATE voxwall::render voxwall::view)
 # voxwall_channels_bench: render time per channel count, CPU and GL (docs/BENCHMARKS.md).
 add_executable(voxwall_channels_bench bench/ChannelsRenderBench.cpp)
 target_link_libraries(voxwall_channels_bench PRIVATE voxwall::render voxwall::view)
+
+# voxwall_present_bench: a node's windowed GL frame, readback + upload against in-GPU pictures
+# (bench/node_windows.sh, under Xvfb).
+add_executable(voxwall_present_bench bench/PresentBench.cpp)
+target_link_libraries(voxwall_present_bench PRIVATE voxwall::render nlohmann_json::nlohmann_json)
