@@ -8,6 +8,7 @@
 #include "voxwall/core/ThreadPool.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/wavelet/CoefficientCodec.h"
+#include "voxwall/wavelet/ColourTransform.h"
 #include "voxwall/wavelet/HaarPyramid.h"
 
 namespace voxwall::store {
@@ -17,13 +18,14 @@ namespace fs = std::filesystem;
 namespace {
 
 // One brick being refined: its header, how far the file has been read, and its current low-pass
-// (unclamped: clamping happens only on the way out, so lossy stores refine exactly as they decode).
+// of every channel (unclamped: clamping happens only on the way out, so lossy stores refine
+// exactly as they decode; an RCT brick's channels 0-2 stay Y, Cb, Cr until then).
 template <class C>
 struct BrickState {
     const BrickRecord* record = nullptr;
     fs::path file;
     BrickHeader header;
-    std::vector<C> low;
+    std::vector<std::vector<C>> low;  ///< [channel]
 };
 
 }  // namespace
@@ -50,14 +52,17 @@ void ProgressiveBox::Impl::load(std::vector<BrickState<C>>& states, int startLev
     for (const auto& b : m.bricks)
         if (!intersect(b.box, box0).empty())
             states.push_back({&b, brickFilePath(store->dir(), b.path), {}, {}});
+    const int nch = m.channelCount();
     std::mutex statsMutex;
     ThreadPool::shared().parallelFor(states.size(), [&](size_t i) {
         auto& s = states[i];
         ReadStats local;
         auto prefix = store->readPrefix(*s.record, startLevel, &local);
         s.header = prefix.header;
-        s.low = decodeBrick<C>(prefix.bytes, s.header, startLevel, m.sampleType, s.file,
-                               /*clamp=*/false);
+        s.low.resize(size_t(nch));
+        for (int c = 0; c < nch; ++c)
+            s.low[size_t(c)] = decodeBrick<C>(prefix.bytes, s.header, startLevel, m.sampleType,
+                                              s.file, /*clamp=*/false, c);
         if (stats) {
             std::lock_guard lock(statsMutex);
             *stats += local;  // a prefix read: bytes and bricks only
@@ -81,15 +86,29 @@ void ProgressiveBox::Impl::step(std::vector<BrickState<C>>& states, ReadStats* s
         std::vector<std::byte> chunk(to - from);
         InputFile(*store->storeDir(), brickFileName(s.record->path)).readAt(from, chunk);
         const Vec3i d = ceilDiv(s.header.dims, int64_t{1} << level);
-        std::vector<C> details(7 * s.low.size()), next;
-        try {
-            wavelet::decodeBand<C>(chunk, wavelet::BandKind::Detail,
-                                   wavelet::detailPlanes(size_t(s.header.sampleBytes)), details);
-        } catch (const FormatError& e) {
-            fail<FormatError>(s.file, "corrupt brick: {}", e.what());
+        // The chunk holds band `levels - finer` of channels 0..C-1, one after the other
+        // (BrickFile.h); their sizes add up to the chunk (prefixBytes is their sum).
+        const size_t nch = s.low.size();
+        const size_t band = size_t(s.header.levels - finer);
+        std::vector<C> details, next;
+        size_t at = 0;
+        for (size_t c = 0; c < nch; ++c) {
+            const uint64_t bytes = s.header.chunkBytes[band * nch + c];
+            if (bytes > chunk.size() - at)
+                fail<FormatError>(s.file, "brick header disagrees with the manifest");
+            details.assign(7 * s.low[c].size(), C(0));
+            try {
+                wavelet::decodeBand<C>(std::span(chunk).subspan(at, size_t(bytes)),
+                                       wavelet::BandKind::Detail,
+                                       wavelet::detailPlanes(size_t(s.header.sampleBytes)),
+                                       details);
+            } catch (const FormatError& e) {
+                fail<FormatError>(s.file, "corrupt brick: {}", e.what());
+            }
+            at += size_t(bytes);
+            wavelet::HaarPyramid<C>::inverseStep(s.low[c], d, details, next);
+            s.low[c].swap(next);
         }
-        wavelet::HaarPyramid<C>::inverseStep(s.low, d, details, next);
-        s.low.swap(next);
         if (stats) {
             std::lock_guard lock(statsMutex);
             stats->bytesRead += chunk.size();
@@ -105,19 +124,42 @@ void ProgressiveBox::Impl::assemble(const std::vector<BrickState<C>>& states) {
     volume.level = level;
     volume.sampleType = m.sampleType;
     volume.box = intersect(toLevel(box0, level), {{0, 0, 0}, m.levelDims(level)});
-    volume.data.assign(size_t(volume.box.volume()) * sampleBytes(m.sampleType), std::byte{0});
+    const int nch = m.channelCount();
+    volume.channels = nch;
+    volume.data.assign(size_t(volume.box.volume()) * size_t(nch) * sampleBytes(m.sampleType),
+                       std::byte{0});
     const Vec3i brickDims = ceilDiv(m.brickSize, int64_t{1} << level);
     const int32_t maxValue = int32_t(sampleMax(m.sampleType));
+    std::vector<C> interleaved;
     for (const auto& s : states) {
         const Vec3i origin{s.record->index.x * brickDims.x, s.record->index.y * brickDims.y,
                            s.record->index.z * brickDims.z};
         const Box3i region = intersect(volume.box, {origin, origin + brickDims});
+        const C* brick = s.low[0].data();
+        if (nch > 1) {
+            // Planar channels to interleaved samples, the colour transform undone (unclamped:
+            // copyBrickRegion clamps, as readBox does after the inverse RCT).
+            const size_t n = s.low[0].size();
+            interleaved.resize(n * size_t(nch));
+            for (size_t i = 0; i < n; ++i) {
+                C* v = interleaved.data() + i * size_t(nch);
+                int c0 = 0;
+                if (s.header.rct) {
+                    wavelet::rctInverse(s.low[0][i], s.low[1][i], s.low[2][i], v[0], v[1], v[2]);
+                    c0 = 3;
+                }
+                for (int c = c0; c < nch; ++c) v[c] = s.low[size_t(c)][i];
+            }
+            brick = interleaved.data();
+        }
         if (m.sampleType == SampleType::UInt8)
-            copyBrickRegion(s.low.data(), brickDims, origin, region,
-                            reinterpret_cast<uint8_t*>(volume.data.data()), volume.box, maxValue);
+            copyBrickRegion(brick, brickDims, origin, region,
+                            reinterpret_cast<uint8_t*>(volume.data.data()), volume.box, maxValue,
+                            nch);
         else
-            copyBrickRegion(s.low.data(), brickDims, origin, region,
-                            reinterpret_cast<uint16_t*>(volume.data.data()), volume.box, maxValue);
+            copyBrickRegion(brick, brickDims, origin, region,
+                            reinterpret_cast<uint16_t*>(volume.data.data()), volume.box, maxValue,
+                            nch);
     }
 }
 
@@ -128,11 +170,6 @@ ProgressiveBox::ProgressiveBox(const VolumeStore& store, const Box3i& box0, int 
     if (startLevel < 0 || startLevel > m.levels)
         throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
                                      store.dir().string(), startLevel, m.levels));
-    if (m.channelCount() > 1)
-        throw ValueError(fmt::format(
-            "{}: progressive refinement reads single-channel stores, this one has {} channels "
-            "(extract --channel K or convert --channel K gives one)",
-            store.dir().string(), m.channelCount()));
     mImpl->store = &store;
     mImpl->box0 = intersect(box0, m.volumeBox());
     if (m.sampleType == SampleType::UInt8)

@@ -60,3 +60,73 @@ TEST(ProgressiveBox, LossyStoreRefinesExactlyAsItDecodes) {
     pb.refineTo(0);
     EXPECT_TRUE(pb.volume().data == store.readLevel(0).data);
 }
+
+namespace {
+
+// Three interleaved channels of the blob volumes of different seeds (the last one only in the
+// lower half in z, so some bricks hold one channel only), as an io reader.
+io::MemoryReader threeChannelReader(Vec3i d, SampleType t, io::Interpretation in) {
+    const size_t sb = sampleBytes(t), n = size_t(d.product());
+    std::vector<std::vector<std::byte>> planes;
+    for (uint32_t c = 0; c < 3; ++c) planes.push_back(test::blobVolume(d, t, 40 + c));
+    std::vector<std::byte> data(n * 3 * sb);
+    for (size_t i = 0; i < n; ++i)
+        for (size_t c = 0; c < 3; ++c) {
+            const bool keep = c < 2 || int64_t(i) < d.product() / 2;
+            for (size_t b = 0; b < sb; ++b)
+                data[(i * 3 + c) * sb + b] = keep ? planes[c][i * sb + b] : std::byte{0};
+        }
+    io::VolumeInfo info;
+    info.dims = d;
+    info.sampleType = t;
+    info.format = "memory";
+    info.interpretation = in;
+    info.channels.resize(3);
+    for (int c = 0; c < 3; ++c) info.channels[size_t(c)].name = "ch" + std::to_string(c);
+    return io::MemoryReader(info, std::move(data));
+}
+
+}  // namespace
+
+// The node's TileLoader refines level by level: a 3-channel store (uint16 multichannel; 8-bit
+// RGB with and without the colour transform) refines to exactly what readBox reads at every
+// level, every channel, reading each touched brick's level-0 prefix once.
+TEST(ProgressiveBox, ThreeChannelStoresRefineToReadBoxAtEveryLevel) {
+    struct Case {
+        SampleType type;
+        io::Interpretation in;
+        ColourTransformChoice ct;
+    };
+    for (const Case& k : {Case{SampleType::UInt16, io::Interpretation::Multichannel,
+                               ColourTransformChoice::Auto},
+                          Case{SampleType::UInt8, io::Interpretation::Rgb,
+                               ColourTransformChoice::Rct},
+                          Case{SampleType::UInt8, io::Interpretation::Rgb,
+                               ColourTransformChoice::None}}) {
+        const Vec3i d{45, 38, 52};
+        TempDir tmp;
+        auto reader = threeChannelReader(d, k.type, k.in);
+        ConvertOptions opt = test::quiet(2, 3);
+        opt.colourTransform = k.ct;
+        const Manifest m = convertVolume(reader, tmp.path / "s", opt);
+        ASSERT_EQ(m.channelCount(), 3);
+        ASSERT_EQ(m.rct, k.ct == ColourTransformChoice::Rct);
+        VolumeStore store(tmp.path / "s");
+        const Box3i box{{3, 10, 7}, {40, 31, 50}};
+        ReadStats progressive;
+        ProgressiveBox pb(store, box, 3, &progressive);
+        for (int level = 3; level >= 0; --level) {
+            ASSERT_EQ(pb.level(), level);
+            const auto direct = store.readBox(level, box);
+            ASSERT_EQ(direct.channels, 3);
+            EXPECT_EQ(pb.volume().channels, 3);
+            EXPECT_EQ(pb.volume().box, direct.box) << "level " << level;
+            EXPECT_TRUE(pb.volume().data == direct.data) << "level " << level << " rct " << m.rct;
+            if (level > 0) pb.refine(&progressive);
+        }
+        uint64_t full = 0;
+        for (const auto& b : m.bricks)
+            if (!intersect(b.box, box).empty()) full += b.prefixBytes[0];
+        EXPECT_EQ(progressive.bytesRead, full);
+    }
+}
