@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include "voxwall/core/Error.h"
@@ -89,7 +90,10 @@ struct ClusterMaster::Loop {
         } else {
             st.targetLevel = clock.target();
         }
-        if (frameCount == 0) st.tf = request.job.tf;
+        if (frameCount == 0) {
+            st.tf = request.job.tf;
+            st.channels = request.job.channels;
+        }
         return st;
     }
 
@@ -245,6 +249,29 @@ RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
     j["method"] = s.method;
     j["mode"] = s.mode;
     j["tf"] = job.tf.name();
+    j["interpretation"] = mManifest.interpretation;
+    if (mManifest.channelCount() > 1) {
+        nlohmann::json ch = nlohmann::json::array();
+        std::vector<std::string> shown;
+        const bool multi = mManifest.interpretation == "multichannel";
+        for (int c = 0; c < mManifest.channelCount(); ++c) {
+            const auto& sc = mManifest.channels[size_t(c)];
+            const bool on = !multi || job.channels.shown(c);
+            ch.push_back({{"index", c},
+                          {"name", sc.name},
+                          {"colour", store::colourText(sc.colour)},
+                          {"shown", on}});
+            if (on) shown.push_back(fmt::format("{} {}", c, sc.name));
+        }
+        j["channels"] = std::move(ch);
+        if (multi) {
+            j["blend"] = render::blendName(job.channels.blend);
+            s.channels = fmt::format("multichannel: {} ({})", fmt::join(shown, ", "),
+                                     render::blendName(job.channels.blend));
+        } else {
+            s.channels = mManifest.interpretation;
+        }
+    }
     const auto window = render::windowOf(volumeInfo(mManifest), job.tf);
     j["window"] = window;
     j["scale"] = job.options.scale;
@@ -284,6 +311,7 @@ void printSummary(const RenderSummary& s, const std::string& wallName) {
         "total {:.1f} s\n",
         s.meanRenderMs, s.tileWidth, s.tileHeight, s.frames, s.frames == 1 ? "" : "s",
         s.meanFrameMs, s.totalMs / 1000);
+    if (!s.channels.empty()) fmt::print("  channels: {}\n", s.channels);
     fmt::print(
         "  wall:   {}\n  levels: {}\n  stats:  {} (and tf.json, the transfer function as "
         "ParaView JSON)\n",

@@ -38,6 +38,10 @@ nlohmann::json FrameState::toJson() const {
     if (method) j["method"] = render::methodName(*method);
     if (mode) j["mode"] = render::modeName(*mode);
     if (fallbackBudget) j["fallback_budget"] = *fallbackBudget;
+    if (channels)
+        j["channels"] = {{"visible", channels->visible},
+                         {"active", channels->active},
+                         {"blend", render::blendName(channels->blend)}};
     return j;
 }
 
@@ -61,6 +65,18 @@ FrameState FrameState::fromJson(const nlohmann::json& j) {
             if (!s.mode) throw FormatError("frame state from the front-end names an unknown mode");
         }
         if (j.contains("fallback_budget")) s.fallbackBudget = j["fallback_budget"].get<uint64_t>();
+        if (j.contains("channels")) {
+            const auto& c = j["channels"];
+            ChannelView v;
+            v.visible = c.at("visible").get<uint32_t>();
+            v.active = c.at("active").get<int>();
+            const auto blend = render::parseBlend(c.at("blend").get<std::string>());
+            if (v.visible >= (1u << ChannelView::kMaxChannels) || v.active < 0 ||
+                v.active >= ChannelView::kMaxChannels || !blend)
+                throw FormatError("frame state from the front-end has bad channel settings");
+            v.blend = *blend;
+            s.channels = v;
+        }
         return s;
     } catch (const nlohmann::json::exception& e) {
         throw FormatError(fmt::format("frame state from the front-end is malformed: {}", e.what()));

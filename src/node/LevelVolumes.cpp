@@ -2,6 +2,12 @@
 #include "voxwall/node/LevelVolumes.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "voxwall/core/Error.h"
 
 #include "voxwall/view/WallPlan.h"
 
@@ -12,6 +18,7 @@ render::VolumeInfo volumeInfo(const store::Manifest& m) {
     info.dims = m.dims;
     info.spacing = {m.spacing[0], m.spacing[1], m.spacing[2]};
     info.sampleType = m.sampleType;
+    info.channels = m.channelCount();
     uint32_t hi = 0;
     for (const auto& b : m.bricks) hi = std::max(hi, b.maxValue);
     info.valueRange = {0.0, double(hi > 0 ? hi : sampleMax(m.sampleType))};
@@ -23,6 +30,7 @@ render::LevelData levelData(store::LevelVolume&& v) {
     d.level = v.level;
     d.box = v.box;
     d.sampleType = v.sampleType;
+    d.channels = v.channels;
     d.samples = std::move(v.data);
     return d;
 }
@@ -38,6 +46,99 @@ render::EmptySpaceMap emptySpaceMap(const store::Manifest& m) {
     return map;
 }
 
+std::vector<std::array<double, 2>> channelPercentiles(const store::LevelVolume& v, double lo,
+                                                      double hi) {
+    const size_t nch = size_t(std::max(1, v.channels));
+    const size_t bins = size_t(sampleMax(v.sampleType)) + 1;
+    const size_t voxels = v.data.size() / (sampleBytes(v.sampleType) * nch);
+    std::vector<uint64_t> hist(bins * nch, 0);
+    for (size_t i = 0; i < voxels * nch; ++i) {
+        uint32_t s = 0;
+        if (v.sampleType == SampleType::UInt8) {
+            s = uint8_t(v.data[i]);
+        } else {
+            uint16_t u;
+            std::memcpy(&u, &v.data[2 * i], 2);
+            s = u;
+        }
+        ++hist[(i % nch) * bins + s];
+    }
+    std::vector<std::array<double, 2>> out(nch);
+    for (size_t c = 0; c < nch; ++c) {
+        const uint64_t* h = hist.data() + c * bins;
+        uint64_t n = 0;
+        for (size_t b = 1; b < bins; ++b) n += h[b];
+        if (n == 0) {
+            out[c] = {0, 1};
+            continue;
+        }
+        // The smallest value with at least fraction f of the non-zero samples at or below it.
+        auto at = [&](double f) {
+            const uint64_t want = std::max<uint64_t>(1, uint64_t(std::ceil(f * double(n))));
+            uint64_t sum = 0;
+            for (size_t b = 1; b < bins; ++b)
+                if ((sum += h[b]) >= want) return double(b);
+            return double(bins - 1);
+        };
+        const double a = at(lo), b = at(hi);
+        out[c] = b > a ? std::array<double, 2>{a, b} : std::array<double, 2>{0, b};
+    }
+    return out;
+}
+
+render::ChannelSettings channelSettings(const store::Manifest& m,
+                                        const std::vector<std::array<double, 2>>& windows,
+                                        const ChannelView& view,
+                                        const std::vector<ChannelWindow>& overrides) {
+    render::ChannelSettings s;
+    const auto in = render::parseInterpretation(m.interpretation);
+    VOXWALL_CHECK(in.has_value());  // the manifest's loader accepts these names only
+    s.interpretation = *in;
+    s.blend = view.blend;
+    const int nch = m.channelCount();
+    uint32_t stored = 0;
+    for (const auto& b : m.bricks) stored = std::max(stored, b.maxValue);
+    const double top = double(stored > 0 ? stored : sampleMax(m.sampleType));
+    if (s.interpretation == render::Interpretation::Rgb ||
+        s.interpretation == render::Interpretation::Rgba)
+        s.window = {0, m.sampleType == SampleType::UInt8 ? 255.0 : top};
+    if (s.interpretation != render::Interpretation::Multichannel) {
+        VOXWALL_CHECK(overrides.empty());  // the command refuses them for other stores
+        return s;
+    }
+    for (int c = 0; c < nch; ++c) {
+        const auto& sc = m.channels[size_t(c)];
+        render::ChannelStyle st;
+        st.name = sc.name;
+        st.colour = {sc.colour[0] / 255.0f, sc.colour[1] / 255.0f, sc.colour[2] / 255.0f};
+        st.tf = render::channelRamp(st.colour, sc.name);
+        std::array<double, 2> w =
+            size_t(c) < windows.size() ? windows[size_t(c)] : std::array<double, 2>{0, top};
+        for (const auto& o : overrides)
+            if (o.channel == c) w = {o.lo, o.hi};
+        st.tf.setWindow(w[0], w[1]);
+        st.visible = view.shown(c);
+        s.channels.push_back(std::move(st));
+    }
+    for (const auto& o : overrides) VOXWALL_CHECK(o.channel >= 0 && o.channel < nch);
+    return s;
+}
+
+render::ChannelSettings shownAs(render::ChannelSettings s, const ChannelView& view) {
+    s.blend = view.blend;
+    for (size_t c = 0; c < s.channels.size(); ++c) s.channels[c].visible = view.shown(int(c));
+    return s;
+}
+
+void setChannels(render::TileBackend& backend, const render::ChannelSettings& s,
+                 const std::filesystem::path& storeDir) {
+    try {
+        backend.setChannels(s);
+    } catch (const ValueError& e) {
+        throw ValueError(fmt::format("{}: {}", storeDir.string(), e.what()));
+    }
+}
+
 int FallbackVolume::levelFor(const store::Manifest& m, uint64_t voxelBudget, uint64_t byteBudget) {
     const uint64_t byByte = byteBudget / m.voxelBytes();  // C samples per voxel
     return view::levelForBudget(m.dims, std::min(voxelBudget, byByte), m.levels);
@@ -50,6 +151,7 @@ FallbackVolume::FallbackVolume(const store::VolumeStore& store, render::TileBack
                                        {.maxEdge = backend.maxVolumeEdge()});
     mWarnings = std::move(r.warnings);
     mTimes.loadMs = r.ms;
+    if (m.channelCount() > 1) mPercentiles = channelPercentiles(r.volume, 0.005, 0.995);
     mVolume = backend.upload(levelData(std::move(r.volume)), &mTimes.uploadMs);
 }
 

@@ -171,6 +171,13 @@ struct NodeRenderer::Impl {
             loadFallback(setup.options);
             changed = true;
         }
+        if (state.channels && *state.channels != setup.channels) {
+            const bool shown = state.channels->visible != setup.channels.visible ||
+                               state.channels->blend != setup.channels.blend;
+            setup.channels = *state.channels;
+            setChannels(*backend, shownAs(backend->channels(), setup.channels), store.dir());
+            changed = changed || shown;
+        }
         return changed;
     }
 
@@ -271,9 +278,18 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
     : mImpl(std::make_unique<Impl>(store, setup.renderer, platform)), mSetup(std::move(setup)) {
     auto& m = *mImpl;
     m.backend->setTransferFunction(mSetup.tf);
-    m.backend->setEmptySpaceMap(
-        std::make_shared<render::EmptySpaceMap>(emptySpaceMap(store.manifest())));
+    const auto& manifest = store.manifest();
+    // The channels before the fallback loads: a backend that cannot draw them says so at once;
+    // then the windows of a multichannel store from the fallback's samples.
+    setChannels(*m.backend, channelSettings(manifest, {}, mSetup.channels, mSetup.channelWindows),
+                store.dir());
+    m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(emptySpaceMap(manifest)));
     m.loadFallback(mSetup.options);
+    if (manifest.channelCount() > 1)
+        setChannels(*m.backend,
+                    channelSettings(manifest, m.fallback->percentiles(), mSetup.channels,
+                                    mSetup.channelWindows),
+                    store.dir());
     m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch, mSetup.options.loadThreads);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {

@@ -22,6 +22,8 @@ NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
     s.tf = job.tf;
     s.tiles = std::move(tiles);
     s.renderer = job.renderer;
+    s.channels = job.channels;
+    s.channelWindows = job.channelWindows;
     return s;
 }
 

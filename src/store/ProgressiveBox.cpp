@@ -98,10 +98,9 @@ void ProgressiveBox::Impl::step(std::vector<BrickState<C>>& states, ReadStats* s
                 fail<FormatError>(s.file, "brick header disagrees with the manifest");
             details.assign(7 * s.low[c].size(), C(0));
             try {
-                wavelet::decodeBand<C>(std::span(chunk).subspan(at, size_t(bytes)),
-                                       wavelet::BandKind::Detail,
-                                       wavelet::detailPlanes(size_t(s.header.sampleBytes)),
-                                       details);
+                wavelet::decodeBand<C>(
+                    std::span(chunk).subspan(at, size_t(bytes)), wavelet::BandKind::Detail,
+                    wavelet::detailPlanes(size_t(s.header.sampleBytes)), details);
             } catch (const FormatError& e) {
                 fail<FormatError>(s.file, "corrupt brick: {}", e.what());
             }

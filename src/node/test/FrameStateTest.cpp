@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "voxwall/core/Error.h"
 
 using namespace voxwall;
@@ -58,4 +60,29 @@ TEST(FrameState, MethodAndModeTravelOnlyWhenSet) {
     auto j = s.toJson();
     j["mode"] = "volume";
     EXPECT_THROW(FrameState::fromJson(j), FormatError);
+}
+
+TEST(FrameState, ChannelSettingsTravelWhenSetAndAreBounded) {
+    FrameState s;
+    s.channels = ChannelView{0b101, 2, render::ChannelBlend::Max};
+    const FrameState r = FrameState::parse(s.serialize());
+    ASSERT_TRUE(r.channels);
+    EXPECT_EQ(*r.channels, *s.channels);
+    EXPECT_TRUE(r.channels->shown(0));
+    EXPECT_FALSE(r.channels->shown(1));
+    EXPECT_TRUE(r.channels->shown(2));
+    EXPECT_FALSE(r.channels->shown(16));
+    EXPECT_FALSE(FrameState::parse(FrameState{}.serialize()).channels);
+    for (auto edit : std::vector<std::function<void(nlohmann::json&)>>{
+             [](nlohmann::json& j) { j["channels"]["visible"] = 1 << 16; },
+             [](nlohmann::json& j) { j["channels"]["visible"] = -1; },
+             [](nlohmann::json& j) { j["channels"]["active"] = 16; },
+             [](nlohmann::json& j) { j["channels"]["active"] = -1; },
+             [](nlohmann::json& j) { j["channels"]["blend"] = "over"; },
+             [](nlohmann::json& j) { j["channels"].erase("blend"); },
+             [](nlohmann::json& j) { j["channels"] = "all"; }}) {
+        auto j = s.toJson();
+        edit(j);
+        EXPECT_THROW(FrameState::fromJson(j), FormatError) << j.dump();
+    }
 }

@@ -97,12 +97,10 @@ TEST(ProgressiveBox, ThreeChannelStoresRefineToReadBoxAtEveryLevel) {
         io::Interpretation in;
         ColourTransformChoice ct;
     };
-    for (const Case& k : {Case{SampleType::UInt16, io::Interpretation::Multichannel,
-                               ColourTransformChoice::Auto},
-                          Case{SampleType::UInt8, io::Interpretation::Rgb,
-                               ColourTransformChoice::Rct},
-                          Case{SampleType::UInt8, io::Interpretation::Rgb,
-                               ColourTransformChoice::None}}) {
+    for (const Case& k :
+         {Case{SampleType::UInt16, io::Interpretation::Multichannel, ColourTransformChoice::Auto},
+          Case{SampleType::UInt8, io::Interpretation::Rgb, ColourTransformChoice::Rct},
+          Case{SampleType::UInt8, io::Interpretation::Rgb, ColourTransformChoice::None}}) {
         const Vec3i d{45, 38, 52};
         TempDir tmp;
         auto reader = threeChannelReader(d, k.type, k.in);

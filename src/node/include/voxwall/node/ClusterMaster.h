@@ -27,6 +27,9 @@ struct RenderSummary {
     double meanRenderMs = 0, meanFrameMs = 0, totalMs = 0;
     int tileWidth = 0, tileHeight = 0;  ///< of the first tile drawn
     std::string method, mode, renderer, gl;
+    /// The store's interpretation and the channels shown, e.g. "multichannel: 0 dapi, 1 gfp
+    /// (additive)" or "rgb"; empty for a grey store.
+    std::string channels;
     std::filesystem::path wallPng, levelsPng, statsJson, framesDir, tilesDir;
 };
 

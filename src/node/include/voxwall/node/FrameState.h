@@ -17,11 +17,32 @@
 
 #include <nlohmann/json.hpp>
 
+#include "voxwall/render/Channels.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TransferFunction.h"
 #include "voxwall/view/ViewParams.h"
 
 namespace voxwall::node {
+
+/// Which channels of a multichannel volume are shown and how they combine (render/Channels.h),
+/// the same on every node. Channel c is shown if bit c of `visible` is set (C <= 16); `active`
+/// is the channel the viewer's keys act on (the HUD marks it). Rgb/rgba volumes show every
+/// channel; grey ones ignore this.
+struct ChannelView {
+    static constexpr int kMaxChannels = 16;
+    uint32_t visible = 0xffff;
+    int active = 0;
+    render::ChannelBlend blend = render::ChannelBlend::Additive;
+    bool shown(int c) const { return c >= 0 && c < kMaxChannels && ((visible >> c) & 1u) != 0; }
+    bool operator==(const ChannelView&) const = default;
+};
+
+/// --channel-window K:LO,HI: channel K's window in stored values, instead of its default.
+struct ChannelWindow {
+    int channel = 0;
+    double lo = 0, hi = 1;
+    bool operator==(const ChannelWindow&) const = default;
+};
 
 struct FrameState {
     int64_t frame = 0;
@@ -38,6 +59,8 @@ struct FrameState {
     /// Set when it changes: the fallback texture's voxel budget (the viewer makes it coarser
     /// until a fallback frame of the whole wall meets --min-fps).
     std::optional<uint64_t> fallbackBudget;
+    /// Set when it changes (viewer keys 1-9, C, B): the channels shown, the active one, the blend.
+    std::optional<ChannelView> channels;
 
     nlohmann::json toJson() const;
     /// FormatError if a key is missing or malformed (a version mismatch between nodes).

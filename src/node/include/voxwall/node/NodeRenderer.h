@@ -52,6 +52,10 @@ struct NodeSetup {
     uint64_t cacheBytes = 0;    ///< BrickCache of decoded bricks on this node (0: none)
     bool prefetch = false;      ///< prefetch each tile's hull into the cache while idle
     render::Renderer renderer = render::Renderer::Auto;  ///< what draws the tiles on this node
+    /// The channels shown (FrameState::channels changes it) and per-channel windows over the
+    /// defaults (node/LevelVolumes.h channelSettings); grey stores ignore both.
+    ChannelView channels;
+    std::vector<ChannelWindow> channelWindows;
 };
 
 /// What a node's loads read so far (cumulative) and its cache, for HUDs and logs.

@@ -37,6 +37,8 @@ struct RenderJob {
     render::Renderer renderer =
         render::Renderer::Auto;  ///< per node (auto: GL on a hardware device)
     bool writeTiles = true;      ///< tile_<col>_<row>.png (the mosaics are always written)
+    ChannelView channels;        ///< --channels, --blend (multichannel stores)
+    std::vector<ChannelWindow> channelWindows;  ///< --channel-window
 };
 
 /// The render nodes' windows (`voxwall view` on a cluster; `render` opens none).

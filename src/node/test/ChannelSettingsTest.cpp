@@ -1,0 +1,150 @@
+// ChannelSettingsTest.cpp — how a store's channels are shown by default (issue 14): the
+// manifest's interpretation, names and colours, percentile windows of the fallback, rgb windows,
+// the frame's visible mask and blend, per-channel windows; and the node engine's one check.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "voxwall/core/Error.h"
+#include "voxwall/io/MemoryReader.h"
+#include "voxwall/node/LevelVolumes.h"
+#include "voxwall/node/NodeRenderer.h"
+#include "voxwall/store/Converter.h"
+#include "voxwall/test/TestData.h"
+
+using namespace voxwall;
+using namespace voxwall::node;
+
+namespace {
+
+// A C-channel store: channel c of voxel i is (c + 1) * 10 inside a centred cube, 0 outside.
+std::filesystem::path channelStore(const test::TempDir& dir, io::Interpretation in, int nch,
+                                   SampleType t = SampleType::UInt8) {
+    const Vec3i d{24, 20, 16};
+    const size_t sb = sampleBytes(t);
+    std::vector<std::byte> data(size_t(d.product()) * size_t(nch) * sb);
+    for (int64_t z = 0; z < d.z; ++z)
+        for (int64_t y = 0; y < d.y; ++y)
+            for (int64_t x = 0; x < d.x; ++x) {
+                const bool inside = x >= 6 && x < 18 && y >= 5 && y < 15 && z >= 4 && z < 12;
+                for (int c = 0; c < nch; ++c) {
+                    const size_t i = (size_t((z * d.y + y) * d.x + x) * size_t(nch) + size_t(c));
+                    const uint16_t v = inside ? uint16_t((c + 1) * 10) : 0;
+                    std::memcpy(&data[i * sb], &v, sb);  // little-endian: low byte first
+                }
+            }
+    io::VolumeInfo info;
+    info.dims = d;
+    info.sampleType = t;
+    info.format = "memory";
+    info.interpretation = in;
+    info.channels = io::defaultChannels(nch, in);
+    if (in == io::Interpretation::Multichannel) {
+        info.channels[0] = {"dapi", {0, 255, 0}};
+        info.channels[1] = {"gfp", {255, 0, 255}};
+    }
+    io::MemoryReader reader(info, std::move(data));
+    store::ConvertOptions o;
+    o.depth = 1;
+    o.levels = 2;
+    o.quiet = true;
+    const auto out = dir.path / "c.store";
+    store::convertVolume(reader, out, o);
+    return out;
+}
+
+}  // namespace
+
+TEST(ChannelSettings, MultichannelDefaultsComeFromTheManifestAndTheFallback) {
+    test::TempDir dir;
+    store::VolumeStore s(channelStore(dir, io::Interpretation::Multichannel, 2));
+    const auto& m = s.manifest();
+    EXPECT_EQ(volumeInfo(m).channels, 2);
+    EXPECT_EQ(levelData(s.readLevel(1)).channels, 2);
+    // The cube is 10 in channel 0 and 20 in channel 1 everywhere it is non-zero: the
+    // percentiles coincide, so the window is [0, value].
+    const auto pct = channelPercentiles(s.readLevel(0), 0.005, 0.995);
+    ASSERT_EQ(pct.size(), 2u);
+    EXPECT_EQ(pct[0], (std::array<double, 2>{0, 10}));
+    EXPECT_EQ(pct[1], (std::array<double, 2>{0, 20}));
+
+    ChannelView view;
+    view.visible = 0b10;
+    view.blend = render::ChannelBlend::Max;
+    const auto cs = channelSettings(m, pct, view, {{1, 5, 50}});
+    EXPECT_EQ(cs.interpretation, render::Interpretation::Multichannel);
+    EXPECT_EQ(cs.blend, render::ChannelBlend::Max);
+    ASSERT_EQ(cs.channels.size(), 2u);
+    EXPECT_EQ(cs.channels[0].name, "dapi");
+    EXPECT_EQ(cs.channels[0].colour, (std::array<float, 3>{0, 1, 0}));
+    EXPECT_EQ(cs.channels[1].colour, (std::array<float, 3>{1, 0, 1}));
+    EXPECT_FALSE(cs.channels[0].visible);
+    EXPECT_TRUE(cs.channels[1].visible);
+    EXPECT_EQ(cs.channels[0].tf.window(), (std::array<double, 2>{0, 10}));
+    EXPECT_EQ(cs.channels[1].tf.window(), (std::array<double, 2>{5, 50}));  // the override
+    // The ramp: black and transparent at the window's bottom, the colour opaque at its top.
+    EXPECT_EQ(cs.channels[1].tf.lut().back(), (std::array<float, 4>{1, 0, 1, 1}));
+    EXPECT_EQ(cs.channels[1].tf.lut().front(), (std::array<float, 4>{0, 0, 0, 0}));
+
+    const auto all = shownAs(cs, ChannelView{});
+    EXPECT_TRUE(all.channels[0].visible && all.channels[1].visible);
+    EXPECT_EQ(all.blend, render::ChannelBlend::Additive);
+    // No fallback windows: the stored range.
+    EXPECT_EQ(channelSettings(m, {}, {}, {}).channels[0].tf.window(),
+              (std::array<double, 2>{0, 20}));
+}
+
+TEST(ChannelSettings, PercentilesIgnoreTheZeroBackground) {
+    store::LevelVolume v;
+    v.box = {{0, 0, 0}, {1000, 1, 2}};
+    v.channels = 1;
+    v.sampleType = SampleType::UInt16;
+    v.data.resize(2000 * 2);
+    for (uint16_t i = 0; i < 1000; ++i) std::memcpy(&v.data[2 * i], &i, 2);  // 0..999, then 0s
+    const auto p = channelPercentiles(v, 0.005, 0.995);
+    ASSERT_EQ(p.size(), 1u);
+    // 999 non-zero samples 1..999: the 0.5 % point is 5, the 99.5 % point 995.
+    EXPECT_EQ(p[0], (std::array<double, 2>{5, 995}));
+    std::fill(v.data.begin(), v.data.end(), std::byte{0});
+    EXPECT_EQ(channelPercentiles(v, 0.005, 0.995)[0], (std::array<double, 2>{0, 1}));
+}
+
+TEST(ChannelSettings, RgbWindowIsTheSampleRangeForEightBits) {
+    test::TempDir dir;
+    const store::Manifest m = store::Manifest::load(channelStore(dir, io::Interpretation::Rgb, 3));
+    const auto cs = channelSettings(m, {}, {}, {});
+    EXPECT_EQ(cs.interpretation, render::Interpretation::Rgb);
+    EXPECT_EQ(cs.window, (std::array<double, 2>{0, 255}));
+    EXPECT_TRUE(cs.channels.empty());
+    // A grey store: Grey, as before.
+    test::TempDir g;
+    const auto grey = store::Manifest::load(test::syntheticStore(g, {16, 16, 16}, 1, 1));
+    EXPECT_EQ(channelSettings(grey, {}, {}, {}).interpretation, render::Interpretation::Grey);
+}
+
+// The node engine is where render, view and mpirun open the store for drawing: a backend that
+// does not draw a store's channels is refused there, in one line naming the store, before the
+// fallback loads; a backend that does takes the manifest's settings.
+TEST(ChannelSettings, TheNodeEngineChecksTheChannelsOnceWhereItOpensTheStore) {
+    test::TempDir dir;
+    const auto path = channelStore(dir, io::Interpretation::Multichannel, 2);
+    store::VolumeStore s(path);
+    NodeSetup setup;
+    setup.wall = test::gridWall(1, 1, 32, 32, 1);
+    setup.tiles = {0};
+    setup.renderer = render::Renderer::Cpu;
+    setup.channels.visible = 0b01;
+    try {
+        NodeRenderer node(s, setup, render::GlPlatform::Auto);
+        // The backend draws multichannel volumes: the frame's channel settings reach it.
+        FrameState st;
+        st.waitForLoads = true;
+        st.channels = ChannelView{0b11, 1, render::ChannelBlend::Max};
+        EXPECT_EQ(node.renderFrame(st).size(), 1u);
+        EXPECT_EQ(node.setup().channels, *st.channels);
+    } catch (const ValueError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find(path.string()), std::string::npos) << what;
+        EXPECT_NE(what.find("multichannel"), std::string::npos) << what;
+    }
+}
