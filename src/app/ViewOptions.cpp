@@ -91,6 +91,96 @@ uint64_t parseVoxelCount(const std::string& option, const std::string& text) {
     return std::stoull(digits) * unit;
 }
 
+namespace {
+
+/// "K:LO,HI" -> a channel window; nullopt unless K is 0..15 and LO < HI are finite.
+std::optional<node::ChannelWindow> parseChannelWindow(const std::string& text) {
+    const auto colon = text.find(':');
+    if (colon == std::string::npos || colon == 0) return std::nullopt;
+    int k = 0;
+    if (!CLI::detail::lexical_cast(text.substr(0, colon), k) || k < 0 || k > 15)
+        return std::nullopt;
+    const std::string range = text.substr(colon + 1);
+    const auto comma = range.find(',');
+    double lo = 0, hi = 0;
+    if (comma == std::string::npos || !CLI::detail::lexical_cast(range.substr(0, comma), lo) ||
+        !CLI::detail::lexical_cast(range.substr(comma + 1), hi) || !std::isfinite(lo) ||
+        !std::isfinite(hi) || !(lo < hi))
+        return std::nullopt;
+    return node::ChannelWindow{k, lo, hi};
+}
+
+}  // namespace
+
+void addChannelOptions(CLI::App* sub, ChannelCli& c) {
+    sub->add_option("--channels", c.shown,
+                    "Channels of a multichannel store to show: K[,K...] (0-based; default all)")
+        ->delimiter(',')
+        ->check(CLI::Range(0, 15));
+    const std::map<std::string, render::ChannelBlend> blends{
+        {"additive", render::ChannelBlend::Additive}, {"max", render::ChannelBlend::Max}};
+    sub->add_option("--blend", c.blend,
+                    "How a multichannel store's channels combine: additive (default) or max")
+        ->transform(CLI::CheckedTransformer(blends, CLI::ignore_case));
+    sub->add_option("--channel-window", c.windows,
+                    "K:LO,HI: channel K's window in stored values (default: its 0.5-99.5 % "
+                    "percentiles); repeatable")
+        ->check(CLI::Validator(
+            [](std::string& text) -> std::string {
+                return parseChannelWindow(text)
+                           ? std::string()
+                           : fmt::format("'{}' is not K:LO,HI (K in 0..15, LO < HI)", text);
+            },
+            "K:LO,HI", ""));
+}
+
+ChannelChoice resolveChannels(const ChannelCli& c, const view::ViewParams& view,
+                              const store::Manifest& m, const std::string& storeDir) {
+    ChannelChoice out;
+    const int nch = m.channelCount();
+    const bool multi = m.interpretation == "multichannel";
+    std::vector<int> shown = c.shown;
+    std::string from = "--channels";
+    if (shown.empty() && view.channels) {
+        shown = *view.channels;
+        from = "the view file's \"channels\"";
+    }
+    auto refuse = [&](const std::string& option) {
+        throw ValueError(fmt::format(
+            "{}: {} picks channels of a multichannel store; this store is {} ({} channel{})",
+            storeDir, option, m.interpretation, nch, nch == 1 ? "" : "s"));
+    };
+    if (!shown.empty()) {
+        if (!multi) refuse(from);
+        out.view.visible = 0;
+        for (int k : shown) {
+            if (k >= nch)
+                throw ValueError(
+                    fmt::format("{}: {}: channel {} is not in the store (channels "
+                                "0..{})",
+                                storeDir, from, k, nch - 1));
+            out.view.visible |= 1u << k;
+        }
+        out.view.active = shown.front();
+    }
+    if (c.blend)
+        out.view.blend = *c.blend;
+    else if (view.blend)
+        out.view.blend = *render::parseBlend(*view.blend);  // checked by ViewParams
+    for (const auto& text : c.windows) {
+        const auto w = parseChannelWindow(text);
+        VOXWALL_CHECK(w.has_value());  // the option's validator
+        if (!multi) refuse("--channel-window");
+        if (w->channel >= nch)
+            throw ValueError(
+                fmt::format("{}: --channel-window: channel {} is not in the store "
+                            "(channels 0..{})",
+                            storeDir, w->channel, nch - 1));
+        out.windows.push_back(*w);
+    }
+    return out;
+}
+
 view::PlanOptions resolvePlanOptions(const ViewCli& c) {
     view::PlanOptions o;
     if (!c.budget.empty()) o.budget = parseVoxelCount("--budget", c.budget);

@@ -9,10 +9,14 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
+#include "voxwall/node/FrameState.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TileBackend.h"
+#include "voxwall/store/Manifest.h"
 #include "voxwall/view/ViewParams.h"
 #include "voxwall/view/WallPlan.h"
 #include "voxwall/wall/Wall.h"
@@ -43,6 +47,24 @@ void addRendererOption(CLI::App* sub, render::Renderer& renderer);
 /// --method slice|raycast and --mode composite|mip|iso (CLI11 checks the names).
 void addMethodModeOptions(CLI::App* sub, render::RenderParams& params,
                           const std::string& methodHelp, const std::string& modeHelp);
+
+/// --channels, --blend, --channel-window: which channels of a multichannel store are shown.
+struct ChannelCli {
+    std::vector<int> shown;                     ///< --channels K[,K...] (empty: not given)
+    std::optional<render::ChannelBlend> blend;  ///< --blend additive|max
+    std::vector<std::string> windows;           ///< --channel-window K:LO,HI ...
+};
+/// Registers the options (CLI11 checks the syntax and the ranges 0..15).
+void addChannelOptions(CLI::App* sub, ChannelCli& cli);
+struct ChannelChoice {
+    node::ChannelView view;
+    std::vector<node::ChannelWindow> windows;
+};
+/// The flags over the --view file's "channels" and "blend", checked once against the store:
+/// --channels and --channel-window name channels of a multichannel store (ValueError naming the
+/// option and the store otherwise).
+ChannelChoice resolveChannels(const ChannelCli& cli, const view::ViewParams& view,
+                              const store::Manifest& m, const std::string& storeDir);
 
 /// "16777216", "16M", "4k", "1G" -> voxels; ValueError naming option otherwise.
 uint64_t parseVoxelCount(const std::string& option, const std::string& text);

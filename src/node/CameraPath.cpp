@@ -20,6 +20,11 @@ T lerp(const T& a, const T& b, double t) {
 view::ViewParams overlay(const view::ViewParams& base, const nlohmann::json& over,
                          const std::string& where) {
     if (!over.is_object()) throw FormatError(fmt::format("{}: a view must be an object", where));
+    if (over.contains("channels") || over.contains("blend"))
+        throw FormatError(
+            fmt::format("{}: channels and blend are set for the whole path "
+                        "(--channels, --blend or the --view file), not per view",
+                        where));
     nlohmann::json j = base.toJson();
     for (const auto& [k, v] : over.items()) j[k] = v;
     return view::ViewParams::fromJson(j, where);

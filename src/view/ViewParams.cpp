@@ -35,6 +35,17 @@ void ViewParams::validate(const std::string& where) const {
     if (eye && (!finite(*eye) || !(eye->z > 0)))
         throw ValueError(
             fmt::format("{}: the eye must be in front of the wall (z > 0 metres)", where));
+    if (channels) {
+        for (size_t i = 0; i < channels->size(); ++i)
+            if ((*channels)[i] < 0 || (*channels)[i] > 15 ||
+                (i > 0 && (*channels)[i] <= (*channels)[i - 1]))
+                throw ValueError(fmt::format(
+                    "{}: channels must be ascending channel numbers 0..15 without repeats", where));
+        if (channels->empty())
+            throw ValueError(fmt::format("{}: channels must name at least one channel", where));
+    }
+    if (blend && *blend != "additive" && *blend != "max")
+        throw ValueError(fmt::format("{}: blend must be \"additive\" or \"max\"", where));
 }
 
 json ViewParams::toJson() const {
@@ -46,13 +57,15 @@ json ViewParams::toJson() const {
     j["scale"] = {scale.x, scale.y, scale.z};
     j["pan"] = {pan.x, pan.y, pan.z};
     if (eye) j["eye"] = {eye->x, eye->y, eye->z};
+    if (channels) j["channels"] = *channels;
+    if (blend) j["blend"] = *blend;
     return j;
 }
 
 ViewParams ViewParams::fromJson(const json& j, const fs::path& where) {
     if (!j.is_object()) fail<FormatError>(where, "a view file must be a JSON object");
-    static const std::set<std::string> known = {"format", "projection", "rotate", "zoom",
-                                                "scale",  "pan",        "eye"};
+    static const std::set<std::string> known = {"format", "projection", "rotate",   "zoom", "scale",
+                                                "pan",    "eye",        "channels", "blend"};
     for (auto it = j.begin(); it != j.end(); ++it)
         if (!known.count(it.key())) fail<FormatError>(where, "unknown key '{}'", it.key());
     auto vec = [&](const char* key, size_t minSize, size_t maxSize) {
@@ -85,6 +98,17 @@ ViewParams ViewParams::fromJson(const json& j, const fs::path& where) {
     if (j.contains("zoom")) {
         if (!j["zoom"].is_number()) fail<FormatError>(where, "'zoom' must be a number");
         p.zoom = j["zoom"].get<double>();
+    }
+    if (j.contains("channels")) {
+        const json& a = j["channels"];
+        bool ok = a.is_array() && a.size() <= 16;
+        for (size_t i = 0; ok && i < a.size(); ++i) ok = a[i].is_number_integer();
+        if (!ok) fail<FormatError>(where, "'channels' must be a list of channel numbers");
+        p.channels = a.get<std::vector<int>>();
+    }
+    if (j.contains("blend")) {
+        if (!j["blend"].is_string()) fail<FormatError>(where, "'blend' must be a string");
+        p.blend = j["blend"].get<std::string>();
     }
     try {
         p.validate(where.string());

@@ -19,7 +19,8 @@ namespace voxwall::viewer::hud {
 constexpr render::Rgba8 kText{235, 235, 235, 255};
 constexpr render::Rgba8 kDim{150, 150, 160, 255};
 constexpr render::Rgba8 kLoading{250, 200, 60, 255};
-inline const char* kHelp = "DRAG: ROTATE  RIGHT-DRAG: PAN  WHEEL: ZOOM  T M O L H S R Q";
+inline const char* kHelp =
+    "DRAG: ROTATE  RIGHT-DRAG: PAN  WHEEL: ZOOM  T M O L H S R Q  CHANNELS: 1-9 C V B";
 
 inline std::string upper(std::string s) {
     for (auto& c : s) c = char(std::toupper(static_cast<unsigned char>(c)));
@@ -68,6 +69,14 @@ inline void box(render::Image& img, const std::vector<std::string>& lines, int s
     img.fillRect(0, 0, w + 8 * scale, int(lines.size()) * lh + 6 * scale, {16, 16, 20, 255});
     for (size_t i = 0; i < lines.size(); ++i)
         render::drawBitmapText(img, 4 * scale, 4 * scale + int(i) * lh, lines[i], kText, scale);
+}
+
+/// A square of `colour` in line `line` of box(), after its first two characters (which a
+/// channel line leaves blank for it).
+inline void swatch(render::Image& img, size_t line, render::Rgba8 colour, int scale) {
+    const int h = render::bitmapTextHeight(scale);
+    const int x = 4 * scale + render::bitmapTextWidth("> ", scale);
+    img.fillRect(x, 4 * scale + int(line) * lineHeight(scale), h, h, colour);
 }
 
 /// The window's picture: the wall (wallH rows; the level overlay's picture adds its legend

@@ -195,19 +195,52 @@ void Interaction::onKey(char key, double nowMs, int frame, Changes& c) {
         case 'q':
             quit = true;
             break;
+        case 'c':
+            if (channelCount <= 0) return;
+            channels.active = (channels.active + 1) % channelCount;
+            c.channels = true;
+            break;
+        case 'v':
+            if (channelCount <= 0) return;
+            channels.visible ^= 1u << channels.active;
+            c.channels = true;
+            break;
+        case 'b':
+            if (channelCount <= 0) return;
+            channels.blend = channels.blend == render::ChannelBlend::Additive
+                                 ? render::ChannelBlend::Max
+                                 : render::ChannelBlend::Additive;
+            c.channels = true;
+            break;
         default:
+            if (key >= '1' && key <= '9' && key - '1' < channelCount) {
+                const int k = key - '1';
+                channels.visible ^= 1u << k;
+                channels.active = k;
+                c.channels = true;
+                break;
+            }
             return;
     }
     c.key = true;
 }
 
 nlohmann::json Interaction::keyState(char key) const {
-    return {{"key", std::string(1, key)},
-            {"tf", tfName()},
-            {"method", render::methodName(params.method)},
-            {"mode", render::modeName(params.mode)},
-            {"overlay", levelOverlay},
-            {"hud", hud}};
+    nlohmann::json j{{"key", std::string(1, key)},
+                     {"tf", tfName()},
+                     {"method", render::methodName(params.method)},
+                     {"mode", render::modeName(params.mode)},
+                     {"overlay", levelOverlay},
+                     {"hud", hud}};
+    if (channelCount > 0) {
+        nlohmann::json shown = nlohmann::json::array();
+        for (int k = 0; k < channelCount; ++k)
+            if (channels.shown(k)) shown.push_back(k);
+        j["channels"] = std::move(shown);
+        j["active"] = channels.active;
+        j["blend"] = render::blendName(channels.blend);
+    }
+    return j;
 }
 
 }  // namespace voxwall::viewer

@@ -67,6 +67,8 @@ struct Viewer::Local {
         setup.cacheBytes = o.cacheBytes;
         setup.prefetch = o.prefetch;
         setup.renderer = o.renderer;
+        setup.channels = o.channels;
+        setup.channelWindows = o.channelWindows;
         node = std::make_unique<node::NodeRenderer>(store, std::move(setup), o.platform);
         transport = std::make_unique<node::LocalTransport>(*node);
         info.ranks = 1;
@@ -121,7 +123,7 @@ struct Viewer::Impl {
 
     // Frames sent.
     int64_t frameNo = 0;
-    bool tfDirty = true, paramsDirty = true;
+    bool tfDirty = true, paramsDirty = true, channelsDirty = true;
     std::optional<uint64_t> fallbackBudget;  ///< to send (calibration)
     /// What the last frame sent: the same again (and nothing else changed) is a heartbeat.
     struct SentFrame {
@@ -156,6 +158,8 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const st
       clock(i.fallbackLevel, o.refineMs),
       mosaic(o.wall, tileScale, mosaicWidth) {
     checkOptions(o);
+    if (manifest.interpretation == "multichannel") in.channelCount = manifest.channelCount();
+    in.channels = o.channels;
     // Bad scripts and log paths fail before a window opens.
     if (!o.script.empty()) script = InputScript::load(o.script);
     log.open(o.log);
@@ -202,11 +206,12 @@ node::NodeReport Viewer::Impl::sendFrame(node::FrameState st, double* ms) {
         st.mode = in.params.mode;
     }
     st.fallbackBudget = fallbackBudget;
+    if (channelsDirty) st.channels = in.channels;
     const Stopwatch frameTime;
     const node::NodeReport report = transport.runFrame(st);
     node::FrameTiles got = transport.collectTiles();
     *ms = frameTime.ms();
-    tfDirty = paramsDirty = false;
+    tfDirty = paramsDirty = channelsDirty = false;
     fallbackBudget.reset();
     // Prefetch finished on some node since the last frame: what it read.
     const store::ReadStats pre = got.nodes.prefetch - nodes.prefetch;
@@ -262,6 +267,7 @@ void Viewer::Impl::handle(const InputEvent& e, double now) {
     }
     if (c.tf) tfDirty = true;
     if (c.params) paramsDirty = true;
+    if (c.channels) channelsDirty = composeDirty = true;
     if (c.display) composeDirty = true;
     if (c.key) log.write("key", in.keyState(e.key));
 }
@@ -283,7 +289,7 @@ bool Viewer::Impl::frame(double now) {
     st.interacting = in.interacting;
     st.targetLevel = clock.target();
     const SentFrame key{st.view, st.interacting, st.targetLevel};
-    const bool same = !tfDirty && !paramsDirty && key == lastKey;
+    const bool same = !tfDirty && !paramsDirty && !channelsDirty && key == lastKey;
     // At rest (nothing changed, the clock has nothing to step): heartbeats only.
     if (same && (in.interacting || clock.refined()) && now - lastFrameMs < kHeartbeatMs)
         return false;
@@ -385,6 +391,26 @@ void Viewer::Impl::drawHud(render::Image& img) {
     lines.push_back(fmt::format("CACHE {} / {}  PREFETCH {}", hud::megabytes(nodes.cacheBytes),
                                 hud::megabytes(nodes.cacheLimit),
                                 hud::megabytes(nodes.prefetch.bytesRead)));
+    // A colour or multichannel store: its channels, a swatch of each channel's colour, which
+    // are shown, and the active one (>), as keys 1-9, C, V, B change them.
+    std::vector<std::pair<size_t, render::Rgba8>> swatches;
+    if (manifest.channelCount() > 1) {
+        const bool multi = in.channelCount > 0;
+        lines.push_back(
+            hud::upper(multi ? fmt::format("{} CHANNELS  BLEND {}", manifest.channelCount(),
+                                           render::blendName(in.channels.blend))
+                             : fmt::format("{} ({} CHANNELS)", manifest.interpretation,
+                                           manifest.channelCount())));
+        for (int k = 0; multi && k < manifest.channelCount(); ++k) {
+            const auto& ch = manifest.channels[size_t(k)];
+            swatches.emplace_back(lines.size(),
+                                  render::Rgba8{ch.colour[0], ch.colour[1], ch.colour[2], 255});
+            lines.push_back(hud::upper(
+                fmt::format("{}   {}{} {} {}", k == in.channels.active ? '>' : ' ',
+                            k < 9 ? fmt::format("{} ", k + 1) : std::string("  "), ch.name,
+                            store::colourText(ch.colour), in.channels.shown(k) ? "ON" : "OFF")));
+        }
+    }
     if (!in.levelOverlay) {  // the overlay labels every tile already
         const double k = mosaic.factor();
         const bool loadingNow = !in.interacting && !clock.refined();
@@ -410,6 +436,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
         }
     }
     hud::box(img, lines, sc);
+    for (const auto& [line, colour] : swatches) hud::swatch(img, line, colour, sc);
 }
 
 void Viewer::Impl::compose() {

@@ -35,6 +35,7 @@ struct RenderCli {
     int repeat = 1;
     double refineMs = 250;   // cluster: --refine-ms
     std::string cameraPath;  // cluster: --camera-path
+    ChannelCli channels;     // --channels, --blend, --channel-window
 };
 
 /// How the tiles are drawn: method, mode, sampling, scale, fallback, the tiles picked.
@@ -103,11 +104,14 @@ render::TransferFunction transferFunction(const RenderCli& c) {
     return tf;
 }
 
-/// What needs the store's manifest: --texture-mb caps the plan's budget, --iso in stored values.
+/// What needs the store's manifest: --texture-mb caps the plan's budget, --iso in stored values,
+/// the channels shown.
 void applyManifest(const RenderCli& c, const store::Manifest& manifest, node::RenderJob& job) {
     // --texture-mb: a byte budget per texture; an 8-bit texture holds twice the voxels of a
     // 16-bit one, and 4x the paper's RGBA textures (bytes count every channel's sample).
-    store::requireSingleChannel(manifest, c.store, "render");  // colour rendering: issue 14
+    const auto channels = resolveChannels(c.channels, job.view, manifest, c.store);
+    job.channels = channels.view;
+    job.channelWindows = channels.windows;
     if (!c.textureMb.empty()) {
         const double mb = parseList("--texture-mb", c.textureMb, 1)[0];
         if (!(mb > 0))
@@ -207,6 +211,7 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
                     "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")
         ->capture_default_str();
     addRendererOption(sub, c->renderer);
+    addChannelOptions(sub, c->channels);
     sub->add_option("--refine-ms", c->refineMs,
                     "Progressive refinement: ms between wavelet-level steps once the view is still")
         ->capture_default_str();

@@ -28,6 +28,7 @@ struct ViewCommandCli {
     int windowWidth = 1280, frames = 0;
     std::string script, screenshot, log;
     render::Renderer renderer = render::Renderer::Auto;
+    ChannelCli channels;
 };
 
 /// A number accepted by `accept` (CLI11's PositiveNumber and NonNegativeNumber let NaN through).
@@ -78,6 +79,8 @@ int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     job.options.scale = c.windowed ? factor : 1.0;
     job.writeTiles = false;
     job.renderer = o.renderer;
+    job.channels = o.channels;
+    job.channelWindows = o.channelWindows;
     r.cluster.refineMs = o.refineMs;
     // The nodes send their tiles scaled to the control window's mosaic.
     r.cluster.mosaicWidth =
@@ -122,8 +125,10 @@ int runView(const ViewCommandCli& c) {
 
     o.besideTileWindows = c.windowed;
     o.renderer = c.renderer;
-    // Colour rendering is issue 14's next step: a C > 1 store is refused in one line.
-    store::requireSingleChannel(store::Manifest::load(c.store), c.store, "view");
+    const auto channels =
+        resolveChannels(c.channels, o.view, store::Manifest::load(c.store), c.store);
+    o.channels = channels.view;
+    o.channelWindows = channels.windows;
     if (cluster::launchedRanks() > 1) return runClusterView(c, o);
 
     // One process drives the whole wall in one window (--windowed is for a cluster's per-tile
@@ -184,6 +189,7 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--screenshot", c->screenshot, "Write the whole wall to this PNG at exit");
     sub->add_option("--log", c->log,
                     "Write events as JSON lines (frames, refinement steps, cache, prefetch)");
+    addChannelOptions(sub, c->channels);
     return [c] { return cluster::guardLaunch([&] { return runView(*c); }); };
 });
 

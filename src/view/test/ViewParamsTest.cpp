@@ -46,3 +46,17 @@ TEST(ViewParams, BadFilesFailClearly) {
     EXPECT_NE(err(R"({"eye": [0, 0, -1]})").find("in front of the wall"), std::string::npos);
     EXPECT_NE(err(R"({"zoon": 2})").find("unknown key 'zoon'"), std::string::npos);
 }
+
+TEST(ViewParams, ChannelsAndBlendRoundTripAndAreChecked) {
+    const ViewParams p =
+        ViewParams::fromJson(json::parse(R"({"channels": [0, 2], "blend": "max"})"), "v.json");
+    EXPECT_EQ(p.channels, (std::vector<int>{0, 2}));
+    EXPECT_EQ(p.blend, "max");
+    EXPECT_EQ(ViewParams::fromJson(p.toJson(), "v.json"), p);
+    EXPECT_FALSE(ViewParams{}.toJson().contains("channels"));  // only when set
+    for (const char* bad :
+         {R"({"channels": [2, 1]})", R"({"channels": [1, 1]})", R"({"channels": [16]})",
+          R"({"channels": [-1]})", R"({"channels": []})", R"({"channels": "0,1"})",
+          R"({"channels": [0.5]})", R"({"blend": "over"})", R"({"blend": 1})"})
+        EXPECT_THROW(ViewParams::fromJson(json::parse(bad), "v.json"), FormatError) << bad;
+}

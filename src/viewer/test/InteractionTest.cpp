@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "voxwall/viewer/InputScript.h"
+
 using namespace voxwall;
 using namespace voxwall::viewer;
 
@@ -118,4 +120,49 @@ TEST(Interaction, ATransferFunctionFileComesFirstInTheCycle) {
     EXPECT_EQ(in.tfIndex, 0u);
     in.apply(key('t'), 0, 1, 0);
     EXPECT_NE(in.tfName(), "/data/my.tf.json");
+}
+
+// Scripted channel keys on a 3-channel multichannel store: 1-9 toggle (and make active), C
+// cycles the active channel, V toggles it, B switches the blend; a key past the channel count
+// and the channel keys on a store without channels do nothing.
+TEST(Interaction, ScriptedChannelKeysToggleCycleAndBlend) {
+    auto script = InputScript::fromJson(nlohmann::json::parse(R"({"events": [
+        {"type": "key", "key": "2"}, {"type": "key", "key": "c"}, {"type": "key", "key": "v"},
+        {"type": "key", "key": "b"}, {"type": "key", "key": "4"}, {"type": "key", "key": "2"}]})"),
+                                        "test");
+    Interaction in = make();
+    in.channelCount = 3;
+    InputScript::Status st;
+    std::vector<InputEvent> events;
+    for (int f = 0; f < 20 && !script.finished(); ++f) {
+        auto e = script.poll(0.01 * f, st);
+        events.insert(events.end(), e.begin(), e.end());
+    }
+    ASSERT_EQ(events.size(), 6u);
+    auto apply = [&](size_t i) { return in.apply(events[i], 0, 1, 0); };
+    auto c = apply(0);  // '2': channel 1 off, active
+    EXPECT_TRUE(c.channels && c.key);
+    EXPECT_EQ(in.channels.visible & 0b111u, 0b101u);
+    EXPECT_EQ(in.channels.active, 1);
+    EXPECT_TRUE(apply(1).channels);  // 'c': channel 2 active
+    EXPECT_EQ(in.channels.active, 2);
+    apply(2);  // 'v': channel 2 off
+    EXPECT_EQ(in.channels.visible & 0b111u, 0b001u);
+    apply(3);  // 'b'
+    EXPECT_EQ(in.channels.blend, render::ChannelBlend::Max);
+    c = apply(4);  // '4': there is no channel 3
+    EXPECT_FALSE(c.channels || c.key);
+    apply(5);  // '2': channel 1 on again
+    EXPECT_EQ(in.channels.visible & 0b111u, 0b011u);
+    const auto state = in.keyState('2');
+    EXPECT_EQ(state["channels"], nlohmann::json({0, 1}));
+    EXPECT_EQ(state["active"], 1);
+    EXPECT_EQ(state["blend"], "max");
+    for (int i = 0; i < 3; ++i) apply(1);  // 'c' three times: around to channel 1
+    EXPECT_EQ(in.channels.active, 1);
+
+    Interaction grey = make();
+    for (char k : {'1', 'c', 'v', 'b'}) EXPECT_FALSE(grey.apply(key(k), 0, 1, 0).key);
+    EXPECT_EQ(grey.channels, node::ChannelView{});
+    EXPECT_FALSE(grey.keyState('1').contains("channels"));
 }

@@ -22,6 +22,8 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
@@ -41,12 +43,17 @@ struct ViewParams {
     glm::dvec3 pan{0.0};        ///< x: canvas widths, y: canvas heights (up), z: canvas heights
     Projection projection = Projection::Orthographic;
     std::optional<glm::dvec3> eye;  ///< perspective eye, world metres; z > 0
+    /// A multichannel store's channels shown (indices 0..15, ascending, no repeats) and their
+    /// blend ("additive" | "max"), as --channels and --blend set them (flags override these).
+    std::optional<std::vector<int>> channels;
+    std::optional<std::string> blend;
 
     /// ValueError naming `where` if a value is out of range (zoom <= 0, scale <= 0, ...).
     void validate(const std::string& where) const;
 
     nlohmann::json toJson() const;
-    /// Keys: rotate [3], zoom, scale [3], pan [2 or 3], projection, eye [3]; all optional.
+    /// Keys: rotate [3], zoom, scale [3], pan [2 or 3], projection, eye [3], channels [K...],
+    /// blend; all optional.
     static ViewParams fromJson(const nlohmann::json& j, const std::filesystem::path& where);
     static ViewParams load(const std::filesystem::path& path);
     bool operator==(const ViewParams&) const = default;

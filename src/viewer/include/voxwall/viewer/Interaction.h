@@ -1,7 +1,10 @@
 // voxwall/viewer/Interaction.h — what the user does to the view, shared by both viewers (the
 // single-machine Viewer and the cluster's ClusterViewer): mouse and script events move the view
 // (left-drag: trackball, right-drag: pan, wheel: zoom), keys switch the transfer function,
-// method and mode, toggle the level overlay and the HUD, take screenshots, reset, quit.
+// method and mode, toggle the level overlay and the HUD, take screenshots, reset, quit; on a
+// multichannel store keys 1-9 toggle channels 1-9 (0-based channel key-1, which becomes the
+// active one), C makes the next channel active, V toggles the active channel (any of 16), B
+// switches the blend between additive and max.
 //
 // Moving starts an interaction; it ends when the button is released after a drag, or after
 // settleMs without a change (a wheel has no release), which is when a viewer refines.
@@ -15,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "voxwall/node/FrameState.h"
 #include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/view/ViewParams.h"
@@ -27,12 +31,13 @@ class Interaction {
   public:
     /// What one event changed.
     struct Changes {
-        bool began = false;    ///< an interaction started (the view was still before)
-        bool view = false;     ///< the view moved
-        bool tf = false;       ///< transfer function (key T)
-        bool params = false;   ///< method or mode (keys M, O)
-        bool display = false;  ///< level overlay or HUD (keys L, H): compose again
-        bool key = false;      ///< a viewer key was handled
+        bool began = false;     ///< an interaction started (the view was still before)
+        bool view = false;      ///< the view moved
+        bool tf = false;        ///< transfer function (key T)
+        bool params = false;    ///< method or mode (keys M, O)
+        bool channels = false;  ///< channels shown, active channel or blend (1-9, C, V, B)
+        bool display = false;   ///< level overlay or HUD (keys L, H): compose again
+        bool key = false;       ///< a viewer key was handled
     };
 
     /// tf: the starting preset name or file (a file goes first in the T cycle).
@@ -66,6 +71,9 @@ class Interaction {
 
     view::ViewParams view, initialView;
     render::RenderParams params;
+    /// A multichannel store's channel count (0: the channel keys do nothing) and what is shown.
+    int channelCount = 0;
+    node::ChannelView channels;
     std::vector<std::string> tfNames;
     size_t tfIndex = 0;
     double settleMs;

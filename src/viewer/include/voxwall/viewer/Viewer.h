@@ -39,7 +39,10 @@ struct ViewerOptions {
     view::ViewParams view;
     view::PlanOptions plan;
     render::RenderParams params;
-    std::string tf = "gray";                      ///< preset name or TF file
+    std::string tf = "gray";  ///< preset name or TF file
+    /// The channels shown at the start (keys 1-9, C, B change them) and per-channel windows.
+    node::ChannelView channels;
+    std::vector<node::ChannelWindow> channelWindows;
     uint64_t fallbackBudget = uint64_t{1} << 24;  ///< voxels; then coarser until minFps holds
     double minFps = 10;     ///< fallback frames of the whole wall at least this fast
     double refineMs = 250;  ///< time between refinement steps
