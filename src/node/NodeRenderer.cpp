@@ -283,6 +283,12 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
     // then the windows of a multichannel store from the fallback's samples.
     setChannels(*m.backend, channelSettings(manifest, {}, mSetup.channels, mSetup.channelWindows),
                 store.dir());
+    if (manifest.channelCount() > 1 && m.backend->kind() == render::Renderer::Gl &&
+        mSetup.options.params.method == render::Method::Slice)
+        throw ValueError(
+            fmt::format("{}: --method slice draws one channel only; this store has "
+                        "{} ({}): use --method raycast",
+                        store.dir().string(), manifest.channelCount(), manifest.interpretation));
     m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(emptySpaceMap(manifest)));
     m.loadFallback(mSetup.options);
     if (manifest.channelCount() > 1)

@@ -160,6 +160,7 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const st
     checkOptions(o);
     if (manifest.interpretation == "multichannel") in.channelCount = manifest.channelCount();
     in.channels = o.channels;
+    in.sliceAllowed = manifest.channelCount() == 1;
     // Bad scripts and log paths fail before a window opens.
     if (!o.script.empty()) script = InputScript::load(o.script);
     log.open(o.log);

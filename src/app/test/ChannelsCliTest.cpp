@@ -1,7 +1,6 @@
 // Multi-channel stores on the command line (issue 14): `extract` writes every channel
 // (interleaved raw, NIfTI RGB24 for uint8 rgb, 5D NIfTI otherwise) or one with --channel K, byte
-// for byte; `info` lists the channels; `render` refuses a C > 1 store in one line saying how to
-// get one channel.
+// for byte; `info` lists the channels (rendering them: ChannelsRenderCliTest.cpp).
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -149,12 +148,4 @@ TEST(ChannelsCli, InfoListsTheChannels) {
     const auto g = nlohmann::json::parse(runVoxwall("info " + phantomStore(t) + " --json").out);
     EXPECT_EQ(g["channels"].size(), 1u);
     EXPECT_EQ(g["interpretation"], "grey");
-}
-
-TEST(ChannelsCli, RenderRefusesSeveralChannelsInOneLine) {
-    CliTempDir t;
-    const auto store = makeStore(t, "rgb", 3, SampleType::UInt8, io::Interpretation::Rgb);
-    const auto r = runVoxwall("render " + store + " --out " + (t / "o.png"));
-    expectOneLineError(r, 2, store);
-    EXPECT_NE(r.out.find("--channel K"), std::string::npos) << r.out;
 }

@@ -3,6 +3,7 @@
 // the frame's visible mask and blend, per-channel windows; and the node engine's one check.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <cstring>
 
 #include "voxwall/core/Error.h"
@@ -122,10 +123,10 @@ TEST(ChannelSettings, RgbWindowIsTheSampleRangeForEightBits) {
     EXPECT_EQ(channelSettings(grey, {}, {}, {}).interpretation, render::Interpretation::Grey);
 }
 
-// The node engine is where render, view and mpirun open the store for drawing: a backend that
-// does not draw a store's channels is refused there, in one line naming the store, before the
-// fallback loads; a backend that does takes the manifest's settings.
-TEST(ChannelSettings, TheNodeEngineChecksTheChannelsOnceWhereItOpensTheStore) {
+// The node engine is where render, view and mpirun open the store for drawing: the channel
+// settings reach the backend there (and with each frame that changes them), and what cannot be
+// drawn (the GL slicer draws one channel) is refused there, in one line naming the store.
+TEST(ChannelSettings, TheNodeEngineAppliesTheChannelsAndChecksThemOnce) {
     test::TempDir dir;
     const auto path = channelStore(dir, io::Interpretation::Multichannel, 2);
     store::VolumeStore s(path);
@@ -134,17 +135,34 @@ TEST(ChannelSettings, TheNodeEngineChecksTheChannelsOnceWhereItOpensTheStore) {
     setup.tiles = {0};
     setup.renderer = render::Renderer::Cpu;
     setup.channels.visible = 0b01;
-    try {
+    {
         NodeRenderer node(s, setup, render::GlPlatform::Auto);
-        // The backend draws multichannel volumes: the frame's channel settings reach it.
         FrameState st;
         st.waitForLoads = true;
+        const auto one = node.renderFrame(st);
+        ASSERT_EQ(one.size(), 1u);
         st.channels = ChannelView{0b11, 1, render::ChannelBlend::Max};
-        EXPECT_EQ(node.renderFrame(st).size(), 1u);
+        const auto two = node.renderFrame(st);
         EXPECT_EQ(node.setup().channels, *st.channels);
+        // Channel 1 (magenta) came on: the picture changed, and gained red.
+        int redOne = 0, redTwo = 0;
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x) {
+                redOne += one[0].image.at(x, y)[0];
+                redTwo += two[0].image.at(x, y)[0];
+            }
+        EXPECT_EQ(redOne, 0);
+        EXPECT_GT(redTwo, 0);
+    }
+    setenv("LP_NUM_THREADS", "1", 0);
+    setup.renderer = render::Renderer::Gl;
+    setup.options.params.method = render::Method::Slice;
+    try {
+        NodeRenderer node(s, setup, render::GlPlatform::Auto);
+        ADD_FAILURE() << "the slicer took a 2-channel store";
     } catch (const ValueError& e) {
         const std::string what = e.what();
         EXPECT_NE(what.find(path.string()), std::string::npos) << what;
-        EXPECT_NE(what.find("multichannel"), std::string::npos) << what;
+        EXPECT_NE(what.find("--method raycast"), std::string::npos) << what;
     }
 }

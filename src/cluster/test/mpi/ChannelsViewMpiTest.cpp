@@ -1,0 +1,100 @@
+// ChannelsViewMpiTest.cpp — `voxwall view` of a two-channel store under `mpirun -np 3` on its
+// own Xvfb (issue 14): the channel state goes to every node in the frame state, so a scripted
+// key 2 (channel 1 off) turns magenta off on every tile of both nodes: screenshots before and
+// after, the log's key line, and key B's blend. Label "mpi".
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "MpiTestUtil.h"
+#include "voxwall/render/Image.h"
+#include "voxwall/test/ViewLog.h"
+#include "voxwall/test/XvfbServer.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace voxwall::test;
+
+TEST(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
+    XvfbServer x;
+    ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
+    const fs::path dir =
+        fs::temp_directory_path() / ("voxwall-channels-mpi-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    // A ZCYX hyperstack: channel 0 (green) and channel 1 (magenta) overlap in the middle.
+    std::ofstream(dir / "make.py") << R"(
+import sys
+import numpy as np
+import tifffile
+hs = np.zeros((32, 2, 32, 32), np.uint8)
+hs[4:28, 0, 4:28, 2:20] = 180
+hs[4:28, 1, 4:28, 12:30] = 180
+tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZCYX'})
+)";
+    ASSERT_EQ(std::system(("/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string())
+                              .c_str()),
+              0);
+    const std::string store = (dir / "two.store").string();
+    ASSERT_EQ(shell(kExe + " convert " + (dir / "hs.tif").string() + " " + store +
+                    " --levels 2 --depth 1 --no-progress")
+                  .exitCode,
+              0);
+    std::ofstream(dir / "wall.json") << R"({
+  "format": "voxwall-wall", "name": "test-2x1",
+  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 160, "height": 160},
+  "dimensions": {"tile_width": 0.16, "tile_height": 0.16},
+  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}]},
+            {"host": "nodeB", "tiles": [{"column": 1, "row": 0, "display": 0}]}]
+})";
+    const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();
+    std::ofstream(dir / "script.json") << R"({"events": [
+  {"type": "wait", "until": "refined", "timeout": 60},
+  {"type": "screenshot", "file": ")" + before + R"("},
+  {"type": "key", "key": "2"},
+  {"type": "wait", "until": "refined", "timeout": 60},
+  {"type": "screenshot", "file": ")" + after + R"("},
+  {"type": "key", "key": "b"},
+  {"type": "quit"}]})";
+    const std::string log = (dir / "log.jsonl").string();
+    const ShellResult r =
+        shell(mpirun(3, "-x DISPLAY=" + x.display()) + kExe + " view " + store + " --wall " +
+              (dir / "wall.json").string() +
+              " --windowed --window-width 320 --refine-ms 20 --renderer cpu --frames 3000 "
+              "--script " +
+              (dir / "script.json").string() + " --log " + log);
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+
+    const auto events = readLog(log);
+    const auto keys = ofType(events, "key");
+    ASSERT_EQ(keys.size(), 2u);
+    EXPECT_EQ(keys[0]["channels"], nlohmann::json({0}));
+    EXPECT_EQ(keys[0]["active"], 1);
+    EXPECT_EQ(keys[1]["blend"], "max");
+
+    // Before: green and magenta (red + blue) on the wall; after: green only, on both tiles.
+    const auto a = voxwall::render::readPng(before), b = voxwall::render::readPng(after);
+    ASSERT_EQ(a.width, b.width);
+    int magentaBefore = 0, greenAfter[2] = {0, 0};
+    for (int y = 0; y < b.height; ++y)
+        for (int xx = 0; xx < b.width; ++xx) {
+            const uint8_t *p = a.at(xx, y), *q = b.at(xx, y);
+            magentaBefore += p[0] > 60 && p[2] > 60;
+            ASSERT_LE(q[0], 2) << xx << "," << y;
+            ASSERT_LE(q[2], 2) << xx << "," << y;
+            greenAfter[xx * 2 / b.width] += q[1] > 60;
+        }
+    EXPECT_GT(magentaBefore, 100);
+    EXPECT_GT(greenAfter[0], 100);  // node A's tile
+    EXPECT_GT(greenAfter[1], 20);   // node B's tile: the green channel's far end
+    fs::remove_all(dir);
+}
+
+}  // namespace
