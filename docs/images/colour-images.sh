@@ -42,7 +42,7 @@ PY
 "$VOXWALL" -q convert "$WORK/head_rgb.nii" "$WORK/head_rgb.store" --force --no-progress
 "$VOXWALL" -q convert "$WORK/cells.tif" "$WORK/cells.store" --force --no-progress
 R="--wall desktop --scale 0.4 --no-tile-images --renderer cpu"
-"$VOXWALL" render "$WORK/head_rgb.store" $R --rotate -90,0,160 --zoom 1.1 --opacity 0.5 \
+"$VOXWALL" render "$WORK/head_rgb.store" $R --rotate -90,0,110 --zoom 0.95 --opacity 0.06 --window 40,255 \
   --out "$WORK/head"
 cp "$WORK/head/wall.png" "$OUT/colour-head.png"
 for c in 0,1 0 1; do
