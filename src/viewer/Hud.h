@@ -71,11 +71,11 @@ inline void box(render::Image& img, const std::vector<std::string>& lines, int s
         render::drawBitmapText(img, 4 * scale, 4 * scale + int(i) * lh, lines[i], kText, scale);
 }
 
-/// A square of `colour` in line `line` of box(), after its first two characters (which a
-/// channel line leaves blank for it).
+/// A square of `colour` in line `line` of box(), over its first characters (which a channel
+/// line leaves blank for it).
 inline void swatch(render::Image& img, size_t line, render::Rgba8 colour, int scale) {
     const int h = render::bitmapTextHeight(scale);
-    const int x = 4 * scale + render::bitmapTextWidth("> ", scale);
+    const int x = 4 * scale + render::bitmapTextWidth(" ", scale);
     img.fillRect(x, 4 * scale + int(line) * lineHeight(scale), h, h, colour);
 }
 

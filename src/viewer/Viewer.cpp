@@ -393,7 +393,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
                                 hud::megabytes(nodes.cacheLimit),
                                 hud::megabytes(nodes.prefetch.bytesRead)));
     // A colour or multichannel store: its channels, a swatch of each channel's colour, which
-    // are shown, and the active one (>), as keys 1-9, C, V, B change them.
+    // are shown, and the active one, as keys 1-9, C, V, B change them.
     std::vector<std::pair<size_t, render::Rgba8>> swatches;
     if (manifest.channelCount() > 1) {
         const bool multi = in.channelCount > 0;
@@ -406,10 +406,11 @@ void Viewer::Impl::drawHud(render::Image& img) {
             const auto& ch = manifest.channels[size_t(k)];
             swatches.emplace_back(lines.size(),
                                   render::Rgba8{ch.colour[0], ch.colour[1], ch.colour[2], 255});
-            lines.push_back(hud::upper(
-                fmt::format("{}   {}{} {} {}", k == in.channels.active ? '>' : ' ',
-                            k < 9 ? fmt::format("{} ", k + 1) : std::string("  "), ch.name,
-                            store::colourText(ch.colour), in.channels.shown(k) ? "ON" : "OFF")));
+            // The bitmap font has letters, digits and - . : / % ( ) , = x: no '#' or '>'.
+            lines.push_back(hud::upper(fmt::format(
+                "    {}{} {} {}{}", k < 9 ? fmt::format("{} ", k + 1) : std::string("  "), ch.name,
+                store::colourText(ch.colour).substr(1), in.channels.shown(k) ? "ON" : "OFF",
+                k == in.channels.active ? "  ACTIVE" : "")));
         }
     }
     if (!in.levelOverlay) {  // the overlay labels every tile already

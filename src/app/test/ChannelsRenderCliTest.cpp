@@ -47,7 +47,7 @@ std::string convert(const CliTempDir& t, const std::string& tif, const std::stri
 }
 
 // The renders: the whole desktop wall, small; the CPU ray caster (what auto picks on llvmpipe).
-CliResult render(const std::string& store, const std::string& out, const std::string& extra) {
+CliResult renderStore(const std::string& store, const std::string& out, const std::string& extra) {
     return runVoxwall("render " + store + " --wall desktop --scale 0.08 --rotate 20,30,0 " +
                       "--renderer cpu --no-tile-images --out " + out + " " + extra);
 }
@@ -79,7 +79,7 @@ std::string ChannelsRenderCli::sRgb, ChannelsRenderCli::sTwo;
 
 TEST_F(ChannelsRenderCli, RedCubeRendersRed) {
     const auto out = *sDir / "rgb-out";
-    const auto r = render(sRgb, out, "");
+    const auto r = renderStore(sRgb, out, "");
     ASSERT_EQ(r.exitCode, 0) << r.out;
     EXPECT_NE(r.out.find("channels: rgb"), std::string::npos) << r.out;
     const auto img = wallOf(out);
@@ -104,10 +104,21 @@ TEST_F(ChannelsRenderCli, RedCubeRendersRed) {
     EXPECT_EQ(s["channels"][2]["shown"], true);
 }
 
+TEST_F(ChannelsRenderCli, TextureBytesCountEveryChannel) {
+    // 0.02 MiB = 20971 bytes: 6990 RGB voxels (3 bytes each), so the 24^3 = 13824 voxels of
+    // level 0 do not fit (they would as one 8-bit channel) and level 1 is drawn.
+    const auto out = *sDir / "texmb";
+    ASSERT_EQ(renderStore(sRgb, out, "--texture-mb 0.02").exitCode, 0);
+    const auto s = statsOf(out);
+    EXPECT_EQ(s["budget"], 20971 / 3);
+    EXPECT_EQ(s["tiles"][0]["level"], 1);
+    EXPECT_EQ(s["fallback_level"], 1);
+}
+
 TEST_F(ChannelsRenderCli, EachChannelAloneShowsOnlyItsColourAndBothAreTheSumOrTheMax) {
     const auto run = [&](const std::string& name, const std::string& extra) {
         const auto out = *sDir / name;
-        const auto r = render(sTwo, out, extra);
+        const auto r = renderStore(sTwo, out, extra);
         EXPECT_EQ(r.exitCode, 0) << r.out;
         return std::make_pair(wallOf(out), r.out);
     };
@@ -116,8 +127,7 @@ TEST_F(ChannelsRenderCli, EachChannelAloneShowsOnlyItsColourAndBothAreTheSumOrTh
     const auto [both, bothOut] = run("ch01", "--channels 0,1");
     const auto [mx, mxOut] = run("max", "--channels 0,1 --blend max");
     EXPECT_NE(gOut.find("channels: multichannel: 0 ch0 (additive)"), std::string::npos) << gOut;
-    EXPECT_NE(mxOut.find("channels: multichannel: 0 ch0, 1 ch1 (max)"), std::string::npos)
-        << mxOut;
+    EXPECT_NE(mxOut.find("channels: multichannel: 0 ch0, 1 ch1 (max)"), std::string::npos) << mxOut;
     ASSERT_EQ(g.width, both.width);
     int green = 0, magenta = 0;
     for (int y = 0; y < g.height; ++y)
@@ -147,15 +157,17 @@ TEST_F(ChannelsRenderCli, EachChannelAloneShowsOnlyItsColourAndBothAreTheSumOrTh
 }
 
 TEST_F(ChannelsRenderCli, AViewFileChoosesTheChannelsAndTheFlagsOverrideIt) {
-    std::ofstream(*sDir / "v.json") << R"({"rotate": [20, 30, 0], "channels": [1], "blend": "max"})";
+    std::ofstream(*sDir / "v.json")
+        << R"({"rotate": [20, 30, 0], "channels": [1], "blend": "max"})";
     const auto out = *sDir / "viewfile";
-    ASSERT_EQ(render(sTwo, out, "--view " + (*sDir / "v.json")).exitCode, 0);
+    ASSERT_EQ(renderStore(sTwo, out, "--view " + (*sDir / "v.json")).exitCode, 0);
     auto s = statsOf(out);
     EXPECT_EQ(s["channels"][0]["shown"], false);
     EXPECT_EQ(s["blend"], "max");
-    ASSERT_EQ(render(sTwo, out, "--view " + (*sDir / "v.json") + " --channels 0 --blend additive")
-                  .exitCode,
-              0);
+    ASSERT_EQ(
+        renderStore(sTwo, out, "--view " + (*sDir / "v.json") + " --channels 0 --blend additive")
+            .exitCode,
+        0);
     s = statsOf(out);
     EXPECT_EQ(s["channels"][0]["shown"], true);
     EXPECT_EQ(s["channels"][1]["shown"], false);
@@ -165,7 +177,7 @@ TEST_F(ChannelsRenderCli, AViewFileChoosesTheChannelsAndTheFlagsOverrideIt) {
 TEST_F(ChannelsRenderCli, ChannelWindowOverridesTheDefault) {
     // Channel 1's window [0, 2000]: its 200 is a tenth of the ramp, so magenta dims.
     const auto dim = *sDir / "dim";
-    ASSERT_EQ(render(sTwo, dim, "--channels 1 --channel-window 1:0,2000").exitCode, 0);
+    ASSERT_EQ(renderStore(sTwo, dim, "--channels 1 --channel-window 1:0,2000").exitCode, 0);
     const auto full = wallOf(*sDir / "ch1"), faint = wallOf(dim);
     const uint8_t *a = full.at(full.width / 2, full.height / 2),
                   *b = faint.at(faint.width / 2, faint.height / 2);
@@ -175,25 +187,29 @@ TEST_F(ChannelsRenderCli, ChannelWindowOverridesTheDefault) {
 
 TEST_F(ChannelsRenderCli, ChannelErrorsAreOneLine) {
     const auto out = *sDir / "err";
-    expectOneLineError(render(sTwo, out, "--channels 2"), 2, "channel 2 is not in the store");
-    expectOneLineError(render(sTwo, out, "--channels 16"), 2, "--channels");
-    expectOneLineError(render(sTwo, out, "--channels x"), 2, "--channels");
-    expectOneLineError(render(sTwo, out, "--blend over"), 2, "--blend");
-    expectOneLineError(render(sTwo, out, "--channel-window 0:5"), 2, "--channel-window");
-    expectOneLineError(render(sTwo, out, "--channel-window 0:9,3"), 2, "--channel-window");
-    expectOneLineError(render(sTwo, out, "--channel-window 3:0,9"), 2, "channel 3");
-    expectOneLineError(render(sRgb, out, "--channels 0"), 2, "multichannel store");
-    expectOneLineError(render(sTwo, out, "--method slice --renderer gl"), 2, "--method raycast");
+    expectOneLineError(renderStore(sTwo, out, "--channels 2"), 2, "channel 2 is not in the store");
+    expectOneLineError(renderStore(sTwo, out, "--channels 16"), 2, "--channels");
+    expectOneLineError(renderStore(sTwo, out, "--channels x"), 2, "--channels");
+    expectOneLineError(renderStore(sTwo, out, "--blend over"), 2, "--blend");
+    expectOneLineError(renderStore(sTwo, out, "--channel-window 0:5"), 2, "--channel-window");
+    expectOneLineError(renderStore(sTwo, out, "--channel-window 0:9,3"), 2, "--channel-window");
+    expectOneLineError(renderStore(sTwo, out, "--channel-window 3:0,9"), 2, "channel 3");
+    expectOneLineError(renderStore(sRgb, out, "--channels 0"), 2, "multichannel store");
+    expectOneLineError(runVoxwall("render " + sTwo +
+                                  " --wall desktop --scale 0.05 --renderer gl "
+                                  "--method slice --out " +
+                                  out),
+                       2, "--method raycast");
 }
 
 TEST_F(ChannelsRenderCli, GreyStoreIsAsBefore) {
     const auto store = phantomStore(*sDir);
     const auto out = *sDir / "grey";
-    const auto r = render(store, out, "");
+    const auto r = renderStore(store, out, "");
     ASSERT_EQ(r.exitCode, 0) << r.out;
     EXPECT_EQ(r.out.find("channels:"), std::string::npos) << r.out;
     const auto s = statsOf(out);
     EXPECT_EQ(s["interpretation"], "grey");
     EXPECT_FALSE(s.contains("channels"));
-    expectOneLineError(render(store, out, "--channels 0"), 2, "multichannel store");
+    expectOneLineError(renderStore(store, out, "--channels 0"), 2, "multichannel store");
 }

@@ -9,18 +9,32 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "MpiTestUtil.h"
 #include "voxwall/render/Image.h"
-#include "voxwall/test/ViewLog.h"
 #include "voxwall/test/XvfbServer.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace voxwall::test;
+using nlohmann::json;
+
+// The log's lines of one event type (voxwall/test/ViewLog.h defines its helpers non-inline:
+// one test file per binary may include it).
+std::vector<json> logEvents(const std::string& file, const std::string& type) {
+    std::vector<json> out;
+    std::ifstream in(file);
+    for (std::string line; std::getline(in, line);)
+        if (!line.empty()) {
+            auto j = json::parse(line);
+            if (j["event"] == type) out.push_back(std::move(j));
+        }
+    return out;
+}
 
 TEST(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
     XvfbServer x;
@@ -39,8 +53,8 @@ hs[4:28, 0, 4:28, 2:20] = 180
 hs[4:28, 1, 4:28, 12:30] = 180
 tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZCYX'})
 )";
-    ASSERT_EQ(std::system(("/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string())
-                              .c_str()),
+    ASSERT_EQ(std::system(
+                  ("/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string()).c_str()),
               0);
     const std::string store = (dir / "two.store").string();
     ASSERT_EQ(shell(kExe + " convert " + (dir / "hs.tif").string() + " " + store +
@@ -57,7 +71,8 @@ tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZC
     const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();
     std::ofstream(dir / "script.json") << R"({"events": [
   {"type": "wait", "until": "refined", "timeout": 60},
-  {"type": "screenshot", "file": ")" + before + R"("},
+  {"type": "screenshot", "file": ")" + before +
+                                              R"("},
   {"type": "key", "key": "2"},
   {"type": "wait", "until": "refined", "timeout": 60},
   {"type": "screenshot", "file": ")" + after + R"("},
@@ -72,8 +87,7 @@ tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZC
               (dir / "script.json").string() + " --log " + log);
     ASSERT_EQ(r.exitCode, 0) << r.out;
 
-    const auto events = readLog(log);
-    const auto keys = ofType(events, "key");
+    const auto keys = logEvents(log, "key");
     ASSERT_EQ(keys.size(), 2u);
     EXPECT_EQ(keys[0]["channels"], nlohmann::json({0}));
     EXPECT_EQ(keys[0]["active"], 1);
