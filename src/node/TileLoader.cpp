@@ -24,7 +24,8 @@ store::LevelVolume TileLoader::crop(const store::LevelVolume& v, const Box3i& b)
     out.level = v.level;
     out.box = b;
     out.sampleType = v.sampleType;
-    const size_t sb = sampleBytes(v.sampleType);
+    out.channels = v.channels;
+    const size_t sb = sampleBytes(v.sampleType) * size_t(v.channels);  // bytes per voxel
     out.data.resize(size_t(b.volume()) * sb);
     const Vec3i vd = v.box.size(), od = b.size();
     const size_t rowBytes = size_t(od.x) * sb;
@@ -165,7 +166,8 @@ int TileLoader::cacheBricks(const store::LevelVolume& v, const Box3i& box0) {
     const auto& m = mStore.manifest();
     const int k = v.level;
     const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
-    const size_t sb = sampleBytes(v.sampleType);
+    // Bytes per voxel: a cache entry holds every channel, interleaved (BrickCache.h).
+    const size_t sb = sampleBytes(v.sampleType) * size_t(v.channels);
     const Vec3i vd = v.box.size();
     int inserted = 0;
     for (const auto* b : mStore.bricksTouching(box0)) {

@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "voxwall/io/MemoryReader.h"
 #include "voxwall/io/Phantom.h"
 #include "voxwall/node/TileLoader.h"
 #include "voxwall/store/Converter.h"
@@ -261,4 +262,67 @@ TEST(TileLoader, WaitBlocksForEachLevelWithPerTileTimesAndWarnings) {
         }
     }
     EXPECT_TRUE(l.take() == std::nullopt);
+}
+
+// A 3-channel store through the loader (issue 14): the levels refine progressively, fill the
+// cache (every channel of each brick) and come back from it equal to readBox, all channels.
+TEST(TileLoader, ThreeChannelsRefineAndComeBackFromTheCache) {
+    const fs::path dir =
+        fs::temp_directory_path() / fmt::format("voxwall-loader-3ch-{}", ::getpid());
+    fs::remove_all(dir);
+    {
+        const Vec3i d{48, 48, 48};
+        std::vector<std::byte> data(size_t(d.product()) * 3);
+        for (size_t i = 0; i < data.size(); ++i)
+            data[i] =
+                std::byte(uint8_t((i % 3) * 60 + (i / 3) % 37 + ((i / 3 / 48) % 48 > 20 ? 80 : 0)));
+        io::VolumeInfo info;
+        info.dims = d;
+        info.format = "memory";
+        info.interpretation = io::Interpretation::Multichannel;
+        info.channels = io::defaultChannels(3, io::Interpretation::Multichannel);
+        io::MemoryReader reader(info, std::move(data));
+        store::ConvertOptions o;
+        o.depth = 2;
+        o.levels = 3;
+        o.quiet = true;
+        store::convertVolume(reader, dir, o);
+    }
+    store::VolumeStore s(dir);
+    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
+    store::VolumeStore plain(dir);
+    TileLoader l(s, false);
+    for (int pass = 0; pass < 2; ++pass) {
+        l.start(twoTiles(), 3);
+        int fromCache = 0;
+        for (int k = 3; k >= 0; --k) {
+            auto b = waitFor(l);
+            fromCache += b.fromCache;
+            for (size_t i = 0; i < b.tiles.size(); ++i) {
+                if (!b.tiles[i]) continue;
+                const TileRequest req = twoTiles()[i];
+                const auto expected = plain.readBox(
+                    b.tileLevels[i], store::widenBox(req.box, b.tileLevels[i], s.manifest().dims));
+                EXPECT_EQ(b.tiles[i]->channels, 3);
+                EXPECT_TRUE(b.tiles[i]->data == expected.data)
+                    << "pass " << pass << " level " << b.tileLevels[i];
+            }
+        }
+        if (pass == 1) EXPECT_GT(fromCache, 0);
+    }
+    fs::remove_all(dir);
+}
+
+TEST(TileLoader, CropKeepsEveryChannel) {
+    store::LevelVolume v;
+    v.box = {{0, 0, 0}, {4, 3, 2}};
+    v.channels = 2;
+    v.data.resize(48);
+    for (size_t i = 0; i < 48; ++i) v.data[i] = std::byte(i);
+    const auto c = TileLoader::crop(v, {{1, 1, 1}, {3, 3, 2}});
+    EXPECT_EQ(c.channels, 2);
+    ASSERT_EQ(c.data.size(), 8u);
+    EXPECT_EQ(int(c.data[0]), 2 * (12 + 4 + 1));
+    EXPECT_EQ(int(c.data[1]), 2 * (12 + 4 + 1) + 1);
+    EXPECT_EQ(int(c.data[7]), 2 * (12 + 8 + 2) + 1);
 }
