@@ -4,7 +4,9 @@
 // show it, then refine to level-1, level-2, ... 0 by reading only the next detail coefficients of
 // each brick (the next chunk of each file, from where the previous read stopped) and applying one
 // inverse Haar step to what is already decoded. Nothing is read twice: after refining from level
-// k to 0, exactly the level-0 prefix of every touched brick has been read, once.
+// k to 0, exactly the level-0 prefix of every touched brick has been read, once. A store of C
+// channels refines every channel (the next chunk holds each channel's details, BrickFile.h) and
+// hands out C interleaved samples per voxel, the colour transform undone, as readBox does.
 #pragma once
 
 #include <memory>
