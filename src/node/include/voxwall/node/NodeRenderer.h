@@ -54,6 +54,10 @@ struct NodeSetup {
     render::Renderer renderer = render::Renderer::Auto;  ///< what draws the tiles on this node
     bool windows = false;  ///< tile windows of its own: a GL context shares objects with them
     bool readBack = true;  ///< false: TileFrame::picture, not ::image (read what is needed)
+    /// The channels shown (FrameState::channels changes it) and per-channel windows over the
+    /// defaults (node/LevelVolumes.h channelSettings); grey stores ignore both.
+    ChannelView channels;
+    std::vector<ChannelWindow> channelWindows;
 };
 
 /// What a node's loads read so far (cumulative) and its cache, for HUDs and logs.
