@@ -1,9 +1,11 @@
-// ClusterRender.cpp — choosing the single-process or the MPI path, the start-up checks of an
-// MPI job (store on every node, the same store everywhere, a renderer on every node), and the
-// single-process transport.
+// ClusterRender.cpp — choosing the single-process or the MPI path; the start-up of an MPI job in
+// steps (meeting 1: the same store everywhere; the tile assignment; meeting 2: a renderer and
+// windows on every node), then rank 0's side (the front-end's transport) or a node's (the
+// worker loop); one line and every rank's exit for an error on any rank.
 #include "voxwall/cluster/ClusterRender.h"
 
 #include <cstdlib>
+#include <exception>
 #include <map>
 #include <new>
 
@@ -44,87 +46,99 @@ std::string nodeRenderers(const std::vector<RankInfo>& nodes) {
     return out;
 }
 
-int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::FrontEnd* frontEnd) {
-    const auto& job = request.job;
-    // Meeting 1: every rank has opened the store, and it is the same store.
+/// Meeting 1: every rank has opened the store, and it is the same store (the verdict also
+/// compares the manifest hashes). Returns the verdict: 0, with `store` open, to go on.
+int meetSameStore(MpiSession& mpi, const RenderRequest& request,
+                  std::optional<store::VolumeStore>& store) {
     RankStatus st;
-    std::optional<store::VolumeStore> store;
     try {
         node::checkAllTiles(request);
-        store.emplace(job.storeDir);
+        store.emplace(request.job.storeDir);
         st.manifestHash = manifestHash(store->manifest());
-        st.store = job.storeDir.string();
+        st.store = request.job.storeDir.string();
     } catch (const Error& e) {
         st.code = e.exitCode();
         st.message = e.what();
     }
-    // (The verdict also compares the manifest hashes: the same store everywhere.)
-    if (const int rc = mpi.verdict(mpi.meet(st))) return rc;
+    return mpi.verdict(mpi.meet(st));
+}
 
+/// The tiles of each render node (ranks 1..N-1) by host, the same on every rank.
+node::TileAssignment assignNodes(const MpiSession& mpi, const wall::Wall& wall) {
     std::vector<std::string> workerHosts;
     for (int r = 1; r < mpi.size(); ++r) workerHosts.push_back(mpi.hostOf(r));
-    const node::TileAssignment assignment = node::assignTiles(job.wall, workerHosts);
+    return node::assignTiles(wall, workerHosts);
+}
 
-    if (mpi.rank() == 0) {
-        if (!assignment.warning.empty()) spdlog::warn("{}", assignment.warning);
-        const auto nodes = mpi.meet({});
-        if (const int rc = mpi.verdict(nodes)) return rc;
-        int fallbackLevel = 0;
-        for (const auto& n : nodes)
-            if (n.rank > 0) fallbackLevel = std::max(fallbackLevel, n.status.fallbackLevel);
-        MpiTransport transport(mpi);
-        nlohmann::json ranks = nlohmann::json::array();
-        for (int r = 1; r < mpi.size(); ++r) {
-            nlohmann::json tiles = nlohmann::json::array();
-            for (size_t i : assignment.tiles[size_t(r - 1)])
-                tiles.push_back({job.wall.tiles[i].col, job.wall.tiles[i].row});
-            ranks.push_back({{"rank", r}, {"host", mpi.hostOf(r)}, {"tiles", std::move(tiles)}});
-        }
-        node::ClusterInfo info;
-        info.ranks = mpi.size();
-        info.fallbackLevel = fallbackLevel;
-        info.gl = nodes.at(1).status.info;
-        info.renderer = nodeRenderers(nodes);
-        info.assignment = {
-            {"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
-        try {
-            if (frontEnd) return (*frontEnd)(transport, info, store->manifest());
-            node::ClusterMaster master(request, store->manifest(), transport, info);
-            master.extraStats["assignment"] = info.assignment;
-            master.run();
-            return 0;
-        } catch (const NodeLostError& e) {
-            mpi.abortJob(fmt::format("{}; ending the job", e.what()), e.exitCode());
-        } catch (const Error& e) {
-            mpi.abortJob(fmt::format("{}, the front-end: {}", mpi.who(), e.what()), e.exitCode());
-        } catch (const std::exception& e) {
-            mpi.abortJob(fmt::format("{}, the front-end: {}", mpi.who(), e.what()), kExitInternal);
-        }
+/// The assignment as stats.json shows it: per rank its host and (col, row) tiles.
+nlohmann::json assignmentJson(const MpiSession& mpi, const wall::Wall& wall,
+                              const node::TileAssignment& assignment) {
+    nlohmann::json ranks = nlohmann::json::array();
+    for (int r = 1; r < mpi.size(); ++r) {
+        nlohmann::json tiles = nlohmann::json::array();
+        for (size_t i : assignment.tiles[size_t(r - 1)])
+            tiles.push_back({wall.tiles[i].col, wall.tiles[i].row});
+        ranks.push_back({{"rank", r}, {"host", mpi.hostOf(r)}, {"tiles", std::move(tiles)}});
     }
+    return {{"by_host", assignment.byHost}, {"warning", assignment.warning}, {"ranks", ranks}};
+}
 
-    // A render node. Its info lines would repeat the front-end's N-1 times: warnings and errors
-    // only, unless debugging (-vv).
-    if (spdlog::get_level() > spdlog::level::debug) spdlog::set_level(spdlog::level::warn);
-    // Meeting 2: every node has a GL context, its fallback texture and its windows.
-    std::unique_ptr<node::NodeRenderer> node;
+/// Rank 0 after the assignment: meeting 2 (the nodes' renderers and fallback levels), then the
+/// front-end's side: the MPI transport and what the nodes said.
+ClusterStart frontEndSide(MpiSession& mpi, const RenderRequest& request,
+                          const node::TileAssignment& assignment, const store::VolumeStore& store) {
+    if (!assignment.warning.empty()) spdlog::warn("{}", assignment.warning);
+    const auto nodes = mpi.meet({});
+    if (const int rc = mpi.verdict(nodes)) return {std::nullopt, rc};
+    ClusterFrontEnd fe{std::make_unique<MpiTransport>(mpi), {}, store.manifest()};
+    fe.info.ranks = mpi.size();
+    for (const auto& n : nodes)
+        if (n.rank > 0)
+            fe.info.fallbackLevel = std::max(fe.info.fallbackLevel, n.status.fallbackLevel);
+    fe.info.gl = nodes.at(1).status.info;
+    fe.info.renderer = nodeRenderers(nodes);
+    fe.info.assignment = assignmentJson(mpi, request.job.wall, assignment);
+    return {std::move(fe), 0};
+}
+
+/// What a render node brings to meeting 2: its NodeRenderer (its TileBackend and fallback
+/// texture) and its tile windows, or the error that stopped them (in status).
+struct NodeParts {
+    std::unique_ptr<NodeRenderer> node;
     std::unique_ptr<NodeWindows> windows;
-    RankStatus mine;
+    RankStatus status;
+};
+
+NodeParts makeNode(const RenderRequest& request, const std::vector<size_t>& tiles,
+                   store::VolumeStore& store) {
+    NodeParts p;
     try {
-        const auto& myTiles = assignment.tiles[size_t(mpi.rank() - 1)];
-        node = std::make_unique<node::NodeRenderer>(*store, node::nodeSetup(request, myTiles),
-                                                    job.platform);
-        mine.fallbackLevel = node->fallbackLevel();
-        mine.info = node->glDescription();
-        mine.renderer = std::string(render::rendererName(node->renderer()));
+        p.node = std::make_unique<NodeRenderer>(store, node::nodeSetup(request, tiles),
+                                                request.job.platform);
+        p.status.fallbackLevel = p.node->fallbackLevel();
+        p.status.info = p.node->glDescription();
+        p.status.renderer = std::string(render::rendererName(p.node->renderer()));
         if (request.cluster.windows.enabled)
-            windows = std::make_unique<NodeWindows>(job.wall, myTiles, request.cluster.windows);
+            p.windows =
+                std::make_unique<NodeWindows>(request.job.wall, tiles, request.cluster.windows);
     } catch (const Error& e) {
-        mine.code = e.exitCode();
-        mine.message = e.what();
+        p.status.code = e.exitCode();
+        p.status.message = e.what();
     }
-    if (const int rc = mpi.verdict(mpi.meet(mine))) return rc;
+    return p;
+}
+
+/// A render node (ranks 1..N-1) after the assignment: meeting 2, then frames until the
+/// front-end quits. Returns the exit code; an error ends the job (one line naming this rank).
+int nodeSide(MpiSession& mpi, const RenderRequest& request, const std::vector<size_t>& tiles,
+             store::VolumeStore& store) {
+    // Its info lines would repeat the front-end's N-1 times: warnings and errors only, unless
+    // debugging (-vv).
+    if (spdlog::get_level() > spdlog::level::debug) spdlog::set_level(spdlog::level::warn);
+    NodeParts parts = makeNode(request, tiles, store);
+    if (const int rc = mpi.verdict(mpi.meet(parts.status))) return rc;
     try {
-        ClusterWorker worker(mpi, *node, request, windows.get());
+        ClusterWorker worker(mpi, *parts.node, request, parts.windows.get());
         return worker.run();
     } catch (const Error& e) {
         mpi.abortJob(fmt::format("{}: {}", mpi.who(), e.what()), e.exitCode());
@@ -133,15 +147,37 @@ int runMpi(MpiSession& mpi, const node::RenderRequest& request, const node::Fron
     }
 }
 
-int failEarly(MpiSession& mpi, const std::string& message, int code) {
-    // Before the ranks have met, the others are waiting at the first meeting: join it with the
-    // error so that they all stop together. After it, they are in the frame loop: abort.
+/// An error that reached guardLaunch under mpirun. Before the ranks have met, the others are
+/// waiting at the first meeting: join it with the error so that they all stop together. After
+/// it, they are in the frame loop: end the job with one line, on rank 0 naming the node it lost
+/// or saying that the front-end (a render's ClusterMaster, the app's viewer) failed.
+int failRank(MpiSession& mpi, const std::exception_ptr& error) {
+    const bool frontEnd = mpi.rank() == 0 && mpi.meetings() > 0;
+    int code = kExitInternal;
+    std::string message = "unknown error";
+    try {
+        std::rethrow_exception(error);
+    } catch (const NodeLostError& e) {
+        if (frontEnd) mpi.abortJob(fmt::format("{}; ending the job", e.what()), e.exitCode());
+        code = e.exitCode();
+        message = e.what();
+    } catch (const Error& e) {
+        code = e.exitCode();
+        message = e.what();
+    } catch (const std::bad_alloc& e) {
+        if (!frontEnd) code = kExitRuntime;  // the front-end names what it caught, as before
+        message = frontEnd ? e.what() : "out of memory";
+    } catch (const std::exception& e) {
+        message = e.what();
+    } catch (...) {
+    }
     if (mpi.meetings() == 0) {
         RankStatus s;
         s.code = code;
         s.message = message;
         return mpi.verdict(mpi.meet(s));
     }
+    if (frontEnd) mpi.abortJob(fmt::format("{}, the front-end: {}", mpi.who(), message), code);
     mpi.abortJob(fmt::format("{}: {}", mpi.who(), message), code);
 }
 
@@ -162,12 +198,8 @@ int guardLaunch(const std::function<int()>& body) {
     MpiSession session;
     try {
         return body();
-    } catch (const Error& e) {
-        return failEarly(session, e.what(), e.exitCode());
-    } catch (const std::bad_alloc&) {
-        return failEarly(session, "out of memory", kExitRuntime);
-    } catch (const std::exception& e) {
-        return failEarly(session, e.what(), kExitInternal);
+    } catch (...) {
+        return failRank(session, std::current_exception());
     }
 }
 
@@ -186,16 +218,27 @@ int failLaunch(const std::string& message, int code) {
     return session.verdict(session.meet(s));
 }
 
-int runDistributedRender(const node::RenderRequest& request) {
+int runDistributedRender(const RenderRequest& request) {
     MpiSession* mpi = MpiSession::current();
     if (!mpi || mpi->size() == 1) return node::runLocalRender(request);
-    return runMpi(*mpi, request, nullptr);
+    ClusterStart start = startCluster(request);
+    if (!start.frontEnd) return start.exitCode;
+    ClusterFrontEnd& fe = *start.frontEnd;
+    node::ClusterMaster master(request, fe.manifest, *fe.transport, fe.info);
+    master.extraStats["assignment"] = fe.info.assignment;
+    master.run();
+    return 0;
 }
 
-int runDistributedFrontEnd(const node::RenderRequest& request, const node::FrontEnd& frontEnd) {
+ClusterStart startCluster(const RenderRequest& request) {
     MpiSession* mpi = MpiSession::current();
     VOXWALL_CHECK(mpi && mpi->size() > 1);
-    return runMpi(*mpi, request, &frontEnd);
+    std::optional<store::VolumeStore> store;
+    if (const int rc = meetSameStore(*mpi, request, store)) return {std::nullopt, rc};
+    const node::TileAssignment assignment = assignNodes(*mpi, request.job.wall);
+    if (mpi->rank() == 0) return frontEndSide(*mpi, request, assignment, *store);
+    return {std::nullopt,
+            nodeSide(*mpi, request, assignment.tiles[size_t(mpi->rank() - 1)], *store)};
 }
 
 }  // namespace voxwall::cluster

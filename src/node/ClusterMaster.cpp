@@ -12,6 +12,7 @@
 #include "voxwall/node/LevelVolumes.h"
 #include "voxwall/node/RefinementClock.h"
 #include "voxwall/render/Sampling.h"
+#include "voxwall/view/PlanJson.h"
 
 namespace voxwall::node {
 
@@ -21,33 +22,20 @@ using Clock = std::chrono::steady_clock;
 double round3(double v) {
     return std::round(v * 1000.0) / 1000.0;
 }
-nlohmann::json vec(Vec3i v) {
-    return {v.x, v.y, v.z};
-}
-nlohmann::json levelJson(const std::optional<int>& level) {
-    return level ? nlohmann::json(*level) : nlohmann::json(nullptr);
-}
-
 nlohmann::json tileJson(const TilePacket& p) {
     const auto& f = p.frame;
-    nlohmann::json t;
-    t["col"] = f.col;
-    t["row"] = f.row;
-    t["level"] = levelJson(f.level);
-    t["box"] = f.box ? nlohmann::json{{"lo", vec(f.box->lo)}, {"hi", vec(f.box->hi)}}
-                     : nlohmann::json(nullptr);
-    t["voxels"] = f.voxels;
-    t["width"] = p.width;
-    t["height"] = p.height;
-    t["fallback"] = f.fallback;
-    t["clip_ms"] = round3(f.clipMs);
-    t["load_ms"] = round3(f.loadMs);
-    t["upload_ms"] = round3(f.uploadMs);
-    t["render_ms"] = round3(f.renderMs);
-    t["read_ms"] = round3(f.readMs);
-    t["warnings"] = f.warnings;
-    t["rank"] = p.rank;
-    t["host"] = p.host;
+    nlohmann::json t = view::tileJson(f.col, f.row, f.level, f.box, f.voxels);
+    t.update({{"width", p.width},
+              {"height", p.height},
+              {"fallback", f.fallback},
+              {"clip_ms", round3(f.clipMs)},
+              {"load_ms", round3(f.loadMs)},
+              {"upload_ms", round3(f.uploadMs)},
+              {"render_ms", round3(f.renderMs)},
+              {"read_ms", round3(f.readMs)},
+              {"warnings", f.warnings},
+              {"rank", p.rank},
+              {"host", p.host}});
     return t;
 }
 
@@ -104,7 +92,7 @@ struct ClusterMaster::Loop {
             mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
             ft.push_back({{"col", p.frame.col},
                           {"row", p.frame.row},
-                          {"level", levelJson(p.frame.level)},
+                          {"level", view::orNull(p.frame.level)},
                           {"fallback", p.frame.fallback}});
         }
         const int finest = std::clamp(report.finestLevel, 0, fallbackLevel);
@@ -234,14 +222,8 @@ RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
     s.renderer = mNodes.renderer;
     s.gl = mNodes.gl;
 
-    nlohmann::json j;
-    j["store"] = job.storeDir.string();
-    j["dims"] = vec(mManifest.dims);
-    j["levels"] = mManifest.levels;
-    j["wall"] = job.wall.name;
-    j["view"] = job.view.toJson();
-    j["budget"] = job.plan.budget;
-    j["lod"] = view::lodName(job.plan.lod);
+    nlohmann::json j = view::planHeadJson(job.storeDir.string(), mManifest, job.wall.name, job.view,
+                                          job.plan.budget, view::lodName(job.plan.lod));
     j["method"] = s.method;
     j["mode"] = s.mode;
     j["tf"] = job.tf.name();

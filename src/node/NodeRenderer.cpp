@@ -186,11 +186,6 @@ struct NodeRenderer::Impl {
     /// Returns true (the pictures change).
     bool planStillView(const FrameState& state, const NodeSetup& setup) {
         dropPlan();
-        // The cache from the first plan on: the fallback (and the viewer's coarser ones while it
-        // calibrates) are resident in the backend, their bricks need no RAM copy. The loader has
-        // never run yet, so no thread reads the store's cache pointer while it is set.
-        if (setup.cacheBytes > 0 && !store.cache())
-            store.setCache(std::make_shared<store::BrickCache>(setup.cacheBytes));
         const Stopwatch planning;
         const auto plan = view::planWall(store.manifest(), setup.wall, state.view, setup.plan);
         const double clipMs = planning.ms() / double(std::max<size_t>(plan.tiles.size(), 1));
@@ -274,7 +269,12 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
     m.backend->setEmptySpaceMap(
         std::make_shared<render::EmptySpaceMap>(emptySpaceMap(store.manifest())));
     m.loadFallback(mSetup.options);
-    m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch, mSetup.options.loadThreads);
+    // The cache is the loader's alone: the fallback (and the viewer's coarser ones while it
+    // calibrates) are resident in the backend, their bricks need no RAM copy.
+    m.loader = std::make_unique<TileLoader>(
+        store,
+        mSetup.cacheBytes > 0 ? std::make_shared<store::BrickCache>(mSetup.cacheBytes) : nullptr,
+        mSetup.prefetch, mSetup.options.loadThreads);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
         Impl::Tile t;
@@ -287,7 +287,7 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
 
 NodeRenderer::~NodeRenderer() {
     if (!mImpl) return;
-    mImpl->loader.reset();  // joins its thread before the store's cache goes
+    mImpl->loader.reset();  // joins its thread before the store goes
     // The textures are freed in this node's context (windows of its own may have been current).
     mImpl->backend->makeCurrent();
 }
@@ -305,7 +305,7 @@ render::Renderer NodeRenderer::renderer() const {
 NodeStats NodeRenderer::stats() const {
     const auto& m = *mImpl;
     NodeStats s = m.stats;
-    if (const auto& c = m.store.cache()) {
+    if (const auto& c = m.loader->cache()) {
         const auto cs = c->stats();
         s.cacheBytes = cs.bytesCached;
         s.cacheLimit = c->byteLimit();

@@ -38,8 +38,10 @@ store::LevelVolume TileLoader::crop(const store::LevelVolume& v, const Box3i& b)
     return out;
 }
 
-TileLoader::TileLoader(const store::VolumeStore& store, bool prefetch, unsigned threads)
+TileLoader::TileLoader(const store::VolumeStore& store, std::shared_ptr<store::BrickCache> cache,
+                       bool prefetch, unsigned threads)
     : mStore(store), mPrefetch(prefetch), mThreads(threads) {
+    mStore.setCache(std::move(cache));  // before the thread that reads it starts
     mThread = std::thread([this] { run(); });
 }
 

@@ -7,6 +7,7 @@
 #include "Command.h"
 #include "ViewOptions.h"
 #include "voxwall/store/Manifest.h"
+#include "voxwall/view/PlanJson.h"
 #include "voxwall/view/WallPlan.h"
 
 namespace voxwall::app {
@@ -18,48 +19,25 @@ struct PlanCli {
     bool json = false;
 };
 
-nlohmann::json vec(Vec3i v) {
-    return {v.x, v.y, v.z};
-}
-
-template <class T>
-nlohmann::json orNull(const std::optional<T>& v) {
-    return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
-}
-
 nlohmann::json planJson(const PlanCli& c, const store::Manifest& m, const wall::Wall& w,
                         const view::ViewParams& v, const view::WallPlan& plan) {
-    nlohmann::json j;
-    j["store"] = c.store;
-    j["dims"] = vec(m.dims);
-    j["levels"] = m.levels;
+    nlohmann::json j = view::planHeadJson(c.store, m, w.name, v, plan.budget, plan.lod);
     j["depth"] = m.depth;
-    j["wall"] = w.name;
-    j["view"] = v.toJson();
-    j["budget"] = plan.budget;
-    j["lod"] = plan.lod;
     nlohmann::json tiles = nlohmann::json::array();
     uint64_t bytes = 0;
-    for (size_t i = 0; i < plan.tiles.size(); ++i) {
-        const auto& t = plan.tiles[i];
-        nlohmann::json jt;
-        jt["col"] = t.col;
-        jt["row"] = t.row;
-        jt["node"] = t.node;
-        jt["host"] = w.nodes.at(size_t(t.node)).host;
-        jt["box"] = t.box ? nlohmann::json{{"lo", vec(t.box->lo)}, {"hi", vec(t.box->hi)}}
-                          : nlohmann::json(nullptr);
-        jt["level"] = orNull(t.level);
-        jt["budget_level"] = orNull(t.budgetLevel);
-        jt["screen_level"] = orNull(t.screenLevel);
-        jt["voxels"] = t.voxels;
-        jt["bytes"] = t.bytes;
-        jt["bricks"] = t.bricks;
-        jt["over_budget"] = t.overBudget;
+    for (const auto& t : plan.tiles) {
+        nlohmann::json jt = view::tileJson(t.col, t.row, t.level, t.box, t.voxels);
+        jt.update({{"node", t.node},
+                   {"host", w.nodes.at(size_t(t.node)).host},
+                   {"budget_level", view::orNull(t.budgetLevel)},
+                   {"screen_level", view::orNull(t.screenLevel)},
+                   {"bytes", t.bytes},
+                   {"bricks", t.bricks},
+                   {"over_budget", t.overBudget}});
         bytes += t.bytes;
-        tiles.push_back(jt);
+        tiles.push_back(std::move(jt));
     }
-    j["tiles"] = tiles;
+    j["tiles"] = std::move(tiles);
     j["tiles_with_data"] = plan.tilesWithData;
     j["average_level"] =
         plan.tilesWithData ? nlohmann::json(plan.averageLevel) : nlohmann::json(nullptr);

@@ -62,7 +62,9 @@ void printSummary(const viewer::ViewerSummary& s) {
                s.gl);
 }
 
-/// Under mpirun: rank 0 runs the control window, the others a window per tile.
+/// Under mpirun: the request every rank starts the job with (cluster::startCluster); then rank 0
+/// builds the viewer (the control window) over the front-end's transport, and the others have
+/// drawn their tile windows until it quit.
 int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     const double factor = viewer::controlWindowFactor(o);
     node::RenderRequest r;
@@ -85,13 +87,15 @@ int runClusterView(const ViewCommandCli& c, const viewer::ViewerOptions& o) {
     r.cluster.windows = {true, c.windowed, factor};
     r.cluster.cacheBytes = o.cacheBytes;
     r.cluster.prefetch = o.prefetch;
-    return cluster::runDistributedFrontEnd(r, [&](node::FrameTransport& transport,
-                                                  const node::ClusterInfo& info,
-                                                  const store::Manifest& manifest) {
-        viewer::Viewer v(transport, info, manifest, o, job.options.scale, r.cluster.mosaicWidth);
-        printSummary(v.run());
-        return 0;
-    });
+    // Every rank starts the job; the nodes return when the front-end has quit.
+    cluster::ClusterStart start = cluster::startCluster(r);
+    if (!start.frontEnd) return start.exitCode;
+    // Rank 0: the viewer over the nodes' transport (its errors end the job in guardLaunch).
+    cluster::ClusterFrontEnd& fe = *start.frontEnd;
+    viewer::Viewer v(*fe.transport, fe.info, fe.manifest, o, job.options.scale,
+                     r.cluster.mosaicWidth);
+    printSummary(v.run());
+    return 0;
 }
 
 int runView(const ViewCommandCli& c) {

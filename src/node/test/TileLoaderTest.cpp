@@ -66,6 +66,15 @@ void waitIdle(TileLoader& l) {
     l.rethrow();
 }
 
+/// The prefetch tests' tile (a 16^3 box in the middle of finePhantom) loaded from level 3 to 0,
+/// then the prefetch that follows: its report.
+std::optional<node::PrefetchReport> loadAndPrefetch(TileLoader& l) {
+    l.start({{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}}, 3);
+    for (int k = 3; k >= 0; --k) waitFor(l);
+    waitIdle(l);
+    return l.takePrefetchReport();
+}
+
 std::vector<TileRequest> twoTiles() {
     return {{0, 0, Box3i{{0, 0, 0}, {32, 48, 48}}, 0}, {1, 0, Box3i{{16, 0, 0}, {48, 48, 48}}, 1}};
 }
@@ -74,7 +83,7 @@ std::vector<TileRequest> twoTiles() {
 
 TEST(TileLoader, RefinesInOrderAndMatchesReadBox) {
     store::VolumeStore s(phantom().dir);
-    TileLoader l(s, false);
+    TileLoader l(s, nullptr, false);
     l.start(twoTiles(), 3);
     std::vector<int> levels;
     std::vector<std::vector<int>> tileLevels;
@@ -101,7 +110,7 @@ TEST(TileLoader, RefinesInOrderAndMatchesReadBox) {
 
 TEST(TileLoader, ReadsOnlyTheNextDetail) {
     store::VolumeStore s(phantom().dir);
-    TileLoader l(s, false);
+    TileLoader l(s, nullptr, false);
     const std::vector<TileRequest> one{{0, 0, s.manifest().volumeBox(), 0}};
     l.start(one, 3);
     uint64_t total = 0;
@@ -114,8 +123,7 @@ TEST(TileLoader, ReadsOnlyTheNextDetail) {
 
 TEST(TileLoader, RefinementFillsTheCache) {
     store::VolumeStore s(phantom().dir);
-    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
-    TileLoader l(s, false);
+    TileLoader l(s, std::make_shared<store::BrickCache>(uint64_t{64} << 20), false);
     uint64_t first = 0, second = 0;
     int cached = 0;
     l.start(twoTiles(), 3);
@@ -149,13 +157,8 @@ TEST(TileLoader, RefinementFillsTheCache) {
 
 TEST(TileLoader, PrefetchReadsTheHullSoAPanIsFree) {
     store::VolumeStore s(finePhantom().dir);
-    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
-    TileLoader l(s, true);
-    const std::vector<TileRequest> tile{{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}};
-    l.start(tile, 3);
-    for (int k = 3; k >= 0; --k) waitFor(l);
-    waitIdle(l);
-    auto report = l.takePrefetchReport();
+    TileLoader l(s, std::make_shared<store::BrickCache>(uint64_t{64} << 20), true);
+    auto report = loadAndPrefetch(l);
     ASSERT_TRUE(report);
     EXPECT_GT(report->boxes, 0);
     EXPECT_GT(report->stats.bytesRead, 0u);
@@ -171,22 +174,17 @@ TEST(TileLoader, PrefetchReadsTheHullSoAPanIsFree) {
 TEST(TileLoader, PrefetchStopsBeforeEvicting) {
     store::VolumeStore s(finePhantom().dir);
     // Room for the tile's own 64 bricks at every level (585 bytes each), not for its hull.
-    s.setCache(std::make_shared<store::BrickCache>(40000));
-    TileLoader l(s, true);
-    const std::vector<TileRequest> tile{{0, 0, Box3i{{24, 24, 24}, {40, 40, 40}}, 0}};
-    l.start(tile, 3);
-    for (int k = 3; k >= 0; --k) waitFor(l);
-    waitIdle(l);
-    auto report = l.takePrefetchReport();
+    TileLoader l(s, std::make_shared<store::BrickCache>(40000), true);
+    auto report = loadAndPrefetch(l);
     ASSERT_TRUE(report);
     EXPECT_TRUE(report->cacheFull);
     EXPECT_EQ(report->evictions, 0u);
-    EXPECT_LE(s.cache()->stats().bytesCached, 40000u);
+    EXPECT_LE(l.cache()->stats().bytesCached, 40000u);
 }
 
 TEST(TileLoader, CancelDropsOldBatches) {
     store::VolumeStore s(phantom().dir);
-    TileLoader l(s, false);
+    TileLoader l(s, nullptr, false);
     l.start(twoTiles(), 3);
     waitFor(l);
     l.cancel();
@@ -219,7 +217,7 @@ TEST(TileLoader, ACorruptBrickGivesACoarserLevelAndAWarning) {
         const std::string junk(chunk, char(0x5a));
         f.write(junk.data(), std::streamsize(junk.size()));
     }
-    TileLoader l(s, false);
+    TileLoader l(s, nullptr, false);
     const std::vector<TileRequest> one{{0, 0, s.manifest().volumeBox(), 0}};
     l.start(one, 2);
     std::vector<int> shown;
@@ -248,7 +246,7 @@ TEST(TileLoader, CropMatchesTheSubBox) {
 
 TEST(TileLoader, WaitBlocksForEachLevelWithPerTileTimesAndWarnings) {
     store::VolumeStore s(phantom().dir);
-    TileLoader l(s, false);
+    TileLoader l(s, nullptr, false);
     l.start(twoTiles(), 2);
     for (int k = 2; k >= 0; --k) {
         const LevelBatch b = l.wait();  // no polling: the worker wakes us

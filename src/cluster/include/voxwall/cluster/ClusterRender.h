@@ -6,12 +6,18 @@
 // are render nodes (ClusterWorker, with a window per tile for view). Without mpirun, or with
 // -np 1, a render is one process that is front-end and node at once, without MPI (one frame of
 // the node engine for a plain render, or the camera path). The request, its options and the
-// local path are the node module's (voxwall/node/RenderRequest.h).
+// local path are the node module's (voxwall/node/RenderRequest.h). `voxwall view` under mpirun:
+// the app calls startCluster and builds its viewer over the front-end's transport.
 #pragma once
 
 #include <functional>
+#include <memory>
+#include <optional>
+#include <string>
 
+#include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/RenderRequest.h"
+#include "voxwall/store/Manifest.h"
 
 namespace voxwall::cluster {
 
@@ -31,14 +37,35 @@ int guardLaunch(const std::function<int()>& body);
 /// before any rank exits (as guardLaunch does for errors). Returns code.
 int failLaunch(const std::string& message, int code);
 
-/// Renders the request on the ranks there are (one process when launchedRanks() == 1). Prints
-/// the summary on the front-end; returns the exit code. Faults end every rank: one message and
-/// MPI_Abort.
+/// Renders the request on the ranks there are (one process when launchedRanks() == 1; under
+/// mpirun startCluster, then a node::ClusterMaster over the front-end's side). Prints the summary
+/// on the front-end; returns the exit code. Faults end every rank: one message and MPI_Abort.
 int runDistributedRender(const node::RenderRequest& request);
 
-/// `voxwall view` under mpirun (launchedRanks() > 1): the same start-up checks as a render,
-/// then rank 0 runs frontEnd and ranks 1..N-1 draw their tiles into their windows
-/// (request.cluster.windows) each frame until it finishes. Faults end every rank as above.
-int runDistributedFrontEnd(const node::RenderRequest& request, const node::FrontEnd& frontEnd);
+/// Rank 0's side of a started MPI job: the transport to the render nodes, what they said at
+/// start-up, and the store's manifest as rank 0 opened it. A front-end (a render's
+/// node::ClusterMaster, the app's viewer) runs its own frame loop over `transport` and ends it
+/// with transport->finish().
+struct ClusterFrontEnd {
+    std::unique_ptr<node::FrameTransport> transport;  ///< over MPI (MpiTransport)
+    node::ClusterInfo info;
+    store::Manifest manifest;
+};
+
+/// What startCluster leaves a rank with.
+struct ClusterStart {
+    /// Rank 0, every node ready: the front-end's side, for the caller to drive. Empty on ranks
+    /// 1..N-1 (done: they drew frames until the front-end quit) and when start-up failed.
+    std::optional<ClusterFrontEnd> frontEnd;
+    int exitCode = 0;  ///< without a front-end: this rank's exit code
+};
+
+/// Starts the MPI job (launchedRanks() > 1, inside guardLaunch), in steps: meeting 1 (every rank
+/// opened the same store), the tile assignment (by host), meeting 2 (every node made its
+/// NodeRenderer, fallback texture and, with request.cluster.windows, its tile windows). Then
+/// ranks 1..N-1 are render nodes (ClusterWorker) until the front-end quits, and rank 0 returns
+/// the front-end's side. An error a front-end throws ends every rank in guardLaunch: one line
+/// naming the lost node or the front-end, MPI_Abort. A node's error ends them likewise.
+ClusterStart startCluster(const node::RenderRequest& request);
 
 }  // namespace voxwall::cluster

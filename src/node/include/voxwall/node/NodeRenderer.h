@@ -83,8 +83,9 @@ struct TileFrame {
 
 class NodeRenderer {
   public:
-    /// Makes its backend (setup.renderer: a headless GL context, or the CPU), loads the fallback;
-    /// gives the store a BrickCache of setup.cacheBytes (if any) at the first still frame.
+    /// Makes its backend (setup.renderer: a headless GL context, or the CPU), loads the fallback,
+    /// builds the TileLoader with a BrickCache of setup.cacheBytes (if any; the store is not
+    /// changed).
     /// RuntimeError for GL, store errors as VolumeStore's.
     NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
     ~NodeRenderer();

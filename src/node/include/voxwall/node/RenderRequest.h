@@ -1,11 +1,10 @@
 // voxwall/node/RenderRequest.h — what a `render` or `view` job asks of the node engine, and what
 // a front-end learns about the nodes. MPI-free: the same request runs in one process (over a
-// LocalTransport, runLocalRender) and under mpirun (node::runDistributedRender).
+// LocalTransport, runLocalRender) and under mpirun (cluster::runDistributedRender).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -69,11 +68,6 @@ struct ClusterInfo {
     std::string renderer;       ///< "cpu" or "gl" (or a count of each where nodes differ)
     nlohmann::json assignment;  ///< tiles per rank and host
 };
-
-/// An interactive front-end: runs its own frame loop over the transport, and must end with
-/// transport.finish(). manifest: the store's, as rank 0 opened it. Returns the exit code.
-using FrontEnd = std::function<int(FrameTransport& transport, const ClusterInfo& info,
-                                   const store::Manifest& manifest)>;
 
 /// The NodeRenderer setup of a node that draws `tiles` (indices into request.job.wall.tiles).
 NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles);

@@ -5,7 +5,8 @@
 // For target levels start, start-1, ..., finest it produces one LevelBatch: each tile's samples
 // at max(target, its budget level), or "unchanged" where that level did not change. A tile's
 // level comes from:
-// - the BrickCache (VolumeStore::readBox) when every brick it touches is cached at that level;
+// - the BrickCache given to the loader (VolumeStore::readBox) when every brick it touches is
+//   cached at that level;
 // - otherwise its ProgressiveBox, which reads only the next level's detail chunk of each brick
 //   (or, the first time, the coarse prefix of the start level). Its box is grown to whole
 //   bricks, and each level it decodes is put into the cache brick by brick (the cache's entry
@@ -28,6 +29,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -75,10 +77,13 @@ class TileLoader {
   public:
     enum class State { Idle, Loading, Prefetching };
 
-    /// The store must outlive the loader; its cache (if any) is used and prefetched into.
-    /// threads: reader threads of a read from the cache or after a bad brick (0: all cores).
-    explicit TileLoader(const store::VolumeStore& store, bool prefetch = true,
-                        unsigned threads = 0);
+    /// cache: the decoded bricks the loads are served from and refined and prefetched into
+    /// (null: none). The loader reads through its own copy of `store` that holds it (sharing the
+    /// store's open folder), so the caller's store is never changed: what else reads it (a
+    /// node's fallback texture) stays out of the cache. threads: reader threads of a read from
+    /// the cache or after a bad brick (0: all cores).
+    TileLoader(const store::VolumeStore& store, std::shared_ptr<store::BrickCache> cache,
+               bool prefetch = true, unsigned threads = 0);
     ~TileLoader();
     TileLoader(const TileLoader&) = delete;
     TileLoader& operator=(const TileLoader&) = delete;
@@ -98,6 +103,8 @@ class TileLoader {
     /// The last finished (or cancelled) prefetch, of any generation, once.
     std::optional<PrefetchReport> takePrefetchReport();
     State state() const { return mState.load(); }
+    /// The cache given at construction (null: none).
+    const std::shared_ptr<store::BrickCache>& cache() const { return mStore.cache(); }
     /// Worker errors (a corrupt brick, ...) are rethrown here, on the caller's thread.
     void rethrow();
 
@@ -123,7 +130,7 @@ class TileLoader {
     /// Puts the whole bricks of v (level-0 box box0) into the store's cache; returns how many.
     int cacheBricks(const store::LevelVolume& v, const Box3i& box0);
 
-    const store::VolumeStore& mStore;
+    store::VolumeStore mStore;  ///< a copy of the caller's, holding the cache
     bool mPrefetch;
     unsigned mThreads;
     mutable std::mutex mMutex;
