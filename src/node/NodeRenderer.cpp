@@ -54,6 +54,13 @@ struct FrameKey {
     bool operator==(const FrameKey&) const = default;
 };
 
+/// The node's BrickCache (null: none), the loader's alone: the fallback (and the viewer's coarser
+/// ones while it calibrates) are resident in the backend, their bricks need no RAM copy.
+std::shared_ptr<store::BrickCache> loaderCache(const NodeSetup& setup) {
+    if (setup.cacheBytes == 0) return nullptr;
+    return std::make_shared<store::BrickCache>(setup.cacheBytes);
+}
+
 }  // namespace
 
 struct NodeRenderer::Impl {
@@ -269,12 +276,8 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
     m.backend->setEmptySpaceMap(
         std::make_shared<render::EmptySpaceMap>(emptySpaceMap(store.manifest())));
     m.loadFallback(mSetup.options);
-    // The cache is the loader's alone: the fallback (and the viewer's coarser ones while it
-    // calibrates) are resident in the backend, their bricks need no RAM copy.
-    m.loader = std::make_unique<TileLoader>(
-        store,
-        mSetup.cacheBytes > 0 ? std::make_shared<store::BrickCache>(mSetup.cacheBytes) : nullptr,
-        mSetup.prefetch, mSetup.options.loadThreads);
+    m.loader = std::make_unique<TileLoader>(store, loaderCache(mSetup), mSetup.prefetch,
+                                            mSetup.options.loadThreads);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
         Impl::Tile t;
