@@ -54,6 +54,13 @@ struct FrameKey {
     bool operator==(const FrameKey&) const = default;
 };
 
+/// The node's BrickCache (null: none), the loader's alone: the fallback (and the viewer's coarser
+/// ones while it calibrates) are resident in the backend, their bricks need no RAM copy.
+std::shared_ptr<store::BrickCache> loaderCache(const NodeSetup& setup) {
+    if (setup.cacheBytes == 0) return nullptr;
+    return std::make_shared<store::BrickCache>(setup.cacheBytes);
+}
+
 }  // namespace
 
 struct NodeRenderer::Impl {
@@ -194,11 +201,6 @@ struct NodeRenderer::Impl {
     /// Returns true (the pictures change).
     bool planStillView(const FrameState& state, const NodeSetup& setup) {
         dropPlan();
-        // The cache from the first plan on: the fallback (and the viewer's coarser ones while it
-        // calibrates) are resident in the backend, their bricks need no RAM copy. The loader has
-        // never run yet, so no thread reads the store's cache pointer while it is set.
-        if (setup.cacheBytes > 0 && !store.cache())
-            store.setCache(std::make_shared<store::BrickCache>(setup.cacheBytes));
         const Stopwatch planning;
         const auto plan = view::planWall(store.manifest(), setup.wall, state.view, setup.plan);
         const double clipMs = planning.ms() / double(std::max<size_t>(plan.tiles.size(), 1));
@@ -302,7 +304,8 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
                     channelSettings(manifest, m.fallback->percentiles(), mSetup.channels,
                                     mSetup.channelWindows),
                     store.dir());
-    m.loader = std::make_unique<TileLoader>(store, mSetup.prefetch, mSetup.options.loadThreads);
+    m.loader = std::make_unique<TileLoader>(store, loaderCache(mSetup), mSetup.prefetch,
+                                            mSetup.options.loadThreads);
     m.params = mSetup.options.params;
     for (size_t i : mSetup.tiles) {
         Impl::Tile t;
@@ -315,7 +318,7 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::G
 
 NodeRenderer::~NodeRenderer() {
     if (!mImpl) return;
-    mImpl->loader.reset();  // joins its thread before the store's cache goes
+    mImpl->loader.reset();  // joins its thread before the store goes
     // The textures are freed in this node's context (windows of its own may have been current).
     mImpl->backend->makeCurrent();
 }
@@ -333,7 +336,7 @@ render::Renderer NodeRenderer::renderer() const {
 NodeStats NodeRenderer::stats() const {
     const auto& m = *mImpl;
     NodeStats s = m.stats;
-    if (const auto& c = m.store.cache()) {
+    if (const auto& c = m.loader->cache()) {
         const auto cs = c->stats();
         s.cacheBytes = cs.bytesCached;
         s.cacheLimit = c->byteLimit();
