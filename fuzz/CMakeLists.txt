@@ -18,6 +18,7 @@ voxwall_fuzz_target(nrrd voxwall::io)
 voxwall_fuzz_target(tiff voxwall::io)
 voxwall_fuzz_target(png voxwall::io)
 voxwall_fuzz_target(dicom voxwall::io)
+target_include_directories(fuzz_dicom PRIVATE ${PROJECT_SOURCE_DIR}/src/io)  # ForkedCall.h
 voxwall_fuzz_target(raw voxwall::io)
 voxwall_fuzz_target(convert voxwall::store)
 

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <span>
 #include <string>
@@ -24,6 +25,9 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/io/VolumeReader.h"
+
+/// The last line a forked child writes after a sanitizer report (fuzz/dicom.cpp).
+#define VOXWALL_FUZZ_CHILD_SANITIZER "voxwall-fuzz: sanitizer report in the forked child"
 
 namespace voxwall::fuzz {
 
@@ -38,6 +42,12 @@ void expectOnlyInputErrors(F&& f) {
     } catch (const InternalError&) {
         throw;  // a failed internal check on hostile input is a bug: let it abort
     } catch (const Error& e) {
+        // A sanitizer report in a forked child (fuzz/dicom.cpp): the parent's error carries the
+        // child's last stderr line, this marker; it is a finding, not a refusal.
+        if (std::strstr(e.what(), VOXWALL_FUZZ_CHILD_SANITIZER)) {
+            std::fprintf(stderr, "finding in the forked child: %s\n", e.what());
+            std::abort();
+        }
         static const bool verbose = std::getenv("VOXWALL_FUZZ_VERBOSE") != nullptr;
         if (verbose) std::fprintf(stderr, "refused: %s\n", e.what());
     }

@@ -15,6 +15,7 @@
 #include <functional>
 #include <map>
 #include <set>
+#include <span>
 #include <sstream>
 #include <type_traits>
 
@@ -174,21 +175,33 @@ void checkPixelDataComplete(const fs::path& file, uint64_t expected) {
     }
 }
 
+const char* const kAllVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
+                               "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
+                               "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
+                               "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+// The VRs of explicit VR whose length is 4 bytes (after 2 reserved ones).
+const char* const kLongVrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                                "SV", "UC", "UN", "UR", "UT", "UV"};
+
+bool isVr(const unsigned char* p, std::span<const char* const> vrs) {
+    for (const char* k : vrs)
+        if (k[0] == char(p[0]) && k[1] == char(p[1])) return true;
+    return false;
+}
+
 // Walks the File Meta Information (group 0002, always explicit VR little endian) before GDCM
 // sees the file: Debian's GDCM asserts (aborts) on some malformed meta elements instead of
 // reporting them.
-// Returns the Transfer Syntax UID found there ("" if none).
-std::string checkFileMeta(const fs::path& file) {
+// Returns the Transfer Syntax UID found there ("" if none) and, in `dataSetStart`, the offset
+// of the data set after it (0 where not known: no meta, or a meta longer than the buffer).
+std::string checkFileMeta(const fs::path& file, uint64_t& dataSetStart) {
+    dataSetStart = 0;
     std::ifstream f(file, std::ios::binary);
     std::vector<unsigned char> b(64 * 1024);
     f.read(reinterpret_cast<char*>(b.data()), std::streamsize(b.size()));
     b.resize(size_t(f.gcount()));
     if (b.size() < 132 || std::memcmp(b.data() + 128, "DICM", 4) != 0)
-        return "";  // no meta: GDCM guesses
-    static const char* kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
-                                 "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
-                                 "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
-                                 "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+        return "";               // no meta: GDCM guesses
     const bool whole = f.eof();  // the file is shorter than the buffer: b is all of it
     size_t i = 132;
     std::string ts;
@@ -200,15 +213,13 @@ std::string checkFileMeta(const fs::path& file) {
             return ts;
         }
         const uint16_t group = uint16_t(b[i] | b[i + 1] << 8);
-        if (group != 0x0002) return ts;  // end of the meta group
-        const char vr[2] = {char(b[i + 4]), char(b[i + 5])};
-        bool known = false;
-        for (const char* k : kVrs) known = known || (k[0] == vr[0] && k[1] == vr[1]);
-        if (!known) fail<FormatError>(file, "corrupt DICOM file meta information at byte {}", i);
-        static const char* kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
-                                      "SV", "UC", "UN", "UR", "UT", "UV"};
-        bool longForm = false;
-        for (const char* k : kLong) longForm = longForm || (k[0] == vr[0] && k[1] == vr[1]);
+        if (group != 0x0002) {  // end of the meta group
+            dataSetStart = i;
+            return ts;
+        }
+        if (!isVr(b.data() + i + 4, kAllVrs))
+            fail<FormatError>(file, "corrupt DICOM file meta information at byte {}", i);
+        const bool longForm = isVr(b.data() + i + 4, kLongVrs);
         uint64_t len;
         size_t hdr;
         if (longForm) {
@@ -227,6 +238,81 @@ std::string checkFileMeta(const fs::path& file) {
             ts = trimmed(std::string(reinterpret_cast<const char*>(b.data() + i + hdr), size_t(len))
                              .c_str());
         i += hdr + size_t(len);
+    }
+}
+
+// Walks the element headers of the data set (from `start`, in the transfer syntax `ts`) before
+// GDCM sees the file: every defined length must end inside the file. GDCM allocates (and
+// zero-fills) a value's declared length before it reads it: a 592-byte file whose damaged
+// element claimed 0xa7a7a7a7 bytes made it fill 2.8 GB for 28 s. Sequences (and their items)
+// are walked into, so nested lengths are checked too; the walk stops, leaving the rest to GDCM,
+// at encapsulated Pixel Data (fragments, not elements), at another value of undefined length
+// that is not a sequence (UN holding implicit VR), at an element without a known VR (after
+// checking the 4-byte length GDCM then reads), and in a deflated data set.
+void checkDataSetLengths(const fs::path& file, const std::string& ts, uint64_t start) {
+    if (start == 0 || ts == "1.2.840.10008.1.2.1.99") return;
+    std::ifstream f(file, std::ios::binary | std::ios::ate);
+    const uint64_t size = uint64_t(f.tellg());
+    const bool big = ts == "1.2.840.10008.1.2.2";
+    bool explicitVr = ts != "1.2.840.10008.1.2";
+    auto u16 = [&](const unsigned char* p) {
+        return big ? uint16_t(p[0] << 8 | p[1]) : uint16_t(p[0] | p[1] << 8);
+    };
+    auto u32 = [&](const unsigned char* p) {
+        return big ? uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3]
+                   : uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 |
+                         uint32_t(p[3]) << 24;
+    };
+    auto refuse = [&](uint64_t at, uint16_t g, uint16_t e, uint64_t len) {
+        fail<FormatError>(file,
+                          "corrupt DICOM data element ({:04X},{:04X}) at byte {}: it claims {} "
+                          "bytes, the file has {} after it",
+                          g, e, at, len, size - std::min(size, at));
+    };
+    bool first = true;
+    for (uint64_t pos = start; pos + 8 <= size;) {
+        unsigned char h[12]{};
+        f.seekg(std::streamoff(pos));
+        f.read(reinterpret_cast<char*>(h), std::streamsize(std::min<uint64_t>(12, size - pos)));
+        if (!f) return;
+        const uint16_t g = u16(h), e = u16(h + 2);
+        constexpr uint32_t kUndefined = 0xffffffffu;
+        if (g == 0xfffe) {  // an item or a delimiter: no VR, a 4-byte length
+            const uint32_t len = u32(h + 4);
+            if (e == 0xe000 && len != kUndefined && pos + 8 + len > size) refuse(pos, g, e, len);
+            pos += 8;  // into the item (a delimiter has no value)
+            continue;
+        }
+        // GDCM reads a data set its transfer syntax calls explicit as implicit when its first
+        // element has no VR (a known writer bug): so does this walk.
+        if (first && explicitVr && !isVr(h + 4, kAllVrs)) explicitVr = false;
+        first = false;
+        uint32_t len;
+        uint64_t hdr = 8;
+        bool sequence = false;
+        if (!explicitVr) {
+            len = u32(h + 4);
+            sequence = len == kUndefined && !(g == 0x7fe0 && e == 0x0010);
+        } else if (!isVr(h + 4, kAllVrs)) {
+            // No VR: GDCM reads a 4-byte length there, as implicit VR would.
+            len = u32(h + 4);
+            if (len != kUndefined && pos + 8 + len > size) refuse(pos, g, e, len);
+            return;
+        } else if (isVr(h + 4, kLongVrs)) {
+            if (pos + 12 > size) return;
+            len = u32(h + 8);
+            hdr = 12;
+            sequence = h[4] == 'S' && h[5] == 'Q';
+        } else {
+            len = u16(h + 6);
+        }
+        if (len == kUndefined) {
+            if (!sequence) return;  // encapsulated Pixel Data, or UN of undefined length
+            pos += hdr;             // into the sequence's items
+            continue;
+        }
+        if (pos + hdr + len > size) refuse(pos, g, e, len);
+        pos += sequence ? hdr : hdr + len;  // a sequence: into its items
     }
 }
 
@@ -603,17 +689,14 @@ std::vector<Candidate> framesOf(const fs::path& f, uint32_t frames,
 
 // The header scan, run in the forked child: every GDCM call on the files happens here.
 Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
+                   const std::map<fs::path, std::string>& transferSyntaxOf,
                    const ReaderOptions& options, ForkedChannel& ch) {
     // One scanner for all files (one per file costs ~80 ms each); a crash inside it names no
     // file, and the reader then finds the file by scanning each alone (blameScan).
     std::map<fs::path, std::map<gdcm::Tag, std::string>> values;
-    std::map<fs::path, std::string> transferSyntax;
+    std::map<fs::path, std::string> transferSyntax = transferSyntaxOf;
     std::vector<std::string> names;
-    for (const auto& f : files) {
-        checkRegularFile(f);  // GDCM's open of a FIFO would block forever
-        transferSyntax[f] = checkFileMeta(f);
-        names.push_back(f.string());
-    }
+    for (const auto& f : files) names.push_back(f.string());
     gdcm::Scanner scanner;
     for (const auto& t : kScanTags) scanner.AddTag(t);
     if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
@@ -937,11 +1020,22 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
     } else {
         files = {input};
     }
+    // voxwall's own checks of the bytes GDCM will see run here, in this process (where the fuzz
+    // target's sanitizers see them): the File Meta walk and the data set's element lengths.
+    std::map<fs::path, std::string> transferSyntax;
+    for (const auto& f : files) {
+        checkRegularFile(f);  // GDCM's open of a FIFO would block forever
+        uint64_t dataSetStart = 0;
+        transferSyntax[f] = checkFileMeta(f, dataSetStart);
+        checkDataSetLengths(f, transferSyntax[f], dataSetStart);
+    }
     // GDCM runs in a forked child (ForkedCall.h says why): an abort there is an error here.
     const auto bytes = runForked(
         files, input, "GDCM",
-        [&](ForkedChannel& ch) { return encode(scanSeries(input, files, options, ch)); }, {},
-        [&] { return blameScan(files); });
+        [&](ForkedChannel& ch) {
+            return encode(scanSeries(input, files, transferSyntax, options, ch));
+        },
+        {}, [&] { return blameScan(files); });
     Scanned s = decode(bytes);
     if (!s.warning.empty()) spdlog::warn("{}", s.warning);
     for (auto& f : s.frames) {

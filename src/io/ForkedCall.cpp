@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -77,7 +78,13 @@ struct Fd {
     }
 };
 
+std::atomic<void (*)()> gChildHook{nullptr};
+
 }  // namespace
+
+void setForkedChildHook(void (*hook)()) {
+    gChildHook = hook;
+}
 
 double forkedTimeoutSeconds(const char* library) {
     std::string name = "VOXWALL_";
@@ -132,6 +139,7 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
     if (pid == 0) {
         // The child: never returns into the caller's frames, whatever happens.
         ::dup2(errWrite.fd, STDERR_FILENO);
+        if (const auto hook = gChildHook.load()) hook();
         ForkedChannel ch(msgWrite.fd);
         try {
             const std::vector<std::byte> result = work(ch);

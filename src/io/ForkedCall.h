@@ -38,6 +38,12 @@ class ForkedChannel {
     int mFd;
 };
 
+/// Installs a function that every forked child calls first (nullptr: none, the default). For the
+/// fuzz targets (fuzz/dicom.cpp): the child inherits libFuzzer's crash handlers, which would
+/// report a library's abort in the child as the fuzzer's own crash (and write an artifact), where
+/// voxwall sees a child that died; the hook restores the default handlers there.
+void setForkedChildHook(void (*hook)());
+
 /// Seconds a forked child may go without a message or stderr output before it is killed as hung:
 /// the environment's VOXWALL_<LIBRARY>_TIMEOUT (e.g. VOXWALL_GDCM_TIMEOUT), else the default.
 inline constexpr double kForkedTimeoutDefault = 120;

@@ -21,6 +21,7 @@ struct DicomSlice {
     double slope = 1, intercept = 0;
     std::string seriesUid = "1.2.826.0.1.3680043.2.1125.1";
     int instance = 1;
+    bool explicitVr = false;  // GDCM's default is implicit VR little endian
 };
 
 void writeDicom(const fs::path& p, const DicomSlice& s, const std::vector<uint8_t>& pixels) {
@@ -39,6 +40,7 @@ void writeDicom(const fs::path& p, const DicomSlice& s, const std::vector<uint8_
     im.SetSpacing(1, s.spacing[1]);
     im.SetSlope(s.slope);
     im.SetIntercept(s.intercept);
+    if (s.explicitVr) im.SetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
     gdcm::DataElement pixeldata(gdcm::Tag(0x7fe0, 0x0010));
     pixeldata.SetByteValue(reinterpret_cast<const char*>(pixels.data()), uint32_t(pixels.size()));
     im.SetDataElement(pixeldata);
@@ -204,6 +206,93 @@ TEST(DicomSeriesReader, PerSliceRescaleAndSingleFile) {
     auto one = openVolume(dir / "r1.dcm", o);
     EXPECT_EQ(one->info().dims, (Vec3i{4, 3, 1}));
     EXPECT_EQ(readAllAs<uint16_t>(*one)[0], 65535);
+}
+
+}  // namespace
+}  // namespace voxwall::io::test
+
+namespace voxwall::io::test {
+namespace {
+
+std::vector<uint8_t> fileBytes(const fs::path& p) {
+    const auto b = readBytes(p);
+    const auto* u = reinterpret_cast<const uint8_t*>(b.data());
+    return {u, u + b.size()};
+}
+
+// The offset of `pattern` in `b` (the test fails if it is not there).
+size_t find(const std::vector<uint8_t>& b, const std::vector<uint8_t>& pattern) {
+    const auto it = std::search(b.begin(), b.end(), pattern.begin(), pattern.end());
+    EXPECT_NE(it, b.end());
+    return it == b.end() ? 0 : size_t(it - b.begin());
+}
+
+// Findings of fuzz/dicom.cpp (fuzz/findings/dicom/): element lengths past the end of the file,
+// refused by the reader's own walk of the data set before GDCM sees the file. GDCM allocated and
+// zero-filled such a length first (2.8 GB for a 592-byte file: 28 s) or asserted (abort).
+TEST(DicomSeriesReader, ElementLengthPastTheEndIsRefusedBeforeGdcm) {
+    TempDir dir;
+    DicomSlice s;
+    s.explicitVr = true;
+    writeDicom(dir / "a.dcm", s, int16Slice(0, 12));
+    const auto good = fileBytes(dir / "a.dcm");
+    // Columns (0028,0011) US with a 2-byte length of 0xa102 (crash-0452...: GDCM asserted in
+    // FileMetaInformation::ReadCompat).
+    auto b = good;
+    const size_t cols = find(b, {0x28, 0x00, 0x11, 0x00, 'U', 'S', 0x02, 0x00});
+    b[cols + 6] = 0x02, b[cols + 7] = 0xa1;
+    writeBytes(dir / "a.dcm", b.data(), b.size());
+    expectError<FormatError>([&] { openVolume(dir / "a.dcm", {}); }, dir / "a.dcm",
+                             "corrupt DICOM data element (0028,0011)");
+    // An element header overwritten with 0xa7 bytes: no VR, so GDCM reads a 4-byte length,
+    // 0xa7a7a7a7 (oom-aa6b...).
+    b = good;
+    const size_t uid = find(b, {0x20, 0x00, 0x0e, 0x00, 'U', 'I'});
+    std::fill(b.begin() + ptrdiff_t(uid), b.begin() + ptrdiff_t(uid + 8), uint8_t{0xa7});
+    writeBytes(dir / "a.dcm", b.data(), b.size());
+    expectError<FormatError>(
+        [&] { openVolume(dir / "a.dcm", {}); }, dir / "a.dcm",
+        "(A7A7,A7A7) at byte " + std::to_string(uid) + ": it claims 2812782503");
+    // An item inside a sequence whose length runs past the end: nested lengths are walked too.
+    b = good;
+    const size_t pixels = find(b, {0xe0, 0x7f, 0x10, 0x00});
+    const std::vector<uint8_t> sq = {0x08, 0x00, 0x15, 0x11, 'S',  'Q',  0,
+                                     0,    0xff, 0xff, 0xff, 0xff, 0xfe, 0xff,
+                                     0x00, 0xe0, 0x00, 0x00, 0x01, 0x00};  // an item of 65536 bytes
+    b.insert(b.begin() + ptrdiff_t(pixels), sq.begin(), sq.end());
+    writeBytes(dir / "a.dcm", b.data(), b.size());
+    expectError<FormatError>([&] { openVolume(dir / "a.dcm", {}); }, dir / "a.dcm",
+                             "(FFFE,E000) at byte " + std::to_string(pixels + 12));
+    // The untouched file still reads.
+    writeBytes(dir / "a.dcm", good.data(), good.size());
+    EXPECT_EQ(openVolume(dir / "a.dcm", {})->info().dims, (Vec3i{4, 3, 1}));
+    // Implicit VR: the same Columns with a 4-byte length past the end.
+    s.explicitVr = false;
+    writeDicom(dir / "i.dcm", s, int16Slice(0, 12));
+    b = fileBytes(dir / "i.dcm");
+    const size_t icols = find(b, {0x28, 0x00, 0x11, 0x00, 0x02, 0x00, 0x00, 0x00});
+    b[icols + 5] = 0xa1;
+    writeBytes(dir / "i.dcm", b.data(), b.size());
+    expectError<FormatError>([&] { openVolume(dir / "i.dcm", {}); }, dir / "i.dcm",
+                             "corrupt DICOM data element (0028,0011) at byte " +
+                                 std::to_string(icols) + ": it claims 41218 bytes");
+}
+
+// crash-042a...: a Recognition Code (0008,0010) that is not "ACR-NEMA" makes GDCM's PixmapReader
+// assert (abort) in the forked child; the reader turns the child's SIGABRT into one line naming
+// the file (what `voxwall convert` prints, exit 4), with GDCM's assertion in it.
+TEST(DicomSeriesReader, GdcmAbortInTheChildIsOneErrorNamingTheFile) {
+    TempDir dir;
+    DicomSlice s;
+    s.explicitVr = true;
+    writeDicom(dir / "a.dcm", s, int16Slice(0, 12));
+    auto b = fileBytes(dir / "a.dcm");
+    // Rows (0028,0010) becomes (0008,0010), Recognition Code, of 2 bytes: still a valid layout.
+    const size_t rows = find(b, {0x28, 0x00, 0x10, 0x00, 'U', 'S', 0x02, 0x00});
+    b[rows] = 0x08;
+    writeBytes(dir / "a.dcm", b.data(), b.size());
+    expectError<FormatError>([&] { openVolume(dir / "a.dcm", {}); }, dir / "a.dcm",
+                             "GDCM crashed reading it (signal 6 SIGABRT)");
 }
 
 }  // namespace
