@@ -1,11 +1,9 @@
-// DicomSeriesReader.cpp — gdcm::Scanner for the series layout, gdcm::ImageReader per slice.
+// DicomSeriesReader.cpp — the DICOM reader's own checks of the files (File Meta, element
+// lengths), the forked children, and the loading of its GDCM module (DicomGdcm.h), which does
+// the scan (gdcm::Scanner) and the decoding (gdcm::ImageReader) in those children.
 #include "voxwall/io/DicomSeriesReader.h"
 
-#include <gdcmImageReader.h>
-#include <gdcmReader.h>
-#include <gdcmScanner.h>
-#include <gdcmSequenceOfItems.h>
-#include <gdcmTrace.h>
+#include <dlfcn.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -19,6 +17,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "DicomGdcm.h"
 #include "ForkedCall.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -31,148 +30,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const gdcm::Tag kSeriesUid(0x0020, 0x000e);
-const gdcm::Tag kPosition(0x0020, 0x0032);
-const gdcm::Tag kOrientation(0x0020, 0x0037);
-const gdcm::Tag kInstance(0x0020, 0x0013);
-const gdcm::Tag kRows(0x0028, 0x0010);
-const gdcm::Tag kColumns(0x0028, 0x0011);
-const gdcm::Tag kSlope(0x0028, 0x1053);
-const gdcm::Tag kIntercept(0x0028, 0x1052);
-const gdcm::Tag kFrames(0x0028, 0x0008);
-const gdcm::Tag kSamples(0x0028, 0x0002);
-const gdcm::Tag kBitsAllocated(0x0028, 0x0100);
-const gdcm::Tag kBitsStored(0x0028, 0x0101);
-const gdcm::Tag kHighBit(0x0028, 0x0102);
-const gdcm::Tag kPixelRepresentation(0x0028, 0x0103);
-const gdcm::Tag kSopClass(0x0008, 0x0016);
-const gdcm::Tag kPixelSpacing(0x0028, 0x0030);
-const gdcm::Tag kImagerPixelSpacing(0x0018, 0x1164);
-const gdcm::Tag kNominalScannedPixelSpacing(0x0018, 0x2010);
-const gdcm::Tag kGridFrameOffsets(0x3004, 0x000c);
-const gdcm::Tag kSpacingBetweenSlices(0x0018, 0x0088);
-
-std::vector<double> numbers(const char* s) {
-    std::vector<double> v;
-    if (!s) return v;
-    std::string t(s);
-    std::replace(t.begin(), t.end(), '\\', ' ');
-    std::istringstream in(t);
-    for (double d; in >> d;) v.push_back(d);
-    return v;
-}
-
 std::string trimmed(const char* s) {
     if (!s) return "";
     std::string t(s);
     while (!t.empty() && (t.back() == ' ' || t.back() == '\0')) t.pop_back();
     return t;
-}
-
-struct Layout {
-    int64_t width = 0, height = 0;
-    ScalarType type = ScalarType::UInt16;
-    int channels = 1;
-    int bitsStored = 16;
-    uint8_t planar = 0;
-    double slope = 1, intercept = 0;
-    std::array<double, 2> spacing{1, 1};
-};
-
-Layout layoutOf(const fs::path& file, const gdcm::Image& img, uint32_t frames) {
-    Layout l;
-    const uint32_t got = img.GetNumberOfDimensions() > 2 ? img.GetDimension(2) : 1;
-    if (got != frames)
-        fail<FormatError>(file, "GDCM reads {} frame(s), the header says {}", got, frames);
-    l.width = img.GetDimension(0);
-    l.height = img.GetDimension(1);
-    const gdcm::PixelFormat& pf = img.GetPixelFormat();
-    l.channels = pf.GetSamplesPerPixel();
-    switch (pf.GetScalarType()) {
-        case gdcm::PixelFormat::UINT8:
-            l.type = ScalarType::UInt8;
-            break;
-        case gdcm::PixelFormat::INT8:
-            l.type = ScalarType::Int8;
-            break;
-        case gdcm::PixelFormat::UINT12:
-        case gdcm::PixelFormat::UINT16:
-            l.type = ScalarType::UInt16;
-            break;
-        case gdcm::PixelFormat::INT12:
-        case gdcm::PixelFormat::INT16:
-            l.type = ScalarType::Int16;
-            break;
-        case gdcm::PixelFormat::UINT32:
-            l.type = ScalarType::UInt32;
-            break;
-        case gdcm::PixelFormat::INT32:
-            l.type = ScalarType::Int32;
-            break;
-        case gdcm::PixelFormat::FLOAT32:
-            l.type = ScalarType::Float32;
-            break;
-        case gdcm::PixelFormat::FLOAT64:
-            l.type = ScalarType::Float64;
-            break;
-        default:
-            fail<FormatError>(file, "unsupported DICOM pixel format {}",
-                              pf.GetScalarTypeAsString());
-    }
-    l.bitsStored = pf.GetBitsStored();
-    l.planar = img.GetPlanarConfiguration() == 1 && l.channels > 1 ? 1 : 0;
-    l.slope = img.GetSlope();
-    l.intercept = img.GetIntercept();
-    if (!(l.slope != 0) || !std::isfinite(l.slope)) l.slope = 1;
-    if (!std::isfinite(l.intercept)) l.intercept = 0;
-    const double sx = img.GetSpacing(0), sy = img.GetSpacing(1);
-    l.spacing = {sx > 0 ? sx : 1.0, sy > 0 ? sy : 1.0};
-    return l;
-}
-
-// Finds the (7FE0,0010) element header near the end of the file (little-endian, explicit or
-// implicit VR, declaring `expected` bytes, or one more for even padding) and checks that the file
-// holds its whole value.
-void checkPixelDataComplete(const fs::path& file, uint64_t expected) {
-    std::ifstream f(file, std::ios::binary | std::ios::ate);
-    const uint64_t size = uint64_t(f.tellg());
-    auto le32 = [](const unsigned char* p) {
-        return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
-    };
-    auto isHeader = [&](const unsigned char* p, bool explicitVr, uint64_t& len) {
-        if (p[0] != 0xe0 || p[1] != 0x7f || p[2] != 0x10 || p[3] != 0x00) return false;
-        if (explicitVr && !(p[4] == 'O' && (p[5] == 'W' || p[5] == 'B'))) return false;
-        len = explicitVr ? le32(p + 8) : le32(p + 4);
-        return len == expected || len == expected + 1;
-    };
-    // The usual case, cheaply: the element is the last one, its header just before its value.
-    for (const uint64_t pad : {uint64_t{0}, uint64_t{1}})
-        for (const bool explicitVr : {true, false}) {
-            const uint64_t hdr = explicitVr ? 12 : 8;
-            if (size < expected + pad + hdr) continue;
-            unsigned char h[12];
-            f.seekg(std::streamoff(size - expected - pad - hdr));
-            f.read(reinterpret_cast<char*>(h), std::streamsize(hdr));
-            uint64_t len = 0;
-            if (f && isHeader(h, explicitVr, len) && len == expected + pad) return;
-            f.clear();
-        }
-    // Otherwise search the tail: a truncated file has the header closer to its end.
-    const uint64_t window = std::min<uint64_t>(size, expected + 4096);
-    std::vector<unsigned char> tail(window);
-    f.seekg(std::streamoff(size - window));
-    f.read(reinterpret_cast<char*>(tail.data()), std::streamsize(window));
-    for (size_t i = 0; i + 12 <= window; ++i) {
-        uint64_t len = 0;
-        for (const bool explicitVr : {true, false}) {
-            if (!isHeader(tail.data() + i, explicitVr, len)) continue;
-            const uint64_t end = size - window + i + (explicitVr ? 12 : 8) + len;
-            if (end > size)
-                fail<FormatError>(file, "truncated pixel data: the file ends {} bytes short",
-                                  end - size);
-            return;
-        }
-    }
 }
 
 const char* const kAllVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD",
@@ -329,155 +191,40 @@ bool DicomSeriesReader::looksLike(const fs::path& path) {
 
 namespace {
 
-// One frame of the volume: a single-frame file (frame 0) or a frame of a multi-frame file.
-struct FrameRef {
-    fs::path file;
-    uint32_t frame = 0;
-    double slope = 1, intercept = 0;
-};
-
-// What the header scan finds, as it crosses from the forked child to the reader.
-struct Scanned {
-    std::vector<FrameRef> frames;
-    SourceInfo info;
-    ScalarType stored = ScalarType::UInt16;
-    int32_t channels = 1;           // samples per pixel in the files
-    std::vector<int32_t> selected;  // of them, in output order
-    uint32_t framesPerFile = 1;     // of the multi-frame file, or 1
-    bool perSliceRescale = false;
-    std::string warning;  // printed by the parent (the child's stderr is not the terminal)
-};
-
-struct Out {
-    std::vector<std::byte> b;
-    template <class T>
-    void put(const T& v) {
-        const size_t at = b.size();
-        b.resize(at + sizeof(T));
-        std::memcpy(b.data() + at, &v, sizeof(T));
-    }
-    void put(const std::string& s) {
-        put(uint64_t(s.size()));
-        const size_t at = b.size();
-        b.resize(at + s.size());
-        std::memcpy(b.data() + at, s.data(), s.size());
-    }
-};
-
-struct In {
-    std::span<const std::byte> b;
-    size_t at = 0;
-    template <class T>
-    T get() {
-        VOXWALL_CHECK(at + sizeof(T) <= b.size());
-        T v;
-        std::memcpy(&v, b.data() + at, sizeof(T));
-        at += sizeof(T);
-        return v;
-    }
-    std::string str() {
-        const auto n = get<uint64_t>();
-        VOXWALL_CHECK(n <= b.size() - at);
-        std::string s(reinterpret_cast<const char*>(b.data() + at), size_t(n));
-        at += size_t(n);
-        return s;
-    }
-};
-
-std::vector<std::byte> encode(const Scanned& s) {
-    Out o;
-    o.put(uint64_t(s.frames.size()));
-    for (const auto& f : s.frames) {
-        o.put(f.file.string());
-        o.put(f.frame);
-        o.put(f.slope);
-        o.put(f.intercept);
-    }
-    o.put(s.info.dims.x);
-    o.put(s.info.dims.y);
-    o.put(s.info.dims.z);
-    o.put(uint8_t(s.info.type));
-    for (double d : s.info.spacing) o.put(d);
-    o.put(s.info.format);
-    o.put(s.info.slope);
-    o.put(s.info.intercept);
-    o.put(uint8_t(s.stored));
-    o.put(s.channels);
-    o.put(uint64_t(s.selected.size()));
-    for (const int32_t k : s.selected) o.put(k);
-    o.put(uint64_t(s.info.channels.size()));
-    for (const auto& c : s.info.channels) {
-        o.put(c.name);
-        o.put(c.colour);
-    }
-    o.put(uint8_t(s.info.interpretation));
-    o.put(s.framesPerFile);
-    o.put(uint8_t(s.perSliceRescale));
-    o.put(s.warning);
-    return std::move(o.b);
+// The GDCM module (DicomGdcm.h), loaded once, on the first DICOM input: $VOXWALL_GDCM_MODULE, else
+// libvoxwall_gdcm.so beside the executable or in ../lib/voxwall/ from it, else where this build
+// wrote it.
+const dicom::GdcmApi& gdcmApi() {
+    static const dicom::GdcmApi* api = [] {
+        const char* name = "libvoxwall_gdcm.so";
+        std::vector<fs::path> where;
+        if (const char* env = std::getenv("VOXWALL_GDCM_MODULE"); env && *env) where.push_back(env);
+        std::error_code ec;
+        const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+        if (!ec) {
+            where.push_back(exe.parent_path() / name);
+            where.push_back(exe.parent_path().parent_path() / "lib" / "voxwall" / name);
+        }
+#ifdef VOXWALL_GDCM_MODULE_BUILT
+        where.push_back(VOXWALL_GDCM_MODULE_BUILT);
+#endif
+        std::string looked;
+        for (const auto& p : where) {
+            looked += (looked.empty() ? "" : ", ") + p.string();
+            if (!fs::is_regular_file(p, ec)) continue;
+            void* h = ::dlopen(p.c_str(), RTLD_NOW | RTLD_LOCAL);
+            if (!h) fail<RuntimeError>(p, "cannot load the DICOM (GDCM) module: {}", ::dlerror());
+            using Entry = const dicom::GdcmApi* (*)();
+            const auto entry = reinterpret_cast<Entry>(::dlsym(h, "voxwall_gdcm_api"));
+            const dicom::GdcmApi* a = entry ? entry() : nullptr;
+            if (!a || a->version != dicom::kGdcmApiVersion)
+                fail<RuntimeError>(p, "not this voxwall's DICOM (GDCM) module");
+            return a;
+        }
+        fail<RuntimeError>(name, "the DICOM (GDCM) module is missing (looked in: {})", looked);
+    }();
+    return *api;
 }
-
-Scanned decode(std::span<const std::byte> b) {
-    In in{b};
-    Scanned s;
-    const auto n = in.get<uint64_t>();
-    for (uint64_t i = 0; i < n; ++i) {
-        FrameRef f;
-        f.file = in.str();
-        f.frame = in.get<uint32_t>();
-        f.slope = in.get<double>();
-        f.intercept = in.get<double>();
-        s.frames.push_back(std::move(f));
-    }
-    s.info.dims.x = in.get<int64_t>();
-    s.info.dims.y = in.get<int64_t>();
-    s.info.dims.z = in.get<int64_t>();
-    s.info.type = ScalarType(in.get<uint8_t>());
-    for (double& d : s.info.spacing) d = in.get<double>();
-    s.info.format = in.str();
-    s.info.slope = in.get<double>();
-    s.info.intercept = in.get<double>();
-    s.stored = ScalarType(in.get<uint8_t>());
-    s.channels = in.get<int32_t>();
-    const auto selected = in.get<uint64_t>();
-    VOXWALL_CHECK(selected <= 64);
-    for (uint64_t i = 0; i < selected; ++i) s.selected.push_back(in.get<int32_t>());
-    const auto channels = in.get<uint64_t>();
-    VOXWALL_CHECK(channels >= 1 && channels <= uint64_t(kMaxChannels));
-    s.info.channels.clear();
-    for (uint64_t i = 0; i < channels; ++i) {
-        ChannelInfo c;
-        c.name = in.str();
-        c.colour = in.get<std::array<uint8_t, 3>>();
-        s.info.channels.push_back(std::move(c));
-    }
-    s.info.interpretation = Interpretation(in.get<uint8_t>());
-    s.framesPerFile = in.get<uint32_t>();
-    s.perSliceRescale = in.get<uint8_t>() != 0;
-    s.warning = in.str();
-    return s;
-}
-
-const gdcm::Tag kScanTags[] = {kSeriesUid,
-                               kPosition,
-                               kOrientation,
-                               kInstance,
-                               kRows,
-                               kColumns,
-                               kSlope,
-                               kIntercept,
-                               kFrames,
-                               kSamples,
-                               kBitsAllocated,
-                               kBitsStored,
-                               kHighBit,
-                               kPixelRepresentation,
-                               kSopClass,
-                               kPixelSpacing,
-                               kImagerPixelSpacing,
-                               kNominalScannedPixelSpacing,
-                               kGridFrameOffsets,
-                               kSpacingBetweenSlices};
 
 // After a GDCM crash in the scan of all files: scans each alone, each in its own child, and
 // returns the first that crashes GDCM (nullopt if none does alone).
@@ -486,9 +233,7 @@ std::optional<fs::path> blameScan(const std::vector<fs::path>& files) {
         try {
             runForked({f}, f, "GDCM", [&](ForkedChannel& ch) {
                 ch.progress(0);
-                gdcm::Scanner scanner;
-                for (const auto& t : kScanTags) scanner.AddTag(t);
-                scanner.Scan({f.string()});
+                gdcmApi().scanOne(f);
                 return std::vector<std::byte>{};
             });
         } catch (const FormatError&) {
@@ -498,514 +243,10 @@ std::optional<fs::path> blameScan(const std::vector<fs::path>& files) {
     return std::nullopt;
 }
 
-// A frame's geometry and value mapping, before the frames are grouped and sorted.
-struct Candidate {
-    fs::path file;
-    uint32_t frame = 0;
-    std::optional<std::array<double, 3>> position;
-    std::array<double, 6> orientation{1, 0, 0, 0, 1, 0};
-    bool hasOrientation = false;
-    double order = 0;  // without positions: Instance Number, or the frame's place in its file
-    double slope = 1, intercept = 0;
-    std::string group;  // frames of one volume share it (stack, time point, orientation)
-    std::optional<std::array<double, 2>> spacing;  // x, y in mm
-};
-
-// Pixel Spacing (or Imager / Nominal Scanned Pixel Spacing, as Secondary Capture, CR and DX write
-// it): "row spacing\column spacing", returned as x (column), y (row).
-std::optional<std::array<double, 2>> spacingOf(const std::vector<double>& v) {
-    if (v.size() >= 2 && v[0] > 0 && v[1] > 0 && std::isfinite(v[0]) && std::isfinite(v[1]))
-        return std::array<double, 2>{v[1], v[0]};
-    return std::nullopt;
-}
-
-std::string orientationKey(const std::array<double, 6>& o) {
-    return fmt::format("{:.3f}\\{:.3f}\\{:.3f}\\{:.3f}\\{:.3f}\\{:.3f}", o[0] + 0.0, o[1] + 0.0,
-                       o[2] + 0.0, o[3] + 0.0, o[4] + 0.0, o[5] + 0.0);
-}
-
-// The text of a (string-valued) element of `ds`, "" if absent or empty.
-std::string textOf(const gdcm::DataSet& ds, const gdcm::Tag& t) {
-    if (!ds.FindDataElement(t)) return "";
-    const gdcm::DataElement& de = ds.GetDataElement(t);
-    const gdcm::ByteValue* bv = de.GetByteValue();
-    if (!bv || bv->GetLength() == 0) return "";
-    return trimmed(std::string(bv->GetPointer(), bv->GetLength()).c_str());
-}
-
-// A UL/US element of `ds` (frame indices), whatever the byte order GDCM read it in.
-std::optional<uint32_t> unsignedOf(const gdcm::DataSet& ds, const gdcm::Tag& t) {
-    if (!ds.FindDataElement(t)) return std::nullopt;
-    const gdcm::DataElement& de = ds.GetDataElement(t);
-    const gdcm::ByteValue* bv = de.GetByteValue();
-    if (!bv) return std::nullopt;
-    if (bv->GetLength() == 4) {
-        uint32_t v;
-        std::memcpy(&v, bv->GetPointer(), 4);
-        return v;
-    }
-    if (bv->GetLength() == 2) {
-        uint16_t v;
-        std::memcpy(&v, bv->GetPointer(), 2);
-        return v;
-    }
-    return std::nullopt;
-}
-
-// Item 1 of sequence `t` in `ds`, if there is one.
-const gdcm::DataSet* firstItem(const gdcm::DataSet& ds, const gdcm::Tag& t,
-                               std::vector<gdcm::SmartPointer<gdcm::SequenceOfItems>>& keep) {
-    if (!ds.FindDataElement(t)) return nullptr;
-    gdcm::SmartPointer<gdcm::SequenceOfItems> sq = ds.GetDataElement(t).GetValueAsSQ();
-    if (!sq || sq->GetNumberOfItems() < 1) return nullptr;
-    keep.push_back(sq);
-    return &sq->GetItem(1).GetNestedDataSet();
-}
-
-const gdcm::Tag kSharedGroups(0x5200, 0x9229), kPerFrameGroups(0x5200, 0x9230);
-const gdcm::Tag kPlanePositionSeq(0x0020, 0x9113), kPlaneOrientationSeq(0x0020, 0x9116);
-const gdcm::Tag kPixelMeasuresSeq(0x0028, 0x9110), kValueTransformSeq(0x0028, 0x9145);
-const gdcm::Tag kFrameContentSeq(0x0020, 0x9111), kStackId(0x0020, 0x9056);
-const gdcm::Tag kTemporalIndex(0x0020, 0x9128);
-const gdcm::Tag kEnergyWindows(0x0054, 0x0011), kDetectors(0x0054, 0x0021),
-    kRotations(0x0054, 0x0051), kRrIntervals(0x0054, 0x0061), kTimeSlots(0x0054, 0x0071);
-
-// The frames of a multi-frame file: Enhanced MR/CT/PET (per-frame and shared functional groups:
-// Plane Position, Plane Orientation, Pixel Measures, Pixel Value Transformation, Frame Content),
-// RT Dose (Image Position + Grid Frame Offset Vector), NM (frames in order, Spacing Between
-// Slices; several energy windows, detectors, rotations, R-R intervals or time slots are several
-// volumes, in that order), anything else (US cine, multi-frame SC/XA) in frame order.
-std::vector<Candidate> framesOf(const fs::path& f, uint32_t frames,
-                                const std::function<const char*(const gdcm::Tag&)>& get) {
-    gdcm::Reader reader;
-    reader.SetFileName(f.c_str());
-    std::set<gdcm::Tag> skip{gdcm::Tag(0x7fe0, 0x0010)};
-    if (!reader.ReadUpToTag(gdcm::Tag(0x7fe0, 0x0010), skip))
-        fail<FormatError>(f, "cannot read the DICOM header");
-    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-    std::vector<gdcm::SmartPointer<gdcm::SequenceOfItems>> keep;
-    const gdcm::DataSet* shared = firstItem(ds, kSharedGroups, keep);
-    gdcm::SmartPointer<gdcm::SequenceOfItems> perFrame;
-    if (ds.FindDataElement(kPerFrameGroups))
-        perFrame = ds.GetDataElement(kPerFrameGroups).GetValueAsSQ();
-    const auto topSpacing = spacingOf(numbers(get(kPixelSpacing)));
-    const auto topPosition = numbers(get(kPosition));
-    const auto topOrientation = numbers(get(kOrientation));
-    const auto topSlope = numbers(get(kSlope)), topIntercept = numbers(get(kIntercept));
-    std::vector<Candidate> out(frames);
-    for (uint32_t i = 0; i < frames; ++i) {
-        Candidate& c = out[i];
-        c.file = f;
-        c.frame = i;
-        c.order = i;
-        c.slope = topSlope.empty() || topSlope[0] == 0 ? 1.0 : topSlope[0];
-        c.intercept = topIntercept.empty() ? 0.0 : topIntercept[0];
-        c.spacing = topSpacing;
-        if (topOrientation.size() == 6) {
-            std::copy(topOrientation.begin(), topOrientation.end(), c.orientation.begin());
-            c.hasOrientation = true;
-        }
-    }
-    if (perFrame && perFrame->GetNumberOfItems() > 0) {  // Enhanced: functional groups
-        if (perFrame->GetNumberOfItems() != frames)
-            fail<FormatError>(f, "{} per-frame functional groups for {} frames",
-                              perFrame->GetNumberOfItems(), frames);
-        for (uint32_t i = 0; i < frames; ++i) {
-            Candidate& c = out[i];
-            const gdcm::DataSet& own = perFrame->GetItem(i + 1).GetNestedDataSet();
-            // A macro in the frame's own item, else in the shared one.
-            auto macro = [&](const gdcm::Tag& t) -> const gdcm::DataSet* {
-                if (const gdcm::DataSet* d = firstItem(own, t, keep)) return d;
-                return shared ? firstItem(*shared, t, keep) : nullptr;
-            };
-            if (const auto* d = macro(kPlanePositionSeq)) {
-                const auto p = numbers(textOf(*d, kPosition).c_str());
-                if (p.size() == 3) c.position = std::array<double, 3>{p[0], p[1], p[2]};
-            }
-            if (const auto* d = macro(kPlaneOrientationSeq)) {
-                const auto o = numbers(textOf(*d, kOrientation).c_str());
-                if (o.size() == 6) {
-                    std::copy(o.begin(), o.end(), c.orientation.begin());
-                    c.hasOrientation = true;
-                }
-            }
-            if (const auto* d = macro(kPixelMeasuresSeq))
-                if (const auto sp = spacingOf(numbers(textOf(*d, kPixelSpacing).c_str())))
-                    c.spacing = sp;
-            if (const auto* d = macro(kValueTransformSeq)) {
-                const auto sl = numbers(textOf(*d, kSlope).c_str());
-                const auto in = numbers(textOf(*d, kIntercept).c_str());
-                if (!sl.empty() && sl[0] != 0 && std::isfinite(sl[0])) c.slope = sl[0];
-                if (!in.empty() && std::isfinite(in[0])) c.intercept = in[0];
-            }
-            std::string stack, time;
-            if (const auto* d = macro(kFrameContentSeq)) {
-                stack = textOf(*d, kStackId);
-                if (const auto t = unsignedOf(*d, kTemporalIndex)) time = std::to_string(*t);
-            }
-            c.group = (stack.empty() ? "" : "stack " + stack) +
-                      (time.empty() ? "" : (stack.empty() ? "" : ", ") + ("time " + time));
-        }
-        return out;
-    }
-    const auto gfov = numbers(get(kGridFrameOffsets));
-    if (!gfov.empty()) {  // RT Dose: offsets along the normal from Image Position
-        if (gfov.size() != frames)
-            fail<FormatError>(f, "Grid Frame Offset Vector has {} values for {} frames",
-                              gfov.size(), frames);
-        if (topPosition.size() != 3)
-            fail<FormatError>(f, "RT Dose without Image Position (Patient)");
-        const auto& o = out[0].orientation;
-        const std::array<double, 3> n{o[1] * o[5] - o[2] * o[4], o[2] * o[3] - o[0] * o[5],
-                                      o[0] * o[4] - o[1] * o[3]};
-        for (uint32_t i = 0; i < frames; ++i)
-            out[i].position = std::array<double, 3>{topPosition[0] + gfov[i] * n[0],
-                                                    topPosition[1] + gfov[i] * n[1],
-                                                    topPosition[2] + gfov[i] * n[2]};
-        return out;
-    }
-    // NM: the frames of several volumes, one after another (the outermost index first).
-    uint64_t volumes = 1;
-    std::string what;
-    for (const auto& [tag, name] :
-         {std::pair{kEnergyWindows, "energy windows"}, std::pair{kDetectors, "detectors"},
-          std::pair{kRotations, "rotations"}, std::pair{kRrIntervals, "R-R intervals"},
-          std::pair{kTimeSlots, "time slots"}}) {
-        const auto n = unsignedOf(ds, tag);
-        if (n && *n > 1) {
-            volumes *= *n;
-            what += fmt::format("{}{} {}", what.empty() ? "" : " x ", *n, name);
-        }
-    }
-    if (volumes > 1) {
-        if (frames % volumes != 0)
-            fail<FormatError>(f, "{} frames do not divide into {} ({})", frames, volumes, what);
-        const uint32_t per = uint32_t(frames / volumes);
-        for (uint32_t i = 0; i < frames; ++i)
-            out[i].group = fmt::format("volume {} of {} ({})", i / per, volumes, what);
-    }
-    return out;
-}
-
-// The header scan, run in the forked child: every GDCM call on the files happens here.
-Scanned scanSeries(const fs::path& input, const std::vector<fs::path>& files,
-                   const std::map<fs::path, std::string>& transferSyntaxOf,
-                   const ReaderOptions& options, ForkedChannel& ch) {
-    // One scanner for all files (one per file costs ~80 ms each); a crash inside it names no
-    // file, and the reader then finds the file by scanning each alone (blameScan).
-    std::map<fs::path, std::map<gdcm::Tag, std::string>> values;
-    std::map<fs::path, std::string> transferSyntax = transferSyntaxOf;
-    std::vector<std::string> names;
-    for (const auto& f : files) names.push_back(f.string());
-    gdcm::Scanner scanner;
-    for (const auto& t : kScanTags) scanner.AddTag(t);
-    if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
-    for (const auto& f : files) {
-        if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
-        auto& v = values[f];
-        for (const auto& t : kScanTags)
-            if (const char* s = scanner.GetValue(f.c_str(), t)) v[t] = s;
-    }
-    auto get = [&](const fs::path& f, const gdcm::Tag& t) -> const char* {
-        const auto& v = values.at(f);
-        const auto it = v.find(t);
-        return it == v.end() ? nullptr : it->second.c_str();
-    };
-    auto indexOf = [&](const fs::path& f) {
-        return uint32_t(std::find(files.begin(), files.end(), f) - files.begin());
-    };
-    Scanned out;
-    // Group by series.
-    std::map<std::string, std::vector<fs::path>> series;
-    for (const auto& f : files) {
-        // Debian's GDCM asserts (aborts) on some impossible pixel descriptions: refuse them first.
-        auto value = [&](const gdcm::Tag& t) -> std::optional<double> {
-            const auto v = numbers(get(f, t));
-            if (v.empty()) return std::nullopt;
-            return v[0];
-        };
-        const auto spp = value(kSamples), ba = value(kBitsAllocated), bs = value(kBitsStored),
-                   hb = value(kHighBit), pr = value(kPixelRepresentation), rows = value(kRows),
-                   cols = value(kColumns), frames = value(kFrames);
-        const bool bad =
-            (spp && *spp != 1 && *spp != 3 && *spp != 4) ||
-            (ba && *ba != 1 && *ba != 8 && *ba != 12 && *ba != 16 && *ba != 32 && *ba != 64) ||
-            (bs && (*bs < 1 || (ba && *bs > *ba))) || (hb && (*hb < 0 || (ba && *hb >= *ba))) ||
-            (pr && *pr != 0 && *pr != 1) || (rows && *rows < 1) || (cols && *cols < 1);
-        if (bad)
-            fail<FormatError>(f,
-                              "corrupt DICOM pixel description (samples {}, bits allocated {}, "
-                              "stored {}, high bit {})",
-                              spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
-        // Every frame takes at least 8 bytes of the file (an encapsulated fragment's item
-        // header): a larger count is corrupt, refused before anything is sized by it.
-        std::error_code sizeEc;
-        const auto fileSize = fs::file_size(f, sizeEc);
-        if (frames && !(*frames >= 1 && *frames <= 1e7 && (sizeEc || *frames <= fileSize / 8.0)))
-            fail<FormatError>(f, "corrupt Number of Frames ({}) for a file of {} bytes", *frames,
-                              sizeEc ? 0 : fileSize);
-        // GDCM asserts (aborts) on an RT Dose whose Grid Frame Offset Vector has no Number of
-        // Frames beside it.
-        if (!frames && get(f, kGridFrameOffsets) && !numbers(get(f, kGridFrameOffsets)).empty())
-            fail<FormatError>(f,
-                              "Grid Frame Offset Vector (3004,000C) without Number of Frames "
-                              "(0028,0008): an incomplete RT Dose");
-        // Uncompressed pixel data must be in the file: checked before GDCM allocates for it.
-        const std::string& ts = transferSyntax[f];
-        const bool plain =
-            ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2";
-        if (plain && rows && cols && ba && *ba >= 8) {
-            const double need =
-                *rows * *cols * spp.value_or(1) * std::floor(*ba / 8) * frames.value_or(1);
-            std::error_code ec;
-            const auto size = fs::file_size(f, ec);
-            if (!ec && double(size) < need)
-                fail<FormatError>(f,
-                                  "truncated: {} frame(s) of {}x{} pixels of {} bits need {} "
-                                  "bytes, the file has {}",
-                                  frames.value_or(1), *cols, *rows, *ba, need, size);
-        }
-        series[trimmed(get(f, kSeriesUid))].push_back(f);
-    }
-    std::string uid;
-    if (!options.series.empty()) {
-        if (!series.count(options.series)) {
-            std::string list;
-            for (const auto& [u, v] : series)
-                list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-            fail<ValueError>(input, "no series with UID {}; the folder has: {}", options.series,
-                             list);
-        }
-        uid = options.series;
-    } else if (series.size() > 1) {
-        std::string list;
-        for (const auto& [u, v] : series)
-            list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-        fail<FormatError>(input, "{} DICOM series in one folder; choose one with --series UID: {}",
-                          series.size(), list);
-    } else {
-        uid = series.begin()->first;
-    }
-    const auto& chosen = series[uid];
-    // Every frame of the series, with its geometry.
-    std::vector<Candidate> all;
-    bool multiFrame = false;
-    for (const auto& f : chosen) {
-        const auto frames = numbers(get(f, kFrames));
-        const uint32_t n = frames.empty() ? 1 : uint32_t(frames[0]);
-        if (n > 1 || (!frames.empty() && get(f, kGridFrameOffsets))) {
-            if (chosen.size() > 1)
-                fail<FormatError>(f,
-                                  "multi-frame DICOM ({} frames) in a folder of {} files of the "
-                                  "series: give the file itself",
-                                  n, chosen.size());
-            ch.progress(indexOf(f));
-            all = framesOf(f, n, [&](const gdcm::Tag& t) { return get(f, t); });
-            multiFrame = true;
-            out.framesPerFile = n;
-            break;
-        }
-        Candidate c;
-        c.file = f;
-        const auto pos = numbers(get(f, kPosition));
-        if (pos.size() == 3) c.position = std::array<double, 3>{pos[0], pos[1], pos[2]};
-        const auto o = numbers(get(f, kOrientation));
-        if (o.size() == 6) {
-            std::copy(o.begin(), o.end(), c.orientation.begin());
-            c.hasOrientation = true;
-        }
-        const auto inst = numbers(get(f, kInstance));
-        c.order = inst.empty() ? 0.0 : inst[0];
-        const auto sl = numbers(get(f, kSlope));
-        const auto in = numbers(get(f, kIntercept));
-        c.slope = sl.empty() || sl[0] == 0 || !std::isfinite(sl[0]) ? 1.0 : sl[0];
-        c.intercept = in.empty() || !std::isfinite(in[0]) ? 0.0 : in[0];
-        c.spacing = spacingOf(numbers(get(f, kPixelSpacing)));
-        if (!c.spacing) c.spacing = spacingOf(numbers(get(f, kImagerPixelSpacing)));
-        if (!c.spacing) c.spacing = spacingOf(numbers(get(f, kNominalScannedPixelSpacing)));
-        all.push_back(std::move(c));
-    }
-    // Frames of different orientations are different stacks (a localizer's three planes):
-    // cosines within 0.001 of a stack's first are that stack (writers' last digits differ).
-    std::vector<std::array<double, 6>> orientations;
-    for (auto& c : all) {
-        if (!c.hasOrientation) continue;
-        std::optional<size_t> same;
-        for (size_t g = 0; g < orientations.size() && !same; ++g) {
-            double d = 0;
-            for (size_t k = 0; k < 6; ++k)
-                d = std::max(d, std::abs(orientations[g][k] - c.orientation[k]));
-            if (d < 1e-3) same = g;
-        }
-        if (!same) {
-            same = orientations.size();
-            orientations.push_back(c.orientation);
-        }
-        c.group +=
-            (c.group.empty() ? "" : ", ") + ("orientation " + orientationKey(orientations[*same]));
-    }
-    std::map<std::string, std::vector<Candidate>> groups;
-    std::vector<std::string> groupOrder;  // as they first appear
-    for (auto& c : all) {
-        if (!groups.count(c.group)) groupOrder.push_back(c.group);
-        groups[c.group].push_back(std::move(c));
-    }
-    auto listGroups = [&] {
-        std::string list;
-        for (size_t i = 0; i < groupOrder.size(); ++i) {
-            const auto& g = groups[groupOrder[i]];
-            list += fmt::format(
-                "{}{}: {} ({} {}, first {})", i ? "; " : "", i, groupOrder[i], g.size(),
-                multiFrame ? "frames" : "files",
-                multiFrame ? fmt::format("frame {}", g[0].frame) : g[0].file.filename().string());
-        }
-        return list;
-    };
-    const fs::path where = multiFrame ? chosen[0] : input;
-    std::string pick;
-    if (options.volume && groupOrder.size() > 1) {
-        const int v = *options.volume;
-        if (v < 0 || size_t(v) >= groupOrder.size())
-            fail<ValueError>(where, "--volume {} out of range: {} volumes: {}", v,
-                             groupOrder.size(), listGroups());
-        pick = groupOrder[size_t(v)];
-    } else if (options.volume && *options.volume != 0) {
-        fail<ValueError>(where, "--volume {} out of range: the DICOM data is one volume",
-                         *options.volume);
-    } else if (groupOrder.size() > 1) {
-        // Single-frame files that differ only in orientation (a localizer, a scout beside the
-        // stack): the largest stack, if there is one, with a warning naming what is left out.
-        size_t most = 0, second = 0;
-        for (const auto& g : groupOrder) {
-            const size_t n = groups[g].size();
-            if (n > most) {
-                second = most, most = n, pick = g;
-            } else if (n > second) {
-                second = n;
-            }
-        }
-        // (Multi-frame groups are stacks, time points or volumes: never one picked silently.)
-        if (multiFrame || most == second || most < 2)
-            fail<FormatError>(where,
-                              "{} volumes in one {} (stacks, time points or orientations); "
-                              "choose one with --volume N: {}",
-                              groupOrder.size(), multiFrame ? "file" : "series", listGroups());
-        std::string dropped;
-        size_t count = 0;
-        for (const auto& g : groupOrder)
-            if (g != pick)
-                for (const auto& c : groups[g]) {
-                    if (count < 8)
-                        dropped += (dropped.empty() ? "" : ", ") + c.file.filename().string();
-                    ++count;
-                }
-        out.warning = fmt::format(
-            "{}: {} slice(s) of another orientation left out (a localizer?): {}{}; reading the "
-            "{} slices of {} (--volume N chooses: {})",
-            input.string(), count, dropped, count > 8 ? ", ..." : "", most, pick, listGroups());
-    } else {
-        pick = groupOrder[0];
-    }
-    std::vector<Candidate>& stack = groups[pick];
-    // Order along the slice normal.
-    const auto& o = stack[0].orientation;
-    const std::array<double, 3> normal{o[1] * o[5] - o[2] * o[4], o[2] * o[3] - o[0] * o[5],
-                                       o[0] * o[4] - o[1] * o[3]};
-    // By position when every frame has one, else all by Instance Number (files) or frame order.
-    bool allPositions = true;
-    for (const auto& c : stack) allPositions = allPositions && c.position.has_value();
-    if (allPositions)
-        for (auto& c : stack)
-            c.order = (*c.position)[0] * normal[0] + (*c.position)[1] * normal[1] +
-                      (*c.position)[2] * normal[2];
-    std::stable_sort(stack.begin(), stack.end(),
-                     [](const Candidate& a, const Candidate& b) { return a.order < b.order; });
-    auto nameOf = [&](const Candidate& c) {
-        return multiFrame ? fmt::format("frame {}", c.frame) : c.file.filename().string();
-    };
-    double dz = 1.0;
-    if (allPositions && stack.size() > 1) {
-        std::vector<double> gaps;
-        for (size_t i = 1; i < stack.size(); ++i) {
-            const double g = stack[i].order - stack[i - 1].order;
-            if (g < 1e-6)
-                fail<FormatError>(stack[i].file,
-                                  "{}same image position as {} (a duplicate slice, or several "
-                                  "time points or echoes?)",
-                                  multiFrame ? nameOf(stack[i]) + ": " : "", nameOf(stack[i - 1]));
-            gaps.push_back(g);
-        }
-        std::nth_element(gaps.begin(), gaps.begin() + ptrdiff_t(gaps.size() / 2), gaps.end());
-        dz = gaps[gaps.size() / 2];
-    } else if (multiFrame) {
-        const auto sbs = numbers(get(stack[0].file, kSpacingBetweenSlices));
-        if (!sbs.empty() && sbs[0] > 0 && std::isfinite(sbs[0])) dz = sbs[0];
-    }
-    // The first slice gives the layout; every slice must agree (rows/columns from the scan).
-    ch.progress(indexOf(stack[0].file));
-    gdcm::ImageReader reader;
-    reader.SetFileName(stack[0].file.c_str());
-    if (!reader.Read()) fail<FormatError>(stack[0].file, "cannot read DICOM image");
-    const Layout l = layoutOf(stack[0].file, reader.GetImage(), out.framesPerFile);
-    for (const auto& c : stack) {
-        const auto rows = numbers(get(c.file, kRows));
-        const auto cols = numbers(get(c.file, kColumns));
-        if (rows.size() != 1 || cols.size() != 1 || int64_t(rows[0]) != l.height ||
-            int64_t(cols[0]) != l.width)
-            fail<FormatError>(c.file, "slice is {}x{}, but {} is {}x{}", cols.empty() ? 0 : cols[0],
-                              rows.empty() ? 0 : rows[0], stack[0].file.filename().string(),
-                              l.width, l.height);
-        out.frames.push_back({c.file, c.frame, c.slope, c.intercept});
-    }
-    // Colour: every channel (R, G, B[, A]) unless --channel K[,K...] chooses.
-    out.channels = l.channels;
-    out.selected.clear();
-    for (const int k : selectChannels(stack[0].file, options, out.channels))
-        out.selected.push_back(k);
-    out.stored = l.type;
-    out.info.dims = {l.width, l.height, int64_t(out.frames.size())};
-    checkDims(stack[0].file, out.info.dims);
-    // Pixel Spacing (or its Imager/Nominal Scanned stand-ins, per frame in Enhanced files) when
-    // the tags have it, else what GDCM derives; x is the column spacing.
-    const auto sp = stack[0].spacing.value_or(l.spacing);
-    out.info.spacing = {sp[0], sp[1], dz};
-    out.info.format = "dicom";
-    const int c = int(out.selected.size());
-    bool inOrder = c == out.channels;  // every channel, in the file's order
-    for (int k = 0; k < c; ++k) inOrder = inOrder && out.selected[size_t(k)] == k;
-    if (c == 1) {
-        out.info.channels = defaultChannels(1, Interpretation::Grey);
-        out.info.interpretation = Interpretation::Grey;
-    } else if (inOrder && (c == 3 || c == 4)) {
-        out.info.interpretation = c == 3 ? Interpretation::Rgb : Interpretation::Rgba;
-        out.info.channels = defaultChannels(c, out.info.interpretation);
-    } else {  // a subset of R, G, B, A: each keeps its name and colour
-        const auto rgba = defaultChannels(4, Interpretation::Rgba);
-        out.info.channels.clear();
-        for (const int k : out.selected) out.info.channels.push_back(rgba[size_t(k)]);
-        out.info.interpretation = Interpretation::Multichannel;
-    }
-    for (const auto& s : out.frames)
-        if (s.slope != out.frames[0].slope || s.intercept != out.frames[0].intercept)
-            out.perSliceRescale = true;
-    if (out.perSliceRescale) {
-        out.info.type = ScalarType::Float32;
-    } else {
-        out.info.type = out.stored;
-        out.info.slope = out.frames[0].slope;
-        out.info.intercept = out.frames[0].intercept;
-    }
-    return out;
-}
-
 }  // namespace
 
 DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions& options)
     : mInput(input) {
-    // GDCM reports oddities on stderr; our errors say what matters, once, naming the file.
-    gdcm::Trace::WarningOff();
-    gdcm::Trace::ErrorOff();
-    gdcm::Trace::DebugOff();
     std::error_code ec;
     std::vector<fs::path> files;
     if (fs::is_directory(input, ec)) {
@@ -1030,13 +271,34 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
         checkDataSetLengths(f, transferSyntax[f], dataSetStart);
     }
     // GDCM runs in a forked child (ForkedCall.h says why): an abort there is an error here.
+    const dicom::GdcmApi& api = gdcmApi();  // loaded here, so that every child inherits it
+    dicom::ScanRequest request{input, files, transferSyntax, options.series, options.volume};
     const auto bytes = runForked(
         files, input, "GDCM",
         [&](ForkedChannel& ch) {
-            return encode(scanSeries(input, files, transferSyntax, options, ch));
+            return dicom::encode(api.scan(request, [&](uint32_t i) { ch.progress(i); }));
         },
         {}, [&] { return blameScan(files); });
-    Scanned s = decode(bytes);
+    dicom::Scanned s = dicom::decode(bytes);
+    // Colour: every channel (R, G, B[, A]) unless --channel K[,K...] chooses.
+    const fs::path& first = s.frames.at(0).file;
+    s.selected.clear();
+    for (const int k : selectChannels(first, options, s.channels)) s.selected.push_back(k);
+    const int c = int(s.selected.size());
+    bool inOrder = c == s.channels;  // every channel, in the file's order
+    for (int k = 0; k < c; ++k) inOrder = inOrder && s.selected[size_t(k)] == k;
+    if (c == 1) {
+        s.info.channels = defaultChannels(1, Interpretation::Grey);
+        s.info.interpretation = Interpretation::Grey;
+    } else if (inOrder && (c == 3 || c == 4)) {
+        s.info.interpretation = c == 3 ? Interpretation::Rgb : Interpretation::Rgba;
+        s.info.channels = defaultChannels(c, s.info.interpretation);
+    } else {  // a subset of R, G, B, A: each keeps its name and colour
+        const auto rgba = defaultChannels(4, Interpretation::Rgba);
+        s.info.channels.clear();
+        for (const int k : s.selected) s.info.channels.push_back(rgba[size_t(k)]);
+        s.info.interpretation = Interpretation::Multichannel;
+    }
     if (!s.warning.empty()) spdlog::warn("{}", s.warning);
     for (auto& f : s.frames) {
         mSlices.push_back({f.file, f.frame, f.slope, f.intercept});
@@ -1065,8 +327,21 @@ void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byt
             runForked(
                 mFiles, mInput, "GDCM",
                 [&](ForkedChannel& ch) {
+                    dicom::DecodeRequest r;
+                    for (const auto& sl : mSlices)
+                        r.slices.push_back({sl.file, sl.frame, sl.slope, sl.intercept});
+                    r.width = mInfo.dims.x;
+                    r.height = mInfo.dims.y;
+                    r.stored = mStored;
+                    r.channels = mChannels;
+                    r.selected = mSelected;
+                    r.framesPerFile = mFramesPerFile;
+                    r.perSliceRescale = mPerSliceRescale;
+                    r.sliceBytes = sliceBytes;
+                    r.z0 = z;
+                    r.count = n;
                     std::vector<std::byte> out(mCache.size());
-                    decodeSlices(z, n, out, ch);
+                    gdcmApi().decode(r, out, [&](uint32_t i) { ch.progress(i); });
                     return out;
                 },
                 mCache.span());
@@ -1075,149 +350,6 @@ void DicomSeriesReader::readSlices(int64_t z0, int64_t count, std::span<std::byt
         }
         std::memcpy(dst.data() + uint64_t(z - z0) * sliceBytes,
                     mCache.data() + uint64_t(z - mCacheZ0) * sliceBytes, sliceBytes);
-    }
-}
-
-namespace {
-
-// Bits Stored < the sample's width: the unused high bits are not part of the value (GDCM passes
-// them on from JPEG 2000 / JPEG-LS streams, and native data may carry overlay bits there).
-// Unsigned samples are masked; signed ones are sign-extended from bit Bits Stored - 1, as
-// pydicom and GDCM's own tools do. Idempotent: already extended values stay as they are.
-template <class T>
-void fixHighBits(std::byte* p, size_t count, int bitsStored) {
-    constexpr int width = int(sizeof(T) * 8);
-    if (bitsStored <= 0 || bitsStored >= width) return;
-    using U = std::make_unsigned_t<T>;
-    const U mask = U((U(1) << bitsStored) - 1);
-    for (size_t i = 0; i < count; ++i) {
-        U u;
-        std::memcpy(&u, p + i * sizeof(T), sizeof(T));
-        u = U(u & mask);
-        if constexpr (std::is_signed_v<T>) {
-            if (u & (U(1) << (bitsStored - 1))) u = U(u | U(~mask));
-        }
-        std::memcpy(p + i * sizeof(T), &u, sizeof(T));
-    }
-}
-
-void fixHighBits(ScalarType t, std::byte* p, size_t count, int bitsStored) {
-    switch (t) {
-        case ScalarType::UInt8:
-            return fixHighBits<uint8_t>(p, count, bitsStored);
-        case ScalarType::Int8:
-            return fixHighBits<int8_t>(p, count, bitsStored);
-        case ScalarType::UInt16:
-            return fixHighBits<uint16_t>(p, count, bitsStored);
-        case ScalarType::Int16:
-            return fixHighBits<int16_t>(p, count, bitsStored);
-        case ScalarType::UInt32:
-            return fixHighBits<uint32_t>(p, count, bitsStored);
-        case ScalarType::Int32:
-            return fixHighBits<int32_t>(p, count, bitsStored);
-        default:
-            return;  // float samples have no stored bits to fix
-    }
-}
-
-double sampleAt(ScalarType t, const std::byte* src) {
-    switch (t) {
-        case ScalarType::UInt8:
-            return double(uint8_t(*src));
-        case ScalarType::Int8:
-            return double(int8_t(*src));
-        case ScalarType::UInt16: {
-            uint16_t v;
-            std::memcpy(&v, src, 2);
-            return v;
-        }
-        case ScalarType::Int16: {
-            int16_t v;
-            std::memcpy(&v, src, 2);
-            return v;
-        }
-        case ScalarType::UInt32: {
-            uint32_t v;
-            std::memcpy(&v, src, 4);
-            return v;
-        }
-        case ScalarType::Int32: {
-            int32_t v;
-            std::memcpy(&v, src, 4);
-            return v;
-        }
-        case ScalarType::Float32: {
-            float v;
-            std::memcpy(&v, src, 4);
-            return v;
-        }
-        case ScalarType::Float64: {
-            double v;
-            std::memcpy(&v, src, 8);
-            return v;
-        }
-    }
-    return 0;
-}
-
-}  // namespace
-
-void DicomSeriesReader::decodeSlices(int64_t z0, int64_t count, std::span<std::byte> dst,
-                                     ForkedChannel& ch) {
-    const size_t n = mInfo.sliceSamples(), bytes = scalarBytes(mStored);
-    const size_t frameBytes = n * bytes * size_t(mChannels);
-    fs::path loaded;      // the file whose frames mBuffer holds (a multi-frame file: all of them)
-    bool planar = false;  // its Planar Configuration is 1 (files of a series may differ)
-    for (int64_t i = 0; i < count; ++i) {
-        ch.progress(uint32_t(z0 + i));
-        const Slice& s = mSlices[size_t(z0 + i)];
-        if (loaded.empty() || loaded != s.file) {
-            gdcm::ImageReader reader;
-            reader.SetFileName(s.file.c_str());
-            if (!reader.Read())
-                fail<FormatError>(s.file, "cannot read DICOM image (corrupt or truncated?)");
-            const gdcm::Image& img = reader.GetImage();
-            const Layout l = layoutOf(s.file, img, mFramesPerFile);
-            if (l.width != mInfo.dims.x || l.height != mInfo.dims.y || l.type != mStored ||
-                l.channels != mChannels)
-                fail<FormatError>(s.file,
-                                  "slice is {}x{} {} ({} samples), the series is {}x{} {} "
-                                  "({} samples)",
-                                  l.width, l.height, scalarTypeName(l.type), l.channels,
-                                  mInfo.dims.x, mInfo.dims.y, scalarTypeName(mStored), mChannels);
-            const size_t need = frameBytes * mFramesPerFile;
-            // GDCM pads incomplete uncompressed pixel data and carries on ("use at own risk").
-            if (!reader.GetFile().GetHeader().GetDataSetTransferSyntax().IsEncapsulated())
-                checkPixelDataComplete(s.file, need);
-            const size_t len = img.GetBufferLength();
-            if (len < need) fail<FormatError>(s.file, "pixel data too short ({} bytes)", len);
-            mBuffer.resize(len);
-            if (!img.GetBuffer(mBuffer.data()))
-                fail<FormatError>(s.file, "cannot decode pixel data");
-            fixHighBits(mStored, reinterpret_cast<std::byte*>(mBuffer.data()), need / bytes,
-                        l.bitsStored);
-            planar = l.planar != 0;
-            loaded = s.file;
-        }
-        VOXWALL_CHECK(s.frame < mFramesPerFile);
-        std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
-        const auto* in = reinterpret_cast<const std::byte*>(mBuffer.data()) + s.frame * frameBytes;
-        const size_t c = mSelected.size();
-        const size_t outBytes = mPerSliceRescale ? 4 : bytes;
-        for (size_t k = 0; k < n; ++k)
-            for (size_t j = 0; j < c; ++j) {
-                // Planar Configuration 1: all of channel 0, then all of channel 1, ...
-                const size_t ch = size_t(mSelected[j]);
-                const size_t at = planar ? ch * n + k : k * size_t(mChannels) + ch;
-                const std::byte* src = in + at * bytes;
-                std::byte* to = out + (k * c + j) * outBytes;
-                if (!mPerSliceRescale) {
-                    std::memcpy(to, src, bytes);
-                    continue;
-                }
-                const float v = float(s.slope * sampleAt(mStored, src) + s.intercept);
-                std::memcpy(to, &v, 4);
-            }
     }
 }
 

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <future>
 #include <mutex>
+#include <optional>
 
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -276,27 +277,31 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 return encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold,
                                    opt.zstdLevel, nch, rct);
             };
+            // The trial's bricks, coded the way it chose: not coded a third time below.
+            std::vector<std::optional<EncodedBrick>> tried(cells.size());
             if (!rctDecided) {
                 // The first up to 8 non-empty bricks (in grid order: deterministic) coded both
                 // ways; the transform stays if it makes them smaller.
-                std::vector<Box3i> trial;
+                std::vector<size_t> trial;
                 std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
-                for (const Vec3i& idx : cells)
-                    if (trial.size() < 8 && ranges(m.brickBox(idx), lo.data(), hi.data()))
-                        trial.push_back(m.brickBox(idx));
+                for (size_t c = 0; c < cells.size() && trial.size() < 8; ++c)
+                    if (ranges(m.brickBox(cells[c]), lo.data(), hi.data())) trial.push_back(c);
                 if (!trial.empty()) {
-                    std::vector<uint64_t> with(trial.size()), without(trial.size());
+                    std::vector<std::optional<EncodedBrick>> with(trial.size()),
+                        without(trial.size());
                     pool.parallelFor(trial.size(), [&](size_t i) {
-                        with[i] = encode(trial[i], true).bytes.size();
-                        without[i] = encode(trial[i], false).bytes.size();
+                        with[i] = encode(m.brickBox(cells[trial[i]]), true);
+                        without[i] = encode(m.brickBox(cells[trial[i]]), false);
                     });
                     uint64_t a = 0, b = 0;
                     for (size_t i = 0; i < trial.size(); ++i) {
-                        a += with[i];
-                        b += without[i];
+                        a += with[i]->bytes.size();
+                        b += without[i]->bytes.size();
                     }
                     m.rct = a < b;
                     rctDecided = true;
+                    for (size_t i = 0; i < trial.size(); ++i)
+                        tried[trial[i]] = std::move(m.rct ? with[i] : without[i]);
                 }
             }
             pool.parallelFor(cells.size(), [&](size_t i) {
@@ -305,7 +310,7 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
                 if (!ranges(box, lo.data(), hi.data()))
                     return;  // empty: not stored, reads back as 0
-                const EncodedBrick enc = encode(box, m.rct);
+                const EncodedBrick enc = tried[i] ? std::move(*tried[i]) : encode(box, m.rct);
                 BrickRecord rec;
                 rec.index = idx;
                 rec.path = octantPath(idx, depth);

@@ -15,6 +15,7 @@ namespace {
 
 struct ConvertCli {
     std::string input, store, format, dims, type, window, series, channels;
+    std::string colourTransform = "none";
     bool bigEndian = false, force = false, quiet = false;
     uint64_t headerBytes = 0;
     int depth = -1, levels = 3, volume = -1, time = -1, zstdLevel = 1;
@@ -88,6 +89,9 @@ int runConvert(const ConvertCli& c) {
     opt.threshold = c.threshold;
     opt.threads = c.threads;
     opt.zstdLevel = c.zstdLevel;
+    opt.colourTransform = c.colourTransform == "rct"    ? store::ColourTransformChoice::Rct
+                          : c.colourTransform == "auto" ? store::ColourTransformChoice::Auto
+                                                        : store::ColourTransformChoice::None;
     opt.force = c.force;
     opt.quiet = c.quiet;
     opt.source = {{"input", std::filesystem::absolute(c.input).string()},
@@ -131,7 +135,9 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--header-bytes", c->headerBytes, "Raw input: bytes to skip at the start");
     sub->add_option("--window", c->window,
                     "LO,HI window mapping int16/float input to the output type");
-    sub->add_option("--volume", c->volume, "4D input: which volume (0-based)");
+    sub->add_option("--volume", c->volume,
+                    "Which volume (0-based): of a 4D NIfTI/NRRD/TIFF, or of the stacks, time "
+                    "points or orientations of a DICOM series or multi-frame file");
     sub->add_option("--channel", c->channels,
                     "Multi-channel input: which channels, K[,K...] (0-based; default all)");
     sub->add_option("--time", c->time,
@@ -148,6 +154,11 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
                     "Zero detail coefficients with |c| <= T (lossy; default 0)");
     sub->add_option("--threads", c->threads, "Worker threads, 0..1024 (default 0: all cores)")
         ->check(CLI::Range(0u, 1024u));
+    sub->add_option("--colour-transform", c->colourTransform,
+                    "8-bit RGB(A): none (default), rct (JPEG 2000's reversible colour transform: "
+                    "~2% smaller, coarse levels within 2 of the box mean instead of 1.5), or "
+                    "auto (rct where a trial on 8 bricks finds it smaller)")
+        ->check(CLI::IsMember({"none", "rct", "auto"}));
     sub->add_option("--zstd-level", c->zstdLevel, "zstd level for brick chunks (default 1)")
         ->check(CLI::Range(1, 19));
     sub->add_flag("--force", c->force, "Replace an existing store");

@@ -11,6 +11,8 @@
 // Instance UID); the error lists them. One multi-frame file (Enhanced MR/CT/PET, RT Dose, NM, US
 // cine) is a volume of its frames sorted by position; several stacks, time points or
 // orientations (a localizer) are listed, options.volume picks one (docs/FORMATS.md, "DICOM").
+// GDCM is not linked into voxwall: it is the module libvoxwall_gdcm.so, loaded on the first
+// DICOM input (src/io/DicomGdcm.h says why).
 #pragma once
 
 #include <vector>
@@ -20,8 +22,6 @@
 #include "voxwall/io/VolumeReader.h"
 
 namespace voxwall::io {
-
-class ForkedChannel;
 
 class DicomSeriesReader final : public SourceReader {
   public:
@@ -35,8 +35,6 @@ class DicomSeriesReader final : public SourceReader {
     static bool looksLike(const std::filesystem::path& path);
 
   private:
-    void decodeSlices(int64_t z0, int64_t count, std::span<std::byte> dst, ForkedChannel& ch);
-
     struct Slice {
         std::filesystem::path file;
         uint32_t frame = 0;  // of a multi-frame file
@@ -51,8 +49,7 @@ class DicomSeriesReader final : public SourceReader {
     std::vector<int> mSelected;               // the channels read, in output order
     uint32_t mFramesPerFile = 1;              // frames of the (one) multi-frame file, else 1
     bool mPerSliceRescale = false;            // samples become float32 values
-    std::vector<char> mBuffer;
-    LazyBuffer mCache;  // decoded slices [mCacheZ0, mCacheZ0 + mCacheCount)
+    LazyBuffer mCache;                        // decoded slices [mCacheZ0, mCacheZ0 + mCacheCount)
     int64_t mCacheZ0 = 0, mCacheCount = 0;
 };
 

@@ -25,6 +25,8 @@ namespace voxwall::store {
 
 /// The reversible colour transform of 8-bit rgb/rgba input (ColourTransform.h): Auto tries it on
 /// the first (up to 8) non-empty bricks and keeps it if they code smaller with it than without.
+/// None is the default: with the transform, coarse levels are within 2 (not DESIGN.md's 1.5) of
+/// the box mean, for ~2% of store size (docs/FORMATS.md, "Colour transform").
 enum class ColourTransformChoice { Auto, None, Rct };
 
 struct ConvertOptions {
@@ -34,7 +36,7 @@ struct ConvertOptions {
     uint32_t threshold = 0;    ///< zero detail coefficients with |c| <= threshold (0: lossless)
     unsigned threads = 0;      ///< 0: all cores
     int zstdLevel = 1;
-    ColourTransformChoice colourTransform = ColourTransformChoice::Auto;
+    ColourTransformChoice colourTransform = ColourTransformChoice::None;
     bool force = false;     ///< replace an existing store
     bool quiet = false;     ///< no progress output
     nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)
