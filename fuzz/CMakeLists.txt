@@ -20,6 +20,7 @@ voxwall_fuzz_target(png voxwall::io)
 voxwall_fuzz_target(dicom voxwall::io)
 target_include_directories(fuzz_dicom PRIVATE ${PROJECT_SOURCE_DIR}/src/io)  # ForkedCall.h
 voxwall_fuzz_target(raw voxwall::io)
+voxwall_fuzz_target(zarr voxwall::io)
 voxwall_fuzz_target(convert voxwall::store)
 
 # The seed writer of fuzz/make_corpus.sh (voxwall's own brick encoder and manifest writer).

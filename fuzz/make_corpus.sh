@@ -8,5 +8,6 @@ build=${1:-build-fuzz}
 cmake --build "$build" --target fuzz_seeds
 rm -rf fuzz/corpus
 python3 fuzz/make_corpus.py fuzz/corpus
+/usr/bin/python3 fuzz/make_zarr_seeds.py fuzz/corpus   # python3-zarr, numcodecs
 ASAN_OPTIONS=detect_leaks=0 "$build/fuzz/fuzz_seeds" fuzz/corpus
 du -sh fuzz/corpus

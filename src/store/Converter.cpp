@@ -30,6 +30,29 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// rangeTyped for N interleaved channels, N known at compile time: the per-channel loop unrolls
+// and the row loop vectorises (with a run-time N it did neither: a tenth of a 3-channel convert).
+template <class T, int N>
+void rangeFixed(const T* src, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
+                uint32_t* lo, uint32_t* hi) {
+    std::array<T, N> mn, mx;
+    mn.fill(std::numeric_limits<T>::max());
+    mx.fill(0);
+    for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+        for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
+            const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x * N;
+            for (int64_t x = box.lo.x; x < box.hi.x; ++x)
+                for (int c = 0; c < N; ++c) {
+                    mn[size_t(c)] = std::min(mn[size_t(c)], row[x * N + c]);
+                    mx[size_t(c)] = std::max(mx[size_t(c)], row[x * N + c]);
+                }
+        }
+    for (int c = 0; c < N; ++c) {
+        lo[c] = mn[size_t(c)];
+        hi[c] = mx[size_t(c)];
+    }
+}
+
 // Value range of each channel of the brick's voxels inside the volume, straight from the slab
 // (samples interleaved, nch per voxel): empty bricks are recognised without gathering them.
 template <class T>
@@ -50,6 +73,9 @@ void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& 
         hi[0] = mx;
         return;
     }
+    if (nch == 2) return rangeFixed<T, 2>(src, info, box, slabZ0, lo, hi);
+    if (nch == 3) return rangeFixed<T, 3>(src, info, box, slabZ0, lo, hi);
+    if (nch == 4) return rangeFixed<T, 4>(src, info, box, slabZ0, lo, hi);
     std::array<T, kMaxStoreChannels> mn, mx;
     mn.fill(std::numeric_limits<T>::max());
     mx.fill(0);
@@ -69,6 +95,13 @@ void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& 
     }
 }
 
+// One row of N interleaved channels into N planar blocks `block` values apart.
+template <class T, class C, int N>
+void deinterleave(const T* __restrict row, int64_t nx, C* __restrict dst, size_t block) {
+    for (int64_t x = 0; x < nx; ++x)
+        for (int c = 0; c < N; ++c) dst[size_t(c) * block + size_t(x)] = C(row[x * N + c]);
+}
+
 // The brick's voxels inside the volume, then edge replication out to the padded size: far edges
 // are padded with their last voxel so that coarse levels there are not darkened. Channels go to
 // consecutive blocks of bs.product() values (planar), colour transformed when `rct`.
@@ -79,6 +112,20 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
     const T* src = reinterpret_cast<const T*>(slab);
     const size_t block = size_t(bs.product());
     out.resize(block * size_t(nch));
+    if (nch >= 2 && nch <= 4) {
+        // All channels of a row in one pass (N fixed), then padding and replication per block.
+        for (int64_t z = 0; z < n.z; ++z) {
+            const int64_t sz = box.lo.z + z - slabZ0;
+            for (int64_t y = 0; y < n.y; ++y) {
+                const T* row =
+                    src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
+                const size_t at = size_t((z * bs.y + y) * bs.x);
+                if (nch == 2) deinterleave<T, C, 2>(row, n.x, out.data() + at, block);
+                if (nch == 3) deinterleave<T, C, 3>(row, n.x, out.data() + at, block);
+                if (nch == 4) deinterleave<T, C, 4>(row, n.x, out.data() + at, block);
+            }
+        }
+    }
     for (int c = 0; c < nch; ++c) {
         C* blk = out.data() + size_t(c) * block;
         for (int64_t z = 0; z < bs.z; ++z) {
@@ -90,7 +137,7 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
                         src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
                     if (nch == 1)
                         for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x]);
-                    else
+                    else if (nch > 4)  // 2..4: de-interleaved above
                         for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x * nch + c]);
                     for (int64_t x = n.x; x < bs.x; ++x) dst[x] = dst[n.x - 1];
                 } else {

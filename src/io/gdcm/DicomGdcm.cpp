@@ -488,8 +488,7 @@ Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& pr
             std::string list;
             for (const auto& [u, v] : series)
                 list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-            fail<ValueError>(input, "no series with UID {}; the folder has: {}", r.series,
-                             list);
+            fail<ValueError>(input, "no series with UID {}; the folder has: {}", r.series, list);
         }
         uid = r.series;
     } else if (series.size() > 1) {
@@ -804,8 +803,8 @@ void decode(const DecodeRequest& r, std::span<std::byte> dst,
                 fail<FormatError>(s.file,
                                   "slice is {}x{} {} ({} samples), the series is {}x{} {} "
                                   "({} samples)",
-                                  l.width, l.height, typeName(l.type), l.channels,
-                                  r.width, r.height, typeName(mStored), mChannels);
+                                  l.width, l.height, typeName(l.type), l.channels, r.width,
+                                  r.height, typeName(mStored), mChannels);
             const size_t need = frameBytes * mFramesPerFile;
             // GDCM pads incomplete uncompressed pixel data and carries on ("use at own risk").
             if (!reader.GetFile().GetHeader().GetDataSetTransferSyntax().IsEncapsulated())
@@ -841,7 +840,6 @@ void decode(const DecodeRequest& r, std::span<std::byte> dst,
             }
     }
 }
-
 
 Scanned scanApi(const ScanRequest& r, const std::function<void(uint32_t)>& progress) {
     // GDCM reports oddities on stderr; our errors say what matters, once, naming the file.
