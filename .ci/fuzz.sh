@@ -6,16 +6,17 @@
 # crashes (a signal, a sanitizer report, an uncaught non-voxwall exception, more than 2 GB
 # allocated, 10 s on one input); prints execs/s and coverage per target.
 #
-#   FUZZ_SECONDS=30     fuzzing time per target (FUZZ_JOBS targets at a time)
+#   FUZZ_SECONDS=24     fuzzing time per target (FUZZ_JOBS targets at a time)
 #   FUZZ_JOBS=2         targets fuzzed at once (one core each)
 #   FUZZ_TARGETS="..."  a subset (default: all of fuzz/CMakeLists.txt)
 #   FUZZ_BUILD=build-fuzz, FUZZ_OUT=$FUZZ_BUILD/ci   (logs, new inputs, crash artifacts)
-# With the defaults: 8 targets x 30 s, 2 at a time = 2 min of fuzzing, plus the build and the
-# regression inputs (docs/FUZZING.md has the measured times).
+# With the defaults: 10 targets x 24 s, 2 at a time = 2 min of fuzzing (9 x 30 s = 2.5 min before
+# the zarr target), plus the build and the regression inputs (docs/FUZZING.md has the
+# measured times).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-FUZZ_SECONDS=${FUZZ_SECONDS:-30}
+FUZZ_SECONDS=${FUZZ_SECONDS:-24}
 FUZZ_JOBS=${FUZZ_JOBS:-2}
 FUZZ_BUILD=${FUZZ_BUILD:-build-fuzz}
 FUZZ_OUT=${FUZZ_OUT:-$FUZZ_BUILD/ci}

@@ -48,8 +48,7 @@ struct Cursor {
 bool safeKey(const std::string& k) {
     if (k.empty() || k.front() == '/' || k.find("..") != std::string::npos) return false;
     for (const char c : k)
-        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || c == '.' || c == '_' ||
-              c == '/'))
+        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || c == '.' || c == '_' || c == '/'))
             return false;
     return true;
 }

@@ -13,6 +13,7 @@
 #include <future>
 #include <mutex>
 #include <optional>
+#include <type_traits>
 
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -30,23 +31,44 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// rangeTyped for N interleaved channels, N known at compile time: the per-channel loop unrolls
-// and the row loop vectorises (with a run-time N it did neither: a tenth of a 3-channel convert).
+// rangeTyped for N interleaved channels: each row is scanned as one flat array into K = 16 N
+// running minima and maxima (lane j holds channel j mod N), a plain loop that vectorises; the
+// strided per-channel loop did not (a tenth of a 3-channel convert).
 template <class T, int N>
 void rangeFixed(const T* src, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
                 uint32_t* lo, uint32_t* hi) {
+    constexpr int K = 16 * N;
+    // uint16 as int16 with the sign bit flipped: SSE2 (the baseline) has signed 16-bit min/max
+    // only (pminuw is SSE4.1), so the lanes run in int16 and are flipped back at the end.
+    using S = std::conditional_t<std::is_same_v<T, uint16_t>, int16_t, T>;
+    constexpr T kFlip = std::is_same_v<T, uint16_t> ? T(0x8000) : T(0);
+    std::array<S, K> amn, amx;
+    amn.fill(std::numeric_limits<S>::max());
+    amx.fill(std::numeric_limits<S>::min());
     std::array<T, N> mn, mx;
     mn.fill(std::numeric_limits<T>::max());
     mx.fill(0);
+    const int64_t len = (box.hi.x - box.lo.x) * N;
     for (int64_t z = box.lo.z; z < box.hi.z; ++z)
         for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
-            const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x * N;
-            for (int64_t x = box.lo.x; x < box.hi.x; ++x)
-                for (int c = 0; c < N; ++c) {
-                    mn[size_t(c)] = std::min(mn[size_t(c)], row[x * N + c]);
-                    mx[size_t(c)] = std::max(mx[size_t(c)], row[x * N + c]);
+            const T* row = src + (((z - slabZ0) * info.dims.y + y) * info.dims.x + box.lo.x) * N;
+            int64_t i = 0;
+            for (; i + K <= len; i += K)
+                for (int j = 0; j < K; ++j) {
+                    const S v = S(row[i + j] ^ kFlip);
+                    amn[size_t(j)] = std::min(amn[size_t(j)], v);
+                    amx[size_t(j)] = std::max(amx[size_t(j)], v);
                 }
+            for (; i < len; ++i) {  // i starts at a multiple of N: channel i mod N
+                const size_t c = size_t(i % N);
+                mn[c] = std::min(mn[c], row[i]);
+                mx[c] = std::max(mx[c], row[i]);
+            }
         }
+    for (int j = 0; j < K; ++j) {
+        mn[size_t(j % N)] = std::min(mn[size_t(j % N)], T(T(amn[size_t(j)]) ^ kFlip));
+        mx[size_t(j % N)] = std::max(mx[size_t(j % N)], T(T(amx[size_t(j)]) ^ kFlip));
+    }
     for (int c = 0; c < N; ++c) {
         lo[c] = mn[size_t(c)];
         hi[c] = mx[size_t(c)];
@@ -59,20 +81,7 @@ template <class T>
 void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
                 int nch, uint32_t* lo, uint32_t* hi) {
     const T* src = reinterpret_cast<const T*>(slab);
-    if (nch == 1) {
-        T mn = std::numeric_limits<T>::max(), mx = 0;
-        for (int64_t z = box.lo.z; z < box.hi.z; ++z)
-            for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
-                const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
-                for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
-                    mn = std::min(mn, row[x]);
-                    mx = std::max(mx, row[x]);
-                }
-            }
-        lo[0] = mn;
-        hi[0] = mx;
-        return;
-    }
+    if (nch == 1) return rangeFixed<T, 1>(src, info, box, slabZ0, lo, hi);
     if (nch == 2) return rangeFixed<T, 2>(src, info, box, slabZ0, lo, hi);
     if (nch == 3) return rangeFixed<T, 3>(src, info, box, slabZ0, lo, hi);
     if (nch == 4) return rangeFixed<T, 4>(src, info, box, slabZ0, lo, hi);

@@ -142,51 +142,27 @@ TEST(ChannelReaders, TiffRgbaChunkyAndPlanarAndChannelChoice) {
 // PNG RGBA, a colour palette with transparency, and 16-bit RGB.
 TEST(ChannelReaders, PngRgbaPaletteAnd16BitRgb) {
     TempDir dir;
+    // Palette entry i is (i*40, 255-i*30, i*7), alpha 255-i*20 (a tRNS chunk).
+    std::vector<png_color> palette(6);
+    std::vector<png_byte> alpha(6);
+    for (int i = 0; i < 6; ++i) {
+        palette[size_t(i)] = {png_byte(i * 40), png_byte(255 - i * 30), png_byte(i * 7)};
+        alpha[size_t(i)] = png_byte(255 - i * 20);
+    }
     auto write = [&](const fs::path& p, int colorType, int depth, int z) {
-        FILE* fp = std::fopen(p.c_str(), "wb");
-        ASSERT_TRUE(fp);
-        png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-        png_infop info = png_create_info_struct(png);
-        ASSERT_EQ(setjmp(png_jmpbuf(png)), 0);
-        png_init_io(png, fp);
         const int w = 3, h = 2;
-        png_set_IHDR(png, info, w, h, depth, colorType, PNG_INTERLACE_NONE,
-                     PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-        // Palette entry i is (i*40, 255-i*30, i*7), alpha 255-i*20.
-        png_color pal[6];
-        png_byte alpha[6];
-        for (int i = 0; i < 6; ++i) {
-            pal[i] = {png_byte(i * 40), png_byte(255 - i * 30), png_byte(i * 7)};
-            alpha[i] = png_byte(255 - i * 20);
-        }
-        if (colorType == PNG_COLOR_TYPE_PALETTE) {
-            png_set_PLTE(png, info, pal, 6);
-            png_set_tRNS(png, info, alpha, 6, nullptr);
-        }
-        png_write_info(png, info);
         const int ch = colorType == PNG_COLOR_TYPE_RGBA  ? 4
                        : colorType == PNG_COLOR_TYPE_RGB ? 3
                                                          : 1;
-        std::vector<uint8_t> image(size_t(w * h * ch * (depth / 8)));
+        std::vector<uint16_t> samples(size_t(w * h * ch));
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
-                for (int c = 0; c < ch; ++c) {
-                    const size_t i = size_t((y * w + x) * ch + c);
-                    if (colorType == PNG_COLOR_TYPE_PALETTE)
-                        image[i] = uint8_t((x + y * w + z) % 6);
-                    else if (depth == 8)
-                        image[i] = f8(c, x, y, z);
-                    else {
-                        image[2 * i] = uint8_t(f16(c, x, y, z) >> 8);
-                        image[2 * i + 1] = uint8_t(f16(c, x, y, z));
-                    }
-                }
-        std::vector<png_bytep> rows(static_cast<size_t>(h));
-        for (int y = 0; y < h; ++y) rows[size_t(y)] = image.data() + size_t(y * w * ch * depth / 8);
-        png_write_image(png, rows.data());
-        png_write_end(png, nullptr);
-        png_destroy_write_struct(&png, &info);
-        std::fclose(fp);
+                for (int c = 0; c < ch; ++c)
+                    samples[size_t((y * w + x) * ch + c)] =
+                        colorType == PNG_COLOR_TYPE_PALETTE ? uint16_t((x + y * w + z) % 6)
+                        : depth == 8                        ? uint16_t(f8(c, x, y, z))
+                                                            : uint16_t(f16(c, x, y, z));
+        writePng(p, w, h, colorType, depth, samples, 0, false, palette, alpha);
     };
     for (auto [name, type, depth] :
          {std::tuple{"rgba", PNG_COLOR_TYPE_RGBA, 8}, std::tuple{"pal", PNG_COLOR_TYPE_PALETTE, 8},

@@ -2,58 +2,10 @@
 // RGB via --channel, pHYs spacing, palette and corrupt files.
 #include "voxwall/io/PngSliceCodec.h"
 
-#include <png.h>
-
 #include "TestFiles.h"
 
 namespace voxwall::io::test {
 namespace {
-
-// Writes a PNG of the given colour type and depth; samples as 16-bit values, packed by libpng.
-void writePng(const fs::path& p, uint32_t w, uint32_t h, int colorType, int depth,
-              const std::vector<uint16_t>& samples, uint32_t ppm = 0, bool interlaced = false,
-              std::vector<png_color> palette = {{0, 0, 0}, {255, 255, 255}}) {
-    FILE* fp = std::fopen(p.c_str(), "wb");
-    ASSERT_TRUE(fp);
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-    png_infop info = png_create_info_struct(png);
-    ASSERT_EQ(setjmp(png_jmpbuf(png)), 0);
-    png_init_io(png, fp);
-    png_set_IHDR(png, info, w, h, depth, colorType,
-                 interlaced ? PNG_INTERLACE_ADAM7 : PNG_INTERLACE_NONE,
-                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    if (colorType == PNG_COLOR_TYPE_PALETTE) {
-        png_set_PLTE(png, info, palette.data(), int(palette.size()));
-    }
-    if (ppm) png_set_pHYs(png, info, ppm, ppm * 2, PNG_RESOLUTION_METER);
-    png_write_info(png, info);
-    const int ch = colorType == PNG_COLOR_TYPE_RGB          ? 3
-                   : colorType == PNG_COLOR_TYPE_GRAY_ALPHA ? 2
-                                                            : 1;
-    const size_t rowBytes = png_get_rowbytes(png, info);
-    std::vector<uint8_t> image(rowBytes * h, 0);
-    std::vector<png_bytep> rows(h);
-    for (uint32_t y = 0; y < h; ++y) {
-        uint8_t* row = image.data() + y * rowBytes;
-        rows[y] = row;
-        for (uint32_t i = 0; i < w * uint32_t(ch); ++i) {
-            const uint16_t v = samples[y * w * uint32_t(ch) + i];
-            if (depth == 16) {
-                row[2 * i] = uint8_t(v >> 8);
-                row[2 * i + 1] = uint8_t(v);
-            } else if (depth == 8) {
-                row[i] = uint8_t(v);
-            } else {  // packed, most significant bits first
-                const uint32_t bit = i * uint32_t(depth);
-                row[bit / 8] |= uint8_t(v << (8 - depth - bit % 8));
-            }
-        }
-    }
-    png_write_image(png, rows.data());  // all Adam7 passes when interlaced
-    png_write_end(png, nullptr);
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
-}
 
 TEST(PngSliceCodec, Gray16And8FoldersWithSpacing) {
     TempDir dir;

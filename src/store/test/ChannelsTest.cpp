@@ -428,3 +428,50 @@ TEST(ChannelStore, SingleChannelStoresKeepTheVersionOneFormat) {
     EXPECT_EQ(v.channels, 1);
     EXPECT_TRUE(v.data == src);
 }
+
+namespace voxwall::store {
+namespace {
+
+// The converter's range scan (vectorised per row: 16 N lanes, uint16 through flipped int16,
+// then a scalar tail) against a brute-force scan: every brick's per-channel minimum and maximum,
+// for values over the whole uint16 range, rows whose length is no multiple of 16 N, grey and
+// 2-4 channels, uint8 and uint16.
+TEST(ChannelStore, BrickRangesAreExactPerChannel) {
+    for (const SampleType t : {SampleType::UInt8, SampleType::UInt16})
+        for (const int nch : {1, 2, 3, 4}) {
+            const Vec3i d{37, 21, 19};
+            const size_t sb = sampleBytes(t);
+            std::vector<std::byte> src(size_t(d.product()) * size_t(nch) * sb);
+            std::mt19937 rng(uint32_t(7 * nch + int(sb)));
+            for (size_t i = 0; i < src.size(); ++i) src[i] = std::byte(uint8_t(rng()));
+            TempDir tmp;
+            auto reader = channelReader(
+                d, t, nch, nch == 1 ? io::Interpretation::Grey : io::Interpretation::Multichannel,
+                src);
+            const Manifest m = convertVolume(reader, tmp.path / "s", quiet(2, 1));
+            const std::string what = fmt::format("{} x{}", sampleTypeName(t), nch);
+            ASSERT_EQ(m.bricks.size(), size_t(m.bricksTotal())) << what;
+            for (const auto& b : m.bricks) {
+                std::vector<uint32_t> lo(size_t(nch), 0xffffffffu), hi(size_t(nch), 0);
+                for (int64_t z = b.box.lo.z; z < b.box.hi.z; ++z)
+                    for (int64_t y = b.box.lo.y; y < b.box.hi.y; ++y)
+                        for (int64_t x = b.box.lo.x; x < b.box.hi.x; ++x)
+                            for (int c = 0; c < nch; ++c) {
+                                const size_t i = size_t(((z * d.y + y) * d.x + x) * nch + c) * sb;
+                                uint32_t v = uint8_t(src[i]);
+                                if (sb == 2) v |= uint32_t(uint8_t(src[i + 1])) << 8;
+                                lo[size_t(c)] = std::min(lo[size_t(c)], v);
+                                hi[size_t(c)] = std::max(hi[size_t(c)], v);
+                            }
+                if (nch > 1) {
+                    EXPECT_EQ(b.channelMin, lo) << what;
+                    EXPECT_EQ(b.channelMax, hi) << what;
+                }
+                EXPECT_EQ(b.minValue, *std::min_element(lo.begin(), lo.end())) << what;
+                EXPECT_EQ(b.maxValue, *std::max_element(hi.begin(), hi.end())) << what;
+            }
+        }
+}
+
+}  // namespace
+}  // namespace voxwall::store
