@@ -334,11 +334,61 @@ TiffReader::TiffReader(const fs::path& path, const ReaderOptions& options) : mPa
     }
 }
 
+namespace {
+
+// The channel colours of an ImageJ hyperstack: ImageJ (and tifffile) store each channel's LUT in
+// the IJMetadata tag (50839: a header "IJIJ" or "JIJI" by byte order, then (type, count) pairs;
+// the entries' sizes in IJMetadataByteCounts, 50838); a LUT is 768 bytes (256 R, G, B), and the
+// channel's colour is its brightest entry. Empty if the tags are absent or do not add up.
+std::vector<std::array<uint8_t, 3>> imageJLutColours(TIFF* t) {
+    // libtiff keeps these private tags as anonymous fields of the type the file gave them: read
+    // them only as the types assumed here (a SHORT 50838 read as LONG would read past it).
+    const TIFFField* fc = TIFFFindField(t, 50838, TIFF_ANY);
+    const TIFFField* fd = TIFFFindField(t, 50839, TIFF_ANY);
+    if (!fc || !fd || TIFFFieldDataType(fc) != TIFF_LONG ||
+        !(TIFFFieldDataType(fd) == TIFF_BYTE || TIFFFieldDataType(fd) == TIFF_UNDEFINED) ||
+        !TIFFFieldPassCount(fc) || !TIFFFieldPassCount(fd) ||
+        TIFFFieldReadCount(fc) != TIFF_VARIABLE2 || TIFFFieldReadCount(fd) != TIFF_VARIABLE2)
+        return {};
+    uint32_t nCounts = 0, nData = 0;
+    const uint32_t* counts = nullptr;
+    const uint8_t* data = nullptr;
+    if (!TIFFGetField(t, 50838, &nCounts, &counts) || !counts ||
+        !TIFFGetField(t, 50839, &nData, &data) || !data || nCounts < 1 || counts[0] < 4 ||
+        counts[0] > nData)
+        return {};
+    const bool big = std::memcmp(data, "IJIJ", 4) == 0;
+    if (!big && std::memcmp(data, "JIJI", 4) != 0) return {};
+    auto u32 = [&](size_t at) {
+        const uint8_t* q = data + at;
+        return big ? uint32_t(q[0]) << 24 | uint32_t(q[1]) << 16 | uint32_t(q[2]) << 8 | q[3]
+                   : uint32_t(q[3]) << 24 | uint32_t(q[2]) << 16 | uint32_t(q[1]) << 8 | q[0];
+    };
+    std::vector<std::array<uint8_t, 3>> colours;
+    uint64_t offset = counts[0];
+    uint32_t entry = 1;  // counts[entry] is the size of the next entry
+    for (size_t h = 4; h + 8 <= counts[0]; h += 8) {
+        const uint32_t type = u32(h), n = u32(h + 4);
+        for (uint32_t i = 0; i < n; ++i, ++entry) {
+            if (entry >= nCounts || offset + counts[entry] > nData) return {};
+            if (type == 0x6c757473 && counts[entry] == 768) {  // "luts"
+                const uint8_t* lut = data + offset;
+                colours.push_back({lut[255], lut[511], lut[767]});
+            }
+            offset += counts[entry];
+        }
+    }
+    return colours;
+}
+
+}  // namespace
+
 void TiffReader::scanPages(const ReaderOptions& options) {
     TIFF* t = static_cast<TIFF*>(mTiff);
     const fs::path& path = mPath;
     PageLayout first;
     std::string description;
+    std::vector<std::array<uint8_t, 3>> lutColours;  // ImageJ's, of the first page
     uint32_t dir = 0;
     do {
         if (!reducedResolution(t)) {
@@ -348,6 +398,7 @@ void TiffReader::scanPages(const ReaderOptions& options) {
                 mInfo.spacing = tiffSpacing(t).value_or(mInfo.spacing);
                 char* desc = nullptr;
                 if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc) description = desc;
+                lutColours = imageJLutColours(t);
             } else if (!(p.slice == first.slice) || p.spp != first.spp) {
                 fail<FormatError>(path, "page {} is {}x{} {} ({} samples), page 0 is {}x{} {} ({})",
                                   mPages.size(), p.slice.width, p.slice.height,
@@ -379,6 +430,9 @@ void TiffReader::scanPages(const ReaderOptions& options) {
             if (!layout.names[k].empty()) fc.all[k].name = layout.names[k];
             if (layout.colours[k]) fc.all[k].colour = *layout.colours[k];
         }
+        // An ImageJ hyperstack's LUTs, one per channel, colour its channels.
+        if (layout.kind == "ImageJ hyperstack" && lutColours.size() == fc.all.size())
+            for (size_t k = 0; k < fc.all.size(); ++k) fc.all[k].colour = lutColours[k];
     } else {
         fc = fileChannels(path, first.spp, first.photometric == PHOTOMETRIC_RGB, eightBit);
     }

@@ -186,6 +186,29 @@ TEST(ChannelReaders, PngRgbaPaletteAnd16BitRgb) {
     expectVoxels<uint16_t>(*rgb16, f16);
 }
 
+// ImageJ's channel LUTs (tifffile writes them in the IJMetadata tag) colour the channels: each
+// LUT's brightest entry; without LUTs the default colours stay (the test below).
+TEST(ChannelReaders, ImageJHyperstackLutColours) {
+    if (!havePython("tifffile")) GTEST_SKIP() << "python3-tifffile not installed";
+    TempDir dir;
+    runPython(dir, R"(
+import tifffile
+a = np.zeros((2, 3, 4, 5), np.uint8)
+luts = []
+for top in [(255, 0, 0), (0, 128, 255), (255, 255, 0)]:
+    lut = np.zeros((3, 256), np.uint8)
+    for k in range(3):
+        lut[k] = np.linspace(0, top[k], 256).astype(np.uint8)
+    luts.append(lut)
+tifffile.imwrite(D + '/lut.tif', a, imagej=True, metadata={'axes': 'ZCYX', 'LUTs': luts})
+)");
+    auto r = openVolume(dir / "lut.tif", {});
+    ASSERT_EQ(r->info().channelCount(), 3);
+    EXPECT_EQ(r->info().channels[0].colour, (std::array<uint8_t, 3>{255, 0, 0}));
+    EXPECT_EQ(r->info().channels[1].colour, (std::array<uint8_t, 3>{0, 128, 255}));
+    EXPECT_EQ(r->info().channels[2].colour, (std::array<uint8_t, 3>{255, 255, 0}));
+}
+
 TEST(ChannelReaders, ImageJHyperstackByTifffile) {
     if (!havePython("tifffile")) GTEST_SKIP() << "python3-tifffile not installed";
     TempDir dir;
