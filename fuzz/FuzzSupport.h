@@ -33,6 +33,13 @@ namespace voxwall::fuzz {
 
 namespace fs = std::filesystem;
 
+/// Set by the targets whose reader forks (fuzz/dicom.cpp): only there does an error that ends in
+/// the child's marker line mean a sanitizer report (elsewhere a message may quote the input).
+inline bool& childSanitizerChecked() {
+    static bool on = false;
+    return on;
+}
+
 /// Runs f(); a voxwall error that blames the input is the expected way to refuse it (printed
 /// when VOXWALL_FUZZ_VERBOSE is set: to see why a seed is refused).
 template <class F>
@@ -44,7 +51,11 @@ void expectOnlyInputErrors(F&& f) {
     } catch (const Error& e) {
         // A sanitizer report in a forked child (fuzz/dicom.cpp): the parent's error carries the
         // child's last stderr line, this marker; it is a finding, not a refusal.
-        if (std::strstr(e.what(), VOXWALL_FUZZ_CHILD_SANITIZER)) {
+        static const std::string kChildDied =
+            "reader ended without a result (exit status 86): " VOXWALL_FUZZ_CHILD_SANITIZER;
+        const std::string_view what = e.what();
+        if (childSanitizerChecked() && what.size() >= kChildDied.size() &&
+            what.substr(what.size() - kChildDied.size()) == kChildDied) {
             std::fprintf(stderr, "finding in the forked child: %s\n", e.what());
             std::abort();
         }

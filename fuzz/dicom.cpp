@@ -46,6 +46,7 @@ void inChild() {
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
     ::setenv("VOXWALL_GDCM_TIMEOUT", "5", 0);
     voxwall::io::setForkedChildHook(inChild);
+    voxwall::fuzz::childSanitizerChecked() = true;
     return 0;
 }
 

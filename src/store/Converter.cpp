@@ -81,7 +81,23 @@ template <class T>
 void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
                 int nch, uint32_t* lo, uint32_t* hi) {
     const T* src = reinterpret_cast<const T*>(slab);
-    if (nch == 1) return rangeFixed<T, 1>(src, info, box, slabZ0, lo, hi);
+    if (nch == 1) {  // one running minimum and maximum: a reduction the compiler vectorises
+        using S = std::conditional_t<std::is_same_v<T, uint16_t>, int16_t, T>;
+        constexpr T kFlip = std::is_same_v<T, uint16_t> ? T(0x8000) : T(0);  // as in rangeFixed
+        S mn = std::numeric_limits<S>::max(), mx = std::numeric_limits<S>::min();
+        for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+            for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
+                const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
+                for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
+                    const S v = S(row[x] ^ kFlip);
+                    mn = std::min(mn, v);
+                    mx = std::max(mx, v);
+                }
+            }
+        lo[0] = T(T(mn) ^ kFlip);
+        hi[0] = T(T(mx) ^ kFlip);
+        return;
+    }
     if (nch == 2) return rangeFixed<T, 2>(src, info, box, slabZ0, lo, hi);
     if (nch == 3) return rangeFixed<T, 3>(src, info, box, slabZ0, lo, hi);
     if (nch == 4) return rangeFixed<T, 4>(src, info, box, slabZ0, lo, hi);
