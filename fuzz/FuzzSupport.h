@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <span>
 #include <string>
@@ -25,9 +26,19 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/io/VolumeReader.h"
 
+/// The last line a forked child writes after a sanitizer report (fuzz/dicom.cpp).
+#define VOXWALL_FUZZ_CHILD_SANITIZER "voxwall-fuzz: sanitizer report in the forked child"
+
 namespace voxwall::fuzz {
 
 namespace fs = std::filesystem;
+
+/// Set by the targets whose reader forks (fuzz/dicom.cpp): only there does an error that ends in
+/// the child's marker line mean a sanitizer report (elsewhere a message may quote the input).
+inline bool& childSanitizerChecked() {
+    static bool on = false;
+    return on;
+}
 
 /// Runs f(); a voxwall error that blames the input is the expected way to refuse it (printed
 /// when VOXWALL_FUZZ_VERBOSE is set: to see why a seed is refused).
@@ -38,6 +49,16 @@ void expectOnlyInputErrors(F&& f) {
     } catch (const InternalError&) {
         throw;  // a failed internal check on hostile input is a bug: let it abort
     } catch (const Error& e) {
+        // A sanitizer report in a forked child (fuzz/dicom.cpp): the parent's error carries the
+        // child's last stderr line, this marker; it is a finding, not a refusal.
+        static const std::string kChildDied =
+            "reader ended without a result (exit status 86): " VOXWALL_FUZZ_CHILD_SANITIZER;
+        const std::string_view what = e.what();
+        if (childSanitizerChecked() && what.size() >= kChildDied.size() &&
+            what.substr(what.size() - kChildDied.size()) == kChildDied) {
+            std::fprintf(stderr, "finding in the forked child: %s\n", e.what());
+            std::abort();
+        }
         static const bool verbose = std::getenv("VOXWALL_FUZZ_VERBOSE") != nullptr;
         if (verbose) std::fprintf(stderr, "refused: %s\n", e.what());
     }

@@ -12,6 +12,8 @@
 #include <cstring>
 #include <future>
 #include <mutex>
+#include <optional>
+#include <type_traits>
 
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -29,26 +31,76 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// rangeTyped for N interleaved channels: each row is scanned as one flat array into K = 16 N
+// running minima and maxima (lane j holds channel j mod N), a plain loop that vectorises; the
+// strided per-channel loop did not (a tenth of a 3-channel convert).
+template <class T, int N>
+void rangeFixed(const T* src, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
+                uint32_t* lo, uint32_t* hi) {
+    constexpr int K = 16 * N;
+    // uint16 as int16 with the sign bit flipped: SSE2 (the baseline) has signed 16-bit min/max
+    // only (pminuw is SSE4.1), so the lanes run in int16 and are flipped back at the end.
+    using S = std::conditional_t<std::is_same_v<T, uint16_t>, int16_t, T>;
+    constexpr T kFlip = std::is_same_v<T, uint16_t> ? T(0x8000) : T(0);
+    std::array<S, K> amn, amx;
+    amn.fill(std::numeric_limits<S>::max());
+    amx.fill(std::numeric_limits<S>::min());
+    std::array<T, N> mn, mx;
+    mn.fill(std::numeric_limits<T>::max());
+    mx.fill(0);
+    const int64_t len = (box.hi.x - box.lo.x) * N;
+    for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+        for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
+            const T* row = src + (((z - slabZ0) * info.dims.y + y) * info.dims.x + box.lo.x) * N;
+            int64_t i = 0;
+            for (; i + K <= len; i += K)
+                for (int j = 0; j < K; ++j) {
+                    const S v = S(row[i + j] ^ kFlip);
+                    amn[size_t(j)] = std::min(amn[size_t(j)], v);
+                    amx[size_t(j)] = std::max(amx[size_t(j)], v);
+                }
+            for (; i < len; ++i) {  // i starts at a multiple of N: channel i mod N
+                const size_t c = size_t(i % N);
+                mn[c] = std::min(mn[c], row[i]);
+                mx[c] = std::max(mx[c], row[i]);
+            }
+        }
+    for (int j = 0; j < K; ++j) {
+        mn[size_t(j % N)] = std::min(mn[size_t(j % N)], T(T(amn[size_t(j)]) ^ kFlip));
+        mx[size_t(j % N)] = std::max(mx[size_t(j % N)], T(T(amx[size_t(j)]) ^ kFlip));
+    }
+    for (int c = 0; c < N; ++c) {
+        lo[c] = mn[size_t(c)];
+        hi[c] = mx[size_t(c)];
+    }
+}
+
 // Value range of each channel of the brick's voxels inside the volume, straight from the slab
 // (samples interleaved, nch per voxel): empty bricks are recognised without gathering them.
 template <class T>
 void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
                 int nch, uint32_t* lo, uint32_t* hi) {
     const T* src = reinterpret_cast<const T*>(slab);
-    if (nch == 1) {
-        T mn = std::numeric_limits<T>::max(), mx = 0;
+    if (nch == 1) {  // one running minimum and maximum: a reduction the compiler vectorises
+        using S = std::conditional_t<std::is_same_v<T, uint16_t>, int16_t, T>;
+        constexpr T kFlip = std::is_same_v<T, uint16_t> ? T(0x8000) : T(0);  // as in rangeFixed
+        S mn = std::numeric_limits<S>::max(), mx = std::numeric_limits<S>::min();
         for (int64_t z = box.lo.z; z < box.hi.z; ++z)
             for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
                 const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
                 for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
-                    mn = std::min(mn, row[x]);
-                    mx = std::max(mx, row[x]);
+                    const S v = S(row[x] ^ kFlip);
+                    mn = std::min(mn, v);
+                    mx = std::max(mx, v);
                 }
             }
-        lo[0] = mn;
-        hi[0] = mx;
+        lo[0] = T(T(mn) ^ kFlip);
+        hi[0] = T(T(mx) ^ kFlip);
         return;
     }
+    if (nch == 2) return rangeFixed<T, 2>(src, info, box, slabZ0, lo, hi);
+    if (nch == 3) return rangeFixed<T, 3>(src, info, box, slabZ0, lo, hi);
+    if (nch == 4) return rangeFixed<T, 4>(src, info, box, slabZ0, lo, hi);
     std::array<T, kMaxStoreChannels> mn, mx;
     mn.fill(std::numeric_limits<T>::max());
     mx.fill(0);
@@ -68,6 +120,13 @@ void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& 
     }
 }
 
+// One row of N interleaved channels into N planar blocks `block` values apart.
+template <class T, class C, int N>
+void deinterleave(const T* __restrict row, int64_t nx, C* __restrict dst, size_t block) {
+    for (int64_t x = 0; x < nx; ++x)
+        for (int c = 0; c < N; ++c) dst[size_t(c) * block + size_t(x)] = C(row[x * N + c]);
+}
+
 // The brick's voxels inside the volume, then edge replication out to the padded size: far edges
 // are padded with their last voxel so that coarse levels there are not darkened. Channels go to
 // consecutive blocks of bs.product() values (planar), colour transformed when `rct`.
@@ -78,6 +137,20 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
     const T* src = reinterpret_cast<const T*>(slab);
     const size_t block = size_t(bs.product());
     out.resize(block * size_t(nch));
+    if (nch >= 2 && nch <= 4) {
+        // All channels of a row in one pass (N fixed), then padding and replication per block.
+        for (int64_t z = 0; z < n.z; ++z) {
+            const int64_t sz = box.lo.z + z - slabZ0;
+            for (int64_t y = 0; y < n.y; ++y) {
+                const T* row =
+                    src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
+                const size_t at = size_t((z * bs.y + y) * bs.x);
+                if (nch == 2) deinterleave<T, C, 2>(row, n.x, out.data() + at, block);
+                if (nch == 3) deinterleave<T, C, 3>(row, n.x, out.data() + at, block);
+                if (nch == 4) deinterleave<T, C, 4>(row, n.x, out.data() + at, block);
+            }
+        }
+    }
     for (int c = 0; c < nch; ++c) {
         C* blk = out.data() + size_t(c) * block;
         for (int64_t z = 0; z < bs.z; ++z) {
@@ -89,7 +162,7 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
                         src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
                     if (nch == 1)
                         for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x]);
-                    else
+                    else if (nch > 4)  // 2..4: de-interleaved above
                         for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x * nch + c]);
                     for (int64_t x = n.x; x < bs.x; ++x) dst[x] = dst[n.x - 1];
                 } else {
@@ -276,27 +349,31 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 return encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold,
                                    opt.zstdLevel, nch, rct);
             };
+            // The trial's bricks, coded the way it chose: not coded a third time below.
+            std::vector<std::optional<EncodedBrick>> tried(cells.size());
             if (!rctDecided) {
                 // The first up to 8 non-empty bricks (in grid order: deterministic) coded both
                 // ways; the transform stays if it makes them smaller.
-                std::vector<Box3i> trial;
+                std::vector<size_t> trial;
                 std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
-                for (const Vec3i& idx : cells)
-                    if (trial.size() < 8 && ranges(m.brickBox(idx), lo.data(), hi.data()))
-                        trial.push_back(m.brickBox(idx));
+                for (size_t c = 0; c < cells.size() && trial.size() < 8; ++c)
+                    if (ranges(m.brickBox(cells[c]), lo.data(), hi.data())) trial.push_back(c);
                 if (!trial.empty()) {
-                    std::vector<uint64_t> with(trial.size()), without(trial.size());
+                    std::vector<std::optional<EncodedBrick>> with(trial.size()),
+                        without(trial.size());
                     pool.parallelFor(trial.size(), [&](size_t i) {
-                        with[i] = encode(trial[i], true).bytes.size();
-                        without[i] = encode(trial[i], false).bytes.size();
+                        with[i] = encode(m.brickBox(cells[trial[i]]), true);
+                        without[i] = encode(m.brickBox(cells[trial[i]]), false);
                     });
                     uint64_t a = 0, b = 0;
                     for (size_t i = 0; i < trial.size(); ++i) {
-                        a += with[i];
-                        b += without[i];
+                        a += with[i]->bytes.size();
+                        b += without[i]->bytes.size();
                     }
                     m.rct = a < b;
                     rctDecided = true;
+                    for (size_t i = 0; i < trial.size(); ++i)
+                        tried[trial[i]] = std::move(m.rct ? with[i] : without[i]);
                 }
             }
             pool.parallelFor(cells.size(), [&](size_t i) {
@@ -305,7 +382,7 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
                 if (!ranges(box, lo.data(), hi.data()))
                     return;  // empty: not stored, reads back as 0
-                const EncodedBrick enc = encode(box, m.rct);
+                const EncodedBrick enc = tried[i] ? std::move(*tried[i]) : encode(box, m.rct);
                 BrickRecord rec;
                 rec.index = idx;
                 rec.path = octantPath(idx, depth);
