@@ -287,9 +287,8 @@ TEST(TileLoader, ThreeChannelsRefineAndComeBackFromTheCache) {
         store::convertVolume(reader, dir, o);
     }
     store::VolumeStore s(dir);
-    s.setCache(std::make_shared<store::BrickCache>(uint64_t{64} << 20));
     store::VolumeStore plain(dir);
-    TileLoader l(s, false);
+    TileLoader l(s, std::make_shared<store::BrickCache>(uint64_t{64} << 20), false);
     for (int pass = 0; pass < 2; ++pass) {
         l.start(twoTiles(), 3);
         int fromCache = 0;
