@@ -108,15 +108,18 @@ def main():
     cam.SetParallelScale(longest / 2)  # voxwall zoom 1: the longest edge spans the height
     ren.ResetCameraClippingRange()
 
-    times = []
+    times, cpu = [], []
     for _ in range(a.repeat + 1):  # the first frame compiles shaders and uploads the texture
         t0 = time.perf_counter()
+        c0 = time.process_time()  # every thread of this process: the figure that holds under load
         win.Render()
         if hasattr(win, "WaitForCompletion"):
             win.WaitForCompletion()
         times.append((time.perf_counter() - t0) * 1000.0)
+        cpu.append((time.process_time() - c0) * 1000.0)
     result = {"ms": round(min(times[1:]), 1), "first_ms": round(times[0], 1),
-              "frames_ms": [round(t, 1) for t in times[1:]]}
+              "frames_ms": [round(t, 1) for t in times[1:]],
+              "cpu_ms": round(sorted(cpu[1:])[len(cpu[1:]) // 2], 1)}
     if a.png:
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(win)

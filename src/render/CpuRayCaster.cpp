@@ -156,6 +156,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         const std::array<double, 4> key{double(params.mode) + 1, s.iso, w[0], w[1]};
         if (key != mVisibleKey) {
             mVisible = mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax);
+            mVisible.resize(mVisible.size() + 3, 0);  // the SIMD loop reads 4 bytes per cell
             mVisibleKey = key;
         }
         const Vec3i g = mEmptySpace->grid(), cs = mEmptySpace->cellSize(), d = mEmptySpace->dims();

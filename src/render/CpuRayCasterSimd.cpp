@@ -18,6 +18,7 @@
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "CpuRayCasterSimd.cpp"
+#include <hwy/cache_control.h>
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
@@ -88,13 +89,16 @@ struct SimdVolume {
                               hn::TableLookupLanes(p, shift[0]));
     }
 
-    /// The samples at byte offset `off` and the next one along x.
+    /// The samples at byte offset `off` and the next one along x. kLastRow: the read may be in
+    /// the volume's last row (y0 + 1, z0 + 1), where 4 bytes of uint8 data can pass the end; the
+    /// other rows have a row after them.
+    template <bool kLastRow>
     HWY_INLINE void pair(VI off, VF& lo, VF& hi) const {
         const DF df;
         const DI di;
         const DU du;
         VU w;
-        if constexpr (sizeof(T) == 1) {
+        if constexpr (sizeof(T) == 1 && kLastRow) {
             // A 4-byte read at the last voxels would pass the end: read earlier and shift.
             const VI safe = hn::Min(off, maxOffset);
             w = hn::GatherOffset(du, base, safe);
@@ -105,6 +109,30 @@ struct SimdVolume {
         constexpr int kBits = 8 * int(sizeof(T));
         lo = hn::ConvertTo(df, hn::BitCast(di, hn::And(w, mask)));
         hi = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kBits>(w), mask)));
+    }
+
+    /// Asks the cache for the voxels around lanes 0 and N - 1 of (x, y, z), where a packet of
+    /// rays will sample a few steps on: rays along z step from slice to slice, 100 kB apart,
+    /// which the hardware prefetcher does not follow.
+    HWY_INLINE void prefetch(VF x, VF y, VF z) const {
+        const DF df;
+        const DI di;
+        const VF zero = hn::Zero(df);
+        const VI x0 = hn::Min(hn::ConvertTo(di, hn::Min(hn::Max(x, zero), maxX)), lastX);
+        const VI y0 = hn::Min(hn::ConvertTo(di, hn::Min(hn::Max(y, zero), maxY)), lastY);
+        const VI z0 = hn::Min(hn::ConvertTo(di, hn::Min(hn::Max(z, zero), maxZ)), lastZ);
+        const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
+        HWY_ALIGN int32_t o[hn::MaxLanes(DF())];
+        hn::Store(off, di, o);
+        const char* b = reinterpret_cast<const char*>(base);
+        const size_t last = hn::Lanes(df) - 1;
+        const int32_t dy = hn::GetLane(sy), dz = hn::GetLane(sz);
+        for (const size_t l : {size_t(0), last}) {
+            hwy::Prefetch(b + o[l]);
+            hwy::Prefetch(b + o[l] + dy);
+            hwy::Prefetch(b + o[l] + dz);
+            hwy::Prefetch(b + o[l] + dy + dz);
+        }
     }
 
     /// Trilinear samples at texel coordinates (x, y, z), GL's clamp to edge.
@@ -123,13 +151,13 @@ struct SimdVolume {
         const VF fz = hn::Sub(z, hn::ConvertTo(df, z0));
         const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
         VF a, b;
-        pair(off, a, b);
+        pair<false>(off, a, b);
         const VF c00 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        pair(hn::Add(off, sy), a, b);
+        pair<false>(hn::Add(off, sy), a, b);
         const VF c10 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        pair(hn::Add(off, sz), a, b);
+        pair<false>(hn::Add(off, sz), a, b);
         const VF c01 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        pair(hn::Add(hn::Add(off, sy), sz), a, b);
+        pair<true>(hn::Add(hn::Add(off, sy), sz), a, b);
         const VF c11 = hn::MulAdd(fx, hn::Sub(b, a), a);
         const VF c0 = hn::MulAdd(fy, hn::Sub(c10, c00), c00);
         const VF c1 = hn::MulAdd(fy, hn::Sub(c11, c01), c01);
@@ -343,6 +371,206 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
     }
 }
 
+/// castRay (CpuRayCasterKernel.h) for up to N rays at once, one lane per ray: each turn every
+/// live lane takes its ray's next scalar step (a sample, or a skip past an empty cell), so a
+/// gather reads N neighbouring rays' voxels (near each other in memory) rather than N samples
+/// of one ray, and the composite is the scalar loop's, lane by lane (no prefix products, no
+/// reductions). Composite and MIP. Writes out[l] (acc, taken; active false); alone[l]: the ray
+/// needs pow() per sample (no step table) and is left to the caller.
+/// How far ahead of a packet's samples marchPacket prefetches, in steps (one every other step).
+constexpr int kPrefetchSteps = 8;
+
+template <class T, Mode kMode>
+void marchPacket(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, int count,
+                 RayState* out, bool* alone) {
+    const DF df;
+    const DI di;
+    const DU du;
+    constexpr size_t kMax = hn::MaxLanes(DF());
+    const int n = int(hn::Lanes(df));
+    // The rays' set-up (startRay's), lane by lane; lanes without a ray stay dead, with values
+    // that keep every position finite and inside the volume.
+    enum {
+        kTexO,
+        kTexD = 3,
+        kCellO = 6,
+        kCellD = 9,
+        kO = 12,
+        kD = 15,
+        kT0 = 18,
+        kDt,
+        kSo,
+        kSd,
+        kJ,
+        kF
+    };
+    HWY_ALIGN float f[kF][kMax];
+    HWY_ALIGN int32_t ik[kMax], ikEnd[kMax], iAlpha[kMax], iLive[kMax];
+    const bool fromLut = c.s.lutStep > 0;  // the LUT itself is corrected (orthographic)
+    const float* alphaBase =
+        fromLut ? (c.lut.alpha ? c.lut.alpha : reinterpret_cast<const float*>(c.lut.e) + 3)
+                : c.steps.alphas;
+    const int alphaStride = fromLut && !c.lut.alpha ? 4 : 1;
+    for (int l = 0; l < n; ++l) {
+        bool on = l < count && rays[l].hits();
+        if (l < count) {
+            alone[l] = false;
+            out[l].active = false;
+            out[l].acc = glm::vec4(0.0f);
+            out[l].taken = 0;
+        }
+        const float* table = nullptr;
+        if (on && kMode == Mode::Composite && !fromLut) {
+            table = c.steps.find(rays[l].step(c));
+            if (!table) alone[l] = true, on = false;
+        }
+        iLive[l] = on ? -1 : 0;
+        if (!on) {
+            for (int i = 0; i < kF; ++i) f[i][l] = 0;
+            f[kSd][l] = 1;
+            f[kD][l] = f[kD + 1][l] = f[kD + 2][l] = 1;
+            ik[l] = 0;
+            ikEnd[l] = -1;
+            iAlpha[l] = 0;
+            continue;
+        }
+        const Ray& r = rays[l];
+        const float so = glm::dot(c.planeNormal, r.o), sd = glm::dot(c.planeNormal, r.d);
+        ik[l] = int(std::ceil((so + r.tEnter * sd - c.c0) / c.dc - r.jitter));
+        ikEnd[l] = int(std::floor((so + r.tExit * sd - c.c0) / c.dc - r.jitter));
+        iAlpha[l] = table ? int32_t(table - c.steps.alphas) : 0;
+        const glm::vec3 v[6] = {r.o * c.texA + c.texB, r.d * c.texA, r.o * c.gridScale,
+                                r.d * c.gridScale,     r.o,          r.d};
+        for (int i = 0; i < 6; ++i)
+            for (int a = 0; a < 3; ++a) f[3 * i + a][l] = v[i][a];
+        // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
+        f[kT0][l] = (c.c0 + r.jitter * c.dc - so) / sd;
+        f[kDt][l] = c.dc / sd;
+        f[kSo][l] = so;
+        f[kSd][l] = sd;
+        f[kJ][l] = r.jitter;
+    }
+    auto ld = [&](int i) { return hn::Load(df, f[i]); };
+    const VF oX = ld(kTexO), oY = ld(kTexO + 1), oZ = ld(kTexO + 2);
+    const VF dX = ld(kTexD), dY = ld(kTexD + 1), dZ = ld(kTexD + 2);
+    const VF t0 = ld(kT0), dt = ld(kDt);
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), lutMax = hn::Set(df, float(kLut - 1));
+    const VI oneI = hn::Set(di, 1), lutLast = hn::Set(di, kLut - 2), four = hn::Set(di, 4);
+    const VI aOff = hn::Load(di, iAlpha), aStride = hn::Set(di, alphaStride);
+    const VF vScale = hn::Set(df, c.vScale), vOffset = hn::Set(df, c.vOffset);
+    const VF opaque = hn::Set(df, c.opaque);
+    const float* lutF = reinterpret_cast<const float*>(c.lut.e);
+    const bool skip = kMode != Mode::Mip && c.visible;
+    const uint32_t* visBase = reinterpret_cast<const uint32_t*>(c.visible);
+    const VI gx = hn::Set(di, c.gridSize.x), gy = hn::Set(di, c.gridSize.y);
+    const VI cMaxX = hn::Set(di, c.gridSize.x - 1), cMaxY = hn::Set(di, c.gridSize.y - 1),
+             cMaxZ = hn::Set(di, c.gridSize.z - 1);
+    const VU byteMask = hn::Set(du, 0xffu);
+
+    VI k = hn::Load(di, ik);
+    const VI kEnd = hn::Load(di, ikEnd);
+    auto live = hn::RebindMask(df, hn::Ne(hn::Load(di, iLive), hn::Zero(di)));
+    VF accR = zero, accG = zero, accB = zero, accA = zero, vMax = zero;
+    VI taken = hn::Zero(di);
+    VI lastCell = hn::Set(di, -1);
+    auto lastEmpty = hn::RebindMask(df, hn::Ne(lastCell, lastCell));  // all false
+    for (int guard = 0; guard < 65536; ++guard) {
+        live = hn::AndNot(hn::RebindMask(df, hn::Gt(k, kEnd)), live);
+        if (hn::AllFalse(df, live)) break;
+        const VF t = hn::MulAdd(hn::ConvertTo(df, k), dt, t0);
+        auto take = live;
+        if (skip) {
+            // The scalar loop's cell test; the map is read only when a lane enters a new cell.
+            // Truncation after clamping at 0 is floor.
+            auto cellOf = [&](int a, VI cMax) {
+                const VF x = hn::MulAdd(t, ld(kCellD + a), ld(kCellO + a));
+                return hn::Min(hn::ConvertTo(di, hn::Max(x, zero)), cMax);
+            };
+            const VI cx = cellOf(0, cMaxX), cy = cellOf(1, cMaxY), cz = cellOf(2, cMaxZ);
+            const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(cz, gy), cy), gx), cx);
+            if (!hn::AllTrue(di, hn::Eq(cell, lastCell))) {
+                const VU w = hn::And(hn::GatherOffset(du, visBase, cell), byteMask);
+                lastEmpty = hn::RebindMask(df, hn::Eq(w, hn::Zero(du)));
+                lastCell = cell;
+            }
+            const auto empty = hn::And(live, lastEmpty);
+            if (!hn::AllFalse(df, empty)) {
+                // cellExit, lane by lane: where the ray leaves the cell, then the next plane.
+                auto exitAlong = [&](VI cellA, float gs, int a) {
+                    const VF vgs = hn::Set(df, gs);
+                    const VF lo = hn::Div(hn::ConvertTo(df, cellA), vgs);
+                    const VF hi = hn::Div(hn::ConvertTo(df, hn::Add(cellA, oneI)), vgs);
+                    const VF d = ld(kD + a);
+                    return hn::Div(hn::Sub(hn::IfThenElse(hn::Ge(d, zero), hi, lo), ld(kO + a)), d);
+                };
+                const VF tc = hn::Min(
+                    hn::Min(exitAlong(cx, c.gridScale.x, 0), exitAlong(cy, c.gridScale.y, 1)),
+                    exitAlong(cz, c.gridScale.z, 2));
+                const VF so = ld(kSo), sd = ld(kSd);
+                const VF kc = hn::Ceil(hn::Sub(
+                    hn::Div(hn::Sub(hn::MulAdd(tc, sd, so), hn::Set(df, c.c0)), hn::Set(df, c.dc)),
+                    ld(kJ)));
+                const VI kNew = hn::Max(hn::Add(k, oneI), hn::ConvertTo(di, kc));
+                k = hn::IfThenElse(hn::RebindMask(di, empty), kNew, k);
+                take = hn::AndNot(empty, live);
+                if (hn::AllFalse(df, take)) continue;
+            }
+        }
+        const VF v = sv.linear(hn::MulAdd(t, dX, oX), hn::MulAdd(t, dY, oY), hn::MulAdd(t, dZ, oZ));
+        if (guard % 2 == 0) {
+            const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), dt, t);
+            sv.prefetch(hn::MulAdd(ta, dX, oX), hn::MulAdd(ta, dY, oY), hn::MulAdd(ta, dZ, oZ));
+        }
+        const VI step = hn::IfThenElseZero(hn::RebindMask(di, take), oneI);
+        taken = hn::Add(taken, step);
+        k = hn::Add(k, step);
+        if constexpr (kMode == Mode::Composite) {
+            VF u = hn::MulAdd(v, vScale, vOffset);
+            u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
+            const VI i = hn::Min(hn::ConvertTo(di, u), lutLast);
+            const VF wt = hn::Sub(u, hn::ConvertTo(df, i));
+            const VI ia = hn::Add(aOff, hn::Mul(i, aStride));
+            const VF a0 = hn::GatherIndex(df, alphaBase, ia);
+            const VF a1 = hn::GatherIndex(df, alphaBase, hn::Add(ia, aStride));
+            const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
+            if (hn::AllFalse(df, hn::Gt(al, zero))) continue;
+            const VI i4 = hn::ShiftLeft<2>(i);
+            auto channel = [&](int ch) {
+                const VI ic = hn::Add(i4, hn::Set(di, ch));
+                const VF e0 = hn::GatherIndex(df, lutF, ic);
+                const VF e1 = hn::GatherIndex(df, lutF, hn::Add(ic, four));
+                return hn::MulAdd(wt, hn::Sub(e1, e0), e0);
+            };
+            const VF tr = hn::Sub(one, accA);
+            accR = hn::MulAdd(tr, hn::Mul(channel(0), al), accR);
+            accG = hn::MulAdd(tr, hn::Mul(channel(1), al), accG);
+            accB = hn::MulAdd(tr, hn::Mul(channel(2), al), accB);
+            accA = hn::MulAdd(tr, al, accA);
+            live = hn::AndNot(hn::Ge(accA, opaque), live);
+        } else {
+            vMax = hn::IfThenElse(take, hn::Max(vMax, v), vMax);
+        }
+    }
+    HWY_ALIGN float res[4][kMax];
+    HWY_ALIGN int32_t resTaken[kMax];
+    hn::Store(accR, df, res[0]);
+    hn::Store(accG, df, res[1]);
+    hn::Store(accB, df, res[2]);
+    hn::Store(kMode == Mode::Mip ? vMax : accA, df, res[3]);
+    hn::Store(taken, di, resTaken);
+    for (int l = 0; l < count; ++l) {
+        if (!iLive[l]) continue;
+        RayState& r = out[l];
+        r.taken = uint64_t(resTaken[l]);
+        if constexpr (kMode == Mode::Mip) {
+            r.vMax = res[3][l];
+        } else {
+            r.acc = glm::vec4(res[0][l], res[1][l], res[2][l], res[3][l]);
+        }
+        finishRay<kMode>(c, r);
+    }
+}
+
 /// Samples per ray between turns: the rays of a block march through the same depth range one
 /// after the other, so the voxels one ray brought into the cache serve its neighbours.
 constexpr int kSegment = 32;
@@ -357,12 +585,37 @@ uint64_t drawBlockT(const RayContext& c, const T* data, size_t bytes, int nx, in
     RayState rays[kBlock * kBlock];
     int active[kBlock * kBlock];
     int live = 0;
-    for (int i = 0; i < count; ++i) {
-        const int px = bx + i % bw, py = by + i / bw;
-        Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
-        if (c.s.jitter) ray.jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
-        startRay<kMode>(c, ray, rays[i]);
-        if (rays[i].active) active[live++] = i;
+    if constexpr (kMode != Mode::Iso) {
+        // Packets of N neighbouring rays (marchPacket); rays without a step table (pow() per
+        // sample) go to the loop along each ray below.
+        const int n = int(hn::Lanes(DF()));
+        constexpr size_t kMax = hn::MaxLanes(DF());
+        Ray lanes[kMax];
+        bool alone[kMax];
+        for (int p = 0; p < count; p += n) {
+            const int m = std::min(n, count - p);
+            for (int l = 0; l < m; ++l) {
+                const int px = bx + (p + l) % bw, py = by + (p + l) / bw;
+                lanes[l] = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+                if (c.s.jitter)
+                    lanes[l].jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
+            }
+            marchPacket<T, kMode>(c, sv, lanes, m, rays + p, alone);
+            for (int l = 0; l < m; ++l)
+                if (alone[l]) {
+                    startRay<kMode>(c, lanes[l], rays[p + l]);
+                    active[live++] = p + l;
+                }
+        }
+    } else {
+        for (int i = 0; i < count; ++i) {
+            const int px = bx + i % bw, py = by + i / bw;
+            Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+            if (c.s.jitter)
+                ray.jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
+            startRay<kMode>(c, ray, rays[i]);
+            if (rays[i].active) active[live++] = i;
+        }
     }
     while (live > 0) {
         int still = 0;

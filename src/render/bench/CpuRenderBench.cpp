@@ -11,10 +11,13 @@
 // --all-tiles draws every tile of the wall per frame (at
 // --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame.
 //
-// Prints one JSON line: median and fastest frame ms, samples per frame, samples/s per thread,
+// Prints one JSON line: median and fastest frame ms, the median frame's CPU time (cpu_ms, every
+// thread: the figure that holds under load), samples per frame, samples/s per thread and per
+// CPU second,
 // the SIMD target, and resident bytes (VmRSS) with the volume loaded and after rendering.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -35,6 +38,13 @@
 namespace {
 
 using namespace voxwall;
+
+/// CPU time of every thread of this process (all cores together), seconds.
+double cpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + double(ts.tv_nsec) * 1e-9;
+}
 
 uint64_t residentBytes() {
     std::ifstream in("/proc/self/status");
@@ -173,18 +183,23 @@ int run(int argc, char** argv) {
     const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
     const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
     render::FloatImage img{w, h, {}};
-    std::vector<double> ms;
+    std::vector<double> ms, cpuMs;
     uint64_t frameSamples = 0;
     for (int r = 0; r <= repeat; ++r) {  // the first frame builds the tables
         frameSamples = 0;
         const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = cpuSeconds();
         for (const auto& m : views) {
             img.rgba.assign(size_t(w) * size_t(h) * 4, 0.0f);
             caster.render(level, samples, m, p, img);
             frameSamples += caster.lastSampleCount();
         }
         const auto t1 = std::chrono::steady_clock::now();
-        if (r > 0) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        const double c1 = cpuSeconds();
+        if (r > 0) {
+            ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+            cpuMs.push_back((c1 - c0) * 1000.0);
+        }
     }
     const uint64_t rssAfter = residentBytes();
     std::vector<double> sorted = ms;
@@ -192,10 +207,14 @@ int run(int argc, char** argv) {
     const double median = sorted[sorted.size() / 2];
     if (!png.empty()) render::writePng(png, img.toImage());
     const double sps = double(frameSamples) / (median / 1000.0);
+    std::sort(cpuMs.begin(), cpuMs.end());
+    const double cpuMedian = cpuMs[cpuMs.size() / 2];
     nlohmann::json out{{"ms", median},
                        {"min_ms", sorted.front()},
                        {"frames_ms", ms},
+                       {"cpu_ms", cpuMedian},
                        {"samples", frameSamples},
+                       {"samples_per_cpu_s", double(frameSamples) / (cpuMedian / 1000.0)},
                        {"tiles", views.size()},
                        {"fps", 1000.0 / median},
                        {"threads", pool.size()},
