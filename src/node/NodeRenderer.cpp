@@ -250,12 +250,18 @@ struct NodeRenderer::Impl {
             f.level = vol->level();
             f.voxels = vol->dims().product();
         }
+        // Jittered rays are keyed by the pixel's place on the wall canvas (y up, at this scale),
+        // so that neighbouring tiles continue one pattern.
+        render::RenderParams p = params;
+        const auto rect = setup.wall.tileRectPx(setup.wall.tiles[t.index]);
+        p.jitterOrigin = {int(std::lround(rect.x * scale)),
+                          int(std::lround((setup.wall.canvasPx()[1] - rect.bottom()) * scale))};
         // A plain render may draw a tile several times (benchmarks): the fastest counts.
         const int draws = vol ? (state.waitForLoads ? std::max(setup.options.repeat, 1) : 1) : 0;
         for (int i = 0; i < draws; ++i) {
             if (i > 0) backend->begin(w, h);
             const Stopwatch drawing;
-            backend->draw(*vol, t.view.objectToClip, params);
+            backend->draw(*vol, t.view.objectToClip, p);
             const double ms = drawing.ms();
             f.renderMs = i == 0 ? ms : std::min(f.renderMs, ms);
         }

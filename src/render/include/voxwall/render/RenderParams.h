@@ -37,7 +37,7 @@ struct RenderParams {
     bool emptySpaceSkipping = true;  ///< ray casting: jump over cells the TF makes invisible
     /// Ray casting: start each ray at rayJitter() of its pixel on the wall canvas (Sampling.h),
     /// jitterOrigin being the tile's bottom-left pixel there, so that tiles join without seams.
-    bool jitter = false;
+    bool jitter = true;
     std::array<int, 2> jitterOrigin{0, 0};
     std::array<float, 3> background{0, 0, 0};
 
