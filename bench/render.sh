@@ -11,7 +11,9 @@
 # the table has each renderer's median over the rounds (each round: the fastest of REPEAT
 # frames at 640x400, one frame at 2560x1600). voxwall's TF is written as tf.json and read by
 # render_vtk.py. PSNR columns: voxwall CPU against voxwall GL, and VTK fixed-point against
-# voxwall CPU (the same view; VTK does not jitter its rays). Also prints the CPU renderer's
+# voxwall CPU (the same view; VTK does not jitter its rays). CPU-time column: the median frame's
+# CPU time over all threads (voxwall_cpu_bench cpu_ms, render_vtk.py cpu_ms), the figure that
+# holds when other work shares the cores; VTK fixed / voxwall CPU in brackets. Also prints the CPU renderer's
 # samples/s per core and resident bytes. docs/BENCHMARKS.md "Rendering".
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -51,8 +53,8 @@ JSON
 json() { "$PY" -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
 median() { "$PY" -c "import statistics,sys; print(round(statistics.median(map(float,sys.argv[1:])),1))" "$@"; }
 
-echo "| volume | image | voxwall CPU ms | voxwall GL ms | VTK fixed-point ms | VTK GPU ms | VTK fixed / CPU | GL / CPU | PSNR CPU vs GL | PSNR VTK fixed vs CPU |"
-echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+echo "| volume | image | voxwall CPU ms | voxwall GL ms | VTK fixed-point ms | VTK GPU ms | VTK fixed / CPU | GL / CPU | CPU-time ms: voxwall CPU / VTK fixed (ratio) | PSNR CPU vs GL | PSNR VTK fixed vs CPU |"
+echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
 notes=""
 for vol in $VOLS; do
   store="$work/$vol.store"
@@ -64,7 +66,7 @@ for vol in $VOLS; do
     wall=$(wallfile "$w" "$h")
     repeat=1; [ "$w" -le 1000 ] && repeat=${REPEAT:-3}
     gl="$work/gl-$vol-$size"
-    cpu=() glms=() vfix=() vgpu=()
+    cpu=() glms=() vfix=() vgpu=() cpuc=() vfixc=()
     for round in $(seq "$ROUNDS"); do
       # voxwall CPU
       if [ -n "${RENDERER_FLAG:-}" ]; then
@@ -76,6 +78,7 @@ for vol in $VOLS; do
         out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --cell "$CELL" \
               --repeat "$repeat" --png "$work/cpu-$vol-$size.png")
         cpu+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])")")
+        cpuc+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['cpu_ms'])")")
         echo "$out" > "$work/cpu-$vol-$size.json"
       fi
       # voxwall GL
@@ -89,13 +92,19 @@ for vol in $VOLS; do
         ms=$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['ms'])")
         if [ "$mapper" = fixed ]; then
           vfix+=("$ms")
+          vfixc+=("$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['cpu_ms'])")")
           vpsnr=$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin).get('psnr_vs_voxwall','-'))")
         else vgpu+=("$ms"); fi
       done
     done
     mc=$(median "${cpu[@]}"); mg=$(median "${glms[@]}"); mf=$(median "${vfix[@]}"); mv=$(median "${vgpu[@]}")
+    cc="-"
+    if [ ${#cpuc[@]} -gt 0 ]; then
+      mcc=$(median "${cpuc[@]}"); mfc=$(median "${vfixc[@]}")
+      cc="$mcc / $mfc ($("$PY" -c "print(f'{$mfc / $mcc:.2f}')"))"
+    fi
     cpsnr=$("$PY" "$here/render_vtk.py" --psnr-only "$work/cpu-$vol-$size.png" "$gl/tile_0_0.png")
-    echo "| $vol ${dims//,/x} | ${w}x${h} | $mc | $mg | $mf | $mv | $("$PY" -c "print(f'{$mf / $mc:.2f}')") | $("$PY" -c "print(f'{$mg / $mc:.2f}')") | $cpsnr dB | $vpsnr dB |"
+    echo "| $vol ${dims//,/x} | ${w}x${h} | $mc | $mg | $mf | $mv | $("$PY" -c "print(f'{$mf / $mc:.2f}')") | $("$PY" -c "print(f'{$mg / $mc:.2f}')") | $cc | $cpsnr dB | $vpsnr dB |"
     if [ -f "$work/cpu-$vol-$size.json" ]; then
       notes+="$vol $size CPU: $("$PY" -c "
 import json,sys; d=json.load(open(sys.argv[1])); ms=float(sys.argv[2])

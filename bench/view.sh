@@ -13,7 +13,9 @@
 # Then the CPU renderer's fallback frame: the same 50 tiles at window scale (128x80 each), view
 # (--zoom 2.2 --rotate 20,30,0) and TF, drawn from the store's level L extracted whole, L = 0..3,
 # by voxwall_cpu_bench --all-tiles (CpuRayCaster, every core); fps = 1000 / median frame ms.
-# CPU_THREADS (default: every core) sets its thread count. RANKS="" skips the viewer runs.
+# CPU_THREADS (default: every core) sets its thread count. "fps if the cores were free":
+# 1000 / (CPU ms per frame / threads), what the frame's CPU time allows when no other work
+# shares the cores (the development VM is shared by several builds). RANKS="" skips the viewer runs.
 set -euo pipefail
 DIMS=${1:-128,128,128}
 WORK=${2:-/tmp/voxwall-bench-view}
@@ -71,8 +73,8 @@ done
 echo
 echo "CPU renderer, 50-tile fallback frame (128x80 tiles, $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg)):"
 echo
-echo "| level | level dims | frame ms (median of 10) | fps | M samples per frame | M samples/s per core |"
-echo "| --- | --- | ---: | ---: | ---: | ---: |"
+echo "| level | level dims | frame ms (median of 10) | fps | CPU ms per frame (all threads) | fps if the cores were free | M samples per frame | M samples/s per core |"
+echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"
 for level in 0 1 2 3; do
   rm -f "$WORK/level$level.raw"
   "$VOXWALL" -q extract "$WORK/store" "$WORK/level$level.raw" --level "$level" >/dev/null
@@ -82,6 +84,7 @@ for level in 0 1 2 3; do
   python3 - "$r" "$level" "$ldims" <<'PY'
 import json, sys
 d = json.loads(sys.argv[1])
-print(f'| {sys.argv[2]} | {sys.argv[3].replace(",", "x")} | {d["ms"]:.1f} | {d["fps"]:.0f} | {d["samples"] / 1e6:.2f} | {d["samples_per_s_per_thread"] / 1e6:.1f} |')
+free = 1000.0 / (d["cpu_ms"] / d["threads"])
+print(f'| {sys.argv[2]} | {sys.argv[3].replace(",", "x")} | {d["ms"]:.1f} | {d["fps"]:.0f} | {d["cpu_ms"]:.1f} | {free:.0f} | {d["samples"] / 1e6:.2f} | {d["samples_per_s_per_thread"] / 1e6:.1f} |')
 PY
 done

@@ -166,6 +166,9 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         c.visible = mVisible.data();
     }
 
+    const std::vector<uint32_t> rgb = packRgb(c.lut.e);
+    c.rgb = rgb.data();
+
     const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
     std::atomic<uint64_t> total{0};
     const size_t bytes = samples.size();

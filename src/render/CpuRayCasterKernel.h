@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -119,7 +120,28 @@ struct RayContext {
     const uint8_t* visible = nullptr;  ///< nullptr: no skipping
     Lut lut;                           ///< corrected for lutStep where lutStep > 0
     StepTables steps;
+    /// lut's colours packed for the SIMD packet loop (packRgb; nullptr: read lut.e, 6 gathers).
+    const uint32_t* rgb = nullptr;
 };
+
+/// Colour bits of packRgb: red and green 11, blue 10 (steps of 1/2047 and 1/1023: the colour
+/// of a sample changes by at most 0.12/255).
+constexpr int kRgbBits[3] = {11, 11, 10};
+
+/// One 32-bit word per LUT entry, its red, green and blue rounded to kRgbBits (red lowest), so
+/// that the SIMD loop reads a sample's colour with 2 gathers instead of 6.
+inline std::vector<uint32_t> packRgb(const std::array<float, 4>* lut) {
+    std::vector<uint32_t> out(kLut);
+    for (int i = 0; i < kLut; ++i) {
+        uint32_t w = 0;
+        for (int ch = 0, shift = 0; ch < 3; shift += kRgbBits[ch], ++ch) {
+            const float top = float((1u << kRgbBits[ch]) - 1);
+            w |= uint32_t(std::lround(std::clamp(lut[i][size_t(ch)], 0.0f, 1.0f) * top)) << shift;
+        }
+        out[size_t(i)] = w;
+    }
+    return out;
+}
 
 inline glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
     const glm::vec3 v = -glm::normalize(d * c.worldScale);
@@ -151,14 +173,18 @@ struct Ray {
 
 inline Ray makeRay(const RayContext& c, float fx, float fy) {
     const glm::dvec2 ndc(fx / c.s.width * 2.0 - 1.0, fy / c.s.height * 2.0 - 1.0);
-    const glm::dvec4 a = c.s.clipToObject * glm::dvec4(ndc, -1.0, 1.0);
-    const glm::dvec4 b = c.s.clipToObject * glm::dvec4(ndc, 1.0, 1.0);
-    const glm::dvec3 od = glm::dvec3(a) / a.w;
-    glm::dvec3 dd = glm::dvec3(b) / b.w - od;
+    // clipToObject * (ndc, -+1, 1), sharing the ndc terms (the per-ray set-up is a fifth of a
+    // frame of short rays: the viewer's fallback tiles).
+    const glm::dmat4& m = c.s.clipToObject;
+    const glm::dvec4 xy = m[0] * ndc.x + m[1] * ndc.y + m[3];
+    const glm::dvec4 a = xy - m[2], b = xy + m[2];
+    const glm::dvec3 od = glm::dvec3(a) * (1.0 / a.w);
+    glm::dvec3 dd = glm::dvec3(b) * (1.0 / b.w) - od;
     for (int i = 0; i < 3; ++i)
         if (std::abs(dd[i]) < 1e-9) dd[i] = 1e-9;
     Ray r{glm::vec3(od), glm::vec3(dd)};
-    const glm::vec3 t0 = (c.boxMin - r.o) / r.d, t1 = (c.boxMax - r.o) / r.d;
+    const glm::vec3 inv = 1.0f / r.d;
+    const glm::vec3 t0 = (c.boxMin - r.o) * inv, t1 = (c.boxMax - r.o) * inv;
     const glm::vec3 tlo = glm::min(t0, t1), thi = glm::max(t0, t1);
     r.tEnter = std::max({tlo.x, tlo.y, tlo.z, 0.0f});
     r.tExit = std::min({thi.x, thi.y, thi.z, 1.0f});

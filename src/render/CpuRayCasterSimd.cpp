@@ -1,19 +1,21 @@
-// CpuRayCasterSimd.cpp — the CPU ray caster's loop vectorised along each ray with Google
-// Highway: one ray at a time, N consecutive samples of it (N = the lanes of the widest target
-// the CPU has, chosen at run time through HWY_DYNAMIC_DISPATCH) take their positions, trilinear
-// gathers straight from the uint8/uint16 level data and TF lookups together; the composite over
-// them stays a scalar front-to-back loop, so early termination, the opacity correction and the
-// result are those of the scalar loop (castRay, CpuRayCasterKernel.h).
+// CpuRayCasterSimd.cpp — the CPU ray caster's loops vectorised with Google Highway (N = the
+// lanes of the widest target the CPU has, chosen at run time through HWY_DYNAMIC_DISPATCH),
+// straight from the uint8/uint16 level data:
 //
-// Why along the ray rather than packets of N rays: rays of one block enter, leave, skip empty
-// cells and terminate at different samples; along one ray the control flow stays the scalar
-// loop's, and only the per-sample work (about 90% of the scalar profile: position, 8 voxel
-// reads and 7 lerps, the LUT) goes into lanes. A packet costs at most N - 1 samples past the
-// termination sample and past the start of an empty cell.
+// - marchPacket (composite, MIP): packets of N neighbouring rays, one lane per ray; each turn
+//   every live lane takes its own ray's next scalar step (castRay, CpuRayCasterKernel.h: a sample
+//   on its next plane or a skip past an empty cell), so a gather reads neighbouring rays' voxels,
+//   which share cache lines, and the composite is the scalar loop's, lane by lane. Voxels are
+//   prefetched a few steps ahead (rays along z go from slice to slice, beyond the hardware
+//   prefetcher's reach).
+// - marchRay (iso; rays that need a pow() per sample): one ray at a time, N consecutive samples
+//   of it together; the composite over them is a transmittance prefix product across lanes.
 //
 // Reads: one 32-bit gather at voxel (x0, y, z) holds both x0 and x0 + 1 (x0 is kept <= nx - 2, the
 // fraction then 1 at the last voxel), so a trilinear sample is 4 gathers, not 8. uint8 reads
 // near the end of the data are shifted back so no gather passes the last byte.
+#include <type_traits>
+
 #include "CpuRayCasterKernel.h"
 
 #undef HWY_TARGET_INCLUDE
@@ -534,17 +536,41 @@ void marchPacket(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, 
             const VF a1 = hn::GatherIndex(df, alphaBase, hn::Add(ia, aStride));
             const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
             if (hn::AllFalse(df, hn::Gt(al, zero))) continue;
-            const VI i4 = hn::ShiftLeft<2>(i);
-            auto channel = [&](int ch) {
-                const VI ic = hn::Add(i4, hn::Set(di, ch));
-                const VF e0 = hn::GatherIndex(df, lutF, ic);
-                const VF e1 = hn::GatherIndex(df, lutF, hn::Add(ic, four));
-                return hn::MulAdd(wt, hn::Sub(e1, e0), e0);
-            };
+            VF red, green, blue;
+            if (c.rgb) {
+                // Packed colours (packRgb): 2 gathers, each channel's bits cut out of both.
+                const VU w0 = hn::GatherIndex(du, c.rgb, i);
+                const VU w1 = hn::GatherIndex(du, c.rgb, hn::Add(i, oneI));
+                auto channel = [&](auto shift, int bits) {
+                    constexpr int kShift = decltype(shift)::value;
+                    const VU mask = hn::Set(du, (1u << bits) - 1);
+                    const VF scale = hn::Set(df, 1.0f / float((1u << bits) - 1));
+                    const VF e0 = hn::ConvertTo(
+                        df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w0), mask)));
+                    const VF e1 = hn::ConvertTo(
+                        df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w1), mask)));
+                    return hn::Mul(hn::MulAdd(wt, hn::Sub(e1, e0), e0), scale);
+                };
+                red = channel(std::integral_constant<int, 0>(), kRgbBits[0]);
+                green = channel(std::integral_constant<int, kRgbBits[0]>(), kRgbBits[1]);
+                blue =
+                    channel(std::integral_constant<int, kRgbBits[0] + kRgbBits[1]>(), kRgbBits[2]);
+            } else {
+                const VI i4 = hn::ShiftLeft<2>(i);
+                auto channel = [&](int ch) {
+                    const VI ic = hn::Add(i4, hn::Set(di, ch));
+                    const VF e0 = hn::GatherIndex(df, lutF, ic);
+                    const VF e1 = hn::GatherIndex(df, lutF, hn::Add(ic, four));
+                    return hn::MulAdd(wt, hn::Sub(e1, e0), e0);
+                };
+                red = channel(0);
+                green = channel(1);
+                blue = channel(2);
+            }
             const VF tr = hn::Sub(one, accA);
-            accR = hn::MulAdd(tr, hn::Mul(channel(0), al), accR);
-            accG = hn::MulAdd(tr, hn::Mul(channel(1), al), accG);
-            accB = hn::MulAdd(tr, hn::Mul(channel(2), al), accB);
+            accR = hn::MulAdd(tr, hn::Mul(red, al), accR);
+            accG = hn::MulAdd(tr, hn::Mul(green, al), accG);
+            accB = hn::MulAdd(tr, hn::Mul(blue, al), accB);
             accA = hn::MulAdd(tr, al, accA);
             live = hn::AndNot(hn::Ge(accA, opaque), live);
         } else {

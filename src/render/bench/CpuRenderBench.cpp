@@ -17,9 +17,9 @@
 // the SIMD target, and resident bytes (VmRSS) with the volume loaded and after rendering.
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
