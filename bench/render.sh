@@ -4,7 +4,9 @@
 # the same volume, image size, view, transfer function and sample distance (2 per voxel):
 #   voxwall CPU  the CPU ray caster (CpuRayCaster, Highway SIMD) through voxwall_cpu_bench
 #                (`voxwall render --renderer cpu` once that flag exists: RENDERER_FLAG=1)
-#   voxwall GL   `voxwall render --method raycast` (llvmpipe without a GPU)
+#   voxwall GL   `voxwall render --renderer gl --method raycast` (llvmpipe without a GPU; the
+#                default `--renderer auto` picks the CPU renderer on llvmpipe). Both voxwall
+#                renderers jitter their rays (RenderParams::jitter, on by default).
 #   VTK fixed    vtkFixedPointVolumeRayCastMapper (VTK's CPU ray caster, every core)
 #   VTK GPU      vtkGPUVolumeRayCastMapper (llvmpipe under Xvfb)
 # Runs alternate (ROUNDS rounds of the four, in turn) so that a change in load hits all four;
@@ -74,15 +76,15 @@ for vol in $VOLS; do
         cpu+=("$(json "$work/cpu-$vol-$size/stats.json" 'd["tiles"][0]["render_ms"]')")
         cp "$work/cpu-$vol-$size/tile_0_0.png" "$work/cpu-$vol-$size.png"
       else
-        [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --method raycast --budget "$BUDGET" --tf "$tf" --repeat 1 --out "$gl" >/dev/null
-        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --cell "$CELL" \
+        [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --renderer gl --method raycast --budget "$BUDGET" --tf "$tf" --repeat 1 --out "$gl" >/dev/null
+        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --cell "$CELL" --jitter \
               --repeat "$repeat" --png "$work/cpu-$vol-$size.png")
         cpu+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])")")
         cpuc+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['cpu_ms'])")")
         echo "$out" > "$work/cpu-$vol-$size.json"
       fi
       # voxwall GL
-      "$V" -q render "$store" --wall "$wall" --method raycast --budget "$BUDGET" --tf "$tf" --repeat "$repeat" --out "$gl" >/dev/null
+      "$V" -q render "$store" --wall "$wall" --renderer gl --method raycast --budget "$BUDGET" --tf "$tf" --repeat "$repeat" --out "$gl" >/dev/null
       glms+=("$(json "$gl/stats.json" 'd["tiles"][0]["render_ms"]')")
       # VTK, both mappers
       for mapper in fixed gpu; do

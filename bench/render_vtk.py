@@ -32,6 +32,7 @@ def main():
     ap.add_argument("--opacity-unit", type=float, default=1.0 / 256)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--mapper", default="gpu", choices=["gpu", "fixed"])
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="fixed-point mapper threads")
     ap.add_argument("--mode", default="composite", choices=["composite", "mip"])
     ap.add_argument("--png", default="")
     ap.add_argument("--compare", default="", help="voxwall's PNG of the same view: report PSNR")
@@ -78,7 +79,7 @@ def main():
         mapper = vtk.vtkFixedPointVolumeRayCastMapper()
         mapper.SetImageSampleDistance(1.0)  # one ray per pixel, as voxwall
         mapper.SetAutoAdjustSampleDistances(0)
-        mapper.SetNumberOfThreads(os.cpu_count() or 1)
+        mapper.SetNumberOfThreads(a.threads)
     mapper.SetInputConnection(reader.GetOutputPort())
     mapper.SetAutoAdjustSampleDistances(0)
     mapper.SetSampleDistance(min(spacing) / a.samples)
