@@ -117,8 +117,10 @@ struct RayContext {
     glm::vec3 boxMin, boxMax, worldScale, planeNormal, gridScale, isoColor;
     glm::ivec3 gridSize;
     float c0, dc, opaque, opacityUnit, vScale, vOffset, isoRaw, gradScale;
-    const uint8_t* visible = nullptr;  ///< nullptr: no skipping
-    Lut lut;                           ///< corrected for lutStep where lutStep > 0
+    /// Cell visibility, gridSize cells x fastest, then 3 readable bytes more (the SIMD loop
+    /// reads 4 bytes per cell; CpuRayCaster pads its map). nullptr: no skipping.
+    const uint8_t* visible = nullptr;
+    Lut lut;  ///< corrected for lutStep where lutStep > 0
     StepTables steps;
     /// lut's colours packed for the SIMD packet loop (packRgb; nullptr: read lut.e, 6 gathers).
     const uint32_t* rgb = nullptr;
