@@ -32,6 +32,7 @@ def main():
     ap.add_argument("--opacity-unit", type=float, default=1.0 / 256)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--mapper", default="gpu", choices=["gpu", "fixed"])
+    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="fixed-point mapper threads")
     ap.add_argument("--mode", default="composite", choices=["composite", "mip"])
     ap.add_argument("--png", default="")
     ap.add_argument("--compare", default="", help="voxwall's PNG of the same view: report PSNR")
@@ -78,7 +79,7 @@ def main():
         mapper = vtk.vtkFixedPointVolumeRayCastMapper()
         mapper.SetImageSampleDistance(1.0)  # one ray per pixel, as voxwall
         mapper.SetAutoAdjustSampleDistances(0)
-        mapper.SetNumberOfThreads(os.cpu_count() or 1)
+        mapper.SetNumberOfThreads(a.threads)
     mapper.SetInputConnection(reader.GetOutputPort())
     mapper.SetAutoAdjustSampleDistances(0)
     mapper.SetSampleDistance(min(spacing) / a.samples)
@@ -108,15 +109,18 @@ def main():
     cam.SetParallelScale(longest / 2)  # voxwall zoom 1: the longest edge spans the height
     ren.ResetCameraClippingRange()
 
-    times = []
+    times, cpu = [], []
     for _ in range(a.repeat + 1):  # the first frame compiles shaders and uploads the texture
         t0 = time.perf_counter()
+        c0 = time.process_time()  # every thread of this process: the figure that holds under load
         win.Render()
         if hasattr(win, "WaitForCompletion"):
             win.WaitForCompletion()
         times.append((time.perf_counter() - t0) * 1000.0)
+        cpu.append((time.process_time() - c0) * 1000.0)
     result = {"ms": round(min(times[1:]), 1), "first_ms": round(times[0], 1),
-              "frames_ms": [round(t, 1) for t in times[1:]]}
+              "frames_ms": [round(t, 1) for t in times[1:]],
+              "cpu_ms": round(sorted(cpu[1:])[len(cpu[1:]) // 2], 1)}
     if a.png:
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(win)

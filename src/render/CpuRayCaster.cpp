@@ -160,6 +160,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         const std::array<double, 4> key{double(params.mode) + 1, s.iso, w[0], w[1]};
         if (key != mVisibleKey) {
             mVisible = mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax);
+            mVisible.resize(mVisible.size() + 3, 0);  // the SIMD loop reads 4 bytes per cell
             mVisibleKey = key;
         }
         const Vec3i g = mEmptySpace->grid(), cs = mEmptySpace->cellSize(), d = mEmptySpace->dims();
@@ -168,6 +169,9 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
         c.visible = mVisible.data();
     }
+
+    const std::vector<uint32_t> rgb = packRgb(c.lut.e);
+    c.rgb = rgb.data();
 
     const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
     std::atomic<uint64_t> total{0};
