@@ -175,10 +175,12 @@ TEST_F(ChannelsRenderCli, AViewFileChoosesTheChannelsAndTheFlagsOverrideIt) {
 }
 
 TEST_F(ChannelsRenderCli, ChannelWindowOverridesTheDefault) {
-    // Channel 1's window [0, 2000]: its 200 is a tenth of the ramp, so magenta dims.
-    const auto dim = *sDir / "dim";
+    // Channel 1's window [0, 2000]: its 200 is a tenth of the ramp, so magenta dims. (Each test
+    // runs in its own process under ctest: this one renders its own reference.)
+    const auto dim = *sDir / "dim", ref = *sDir / "ch1-ref";
+    ASSERT_EQ(renderStore(sTwo, ref, "--channels 1").exitCode, 0);
     ASSERT_EQ(renderStore(sTwo, dim, "--channels 1 --channel-window 1:0,2000").exitCode, 0);
-    const auto full = wallOf(*sDir / "ch1"), faint = wallOf(dim);
+    const auto full = wallOf(ref), faint = wallOf(dim);
     const uint8_t *a = full.at(full.width / 2, full.height / 2),
                   *b = faint.at(faint.width / 2, faint.height / 2);
     EXPECT_GT(a[0], 60);
