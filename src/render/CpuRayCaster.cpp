@@ -205,26 +205,9 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
                 total += drawBlock<T, kLinear, kMode>(c, vol, bx, by, target);
             });
         };
-        const bool linear = params.interpolation == Interpolation::Linear;
-        switch (params.mode) {
-            case Mode::Composite:
-                linear ? draw.template operator()<true, Mode::Composite>()
-                       : draw.template operator()<false, Mode::Composite>();
-                break;
-            case Mode::Mip:
-                linear ? draw.template operator()<true, Mode::Mip>()
-                       : draw.template operator()<false, Mode::Mip>();
-                break;
-            case Mode::Iso:
-                linear ? draw.template operator()<true, Mode::Iso>()
-                       : draw.template operator()<false, Mode::Iso>();
-                break;
-        }
+        forModes(params, draw);
     };
-    if (level.sampleType == SampleType::UInt8)
-        run(reinterpret_cast<const uint8_t*>(samples.data()));
-    else
-        run(reinterpret_cast<const uint16_t*>(samples.data()));
+    forSampleType(level.sampleType, samples.data(), run);
     mLastSamples = total;
 }
 

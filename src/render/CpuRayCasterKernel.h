@@ -304,4 +304,34 @@ uint64_t drawBlockSimd(const RayContext& c, const SimdBlock& b, FloatImage& targ
 /// The Highway target drawBlockSimd runs on this CPU ("AVX2", "AVX3", ...).
 std::string simdTargetName();
 
+/// Calls draw.template operator()<kLinear, kMode>() for params' interpolation and mode: the
+/// loops are compiled once per (sampling, mode) pair.
+template <class Draw>
+void forModes(const RenderParams& params, Draw&& draw) {
+    const bool linear = params.interpolation == Interpolation::Linear;
+    switch (params.mode) {
+        case Mode::Composite:
+            linear ? draw.template operator()<true, Mode::Composite>()
+                   : draw.template operator()<false, Mode::Composite>();
+            break;
+        case Mode::Mip:
+            linear ? draw.template operator()<true, Mode::Mip>()
+                   : draw.template operator()<false, Mode::Mip>();
+            break;
+        case Mode::Iso:
+            linear ? draw.template operator()<true, Mode::Iso>()
+                   : draw.template operator()<false, Mode::Iso>();
+            break;
+    }
+}
+
+/// Calls run(const T*) with the samples as uint8_t or uint16_t (the level's sample type).
+template <class Run>
+void forSampleType(SampleType type, const std::byte* samples, Run&& run) {
+    if (type == SampleType::UInt8)
+        run(reinterpret_cast<const uint8_t*>(samples));
+    else
+        run(reinterpret_cast<const uint16_t*>(samples));
+}
+
 }  // namespace voxwall::render::cpu

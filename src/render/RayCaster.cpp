@@ -11,14 +11,21 @@ RayCaster::RayCaster() {
     mVao = gl::VertexArray(vao);
 }
 
-void RayCaster::draw(const DrawSetup& s, Framebuffer& target) {
+namespace {
+/// Binds target for a full-screen ray pass: each ray composites on its own, and the result goes
+/// over what the target holds (premultiplied: ONE, ONE_MINUS_SRC_ALPHA).
+void bindOver(Framebuffer& target) {
     target.bind();
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
-    // The ray composites on its own; the result goes over what the target holds.
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+}
+}  // namespace
+
+void RayCaster::draw(const DrawSetup& s, Framebuffer& target) {
+    bindOver(target);
     auto& prog = mPrograms[int(s.mode)];
     if (!prog)
         prog = gl::buildProgram("ray caster", shaders::kFullscreenVertex,
@@ -37,12 +44,7 @@ void RayCaster::draw(const DrawSetup& s, Framebuffer& target) {
 }
 
 void RayCaster::drawColour(const DrawSetup& s, const ColourSetup& c, Framebuffer& target) {
-    target.bind();
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glEnable(GL_BLEND);
-    glBlendEquation(GL_FUNC_ADD);
-    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    bindOver(target);
     auto& prog = mColourPrograms[c.interp][int(s.mode)];
     if (!prog)
         prog = gl::buildProgram("colour ray caster", shaders::kFullscreenVertex,

@@ -23,6 +23,31 @@ struct VolumeRenderer::Impl {
     TextureSlicer slicer;
     RayCaster raycaster;
     int planes = 0;
+
+    /// The draw's sampling plan with the volume's first texture and the TF's table (corrected
+    /// for the step where every ray has the same one).
+    DrawSetup setup(const VolumeInfo& volume, const TransferFunction& tf,
+                    const VolumeTexture& texture, const glm::dmat4& objectToClip,
+                    const RenderParams& params, const Framebuffer& target) {
+        const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
+        DrawSetup s;
+        static_cast<Sampling&>(s) =
+            planSampling(volume, tf, level, objectToClip, params, target.width(), target.height());
+        s.volumeTex = texture.id(0);
+        s.lutTex = lut.get();
+        if (s.lutStep > 0) {
+            if (s.lutStep != lutStep || params.opacityUnit != lutUnit) {
+                const auto corrected = correctedLut(tf, s.lutStep, params.opacityUnit);
+                glTextureSubImage1D(lutCorrected.get(), 0, 0, TransferFunction::kLutSize, GL_RGBA,
+                                    GL_FLOAT, corrected.data());
+                lutStep = s.lutStep;
+                lutUnit = params.opacityUnit;
+            }
+            s.lutTex = lutCorrected.get();
+        }
+        texture.setInterpolation(params.interpolation);
+        return s;
+    }
 };
 
 VolumeRenderer::VolumeRenderer(VolumeInfo volume)
@@ -92,22 +117,7 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
             interpretationName(cs.interpretation)));
     VOXWALL_CHECK(texture.channels() == mVolume.channels);
     const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
-    DrawSetup s;
-    static_cast<Sampling&>(s) =
-        planSampling(mVolume, mTf, level, objectToClip, params, target.width(), target.height());
-    s.volumeTex = texture.id(0);
-    s.lutTex = mImpl->lut.get();
-    if (s.lutStep > 0) {
-        if (s.lutStep != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
-            const auto lut = correctedLut(mTf, s.lutStep, params.opacityUnit);
-            glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize,
-                                GL_RGBA, GL_FLOAT, lut.data());
-            mImpl->lutStep = s.lutStep;
-            mImpl->lutUnit = params.opacityUnit;
-        }
-        s.lutTex = mImpl->lutCorrected.get();
-    }
-    texture.setInterpolation(params.interpolation);
+    DrawSetup s = mImpl->setup(mVolume, mTf, texture, objectToClip, params, target);
     const double vmax = sampleMax(texture.sampleType());
     ColourSetup c;
     c.interp = cs.interpretation == Interpretation::Rgb    ? 0
@@ -150,25 +160,9 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
                             const RenderParams& params, Framebuffer& target) {
     if (mChannels.interpretation != Interpretation::Grey)
         return renderColour(texture, objectToClip, params, target);
-    const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
-    DrawSetup s;
-    static_cast<Sampling&>(s) =
-        planSampling(mVolume, mTf, level, objectToClip, params, target.width(), target.height());
-    s.volumeTex = texture.id();
-    s.lutTex = mImpl->lut.get();
-    if (s.lutStep > 0) {
-        if (s.lutStep != mImpl->lutStep || params.opacityUnit != mImpl->lutUnit) {
-            const auto lut = correctedLut(mTf, s.lutStep, params.opacityUnit);
-            glTextureSubImage1D(mImpl->lutCorrected.get(), 0, 0, TransferFunction::kLutSize,
-                                GL_RGBA, GL_FLOAT, lut.data());
-            mImpl->lutStep = s.lutStep;
-            mImpl->lutUnit = params.opacityUnit;
-        }
-        s.lutTex = mImpl->lutCorrected.get();
-    }
+    DrawSetup s = mImpl->setup(mVolume, mTf, texture, objectToClip, params, target);
     const auto w = window();
     const double vmax = sampleMax(texture.sampleType());
-    texture.setInterpolation(params.interpolation);
 
     if (mEmptySpace && params.emptySpaceSkipping && params.method == Method::Raycast &&
         params.mode != Mode::Mip) {
