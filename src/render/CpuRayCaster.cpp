@@ -118,27 +118,11 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     if (mChannels.interpretation != Interpretation::Grey)
         return renderColour(level, samples, objectToClip, params, target);
     VOXWALL_CHECK(mVolume.channels == 1);
-    RayContext c;
-    c.s = planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height);
+    RayContext c = contextOf(
+        planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height),
+        level);
     const Sampling& s = c.s;
-    const glm::dvec3 n(level.dims.x, level.dims.y, level.dims.z);
-    c.texA = glm::vec3(s.texScale * n);
-    c.texB = glm::vec3(s.texOffset * n - 0.5);
-    c.boxMin = glm::vec3(s.boxMin);
-    c.boxMax = glm::vec3(s.boxMax);
-    c.worldScale = glm::vec3(s.worldScale);
-    c.planeNormal = glm::vec3(s.planeNormal);
-    c.c0 = float(s.planeC0);
-    c.dc = float(s.planeDc);
-    c.opaque = float(s.opaque);
-    c.opacityUnit = float(s.opacityUnit);
-    c.isoColor = glm::vec3(s.isoColor);
     const double vmax = sampleMax(level.sampleType);
-    // Classification works on raw sample values: u = raw / vmax * window.x + window.y.
-    c.vScale = float(s.window.x / vmax);
-    c.vOffset = float(s.window.y);
-    c.isoRaw = float(s.iso * vmax);
-    c.gradScale = float(1.0 / vmax);
 
     if (s.lutStep > 0) {
         if (s.lutStep != mCorrectedStep || params.opacityUnit != mCorrectedUnit) {

@@ -264,30 +264,6 @@ glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
     return sum;
 }
 
-/// The ray context of one pass, as CpuRayCaster::render sets it up.
-RayContext contextOf(const Sampling& s, const LevelPlacement& level) {
-    RayContext c;
-    c.s = s;
-    const glm::dvec3 n(level.dims.x, level.dims.y, level.dims.z);
-    c.texA = glm::vec3(s.texScale * n);
-    c.texB = glm::vec3(s.texOffset * n - 0.5);
-    c.boxMin = glm::vec3(s.boxMin);
-    c.boxMax = glm::vec3(s.boxMax);
-    c.worldScale = glm::vec3(s.worldScale);
-    c.planeNormal = glm::vec3(s.planeNormal);
-    c.c0 = float(s.planeC0);
-    c.dc = float(s.planeDc);
-    c.opaque = float(s.opaque);
-    c.opacityUnit = float(s.opacityUnit);
-    c.isoColor = glm::vec3(s.isoColor);
-    const double vmax = sampleMax(level.sampleType);
-    c.vScale = float(s.window.x / vmax);
-    c.vOffset = float(s.window.y);
-    c.isoRaw = float(s.iso * vmax);
-    c.gradScale = float(1.0 / vmax);
-    return c;
-}
-
 }  // namespace
 
 void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std::byte> samples,

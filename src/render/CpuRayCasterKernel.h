@@ -304,6 +304,31 @@ uint64_t drawBlockSimd(const RayContext& c, const SimdBlock& b, FloatImage& targ
 /// The Highway target drawBlockSimd runs on this CPU ("AVX2", "AVX3", ...).
 std::string simdTargetName();
 
+/// The ray context of one pass over a level: the plan in float, classification on raw sample
+/// values (u = raw / vmax * window.x + window.y).
+inline RayContext contextOf(const Sampling& s, const LevelPlacement& level) {
+    RayContext c;
+    c.s = s;
+    const glm::dvec3 n(level.dims.x, level.dims.y, level.dims.z);
+    c.texA = glm::vec3(s.texScale * n);
+    c.texB = glm::vec3(s.texOffset * n - 0.5);
+    c.boxMin = glm::vec3(s.boxMin);
+    c.boxMax = glm::vec3(s.boxMax);
+    c.worldScale = glm::vec3(s.worldScale);
+    c.planeNormal = glm::vec3(s.planeNormal);
+    c.c0 = float(s.planeC0);
+    c.dc = float(s.planeDc);
+    c.opaque = float(s.opaque);
+    c.opacityUnit = float(s.opacityUnit);
+    c.isoColor = glm::vec3(s.isoColor);
+    const double vmax = sampleMax(level.sampleType);
+    c.vScale = float(s.window.x / vmax);
+    c.vOffset = float(s.window.y);
+    c.isoRaw = float(s.iso * vmax);
+    c.gradScale = float(1.0 / vmax);
+    return c;
+}
+
 /// Calls draw.template operator()<kLinear, kMode>() for params' interpolation and mode: the
 /// loops are compiled once per (sampling, mode) pair.
 template <class Draw>
