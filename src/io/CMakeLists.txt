@@ -13,7 +13,9 @@ voxwall_module(NAME io DEPENDS core PRIVATE_LIBS ZLIB::ZLIB TIFF::TIFF PNG::PNG
   EXPAT::EXPAT PkgConfig::ZSTD PkgConfig::BLOSC nlohmann_json::nlohmann_json
   TEST_LIBS gdcmMSFF)
 
-add_library(voxwall_gdcm MODULE ${CMAKE_CURRENT_SOURCE_DIR}/gdcm/DicomGdcm.cpp)
+# SourceReader.cpp (scalar type names) is compiled into the module too: it links nothing of io.
+add_library(voxwall_gdcm MODULE ${CMAKE_CURRENT_SOURCE_DIR}/gdcm/DicomGdcm.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/SourceReader.cpp)
 target_include_directories(voxwall_gdcm PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
   ${PROJECT_SOURCE_DIR}/src/core/include)
 target_link_libraries(voxwall_gdcm PRIVATE gdcmMSFF fmt::fmt)

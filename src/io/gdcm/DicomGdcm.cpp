@@ -21,32 +21,11 @@
 #include "../DicomGdcm.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/io/SourceReader.h"
 
 namespace voxwall::io::dicom {
 
 namespace {
-
-const char* typeName(ScalarType t) {
-    switch (t) {
-        case ScalarType::UInt8:
-            return "uint8";
-        case ScalarType::Int8:
-            return "int8";
-        case ScalarType::UInt16:
-            return "uint16";
-        case ScalarType::Int16:
-            return "int16";
-        case ScalarType::UInt32:
-            return "uint32";
-        case ScalarType::Int32:
-            return "int32";
-        case ScalarType::Float32:
-            return "float32";
-        case ScalarType::Float64:
-            return "float64";
-    }
-    return "?";
-}
 
 const gdcm::Tag kSeriesUid(0x0020, 0x000e);
 const gdcm::Tag kPosition(0x0020, 0x0032);
@@ -803,8 +782,8 @@ void decode(const DecodeRequest& r, std::span<std::byte> dst,
                 fail<FormatError>(s.file,
                                   "slice is {}x{} {} ({} samples), the series is {}x{} {} "
                                   "({} samples)",
-                                  l.width, l.height, typeName(l.type), l.channels, r.width,
-                                  r.height, typeName(mStored), mChannels);
+                                  l.width, l.height, io::scalarTypeName(l.type), l.channels,
+                                  r.width, r.height, io::scalarTypeName(mStored), mChannels);
             const size_t need = frameBytes * mFramesPerFile;
             // GDCM pads incomplete uncompressed pixel data and carries on ("use at own risk").
             if (!reader.GetFile().GetHeader().GetDataSetTransferSyntax().IsEncapsulated())
