@@ -15,6 +15,7 @@
 
 #include "MpiTestUtil.h"
 #include "voxwall/render/Image.h"
+#include "voxwall/test/ViewLog.h"
 #include "voxwall/test/XvfbServer.h"
 
 namespace {
@@ -22,19 +23,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace voxwall::test;
 using nlohmann::json;
-
-// The log's lines of one event type (voxwall/test/ViewLog.h defines its helpers non-inline:
-// one test file per binary may include it).
-std::vector<json> logEvents(const std::string& file, const std::string& type) {
-    std::vector<json> out;
-    std::ifstream in(file);
-    for (std::string line; std::getline(in, line);)
-        if (!line.empty()) {
-            auto j = json::parse(line);
-            if (j["event"] == type) out.push_back(std::move(j));
-        }
-    return out;
-}
 
 TEST(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
     XvfbServer x;
@@ -87,7 +75,7 @@ tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZC
               (dir / "script.json").string() + " --log " + log);
     ASSERT_EQ(r.exitCode, 0) << r.out;
 
-    const auto keys = logEvents(log, "key");
+    const auto keys = ofType(readLog(log), "key");
     ASSERT_EQ(keys.size(), 2u);
     EXPECT_EQ(keys[0]["channels"], nlohmann::json({0}));
     EXPECT_EQ(keys[0]["active"], 1);

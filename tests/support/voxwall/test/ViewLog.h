@@ -19,7 +19,7 @@ namespace voxwall::test {
 
 using nlohmann::json;
 
-std::vector<json> readLog(const std::string& path) {
+inline std::vector<json> readLog(const std::string& path) {
     std::vector<json> events;
     std::ifstream in(path);
     std::string line;
@@ -28,7 +28,7 @@ std::vector<json> readLog(const std::string& path) {
     return events;
 }
 
-std::vector<json> ofType(const std::vector<json>& log, const std::string& type) {
+inline std::vector<json> ofType(const std::vector<json>& log, const std::string& type) {
     std::vector<json> out;
     for (const auto& e : log)
         if (e["event"] == type) out.push_back(e);
@@ -36,7 +36,7 @@ std::vector<json> ofType(const std::vector<json>& log, const std::string& type) 
 }
 
 /// Bytes read by the refinement steps of each refinement (1 = the start-up view).
-std::map<int, uint64_t> bytesPerRefinement(const std::vector<json>& log) {
+inline std::map<int, uint64_t> bytesPerRefinement(const std::vector<json>& log) {
     std::map<int, uint64_t> bytes;
     for (const auto& e : ofType(log, "refine"))
         bytes[e["refinement"].get<int>()] += e["stats"]["bytesRead"].get<uint64_t>();
@@ -44,7 +44,7 @@ std::map<int, uint64_t> bytesPerRefinement(const std::vector<json>& log) {
 }
 
 /// Fraction of pixels that are neither the black background nor the bezel grey.
-double contentFraction(const render::Image& img) {
+inline double contentFraction(const render::Image& img) {
     int64_t n = 0;
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
