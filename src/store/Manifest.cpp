@@ -326,15 +326,6 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
     return m;
 }
 
-void requireSingleChannel(const Manifest& m, const fs::path& storeDir, const char* what) {
-    if (m.channelCount() == 1) return;
-    throw ValueError(fmt::format(
-        "{}: {} channels ({}); {} shows single-channel stores for now: take one with "
-        "'voxwall extract {} OUT.nii --level 0 --channel K' or 'voxwall convert INPUT OUT "
-        "--channel K'",
-        storeDir.string(), m.channelCount(), m.interpretation, what, storeDir.string()));
-}
-
 std::shared_ptr<const Directory> openStoreDir(const fs::path& storeDir) {
     std::error_code ec;
     if (!fs::is_directory(storeDir, ec)) fail<IoError>(storeDir, "no such store (not a folder)");

@@ -117,11 +117,6 @@ struct Manifest {
     void saveAtomic(const std::filesystem::path& storeDir) const;
 };
 
-/// For code that shows one channel only (rendering, for now): ValueError naming the store unless
-/// it has a single channel, saying how to get one (extract --channel K, convert --channel K).
-void requireSingleChannel(const Manifest& m, const std::filesystem::path& storeDir,
-                          const char* what);
-
 /// Opens a store's folder; IoError "no such store" unless it is one. A reader that reads the
 /// manifest and the bricks through it sees one store even while convert --force replaces it.
 std::shared_ptr<const Directory> openStoreDir(const std::filesystem::path& storeDir);
