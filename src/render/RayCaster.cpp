@@ -28,8 +28,9 @@ void RayCaster::draw(const DrawSetup& s, Framebuffer& target) {
     bindOver(target);
     auto& prog = mPrograms[int(s.mode)];
     if (!prog)
-        prog = gl::buildProgram("ray caster", shaders::kFullscreenVertex,
-                                shaders::programSource(int(s.mode), shaders::kRaycastFragment));
+        prog = gl::buildProgram(
+            "ray caster", shaders::kFullscreenVertex,
+            shaders::programSource(int(s.mode), shaders::kRaycastFragment, shaders::kPixelRay));
     glUseProgram(prog.get());
     applyDrawSetup(prog.get(), s);
     gl::setUniform(prog.get(), "uViewport", glm::vec2(float(s.width), float(s.height)));

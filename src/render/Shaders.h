@@ -126,18 +126,12 @@ void main() {
 }
 )glsl";
 
-inline constexpr const char* kRaycastFragment = R"glsl(
+// The ray casters' pixel ray (both fragments: programSource / colourProgramSource put it after
+// kCommon).
+inline constexpr const char* kPixelRay = R"glsl(
 uniform vec2 uViewport;
 uniform int uJitter;
 uniform ivec2 uJitterOrigin;  // the tile's bottom-left pixel on the wall canvas
-out vec4 oColor;
-
-// Ray parameter where the ray leaves empty-space cell `cell`.
-float cellExit(vec3 o, vec3 d, ivec3 cell) {
-    vec3 lo = vec3(cell) / uGridScale, hi = vec3(cell + 1) / uGridScale;
-    vec3 t = (mix(lo, hi, step(0.0, d)) - o) / d;
-    return min(min(t.x, t.y), t.z);
-}
 
 // Where a pixel's ray starts, as a fraction of a plane step: a hash of the pixel (fixed seed),
 // so that neighbouring rays sample different depths (no wood-grain rings) and images reproduce.
@@ -152,24 +146,48 @@ float rayJitter(ivec2 p) {
     return float(x >> 8) * (1.0 / 16777216.0);
 }
 
-void main() {
+// This fragment's ray: origin o, direction d (t in [0, 1] spans near to far), its jitter j, and
+// the planes k..kEnd it samples inside the box (so, sd: the plane coordinate along it); false
+// where it misses the box.
+bool pixelRay(out vec3 o, out vec3 d, out float j, out float so, out float sd, out int k,
+              out int kEnd) {
     vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
-    float j = uJitter != 0 ? rayJitter(ivec2(gl_FragCoord.xy) + uJitterOrigin) : 0.0;
+    j = uJitter != 0 ? rayJitter(ivec2(gl_FragCoord.xy) + uJitterOrigin) : 0.0;
     vec4 a = uClipToObject * vec4(ndc, -1.0, 1.0);
     vec4 b = uClipToObject * vec4(ndc, 1.0, 1.0);
-    vec3 o = a.xyz / a.w;
-    vec3 d = b.xyz / b.w - o;  // t in [0, 1] spans near to far
+    o = a.xyz / a.w;
+    d = b.xyz / b.w - o;
     d = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
     vec3 t0 = (uBoxMin - o) / d, t1 = (uBoxMax - o) / d;
     vec3 tlo = min(t0, t1), thi = max(t0, t1);
     float tEnter = max(max(tlo.x, tlo.y), max(tlo.z, 0.0));
     float tExit = min(min(thi.x, thi.y), min(thi.z, 1.0));
-    oColor = vec4(0.0);
-    if (tEnter >= tExit) return;
+    so = dot(uPlaneNormal, o);
+    sd = dot(uPlaneNormal, d);
+    k = int(ceil((so + tEnter * sd - uPlaneC0) / uPlaneDc - j));
+    kEnd = int(floor((so + tExit * sd - uPlaneC0) / uPlaneDc - j));
+    return tEnter < tExit;
+}
+)glsl";
 
-    float so = dot(uPlaneNormal, o), sd = dot(uPlaneNormal, d);
-    int k = int(ceil((so + tEnter * sd - uPlaneC0) / uPlaneDc - j));
-    int kEnd = int(floor((so + tExit * sd - uPlaneC0) / uPlaneDc - j));
+inline constexpr const char* kRaycastFragment = R"glsl(
+out vec4 oColor;
+
+// Ray parameter where the ray leaves empty-space cell `cell`.
+float cellExit(vec3 o, vec3 d, ivec3 cell) {
+    vec3 lo = vec3(cell) / uGridScale, hi = vec3(cell + 1) / uGridScale;
+    vec3 t = (mix(lo, hi, step(0.0, d)) - o) / d;
+    return min(min(t.x, t.y), t.z);
+}
+
+
+void main() {
+    vec3 o, d;
+    float j, so, sd;
+    int k, kEnd;
+    oColor = vec4(0.0);
+    if (!pixelRay(o, d, j, so, sd, k, kEnd)) return;
+
     float len = stepLength(d);
     vec4 acc = vec4(0.0);
     float vMax = 0.0, tPrev = -1.0, vPrev = 0.0;
@@ -224,9 +242,6 @@ void main() {
 // of uChLut and window, and combines the premultiplied pictures (additive clamped, or max).
 // No empty-space skipping. The CPU loop (CpuRayCasterColour.cpp) is the same in C++.
 inline constexpr const char* kRaycastColourFragment = R"glsl(
-uniform vec2 uViewport;
-uniform int uJitter;
-uniform ivec2 uJitterOrigin;
 uniform sampler3D uVolume1;
 uniform sampler3D uVolume2;
 uniform sampler3D uVolume3;
@@ -242,15 +257,6 @@ out vec4 oColor;
 
 const vec3 kLum = vec3(0.2126, 0.7152, 0.0722);
 
-float rayJitter(ivec2 p) {
-    uint x = (uint(p.x) | (uint(p.y) << 16)) ^ 0x9e3779b9u;
-    x ^= x >> 16;
-    x *= 0x7feb352du;
-    x ^= x >> 15;
-    x *= 0x846ca68bu;
-    x ^= x >> 16;
-    return float(x >> 8) * (1.0 / 16777216.0);
-}
 
 vec4 groupAt(vec3 t, int g) {
     return g == 0 ? texture(uVolume, t)
@@ -366,22 +372,11 @@ vec4 marchChannel(int c, vec3 o, vec3 d, float so, float sd, int k, int kEnd, fl
 }
 
 void main() {
-    vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
-    float j = uJitter != 0 ? rayJitter(ivec2(gl_FragCoord.xy) + uJitterOrigin) : 0.0;
-    vec4 a = uClipToObject * vec4(ndc, -1.0, 1.0);
-    vec4 b = uClipToObject * vec4(ndc, 1.0, 1.0);
-    vec3 o = a.xyz / a.w;
-    vec3 d = b.xyz / b.w - o;
-    d = mix(d, vec3(1e-9), lessThan(abs(d), vec3(1e-9)));
-    vec3 t0 = (uBoxMin - o) / d, t1 = (uBoxMax - o) / d;
-    vec3 tlo = min(t0, t1), thi = max(t0, t1);
-    float tEnter = max(max(tlo.x, tlo.y), max(tlo.z, 0.0));
-    float tExit = min(min(thi.x, thi.y), min(thi.z, 1.0));
+    vec3 o, d;
+    float j, so, sd;
+    int k, kEnd;
     oColor = vec4(0.0);
-    if (tEnter >= tExit) return;
-    float so = dot(uPlaneNormal, o), sd = dot(uPlaneNormal, d);
-    int k = int(ceil((so + tEnter * sd - uPlaneC0) / uPlaneDc - j));
-    int kEnd = int(floor((so + tExit * sd - uPlaneC0) / uPlaneDc - j));
+    if (!pixelRay(o, d, j, so, sd, k, kEnd)) return;
     float len = stepLength(d);
 #if uInterp < 2
     oColor = marchColour(o, d, so, sd, k, kEnd, j, len);
@@ -398,11 +393,14 @@ void main() {
 
 inline std::string colourProgramSource(int mode, int interp) {
     return "#version 450 core\n#define uMode " + std::to_string(mode) + "\n#define uInterp " +
-           std::to_string(interp) + "\n" + kCommon + kRaycastColourFragment;
+           std::to_string(interp) + "\n" + kCommon + kPixelRay + kRaycastColourFragment;
 }
 
-inline std::string programSource(int mode, const char* body) {
-    return "#version 450 core\n#define uMode " + std::to_string(mode) + "\n" + kCommon + body;
+/// A program's fragment source: the version, the mode, kCommon, then `prelude` (kPixelRay for the
+/// ray caster) and `body`.
+inline std::string programSource(int mode, const char* body, const char* prelude = "") {
+    return "#version 450 core\n#define uMode " + std::to_string(mode) + "\n" + kCommon + prelude +
+           body;
 }
 
 }  // namespace voxwall::render::shaders
