@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "CpuRayCasterKernel.h"
 #include "voxwall/core/Error.h"
@@ -102,15 +103,16 @@ CpuRayCaster::CpuRayCaster(VolumeInfo volume, ThreadPool* pool)
 }
 
 void CpuRayCaster::setTransferFunction(const TransferFunction& tf) {
+    static std::atomic<uint64_t> ids{0};
     mTf = tf;
-    mVisibleKey = {};
+    mTfId = ++ids;
     mCorrectedStep = -1;
     mStepKey = {};
 }
 
 void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte> samples,
                           const glm::dmat4& objectToClip, const RenderParams& params,
-                          FloatImage& target) {
+                          FloatImage& target, CellMap* cells) {
     VOXWALL_CHECK(samples.size() == size_t(level.dims.product()) * sampleBytes(level.sampleType) *
                                         size_t(mVolume.channels));
     VOXWALL_CHECK(target.width > 0 && target.height > 0 &&
@@ -122,7 +124,6 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height),
         level);
     const Sampling& s = c.s;
-    const double vmax = sampleMax(level.sampleType);
 
     if (s.lutStep > 0) {
         if (s.lutStep != mCorrectedStep || params.opacityUnit != mCorrectedUnit) {
@@ -138,20 +139,17 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     if (params.mode == Mode::Composite && s.lutStep <= 0)
         c.steps = stepTables(c, mTf, *mPool, mStepAlphas, mStepKey);
 
-    // The same cells, visibility and skipping rule as the GL ray caster.
-    if (mEmptySpace && params.emptySpaceSkipping && params.mode != Mode::Mip) {
-        const auto w = windowOf(mVolume, mTf);
-        const std::array<double, 4> key{double(params.mode) + 1, s.iso, w[0], w[1]};
-        if (key != mVisibleKey) {
-            mVisible = mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax);
-            mVisible.resize(mVisible.size() + 3, 0);  // the SIMD loop reads 4 bytes per cell
-            mVisibleKey = key;
+    // Empty-space leaping over the level's own cells (CellMap.h).
+    std::optional<CellMap> own;
+    if (params.emptySpaceSkipping && params.mode != Mode::Mip) {
+        if (!cells || cells->dims() != level.dims) {
+            VOXWALL_CHECK(!cells);
+            own.emplace(level.dims, level.sampleType, samples, *mPool);
+            cells = &*own;
         }
-        const Vec3i g = mEmptySpace->grid(), cs = mEmptySpace->cellSize(), d = mEmptySpace->dims();
-        c.gridScale =
-            glm::vec3(float(d.x) / float(cs.x), float(d.y) / float(cs.y), float(d.z) / float(cs.z));
+        c.dist = cells->distances({mTfId, params.mode, c.vScale, c.vOffset, c.isoRaw}, mTf);
+        const Vec3i g = cells->grid();
         c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
-        c.visible = mVisible.data();
     }
 
     const std::vector<uint32_t> rgb = packRgb(c.lut.e);

@@ -13,6 +13,7 @@
 
 #include <glm/glm.hpp>
 
+#include "voxwall/render/CellMap.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/Sampling.h"
@@ -114,12 +115,16 @@ struct StepTables {
 struct RayContext {
     Sampling s;
     glm::vec3 texA, texB;  ///< texel coordinate of object point x: x * texA + texB
-    glm::vec3 boxMin, boxMax, worldScale, planeNormal, gridScale, isoColor;
-    glm::ivec3 gridSize;
+    glm::vec3 boxMin, boxMax, worldScale, planeNormal, isoColor;
     float c0, dc, opaque, opacityUnit, vScale, vOffset, isoRaw, gradScale;
-    /// Cell visibility, gridSize cells x fastest, then 3 readable bytes more (the SIMD loop
-    /// reads 4 bytes per cell; CpuRayCaster pads its map). nullptr: no skipping.
-    const uint8_t* visible = nullptr;
+    /// Empty-space leaping (CellMap::distances): per cell of kCellEdge^3 level voxels (cell of
+    /// texel coordinate p: floor(p / kCellEdge) after GL's clamp), D for an empty cell (the
+    /// cells within D - 1 of it are empty) or 0x80 | R for a visible one (the cells within
+    /// R - 1 are visible), gridSize cells x fastest, then 3 readable bytes more (the SIMD loop
+    /// reads 4 bytes per cell). A ray reads the map again only when it leaves that cube.
+    /// nullptr: no skipping.
+    const uint8_t* dist = nullptr;
+    glm::ivec3 gridSize{0};
     Lut lut;  ///< corrected for lutStep where lutStep > 0
     StepTables steps;
     /// lut's colours packed for the SIMD packet loop (packRgb; nullptr: read lut.e, 6 gathers).
@@ -154,11 +159,27 @@ inline glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
     return c.isoColor * (0.2f + 0.8f * diffuse) + glm::vec3(0.25f * specular);
 }
 
-/// Ray parameter where the ray leaves empty-space cell `cell`.
-inline float cellExit(const RayContext& c, glm::vec3 o, glm::vec3 d, glm::ivec3 cell) {
-    const glm::vec3 lo = glm::vec3(cell) / c.gridScale, hi = glm::vec3(cell + 1) / c.gridScale;
-    const glm::vec3 t = (glm::mix(lo, hi, glm::step(glm::vec3(0.0f), d)) - o) / d;
+constexpr int kCellEdge = CellMap::kEdge;
+constexpr float kCellInv = 1.0f / float(kCellEdge);
+
+/// The cell of texel coordinate p (already clamped to the volume, so truncation is floor).
+inline glm::ivec3 cellOf(const RayContext& c, glm::vec3 p) {
+    return glm::min(glm::ivec3(p * kCellInv), c.gridSize - 1);
+}
+
+/// Ray parameter where the ray texO + t texD leaves the cube of cells within r - 1 of `cell`
+/// (r >= 1; r = 1: the cell itself).
+inline float cubeExit(glm::vec3 texO, glm::vec3 texD, glm::ivec3 cell, int r) {
+    const glm::vec3 lo = glm::vec3(cell - (r - 1)) * float(kCellEdge);
+    const glm::vec3 hi = glm::vec3(cell + r) * float(kCellEdge);
+    const glm::vec3 t = (glm::mix(lo, hi, glm::step(glm::vec3(0.0f), texD)) - texO) / texD;
     return std::min({t.x, t.y, t.z});
+}
+
+/// Cell `cell`'s byte in c.dist: D (1..127) for an empty cell, 0x80 | R for a visible one.
+inline int cellDistance(const RayContext& c, glm::ivec3 cell) {
+    return c.dist[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) * size_t(c.gridSize.x) +
+                  size_t(cell.x)];
 }
 
 /// The ray through viewport point (fx, fy) (pixel centres at +0.5), clipped to the drawn box.
@@ -226,32 +247,25 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, const Ray& ray, uin
         if (!corrected && (lut.alpha = c.steps.find(len))) corrected = true;
     }
     const glm::vec3 texO = o * c.texA + c.texB, texD = d * c.texA;
-    // Cell coordinates along the ray; a cell's index is looked up only when the cell changes.
-    const glm::vec3 cellO = o * c.gridScale, cellD = d * c.gridScale;
-    const glm::ivec3 cellMax = c.gridSize - 1;
     glm::vec4 acc(0.0f);
     float vMax = 0, tPrev = -1, vPrev = 0;
-    glm::ivec3 lastCell(-1);
+    float tLeave = -1e30f;  // the cell map is read again once t reaches it
     int taken = 0;
     for (int guard = 0; k <= kEnd && guard < 65536; ++guard) {
         const float t = (c.c0 + (float(k) + j) * c.dc - so) / sd;
         if constexpr (kMode != Mode::Mip) {
-            if (c.visible) {
-                // Truncation after clamping at 0 is floor, as in Texels.
-                const glm::ivec3 cell(
-                    std::min(int(std::max(cellO.x + t * cellD.x, 0.0f)), cellMax.x),
-                    std::min(int(std::max(cellO.y + t * cellD.y, 0.0f)), cellMax.y),
-                    std::min(int(std::max(cellO.z + t * cellD.z, 0.0f)), cellMax.z));
-                if (cell != lastCell &&
-                    !c.visible[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) *
-                                   size_t(c.gridSize.x) +
-                               size_t(cell.x)]) {
-                    const float tc = cellExit(c, o, d, cell);
-                    k = std::max(k + 1, int(std::ceil((so + tc * sd - c.c0) / c.dc - j)));
+            if (c.dist && t >= tLeave) {
+                const glm::vec3 p = texO + t * texD;
+                const glm::ivec3 cell =
+                    cellOf(c, {Texels<T>::clampTo(p.x, vol.nx), Texels<T>::clampTo(p.y, vol.ny),
+                               Texels<T>::clampTo(p.z, vol.nz)});
+                const int dist = cellDistance(c, cell);
+                tLeave = cubeExit(texO, texD, cell, dist & 0x7f);
+                if (dist < 0x80) {  // leap the empty cube, on to the next plane after it
+                    k = std::max(k + 1, int(std::ceil((so + tLeave * sd - c.c0) / c.dc - j)));
                     tPrev = -1;
                     continue;
                 }
-                lastCell = cell;
             }
         }
         const float raw = vol.template sample<kLinear>(texO + t * texD);

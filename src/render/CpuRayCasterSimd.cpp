@@ -127,24 +127,31 @@ struct SimdVolume {
         HWY_ALIGN int32_t o[hn::MaxLanes(DF())];
         hn::Store(off, di, o);
         const char* b = reinterpret_cast<const char*>(base);
-        const size_t last = hn::Lanes(df) - 1;
-        const int32_t dy = hn::GetLane(sy), dz = hn::GetLane(sz);
-        for (const size_t l : {size_t(0), last}) {
+        const int32_t dy = hn::GetLane(sy);
+        for (size_t l = 0; l < hn::Lanes(df); ++l) {
             hwy::Prefetch(b + o[l]);
             hwy::Prefetch(b + o[l] + dy);
-            hwy::Prefetch(b + o[l] + dz);
-            hwy::Prefetch(b + o[l] + dy + dz);
         }
+    }
+
+    /// GL's clamp to edge of texel coordinates (x, y, z).
+    HWY_INLINE void clamp(VF& x, VF& y, VF& z) const {
+        const VF zero = hn::Zero(DF());
+        x = hn::Min(hn::Max(x, zero), maxX);
+        y = hn::Min(hn::Max(y, zero), maxY);
+        z = hn::Min(hn::Max(z, zero), maxZ);
     }
 
     /// Trilinear samples at texel coordinates (x, y, z), GL's clamp to edge.
     HWY_INLINE VF linear(VF x, VF y, VF z) const {
+        clamp(x, y, z);
+        return linearClamped(x, y, z);
+    }
+
+    /// linear() at coordinates clamp() has clamped.
+    HWY_INLINE VF linearClamped(VF x, VF y, VF z) const {
         const DF df;
         const DI di;
-        const VF zero = hn::Zero(df);
-        x = hn::Min(hn::Max(x, zero), maxX);
-        y = hn::Min(hn::Max(y, zero), maxY);
-        z = hn::Min(hn::Max(z, zero), maxZ);
         const VI x0 = hn::Min(hn::ConvertTo(di, x), lastX);
         const VI y0 = hn::Min(hn::ConvertTo(di, y), lastY);
         const VI z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
@@ -169,14 +176,13 @@ struct SimdVolume {
 
 /// One ray of a block between segments: castRay's locals (CpuRayCasterKernel.h).
 struct RayState {
-    glm::vec3 o, d, texO, texD, cellO, cellD;
+    glm::vec3 o, d, texO, texD;
     float so, sd, j, lenUnits;
     const float* alphaTable;
     bool corrected, active;
     int k, kEnd, guard;
     glm::vec4 acc;
-    float tPrev, vPrev, vMax;
-    glm::ivec3 lastCell;
+    float tPrev, vPrev, vMax, tLeave;
     uint64_t taken;
 };
 
@@ -203,12 +209,10 @@ void startRay(const RayContext& c, const Ray& ray, RayState& r) {
     }
     r.texO = r.o * c.texA + c.texB;
     r.texD = r.d * c.texA;
-    r.cellO = r.o * c.gridScale;
-    r.cellD = r.d * c.gridScale;
     r.tPrev = -1;
     r.vPrev = 0;
     r.vMax = 0;
-    r.lastCell = glm::ivec3(-1);
+    r.tLeave = -1e30f;
 }
 
 /// Ends a ray: its colour in r.acc (MIP classifies its maximum here).
@@ -231,7 +235,6 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
     const int n = int(hn::Lanes(df));
     constexpr size_t kMax = hn::MaxLanes(DF());
     HWY_ALIGN float tb[kMax], vb[kMax], rb[kMax], gb[kMax], bb[kMax], ab[kMax];
-    const glm::ivec3 cellMax = c.gridSize - 1;
     const float so = r.so, sd = r.sd, j = r.j;
 
     const VF iota = hn::Iota(df, 0.0f);
@@ -247,25 +250,22 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
     for (int spent = 0; spent < budget;) {
         if (!(r.k <= r.kEnd && r.guard < 65536)) return finishRay<kMode>(c, r);
         if constexpr (kMode != Mode::Mip) {
-            if (c.visible) {
-                // The scalar loop's skip, checked once per packet at its first sample.
-                const float t = (c.c0 + (float(r.k) + j) * c.dc - so) / sd;
-                const glm::ivec3 cell(
-                    std::min(int(std::max(r.cellO.x + t * r.cellD.x, 0.0f)), cellMax.x),
-                    std::min(int(std::max(r.cellO.y + t * r.cellD.y, 0.0f)), cellMax.y),
-                    std::min(int(std::max(r.cellO.z + t * r.cellD.z, 0.0f)), cellMax.z));
-                if (cell != r.lastCell &&
-                    !c.visible[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) *
-                                   size_t(c.gridSize.x) +
-                               size_t(cell.x)]) {
-                    const float tc = cellExit(c, r.o, r.d, cell);
-                    r.k = std::max(r.k + 1, int(std::ceil((so + tc * sd - c.c0) / c.dc - j)));
+            const float t = (c.c0 + (float(r.k) + j) * c.dc - so) / sd;
+            if (c.dist && t >= r.tLeave) {
+                // The scalar loop's leap, checked once per packet at its first sample.
+                const glm::vec3 p = r.texO + t * r.texD;
+                const glm::ivec3 cell =
+                    cellOf(c, {Texels<T>::clampTo(p.x, vol.nx), Texels<T>::clampTo(p.y, vol.ny),
+                               Texels<T>::clampTo(p.z, vol.nz)});
+                const int dist = cellDistance(c, cell);
+                r.tLeave = cubeExit(r.texO, r.texD, cell, dist & 0x7f);
+                if (dist < 0x80) {
+                    r.k = std::max(r.k + 1, int(std::ceil((so + r.tLeave * sd - c.c0) / c.dc - j)));
                     r.tPrev = -1;
                     ++r.guard;
                     ++spent;
                     continue;
                 }
-                r.lastCell = cell;
             }
         }
         const int m = std::min({n, r.kEnd - r.k + 1, 65536 - r.guard});
@@ -373,159 +373,232 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
     }
 }
 
-/// castRay (CpuRayCasterKernel.h) for up to N rays at once, one lane per ray: each turn every
-/// live lane takes its ray's next scalar step (a sample, or a skip past an empty cell), so a
-/// gather reads N neighbouring rays' voxels (near each other in memory) rather than N samples
-/// of one ray, and the composite is the scalar loop's, lane by lane (no prefix products, no
-/// reductions). Composite and MIP. Writes out[l] (acc, taken; active false); alone[l]: the ray
-/// needs pow() per sample (no step table) and is left to the caller.
-/// How far ahead of a packet's samples marchPacket prefetches, in steps (one every other step).
+/// How far ahead of a packet's samples marchBlock prefetches, in steps (one every other step).
 constexpr int kPrefetchSteps = 8;
 
+/// castRay (CpuRayCasterKernel.h) for the rays of a block, N at a time, one lane per ray: each
+/// turn every live lane takes its ray's next scalar step (a sample, or a leap over empty cells),
+/// so a gather reads N neighbouring rays' voxels, and the composite is the scalar loop's, lane
+/// by lane. A lane whose ray ends takes the block's next ray (once a quarter of the lanes are
+/// free), so the lanes stay busy however the rays' lengths differ. Composite and MIP. Writes
+/// out[i] (acc, taken; active false) for every ray; alone[i]: ray i needs pow() per sample (no
+/// step table) and is left to the caller.
 template <class T, Mode kMode>
-void marchPacket(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, int count,
-                 RayState* out, bool* alone) {
+void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, int count,
+                RayState* out, bool* alone) {
     const DF df;
     const DI di;
     const DU du;
     constexpr size_t kMax = hn::MaxLanes(DF());
+    constexpr int kRays = kBlock * kBlock;
     const int n = int(hn::Lanes(df));
-    // The rays' set-up (startRay's), lane by lane; lanes without a ray stay dead, with values
-    // that keep every position finite and inside the volume.
-    enum {
-        kTexO,
-        kTexD = 3,
-        kCellO = 6,
-        kCellD = 9,
-        kO = 12,
-        kD = 15,
-        kT0 = 18,
-        kDt,
-        kSo,
-        kSd,
-        kJ,
-        kF
-    };
-    HWY_ALIGN float f[kF][kMax];
-    HWY_ALIGN int32_t ik[kMax], ikEnd[kMax], iAlpha[kMax], iLive[kMax];
     const bool fromLut = c.s.lutStep > 0;  // the LUT itself is corrected (orthographic)
     const float* alphaBase =
         fromLut ? (c.lut.alpha ? c.lut.alpha : reinterpret_cast<const float*>(c.lut.e) + 3)
                 : c.steps.alphas;
     const int alphaStride = fromLut && !c.lut.alpha ? 4 : 1;
-    for (int l = 0; l < n; ++l) {
-        bool on = l < count && rays[l].hits();
-        if (l < count) {
-            alone[l] = false;
-            out[l].active = false;
-            out[l].acc = glm::vec4(0.0f);
-            out[l].taken = 0;
-        }
+
+    // Each ray's set-up (startRay's) in the lanes' layout; the rays to march in a queue.
+    enum { kOX, kOY, kOZ, kDX, kDY, kDZ, kT0, kDt, kIX, kIY, kIZ, kIDt, kF };
+    HWY_ALIGN float rf[kF][kRays];
+    int32_t rk[kRays], rkEnd[kRays], rAlpha[kRays];
+    int32_t queue[kRays];
+    int queued = 0;
+    for (int i = 0; i < count; ++i) {
+        const Ray& r = rays[i];
+        alone[i] = false;
+        out[i].active = false;
+        out[i].acc = glm::vec4(0.0f);
+        out[i].taken = 0;
+        out[i].vMax = 0;
+        if (!r.hits()) continue;
         const float* table = nullptr;
-        if (on && kMode == Mode::Composite && !fromLut) {
-            table = c.steps.find(rays[l].step(c));
-            if (!table) alone[l] = true, on = false;
+        if (kMode == Mode::Composite && !fromLut) {
+            table = c.steps.find(r.step(c));
+            if (!table) {
+                alone[i] = true;
+                continue;
+            }
         }
-        iLive[l] = on ? -1 : 0;
-        if (!on) {
-            for (int i = 0; i < kF; ++i) f[i][l] = 0;
-            f[kSd][l] = 1;
-            f[kD][l] = f[kD + 1][l] = f[kD + 2][l] = 1;
-            ik[l] = 0;
-            ikEnd[l] = -1;
-            iAlpha[l] = 0;
-            continue;
-        }
-        const Ray& r = rays[l];
         const float so = glm::dot(c.planeNormal, r.o), sd = glm::dot(c.planeNormal, r.d);
-        ik[l] = int(std::ceil((so + r.tEnter * sd - c.c0) / c.dc - r.jitter));
-        ikEnd[l] = int(std::floor((so + r.tExit * sd - c.c0) / c.dc - r.jitter));
-        iAlpha[l] = table ? int32_t(table - c.steps.alphas) : 0;
-        const glm::vec3 v[6] = {r.o * c.texA + c.texB, r.d * c.texA, r.o * c.gridScale,
-                                r.d * c.gridScale,     r.o,          r.d};
-        for (int i = 0; i < 6; ++i)
-            for (int a = 0; a < 3; ++a) f[3 * i + a][l] = v[i][a];
+        rk[i] = int(std::ceil((so + r.tEnter * sd - c.c0) / c.dc - r.jitter));
+        rkEnd[i] =
+            std::min(int(std::floor((so + r.tExit * sd - c.c0) / c.dc - r.jitter)), rk[i] + 65535);
+        if (rkEnd[i] < rk[i]) continue;
+        rAlpha[i] = table ? int32_t(table - c.steps.alphas) : 0;
+        const glm::vec3 texO = r.o * c.texA + c.texB, texD = r.d * c.texA;
+        for (int a = 0; a < 3; ++a) {
+            rf[kOX + a][i] = texO[a];
+            rf[kDX + a][i] = texD[a];
+            rf[kIX + a][i] = 1.0f / texD[a];
+        }
         // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
-        f[kT0][l] = (c.c0 + r.jitter * c.dc - so) / sd;
-        f[kDt][l] = c.dc / sd;
-        f[kSo][l] = so;
-        f[kSd][l] = sd;
-        f[kJ][l] = r.jitter;
+        rf[kT0][i] = (c.c0 + r.jitter * c.dc - so) / sd;
+        rf[kDt][i] = c.dc / sd;
+        rf[kIDt][i] = sd / c.dc;
+        queue[queued++] = i;
     }
-    auto ld = [&](int i) { return hn::Load(df, f[i]); };
-    const VF oX = ld(kTexO), oY = ld(kTexO + 1), oZ = ld(kTexO + 2);
-    const VF dX = ld(kTexD), dY = ld(kTexD + 1), dZ = ld(kTexD + 2);
-    const VF t0 = ld(kT0), dt = ld(kDt);
+    if (queued == 0) return;
+
+    // The lanes' state between refills; a lane without a ray has k > kEnd and finite values.
+    HWY_ALIGN float lf[kF][kMax], lacc[4][kMax], lLeave[kMax];
+    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lAlpha[kMax], lTaken[kMax], lLive[kMax];
+    int32_t slot[kMax];
+    for (int l = 0; l < n; ++l) {
+        for (int f = 0; f < kF; ++f) lf[f][l] = f >= kDX && f != kT0;
+        slot[l] = -1;
+        lk[l] = 0;
+        lkEnd[l] = -1;
+        lAlpha[l] = 0;
+        lLive[l] = 0;
+    }
+    int next = 0;
+
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), lutMax = hn::Set(df, float(kLut - 1));
     const VI oneI = hn::Set(di, 1), lutLast = hn::Set(di, kLut - 2), four = hn::Set(di, 4);
-    const VI aOff = hn::Load(di, iAlpha), aStride = hn::Set(di, alphaStride);
+    const VI aStride = hn::Set(di, alphaStride);
     const VF vScale = hn::Set(df, c.vScale), vOffset = hn::Set(df, c.vOffset);
     const VF opaque = hn::Set(df, c.opaque);
     const float* lutF = reinterpret_cast<const float*>(c.lut.e);
-    const bool skip = kMode != Mode::Mip && c.visible;
-    const uint32_t* visBase = reinterpret_cast<const uint32_t*>(c.visible);
+    const bool skip = kMode != Mode::Mip && c.dist;
+    const uint32_t* distBase = reinterpret_cast<const uint32_t*>(c.dist);
     const VI gx = hn::Set(di, c.gridSize.x), gy = hn::Set(di, c.gridSize.y);
-    const VI cMaxX = hn::Set(di, c.gridSize.x - 1), cMaxY = hn::Set(di, c.gridSize.y - 1),
-             cMaxZ = hn::Set(di, c.gridSize.z - 1);
+    const VF cellInv = hn::Set(df, kCellInv), cellEdge = hn::Set(df, float(kCellEdge));
     const VU byteMask = hn::Set(du, 0xffu);
+    const int refillAt = std::max(1, n / 4);
 
-    VI k = hn::Load(di, ik);
-    const VI kEnd = hn::Load(di, ikEnd);
-    auto live = hn::RebindMask(df, hn::Ne(hn::Load(di, iLive), hn::Zero(di)));
-    VF accR = zero, accG = zero, accB = zero, accA = zero, vMax = zero;
-    VI taken = hn::Zero(di);
-    VI lastCell = hn::Set(di, -1);
-    auto lastEmpty = hn::RebindMask(df, hn::Ne(lastCell, lastCell));  // all false
-    for (int guard = 0; guard < 65536; ++guard) {
-        live = hn::AndNot(hn::RebindMask(df, hn::Gt(k, kEnd)), live);
-        if (hn::AllFalse(df, live)) break;
-        const VF t = hn::MulAdd(hn::ConvertTo(df, k), dt, t0);
-        auto take = live;
-        if (skip) {
-            // The scalar loop's cell test; the map is read only when a lane enters a new cell.
-            // Truncation after clamping at 0 is floor.
-            auto cellOf = [&](int a, VI cMax) {
-                const VF x = hn::MulAdd(t, ld(kCellD + a), ld(kCellO + a));
-                return hn::Min(hn::ConvertTo(di, hn::Max(x, zero)), cMax);
-            };
-            const VI cx = cellOf(0, cMaxX), cy = cellOf(1, cMaxY), cz = cellOf(2, cMaxZ);
-            const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(cz, gy), cy), gx), cx);
-            if (!hn::AllTrue(di, hn::Eq(cell, lastCell))) {
-                const VU w = hn::And(hn::GatherOffset(du, visBase, cell), byteMask);
-                lastEmpty = hn::RebindMask(df, hn::Eq(w, hn::Zero(du)));
-                lastCell = cell;
-            }
-            const auto empty = hn::And(live, lastEmpty);
-            if (!hn::AllFalse(df, empty)) {
-                // cellExit, lane by lane: where the ray leaves the cell, then the next plane.
-                auto exitAlong = [&](VI cellA, float gs, int a) {
-                    const VF vgs = hn::Set(df, gs);
-                    const VF lo = hn::Div(hn::ConvertTo(df, cellA), vgs);
-                    const VF hi = hn::Div(hn::ConvertTo(df, hn::Add(cellA, oneI)), vgs);
-                    const VF d = ld(kD + a);
-                    return hn::Div(hn::Sub(hn::IfThenElse(hn::Ge(d, zero), hi, lo), ld(kO + a)), d);
-                };
-                const VF tc = hn::Min(
-                    hn::Min(exitAlong(cx, c.gridScale.x, 0), exitAlong(cy, c.gridScale.y, 1)),
-                    exitAlong(cz, c.gridScale.z, 2));
-                const VF so = ld(kSo), sd = ld(kSd);
-                const VF kc = hn::Ceil(hn::Sub(
-                    hn::Div(hn::Sub(hn::MulAdd(tc, sd, so), hn::Set(df, c.c0)), hn::Set(df, c.dc)),
-                    ld(kJ)));
-                const VI kNew = hn::Max(hn::Add(k, oneI), hn::ConvertTo(di, kc));
-                k = hn::IfThenElse(hn::RebindMask(di, empty), kNew, k);
-                take = hn::AndNot(empty, live);
-                if (hn::AllFalse(df, take)) continue;
-            }
+    VF oX, oY, oZ, dX, dY, dZ, t0, dt, iX, iY, iZ, iDt, accR, accG, accB, accA, tLeave;
+    VI k, kEnd, aOff, taken;
+    using Mask = decltype(hn::FirstN(df, 0));
+    Mask live = hn::FirstN(df, 0);
+    // Hands the lanes whose rays ended to the next rays of the queue (writing the ended rays
+    // out); every lane is in the arrays between the stores and the loads.
+    auto refill = [&](bool first) {
+        if (!first) {
+            hn::Store(k, di, lk);
+            hn::Store(taken, di, lTaken);
+            hn::Store(accR, df, lacc[0]);
+            hn::Store(accG, df, lacc[1]);
+            hn::Store(accB, df, lacc[2]);
+            hn::Store(accA, df, lacc[3]);
+            hn::Store(tLeave, df, lLeave);
+            hn::Store(hn::VecFromMask(di, hn::RebindMask(di, live)), di, lLive);
         }
-        const VF v = sv.linear(hn::MulAdd(t, dX, oX), hn::MulAdd(t, dY, oY), hn::MulAdd(t, dZ, oZ));
-        if (guard % 2 == 0) {
-            const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), dt, t);
-            sv.prefetch(hn::MulAdd(ta, dX, oX), hn::MulAdd(ta, dY, oY), hn::MulAdd(ta, dZ, oZ));
+        for (int l = 0; l < n; ++l) {
+            if (lLive[l]) continue;
+            if (slot[l] >= 0) {
+                RayState& r = out[slot[l]];
+                r.taken = uint64_t(lTaken[l]);
+                if constexpr (kMode == Mode::Mip)
+                    r.vMax = lacc[3][l];
+                else
+                    r.acc = glm::vec4(lacc[0][l], lacc[1][l], lacc[2][l], lacc[3][l]);
+                finishRay<kMode>(c, r);
+                slot[l] = -1;
+            }
+            lk[l] = 0;
+            lkEnd[l] = -1;
+            if (next < queued) {
+                const int i = queue[next++];
+                slot[l] = i;
+                for (int f = 0; f < kF; ++f) lf[f][l] = rf[f][i];
+                lk[l] = rk[i];
+                lkEnd[l] = rkEnd[i];
+                lAlpha[l] = rAlpha[i];
+                lLive[l] = -1;
+            }
+            lTaken[l] = 0;
+            lacc[0][l] = lacc[1][l] = lacc[2][l] = lacc[3][l] = 0;
+            lLeave[l] = -1e30f;
         }
-        const VI step = hn::IfThenElseZero(hn::RebindMask(di, take), oneI);
-        taken = hn::Add(taken, step);
-        k = hn::Add(k, step);
+        oX = hn::Load(df, lf[kOX]);
+        oY = hn::Load(df, lf[kOY]);
+        oZ = hn::Load(df, lf[kOZ]);
+        dX = hn::Load(df, lf[kDX]);
+        dY = hn::Load(df, lf[kDY]);
+        dZ = hn::Load(df, lf[kDZ]);
+        t0 = hn::Load(df, lf[kT0]);
+        dt = hn::Load(df, lf[kDt]);
+        iX = hn::Load(df, lf[kIX]);
+        iY = hn::Load(df, lf[kIY]);
+        iZ = hn::Load(df, lf[kIZ]);
+        iDt = hn::Load(df, lf[kIDt]);
+        k = hn::Load(di, lk);
+        kEnd = hn::Load(di, lkEnd);
+        aOff = hn::Load(di, lAlpha);
+        taken = hn::Load(di, lTaken);
+        accR = hn::Load(df, lacc[0]);
+        accG = hn::Load(df, lacc[1]);
+        accB = hn::Load(df, lacc[2]);
+        accA = hn::Load(df, lacc[3]);
+        tLeave = hn::Load(df, lLeave);
+        live = hn::RebindMask(df, hn::Ne(hn::Load(di, lLive), hn::Zero(di)));
+    };
+    // One step of the lanes in m: each live lane of m leaps over empty cells to its next sample
+    // and reads it into v (take: the lanes of m that did), and k moves past it; a lane of m
+    // whose ray has no sample left stops being live. The loop below is a software pipeline:
+    // the next step's front() is issued before this step's composite(), whose gathers it does
+    // not wait for.
+    int fronts = 0;
+    auto front = [&](Mask m, VF& v, Mask& take) {
+        for (;;) {
+            live = hn::AndNot(hn::And(m, hn::RebindMask(df, hn::Gt(k, kEnd))), live);
+            const Mask act = hn::And(m, live);
+            take = act;
+            if (hn::AllFalse(df, act)) return;
+            const VF t = hn::MulAdd(hn::ConvertTo(df, k), dt, t0);
+            VF x = hn::MulAdd(t, dX, oX), y = hn::MulAdd(t, dY, oY), z = hn::MulAdd(t, dZ, oZ);
+            sv.clamp(x, y, z);
+            if (skip) {
+                // The scalar loop's leap: the map is read where a lane has left its last cube.
+                const auto need = hn::And(act, hn::Ge(t, tLeave));
+                if (!hn::AllFalse(df, need)) {
+                    const VI cx = hn::ConvertTo(di, hn::Mul(x, cellInv));
+                    const VI cy = hn::ConvertTo(di, hn::Mul(y, cellInv));
+                    const VI cz = hn::ConvertTo(di, hn::Mul(z, cellInv));
+                    const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(cz, gy), cy), gx), cx);
+                    const VI dist =
+                        hn::BitCast(di, hn::And(hn::GatherOffset(du, distBase, cell), byteMask));
+                    const VI hiOff = hn::And(dist, hn::Set(di, 0x7f));  // D or R: cells within - 1
+                    const VI loOff = hn::Sub(hiOff, oneI);
+                    auto exitAlong = [&](VI ca, VF o, VF d, VF inv) {
+                        const VF lo = hn::Mul(hn::ConvertTo(df, hn::Sub(ca, loOff)), cellEdge);
+                        const VF hi = hn::Mul(hn::ConvertTo(df, hn::Add(ca, hiOff)), cellEdge);
+                        return hn::Mul(hn::Sub(hn::IfThenElse(hn::Ge(d, zero), hi, lo), o), inv);
+                    };
+                    const VF tc =
+                        hn::Min(hn::Min(exitAlong(cx, oX, dX, iX), exitAlong(cy, oY, dY, iY)),
+                                exitAlong(cz, oZ, dZ, iZ));
+                    tLeave = hn::IfThenElse(need, tc, tLeave);
+                    const auto empty =
+                        hn::And(need, hn::RebindMask(df, hn::Lt(dist, hn::Set(di, 0x80))));
+                    if (!hn::AllFalse(df, empty)) {
+                        // On to the first plane after the empty cube.
+                        const VF kc = hn::Min(hn::Ceil(hn::Mul(hn::Sub(tc, t0), iDt)),
+                                              hn::ConvertTo(df, hn::Add(kEnd, oneI)));
+                        const VI kNew = hn::Max(hn::Add(k, oneI), hn::ConvertTo(di, kc));
+                        // (kNew - 1: every lane steps on by one below)
+                        k = hn::IfThenElse(hn::RebindMask(di, empty), hn::Sub(kNew, oneI), k);
+                        take = hn::AndNot(empty, act);
+                        if (hn::AllFalse(df, take)) {
+                            k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
+                            continue;
+                        }
+                    }
+                }
+            }
+            v = sv.linearClamped(x, y, z);
+            if (fronts++ % 2 == 0) {
+                const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), dt, t);
+                sv.prefetch(hn::MulAdd(ta, dX, oX), hn::MulAdd(ta, dY, oY), hn::MulAdd(ta, dZ, oZ));
+            }
+            k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
+            return;
+        }
+    };
+    // The lanes of take add sample v (a lane that ends here stops being live).
+    auto composite = [&](VF v, Mask take) {
+        taken = hn::Sub(taken, hn::VecFromMask(di, hn::RebindMask(di, take)));
         if constexpr (kMode == Mode::Composite) {
             VF u = hn::MulAdd(v, vScale, vOffset);
             u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
@@ -535,7 +608,7 @@ void marchPacket(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, 
             const VF a0 = hn::GatherIndex(df, alphaBase, ia);
             const VF a1 = hn::GatherIndex(df, alphaBase, hn::Add(ia, aStride));
             const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
-            if (hn::AllFalse(df, hn::Gt(al, zero))) continue;
+            if (hn::AllFalse(df, hn::Gt(al, zero))) return;
             VF red, green, blue;
             if (c.rgb) {
                 // Packed colours (packRgb): 2 gathers, each channel's bits cut out of both.
@@ -574,26 +647,30 @@ void marchPacket(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, 
             accA = hn::MulAdd(tr, al, accA);
             live = hn::AndNot(hn::Ge(accA, opaque), live);
         } else {
-            vMax = hn::IfThenElse(take, hn::Max(vMax, v), vMax);
+            accA = hn::IfThenElse(take, hn::Max(accA, v), accA);  // MIP: the maximum so far
         }
-    }
-    HWY_ALIGN float res[4][kMax];
-    HWY_ALIGN int32_t resTaken[kMax];
-    hn::Store(accR, df, res[0]);
-    hn::Store(accG, df, res[1]);
-    hn::Store(accB, df, res[2]);
-    hn::Store(kMode == Mode::Mip ? vMax : accA, df, res[3]);
-    hn::Store(taken, di, resTaken);
-    for (int l = 0; l < count; ++l) {
-        if (!iLive[l]) continue;
-        RayState& r = out[l];
-        r.taken = uint64_t(resTaken[l]);
-        if constexpr (kMode == Mode::Mip) {
-            r.vMax = res[3][l];
-        } else {
-            r.acc = glm::vec4(res[0][l], res[1][l], res[2][l], res[3][l]);
+    };
+    refill(true);
+    const Mask none = hn::FirstN(df, 0);
+    VF vA = zero, vB = zero, vN = zero;
+    Mask takeA = none, takeB = none, takeN = none;
+    front(live, vA, takeA);
+    for (;;) {
+        front(live, vB, takeB);
+        composite(vA, takeA);
+        takeB = hn::And(takeB, live);
+        const int alive = int(hn::CountTrue(df, live));
+        if (alive == 0 || (next < queued && n - alive >= refillAt)) {
+            const Mask before = live;
+            refill(false);
+            if (hn::AllFalse(df, live)) break;
+            const Mask fresh = hn::AndNot(before, live);
+            front(fresh, vN, takeN);
+            vB = hn::IfThenElse(fresh, vN, vB);
+            takeB = hn::Or(hn::AndNot(fresh, takeB), takeN);
         }
-        finishRay<kMode>(c, r);
+        vA = vB;
+        takeA = takeB;
     }
 }
 
@@ -612,27 +689,22 @@ uint64_t drawBlockT(const RayContext& c, const T* data, size_t bytes, int nx, in
     int active[kBlock * kBlock];
     int live = 0;
     if constexpr (kMode != Mode::Iso) {
-        // Packets of N neighbouring rays (marchPacket); rays without a step table (pow() per
-        // sample) go to the loop along each ray below.
-        const int n = int(hn::Lanes(DF()));
-        constexpr size_t kMax = hn::MaxLanes(DF());
-        Ray lanes[kMax];
-        bool alone[kMax];
-        for (int p = 0; p < count; p += n) {
-            const int m = std::min(n, count - p);
-            for (int l = 0; l < m; ++l) {
-                const int px = bx + (p + l) % bw, py = by + (p + l) / bw;
-                lanes[l] = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
-                if (c.s.jitter)
-                    lanes[l].jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
-            }
-            marchPacket<T, kMode>(c, sv, lanes, m, rays + p, alone);
-            for (int l = 0; l < m; ++l)
-                if (alone[l]) {
-                    startRay<kMode>(c, lanes[l], rays[p + l]);
-                    active[live++] = p + l;
-                }
+        // Lanes of N rays (marchBlock); rays without a step table (pow() per sample) go to the
+        // loop along each ray below.
+        Ray all[kBlock * kBlock];
+        bool alone[kBlock * kBlock];
+        for (int i = 0; i < count; ++i) {
+            const int px = bx + i % bw, py = by + i / bw;
+            all[i] = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+            if (c.s.jitter)
+                all[i].jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
         }
+        marchBlock<T, kMode>(c, sv, all, count, rays, alone);
+        for (int i = 0; i < count; ++i)
+            if (alone[i]) {
+                startRay<kMode>(c, all[i], rays[i]);
+                active[live++] = i;
+            }
     } else {
         for (int i = 0; i < count; ++i) {
             const int px = bx + i % bw, py = by + i / bw;

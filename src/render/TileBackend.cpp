@@ -253,9 +253,14 @@ class CpuVolume final : public TileVolume {
     CpuVolume(LevelData d, Vec3i volumeDims)
         : TileVolume(d.level, d.box, d.sampleType, d.channels),
           placement(placeLevel(d.sampleType, d.level, d.box, volumeDims)),
-          samples(std::move(d.samples)) {}
+          samples(std::move(d.samples)) {
+        if (channels() == 1)
+            cells = CellMap(placement.dims, d.sampleType, samples, ThreadPool::shared());
+    }
     LevelPlacement placement;
     std::vector<std::byte> samples;
+    /// The samples' own empty-space cells (grey volumes); their distances are cached per TF.
+    mutable CellMap cells;
 };
 
 /// The CPU's pixels are where they are: an image is made once per background (a node's windows
@@ -300,9 +305,9 @@ class CpuBackend final : public TileBackend {
     std::array<double, 2> window() const override {
         return windowOf(mVolume, mCaster.transferFunction());
     }
-    void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) override {
-        mCaster.setEmptySpaceMap(std::move(map));
-    }
+    /// The CPU ray caster leaps over each volume's own finer cells (CellMap, made at upload):
+    /// the store's brick map is not needed.
+    void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap>) override {}
     void setChannels(const ChannelSettings& settings) override {
         mChannels = checkedChannels(settings, mVolume.channels);
         mCaster.setChannels(mChannels);
@@ -334,7 +339,8 @@ class CpuBackend final : public TileBackend {
         const auto& v = static_cast<const CpuVolume&>(volume);
         checkDrawable(volume, mChannels);
         VOXWALL_CHECK(mTarget);
-        mCaster.render(v.placement, v.samples, objectToClip, params, *mTarget);
+        mCaster.render(v.placement, v.samples, objectToClip, params, *mTarget,
+                       v.cells.empty() ? nullptr : &v.cells);
     }
     FloatImage read() override {
         VOXWALL_CHECK(mTarget);

@@ -6,15 +6,16 @@
 //                     --wall WALL.json [--col C --row R] [--mode composite|mip|iso]
 //                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--jitter]
 //                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z]
-//                     [--all-tiles] [--tile-size WxH] [--cell EDGE]
-// --cell: the empty-space cells' edge in voxels (default 16); --wall takes a file or a preset;
-// --all-tiles draws every tile of the wall per frame (at
-// --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame.
+//                     [--all-tiles] [--tile-size WxH]
+// --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
+// --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame. Empty
+// space is leapt over with the volume's CellMap, made once before the frames (cell_map_ms), as
+// the CPU backend makes it when a level volume is uploaded.
 //
 // Prints one JSON line: median and fastest frame ms, the median frame's CPU time (cpu_ms, every
 // thread: the figure that holds under load), samples per frame, samples/s per thread and per
-// CPU second,
-// the SIMD target, and resident bytes (VmRSS) with the volume loaded and after rendering.
+// CPU second, the SIMD target, and resident bytes (VmRSS) with the volume loaded and after
+// rendering.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -29,8 +30,8 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/CellMap.h"
 #include "voxwall/render/CpuRayCaster.h"
-#include "voxwall/render/EmptySpaceMap.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/view/WallPlan.h"
 #include "voxwall/wall/Wall.h"
@@ -71,7 +72,6 @@ int run(int argc, char** argv) {
     bool scalar = false, skip = true, jitter = false;
     std::string tfOut;
     bool allTiles = false;
-    int cellEdge = 16;
     int tileW = 0, tileH = 0;
     view::ViewParams viewParams;
     for (int i = 1; i < argc; ++i) {
@@ -110,8 +110,6 @@ int run(int argc, char** argv) {
             skip = false;
         else if (a == "--all-tiles")
             allTiles = true;
-        else if (a == "--cell")
-            cellEdge = std::stoi(next());
         else if (a == "--tile-size") {
             const std::string v = next();
             const auto x = v.find('x');
@@ -178,12 +176,16 @@ int run(int argc, char** argv) {
         std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
                              << "\n";
     }
-    caster.setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(
-        render::EmptySpaceMap::fromSamples(dims, st, samples, cellEdge)));
+    // The volume's own empty-space cells, made once as TileBackend makes them at upload.
+    const auto m0 = std::chrono::steady_clock::now();
+    render::CellMap cells(dims, st, samples, pool);
+    const double cellsMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - m0).count();
     const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
     const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
     render::FloatImage img{w, h, {}};
     std::vector<double> ms, cpuMs;
+    double firstMs = 0;  // the first frame also builds the LUT's tables and the cells' distances
     uint64_t frameSamples = 0;
     for (int r = 0; r <= repeat; ++r) {  // the first frame builds the tables
         frameSamples = 0;
@@ -191,11 +193,12 @@ int run(int argc, char** argv) {
         const double c0 = cpuSeconds();
         for (const auto& m : views) {
             img.rgba.assign(size_t(w) * size_t(h) * 4, 0.0f);
-            caster.render(level, samples, m, p, img);
+            caster.render(level, samples, m, p, img, &cells);
             frameSamples += caster.lastSampleCount();
         }
         const auto t1 = std::chrono::steady_clock::now();
         const double c1 = cpuSeconds();
+        if (r == 0) firstMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
         if (r > 0) {
             ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
             cpuMs.push_back((c1 - c0) * 1000.0);
@@ -213,6 +216,8 @@ int run(int argc, char** argv) {
                        {"min_ms", sorted.front()},
                        {"frames_ms", ms},
                        {"cpu_ms", cpuMedian},
+                       {"cell_map_ms", cellsMs},
+                       {"first_frame_ms", firstMs},
                        {"samples", frameSamples},
                        {"samples_per_cpu_s", double(frameSamples) / (cpuMedian / 1000.0)},
                        {"tiles", views.size()},

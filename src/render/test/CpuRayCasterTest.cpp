@@ -173,11 +173,10 @@ TEST(CpuRayCaster, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
         CpuRayCaster caster(info);
         caster.setTransferFunction(TransferFunction::preset("hot"));
         caster.setSimd(simd);
-        if (skip)
-            caster.setEmptySpaceMap(
-                std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromSamples(dims, type, vol, 8)));
+        RenderParams p = params(mode);
+        p.emptySpaceSkipping = skip;
         FloatImage img{60, 52, std::vector<float>(60 * 52 * 4, 0.0f)};
-        caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), vol, m, params(mode), img);
+        caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), vol, m, p, img);
         return img.toImage();
     };
     int compared = 0;

@@ -78,7 +78,8 @@ inline FloatImage renderVolume(const std::vector<std::byte>& samples, Vec3i dims
     return fb.read();
 }
 
-/// renderVolume (RenderTestUtil.h) on the CPU backend: no GL context is made.
+/// renderVolume (RenderTestUtil.h) on the CPU backend: no GL context is made (empty space
+/// leapt over with the CellMap render() makes from the samples, as p says).
 inline FloatImage renderCpu(const std::vector<std::byte>& samples, Vec3i dims,
                             const TransferFunction& tf, const RenderParams& p,
                             const glm::dmat4& objectToClip, int w, int h,
@@ -87,8 +88,6 @@ inline FloatImage renderCpu(const std::vector<std::byte>& samples, Vec3i dims,
     VolumeInfo info{dims, glm::dvec3(1.0), type, {0, vmax}};
     CpuRayCaster caster(info);
     caster.setTransferFunction(tf);
-    caster.setEmptySpaceMap(
-        std::make_shared<EmptySpaceMap>(EmptySpaceMap::fromSamples(dims, type, samples, 8)));
     FloatImage img{w, h, std::vector<float>(size_t(w) * size_t(h) * 4, 0.0f)};
     caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), samples, objectToClip, p, img);
     return img;

@@ -4,10 +4,11 @@
 // It draws from the same Sampling plan as the GL backend (Sampling.h): rays through pixel
 // centres, samples where the shared plane stack cuts each ray, GL's texture conventions
 // (trilinear with clamp-to-edge, texel centres at (i + 0.5) / n; a 1024-entry LUT read
-// linearly), the same opacity correction, early ray termination and empty-space skipping over
-// the same cell map, so a tile looks the same whichever backend drew it. The image is split into
-// 16 x 16 pixel blocks shared out over a thread pool; each block composites over what the target
-// holds, like GL's (ONE, ONE_MINUS_SRC_ALPHA) blend.
+// linearly), the same opacity correction and early ray termination, so a tile looks the same
+// whichever backend drew it. Empty space is skipped over finer cells than GL's (CellMap.h): a
+// skipped sample is one that could not be visible, so the picture does not change. The image is
+// split into 16 x 16 pixel blocks shared out over a thread pool; each block composites over what
+// the target holds, like GL's (ONE, ONE_MINUS_SRC_ALPHA) blend.
 #pragma once
 
 #include <array>
@@ -20,8 +21,8 @@
 #include <glm/glm.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/CellMap.h"
 #include "voxwall/render/Channels.h"
-#include "voxwall/render/EmptySpaceMap.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/Sampling.h"
@@ -37,11 +38,6 @@ class CpuRayCaster {
     const VolumeInfo& volume() const { return mVolume; }
     void setTransferFunction(const TransferFunction& tf);
     const TransferFunction& transferFunction() const { return mTf; }
-    /// Cell value ranges for empty-space skipping; none: no skipping.
-    void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) {
-        mEmptySpace = std::move(map);
-        mVisibleKey = {};
-    }
 
     /// How the channels of a colour / multi-channel volume are shown (Channels.h); Grey by
     /// default. Not validated here (TileBackend::setChannels does): it must match
@@ -53,9 +49,13 @@ class CpuRayCaster {
     /// Draws the level volume `samples` (x fastest, level.dims voxels of level.sampleType, each
     /// volume().channels interleaved samples) seen through objectToClip, over target
     /// (premultiplied RGBA, rows top-down; its size is the viewport). Method::Slice is drawn by
-    /// ray casting: it samples the same planes.
+    /// ray casting: it samples the same planes. Empty space (params.emptySpaceSkipping, grey
+    /// volumes, composite and iso) is leapt over with `cells`, the CellMap of these samples,
+    /// which keeps its distances per transfer function; without one, render() makes one for
+    /// this call (a pass over the samples).
     void render(const LevelPlacement& level, std::span<const std::byte> samples,
-                const glm::dmat4& objectToClip, const RenderParams& params, FloatImage& target);
+                const glm::dmat4& objectToClip, const RenderParams& params, FloatImage& target,
+                CellMap* cells = nullptr);
 
     /// Trilinear rays go through the Highway loop (CpuRayCasterSimd.cpp: samples N at a time,
     /// N the lanes of the widest SIMD target this CPU has) unless set off: then, and for nearest
@@ -78,9 +78,7 @@ class CpuRayCaster {
     ChannelSettings mChannels;
     TransferFunction mTf;
     ThreadPool* mPool;
-    std::shared_ptr<EmptySpaceMap> mEmptySpace;
-    std::vector<uint8_t> mVisible;                 ///< the map's visibility for mVisibleKey
-    std::array<double, 4> mVisibleKey{};           ///< mode, iso, window
+    uint64_t mTfId = 0;  ///< names mTf's content for CellMap's cache (unique in the process)
     std::vector<std::array<float, 4>> mCorrected;  ///< LUT corrected for mCorrectedStep
     double mCorrectedStep = -1, mCorrectedUnit = -1;
     std::vector<float> mStepAlphas;    ///< perspective: alpha tables per step (CpuRayCaster.cpp)
