@@ -2,7 +2,9 @@
 # bench/render.sh [BUILD_DIR] — ms per tile at 640x400 and 2560x1600 on the real MRI head (the
 # 0.5 mm ch2better template, 301x370x316) and the 256^3 Shepp-Logan phantom, four renderers on
 # the same volume, image size, view, transfer function and sample distance (2 per voxel):
-#   voxwall CPU  the CPU ray caster (CpuRayCaster, Highway SIMD) through voxwall_cpu_bench
+#   voxwall CPU  the CPU ray caster (CpuRayCaster, Highway SIMD) through voxwall_cpu_bench, which
+#                makes the volume's CellMap (the empty-space cells the CPU backend makes at
+#                upload) once before the frames, as a render node does once per level volume
 #                (`voxwall render --renderer cpu` once that flag exists: RENDERER_FLAG=1)
 #   voxwall GL   `voxwall render --renderer gl --method raycast` (llvmpipe without a GPU; the
 #                default `--renderer auto` picks the CPU renderer on llvmpipe). Both voxwall
@@ -22,7 +24,6 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 V=${VOXWALL:-$build/voxwall}
 CB=${VOXWALL_CPU_BENCH:-$build/voxwall_cpu_bench}
-CELL=${CELL:-8}  # voxwall_cpu_bench: empty-space cells of 8 voxels (fewest samples on the MRI head)
 MRI=${VOXWALL_MRI_HEAD:-/usr/share/mricron/templates/ch2better.nii.gz}
 PY=/usr/bin/python3
 SIZES=${SIZES:-"640x400 2560x1600"}
@@ -77,7 +78,7 @@ for vol in $VOLS; do
         cp "$work/cpu-$vol-$size/tile_0_0.png" "$work/cpu-$vol-$size.png"
       else
         [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --renderer gl --method raycast --budget "$BUDGET" --tf "$tf" --repeat 1 --out "$gl" >/dev/null
-        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --cell "$CELL" --jitter \
+        out=$("$CB" --raw "$work/$vol.raw" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --jitter \
               --repeat "$repeat" --png "$work/cpu-$vol-$size.png")
         cpu+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])")")
         cpuc+=("$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['cpu_ms'])")")

@@ -28,6 +28,7 @@ CellMap::CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples
     VOXWALL_CHECK(dims.x > 0 && dims.y > 0 && dims.z > 0);
     VOXWALL_CHECK(samples.size() == size_t(dims.product()) * sampleBytes(type));
     const size_t cells = size_t(mGrid.product());
+    mShift = type == SampleType::UInt8 ? 0 : 8;
     mLo.assign(cells, 0);
     mHi.assign(cells, 0);
     const int nx = int(dims.x), ny = int(dims.y), nz = int(dims.z);
@@ -54,8 +55,9 @@ CellMap::CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples
                     l = std::min(l, lo[size_t(x)]);
                     h = std::max(h, hi[size_t(x)]);
                 }
-                mLo[row + size_t(cx)] = l;
-                mHi[row + size_t(cx)] = h;
+                // One byte each: uint16 ranges widened to whole steps of 256 (never narrower).
+                mLo[row + size_t(cx)] = uint8_t(l >> mShift);
+                mHi[row + size_t(cx)] = uint8_t(h >> mShift);
             }
         }
     };
@@ -69,40 +71,48 @@ CellMap::CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples
 
 namespace {
 
-/// m[x] = min(m[x], r[x - 1], r[x], r[x + 1]) for x in [1, n - 2] (vectorised).
-void foldMin3(const uint8_t* __restrict r, uint8_t* __restrict m, int64_t n) {
-    for (int64_t x = 1; x < n - 1; ++x) m[x] = std::min({m[x], r[x - 1], r[x], r[x + 1]});
+/// A cell byte: bit 7 set for a visible cell, the low 7 bits its distance to the nearest cell of
+/// the other kind. What neighbour b says of cell c: 1 if b is of the other kind, else b's
+/// distance + 1 (capped at 127).
+inline uint8_t viaNeighbour(uint8_t b, uint8_t c) {
+    return ((b ^ c) & 0x80) ? uint8_t(1) : uint8_t(std::min((b & 0x7f) + 1, 127));
 }
 
-/// Chessboard distance, capped at 127, from each cell where `d` is 0 to the nearest cell where
-/// it is 0 too... precisely: d holds 0 at the sources and 127 elsewhere, on a grid padded by one
-/// cell of 127 on every side; afterwards each cell holds its distance to the nearest source
-/// (two raster passes over the 26 neighbours: a chamfer mask of ones computes it exactly). The
-/// neighbours in the rows and planes already passed are folded in row by row (vectorised), the
-/// one before in the same row in order.
-void chessboard(std::vector<uint8_t>& d, int64_t px, int64_t py, int64_t pz) {
-    std::vector<uint8_t> m(static_cast<size_t>(px));
-    const int64_t sy = px, sz = px * py;
+/// m[x] = min(m[x], what r[x - 1], r[x], r[x + 1] say of c[x]) (vectorised).
+void foldNeighbours(const uint8_t* __restrict r, const uint8_t* __restrict c, uint8_t* __restrict m,
+                    int64_t n) {
+    for (int64_t x = 0; x < n; ++x) {
+        uint8_t v = std::min(m[x], viaNeighbour(r[x], c[x]));
+        if (x > 0) v = std::min(v, viaNeighbour(r[x - 1], c[x]));
+        if (x + 1 < n) v = std::min(v, viaNeighbour(r[x + 1], c[x]));
+        m[x] = v;
+    }
+}
+
+/// Chessboard distances to the nearest cell of the other kind, in place (cells as above, every
+/// distance 127 on entry): two raster passes over the 26 neighbours (a chamfer mask of ones
+/// computes the chessboard distance exactly). The neighbours in the rows and planes already
+/// passed are folded in row by row, the one before in the same row in order.
+void chessboard(uint8_t* d, int64_t gx, int64_t gy, int64_t gz) {
+    std::vector<uint8_t> m(static_cast<size_t>(gx));
     for (int dir : {1, -1}) {
-        for (int64_t zi = 1; zi < pz - 1; ++zi)
-            for (int64_t yi = 1; yi < py - 1; ++yi) {
-                const int64_t z = dir > 0 ? zi : pz - 1 - zi, y = dir > 0 ? yi : py - 1 - yi;
-                uint8_t* row = &d[size_t(z * sz + y * sy)];
-                const uint8_t* prevRow = row - dir * sy;    // (y - dir, z)
-                const uint8_t* prevPlane = row - dir * sz;  // (y, z - dir)
+        for (int64_t zi = 0; zi < gz; ++zi)
+            for (int64_t yi = 0; yi < gy; ++yi) {
+                const int64_t z = dir > 0 ? zi : gz - 1 - zi, y = dir > 0 ? yi : gy - 1 - yi;
+                uint8_t* row = d + (z * gy + y) * gx;
                 std::fill(m.begin(), m.end(), uint8_t{127});
-                for (const uint8_t* r : {prevRow, prevPlane - sy, prevPlane, prevPlane + sy})
-                    foldMin3(r, m.data(), px);
-                if (dir > 0) {
-                    for (int64_t x = 1; x < px - 1; ++x)
-                        row[x] = std::min<uint8_t>(
-                            row[x],
-                            uint8_t(std::min<int>(std::min(m[size_t(x)], row[x - 1]) + 1, 127)));
-                } else {
-                    for (int64_t x = px - 2; x >= 1; --x)
-                        row[x] = std::min<uint8_t>(
-                            row[x],
-                            uint8_t(std::min<int>(std::min(m[size_t(x)], row[x + 1]) + 1, 127)));
+                auto fold = [&](int64_t ry, int64_t rz) {
+                    if (ry >= 0 && ry < gy && rz >= 0 && rz < gz)
+                        foldNeighbours(d + (rz * gy + ry) * gx, row, m.data(), gx);
+                };
+                fold(y - dir, z);  // the row before in this plane
+                for (int64_t dy = -1; dy <= 1; ++dy) fold(y + dy, z - dir);  // the plane before
+                for (int64_t i = 0; i < gx; ++i) {
+                    const int64_t x = dir > 0 ? i : gx - 1 - i;
+                    uint8_t v = m[size_t(x)];
+                    if (x - dir >= 0 && x - dir < gx)
+                        v = std::min(v, viaNeighbour(row[x - dir], row[x]));
+                    if (v < (row[x] & 0x7f)) row[x] = uint8_t((row[x] & 0x80) | v);
                 }
             }
     }
@@ -115,7 +125,6 @@ const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
     if (mHaveKey && key == mKey) return mDist.data();
     const size_t cells = size_t(mGrid.product());
     mDist.assign(cells + 3, 0);
-    std::vector<uint8_t> vis8(cells);
     if (key.mode != Mode::Mip) {
         // Visible LUT entries counted up to each entry: a cell is visible when an entry its
         // range reaches (one more on each side: GL's linear LUT, float rounding) is.
@@ -126,10 +135,10 @@ const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
         for (size_t i = 0; i < cells; ++i) {
             bool vis;
             if (key.mode == Mode::Iso) {
-                vis = float(mHi[i]) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
+                vis = float(range(i)[1]) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
             } else {
-                float u0 = float(mLo[i]) * key.scale + key.offset;
-                float u1 = float(mHi[i]) * key.scale + key.offset;
+                float u0 = float(range(i)[0]) * key.scale + key.offset;
+                float u1 = float(range(i)[1]) * key.scale + key.offset;
                 if (u1 < u0) std::swap(u0, u1);
                 u0 = std::clamp(u0, 0.0f, 1.0f) * float(kN - 1);
                 u1 = std::clamp(u1, 0.0f, 1.0f) * float(kN - 1);
@@ -137,34 +146,15 @@ const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
                 const int i1 = std::min(int(std::ceil(u1)) + 1, kN - 1);
                 vis = prefix[size_t(i1) + 1] - prefix[size_t(i0)] > 0;
             }
-            vis8[i] = vis;
+            mDist[i] = vis ? 0xff : 0x7f;
         }
     } else {
-        std::fill(vis8.begin(), vis8.end(), uint8_t{1});
+        std::fill(mDist.begin(), mDist.begin() + ptrdiff_t(cells), uint8_t{0xff});
     }
     // Per cell: for an empty cell its distance D to the nearest visible one, for a visible cell
     // 0x80 | its distance R to the nearest empty one (both chessboard, in cells, 1..127): the
     // cells within D - 1 (R - 1) of it are all empty (all visible).
-    const int64_t gx = mGrid.x, gy = mGrid.y, gz = mGrid.z, px = gx + 2, py = gy + 2, pz = gz + 2;
-    std::vector<uint8_t> toVisible(size_t(px * py * pz), 127), toEmpty(toVisible.size(), 127);
-    auto padded = [&](int64_t x, int64_t y, int64_t z) {
-        return size_t(((z + 1) * py + (y + 1)) * px + (x + 1));
-    };
-    for (int64_t z = 0; z < gz; ++z)
-        for (int64_t y = 0; y < gy; ++y)
-            for (int64_t x = 0; x < gx; ++x) {
-                const size_t p = padded(x, y, z);
-                (vis8[index({x, y, z})] ? toVisible : toEmpty)[p] = 0;
-            }
-    chessboard(toVisible, px, py, pz);
-    chessboard(toEmpty, px, py, pz);
-    for (int64_t z = 0; z < gz; ++z)
-        for (int64_t y = 0; y < gy; ++y)
-            for (int64_t x = 0; x < gx; ++x) {
-                const size_t p = padded(x, y, z), i = index({x, y, z});
-                mDist[i] = vis8[i] ? uint8_t(0x80 | std::max<uint8_t>(toEmpty[p], 1))
-                                   : std::max<uint8_t>(toVisible[p], 1);
-            }
+    chessboard(mDist.data(), mGrid.x, mGrid.y, mGrid.z);
     mKey = key;
     mHaveKey = true;
     return mDist.data();

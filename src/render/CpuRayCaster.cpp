@@ -154,6 +154,26 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
 
     const std::vector<uint32_t> rgb = packRgb(c.lut.e);
     c.rgb = rgb.data();
+    std::vector<uint32_t> lutPairs;
+    if (params.mode == Mode::Composite) {
+        if (s.lutStep > 0) {
+            lutPairs.resize(kLut);
+            if (c.lut.alpha)
+                packAlphaPairs(c.lut.alpha, 1, lutPairs.data());
+            else
+                packAlphaPairs(&c.lut.e[0][3], 4, lutPairs.data());
+            c.alphaPairs = lutPairs.data();
+        } else if (c.steps.count > 0) {
+            if (mStepPairsKey != mStepKey) {  // the step tables changed: pack them again
+                mStepPairs.resize(size_t(c.steps.count) * kLut);
+                mPool->parallelFor(size_t(c.steps.count), [&](size_t b) {
+                    packAlphaPairs(c.steps.alphas + b * kLut, 1, &mStepPairs[b * kLut]);
+                });
+                mStepPairsKey = mStepKey;
+            }
+            c.alphaPairs = mStepPairs.data();
+        }
+    }
 
     const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
     std::atomic<uint64_t> total{0};

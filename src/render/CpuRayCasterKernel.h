@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,10 @@ struct RayContext {
     StepTables steps;
     /// lut's colours packed for the SIMD packet loop (packRgb; nullptr: read lut.e, 6 gathers).
     const uint32_t* rgb = nullptr;
+    /// The composite's alpha tables (the corrected LUT's where s.lutStep > 0, else the step
+    /// tables, in their order) as pairs of neighbouring entries in fp16 (packAlphaPairs), so the
+    /// SIMD loop reads both entries a sample lerps between with one gather.
+    const uint32_t* alphaPairs = nullptr;
 };
 
 /// Colour bits of packRgb: red and green 11, blue 10 (steps of 1/2047 and 1/1023: the colour
@@ -148,6 +153,36 @@ inline std::vector<uint32_t> packRgb(const std::array<float, 4>* lut) {
         out[size_t(i)] = w;
     }
     return out;
+}
+
+/// f (finite, >= 0) as an IEEE fp16, rounded to nearest even (alphas: relative error 2^-11).
+inline uint16_t halfOf(float f) {
+    uint32_t x;
+    std::memcpy(&x, &f, 4);
+    const int e = int((x >> 23) & 0xff) - 127 + 15;
+    uint32_t m = x & 0x7fffff;
+    if (e >= 31) return 0x7c00;
+    if (e <= 0) {  // a subnormal fp16 (or zero)
+        if (e < -10) return 0;
+        m |= 0x800000;
+        const int shift = 14 - e;
+        uint32_t h = m >> shift;
+        const uint32_t rem = m & ((1u << shift) - 1), half = 1u << (shift - 1);
+        if (rem > half || (rem == half && (h & 1))) ++h;
+        return uint16_t(h);
+    }
+    uint32_t h = (uint32_t(e) << 10) | (m >> 13);
+    const uint32_t rem = m & 0x1fff;
+    if (rem > 0x1000 || (rem == 0x1000 && (h & 1))) ++h;  // a carry moves into the exponent
+    return uint16_t(h);
+}
+
+/// One kLut-entry alpha table (entry i at a[i * stride]) as kLut words: entry i in the low 16
+/// bits, entry i + 1 (the last entry again at the end) in the high 16, both fp16.
+inline void packAlphaPairs(const float* a, int stride, uint32_t* out) {
+    for (int i = 0; i < kLut; ++i)
+        out[i] = uint32_t(halfOf(a[i * stride])) |
+                 uint32_t(halfOf(a[std::min(i + 1, kLut - 1) * stride])) << 16;
 }
 
 inline glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {

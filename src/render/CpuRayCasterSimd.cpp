@@ -24,6 +24,11 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#ifndef HWY_INLINE_LAMBDA
+// The block loop's step lambdas, inlined where they are called (the state stays in registers).
+#define HWY_INLINE_LAMBDA __attribute__((always_inline))
+#endif
+
 HWY_BEFORE_NAMESPACE();
 namespace voxwall::render::cpu::HWY_NAMESPACE {
 
@@ -540,7 +545,7 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, i
     // the next step's front() is issued before this step's composite(), whose gathers it does
     // not wait for.
     int fronts = 0;
-    auto front = [&](Mask m, VF& v, Mask& take) {
+    auto front = [&](Mask m, VF& v, Mask& take) HWY_INLINE_LAMBDA {
         for (;;) {
             live = hn::AndNot(hn::And(m, hn::RebindMask(df, hn::Gt(k, kEnd))), live);
             const Mask act = hn::And(m, live);
@@ -597,16 +602,27 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, i
         }
     };
     // The lanes of take add sample v (a lane that ends here stops being live).
-    auto composite = [&](VF v, Mask take) {
+    auto composite = [&](VF v, Mask take) HWY_INLINE_LAMBDA {
         taken = hn::Sub(taken, hn::VecFromMask(di, hn::RebindMask(di, take)));
         if constexpr (kMode == Mode::Composite) {
             VF u = hn::MulAdd(v, vScale, vOffset);
             u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
             const VI i = hn::Min(hn::ConvertTo(di, u), lutLast);
             const VF wt = hn::Sub(u, hn::ConvertTo(df, i));
-            const VI ia = hn::Add(aOff, hn::Mul(i, aStride));
-            const VF a0 = hn::GatherIndex(df, alphaBase, ia);
-            const VF a1 = hn::GatherIndex(df, alphaBase, hn::Add(ia, aStride));
+            VF a0, a1;
+            if (c.alphaPairs) {
+                // Both entries in one gather (packAlphaPairs: fp16, low = entry i).
+                const VU w = hn::GatherIndex(du, c.alphaPairs, hn::Add(aOff, i));
+                const hn::Rebind<uint16_t, DU> du16;
+                const hn::Rebind<hwy::float16_t, DF> df16;
+                a0 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w)));
+                a1 = hn::PromoteTo(df,
+                                   hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
+            } else {
+                const VI ia = hn::Add(aOff, hn::Mul(i, aStride));
+                a0 = hn::GatherIndex(df, alphaBase, ia);
+                a1 = hn::GatherIndex(df, alphaBase, hn::Add(ia, aStride));
+            }
             const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
             if (hn::AllFalse(df, hn::Gt(al, zero))) return;
             VF red, green, blue;

@@ -23,7 +23,7 @@ struct ViewCommandCli {
     std::string tf = "gray";
     double samples = 2.0;
     std::string fallbackBudget;
-    double minFps = 10, refineMs = 250, settleMs = 150, cacheMb = 256;
+    double minFps = 20, refineMs = 250, settleMs = 150, cacheMb = 256;
     bool noPrefetch = false, windowed = false, noHud = false, levels = false;
     int windowWidth = 1280, frames = 0;
     std::string script, screenshot, log;

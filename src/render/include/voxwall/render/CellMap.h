@@ -6,8 +6,8 @@
 // good for a GPU shader that must keep its loop short, coarse for a CPU loop that pays for every
 // sample. A CellMap holds, per block of kEdge^3 voxels of the level volume, the minimum and
 // maximum of the voxels a trilinear sample in the block can read: the block and one voxel more
-// along +x, +y and +z. So a cell is empty for a transfer function exactly when no sample that
-// falls in it can be visible, without dilation.
+// along +x, +y and +z (uint16 bounds widened to steps of 256, so a byte each). So a cell is empty
+// for a transfer function exactly when no sample that falls in it can be visible, without dilation.
 //
 // For the settings of a frame (LUT coordinate of the raw values, mode), distances() gives per
 // cell the Chebyshev distance in cells to the nearest cell that is not empty (0: not empty;
@@ -40,11 +40,9 @@ class CellMap {
     Vec3i grid() const { return mGrid; }
     Vec3i dims() const { return mDims; }
     bool empty() const { return mLo.empty(); }
-    /// Range of cell `c` in raw sample values (for tests).
-    std::array<uint32_t, 2> range(Vec3i c) const {
-        const size_t i = index(c);
-        return {mLo[i], mHi[i]};
-    }
+    /// Range of cell `c` in raw sample values: exact for uint8 samples, widened to whole steps of
+    /// 256 for uint16 (one byte per bound keeps the map at 3 bytes per 64 voxels).
+    std::array<uint32_t, 2> range(Vec3i c) const { return range(index(c)); }
 
     /// What makes a sample visible in a frame. Composite: a raw value v is classified at LUT
     /// coordinate u = v * scale + offset (GL reads the LUT linearly, so the entries on both
@@ -62,8 +60,12 @@ class CellMap {
 
   private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
+    std::array<uint32_t, 2> range(size_t i) const {
+        return {uint32_t(mLo[i]) << mShift, (uint32_t(mHi[i]) << mShift) | ((1u << mShift) - 1)};
+    }
     Vec3i mDims{}, mGrid{};
-    std::vector<uint16_t> mLo, mHi;
+    int mShift = 0;                 ///< bits dropped from each bound (8 for uint16 samples)
+    std::vector<uint8_t> mLo, mHi;  ///< per cell, bounds >> mShift
     std::vector<uint8_t> mDist;
     Key mKey;
     bool mHaveKey = false;

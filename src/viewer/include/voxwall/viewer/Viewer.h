@@ -44,7 +44,7 @@ struct ViewerOptions {
     node::ChannelView channels;
     std::vector<node::ChannelWindow> channelWindows;
     uint64_t fallbackBudget = uint64_t{1} << 24;  ///< voxels; then coarser until minFps holds
-    double minFps = 10;     ///< fallback frames of the whole wall at least this fast
+    double minFps = 20;     ///< fallback frames of the whole wall at least this fast
     double refineMs = 250;  ///< time between refinement steps
     double settleMs = 150;  ///< after a wheel notch: still for this long = released
     uint64_t cacheBytes = uint64_t{256} << 20;  ///< BrickCache limit; 0: no cache
