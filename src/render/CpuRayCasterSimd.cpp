@@ -100,22 +100,99 @@ struct SimdVolume {
     /// the volume's last row (y0 + 1, z0 + 1), where 4 bytes of uint8 data can pass the end; the
     /// other rows have a row after them.
     template <bool kLastRow>
-    HWY_INLINE void pair(VI off, VF& lo, VF& hi) const {
-        const DF df;
-        const DI di;
+    HWY_INLINE VU word(VI off) const {
         const DU du;
-        VU w;
         if constexpr (sizeof(T) == 1 && kLastRow) {
             // A 4-byte read at the last voxels would pass the end: read earlier and shift.
             const VI safe = hn::Min(off, maxOffset);
-            w = hn::GatherOffset(du, base, safe);
-            w = w >> hn::BitCast(du, hn::ShiftLeft<3>(hn::Sub(off, safe)));
+            const VU w = hn::GatherOffset(du, base, safe);
+            return w >> hn::BitCast(du, hn::ShiftLeft<3>(hn::Sub(off, safe)));
         } else {
-            w = hn::GatherOffset(du, base, off);  // x0 <= nx - 2: both samples are in the data
+            return hn::GatherOffset(du, base, off);  // x0 <= nx - 2: both are in the data
         }
+    }
+    /// The two samples of a word: at x0 and x0 + 1.
+    HWY_INLINE void unpack(VU w, VF& lo, VF& hi) const {
+        const DF df;
+        const DI di;
         constexpr int kBits = 8 * int(sizeof(T));
         lo = hn::ConvertTo(df, hn::BitCast(di, hn::And(w, mask)));
         hi = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kBits>(w), mask)));
+    }
+    template <bool kLastRow>
+    HWY_INLINE void pair(VI off, VF& lo, VF& hi) const {
+        unpack(word<kLastRow>(off), lo, hi);
+    }
+
+    /// The words a lane read last (rows y0, y0 + 1 of planes z0 and z0 + 1 at x0) and where:
+    /// along a ray that crosses planes of constant z, the next sample often reads the same
+    /// words, or the upper plane's as its lower one (z0 + 1) or the other way round (z0 - 1).
+    struct Rows {
+        VI x0, y0, z0;          ///< -1: nothing held
+        VU lo0, lo1, up0, up1;  ///< (y0, z0), (y0 + 1, z0), (y0, z0 + 1), (y0 + 1, z0 + 1)
+    };
+    HWY_INLINE void forget(Rows& r) const {
+        r.x0 = r.y0 = r.z0 = hn::Set(DI(), -1);
+        r.lo0 = r.lo1 = r.up0 = r.up1 = hn::Zero(DU());
+    }
+
+    /// linearClamped() for the lanes of `act`, gathering a plane's rows only where some lane of
+    /// act does not hold them in `rows` (which then holds this sample's words).
+    template <class M>
+    HWY_INLINE VF linearHeld(VF x, VF y, VF z, M act, Rows& rows) const {
+        const DF df;
+        const DI di;
+        const VI x0 = hn::Min(hn::ConvertTo(di, x), lastX);
+        const VI y0 = hn::Min(hn::ConvertTo(di, y), lastY);
+        const VI z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
+        const VF fx = hn::Sub(x, hn::ConvertTo(df, x0));
+        const VF fy = hn::Sub(y, hn::ConvertTo(df, y0));
+        const VF fz = hn::Sub(z, hn::ConvertTo(df, z0));
+        const auto actI = hn::RebindMask(di, act);
+        const auto sameXY = hn::And(hn::Eq(x0, rows.x0), hn::Eq(y0, rows.y0));
+        const VI dz = hn::Sub(z0, rows.z0);
+        const auto same = hn::And(sameXY, hn::Eq(dz, hn::Zero(di)));
+        const auto upOne = hn::And(sameXY, hn::Eq(dz, hn::Set(di, 1)));     // lower = old upper
+        const auto downOne = hn::And(sameXY, hn::Eq(dz, hn::Set(di, -1)));  // upper = old lower
+        const auto upI = hn::RebindMask(DU(), upOne), downI = hn::RebindMask(DU(), downOne);
+        VU lo0 = hn::IfThenElse(upI, rows.up0, rows.lo0),
+           lo1 = hn::IfThenElse(upI, rows.up1, rows.lo1);
+        VU up0 = hn::IfThenElse(downI, rows.lo0, rows.up0),
+           up1 = hn::IfThenElse(downI, rows.lo1, rows.up1);
+        auto loHeld = hn::Or(same, upOne), upHeld = hn::Or(same, downOne);
+        const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
+        if (!hn::AllFalse(di, hn::AndNot(loHeld, actI))) {
+            lo0 = word<false>(off);
+            lo1 = word<false>(hn::Add(off, sy));
+            loHeld = hn::Eq(x0, x0);
+        }
+        if (!hn::AllFalse(di, hn::AndNot(upHeld, actI))) {
+            const VI offUp = hn::Add(off, sz);
+            up0 = word<false>(offUp);
+            up1 = word<true>(hn::Add(offUp, sy));
+            upHeld = hn::Eq(x0, x0);
+        }
+        const auto held = hn::And(loHeld, upHeld);
+        const VI none = hn::Set(di, -1);
+        rows = {hn::IfThenElse(held, x0, none),
+                hn::IfThenElse(held, y0, none),
+                hn::IfThenElse(held, z0, none),
+                lo0,
+                lo1,
+                up0,
+                up1};
+        VF a, b;
+        unpack(lo0, a, b);
+        const VF c00 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        unpack(lo1, a, b);
+        const VF c10 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        unpack(up0, a, b);
+        const VF c01 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        unpack(up1, a, b);
+        const VF c11 = hn::MulAdd(fx, hn::Sub(b, a), a);
+        const VF c0 = hn::MulAdd(fy, hn::Sub(c10, c00), c00);
+        const VF c1 = hn::MulAdd(fy, hn::Sub(c11, c01), c01);
+        return hn::MulAdd(fz, hn::Sub(c1, c0), c0);
     }
 
     /// Asks the cache for the voxels around lanes 0 and N - 1 of (x, y, z), where a packet of
@@ -478,6 +555,8 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, i
     Mask live = hn::FirstN(df, 0);
     // Hands the lanes whose rays ended to the next rays of the queue (writing the ended rays
     // out); every lane is in the arrays between the stores and the loads.
+    typename SimdVolume<T>::Rows rows;  // the voxel rows the lanes read last (linearHeld)
+    sv.forget(rows);
     auto refill = [&](bool first) {
         if (!first) {
             hn::Store(k, di, lk);
@@ -538,6 +617,7 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, i
         accA = hn::Load(df, lacc[3]);
         tLeave = hn::Load(df, lLeave);
         live = hn::RebindMask(df, hn::Ne(hn::Load(di, lLive), hn::Zero(di)));
+        sv.forget(rows);  // the lanes may hold other rays now
     };
     // One step of the lanes in m: each live lane of m leaps over empty cells to its next sample
     // and reads it into v (take: the lanes of m that did), and k moves past it; a lane of m
@@ -592,7 +672,7 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, i
                     }
                 }
             }
-            v = sv.linearClamped(x, y, z);
+            v = sv.linearHeld(x, y, z, take, rows);
             if (fronts++ % 2 == 0) {
                 const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), dt, t);
                 sv.prefetch(hn::MulAdd(ta, dX, oX), hn::MulAdd(ta, dY, oY), hn::MulAdd(ta, dZ, oZ));
