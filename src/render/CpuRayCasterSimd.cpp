@@ -2,18 +2,20 @@
 // lanes of the widest target the CPU has, chosen at run time through HWY_DYNAMIC_DISPATCH),
 // straight from the uint8/uint16 level data:
 //
-// - marchPacket (composite, MIP): packets of N neighbouring rays, one lane per ray; each turn
+// - marchBlock (composite, MIP): the rays of a 16 x 16 pixel block, one lane per ray; each turn
 //   every live lane takes its own ray's next scalar step (castRay, CpuRayCasterKernel.h: a sample
-//   on its next plane or a skip past an empty cell), so a gather reads neighbouring rays' voxels,
-//   which share cache lines, and the composite is the scalar loop's, lane by lane. Voxels are
-//   prefetched a few steps ahead (rays along z go from slice to slice, beyond the hardware
-//   prefetcher's reach).
+//   on its next plane or a leap over empty cells, CellMap.h), and the composite is the scalar
+//   loop's, lane by lane. A lane whose ray ends takes the block's next ray. Software-pipelined:
+//   a step's positions and voxel gathers are issued before the previous step's LUT lookups and
+//   composite. Voxels are prefetched a few steps ahead (rays along z go from slice to slice,
+//   beyond the hardware prefetcher's reach).
 // - marchRay (iso; rays that need a pow() per sample): one ray at a time, N consecutive samples
 //   of it together; the composite over them is a transmittance prefix product across lanes.
 //
 // Reads: one 32-bit gather at voxel (x0, y, z) holds both x0 and x0 + 1 (x0 is kept <= nx - 2, the
-// fraction then 1 at the last voxel), so a trilinear sample is 4 gathers, not 8. uint8 reads
-// near the end of the data are shifted back so no gather passes the last byte.
+// fraction then 1 at the last voxel), so a trilinear sample is 4 gathers, not 8, and fewer where
+// a lane still holds a plane's rows from its last sample (linearHeld). uint8 reads near the end
+// of the data are shifted back so no gather passes the last byte.
 #include <type_traits>
 
 #include "CpuRayCasterKernel.h"
@@ -23,6 +25,8 @@
 #include <hwy/cache_control.h>
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
+// After highway.h (per-target: clang-format must not sort it above foreach_target.h).
+#include <hwy/contrib/math/math-inl.h>  // NOLINT
 
 #ifndef HWY_INLINE_LAMBDA
 // The block loop's step lambdas, inlined where they are called (the state stays in registers).
@@ -466,7 +470,7 @@ constexpr int kPrefetchSteps = 8;
 /// out[i] (acc, taken; active false) for every ray; alone[i]: ray i needs pow() per sample (no
 /// step table) and is left to the caller.
 template <class T, Mode kMode>
-void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, int count,
+void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, int bw, int bh,
                 RayState* out, bool* alone) {
     const DF df;
     const DI di;
@@ -474,51 +478,139 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, const Ray* rays, i
     constexpr size_t kMax = hn::MaxLanes(DF());
     constexpr int kRays = kBlock * kBlock;
     const int n = int(hn::Lanes(df));
+    const int count = bw * bh;
     const bool fromLut = c.s.lutStep > 0;  // the LUT itself is corrected (orthographic)
     const float* alphaBase =
         fromLut ? (c.lut.alpha ? c.lut.alpha : reinterpret_cast<const float*>(c.lut.e) + 3)
                 : c.steps.alphas;
     const int alphaStride = fromLut && !c.lut.alpha ? 4 : 1;
 
-    // Each ray's set-up (startRay's) in the lanes' layout; the rays to march in a queue.
+    // Each ray's set-up (makeRay's and startRay's, in float, N pixels of a row at a time) in
+    // the lanes' layout; the rays to march in a queue.
     enum { kOX, kOY, kOZ, kDX, kDY, kDZ, kT0, kDt, kIX, kIY, kIZ, kIDt, kF };
-    HWY_ALIGN float rf[kF][kRays];
-    int32_t rk[kRays], rkEnd[kRays], rAlpha[kRays];
+    HWY_ALIGN float rf[kF][kRays + kMax];
+    HWY_ALIGN int32_t rk[kRays + kMax], rkEnd[kRays + kMax], rAlpha[kRays + kMax];
+    HWY_ALIGN int32_t rState[kRays + kMax];  // 0: no samples, 1: march, 2: alone
     int32_t queue[kRays];
     int queued = 0;
+    {
+        const glm::dmat4& m = c.s.clipToObject;
+        auto setF = [&](double v) { return hn::Set(df, float(v)); };
+        const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+        const VF tiny = hn::Set(df, 1e-9f);
+        const VF c0 = hn::Set(df, c.c0), dc = hn::Set(df, c.dc), invDc = hn::Set(df, 1.0f / c.dc);
+        const VF pnX = hn::Set(df, c.planeNormal.x), pnY = hn::Set(df, c.planeNormal.y),
+                 pnZ = hn::Set(df, c.planeNormal.z);
+        const VF binScale = hn::Set(df, float(1.0 / std::log1p(kStepRatio)));
+        const VI last = hn::Set(di, 65535), binLo = hn::Set(di, c.steps.binLo),
+                 bins = hn::Set(di, c.steps.count);
+        for (int row = 0; row < bh; ++row) {
+            const int py = by + row;
+            const double ndcY = (py + 0.5) / c.s.height * 2.0 - 1.0;
+            VF base[4], m0[4], m2[4];
+            for (int k = 0; k < 4; ++k) {
+                base[k] = setF(m[1][k] * ndcY + m[3][k]);
+                m0[k] = setF(m[0][k]);
+                m2[k] = setF(m[2][k]);
+            }
+            for (int x0 = 0; x0 < bw; x0 += n) {
+                const VI px = hn::Add(hn::Set(di, bx + x0), hn::Iota(di, 0));
+                const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(df, px), hn::Set(df, 0.5f)),
+                                                hn::Set(df, float(2.0 / c.s.width))),
+                                        one);
+                VF a[4], b[4];
+                for (int k = 0; k < 4; ++k) {
+                    const VF xy = hn::MulAdd(m0[k], ndcX, base[k]);
+                    a[k] = hn::Sub(xy, m2[k]);
+                    b[k] = hn::Add(xy, m2[k]);
+                }
+                const VF wa = hn::Div(one, a[3]), wb = hn::Div(one, b[3]);
+                VF o[3], d[3], tIn = zero, tOut = one;
+                for (int k = 0; k < 3; ++k) {
+                    o[k] = hn::Mul(a[k], wa);
+                    d[k] = hn::Sub(hn::Mul(b[k], wb), o[k]);
+                    d[k] = hn::IfThenElse(hn::Lt(hn::Abs(d[k]), tiny), tiny, d[k]);
+                    const VF inv = hn::Div(one, d[k]);
+                    const VF t0 = hn::Mul(hn::Sub(hn::Set(df, c.boxMin[k]), o[k]), inv);
+                    const VF t1 = hn::Mul(hn::Sub(hn::Set(df, c.boxMax[k]), o[k]), inv);
+                    tIn = hn::Max(tIn, hn::Min(t0, t1));
+                    tOut = hn::Min(tOut, hn::Max(t0, t1));
+                }
+                VF j = zero;
+                if (c.s.jitter) {  // rayJitter (Sampling.h), N pixels at once
+                    VU h = hn::BitCast(du, hn::Add(px, hn::Set(di, c.s.jitterOrigin.x)));
+                    h = hn::Or(h, hn::Set(du, uint32_t(py + c.s.jitterOrigin.y) << 16));
+                    h = hn::Xor(h, hn::Set(du, 0x9e3779b9u));
+                    h = hn::Xor(h, hn::ShiftRight<16>(h));
+                    h = hn::Mul(h, hn::Set(du, 0x7feb352du));
+                    h = hn::Xor(h, hn::ShiftRight<15>(h));
+                    h = hn::Mul(h, hn::Set(du, 0x846ca68bu));
+                    h = hn::Xor(h, hn::ShiftRight<16>(h));
+                    j = hn::Mul(hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<8>(h))),
+                                hn::Set(df, 1.0f / 16777216.0f));
+                }
+                const VF so = hn::MulAdd(pnZ, o[2], hn::MulAdd(pnY, o[1], hn::Mul(pnX, o[0])));
+                const VF sd = hn::MulAdd(pnZ, d[2], hn::MulAdd(pnY, d[1], hn::Mul(pnX, d[0])));
+                const VF kIn =
+                    hn::Ceil(hn::Sub(hn::Mul(hn::Sub(hn::MulAdd(tIn, sd, so), c0), invDc), j));
+                const VF kOut =
+                    hn::Floor(hn::Sub(hn::Mul(hn::Sub(hn::MulAdd(tOut, sd, so), c0), invDc), j));
+                // Rays that miss the box, or have no plane inside it, take no sample.
+                auto marches = hn::And(hn::Lt(tIn, tOut), hn::Le(kIn, kOut));
+                const VI k = hn::ConvertTo(di, hn::IfThenElseZero(marches, kIn));
+                const VI kEnd =
+                    hn::Min(hn::ConvertTo(di, hn::IfThenElseZero(marches, kOut)), hn::Add(k, last));
+                VI alphaOff = hn::Zero(di);
+                auto lone = hn::FirstN(df, 0);
+                if (kMode == Mode::Composite && !fromLut) {
+                    // StepTables::find: the table for this ray's step between planes.
+                    VF len2 = zero;
+                    for (int ax = 0; ax < 3; ++ax) {
+                        const VF w = hn::Mul(d[ax], hn::Set(df, c.worldScale[ax]));
+                        len2 = hn::MulAdd(w, w, len2);
+                    }
+                    const VF len = hn::Div(hn::Mul(dc, hn::Sqrt(len2)), sd);
+                    const VI bin =
+                        hn::Sub(hn::NearestInt(hn::Mul(
+                                    hn::Log(df, hn::Max(len, hn::Set(df, 1e-30f))), binScale)),
+                                binLo);
+                    const auto found = hn::RebindMask(
+                        df, hn::And(hn::And(hn::Gt(bin, hn::Set(di, -1)), hn::Lt(bin, bins)),
+                                    hn::RebindMask(di, hn::Gt(len, zero))));
+                    lone = hn::AndNot(found, hn::Lt(tIn, tOut));
+                    marches = hn::And(marches, found);
+                    alphaOff = hn::Mul(bin, hn::Set(di, kLut));
+                }
+                const int i = row * bw + x0;  // rows of bw < N rays: unaligned stores
+                for (int ax = 0; ax < 3; ++ax) {
+                    const VF texA = hn::Set(df, c.texA[ax]);
+                    const VF texO = hn::MulAdd(o[ax], texA, hn::Set(df, c.texB[ax]));
+                    const VF texD = hn::Mul(d[ax], texA);
+                    hn::StoreU(texO, df, &rf[kOX + ax][i]);
+                    hn::StoreU(texD, df, &rf[kDX + ax][i]);
+                    hn::StoreU(hn::Div(one, texD), df, &rf[kIX + ax][i]);
+                }
+                // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
+                hn::StoreU(hn::Div(hn::Sub(hn::MulAdd(j, dc, c0), so), sd), df, &rf[kT0][i]);
+                hn::StoreU(hn::Div(dc, sd), df, &rf[kDt][i]);
+                hn::StoreU(hn::Mul(sd, invDc), df, &rf[kIDt][i]);
+                hn::StoreU(k, di, &rk[i]);
+                hn::StoreU(kEnd, di, &rkEnd[i]);
+                hn::StoreU(alphaOff, di, &rAlpha[i]);
+                const VI state =
+                    hn::IfThenElse(hn::RebindMask(di, lone), hn::Set(di, 2),
+                                   hn::IfThenElseZero(hn::RebindMask(di, marches), hn::Set(di, 1)));
+                hn::StoreU(state, di, &rState[i]);
+            }
+        }
+    }
     for (int i = 0; i < count; ++i) {
-        const Ray& r = rays[i];
-        alone[i] = false;
+        alone[i] = rState[i] == 2;
         out[i].active = false;
         out[i].acc = glm::vec4(0.0f);
         out[i].taken = 0;
         out[i].vMax = 0;
-        if (!r.hits()) continue;
-        const float* table = nullptr;
-        if (kMode == Mode::Composite && !fromLut) {
-            table = c.steps.find(r.step(c));
-            if (!table) {
-                alone[i] = true;
-                continue;
-            }
-        }
-        const float so = glm::dot(c.planeNormal, r.o), sd = glm::dot(c.planeNormal, r.d);
-        rk[i] = int(std::ceil((so + r.tEnter * sd - c.c0) / c.dc - r.jitter));
-        rkEnd[i] =
-            std::min(int(std::floor((so + r.tExit * sd - c.c0) / c.dc - r.jitter)), rk[i] + 65535);
-        if (rkEnd[i] < rk[i]) continue;
-        rAlpha[i] = table ? int32_t(table - c.steps.alphas) : 0;
-        const glm::vec3 texO = r.o * c.texA + c.texB, texD = r.d * c.texA;
-        for (int a = 0; a < 3; ++a) {
-            rf[kOX + a][i] = texO[a];
-            rf[kDX + a][i] = texD[a];
-            rf[kIX + a][i] = 1.0f / texD[a];
-        }
-        // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
-        rf[kT0][i] = (c.c0 + r.jitter * c.dc - so) / sd;
-        rf[kDt][i] = c.dc / sd;
-        rf[kIDt][i] = sd / c.dc;
-        queue[queued++] = i;
+        if (rState[i] == 1) queue[queued++] = i;
     }
     if (queued == 0) return;
 
@@ -787,18 +879,15 @@ uint64_t drawBlockT(const RayContext& c, const T* data, size_t bytes, int nx, in
     if constexpr (kMode != Mode::Iso) {
         // Lanes of N rays (marchBlock); rays without a step table (pow() per sample) go to the
         // loop along each ray below.
-        Ray all[kBlock * kBlock];
         bool alone[kBlock * kBlock];
-        for (int i = 0; i < count; ++i) {
-            const int px = bx + i % bw, py = by + i / bw;
-            all[i] = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
-            if (c.s.jitter)
-                all[i].jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
-        }
-        marchBlock<T, kMode>(c, sv, all, count, rays, alone);
+        marchBlock<T, kMode>(c, sv, bx, by, bw, y1 - by, rays, alone);
         for (int i = 0; i < count; ++i)
             if (alone[i]) {
-                startRay<kMode>(c, all[i], rays[i]);
+                const int px = bx + i % bw, py = by + i / bw;
+                Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
+                if (c.s.jitter)
+                    ray.jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
+                startRay<kMode>(c, ray, rays[i]);
                 active[live++] = i;
             }
     } else {
