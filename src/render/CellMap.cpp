@@ -24,49 +24,64 @@ void foldRow(const T* __restrict p, T* __restrict lo, T* __restrict hi, int n) {
 }  // namespace
 
 CellMap::CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool)
-    : mDims(dims), mGrid(ceilDiv(dims, kEdge)) {
+    : mDims(dims), mGrid(ceilDiv(dims, kEdge)), mType(type), mSamples(samples), mPool(&pool) {
     VOXWALL_CHECK(dims.x > 0 && dims.y > 0 && dims.z > 0);
     VOXWALL_CHECK(samples.size() == size_t(dims.product()) * sampleBytes(type));
-    const size_t cells = size_t(mGrid.product());
-    mShift = type == SampleType::UInt8 ? 0 : 8;
-    mLo.assign(cells, 0);
-    mHi.assign(cells, 0);
-    const int nx = int(dims.x), ny = int(dims.y), nz = int(dims.z);
+}
+
+template <class T, class Cell>
+void CellMap::scan(const T* data, size_t cz, const Cell& cell) const {
+    const int nx = int(mDims.x), ny = int(mDims.y), nz = int(mDims.z);
     const int gx = int(mGrid.x), gy = int(mGrid.y);
     // Per row of cells (cy, cz): the minimum and maximum over the rows of voxels it reads
     // (y and z in [c * E, c * E + E], clamped), element by element (vectorised), then along x.
-    auto slab = [&]<class T>(const T* data, size_t cz) {
-        std::vector<T> lo(static_cast<size_t>(nx)), hi(static_cast<size_t>(nx));
-        const int z0 = int(cz) * kEdge, z1 = std::min(z0 + kEdge, nz - 1);
-        for (int cy = 0; cy < gy; ++cy) {
-            const int y0 = cy * kEdge, y1 = std::min(y0 + kEdge, ny - 1);
-            const T* first = data + (size_t(z0) * size_t(ny) + size_t(y0)) * size_t(nx);
-            std::copy(first, first + nx, lo.begin());
-            std::copy(first, first + nx, hi.begin());
-            for (int z = z0; z <= z1; ++z)
-                for (int y = y0; y <= y1; ++y)
-                    foldRow(data + (size_t(z) * size_t(ny) + size_t(y)) * size_t(nx), lo.data(),
-                            hi.data(), nx);
-            const size_t row = (cz * size_t(gy) + size_t(cy)) * size_t(gx);
-            for (int cx = 0; cx < gx; ++cx) {
-                const int x0 = cx * kEdge, x1 = std::min(x0 + kEdge, nx - 1);
-                T l = lo[size_t(x0)], h = hi[size_t(x0)];
-                for (int x = x0 + 1; x <= x1; ++x) {
-                    l = std::min(l, lo[size_t(x)]);
-                    h = std::max(h, hi[size_t(x)]);
-                }
-                // One byte each: uint16 ranges widened to whole steps of 256 (never narrower).
-                mLo[row + size_t(cx)] = uint8_t(l >> mShift);
-                mHi[row + size_t(cx)] = uint8_t(h >> mShift);
+    std::vector<T> lo(static_cast<size_t>(nx)), hi(static_cast<size_t>(nx));
+    const int z0 = int(cz) * kEdge, z1 = std::min(z0 + kEdge, nz - 1);
+    for (int cy = 0; cy < gy; ++cy) {
+        const int y0 = cy * kEdge, y1 = std::min(y0 + kEdge, ny - 1);
+        const T* first = data + (size_t(z0) * size_t(ny) + size_t(y0)) * size_t(nx);
+        std::copy(first, first + nx, lo.begin());
+        std::copy(first, first + nx, hi.begin());
+        for (int z = z0; z <= z1; ++z)
+            for (int y = y0; y <= y1; ++y)
+                foldRow(data + (size_t(z) * size_t(ny) + size_t(y)) * size_t(nx), lo.data(),
+                        hi.data(), nx);
+        const size_t row = (cz * size_t(gy) + size_t(cy)) * size_t(gx);
+        for (int cx = 0; cx < gx; ++cx) {
+            const int x0 = cx * kEdge, x1 = std::min(x0 + kEdge, nx - 1);
+            T l = lo[size_t(x0)], h = hi[size_t(x0)];
+            for (int x = x0 + 1; x <= x1; ++x) {
+                l = std::min(l, lo[size_t(x)]);
+                h = std::max(h, hi[size_t(x)]);
             }
+            cell(row + size_t(cx), uint32_t(l), uint32_t(h));
         }
-    };
-    pool.parallelFor(size_t(mGrid.z), [&](size_t cz) {
-        if (type == SampleType::UInt8)
-            slab(reinterpret_cast<const uint8_t*>(samples.data()), cz);
+    }
+}
+
+template <class Cell>
+void CellMap::scanAll(const Cell& cell) const {
+    mPool->parallelFor(size_t(mGrid.z), [&](size_t cz) {
+        if (mType == SampleType::UInt8)
+            scan(reinterpret_cast<const uint8_t*>(mSamples.data()), cz, cell);
         else
-            slab(reinterpret_cast<const uint16_t*>(samples.data()), cz);
+            scan(reinterpret_cast<const uint16_t*>(mSamples.data()), cz, cell);
     });
+}
+
+std::array<uint32_t, 2> CellMap::range(Vec3i c) const {
+    VOXWALL_CHECK(c.x >= 0 && c.y >= 0 && c.z >= 0 && c.x < mGrid.x && c.y < mGrid.y &&
+                  c.z < mGrid.z);
+    std::array<uint32_t, 2> r{UINT32_MAX, 0};
+    const size_t want = index(c);
+    auto cell = [&](size_t i, uint32_t lo, uint32_t hi) {
+        if (i == want) r = {lo, hi};
+    };
+    if (mType == SampleType::UInt8)
+        scan(reinterpret_cast<const uint8_t*>(mSamples.data()), size_t(c.z), cell);
+    else
+        scan(reinterpret_cast<const uint16_t*>(mSamples.data()), size_t(c.z), cell);
+    return r;
 }
 
 namespace {
@@ -132,13 +147,15 @@ const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
         std::array<int, kN + 1> prefix{};
         for (int i = 0; i < kN; ++i)
             prefix[size_t(i) + 1] = prefix[size_t(i)] + (tf.lut()[size_t(i)][3] > 0);
-        for (size_t i = 0; i < cells; ++i) {
+        // The ranges are made again from the samples (a pass over them, on every core) rather
+        // than kept: the map stays at one byte per cell.
+        scanAll([&](size_t i, uint32_t lo, uint32_t hi) {
             bool vis;
             if (key.mode == Mode::Iso) {
-                vis = float(range(i)[1]) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
+                vis = float(hi) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
             } else {
-                float u0 = float(range(i)[0]) * key.scale + key.offset;
-                float u1 = float(range(i)[1]) * key.scale + key.offset;
+                float u0 = float(lo) * key.scale + key.offset;
+                float u1 = float(hi) * key.scale + key.offset;
                 if (u1 < u0) std::swap(u0, u1);
                 u0 = std::clamp(u0, 0.0f, 1.0f) * float(kN - 1);
                 u1 = std::clamp(u1, 0.0f, 1.0f) * float(kN - 1);
@@ -147,7 +164,7 @@ const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
                 vis = prefix[size_t(i1) + 1] - prefix[size_t(i0)] > 0;
             }
             mDist[i] = vis ? 0xff : 0x7f;
-        }
+        });
     } else {
         std::fill(mDist.begin(), mDist.begin() + ptrdiff_t(cells), uint8_t{0xff});
     }

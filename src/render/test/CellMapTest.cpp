@@ -55,13 +55,8 @@ TEST(CellMap, RangesCoverTheVoxelsASampleInTheCellReads) {
                                 hi = std::max(hi, w);
                             }
                     const auto r = map.range({cx, cy, cz});
-                    if (type == SampleType::UInt8) {
-                        ASSERT_EQ(r[0], lo) << cx << " " << cy << " " << cz;
-                        ASSERT_EQ(r[1], hi) << cx << " " << cy << " " << cz;
-                    } else {  // widened to whole steps of 256, never narrower
-                        ASSERT_EQ(r[0], lo & ~0xffu) << cx << " " << cy << " " << cz;
-                        ASSERT_EQ(r[1], hi | 0xffu) << cx << " " << cy << " " << cz;
-                    }
+                    ASSERT_EQ(r[0], lo) << cx << " " << cy << " " << cz;
+                    ASSERT_EQ(r[1], hi) << cx << " " << cy << " " << cz;
                 }
     }
 }

@@ -4,15 +4,18 @@
 // The store's map (EmptySpaceMap) has a cell per brick (40-48 voxels on a side for the MRI head)
 // and is dilated by a whole cell, because a trilinear sample near a face reads the next cell:
 // good for a GPU shader that must keep its loop short, coarse for a CPU loop that pays for every
-// sample. A CellMap holds, per block of kEdge^3 voxels of the level volume, the minimum and
+// sample. A CellMap looks, per block of kEdge^3 voxels of the level volume, at the minimum and
 // maximum of the voxels a trilinear sample in the block can read: the block and one voxel more
-// along +x, +y and +z (uint16 bounds widened to steps of 256, so a byte each). So a cell is empty
-// for a transfer function exactly when no sample that falls in it can be visible, without dilation.
+// along +x, +y and +z. So a cell is empty for a transfer function exactly when no sample that
+// falls in it can be visible, without dilation.
 //
-// For the settings of a frame (LUT coordinate of the raw values, mode), distances() gives per
-// cell the Chebyshev distance in cells to the nearest cell that is not empty (0: not empty;
-// capped at 255), cached while the settings hold: a ray in a cell at distance D leaps the whole
-// cube of cells within D - 1 of it in one step.
+// For the settings of a frame (LUT coordinate of the raw values, mode), distances() gives one
+// byte per cell, cached while the settings hold: for an empty cell its chessboard distance D in
+// cells to the nearest visible one, for a visible cell 0x80 | its distance R to the nearest empty
+// one (both 1..127). A ray in an empty cell leaps the whole cube of cells within D - 1 of it; a
+// ray in a visible cell looks at the map again only when it leaves the cube within R - 1. The
+// ranges are not kept: distances() scans the samples again when the settings change (a pass over
+// them on every core), so the map is one byte per 64 voxels.
 #pragma once
 
 #include <array>
@@ -34,15 +37,15 @@ class CellMap {
     static constexpr int kEdge = 4;  ///< voxels per cell edge
 
     CellMap() = default;
-    /// The ranges of `samples` (x fastest, dims voxels of `type`, one channel), on `pool`.
+    /// The cells of `samples` (x fastest, dims voxels of `type`, one channel), which must outlive
+    /// the map (its owner holds both); distances() scans them on `pool`.
     CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool);
 
     Vec3i grid() const { return mGrid; }
     Vec3i dims() const { return mDims; }
-    bool empty() const { return mLo.empty(); }
-    /// Range of cell `c` in raw sample values: exact for uint8 samples, widened to whole steps of
-    /// 256 for uint16 (one byte per bound keeps the map at 3 bytes per 64 voxels).
-    std::array<uint32_t, 2> range(Vec3i c) const { return range(index(c)); }
+    bool empty() const { return mPool == nullptr; }
+    /// Range of cell `c` in raw sample values, as distances() sees it (scans the cell's slab).
+    std::array<uint32_t, 2> range(Vec3i c) const;
 
     /// What makes a sample visible in a frame. Composite: a raw value v is classified at LUT
     /// coordinate u = v * scale + offset (GL reads the LUT linearly, so the entries on both
@@ -60,12 +63,15 @@ class CellMap {
 
   private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
-    std::array<uint32_t, 2> range(size_t i) const {
-        return {uint32_t(mLo[i]) << mShift, (uint32_t(mHi[i]) << mShift) | ((1u << mShift) - 1)};
-    }
+    /// cell(i, lo, hi) for each cell of slab cz.
+    template <class T, class Cell>
+    void scan(const T* data, size_t cz, const Cell& cell) const;
+    template <class Cell>
+    void scanAll(const Cell& cell) const;
     Vec3i mDims{}, mGrid{};
-    int mShift = 0;                 ///< bits dropped from each bound (8 for uint16 samples)
-    std::vector<uint8_t> mLo, mHi;  ///< per cell, bounds >> mShift
+    SampleType mType = SampleType::UInt8;
+    std::span<const std::byte> mSamples;
+    ThreadPool* mPool = nullptr;
     std::vector<uint8_t> mDist;
     Key mKey;
     bool mHaveKey = false;
