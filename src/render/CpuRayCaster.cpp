@@ -18,9 +18,11 @@ namespace {
 using namespace cpu;
 
 /// The step tables for this view (StepTables): steps sampled over a 9 x 9 grid of rays, widened
-/// by 1% for the rays between; tables built into `storage` (reused while the key holds).
+/// by 1% for the rays between; tables built into `storage`, and as fp16 pairs (packAlphaPairs)
+/// into `pairs` (reused while the key holds; a new range builds only the bins it adds).
 StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPool& pool,
-                      std::vector<float>& storage, std::array<double, 3>& key) {
+                      std::vector<float>& storage, std::vector<uint32_t>& pairs,
+                      std::array<double, 3>& key) {
     float lo = 1e30f, hi = 0;
     for (int j = 0; j <= 8; ++j)
         for (int i = 0; i <= 8; ++i) {
@@ -47,9 +49,13 @@ StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPoo
     const bool keep = same && newLo <= heldLo && newHi >= heldHi;
     if (!(keep && newLo == heldLo && newHi == heldHi)) {
         std::vector<float> grown(size_t(newHi - newLo + 1) * kLut);
-        if (keep)
+        std::vector<uint32_t> grownPairs(grown.size());
+        if (keep) {
             std::copy(storage.begin(), storage.end(),
                       grown.begin() + size_t(heldLo - newLo) * kLut);
+            std::copy(pairs.begin(), pairs.end(),
+                      grownPairs.begin() + size_t(heldLo - newLo) * kLut);
+        }
         std::vector<float> log1ma(kLut);
         for (int i = 0; i < kLut; ++i)
             log1ma[size_t(i)] =
@@ -61,8 +67,10 @@ StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPoo
                 float(std::exp(double(bin) * std::log1p(kStepRatio)) / c.s.opacityUnit);
             float* out = &grown[b * kLut];
             for (int i = 0; i < kLut; ++i) out[i] = 1.0f - std::exp2(log1ma[size_t(i)] * units);
+            packAlphaPairs(out, 1, &grownPairs[b * kLut]);  // the SIMD loop's fp16 pairs
         });
         storage = std::move(grown);
+        pairs = std::move(grownPairs);
         key = {double(newLo), double(newHi - newLo + 1), c.s.opacityUnit};
     }
     StepTables t;
@@ -137,7 +145,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     }
 
     if (params.mode == Mode::Composite && s.lutStep <= 0)
-        c.steps = stepTables(c, mTf, *mPool, mStepAlphas, mStepKey);
+        c.steps = stepTables(c, mTf, *mPool, mStepAlphas, mStepPairs, mStepKey);
 
     // Empty-space leaping over the level's own cells (CellMap.h).
     std::optional<CellMap> own;
@@ -164,14 +172,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
                 packAlphaPairs(&c.lut.e[0][3], 4, lutPairs.data());
             c.alphaPairs = lutPairs.data();
         } else if (c.steps.count > 0) {
-            if (mStepPairsKey != mStepKey) {  // the step tables changed: pack them again
-                mStepPairs.resize(size_t(c.steps.count) * kLut);
-                mPool->parallelFor(size_t(c.steps.count), [&](size_t b) {
-                    packAlphaPairs(c.steps.alphas + b * kLut, 1, &mStepPairs[b * kLut]);
-                });
-                mStepPairsKey = mStepKey;
-            }
-            c.alphaPairs = mStepPairs.data();
+            c.alphaPairs = mStepPairs.data();  // packed with the tables (stepTables)
         }
     }
 

@@ -84,7 +84,6 @@ class CpuRayCaster {
     std::vector<float> mStepAlphas;    ///< perspective: alpha tables per step (CpuRayCaster.cpp)
     std::array<double, 3> mStepKey{};  ///< first bin, count, opacity unit of mStepAlphas
     std::vector<uint32_t> mStepPairs;  ///< mStepAlphas as fp16 pairs (the SIMD loop's)
-    std::array<double, 3> mStepPairsKey{};  ///< mStepKey when mStepPairs was packed
     uint64_t mLastSamples = 0;
     bool mSimd = true;
 };
