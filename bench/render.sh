@@ -3,8 +3,8 @@
 # 0.5 mm ch2better template, 301x370x316) and the 256^3 Shepp-Logan phantom, four renderers on
 # the same volume, image size, view, transfer function and sample distance (2 per voxel):
 #   voxwall CPU  the CPU ray caster (CpuRayCaster, Highway SIMD) through voxwall_cpu_bench, which
-#                makes the volume's CellMap (the empty-space cells the CPU backend makes at
-#                upload) once before the frames, as a render node does once per level volume
+#                keeps the volume's CellMap (the empty-space cells the CPU backend keeps per
+#                uploaded level volume) over the frames, as a render node does
 #                (`voxwall render --renderer cpu` once that flag exists: RENDERER_FLAG=1)
 #   voxwall GL   `voxwall render --renderer gl --method raycast` (llvmpipe without a GPU; the
 #                default `--renderer auto` picks the CPU renderer on llvmpipe). Both voxwall
@@ -111,7 +111,7 @@ for vol in $VOLS; do
     if [ -f "$work/cpu-$vol-$size.json" ]; then
       notes+="$vol $size CPU: $("$PY" -c "
 import json,sys; d=json.load(open(sys.argv[1])); ms=float(sys.argv[2])
-print(f\"{d['samples']/1e6:.1f} M samples, {d['samples']/(ms/1000)/d['threads']/1e6:.1f} M samples/s per core ({d['threads']} threads, {d['simd']}), resident {d['rss_after_render']/1e6:.1f} MB with {d['data_bytes']/1e6:.1f} MB of level data and a {d['image_bytes']/1e6:.1f} MB float image (the renderer's RSS, data + what rendering added, over data + image: {(d['rss_after_render']-d['rss_loaded']+d['data_bytes'])/(d['data_bytes']+d['image_bytes']):.3f}; the whole process over its baseline: {(d['rss_after_render']-d['rss_before_load'])/(d['data_bytes']+d['image_bytes']):.3f}), cell map {d['cell_map_ms']:.1f} ms once, first frame {d['first_frame_ms']:.1f} ms\")
+print(f\"{d['samples']/1e6:.1f} M samples, {d['samples']/(ms/1000)/d['threads']/1e6:.1f} M samples/s per core ({d['threads']} threads, {d['simd']}), resident {d['rss_after_render']/1e6:.1f} MB with {d['data_bytes']/1e6:.1f} MB of level data and a {d['image_bytes']/1e6:.1f} MB float image (the renderer's RSS, data + what rendering added, over data + image: {(d['rss_after_render']-d['rss_loaded']+d['data_bytes'])/(d['data_bytes']+d['image_bytes']):.3f}; the whole process over its baseline: {(d['rss_after_render']-d['rss_before_load'])/(d['data_bytes']+d['image_bytes']):.3f}), first frame {d['first_frame_ms']:.1f} ms (LUT tables, the cell map's scan and distances)\")
 " "$work/cpu-$vol-$size.json" "$mc")"$'\n'
     fi
     if [ -n "${KEEP:-}" ]; then cp "$work"/*-"$vol-$size".png "$gl/tile_0_0.png" "$KEEP/" 2>/dev/null || true; cp "$gl/tile_0_0.png" "$KEEP/gl-$vol-$size.png"; fi

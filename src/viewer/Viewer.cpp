@@ -233,24 +233,33 @@ node::NodeReport Viewer::Impl::sendFrame(node::FrameState st, double* ms) {
 }
 
 void Viewer::Impl::calibrateFallback() {
-    // Whole-wall fallback frames at the start-up view, coarser until one meets --min-fps
-    // (paper 5.2: the fallback is chosen for a minimum frame rate while moving).
+    // Whole-wall fallback frames around the start-up view, coarser until they meet --min-fps
+    // (paper 5.2: the fallback is chosen for a minimum frame rate while moving). Measured as a
+    // drag draws them: each frame a new view (a degree apart; a frame of a new view plans and
+    // sets up more than the same view drawn again), the slower of two, ending at the start-up
+    // view.
     for (;;) {
         node::FrameState st;
-        st.view = in.view;
         st.interacting = true;
         st.targetLevel = fallbackLevel();
-        double ms = 0;
-        sendFrame(st, &ms);  // warms shaders and the driver
-        sendFrame(st, &ms);
+        double ms = 0, slowest = 0;
+        for (int i = 2; i >= 0; --i) {
+            st.view = in.view;
+            st.view.rotateDeg.y += i;
+            sendFrame(st, &ms);
+            if (i < 2) slowest = std::max(slowest, ms);  // the first warms shaders and driver
+        }
+        ms = slowest;
         const int level = fallbackLevel();
-        const bool ok = ms <= 1000.0 / o.minFps;
+        // 10% left for what a drag adds on top (on 2 cores: the nodes' loader working beside
+        // the renderer; measured: drag frames 5-15% over these).
+        const bool ok = ms <= 0.9 * 1000.0 / o.minFps;
         const bool last = level >= manifest.levels;
         log.write(
             "fallback",
             {{"level", level}, {"frameMs", ms}, {"minFps", o.minFps}, {"accepted", ok || last}});
         spdlog::info("fallback texture: level {}; a wall frame takes {:.1f} ms{}", level, ms,
-                     ok ? "" : fmt::format(" (over 1/{} s)", o.minFps));
+                     ok ? "" : fmt::format(" (over 0.9/{} s)", o.minFps));
         if (ok || last) break;
         fallbackBudget = uint64_t(manifest.levelDims(level + 1).product());
     }

@@ -9,8 +9,8 @@
 //                     [--all-tiles] [--tile-size WxH]
 // --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
 // --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame. Empty
-// space is leapt over with the volume's CellMap, made once before the frames (cell_map_ms), as
-// the CPU backend makes it when a level volume is uploaded.
+// space is leapt over with the volume's CellMap, as the CPU backend keeps one per uploaded level
+// volume; its scan of the samples is part of the first frame (first_frame_ms).
 //
 // Prints one JSON line: median and fastest frame ms, the median frame's CPU time (cpu_ms, every
 // thread: the figure that holds under load), samples per frame, samples/s per thread and per
@@ -176,11 +176,9 @@ int run(int argc, char** argv) {
         std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
                              << "\n";
     }
-    // The volume's own empty-space cells, made once as TileBackend makes them at upload.
-    const auto m0 = std::chrono::steady_clock::now();
+    // The volume's own empty-space cells, as TileBackend makes them at upload (their scan of the
+    // samples happens in the first frame, with the TF's distances).
     render::CellMap cells(dims, st, samples, pool);
-    const double cellsMs =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - m0).count();
     const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
     const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
     render::FloatImage img{w, h, {}};
@@ -216,7 +214,6 @@ int run(int argc, char** argv) {
                        {"min_ms", sorted.front()},
                        {"frames_ms", ms},
                        {"cpu_ms", cpuMedian},
-                       {"cell_map_ms", cellsMs},
                        {"first_frame_ms", firstMs},
                        {"samples", frameSamples},
                        {"samples_per_cpu_s", double(frameSamples) / (cpuMedian / 1000.0)},
