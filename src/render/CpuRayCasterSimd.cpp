@@ -123,10 +123,6 @@ struct SimdVolume {
         lo = hn::ConvertTo(df, hn::BitCast(di, hn::And(w, mask)));
         hi = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kBits>(w), mask)));
     }
-    template <bool kLastRow>
-    HWY_INLINE void pair(VI off, VF& lo, VF& hi) const {
-        unpack(word<kLastRow>(off), lo, hi);
-    }
 
     /// The words a lane read last (rows y0, y0 + 1 of planes z0 and z0 + 1 at x0) and where:
     /// along a ray that crosses planes of constant z, the next sample often reads the same
@@ -144,59 +140,41 @@ struct SimdVolume {
     /// act does not hold them in `rows` (which then holds this sample's words).
     template <class M>
     HWY_INLINE VF linearHeld(VF x, VF y, VF z, M act, Rows& rows) const {
-        const DF df;
         const DI di;
-        const VI x0 = hn::Min(hn::ConvertTo(di, x), lastX);
-        const VI y0 = hn::Min(hn::ConvertTo(di, y), lastY);
-        const VI z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
-        const VF fx = hn::Sub(x, hn::ConvertTo(df, x0));
-        const VF fy = hn::Sub(y, hn::ConvertTo(df, y0));
-        const VF fz = hn::Sub(z, hn::ConvertTo(df, z0));
+        const Corner k = corner(x, y, z);
         const auto actI = hn::RebindMask(di, act);
-        const auto sameXY = hn::And(hn::Eq(x0, rows.x0), hn::Eq(y0, rows.y0));
-        const VI dz = hn::Sub(z0, rows.z0);
+        const auto sameXY = hn::And(hn::Eq(k.x0, rows.x0), hn::Eq(k.y0, rows.y0));
+        const VI dz = hn::Sub(k.z0, rows.z0);
         const auto same = hn::And(sameXY, hn::Eq(dz, hn::Zero(di)));
         const auto upOne = hn::And(sameXY, hn::Eq(dz, hn::Set(di, 1)));     // lower = old upper
         const auto downOne = hn::And(sameXY, hn::Eq(dz, hn::Set(di, -1)));  // upper = old lower
         const auto upI = hn::RebindMask(DU(), upOne), downI = hn::RebindMask(DU(), downOne);
-        VU lo0 = hn::IfThenElse(upI, rows.up0, rows.lo0),
-           lo1 = hn::IfThenElse(upI, rows.up1, rows.lo1);
-        VU up0 = hn::IfThenElse(downI, rows.lo0, rows.up0),
-           up1 = hn::IfThenElse(downI, rows.lo1, rows.up1);
+        VU lo0 = hn::IfThenElse(upI, rows.up0, rows.lo0);
+        VU lo1 = hn::IfThenElse(upI, rows.up1, rows.lo1);
+        VU up0 = hn::IfThenElse(downI, rows.lo0, rows.up0);
+        VU up1 = hn::IfThenElse(downI, rows.lo1, rows.up1);
         auto loHeld = hn::Or(same, upOne), upHeld = hn::Or(same, downOne);
-        const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
         if (!hn::AllFalse(di, hn::AndNot(loHeld, actI))) {
-            lo0 = word<false>(off);
-            lo1 = word<false>(hn::Add(off, sy));
-            loHeld = hn::Eq(x0, x0);
+            lo0 = word<false>(k.off);
+            lo1 = word<false>(hn::Add(k.off, sy));
+            loHeld = hn::Eq(k.x0, k.x0);
         }
         if (!hn::AllFalse(di, hn::AndNot(upHeld, actI))) {
-            const VI offUp = hn::Add(off, sz);
+            const VI offUp = hn::Add(k.off, sz);
             up0 = word<false>(offUp);
             up1 = word<true>(hn::Add(offUp, sy));
-            upHeld = hn::Eq(x0, x0);
+            upHeld = hn::Eq(k.x0, k.x0);
         }
         const auto held = hn::And(loHeld, upHeld);
         const VI none = hn::Set(di, -1);
-        rows = {hn::IfThenElse(held, x0, none),
-                hn::IfThenElse(held, y0, none),
-                hn::IfThenElse(held, z0, none),
+        rows = {hn::IfThenElse(held, k.x0, none),
+                hn::IfThenElse(held, k.y0, none),
+                hn::IfThenElse(held, k.z0, none),
                 lo0,
                 lo1,
                 up0,
                 up1};
-        VF a, b;
-        unpack(lo0, a, b);
-        const VF c00 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        unpack(lo1, a, b);
-        const VF c10 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        unpack(up0, a, b);
-        const VF c01 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        unpack(up1, a, b);
-        const VF c11 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        const VF c0 = hn::MulAdd(fy, hn::Sub(c10, c00), c00);
-        const VF c1 = hn::MulAdd(fy, hn::Sub(c11, c01), c01);
-        return hn::MulAdd(fz, hn::Sub(c1, c0), c0);
+        return trilinear(k, lo0, lo1, up0, up1);
     }
 
     /// Asks the cache for the voxels around lanes 0 and N - 1 of (x, y, z), where a packet of
@@ -234,29 +212,48 @@ struct SimdVolume {
         return linearClamped(x, y, z);
     }
 
-    /// linear() at coordinates clamp() has clamped.
-    HWY_INLINE VF linearClamped(VF x, VF y, VF z) const {
+    /// The voxel a clamped coordinate's sample starts from (x0 <= nx - 2 and so on) and the
+    /// fractions towards the next.
+    struct Corner {
+        VI x0, y0, z0, off;  ///< off: byte offset of (x0, y0, z0)
+        VF fx, fy, fz;
+    };
+    HWY_INLINE Corner corner(VF x, VF y, VF z) const {
         const DF df;
         const DI di;
-        const VI x0 = hn::Min(hn::ConvertTo(di, x), lastX);
-        const VI y0 = hn::Min(hn::ConvertTo(di, y), lastY);
-        const VI z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
-        const VF fx = hn::Sub(x, hn::ConvertTo(df, x0));
-        const VF fy = hn::Sub(y, hn::ConvertTo(df, y0));
-        const VF fz = hn::Sub(z, hn::ConvertTo(df, z0));
-        const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
+        Corner k;
+        k.x0 = hn::Min(hn::ConvertTo(di, x), lastX);
+        k.y0 = hn::Min(hn::ConvertTo(di, y), lastY);
+        k.z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
+        k.fx = hn::Sub(x, hn::ConvertTo(df, k.x0));
+        k.fy = hn::Sub(y, hn::ConvertTo(df, k.y0));
+        k.fz = hn::Sub(z, hn::ConvertTo(df, k.z0));
+        k.off = hn::Add(hn::Add(hn::Mul(k.x0, sx), hn::Mul(k.y0, sy)), hn::Mul(k.z0, sz));
+        return k;
+    }
+    /// The trilinear sample from the words of rows (y0, z0), (y0 + 1, z0), (y0, z0 + 1) and
+    /// (y0 + 1, z0 + 1).
+    HWY_INLINE VF trilinear(const Corner& k, VU lo0, VU lo1, VU up0, VU up1) const {
         VF a, b;
-        pair<false>(off, a, b);
-        const VF c00 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        pair<false>(hn::Add(off, sy), a, b);
-        const VF c10 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        pair<false>(hn::Add(off, sz), a, b);
-        const VF c01 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        pair<true>(hn::Add(hn::Add(off, sy), sz), a, b);
-        const VF c11 = hn::MulAdd(fx, hn::Sub(b, a), a);
-        const VF c0 = hn::MulAdd(fy, hn::Sub(c10, c00), c00);
-        const VF c1 = hn::MulAdd(fy, hn::Sub(c11, c01), c01);
-        return hn::MulAdd(fz, hn::Sub(c1, c0), c0);
+        unpack(lo0, a, b);
+        const VF c00 = hn::MulAdd(k.fx, hn::Sub(b, a), a);
+        unpack(lo1, a, b);
+        const VF c10 = hn::MulAdd(k.fx, hn::Sub(b, a), a);
+        unpack(up0, a, b);
+        const VF c01 = hn::MulAdd(k.fx, hn::Sub(b, a), a);
+        unpack(up1, a, b);
+        const VF c11 = hn::MulAdd(k.fx, hn::Sub(b, a), a);
+        const VF c0 = hn::MulAdd(k.fy, hn::Sub(c10, c00), c00);
+        const VF c1 = hn::MulAdd(k.fy, hn::Sub(c11, c01), c01);
+        return hn::MulAdd(k.fz, hn::Sub(c1, c0), c0);
+    }
+
+    /// linear() at coordinates clamp() has clamped.
+    HWY_INLINE VF linearClamped(VF x, VF y, VF z) const {
+        const Corner k = corner(x, y, z);
+        const VI up = hn::Add(k.off, sz);
+        return trilinear(k, word<false>(k.off), word<false>(hn::Add(k.off, sy)), word<false>(up),
+                         word<true>(hn::Add(up, sy)));
     }
 };
 
@@ -687,18 +684,9 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             lacc[0][l] = lacc[1][l] = lacc[2][l] = lacc[3][l] = 0;
             lLeave[l] = -1e30f;
         }
-        oX = hn::Load(df, lf[kOX]);
-        oY = hn::Load(df, lf[kOY]);
-        oZ = hn::Load(df, lf[kOZ]);
-        dX = hn::Load(df, lf[kDX]);
-        dY = hn::Load(df, lf[kDY]);
-        dZ = hn::Load(df, lf[kDZ]);
-        t0 = hn::Load(df, lf[kT0]);
-        dt = hn::Load(df, lf[kDt]);
-        iX = hn::Load(df, lf[kIX]);
-        iY = hn::Load(df, lf[kIY]);
-        iZ = hn::Load(df, lf[kIZ]);
-        iDt = hn::Load(df, lf[kIDt]);
+        auto ld = [&](int f) { return hn::Load(df, lf[f]); };
+        oX = ld(kOX), oY = ld(kOY), oZ = ld(kOZ), dX = ld(kDX), dY = ld(kDY), dZ = ld(kDZ);
+        t0 = ld(kT0), dt = ld(kDt), iX = ld(kIX), iY = ld(kIY), iZ = ld(kIZ), iDt = ld(kIDt);
         k = hn::Load(di, lk);
         kEnd = hn::Load(di, lkEnd);
         aOff = hn::Load(di, lAlpha);
