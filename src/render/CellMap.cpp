@@ -60,13 +60,16 @@ void CellMap::scan(const T* data, size_t cz, const Cell& cell) const {
 }
 
 template <class Cell>
+void CellMap::scanSlab(size_t cz, const Cell& cell) const {
+    if (mType == SampleType::UInt8)
+        scan(reinterpret_cast<const uint8_t*>(mSamples.data()), cz, cell);
+    else
+        scan(reinterpret_cast<const uint16_t*>(mSamples.data()), cz, cell);
+}
+
+template <class Cell>
 void CellMap::scanAll(const Cell& cell) const {
-    mPool->parallelFor(size_t(mGrid.z), [&](size_t cz) {
-        if (mType == SampleType::UInt8)
-            scan(reinterpret_cast<const uint8_t*>(mSamples.data()), cz, cell);
-        else
-            scan(reinterpret_cast<const uint16_t*>(mSamples.data()), cz, cell);
-    });
+    mPool->parallelFor(size_t(mGrid.z), [&](size_t cz) { scanSlab(cz, cell); });
 }
 
 std::array<uint32_t, 2> CellMap::range(Vec3i c) const {
@@ -77,10 +80,7 @@ std::array<uint32_t, 2> CellMap::range(Vec3i c) const {
     auto cell = [&](size_t i, uint32_t lo, uint32_t hi) {
         if (i == want) r = {lo, hi};
     };
-    if (mType == SampleType::UInt8)
-        scan(reinterpret_cast<const uint8_t*>(mSamples.data()), size_t(c.z), cell);
-    else
-        scan(reinterpret_cast<const uint16_t*>(mSamples.data()), size_t(c.z), cell);
+    scanSlab(size_t(c.z), cell);
     return r;
 }
 

@@ -150,11 +150,8 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     // Empty-space leaping over the level's own cells (CellMap.h).
     std::optional<CellMap> own;
     if (params.emptySpaceSkipping && params.mode != Mode::Mip) {
-        if (!cells || cells->dims() != level.dims) {
-            VOXWALL_CHECK(!cells);
-            own.emplace(level.dims, level.sampleType, samples, *mPool);
-            cells = &*own;
-        }
+        VOXWALL_CHECK(!cells || cells->dims() == level.dims);
+        if (!cells) cells = &own.emplace(level.dims, level.sampleType, samples, *mPool);
         c.dist = cells->distances({mTfId, params.mode, c.vScale, c.vOffset, c.isoRaw}, mTf);
         const Vec3i g = cells->grid();
         c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));

@@ -128,7 +128,7 @@ struct RayContext {
     glm::ivec3 gridSize{0};
     Lut lut;  ///< corrected for lutStep where lutStep > 0
     StepTables steps;
-    /// lut's colours packed for the SIMD packet loop (packRgb; nullptr: read lut.e, 6 gathers).
+    /// lut's colours packed for the SIMD block loop (packRgb; CpuRayCaster always sets it).
     const uint32_t* rgb = nullptr;
     /// The composite's alpha tables (the corrected LUT's where s.lutStep > 0, else the step
     /// tables, in their order) as pairs of neighbouring entries in fp16 (packAlphaPairs), so the

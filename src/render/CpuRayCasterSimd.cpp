@@ -477,10 +477,6 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
     const int n = int(hn::Lanes(df));
     const int count = bw * bh;
     const bool fromLut = c.s.lutStep > 0;  // the LUT itself is corrected (orthographic)
-    const float* alphaBase =
-        fromLut ? (c.lut.alpha ? c.lut.alpha : reinterpret_cast<const float*>(c.lut.e) + 3)
-                : c.steps.alphas;
-    const int alphaStride = fromLut && !c.lut.alpha ? 4 : 1;
 
     // Each ray's set-up (makeRay's and startRay's, in float, N pixels of a row at a time) in
     // the lanes' layout; the rays to march in a queue.
@@ -626,11 +622,9 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
     int next = 0;
 
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), lutMax = hn::Set(df, float(kLut - 1));
-    const VI oneI = hn::Set(di, 1), lutLast = hn::Set(di, kLut - 2), four = hn::Set(di, 4);
-    const VI aStride = hn::Set(di, alphaStride);
+    const VI oneI = hn::Set(di, 1), lutLast = hn::Set(di, kLut - 2);
     const VF vScale = hn::Set(df, c.vScale), vOffset = hn::Set(df, c.vOffset);
     const VF opaque = hn::Set(df, c.opaque);
-    const float* lutF = reinterpret_cast<const float*>(c.lut.e);
     const bool skip = kMode != Mode::Mip && c.dist;
     const uint32_t* distBase = reinterpret_cast<const uint32_t*>(c.dist);
     const VI gx = hn::Set(di, c.gridSize.x), gy = hn::Set(di, c.gridSize.y);
@@ -769,53 +763,35 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
             const VI i = hn::Min(hn::ConvertTo(di, u), lutLast);
             const VF wt = hn::Sub(u, hn::ConvertTo(df, i));
-            VF a0, a1;
-            if (c.alphaPairs) {
-                // Both entries in one gather (packAlphaPairs: fp16, low = entry i).
-                const VU w = hn::GatherIndex(du, c.alphaPairs, hn::Add(aOff, i));
-                const hn::Rebind<uint16_t, DU> du16;
-                const hn::Rebind<hwy::float16_t, DF> df16;
-                a0 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w)));
-                a1 = hn::PromoteTo(df,
-                                   hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
-            } else {
-                const VI ia = hn::Add(aOff, hn::Mul(i, aStride));
-                a0 = hn::GatherIndex(df, alphaBase, ia);
-                a1 = hn::GatherIndex(df, alphaBase, hn::Add(ia, aStride));
-            }
+            // Both alpha entries in one gather (packAlphaPairs: fp16, low = entry i). A ray marches
+            // here only with a table: the corrected LUT's pairs or its step table's
+            // (CpuRayCaster sets alphaPairs and rgb whenever it composites; rays without a table
+            // are left to marchRay).
+            const VU w = hn::GatherIndex(du, c.alphaPairs, hn::Add(aOff, i));
+            const hn::Rebind<uint16_t, DU> du16;
+            const hn::Rebind<hwy::float16_t, DF> df16;
+            const VF a0 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w)));
+            const VF a1 =
+                hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
             const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
             if (hn::AllFalse(df, hn::Gt(al, zero))) return;
-            VF red, green, blue;
-            if (c.rgb) {
-                // Packed colours (packRgb): 2 gathers, each channel's bits cut out of both.
-                const VU w0 = hn::GatherIndex(du, c.rgb, i);
-                const VU w1 = hn::GatherIndex(du, c.rgb, hn::Add(i, oneI));
-                auto channel = [&](auto shift, int bits) {
-                    constexpr int kShift = decltype(shift)::value;
-                    const VU mask = hn::Set(du, (1u << bits) - 1);
-                    const VF scale = hn::Set(df, 1.0f / float((1u << bits) - 1));
-                    const VF e0 = hn::ConvertTo(
-                        df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w0), mask)));
-                    const VF e1 = hn::ConvertTo(
-                        df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w1), mask)));
-                    return hn::Mul(hn::MulAdd(wt, hn::Sub(e1, e0), e0), scale);
-                };
-                red = channel(std::integral_constant<int, 0>(), kRgbBits[0]);
-                green = channel(std::integral_constant<int, kRgbBits[0]>(), kRgbBits[1]);
-                blue =
-                    channel(std::integral_constant<int, kRgbBits[0] + kRgbBits[1]>(), kRgbBits[2]);
-            } else {
-                const VI i4 = hn::ShiftLeft<2>(i);
-                auto channel = [&](int ch) {
-                    const VI ic = hn::Add(i4, hn::Set(di, ch));
-                    const VF e0 = hn::GatherIndex(df, lutF, ic);
-                    const VF e1 = hn::GatherIndex(df, lutF, hn::Add(ic, four));
-                    return hn::MulAdd(wt, hn::Sub(e1, e0), e0);
-                };
-                red = channel(0);
-                green = channel(1);
-                blue = channel(2);
-            }
+            // Packed colours (packRgb): 2 gathers, each channel's bits cut out of both.
+            const VU w0 = hn::GatherIndex(du, c.rgb, i);
+            const VU w1 = hn::GatherIndex(du, c.rgb, hn::Add(i, oneI));
+            auto channel = [&](auto shift, int bits) {
+                constexpr int kShift = decltype(shift)::value;
+                const VU mask = hn::Set(du, (1u << bits) - 1);
+                const VF scale = hn::Set(df, 1.0f / float((1u << bits) - 1));
+                const VF e0 =
+                    hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w0), mask)));
+                const VF e1 =
+                    hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w1), mask)));
+                return hn::Mul(hn::MulAdd(wt, hn::Sub(e1, e0), e0), scale);
+            };
+            const VF red = channel(std::integral_constant<int, 0>(), kRgbBits[0]);
+            const VF green = channel(std::integral_constant<int, kRgbBits[0]>(), kRgbBits[1]);
+            const VF blue =
+                channel(std::integral_constant<int, kRgbBits[0] + kRgbBits[1]>(), kRgbBits[2]);
             const VF tr = hn::Sub(one, accA);
             accR = hn::MulAdd(tr, hn::Mul(red, al), accR);
             accG = hn::MulAdd(tr, hn::Mul(green, al), accG);

@@ -67,7 +67,9 @@ class CellMap {
     template <class T, class Cell>
     void scan(const T* data, size_t cz, const Cell& cell) const;
     template <class Cell>
-    void scanAll(const Cell& cell) const;
+    void scanSlab(size_t cz, const Cell& cell) const;  ///< scan() with the sample type's T
+    template <class Cell>
+    void scanAll(const Cell& cell) const;  ///< every slab, on the pool
     Vec3i mDims{}, mGrid{};
     SampleType mType = SampleType::UInt8;
     std::span<const std::byte> mSamples;
