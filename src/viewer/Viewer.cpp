@@ -235,9 +235,8 @@ node::NodeReport Viewer::Impl::sendFrame(node::FrameState st, double* ms) {
 void Viewer::Impl::calibrateFallback() {
     // Whole-wall fallback frames around the start-up view, coarser until they meet --min-fps
     // (paper 5.2: the fallback is chosen for a minimum frame rate while moving). Measured as a
-    // drag draws them: each frame a new view (a degree apart; a frame of a new view plans and
-    // sets up more than the same view drawn again), the slower of two, ending at the start-up
-    // view.
+    // drag draws them, each frame a new view (a degree apart), the slower of two, ending at the
+    // start-up view.
     for (;;) {
         node::FrameState st;
         st.interacting = true;
