@@ -10,7 +10,7 @@ set -euo pipefail
 BENCH=${BENCH:-$(cd "$(dirname "$0")/.." && pwd)/build/voxwall_present_bench}
 SIZES=${*:-1280x800 2560x1600}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
-exec 3< <(Xvfb -displayfd 1 -screen 0 2600x1700x24 2>/dev/null)
+exec 3< <(Xvfb -displayfd 1 -screen 0 2600x1700x24 -noreset 2>/dev/null)
 XPID=$!
 read -r -u 3 DISPLAYNO
 trap 'kill $XPID 2>/dev/null || true' EXIT

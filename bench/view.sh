@@ -41,7 +41,7 @@ cat >"$WORK/script.json" <<'JSON'
 ]}
 JSON
 
-Xvfb :97 -screen 0 2700x600x24 -nolisten tcp >/dev/null 2>&1 &
+Xvfb :97 -screen 0 2700x600x24 -nolisten tcp -noreset >/dev/null 2>&1 &
 XPID=$!
 trap 'kill $XPID 2>/dev/null' EXIT
 sleep 1

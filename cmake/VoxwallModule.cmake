@@ -89,8 +89,10 @@ endfunction()
 # Tests that start an Xvfb of their own (tests/support/voxwall/test/XvfbServer.h) share one
 # RESOURCE_LOCK, so ctest -j never runs two of them at once: with two side by side, GLFW was seen
 # to fail "Failed to open display" on a server that had just answered an X11 connection setup (1 in
-# 4 runs of these 7 tests at -j2, never in 6 serial runs). Call it in the directory that discovers
-# the tests, after gtest_discover_tests: ctest reads the include files in the order they were added.
+# 4 runs of these 7 tests at -j2, never in 6 serial runs; rarely even serialised, which was the
+# server resetting after its last client left: XvfbServer now starts it with -noreset). Call it in
+# the directory that discovers the tests, after gtest_discover_tests: ctest reads the include files
+# in the order they were added.
 function(voxwall_xvfb_tests)
   set(file ${CMAKE_CURRENT_BINARY_DIR}/xvfb_tests.cmake)
   file(WRITE ${file} "set_tests_properties(${ARGN} PROPERTIES RESOURCE_LOCK xvfb)\n")

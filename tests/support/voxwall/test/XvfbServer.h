@@ -13,7 +13,10 @@
 namespace voxwall::test {
 
 /// An Xvfb server on a display it picks itself (-displayfd), so parallel tests never collide;
-/// killed (by its pid) when the test ends.
+/// killed (by its pid) when the test ends. -noreset: by default an X server resets when its last
+/// client disconnects, and a client that connects during the reset fails "Failed to open display"
+/// (a test that closes its windows and opens new ones hit it; an XOpenDisplay/XCloseDisplay loop
+/// fails 86 times in 2000 without the flag, never with it).
 class XvfbServer {
   public:
     /// geometry: the screen, WxHxD.
@@ -28,7 +31,7 @@ class XvfbServer {
             ::dup2(devnull, 2);
             const std::string fd = std::to_string(fds[1]);
             ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", mGeometry.c_str(),
-                     "-nolisten", "tcp", static_cast<char*>(nullptr));
+                     "-nolisten", "tcp", "-noreset", static_cast<char*>(nullptr));
             ::_exit(127);
         }
         ::close(fds[1]);
