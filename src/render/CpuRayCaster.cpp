@@ -157,7 +157,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
     }
 
-    const std::vector<uint32_t> rgb = packRgb(c.lut.e);
+    const std::vector<uint64_t> rgb = packRgb(c.lut.e);
     c.rgb = rgb.data();
     std::vector<uint32_t> lutPairs;
     if (params.mode == Mode::Composite) {

@@ -128,8 +128,9 @@ struct RayContext {
     glm::ivec3 gridSize{0};
     Lut lut;  ///< corrected for lutStep where lutStep > 0
     StepTables steps;
-    /// lut's colours packed for the SIMD block loop (packRgb; CpuRayCaster always sets it).
-    const uint32_t* rgb = nullptr;
+    /// lut's colours packed for the SIMD block loop, entries i and i + 1 in one 64-bit word
+    /// (packRgb; CpuRayCaster always sets it).
+    const uint64_t* rgb = nullptr;
     /// The composite's alpha tables (the corrected LUT's where s.lutStep > 0, else the step
     /// tables, in their order) as pairs of neighbouring entries in fp16 (packAlphaPairs), so the
     /// SIMD loop reads both entries a sample lerps between with one gather.
@@ -140,18 +141,24 @@ struct RayContext {
 /// of a sample changes by at most 0.12/255).
 constexpr int kRgbBits[3] = {11, 11, 10};
 
-/// One 32-bit word per LUT entry, its red, green and blue rounded to kRgbBits (red lowest), so
-/// that the SIMD loop reads a sample's colour with 2 gathers instead of 6.
-inline std::vector<uint32_t> packRgb(const std::array<float, 4>* lut) {
-    std::vector<uint32_t> out(kLut);
+/// Per LUT entry i a 64-bit word: entry i's red, green and blue rounded to kRgbBits (red lowest)
+/// in the low 32 bits, entry i + 1's (the last entry's again at the end) in the high 32, so that
+/// the SIMD loop reads the two colours a sample lerps between with one 64-bit gather per lane
+/// (two 8-lane gathers of 64 bits cost 10 cycles on the Zen 4 here, one 16-lane gather of 32
+/// bits 12.5: docs/BENCHMARKS.md).
+inline std::vector<uint64_t> packRgb(const std::array<float, 4>* lut) {
+    std::vector<uint32_t> one(kLut);
     for (int i = 0; i < kLut; ++i) {
         uint32_t w = 0;
         for (int ch = 0, shift = 0; ch < 3; shift += kRgbBits[ch], ++ch) {
             const float top = float((1u << kRgbBits[ch]) - 1);
             w |= uint32_t(std::lround(std::clamp(lut[i][size_t(ch)], 0.0f, 1.0f) * top)) << shift;
         }
-        out[size_t(i)] = w;
+        one[size_t(i)] = w;
     }
+    std::vector<uint64_t> out(kLut);
+    for (int i = 0; i < kLut; ++i)
+        out[size_t(i)] = uint64_t(one[size_t(i)]) | uint64_t(one[size_t(std::min(i + 1, kLut - 1))]) << 32;
     return out;
 }
 

@@ -45,13 +45,28 @@ using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 using VU = hn::Vec<DU>;
 
+/// ConvertTo(DI, v) for v known to lie in int32's range (clamped coordinates, LUT positions): one
+/// cvttps2dq on x86, where Highway 1.0.3's ConvertTo adds four instructions that saturate values
+/// out of range (the block loop converts 7-10 vectors a step).
+HWY_INLINE VI truncateInRange(VF v) {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+    return VI{_mm512_cvttps_epi32(v.raw)};
+#elif HWY_ARCH_X86 && HWY_TARGET == HWY_AVX2
+    return VI{_mm256_cvttps_epi32(v.raw)};
+#elif HWY_ARCH_X86 && HWY_TARGET != HWY_SCALAR && HWY_TARGET != HWY_EMU128
+    return VI{_mm_cvttps_epi32(v.raw)};
+#else
+    return hn::ConvertTo(DI(), v);
+#endif
+}
+
 /// The level data as Highway reads it: byte strides and the last safe gather offset.
 template <class T>
 struct SimdVolume {
     const uint32_t* base;    ///< the samples, read 4 bytes at a byte offset
     VF maxX, maxY, maxZ;     ///< n - 1 (clamp to edge)
     VI lastX, lastY, lastZ;  ///< n - 2 (x0 <= n - 2, so x0 + 1 is always in the volume)
-    VI sx, sy, sz;           ///< byte strides
+    VI sy, sz;               ///< byte strides of y and z
     VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
     VU mask;                 ///< one sample's bits
     /// Lane shifts for prefix products: lane i takes lane i - 2^s (kShifts steps cover N).
@@ -69,7 +84,6 @@ struct SimdVolume {
         lastX = hn::Set(di, v.nx - 2);
         lastY = hn::Set(di, v.ny - 2);
         lastZ = hn::Set(di, v.nz - 2);
-        sx = hn::Set(di, int32_t(sizeof(T)));
         sy = hn::Set(di, int32_t(v.sy * sizeof(T)));
         sz = hn::Set(di, int32_t(v.sz * sizeof(T)));
         maxOffset = hn::Set(di, int32_t(bytes - 4));
@@ -177,17 +191,18 @@ struct SimdVolume {
         return trilinear(k, lo0, lo1, up0, up1);
     }
 
-    /// Asks the cache for the voxels around lanes 0 and N - 1 of (x, y, z), where a packet of
-    /// rays will sample a few steps on: rays along z step from slice to slice, 100 kB apart,
-    /// which the hardware prefetcher does not follow.
+    /// Asks the cache for the voxels around every lane's (x, y, z), where its ray will sample a
+    /// few steps on: rays along z step from slice to slice, 100 kB apart, which the hardware
+    /// prefetcher does not follow. (Asking once per cache line, skipping a lane whose line is
+    /// the lane before's, was 4% slower: a second ask for a line is cheaper than the test.)
     HWY_INLINE void prefetch(VF x, VF y, VF z) const {
         const DF df;
         const DI di;
         const VF zero = hn::Zero(df);
-        const VI x0 = hn::Min(hn::ConvertTo(di, hn::Min(hn::Max(x, zero), maxX)), lastX);
-        const VI y0 = hn::Min(hn::ConvertTo(di, hn::Min(hn::Max(y, zero), maxY)), lastY);
-        const VI z0 = hn::Min(hn::ConvertTo(di, hn::Min(hn::Max(z, zero), maxZ)), lastZ);
-        const VI off = hn::Add(hn::Add(hn::Mul(x0, sx), hn::Mul(y0, sy)), hn::Mul(z0, sz));
+        const VI x0 = hn::Min(truncateInRange(hn::Min(hn::Max(x, zero), maxX)), lastX);
+        const VI y0 = hn::Min(truncateInRange(hn::Min(hn::Max(y, zero), maxY)), lastY);
+        const VI z0 = hn::Min(truncateInRange(hn::Min(hn::Max(z, zero), maxZ)), lastZ);
+        const VI off = offset(x0, y0, z0);
         HWY_ALIGN int32_t o[hn::MaxLanes(DF())];
         hn::Store(off, di, o);
         const char* b = reinterpret_cast<const char*>(base);
@@ -196,6 +211,12 @@ struct SimdVolume {
             hwy::Prefetch(b + o[l]);
             hwy::Prefetch(b + o[l] + dy);
         }
+    }
+
+    /// The byte offset of voxel (x0, y0, z0).
+    HWY_INLINE VI offset(VI x0, VI y0, VI z0) const {
+        const VI x = sizeof(T) == 1 ? x0 : hn::ShiftLeft<1>(x0);  // x0 * sx without a multiply
+        return hn::Add(hn::Add(x, hn::Mul(y0, sy)), hn::Mul(z0, sz));
     }
 
     /// GL's clamp to edge of texel coordinates (x, y, z).
@@ -220,15 +241,14 @@ struct SimdVolume {
     };
     HWY_INLINE Corner corner(VF x, VF y, VF z) const {
         const DF df;
-        const DI di;
         Corner k;
-        k.x0 = hn::Min(hn::ConvertTo(di, x), lastX);
-        k.y0 = hn::Min(hn::ConvertTo(di, y), lastY);
-        k.z0 = hn::Min(hn::ConvertTo(di, z), lastZ);
+        k.x0 = hn::Min(truncateInRange(x), lastX);
+        k.y0 = hn::Min(truncateInRange(y), lastY);
+        k.z0 = hn::Min(truncateInRange(z), lastZ);
         k.fx = hn::Sub(x, hn::ConvertTo(df, k.x0));
         k.fy = hn::Sub(y, hn::ConvertTo(df, k.y0));
         k.fz = hn::Sub(z, hn::ConvertTo(df, k.z0));
-        k.off = hn::Add(hn::Add(hn::Mul(k.x0, sx), hn::Mul(k.y0, sy)), hn::Mul(k.z0, sz));
+        k.off = offset(k.x0, k.y0, k.z0);
         return k;
     }
     /// The trilinear sample from the words of rows (y0, z0), (y0 + 1, z0), (y0, z0 + 1) and
@@ -359,7 +379,7 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
         if constexpr (kMode == Mode::Composite) {
             VF u = hn::MulAdd(v, vScale, vOffset);
             u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
-            const VI i = hn::Min(hn::ConvertTo(di, u), lutLast);
+            const VI i = hn::Min(truncateInRange(u), lutLast);
             const VF w = hn::Sub(u, hn::ConvertTo(df, i));
             const VI i4 = hn::ShiftLeft<2>(i);
             const VI four = hn::Set(di, 4);
@@ -712,9 +732,9 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
                 // The scalar loop's leap: the map is read where a lane has left its last cube.
                 const auto need = hn::And(act, hn::Ge(t, tLeave));
                 if (!hn::AllFalse(df, need)) {
-                    const VI cx = hn::ConvertTo(di, hn::Mul(x, cellInv));
-                    const VI cy = hn::ConvertTo(di, hn::Mul(y, cellInv));
-                    const VI cz = hn::ConvertTo(di, hn::Mul(z, cellInv));
+                    const VI cx = truncateInRange(hn::Mul(x, cellInv));
+                    const VI cy = truncateInRange(hn::Mul(y, cellInv));
+                    const VI cz = truncateInRange(hn::Mul(z, cellInv));
                     const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(cz, gy), cy), gx), cx);
                     const VI dist =
                         hn::BitCast(di, hn::And(hn::GatherOffset(du, distBase, cell), byteMask));
@@ -761,7 +781,7 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
         if constexpr (kMode == Mode::Composite) {
             VF u = hn::MulAdd(v, vScale, vOffset);
             u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
-            const VI i = hn::Min(hn::ConvertTo(di, u), lutLast);
+            const VI i = hn::Min(truncateInRange(u), lutLast);
             const VF wt = hn::Sub(u, hn::ConvertTo(df, i));
             // Both alpha entries in one gather (packAlphaPairs: fp16, low = entry i). A ray marches
             // here only with a table: the corrected LUT's pairs or its step table's
@@ -775,9 +795,24 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
                 hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
             const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
             if (hn::AllFalse(df, hn::Gt(al, zero))) return;
-            // Packed colours (packRgb): 2 gathers, each channel's bits cut out of both.
-            const VU w0 = hn::GatherIndex(du, c.rgb, i);
-            const VU w1 = hn::GatherIndex(du, c.rgb, hn::Add(i, oneI));
+            // Packed colours (packRgb): entries i and i + 1 in one 64-bit word, two gathers of
+            // half the lanes each; w0 the low halves (entry i), w1 the high (i + 1).
+            VU w0, w1;
+#if HWY_TARGET == HWY_SCALAR
+            const uint64_t pair = c.rgb[hn::GetLane(i)];
+            w0 = hn::Set(du, uint32_t(pair));
+            w1 = hn::Set(du, uint32_t(pair >> 32));
+#else
+            const hn::Half<DI> dih;
+            const hn::Repartition<int64_t, DI> di64;
+            const hn::Repartition<uint64_t, DU> du64;
+            const auto gLo = hn::BitCast(
+                du, hn::GatherIndex(du64, c.rgb, hn::PromoteTo(di64, hn::LowerHalf(dih, i))));
+            const auto gHi = hn::BitCast(
+                du, hn::GatherIndex(du64, c.rgb, hn::PromoteTo(di64, hn::UpperHalf(dih, i))));
+            w0 = hn::ConcatEven(du, gHi, gLo);
+            w1 = hn::ConcatOdd(du, gHi, gLo);
+#endif
             auto channel = [&](auto shift, int bits) {
                 constexpr int kShift = decltype(shift)::value;
                 const VU mask = hn::Set(du, (1u << bits) - 1);
