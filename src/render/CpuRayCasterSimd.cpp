@@ -69,6 +69,7 @@ struct SimdVolume {
     VI sy, sz;               ///< byte strides of y and z
     VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
     VU mask;                 ///< one sample's bits
+    VU pairBytes;            ///< uint8: a byte shuffle putting bytes 0 and 1 of each word in 16 bits
     /// Lane shifts for prefix products: lane i takes lane i - 2^s (kShifts steps cover N).
     static constexpr int kShifts = 5;
     using Shift = decltype(hn::SetTableIndices(DF(), static_cast<const int32_t*>(nullptr)));
@@ -88,6 +89,10 @@ struct SimdVolume {
         sz = hn::Set(di, int32_t(v.sz * sizeof(T)));
         maxOffset = hn::Set(di, int32_t(bytes - 4));
         mask = hn::Set(DU(), sizeof(T) == 1 ? 0xffu : 0xffffu);
+        // Byte 4j of the 16-byte block to bits 0-7 of word j, byte 4j + 1 to bits 16-23, the
+        // others 0 (indices with the top bit set).
+        const VU j = hn::And(hn::Iota(DU(), 0u), hn::Set(DU(), 3u));
+        pairBytes = hn::Add(hn::Set(DU(), 0x80018000u), hn::Mul(j, hn::Set(DU(), 0x40004u)));
         HWY_ALIGN int32_t idx[hn::MaxLanes(DF())];
         const int n = int(hn::Lanes(df));
         for (int st = 0; st < kShifts; ++st) {
@@ -141,12 +146,14 @@ struct SimdVolume {
     /// The words a lane read last (rows y0, y0 + 1 of planes z0 and z0 + 1 at x0) and where:
     /// along a ray that crosses planes of constant z, the next sample often reads the same
     /// words, or the upper plane's as its lower one (z0 + 1) or the other way round (z0 - 1).
+    /// Where is the byte offset of (x0, y0, z0): offsets are one to one with the voxels a
+    /// sample starts from (x0 <= nx - 2 ...), so same offset + sz is (x0, y0, z0 + 1).
     struct Rows {
-        VI x0, y0, z0;          ///< -1: nothing held
+        VI off;                 ///< -1: nothing held (-1 and -1 +- sz are no sample's offset)
         VU lo0, lo1, up0, up1;  ///< (y0, z0), (y0 + 1, z0), (y0, z0 + 1), (y0 + 1, z0 + 1)
     };
     HWY_INLINE void forget(Rows& r) const {
-        r.x0 = r.y0 = r.z0 = hn::Set(DI(), -1);
+        r.off = hn::Set(DI(), -1);
         r.lo0 = r.lo1 = r.up0 = r.up1 = hn::Zero(DU());
     }
 
@@ -157,11 +164,9 @@ struct SimdVolume {
         const DI di;
         const Corner k = corner(x, y, z);
         const auto actI = hn::RebindMask(di, act);
-        const auto sameXY = hn::And(hn::Eq(k.x0, rows.x0), hn::Eq(k.y0, rows.y0));
-        const VI dz = hn::Sub(k.z0, rows.z0);
-        const auto same = hn::And(sameXY, hn::Eq(dz, hn::Zero(di)));
-        const auto upOne = hn::And(sameXY, hn::Eq(dz, hn::Set(di, 1)));     // lower = old upper
-        const auto downOne = hn::And(sameXY, hn::Eq(dz, hn::Set(di, -1)));  // upper = old lower
+        const auto same = hn::Eq(k.off, rows.off);
+        const auto upOne = hn::Eq(k.off, hn::Add(rows.off, sz));    // lower = old upper
+        const auto downOne = hn::Eq(k.off, hn::Sub(rows.off, sz));  // upper = old lower
         const auto upI = hn::RebindMask(DU(), upOne), downI = hn::RebindMask(DU(), downOne);
         VU lo0 = hn::IfThenElse(upI, rows.up0, rows.lo0);
         VU lo1 = hn::IfThenElse(upI, rows.up1, rows.lo1);
@@ -171,22 +176,15 @@ struct SimdVolume {
         if (!hn::AllFalse(di, hn::AndNot(loHeld, actI))) {
             lo0 = word<false>(k.off);
             lo1 = word<false>(hn::Add(k.off, sy));
-            loHeld = hn::Eq(k.x0, k.x0);
+            loHeld = hn::Eq(k.off, k.off);
         }
         if (!hn::AllFalse(di, hn::AndNot(upHeld, actI))) {
             const VI offUp = hn::Add(k.off, sz);
             up0 = word<false>(offUp);
             up1 = word<true>(hn::Add(offUp, sy));
-            upHeld = hn::Eq(k.x0, k.x0);
+            upHeld = hn::Eq(k.off, k.off);
         }
-        const auto held = hn::And(loHeld, upHeld);
-        const VI none = hn::Set(di, -1);
-        rows = {hn::IfThenElse(held, k.x0, none),
-                hn::IfThenElse(held, k.y0, none),
-                hn::IfThenElse(held, k.z0, none),
-                lo0,
-                lo1,
-                up0,
+        rows = {hn::IfThenElse(hn::And(loHeld, upHeld), k.off, hn::Set(di, -1)), lo0, lo1, up0,
                 up1};
         return trilinear(k, lo0, lo1, up0, up1);
     }
@@ -254,6 +252,31 @@ struct SimdVolume {
     /// The trilinear sample from the words of rows (y0, z0), (y0 + 1, z0), (y0, z0 + 1) and
     /// (y0 + 1, z0 + 1).
     HWY_INLINE VF trilinear(const Corner& k, VU lo0, VU lo1, VU up0, VU up1) const {
+        const DF df;
+#if HWY_TARGET != HWY_SCALAR
+        if constexpr (sizeof(T) == 1) {
+            // uint8: along x in integers, a byte shuffle and a multiply-add of 16-bit pairs per
+            // row (3 instructions, not 7): b0 (2^14 - q) + b1 q with q = fx 2^14 rounded (the
+            // weight's error 2^-15: 0.008 of a sample value at most, GL's filter has 8 bits).
+            const DI di;
+            const hn::Repartition<int16_t, DI> d16;
+            const hn::Repartition<uint8_t, DU> d8;
+            const VI q = truncateInRange(hn::MulAdd(k.fx, hn::Set(df, 16384.0f), hn::Set(df, 0.5f)));
+            const auto wx = hn::BitCast(d16, hn::Add(hn::Sub(hn::ShiftLeft<16>(q), q),
+                                                     hn::Set(di, 16384)));
+            auto alongX = [&](VU w) {
+                const auto pair = hn::BitCast(d16, hn::TableLookupBytesOr0(hn::BitCast(d8, w),
+                                                                           hn::BitCast(d8, pairBytes)));
+                VI odd = hn::Zero(di);
+                const VI even = hn::ReorderWidenMulAccumulate(di, pair, wx, hn::Zero(di), odd);
+                return hn::ConvertTo(df, hn::RearrangeToOddPlusEven(even, odd));
+            };
+            const VF c00 = alongX(lo0), c10 = alongX(lo1), c01 = alongX(up0), c11 = alongX(up1);
+            const VF c0 = hn::MulAdd(k.fy, hn::Sub(c10, c00), c00);
+            const VF c1 = hn::MulAdd(k.fy, hn::Sub(c11, c01), c01);
+            return hn::Mul(hn::MulAdd(k.fz, hn::Sub(c1, c0), c0), hn::Set(df, 1.0f / 16384.0f));
+        }
+#endif
         VF a, b;
         unpack(lo0, a, b);
         const VF c00 = hn::MulAdd(k.fx, hn::Sub(b, a), a);
@@ -500,7 +523,10 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
 
     // Each ray's set-up (makeRay's and startRay's, in float, N pixels of a row at a time) in
     // the lanes' layout; the rays to march in a queue.
-    enum { kOX, kOY, kOZ, kDX, kDY, kDZ, kT0, kDt, kIX, kIY, kIZ, kIDt, kF };
+    // kEX..: a cell edge over texD (t per cell along the axis); kNX..: -texO / texD, less a
+    // thousandth of a step (so that a cube's exit is never past the true one: landing a step
+    // early in an empty cube is harmless, skipping a sample of the next cell is not).
+    enum { kOX, kOY, kOZ, kDX, kDY, kDZ, kT0, kDt, kEX, kEY, kEZ, kIDt, kNX, kNY, kNZ, kF };
     HWY_ALIGN float rf[kF][kRays + kMax];
     HWY_ALIGN int32_t rk[kRays + kMax], rkEnd[kRays + kMax], rAlpha[kRays + kMax];
     HWY_ALIGN int32_t rState[kRays + kMax];  // 0: no samples, 1: march, 2: alone
@@ -595,17 +621,21 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
                     alphaOff = hn::Mul(bin, hn::Set(di, kLut));
                 }
                 const int i = row * bw + x0;  // rows of bw < N rays: unaligned stores
+                const VF dtK = hn::Div(dc, sd);
                 for (int ax = 0; ax < 3; ++ax) {
                     const VF texA = hn::Set(df, c.texA[ax]);
                     const VF texO = hn::MulAdd(o[ax], texA, hn::Set(df, c.texB[ax]));
                     const VF texD = hn::Mul(d[ax], texA);
+                    const VF inv = hn::Div(one, texD);
                     hn::StoreU(texO, df, &rf[kOX + ax][i]);
                     hn::StoreU(texD, df, &rf[kDX + ax][i]);
-                    hn::StoreU(hn::Div(one, texD), df, &rf[kIX + ax][i]);
+                    hn::StoreU(hn::Mul(hn::Set(df, float(kCellEdge)), inv), df, &rf[kEX + ax][i]);
+                    hn::StoreU(hn::NegMulAdd(texO, inv, hn::Mul(dtK, hn::Set(df, 1e-3f))), df,
+                               &rf[kNX + ax][i]);
                 }
                 // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
                 hn::StoreU(hn::Div(hn::Sub(hn::MulAdd(j, dc, c0), so), sd), df, &rf[kT0][i]);
-                hn::StoreU(hn::Div(dc, sd), df, &rf[kDt][i]);
+                hn::StoreU(dtK, df, &rf[kDt][i]);
                 hn::StoreU(hn::Mul(sd, invDc), df, &rf[kIDt][i]);
                 hn::StoreU(k, di, &rk[i]);
                 hn::StoreU(kEnd, di, &rkEnd[i]);
@@ -647,15 +677,16 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
     const VF opaque = hn::Set(df, c.opaque);
     const bool skip = kMode != Mode::Mip && c.dist;
     const uint32_t* distBase = reinterpret_cast<const uint32_t*>(c.dist);
-    const VI gx = hn::Set(di, c.gridSize.x), gy = hn::Set(di, c.gridSize.y);
-    const VF cellInv = hn::Set(df, kCellInv), cellEdge = hn::Set(df, float(kCellEdge));
+    const VF cellInv = hn::Set(df, kCellInv);
+    const VF gxF = hn::Set(df, float(c.gridSize.x)), gyF = hn::Set(df, float(c.gridSize.y));
     const VU byteMask = hn::Set(du, 0xffu);
     const int refillAt = std::max(1, n / 4);
 
-    VF oX, oY, oZ, dX, dY, dZ, t0, dt, iX, iY, iZ, iDt, accR, accG, accB, accA, tLeave;
+    VF oX, oY, oZ, dX, dY, dZ, t0, dt, eX, eY, eZ, iDt, nX, nY, nZ, accR, accG, accB, accA, tLeave;
     VI k, kEnd, aOff, taken;
     using Mask = decltype(hn::FirstN(df, 0));
     Mask live = hn::FirstN(df, 0);
+    Mask seen = hn::FirstN(df, 0);  // lanes whose last sample was visible (alpha > 0)
     // Hands the lanes whose rays ended to the next rays of the queue (writing the ended rays
     // out); every lane is in the arrays between the stores and the loads.
     typename SimdVolume<T>::Rows rows;  // the voxel rows the lanes read last (linearHeld)
@@ -700,7 +731,8 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
         }
         auto ld = [&](int f) { return hn::Load(df, lf[f]); };
         oX = ld(kOX), oY = ld(kOY), oZ = ld(kOZ), dX = ld(kDX), dY = ld(kDY), dZ = ld(kDZ);
-        t0 = ld(kT0), dt = ld(kDt), iX = ld(kIX), iY = ld(kIY), iZ = ld(kIZ), iDt = ld(kIDt);
+        t0 = ld(kT0), dt = ld(kDt), eX = ld(kEX), eY = ld(kEY), eZ = ld(kEZ), iDt = ld(kIDt);
+        nX = ld(kNX), nY = ld(kNY), nZ = ld(kNZ);
         k = hn::Load(di, lk);
         kEnd = hn::Load(di, lkEnd);
         aOff = hn::Load(di, lAlpha);
@@ -730,24 +762,28 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             sv.clamp(x, y, z);
             if (skip) {
                 // The scalar loop's leap: the map is read where a lane has left its last cube.
-                const auto need = hn::And(act, hn::Ge(t, tLeave));
+                // (A lane whose last sample was visible reads it only once it sees through.)
+                const auto need = hn::AndNot(seen, hn::And(act, hn::Ge(t, tLeave)));
                 if (!hn::AllFalse(df, need)) {
-                    const VI cx = truncateInRange(hn::Mul(x, cellInv));
-                    const VI cy = truncateInRange(hn::Mul(y, cellInv));
-                    const VI cz = truncateInRange(hn::Mul(z, cellInv));
-                    const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(cz, gy), cy), gx), cx);
+                    // In float: cell coordinates and the grid's cell count are below 2^24.
+                    const VF cx = hn::Floor(hn::Mul(x, cellInv));
+                    const VF cy = hn::Floor(hn::Mul(y, cellInv));
+                    const VF cz = hn::Floor(hn::Mul(z, cellInv));
+                    const VI cell = truncateInRange(hn::MulAdd(hn::MulAdd(cz, gyF, cy), gxF, cx));
                     const VI dist =
                         hn::BitCast(di, hn::And(hn::GatherOffset(du, distBase, cell), byteMask));
-                    const VI hiOff = hn::And(dist, hn::Set(di, 0x7f));  // D or R: cells within - 1
-                    const VI loOff = hn::Sub(hiOff, oneI);
-                    auto exitAlong = [&](VI ca, VF o, VF d, VF inv) {
-                        const VF lo = hn::Mul(hn::ConvertTo(df, hn::Sub(ca, loOff)), cellEdge);
-                        const VF hi = hn::Mul(hn::ConvertTo(df, hn::Add(ca, hiOff)), cellEdge);
-                        return hn::Mul(hn::Sub(hn::IfThenElse(hn::Ge(d, zero), hi, lo), o), inv);
+                    // D or R: the cells within - 1 are alike; the cube's faces along an axis are
+                    // at cells ca - (D - 1) and ca + D, in t: face * edge / texD - texO / texD.
+                    const VF hiOff = hn::ConvertTo(df, hn::And(dist, hn::Set(di, 0x7f)));
+                    const VF loOff = hn::Sub(hiOff, one);
+                    auto exitAlong = [&](VF ca, VF d, VF e, VF nO) {
+                        const VF face =
+                            hn::IfThenElse(hn::Ge(d, zero), hn::Add(ca, hiOff), hn::Sub(ca, loOff));
+                        return hn::MulAdd(face, e, nO);
                     };
                     const VF tc =
-                        hn::Min(hn::Min(exitAlong(cx, oX, dX, iX), exitAlong(cy, oY, dY, iY)),
-                                exitAlong(cz, oZ, dZ, iZ));
+                        hn::Min(hn::Min(exitAlong(cx, dX, eX, nX), exitAlong(cy, dY, eY, nY)),
+                                exitAlong(cz, dZ, eZ, nZ));
                     tLeave = hn::IfThenElse(need, tc, tLeave);
                     const auto empty =
                         hn::And(need, hn::RebindMask(df, hn::Lt(dist, hn::Set(di, 0x80))));
@@ -794,7 +830,9 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             const VF a1 =
                 hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
             const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
-            if (hn::AllFalse(df, hn::Gt(al, zero))) return;
+            const Mask visible = hn::Gt(al, zero);
+            seen = hn::Or(hn::AndNot(take, seen), visible);
+            if (hn::AllFalse(df, visible)) return;
             // Packed colours (packRgb): entries i and i + 1 in one 64-bit word, two gathers of
             // half the lanes each; w0 the low halves (entry i), w1 the high (i + 1).
             VU w0, w1;
@@ -852,6 +890,7 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             refill(false);
             if (hn::AllFalse(df, live)) break;
             const Mask fresh = hn::AndNot(before, live);
+            seen = hn::AndNot(fresh, seen);
             front(fresh, vN, takeN);
             vB = hn::IfThenElse(fresh, vN, vB);
             takeB = hn::Or(hn::AndNot(fresh, takeB), takeN);
