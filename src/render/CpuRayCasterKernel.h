@@ -144,8 +144,8 @@ constexpr int kRgbBits[3] = {11, 11, 10};
 /// Per LUT entry i a 64-bit word: entry i's red, green and blue rounded to kRgbBits (red lowest)
 /// in the low 32 bits, entry i + 1's (the last entry's again at the end) in the high 32, so that
 /// the SIMD loop reads the two colours a sample lerps between with one 64-bit gather per lane
-/// (two 8-lane gathers of 64 bits cost 10 cycles on the Zen 4 here, one 16-lane gather of 32
-/// bits 12.5: docs/BENCHMARKS.md).
+/// (for 16 lanes two 8-lane gathers of 64 bits, 11 cycles on the Zen 4 here, against two 16-lane
+/// gathers of 32 bits, 18 cycles: bench/gather_cost.sh).
 inline std::vector<uint64_t> packRgb(const std::array<float, 4>* lut) {
     std::vector<uint32_t> one(kLut);
     for (int i = 0; i < kLut; ++i) {
@@ -158,7 +158,8 @@ inline std::vector<uint64_t> packRgb(const std::array<float, 4>* lut) {
     }
     std::vector<uint64_t> out(kLut);
     for (int i = 0; i < kLut; ++i)
-        out[size_t(i)] = uint64_t(one[size_t(i)]) | uint64_t(one[size_t(std::min(i + 1, kLut - 1))]) << 32;
+        out[size_t(i)] = uint64_t(one[size_t(i)]) | uint64_t(one[size_t(std::min(i + 1, kLut - 1))])
+                                                        << 32;
     return out;
 }
 

@@ -69,7 +69,7 @@ struct SimdVolume {
     VI sy, sz;               ///< byte strides of y and z
     VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
     VU mask;                 ///< one sample's bits
-    VU pairBytes;            ///< uint8: a byte shuffle putting bytes 0 and 1 of each word in 16 bits
+    VU pairBytes;  ///< uint8: a byte shuffle putting bytes 0 and 1 of each word in 16 bits
     /// Lane shifts for prefix products: lane i takes lane i - 2^s (kShifts steps cover N).
     static constexpr int kShifts = 5;
     using Shift = decltype(hn::SetTableIndices(DF(), static_cast<const int32_t*>(nullptr)));
@@ -252,21 +252,22 @@ struct SimdVolume {
     /// The trilinear sample from the words of rows (y0, z0), (y0 + 1, z0), (y0, z0 + 1) and
     /// (y0 + 1, z0 + 1).
     HWY_INLINE VF trilinear(const Corner& k, VU lo0, VU lo1, VU up0, VU up1) const {
-        const DF df;
 #if HWY_TARGET != HWY_SCALAR
         if constexpr (sizeof(T) == 1) {
+            const DF df;
             // uint8: along x in integers, a byte shuffle and a multiply-add of 16-bit pairs per
             // row (3 instructions, not 7): b0 (2^14 - q) + b1 q with q = fx 2^14 rounded (the
             // weight's error 2^-15: 0.008 of a sample value at most, GL's filter has 8 bits).
             const DI di;
             const hn::Repartition<int16_t, DI> d16;
             const hn::Repartition<uint8_t, DU> d8;
-            const VI q = truncateInRange(hn::MulAdd(k.fx, hn::Set(df, 16384.0f), hn::Set(df, 0.5f)));
-            const auto wx = hn::BitCast(d16, hn::Add(hn::Sub(hn::ShiftLeft<16>(q), q),
-                                                     hn::Set(di, 16384)));
+            const VI q =
+                truncateInRange(hn::MulAdd(k.fx, hn::Set(df, 16384.0f), hn::Set(df, 0.5f)));
+            const auto wx =
+                hn::BitCast(d16, hn::Add(hn::Sub(hn::ShiftLeft<16>(q), q), hn::Set(di, 16384)));
             auto alongX = [&](VU w) {
-                const auto pair = hn::BitCast(d16, hn::TableLookupBytesOr0(hn::BitCast(d8, w),
-                                                                           hn::BitCast(d8, pairBytes)));
+                const auto pair = hn::BitCast(
+                    d16, hn::TableLookupBytesOr0(hn::BitCast(d8, w), hn::BitCast(d8, pairBytes)));
                 VI odd = hn::Zero(di);
                 const VI even = hn::ReorderWidenMulAccumulate(di, pair, wx, hn::Zero(di), odd);
                 return hn::ConvertTo(df, hn::RearrangeToOddPlusEven(even, odd));
