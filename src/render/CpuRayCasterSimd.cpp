@@ -196,11 +196,8 @@ struct SimdVolume {
     HWY_INLINE void prefetch(VF x, VF y, VF z) const {
         const DF df;
         const DI di;
-        const VF zero = hn::Zero(df);
-        const VI x0 = hn::Min(truncateInRange(hn::Min(hn::Max(x, zero), maxX)), lastX);
-        const VI y0 = hn::Min(truncateInRange(hn::Min(hn::Max(y, zero), maxY)), lastY);
-        const VI z0 = hn::Min(truncateInRange(hn::Min(hn::Max(z, zero), maxZ)), lastZ);
-        const VI off = offset(x0, y0, z0);
+        clamp(x, y, z);
+        const VI off = corner(x, y, z).off;  // (the fractions go unused: the compiler drops them)
         HWY_ALIGN int32_t o[hn::MaxLanes(DF())];
         hn::Store(off, di, o);
         const char* b = reinterpret_cast<const char*>(base);
