@@ -9,7 +9,7 @@
 # src/<name>/include/voxwall/<name>/, unit tests in src/<name>/test/*Test.cpp, built into one
 # test binary <name>_tests registered with ctest (label "unit"; select a module with -R).
 # PUBLIC dependencies reach whoever links the module; PRIVATE ones (GDCM and libtiff in io, MPI
-# in cluster, epoxy in render) do not: their include paths stay inside the module (a static
+# in cluster, epoxy in render_gl) do not: their include paths stay inside the module (a static
 # library still brings them to the link). The test binary is white-box: it gets both.
 #
 # The modules each module may use: docs/ARCHITECTURE.md and DESIGN.md's table, written once.
@@ -20,12 +20,17 @@ set(VOXWALL_ALLOWED_wavelet core)
 set(VOXWALL_ALLOWED_store core io wavelet)
 set(VOXWALL_ALLOWED_wall core)
 set(VOXWALL_ALLOWED_view core wall store)
-# render: "never store" (DESIGN.md): it draws render::LevelData; node reads the store (and plans
-# with view) for it.
+# render: "never store": it draws render::LevelData; node reads the store (and plans with view)
+# for it. Its two backends are siblings (neither uses the other); display shows pictures in
+# windows, with the GL backend's drawing code.
 set(VOXWALL_ALLOWED_render core wall)
-set(VOXWALL_ALLOWED_node core wall store view render)
-set(VOXWALL_ALLOWED_cluster core wall store view render node)
-set(VOXWALL_ALLOWED_viewer core wall store view render node)
+set(VOXWALL_ALLOWED_render_gl core wall render)
+set(VOXWALL_ALLOWED_render_cpu core wall render)
+set(VOXWALL_ALLOWED_display core wall render render_gl)
+# node picks a backend (TileBackends.h): the only module below app that names both.
+set(VOXWALL_ALLOWED_node core wall store view render render_gl render_cpu display)
+set(VOXWALL_ALLOWED_cluster core wall store view render display node)
+set(VOXWALL_ALLOWED_viewer core wall store view render display node)
 
 function(voxwall_check_module_deps name)
   if(NOT DEFINED VOXWALL_ALLOWED_${name})

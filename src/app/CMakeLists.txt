@@ -4,7 +4,7 @@ file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_C
 add_executable(voxwall ${app_srcs})
 target_include_directories(voxwall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(app_modules core io wavelet store)
-foreach(m wall view render node cluster viewer)
+foreach(m wall view render render_gl render_cpu display node cluster viewer)
   if(TARGET voxwall_${m})
     list(APPEND app_modules ${m})
   endif()

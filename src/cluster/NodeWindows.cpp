@@ -14,7 +14,7 @@ NodeWindows::NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tile
         Window w;
         w.col = t.col;
         w.row = t.row;
-        render::WindowPlacement place;
+        display::WindowPlacement place;
         place.share = true;  // with the node's GL context: its pictures are drawn in-GPU
         const auto px = wall.tileRectPx(t);
         int width = wall.tileWidthPx, height = wall.tileHeightPx;
@@ -30,9 +30,9 @@ NodeWindows::NodeWindows(const wall::Wall& wall, const std::vector<size_t>& tile
             place.monitor = t.display;
             place.decorated = false;
         }
-        w.window = std::make_unique<render::GlfwWindow>(
+        w.window = std::make_unique<display::GlfwWindow>(
             width, height, fmt::format("voxwall: {} tile ({},{})", wall.name, t.col, t.row), place);
-        w.presenter = std::make_unique<render::ImagePresenter>();
+        w.presenter = std::make_unique<display::ImagePresenter>();
         mWindows.push_back(std::move(w));
     }
 }

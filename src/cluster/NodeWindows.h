@@ -18,8 +18,8 @@
 
 #include "NodeNames.h"
 #include "voxwall/cluster/ClusterRender.h"
-#include "voxwall/render/GlfwWindow.h"
-#include "voxwall/render/ImagePresenter.h"
+#include "voxwall/display/GlfwWindow.h"
+#include "voxwall/display/ImagePresenter.h"
 #include "voxwall/wall/Wall.h"
 
 namespace voxwall::cluster {
@@ -45,8 +45,8 @@ class NodeWindows {
   private:
     struct Window {
         int col = 0, row = 0;
-        std::unique_ptr<render::GlfwWindow> window;
-        std::unique_ptr<render::ImagePresenter> presenter;
+        std::unique_ptr<display::GlfwWindow> window;
+        std::unique_ptr<display::ImagePresenter> presenter;
     };
     std::vector<Window> mWindows;
 };

@@ -90,7 +90,7 @@ struct ClusterMaster::Loop {
     bool record(const FrameState& st, std::vector<TilePacket> tiles, const NodeReport& report,
                 size_t segment, double t0, double frameMs, const std::filesystem::path& framesDir) {
         const auto& job = request.job;
-        render::WallMosaic mosaic(job.wall, job.options.scale, request.cluster.mosaicWidth);
+        display::WallMosaic mosaic(job.wall, job.options.scale, request.cluster.mosaicWidth);
         nlohmann::json ft = nlohmann::json::array();
         for (const auto& p : tiles) {
             mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
@@ -144,7 +144,7 @@ struct ClusterMaster::Loop {
     std::optional<view::ViewParams> lastView;  ///< the still view (none while interacting)
     nlohmann::json frames = nlohmann::json::array(), refinements = nlohmann::json::array();
     std::vector<TilePacket> lastTiles;
-    std::optional<render::WallMosaic> lastMosaic;
+    std::optional<display::WallMosaic> lastMosaic;
     // stillFrameMs: the frames' own time since the view came to rest, without the front-end's
     // mosaics and PNG files (a wall shows frames, it does not write them).
     double frameMsSum = 0, stillStartMs = 0, stillFrameMs = 0;

@@ -11,6 +11,7 @@
 #include "voxwall/core/Stopwatch.h"
 #include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/LevelVolumes.h"
+#include "voxwall/node/TileBackends.h"
 #include "voxwall/node/TileLoader.h"
 #include "voxwall/render/TileBackend.h"
 
@@ -81,7 +82,7 @@ struct NodeRenderer::Impl {
     Impl(store::VolumeStore& s, render::Renderer renderer, render::GlPlatform platform,
          bool windows)
         : store(s),
-          backend(render::makeTileBackend(renderer, volumeInfo(s.manifest()), platform, windows)) {}
+          backend(makeTileBackend(renderer, volumeInfo(s.manifest()), platform, windows)) {}
 
     store::VolumeStore& store;
     std::unique_ptr<render::TileBackend> backend;  // destroyed after everything it holds

@@ -1,20 +1,14 @@
-// EmptySpaceMap.cpp — value ranges per cell, visibility per TF, dilation, upload.
+// EmptySpaceMap.cpp — value ranges per cell, visibility per TF, dilation.
 #include "voxwall/render/EmptySpaceMap.h"
 
 #include <algorithm>
 #include <cstring>
 
-#include "GlUtil.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
 
-struct EmptySpaceMap::Gl {
-    gl::Texture tex;
-};
-
-EmptySpaceMap::EmptySpaceMap(Vec3i dims, Vec3i cellSize)
-    : mDims(dims), mCell(cellSize), mGl(std::make_unique<Gl>()) {
+EmptySpaceMap::EmptySpaceMap(Vec3i dims, Vec3i cellSize) : mDims(dims), mCell(cellSize) {
     VOXWALL_CHECK(cellSize.x > 0 && cellSize.y > 0 && cellSize.z > 0);
     for (int a = 0; a < 3; ++a) mGrid[a] = ceilDiv(dims[a], cellSize[a]);
     mMin.assign(size_t(mGrid.product()), 0);
@@ -84,28 +78,6 @@ std::vector<uint8_t> EmptySpaceMap::visibility(const TransferFunction& tf, doubl
                             out[index({dx, dy, dz})] = 1;
             }
     return out;
-}
-
-uint32_t EmptySpaceMap::texture() const {
-    return mGl->tex.get();
-}
-
-uint32_t EmptySpaceMap::upload(const TransferFunction& tf, double windowLo, double windowHi,
-                               Mode mode, double isoValue) {
-    const auto vis = visibility(tf, windowLo, windowHi, mode, isoValue);
-    mVisibleFraction = double(std::count(vis.begin(), vis.end(), uint8_t{1})) / double(vis.size());
-    if (!mGl->tex) {
-        mGl->tex = gl::createTexture(GL_TEXTURE_3D);
-        glTextureStorage3D(mGl->tex.get(), 1, GL_R8UI, GLsizei(mGrid.x), GLsizei(mGrid.y),
-                           GLsizei(mGrid.z));
-        glTextureParameteri(mGl->tex.get(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-        glTextureParameteri(mGl->tex.get(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    }
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTextureSubImage3D(mGl->tex.get(), 0, 0, 0, 0, GLsizei(mGrid.x), GLsizei(mGrid.y),
-                        GLsizei(mGrid.z), GL_RED_INTEGER, GL_UNSIGNED_BYTE, vis.data());
-    gl::check("uploading the empty-space map");
-    return mGl->tex.get();
 }
 
 }  // namespace voxwall::render

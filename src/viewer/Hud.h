@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "voxwall/render/BitmapText.h"
+#include "voxwall/display/BitmapText.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/store/VolumeStore.h"
 
@@ -50,32 +50,32 @@ inline void shade(render::Image& img, int x, int y, int w, int h) {
 }
 
 inline int lineHeight(int scale) {
-    return (render::bitmapTextHeight() + 4) * scale;
+    return (display::bitmapTextHeight() + 4) * scale;
 }
 
 /// A tile's label at its top-left corner (x, y), over a darkened box.
 inline void tileLabel(render::Image& img, int x, int y, const std::string& label,
                       render::Rgba8 colour, int scale) {
-    const int tw = render::bitmapTextWidth(label, scale);
+    const int tw = display::bitmapTextWidth(label, scale);
     shade(img, x, y, tw + 6 * scale, lineHeight(scale) + 2 * scale);
-    render::drawBitmapText(img, x + 3 * scale, y + 3 * scale, label, colour, scale);
+    display::drawBitmapText(img, x + 3 * scale, y + 3 * scale, label, colour, scale);
 }
 
 /// The wall-wide box of lines at the top-left, drawn last, over the tile labels it covers.
 inline void box(render::Image& img, const std::vector<std::string>& lines, int scale) {
     int w = 0;
-    for (const auto& l : lines) w = std::max(w, render::bitmapTextWidth(l, scale));
+    for (const auto& l : lines) w = std::max(w, display::bitmapTextWidth(l, scale));
     const int lh = lineHeight(scale);
     img.fillRect(0, 0, w + 8 * scale, int(lines.size()) * lh + 6 * scale, {16, 16, 20, 255});
     for (size_t i = 0; i < lines.size(); ++i)
-        render::drawBitmapText(img, 4 * scale, 4 * scale + int(i) * lh, lines[i], kText, scale);
+        display::drawBitmapText(img, 4 * scale, 4 * scale + int(i) * lh, lines[i], kText, scale);
 }
 
 /// A square of `colour` in line `line` of box(), over its first characters (which a channel
 /// line leaves blank for it).
 inline void swatch(render::Image& img, size_t line, render::Rgba8 colour, int scale) {
-    const int h = render::bitmapTextHeight(scale);
-    const int x = 4 * scale + render::bitmapTextWidth(" ", scale);
+    const int h = display::bitmapTextHeight(scale);
+    const int x = 4 * scale + display::bitmapTextWidth(" ", scale);
     img.fillRect(x, 4 * scale + int(line) * lineHeight(scale), h, h, colour);
 }
 
@@ -86,8 +86,8 @@ inline render::Image window(const render::Image& picture, int wallH, int stripH,
     img.blit(picture, 0, 0);
     if (help) {
         const int sc = std::max(1, picture.width / 600);
-        render::drawBitmapText(img, 4 * sc, wallH + (stripH - render::bitmapTextHeight(sc)) / 2,
-                               kHelp, kDim, sc);
+        display::drawBitmapText(img, 4 * sc, wallH + (stripH - display::bitmapTextHeight(sc)) / 2,
+                                kHelp, kDim, sc);
     }
     return img;
 }

@@ -46,7 +46,7 @@ Interaction::Interaction(view::ViewParams v, render::RenderParams p, const std::
     }
 }
 
-void Interaction::attach(render::GlfwWindow& window, double wallFraction) {
+void Interaction::attach(display::GlfwWindow& window, double wallFraction) {
     mWallFraction = wallFraction;
     GLFWwindow* w = window.handle();
     glfwSetWindowUserPointer(w, this);

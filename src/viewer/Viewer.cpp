@@ -16,13 +16,13 @@
 #include "Hud.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Stopwatch.h"
+#include "voxwall/display/GlfwWindow.h"
+#include "voxwall/display/ImagePresenter.h"
+#include "voxwall/display/WallMosaic.h"
 #include "voxwall/node/LocalTransport.h"
 #include "voxwall/node/NodeRenderer.h"
 #include "voxwall/node/RefinementClock.h"
-#include "voxwall/render/GlfwWindow.h"
-#include "voxwall/render/ImagePresenter.h"
 #include "voxwall/render/TransferFunction.h"
-#include "voxwall/render/WallMosaic.h"
 #include "voxwall/viewer/EventLog.h"
 #include "voxwall/viewer/InputScript.h"
 #include "voxwall/viewer/Interaction.h"
@@ -116,9 +116,9 @@ struct Viewer::Impl {
     std::optional<InputScript> script;
     Interaction in;
     node::RefinementClock clock;
-    render::WallMosaic mosaic;
-    std::unique_ptr<render::GlfwWindow> window;
-    std::unique_ptr<render::ImagePresenter> presenter;
+    display::WallMosaic mosaic;
+    std::unique_ptr<display::GlfwWindow> window;
+    std::unique_ptr<display::ImagePresenter> presenter;
     int wallW = 1, wallH = 1, stripH = 0, textScale = 1;
 
     // Frames sent.
@@ -169,16 +169,16 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const st
     wallW = wall.width;
     wallH = wall.height;
     // The strip WallMosaic::levelsImage adds for its legend, so both pictures fit.
-    stripH = (render::bitmapTextHeight() + 6) * std::max(1, wallW / 600) * 2;
+    stripH = (display::bitmapTextHeight() + 6) * std::max(1, wallW / 600) * 2;
     textScale = wallW >= 1200 ? 2 : 1;
-    render::WindowPlacement place;
+    display::WindowPlacement place;
     if (o.besideTileWindows) place.position = std::array<int, 2>{wallW + 16, 0};
-    window = std::make_unique<render::GlfwWindow>(
+    window = std::make_unique<display::GlfwWindow>(
         wallW, wallH + stripH,
         info.ranks > 1 ? fmt::format("voxwall view: {} wall, {} ranks", o.wall.name, info.ranks)
                        : fmt::format("voxwall view: {}", o.wall.name),
         place);
-    presenter = std::make_unique<render::ImagePresenter>();
+    presenter = std::make_unique<display::ImagePresenter>();
     in.attach(*window, double(wallH) / (wallH + stripH));
     summary.gl = info.gl;
     summary.renderer = info.renderer;
@@ -436,7 +436,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
                 loadingNow && p.frame.level && (p.frame.fallback || *p.frame.level <= target);
             if (loading) {
                 const std::string full = fmt::format("{} (L{})", label, target - 1);
-                if (render::bitmapTextWidth(full, sc) + 6 * sc <= w) label = full;
+                if (display::bitmapTextWidth(full, sc) + 6 * sc <= w) label = full;
             }
             hud::tileLabel(img, x, y, label,
                            loading         ? hud::kLoading

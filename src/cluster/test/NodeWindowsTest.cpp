@@ -12,6 +12,7 @@
 #include <cstdlib>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/node/TileBackends.h"
 #include "voxwall/render/TileBackend.h"
 #include "voxwall/test/TestData.h"
 #include "voxwall/test/XvfbServer.h"
@@ -85,9 +86,9 @@ TEST_F(NodeWindowsTest, FullscreenCoversTheMonitorAndAMissingOneIsAnError) {
 TEST_F(NodeWindowsTest, GlPicturesAreDrawnIntoTheWindowsWithoutAReadback) {
     const auto wall = test::gridWall(2, 1, 64, 48, 2);
     const Vec3i dims{16, 16, 16};
-    auto backend = render::makeTileBackend(render::Renderer::Gl,
-                                           {dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}},
-                                           render::GlPlatform::Auto, /*windows=*/true);
+    auto backend = node::makeTileBackend(render::Renderer::Gl,
+                                         {dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}},
+                                         render::GlPlatform::Auto, /*windows=*/true);
     backend->setTransferFunction(
         render::TransferFunction("ramp", {{0.0, 1, 0.5, 0.2, 0.0}, {1.0, 0.2, 0.6, 1, 0.2}}));
     render::LevelData d;

@@ -10,10 +10,10 @@
 #include <fstream>
 #include <thread>
 
-#include "../../render/test/RenderTestUtil.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/TileBackend.h"
 #include "voxwall/store/LevelReader.h"
+#include "voxwall/test/RenderTestUtil.h"
 #include "voxwall/test/TestData.h"
 
 using namespace voxwall;

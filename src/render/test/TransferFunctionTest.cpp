@@ -5,11 +5,13 @@
 
 #include <fstream>
 
-#include "RenderTestUtil.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/test/TempDir.h"
 
 namespace voxwall::render::test {
 namespace {
+
+using voxwall::test::TempDir;
 
 void write(const std::filesystem::path& p, const std::string& text) {
     std::ofstream(p) << text;

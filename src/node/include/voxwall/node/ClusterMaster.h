@@ -12,10 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "voxwall/display/WallMosaic.h"
 #include "voxwall/node/CameraPath.h"
 #include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/RenderRequest.h"
-#include "voxwall/render/WallMosaic.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::node {

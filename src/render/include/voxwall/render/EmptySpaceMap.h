@@ -37,21 +37,11 @@ class EmptySpaceMap {
     /// Visible cells (1 byte each, x fastest) for these settings; window in stored values.
     std::vector<uint8_t> visibility(const TransferFunction& tf, double windowLo, double windowHi,
                                     Mode mode, double isoValue) const;
-    /// Uploads visibility() as an R8UI texture and returns it (kept until the next upload).
-    uint32_t upload(const TransferFunction& tf, double windowLo, double windowHi, Mode mode,
-                    double isoValue);
-    /// The texture of the last upload (0 before the first).
-    uint32_t texture() const;
-    /// Fraction of cells visible at the last upload.
-    double visibleFraction() const { return mVisibleFraction; }
 
   private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
     Vec3i mDims, mCell, mGrid;
     std::vector<uint32_t> mMin, mMax;
-    double mVisibleFraction = 1;
-    struct Gl;
-    std::unique_ptr<Gl> mGl;
 };
 
 }  // namespace voxwall::render

@@ -1,10 +1,8 @@
-// voxwall/render/TileBackend.h — what draws a node's tiles: OpenGL (a headless EGL context, the
-// slicer and the GL ray caster) or the CPU ray caster. Chosen once per node (`--renderer
-// cpu|gl|auto`); the node engine uploads its level volumes and draws its tiles through it and
-// never asks which one it is.
-//
-// auto: GL on a hardware GL device; the CPU where the only GL is a software rasterizer (the
-// renderer or EGL vendor names llvmpipe, softpipe or swrast) or where no GL context can be made.
+// voxwall/render/TileBackend.h — the interface of what draws a node's tiles, whatever draws
+// them: the GL backend (render/gl: a headless EGL context or a hidden window, the slicer and the
+// GL ray caster) or the CPU backend (render/cpu: the SIMD ray caster). The node engine uploads
+// its level volumes and draws its tiles through it and never asks which one it is; it picks one
+// per node (node/TileBackends.h: `cpu`, `gl` or `auto`).
 #pragma once
 
 #include <array>
@@ -103,14 +101,29 @@ class TileBackend {
     virtual std::shared_ptr<const TilePicture> picture() = 0;
 };
 
-/// The backend for `renderer` on this node. volume: dims, spacing, sample type, value range of
-/// what it will draw. Gl: RuntimeError naming each EGL platform tried when there is no context.
-/// windows: the node shows its tiles in windows of its own (sharing GlfwWindows): a GL context
-/// is then a hidden sharing GlfwWindow, so that they draw its pictures without a readback (a
-/// headless EGL context, with a warning, where no window can be made).
-std::unique_ptr<TileBackend> makeTileBackend(Renderer renderer, const VolumeInfo& volume,
-                                             GlPlatform platform = GlPlatform::Auto,
-                                             bool windows = false);
+/// `settings`, checked against a volume of `count` channels (Channels.h): the interpretation's
+/// channel count, 1 to kMaxDrawnChannels channels, a colour window lo < hi. ValueError if not.
+/// What every backend's setChannels() does first.
+ChannelSettings checkedChannels(const ChannelSettings& settings, int count);
+
+/// A C > 1 volume is drawn only under settings for C channels (never as grey: that would show
+/// channel 0 alone, or read past it). ValueError if not; what every backend's draw() does first.
+void checkDrawable(const TileVolume& volume, const ChannelSettings& settings);
+
+/// Render targets that pictures may still hold: takeTarget() takes one nobody holds
+/// (use_count 1), so a picture is never drawn over, and frees the free ones of other sizes.
+/// Target has `width` and `height`; make() builds a new one of the size asked.
+template <class Target, class Make>
+std::shared_ptr<Target> takeTarget(std::vector<std::shared_ptr<Target>>& pool, int w, int h,
+                                   Make make) {
+    std::erase_if(pool, [&](const auto& t) {
+        return t.use_count() == 1 && (t->width != w || t->height != h);
+    });
+    for (auto& t : pool)
+        if (t.use_count() == 1) return t;
+    pool.push_back(make());
+    return pool.back();
+}
 
 /// Whether a GL renderer (GL_RENDERER, EGL vendor) is a software rasterizer: llvmpipe,
 /// softpipe, swrast.

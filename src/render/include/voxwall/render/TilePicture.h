@@ -38,6 +38,16 @@ class TilePicture {
     int mWidth, mHeight;
 };
 
+/// A picture in CPU memory: its 8-bit image, made once per background and kept, so that a
+/// window uploads it without another copy.
+class CpuTilePicture : public TilePicture {
+  public:
+    virtual const Image& composited(std::array<float, 3> background) const = 0;
+
+  protected:
+    using TilePicture::TilePicture;
+};
+
 /// Pixels this process has read back from GL render targets to the CPU (TileBackend::read,
 /// Framebuffer::read, GL TilePicture reads): for tests and stats.
 struct Readbacks {
@@ -45,5 +55,7 @@ struct Readbacks {
     uint64_t bytes = 0;
 };
 Readbacks readbacks();
+/// Counts a readback for readbacks(): what a GL backend calls for each one.
+void countReadback(uint64_t bytes);
 
 }  // namespace voxwall::render

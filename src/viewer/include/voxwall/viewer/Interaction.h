@@ -18,8 +18,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "voxwall/display/GlfwWindow.h"
 #include "voxwall/node/FrameState.h"
-#include "voxwall/render/GlfwWindow.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/view/ViewParams.h"
 #include "voxwall/viewer/InputEvent.h"
@@ -46,7 +46,7 @@ class Interaction {
 
     /// Sends the window's mouse, wheel and key events to pending(); wallFraction: the part of
     /// the window's height that shows the wall (the rest is the help strip).
-    void attach(render::GlfwWindow& window, double wallFraction);
+    void attach(display::GlfwWindow& window, double wallFraction);
     /// Events from the window since the last call.
     std::vector<InputEvent> takePending();
 

@@ -1,0 +1,243 @@
+// CpuRenderBench.cpp — voxwall_cpu_bench: one tile of a raw volume drawn by the CPU ray caster
+// (CpuRayCaster) with the view, TF and sampling `voxwall render` uses, timed. bench/render.sh
+// and bench/view.sh run it beside `voxwall render` and VTK (docs/BENCHMARKS.md).
+//
+//   voxwall_cpu_bench --raw F --dims X,Y,Z [--spacing X,Y,Z] [--type uint8|uint16] --tf TF
+//                     --wall WALL.json [--col C --row R] [--mode composite|mip|iso]
+//                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--jitter]
+//                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z]
+//                     [--all-tiles] [--tile-size WxH]
+// --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
+// --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame. Empty
+// space is leapt over with the volume's CellMap, as the CPU backend keeps one per uploaded level
+// volume; its scan of the samples is part of the first frame (first_frame_ms).
+//
+// Prints one JSON line: median and fastest frame ms, the median frame's CPU time (cpu_ms, every
+// thread: the figure that holds under load), samples per frame, samples/s per thread and per
+// CPU second, the SIMD target, and resident bytes (VmRSS) with the volume loaded and after
+// rendering.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/Image.h"
+#include "voxwall/render/cpu/CellMap.h"
+#include "voxwall/render/cpu/CpuRayCaster.h"
+#include "voxwall/view/WallPlan.h"
+#include "voxwall/wall/Wall.h"
+
+namespace {
+
+using namespace voxwall;
+
+/// CPU time of every thread of this process (all cores together), seconds.
+double cpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + double(ts.tv_nsec) * 1e-9;
+}
+
+uint64_t residentBytes() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmRSS:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+    return 0;
+}
+
+std::vector<double> triple(const std::string& s) {
+    std::vector<double> v;
+    std::stringstream in(s);
+    std::string part;
+    while (std::getline(in, part, ',')) v.push_back(std::stod(part));
+    if (v.size() != 3) throw std::runtime_error("expected X,Y,Z: " + s);
+    return v;
+}
+
+int run(int argc, char** argv) {
+    std::string raw, tfName = "gray", wallPath, png, type = "uint8", modeName = "composite";
+    std::vector<double> dimsD, spacing{1, 1, 1};
+    int repeat = 5, col = 0, row = 0;
+    unsigned threads = 0;
+    bool scalar = false, skip = true, jitter = false;
+    std::string tfOut;
+    bool allTiles = false;
+    int tileW = 0, tileH = 0;
+    view::ViewParams viewParams;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) throw std::runtime_error(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "--raw")
+            raw = next();
+        else if (a == "--dims")
+            dimsD = triple(next());
+        else if (a == "--spacing")
+            spacing = triple(next());
+        else if (a == "--type")
+            type = next();
+        else if (a == "--tf")
+            tfName = next();
+        else if (a == "--wall")
+            wallPath = next();
+        else if (a == "--col")
+            col = std::stoi(next());
+        else if (a == "--row")
+            row = std::stoi(next());
+        else if (a == "--mode")
+            modeName = next();
+        else if (a == "--repeat")
+            repeat = std::max(1, std::stoi(next()));
+        else if (a == "--threads")
+            threads = unsigned(std::stoi(next()));
+        else if (a == "--png")
+            png = next();
+        else if (a == "--scalar")
+            scalar = true;
+        else if (a == "--no-skip")
+            skip = false;
+        else if (a == "--all-tiles")
+            allTiles = true;
+        else if (a == "--tile-size") {
+            const std::string v = next();
+            const auto x = v.find('x');
+            if (x == std::string::npos) throw std::runtime_error("--tile-size WxH: " + v);
+            tileW = std::stoi(v.substr(0, x));
+            tileH = std::stoi(v.substr(x + 1));
+        } else if (a == "--zoom")
+            viewParams.zoom = std::stod(next());
+        else if (a == "--rotate") {
+            const auto r = triple(next());
+            viewParams.rotateDeg = {r[0], r[1], r[2]};
+        } else if (a == "--jitter")
+            jitter = true;
+        else if (a == "--tf-out")
+            tfOut = next();
+        else
+            throw std::runtime_error("unknown argument " + a);
+    }
+    if (raw.empty() || dimsD.empty() || wallPath.empty())
+        throw std::runtime_error("--raw, --dims and --wall are required");
+    const Vec3i dims{int64_t(dimsD[0]), int64_t(dimsD[1]), int64_t(dimsD[2])};
+    const SampleType st = type == "uint16" ? SampleType::UInt16 : SampleType::UInt8;
+    const uint64_t rss0 = residentBytes();
+    std::vector<std::byte> samples(size_t(dims.product()) * sampleBytes(st));
+    {
+        std::ifstream in(raw, std::ios::binary);
+        in.read(reinterpret_cast<char*>(samples.data()), std::streamsize(samples.size()));
+        if (!in) throw std::runtime_error(raw + ": shorter than the given dims");
+    }
+    const uint64_t rssLoaded = residentBytes();
+
+    render::RenderParams p;
+    p.method = render::Method::Raycast;
+    const auto mode = render::parseMode(modeName);
+    if (!mode) throw std::runtime_error("unknown mode " + modeName);
+    p.mode = *mode;
+    p.emptySpaceSkipping = skip;
+    p.jitter = jitter;
+    const wall::Wall wall = wall::Wall::resolve(wallPath);
+    const glm::dvec3 extent =
+        glm::dvec3(dims.x, dims.y, dims.z) * glm::dvec3(spacing[0], spacing[1], spacing[2]);
+    // The tiles drawn per frame: one, or every tile of the wall (the viewer's fallback frame).
+    std::vector<glm::dmat4> views;
+    if (allTiles) {
+        for (int r = 0; r < wall.rows; ++r)
+            for (int cl = 0; cl < wall.columns; ++cl)
+                views.push_back(view::tileView(wall, viewParams, extent, cl, r).objectToClip);
+    } else {
+        views.push_back(view::tileView(wall, viewParams, extent, col, row).objectToClip);
+    }
+
+    uint32_t lo = 0xffffffffu, hi = 0;
+    if (st == SampleType::UInt8)
+        for (auto b : samples) lo = std::min(lo, uint32_t(b)), hi = std::max(hi, uint32_t(b));
+    render::VolumeInfo info{
+        dims, glm::dvec3(spacing[0], spacing[1], spacing[2]), st, {double(lo), double(hi)}};
+    if (st != SampleType::UInt8) info.valueRange = {0, 65535};
+    ThreadPool pool(threads);
+    render::CpuRayCaster caster(info, &pool);
+    caster.setTransferFunction(render::TransferFunction::resolve(tfName));
+    caster.setSimd(!scalar);
+    if (!tfOut.empty()) {
+        const auto win = render::windowOf(info, caster.transferFunction());
+        std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
+                             << "\n";
+    }
+    // The volume's own empty-space cells, as TileBackend makes them at upload (their scan of the
+    // samples happens in the first frame, with the TF's distances).
+    render::CellMap cells(dims, st, samples, pool);
+    const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
+    const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
+    render::FloatImage img{w, h, {}};
+    std::vector<double> ms, cpuMs;
+    double firstMs = 0;  // the first frame also builds the LUT's tables and the cells' distances
+    uint64_t frameSamples = 0;
+    for (int r = 0; r <= repeat; ++r) {  // the first frame builds the tables
+        frameSamples = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = cpuSeconds();
+        for (const auto& m : views) {
+            img.rgba.assign(size_t(w) * size_t(h) * 4, 0.0f);
+            caster.render(level, samples, m, p, img, &cells);
+            frameSamples += caster.lastSampleCount();
+        }
+        const auto t1 = std::chrono::steady_clock::now();
+        const double c1 = cpuSeconds();
+        if (r == 0) firstMs = std::chrono::duration<double, std::milli>(t1 - t0).count();
+        if (r > 0) {
+            ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+            cpuMs.push_back((c1 - c0) * 1000.0);
+        }
+    }
+    const uint64_t rssAfter = residentBytes();
+    std::vector<double> sorted = ms;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    if (!png.empty()) render::writePng(png, img.toImage());
+    const double sps = double(frameSamples) / (median / 1000.0);
+    std::sort(cpuMs.begin(), cpuMs.end());
+    const double cpuMedian = cpuMs[cpuMs.size() / 2];
+    nlohmann::json out{{"ms", median},
+                       {"min_ms", sorted.front()},
+                       {"frames_ms", ms},
+                       {"cpu_ms", cpuMedian},
+                       {"first_frame_ms", firstMs},
+                       {"samples", frameSamples},
+                       {"samples_per_cpu_s", double(frameSamples) / (cpuMedian / 1000.0)},
+                       {"tiles", views.size()},
+                       {"fps", 1000.0 / median},
+                       {"threads", pool.size()},
+                       {"samples_per_s_per_thread", sps / double(pool.size())},
+                       {"simd", scalar ? "scalar" : render::CpuRayCaster::simdTarget()},
+                       {"data_bytes", samples.size()},
+                       {"rss_before_load", rss0},
+                       {"rss_loaded", rssLoaded},
+                       {"rss_after_render", rssAfter},
+                       {"image_bytes", img.rgba.size() * sizeof(float)}};
+    std::cout << out.dump() << std::endl;
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    try {
+        return run(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "voxwall_cpu_bench: %s\n", e.what());
+        return 2;
+    }
+}

@@ -1,0 +1,82 @@
+// voxwall/render/cpu/CellMap.h — the CPU ray caster's own empty-space cells, made from the level
+// volume it draws.
+//
+// The store's map (EmptySpaceMap) has a cell per brick (40-48 voxels on a side for the MRI head)
+// and is dilated by a whole cell, because a trilinear sample near a face reads the next cell:
+// good for a GPU shader that must keep its loop short, coarse for a CPU loop that pays for every
+// sample. A CellMap looks, per block of kEdge^3 voxels of the level volume, at the minimum and
+// maximum of the voxels a trilinear sample in the block can read: the block and one voxel more
+// along +x, +y and +z. So a cell is empty for a transfer function exactly when no sample that
+// falls in it can be visible, without dilation.
+//
+// For the settings of a frame (LUT coordinate of the raw values, mode), distances() gives one
+// byte per cell, cached while the settings hold: for an empty cell its chessboard distance D in
+// cells to the nearest visible one, for a visible cell 0x80 | its distance R to the nearest empty
+// one (both 1..127). A ray in an empty cell leaps the whole cube of cells within D - 1 of it; a
+// ray in a visible cell looks at the map again only when it leaves the cube within R - 1. The
+// ranges are not kept: distances() scans the samples again when the settings change (a pass over
+// them on every core), so the map is one byte per 64 voxels.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "voxwall/core/SampleType.h"
+#include "voxwall/core/ThreadPool.h"
+#include "voxwall/core/Vec3.h"
+#include "voxwall/render/RenderParams.h"
+#include "voxwall/render/TransferFunction.h"
+
+namespace voxwall::render {
+
+class CellMap {
+  public:
+    static constexpr int kEdge = 4;  ///< voxels per cell edge
+
+    CellMap() = default;
+    /// The cells of `samples` (x fastest, dims voxels of `type`, one channel), which must outlive
+    /// the map (its owner holds both); distances() scans them on `pool`.
+    CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool);
+
+    Vec3i grid() const { return mGrid; }
+    Vec3i dims() const { return mDims; }
+    bool empty() const { return mPool == nullptr; }
+    /// Range of cell `c` in raw sample values, as distances() sees it (scans the cell's slab).
+    std::array<uint32_t, 2> range(Vec3i c) const;
+
+    /// What makes a sample visible in a frame. Composite: a raw value v is classified at LUT
+    /// coordinate u = v * scale + offset (GL reads the LUT linearly, so the entries on both
+    /// sides count). Iso: v >= isoRaw is a hit. `tfId` names the transfer function's content
+    /// (CpuRayCaster counts each one it is given).
+    struct Key {
+        uint64_t tfId = 0;
+        Mode mode = Mode::Composite;
+        float scale = 0, offset = 0, isoRaw = 0;
+        bool operator==(const Key&) const = default;
+    };
+    /// Distances as described above, one byte per cell (x fastest) and 3 bytes more (the SIMD
+    /// loop reads 4 bytes per cell); cached for `key`. Mode::Mip: every cell is visible.
+    const uint8_t* distances(const Key& key, const TransferFunction& tf);
+
+  private:
+    size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
+    /// cell(i, lo, hi) for each cell of slab cz.
+    template <class T, class Cell>
+    void scan(const T* data, size_t cz, const Cell& cell) const;
+    template <class Cell>
+    void scanSlab(size_t cz, const Cell& cell) const;  ///< scan() with the sample type's T
+    template <class Cell>
+    void scanAll(const Cell& cell) const;  ///< every slab, on the pool
+    Vec3i mDims{}, mGrid{};
+    SampleType mType = SampleType::UInt8;
+    std::span<const std::byte> mSamples;
+    ThreadPool* mPool = nullptr;
+    std::vector<uint8_t> mDist;
+    Key mKey;
+    bool mHaveKey = false;
+};
+
+}  // namespace voxwall::render

@@ -1,0 +1,449 @@
+// ChannelsRenderTest.cpp — colour and multi-channel volumes (Channels.h) drawn through
+// TileBackend by both backends: analytic pictures (a red cube in a transparent rgba volume, an
+// rgb cube with opacity from a luminance TF, MIP picking the brightest luminance, channels
+// turned off, additive and max blending), the CPU and GL backends agreeing, and the checks of
+// setChannels.
+#include <cmath>
+#include <functional>
+#include <map>
+#include <tuple>
+
+#include "voxwall/core/Error.h"
+#include "voxwall/render/TileBackend.h"
+#include "voxwall/render/cpu/CpuBackend.h"
+#include "voxwall/render/gl/EglContext.h"
+#include "voxwall/render/gl/GlBackend.h"
+#include "voxwall/test/RenderTestUtil.h"
+#include "voxwall/test/TestData.h"
+#include "voxwall/view/WallPlan.h"
+
+namespace voxwall::render::test {
+namespace {
+
+/// A C-channel volume of one sample type, interleaved.
+struct Vol {
+    Vec3i dims;
+    int channels;
+    SampleType type;
+    std::vector<std::byte> samples;
+};
+
+/// f(x, y, z, out) writes the C stored values of voxel (x, y, z).
+Vol makeChannels(Vec3i d, int nch, SampleType type,
+                 const std::function<void(int64_t, int64_t, int64_t, uint16_t*)>& f) {
+    Vol v{d, nch, type, {}};
+    const size_t sb = sampleBytes(type);
+    v.samples.resize(size_t(d.product()) * size_t(nch) * sb);
+    std::vector<uint16_t> px(static_cast<size_t>(nch));
+    for (int64_t z = 0; z < d.z; ++z)
+        for (int64_t y = 0; y < d.y; ++y)
+            for (int64_t x = 0; x < d.x; ++x) {
+                f(x, y, z, px.data());
+                const size_t i = size_t((z * d.y + y) * d.x + x) * size_t(nch);
+                for (int c = 0; c < nch; ++c) {
+                    if (sb == 1)
+                        v.samples[i + size_t(c)] = std::byte(px[size_t(c)]);
+                    else
+                        std::memcpy(&v.samples[(i + size_t(c)) * 2], &px[size_t(c)], 2);
+                }
+            }
+    return v;
+}
+
+/// One channel of v as a grey volume.
+Vol channelOf(const Vol& v, int c) {
+    return makeChannels(v.dims, 1, v.type, [&](int64_t x, int64_t y, int64_t z, uint16_t* out) {
+        const size_t i = size_t((z * v.dims.y + y) * v.dims.x + x) * size_t(v.channels) + size_t(c);
+        if (v.type == SampleType::UInt8)
+            out[0] = uint16_t(v.samples[i]);
+        else
+            std::memcpy(out, &v.samples[i * 2], 2);
+    });
+}
+
+/// A backend for this volume, made current. GL backends are kept for the whole test binary, like
+/// context(): destroying one terminates the EGL display that every context of the process shares.
+TileBackend* backend(Renderer r, const VolumeInfo& info) {
+    static std::map<std::tuple<Renderer, int64_t, int64_t, int64_t, SampleType, int>,
+                    std::unique_ptr<TileBackend>>* kept =
+        new std::map<std::tuple<Renderer, int64_t, int64_t, int64_t, SampleType, int>,
+                     std::unique_ptr<TileBackend>>();
+    if (r == Renderer::Gl) setenv("LP_NUM_THREADS", "2", 0);  // as context() has it
+    auto& b = (*kept)[{r, info.dims.x, info.dims.y, info.dims.z, info.sampleType, info.channels}];
+    if (!b)
+        b = r == Renderer::Gl
+                ? makeGlBackend(std::make_unique<EglContext>(GlPlatform::Auto), false, info)
+                : makeCpuBackend(info);
+    b->makeCurrent();
+    return b.get();
+}
+
+/// Draws the whole volume at level 0 through the backend for its kind.
+FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
+                    const RenderParams& p, const glm::dmat4& m, int w, int h,
+                    bool allEmptyMap = false) {
+    VolumeInfo info{v.dims, glm::dvec3(1.0), v.type, {0, double(sampleMax(v.type))}, v.channels};
+    TileBackend* b = backend(r, info);
+    b->setTransferFunction(tf);
+    b->setChannels(cs);
+    // A map whose every cell is empty for the TF: C > 1 draws without skipping, so it must not
+    // hide anything.
+    b->setEmptySpaceMap(allEmptyMap ? std::make_shared<EmptySpaceMap>(v.dims, Vec3i{8, 8, 8})
+                                    : nullptr);
+    auto tv = b->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, v.channels, v.samples});
+    b->begin(w, h);
+    b->draw(*tv, m, p);
+    return b->read();
+}
+
+ChannelSettings colourSettings(Interpretation i, double hi = 255) {
+    ChannelSettings cs;
+    cs.interpretation = i;
+    cs.window = {0, hi};
+    return cs;
+}
+
+ChannelStyle style(std::string name, std::array<float, 3> colour, TransferFunction tf) {
+    ChannelStyle s;
+    s.name = std::move(name);
+    s.colour = colour;
+    s.tf = std::move(tf);
+    return s;
+}
+
+/// A TF of constant colour and alpha.
+TransferFunction flatTf(std::array<float, 3> c, float a) {
+    return TransferFunction("flat", {{0.0, c[0], c[1], c[2], a}, {1.0, c[0], c[1], c[2], a}});
+}
+
+RenderParams nearestFaceOn(Mode mode = Mode::Composite) {
+    RenderParams p;
+    p.mode = mode;
+    p.interpolation = Interpolation::Nearest;
+    return p;
+}
+
+double maxAbsDiff(const FloatImage& a, const FloatImage& b) {
+    double d = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i)
+        d = std::max(d, double(std::abs(a.rgba[i] - b.rgba[i])));
+    return d;
+}
+
+double meanDiff(const Image& a, const Image& b) {
+    double sum = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) sum += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
+    return sum / double(a.rgba.size());
+}
+
+bool inCube(int64_t x, int64_t y, int64_t z) {
+    return x >= 8 && x < 24 && y >= 8 && y < 24 && z >= 8 && z < 24;
+}
+
+class Channels : public ::testing::TestWithParam<Renderer> {};
+
+// A red cube (voxels [8, 24)^3, A = 3) in a transparent rgba volume, face-on, nearest: the
+// samples inside sum to L = 0.5 volume units exactly (32 planes of 1/64), so R = alpha =
+// 1 - (1 - a)^(L / opacityUnit) with a = 3/255, and G = B = 0 everywhere. A map that calls every
+// cell empty changes nothing (no skipping for C > 1).
+TEST_P(Channels, RedCubeInATransparentRgbaVolumeIsPureRed) {
+    const Vec3i dims{32, 32, 32};
+    const Vol v = makeChannels(dims, 4, SampleType::UInt8, [](auto x, auto y, auto z, auto* o) {
+        const bool in = inCube(x, y, z);
+        o[0] = in ? 255 : 0, o[1] = 0, o[2] = 0, o[3] = in ? 3 : 0;
+    });
+    const RenderParams p = nearestFaceOn();
+    const auto img = drawWith(GetParam(), v, colourSettings(Interpretation::Rgba),
+                              TransferFunction::preset("gray"), p, faceOn(), 32, 32, true);
+    const double a = 3.0 / 255.0;
+    const double expected = 1.0 - std::pow(1.0 - a, 0.5 / p.opacityUnit);
+    for (auto [x, y] : {std::pair{16, 16}, {9, 22}, {23, 8}}) {
+        EXPECT_NEAR(img.at(x, y)[3], expected, 0.002) << x << "," << y;
+        EXPECT_NEAR(img.at(x, y)[0], expected, 0.002);
+        EXPECT_EQ(img.at(x, y)[1], 0.0f);
+        EXPECT_EQ(img.at(x, y)[2], 0.0f);
+    }
+    for (auto [x, y] : {std::pair{2, 2}, {30, 16}, {16, 6}})
+        for (int k = 0; k < 4; ++k) EXPECT_EQ(img.at(x, y)[k], 0.0f) << x << "," << y;
+}
+
+// rgb: the colour from the data, the opacity from the TF's alpha over the luminance. The cube
+// (200, 100, 50) has Y = 117.65; the TF's alpha ramps 0 -> 0.02 over [0, 255] (its colour, blue,
+// is not used), so a = 0.02 Y / 255 and the pixel is (200, 100, 50) / 255 * alpha.
+TEST_P(Channels, RgbTakesItsColourFromTheDataAndItsOpacityFromALuminanceTf) {
+    const Vec3i dims{32, 32, 32};
+    const Vol v = makeChannels(dims, 3, SampleType::UInt8, [](auto x, auto y, auto z, auto* o) {
+        const bool in = inCube(x, y, z);
+        o[0] = in ? 200 : 0, o[1] = in ? 100 : 0, o[2] = in ? 50 : 0;
+    });
+    const TransferFunction tf("ramp", {{0.0, 0, 0, 1, 0}, {1.0, 0, 0, 1, 0.02f}});
+    const RenderParams p = nearestFaceOn();
+    const auto img =
+        drawWith(GetParam(), v, colourSettings(Interpretation::Rgb), tf, p, faceOn(), 32, 32, true);
+    const double y = 0.2126 * 200 + 0.7152 * 100 + 0.0722 * 50;
+    const double alpha = 1.0 - std::pow(1.0 - 0.02 * y / 255.0, 0.5 / p.opacityUnit);
+    EXPECT_NEAR(img.at(16, 16)[3], alpha, 0.002);
+    EXPECT_NEAR(img.at(16, 16)[0], 200.0 / 255.0 * alpha, 0.002);
+    EXPECT_NEAR(img.at(16, 16)[1], 100.0 / 255.0 * alpha, 0.002);
+    EXPECT_NEAR(img.at(16, 16)[2], 50.0 / 255.0 * alpha, 0.002);
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(img.at(3, 3)[k], 0.0f);
+}
+
+// MIP on rgb keeps the sample of largest luminance: along every ray through the slabs red
+// (255, 0, 0; Y 54), blue (0, 0, 255; Y 18) and green (0, 200, 0; Y 143), the pixel is the green
+// slab's colour, opaque, though red and blue have larger single channels.
+TEST_P(Channels, MipOnRgbPicksTheColourOfTheBrightestLuminance) {
+    const Vec3i dims{32, 32, 32};
+    const Vol v = makeChannels(dims, 3, SampleType::UInt8, [](auto, auto, auto z, auto* o) {
+        o[0] = z >= 20 && z < 28 ? 255 : 0;  // nearest the viewer (z = 1 is nearest)
+        o[1] = z >= 4 && z < 12 ? 200 : 0;
+        o[2] = z >= 12 && z < 20 ? 255 : 0;
+    });
+    const auto img =
+        drawWith(GetParam(), v, colourSettings(Interpretation::Rgb),
+                 TransferFunction::preset("gray"), nearestFaceOn(Mode::Mip), faceOn(), 32, 32);
+    for (auto [x, y] : {std::pair{16, 16}, {0, 0}, {31, 5}}) {
+        EXPECT_NEAR(img.at(x, y)[0], 0.0, 1e-6);
+        EXPECT_NEAR(img.at(x, y)[1], 200.0 / 255.0, 1e-3);
+        EXPECT_NEAR(img.at(x, y)[2], 0.0, 1e-6);
+        EXPECT_NEAR(img.at(x, y)[3], 1.0, 1e-6);
+    }
+}
+
+/// Two channels, green and magenta blobs side by side (not overlapping).
+Vol greenMagenta(SampleType type) {
+    const Vec3i dims{40, 32, 32};
+    const double s = type == SampleType::UInt8 ? 1.0 : 257.0;
+    return makeChannels(dims, 2, type, [s](auto x, auto y, auto z, auto* o) {
+        auto blob = [&](double cx) {
+            const double r2 = (x + 0.5 - cx) * (x + 0.5 - cx) + (y + 0.5 - 16) * (y + 0.5 - 16) +
+                              (z + 0.5 - 16) * (z + 0.5 - 16);
+            return uint16_t(std::lround(s * std::max(0.0, 230.0 * (1.0 - r2 / 64.0))));
+        };
+        o[0] = blob(10), o[1] = blob(30);
+    });
+}
+
+ChannelSettings greenMagentaSettings(double hi, bool g, bool m, ChannelBlend blend) {
+    ChannelSettings cs;
+    cs.interpretation = Interpretation::Multichannel;
+    cs.blend = blend;
+    cs.channels = {style("green", {0, 1, 0}, channelRamp({0, 1, 0})),
+                   style("magenta", {1, 0, 1}, channelRamp({1, 0, 1}))};
+    for (auto& c : cs.channels) {
+        c.tf.scaleOpacity(0.05);
+        c.tf.setWindow(0, hi);
+    }
+    cs.channels[0].visible = g;
+    cs.channels[1].visible = m;
+    return cs;
+}
+
+// Turning a channel off removes exactly its picture: with one of green / magenta hidden the
+// image equals that channel drawn alone as a grey volume with the channel's TF; hidden channels
+// leave no trace of their colour; both shown are the sum of the two, clamped to 1. Every mode,
+// both sample types, an oblique view with jittered trilinear rays.
+TEST_P(Channels, TurningAChannelOffRemovesExactlyItsColour) {
+    view::ViewParams vp;
+    vp.rotateDeg = {20, -30, 0};
+    const auto m =
+        view::tileView(voxwall::test::gridWall(1, 1, 48, 40), vp, {1.25, 1, 1}, 0, 0).objectToClip;
+    for (SampleType type : {SampleType::UInt8, SampleType::UInt16})
+        for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+            const Vol v = greenMagenta(type);
+            const double hi = sampleMax(type);
+            RenderParams p;
+            p.mode = mode;
+            p.jitter = true;
+            p.iso = 0.4;
+            const std::string what = fmt::format("{} {}", sampleTypeName(type), modeName(mode));
+            auto multi = [&](bool g, bool mg) {
+                return drawWith(GetParam(), v,
+                                greenMagentaSettings(hi, g, mg, ChannelBlend::Additive), {}, p, m,
+                                48, 40);
+            };
+            const auto both = multi(true, true), green = multi(true, false),
+                       magenta = multi(false, true), none = multi(false, false);
+            const auto cs = greenMagentaSettings(hi, true, true, ChannelBlend::Additive);
+            const auto greyG =
+                drawWith(GetParam(), channelOf(v, 0), {}, cs.channels[0].tf, p, m, 48, 40);
+            const auto greyM =
+                drawWith(GetParam(), channelOf(v, 1), {}, cs.channels[1].tf, p, m, 48, 40);
+            EXPECT_LE(maxAbsDiff(green, greyG), 1e-3) << what;
+            EXPECT_LE(maxAbsDiff(magenta, greyM), 1e-3) << what;
+            double gSum = 0, mSum = 0, noneSum = 0, sumErr = 0;
+            for (size_t i = 0; i < both.rgba.size(); i += 4) {
+                if (mode != Mode::Iso) {                     // iso adds a white specular highlight
+                    EXPECT_EQ(green.rgba[i], 0.0f) << what;  // no red, no blue
+                    EXPECT_EQ(green.rgba[i + 2], 0.0f) << what;
+                    EXPECT_EQ(magenta.rgba[i + 1], 0.0f) << what;  // no green
+                }
+                gSum += green.rgba[i + 1];
+                mSum += magenta.rgba[i];
+                for (size_t k = 0; k < 4; ++k) {
+                    noneSum += none.rgba[i + k];
+                    // Additive: the sum, clamped to 1 (MIP and iso pictures are opaque).
+                    const float sum = std::min(green.rgba[i + k] + magenta.rgba[i + k], 1.0f);
+                    sumErr = std::max(sumErr, double(std::abs(both.rgba[i + k] - sum)));
+                }
+            }
+            EXPECT_GT(gSum, 20.0) << what;  // real pictures
+            EXPECT_GT(mSum, 20.0) << what;
+            EXPECT_EQ(noneSum, 0.0) << what;
+            EXPECT_LE(sumErr, 1e-5) << what;
+        }
+}
+
+// Overlapping channels: constant green (a = 0.002) and magenta (a = 0.004) over the whole
+// volume, face-on, so every ray crosses L = 1: alpha_c = 1 - (1 - a_c)^(L / opacityUnit),
+// 0.401 and 0.641. Additive: (a_m, a_g, a_m, min(a_g + a_m, 1) = 1); max: (a_m, a_g, a_m, a_m).
+TEST_P(Channels, AdditiveAndMaxBlendingGiveTheAnalyticSumsAndMaxima) {
+    const Vec3i dims{32, 32, 32};
+    const Vol v = makeChannels(dims, 2, SampleType::UInt8,
+                               [](auto, auto, auto, auto* o) { o[0] = 255, o[1] = 255; });
+    const RenderParams p = nearestFaceOn();
+    const double ag = 1.0 - std::pow(1.0 - 0.002, 1.0 / p.opacityUnit);
+    const double am = 1.0 - std::pow(1.0 - 0.004, 1.0 / p.opacityUnit);
+    for (ChannelBlend blend : {ChannelBlend::Additive, ChannelBlend::Max}) {
+        ChannelSettings cs;
+        cs.interpretation = Interpretation::Multichannel;
+        cs.blend = blend;
+        cs.channels = {style("g", {0, 1, 0}, flatTf({0, 1, 0}, 0.002f)),
+                       style("m", {1, 0, 1}, flatTf({1, 0, 1}, 0.004f))};
+        const auto img = drawWith(GetParam(), v, cs, {}, p, faceOn(), 32, 32, true);
+        const double alpha = blend == ChannelBlend::Additive ? 1.0 : am;
+        for (auto [x, y] : {std::pair{16, 16}, {1, 30}}) {
+            EXPECT_NEAR(img.at(x, y)[0], am, 0.002) << blendName(blend);
+            EXPECT_NEAR(img.at(x, y)[1], ag, 0.002) << blendName(blend);
+            EXPECT_NEAR(img.at(x, y)[2], am, 0.002) << blendName(blend);
+            EXPECT_NEAR(img.at(x, y)[3], alpha, 0.002) << blendName(blend);
+        }
+    }
+}
+
+/// nch smooth blobs, one per channel, each centred elsewhere (stored values up to 0.9 vmax).
+Vol blobs(int nch, SampleType type) {
+    const Vec3i dims{40, 36, 32};
+    const double vmax = sampleMax(type);
+    return makeChannels(dims, nch, type, [&](auto x, auto y, auto z, auto* o) {
+        for (int c = 0; c < nch; ++c) {
+            const double a = 2.0 * M_PI * c / nch;
+            const double cx = 20 + 8 * std::cos(a), cy = 18 + 8 * std::sin(a), cz = 16 + c % 3;
+            const double r2 = ((x + 0.5 - cx) * (x + 0.5 - cx) + (y + 0.5 - cy) * (y + 0.5 - cy) +
+                               (z + 0.5 - cz) * (z + 0.5 - cz)) /
+                              100.0;
+            o[c] = uint16_t(std::lround(0.9 * vmax * std::exp(-r2)));
+        }
+    });
+}
+
+// Issue 13's tolerance between the backends (mean difference <= 2/255, PSNR >= 40 dB) for rgb,
+// rgba and multichannel (2, 3 and 6 channels: six use two textures on GL), uint8 and uint16,
+// every mode, both projections, jittered trilinear rays, additive and max.
+TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
+    const std::array<float, 3> colours[] = {{0, 1, 0}, {1, 0, 1}, {0, 1, 1},
+                                            {1, 1, 0}, {1, 0, 0}, {0, 0, 1}};
+    struct Case {
+        Interpretation interp;
+        int nch;
+    };
+    for (Case k : {Case{Interpretation::Rgb, 3}, Case{Interpretation::Rgba, 4},
+                   Case{Interpretation::Multichannel, 2}, Case{Interpretation::Multichannel, 3},
+                   Case{Interpretation::Multichannel, 6}})
+        for (SampleType type : {SampleType::UInt8, SampleType::UInt16}) {
+            const Vol v = blobs(k.nch, type);
+            const double vmax = sampleMax(type);
+            ChannelSettings cs = colourSettings(k.interp, vmax);
+            cs.blend = k.nch == 3 ? ChannelBlend::Max : ChannelBlend::Additive;
+            if (k.interp == Interpretation::Multichannel)
+                for (int c = 0; c < k.nch; ++c) {
+                    cs.channels.push_back(style("c", colours[c], channelRamp(colours[c])));
+                    cs.channels.back().tf.scaleOpacity(0.3);
+                    cs.channels.back().tf.setWindow(0.1 * vmax, 0.9 * vmax);
+                }
+            // rgb: opacity from a ramp over the luminance.
+            TransferFunction tf("ramp", {{0.0, 1, 1, 1, 0}, {1.0, 1, 1, 1, 0.5f}});
+            for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+                for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+                    view::ViewParams vp;
+                    vp.rotateDeg = {30, -35, 10};
+                    vp.projection = proj;
+                    const auto m = view::tileView(voxwall::test::gridWall(1, 1, 64, 56), vp,
+                                                  {1.25, 1.125, 1}, 0, 0)
+                                       .objectToClip;
+                    RenderParams p;
+                    p.mode = mode;
+                    p.jitter = true;
+                    p.iso = 0.3;
+                    const Image gl = drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56).toImage();
+                    const Image cpu = drawWith(Renderer::Cpu, v, cs, tf, p, m, 64, 56).toImage();
+                    const std::string what =
+                        fmt::format("{} {} {} {} {}", interpretationName(k.interp), k.nch,
+                                    sampleTypeName(type), modeName(mode), int(proj));
+                    EXPECT_LE(meanDiff(gl, cpu), 2.0) << what;
+                    EXPECT_GE(psnr(gl, cpu), 40.0) << what;
+                    std::printf("%s: mean diff %.3f/255, PSNR %.1f dB\n", what.c_str(),
+                                meanDiff(gl, cpu), psnr(gl, cpu));
+                    int lit = 0;
+                    for (size_t i = 0; i < cpu.rgba.size(); i += 4)
+                        lit += cpu.rgba[i] + cpu.rgba[i + 1] + cpu.rgba[i + 2] > 60;
+                    EXPECT_GT(lit, 150) << what;  // a real picture
+                }
+        }
+}
+
+// The slicer draws one channel: a colour volume with --method slice is a one-line ValueError
+// on GL (the CPU backend ray casts every method).
+TEST(ChannelsAgree, GlSlicingRefusesColourInOneLine) {
+    const Vol v = blobs(3, SampleType::UInt8);
+    RenderParams p;
+    p.method = Method::Slice;
+    try {
+        drawWith(Renderer::Gl, v, colourSettings(Interpretation::Rgb), {}, p, faceOn(), 16, 16);
+        ADD_FAILURE() << "sliced";
+    } catch (const ValueError& e) {
+        EXPECT_NE(std::string(e.what()).find("--method raycast"), std::string::npos) << e.what();
+    }
+}
+
+TEST_P(Channels, SetChannelsRefusesWhatDoesNotFitTheVolume) {
+    VolumeInfo info{{8, 8, 8}, glm::dvec3(1.0), SampleType::UInt8, {0, 255}, 3};
+    TileBackend* b = backend(GetParam(), info);
+    EXPECT_THROW(b->setChannels(colourSettings(Interpretation::Rgba)), ValueError);
+    EXPECT_THROW(b->setChannels(ChannelSettings{}), ValueError);  // grey for 3 channels
+    auto bad = colourSettings(Interpretation::Rgb);
+    bad.window = {10, 10};
+    EXPECT_THROW(b->setChannels(bad), ValueError);
+    b->setChannels(colourSettings(Interpretation::Rgb));
+    EXPECT_EQ(b->channels().interpretation, Interpretation::Rgb);
+
+    // A 3-channel volume drawn before setChannels (grey) is refused, not drawn as channel 0.
+    const Vol v = makeChannels({5, 5, 5}, 3, SampleType::UInt8,
+                               [](auto, auto, auto, auto* o) { o[0] = o[1] = o[2] = 100; });
+    VolumeInfo vi{v.dims, glm::dvec3(1.0), v.type, {0, 255}, 3};
+    TileBackend* b3 = backend(GetParam(), vi);  // a fresh one: no other test draws 5^3
+    auto tv = b3->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, 3, v.samples});
+    b3->begin(8, 8);
+    EXPECT_THROW(b3->draw(*tv, faceOn(), RenderParams{}), ValueError);
+    b3->setChannels(colourSettings(Interpretation::Rgb));
+    b3->draw(*tv, faceOn(), RenderParams{});
+    EXPECT_GT(b3->read().at(4, 4)[3], 0.0f);
+
+    info.channels = 17;
+    TileBackend* b17 = backend(GetParam(), info);
+    ChannelSettings many;
+    many.interpretation = Interpretation::Multichannel;
+    many.channels.assign(17, style("c", {1, 1, 1}, channelRamp({1, 1, 1})));
+    try {
+        b17->setChannels(many);
+        ADD_FAILURE() << "17 channels accepted";
+    } catch (const ValueError& e) {
+        EXPECT_NE(std::string(e.what()).find("at most 16"), std::string::npos) << e.what();
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Both, Channels, ::testing::Values(Renderer::Cpu, Renderer::Gl),
+                         [](const auto& i) { return std::string(rendererName(i.param)); });
+
+}  // namespace
+}  // namespace voxwall::render::test
