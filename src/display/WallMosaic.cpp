@@ -6,7 +6,7 @@
 
 #include <fmt/format.h>
 
-#include "BitmapFont.h"
+#include "voxwall/display/BitmapText.h"
 
 namespace voxwall::display {
 
@@ -63,9 +63,9 @@ void WallMosaic::place(int col, int row, const Image& tile, std::optional<int> l
     }
     const std::string label = level ? fmt::format("{}", *level) : "-";
     const int scale = std::max(1, std::min(r.w, r.h) / 24);
-    const int tx = (r.w - textWidth(label, scale)) / 2, ty = (r.h - kGlyphHeight * scale) / 2;
-    drawText(tinted, tx + scale / 2 + 1, ty + scale / 2 + 1, label, {0, 0, 0, 255}, scale);
-    drawText(tinted, tx, ty, label, kText, scale);
+    const int tx = (r.w - bitmapTextWidth(label, scale)) / 2, ty = (r.h - kGlyphHeight * scale) / 2;
+    drawBitmapText(tinted, tx + scale / 2 + 1, ty + scale / 2 + 1, label, {0, 0, 0, 255}, scale);
+    drawBitmapText(tinted, tx, ty, label, kText, scale);
     mLevels.blit(tinted, r.x, r.y);
 }
 
@@ -76,13 +76,13 @@ Image WallMosaic::levelsImage(int maxLevel) const {
     out.blit(mLevels, 0, 0);
     int x = 4 * scale;
     const int y = mLevels.height + row / 2;
-    drawText(out, x, y, "WAVELET LEVEL:", kText, scale);
-    x += textWidth("WAVELET LEVEL: ", scale) + 2 * scale;
+    drawBitmapText(out, x, y, "WAVELET LEVEL:", kText, scale);
+    x += bitmapTextWidth("WAVELET LEVEL: ", scale) + 2 * scale;
     auto entry = [&](Rgba8 c, const std::string& text) {
         out.fillRect(x, y - scale, (kGlyphHeight + 2) * scale, (kGlyphHeight + 2) * scale, c);
         x += (kGlyphHeight + 5) * scale;
-        drawText(out, x, y, text, kText, scale);
-        x += textWidth(text, scale) + 8 * scale;
+        drawBitmapText(out, x, y, text, kText, scale);
+        x += bitmapTextWidth(text, scale) + 8 * scale;
     };
     for (int k = 0; k <= std::min(maxLevel, 7); ++k)
         entry(levelColor(k), fmt::format("{}{}", k, k == 0 ? " (FULL)" : ""));

@@ -1,5 +1,5 @@
-// voxwall/display/BitmapText.h — the 5x7 bitmap font, public for the viewer's
-// heads-up display (labels on wall.png use the same glyphs).
+// voxwall/display/BitmapText.h — a 5x7 pixel font for the labels on wall.png / levels.png and
+// the viewer's heads-up display, so that pictures explain themselves without a font library.
 #pragma once
 
 #include <string_view>
@@ -16,5 +16,6 @@ using render::Rgba8;
 void drawBitmapText(Image& img, int x, int y, std::string_view text, Rgba8 color, int scale = 1);
 int bitmapTextWidth(std::string_view text, int scale = 1);
 int bitmapTextHeight(int scale = 1);
+inline constexpr int kGlyphHeight = 7;
 
 }  // namespace voxwall::display
