@@ -25,7 +25,7 @@ def main():
     ap.add_argument("--dims", required=True)
     ap.add_argument("--spacing", default="1,1,1")
     ap.add_argument("--type", default="uint8", choices=["uint8", "uint16"])
-    ap.add_argument("--tf", required=True)
+    ap.add_argument("--tf", default="")
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=400)
     ap.add_argument("--samples", type=float, default=2.0, help="samples per voxel edge")
@@ -36,6 +36,10 @@ def main():
     ap.add_argument("--mode", default="composite", choices=["composite", "mip"])
     ap.add_argument("--png", default="")
     ap.add_argument("--compare", default="", help="voxwall's PNG of the same view: report PSNR")
+    ap.add_argument("--components", type=int, default=1, choices=[1, 4],
+                    help="4: an RGBA uint8 volume drawn as 4 dependent components "
+                         "(IndependentComponentsOff: colour from R, G, B, scalar opacity over A "
+                         "through A / 255, voxwall's rgba with window [0, 255]); --tf unused")
     a = ap.parse_args()
     dims = [int(v) for v in a.dims.split(",")]
     spacing = [float(v) for v in a.spacing.split(",")]
@@ -52,21 +56,28 @@ def main():
     else:
         reader.SetDataScalarTypeToUnsignedShort()
     reader.SetDataByteOrderToLittleEndian()
+    reader.SetNumberOfScalarComponents(a.components)
     reader.Update()
 
-    cmap = json.load(open(a.tf))[0]
     color = vtk.vtkColorTransferFunction()
-    rgb = cmap["RGBPoints"]
-    for i in range(0, len(rgb), 4):
-        color.AddRGBPoint(rgb[i], rgb[i + 1], rgb[i + 2], rgb[i + 3])
     opacity = vtk.vtkPiecewiseFunction()
-    pts = cmap["Points"]
-    for i in range(0, len(pts), 4):
-        opacity.AddPoint(pts[i], pts[i + 1])
+    if a.components == 4:
+        opacity.AddPoint(0, 0.0)
+        opacity.AddPoint(255, 1.0)
+    else:
+        cmap = json.load(open(a.tf))[0]
+        rgb = cmap["RGBPoints"]
+        for i in range(0, len(rgb), 4):
+            color.AddRGBPoint(rgb[i], rgb[i + 1], rgb[i + 2], rgb[i + 3])
+        pts = cmap["Points"]
+        for i in range(0, len(pts), 4):
+            opacity.AddPoint(pts[i], pts[i + 1])
 
     extent = [d * s for d, s in zip(dims, spacing)]
     longest = max(extent)
     prop = vtk.vtkVolumeProperty()
+    if a.components == 4:
+        prop.IndependentComponentsOff()
     prop.SetColor(color)
     prop.SetScalarOpacity(opacity)
     prop.SetScalarOpacityUnitDistance(longest * a.opacity_unit)

@@ -23,38 +23,52 @@ void foldRow(const T* __restrict p, T* __restrict lo, T* __restrict hi, int n) {
 
 }  // namespace
 
-CellMap::CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool)
-    : mDims(dims), mGrid(ceilDiv(dims, kEdge)), mType(type), mSamples(samples), mPool(&pool) {
+CellMap::CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool,
+                 int channels)
+    : mDims(dims),
+      mGrid(ceilDiv(dims, kEdge)),
+      mChannels(channels),
+      mType(type),
+      mSamples(samples),
+      mPool(&pool) {
     VOXWALL_CHECK(dims.x > 0 && dims.y > 0 && dims.z > 0);
-    VOXWALL_CHECK(samples.size() == size_t(dims.product()) * sampleBytes(type));
+    VOXWALL_CHECK(channels >= 1 && channels <= kMaxChannels);
+    VOXWALL_CHECK(samples.size() == size_t(dims.product()) * sampleBytes(type) * size_t(channels));
 }
 
 template <class T, class Cell>
 void CellMap::scan(const T* data, size_t cz, const Cell& cell) const {
     const int nx = int(mDims.x), ny = int(mDims.y), nz = int(mDims.z);
-    const int gx = int(mGrid.x), gy = int(mGrid.y);
+    const int gx = int(mGrid.x), gy = int(mGrid.y), nc = mChannels;
+    const size_t rowN = size_t(nx) * size_t(nc);  // samples in a row of voxels
     // Per row of cells (cy, cz): the minimum and maximum over the rows of voxels it reads
-    // (y and z in [c * E, c * E + E], clamped), element by element (vectorised), then along x.
-    std::vector<T> lo(static_cast<size_t>(nx)), hi(static_cast<size_t>(nx));
+    // (y and z in [c * E, c * E + E], clamped), element by element (vectorised), then along x
+    // per channel.
+    std::vector<T> lo(rowN), hi(rowN);
     const int z0 = int(cz) * kEdge, z1 = std::min(z0 + kEdge, nz - 1);
+    uint32_t l[kMaxChannels], h[kMaxChannels];
     for (int cy = 0; cy < gy; ++cy) {
         const int y0 = cy * kEdge, y1 = std::min(y0 + kEdge, ny - 1);
-        const T* first = data + (size_t(z0) * size_t(ny) + size_t(y0)) * size_t(nx);
-        std::copy(first, first + nx, lo.begin());
-        std::copy(first, first + nx, hi.begin());
+        const T* first = data + (size_t(z0) * size_t(ny) + size_t(y0)) * rowN;
+        std::copy(first, first + rowN, lo.begin());
+        std::copy(first, first + rowN, hi.begin());
         for (int z = z0; z <= z1; ++z)
             for (int y = y0; y <= y1; ++y)
-                foldRow(data + (size_t(z) * size_t(ny) + size_t(y)) * size_t(nx), lo.data(),
-                        hi.data(), nx);
+                foldRow(data + (size_t(z) * size_t(ny) + size_t(y)) * rowN, lo.data(), hi.data(),
+                        int(rowN));
         const size_t row = (cz * size_t(gy) + size_t(cy)) * size_t(gx);
         for (int cx = 0; cx < gx; ++cx) {
             const int x0 = cx * kEdge, x1 = std::min(x0 + kEdge, nx - 1);
-            T l = lo[size_t(x0)], h = hi[size_t(x0)];
-            for (int x = x0 + 1; x <= x1; ++x) {
-                l = std::min(l, lo[size_t(x)]);
-                h = std::max(h, hi[size_t(x)]);
+            for (int ch = 0; ch < nc; ++ch) {
+                T a = lo[size_t(x0 * nc + ch)], b = hi[size_t(x0 * nc + ch)];
+                for (int x = x0 + 1; x <= x1; ++x) {
+                    a = std::min(a, lo[size_t(x * nc + ch)]);
+                    b = std::max(b, hi[size_t(x * nc + ch)]);
+                }
+                l[ch] = uint32_t(a);
+                h[ch] = uint32_t(b);
             }
-            cell(row + size_t(cx), uint32_t(l), uint32_t(h));
+            cell(row + size_t(cx), l, h);
         }
     }
 }
@@ -72,13 +86,14 @@ void CellMap::scanAll(const Cell& cell) const {
     mPool->parallelFor(size_t(mGrid.z), [&](size_t cz) { scanSlab(cz, cell); });
 }
 
-std::array<uint32_t, 2> CellMap::range(Vec3i c) const {
+std::array<uint32_t, 2> CellMap::range(Vec3i c, int channel) const {
     VOXWALL_CHECK(c.x >= 0 && c.y >= 0 && c.z >= 0 && c.x < mGrid.x && c.y < mGrid.y &&
                   c.z < mGrid.z);
+    VOXWALL_CHECK(channel >= 0 && channel < mChannels);
     std::array<uint32_t, 2> r{UINT32_MAX, 0};
     const size_t want = index(c);
-    auto cell = [&](size_t i, uint32_t lo, uint32_t hi) {
-        if (i == want) r = {lo, hi};
+    auto cell = [&](size_t i, const uint32_t* lo, const uint32_t* hi) {
+        if (i == want) r = {lo[channel], hi[channel]};
     };
     scanSlab(size_t(c.z), cell);
     return r;
@@ -135,35 +150,47 @@ void chessboard(uint8_t* d, int64_t gx, int64_t gy, int64_t gz) {
 
 }  // namespace
 
+CellMap::LutReach::LutReach(const TransferFunction& tf) {
+    // Visible LUT entries counted up to each entry.
+    for (size_t i = 0; i < size_t(TransferFunction::kLutSize); ++i)
+        mPrefix[i + 1] = mPrefix[i] + (tf.lut()[i][3] > 0);
+}
+
+bool CellMap::LutReach::operator()(float lo, float hi, float scale, float offset) const {
+    // GL reads entries floor(u) and floor(u) + 1 (weight u - floor(u)) at LUT position u, and
+    // entry 0 alone where u is clamped to 0 (entry kN - 1 where clamped to the top). The range
+    // is widened by a hundredth of an entry for float rounding.
+    constexpr int kN = TransferFunction::kLutSize;
+    float u0 = (lo * scale + offset) * float(kN - 1), u1 = (hi * scale + offset) * float(kN - 1);
+    if (u1 < u0) std::swap(u0, u1);
+    u0 -= 0.01f;
+    u1 += 0.01f;
+    const int i0 = u0 >= float(kN - 1) ? kN - 1 : int(std::floor(std::max(u0, 0.0f)));
+    const int i1 = u1 <= 0 ? 0 : int(std::ceil(std::min(u1, float(kN - 1))));
+    return mPrefix[size_t(i1) + 1] - mPrefix[size_t(i0)] > 0;
+}
+
 const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
+    VOXWALL_CHECK(mChannels == 1);
+    if (mHaveKey && key == mKey) return mDist.data();
+    // A cell is visible when an entry its range reaches is (Iso: when it reaches isoRaw).
+    const LutReach reach(tf);
+    return distances(key, [&](const uint32_t* lo, const uint32_t* hi) {
+        if (key.mode == Mode::Iso) return float(hi[0]) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
+        return reach(float(lo[0]), float(hi[0]), key.scale, key.offset);
+    });
+}
+
+const uint8_t* CellMap::distances(const Key& key, const Visible& visible) {
     VOXWALL_CHECK(!empty());
     if (mHaveKey && key == mKey) return mDist.data();
     const size_t cells = size_t(mGrid.product());
     mDist.assign(cells + 3, 0);
     if (key.mode != Mode::Mip) {
-        // Visible LUT entries counted up to each entry: a cell is visible when an entry its
-        // range reaches (one more on each side: GL's linear LUT, float rounding) is.
-        constexpr int kN = TransferFunction::kLutSize;
-        std::array<int, kN + 1> prefix{};
-        for (int i = 0; i < kN; ++i)
-            prefix[size_t(i) + 1] = prefix[size_t(i)] + (tf.lut()[size_t(i)][3] > 0);
         // The ranges are made again from the samples (a pass over them, on every core) rather
         // than kept: the map stays at one byte per cell.
-        scanAll([&](size_t i, uint32_t lo, uint32_t hi) {
-            bool vis;
-            if (key.mode == Mode::Iso) {
-                vis = float(hi) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
-            } else {
-                float u0 = float(lo) * key.scale + key.offset;
-                float u1 = float(hi) * key.scale + key.offset;
-                if (u1 < u0) std::swap(u0, u1);
-                u0 = std::clamp(u0, 0.0f, 1.0f) * float(kN - 1);
-                u1 = std::clamp(u1, 0.0f, 1.0f) * float(kN - 1);
-                const int i0 = std::max(int(std::floor(u0)) - 1, 0);
-                const int i1 = std::min(int(std::ceil(u1)) + 1, kN - 1);
-                vis = prefix[size_t(i1) + 1] - prefix[size_t(i0)] > 0;
-            }
-            mDist[i] = vis ? 0xff : 0x7f;
+        scanAll([&](size_t i, const uint32_t* lo, const uint32_t* hi) {
+            mDist[i] = visible(lo, hi) ? 0xff : 0x7f;
         });
     } else {
         std::fill(mDist.begin(), mDist.begin() + ptrdiff_t(cells), uint8_t{0xff});

@@ -22,12 +22,14 @@ class CpuVolume final : public TileVolume {
         : TileVolume(d.level, d.box, d.sampleType, d.channels),
           placement(placeLevel(d.sampleType, d.level, d.box, volumeDims)),
           samples(std::move(d.samples)) {
-        if (channels() == 1)
-            cells = CellMap(placement.dims, d.sampleType, samples, ThreadPool::shared());
+        if (channels() <= CellMap::kMaxChannels)
+            cells =
+                CellMap(placement.dims, d.sampleType, samples, ThreadPool::shared(), channels());
     }
     LevelPlacement placement;
     std::vector<std::byte> samples;
-    /// The samples' own empty-space cells (grey volumes); their distances are cached per TF.
+    /// The samples' own empty-space cells; their distances are cached per TF (per channel
+    /// settings for colour and multichannel volumes).
     mutable CellMap cells;
 };
 

@@ -84,18 +84,13 @@ template <class T, bool kLinear, Mode kMode>
 uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, FloatImage& target) {
     uint64_t samples = 0;
     const int x1 = std::min(bx + kBlock, target.width), y1 = std::min(by + kBlock, target.height);
-    for (int py = by; py < y1; ++py) {           // py counts from the bottom, as gl_FragCoord does
-        const int row = target.height - 1 - py;  // images go top-down
+    for (int py = by; py < y1; ++py)  // py counts from the bottom, as gl_FragCoord does
         for (int px = bx; px < x1; ++px) {
             Ray ray = makeRay(c, float(px) + 0.5f, float(py) + 0.5f);
             if (c.s.jitter)
                 ray.jitter = rayJitter(px + c.s.jitterOrigin.x, py + c.s.jitterOrigin.y);
-            const glm::vec4 src = castRay<T, kLinear, kMode>(c, vol, ray, samples);
-            float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
-            const float keep = 1.0f - src.a;
-            for (int i = 0; i < 4; ++i) dst[i] = src[i] + keep * dst[i];
+            blendOver(target, px, py, castRay<T, kLinear, kMode>(c, vol, ray, samples));
         }
-    }
     return samples;
 }
 
@@ -126,7 +121,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     VOXWALL_CHECK(target.width > 0 && target.height > 0 &&
                   target.rgba.size() == size_t(target.width) * size_t(target.height) * 4);
     if (mChannels.interpretation != Interpretation::Grey)
-        return renderColour(level, samples, objectToClip, params, target);
+        return renderColour(level, samples, objectToClip, params, target, cells);
     VOXWALL_CHECK(mVolume.channels == 1);
     RayContext c = contextOf(
         planSampling(mVolume, mTf, level, objectToClip, params, target.width, target.height),

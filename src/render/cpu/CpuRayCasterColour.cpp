@@ -2,13 +2,15 @@
 // the GL shader's kRaycastColourFragment (Shaders.h) in C++, a scalar loop over C interleaved
 // channels. Rgb / Rgba march once, sampling every colour channel at each plane; Multichannel
 // marches once per visible channel, each classified by its own TF, and combines the pictures
-// (Additive: sum clamped to 1; Max: largest per component). No empty-space skipping: the map
-// holds one channel's value ranges.
+// (Additive: sum clamped to 1; Max: largest per component). This loop is the reference the
+// Highway loop (CpuRayCasterSimdColour.cpp) is tested against; it does not skip empty space.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
+#include <optional>
 
-#include "CpuRayCasterKernel.h"
+#include "CpuRayCasterColour.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/render/cpu/CpuRayCaster.h"
 
@@ -18,104 +20,6 @@ namespace {
 
 using namespace cpu;
 
-constexpr float kLumR = 0.2126f, kLumG = 0.7152f, kLumB = 0.0722f;
-
-/// The C interleaved channels of a level volume, read with GL's texture conventions (as Texels):
-/// `n` channels from `first` at once, the trilinear weights computed once for all of them.
-template <class T>
-struct Voxels {
-    const T* data;
-    int nx, ny, nz;
-    size_t sx, sy, sz;  ///< sample strides of x, y, z (sx = C)
-
-    template <bool kLinear>
-    void sample(glm::vec3 s, int first, int n, float* out) const {
-        using Tx = Texels<T>;
-        if constexpr (!kLinear) {
-            const int x = int(Tx::clampTo(s.x + 0.5f, nx)), y = int(Tx::clampTo(s.y + 0.5f, ny));
-            const int z = int(Tx::clampTo(s.z + 0.5f, nz));
-            const T* p = data + size_t(x) * sx + size_t(y) * sy + size_t(z) * sz + size_t(first);
-            for (int i = 0; i < n; ++i) out[i] = float(p[i]);
-        } else {
-            const float x = Tx::clampTo(s.x, nx), y = Tx::clampTo(s.y, ny),
-                        z = Tx::clampTo(s.z, nz);
-            const int x0 = int(x), y0 = int(y), z0 = int(z);
-            const float fx = x - float(x0), fy = y - float(y0), fz = z - float(z0);
-            const size_t dx = x0 + 1 < nx ? sx : 0, dy = y0 + 1 < ny ? sy : 0,
-                         dz = z0 + 1 < nz ? sz : 0;
-            const T* base =
-                data + size_t(x0) * sx + size_t(y0) * sy + size_t(z0) * sz + size_t(first);
-            for (int i = 0; i < n; ++i) {
-                const T* p = base + i;
-                const float c00 = float(p[0]) + fx * (float(p[dx]) - float(p[0]));
-                const float c10 = float(p[dy]) + fx * (float(p[dy + dx]) - float(p[dy]));
-                const float c01 = float(p[dz]) + fx * (float(p[dz + dx]) - float(p[dz]));
-                const float c11 =
-                    float(p[dz + dy]) + fx * (float(p[dz + dy + dx]) - float(p[dz + dy]));
-                const float c0 = c00 + fy * (c10 - c00);
-                const float c1 = c01 + fy * (c11 - c01);
-                out[i] = c0 + fz * (c1 - c0);
-            }
-        }
-    }
-    template <bool kLinear>
-    float one(glm::vec3 s, int c) const {
-        float v;
-        sample<kLinear>(s, c, 1, &v);
-        return v;
-    }
-    template <bool kLinear>
-    float luminance(glm::vec3 s) const {
-        float v[3];
-        sample<kLinear>(s, 0, 3, v);
-        return kLumR * v[0] + kLumG * v[1] + kLumB * v[2];
-    }
-};
-
-/// One march: the plan (window, iso and its colour from this pass's TF) and its table.
-struct Pass {
-    RayContext c;
-    std::vector<std::array<float, 4>> lut;  ///< alpha corrected for c.s.lutStep where > 0
-    int channel = 0;                        ///< Multichannel: the channel marched
-};
-
-/// Rgb / Rgba: stored value -> [0, 1] for every colour channel (and alpha).
-struct ColourWindow {
-    float scale, offset;
-    float operator()(float raw) const { return std::clamp(raw * scale + offset, 0.0f, 1.0f); }
-};
-
-/// Blinn-Phong with a headlight (kernel's shade) in a given colour.
-glm::vec3 shadeColour(const RayContext& c, glm::vec3 g, glm::vec3 d, glm::vec3 colour) {
-    const glm::vec3 v = -glm::normalize(d * c.worldScale);
-    if (glm::dot(g, g) < 1e-12f) return colour * 0.6f;
-    const glm::vec3 n = -glm::normalize(g);
-    const float diffuse = std::abs(glm::dot(n, v));
-    const float specular = std::pow(diffuse, 40.0f);
-    return colour * (0.2f + 0.8f * diffuse) + glm::vec3(0.25f * specular);
-}
-
-/// The gradient as the kernel's isoColor takes it, of f (raw units) at texel coordinate p.
-template <class F>
-glm::vec3 gradientAt(const RayContext& c, glm::vec3 p, glm::ivec3 dims, F f) {
-    const glm::vec3 g(f(p + glm::vec3(1, 0, 0)) - f(p - glm::vec3(1, 0, 0)),
-                      f(p + glm::vec3(0, 1, 0)) - f(p - glm::vec3(0, 1, 0)),
-                      f(p + glm::vec3(0, 0, 1)) - f(p - glm::vec3(0, 0, 1)));
-    return g * c.gradScale * 0.5f * glm::vec3(dims) * glm::vec3(c.s.texScale) / c.worldScale;
-}
-
-/// The planes a ray crosses: k from kBegin to kEnd, t(k).
-struct March {
-    float so, sd, j;
-    int k, kEnd;
-    March(const RayContext& c, const Ray& r)
-        : so(glm::dot(c.planeNormal, r.o)), sd(glm::dot(c.planeNormal, r.d)), j(r.jitter) {
-        k = int(std::ceil((so + r.tEnter * sd - c.c0) / c.dc - j));
-        kEnd = int(std::floor((so + r.tExit * sd - c.c0) / c.dc - j));
-    }
-    float t(const RayContext& c, int kk) const { return (c.c0 + (float(kk) + j) * c.dc - so) / sd; }
-};
-
 /// Rgb / Rgba: one march over the colour channels; premultiplied RGBA.
 template <class T, bool kLinear, Mode kMode, bool kRgba>
 glm::vec4 castColour(const Pass& P, ColourWindow cw, const Voxels<T>& vol, const Ray& ray,
@@ -123,7 +27,6 @@ glm::vec4 castColour(const Pass& P, ColourWindow cw, const Voxels<T>& vol, const
     if (!ray.hits()) return glm::vec4(0.0f);
     const RayContext& c = P.c;
     constexpr int n = kRgba ? 4 : 3;
-    const glm::ivec3 dims(vol.nx, vol.ny, vol.nz);
     March m(c, ray);
     const float lenUnits = ray.step(c) / c.opacityUnit;
     const bool corrected = c.s.lutStep > 0;
@@ -143,10 +46,10 @@ glm::vec4 castColour(const Pass& P, ColourWindow cw, const Voxels<T>& vol, const
             float a;
             if constexpr (kRgba) {
                 a = cw(v[3]);
-                if (a > 0) a = 1.0f - std::pow(std::max(1.0f - a, 0.0f), lenUnits);
+                if (a > 0) a = correctAlpha(a, lenUnits);
             } else {
                 a = lut(y * c.vScale + c.vOffset).a;
-                if (a > 0 && !corrected) a = 1.0f - std::pow(std::max(1.0f - a, 0.0f), lenUnits);
+                if (a > 0 && !corrected) a = correctAlpha(a, lenUnits);
             }
             if (a > 0) {
                 const glm::vec3 rgb(cw(v[0]), cw(v[1]), cw(v[2]));
@@ -160,16 +63,8 @@ glm::vec4 castColour(const Pass& P, ColourWindow cw, const Voxels<T>& vol, const
             }
         } else {
             if (y >= c.isoRaw) {
-                const float th = tPrev >= 0 && y > yPrev
-                                     ? tPrev + (t - tPrev) * (c.isoRaw - yPrev) / (y - yPrev)
-                                     : t;
-                const glm::vec3 p = texO + th * texD;
-                float h[4];
-                vol.template sample<kLinear>(p, 0, 3, h);
-                const glm::vec3 g = gradientAt(
-                    c, p, dims, [&](glm::vec3 q) { return vol.template luminance<kLinear>(q); });
-                acc = glm::vec4(shadeColour(c, g, ray.d, glm::vec3(cw(h[0]), cw(h[1]), cw(h[2]))),
-                                1.0f);
+                const float th = isoCrossing(tPrev, yPrev, t, y, c.isoRaw);
+                acc = colourIsoHit(c, cw, vol, texO + th * texD, ray.d);
                 break;
             }
         }
@@ -177,15 +72,7 @@ glm::vec4 castColour(const Pass& P, ColourWindow cw, const Voxels<T>& vol, const
         yPrev = y;
     }
     samples += uint64_t(taken);
-    if constexpr (kMode == Mode::Mip) {
-        const glm::vec3 rgb(cw(best[0]), cw(best[1]), cw(best[2]));
-        if constexpr (kRgba) {
-            const float a = cw(best[3]);
-            acc = glm::vec4(rgb * a, a);
-        } else {
-            acc = lut(yMax * c.vScale + c.vOffset).a > 0 ? glm::vec4(rgb, 1.0f) : glm::vec4(0.0f);
-        }
-    }
+    if constexpr (kMode == Mode::Mip) acc = colourMip(P, cw, kRgba, best, yMax);
     return acc;
 }
 
@@ -200,7 +87,6 @@ glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
     if (!ray.hits()) return glm::vec4(0.0f);
     const RayContext& c = passes.front().c;  // the geometry is the same for every pass
     const int n = int(passes.size());
-    const glm::ivec3 dims(vol.nx, vol.ny, vol.nz);
     March m(c, ray);
     const float lenUnits = ray.step(c) / c.opacityUnit;
     const bool corrected = c.s.lutStep > 0;
@@ -225,8 +111,7 @@ glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
             if constexpr (kMode == Mode::Composite) {
                 const glm::vec4 col = Lut{P.lut.data()}(raw * P.c.vScale + P.c.vOffset);
                 if (col.a > 0) {
-                    const float al =
-                        corrected ? col.a : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
+                    const float al = corrected ? col.a : correctAlpha(col.a, lenUnits);
                     acc[i] += (1.0f - acc[i].a) * glm::vec4(glm::vec3(col) * al, al);
                     if (acc[i].a >= c.opaque) done[i] = true, --live;
                 }
@@ -235,14 +120,8 @@ glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
             } else {
                 const float iso = P.c.isoRaw;
                 if (raw >= iso) {
-                    const float th = tPrev >= 0 && raw > vPrev[i]
-                                         ? tPrev + (t - tPrev) * (iso - vPrev[i]) / (raw - vPrev[i])
-                                         : t;
-                    const int ch = P.channel;
-                    const glm::vec3 g = gradientAt(P.c, texO + th * texD, dims, [&](glm::vec3 q) {
-                        return vol.template one<kLinear>(q, ch);
-                    });
-                    acc[i] = glm::vec4(shadeColour(P.c, g, ray.d, P.c.isoColor), 1.0f);
+                    const float th = isoCrossing(tPrev, vPrev[i], t, raw, iso);
+                    acc[i] = channelIsoHit<T, kLinear>(P, vol, texO + th * texD, ray.d);
                     done[i] = true, --live;
                 }
             }
@@ -251,24 +130,80 @@ glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
         tPrev = t;
     }
     samples += taken;
-    glm::vec4 sum(0.0f);
-    for (int i = 0; i < n; ++i) {
-        glm::vec4 q = acc[i];
-        if constexpr (kMode == Mode::Mip) {
-            const Pass& P = passes[size_t(i)];
-            const glm::vec4 col = Lut{P.lut.data()}(vMax[i] * P.c.vScale + P.c.vOffset);
-            q = col.a > 0 ? glm::vec4(glm::vec3(col), 1.0f) : glm::vec4(0.0f);
-        }
-        sum = additive ? glm::min(sum + q, glm::vec4(1.0f)) : glm::max(sum, q);
-    }
-    return sum;
+    if constexpr (kMode == Mode::Mip)
+        for (int i = 0; i < n; ++i) acc[i] = channelMip(passes[size_t(i)], vMax[i]);
+    return combineChannels(acc, n, additive);
 }
+
+/// FNV-1a over the bytes of `v`, on from h.
+template <class V>
+uint64_t hashOn(uint64_t h, const V& v) {
+    const auto* p = reinterpret_cast<const unsigned char*>(&v);
+    for (size_t i = 0; i < sizeof(V); ++i) h = (h ^ p[i]) * 0x100000001b3ull;
+    return h;
+}
+
+/// Whether a cell of the frame may hold a visible sample, from its per-channel ranges (raw
+/// values): Rgba composite by A through the window, Rgb by the bounds of the luminance
+/// through the TF (Y is linear in R, G, B: its range over the cell lies within theirs), Iso by
+/// whether the luminance or a visible channel can reach its iso value, Multichannel composite
+/// by any visible channel's range through its TF. Hidden channels are not passes: they never
+/// make a cell visible. classId names all that decides it (the map is cached for it).
+struct ColourVisibility {
+    const ColourFrame& f;
+    Mode mode;
+    std::vector<CellMap::LutReach> reach;  // per pass
+
+    ColourVisibility(const ColourFrame& frame, Mode m, const std::vector<TransferFunction>& tfs)
+        : f(frame), mode(m) {
+        for (const auto& tf : tfs) reach.emplace_back(tf);
+    }
+    /// Above any trilinear sample of values up to hi (exactly hi where all are hi).
+    static float upper(uint32_t hi) { return float(hi) * (1 + 1e-6f); }
+    static float lum(const uint32_t* v) {
+        return kLumR * float(v[0]) + kLumG * float(v[1]) + kLumB * float(v[2]);
+    }
+    bool operator()(const uint32_t* lo, const uint32_t* hi) const {
+        const RayContext& c = f.passes[0].c;
+        switch (f.interp) {
+            case Interpretation::Rgba:
+                if (mode == Mode::Composite) return upper(hi[3]) * f.cw.scale + f.cw.offset > 0;
+                [[fallthrough]];
+            case Interpretation::Rgb: {
+                if (mode == Mode::Iso) return lum(hi) * (1 + 1e-6f) + 1e-3f >= c.isoRaw;
+                return reach[0](lum(lo), lum(hi), c.vScale, c.vOffset);
+            }
+            default:
+                for (size_t i = 0; i < f.passes.size(); ++i) {
+                    const Pass& P = f.passes[i];
+                    const int ch = P.channel;
+                    if (mode == Mode::Iso
+                            ? upper(hi[ch]) + 1e-3f >= P.c.isoRaw
+                            : reach[i](float(lo[ch]), float(hi[ch]), P.c.vScale, P.c.vOffset))
+                        return true;
+                }
+                return false;
+        }
+    }
+    uint64_t classId(const std::vector<TransferFunction>& tfs) const {
+        uint64_t h = 0xcbf29ce484222325ull;
+        h = hashOn(hashOn(hashOn(h, f.interp), mode), f.cw.scale);
+        h = hashOn(h, f.cw.offset);
+        for (size_t i = 0; i < f.passes.size(); ++i) {
+            const RayContext& c = f.passes[i].c;
+            h = hashOn(hashOn(hashOn(hashOn(h, f.passes[i].channel), c.vScale), c.vOffset),
+                       c.isoRaw);
+            for (const auto& e : tfs[i].lut()) h = hashOn(h, e[3] > 0);
+        }
+        return h | 1;  // never 0
+    }
+};
 
 }  // namespace
 
 void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std::byte> samples,
                                 const glm::dmat4& objectToClip, const RenderParams& params,
-                                FloatImage& target) {
+                                FloatImage& target, CellMap* cells) {
     const ChannelSettings& cs = mChannels;
     const int nch = mVolume.channels;
     const Interpretation interp = cs.interpretation;
@@ -278,6 +213,13 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
     VOXWALL_CHECK(interp != Interpretation::Multichannel || int(cs.channels.size()) == nch);
     VOXWALL_CHECK(cs.window[1] > cs.window[0]);
 
+    ColourFrame f;
+    f.interp = interp;
+    f.channels = nch;
+    f.additive = cs.blend == ChannelBlend::Additive;
+    f.cw = {float(1.0 / (cs.window[1] - cs.window[0])),
+            float(-cs.window[0] / (cs.window[1] - cs.window[0]))};
+    std::vector<TransferFunction> tfs;  // per pass
     auto pass = [&](const TransferFunction& tf, int channel) {
         Pass p;
         p.c = contextOf(
@@ -285,25 +227,56 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
             level);
         p.lut = p.c.s.lutStep > 0 ? correctedLut(tf, p.c.s.lutStep, params.opacityUnit) : tf.lut();
         p.channel = channel;
-        return p;
+        p.rgb = packRgb(p.lut.data());
+        p.alphaPairs.resize(kLut);
+        packAlphaPairs(&p.lut[0][3], 4, p.alphaPairs.data());
+        f.passes.push_back(std::move(p));
+        tfs.push_back(tf);
     };
-    std::vector<Pass> passes;
     if (interp == Interpretation::Multichannel) {
         for (int ch = 0; ch < nch; ++ch)
-            if (cs.channels[size_t(ch)].visible)
-                passes.push_back(pass(cs.channels[size_t(ch)].tf, ch));
+            if (cs.channels[size_t(ch)].visible) pass(cs.channels[size_t(ch)].tf, ch);
     } else {
-        passes.push_back(pass(mTf, 0));
+        pass(mTf, 0);
     }
     mLastSamples = 0;
-    if (passes.empty()) return;                // every channel hidden: nothing to draw
-    const RayContext& geo = passes.front().c;  // the geometry is the same for every pass
-    const ColourWindow cw{float(1.0 / (cs.window[1] - cs.window[0])),
-                          float(-cs.window[0] / (cs.window[1] - cs.window[0]))};
-    const bool additive = cs.blend == ChannelBlend::Additive;
+    if (f.passes.empty()) return;  // every channel hidden: nothing to draw
+
+    // Empty-space leaping over the level's own cells, classified by the channel settings.
+    std::optional<CellMap> own;
+    if (params.emptySpaceSkipping && params.mode != Mode::Mip && nch <= CellMap::kMaxChannels) {
+        VOXWALL_CHECK(!cells || (cells->dims() == level.dims && cells->channels() == nch));
+        if (!cells) cells = &own.emplace(level.dims, level.sampleType, samples, *mPool, nch);
+        const ColourVisibility vis(f, params.mode, tfs);
+        CellMap::Key key;
+        key.mode = params.mode;
+        key.classId = vis.classId(tfs);
+        RayContext& c = f.passes[0].c;
+        c.dist = cells->distances(key, std::cref(vis));
+        const Vec3i g = cells->grid();
+        c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
+    }
+    const RayContext& geo = f.passes.front().c;  // the geometry is the same for every pass
 
     const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
     std::atomic<uint64_t> total{0};
+    const size_t bytes = samples.size();
+    if (mSimd && params.interpolation == Interpolation::Linear && level.dims.x >= 2 &&
+        level.dims.y >= 2 && level.dims.z >= 2 && bytes < (size_t(1) << 31)) {
+        mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
+            const SimdBlock b{samples.data(),
+                              bytes,
+                              level.sampleType,
+                              int(level.dims.x),
+                              int(level.dims.y),
+                              int(level.dims.z),
+                              int(i % size_t(bw)) * kBlock,
+                              int(i / size_t(bw)) * kBlock};
+            total += drawColourBlockSimd(f, b, target);
+        });
+        mLastSamples = total;
+        return;
+    }
     auto run = [&]<class T>(const T* data) {
         const size_t sx = size_t(nch);
         const Voxels<T> vol{data,
@@ -317,33 +290,17 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
             auto pixel = [&](const Ray& ray, uint64_t& n) -> glm::vec4 {
                 switch (interp) {
                     case Interpretation::Rgb:
-                        return castColour<T, kLinear, kMode, false>(passes[0], cw, vol, ray, n);
+                        return castColour<T, kLinear, kMode, false>(f.passes[0], f.cw, vol, ray, n);
                     case Interpretation::Rgba:
-                        return castColour<T, kLinear, kMode, true>(passes[0], cw, vol, ray, n);
+                        return castColour<T, kLinear, kMode, true>(f.passes[0], f.cw, vol, ray, n);
                     default:
-                        return castChannels<T, kLinear, kMode>(passes, nch, additive, vol, ray, n);
+                        return castChannels<T, kLinear, kMode>(f.passes, nch, f.additive, vol, ray,
+                                                               n);
                 }
             };
             mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
-                const int bx = int(i % size_t(bw)) * kBlock, by = int(i / size_t(bw)) * kBlock;
-                const int x1 = std::min(bx + kBlock, target.width),
-                          y1 = std::min(by + kBlock, target.height);
-                uint64_t n = 0;
-                for (int py = by; py < y1; ++py) {
-                    const int row = target.height - 1 - py;  // images go top-down
-                    for (int px = bx; px < x1; ++px) {
-                        Ray ray = makeRay(geo, float(px) + 0.5f, float(py) + 0.5f);
-                        if (geo.s.jitter)
-                            ray.jitter =
-                                rayJitter(px + geo.s.jitterOrigin.x, py + geo.s.jitterOrigin.y);
-                        const glm::vec4 src = pixel(ray, n);
-                        float* dst =
-                            &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
-                        const float keep = 1.0f - src.a;
-                        for (int k = 0; k < 4; ++k) dst[k] = src[k] + keep * dst[k];
-                    }
-                }
-                total += n;
+                total += drawRays(geo, int(i % size_t(bw)) * kBlock, int(i / size_t(bw)) * kBlock,
+                                  target, pixel);
             });
         };
         forModes(params, draw);

@@ -193,13 +193,33 @@ inline void packAlphaPairs(const float* a, int stride, uint32_t* out) {
                  uint32_t(halfOf(a[std::min(i + 1, kLut - 1) * stride])) << 16;
 }
 
-inline glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
+/// The opacity over a step of lenUnits opacity units of a sample whose opacity over one unit is
+/// a (the GL shader's correction, pow() per sample).
+inline float correctAlpha(float a, float lenUnits) {
+    return 1.0f - std::pow(std::max(1.0f - a, 0.0f), lenUnits);
+}
+
+/// Premultiplied src over target's pixel (px, py), py counted from the bottom as gl_FragCoord
+/// does (images go top-down): GL's (ONE, ONE_MINUS_SRC_ALPHA) blend.
+inline void blendOver(FloatImage& target, int px, int py, glm::vec4 src) {
+    const int row = target.height - 1 - py;
+    float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
+    const float keep = 1.0f - src.a;
+    for (int i = 0; i < 4; ++i) dst[i] = src[i] + keep * dst[i];
+}
+
+/// Blinn-Phong with a headlight in `colour` (the GL shader's shading of an iso surface).
+inline glm::vec3 shadeColour(const RayContext& c, glm::vec3 g, glm::vec3 d, glm::vec3 colour) {
     const glm::vec3 v = -glm::normalize(d * c.worldScale);
-    if (glm::dot(g, g) < 1e-12f) return c.isoColor * 0.6f;
+    if (glm::dot(g, g) < 1e-12f) return colour * 0.6f;
     const glm::vec3 n = -glm::normalize(g);
     const float diffuse = std::abs(glm::dot(n, v));
     const float specular = std::pow(diffuse, 40.0f);
-    return c.isoColor * (0.2f + 0.8f * diffuse) + glm::vec3(0.25f * specular);
+    return colour * (0.2f + 0.8f * diffuse) + glm::vec3(0.25f * specular);
+}
+
+inline glm::vec3 shade(const RayContext& c, glm::vec3 g, glm::vec3 d) {
+    return shadeColour(c, g, d, c.isoColor);
 }
 
 constexpr int kCellEdge = CellMap::kEdge;
@@ -223,6 +243,24 @@ inline float cubeExit(glm::vec3 texO, glm::vec3 texD, glm::ivec3 cell, int r) {
 inline int cellDistance(const RayContext& c, glm::ivec3 cell) {
     return c.dist[(size_t(cell.z) * size_t(c.gridSize.y) + size_t(cell.y)) * size_t(c.gridSize.x) +
                   size_t(cell.x)];
+}
+
+/// The empty-space map at texel point texO + t texD (clamped to the n-voxel volume): tLeave
+/// becomes the ray parameter where the ray leaves the cube of cells like the one there (cubeExit);
+/// true where that cell is empty (the ray may leap to tLeave).
+inline bool emptyAt(const RayContext& c, glm::vec3 texO, glm::vec3 texD, float t, glm::ivec3 n,
+                    float& tLeave) {
+    const glm::vec3 p = glm::min(glm::max(texO + t * texD, glm::vec3(0.0f)), glm::vec3(n - 1));
+    const glm::ivec3 cell = cellOf(c, p);
+    const int dist = cellDistance(c, cell);
+    tLeave = cubeExit(texO, texD, cell, dist & 0x7f);
+    return dist < 0x80;
+}
+
+/// Where the iso surface v = iso crosses between the previous sample (tPrev, vPrev; tPrev < 0:
+/// none) and this one (t, v >= iso): linear between the two, else t.
+inline float isoCrossing(float tPrev, float vPrev, float t, float v, float iso) {
+    return tPrev >= 0 && v > vPrev ? tPrev + (t - tPrev) * (iso - vPrev) / (v - vPrev) : t;
 }
 
 /// The ray through viewport point (fx, fy) (pixel centres at +0.5), clipped to the drawn box.
@@ -297,18 +335,12 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, const Ray& ray, uin
     for (int guard = 0; k <= kEnd && guard < 65536; ++guard) {
         const float t = (c.c0 + (float(k) + j) * c.dc - so) / sd;
         if constexpr (kMode != Mode::Mip) {
-            if (c.dist && t >= tLeave) {
-                const glm::vec3 p = texO + t * texD;
-                const glm::ivec3 cell =
-                    cellOf(c, {Texels<T>::clampTo(p.x, vol.nx), Texels<T>::clampTo(p.y, vol.ny),
-                               Texels<T>::clampTo(p.z, vol.nz)});
-                const int dist = cellDistance(c, cell);
-                tLeave = cubeExit(texO, texD, cell, dist & 0x7f);
-                if (dist < 0x80) {  // leap the empty cube, on to the next plane after it
-                    k = std::max(k + 1, int(std::ceil((so + tLeave * sd - c.c0) / c.dc - j)));
-                    tPrev = -1;
-                    continue;
-                }
+            if (c.dist && t >= tLeave &&
+                emptyAt(c, texO, texD, t, {vol.nx, vol.ny, vol.nz}, tLeave)) {
+                // Leap the empty cube, on to the next plane after it.
+                k = std::max(k + 1, int(std::ceil((so + tLeave * sd - c.c0) / c.dc - j)));
+                tPrev = -1;
+                continue;
             }
         }
         const float raw = vol.template sample<kLinear>(texO + t * texD);
@@ -316,8 +348,7 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, const Ray& ray, uin
         if constexpr (kMode == Mode::Composite) {
             const glm::vec4 col = lut(raw * c.vScale + c.vOffset);
             if (col.a > 0) {
-                const float al =
-                    corrected ? col.a : 1.0f - std::pow(std::max(1.0f - col.a, 0.0f), lenUnits);
+                const float al = corrected ? col.a : correctAlpha(col.a, lenUnits);
                 acc += (1.0f - acc.a) * glm::vec4(glm::vec3(col) * al, al);
                 if (acc.a >= c.opaque) break;
             }
@@ -325,10 +356,7 @@ glm::vec4 castRay(const RayContext& c, const Texels<T>& vol, const Ray& ray, uin
             vMax = std::max(vMax, raw);
         } else {
             if (raw >= c.isoRaw) {
-                // Refine the crossing between the previous sample and this one.
-                const float th = tPrev >= 0 && raw > vPrev
-                                     ? tPrev + (t - tPrev) * (c.isoRaw - vPrev) / (raw - vPrev)
-                                     : t;
+                const float th = isoCrossing(tPrev, vPrev, t, raw, c.isoRaw);
                 acc = isoColor<T, kLinear>(c, vol, texO + th * texD, d);
                 break;
             }

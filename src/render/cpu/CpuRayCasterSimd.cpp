@@ -27,6 +27,7 @@
 #include <hwy/highway.h>
 // After highway.h (per-target: clang-format must not sort it above foreach_target.h).
 #include <hwy/contrib/math/math-inl.h>  // NOLINT
+#include "CpuSimd-inl.h"                // NOLINT
 
 #ifndef HWY_INLINE_LAMBDA
 // The block loop's step lambdas, inlined where they are called (the state stays in registers).
@@ -36,33 +37,9 @@
 HWY_BEFORE_NAMESPACE();
 namespace voxwall::render::cpu::HWY_NAMESPACE {
 
-namespace hn = hwy::HWY_NAMESPACE;
-
-using DF = hn::ScalableTag<float>;
-using DI = hn::RebindToSigned<DF>;
-using DU = hn::RebindToUnsigned<DF>;
-using VF = hn::Vec<DF>;
-using VI = hn::Vec<DI>;
-using VU = hn::Vec<DU>;
-
-/// ConvertTo(DI, v) for v known to lie in int32's range (clamped coordinates, LUT positions): one
-/// cvttps2dq on x86, where Highway 1.0.3's ConvertTo adds four instructions that saturate values
-/// out of range (the block loop converts 7-10 vectors a step).
-HWY_INLINE VI truncateInRange(VF v) {
-#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
-    return VI{_mm512_cvttps_epi32(v.raw)};
-#elif HWY_ARCH_X86 && HWY_TARGET == HWY_AVX2
-    return VI{_mm256_cvttps_epi32(v.raw)};
-#elif HWY_ARCH_X86 && HWY_TARGET != HWY_SCALAR && HWY_TARGET != HWY_EMU128
-    return VI{_mm_cvttps_epi32(v.raw)};
-#else
-    return hn::ConvertTo(DI(), v);
-#endif
-}
-
 /// The level data as Highway reads it: byte strides and the last safe gather offset.
 template <class T>
-struct SimdVolume {
+struct SimdVolume : LaneShifts {
     const uint32_t* base;    ///< the samples, read 4 bytes at a byte offset
     VF maxX, maxY, maxZ;     ///< n - 1 (clamp to edge)
     VI lastX, lastY, lastZ;  ///< n - 2 (x0 <= n - 2, so x0 + 1 is always in the volume)
@@ -70,11 +47,6 @@ struct SimdVolume {
     VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
     VU mask;                 ///< one sample's bits
     VU pairBytes;  ///< uint8: a byte shuffle putting bytes 0 and 1 of each word in 16 bits
-    /// Lane shifts for prefix products: lane i takes lane i - 2^s (kShifts steps cover N).
-    static constexpr int kShifts = 5;
-    using Shift = decltype(hn::SetTableIndices(DF(), static_cast<const int32_t*>(nullptr)));
-    Shift shift[kShifts];
-
     explicit SimdVolume(const Texels<T>& v, size_t bytes) {
         const DF df;
         const DI di;
@@ -93,30 +65,6 @@ struct SimdVolume {
         // others 0 (indices with the top bit set).
         const VU j = hn::And(hn::Iota(DU(), 0u), hn::Set(DU(), 3u));
         pairBytes = hn::Add(hn::Set(DU(), 0x80018000u), hn::Mul(j, hn::Set(DU(), 0x40004u)));
-        HWY_ALIGN int32_t idx[hn::MaxLanes(DF())];
-        const int n = int(hn::Lanes(df));
-        for (int st = 0; st < kShifts; ++st) {
-            for (int i = 0; i < n; ++i) idx[i] = std::max(i - (1 << st), 0);
-            shift[st] = hn::SetTableIndices(df, idx);
-        }
-    }
-
-    /// Lane i: the product of lanes 0..i of p.
-    HWY_INLINE VF prefixProduct(VF p) const {
-        const DF df;
-        const VF one = hn::Set(df, 1.0f);
-        const size_t n = hn::Lanes(df);
-        for (int st = 0; st < kShifts && (size_t(1) << st) < n; ++st)
-            p = hn::Mul(p, hn::IfThenElse(hn::FirstN(df, size_t(1) << st), one,
-                                          hn::TableLookupLanes(p, shift[st])));
-        return p;
-    }
-    /// Lane i: lane i - 1 of p, lane 0: 1.
-    HWY_INLINE VF shiftOne(VF p) const {
-        const DF df;
-        if (hn::Lanes(df) == 1) return hn::Set(df, 1.0f);
-        return hn::IfThenElse(hn::FirstN(df, 1), hn::Set(df, 1.0f),
-                              hn::TableLookupLanes(p, shift[0]));
     }
 
     /// The samples at byte offset `off` and the next one along x. kLastRow: the read may be in
@@ -375,21 +323,14 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
         if (!(r.k <= r.kEnd && r.guard < 65536)) return finishRay<kMode>(c, r);
         if constexpr (kMode != Mode::Mip) {
             const float t = (c.c0 + (float(r.k) + j) * c.dc - so) / sd;
-            if (c.dist && t >= r.tLeave) {
+            if (c.dist && t >= r.tLeave &&
+                emptyAt(c, r.texO, r.texD, t, {vol.nx, vol.ny, vol.nz}, r.tLeave)) {
                 // The scalar loop's leap, checked once per packet at its first sample.
-                const glm::vec3 p = r.texO + t * r.texD;
-                const glm::ivec3 cell =
-                    cellOf(c, {Texels<T>::clampTo(p.x, vol.nx), Texels<T>::clampTo(p.y, vol.ny),
-                               Texels<T>::clampTo(p.z, vol.nz)});
-                const int dist = cellDistance(c, cell);
-                r.tLeave = cubeExit(r.texO, r.texD, cell, dist & 0x7f);
-                if (dist < 0x80) {
-                    r.k = std::max(r.k + 1, int(std::ceil((so + r.tLeave * sd - c.c0) / c.dc - j)));
-                    r.tPrev = -1;
-                    ++r.guard;
-                    ++spent;
-                    continue;
-                }
+                r.k = std::max(r.k + 1, int(std::ceil((so + r.tLeave * sd - c.c0) / c.dc - j)));
+                r.tPrev = -1;
+                ++r.guard;
+                ++spent;
+                continue;
             }
         }
         const int m = std::min({n, r.kEnd - r.k + 1, 65536 - r.guard});
@@ -426,11 +367,9 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
                     // Front to back over the packet at once: with the transmittance T before
                     // each sample (a prefix product of 1 - alpha), the colour gains T a c and
                     // the opacity is 1 - T after the last sample; the scalar loop's sums.
-                    const VF tIn = hn::Set(df, 1.0f - r.acc.a);
-                    const VF after = hn::Mul(tIn, sv.prefixProduct(hn::Sub(one, al)));
-                    const VF before = sv.shiftOne(after);
-                    const VF before0 = hn::IfThenElse(hn::FirstN(df, 1), tIn, before);
-                    VF wgt = hn::Mul(before0, al);
+                    const OverWeights ow = overWeights(sv, 1.0f - r.acc.a, al);
+                    const VF after = ow.after;
+                    VF wgt = ow.weight;
                     hn::Store(after, df, ab);
                     const intptr_t l = hn::FindFirstTrue(
                         df, hn::And(valid, hn::Ge(hn::Sub(one, after), hn::Set(df, c.opaque))));
@@ -453,7 +392,7 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
                     for (int l = 0; l < m; ++l) {
                         const float a = ab[l];
                         if (!(a > 0)) continue;
-                        const float ac = 1.0f - std::pow(std::max(1.0f - a, 0.0f), r.lenUnits);
+                        const float ac = correctAlpha(a, r.lenUnits);
                         acc += (1.0f - acc.a) * glm::vec4(rb[l] * ac, gb[l] * ac, bb[l] * ac, ac);
                         if (acc.a >= c.opaque) {
                             r.acc = acc;
@@ -478,11 +417,7 @@ void marchRay(const RayContext& c, const Texels<T>& vol, const SimdVolume<T>& sv
                     r.vPrev = vb[l - 1];
                 }
                 const float raw = vb[l], th0 = tb[l];
-                // Refine the crossing between the previous sample and this one.
-                const float th =
-                    r.tPrev >= 0 && raw > r.vPrev
-                        ? r.tPrev + (th0 - r.tPrev) * (c.isoRaw - r.vPrev) / (raw - r.vPrev)
-                        : th0;
+                const float th = isoCrossing(r.tPrev, r.vPrev, th0, raw, c.isoRaw);
                 r.taken += uint64_t(l + 1);
                 r.acc = isoColor<T, true>(c, vol, r.texO + th * r.texD, r.d);
                 return finishRay<kMode>(c, r);
@@ -669,8 +604,8 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
     }
     int next = 0;
 
-    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), lutMax = hn::Set(df, float(kLut - 1));
-    const VI oneI = hn::Set(di, 1), lutLast = hn::Set(di, kLut - 2);
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+    const VI oneI = hn::Set(di, 1);
     const VF vScale = hn::Set(df, c.vScale), vOffset = hn::Set(df, c.vOffset);
     const VF opaque = hn::Set(df, c.opaque);
     const bool skip = kMode != Mode::Mip && c.dist;
@@ -682,7 +617,6 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
 
     VF oX, oY, oZ, dX, dY, dZ, t0, dt, eX, eY, eZ, iDt, nX, nY, nZ, accR, accG, accB, accA, tLeave;
     VI k, kEnd, aOff, taken;
-    using Mask = decltype(hn::FirstN(df, 0));
     Mask live = hn::FirstN(df, 0);
     Mask seen = hn::FirstN(df, 0);  // lanes whose last sample was visible (alpha > 0)
     // Hands the lanes whose rays ended to the next rays of the queue (writing the ended rays
@@ -813,56 +747,18 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
     auto composite = [&](VF v, Mask take) HWY_INLINE_LAMBDA {
         taken = hn::Sub(taken, hn::VecFromMask(di, hn::RebindMask(di, take)));
         if constexpr (kMode == Mode::Composite) {
-            VF u = hn::MulAdd(v, vScale, vOffset);
-            u = hn::Mul(hn::Min(hn::Max(u, zero), one), lutMax);
-            const VI i = hn::Min(truncateInRange(u), lutLast);
-            const VF wt = hn::Sub(u, hn::ConvertTo(df, i));
-            // Both alpha entries in one gather (packAlphaPairs: fp16, low = entry i). A ray marches
-            // here only with a table: the corrected LUT's pairs or its step table's
-            // (CpuRayCaster sets alphaPairs and rgb whenever it composites; rays without a table
-            // are left to marchRay).
-            const VU w = hn::GatherIndex(du, c.alphaPairs, hn::Add(aOff, i));
-            const hn::Rebind<uint16_t, DU> du16;
-            const hn::Rebind<hwy::float16_t, DF> df16;
-            const VF a0 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w)));
-            const VF a1 =
-                hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
-            const VF al = hn::IfThenElseZero(take, hn::MulAdd(wt, hn::Sub(a1, a0), a0));
+            VI i;
+            VF wt;
+            lutPosition(hn::MulAdd(v, vScale, vOffset), i, wt);
+            // Both alpha entries in one gather. A ray marches here only with a table: the
+            // corrected LUT's pairs or its step table's (CpuRayCaster sets alphaPairs and rgb
+            // whenever it composites; rays without a table are left to marchRay).
+            const VF al = hn::IfThenElseZero(take, lutAlpha(c.alphaPairs, hn::Add(aOff, i), wt));
             const Mask visible = hn::Gt(al, zero);
             seen = hn::Or(hn::AndNot(take, seen), visible);
             if (hn::AllFalse(df, visible)) return;
-            // Packed colours (packRgb): entries i and i + 1 in one 64-bit word, two gathers of
-            // half the lanes each; w0 the low halves (entry i), w1 the high (i + 1).
-            VU w0, w1;
-#if HWY_TARGET == HWY_SCALAR
-            const uint64_t pair = c.rgb[hn::GetLane(i)];
-            w0 = hn::Set(du, uint32_t(pair));
-            w1 = hn::Set(du, uint32_t(pair >> 32));
-#else
-            const hn::Half<DI> dih;
-            const hn::Repartition<int64_t, DI> di64;
-            const hn::Repartition<uint64_t, DU> du64;
-            const auto gLo = hn::BitCast(
-                du, hn::GatherIndex(du64, c.rgb, hn::PromoteTo(di64, hn::LowerHalf(dih, i))));
-            const auto gHi = hn::BitCast(
-                du, hn::GatherIndex(du64, c.rgb, hn::PromoteTo(di64, hn::UpperHalf(dih, i))));
-            w0 = hn::ConcatEven(du, gHi, gLo);
-            w1 = hn::ConcatOdd(du, gHi, gLo);
-#endif
-            auto channel = [&](auto shift, int bits) {
-                constexpr int kShift = decltype(shift)::value;
-                const VU mask = hn::Set(du, (1u << bits) - 1);
-                const VF scale = hn::Set(df, 1.0f / float((1u << bits) - 1));
-                const VF e0 =
-                    hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w0), mask)));
-                const VF e1 =
-                    hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(w1), mask)));
-                return hn::Mul(hn::MulAdd(wt, hn::Sub(e1, e0), e0), scale);
-            };
-            const VF red = channel(std::integral_constant<int, 0>(), kRgbBits[0]);
-            const VF green = channel(std::integral_constant<int, kRgbBits[0]>(), kRgbBits[1]);
-            const VF blue =
-                channel(std::integral_constant<int, kRgbBits[0] + kRgbBits[1]>(), kRgbBits[2]);
+            VF red, green, blue;
+            lutColours(c.rgb, i, wt, red, green, blue);
             const VF tr = hn::Sub(one, accA);
             accR = hn::MulAdd(tr, hn::Mul(red, al), accR);
             accG = hn::MulAdd(tr, hn::Mul(green, al), accG);
@@ -948,12 +844,8 @@ uint64_t drawBlockT(const RayContext& c, const T* data, size_t bytes, int nx, in
     uint64_t samples = 0;
     for (int i = 0; i < count; ++i) {
         const int px = bx + i % bw, py = by + i / bw;
-        const int row = target.height - 1 - py;  // py counts from the bottom; images go top-down
-        const glm::vec4 src = rays[i].acc;
         samples += rays[i].taken;
-        float* dst = &target.rgba[(size_t(row) * size_t(target.width) + size_t(px)) * 4];
-        const float keep = 1.0f - src.a;
-        for (int ch = 0; ch < 4; ++ch) dst[ch] = src[ch] + keep * dst[ch];
+        blendOver(target, px, py, rays[i].acc);
     }
     return samples;
 }

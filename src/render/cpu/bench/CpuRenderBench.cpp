@@ -7,10 +7,14 @@
 //                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--jitter]
 //                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z]
 //                     [--all-tiles] [--tile-size WxH]
+//                     [--channels C [--interp rgb|rgba|multichannel] [--window LO,HI]]
 // --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
 // --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame. Empty
 // space is leapt over with the volume's CellMap, as the CPU backend keeps one per uploaded level
 // volume; its scan of the samples is part of the first frame (first_frame_ms).
+// --channels C: the raw file holds C interleaved channels (Channels.h): rgba (C = 4) and rgb
+// (C = 3) by default, their colour window --window (default the sample type's range);
+// multichannel otherwise, every channel shown through --tf (over --window where given).
 //
 // Prints one JSON line: median and fastest frame ms, the median frame's CPU time (cpu_ms, every
 // thread: the figure that holds under load), samples per frame, samples/s per thread and per
@@ -30,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/render/Channels.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/cpu/CellMap.h"
 #include "voxwall/render/cpu/CpuRayCaster.h"
@@ -73,6 +78,9 @@ int run(int argc, char** argv) {
     std::string tfOut;
     bool allTiles = false;
     int tileW = 0, tileH = 0;
+    int channels = 1;
+    std::string interpName;
+    std::vector<double> colourWindow;
     view::ViewParams viewParams;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -125,7 +133,16 @@ int run(int argc, char** argv) {
             jitter = true;
         else if (a == "--tf-out")
             tfOut = next();
-        else
+        else if (a == "--channels")
+            channels = std::stoi(next());
+        else if (a == "--interp")
+            interpName = next();
+        else if (a == "--window") {
+            const std::string v = next();
+            const auto comma = v.find(',');
+            if (comma == std::string::npos) throw std::runtime_error("--window LO,HI: " + v);
+            colourWindow = {std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
+        } else
             throw std::runtime_error("unknown argument " + a);
     }
     if (raw.empty() || dimsD.empty() || wallPath.empty())
@@ -133,7 +150,9 @@ int run(int argc, char** argv) {
     const Vec3i dims{int64_t(dimsD[0]), int64_t(dimsD[1]), int64_t(dimsD[2])};
     const SampleType st = type == "uint16" ? SampleType::UInt16 : SampleType::UInt8;
     const uint64_t rss0 = residentBytes();
-    std::vector<std::byte> samples(size_t(dims.product()) * sampleBytes(st));
+    if (channels < 1 || channels > render::kMaxDrawnChannels)
+        throw std::runtime_error("--channels: 1 to 16");
+    std::vector<std::byte> samples(size_t(dims.product()) * sampleBytes(st) * size_t(channels));
     {
         std::ifstream in(raw, std::ios::binary);
         in.read(reinterpret_cast<char*>(samples.data()), std::streamsize(samples.size()));
@@ -162,15 +181,49 @@ int run(int argc, char** argv) {
     }
 
     uint32_t lo = 0xffffffffu, hi = 0;
+    auto range = [&](const auto* v, size_t n) {
+        for (size_t i = 0; i < n; ++i)
+            lo = std::min(lo, uint32_t(v[i])), hi = std::max(hi, uint32_t(v[i]));
+    };
     if (st == SampleType::UInt8)
-        for (auto b : samples) lo = std::min(lo, uint32_t(b)), hi = std::max(hi, uint32_t(b));
-    render::VolumeInfo info{
-        dims, glm::dvec3(spacing[0], spacing[1], spacing[2]), st, {double(lo), double(hi)}};
-    if (st != SampleType::UInt8) info.valueRange = {0, 65535};
+        range(reinterpret_cast<const uint8_t*>(samples.data()), samples.size());
+    else
+        range(reinterpret_cast<const uint16_t*>(samples.data()), samples.size() / 2);
+    render::VolumeInfo info{dims,
+                            glm::dvec3(spacing[0], spacing[1], spacing[2]),
+                            st,
+                            {double(lo), double(hi)},
+                            channels};
+    if (st != SampleType::UInt8 && channels == 1) info.valueRange = {0, 65535};
     ThreadPool pool(threads);
     render::CpuRayCaster caster(info, &pool);
     caster.setTransferFunction(render::TransferFunction::resolve(tfName));
     caster.setSimd(!scalar);
+    if (channels > 1) {
+        render::ChannelSettings cs;
+        const auto parsed =
+            render::parseInterpretation(interpName.empty() ? (channels == 4   ? "rgba"
+                                                              : channels == 3 ? "rgb"
+                                                                              : "multichannel")
+                                                           : interpName);
+        if (!parsed || *parsed == render::Interpretation::Grey)
+            throw std::runtime_error("--interp rgb|rgba|multichannel");
+        cs.interpretation = *parsed;
+        cs.window = colourWindow.empty() ? std::array<double, 2>{0, double(sampleMax(st))}
+                                         : std::array<double, 2>{colourWindow[0], colourWindow[1]};
+        if (cs.interpretation == render::Interpretation::Multichannel)
+            for (int ch = 0; ch < channels; ++ch) {
+                render::ChannelStyle style;
+                style.tf = caster.transferFunction();
+                const auto win = render::windowOf(info, style.tf);
+                if (colourWindow.empty())
+                    style.tf.setWindow(win[0], win[1]);
+                else
+                    style.tf.setWindow(colourWindow[0], colourWindow[1]);
+                cs.channels.push_back(style);
+            }
+        caster.setChannels(cs);
+    }
     if (!tfOut.empty()) {
         const auto win = render::windowOf(info, caster.transferFunction());
         std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
@@ -178,7 +231,7 @@ int run(int argc, char** argv) {
     }
     // The volume's own empty-space cells, as TileBackend makes them at upload (their scan of the
     // samples happens in the first frame, with the TF's distances).
-    render::CellMap cells(dims, st, samples, pool);
+    render::CellMap cells(dims, st, samples, pool, channels);
     const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
     const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
     render::FloatImage img{w, h, {}};

@@ -16,11 +16,17 @@
 // ray in a visible cell looks at the map again only when it leaves the cube within R - 1. The
 // ranges are not kept: distances() scans the samples again when the settings change (a pass over
 // them on every core), so the map is one byte per 64 voxels.
+//
+// A colour or multichannel level (C interleaved channels) has a range per channel and cell; what
+// makes a cell visible is then the caller's (distances() with a predicate over the C ranges):
+// the CPU ray caster asks for A's range through its window (Rgba), the luminance's bounds
+// through the TF (Rgb), or any visible channel's range through its TF (Multichannel).
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -37,15 +43,21 @@ class CellMap {
     static constexpr int kEdge = 4;  ///< voxels per cell edge
 
     CellMap() = default;
-    /// The cells of `samples` (x fastest, dims voxels of `type`, one channel), which must outlive
-    /// the map (its owner holds both); distances() scans them on `pool`.
-    CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool);
+    static constexpr int kMaxChannels = 16;
+
+    /// The cells of `samples` (x fastest, dims voxels of `type`, `channels` (1..kMaxChannels)
+    /// interleaved samples each), which must outlive the map (its owner holds both);
+    /// distances() scans them on `pool`.
+    CellMap(Vec3i dims, SampleType type, std::span<const std::byte> samples, ThreadPool& pool,
+            int channels = 1);
 
     Vec3i grid() const { return mGrid; }
     Vec3i dims() const { return mDims; }
+    int channels() const { return mChannels; }
     bool empty() const { return mPool == nullptr; }
-    /// Range of cell `c` in raw sample values, as distances() sees it (scans the cell's slab).
-    std::array<uint32_t, 2> range(Vec3i c) const;
+    /// Range of cell `c` in raw sample values of `channel`, as distances() sees it (scans the
+    /// cell's slab).
+    std::array<uint32_t, 2> range(Vec3i c, int channel = 0) const;
 
     /// What makes a sample visible in a frame. Composite: a raw value v is classified at LUT
     /// coordinate u = v * scale + offset (GL reads the LUT linearly, so the entries on both
@@ -55,11 +67,31 @@ class CellMap {
         uint64_t tfId = 0;
         Mode mode = Mode::Composite;
         float scale = 0, offset = 0, isoRaw = 0;
+        /// distances() with a predicate: names what the predicate decides (tfId is then 0).
+        uint64_t classId = 0;
         bool operator==(const Key&) const = default;
     };
     /// Distances as described above, one byte per cell (x fastest) and 3 bytes more (the SIMD
     /// loop reads 4 bytes per cell); cached for `key`. Mode::Mip: every cell is visible.
     const uint8_t* distances(const Key& key, const TransferFunction& tf);
+
+    /// visible(lo, hi): whether a cell whose channel c ranges over [lo[c], hi[c]] (raw values)
+    /// may hold a visible sample.
+    using Visible = std::function<bool(const uint32_t* lo, const uint32_t* hi)>;
+    /// Distances as above with visibility decided by `visible` (every channel's ranges); cached
+    /// for `key` (key.classId names the predicate's settings).
+    const uint8_t* distances(const Key& key, const Visible& visible);
+
+    /// Whether a range of LUT coordinates [u(lo), u(hi)] (u = v * scale + offset) reaches a
+    /// visible entry of a TF, counting one entry more on each side (GL's linear LUT, rounding).
+    class LutReach {
+      public:
+        explicit LutReach(const TransferFunction& tf);
+        bool operator()(float lo, float hi, float scale, float offset) const;
+
+      private:
+        std::array<int, TransferFunction::kLutSize + 1> mPrefix{};
+    };
 
   private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
@@ -71,6 +103,7 @@ class CellMap {
     template <class Cell>
     void scanAll(const Cell& cell) const;  ///< every slab, on the pool
     Vec3i mDims{}, mGrid{};
+    int mChannels = 1;
     SampleType mType = SampleType::UInt8;
     std::span<const std::byte> mSamples;
     ThreadPool* mPool = nullptr;

@@ -41,16 +41,19 @@ class CpuRayCaster {
 
     /// How the channels of a colour / multi-channel volume are shown (Channels.h); Grey by
     /// default. Not validated here (TileBackend::setChannels does): it must match
-    /// volume().channels. Rgb, Rgba and Multichannel go through the scalar loop of
-    /// CpuRayCasterColour.cpp, without empty-space skipping (the map holds one channel's ranges).
+    /// volume().channels. Rgb, Rgba and Multichannel go through the Highway colour loop
+    /// (CpuRayCasterSimdColour.cpp; the scalar loop of CpuRayCasterColour.cpp where simd() is
+    /// off or sampling is nearest) and leap empty space as grey volumes do, their cells
+    /// classified by these settings: hiding a channel takes its samples out of the frame.
     void setChannels(const ChannelSettings& settings) { mChannels = settings; }
     const ChannelSettings& channels() const { return mChannels; }
 
     /// Draws the level volume `samples` (x fastest, level.dims voxels of level.sampleType, each
     /// volume().channels interleaved samples) seen through objectToClip, over target
     /// (premultiplied RGBA, rows top-down; its size is the viewport). Method::Slice is drawn by
-    /// ray casting: it samples the same planes. Empty space (params.emptySpaceSkipping, grey
-    /// volumes, composite and iso) is leapt over with `cells`, the CellMap of these samples,
+    /// ray casting: it samples the same planes. Empty space (params.emptySpaceSkipping,
+    /// composite and iso; the scalar colour loop does not) is leapt over with `cells`, the
+    /// CellMap of these samples (with volume().channels channels),
     /// which keeps its distances per transfer function; without one, render() makes one for
     /// this call (a pass over the samples).
     void render(const LevelPlacement& level, std::span<const std::byte> samples,
@@ -72,7 +75,7 @@ class CpuRayCaster {
     /// render() for Rgb, Rgba and Multichannel (CpuRayCasterColour.cpp).
     void renderColour(const LevelPlacement& level, std::span<const std::byte> samples,
                       const glm::dmat4& objectToClip, const RenderParams& params,
-                      FloatImage& target);
+                      FloatImage& target, CellMap* cells);
 
     VolumeInfo mVolume;
     ChannelSettings mChannels;

@@ -1,0 +1,225 @@
+// CpuColourTest.cpp — the colour ray caster's Highway loop against its scalar loop (the
+// reference) on every compiled target: rgb, rgba and 2 / 3 / 6 / 16 channels, uint8 and uint16,
+// every mode, both projections, with and without empty-space skipping; and what skipping costs
+// when a channel is hidden, counted in samples.
+#include <cmath>
+#include <cstring>
+
+#include <hwy/targets.h>
+
+#include "voxwall/render/cpu/CellMap.h"
+#include "voxwall/render/cpu/CpuRayCaster.h"
+#include "voxwall/test/RenderTestUtil.h"
+#include "voxwall/view/WallPlan.h"
+
+namespace voxwall::render::test {
+namespace {
+
+/// Channel c of voxel (x, y, z) in [0, 1]: a cone falling from a centre of its own to 0 at a
+/// distance of 0.32 of the volume (zero beyond it: empty space for every TF below).
+double cone(Vec3i d, int c, int64_t x, int64_t y, int64_t z) {
+    const double cx = 0.3 + 0.4 * std::fmod(0.37 * c, 1.0),
+                 cy = 0.3 + 0.4 * std::fmod(0.61 * c, 1.0),
+                 cz = 0.3 + 0.4 * std::fmod(0.23 * c + 0.5, 1.0);
+    const double px = (x + 0.5) / double(d.x) - cx, py = (y + 0.5) / double(d.y) - cy,
+                 pz = (z + 0.5) / double(d.z) - cz;
+    return std::max(0.0, 1.0 - std::sqrt(px * px + py * py + pz * pz) / 0.32);
+}
+
+/// C interleaved channels of cones (uint16: a little noise below 1/255 of the range on top).
+std::vector<std::byte> coneChannels(Vec3i d, int nch, SampleType type) {
+    const size_t sb = sampleBytes(type);
+    std::vector<std::byte> out(size_t(d.product()) * size_t(nch) * sb);
+    const double vmax = sampleMax(type);
+    size_t i = 0;
+    for (int64_t z = 0; z < d.z; ++z)
+        for (int64_t y = 0; y < d.y; ++y)
+            for (int64_t x = 0; x < d.x; ++x)
+                for (int c = 0; c < nch; ++c, ++i) {
+                    const double v = cone(d, c, x, y, z);
+                    if (sb == 1) {
+                        out[i] = std::byte(uint8_t(std::lround(v * vmax)));
+                    } else {
+                        const uint16_t s =
+                            uint16_t(std::lround(v * (vmax - 8)) + (v > 0 ? i % 7 : 0));
+                        std::memcpy(&out[i * 2], &s, 2);
+                    }
+                }
+    return out;
+}
+
+ChannelSettings settingsFor(int nch, SampleType type) {
+    const double vmax = sampleMax(type);
+    ChannelSettings cs;
+    cs.window = {0, vmax};
+    if (nch == 3) {
+        cs.interpretation = Interpretation::Rgb;
+    } else if (nch == 4) {
+        cs.interpretation = Interpretation::Rgba;
+    } else {
+        cs.interpretation = Interpretation::Multichannel;
+        for (int c = 0; c < nch; ++c) {
+            ChannelStyle s;
+            s.colour = {float(c % 3 == 0), float(c % 3 == 1), float(c % 3 == 2 || c > 5)};
+            s.tf = channelRamp(s.colour);
+            s.tf.setWindow(0.15 * vmax, vmax);  // transparent below: cells to leap
+            s.visible = c != 1 || nch != 3;     // one hidden channel among 3
+            cs.channels.push_back(s);
+        }
+        cs.blend = nch == 6 ? ChannelBlend::Max : ChannelBlend::Additive;
+    }
+    return cs;
+}
+
+RenderParams colourParams(Mode mode, bool skip) {
+    RenderParams p;
+    p.method = Method::Raycast;
+    p.mode = mode;
+    p.jitter = true;
+    p.iso = 0.45;
+    p.emptySpaceSkipping = skip;
+    return p;
+}
+
+glm::dmat4 view(view::Projection proj, int w, int h) {
+    view::ViewParams v;
+    v.rotateDeg = {25, -40, 15};
+    v.projection = proj;
+    return view::tileView(gridWall(1, 1, w, h), v, {1, 1, 1}, 0, 0).objectToClip;
+}
+
+struct Drawn {
+    Image image;
+    uint64_t samples;
+};
+
+Drawn draw(const std::vector<std::byte>& vol, Vec3i dims, SampleType type,
+           const ChannelSettings& cs, int nch, const RenderParams& p, const glm::dmat4& m,
+           bool simd, int w, int h, const TransferFunction& tf = TransferFunction::preset("hot")) {
+    VolumeInfo info{dims, glm::dvec3(1.0), type, {0, double(sampleMax(type))}, nch};
+    CpuRayCaster caster(info);
+    caster.setTransferFunction(tf);
+    caster.setChannels(cs);
+    caster.setSimd(simd);
+    FloatImage img{w, h, std::vector<float>(size_t(w) * size_t(h) * 4, 0.0f)};
+    caster.render(placeLevel(type, 0, {{0, 0, 0}, dims}, dims), vol, m, p, img);
+    return {img.toImage(), caster.lastSampleCount()};
+}
+
+// The Highway colour loop draws the scalar colour loop's picture within 1/255 on every target
+// this build has and this CPU runs, with and without leaping (the scalar loop never leaps, so
+// skipping is checked against the picture without it too).
+TEST(CpuColour, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
+    const Vec3i dims{22, 19, 24};
+    const int w = 34, h = 30;
+    const auto targets = hwy::SupportedAndGeneratedTargets();
+    ASSERT_FALSE(targets.empty());
+    int compared = 0;
+    for (int nch : {3, 4, 2, 6, 16})
+        for (SampleType type : {SampleType::UInt8, SampleType::UInt16}) {
+            const auto vol = coneChannels(dims, nch, type);
+            const ChannelSettings cs = settingsFor(nch, type);
+            for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+                for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
+                    const auto m = view(proj, w, h);
+                    const Drawn scalar =
+                        draw(vol, dims, type, cs, nch, colourParams(mode, false), m, false, w, h);
+                    int lit = 0;
+                    for (size_t i = 3; i < scalar.image.rgba.size(); i += 4)
+                        lit += scalar.image.rgba[i] > 20;
+                    EXPECT_GT(lit, 40) << nch << " " << modeName(mode);  // a real picture
+                    for (int64_t target : targets) {
+                        hwy::SetSupportedTargetsForTest(target);
+                        for (bool skip : {false, true}) {
+                            const Drawn simd = draw(vol, dims, type, cs, nch,
+                                                    colourParams(mode, skip), m, true, w, h);
+                            EXPECT_LE(maxDiff(scalar.image, simd.image), 1)
+                                << hwy::TargetName(target) << " C " << nch << " "
+                                << sampleTypeName(type) << " " << modeName(mode) << " " << int(proj)
+                                << " skip " << skip;
+                            if (!skip && mode == Mode::Mip)
+                                EXPECT_EQ(simd.samples, scalar.samples);  // every sample taken
+                            ++compared;
+                        }
+                    }
+                    hwy::SetSupportedTargetsForTest(0);
+                }
+        }
+    EXPECT_GE(compared, 5 * 2 * 2 * 3 * 2);
+}
+
+// Leaping takes fewer samples where the TF leaves space empty (the cones' outside), and the
+// three-channel case with nearest sampling (the scalar loop) is drawn too.
+TEST(CpuColour, SkippingTakesFewerSamplesInEveryInterpretation) {
+    const Vec3i dims{40, 40, 40};
+    for (int nch : {3, 4, 2}) {
+        const auto vol = coneChannels(dims, nch, SampleType::UInt8);
+        ChannelSettings cs = settingsFor(nch, SampleType::UInt8);
+        // rgb: luminance below a fifth of the range is transparent
+        const TransferFunction tf("step",
+                                  {{0.0, 1, 1, 1, 0}, {0.2, 1, 1, 1, 0}, {1.0, 1, 0.5, 0, 0.6}});
+        const auto m = view(view::Projection::Perspective, 48, 48);
+        const Drawn all = draw(vol, dims, SampleType::UInt8, cs, nch,
+                               colourParams(Mode::Composite, false), m, true, 48, 48, tf);
+        const Drawn leapt = draw(vol, dims, SampleType::UInt8, cs, nch,
+                                 colourParams(Mode::Composite, true), m, true, 48, 48, tf);
+        EXPECT_LE(maxDiff(all.image, leapt.image), 1) << nch;
+        EXPECT_LT(leapt.samples * 2, all.samples) << nch;  // the cones fill a seventh of the box
+    }
+}
+
+// A hidden channel costs nothing: channel 1 of 2 hidden, the frame takes no more samples than
+// the single-channel store of channel 0 drawn the same way (one channel of one), and as many
+// as that store drawn as grey with the same TF (the grey loop's steps round differently: within
+// a thousandth), and draws the same picture.
+TEST(CpuColour, AHiddenChannelCostsNothing) {
+    const Vec3i dims{40, 36, 44};
+    const auto two = coneChannels(dims, 2, SampleType::UInt8);
+    std::vector<std::byte> first(size_t(dims.product()));
+    for (size_t i = 0; i < first.size(); ++i) first[i] = two[2 * i];
+    ChannelSettings cs = settingsFor(2, SampleType::UInt8);
+    cs.channels[1].visible = false;
+    const TransferFunction tf = cs.channels[0].tf;
+    for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+        for (Mode mode : {Mode::Composite, Mode::Iso}) {
+            const auto m = view(proj, 56, 48);
+            const RenderParams p = colourParams(mode, true);
+            const Drawn hidden = draw(two, dims, SampleType::UInt8, cs, 2, p, m, true, 56, 48);
+            const Drawn grey =
+                draw(first, dims, SampleType::UInt8, ChannelSettings{}, 1, p, m, true, 56, 48, tf);
+            ChannelSettings alone = cs;
+            alone.channels.resize(1);
+            const Drawn single = draw(first, dims, SampleType::UInt8, alone, 1, p, m, true, 56, 48);
+            cs.channels[1].visible = true;
+            const Drawn both = draw(two, dims, SampleType::UInt8, cs, 2, p, m, true, 56, 48);
+            cs.channels[1].visible = false;
+            const std::string what = fmt::format("{} {}", modeName(mode), int(proj));
+            EXPECT_GT(hidden.samples, 1000u) << what;
+            EXPECT_LE(hidden.samples, single.samples) << what;
+            EXPECT_LE(double(hidden.samples), double(grey.samples) * 1.001) << what;
+            EXPECT_EQ(hidden.image.rgba, single.image.rgba) << what;
+            EXPECT_LT(hidden.samples, both.samples / 2 + both.samples / 4) << what;
+            EXPECT_LE(maxDiff(hidden.image, grey.image), 2) << what;
+        }
+}
+
+// A multichannel CellMap's ranges are those of each channel's own map.
+TEST(CpuColour, CellMapKeepsARangePerChannel) {
+    const Vec3i dims{13, 9, 11};
+    const auto three = coneChannels(dims, 3, SampleType::UInt16);
+    CellMap all(dims, SampleType::UInt16, three, ThreadPool::shared(), 3);
+    EXPECT_EQ(all.channels(), 3);
+    for (int c = 0; c < 3; ++c) {
+        std::vector<std::byte> one(size_t(dims.product()) * 2);
+        for (size_t i = 0; i < size_t(dims.product()); ++i)
+            std::memcpy(&one[i * 2], &three[(i * 3 + size_t(c)) * 2], 2);
+        const CellMap single(dims, SampleType::UInt16, one, ThreadPool::shared());
+        for (int64_t z = 0; z < all.grid().z; ++z)
+            for (int64_t y = 0; y < all.grid().y; ++y)
+                for (int64_t x = 0; x < all.grid().x; ++x)
+                    EXPECT_EQ(all.range({x, y, z}, c), single.range({x, y, z}));
+    }
+}
+
+}  // namespace
+}  // namespace voxwall::render::test
