@@ -19,6 +19,14 @@
 # CPU time over all threads (voxwall_cpu_bench cpu_ms, render_vtk.py cpu_ms), the figure that
 # holds when other work shares the cores; VTK fixed / voxwall CPU in brackets. Also prints the CPU renderer's
 # samples/s per core and resident bytes. docs/BENCHMARKS.md "Rendering".
+#
+# Colour (COLOUR=1, the default, with the MRI head in VOLS): the head colourised by
+# bench/colourise.py into RGBA uint8 (R, G, B, A = 255 x the mri TF's colour and opacity at the
+# voxel's intensity: the grey picture, drawn from colour data) and into 3 channels of uint16 (the
+# intensity x 257 and two shifted copies, each through the mri TF), at 640x400, level 0: voxwall
+# CPU on grey, RGBA and 3-channel uint16, and VTK's fixed-point mapper on the RGBA volume (4
+# dependent components, IndependentComponentsOff, scalar opacity over A), alternating in ROUNDS
+# rounds; medians of each round's fastest of REPEAT frames and of the CPU time per frame.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
@@ -117,6 +125,47 @@ print(f\"{d['samples']/1e6:.1f} M samples, {d['samples']/(ms/1000)/d['threads']/
     if [ -n "${KEEP:-}" ]; then cp "$work"/*-"$vol-$size".png "$gl/tile_0_0.png" "$KEEP/" 2>/dev/null || true; cp "$gl/tile_0_0.png" "$KEEP/gl-$vol-$size.png"; fi
   done
 done
+if [ "${COLOUR:-1}" = 1 ] && [[ " $VOLS " == *" mri "* ]]; then
+  vol=mri; w=640; h=400; wall=$(wallfile "$w" "$h"); store="$work/mri.store"
+  dims=$(json "$store/manifest.json" '",".join(map(str,d["dims"]))')
+  spacing=$(json "$store/manifest.json" '",".join(map(str,d["spacing"]))')
+  gl="$work/gl-mri-${w}x$h"
+  [ -f "$gl/tf.json" ] || "$V" -q render "$store" --wall "$wall" --renderer gl --method raycast --budget "$BUDGET" --tf mri --repeat 1 --out "$gl" >/dev/null
+  "$PY" "$here/colourise.py" "$work/mri.raw" "$gl/tf.json" "$work/mri-rgba.raw" "$work/mri-three16.raw" "$dims"
+  win16=$(json "$gl/tf.json" '",".join(str(257 * f(d[0]["RGBPoints"][i::4])) for f, i in ((min, 0), (max, 0)))')
+  repeat=${REPEAT:-3}
+  declare -A ms cpums samples
+  cb() {  # case, args...: one voxwall_cpu_bench run, kept in ms / cpums / samples
+    local c=$1; shift
+    local out; out=$("$CB" --dims "$dims" --spacing "$spacing" --tf "$gl/tf.json" --wall "$wall" --jitter --repeat "$repeat" --png "$work/colour-$c.png" "$@")
+    ms[$c]+="$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['min_ms'])") "
+    cpums[$c]+="$(echo "$out" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['cpu_ms'])") "
+    samples[$c]=$(echo "$out" | "$PY" -c "import json,sys; d=json.load(sys.stdin); print(f\"{d['samples']/1e6:.1f} M, {d['simd']}\")")
+  }
+  for round in $(seq "$ROUNDS"); do
+    cb grey --raw "$work/mri.raw"
+    cb rgba --raw "$work/mri-rgba.raw" --channels 4
+    cb three16 --raw "$work/mri-three16.raw" --type uint16 --channels 3 --interp multichannel --window "$win16"
+    r=$(xvfb-run -a -s "-screen 0 ${w}x${h}x24" "$PY" "$here/render_vtk.py" --mapper fixed --components 4 --raw "$work/mri-rgba.raw" \
+        --dims "$dims" --spacing "$spacing" --width "$w" --height "$h" --repeat "$repeat" \
+        --png "$work/colour-vtk.png" --compare "$work/colour-rgba.png" | tail -1)
+    ms[vtk]+="$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['ms'])") "
+    cpums[vtk]+="$(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin)['cpu_ms'])") "
+    samples[vtk]="PSNR vs voxwall RGBA $(echo "$r" | "$PY" -c "import json,sys; print(json.load(sys.stdin).get('psnr_vs_voxwall','-'))") dB"
+  done
+  echo
+  echo "| mri ${dims//,/x} at ${w}x$h | ms | CPU-time ms | ms / grey | CPU ms / grey | samples, PSNR |"
+  echo "| --- | ---: | ---: | ---: | ---: | --- |"
+  g=$(median ${ms[grey]}); gc=$(median ${cpums[grey]})
+  for c in grey rgba three16 vtk; do
+    m=$(median ${ms[$c]}); mc=$(median ${cpums[$c]})
+    extra=${samples[$c]}
+    [ "$c" != grey ] && [ "$c" != vtk ] && extra+=", PSNR vs grey $("$PY" "$here/render_vtk.py" --psnr-only "$work/colour-$c.png" "$work/colour-grey.png") dB"
+    echo "| $c | $m | $mc | $("$PY" -c "print(f'{$m / $g:.2f}')") | $("$PY" -c "print(f'{$mc / $gc:.2f}')") | $extra |"
+  done
+  echo "VTK fixed / voxwall RGBA: $("$PY" -c "print(f'{$(median ${ms[vtk]}) / $(median ${ms[rgba]}):.2f}')") wall-clock, $("$PY" -c "print(f'{$(median ${cpums[vtk]}) / $(median ${cpums[rgba]}):.2f}')") CPU time"
+  if [ -n "${KEEP:-}" ]; then cp "$work"/colour-*.png "$KEEP/"; fi
+fi
 echo
 printf "%s" "$notes"
 echo "voxwall GL: $(json "$work/gl-$(echo $VOLS | cut -d' ' -f1)-$(echo $SIZES | cut -d' ' -f1)/stats.json" 'd["gl"]'); $(nproc) cores, LP_NUM_THREADS=${LP_NUM_THREADS:-default}; load $(cut -d' ' -f1-3 /proc/loadavg); $ROUNDS rounds; $(date -u +%Y-%m-%dT%H:%MZ)"
