@@ -2,6 +2,7 @@
 #include "ViewOptions.h"
 
 #include <cmath>
+#include <functional>
 #include <map>
 
 #include <fmt/format.h>
@@ -23,7 +24,8 @@ void addViewOptions(CLI::App* sub, ViewCli& c) {
     sub->add_option("--pan", c.pan, "Pan X,Y in wall widths / heights (y up)");
     sub->add_option("--projection", c.projection, "ortho (default) or perspective");
     sub->add_option("--budget", c.budget,
-                    "Max voxels per tile texture (e.g. 16777216, 16M; default 16M)");
+                    "Max voxels per tile texture (e.g. 16777216, 16M; default 16M)")
+        ->transform(voxelCount());
     sub->add_option("--lod", c.lod,
                     "Level policy: budget (the paper) or screen (also no finer than a pixel)");
 }
@@ -61,7 +63,7 @@ view::ViewParams resolveView(const ViewCli& c) {
     return p;
 }
 
-uint64_t parseVoxelCount(const std::string& option, const std::string& text) {
+std::optional<uint64_t> parseVoxelCount(const std::string& text) {
     std::string digits = text;
     uint64_t unit = 1;
     if (!digits.empty()) {
@@ -85,10 +87,48 @@ uint64_t parseVoxelCount(const std::string& option, const std::string& text) {
     }
     const bool allDigits = !digits.empty() && digits.size() <= 12 &&
                            digits.find_first_not_of("0123456789") == std::string::npos;
-    if (!allDigits || std::stoull(digits) == 0)
-        throw ValueError(fmt::format(
-            "{}: '{}' is not a positive voxel count (e.g. 16777216 or 16M)", option, text));
+    if (!allDigits || std::stoull(digits) == 0) return std::nullopt;
     return std::stoull(digits) * unit;
+}
+
+CLI::Validator voxelCount() {
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            const auto voxels = parseVoxelCount(text);
+            if (!voxels)
+                return fmt::format("'{}' is not a positive voxel count (e.g. 16777216 or 16M)",
+                                   text);
+            text = std::to_string(*voxels);
+            return {};
+        },
+        "VOXELS", "");
+}
+
+namespace {
+
+/// A number accepted by `accept`, else "'TEXT' what".
+CLI::Validator numberThat(std::function<bool(double)> accept, const std::string& what) {
+    return CLI::Validator(
+        [accept, what](std::string& text) -> std::string {
+            // Not a number: CLI11's own conversion error says so ("Could not convert").
+            double v = 0;
+            if (!CLI::detail::lexical_cast(text, v) || accept(v)) return {};
+            return fmt::format("'{}' {}", text, what);
+        },
+        "", "");
+}
+
+}  // namespace
+
+CLI::Validator positiveNumber() {
+    return numberThat([](double v) { return v > 0; }, "must be positive");
+}
+CLI::Validator nonNegativeNumber() {
+    return numberThat([](double v) { return v >= 0; }, "must be >= 0");
+}
+CLI::Validator numberAtLeast(double least) {
+    return numberThat([least](double v) { return v >= least; },
+                      fmt::format("must be >= {}", least));
 }
 
 namespace {
@@ -183,7 +223,7 @@ ChannelChoice resolveChannels(const ChannelCli& c, const view::ViewParams& view,
 
 view::PlanOptions resolvePlanOptions(const ViewCli& c) {
     view::PlanOptions o;
-    if (!c.budget.empty()) o.budget = parseVoxelCount("--budget", c.budget);
+    if (c.budget) o.budget = *c.budget;
     if (!c.lod.empty()) {
         if (c.lod == "budget")
             o.lod = view::PlanOptions::Budget;
@@ -219,6 +259,45 @@ void addMethodModeOptions(CLI::App* sub, render::RenderParams& params,
     sub->add_option("--mode", params.mode, modeHelp)
         ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case))
         ->default_str(std::string(render::modeName(params.mode)));
+}
+
+void addJobOptions(CLI::App* sub, JobCli& c, const JobHelp& help) {
+    sub->add_option("STORE", c.store, "Store folder (made by voxwall convert)")->required();
+    addViewOptions(sub, c.view);
+    addMethodModeOptions(sub, c.params, help.method, help.mode);
+    sub->add_option("--tf", c.tf, help.tf)->capture_default_str();
+    sub->add_option("--samples", c.params.samplesPerVoxel,
+                    "Samples per voxel edge of the rendered level")
+        ->check(numberThat([](double v) { return v > 0 && v <= 16; }, "is not in (0, 16]"))
+        ->capture_default_str();
+    sub->add_option("--fallback-budget", c.fallbackBudget, help.fallbackBudget)
+        ->transform(voxelCount());
+    sub->add_option("--refine-ms", c.refineMs, help.refineMs)
+        ->check(nonNegativeNumber())
+        ->capture_default_str();
+    addRendererOption(sub, c.renderer);
+    addChannelOptions(sub, c.channels);
+}
+
+node::RenderRequest resolveJob(const JobCli& c) {
+    node::RenderRequest r;
+    auto& job = r.job;
+    job.storeDir = c.store;
+    job.wall = resolveWall(c.view);
+    job.view = resolveView(c.view);
+    job.plan = resolvePlanOptions(c.view);
+    job.tf = render::TransferFunction::resolve(c.tf);
+    job.params = c.params;
+    if (c.fallbackBudget) job.fallbackBudget = *c.fallbackBudget;
+    job.refineMs = c.refineMs;
+    r.node.renderer = c.renderer;
+    return r;
+}
+
+void resolveJobChannels(const JobCli& c, const store::Manifest& m, node::Job& job) {
+    auto channels = resolveChannels(c.channels, job.view, m, c.store);
+    job.channels = channels.view;
+    job.channelWindows = std::move(channels.windows);
 }
 
 }  // namespace voxwall::app

@@ -17,7 +17,7 @@
 #include "MpiTransport.h"
 #include "NodeWindows.h"
 #include "voxwall/core/Error.h"
-#include "voxwall/node/ClusterMaster.h"
+#include "voxwall/node/RenderLoop.h"
 #include "voxwall/node/TileAssignment.h"
 
 namespace voxwall::cluster {
@@ -113,16 +113,15 @@ NodeParts makeNode(const RenderRequest& request, const std::vector<size_t>& tile
                    store::VolumeStore& store) {
     NodeParts p;
     try {
-        auto setup = node::nodeSetup(request, tiles);
-        setup.windows = request.cluster.windows.enabled;
-        setup.readBack = false;  // the worker reads what it sends and writes (ClusterWorker)
-        p.node = std::make_unique<NodeRenderer>(store, std::move(setup), request.job.platform);
+        auto config = node::nodeConfig(request, tiles);
+        config.readBack = false;  // the worker reads what it sends and writes (ClusterWorker)
+        p.node = std::make_unique<NodeRenderer>(store, request.job, std::move(config));
         p.status.fallbackLevel = p.node->fallbackLevel();
         p.status.info = p.node->glDescription();
         p.status.renderer = std::string(render::rendererName(p.node->renderer()));
-        if (request.cluster.windows.enabled)
+        if (request.node.windows.enabled)
             p.windows =
-                std::make_unique<NodeWindows>(request.job.wall, tiles, request.cluster.windows);
+                std::make_unique<NodeWindows>(request.job.wall, tiles, request.node.windows);
     } catch (const Error& e) {
         p.status.code = e.exitCode();
         p.status.message = e.what();
@@ -152,7 +151,7 @@ int nodeSide(MpiSession& mpi, const RenderRequest& request, const std::vector<si
 /// An error that reached guardLaunch under mpirun. Before the ranks have met, the others are
 /// waiting at the first meeting: join it with the error so that they all stop together. After
 /// it, they are in the frame loop: end the job with one line, on rank 0 naming the node it lost
-/// or saying that the front-end (a render's ClusterMaster, the app's viewer) failed.
+/// or saying that the front-end (a render's RenderLoop, the app's viewer) failed.
 int failRank(MpiSession& mpi, const std::exception_ptr& error) {
     const bool frontEnd = mpi.rank() == 0 && mpi.meetings() > 0;
     int code = kExitInternal;
@@ -226,9 +225,9 @@ int runDistributedRender(const RenderRequest& request) {
     ClusterStart start = startCluster(request);
     if (!start.frontEnd) return start.exitCode;
     ClusterFrontEnd& fe = *start.frontEnd;
-    node::ClusterMaster master(request, fe.manifest, *fe.transport, fe.info);
-    master.extraStats["assignment"] = fe.info.assignment;
-    master.run();
+    node::RenderLoop loop(request, fe.manifest, *fe.transport, fe.info);
+    loop.extraStats["assignment"] = fe.info.assignment;
+    loop.run();
     return 0;
 }
 

@@ -36,7 +36,8 @@ render::Image tileImage(const TileFrame& t, std::array<float, 3> background, int
 int ClusterWorker::run() {
     FrameChannel channel(mMpi);
     const auto& job = mRequest.job;
-    const auto background = job.options.params.background;
+    const auto& out = mRequest.outputs;
+    const auto background = job.params.background;
     std::vector<TileFrame> last;
     for (;;) {
         const FrameState state = channel.broadcast(nullptr);
@@ -57,8 +58,8 @@ int ClusterWorker::run() {
             p.height = t.picture ? t.picture->height() : t.image.height;
             p.frame = t;
             p.frame.picture.reset();
-            const auto [w, h] = mosaicTileSize(job.wall, job.options.scale,
-                                               mRequest.cluster.mosaicWidth, t.col, t.row);
+            const auto [w, h] =
+                mosaicTileSize(job.wall, job.scale, mRequest.outputs.mosaicWidth, t.col, t.row);
             double readMs = 0;
             p.frame.image = tileImage(t, background, w, h, &readMs);
             p.frame.readMs += readMs;
@@ -68,11 +69,11 @@ int ClusterWorker::run() {
                   fmt::format("did not take the tiles of frame {}", state.frame));
         last = std::move(tiles);
     }
-    if (job.writeTiles)
+    if (out.writeTiles)
         for (const auto& t : last) {
             const int w = t.picture ? t.picture->width() : t.image.width;
             const int h = t.picture ? t.picture->height() : t.image.height;
-            render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row),
+            render::writePng(out.outDir / fmt::format("tile_{}_{}.png", t.col, t.row),
                              tileImage(t, background, w, h, nullptr));
         }
     last.clear();  // the pictures go back to the node's backend before it goes

@@ -1,7 +1,7 @@
 // ClusterWorker.h — a render node (ranks 1..N-1): receives frame states, draws its tiles with a
 // NodeRenderer, reports readiness, meets the swap barrier, presents (sends its downscaled tiles
 // to the front-end, and with windows draws them there, swapping after the barrier). The worker
-// side of the OSPRay-style split (the front-end over MpiTransport, ClusterMaster or the app's
+// side of the OSPRay-style split (the front-end over MpiTransport, RenderLoop or the app's
 // viewer, is the other; startCluster makes the worker after the start-up meetings).
 #pragma once
 

@@ -4,8 +4,8 @@
 
 #include "voxwall/node/FrameState.h"
 #include "voxwall/node/FrameTransport.h"
+#include "voxwall/node/Job.h"
 #include "voxwall/node/NodeRenderer.h"
-#include "voxwall/node/RenderRequest.h"
 
 namespace voxwall::cluster {
 

@@ -6,7 +6,7 @@
 // The node renders each tile into a render target of its backend (NodeRenderer); each frame's
 // pictures are drawn into the windows' back buffers before the swap barrier and shown by swap()
 // after it, so every monitor of the wall changes in the same instant (paper 5.2). The windows
-// share objects with the node's GL context (NodeSetup::windows: a hidden sharing window), so a
+// share objects with the node's GL context (NodeConfig::windows: a hidden sharing window), so a
 // GL picture goes from its texture to the window in-GPU, no readback; a CPU picture is one
 // texture upload per window and frame.
 #pragma once

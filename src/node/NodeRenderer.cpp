@@ -57,9 +57,9 @@ struct FrameKey {
 
 /// The node's BrickCache (null: none), the loader's alone: the fallback (and the viewer's coarser
 /// ones while it calibrates) are resident in the backend, their bricks need no RAM copy.
-std::shared_ptr<store::BrickCache> loaderCache(const NodeSetup& setup) {
-    if (setup.cacheBytes == 0) return nullptr;
-    return std::make_shared<store::BrickCache>(setup.cacheBytes);
+std::shared_ptr<store::BrickCache> loaderCache(const NodeConfig& config) {
+    if (config.cacheBytes == 0) return nullptr;
+    return std::make_shared<store::BrickCache>(config.cacheBytes);
 }
 
 }  // namespace
@@ -152,8 +152,8 @@ struct NodeRenderer::Impl {
         }
     }
 
-    /// The resident fallback for the options' budgets, drawn while the view moves.
-    void loadFallback(const RenderOptions& o) {
+    /// The resident fallback for the job's budgets, drawn while the view moves.
+    void loadFallback(const Job& o) {
         fallback.reset();
         fallback =
             std::make_unique<FallbackVolume>(store, *backend, o.fallbackBudget, o.textureBytes);
@@ -166,7 +166,7 @@ struct NodeRenderer::Impl {
     }
 
     /// The frame's TF, method, mode and fallback budget; true if the pictures change.
-    bool applySettings(const FrameState& state, NodeSetup& setup) {
+    bool applySettings(const FrameState& state, Job& job) {
         bool changed = false;
         if (state.tf) {
             backend->setTransferFunction(*state.tf);
@@ -174,17 +174,17 @@ struct NodeRenderer::Impl {
         }
         if (state.method) params.method = *state.method;
         if (state.mode) params.mode = *state.mode;
-        if (state.fallbackBudget && *state.fallbackBudget != setup.options.fallbackBudget) {
+        if (state.fallbackBudget && *state.fallbackBudget != job.fallbackBudget) {
             dropPlan();  // which tiles load depends on the fallback's level
-            setup.options.fallbackBudget = *state.fallbackBudget;
-            loadFallback(setup.options);
+            job.fallbackBudget = *state.fallbackBudget;
+            loadFallback(job);
             changed = true;
         }
-        if (state.channels && *state.channels != setup.channels) {
-            const bool shown = state.channels->visible != setup.channels.visible ||
-                               state.channels->blend != setup.channels.blend;
-            setup.channels = *state.channels;
-            setChannels(*backend, shownAs(backend->channels(), setup.channels), store.dir());
+        if (state.channels && *state.channels != job.channels) {
+            const bool shown = state.channels->visible != job.channels.visible ||
+                               state.channels->blend != job.channels.blend;
+            job.channels = *state.channels;
+            setChannels(*backend, shownAs(backend->channels(), job.channels), store.dir());
             changed = changed || shown;
         }
         return changed;
@@ -192,18 +192,18 @@ struct NodeRenderer::Impl {
 
     /// Moving: no clipping, no loads (the paper's point: clipping is too slow for interactive
     /// rates); every tile draws the resident fallback, seen through its frustum of the view.
-    void followView(const FrameState& state, const NodeSetup& setup) {
+    void followView(const FrameState& state, const Job& job) {
         if (plannedView) dropPlan();
         const glm::dvec3 extent = view::volumeExtent(store.manifest());
-        for (auto& t : tiles) t.view = view::tileView(setup.wall, state.view, extent, t.col, t.row);
+        for (auto& t : tiles) t.view = view::tileView(job.wall, state.view, extent, t.col, t.row);
     }
 
     /// A new still view: plan the tiles (box and budget level each) and start their loads.
     /// Returns true (the pictures change).
-    bool planStillView(const FrameState& state, const NodeSetup& setup) {
+    bool planStillView(const FrameState& state, const Job& job) {
         dropPlan();
         const Stopwatch planning;
-        const auto plan = view::planWall(store.manifest(), setup.wall, state.view, setup.plan);
+        const auto plan = view::planWall(store.manifest(), job.wall, state.view, job.plan);
         const double clipMs = planning.ms() / double(std::max<size_t>(plan.tiles.size(), 1));
         std::vector<TileRequest> requests;
         for (size_t s = 0; s < tiles.size(); ++s) {
@@ -232,14 +232,14 @@ struct NodeRenderer::Impl {
     }
 
     /// One tile's picture: its loaded level, or the fallback, or nothing (no data in view).
-    TileFrame drawTile(Tile& t, const FrameState& state, bool fallbackFrame,
-                       const NodeSetup& setup) {
+    TileFrame drawTile(Tile& t, const FrameState& state, bool fallbackFrame, const Job& job,
+                       const NodeConfig& config) {
         const bool interacting = state.interacting;
         TileFrame f;
         f.col = t.col;
         f.row = t.row;
         f.clipMs = std::exchange(t.clipMs, 0.0);
-        const double scale = setup.options.scale;
+        const double scale = job.scale;
         const int w = std::max(1, int(std::lround(t.view.widthPx * scale)));
         const int h = std::max(1, int(std::lround(t.view.heightPx * scale)));
         backend->begin(w, h);
@@ -264,11 +264,11 @@ struct NodeRenderer::Impl {
         // Jittered rays are keyed by the pixel's place on the wall canvas (y up, at this scale),
         // so that neighbouring tiles continue one pattern.
         render::RenderParams p = params;
-        const auto rect = setup.wall.tileRectPx(setup.wall.tiles[t.index]);
+        const auto rect = job.wall.tileRectPx(job.wall.tiles[t.index]);
         p.jitterOrigin = {int(std::lround(rect.x * scale)),
-                          int(std::lround((setup.wall.canvasPx()[1] - rect.bottom()) * scale))};
+                          int(std::lround((job.wall.canvasPx()[1] - rect.bottom()) * scale))};
         // A plain render may draw a tile several times (benchmarks): the fastest counts.
-        const int draws = vol ? (state.waitForLoads ? std::max(setup.options.repeat, 1) : 1) : 0;
+        const int draws = vol ? (state.waitForLoads ? std::max(job.repeat, 1) : 1) : 0;
         for (int i = 0; i < draws; ++i) {
             if (i > 0) backend->begin(w, h);
             const Stopwatch drawing;
@@ -276,7 +276,7 @@ struct NodeRenderer::Impl {
             const double ms = drawing.ms();
             f.renderMs = i == 0 ? ms : std::min(f.renderMs, ms);
         }
-        if (!setup.readBack) {
+        if (!config.readBack) {
             f.picture = backend->picture();  // read back by whoever needs its pixels
         } else {
             const Stopwatch reading;
@@ -288,37 +288,39 @@ struct NodeRenderer::Impl {
     }
 };
 
-NodeRenderer::NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform)
-    : mImpl(std::make_unique<Impl>(store, setup.renderer, platform, setup.windows)),
-      mSetup(std::move(setup)) {
+NodeRenderer::NodeRenderer(store::VolumeStore& store, const Job& job, NodeConfig config)
+    : mImpl(
+          std::make_unique<Impl>(store, config.renderer, config.platform, config.windows.enabled)),
+      mJob(job),
+      mConfig(std::move(config)) {
     auto& m = *mImpl;
-    m.backend->setTransferFunction(mSetup.tf);
+    m.backend->setTransferFunction(mJob.tf);
     const auto& manifest = store.manifest();
     // The channels before the fallback loads: a backend that cannot draw them says so at once;
     // then the windows of a multichannel store from the fallback's samples.
-    setChannels(*m.backend, channelSettings(manifest, {}, mSetup.channels, mSetup.channelWindows),
+    setChannels(*m.backend, channelSettings(manifest, {}, mJob.channels, mJob.channelWindows),
                 store.dir());
     if (manifest.channelCount() > 1 && m.backend->kind() == render::Renderer::Gl &&
-        mSetup.options.params.method == render::Method::Slice)
+        mJob.params.method == render::Method::Slice)
         throw ValueError(
             fmt::format("{}: --method slice draws one channel only; this store has "
                         "{} ({}): use --method raycast",
                         store.dir().string(), manifest.channelCount(), manifest.interpretation));
     m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(emptySpaceMap(manifest)));
-    m.loadFallback(mSetup.options);
+    m.loadFallback(mJob);
     if (manifest.channelCount() > 1)
         setChannels(*m.backend,
-                    channelSettings(manifest, m.fallback->percentiles(), mSetup.channels,
-                                    mSetup.channelWindows),
+                    channelSettings(manifest, m.fallback->percentiles(), mJob.channels,
+                                    mJob.channelWindows),
                     store.dir());
-    m.loader = std::make_unique<TileLoader>(store, loaderCache(mSetup), mSetup.prefetch,
-                                            mSetup.options.loadThreads);
-    m.params = mSetup.options.params;
-    for (size_t i : mSetup.tiles) {
+    m.loader = std::make_unique<TileLoader>(store, loaderCache(mConfig), mConfig.prefetch,
+                                            mConfig.loadThreads);
+    m.params = mJob.params;
+    for (size_t i : mConfig.tiles) {
         Impl::Tile t;
         t.index = i;
-        t.col = mSetup.wall.tiles[i].col;
-        t.row = mSetup.wall.tiles[i].row;
+        t.col = mJob.wall.tiles[i].col;
+        t.row = mJob.wall.tiles[i].row;
         m.tiles.push_back(std::move(t));
     }
 }
@@ -377,11 +379,11 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
     m.backend->makeCurrent();  // a node may also present into windows of its own
     m.loader->rethrow();
     m.poll();
-    bool changed = m.applySettings(state, mSetup);
+    bool changed = m.applySettings(state, mJob);
     if (state.interacting)
-        m.followView(state, mSetup);
+        m.followView(state, mJob);
     else if (state.view != m.plannedView)
-        changed = m.planStillView(state, mSetup) || changed;
+        changed = m.planStillView(state, mJob) || changed;
     const bool fallbackFrame =
         state.interacting || (!state.waitForLoads && state.targetLevel >= m.fallbackLevel);
     if (!fallbackFrame) {
@@ -402,7 +404,7 @@ std::vector<TileFrame> NodeRenderer::renderFrame(const FrameState& state) {
         return out;
     }
     std::vector<TileFrame> out;
-    for (auto& t : m.tiles) out.push_back(m.drawTile(t, state, fallbackFrame, mSetup));
+    for (auto& t : m.tiles) out.push_back(m.drawTile(t, state, fallbackFrame, mJob, mConfig));
     m.lastKey = key;
     m.lastFrame = out;
     return out;

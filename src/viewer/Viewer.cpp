@@ -37,39 +37,40 @@ constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when
 constexpr double kHeartbeatMs = 200;
 
 /// The options' contract (the command's validators check the flags, once, with their names).
-void checkOptions(const ViewerOptions& o) {
+void checkOptions(const node::RenderRequest& r, const ViewerOptions& o) {
     VOXWALL_CHECK(o.minFps > 0);
-    VOXWALL_CHECK(o.refineMs >= 0);
+    VOXWALL_CHECK(r.job.refineMs >= 0);
     VOXWALL_CHECK(o.windowWidth >= 16);
 }
 
 }  // namespace
 
-double controlWindowFactor(const ViewerOptions& options) {
-    return std::min(1.0, double(options.windowWidth) / options.wall.canvasPx()[0]);
+double controlWindowFactor(const wall::Wall& wall, const ViewerOptions& options) {
+    return std::min(1.0, double(options.windowWidth) / wall.canvasPx()[0]);
+}
+
+node::RenderRequest viewerRequest(node::RenderRequest r, const ViewerOptions& o, bool cluster) {
+    const double factor = controlWindowFactor(r.job.wall, o);
+    const bool windowed = !cluster || o.besideTileWindows;
+    // Windowed: tiles drawn at the windows' size; fullscreen: at the monitors' own resolution.
+    r.job.scale = windowed ? factor : 1.0;
+    // The nodes send their tiles scaled to the control window's mosaic.
+    r.outputs.mosaicWidth =
+        windowed ? 1 << 30 : std::max(1, int(std::lround(factor * r.job.wall.canvasPx()[0])));
+    r.outputs.writeTiles = false;
+    r.node.windows = {cluster, cluster && o.besideTileWindows, factor};
+    return r;
 }
 
 /// One machine: this process is the render node too.
 struct Viewer::Local {
     std::unique_ptr<node::NodeRenderer> node;
     std::unique_ptr<node::LocalTransport> transport;
-    node::ClusterInfo info;
+    node::NodesInfo info;
 
-    Local(store::VolumeStore& store, const ViewerOptions& o) {
-        node::NodeSetup setup;
-        setup.wall = o.wall;
-        setup.plan = o.plan;
-        setup.options.params = o.params;
-        setup.options.scale = controlWindowFactor(o);
-        setup.options.fallbackBudget = o.fallbackBudget;
-        setup.tf = render::TransferFunction::resolve(o.tf);
-        for (size_t i = 0; i < o.wall.tiles.size(); ++i) setup.tiles.push_back(i);
-        setup.cacheBytes = o.cacheBytes;
-        setup.prefetch = o.prefetch;
-        setup.renderer = o.renderer;
-        setup.channels = o.channels;
-        setup.channelWindows = o.channelWindows;
-        node = std::make_unique<node::NodeRenderer>(store, std::move(setup), o.platform);
+    Local(store::VolumeStore& store, const node::RenderRequest& r) {
+        node = std::make_unique<node::NodeRenderer>(
+            store, r.job, node::nodeConfig(r, node::pickedTiles(r.job.wall, {})));
         transport = std::make_unique<node::LocalTransport>(*node);
         info.ranks = 1;
         info.fallbackLevel = node->fallbackLevel();
@@ -79,8 +80,9 @@ struct Viewer::Local {
 };
 
 struct Viewer::Impl {
-    Impl(node::FrameTransport& transport, const node::ClusterInfo& info,
-         const store::Manifest& manifest, ViewerOptions options, double tileScale, int mosaicWidth);
+    Impl(node::FrameTransport& transport, const node::NodesInfo& info,
+         const store::Manifest& manifest, const node::RenderRequest& request,
+         ViewerOptions options);
 
     ViewerSummary run();
     void calibrateFallback();
@@ -109,8 +111,10 @@ struct Viewer::Impl {
     int fallbackLevel() const { return nodes.fallbackLevel; }
 
     node::FrameTransport& transport;
-    const node::ClusterInfo info;
+    const node::NodesInfo info;
     const store::Manifest& manifest;
+    const node::RenderRequest request;
+    const node::Job& job = request.job;
     const ViewerOptions o;
     EventLog log;
     std::optional<InputScript> script;
@@ -148,18 +152,19 @@ struct Viewer::Impl {
     bool composeDirty = true;
 };
 
-Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const store::Manifest& m,
-                   ViewerOptions options, double tileScale, int mosaicWidth)
+Viewer::Impl::Impl(node::FrameTransport& t, const node::NodesInfo& i, const store::Manifest& m,
+                   const node::RenderRequest& r, ViewerOptions options)
     : transport(t),
       info(i),
       manifest(m),
+      request(r),
       o(std::move(options)),
-      in(o.view, o.params, o.tf, o.settleMs, o.hud, o.levelOverlay),
-      clock(i.fallbackLevel, o.refineMs),
-      mosaic(o.wall, tileScale, mosaicWidth) {
-    checkOptions(o);
+      in(job.view, job.params, job.tf.name(), o.settleMs, o.hud, o.levelOverlay),
+      clock(i.fallbackLevel, job.refineMs),
+      mosaic(job.wall, job.scale, r.outputs.mosaicWidth) {
+    checkOptions(request, o);
     if (manifest.interpretation == "multichannel") in.channelCount = manifest.channelCount();
-    in.channels = o.channels;
+    in.channels = job.channels;
     in.sliceAllowed = manifest.channelCount() == 1;
     // Bad scripts and log paths fail before a window opens.
     if (!o.script.empty()) script = InputScript::load(o.script);
@@ -175,15 +180,15 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const st
     if (o.besideTileWindows) place.position = std::array<int, 2>{wallW + 16, 0};
     window = std::make_unique<display::GlfwWindow>(
         wallW, wallH + stripH,
-        info.ranks > 1 ? fmt::format("voxwall view: {} wall, {} ranks", o.wall.name, info.ranks)
-                       : fmt::format("voxwall view: {}", o.wall.name),
+        info.ranks > 1 ? fmt::format("voxwall view: {} wall, {} ranks", job.wall.name, info.ranks)
+                       : fmt::format("voxwall view: {}", job.wall.name),
         place);
     presenter = std::make_unique<display::ImagePresenter>();
     in.attach(*window, double(wallH) / (wallH + stripH));
     summary.gl = info.gl;
     summary.renderer = info.renderer;
-    log.write("start", {{"wall", o.wall.name},
-                        {"tiles", o.wall.tiles.size()},
+    log.write("start", {{"wall", job.wall.name},
+                        {"tiles", job.wall.tiles.size()},
                         {"ranks", info.ranks},
                         {"window", {wallW, wallH + stripH}},
                         {"factor", mosaic.factor()},
@@ -191,17 +196,20 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::ClusterInfo& i, const st
                         {"gl", info.gl},
                         {"control", window->description()},
                         {"levels", manifest.levels},
-                        {"cacheBytes", o.cacheBytes},
-                        {"refineMs", o.refineMs},
+                        {"cacheBytes", request.node.cacheBytes},
+                        {"refineMs", job.refineMs},
                         {"assignment", info.assignment}});
     spdlog::info("view: {} wall ({} tiles) in a {}x{} window ({:.3f} of its pixels), {}{}",
-                 o.wall.name, o.wall.tiles.size(), wallW, wallH + stripH, mosaic.factor(), info.gl,
-                 info.ranks > 1 ? fmt::format(", {} render nodes", info.ranks - 1) : "");
+                 job.wall.name, job.wall.tiles.size(), wallW, wallH + stripH, mosaic.factor(),
+                 info.gl, info.ranks > 1 ? fmt::format(", {} render nodes", info.ranks - 1) : "");
 }
 
 node::NodeReport Viewer::Impl::sendFrame(node::FrameState st, double* ms) {
     st.frame = frameNo++;
-    if (tfDirty) st.tf = render::TransferFunction::resolve(in.tfName());
+    // The job's TF (with its window and opacity) until a key picks a preset.
+    if (tfDirty)
+        st.tf =
+            in.tfName() == job.tf.name() ? job.tf : render::TransferFunction::resolve(in.tfName());
     if (paramsDirty) {
         st.method = in.params.method;
         st.mode = in.params.mode;
@@ -263,7 +271,7 @@ void Viewer::Impl::calibrateFallback() {
         fallbackBudget = uint64_t(manifest.levelDims(level + 1).product());
     }
     summary.fallbackLevel = fallbackLevel();
-    clock = node::RefinementClock(fallbackLevel(), o.refineMs);
+    clock = node::RefinementClock(fallbackLevel(), job.refineMs);
     for (const auto& p : tiles)
         mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
 }
@@ -425,7 +433,7 @@ void Viewer::Impl::drawHud(render::Image& img) {
         const double k = mosaic.factor();
         const bool loadingNow = !in.interacting && !clock.refined();
         for (const auto& p : tiles) {
-            const auto px = o.wall.tileRectPx(o.wall.tile(p.frame.col, p.frame.row));
+            const auto px = job.wall.tileRectPx(job.wall.tile(p.frame.col, p.frame.row));
             const int x = int(std::lround(px.x * k)), y = int(std::lround(px.y * k));
             const int w = int(std::lround(px.right() * k)) - x;
             std::string label = !p.frame.level     ? std::string("NO DATA")
@@ -521,19 +529,18 @@ ViewerSummary Viewer::Impl::run() {
     return s;
 }
 
-Viewer::Viewer(store::VolumeStore& store, ViewerOptions options) {
-    checkOptions(options);
-    const double factor = controlWindowFactor(options);
-    mLocal = std::make_unique<Local>(store, options);
-    mImpl = std::make_unique<Impl>(*mLocal->transport, mLocal->info, store.manifest(),
-                                   std::move(options), factor, 1 << 30);
+Viewer::Viewer(store::VolumeStore& store, const node::RenderRequest& request,
+               ViewerOptions options) {
+    checkOptions(request, options);
+    mLocal = std::make_unique<Local>(store, request);
+    mImpl = std::make_unique<Impl>(*mLocal->transport, mLocal->info, store.manifest(), request,
+                                   std::move(options));
 }
 
-Viewer::Viewer(node::FrameTransport& transport, const node::ClusterInfo& info,
-               const store::Manifest& manifest, ViewerOptions options, double tileScale,
-               int mosaicWidth)
-    : mImpl(std::make_unique<Impl>(transport, info, manifest, std::move(options), tileScale,
-                                   mosaicWidth)) {}
+Viewer::Viewer(node::FrameTransport& transport, const node::NodesInfo& info,
+               const store::Manifest& manifest, const node::RenderRequest& request,
+               ViewerOptions options)
+    : mImpl(std::make_unique<Impl>(transport, info, manifest, request, std::move(options))) {}
 
 Viewer::~Viewer() {
     mImpl.reset();  // the window first, then the local node

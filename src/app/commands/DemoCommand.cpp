@@ -3,7 +3,7 @@
 
 #include "Command.h"
 #include "voxwall/io/Phantom.h"
-#include "voxwall/node/RenderRequest.h"
+#include "voxwall/node/Job.h"
 #include "voxwall/store/Converter.h"
 
 namespace voxwall::app {
@@ -45,8 +45,8 @@ int runDemo(const DemoCli& c) {
     job.tf = render::TransferFunction::preset("hot");
     job.tf.setWindow(0, 100);  // the phantom's soft tissue; the skull (255) saturates
     job.tf.scaleOpacity(0.08);
-    job.options.scale = 0.05;
-    job.outDir = out / "render";
+    job.scale = 0.05;
+    request.outputs.outDir = out / "render";
     node::runLocalRender(request);  // one frame of the node engine, its summary
     fmt::print("render it yourself: voxwall render {} --wall hiperwall --scale 0.1 --out OUT\n",
                storeDir.string());

@@ -80,7 +80,7 @@ TEST_F(NodeWindowsTest, FullscreenCoversTheMonitorAndAMissingOneIsAnError) {
     }
 }
 
-// The node's path with a GL backend made for windows (NodeSetup::windows): each tile's picture
+// The node's path with a GL backend made for windows (NodeConfig::windows): each tile's picture
 // goes from the backend's render target into its window without a readback, and the window
 // shows the pixels the picture reads back as.
 TEST_F(NodeWindowsTest, GlPicturesAreDrawnIntoTheWindowsWithoutAReadback) {

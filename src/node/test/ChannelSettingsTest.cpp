@@ -130,20 +130,21 @@ TEST(ChannelSettings, TheNodeEngineAppliesTheChannelsAndChecksThemOnce) {
     test::TempDir dir;
     const auto path = channelStore(dir, io::Interpretation::Multichannel, 2);
     store::VolumeStore s(path);
-    NodeSetup setup;
-    setup.wall = test::gridWall(1, 1, 32, 32, 1);
-    setup.tiles = {0};
-    setup.renderer = render::Renderer::Cpu;
-    setup.channels.visible = 0b01;
+    Job job;
+    NodeConfig config;
+    job.wall = test::gridWall(1, 1, 32, 32, 1);
+    config.tiles = {0};
+    config.renderer = render::Renderer::Cpu;
+    job.channels.visible = 0b01;
     {
-        NodeRenderer node(s, setup, render::GlPlatform::Auto);
+        NodeRenderer node(s, job, config);
         FrameState st;
         st.waitForLoads = true;
         const auto one = node.renderFrame(st);
         ASSERT_EQ(one.size(), 1u);
         st.channels = ChannelView{0b11, 1, render::ChannelBlend::Max};
         const auto two = node.renderFrame(st);
-        EXPECT_EQ(node.setup().channels, *st.channels);
+        EXPECT_EQ(node.job().channels, *st.channels);
         // Channel 1 (magenta) came on: the picture changed, and gained red.
         int redOne = 0, redTwo = 0;
         for (int y = 0; y < 32; ++y)
@@ -155,10 +156,10 @@ TEST(ChannelSettings, TheNodeEngineAppliesTheChannelsAndChecksThemOnce) {
         EXPECT_GT(redTwo, 0);
     }
     setenv("LP_NUM_THREADS", "1", 0);
-    setup.renderer = render::Renderer::Gl;
-    setup.options.params.method = render::Method::Slice;
+    config.renderer = render::Renderer::Gl;
+    job.params.method = render::Method::Slice;
     try {
-        NodeRenderer node(s, setup, render::GlPlatform::Auto);
+        NodeRenderer node(s, job, config);
         ADD_FAILURE() << "the slicer took a 2-channel store";
     } catch (const ValueError& e) {
         const std::string what = e.what();

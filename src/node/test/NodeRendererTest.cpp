@@ -26,18 +26,19 @@ struct Fixture {
     store::VolumeStore store;
     wall::Wall wall = test::gridWall(2, 2, 48, 32, 2);
     view::ViewParams view;
-    NodeSetup setup;
+    Job job;
+    NodeConfig config;
 
     Fixture()
         : store((setenv("LP_NUM_THREADS", "1", 0), test::syntheticStore(dir, {64, 56, 48}, 3))) {
         view.rotateDeg = {20, 35, 0};
-        setup.wall = wall;
-        setup.plan.budget = 20000;  // small: the tiles need different levels
-        setup.options.fallbackBudget = 3000;
-        setup.options.loadThreads = 1;
-        setup.tf = render::TransferFunction::preset("hot");
-        setup.renderer = render::Renderer::Gl;
-        for (size_t i = 0; i < wall.tiles.size(); ++i) setup.tiles.push_back(i);
+        job.wall = wall;
+        job.plan.budget = 20000;  // small: the tiles need different levels
+        job.fallbackBudget = 3000;
+        config.loadThreads = 1;
+        job.tf = render::TransferFunction::preset("hot");
+        config.renderer = render::Renderer::Gl;
+        for (size_t i = 0; i < wall.tiles.size(); ++i) config.tiles.push_back(i);
     }
 };
 
@@ -47,8 +48,8 @@ struct Fixture {
 // widened by one voxel of that level (what the single-process `voxwall render` always drew).
 TEST(NodeRenderer, PlainFrameShowsEveryTileAtItsPlannedLevel) {
     Fixture f;
-    const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.setup.plan);
-    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.job.plan);
+    NodeRenderer node(f.store, f.job, f.config);
     EXPECT_EQ(node.renderer(), render::Renderer::Gl);
     FrameState s;
     s.view = f.view;
@@ -71,10 +72,10 @@ TEST(NodeRenderer, CpuBackendDrawsTheSameFrame) {
     FrameState s;
     s.view = f.view;
     s.waitForLoads = true;
-    NodeRenderer gl(f.store, f.setup, render::GlPlatform::Auto);
+    NodeRenderer gl(f.store, f.job, f.config);
     const auto a = gl.renderFrame(s);
-    f.setup.renderer = render::Renderer::Cpu;
-    NodeRenderer cpu(f.store, f.setup, render::GlPlatform::Auto);
+    f.config.renderer = render::Renderer::Cpu;
+    NodeRenderer cpu(f.store, f.job, f.config);
     EXPECT_EQ(cpu.renderer(), render::Renderer::Cpu);
     EXPECT_EQ(cpu.fallbackLevel(), gl.fallbackLevel());
     const auto b = cpu.renderFrame(s);
@@ -88,7 +89,7 @@ TEST(NodeRenderer, CpuBackendDrawsTheSameFrame) {
 
 TEST(NodeRenderer, InteractingShowsTheFallbackThenLevelsFollowTheTarget) {
     Fixture f;
-    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    NodeRenderer node(f.store, f.job, f.config);
     const int fb = node.fallbackLevel();
     ASSERT_GE(fb, 2);
     FrameState s;
@@ -134,9 +135,9 @@ TEST(NodeRenderer, MosaicTileSizeMatchesWallMosaic) {
 
 TEST(NodeRenderer, TheSameStateReusesThePicturesAndTheCacheServesAReturn) {
     Fixture f;
-    f.setup.cacheBytes = 64 << 20;
-    f.setup.prefetch = false;
-    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    f.config.cacheBytes = 64 << 20;
+    f.config.prefetch = false;
+    NodeRenderer node(f.store, f.job, f.config);
     FrameState s;
     s.view = f.view;
     s.waitForLoads = true;
@@ -180,15 +181,16 @@ using render::test::smoothBlobs;
 render::Image renderWall(store::VolumeStore& store, const wall::Wall& wall,
                          const view::ViewParams& view, const render::RenderParams& params,
                          uint64_t budget, std::vector<TileFrame>* results = nullptr) {
-    NodeSetup setup;
-    setup.wall = wall;
-    setup.plan.budget = budget;
-    setup.options.params = params;
-    setup.options.loadThreads = 2;
-    setup.tf = render::TransferFunction::preset("hot");
-    setup.renderer = render::Renderer::Gl;
-    for (size_t i = 0; i < wall.tiles.size(); ++i) setup.tiles.push_back(i);
-    NodeRenderer node(store, setup, render::GlPlatform::Auto);
+    Job job;
+    NodeConfig config;
+    job.wall = wall;
+    job.plan.budget = budget;
+    job.params = params;
+    config.loadThreads = 2;
+    job.tf = render::TransferFunction::preset("hot");
+    config.renderer = render::Renderer::Gl;
+    for (size_t i = 0; i < wall.tiles.size(); ++i) config.tiles.push_back(i);
+    NodeRenderer node(store, job, config);
     FrameState s;
     s.view = view;
     s.waitForLoads = true;
@@ -308,10 +310,10 @@ TEST(NodeRenderer, WithoutReadBackAFrameReadsNothingBackAndHoldsItsPictures) {
     FrameState s;
     s.view = f.view;
     s.waitForLoads = true;
-    NodeRenderer reading(f.store, f.setup, render::GlPlatform::Auto);
+    NodeRenderer reading(f.store, f.job, f.config);
     const auto expected = reading.renderFrame(s);
-    f.setup.readBack = false;
-    NodeRenderer node(f.store, f.setup, render::GlPlatform::Auto);
+    f.config.readBack = false;
+    NodeRenderer node(f.store, f.job, f.config);
     const auto before = render::readbacks();
     const auto tiles = node.renderFrame(s);
     EXPECT_EQ(render::readbacks().count, before.count);
@@ -320,7 +322,7 @@ TEST(NodeRenderer, WithoutReadBackAFrameReadsNothingBackAndHoldsItsPictures) {
         ASSERT_TRUE(tiles[i].picture) << "tile " << i;
         EXPECT_EQ(tiles[i].image.width, 0);
         EXPECT_EQ(tiles[i].readMs, 0.0);
-        const auto bg = f.setup.options.params.background;
+        const auto bg = f.job.params.background;
         EXPECT_LE(test::maxDiff(tiles[i].picture->image(bg), expected[i].image), 1) << i;
         EXPECT_LE(
             test::maxDiff(tiles[i].picture->image(bg, 12, 8), expected[i].image.resized(12, 8)), 1)

@@ -6,7 +6,7 @@
 // are render nodes (ClusterWorker, with a window per tile for view). Without mpirun, or with
 // -np 1, a render is one process that is front-end and node at once, without MPI (one frame of
 // the node engine for a plain render, or the camera path). The request, its options and the
-// local path are the node module's (voxwall/node/RenderRequest.h). `voxwall view` under mpirun:
+// local path are the node module's (voxwall/node/Job.h). `voxwall view` under mpirun:
 // the app calls startCluster and builds its viewer over the front-end's transport.
 #pragma once
 
@@ -16,7 +16,7 @@
 #include <string>
 
 #include "voxwall/node/FrameTransport.h"
-#include "voxwall/node/RenderRequest.h"
+#include "voxwall/node/Job.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::cluster {
@@ -38,17 +38,17 @@ int guardLaunch(const std::function<int()>& body);
 int failLaunch(const std::string& message, int code);
 
 /// Renders the request on the ranks there are (one process when launchedRanks() == 1; under
-/// mpirun startCluster, then a node::ClusterMaster over the front-end's side). Prints the summary
+/// mpirun startCluster, then a node::RenderLoop over the front-end's side). Prints the summary
 /// on the front-end; returns the exit code. Faults end every rank: one message and MPI_Abort.
 int runDistributedRender(const node::RenderRequest& request);
 
 /// Rank 0's side of a started MPI job: the transport to the render nodes, what they said at
 /// start-up, and the store's manifest as rank 0 opened it. A front-end (a render's
-/// node::ClusterMaster, the app's viewer) runs its own frame loop over `transport` and ends it
+/// node::RenderLoop, the app's viewer) runs its own frame loop over `transport` and ends it
 /// with transport->finish().
 struct ClusterFrontEnd {
     std::unique_ptr<node::FrameTransport> transport;  ///< over MPI (MpiTransport)
-    node::ClusterInfo info;
+    node::NodesInfo info;
     store::Manifest manifest;
 };
 
@@ -62,7 +62,7 @@ struct ClusterStart {
 
 /// Starts the MPI job (launchedRanks() > 1, inside guardLaunch), in steps: meeting 1 (every rank
 /// opened the same store), the tile assignment (by host), meeting 2 (every node made its
-/// NodeRenderer, fallback texture and, with request.cluster.windows, its tile windows). Then
+/// NodeRenderer, fallback texture and, with request.node.windows, its tile windows). Then
 /// ranks 1..N-1 are render nodes (ClusterWorker) until the front-end quits, and rank 0 returns
 /// the front-end's side. An error a front-end throws ends every rank in guardLaunch: one line
 /// naming the lost node or the front-end, MPI_Abort. A node's error ends them likewise.

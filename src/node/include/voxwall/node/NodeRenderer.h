@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "voxwall/node/FrameState.h"
+#include "voxwall/node/Job.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/RenderParams.h"
@@ -30,35 +31,6 @@
 #include "voxwall/wall/Wall.h"
 
 namespace voxwall::node {
-
-/// How the tiles are drawn: the same for every node of a job.
-struct RenderOptions {
-    render::RenderParams params;
-    double scale = 1.0;         ///< tile pixels are widthPx*scale x heightPx*scale
-    bool fallbackOnly = false;  ///< draw every tile from the fallback volume
-    uint64_t fallbackBudget = uint64_t{1} << 24;  ///< voxels
-    uint64_t textureBytes = UINT64_MAX;           ///< per texture (tile and fallback)
-    std::vector<std::pair<int, int>> tiles;       ///< (col, row) subset; empty: all
-    unsigned loadThreads = 0;                     ///< store reader threads (0: all cores)
-    int repeat = 1;  ///< draws per tile of a plain render; renderMs is the fastest (benchmarks)
-};
-
-struct NodeSetup {
-    wall::Wall wall;
-    view::PlanOptions plan;
-    RenderOptions options;  ///< params, scale, fallback budget, texture bytes
-    render::TransferFunction tf;
-    std::vector<size_t> tiles;  ///< indices into wall.tiles this node draws
-    uint64_t cacheBytes = 0;    ///< BrickCache of decoded bricks on this node (0: none)
-    bool prefetch = false;      ///< prefetch each tile's hull into the cache while idle
-    render::Renderer renderer = render::Renderer::Auto;  ///< what draws the tiles on this node
-    bool windows = false;  ///< tile windows of its own: a GL context shares objects with them
-    bool readBack = true;  ///< false: TileFrame::picture, not ::image (read what is needed)
-    /// The channels shown (FrameState::channels changes it) and per-channel windows over the
-    /// defaults (node/LevelVolumes.h channelSettings); grey stores ignore both.
-    ChannelView channels;
-    std::vector<ChannelWindow> channelWindows;
-};
 
 /// What a node's loads read so far (cumulative) and its cache, for HUDs and logs.
 struct NodeStats {
@@ -81,21 +53,21 @@ struct TileFrame {
     double loadMs = 0;    ///< loader time spent on the level drawn (0 when reused)
     double clipMs = 0;    ///< planning time per tile of the view (0 after the first frame)
     double uploadMs = 0;  ///< 0 when the texture was already resident
-    double renderMs = 0;  ///< the draw (the fastest of options.repeat for a plain render)
+    double renderMs = 0;  ///< the draw (the fastest of job.repeat for a plain render)
     double readMs = 0;    ///< reading the picture back
     std::vector<std::string> warnings;
-    render::Image image;  ///< 8-bit, over the background (empty without setup.readBack)
-    /// Without setup.readBack: the picture where the backend drew it (TilePicture.h).
+    render::Image image;  ///< 8-bit, over the background (empty without config.readBack)
+    /// Without config.readBack: the picture where the backend drew it (TilePicture.h).
     std::shared_ptr<const render::TilePicture> picture;
 };
 
 class NodeRenderer {
   public:
-    /// Makes its backend (setup.renderer: a headless GL context, or the CPU), loads the fallback,
-    /// builds the TileLoader with a BrickCache of setup.cacheBytes (if any; the store is not
-    /// changed).
+    /// Draws config.tiles of the job. Makes its backend (config.renderer: a headless GL context
+    /// on config.platform, or the CPU), loads the fallback, builds the TileLoader with a
+    /// BrickCache of config.cacheBytes (if any; the store is not changed).
     /// RuntimeError for GL, store errors as VolumeStore's.
-    NodeRenderer(store::VolumeStore& store, NodeSetup setup, render::GlPlatform platform);
+    NodeRenderer(store::VolumeStore& store, const Job& job, NodeConfig config);
     ~NodeRenderer();
     NodeRenderer(const NodeRenderer&) = delete;
     NodeRenderer& operator=(const NodeRenderer&) = delete;
@@ -116,12 +88,15 @@ class NodeRenderer {
     /// Cpu or Gl: what `auto` (or the request) chose on this node.
     render::Renderer renderer() const;
     NodeStats stats() const;
-    const NodeSetup& setup() const { return mSetup; }
+    /// The job as this node draws it now (frames change its fallback budget and channels).
+    const Job& job() const { return mJob; }
+    const NodeConfig& config() const { return mConfig; }
 
   private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
-    NodeSetup mSetup;
+    Job mJob;
+    NodeConfig mConfig;
 };
 
 /// The tile's size in a WallMosaic of this wall (WallMosaic's rounding), so that nodes send

@@ -22,7 +22,7 @@
 #include <string>
 
 #include "voxwall/node/FrameTransport.h"
-#include "voxwall/node/RenderRequest.h"
+#include "voxwall/node/Job.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TileBackend.h"
@@ -34,24 +34,13 @@
 
 namespace voxwall::viewer {
 
+/// What the viewer adds to the job (node::RenderRequest): its window, input and logs. What the
+/// nodes draw (wall, view, TF, method, mode, channels, the fallback budget it starts from, the
+/// refinement step, cache, prefetch, renderer) is the request's.
 struct ViewerOptions {
-    wall::Wall wall;
-    view::ViewParams view;
-    view::PlanOptions plan;
-    render::RenderParams params;
-    std::string tf = "gray";  ///< preset name or TF file
-    /// The channels shown at the start (keys 1-9, C, B change them) and per-channel windows.
-    node::ChannelView channels;
-    std::vector<node::ChannelWindow> channelWindows;
-    uint64_t fallbackBudget = uint64_t{1} << 24;  ///< voxels; then coarser until minFps holds
-    double minFps = 20;     ///< fallback frames of the whole wall at least this fast
-    double refineMs = 250;  ///< time between refinement steps
-    double settleMs = 150;  ///< after a wheel notch: still for this long = released
-    uint64_t cacheBytes = uint64_t{256} << 20;  ///< BrickCache limit; 0: no cache
-    bool prefetch = true;
+    double minFps = 20;      ///< fallback frames of the whole wall at least this fast
+    double settleMs = 150;   ///< after a wheel notch: still for this long = released
     int windowWidth = 1280;  ///< wall area width in pixels (never above the wall's)
-    render::GlPlatform platform = render::GlPlatform::Auto;  ///< the local node's context
-    render::Renderer renderer = render::Renderer::Auto;      ///< what draws the local tiles
     /// Cluster, --windowed: the nodes' tile windows fill the screen's top-left at this scale,
     /// so the control window opens to their right.
     bool besideTileWindows = false;
@@ -73,14 +62,16 @@ struct ViewerSummary {
 
 class Viewer {
   public:
-    /// On one machine: a NodeRenderer here draws every tile; sets the store's cache
-    /// (options.cacheBytes). Opens the window: RuntimeError without a display.
-    Viewer(store::VolumeStore& store, ViewerOptions options);
-    /// The cluster's front-end (rank 0): the nodes behind transport draw the tiles at tileScale
-    /// and send them scaled to a WallMosaic of mosaicWidth (node::ClusterOptions).
-    Viewer(node::FrameTransport& transport, const node::ClusterInfo& info,
-           const store::Manifest& manifest, ViewerOptions options, double tileScale,
-           int mosaicWidth);
+    /// On one machine: a NodeRenderer here draws every tile of request (made by
+    /// viewerRequest(..., cluster = false)) with a BrickCache of request.node.cacheBytes.
+    /// Opens the window: RuntimeError without a display.
+    Viewer(store::VolumeStore& store, const node::RenderRequest& request, ViewerOptions options);
+    /// The cluster's front-end (rank 0): the nodes behind transport draw request (made by
+    /// viewerRequest(..., cluster = true)): tiles at request.job.scale, sent scaled to a
+    /// WallMosaic of request.outputs.mosaicWidth.
+    Viewer(node::FrameTransport& transport, const node::NodesInfo& info,
+           const store::Manifest& manifest, const node::RenderRequest& request,
+           ViewerOptions options);
     ~Viewer();
     Viewer(const Viewer&) = delete;
     Viewer& operator=(const Viewer&) = delete;
@@ -96,7 +87,14 @@ class Viewer {
     std::unique_ptr<Impl> mImpl;
 };
 
-/// Window pixels per wall pixel for these options: the wall's canvas shrunk to windowWidth.
-double controlWindowFactor(const ViewerOptions& options);
+/// Window pixels per wall pixel: the wall's canvas shrunk to options.windowWidth.
+double controlWindowFactor(const wall::Wall& wall, const ViewerOptions& options);
+
+/// The request as the viewer's nodes draw it: on one machine (or a cluster's tile windows
+/// beside the control window, options.besideTileWindows) the tiles at the control window's
+/// scale, on a cluster's fullscreen windows at the monitors' own resolution; sent scaled to the
+/// control window's mosaic; on a cluster with the nodes' tile windows; no tile files.
+node::RenderRequest viewerRequest(node::RenderRequest request, const ViewerOptions& options,
+                                  bool cluster);
 
 }  // namespace voxwall::viewer

@@ -1,5 +1,6 @@
-// ClusterMaster.cpp — frames, refinement steps, mosaics, the outputs and the summary.
-#include "voxwall/node/ClusterMaster.h"
+// RenderLoop.cpp — the render front-end's frames, refinement steps, mosaics, the outputs and the
+// summary.
+#include "voxwall/node/RenderLoop.h"
 
 #include <chrono>
 #include <cmath>
@@ -43,12 +44,12 @@ nlohmann::json tileJson(const TilePacket& p) {
 }  // namespace
 
 /// The frame loop's state: the clock, the frames and refinements so far, the last mosaic.
-struct ClusterMaster::Loop {
+struct RenderLoop::Loop {
     Loop(const RenderRequest& r, const store::Manifest& m, int fallback)
         : request(r),
           manifest(m),
-          scripted(!r.cluster.cameraPath.empty()),
-          clock(fallback, r.cluster.refineMs),
+          scripted(!r.outputs.cameraPath.empty()),
+          clock(fallback, r.job.refineMs),
           fallbackLevel(fallback) {
         clock.interact(nowMs());
     }
@@ -62,7 +63,7 @@ struct ClusterMaster::Loop {
         FrameState st;
         st.frame = frameCount;
         st.view = seg.viewAt(i);
-        st.interacting = seg.interacting || request.job.options.fallbackOnly;
+        st.interacting = seg.interacting || request.job.fallbackOnly;
         if (st.interacting || st.view != lastView) {
             clock.interact(t0);
             refining = !st.interacting;
@@ -90,7 +91,7 @@ struct ClusterMaster::Loop {
     bool record(const FrameState& st, std::vector<TilePacket> tiles, const NodeReport& report,
                 size_t segment, double t0, double frameMs, const std::filesystem::path& framesDir) {
         const auto& job = request.job;
-        display::WallMosaic mosaic(job.wall, job.options.scale, request.cluster.mosaicWidth);
+        display::WallMosaic mosaic(job.wall, job.scale, request.outputs.mosaicWidth);
         nlohmann::json ft = nlohmann::json::array();
         for (const auto& p : tiles) {
             mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
@@ -152,12 +153,12 @@ struct ClusterMaster::Loop {
     bool refining = false;
 };
 
-ClusterMaster::ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
-                             FrameTransport& transport, ClusterInfo nodes)
+RenderLoop::RenderLoop(const RenderRequest& request, const store::Manifest& manifest,
+                       FrameTransport& transport, NodesInfo nodes)
     : mRequest(request), mManifest(manifest), mTransport(transport), mNodes(std::move(nodes)) {}
 
-void ClusterMaster::makeFolders(bool scripted) const {
-    const auto& out = mRequest.job.outDir;
+void RenderLoop::makeFolders(bool scripted) const {
+    const auto& out = mRequest.outputs.outDir;
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
     if (ec || !std::filesystem::is_directory(out))
@@ -168,9 +169,9 @@ void ClusterMaster::makeFolders(bool scripted) const {
     }
 }
 
-RenderSummary ClusterMaster::run(bool quiet) {
+RenderSummary RenderLoop::run(bool quiet) {
     const auto& job = mRequest.job;
-    const auto& co = mRequest.cluster;
+    const auto& co = mRequest.outputs;
     Loop loop(mRequest, mManifest, mNodes.fallbackLevel);
     const CameraPath path =
         loop.scripted ? CameraPath::load(co.cameraPath, job.view) : CameraPath::single(job.view);
@@ -186,7 +187,7 @@ RenderSummary ClusterMaster::run(bool quiet) {
             loop.frameMsSum += frameMs;
             loop.stillFrameMs += frameMs;
             const bool full =
-                loop.record(st, std::move(tiles), report, si, t0, frameMs, job.outDir / "frames");
+                loop.record(st, std::move(tiles), report, si, t0, frameMs, co.outDir / "frames");
             if (seg.untilRefined && full) break;
         }
     }
@@ -196,14 +197,15 @@ RenderSummary ClusterMaster::run(bool quiet) {
     return s;
 }
 
-RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
+RenderSummary RenderLoop::writeOutputs(const Loop& loop) const {
     const auto& job = mRequest.job;
     RenderSummary s;
-    s.wallPng = job.outDir / "wall.png";
-    s.levelsPng = job.outDir / "levels.png";
-    s.statsJson = job.outDir / "stats.json";
-    if (loop.scripted) s.framesDir = job.outDir / "frames";
-    if (job.writeTiles) s.tilesDir = job.outDir;
+    const auto& out = mRequest.outputs;
+    s.wallPng = out.outDir / "wall.png";
+    s.levelsPng = out.outDir / "levels.png";
+    s.statsJson = out.outDir / "stats.json";
+    if (loop.scripted) s.framesDir = out.outDir / "frames";
+    if (out.writeTiles) s.tilesDir = out.outDir;
     writePng(s.wallPng, loop.lastMosaic->wallImage());
     writePng(s.levelsPng, loop.lastMosaic->levelsImage(mManifest.levels));
 
@@ -221,8 +223,8 @@ RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
     s.frames = loop.frameCount;
     s.meanRenderMs = s.tilesWithData ? renderSum / s.tilesWithData : 0;
     s.meanFrameMs = s.frames ? loop.frameMsSum / double(s.frames) : 0;
-    s.method = render::methodName(job.options.params.method);
-    s.mode = render::modeName(job.options.params.mode);
+    s.method = render::methodName(job.params.method);
+    s.mode = render::modeName(job.params.mode);
     s.renderer = mNodes.renderer;
     s.gl = mNodes.gl;
 
@@ -256,12 +258,12 @@ RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
     }
     const auto window = render::windowOf(volumeInfo(mManifest), job.tf);
     j["window"] = window;
-    j["scale"] = job.options.scale;
+    j["scale"] = job.scale;
     j["renderer"] = s.renderer;
     j["gl"] = s.gl;
     j["ranks"] = s.ranks;
     j["fallback_level"] = mNodes.fallbackLevel;
-    j["refine_ms"] = mRequest.cluster.refineMs;
+    j["refine_ms"] = job.refineMs;
     j["tiles"] = std::move(tiles);
     j["tiles_rendered"] = s.tilesRendered;
     j["tiles_with_data"] = s.tilesWithData;
@@ -269,7 +271,7 @@ RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
     j["frame_count"] = s.frames;
     j["mean_frame_ms"] = round3(s.meanFrameMs);
     if (loop.scripted) {
-        j["camera_path"] = mRequest.cluster.cameraPath.string();
+        j["camera_path"] = out.cameraPath.string();
         j["frames"] = loop.frames;
     }
     j["refinements"] = loop.refinements;
@@ -278,7 +280,7 @@ RenderSummary ClusterMaster::writeOutputs(const Loop& loop) const {
     for (const auto& [k, v] : extraStats.items()) j[k] = v;
     writeFileAtomic(s.statsJson, j.dump(2) + "\n");
     // The transfer function over the window the nodes used, for other tools (ParaView, VTK).
-    writeFileAtomic(job.outDir / "tf.json", job.tf.toParaView(window[0], window[1]).dump(1) + "\n");
+    writeFileAtomic(out.outDir / "tf.json", job.tf.toParaView(window[0], window[1]).dump(1) + "\n");
     return s;
 }
 

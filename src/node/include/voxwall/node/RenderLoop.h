@@ -1,8 +1,9 @@
-// voxwall/node/ClusterMaster.h — the front-end of `voxwall render` (rank 0 under mpirun, or the
-// one process): the frame loop over a camera path (or one still frame that waits for its loads),
-// the refinement clock, the mosaics, and the one output writer: tile PNGs (the nodes write
-// theirs), wall.png, levels.png, stats.json, tf.json and the summary. It talks to the nodes only
-// through a FrameTransport, so one process and mpirun write the same outputs.
+// voxwall/node/RenderLoop.h — the render loop of `voxwall render` and `demo`, the front-end of
+// one process as of rank 0 under mpirun: the frame loop over a camera path (or one still frame
+// that waits for its loads), the refinement clock, the mosaics, and the one output writer: tile
+// PNGs (the nodes write theirs), wall.png, levels.png, stats.json, tf.json and the summary. It
+// talks to the nodes only through a FrameTransport, so one process and mpirun write the same
+// outputs.
 #pragma once
 
 #include <filesystem>
@@ -15,7 +16,7 @@
 #include "voxwall/display/WallMosaic.h"
 #include "voxwall/node/CameraPath.h"
 #include "voxwall/node/FrameTransport.h"
-#include "voxwall/node/RenderRequest.h"
+#include "voxwall/node/Job.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::node {
@@ -36,11 +37,12 @@ struct RenderSummary {
 /// The one summary of `voxwall render`, one process or mpirun alike.
 void printSummary(const RenderSummary& s, const std::string& wallName);
 
-class ClusterMaster {
+class RenderLoop {
   public:
     /// nodes: what the front-end learnt at start-up (fallback level, renderer, assignment).
-    ClusterMaster(const RenderRequest& request, const store::Manifest& manifest,
-                  FrameTransport& transport, ClusterInfo nodes);
+    /// request must outlive the loop.
+    RenderLoop(const RenderRequest& request, const store::Manifest& manifest,
+               FrameTransport& transport, NodesInfo nodes);
 
     /// Renders the camera path (or one still frame), writes the outputs, prints the summary
     /// unless quiet.
@@ -57,7 +59,7 @@ class ClusterMaster {
     const RenderRequest& mRequest;
     const store::Manifest& mManifest;
     FrameTransport& mTransport;
-    ClusterInfo mNodes;
+    NodesInfo mNodes;
 };
 
 }  // namespace voxwall::node

@@ -1,35 +1,25 @@
-// RenderRequest.cpp — a node's setup from the request, and the single-process render.
-#include "voxwall/node/RenderRequest.h"
+// Job.cpp — a node's configuration from the request, and the single-process render.
+#include "voxwall/node/Job.h"
 
 #include <fmt/format.h>
 
 #include "voxwall/core/Error.h"
-#include "voxwall/node/ClusterMaster.h"
 #include "voxwall/node/LocalTransport.h"
+#include "voxwall/node/NodeRenderer.h"
+#include "voxwall/node/RenderLoop.h"
 #include "voxwall/node/TileAssignment.h"
 #include "voxwall/store/VolumeStore.h"
 
 namespace voxwall::node {
 
-NodeSetup nodeSetup(const RenderRequest& request, std::vector<size_t> tiles) {
-    const auto& job = request.job;
-    NodeSetup s;
-    s.cacheBytes = request.cluster.cacheBytes;
-    s.prefetch = request.cluster.prefetch;
-    s.wall = job.wall;
-    s.plan = job.plan;
-    s.options = job.options;
-    s.tf = job.tf;
-    s.tiles = std::move(tiles);
-    s.renderer = job.renderer;
-    s.channels = job.channels;
-    s.channelWindows = job.channelWindows;
-    return s;
+NodeConfig nodeConfig(const RenderRequest& request, std::vector<size_t> tiles) {
+    NodeConfig c = request.node;
+    c.tiles = std::move(tiles);
+    return c;
 }
 
 void checkAllTiles(const RenderRequest& request) {
-    const auto& job = request.job;
-    if (!job.options.tiles.empty())
+    if (!request.outputs.tiles.empty())
         throw ValueError(
             "--tiles is not supported with a camera path or under mpirun (every tile is drawn)");
 }
@@ -50,21 +40,21 @@ std::vector<size_t> pickedTiles(const wall::Wall& wall,
 
 int runLocalRender(const RenderRequest& request) {
     const auto& job = request.job;
-    if (!request.cluster.cameraPath.empty()) checkAllTiles(request);
+    const auto& out = request.outputs;
+    if (!out.cameraPath.empty()) checkAllTiles(request);
     store::VolumeStore store(job.storeDir);
-    NodeRenderer node(store, nodeSetup(request, pickedTiles(job.wall, job.options.tiles)),
-                      job.platform);
+    NodeRenderer node(store, job, nodeConfig(request, pickedTiles(job.wall, out.tiles)));
     LocalTransport transport(node, [&](const std::vector<TileFrame>& tiles) {
-        if (job.writeTiles)
+        if (out.writeTiles)
             for (const auto& t : tiles)
-                render::writePng(job.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
+                render::writePng(out.outDir / fmt::format("tile_{}_{}.png", t.col, t.row), t.image);
     });
-    ClusterInfo info;
+    NodesInfo info;
     info.fallbackLevel = node.fallbackLevel();
     info.gl = node.glDescription();
     info.renderer = render::rendererName(node.renderer());
-    ClusterMaster master(request, store.manifest(), transport, info);
-    master.run();
+    RenderLoop loop(request, store.manifest(), transport, info);
+    loop.run();
     return 0;
 }
 
