@@ -51,7 +51,7 @@ include(cmake/VoxwallModule.cmake)
 # Test data shipped by Debian's mricron-data package (real MRI head).
 set(VOXWALL_MRI_HEAD "/usr/share/mricron/templates/ch2.nii.gz" CACHE FILEPATH "Real MRI volume for tests")
 
-foreach(module core io wavelet store wall view render display node cluster viewer)
+foreach(module core io wavelet store wall view render display node cluster remote viewer)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})
   endif()

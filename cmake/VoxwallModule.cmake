@@ -30,7 +30,9 @@ set(VOXWALL_ALLOWED_display core wall render render_gl)
 # node picks a backend (TileBackends.h): the only module below app that names both.
 set(VOXWALL_ALLOWED_node core wall store view render render_gl render_cpu display)
 set(VOXWALL_ALLOWED_cluster core wall store view render display node)
-set(VOXWALL_ALLOWED_viewer core wall store view render display node)
+# remote: the web remote's server (a thread of its own); the viewer drains its inbox each frame.
+set(VOXWALL_ALLOWED_remote core wall view render node)
+set(VOXWALL_ALLOWED_viewer core wall store view render display node remote)
 
 function(voxwall_check_module_deps name)
   if(NOT DEFINED VOXWALL_ALLOWED_${name})

@@ -4,7 +4,7 @@ file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_C
 add_executable(voxwall ${app_srcs})
 target_include_directories(voxwall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 set(app_modules core io wavelet store)
-foreach(m wall view render render_gl render_cpu display node cluster viewer)
+foreach(m wall view render render_gl render_cpu display node cluster remote viewer)
   if(TARGET voxwall_${m})
     list(APPEND app_modules ${m})
   endif()
@@ -40,5 +40,12 @@ if(cli_tests)
   include(GoogleTest)
   gtest_discover_tests(app_tests PROPERTIES LABELS "cli" DISCOVERY_TIMEOUT 60)
   voxwall_xvfb_tests(ViewCli.FallbackWhileDraggingThenLevelsInOrderAndTheCacheWorks
-    ViewCli.HullPrefetchMakesTheDragCheaper ViewCli.ErrorsAreOneLine)
+    ViewCli.HullPrefetchMakesTheDragCheaper ViewCli.ErrorsAreOneLine
+    RemoteCli.APostMovesTheWallAndRequestsWithoutTheTokenChangeNothing)
 endif()
+
+# The web remote's page in a real browser (headless Chromium through chromedriver and Selenium),
+# against `voxwall view --remote` on an Xvfb of its own.
+add_test(NAME RemotePage.InChromium
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/src/remote/test/remote_page_test.py $<TARGET_FILE:voxwall>)
+set_tests_properties(RemotePage.InChromium PROPERTIES LABELS cli RESOURCE_LOCK xvfb TIMEOUT 180)

@@ -68,9 +68,10 @@ InputScript InputScript::fromJson(const nlohmann::json& j, const std::string& wh
                 st.event.key = k[0];
             } else if (st.type == "wait") {
                 st.until = e.value("until", std::string("refined"));
-                if (st.until != "refined" && st.until != "idle")
+                if (st.until != "refined" && st.until != "idle" && st.until != "remote")
                     throw FormatError(
-                        fmt::format("{}: until '{}' is not refined or idle", at, st.until));
+                        fmt::format("{}: until '{}' is not refined, idle or remote", at, st.until));
+                st.count = e.value("count", 1);
                 st.timeout = e.value("timeout", 60.0);
             } else if (st.type == "screenshot") {
                 st.event.kind = InputEvent::Kind::Screenshot;
@@ -117,7 +118,9 @@ std::vector<InputEvent> InputScript::poll(double nowS, const Status& status) {
             mDragFrame = -1;
         } else if (st.type == "wait") {
             if (mWaitStart < 0) mWaitStart = nowS;
-            const bool met = st.until == "idle" ? status.idle : status.refined;
+            const bool met = st.until == "idle"     ? status.idle
+                             : st.until == "remote" ? status.remoteChanges >= uint64_t(st.count)
+                                                    : status.refined;
             if (!met) {
                 if (nowS - mWaitStart > st.timeout)
                     throw RuntimeError(fmt::format("{}: event {}: still not {} after {} s", mWhere,

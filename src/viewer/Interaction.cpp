@@ -226,6 +226,15 @@ void Interaction::onKey(char key, double nowMs, int frame, Changes& c) {
     c.key = true;
 }
 
+Interaction::Changes Interaction::jumpTo(const view::ViewParams& v, double nowMs) {
+    Changes c;
+    view = v;
+    mTrackball.reset(v.rotateDeg);
+    moved(nowMs, c);
+    lastChangeMs -= settleMs;
+    return c;
+}
+
 nlohmann::json Interaction::keyState(char key) const {
     nlohmann::json j{{"key", std::string(1, key)},
                      {"tf", tfName()},

@@ -35,6 +35,12 @@ constexpr double kIdleFrameMs = 1000.0 / 60;  // present at most this often when
 /// At rest the nodes still get a frame this often: their windows stay responsive, and their
 /// prefetch progress reaches the HUD. The frame is the last one, which the nodes reuse.
 constexpr double kHeartbeatMs = 200;
+/// The web remote gets the picture at most this often while it changes, the state at least
+/// every kRemoteStateMs (frame rate, loading).
+constexpr double kRemoteFrameMs = 100;
+constexpr double kRemoteStateMs = 500;
+/// A drag from the web remote with no event for this long was lost (a closed page): released.
+constexpr double kRemoteDragLostMs = 2000;
 
 /// The options' contract (the command's validators check the flags, once, with their names).
 void checkOptions(const node::RenderRequest& r, const ViewerOptions& o) {
@@ -92,7 +98,12 @@ struct Viewer::Impl {
     node::NodeReport sendFrame(node::FrameState st, double* ms);
     void released(double now);
     void compose();
+    std::string statusLine() const;
     void drawHud(render::Image& img);
+    /// The web remote: its changes, applied as the window's input is; the picture and state.
+    void applyRemote(double now);
+    void publishRemote(double now);
+    nlohmann::json remoteState() const;
     render::Image wallPicture() const {
         return in.levelOverlay ? mosaic.levelsImage(manifest.levels) : mosaic.wallImage();
     }
@@ -101,6 +112,7 @@ struct Viewer::Impl {
         InputScript::Status st;
         st.refined = !in.interacting && !in.dragging && !refining && clock.refined();
         st.idle = st.refined && !nodes.loading && !nodes.prefetching;
+        st.remoteChanges = remoteChanges;
         return st;
     }
     double fps() const {
@@ -150,6 +162,14 @@ struct Viewer::Impl {
     std::deque<double> presentTimes;
     render::Image composed;
     bool composeDirty = true;
+
+    // The web remote.
+    std::optional<std::array<double, 2>> tfWindow;  ///< replaces the TF's window when set
+    double tfOpacity = 1;                           ///< scales the TF's alpha
+    uint64_t remoteApplied = 0, remoteChanges = 0;  ///< the last change's id; how many
+    bool remoteDrag = false, remotePictureDirty = true;
+    double lastRemoteInputMs = 0, lastPublishMs = -1e9;
+    uint64_t publishedApplied = 0;
 };
 
 Viewer::Impl::Impl(node::FrameTransport& t, const node::NodesInfo& i, const store::Manifest& m,
@@ -206,10 +226,15 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::NodesInfo& i, const stor
 
 node::NodeReport Viewer::Impl::sendFrame(node::FrameState st, double* ms) {
     st.frame = frameNo++;
-    // The job's TF (with its window and opacity) until a key picks a preset.
-    if (tfDirty)
-        st.tf =
+    // The job's TF (with its window and opacity) until a key picks a preset; the web remote's
+    // window and opacity on top.
+    if (tfDirty) {
+        render::TransferFunction tf =
             in.tfName() == job.tf.name() ? job.tf : render::TransferFunction::resolve(in.tfName());
+        if (tfWindow) tf.setWindow((*tfWindow)[0], (*tfWindow)[1]);
+        if (tfOpacity != 1) tf.scaleOpacity(tfOpacity);
+        st.tf = std::move(tf);
+    }
     if (paramsDirty) {
         st.method = in.params.method;
         st.mode = in.params.mode;
@@ -285,7 +310,7 @@ void Viewer::Impl::handle(const InputEvent& e, double now) {
     if (c.tf) tfDirty = true;
     if (c.params) paramsDirty = true;
     if (c.channels) channelsDirty = composeDirty = true;
-    if (c.display) composeDirty = true;
+    if (c.display) composeDirty = remotePictureDirty = true;
     if (c.key) log.write("key", in.keyState(e.key));
 }
 
@@ -319,7 +344,7 @@ bool Viewer::Impl::frame(double now) {
     } else {
         for (const auto& p : tiles)
             mosaic.place(p.frame.col, p.frame.row, p.frame.image, p.frame.level);
-        composeDirty = true;
+        composeDirty = remotePictureDirty = true;
         lastRenderMs = ms;
         const bool fallback = st.interacting || st.targetLevel >= fallbackLevel();
         ++summary.renderedFrames;
@@ -385,19 +410,21 @@ bool Viewer::Impl::frame(double now) {
     return true;
 }
 
+std::string Viewer::Impl::statusLine() const {
+    const int f = fallbackLevel(), target = clock.target();
+    if (in.interacting) return fmt::format("FALLBACK L{}  MOVING", f);
+    if (clock.refined())
+        return fmt::format("LEVEL {}  DONE{}", std::min(target, f),
+                           nodes.prefetching ? "  PREFETCHING" : "");
+    if (target >= f) return fmt::format("FALLBACK L{}  LOADING L{}", f, target - 1);
+    return fmt::format("LEVEL {}  LOADING L{}", target, target - 1);
+}
+
 void Viewer::Impl::drawHud(render::Image& img) {
     const int sc = textScale;
-    const int f = fallbackLevel(), target = clock.target();
+    const int target = clock.target();
     std::vector<std::string> lines;
-    if (in.interacting)
-        lines.push_back(fmt::format("FALLBACK L{}  MOVING", f));
-    else if (clock.refined())
-        lines.push_back(fmt::format("LEVEL {}  DONE{}", std::min(target, f),
-                                    nodes.prefetching ? "  PREFETCHING" : ""));
-    else if (target >= f)
-        lines.push_back(fmt::format("FALLBACK L{}  LOADING L{}", f, target - 1));
-    else
-        lines.push_back(fmt::format("LEVEL {}  LOADING L{}", target, target - 1));
+    lines.push_back(statusLine());
     lines.push_back(fmt::format("FPS {:.1f}  FRAME {:.1f} MS{}", fps(), lastRenderMs,
                                 info.ranks > 1 ? fmt::format("  {} RANKS", info.ranks) : ""));
     lines.push_back(
@@ -457,6 +484,170 @@ void Viewer::Impl::drawHud(render::Image& img) {
     for (const auto& [line, colour] : swatches) hud::swatch(img, line, colour, sc);
 }
 
+void Viewer::Impl::applyRemote(double now) {
+    for (remote::Change& c : o.remote->drain()) {
+        for (const remote::PointerEvent& p : c.input) {
+            using PK = remote::PointerEvent::Kind;
+            InputEvent e;
+            e.kind = p.kind == PK::Press     ? InputEvent::Kind::Press
+                     : p.kind == PK::Release ? InputEvent::Kind::Release
+                     : p.kind == PK::Move    ? InputEvent::Kind::Move
+                                             : InputEvent::Kind::Wheel;
+            e.button = p.right ? InputEvent::Button::Right : InputEvent::Button::Left;
+            e.pos = {p.x, p.y};
+            e.wheel = p.notches;
+            if (p.kind == PK::Press) remoteDrag = true;
+            if (p.kind == PK::Release) remoteDrag = false;
+            lastRemoteInputMs = now;
+            handle(e, now);
+        }
+        if (c.reset) {
+            InputEvent e;
+            e.kind = InputEvent::Kind::Key;
+            e.key = 'r';
+            handle(e, now);
+        }
+        // The view's own keys through the --view file's reader, onto the current view.
+        nlohmann::json merged = in.view.toJson();
+        bool viewKeys = false;
+        for (const auto& [key, value] : c.view.items()) {
+            if (key == "channels") {
+                uint32_t visible = 0;
+                for (const auto& k : value) visible |= 1u << k.get<int>();
+                in.channels.visible = visible;
+                channelsDirty = composeDirty = true;
+            } else if (key == "blend") {
+                in.channels.blend =
+                    render::parseBlend(value.get<std::string>()).value_or(in.channels.blend);
+                channelsDirty = composeDirty = true;
+            } else if (key != "format") {
+                merged[key] = value;
+                viewKeys = true;
+            }
+        }
+        if (viewKeys) {
+            try {
+                const auto moved = in.jumpTo(view::ViewParams::fromJson(merged, "request"), now);
+                if (moved.began) {
+                    refining = false;
+                    log.write("interaction", {{"frame", summary.frames}});
+                }
+            } catch (const FormatError& e) {  // valid alone, not with the current view
+                spdlog::warn("remote: {}", e.what());
+            }
+        }
+        if (c.tf) {
+            const auto it = std::find(in.tfNames.begin(), in.tfNames.end(), *c.tf);
+            if (it != in.tfNames.end()) in.tfIndex = size_t(it - in.tfNames.begin());
+            tfDirty = true;
+        }
+        if (c.window) tfWindow = c.window;
+        if (c.clearWindow) tfWindow.reset();
+        if (c.opacity) tfOpacity = *c.opacity;
+        if (c.window || c.clearWindow || c.opacity) tfDirty = true;
+        if (c.method && (in.sliceAllowed || *c.method == render::Method::Raycast)) {
+            in.params.method = *c.method;
+            paramsDirty = true;
+        }
+        if (c.mode) {
+            in.params.mode = *c.mode;
+            paramsDirty = true;
+        }
+        remoteApplied = c.id;
+        ++remoteChanges;
+        // state: the frame state that carries the change to every node.
+        const double queuedMs =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - c.received)
+                .count();
+        log.write(
+            "remote",
+            {{"id", c.id}, {"frame", summary.frames}, {"state", frameNo}, {"queuedMs", queuedMs}});
+    }
+    // A page closed in the middle of a drag sends no release: let go after a while.
+    if (remoteDrag && in.dragging && now - lastRemoteInputMs > kRemoteDragLostMs) {
+        remoteDrag = false;
+        InputEvent e;
+        e.kind = InputEvent::Kind::Release;
+        handle(e, now);
+    }
+}
+
+nlohmann::json Viewer::Impl::remoteState() const {
+    using nlohmann::json;
+    const auto canvas = job.wall.canvasPx();
+    json layout = json::array();
+    json tileState = json::array();
+    const bool loadingNow = !in.interacting && !clock.refined();
+    const int target = clock.target();
+    for (const auto& p : tiles) {
+        const auto r = job.wall.tileRectPx(job.wall.tile(p.frame.col, p.frame.row));
+        layout.push_back(
+            {{"col", p.frame.col},
+             {"row", p.frame.row},
+             {"rect",
+              {r.x / canvas[0], r.y / canvas[1], r.width / canvas[0], r.height / canvas[1]}}});
+        tileState.push_back({{"col", p.frame.col},
+                             {"row", p.frame.row},
+                             {"level", p.frame.level ? json(*p.frame.level) : json(nullptr)},
+                             {"fallback", p.frame.fallback},
+                             {"loading", loadingNow && p.frame.level &&
+                                             (p.frame.fallback || *p.frame.level <= target)}});
+    }
+    const InputScript::Status st = status();
+    json j{{"view", in.view.toJson()},
+           {"tf",
+            {{"name", in.tfName()},
+             {"names", in.tfNames},
+             {"window", tfWindow ? json(*tfWindow) : json(nullptr)},
+             {"opacity", tfOpacity}}},
+           {"method", render::methodName(in.params.method)},
+           {"mode", render::modeName(in.params.mode)},
+           {"sliceAllowed", in.sliceAllowed},
+           {"status", statusLine()},
+           {"interacting", in.interacting},
+           {"refined", st.refined},
+           {"idle", st.idle},
+           {"fallbackLevel", fallbackLevel()},
+           {"target", target},
+           {"tiles", std::move(tileState)},
+           {"fps", fps()},
+           {"frameMs", lastRenderMs},
+           {"frame", summary.frames},
+           {"applied", remoteApplied},
+           {"renderer", info.renderer},
+           {"ranks", info.ranks},
+           {"wall",
+            {{"name", job.wall.name},
+             {"width", wallW},
+             {"height", wallH},
+             {"tiles", std::move(layout)}}}};
+    if (in.channelCount > 0) {
+        json list = json::array();
+        for (int k = 0; k < in.channelCount; ++k) {
+            const auto& ch = manifest.channels[size_t(k)];
+            list.push_back({{"name", ch.name},
+                            {"colour", store::colourText(ch.colour)},
+                            {"shown", in.channels.shown(k)}});
+        }
+        j["channels"] = {{"list", std::move(list)},
+                         {"active", in.channels.active},
+                         {"blend", render::blendName(in.channels.blend)}};
+    }
+    return j;
+}
+
+void Viewer::Impl::publishRemote(double now) {
+    const bool changed = remotePictureDirty || remoteApplied != publishedApplied;
+    if (now - lastPublishMs < kRemoteFrameMs) return;
+    if (!changed && now - lastPublishMs < kRemoteStateMs) return;
+    std::shared_ptr<const render::Image> picture;
+    if (remotePictureDirty) picture = std::make_shared<const render::Image>(wallPicture());
+    o.remote->publish(remoteState(), std::move(picture));
+    remotePictureDirty = false;
+    publishedApplied = remoteApplied;
+    lastPublishMs = now;
+}
+
 void Viewer::Impl::compose() {
     composed = hud::window(wallPicture(), wallH, stripH, !in.levelOverlay);
     if (in.hud) drawHud(composed);
@@ -484,6 +675,7 @@ ViewerSummary Viewer::Impl::run() {
             events.insert(events.end(), scripted.begin(), scripted.end());
         }
         for (const auto& e : events) handle(e, now);
+        if (o.remote) applyRemote(now);
         if (in.settled(now)) released(now);
         if (in.interacting) clock.interact(now);
         frame(now);
@@ -492,6 +684,7 @@ ViewerSummary Viewer::Impl::run() {
         if (composeDirty) compose();
         for (const auto& [file, whole] : in.screenshots) screenshot(file, whole);
         in.screenshots.clear();
+        if (o.remote) publishRemote(now);
         window->makeCurrent();  // a local node renders in a context of its own
         const auto fb = window->framebufferSize();
         presenter->present(composed, fb[0], fb[1]);

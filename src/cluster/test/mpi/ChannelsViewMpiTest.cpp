@@ -29,33 +29,8 @@ TEST(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
     ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
     const fs::path dir =
         fs::temp_directory_path() / ("voxwall-channels-mpi-" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    // A ZCYX hyperstack: channel 0 (green) and channel 1 (magenta) overlap in the middle.
-    std::ofstream(dir / "make.py") << R"(
-import sys
-import numpy as np
-import tifffile
-hs = np.zeros((32, 2, 32, 32), np.uint8)
-hs[4:28, 0, 4:28, 2:20] = 180
-hs[4:28, 1, 4:28, 12:30] = 180
-tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZCYX'})
-)";
-    ASSERT_EQ(std::system(
-                  ("/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string()).c_str()),
-              0);
-    const std::string store = (dir / "two.store").string();
-    ASSERT_EQ(shell(kExe + " convert " + (dir / "hs.tif").string() + " " + store +
-                    " --levels 2 --depth 1 --no-progress")
-                  .exitCode,
-              0);
-    std::ofstream(dir / "wall.json") << R"({
-  "format": "voxwall-wall", "name": "test-2x1",
-  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 160, "height": 160},
-  "dimensions": {"tile_width": 0.16, "tile_height": 0.16},
-  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}]},
-            {"host": "nodeB", "tiles": [{"column": 1, "row": 0, "display": 0}]}]
-})";
+    const std::string store = twoChannelStore(dir);
+    ASSERT_FALSE(store.empty());
     const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();
     std::ofstream(dir / "script.json") << R"({"events": [
   {"type": "wait", "until": "refined", "timeout": 60},

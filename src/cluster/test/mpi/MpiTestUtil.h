@@ -1,6 +1,9 @@
 // MpiTestUtil.h — launching the built voxwall under mpirun in the multi-rank tests.
 #pragma once
 
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "voxwall/test/Shell.h"
@@ -24,6 +27,40 @@ inline std::string mpirun(int np, const std::string& env = "") {
            " --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none -x "
            "LP_NUM_THREADS=1 " +
            env + " -np " + std::to_string(np) + " ";
+}
+
+/// A fresh `dir` with a two-channel store (a ZCYX hyperstack: channel 0 green on the left,
+/// channel 1 magenta on the right, overlapping in the middle; 2 levels) and a 2x1 wall file
+/// with one tile on each of two nodes; the store's path ("" if making it failed).
+inline std::string twoChannelStore(const std::filesystem::path& dir) {
+    namespace fs = std::filesystem;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::ofstream(dir / "make.py") << R"(
+import sys
+import numpy as np
+import tifffile
+hs = np.zeros((32, 2, 32, 32), np.uint8)
+hs[4:28, 0, 4:28, 2:20] = 180
+hs[4:28, 1, 4:28, 12:30] = 180
+tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZCYX'})
+)";
+    if (std::system(
+            ("/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string()).c_str()) != 0)
+        return "";
+    const std::string store = (dir / "two.store").string();
+    if (shell(kExe + " convert " + (dir / "hs.tif").string() + " " + store +
+              " --levels 2 --depth 1 --no-progress")
+            .exitCode != 0)
+        return "";
+    std::ofstream(dir / "wall.json") << R"({
+  "format": "voxwall-wall", "name": "test-2x1",
+  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 160, "height": 160},
+  "dimensions": {"tile_width": 0.16, "tile_height": 0.16},
+  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}]},
+            {"host": "nodeB", "tiles": [{"column": 1, "row": 0, "display": 0}]}]
+})";
+    return store;
 }
 
 }  // namespace voxwall::test

@@ -7,14 +7,16 @@
 //       press at from, N moves (one per frame) to `to`, release; u, v in wall-area fractions
 //   {"type": "wheel", "notches": 1}           > 0 zooms in
 //   {"type": "key", "key": "m"}               one of the viewer's keys (docs/VIEWER.md)
-//   {"type": "wait", "until": "refined"|"idle", "timeout": 30}
-//       refined: every tile at its budget level; idle: that and prefetch finished
+//   {"type": "wait", "until": "refined"|"idle"|"remote", "timeout": 30}
+//       refined: every tile at its budget level; idle: that and prefetch finished; remote: the
+//       web remote's changes applied so far reach "count" (default 1)
 //   {"type": "screenshot", "file": "wall.png", "window": false}
 //       the whole wall (as the level overlay shows it when on); window: the window, HUD included
 //   {"type": "quit"}
 // FormatError naming the file and the event on anything else.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -29,8 +31,9 @@ class InputScript {
   public:
     /// What the viewer reports each frame, for "wait" events.
     struct Status {
-        bool refined = false;  ///< refinement finished (all tiles at their budget level)
-        bool idle = false;     ///< refined and the loader has nothing left to do
+        bool refined = false;        ///< refinement finished (all tiles at their budget level)
+        bool idle = false;           ///< refined and the loader has nothing left to do
+        uint64_t remoteChanges = 0;  ///< changes from the web remote applied so far
     };
 
     InputScript() = default;
@@ -54,6 +57,7 @@ class InputScript {
         int frames = 10;
         std::string until;
         double timeout = 60;
+        int count = 1;  ///< wait until remote: this many changes
     };
     std::vector<Step> mSteps;
     std::string mWhere;

@@ -57,6 +57,9 @@ class Interaction {
     bool settled(double nowMs) const {
         return interacting && !dragging && nowMs - lastChangeMs >= settleMs;
     }
+    /// The view set from elsewhere (the web remote's POST): like key R to that view, a finished
+    /// interaction.
+    Changes jumpTo(const view::ViewParams& v, double nowMs);
     /// The refinement of the current view has begun.
     void refining() { interacting = false; }
     /// A finished interaction, as at start-up: refine at once.

@@ -23,6 +23,7 @@
 
 #include "voxwall/node/FrameTransport.h"
 #include "voxwall/node/Job.h"
+#include "voxwall/remote/RemoteServer.h"
 #include "voxwall/render/GlContext.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TileBackend.h"
@@ -47,6 +48,10 @@ struct ViewerOptions {
     bool hud = true, levelOverlay = false;
     int frames = 0;  ///< exit after this many frames (0: until closed)
     std::filesystem::path script, screenshot, log;
+    /// --remote: the web remote. The loop applies its changes each frame (as the window's
+    /// mouse and keys) and publishes the wall's picture and state to it, at most 10 times a
+    /// second while they change.
+    remote::RemoteServer* remote = nullptr;
 };
 
 struct ViewerSummary {
