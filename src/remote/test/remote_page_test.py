@@ -268,6 +268,30 @@ def main():
               "the second tab sees the new view")
         driver.switch_to.window(first)
 
+        # The screenshot (of the dragged view): not empty; the bezels where the layout puts them.
+        r = driver.execute_script("const r = document.getElementById('wall')"
+                                  ".getBoundingClientRect(); return [r.left, r.top, r.width,"
+                                  " r.height];")
+        png = driver.get_screenshot_as_png()
+        check(len(png) > 1000, "a screenshot of %d bytes" % len(png))
+        width, height, channels, rows = read_png(png)
+        dpr = driver.execute_script("return window.devicePixelRatio")
+        tiles = moved["wall"]["tiles"]
+        t0, t1 = tiles[0]["rect"], tiles[1]["rect"]
+        # Between tile (0,0) and (1,0), half-way down the first row: bezel.
+        bx = r[0] + r[2] * (t0[0] + t0[2] + t1[0]) / 2
+        by = r[1] + r[3] * (t0[1] + t0[3] / 2)
+        px = rows[int(by * dpr)][int(bx * dpr) * channels:int(bx * dpr) * channels + 3]
+        check(max(abs(a - b) for a, b in zip(px, BEZEL)) <= 12,
+              "the bezel between the first two tiles is the bezel colour: %s" % list(px))
+        # Tile (0,0)'s middle: the black background around the volume.
+        inside = r[1] + r[3] * (t0[1] + t0[3] * 0.5)
+        ix = r[0] + r[2] * (t0[0] + t0[2] * 0.5)
+        pi = rows[int(inside * dpr)][int(ix * dpr) * channels:int(ix * dpr) * channels + 3]
+        check(max(abs(a - b) for a, b in zip(pi, BEZEL)) > 12,
+              "inside a tile is not: %s" % list(pi))
+        with open(os.environ.get("VOXWALL_BROWSER_SCREENSHOT", work + "/page.png"), "wb") as f:
+            f.write(png)
         # Pinch: two touch points move apart.
         r = driver.execute_script("const r = document.getElementById('wall')"
                                   ".getBoundingClientRect(); return [r.left, r.top, r.width,"
@@ -287,27 +311,6 @@ def main():
                              "the pinch to zoom in")
         check(True, "the pinch zoomed from %.3f to %.3f" % (zoom0, pinched["view"]["zoom"]))
 
-        # The screenshot: not empty; the bezels where the layout puts them.
-        time.sleep(0.5)
-        png = driver.get_screenshot_as_png()
-        check(len(png) > 1000, "a screenshot of %d bytes" % len(png))
-        width, height, channels, rows = read_png(png)
-        dpr = driver.execute_script("return window.devicePixelRatio")
-        tiles = pinched["wall"]["tiles"]
-        t0, t1 = tiles[0]["rect"], tiles[1]["rect"]
-        # Between tile (0,0) and (1,0), half-way down the first row: bezel.
-        bx = r[0] + r[2] * (t0[0] + t0[2] + t1[0]) / 2
-        by = r[1] + r[3] * (t0[1] + t0[3] / 2)
-        px = rows[int(by * dpr)][int(bx * dpr) * channels:int(bx * dpr) * channels + 3]
-        check(max(abs(a - b) for a, b in zip(px, BEZEL)) <= 12,
-              "the bezel between the first two tiles is the bezel colour: %s" % list(px))
-        inside = r[1] + r[3] * (t0[1] + t0[3] * 0.5)  # the middle of tile (0,0)
-        ix = r[0] + r[2] * (t0[0] + t0[2] * 0.5)
-        pi = rows[int(inside * dpr)][int(ix * dpr) * channels:int(ix * dpr) * channels + 3]
-        check(max(abs(a - b) for a, b in zip(pi, BEZEL)) > 12,
-              "inside a tile is not: %s" % list(pi))
-        with open(os.environ.get("VOXWALL_BROWSER_SCREENSHOT", work + "/page.png"), "wb") as f:
-            f.write(png)
         print("PASS", flush=True)
     finally:
         if driver:
