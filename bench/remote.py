@@ -150,10 +150,13 @@ def run(renderer, display):
     frames = {e["frame"]: e for e in events if e["event"] == "frame"}
     lat = []
     for e in events:
-        if e["event"] == "remote" and e["frame"] in frames:
+        if e["event"] == "remote" and e["id"] <= 12 and e["frame"] in frames:  # the POSTs
             lat.append(e["queuedMs"] + frames[e["frame"]]["t"] - e["t"])
     lat.sort()
-    return {"renderer": renderer, "latency_median_ms": lat[len(lat) // 2],
+    # The baseline: what the wall's frame that draws a change takes by itself (the log's ms).
+    drawn = sorted(frames[e["frame"]]["ms"] for e in events
+                   if e["event"] == "remote" and e["id"] <= 12 and e["frame"] in frames)
+    return {"frame_ms": drawn[len(drawn) // 2], "renderer": renderer, "latency_median_ms": lat[len(lat) // 2],
             "latency_max_ms": lat[-1], "n": len(lat), "pictures_per_s": got / dt,
             "presented_per_s": (f1 - f0) / dt, "hud_fps": fps}
 
@@ -168,13 +171,14 @@ def main():
     x, display = xvfb()
     try:
         print("load: " + open("/proc/loadavg").read().strip())
-        print("| renderer | POST → frame, median ms | max ms | POSTs | pictures/s to the page "
-              "while dragging | loop frames/s (presented) |")
-        print("| --- | --- | --- | --- | --- | --- |")
+        print("| renderer | POST → frame, median ms | max ms | POSTs | that frame alone, median ms "
+              "| ratio | pictures/s to the page while dragging | loop frames/s (presented) |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
         for r in RENDERERS:
             m = run(r, display)
-            print("| %s | %.0f | %.0f | %d | %.1f | %.1f |" % (
-                r, m["latency_median_ms"], m["latency_max_ms"], m["n"], m["pictures_per_s"],
+            print("| %s | %.0f | %.0f | %d | %.0f | %.2f | %.1f | %.1f |" % (
+                r, m["latency_median_ms"], m["latency_max_ms"], m["n"], m["frame_ms"],
+                m["latency_median_ms"] / m["frame_ms"], m["pictures_per_s"],
                 m["presented_per_s"]))
     finally:
         x.terminate()
