@@ -14,6 +14,7 @@
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "CpuRayCasterSimdColour.cpp"
+#include <hwy/cache_control.h>
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 // After highway.h (per-target: clang-format must not sort them above foreach_target.h).
@@ -114,6 +115,21 @@ struct ChannelVolume : LaneShifts {
         return hn::MulAdd(k.fz, hn::Sub(c1, c0), c0);
     }
 
+    /// Asks the cache for the voxels of rows y0 and y0 + 1 around every lane's (x, y, z), where
+    /// its ray samples a few steps on (the grey loop's prefetch: rays along z step from slice
+    /// to slice, which the hardware prefetcher does not follow).
+    HWY_INLINE void prefetch(VF x, VF y, VF z) const {
+        const DF df;
+        HWY_ALIGN int32_t o[hn::MaxLanes(DF())];
+        hn::Store(corners(x, y, z).off[0], DI(), o);
+        const char* b = reinterpret_cast<const char*>(base);
+        const int32_t dy = hn::GetLane(sy);
+        for (size_t l = 0; l < hn::Lanes(df); ++l) {
+            hwy::Prefetch(b + o[l]);
+            hwy::Prefetch(b + o[l] + dy);
+        }
+    }
+
     /// The channels in `want` (bit c: channel c) at texel coordinates (x, y, z), into v[c].
     HWY_INLINE void sample(VF x, VF y, VF z, uint32_t want, VF* v) const {
         const Corners k = corners(x, y, z);
@@ -140,7 +156,6 @@ struct Packets {
     int kFirst;             // the ray's first plane
     float tLeave = -1e30f;  // the cell map is read again once t reaches it
     int guard = 0;
-    VF vc0, vdc, vj, vso, vsd;
 
     Packets(const RayContext& ctx, const Ray& ray, glm::ivec3 dims)
         : c(ctx),
@@ -148,14 +163,7 @@ struct Packets {
           texO(ray.o * ctx.texA + ctx.texB),
           texD(ray.d * ctx.texA),
           n(dims),
-          kFirst(m.k) {
-        const DF df;
-        vc0 = hn::Set(df, c.c0);
-        vdc = hn::Set(df, c.dc);
-        vj = hn::Set(df, m.j);
-        vso = hn::Set(df, m.so);
-        vsd = hn::Set(df, m.sd);
-    }
+          kFirst(m.k) {}
 
     /// The next packet: its samples' ray parameters in t (lanes 0..count - 1) and count, 0 once
     /// the ray has no sample left. leapt: an empty cube was leapt over since the last packet.
@@ -175,7 +183,10 @@ struct Packets {
             }
             int count = std::min({int(hn::Lanes(df)), m.kEnd - m.k + 1, 65536 - guard});
             const VF kf = hn::Add(hn::Set(df, float(m.k)), hn::Iota(df, 0.0f));
-            t = hn::Div(hn::Sub(hn::Add(vc0, hn::Mul(hn::Add(kf, vj), vdc)), vso), vsd);
+            // (c0 + (k + j) dc - so) / sd without a fused multiply-add: the scalar loop's t.
+            const VF kdc = hn::Mul(hn::Add(kf, hn::Set(df, m.j)), hn::Set(df, c.dc));
+            t = hn::Div(hn::Sub(hn::Add(hn::Set(df, c.c0), kdc), hn::Set(df, m.so)),
+                        hn::Set(df, m.sd));
             if (c.dist) {  // end where the ray leaves the visible cube (the map is read again)
                 const intptr_t out = hn::FindFirstTrue(
                     df, hn::And(hn::FirstN(df, size_t(count)), hn::Ge(t, hn::Set(df, tLeave))));
@@ -196,6 +207,15 @@ struct Packets {
         tPrev = m.t(c, m.k - 1);
         return true;
     }
+    /// Prefetches (ChannelVolume::prefetch) where the next packet after t samples.
+    template <class V>
+    HWY_INLINE void prefetchNext(const V& cv, VF t) const {
+        const DF df;
+        VF x, y, z;
+        at(hn::MulAdd(hn::Set(df, float(hn::Lanes(df)) * c.dc / m.sd), hn::Set(df, 1.0f), t), x, y,
+           z);
+        cv.prefetch(x, y, z);
+    }
     HWY_INLINE void at(VF t, VF& x, VF& y, VF& z) const {
         const DF df;
         x = hn::MulAdd(t, hn::Set(df, texD.x), hn::Set(df, texO.x));
@@ -205,12 +225,11 @@ struct Packets {
 };
 
 /// correctAlpha (the opacity over lenUnits units) for N samples; 0 where a is 0.
-HWY_INLINE VF correctAlphas(VF a, float lenUnits) {
+HWY_INLINE VF correctAlphas(VF a, VF lenUnits) {
     const DF df;
     const VF one = hn::Set(df, 1.0f), zero = hn::Zero(df);
     const VF t = hn::Sub(one, a);
-    const VF p =
-        hn::Exp(df, hn::Mul(hn::Set(df, lenUnits), hn::Log(df, hn::Max(t, hn::Set(df, 1e-30f)))));
+    const VF p = hn::Exp(df, hn::Mul(lenUnits, hn::Log(df, hn::Max(t, hn::Set(df, 1e-30f)))));
     const VF al = hn::IfThenElse(hn::Le(t, zero), one, hn::Sub(one, p));
     return hn::IfThenElseZero(hn::Gt(a, zero), al);
 }
@@ -235,7 +254,8 @@ HWY_INLINE int over(const LaneShifts& ls, const RayContext& c, VF al, const VF* 
     return used;
 }
 
-/// castColour (CpuRayCasterColour.cpp) for Rgb / Rgba, N samples at a time.
+/// castColour (CpuRayCasterColour.cpp) for Rgb / Rgba, N samples at a time, resumable: step()
+/// marches on by a budget of samples (the rays of a block take turns, marchRays).
 template <class T, Mode kMode, bool kRgba>
 struct ColourRay {
     const ColourFrame& f;
@@ -243,14 +263,29 @@ struct ColourRay {
     const RayContext& c;
     const ChannelVolume<T>& cv;
     const Voxels<T>& vol;
-    float lenUnits = 0;
-    bool corrected = false;
+    Packets pk;
+    glm::vec3 d;
+    bool active;
+    uint64_t taken = 0;
+    float lenUnits;
+    bool corrected;
     glm::vec4 acc{0.0f};
     float best[4] = {0, 0, 0, 0};
     float yMax = 0, tPrev = -1, yPrev = 0;
+    bool done = false;  ///< early termination or the iso surface: the ray ends
 
-    ColourRay(const ColourFrame& frame, const ChannelVolume<T>& v, const Voxels<T>& vx)
-        : f(frame), P(frame.passes[0]), c(P.c), cv(v), vol(vx) {}
+    ColourRay(const ColourFrame& frame, const ChannelVolume<T>& v, const Voxels<T>& vx,
+              const Ray& ray)
+        : f(frame),
+          P(frame.passes[0]),
+          c(P.c),
+          cv(v),
+          vol(vx),
+          pk(c, ray, {vx.nx, vx.ny, vx.nz}),
+          d(ray.d),
+          active(ray.hits()),
+          lenUnits(ray.step(c) / c.opacityUnit),
+          corrected(c.s.lutStep > 0) {}
 
     HWY_INLINE VF window(VF raw) const {
         const DF df;
@@ -263,13 +298,13 @@ struct ColourRay {
         const DF df;
         VF al;
         if constexpr (kRgba) {
-            al = correctAlphas(window(v[3]), lenUnits);
+            al = correctAlphas(window(v[3]), hn::Set(df, lenUnits));
         } else {
             VI i;
             VF wt;
             lutPosition(hn::MulAdd(y, hn::Set(df, c.vScale), hn::Set(df, c.vOffset)), i, wt);
             al = lutAlpha(P.alphaPairs.data(), i, wt);
-            if (!corrected) al = correctAlphas(al, lenUnits);
+            if (!corrected) al = correctAlphas(al, hn::Set(df, lenUnits));
         }
         al = hn::IfThenElseZero(hn::FirstN(df, size_t(count)), al);
         done = false;
@@ -308,19 +343,23 @@ struct ColourRay {
         return int(l) + 1;
     }
 
-    glm::vec4 cast(const Ray& ray, uint64_t& samples) {
-        if (!ray.hits()) return glm::vec4(0.0f);
+    glm::vec4 colour() const { return acc; }  ///< once done
+
+    /// Marches on by about `budget` samples; false once the ray is done (its colour in acc).
+    bool step(int budget) {
         const DF df;
-        Packets pk(c, ray, {vol.nx, vol.ny, vol.nz});
-        lenUnits = ray.step(c) / c.opacityUnit;
-        corrected = c.s.lutStep > 0;
         VF t;
-        bool leapt, done = false;
-        for (int count; !done && (count = pk.next(t, leapt)) > 0;) {
+        bool leapt;
+        for (int count, spent = 0; spent < budget; spent += count) {
+            if (done || (count = pk.next(t, leapt)) == 0) {
+                if constexpr (kMode == Mode::Mip) acc = colourMip(P, f.cw, kRgba, best, yMax);
+                return active = false;
+            }
             if (leapt) tPrev = -1;
             VF x, y, z, v[4];
             pk.at(t, x, y, z);
             cv.sample(x, y, z, kRgba ? 0xfu : 0x7u, v);
+            pk.prefetchNext(cv, t);
             const VF lum =
                 hn::MulAdd(hn::Set(df, kLumB), v[2],
                            hn::MulAdd(hn::Set(df, kLumG), v[1], hn::Mul(hn::Set(df, kLumR), v[0])));
@@ -330,30 +369,50 @@ struct ColourRay {
             else if constexpr (kMode == Mode::Mip)
                 mip(v, lum, count);
             else
-                used = iso(t, lum, count, pk, ray.d, done);
-            samples += uint64_t(used);
+                used = iso(t, lum, count, pk, d, done);
+            taken += uint64_t(used);
             pk.advance(used);
         }
-        if constexpr (kMode == Mode::Mip) acc = colourMip(P, f.cw, kRgba, best, yMax);
-        return acc;
+        return true;
     }
 };
 
-/// castChannels (CpuRayCasterColour.cpp) for Multichannel, N samples at a time: every visible
-/// channel marched in one walk down the ray, each with its own TF, stopping on its own.
+/// castChannels (CpuRayCasterColour.cpp) for Multichannel, N samples at a time, resumable as
+/// ColourRay: every visible channel marched in one walk down the ray, each with its own TF,
+/// stopping on its own.
 template <class T, Mode kMode>
 struct ChannelsRay {
     const ColourFrame& f;
     const ChannelVolume<T>& cv;
     const Voxels<T>& vol;
     int n;
+    Packets pk;
+    glm::vec3 d;
+    bool active;
+    uint64_t taken = 0;
+    float lenUnits;
     glm::vec4 acc[kMaxDrawnChannels];
     float vMax[kMaxDrawnChannels], vPrev[kMaxDrawnChannels];
-    float tPrev = -1, lenUnits = 0;
+    float tPrev = -1;
     uint32_t want = 0;  ///< the channels still marched
+    uint32_t live;      ///< the passes still marching
 
-    ChannelsRay(const ColourFrame& frame, const ChannelVolume<T>& v, const Voxels<T>& vx)
-        : f(frame), cv(v), vol(vx), n(int(frame.passes.size())) {}
+    ChannelsRay(const ColourFrame& frame, const ChannelVolume<T>& v, const Voxels<T>& vx,
+                const Ray& ray)
+        : f(frame),
+          cv(v),
+          vol(vx),
+          n(int(frame.passes.size())),
+          pk(frame.passes.front().c, ray, {vx.nx, vx.ny, vx.nz}),
+          d(ray.d),
+          active(ray.hits()),
+          lenUnits(ray.step(frame.passes.front().c) / frame.passes.front().c.opacityUnit),
+          live((1u << n) - 1) {
+        for (int i = 0; i < n; ++i) {
+            acc[i] = glm::vec4(0.0f), vMax[i] = 0, vPrev[i] = 0;
+            want |= 1u << f.passes[size_t(i)].channel;
+        }
+    }
 
     /// Pass i's samples v: returns those it used; done when it ends here.
     HWY_INLINE int composite(int i, VF v, int count, bool& done) {
@@ -363,7 +422,7 @@ struct ChannelsRay {
         VF wt;
         lutPosition(hn::MulAdd(v, hn::Set(df, P.c.vScale), hn::Set(df, P.c.vOffset)), li, wt);
         VF al = lutAlpha(P.alphaPairs.data(), li, wt);
-        if (!(P.c.s.lutStep > 0)) al = correctAlphas(al, lenUnits);
+        if (!(P.c.s.lutStep > 0)) al = correctAlphas(al, hn::Set(df, lenUnits));
         al = hn::IfThenElseZero(hn::FirstN(df, size_t(count)), al);
         done = false;
         if (hn::AllFalse(df, hn::Gt(al, hn::Zero(df)))) return count;
@@ -396,24 +455,26 @@ struct ChannelsRay {
         return int(l) + 1;
     }
 
-    glm::vec4 cast(const Ray& ray, uint64_t& samples) {
-        if (!ray.hits()) return glm::vec4(0.0f);
+    glm::vec4 colour() const { return acc[0]; }  ///< once done
+
+    /// Marches on by about `budget` sample positions; false once the ray is done (acc[0]: the
+    /// channels combined).
+    bool step(int budget) {
         const DF df;
-        const RayContext& c = f.passes.front().c;
-        Packets pk(c, ray, {vol.nx, vol.ny, vol.nz});
-        lenUnits = ray.step(c) / c.opacityUnit;
-        for (int i = 0; i < n; ++i) {
-            acc[i] = glm::vec4(0.0f), vMax[i] = 0, vPrev[i] = 0;
-            want |= 1u << f.passes[size_t(i)].channel;
-        }
-        uint32_t live = (1u << n) - 1;  // the passes still marching
         VF t;
         bool leapt;
-        for (int count; live && (count = pk.next(t, leapt)) > 0;) {
+        for (int count, spent = 0; spent < budget; spent += count) {
+            if (!live || (count = pk.next(t, leapt)) == 0) {
+                if constexpr (kMode == Mode::Mip)
+                    for (int i = 0; i < n; ++i) acc[i] = channelMip(f.passes[size_t(i)], vMax[i]);
+                acc[0] = combineChannels(acc, n, f.additive);
+                return active = false;
+            }
             if (leapt) tPrev = -1;
             VF x, y, z, v[kMaxDrawnChannels];
             pk.at(t, x, y, z);
             cv.sample(x, y, z, want, v);
+            pk.prefetchNext(cv, t);
             for (int i = 0; i < n; ++i) {
                 if (!(live & (1u << i))) continue;
                 const int ch = f.passes[size_t(i)].channel;
@@ -427,18 +488,246 @@ struct ChannelsRay {
                         hn::GetLane(hn::MaxOfLanes(
                             df, hn::IfThenElseZero(hn::FirstN(df, size_t(count)), v[ch]))));
                 else
-                    used = iso(i, t, v[ch], count, pk, ray.d, done);
-                samples += uint64_t(used);
+                    used = iso(i, t, v[ch], count, pk, d, done);
+                taken += uint64_t(used);
                 if (done) live &= ~(1u << i), want &= ~(1u << ch);
             }
             tPrev = hn::ExtractLane(t, size_t(count - 1));
             pk.advance(count);
         }
-        if constexpr (kMode == Mode::Mip)
-            for (int i = 0; i < n; ++i) acc[i] = channelMip(f.passes[size_t(i)], vMax[i]);
-        return combineChannels(acc, n, f.additive);
+        return true;
     }
 };
+
+/// Sample positions a ray of a block marches before the next takes its turn: the rays of a block
+/// go through the same depth range one after the other, so the voxels one ray brought into the
+/// cache serve its neighbours.
+constexpr int kColourSegment = 32;
+
+/// The rays of block (b.bx, b.by), made by make(ray), marched in turns and laid over target.
+template <class R, class Make>
+uint64_t marchRays(const RayContext& geo, const SimdBlock& b, FloatImage& target, Make&& make) {
+    const int x1 = std::min(b.bx + kBlock, target.width),
+              y1 = std::min(b.by + kBlock, target.height);
+    std::vector<R> rays;
+    rays.reserve(size_t(kBlock * kBlock));
+    int active[kBlock * kBlock], live = 0;
+    for (int py = b.by; py < y1; ++py)
+        for (int px = b.bx; px < x1; ++px) {
+            Ray ray = makeRay(geo, float(px) + 0.5f, float(py) + 0.5f);
+            if (geo.s.jitter)
+                ray.jitter = rayJitter(px + geo.s.jitterOrigin.x, py + geo.s.jitterOrigin.y);
+            rays.push_back(make(ray));
+            if (rays.back().active) active[live++] = int(rays.size()) - 1;
+        }
+    while (live > 0) {
+        int still = 0;
+        for (int a = 0; a < live; ++a)
+            if (rays[size_t(active[a])].step(kColourSegment)) active[still++] = active[a];
+        live = still;
+    }
+    uint64_t samples = 0;
+    size_t i = 0;
+    for (int py = b.by; py < y1; ++py)
+        for (int px = b.bx; px < x1; ++px, ++i) {
+            samples += rays[i].taken;
+            blendOver(target, px, py, rays[i].colour());
+        }
+    return samples;
+}
+
+/// Rgb / Rgba composite for the rays of a block, N at a time, one lane per ray (as the grey
+/// loop's marchBlock): each turn every live lane takes its ray's next scalar step (castColour's
+/// sample, or a leap over empty cells read from the map where the lane has left its last cube),
+/// so a gather reads N neighbouring rays' voxels, a few cache lines, where N samples of one ray
+/// read as many slices. A lane whose ray ends takes the block's next ray.
+template <class T, bool kRgba>
+struct LaneMarch {
+    const ColourFrame& f;
+    const Pass& P;
+    const RayContext& c;
+    const ChannelVolume<T>& cv;
+    glm::ivec3 dims;
+    /// Per ray of the block: where its samples are (plane k at t0 + k dt, k up to kEnd), the
+    /// March for leaps, its opacity units per step; its colour and samples once done.
+    struct RayPlan {
+        March m;
+        float t0, dt, lenUnits;
+        glm::vec3 texO, texD;
+        glm::vec4 acc{0.0f};
+        uint64_t taken = 0;
+    };
+    std::vector<RayPlan> rays;
+    std::vector<int> queue;
+    size_t next = 0;
+    static constexpr size_t kMax = hn::MaxLanes(DF());
+    HWY_ALIGN float lt0[kMax], ldt[kMax], lLen[kMax], lLeave[kMax], lo[3][kMax], ld[3][kMax],
+        lacc[4][kMax];
+    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax];
+    int slot[kMax];
+    int turns = 0;
+    static constexpr int kPrefetchSteps = 8;  ///< how far ahead turn() prefetches, in steps
+
+    LaneMarch(const ColourFrame& frame, const ChannelVolume<T>& v, glm::ivec3 n)
+        : f(frame), P(frame.passes[0]), c(P.c), cv(v), dims(n) {}
+
+    void plan(const Ray& ray) {
+        RayPlan r{March(c, ray), 0, 0, ray.step(c) / c.opacityUnit, ray.o * c.texA + c.texB,
+                  ray.d * c.texA};
+        r.t0 = (c.c0 + r.m.j * c.dc - r.m.so) / r.m.sd;
+        r.dt = c.dc / r.m.sd;
+        r.m.kEnd = std::min(r.m.kEnd, r.m.k + 65535);
+        if (ray.hits() && r.m.k <= r.m.kEnd) queue.push_back(int(rays.size()));
+        rays.push_back(r);
+    }
+
+    /// Lane l's ray is done (its state back to its plan) and it takes the next queued ray.
+    void refill(int l) {
+        if (slot[l] >= 0) {
+            RayPlan& r = rays[size_t(slot[l])];
+            r.acc = {lacc[0][l], lacc[1][l], lacc[2][l], lacc[3][l]};
+            r.taken = uint64_t(lTaken[l]);
+        }
+        slot[l] = -1;
+        lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f;
+        lacc[0][l] = lacc[1][l] = lacc[2][l] = lacc[3][l] = 0;
+        if (next >= queue.size()) return;
+        slot[l] = queue[next++];
+        const RayPlan& r = rays[size_t(slot[l])];
+        lt0[l] = r.t0, ldt[l] = r.dt, lLen[l] = r.lenUnits;
+        lk[l] = r.m.k, lkEnd[l] = r.m.kEnd;
+        for (int a = 0; a < 3; ++a) lo[a][l] = r.texO[a], ld[a][l] = r.texD[a];
+    }
+
+    /// The map for the lanes of `need` at their t: a lane in an empty cube leaps (k to the
+    /// first plane after it); returns the lanes that leapt.
+    HWY_INLINE Mask leap(Mask need, VF t) {
+        const DF df;
+        HWY_ALIGN float tl[kMax];
+        HWY_ALIGN int32_t jumped[kMax];
+        hn::Store(t, df, tl);
+        const int n = int(hn::Lanes(df));
+        for (int l = 0; l < n; ++l) {
+            jumped[l] = 0;
+            if (!hn::ExtractLane(hn::VecFromMask(df, need), size_t(l))) continue;
+            const RayPlan& r = rays[size_t(slot[l])];
+            if (emptyAt(c, r.texO, r.texD, tl[l], dims, lLeave[l])) {
+                lk[l] = std::max(lk[l] + 1, r.m.planeAt(c, lLeave[l]));
+                jumped[l] = -1;
+            }
+        }
+        return hn::RebindMask(df, hn::Ne(hn::Load(DI(), jumped), hn::Zero(DI())));
+    }
+
+    /// One turn: every live lane's next sample composited (or its leap); returns the live lanes.
+    HWY_INLINE Mask turn(Mask live) {
+        const DF df;
+        const DI di;
+        VI k = hn::Load(di, lk);
+        VF t = hn::MulAdd(hn::ConvertTo(df, k), hn::Load(df, ldt), hn::Load(df, lt0));
+        Mask take = live;
+        if (c.dist) {
+            const Mask need = hn::And(live, hn::Ge(t, hn::Load(df, lLeave)));
+            if (!hn::AllFalse(df, need)) {
+                take = hn::AndNot(leap(need, t), live);
+                k = hn::Load(di, lk);
+                t = hn::MulAdd(hn::ConvertTo(df, k), hn::Load(df, ldt), hn::Load(df, lt0));
+            }
+        }
+        const VF x = hn::MulAdd(t, hn::Load(df, ld[0]), hn::Load(df, lo[0]));
+        const VF y = hn::MulAdd(t, hn::Load(df, ld[1]), hn::Load(df, lo[1]));
+        const VF z = hn::MulAdd(t, hn::Load(df, ld[2]), hn::Load(df, lo[2]));
+        VF v[4];
+        cv.sample(x, y, z, kRgba ? 0xfu : 0x7u, v);
+        if (turns++ % 2 == 0) {
+            const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), hn::Load(df, ldt), t);
+            cv.prefetch(hn::MulAdd(ta, hn::Load(df, ld[0]), hn::Load(df, lo[0])),
+                        hn::MulAdd(ta, hn::Load(df, ld[1]), hn::Load(df, lo[1])),
+                        hn::MulAdd(ta, hn::Load(df, ld[2]), hn::Load(df, lo[2])));
+        }
+        const VF one = hn::Set(df, 1.0f), zero = hn::Zero(df);
+        auto window = [&](VF raw) {
+            return hn::Min(
+                hn::Max(hn::MulAdd(raw, hn::Set(df, f.cw.scale), hn::Set(df, f.cw.offset)), zero),
+                one);
+        };
+        VF al;
+        if constexpr (kRgba) {
+            al = correctAlphas(window(v[3]), hn::Load(df, lLen));
+        } else {
+            const VF lum =
+                hn::MulAdd(hn::Set(df, kLumB), v[2],
+                           hn::MulAdd(hn::Set(df, kLumG), v[1], hn::Mul(hn::Set(df, kLumR), v[0])));
+            VI i;
+            VF wt;
+            lutPosition(hn::MulAdd(lum, hn::Set(df, c.vScale), hn::Set(df, c.vOffset)), i, wt);
+            al = lutAlpha(P.alphaPairs.data(), i, wt);
+            if (!(c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
+        }
+        al = hn::IfThenElseZero(take, al);
+        const VF accA = hn::Load(df, lacc[3]);
+        const VF w = hn::Mul(hn::Sub(one, accA), al);
+        for (int ch = 0; ch < 3; ++ch)
+            hn::Store(hn::MulAdd(w, window(v[ch]), hn::Load(df, lacc[ch])), df, lacc[ch]);
+        const VF a = hn::Add(accA, w);
+        hn::Store(a, df, lacc[3]);
+        hn::Store(hn::Sub(hn::Load(di, lTaken), hn::VecFromMask(di, hn::RebindMask(di, take))), di,
+                  lTaken);
+        k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, take), hn::Set(di, 1)));
+        hn::Store(k, di, lk);
+        live = hn::AndNot(hn::Ge(a, hn::Set(df, c.opaque)), live);
+        return hn::AndNot(hn::RebindMask(df, hn::Gt(k, hn::Load(di, lkEnd))), live);
+    }
+
+    /// Marches every queued ray; their colours and samples end in `rays`.
+    void run() {
+        const DF df;
+        const int n = int(hn::Lanes(df));
+        for (int l = 0; l < n; ++l) slot[l] = -1, refill(l);
+        HWY_ALIGN int32_t liveI[kMax];
+        auto liveOf = [&] {
+            for (int l = 0; l < n; ++l) liveI[l] = slot[l] >= 0 ? -1 : 0;
+            return hn::RebindMask(df, hn::Ne(hn::Load(DI(), liveI), hn::Zero(DI())));
+        };
+        Mask live = liveOf();
+        while (!hn::AllFalse(df, live)) {
+            live = turn(live);
+            const int alive = int(hn::CountTrue(df, live));
+            if (alive == 0 || (next < queue.size() && n - alive >= std::max(1, n / 4))) {
+                hn::Store(hn::VecFromMask(DI(), hn::RebindMask(DI(), live)), DI(), liveI);
+                for (int l = 0; l < n; ++l)
+                    if (!liveI[l]) refill(l);
+                live = liveOf();
+            }
+        }
+    }
+};
+
+template <class T, bool kRgba>
+uint64_t marchLanes(const ColourFrame& f, const ChannelVolume<T>& cv, const SimdBlock& b,
+                    FloatImage& target) {
+    const RayContext& geo = f.passes.front().c;
+    LaneMarch<T, kRgba> lm(f, cv, {b.nx, b.ny, b.nz});
+    const int x1 = std::min(b.bx + kBlock, target.width),
+              y1 = std::min(b.by + kBlock, target.height);
+    lm.rays.reserve(size_t(kBlock * kBlock));
+    for (int py = b.by; py < y1; ++py)
+        for (int px = b.bx; px < x1; ++px) {
+            Ray ray = makeRay(geo, float(px) + 0.5f, float(py) + 0.5f);
+            if (geo.s.jitter)
+                ray.jitter = rayJitter(px + geo.s.jitterOrigin.x, py + geo.s.jitterOrigin.y);
+            lm.plan(ray);
+        }
+    lm.run();
+    uint64_t samples = 0;
+    size_t i = 0;
+    for (int py = b.by; py < y1; ++py)
+        for (int px = b.bx; px < x1; ++px, ++i) {
+            samples += lm.rays[i].taken;
+            blendOver(target, px, py, lm.rays[i].acc);
+        }
+    return samples;
+}
 
 template <class T, Mode kMode>
 uint64_t drawColourBlockT(const ColourFrame& f, const SimdBlock& b, FloatImage& target) {
@@ -447,19 +736,22 @@ uint64_t drawColourBlockT(const ColourFrame& f, const SimdBlock& b, FloatImage& 
     const Voxels<T> vol{static_cast<const T*>(b.data),   b.nx, b.ny, b.nz, sx, sx * size_t(b.nx),
                         sx * size_t(b.nx) * size_t(b.ny)};
     const RayContext& geo = f.passes.front().c;
-    auto each = [&](auto make) {
-        return drawRays(geo, b.bx, b.by, target, [&](const Ray& ray, uint64_t& samples) {
-            auto r = make();
-            return r.cast(ray, samples);
-        });
-    };
+    if constexpr (kMode == Mode::Composite) {
+        if (f.interp == Interpretation::Rgb) return marchLanes<T, false>(f, cv, b, target);
+        if (f.interp == Interpretation::Rgba) return marchLanes<T, true>(f, cv, b, target);
+    }
     switch (f.interp) {
         case Interpretation::Rgb:
-            return each([&] { return ColourRay<T, kMode, false>(f, cv, vol); });
+            return marchRays<ColourRay<T, kMode, false>>(geo, b, target, [&](const Ray& r) {
+                return ColourRay<T, kMode, false>(f, cv, vol, r);
+            });
         case Interpretation::Rgba:
-            return each([&] { return ColourRay<T, kMode, true>(f, cv, vol); });
+            return marchRays<ColourRay<T, kMode, true>>(geo, b, target, [&](const Ray& r) {
+                return ColourRay<T, kMode, true>(f, cv, vol, r);
+            });
         default:
-            return each([&] { return ChannelsRay<T, kMode>(f, cv, vol); });
+            return marchRays<ChannelsRay<T, kMode>>(
+                geo, b, target, [&](const Ray& r) { return ChannelsRay<T, kMode>(f, cv, vol, r); });
     }
 }
 
