@@ -185,6 +185,9 @@ TEST(RemoteServer, SlowClientsAreCutOffAndOthersAreServedMeanwhile) {
         c->receive(10000, true);
         EXPECT_TRUE(c->closed);
     }
+    // The server closes the socket before its read handler counts the timeout.
+    for (int i = 0; i < 100 && s.counters().timeouts < 10; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
     EXPECT_EQ(s.counters().timeouts, 10u);
 }
 
