@@ -27,6 +27,7 @@
 # CPU on grey, RGBA and 3-channel uint16, and VTK's fixed-point mapper on the RGBA volume (4
 # dependent components, IndependentComponentsOff, scalar opacity over A), alternating in ROUNDS
 # rounds; medians of each round's fastest of REPEAT frames and of the CPU time per frame.
+# GREY=0: the colour cases only (the first table is skipped).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
@@ -64,6 +65,8 @@ JSON
 json() { "$PY" -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
 median() { "$PY" -c "import statistics,sys; print(round(statistics.median(map(float,sys.argv[1:])),1))" "$@"; }
 
+notes=""
+if [ "${GREY:-1}" = 1 ]; then  # GREY=0: the colour cases only
 echo "| volume | image | voxwall CPU ms | voxwall GL ms | VTK fixed-point ms | VTK GPU ms | VTK fixed / CPU | GL / CPU | CPU-time ms: voxwall CPU / VTK fixed (ratio) | PSNR CPU vs GL | PSNR VTK fixed vs CPU |"
 echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
 notes=""
@@ -125,6 +128,7 @@ print(f\"{d['samples']/1e6:.1f} M samples, {d['samples']/(ms/1000)/d['threads']/
     if [ -n "${KEEP:-}" ]; then cp "$work"/*-"$vol-$size".png "$gl/tile_0_0.png" "$KEEP/" 2>/dev/null || true; cp "$gl/tile_0_0.png" "$KEEP/gl-$vol-$size.png"; fi
   done
 done
+fi
 if [ "${COLOUR:-1}" = 1 ] && [[ " $VOLS " == *" mri "* ]]; then
   vol=mri; w=640; h=400; wall=$(wallfile "$w" "$h"); store="$work/mri.store"
   dims=$(json "$store/manifest.json" '",".join(map(str,d["dims"]))')
@@ -168,4 +172,5 @@ if [ "${COLOUR:-1}" = 1 ] && [[ " $VOLS " == *" mri "* ]]; then
 fi
 echo
 printf "%s" "$notes"
-echo "voxwall GL: $(json "$work/gl-$(echo $VOLS | cut -d' ' -f1)-$(echo $SIZES | cut -d' ' -f1)/stats.json" 'd["gl"]'); $(nproc) cores, LP_NUM_THREADS=${LP_NUM_THREADS:-default}; load $(cut -d' ' -f1-3 /proc/loadavg); $ROUNDS rounds; $(date -u +%Y-%m-%dT%H:%MZ)"
+[ "${GREY:-1}" = 1 ] && printf "voxwall GL: %s; " "$(json "$work/gl-$(echo $VOLS | cut -d' ' -f1)-$(echo $SIZES | cut -d' ' -f1)/stats.json" 'd["gl"]')"
+echo "$(nproc) cores, LP_NUM_THREADS=${LP_NUM_THREADS:-default}; load $(cut -d' ' -f1-3 /proc/loadavg); $ROUNDS rounds; $(date -u +%Y-%m-%dT%H:%MZ)"
