@@ -1,5 +1,6 @@
 #include "voxwall/io/Phantom.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -120,6 +121,81 @@ std::unique_ptr<VolumeReader> synthetic(Vec3i dims, SampleType type, uint32_t se
     };
     return std::make_unique<GeneratedReader>(makeInfo(dims, type, "synthetic"), fill,
                                              "<synthetic " + toString(dims) + ">");
+}
+
+std::unique_ptr<VolumeReader> histology(Vec3i dims, uint32_t seed) {
+    // Cells on a jittered grid: a nucleus in one grid cell of four, at most 0.3 of a cell from its
+    // centre and of radius at most 0.2 cells, so that a voxel only looks at its own cell's nucleus.
+    const int64_t cell = std::max<int64_t>(4, std::max({dims.x, dims.y, dims.z}) / 32);
+    auto fill = [dims, seed, cell](int64_t z, std::span<std::byte> slice) {
+        const double zn = norm(z, dims.z);
+        const int64_t cz = z / cell;
+        std::vector<double> xs(size_t(dims.x)), sx(size_t(dims.x));
+        for (int64_t x = 0; x < dims.x; ++x) {
+            xs[size_t(x)] = norm(x, dims.x);
+            sx[size_t(x)] = std::sin(xs[size_t(x)] * 29.0);
+        }
+        auto* out = reinterpret_cast<uint8_t*>(slice.data());
+        for (int64_t y = 0; y < dims.y; ++y) {
+            const double yn = norm(y, dims.y);
+            const double ryz = yn * yn / 0.64 + zn * zn / 0.72;
+            const double fibre = std::sin(yn * 47.0 + zn * 13.0);
+            const int64_t cy = y / cell;
+            for (int64_t x = 0; x < dims.x; ++x) {
+                uint8_t* px = out + 4 * size_t(y * dims.x + x);
+                const double xn = xs[size_t(x)];
+                const double r2 = xn * xn / 0.81 + ryz;
+                if (r2 > 1.0) {  // mounting medium: clear
+                    px[0] = px[1] = px[2] = px[3] = 0;
+                    continue;
+                }
+                const uint32_t n = hash3(uint32_t(x), uint32_t(y), uint32_t(z), seed);
+                const double noise = (double(n & 0xff) / 255.0 - 0.5) * 0.1;
+                // Stroma: eosin pink, faint, fibres across it; lumens (clear holes) where the fibre
+                // pattern and the shells leave gaps.
+                const double r = std::sqrt(r2);
+                const double shell = std::cos(r * 14.0);
+                const double f = 0.5 + 0.5 * fibre * sx[size_t(x)];
+                double red = 0.86 + 0.08 * f, green = 0.42 + 0.2 * f, blue = 0.62 + 0.1 * f;
+                double alpha = 0.012 + 0.02 * f;
+                if (shell > 0.93 && f < 0.55) {  // a lumen: white, clear
+                    red = green = blue = 0.95;
+                    alpha = 0.0;
+                }
+                // The nucleus of this voxel's grid cell: haematoxylin purple, dense.
+                const int64_t cx = x / cell;
+                const uint32_t h = hash3(uint32_t(cx), uint32_t(cy), uint32_t(cz), seed ^ 0x51u);
+                const double c = double(cell);
+                const double ox = (double(cx) + 0.5 + 0.3 * (double(h & 0xff) / 255.0 - 0.5)) * c,
+                             oy = (double(cy) + 0.5 +
+                                   0.3 * (double((h >> 8) & 0xff) / 255.0 - 0.5)) *
+                                  c,
+                             oz = (double(cz) + 0.5 +
+                                   0.3 * (double((h >> 16) & 0xff) / 255.0 - 0.5)) *
+                                  c;
+                const double rad = (0.12 + 0.08 * double(h >> 24) / 255.0) * c;
+                const double dx = double(x) + 0.5 - ox, dy = double(y) + 0.5 - oy,
+                             dz = double(z) + 0.5 - oz;
+                const double d2 = (dx * dx + dy * dy + dz * dz) / (rad * rad);
+                if (d2 < 1.0 &&
+                    (hash3(uint32_t(cx), uint32_t(cy), uint32_t(cz), seed ^ 0xa7u) & 3) == 0) {
+                    const double k = 1.0 - 0.4 * d2;  // darker towards the nucleus' centre
+                    red = 0.36 * k + 0.1;
+                    green = 0.18 * k + 0.06;
+                    blue = 0.55 * k + 0.2;
+                    alpha = 0.3;
+                }
+                px[0] = uint8_t(std::lround(std::clamp(red + noise, 0.0, 1.0) * 255.0));
+                px[1] = uint8_t(std::lround(std::clamp(green + noise, 0.0, 1.0) * 255.0));
+                px[2] = uint8_t(std::lround(std::clamp(blue + noise, 0.0, 1.0) * 255.0));
+                px[3] = uint8_t(std::lround(std::clamp(alpha + 0.05 * noise, 0.0, 1.0) * 255.0));
+            }
+        }
+    };
+    VolumeInfo info = makeInfo(dims, SampleType::UInt8, "histology");
+    info.interpretation = Interpretation::Rgba;
+    info.channels = defaultChannels(4, Interpretation::Rgba);
+    return std::make_unique<GeneratedReader>(info, fill, "<histology " + toString(dims) + ">");
 }
 
 }  // namespace voxwall::io

@@ -300,12 +300,6 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, const Job& job, NodeConfig
     // then the windows of a multichannel store from the fallback's samples.
     setChannels(*m.backend, channelSettings(manifest, {}, mJob.channels, mJob.channelWindows),
                 store.dir());
-    if (manifest.channelCount() > 1 && m.backend->kind() == render::Renderer::Gl &&
-        mJob.params.method == render::Method::Slice)
-        throw ValueError(
-            fmt::format("{}: --method slice draws one channel only; this store has "
-                        "{} ({}): use --method raycast",
-                        store.dir().string(), manifest.channelCount(), manifest.interpretation));
     m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(emptySpaceMap(manifest)));
     m.loadFallback(mJob);
     if (manifest.channelCount() > 1)

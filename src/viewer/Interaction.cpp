@@ -166,7 +166,6 @@ void Interaction::onKey(char key, double nowMs, int frame, Changes& c) {
             c.tf = true;
             break;
         case 'm':
-            if (!sliceAllowed) return;  // the slicer draws one channel only
             params.method = params.method == Method::Slice ? Method::Raycast : Method::Slice;
             c.params = true;
             break;

@@ -185,7 +185,6 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::NodesInfo& i, const stor
     checkOptions(request, o);
     if (manifest.interpretation == "multichannel") in.channelCount = manifest.channelCount();
     in.channels = job.channels;
-    in.sliceAllowed = manifest.channelCount() == 1;
     // Bad scripts and log paths fail before a window opens.
     if (!o.script.empty()) script = InputScript::load(o.script);
     log.open(o.log);

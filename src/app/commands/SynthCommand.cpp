@@ -1,5 +1,7 @@
-// voxwall synth OUT --dims X,Y,Z — deterministic test volumes (raw, or NIfTI-1 if OUT ends in
-// .nii): nested textured ellipsoids with noise on an empty background, or the Shepp–Logan head.
+// voxwall synth OUT --dims X,Y,Z — deterministic test volumes (raw, NIfTI-1 if OUT ends in .nii,
+// NRRD if it ends in .nrrd): nested textured ellipsoids with noise on an empty background, the
+// Shepp–Logan head, or an RGBA histology-like colour volume (NRRD only: raw and .nii hold one
+// channel here).
 // Slices are generated in parallel and written in order, so giga-scale inputs take seconds.
 #include <cstring>
 #include <fstream>
@@ -29,17 +31,34 @@ int runSynth(const SynthCli& c) {
         gen = io::synthetic(dims, *type, c.seed);
     else if (c.kind == "shepp-logan")
         gen = io::sheppLogan3D(dims, *type);
+    else if (c.kind == "histology")
+        gen = io::histology(dims, c.seed);
     else
-        throw ValueError(fmt::format("--kind: '{}' is not synthetic or shepp-logan", c.kind));
+        throw ValueError(
+            fmt::format("--kind: '{}' is not synthetic, shepp-logan or histology", c.kind));
     const std::filesystem::path out = c.out;
+    const auto& info = gen->info();
+    if (info.channelCount() > 1 && out.extension() != ".nrrd")
+        throw ValueError(
+            fmt::format("--kind {}: {} channels are written as NRRD only: name OUT "
+                        "*.nrrd (raw and .nii hold one channel)",
+                        c.kind, info.channelCount()));
+    if (info.sampleType != *type) throw ValueError(fmt::format("--kind {} is uint8 only", c.kind));
     std::error_code ec;
     if (std::filesystem::exists(out, ec) && !c.force)
         fail<IoError>(out, "already exists (use --force to replace it)");
     const std::filesystem::path tmp = out.string() + ".partial";
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) fail<IoError>(out, "cannot create");
-    const auto& info = gen->info();
-    if (out.extension() == ".nii") {
+    if (out.extension() == ".nrrd") {
+        const bool colour = info.channelCount() > 1;
+        f << "NRRD0004\ntype: " << (*type == SampleType::UInt8 ? "uint8" : "uint16")
+          << "\ndimension: " << (colour ? 4 : 3)
+          << "\nsizes: " << (colour ? fmt::format("{} ", info.channelCount()) : "")
+          << fmt::format("{} {} {}", dims.x, dims.y, dims.z) << "\n"
+          << (colour ? "kinds: RGBA-color domain domain domain\n" : "")
+          << "endian: little\nencoding: raw\n\n";
+    } else if (out.extension() == ".nii") {
         char h[352] = {};
         auto put = [&](size_t at, const auto& x) { std::memcpy(h + at, &x, sizeof x); };
         put(0, int32_t{348});
@@ -86,10 +105,13 @@ CommandRegistration reg("synth", [](CLI::App& parent) -> CommandRun {
     auto* sub =
         parent.add_subcommand("synth", "Write a deterministic synthetic volume (raw or .nii)");
     auto c = std::make_shared<SynthCli>();
-    sub->add_option("OUT", c->out, "Output file (.nii for NIfTI-1, otherwise raw)")->required();
+    sub->add_option("OUT", c->out, "Output file (.nii for NIfTI-1, .nrrd for NRRD, otherwise raw)")
+        ->required();
     sub->add_option("--dims", c->dims, "X,Y,Z (default 256,256,113, the paper's skull)");
     sub->add_option("--type", c->type, "uint8|uint16 (default uint8)");
-    sub->add_option("--kind", c->kind, "synthetic (nested textured ellipsoids) | shepp-logan");
+    sub->add_option("--kind", c->kind,
+                    "synthetic (nested textured ellipsoids) | shepp-logan | histology (RGBA "
+                    "uint8 stained tissue, .nrrd)");
     sub->add_option("--seed", c->seed, "Noise seed (default 1)");
     sub->add_flag("--force", c->force, "Replace an existing OUT");
     sub->add_flag("--no-progress", c->quiet, "No progress output");

@@ -1,8 +1,9 @@
 // `voxwall render` of colour and multichannel stores (issue 14), stores made at test time by
 // `voxwall convert` of TIFFs that /usr/bin/python3's tifffile writes: an RGB stack with a red
-// cube renders red (G = B = 0 within 2/255); a two-channel ImageJ hyperstack (green and magenta
-// by default) renders each channel alone with only its colour, and both together as their sum
-// (additive) or per-component maximum (max); stats.json and the summary name what is shown;
+// cube renders red (G = B = 0 within 2/255; CPU ray caster and GL slicer); a two-channel ImageJ
+// hyperstack (green and magenta by default) renders each channel alone with only its colour, and
+// both together as their sum (additive) or per-component maximum (max); stats.json and the summary
+// name what is shown;
 // --channels / --blend / --channel-window errors are one line.
 #include <gtest/gtest.h>
 
@@ -46,10 +47,12 @@ std::string convert(const CliTempDir& t, const std::string& tif, const std::stri
     return t / store;
 }
 
-// The renders: the whole desktop wall, small; the CPU ray caster (what auto picks on llvmpipe).
-CliResult renderStore(const std::string& store, const std::string& out, const std::string& extra) {
-    return runVoxwall("render " + store + " --wall desktop --scale 0.08 --rotate 20,30,0 " +
-                      "--renderer cpu --no-tile-images --out " + out + " " + extra);
+// The renders: the whole desktop wall, small; by default the CPU ray caster (what auto picks on
+// llvmpipe).
+CliResult renderStore(const std::string& store, const std::string& out, const std::string& extra,
+                      const std::string& how = "--renderer cpu") {
+    return runVoxwall("render " + store + " --wall desktop --scale 0.08 --rotate 20,30,0 " + how +
+                      " --no-tile-images --out " + out + " " + extra);
 }
 
 render::Image wallOf(const std::string& out) {
@@ -77,31 +80,35 @@ std::string ChannelsRenderCli::sRgb, ChannelsRenderCli::sTwo;
 
 }  // namespace
 
+// The CPU ray caster and the GL slicer alike.
 TEST_F(ChannelsRenderCli, RedCubeRendersRed) {
-    const auto out = *sDir / "rgb-out";
-    const auto r = renderStore(sRgb, out, "");
-    ASSERT_EQ(r.exitCode, 0) << r.out;
-    EXPECT_NE(r.out.find("channels: rgb"), std::string::npos) << r.out;
-    const auto img = wallOf(out);
-    // The cube fills the centre: opaque red there (its luminance through the gray TF over
-    // eight voxels is all but opaque); G and B are 0 everywhere.
-    const uint8_t* c = img.at(img.width / 2, img.height / 2);
-    EXPECT_GE(c[0], 200);
-    int red = 0;
-    for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x) {
-            const uint8_t* p = img.at(x, y);
-            ASSERT_LE(p[1], 2) << x << "," << y;
-            ASSERT_LE(p[2], 2) << x << "," << y;
-            red += p[0] > 100;
-        }
-    EXPECT_GT(red, img.width * img.height / 50);
-    const auto s = statsOf(out);
-    EXPECT_EQ(s["interpretation"], "rgb");
-    ASSERT_EQ(s["channels"].size(), 3u);
-    EXPECT_EQ(s["channels"][0]["name"], "R");
-    EXPECT_EQ(s["channels"][0]["colour"], "#ff0000");
-    EXPECT_EQ(s["channels"][2]["shown"], true);
+    for (const std::string how : {"--renderer cpu", "--renderer gl --method slice"}) {
+        SCOPED_TRACE(how);
+        const auto out = *sDir / "rgb-out";
+        const auto r = renderStore(sRgb, out, "", how);
+        ASSERT_EQ(r.exitCode, 0) << r.out;
+        EXPECT_NE(r.out.find("channels: rgb"), std::string::npos) << r.out;
+        const auto img = wallOf(out);
+        // The cube fills the centre: opaque red there (its luminance through the gray TF over
+        // eight voxels is all but opaque); G and B are 0 everywhere.
+        const uint8_t* c = img.at(img.width / 2, img.height / 2);
+        EXPECT_GE(c[0], 200);
+        int red = 0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                const uint8_t* p = img.at(x, y);
+                ASSERT_LE(p[1], 2) << x << "," << y;
+                ASSERT_LE(p[2], 2) << x << "," << y;
+                red += p[0] > 100;
+            }
+        EXPECT_GT(red, img.width * img.height / 50);
+        const auto s = statsOf(out);
+        EXPECT_EQ(s["interpretation"], "rgb");
+        ASSERT_EQ(s["channels"].size(), 3u);
+        EXPECT_EQ(s["channels"][0]["name"], "R");
+        EXPECT_EQ(s["channels"][0]["colour"], "#ff0000");
+        EXPECT_EQ(s["channels"][2]["shown"], true);
+    }
 }
 
 TEST_F(ChannelsRenderCli, TextureBytesCountEveryChannel) {
@@ -197,11 +204,6 @@ TEST_F(ChannelsRenderCli, ChannelErrorsAreOneLine) {
     expectOneLineError(renderStore(sTwo, out, "--channel-window 0:9,3"), 2, "--channel-window");
     expectOneLineError(renderStore(sTwo, out, "--channel-window 3:0,9"), 2, "channel 3");
     expectOneLineError(renderStore(sRgb, out, "--channels 0"), 2, "multichannel store");
-    expectOneLineError(runVoxwall("render " + sTwo +
-                                  " --wall desktop --scale 0.05 --renderer gl "
-                                  "--method slice --out " +
-                                  out),
-                       2, "--method raycast");
 }
 
 TEST_F(ChannelsRenderCli, GreyStoreIsAsBefore) {
@@ -214,4 +216,32 @@ TEST_F(ChannelsRenderCli, GreyStoreIsAsBefore) {
     EXPECT_EQ(s["interpretation"], "grey");
     EXPECT_FALSE(s.contains("channels"));
     expectOneLineError(renderStore(store, out, "--channels 0"), 2, "multichannel store");
+}
+
+// `voxwall synth --kind histology`: a deterministic RGBA NRRD that converts to an rgba store and
+// slices as stained tissue (pink stroma: R above G and B at the centre); raw output is refused.
+TEST_F(ChannelsRenderCli, SynthHistologyIsAnRgbaVolume) {
+    const std::string a = *sDir / "h.nrrd", b = *sDir / "h2.nrrd";
+    for (const auto& f : {a, b})
+        ASSERT_EQ(
+            runVoxwall("synth " + f + " --kind histology --dims 40,40,32 --no-progress").exitCode,
+            0);
+    auto bytes = [](const std::string& f) {
+        std::ifstream in(f, std::ios::binary);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    const std::string data = bytes(a);
+    EXPECT_EQ(data, bytes(b));  // deterministic
+    EXPECT_NE(data.find("kinds: RGBA-color"), std::string::npos);
+    const auto store = convert(*sDir, "h.nrrd", "h.store");
+    const auto out = *sDir / "h-out";
+    const auto r = renderStore(store, out, "", "--renderer gl --method slice");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_EQ(statsOf(out)["interpretation"], "rgba");
+    const auto img = wallOf(out);
+    const uint8_t* c = img.at(img.width / 2, img.height / 2);
+    EXPECT_GT(c[0], 60);
+    EXPECT_GT(c[0], c[1]);
+    EXPECT_GT(c[0], c[2]);
+    expectOneLineError(runVoxwall("synth " + (*sDir / "h.raw") + " --kind histology"), 2, "NRRD");
 }

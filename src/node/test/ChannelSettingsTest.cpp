@@ -124,8 +124,8 @@ TEST(ChannelSettings, RgbWindowIsTheSampleRangeForEightBits) {
 }
 
 // The node engine is where render, view and mpirun open the store for drawing: the channel
-// settings reach the backend there (and with each frame that changes them), and what cannot be
-// drawn (the GL slicer draws one channel) is refused there, in one line naming the store.
+// settings reach the backend there (and with each frame that changes them), on either backend
+// and with either GL method.
 TEST(ChannelSettings, TheNodeEngineAppliesTheChannelsAndChecksThemOnce) {
     test::TempDir dir;
     const auto path = channelStore(dir, io::Interpretation::Multichannel, 2);
@@ -136,6 +136,7 @@ TEST(ChannelSettings, TheNodeEngineAppliesTheChannelsAndChecksThemOnce) {
     config.tiles = {0};
     config.renderer = render::Renderer::Cpu;
     job.channels.visible = 0b01;
+    render::Image cpuBoth;
     {
         NodeRenderer node(s, job, config);
         FrameState st;
@@ -154,16 +155,26 @@ TEST(ChannelSettings, TheNodeEngineAppliesTheChannelsAndChecksThemOnce) {
             }
         EXPECT_EQ(redOne, 0);
         EXPECT_GT(redTwo, 0);
+        cpuBoth = two[0].image;
     }
+    // The GL slicer draws the same frame (the backends' tolerance: mean difference <= 2/255).
     setenv("LP_NUM_THREADS", "1", 0);
     config.renderer = render::Renderer::Gl;
     job.params.method = render::Method::Slice;
-    try {
-        NodeRenderer node(s, job, config);
-        ADD_FAILURE() << "the slicer took a 2-channel store";
-    } catch (const ValueError& e) {
-        const std::string what = e.what();
-        EXPECT_NE(what.find(path.string()), std::string::npos) << what;
-        EXPECT_NE(what.find("--method raycast"), std::string::npos) << what;
+    NodeRenderer node(s, job, config);
+    FrameState st;
+    st.waitForLoads = true;
+    st.channels = ChannelView{0b11, 1, render::ChannelBlend::Max};
+    const auto sliced = node.renderFrame(st);
+    ASSERT_EQ(sliced.size(), 1u);
+    const auto& img = sliced[0].image;
+    ASSERT_EQ(img.rgba.size(), cpuBoth.rgba.size());
+    double diff = 0;
+    int red = 0;
+    for (size_t i = 0; i < img.rgba.size(); ++i) {
+        diff += std::abs(int(img.rgba[i]) - int(cpuBoth.rgba[i]));
+        red += i % 4 == 0 ? img.rgba[i] : 0;
     }
+    EXPECT_LE(diff / double(img.rgba.size()), 2.0);
+    EXPECT_GT(red, 0);
 }

@@ -36,4 +36,32 @@ void applyDrawSetup(GLuint p, const DrawSetup& s) {
     glBindTextureUnit(2, s.occupancyTex);
 }
 
+void applyColourSetup(GLuint p, const ColourSetup& c) {
+    using gl::setUniform;
+    setUniform(p, "uColourWindow", c.colourWindow);
+    setUniform(p, "uBlend", c.blend);
+    setUniform(p, "uChCount", int(c.list.size()));
+    const char* names[] = {"uVolume1", "uVolume2", "uVolume3"};
+    for (int g = 1; g < 4; ++g) {
+        setUniform(p, names[g - 1], 3 + g);
+        glBindTextureUnit(GLuint(3 + g), c.groups[g]);
+    }
+    setUniform(p, "uChLut", 7);
+    glBindTextureUnit(7, c.channelLuts);
+    if (!c.list.empty())
+        glProgramUniform1iv(p, glGetUniformLocation(p, "uChList"), GLsizei(c.list.size()),
+                            c.list.data());
+    if (!c.windows.empty()) {
+        const auto n = GLsizei(c.windows.size());
+        glProgramUniform2fv(p, glGetUniformLocation(p, "uChWindow"), n, &c.windows[0].x);
+        glProgramUniform1fv(p, glGetUniformLocation(p, "uChIso"), n, c.isos.data());
+        glProgramUniform3fv(p, glGetUniformLocation(p, "uChIsoColor"), n, &c.isoColours[0].x);
+    }
+}
+
+void unbindColourSetup() {
+    for (int g = 1; g < 4; ++g) glBindTextureUnit(GLuint(3 + g), 0);
+    glBindTextureUnit(7, 0);
+}
+
 }  // namespace voxwall::render

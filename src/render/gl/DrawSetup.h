@@ -34,4 +34,10 @@ struct ColourSetup {
 /// Sets the kCommon uniforms of `program` and binds the textures to units 0..2.
 void applyDrawSetup(GLuint program, const DrawSetup& s);
 
+/// Sets the kColourCommon uniforms of `program` and binds the channel textures to units 4..6 and
+/// the channel tables to unit 7 (unit 3 is the slicer's scratch pictures); unbindColourSetup()
+/// releases them.
+void applyColourSetup(GLuint program, const ColourSetup& c);
+void unbindColourSetup();
+
 }  // namespace voxwall::render

@@ -48,8 +48,10 @@ void RayCaster::drawColour(const DrawSetup& s, const ColourSetup& c, Framebuffer
     bindOver(target);
     auto& prog = mColourPrograms[c.interp][int(s.mode)];
     if (!prog)
-        prog = gl::buildProgram("colour ray caster", shaders::kFullscreenVertex,
-                                shaders::colourProgramSource(int(s.mode), c.interp));
+        prog = gl::buildProgram(
+            "colour ray caster", shaders::kFullscreenVertex,
+            shaders::colourProgramSource(int(s.mode), c.interp, shaders::kRaycastColourFragment,
+                                         shaders::kPixelRay));
     const GLuint p = prog.get();
     glUseProgram(p);
     DrawSetup noSkip = s;
@@ -59,32 +61,12 @@ void RayCaster::drawColour(const DrawSetup& s, const ColourSetup& c, Framebuffer
     gl::setUniform(p, "uJitter", s.jitter ? 1 : 0);
     glProgramUniform2i(p, glGetUniformLocation(p, "uJitterOrigin"), s.jitterOrigin.x,
                        s.jitterOrigin.y);
-    gl::setUniform(p, "uColourWindow", c.colourWindow);
-    gl::setUniform(p, "uBlend", c.blend);
-    gl::setUniform(p, "uChCount", int(c.list.size()));
-    // Units 0-2: applyDrawSetup's; 3: the slicer's MIP scratch; 4-6: groups 1-3; 7: the LUTs.
-    const char* names[] = {"uVolume1", "uVolume2", "uVolume3"};
-    for (int g = 1; g < 4; ++g) {
-        gl::setUniform(p, names[g - 1], 3 + g);
-        glBindTextureUnit(GLuint(3 + g), c.groups[g]);
-    }
-    gl::setUniform(p, "uChLut", 7);
-    glBindTextureUnit(7, c.channelLuts);
-    if (!c.list.empty())
-        glProgramUniform1iv(p, glGetUniformLocation(p, "uChList"), GLsizei(c.list.size()),
-                            c.list.data());
-    if (!c.windows.empty()) {
-        const auto n = GLsizei(c.windows.size());
-        glProgramUniform2fv(p, glGetUniformLocation(p, "uChWindow"), n, &c.windows[0].x);
-        glProgramUniform1fv(p, glGetUniformLocation(p, "uChIso"), n, c.isos.data());
-        glProgramUniform3fv(p, glGetUniformLocation(p, "uChIsoColor"), n, &c.isoColours[0].x);
-    }
+    applyColourSetup(p, c);
     glBindVertexArray(mVao.get());
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);
     glDisable(GL_BLEND);
-    for (int g = 1; g < 4; ++g) glBindTextureUnit(GLuint(3 + g), 0);
-    glBindTextureUnit(7, 0);
+    unbindColourSetup();
     gl::check("colour ray casting");
 }
 

@@ -10,8 +10,6 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/render/gl/GlUtil.h"
 
-#include <fmt/format.h>
-
 namespace voxwall::render {
 
 struct VolumeRenderer::Impl {
@@ -130,10 +128,6 @@ void VolumeRenderer::setChannels(const ChannelSettings& settings) {
 void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                                   const RenderParams& params, Framebuffer& target) {
     const ChannelSettings& cs = mChannels;
-    if (params.method == Method::Slice)
-        throw ValueError(fmt::format(
-            "--method slice draws one channel only: {} volumes are drawn by --method raycast",
-            interpretationName(cs.interpretation)));
     VOXWALL_CHECK(texture.channels() == mVolume.channels);
     const LevelPlacement level{texture.sampleType(), texture.dims(), texture.p(), texture.q()};
     DrawSetup s = mImpl->setup(mVolume, mTf, texture, objectToClip, params, target);
@@ -171,8 +165,13 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
         }
         if (c.list.empty()) return;  // every channel hidden: nothing to draw
     }
-    mImpl->raycaster.drawColour(s, c, target);
-    mImpl->planes = 0;
+    if (params.method == Method::Slice) {
+        mImpl->slicer.drawColour(s, c, target);
+        mImpl->planes = mImpl->slicer.lastPlaneCount();
+    } else {
+        mImpl->raycaster.drawColour(s, c, target);
+        mImpl->planes = 0;
+    }
 }
 
 void VolumeRenderer::setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) {

@@ -78,10 +78,27 @@ TileBackend* backend(Renderer r, const VolumeInfo& info) {
     return b.get();
 }
 
+/// A way to draw a tile: a backend and, on GL, a method (the CPU backend ray casts every method).
+struct Way {
+    Renderer renderer;
+    Method method = Method::Raycast;
+};
+
 /// Draws the whole volume at level 0 through the backend for its kind.
 FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
                     const RenderParams& p, const glm::dmat4& m, int w, int h,
+                    bool allEmptyMap = false);
+
+/// The same, the way `way` draws.
+FloatImage drawWith(const Way& way, const Vol& v, const ChannelSettings& cs,
+                    const TransferFunction& tf, RenderParams p, const glm::dmat4& m, int w, int h,
                     bool allEmptyMap = false) {
+    p.method = way.method;
+    return drawWith(way.renderer, v, cs, tf, p, m, w, h, allEmptyMap);
+}
+
+FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
+                    const RenderParams& p, const glm::dmat4& m, int w, int h, bool allEmptyMap) {
     VolumeInfo info{v.dims, glm::dvec3(1.0), v.type, {0, double(sampleMax(v.type))}, v.channels};
     TileBackend* b = backend(r, info);
     b->setTransferFunction(tf);
@@ -140,7 +157,7 @@ bool inCube(int64_t x, int64_t y, int64_t z) {
     return x >= 8 && x < 24 && y >= 8 && y < 24 && z >= 8 && z < 24;
 }
 
-class Channels : public ::testing::TestWithParam<Renderer> {};
+class Channels : public ::testing::TestWithParam<Way> {};
 
 // A red cube (voxels [8, 24)^3, A = 3) in a transparent rgba volume, face-on, nearest: the
 // samples inside sum to L = 0.5 volume units exactly (32 planes of 1/64), so R = alpha =
@@ -337,10 +354,11 @@ Vol blobs(int nch, SampleType type) {
     });
 }
 
-// Issue 13's tolerance between the backends (mean difference <= 2/255, PSNR >= 40 dB) for rgb,
-// rgba and multichannel (2, 3 and 6 channels: six use two textures on GL), uint8 and uint16,
-// every mode, both projections, jittered trilinear rays, additive and max.
-TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
+/// Calls f(volume, settings, tf, objectToClip, params, what) for rgb, rgba and multichannel (2, 3
+/// and 6 channels: six use two textures on GL), uint8 and uint16, every mode, both projections,
+/// an oblique view, additive (max for 3 channels); `types`: the sample types.
+template <class F>
+void forEachColourCase(bool jitter, std::initializer_list<SampleType> types, F f) {
     const std::array<float, 3> colours[] = {{0, 1, 0}, {1, 0, 1}, {0, 1, 1},
                                             {1, 1, 0}, {1, 0, 0}, {0, 0, 1}};
     struct Case {
@@ -350,7 +368,7 @@ TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
     for (Case k : {Case{Interpretation::Rgb, 3}, Case{Interpretation::Rgba, 4},
                    Case{Interpretation::Multichannel, 2}, Case{Interpretation::Multichannel, 3},
                    Case{Interpretation::Multichannel, 6}})
-        for (SampleType type : {SampleType::UInt8, SampleType::UInt16}) {
+        for (SampleType type : types) {
             const Vol v = blobs(k.nch, type);
             const double vmax = sampleMax(type);
             ChannelSettings cs = colourSettings(k.interp, vmax);
@@ -362,7 +380,7 @@ TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
                     cs.channels.back().tf.setWindow(0.1 * vmax, 0.9 * vmax);
                 }
             // rgb: opacity from a ramp over the luminance.
-            TransferFunction tf("ramp", {{0.0, 1, 1, 1, 0}, {1.0, 1, 1, 1, 0.5f}});
+            const TransferFunction tf("ramp", {{0.0, 1, 1, 1, 0}, {1.0, 1, 1, 1, 0.5f}});
             for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
                 for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
                     view::ViewParams vp;
@@ -373,77 +391,122 @@ TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
                                        .objectToClip;
                     RenderParams p;
                     p.mode = mode;
-                    p.jitter = true;
+                    p.jitter = jitter;
                     p.iso = 0.3;
-                    const Image gl = drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56).toImage();
-                    const Image cpu = drawWith(Renderer::Cpu, v, cs, tf, p, m, 64, 56).toImage();
-                    const std::string what =
-                        fmt::format("{} {} {} {} {}", interpretationName(k.interp), k.nch,
-                                    sampleTypeName(type), modeName(mode), int(proj));
-                    EXPECT_LE(meanDiff(gl, cpu), 2.0) << what;
-                    EXPECT_GE(psnr(gl, cpu), 40.0) << what;
-                    std::printf("%s: mean diff %.3f/255, PSNR %.1f dB\n", what.c_str(),
-                                meanDiff(gl, cpu), psnr(gl, cpu));
-                    int lit = 0;
-                    for (size_t i = 0; i < cpu.rgba.size(); i += 4)
-                        lit += cpu.rgba[i] + cpu.rgba[i + 1] + cpu.rgba[i + 2] > 60;
-                    EXPECT_GT(lit, 150) << what;  // a real picture
+                    const std::string what = fmt::format(
+                        "{} {} {} {} {}", interpretationName(k.interp), k.nch, sampleTypeName(type),
+                        modeName(mode), proj == view::Projection::Perspective ? "persp" : "ortho");
+                    f(v, cs, tf, m, p, what);
                 }
         }
 }
 
-// The slicer draws one channel: a colour volume with --method slice is a one-line ValueError
-// on GL (the CPU backend ray casts every method).
-TEST(ChannelsAgree, GlSlicingRefusesColourInOneLine) {
-    const Vol v = blobs(3, SampleType::UInt8);
-    RenderParams p;
-    p.method = Method::Slice;
-    try {
-        drawWith(Renderer::Gl, v, colourSettings(Interpretation::Rgb), {}, p, faceOn(), 16, 16);
-        ADD_FAILURE() << "sliced";
-    } catch (const ValueError& e) {
-        EXPECT_NE(std::string(e.what()).find("--method raycast"), std::string::npos) << e.what();
+/// Pixels whose colour sums to more than 60 (of 3 * 255): a real picture has many.
+int litPixels(const Image& img) {
+    int lit = 0;
+    for (size_t i = 0; i < img.rgba.size(); i += 4)
+        lit += img.rgba[i] + img.rgba[i + 1] + img.rgba[i + 2] > 60;
+    return lit;
+}
+
+// Issue 13's tolerance between the backends (mean difference <= 2/255, PSNR >= 40 dB) for every
+// colour case, jittered trilinear rays.
+TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
+    forEachColourCase(
+        true, {SampleType::UInt8, SampleType::UInt16},
+        [](const Vol& v, const ChannelSettings& cs, const TransferFunction& tf, const glm::dmat4& m,
+           const RenderParams& p, const std::string& what) {
+            const Image gl = drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56).toImage();
+            const Image cpu = drawWith(Renderer::Cpu, v, cs, tf, p, m, 64, 56).toImage();
+            EXPECT_LE(meanDiff(gl, cpu), 2.0) << what;
+            EXPECT_GE(psnr(gl, cpu), 40.0) << what;
+            std::printf("%s: mean diff %.3f/255, PSNR %.1f dB\n", what.c_str(), meanDiff(gl, cpu),
+                        psnr(gl, cpu));
+            EXPECT_GT(litPixels(cpu), 150) << what;
+        });
+}
+
+// GL slicing samples the same planes as the ray casters (no jitter: the slicer has none), so
+// composite and MIP pictures differ only by blending order and float rounding: the grey
+// slice-vs-raycast tolerance (3/255 per channel, PSNR above 45 dB) against GL ray casting, 4/255
+// where six channels' pictures are summed (each march rounds on its own), and the backends'
+// (mean <= 2/255, PSNR >= 40 dB) against the CPU ray caster. Iso: the slicer shows the first
+// plane at or above the threshold where the ray casters refine the crossing between two planes,
+// so it is held to the backends' tolerance against both. uint8 (uint16 takes the same shader
+// path, only the texture format differs).
+TEST(ChannelsAgree, GlSlicingDrawsTheRayCastersColourPictures) {
+    forEachColourCase(
+        false, {SampleType::UInt8},
+        [](const Vol& v, const ChannelSettings& cs, const TransferFunction& tf, const glm::dmat4& m,
+           const RenderParams& p, const std::string& what) {
+            const Image slice =
+                drawWith(Way{Renderer::Gl, Method::Slice}, v, cs, tf, p, m, 64, 56).toImage();
+            const Image ray = drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56).toImage();
+            const Image cpu = drawWith(Renderer::Cpu, v, cs, tf, p, m, 64, 56).toImage();
+            std::printf(
+                "%s: slice vs GL ray max %d mean %.3f PSNR %.1f; vs CPU mean %.3f PSNR %.1f\n",
+                what.c_str(), maxDiff(slice, ray), meanDiff(slice, ray), psnr(slice, ray),
+                meanDiff(slice, cpu), psnr(slice, cpu));
+            if (p.mode != Mode::Iso) {
+                EXPECT_LE(maxDiff(slice, ray), cs.channels.size() > 3 ? 4 : 3) << what;
+                EXPECT_GT(psnr(slice, ray), 45.0) << what;
+            } else {
+                EXPECT_LE(meanDiff(slice, ray), 2.0) << what;
+                EXPECT_GE(psnr(slice, ray), 40.0) << what;
+            }
+            EXPECT_LE(meanDiff(slice, cpu), 2.0) << what;
+            EXPECT_GE(psnr(slice, cpu), 40.0) << what;
+            EXPECT_GT(litPixels(slice), 150) << what;
+        });
+}
+
+// The checks of setChannels, on each backend (the method does not matter).
+TEST(ChannelsAgree, SetChannelsRefusesWhatDoesNotFitTheVolume) {
+    for (Renderer r : {Renderer::Cpu, Renderer::Gl}) {
+        VolumeInfo info{{8, 8, 8}, glm::dvec3(1.0), SampleType::UInt8, {0, 255}, 3};
+        TileBackend* b = backend(r, info);
+        EXPECT_THROW(b->setChannels(colourSettings(Interpretation::Rgba)), ValueError);
+        EXPECT_THROW(b->setChannels(ChannelSettings{}), ValueError);  // grey for 3 channels
+        auto bad = colourSettings(Interpretation::Rgb);
+        bad.window = {10, 10};
+        EXPECT_THROW(b->setChannels(bad), ValueError);
+        b->setChannels(colourSettings(Interpretation::Rgb));
+        EXPECT_EQ(b->channels().interpretation, Interpretation::Rgb);
+
+        // A 3-channel volume drawn before setChannels (grey) is refused, not drawn as channel 0.
+        const Vol v = makeChannels({5, 5, 5}, 3, SampleType::UInt8,
+                                   [](auto, auto, auto, auto* o) { o[0] = o[1] = o[2] = 100; });
+        VolumeInfo vi{v.dims, glm::dvec3(1.0), v.type, {0, 255}, 3};
+        TileBackend* b3 = backend(r, vi);  // a fresh one: no other test draws 5^3
+        auto tv = b3->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, 3, v.samples});
+        b3->begin(8, 8);
+        EXPECT_THROW(b3->draw(*tv, faceOn(), RenderParams{}), ValueError);
+        b3->setChannels(colourSettings(Interpretation::Rgb));
+        b3->draw(*tv, faceOn(), RenderParams{});
+        EXPECT_GT(b3->read().at(4, 4)[3], 0.0f);
+
+        info.channels = 17;
+        TileBackend* b17 = backend(r, info);
+        ChannelSettings many;
+        many.interpretation = Interpretation::Multichannel;
+        many.channels.assign(17, style("c", {1, 1, 1}, channelRamp({1, 1, 1})));
+        try {
+            b17->setChannels(many);
+            ADD_FAILURE() << "17 channels accepted";
+        } catch (const ValueError& e) {
+            EXPECT_NE(std::string(e.what()).find("at most 16"), std::string::npos) << e.what();
+        }
     }
 }
 
-TEST_P(Channels, SetChannelsRefusesWhatDoesNotFitTheVolume) {
-    VolumeInfo info{{8, 8, 8}, glm::dvec3(1.0), SampleType::UInt8, {0, 255}, 3};
-    TileBackend* b = backend(GetParam(), info);
-    EXPECT_THROW(b->setChannels(colourSettings(Interpretation::Rgba)), ValueError);
-    EXPECT_THROW(b->setChannels(ChannelSettings{}), ValueError);  // grey for 3 channels
-    auto bad = colourSettings(Interpretation::Rgb);
-    bad.window = {10, 10};
-    EXPECT_THROW(b->setChannels(bad), ValueError);
-    b->setChannels(colourSettings(Interpretation::Rgb));
-    EXPECT_EQ(b->channels().interpretation, Interpretation::Rgb);
-
-    // A 3-channel volume drawn before setChannels (grey) is refused, not drawn as channel 0.
-    const Vol v = makeChannels({5, 5, 5}, 3, SampleType::UInt8,
-                               [](auto, auto, auto, auto* o) { o[0] = o[1] = o[2] = 100; });
-    VolumeInfo vi{v.dims, glm::dvec3(1.0), v.type, {0, 255}, 3};
-    TileBackend* b3 = backend(GetParam(), vi);  // a fresh one: no other test draws 5^3
-    auto tv = b3->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, 3, v.samples});
-    b3->begin(8, 8);
-    EXPECT_THROW(b3->draw(*tv, faceOn(), RenderParams{}), ValueError);
-    b3->setChannels(colourSettings(Interpretation::Rgb));
-    b3->draw(*tv, faceOn(), RenderParams{});
-    EXPECT_GT(b3->read().at(4, 4)[3], 0.0f);
-
-    info.channels = 17;
-    TileBackend* b17 = backend(GetParam(), info);
-    ChannelSettings many;
-    many.interpretation = Interpretation::Multichannel;
-    many.channels.assign(17, style("c", {1, 1, 1}, channelRamp({1, 1, 1})));
-    try {
-        b17->setChannels(many);
-        ADD_FAILURE() << "17 channels accepted";
-    } catch (const ValueError& e) {
-        EXPECT_NE(std::string(e.what()).find("at most 16"), std::string::npos) << e.what();
-    }
-}
-
-INSTANTIATE_TEST_SUITE_P(Both, Channels, ::testing::Values(Renderer::Cpu, Renderer::Gl),
-                         [](const auto& i) { return std::string(rendererName(i.param)); });
+INSTANTIATE_TEST_SUITE_P(Ways, Channels,
+                         ::testing::Values(Way{Renderer::Cpu}, Way{Renderer::Gl},
+                                           Way{Renderer::Gl, Method::Slice}),
+                         [](const auto& i) {
+                             return i.param.renderer == Renderer::Cpu ? std::string("cpu")
+                                    : i.param.method == Method::Slice ? std::string("gl_slice")
+                                                                      : std::string("gl");
+                         });
 
 }  // namespace
 }  // namespace voxwall::render::test

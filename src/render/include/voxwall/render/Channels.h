@@ -20,7 +20,7 @@
 //   the largest per component. A hidden channel contributes nothing, so turning a channel off
 //   removes exactly its picture. This is how fluorescence viewers (napari, BigDataViewer,
 //   Neuroglancer) blend channels.
-// C > 1 is ray cast without empty-space skipping on both backends; GL slicing draws Grey only.
+// C > 1 is drawn without empty-space skipping, ray cast on both backends and sliced on GL.
 #pragma once
 
 #include <array>

@@ -77,7 +77,6 @@ class Interaction {
     /// A multichannel store's channel count (0: the channel keys do nothing) and what is shown.
     int channelCount = 0;
     node::ChannelView channels;
-    bool sliceAllowed = true;  ///< false for a C > 1 store: key M keeps the ray caster
     std::vector<std::string> tfNames;
     size_t tfIndex = 0;
     double settleMs;

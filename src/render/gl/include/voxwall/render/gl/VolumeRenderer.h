@@ -34,13 +34,12 @@ class VolumeRenderer {
     void setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map);
 
     /// How a colour / multi-channel volume is shown (Channels.h); Grey by default. Not
-    /// validated here (TileBackend::setChannels does). Rgb, Rgba and Multichannel are ray cast
-    /// (kRaycastColourFragment) without empty-space skipping; Method::Slice refuses them.
+    /// validated here (TileBackend::setChannels does). Rgb, Rgba and Multichannel are sliced
+    /// or ray cast (kSliceColourFragment, kRaycastColourFragment) without empty-space skipping.
     void setChannels(const ChannelSettings& settings);
     const ChannelSettings& channels() const { return mChannels; }
 
     /// Draws `texture` (placed in object space by its p, q) seen through objectToClip.
-    /// ValueError for Method::Slice with a colour / multi-channel interpretation.
     void render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                 const RenderParams& params, Framebuffer& target);
 
