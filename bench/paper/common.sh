@@ -69,3 +69,34 @@ for root in sys.argv[1:]:
         os.close(fd)
 PYEOF
 }
+
+# box_depth: the z extent of $BOX (x0,y0,z0,x1,y1,z1): the slice files a box read opens.
+box_depth() { IFS=, read -r _ _ z0 _ _ z1 <<<"$BOX"; echo $((z1 - z0)); }
+
+# Fig. 8 style loads (fig8.sh, colour.sh): REPS runs of one load, the median's row appended to
+# $OUT as "part name depth level region cache wall_s cpu_s maxrss_kb bricks_read bytes_read
+# out_voxels" (for the slice reader: files read instead of bricks).
+median() { sort -n | awk '{a[NR]=$0} END {print a[int((NR+1)/2)]}'; }
+
+# run_rep PART NAME DEPTH LEVEL REGION CACHE EVICT_PATH CMD...
+run_rep() {
+  local part=$1 name=$2 depth=$3 level=$4 region=$5 cache=$6 ev=$7; shift 7
+  local rows=()
+  for ((i = 0; i < REPS; i++)); do
+    rm -f "$WORK/x.raw"
+    [[ $cache == cold ]] && evict "$ev"
+    rows+=("$(measure "$part" "$@")")
+  done
+  local best; best=$(printf '%s\n' "${rows[@]}" | awk '{print $2, $0}' | sort -n | awk -v n=${#rows[@]} 'NR==int((n+1)/2){print $0}')
+  read -r _ _ wall cpu rss <<<"$best"
+  local info bricks=- bytes=- vox=-
+  info=$(cat "$WORK/last.out")
+  if [[ $info =~ ([0-9]+)x([0-9]+)x([0-9]+)\ voxels.*\ ([0-9]+)\ bricks\ read,\ ([0-9]+)\ bytes\ read ]]; then
+    vox=$((BASH_REMATCH[1] * BASH_REMATCH[2] * BASH_REMATCH[3])); bricks=${BASH_REMATCH[4]}; bytes=${BASH_REMATCH[5]}
+  elif [[ $info =~ ^([0-9]+)\ bytes\ read.*box\ ([0-9]+)\ bytes ]]; then
+    bytes=${BASH_REMATCH[1]}; vox=${BASH_REMATCH[2]}; bricks=$(echo "$region" | grep -q whole && echo "${DIMS[$name]##*,}" || box_depth)
+  fi
+  echo -e "$part\t$name\t$depth\t$level\t$region\t$cache\t$wall\t$cpu\t$rss\t$bricks\t$bytes\t$vox" >>"$OUT"
+  rm -f "$WORK/x.raw"
+}
+

@@ -20,30 +20,6 @@ OUT=$RESULTS/fig8.tsv
 BOX=256,256,94,768,768,281          # mandible centre, 512x512x187 = 1/8 of the volume
 echo "# fig8 reps=$REPS box=$BOX; $(machine_line)" >>"$OUT"
 
-median() { sort -n | awk '{a[NR]=$0} END {print a[int((NR+1)/2)]}'; }
-
-# run_rep PART NAME DEPTH LEVEL REGION CACHE EVICT_PATH CMD...
-run_rep() {
-  local part=$1 name=$2 depth=$3 level=$4 region=$5 cache=$6 ev=$7; shift 7
-  local rows=()
-  for ((i = 0; i < REPS; i++)); do
-    rm -f "$WORK/x.raw"
-    [[ $cache == cold ]] && evict "$ev"
-    rows+=("$(measure "$part" "$@")")
-  done
-  local best; best=$(printf '%s\n' "${rows[@]}" | awk '{print $2, $0}' | sort -n | awk -v n=${#rows[@]} 'NR==int((n+1)/2){print $0}')
-  read -r _ _ wall cpu rss <<<"$best"
-  local info bricks=- bytes=- vox=-
-  info=$(cat "$WORK/last.out")
-  if [[ $info =~ ([0-9]+)x([0-9]+)x([0-9]+)\ voxels.*\ ([0-9]+)\ bricks\ read,\ ([0-9]+)\ bytes\ read ]]; then
-    vox=$((BASH_REMATCH[1] * BASH_REMATCH[2] * BASH_REMATCH[3])); bricks=${BASH_REMATCH[4]}; bytes=${BASH_REMATCH[5]}
-  elif [[ $info =~ ^([0-9]+)\ bytes\ read.*box\ ([0-9]+)\ bytes ]]; then
-    bytes=${BASH_REMATCH[1]}; vox=${BASH_REMATCH[2]}; bricks=$(echo "$region" | grep -q whole && echo "${DIMS[$name]##*,}" || echo 187)
-  fi
-  echo -e "$part\t$name\t$depth\t$level\t$region\t$cache\t$wall\t$cpu\t$rss\t$bricks\t$bytes\t$vox" >>"$OUT"
-  rm -f "$WORK/x.raw"
-}
-
 # (a) mandible, depth 3, levels 0..3 vs slice files
 if [[ $PARTS == *a* ]]; then
 name=mandible; dims=${DIMS[$name]}
