@@ -544,7 +544,7 @@ void Viewer::Impl::applyRemote(double now) {
         if (c.clearWindow) tfWindow.reset();
         if (c.opacity) tfOpacity = *c.opacity;
         if (c.window || c.clearWindow || c.opacity) tfDirty = true;
-        if (c.method && (in.sliceAllowed || *c.method == render::Method::Raycast)) {
+        if (c.method) {
             in.params.method = *c.method;
             paramsDirty = true;
         }
@@ -601,7 +601,6 @@ nlohmann::json Viewer::Impl::remoteState() const {
              {"opacity", tfOpacity}}},
            {"method", render::methodName(in.params.method)},
            {"mode", render::modeName(in.params.mode)},
-           {"sliceAllowed", in.sliceAllowed},
            {"status", statusLine()},
            {"interacting", in.interacting},
            {"refined", st.refined},
