@@ -22,6 +22,9 @@ target_include_directories(fuzz_dicom PRIVATE ${PROJECT_SOURCE_DIR}/src/io)  # F
 voxwall_fuzz_target(raw voxwall::io)
 voxwall_fuzz_target(zarr voxwall::io)
 voxwall_fuzz_target(convert voxwall::store)
+voxwall_fuzz_target(tf voxwall::render voxwall::io)
+voxwall_fuzz_target(view voxwall::view)
+voxwall_fuzz_target(camera_path voxwall::node)
 
 # The seed writer of fuzz/make_corpus.sh (voxwall's own brick encoder and manifest writer).
 add_executable(fuzz_seeds ${CMAKE_CURRENT_SOURCE_DIR}/seeds.cpp)

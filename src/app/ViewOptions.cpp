@@ -1,6 +1,7 @@
 // ViewOptions: registering and resolving the shared view options.
 #include "ViewOptions.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -130,6 +131,11 @@ CLI::Validator numberAtLeast(double least) {
     return numberThat([least](double v) { return v >= least; },
                       fmt::format("must be >= {}", least));
 }
+CLI::Validator numberIn(double lo, double hi, bool aboveLo) {
+    return numberThat(
+        [=](double v) { return std::isfinite(v) && v <= hi && (aboveLo ? v > lo : v >= lo); },
+        fmt::format("is not a number in {}{}, {}]", aboveLo ? "(" : "[", lo, hi));
+}
 
 namespace {
 
@@ -191,6 +197,9 @@ ChannelChoice resolveChannels(const ChannelCli& c, const view::ViewParams& view,
             storeDir, option, m.interpretation, nch, nch == 1 ? "" : "s"));
     };
     if (!shown.empty()) {
+        for (size_t i = 0; i < shown.size(); ++i)
+            if (std::find(shown.begin(), shown.begin() + i, shown[i]) != shown.begin() + i)
+                throw ValueError(fmt::format("{}: channel {} given twice", from, shown[i]));
         if (!multi) refuse(from);
         out.view.visible = 0;
         for (int k : shown) {

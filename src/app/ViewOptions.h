@@ -79,6 +79,8 @@ CLI::Validator voxelCount();
 CLI::Validator positiveNumber();
 CLI::Validator nonNegativeNumber();
 CLI::Validator numberAtLeast(double least);
+/// A finite number in [lo, hi], or (lo, hi] when `aboveLo` (NaN and infinities refused).
+CLI::Validator numberIn(double lo, double hi, bool aboveLo = false);
 
 /// The flags `render` and `view` share, for the job description.
 struct JobCli {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 #include "voxwall/node/TileLoader.h"
 
 namespace voxwall::cluster {
@@ -84,7 +85,8 @@ FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host
     FrameTiles out;
     size_t at = 4 + n;
     try {
-        const auto header = nlohmann::json::parse(bytes.substr(4, n));
+        const auto header =
+            parseJson(bytes.substr(4, n), fmt::format("tiles from rank {} (host {})", rank, host));
         const auto& node = header.at("node");
         out.nodes.refine = readStatsFromJson(node.at("refine"));
         out.nodes.prefetch = readStatsFromJson(node.at("prefetch"));

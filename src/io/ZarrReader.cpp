@@ -20,6 +20,7 @@
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::io {
 
@@ -28,8 +29,6 @@ using json = nlohmann::json;
 
 namespace {
 
-constexpr uint64_t kMaxJsonBytes = uint64_t{16} << 20;
-constexpr int kMaxJsonDepth = 64;
 constexpr int64_t kMaxChunksPerRow = int64_t{1} << 22;
 
 enum class Codec { None, Blosc, Zstd, Gzip, Zlib };
@@ -39,24 +38,10 @@ bool pathExists(const fs::path& p) {
     return ::stat(p.c_str(), &st) == 0;
 }
 
-// A JSON metadata file: bounded in size and nesting before nlohmann builds anything from it.
+// A JSON metadata file: bounded in size, nesting and value count (readJsonFile).
 json readJson(const fs::path& file) {
-    const InputFile in(file);
-    if (in.size() > kMaxJsonBytes)
-        fail<FormatError>(file, "metadata of {} bytes (at most {} MiB)", in.size(),
-                          kMaxJsonBytes >> 20);
-    std::string text(size_t(in.size()), '\0');
-    in.readAt(0, std::as_writable_bytes(std::span(text.data(), text.size())));
-    bool tooDeep = false;
-    json j = json::parse(
-        text,
-        [&](int depth, json::parse_event_t, json&) {
-            if (depth > kMaxJsonDepth) tooDeep = true;
-            return !tooDeep;
-        },
-        false);
-    if (tooDeep) fail<FormatError>(file, "JSON nested deeper than {} levels", kMaxJsonDepth);
-    if (j.is_discarded() || !j.is_object()) fail<FormatError>(file, "not a valid JSON object");
+    json j = readJsonFile(file);
+    if (!j.is_object()) fail<FormatError>(file, "not a valid JSON object");
     return j;
 }
 

@@ -1,11 +1,12 @@
 // CameraPath.cpp — parsing camera paths and interpolating their views.
 #include "voxwall/node/CameraPath.h"
 
-#include <fstream>
+#include <cmath>
 
 #include <fmt/format.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::node {
 
@@ -30,6 +31,16 @@ view::ViewParams overlay(const view::ViewParams& base, const nlohmann::json& ove
     return view::ViewParams::fromJson(j, where);
 }
 
+/// A segment's frame count: a whole number in 1..kMaxFrames, checked as a double so that 1e20
+/// is not converted to an int first.
+int framesOf(const nlohmann::json& v, const std::string& at, const char* key) {
+    const double d = v.is_number() ? v.get<double>() : 0;
+    if (!v.is_number() || !(d >= 1 && d <= CameraPath::kMaxFrames) || d != std::floor(d))
+        throw FormatError(fmt::format("{}: '{}' is {}, not a whole number of frames in 1..{}", at,
+                                      key, v.dump().substr(0, 40), CameraPath::kMaxFrames));
+    return int(d);
+}
+
 }  // namespace
 
 view::ViewParams CameraSegment::viewAt(int i) const {
@@ -52,6 +63,7 @@ CameraPath CameraPath::fromJson(const nlohmann::json& j, const view::ViewParams&
         throw FormatError(fileMessage(where, "a camera path is a non-empty list of segments"));
     CameraPath path;
     view::ViewParams current = base;
+    int64_t total = 0;
     for (size_t i = 0; i < list->size(); ++i) {
         const auto& s = (*list)[i];
         const std::string at = fileMessage(where, fmt::format("segment {}", i));
@@ -75,14 +87,20 @@ CameraPath CameraPath::fromJson(const nlohmann::json& j, const view::ViewParams&
                 if (s.contains("frames"))
                     throw FormatError(at + ": give 'frames' or 'until', not both");
                 seg.untilRefined = true;
-                seg.frames = s.value("max_frames", 1000);
+                seg.frames =
+                    s.contains("max_frames") ? framesOf(s["max_frames"], at, "max_frames") : 1000;
             } else {
-                seg.frames = s.value("frames", 1);
+                seg.frames = s.contains("frames") ? framesOf(s["frames"], at, "frames") : 1;
             }
         } catch (const nlohmann::json::exception& e) {
             throw FormatError(fmt::format("{}: {}", at, e.what()));
         }
-        if (seg.frames < 1) throw FormatError(at + ": frames must be at least 1");
+        total += seg.frames;
+        if (total > kMaxFrames)
+            throw FormatError(fileMessage(
+                where, fmt::format("segments 0..{} ask for {} frames, more than the {} a camera "
+                                   "path may have (each frame writes two PNG files)",
+                                   i, total, kMaxFrames)));
         if (!seg.interacting && s.contains("to"))
             throw FormatError(at +
                               ": only an interacting segment can move ('to'); a still one refines");
@@ -93,15 +111,7 @@ CameraPath CameraPath::fromJson(const nlohmann::json& j, const view::ViewParams&
 }
 
 CameraPath CameraPath::load(const std::filesystem::path& file, const view::ViewParams& base) {
-    std::ifstream f(file);
-    if (!f) fail<IoError>(file, "cannot open the camera path");
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(f);
-    } catch (const nlohmann::json::exception& e) {
-        fail<FormatError>(file, "not JSON: {}", e.what());
-    }
-    return fromJson(j, base, file);
+    return fromJson(readJsonFile(file), base, file);
 }
 
 CameraPath CameraPath::single(const view::ViewParams& v) {

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::node {
 
@@ -84,13 +85,7 @@ FrameState FrameState::fromJson(const nlohmann::json& j) {
 }
 
 FrameState FrameState::parse(std::string_view bytes) {
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(bytes);
-    } catch (const nlohmann::json::exception& e) {
-        throw FormatError(fmt::format("frame state from the front-end is not JSON: {}", e.what()));
-    }
-    return fromJson(j);
+    return fromJson(parseJson(bytes, "frame state from the front-end"));
 }
 
 }  // namespace voxwall::node

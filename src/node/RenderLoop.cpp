@@ -13,6 +13,7 @@
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/node/LevelVolumes.h"
 #include "voxwall/node/RefinementClock.h"
+#include "voxwall/node/RenderBounds.h"
 #include "voxwall/render/Sampling.h"
 #include "voxwall/view/PlanJson.h"
 
@@ -169,6 +170,15 @@ void RenderLoop::makeFolders(bool scripted) const {
     }
 }
 
+void RenderLoop::checkDisk(int64_t framesLeft) const {
+    // The first frame's two PNG files measure what each frame of the path costs on disk.
+    const auto dir = mRequest.outputs.outDir / "frames";
+    std::error_code ec;
+    const uint64_t bytes = std::filesystem::file_size(dir / "frame_0000.png", ec) +
+                           std::filesystem::file_size(dir / "levels_0000.png", ec);
+    if (!ec) checkFramesFitDisk(dir, framesLeft, bytes, freeDiskBytes(dir));
+}
+
 RenderSummary RenderLoop::run(bool quiet) {
     const auto& job = mRequest.job;
     const auto& co = mRequest.outputs;
@@ -176,6 +186,8 @@ RenderSummary RenderLoop::run(bool quiet) {
     const CameraPath path =
         loop.scripted ? CameraPath::load(co.cameraPath, job.view) : CameraPath::single(job.view);
     makeFolders(loop.scripted);
+    int64_t pathFrames = 0;
+    for (const auto& seg : path.segments()) pathFrames += seg.frames;
     for (size_t si = 0; si < path.segments().size(); ++si) {
         const auto& seg = path.segments()[si];
         for (int i = 0; i < seg.frames; ++i) {
@@ -188,6 +200,7 @@ RenderSummary RenderLoop::run(bool quiet) {
             loop.stillFrameMs += frameMs;
             const bool full =
                 loop.record(st, std::move(tiles), report, si, t0, frameMs, co.outDir / "frames");
+            if (loop.scripted && loop.frameCount == 1) checkDisk(pathFrames - 1);
             if (seg.untilRefined && full) break;
         }
     }

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
+#include <span>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -11,6 +13,7 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::render {
 
@@ -154,73 +157,98 @@ void TransferFunction::setWindow(double lo, double hi) {
     mWindow = std::array<double, 2>{lo, hi};
 }
 
-TransferFunction TransferFunction::loadParaView(const std::filesystem::path& path) {
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(readTextFile(path));
-    } catch (const nlohmann::json::exception& e) {
-        fail<FormatError>(path, "not JSON: {}", e.what());
+namespace {
+
+/// One of a ParaView map's functions: knots (x, v1, v2, v3) sorted by x, as ParaView sorts the
+/// nodes of a vtkColorTransferFunction / vtkPiecewiseFunction.
+struct Knots {
+    std::vector<std::array<double, 4>> k;
+
+    /// Piecewise linear component c (1..3) at x; the ends extend flat. A binary search per
+    /// lookup, so a map of N knots evaluates in O(N log N), not O(N^2).
+    double at(double x, size_t c) const {
+        if (x <= k.front()[0]) return k.front()[c];
+        const auto it = std::lower_bound(k.begin() + 1, k.end(), x,
+                                         [](const auto& p, double v) { return p[0] < v; });
+        if (it == k.end()) return k.back()[c];
+        const auto& a = *(it - 1);
+        const auto& b = *it;
+        const double t = b[0] > a[0] ? (x - a[0]) / (b[0] - a[0]) : 1.0;
+        return a[c] + t * (b[c] - a[c]);
     }
+};
+
+/// "key": [x, v1, v2, v3, ...] as knots; FormatError naming the file unless it is an array of
+/// 4 * n numbers, 1 <= n <= kMaxParaViewPoints.
+Knots knotsOf(const std::filesystem::path& path, const nlohmann::json& j, const char* key) {
+    const nlohmann::json& a = j[key];
+    if (!a.is_array()) fail<FormatError>(path, "\"{}\" is not an array", key);
+    if (a.empty() || a.size() % 4 != 0)
+        fail<FormatError>(path, "\"{}\" has {} numbers, not a multiple of 4", key, a.size());
+    if (a.size() / 4 > TransferFunction::kMaxParaViewPoints)
+        fail<FormatError>(path, "\"{}\" has {} points (at most {})", key, a.size() / 4,
+                          TransferFunction::kMaxParaViewPoints);
+    Knots out;
+    out.k.resize(a.size() / 4);
+    for (size_t i = 0; i < a.size(); ++i) {
+        if (!a[i].is_number()) fail<FormatError>(path, "\"{}\" holds a non-number", key);
+        out.k[i / 4][i % 4] = a[i].get<double>();
+    }
+    std::stable_sort(out.k.begin(), out.k.end(),
+                     [](const auto& p, const auto& q) { return p[0] < q[0]; });
+    return out;
+}
+
+}  // namespace
+
+TransferFunction TransferFunction::loadParaView(const std::filesystem::path& path) {
+    nlohmann::json j = readJsonFile(path, kJsonTransferFunction);
     // ParaView exports a list of colour maps; take the first.
     if (j.is_array()) {
         if (j.empty()) fail<FormatError>(path, "empty list of colour maps");
-        j = j.front();
+        nlohmann::json first = std::move(j.front());
+        j = std::move(first);
     }
-    if (!j.is_object() || !j.contains("RGBPoints") || !j["RGBPoints"].is_array())
+    if (!j.is_object() || !j.contains("RGBPoints"))
         fail<FormatError>(path, "not a ParaView colour map: no \"RGBPoints\" array");
-    auto numbers = [&](const char* key, size_t stride) {
-        std::vector<double> v;
-        for (const auto& e : j[key]) {
-            if (!e.is_number()) fail<FormatError>(path, "\"{}\" holds a non-number", key);
-            v.push_back(e.get<double>());
-        }
-        if (v.empty() || v.size() % stride != 0)
-            fail<FormatError>(path, "\"{}\" has {} numbers, not a multiple of {}", key, v.size(),
-                              stride);
-        return v;
-    };
-    const auto rgb = numbers("RGBPoints", 4);
-    std::vector<double> alpha;
-    if (j.contains("Points")) alpha = numbers("Points", 4);
-    const double x0 = rgb.front(), x1 = rgb[rgb.size() - 4];
-    auto colourAt = [&](double x, size_t c) {
-        // Piecewise linear in the RGB points (c = 1..3).
-        if (x <= rgb[0]) return rgb[c];
-        for (size_t i = 4; i < rgb.size(); i += 4)
-            if (x <= rgb[i]) {
-                const double t =
-                    rgb[i] > rgb[i - 4] ? (x - rgb[i - 4]) / (rgb[i] - rgb[i - 4]) : 1.0;
-                return rgb[i - 4 + c] + t * (rgb[i + c] - rgb[i - 4 + c]);
-            }
-        return rgb[rgb.size() - 4 + c];
-    };
+    std::string name = path.stem().string();
+    if (j.contains("Name")) {
+        if (!j["Name"].is_string()) fail<FormatError>(path, "\"Name\" is not a string");
+        name = j["Name"].get<std::string>();
+    }
+    const Knots rgb = knotsOf(path, j, "RGBPoints");
+    std::optional<Knots> alpha;
+    if (j.contains("Points")) alpha = knotsOf(path, j, "Points");
+    j = nullptr;  // the numbers are copied out: free the document before the table is built
+    const double x0 = rgb.k.front()[0], x1 = rgb.k.back()[0];
     auto alphaAt = [&](double x) {
-        if (alpha.empty()) return x1 > x0 ? (x - x0) / (x1 - x0) : 1.0;  // ParaView's default ramp
-        if (x <= alpha[0]) return alpha[1];
-        for (size_t i = 4; i < alpha.size(); i += 4)
-            if (x <= alpha[i]) {
-                const double t =
-                    alpha[i] > alpha[i - 4] ? (x - alpha[i - 4]) / (alpha[i] - alpha[i - 4]) : 1.0;
-                return alpha[i - 3] + t * (alpha[i + 1] - alpha[i - 3]);
-            }
-        return alpha[alpha.size() - 3];
+        if (!alpha) return x1 > x0 ? (x - x0) / (x1 - x0) : 1.0;  // ParaView's default ramp
+        return alpha->at(x, 1);
     };
     // Sample every knot of both functions, so the table is exact at each.
-    std::vector<double> xs;
-    for (size_t i = 0; i < rgb.size(); i += 4) xs.push_back(rgb[i]);
-    for (size_t i = 0; i < alpha.size(); i += 4) xs.push_back(std::clamp(alpha[i], x0, x1));
-    std::sort(xs.begin(), xs.end());
     std::vector<Point> pts;
-    for (double x : xs)
-        pts.push_back({x, float(colourAt(x, 1)), float(colourAt(x, 2)), float(colourAt(x, 3)),
+    pts.reserve(rgb.k.size() + (alpha ? alpha->k.size() : 0));
+    auto add = [&](double x) {
+        pts.push_back({x, float(rgb.at(x, 1)), float(rgb.at(x, 2)), float(rgb.at(x, 3)),
                        float(std::clamp(alphaAt(x), 0.0, 1.0))});
-    std::string name = j.value("Name", path.stem().string());
+    };
+    for (const auto& p : rgb.k) add(p[0]);
+    if (alpha)
+        for (const auto& p : alpha->k) add(std::clamp(p[0], x0, x1));
     TransferFunction tf(name, std::move(pts));
     if (x1 > 1.0 && x1 > x0) tf.setWindow(x0, x1);
     return tf;
 }
 
 TransferFunction TransferFunction::load1dt(const std::filesystem::path& path) {
+    {
+        // 2^20 lines of four numbers: a larger file is not a table this reader accepts.
+        constexpr uint64_t kMaxBytes = uint64_t{64} << 20;
+        const InputFile f(path);
+        if (f.size() > kMaxBytes)
+            fail<FormatError>(path, "{} bytes is larger than a .1dt table may be ({} MiB)",
+                              f.size(), kMaxBytes >> 20);
+    }
     std::istringstream in(readTextFile(path));
     std::string line;
     int lineNo = 0;
@@ -272,8 +300,10 @@ TransferFunction TransferFunction::resolve(const std::string& presetOrFile) {
     const std::string ext = path.extension().string();
     if (ext == ".1dt") return load1dt(path);
     if (ext == ".json") return loadParaView(path);
-    // No telling extension: JSON starts with [ or {.
-    const std::string text = readTextFile(path);
+    // No telling extension: JSON starts with [ or {, within the first few KiB.
+    const InputFile f(path);
+    std::string text(size_t(std::min<uint64_t>(f.size(), 4096)), '\0');
+    f.readAt(0, std::as_writable_bytes(std::span(text.data(), text.size())));
     const size_t first = text.find_first_not_of(" \t\r\n");
     if (first != std::string::npos && (text[first] == '[' || text[first] == '{'))
         return loadParaView(path);

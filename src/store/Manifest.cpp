@@ -11,6 +11,7 @@
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/JsonFile.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
 
@@ -344,11 +345,7 @@ Manifest Manifest::load(const Directory& dir) {
                           "not a complete store: {} is missing (an interrupted convert?)",
                           kManifestName);
     const InputFile in(dir, kManifestName);  // regular files only: a FIFO is refused
-    std::string text(size_t(in.size()), '\0');
-    in.readAt(0, std::as_writable_bytes(std::span(text.data(), text.size())));
-    json j = json::parse(text, nullptr, false);
-    if (j.is_discarded()) fail<FormatError>(file, "manifest is not valid JSON");
-    return fromJson(j, file);
+    return fromJson(readJsonFile(in, kJsonManifest), file);
 }
 
 void Manifest::checkFirstBrick(const Directory& dir) const {

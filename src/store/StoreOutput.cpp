@@ -15,6 +15,7 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/JsonFile.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::store {
@@ -84,7 +85,7 @@ std::optional<fs::path> firstForeignEntry(const fs::path& dir) {
 
 bool hasStoreManifest(const fs::path& dir) {
     try {
-        const auto j = nlohmann::json::parse(readTextFile(dir / kManifestName), nullptr, false);
+        const auto j = readJsonFile(dir / kManifestName, kJsonManifest);
         return j.is_object() && j.value("format", "") == "voxwall-store";
     } catch (const std::exception&) {
         return false;

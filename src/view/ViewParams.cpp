@@ -6,6 +6,7 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::view {
 
@@ -119,9 +120,7 @@ ViewParams ViewParams::fromJson(const json& j, const fs::path& where) {
 }
 
 ViewParams ViewParams::load(const fs::path& path) {
-    json j = json::parse(readTextFile(path), nullptr, false, /*ignore_comments=*/true);
-    if (j.is_discarded()) fail<FormatError>(path, "not valid JSON");
-    return fromJson(j, path);
+    return fromJson(readJsonFile(path, kJsonHandWritten), path);
 }
 
 }  // namespace voxwall::view

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::viewer {
 
@@ -21,15 +22,7 @@ glm::dvec2 point(const nlohmann::json& e, const char* key, const std::string& wh
 }  // namespace
 
 InputScript InputScript::load(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    if (!in) throw IoError(fmt::format("{}: cannot open the input script", path.string()));
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception& e) {
-        throw FormatError(fmt::format("{}: not JSON: {}", path.string(), e.what()));
-    }
-    return fromJson(j, path.string());
+    return fromJson(readJsonFile(path), path.string());
 }
 
 InputScript InputScript::fromJson(const nlohmann::json& j, const std::string& where) {

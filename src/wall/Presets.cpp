@@ -2,6 +2,7 @@
 #include <map>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 #include "voxwall/wall/Wall.h"
 
 namespace voxwall::wall {
@@ -52,7 +53,7 @@ Wall Wall::preset(const std::string& name) {
     if (it == texts.end())
         throw ValueError(
             fmt::format("no wall preset '{}' (presets: {})", name, fmt::join(presetNames(), ", ")));
-    return fromJson(nlohmann::json::parse(it->second), "preset:" + name);
+    return fromJson(parseJson(it->second, "preset:" + name), "preset:" + name);
 }
 
 std::vector<std::string> Wall::presetNames() {

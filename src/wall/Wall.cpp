@@ -8,6 +8,7 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::wall {
 
@@ -339,10 +340,7 @@ Wall Wall::fromJson(const json& j, const fs::path& where) {
 }
 
 Wall Wall::load(const fs::path& path) {
-    const std::string text = readTextFile(path);
-    json j = json::parse(text, nullptr, false, /*ignore_comments=*/true);
-    if (j.is_discarded()) fail<FormatError>(path, "not valid JSON");
-    return fromJson(j, path);
+    return fromJson(readJsonFile(path, kJsonHandWritten), path);
 }
 
 Wall Wall::resolve(const std::string& presetOrFile) {

@@ -9,6 +9,7 @@
 #include "ViewOptions.h"
 #include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/node/RenderBounds.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::app {
@@ -31,6 +32,8 @@ struct RenderCli {
     int repeat = 1;
     std::string cameraPath;  // cluster: --camera-path
 };
+
+constexpr double kMinTextureMb = 1.0 / 1024, kMaxTextureMb = 1 << 20;
 
 /// How the tiles are drawn beyond the shared flags: sampling, scale, fallback, the tiles picked.
 void applyRenderOptions(const RenderCli& c, node::RenderRequest& r) {
@@ -95,8 +98,10 @@ void applyManifest(const RenderCli& c, const store::Manifest& manifest, node::Jo
     // 16-bit one, and 4x the paper's RGBA textures (bytes count every channel's sample).
     if (!c.textureMb.empty()) {
         const double mb = parseList("--texture-mb", c.textureMb, 1)[0];
-        if (!(mb > 0))
-            throw ValueError(fmt::format("--texture-mb: '{}' is not a positive size", c.textureMb));
+        // The option's check bounds it (1 KiB .. 1 TiB): the product cannot wrap to 0 bytes.
+        if (!(mb >= kMinTextureMb && mb <= kMaxTextureMb))
+            throw ValueError(fmt::format("--texture-mb: '{}' is not a size in [{}, {}] MiB",
+                                         c.textureMb, kMinTextureMb, kMaxTextureMb));
         job.textureBytes = uint64_t(mb * 1024 * 1024);
         const uint64_t voxels = job.textureBytes / manifest.voxelBytes();  // C samples per voxel
         if (!c.job.view.budget || voxels < job.plan.budget) job.plan.budget = voxels;
@@ -120,6 +125,10 @@ int runRender(const RenderCli& c) {
             "--gl-platform: '{}' is not auto, device, surfaceless or pbuffer", c.glPlatform));
     request.node.platform = *platform;
     applyRenderOptions(c, request);
+    std::string limitedBy;
+    const uint64_t usable = node::usableMemory(&limitedBy);
+    node::checkFrameMemory(request.job.wall, request.job.scale, request.outputs.tiles, usable,
+                           limitedBy);
     applyTfOptions(c, request.job.tf);
     const store::Manifest manifest = store::Manifest::load(c.job.store);
     resolveJobChannels(c.job, manifest, request.job);
@@ -145,26 +154,32 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--out", c->out,
                     "Output folder for tile_<col>_<row>.png, wall.png, levels.png, stats.json")
         ->capture_default_str();
-    sub->add_option("--scale", c->scale, "Shrink every tile's pixels by this factor (previews)")
-        ->capture_default_str();
+    sub->add_option("--scale", c->scale,
+                    "Scale every tile's pixels by this factor, in (0, 4] (below 1: previews)")
+        ->capture_default_str()
+        ->check(numberIn(0, 4, /*aboveLo=*/true));
     sub->add_option(
         "--window", c->window,
         "LO,HI: stored values mapped onto the transfer function (default: the data range)");
     sub->add_option("--window-level", c->windowLevel,
                     "WIDTH,LEVEL: the same as a radiology window");
     sub->add_option("--opacity", c->opacity, "Multiply the transfer function's opacity")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(numberIn(0, 1e6));
     sub->add_option("--opacity-unit", c->opacityUnit,
                     "Length (longest volume edge = 1) over which the TF's alpha applies")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(numberIn(0, 1e6, /*aboveLo=*/true));
     sub->add_option(
-        "--iso", c->iso,
-        "Iso value for --mode iso, in stored values (default: the TF's half-opacity point)");
+           "--iso", c->iso,
+           "Iso value for --mode iso, in stored values (default: the TF's half-opacity point)")
+        ->check(numberIn(0, 4294967295.0));
     sub->add_option("--background", c->background, "R,G,B in [0, 1] (default 0,0,0)");
     sub->add_flag("--fallback", c->fallback,
                   "Draw every tile from the resident fallback texture (the interaction view)");
     sub->add_option("--texture-mb", c->textureMb,
-                    "Max MiB per texture (caps --budget for tiles and the fallback)");
+                    "Max MiB per texture (caps --budget for tiles and the fallback)")
+        ->check(numberIn(kMinTextureMb, kMaxTextureMb));
     sub->add_option("--tiles", c->tiles, "Render only these tiles: COL,ROW ...");
     sub->add_flag("--nearest", c->nearest, "Nearest-voxel sampling instead of trilinear");
     sub->add_flag("--no-skip", c->noSkip, "Ray casting without empty-space skipping");
@@ -172,10 +187,12 @@ CommandRegistration reg("render", [](CLI::App& parent) -> CommandRun {
                   "Ray casting without early ray termination");
     sub->add_flag("--no-tile-images", c->noTiles, "Write only wall.png, levels.png and stats.json");
     sub->add_option("--load-threads", c->loadThreads, "Threads reading bricks (0: all cores)")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(CLI::Range(0u, 1024u));
     sub->add_option("--repeat", c->repeat,
                     "Draw each tile N times; render_ms is the fastest (benchmarks)")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100));
     sub->add_option("--gl-platform", c->glPlatform,
                     "auto, device, surfaceless or pbuffer (also $VOXWALL_GL_PLATFORM)")
         ->capture_default_str();

@@ -281,7 +281,8 @@ TEST_F(ZarrReaderTest, HostileMetadataIsOneLineNamingTheFile) {
     refused(
         "{\"zarr_format\": 2, \"shape\": " + std::string(200, '[') + std::string(200, ']') + "}",
         "nested deeper");
-    refused("{\"zarr_format\": 2, \"shape\": [1,", "not a valid JSON object");
+    refused("{\"zarr_format\": 2, \"shape\": [1,", "not valid JSON");
+    refused("[1, 2]", "not a valid JSON object");
     // A group whose multiscale names a dataset without .zarray.
     fs::remove(meta);
     writeText(d / ".zgroup", R"({"zarr_format": 2})");

@@ -80,6 +80,11 @@ TEST(TransferFunction, BadFilesAreFormatErrorsNamingTheFile) {
         {"g.1dt", "two\n"},
         {"h.1dt", "2\n0 0 0 0\n1 1 1 1\n0 0 0 0\n"},
         {"i.1dt", ""},
+        {"j.json", R"({"Name": {}, "RGBPoints": [0, 0, 0, 0, 1, 1, 1, 1]})"},
+        {"k.json", R"({"RGBPoints": {"x": 1}})"},
+        {"l.json", R"({"RGBPoints": [0, 0, 0, 0], "Points": [0, 1]})"},
+        {"m.json", std::string(100000, '[') + std::string(100000, ']')},
+        {"n.json", "[]"},
     };
     for (const auto& [name, text] : bad) {
         write(dir.path / name, text);
@@ -90,6 +95,41 @@ TEST(TransferFunction, BadFilesAreFormatErrorsNamingTheFile) {
             EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
         }
     }
+}
+
+TEST(TransferFunction, ParaViewKnotsAreSortedByXAsParaViewDoes) {
+    TempDir dir;
+    // The same map with its knots in two orders: the same table.
+    write(dir.path / "sorted.json", R"({"RGBPoints": [0, 0, 0, 0, 0.5, 1, 0, 0, 1, 1, 1, 1],
+        "Points": [0, 0, 0.5, 0, 1, 1, 0.5, 0]})");
+    write(dir.path / "shuffled.json", R"({"RGBPoints": [1, 1, 1, 1, 0, 0, 0, 0, 0.5, 1, 0, 0],
+        "Points": [1, 1, 0.5, 0, 0, 0, 0.5, 0]})");
+    const auto a = TransferFunction::loadParaView(dir.path / "sorted.json");
+    const auto b = TransferFunction::loadParaView(dir.path / "shuffled.json");
+    EXPECT_EQ(a.lut(), b.lut());
+    EXPECT_NEAR(a.sample(0.25)[0], 0.5, 1e-3);
+    EXPECT_NEAR(a.sample(0.75)[1], 0.5, 1e-3);
+    EXPECT_NEAR(a.sample(0.25)[3], 0.25, 1e-3);
+}
+
+TEST(TransferFunction, AParaViewMapOf100kKnotsIsExactAtEach) {
+    // 100000 knots x = i (stored values), red = i mod 2 (a saw), green = i / 99999 (a ramp):
+    // read in O(N log N) (quadratic before: 16 s); the table follows the ramp in green.
+    TempDir dir;
+    const int n = 100000;
+    {
+        std::ofstream f(dir.path / "saw.json");
+        f << "{\"RGBPoints\": [";
+        for (int i = 0; i < n; ++i)
+            f << (i ? "," : "") << i << "," << (i % 2) << "," << i / 99999.0 << ",0";
+        f << "]}";
+    }
+    const auto tf = TransferFunction::loadParaView(dir.path / "saw.json");
+    ASSERT_TRUE(tf.window());
+    EXPECT_DOUBLE_EQ((*tf.window())[1], n - 1);
+    for (const double u : {0.0, 0.1, 0.5, 0.9, 1.0}) EXPECT_NEAR(tf.sample(u)[1], u, 1e-3) << u;
+    // Alpha is ParaView's default ramp over x without "Points".
+    EXPECT_NEAR(tf.sample(0.5)[3], 0.5, 1e-3);
 }
 
 }  // namespace

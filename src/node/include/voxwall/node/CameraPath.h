@@ -28,6 +28,10 @@ struct CameraSegment {
 
 class CameraPath {
   public:
+    /// The most frames a path may ask for, over all its segments (max_frames for `until`
+    /// segments): some 55 minutes at 30 frames a second.
+    static constexpr int kMaxFrames = 100000;
+
     /// base: the command line's view. FormatError naming `where` and the segment otherwise.
     static CameraPath fromJson(const nlohmann::json& j, const view::ViewParams& base,
                                const std::filesystem::path& where);

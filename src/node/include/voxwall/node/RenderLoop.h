@@ -54,6 +54,8 @@ class RenderLoop {
   private:
     struct Loop;
     void makeFolders(bool scripted) const;
+    /// After a camera path's first frame: IoError unless framesLeft more of its size fit.
+    void checkDisk(int64_t framesLeft) const;
     RenderSummary writeOutputs(const Loop& loop) const;
 
     const RenderRequest& mRequest;

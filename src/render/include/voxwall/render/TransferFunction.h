@@ -21,6 +21,8 @@ namespace voxwall::render {
 class TransferFunction {
   public:
     static constexpr int kLutSize = 1024;
+    /// The most points a ParaView map's RGBPoints or Points may hold (as a .1dt's entries).
+    static constexpr size_t kMaxParaViewPoints = size_t{1} << 20;
 
     struct Point {
         double x;  ///< position; in [0, 1] for presets
@@ -37,7 +39,8 @@ class TransferFunction {
     static std::vector<std::string> presetNames();
     /// ParaView colour map JSON ("RGBPoints": x,r,g,b,...; optional "Points": x,a,mid,sharp,...).
     /// x up to 1 is taken as relative to the window; larger x as stored values, which then also
-    /// set the window. FormatError naming the file otherwise.
+    /// set the window. Knots are sorted by x, as ParaView does; at most kMaxParaViewPoints each,
+    /// read in O(N log N). FormatError naming the file otherwise.
     static TransferFunction loadParaView(const std::filesystem::path& path);
     /// ImageVis3D .1dt: a count N, then N lines "r g b a" in [0, 1]; entry i is stored value i,
     /// so the window becomes [0, N-1]. FormatError naming the file and line otherwise.
