@@ -141,7 +141,7 @@ void setChannels(render::TileBackend& backend, const render::ChannelSettings& s,
 
 int FallbackVolume::levelFor(const store::Manifest& m, uint64_t voxelBudget, uint64_t byteBudget) {
     const uint64_t byByte = byteBudget / m.voxelBytes();  // C samples per voxel
-    return view::levelForBudget(m.dims, std::min(voxelBudget, byByte), m.levels);
+    return view::levelForBudget(m.dims, std::min(voxelBudget, byByte), m.maxLevel());
 }
 
 FallbackVolume::FallbackVolume(const store::VolumeStore& store, render::TileBackend& backend,

@@ -106,7 +106,7 @@ struct RenderLoop::Loop {
         if (scripted) {
             writePng(framesDir / fmt::format("frame_{:04}.png", frameCount), mosaic.wallImage());
             writePng(framesDir / fmt::format("levels_{:04}.png", frameCount),
-                     mosaic.levelsImage(manifest.levels));
+                     mosaic.levelsImage(manifest.maxLevel()));
             frames.push_back({{"frame", frameCount},
                               {"segment", segment},
                               {"interacting", st.interacting},
@@ -220,7 +220,7 @@ RenderSummary RenderLoop::writeOutputs(const Loop& loop) const {
     if (loop.scripted) s.framesDir = out.outDir / "frames";
     if (out.writeTiles) s.tilesDir = out.outDir;
     writePng(s.wallPng, loop.lastMosaic->wallImage());
-    writePng(s.levelsPng, loop.lastMosaic->levelsImage(mManifest.levels));
+    writePng(s.levelsPng, loop.lastMosaic->levelsImage(mManifest.maxLevel()));
 
     nlohmann::json tiles = nlohmann::json::array();
     double renderSum = 0;

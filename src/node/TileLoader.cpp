@@ -167,6 +167,7 @@ int TileLoader::cacheBricks(const store::LevelVolume& v, const Box3i& box0) {
     if (!cache) return 0;
     const auto& m = mStore.manifest();
     const int k = v.level;
+    if (m.isUpperLevel(k)) return 0;  // not bricks of the octree: never cached
     const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
     // Bytes per voxel: a cache entry holds every channel, interleaved (BrickCache.h).
     const size_t sb = sampleBytes(v.sampleType) * size_t(v.channels);
@@ -199,7 +200,7 @@ int TileLoader::cacheBricks(const store::LevelVolume& v, const Box3i& box0) {
 
 bool TileLoader::allCached(const Box3i& box0, int level) const {
     const auto& cache = mStore.cache();
-    if (!cache) return false;
+    if (!cache || mStore.manifest().isUpperLevel(level)) return false;
     for (const auto* b : mStore.bricksTouching(box0))
         if (!cache->contains(b->path, level)) return false;
     return true;
@@ -292,7 +293,8 @@ void TileLoader::prefetch(const std::vector<TileState>& tiles, int startLevel,
     const uint64_t evictions0 = cache->stats().evictions;
     const Stopwatch prefetchTime;
     auto fetch = [&](const Box3i& box0, int k) {
-        if (cancelled(generation) || report.cacheFull) return;
+        // Levels above the bricks are small and read whole: nothing of them is cached.
+        if (cancelled(generation) || report.cacheFull || m.isUpperLevel(k)) return;
         // Bytes the missing bricks will take: stop rather than evict what the wall shows.
         const Vec3i bd = ceilDiv(m.brickSize, int64_t{1} << k);
         uint64_t missing = 0;

@@ -15,6 +15,7 @@
 #include <optional>
 #include <type_traits>
 
+#include "UpperLevels.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -268,10 +269,14 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     m.levels = opt.levels;
     m.brickSize = brickSizeFor(info.dims, depth, opt.levels);
     m.background = opt.background;
+    if (opt.topVoxels < 1 || opt.topVoxels > uint64_t(kMaxVoxels))
+        throw ValueError(
+            fmt::format("top voxels must be 1..{}, got {}", kMaxVoxels, opt.topVoxels));
+    m.topVoxels = opt.topVoxels;
     m.threshold = opt.threshold;
     m.mapping = info.mapping;
     m.source = opt.source;
-    m.formatVersion = nch == 1 ? kFormatVersionSingle : kFormatVersion;
+    m.formatVersion = nch == 1 ? kFormatVersionSingle : kFormatVersionChannels;
     m.interpretation = nch == 1 ? "grey" : interpretationName(info.interpretation);
     if ((m.interpretation == "rgb" && nch != 3) || (m.interpretation == "rgba" && nch != 4))
         m.interpretation = "multichannel";
@@ -312,6 +317,20 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
         // Not zero-filled (the reader overwrites every byte) and on huge pages where the kernel
         // has them: zeroing and faulting in two slabs page by page cost a tenth of a convert.
         SlabBuffer current(slabCap), next(slabCap);
+        // Levels above the bricks: level `levels` of each layer (what readBox returns: its
+        // bricks' coarsest low-pass, zero for empty ones) goes to the writer of the levels above.
+        std::optional<UpperLevelWriter> upper;
+        const Vec3i bsTop = ceilDiv(bs, int64_t{1} << opt.levels);
+        const Vec3i dimsTop = m.levelDims(opt.levels);
+        const int64_t topX = ceilDiv(info.dims.x, bs.x) * bsTop.x;
+        const int64_t topY = ceilDiv(info.dims.y, bs.y) * bsTop.y;
+        const size_t topVoxel = sampleBytes(info.sampleType) * size_t(nch);
+        std::vector<std::byte> topSlab, topPlanes;
+        if (upperLevelCount(info.dims, opt.levels, m.topVoxels) > 0) {
+            upper.emplace(m, workDir, opt.zstdLevel, pool);
+            topSlab.resize(size_t(topX * topY * bsTop.z) * topVoxel);
+            topPlanes.resize(size_t(dimsTop.x * dimsTop.y * bsTop.z) * topVoxel);
+        }
         // The buffer is bound when the read is launched: the vectors swap while it runs.
         auto readSlab = [&](int64_t gz, std::byte* buf) {
             const int64_t z0 = gz * bs.z, z1 = std::min(z0 + bs.z, info.dims.z);
@@ -351,6 +370,7 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
             };
             // The trial's bricks, coded the way it chose: not coded a third time below.
             std::vector<std::optional<EncodedBrick>> tried(cells.size());
+            if (upper) std::fill(topSlab.begin(), topSlab.end(), std::byte{0});
             if (!rctDecided) {
                 // The first up to 8 non-empty bricks (in grid order: deterministic) coded both
                 // ways; the transform stays if it makes them smaller.
@@ -396,15 +416,43 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 for (int k = 0; k <= opt.levels; ++k)
                     rec.prefixBytes.push_back(enc.header.prefixBytes(k));
                 writeFileAtomic(brickFilePath(workDir, rec.path), enc.bytes);
+                if (upper) {
+                    std::byte* at = topSlab.data() +
+                                    size_t(idx.y * bsTop.y * topX + idx.x * bsTop.x) * topVoxel;
+                    const auto prefix = std::span<const std::byte>(enc.bytes).first(
+                        size_t(enc.header.prefixBytes(opt.levels)));
+                    const fs::path file = brickFilePath(workDir, rec.path);
+                    if (u8)
+                        decodeBrickSamples(prefix, enc.header, opt.levels, info.sampleType, file,
+                                           reinterpret_cast<uint8_t*>(at), topX, topX * topY);
+                    else
+                        decodeBrickSamples(prefix, enc.header, opt.levels, info.sampleType, file,
+                                           reinterpret_cast<uint16_t*>(at), topX, topX * topY);
+                }
                 std::lock_guard lock(recordsMutex);
                 maxError = std::max(maxError, enc.maxError);
                 m.bricks.push_back(std::move(rec));
             });
+            if (upper) {
+                // The layer's planes of level `levels`, cut to that level's dims.
+                const int64_t zTop0 = gz * bsTop.z;
+                const int64_t nz = std::min(bsTop.z, dimsTop.z - zTop0);
+                const size_t row = size_t(dimsTop.x) * topVoxel;
+                for (int64_t z = 0; z < nz; ++z)
+                    for (int64_t y = 0; y < dimsTop.y; ++y)
+                        std::memcpy(topPlanes.data() + size_t(z * dimsTop.y + y) * row,
+                                    topSlab.data() + size_t((z * topY + y) * topX) * topVoxel, row);
+                upper->addPlanes(topPlanes.data(), nz);
+            }
             current.swap(next);
             const int64_t z1 = std::min(slabZ0 + bs.z, info.dims.z);
             progress.advance(uint64_t(z1 - slabZ0) * info.sliceBytes());
         }
         progress.finish();
+        if (upper) {
+            upper->finish(m);
+            m.formatVersion = kFormatVersionUpper;
+        }
         std::sort(m.bricks.begin(), m.bricks.end(),
                   [](auto& a, auto& b) { return a.path < b.path; });
         m.maxError = maxError;

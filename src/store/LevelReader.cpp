@@ -20,7 +20,7 @@ LevelReadResult readLevelOrCoarser(const VolumeStore& store, int level, const Bo
     LevelReadResult r;
     for (int k = level;; ++k) {
         const Vec3i d = levelBox(m, box0, k).size();
-        if (k < m.levels &&
+        if (k < m.maxLevel() &&
             (d.x > options.maxEdge || d.y > options.maxEdge || d.z > options.maxEdge)) {
             r.warnings.push_back(
                 fmt::format("a {} box at level {} exceeds the renderer's limit {}; using level {}",
@@ -32,7 +32,7 @@ LevelReadResult readLevelOrCoarser(const VolumeStore& store, int level, const Bo
             r.ms = watch.ms();
             return r;
         } catch (const FormatError& e) {
-            if (k >= m.levels) throw;
+            if (k >= m.maxLevel()) throw;
             r.warnings.push_back(
                 fmt::format("level {} unreadable ({}); trying level {}", k, e.what(), k + 1));
         }

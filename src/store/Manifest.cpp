@@ -68,7 +68,77 @@ int requiredChannels(const std::string& interpretation) {
     return -1;
 }
 
+// Levels above the bricks: exactly the levels upperLevelCount says (a store has all or none), each
+// brick on its level's grid once, in grid order, its size bounded by what its samples can code to.
+void parseUpperLevels(Manifest& m, const json& ul, const fs::path& where) {
+    if (m.formatVersion < kFormatVersionUpper)
+        fail<FormatError>(where, "'upper_levels' needs format_version {}, this store is {}",
+                          kFormatVersionUpper, m.formatVersion);
+    if (!ul.is_object() || vecFrom(ul, "brick_size", where) != kUpperBrickSize)
+        fail<FormatError>(where, "'upper_levels' must have brick_size {}",
+                          toString(kUpperBrickSize));
+    m.topVoxels = uint64_t(intFrom(ul, "top_voxels", 1, kMaxVoxels, where));
+    const json& lv = ul.at("levels");
+    const int want = upperLevelCount(m.dims, m.levels, m.topVoxels);
+    if (!lv.is_array() || lv.size() != size_t(want))
+        fail<FormatError>(where,
+                          "'upper_levels' must list {} levels for dims {}, {} levels and "
+                          "top_voxels {}",
+                          want, toString(m.dims), m.levels, m.topVoxels);
+    const uint32_t maxv = sampleMax(m.sampleType);
+    const uint64_t nch = uint64_t(m.channelCount());
+    const uint64_t headerBytes = BrickHeader::headerBytes(0, int(nch));
+    for (size_t i = 0; i < lv.size(); ++i) {
+        const int level = m.levels + 1 + int(i);
+        const Vec3i d = m.levelDims(level);
+        const Vec3i grid{ceilDiv(d.x, kUpperBrickSize.x), ceilDiv(d.y, kUpperBrickSize.y),
+                         ceilDiv(d.z, kUpperBrickSize.z)};
+        const json& jb = lv[i].at("bricks");
+        if (!jb.is_array() || jb.size() > uint64_t(grid.product()))
+            fail<FormatError>(where, "level {}: 'bricks' must be an array of at most {}", level,
+                              grid.product());
+        UpperLevel u;
+        int64_t last = -1;
+        for (const auto& r : jb) {
+            if (!r.is_object())
+                fail<FormatError>(where, "level {}: a brick is not an object", level);
+            UpperBrick b;
+            b.index = vecFrom(r, "index", where);
+            for (int a = 0; a < 3; ++a)
+                if (b.index[a] < 0 || b.index[a] >= grid[a])
+                    fail<FormatError>(where, "level {}: brick {} is outside the grid {}", level,
+                                      toString(b.index), toString(grid));
+            const int64_t linear = (b.index.z * grid.y + b.index.y) * grid.x + b.index.x;
+            if (linear <= last)
+                fail<FormatError>(where, "level {}: brick {} is listed twice or out of order",
+                                  level, toString(b.index));
+            last = linear;
+            const Vec3i lo{b.index.x * kUpperBrickSize.x, b.index.y * kUpperBrickSize.y,
+                           b.index.z * kUpperBrickSize.z};
+            b.box = intersect({lo, lo + kUpperBrickSize}, {{0, 0, 0}, d});
+            const uint64_t maxBytes = uint64_t(b.box.volume()) * 8 * nch + 65536 * nch;
+            b.bytes = uint64_t(intFrom(r, "bytes", int64_t(headerBytes), int64_t(maxBytes), where));
+            b.minValue = uint32_t(intFrom(r, "min", 0, maxv, where));
+            b.maxValue = uint32_t(intFrom(r, "max", b.minValue, maxv, where));
+            u.bricks.push_back(b);
+        }
+        m.upperLevels.push_back(std::move(u));
+    }
+}
+
 }  // namespace
+
+int upperLevelCount(Vec3i dims, int levels, uint64_t topVoxels) {
+    int n = 0;
+    while (uint64_t(ceilDiv(dims, int64_t{1} << (levels + n)).product()) >
+           std::max<uint64_t>(topVoxels, 1))
+        ++n;
+    return n;
+}
+
+fs::path upperBrickFileName(int level, Vec3i i) {
+    return fs::path("bricks") / fmt::format("u{}-{}-{}-{}.vxb", level, i.x, i.y, i.z);
+}
 
 std::string colourText(const std::array<uint8_t, 3>& rgb) {
     return fmt::format("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2]);
@@ -99,20 +169,43 @@ Box3i Manifest::brickBox(Vec3i idx) const {
 uint64_t Manifest::bytesStored() const {
     uint64_t n = 0;
     for (const auto& b : bricks) n += b.fileBytes();
+    for (const auto& u : upperLevels)
+        for (const auto& b : u.bricks) n += b.bytes;
     return n;
 }
 
 uint64_t Manifest::bytesForLevel(int level) const {
     uint64_t n = 0;
+    if (isUpperLevel(level)) {
+        for (const auto& b : upperLevel(level).bricks) n += b.bytes;
+        return n;
+    }
     for (const auto& b : bricks) n += b.prefixBytes.at(size_t(level));
+    return n;
+}
+
+uint64_t Manifest::upperBytes(int level, const Box3i& box0) const {
+    const Box3i box = intersect(toLevel(box0, level), {{0, 0, 0}, levelDims(level)});
+    uint64_t n = 0;
+    for (const auto& b : upperLevel(level).bricks)
+        if (!intersect(b.box, box).empty()) n += b.bytes;
+    return n;
+}
+
+uint64_t Manifest::filesStored() const {
+    uint64_t n = bricks.size();
+    for (const auto& u : upperLevels) n += u.bricks.size();
     return n;
 }
 
 json Manifest::toJson() const {
     json j;
     j["format"] = "voxwall-store";
-    // Single-channel stores stay version 1: voxwall before channels reads them.
-    j["format_version"] = channels.size() == 1 ? kFormatVersionSingle : kFormatVersion;
+    // Single-channel stores stay version 1 (voxwall before channels reads them), stores of
+    // several channels 2; only a store with levels above the bricks needs a reader that has them.
+    j["format_version"] = !upperLevels.empty()   ? kFormatVersionUpper
+                          : channels.size() == 1 ? kFormatVersionSingle
+                                                 : kFormatVersionChannels;
     j["dims"] = vecJson(dims);
     j["sample_type"] = std::string(sampleTypeName(sampleType));
     j["spacing"] = spacing;
@@ -148,6 +241,21 @@ json Manifest::toJson() const {
         arr.push_back(std::move(r));
     }
     j["bricks"] = std::move(arr);
+    if (!upperLevels.empty()) {
+        json levelsJson = json::array();
+        for (const auto& u : upperLevels) {
+            json ub = json::array();
+            for (const auto& b : u.bricks)
+                ub.push_back({{"index", vecJson(b.index)},
+                              {"bytes", b.bytes},
+                              {"min", b.minValue},
+                              {"max", b.maxValue}});
+            levelsJson.push_back({{"bricks", std::move(ub)}});
+        }
+        j["upper_levels"] = {{"brick_size", vecJson(kUpperBrickSize)},
+                             {"top_voxels", topVoxels},
+                             {"levels", std::move(levelsJson)}};
+    }
     return j;
 }
 
@@ -157,10 +265,10 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
         if (!j.is_object() || j.value("format", "") != "voxwall-store")
             fail<FormatError>(where, "not a voxwall store manifest");
         m.formatVersion = int(intFrom(j, "format_version", 0, INT32_MAX, where));
-        if (m.formatVersion != kFormatVersionSingle && m.formatVersion != kFormatVersion)
+        if (m.formatVersion < kFormatVersionSingle || m.formatVersion > kFormatVersion)
             fail<FormatError>(where,
                               "store format version {} is not supported (this voxwall reads {} "
-                              "and {})",
+                              "to {})",
                               m.formatVersion, kFormatVersionSingle, kFormatVersion);
         m.dims = vecFrom(j, "dims", where);
         checkDims(where, m.dims, "dims");
@@ -321,6 +429,7 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             }
             m.bricks.push_back(std::move(b));
         }
+        if (j.contains("upper_levels")) parseUpperLevels(m, j["upper_levels"], where);
     } catch (const json::exception& e) {
         fail<FormatError>(where, "malformed manifest: {}", e.what());
     }

@@ -34,6 +34,7 @@ struct ProgressiveBox::Impl {
     const VolumeStore* store = nullptr;
     Box3i box0;
     int level = 0;
+    bool upper = false;  ///< at a level above the brick pyramids: no brick states yet
     LevelVolume volume;
     std::variant<std::vector<BrickState<int16_t>>, std::vector<BrickState<int32_t>>> bricks;
 
@@ -166,15 +167,23 @@ ProgressiveBox::ProgressiveBox(const VolumeStore& store, const Box3i& box0, int 
                                ReadStats* stats)
     : mImpl(std::make_unique<Impl>()) {
     const Manifest& m = store.manifest();
-    if (startLevel < 0 || startLevel > m.levels)
+    if (startLevel < 0 || startLevel > m.maxLevel())
         throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
-                                     store.dir().string(), startLevel, m.levels));
+                                     store.dir().string(), startLevel, m.maxLevel()));
     mImpl->store = &store;
     mImpl->box0 = intersect(box0, m.volumeBox());
     if (m.sampleType == SampleType::UInt8)
         mImpl->bricks = std::vector<BrickState<int16_t>>{};
     else
         mImpl->bricks = std::vector<BrickState<int32_t>>{};
+    if (m.isUpperLevel(startLevel)) {
+        // Levels above the bricks hold no details: each is read whole, down to the bricks'
+        // coarsest level, from which refinement reads only detail chunks again.
+        mImpl->upper = true;
+        mImpl->level = startLevel;
+        mImpl->volume = store.readBox(startLevel, mImpl->box0, stats);
+        return;
+    }
     std::visit(
         [&](auto& states) {
             mImpl->load(states, startLevel, stats);
@@ -196,6 +205,23 @@ const LevelVolume& ProgressiveBox::volume() const {
 
 void ProgressiveBox::refine(ReadStats* stats) {
     if (mImpl->level <= 0) throw ValueError("already at level 0: nothing to refine");
+    if (mImpl->upper) {
+        const Manifest& m = mImpl->store->manifest();
+        const int finer = mImpl->level - 1;
+        if (m.isUpperLevel(finer)) {
+            mImpl->volume = mImpl->store->readBox(finer, mImpl->box0, stats);
+            mImpl->level = finer;
+            return;
+        }
+        mImpl->upper = false;
+        std::visit(
+            [&](auto& states) {
+                mImpl->load(states, finer, stats);
+                mImpl->assemble(states);
+            },
+            mImpl->bricks);
+        return;
+    }
     std::visit(
         [&](auto& states) {
             mImpl->step(states, stats);

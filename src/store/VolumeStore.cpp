@@ -229,12 +229,64 @@ void VolumeStore::prefetch(int level, const Box3i& box0, ReadStats* stats) const
     });
 }
 
+template <class T>
+void VolumeStore::readUpper(LevelVolume& out, ReadStats* stats, unsigned threads) const {
+    const Manifest& m = mManifest;
+    const int level = out.level;
+    std::vector<const UpperBrick*> touched;
+    for (const auto& b : m.upperLevel(level).bricks)
+        if (!intersect(b.box, out.box).empty()) touched.push_back(&b);
+    const int64_t nch = m.channelCount();
+    const Vec3i od = out.box.size();
+    T* base = reinterpret_cast<T*>(out.data.data());
+    std::mutex statsMutex;
+    auto work = [&](size_t i) {
+        const UpperBrick& b = *touched[i];
+        const InputFile in(*mStoreDir, upperBrickFileName(level, b.index));
+        const fs::path& file = in.path();
+        if (in.size() != b.bytes)
+            fail<FormatError>(file,
+                              "brick file is {} bytes, the manifest says {} (truncated or "
+                              "replaced?)",
+                              in.size(), b.bytes);
+        std::vector<std::byte> bytes(size_t(b.bytes));  // bounded by the manifest's check
+        in.readAt(0, bytes);
+        const BrickHeader h = parseBrickHeader(bytes, file);
+        const Vec3i d = b.box.size();
+        if (h.dims != d || h.levels != 0 || h.sampleBytes != int(sampleBytes(m.sampleType)) ||
+            h.channels != m.channelCount() || h.rct || h.prefixBytes(0) != b.bytes)
+            fail<FormatError>(file, "brick header disagrees with the manifest");
+        std::vector<T> samples(size_t(d.product()) * size_t(nch));
+        decodeBrickSamples<T>(bytes, h, 0, m.sampleType, file, samples.data(), d.x, d.x * d.y);
+        const Box3i region = intersect(b.box, out.box);
+        const int64_t w = (region.hi.x - region.lo.x) * nch;
+        for (int64_t z = region.lo.z; z < region.hi.z; ++z)
+            for (int64_t y = region.lo.y; y < region.hi.y; ++y)
+                std::memcpy(base + (((z - out.box.lo.z) * od.y + (y - out.box.lo.y)) * od.x +
+                                    (region.lo.x - out.box.lo.x)) *
+                                       nch,
+                            samples.data() + (((z - b.box.lo.z) * d.y + (y - b.box.lo.y)) * d.x +
+                                              (region.lo.x - b.box.lo.x)) *
+                                                 nch,
+                            size_t(w) * sizeof(T));
+        if (stats) {
+            std::lock_guard lock(statsMutex);
+            stats->bytesRead += b.bytes;
+            stats->bricksRead += 1;
+        }
+    };
+    if (threads == 1 || touched.size() <= 1)
+        for (size_t i = 0; i < touched.size(); ++i) work(i);
+    else
+        ThreadPool::shared().parallelFor(touched.size(), work);
+}
+
 LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats,
                                  unsigned threads) const {
     const Manifest& m = mManifest;
-    if (level < 0 || level > m.levels)
+    if (level < 0 || level > m.maxLevel())
         throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
-                                     mDir.string(), level, m.levels));
+                                     mDir.string(), level, m.maxLevel()));
     const Box3i box0 = intersect(box0In, m.volumeBox());
     LevelVolume out;
     out.level = level;
@@ -249,6 +301,13 @@ LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stat
     out.data.reserve(outBytes);
     adviseHugePages(out.data.data(), outBytes);
     out.data.assign(outBytes, std::byte{0});
+    if (m.isUpperLevel(level)) {
+        if (m.sampleType == SampleType::UInt8)
+            readUpper<uint8_t>(out, stats, threads);
+        else
+            readUpper<uint16_t>(out, stats, threads);
+        return out;
+    }
 
     uint64_t empty = 0;
     const std::vector<const BrickRecord*> touched = bricksTouching(box0, &empty);

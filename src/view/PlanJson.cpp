@@ -10,7 +10,7 @@ nlohmann::json vecJson(Vec3i v) {
 nlohmann::json planHeadJson(const std::string& store, const store::Manifest& manifest,
                             const std::string& wall, const ViewParams& view, uint64_t budget,
                             const std::string& lod) {
-    return {{"store", store}, {"dims", vecJson(manifest.dims)}, {"levels", manifest.levels},
+    return {{"store", store}, {"dims", vecJson(manifest.dims)}, {"levels", manifest.maxLevel()},
             {"wall", wall},   {"view", view.toJson()},          {"budget", budget},
             {"lod", lod}};
 }

@@ -98,10 +98,10 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
         if (!tp.brickIndices.empty()) {
             box = intersect(box, manifest.volumeBox());
             tp.box = box;
-            const int budgetLevel = levelForBudget(box.size(), options.budget, manifest.levels);
+            const int budgetLevel = levelForBudget(box.size(), options.budget, manifest.maxLevel());
             const double depth = camera.minDepth(toObject(box.lo, dims), toObject(box.hi, dims));
             const int screenLevel =
-                screenLevelFor(camera.worldLengthToPixels(voxelEdge, depth), manifest.levels);
+                screenLevelFor(camera.worldLengthToPixels(voxelEdge, depth), manifest.maxLevel());
             tp.budgetLevel = budgetLevel;
             tp.screenLevel = screenLevel;
             const int level = options.lod == PlanOptions::Screen
@@ -110,8 +110,11 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
             tp.level = level;
             tp.voxels = toLevel(box, level).volume();
             tp.overBudget = uint64_t(tp.voxels) > options.budget;
-            for (size_t i : tp.brickIndices)
-                tp.bytes += manifest.bricks[i].prefixBytes.at(size_t(level));
+            if (manifest.isUpperLevel(level))
+                tp.bytes = manifest.upperBytes(level, box);
+            else
+                for (size_t i : tp.brickIndices)
+                    tp.bytes += manifest.bricks[i].prefixBytes.at(size_t(level));
             ++plan.tilesWithData;
             levelSum += level;
             percentSum += 100.0 * double(tp.voxels) / double(box.volume());

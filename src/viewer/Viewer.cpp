@@ -105,7 +105,7 @@ struct Viewer::Impl {
     void publishRemote(double now);
     nlohmann::json remoteState() const;
     render::Image wallPicture() const {
-        return in.levelOverlay ? mosaic.levelsImage(manifest.levels) : mosaic.wallImage();
+        return in.levelOverlay ? mosaic.levelsImage(manifest.maxLevel()) : mosaic.wallImage();
     }
     void screenshot(const std::filesystem::path& file, bool wholeWindow);
     InputScript::Status status() const {
@@ -214,7 +214,7 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::NodesInfo& i, const stor
                         {"renderer", info.renderer},
                         {"gl", info.gl},
                         {"control", window->description()},
-                        {"levels", manifest.levels},
+                        {"levels", manifest.maxLevel()},
                         {"cacheBytes", request.node.cacheBytes},
                         {"refineMs", job.refineMs},
                         {"assignment", info.assignment}});
@@ -285,7 +285,7 @@ void Viewer::Impl::calibrateFallback() {
         // 10% left for what a drag adds on top (on 2 cores: the nodes' loader working beside
         // the renderer; measured: drag frames 5-15% over these).
         const bool ok = ms <= 0.9 * 1000.0 / o.minFps;
-        const bool last = level >= manifest.levels;
+        const bool last = level >= manifest.maxLevel();
         log.write(
             "fallback",
             {{"level", level}, {"frameMs", ms}, {"minFps", o.minFps}, {"accepted", ok || last}});

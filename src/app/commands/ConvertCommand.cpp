@@ -105,13 +105,15 @@ int runConvert(const ConvertCli& c) {
     const auto m = store::convertVolume(*reader, c.store, opt, &stats);
     const double mb = double(m.bytesRaw()) / 1e6;
     fmt::print(
-        "{}: {} bricks of {} stored ({} empty skipped), depth {}, {} levels, {:.1f} MB -> {:.1f} "
+        "{}: {} bricks of {} stored ({} empty skipped), depth {}, {} levels{}, {:.1f} MB -> {:.1f} "
         "MB "
         "({:.1f}%) in {:.2f} s ({:.0f} MB/s)\n",
         c.store, m.bricks.size(), m.bricksTotal(), m.bricksTotal() - int64_t(m.bricks.size()),
-        m.depth, m.levels, mb, double(m.bytesStored()) / 1e6,
-        100.0 * double(m.bytesStored()) / double(m.bytesRaw()), stats.seconds,
-        mb / std::max(stats.seconds, 1e-9));
+        m.depth, m.levels,
+        m.upperLevels.empty() ? std::string()
+                              : fmt::format(" + {} above the bricks", m.upperLevels.size()),
+        mb, double(m.bytesStored()) / 1e6, 100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
+        stats.seconds, mb / std::max(stats.seconds, 1e-9));
     if (c.threshold > 0)
         fmt::print("threshold {}: maximum error {} (of {} at level 0)\n", c.threshold, m.maxError,
                    sampleMax(m.sampleType));

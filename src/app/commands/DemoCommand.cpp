@@ -24,12 +24,12 @@ int runDemo(const DemoCli& c) {
     std::filesystem::create_directories(out);
     const auto m = store::convertVolume(*phantom, storeDir, opt);
     fmt::print("demo store: {}\n", storeDir.string());
-    fmt::print("  {} {} voxels, octree depth {} ({} of {} bricks stored), {} wavelet levels\n",
+    fmt::print("  {} {} voxels, octree depth {} ({} of {} bricks stored), levels 0..{}\n",
                toString(m.dims), sampleTypeName(m.sampleType), m.depth, m.bricks.size(),
-               m.bricksTotal(), m.levels);
+               m.bricksTotal(), m.maxLevel());
     fmt::print("  {:.1f} MB raw -> {:.1f} MB stored, lossless\n", double(m.bytesRaw()) / 1e6,
                double(m.bytesStored()) / 1e6);
-    for (int k = 0; k <= m.levels; ++k)
+    for (int k = 0; k <= m.maxLevel(); ++k)
         fmt::print("  level {}: {} voxels, {:.2f} MB to read\n", k, toString(m.levelDims(k)),
                    double(m.bytesForLevel(k)) / 1e6);
     fmt::print("see it with: voxwall info {}\n", storeDir.string());

@@ -147,8 +147,9 @@ class OutputFile {
 int runExtract(const ExtractCli& c) {
     store::VolumeStore store(c.store);
     const auto& m = store.manifest();
-    if (c.level < 0 || c.level > m.levels)
-        throw ValueError(fmt::format("--level {}: the store has levels 0..{}", c.level, m.levels));
+    if (c.level < 0 || c.level > m.maxLevel())
+        throw ValueError(
+            fmt::format("--level {}: the store has levels 0..{}", c.level, m.maxLevel()));
     Box3i box = m.volumeBox();
     if (!c.box.empty()) {
         const auto v = parseList("--box", c.box, 6);

@@ -22,7 +22,10 @@ nlohmann::json summary(const store::Manifest& m) {
     j["colour_transform"] = m.rct ? "rct" : "none";
     j["spacing"] = m.spacing;
     j["depth"] = m.depth;
-    j["levels"] = m.levels;
+    j["levels"] = m.maxLevel();  // levels 0..levels are readable
+    j["brick_levels"] = m.levels;
+    j["upper_levels"] = m.upperLevels.size();
+    j["files"] = m.filesStored();
     j["brick_size"] = {m.brickSize.x, m.brickSize.y, m.brickSize.z};
     j["bricks_total"] = m.bricksTotal();
     j["bricks_stored"] = m.bricks.size();
@@ -30,7 +33,7 @@ nlohmann::json summary(const store::Manifest& m) {
     j["bytes_stored"] = m.bytesStored();
     std::vector<uint64_t> perLevel;
     std::vector<std::array<int64_t, 3>> levelDims;
-    for (int k = 0; k <= m.levels; ++k) {
+    for (int k = 0; k <= m.maxLevel(); ++k) {
         perLevel.push_back(m.bytesForLevel(k));
         const Vec3i d = m.levelDims(k);
         levelDims.push_back({d.x, d.y, d.z});
@@ -77,9 +80,14 @@ int runInfo(const InfoCli& c) {
                m.maxError == 0
                    ? std::string("lossless")
                    : fmt::format("lossy (threshold {}, max error {})", m.threshold, m.maxError));
-    for (int k = 0; k <= m.levels; ++k)
-        fmt::print("level {}      {:>14} voxels, {:10.3f} MB to read\n", k,
-                   toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6);
+    fmt::print("levels       0..{}: 0..{} inside the bricks, {} above them; {} brick files\n",
+               m.maxLevel(), m.levels, m.upperLevels.size(), m.filesStored());
+    for (int k = 0; k <= m.maxLevel(); ++k)
+        fmt::print("level {:<2}     {:>14} voxels, {:10.3f} MB to read{}\n", k,
+                   toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6,
+                   m.isUpperLevel(k)
+                       ? fmt::format(" ({} brick(s) of its own)", m.upperLevel(k).bricks.size())
+                       : "");
     return 0;
 }
 

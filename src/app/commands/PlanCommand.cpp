@@ -67,7 +67,7 @@ int runPlan(const PlanCli& c) {
         return 0;
     }
     fmt::print("store   {}: {}, depth {}, levels 0..{}, {} bricks stored\n", c.store,
-               toString(m.dims), m.depth, m.levels, m.bricks.size());
+               toString(m.dims), m.depth, m.maxLevel(), m.bricks.size());
     fmt::print("wall    {}: {} x {} tiles of {} x {} px\n", w.name, w.columns, w.rows,
                w.tileWidthPx, w.tileHeightPx);
     fmt::print("view    {}, zoom {}, rotate {},{},{}, pan {},{}\n",

@@ -228,3 +228,33 @@ TEST(StoreCli, ProgressIsPlainLinesWhenNotATerminal) {
                    " --dims 13,7,30 --type uint16 --no-progress");
     EXPECT_EQ(r.out.find("convert:"), std::string::npos) << r.out;
 }
+
+// A store whose bricks' coarsest level (level 0 here, 81 x 80 x 49 voxels) is above 64^3: one
+// level above the bricks, listed by info and read by extract like any other.
+TEST(StoreCli, LevelsAboveTheBricksAreListedAndExtracted) {
+    CliTempDir t;
+    std::vector<unsigned char> v(size_t(81) * 80 * 49);
+    for (size_t i = 0; i < v.size(); ++i) v[i] = (unsigned char)((i * 7) % 251);
+    writeBytes(t / "v.raw", v);
+    auto r = runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
+                        " --dims 81,80,49 --type uint8 --depth 1 --levels 0 --no-progress");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    r = runVoxwall("info " + (t / "s") + " --json");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["levels"], 1);
+    EXPECT_EQ(j["brick_levels"], 0);
+    EXPECT_EQ(j["upper_levels"], 1);
+    EXPECT_EQ(j["level_dims"][1], nlohmann::json::array({41, 40, 25}));
+    EXPECT_EQ(j["files"], j["bricks_stored"].get<int>() + 2);  // level 1: 64 x 64 x 16 bricks
+    r = runVoxwall("info " + (t / "s"));
+    EXPECT_NE(r.out.find("levels       0..1: 0..0 inside the bricks, 1 above them"),
+              std::string::npos)
+        << r.out;
+    r = runVoxwall("extract " + (t / "s") + " " + (t / "l1.raw") + " --level 1");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_EQ(readBytes(t / "l1.raw").size(), size_t(41) * 40 * 25);
+    r = runVoxwall("extract " + (t / "s") + " " + (t / "l2.raw") + " --level 2");
+    EXPECT_EQ(r.exitCode, 2) << r.out;
+    EXPECT_NE(r.out.find("levels 0..1"), std::string::npos) << r.out;
+}

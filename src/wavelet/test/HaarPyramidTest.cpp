@@ -324,3 +324,24 @@ TEST(CoefficientCodec, MergedPlanesMatchEveryWidth) {
         }
     }
 }
+
+// The plane-by-plane low-pass beyond the bricks is forward()'s low-pass octant: the same sums and
+// offsets, on an even block whose coordinates are the level's.
+TEST(HaarPyramid, LowPassPlaneIsTheForwardLowPass) {
+    const Vec3i d{10, 6, 8};
+    for (int maxValue : {255, 65535}) {
+        auto block = randomBlock(d, maxValue, 11 + uint32_t(maxValue));
+        std::vector<uint16_t> samples(block.begin(), block.end());
+        auto work = block;
+        const auto bands = HaarPyramid::forward(work, d, 1);
+        const int64_t plane = d.x * d.y, half = (d.x / 2) * (d.y / 2);
+        std::vector<uint16_t> out(static_cast<size_t>(half));
+        for (int64_t k = 0; k < d.z / 2; ++k) {
+            wavelet::lowPassPlane(samples.data() + 2 * k * plane,
+                                  samples.data() + (2 * k + 1) * plane, d.x, d.y, k, 1, out.data());
+            for (int64_t i = 0; i < half; ++i)
+                ASSERT_EQ(int32_t(out[size_t(i)]), bands[0][size_t(k * half + i)])
+                    << "plane " << k << " voxel " << i;
+        }
+    }
+}

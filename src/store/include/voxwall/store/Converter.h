@@ -31,10 +31,12 @@ enum class ColourTransformChoice { Auto, None, Rct };
 
 struct ConvertOptions {
     std::optional<int> depth;  ///< octree depth; default defaultDepth(dims)
-    int levels = 3;            ///< wavelet steps: levels 0..levels are stored
-    uint32_t background = 0;   ///< bricks with every voxel <= background are not stored
-    uint32_t threshold = 0;    ///< zero detail coefficients with |c| <= threshold (0: lossless)
-    unsigned threads = 0;      ///< 0: all cores
+    int levels = 3;            ///< wavelet steps: levels 0..levels are stored in every brick
+    /// Levels above the bricks are added until the coarsest has at most this many voxels.
+    uint64_t topVoxels = kDefaultTopVoxels;
+    uint32_t background = 0;  ///< bricks with every voxel <= background are not stored
+    uint32_t threshold = 0;   ///< zero detail coefficients with |c| <= threshold (0: lossless)
+    unsigned threads = 0;     ///< 0: all cores
     int zstdLevel = 1;
     ColourTransformChoice colourTransform = ColourTransformChoice::None;
     bool force = false;     ///< replace an existing store

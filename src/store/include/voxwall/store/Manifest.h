@@ -36,8 +36,11 @@ class Directory;
 
 namespace voxwall::store {
 
-inline constexpr int kFormatVersion = 2;        ///< the newest version this voxwall reads
-inline constexpr int kFormatVersionSingle = 1;  ///< what single-channel stores are written as
+inline constexpr int kFormatVersion = 3;          ///< the newest version this voxwall reads
+inline constexpr int kFormatVersionSingle = 1;    ///< what single-channel stores are written as
+inline constexpr int kFormatVersionChannels = 2;  ///< C > 1, no levels above the bricks
+/// Stores with levels above the brick pyramids ("upper_levels") are written as version 3.
+inline constexpr int kFormatVersionUpper = 3;
 inline constexpr int kMaxStoreChannels = 16;
 inline constexpr size_t kMaxChannelName = 64;
 inline constexpr const char* kManifestName = "manifest.json";
@@ -45,6 +48,24 @@ inline constexpr const char* kManifestName = "manifest.json";
 /// with dims bounded by checkDims they keep the grid, the padding and every brick size finite.
 inline constexpr int kMaxDepth = 8;
 inline constexpr int kMaxLevels = 8;
+/// Level-k voxels per brick of a level above the brick pyramids (k > levels); the far bricks of a
+/// level are cut at its dims.
+inline constexpr Vec3i kUpperBrickSize{64, 64, 16};
+/// Levels are added above the bricks while the coarsest one has more voxels than this (a
+/// store's "top_voxels", convert's default): 64^3, 256 KiB of 8-bit samples, below any budget.
+inline constexpr uint64_t kDefaultTopVoxels = uint64_t{1} << 18;
+
+/// One stored brick of a level above the brick pyramids: a brick file of one band (levels 0,
+/// BrickFile.h) holding that level's samples of its box, every channel, nothing transformed.
+struct UpperBrick {
+    Vec3i index;                          ///< grid index on the level's kUpperBrickSize grid
+    Box3i box;                            ///< level-k voxels covered (cut at the level's dims)
+    uint64_t bytes = 0;                   ///< the brick file's size
+    uint32_t minValue = 0, maxValue = 0;  ///< value range of its samples, all channels
+};
+struct UpperLevel {
+    std::vector<UpperBrick> bricks;  ///< stored (not all-zero) bricks, in grid order (z, y, x)
+};
 
 struct BrickRecord {
     std::string path;                     ///< octant path, also the file name stem
@@ -88,6 +109,24 @@ struct Manifest {
     bool rct = false;                     ///< colour_transform "rct" (BrickFile.h)
     nlohmann::json source;  ///< how the store was made (input, format, tool version, time)
     std::vector<BrickRecord> bricks;  ///< stored (non-empty) bricks, sorted by path
+    /// Levels levels+1 .. levels+upperLevels.size(): upperLevels[i] is level levels+1+i, the
+    /// integer Haar low-pass (HaarPyramid.h's, offsets by the level's own voxel coordinates) of
+    /// the level below, its odd far edges replicated.
+    std::vector<UpperLevel> upperLevels;
+    uint64_t topVoxels = kDefaultTopVoxels;  ///< what upperLevels were made for (upperLevelCount)
+
+    /// The coarsest level: levels 0..maxLevel() are readable, 0..levels inside the bricks.
+    int maxLevel() const { return levels + int(upperLevels.size()); }
+    bool isUpperLevel(int level) const { return level > levels && level <= maxLevel(); }
+    const UpperLevel& upperLevel(int level) const {
+        return upperLevels.at(size_t(level - levels - 1));
+    }
+    /// Brick grid of a level above the bricks: ceil(levelDims / kUpperBrickSize).
+    Vec3i upperGrid(int level) const {
+        const Vec3i d = levelDims(level);
+        return {ceilDiv(d.x, kUpperBrickSize.x), ceilDiv(d.y, kUpperBrickSize.y),
+                ceilDiv(d.z, kUpperBrickSize.z)};
+    }
 
     int64_t gridSize() const { return int64_t{1} << depth; }
     int64_t bricksTotal() const { return gridSize() * gridSize() * gridSize(); }
@@ -100,8 +139,12 @@ struct Manifest {
     uint64_t voxelBytes() const { return sampleBytes(sampleType) * channels.size(); }
     uint64_t bytesRaw() const { return uint64_t(dims.product()) * voxelBytes(); }
     uint64_t bytesStored() const;
-    /// Bytes to read for level k from every stored brick.
+    /// Bytes to read for level k from every stored brick (of that level, above the bricks).
     uint64_t bytesForLevel(int level) const;
+    /// Bytes to read for level-0 box box0 at a level above the bricks.
+    uint64_t upperBytes(int level, const Box3i& box0) const;
+    /// Stored brick files, brick pyramids and levels above them.
+    uint64_t filesStored() const;
 
     nlohmann::json toJson() const;
     static Manifest fromJson(const nlohmann::json& j, const std::filesystem::path& where);
@@ -126,6 +169,12 @@ std::filesystem::path brickFileName(const std::string& octant);
 /// The brick file of a record: STORE/bricks/<path>.vxb
 std::filesystem::path brickFilePath(const std::filesystem::path& storeDir,
                                     const std::string& octant);
+
+/// The brick file of a level above the brick pyramids: bricks/u<level>-<x>-<y>-<z>.vxb
+std::filesystem::path upperBrickFileName(int level, Vec3i index);
+/// How many levels above the bricks a store of these dims and brick levels has: until the
+/// coarsest holds at most topVoxels voxels (>= 1).
+int upperLevelCount(Vec3i dims, int levels, uint64_t topVoxels = kDefaultTopVoxels);
 
 /// Default octree depth: the smallest depth whose bricks hold at most 64^3 voxels (README).
 int defaultDepth(Vec3i dims);

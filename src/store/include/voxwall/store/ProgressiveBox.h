@@ -7,6 +7,9 @@
 // k to 0, exactly the level-0 prefix of every touched brick has been read, once. A store of C
 // channels refines every channel (the next chunk holds each channel's details, BrickFile.h) and
 // hands out C interleaved samples per voxel, the colour transform undone, as readBox does.
+// Levels above the brick pyramids (Manifest::isUpperLevel) have no details to refine with: each
+// of them is read whole (its own bricks, small), and refining below them starts the brick prefixes
+// at the bricks' coarsest level.
 #pragma once
 
 #include <memory>

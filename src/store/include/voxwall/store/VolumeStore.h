@@ -3,7 +3,8 @@
 // readBox(level, box) assembles the level-`level` samples of a level-0 box from the bricks it
 // touches, reading from each brick file only the prefix that level needs (the coarsest level
 // first in every file, then each finer level's detail coefficients). Bricks that were not stored
-// (empty) read as 0. This is the loader the renderer uses for tile textures and the fallback.
+// (empty) read as 0. A level above the brick pyramids (Manifest::isUpperLevel) reads that level's
+// own bricks, whole. This is the loader the renderer uses for tile textures and the fallback.
 //
 // Channels: a store of C channels reads as C samples per voxel, interleaved: sample c of level-k
 // voxel (x, y, z) of a LevelVolume is data[((z * ny + y) * nx + x) * C + c] (channel fastest,
@@ -132,6 +133,10 @@ class VolumeStore {
     template <class T>
     void decodeOut(const BrickRecord& brick, int level, Vec3i brickDims, Vec3i origin,
                    const Box3i& region, LevelVolume& out, ReadStats* stats) const;
+
+    /// readBox at a level above the brick pyramids: from that level's own bricks.
+    template <class T>
+    void readUpper(LevelVolume& out, ReadStats* stats, unsigned threads) const;
 
     template <class T>
     BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;

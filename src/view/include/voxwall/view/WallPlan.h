@@ -16,7 +16,8 @@
 // Level: lod Budget = the finest k with (dx/2^k)(dy/2^k)(dz/2^k) <= budget (ceil per axis);
 // lod Screen = the coarser of that and the finest level whose voxels are no smaller than the
 // tile's pixels (smallest voxel edge, at the subvolume's nearest depth: never coarser than the
-// screen can show). Both are clamped to manifest.levels; overBudget says the coarsest stored
+// screen can show). Both are clamped to manifest.maxLevel() (levels above the bricks included);
+// overBudget says the coarsest stored
 // level still exceeds the budget.
 #pragma once
 
@@ -57,10 +58,11 @@ struct TilePlan {
     std::optional<Box3i> box;  ///< level-0 voxels, half-open; nullopt: the tile shows no data
     std::optional<int> level;  ///< chosen level (nullopt with box)
     int64_t voxels = 0;        ///< voxels of box at level
-    uint64_t bytes = 0;        ///< brick-file bytes to read: sum of prefixBytes[level]
+    uint64_t bytes = 0;        ///< brick-file bytes to read: sum of prefixBytes[level] (above the
+                               ///< bricks: that level's bricks in the box)
     int bricks = 0;            ///< number of intersecting stored bricks
     std::vector<size_t> brickIndices;  ///< into manifest.bricks, ascending
-    bool overBudget = false;           ///< even level manifest.levels exceeds the budget
+    bool overBudget = false;           ///< even level manifest.maxLevel() exceeds it
     // Both policies, whatever lod chose (nullopt with box):
     std::optional<int> budgetLevel;  ///< finest level within the budget (clamped)
     std::optional<int> screenLevel;  ///< finest level whose voxels are >= one tile pixel (clamped)

@@ -20,6 +20,7 @@
 // brick.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -63,6 +64,38 @@ class HaarPyramid {
     /// Number of coefficients in band j of a brick of `dims` with `levels` steps.
     static size_t bandSize(Vec3i dims, int levels, int band);
 };
+
+/// The low-pass of one forward step beyond a brick, for a whole level plane by plane: output
+/// plane k (ceil(nx/2) x ceil(ny/2) voxels, `nch` interleaved samples each) from input planes 2k
+/// (`a`) and 2k+1 (`b`; `a` again where the level's last plane is odd). The arithmetic and the
+/// offsets of forward()'s low-pass octant, with the output's own coordinates (i, j, k) in place
+/// of a brick's:
+///     x: (v[2i] + v[2i+1] + ((i + dy + dz) & 1)) >> 1      for the rows 2j+dy of planes 2k+dz
+///     y: (x[dy=0] + x[dy=1] + ((i + j + dz) & 1)) >> 1
+///     z: (y[dz=0] + y[dz=1] + ((i + j + k) & 1)) >> 1
+/// An odd last column or row pairs with itself (edge replication). T: uint8_t or uint16_t.
+template <class T>
+void lowPassPlane(const T* a, const T* b, int64_t nx, int64_t ny, int64_t k, int nch, T* out) {
+    const int64_t ox = (nx + 1) / 2, oy = (ny + 1) / 2;
+    for (int64_t j = 0; j < oy; ++j) {
+        const int64_t y0 = 2 * j, y1 = std::min(2 * j + 1, ny - 1);
+        for (int64_t i = 0; i < ox; ++i) {
+            const int64_t x0 = 2 * i, x1 = std::min(2 * i + 1, nx - 1);
+            for (int c = 0; c < nch; ++c) {
+                auto at = [&](const T* p, int64_t x, int64_t y) {
+                    return int32_t(p[(y * nx + x) * nch + c]);
+                };
+                auto lx = [&](const T* p, int64_t y, int64_t dy, int64_t dz) {
+                    return (at(p, x0, y) + at(p, x1, y) + int32_t((i + dy + dz) & 1)) >> 1;
+                };
+                const int32_t z0 = (lx(a, y0, 0, 0) + lx(a, y1, 1, 0) + int32_t((i + j) & 1)) >> 1;
+                const int32_t z1 =
+                    (lx(b, y0, 0, 1) + lx(b, y1, 1, 1) + int32_t((i + j + 1) & 1)) >> 1;
+                out[(j * ox + i) * nch + c] = T((z0 + z1 + int32_t((i + j + k) & 1)) >> 1);
+            }
+        }
+    }
+}
 
 extern template class HaarPyramid<int16_t>;
 extern template class HaarPyramid<int32_t>;

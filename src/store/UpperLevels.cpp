@@ -1,0 +1,186 @@
+#include "UpperLevels.h"
+
+#include <algorithm>
+#include <cstring>
+#include <optional>
+#include <variant>
+
+#include "voxwall/core/FileUtil.h"
+#include "voxwall/store/BrickFile.h"
+#include "voxwall/wavelet/HaarPyramid.h"
+
+namespace voxwall::store {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+template <class T>
+struct LevelState {
+    using Sample = T;
+    int level = 0;
+    Vec3i dims;                ///< this level's dims
+    int64_t inX = 0, inY = 0;  ///< the level below's plane
+    std::vector<T> pending;    ///< an input plane waiting for its pair
+    bool hasPending = false;
+    int64_t produced = 0;  ///< planes of this level made so far (the next one's z)
+    std::vector<T> slab;   ///< planes [slabZ0, slabZ0 + slabPlanes) of this level
+    int64_t slabZ0 = 0, slabPlanes = 0;
+    UpperLevel out;
+};
+
+}  // namespace
+
+struct UpperLevelWriter::Impl {
+    Manifest manifest;  // dims, type, channels: what the bricks' headers need
+    fs::path workDir;
+    int zstdLevel = 1;
+    ThreadPool* pool = nullptr;
+    int nch = 1;
+    std::variant<std::vector<LevelState<uint8_t>>, std::vector<LevelState<uint16_t>>> levels;
+
+    template <class T>
+    void push(std::vector<LevelState<T>>& ls, size_t li, const T* plane);
+    template <class T>
+    void emit(std::vector<LevelState<T>>& ls, size_t li, const T* a, const T* b);
+    template <class T>
+    void flush(LevelState<T>& s);
+};
+
+template <class T>
+void UpperLevelWriter::Impl::push(std::vector<LevelState<T>>& ls, size_t li, const T* plane) {
+    LevelState<T>& s = ls[li];
+    if (!s.hasPending) {
+        std::memcpy(s.pending.data(), plane, s.pending.size() * sizeof(T));
+        s.hasPending = true;
+        return;
+    }
+    s.hasPending = false;
+    emit(ls, li, s.pending.data(), plane);
+}
+
+template <class T>
+void UpperLevelWriter::Impl::emit(std::vector<LevelState<T>>& ls, size_t li, const T* a,
+                                  const T* b) {
+    LevelState<T>& s = ls[li];
+    const size_t planeSamples = size_t(s.dims.x * s.dims.y) * size_t(nch);
+    T* out = s.slab.data() + size_t(s.slabPlanes) * planeSamples;
+    wavelet::lowPassPlane(a, b, s.inX, s.inY, s.produced, nch, out);
+    ++s.produced;
+    ++s.slabPlanes;
+    if (li + 1 < ls.size()) push(ls, li + 1, out);
+    if (s.slabPlanes == kUpperBrickSize.z) flush(s);
+}
+
+template <class T>
+void UpperLevelWriter::Impl::flush(LevelState<T>& s) {
+    if (s.slabPlanes == 0) return;
+    const Vec3i bs = kUpperBrickSize;
+    const int64_t gx = ceilDiv(s.dims.x, bs.x), gy = ceilDiv(s.dims.y, bs.y);
+    const int64_t gz = s.slabZ0 / bs.z;
+    std::vector<std::optional<UpperBrick>> made(size_t(gx * gy));
+    pool->parallelFor(made.size(), [&](size_t cell) {
+        const Vec3i idx{int64_t(cell) % gx, int64_t(cell) / gx, gz};
+        const Vec3i lo{idx.x * bs.x, idx.y * bs.y, s.slabZ0};
+        const Box3i box = intersect({lo, lo + bs}, {{0, 0, 0}, s.dims});
+        const Vec3i d = box.size();
+        const size_t n = size_t(d.product());
+        using Coef = std::conditional_t<std::is_same_v<T, uint8_t>, int16_t, int32_t>;
+        std::vector<Coef> values(n * size_t(nch));  // planar channels (encodeBrick's layout)
+        uint32_t mn = UINT32_MAX, mx = 0;
+        size_t at = 0;
+        for (int64_t z = 0; z < d.z; ++z)
+            for (int64_t y = 0; y < d.y; ++y)
+                for (int64_t x = 0; x < d.x; ++x, ++at) {
+                    const T* v = s.slab.data() +
+                                 size_t(((z * s.dims.y) + box.lo.y + y) * s.dims.x + box.lo.x + x) *
+                                     size_t(nch);
+                    for (int c = 0; c < nch; ++c) {
+                        values[size_t(c) * n + at] = Coef(v[c]);
+                        mn = std::min<uint32_t>(mn, v[c]);
+                        mx = std::max<uint32_t>(mx, v[c]);
+                    }
+                }
+        if (mx == 0) return;  // all zero: not stored, reads back as 0
+        const EncodedBrick enc =
+            encodeBrick(values, d, 0, manifest.sampleType, 0, zstdLevel, nch, false);
+        writeFileAtomic(workDir / upperBrickFileName(s.level, idx), enc.bytes);
+        made[cell] = UpperBrick{idx, box, uint64_t(enc.bytes.size()), mn, mx};
+    });
+    for (auto& b : made)
+        if (b) s.out.bricks.push_back(*b);
+    s.slabZ0 += s.slabPlanes;
+    s.slabPlanes = 0;
+}
+
+UpperLevelWriter::UpperLevelWriter(const Manifest& m, fs::path workDir, int zstdLevel,
+                                   ThreadPool& pool)
+    : mImpl(std::make_unique<Impl>()) {
+    mImpl->manifest = m;
+    mImpl->manifest.bricks.clear();
+    mImpl->workDir = std::move(workDir);
+    mImpl->zstdLevel = zstdLevel;
+    mImpl->pool = &pool;
+    mImpl->nch = m.channelCount();
+    auto init = [&](auto& ls) {
+        const int count = upperLevelCount(m.dims, m.levels, m.topVoxels);
+        for (int i = 0; i < count; ++i) {
+            auto& s = ls.emplace_back();
+            s.level = m.levels + 1 + i;
+            s.dims = m.levelDims(s.level);
+            const Vec3i below = m.levelDims(s.level - 1);
+            s.inX = below.x;
+            s.inY = below.y;
+            s.pending.resize(size_t(below.x * below.y) * size_t(mImpl->nch));
+            s.slab.resize(size_t(s.dims.x * s.dims.y * kUpperBrickSize.z) * size_t(mImpl->nch));
+        }
+    };
+    if (m.sampleType == SampleType::UInt8)
+        init(mImpl->levels.emplace<0>());
+    else
+        init(mImpl->levels.emplace<1>());
+}
+
+UpperLevelWriter::~UpperLevelWriter() = default;
+
+void UpperLevelWriter::addPlanes(const std::byte* planes, int64_t n) {
+    std::visit(
+        [&](auto& ls) {
+            using T = typename std::decay_t<decltype(ls)>::value_type::Sample;
+            if (ls.empty()) return;
+            const T* p = reinterpret_cast<const T*>(planes);
+            const size_t plane = ls[0].pending.size();
+            for (int64_t z = 0; z < n; ++z) mImpl->push(ls, 0, p + size_t(z) * plane);
+        },
+        mImpl->levels);
+}
+
+void UpperLevelWriter::finish(Manifest& m) {
+    std::visit(
+        [&](auto& ls) {
+            // In order: finishing a level may hand its last plane to the next one.
+            for (size_t li = 0; li < ls.size(); ++li) {
+                auto& s = ls[li];
+                if (s.hasPending) {  // an odd last plane pairs with itself
+                    s.hasPending = false;
+                    mImpl->emit(ls, li, s.pending.data(), s.pending.data());
+                }
+                mImpl->flush(s);
+            }
+            m.upperLevels.clear();
+            for (auto& s : ls) m.upperLevels.push_back(std::move(s.out));
+        },
+        mImpl->levels);
+}
+
+uint64_t UpperLevelWriter::bytesHeld() const {
+    return std::visit(
+        [](const auto& ls) {
+            uint64_t n = 0;
+            for (const auto& s : ls) n += (s.pending.size() + s.slab.size()) * sizeof(s.pending[0]);
+            return n;
+        },
+        mImpl->levels);
+}
+
+}  // namespace voxwall::store
