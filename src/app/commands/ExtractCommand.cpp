@@ -206,14 +206,16 @@ int runExtract(const ExtractCli& c) {
     };
     store::ReadStats stats;
     // One brick layer at a time: its level-k slab follows the previous one exactly, because layer
-    // boundaries are multiples of 2^levels. Layer i+1 is decoded (on all cores) while layer i is
-    // written, so the kernel's copy into the page cache or the disk no longer waits for the decoder
-    // and vice versa. Only one decode runs at a time, so `stats` needs no lock; errors surface in
-    // layer order, as in a serial loop: a failed write is thrown before the next layer's result is
-    // looked at, and the pending decode is waited for (its result dropped) as `next` unwinds,
-    // before `out` removes the partial file.
+    // boundaries are multiples of 2^k (a brick layer is a multiple of 2^levels; above the bricks
+    // a layer is as many brick layers as make a multiple of 2^k). Layer i+1 is decoded (on all
+    // cores) while layer i is written, so the kernel's copy into the page cache or the disk no
+    // longer waits for the decoder and vice versa. Only one decode runs at a time, so `stats` needs
+    // no lock; errors surface in layer order, as in a serial loop: a failed write is thrown before
+    // the next layer's result is looked at, and the pending decode is waited for (its result
+    // dropped) as `next` unwinds, before `out` removes the partial file.
     auto layerBox = [&](int64_t z) {
-        const int64_t layerEnd = std::min(box.hi.z, (z / m.brickSize.z + 1) * m.brickSize.z);
+        const int64_t step = ceilDiv(m.brickSize.z, int64_t{1} << c.level) << c.level;
+        const int64_t layerEnd = std::min(box.hi.z, (z / step + 1) * step);
         return Box3i{{box.lo.x, box.lo.y, z}, {box.hi.x, box.hi.y, layerEnd}};
     };
     auto decode = [&](Box3i part) { return store.readBox(c.level, part, &stats); };
