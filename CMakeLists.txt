@@ -34,6 +34,14 @@ option(VOXWALL_FUZZ "Build the libFuzzer targets in fuzz/ (clang; docs/FUZZING.m
 if(VOXWALL_FUZZ)
   include(fuzz/Flags.cmake)  # instruments every module, adds fuzz/
 endif()
+# The Python module (src/python): pybind11 over the same static libraries, so the modules'
+# libraries are built as position-independent code (voxwall_module; the executables and tests
+# are compiled as before). Sanitizer and fuzz builds leave the module out: an instrumented
+# extension cannot load into an uninstrumented interpreter.
+option(VOXWALL_PYTHON "Build the voxwall Python module (pybind11, docs/PYTHON.md)" ON)
+if(VOXWALL_PYTHON AND NOT VOXWALL_SANITIZE AND NOT VOXWALL_TSAN AND NOT VOXWALL_FUZZ)
+  set(VOXWALL_BUILD_PYTHON ON)
+endif()
 
 enable_testing()
 find_package(Threads REQUIRED)
@@ -57,3 +65,6 @@ foreach(module core io wavelet store wall view render display node cluster remot
   endif()
 endforeach()
 add_subdirectory(src/app)
+if(VOXWALL_BUILD_PYTHON)
+  add_subdirectory(src/python)
+endif()

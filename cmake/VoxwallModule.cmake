@@ -33,6 +33,8 @@ set(VOXWALL_ALLOWED_cluster core wall store view render display node)
 # remote: the web remote's server (a thread of its own); the viewer drains its inbox each frame.
 set(VOXWALL_ALLOWED_remote core wall view render node)
 set(VOXWALL_ALLOWED_viewer core wall store view render display node remote)
+# python: the `voxwall` Python module (store reads, convert, plan, render through node's engine).
+set(VOXWALL_ALLOWED_python core io wall store view render display node)
 
 function(voxwall_check_module_deps name)
   if(NOT DEFINED VOXWALL_ALLOWED_${name})
@@ -58,6 +60,10 @@ function(voxwall_module)
   endforeach()
   if(srcs)
     add_library(voxwall_${M_NAME} STATIC ${srcs})
+    if(VOXWALL_BUILD_PYTHON)
+      # linked into the Python extension (a shared object) as well as into the executables
+      set_target_properties(voxwall_${M_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    endif()
     set(scope PUBLIC)
     target_include_directories(voxwall_${M_NAME} PRIVATE ${dir})
     target_link_libraries(voxwall_${M_NAME} PRIVATE ${private_deps} ${M_PRIVATE_LIBS})

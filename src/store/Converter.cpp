@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <future>
 #include <mutex>
 #include <optional>
@@ -229,6 +230,14 @@ class SlabBuffer {
     std::byte* mData = nullptr;
 };
 
+nlohmann::json sourceRecord(const std::string& input, const std::string& format,
+                            const std::string& tool) {
+    const std::time_t t = std::time(nullptr);
+    char created[32];
+    std::strftime(created, sizeof created, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+    return {{"input", input}, {"format", format}, {"tool", tool}, {"created", created}};
+}
+
 Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                        const ConvertOptions& opt, ConvertStats* stats) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -447,6 +456,7 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
             current.swap(next);
             const int64_t z1 = std::min(slabZ0 + bs.z, info.dims.z);
             progress.advance(uint64_t(z1 - slabZ0) * info.sliceBytes());
+            if (opt.onLayer) opt.onLayer(uint64_t(z1) * info.sliceBytes(), info.totalBytes());
         }
         progress.finish();
         if (upper) {

@@ -25,4 +25,32 @@ nlohmann::json tileJson(int col, int row, const std::optional<int>& level,
             {"voxels", voxels}};
 }
 
+nlohmann::json planJson(const std::string& storeName, const store::Manifest& m, const wall::Wall& w,
+                        const ViewParams& v, const WallPlan& plan) {
+    nlohmann::json j = planHeadJson(storeName, m, w.name, v, plan.budget, plan.lod);
+    j["depth"] = m.depth;
+    nlohmann::json tiles = nlohmann::json::array();
+    uint64_t bytes = 0;
+    for (const auto& t : plan.tiles) {
+        nlohmann::json jt = tileJson(t.col, t.row, t.level, t.box, t.voxels);
+        jt.update({{"node", t.node},
+                   {"host", w.nodes.at(size_t(t.node)).host},
+                   {"budget_level", orNull(t.budgetLevel)},
+                   {"screen_level", orNull(t.screenLevel)},
+                   {"bytes", t.bytes},
+                   {"bricks", t.bricks},
+                   {"over_budget", t.overBudget}});
+        bytes += t.bytes;
+        tiles.push_back(std::move(jt));
+    }
+    j["tiles"] = std::move(tiles);
+    j["tiles_with_data"] = plan.tilesWithData;
+    j["average_level"] =
+        plan.tilesWithData ? nlohmann::json(plan.averageLevel) : nlohmann::json(nullptr);
+    j["percent_voxels"] =
+        plan.tilesWithData ? nlohmann::json(plan.percentVoxels) : nlohmann::json(nullptr);
+    j["bytes_total"] = bytes;
+    return j;
+}
+
 }  // namespace voxwall::view

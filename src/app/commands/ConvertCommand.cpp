@@ -3,7 +3,6 @@
 
 #include <charconv>
 #include <chrono>
-#include <ctime>
 
 #include "Command.h"
 #include "voxwall/core/Error.h"
@@ -47,13 +46,6 @@ std::vector<int> parseChannels(const std::string& text) {
     return out;
 }
 
-std::string isoNow() {
-    const std::time_t t = std::time(nullptr);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-    return buf;
-}
-
 int runConvert(const ConvertCli& c) {
     io::ReaderOptions ro;
     ro.format = c.format;
@@ -94,10 +86,8 @@ int runConvert(const ConvertCli& c) {
                                                         : store::ColourTransformChoice::None;
     opt.force = c.force;
     opt.quiet = c.quiet;
-    opt.source = {{"input", std::filesystem::absolute(c.input).string()},
-                  {"format", info.format},
-                  {"tool", "voxwall " VOXWALL_VERSION},
-                  {"created", isoNow()}};
+    opt.source = store::sourceRecord(std::filesystem::absolute(c.input).string(), info.format,
+                                     "voxwall " VOXWALL_VERSION);
     spdlog::debug("{}: {} {} ({} format), spacing {}x{}x{}", c.input, toString(info.dims),
                   sampleTypeName(info.sampleType), info.format, info.spacing[0], info.spacing[1],
                   info.spacing[2]);

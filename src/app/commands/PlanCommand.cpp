@@ -19,34 +19,6 @@ struct PlanCli {
     bool json = false;
 };
 
-nlohmann::json planJson(const PlanCli& c, const store::Manifest& m, const wall::Wall& w,
-                        const view::ViewParams& v, const view::WallPlan& plan) {
-    nlohmann::json j = view::planHeadJson(c.store, m, w.name, v, plan.budget, plan.lod);
-    j["depth"] = m.depth;
-    nlohmann::json tiles = nlohmann::json::array();
-    uint64_t bytes = 0;
-    for (const auto& t : plan.tiles) {
-        nlohmann::json jt = view::tileJson(t.col, t.row, t.level, t.box, t.voxels);
-        jt.update({{"node", t.node},
-                   {"host", w.nodes.at(size_t(t.node)).host},
-                   {"budget_level", view::orNull(t.budgetLevel)},
-                   {"screen_level", view::orNull(t.screenLevel)},
-                   {"bytes", t.bytes},
-                   {"bricks", t.bricks},
-                   {"over_budget", t.overBudget}});
-        bytes += t.bytes;
-        tiles.push_back(std::move(jt));
-    }
-    j["tiles"] = std::move(tiles);
-    j["tiles_with_data"] = plan.tilesWithData;
-    j["average_level"] =
-        plan.tilesWithData ? nlohmann::json(plan.averageLevel) : nlohmann::json(nullptr);
-    j["percent_voxels"] =
-        plan.tilesWithData ? nlohmann::json(plan.percentVoxels) : nlohmann::json(nullptr);
-    j["bytes_total"] = bytes;
-    return j;
-}
-
 std::string humanBytes(uint64_t b) {
     if (b >= (uint64_t{1} << 30))
         return fmt::format("{:.2f} GiB", double(b) / double(uint64_t{1} << 30));
@@ -63,7 +35,7 @@ int runPlan(const PlanCli& c) {
     const store::Manifest m = store::Manifest::load(c.store);
     const view::WallPlan plan = view::planWall(m, w, v, opts);
     if (c.json) {
-        fmt::print("{}\n", planJson(c, m, w, v, plan).dump(2));
+        fmt::print("{}\n", view::planJson(c.store, m, w, v, plan).dump(2));
         return 0;
     }
     fmt::print("store   {}: {}, depth {}, levels 0..{}, {} bricks stored\n", c.store,

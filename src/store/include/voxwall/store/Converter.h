@@ -13,8 +13,11 @@
 // threshold (lossy coding) is for single-channel input only.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -42,12 +45,20 @@ struct ConvertOptions {
     bool force = false;     ///< replace an existing store
     bool quiet = false;     ///< no progress output
     nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)
+    /// Called on the calling thread after each brick layer with the input bytes done and the
+    /// total (a front-end's progress display). What it throws abandons the convert: the
+    /// exception propagates and nothing of the store is left (how Python's Ctrl-C stops it).
+    std::function<void(uint64_t done, uint64_t total)> onLayer;
 };
 
 struct ConvertStats {
     double seconds = 0;
     uint64_t slabBytes = 0;  ///< bytes of one input slab (the converter holds two)
 };
+
+/// The manifest's "source" of a convert: {"input", "format", "tool", "created" (UTC, ISO 8601)}.
+nlohmann::json sourceRecord(const std::string& input, const std::string& format,
+                            const std::string& tool);
 
 /// Converts `reader` into a new store at `storeDir`. Throws IoError if storeDir exists (unless
 /// force, and then unless it is a store of only its own files) or another convert is writing it,

@@ -12,6 +12,8 @@
 #include "voxwall/core/Vec3.h"
 #include "voxwall/store/Manifest.h"
 #include "voxwall/view/ViewParams.h"
+#include "voxwall/view/WallPlan.h"
+#include "voxwall/wall/Wall.h"
 
 namespace voxwall::view {
 
@@ -34,5 +36,10 @@ nlohmann::json planHeadJson(const std::string& store, const store::Manifest& man
 /// null), voxels.
 nlohmann::json tileJson(int col, int row, const std::optional<int>& level,
                         const std::optional<Box3i>& box, int64_t voxels);
+
+/// The whole plan, as `voxwall plan --json` prints it: the head, the octree depth, per tile its
+/// level, box, node, host, budget and screen levels, bytes and bricks, and the totals.
+nlohmann::json planJson(const std::string& store, const store::Manifest& manifest,
+                        const wall::Wall& wall, const ViewParams& view, const WallPlan& plan);
 
 }  // namespace voxwall::view
