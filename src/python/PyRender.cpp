@@ -9,10 +9,12 @@
 #include <cmath>
 
 #include "PyCommon.h"
+#include "voxwall/core/JsonFile.h"
 #include "voxwall/display/WallMosaic.h"
 #include "voxwall/node/FrameState.h"
 #include "voxwall/node/Job.h"
 #include "voxwall/node/NodeRenderer.h"
+#include "voxwall/node/RenderBounds.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/view/PlanJson.h"
 #include "voxwall/view/WallPlan.h"
@@ -49,13 +51,18 @@ wall::Wall wallArg(const py::dict& d) {
 view::ViewParams viewArg(const py::dict& d) {
     const auto text = opt<std::string>(d, "view_json");
     if (!text) return {};
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(*text);
-    } catch (const nlohmann::json::exception& e) {
-        throw ValueError(fmt::format("view: not JSON: {}", e.what()));
+    // The --view file's text (or a dict's), read as the command reads one, then the flags
+    // (rotate, zoom, pan, projection) over it.
+    const auto where = opt<std::string>(d, "view_where").value_or("view");
+    nlohmann::json j = parseJson(*text, where, kJsonHandWritten);
+    if (const auto over = opt<std::string>(d, "view_overrides")) {
+        const auto o = parseJson(*over, "view", kJsonSmall);
+        if (!o.empty()) {
+            if (!j.is_object()) throw FormatError(fmt::format("{}: not a JSON object", where));
+            j.update(o);
+        }
     }
-    auto v = view::ViewParams::fromJson(j, opt<std::string>(d, "view_where").value_or("view"));
+    auto v = view::ViewParams::fromJson(j, where);
     v.validate("view");
     return v;
 }
@@ -216,6 +223,10 @@ node::RenderRequest makeRequest(const Store& s, const py::dict& d) {
     }
     channelsArg(d, m, s.path(), job);
     request.outputs.writeTiles = false;
+    // As the command: the frame's images must fit in memory before any work starts.
+    std::string limitedBy;
+    const uint64_t usable = node::usableMemory(&limitedBy);
+    node::checkFrameMemory(job.wall, job.scale, request.outputs.tiles, usable, limitedBy);
     return request;
 }
 

@@ -118,3 +118,13 @@ def test_two_renders_in_two_threads_overlap(head):
         assert inside >= 2, (inside, spans, len(ticks))
     overlap = min(b0, b1) - max(a0, a1)
     assert overlap > 0.5 * min(b0 - a0, b1 - a1), spans
+
+
+def test_a_view_file_with_the_flags_over_it_equals_the_cli(head):
+    with open(head / "v.json", "w") as f:
+        f.write('{ // a hand-written view file\n "zoom": 1.4, "rotate": [5, 5, 5] }\n')
+    cli("render", head / "s.store", "--scale", "0.1", "--renderer", "cpu", "--tf", "mri",
+        "--view", head / "v.json", "--rotate", "0,60,0", "--out", head / "view")
+    got = voxwall.render(head / "s.store", scale=0.1, view=head / "v.json", rotate=(0, 60, 0))
+    assert np.array_equal(got, voxwall.read_png(head / "view" / "tile_0_0.png"))
+    assert voxwall.plan(head / "s.store", view=head / "v.json")["view"]["zoom"] == 1.4

@@ -293,38 +293,44 @@ def _as_store(store):
     return open(store)
 
 
+_VIEW_FILE_MAX = 16 << 20  # the command's bound on a view file
+
+
 def _view_json(view, rotate, zoom, pan, projection):
-    """The view as JSON text (a --view file's keys), the flags over it."""
+    """(text, where, overrides): the view as JSON text (a --view file's, read as the command
+    reads it, comments allowed; or a dict's), and the flags to put over it."""
     where = "view"
     if view is None:
-        v = {}
+        text = "{}"
     elif isinstance(view, dict):
-        v = dict(view)
+        text = _json.dumps(view)
     elif isinstance(view, (str, _os.PathLike)):
         where = _os.fspath(view)
         try:
-            with _os.fdopen(_os.open(where, _os.O_RDONLY), encoding="utf-8") as f:
-                v = _json.load(f)
+            with _os.fdopen(_os.open(where, _os.O_RDONLY), "rb") as f:
+                data = f.read(_VIEW_FILE_MAX + 1)
         except OSError as e:
             raise OSError(f"{where}: cannot read the view file: {e.strerror}") from None
-        except ValueError as e:
-            raise FormatError(f"{where}: not JSON: {e}") from None
+        if len(data) > _VIEW_FILE_MAX:
+            raise FormatError(f"{where}: larger than {_VIEW_FILE_MAX} bytes")
+        text = data.decode("utf-8", errors="replace")
     else:
         raise ValueError("view: must be a dict (a --view file's keys) or a view file's path")
+    over = {}
     if rotate is not None:
-        v["rotate"] = [float(r) for r in rotate]
+        over["rotate"] = [float(r) for r in rotate]
     if zoom is not None:
-        v["zoom"] = float(zoom)
+        over["zoom"] = float(zoom)
     if pan is not None:
-        v["pan"] = [float(p) for p in pan]
+        over["pan"] = [float(p) for p in pan]
     if projection is not None:
-        v["projection"] = projection
-    return _json.dumps(v), where
+        over["projection"] = projection
+    return text, where, _json.dumps(over)
 
 
 def _view_options(wall, view, rotate, zoom, pan, projection, budget, lod, size):
-    text, where = _view_json(view, rotate, zoom, pan, projection)
-    return dict(wall=_os.fspath(wall), view_json=text, view_where=where,
+    text, where, over = _view_json(view, rotate, zoom, pan, projection)
+    return dict(wall=_os.fspath(wall), view_json=text, view_where=where, view_overrides=over,
                 budget=None if budget is None else int(budget), lod=lod,
                 size=None if size is None else [int(s) for s in size])
 
