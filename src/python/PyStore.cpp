@@ -55,8 +55,8 @@ py::dict statsDict(const store::ReadStats& s) {
 namespace {
 
 void checkLevel(const store::Manifest& m, int level) {
-    if (level < 0 || level > m.levels)
-        throw ValueError(fmt::format("level {}: the store has levels 0..{}", level, m.levels));
+    if (level < 0 || level > m.maxLevel())
+        throw ValueError(fmt::format("level {}: the store has levels 0..{}", level, m.maxLevel()));
 }
 
 /// box: None (the volume) or x0, y0, z0, x1, y1, z1 in level-0 voxels (half-open), inside the
@@ -161,7 +161,7 @@ class Progressive {
     Progressive(Store& s, const py::object& box, const py::object& channels, int start, int finest)
         : mStore(s), mShared(s.shared()) {
         const auto& m = mShared->manifest();
-        if (start < 0) start = m.levels;
+        if (start < 0) start = m.maxLevel();
         checkLevel(m, start);
         checkLevel(m, finest);
         if (finest > start)
@@ -233,7 +233,7 @@ void bindStore(py::module_& mod) {
         .def_property_readonly(
             "dtype", [](const Store& s) { return dtypeOf(s.get().manifest().sampleType); })
         .def_property_readonly(
-            "levels", [](const Store& s) { return s.get().manifest().levels; },
+            "levels", [](const Store& s) { return s.get().manifest().maxLevel(); },
             "The coarsest level: levels 0..levels are stored")
         .def_property_readonly(
             "channels",

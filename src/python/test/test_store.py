@@ -123,3 +123,12 @@ def test_bad_reads(tmp):
         s.read(level=3)
     with pytest.raises(ValueError, match="channel 1: the store has channels 0..0"):
         s.read(channels=1)
+
+
+def test_levels_above_the_bricks_read_as_extract(tmp):
+    a = volume((48, 80, 80), np.uint8, seed=6)  # level 0 holds more than 2^18 voxels
+    s = voxwall.convert(a, tmp / "s.store", levels=0)
+    assert s.levels == s.info()["levels"] >= 1 and s.info()["brick_levels"] == 0
+    cli("extract", tmp / "s.store", tmp / "out.raw", "--level", 1)
+    assert np.array_equal(s.read(level=1).ravel(), np.fromfile(tmp / "out.raw", np.uint8))
+    assert s.read(level=1).shape == s.level_shape(1) == (24, 40, 40)
