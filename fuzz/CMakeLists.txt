@@ -16,6 +16,8 @@ voxwall_fuzz_target(manifest voxwall::store)
 voxwall_fuzz_target(nifti voxwall::io)
 voxwall_fuzz_target(nrrd voxwall::io)
 voxwall_fuzz_target(tiff voxwall::io)
+voxwall_fuzz_target(ome voxwall::io)
+target_include_directories(fuzz_ome PRIVATE ${PROJECT_SOURCE_DIR}/src/io)  # TiffLayout.h
 voxwall_fuzz_target(png voxwall::io)
 voxwall_fuzz_target(dicom voxwall::io)
 target_include_directories(fuzz_dicom PRIVATE ${PROJECT_SOURCE_DIR}/src/io)  # ForkedCall.h

@@ -296,3 +296,23 @@ for i, target in enumerate(["nifti", "nrrd", "tiff", "png", "raw"]):
     for name in sorted(os.listdir(d)):
         with open(os.path.join(d, name), "rb") as f:
             put("convert", f"{target}_{name}", bytes([i]) + f.read())
+
+# --- ome: a page count byte, a samples-per-pixel byte, then an ImageDescription ------------------
+def ome(attrs, inside=""):
+    return ('<?xml version="1.0" encoding="UTF-8"?><OME xmlns="http://www.openmicroscopy.org/'
+            'Schemas/OME/2016-06"><Image ID="Image:0"><Pixels ID="Pixels:0" SizeX="4" SizeY="3" '
+            'Type="uint8" ' + attrs + '>' + inside + '</Pixels></Image></OME>').encode()
+
+put("ome", "xyczt_2c3z.xml", bytes([5, 0]) + ome(
+    'DimensionOrder="XYCZT" SizeC="2" SizeZ="3" SizeT="1" PhysicalSizeX="0.5" '
+    'PhysicalSizeY="0.5" PhysicalSizeZ="2" PhysicalSizeZUnit="mm"',
+    '<Channel ID="Channel:0:0" Name="DAPI" Color="-16776961"/><Channel ID="Channel:0:1" '
+    'Name="GFP"/>'))
+put("ome", "tiffdata_xyztc.xml", bytes([3, 0]) + ome(
+    'DimensionOrder="XYZTC" SizeC="2" SizeZ="2" SizeT="1"',
+    '<TiffData IFD="0" PlaneCount="2"/><TiffData FirstC="1" IFD="2" PlaneCount="2">'
+    '<UUID FileName="input.ome.tif">urn:uuid:1</UUID></TiffData>'))
+put("ome", "rgb.xml", bytes([0, 1]) + ome(
+    'DimensionOrder="XYCZT" SizeC="3" SizeZ="1" SizeT="1"', '<Channel SamplesPerPixel="3"/>'))
+put("ome", "imagej.txt", bytes([11, 0]) +
+    b"ImageJ=1.54f\nimages=12\nchannels=2\nslices=3\nframes=2\nhyperstack=true\nspacing=2.5\n")

@@ -198,8 +198,23 @@ const dicom::GdcmApi& gdcmApi() {
     static const dicom::GdcmApi* api = [] {
         const char* name = "libvoxwall_gdcm.so";
         std::vector<fs::path> where;
-        if (const char* env = std::getenv("VOXWALL_GDCM_MODULE"); env && *env) where.push_back(env);
         std::error_code ec;
+        if (const char* env = std::getenv("VOXWALL_GDCM_MODULE"); env && *env) {
+            // The module the user named, and only it: a relative path is taken from the current
+            // folder (dlopen would search the library path for a name without '/'), and one
+            // that is no loadable file is an error, never a fall back to the default module.
+            const fs::path given = fs::absolute(env, ec);
+            const fs::path var = std::string("VOXWALL_GDCM_MODULE=") + env;
+            const auto st = fs::status(given, ec);
+            if (ec || !fs::exists(st))
+                fail<IoError>(var, "no such file (the DICOM (GDCM) module {})", given.string());
+            if (!fs::is_regular_file(st))
+                fail<IoError>(var,
+                              "{} is not a regular file (the DICOM (GDCM) module is a shared "
+                              "library)",
+                              given.string());
+            where.push_back(given);
+        }
         const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
         if (!ec) {
             where.push_back(exe.parent_path() / name);

@@ -8,6 +8,7 @@
 #include "ChannelCopy.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/Log.h"
 
 namespace voxwall::io {
 
@@ -254,7 +255,14 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
                                           : 1.0;  // metres, microns
     for (int i = 0; i < 3; ++i) {
         const double p = std::abs(h.pixdim[i + 1]);
-        mInfo.spacing[size_t(i)] = std::isfinite(p) && p > 0 ? p * unit : 1.0;
+        if (std::isfinite(p) && p > 0) {
+            mInfo.spacing[size_t(i)] = p * unit;
+        } else {
+            // Writers leave pixdim 0 where they know no size: the documented default, said.
+            mInfo.spacing[size_t(i)] = 1.0;
+            spdlog::warn("{}: pixdim[{}] = {} is no voxel size: {} taken as 1 mm", mPath.string(),
+                         i + 1, h.pixdim[i + 1], "xyz"[i]);
+        }
     }
     // scl_slope 0 (or not finite) means "no scaling" per the spec.
     if (std::isfinite(h.sclSlope) && h.sclSlope != 0.0) {

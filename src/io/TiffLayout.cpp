@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <map>
 
+#include "Spacing.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 
@@ -139,18 +140,6 @@ extern "C" void omeEnd(void* user, const XML_Char* name) {
     if (n == "Image") p.inImage = false;
 }
 
-// Size in mm of one `unit` (OME's UnitsLength symbols); nullopt for units that are no length.
-std::optional<double> unitMm(const std::string& u) {
-    if (u == "m") return 1e3;
-    if (u == "cm") return 10.0;
-    if (u == "mm") return 1.0;
-    if (u == "\xC2\xB5m" || u == "\xCE\xBCm" || u == "um" || u == "micron") return 1e-3;
-    if (u == "nm") return 1e-6;
-    if (u == "\xC3\x85" || u == "\xE2\x84\xAB") return 1e-7;  // angstrom
-    if (u == "pm") return 1e-9;
-    return std::nullopt;
-}
-
 std::optional<TiffStackLayout> ome(const fs::path& path, std::string_view desc, int64_t pages,
                                    int spp, int64_t width, int64_t height) {
     OmeParse p;
@@ -196,6 +185,11 @@ std::optional<TiffStackLayout> ome(const fs::path& path, std::string_view desc, 
                           l.found, spp);
     l.c = spp > 1 ? 1 : sizeC;
     const int64_t n = planes(path, l);
+    // Every plane is one page of this file (TiffData naming other files is refused below), so
+    // the page count bounds every count here before a list is sized by one.
+    if (p.tiffData.empty() ? pages != n : n > pages)
+        fail<FormatError>(path, "{} means {} pages, but the file has {}: the layout cannot be told",
+                          l.found, n, pages);
     if (spp == 1) {
         for (size_t k = 0; k < size_t(l.c); ++k) {
             std::string name;
@@ -218,28 +212,29 @@ std::optional<TiffStackLayout> ome(const fs::path& path, std::string_view desc, 
             l.colours.push_back(colour);
         }
     }
-    // Physical sizes (default unit: micrometres).
+    // Physical sizes (default unit: micrometres). One that is given must be a length: a size
+    // left out beside given ones would make voxels of a made-up shape.
     std::array<double, 3> mm{1.0, 1.0, 1.0};
     bool any = false;
     const char* axes[3] = {"X", "Y", "Z"};
     for (int a = 0; a < 3; ++a) {
         const std::string key = std::string("PhysicalSize") + axes[a];
         if (!px.count(key)) continue;
-        const double v = std::strtod(px[key].c_str(), nullptr);
-        const auto unit = unitMm(px.count(key + "Unit") ? px[key + "Unit"] : "\xC2\xB5m");
-        if (std::isfinite(v) && v > 0 && unit) {
-            mm[size_t(a)] = v * *unit;
-            any = true;
-        }
+        const std::string& text = px[key];
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        const std::string unitName = px.count(key + "Unit") ? px[key + "Unit"] : "\xC2\xB5m";
+        const auto unit = lengthUnitMm(unitName);
+        if (text.empty() || end == text.c_str() || *end != '\0' || !std::isfinite(v) || !(v > 0))
+            fail<FormatError>(path, "OME-XML Pixels {}='{}' is not a size above 0", key, text);
+        if (!unit)
+            fail<FormatError>(path, "OME-XML Pixels {}Unit='{}' is not a unit of length", key,
+                              unitName);
+        mm[size_t(a)] = v * *unit;
+        any = true;
     }
     if (any) l.spacingMm = mm;
-    if (p.tiffData.empty()) {
-        if (pages != n)
-            fail<FormatError>(path,
-                              "{} means {} pages, but the file has {}: the layout cannot be told",
-                              l.found, n, pages);
-        return l;
-    }
+    if (p.tiffData.empty()) return l;
     // TiffData: runs of planes (in DimensionOrder) stored from page IFD on.
     l.planePage.assign(size_t(n), -1);
     const std::string self = path.filename().string();

@@ -5,6 +5,7 @@
 #include <tiffio.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdarg>
 #include <cstring>
 #include <fstream>
@@ -143,7 +144,7 @@ struct PageLayout {
 // Voxel size, where the file records one: ImageJ stacks (pixels per ImageJ unit, "spacing=" for
 // z, in ImageJ's unit, usually microns), else X/YResolution in inch or centimetre units by the
 // rule PNG follows too (Resolution.h: 72 and 96 dpi are display defaults, not voxel sizes).
-std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
+std::optional<std::array<double, 3>> tiffSpacing(TIFF* t, const fs::path& path) {
     float xr = 0, yr = 0;
     uint16_t unit = RESUNIT_INCH;
     TIFFGetFieldDefaulted(t, TIFFTAG_RESOLUTIONUNIT, &unit);
@@ -155,8 +156,16 @@ std::optional<std::array<double, 3>> tiffSpacing(TIFF* t) {
         const std::string d(desc);
         double z = 1.0;
         const size_t at = d.find("\nspacing=");
-        if (at != std::string::npos) z = std::strtod(d.c_str() + at + 9, nullptr);
-        if (!(z > 0)) z = 1.0;
+        if (at != std::string::npos) {
+            const char* text = d.c_str() + at + 9;
+            char* end = nullptr;
+            z = std::strtod(text, &end);
+            if (end == text || !(*end == '\0' || *end == '\n' || *end == '\r') ||
+                !std::isfinite(z) || !(z > 0))
+                fail<FormatError>(
+                    path, "ImageJ description spacing={}: not a size above 0",
+                    d.substr(at + 9, std::min<size_t>(d.find('\n', at + 1) - at - 9, 40)));
+        }
         if (haveRes) return std::array<double, 3>{1.0 / xr, 1.0 / yr, z};
         return std::array<double, 3>{1.0, 1.0, z};
     }
@@ -395,7 +404,7 @@ void TiffReader::scanPages(const ReaderOptions& options) {
             const PageLayout p = probePage(t, path);
             if (mPages.empty()) {
                 first = p;
-                mInfo.spacing = tiffSpacing(t).value_or(mInfo.spacing);
+                mInfo.spacing = tiffSpacing(t, path).value_or(mInfo.spacing);
                 char* desc = nullptr;
                 if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc) description = desc;
                 lutColours = imageJLutColours(t);
@@ -516,7 +525,7 @@ SliceLayout TiffSliceCodec::probe(const fs::path& file) {
     if (TIFFNumberOfDirectories(c.t) > 1)
         fail<FormatError>(file, "has {} pages; in a folder of TIFF slices each file holds one page",
                           TIFFNumberOfDirectories(c.t));
-    l.spacing = tiffSpacing(c.t);
+    l.spacing = tiffSpacing(c.t, file);
     return l;
 }
 

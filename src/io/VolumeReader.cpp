@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 
+#include "Spacing.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/io/DicomSeriesReader.h"
@@ -221,7 +222,9 @@ ChannelChoice chooseChannels(const fs::path& file, const ReaderOptions& options,
     return c;
 }
 
-std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOptions& options) {
+namespace {
+
+std::unique_ptr<VolumeReader> openFormat(const fs::path& input, const ReaderOptions& options) {
     if (ZarrReader::isUrl(input.string()))
         fail<IoError>(input,
                       "only local folders are read (no http, s3 or gs client): download the "
@@ -281,6 +284,14 @@ std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOpti
         fail<FormatError>(input, "unknown input format (give --format, or --dims/--type for raw)");
     fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom, zarr)",
                      format);
+}
+
+}  // namespace
+
+std::unique_ptr<VolumeReader> openVolume(const fs::path& input, const ReaderOptions& options) {
+    auto reader = openFormat(input, options);
+    checkSpacing(input, reader->info().dims, reader->info().spacing);
+    return reader;
 }
 
 }  // namespace voxwall::io

@@ -231,6 +231,13 @@ void WindowedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> 
     }
 }
 
+std::optional<uint32_t> WindowedReader::knownValue(const Box3i& box) const {
+    if (!mPassThrough) return std::nullopt;
+    const auto v = mSource->knownValue(box);
+    if (!v || !(*v >= 0) || *v > 65535.0 || *v != std::floor(*v)) return std::nullopt;
+    return uint32_t(*v);
+}
+
 std::unique_ptr<VolumeReader> toVolumeReader(std::unique_ptr<SourceReader> source,
                                              const ReaderOptions& options) {
     return std::make_unique<WindowedReader>(std::move(source), options);

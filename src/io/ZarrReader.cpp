@@ -17,10 +17,12 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "Spacing.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/core/JsonFile.h"
+#include "voxwall/core/Utf8.h"
 
 namespace voxwall::io {
 
@@ -30,6 +32,7 @@ using json = nlohmann::json;
 namespace {
 
 constexpr int64_t kMaxChunksPerRow = int64_t{1} << 22;
+constexpr uint64_t kMaxPaddedChunkBytes = uint64_t{64} << 20;
 
 enum class Codec { None, Blosc, Zstd, Gzip, Zlib };
 
@@ -202,21 +205,6 @@ Codec parseCompressorId(const fs::path& file, const std::string& id) {
 }
 
 // Metres per unit of the NGFF (UDUNITS-2) length units, and a few common spellings.
-std::optional<double> unitInMm(const std::string& unit) {
-    static const std::map<std::string, double> kUnits = {
-        {"angstrom", 1e-7},    {"attometer", 1e-15},  {"centimeter", 10.0},  {"decimeter", 100.0},
-        {"exameter", 1e21},    {"femtometer", 1e-12}, {"foot", 304.8},       {"gigameter", 1e12},
-        {"hectometer", 1e5},   {"inch", 25.4},        {"kilometer", 1e6},    {"megameter", 1e9},
-        {"meter", 1000.0},     {"micrometer", 1e-3},  {"mile", 1609344.0},   {"millimeter", 1.0},
-        {"nanometer", 1e-6},   {"parsec", 3.0857e19}, {"petameter", 1e18},   {"picometer", 1e-9},
-        {"terameter", 1e15},   {"yard", 914.4},       {"yoctometer", 1e-21}, {"yottameter", 1e27},
-        {"zeptometer", 1e-18}, {"zettameter", 1e24},  {"micron", 1e-3},      {"um", 1e-3},
-        {"nm", 1e-6},          {"mm", 1.0},           {"cm", 10.0},          {"m", 1000.0}};
-    const auto it = kUnits.find(unit);
-    if (it == kUnits.end()) return std::nullopt;
-    return it->second;
-}
-
 }  // namespace
 
 struct ZarrReader::Array {
@@ -263,6 +251,17 @@ void finishArray(Array& a, const fs::path& file) {
     }
     a.chunkSamples = samples;
     a.chunkBytes = uint64_t(samples) * scalarBytes(a.type);
+    // A chunk is decoded whole, padding beyond the array's edge included: a chunk far larger
+    // than the array it tiles is memory no data needs (a 66 KB zstd chunk of [1,32768,65536]
+    // over a [1,1,1] array decoded 2 GiB).
+    uint64_t inside = scalarBytes(a.type);
+    for (size_t d = 0; d < n; ++d) inside *= uint64_t(std::min(a.chunks[d], a.shape[d]));
+    if (a.chunkBytes > kMaxPaddedChunkBytes && a.chunkBytes > 2 * inside)
+        fail<FormatError>(file,
+                          "chunks [{}] ({} bytes decoded) are larger than the array's shape [{}] "
+                          "holds ({} bytes): a chunk beyond the array is refused above {} MiB",
+                          join(a.chunks, ","), a.chunkBytes, join(a.shape, ","), inside,
+                          kMaxPaddedChunkBytes >> 20);
     if (a.order.empty())
         for (size_t d = 0; d < n; ++d) a.order.push_back(int(d));
     a.strides.assign(n, 0);
@@ -438,7 +437,7 @@ std::vector<ChannelInfo> channelInfos(const json& omero, const std::vector<int>&
             const json& c = (*list)[size_t(chosen[k])];
             if (const json* label = member(c, "label");
                 label && label->is_string() && !label->get<std::string>().empty())
-                ch.name = label->get<std::string>().substr(0, 256);
+                ch.name = std::string(utf8Prefix(label->get<std::string>(), 256));
             if (const json* colour = member(c, "color"); colour && colour->is_string()) {
                 const std::string hex = colour->get<std::string>();
                 if (hex.size() == 6 &&
@@ -708,17 +707,177 @@ ZarrReader::ZarrReader(const fs::path& input, const ReaderOptions& options) : mP
             double s = std::abs(scale[size_t(d)]);
             const std::string unit = size_t(d) < axisUnits.size() ? axisUnits[size_t(d)] : "";
             if (!unit.empty()) {
-                const auto mm = unitInMm(unit);
+                const auto mm = lengthUnitMm(unit);
                 if (!mm) fail<FormatError>(attrsFile, "axis unit '{}' is not a length unit", unit);
                 s *= *mm;
             }
-            mInfo.spacing[size_t(k)] = std::isfinite(s) && s > 0 ? s : 1.0;
+            if (!std::isfinite(s) || !(s > 0))
+                fail<FormatError>(attrsFile, "scale {} along {} is not a size above 0",
+                                  scale[size_t(d)], "xyz"[k]);
+            mInfo.spacing[size_t(k)] = s;
         }
     }
     const uint64_t voxelBytes = scalarBytes(a.type) * mChannels.size();
     checkSliceFits(arrayFile, mInfo.sliceSamples() * voxelBytes,
                    fmt::format("{}x{}x{} {}", mInfo.dims.x, mInfo.dims.y, mChannels.size(),
                                scalarTypeName(a.type)));
+    listChunks();
+}
+
+namespace {
+
+// One native-endian sample of `type` at p, as a double.
+double sampleValue(ScalarType type, const std::byte* p) {
+    auto get = [&](auto v) {
+        std::memcpy(&v, p, sizeof v);
+        return double(v);
+    };
+    switch (type) {
+        case ScalarType::UInt8:
+            return get(uint8_t{});
+        case ScalarType::Int8:
+            return get(int8_t{});
+        case ScalarType::UInt16:
+            return get(uint16_t{});
+        case ScalarType::Int16:
+            return get(int16_t{});
+        case ScalarType::UInt32:
+            return get(uint32_t{});
+        case ScalarType::Int32:
+            return get(int32_t{});
+        case ScalarType::Float32:
+            return get(float{});
+        case ScalarType::Float64:
+            return get(double{});
+    }
+    return 0;
+}
+
+// A chunk index component: decimal digits of a value below `limit`; -1 otherwise.
+int64_t chunkIndexOf(std::string_view s, int64_t limit) {
+    if (s.empty() || s.size() > 10) return -1;
+    int64_t v = 0;
+    for (const char ch : s) {
+        if (ch < '0' || ch > '9') return -1;
+        v = v * 10 + (ch - '0');
+    }
+    return v < limit ? v : -1;
+}
+
+}  // namespace
+
+void ZarrReader::listChunks() {
+    const Array& a = *mArray;
+    const size_t n = a.shape.size();
+    std::vector<int64_t> grid(n);
+    for (size_t d = 0; d < n; ++d) grid[d] = (a.shape[d] + a.chunks[d] - 1) / a.chunks[d];
+    auto gridOf = [&](int role) {
+        return mDimOf[size_t(role)] < 0 ? 1 : grid[size_t(mDimOf[size_t(role)])];
+    };
+    auto chunkOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{1} : a.chunks[size_t(d)];
+    };
+    mGridX = gridOf(4);
+    mGridY = gridOf(3);
+    mGridZ = gridOf(2);
+    const int64_t cc = chunkOf(1), tChunk = mTime / chunkOf(0);
+    for (const int c : mChannels)
+        if (std::find(mCChunks.begin(), mCChunks.end(), c / cc) == mCChunks.end())
+            mCChunks.push_back(c / cc);
+    const char sep = a.separator[0];
+    std::vector<int64_t> idx(n);
+    // One key (relative to the array's folder, '/' between folders): a present chunk when it
+    // is the prefix and n indices in the grid, of the time point and channels read.
+    auto consider = [&](std::string_view key) {
+        if (key.substr(0, a.keyPrefix.size()) != a.keyPrefix) return;
+        key.remove_prefix(a.keyPrefix.size());
+        for (size_t d = 0; d < n; ++d) {
+            const size_t end = d + 1 < n ? key.find(sep) : key.size();
+            if (end == std::string_view::npos) return;
+            idx[d] = chunkIndexOf(key.substr(0, end), grid[d]);
+            if (idx[d] < 0) return;
+            key.remove_prefix(std::min(key.size(), end + 1));
+        }
+        if (!key.empty()) return;
+        auto at = [&](int role) {
+            return mDimOf[size_t(role)] < 0 ? 0 : idx[size_t(mDimOf[size_t(role)])];
+        };
+        if (at(0) != tChunk) return;
+        const int64_t ci = at(1);
+        const auto slot = std::find(mCChunks.begin(), mCChunks.end(), ci);
+        if (slot == mCChunks.end()) return;
+        const uint64_t packed =
+            (uint64_t(slot - mCChunks.begin()) * uint64_t(mGridY) + uint64_t(at(3))) *
+                uint64_t(mGridX) +
+            uint64_t(at(4));
+        mPresent.emplace_back(at(2), packed);
+    };
+    // Flat keys ("0.0.0", "c.0.0.0") are names in the folder; nested ones ("0/0/0", "c/0/0/0")
+    // are that many folders deep.
+    const size_t levels = sep == '/' ? n + (a.keyPrefix.empty() ? 0 : 1) : 1;
+    auto walk = [&](auto&& self, const fs::path& dir, const std::string& rel,
+                    size_t level) -> void {
+        std::error_code ec;
+        fs::directory_iterator it(dir, ec), end;
+        if (ec) {
+            if (level == 0) fail<IoError>(dir, "cannot list the chunks: {}", ec.message());
+            return;  // a chunk key that is no folder: not a chunk of this grid
+        }
+        for (; it != end; it.increment(ec)) {
+            const std::string name = it->path().filename().string();
+            if (level + 1 < levels) {
+                if (name.empty() || name[0] == '.' || !it->is_directory(ec)) continue;
+                self(self, it->path(), rel + name + "/", level + 1);
+            } else {
+                consider(rel + name);
+            }
+        }
+        if (ec) fail<IoError>(dir, "cannot list the chunks: {}", ec.message());
+    };
+    walk(walk, a.dir, "", 0);
+    std::sort(mPresent.begin(), mPresent.end());
+}
+
+bool ZarrReader::anyPresent(int64_t row, uint64_t lo, uint64_t hi) const {
+    const auto it = std::lower_bound(mPresent.begin(), mPresent.end(), std::pair{row, lo});
+    return it != mPresent.end() && it->first == row && it->second <= hi;
+}
+
+std::optional<double> ZarrReader::knownValue(const Box3i& box) const {
+    const Array& a = *mArray;
+    if (box.empty()) return std::nullopt;
+    auto chunkOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{1} : a.chunks[size_t(d)];
+    };
+    const int64_t cz = chunkOf(2), cy = chunkOf(3), cx = chunkOf(4);
+    const int64_t z0 = box.lo.z / cz, z1 = (box.hi.z - 1) / cz;
+    const int64_t y0 = box.lo.y / cy, y1 = (box.hi.y - 1) / cy;
+    const int64_t x0 = box.lo.x / cx, x1 = (box.hi.x - 1) / cx;
+    const auto first =
+        std::lower_bound(mPresent.begin(), mPresent.end(), std::pair{z0, uint64_t{0}});
+    const auto last =
+        std::lower_bound(mPresent.begin(), mPresent.end(), std::pair{z1 + 1, uint64_t{0}});
+    const uint64_t nc = mCChunks.size();
+    // Whichever costs less: every present chunk of these rows, or a search per row of chunks.
+    const uint64_t searches = uint64_t(z1 - z0 + 1) * uint64_t(y1 - y0 + 1) * nc;
+    if (uint64_t(last - first) <= searches) {
+        for (auto it = first; it != last; ++it) {
+            const uint64_t x = it->second % uint64_t(mGridX);
+            const uint64_t y = (it->second / uint64_t(mGridX)) % uint64_t(mGridY);
+            if (int64_t(x) >= x0 && int64_t(x) <= x1 && int64_t(y) >= y0 && int64_t(y) <= y1)
+                return std::nullopt;
+        }
+    } else {
+        for (uint64_t c = 0; c < nc; ++c)
+            for (int64_t z = z0; z <= z1; ++z)
+                for (int64_t y = y0; y <= y1; ++y) {
+                    const uint64_t row = (c * uint64_t(mGridY) + uint64_t(y)) * uint64_t(mGridX);
+                    if (anyPresent(z, row + uint64_t(x0), row + uint64_t(x1))) return std::nullopt;
+                }
+    }
+    return sampleValue(a.type, a.fill.data());
 }
 
 void ZarrReader::decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out, bool& present) {
@@ -733,6 +892,7 @@ void ZarrReader::decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out,
         return;
     }
     present = true;
+    ++mChunkFilesOpened;
     const InputFile in(file);  // regular files only
     const uint64_t want = a.chunkBytes;
     // No codec makes a chunk much larger than its data (blosc and zstd add a header, deflate
@@ -836,11 +996,6 @@ void copyRun(std::byte* dst, int64_t dstStride, const std::byte* src, int64_t sr
                     Bytes);
 }
 
-template <size_t Bytes>
-void fillRun(std::byte* dst, int64_t dstStride, const std::byte* value, int64_t n) {
-    for (int64_t i = 0; i < n; ++i) std::memcpy(dst + i * dstStride * int64_t(Bytes), value, Bytes);
-}
-
 }  // namespace
 
 void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* chunk, int64_t z0,
@@ -876,22 +1031,6 @@ void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* c
                 std::byte* out =
                     dst.data() + ((((z - z0) * Y + y) * X + xs) * C + k) * int64_t(bytes);
                 const int64_t n = xe - xs;
-                if (!chunk) {
-                    switch (bytes) {
-                        case 1:
-                            fillRun<1>(out, C, a.fill.data(), n);
-                            break;
-                        case 2:
-                            fillRun<2>(out, C, a.fill.data(), n);
-                            break;
-                        case 4:
-                            fillRun<4>(out, C, a.fill.data(), n);
-                            break;
-                        default:
-                            fillRun<8>(out, C, a.fill.data(), n);
-                    }
-                    continue;
-                }
                 const std::byte* in =
                     chunk +
                     (cOff + (z - oz) * strideOf(2) + (y - oy) * strideOf(3)) * int64_t(bytes);
@@ -922,19 +1061,31 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
         const int d = mDimOf[size_t(role)];
         return d < 0 ? int64_t{1} : a.chunks[size_t(d)];
     };
-    const int64_t cz = chunkOf(2), cy = chunkOf(3), cx = chunkOf(4), cc = chunkOf(1),
-                  ct = chunkOf(0);
-    const int64_t nx = (mInfo.dims.x + cx - 1) / cx, ny = (mInfo.dims.y + cy - 1) / cy;
-    std::set<int64_t> cChunks;
-    for (const int c : mChannels) cChunks.insert(c / cc);
-    // The chunks of one z-row, in the array's axis order.
+    const int64_t cz = chunkOf(2), ct = chunkOf(0);
+    const int64_t nx = mGridX, ny = mGridY;
+    // The chunks of one z-row that have files, in the array's axis order: the rest is fill.
     std::vector<std::vector<int64_t>> rowChunks;
-    rowChunks.reserve(size_t(nx * ny) * cChunks.size());
     const size_t n = a.shape.size();
-    const uint64_t rowBytes = uint64_t(nx * ny) * cChunks.size() * a.chunkBytes;  // < 2^22*16*2^31
+    const uint64_t rowBytes = uint64_t(nx * ny) * mCChunks.size() * a.chunkBytes;  // < 2^22*16*2^31
+    const size_t bytes = scalarBytes(a.type);
+    const int64_t C = int64_t(mChannels.size());
+    const bool zeroFill =
+        std::all_of(a.fill.begin(), a.fill.end(), [](std::byte b) { return b == std::byte{0}; });
     for (int64_t row = z0 / cz; row * cz < z0 + count; ++row) {
         const int64_t rowZ0 = row * cz, rowZ1 = std::min(rowZ0 + cz, mInfo.dims.z);
         const bool whole = z0 <= rowZ0 && z0 + count >= rowZ1;
+        // The slices of this row start as fill; the chunk files present are copied over them.
+        {
+            const int64_t s0 = std::max(rowZ0, z0) - z0, s1 = std::min(rowZ1, z0 + count) - z0;
+            std::byte* out =
+                dst.data() + size_t(s0) * size_t(mInfo.sliceSamples()) * size_t(C) * bytes;
+            const size_t samples = size_t(s1 - s0) * size_t(mInfo.sliceSamples()) * size_t(C);
+            if (zeroFill)
+                std::memset(out, 0, samples * bytes);
+            else
+                for (size_t i = 0; i < samples; ++i)
+                    std::memcpy(out + i * bytes, a.fill.data(), bytes);
+        }
         // Uncompressed chunks are read again rather than kept: a copy costs less than the
         // memory of a row of chunks (and its page faults).
         const bool cache = !whole && a.codec != Codec::None && rowBytes <= kMaxRowCacheBytes;
@@ -947,16 +1098,19 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
             mCachedRow = -1;
         }
         rowChunks.clear();
-        for (const int64_t ci : cChunks)
-            for (int64_t yi = 0; yi < ny; ++yi)
-                for (int64_t xi = 0; xi < nx; ++xi) {
-                    std::vector<int64_t> idx(n, 0);
-                    const int64_t byRole[5] = {mTime / ct, ci, row, yi, xi};
-                    for (int role = 0; role < 5; ++role)
-                        if (mDimOf[size_t(role)] >= 0)
-                            idx[size_t(mDimOf[size_t(role)])] = byRole[role];
-                    rowChunks.push_back(std::move(idx));
-                }
+        const auto first =
+            std::lower_bound(mPresent.begin(), mPresent.end(), std::pair{row, uint64_t{0}});
+        for (auto it = first; it != mPresent.end() && it->first == row; ++it) {
+            const uint64_t xi = it->second % uint64_t(mGridX);
+            const uint64_t yi = (it->second / uint64_t(mGridX)) % uint64_t(mGridY);
+            const uint64_t slot = it->second / uint64_t(mGridX) / uint64_t(mGridY);
+            std::vector<int64_t> idx(n, 0);
+            const int64_t byRole[5] = {mTime / ct, mCChunks[size_t(slot)], row, int64_t(yi),
+                                       int64_t(xi)};
+            for (int role = 0; role < 5; ++role)
+                if (mDimOf[size_t(role)] >= 0) idx[size_t(mDimOf[size_t(role)])] = byRole[role];
+            rowChunks.push_back(std::move(idx));
+        }
         for (const auto& idx : rowChunks) {
             if (cache) {
                 auto it = mRowCache.find(idx);
@@ -970,11 +1124,11 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
                     decodeChunk(idx, buf, present);
                     it = mRowCache.emplace(idx, std::move(buf)).first;
                 }
-                copyChunk(idx, it->second.size() ? it->second.data() : nullptr, z0, count, dst);
+                if (it->second.size()) copyChunk(idx, it->second.data(), z0, count, dst);
             } else {
                 bool present = false;
                 decodeChunk(idx, mChunk, present);
-                copyChunk(idx, present ? mChunk.data() : nullptr, z0, count, dst);
+                if (present) copyChunk(idx, mChunk.data(), z0, count, dst);
             }
         }
         if (cache) mCachedRow = row;

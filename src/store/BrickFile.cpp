@@ -146,7 +146,11 @@ BrickHeader parseBrickHeader(std::span<const std::byte> prefix, const std::files
         fail<FormatError>(file, "corrupt brick header");
     checkDims(file, h.dims, "brick dims");
     if (prefix.size() < BrickHeader::headerBytes(h.levels, h.channels))
-        fail<FormatError>(file, "truncated brick header");
+        fail<FormatError>(file,
+                          "truncated brick header: {} levels of {} channels need {} bytes, {} "
+                          "were read",
+                          h.levels, h.channels, BrickHeader::headerBytes(h.levels, h.channels),
+                          prefix.size());
     for (uint32_t j = 0; j < chunks; ++j)
         h.chunkBytes.push_back(getLE<uint64_t>(prefix, 24 + 8 * j));
     return h;

@@ -22,6 +22,7 @@
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/core/Progress.h"
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/core/Utf8.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
 #include "voxwall/store/StoreOutput.h"
@@ -293,8 +294,12 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     for (int c = 0; c < nch; ++c) {
         const auto& ic = info.channels[size_t(c)];
         StoreChannel sc;
-        sc.name =
-            ic.name.empty() ? fmt::format("channel {}", c) : ic.name.substr(0, kMaxChannelName);
+        // The manifest is JSON: a name must be UTF-8, cut at a character boundary.
+        if (!isValidUtf8(ic.name))
+            spdlog::warn("{}: channel {} name is not valid UTF-8: invalid bytes are stored as '?'",
+                         reader.source().string(), c);
+        sc.name = ic.name.empty() ? fmt::format("channel {}", c)
+                                  : std::string(utf8Prefix(toValidUtf8(ic.name), kMaxChannelName));
         for (char& ch : sc.name)
             if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
         sc.colour = {ic.colour[0], ic.colour[1], ic.colour[2]};
@@ -340,9 +345,20 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
             topSlab.resize(size_t(topX * topY * bsTop.z) * topVoxel);
             topPlanes.resize(size_t(dimsTop.x * dimsTop.y * bsTop.z) * topVoxel);
         }
+        // A layer of bricks the reader knows to be background without reading it (a sparse
+        // input's region with no stored data) is neither read nor scanned: it has no bricks.
+        auto knownBackground = [&](const Box3i& box) {
+            const auto v = reader.knownValue(box);
+            return v && *v <= opt.background;
+        };
+        auto layerBox = [&](int64_t gz) {
+            return Box3i{{0, 0, gz * bs.z},
+                         {info.dims.x, info.dims.y, std::min((gz + 1) * bs.z, info.dims.z)}};
+        };
         // The buffer is bound when the read is launched: the vectors swap while it runs.
         auto readSlab = [&](int64_t gz, std::byte* buf) {
             const int64_t z0 = gz * bs.z, z1 = std::min(z0 + bs.z, info.dims.z);
+            if (knownBackground(layerBox(gz))) return;
             reader.readSlices(z0, z1 - z0, std::span(buf, size_t(z1 - z0) * info.sliceBytes()));
         };
         const int64_t layers = ceilDiv(info.dims.z, bs.z);  // layers beyond the volume hold nothing
@@ -353,9 +369,12 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                 pending = std::async(std::launch::async, readSlab, gz + 1, next.data());
             const int64_t slabZ0 = gz * bs.z;
             std::vector<Vec3i> cells;
-            for (int64_t gy = 0; gy < grid; ++gy)
-                for (int64_t gx = 0; gx < grid; ++gx)
-                    if (!m.brickBox({gx, gy, gz}).empty()) cells.push_back({gx, gy, gz});
+            if (!knownBackground(layerBox(gz)))
+                for (int64_t gy = 0; gy < grid; ++gy)
+                    for (int64_t gx = 0; gx < grid; ++gx) {
+                        const Box3i box = m.brickBox({gx, gy, gz});
+                        if (!box.empty() && !knownBackground(box)) cells.push_back({gx, gy, gz});
+                    }
             const bool u8 = info.sampleType == SampleType::UInt8;
             // Per-channel value ranges; a brick is empty only if every channel is background.
             auto ranges = [&](const Box3i& box, uint32_t* lo, uint32_t* hi) {

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <span>
@@ -12,6 +13,7 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/core/JsonFile.h"
+#include "voxwall/core/Utf8.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
 
@@ -318,11 +320,11 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
                     fail<FormatError>(where,
                                       "channel name {} must be 1..{} bytes without control "
                                       "characters",
-                                      c["name"].dump().substr(0, 80), kMaxChannelName);
+                                      utf8Prefix(c["name"].dump(), 80), kMaxChannelName);
                 const auto colour = parseColour(c["colour"].get<std::string>());
                 if (!colour)
                     fail<FormatError>(where, "channel '{}': colour {} is not \"#rrggbb\"", sc.name,
-                                      c["colour"].dump().substr(0, 80));
+                                      utf8Prefix(c["colour"].dump(), 80));
                 sc.colour = *colour;
                 m.channels.push_back(std::move(sc));
             }
@@ -337,7 +339,7 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             if (!in.is_string() || requiredChannels(in.get<std::string>()) < 0)
                 fail<FormatError>(where,
                                   "'interpretation' {} is not grey, rgb, rgba or multichannel",
-                                  in.dump().substr(0, 80));
+                                  utf8Prefix(in.dump(), 80));
             m.interpretation = in.get<std::string>();
         }
         if (const int need = requiredChannels(m.interpretation); need > 0 && size_t(need) != nch)
@@ -347,7 +349,7 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
             const json& ct = j["colour_transform"];
             if (ct != "rct" && ct != "none")
                 fail<FormatError>(where, "'colour_transform' {} is not rct or none",
-                                  ct.dump().substr(0, 80));
+                                  utf8Prefix(ct.dump(), 80));
             m.rct = ct == "rct";
         }
         if (m.rct && (m.sampleType != SampleType::UInt8 ||
@@ -469,20 +471,39 @@ void Manifest::checkFirstBrick(const Directory& dir) const {
         fail<FormatError>(file,
                           "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
                           in.size(), b.fileBytes());
-    std::vector<std::byte> head(BrickHeader::headerBytes(levels, channelCount()));
+    // The file's own header, whatever its levels and channels (the largest header a brick can
+    // have, or the file): a header unlike the manifest's is named as such, not as truncated.
+    std::vector<std::byte> head(
+        size_t(std::min<uint64_t>(in.size(), BrickHeader::headerBytes(12, kMaxChannels))));
     in.readAt(0, head);
     const BrickHeader h = parseBrickHeader(head, file);
-    bool agrees = h.dims == brickSize && h.levels == levels &&
-                  h.sampleBytes == int(sampleBytes(sampleType)) && h.channels == channelCount() &&
-                  h.rct == rct;
-    for (int k = 0; agrees && k <= levels; ++k)
-        agrees = h.prefixBytes(k) == b.prefixBytes[size_t(k)];
-    if (!agrees)
-        fail<FormatError>(file,
-                          "brick header (dims {}, {} levels, {} channels) disagrees with the "
-                          "manifest (brick_size {}, {} levels, {} channels)",
-                          toString(h.dims), h.levels, h.channels, toString(brickSize), levels,
-                          channelCount());
+    const std::string differs = headerDisagreement(h, b);
+    if (!differs.empty())
+        fail<FormatError>(file, "brick header disagrees with the manifest: {}", differs);
+}
+
+std::string Manifest::headerDisagreement(const BrickHeader& h, const BrickRecord& b,
+                                         int level) const {
+    std::string out;
+    auto add = [&](const std::string& what) { out += (out.empty() ? "" : "; ") + what; };
+    if (h.dims != brickSize)
+        add(fmt::format("brick dims {}, the manifest's brick_size {}", toString(h.dims),
+                        toString(brickSize)));
+    if (h.levels != levels) add(fmt::format("{} levels, the manifest says {}", h.levels, levels));
+    if (h.sampleBytes != int(sampleBytes(sampleType)))
+        add(fmt::format("{}-byte samples, the manifest says {} ({} bytes)", h.sampleBytes,
+                        sampleTypeName(sampleType), sampleBytes(sampleType)));
+    if (h.channels != channelCount())
+        add(fmt::format("{} channels, the manifest says {}", h.channels, channelCount()));
+    if (h.rct != rct)
+        add(fmt::format("colour transform {}, the manifest says {}", h.rct ? "on" : "off",
+                        rct ? "on" : "off"));
+    if (!out.empty()) return out;  // the prefix sizes of another layout say nothing more
+    for (int k = level < 0 ? 0 : level; k <= (level < 0 ? levels : level); ++k)
+        if (h.prefixBytes(k) != b.prefixBytes[size_t(k)])
+            add(fmt::format("level {} prefix of {} bytes, the manifest says {}", k,
+                            h.prefixBytes(k), b.prefixBytes[size_t(k)]));
+    return out;
 }
 
 void Manifest::saveAtomic(const fs::path& storeDir) const {

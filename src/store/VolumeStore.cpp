@@ -83,11 +83,9 @@ BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, con
     const std::span<std::byte> prefix(bytes.data(), want);
     in.readAt(0, prefix);
     BrickHeader header = parseBrickHeader(prefix, file);
-    if (header.dims != mManifest.brickSize || header.levels != mManifest.levels ||
-        header.sampleBytes != int(sampleBytes(mManifest.sampleType)) ||
-        header.channels != mManifest.channelCount() || header.rct != mManifest.rct ||
-        header.prefixBytes(level) != want)
-        fail<FormatError>(file, "brick header disagrees with the manifest");
+    const std::string differs = mManifest.headerDisagreement(header, brick, level);
+    if (!differs.empty())
+        fail<FormatError>(file, "brick header disagrees with the manifest: {}", differs);
     if (stats) {
         stats->bytesRead += want;
         stats->bricksRead += 1;

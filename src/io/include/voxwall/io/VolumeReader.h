@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -81,6 +82,13 @@ class VolumeReader {
     virtual void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) = 0;
     /// The input, for messages.
     virtual const std::filesystem::path& source() const = 0;
+    /// The stored value every sample of `box` is known to hold without reading it (a sparse
+    /// input's region with no stored data: SourceReader::knownValue); nullopt when not known.
+    /// The converter skips such regions of background. Safe to call while readSlices runs.
+    virtual std::optional<uint32_t> knownValue(const Box3i& box) const {
+        (void)box;
+        return std::nullopt;
+    }
 };
 
 /// What the command line says about the input; a format reader uses what applies to it.

@@ -25,6 +25,8 @@ class WindowedReader final : public VolumeReader {
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mSource->source(); }
+    /// The source's known value where samples pass through unchanged (uint8, uint16).
+    std::optional<uint32_t> knownValue(const Box3i& box) const override;
 
     /// The default window of a source: its 0.1 and 99.9 percentile values.
     static std::array<double, 2> percentileWindow(SourceReader& source);

@@ -13,8 +13,11 @@
 // one row, and none when a row would take more than kMaxRowCacheBytes) so the next slab does not
 // decode them again; uncompressed chunks are read again instead. Codecs: blosc (every inner codec,
 // shuffle and bitshuffle), zstd, gzip, zlib, none; v3 also `bytes` (endian) and `transpose`.
-// Missing chunk files are the fill value. Every size is checked before allocation: shape and chunk
-// products, the chunk file's size, and the size a chunk decompresses to against the chunk's size.
+// Missing chunk files are the fill value: the chunk files present are listed once at open (one
+// directory walk, no stat per chunk), so a sparse array costs what its files cost, and
+// knownValue() tells a region no file covers without reading it. Every size is checked before
+// allocation: shape and chunk products, the chunk file's size, and the size a chunk decompresses to
+// against the chunk's size.
 #pragma once
 
 #include <array>
@@ -22,6 +25,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +47,12 @@ class ZarrReader final : public SourceReader {
     static bool looksLike(const std::filesystem::path& path);
     /// True for http(s)://, s3:// and gs:// names: they are refused (only local folders).
     static bool isUrl(const std::string& input);
+    /// The fill value where no chunk file of the time point and channels read covers `box`.
+    std::optional<double> knownValue(const Box3i& box) const override;
+    /// Chunk files opened so far (missing chunks cost nothing).
+    uint64_t chunkFilesOpened() const { return mChunkFilesOpened; }
+    /// Chunk files present (of the time point and channels read), listed at open.
+    uint64_t chunkFilesPresent() const { return mPresent.size(); }
 
     /// Largest decoded chunk, and largest z-row of decoded chunks kept between slabs.
     static constexpr uint64_t kMaxChunkBytes = uint64_t{1} << 31;
@@ -51,6 +61,9 @@ class ZarrReader final : public SourceReader {
     struct Array;  // the array's metadata (ZarrReader.cpp)
 
   private:
+    void listChunks();
+    // Whether a chunk file of z-row `row` has a (c, y, x) key in [lo, hi].
+    bool anyPresent(int64_t row, uint64_t lo, uint64_t hi) const;
     void decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out, bool& present);
     void copyChunk(const std::vector<int64_t>& index, const std::byte* chunk, int64_t z0,
                    int64_t count, std::span<std::byte> dst);
@@ -66,6 +79,11 @@ class ZarrReader final : public SourceReader {
     std::map<std::vector<int64_t>, LazyBuffer> mRowCache;
     std::vector<LazyBuffer> mSpare;  // buffers of the previous row, reused
     LazyBuffer mChunk;
+    // The chunk files present, as (z-row, (c * ny + y) * nx + x) in chunk indices, sorted.
+    std::vector<std::pair<int64_t, uint64_t>> mPresent;
+    std::vector<int64_t> mCChunks;               // c-chunk indices of the channels read
+    int64_t mGridX = 1, mGridY = 1, mGridZ = 1;  // chunks along x, y, z
+    uint64_t mChunkFilesOpened = 0;
     std::vector<std::byte> mFile;
 };
 

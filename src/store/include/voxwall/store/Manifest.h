@@ -36,6 +36,8 @@ class Directory;
 
 namespace voxwall::store {
 
+struct BrickHeader;
+
 inline constexpr int kFormatVersion = 3;          ///< the newest version this voxwall reads
 inline constexpr int kFormatVersionSingle = 1;    ///< what single-channel stores are written as
 inline constexpr int kFormatVersionChannels = 2;  ///< C > 1, no levels above the bricks
@@ -157,6 +159,11 @@ struct Manifest {
     /// FormatError / IoError naming the brick file unless the first stored brick's file has the
     /// size, dims, levels and prefix sizes this manifest says (what readers allocate for).
     void checkFirstBrick(const Directory& storeDir) const;
+    /// "" when brick `b`'s header `h` is what this manifest says (dims, levels, sample size,
+    /// channels, colour transform, and the prefix sizes up to `level`, or every one when -1);
+    /// else each field that differs, both values: "channels 3, the manifest says 1".
+    std::string headerDisagreement(const BrickHeader& h, const BrickRecord& b,
+                                   int level = -1) const;
     void saveAtomic(const std::filesystem::path& storeDir) const;
 };
 
