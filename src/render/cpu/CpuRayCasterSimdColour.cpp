@@ -37,6 +37,14 @@ struct ChannelVolume : LaneShifts {
     VI sx, sy, sz;           ///< byte strides
     VI maxOffset;            ///< bytes - 4: the last offset a 4-byte read may start at
     VU mask;
+#if HWY_TARGET != HWY_SCALAR
+    /// samplePairs: lane i of half h is sample h N / 2 + i / 2 (a float table index)
+    Shift spread[2];
+    /// samplePairs: the byte shuffles of a pair word to 16-bit pairs of channels 0, 1 and 2, 3
+    hn::Vec<hn::Repartition<uint8_t, DU>> pairBytes[2];
+    hn::Vec<hn::Repartition<int64_t, DI>> maxOffset8;  ///< bytes - 8
+    bool pairEnd;  ///< a pair is 6 bytes (rgb uint8): the last one's 8-byte read passes the end
+#endif
 
     ChannelVolume(const void* data, size_t bytes, int nx, int ny, int nz, int channels) {
         const DF df;
@@ -56,6 +64,26 @@ struct ChannelVolume : LaneShifts {
         sz = hn::Set(di, int32_t(int64_t(vb) * nx * ny));
         maxOffset = hn::Set(di, int32_t(bytes - 4));
         mask = hn::Set(DU(), sizeof(T) == 1 ? 0xffu : 0xffffu);
+#if HWY_TARGET != HWY_SCALAR
+        const int n = int(hn::Lanes(df));
+        HWY_ALIGN int32_t idx[hn::MaxLanes(DF())];
+        for (int h = 0; h < 2; ++h) {
+            for (int i = 0; i < n; ++i) idx[i] = h * n / 2 + i / 2;
+            spread[h] = hn::SetTableIndices(df, idx);
+        }
+        const hn::Repartition<uint8_t, DU> d8;
+        HWY_ALIGN uint8_t bytesIdx[hn::MaxLanes(hn::Repartition<uint8_t, DU>())];
+        for (int p = 0; p < 2; ++p) {
+            for (size_t j = 0; j < hn::Lanes(d8); ++j) {
+                const int inBlock = int(j % 16), lane = inBlock / 4, m = inBlock % 4;
+                const int at = (lane >= 2 ? 8 : 0) + 2 * p + lane % 2 + (m == 2 ? vb : 0);
+                bytesIdx[j] = m % 2 ? 0x80 : uint8_t(at);
+            }
+            pairBytes[p] = hn::Load(d8, bytesIdx);
+        }
+        maxOffset8 = hn::Set(hn::Repartition<int64_t, DI>(), int64_t(bytes) - 8);
+        pairEnd = vb == 3;
+#endif
     }
 
     /// A sample's 8 corners (byte offsets, corner i = dx + 2 dy + 4 dz) and its fractions.
@@ -129,6 +157,69 @@ struct ChannelVolume : LaneShifts {
             hwy::Prefetch(b + o[l] + dy);
         }
     }
+
+#if HWY_TARGET != HWY_SCALAR
+    /// Rgb / rgba uint8 (a voxel of 3 or 4 bytes): channels 0..3 at texel coordinates
+    /// (x, y, z), into v[0..3] (rgb: v[3] unused). Each row's corners x0 and x0 + 1 are one
+    /// 64-bit gather (4 rows, two gathers of half the lanes each: 8 gathers of N / 2 lanes, where
+    /// sample() takes 8 of N), and the filter along x runs in 16-bit integers, a multiply-add of
+    /// a byte pair per channel (SimdVolume::trilinear's, 14-bit weights), two channels a vector.
+    HWY_INLINE void samplePairs(VF x, VF y, VF z, VF* v) const {
+        const DF df;
+        const DI di;
+        const hn::Half<DI> dih;
+        const hn::Repartition<int64_t, DI> di64;
+        const hn::Repartition<uint64_t, DU> du64;
+        const hn::Repartition<int16_t, DI> d16;
+        const hn::Repartition<uint8_t, DU> d8;
+        const Corners k = corners(x, y, z);
+        const uint64_t* b64 = reinterpret_cast<const uint64_t*>(base);
+        const VI q = truncateInRange(hn::MulAdd(k.fx, hn::Set(df, 16384.0f), hn::Set(df, 0.5f)));
+        const VI wx = hn::Add(hn::Sub(hn::ShiftLeft<16>(q), q), hn::Set(di, 16384));
+        // Half h's 32-bit lane i is channel 2 (i % 2) (+ 1) of its sample h N / 2 + i / 2.
+        const VI wxH[2] = {hn::BitCast(di, hn::TableLookupLanes(hn::BitCast(df, wx), spread[0])),
+                           hn::BitCast(di, hn::TableLookupLanes(hn::BitCast(df, wx), spread[1]))};
+        VF rows[4][2][2];  // [row][half][pair: RG, BA], along x, 16384 x the value
+        for (int r = 0; r < 4; ++r) {
+            const VI off = k.off[2 * r];
+            for (int h = 0; h < 2; ++h) {
+                const auto o64 =
+                    hn::PromoteTo(di64, h == 0 ? hn::LowerHalf(dih, off) : hn::UpperHalf(dih, off));
+                hn::Vec<decltype(du64)> g;
+                if (r == 3 && pairEnd) {  // an rgb pair at the last voxels: 2 bytes past the end
+                    const auto safe = hn::Min(o64, maxOffset8);
+                    g = hn::GatherOffset(du64, b64, safe) >>
+                        hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe)));
+                } else {
+                    g = hn::GatherOffset(du64, b64, o64);
+                }
+                for (int p = 0; p < 2; ++p) {
+                    const auto pair =
+                        hn::BitCast(d16, hn::TableLookupBytesOr0(hn::BitCast(d8, g), pairBytes[p]));
+                    VI odd = hn::Zero(di);
+                    const VI even = hn::ReorderWidenMulAccumulate(
+                        di, pair, hn::BitCast(d16, wxH[h]), hn::Zero(di), odd);
+                    rows[r][h][p] = hn::ConvertTo(df, hn::RearrangeToOddPlusEven(even, odd));
+                }
+            }
+        }
+        VF out[2][2];
+        for (int h = 0; h < 2; ++h) {
+            const VF fy = hn::TableLookupLanes(k.fy, spread[h]);
+            const VF fz = hn::TableLookupLanes(k.fz, spread[h]);
+            for (int p = 0; p < 2; ++p) {
+                const VF c0 = hn::MulAdd(fy, hn::Sub(rows[1][h][p], rows[0][h][p]), rows[0][h][p]);
+                const VF c1 = hn::MulAdd(fy, hn::Sub(rows[3][h][p], rows[2][h][p]), rows[2][h][p]);
+                out[h][p] = hn::MulAdd(fz, hn::Sub(c1, c0), c0);
+            }
+        }
+        const VF unit = hn::Set(df, 1.0f / 16384.0f);
+        v[0] = hn::Mul(hn::ConcatEven(df, out[1][0], out[0][0]), unit);
+        v[1] = hn::Mul(hn::ConcatOdd(df, out[1][0], out[0][0]), unit);
+        v[2] = hn::Mul(hn::ConcatEven(df, out[1][1], out[0][1]), unit);
+        v[3] = hn::Mul(hn::ConcatOdd(df, out[1][1], out[0][1]), unit);
+    }
+#endif
 
     /// The channels in `want` (bit c: channel c) at texel coordinates (x, y, z), into v[c].
     HWY_INLINE void sample(VF x, VF y, VF z, uint32_t want, VF* v) const {
@@ -638,7 +729,12 @@ struct LaneMarch {
         const VF y = hn::MulAdd(t, hn::Load(df, ld[1]), hn::Load(df, lo[1]));
         const VF z = hn::MulAdd(t, hn::Load(df, ld[2]), hn::Load(df, lo[2]));
         VF v[4];
-        cv.sample(x, y, z, kRgba ? 0xfu : 0x7u, v);
+#if HWY_TARGET != HWY_SCALAR
+        if constexpr (sizeof(T) == 1)
+            cv.samplePairs(x, y, z, v);
+        else
+#endif
+            cv.sample(x, y, z, kRgba ? 0xfu : 0x7u, v);
         if (turns++ % 2 == 0) {
             const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), hn::Load(df, ldt), t);
             cv.prefetch(hn::MulAdd(ta, hn::Load(df, ld[0]), hn::Load(df, lo[0])),
