@@ -644,7 +644,7 @@ struct LaneMarch {
     struct RayPlan {
         March m;
         float t0, dt, lenUnits;
-        glm::vec3 texO, texD;
+        glm::vec3 texO, texD, e, nO;  ///< e, nO: CellLeap's terms
         glm::vec4 acc{0.0f};
         uint64_t taken = 0;
     };
@@ -653,20 +653,24 @@ struct LaneMarch {
     size_t next = 0;
     static constexpr size_t kMax = hn::MaxLanes(DF());
     HWY_ALIGN float lt0[kMax], ldt[kMax], lLen[kMax], lLeave[kMax], lo[3][kMax], ld[3][kMax],
-        lacc[4][kMax];
-    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax];
+        le[3][kMax], lnO[3][kMax], lacc[4][kMax];
+    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax], lSeen[kMax];
     int slot[kMax];
     int turns = 0;
     static constexpr int kPrefetchSteps = 8;  ///< how far ahead turn() prefetches, in steps
 
+    CellLeap cl;
+
     LaneMarch(const ColourFrame& frame, const ChannelVolume<T>& v, glm::ivec3 n)
-        : f(frame), P(frame.passes[0]), c(P.c), cv(v), dims(n) {}
+        : f(frame), P(frame.passes[0]), c(P.c), cv(v), dims(n), cl(c) {}
 
     void plan(const Ray& ray) {
         RayPlan r{March(c, ray), 0, 0, ray.step(c) / c.opacityUnit, ray.o * c.texA + c.texB,
                   ray.d * c.texA};
         r.t0 = (c.c0 + r.m.j * c.dc - r.m.so) / r.m.sd;
         r.dt = c.dc / r.m.sd;
+        r.e = float(kCellEdge) / r.texD;
+        r.nO = -r.texO / r.texD + r.dt * 1e-3f;
         r.m.kEnd = std::min(r.m.kEnd, r.m.k + 65535);
         if (ray.hits() && r.m.k <= r.m.kEnd) queue.push_back(int(rays.size()));
         rays.push_back(r);
@@ -680,34 +684,42 @@ struct LaneMarch {
             r.taken = uint64_t(lTaken[l]);
         }
         slot[l] = -1;
-        lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f;
+        lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f, lSeen[l] = 0;
         lacc[0][l] = lacc[1][l] = lacc[2][l] = lacc[3][l] = 0;
         if (next >= queue.size()) return;
         slot[l] = queue[next++];
         const RayPlan& r = rays[size_t(slot[l])];
         lt0[l] = r.t0, ldt[l] = r.dt, lLen[l] = r.lenUnits;
         lk[l] = r.m.k, lkEnd[l] = r.m.kEnd;
-        for (int a = 0; a < 3; ++a) lo[a][l] = r.texO[a], ld[a][l] = r.texD[a];
+        for (int a = 0; a < 3; ++a)
+            lo[a][l] = r.texO[a], ld[a][l] = r.texD[a], le[a][l] = r.e[a], lnO[a][l] = r.nO[a];
     }
 
     /// The map for the lanes of `need` at their t: a lane in an empty cube leaps (k to the
     /// first plane after it); returns the lanes that leapt.
-    HWY_INLINE Mask leap(Mask need, VF t) {
+    HWY_INLINE Mask leap(Mask need, VF t, VI& k) {
         const DF df;
-        HWY_ALIGN float tl[kMax];
-        HWY_ALIGN int32_t jumped[kMax];
-        hn::Store(t, df, tl);
-        const int n = int(hn::Lanes(df));
-        for (int l = 0; l < n; ++l) {
-            jumped[l] = 0;
-            if (!hn::ExtractLane(hn::VecFromMask(df, need), size_t(l))) continue;
-            const RayPlan& r = rays[size_t(slot[l])];
-            if (emptyAt(c, r.texO, r.texD, tl[l], dims, lLeave[l])) {
-                lk[l] = std::max(lk[l] + 1, r.m.planeAt(c, lLeave[l]));
-                jumped[l] = -1;
-            }
-        }
-        return hn::RebindMask(df, hn::Ne(hn::Load(DI(), jumped), hn::Zero(DI())));
+        const DI di;
+        VF x = hn::MulAdd(t, hn::Load(df, ld[0]), hn::Load(df, lo[0]));
+        VF y = hn::MulAdd(t, hn::Load(df, ld[1]), hn::Load(df, lo[1]));
+        VF z = hn::MulAdd(t, hn::Load(df, ld[2]), hn::Load(df, lo[2]));
+        x = hn::Min(hn::Max(x, hn::Zero(df)), cv.maxX);  // GL's clamp to edge, as emptyAt
+        y = hn::Min(hn::Max(y, hn::Zero(df)), cv.maxY);
+        z = hn::Min(hn::Max(z, hn::Zero(df)), cv.maxZ);
+        const VF d[3] = {hn::Load(df, ld[0]), hn::Load(df, ld[1]), hn::Load(df, ld[2])};
+        const VF e[3] = {hn::Load(df, le[0]), hn::Load(df, le[1]), hn::Load(df, le[2])};
+        const VF nO[3] = {hn::Load(df, lnO[0]), hn::Load(df, lnO[1]), hn::Load(df, lnO[2])};
+        VF tc;
+        const Mask empty = hn::And(need, cl.at(x, y, z, d, e, nO, tc));
+        hn::Store(hn::IfThenElse(need, tc, hn::Load(df, lLeave)), df, lLeave);
+        if (hn::AllFalse(df, empty)) return empty;
+        const VF kc = CellLeap::planeAfter(tc, hn::Load(df, lt0),
+                                           hn::Div(hn::Set(df, 1.0f), hn::Load(df, ldt)),
+                                           hn::Load(di, lkEnd));
+        const VI kNew = hn::Max(hn::Add(k, hn::Set(di, 1)), hn::ConvertTo(di, kc));
+        k = hn::IfThenElse(hn::RebindMask(di, empty), kNew, k);
+        hn::Store(k, di, lk);
+        return empty;
     }
 
     /// One turn: every live lane's next sample composited (or its leap); returns the live lanes.
@@ -718,10 +730,11 @@ struct LaneMarch {
         VF t = hn::MulAdd(hn::ConvertTo(df, k), hn::Load(df, ldt), hn::Load(df, lt0));
         Mask take = live;
         if (c.dist) {
-            const Mask need = hn::And(live, hn::Ge(t, hn::Load(df, lLeave)));
+            // A lane whose last sample was visible reads the map once it sees through.
+            const Mask seen = hn::RebindMask(df, hn::Ne(hn::Load(di, lSeen), hn::Zero(di)));
+            const Mask need = hn::AndNot(seen, hn::And(live, hn::Ge(t, hn::Load(df, lLeave))));
             if (!hn::AllFalse(df, need)) {
-                take = hn::AndNot(leap(need, t), live);
-                k = hn::Load(di, lk);
+                take = hn::AndNot(leap(need, t, k), live);
                 t = hn::MulAdd(hn::ConvertTo(df, k), hn::Load(df, ldt), hn::Load(df, lt0));
             }
         }
@@ -761,6 +774,9 @@ struct LaneMarch {
             if (!(c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
         }
         al = hn::IfThenElseZero(take, al);
+        const VI seenNow = hn::VecFromMask(di, hn::RebindMask(di, hn::Gt(al, zero)));
+        hn::Store(hn::IfThenElse(hn::RebindMask(di, take), seenNow, hn::Load(di, lSeen)), di,
+                  lSeen);
         const VF accA = hn::Load(df, lacc[3]);
         const VF w = hn::Mul(hn::Sub(one, accA), al);
         for (int ch = 0; ch < 3; ++ch)

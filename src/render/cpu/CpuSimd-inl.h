@@ -155,6 +155,53 @@ HWY_INLINE VF lutAlpha(const uint32_t* pairs, VI i, VF wt) {
     return hn::MulAdd(wt, hn::Sub(a1, a0), a0);
 }
 
+/// The empty-space map (c.dist, emptyAt in CpuRayCasterKernel.h) read for N lanes at once, each
+/// on a ray of its own. Per ray it takes, per axis a: d[a] = texD, e[a] = kCellEdge / texD and
+/// nO[a] = -texO / texD plus a thousandth of a step (rayLeapTerms).
+struct CellLeap {
+    const uint32_t* dist;  ///< the map's bytes, read 4 at a byte offset
+    VF cellInv, gx, gy;
+
+    explicit CellLeap(const RayContext& c)
+        : dist(reinterpret_cast<const uint32_t*>(c.dist)),
+          cellInv(hn::Set(DF(), kCellInv)),
+          gx(hn::Set(DF(), float(c.gridSize.x))),
+          gy(hn::Set(DF(), float(c.gridSize.y))) {}
+
+    /// At clamped texel points (x, y, z): tExit where each lane's ray leaves the cube of cells
+    /// like the one there (cubeExit); returns the lanes whose cell is empty (they may leap to
+    /// tExit). In float: cell coordinates and the grid's cell count are below 2^24.
+    HWY_INLINE Mask at(VF x, VF y, VF z, const VF* d, const VF* e, const VF* nO, VF& tExit) const {
+        const DF df;
+        const DI di;
+        const DU du;
+        const VF c[3] = {hn::Floor(hn::Mul(x, cellInv)), hn::Floor(hn::Mul(y, cellInv)),
+                         hn::Floor(hn::Mul(z, cellInv))};
+        const VI cell = truncateInRange(hn::MulAdd(hn::MulAdd(c[2], gy, c[1]), gx, c[0]));
+        const VI dv =
+            hn::BitCast(di, hn::And(hn::GatherOffset(du, dist, cell), hn::Set(du, 0xffu)));
+        // D or R: the cells within - 1 are alike; the cube's faces along an axis are at cells
+        // ca - (D - 1) and ca + D, in t: face * edge / texD - texO / texD.
+        const VF hiOff = hn::ConvertTo(df, hn::And(dv, hn::Set(di, 0x7f)));
+        const VF loOff = hn::Sub(hiOff, hn::Set(df, 1.0f));
+        VF t = hn::Set(df, 1e30f);
+        for (int a = 0; a < 3; ++a) {
+            const VF face = hn::IfThenElse(hn::Ge(d[a], hn::Zero(df)), hn::Add(c[a], hiOff),
+                                           hn::Sub(c[a], loOff));
+            t = hn::Min(t, hn::MulAdd(face, e[a], nO[a]));
+        }
+        tExit = t;
+        return hn::RebindMask(df, hn::Lt(dv, hn::Set(di, 0x80)));
+    }
+
+    /// The first plane after ray parameter t (t = t0 + k dt, iDt = 1 / dt), at most kEnd + 1.
+    HWY_INLINE static VF planeAfter(VF t, VF t0, VF iDt, VI kEnd) {
+        const DF df;
+        return hn::Min(hn::Ceil(hn::Mul(hn::Sub(t, t0), iDt)),
+                       hn::ConvertTo(df, hn::Add(kEnd, hn::Set(DI(), 1))));
+    }
+};
+
 }  // namespace voxwall::render::cpu::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
