@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench/gather_cost.sh [GHZ] — builds bench/gather_cost.cpp for this CPU (-march=native; needs
 # AVX-512) and prints what each gather form costs (a Markdown table; GHZ, default 2.1, turns ns
-# into cycles). docs/BENCHMARKS.md "The CPU renderer after session 7's work".
+# into cycles). docs/BENCHMARKS.md "The CPU renderer's SIMD loop".
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 grep -qw avx512f /proc/cpuinfo || { echo "gather_cost: this CPU has no AVX-512" >&2; exit 2; }

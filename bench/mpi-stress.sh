@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench/mpi-stress.sh — runs the MPI tests N times (default 20) under CPU load, to show that
-# they hold on a loaded machine (issue 16, item 9). The load: `stress --cpu C` (Debian's
+# they hold on a loaded machine. The load: `stress --cpu C` (Debian's
 # `stress`; default C = the number of cores), bounded by --timeout and stopped at the end;
 # without stress, C `yes > /dev/null` loops. Each run is bounded too (10 min).
 #   bench/mpi-stress.sh [BUILD_DIR] [N] [GTEST_FILTER]

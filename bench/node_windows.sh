@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark: a render node's windowed frame with the GL backend (issue 13): main's path (render
+# Benchmark: a render node's windowed frame with the GL backend: the plain path (render
 # offscreen, read the RGBA32F target back, composite on the CPU, upload into each window,
 # downscale the mosaic's copy on the CPU) against the TilePicture path (windows sharing the
 # backend's context draw its texture in-GPU; only the mosaic-size copy is read back). One

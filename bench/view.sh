@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Benchmark: the interactive viewer, on one machine and under mpirun, with the same scripted
-# session on the same store and wall, in one script: the fallback frame time it settles on
+# run on the same store and wall, in one script: the fallback frame time it settles on
 # (--min-fps calibration), frame times while dragging, and per refinement the time from the
 # release to full detail and the bytes read from the brick files (cache and prefetch at work).
 #

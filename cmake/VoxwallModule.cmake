@@ -12,7 +12,7 @@
 # in cluster, epoxy in render_gl) do not: their include paths stay inside the module (a static
 # library still brings them to the link). The test binary is white-box: it gets both.
 #
-# The modules each module may use: docs/ARCHITECTURE.md and DESIGN.md's table, written once.
+# The modules each module may use (docs/ARCHITECTURE.md draws the graph), written once.
 # A module that names any other fails at configure time.
 set(VOXWALL_ALLOWED_core "")
 set(VOXWALL_ALLOWED_io core)

@@ -1,9 +1,9 @@
 // fuzz/FuzzSupport.h — what the libFuzzer targets share: the input as a file, the rule for
 // exceptions, and a bounded read of a reader's volume.
 //
-// Findings are what DESIGN.md's Trust contract forbids: a signal, a sanitizer report, a
-// libFuzzer out-of-memory (-malloc_limit_mb / -rss_limit_mb), a timeout, and any exception other
-// than the voxwall errors that name a bad input (FormatError, IoError, ValueError,
+// Findings are what the Trust contract (docs/ARCHITECTURE.md) forbids: a signal, a sanitizer
+// report, a libFuzzer out-of-memory (-malloc_limit_mb / -rss_limit_mb), a timeout, and any
+// exception other than the voxwall errors that name a bad input (FormatError, IoError, ValueError,
 // RuntimeError): InternalError, std::bad_alloc, std::length_error, a json exception, ... all
 // escape LLVMFuzzerTestOneInput and abort, which libFuzzer reports as a crash.
 #pragma once

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scale checks (issue 8): (1) a >= 3 GB conversion with peak memory under 1 GB; (2) rendering a
+# Scale checks: (1) a >= 3 GB conversion with peak memory under 1 GB; (2) rendering a
 # store without holding it in memory or in the page cache.
 #
 #   bench/paper/scale.sh [X,Y,Z]           (default 1024,1024,3072: 3.2 GB of uint8)
@@ -7,7 +7,7 @@
 # (1) voxwall synth, then `voxwall convert` at the default depth, 3 levels; `cp` of the same bytes
 #     as the baseline; peak RSS from GNU time.
 # (2) The page cache of this shared machine cannot be limited from here (no cgroup of our own:
-#     the memory cgroups belong to the machinery that runs the sessions; drop_caches would flush
+#     the memory cgroups are not this script's to change; drop_caches would flush
 #     every other engineer's cache). Instead: the store's files are evicted before the render and
 #     then again every 0.2 s while it runs (posix_fadvise DONTNEED), so the render cannot rely on
 #     the store being cached, and the render runs under `ulimit -v` (address space) smaller than

@@ -184,7 +184,7 @@ ChannelChoice resolveChannels(const ChannelCli& c, const view::ViewParams& view,
                               const store::Manifest& m, const std::string& storeDir) {
     ChannelChoice out;
     const int nch = m.channelCount();
-    const bool multi = m.interpretation == "multichannel";
+    const bool multi = m.interpretation == io::Interpretation::Multichannel;
     std::vector<int> shown = c.shown;
     std::string from = "--channels";
     if (shown.empty() && view.channels) {
@@ -194,7 +194,7 @@ ChannelChoice resolveChannels(const ChannelCli& c, const view::ViewParams& view,
     auto refuse = [&](const std::string& option) {
         throw ValueError(fmt::format(
             "{}: {} picks channels of a multichannel store; this store is {} ({} channel{})",
-            storeDir, option, m.interpretation, nch, nch == 1 ? "" : "s"));
+            storeDir, option, io::toString(m.interpretation), nch, nch == 1 ? "" : "s"));
     };
     if (!shown.empty()) {
         for (size_t i = 0; i < shown.size(); ++i)

@@ -1,4 +1,4 @@
-# cluster: MPI only — the session and its deadline waits, the frame channel and swap barrier, the
+# cluster: MPI only — MpiSession and its deadline waits, the frame channel and swap barrier, the
 # MPI transport, the render-node worker loop, the MPI front-end start-up and the nodes' windows
 # (rank 0 the front-end, ranks 1..N-1 the render nodes). The MPI-free engine they drive is the
 # node module. Only this module includes <mpi.h>, and only in its private sources: the public

@@ -166,7 +166,7 @@ int failRank(MpiSession& mpi, const std::exception_ptr& error) {
         code = e.exitCode();
         message = e.what();
     } catch (const std::bad_alloc& e) {
-        if (!frontEnd) code = kExitRuntime;  // the front-end names what it caught, as before
+        if (!frontEnd) code = kExitRuntime;  // the front-end names what it caught
         message = frontEnd ? e.what() : "out of memory";
     } catch (const std::exception& e) {
         message = e.what();
@@ -196,11 +196,11 @@ int launchedRanks() {
 
 int guardLaunch(const std::function<int()>& body) {
     if (launchedRanks() <= 1) return body();
-    MpiSession session;
+    MpiSession mpi;
     try {
         return body();
     } catch (...) {
-        return failRank(session, std::current_exception());
+        return failRank(mpi, std::current_exception());
     }
 }
 
@@ -211,12 +211,12 @@ int failLaunch(const std::string& message, int code) {
     }
     // Every rank meets (the others at their first meeting) and rank 0 prints the line before
     // any rank exits: Open MPI kills the job at the first non-zero exit.
-    MpiSession session;
+    MpiSession mpi;
     RankStatus s;
     s.code = code;
     s.message = message;
     s.plain = true;
-    return session.verdict(session.meet(s));
+    return mpi.verdict(mpi.meet(s));
 }
 
 int runDistributedRender(const RenderRequest& request) {

@@ -1,6 +1,6 @@
 // FrameChannel.h — the steps of a frame that the front-end and the nodes share, so both sides
 // post matching MPI operations in the same order. Every step is point to point between rank 0
-// and each node, with the session's deadline on both sides (MpiSession.h).
+// and each node, with the MPI job's deadline on both sides (MpiSession.h).
 #pragma once
 
 #include <climits>

@@ -63,7 +63,7 @@ class MpiSession {
     MpiSession(const MpiSession&) = delete;
     MpiSession& operator=(const MpiSession&) = delete;
 
-    /// The session of this process, if MPI was initialised (guardLaunch).
+    /// The MpiSession of this process, if MPI was initialised (guardLaunch).
     static MpiSession* current();
 
     int rank() const { return mRank; }

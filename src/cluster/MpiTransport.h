@@ -1,5 +1,5 @@
 // MpiTransport.h — the front-end's FrameTransport over MPI: broadcast, reduction, swap barrier
-// and tile gathering, each with the session's deadline.
+// and tile gathering, each with the MPI job's deadline.
 #pragma once
 
 #include "FrameChannel.h"

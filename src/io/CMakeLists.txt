@@ -1,7 +1,7 @@
 # io: input readers. libtiff, libpng, GDCM, expat (OME-XML) and blosc (Zarr) stay private to this
 # module. GDCM is not linked into voxwall_io: its side of the DICOM reader is the shared module
 # libvoxwall_gdcm.so (gdcm/DicomGdcm.cpp), loaded on the first DICOM input (DicomGdcm.h: GDCM's
-# libraries and dictionary cost every process ~60 ms of CPU at start). It is built beside the
+# libraries and dictionary would cost every process its start-up). It is built beside the
 # executables' folder (CMAKE_BINARY_DIR), and the reader also finds it by its build path.
 find_package(TIFF REQUIRED)
 find_package(PNG REQUIRED)

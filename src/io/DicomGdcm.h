@@ -2,9 +2,9 @@
 // its GDCM side (gdcm/DicomGdcm.cpp, the shared module libvoxwall_gdcm.so).
 //
 // Why a module: GDCM's libraries (with libcrypto, OpenJPEG, CharLS, three libjpeg builds) and the
-// DICOM dictionary GDCM builds in a static initialiser cost every voxwall process ~60 ms of CPU
-// at start (of ~75 ms: 82,000 of its 105,000 relocations, thousands of allocations), which every
-// `convert` of a NIfTI file paid for nothing. The reader loads the module (dlopen) when it first
+// DICOM dictionary GDCM builds in a static initialiser are most of a voxwall process's start-up
+// cost (its relocations and allocations; docs/BENCHMARKS.md), which every command that reads no
+// DICOM would pay for nothing. The reader loads the module (dlopen) when it first
 // opens DICOM, in the parent, before it forks: its children (ForkedCall.h), where every GDCM call
 // runs, inherit it. The module is self-contained (header-only voxwall code, GDCM, fmt): it needs
 // no symbol of the executable.

@@ -91,8 +91,9 @@ render::ChannelSettings channelSettings(const store::Manifest& m,
                                         const ChannelView& view,
                                         const std::vector<ChannelWindow>& overrides) {
     render::ChannelSettings s;
-    const auto in = render::parseInterpretation(m.interpretation);
-    VOXWALL_CHECK(in.has_value());  // the manifest's loader accepts these names only
+    // The store's and the renderer's enums name the same four (render never includes io).
+    const auto in = render::parseInterpretation(io::toString(m.interpretation));
+    VOXWALL_CHECK(in.has_value());
     s.interpretation = *in;
     s.blend = view.blend;
     const int nch = m.channelCount();

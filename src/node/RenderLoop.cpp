@@ -246,11 +246,11 @@ RenderSummary RenderLoop::writeOutputs(const Loop& loop) const {
     j["method"] = s.method;
     j["mode"] = s.mode;
     j["tf"] = job.tf.name();
-    j["interpretation"] = mManifest.interpretation;
+    j["interpretation"] = io::toString(mManifest.interpretation);
     if (mManifest.channelCount() > 1) {
         nlohmann::json ch = nlohmann::json::array();
         std::vector<std::string> shown;
-        const bool multi = mManifest.interpretation == "multichannel";
+        const bool multi = mManifest.interpretation == io::Interpretation::Multichannel;
         for (int c = 0; c < mManifest.channelCount(); ++c) {
             const auto& sc = mManifest.channels[size_t(c)];
             const bool on = !multi || job.channels.shown(c);
@@ -266,7 +266,7 @@ RenderSummary RenderLoop::writeOutputs(const Loop& loop) const {
             s.channels = fmt::format("multichannel: {} ({})", fmt::join(shown, ", "),
                                      render::blendName(job.channels.blend));
         } else {
-            s.channels = mManifest.interpretation;
+            s.channels = io::toString(mManifest.interpretation);
         }
     }
     const auto window = render::windowOf(volumeInfo(mManifest), job.tf);

@@ -122,11 +122,11 @@ render::TransferFunction tfArg(const py::dict& d) {
 void channelsArg(const py::dict& d, const store::Manifest& m, const std::string& storeName,
                  node::Job& job) {
     const int nch = m.channelCount();
-    const bool multi = m.interpretation == "multichannel";
+    const bool multi = m.interpretation == io::Interpretation::Multichannel;
     auto refuse = [&](const char* what) {
         throw ValueError(fmt::format(
             "{}: {} picks channels of a multichannel store; this store is {} ({} channel{})",
-            storeName, what, m.interpretation, nch, nch == 1 ? "" : "s"));
+            storeName, what, io::toString(m.interpretation), nch, nch == 1 ? "" : "s"));
     };
     auto shown = opt<std::vector<int>>(d, "channels");
     if (!shown && job.view.channels) shown = job.view.channels;

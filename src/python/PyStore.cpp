@@ -244,8 +244,11 @@ void bindStore(py::module_& mod) {
                 return out;
             },
             "(name, '#rrggbb') per channel")
-        .def_property_readonly("interpretation",
-                               [](const Store& s) { return s.get().manifest().interpretation; })
+        .def_property_readonly(
+            "interpretation",
+            [](const Store& s) {
+                return std::string(io::toString(s.get().manifest().interpretation));
+            })
         .def(
             "info_json",
             [](const Store& s) { return store::summaryJson(s.get().manifest()).dump(); },

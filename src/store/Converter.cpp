@@ -187,20 +187,6 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
     }
 }
 
-std::string interpretationName(io::Interpretation i) {
-    switch (i) {
-        case io::Interpretation::Grey:
-            return "grey";
-        case io::Interpretation::Rgb:
-            return "rgb";
-        case io::Interpretation::Rgba:
-            return "rgba";
-        case io::Interpretation::Multichannel:
-            break;
-    }
-    return "multichannel";
-}
-
 }  // namespace
 
 // A slab's bytes, uninitialised, 2 MiB aligned and advised onto transparent huge pages.
@@ -287,9 +273,11 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     m.mapping = info.mapping;
     m.source = opt.source;
     m.formatVersion = nch == 1 ? kFormatVersionSingle : kFormatVersionChannels;
-    m.interpretation = nch == 1 ? "grey" : interpretationName(info.interpretation);
-    if ((m.interpretation == "rgb" && nch != 3) || (m.interpretation == "rgba" && nch != 4))
-        m.interpretation = "multichannel";
+    using io::Interpretation;
+    m.interpretation = nch == 1 ? Interpretation::Grey : info.interpretation;
+    if ((m.interpretation == Interpretation::Rgb && nch != 3) ||
+        (m.interpretation == Interpretation::Rgba && nch != 4))
+        m.interpretation = Interpretation::Multichannel;
     m.channels.clear();
     for (int c = 0; c < nch; ++c) {
         const auto& ic = info.channels[size_t(c)];
@@ -306,13 +294,15 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
         m.channels.push_back(std::move(sc));
     }
     // The colour transform: only for 8-bit colour, lossless; Auto decides on the first bricks.
-    const bool rctEligible = info.sampleType == SampleType::UInt8 &&
-                             (m.interpretation == "rgb" || m.interpretation == "rgba");
+    const bool rctEligible =
+        info.sampleType == SampleType::UInt8 &&
+        (m.interpretation == Interpretation::Rgb || m.interpretation == Interpretation::Rgba);
     if (opt.colourTransform == ColourTransformChoice::Rct && !rctEligible)
-        throw ValueError(fmt::format(
-            "the colour transform is for uint8 rgb or rgba input; {} is "
-            "{} {}",
-            reader.source().string(), sampleTypeName(info.sampleType), m.interpretation));
+        throw ValueError(
+            fmt::format("the colour transform is for uint8 rgb or rgba input; {} is "
+                        "{} {}",
+                        reader.source().string(), sampleTypeName(info.sampleType),
+                        io::toString(m.interpretation)));
     bool rctDecided = !rctEligible || opt.colourTransform != ColourTransformChoice::Auto;
     m.rct = rctEligible && opt.colourTransform == ColourTransformChoice::Rct;
 

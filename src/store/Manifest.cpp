@@ -62,12 +62,19 @@ bool printableName(const std::string& s) {
     return true;
 }
 
-int requiredChannels(const std::string& interpretation) {
-    if (interpretation == "grey") return 1;
-    if (interpretation == "rgb") return 3;
-    if (interpretation == "rgba") return 4;
-    if (interpretation == "multichannel") return 0;  // any
-    return -1;
+/// The channel count an interpretation needs (0: any).
+int requiredChannels(io::Interpretation interpretation) {
+    switch (interpretation) {
+        case io::Interpretation::Grey:
+            return 1;
+        case io::Interpretation::Rgb:
+            return 3;
+        case io::Interpretation::Rgba:
+            return 4;
+        case io::Interpretation::Multichannel:
+            break;
+    }
+    return 0;
 }
 
 // Levels above the bricks: exactly the levels upperLevelCount says (a store has all or none), each
@@ -227,7 +234,7 @@ json Manifest::toJson() const {
     for (const auto& c : channels)
         ch.push_back({{"name", c.name}, {"colour", colourText(c.colour)}});
     j["channels"] = std::move(ch);
-    j["interpretation"] = interpretation;
+    j["interpretation"] = io::toString(interpretation);
     j["colour_transform"] = rct ? "rct" : "none";
     j["source"] = source;
     json arr = json::array();
@@ -333,18 +340,20 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
         if (m.formatVersion == kFormatVersionSingle && nch != 1)
             fail<FormatError>(where, "format_version 1 stores hold one channel, this lists {}",
                               nch);
-        m.interpretation = nch == 1 ? "grey" : "multichannel";
+        m.interpretation = nch == 1 ? io::Interpretation::Grey : io::Interpretation::Multichannel;
         if (j.contains("interpretation")) {
             const json& in = j["interpretation"];
-            if (!in.is_string() || requiredChannels(in.get<std::string>()) < 0)
+            const auto parsed =
+                in.is_string() ? io::parseInterpretation(in.get<std::string>()) : std::nullopt;
+            if (!parsed)
                 fail<FormatError>(where,
                                   "'interpretation' {} is not grey, rgb, rgba or multichannel",
                                   utf8Prefix(in.dump(), 80));
-            m.interpretation = in.get<std::string>();
+            m.interpretation = *parsed;
         }
         if (const int need = requiredChannels(m.interpretation); need > 0 && size_t(need) != nch)
             fail<FormatError>(where, "interpretation {} needs {} channels, the store has {}",
-                              m.interpretation, need, nch);
+                              io::toString(m.interpretation), need, nch);
         if (j.contains("colour_transform")) {
             const json& ct = j["colour_transform"];
             if (ct != "rct" && ct != "none")
@@ -352,12 +361,13 @@ Manifest Manifest::fromJson(const json& j, const fs::path& where) {
                                   utf8Prefix(ct.dump(), 80));
             m.rct = ct == "rct";
         }
-        if (m.rct && (m.sampleType != SampleType::UInt8 ||
-                      (m.interpretation != "rgb" && m.interpretation != "rgba")))
+        if (m.rct &&
+            (m.sampleType != SampleType::UInt8 || (m.interpretation != io::Interpretation::Rgb &&
+                                                   m.interpretation != io::Interpretation::Rgba)))
             fail<FormatError>(where,
                               "colour_transform rct is for uint8 rgb or rgba stores, this one is "
                               "{} {}",
-                              sampleTypeName(m.sampleType), m.interpretation);
+                              sampleTypeName(m.sampleType), io::toString(m.interpretation));
         m.source = j.value("source", json::object());
         if (brickSizeFor(m.dims, m.depth, m.levels) != m.brickSize)
             fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels",

@@ -11,7 +11,7 @@ nlohmann::json summaryJson(const Manifest& m) {
     for (const auto& c : m.channels)
         ch.push_back({{"name", c.name}, {"colour", colourText(c.colour)}});
     j["channels"] = std::move(ch);
-    j["interpretation"] = m.interpretation;
+    j["interpretation"] = io::toString(m.interpretation);
     j["colour_transform"] = m.rct ? "rct" : "none";
     j["spacing"] = m.spacing;
     j["depth"] = m.depth;

@@ -183,7 +183,8 @@ Viewer::Impl::Impl(node::FrameTransport& t, const node::NodesInfo& i, const stor
       clock(i.fallbackLevel, job.refineMs),
       mosaic(job.wall, job.scale, r.outputs.mosaicWidth) {
     checkOptions(request, o);
-    if (manifest.interpretation == "multichannel") in.channelCount = manifest.channelCount();
+    if (manifest.interpretation == io::Interpretation::Multichannel)
+        in.channelCount = manifest.channelCount();
     in.channels = job.channels;
     // Bad scripts and log paths fail before a window opens.
     if (!o.script.empty()) script = InputScript::load(o.script);
@@ -439,11 +440,11 @@ void Viewer::Impl::drawHud(render::Image& img) {
     std::vector<std::pair<size_t, render::Rgba8>> swatches;
     if (manifest.channelCount() > 1) {
         const bool multi = in.channelCount > 0;
-        lines.push_back(
-            hud::upper(multi ? fmt::format("{} CHANNELS  BLEND {}", manifest.channelCount(),
-                                           render::blendName(in.channels.blend))
-                             : fmt::format("{} ({} CHANNELS)", manifest.interpretation,
-                                           manifest.channelCount())));
+        lines.push_back(hud::upper(
+            multi ? fmt::format("{} CHANNELS  BLEND {}", manifest.channelCount(),
+                                render::blendName(in.channels.blend))
+                  : fmt::format("{} ({} CHANNELS)", io::toString(manifest.interpretation),
+                                manifest.channelCount())));
         for (int k = 0; multi && k < manifest.channelCount(); ++k) {
             const auto& ch = manifest.channels[size_t(k)];
             swatches.emplace_back(lines.size(),

@@ -170,9 +170,9 @@ int runExtract(const ExtractCli& c) {
     const bool nifti = fs::path(c.out).extension() == ".nii";
     NiftiLayout layout = NiftiLayout::Scalar;
     if (nch > 1 && c.channel < 0) {
-        if (m.sampleType == SampleType::UInt8 && m.interpretation == "rgb")
+        if (m.sampleType == SampleType::UInt8 && m.interpretation == io::Interpretation::Rgb)
             layout = NiftiLayout::Rgb24;
-        else if (m.sampleType == SampleType::UInt8 && m.interpretation == "rgba")
+        else if (m.sampleType == SampleType::UInt8 && m.interpretation == io::Interpretation::Rgba)
             layout = NiftiLayout::Rgba32;
         else
             layout = NiftiLayout::Channels5d;

@@ -21,7 +21,7 @@ int runInfo(const InfoCli& c) {
     fmt::print("store        {}\n", c.store);
     fmt::print("volume       {} {}, spacing {} x {} x {}\n", toString(m.dims),
                sampleTypeName(m.sampleType), m.spacing[0], m.spacing[1], m.spacing[2]);
-    fmt::print("channels     {} ({}{})\n", m.channelCount(), m.interpretation,
+    fmt::print("channels     {} ({}{})\n", m.channelCount(), io::toString(m.interpretation),
                m.rct ? ", stored colour transformed (rct)" : "");
     if (m.channelCount() > 1)
         for (int k = 0; k < m.channelCount(); ++k)

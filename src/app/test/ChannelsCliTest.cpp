@@ -1,4 +1,4 @@
-// Multi-channel stores on the command line (issue 14): `extract` writes every channel
+// Multi-channel stores on the command line: `extract` writes every channel
 // (interleaved raw, NIfTI RGB24 for uint8 rgb, 5D NIfTI otherwise) or one with --channel K, byte
 // for byte; `info` lists the channels (rendering them: ChannelsRenderCliTest.cpp).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// `voxwall render` of colour and multichannel stores (issue 14), stores made at test time by
+// `voxwall render` of colour and multichannel stores, stores made at test time by
 // `voxwall convert` of TIFFs that /usr/bin/python3's tifffile writes: an RGB stack with a red
 // cube renders red (G = B = 0 within 2/255; CPU ray caster and GL slicer); a two-channel ImageJ
 // hyperstack (green and magenta by default) renders each channel alone with only its colour, and

@@ -1,4 +1,4 @@
-// HostileInputCliTest.cpp — `voxwall convert` on issue 16's crafted inputs: each gives exit 4
+// HostileInputCliTest.cpp — `voxwall convert` on crafted hostile inputs: each gives exit 4
 // (corrupt input; exit 3 for a FIFO) with one line naming the file, leaves no store, returns at
 // once and stays small in memory; a GDCM abort is such an error too, not exit 134.
 #include <gtest/gtest.h>

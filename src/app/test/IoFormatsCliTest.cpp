@@ -172,7 +172,7 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
     // An empty folder.
     fs::create_directories(dir.path / "empty");
     expectCliError(dir, dir / "empty", "empty", "", "empty folder");
-    // RGB: every channel by default (issue 14), one with --channel; a channel it lacks is an error.
+    // RGB: every channel by default, one with --channel; a channel it lacks is an error.
     fs::create_directories(dir.path / "rgb");
     writeGray(dir.path / "rgb" / "c.tif", 4, 4, 3);
     expectCliError(dir, dir / "rgb/c.tif", "c.tif", "--channel 3", "--channel");

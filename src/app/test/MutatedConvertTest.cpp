@@ -76,7 +76,7 @@ TEST(MutatedConvert, EveryFormatConvertsOrFailsCleanly) {
         0);
     mutateAndConvert(dir, "a.png", pngFile(dir.path), "png", rng);
     EXPECT_GT(mutateAndConvert(dir, "a.dcm", dicomFile(dir.path), "dicom", rng), 0);
-    // DICOM as other writers encode it (issue 15): implicit VR, big endian and a multi-frame RT
+    // DICOM as other writers encode it: implicit VR, big endian and a multi-frame RT
     // Dose open and convert; encapsulated (JPEG-LS, 12 of 16 bits) only fails cleanly. A quarter
     // of the mutants each (two GDCM forks per mutant).
     const int some = std::max(10, mutationCount() / 4);

@@ -1,4 +1,4 @@
-// Hostile stores and outputs as a user meets them (issue 16): what convert --force deletes, a
+// Hostile stores and outputs as a user meets them: what convert --force deletes, a
 // locked output, corrupt manifests, FIFOs, out-of-range options, and an interrupted extract.
 #include <fcntl.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// DicomScannerFilesTest.cpp — DICOM as scanners, TPS and PACS write it (issue 15), each file made
+// DicomScannerFilesTest.cpp — DICOM as scanners, TPS and PACS write it, each file made
 // at test time by pydicom (python3-pydicom) or GDCM: numbered names with gaps, a TIFF-magic
 // preamble, Enhanced CT, RT Dose, NM, US cine, Secondary Capture spacing, Bits Stored 13 of 16 in
 // native, JPEG-LS and JPEG 2000 streams, planar colour, a localizer.

@@ -1,4 +1,4 @@
-// HostileFiles.h — small crafted inputs of issue 16 (headers claiming more than their file
+// HostileFiles.h — small crafted hostile inputs (headers claiming more than their file
 // holds, dims whose products wrap, a DICOM that makes GDCM abort), written byte by byte so that
 // no library's writer refuses them. Shared by the io tests and the CLI tests (app/test).
 #pragma once

@@ -1,4 +1,4 @@
-// HostileInputTest.cpp — issue 16's crafted inputs: dims whose products wrap, sizes out of
+// HostileInputTest.cpp — crafted hostile inputs: dims whose products wrap, sizes out of
 // range, headers claiming more than their file can hold, a FIFO in place of a file, windows over
 // float64 data near +-1e308, and a DICOM on which GDCM aborts. Each must be a one-line
 // voxwall::Error naming the file, at open, before memory is spent on it.

@@ -54,7 +54,7 @@ TEST(MutatedInput, EveryFormatFailsCleanly) {
     mutateAndRead(dir, "u.tif", tiffFile(dir.path(), false, COMPRESSION_NONE), "tiff", rng);
     mutateAndRead(dir, "a.png", pngFile(dir.path()), "png", rng);
     mutateAndRead(dir, "a.dcm", dicomFile(dir.path()), "dicom", rng);
-    // DICOM as other writers encode it (issue 15): implicit VR, big endian, encapsulated (RLE,
+    // DICOM as other writers encode it: implicit VR, big endian, encapsulated (RLE,
     // JPEG-LS with Bits Stored 12), a multi-frame RT Dose; a quarter of the mutants each (each
     // mutant costs two GDCM forks), VOXWALL_MUTATIONS=N for more.
     const int some = std::max(10, mutationCount() / 4);

@@ -36,7 +36,7 @@ TEST(PngSliceCodec, Gray16And8FoldersWithSpacing) {
     EXPECT_EQ(readAllAs<uint8_t>(*r8, 4), expected8);
 }
 
-// Issue 15 item 9: ImageMagick and GIMP save grey images with few levels as palette PNGs (here a
+// ImageMagick and GIMP save grey images with few levels as palette PNGs (here a
 // 4-bit palette of 16 non-linear grey levels, and an 8-bit one): read as 8-bit grey.
 TEST(PngSliceCodec, GreyPalettesReadAsGrey) {
     TempDir dir;
@@ -64,9 +64,9 @@ TEST(PngSliceCodec, GreyPalettesReadAsGrey) {
                              dir / "short.png", "palette index 3 past the palette's 2 entries");
 }
 
-// Issue 15 item 8: pHYs follows the rule TIFF follows (Resolution.h). libpng, GIMP and ImageMagick
+// pHYs follows the rule TIFF follows (Resolution.h). libpng, GIMP and ImageMagick
 // write 2835 pixels/m (72 dpi) or 3780 (96 dpi) by default: display defaults, spacing unknown
-// (1), where it used to become 0.35 mm; a microscope's 4000/m (0.25 mm) is physical.
+// (1), not 0.35 mm; a microscope's 4000/m (0.25 mm) is physical.
 TEST(PngSliceCodec, DisplayDpiIsNoSpacing) {
     TempDir dir;
     for (const uint32_t ppm : {2835u, 3780u}) {

@@ -182,7 +182,7 @@ TEST(TiffReader, Folder8BitNaturalOrderAndSpacing) {
     EXPECT_EQ(readAllAs<uint8_t>(*r, 5), expected);
 }
 
-// Issue 15 item 8: X/YResolution by the rule PNG's pHYs follows (Resolution.h): 72 and 96 dpi
+// X/YResolution by the rule PNG's pHYs follows (Resolution.h): 72 and 96 dpi
 // (what ImageMagick, GIMP and scanners' drivers write by default) are display resolutions, spacing
 // unknown (1); other inch and centimetre resolutions are physical; no unit is aspect only.
 TEST(TiffReader, ResolutionRuleSharedWithPng) {

@@ -1,4 +1,4 @@
-// ChannelsRenderBench.cpp — voxwall_channels_bench: render time per channel count (issue 14).
+// ChannelsRenderBench.cpp — voxwall_channels_bench: render time per channel count.
 // One 640 x 400 tile of a synthetic volume (one smooth blob per channel, uint8) drawn through
 // TileBackend by the CPU and the GL backend, composite, jittered trilinear rays, an oblique
 // orthographic view: grey (1 channel; with and without empty-space skipping, which C > 1 does

@@ -1,4 +1,4 @@
-// ChannelSettingsTest.cpp — how a store's channels are shown by default (issue 14): the
+// ChannelSettingsTest.cpp — how a store's channels are shown by default: the
 // manifest's interpretation, names and colours, percentile windows of the fallback, rgb windows,
 // the frame's visible mask and blend, per-channel windows; and the node engine's one check.
 #include <gtest/gtest.h>

@@ -169,7 +169,7 @@ TEST(NodeRenderer, TheSameStateReusesThePicturesAndTheCacheServesAReturn) {
 }
 
 // --- A plain render's frame (one still frame that waits for its loads): what `voxwall render`
-// draws. These were WallRenderer's tests before the plain render became the node engine's.
+// draws.
 
 namespace plain {
 

@@ -262,7 +262,7 @@ TEST(TileLoader, WaitBlocksForEachLevelWithPerTileTimesAndWarnings) {
     EXPECT_TRUE(l.take() == std::nullopt);
 }
 
-// A 3-channel store through the loader (issue 14): the levels refine progressively, fill the
+// A 3-channel store through the loader: the levels refine progressively, fill the
 // cache (every channel of each brick) and come back from it equal to readBox, all channels.
 TEST(TileLoader, ThreeChannelsRefineAndComeBackFromTheCache) {
     const fs::path dir =

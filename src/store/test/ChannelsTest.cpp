@@ -1,6 +1,7 @@
-// Colour and multi-channel stores (issue 14): the reversible colour transform, multi-channel
+// Colour and multi-channel stores: the reversible colour transform, multi-channel
 // bricks, lossless round trips with every level checked against the box-filter contract per
-// channel, empty bricks, the manifest's channel fields, and single-channel stores as before.
+// channel, empty bricks, the manifest's channel fields, and single-channel stores in the version-1
+// format.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -243,7 +244,7 @@ TEST(ChannelStore, RgbUint8LosslessAtEveryLevelWithEmptyBricks) {
         const std::string what = choice == ColourTransformChoice::Auto   ? "auto"
                                  : choice == ColourTransformChoice::None ? "none"
                                                                          : "rct";
-        EXPECT_EQ(m.interpretation, "rgb");
+        EXPECT_EQ(m.interpretation, io::Interpretation::Rgb);
         ASSERT_EQ(m.channelCount(), 3);
         EXPECT_EQ(m.channels[1].name, "ch1");
         EXPECT_EQ(colourText(m.channels[1].colour), "#28ffe1");
@@ -281,7 +282,7 @@ TEST(ChannelStore, ThreeChannelUint16LosslessWithPerChannelRanges) {
     TempDir tmp;
     auto reader = channelReader(d, SampleType::UInt16, 3, io::Interpretation::Multichannel, src);
     const Manifest m = convertVolume(reader, tmp.path / "s", quiet(2, 2));
-    EXPECT_EQ(m.interpretation, "multichannel");
+    EXPECT_EQ(m.interpretation, io::Interpretation::Multichannel);
     EXPECT_FALSE(m.rct);
     VolumeStore store(tmp.path / "s");
     EXPECT_TRUE(store.readLevel(0).data == src);
@@ -401,9 +402,9 @@ TEST(ChannelStore, ManifestWithBadChannelsIsRefused) {
 }
 
 TEST(ChannelStore, SingleChannelStoresKeepTheVersionOneFormat) {
-    // A single-channel store is written as before channels existed (format_version 1, brick
-    // version 1 with a zero channels byte), and a manifest without the channel keys (what the
-    // converter wrote before) reads as one grey channel, sample for sample the same.
+    // A single-channel store is written in the version-1 format (format_version 1, brick
+    // version 1 with a zero channels byte), and a manifest without the channel keys (a
+    // version-1 store) reads as one grey channel, sample for sample the same.
     const Vec3i d{20, 18, 22};
     const auto src = test::blobVolume(d, SampleType::UInt8, 7);
     TempDir tmp;
@@ -422,7 +423,7 @@ TEST(ChannelStore, SingleChannelStoresKeepTheVersionOneFormat) {
     std::ofstream(tmp.path / "s" / kManifestName) << old.dump(1);
     VolumeStore store(tmp.path / "s");
     EXPECT_EQ(store.manifest().channelCount(), 1);
-    EXPECT_EQ(store.manifest().interpretation, "grey");
+    EXPECT_EQ(store.manifest().interpretation, io::Interpretation::Grey);
     EXPECT_FALSE(store.manifest().rct);
     const auto v = store.readLevel(0);
     EXPECT_EQ(v.channels, 1);

@@ -1,5 +1,5 @@
 // Hostile manifests: every count and size is bounded, integers are strict, and the manifest is
-// checked against a real brick file before readers allocate for it (issue 16, items 3, 6, 10).
+// checked against a real brick file before readers allocate for it.
 #include "voxwall/store/Manifest.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// What convert --force may delete, and the lock on an output being written (issue 16, items 1, 2).
+// What convert --force may delete, and the lock on an output being written.
 #include "voxwall/store/StoreOutput.h"
 
 #include <fcntl.h>

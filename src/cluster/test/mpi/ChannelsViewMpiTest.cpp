@@ -1,5 +1,5 @@
 // ChannelsViewMpiTest.cpp — `voxwall view` of a two-channel store under `mpirun -np 3` on its
-// own Xvfb (issue 14): the channel state goes to every node in the frame state, so a scripted
+// own Xvfb: the channel state goes to every node in the frame state, so a scripted
 // key 2 (channel 1 off) turns magenta off on every tile of both nodes: screenshots before and
 // after, the log's key line, and key B's blend. Label "mpi".
 #include <gtest/gtest.h>

@@ -409,7 +409,7 @@ int litPixels(const Image& img) {
     return lit;
 }
 
-// Issue 13's tolerance between the backends (mean difference <= 2/255, PSNR >= 40 dB) for every
+// The tolerance between the backends (mean difference <= 2/255, PSNR >= 40 dB) for every
 // colour case, jittered trilinear rays.
 TEST(ChannelsAgree, CpuAndGlDrawTheSameColourPictures) {
     forEachColourCase(

@@ -72,7 +72,7 @@ inline std::string viewSessionScript(const std::string& more = "") {
 ]})";
 }
 
-/// The session of the viewer tests (refine, drag, reset, the same drag again) with the cache on
+/// The run of the viewer tests (refine, drag, reset, the same drag again) with the cache on
 /// and no prefetch: the drag reads new bricks; the reset view and the same drag again read fewer
 /// (every brick is still cached), served as cache hits.
 inline void expectTheCacheServesTheReturn(const std::vector<json>& log) {

@@ -1,12 +1,12 @@
 // voxwall/io/ReadLimits.h — what a file of N bytes can hold, and buffers that cost memory only
 // as data arrives.
 //
-// A header's sizes are not trusted (DESIGN.md, Trust): after checkDims bounds them, each reader
-// compares the bytes they need with what its file can hold — the file size for raw data, at most
-// kDeflateMaxRatio times the compressed size for zlib streams (gzip, PNG, Deflate TIFF) — before
-// allocating for them. Buffers for samples are LazyBuffers: allocated uninitialised, so the pages
-// of a large slab become resident only as a decoder writes into them, and a stream that ends
-// early never costs the memory its header claimed.
+// A header's sizes are not trusted (docs/ARCHITECTURE.md, "Trust"): after checkDims bounds them,
+// each reader compares the bytes they need with what its file can hold — the file size for raw
+// data, at most kDeflateMaxRatio times the compressed size for zlib streams (gzip, PNG, Deflate
+// TIFF) — before allocating for them. Buffers for samples are LazyBuffers: allocated uninitialised,
+// so the pages of a large slab become resident only as a decoder writes into them, and a stream
+// that ends early never costs the memory its header claimed.
 #pragma once
 
 #include <cstddef>

@@ -1,7 +1,7 @@
 // voxwall/node/FrameTransport.h — how a front-end reaches the render nodes: over MPI
 // (MpiTransport) or, in a single process, by calling the one NodeRenderer directly
 // (LocalTransport). MPI-free, so the front-ends that hold a frame loop and the refinement clock
-// (RenderLoop for `render`, the viewer's ClusterViewer for `view`) never see MPI.
+// (RenderLoop for `render`, viewer::Viewer for `view`) never see MPI.
 #pragma once
 
 #include <string>

@@ -1,10 +1,10 @@
 // voxwall/render/Channels.h — how the channels of a colour or multi-channel volume are shown
-// (issue 14). Both backends (GL and CPU) draw from these settings, so a tile looks the same
-// whichever drew it.
+// (docs/ARCHITECTURE.md, "Channels"). Both backends (GL and CPU) draw from these settings, so a
+// tile looks the same whichever drew it.
 //
 // A level volume holds C channels of one sample type, interleaved (LevelData::channels: voxel
 // i's channel c is sample i * C + c). The interpretation says what they mean:
-// - Grey (C = 1): as before, the backend's transfer function over its window.
+// - Grey (C = 1): the backend's transfer function over its window.
 // - Rgb (C = 3): the colour comes from the data: each of R, G, B mapped through `window` to
 //   [0, 1]. The opacity comes from the backend's transfer function (its alpha only) over the
 //   luminance Y = 0.2126 R + 0.7152 G + 0.0722 B of the stored values, through the TF's window.

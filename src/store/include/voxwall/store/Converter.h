@@ -28,8 +28,9 @@ namespace voxwall::store {
 
 /// The reversible colour transform of 8-bit rgb/rgba input (ColourTransform.h): Auto tries it on
 /// the first (up to 8) non-empty bricks and keeps it if they code smaller with it than without.
-/// None is the default: with the transform, coarse levels are within 2 (not DESIGN.md's 1.5) of
-/// the box mean, for ~2% of store size (docs/FORMATS.md, "Colour transform").
+/// None is the default: with the transform, coarse levels are within 2 (not the 1.5 of
+/// docs/ARCHITECTURE.md, "Levels") of the box mean, for ~2% of store size (docs/FORMATS.md, "Colour
+/// transform").
 enum class ColourTransformChoice { Auto, None, Rct };
 
 struct ConvertOptions {

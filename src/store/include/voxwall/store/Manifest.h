@@ -6,11 +6,11 @@
 // ceil(dim/2^k); levels 0..levels are available. Brick boxes are in level-0 voxels, half-open,
 // on a regular grid of brickSize (a multiple of 2^levels), clamped to the volume.
 //
-// Channels (DESIGN.md): a store holds C = 1..16 channels of one sample type, named in
-// "channels" ([{"name", "colour": "#rrggbb"}]) with an "interpretation" (grey: C = 1, rgb: C = 3,
-// rgba: C = 4, multichannel: any C) and a "colour_transform" ("rct": rgb/rgba 8-bit bricks hold
-// Y, Cb, Cr instead of R, G, B; "none"). Single-channel stores are format_version 1 (readable by
-// voxwall before channels existed; a manifest without "channels" is one grey channel); stores
+// Channels (docs/ARCHITECTURE.md, "Channels"): a store holds C = 1..16 channels of one sample type,
+// named in "channels" ([{"name", "colour": "#rrggbb"}]) with an "interpretation" (grey: C = 1, rgb:
+// C = 3, rgba: C = 4, multichannel: any C) and a "colour_transform" ("rct": rgb/rgba 8-bit bricks
+// hold Y, Cb, Cr instead of R, G, B; "none"). Single-channel stores are format_version 1 (readable
+// by voxwall before channels existed; a manifest without "channels" is one grey channel); stores
 // with C > 1 are format_version 2, and their brick records carry per-channel value ranges
 // ("channel_min", "channel_max"; "min"/"max" are the range over all channels).
 #pragma once
@@ -107,8 +107,8 @@ struct Manifest {
     uint32_t maxError = 0;    ///< max |stored - original| at level 0 (0: lossless)
     io::ValueMapping mapping;
     std::vector<StoreChannel> channels{{"intensity", {255, 255, 255}}};  ///< 1..16
-    std::string interpretation = "grey";  ///< grey | rgb | rgba | multichannel
-    bool rct = false;                     ///< colour_transform "rct" (BrickFile.h)
+    io::Interpretation interpretation = io::Interpretation::Grey;        ///< "interpretation"
+    bool rct = false;       ///< colour_transform "rct" (BrickFile.h)
     nlohmann::json source;  ///< how the store was made (input, format, tool version, time)
     std::vector<BrickRecord> bricks;  ///< stored (non-empty) bricks, sorted by path
     /// Levels levels+1 .. levels+upperLevels.size(): upperLevels[i] is level levels+1+i, the

@@ -1,5 +1,5 @@
 // voxwall/viewer/Interaction.h — what the user does to the view, shared by both viewers (the
-// single-machine Viewer and the cluster's ClusterViewer): mouse and script events move the view
+// single-machine Viewer and the cluster's front-end alike): mouse and script events move the view
 // (left-drag: trackball, right-drag: pan, wheel: zoom), keys switch the transfer function,
 // method and mode, toggle the level overlay and the HUD, take screenshots, reset, quit; on a
 // multichannel store keys 1-9 toggle channels 1-9 (0-based channel key-1, which becomes the

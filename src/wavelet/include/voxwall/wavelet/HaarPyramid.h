@@ -1,9 +1,9 @@
 // voxwall/wavelet/HaarPyramid.h — the 3D non-standard integer Haar pyramid of one brick.
 //
-// Convention (DESIGN.md, "Wavelet"): level 0 is full resolution; one step transforms x, then y,
-// then z of the current low-pass block and the next step recurses into the low-low-low octant
-// only (the non-standard decomposition). Each 1D step is the integer S-transform with a rounding
-// offset c, exactly reversible:
+// Convention (docs/ARCHITECTURE.md, "Levels"): level 0 is full resolution; one step transforms x,
+// then y, then z of the current low-pass block and the next step recurses into the low-low-low
+// octant only (the non-standard decomposition). Each 1D step is the integer S-transform with a
+// rounding offset c, exactly reversible:
 //
 //     h = a - b            l = floor((a + b + c) / 2)        (a at even, b at odd position)
 //
