@@ -57,7 +57,8 @@ remote::RemoteOptions remoteOptions(const ViewCommandCli& c, const node::Job& jo
     const std::string& tf = job.tf.name();
     if (std::find(r.rules.tfNames.begin(), r.rules.tfNames.end(), tf) == r.rules.tfNames.end())
         r.rules.tfNames.insert(r.rules.tfNames.begin(), tf);
-    if (manifest.interpretation == "multichannel") r.rules.channelCount = manifest.channelCount();
+    if (manifest.interpretation == io::Interpretation::Multichannel)
+        r.rules.channelCount = manifest.channelCount();
     return r;
 }
 
