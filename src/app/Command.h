@@ -34,4 +34,9 @@ std::vector<double> parseList(const std::string& option, const std::string& text
 /// Parses n (2 or 3) positive integer extents "X,Y[,Z]"; a missing Z is 0. ValueError otherwise.
 Vec3i parseDims(const std::string& option, const std::string& text, size_t n);
 
+/// Installs, for `command`, the flags that set the fields libraries name in their messages
+/// (core/OptionNames.h: `volume` -> --volume; `channels` is convert's --channel and the
+/// viewing commands' --channels), so that every error line names the user's flag.
+void installFlagNames(const std::string& command);
+
 }  // namespace voxwall::app

@@ -16,6 +16,7 @@
 #include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Log.h"
+#include "voxwall/core/OptionNames.h"
 
 namespace voxwall::app {
 
@@ -130,13 +131,14 @@ int main(int argc, char** argv) {
         return cluster::failLaunch(e.what(), kExitUsage);
     }
     initLogging(verbosity);
+    for (auto* sub : cli.get_subcommands()) app::installFlagNames(sub->get_name());
     try {
         for (auto* sub : cli.get_subcommands())
             if (auto it = runs.find(sub); it != runs.end()) return it->second();
         std::fprintf(stderr, "voxwall: no command given\n");
         return kExitUsage;
     } catch (const Error& e) {
-        std::fprintf(stderr, "voxwall: error: %s\n", e.what());
+        std::fprintf(stderr, "voxwall: error: %s\n", withOptionNames(e.what()).c_str());
         return e.exitCode();
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "voxwall: error: out of memory\n");

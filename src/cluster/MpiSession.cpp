@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/OptionNames.h"
 
 namespace voxwall::cluster {
 
@@ -267,10 +268,11 @@ int MpiSession::verdict(const std::vector<RankInfo>& all) const {
 std::string MpiSession::verdictLine(const std::vector<RankInfo>& all) const {
     for (const auto& r : all)
         if (r.status.code != 0) {
+            const std::string message = withOptionNames(r.status.message);
             if (r.status.plain)
-                return r.rank == 0 ? fmt::format("voxwall: {}", r.status.message)
-                                   : fmt::format("voxwall: {}: {}", who(r.rank), r.status.message);
-            return fmt::format("voxwall: error: {}: {}", who(r.rank), r.status.message);
+                return r.rank == 0 ? fmt::format("voxwall: {}", message)
+                                   : fmt::format("voxwall: {}: {}", who(r.rank), message);
+            return fmt::format("voxwall: error: {}: {}", who(r.rank), message);
         }
     for (const auto& r : all)
         if (r.status.manifestHash != all[0].status.manifestHash)
@@ -341,7 +343,7 @@ void MpiSession::send(const std::string& bytes, int dest, int tag, const std::st
 }
 
 void MpiSession::abortJob(const std::string& message, int code) const {
-    std::fprintf(stderr, "voxwall: error: %s\n", message.c_str());
+    std::fprintf(stderr, "voxwall: error: %s\n", withOptionNames(message).c_str());
     std::fflush(stderr);
     std::fflush(stdout);
     MPI_Abort(MPI_COMM_WORLD, code);

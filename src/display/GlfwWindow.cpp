@@ -68,7 +68,7 @@ GlfwWindow::GlfwWindow(int width, int height, const std::string& title,
             if (gWindows == 0) glfwTerminate();
             throw RuntimeError(fmt::format(
                 "cannot open a fullscreen window on monitor {}: {} has {} monitor{} (use "
-                "--windowed, or fix the wall file's display numbers)",
+                "`windowed`, or fix the wall file's display numbers)",
                 placement.monitor, displayName(), count, count == 1 ? "" : "s"));
         }
         monitor = monitors[placement.monitor];

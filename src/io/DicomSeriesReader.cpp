@@ -18,6 +18,7 @@
 #include <type_traits>
 
 #include "DicomGdcm.h"
+#include "FileHead.h"
 #include "ForkedCall.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -181,12 +182,8 @@ void checkDataSetLengths(const fs::path& file, const std::string& ts, uint64_t s
 }  // namespace
 
 bool DicomSeriesReader::looksLike(const fs::path& path) {
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
-    std::ifstream f(path, std::ios::binary);
-    char buf[132]{};
-    f.read(buf, 132);
-    return f.gcount() == 132 && std::memcmp(buf + 128, "DICM", 4) == 0;
+    const std::string head = fileHead(path, 132);
+    return head.size() == 132 && head.compare(128, 4, "DICM") == 0;
 }
 
 namespace {

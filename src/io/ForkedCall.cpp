@@ -115,6 +115,161 @@ void ForkedChannel::send(char type, std::span<const std::byte> payload) {
     writeAll(mFd, payload.data(), payload.size());
 }
 
+namespace {
+
+void sendError(ForkedChannel& ch, int code, const std::string& what) {
+    std::vector<std::byte> p(1 + what.size());
+    p[0] = std::byte(code);
+    std::memcpy(p.data() + 1, what.data(), what.size());
+    ch.send('E', p);
+}
+
+// The child: runs `work` with its stderr on the pipe, sends the result or the error, and exits;
+// it never returns into the caller's frames, whatever happens.
+[[noreturn]] void runChild(int msgFd, int errFd, const fs::path& whole, const char* library,
+                           const std::function<std::vector<std::byte>(ForkedChannel&)>& work) {
+    ::dup2(errFd, STDERR_FILENO);
+    if (const auto hook = gChildHook.load()) hook();
+    ForkedChannel ch(msgFd);
+    try {
+        const std::vector<std::byte> result = work(ch);
+        ch.send('R', result);
+    } catch (const Error& e) {
+        sendError(ch, e.exitCode(), e.what());
+    } catch (const std::exception& e) {
+        sendError(ch, kExitFormat, fileMessage(whole, fmt::format("{}: {}", library, e.what())));
+    } catch (...) {
+        ::_exit(4);
+    }
+    ::_exit(0);
+}
+
+// The parent's side of the pipes: the messages as they arrive (a result of into.size() bytes is
+// read straight into `into`), and the last of the child's stderr.
+class ChildPipes {
+  public:
+    ChildPipes(int msgFd, int errFd, std::span<std::byte> into)
+        : mMsg{msgFd}, mErr{errFd}, mInto(into) {}
+
+    // Reads both pipes until the child closes them (poll: a child filling its stderr pipe must
+    // not block while we wait on the other). False when the child was silent for `quiet` (no
+    // message, no stderr): hung.
+    bool drain(std::chrono::steady_clock::duration quiet) {
+        using Clock = std::chrono::steady_clock;
+        auto deadline = Clock::now() + quiet;
+        while (mMsg.fd >= 0 || mErr.fd >= 0) {
+            pollfd fds[2] = {{mMsg.fd, POLLIN, 0}, {mErr.fd, POLLIN, 0}};
+            const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
+            if (left.count() <= 0) return false;
+            const int ready = ::poll(fds, 2, int(std::min<int64_t>(left.count(), 1 << 30)));
+            if (ready < 0) {
+                if (errno == EINTR) continue;
+                break;
+            }
+            if (ready == 0) continue;
+            deadline = Clock::now() + quiet;
+            if (mErr.fd >= 0 && (fds[1].revents & (POLLIN | POLLHUP | POLLERR))) readStderr();
+            if (mMsg.fd >= 0 && (fds[0].revents & (POLLIN | POLLHUP | POLLERR))) readMessage();
+        }
+        return true;
+    }
+
+    std::string stderrText;
+    std::vector<std::byte> result;
+    bool haveResult = false;
+    std::optional<std::pair<int, std::string>> childError;
+    std::optional<uint32_t> current;  // the item the child last said it works on
+
+  private:
+    void readStderr() {
+        char buf[4096];
+        const ssize_t n = ::read(mErr.fd, buf, sizeof buf);
+        if (n > 0) {
+            stderrText.append(buf, size_t(n));
+            if (stderrText.size() > 16384) stderrText.erase(0, stderrText.size() - 8192);
+        } else if (n == 0 || errno != EINTR) {
+            mErr.close();
+        }
+    }
+    bool direct() const { return mType == 'R' && mInto.size() == mNeed && mNeed > 0; }
+    // One read of the message pipe: the 9-byte head, or some of the payload.
+    void readMessage() {
+        const bool inHead = mHeadGot < 9;
+        std::byte* dst = nullptr;
+        if (!inHead) {
+            dst = direct() ? mInto.data() : mPayload.data();
+            if (!direct() && mPayload.size() < mNeed) mPayload.resize(size_t(mNeed));
+        }
+        const ssize_t n = inHead ? ::read(mMsg.fd, mHead + mHeadGot, 9 - mHeadGot)
+                                 : ::read(mMsg.fd, dst + mGot, size_t(mNeed - mGot));
+        if (n <= 0) {
+            if (!(n < 0 && errno == EINTR)) mMsg.close();
+            return;
+        }
+        if (!inHead) {
+            mGot += uint64_t(n);
+            if (mGot == mNeed) finishMessage();
+            return;
+        }
+        mHeadGot += size_t(n);
+        if (mHeadGot < 9) return;
+        mType = mHead[0];
+        std::memcpy(&mNeed, mHead + 1, 8);
+        mGot = 0;
+        if (!direct()) mPayload.resize(size_t(std::min<uint64_t>(mNeed, 1u << 30)));
+        if (mNeed == 0) finishMessage();
+    }
+    void finishMessage() {
+        if (mType == 'P' && mPayload.size() == 4) {
+            uint32_t i;
+            std::memcpy(&i, mPayload.data(), 4);
+            current = i;
+        } else if (mType == 'R') {
+            haveResult = true;
+            if (!direct()) result = std::move(mPayload);
+        } else if (mType == 'E' && !mPayload.empty()) {
+            childError.emplace(int(mPayload[0]),
+                               std::string(reinterpret_cast<const char*>(mPayload.data()) + 1,
+                                           mPayload.size() - 1));
+        }
+        mPayload.clear();
+        mHeadGot = 0;
+        mNeed = mGot = 0;
+    }
+
+    Fd mMsg, mErr;
+    std::span<std::byte> mInto;
+    char mHead[9];
+    size_t mHeadGot = 0;
+    char mType = 0;
+    uint64_t mNeed = 0, mGot = 0;
+    std::vector<std::byte> mPayload;
+};
+
+// The child ended without a result: an error naming the item it worked on (or the one `blame`
+// finds, or `whole`), what it died of, and the last line it wrote to stderr.
+[[noreturn]] void failChild(const ChildPipes& pipes, int status, const std::vector<fs::path>& items,
+                            const fs::path& whole, const char* library,
+                            const std::function<std::optional<fs::path>()>& blame) {
+    const bool known = pipes.current && *pipes.current < items.size();
+    fs::path file = known ? items[*pipes.current] : whole;
+    if (!known && blame)
+        if (const auto found = blame()) file = *found;
+    const std::string said = lastLine(pipes.stderrText);
+    if (WIFSIGNALED(status)) {
+        const int sig = WTERMSIG(status);
+        const char* abbrev = sigabbrev_np(sig);
+        fail<FormatError>(
+            file, "{} crashed reading it (signal {}{}{}){}{}: corrupt or not readable by {}",
+            library, sig, abbrev ? " SIG" : "", abbrev ? abbrev : "", said.empty() ? "" : ": ",
+            said, library);
+    }
+    fail<FormatError>(file, "{} reader ended without a result (exit status {}){}{}", library,
+                      WIFEXITED(status) ? WEXITSTATUS(status) : -1, said.empty() ? "" : ": ", said);
+}
+
+}  // namespace
+
 std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::path& whole,
                                  const char* library,
                                  const std::function<std::vector<std::byte>(ForkedChannel&)>& work,
@@ -130,157 +285,39 @@ std::vector<std::byte> runForked(const std::vector<fs::path>& items, const fs::p
         ::close(msg[1]);
         fail<RuntimeError>(whole, "cannot create a pipe: {}", std::strerror(e));
     }
-    Fd msgRead{msg[0]}, msgWrite{msg[1]}, errRead{err[0]}, errWrite{err[1]};
+    Fd msgWrite{msg[1]}, errWrite{err[1]};
     // Nothing buffered is left to be written twice, should the library call exit() in the child.
     std::fflush(nullptr);
     const pid_t pid = ::fork();
-    if (pid < 0)
+    if (pid < 0) {
+        ::close(msg[0]);
+        ::close(err[0]);
         fail<RuntimeError>(whole, "cannot fork a {} reader: {}", library, std::strerror(errno));
-    if (pid == 0) {
-        // The child: never returns into the caller's frames, whatever happens.
-        ::dup2(errWrite.fd, STDERR_FILENO);
-        if (const auto hook = gChildHook.load()) hook();
-        ForkedChannel ch(msgWrite.fd);
-        try {
-            const std::vector<std::byte> result = work(ch);
-            ch.send('R', result);
-        } catch (const Error& e) {
-            const std::string what = e.what();
-            std::vector<std::byte> p(1 + what.size());
-            p[0] = std::byte(e.exitCode());
-            std::memcpy(p.data() + 1, what.data(), what.size());
-            ch.send('E', p);
-        } catch (const std::exception& e) {
-            const std::string what = fileMessage(whole, fmt::format("{}: {}", library, e.what()));
-            std::vector<std::byte> p(1 + what.size());
-            p[0] = std::byte(kExitFormat);
-            std::memcpy(p.data() + 1, what.data(), what.size());
-            ch.send('E', p);
-        } catch (...) {
-            ::_exit(4);
-        }
-        ::_exit(0);
     }
+    if (pid == 0) runChild(msgWrite.fd, errWrite.fd, whole, library, work);
     msgWrite.close();
     errWrite.close();
 
-    // The parent: read both pipes until the child closes them (poll: a child filling its stderr
-    // pipe must not block while we wait on the other).
-    std::string stderrText;
-    char head[9];
-    size_t headGot = 0;
-    char type = 0;
-    uint64_t need = 0, got = 0;
-    std::vector<std::byte> payload, result;
-    bool haveResult = false;
-    std::optional<std::pair<int, std::string>> childError;
-    std::optional<uint32_t> current;
-    // A child silent for `timeout` seconds (no message, no stderr) is hung: killed, an error.
+    ChildPipes pipes(msg[0], err[0], into);
     using Clock = std::chrono::steady_clock;
     const auto quiet = std::chrono::duration_cast<Clock::duration>(
         std::chrono::duration<double>(std::min(timeout, 1e7)));
-    auto deadline = Clock::now() + quiet;
-    bool timedOut = false;
-    auto finishMessage = [&] {
-        if (type == 'P' && payload.size() == 4) {
-            uint32_t i;
-            std::memcpy(&i, payload.data(), 4);
-            current = i;
-        } else if (type == 'R') {
-            haveResult = true;
-            if (!(into.size() == need && need > 0)) result = std::move(payload);
-        } else if (type == 'E' && !payload.empty()) {
-            childError.emplace(
-                int(payload[0]),
-                std::string(reinterpret_cast<const char*>(payload.data()) + 1, payload.size() - 1));
-        }
-        payload.clear();
-        headGot = 0;
-        need = got = 0;
-    };
-    while (msgRead.fd >= 0 || errRead.fd >= 0) {
-        pollfd fds[2] = {{msgRead.fd, POLLIN, 0}, {errRead.fd, POLLIN, 0}};
-        const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
-        if (left.count() <= 0) {
-            ::kill(pid, SIGKILL);
-            timedOut = true;
-            break;
-        }
-        const int ready = ::poll(fds, 2, int(std::min<int64_t>(left.count(), 1 << 30)));
-        if (ready < 0) {
-            if (errno == EINTR) continue;
-            break;
-        }
-        if (ready == 0) continue;
-        deadline = Clock::now() + quiet;
-        if (errRead.fd >= 0 && (fds[1].revents & (POLLIN | POLLHUP | POLLERR))) {
-            char buf[4096];
-            const ssize_t n = ::read(errRead.fd, buf, sizeof buf);
-            if (n > 0) {
-                stderrText.append(buf, size_t(n));
-                if (stderrText.size() > 16384) stderrText.erase(0, stderrText.size() - 8192);
-            } else if (n == 0 || errno != EINTR) {
-                errRead.close();
-            }
-        }
-        if (msgRead.fd >= 0 && (fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
-            if (headGot < 9) {
-                const ssize_t n = ::read(msgRead.fd, head + headGot, 9 - headGot);
-                if (n <= 0) {
-                    if (n < 0 && errno == EINTR) continue;
-                    msgRead.close();
-                    continue;
-                }
-                headGot += size_t(n);
-                if (headGot == 9) {
-                    type = head[0];
-                    std::memcpy(&need, head + 1, 8);
-                    got = 0;
-                    const bool direct = type == 'R' && into.size() == need && need > 0;
-                    if (!direct) payload.resize(size_t(std::min<uint64_t>(need, 1u << 30)));
-                    if (need == 0) finishMessage();
-                }
-            } else {
-                const bool direct = type == 'R' && into.size() == need && need > 0;
-                std::byte* dst = direct ? into.data() : payload.data();
-                if (!direct && payload.size() < need) payload.resize(size_t(need));
-                const ssize_t n = ::read(msgRead.fd, dst + got, size_t(need - got));
-                if (n <= 0) {
-                    if (n < 0 && errno == EINTR) continue;
-                    msgRead.close();
-                    continue;
-                }
-                got += uint64_t(n);
-                if (got == need) finishMessage();
-            }
-        }
-    }
+    const bool timedOut = !pipes.drain(quiet);
+    if (timedOut) ::kill(pid, SIGKILL);
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
-    if (childError) rethrow(childError->first, childError->second);
+    if (pipes.childError) rethrow(pipes.childError->first, pipes.childError->second);
     if (timedOut) {
-        fs::path file = current && *current < items.size() ? items[*current] : whole;
-        fail<FormatError>(file,
+        const bool known = pipes.current && *pipes.current < items.size();
+        fail<FormatError>(known ? items[*pipes.current] : whole,
                           "{} was stopped after {} s without progress reading it (a hang in {}?; "
                           "VOXWALL_{}_TIMEOUT sets the limit)",
                           library, timeout, library, library);
     }
-    if (haveResult && WIFEXITED(status) && WEXITSTATUS(status) == 0) return result;
-    fs::path file = current && *current < items.size() ? items[*current] : whole;
-    if (!(current && *current < items.size()) && blame)
-        if (const auto found = blame()) file = *found;
-    const std::string said = lastLine(stderrText);
-    if (WIFSIGNALED(status)) {
-        const int sig = WTERMSIG(status);
-        const char* abbrev = sigabbrev_np(sig);
-        fail<FormatError>(
-            file, "{} crashed reading it (signal {}{}{}){}{}: corrupt or not readable by {}",
-            library, sig, abbrev ? " SIG" : "", abbrev ? abbrev : "", said.empty() ? "" : ": ",
-            said, library);
-    }
-    fail<FormatError>(file, "{} reader ended without a result (exit status {}){}{}", library,
-                      WIFEXITED(status) ? WEXITSTATUS(status) : -1, said.empty() ? "" : ": ", said);
+    if (pipes.haveResult && WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        return std::move(pipes.result);
+    failChild(pipes, status, items, whole, library, blame);
 }
 
 }  // namespace voxwall::io

@@ -235,10 +235,10 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
     if (options.volume) {
         volume = *options.volume;
         if (volume < 0 || volume >= volumes)
-            fail<ValueError>(mPath, "--volume {} out of range: the file has {} volume(s) (0..{})",
+            fail<ValueError>(mPath, "`volume` {} out of range: the file has {} volume(s) (0..{})",
                              volume, volumes, volumes - 1);
     } else if (volumes > 1) {
-        fail<FormatError>(mPath, "4D data with {} volumes: choose one with --volume N (0..{})",
+        fail<FormatError>(mPath, "4D data with {} volumes: choose one with `volume` N (0..{})",
                           volumes, volumes - 1);
     }
     mChannels = ti->channels;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "ChannelCopy.h"
+#include "FileHead.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -124,30 +125,38 @@ int64_t parseInt(const fs::path& path, const std::string& field, const std::stri
     return v;
 }
 
-}  // namespace
+// The header's fields (keys in lower case) and where attached data would start.
+struct NrrdHeader {
+    std::map<std::string, std::string> fields;
+    bool blankSeen = false;  // a blank line ended the header: attached data follows it
+    uint64_t end = 0;        // the offset after the blank line
 
-bool NrrdReader::looksLike(const fs::path& path) {
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
-    std::ifstream f(path, std::ios::binary);
-    char m[8]{};
-    f.read(m, 8);
-    return f.gcount() == 8 && std::string_view(m, 7) == "NRRD000";
-}
+    bool has(const char* key) const { return fields.count(key) > 0; }
+    std::string get(const char* key) const {
+        const auto it = fields.find(key);
+        return it == fields.end() ? std::string() : it->second;
+    }
+    // A required field; FormatError naming it when absent.
+    const std::string& need(const fs::path& path, const char* key) const {
+        const auto it = fields.find(key);
+        if (it == fields.end())
+            fail<FormatError>(path, "NRRD header lacks the required '{}' field", key);
+        return it->second;
+    }
+};
 
-NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPath(path) {
+NrrdHeader readNrrdHeader(const fs::path& path) {
     checkRegularFile(path);  // before the open: a FIFO would block it forever
     std::ifstream f(path, std::ios::binary);
     if (!f) fail<IoError>(path, "cannot open");
     std::string line;
     if (!std::getline(f, line) || line.rfind("NRRD000", 0) != 0)
         fail<FormatError>(path, "not a NRRD file (no NRRD000x magic)");
-    std::map<std::string, std::string> fields;
-    bool blankSeen = false;
+    NrrdHeader h;
     while (std::getline(f, line)) {
         if (!line.empty() && line.back() == '\r') line.pop_back();
         if (line.empty()) {
-            blankSeen = true;
+            h.blankSeen = true;
             break;
         }
         if (line[0] == '#') continue;
@@ -158,182 +167,218 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
         std::string key = line.substr(0, c);
         std::transform(key.begin(), key.end(), key.begin(),
                        [](unsigned char ch) { return char(std::tolower(ch)); });
-        fields[key] = trim(line.substr(c + 2));
-        if (key == "data file" || key == "datafile") {
-            // "LIST" means file names follow, one a line: not supported (one data file only).
-            if (fields[key] == "LIST")
-                fail<FormatError>(path,
-                                  "multi-file NRRD data ('data file: LIST') is not supported");
-        }
+        h.fields[key] = trim(line.substr(c + 2));
+        // "LIST" means file names follow, one a line: not supported (one data file only).
+        if ((key == "data file" || key == "datafile") && h.fields[key] == "LIST")
+            fail<FormatError>(path, "multi-file NRRD data ('data file: LIST') is not supported");
     }
-    const uint64_t headerEnd = blankSeen ? uint64_t(f.tellg()) : 0;
-    auto need = [&](const char* key) -> const std::string& {
-        const auto it = fields.find(key);
-        if (it == fields.end())
-            fail<FormatError>(path, "NRRD header lacks the required '{}' field", key);
-        return it->second;
-    };
-    const auto type = nrrdType(need("type"));
-    if (!type) fail<FormatError>(path, "unsupported NRRD type '{}'", need("type"));
-    const int64_t ndim = parseInt(path, "dimension", need("dimension"));
-    if (ndim < 1 || ndim > 16) fail<FormatError>(path, "bad NRRD dimension {}", ndim);
+    h.end = h.blankSeen ? uint64_t(f.tellg()) : 0;
+    return h;
+}
+
+// The axes: their sizes (each 1..kMaxDim), kinds, and lengths (from the space directions or
+// the spacings; nullopt where none or not spatial).
+struct NrrdAxes {
     std::vector<int64_t> sizes;
-    for (const auto& w : words(need("sizes"))) sizes.push_back(parseInt(path, "sizes", w));
-    if (int64_t(sizes.size()) != ndim)
-        fail<FormatError>(path, "'sizes' has {} values for dimension {}", sizes.size(), ndim);
-    for (auto s : sizes)
+    std::vector<std::string> kinds;
+    std::vector<std::optional<double>> lengths;
+};
+
+NrrdAxes readNrrdAxes(const fs::path& path, const NrrdHeader& h) {
+    const int64_t ndim = parseInt(path, "dimension", h.need(path, "dimension"));
+    if (ndim < 1 || ndim > 16) fail<FormatError>(path, "bad NRRD dimension {}", ndim);
+    NrrdAxes a;
+    for (const auto& w : words(h.need(path, "sizes")))
+        a.sizes.push_back(parseInt(path, "sizes", w));
+    if (int64_t(a.sizes.size()) != ndim)
+        fail<FormatError>(path, "'sizes' has {} values for dimension {}", a.sizes.size(), ndim);
+    for (auto s : a.sizes)
         if (s <= 0 || s > kMaxDim)
             fail<FormatError>(path, "bad NRRD size {} (each axis 1..{})", s, kMaxDim);
-    std::vector<std::string> kinds;
-    if (fields.count("kinds")) kinds = words(fields["kinds"]);
-    std::vector<std::optional<double>> lengths(static_cast<size_t>(ndim));
-    if (fields.count("space directions")) {
-        auto d = directionLengths(path, fields["space directions"]);
+    if (h.has("kinds")) a.kinds = words(h.get("kinds"));
+    a.lengths.resize(size_t(ndim));
+    if (h.has("space directions")) {
+        auto d = directionLengths(path, h.get("space directions"));
         if (int64_t(d.size()) != ndim)
             fail<FormatError>(path, "'space directions' has {} entries for dimension {}", d.size(),
                               ndim);
-        lengths = d;
-    } else if (fields.count("spacings")) {
-        const auto w = words(fields["spacings"]);
+        a.lengths = d;
+    } else if (h.has("spacings")) {
+        const auto w = words(h.get("spacings"));
         if (int64_t(w.size()) != ndim)
             fail<FormatError>(path, "'spacings' has {} values for dimension {}", w.size(), ndim);
         for (size_t i = 0; i < w.size(); ++i) {
             const double v = std::strtod(w[i].c_str(), nullptr);
-            if (std::isfinite(v)) lengths[i] = std::abs(v);
+            if (std::isfinite(v)) a.lengths[i] = std::abs(v);
         }
     }
+    return a;
+}
+
+GzipStream::Mode nrrdEncoding(const fs::path& path, const NrrdHeader& h) {
+    const std::string& encoding = h.need(path, "encoding");
+    if (encoding == "raw") return GzipStream::Mode::Raw;
+    if (encoding == "gzip" || encoding == "gz") return GzipStream::Mode::Gzip;
+    fail<FormatError>(path, "unsupported NRRD encoding '{}' (raw and gzip are)", encoding);
+}
+
+// Whether samples of `bytes` bytes must be swapped to native order (the 'endian' field, needed
+// for samples of more than one byte).
+bool nrrdSwap(const fs::path& path, const NrrdHeader& h, size_t bytes) {
+    if (bytes > 1 && !h.has("endian"))
+        fail<FormatError>(path, "NRRD header lacks 'endian' for {}-byte samples", bytes);
+    const std::string endian = h.has("endian") ? h.get("endian") : "little";
+    if (endian != "little" && endian != "big") fail<FormatError>(path, "bad endian '{}'", endian);
+    return (endian == "big") != (std::endian::native == std::endian::big);
+}
+
+// Where the samples are: the file itself after the header, or the detached 'data file'.
+struct NrrdData {
+    fs::path file;
+    uint64_t start = 0;  // bytes into the file
+    uint64_t skip = 0;   // then bytes into the (decompressed) stream
+};
+
+NrrdData nrrdDataFile(const fs::path& path, const NrrdHeader& h) {
+    const std::string dataFile = h.has("data file") ? h.get("data file") : h.get("datafile");
+    if (dataFile.empty()) {
+        if (!h.blankSeen)
+            fail<FormatError>(
+                path,
+                "NRRD header has neither attached data (after a blank line) nor a 'data file'");
+        return {path, h.end, 0};
+    }
+    if (words(dataFile).size() > 1)
+        fail<FormatError>(path, "multi-file NRRD data ('data file: {}') is not supported",
+                          dataFile);
+    NrrdData d;
+    d.file = fs::path(dataFile).is_absolute() ? fs::path(dataFile) : path.parent_path() / dataFile;
+    std::error_code ec;
+    if (!fs::exists(d.file, ec))
+        fail<IoError>(d.file, "NRRD data file named by {} does not exist", path.string());
+    checkRegularFile(d.file);  // a FIFO would block the open below forever
+    return d;
+}
+
+// The line skip and byte skip fields applied to d (byte skip after decompression for gzip; -1:
+// the data ends the raw file), and a raw file checked to hold `totalBytes` from there.
+void applySkips(const fs::path& path, const NrrdHeader& h, GzipStream::Mode mode,
+                uint64_t totalBytes, NrrdData& d) {
+    auto field = [&](const char* spaced, const char* joined) -> int64_t {
+        int64_t v = h.has(spaced) ? parseInt(path, spaced, h.get(spaced)) : 0;
+        if (h.has(joined)) v = parseInt(path, joined, h.get(joined));
+        return v;
+    };
+    const int64_t lineSkip = field("line skip", "lineskip");
+    const int64_t byteSkip = field("byte skip", "byteskip");
+    if (lineSkip > 0) {
+        std::ifstream f(d.file, std::ios::binary);
+        f.seekg(std::streamoff(d.start));
+        std::string line;
+        for (int64_t i = 0; i < lineSkip; ++i)
+            if (!std::getline(f, line))
+                fail<FormatError>(d.file, "truncated: fewer than {} lines to skip", lineSkip);
+        d.start = uint64_t(f.tellg());
+    }
+    std::error_code ec;
+    const uint64_t fileSize = fs::file_size(d.file, ec);
+    if (byteSkip == -1) {
+        if (mode != GzipStream::Mode::Raw)
+            fail<FormatError>(path, "'byte skip: -1' needs raw encoding");
+        if (fileSize < totalBytes)
+            fail<FormatError>(d.file, "truncated: {} data bytes expected, file has {}", totalBytes,
+                              fileSize);
+        d.start = fileSize - totalBytes;
+    } else if (byteSkip < 0) {
+        fail<FormatError>(path, "bad byte skip {}", byteSkip);
+    } else {
+        d.skip = uint64_t(byteSkip);
+    }
+    if (!addChecked(d.skip, totalBytes))
+        fail<FormatError>(path, "byte skip {} is out of range", byteSkip);
+    if (mode == GzipStream::Mode::Raw) {
+        d.start += d.skip;
+        d.skip = 0;
+        if (!ec && (fileSize < d.start || fileSize - d.start < totalBytes))
+            fail<FormatError>(
+                d.file, "truncated: header says {} data bytes from offset {}, file has {} bytes",
+                totalBytes, d.start, fileSize);
+    }
+}
+
+}  // namespace
+
+bool NrrdReader::looksLike(const fs::path& path) {
+    const std::string head = fileHead(path, 8);
+    return head.size() == 8 && head.compare(0, 7, "NRRD000") == 0;
+}
+
+// The header, the axes (channels, dims, spacing, the volume read), the encoding, then the data:
+// where it is, bounded, and checked to be there before anything is allocated for it.
+NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPath(path) {
+    const NrrdHeader h = readNrrdHeader(path);
+    const auto type = nrrdType(h.need(path, "type"));
+    if (!type) fail<FormatError>(path, "unsupported NRRD type '{}'", h.need(path, "type"));
+    const NrrdAxes ax = readNrrdAxes(path, h);
+    const int64_t ndim = int64_t(ax.sizes.size());
     // A leading non-spatial axis holds channels.
     size_t axis = 0;
-    const bool hasDirections = fields.count("space directions") > 0;
-    if (ndim >= 3 &&
-        ((!kinds.empty() && nonSpatialKind(kinds[0])) || (hasDirections && !lengths[0]))) {
-        mChannels = sizes[0];
+    if (ndim >= 3 && ((!ax.kinds.empty() && nonSpatialKind(ax.kinds[0])) ||
+                      (h.has("space directions") && !ax.lengths[0]))) {
+        mChannels = ax.sizes[0];
         axis = 1;
     }
     const int64_t spatial = ndim - int64_t(axis);
     if (spatial < 2 || spatial > 4)
         fail<FormatError>(path, "NRRD with {} axes is not a 2D/3D/4D image", ndim);
-    mInfo.dims = {sizes[axis], sizes[axis + 1], spatial >= 3 ? sizes[axis + 2] : 1};
-    const int64_t volumes = spatial == 4 ? sizes[axis + 3] : 1;
+    mInfo.dims = {ax.sizes[axis], ax.sizes[axis + 1], spatial >= 3 ? ax.sizes[axis + 2] : 1};
+    const int64_t volumes = spatial == 4 ? ax.sizes[axis + 3] : 1;
     for (int i = 0; i < std::min<int>(3, int(spatial)); ++i) {
-        const auto& l = lengths[axis + size_t(i)];
+        const auto& l = ax.lengths[axis + size_t(i)];
         if (l && *l > 0) mInfo.spacing[size_t(i)] = *l;
     }
-    {
-        std::string k0 = kinds.empty() || axis == 0 ? std::string() : kinds[0];
-        std::transform(k0.begin(), k0.end(), k0.begin(),
-                       [](unsigned char c) { return char(std::tolower(c)); });
-        const bool colour =
-            k0 == "rgb-color" || k0 == "rgba-color" || k0 == "3-color" || k0 == "4-color";
-        mKeep =
-            applyChannels(path, options,
+    std::string k0 = ax.kinds.empty() || axis == 0 ? std::string() : ax.kinds[0];
+    std::transform(k0.begin(), k0.end(), k0.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    const bool colour =
+        k0 == "rgb-color" || k0 == "rgba-color" || k0 == "3-color" || k0 == "4-color";
+    mKeep = applyChannels(path, options,
                           fileChannels(path, mChannels, colour, *type == ScalarType::UInt8), mInfo);
-    }
     int64_t volume = 0;
     if (volumes > 1 && !options.volume)
-        fail<FormatError>(path, "4D data with {} volumes: choose one with --volume N (0..{})",
+        fail<FormatError>(path, "4D data with {} volumes: choose one with `volume` N (0..{})",
                           volumes, volumes - 1);
     if (options.volume) {
         volume = *options.volume;
         if (volume < 0 || volume >= volumes)
-            fail<ValueError>(path, "--volume {} out of range: the file has {} volume(s)", volume,
+            fail<ValueError>(path, "`volume` {} out of range: the file has {} volume(s)", volume,
                              volumes);
     }
     mInfo.type = *type;
     mInfo.format = "nrrd";
     const size_t bytes = scalarBytes(*type);
-    std::string endian = fields.count("endian") ? fields["endian"] : "little";
-    if (bytes > 1 && !fields.count("endian"))
-        fail<FormatError>(path, "NRRD header lacks 'endian' for {}-byte samples", bytes);
-    if (endian != "little" && endian != "big") fail<FormatError>(path, "bad endian '{}'", endian);
-    mSwap = (endian == "big") != (std::endian::native == std::endian::big);
-    std::string encoding = need("encoding");
-    GzipStream::Mode mode;
-    if (encoding == "raw")
-        mode = GzipStream::Mode::Raw;
-    else if (encoding == "gzip" || encoding == "gz")
-        mode = GzipStream::Mode::Gzip;
-    else
-        fail<FormatError>(path, "unsupported NRRD encoding '{}' (raw and gzip are)", encoding);
-    // Detached or attached data.
-    fs::path dataPath = path;
-    uint64_t start = headerEnd;
-    std::string dataFile = fields.count("data file")  ? fields["data file"]
-                           : fields.count("datafile") ? fields["datafile"]
-                                                      : "";
-    if (!dataFile.empty()) {
-        if (words(dataFile).size() > 1)
-            fail<FormatError>(path, "multi-file NRRD data ('data file: {}') is not supported",
-                              dataFile);
-        dataPath =
-            fs::path(dataFile).is_absolute() ? fs::path(dataFile) : path.parent_path() / dataFile;
-        start = 0;
-        std::error_code ec;
-        if (!fs::exists(dataPath, ec))
-            fail<IoError>(dataPath, "NRRD data file named by {} does not exist", path.string());
-        checkRegularFile(dataPath);  // a FIFO would block the open below forever
-    } else if (!blankSeen) {
-        fail<FormatError>(
-            path, "NRRD header has neither attached data (after a blank line) nor a 'data file'");
-    }
+    mSwap = nrrdSwap(path, h, bytes);
+    const GzipStream::Mode mode = nrrdEncoding(path, h);
+    NrrdData data = nrrdDataFile(path, h);
     // Bounded before any product (each size is already at most kMaxDim): the voxels of one
     // volume, then of all volumes and channels, then their bytes, none wrapping.
     const int64_t voxels = checkDims(path, mInfo.dims, "sizes");
     const auto all = mulChecked(voxels, volumes);
     const auto allSamples = all ? mulChecked(*all, mChannels) : std::nullopt;
     if (!allSamples || *allSamples > kMaxVoxels)
-        fail<FormatError>(path, "sizes '{}' hold more than {} samples", need("sizes"), kMaxVoxels);
-    const uint64_t voxelBytes = bytes * uint64_t(mChannels);
-    const uint64_t volumeBytes = uint64_t(voxels) * voxelBytes;
+        fail<FormatError>(path, "sizes '{}' hold more than {} samples", h.need(path, "sizes"),
+                          kMaxVoxels);
+    const uint64_t volumeBytes = uint64_t(voxels) * bytes * uint64_t(mChannels);
     const uint64_t totalBytes = uint64_t(checkedBytes(path, *allSamples, int64_t(bytes)));
-    // line skip / byte skip apply to the data file (byte skip after decompression for gzip).
-    int64_t lineSkip =
-        fields.count("line skip") ? parseInt(path, "line skip", fields["line skip"]) : 0;
-    if (fields.count("lineskip")) lineSkip = parseInt(path, "lineskip", fields["lineskip"]);
-    int64_t byteSkip =
-        fields.count("byte skip") ? parseInt(path, "byte skip", fields["byte skip"]) : 0;
-    if (fields.count("byteskip")) byteSkip = parseInt(path, "byteskip", fields["byteskip"]);
-    if (lineSkip > 0) {
-        std::ifstream d(dataPath, std::ios::binary);
-        d.seekg(std::streamoff(start));
-        for (int64_t i = 0; i < lineSkip; ++i)
-            if (!std::getline(d, line))
-                fail<FormatError>(dataPath, "truncated: fewer than {} lines to skip", lineSkip);
-        start = uint64_t(d.tellg());
-    }
-    std::error_code ec;
-    const uint64_t fileSize = fs::file_size(dataPath, ec);
-    uint64_t skip = 0;
-    if (byteSkip == -1) {
-        if (mode != GzipStream::Mode::Raw)
-            fail<FormatError>(path, "'byte skip: -1' needs raw encoding");
-        if (fileSize < totalBytes)
-            fail<FormatError>(dataPath, "truncated: {} data bytes expected, file has {}",
-                              totalBytes, fileSize);
-        start = fileSize - totalBytes;
-    } else if (byteSkip < 0) {
-        fail<FormatError>(path, "bad byte skip {}", byteSkip);
-    } else {
-        skip = uint64_t(byteSkip);
-    }
-    const auto end = addChecked(skip, totalBytes);
-    if (!end) fail<FormatError>(path, "byte skip {} is out of range", byteSkip);
-    if (mode == GzipStream::Mode::Raw) {
-        start += skip;
-        skip = 0;
-        if (!ec && (fileSize < start || fileSize - start < totalBytes))
-            fail<FormatError>(
-                dataPath, "truncated: header says {} data bytes from offset {}, file has {} bytes",
-                totalBytes, start, fileSize);
-    }
-    mData = std::make_unique<GzipStream>(dataPath, start, mode);
+    applySkips(path, h, mode, totalBytes, data);
+    mData = std::make_unique<GzipStream>(data.file, data.start, mode);
     // A gzip stream's length shows only at its end, but its file size bounds it: a header
     // claiming more than the file can inflate to is caught before anything is allocated.
-    if (mData->maxSize() < skip + totalBytes)  // (skip is 0 for raw data: in start now)
+    if (mData->maxSize() < data.skip + totalBytes)  // (skip is 0 for raw data: in start now)
         fail<FormatError>(
-            dataPath, "truncated: header says {} data bytes, the file can inflate to at most {}",
-            skip + totalBytes, mData->maxSize());
-    mDataOffset = skip + uint64_t(volume) * volumeBytes;
+            data.file, "truncated: header says {} data bytes, the file can inflate to at most {}",
+            data.skip + totalBytes, mData->maxSize());
+    mDataOffset = data.skip + uint64_t(volume) * volumeBytes;
 }
 
 void NrrdReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ChannelCopy.h"
+#include "FileHead.h"
 #include "Resolution.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -191,12 +192,9 @@ SliceLayout layoutOf(const fs::path& file, PngJob& j, const ReaderOptions& optio
 }  // namespace
 
 bool PngSliceCodec::looksLike(const fs::path& path) {
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
-    std::ifstream f(path, std::ios::binary);
-    unsigned char sig[8]{};
-    f.read(reinterpret_cast<char*>(sig), 8);
-    return f.gcount() == 8 && png_sig_cmp(sig, 0, 8) == 0;
+    const std::string head = fileHead(path, 8);
+    return head.size() == 8 &&
+           png_sig_cmp(reinterpret_cast<png_const_bytep>(head.data()), 0, 8) == 0;
 }
 
 SliceLayout PngSliceCodec::probe(const fs::path& file) {

@@ -19,20 +19,20 @@ RawReader::RawReader(const std::filesystem::path& path, Vec3i dims, SampleType t
       mSwap(bigEndian != (std::endian::native == std::endian::big)),
       mHeader(headerBytes) {
     if (dims.x <= 0 || dims.y <= 0 || dims.z <= 0)
-        fail<ValueError>(path, "--dims must be positive, got {}", toString(dims));
+        fail<ValueError>(path, "`dims` must be positive, got {}", toString(dims));
     // Bounded before the product: 4194304,4194304,1048576 would wrap to 0 bytes and "match" an
     // empty file.
-    const int64_t voxels = checkDims(path, dims, "--dims");
+    const int64_t voxels = checkDims(path, dims, "`dims`");
     mInfo.dims = dims;
     mInfo.sampleType = type;
     mInfo.format = "raw";
     const uint64_t data = uint64_t(checkedBytes(path, voxels, int64_t(sampleBytes(type))));
     if (mHeader > mFile.size())
-        fail<FormatError>(path, "--header-bytes {} is more than the file's {} bytes", mHeader,
+        fail<FormatError>(path, "`headerBytes` {} is more than the file's {} bytes", mHeader,
                           mFile.size());
     if (mFile.size() - mHeader != data)
         fail<FormatError>(path,
-                          "size {} bytes does not match --dims {} of {} ({} bytes expected after "
+                          "size {} bytes does not match `dims` {} of {} ({} bytes expected after "
                           "{} header bytes)",
                           mFile.size(), toString(dims), sampleTypeName(type), data, mHeader);
     checkSliceFits(path, mInfo.sliceBytes(),

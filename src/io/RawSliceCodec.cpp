@@ -24,16 +24,15 @@ SliceLayout RawSliceCodec::probe(const fs::path& file) {
     std::error_code ec;
     const uint64_t size = fs::file_size(file, ec);
     if (ec) fail<IoError>(file, "cannot read: {}", ec.message());
-    checkDims(file, {mLayout.width, mLayout.height, 1}, "--dims");
+    checkDims(file, {mLayout.width, mLayout.height, 1}, "`dims`");
     const uint64_t data = uint64_t(
         checkedBytes(file, mLayout.width * mLayout.height, int64_t(scalarBytes(mLayout.type))));
     if (mHeader > size)
-        fail<FormatError>(file, "--header-bytes {} is more than the file's {} bytes", mHeader,
-                          size);
+        fail<FormatError>(file, "`headerBytes` {} is more than the file's {} bytes", mHeader, size);
     const uint64_t expected = mHeader + data;
     if (size != expected)
         fail<FormatError>(
-            file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", size,
+            file, "size {} bytes does not match `dims` {},{} of {} ({} bytes expected)", size,
             mLayout.width, mLayout.height, scalarTypeName(mLayout.type), expected);
     return mLayout;
 }
@@ -42,7 +41,7 @@ void RawSliceCodec::decode(const fs::path& file, const SliceLayout&, std::span<s
     InputFile f(file);
     if (f.size() < mHeader || f.size() - mHeader != dst.size())
         fail<FormatError>(
-            file, "size {} bytes does not match --dims {},{} of {} ({} bytes expected)", f.size(),
+            file, "size {} bytes does not match `dims` {},{} of {} ({} bytes expected)", f.size(),
             mLayout.width, mLayout.height, scalarTypeName(mLayout.type), mHeader + dst.size());
     f.readAt(mHeader, dst);
     if (mSwap) byteSwap(dst, scalarBytes(mLayout.type));

@@ -12,6 +12,7 @@
 #include <mutex>
 
 #include "ChannelCopy.h"
+#include "FileHead.h"
 #include "Resolution.h"
 #include "TiffLayout.h"
 #include "voxwall/core/Checked.h"
@@ -320,12 +321,9 @@ bool reducedResolution(TIFF* t) {
 }  // namespace
 
 bool TiffReader::looksLike(const fs::path& path) {
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return false;  // a FIFO would block the open
-    std::ifstream f(path, std::ios::binary);
-    unsigned char m[4]{};
-    f.read(reinterpret_cast<char*>(m), 4);
-    if (f.gcount() != 4) return false;
+    const std::string head = fileHead(path, 4);
+    if (head.size() != 4) return false;
+    const auto* m = reinterpret_cast<const unsigned char*>(head.data());
     const bool ii = m[0] == 'I' && m[1] == 'I' && (m[2] == 42 || m[2] == 43) && m[3] == 0;
     const bool mm = m[0] == 'M' && m[1] == 'M' && m[2] == 0 && (m[3] == 42 || m[3] == 43);
     return ii || mm;
@@ -457,10 +455,10 @@ void TiffReader::scanPages(const ReaderOptions& options) {
     if (options.time) {
         time = *options.time;
         if (time < 0 || time >= layout.t)
-            fail<ValueError>(path, "--time {} out of range: the file has {} time point(s) (0..{})",
+            fail<ValueError>(path, "`time` {} out of range: the file has {} time point(s) (0..{})",
                              time, layout.t, layout.t - 1);
     } else if (layout.t > 1) {
-        fail<FormatError>(path, "{}: {} time points, choose one with --time T (0..{})",
+        fail<FormatError>(path, "{}: {} time points, choose one with `time` T (0..{})",
                           layout.found, layout.t, layout.t - 1);
     }
     mPagesPerZ = pageChannels.size();

@@ -103,14 +103,14 @@ std::string detectFolder(const fs::path& folder) {
     if (best.empty())
         fail<FormatError>(
             folder,
-            "cannot tell the slice format (give --format, or --dims X,Y --type for raw slices)");
+            "cannot tell the slice format (give `format`, or `dims` X,Y `type` for raw slices)");
     return best;
 }
 
 // Raw slices: the files with the folder's most common extension.
 std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOptions& o) {
     if (!o.dims || o.dims->x <= 0 || o.dims->y <= 0)
-        fail<ValueError>(folder, "a folder of raw slices needs --dims X,Y and --type");
+        fail<ValueError>(folder, "a folder of raw slices needs `dims` X,Y and `type`");
     std::map<std::string, int> exts;
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(folder, ec))
@@ -122,7 +122,7 @@ std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOpti
     auto files = listSlices(
         folder, [&](const fs::path& p) { return ext(p) == common; }, "raw");
     if (o.dims->z > 0 && o.dims->z != int64_t(files.size()))
-        fail<FormatError>(folder, "--dims says {} slices, the folder has {} files", o.dims->z,
+        fail<FormatError>(folder, "`dims` says {} slices, the folder has {} files", o.dims->z,
                           files.size());
     const ScalarType type = o.type.value_or(SampleType::UInt8) == SampleType::UInt8
                                 ? ScalarType::UInt8
@@ -181,10 +181,11 @@ std::vector<int> selectChannels(const fs::path& file, const ReaderOptions& optio
     }
     for (int k : options.channels) {
         if (k < 0 || k >= available)
-            fail<ValueError>(file, "--channel {} out of range: the input has {} channel(s) (0..{})",
-                             k, available, available - 1);
+            fail<ValueError>(file,
+                             "`channels` {} out of range: the input has {} channel(s) (0..{})", k,
+                             available, available - 1);
         if (std::find(out.begin(), out.end(), k) != out.end())
-            fail<ValueError>(file, "--channel {} given twice", k);
+            fail<ValueError>(file, "`channels` {} given twice", k);
         out.push_back(k);
     }
     return out;
@@ -193,7 +194,7 @@ std::vector<int> selectChannels(const fs::path& file, const ReaderOptions& optio
 int requireOneChannel(const fs::path& file, const ReaderOptions& options, int available,
                       std::string_view what) {
     if (options.channels.size() != 1)
-        fail<FormatError>(file, "{} ({} channels): choose one with --channel K (0..{})", what,
+        fail<FormatError>(file, "{} ({} channels): choose one with `channels` K (0..{})", what,
                           available, available - 1);
     return selectChannels(file, options, available)[0];
 }
@@ -204,7 +205,7 @@ ChannelChoice chooseChannels(const fs::path& file, const ReaderOptions& options,
     VOXWALL_CHECK(n >= 1);
     if (options.channels.empty() && n > kMaxChannels)
         fail<FormatError>(file,
-                          "{} channels: at most {} are read, choose them with --channel K[,K...]",
+                          "{} channels: at most {} are read, choose them with `channels` K[,K...]",
                           n, kMaxChannels);
     ChannelChoice c;
     c.index = selectChannels(file, options, n);
@@ -247,11 +248,11 @@ std::unique_ptr<VolumeReader> openFormat(const fs::path& input, const ReaderOpti
     // to choose: anywhere else --time would be silently ignored.
     if (options.time && !(format == "tiff" && !folder) && format != "zarr")
         fail<ValueError>(
-            input, "--time applies to ImageJ hyperstacks, OME-TIFF and Zarr, not to {} input{}",
-            format, format == "nifti" || format == "nrrd" ? " (4D: --volume N)" : "");
+            input, "`time` applies to ImageJ hyperstacks, OME-TIFF and Zarr, not to {} input{}",
+            format, format == "nifti" || format == "nrrd" ? " (4D: `volume` N)" : "");
     if (format == "raw") {
         if (folder) return toVolumeReader(rawFolder(input, options), options);
-        if (!options.dims) fail<ValueError>(input, "raw input needs --dims X,Y,Z and --type");
+        if (!options.dims) fail<ValueError>(input, "raw input needs `dims` X,Y,Z and `type`");
         return std::make_unique<RawReader>(input, *options.dims,
                                            options.type.value_or(SampleType::UInt8),
                                            options.bigEndian, options.headerBytes);
@@ -281,8 +282,8 @@ std::unique_ptr<VolumeReader> openFormat(const fs::path& input, const ReaderOpti
             options);
     }
     if (format.empty())
-        fail<FormatError>(input, "unknown input format (give --format, or --dims/--type for raw)");
-    fail<ValueError>(input, "unsupported --format '{}' (raw, nifti, nrrd, tiff, png, dicom, zarr)",
+        fail<FormatError>(input, "unknown input format (give `format`, or `dims`/`type` for raw)");
+    fail<ValueError>(input, "unsupported `format` '{}' (raw, nifti, nrrd, tiff, png, dicom, zarr)",
                      format);
 }
 

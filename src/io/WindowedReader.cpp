@@ -130,7 +130,7 @@ std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
     if (!std::isfinite(a) || !std::isfinite(b))
         fail<FormatError>(source.source(),
                           "the default window {},{} (scaled by the file's slope {} and intercept "
-                          "{}) is not finite: give --window LO,HI",
+                          "{}) is not finite: give `window` LO,HI",
                           wLo, wHi, si.slope, si.intercept);
     return {a, b};
 }
@@ -163,7 +163,7 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
     if (options.window) {
         w = *options.window;
         if (!(w[0] < w[1]) || !std::isfinite(w[0]) || !std::isfinite(w[1]))
-            fail<ValueError>(mSource->source(), "--window needs LO < HI, got {},{}", w[0], w[1]);
+            fail<ValueError>(mSource->source(), "`window` needs LO < HI, got {},{}", w[0], w[1]);
     } else {
         w = percentileWindow(*mSource);
         if (!(w[0] < w[1])) {  // a constant volume: any non-empty window (w + 1 == w near 1e308)

@@ -452,6 +452,234 @@ std::vector<ChannelInfo> channelInfos(const json& omero, const std::vector<int>&
     return out;
 }
 
+// The folder a Zarr input names (the input, or the folder of a .zarray/.zattrs/.zgroup/
+// zarr.json given instead); IoError for URLs and for anything that is not a folder.
+fs::path zarrFolder(const fs::path& input) {
+    if (ZarrReader::isUrl(input.string()))
+        fail<IoError>(input,
+                      "only local folders are read (no http, s3 or gs client): download the "
+                      "Zarr folder first");
+    fs::path dir = input;
+    const std::string fname = input.filename().string();
+    if (fname == ".zarray" || fname == ".zattrs" || fname == ".zgroup" || fname == "zarr.json")
+        dir = input.parent_path();
+    struct stat st {};
+    if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+        fail<IoError>(input, "not a folder (a Zarr array or group is a folder)");
+    return dir;
+}
+
+// What the folder holds: an array, or an OME-Zarr group's first multiscale (and its omero
+// channel descriptions) from attrsFile.
+struct ZarrNode {
+    std::optional<ZarrReader::Array> array;
+    json multiscale;
+    json omero;
+    fs::path attrsFile;  // empty for a plain array
+};
+
+// The multiscales list of a group's attributes: its first entry into node.
+void takeMultiscale(ZarrNode& node, const json* multiscales, const fs::path& file) {
+    if (!multiscales->is_array() || multiscales->empty())
+        fail<FormatError>(file, "multiscales is not a non-empty list");
+    node.multiscale = (*multiscales)[0];
+    node.attrsFile = file;
+}
+
+ZarrNode findNode(const fs::path& dir) {
+    ZarrNode node;
+    const fs::path v3file = dir / "zarr.json";
+    if (pathExists(v3file)) {
+        const json j = readJson(v3file);
+        const json* fmt = member(j, "zarr_format");
+        if (!fmt || !fmt->is_number_integer() || fmt->get<int64_t>() != 3)
+            fail<FormatError>(v3file, "zarr_format is not 3");
+        const std::string type = stringOf(v3file, j, "node_type");
+        if (type == "array") {
+            node.array = readV3Array(dir, j, v3file);
+            return node;
+        }
+        if (type != "group")
+            fail<FormatError>(v3file, "node_type '{}' is not array or group", type);
+        const json* attrs = member(j, "attributes");
+        const json* ome = attrs ? member(*attrs, "ome") : nullptr;
+        const json* holder = ome ? ome : attrs;
+        const json* m = holder ? member(*holder, "multiscales") : nullptr;
+        if (!m)
+            fail<FormatError>(v3file,
+                              "a Zarr group without OME-Zarr multiscales: give the folder of "
+                              "one of its arrays");
+        takeMultiscale(node, m, v3file);
+        if (const json* o = member(*holder, "omero")) node.omero = *o;
+        return node;
+    }
+    if (pathExists(dir / ".zarray")) {
+        node.array = readV2Array(dir);
+        return node;
+    }
+    if (!pathExists(dir / ".zgroup"))
+        fail<FormatError>(dir / ".zarray",
+                          "missing: not a Zarr folder (no .zarray, .zgroup or zarr.json)");
+    const fs::path attrsFile = dir / ".zattrs";
+    if (!pathExists(attrsFile))
+        fail<FormatError>(attrsFile,
+                          "missing: a Zarr group without OME-Zarr multiscales (give the "
+                          "folder of one of its arrays)");
+    const json attrs = readJson(attrsFile);
+    const json* m = member(attrs, "multiscales");
+    if (!m)
+        fail<FormatError>(attrsFile,
+                          "no OME-Zarr multiscales: give the folder of one of the group's "
+                          "arrays");
+    takeMultiscale(node, m, attrsFile);
+    if (const json* o = member(attrs, "omero")) node.omero = *o;
+    return node;
+}
+
+// The axes of the array read: names, NGFF types and units (empty where not given), and the
+// scale per axis (empty for a plain array: no spacing).
+struct ZarrAxes {
+    std::vector<std::string> names, types, units;
+    std::vector<double> scale;
+};
+
+// The multiscale's axes (NGFF 0.3 names, or 0.4+ objects) for an array of n dimensions.
+void readAxes(const ZarrNode& node, size_t n, ZarrAxes& axes) {
+    const json* list = member(node.multiscale, "axes");
+    if (!list) return;
+    if (!list->is_array() || list->size() != n)
+        fail<FormatError>(node.attrsFile, "multiscales axes {} do not match the {} dimensions",
+                          list->dump(), n);
+    for (const json& ax : *list) {
+        if (ax.is_string()) {  // NGFF 0.3
+            axes.names.push_back(ax.get<std::string>());
+            axes.types.emplace_back();
+            axes.units.emplace_back();
+            continue;
+        }
+        if (!ax.is_object())
+            fail<FormatError>(node.attrsFile, "axis {} is not an object", ax.dump());
+        auto text = [&](const char* key) {
+            const json* v = member(ax, key);
+            return v && v->is_string() ? v->get<std::string>() : std::string();
+        };
+        axes.names.push_back(text("name"));
+        axes.types.push_back(text("type"));
+        axes.units.push_back(text("unit"));
+    }
+}
+
+// The array to read: the folder's own, or the multiscale level `scaleLevel` names (0: the
+// finest) with its axes and scale; ValueError when the level does not exist.
+ZarrReader::Array openLevel(ZarrNode& node, const fs::path& dir, std::optional<int> scaleLevel,
+                            ZarrAxes& axes) {
+    if (node.array) {
+        if (scaleLevel && *scaleLevel != 0)
+            fail<ValueError>(dir, "`scaleLevel` {}: a plain Zarr array has one level (0)",
+                             *scaleLevel);
+        axes.names = node.array->dimensionNames;
+        return std::move(*node.array);
+    }
+    const fs::path& attrsFile = node.attrsFile;
+    const json* datasets = member(node.multiscale, "datasets");
+    if (!datasets || !datasets->is_array() || datasets->empty())
+        fail<FormatError>(attrsFile, "multiscales[0].datasets is not a non-empty list");
+    const int levels = int(std::min<size_t>(datasets->size(), 1000));
+    const int level = scaleLevel.value_or(0);
+    if (level < 0 || level >= levels)
+        fail<ValueError>(dir,
+                         "`scaleLevel` {} out of range: the multiscale has {} level(s) "
+                         "(0..{})",
+                         level, levels, levels - 1);
+    const json& ds = (*datasets)[size_t(level)];
+    const fs::path adir = datasetDir(dir, attrsFile, stringOf(attrsFile, ds, "path"));
+    const fs::path v3a = adir / "zarr.json";
+    std::optional<ZarrReader::Array> array;
+    if (pathExists(v3a)) {
+        const json j = readJson(v3a);
+        if (!member(j, "node_type") || stringOf(v3a, j, "node_type") != "array")
+            fail<FormatError>(v3a, "node_type is not 'array'");
+        array = readV3Array(adir, j, v3a);
+    } else {
+        array = readV2Array(adir);  // names adir/.zarray when missing
+    }
+    const size_t n = array->shape.size();
+    readAxes(node, n, axes);
+    axes.scale.assign(n, 1.0);
+    applyScale(attrsFile, member(ds, "coordinateTransformations"), axes.scale);
+    applyScale(attrsFile, member(node.multiscale, "coordinateTransformations"), axes.scale);
+    return std::move(*array);
+}
+
+// The array axis of each role t, c, z, y, x (-1: none): by name (t c z y x), else by NGFF type,
+// else by rank. `file` is named in errors.
+std::array<int, 5> axisRoles(const ZarrAxes& axes, size_t n, const fs::path& file) {
+    std::vector<int> roles(n, -1);  // 0 t, 1 c, 2 z, 3 y, 4 x
+    const std::string kRoles = "tczyx";
+    bool named = axes.names.size() == n;
+    if (named) {
+        std::vector<size_t> space;
+        for (size_t d = 0; d < n; ++d) {
+            std::string s = axes.names[d];
+            std::transform(s.begin(), s.end(), s.begin(),
+                           [](unsigned char c) { return char(std::tolower(c)); });
+            const std::string type = d < axes.types.size() ? axes.types[d] : "";
+            if (s.size() == 1 && kRoles.find(s[0]) != std::string::npos)
+                roles[d] = int(kRoles.find(s[0]));
+            else if (type == "time")
+                roles[d] = 0;
+            else if (type == "channel")
+                roles[d] = 1;
+            else if (type == "space")
+                space.push_back(d);
+            else
+                named = false;
+        }
+        // Unnamed spatial axes are z, y, x from the last.
+        for (size_t k = 0; k < space.size(); ++k)
+            if (space.size() <= 3) roles[space[k]] = int(5 - space.size() + k);
+    }
+    if (!named || std::count(roles.begin(), roles.end(), -1) > 0) {
+        static const char* kByRank[] = {"", "", "yx", "zyx", "czyx", "tczyx"};
+        if (!axes.names.empty() && axes.names.size() == n && !named) {
+            std::string list;
+            for (const auto& s : axes.names) list += (list.empty() ? "" : ",") + s;
+            fail<FormatError>(file, "axes [{}] are not t, c, z, y, x", list);
+        }
+        for (size_t d = 0; d < n; ++d) roles[d] = int(kRoles.find(kByRank[n][d]));
+    }
+    std::array<int, 5> dimOf{-1, -1, -1, -1, -1};
+    for (size_t d = 0; d < n; ++d) {
+        if (dimOf[size_t(roles[d])] >= 0)
+            fail<FormatError>(file, "axis '{}' appears twice", kRoles[size_t(roles[d])]);
+        dimOf[size_t(roles[d])] = int(d);
+    }
+    if (dimOf[3] < 0 || dimOf[4] < 0) fail<FormatError>(file, "axes lack y or x");
+    return dimOf;
+}
+
+// The spacing x, y, z in mm from the scale and the axes' length units (the default where the
+// array has no scale).
+void applySpacing(const ZarrAxes& axes, const std::array<int, 5>& dimOf, const fs::path& file,
+                  SourceInfo& info) {
+    if (axes.scale.empty()) return;
+    for (int k = 0; k < 3; ++k) {
+        const int d = dimOf[size_t(4 - k)];
+        if (d < 0) continue;
+        double s = std::abs(axes.scale[size_t(d)]);
+        const std::string unit = size_t(d) < axes.units.size() ? axes.units[size_t(d)] : "";
+        if (!unit.empty()) {
+            const auto mm = lengthUnitMm(unit);
+            if (!mm) fail<FormatError>(file, "axis unit '{}' is not a length unit", unit);
+            s *= *mm;
+        }
+        if (!std::isfinite(s) || !(s > 0))
+            fail<FormatError>(file, "scale {} along {} is not a size above 0",
+                              axes.scale[size_t(d)], "xyz"[k]);
+        info.spacing[size_t(k)] = s;
+    }
+}
+
 }  // namespace
 
 bool ZarrReader::isUrl(const std::string& input) {
@@ -477,246 +705,60 @@ bool ZarrReader::looksLike(const fs::path& path) {
 
 ZarrReader::~ZarrReader() = default;
 
+// Find the node, open the array of the level read, give its axes their roles, then check the
+// grid, choose the time point and the channels, and take the spacing.
 ZarrReader::ZarrReader(const fs::path& input, const ReaderOptions& options) : mPath(input) {
-    if (isUrl(input.string()))
-        fail<IoError>(input,
-                      "only local folders are read (no http, s3 or gs client): download the "
-                      "Zarr folder first");
-    fs::path dir = input;
-    {
-        const std::string fname = input.filename().string();
-        if (fname == ".zarray" || fname == ".zattrs" || fname == ".zgroup" || fname == "zarr.json")
-            dir = input.parent_path();
-    }
-    struct stat st {};
-    if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-        fail<IoError>(input, "not a folder (a Zarr array or group is a folder)");
+    const fs::path dir = zarrFolder(input);
     mPath = dir;
-
-    // Find the array: the folder itself, or a multiscale level of the group in it.
-    std::optional<Array> array;
-    json ms;  // the multiscale, when there is one
-    json omero;
-    fs::path attrsFile;
-    const fs::path v3file = dir / "zarr.json";
-    if (pathExists(v3file)) {
-        const json j = readJson(v3file);
-        const json* fmt = member(j, "zarr_format");
-        if (!fmt || !fmt->is_number_integer() || fmt->get<int64_t>() != 3)
-            fail<FormatError>(v3file, "zarr_format is not 3");
-        const std::string node = stringOf(v3file, j, "node_type");
-        if (node == "array") {
-            array = readV3Array(dir, j, v3file);
-        } else if (node == "group") {
-            const json* attrs = member(j, "attributes");
-            const json* ome = attrs ? member(*attrs, "ome") : nullptr;
-            const json* holder = ome ? ome : attrs;
-            const json* m = holder ? member(*holder, "multiscales") : nullptr;
-            if (!m)
-                fail<FormatError>(v3file,
-                                  "a Zarr group without OME-Zarr multiscales: give the folder of "
-                                  "one of its arrays");
-            if (!m->is_array() || m->empty())
-                fail<FormatError>(v3file, "multiscales is not a non-empty list");
-            ms = (*m)[0];
-            if (const json* o = member(*holder, "omero")) omero = *o;
-            attrsFile = v3file;
-        } else {
-            fail<FormatError>(v3file, "node_type '{}' is not array or group", node);
-        }
-    } else if (pathExists(dir / ".zarray")) {
-        array = readV2Array(dir);
-    } else if (pathExists(dir / ".zgroup")) {
-        attrsFile = dir / ".zattrs";
-        if (!pathExists(attrsFile))
-            fail<FormatError>(attrsFile,
-                              "missing: a Zarr group without OME-Zarr multiscales (give the "
-                              "folder of one of its arrays)");
-        const json attrs = readJson(attrsFile);
-        const json* m = member(attrs, "multiscales");
-        if (!m)
-            fail<FormatError>(attrsFile,
-                              "no OME-Zarr multiscales: give the folder of one of the group's "
-                              "arrays");
-        if (!m->is_array() || m->empty())
-            fail<FormatError>(attrsFile, "multiscales is not a non-empty list");
-        ms = (*m)[0];
-        if (const json* o = member(attrs, "omero")) omero = *o;
-    } else {
-        fail<FormatError>(dir / ".zarray",
-                          "missing: not a Zarr folder (no .zarray, .zgroup or zarr.json)");
-    }
-
-    std::vector<std::string> axisNames, axisTypes, axisUnits;
-    std::vector<double> scale;
-    fs::path arrayFile;
-    if (array) {
-        if (options.scaleLevel && *options.scaleLevel != 0)
-            fail<ValueError>(dir, "--scale-level {}: a plain Zarr array has one level (0)",
-                             *options.scaleLevel);
-        axisNames = array->dimensionNames;
-        mInfo.format = "zarr";
-    } else {
-        const json* datasets = member(ms, "datasets");
-        if (!datasets || !datasets->is_array() || datasets->empty())
-            fail<FormatError>(attrsFile, "multiscales[0].datasets is not a non-empty list");
-        const int levels = int(std::min<size_t>(datasets->size(), 1000));
-        const int level = options.scaleLevel.value_or(0);
-        if (level < 0 || level >= levels)
-            fail<ValueError>(dir,
-                             "--scale-level {} out of range: the multiscale has {} level(s) "
-                             "(0..{})",
-                             level, levels, levels - 1);
-        const json& ds = (*datasets)[size_t(level)];
-        const fs::path adir = datasetDir(dir, attrsFile, stringOf(attrsFile, ds, "path"));
-        const fs::path v3a = adir / "zarr.json";
-        if (pathExists(v3a)) {
-            const json j = readJson(v3a);
-            if (!member(j, "node_type") || stringOf(v3a, j, "node_type") != "array")
-                fail<FormatError>(v3a, "node_type is not 'array'");
-            array = readV3Array(adir, j, v3a);
-        } else {
-            array = readV2Array(adir);  // names adir/.zarray when missing
-        }
-        const size_t n = array->shape.size();
-        if (const json* axes = member(ms, "axes")) {
-            if (!axes->is_array() || axes->size() != n)
-                fail<FormatError>(attrsFile, "multiscales axes {} do not match the {} dimensions",
-                                  axes->dump(), n);
-            for (const json& ax : *axes) {
-                if (ax.is_string()) {  // NGFF 0.3
-                    axisNames.push_back(ax.get<std::string>());
-                    axisTypes.emplace_back();
-                    axisUnits.emplace_back();
-                } else {
-                    if (!ax.is_object())
-                        fail<FormatError>(attrsFile, "axis {} is not an object", ax.dump());
-                    const json* name = member(ax, "name");
-                    axisNames.push_back(name && name->is_string() ? name->get<std::string>() : "");
-                    const json* t = member(ax, "type");
-                    const json* u = member(ax, "unit");
-                    axisTypes.push_back(t && t->is_string() ? t->get<std::string>() : "");
-                    axisUnits.push_back(u && u->is_string() ? u->get<std::string>() : "");
-                }
-            }
-        }
-        scale.assign(n, 1.0);
-        applyScale(attrsFile, member(ds, "coordinateTransformations"), scale);
-        applyScale(attrsFile, member(ms, "coordinateTransformations"), scale);
-        mInfo.format = "ome-zarr";
-    }
-    mArray = std::make_unique<Array>(std::move(*array));
+    ZarrNode node = findNode(dir);
+    mInfo.format = node.array ? "zarr" : "ome-zarr";
+    ZarrAxes axes;
+    mArray = std::make_unique<Array>(openLevel(node, dir, options.scaleLevel, axes));
     const Array& a = *mArray;
-    arrayFile = a.dir / (a.version == 3 ? "zarr.json" : ".zarray");
-    const size_t n = a.shape.size();
-
-    // Axis roles: by name (t c z y x), else by NGFF type, else by rank.
-    std::vector<int> roles(n, -1);  // 0 t, 1 c, 2 z, 3 y, 4 x
-    const std::string kRoles = "tczyx";
-    bool named = axisNames.size() == n;
-    if (named) {
-        std::vector<size_t> space;
-        for (size_t d = 0; d < n; ++d) {
-            std::string s = axisNames[d];
-            std::transform(s.begin(), s.end(), s.begin(),
-                           [](unsigned char c) { return char(std::tolower(c)); });
-            const std::string type = d < axisTypes.size() ? axisTypes[d] : "";
-            if (s.size() == 1 && kRoles.find(s[0]) != std::string::npos)
-                roles[d] = int(kRoles.find(s[0]));
-            else if (type == "time")
-                roles[d] = 0;
-            else if (type == "channel")
-                roles[d] = 1;
-            else if (type == "space")
-                space.push_back(d);
-            else
-                named = false;
-        }
-        // Unnamed spatial axes are z, y, x from the last.
-        for (size_t k = 0; k < space.size(); ++k)
-            if (space.size() <= 3) roles[space[k]] = int(5 - space.size() + k);
-    }
-    if (!named || std::count(roles.begin(), roles.end(), -1) > 0) {
-        static const char* kByRank[] = {"", "", "yx", "zyx", "czyx", "tczyx"};
-        if (!axisNames.empty() && axisNames.size() == n && !named) {
-            std::string list;
-            for (const auto& s : axisNames) list += (list.empty() ? "" : ",") + s;
-            fail<FormatError>(attrsFile.empty() ? arrayFile : attrsFile,
-                              "axes [{}] are not t, c, z, y, x", list);
-        }
-        for (size_t d = 0; d < n; ++d) roles[d] = int(kRoles.find(kByRank[n][d]));
-    }
-    std::array<int, 5> dimOf{-1, -1, -1, -1, -1};
-    for (size_t d = 0; d < n; ++d) {
-        if (dimOf[size_t(roles[d])] >= 0)
-            fail<FormatError>(attrsFile.empty() ? arrayFile : attrsFile, "axis '{}' appears twice",
-                              kRoles[size_t(roles[d])]);
-        dimOf[size_t(roles[d])] = int(d);
-    }
-    if (dimOf[3] < 0 || dimOf[4] < 0)
-        fail<FormatError>(attrsFile.empty() ? arrayFile : attrsFile, "axes lack y or x");
-    mDimOf = dimOf;
+    const fs::path arrayFile = a.dir / (a.version == 3 ? "zarr.json" : ".zarray");
+    const fs::path& axesFile = node.attrsFile.empty() ? arrayFile : node.attrsFile;
+    mDimOf = axisRoles(axes, a.shape.size(), axesFile);
     auto extent = [&](int role) {
-        return dimOf[size_t(role)] < 0 ? 1 : a.shape[size_t(dimOf[size_t(role)])];
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? 1 : a.shape[size_t(d)];
     };
     mInfo.dims = {extent(4), extent(3), extent(2)};
     mInfo.type = a.type;
     checkDims(arrayFile, mInfo.dims, "shape (x, y, z)");
     // Chunk counts fit in int64: every axis is at most kMaxDim and there are at most 5.
-    {
-        int64_t rowChunks = 1;
-        for (const int role : {3, 4}) {
-            const size_t d = size_t(dimOf[size_t(role)]);
-            rowChunks *= (a.shape[d] + a.chunks[d] - 1) / a.chunks[d];
-            if (rowChunks > kMaxChunksPerRow)
-                fail<FormatError>(arrayFile,
-                                  "chunks [{}] make more than {} chunks per z-row of shape [{}]",
-                                  join(a.chunks, ","), kMaxChunksPerRow, join(a.shape, ","));
-        }
+    int64_t rowChunks = 1;
+    for (const int role : {3, 4}) {
+        const size_t d = size_t(mDimOf[size_t(role)]);
+        rowChunks *= (a.shape[d] + a.chunks[d] - 1) / a.chunks[d];
+        if (rowChunks > kMaxChunksPerRow)
+            fail<FormatError>(arrayFile,
+                              "chunks [{}] make more than {} chunks per z-row of shape [{}]",
+                              join(a.chunks, ","), kMaxChunksPerRow, join(a.shape, ","));
     }
 
-    // Time.
     const int64_t times = extent(0);
     if (options.time) {
         if (*options.time < 0 || *options.time >= times)
-            fail<ValueError>(dir, "--time {} out of range: the array has {} time point(s) (0..{})",
+            fail<ValueError>(dir, "`time` {} out of range: the array has {} time point(s) (0..{})",
                              *options.time, times, times - 1);
         mTime = *options.time;
     } else if (times > 1) {
-        fail<FormatError>(dir, "{} time points: choose one with --time T (0..{})", times,
+        fail<FormatError>(dir, "{} time points: choose one with `time` T (0..{})", times,
                           times - 1);
     }
-    // Channels.
     const int64_t channels = extent(1);
     if (options.channels.empty() && channels > kMaxChannels)
         fail<FormatError>(dir,
-                          "{} channels (at most {} are read): choose some with --channel K[,K...]",
+                          "{} channels (at most {} are read): choose some with `channels` K[,K...]",
                           channels, kMaxChannels);
     mChannels = selectChannels(dir, options, int(channels));
     if (mChannels.size() > size_t(kMaxChannels))
         fail<ValueError>(dir, "{} channels chosen (at most {})", mChannels.size(), kMaxChannels);
-    mInfo.channels = channelInfos(omero, mChannels, channels);
+    mInfo.channels = channelInfos(node.omero, mChannels, channels);
     mInfo.interpretation =
         mChannels.size() > 1 ? Interpretation::Multichannel : Interpretation::Grey;
 
-    // Spacing: x, y, z of the scale, in mm.
-    if (!scale.empty()) {
-        for (int k = 0; k < 3; ++k) {
-            const int d = dimOf[size_t(4 - k)];
-            if (d < 0) continue;
-            double s = std::abs(scale[size_t(d)]);
-            const std::string unit = size_t(d) < axisUnits.size() ? axisUnits[size_t(d)] : "";
-            if (!unit.empty()) {
-                const auto mm = lengthUnitMm(unit);
-                if (!mm) fail<FormatError>(attrsFile, "axis unit '{}' is not a length unit", unit);
-                s *= *mm;
-            }
-            if (!std::isfinite(s) || !(s > 0))
-                fail<FormatError>(attrsFile, "scale {} along {} is not a size above 0",
-                                  scale[size_t(d)], "xyz"[k]);
-            mInfo.spacing[size_t(k)] = s;
-        }
-    }
+    applySpacing(axes, mDimOf, node.attrsFile, mInfo);
     const uint64_t voxelBytes = scalarBytes(a.type) * mChannels.size();
     checkSliceFits(arrayFile, mInfo.sliceSamples() * voxelBytes,
                    fmt::format("{}x{}x{} {}", mInfo.dims.x, mInfo.dims.y, mChannels.size(),

@@ -24,7 +24,7 @@ view::ViewParams overlay(const view::ViewParams& base, const nlohmann::json& ove
     if (over.contains("channels") || over.contains("blend"))
         throw FormatError(
             fmt::format("{}: channels and blend are set for the whole path "
-                        "(--channels, --blend or the --view file), not per view",
+                        "(`channels`, `blend` or the `view` file), not per view",
                         where));
     nlohmann::json j = base.toJson();
     for (const auto& [k, v] : over.items()) j[k] = v;

@@ -21,7 +21,7 @@ NodeConfig nodeConfig(const RenderRequest& request, std::vector<size_t> tiles) {
 void checkAllTiles(const RenderRequest& request) {
     if (!request.outputs.tiles.empty())
         throw ValueError(
-            "--tiles is not supported with a camera path or under mpirun (every tile is drawn)");
+            "`tiles` is not supported with a camera path or under mpirun (every tile is drawn)");
 }
 
 std::vector<size_t> pickedTiles(const wall::Wall& wall,

@@ -75,9 +75,9 @@ void checkFrameMemory(const wall::Wall& wall, double scale,
     const FrameMemory m = frameMemory(wall, scale, tiles);
     if (m.bytes <= usable) return;
     throw ValueError(fmt::format(
-        "--scale {}: {} tile{} of {}x{} pixels ({:.2f} Gpx) of the {} wall need about {} to "
-        "render and hold, more than the {} this process may use ({}); use a smaller --scale or "
-        "fewer --tiles",
+        "`scale` {}: {} tile{} of {}x{} pixels ({:.2f} Gpx) of the {} wall need about {} to "
+        "render and hold, more than the {} this process may use ({}); use a smaller `scale` or "
+        "fewer `tiles`",
         scale, m.tiles, m.tiles == 1 ? "" : "s", m.tileWidth, m.tileHeight,
         double(m.tiles) * double(m.tileWidth) * double(m.tileHeight) / 1e9, wall.name, gb(m.bytes),
         gb(usable), limitedBy));

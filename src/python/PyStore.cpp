@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "PyCommon.h"
+#include "voxwall/core/OptionNames.h"
 #include "voxwall/store/ProgressiveBox.h"
 #include "voxwall/store/StoreSummary.h"
 
@@ -15,18 +16,36 @@ void bindErrors(py::module_& m) {
     // FormatError (corrupt or unsupported content) is a ValueError; a missing or unwritable
     // file an OSError; the environment (no GL, a bug) a RuntimeError. The message is the
     // command line's one line.
+    // The fields libraries name in messages (core/OptionNames.h) are named as the keyword
+    // arguments that set them.
+    setOptionNames({{"format", "format"},
+                    {"dims", "dims"},
+                    {"type", "type"},
+                    {"bigEndian", "big_endian"},
+                    {"headerBytes", "header_bytes"},
+                    {"window", "window"},
+                    {"volume", "volume"},
+                    {"channels", "channel"},
+                    {"time", "time"},
+                    {"series", "series"},
+                    {"scaleLevel", "scale_level"},
+                    {"levels", "levels"},
+                    {"depth", "depth"},
+                    {"zstdLevel", "zstd_level"},
+                    {"replace", "force"},
+                    {"wall", "wall"}});
     static py::exception<FormatError> formatError(m, "FormatError", PyExc_ValueError);
     py::register_exception_translator([](std::exception_ptr p) {
         try {
             if (p) std::rethrow_exception(p);
         } catch (const FormatError& e) {
-            PyErr_SetString(formatError.ptr(), e.what());
+            PyErr_SetString(formatError.ptr(), withOptionNames(e.what()).c_str());
         } catch (const ValueError& e) {
-            PyErr_SetString(PyExc_ValueError, e.what());
+            PyErr_SetString(PyExc_ValueError, withOptionNames(e.what()).c_str());
         } catch (const IoError& e) {
-            PyErr_SetString(PyExc_OSError, e.what());
+            PyErr_SetString(PyExc_OSError, withOptionNames(e.what()).c_str());
         } catch (const Error& e) {
-            PyErr_SetString(PyExc_RuntimeError, e.what());
+            PyErr_SetString(PyExc_RuntimeError, withOptionNames(e.what()).c_str());
         }
     });
 }

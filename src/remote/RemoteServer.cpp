@@ -429,7 +429,7 @@ struct HttpSession : std::enable_shared_from_this<HttpSession> {
 
 RemoteServer::Impl::Impl(RemoteOptions o) : opt(std::move(o)) {
     VOXWALL_CHECK(!opt.token.empty() && opt.maxConnections > 0 && opt.inboxLimit > 0);
-    const std::string where = fmt::format("--remote {}:{}", opt.host, opt.port);
+    const std::string where = fmt::format("`remote` {}:{}", opt.host, opt.port);
     beast::error_code ec;
     const auto address = net::ip::make_address(opt.host, ec);
     if (ec) throw ValueError(fmt::format("{}: '{}' is not an IP address", where, opt.host));

@@ -99,7 +99,7 @@ void checkReplaceable(const fs::path& target, bool replace) {
     std::error_code ec;
     const auto st = fs::symlink_status(target, ec);
     if (!fs::exists(st)) return;
-    if (!replace) fail<IoError>(target, "already exists (use --force to replace it)");
+    if (!replace) fail<IoError>(target, "already exists (use `replace` to replace it)");
     if (!fs::is_directory(st))
         fail<IoError>(target, "exists and is not a folder; not replacing it");
     if (fs::is_empty(target, ec)) return;
@@ -108,7 +108,7 @@ void checkReplaceable(const fs::path& target, bool replace) {
                       kManifestName);
     if (const auto f = firstForeignEntry(target))
         fail<IoError>(target,
-                      "holds {}, which is not a store's file; not replacing it (--force deletes "
+                      "holds {}, which is not a store's file; not replacing it (`replace` deletes "
                       "only a store's manifest and bricks)",
                       f->string());
 }

@@ -349,7 +349,7 @@ Wall Wall::resolve(const std::string& presetOrFile) {
         return preset(presetOrFile);
     std::error_code ec;
     if (fs::exists(presetOrFile, ec)) return load(presetOrFile);
-    throw ValueError(fmt::format("--wall: '{}' is neither a preset ({}) nor a file", presetOrFile,
+    throw ValueError(fmt::format("`wall`: '{}' is neither a preset ({}) nor a file", presetOrFile,
                                  fmt::join(names, ", ")));
 }
 

@@ -381,230 +381,260 @@ std::vector<Candidate> framesOf(const fs::path& f, uint32_t frames,
     return out;
 }
 
-// The header scan, run in the forked child: every GDCM call on the files happens here.
-Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& progress) {
-    const fs::path& input = r.input;
-    const std::vector<fs::path>& files = r.files;
+// The scanned header values of every file of a scan: the tags of kScanTags each file has.
+class ScanValues {
+  public:
     // One scanner for all files (one per file costs ~80 ms each); a crash inside it names no
     // file, and the reader then finds the file by scanning each alone (blameScan).
-    std::map<fs::path, std::map<gdcm::Tag, std::string>> values;
-    std::map<fs::path, std::string> transferSyntax = r.transferSyntax;
-    std::vector<std::string> names;
-    for (const auto& f : files) names.push_back(f.string());
-    gdcm::Scanner scanner;
-    for (const auto& t : kScanTags) scanner.AddTag(t);
-    if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
-    for (const auto& f : files) {
-        if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
-        auto& v = values[f];
-        for (const auto& t : kScanTags)
-            if (const char* s = scanner.GetValue(f.c_str(), t)) v[t] = s;
+    ScanValues(const fs::path& input, const std::vector<fs::path>& files) {
+        std::vector<std::string> names;
+        for (const auto& f : files) names.push_back(f.string());
+        gdcm::Scanner scanner;
+        for (const auto& t : kScanTags) scanner.AddTag(t);
+        if (!scanner.Scan(names)) fail<FormatError>(input, "cannot scan the DICOM files");
+        for (const auto& f : files) {
+            if (!scanner.IsKey(f.c_str())) fail<FormatError>(f, "not a readable DICOM file");
+            auto& v = mValues[f];
+            for (const auto& t : kScanTags)
+                if (const char* s = scanner.GetValue(f.c_str(), t)) v[t] = s;
+        }
     }
-    auto get = [&](const fs::path& f, const gdcm::Tag& t) -> const char* {
-        const auto& v = values.at(f);
+    // The value of tag t in file f; nullptr when the file has none.
+    const char* get(const fs::path& f, const gdcm::Tag& t) const {
+        const auto& v = mValues.at(f);
         const auto it = v.find(t);
         return it == v.end() ? nullptr : it->second.c_str();
+    }
+
+  private:
+    std::map<fs::path, std::map<gdcm::Tag, std::string>> mValues;
+};
+
+// Refuses a file whose pixel description, frame count or size cannot be right, before GDCM
+// (which asserts, and aborts, on some impossible descriptions) or an allocation sees it.
+void checkPixelDescription(const fs::path& f, const ScanValues& values, const std::string& ts) {
+    auto value = [&](const gdcm::Tag& t) -> std::optional<double> {
+        const auto v = numbers(values.get(f, t));
+        if (v.empty()) return std::nullopt;
+        return v[0];
     };
-    auto indexOf = [&](const fs::path& f) {
-        return uint32_t(std::find(files.begin(), files.end(), f) - files.begin());
-    };
-    Scanned out;
-    // Group by series.
+    const auto spp = value(kSamples), ba = value(kBitsAllocated), bs = value(kBitsStored),
+               hb = value(kHighBit), pr = value(kPixelRepresentation), rows = value(kRows),
+               cols = value(kColumns), frames = value(kFrames);
+    const bool bad =
+        (spp && *spp != 1 && *spp != 3 && *spp != 4) ||
+        (ba && *ba != 1 && *ba != 8 && *ba != 12 && *ba != 16 && *ba != 32 && *ba != 64) ||
+        (bs && (*bs < 1 || (ba && *bs > *ba))) || (hb && (*hb < 0 || (ba && *hb >= *ba))) ||
+        (pr && *pr != 0 && *pr != 1) || (rows && *rows < 1) || (cols && *cols < 1);
+    if (bad)
+        fail<FormatError>(f,
+                          "corrupt DICOM pixel description (samples {}, bits allocated {}, "
+                          "stored {}, high bit {})",
+                          spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
+    // Every frame takes at least 8 bytes of the file (an encapsulated fragment's item
+    // header): a larger count is corrupt, refused before anything is sized by it.
+    std::error_code sizeEc;
+    const auto fileSize = fs::file_size(f, sizeEc);
+    if (frames && !(*frames >= 1 && *frames <= 1e7 && (sizeEc || *frames <= fileSize / 8.0)))
+        fail<FormatError>(f, "corrupt Number of Frames ({}) for a file of {} bytes", *frames,
+                          sizeEc ? 0 : fileSize);
+    // GDCM asserts (aborts) on an RT Dose whose Grid Frame Offset Vector has no Number of
+    // Frames beside it.
+    const char* gfov = values.get(f, kGridFrameOffsets);
+    if (!frames && gfov && !numbers(gfov).empty())
+        fail<FormatError>(f,
+                          "Grid Frame Offset Vector (3004,000C) without Number of Frames "
+                          "(0028,0008): an incomplete RT Dose");
+    // Uncompressed pixel data must be in the file: checked before GDCM allocates for it.
+    const bool plain =
+        ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2";
+    if (plain && rows && cols && ba && *ba >= 8) {
+        const double need =
+            *rows * *cols * spp.value_or(1) * std::floor(*ba / 8) * frames.value_or(1);
+        if (!sizeEc && double(fileSize) < need)
+            fail<FormatError>(f,
+                              "truncated: {} frame(s) of {}x{} pixels of {} bits need {} "
+                              "bytes, the file has {}",
+                              frames.value_or(1), *cols, *rows, *ba, need, fileSize);
+    }
+}
+
+// The files of the series the request names, or of the folder's only series.
+std::vector<fs::path> chooseSeries(const ScanRequest& r, const ScanValues& values) {
     std::map<std::string, std::vector<fs::path>> series;
-    for (const auto& f : files) {
-        // Debian's GDCM asserts (aborts) on some impossible pixel descriptions: refuse them first.
-        auto value = [&](const gdcm::Tag& t) -> std::optional<double> {
-            const auto v = numbers(get(f, t));
-            if (v.empty()) return std::nullopt;
-            return v[0];
-        };
-        const auto spp = value(kSamples), ba = value(kBitsAllocated), bs = value(kBitsStored),
-                   hb = value(kHighBit), pr = value(kPixelRepresentation), rows = value(kRows),
-                   cols = value(kColumns), frames = value(kFrames);
-        const bool bad =
-            (spp && *spp != 1 && *spp != 3 && *spp != 4) ||
-            (ba && *ba != 1 && *ba != 8 && *ba != 12 && *ba != 16 && *ba != 32 && *ba != 64) ||
-            (bs && (*bs < 1 || (ba && *bs > *ba))) || (hb && (*hb < 0 || (ba && *hb >= *ba))) ||
-            (pr && *pr != 0 && *pr != 1) || (rows && *rows < 1) || (cols && *cols < 1);
-        if (bad)
-            fail<FormatError>(f,
-                              "corrupt DICOM pixel description (samples {}, bits allocated {}, "
-                              "stored {}, high bit {})",
-                              spp.value_or(-1), ba.value_or(-1), bs.value_or(-1), hb.value_or(-1));
-        // Every frame takes at least 8 bytes of the file (an encapsulated fragment's item
-        // header): a larger count is corrupt, refused before anything is sized by it.
-        std::error_code sizeEc;
-        const auto fileSize = fs::file_size(f, sizeEc);
-        if (frames && !(*frames >= 1 && *frames <= 1e7 && (sizeEc || *frames <= fileSize / 8.0)))
-            fail<FormatError>(f, "corrupt Number of Frames ({}) for a file of {} bytes", *frames,
-                              sizeEc ? 0 : fileSize);
-        // GDCM asserts (aborts) on an RT Dose whose Grid Frame Offset Vector has no Number of
-        // Frames beside it.
-        if (!frames && get(f, kGridFrameOffsets) && !numbers(get(f, kGridFrameOffsets)).empty())
-            fail<FormatError>(f,
-                              "Grid Frame Offset Vector (3004,000C) without Number of Frames "
-                              "(0028,0008): an incomplete RT Dose");
-        // Uncompressed pixel data must be in the file: checked before GDCM allocates for it.
-        const std::string& ts = transferSyntax[f];
-        const bool plain =
-            ts == "1.2.840.10008.1.2" || ts == "1.2.840.10008.1.2.1" || ts == "1.2.840.10008.1.2.2";
-        if (plain && rows && cols && ba && *ba >= 8) {
-            const double need =
-                *rows * *cols * spp.value_or(1) * std::floor(*ba / 8) * frames.value_or(1);
-            std::error_code ec;
-            const auto size = fs::file_size(f, ec);
-            if (!ec && double(size) < need)
-                fail<FormatError>(f,
-                                  "truncated: {} frame(s) of {}x{} pixels of {} bits need {} "
-                                  "bytes, the file has {}",
-                                  frames.value_or(1), *cols, *rows, *ba, need, size);
-        }
-        series[trimmed(get(f, kSeriesUid))].push_back(f);
-    }
-    std::string uid;
-    if (!r.series.empty()) {
-        if (!series.count(r.series)) {
-            std::string list;
-            for (const auto& [u, v] : series)
-                list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-            fail<ValueError>(input, "no series with UID {}; the folder has: {}", r.series, list);
-        }
-        uid = r.series;
-    } else if (series.size() > 1) {
-        std::string list;
+    for (const auto& f : r.files) series[trimmed(values.get(f, kSeriesUid))].push_back(f);
+    auto list = [&] {
+        std::string text;
         for (const auto& [u, v] : series)
-            list += fmt::format("{}{} ({} files)", list.empty() ? "" : ", ", u, v.size());
-        fail<FormatError>(input, "{} DICOM series in one folder; choose one with --series UID: {}",
-                          series.size(), list);
-    } else {
-        uid = series.begin()->first;
+            text += fmt::format("{}{} ({} files)", text.empty() ? "" : ", ", u, v.size());
+        return text;
+    };
+    if (!r.series.empty()) {
+        if (!series.count(r.series))
+            fail<ValueError>(r.input, "no series with UID {}; the folder has: {}", r.series,
+                             list());
+        return series[r.series];
     }
-    const auto& chosen = series[uid];
-    // Every frame of the series, with its geometry.
+    if (series.size() > 1)
+        fail<FormatError>(r.input,
+                          "{} DICOM series in one folder; choose one with `series` UID: {}",
+                          series.size(), list());
+    return series.begin()->second;
+}
+
+// A single-frame file's geometry and rescale.
+Candidate fileCandidate(const fs::path& f, const ScanValues& values) {
+    auto get = [&](const gdcm::Tag& t) { return numbers(values.get(f, t)); };
+    Candidate c;
+    c.file = f;
+    const auto pos = get(kPosition);
+    if (pos.size() == 3) c.position = std::array<double, 3>{pos[0], pos[1], pos[2]};
+    const auto o = get(kOrientation);
+    if (o.size() == 6) {
+        std::copy(o.begin(), o.end(), c.orientation.begin());
+        c.hasOrientation = true;
+    }
+    const auto inst = get(kInstance);
+    c.order = inst.empty() ? 0.0 : inst[0];
+    const auto sl = get(kSlope);
+    const auto in = get(kIntercept);
+    c.slope = sl.empty() || sl[0] == 0 || !std::isfinite(sl[0]) ? 1.0 : sl[0];
+    c.intercept = in.empty() || !std::isfinite(in[0]) ? 0.0 : in[0];
+    c.spacing = spacingOf(get(kPixelSpacing));
+    if (!c.spacing) c.spacing = spacingOf(get(kImagerPixelSpacing));
+    if (!c.spacing) c.spacing = spacingOf(get(kNominalScannedPixelSpacing));
+    return c;
+}
+
+// Every frame of the series, with its geometry: one candidate per file, or the frames of the
+// series' one multi-frame file (then `multiFrame` is set and out.framesPerFile is its frame
+// count).
+std::vector<Candidate> seriesFrames(const std::vector<fs::path>& chosen, const ScanRequest& r,
+                                    const ScanValues& values,
+                                    const std::function<void(uint32_t)>& progress, Scanned& out,
+                                    bool& multiFrame) {
     std::vector<Candidate> all;
-    bool multiFrame = false;
     for (const auto& f : chosen) {
-        const auto frames = numbers(get(f, kFrames));
+        const auto frames = numbers(values.get(f, kFrames));
         const uint32_t n = frames.empty() ? 1 : uint32_t(frames[0]);
-        if (n > 1 || (!frames.empty() && get(f, kGridFrameOffsets))) {
+        if (n > 1 || (!frames.empty() && values.get(f, kGridFrameOffsets))) {
             if (chosen.size() > 1)
                 fail<FormatError>(f,
                                   "multi-frame DICOM ({} frames) in a folder of {} files of the "
                                   "series: give the file itself",
                                   n, chosen.size());
-            progress(indexOf(f));
-            all = framesOf(f, n, [&](const gdcm::Tag& t) { return get(f, t); });
-            multiFrame = true;
+            progress(uint32_t(std::find(r.files.begin(), r.files.end(), f) - r.files.begin()));
             out.framesPerFile = n;
-            break;
+            multiFrame = true;
+            return framesOf(f, n, [&](const gdcm::Tag& t) { return values.get(f, t); });
         }
-        Candidate c;
-        c.file = f;
-        const auto pos = numbers(get(f, kPosition));
-        if (pos.size() == 3) c.position = std::array<double, 3>{pos[0], pos[1], pos[2]};
-        const auto o = numbers(get(f, kOrientation));
-        if (o.size() == 6) {
-            std::copy(o.begin(), o.end(), c.orientation.begin());
-            c.hasOrientation = true;
-        }
-        const auto inst = numbers(get(f, kInstance));
-        c.order = inst.empty() ? 0.0 : inst[0];
-        const auto sl = numbers(get(f, kSlope));
-        const auto in = numbers(get(f, kIntercept));
-        c.slope = sl.empty() || sl[0] == 0 || !std::isfinite(sl[0]) ? 1.0 : sl[0];
-        c.intercept = in.empty() || !std::isfinite(in[0]) ? 0.0 : in[0];
-        c.spacing = spacingOf(numbers(get(f, kPixelSpacing)));
-        if (!c.spacing) c.spacing = spacingOf(numbers(get(f, kImagerPixelSpacing)));
-        if (!c.spacing) c.spacing = spacingOf(numbers(get(f, kNominalScannedPixelSpacing)));
-        all.push_back(std::move(c));
+        all.push_back(fileCandidate(f, values));
     }
+    return all;
+}
+
+// The frames grouped into volumes (stack, time point, orientation), in the order they first
+// appear.
+struct VolumeGroups {
+    std::map<std::string, std::vector<Candidate>> groups;
+    std::vector<std::string> order;
+    bool multiFrame = false;
+
     // Frames of different orientations are different stacks (a localizer's three planes):
     // cosines within 0.001 of a stack's first are that stack (writers' last digits differ).
-    std::vector<std::array<double, 6>> orientations;
-    for (auto& c : all) {
-        if (!c.hasOrientation) continue;
-        std::optional<size_t> same;
-        for (size_t g = 0; g < orientations.size() && !same; ++g) {
-            double d = 0;
-            for (size_t k = 0; k < 6; ++k)
-                d = std::max(d, std::abs(orientations[g][k] - c.orientation[k]));
-            if (d < 1e-3) same = g;
+    VolumeGroups(std::vector<Candidate> all, bool multiFrame_) : multiFrame(multiFrame_) {
+        std::vector<std::array<double, 6>> orientations;
+        for (auto& c : all) {
+            if (!c.hasOrientation) continue;
+            std::optional<size_t> same;
+            for (size_t g = 0; g < orientations.size() && !same; ++g) {
+                double d = 0;
+                for (size_t k = 0; k < 6; ++k)
+                    d = std::max(d, std::abs(orientations[g][k] - c.orientation[k]));
+                if (d < 1e-3) same = g;
+            }
+            if (!same) {
+                same = orientations.size();
+                orientations.push_back(c.orientation);
+            }
+            c.group += (c.group.empty() ? "" : ", ") +
+                       ("orientation " + orientationKey(orientations[*same]));
         }
-        if (!same) {
-            same = orientations.size();
-            orientations.push_back(c.orientation);
+        for (auto& c : all) {
+            if (!groups.count(c.group)) order.push_back(c.group);
+            groups[c.group].push_back(std::move(c));
         }
-        c.group +=
-            (c.group.empty() ? "" : ", ") + ("orientation " + orientationKey(orientations[*same]));
     }
-    std::map<std::string, std::vector<Candidate>> groups;
-    std::vector<std::string> groupOrder;  // as they first appear
-    for (auto& c : all) {
-        if (!groups.count(c.group)) groupOrder.push_back(c.group);
-        groups[c.group].push_back(std::move(c));
-    }
-    auto listGroups = [&] {
-        std::string list;
-        for (size_t i = 0; i < groupOrder.size(); ++i) {
-            const auto& g = groups[groupOrder[i]];
-            list += fmt::format(
-                "{}{}: {} ({} {}, first {})", i ? "; " : "", i, groupOrder[i], g.size(),
+    // "0: <group> (N files, first <file>); 1: ..." for messages.
+    std::string list() const {
+        std::string text;
+        for (size_t i = 0; i < order.size(); ++i) {
+            const auto& g = groups.at(order[i]);
+            text += fmt::format(
+                "{}{}: {} ({} {}, first {})", i ? "; " : "", i, order[i], g.size(),
                 multiFrame ? "frames" : "files",
                 multiFrame ? fmt::format("frame {}", g[0].frame) : g[0].file.filename().string());
         }
-        return list;
-    };
-    const fs::path where = multiFrame ? chosen[0] : input;
-    std::string pick;
-    if (r.volume && groupOrder.size() > 1) {
-        const int v = *r.volume;
-        if (v < 0 || size_t(v) >= groupOrder.size())
-            fail<ValueError>(where, "--volume {} out of range: {} volumes: {}", v,
-                             groupOrder.size(), listGroups());
-        pick = groupOrder[size_t(v)];
-    } else if (r.volume && *r.volume != 0) {
-        fail<ValueError>(where, "--volume {} out of range: the DICOM data is one volume",
-                         *r.volume);
-    } else if (groupOrder.size() > 1) {
-        // Single-frame files that differ only in orientation (a localizer, a scout beside the
-        // stack): the largest stack, if there is one, with a warning naming what is left out.
-        size_t most = 0, second = 0;
-        for (const auto& g : groupOrder) {
-            const size_t n = groups[g].size();
-            if (n > most) {
-                second = most, most = n, pick = g;
-            } else if (n > second) {
-                second = n;
-            }
-        }
-        // (Multi-frame groups are stacks, time points or volumes: never one picked silently.)
-        if (multiFrame || most == second || most < 2)
-            fail<FormatError>(where,
-                              "{} volumes in one {} (stacks, time points or orientations); "
-                              "choose one with --volume N: {}",
-                              groupOrder.size(), multiFrame ? "file" : "series", listGroups());
-        std::string dropped;
-        size_t count = 0;
-        for (const auto& g : groupOrder)
-            if (g != pick)
-                for (const auto& c : groups[g]) {
-                    if (count < 8)
-                        dropped += (dropped.empty() ? "" : ", ") + c.file.filename().string();
-                    ++count;
-                }
-        out.warning = fmt::format(
-            "{}: {} slice(s) of another orientation left out (a localizer?): {}{}; reading the "
-            "{} slices of {} (--volume N chooses: {})",
-            input.string(), count, dropped, count > 8 ? ", ..." : "", most, pick, listGroups());
-    } else {
-        pick = groupOrder[0];
+        return text;
     }
-    std::vector<Candidate>& stack = groups[pick];
-    // Order along the slice normal.
+};
+
+// The group to read: the one r.volume names, the only one, or (single-frame files that differ
+// only in orientation: a localizer, a scout beside the stack) the largest, with a warning in
+// out.warning naming what is left out.
+std::string chooseVolume(const ScanRequest& r, const VolumeGroups& v, const fs::path& where,
+                         Scanned& out) {
+    const auto& order = v.order;
+    if (r.volume && order.size() > 1) {
+        const int k = *r.volume;
+        if (k < 0 || size_t(k) >= order.size())
+            fail<ValueError>(where, "`volume` {} out of range: {} volumes: {}", k, order.size(),
+                             v.list());
+        return order[size_t(k)];
+    }
+    if (r.volume && *r.volume != 0)
+        fail<ValueError>(where, "`volume` {} out of range: the DICOM data is one volume",
+                         *r.volume);
+    if (order.size() == 1) return order[0];
+    std::string pick;
+    size_t most = 0, second = 0;
+    for (const auto& g : order) {
+        const size_t n = v.groups.at(g).size();
+        if (n > most) {
+            second = most, most = n, pick = g;
+        } else if (n > second) {
+            second = n;
+        }
+    }
+    // (Multi-frame groups are stacks, time points or volumes: never one picked silently.)
+    if (v.multiFrame || most == second || most < 2)
+        fail<FormatError>(where,
+                          "{} volumes in one {} (stacks, time points or orientations); "
+                          "choose one with `volume` N: {}",
+                          order.size(), v.multiFrame ? "file" : "series", v.list());
+    std::string dropped;
+    size_t count = 0;
+    for (const auto& g : order)
+        if (g != pick)
+            for (const auto& c : v.groups.at(g)) {
+                if (count < 8)
+                    dropped += (dropped.empty() ? "" : ", ") + c.file.filename().string();
+                ++count;
+            }
+    out.warning = fmt::format(
+        "{}: {} slice(s) of another orientation left out (a localizer?): {}{}; reading the "
+        "{} slices of {} (`volume` N chooses: {})",
+        r.input.string(), count, dropped, count > 8 ? ", ..." : "", most, pick, v.list());
+    return pick;
+}
+
+// Sorts the stack along its slice normal (by position when every frame has one, else by
+// Instance Number or frame order) and returns the slice spacing: the median gap between
+// positions, else a multi-frame file's Spacing Between Slices, else 1 mm.
+double orderStack(std::vector<Candidate>& stack, bool multiFrame, const ScanValues& values) {
     const auto& o = stack[0].orientation;
     const std::array<double, 3> normal{o[1] * o[5] - o[2] * o[4], o[2] * o[3] - o[0] * o[5],
                                        o[0] * o[4] - o[1] * o[3]};
-    // By position when every frame has one, else all by Instance Number (files) or frame order.
     bool allPositions = true;
     for (const auto& c : stack) allPositions = allPositions && c.position.has_value();
     if (allPositions)
@@ -616,7 +646,6 @@ Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& pr
     auto nameOf = [&](const Candidate& c) {
         return multiFrame ? fmt::format("frame {}", c.frame) : c.file.filename().string();
     };
-    double dz = 1.0;
     if (allPositions && stack.size() > 1) {
         std::vector<double> gaps;
         for (size_t i = 1; i < stack.size(); ++i) {
@@ -629,20 +658,26 @@ Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& pr
             gaps.push_back(g);
         }
         std::nth_element(gaps.begin(), gaps.begin() + ptrdiff_t(gaps.size() / 2), gaps.end());
-        dz = gaps[gaps.size() / 2];
-    } else if (multiFrame) {
-        const auto sbs = numbers(get(stack[0].file, kSpacingBetweenSlices));
-        if (!sbs.empty() && sbs[0] > 0 && std::isfinite(sbs[0])) dz = sbs[0];
+        return gaps[gaps.size() / 2];
     }
-    // The first slice gives the layout; every slice must agree (rows/columns from the scan).
-    progress(indexOf(stack[0].file));
+    if (multiFrame) {
+        const auto sbs = numbers(values.get(stack[0].file, kSpacingBetweenSlices));
+        if (!sbs.empty() && sbs[0] > 0 && std::isfinite(sbs[0])) return sbs[0];
+    }
+    return 1.0;
+}
+
+// The volume of the ordered stack into out: the first slice gives the layout, every slice must
+// agree (rows/columns from the scan); the frames, the type, the dims and the spacing.
+void describeVolume(const std::vector<Candidate>& stack, double dz, const ScanValues& values,
+                    Scanned& out) {
     gdcm::ImageReader reader;
     reader.SetFileName(stack[0].file.c_str());
     if (!reader.Read()) fail<FormatError>(stack[0].file, "cannot read DICOM image");
     const Layout l = layoutOf(stack[0].file, reader.GetImage(), out.framesPerFile);
     for (const auto& c : stack) {
-        const auto rows = numbers(get(c.file, kRows));
-        const auto cols = numbers(get(c.file, kColumns));
+        const auto rows = numbers(values.get(c.file, kRows));
+        const auto cols = numbers(values.get(c.file, kColumns));
         if (rows.size() != 1 || cols.size() != 1 || int64_t(rows[0]) != l.height ||
             int64_t(cols[0]) != l.width)
             fail<FormatError>(c.file, "slice is {}x{}, but {} is {}x{}", cols.empty() ? 0 : cols[0],
@@ -650,7 +685,7 @@ Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& pr
                               l.width, l.height);
         out.frames.push_back({c.file, c.frame, c.slope, c.intercept});
     }
-    // Colour: the samples per pixel; the reader chooses the channels (--channel).
+    // Colour: the samples per pixel; the reader chooses the channels (ReaderOptions::channels).
     out.channels = l.channels;
     out.stored = l.type;
     out.info.dims = {l.width, l.height, int64_t(out.frames.size())};
@@ -670,6 +705,26 @@ Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& pr
         out.info.slope = out.frames[0].slope;
         out.info.intercept = out.frames[0].intercept;
     }
+}
+
+// The header scan, run in the forked child: every GDCM call on the files happens here. Check
+// every file, group the frames into series and volumes, choose one, order it and describe it.
+Scanned scanSeries(const ScanRequest& r, const std::function<void(uint32_t)>& progress) {
+    const ScanValues values(r.input, r.files);
+    for (const auto& f : r.files) {
+        const auto ts = r.transferSyntax.find(f);
+        checkPixelDescription(f, values, ts == r.transferSyntax.end() ? "" : ts->second);
+    }
+    const std::vector<fs::path> chosen = chooseSeries(r, values);
+    Scanned out;
+    bool multiFrame = false;
+    std::vector<Candidate> all = seriesFrames(chosen, r, values, progress, out, multiFrame);
+    VolumeGroups volumes(std::move(all), multiFrame);
+    const fs::path where = multiFrame ? chosen[0] : r.input;
+    std::vector<Candidate>& stack = volumes.groups[chooseVolume(r, volumes, where, out)];
+    const double dz = orderStack(stack, multiFrame, values);
+    progress(uint32_t(std::find(r.files.begin(), r.files.end(), stack[0].file) - r.files.begin()));
+    describeVolume(stack, dz, values, out);
     return out;
 }
 

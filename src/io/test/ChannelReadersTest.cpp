@@ -112,7 +112,7 @@ TEST(ChannelReaders, TiffRgbaChunkyAndPlanarAndChannelChoice) {
         EXPECT_EQ(one->info().interpretation, Interpretation::Grey);
         expectVoxels<uint8_t>(*one, [](int, int x, int y, int z) { return f8(1, x, y, z); });
         o.channels = {4};
-        expectError<ValueError>([&] { openVolume(p, o); }, p, "--channel 4 out of range");
+        expectError<ValueError>([&] { openVolume(p, o); }, p, "`channels` 4 out of range");
         o.channels = {1, 1};
         expectError<ValueError>([&] { openVolume(p, o); }, p, "twice");
     }
@@ -244,13 +244,13 @@ tifffile.imwrite(D + '/hst.tif', b, imagej=True, metadata={'axes': 'TZCYX'})
     expectVoxels<uint16_t>(*one, [](int, int x, int y, int z) { return f16(1, x, y, z); });
     // Time: refused without --time, then each time point.
     const fs::path hst = dir / "hst.tif";
-    expectError<FormatError>([&] { openVolume(hst, {}); }, hst, "--time");
+    expectError<FormatError>([&] { openVolume(hst, {}); }, hst, "`time`");
     ReaderOptions t;
     t.time = 1;
     expectVoxels<uint16_t>(*openVolume(hst, t),
                            [](int c, int x, int y, int z) { return f16(c, x, y, z) + 7; });
     t.time = 2;
-    expectError<ValueError>([&] { openVolume(hst, t); }, hst, "--time 2 out of range");
+    expectError<ValueError>([&] { openVolume(hst, t); }, hst, "`time` 2 out of range");
 }
 
 TEST(ChannelReaders, InconsistentHyperstacksAreRefused) {
@@ -306,7 +306,7 @@ tifffile.imwrite(D + '/c.ome.tif', b, ome=True, metadata={'axes': 'TCZYX',
 )");
     const fs::path p = dir / "c.ome.tif";
     expectError<FormatError>([&] { openVolume(p, {}); }, p,
-                             "2 time points, choose one with --time");
+                             "2 time points, choose one with `time`");
     ReaderOptions o;
     o.time = 1;
     auto r = openVolume(p, o);
@@ -391,7 +391,7 @@ TEST(ChannelReaders, NrrdChannelAxisAndBounds) {
     // --time is for time series only: never silently ignored.
     ReaderOptions t;
     t.time = 0;
-    expectError<ValueError>([&] { openVolume(dir / "v3.nrrd", t); }, dir / "v3.nrrd", "--volume");
+    expectError<ValueError>([&] { openVolume(dir / "v3.nrrd", t); }, dir / "v3.nrrd", "`volume`");
 }
 
 TEST(ChannelReaders, InterpretationNamesAndDefaults) {

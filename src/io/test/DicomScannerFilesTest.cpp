@@ -278,7 +278,7 @@ TEST(DicomScannerFiles, LocalizerPlanesAreNotOneVolume) {
     EXPECT_EQ(sag.info().dims.z, 1);
     o.volume = 3;
     expectError<ValueError>([&] { DicomSeriesReader(dir / "mix", o); }, dir / "mix",
-                            "--volume 3 out of range");
+                            "`volume` 3 out of range");
 }
 
 // Enhanced CT (what current scanners write): one file, frames stored out of spatial order, the

@@ -215,7 +215,7 @@ TEST(HostileInput, WindowsOverFloat64NearTheLimitsStayFinite) {
     EXPECT_TRUE(std::isfinite(cw[0]) && std::isfinite(cw[1]) && cw[0] < cw[1]);
     // A slope that takes the values past the doubles: the default window is refused.
     const auto s = float64Nifti(d, "slope.nii", {-big, 0, 0, 0, 0, 0, 0, big}, 1e300);
-    expectError<FormatError>([&] { openVolume(s, {}); }, s, "--window");
+    expectError<FormatError>([&] { openVolume(s, {}); }, s, "`window`");
 }
 
 TEST(HostileInput, GdcmAbortingOnAFileIsAnErrorNamingIt) {

@@ -240,13 +240,13 @@ TEST(NiftiReader, FourDimensionalNeedsVolume) {
     std::vector<uint8_t> data(24);
     for (size_t i = 0; i < data.size(); ++i) data[i] = uint8_t(i);
     writeNifti1(dir / "t.nii", s, data);
-    expectError<FormatError>([&] { openVolume(dir / "t.nii", {}); }, dir / "t.nii", "--volume");
+    expectError<FormatError>([&] { openVolume(dir / "t.nii", {}); }, dir / "t.nii", "`volume`");
     ReaderOptions o;
     o.volume = 2;
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "t.nii", o)),
               (std::vector<uint8_t>{16, 17, 18, 19, 20, 21, 22, 23}));
     o.volume = 3;
-    expectError<ValueError>([&] { openVolume(dir / "t.nii", o); }, dir / "t.nii", "--volume");
+    expectError<ValueError>([&] { openVolume(dir / "t.nii", o); }, dir / "t.nii", "`volume`");
 }
 
 TEST(NiftiReader, RgbAllChannelsOrOne) {

@@ -117,7 +117,7 @@ TEST(NrrdReader, ChannelsAndVolumes) {
     std::string t = "NRRD0004\ntype: uchar\ndimension: 4\nsizes: 2 1 1 3\nencoding: raw\n\n";
     t += std::string("\x01\x02\x03\x04\x05\x06", 6);
     writeText(dir / "t.nrrd", t);
-    expectError<FormatError>([&] { openVolume(dir / "t.nrrd", {}); }, dir / "t.nrrd", "--volume");
+    expectError<FormatError>([&] { openVolume(dir / "t.nrrd", {}); }, dir / "t.nrrd", "`volume`");
     ReaderOptions v;
     v.volume = 1;
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "t.nrrd", v)), (std::vector<uint8_t>{3, 4}));

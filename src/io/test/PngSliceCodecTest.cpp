@@ -105,7 +105,7 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "ga.png", o)),
               (std::vector<uint16_t>{1000, 2000}));
     o.channels = {5};
-    expectError<ValueError>([&] { openVolume(dir / "ga.png", o); }, dir / "ga.png", "--channel");
+    expectError<ValueError>([&] { openVolume(dir / "ga.png", o); }, dir / "ga.png", "`channels`");
 }
 
 TEST(PngSliceCodec, Errors) {

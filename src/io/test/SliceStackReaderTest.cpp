@@ -43,7 +43,7 @@ TEST(SliceStackReader, RawSlicesInNaturalOrder) {
     o.dims = Vec3i{5, 2, 11};
     expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir.path(), "11 slices");
     o.dims = Vec3i{4, 2, 0};
-    expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir / "slice0.raw", "--dims");
+    expectError<FormatError>([&] { openVolume(dir.path(), o); }, dir / "slice0.raw", "`dims`");
 }
 
 TEST(SliceStackReader, Errors) {

@@ -157,15 +157,15 @@ TEST_F(ZarrReaderTest, OmeZarrMultiscaleChannelsLevelsAndMicrometres) {
 
     level.scaleLevel = 2;
     expectError<ValueError>([&] { openVolume(fixture("ome.zarr"), level); }, fixture("ome.zarr"),
-                            "--scale-level 2 out of range: the multiscale has 2 level(s)");
+                            "`scaleLevel` 2 out of range: the multiscale has 2 level(s)");
     one.channels = {2};
     expectError<ValueError>([&] { openVolume(fixture("ome.zarr"), one); }, fixture("ome.zarr"),
-                            "--channel");
+                            "`channels`");
 }
 
 TEST_F(ZarrReaderTest, TimeAxisNeedsTimeOption) {
     expectError<FormatError>([&] { openVolume(fixture("time.zarr"), {}); }, fixture("time.zarr"),
-                             "3 time points: choose one with --time T (0..2)");
+                             "3 time points: choose one with `time` T (0..2)");
     ReaderOptions o;
     o.time = 2;
     auto r = openVolume(fixture("time.zarr"), o);
@@ -176,7 +176,7 @@ TEST_F(ZarrReaderTest, TimeAxisNeedsTimeOption) {
     EXPECT_EQ(readAll(*r, 2), readBytes(fixture("time.zarr-t2.expected")));
     o.time = 3;
     expectError<ValueError>([&] { openVolume(fixture("time.zarr"), o); }, fixture("time.zarr"),
-                            "--time 3 out of range");
+                            "`time` 3 out of range");
 }
 
 TEST_F(ZarrReaderTest, ZarrV3NgffGroup) {

@@ -44,9 +44,9 @@ TEST(RenderBounds, AFrameLargerThanMemoryIsOneLineNamingTheScale) {
     const std::string e =
         refusal([&] { checkFrameMemory(hiperwall, 4, {}, need - 1, "what ulimit -v leaves"); });
     EXPECT_EQ(e,
-              "--scale 4: 50 tiles of 10240x6400 pixels (3.28 Gpx) of the hiperwall wall need "
+              "`scale` 4: 50 tiles of 10240x6400 pixels (3.28 Gpx) of the hiperwall wall need "
               "about 29.4 GB to render and hold, more than the 29.4 GB this process may use "
-              "(what ulimit -v leaves); use a smaller --scale or fewer --tiles");
+              "(what ulimit -v leaves); use a smaller `scale` or fewer `tiles`");
     // This process may use something, and no more than the machine has.
     std::string why;
     const uint64_t usable = usableMemory(&why);

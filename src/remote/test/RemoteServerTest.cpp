@@ -371,7 +371,7 @@ TEST(RemoteServer, ATakenPortIsOneLine) {
         FAIL() << "listened twice on one port";
     } catch (const RuntimeError& e) {
         EXPECT_EQ(std::string(e.what()).rfind(
-                      "--remote 127.0.0.1:" + std::to_string(o.port) + ": cannot listen: ", 0),
+                      "`remote` 127.0.0.1:" + std::to_string(o.port) + ": cannot listen: ", 0),
                   0u)
             << e.what();
     }

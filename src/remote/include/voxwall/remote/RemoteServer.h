@@ -52,8 +52,8 @@ struct RemoteCounters {
 
 class RemoteServer {
   public:
-    /// Listens and starts the server's thread; RuntimeError "--remote HOST:PORT: ..." if it
-    /// cannot listen there.
+    /// Listens and starts the server's thread; RuntimeError "`remote` HOST:PORT: ..."
+    /// (core/OptionNames.h) if it cannot listen there.
     explicit RemoteServer(RemoteOptions options);
     ~RemoteServer();
     RemoteServer(const RemoteServer&) = delete;
