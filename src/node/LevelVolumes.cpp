@@ -36,12 +36,22 @@ render::LevelData levelData(store::LevelVolume&& v) {
 }
 
 render::EmptySpaceMap emptySpaceMap(const store::Manifest& m) {
-    render::EmptySpaceMap map(m.dims, m.brickSize);
-    // Bricks that were not stored read as 0: their range stays [0, 0].
+    const int nch = m.channelCount();
+    render::EmptySpaceMap map(m.dims, m.brickSize, nch);
+    // Bricks that were not stored read as 0: their range stays [0, 0]. A C > 1 store's records
+    // carry each channel's range.
     const Vec3i grid = map.grid();
     for (const auto& b : m.bricks) {
         if (b.index.x >= grid.x || b.index.y >= grid.y || b.index.z >= grid.z) continue;
-        map.setRange(b.index, b.minValue, b.maxValue);
+        if (nch == 1) {
+            map.setRange(b.index, b.minValue, b.maxValue);
+            continue;
+        }
+        const bool ranged =
+            b.channelMin.size() == size_t(nch) && b.channelMax.size() == size_t(nch);
+        for (int c = 0; c < nch; ++c)  // a record without them (made in code): the brick's range
+            map.setRange(b.index, ranged ? b.channelMin[size_t(c)] : b.minValue,
+                         ranged ? b.channelMax[size_t(c)] : b.maxValue, c);
     }
     return map;
 }

@@ -54,9 +54,7 @@ void RayCaster::drawColour(const DrawSetup& s, const ColourSetup& c, Framebuffer
                                          shaders::kPixelRay));
     const GLuint p = prog.get();
     glUseProgram(p);
-    DrawSetup noSkip = s;
-    noSkip.skip = false;
-    applyDrawSetup(p, noSkip);
+    applyDrawSetup(p, s);
     gl::setUniform(p, "uViewport", glm::vec2(float(s.width), float(s.height)));
     gl::setUniform(p, "uJitter", s.jitter ? 1 : 0);
     glProgramUniform2i(p, glGetUniformLocation(p, "uJitterOrigin"), s.jitterOrigin.x,

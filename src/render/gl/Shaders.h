@@ -228,10 +228,6 @@ bool pixelRay(out PixelRay r) {
 // Ray parameter of plane k, and the texture coordinate at ray parameter t.
 float planeT(PixelRay r, int k) { return (uPlaneC0 + (float(k) + r.j) * uPlaneDc - r.so) / r.sd; }
 vec3 texAt(PixelRay r, float t) { return (r.o + t * r.d) * uTexScale + uTexOffset; }
-)glsl";
-
-inline constexpr const char* kRaycastFragment = R"glsl(
-out vec4 oColor;
 
 // Ray parameter where the ray leaves empty-space cell `cell`.
 float cellExit(vec3 o, vec3 d, ivec3 cell) {
@@ -240,26 +236,38 @@ float cellExit(vec3 o, vec3 d, ivec3 cell) {
     return min(min(t.x, t.y), t.z);
 }
 
+// Empty-space leaping, before the sample of plane k at ray parameter t: where the sample's cell
+// is empty (uOccupancy 0), k moves to the first plane past the cell and the march forgets its
+// previous sample (the next one starts a new segment); true then, and the caller samples
+// nothing. The occupancy is fetched once per cell, not per sample (lastCell).
+bool leapEmpty(PixelRay r, float t, inout int k, inout ivec3 lastCell, inout March m) {
+    if (uSkip == 0) return false;
+    ivec3 cell = clamp(ivec3(floor((r.o + t * r.d) * uGridScale)), ivec3(0), uGridSize - 1);
+    if (cell == lastCell) return false;
+    if (texelFetch(uOccupancy, cell, 0).r == 0u) {
+        float tc = cellExit(r.o, r.d, cell);
+        k = max(k + 1, int(ceil((r.so + tc * r.sd - uPlaneC0) / uPlaneDc - r.j)));
+        m.tPrev = -1.0;
+        return true;
+    }
+    lastCell = cell;
+    return false;
+}
+)glsl";
+
+inline constexpr const char* kRaycastFragment = R"glsl(
+out vec4 oColor;
+
 void main() {
     PixelRay r;
     oColor = vec4(0.0);
     if (!pixelRay(r)) return;
     March m = marchBegin();
-    ivec3 lastCell = ivec3(-1);  // the occupancy is fetched once per cell, not per sample
+    ivec3 lastCell = ivec3(-1);
     for (int k = r.k, guard = 0; k <= r.kEnd && guard < 65536; ++guard) {
         float t = planeT(r, k);
-        vec3 x = r.o + t * r.d;
-        if (uSkip != 0) {
-            ivec3 cell = clamp(ivec3(floor(x * uGridScale)), ivec3(0), uGridSize - 1);
-            if (cell != lastCell && texelFetch(uOccupancy, cell, 0).r == 0u) {
-                float tc = cellExit(r.o, r.d, cell);
-                k = max(k + 1, int(ceil((r.so + tc * r.sd - uPlaneC0) / uPlaneDc - r.j)));
-                m.tPrev = -1.0;
-                continue;
-            }
-            lastCell = cell;
-        }
-        float v = sampleValue(x);
+        if (leapEmpty(r, t, k, lastCell, m)) continue;
+        float v = sampleValue(r.o + t * r.d);
         if (marchStep(m, t, v, uMode == 0 ? tfSample(v, r.len) : vec4(0.0), uIso)) break;
         ++k;
     }
@@ -281,7 +289,8 @@ void main() {
 // (rgb) or from A (rgba, corrected per sample); MIP keeps the largest luminance, iso shades the
 // data's colour on the luminance surface. Multichannel: each listed channel is drawn as a grey
 // volume with its own layer of uChLut and window, and the premultiplied pictures are combined
-// (additive clamped, or max). No empty-space skipping. The CPU loop (CpuRayCasterColour.cpp) is
+// (additive clamped, or max). The ray caster leaps the cells the occupancy calls empty for these
+// settings (one map for all channels drawn: a cell is visible where any of them is). The CPU loop (CpuRayCasterColour.cpp) is
 // the same in C++.
 inline constexpr const char* kColourCommon = R"glsl(
 uniform sampler3D uVolume1;
@@ -374,11 +383,14 @@ out vec4 oColor;
 // Rgb / Rgba: one march over the colour.
 vec4 marchColour(PixelRay r) {
     March m = marchBegin();
-    for (int k = r.k, guard = 0; k <= r.kEnd && guard < 65536; ++guard, ++k) {
+    ivec3 lastCell = ivec3(-1);
+    for (int k = r.k, guard = 0; k <= r.kEnd && guard < 65536; ++guard) {
         float t = planeT(r, k);
+        if (leapEmpty(r, t, k, lastCell, m)) continue;
         vec4 v = texture(uVolume, texAt(r, t));
         if (marchStep(m, t, dot(v.rgb, kLum), uMode == 0 ? colourSample(v, r.len) : vec4(0.0), uIso))
             break;
+        ++k;
     }
     if (uMode == 1) return colourMip(m.tAt >= 0.0 ? texture(uVolume, texAt(r, m.tAt)) : vec4(0.0));
     if (uMode == 2) return m.tAt >= 0.0 ? colourIso(texAt(r, m.tAt), r.d) : vec4(0.0);
@@ -388,11 +400,14 @@ vec4 marchColour(PixelRay r) {
 // Multichannel: channel c marched as a grey volume with its own table.
 vec4 marchChannel(PixelRay r, int c) {
     March m = marchBegin();
-    for (int k = r.k, guard = 0; k <= r.kEnd && guard < 65536; ++guard, ++k) {
+    ivec3 lastCell = ivec3(-1);
+    for (int k = r.k, guard = 0; k <= r.kEnd && guard < 65536; ++guard) {
         float t = planeT(r, k);
+        if (leapEmpty(r, t, k, lastCell, m)) continue;
         float v = channelAt(texAt(r, t), c);
         if (marchStep(m, t, v, uMode == 0 ? channelSample(v, c, r.len) : vec4(0.0), uChIso[c]))
             break;
+        ++k;
     }
     if (uMode == 1) return channelMip(m.vMax, c);
     if (uMode == 2) return m.tAt >= 0.0 ? channelIso(texAt(r, m.tAt), r.d, c) : vec4(0.0);

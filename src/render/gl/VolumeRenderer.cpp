@@ -19,14 +19,14 @@ struct VolumeRenderer::Impl {
     gl::Texture channelLuts;  ///< GL_TEXTURE_1D_ARRAY, one layer per channel (multichannel)
     double channelLutStep = -2, channelLutUnit = -1;  ///< what channelLuts is corrected for
     gl::Texture occupancy;  ///< the empty-space map's visible cells, R8UI, one texel a cell
+    std::vector<uint8_t> occupancyCells;  ///< what `occupancy` holds
     TextureSlicer slicer;
     RayCaster raycaster;
     int planes = 0;
 
-    /// Uploads `map`'s visible cells for these settings into `occupancy`.
-    void uploadOccupancy(const EmptySpaceMap& map, const TransferFunction& tf, double windowLo,
-                         double windowHi, Mode mode, double isoValue) {
-        const auto vis = map.visibility(tf, windowLo, windowHi, mode, isoValue);
+    /// Uploads visible cells `vis` of `map` into `occupancy` (nothing when they are what it
+    /// holds), and has draw `s` leap the empty ones.
+    void useOccupancy(DrawSetup& s, const EmptySpaceMap& map, std::vector<uint8_t> vis) {
         const Vec3i g = map.grid();
         if (!occupancy) {
             occupancy = gl::createTexture(GL_TEXTURE_3D);
@@ -34,11 +34,20 @@ struct VolumeRenderer::Impl {
                                GLsizei(g.z));
             glTextureParameteri(occupancy.get(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
             glTextureParameteri(occupancy.get(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+            occupancyCells.clear();
         }
-        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-        glTextureSubImage3D(occupancy.get(), 0, 0, 0, 0, GLsizei(g.x), GLsizei(g.y), GLsizei(g.z),
-                            GL_RED_INTEGER, GL_UNSIGNED_BYTE, vis.data());
-        gl::check("uploading the empty-space map");
+        if (vis != occupancyCells) {
+            glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+            glTextureSubImage3D(occupancy.get(), 0, 0, 0, 0, GLsizei(g.x), GLsizei(g.y),
+                                GLsizei(g.z), GL_RED_INTEGER, GL_UNSIGNED_BYTE, vis.data());
+            gl::check("uploading the empty-space map");
+            occupancyCells = std::move(vis);
+        }
+        const Vec3i c = map.cellSize(), d = map.dims();
+        s.gridScale = glm::dvec3(double(d.x) / c.x, double(d.y) / c.y, double(d.z) / c.z);
+        s.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
+        s.occupancyTex = occupancy.get();
+        s.skip = true;
     }
 
     /// The draw's sampling plan with the volume's first texture and the TF's table (corrected
@@ -125,6 +134,56 @@ void VolumeRenderer::setChannels(const ChannelSettings& settings) {
     gl::check("creating the channel tables");
 }
 
+bool VolumeRenderer::leapsEmptySpace(const RenderParams& params) const {
+    return mEmptySpace && params.emptySpaceSkipping && params.method == Method::Raycast &&
+           params.mode != Mode::Mip;
+}
+
+namespace {
+/// Which cells of a colour or multi-channel volume may hold a visible sample, from their
+/// per-channel ranges (stored values), as the colour shaders classify samples: Rgba composite
+/// by A through the colour window; Rgb composite by the luminance's bounds through the TF;
+/// Rgb / Rgba iso where the luminance reaches the iso value; Multichannel where any drawn
+/// channel's range reaches a visible entry of its table (composite) or its iso value. Hidden
+/// channels never make a cell visible.
+struct ColourCells {
+    const ChannelSettings& cs;
+    const TransferFunction& tf;
+    std::array<double, 2> window;  ///< the TF's window over the luminance, stored values
+    Mode mode;
+    double isoStored, vmax;
+    const ColourSetup& c;
+
+    /// Above any trilinear sample of values up to hi (exactly hi where all are hi); iso adds
+    /// a little more (the crossing is refined between samples).
+    static double upper(double hi) { return hi * (1 + 1e-6); }
+    static double isoUpper(double hi) { return upper(hi) + 1e-3; }
+    static double lum(const uint32_t* v) { return 0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]; }
+    bool operator()(const uint32_t* lo, const uint32_t* hi) const {
+        if (cs.interpretation != Interpretation::Multichannel) {
+            if (cs.interpretation == Interpretation::Rgba && mode == Mode::Composite)
+                return upper(hi[3]) > cs.window[0];
+            if (mode == Mode::Iso) return isoUpper(lum(hi)) >= isoStored;
+            const double span = std::max(window[1] - window[0], 1e-12);
+            return tf.maxAlpha((lum(lo) - window[0]) / span, (upper(lum(hi)) - window[0]) / span) >
+                   0;
+        }
+        for (const int ch : c.list) {
+            const size_t i = size_t(ch);
+            if (mode == Mode::Iso) {
+                if (isoUpper(hi[i]) / vmax >= c.isos[i]) return true;
+                continue;
+            }
+            const glm::vec2 w = c.windows[i];  // u = v / vmax * x + y
+            if (cs.channels[i].tf.maxAlpha(lo[i] / vmax * w.x + w.y,
+                                           upper(hi[i]) / vmax * w.x + w.y) > 0)
+                return true;
+        }
+        return false;
+    }
+};
+}  // namespace
+
 void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                                   const RenderParams& params, Framebuffer& target) {
     const ChannelSettings& cs = mChannels;
@@ -165,6 +224,11 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
         }
         if (c.list.empty()) return;  // every channel hidden: nothing to draw
     }
+    if (leapsEmptySpace(params) && mEmptySpace->channels() == texture.channels()) {
+        const ColourCells cells{cs, mTf, window(), params.mode, s.iso * vmax, vmax, c};
+        mImpl->useOccupancy(s, *mEmptySpace, mEmptySpace->visibility(std::cref(cells)));
+        mEmptyKey = {};  // the occupancy no longer holds the grey settings' cells
+    }
     if (params.method == Method::Slice) {
         mImpl->slicer.drawColour(s, c, target);
         mImpl->planes = mImpl->slicer.lastPlaneCount();
@@ -189,18 +253,14 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
     const auto w = window();
     const double vmax = sampleMax(texture.sampleType());
 
-    if (mEmptySpace && params.emptySpaceSkipping && params.method == Method::Raycast &&
-        params.mode != Mode::Mip) {
+    if (leapsEmptySpace(params) && mEmptySpace->channels() == 1) {
         const std::array<double, 4> key{double(params.mode) + 1, s.iso, w[0], w[1]};
+        std::vector<uint8_t> vis = mImpl->occupancyCells;
         if (key != mEmptyKey) {
-            mImpl->uploadOccupancy(*mEmptySpace, mTf, w[0], w[1], params.mode, s.iso * vmax);
+            vis = mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax);
             mEmptyKey = key;
         }
-        const Vec3i g = mEmptySpace->grid(), c = mEmptySpace->cellSize(), d = mEmptySpace->dims();
-        s.gridScale = glm::dvec3(double(d.x) / c.x, double(d.y) / c.y, double(d.z) / c.z);
-        s.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
-        s.occupancyTex = mImpl->occupancy.get();
-        s.skip = true;
+        mImpl->useOccupancy(s, *mEmptySpace, std::move(vis));
     }
 
     if (params.method == Method::Slice) {

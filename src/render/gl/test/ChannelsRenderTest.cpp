@@ -84,29 +84,36 @@ struct Way {
     Method method = Method::Raycast;
 };
 
+/// The empty-space map a draw is given: none, the volume's own per-channel ranges (cells of 8^3),
+/// or one that calls every cell [0, 0] whatever the volume holds.
+enum class MapKind { None, True, AllZero };
+
 /// Draws the whole volume at level 0 through the backend for its kind.
 FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
                     const RenderParams& p, const glm::dmat4& m, int w, int h,
-                    bool allEmptyMap = false);
+                    MapKind map = MapKind::None);
 
 /// The same, the way `way` draws.
 FloatImage drawWith(const Way& way, const Vol& v, const ChannelSettings& cs,
                     const TransferFunction& tf, RenderParams p, const glm::dmat4& m, int w, int h,
-                    bool allEmptyMap = false) {
+                    MapKind map = MapKind::None) {
     p.method = way.method;
-    return drawWith(way.renderer, v, cs, tf, p, m, w, h, allEmptyMap);
+    return drawWith(way.renderer, v, cs, tf, p, m, w, h, map);
 }
 
 FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
-                    const RenderParams& p, const glm::dmat4& m, int w, int h, bool allEmptyMap) {
+                    const RenderParams& p, const glm::dmat4& m, int w, int h, MapKind map) {
     VolumeInfo info{v.dims, glm::dvec3(1.0), v.type, {0, double(sampleMax(v.type))}, v.channels};
     TileBackend* b = backend(r, info);
     b->setTransferFunction(tf);
     b->setChannels(cs);
-    // A map whose every cell is empty for the TF: C > 1 draws without skipping, so it must not
-    // hide anything.
-    b->setEmptySpaceMap(allEmptyMap ? std::make_shared<EmptySpaceMap>(v.dims, Vec3i{8, 8, 8})
-                                    : nullptr);
+    std::shared_ptr<EmptySpaceMap> esm;
+    if (map == MapKind::True)
+        esm = std::make_shared<EmptySpaceMap>(
+            EmptySpaceMap::fromSamples(v.dims, v.type, v.samples, 8, v.channels));
+    else if (map == MapKind::AllZero)
+        esm = std::make_shared<EmptySpaceMap>(v.dims, Vec3i{8, 8, 8}, v.channels);
+    b->setEmptySpaceMap(esm);
     auto tv = b->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, v.channels, v.samples});
     b->begin(w, h);
     b->draw(*tv, m, p);
@@ -161,8 +168,8 @@ class Channels : public ::testing::TestWithParam<Way> {};
 
 // A red cube (voxels [8, 24)^3, A = 3) in a transparent rgba volume, face-on, nearest: the
 // samples inside sum to L = 0.5 volume units exactly (32 planes of 1/64), so R = alpha =
-// 1 - (1 - a)^(L / opacityUnit) with a = 3/255, and G = B = 0 everywhere. A map that calls every
-// cell empty changes nothing (no skipping for C > 1).
+// 1 - (1 - a)^(L / opacityUnit) with a = 3/255, and G = B = 0 everywhere. Drawn with the volume's
+// empty-space map: GL ray casting leaps the transparent cells around the cube.
 TEST_P(Channels, RedCubeInATransparentRgbaVolumeIsPureRed) {
     const Vec3i dims{32, 32, 32};
     const Vol v = makeChannels(dims, 4, SampleType::UInt8, [](auto x, auto y, auto z, auto* o) {
@@ -171,7 +178,7 @@ TEST_P(Channels, RedCubeInATransparentRgbaVolumeIsPureRed) {
     });
     const RenderParams p = nearestFaceOn();
     const auto img = drawWith(GetParam(), v, colourSettings(Interpretation::Rgba),
-                              TransferFunction::preset("gray"), p, faceOn(), 32, 32, true);
+                              TransferFunction::preset("gray"), p, faceOn(), 32, 32, MapKind::True);
     const double a = 3.0 / 255.0;
     const double expected = 1.0 - std::pow(1.0 - a, 0.5 / p.opacityUnit);
     for (auto [x, y] : {std::pair{16, 16}, {9, 22}, {23, 8}}) {
@@ -195,8 +202,8 @@ TEST_P(Channels, RgbTakesItsColourFromTheDataAndItsOpacityFromALuminanceTf) {
     });
     const TransferFunction tf("ramp", {{0.0, 0, 0, 1, 0}, {1.0, 0, 0, 1, 0.02f}});
     const RenderParams p = nearestFaceOn();
-    const auto img =
-        drawWith(GetParam(), v, colourSettings(Interpretation::Rgb), tf, p, faceOn(), 32, 32, true);
+    const auto img = drawWith(GetParam(), v, colourSettings(Interpretation::Rgb), tf, p, faceOn(),
+                              32, 32, MapKind::True);
     const double y = 0.2126 * 200 + 0.7152 * 100 + 0.0722 * 50;
     const double alpha = 1.0 - std::pow(1.0 - 0.02 * y / 255.0, 0.5 / p.opacityUnit);
     EXPECT_NEAR(img.at(16, 16)[3], alpha, 0.002);
@@ -327,7 +334,7 @@ TEST_P(Channels, AdditiveAndMaxBlendingGiveTheAnalyticSumsAndMaxima) {
         cs.blend = blend;
         cs.channels = {style("g", {0, 1, 0}, flatTf({0, 1, 0}, 0.002f)),
                        style("m", {1, 0, 1}, flatTf({1, 0, 1}, 0.004f))};
-        const auto img = drawWith(GetParam(), v, cs, {}, p, faceOn(), 32, 32, true);
+        const auto img = drawWith(GetParam(), v, cs, {}, p, faceOn(), 32, 32, MapKind::True);
         const double alpha = blend == ChannelBlend::Additive ? 1.0 : am;
         for (auto [x, y] : {std::pair{16, 16}, {1, 30}}) {
             EXPECT_NEAR(img.at(x, y)[0], am, 0.002) << blendName(blend);
@@ -458,6 +465,68 @@ TEST(ChannelsAgree, GlSlicingDrawsTheRayCastersColourPictures) {
             EXPECT_GE(psnr(slice, cpu), 40.0) << what;
             EXPECT_GT(litPixels(slice), 150) << what;
         });
+}
+
+// GL ray casting leaps the cells the empty-space map calls empty for the channel settings (A
+// through its window for rgba, the luminance through the TF for rgb, the drawn channels' tables
+// for multichannel), and that changes no pixel by more than 1/255: every colour case that leaps
+// (composite and iso; MIP leaps nothing), with the volume's own map against none.
+TEST(ChannelsSkipping, GlLeapingTheTrueMapChangesNoPixel) {
+    forEachColourCase(
+        false, {SampleType::UInt8, SampleType::UInt16},
+        [](const Vol& v, const ChannelSettings& cs, const TransferFunction& tf, const glm::dmat4& m,
+           const RenderParams& p, const std::string& what) {
+            if (p.mode == Mode::Mip) return;
+            const Image without = drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56).toImage();
+            const Image with =
+                drawWith(Renderer::Gl, v, cs, tf, p, m, 64, 56, MapKind::True).toImage();
+            EXPECT_LE(maxDiff(with, without), 1) << what;
+            EXPECT_GT(litPixels(with), 150) << what;
+        });
+}
+
+// The leaping is real: a map that calls every cell [0, 0] hides the red cube of an rgba volume
+// from GL ray casting (A = 0 is transparent through the window), and the same map with the
+// cube's channel hidden and a second, bright channel drawn hides that one too; the slicer and
+// MIP, which leap nothing, still draw the cube.
+TEST(ChannelsSkipping, GlLeapsWhatTheMapCallsEmpty) {
+    const Vec3i dims{32, 32, 32};
+    const Vol rgba = makeChannels(dims, 4, SampleType::UInt8, [](auto x, auto y, auto z, auto* o) {
+        const bool in = inCube(x, y, z);
+        o[0] = in ? 255 : 0, o[1] = 0, o[2] = 0, o[3] = in ? 3 : 0;
+    });
+    auto sum = [](const FloatImage& img) {
+        double t = 0;
+        for (float f : img.rgba) t += f;
+        return t;
+    };
+    const auto cs = colourSettings(Interpretation::Rgba);
+    const auto gray = TransferFunction::preset("gray");
+    RenderParams p = nearestFaceOn();
+    EXPECT_GT(sum(drawWith(Renderer::Gl, rgba, cs, gray, p, faceOn(), 32, 32)), 10.0);
+    EXPECT_EQ(sum(drawWith(Renderer::Gl, rgba, cs, gray, p, faceOn(), 32, 32, MapKind::AllZero)),
+              0.0);
+    EXPECT_GT(sum(drawWith(Way{Renderer::Gl, Method::Slice}, rgba, cs, gray, p, faceOn(), 32, 32,
+                           MapKind::AllZero)),
+              10.0);
+    p.mode = Mode::Mip;  // the cube's colour times A = 3/255 on its 256 pixels: 6.0
+    EXPECT_NEAR(sum(drawWith(Renderer::Gl, rgba, cs, gray, p, faceOn(), 32, 32, MapKind::AllZero)),
+                256 * 2 * 3.0 / 255, 0.01);
+
+    const Vol two = makeChannels(dims, 2, SampleType::UInt8, [](auto x, auto y, auto z, auto* o) {
+        o[0] = inCube(x, y, z) ? 255 : 0, o[1] = 255;
+    });
+    ChannelSettings mc;
+    mc.interpretation = Interpretation::Multichannel;
+    mc.channels = {style("cube", {1, 0, 0}, channelRamp({1, 0, 0})),
+                   style("all", {0, 1, 0}, channelRamp({0, 1, 0}))};
+    for (auto& ch : mc.channels) ch.tf.scaleOpacity(0.05);
+    mc.channels[0].visible = false;
+    const RenderParams q = nearestFaceOn();
+    const auto shown = drawWith(Renderer::Gl, two, mc, {}, q, faceOn(), 32, 32, MapKind::True);
+    EXPECT_GT(sum(shown), 10.0);
+    EXPECT_EQ(sum(drawWith(Renderer::Gl, two, mc, {}, q, faceOn(), 32, 32, MapKind::AllZero)), 0.0);
+    EXPECT_LE(maxAbsDiff(shown, drawWith(Renderer::Gl, two, mc, {}, q, faceOn(), 32, 32)), 1e-6);
 }
 
 // The checks of setChannels, on each backend (the method does not matter).

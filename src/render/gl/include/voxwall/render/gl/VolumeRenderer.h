@@ -51,6 +51,8 @@ class VolumeRenderer {
     int lastPlaneCount() const;
 
   private:
+    /// Whether this draw leaps empty space (ray casting, not MIP, with a map).
+    bool leapsEmptySpace(const RenderParams& params) const;
     void renderColour(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                       const RenderParams& params, Framebuffer& target);
 
