@@ -179,8 +179,10 @@ struct Knots {
 };
 
 /// "key": [x, v1, v2, v3, ...] as knots; FormatError naming the file unless it is an array of
-/// 4 * n numbers, 1 <= n <= kMaxParaViewPoints.
-Knots knotsOf(const std::filesystem::path& path, const nlohmann::json& j, const char* key) {
+/// 4 * n numbers, 1 <= n <= kMaxParaViewPoints, with v1..v3 in [0, 1] where `unitValues` (the
+/// colours of RGBPoints).
+Knots knotsOf(const std::filesystem::path& path, const nlohmann::json& j, const char* key,
+              bool unitValues) {
     const nlohmann::json& a = j[key];
     if (!a.is_array()) fail<FormatError>(path, "\"{}\" is not an array", key);
     if (a.empty() || a.size() % 4 != 0)
@@ -192,7 +194,11 @@ Knots knotsOf(const std::filesystem::path& path, const nlohmann::json& j, const 
     out.k.resize(a.size() / 4);
     for (size_t i = 0; i < a.size(); ++i) {
         if (!a[i].is_number()) fail<FormatError>(path, "\"{}\" holds a non-number", key);
-        out.k[i / 4][i % 4] = a[i].get<double>();
+        const double v = a[i].get<double>();
+        if (unitValues && i % 4 != 0 && !(v >= 0.0 && v <= 1.0))
+            fail<FormatError>(path, "\"{}\" point {} has the colour value {}, outside [0, 1]", key,
+                              i / 4, v);
+        out.k[i / 4][i % 4] = v;
     }
     std::stable_sort(out.k.begin(), out.k.end(),
                      [](const auto& p, const auto& q) { return p[0] < q[0]; });
@@ -216,9 +222,9 @@ TransferFunction TransferFunction::loadParaView(const std::filesystem::path& pat
         if (!j["Name"].is_string()) fail<FormatError>(path, "\"Name\" is not a string");
         name = j["Name"].get<std::string>();
     }
-    const Knots rgb = knotsOf(path, j, "RGBPoints");
+    const Knots rgb = knotsOf(path, j, "RGBPoints", true);
     std::optional<Knots> alpha;
-    if (j.contains("Points")) alpha = knotsOf(path, j, "Points");
+    if (j.contains("Points")) alpha = knotsOf(path, j, "Points", false);
     j = nullptr;  // the numbers are copied out: free the document before the table is built
     const double x0 = rgb.k.front()[0], x1 = rgb.k.back()[0];
     auto alphaAt = [&](double x) {

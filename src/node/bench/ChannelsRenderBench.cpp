@@ -138,9 +138,9 @@ int run(int argc, char** argv) {
             hd.backend->setTransferFunction(tf);
             hd.backend->setChannels(settingsFor(k));
             auto samples = blobs(edge, k.channels);
-            if (k.channels == 1)  // the map of 16^3 cells the node engine has from its bricks
-                hd.backend->setEmptySpaceMap(std::make_shared<EmptySpaceMap>(
-                    EmptySpaceMap::fromSamples(dims, SampleType::UInt8, samples, 16)));
+            // The map of 16^3 cells (a range per channel) the node engine has from its bricks.
+            hd.backend->setEmptySpaceMap(std::make_shared<EmptySpaceMap>(
+                EmptySpaceMap::fromSamples(dims, SampleType::UInt8, samples, 16, k.channels)));
             hd.volume = hd.backend->upload(
                 LevelData{0, {{0, 0, 0}, dims}, SampleType::UInt8, k.channels, std::move(samples)});
             held.push_back(std::move(hd));

@@ -13,7 +13,7 @@ class RayCaster {
   public:
     RayCaster();
     void draw(const DrawSetup& s, Framebuffer& target);
-    /// A colour or multi-channel volume (kRaycastColourFragment); no empty-space skipping.
+    /// A colour or multi-channel volume (kRaycastColourFragment), leaping as `s` says.
     void drawColour(const DrawSetup& s, const ColourSetup& c, Framebuffer& target);
 
   private:

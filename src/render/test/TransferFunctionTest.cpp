@@ -85,6 +85,8 @@ TEST(TransferFunction, BadFilesAreFormatErrorsNamingTheFile) {
         {"l.json", R"({"RGBPoints": [0, 0, 0, 0], "Points": [0, 1]})"},
         {"m.json", std::string(100000, '[') + std::string(100000, ']')},
         {"n.json", "[]"},
+        {"o.json", R"({"RGBPoints": [0, 1, 1, 1000, 1, 0, 0, 0]})"},  // colour past 1
+        {"p.json", R"({"RGBPoints": [0, -0.5, 0, 0, 1, 0, 0, 0]})"},
     };
     for (const auto& [name, text] : bad) {
         write(dir.path / name, text);
