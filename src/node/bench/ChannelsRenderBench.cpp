@@ -36,7 +36,7 @@ struct Case {
     std::string name;
     Interpretation interp;
     int channels;
-    bool skip = true;  ///< empty-space skipping (grey only: C > 1 draws without)
+    bool skip = true;  ///< empty-space skipping
 };
 
 std::vector<std::byte> blobs(int edge, int nch) {
@@ -98,13 +98,16 @@ int run(int argc, char** argv) {
         } else
             throw std::runtime_error("unknown argument " + a);
     }
-    const std::vector<Case> cases{{"grey", Interpretation::Grey, 1},
-                                  {"grey, no skipping", Interpretation::Grey, 1, false},
-                                  {"multichannel", Interpretation::Multichannel, 2},
-                                  {"multichannel", Interpretation::Multichannel, 3},
-                                  {"rgb", Interpretation::Rgb, 3},
-                                  {"multichannel", Interpretation::Multichannel, 4},
-                                  {"rgba", Interpretation::Rgba, 4}};
+    const std::vector<Case> cases{
+        {"grey", Interpretation::Grey, 1},
+        {"grey, no skipping", Interpretation::Grey, 1, false},
+        {"multichannel", Interpretation::Multichannel, 2},
+        {"multichannel", Interpretation::Multichannel, 3},
+        {"rgb", Interpretation::Rgb, 3},
+        {"multichannel", Interpretation::Multichannel, 4},
+        {"rgba", Interpretation::Rgba, 4},
+        {"multichannel, no skipping", Interpretation::Multichannel, 2, false},
+        {"rgba, no skipping", Interpretation::Rgba, 4, false}};
     const int w = 640, h = 400;
     const Vec3i dims{edge, edge, edge};
     view::ViewParams vp;
