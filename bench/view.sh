@@ -5,6 +5,8 @@
 # release to full detail and the bytes read from the brick files (cache and prefetch at work).
 #
 #   bench/view.sh [X,Y,Z] [workdir]      (default 128,128,128 Shepp-Logan phantom)
+#   KIND=histology bench/view.sh ...      the same on an RGBA volume (voxwall synth --kind
+#                                         histology: colour from the data, opacity from A)
 #
 # Wall: hiperwall (10x5 tiles) in a 1280-px window; cluster runs use --windowed (50 tile
 # windows of 128x80 on the same Xvfb). Session: wait idle, drag, wait idle, reset, wait idle,
@@ -26,8 +28,15 @@ CPU_BENCH=${VOXWALL_CPU_BENCH:-$(dirname "$VOXWALL")/voxwall_cpu_bench}
 export LP_NUM_THREADS=${LP_NUM_THREADS:-1}
 mkdir -p "$WORK"
 
-"$VOXWALL" synth "$WORK/p.nii" --dims "$DIMS" --kind shepp-logan --force --no-progress >/dev/null
-"$VOXWALL" convert "$WORK/p.nii" "$WORK/store" --depth 3 --levels 3 --force --no-progress >/dev/null
+KIND=${KIND:-shepp-logan}
+SRC="$WORK/p.nii"
+COLOUR_ARGS=()
+if [ "$KIND" = histology ]; then
+  SRC="$WORK/p.nrrd"  # the RGBA kind is written as NRRD only
+  COLOUR_ARGS=(--channels 4 --interp rgba)
+fi
+"$VOXWALL" synth "$SRC" --dims "$DIMS" --kind "$KIND" --force --no-progress >/dev/null
+"$VOXWALL" convert "$SRC" "$WORK/store" --depth 3 --levels 3 --force --no-progress >/dev/null
 cat >"$WORK/script.json" <<'JSON'
 {"events": [
   {"type": "wait", "until": "idle", "timeout": 300},
@@ -71,7 +80,7 @@ PY
 done
 
 echo
-echo "CPU renderer, 50-tile fallback frame (128x80 tiles, $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg)):"
+echo "CPU renderer, 50-tile fallback frame of the $KIND volume (128x80 tiles, $(nproc) cores, load $(cut -d' ' -f1 /proc/loadavg)):"
 echo
 echo "| level | level dims | frame ms (median of 10) | fps | CPU ms per frame (all threads) | fps if the cores were free | M samples per frame | M samples/s per core |"
 echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"
@@ -80,7 +89,8 @@ for level in 0 1 2 3; do
   "$VOXWALL" -q extract "$WORK/store" "$WORK/level$level.raw" --level "$level" >/dev/null
   ldims=$(python3 -c "import math,sys; d=[int(v) for v in sys.argv[1].split(',')]; print(','.join(str(math.ceil(v / 2**int(sys.argv[2]))) for v in d))" "$DIMS" "$level")
   r=$("$CPU_BENCH" --raw "$WORK/level$level.raw" --dims "$ldims" --wall hiperwall --all-tiles --tile-size 128x80 \
-      --zoom 2.2 --rotate 20,30,0 --tf "${TF:-gray}" --repeat 10 ${CPU_THREADS:+--threads $CPU_THREADS})
+      --zoom 2.2 --rotate 20,30,0 --tf "${TF:-gray}" --repeat 10 ${CPU_THREADS:+--threads $CPU_THREADS} \
+      "${COLOUR_ARGS[@]}")
   python3 - "$r" "$level" "$ldims" <<'PY'
 import json, sys
 d = json.loads(sys.argv[1])
