@@ -10,7 +10,7 @@
 #   FUZZ_JOBS=2         targets fuzzed at once (one core each)
 #   FUZZ_TARGETS="..."  a subset (default: all of fuzz/CMakeLists.txt)
 #   FUZZ_BUILD=build-fuzz, FUZZ_OUT=$FUZZ_BUILD/ci   (logs, new inputs, crash artifacts)
-# With the defaults: 14 targets x 24 s, 2 at a time = 2.8 min of fuzzing, plus the build and the
+# With the defaults: 15 targets x 24 s, 2 at a time = 3 min of fuzzing, plus the build and the
 # regression inputs (docs/FUZZING.md has the measured times).
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # bench/tera.sh [WORK] — a tera-scale-shaped volume on one machine: an 8192x8192x2048 uint8 raw
 # file (137 GB, sparse: holes read as zeros) with the MRI head (mricron's ch2, 181x217x181)
-# written into three places of it, converted with the default options. Prints convert wall and
-# CPU time and peak resident memory (/usr/bin/time), the store's levels, files and manifest
-# size (`voxwall info`), the whole-wall plan on the Hiperwall (`voxwall plan`: every tile's level
+# written into three places of it, converted with the default options in both brick layouts
+# (`--layout files`, `--layout shards`, alternating, twice). Prints convert wall and CPU time and
+# peak resident memory (/usr/bin/time), files, manifest and index bytes, the time and memory of
+# `plan` and `info` per layout (a node's start-up: manifest, index, clipping), the store's
+# levels (`voxwall info`), `mpirun -np 1` vs `-np 2` convert time, the whole-wall plan on the Hiperwall (`voxwall plan`: every tile's level
 # and whether it is within the budget) and the fallback texture's level (`voxwall render
 # --fallback`, its log line). Deletes the raw file and the store at the end (the disk
 # holds them only sparsely, a few hundred MB).
@@ -14,7 +16,7 @@ WORK=${1:-/tmp/voxwall-bench-tera}
 mkdir -p "$WORK"
 RAW=$WORK/tera.raw
 STORE=$WORK/tera.store
-trap 'rm -rf "$RAW" "$STORE" "$STORE.partial" "$WORK/render"' EXIT
+trap 'rm -rf "$RAW" "$STORE" "$STORE.partial" "$WORK"/tera-*.store* "$WORK/render"' EXIT
 rm -f "$RAW"
 truncate -s $((8192 * 8192 * 2048)) "$RAW"
 /usr/bin/python3 - "$RAW" <<'PY'
@@ -36,10 +38,41 @@ for (ox, oy, oz) in [(1000, 1200, 100), (4000, 5000, 900), (7000, 300, 1700)]:
 os.close(fd)
 PY
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2), load: $(uptime | sed 's/.*load average: //')"
-/usr/bin/time -f 'convert: %e s wall, %U s user, %S s sys, %M KB max resident' \
-  "$VOXWALL" convert "$RAW" "$STORE" --dims 8192,8192,2048 --type uint8 --no-progress
+# Both layouts, one after the other, twice (alternating, the machine may be shared): convert
+# time and memory, files, manifest and index bytes, and what a node's start-up costs (`plan`:
+# the manifest, the index of every shard a tile of the whole wall shows, the clipping).
+for round in 1 2; do
+  for layout in files shards; do
+    S=$WORK/tera-$layout.store
+    rm -rf "$S"
+    /usr/bin/time -f "convert --layout $layout (round $round): %e s wall, %U s user, %S s sys, %M KB max resident" \
+      "$VOXWALL" convert "$RAW" "$S" --dims 8192,8192,2048 --type uint8 --no-progress --layout "$layout" | tail -n 1
+    echo "  $layout: manifest $(stat -c %s "$S/manifest.json") bytes; files: $(find "$S/bricks" -type f | wc -l); $("$VOXWALL" info "$S" | grep -E '^layout')"
+    /usr/bin/time -f "  plan --layout $layout: %e s wall, %M KB max resident" "$VOXWALL" plan "$S" --wall hiperwall >/dev/null
+    /usr/bin/time -f "  info --layout $layout: %e s wall, %M KB max resident" "$VOXWALL" info "$S" >/dev/null
+    [ "$round" = 2 ] || rm -rf "$S"
+  done
+done
+# mpirun -np 1 vs -np 2 (shares of the layers of shards), alternating, twice; the 2-rank store
+# must be the 1-rank one byte for byte (the manifest's creation time aside).
+MPIRUN="mpirun --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none"
+for round in 1 2; do
+  for np in 1 2; do
+    S=$WORK/tera-np$np.store
+    rm -rf "$S"
+    /usr/bin/time -f "mpirun -np $np convert (round $round): %e s wall, %M KB max resident (one rank)" \
+      $MPIRUN -np "$np" "$VOXWALL" convert "$RAW" "$S" --dims 8192,8192,2048 --type uint8 --no-progress | tail -n 1
+  done
+  if diff -rq "$WORK/tera-np1.store/bricks" "$WORK/tera-np2.store/bricks" >/dev/null; then
+    echo "  -np 2 bricks/ == -np 1 bricks/"
+  else
+    echo "  -np 2 bricks/ DIFFER from -np 1"
+  fi
+  rm -rf "$WORK"/tera-np*.store
+done
+mv "$WORK/tera-shards.store" "$STORE"
+rm -rf "$WORK/tera-files.store"
 "$VOXWALL" info "$STORE"
-echo "manifest: $(stat -c %s "$STORE/manifest.json") bytes; files: $(find "$STORE/bricks" -type f | wc -l)"
 "$VOXWALL" plan "$STORE" --wall hiperwall | tail -n 4
 /usr/bin/time -f 'render --fallback: %e s wall, %M KB max resident' \
   "$VOXWALL" render "$STORE" --wall hiperwall --scale 0.05 --fallback \

@@ -1,7 +1,7 @@
 // fuzz/seeds.cpp — writes the brick and manifest seeds of the checked-in corpus with voxwall's
 // own encoder (run by fuzz/make_corpus.sh; not a fuzz target).
 //
-//   fuzz_seeds OUT   writes OUT/brick/*.vxb and OUT/manifest/*.json
+//   fuzz_seeds OUT   writes OUT/brick/*.vxb, OUT/manifest/*.json and OUT/shard/*.bin
 //
 // Bricks: uint8 and uint16, levels 0..3, smooth data and noise, lossless and lossy (threshold),
 // so that every chunk kind and plane count is in the corpus. Manifests: those of SeedStores.h's
@@ -15,6 +15,7 @@
 
 #include "SeedStores.h"
 #include "voxwall/store/BrickFile.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/Manifest.h"
 #include "voxwall/store/OctantPath.h"
 
@@ -94,5 +95,46 @@ int main(int argc, char** argv) {
         writeFile(out / "manifest" / ("store" + std::to_string(n++) + ".json"), text.data(),
                   text.size());
     }
+
+    // shard: a one-shard store's shard file (mode byte 0: 16^3 uint8, depth 2, 1 level, bricks
+    // of 4^3 at 5 of the 64 cells) and a depth-4 store's shard table (mode byte 1: 3 shards).
+    fs::create_directories(out / "shard");
+    Manifest m;
+    m.dims = {16, 16, 16};
+    m.depth = 2;
+    m.levels = 1;
+    m.brickSize = brickSizeFor(m.dims, m.depth, m.levels);
+    m.layout = BrickLayout::Shards;
+    m.sharded.shardDepth = 2;
+    std::vector<std::byte> shard{std::byte{0}};
+    std::vector<BrickRecord> records;
+    for (int64_t cell : {0, 3, 17, 42, 63}) {
+        const EncodedBrick b =
+            makeBrick<int16_t>(m.brickSize, 1, SampleType::UInt8, cell % 2 == 1, 0, uint32_t(cell));
+        BrickRecord r;
+        r.index = {cell % 4, cell / 4 % 4, cell / 16};
+        r.minValue = 0;
+        r.maxValue = 255;
+        r.offset = shard.size() - 1;
+        for (int k = 0; k <= m.levels; ++k) r.prefixBytes.push_back(b.header.prefixBytes(k));
+        records.push_back(r);
+        shard.insert(shard.end(), b.bytes.begin(), b.bytes.end());
+    }
+    const auto index = encodeShardIndex(records, shard.size() - 1, m);
+    shard.insert(shard.end(), index.begin(), index.end());
+    writeFile(out / "shard" / "shard_5_bricks.bin", shard.data(), shard.size());
+    std::vector<ShardEntry> entries;
+    for (int64_t cell : {0, 5, 63}) {
+        ShardEntry e;
+        e.cell = {cell % 4, cell / 4 % 4, cell / 16};
+        e.bricks = uint32_t(1 + cell % 7);
+        e.maxValue = 200;
+        e.fileBytes = 4096;
+        entries.push_back(e);
+    }
+    std::vector<std::byte> table{std::byte{1}};
+    const auto t = encodeShardTable(2, 4, entries);
+    table.insert(table.end(), t.begin(), t.end());
+    writeFile(out / "shard" / "table_3_shards.bin", table.data(), table.size());
     return 0;
 }

@@ -4,7 +4,7 @@
 # node module. Only this module includes <mpi.h>, and only in its private sources: the public
 # headers are MPI-free, and MPI is a private dependency.
 find_package(MPI REQUIRED COMPONENTS CXX)
-voxwall_module(NAME cluster DEPENDS core wall node PRIVATE_DEPENDS render display
+voxwall_module(NAME cluster DEPENDS core wall store node PRIVATE_DEPENDS render display
   PRIVATE_LIBS MPI::MPI_CXX nlohmann_json::nlohmann_json)
 
 # Multi-rank tests: a driver that launches `mpirun ... voxwall render|view ...` and checks the

@@ -43,18 +43,6 @@ void copyString(char* dst, size_t n, const std::string& s) {
     dst[len] = '\0';
 }
 
-/// Sleeps a little longer each time: quick answers stay quick, long waits cost no CPU.
-class Backoff {
-  public:
-    void pause() {
-        std::this_thread::sleep_for(std::chrono::microseconds(mUs));
-        mUs = std::min(mUs * 2, 2000);
-    }
-
-  private:
-    int mUs = 20;
-};
-
 /// How much longer than the front-end a rank waits (see MpiSession.h).
 double extraWaitS(int rank) {
     return rank == 0 ? 0 : rank == 1 ? 3 : 5;

@@ -18,8 +18,11 @@
 
 #include <mpi.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "voxwall/core/Error.h"
@@ -48,6 +51,19 @@ struct RankInfo {
     int rank = 0;
     std::string host;
     RankStatus status;
+};
+
+/// Sleeps a little longer each time: quick answers stay quick, long waits cost no CPU (20 us,
+/// doubling up to 2 ms).
+class Backoff {
+  public:
+    void pause() {
+        std::this_thread::sleep_for(std::chrono::microseconds(mUs));
+        mUs = std::min(mUs * 2, 2000);
+    }
+
+  private:
+    int mUs = 20;
 };
 
 /// $VOXWALL_MPI_DEADLINE (seconds, > 0), else 15.

@@ -19,8 +19,7 @@ render::VolumeInfo volumeInfo(const store::Manifest& m) {
     info.spacing = {m.spacing[0], m.spacing[1], m.spacing[2]};
     info.sampleType = m.sampleType;
     info.channels = m.channelCount();
-    uint32_t hi = 0;
-    for (const auto& b : m.bricks) hi = std::max(hi, b.maxValue);
+    const uint32_t hi = m.valueMax();
     info.valueRange = {0.0, double(hi > 0 ? hi : sampleMax(m.sampleType))};
     return info;
 }
@@ -35,14 +34,16 @@ render::LevelData levelData(store::LevelVolume&& v) {
     return d;
 }
 
-render::EmptySpaceMap emptySpaceMap(const store::Manifest& m) {
+render::EmptySpaceMap emptySpaceMap(const store::BrickIndex& index) {
+    const store::Manifest& m = index.manifest();
     const int nch = m.channelCount();
     render::EmptySpaceMap map(m.dims, m.brickSize, nch);
     // Bricks that were not stored read as 0: their range stays [0, 0]. A C > 1 store's records
     // carry each channel's range.
     const Vec3i grid = map.grid();
+    auto inside = [&](Vec3i i) { return i.x < grid.x && i.y < grid.y && i.z < grid.z; };
     for (const auto& b : m.bricks) {
-        if (b.index.x >= grid.x || b.index.y >= grid.y || b.index.z >= grid.z) continue;
+        if (!inside(b.index)) continue;
         if (nch == 1) {
             map.setRange(b.index, b.minValue, b.maxValue);
             continue;
@@ -53,6 +54,17 @@ render::EmptySpaceMap emptySpaceMap(const store::Manifest& m) {
             map.setRange(b.index, ranged ? b.channelMin[size_t(c)] : b.minValue,
                          ranged ? b.channelMax[size_t(c)] : b.maxValue, c);
     }
+    // A shard's cells get the shard's range over all channels (from the table, no shard index
+    // read): empty space is skipped where a whole shard is empty or below what is drawn.
+    const int64_t side = int64_t{1} << m.shardDepth();
+    for (const auto& s : index.shards())
+        for (int64_t z = 0; z < side; ++z)
+            for (int64_t y = 0; y < side; ++y)
+                for (int64_t x = 0; x < side; ++x) {
+                    const Vec3i cell = s.cell * side + Vec3i{x, y, z};
+                    if (!inside(cell)) continue;
+                    for (int c = 0; c < nch; ++c) map.setRange(cell, s.minValue, s.maxValue, c);
+                }
     return map;
 }
 
@@ -107,8 +119,7 @@ render::ChannelSettings channelSettings(const store::Manifest& m,
     s.interpretation = *in;
     s.blend = view.blend;
     const int nch = m.channelCount();
-    uint32_t stored = 0;
-    for (const auto& b : m.bricks) stored = std::max(stored, b.maxValue);
+    const uint32_t stored = m.valueMax();
     const double top = double(stored > 0 ? stored : sampleMax(m.sampleType));
     if (s.interpretation == render::Interpretation::Rgb ||
         s.interpretation == render::Interpretation::Rgba)

@@ -203,7 +203,10 @@ struct NodeRenderer::Impl {
     bool planStillView(const FrameState& state, const Job& job) {
         dropPlan();
         const Stopwatch planning;
-        const auto plan = view::planWall(store.manifest(), job.wall, state.view, job.plan);
+        // Only this node's tiles: a sharded store's shards that no tile of it shows stay unread.
+        view::PlanOptions options = job.plan;
+        for (const auto& t : tiles) options.onlyTiles.push_back(t.index);
+        const auto plan = view::planWall(store.index(), job.wall, state.view, options);
         const double clipMs = planning.ms() / double(std::max<size_t>(plan.tiles.size(), 1));
         std::vector<TileRequest> requests;
         for (size_t s = 0; s < tiles.size(); ++s) {
@@ -300,7 +303,8 @@ NodeRenderer::NodeRenderer(store::VolumeStore& store, const Job& job, NodeConfig
     // then the windows of a multichannel store from the fallback's samples.
     setChannels(*m.backend, channelSettings(manifest, {}, mJob.channels, mJob.channelWindows),
                 store.dir());
-    m.backend->setEmptySpaceMap(std::make_shared<render::EmptySpaceMap>(emptySpaceMap(manifest)));
+    m.backend->setEmptySpaceMap(
+        std::make_shared<render::EmptySpaceMap>(emptySpaceMap(store.index())));
     m.loadFallback(mJob);
     if (manifest.channelCount() > 1)
         setChannels(*m.backend,

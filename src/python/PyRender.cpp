@@ -278,7 +278,7 @@ py::str planStore(const Store& s, const py::dict& d) {
     const auto v = viewArg(d);
     const auto o = planArg(d);
     const auto& m = s.get().manifest();
-    const auto plan = view::planWall(m, w, v, o);
+    const auto plan = view::planWall(s.get().index(), w, v, o);
     return view::planJson(s.path(), m, w, v, plan).dump();
 }
 

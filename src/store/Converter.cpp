@@ -16,6 +16,7 @@
 #include <optional>
 #include <type_traits>
 
+#include "ShardWriter.h"
 #include "UpperLevels.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -225,9 +226,16 @@ nlohmann::json sourceRecord(const std::string& input, const std::string& format,
     return {{"input", input}, {"format", format}, {"tool", tool}, {"created", created}};
 }
 
-Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
-                       const ConvertOptions& opt, ConvertStats* stats) {
-    const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// Where a share leaves brick layer gz's planes of level `levels` (a temporary name of a brick
+// file: a failed convert's clean-up removes it with the store's own files).
+fs::path planesFileName(int64_t gz) {
+    return fs::path("bricks") / fmt::format("p{}.vxb.tmp-planes", gz);
+}
+
+// Options and input checked before anything is written; returns the octree depth.
+int checkConvert(const io::VolumeReader& reader, const ConvertOptions& opt) {
     const io::VolumeInfo& info = reader.info();
     if (info.dims.x <= 0 || info.dims.y <= 0 || info.dims.z <= 0)
         fail<FormatError>(reader.source(), "volume has no voxels ({})", toString(info.dims));
@@ -239,47 +247,35 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
                               "voxel spacing {}x{}x{} is not 3 finite sizes above 0",
                               info.spacing[0], info.spacing[1], info.spacing[2]);
     if (opt.levels < 0 || opt.levels > kMaxLevels)
-        throw ValueError(fmt::format("--levels must be 0..{}, got {}", kMaxLevels, opt.levels));
+        throw ValueError(fmt::format("levels must be 0..{}, got {}", kMaxLevels, opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));
     if (depth < 0 || depth > kMaxDepth)
-        throw ValueError(fmt::format("--depth must be 0..{}, got {}", kMaxDepth, depth));
+        throw ValueError(fmt::format("depth must be 0..{}, got {}", kMaxDepth, depth));
     if (opt.background > sampleMax(info.sampleType))
-        throw ValueError(fmt::format("--background {} is out of range for {}", opt.background,
+        throw ValueError(fmt::format("background {} is out of range for {}", opt.background,
                                      sampleTypeName(info.sampleType)));
     if (opt.threads > 1024) throw ValueError(fmt::format("threads: {} is above 1024", opt.threads));
-    if (opt.zstdLevel < 1 || opt.zstdLevel > 19) throw ValueError("--zstd-level must be 1..19");
+    if (opt.zstdLevel < 1 || opt.zstdLevel > 19)
+        throw ValueError(fmt::format("zstd level must be 1..19, got {}", opt.zstdLevel));
+    if (opt.topVoxels < 1 || opt.topVoxels > uint64_t(kMaxVoxels))
+        throw ValueError(
+            fmt::format("top voxels must be 1..{}, got {}", kMaxVoxels, opt.topVoxels));
     const int nch = int(info.channelCount());
     if (nch < 1 || nch > kMaxStoreChannels)
         fail<FormatError>(reader.source(), "{} channels: a store holds 1..{}", nch,
                           kMaxStoreChannels);
     if (opt.threshold > 0 && nch > 1)
-        throw ValueError(fmt::format(
-            "--threshold (lossy coding) is for single-channel input; {} has {} channels",
-            reader.source().string(), nch));
-
-    Manifest m;
-    m.dims = info.dims;
-    m.sampleType = info.sampleType;
-    m.spacing = info.spacing;
-    m.depth = depth;
-    m.levels = opt.levels;
-    m.brickSize = brickSizeFor(info.dims, depth, opt.levels);
-    m.background = opt.background;
-    if (opt.topVoxels < 1 || opt.topVoxels > uint64_t(kMaxVoxels))
         throw ValueError(
-            fmt::format("top voxels must be 1..{}, got {}", kMaxVoxels, opt.topVoxels));
-    m.topVoxels = opt.topVoxels;
-    m.threshold = opt.threshold;
-    m.mapping = info.mapping;
-    m.source = opt.source;
-    m.formatVersion = nch == 1 ? kFormatVersionSingle : kFormatVersionChannels;
-    using io::Interpretation;
-    m.interpretation = nch == 1 ? Interpretation::Grey : info.interpretation;
-    if ((m.interpretation == Interpretation::Rgb && nch != 3) ||
-        (m.interpretation == Interpretation::Rgba && nch != 4))
-        m.interpretation = Interpretation::Multichannel;
-    m.channels.clear();
-    for (int c = 0; c < nch; ++c) {
+            fmt::format("threshold (lossy coding) is for single-channel input; {} has {} channels",
+                        reader.source().string(), nch));
+    return depth;
+}
+
+// The store's channels: names made valid UTF-8 without control characters, and colours.
+std::vector<StoreChannel> storeChannels(const io::VolumeReader& reader) {
+    std::vector<StoreChannel> out;
+    const io::VolumeInfo& info = reader.info();
+    for (int c = 0; c < int(info.channelCount()); ++c) {
         const auto& ic = info.channels[size_t(c)];
         StoreChannel sc;
         // The manifest is JSON: a name must be UTF-8, cut at a character boundary.
@@ -291,199 +287,441 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
         for (char& ch : sc.name)
             if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
         sc.colour = {ic.colour[0], ic.colour[1], ic.colour[2]};
-        m.channels.push_back(std::move(sc));
+        out.push_back(std::move(sc));
     }
+    return out;
+}
+
+// The manifest of the store to be written (no bricks yet); decides the layout.
+Manifest newManifest(const io::VolumeReader& reader, const ConvertOptions& opt, int depth) {
+    const io::VolumeInfo& info = reader.info();
+    const int nch = int(info.channelCount());
+    Manifest m;
+    m.dims = info.dims;
+    m.sampleType = info.sampleType;
+    m.spacing = info.spacing;
+    m.depth = depth;
+    m.levels = opt.levels;
+    m.brickSize = brickSizeFor(info.dims, depth, opt.levels);
+    m.background = opt.background;
+    m.topVoxels = opt.topVoxels;
+    m.threshold = opt.threshold;
+    m.mapping = info.mapping;
+    m.source = opt.source;
+    m.formatVersion = nch == 1 ? kFormatVersionSingle : kFormatVersionChannels;
+    m.layout =
+        opt.layout.value_or(depth >= kShardsFromDepth ? BrickLayout::Shards : BrickLayout::Files);
+    m.sharded.shardDepth = std::min(depth, kShardDepth);
+    using io::Interpretation;
+    m.interpretation = nch == 1 ? Interpretation::Grey : info.interpretation;
+    if ((m.interpretation == Interpretation::Rgb && nch != 3) ||
+        (m.interpretation == Interpretation::Rgba && nch != 4))
+        m.interpretation = Interpretation::Multichannel;
+    m.channels = storeChannels(reader);
     // The colour transform: only for 8-bit colour, lossless; Auto decides on the first bricks.
     const bool rctEligible =
         info.sampleType == SampleType::UInt8 &&
         (m.interpretation == Interpretation::Rgb || m.interpretation == Interpretation::Rgba);
     if (opt.colourTransform == ColourTransformChoice::Rct && !rctEligible)
         throw ValueError(
-            fmt::format("the colour transform is for uint8 rgb or rgba input; {} is "
-                        "{} {}",
+            fmt::format("the colour transform is for uint8 rgb or rgba input; {} is {} {}",
                         reader.source().string(), sampleTypeName(info.sampleType),
                         io::toString(m.interpretation)));
-    bool rctDecided = !rctEligible || opt.colourTransform != ColourTransformChoice::Auto;
     m.rct = rctEligible && opt.colourTransform == ColourTransformChoice::Rct;
+    return m;
+}
 
-    // Written into STORE.partial, locked, and moved into place at the end (StoreOutput.h).
-    StoreOutput output(storeDir, opt.force);
-    const fs::path workDir = output.dir();
-    {
-        const int64_t grid = m.gridSize();
-        const Vec3i bs = m.brickSize;
-        const uint64_t slabCap = uint64_t(bs.z) * info.sliceBytes();
-        ThreadPool pool(opt.threads);
-        Progress progress("convert", info.totalBytes(), opt.quiet);
-        std::mutex recordsMutex;
-        uint32_t maxError = 0;
+}  // namespace
 
-        // Not zero-filled (the reader overwrites every byte) and on huge pages where the kernel
-        // has them: zeroing and faulting in two slabs page by page cost a tenth of a convert.
-        SlabBuffer current(slabCap), next(slabCap);
+// One convert's state between its steps: the two slabs, the pool, where bricks go (their own
+// files or shards) and the levels above the bricks.
+class LayerConverter {
+  public:
+    LayerConverter(io::VolumeReader& reader, const ConvertOptions& opt, Manifest& m,
+                   fs::path workDir, ConvertShare share = {})
+        : mShare(share),
+          mReader(reader),
+          mInfo(reader.info()),
+          mOpt(opt),
+          mM(m),
+          mWorkDir(std::move(workDir)),
+          mNch(int(mInfo.channelCount())),
+          mU8(mInfo.sampleType == SampleType::UInt8),
+          mBs(m.brickSize),
+          mSlabCap(uint64_t(mBs.z) * mInfo.sliceBytes()),
+          mPool(opt.threads),
+          mCurrent(mSlabCap),
+          mNext(mSlabCap) {
+        const bool rctEligible = m.rct || (mU8 && (m.interpretation == io::Interpretation::Rgb ||
+                                                   m.interpretation == io::Interpretation::Rgba));
+        mRctDecided = !rctEligible || opt.colourTransform != ColourTransformChoice::Auto;
+        if (m.layout == BrickLayout::Shards) mShards.emplace(m, mWorkDir);
         // Levels above the bricks: level `levels` of each layer (what readBox returns: its
         // bricks' coarsest low-pass, zero for empty ones) goes to the writer of the levels above.
-        std::optional<UpperLevelWriter> upper;
-        const Vec3i bsTop = ceilDiv(bs, int64_t{1} << opt.levels);
-        const Vec3i dimsTop = m.levelDims(opt.levels);
-        const int64_t topX = ceilDiv(info.dims.x, bs.x) * bsTop.x;
-        const int64_t topY = ceilDiv(info.dims.y, bs.y) * bsTop.y;
-        const size_t topVoxel = sampleBytes(info.sampleType) * size_t(nch);
-        std::vector<std::byte> topSlab, topPlanes;
-        if (upperLevelCount(info.dims, opt.levels, m.topVoxels) > 0) {
-            upper.emplace(m, workDir, opt.zstdLevel, pool);
-            topSlab.resize(size_t(topX * topY * bsTop.z) * topVoxel);
-            topPlanes.resize(size_t(dimsTop.x * dimsTop.y * bsTop.z) * topVoxel);
-        }
-        // A layer of bricks the reader knows to be background without reading it (a sparse
-        // input's region with no stored data) is neither read nor scanned: it has no bricks.
-        auto knownBackground = [&](const Box3i& box) {
-            const auto v = reader.knownValue(box);
-            return v && *v <= opt.background;
-        };
-        auto layerBox = [&](int64_t gz) {
-            return Box3i{{0, 0, gz * bs.z},
-                         {info.dims.x, info.dims.y, std::min((gz + 1) * bs.z, info.dims.z)}};
-        };
-        // The buffer is bound when the read is launched: the vectors swap while it runs.
-        auto readSlab = [&](int64_t gz, std::byte* buf) {
-            const int64_t z0 = gz * bs.z, z1 = std::min(z0 + bs.z, info.dims.z);
-            if (knownBackground(layerBox(gz))) return;
-            reader.readSlices(z0, z1 - z0, std::span(buf, size_t(z1 - z0) * info.sliceBytes()));
-        };
-        const int64_t layers = ceilDiv(info.dims.z, bs.z);  // layers beyond the volume hold nothing
-        std::future<void> pending = std::async(std::launch::async, readSlab, 0, current.data());
-        for (int64_t gz = 0; gz < layers; ++gz) {
-            pending.get();
-            if (gz + 1 < layers)
-                pending = std::async(std::launch::async, readSlab, gz + 1, next.data());
-            const int64_t slabZ0 = gz * bs.z;
-            std::vector<Vec3i> cells;
-            if (!knownBackground(layerBox(gz)))
-                for (int64_t gy = 0; gy < grid; ++gy)
-                    for (int64_t gx = 0; gx < grid; ++gx) {
-                        const Box3i box = m.brickBox({gx, gy, gz});
-                        if (!box.empty() && !knownBackground(box)) cells.push_back({gx, gy, gz});
-                    }
-            const bool u8 = info.sampleType == SampleType::UInt8;
-            // Per-channel value ranges; a brick is empty only if every channel is background.
-            auto ranges = [&](const Box3i& box, uint32_t* lo, uint32_t* hi) {
-                if (u8)
-                    rangeTyped<uint8_t>(current.data(), info, box, slabZ0, nch, lo, hi);
-                else
-                    rangeTyped<uint16_t>(current.data(), info, box, slabZ0, nch, lo, hi);
-                return *std::max_element(hi, hi + nch) > opt.background;
-            };
-            auto encode = [&](const Box3i& box, bool rct) {
-                thread_local std::vector<int16_t> values8;
-                thread_local std::vector<int32_t> values16;
-                if (u8) {
-                    gatherTyped<uint8_t>(current.data(), info, box, slabZ0, bs, nch, rct, values8);
-                    return encodeBrick(values8, bs, opt.levels, info.sampleType, opt.threshold,
-                                       opt.zstdLevel, nch, rct);
-                }
-                gatherTyped<uint16_t>(current.data(), info, box, slabZ0, bs, nch, rct, values16);
-                return encodeBrick(values16, bs, opt.levels, info.sampleType, opt.threshold,
-                                   opt.zstdLevel, nch, rct);
-            };
-            // The trial's bricks, coded the way it chose: not coded a third time below.
-            std::vector<std::optional<EncodedBrick>> tried(cells.size());
-            if (upper) std::fill(topSlab.begin(), topSlab.end(), std::byte{0});
-            if (!rctDecided) {
-                // The first up to 8 non-empty bricks (in grid order: deterministic) coded both
-                // ways; the transform stays if it makes them smaller.
-                std::vector<size_t> trial;
-                std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
-                for (size_t c = 0; c < cells.size() && trial.size() < 8; ++c)
-                    if (ranges(m.brickBox(cells[c]), lo.data(), hi.data())) trial.push_back(c);
-                if (!trial.empty()) {
-                    std::vector<std::optional<EncodedBrick>> with(trial.size()),
-                        without(trial.size());
-                    pool.parallelFor(trial.size(), [&](size_t i) {
-                        with[i] = encode(m.brickBox(cells[trial[i]]), true);
-                        without[i] = encode(m.brickBox(cells[trial[i]]), false);
-                    });
-                    uint64_t a = 0, b = 0;
-                    for (size_t i = 0; i < trial.size(); ++i) {
-                        a += with[i]->bytes.size();
-                        b += without[i]->bytes.size();
-                    }
-                    m.rct = a < b;
-                    rctDecided = true;
-                    for (size_t i = 0; i < trial.size(); ++i)
-                        tried[trial[i]] = std::move(m.rct ? with[i] : without[i]);
-                }
-            }
-            pool.parallelFor(cells.size(), [&](size_t i) {
-                const Vec3i idx = cells[i];
-                const Box3i box = m.brickBox(idx);
-                std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
-                if (!ranges(box, lo.data(), hi.data()))
-                    return;  // empty: not stored, reads back as 0
-                const EncodedBrick enc = tried[i] ? std::move(*tried[i]) : encode(box, m.rct);
-                BrickRecord rec;
-                rec.index = idx;
-                rec.path = octantPath(idx, depth);
-                rec.box = box;
-                rec.minValue = *std::min_element(lo.begin(), lo.begin() + nch);
-                rec.maxValue = *std::max_element(hi.begin(), hi.begin() + nch);
-                if (nch > 1) {
-                    rec.channelMin.assign(lo.begin(), lo.begin() + nch);
-                    rec.channelMax.assign(hi.begin(), hi.begin() + nch);
-                }
-                for (int k = 0; k <= opt.levels; ++k)
-                    rec.prefixBytes.push_back(enc.header.prefixBytes(k));
-                writeFileAtomic(brickFilePath(workDir, rec.path), enc.bytes);
-                if (upper) {
-                    std::byte* at = topSlab.data() +
-                                    size_t(idx.y * bsTop.y * topX + idx.x * bsTop.x) * topVoxel;
-                    const auto prefix = std::span<const std::byte>(enc.bytes).first(
-                        size_t(enc.header.prefixBytes(opt.levels)));
-                    const fs::path file = brickFilePath(workDir, rec.path);
-                    if (u8)
-                        decodeBrickSamples(prefix, enc.header, opt.levels, info.sampleType, file,
-                                           reinterpret_cast<uint8_t*>(at), topX, topX * topY);
-                    else
-                        decodeBrickSamples(prefix, enc.header, opt.levels, info.sampleType, file,
-                                           reinterpret_cast<uint16_t*>(at), topX, topX * topY);
-                }
-                std::lock_guard lock(recordsMutex);
-                maxError = std::max(maxError, enc.maxError);
-                m.bricks.push_back(std::move(rec));
-            });
-            if (upper) {
-                // The layer's planes of level `levels`, cut to that level's dims.
-                const int64_t zTop0 = gz * bsTop.z;
-                const int64_t nz = std::min(bsTop.z, dimsTop.z - zTop0);
-                const size_t row = size_t(dimsTop.x) * topVoxel;
-                for (int64_t z = 0; z < nz; ++z)
-                    for (int64_t y = 0; y < dimsTop.y; ++y)
-                        std::memcpy(topPlanes.data() + size_t(z * dimsTop.y + y) * row,
-                                    topSlab.data() + size_t((z * topY + y) * topX) * topVoxel, row);
-                upper->addPlanes(topPlanes.data(), nz);
-            }
-            current.swap(next);
-            const int64_t z1 = std::min(slabZ0 + bs.z, info.dims.z);
-            progress.advance(uint64_t(z1 - slabZ0) * info.sliceBytes());
-            if (opt.onLayer) opt.onLayer(uint64_t(z1) * info.sliceBytes(), info.totalBytes());
-        }
-        progress.finish();
-        if (upper) {
-            upper->finish(m);
-            m.formatVersion = kFormatVersionUpper;
-        }
-        std::sort(m.bricks.begin(), m.bricks.end(),
-                  [](auto& a, auto& b) { return a.path < b.path; });
-        m.maxError = maxError;
-        m.saveAtomic(workDir);
-        output.commit();
-        if (stats) {
-            stats->seconds =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            stats->slabBytes = slabCap;
+        mBsTop = ceilDiv(mBs, int64_t{1} << opt.levels);
+        mDimsTop = m.levelDims(opt.levels);
+        mTopX = ceilDiv(mInfo.dims.x, mBs.x) * mBsTop.x;
+        mTopY = ceilDiv(mInfo.dims.y, mBs.y) * mBsTop.y;
+        mTopVoxel = sampleBytes(mInfo.sampleType) * size_t(mNch);
+        mHasUpper = upperLevelCount(mInfo.dims, opt.levels, m.topVoxels) > 0;
+        if (mHasUpper) {
+            // A share leaves its planes to the process that makes the levels above.
+            if (share.count == 1) mUpper.emplace(m, mWorkDir, opt.zstdLevel, mPool);
+            mTopSlab.resize(size_t(mTopX * mTopY * mBsTop.z) * mTopVoxel);
+            mTopPlanes.resize(size_t(mDimsTop.x * mDimsTop.y * mBsTop.z) * mTopVoxel);
         }
     }
+
+    uint64_t slabBytes() const { return mSlabCap; }
+
+    // Every layer of this share: read the next slab while this one's bricks are encoded and
+    // stored.
+    void run() {
+        Progress progress("convert", mInfo.totalBytes(), mOpt.quiet);
+        const int64_t layers = ceilDiv(mInfo.dims.z, mBs.z);  // beyond the volume: nothing
+        std::vector<int64_t> mine;
+        for (int64_t gz = 0; gz < layers; ++gz)
+            if ((gz >> mM.shardDepth()) % mShare.count == mShare.index) mine.push_back(gz);
+        // The buffer is bound when the read is launched: the buffers swap while it runs.
+        std::future<void> pending;
+        if (!mine.empty())
+            pending = std::async(std::launch::async, [this, gz = mine[0], buf = mCurrent.data()] {
+                readSlab(gz, buf);
+            });
+        for (size_t i = 0; i < mine.size(); ++i) {
+            const int64_t gz = mine[i];
+            pending.get();
+            if (i + 1 < mine.size())
+                pending =
+                    std::async(std::launch::async,
+                               [this, gz = mine[i + 1], buf = mNext.data()] { readSlab(gz, buf); });
+            encodeLayer(gz);
+            if (mShards) mShards->finishLayer(gz, gz + 1 == layers);
+            if (mHasUpper) addUpperPlanes(gz);
+            mCurrent.swap(mNext);
+            const int64_t z0 = gz * mBs.z, z1 = std::min(z0 + mBs.z, mInfo.dims.z);
+            progress.advance(uint64_t(z1 - z0) * mInfo.sliceBytes());
+            if (mOpt.onLayer) mOpt.onLayer(uint64_t(z1) * mInfo.sliceBytes(), mInfo.totalBytes());
+        }
+        progress.finish();
+        if (mShare.count > 1) return;  // the parts are merged by finishShares
+        if (mUpper) {
+            mUpper->finish(mM);
+            mM.formatVersion = kFormatVersionUpper;
+        }
+        if (mShards) mShards->finish(mM);
+        std::sort(mM.bricks.begin(), mM.bricks.end(),
+                  [](auto& a, auto& b) { return a.path < b.path; });
+        mM.maxError = mMaxError;
+    }
+
+    /// A share's part: its shards and totals (after run).
+    SharePart part() {
+        SharePart p;
+        auto totals = mShards->close();
+        p.shards = std::move(totals.entries);
+        p.levelBytes = std::move(totals.levelBytes);
+        p.minValue = totals.minValue;
+        p.maxValue = totals.maxValue;
+        p.maxError = mMaxError;
+        return p;
+    }
+
+  private:
+    // A box the reader knows to be background without reading it (a sparse input's region with
+    // no stored data) is neither read nor scanned: it has no bricks.
+    bool knownBackground(const Box3i& box) const {
+        const auto v = mReader.knownValue(box);
+        return v && *v <= mOpt.background;
+    }
+    Box3i layerBox(int64_t gz) const {
+        return {{0, 0, gz * mBs.z},
+                {mInfo.dims.x, mInfo.dims.y, std::min((gz + 1) * mBs.z, mInfo.dims.z)}};
+    }
+    void readSlab(int64_t gz, std::byte* buf) {
+        const int64_t z0 = gz * mBs.z, z1 = std::min(z0 + mBs.z, mInfo.dims.z);
+        if (knownBackground(layerBox(gz))) return;
+        mReader.readSlices(z0, z1 - z0, std::span(buf, size_t(z1 - z0) * mInfo.sliceBytes()));
+    }
+    // The layer's grid cells that may hold data, in grid order (y, then x).
+    std::vector<Vec3i> cellsOf(int64_t gz) const {
+        std::vector<Vec3i> cells;
+        if (knownBackground(layerBox(gz))) return cells;
+        for (int64_t gy = 0; gy < mM.gridSize(); ++gy)
+            for (int64_t gx = 0; gx < mM.gridSize(); ++gx) {
+                const Box3i box = mM.brickBox({gx, gy, gz});
+                if (!box.empty() && !knownBackground(box)) cells.push_back({gx, gy, gz});
+            }
+        return cells;
+    }
+    // Per-channel value ranges; a brick is empty only if every channel is background.
+    bool ranges(const Box3i& box, int64_t slabZ0, uint32_t* lo, uint32_t* hi) const {
+        if (mU8)
+            rangeTyped<uint8_t>(mCurrent.data(), mInfo, box, slabZ0, mNch, lo, hi);
+        else
+            rangeTyped<uint16_t>(mCurrent.data(), mInfo, box, slabZ0, mNch, lo, hi);
+        return *std::max_element(hi, hi + mNch) > mOpt.background;
+    }
+    EncodedBrick encode(const Box3i& box, int64_t slabZ0, bool rct) const {
+        thread_local std::vector<int16_t> values8;
+        thread_local std::vector<int32_t> values16;
+        if (mU8) {
+            gatherTyped<uint8_t>(mCurrent.data(), mInfo, box, slabZ0, mBs, mNch, rct, values8);
+            return encodeBrick(values8, mBs, mOpt.levels, mInfo.sampleType, mOpt.threshold,
+                               mOpt.zstdLevel, mNch, rct);
+        }
+        gatherTyped<uint16_t>(mCurrent.data(), mInfo, box, slabZ0, mBs, mNch, rct, values16);
+        return encodeBrick(values16, mBs, mOpt.levels, mInfo.sampleType, mOpt.threshold,
+                           mOpt.zstdLevel, mNch, rct);
+    }
+    // The first up to 8 non-empty bricks (in grid order: deterministic) coded both ways; the
+    // transform stays if it makes them smaller. Those bricks, coded the way it chose, go to
+    // `tried` (not coded a third time).
+    void decideColourTransform(const std::vector<Vec3i>& cells, int64_t slabZ0,
+                               std::vector<std::optional<EncodedBrick>>& tried) {
+        std::vector<size_t> trial;
+        std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
+        for (size_t c = 0; c < cells.size() && trial.size() < 8; ++c)
+            if (ranges(mM.brickBox(cells[c]), slabZ0, lo.data(), hi.data())) trial.push_back(c);
+        if (trial.empty()) return;
+        std::vector<std::optional<EncodedBrick>> with(trial.size()), without(trial.size());
+        mPool.parallelFor(trial.size(), [&](size_t i) {
+            with[i] = encode(mM.brickBox(cells[trial[i]]), slabZ0, true);
+            without[i] = encode(mM.brickBox(cells[trial[i]]), slabZ0, false);
+        });
+        uint64_t a = 0, b = 0;
+        for (size_t i = 0; i < trial.size(); ++i) {
+            a += with[i]->bytes.size();
+            b += without[i]->bytes.size();
+        }
+        mM.rct = a < b;
+        mRctDecided = true;
+        for (size_t i = 0; i < trial.size(); ++i)
+            tried[trial[i]] = std::move(mM.rct ? with[i] : without[i]);
+    }
+    // Level `levels` of a stored brick into the layer's plane of that level.
+    void decodeTop(const BrickRecord& rec, const EncodedBrick& enc) {
+        std::byte* at = mTopSlab.data() +
+                        size_t(rec.index.y * mBsTop.y * mTopX + rec.index.x * mBsTop.x) * mTopVoxel;
+        const auto prefix =
+            std::span<const std::byte>(enc.bytes).first(size_t(rec.prefixBytes.back()));
+        const fs::path file = brickFilePath(mWorkDir, rec.path);
+        if (mU8)
+            decodeBrickSamples(prefix, enc.header, mOpt.levels, mInfo.sampleType, file,
+                               reinterpret_cast<uint8_t*>(at), mTopX, mTopX * mTopY);
+        else
+            decodeBrickSamples(prefix, enc.header, mOpt.levels, mInfo.sampleType, file,
+                               reinterpret_cast<uint16_t*>(at), mTopX, mTopX * mTopY);
+    }
+    // Encodes cell i of the layer unless it is empty: its record, its bytes (its own file is
+    // written here, in parallel; shards are appended to in grid order by the caller).
+    std::optional<EncodedBrick> encodeCell(Vec3i idx, int64_t slabZ0,
+                                           std::optional<EncodedBrick>& tried, BrickRecord& rec) {
+        const Box3i box = mM.brickBox(idx);
+        std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
+        if (!ranges(box, slabZ0, lo.data(), hi.data())) return std::nullopt;  // empty: reads 0
+        EncodedBrick enc = tried ? std::move(*tried) : encode(box, slabZ0, mM.rct);
+        rec.index = idx;
+        rec.path = octantPath(idx, mM.depth);
+        rec.box = box;
+        rec.minValue = *std::min_element(lo.begin(), lo.begin() + mNch);
+        rec.maxValue = *std::max_element(hi.begin(), hi.begin() + mNch);
+        if (mNch > 1) {
+            rec.channelMin.assign(lo.begin(), lo.begin() + mNch);
+            rec.channelMax.assign(hi.begin(), hi.begin() + mNch);
+        }
+        for (int k = 0; k <= mOpt.levels; ++k) rec.prefixBytes.push_back(enc.header.prefixBytes(k));
+        if (mHasUpper) decodeTop(rec, enc);
+        std::lock_guard lock(mRecordsMutex);
+        mMaxError = std::max(mMaxError, enc.maxError);
+        return enc;
+    }
+    // The layer's bricks, encoded in parallel in batches; each batch stored in grid order.
+    void encodeLayer(int64_t gz) {
+        const int64_t slabZ0 = gz * mBs.z;
+        const std::vector<Vec3i> cells = cellsOf(gz);
+        std::vector<std::optional<EncodedBrick>> tried(cells.size());
+        if (mHasUpper) std::fill(mTopSlab.begin(), mTopSlab.end(), std::byte{0});
+        if (!mRctDecided) decideColourTransform(cells, slabZ0, tried);
+        // A batch's coded bricks wait in memory for their turn in the shard: a batch is a few
+        // bricks per thread, not the layer.
+        const size_t batch = mShards ? std::max<size_t>(64, 16 * mPool.size()) : cells.size();
+        for (size_t b0 = 0; b0 < cells.size(); b0 += batch) {
+            const size_t n = std::min(batch, cells.size() - b0);
+            std::vector<std::optional<EncodedBrick>> coded(mShards ? n : 0);
+            std::vector<BrickRecord> records(n);
+            mPool.parallelFor(n, [&](size_t i) {
+                auto enc = encodeCell(cells[b0 + i], slabZ0, tried[b0 + i], records[i]);
+                if (!enc || mShards) {
+                    if (mShards) coded[i] = std::move(enc);
+                    return;
+                }
+                writeFileAtomic(brickFilePath(mWorkDir, records[i].path), enc->bytes);
+                std::lock_guard lock(mRecordsMutex);
+                mM.bricks.push_back(std::move(records[i]));
+            });
+            if (mShards)
+                for (size_t i = 0; i < n; ++i)
+                    if (coded[i]) mShards->add(std::move(records[i]), coded[i]->bytes);
+        }
+    }
+    // The layer's planes of level `levels`, cut to that level's dims, to the levels above (a
+    // share's to its planes file).
+    void addUpperPlanes(int64_t gz) {
+        const int64_t zTop0 = gz * mBsTop.z;
+        const int64_t nz = std::min(mBsTop.z, mDimsTop.z - zTop0);
+        const size_t row = size_t(mDimsTop.x) * mTopVoxel;
+        for (int64_t z = 0; z < nz; ++z)
+            for (int64_t y = 0; y < mDimsTop.y; ++y)
+                std::memcpy(mTopPlanes.data() + size_t(z * mDimsTop.y + y) * row,
+                            mTopSlab.data() + size_t((z * mTopY + y) * mTopX) * mTopVoxel, row);
+        if (mUpper)
+            mUpper->addPlanes(mTopPlanes.data(), nz);
+        else
+            writeFileAtomic(mWorkDir / planesFileName(gz),
+                            std::span(mTopPlanes.data(), size_t(nz * mDimsTop.y) * row));
+    }
+
+    ConvertShare mShare;
+    io::VolumeReader& mReader;
+    const io::VolumeInfo& mInfo;
+    const ConvertOptions& mOpt;
+    Manifest& mM;
+    fs::path mWorkDir;
+    int mNch;
+    bool mU8;
+    Vec3i mBs;
+    uint64_t mSlabCap;
+    ThreadPool mPool;
+    // Not zero-filled (the reader overwrites every byte) and on huge pages where the kernel
+    // has them: zeroing and faulting in two slabs page by page cost a tenth of a convert.
+    SlabBuffer mCurrent, mNext;
+    bool mRctDecided = true;
+    std::mutex mRecordsMutex;
+    uint32_t mMaxError = 0;
+    std::optional<ShardWriter> mShards;
+    std::optional<UpperLevelWriter> mUpper;
+    bool mHasUpper = false;
+    Vec3i mBsTop, mDimsTop;
+    int64_t mTopX = 0, mTopY = 0;
+    size_t mTopVoxel = 0;
+    std::vector<std::byte> mTopSlab, mTopPlanes;
+};
+
+Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
+                       const ConvertOptions& opt, ConvertStats* stats) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int depth = checkConvert(reader, opt);
+    Manifest m = newManifest(reader, opt, depth);
+    // Written into STORE.partial, locked, and moved into place at the end (StoreOutput.h).
+    StoreOutput output(storeDir, opt.force);
+    uint64_t slabBytes = 0;
+    {
+        LayerConverter run(reader, opt, m, output.dir());
+        slabBytes = run.slabBytes();
+        run.run();
+    }
+    m.saveAtomic(output.dir());
+    output.commit();
+    if (stats) {
+        stats->seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        stats->slabBytes = slabBytes;
+    }
     return m;
+}
+
+nlohmann::json SharePart::toJson() const {
+    nlohmann::json shardsJson = nlohmann::json::array();
+    for (const auto& e : shards)
+        shardsJson.push_back(
+            {e.cell.x, e.cell.y, e.cell.z, e.bricks, e.minValue, e.maxValue, e.fileBytes});
+    return {{"shards", std::move(shardsJson)},
+            {"level_bytes", levelBytes},
+            {"min", minValue},
+            {"max", maxValue},
+            {"max_error", maxError}};
+}
+
+SharePart SharePart::fromJson(const nlohmann::json& j) {
+    try {
+        SharePart p;
+        for (const auto& e : j.at("shards"))
+            p.shards.push_back(
+                {{e.at(0).get<int64_t>(), e.at(1).get<int64_t>(), e.at(2).get<int64_t>()},
+                 e.at(3).get<uint32_t>(),
+                 e.at(4).get<uint32_t>(),
+                 e.at(5).get<uint32_t>(),
+                 e.at(6).get<uint64_t>()});
+        p.levelBytes = j.at("level_bytes").get<std::vector<uint64_t>>();
+        p.minValue = j.at("min").get<uint32_t>();
+        p.maxValue = j.at("max").get<uint32_t>();
+        p.maxError = j.at("max_error").get<uint32_t>();
+        return p;
+    } catch (const nlohmann::json::exception& e) {
+        throw InternalError(fmt::format("a convert share's part is malformed: {}", e.what()));
+    }
+}
+
+Manifest planConvert(const io::VolumeReader& reader, const ConvertOptions& opt) {
+    if (opt.colourTransform == ColourTransformChoice::Auto)
+        throw ValueError(
+            "colour transform auto decides on the first bricks of one process: choose rct or "
+            "none for a convert in shares");
+    if (opt.layout == BrickLayout::Files)
+        throw ValueError("a convert in shares writes shards: layout files is for one process");
+    ConvertOptions o = opt;
+    o.layout = BrickLayout::Shards;
+    return newManifest(reader, o, checkConvert(reader, o));
+}
+
+SharePart convertShare(io::VolumeReader& reader, const Manifest& m, const fs::path& workDir,
+                       const ConvertOptions& opt, ConvertShare share) {
+    VOXWALL_CHECK(m.layout == BrickLayout::Shards && share.count >= 1 && share.index >= 0 &&
+                  share.index < share.count);
+    Manifest mine = m;
+    LayerConverter run(reader, opt, mine, workDir, share);
+    run.run();
+    return run.part();
+}
+
+void finishShares(Manifest& m, const fs::path& workDir, const ConvertOptions& opt,
+                  const std::vector<SharePart>& parts, const std::function<void()>& afterLayer) {
+    ShardWriter::Totals totals;
+    totals.levelBytes.assign(size_t(m.levels + 1), 0);
+    for (const auto& p : parts) {
+        if (p.levelBytes.size() != totals.levelBytes.size())
+            throw InternalError("a convert share's part has the wrong number of levels");
+        totals.entries.insert(totals.entries.end(), p.shards.begin(), p.shards.end());
+        for (size_t k = 0; k < p.levelBytes.size(); ++k) totals.levelBytes[k] += p.levelBytes[k];
+        totals.minValue = std::min(totals.minValue, p.minValue);
+        totals.maxValue = std::max(totals.maxValue, p.maxValue);
+        m.maxError = std::max(m.maxError, p.maxError);
+    }
+    if (upperLevelCount(m.dims, m.levels, m.topVoxels) > 0) {
+        // The planes of every brick layer in z order, as one process hands them over.
+        ThreadPool pool(opt.threads);
+        UpperLevelWriter upper(m, workDir, opt.zstdLevel, pool);
+        const Vec3i bsTop = ceilDiv(m.brickSize, int64_t{1} << m.levels);
+        const Vec3i dimsTop = m.levelDims(m.levels);
+        const size_t voxel = sampleBytes(m.sampleType) * size_t(m.channelCount());
+        const int64_t layers = ceilDiv(m.dims.z, m.brickSize.z);
+        for (int64_t gz = 0; gz < layers; ++gz) {
+            const int64_t nz = std::min(bsTop.z, dimsTop.z - gz * bsTop.z);
+            const InputFile in(workDir / planesFileName(gz));
+            const uint64_t want = uint64_t(nz * dimsTop.y * dimsTop.x) * voxel;
+            if (in.size() != want)
+                fail<InternalError>(in.path(), "planes file is {} bytes, the layer has {}",
+                                    in.size(), want);
+            std::vector<std::byte> planes(static_cast<size_t>(want));
+            in.readAt(0, planes);
+            upper.addPlanes(planes.data(), nz);
+            fs::remove(in.path());
+            if (afterLayer) afterLayer();
+        }
+        upper.finish(m);
+    }
+    writeShardTable(m, workDir, std::move(totals));
 }
 
 }  // namespace voxwall::store

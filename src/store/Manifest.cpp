@@ -15,6 +15,7 @@
 #include "voxwall/core/JsonFile.h"
 #include "voxwall/core/Utf8.h"
 #include "voxwall/store/BrickFile.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/OctantPath.h"
 
 namespace voxwall::store {
@@ -175,8 +176,12 @@ Box3i Manifest::brickBox(Vec3i idx) const {
     return intersect({lo, lo + brickSize}, volumeBox());
 }
 
+const char* layoutName(BrickLayout layout) {
+    return layout == BrickLayout::Shards ? "shards" : "files";
+}
+
 uint64_t Manifest::bytesStored() const {
-    uint64_t n = 0;
+    uint64_t n = layout == BrickLayout::Shards ? sharded.levelBytes.at(0) : 0;
     for (const auto& b : bricks) n += b.fileBytes();
     for (const auto& u : upperLevels)
         for (const auto& b : u.bricks) n += b.bytes;
@@ -189,6 +194,7 @@ uint64_t Manifest::bytesForLevel(int level) const {
         for (const auto& b : upperLevel(level).bricks) n += b.bytes;
         return n;
     }
+    if (layout == BrickLayout::Shards) return sharded.levelBytes.at(size_t(level));
     for (const auto& b : bricks) n += b.prefixBytes.at(size_t(level));
     return n;
 }
@@ -202,9 +208,25 @@ uint64_t Manifest::upperBytes(int level, const Box3i& box0) const {
 }
 
 uint64_t Manifest::filesStored() const {
-    uint64_t n = bricks.size();
+    uint64_t n = layout == BrickLayout::Shards ? sharded.shards + 1 : bricks.size();
     for (const auto& u : upperLevels) n += u.bricks.size();
     return n;
+}
+
+uint64_t Manifest::storedBricks() const {
+    return layout == BrickLayout::Shards ? sharded.bricks : bricks.size();
+}
+
+uint32_t Manifest::valueMax() const {
+    uint32_t hi = layout == BrickLayout::Shards ? sharded.maxValue : 0;
+    for (const auto& b : bricks) hi = std::max(hi, b.maxValue);
+    return hi;
+}
+
+uint64_t Manifest::indexBytes() const {
+    if (layout != BrickLayout::Shards) return 0;
+    return kShardTableHeader + sharded.shards * (kShardTableEntry + kShardFooter) +
+           sharded.bricks * shardRecordBytes(levels, channelCount());
 }
 
 json Manifest::toJson() const {
@@ -212,9 +234,10 @@ json Manifest::toJson() const {
     j["format"] = "voxwall-store";
     // Single-channel stores stay version 1 (voxwall before channels reads them), stores of
     // several channels 2; only a store with levels above the bricks needs a reader that has them.
-    j["format_version"] = !upperLevels.empty()   ? kFormatVersionUpper
-                          : channels.size() == 1 ? kFormatVersionSingle
-                                                 : kFormatVersionChannels;
+    j["format_version"] = layout == BrickLayout::Shards ? kFormatVersionShards
+                          : !upperLevels.empty()        ? kFormatVersionUpper
+                          : channels.size() == 1        ? kFormatVersionSingle
+                                                        : kFormatVersionChannels;
     j["dims"] = vecJson(dims);
     j["sample_type"] = std::string(sampleTypeName(sampleType));
     j["spacing"] = spacing;
@@ -237,19 +260,29 @@ json Manifest::toJson() const {
     j["interpretation"] = io::toString(interpretation);
     j["colour_transform"] = rct ? "rct" : "none";
     j["source"] = source;
-    json arr = json::array();
-    for (const auto& b : bricks) {
-        json r = {{"path", b.path},
-                  {"min", b.minValue},
-                  {"max", b.maxValue},
-                  {"prefix_bytes", b.prefixBytes}};
-        if (channels.size() > 1) {
-            r["channel_min"] = b.channelMin;
-            r["channel_max"] = b.channelMax;
+    if (layout == BrickLayout::Shards) {
+        j["layout"] = {{"kind", "shards"},
+                       {"shard_depth", sharded.shardDepth},
+                       {"shards", sharded.shards},
+                       {"bricks", sharded.bricks},
+                       {"min", sharded.minValue},
+                       {"max", sharded.maxValue},
+                       {"level_bytes", sharded.levelBytes}};
+    } else {
+        json arr = json::array();
+        for (const auto& b : bricks) {
+            json r = {{"path", b.path},
+                      {"min", b.minValue},
+                      {"max", b.maxValue},
+                      {"prefix_bytes", b.prefixBytes}};
+            if (channels.size() > 1) {
+                r["channel_min"] = b.channelMin;
+                r["channel_max"] = b.channelMax;
+            }
+            arr.push_back(std::move(r));
         }
-        arr.push_back(std::move(r));
+        j["bricks"] = std::move(arr);
     }
-    j["bricks"] = std::move(arr);
     if (!upperLevels.empty()) {
         json levelsJson = json::array();
         for (const auto& u : upperLevels) {
@@ -268,178 +301,266 @@ json Manifest::toJson() const {
     return j;
 }
 
+namespace {
+
+// The fields every store has: format, version, geometry, levels and coding.
+void parseGeometry(Manifest& m, const json& j, const fs::path& where) {
+    if (!j.is_object() || j.value("format", "") != "voxwall-store")
+        fail<FormatError>(where, "not a voxwall store manifest");
+    m.formatVersion = int(intFrom(j, "format_version", 0, INT32_MAX, where));
+    if (m.formatVersion < kFormatVersionSingle || m.formatVersion > kFormatVersion)
+        fail<FormatError>(where,
+                          "store format version {} is not supported (this voxwall reads {} "
+                          "to {})",
+                          m.formatVersion, kFormatVersionSingle, kFormatVersion);
+    m.dims = vecFrom(j, "dims", where);
+    checkDims(where, m.dims, "dims");
+    const json& st = j.at("sample_type");
+    const auto t = st.is_string() ? parseSampleType(st.get<std::string>()) : std::nullopt;
+    if (!t) fail<FormatError>(where, "unknown sample_type {}", st.dump());
+    m.sampleType = *t;
+    const json& sp = j.at("spacing");
+    if (!sp.is_array() || sp.size() != 3)
+        fail<FormatError>(where, "'spacing' must be an array of 3 numbers");
+    for (size_t a = 0; a < 3; ++a) {
+        if (!sp[a].is_number() || !std::isfinite(sp[a].get<double>()) || !(sp[a].get<double>() > 0))
+            fail<FormatError>(where, "'spacing' {} must be 3 finite numbers above 0", sp.dump());
+        m.spacing[a] = sp[a].get<double>();
+    }
+    m.depth = int(intFrom(j, "depth", 0, kMaxDepth, where));
+    m.levels = int(intFrom(j, "levels", 0, kMaxLevels, where));
+    m.brickSize = vecFrom(j, "brick_size", where);
+    checkDims(where, m.brickSize, "brick_size");
+    if (brickSizeFor(m.dims, m.depth, m.levels) != m.brickSize)
+        fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels",
+                          toString(m.brickSize));
+    m.background = uintFrom(j, "background", 0, where);
+    m.threshold = uintFrom(j, "threshold", 0, where);
+    m.maxError = uintFrom(j, "max_error", 0, where);
+    if (j.contains("value_mapping")) {
+        const auto& vm = j["value_mapping"];
+        m.mapping.slope = vm.value("slope", 1.0);
+        m.mapping.intercept = vm.value("intercept", 0.0);
+        m.mapping.originalType = vm.value("original_type", "");
+        if (vm.contains("window")) m.mapping.window = vm["window"].get<std::array<double, 2>>();
+    }
+    m.source = j.value("source", json::object());
+}
+
+// "channels": names and colours (a manifest without them is one grey channel).
+void parseChannels(Manifest& m, const json& j, const fs::path& where) {
+    if (j.contains("channels")) {
+        const json& ch = j["channels"];
+        if (!ch.is_array() || ch.empty() || ch.size() > size_t(kMaxStoreChannels))
+            fail<FormatError>(where, "'channels' must be an array of 1..{} channels",
+                              kMaxStoreChannels);
+        m.channels.clear();
+        for (const auto& c : ch) {
+            if (!c.is_object() || !c.contains("name") || !c["name"].is_string() ||
+                !c.contains("colour") || !c["colour"].is_string())
+                fail<FormatError>(where,
+                                  "a channel must be {{\"name\": text, \"colour\": \"#rrggbb\"}}");
+            StoreChannel sc;
+            sc.name = c["name"].get<std::string>();
+            if (!printableName(sc.name))
+                fail<FormatError>(where,
+                                  "channel name {} must be 1..{} bytes without control "
+                                  "characters",
+                                  utf8Prefix(c["name"].dump(), 80), kMaxChannelName);
+            const auto colour = parseColour(c["colour"].get<std::string>());
+            if (!colour)
+                fail<FormatError>(where, "channel '{}': colour {} is not \"#rrggbb\"", sc.name,
+                                  utf8Prefix(c["colour"].dump(), 80));
+            sc.colour = *colour;
+            m.channels.push_back(std::move(sc));
+        }
+    }
+    if (m.formatVersion == kFormatVersionSingle && m.channels.size() != 1)
+        fail<FormatError>(where, "format_version 1 stores hold one channel, this lists {}",
+                          m.channels.size());
+}
+
+// "interpretation" and "colour_transform", each checked against the channels and sample type.
+void parseInterpretation(Manifest& m, const json& j, const fs::path& where) {
+    const size_t nch = m.channels.size();
+    m.interpretation = nch == 1 ? io::Interpretation::Grey : io::Interpretation::Multichannel;
+    if (j.contains("interpretation")) {
+        const json& in = j["interpretation"];
+        const auto parsed =
+            in.is_string() ? io::parseInterpretation(in.get<std::string>()) : std::nullopt;
+        if (!parsed)
+            fail<FormatError>(where, "'interpretation' {} is not grey, rgb, rgba or multichannel",
+                              utf8Prefix(in.dump(), 80));
+        m.interpretation = *parsed;
+    }
+    if (const int need = requiredChannels(m.interpretation); need > 0 && size_t(need) != nch)
+        fail<FormatError>(where, "interpretation {} needs {} channels, the store has {}",
+                          io::toString(m.interpretation), need, nch);
+    if (j.contains("colour_transform")) {
+        const json& ct = j["colour_transform"];
+        if (ct != "rct" && ct != "none")
+            fail<FormatError>(where, "'colour_transform' {} is not rct or none",
+                              utf8Prefix(ct.dump(), 80));
+        m.rct = ct == "rct";
+    }
+    if (m.rct &&
+        (m.sampleType != SampleType::UInt8 || (m.interpretation != io::Interpretation::Rgb &&
+                                               m.interpretation != io::Interpretation::Rgba)))
+        fail<FormatError>(where,
+                          "colour_transform rct is for uint8 rgb or rgba stores, this one is "
+                          "{} {}",
+                          sampleTypeName(m.sampleType), io::toString(m.interpretation));
+}
+
+// One record of "bricks" (files layout).
+BrickRecord parseBrickRecord(const Manifest& m, const json& jb, const fs::path& where) {
+    if (!jb.is_object()) fail<FormatError>(where, "a brick record is not an object");
+    BrickRecord b;
+    if (!jb.at("path").is_string()) fail<FormatError>(where, "a brick path is not a string");
+    b.path = jb.at("path").get<std::string>();
+    const auto idx = octantIndex(b.path, m.depth);
+    if (!idx) fail<FormatError>(where, "bad brick path '{}' for depth {}", b.path, m.depth);
+    b.index = *idx;
+    b.box = m.brickBox(b.index);
+    const uint32_t maxv = sampleMax(m.sampleType);
+    b.minValue = uint32_t(intFrom(jb, "min", 0, maxv, where));
+    b.maxValue = uint32_t(intFrom(jb, "max", b.minValue, maxv, where));
+    const size_t nch = m.channels.size();
+    if (nch > 1) {
+        const json &cmin = jb.at("channel_min"), &cmax = jb.at("channel_max");
+        if (!cmin.is_array() || !cmax.is_array() || cmin.size() != nch || cmax.size() != nch)
+            fail<FormatError>(where, "brick '{}': channel_min and channel_max must list {} values",
+                              b.path, nch);
+        for (size_t c = 0; c < nch; ++c) {
+            const int64_t mn = intValue(cmin[c], "channel_min", where);
+            const int64_t mx = intValue(cmax[c], "channel_max", where);
+            if (mn < 0 || mn > mx || mx > int64_t(maxv))
+                fail<FormatError>(where, "brick '{}': channel {} range {}..{} is not in 0..{}",
+                                  b.path, c, mn, mx, maxv);
+            b.channelMin.push_back(uint32_t(mn));
+            b.channelMax.push_back(uint32_t(mx));
+        }
+    }
+    const json& pb = jb.at("prefix_bytes");
+    if (!pb.is_array() || pb.size() != size_t(m.levels + 1) || b.box.empty())
+        fail<FormatError>(where, "brick '{}' has a bad record", b.path);
+    for (size_t k = 0; k < pb.size(); ++k) {
+        const int64_t v = intValue(pb[k], "prefix_bytes", where);
+        if (v < 0)
+            fail<FormatError>(where, "brick '{}': prefix_bytes[{}] = {} is negative", b.path, k, v);
+        b.prefixBytes.push_back(uint64_t(v));
+    }
+    const std::string problem = m.recordProblem(b);
+    if (!problem.empty()) fail<FormatError>(where, "brick '{}': {}", b.path, problem);
+    return b;
+}
+
+// "bricks": the files layout's list, each path once.
+void parseBrickList(Manifest& m, const json& j, const fs::path& where) {
+    const json& bricks = j.at("bricks");
+    if (!bricks.is_array()) fail<FormatError>(where, "'bricks' must be an array");
+    std::unordered_set<std::string> seen;
+    for (const auto& jb : bricks) {
+        BrickRecord b = parseBrickRecord(m, jb, where);
+        if (!seen.insert(b.path).second)
+            fail<FormatError>(where, "brick '{}' is listed twice", b.path);
+        m.bricks.push_back(std::move(b));
+    }
+}
+
+// "layout" of a sharded store: its totals, bounded by what its grid can hold.
+void parseShardLayout(Manifest& m, const json& l, const fs::path& where) {
+    if (m.formatVersion < kFormatVersionShards)
+        fail<FormatError>(where, "a sharded layout needs format_version {}, this store is {}",
+                          kFormatVersionShards, m.formatVersion);
+    if (!l.is_object() || l.value("kind", "") != "shards")
+        fail<FormatError>(where, "'layout' must be {{\"kind\": \"shards\", ...}}");
+    ShardLayout& s = m.sharded;
+    s.shardDepth = int(intFrom(l, "shard_depth", 0, m.depth, where));
+    const int64_t shardGrid = m.shardGrid();
+    s.shards = uint64_t(intFrom(l, "shards", 0, shardGrid * shardGrid * shardGrid, where));
+    s.bricks = uint64_t(intFrom(l, "bricks", int64_t(s.shards), m.bricksTotal(), where));
+    const uint32_t maxv = sampleMax(m.sampleType);
+    s.minValue = uint32_t(intFrom(l, "min", 0, maxv, where));
+    s.maxValue = uint32_t(intFrom(l, "max", s.minValue, maxv, where));
+    const json& lb = l.at("level_bytes");
+    if (!lb.is_array() || lb.size() != size_t(m.levels + 1))
+        fail<FormatError>(where, "'level_bytes' must list {} sizes", m.levels + 1);
+    const auto most = mulChecked(int64_t(s.bricks), int64_t(m.maxBrickFileBytes()));
+    for (size_t k = 0; k < lb.size(); ++k) {
+        const int64_t v = intValue(lb[k], "level_bytes", where);
+        const int64_t hi = k == 0 ? most.value_or(INT64_MAX) : int64_t(s.levelBytes.back());
+        if (v < 0 || v > hi)
+            fail<FormatError>(where,
+                              "'level_bytes'[{}] = {} is not in 0..{} (sizes shrink toward the "
+                              "coarsest level)",
+                              k, v, hi);
+        s.levelBytes.push_back(uint64_t(v));
+    }
+    m.layout = BrickLayout::Shards;
+}
+
+}  // namespace
+
+std::string Manifest::recordProblem(const BrickRecord& b) const {
+    const size_t nch = channels.size();
+    const uint32_t maxv = sampleMax(sampleType);
+    if (b.minValue > b.maxValue || b.maxValue > maxv)
+        return fmt::format("range {}..{} is not in 0..{}", b.minValue, b.maxValue, maxv);
+    if (nch > 1) {
+        if (b.channelMin.size() != nch || b.channelMax.size() != nch)
+            return fmt::format("channel ranges must list {} values", nch);
+        uint32_t lo = UINT32_MAX, hi = 0;
+        for (size_t c = 0; c < nch; ++c) {
+            if (b.channelMin[c] > b.channelMax[c] || b.channelMax[c] > maxv)
+                return fmt::format("channel {} range {}..{} is not in 0..{}", c, b.channelMin[c],
+                                   b.channelMax[c], maxv);
+            lo = std::min(lo, b.channelMin[c]);
+            hi = std::max(hi, b.channelMax[c]);
+        }
+        if (lo != b.minValue || hi != b.maxValue)
+            return fmt::format("min/max {}..{} disagree with the channel ranges {}..{}", b.minValue,
+                               b.maxValue, lo, hi);
+    }
+    if (b.prefixBytes.size() != size_t(levels + 1))
+        return fmt::format("{} prefix sizes, the store has {} levels", b.prefixBytes.size(),
+                           levels + 1);
+    // Level k reads a prefix of the file: sizes shrink toward the coarsest level, which still
+    // holds the header; the whole file is bounded by the brick's size.
+    const uint64_t headerBytes = BrickHeader::headerBytes(levels, int(nch));
+    for (size_t k = 0; k < b.prefixBytes.size(); ++k) {
+        const uint64_t v = b.prefixBytes[k];
+        const uint64_t hi = k == 0 ? maxBrickFileBytes() : b.prefixBytes[k - 1];
+        if (v < headerBytes || v > hi)
+            return fmt::format(
+                "prefix_bytes[{}] = {} is not in {}..{} (prefix sizes shrink toward the "
+                "coarsest level)",
+                k, v, headerBytes, hi);
+    }
+    return {};
+}
+
+uint64_t Manifest::maxBrickFileBytes() const {
+    // A brick file is at most its coefficients (4 bytes each at most) plus zstd's and the
+    // header's overhead; anything larger is not a size this store can have.
+    const uint64_t nch = channels.size();
+    const auto coefficients = mulChecked(brickSize.product(), 8 * int64_t(nch));
+    return coefficients ? uint64_t(*coefficients) + 65536 * nch : UINT64_MAX;
+}
+
 Manifest Manifest::fromJson(const json& j, const fs::path& where) {
     Manifest m;
     try {
-        if (!j.is_object() || j.value("format", "") != "voxwall-store")
-            fail<FormatError>(where, "not a voxwall store manifest");
-        m.formatVersion = int(intFrom(j, "format_version", 0, INT32_MAX, where));
-        if (m.formatVersion < kFormatVersionSingle || m.formatVersion > kFormatVersion)
-            fail<FormatError>(where,
-                              "store format version {} is not supported (this voxwall reads {} "
-                              "to {})",
-                              m.formatVersion, kFormatVersionSingle, kFormatVersion);
-        m.dims = vecFrom(j, "dims", where);
-        checkDims(where, m.dims, "dims");
-        const json& st = j.at("sample_type");
-        const auto t = st.is_string() ? parseSampleType(st.get<std::string>()) : std::nullopt;
-        if (!t) fail<FormatError>(where, "unknown sample_type {}", st.dump());
-        m.sampleType = *t;
-        const json& sp = j.at("spacing");
-        if (!sp.is_array() || sp.size() != 3)
-            fail<FormatError>(where, "'spacing' must be an array of 3 numbers");
-        for (size_t a = 0; a < 3; ++a) {
-            if (!sp[a].is_number() || !std::isfinite(sp[a].get<double>()) ||
-                !(sp[a].get<double>() > 0))
-                fail<FormatError>(where, "'spacing' {} must be 3 finite numbers above 0",
-                                  sp.dump());
-            m.spacing[a] = sp[a].get<double>();
-        }
-        m.depth = int(intFrom(j, "depth", 0, kMaxDepth, where));
-        m.levels = int(intFrom(j, "levels", 0, kMaxLevels, where));
-        m.brickSize = vecFrom(j, "brick_size", where);
-        checkDims(where, m.brickSize, "brick_size");
-        m.background = uintFrom(j, "background", 0, where);
-        m.threshold = uintFrom(j, "threshold", 0, where);
-        m.maxError = uintFrom(j, "max_error", 0, where);
-        if (j.contains("value_mapping")) {
-            const auto& vm = j["value_mapping"];
-            m.mapping.slope = vm.value("slope", 1.0);
-            m.mapping.intercept = vm.value("intercept", 0.0);
-            m.mapping.originalType = vm.value("original_type", "");
-            if (vm.contains("window")) m.mapping.window = vm["window"].get<std::array<double, 2>>();
-        }
-        if (j.contains("channels")) {
-            const json& ch = j["channels"];
-            if (!ch.is_array() || ch.empty() || ch.size() > size_t(kMaxStoreChannels))
-                fail<FormatError>(where, "'channels' must be an array of 1..{} channels",
-                                  kMaxStoreChannels);
-            m.channels.clear();
-            for (const auto& c : ch) {
-                if (!c.is_object() || !c.contains("name") || !c["name"].is_string() ||
-                    !c.contains("colour") || !c["colour"].is_string())
-                    fail<FormatError>(where,
-                                      "a channel must be {{\"name\": text, \"colour\": "
-                                      "\"#rrggbb\"}}");
-                StoreChannel sc;
-                sc.name = c["name"].get<std::string>();
-                if (!printableName(sc.name))
-                    fail<FormatError>(where,
-                                      "channel name {} must be 1..{} bytes without control "
-                                      "characters",
-                                      utf8Prefix(c["name"].dump(), 80), kMaxChannelName);
-                const auto colour = parseColour(c["colour"].get<std::string>());
-                if (!colour)
-                    fail<FormatError>(where, "channel '{}': colour {} is not \"#rrggbb\"", sc.name,
-                                      utf8Prefix(c["colour"].dump(), 80));
-                sc.colour = *colour;
-                m.channels.push_back(std::move(sc));
-            }
-        }
-        const size_t nch = m.channels.size();
-        if (m.formatVersion == kFormatVersionSingle && nch != 1)
-            fail<FormatError>(where, "format_version 1 stores hold one channel, this lists {}",
-                              nch);
-        m.interpretation = nch == 1 ? io::Interpretation::Grey : io::Interpretation::Multichannel;
-        if (j.contains("interpretation")) {
-            const json& in = j["interpretation"];
-            const auto parsed =
-                in.is_string() ? io::parseInterpretation(in.get<std::string>()) : std::nullopt;
-            if (!parsed)
-                fail<FormatError>(where,
-                                  "'interpretation' {} is not grey, rgb, rgba or multichannel",
-                                  utf8Prefix(in.dump(), 80));
-            m.interpretation = *parsed;
-        }
-        if (const int need = requiredChannels(m.interpretation); need > 0 && size_t(need) != nch)
-            fail<FormatError>(where, "interpretation {} needs {} channels, the store has {}",
-                              io::toString(m.interpretation), need, nch);
-        if (j.contains("colour_transform")) {
-            const json& ct = j["colour_transform"];
-            if (ct != "rct" && ct != "none")
-                fail<FormatError>(where, "'colour_transform' {} is not rct or none",
-                                  utf8Prefix(ct.dump(), 80));
-            m.rct = ct == "rct";
-        }
-        if (m.rct &&
-            (m.sampleType != SampleType::UInt8 || (m.interpretation != io::Interpretation::Rgb &&
-                                                   m.interpretation != io::Interpretation::Rgba)))
-            fail<FormatError>(where,
-                              "colour_transform rct is for uint8 rgb or rgba stores, this one is "
-                              "{} {}",
-                              sampleTypeName(m.sampleType), io::toString(m.interpretation));
-        m.source = j.value("source", json::object());
-        if (brickSizeFor(m.dims, m.depth, m.levels) != m.brickSize)
-            fail<FormatError>(where, "brick_size {} disagrees with dims, depth and levels",
-                              toString(m.brickSize));
-        // A brick file is at most its coefficients (4 bytes each at most) plus zstd's and the
-        // header's overhead; anything larger is not a size this store can have.
-        const uint64_t maxBrickBytes =
-            uint64_t(checkedBytes(where, m.brickSize.product(), 8 * int64_t(nch))) +
-            65536 * uint64_t(nch);
-        const uint64_t headerBytes = BrickHeader::headerBytes(m.levels, int(nch));
-        const json& bricks = j.at("bricks");
-        if (!bricks.is_array()) fail<FormatError>(where, "'bricks' must be an array");
-        std::unordered_set<std::string> seen;
-        for (const auto& jb : bricks) {
-            if (!jb.is_object()) fail<FormatError>(where, "a brick record is not an object");
-            BrickRecord b;
-            if (!jb.at("path").is_string())
-                fail<FormatError>(where, "a brick path is not a string");
-            b.path = jb.at("path").get<std::string>();
-            const auto idx = octantIndex(b.path, m.depth);
-            if (!idx) fail<FormatError>(where, "bad brick path '{}' for depth {}", b.path, m.depth);
-            if (!seen.insert(b.path).second)
-                fail<FormatError>(where, "brick '{}' is listed twice", b.path);
-            b.index = *idx;
-            b.box = m.brickBox(b.index);
-            const uint32_t maxv = sampleMax(m.sampleType);
-            b.minValue = uint32_t(intFrom(jb, "min", 0, maxv, where));
-            b.maxValue = uint32_t(intFrom(jb, "max", b.minValue, maxv, where));
-            if (nch > 1) {
-                const json &cmin = jb.at("channel_min"), &cmax = jb.at("channel_max");
-                if (!cmin.is_array() || !cmax.is_array() || cmin.size() != nch ||
-                    cmax.size() != nch)
-                    fail<FormatError>(where,
-                                      "brick '{}': channel_min and channel_max must list {} "
-                                      "values",
-                                      b.path, nch);
-                uint32_t lo = UINT32_MAX, hi = 0;
-                for (size_t c = 0; c < nch; ++c) {
-                    const int64_t mn = intValue(cmin[c], "channel_min", where);
-                    const int64_t mx = intValue(cmax[c], "channel_max", where);
-                    if (mn < 0 || mn > mx || mx > int64_t(maxv))
-                        fail<FormatError>(where,
-                                          "brick '{}': channel {} range {}..{} is not in "
-                                          "0..{}",
-                                          b.path, c, mn, mx, maxv);
-                    b.channelMin.push_back(uint32_t(mn));
-                    b.channelMax.push_back(uint32_t(mx));
-                    lo = std::min(lo, uint32_t(mn));
-                    hi = std::max(hi, uint32_t(mx));
-                }
-                if (lo != b.minValue || hi != b.maxValue)
-                    fail<FormatError>(where,
-                                      "brick '{}': min/max {}..{} disagree with the channel "
-                                      "ranges {}..{}",
-                                      b.path, b.minValue, b.maxValue, lo, hi);
-            }
-            const json& pb = jb.at("prefix_bytes");
-            if (!pb.is_array() || pb.size() != size_t(m.levels + 1) || b.box.empty())
-                fail<FormatError>(where, "brick '{}' has a bad record", b.path);
-            // Level k reads a prefix of the file: sizes shrink toward the coarsest level, which
-            // still holds the header; the whole file is bounded by the brick's size.
-            for (size_t k = 0; k < pb.size(); ++k) {
-                const int64_t v = intValue(pb[k], "prefix_bytes", where);
-                const uint64_t hi = k == 0 ? maxBrickBytes : b.prefixBytes.back();
-                if (v < int64_t(headerBytes) || uint64_t(v) > hi)
-                    fail<FormatError>(where,
-                                      "brick '{}': prefix_bytes[{}] = {} is not in {}..{} (prefix "
-                                      "sizes shrink toward the coarsest level)",
-                                      b.path, k, v, headerBytes, hi);
-                b.prefixBytes.push_back(uint64_t(v));
-            }
-            m.bricks.push_back(std::move(b));
+        parseGeometry(m, j, where);
+        parseChannels(m, j, where);
+        parseInterpretation(m, j, where);
+        checkedBytes(where, m.brickSize.product(), 8 * int64_t(m.channels.size()));
+        if (j.contains("layout")) {
+            if (j.contains("bricks"))
+                fail<FormatError>(where, "a sharded store lists no 'bricks' in its manifest");
+            parseShardLayout(m, j["layout"], where);
+        } else {
+            parseBrickList(m, j, where);
         }
         if (j.contains("upper_levels")) parseUpperLevels(m, j["upper_levels"], where);
     } catch (const json::exception& e) {
@@ -475,17 +596,22 @@ void Manifest::checkFirstBrick(const Directory& dir) const {
     // here; every other brick is compared the same way when it is read.
     if (bricks.empty()) return;
     const BrickRecord& b = bricks.front();
-    const InputFile in(dir, brickFileName(b.path));
+    checkBrick(dir, b, brickFileName(b.path), b.fileBytes());
+}
+
+void Manifest::checkBrick(const Directory& dir, const BrickRecord& b, const fs::path& relative,
+                          uint64_t fileBytes) const {
+    const InputFile in(dir, relative);
     const fs::path& file = in.path();
-    if (in.size() != b.fileBytes())
-        fail<FormatError>(file,
-                          "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
-                          in.size(), b.fileBytes());
-    // The file's own header, whatever its levels and channels (the largest header a brick can
-    // have, or the file): a header unlike the manifest's is named as such, not as truncated.
+    if (in.size() != fileBytes)
+        fail<FormatError>(file, "{} file is {} bytes, the {} says {} (truncated or replaced?)",
+                          layout == BrickLayout::Shards ? "shard" : "brick", in.size(),
+                          layout == BrickLayout::Shards ? "shard table" : "manifest", fileBytes);
+    // The brick's own header, whatever its levels and channels (the largest header a brick can
+    // have, or the brick): a header unlike the manifest's is named as such, not as truncated.
     std::vector<std::byte> head(
-        size_t(std::min<uint64_t>(in.size(), BrickHeader::headerBytes(12, kMaxChannels))));
-    in.readAt(0, head);
+        size_t(std::min<uint64_t>(b.fileBytes(), BrickHeader::headerBytes(12, kMaxChannels))));
+    in.readAt(b.offset, head);
     const BrickHeader h = parseBrickHeader(head, file);
     const std::string differs = headerDisagreement(h, b);
     if (!differs.empty())

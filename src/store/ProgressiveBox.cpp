@@ -50,9 +50,8 @@ template <class C>
 void ProgressiveBox::Impl::load(std::vector<BrickState<C>>& states, int startLevel,
                                 ReadStats* stats) {
     const Manifest& m = store->manifest();
-    for (const auto& b : m.bricks)
-        if (!intersect(b.box, box0).empty())
-            states.push_back({&b, brickFilePath(store->dir(), b.path), {}, {}});
+    for (const BrickRecord* b : store->bricksTouching(box0))
+        states.push_back({b, store->brickFile(*b), {}, {}});
     const int nch = m.channelCount();
     std::mutex statsMutex;
     ThreadPool::shared().parallelFor(states.size(), [&](size_t i) {
@@ -85,7 +84,9 @@ void ProgressiveBox::Impl::step(std::vector<BrickState<C>>& states, ReadStats* s
         if (to != s.record->prefixBytes[size_t(finer)] || to < from)
             fail<FormatError>(s.file, "brick header disagrees with the manifest");
         std::vector<std::byte> chunk(to - from);
-        InputFile(*store->storeDir(), brickFileName(s.record->path)).readAt(from, chunk);
+        // Its own file, or its bytes in a shard: inside the brick (the index checked that).
+        InputFile(*store->storeDir(), store->index().fileOf(*s.record))
+            .readAt(s.record->offset + from, chunk);
         const Vec3i d = ceilDiv(s.header.dims, int64_t{1} << level);
         // The chunk holds band `levels - finer` of channels 0..C-1, one after the other
         // (BrickFile.h); their sizes add up to the chunk (prefixBytes is their sum).

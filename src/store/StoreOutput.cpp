@@ -28,10 +28,15 @@ bool isTemporaryOf(const std::string& name, const std::string& base) {
     return name.size() > base.size() + 5 && name.compare(0, base.size() + 5, base + ".tmp-") == 0;
 }
 
+// A brick file (.vxb), a shard (.vxs) or the shard table (.vxi), or a temporary name of one.
 bool isBrickFileName(const std::string& name) {
-    const auto dot = name.find(".vxb");
-    return dot != std::string::npos && dot > 0 &&
-           (dot + 4 == name.size() || isTemporaryOf(name, name.substr(0, dot + 4)));
+    for (const char* ext : {".vxb", ".vxs", ".vxi"}) {
+        const auto dot = name.find(ext);
+        if (dot != std::string::npos && dot > 0 &&
+            (dot + 4 == name.size() || isTemporaryOf(name, name.substr(0, dot + 4))))
+            return true;
+    }
+    return false;
 }
 
 // Deletes a store's own files in `dir` (the manifest first, so it stops reading as complete at

@@ -19,9 +19,12 @@ nlohmann::json summaryJson(const Manifest& m) {
     j["brick_levels"] = m.levels;
     j["upper_levels"] = m.upperLevels.size();
     j["files"] = m.filesStored();
+    j["layout"] = layoutName(m.layout);
+    j["shards"] = m.layout == BrickLayout::Shards ? m.sharded.shards : 0;
+    j["index_bytes"] = m.indexBytes();
     j["brick_size"] = {m.brickSize.x, m.brickSize.y, m.brickSize.z};
     j["bricks_total"] = m.bricksTotal();
-    j["bricks_stored"] = m.bricks.size();
+    j["bricks_stored"] = m.storedBricks();
     j["bytes_raw"] = m.bytesRaw();
     j["bytes_stored"] = m.bytesStored();
     std::vector<uint64_t> perLevel;

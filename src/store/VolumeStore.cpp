@@ -38,10 +38,6 @@ void adviseHugePages(void* data, size_t bytes) {
 #endif
 }
 
-int64_t linearIndex(Vec3i idx, int64_t grid) {
-    return (idx.z * grid + idx.y) * grid + idx.x;
-}
-
 template <class T, class C>
 void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& region,
              LevelVolume& out) {
@@ -51,41 +47,50 @@ void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& re
 
 }  // namespace
 
-VolumeStore::VolumeStore(fs::path dir)
-    : mDir(std::move(dir)), mStoreDir(openStoreDir(mDir)), mManifest(Manifest::load(*mStoreDir)) {
-    mManifest.checkFirstBrick(*mStoreDir);  // what readBox allocates for, shown by a real file
-    // Indexed once: a box then touches only its own grid cells, whatever the store's size.
-    mIndex.reserve(mManifest.bricks.size());
-    for (size_t i = 0; i < mManifest.bricks.size(); ++i)
-        mIndex.emplace(linearIndex(mManifest.bricks[i].index, mManifest.gridSize()), i);
+VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mStoreDir(openStoreDir(mDir)) {
+    mManifest = std::make_shared<const Manifest>(Manifest::load(*mStoreDir));
+    mManifestBytes = InputFile(*mStoreDir, kManifestName).size();
+    mIndex = std::make_shared<const BrickIndex>(*mManifest, mStoreDir);
+    // What readBox allocates for, shown by a real file: a sharded store's first brick of its
+    // first shard (that shard's index is read for it).
+    if (mManifest->layout == BrickLayout::Files) {
+        mManifest->checkFirstBrick(*mStoreDir);
+    } else if (mIndex->groupCount() > 0) {
+        const BrickRecord& b = mIndex->groupBricks(0).front();
+        mManifest->checkBrick(*mStoreDir, b, mIndex->fileOf(b), mIndex->fileBytesOf(b));
+    }
 }
 
 VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int level,
                                                  ReadStats* stats) const {
     BrickPrefix p;
-    p.file = brickFilePath(mDir, brick.path);
+    p.file = brickFile(brick);
     p.header = readPrefixInto(brick, level, p.file, p.bytes, stats);
     return p;
 }
 
 BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, const fs::path& file,
                                         std::vector<std::byte>& bytes, ReadStats* stats) const {
-    if (level < 0 || level > mManifest.levels)
+    const Manifest& m = *mManifest;
+    if (level < 0 || level > m.levels)
         throw ValueError(
-            fmt::format("level {} is not in the store (levels 0..{})", level, mManifest.levels));
-    const InputFile in(*mStoreDir, brickFileName(brick.path));
+            fmt::format("level {} is not in the store (levels 0..{})", level, m.levels));
+    const InputFile in(*mStoreDir, mIndex->fileOf(brick));
     const uint64_t want = brick.prefixBytes[size_t(level)];
-    if (in.size() != brick.fileBytes())
-        fail<FormatError>(file,
-                          "brick file is {} bytes, the manifest says {} (truncated or replaced?)",
-                          in.size(), brick.fileBytes());
+    if (in.size() != mIndex->fileBytesOf(brick))
+        fail<FormatError>(file, "{} file is {} bytes, the {} says {} (truncated or replaced?)",
+                          m.layout == BrickLayout::Shards ? "shard" : "brick", in.size(),
+                          m.layout == BrickLayout::Shards ? "shard table" : "manifest",
+                          mIndex->fileBytesOf(brick));
     if (bytes.size() < want) bytes.resize(want);
     const std::span<std::byte> prefix(bytes.data(), want);
-    in.readAt(0, prefix);
+    in.readAt(brick.offset, prefix);
     BrickHeader header = parseBrickHeader(prefix, file);
-    const std::string differs = mManifest.headerDisagreement(header, brick, level);
+    const std::string differs = m.headerDisagreement(header, brick, level);
     if (!differs.empty())
-        fail<FormatError>(file, "brick header disagrees with the manifest: {}", differs);
+        fail<FormatError>(file, "{}brick header disagrees with the manifest: {}",
+                          m.layout == BrickLayout::Shards ? "brick '" + brick.path + "': " : "",
+                          differs);
     if (stats) {
         stats->bytesRead += want;
         stats->bricksRead += 1;
@@ -97,16 +102,16 @@ template <class C>
 std::vector<C> VolumeStore::decodeBrickAt(const BrickRecord& brick, int level,
                                           ReadStats* stats) const {
     const BrickPrefix p = readPrefix(brick, level, stats);
-    return decodeBrick<C>(p.bytes, p.header, level, mManifest.sampleType, p.file);
+    return decodeBrick<C>(p.bytes, p.header, level, mManifest->sampleType, p.file);
 }
 
 std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
                                             ReadStats* stats) const {
-    if (mManifest.channelCount() > 1) {
+    if (mManifest->channelCount() > 1) {
         // Interleaved samples, colour transform undone (decodeBrick is one stored channel).
-        const Vec3i d = ceilDiv(mManifest.brickSize, int64_t{1} << level);
-        const size_t n = size_t(d.product()) * size_t(mManifest.channelCount());
-        if (mManifest.sampleType == SampleType::UInt8) {
+        const Vec3i d = ceilDiv(mManifest->brickSize, int64_t{1} << level);
+        const size_t n = size_t(d.product()) * size_t(mManifest->channelCount());
+        if (mManifest->sampleType == SampleType::UInt8) {
             std::vector<uint8_t> v(n);
             decodeSamplesAt<uint8_t>(brick, level, v.data(), d.x, d.x * d.y, stats);
             return {v.begin(), v.end()};
@@ -115,35 +120,11 @@ std::vector<int32_t> VolumeStore::readBrick(const BrickRecord& brick, int level,
         decodeSamplesAt<uint16_t>(brick, level, v.data(), d.x, d.x * d.y, stats);
         return {v.begin(), v.end()};
     }
-    if (mManifest.sampleType == SampleType::UInt8) {
+    if (mManifest->sampleType == SampleType::UInt8) {
         const auto v = decodeBrickAt<int16_t>(brick, level, stats);
         return {v.begin(), v.end()};
     }
     return decodeBrickAt<int32_t>(brick, level, stats);
-}
-
-std::vector<const BrickRecord*> VolumeStore::bricksTouching(const Box3i& box0In,
-                                                            uint64_t* emptyTouched) const {
-    const Manifest& m = mManifest;
-    const Box3i box0 = intersect(box0In, m.volumeBox());
-    std::vector<const BrickRecord*> touched;
-    if (box0.empty()) return touched;
-    const int64_t grid = m.gridSize();
-    const Vec3i g0{box0.lo.x / m.brickSize.x, box0.lo.y / m.brickSize.y, box0.lo.z / m.brickSize.z};
-    const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y,
-                   (box0.hi.z - 1) / m.brickSize.z};
-    uint64_t empty = 0;
-    for (int64_t z = g0.z; z <= g1.z; ++z)
-        for (int64_t y = g0.y; y <= g1.y; ++y)
-            for (int64_t x = g0.x; x <= g1.x; ++x) {
-                auto it = mIndex.find(linearIndex({x, y, z}, grid));
-                if (it == mIndex.end())
-                    ++empty;
-                else
-                    touched.push_back(&m.bricks[it->second]);
-            }
-    if (emptyTouched) *emptyTouched = empty;
-    return touched;
 }
 
 template <class T>
@@ -151,11 +132,11 @@ void VolumeStore::decodeSamplesAt(const BrickRecord& brick, int level, T* out, i
                                   int64_t planeStride, ReadStats* stats) const {
     // The prefix goes to per-thread scratch that only grows: no allocation or zero-fill per brick.
     thread_local std::vector<std::byte> bytes;
-    const fs::path file = brickFilePath(mDir, brick.path);
+    const fs::path file = brickFile(brick);
     const BrickHeader header = readPrefixInto(brick, level, file, bytes, stats);
     decodeBrickSamples<T>(
         std::span<const std::byte>(bytes.data(), brick.prefixBytes[size_t(level)]), header, level,
-        mManifest.sampleType, file, out, rowStride, planeStride);
+        mManifest->sampleType, file, out, rowStride, planeStride);
 }
 
 template <class T>
@@ -198,9 +179,9 @@ BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int lev
         if (stats) stats->cacheHits += 1;
         return hit;
     }
-    const Vec3i d = ceilDiv(mManifest.brickSize, int64_t{1} << level);
+    const Vec3i d = ceilDiv(mManifest->brickSize, int64_t{1} << level);
     auto samples = std::make_shared<std::vector<std::byte>>(
-        size_t(d.product()) * size_t(mManifest.channelCount()) * sizeof(T));
+        size_t(d.product()) * size_t(mManifest->channelCount()) * sizeof(T));
     decodeSamplesAt<T>(brick, level, reinterpret_cast<T*>(samples->data()), d.x, d.x * d.y, stats);
     if (stats) stats->cacheMisses += 1;
     mCache->insert(brick.path, level, samples);
@@ -208,13 +189,13 @@ BrickCache::Samples VolumeStore::cachedSamples(const BrickRecord& brick, int lev
 }
 
 void VolumeStore::prefetch(int level, const Box3i& box0, ReadStats* stats) const {
-    if (!mCache || level < 0 || level > mManifest.levels) return;
+    if (!mCache || level < 0 || level > mManifest->levels) return;
     const auto touched = bricksTouching(box0);
     std::mutex statsMutex;
     ThreadPool::shared().parallelFor(touched.size(), [&](size_t i) {
         if (mCache->contains(touched[i]->path, level)) return;
         ReadStats local;
-        if (mManifest.sampleType == SampleType::UInt8)
+        if (mManifest->sampleType == SampleType::UInt8)
             cachedSamples<uint8_t>(*touched[i], level, &local);
         else
             cachedSamples<uint16_t>(*touched[i], level, &local);
@@ -229,7 +210,7 @@ void VolumeStore::prefetch(int level, const Box3i& box0, ReadStats* stats) const
 
 template <class T>
 void VolumeStore::readUpper(LevelVolume& out, ReadStats* stats, unsigned threads) const {
-    const Manifest& m = mManifest;
+    const Manifest& m = *mManifest;
     const int level = out.level;
     std::vector<const UpperBrick*> touched;
     for (const auto& b : m.upperLevel(level).bricks)
@@ -281,7 +262,7 @@ void VolumeStore::readUpper(LevelVolume& out, ReadStats* stats, unsigned threads
 
 LevelVolume VolumeStore::readBox(int level, const Box3i& box0In, ReadStats* stats,
                                  unsigned threads) const {
-    const Manifest& m = mManifest;
+    const Manifest& m = *mManifest;
     if (level < 0 || level > m.maxLevel())
         throw ValueError(fmt::format("{}: level {} is not in the store (levels 0..{})",
                                      mDir.string(), level, m.maxLevel()));

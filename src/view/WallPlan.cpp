@@ -60,17 +60,65 @@ TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 e
     return makeTileView(WallCamera(wall, params, extent), wall, tile);
 }
 
+namespace {
+
+// Projected rectangles of the index's groups, and of each group's bricks once a planned tile
+// overlaps the group (a sub-box projects inside its box's rectangle).
+class GroupRects {
+  public:
+    GroupRects(const store::BrickIndex& index, const WallCamera& camera)
+        : mIndex(index),
+          mCamera(camera),
+          mDims(index.manifest().dims),
+          mBricks(index.groupCount()),
+          mDone(index.groupCount(), false) {
+        for (size_t g = 0; g < index.groupCount(); ++g) {
+            const Box3i b = index.groupBox(g);
+            mGroups.push_back(project(b));
+        }
+    }
+    const std::optional<wall::Rect>& group(size_t g) const { return mGroups[g]; }
+    const std::vector<std::optional<wall::Rect>>& bricks(size_t g) {
+        if (!mDone[g]) {
+            for (const auto& b : mIndex.groupBricks(g)) mBricks[g].push_back(project(b.box));
+            mDone[g] = true;
+        }
+        return mBricks[g];
+    }
+
+  private:
+    std::optional<wall::Rect> project(const Box3i& b) const {
+        return mCamera.projectBoxToWallPixels(toObject(b.lo, mDims), toObject(b.hi, mDims));
+    }
+    const store::BrickIndex& mIndex;
+    const WallCamera& mCamera;
+    Vec3i mDims;
+    std::vector<std::optional<wall::Rect>> mGroups;
+    std::vector<std::vector<std::optional<wall::Rect>>> mBricks;
+    std::vector<bool> mDone;
+};
+
+}  // namespace
+
 WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const ViewParams& params,
                   const PlanOptions& options) {
+    if (manifest.layout != store::BrickLayout::Files)
+        throw ValueError("a sharded store's bricks are planned through its brick index");
+    const store::BrickIndex index(manifest, nullptr);
+    return planWall(index, wall, params, options);
+}
+
+WallPlan planWall(const store::BrickIndex& index, const wall::Wall& wall, const ViewParams& params,
+                  const PlanOptions& options) {
+    const store::Manifest& manifest = index.manifest();
     const WallCamera camera(wall, params, volumeExtent(manifest));
     const Vec3i dims = manifest.dims;
-
-    // Project every stored brick once (the paper's gluProject of its 8 corners).
-    std::vector<std::optional<wall::Rect>> brickRects;
-    brickRects.reserve(manifest.bricks.size());
-    for (const auto& b : manifest.bricks)
-        brickRects.push_back(
-            camera.projectBoxToWallPixels(toObject(b.box.lo, dims), toObject(b.box.hi, dims)));
+    // Project every group once, and the bricks of the groups a planned tile overlaps (the
+    // paper's gluProject of a brick's 8 corners).
+    GroupRects rects(index, camera);
+    std::vector<bool> planned(wall.tiles.size(), options.onlyTiles.empty());
+    for (size_t t : options.onlyTiles)
+        if (t < planned.size()) planned[t] = true;
 
     // A level-0 voxel's smallest edge in world units, for the screen policy.
     const glm::dvec3 axis = camera.objectAxisLengths();
@@ -81,7 +129,8 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
     plan.budget = options.budget;
     plan.lod = lodName(options.lod);
     double levelSum = 0, percentSum = 0;
-    for (const auto& tile : wall.tiles) {
+    for (size_t ti = 0; ti < wall.tiles.size(); ++ti) {
+        const auto& tile = wall.tiles[ti];
         TilePlan tp;
         tp.col = tile.col;
         tp.row = tile.row;
@@ -89,13 +138,18 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
         tp.view = makeTileView(camera, wall, tile);
         const wall::Rect tileRect = wall.tileRectPx(tile);
         Box3i box;
-        for (size_t i = 0; i < manifest.bricks.size(); ++i) {
-            if (!brickRects[i] || !overlaps(*brickRects[i], tileRect)) continue;
-            tp.brickIndices.push_back(i);
-            box = unite(box, manifest.bricks[i].box);
+        for (size_t g = 0; planned[ti] && g < index.groupCount(); ++g) {
+            if (!rects.group(g) || !overlaps(*rects.group(g), tileRect)) continue;
+            const auto& brickRects = rects.bricks(g);
+            const auto& bricks = index.groupBricks(g);
+            for (size_t i = 0; i < bricks.size(); ++i) {
+                if (!brickRects[i] || !overlaps(*brickRects[i], tileRect)) continue;
+                tp.storedBricks.push_back(&bricks[i]);
+                box = unite(box, bricks[i].box);
+            }
         }
-        tp.bricks = int(tp.brickIndices.size());
-        if (!tp.brickIndices.empty()) {
+        tp.bricks = int(tp.storedBricks.size());
+        if (!tp.storedBricks.empty()) {
             box = intersect(box, manifest.volumeBox());
             tp.box = box;
             const int budgetLevel = levelForBudget(box.size(), options.budget, manifest.maxLevel());
@@ -113,8 +167,8 @@ WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const
             if (manifest.isUpperLevel(level))
                 tp.bytes = manifest.upperBytes(level, box);
             else
-                for (size_t i : tp.brickIndices)
-                    tp.bytes += manifest.bricks[i].prefixBytes.at(size_t(level));
+                for (const store::BrickRecord* b : tp.storedBricks)
+                    tp.bytes += b->prefixBytes.at(size_t(level));
             ++plan.tilesWithData;
             levelSum += level;
             percentSum += 100.0 * double(tp.voxels) / double(box.volume());

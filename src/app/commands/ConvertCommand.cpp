@@ -5,6 +5,8 @@
 #include <chrono>
 
 #include "Command.h"
+#include "voxwall/cluster/ClusterRender.h"
+#include "voxwall/cluster/DistributedConvert.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/io/VolumeReader.h"
 #include "voxwall/store/Converter.h"
@@ -14,7 +16,7 @@ namespace {
 
 struct ConvertCli {
     std::string input, store, format, dims, type, window, series, channels;
-    std::string colourTransform = "none";
+    std::string colourTransform = "none", layout;
     bool bigEndian = false, force = false, quiet = false;
     uint64_t headerBytes = 0;
     int depth = -1, levels = 3, volume = -1, time = -1, zstdLevel = 1;
@@ -46,6 +48,26 @@ std::vector<int> parseChannels(const std::string& text) {
     return out;
 }
 
+void printSummary(const ConvertCli& c, const store::Manifest& m, double seconds) {
+    const double mb = double(m.bytesRaw()) / 1e6;
+    fmt::print(
+        "{}: {} bricks of {} stored ({} empty skipped{}), depth {}, {} levels{}, {:.1f} MB -> "
+        "{:.1f} MB ({:.1f}%) in {:.2f} s ({:.0f} MB/s)\n",
+        c.store, m.storedBricks(), m.bricksTotal(), m.bricksTotal() - int64_t(m.storedBricks()),
+        m.layout == store::BrickLayout::Shards ? fmt::format("; {} shard files", m.sharded.shards)
+                                               : std::string(),
+        m.depth, m.levels,
+        m.upperLevels.empty() ? std::string()
+                              : fmt::format(" + {} above the bricks", m.upperLevels.size()),
+        mb, double(m.bytesStored()) / 1e6, 100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
+        seconds, mb / std::max(seconds, 1e-9));
+    if (c.threshold > 0)
+        fmt::print("threshold {}: maximum error {} (of {} at level 0)\n", c.threshold, m.maxError,
+                   sampleMax(m.sampleType));
+    else
+        fmt::print("lossless: level 0 reproduces the input exactly\n");
+}
+
 int runConvert(const ConvertCli& c) {
     io::ReaderOptions ro;
     ro.format = c.format;
@@ -74,8 +96,18 @@ int runConvert(const ConvertCli& c) {
 
     auto reader = io::openVolume(c.input, ro);
     const auto& info = reader->info();
+    // What the converter would refuse by value, named here by its flag.
+    if (c.background > sampleMax(info.sampleType))
+        throw ValueError(fmt::format("--background {} is out of range for {}", c.background,
+                                     sampleTypeName(info.sampleType)));
+    if (c.threshold > 0 && info.channelCount() > 1)
+        throw ValueError(fmt::format(
+            "--threshold (lossy coding) is for single-channel input; {} has {} channels", c.input,
+            info.channelCount()));
     store::ConvertOptions opt;
     if (c.depth >= 0) opt.depth = c.depth;
+    if (!c.layout.empty())
+        opt.layout = c.layout == "shards" ? store::BrickLayout::Shards : store::BrickLayout::Files;
     opt.levels = c.levels;
     opt.background = c.background;
     opt.threshold = c.threshold;
@@ -91,25 +123,15 @@ int runConvert(const ConvertCli& c) {
     spdlog::debug("{}: {} {} ({} format), spacing {}x{}x{}", c.input, toString(info.dims),
                   sampleTypeName(info.sampleType), info.format, info.spacing[0], info.spacing[1],
                   info.spacing[2]);
-    store::ConvertStats stats;
-    const auto m = store::convertVolume(*reader, c.store, opt, &stats);
-    const double mb = double(m.bytesRaw()) / 1e6;
-    fmt::print(
-        "{}: {} bricks of {} stored ({} empty skipped), depth {}, {} levels{}, {:.1f} MB -> {:.1f} "
-        "MB "
-        "({:.1f}%) in {:.2f} s ({:.0f} MB/s)\n",
-        c.store, m.bricks.size(), m.bricksTotal(), m.bricksTotal() - int64_t(m.bricks.size()),
-        m.depth, m.levels,
-        m.upperLevels.empty() ? std::string()
-                              : fmt::format(" + {} above the bricks", m.upperLevels.size()),
-        mb, double(m.bytesStored()) / 1e6, 100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
-        stats.seconds, mb / std::max(stats.seconds, 1e-9));
-    if (c.threshold > 0)
-        fmt::print("threshold {}: maximum error {} (of {} at level 0)\n", c.threshold, m.maxError,
-                   sampleMax(m.sampleType));
-    else
-        fmt::print("lossless: level 0 reproduces the input exactly\n");
-    return 0;
+    // One process, or the ranks of `mpirun -np N` (each converts its share of the layers).
+    cluster::ConvertRequest request;
+    request.openInput = [&reader] { return std::move(reader); };
+    request.store = c.store;
+    request.options = opt;
+    request.report = [&c](const store::Manifest& m, double seconds) {
+        printSummary(c, m, seconds);
+    };
+    return cluster::runDistributedConvert(request);
 }
 
 CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
@@ -138,8 +160,15 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
     sub->add_option("--scale-level", c->scaleLevel,
                     "OME-Zarr: which level of the multiscale (default 0, the finest)")
         ->check(CLI::Range(0, 1000));
-    sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64^3 voxels)");
-    sub->add_option("--levels", c->levels, "Wavelet levels (default 3)")->check(CLI::Range(0, 8));
+    sub->add_option("--depth", c->depth, "Octree depth (default: bricks of at most 64^3 voxels)")
+        ->check(CLI::Range(0, store::kMaxDepth));
+    sub->add_option("--layout", c->layout,
+                    "Where bricks go: files (one file a brick, the paper's layout) or shards "
+                    "(a cube of 16^3 bricks per file with a binary index; the default from "
+                    "depth 6 on)")
+        ->check(CLI::IsMember({"files", "shards"}));
+    sub->add_option("--levels", c->levels, "Wavelet levels (default 3)")
+        ->check(CLI::Range(0, store::kMaxLevels));
     sub->add_option("--background", c->background,
                     "Bricks with all voxels <= V are not stored (default 0)");
     sub->add_option("--threshold", c->threshold,
@@ -155,7 +184,7 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
         ->check(CLI::Range(1, 19));
     sub->add_flag("--force", c->force, "Replace an existing store");
     sub->add_flag("--no-progress", c->quiet, "No progress output");
-    return [c] { return runConvert(*c); };
+    return [c] { return cluster::guardLaunch([&] { return runConvert(*c); }); };
 });
 
 }  // namespace

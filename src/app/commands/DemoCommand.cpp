@@ -25,7 +25,7 @@ int runDemo(const DemoCli& c) {
     const auto m = store::convertVolume(*phantom, storeDir, opt);
     fmt::print("demo store: {}\n", storeDir.string());
     fmt::print("  {} {} voxels, octree depth {} ({} of {} bricks stored), levels 0..{}\n",
-               toString(m.dims), sampleTypeName(m.sampleType), m.depth, m.bricks.size(),
+               toString(m.dims), sampleTypeName(m.sampleType), m.depth, m.storedBricks(),
                m.bricksTotal(), m.maxLevel());
     fmt::print("  {:.1f} MB raw -> {:.1f} MB stored, lossless\n", double(m.bytesRaw()) / 1e6,
                double(m.bytesStored()) / 1e6);

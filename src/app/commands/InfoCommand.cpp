@@ -35,15 +35,25 @@ int runInfo(const InfoCli& c) {
         fmt::print("\n");
     }
     fmt::print("octree       depth {}, bricks of {}, {} of {} stored\n", m.depth,
-               toString(m.brickSize), m.bricks.size(), m.bricksTotal());
+               toString(m.brickSize), m.storedBricks(), m.bricksTotal());
+    if (m.layout == store::BrickLayout::Shards) {
+        const int64_t side = int64_t{1} << m.shardDepth();
+        fmt::print(
+            "layout       shards: {} shard files of up to {}^3 bricks, binary index {} B "
+            "(bricks/index.vxi and each shard's records)\n",
+            m.sharded.shards, side, m.indexBytes());
+    } else {
+        fmt::print("layout       files: one file a brick, listed in the manifest\n");
+    }
     fmt::print("size         {:.2f} MB raw, {:.2f} MB stored ({:.1f}%), {}\n",
                double(m.bytesRaw()) / 1e6, double(m.bytesStored()) / 1e6,
                100.0 * double(m.bytesStored()) / double(m.bytesRaw()),
                m.maxError == 0
                    ? std::string("lossless")
                    : fmt::format("lossy (threshold {}, max error {})", m.threshold, m.maxError));
-    fmt::print("levels       0..{}: 0..{} inside the bricks, {} above them; {} brick files\n",
-               m.maxLevel(), m.levels, m.upperLevels.size(), m.filesStored());
+    fmt::print("levels       0..{}: 0..{} inside the bricks, {} above them; {} {}\n", m.maxLevel(),
+               m.levels, m.upperLevels.size(), m.filesStored(),
+               m.layout == store::BrickLayout::Shards ? "files" : "brick files");
     for (int k = 0; k <= m.maxLevel(); ++k)
         fmt::print("level {:<2}     {:>14} voxels, {:10.3f} MB to read{}\n", k,
                    toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6,

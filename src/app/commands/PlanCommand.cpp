@@ -32,14 +32,16 @@ int runPlan(const PlanCli& c) {
     const wall::Wall w = resolveWall(c.view);
     const view::ViewParams v = resolveView(c.view);
     const view::PlanOptions opts = resolvePlanOptions(c.view);
-    const store::Manifest m = store::Manifest::load(c.store);
-    const view::WallPlan plan = view::planWall(m, w, v, opts);
+    const auto dir = store::openStoreDir(c.store);
+    const store::Manifest m = store::Manifest::load(*dir);
+    const store::BrickIndex index(m, dir);  // a sharded store's shards are read where tiles show
+    const view::WallPlan plan = view::planWall(index, w, v, opts);
     if (c.json) {
         fmt::print("{}\n", view::planJson(c.store, m, w, v, plan).dump(2));
         return 0;
     }
     fmt::print("store   {}: {}, depth {}, levels 0..{}, {} bricks stored\n", c.store,
-               toString(m.dims), m.depth, m.maxLevel(), m.bricks.size());
+               toString(m.dims), m.depth, m.maxLevel(), m.storedBricks());
     fmt::print("wall    {}: {} x {} tiles of {} x {} px\n", w.name, w.columns, w.rows,
                w.tileWidthPx, w.tileHeightPx);
     fmt::print("view    {}, zoom {}, rotate {},{},{}, pan {},{}\n",

@@ -123,7 +123,7 @@ TEST(WallPlan, TileOffTheVolumeGetsNothing) {
         if (!t.box) {
             EXPECT_FALSE(t.level);
             EXPECT_EQ(t.bricks, 0);
-            EXPECT_TRUE(t.brickIndices.empty());
+            EXPECT_TRUE(t.storedBricks.empty());
         }
     }
     ViewParams away;

@@ -25,11 +25,12 @@ namespace voxwall::node {
 render::VolumeInfo volumeInfo(const store::Manifest& m);
 /// The samples of a store's level volume as a backend takes them (moved, not copied).
 render::LevelData levelData(store::LevelVolume&& v);
-/// Cell value ranges from the manifest's bricks (a cell per brick; unstored bricks read 0).
+/// Cell value ranges from the store's bricks (a cell per brick; unstored bricks read 0; a
+/// sharded store's cells take their shard's range, from its shard table).
 /// With C > 1 a cell's range is its brick's range over every channel ("min"/"max"), which
 /// bounds each channel and the luminance: a backend skips a cell only where no visible channel
 /// shows anything in that range (an unstored brick is 0 in every channel).
-render::EmptySpaceMap emptySpaceMap(const store::Manifest& m);
+render::EmptySpaceMap emptySpaceMap(const store::BrickIndex& index);
 
 /// Per channel, the [lo, hi] percentiles (fractions, e.g. 0.005 and 0.995) of the non-zero
 /// samples of a level volume (zero is the background of unstored bricks and would dominate).

@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/io/VolumeReader.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::store {
@@ -43,6 +44,8 @@ struct ConvertOptions {
     unsigned threads = 0;     ///< 0: all cores
     int zstdLevel = 1;
     ColourTransformChoice colourTransform = ColourTransformChoice::None;
+    /// One file a brick, or shards (BrickIndex.h); default: shards from kShardsFromDepth on.
+    std::optional<BrickLayout> layout;
     bool force = false;     ///< replace an existing store
     bool quiet = false;     ///< no progress output
     nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)
@@ -67,5 +70,45 @@ nlohmann::json sourceRecord(const std::string& input, const std::string& format,
 /// failure.
 Manifest convertVolume(io::VolumeReader& reader, const std::filesystem::path& storeDir,
                        const ConvertOptions& options, ConvertStats* stats = nullptr);
+
+// A convert in shares, one per process of a job (the cluster module's `mpirun ... convert`):
+// every process plans the same manifest, codes its share of the layers into the one output
+// folder (its own shard files), and one process merges the shares' parts, makes the levels
+// above the bricks and writes the table and the manifest. The store is byte for byte the one
+// convertVolume writes (the manifest's "created" time aside).
+
+/// Layers of shards (2^shardDepth brick layers each) g with g % count == index.
+struct ConvertShare {
+    int index = 0;
+    int count = 1;
+};
+
+/// What a share wrote into the output folder: its shards' table entries and its totals. The
+/// level-`levels` planes of its brick layers (what the levels above are made from) wait in the
+/// folder as bricks/p<layer>.vxb.tmp-planes until finishShares.
+struct SharePart {
+    std::vector<ShardEntry> shards;
+    std::vector<uint64_t> levelBytes;
+    uint32_t minValue = UINT32_MAX, maxValue = 0;
+    uint32_t maxError = 0;
+    nlohmann::json toJson() const;
+    /// InternalError unless j is what toJson wrote (parts pass between the job's processes).
+    static SharePart fromJson(const nlohmann::json& j);
+};
+
+/// The manifest convertVolume would write for this input, before any brick (the shards layout:
+/// a share writes shards), with the checks convertVolume makes. The colour transform must be
+/// chosen (rct or none): auto decides on the first bricks of one process.
+Manifest planConvert(const io::VolumeReader& reader, const ConvertOptions& options);
+/// Codes `share` of the layers of `m` (planConvert's) into workDir, another process's
+/// StoreOutput folder. onLayer is called after each layer of the share.
+SharePart convertShare(io::VolumeReader& reader, const Manifest& m,
+                       const std::filesystem::path& workDir, const ConvertOptions& options,
+                       ConvertShare share);
+/// Merges every share's part into m, makes the levels above the bricks from the planes files in
+/// z order (deleting them; afterLayer is called after each), and writes the shard table. The
+/// caller then writes m and commits the folder.
+void finishShares(Manifest& m, const std::filesystem::path& workDir, const ConvertOptions& options,
+                  const std::vector<SharePart>& parts, const std::function<void()>& afterLayer);
 
 }  // namespace voxwall::store

@@ -15,6 +15,7 @@
 // ("channel_min", "channel_max"; "min"/"max" are the range over all channels).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -38,11 +39,13 @@ namespace voxwall::store {
 
 struct BrickHeader;
 
-inline constexpr int kFormatVersion = 3;          ///< the newest version this voxwall reads
+inline constexpr int kFormatVersion = 4;          ///< the newest version this voxwall reads
 inline constexpr int kFormatVersionSingle = 1;    ///< what single-channel stores are written as
 inline constexpr int kFormatVersionChannels = 2;  ///< C > 1, no levels above the bricks
 /// Stores with levels above the brick pyramids ("upper_levels") are written as version 3.
 inline constexpr int kFormatVersionUpper = 3;
+/// Stores whose bricks are packed into shard files (BrickIndex.h) are written as version 4.
+inline constexpr int kFormatVersionShards = 4;
 inline constexpr int kMaxStoreChannels = 16;
 inline constexpr size_t kMaxChannelName = 64;
 inline constexpr const char* kManifestName = "manifest.json";
@@ -81,6 +84,31 @@ struct BrickRecord {
     /// prefixBytes[levels] is the coarsest; prefixBytes[0] is the whole file.
     std::vector<uint64_t> prefixBytes;
     uint64_t fileBytes() const { return prefixBytes.empty() ? 0 : prefixBytes.front(); }
+    /// Shards layout: the slot of its shard in the shard table and where its bytes start in the
+    /// shard file (BrickIndex.h); 0 and 0 for a brick file of its own.
+    uint32_t shard = 0;
+    uint64_t offset = 0;
+};
+
+/// Where a store's bricks are: one file each, or packed into shard files (BrickIndex.h).
+enum class BrickLayout { Files, Shards };
+const char* layoutName(BrickLayout layout);
+/// The layout convert picks when none is asked for: shards from this depth on (a grid of 2^18
+/// cells; at depth 6 a 4096x4096x1024 volume was already 90,713 brick files and an 11 MB
+/// manifest, which every node parsed whole at start-up).
+inline constexpr int kShardsFromDepth = 6;
+/// Octree levels inside one shard: a shard holds the bricks of a cube of 2^kShardDepth bricks
+/// per axis (at most 4096 bricks; a depth-8 store has 16^3 = 4096 shards).
+inline constexpr int kShardDepth = 4;
+
+/// What the manifest says of a sharded store's bricks (its "layout"): the totals that `info`,
+/// `plan` and the renderers need without reading any shard.
+struct ShardLayout {
+    int shardDepth = kShardDepth;         ///< bricks per shard: 2^shardDepth per axis (<= depth)
+    uint64_t shards = 0;                  ///< shard files (entries of bricks/index.vxi)
+    uint64_t bricks = 0;                  ///< stored bricks in all shards
+    std::vector<uint64_t> levelBytes;     ///< [k]: bytes of every brick's level-k prefix
+    uint32_t minValue = 0, maxValue = 0;  ///< value range of every stored brick
 };
 
 /// One channel of a store: its name and display colour.
@@ -110,7 +138,11 @@ struct Manifest {
     io::Interpretation interpretation = io::Interpretation::Grey;        ///< "interpretation"
     bool rct = false;       ///< colour_transform "rct" (BrickFile.h)
     nlohmann::json source;  ///< how the store was made (input, format, tool version, time)
-    std::vector<BrickRecord> bricks;  ///< stored (non-empty) bricks, sorted by path
+    /// Stored (non-empty) bricks, sorted by path: the files layout only (a sharded store's are
+    /// in its shards' indexes, BrickIndex.h).
+    std::vector<BrickRecord> bricks;
+    BrickLayout layout = BrickLayout::Files;
+    ShardLayout sharded;  ///< the shards layout's totals
     /// Levels levels+1 .. levels+upperLevels.size(): upperLevels[i] is level levels+1+i, the
     /// integer Haar low-pass (HaarPyramid.h's, offsets by the level's own voxel coordinates) of
     /// the level below, its odd far edges replicated.
@@ -145,8 +177,27 @@ struct Manifest {
     uint64_t bytesForLevel(int level) const;
     /// Bytes to read for level-0 box box0 at a level above the bricks.
     uint64_t upperBytes(int level, const Box3i& box0) const;
-    /// Stored brick files, brick pyramids and levels above them.
+    /// Stored brick files, brick pyramids and levels above them (a shard file counts once,
+    /// bricks/index.vxi too).
     uint64_t filesStored() const;
+    /// Stored bricks of the brick pyramids (not the levels above them), either layout.
+    uint64_t storedBricks() const;
+    /// The largest stored value (0 when no brick is stored).
+    uint32_t valueMax() const;
+    /// Bytes of the binary index of a sharded store: bricks/index.vxi and every shard's records
+    /// and footer (0 for the files layout).
+    uint64_t indexBytes() const;
+    /// Octree levels inside one shard's cube, and the shard grid: 2^(depth - shardDepth) per axis.
+    int shardDepth() const { return sharded.shardDepth; }
+    int64_t shardGrid() const { return int64_t{1} << (depth - shardDepth()); }
+
+    /// Bytes a brick file of this store can have at most (its coefficients and zstd's and the
+    /// header's overhead).
+    uint64_t maxBrickFileBytes() const;
+    /// "" when a brick record is one this store can hold (value ranges within the sample type
+    /// and agreeing with the channel ranges, prefix sizes shrinking toward the coarsest level,
+    /// at least a header, at most maxBrickFileBytes); else what is wrong with it.
+    std::string recordProblem(const BrickRecord& b) const;
 
     nlohmann::json toJson() const;
     static Manifest fromJson(const nlohmann::json& j, const std::filesystem::path& where);
@@ -157,8 +208,12 @@ struct Manifest {
     /// The same, from an open store folder (see openStoreDir).
     static Manifest load(const Directory& storeDir);
     /// FormatError / IoError naming the brick file unless the first stored brick's file has the
-    /// size, dims, levels and prefix sizes this manifest says (what readers allocate for).
+    /// size, dims, levels and prefix sizes this manifest says (what readers allocate for). Files
+    /// layout only; VolumeStore checks a sharded store's first brick the same way (checkBrick).
     void checkFirstBrick(const Directory& storeDir) const;
+    /// The same for brick `b` at `offset` of file `relative` (which must be fileBytes long).
+    void checkBrick(const Directory& storeDir, const BrickRecord& b,
+                    const std::filesystem::path& relative, uint64_t fileBytes) const;
     /// "" when brick `b`'s header `h` is what this manifest says (dims, levels, sample size,
     /// channels, colour transform, and the prefix sizes up to `level`, or every one when -1);
     /// else each field that differs, both values: "channels 3, the manifest says 1".

@@ -12,7 +12,8 @@
 // --force replaces only a folder that proves to be a store: one with a manifest.json whose
 // "format" is "voxwall-store" (or an empty folder), and then only if every entry in it is a
 // store's own file: manifest.json, bricks/*.vxb, their temporary names, and the marker. Anything
-// else in it stops the convert before anything is written.
+// else in it stops the convert before anything is written. Bricks/*.vxs (shards) and
+// bricks/index.vxi (the shard table) are a store's own files too.
 #pragma once
 
 #include <filesystem>

@@ -20,6 +20,7 @@
 
 #include "voxwall/store/BrickCache.h"
 #include "voxwall/store/BrickFile.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/Manifest.h"
 
 namespace voxwall::store {
@@ -77,7 +78,11 @@ class VolumeStore {
     /// Opens STORE (reads and validates the manifest). IoError / FormatError.
     explicit VolumeStore(std::filesystem::path dir);
 
-    const Manifest& manifest() const { return mManifest; }
+    const Manifest& manifest() const { return *mManifest; }
+    /// Which bricks the store holds and where (a sharded store's shard indexes, read lazily).
+    const BrickIndex& index() const { return *mIndex; }
+    /// Bytes of manifest.json read when the store was opened (BrickIndex::stats has the rest).
+    uint64_t manifestBytes() const { return mManifestBytes; }
     const std::filesystem::path& dir() const { return mDir; }
     /// The store's folder as opened: read bricks through it (InputFile(dir, brickFileName(...))).
     const std::shared_ptr<const Directory>& storeDir() const { return mStoreDir; }
@@ -89,7 +94,7 @@ class VolumeStore {
                         unsigned threads = 0) const;
     /// The whole volume at level k.
     LevelVolume readLevel(int level, ReadStats* stats = nullptr, unsigned threads = 0) const {
-        return readBox(level, mManifest.volumeBox(), stats, threads);
+        return readBox(level, mManifest->volumeBox(), stats, threads);
     }
     /// Decoded bricks are kept in (and served from) `cache` from now on; null turns caching off.
     /// One cache may serve several stores only if their brick paths differ (one store per cache).
@@ -98,9 +103,15 @@ class VolumeStore {
     /// Decodes the bricks a box touches at level k into the cache without assembling anything
     /// (prefetch, e.g. of a hull around a tile's frustum). No-op without a cache.
     void prefetch(int level, const Box3i& box0, ReadStats* stats = nullptr) const;
-    /// The stored bricks that level-0 box `box0` touches.
+    /// The stored bricks that level-0 box `box0` touches (BrickIndex::touching).
     std::vector<const BrickRecord*> bricksTouching(const Box3i& box0,
-                                                   uint64_t* emptyTouched = nullptr) const;
+                                                   uint64_t* emptyTouched = nullptr) const {
+        return mIndex->touching(box0, emptyTouched);
+    }
+    /// The file of a stored brick (its own or its shard), named as in errors.
+    std::filesystem::path brickFile(const BrickRecord& brick) const {
+        return mDir / mIndex->fileOf(brick);
+    }
 
     /// The checked file prefix that level k of a stored brick needs: its header agrees with the
     /// manifest and the file has the size the manifest records. FormatError / IoError naming it.
@@ -145,9 +156,11 @@ class VolumeStore {
     /// The store's folder, opened once: the manifest and every brick are read through it, so a
     /// store replaced at mDir while this one reads is never mixed into it.
     std::shared_ptr<const Directory> mStoreDir;
-    Manifest mManifest;
+    /// Held by pointer: the index refers to it, and a moved store keeps both where they are.
+    std::shared_ptr<const Manifest> mManifest;
+    std::shared_ptr<const BrickIndex> mIndex;
+    uint64_t mManifestBytes = 0;
     std::shared_ptr<BrickCache> mCache;
-    std::unordered_map<int64_t, size_t> mIndex;  ///< linear grid index -> manifest.bricks slot
 };
 
 }  // namespace voxwall::store

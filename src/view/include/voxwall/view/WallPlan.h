@@ -29,6 +29,7 @@
 #include <glm/glm.hpp>
 
 #include "voxwall/core/Vec3.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/Manifest.h"
 #include "voxwall/view/ViewParams.h"
 #include "voxwall/view/WallCamera.h"
@@ -48,6 +49,9 @@ struct PlanOptions {
     enum Lod { Budget, Screen };
     uint64_t budget = uint64_t{1} << 24;  ///< max voxels per tile texture (the paper's 16.7 M)
     Lod lod = Budget;
+    /// Tiles to plan (indices into wall.tiles); empty: all. The others get their view only: a
+    /// node plans its own tiles and reads no index of a shard that none of them shows.
+    std::vector<size_t> onlyTiles;
 };
 
 const char* lodName(PlanOptions::Lod lod);
@@ -61,8 +65,9 @@ struct TilePlan {
     uint64_t bytes = 0;        ///< brick-file bytes to read: sum of prefixBytes[level] (above the
                                ///< bricks: that level's bricks in the box)
     int bricks = 0;            ///< number of intersecting stored bricks
-    std::vector<size_t> brickIndices;  ///< into manifest.bricks, ascending
-    bool overBudget = false;           ///< even level manifest.maxLevel() exceeds it
+    /// The intersecting stored bricks (records of the index planned with), in its group order.
+    std::vector<const store::BrickRecord*> storedBricks;
+    bool overBudget = false;  ///< even level manifest.maxLevel() exceeds it
     // Both policies, whatever lod chose (nullopt with box):
     std::optional<int> budgetLevel;  ///< finest level within the budget (clamped)
     std::optional<int> screenLevel;  ///< finest level whose voxels are >= one tile pixel (clamped)
@@ -92,7 +97,13 @@ glm::dvec3 volumeExtent(const store::Manifest& manifest);
 TileView tileView(const wall::Wall& wall, const ViewParams& params, glm::dvec3 volumeExtent,
                   int col, int row);
 
-/// Clips the manifest's stored bricks against every tile and picks each tile's level.
+/// Clips the stored bricks against every tile and picks each tile's level. A group of bricks
+/// (a shard) whose box misses a tile is not looked into for it: its index is read only if some
+/// planned tile shows part of it.
+WallPlan planWall(const store::BrickIndex& index, const wall::Wall& wall, const ViewParams& params,
+                  const PlanOptions& options);
+/// The same for a store of the files layout, from its manifest's brick list (ValueError for a
+/// sharded store, whose bricks are in its index).
 WallPlan planWall(const store::Manifest& manifest, const wall::Wall& wall, const ViewParams& params,
                   const PlanOptions& options);
 
