@@ -24,6 +24,9 @@ void installFlagNames(const std::string& command) {
         {"levels", "--levels"},
         {"depth", "--depth"},
         {"zstdLevel", "--zstd-level"},
+        {"background", "--background"},
+        {"threads", "--threads"},
+        {"threshold", "--threshold"},
         {"replace", "--force"},
         // the job and the node (render, view, plan, demo)
         {"wall", "--wall"},

@@ -32,6 +32,9 @@ void bindErrors(py::module_& m) {
                     {"levels", "levels"},
                     {"depth", "depth"},
                     {"zstdLevel", "zstd_level"},
+                    {"background", "background"},
+                    {"threads", "threads"},
+                    {"threshold", "threshold"},
                     {"replace", "force"},
                     {"wall", "wall"}});
     static py::exception<FormatError> formatError(m, "FormatError", PyExc_ValueError);

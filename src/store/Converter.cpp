@@ -247,16 +247,17 @@ int checkConvert(const io::VolumeReader& reader, const ConvertOptions& opt) {
                               "voxel spacing {}x{}x{} is not 3 finite sizes above 0",
                               info.spacing[0], info.spacing[1], info.spacing[2]);
     if (opt.levels < 0 || opt.levels > kMaxLevels)
-        throw ValueError(fmt::format("levels must be 0..{}, got {}", kMaxLevels, opt.levels));
+        throw ValueError(fmt::format("`levels` must be 0..{}, got {}", kMaxLevels, opt.levels));
     const int depth = opt.depth.value_or(defaultDepth(info.dims));
     if (depth < 0 || depth > kMaxDepth)
-        throw ValueError(fmt::format("depth must be 0..{}, got {}", kMaxDepth, depth));
+        throw ValueError(fmt::format("`depth` must be 0..{}, got {}", kMaxDepth, depth));
     if (opt.background > sampleMax(info.sampleType))
-        throw ValueError(fmt::format("background {} is out of range for {}", opt.background,
+        throw ValueError(fmt::format("`background` {} is out of range for {}", opt.background,
                                      sampleTypeName(info.sampleType)));
-    if (opt.threads > 1024) throw ValueError(fmt::format("threads: {} is above 1024", opt.threads));
+    if (opt.threads > 1024)
+        throw ValueError(fmt::format("`threads` {} is above 1024", opt.threads));
     if (opt.zstdLevel < 1 || opt.zstdLevel > 19)
-        throw ValueError(fmt::format("zstd level must be 1..19, got {}", opt.zstdLevel));
+        throw ValueError(fmt::format("`zstdLevel` must be 1..19, got {}", opt.zstdLevel));
     if (opt.topVoxels < 1 || opt.topVoxels > uint64_t(kMaxVoxels))
         throw ValueError(
             fmt::format("top voxels must be 1..{}, got {}", kMaxVoxels, opt.topVoxels));
@@ -265,9 +266,9 @@ int checkConvert(const io::VolumeReader& reader, const ConvertOptions& opt) {
         fail<FormatError>(reader.source(), "{} channels: a store holds 1..{}", nch,
                           kMaxStoreChannels);
     if (opt.threshold > 0 && nch > 1)
-        throw ValueError(
-            fmt::format("threshold (lossy coding) is for single-channel input; {} has {} channels",
-                        reader.source().string(), nch));
+        throw ValueError(fmt::format(
+            "`threshold` (lossy coding) is for single-channel input; {} has {} channels",
+            reader.source().string(), nch));
     return depth;
 }
 
