@@ -43,7 +43,8 @@ struct ChannelVolume : LaneShifts {
     /// samplePairs: the byte shuffles of a pair word to 16-bit pairs of channels 0, 1 and 2, 3
     hn::Vec<hn::Repartition<uint8_t, DU>> pairBytes[2];
     hn::Vec<hn::Repartition<int64_t, DI>> maxOffset8;  ///< bytes - 8
-    bool pairEnd;  ///< a pair is 6 bytes (rgb uint8): the last one's 8-byte read passes the end
+    bool pairEnd;    ///< a pair is 6 bytes (rgb uint8): the last one's 8-byte read passes the end
+    bool shortWide;  ///< sampleWide: a voxel is under 8 bytes (its 8-byte read passes it)
 #endif
 
     ChannelVolume(const void* data, size_t bytes, int nx, int ny, int nz, int channels) {
@@ -83,6 +84,7 @@ struct ChannelVolume : LaneShifts {
         }
         maxOffset8 = hn::Set(hn::Repartition<int64_t, DI>(), int64_t(bytes) - 8);
         pairEnd = vb == 3;
+        shortWide = vb < 8;
 #endif
     }
 
@@ -221,9 +223,46 @@ struct ChannelVolume : LaneShifts {
     }
 #endif
 
+#if HWY_TARGET != HWY_SCALAR
+    /// sample() for voxels of 5 to 8 bytes (3 or 4 channels of uint16, up to 8 of uint8): each
+    /// corner's two words are one 64-bit gather (two of half the lanes each: 16 gathers of N / 2
+    /// lanes, where two words a corner take 16 of N).
+    HWY_INLINE void sampleWide(const Corners& k, uint32_t want, VF* v) const {
+        const DU du;
+        const hn::Half<DI> dih;
+        const hn::Repartition<int64_t, DI> di64;
+        const hn::Repartition<uint64_t, DU> du64;
+        const uint64_t* b64 = reinterpret_cast<const uint64_t*>(base);
+        const uint32_t in[2] = {want & ((1u << kPerWord) - 1), want >> kPerWord};
+        VU g[2][8];  // [word][corner]
+        for (int i = 0; i < 8; ++i) {
+            hn::Vec<decltype(du64)> h[2];
+            for (int half = 0; half < 2; ++half) {
+                const auto o64 = hn::PromoteTo(
+                    di64, half == 0 ? hn::LowerHalf(dih, k.off[i]) : hn::UpperHalf(dih, k.off[i]));
+                if (i == 7 && shortWide) {  // the last voxel's 8-byte read passes the end
+                    const auto safe = hn::Min(o64, maxOffset8);
+                    h[half] = hn::GatherOffset(du64, b64, safe) >>
+                              hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe)));
+                } else {
+                    h[half] = hn::GatherOffset(du64, b64, o64);
+                }
+            }
+            g[0][i] = hn::ConcatEven(du, hn::BitCast(du, h[1]), hn::BitCast(du, h[0]));
+            if (in[1]) g[1][i] = hn::ConcatOdd(du, hn::BitCast(du, h[1]), hn::BitCast(du, h[0]));
+        }
+        for (int w = 0; w < 2; ++w)
+            for (int j = 0; j < kPerWord; ++j)
+                if (in[w] & (1u << j)) v[w * kPerWord + j] = trilinear(k, g[w], j * kBits);
+    }
+#endif
+
     /// The channels in `want` (bit c: channel c) at texel coordinates (x, y, z), into v[c].
     HWY_INLINE void sample(VF x, VF y, VF z, uint32_t want, VF* v) const {
         const Corners k = corners(x, y, z);
+#if HWY_TARGET != HWY_SCALAR
+        if (words == 2) return sampleWide(k, want, v);
+#endif
         for (int w = 0; w < words; ++w) {
             const uint32_t in = (want >> (w * kPerWord)) & ((1u << kPerWord) - 1);
             if (!in) continue;
@@ -632,8 +671,10 @@ uint64_t marchRays(const RayContext& geo, const SimdBlock& b, FloatImage& target
 /// sample, or a leap over empty cells read from the map where the lane has left its last cube),
 /// so a gather reads N neighbouring rays' voxels, a few cache lines, where N samples of one ray
 /// read as many slices. A lane whose ray ends takes the block's next ray.
-template <class T, bool kRgba>
+template <class T, Interpretation kInterp>
 struct LaneMarch {
+    static constexpr bool kRgba = kInterp == Interpretation::Rgba;
+    static constexpr bool kChannels = kInterp == Interpretation::Multichannel;
     const ColourFrame& f;
     const Pass& P;
     const RayContext& c;
@@ -652,9 +693,14 @@ struct LaneMarch {
     std::vector<int> queue;
     size_t next = 0;
     static constexpr size_t kMax = hn::MaxLanes(DF());
+    /// Multichannel: a colour a pass; else one
+    static constexpr int kAcc = kChannels ? kMaxDrawnChannels : 1;
     HWY_ALIGN float lt0[kMax], ldt[kMax], lLen[kMax], lLeave[kMax], lo[3][kMax], ld[3][kMax],
-        le[3][kMax], lnO[3][kMax], lacc[4][kMax];
-    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax], lSeen[kMax];
+        le[3][kMax], lnO[3][kMax], lacc[kAcc][4][kMax];
+    /// lPasses: Multichannel, the passes still marching (bit i: pass i)
+    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax], lSeen[kMax], lPasses[kMax];
+    int nPasses;
+    uint32_t want = 0;  ///< the channels the passes draw
     int slot[kMax];
     int turns = 0;
     static constexpr int kPrefetchSteps = 8;  ///< how far ahead turn() prefetches, in steps
@@ -662,7 +708,10 @@ struct LaneMarch {
     CellLeap cl;
 
     LaneMarch(const ColourFrame& frame, const ChannelVolume<T>& v, glm::ivec3 n)
-        : f(frame), P(frame.passes[0]), c(P.c), cv(v), dims(n), cl(c) {}
+        : f(frame), P(frame.passes[0]), c(P.c), cv(v), dims(n), cl(c) {
+        nPasses = kChannels ? int(f.passes.size()) : 1;
+        for (const Pass& q : f.passes) want |= 1u << q.channel;
+    }
 
     void plan(const Ray& ray) {
         RayPlan r{March(c, ray), 0, 0, ray.step(c) / c.opacityUnit, ray.o * c.texA + c.texB,
@@ -680,12 +729,17 @@ struct LaneMarch {
     void refill(int l) {
         if (slot[l] >= 0) {
             RayPlan& r = rays[size_t(slot[l])];
-            r.acc = {lacc[0][l], lacc[1][l], lacc[2][l], lacc[3][l]};
+            glm::vec4 q[kAcc];
+            for (int i = 0; i < nPasses; ++i)
+                q[i] = {lacc[i][0][l], lacc[i][1][l], lacc[i][2][l], lacc[i][3][l]};
+            r.acc = kChannels ? combineChannels(q, nPasses, f.additive) : q[0];
             r.taken = uint64_t(lTaken[l]);
         }
         slot[l] = -1;
         lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f, lSeen[l] = 0;
-        lacc[0][l] = lacc[1][l] = lacc[2][l] = lacc[3][l] = 0;
+        lPasses[l] = int32_t((1u << nPasses) - 1);
+        for (int i = 0; i < nPasses; ++i)
+            lacc[i][0][l] = lacc[i][1][l] = lacc[i][2][l] = lacc[i][3][l] = 0;
         if (next >= queue.size()) return;
         slot[l] = queue[next++];
         const RayPlan& r = rays[size_t(slot[l])];
@@ -741,19 +795,40 @@ struct LaneMarch {
         const VF x = hn::MulAdd(t, hn::Load(df, ld[0]), hn::Load(df, lo[0]));
         const VF y = hn::MulAdd(t, hn::Load(df, ld[1]), hn::Load(df, lo[1]));
         const VF z = hn::MulAdd(t, hn::Load(df, ld[2]), hn::Load(df, lo[2]));
-        VF v[4];
+        VF v[kChannels ? kMaxDrawnChannels : 4];
 #if HWY_TARGET != HWY_SCALAR
-        if constexpr (sizeof(T) == 1)
+        if constexpr (sizeof(T) == 1 && !kChannels)
             cv.samplePairs(x, y, z, v);
         else
 #endif
-            cv.sample(x, y, z, kRgba ? 0xfu : 0x7u, v);
+            cv.sample(x, y, z, kChannels ? want : kRgba ? 0xfu : 0x7u, v);
         if (turns++ % 2 == 0) {
             const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), hn::Load(df, ldt), t);
             cv.prefetch(hn::MulAdd(ta, hn::Load(df, ld[0]), hn::Load(df, lo[0])),
                         hn::MulAdd(ta, hn::Load(df, ld[1]), hn::Load(df, lo[1])),
                         hn::MulAdd(ta, hn::Load(df, ld[2]), hn::Load(df, lo[2])));
         }
+        Mask visible;
+        VI taken;  // the samples the lanes took (Multichannel: one a pass still marching)
+        if constexpr (kChannels) {
+            live = hn::And(live, compositeChannels(v, take, visible, taken));
+        } else {
+            live = hn::And(live, compositeColour(v, take, visible));
+            taken = hn::IfThenElseZero(hn::RebindMask(di, take), hn::Set(di, 1));
+        }
+        const VI seenNow = hn::VecFromMask(di, hn::RebindMask(di, visible));
+        hn::Store(hn::IfThenElse(hn::RebindMask(di, take), seenNow, hn::Load(di, lSeen)), di,
+                  lSeen);
+        hn::Store(hn::Add(hn::Load(di, lTaken), taken), di, lTaken);
+        k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, take), hn::Set(di, 1)));
+        hn::Store(k, di, lk);
+        return hn::AndNot(hn::RebindMask(df, hn::Gt(k, hn::Load(di, lkEnd))), live);
+    }
+
+    /// Rgb / Rgba: the lanes of take add sample v over their colour; visible: where its opacity
+    /// is above 0. Returns the lanes not yet opaque.
+    HWY_INLINE Mask compositeColour(const VF* v, Mask take, Mask& visible) {
+        const DF df;
         const VF one = hn::Set(df, 1.0f), zero = hn::Zero(df);
         auto window = [&](VF raw) {
             return hn::Min(
@@ -774,21 +849,58 @@ struct LaneMarch {
             if (!(c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
         }
         al = hn::IfThenElseZero(take, al);
-        const VI seenNow = hn::VecFromMask(di, hn::RebindMask(di, hn::Gt(al, zero)));
-        hn::Store(hn::IfThenElse(hn::RebindMask(di, take), seenNow, hn::Load(di, lSeen)), di,
-                  lSeen);
-        const VF accA = hn::Load(df, lacc[3]);
+        visible = hn::Gt(al, zero);
+        const VF accA = hn::Load(df, lacc[0][3]);
         const VF w = hn::Mul(hn::Sub(one, accA), al);
         for (int ch = 0; ch < 3; ++ch)
-            hn::Store(hn::MulAdd(w, window(v[ch]), hn::Load(df, lacc[ch])), df, lacc[ch]);
+            hn::Store(hn::MulAdd(w, window(v[ch]), hn::Load(df, lacc[0][ch])), df, lacc[0][ch]);
         const VF a = hn::Add(accA, w);
-        hn::Store(a, df, lacc[3]);
-        hn::Store(hn::Sub(hn::Load(di, lTaken), hn::VecFromMask(di, hn::RebindMask(di, take))), di,
-                  lTaken);
-        k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, take), hn::Set(di, 1)));
-        hn::Store(k, di, lk);
-        live = hn::AndNot(hn::Ge(a, hn::Set(df, c.opaque)), live);
-        return hn::AndNot(hn::RebindMask(df, hn::Gt(k, hn::Load(di, lkEnd))), live);
+        hn::Store(a, df, lacc[0][3]);
+        return hn::Not(hn::Ge(a, hn::Set(df, c.opaque)));
+    }
+
+    /// Multichannel: every pass still marching in a lane of take adds its channel's sample
+    /// through its TF over its own colour, and stops once opaque (castChannels). visible: where
+    /// some pass's opacity is above 0; taken: the passes that sampled. Returns the lanes with a
+    /// pass left.
+    HWY_INLINE Mask compositeChannels(const VF* v, Mask take, Mask& visible, VI& taken) {
+        const DF df;
+        const DI di;
+        const VF one = hn::Set(df, 1.0f), zero = hn::Zero(df);
+        VI passes = hn::Load(di, lPasses);
+        visible = hn::FirstN(df, 0);
+        taken = hn::Zero(di);
+        for (int i = 0; i < nPasses; ++i) {
+            const VI bit = hn::Set(di, int32_t(1u << i));
+            const Mask on = hn::And(take, hn::RebindMask(df, hn::TestBit(passes, bit)));
+            if (hn::AllFalse(df, on)) continue;
+            taken = hn::Sub(taken, hn::VecFromMask(di, hn::RebindMask(di, on)));
+            const Pass& Q = f.passes[size_t(i)];
+            VI li;
+            VF wt;
+            lutPosition(hn::MulAdd(v[Q.channel], hn::Set(df, Q.c.vScale), hn::Set(df, Q.c.vOffset)),
+                        li, wt);
+            VF al = lutAlpha(Q.alphaPairs.data(), li, wt);
+            if (!(Q.c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
+            al = hn::IfThenElseZero(on, al);
+            const Mask vis = hn::Gt(al, zero);
+            if (hn::AllFalse(df, vis)) continue;
+            visible = hn::Or(visible, vis);
+            VF rgb[3];
+            lutColours(Q.rgb.data(), li, wt, rgb[0], rgb[1], rgb[2]);
+            float(&acc)[4][kMax] = lacc[i];
+            const VF accA = hn::Load(df, acc[3]);
+            const VF w = hn::Mul(hn::Sub(one, accA), al);
+            for (int ch = 0; ch < 3; ++ch)
+                hn::Store(hn::MulAdd(w, rgb[ch], hn::Load(df, acc[ch])), df, acc[ch]);
+            const VF a = hn::Add(accA, w);
+            hn::Store(a, df, acc[3]);
+            passes = hn::AndNot(
+                hn::IfThenElseZero(hn::RebindMask(di, hn::Ge(a, hn::Set(df, Q.c.opaque))), bit),
+                passes);
+        }
+        hn::Store(passes, di, lPasses);
+        return hn::RebindMask(df, hn::Ne(passes, hn::Zero(di)));
     }
 
     /// Marches every queued ray; their colours and samples end in `rays`.
@@ -815,11 +927,11 @@ struct LaneMarch {
     }
 };
 
-template <class T, bool kRgba>
+template <class T, Interpretation kInterp>
 uint64_t marchLanes(const ColourFrame& f, const ChannelVolume<T>& cv, const SimdBlock& b,
                     FloatImage& target) {
     const RayContext& geo = f.passes.front().c;
-    LaneMarch<T, kRgba> lm(f, cv, {b.nx, b.ny, b.nz});
+    LaneMarch<T, kInterp> lm(f, cv, {b.nx, b.ny, b.nz});
     const int x1 = std::min(b.bx + kBlock, target.width),
               y1 = std::min(b.by + kBlock, target.height);
     lm.rays.reserve(size_t(kBlock * kBlock));
@@ -849,8 +961,14 @@ uint64_t drawColourBlockT(const ColourFrame& f, const SimdBlock& b, FloatImage& 
                         sx * size_t(b.nx) * size_t(b.ny)};
     const RayContext& geo = f.passes.front().c;
     if constexpr (kMode == Mode::Composite) {
-        if (f.interp == Interpretation::Rgb) return marchLanes<T, false>(f, cv, b, target);
-        if (f.interp == Interpretation::Rgba) return marchLanes<T, true>(f, cv, b, target);
+        switch (f.interp) {
+            case Interpretation::Rgb:
+                return marchLanes<T, Interpretation::Rgb>(f, cv, b, target);
+            case Interpretation::Rgba:
+                return marchLanes<T, Interpretation::Rgba>(f, cv, b, target);
+            default:
+                return marchLanes<T, Interpretation::Multichannel>(f, cv, b, target);
+        }
     }
     switch (f.interp) {
         case Interpretation::Rgb:
