@@ -2,10 +2,11 @@
 // lanes of the widest target the CPU has, chosen at run time through HWY_DYNAMIC_DISPATCH),
 // straight from the uint8/uint16 level data:
 //
-// - marchBlock (composite, MIP): the rays of a 16 x 16 pixel block, one lane per ray; each turn
-//   every live lane takes its own ray's next scalar step (castRay, CpuRayCasterKernel.h: a sample
-//   on its next plane or a leap over empty cells, CellMap.h), and the composite is the scalar
-//   loop's, lane by lane. A lane whose ray ends takes the block's next ray. Software-pipelined:
+// - BlockMarch (composite, MIP): the rays of a 16 x 16 pixel block (set up N at a time by
+//   BlockRays, CpuSimd-inl.h), one lane per ray; each turn every live lane takes its own ray's
+//   next scalar step (castRay, CpuRayCasterKernel.h: a sample on its next plane or a leap over
+//   empty cells, CellMap.h, read by CellLeap), and the composite is the scalar loop's, lane by
+//   lane. A lane whose ray ends takes the block's next ray. Software-pipelined:
 //   a step's positions and voxel gathers are issued before the previous step's LUT lookups and
 //   composite. Voxels are prefetched a few steps ahead (rays along z go from slice to slice,
 //   beyond the hardware prefetcher's reach).
@@ -28,11 +29,6 @@
 // After highway.h (per-target: clang-format must not sort it above foreach_target.h).
 #include <hwy/contrib/math/math-inl.h>  // NOLINT
 #include "CpuSimd-inl.h"                // NOLINT
-
-#ifndef HWY_INLINE_LAMBDA
-// The block loop's step lambdas, inlined where they are called (the state stays in registers).
-#define HWY_INLINE_LAMBDA __attribute__((always_inline))
-#endif
 
 HWY_BEFORE_NAMESPACE();
 namespace voxwall::render::cpu::HWY_NAMESPACE {
@@ -439,200 +435,111 @@ constexpr int kPrefetchSteps = 8;
 /// turn every live lane takes its ray's next scalar step (a sample, or a leap over empty cells),
 /// so a gather reads N neighbouring rays' voxels, and the composite is the scalar loop's, lane
 /// by lane. A lane whose ray ends takes the block's next ray (once a quarter of the lanes are
-/// free), so the lanes stay busy however the rays' lengths differ. Composite and MIP. Writes
-/// out[i] (acc, taken; active false) for every ray; alone[i]: ray i needs pow() per sample (no
-/// step table) and is left to the caller.
+/// free), so the lanes stay busy however the rays' lengths differ. Composite and MIP.
 template <class T, Mode kMode>
-void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, int bw, int bh,
-                RayState* out, bool* alone) {
-    const DF df;
-    const DI di;
-    const DU du;
-    constexpr size_t kMax = hn::MaxLanes(DF());
-    constexpr int kRays = kBlock * kBlock;
-    const int n = int(hn::Lanes(df));
-    const int count = bw * bh;
-    const bool fromLut = c.s.lutStep > 0;  // the LUT itself is corrected (orthographic)
-
-    // Each ray's set-up (makeRay's and startRay's, in float, N pixels of a row at a time) in
-    // the lanes' layout; the rays to march in a queue.
-    // kEX..: a cell edge over texD (t per cell along the axis); kNX..: -texO / texD, less a
-    // thousandth of a step (so that a cube's exit is never past the true one: landing a step
-    // early in an empty cube is harmless, skipping a sample of the next cell is not).
-    enum { kOX, kOY, kOZ, kDX, kDY, kDZ, kT0, kDt, kEX, kEY, kEZ, kIDt, kNX, kNY, kNZ, kF };
-    HWY_ALIGN float rf[kF][kRays + kMax];
-    HWY_ALIGN int32_t rk[kRays + kMax], rkEnd[kRays + kMax], rAlpha[kRays + kMax];
-    HWY_ALIGN int32_t rState[kRays + kMax];  // 0: no samples, 1: march, 2: alone
-    int32_t queue[kRays];
-    int queued = 0;
-    {
-        const glm::dmat4& m = c.s.clipToObject;
-        auto setF = [&](double v) { return hn::Set(df, float(v)); };
-        const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
-        const VF tiny = hn::Set(df, 1e-9f);
-        const VF c0 = hn::Set(df, c.c0), dc = hn::Set(df, c.dc), invDc = hn::Set(df, 1.0f / c.dc);
-        const VF pnX = hn::Set(df, c.planeNormal.x), pnY = hn::Set(df, c.planeNormal.y),
-                 pnZ = hn::Set(df, c.planeNormal.z);
-        const VF binScale = hn::Set(df, float(1.0 / std::log1p(kStepRatio)));
-        const VI last = hn::Set(di, 65535), binLo = hn::Set(di, c.steps.binLo),
-                 bins = hn::Set(di, c.steps.count);
-        for (int row = 0; row < bh; ++row) {
-            const int py = by + row;
-            const double ndcY = (py + 0.5) / c.s.height * 2.0 - 1.0;
-            VF base[4], m0[4], m2[4];
-            for (int k = 0; k < 4; ++k) {
-                base[k] = setF(m[1][k] * ndcY + m[3][k]);
-                m0[k] = setF(m[0][k]);
-                m2[k] = setF(m[2][k]);
-            }
-            for (int x0 = 0; x0 < bw; x0 += n) {
-                const VI px = hn::Add(hn::Set(di, bx + x0), hn::Iota(di, 0));
-                const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(df, px), hn::Set(df, 0.5f)),
-                                                hn::Set(df, float(2.0 / c.s.width))),
-                                        one);
-                VF a[4], b[4];
-                for (int k = 0; k < 4; ++k) {
-                    const VF xy = hn::MulAdd(m0[k], ndcX, base[k]);
-                    a[k] = hn::Sub(xy, m2[k]);
-                    b[k] = hn::Add(xy, m2[k]);
-                }
-                const VF wa = hn::Div(one, a[3]), wb = hn::Div(one, b[3]);
-                VF o[3], d[3], tIn = zero, tOut = one;
-                for (int k = 0; k < 3; ++k) {
-                    o[k] = hn::Mul(a[k], wa);
-                    d[k] = hn::Sub(hn::Mul(b[k], wb), o[k]);
-                    d[k] = hn::IfThenElse(hn::Lt(hn::Abs(d[k]), tiny), tiny, d[k]);
-                    const VF inv = hn::Div(one, d[k]);
-                    const VF t0 = hn::Mul(hn::Sub(hn::Set(df, c.boxMin[k]), o[k]), inv);
-                    const VF t1 = hn::Mul(hn::Sub(hn::Set(df, c.boxMax[k]), o[k]), inv);
-                    tIn = hn::Max(tIn, hn::Min(t0, t1));
-                    tOut = hn::Min(tOut, hn::Max(t0, t1));
-                }
-                VF j = zero;
-                if (c.s.jitter) {  // rayJitter (Sampling.h), N pixels at once
-                    VU h = hn::BitCast(du, hn::Add(px, hn::Set(di, c.s.jitterOrigin.x)));
-                    h = hn::Or(h, hn::Set(du, uint32_t(py + c.s.jitterOrigin.y) << 16));
-                    h = hn::Xor(h, hn::Set(du, 0x9e3779b9u));
-                    h = hn::Xor(h, hn::ShiftRight<16>(h));
-                    h = hn::Mul(h, hn::Set(du, 0x7feb352du));
-                    h = hn::Xor(h, hn::ShiftRight<15>(h));
-                    h = hn::Mul(h, hn::Set(du, 0x846ca68bu));
-                    h = hn::Xor(h, hn::ShiftRight<16>(h));
-                    j = hn::Mul(hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<8>(h))),
-                                hn::Set(df, 1.0f / 16777216.0f));
-                }
-                const VF so = hn::MulAdd(pnZ, o[2], hn::MulAdd(pnY, o[1], hn::Mul(pnX, o[0])));
-                const VF sd = hn::MulAdd(pnZ, d[2], hn::MulAdd(pnY, d[1], hn::Mul(pnX, d[0])));
-                const VF kIn =
-                    hn::Ceil(hn::Sub(hn::Mul(hn::Sub(hn::MulAdd(tIn, sd, so), c0), invDc), j));
-                const VF kOut =
-                    hn::Floor(hn::Sub(hn::Mul(hn::Sub(hn::MulAdd(tOut, sd, so), c0), invDc), j));
-                // Rays that miss the box, or have no plane inside it, take no sample.
-                auto marches = hn::And(hn::Lt(tIn, tOut), hn::Le(kIn, kOut));
-                const VI k = hn::ConvertTo(di, hn::IfThenElseZero(marches, kIn));
-                const VI kEnd =
-                    hn::Min(hn::ConvertTo(di, hn::IfThenElseZero(marches, kOut)), hn::Add(k, last));
-                VI alphaOff = hn::Zero(di);
-                auto lone = hn::FirstN(df, 0);
-                if (kMode == Mode::Composite && !fromLut) {
-                    // StepTables::find: the table for this ray's step between planes.
-                    VF len2 = zero;
-                    for (int ax = 0; ax < 3; ++ax) {
-                        const VF w = hn::Mul(d[ax], hn::Set(df, c.worldScale[ax]));
-                        len2 = hn::MulAdd(w, w, len2);
-                    }
-                    const VF len = hn::Div(hn::Mul(dc, hn::Sqrt(len2)), sd);
-                    const VI bin =
-                        hn::Sub(hn::NearestInt(hn::Mul(
-                                    hn::Log(df, hn::Max(len, hn::Set(df, 1e-30f))), binScale)),
-                                binLo);
-                    const auto found = hn::RebindMask(
-                        df, hn::And(hn::And(hn::Gt(bin, hn::Set(di, -1)), hn::Lt(bin, bins)),
-                                    hn::RebindMask(di, hn::Gt(len, zero))));
-                    lone = hn::AndNot(found, hn::Lt(tIn, tOut));
-                    marches = hn::And(marches, found);
-                    alphaOff = hn::Mul(bin, hn::Set(di, kLut));
-                }
-                const int i = row * bw + x0;  // rows of bw < N rays: unaligned stores
-                const VF dtK = hn::Div(dc, sd);
-                for (int ax = 0; ax < 3; ++ax) {
-                    const VF texA = hn::Set(df, c.texA[ax]);
-                    const VF texO = hn::MulAdd(o[ax], texA, hn::Set(df, c.texB[ax]));
-                    const VF texD = hn::Mul(d[ax], texA);
-                    const VF inv = hn::Div(one, texD);
-                    hn::StoreU(texO, df, &rf[kOX + ax][i]);
-                    hn::StoreU(texD, df, &rf[kDX + ax][i]);
-                    hn::StoreU(hn::Mul(hn::Set(df, float(kCellEdge)), inv), df, &rf[kEX + ax][i]);
-                    hn::StoreU(hn::NegMulAdd(texO, inv, hn::Mul(dtK, hn::Set(df, 1e-3f))), df,
-                               &rf[kNX + ax][i]);
-                }
-                // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
-                hn::StoreU(hn::Div(hn::Sub(hn::MulAdd(j, dc, c0), so), sd), df, &rf[kT0][i]);
-                hn::StoreU(dtK, df, &rf[kDt][i]);
-                hn::StoreU(hn::Mul(sd, invDc), df, &rf[kIDt][i]);
-                hn::StoreU(k, di, &rk[i]);
-                hn::StoreU(kEnd, di, &rkEnd[i]);
-                hn::StoreU(alphaOff, di, &rAlpha[i]);
-                const VI state =
-                    hn::IfThenElse(hn::RebindMask(di, lone), hn::Set(di, 2),
-                                   hn::IfThenElseZero(hn::RebindMask(di, marches), hn::Set(di, 1)));
-                hn::StoreU(state, di, &rState[i]);
-            }
-        }
-    }
-    for (int i = 0; i < count; ++i) {
-        alone[i] = rState[i] == 2;
-        out[i].active = false;
-        out[i].acc = glm::vec4(0.0f);
-        out[i].taken = 0;
-        out[i].vMax = 0;
-        if (rState[i] == 1) queue[queued++] = i;
-    }
-    if (queued == 0) return;
-
+struct BlockMarch {
+    static constexpr size_t kMax = hn::MaxLanes(DF());
+    static constexpr int kF = BlockRays::kF;
+    using F = BlockRays;
+    const RayContext& c;
+    const SimdVolume<T>& sv;
+    const BlockRays& br;
+    RayState* out;
+    const int n;
+    // The rays to march, and each one's alpha table (its step table's offset in c.alphaPairs).
+    int32_t queue[BlockRays::kRays];
+    HWY_ALIGN int32_t rAlpha[BlockRays::kRays + kMax];
+    int queued = 0, next = 0;
     // The lanes' state between refills; a lane without a ray has k > kEnd and finite values.
     HWY_ALIGN float lf[kF][kMax], lacc[4][kMax], lLeave[kMax];
     HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lAlpha[kMax], lTaken[kMax], lLive[kMax];
     int32_t slot[kMax];
-    for (int l = 0; l < n; ++l) {
-        for (int f = 0; f < kF; ++f) lf[f][l] = f >= kDX && f != kT0;
-        slot[l] = -1;
-        lk[l] = 0;
-        lkEnd[l] = -1;
-        lAlpha[l] = 0;
-        lLive[l] = 0;
+    /// The lanes' state while they march: a local of run() that the steps, inlined there, take
+    /// by reference, so that it stays in registers (a member would be reloaded after each store
+    /// through a float pointer, which may alias a vector).
+    struct Lanes {
+        VF oX, oY, oZ, dX, dY, dZ, t0, dt, eX, eY, eZ, iDt, nX, nY, nZ, accR, accG, accB, accA,
+            tLeave;
+        VI k, kEnd, aOff, taken;
+        Mask live, seen;  ///< seen: lanes whose last sample was visible (alpha > 0)
+        typename SimdVolume<T>::Rows rows;  ///< the voxel rows the lanes read last (linearHeld)
+        int fronts = 0;
+        // The frame's constants, in registers too.
+        CellLeap cl;
+        VF vScale, vOffset, opaque;
+        bool skip;
+        explicit Lanes(const RayContext& c)
+            : cl(c),
+              vScale(hn::Set(DF(), c.vScale)),
+              vOffset(hn::Set(DF(), c.vOffset)),
+              opaque(hn::Set(DF(), c.opaque)),
+              skip(kMode != Mode::Mip && c.dist) {}
+    };
+
+    BlockMarch(const RayContext& ctx, const SimdVolume<T>& v, const BlockRays& rays, RayState* o)
+        : c(ctx), sv(v), br(rays), out(o), n(int(hn::Lanes(DF()))) {
+        for (int l = 0; l < n; ++l) {
+            for (int f = 0; f < kF; ++f) lf[f][l] = f >= F::kDX && f != F::kT0;
+            slot[l] = -1;
+            lk[l] = 0;
+            lkEnd[l] = -1;
+            lAlpha[l] = 0;
+            lLive[l] = 0;
+        }
     }
-    int next = 0;
 
-    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
-    const VI oneI = hn::Set(di, 1);
-    const VF vScale = hn::Set(df, c.vScale), vOffset = hn::Set(df, c.vOffset);
-    const VF opaque = hn::Set(df, c.opaque);
-    const bool skip = kMode != Mode::Mip && c.dist;
-    const uint32_t* distBase = reinterpret_cast<const uint32_t*>(c.dist);
-    const VF cellInv = hn::Set(df, kCellInv);
-    const VF gxF = hn::Set(df, float(c.gridSize.x)), gyF = hn::Set(df, float(c.gridSize.y));
-    const VU byteMask = hn::Set(du, 0xffu);
-    const int refillAt = std::max(1, n / 4);
+    /// The rays to march in the queue, each ray's output cleared; alone[i]: ray i needs pow()
+    /// per sample (composite without a step table for its step) and is left to the caller.
+    void queueRays(bool* alone) {
+        const DF df;
+        const DI di;
+        const bool fromLut = c.s.lutStep > 0;  // the LUT itself is corrected (orthographic)
+        const VF binScale = hn::Set(df, float(1.0 / std::log1p(kStepRatio)));
+        const VI binLo = hn::Set(di, c.steps.binLo), bins = hn::Set(di, c.steps.count);
+        HWY_ALIGN int32_t found[BlockRays::kRays + kMax];
+        for (int i = 0; i < br.count; i += n) {
+            VI alphaOff = hn::Zero(di);
+            VI has = hn::Set(di, 1);
+            if (kMode == Mode::Composite && !fromLut) {
+                // StepTables::find: the table for this ray's step between planes.
+                const VF len = hn::LoadU(df, &br.f[F::kLen][i]);
+                const VI bin =
+                    hn::Sub(hn::NearestInt(
+                                hn::Mul(hn::Log(df, hn::Max(len, hn::Set(df, 1e-30f))), binScale)),
+                            binLo);
+                const auto ok = hn::And(hn::And(hn::Gt(bin, hn::Set(di, -1)), hn::Lt(bin, bins)),
+                                        hn::RebindMask(di, hn::Gt(len, hn::Zero(df))));
+                has = hn::IfThenElseZero(ok, has);
+                alphaOff = hn::Mul(bin, hn::Set(di, kLut));
+            }
+            hn::StoreU(alphaOff, di, &rAlpha[i]);
+            hn::StoreU(has, di, &found[i]);
+        }
+        for (int i = 0; i < br.count; ++i) {
+            const bool marches = br.k[i] <= br.kEnd[i];
+            alone[i] = marches && !found[i];
+            out[i].active = false;
+            out[i].acc = glm::vec4(0.0f);
+            out[i].taken = 0;
+            out[i].vMax = 0;
+            if (marches && found[i]) queue[queued++] = i;
+        }
+    }
 
-    VF oX, oY, oZ, dX, dY, dZ, t0, dt, eX, eY, eZ, iDt, nX, nY, nZ, accR, accG, accB, accA, tLeave;
-    VI k, kEnd, aOff, taken;
-    Mask live = hn::FirstN(df, 0);
-    Mask seen = hn::FirstN(df, 0);  // lanes whose last sample was visible (alpha > 0)
-    // Hands the lanes whose rays ended to the next rays of the queue (writing the ended rays
-    // out); every lane is in the arrays between the stores and the loads.
-    typename SimdVolume<T>::Rows rows;  // the voxel rows the lanes read last (linearHeld)
-    sv.forget(rows);
-    auto refill = [&](bool first) {
+    /// Hands the lanes whose rays ended to the next rays of the queue (writing the ended rays
+    /// out); every lane is in the arrays between the stores and the loads.
+    HWY_INLINE void refill(Lanes& s, bool first) {
+        const DF df;
+        const DI di;
         if (!first) {
-            hn::Store(k, di, lk);
-            hn::Store(taken, di, lTaken);
-            hn::Store(accR, df, lacc[0]);
-            hn::Store(accG, df, lacc[1]);
-            hn::Store(accB, df, lacc[2]);
-            hn::Store(accA, df, lacc[3]);
-            hn::Store(tLeave, df, lLeave);
-            hn::Store(hn::VecFromMask(di, hn::RebindMask(di, live)), di, lLive);
+            hn::Store(s.k, di, lk);
+            hn::Store(s.taken, di, lTaken);
+            hn::Store(s.accR, df, lacc[0]);
+            hn::Store(s.accG, df, lacc[1]);
+            hn::Store(s.accB, df, lacc[2]);
+            hn::Store(s.accA, df, lacc[3]);
+            hn::Store(s.tLeave, df, lLeave);
+            hn::Store(hn::VecFromMask(di, hn::RebindMask(di, s.live)), di, lLive);
         }
         for (int l = 0; l < n; ++l) {
             if (lLive[l]) continue;
@@ -651,9 +558,9 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             if (next < queued) {
                 const int i = queue[next++];
                 slot[l] = i;
-                for (int f = 0; f < kF; ++f) lf[f][l] = rf[f][i];
-                lk[l] = rk[i];
-                lkEnd[l] = rkEnd[i];
+                for (int f = 0; f < kF; ++f) lf[f][l] = br.f[f][i];
+                lk[l] = br.k[i];
+                lkEnd[l] = br.kEnd[i];
                 lAlpha[l] = rAlpha[i];
                 lLive[l] = -1;
             }
@@ -662,136 +569,155 @@ void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, in
             lLeave[l] = -1e30f;
         }
         auto ld = [&](int f) { return hn::Load(df, lf[f]); };
-        oX = ld(kOX), oY = ld(kOY), oZ = ld(kOZ), dX = ld(kDX), dY = ld(kDY), dZ = ld(kDZ);
-        t0 = ld(kT0), dt = ld(kDt), eX = ld(kEX), eY = ld(kEY), eZ = ld(kEZ), iDt = ld(kIDt);
-        nX = ld(kNX), nY = ld(kNY), nZ = ld(kNZ);
-        k = hn::Load(di, lk);
-        kEnd = hn::Load(di, lkEnd);
-        aOff = hn::Load(di, lAlpha);
-        taken = hn::Load(di, lTaken);
-        accR = hn::Load(df, lacc[0]);
-        accG = hn::Load(df, lacc[1]);
-        accB = hn::Load(df, lacc[2]);
-        accA = hn::Load(df, lacc[3]);
-        tLeave = hn::Load(df, lLeave);
-        live = hn::RebindMask(df, hn::Ne(hn::Load(di, lLive), hn::Zero(di)));
-        sv.forget(rows);  // the lanes may hold other rays now
-    };
-    // One step of the lanes in m: each live lane of m leaps over empty cells to its next sample
-    // and reads it into v (take: the lanes of m that did), and k moves past it; a lane of m
-    // whose ray has no sample left stops being live. The loop below is a software pipeline:
-    // the next step's front() is issued before this step's composite(), whose gathers it does
-    // not wait for.
-    int fronts = 0;
-    auto front = [&](Mask m, VF& v, Mask& take) HWY_INLINE_LAMBDA {
+        s.oX = ld(F::kOX), s.oY = ld(F::kOY), s.oZ = ld(F::kOZ);
+        s.dX = ld(F::kDX), s.dY = ld(F::kDY), s.dZ = ld(F::kDZ);
+        s.t0 = ld(F::kT0), s.dt = ld(F::kDt), s.iDt = ld(F::kIDt);
+        s.eX = ld(F::kEX), s.eY = ld(F::kEY), s.eZ = ld(F::kEZ);
+        s.nX = ld(F::kNX), s.nY = ld(F::kNY), s.nZ = ld(F::kNZ);
+        s.k = hn::Load(di, lk);
+        s.kEnd = hn::Load(di, lkEnd);
+        s.aOff = hn::Load(di, lAlpha);
+        s.taken = hn::Load(di, lTaken);
+        s.accR = hn::Load(df, lacc[0]);
+        s.accG = hn::Load(df, lacc[1]);
+        s.accB = hn::Load(df, lacc[2]);
+        s.accA = hn::Load(df, lacc[3]);
+        s.tLeave = hn::Load(df, lLeave);
+        s.live = hn::RebindMask(df, hn::Ne(hn::Load(di, lLive), hn::Zero(di)));
+        sv.forget(s.rows);  // the lanes may hold other rays now
+    }
+
+    /// The scalar loop's leap for the lanes of act at t (clamped point x, y, z): the map is read
+    /// where a lane has left its last cube (a lane whose last sample was visible reads it only
+    /// once it sees through); a lane in an empty cube moves s.k to the plane before the first one
+    /// after it. Returns the lanes of act that sample here.
+    HWY_INLINE Mask leap(Lanes& s, Mask act, VF t, VF x, VF y, VF z) {
+        const DF df;
+        const DI di;
+        const auto need = hn::AndNot(s.seen, hn::And(act, hn::Ge(t, s.tLeave)));
+        if (hn::AllFalse(df, need)) return act;
+        const VF d[3] = {s.dX, s.dY, s.dZ}, e[3] = {s.eX, s.eY, s.eZ}, nO[3] = {s.nX, s.nY, s.nZ};
+        VF tc;
+        const Mask empty = hn::And(need, s.cl.at(x, y, z, d, e, nO, tc));
+        s.tLeave = hn::IfThenElse(need, tc, s.tLeave);
+        if (hn::AllFalse(df, empty)) return act;
+        const VI oneI = hn::Set(di, 1);
+        const VI kNew = hn::Max(hn::Add(s.k, oneI),
+                                hn::ConvertTo(di, CellLeap::planeAfter(tc, s.t0, s.iDt, s.kEnd)));
+        // (kNew - 1: every lane steps on by one in front(s, ))
+        s.k = hn::IfThenElse(hn::RebindMask(di, empty), hn::Sub(kNew, oneI), s.k);
+        return hn::AndNot(empty, act);
+    }
+
+    /// One step of the lanes in m: each s.live lane of m leaps over empty cells to its next sample
+    /// and reads it into v (take: the lanes of m that did), and s.k moves past it; a lane of m
+    /// whose ray has no sample left stops being s.live. run() software-pipelines it: the next
+    /// step's front(s, ) is issued before this step's composite(s, ), whose gathers it does not
+    /// wait for.
+    HWY_INLINE void front(Lanes& s, Mask m, VF& v, Mask& take) {
+        const DF df;
+        const DI di;
+        const VI oneI = hn::Set(di, 1);
         for (;;) {
-            live = hn::AndNot(hn::And(m, hn::RebindMask(df, hn::Gt(k, kEnd))), live);
-            const Mask act = hn::And(m, live);
+            s.live = hn::AndNot(hn::And(m, hn::RebindMask(df, hn::Gt(s.k, s.kEnd))), s.live);
+            const Mask act = hn::And(m, s.live);
             take = act;
             if (hn::AllFalse(df, act)) return;
-            const VF t = hn::MulAdd(hn::ConvertTo(df, k), dt, t0);
-            VF x = hn::MulAdd(t, dX, oX), y = hn::MulAdd(t, dY, oY), z = hn::MulAdd(t, dZ, oZ);
+            const VF t = hn::MulAdd(hn::ConvertTo(df, s.k), s.dt, s.t0);
+            VF x = hn::MulAdd(t, s.dX, s.oX), y = hn::MulAdd(t, s.dY, s.oY),
+               z = hn::MulAdd(t, s.dZ, s.oZ);
             sv.clamp(x, y, z);
-            if (skip) {
-                // The scalar loop's leap: the map is read where a lane has left its last cube.
-                // (A lane whose last sample was visible reads it only once it sees through.)
-                const auto need = hn::AndNot(seen, hn::And(act, hn::Ge(t, tLeave)));
-                if (!hn::AllFalse(df, need)) {
-                    // In float: cell coordinates and the grid's cell count are below 2^24.
-                    const VF cx = hn::Floor(hn::Mul(x, cellInv));
-                    const VF cy = hn::Floor(hn::Mul(y, cellInv));
-                    const VF cz = hn::Floor(hn::Mul(z, cellInv));
-                    const VI cell = truncateInRange(hn::MulAdd(hn::MulAdd(cz, gyF, cy), gxF, cx));
-                    const VI dist =
-                        hn::BitCast(di, hn::And(hn::GatherOffset(du, distBase, cell), byteMask));
-                    // D or R: the cells within - 1 are alike; the cube's faces along an axis are
-                    // at cells ca - (D - 1) and ca + D, in t: face * edge / texD - texO / texD.
-                    const VF hiOff = hn::ConvertTo(df, hn::And(dist, hn::Set(di, 0x7f)));
-                    const VF loOff = hn::Sub(hiOff, one);
-                    auto exitAlong = [&](VF ca, VF d, VF e, VF nO) {
-                        const VF face =
-                            hn::IfThenElse(hn::Ge(d, zero), hn::Add(ca, hiOff), hn::Sub(ca, loOff));
-                        return hn::MulAdd(face, e, nO);
-                    };
-                    const VF tc =
-                        hn::Min(hn::Min(exitAlong(cx, dX, eX, nX), exitAlong(cy, dY, eY, nY)),
-                                exitAlong(cz, dZ, eZ, nZ));
-                    tLeave = hn::IfThenElse(need, tc, tLeave);
-                    const auto empty =
-                        hn::And(need, hn::RebindMask(df, hn::Lt(dist, hn::Set(di, 0x80))));
-                    if (!hn::AllFalse(df, empty)) {
-                        // On to the first plane after the empty cube.
-                        const VF kc = hn::Min(hn::Ceil(hn::Mul(hn::Sub(tc, t0), iDt)),
-                                              hn::ConvertTo(df, hn::Add(kEnd, oneI)));
-                        const VI kNew = hn::Max(hn::Add(k, oneI), hn::ConvertTo(di, kc));
-                        // (kNew - 1: every lane steps on by one below)
-                        k = hn::IfThenElse(hn::RebindMask(di, empty), hn::Sub(kNew, oneI), k);
-                        take = hn::AndNot(empty, act);
-                        if (hn::AllFalse(df, take)) {
-                            k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
-                            continue;
-                        }
-                    }
+            if (s.skip) {
+                take = leap(s, act, t, x, y, z);
+                if (hn::AllFalse(df, take)) {
+                    s.k = hn::Add(s.k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
+                    continue;
                 }
             }
-            v = sv.linearHeld(x, y, z, take, rows);
-            if (fronts++ % 2 == 0) {
-                const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), dt, t);
-                sv.prefetch(hn::MulAdd(ta, dX, oX), hn::MulAdd(ta, dY, oY), hn::MulAdd(ta, dZ, oZ));
+            v = sv.linearHeld(x, y, z, take, s.rows);
+            if (s.fronts++ % 2 == 0) {
+                const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), s.dt, t);
+                sv.prefetch(hn::MulAdd(ta, s.dX, s.oX), hn::MulAdd(ta, s.dY, s.oY),
+                            hn::MulAdd(ta, s.dZ, s.oZ));
             }
-            k = hn::Add(k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
+            s.k = hn::Add(s.k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
             return;
         }
-    };
-    // The lanes of take add sample v (a lane that ends here stops being live).
-    auto composite = [&](VF v, Mask take) HWY_INLINE_LAMBDA {
-        taken = hn::Sub(taken, hn::VecFromMask(di, hn::RebindMask(di, take)));
+    }
+
+    /// The lanes of take add sample v (a lane that ends here stops being s.live).
+    HWY_INLINE void composite(Lanes& s, VF v, Mask take) {
+        const DF df;
+        const DI di;
+        s.taken = hn::Sub(s.taken, hn::VecFromMask(di, hn::RebindMask(di, take)));
         if constexpr (kMode == Mode::Composite) {
             VI i;
             VF wt;
-            lutPosition(hn::MulAdd(v, vScale, vOffset), i, wt);
+            lutPosition(hn::MulAdd(v, s.vScale, s.vOffset), i, wt);
             // Both alpha entries in one gather. A ray marches here only with a table: the
             // corrected LUT's pairs or its step table's (CpuRayCaster sets alphaPairs and rgb
             // whenever it composites; rays without a table are left to marchRay).
-            const VF al = hn::IfThenElseZero(take, lutAlpha(c.alphaPairs, hn::Add(aOff, i), wt));
-            const Mask visible = hn::Gt(al, zero);
-            seen = hn::Or(hn::AndNot(take, seen), visible);
+            const VF al = hn::IfThenElseZero(take, lutAlpha(c.alphaPairs, hn::Add(s.aOff, i), wt));
+            const Mask visible = hn::Gt(al, hn::Zero(df));
+            s.seen = hn::Or(hn::AndNot(take, s.seen), visible);
             if (hn::AllFalse(df, visible)) return;
             VF red, green, blue;
             lutColours(c.rgb, i, wt, red, green, blue);
-            const VF tr = hn::Sub(one, accA);
-            accR = hn::MulAdd(tr, hn::Mul(red, al), accR);
-            accG = hn::MulAdd(tr, hn::Mul(green, al), accG);
-            accB = hn::MulAdd(tr, hn::Mul(blue, al), accB);
-            accA = hn::MulAdd(tr, al, accA);
-            live = hn::AndNot(hn::Ge(accA, opaque), live);
+            const VF tr = hn::Sub(hn::Set(df, 1.0f), s.accA);
+            s.accR = hn::MulAdd(tr, hn::Mul(red, al), s.accR);
+            s.accG = hn::MulAdd(tr, hn::Mul(green, al), s.accG);
+            s.accB = hn::MulAdd(tr, hn::Mul(blue, al), s.accB);
+            s.accA = hn::MulAdd(tr, al, s.accA);
+            s.live = hn::AndNot(hn::Ge(s.accA, s.opaque), s.live);
         } else {
-            accA = hn::IfThenElse(take, hn::Max(accA, v), accA);  // MIP: the maximum so far
+            s.accA = hn::IfThenElse(take, hn::Max(s.accA, v), s.accA);  // MIP: the maximum so far
         }
-    };
-    refill(true);
-    const Mask none = hn::FirstN(df, 0);
-    VF vA = zero, vB = zero, vN = zero;
-    Mask takeA = none, takeB = none, takeN = none;
-    front(live, vA, takeA);
-    for (;;) {
-        front(live, vB, takeB);
-        composite(vA, takeA);
-        takeB = hn::And(takeB, live);
-        const int alive = int(hn::CountTrue(df, live));
-        if (alive == 0 || (next < queued && n - alive >= refillAt)) {
-            const Mask before = live;
-            refill(false);
-            if (hn::AllFalse(df, live)) break;
-            const Mask fresh = hn::AndNot(before, live);
-            seen = hn::AndNot(fresh, seen);
-            front(fresh, vN, takeN);
-            vB = hn::IfThenElse(fresh, vN, vB);
-            takeB = hn::Or(hn::AndNot(fresh, takeB), takeN);
-        }
-        vA = vB;
-        takeA = takeB;
     }
+
+    /// Marches every queued ray; writes out[i] (acc, s.taken; active false) for each.
+    void run() {
+        const DF df;
+        if (queued == 0) return;
+        const int refillAt = std::max(1, n / 4);
+        Lanes s(c);
+        s.live = s.seen = hn::FirstN(df, 0);
+        sv.forget(s.rows);
+        refill(s, true);
+        const Mask none = hn::FirstN(df, 0);
+        VF vA = hn::Zero(df), vB = vA, vN = vA;
+        Mask takeA = none, takeB = none, takeN = none;
+        front(s, s.live, vA, takeA);
+        for (;;) {
+            front(s, s.live, vB, takeB);
+            composite(s, vA, takeA);
+            takeB = hn::And(takeB, s.live);
+            const int alive = int(hn::CountTrue(df, s.live));
+            if (alive == 0 || (next < queued && n - alive >= refillAt)) {
+                const Mask before = s.live;
+                refill(s, false);
+                if (hn::AllFalse(df, s.live)) break;
+                const Mask fresh = hn::AndNot(before, s.live);
+                s.seen = hn::AndNot(fresh, s.seen);
+                front(s, fresh, vN, takeN);
+                vB = hn::IfThenElse(fresh, vN, vB);
+                takeB = hn::Or(hn::AndNot(fresh, takeB), takeN);
+            }
+            vA = vB;
+            takeA = takeB;
+        }
+    }
+};
+
+/// The rays of block (bx, by) (bw x bh pixels) through BlockMarch: out[i] for each; alone[i]:
+/// ray i needs pow() per sample and is left to the caller.
+template <class T, Mode kMode>
+void marchBlock(const RayContext& c, const SimdVolume<T>& sv, int bx, int by, int bw, int bh,
+                RayState* out, bool* alone) {
+    BlockRays rays;
+    rays.plan(c, bx, by, bw, bh);
+    BlockMarch<T, kMode> bm(c, sv, rays, out);
+    bm.queueRays(alone);
+    bm.run();
 }
 
 /// Samples per ray between turns: the rays of a block march through the same depth range one

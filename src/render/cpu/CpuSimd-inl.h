@@ -202,6 +202,124 @@ struct CellLeap {
     }
 };
 
+/// The rays of a screen block (up to kBlock x kBlock pixels from (bx, by), row by row), set up
+/// N pixels of a row at a time in float (makeRay, castRay's planes, rayJitter) in the layout the
+/// lanes load them from: per ray its texel origin and direction, the t of its planes (plane k at
+/// t0 + k dt, k from k[i] to kEnd[i]; kEnd[i] < k[i]: no sample), CellLeap's terms and its step
+/// between planes in volume units (Ray::step).
+struct BlockRays {
+    static constexpr size_t kMax = hn::MaxLanes(DF());
+    static constexpr int kRays = kBlock * kBlock;
+    /// kEX..: a cell edge over texD (t per cell along the axis); kNX..: -texO / texD plus a
+    /// thousandth of a step.
+    enum { kOX, kOY, kOZ, kDX, kDY, kDZ, kT0, kDt, kEX, kEY, kEZ, kIDt, kNX, kNY, kNZ, kLen, kF };
+    HWY_ALIGN float f[kF][kRays + kMax];  ///< rows of bw < N rays: unaligned stores run over
+    HWY_ALIGN int32_t k[kRays + kMax], kEnd[kRays + kMax];
+    int count = 0;
+
+    void plan(const RayContext& c, int bx, int by, int bw, int bh) {
+        const DF df;
+        const DI di;
+        const DU du;
+        const int n = int(hn::Lanes(df));
+        count = bw * bh;
+        const glm::dmat4& m = c.s.clipToObject;
+        auto setF = [&](double v) { return hn::Set(df, float(v)); };
+        const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+        const VF tiny = hn::Set(df, 1e-9f);
+        const VF c0 = hn::Set(df, c.c0), dc = hn::Set(df, c.dc), invDc = hn::Set(df, 1.0f / c.dc);
+        const VF pnX = hn::Set(df, c.planeNormal.x), pnY = hn::Set(df, c.planeNormal.y),
+                 pnZ = hn::Set(df, c.planeNormal.z);
+        const VI last = hn::Set(di, 65535);
+        for (int row = 0; row < bh; ++row) {
+            const int py = by + row;
+            const double ndcY = (py + 0.5) / c.s.height * 2.0 - 1.0;
+            VF base[4], m0[4], m2[4];
+            for (int a = 0; a < 4; ++a) {
+                base[a] = setF(m[1][a] * ndcY + m[3][a]);
+                m0[a] = setF(m[0][a]);
+                m2[a] = setF(m[2][a]);
+            }
+            for (int x0 = 0; x0 < bw; x0 += n) {
+                const VI px = hn::Add(hn::Set(di, bx + x0), hn::Iota(di, 0));
+                const VF ndcX = hn::Sub(hn::Mul(hn::Add(hn::ConvertTo(df, px), hn::Set(df, 0.5f)),
+                                                hn::Set(df, float(2.0 / c.s.width))),
+                                        one);
+                VF a[4], b[4];
+                for (int q = 0; q < 4; ++q) {
+                    const VF xy = hn::MulAdd(m0[q], ndcX, base[q]);
+                    a[q] = hn::Sub(xy, m2[q]);
+                    b[q] = hn::Add(xy, m2[q]);
+                }
+                const VF wa = hn::Div(one, a[3]), wb = hn::Div(one, b[3]);
+                VF o[3], d[3], tIn = zero, tOut = one;
+                for (int q = 0; q < 3; ++q) {
+                    o[q] = hn::Mul(a[q], wa);
+                    d[q] = hn::Sub(hn::Mul(b[q], wb), o[q]);
+                    d[q] = hn::IfThenElse(hn::Lt(hn::Abs(d[q]), tiny), tiny, d[q]);
+                    const VF inv = hn::Div(one, d[q]);
+                    const VF t0 = hn::Mul(hn::Sub(hn::Set(df, c.boxMin[q]), o[q]), inv);
+                    const VF t1 = hn::Mul(hn::Sub(hn::Set(df, c.boxMax[q]), o[q]), inv);
+                    tIn = hn::Max(tIn, hn::Min(t0, t1));
+                    tOut = hn::Min(tOut, hn::Max(t0, t1));
+                }
+                VF j = zero;
+                if (c.s.jitter) {  // rayJitter (Sampling.h), N pixels at once
+                    VU h = hn::BitCast(du, hn::Add(px, hn::Set(di, c.s.jitterOrigin.x)));
+                    h = hn::Or(h, hn::Set(du, uint32_t(py + c.s.jitterOrigin.y) << 16));
+                    h = hn::Xor(h, hn::Set(du, 0x9e3779b9u));
+                    h = hn::Xor(h, hn::ShiftRight<16>(h));
+                    h = hn::Mul(h, hn::Set(du, 0x7feb352du));
+                    h = hn::Xor(h, hn::ShiftRight<15>(h));
+                    h = hn::Mul(h, hn::Set(du, 0x846ca68bu));
+                    h = hn::Xor(h, hn::ShiftRight<16>(h));
+                    j = hn::Mul(hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<8>(h))),
+                                hn::Set(df, 1.0f / 16777216.0f));
+                }
+                const VF so = hn::MulAdd(pnZ, o[2], hn::MulAdd(pnY, o[1], hn::Mul(pnX, o[0])));
+                const VF sd = hn::MulAdd(pnZ, d[2], hn::MulAdd(pnY, d[1], hn::Mul(pnX, d[0])));
+                const VF kIn =
+                    hn::Ceil(hn::Sub(hn::Mul(hn::Sub(hn::MulAdd(tIn, sd, so), c0), invDc), j));
+                const VF kOut =
+                    hn::Floor(hn::Sub(hn::Mul(hn::Sub(hn::MulAdd(tOut, sd, so), c0), invDc), j));
+                // Rays that miss the box, or have no plane inside it, take no sample.
+                const auto marches = hn::And(hn::Lt(tIn, tOut), hn::Le(kIn, kOut));
+                const VI kFirst = hn::ConvertTo(di, hn::IfThenElseZero(marches, kIn));
+                const VI kLast =
+                    hn::IfThenElse(hn::RebindMask(di, marches),
+                                   hn::Min(hn::ConvertTo(di, hn::IfThenElseZero(marches, kOut)),
+                                           hn::Add(kFirst, last)),
+                                   hn::Set(di, -1));
+                VF len2 = zero;  // Ray::step
+                for (int ax = 0; ax < 3; ++ax) {
+                    const VF w = hn::Mul(d[ax], hn::Set(df, c.worldScale[ax]));
+                    len2 = hn::MulAdd(w, w, len2);
+                }
+                const int i = row * bw + x0;
+                const VF dtK = hn::Div(dc, sd);
+                hn::StoreU(hn::Div(hn::Mul(dc, hn::Sqrt(len2)), sd), df, &f[kLen][i]);
+                for (int ax = 0; ax < 3; ++ax) {
+                    const VF texA = hn::Set(df, c.texA[ax]);
+                    const VF texO = hn::MulAdd(o[ax], texA, hn::Set(df, c.texB[ax]));
+                    const VF texD = hn::Mul(d[ax], texA);
+                    const VF inv = hn::Div(one, texD);
+                    hn::StoreU(texO, df, &f[kOX + ax][i]);
+                    hn::StoreU(texD, df, &f[kDX + ax][i]);
+                    hn::StoreU(hn::Mul(hn::Set(df, float(kCellEdge)), inv), df, &f[kEX + ax][i]);
+                    hn::StoreU(hn::NegMulAdd(texO, inv, hn::Mul(dtK, hn::Set(df, 1e-3f))), df,
+                               &f[kNX + ax][i]);
+                }
+                // t of plane k: (c0 + (k + j) dc - so) / sd = t0 + k dt.
+                hn::StoreU(hn::Div(hn::Sub(hn::MulAdd(j, dc, c0), so), sd), df, &f[kT0][i]);
+                hn::StoreU(dtK, df, &f[kDt][i]);
+                hn::StoreU(hn::Mul(sd, invDc), df, &f[kIDt][i]);
+                hn::StoreU(kFirst, di, &k[i]);
+                hn::StoreU(kLast, di, &kEnd[i]);
+            }
+        }
+    }
+};
+
 }  // namespace voxwall::render::cpu::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
