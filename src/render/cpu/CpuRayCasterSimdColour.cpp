@@ -679,24 +679,18 @@ struct LaneMarch {
     const Pass& P;
     const RayContext& c;
     const ChannelVolume<T>& cv;
-    glm::ivec3 dims;
-    /// Per ray of the block: where its samples are (plane k at t0 + k dt, k up to kEnd), the
-    /// March for leaps, its opacity units per step; its colour and samples once done.
-    struct RayPlan {
-        March m;
-        float t0, dt, lenUnits;
-        glm::vec3 texO, texD, e, nO;  ///< e, nO: CellLeap's terms
-        glm::vec4 acc{0.0f};
-        uint64_t taken = 0;
-    };
-    std::vector<RayPlan> rays;
+    using F = BlockRays;
+    const BlockRays& br;
+    /// Per ray of the block: its colour and samples once done.
+    glm::vec4 rayAcc[BlockRays::kRays];
+    uint64_t rayTaken[BlockRays::kRays];
     std::vector<int> queue;
     size_t next = 0;
     static constexpr size_t kMax = hn::MaxLanes(DF());
     /// Multichannel: a colour a pass; else one
     static constexpr int kAcc = kChannels ? kMaxDrawnChannels : 1;
-    HWY_ALIGN float lt0[kMax], ldt[kMax], lLen[kMax], lLeave[kMax], lo[3][kMax], ld[3][kMax],
-        le[3][kMax], lnO[3][kMax], lacc[kAcc][4][kMax];
+    HWY_ALIGN float lt0[kMax], ldt[kMax], liDt[kMax], lLen[kMax], lLeave[kMax], lo[3][kMax],
+        ld[3][kMax], le[3][kMax], lnO[3][kMax], lacc[kAcc][4][kMax];
     /// lPasses: Multichannel, the passes still marching (bit i: pass i)
     HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax], lSeen[kMax], lPasses[kMax];
     int nPasses;
@@ -707,33 +701,25 @@ struct LaneMarch {
 
     CellLeap cl;
 
-    LaneMarch(const ColourFrame& frame, const ChannelVolume<T>& v, glm::ivec3 n)
-        : f(frame), P(frame.passes[0]), c(P.c), cv(v), dims(n), cl(c) {
+    LaneMarch(const ColourFrame& frame, const ChannelVolume<T>& v, const BlockRays& rays)
+        : f(frame), P(frame.passes[0]), c(P.c), cv(v), br(rays), cl(c) {
         nPasses = kChannels ? int(f.passes.size()) : 1;
         for (const Pass& q : f.passes) want |= 1u << q.channel;
-    }
-
-    void plan(const Ray& ray) {
-        RayPlan r{March(c, ray), 0, 0, ray.step(c) / c.opacityUnit, ray.o * c.texA + c.texB,
-                  ray.d * c.texA};
-        r.t0 = (c.c0 + r.m.j * c.dc - r.m.so) / r.m.sd;
-        r.dt = c.dc / r.m.sd;
-        r.e = float(kCellEdge) / r.texD;
-        r.nO = -r.texO / r.texD + r.dt * 1e-3f;
-        r.m.kEnd = std::min(r.m.kEnd, r.m.k + 65535);
-        if (ray.hits() && r.m.k <= r.m.kEnd) queue.push_back(int(rays.size()));
-        rays.push_back(r);
+        for (int i = 0; i < br.count; ++i) {
+            rayAcc[i] = glm::vec4(0.0f);
+            rayTaken[i] = 0;
+            if (br.k[i] <= br.kEnd[i]) queue.push_back(i);
+        }
     }
 
     /// Lane l's ray is done (its state back to its plan) and it takes the next queued ray.
     void refill(int l) {
         if (slot[l] >= 0) {
-            RayPlan& r = rays[size_t(slot[l])];
             glm::vec4 q[kAcc];
             for (int i = 0; i < nPasses; ++i)
                 q[i] = {lacc[i][0][l], lacc[i][1][l], lacc[i][2][l], lacc[i][3][l]};
-            r.acc = kChannels ? combineChannels(q, nPasses, f.additive) : q[0];
-            r.taken = uint64_t(lTaken[l]);
+            rayAcc[slot[l]] = kChannels ? combineChannels(q, nPasses, f.additive) : q[0];
+            rayTaken[slot[l]] = uint64_t(lTaken[l]);
         }
         slot[l] = -1;
         lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f, lSeen[l] = 0;
@@ -741,12 +727,14 @@ struct LaneMarch {
         for (int i = 0; i < nPasses; ++i)
             lacc[i][0][l] = lacc[i][1][l] = lacc[i][2][l] = lacc[i][3][l] = 0;
         if (next >= queue.size()) return;
-        slot[l] = queue[next++];
-        const RayPlan& r = rays[size_t(slot[l])];
-        lt0[l] = r.t0, ldt[l] = r.dt, lLen[l] = r.lenUnits;
-        lk[l] = r.m.k, lkEnd[l] = r.m.kEnd;
-        for (int a = 0; a < 3; ++a)
-            lo[a][l] = r.texO[a], ld[a][l] = r.texD[a], le[a][l] = r.e[a], lnO[a][l] = r.nO[a];
+        const int r = slot[l] = queue[next++];
+        lt0[l] = br.f[F::kT0][r], ldt[l] = br.f[F::kDt][r], liDt[l] = br.f[F::kIDt][r];
+        lLen[l] = br.f[F::kLen][r] / c.opacityUnit;
+        lk[l] = br.k[r], lkEnd[l] = br.kEnd[r];
+        for (int a = 0; a < 3; ++a) {
+            lo[a][l] = br.f[F::kOX + a][r], ld[a][l] = br.f[F::kDX + a][r];
+            le[a][l] = br.f[F::kEX + a][r], lnO[a][l] = br.f[F::kNX + a][r];
+        }
     }
 
     /// The map for the lanes of `need` at their t: a lane in an empty cube leaps (k to the
@@ -767,9 +755,8 @@ struct LaneMarch {
         const Mask empty = hn::And(need, cl.at(x, y, z, d, e, nO, tc));
         hn::Store(hn::IfThenElse(need, tc, hn::Load(df, lLeave)), df, lLeave);
         if (hn::AllFalse(df, empty)) return empty;
-        const VF kc = CellLeap::planeAfter(tc, hn::Load(df, lt0),
-                                           hn::Div(hn::Set(df, 1.0f), hn::Load(df, ldt)),
-                                           hn::Load(di, lkEnd));
+        const VF kc =
+            CellLeap::planeAfter(tc, hn::Load(df, lt0), hn::Load(df, liDt), hn::Load(di, lkEnd));
         const VI kNew = hn::Max(hn::Add(k, hn::Set(di, 1)), hn::ConvertTo(di, kc));
         k = hn::IfThenElse(hn::RebindMask(di, empty), kNew, k);
         hn::Store(k, di, lk);
@@ -930,26 +917,17 @@ struct LaneMarch {
 template <class T, Interpretation kInterp>
 uint64_t marchLanes(const ColourFrame& f, const ChannelVolume<T>& cv, const SimdBlock& b,
                     FloatImage& target) {
-    const RayContext& geo = f.passes.front().c;
-    LaneMarch<T, kInterp> lm(f, cv, {b.nx, b.ny, b.nz});
-    const int x1 = std::min(b.bx + kBlock, target.width),
-              y1 = std::min(b.by + kBlock, target.height);
-    lm.rays.reserve(size_t(kBlock * kBlock));
-    for (int py = b.by; py < y1; ++py)
-        for (int px = b.bx; px < x1; ++px) {
-            Ray ray = makeRay(geo, float(px) + 0.5f, float(py) + 0.5f);
-            if (geo.s.jitter)
-                ray.jitter = rayJitter(px + geo.s.jitterOrigin.x, py + geo.s.jitterOrigin.y);
-            lm.plan(ray);
-        }
+    const int bw = std::min(kBlock, target.width - b.bx),
+              bh = std::min(kBlock, target.height - b.by);
+    BlockRays rays;
+    rays.plan(f.passes.front().c, b.bx, b.by, bw, bh);
+    LaneMarch<T, kInterp> lm(f, cv, rays);
     lm.run();
     uint64_t samples = 0;
-    size_t i = 0;
-    for (int py = b.by; py < y1; ++py)
-        for (int px = b.bx; px < x1; ++px, ++i) {
-            samples += lm.rays[i].taken;
-            blendOver(target, px, py, lm.rays[i].acc);
-        }
+    for (int i = 0; i < rays.count; ++i) {
+        samples += lm.rayTaken[i];
+        blendOver(target, b.bx + i % bw, b.by + i / bw, lm.rayAcc[i]);
+    }
     return samples;
 }
 
