@@ -241,6 +241,13 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
     }
     mLastSamples = 0;
     if (f.passes.empty()) return;  // every channel hidden: nothing to draw
+    if (interp == Interpretation::Rgba && f.passes[0].c.s.lutStep > 0) {
+        const float lenUnits = float(f.passes[0].c.s.lutStep / params.opacityUnit);
+        std::vector<float> a(kLut);
+        for (int i = 0; i < kLut; ++i) a[size_t(i)] = correctAlpha(float(i) / (kLut - 1), lenUnits);
+        f.alphaOfA.resize(kLut);
+        packAlphaPairs(a.data(), 1, f.alphaOfA.data());
+    }
 
     // Empty-space leaping over the level's own cells, classified by the channel settings.
     std::optional<CellMap> own;

@@ -92,6 +92,12 @@ struct ColourFrame {
     ColourWindow cw{1, 0};
     bool additive = true;
     int channels = 1;  ///< C, the volume's
+    /// Rgba where every ray has one step (s.lutStep > 0): correctAlpha of the windowed A over
+    /// [0, 1] in kLut entries (packAlphaPairs), which the SIMD loop lerps where A is at most
+    /// kSteepA (above it the table's lerp is off by up to 1.7/255 for steps under one unit, and
+    /// the loop computes pow()).
+    std::vector<uint32_t> alphaOfA;
+    static constexpr float kSteepA = 1.0f - 8.0f / float(kLut - 1);
 };
 
 /// The planes a ray crosses: k from kBegin to kEnd, t(k).

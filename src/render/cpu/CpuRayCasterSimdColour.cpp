@@ -824,7 +824,18 @@ struct LaneMarch {
         };
         VF al;
         if constexpr (kRgba) {
-            al = correctAlphas(window(v[3]), hn::Load(df, lLen));
+            const VF a = window(v[3]);
+            if (f.alphaOfA.empty()) {
+                al = correctAlphas(a, hn::Load(df, lLen));
+            } else {  // one step for every ray: the table, pow() only where it is steep
+                VI i;
+                VF wt;
+                lutPosition(a, i, wt);
+                al = lutAlpha(f.alphaOfA.data(), i, wt);
+                const Mask steep = hn::Gt(a, hn::Set(df, ColourFrame::kSteepA));
+                if (!hn::AllFalse(df, steep))
+                    al = hn::IfThenElse(steep, correctAlphas(a, hn::Load(df, lLen)), al);
+            }
         } else {
             const VF lum =
                 hn::MulAdd(hn::Set(df, kLumB), v[2],
