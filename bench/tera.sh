@@ -46,7 +46,7 @@ for round in 1 2; do
     S=$WORK/tera-$layout.store
     rm -rf "$S"
     /usr/bin/time -f "convert --layout $layout (round $round): %e s wall, %U s user, %S s sys, %M KB max resident" \
-      "$VOXWALL" convert "$RAW" "$S" --dims 8192,8192,2048 --type uint8 --no-progress --layout "$layout" | tail -n 1
+      "$VOXWALL" convert "$RAW" "$S" --dims 8192,8192,2048 --type uint8 --no-progress --layout "$layout" | head -n 1
     echo "  $layout: manifest $(stat -c %s "$S/manifest.json") bytes; files: $(find "$S/bricks" -type f | wc -l); $("$VOXWALL" info "$S" | grep -E '^layout')"
     /usr/bin/time -f "  plan --layout $layout: %e s wall, %M KB max resident" "$VOXWALL" plan "$S" --wall hiperwall >/dev/null
     /usr/bin/time -f "  info --layout $layout: %e s wall, %M KB max resident" "$VOXWALL" info "$S" >/dev/null
@@ -61,7 +61,7 @@ for round in 1 2; do
     S=$WORK/tera-np$np.store
     rm -rf "$S"
     /usr/bin/time -f "mpirun -np $np convert (round $round): %e s wall, %M KB max resident (one rank)" \
-      $MPIRUN -np "$np" "$VOXWALL" convert "$RAW" "$S" --dims 8192,8192,2048 --type uint8 --no-progress | tail -n 1
+      $MPIRUN -np "$np" "$VOXWALL" convert "$RAW" "$S" --dims 8192,8192,2048 --type uint8 --no-progress | head -n 1
   done
   if diff -rq "$WORK/tera-np1.store/bricks" "$WORK/tera-np2.store/bricks" >/dev/null; then
     echo "  -np 2 bricks/ == -np 1 bricks/"

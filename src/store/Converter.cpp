@@ -385,6 +385,7 @@ class LayerConverter {
             if ((gz >> mM.shardDepth()) % mShare.count == mShare.index) mine.push_back(gz);
         // The buffer is bound when the read is launched: the buffers swap while it runs.
         std::future<void> pending;
+        uint64_t done = 0;
         if (!mine.empty())
             pending = std::async(std::launch::async, [this, gz = mine[0], buf = mCurrent.data()] {
                 readSlab(gz, buf);
@@ -401,8 +402,10 @@ class LayerConverter {
             if (mHasUpper) addUpperPlanes(gz);
             mCurrent.swap(mNext);
             const int64_t z0 = gz * mBs.z, z1 = std::min(z0 + mBs.z, mInfo.dims.z);
-            progress.advance(uint64_t(z1 - z0) * mInfo.sliceBytes());
-            if (mOpt.onLayer) mOpt.onLayer(uint64_t(z1) * mInfo.sliceBytes(), mInfo.totalBytes());
+            const uint64_t layerBytes = uint64_t(z1 - z0) * mInfo.sliceBytes();
+            progress.advance(layerBytes);
+            done += layerBytes;  // this share's input so far (all of it for one process)
+            if (mOpt.onLayer) mOpt.onLayer(done, mInfo.totalBytes());
         }
         progress.finish();
         if (mShare.count > 1) return;  // the parts are merged by finishShares

@@ -49,9 +49,10 @@ struct ConvertOptions {
     bool force = false;     ///< replace an existing store
     bool quiet = false;     ///< no progress output
     nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)
-    /// Called on the calling thread after each brick layer with the input bytes done and the
-    /// total (a front-end's progress display). What it throws abandons the convert: the
-    /// exception propagates and nothing of the store is left (how Python's Ctrl-C stops it).
+    /// Called on the calling thread after each brick layer with the input bytes done (by this
+    /// share, convertShare) and the total (a front-end's progress display). What it throws abandons
+    /// the convert: the exception propagates and nothing of the store is left (how Python's Ctrl-C
+    /// stops it).
     std::function<void(uint64_t done, uint64_t total)> onLayer;
 };
 
