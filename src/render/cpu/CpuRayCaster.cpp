@@ -168,25 +168,11 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
         }
     }
 
+    if (mSimd && drawBlocksSimd(*mPool, params, level, samples, target, mLastSamples,
+                                [&](const SimdBlock& b) { return drawBlockSimd(c, b, target); }))
+        return;
     const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
     std::atomic<uint64_t> total{0};
-    const size_t bytes = samples.size();
-    if (mSimd && params.interpolation == Interpolation::Linear && level.dims.x >= 2 &&
-        level.dims.y >= 2 && level.dims.z >= 2 && bytes < (size_t(1) << 31)) {
-        mPool->parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
-            const SimdBlock b{samples.data(),
-                              bytes,
-                              level.sampleType,
-                              int(level.dims.x),
-                              int(level.dims.y),
-                              int(level.dims.z),
-                              int(i % size_t(bw)) * kBlock,
-                              int(i / size_t(bw)) * kBlock};
-            total += drawBlockSimd(c, b, target);
-        });
-        mLastSamples = total;
-        return;
-    }
     auto run = [&]<class T>(const T* data) {
         const Texels<T> vol{data,
                             int(level.dims.x),

@@ -6,9 +6,11 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -382,6 +384,35 @@ struct SimdBlock {
     int nx, ny, nz;
     int bx, by;  ///< the block's bottom-left pixel
 };
+
+/// Draws a frame's blocks with a Highway loop where one applies (trilinear; level data of at
+/// least 2 x 2 x 2 samples and under 2 GiB, SimdBlock's bounds): draw(block) for every block,
+/// in parallel on pool; taken becomes the sum of what draw returned. False where the Highway
+/// loops do not apply (nothing drawn).
+template <class Pool, class Draw>
+bool drawBlocksSimd(Pool& pool, const RenderParams& params, const LevelPlacement& level,
+                    std::span<const std::byte> samples, const FloatImage& target, uint64_t& taken,
+                    Draw&& draw) {
+    const size_t bytes = samples.size();
+    if (!(params.interpolation == Interpolation::Linear && level.dims.x >= 2 && level.dims.y >= 2 &&
+          level.dims.z >= 2 && bytes < (size_t(1) << 31)))
+        return false;
+    const int bw = (target.width + kBlock - 1) / kBlock, bh = (target.height + kBlock - 1) / kBlock;
+    std::atomic<uint64_t> total{0};
+    pool.parallelFor(size_t(bw) * size_t(bh), [&](size_t i) {
+        const SimdBlock b{samples.data(),
+                          bytes,
+                          level.sampleType,
+                          int(level.dims.x),
+                          int(level.dims.y),
+                          int(level.dims.z),
+                          int(i % size_t(bw)) * kBlock,
+                          int(i / size_t(bw)) * kBlock};
+        total += draw(b);
+    });
+    taken = total;
+    return true;
+}
 
 /// Draws one kBlock x kBlock block with the widest Highway target the CPU supports (chosen at
 /// run time); returns the samples taken.

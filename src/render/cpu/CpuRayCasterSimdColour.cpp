@@ -364,26 +364,6 @@ HWY_INLINE VF correctAlphas(VF a, VF lenUnits) {
     return hn::IfThenElseZero(hn::Gt(a, zero), al);
 }
 
-/// The samples of lanes 0..count - 1 (opacities al, colours rgb) over acc, front to back; ends at
-/// early termination. Returns the samples used (count, or up to the one that made acc opaque)
-/// and sets done there.
-HWY_INLINE int over(const LaneShifts& ls, const RayContext& c, VF al, const VF* rgb, int count,
-                    glm::vec4& acc, bool& done) {
-    const DF df;
-    const OverWeights ow = overWeights(ls, 1.0f - acc.a, al);
-    const intptr_t l = hn::FindFirstTrue(
-        df, hn::And(hn::FirstN(df, size_t(count)),
-                    hn::Ge(hn::Sub(hn::Set(df, 1.0f), ow.after), hn::Set(df, c.opaque))));
-    const int used = l >= 0 ? int(l) + 1 : count;
-    const VF wgt = hn::IfThenElseZero(hn::FirstN(df, size_t(used)), ow.weight);
-    acc.r += hn::GetLane(hn::SumOfLanes(df, hn::Mul(wgt, rgb[0])));
-    acc.g += hn::GetLane(hn::SumOfLanes(df, hn::Mul(wgt, rgb[1])));
-    acc.b += hn::GetLane(hn::SumOfLanes(df, hn::Mul(wgt, rgb[2])));
-    acc.a = 1.0f - hn::ExtractLane(ow.after, size_t(used - 1));
-    done = l >= 0;
-    return used;
-}
-
 /// castColour (CpuRayCasterColour.cpp) for Rgb / Rgba, N samples at a time, resumable: step()
 /// marches on by a budget of samples (the rays of a block take turns, marchRays).
 template <class T, Mode kMode, bool kRgba>
@@ -397,8 +377,6 @@ struct ColourRay {
     glm::vec3 d;
     bool active;
     uint64_t taken = 0;
-    float lenUnits;
-    bool corrected;
     glm::vec4 acc{0.0f};
     float best[4] = {0, 0, 0, 0};
     float yMax = 0, tPrev = -1, yPrev = 0;
@@ -413,34 +391,12 @@ struct ColourRay {
           vol(vx),
           pk(c, ray, {vx.nx, vx.ny, vx.nz}),
           d(ray.d),
-          active(ray.hits()),
-          lenUnits(ray.step(c) / c.opacityUnit),
-          corrected(c.s.lutStep > 0) {}
+          active(ray.hits()) {}
 
     HWY_INLINE VF window(VF raw) const {
         const DF df;
         const VF u = hn::MulAdd(raw, hn::Set(df, f.cw.scale), hn::Set(df, f.cw.offset));
         return hn::Min(hn::Max(u, hn::Zero(df)), hn::Set(df, 1.0f));
-    }
-
-    /// Composite: returns the samples used; done at early termination.
-    HWY_INLINE int composite(const VF* v, VF y, int count, bool& done) {
-        const DF df;
-        VF al;
-        if constexpr (kRgba) {
-            al = correctAlphas(window(v[3]), hn::Set(df, lenUnits));
-        } else {
-            VI i;
-            VF wt;
-            lutPosition(hn::MulAdd(y, hn::Set(df, c.vScale), hn::Set(df, c.vOffset)), i, wt);
-            al = lutAlpha(P.alphaPairs.data(), i, wt);
-            if (!corrected) al = correctAlphas(al, hn::Set(df, lenUnits));
-        }
-        al = hn::IfThenElseZero(hn::FirstN(df, size_t(count)), al);
-        done = false;
-        if (hn::AllFalse(df, hn::Gt(al, hn::Zero(df)))) return count;
-        const VF rgb[3] = {window(v[0]), window(v[1]), window(v[2])};
-        return over(cv, c, al, rgb, count, acc, done);
     }
 
     HWY_INLINE void mip(const VF* v, VF y, int count) {
@@ -494,9 +450,7 @@ struct ColourRay {
                 hn::MulAdd(hn::Set(df, kLumB), v[2],
                            hn::MulAdd(hn::Set(df, kLumG), v[1], hn::Mul(hn::Set(df, kLumR), v[0])));
             int used = count;
-            if constexpr (kMode == Mode::Composite)
-                used = composite(v, lum, count, done);
-            else if constexpr (kMode == Mode::Mip)
+            if constexpr (kMode == Mode::Mip)
                 mip(v, lum, count);
             else
                 used = iso(t, lum, count, pk, d, done);
@@ -520,7 +474,6 @@ struct ChannelsRay {
     glm::vec3 d;
     bool active;
     uint64_t taken = 0;
-    float lenUnits;
     glm::vec4 acc[kMaxDrawnChannels];
     float vMax[kMaxDrawnChannels], vPrev[kMaxDrawnChannels];
     float tPrev = -1;
@@ -536,29 +489,11 @@ struct ChannelsRay {
           pk(frame.passes.front().c, ray, {vx.nx, vx.ny, vx.nz}),
           d(ray.d),
           active(ray.hits()),
-          lenUnits(ray.step(frame.passes.front().c) / frame.passes.front().c.opacityUnit),
           live((1u << n) - 1) {
         for (int i = 0; i < n; ++i) {
             acc[i] = glm::vec4(0.0f), vMax[i] = 0, vPrev[i] = 0;
             want |= 1u << f.passes[size_t(i)].channel;
         }
-    }
-
-    /// Pass i's samples v: returns those it used; done when it ends here.
-    HWY_INLINE int composite(int i, VF v, int count, bool& done) {
-        const DF df;
-        const Pass& P = f.passes[size_t(i)];
-        VI li;
-        VF wt;
-        lutPosition(hn::MulAdd(v, hn::Set(df, P.c.vScale), hn::Set(df, P.c.vOffset)), li, wt);
-        VF al = lutAlpha(P.alphaPairs.data(), li, wt);
-        if (!(P.c.s.lutStep > 0)) al = correctAlphas(al, hn::Set(df, lenUnits));
-        al = hn::IfThenElseZero(hn::FirstN(df, size_t(count)), al);
-        done = false;
-        if (hn::AllFalse(df, hn::Gt(al, hn::Zero(df)))) return count;
-        VF rgb[3];
-        lutColours(P.rgb.data(), li, wt, rgb[0], rgb[1], rgb[2]);
-        return over(cv, P.c, al, rgb, count, acc[i], done);
     }
 
     HWY_INLINE int iso(int i, VF t, VF v, int count, const Packets& pk, glm::vec3 d, bool& done) {
@@ -610,9 +545,7 @@ struct ChannelsRay {
                 const int ch = f.passes[size_t(i)].channel;
                 bool done = false;
                 int used = count;
-                if constexpr (kMode == Mode::Composite)
-                    used = composite(i, v[ch], count, done);
-                else if constexpr (kMode == Mode::Mip)
+                if constexpr (kMode == Mode::Mip)
                     vMax[i] = std::max(
                         vMax[i],
                         hn::GetLane(hn::MaxOfLanes(
@@ -945,10 +878,6 @@ uint64_t marchLanes(const ColourFrame& f, const ChannelVolume<T>& cv, const Simd
 template <class T, Mode kMode>
 uint64_t drawColourBlockT(const ColourFrame& f, const SimdBlock& b, FloatImage& target) {
     const ChannelVolume<T> cv(b.data, b.bytes, b.nx, b.ny, b.nz, f.channels);
-    const size_t sx = size_t(f.channels);
-    const Voxels<T> vol{static_cast<const T*>(b.data),   b.nx, b.ny, b.nz, sx, sx * size_t(b.nx),
-                        sx * size_t(b.nx) * size_t(b.ny)};
-    const RayContext& geo = f.passes.front().c;
     if constexpr (kMode == Mode::Composite) {
         switch (f.interp) {
             case Interpretation::Rgb:
@@ -958,19 +887,26 @@ uint64_t drawColourBlockT(const ColourFrame& f, const SimdBlock& b, FloatImage& 
             default:
                 return marchLanes<T, Interpretation::Multichannel>(f, cv, b, target);
         }
-    }
-    switch (f.interp) {
-        case Interpretation::Rgb:
-            return marchRays<ColourRay<T, kMode, false>>(geo, b, target, [&](const Ray& r) {
-                return ColourRay<T, kMode, false>(f, cv, vol, r);
-            });
-        case Interpretation::Rgba:
-            return marchRays<ColourRay<T, kMode, true>>(geo, b, target, [&](const Ray& r) {
-                return ColourRay<T, kMode, true>(f, cv, vol, r);
-            });
-        default:
-            return marchRays<ChannelsRay<T, kMode>>(
-                geo, b, target, [&](const Ray& r) { return ChannelsRay<T, kMode>(f, cv, vol, r); });
+    } else {
+        const size_t sx = size_t(f.channels);
+        const Voxels<T> vol{
+            static_cast<const T*>(b.data),   b.nx, b.ny, b.nz, sx, sx * size_t(b.nx),
+            sx * size_t(b.nx) * size_t(b.ny)};
+        const RayContext& geo = f.passes.front().c;
+        switch (f.interp) {
+            case Interpretation::Rgb:
+                return marchRays<ColourRay<T, kMode, false>>(geo, b, target, [&](const Ray& r) {
+                    return ColourRay<T, kMode, false>(f, cv, vol, r);
+                });
+            case Interpretation::Rgba:
+                return marchRays<ColourRay<T, kMode, true>>(geo, b, target, [&](const Ray& r) {
+                    return ColourRay<T, kMode, true>(f, cv, vol, r);
+                });
+            default:
+                return marchRays<ChannelsRay<T, kMode>>(geo, b, target, [&](const Ray& r) {
+                    return ChannelsRay<T, kMode>(f, cv, vol, r);
+                });
+        }
     }
 }
 

@@ -80,8 +80,8 @@ TEST(CpuRayCaster, IsoSurfaceOfASphereHasItsRadius) {
     EXPECT_LT(img.at(24 + 10, 24)[0], img.at(24, 24)[0] - 0.1f);
 }
 
-// The whole point of one Sampling plan: the CPU and GL ray casters draw the same tile. Issue
-// 13's tolerance: mean difference <= 2/255 and PSNR >= 40 dB, every mode, both projections.
+// The whole point of one Sampling plan: the CPU and GL ray casters draw the same tile, within
+// a mean difference of 2/255 and a PSNR of 40 dB, every mode, both projections.
 TEST(CpuRayCaster, AgreesWithTheGlRayCaster) {
     const Vec3i dims{48, 48, 48};
     const auto vol = smoothBlobs(dims);
@@ -109,7 +109,7 @@ std::vector<std::byte> readAll(io::VolumeReader& r) {
 
 // The same on real data: the MRI head (Debian's mricron-data, the ch2 template) with the mri TF
 // and the Shepp-Logan phantom with ct-soft, every mode, both projections, with jittered rays.
-// Issue 13's tolerance (mean difference <= 2/255, PSNR >= 40 dB) but for iso on the MRI head.
+// The same tolerance (mean difference <= 2/255, PSNR >= 40 dB) but for iso on the MRI head.
 TEST(CpuRayCaster, AgreesWithTheGlRayCasterOnTheMriHeadAndThePhantom) {
     ASSERT_TRUE(std::filesystem::exists(VOXWALL_MRI_HEAD)) << "mricron-data is a test dependency";
     struct Case {

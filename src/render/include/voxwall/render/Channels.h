@@ -20,7 +20,9 @@
 //   the largest per component. A hidden channel contributes nothing, so turning a channel off
 //   removes exactly its picture. This is how fluorescence viewers (napari, BigDataViewer,
 //   Neuroglancer) blend channels.
-// C > 1 is drawn without empty-space skipping, ray cast on both backends and sliced on GL.
+// C > 1 is ray cast on both backends, leaping empty space as grey does (rgba: cells whose A is
+// transparent through the window; rgb: whose luminance the TF makes transparent; multichannel:
+// where every visible channel's TF is), and sliced on GL.
 #pragma once
 
 #include <array>
