@@ -589,9 +589,10 @@ struct BlockMarch {
 
     /// The scalar loop's leap for the lanes of act at t (clamped point x, y, z): the map is read
     /// where a lane has left its last cube (a lane whose last sample was visible reads it only
-    /// once it sees through); a lane in an empty cube moves s.k to the plane before the first one
-    /// after it. Returns the lanes of act that sample here.
-    HWY_INLINE Mask leap(Lanes& s, Mask act, VF t, VF x, VF y, VF z) {
+    /// once it sees through); a lane in an empty cube moves k to the plane before the first one
+    /// after it (leapt: some lane did; untouched otherwise). Returns the lanes of act that sample
+    /// here.
+    HWY_INLINE Mask leap(Lanes& s, Mask act, VF t, VF x, VF y, VF z, bool& leapt) {
         const DF df;
         const DI di;
         const auto need = hn::AndNot(s.seen, hn::And(act, hn::Ge(t, s.tLeave)));
@@ -601,6 +602,7 @@ struct BlockMarch {
         const Mask empty = hn::And(need, s.cl.at(x, y, z, d, e, nO, tc));
         s.tLeave = hn::IfThenElse(need, tc, s.tLeave);
         if (hn::AllFalse(df, empty)) return act;
+        leapt = true;
         const VI oneI = hn::Set(di, 1);
         const VI kNew = hn::Max(hn::Add(s.k, oneI),
                                 hn::ConvertTo(di, CellLeap::planeAfter(tc, s.t0, s.iDt, s.kEnd)));
@@ -628,8 +630,9 @@ struct BlockMarch {
                z = hn::MulAdd(t, s.dZ, s.oZ);
             sv.clamp(x, y, z);
             if (s.skip) {
-                take = leap(s, act, t, x, y, z);
-                if (hn::AllFalse(df, take)) {
+                bool leapt = false;
+                take = leap(s, act, t, x, y, z, leapt);
+                if (leapt && hn::AllFalse(df, take)) {
                     s.k = hn::Add(s.k, hn::IfThenElseZero(hn::RebindMask(di, act), oneI));
                     continue;
                 }
