@@ -14,7 +14,6 @@
 import base64
 import json
 import os
-import select
 import socket
 import struct
 import subprocess
@@ -22,25 +21,14 @@ import sys
 import time
 import urllib.request
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests",
+                                "support"))
+from xvfb import start_xvfb  # noqa: E402
+
 WORK = sys.argv[1] if len(sys.argv) > 1 else "/tmp/voxwall-bench-remote"
 RENDERERS = sys.argv[2:] or ["cpu", "gl"]
 EXE = os.environ.get("VOXWALL", os.path.join(os.path.dirname(__file__), "..", "build", "voxwall"))
 TOKEN = "bench-token-0123456789abcdef"
-
-
-def xvfb():
-    r, w = os.pipe()
-    p = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1920x1080x24",
-                          "-nolisten", "tcp", "-noreset"], pass_fds=[w],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(w)
-    n = b""
-    while select.select([r], [], [], 15)[0]:
-        c = os.read(r, 1)
-        if not c or c == b"\n":
-            break
-        n += c
-    return p, ":" + n.decode()
 
 
 def api(port, path, data=None):
@@ -168,7 +156,7 @@ def main():
                    stdout=subprocess.DEVNULL)
     subprocess.run([EXE, "convert", WORK + "/p.nii", WORK + "/store", "--depth", "3", "--levels",
                     "3", "--force", "--no-progress"], check=True, stdout=subprocess.DEVNULL)
-    x, display = xvfb()
+    x, display = start_xvfb("1920x1080x24")
     try:
         print("load: " + open("/proc/loadavg").read().strip())
         print("| renderer | POST → frame, median ms | max ms | POSTs | that frame alone, median ms "

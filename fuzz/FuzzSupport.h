@@ -106,6 +106,34 @@ inline constexpr uint64_t kSlabBytes = uint64_t{1} << 20;
 /// 2^20-bin histogram: some 30 ms an input under the sanitizers, and fuzzing ran 10-fold slower
 /// where every windowed input took it), the others --window -1000,1000; bit 3 of the size asks
 /// for uint8 output instead of uint16.
+/// The options a reader's target opens its input with: `format`, channel 0 (so that colour and
+/// multichannel inputs get past the channel check) and, for 4D formats, volume 0 when `volume0`.
+inline io::ReaderOptions readerOptions(const std::string& format, bool volume0 = false) {
+    io::ReaderOptions o;
+    o.format = format;
+    o.channels = {0};
+    if (volume0) o.volume = 0;
+    return o;
+}
+
+/// The little-endian unsigned integer of sizeof(T) bytes at p.
+template <class T>
+T getLE(const uint8_t* p) {
+    uint64_t v = 0;
+    for (size_t i = 0; i < sizeof(T); ++i) v |= uint64_t(p[i]) << (8 * i);
+    return T(v);
+}
+
+/// The raw reader's options from an input's first kRawHeaderBytes bytes (fuzz/raw.cpp's layout:
+/// u32 x, y, z; u8 type, bit 0 uint16; u8 flags, bit 0 big-endian; u16 unused; u64 header bytes).
+inline constexpr size_t kRawHeaderBytes = 24;
+inline void rawOptions(const uint8_t* p, io::ReaderOptions& o) {
+    o.dims = Vec3i{getLE<uint32_t>(p), getLE<uint32_t>(p + 4), getLE<uint32_t>(p + 8)};
+    o.type = p[12] & 1 ? SampleType::UInt16 : SampleType::UInt8;
+    o.bigEndian = p[13] & 1;
+    o.headerBytes = getLE<uint64_t>(p + 16);
+}
+
 inline io::ReaderOptions windowFor(io::ReaderOptions o, size_t size) {
     if (size % 8 != 0) o.window = std::array<double, 2>{-1000.0, 1000.0};
     o.type = (size >> 3) & 1 ? SampleType::UInt8 : SampleType::UInt16;

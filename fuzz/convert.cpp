@@ -18,13 +18,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class T>
-T getLE(const uint8_t* p) {
-    uint64_t v = 0;
-    for (size_t i = 0; i < sizeof(T); ++i) v |= uint64_t(p[i]) << (8 * i);
-    return T(v);
-}
-
 // The whole volume as the reader gives it, or empty when it is larger than kReadBytes.
 std::vector<std::byte> readAll(io::VolumeReader& reader) {
     const Vec3i d = reader.info().dims;
@@ -58,14 +51,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const uint8_t* file = data + 1;
     size_t fileSize = size - 1;
     if (f == 4) {
-        if (fileSize < 24) return 0;
-        options.dims =
-            Vec3i{getLE<uint32_t>(file), getLE<uint32_t>(file + 4), getLE<uint32_t>(file + 8)};
-        options.type = file[12] & 1 ? SampleType::UInt16 : SampleType::UInt8;
-        options.bigEndian = file[13] & 1;
-        options.headerBytes = getLE<uint64_t>(file + 16);
-        file += 24;
-        fileSize -= 24;
+        if (fileSize < fuzz::kRawHeaderBytes) return 0;
+        fuzz::rawOptions(file, options);
+        file += fuzz::kRawHeaderBytes;
+        fileSize -= fuzz::kRawHeaderBytes;
     }
     // NRRD: no 'data file' outside the scratch folder (skipped, as in fuzz/nrrd.cpp).
     if (f == 1 && fuzz::namesOtherFolder({reinterpret_cast<const char*>(file), fileSize})) return 0;

@@ -51,12 +51,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    static const voxwall::io::ReaderOptions options = [] {
-        voxwall::io::ReaderOptions o;
-        o.format = "dicom";
-        o.channels = {0};
-        return o;
-    }();
+    static const voxwall::io::ReaderOptions options = voxwall::fuzz::readerOptions("dicom");
     const auto path = voxwall::fuzz::writeInput({data, size}, "input.dcm");
     voxwall::fuzz::openAndRead(path, options);
     return 0;

@@ -7,13 +7,7 @@
 #include "FuzzSupport.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    static const voxwall::io::ReaderOptions options = [] {
-        voxwall::io::ReaderOptions o;
-        o.format = "nifti";
-        o.volume = 0;
-        o.channels = {0};
-        return o;
-    }();
+    static const voxwall::io::ReaderOptions options = voxwall::fuzz::readerOptions("nifti", true);
     const bool gz = size >= 2 && data[0] == 0x1f && data[1] == 0x8b;
     const auto path = voxwall::fuzz::writeInput({data, size}, gz ? "input.nii.gz" : "input.nii");
     voxwall::fuzz::openAndRead(path, voxwall::fuzz::windowFor(options, size));

@@ -9,10 +9,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     static const voxwall::io::ReaderOptions options = [] {
-        voxwall::io::ReaderOptions o;
-        o.format = "nrrd";
-        o.volume = 0;
-        o.channels = {0};
+        voxwall::io::ReaderOptions o = voxwall::fuzz::readerOptions("nrrd", true);
         std::vector<uint8_t> raw(4096);
         for (size_t i = 0; i < raw.size(); ++i) raw[i] = uint8_t(i * 7);
         voxwall::fuzz::writeInput(raw, "data.raw");

@@ -6,12 +6,7 @@
 #include "FuzzSupport.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    static const voxwall::io::ReaderOptions options = [] {
-        voxwall::io::ReaderOptions o;
-        o.format = "png";
-        o.channels = {0};
-        return o;
-    }();
+    static const voxwall::io::ReaderOptions options = voxwall::fuzz::readerOptions("png");
     const auto path = voxwall::fuzz::writeInput({data, size}, "input.png");
     voxwall::fuzz::openAndRead(path, options);
     return 0;

@@ -6,12 +6,7 @@
 #include "FuzzSupport.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    static const voxwall::io::ReaderOptions options = [] {
-        voxwall::io::ReaderOptions o;
-        o.format = "tiff";
-        o.channels = {0};
-        return o;
-    }();
+    static const voxwall::io::ReaderOptions options = voxwall::fuzz::readerOptions("tiff");
     const auto path = voxwall::fuzz::writeInput({data, size}, "input.tif");
     voxwall::fuzz::openAndRead(path, voxwall::fuzz::windowFor(options, size));
     return 0;

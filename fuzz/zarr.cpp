@@ -61,12 +61,7 @@ void put(const fs::path& p, const std::string& bytes) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    static const voxwall::io::ReaderOptions options = [] {
-        voxwall::io::ReaderOptions o;
-        o.format = "zarr";
-        o.channels = {0};
-        return o;
-    }();
+    static const voxwall::io::ReaderOptions options = voxwall::fuzz::readerOptions("zarr");
     Cursor c{data, size};
     size_t version = 0, n1 = 0, n2 = 0, k = 0;
     std::string meta, attrs, key;

@@ -36,8 +36,8 @@ VIEW=(--wall hiperwall --rotate 20,30,0 --zoom 2.5)
 "$VOXWALL" plan "$s" "${VIEW[@]}" --json >"$WORK/plan-big.json"
 planbytes=$("$PY" -c "import json; print(json.load(open('$WORK/plan-big.json'))['bytes_total'])")
 sbytes=$(du -sb "$s" | cut -f1)
-# LIMITS: multiples of the store's size for ulimit -v (0.9 hung at start on 2026-12-12 before
-# the thread pool's fix; now it ends with an out-of-memory error: see docs/PAPER.md).
+# LIMITS: multiples of the store's size for ulimit -v (at 0.9 the render ends with an
+# out-of-memory error: see docs/PAPER.md).
 for f in ${LIMITS:-2}; do
 limit_kb=$(echo "$sbytes * $f / 1024" | bc | cut -d. -f1)
 evict "$s"

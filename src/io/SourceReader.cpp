@@ -3,39 +3,30 @@
 
 #include <algorithm>
 
+#include "voxwall/core/EnumNames.h"
+
 namespace voxwall::io {
 
+namespace {
+constexpr EnumName<ScalarType> kScalarTypes[] = {
+    {ScalarType::UInt8, "uint8"},     {ScalarType::Int8, "int8"},
+    {ScalarType::UInt16, "uint16"},   {ScalarType::Int16, "int16"},
+    {ScalarType::UInt32, "uint32"},   {ScalarType::Int32, "int32"},
+    {ScalarType::Float32, "float32"}, {ScalarType::Float64, "float64"}};
+// Other names the command line accepts.
+constexpr EnumName<ScalarType> kScalarTypeAliases[] = {{ScalarType::UInt8, "u8"},
+                                                       {ScalarType::UInt16, "u16"},
+                                                       {ScalarType::Float32, "float"},
+                                                       {ScalarType::Float64, "double"}};
+}  // namespace
+
 std::string_view scalarTypeName(ScalarType t) {
-    switch (t) {
-        case ScalarType::UInt8:
-            return "uint8";
-        case ScalarType::Int8:
-            return "int8";
-        case ScalarType::UInt16:
-            return "uint16";
-        case ScalarType::Int16:
-            return "int16";
-        case ScalarType::UInt32:
-            return "uint32";
-        case ScalarType::Int32:
-            return "int32";
-        case ScalarType::Float32:
-            return "float32";
-        case ScalarType::Float64:
-            return "float64";
-    }
-    return "?";
+    return enumName(kScalarTypes, t);
 }
 
 std::optional<ScalarType> parseScalarType(std::string_view s) {
-    for (auto t : {ScalarType::UInt8, ScalarType::Int8, ScalarType::UInt16, ScalarType::Int16,
-                   ScalarType::UInt32, ScalarType::Int32, ScalarType::Float32, ScalarType::Float64})
-        if (s == scalarTypeName(t)) return t;
-    if (s == "u8") return ScalarType::UInt8;
-    if (s == "u16") return ScalarType::UInt16;
-    if (s == "float") return ScalarType::Float32;
-    if (s == "double") return ScalarType::Float64;
-    return std::nullopt;
+    if (const auto t = enumValue(kScalarTypes, s)) return t;
+    return enumValue(kScalarTypeAliases, s);
 }
 
 void byteSwap(std::span<std::byte> data, size_t bytes) {

@@ -134,27 +134,6 @@ std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOpti
 
 }  // namespace
 
-std::string_view toString(Interpretation i) {
-    switch (i) {
-        case Interpretation::Grey:
-            return "grey";
-        case Interpretation::Rgb:
-            return "rgb";
-        case Interpretation::Rgba:
-            return "rgba";
-        case Interpretation::Multichannel:
-            return "multichannel";
-    }
-    return "?";
-}
-
-std::optional<Interpretation> parseInterpretation(std::string_view name) {
-    for (auto i : {Interpretation::Grey, Interpretation::Rgb, Interpretation::Rgba,
-                   Interpretation::Multichannel})
-        if (name == toString(i)) return i;
-    return std::nullopt;
-}
-
 std::vector<ChannelInfo> defaultChannels(int count, Interpretation i) {
     VOXWALL_CHECK(count >= 1 && count <= kMaxChannels);
     using C = std::array<uint8_t, 3>;

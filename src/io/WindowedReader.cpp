@@ -26,35 +26,10 @@ template <class F>
 void forEachSample(ScalarType type, std::span<const std::byte> data, F&& f) {
     const size_t n = data.size() / scalarBytes(type);
     const std::byte* p = data.data();
-    auto loop = [&]<class T>(T*) {
+    withScalarType(type, [&](auto t) {
+        using T = decltype(t);
         for (size_t i = 0; i < n; ++i) f(double(load<T>(p + i * sizeof(T))));
-    };
-    switch (type) {
-        case ScalarType::UInt8:
-            loop((uint8_t*)nullptr);
-            break;
-        case ScalarType::Int8:
-            loop((int8_t*)nullptr);
-            break;
-        case ScalarType::UInt16:
-            loop((uint16_t*)nullptr);
-            break;
-        case ScalarType::Int16:
-            loop((int16_t*)nullptr);
-            break;
-        case ScalarType::UInt32:
-            loop((uint32_t*)nullptr);
-            break;
-        case ScalarType::Int32:
-            loop((int32_t*)nullptr);
-            break;
-        case ScalarType::Float32:
-            loop((float*)nullptr);
-            break;
-        case ScalarType::Float64:
-            loop((double*)nullptr);
-            break;
-    }
+    });
 }
 
 bool isInteger(ScalarType t) {

@@ -166,32 +166,7 @@ std::vector<std::byte> parseFill(const fs::path& file, const json* j, ScalarType
     } else {
         fail<FormatError>(file, "fill_value {} is not supported", j->dump());
     }
-    switch (type) {
-        case ScalarType::UInt8:
-            putSample<uint8_t>(out, v);
-            break;
-        case ScalarType::Int8:
-            putSample<int8_t>(out, v);
-            break;
-        case ScalarType::UInt16:
-            putSample<uint16_t>(out, v);
-            break;
-        case ScalarType::Int16:
-            putSample<int16_t>(out, v);
-            break;
-        case ScalarType::UInt32:
-            putSample<uint32_t>(out, v);
-            break;
-        case ScalarType::Int32:
-            putSample<int32_t>(out, v);
-            break;
-        case ScalarType::Float32:
-            putSample<float>(out, v);
-            break;
-        case ScalarType::Float64:
-            putSample<double>(out, v);
-            break;
-    }
+    withScalarType(type, [&](auto t) { putSample<decltype(t)>(out, v); });
     return out;
 }
 
@@ -768,33 +743,6 @@ ZarrReader::ZarrReader(const fs::path& input, const ReaderOptions& options) : mP
 
 namespace {
 
-// One native-endian sample of `type` at p, as a double.
-double sampleValue(ScalarType type, const std::byte* p) {
-    auto get = [&](auto v) {
-        std::memcpy(&v, p, sizeof v);
-        return double(v);
-    };
-    switch (type) {
-        case ScalarType::UInt8:
-            return get(uint8_t{});
-        case ScalarType::Int8:
-            return get(int8_t{});
-        case ScalarType::UInt16:
-            return get(uint16_t{});
-        case ScalarType::Int16:
-            return get(int16_t{});
-        case ScalarType::UInt32:
-            return get(uint32_t{});
-        case ScalarType::Int32:
-            return get(int32_t{});
-        case ScalarType::Float32:
-            return get(float{});
-        case ScalarType::Float64:
-            return get(double{});
-    }
-    return 0;
-}
-
 // A chunk index component: decimal digits of a value below `limit`; -1 otherwise.
 int64_t chunkIndexOf(std::string_view s, int64_t limit) {
     if (s.empty() || s.size() > 10) return -1;
@@ -919,7 +867,7 @@ std::optional<double> ZarrReader::knownValue(const Box3i& box) const {
                     if (anyPresent(z, row + uint64_t(x0), row + uint64_t(x1))) return std::nullopt;
                 }
     }
-    return sampleValue(a.type, a.fill.data());
+    return sampleAsDouble(a.type, a.fill.data());
 }
 
 void ZarrReader::decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out, bool& present) {

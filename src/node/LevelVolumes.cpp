@@ -113,10 +113,7 @@ render::ChannelSettings channelSettings(const store::Manifest& m,
                                         const ChannelView& view,
                                         const std::vector<ChannelWindow>& overrides) {
     render::ChannelSettings s;
-    // The store's and the renderer's enums name the same four (render never includes io).
-    const auto in = render::parseInterpretation(io::toString(m.interpretation));
-    VOXWALL_CHECK(in.has_value());
-    s.interpretation = *in;
+    s.interpretation = m.interpretation;
     s.blend = view.blend;
     const int nch = m.channelCount();
     const uint32_t stored = m.valueMax();

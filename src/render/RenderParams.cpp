@@ -1,27 +1,30 @@
 // RenderParams.cpp — names of methods and modes.
 #include "voxwall/render/RenderParams.h"
 
+#include "voxwall/core/EnumNames.h"
+
 namespace voxwall::render {
 
+namespace {
+constexpr EnumName<Method> kMethods[] = {{Method::Slice, "slice"}, {Method::Raycast, "raycast"}};
+constexpr EnumName<Mode> kModes[] = {
+    {Mode::Composite, "composite"}, {Mode::Mip, "mip"}, {Mode::Iso, "iso"}};
+}  // namespace
+
 std::optional<Method> parseMethod(std::string_view s) {
-    if (s == "slice") return Method::Slice;
-    if (s == "raycast") return Method::Raycast;
-    return std::nullopt;
+    return enumValue(kMethods, s);
 }
 
 std::optional<Mode> parseMode(std::string_view s) {
-    if (s == "composite") return Mode::Composite;
-    if (s == "mip") return Mode::Mip;
-    if (s == "iso") return Mode::Iso;
-    return std::nullopt;
+    return enumValue(kModes, s);
 }
 
 std::string_view methodName(Method m) {
-    return m == Method::Slice ? "slice" : "raycast";
+    return enumName(kMethods, m);
 }
 
 std::string_view modeName(Mode m) {
-    return m == Mode::Composite ? "composite" : m == Mode::Mip ? "mip" : "iso";
+    return enumName(kModes, m);
 }
 
 }  // namespace voxwall::render

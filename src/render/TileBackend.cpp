@@ -7,13 +7,15 @@
 
 #include <fmt/format.h>
 
+#include "voxwall/core/EnumNames.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
 
 std::string_view rendererName(Renderer r) {
-    constexpr std::string_view names[] = {"auto", "cpu", "gl"};  // the enum's order
-    return names[size_t(r)];
+    constexpr EnumName<Renderer> names[] = {
+        {Renderer::Auto, "auto"}, {Renderer::Cpu, "cpu"}, {Renderer::Gl, "gl"}};
+    return enumName(names, r);
 }
 
 bool isSoftwareGl(std::string_view description) {
@@ -32,7 +34,7 @@ ChannelSettings checkedChannels(const ChannelSettings& settings, int count) {
                              : int(settings.channels.size());
     if (expected != count)
         throw ValueError(fmt::format("{} channel settings for a volume of {} channel(s)",
-                                     interpretationName(settings.interpretation), count));
+                                     toString(settings.interpretation), count));
     if (count < 1 || count > kMaxDrawnChannels)
         throw ValueError(
             fmt::format("{} channels: at most {} are drawn", count, kMaxDrawnChannels));

@@ -71,8 +71,8 @@ TEST(HostileInputCli, HeadersClaimingMoreThanTheFileHoldsFailFastAndSmall) {
                                                            hostile::Bytes(32, 7))));
     write(t / "wide.tif", hostile::tiff(2147483647u, 1));
     write(t / "tile.tif", hostile::tiff(16, 16, 65520, 65520));
-    // Peak memory (resident, kB) with GNU time where it is installed: these files used to take
-    // 4.2 GB, 13.7+ GB and 4.2 GB before failing.
+    // Peak memory (resident, kB) with GNU time where it is installed: a reader that sized its
+    // buffers from these headers would take 4.2 GB, 13.7+ GB and 4.2 GB before failing.
     const bool haveTime = fs::exists("/usr/bin/time");
     for (const char* name : {"bomb.nii.gz", "wide.tif", "tile.tif"}) {
         const std::string input = t / name;
@@ -124,8 +124,8 @@ TEST(HostileInputCli, AFifoInputIsExit3AtOnce) {
 
 TEST(HostileInputCli, AGdcmAbortIsExit4NamingTheFile) {
     CliTempDir t;
-    // An RT Dose without Number of Frames: GDCM asserts and aborts (this was exit 134, with
-    // GDCM's assertion on stderr); now refused by the scan before GDCM reads the image.
+    // An RT Dose without Number of Frames: GDCM asserts and aborts reading its image (exit 134,
+    // the assertion on stderr); the scan refuses it before GDCM reads the image.
     write(t / "dose.dcm", hostile::rtDoseWithoutNumberOfFrames());
     expectRefused(t, t / "dose.dcm", "", 4, "without Number of Frames");
     fs::create_directories(t / "series");

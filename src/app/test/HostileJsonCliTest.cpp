@@ -61,9 +61,9 @@ TEST(HostileJsonCli, DeeplyNestedJsonIsExit4ForEveryRole) {
 }
 
 TEST(HostileJsonCli, AZarrayOfMillionsOfEmptyObjectsStopsAtTheValueCount) {
-    // N empty objects under the 16 MiB size limit: the parse was quadratic (400k: 37 s; 5M
-    // killed at 60 s). Now both stop at the 2^18th value, in a 2 GB address space and 20 CPU
-    // seconds; 200k parse, then the metadata is refused for what it lacks.
+    // N empty objects under the 16 MiB size limit: a parse quadratic in them would take 37 s for
+    // 400k and over 60 s for 5M. Both stop at the 2^18th value, in a 2 GB address space and 20
+    // CPU seconds; 200k parse, then the metadata is refused for what it lacks.
     CliTempDir t;
     for (const size_t n : {size_t(200000), size_t(400000), size_t(5000000)}) {
         SCOPED_TRACE(n);
@@ -83,8 +83,8 @@ TEST(HostileJsonCli, AZarrayOfMillionsOfEmptyObjectsStopsAtTheValueCount) {
 }
 
 TEST(HostileJsonCli, AParaViewMapOfAMillionPointsWorks) {
-    // 10^6 RGB points (short numbers: 15 MB): was quadratic, > 60 s. Under 20 CPU seconds now
-    // (some 2); the map's name reaches stats.json.
+    // 10^6 RGB points (short numbers: 15 MB): a parse quadratic in them would take over 60 s;
+    // under 20 CPU seconds (some 2); the map's name reaches stats.json.
     CliTempDir t;
     const std::string store = phantomStore(t);
     const std::string tf = t / "big.json";

@@ -158,7 +158,7 @@ TEST(HostileMetadataCli, OmePhysicalSizesThatAreNoLengthsAreRefused) {
              {"PhysicalSizeX=\"2\" PhysicalSizeXUnit=\"pixel\"", "PhysicalSizeXUnit='pixel'"},
              {"PhysicalSizeX=\"2\" PhysicalSizeXUnit=\"parsnip\"",
               "PhysicalSizeXUnit='parsnip'"}}) {
-        // Y is a valid 0.5 µm: X used to be 1 mm beside it, silently (2000:1 voxels).
+        // Y is a valid 0.5 µm: X must not silently be 1 mm beside it (2000:1 voxels).
         const fs::path p = t / fmt::format("s{}.ome.tif", k++);
         writeTiff(p, 4, 3, 1,
                   omeXml("SizeC=\"1\" SizeZ=\"1\" SizeT=\"1\" PhysicalSizeY=\"0.5\" " + x));
@@ -258,7 +258,7 @@ TEST(HostileMetadataCli, ABrickUnlikeItsManifestSaysWhichFieldDiffers) {
     EXPECT_EQ(lines(r.out), 1) << r.out;
     EXPECT_NE(r.out.find(brick), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("3 channels, the manifest says 1"), std::string::npos) << r.out;
-    // Only the sample type differs: the two field lists used to print alike.
+    // Only the sample type differs: the two field lists must not print alike.
     nlohmann::json wide = good;
     wide["sample_type"] = "uint16";
     r = extractWith(wide);

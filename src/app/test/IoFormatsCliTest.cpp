@@ -10,6 +10,8 @@
 
 #include "CliTestUtil.h"
 #include "voxwall/io/VolumeReader.h"
+#include "voxwall/test/PngWrite.h"
+#include "voxwall/test/TiffPatch.h"
 
 namespace voxwall::test {
 namespace {
@@ -51,23 +53,8 @@ void writeTiffPage(TIFF* t, const Head& h, int64_t z, uint16_t compression) {
 }
 
 void writePng(const fs::path& p, const Head& h, int64_t z) {
-    FILE* fp = std::fopen(p.c_str(), "wb");
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-    png_infop info = png_create_info_struct(png);
-    if (setjmp(png_jmpbuf(png))) {
-        std::fclose(fp);
-        return;
-    }
-    png_init_io(png, fp);
-    png_set_IHDR(png, info, uint32_t(h.dims.x), uint32_t(h.dims.y), 8, PNG_COLOR_TYPE_GRAY,
-                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    const size_t slice = size_t(h.dims.x * h.dims.y);
-    for (int64_t y = 0; y < h.dims.y; ++y)
-        png_write_row(png, h.voxels.data() + size_t(z) * slice + size_t(y * h.dims.x));
-    png_write_end(png, nullptr);
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
+    writeGreyPng(p, uint32_t(h.dims.x), uint32_t(h.dims.y),
+                 h.voxels.data() + size_t(z) * size_t(h.dims.x * h.dims.y));
 }
 
 std::vector<unsigned char> convertAndExtract(const CliTempDir& dir, const std::string& input,
@@ -204,18 +191,7 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
     // Unsupported TIFF compression (an unknown scheme id patched into the directory).
     writeGray(dir.path / "unk.tif", 4, 4);
     auto b = readBytes(dir.path / "unk.tif");
-    uint32_t ifd;
-    std::memcpy(&ifd, b.data() + 4, 4);
-    uint16_t n;
-    std::memcpy(&n, b.data() + ifd, 2);
-    for (uint16_t i = 0; i < n; ++i) {
-        uint16_t tag;
-        std::memcpy(&tag, b.data() + ifd + 2 + 12 * i, 2);
-        if (tag == 259) {
-            const uint16_t v = 60000;
-            std::memcpy(b.data() + ifd + 2 + 12 * i + 8, &v, 2);
-        }
-    }
+    setTiffShortTag(b.data(), 259, 60000);
     writeBytes(dir.path / "unk.tif", b);
     expectCliError(dir, dir / "unk.tif", "unk.tif", "", "compression");
     // A NRRD whose sizes disagree with its data.

@@ -14,6 +14,7 @@
 #include "CliTestUtil.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/test/HttpClient.h"
+#include "voxwall/test/TestWalls.h"
 #include "voxwall/test/ViewLog.h"
 #include "voxwall/test/XvfbServer.h"
 
@@ -56,13 +57,8 @@ TEST(RemoteCli, APostMovesTheWallAndRequestsWithoutTheTokenChangeNothing) {
                          " --depth 2 --levels 2 --no-progress")
                   .exitCode,
               0);
-    std::ofstream(dir / "wall.json") << R"({
-  "format": "voxwall-wall", "name": "test-2x1",
-  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 160, "height": 100},
-  "dimensions": {"tile_width": 0.16, "tile_height": 0.1,
-                 "tile_borders": {"left": 0.01, "right": 0.01, "top": 0.01, "bottom": 0.01}},
-  "nodes": [{"host": "localhost", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]}]
-})";
+    std::ofstream(dir / "wall.json")
+        << testWallJson("test-2x1", 2, 1, 160, 100, {{"localhost", {{0, 0, 0}, {1, 0, 1}}}});
     std::ofstream(dir / "token") << kToken << "\n";
     // The script holds the viewer until the remote's one good change was applied.
     std::ofstream(dir / "script.json") << R"({"events": [

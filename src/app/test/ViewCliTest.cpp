@@ -11,6 +11,7 @@
 
 #include "CliTestUtil.h"
 #include "voxwall/render/Image.h"
+#include "voxwall/test/TestWalls.h"
 #include "voxwall/test/ViewLog.h"
 #include "voxwall/test/XvfbServer.h"
 
@@ -34,13 +35,8 @@ class ViewCli : public ::testing::Test {
         const auto conv = runVoxwall("convert " + mDir / "p.nii" + " " + mDir / "p.store" +
                                      " --depth 3 --levels 3 --no-progress");
         ASSERT_EQ(conv.exitCode, 0) << conv.out;
-        std::ofstream(mDir / "wall.json") << R"({
-  "format": "voxwall-wall", "name": "test-2x1",
-  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 320, "height": 200},
-  "dimensions": {"tile_width": 0.32, "tile_height": 0.2,
-                 "tile_borders": {"left": 0.01, "right": 0.01, "top": 0.01, "bottom": 0.01}},
-  "nodes": [{"host": "localhost", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]}]
-})";
+        std::ofstream(mDir / "wall.json")
+            << testWallJson("test-2x1", 2, 1, 320, 200, {{"localhost", {{0, 0, 0}, {1, 0, 1}}}});
         // Drag, release, wait; reset; the same drag again; the level overlay's screenshot.
         std::ofstream(mDir / "script.json") << viewSessionScript(
             R"({"type": "key", "key": "l"}, {"type": "screenshot", "file": ")" +

@@ -44,7 +44,7 @@ TEST(ThreadPool, NestedParallelForOnTheSamePoolCompletes) {
 
 // A pool asked for more threads than the address-space limit allows: it starts what it can
 // (or none) and still does all the work, instead of std::terminate from a half-built vector of
-// threads (what `ulimit -v` near the store's size used to give).
+// threads (what `ulimit -v` near the store's size would give).
 TEST(ThreadPool, ThreadsThatCannotStartAreLeftOut) {
 #if defined(__SANITIZE_ADDRESS__)
     GTEST_SKIP() << "AddressSanitizer reserves terabytes of address space: RLIMIT_AS cannot bite";

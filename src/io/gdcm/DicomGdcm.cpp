@@ -750,62 +750,11 @@ void fixHighBits(std::byte* p, size_t count, int bitsStored) {
 }
 
 void fixHighBits(ScalarType t, std::byte* p, size_t count, int bitsStored) {
-    switch (t) {
-        case ScalarType::UInt8:
-            return fixHighBits<uint8_t>(p, count, bitsStored);
-        case ScalarType::Int8:
-            return fixHighBits<int8_t>(p, count, bitsStored);
-        case ScalarType::UInt16:
-            return fixHighBits<uint16_t>(p, count, bitsStored);
-        case ScalarType::Int16:
-            return fixHighBits<int16_t>(p, count, bitsStored);
-        case ScalarType::UInt32:
-            return fixHighBits<uint32_t>(p, count, bitsStored);
-        case ScalarType::Int32:
-            return fixHighBits<int32_t>(p, count, bitsStored);
-        default:
-            return;  // float samples have no stored bits to fix
-    }
-}
-
-double sampleAt(ScalarType t, const std::byte* src) {
-    switch (t) {
-        case ScalarType::UInt8:
-            return double(uint8_t(*src));
-        case ScalarType::Int8:
-            return double(int8_t(*src));
-        case ScalarType::UInt16: {
-            uint16_t v;
-            std::memcpy(&v, src, 2);
-            return v;
-        }
-        case ScalarType::Int16: {
-            int16_t v;
-            std::memcpy(&v, src, 2);
-            return v;
-        }
-        case ScalarType::UInt32: {
-            uint32_t v;
-            std::memcpy(&v, src, 4);
-            return v;
-        }
-        case ScalarType::Int32: {
-            int32_t v;
-            std::memcpy(&v, src, 4);
-            return v;
-        }
-        case ScalarType::Float32: {
-            float v;
-            std::memcpy(&v, src, 4);
-            return v;
-        }
-        case ScalarType::Float64: {
-            double v;
-            std::memcpy(&v, src, 8);
-            return v;
-        }
-    }
-    return 0;
+    withScalarType(t, [&](auto v) {
+        using T = decltype(v);
+        // (float samples have no stored bits to fix)
+        if constexpr (std::is_integral_v<T>) fixHighBits<T>(p, count, bitsStored);
+    });
 }
 
 void decode(const DecodeRequest& r, std::span<std::byte> dst,
@@ -869,7 +818,7 @@ void decode(const DecodeRequest& r, std::span<std::byte> dst,
                     std::memcpy(to, src, bytes);
                     continue;
                 }
-                const float v = float(s.slope * sampleAt(mStored, src) + s.intercept);
+                const float v = float(s.slope * sampleAsDouble(mStored, src) + s.intercept);
                 std::memcpy(to, &v, 4);
             }
     }

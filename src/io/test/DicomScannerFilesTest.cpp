@@ -239,7 +239,7 @@ TEST(DicomScannerFiles, NumberedNamesWithGapsAreOrderedByPosition) {
 }
 
 // Dual-format files: the 128-byte preamble may hold a TIFF header (DICOM PS3.10 7.5); "DICM" at
-// byte 128 decides, before any other magic. It used to go to libtiff (TIFFReadDirectory errors).
+// byte 128 decides, before any other magic (libtiff would fail on it in TIFFReadDirectory).
 TEST(DicomScannerFiles, TiffMagicInThePreambleIsDicom) {
     TempDir dir;
     fs::create_directories(dir / "s");

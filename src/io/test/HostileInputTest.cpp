@@ -31,7 +31,7 @@ ReaderOptions withFormat(const std::string& f) {
 
 TEST(HostileInput, Nifti2DimsWhoseProductWrapsAreRefused) {
     TempDir d;
-    // 2^32 x 2^32 x 1: the voxel count 2^64 wraps to 0 and used to pass the size check (SIGSEGV).
+    // 2^32 x 2^32 x 1: the voxel count 2^64 wraps to 0, which an unchecked product passes.
     const fs::path p = d / "wrap.nii";
     write(p, hostile::nifti2({3, int64_t(1) << 32, int64_t(1) << 32, 1, 1, 1, 1, 1}, 2, 8,
                              Bytes(64, 1)));
@@ -91,8 +91,8 @@ TEST(HostileInput, RawDimsWhoseProductWrapsAndHugeHeaderBytesAreRefused) {
 
 TEST(HostileInput, GzipNiftiClaimingMoreThanItCanInflateToFailsAtOpen) {
     TempDir d;
-    // 16384 x 16384 x 1 uint8 (256 MiB) in a few hundred bytes: it used to peak at 4.2 GB before
-    // "truncated". A gzip file of N bytes inflates to at most 1032 N.
+    // 16384 x 16384 x 1 uint8 (256 MiB) in a few hundred bytes: refused before anything is
+    // allocated for it, since a gzip file of N bytes inflates to at most 1032 N.
     const fs::path p = d / "bomb.nii.gz";
     write(p, hostile::gzip(hostile::nifti1({3, 16384, 16384, 1, 1, 1, 1, 1}, 2, 8, Bytes(32, 7))));
     EXPECT_LT(fs::file_size(p), 1024u);
@@ -220,9 +220,9 @@ TEST(HostileInput, WindowsOverFloat64NearTheLimitsStayFinite) {
 
 TEST(HostileInput, GdcmAbortingOnAFileIsAnErrorNamingIt) {
     TempDir d;
-    // GDCM asserts on this RT Dose (no Number of Frames) and aborts: it used to end the process
-    // with SIGABRT (exit 134). GDCM now runs in a forked child (a signal there is one line:
-    // ForkedCallTest), and the scan refuses this file before GDCM reads its image.
+    // GDCM asserts on this RT Dose (no Number of Frames) and aborts. GDCM runs in a forked child
+    // (a signal there is one line: ForkedCallTest), and the scan refuses this file before GDCM
+    // reads its image.
     const fs::path p = d / "dose.dcm";
     write(p, hostile::rtDoseWithoutNumberOfFrames());
     expectError<FormatError>([&] { openVolume(p, {}); }, p, "without Number of Frames");

@@ -17,6 +17,7 @@
 
 #include "TestFiles.h"
 #include "voxwall/io/Phantom.h"
+#include "voxwall/test/PngWrite.h"
 
 namespace voxwall::io::test {
 namespace {
@@ -57,24 +58,7 @@ void tiffPage(TIFF* t, Vec3i d, const uint16_t* s, uint16_t compression) {
 }
 
 void pngSlice(const fs::path& p, Vec3i d, const uint16_t* s) {
-    FILE* fp = std::fopen(p.c_str(), "wb");
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-    png_infop info = png_create_info_struct(png);
-    if (setjmp(png_jmpbuf(png))) {
-        std::fclose(fp);
-        return;
-    }
-    png_init_io(png, fp);
-    png_set_compression_level(png, 1);
-    png_set_IHDR(png, info, uint32_t(d.x), uint32_t(d.y), 16, PNG_COLOR_TYPE_GRAY,
-                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    png_set_swap(png);
-    for (int64_t y = 0; y < d.y; ++y)
-        png_write_row(png, reinterpret_cast<png_const_bytep>(s + y * d.x));
-    png_write_end(png, nullptr);
-    png_destroy_write_struct(&png, &info);
-    std::fclose(fp);
+    voxwall::test::writeGreyPng(p, uint32_t(d.x), uint32_t(d.y), s, /*level=*/1);
 }
 
 void dicomSlice(const fs::path& p, Vec3i d, int64_t z, const uint16_t* s) {

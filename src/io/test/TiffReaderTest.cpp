@@ -5,6 +5,7 @@
 #include <tiffio.h>
 
 #include "TestFiles.h"
+#include "voxwall/test/TiffPatch.h"
 
 namespace voxwall::io::test {
 namespace {
@@ -307,19 +308,7 @@ TEST(TiffReader, Errors) {
     expectError<FormatError>([&] { openVolume(dir / "hdr.tif", {}); }, dir / "hdr.tif");
     // Unsupported compression: a codec libtiff lacks (Pixar log with no zlib? use an unknown id).
     auto unk = b;
-    // Find the Compression tag (259) in the first IFD and set an unknown scheme.
-    uint32_t ifd;
-    std::memcpy(&ifd, unk.data() + 4, 4);
-    uint16_t n;
-    std::memcpy(&n, unk.data() + ifd, 2);
-    for (uint16_t i = 0; i < n; ++i) {
-        uint16_t tag;
-        std::memcpy(&tag, unk.data() + ifd + 2 + 12 * i, 2);
-        if (tag == 259) {
-            const uint16_t v = 60000;
-            std::memcpy(unk.data() + ifd + 2 + 12 * i + 8, &v, 2);
-        }
-    }
+    voxwall::test::setTiffShortTag(unk.data(), 259, 60000);  // Compression: an unknown scheme
     writeBytes(dir / "unk.tif", unk.data(), unk.size());
     expectError<FormatError>([&] { openVolume(dir / "unk.tif", {}); }, dir / "unk.tif",
                              "compression");

@@ -12,7 +12,6 @@ fails (exit 1).
 """
 import json
 import os
-import select
 import shutil
 import signal
 import socket
@@ -24,6 +23,10 @@ import time
 import urllib.error
 import urllib.request
 import zlib
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
+                                "tests", "support"))
+from xvfb import start_xvfb  # noqa: E402
 
 TOKEN = "browser-test-token-0123456789"
 BEZEL = (58, 58, 62)  # display::WallMosaic's bezel colour
@@ -53,24 +56,6 @@ def browser_tools():
     if not chromium or not driver:
         fail("Chromium or chromedriver is not installed (apt-get install chromium chromium-driver)")
     return chromium, driver
-
-
-def start_xvfb():
-    r, w = os.pipe()
-    proc = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1024x768x24",
-                             "-nolisten", "tcp", "-noreset"], pass_fds=[w],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(w)
-    number = b""
-    while select.select([r], [], [], 15)[0]:
-        c = os.read(r, 1)
-        if not c or c == b"\n":
-            break
-        number += c
-    os.close(r)
-    if not number:
-        fail("Xvfb did not start")
-    return proc, ":" + number.decode()
 
 
 def free_port():
@@ -179,6 +164,8 @@ def main():
 
     work = tempfile.mkdtemp(prefix="voxwall-browser-")
     xvfb, display = start_xvfb()
+    if not display:
+        fail("Xvfb did not start")
     env = dict(os.environ, DISPLAY=display, LP_NUM_THREADS="1")
     viewer = driver = None
     try:

@@ -13,30 +13,24 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "voxwall/core/EnumNames.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render {
 
+namespace {
+constexpr EnumName<GlPlatform> kPlatforms[] = {{GlPlatform::Auto, "auto"},
+                                               {GlPlatform::Device, "device"},
+                                               {GlPlatform::Surfaceless, "surfaceless"},
+                                               {GlPlatform::Pbuffer, "pbuffer"}};
+}  // namespace
+
 std::optional<GlPlatform> parseGlPlatform(std::string_view name) {
-    if (name == "auto") return GlPlatform::Auto;
-    if (name == "device") return GlPlatform::Device;
-    if (name == "surfaceless") return GlPlatform::Surfaceless;
-    if (name == "pbuffer") return GlPlatform::Pbuffer;
-    return std::nullopt;
+    return enumValue(kPlatforms, name);
 }
 
 std::string_view glPlatformName(GlPlatform p) {
-    switch (p) {
-        case GlPlatform::Auto:
-            return "auto";
-        case GlPlatform::Device:
-            return "device";
-        case GlPlatform::Surfaceless:
-            return "surfaceless";
-        case GlPlatform::Pbuffer:
-            return "pbuffer";
-    }
-    return "?";
+    return enumName(kPlatforms, p);
 }
 
 std::string currentGlRenderer() {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "voxwall/core/Error.h"
@@ -295,33 +296,26 @@ TEST(CoefficientCodec, MergedPlanesMatchEveryWidth) {
     // the band sizes a brick alternates between (the decoder's scratch is reused).
     std::mt19937 rng(9);
     for (size_t n : {size_t{1}, size_t{7}, size_t{4096}, size_t{3}, size_t{100003}, size_t{56}}) {
-        for (int planes = 1; planes <= 2; ++planes) {
-            const int64_t top = (int64_t{1} << (8 * planes)) - 1;
-            const auto low = randomValues<int16_t>(n, 0, std::min<int64_t>(top, 32767), rng);
-            const auto det = randomValues<int16_t>(n, -(top + 1) / 2, top / 2, rng);
-            std::vector<std::byte> a, b;
-            wavelet::encodeBand<int16_t>(low, wavelet::BandKind::LowPass, planes, 1, a);
-            wavelet::encodeBand<int16_t>(det, wavelet::BandKind::Detail, planes, 1, b);
-            std::vector<int16_t> backLow(n), backDet(n);
-            wavelet::decodeBand<int16_t>(a, wavelet::BandKind::LowPass, planes, backLow);
-            wavelet::decodeBand<int16_t>(b, wavelet::BandKind::Detail, planes, backDet);
-            ASSERT_EQ(backLow, low) << n << " " << planes;
-            ASSERT_EQ(backDet, det) << n << " " << planes;
-        }
-        for (int planes = 1; planes <= 4; ++planes) {
-            const int64_t top =
-                planes == 4 ? int64_t{0x7fffffff} : (int64_t{1} << (8 * planes)) - 1;
-            const auto low = randomValues<int32_t>(n, 0, top, rng);
-            const auto det = randomValues<int32_t>(n, -(top + 1) / 2, top / 2, rng);
-            std::vector<std::byte> a, b;
-            wavelet::encodeBand<int32_t>(low, wavelet::BandKind::LowPass, planes, 1, a);
-            wavelet::encodeBand<int32_t>(det, wavelet::BandKind::Detail, planes, 1, b);
-            std::vector<int32_t> backLow(n), backDet(n);
-            wavelet::decodeBand<int32_t>(a, wavelet::BandKind::LowPass, planes, backLow);
-            wavelet::decodeBand<int32_t>(b, wavelet::BandKind::Detail, planes, backDet);
-            ASSERT_EQ(backLow, low) << n << " " << planes;
-            ASSERT_EQ(backDet, det) << n << " " << planes;
-        }
+        // Each plane count of the type: the widest values it holds, low-pass and detail bands.
+        auto roundTrip = [&]<class T>(T, int maxPlanes) {
+            for (int planes = 1; planes <= maxPlanes; ++planes) {
+                const int64_t top =
+                    planes == 4 ? int64_t{0x7fffffff} : (int64_t{1} << (8 * planes)) - 1;
+                const auto low = randomValues<T>(
+                    n, 0, std::min<int64_t>(top, std::numeric_limits<T>::max()), rng);
+                const auto det = randomValues<T>(n, -(top + 1) / 2, top / 2, rng);
+                std::vector<std::byte> a, b;
+                wavelet::encodeBand<T>(low, wavelet::BandKind::LowPass, planes, 1, a);
+                wavelet::encodeBand<T>(det, wavelet::BandKind::Detail, planes, 1, b);
+                std::vector<T> backLow(n), backDet(n);
+                wavelet::decodeBand<T>(a, wavelet::BandKind::LowPass, planes, backLow);
+                wavelet::decodeBand<T>(b, wavelet::BandKind::Detail, planes, backDet);
+                ASSERT_EQ(backLow, low) << n << " " << planes;
+                ASSERT_EQ(backDet, det) << n << " " << planes;
+            }
+        };
+        roundTrip(int16_t{}, 2);
+        roundTrip(int32_t{}, 4);
     }
 }
 

@@ -39,6 +39,12 @@ const std::string kWallArgs =
     " --wall " + kWall + " --zoom 1.9 --budget 24k --fallback-budget 500 ";
 const std::string kView = kWallArgs + "--rotate 15,35,0 ";
 
+int countLines(const std::string& text, const std::string& what) {
+    int n = 0;
+    for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+}
+
 class ClusterMpi : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
@@ -68,6 +74,21 @@ class ClusterMpi : public ::testing::Test {
     static void TearDownTestSuite() { fs::remove_all(sDir); }
     static std::string store() { return (sDir / "s.store").string(); }
     static std::string dir(const std::string& name) { return (sDir / name).string(); }
+    // `good` ranks render the job's store and `bad` ranks `badStore` (into `out`): the job ends
+    // within 30 s with one error line, naming the first bad rank.
+    static ShellResult renderWithOtherStore(int good, int bad, const std::string& badStore,
+                                            const std::string& out) {
+        const auto r = shell(mpirun(good) + kExe + " -q render " + store() + kView + "--out " +
+                             out + " : -np " + std::to_string(bad) + " " + kExe + " -q render " +
+                             badStore + kView + "--out " + out);
+        EXPECT_NE(r.exitCode, 0) << r.out;
+        EXPECT_LT(r.seconds, 30);
+        EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
+        EXPECT_NE(r.out.find("voxwall: error: rank " + std::to_string(good) + " (host "),
+                  std::string::npos)
+            << r.out;
+        return r;
+    }
     static json stats(const std::string& out) {
         return json::parse(std::ifstream(fs::path(out) / "stats.json"));
     }
@@ -81,12 +102,6 @@ int maxDiff(const voxwall::render::Image& a, const voxwall::render::Image& b) {
     for (size_t i = 0; i < a.rgba.size(); ++i)
         m = std::max(m, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
     return m;
-}
-
-int countLines(const std::string& text, const std::string& what) {
-    int n = 0;
-    for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-    return n;
 }
 
 /// A /proc file's text ("" if the process is gone: no stream, which throws on ESRCH).
@@ -333,24 +348,12 @@ TEST_F(ClusterMpi, CameraPathSwitchesEveryTileInTheSameFrame) {
 }
 
 TEST_F(ClusterMpi, MissingStoreOnOneRankEndsTheJobWithOneMessage) {
-    const auto r = shell(mpirun(4) + kExe + " -q render " + store() + kView + "--out " + dir("m") +
-                         " : -np 1 " + kExe + " -q render " + dir("nowhere.store") + kView +
-                         "--out " + dir("m"));
-    EXPECT_NE(r.exitCode, 0) << r.out;
-    EXPECT_LT(r.seconds, 30);
-    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
-    EXPECT_NE(r.out.find("voxwall: error: rank 4 (host "), std::string::npos) << r.out;
+    const auto r = renderWithOtherStore(4, 1, dir("nowhere.store"), dir("m"));
     EXPECT_NE(r.out.find("nowhere.store"), std::string::npos) << r.out;
 }
 
 TEST_F(ClusterMpi, DifferentStoreOnOneRankEndsTheJob) {
-    const auto r = shell(mpirun(3) + kExe + " -q render " + store() + kView + "--out " + dir("d") +
-                         " : -np 2 " + kExe + " -q render " + dir("other.store") + kView +
-                         "--out " + dir("d"));
-    EXPECT_NE(r.exitCode, 0) << r.out;
-    EXPECT_LT(r.seconds, 30);
-    EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
-    EXPECT_NE(r.out.find("voxwall: error: rank 3 (host "), std::string::npos) << r.out;
+    const auto r = renderWithOtherStore(3, 2, dir("other.store"), dir("d"));
     EXPECT_NE(r.out.find("differs"), std::string::npos) << r.out;
     // The store rank 3 opened, not rank 0's: "the store .../other.store differs from ...".
     EXPECT_NE(r.out.find("the store " + dir("other.store") + " differs"), std::string::npos)

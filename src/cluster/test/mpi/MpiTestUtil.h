@@ -7,6 +7,7 @@
 #include <string>
 
 #include "voxwall/test/Shell.h"
+#include "voxwall/test/TestWalls.h"
 
 namespace voxwall::test {
 
@@ -53,13 +54,9 @@ tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZC
               " --levels 2 --depth 1 --no-progress")
             .exitCode != 0)
         return "";
-    std::ofstream(dir / "wall.json") << R"({
-  "format": "voxwall-wall", "name": "test-2x1",
-  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 160, "height": 160},
-  "dimensions": {"tile_width": 0.16, "tile_height": 0.16},
-  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}]},
-            {"host": "nodeB", "tiles": [{"column": 1, "row": 0, "display": 0}]}]
-})";
+    std::ofstream(dir / "wall.json") << testWallJson(
+        "test-2x1", 2, 1, 160, 160, {{"nodeA", {{0, 0, 0}}}, {"nodeB", {{1, 0, 0}}}},
+        /*bezels=*/false);
     return store;
 }
 

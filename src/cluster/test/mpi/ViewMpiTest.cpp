@@ -14,6 +14,7 @@
 
 #include "MpiTestUtil.h"
 #include "voxwall/render/Image.h"
+#include "voxwall/test/TestWalls.h"
 #include "voxwall/test/ViewLog.h"
 #include "voxwall/test/XvfbServer.h"
 
@@ -39,14 +40,9 @@ class ViewMpi : public ::testing::Test {
                 .exitCode,
             0);
         // 2x2 tiles on two nodes (both this machine: rank order decides).
-        std::ofstream(mDir / "wall.json") << R"({
-  "format": "voxwall-wall", "name": "test-2x2",
-  "layout": {"columns": 2, "rows": 2}, "resolution": {"width": 320, "height": 200},
-  "dimensions": {"tile_width": 0.32, "tile_height": 0.2,
-                 "tile_borders": {"left": 0.01, "right": 0.01, "top": 0.01, "bottom": 0.01}},
-  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}, {"column": 1, "row": 0, "display": 1}]},
-            {"host": "nodeB", "tiles": [{"column": 0, "row": 1, "display": 0}, {"column": 1, "row": 1, "display": 1}]}]
-})";
+        std::ofstream(mDir / "wall.json")
+            << testWallJson("test-2x2", 2, 2, 320, 200,
+                            {{"nodeA", {{0, 0, 0}, {1, 0, 1}}}, {"nodeB", {{0, 1, 0}, {1, 1, 1}}}});
         std::ofstream(mDir / "script.json") << viewSessionScript();
     }
     void TearDown() override { fs::remove_all(mDir); }
@@ -126,13 +122,9 @@ TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks)
 
 TEST_F(ViewMpi, FullscreenTileWindowsOnTheConfiguredMonitor) {
     // Two nodes, one tile each on display 0: each node's window covers Xvfb's one monitor.
-    std::ofstream(mDir / "wall-2x1.json") << R"({
-  "format": "voxwall-wall", "name": "test-2x1",
-  "layout": {"columns": 2, "rows": 1}, "resolution": {"width": 320, "height": 200},
-  "dimensions": {"tile_width": 0.32, "tile_height": 0.2},
-  "nodes": [{"host": "nodeA", "tiles": [{"column": 0, "row": 0, "display": 0}]},
-            {"host": "nodeB", "tiles": [{"column": 1, "row": 0, "display": 0}]}]
-})";
+    std::ofstream(mDir / "wall-2x1.json") << testWallJson(
+        "test-2x1", 2, 1, 320, 200, {{"nodeA", {{0, 0, 0}}}, {"nodeB", {{1, 0, 0}}}},
+        /*bezels=*/false);
     std::ofstream(mDir / "quick.json") << R"({"events": [
   {"type": "wait", "until": "refined", "timeout": 60}, {"type": "quit"}]})";
     const auto log = (mDir / "full.jsonl").string(), shot = (mDir / "full.png").string();

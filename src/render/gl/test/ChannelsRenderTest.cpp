@@ -401,7 +401,7 @@ void forEachColourCase(bool jitter, std::initializer_list<SampleType> types, F f
                     p.jitter = jitter;
                     p.iso = 0.3;
                     const std::string what = fmt::format(
-                        "{} {} {} {} {}", interpretationName(k.interp), k.nch, sampleTypeName(type),
+                        "{} {} {} {} {}", toString(k.interp), k.nch, sampleTypeName(type),
                         modeName(mode), proj == view::Projection::Perspective ? "persp" : "ortho");
                     f(v, cs, tf, m, p, what);
                 }

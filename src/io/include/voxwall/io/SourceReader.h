@@ -10,6 +10,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <optional>
 #include <span>
@@ -24,22 +25,41 @@ namespace voxwall::io {
 
 enum class ScalarType : uint8_t { UInt8, Int8, UInt16, Int16, UInt32, Int32, Float32, Float64 };
 
-constexpr size_t scalarBytes(ScalarType t) {
+/// Calls f(T{}) with T the C++ type of `t` (uint8_t, int8_t, ..., float, double) and returns
+/// what it returns: the one switch over the types for code that works on samples of any type.
+template <class F>
+constexpr decltype(auto) withScalarType(ScalarType t, F&& f) {
     switch (t) {
         case ScalarType::UInt8:
+            return f(uint8_t{});
         case ScalarType::Int8:
-            return 1;
+            return f(int8_t{});
         case ScalarType::UInt16:
+            return f(uint16_t{});
         case ScalarType::Int16:
-            return 2;
+            return f(int16_t{});
         case ScalarType::UInt32:
+            return f(uint32_t{});
         case ScalarType::Int32:
+            return f(int32_t{});
         case ScalarType::Float32:
-            return 4;
+            return f(float{});
         case ScalarType::Float64:
-            return 8;
+            break;
     }
-    return 1;
+    return f(double{});
+}
+
+constexpr size_t scalarBytes(ScalarType t) {
+    return withScalarType(t, [](auto v) { return sizeof v; });
+}
+
+/// One native-endian sample of type `t` at p, as a double.
+inline double sampleAsDouble(ScalarType t, const std::byte* p) {
+    return withScalarType(t, [p](auto v) {
+        std::memcpy(&v, p, sizeof v);
+        return double(v);
+    });
 }
 
 std::string_view scalarTypeName(ScalarType t);

@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "voxwall/core/Interpretation.h"
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/Vec3.h"
 
@@ -43,14 +44,10 @@ struct ChannelInfo {
     bool operator==(const ChannelInfo&) const = default;
 };
 
-/// What the channels are: one grey channel, 8-bit colour (R,G,B[,A]), or independent channels
-/// (fluorescence microscopy, vector data) each shown in its own colour.
-enum class Interpretation { Grey, Rgb, Rgba, Multichannel };
-
-/// "grey", "rgb", "rgba", "multichannel".
-std::string_view toString(Interpretation i);
-/// The inverse of toString; nullopt for anything else.
-std::optional<Interpretation> parseInterpretation(std::string_view name);
+/// What the channels are (core/Interpretation.h: one enum for io, store and render).
+using ::voxwall::Interpretation;
+using ::voxwall::parseInterpretation;
+using ::voxwall::toString;
 
 /// Default channels for `count` channels read as `i`: Grey -> {"grey", white}; Rgb/Rgba -> R, G,
 /// B (red, green, blue) [, A (white)]; Multichannel -> ch0, ch1, ... coloured green, magenta,

@@ -31,6 +31,7 @@
 #include <string_view>
 #include <vector>
 
+#include "voxwall/core/Interpretation.h"
 #include "voxwall/render/TransferFunction.h"
 
 namespace voxwall::render {
@@ -38,11 +39,13 @@ namespace voxwall::render {
 /// The most channels a backend draws (TileBackend::setChannels refuses more).
 inline constexpr int kMaxDrawnChannels = 16;
 
-enum class Interpretation { Grey, Rgb, Rgba, Multichannel };
+/// What the channels are (core/Interpretation.h: the readers' and the manifest's enum).
+using ::voxwall::Interpretation;
+using ::voxwall::parseInterpretation;
+using ::voxwall::toString;
+
 enum class ChannelBlend { Additive, Max };
 
-std::string_view interpretationName(Interpretation i);  ///< grey, rgb, rgba, multichannel
-std::optional<Interpretation> parseInterpretation(std::string_view s);
 std::string_view blendName(ChannelBlend b);  ///< additive, max
 std::optional<ChannelBlend> parseBlend(std::string_view s);
 
