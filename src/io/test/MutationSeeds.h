@@ -11,6 +11,7 @@
 #include <zlib.h>
 
 #include "HostileFiles.h"
+#include "voxwall/test/FileBytes.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -27,13 +28,7 @@ namespace voxwall::mutation {
 
 namespace fs = std::filesystem;
 
-inline std::vector<std::byte> readFileBytes(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    std::vector<char> c((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    std::vector<std::byte> b(c.size());
-    std::memcpy(b.data(), c.data(), c.size());
-    return b;
-}
+using voxwall::test::readFileBytes;
 
 inline std::vector<std::byte> niftiFile() {
     std::vector<std::byte> h(352 + 6 * 5 * 4 * 2, std::byte(0));

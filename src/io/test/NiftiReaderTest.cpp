@@ -255,12 +255,7 @@ TEST(NiftiReader, RgbAllChannelsOrOne) {
     s.dim[1] = 2, s.dim[2] = 1, s.dim[3] = 1;
     s.datatype = 128, s.bitpix = 24;
     writeNifti1(dir / "rgb.nii", s, std::vector<uint8_t>{1, 2, 3, 4, 5, 6});
-    auto all = openVolume(dir / "rgb.nii", {});
-    EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
-    EXPECT_EQ(readAllAs<uint8_t>(*all), (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
-    ReaderOptions o;
-    o.channels = {1};
-    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.nii", o)), (std::vector<uint8_t>{2, 5}));
+    expectRgbOfTwoVoxels(dir / "rgb.nii", 1);
 }
 
 TEST(NiftiReader, Errors) {
@@ -286,12 +281,7 @@ TEST(NiftiReader, Errors) {
     auto g = readBytes(dir / "bad.nii.gz");
     for (size_t i = 20; i < g.size() - 8; i += 3) g[i] = std::byte(0x55);
     writeBytes(dir / "bad.nii.gz", g.data(), g.size());
-    expectError<FormatError>(
-        [&] {
-            auto r = openVolume(dir / "bad.nii.gz", {});
-            readAll(*r);
-        },
-        dir / "bad.nii.gz");
+    expectReadError(dir / "bad.nii.gz");
     // Unsupported datatype (complex64).
     s.datatype = 32, s.bitpix = 64;
     writeNifti1(dir / "c.nii", s, std::vector<uint64_t>(64));

@@ -108,12 +108,7 @@ TEST(NrrdReader, ChannelsAndVolumes) {
         "encoding: raw\n\n";
     rgb += std::string("\x01\x02\x03\x04\x05\x06", 6);
     writeText(dir / "rgb.nrrd", rgb);
-    auto all = openVolume(dir / "rgb.nrrd", {});
-    EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
-    EXPECT_EQ(readAllAs<uint8_t>(*all), (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
-    ReaderOptions o;
-    o.channels = {2};
-    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.nrrd", o)), (std::vector<uint8_t>{3, 6}));
+    expectRgbOfTwoVoxels(dir / "rgb.nrrd", 2);
     std::string t = "NRRD0004\ntype: uchar\ndimension: 4\nsizes: 2 1 1 3\nencoding: raw\n\n";
     t += std::string("\x01\x02\x03\x04\x05\x06", 6);
     writeText(dir / "t.nrrd", t);

@@ -94,12 +94,8 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "g4.png", {})),
               (std::vector<uint8_t>{0, 0x77, 0xff}));
     writePng(dir / "rgb.png", 2, 1, PNG_COLOR_TYPE_RGB, 8, {1, 2, 3, 4, 5, 6});
-    auto all = openVolume(dir / "rgb.png", {});
-    EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
-    EXPECT_EQ(readAllAs<uint8_t>(*all), (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
+    expectRgbOfTwoVoxels(dir / "rgb.png", 2);
     ReaderOptions o;
-    o.channels = {2};
-    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "rgb.png", o)), (std::vector<uint8_t>{3, 6}));
     writePng(dir / "ga.png", 2, 1, PNG_COLOR_TYPE_GRAY_ALPHA, 16, {1000, 1, 2000, 2});
     o.channels = {0};
     EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "ga.png", o)),
@@ -133,12 +129,7 @@ TEST(PngSliceCodec, Errors) {
     for (size_t i = 45; i < c.size() - 12; ++i)
         c[i] = std::byte(0x5a);  // the IDAT data, not its CRC
     writeBytes(dir / "bad.png", c.data(), c.size());
-    expectError<FormatError>(
-        [&] {
-            auto r = openVolume(dir / "bad.png", {});
-            readAll(*r);
-        },
-        dir / "bad.png");
+    expectReadError(dir / "bad.png");
     writeText(dir / "notpng.png", "hello, not a png file at all");
     ReaderOptions png;
     png.format = "png";

@@ -13,6 +13,7 @@
 
 #include "voxwall/core/Error.h"
 #include "voxwall/io/VolumeReader.h"
+#include "voxwall/test/FileBytes.h"
 
 namespace voxwall::io::test {
 
@@ -56,11 +57,7 @@ inline void writeText(const fs::path& p, const std::string& s) {
 }
 
 inline std::vector<std::byte> readBytes(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    std::vector<char> c((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    std::vector<std::byte> b(c.size());
-    std::memcpy(b.data(), c.data(), c.size());
-    return b;
+    return voxwall::test::readFileBytes(p);
 }
 
 /// Reads a whole volume through the streaming interface (a VolumeReader or a SourceReader), in
@@ -101,6 +98,28 @@ void expectError(F&& f, const fs::path& file, const std::string& mentions = "") 
     } catch (const std::exception& e) {
         ADD_FAILURE() << "wrong exception type: " << e.what();
     }
+}
+
+/// `file` holds the R,G,B samples 1..6 of two voxels: read whole it is rgb, and channel k alone
+/// is {k + 1, k + 4}.
+inline void expectRgbOfTwoVoxels(const fs::path& file, int k) {
+    auto all = openVolume(file, {});
+    EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
+    EXPECT_EQ(readAllAs<uint8_t>(*all), (std::vector<uint8_t>{1, 2, 3, 4, 5, 6}));
+    ReaderOptions o;
+    o.channels = {k};
+    EXPECT_EQ(readAllAs<uint8_t>(*openVolume(file, o)),
+              (std::vector<uint8_t>{uint8_t(k + 1), uint8_t(k + 4)}));
+}
+
+/// Opening `file` with default options and reading all of it throws a FormatError naming it.
+inline void expectReadError(const fs::path& file, const std::string& mentions = "") {
+    expectError<FormatError>(
+        [&] {
+            auto r = openVolume(file, {});
+            readAll(*r);
+        },
+        file, mentions);
 }
 
 inline bool haveCommand(const std::string& cmd) {

@@ -291,19 +291,9 @@ TEST(TiffReader, Errors) {
     auto corrupt = b;
     for (size_t i = 8; i < 30; ++i) corrupt[i] = std::byte(0xff);
     writeBytes(dir / "corrupt.tif", corrupt.data(), corrupt.size());
-    expectError<FormatError>(
-        [&] {
-            auto r = openVolume(dir / "corrupt.tif", {});
-            readAll(*r);
-        },
-        dir / "corrupt.tif");
+    expectReadError(dir / "corrupt.tif");
     writeBytes(dir / "cut.tif", b.data(), b.size() / 2);
-    expectError<FormatError>(
-        [&] {
-            auto r = openVolume(dir / "cut.tif", {});
-            readAll(*r);
-        },
-        dir / "cut.tif");
+    expectReadError(dir / "cut.tif");
     writeBytes(dir / "hdr.tif", b.data(), 6);
     expectError<FormatError>([&] { openVolume(dir / "hdr.tif", {}); }, dir / "hdr.tif");
     // Unsupported compression: a codec libtiff lacks (Pixar log with no zlib? use an unknown id).

@@ -27,8 +27,7 @@ using nlohmann::json;
 TEST(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
     XvfbServer x;
     ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
-    const fs::path dir =
-        fs::temp_directory_path() / ("voxwall-channels-mpi-" + std::to_string(::getpid()));
+    const fs::path dir = mpiTestDir("channels-mpi");
     const std::string store = twoChannelStore(dir);
     ASSERT_FALSE(store.empty());
     const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();

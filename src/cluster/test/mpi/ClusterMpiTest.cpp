@@ -206,6 +206,22 @@ std::string boundedMpirun(int np, const std::string& env) {
            mpirun(np, env + " -x VOXWALL_MPI_DEADLINE=" + std::to_string(kDeadline));
 }
 
+/// A 5-rank render of `job` (the store and flags) into `out` in which `fault` stops a rank: the
+/// job ends with exit 5 and no rank left, within `stopS` + kMargin of the stop and kJobS in all.
+Run stoppedJob(const std::string& fault, const std::string& job, const std::string& out,
+               double stopS) {
+    const auto [r, afterStopS] =
+        runWatchingForStop(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=" + fault) + kExe +
+                               " -q render " + job + "--out " + out,
+                           out);
+    expectNoRankLeft(out);
+    EXPECT_EQ(r.exitCode, 5) << r.out;
+    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
+    EXPECT_LT(afterStopS, stopS + kMargin) << r.out;
+    EXPECT_LT(r.seconds, kJobS) << r.out;
+    return r;
+}
+
 TEST_F(ClusterMpi, FiveRanksGiveTheMosaicOfOneProcess) {
     const auto one = shell(kExe + " -q render " + store() + kView + "--out " + dir("one"));
     ASSERT_EQ(one.exitCode, 0) << one.out;
@@ -386,15 +402,7 @@ TEST_F(ClusterMpi, HungRankTimesOutWithItsName) {
 // SIGSTOP (the process itself, at a fault point) on a node before the first start-up meeting:
 // the front-end names it after the deadline.
 TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
-    const auto [r, afterStopS] =
-        runWatchingForStop(boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:2:start") + kExe +
-                               " -q render " + store() + kView + "--out " + dir("ss"),
-                           dir("ss"));
-    expectNoRankLeft(dir("ss"));
-    EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
-    EXPECT_LT(afterStopS, kDeadline + 5 + kMargin) << r.out;
-    EXPECT_LT(r.seconds, kJobS) << r.out;
+    const ShellResult r = stoppedJob("stop:2:start", store() + kView, dir("ss"), kDeadline + 5);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(errorLine(r.out).find("rank 2 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("did not come to start-up meeting 1 within 10 s"), std::string::npos)
@@ -403,15 +411,9 @@ TEST_F(ClusterMpi, NodeStoppedAtStartUpEndsTheJobNamingIt) {
 
 // SIGSTOP on a node mid-run (before drawing frame 2 of a camera path).
 TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
-    const auto [r, afterStopS] = runWatchingForStop(
-        boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:3:2") + kExe + " -q render " + store() +
-            kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sm"),
-        dir("sm"));
-    expectNoRankLeft(dir("sm"));
-    EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
-    EXPECT_LT(afterStopS, kDeadline + kMargin) << r.out;
-    EXPECT_LT(r.seconds, kJobS) << r.out;
+    const ShellResult r = stoppedJob(
+        "stop:3:2", store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 0 ",
+        dir("sm"), kDeadline);
     EXPECT_EQ(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(errorLine(r.out).find("rank 3 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("did not finish frame 2 within 5 s"), std::string::npos) << r.out;
@@ -420,15 +422,9 @@ TEST_F(ClusterMpi, NodeStoppedMidRunEndsTheJobNamingIt) {
 // SIGSTOP on the front-end mid-run (before it sends frame 2): the nodes' deadline ends the job,
 // rank 1 naming rank 0.
 TEST_F(ClusterMpi, FrontEndStoppedMidRunEndsTheJobNamingIt) {
-    const auto [r, afterStopS] = runWatchingForStop(
-        boundedMpirun(5, "-x VOXWALL_DEBUG_FAULT=stop:0:2") + kExe + " -q render " + store() +
-            kView + "--camera-path " + dir("path.json") + " --refine-ms 0 --out " + dir("sf"),
-        dir("sf"));
-    expectNoRankLeft(dir("sf"));
-    EXPECT_EQ(r.exitCode, 5) << r.out;
-    EXPECT_GE(afterStopS, 0) << "no stopped rank seen";
-    EXPECT_LT(afterStopS, kDeadline + 3 + kMargin) << r.out;
-    EXPECT_LT(r.seconds, kJobS) << r.out;
+    const ShellResult r = stoppedJob(
+        "stop:0:2", store() + kView + "--camera-path " + dir("path.json") + " --refine-ms 0 ",
+        dir("sf"), kDeadline + 3);
     EXPECT_GE(countLines(r.out, "voxwall: error:"), 1) << r.out;
     EXPECT_NE(r.out.find("voxwall: error: rank 1 (host "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find(": rank 0 (host "), std::string::npos) << r.out;

@@ -1,6 +1,8 @@
 // MpiTestUtil.h — launching the built voxwall under mpirun in the multi-rank tests.
 #pragma once
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -28,6 +30,12 @@ inline std::string mpirun(int np, const std::string& env = "") {
            " --allow-run-as-root --oversubscribe --mca btl_vader_single_copy_mechanism none -x "
            "LP_NUM_THREADS=1 " +
            env + " -np " + std::to_string(np) + " ";
+}
+
+/// A folder of this process for test `name`'s files: the temporary folder's voxwall-NAME-PID.
+inline std::filesystem::path mpiTestDir(const std::string& name) {
+    return std::filesystem::temp_directory_path() /
+           ("voxwall-" + name + "-" + std::to_string(::getpid()));
 }
 
 /// A fresh `dir` with a two-channel store (a ZCYX hyperstack: channel 0 green on the left,

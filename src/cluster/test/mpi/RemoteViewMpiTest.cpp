@@ -30,8 +30,7 @@ const std::string kToken = "mpi-remote-token-0123456789";
 TEST(RemoteViewMpi, APostReachesBothNodesInOneFrameState) {
     XvfbServer x;
     ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
-    const fs::path dir =
-        fs::temp_directory_path() / ("voxwall-remote-mpi-" + std::to_string(::getpid()));
+    const fs::path dir = mpiTestDir("remote-mpi");
     const std::string store = twoChannelStore(dir);
     ASSERT_FALSE(store.empty());
     std::ofstream(dir / "token") << kToken;

@@ -49,6 +49,12 @@ class ViewMpi : public ::testing::Test {
 
     std::string store() const { return (mDir / "p.store").string(); }
 
+    /// `view` on 3 ranks in windows, playing mDir/`script`, writing its log and screenshot there.
+    ShellResult windowed(const std::string& extra, const std::string& script,
+                         const std::string& log, const std::string& shot) {
+        return view(3, "--windowed " + extra + " --script " + (mDir / script).string() + " --log " +
+                           log + " --screenshot " + shot);
+    }
     ShellResult view(int np, const std::string& extra) {
         return shell(mpirun(np, "-x DISPLAY=" + mX.display()) + kExe + " view " + store() +
                      " --wall " + (mDir / "wall.json").string() +
@@ -63,9 +69,7 @@ class ViewMpi : public ::testing::Test {
 
 TEST_F(ViewMpi, WindowPerTileFallbackWhileDraggingLevelsInOrderAndTheCacheWorks) {
     const auto log = (mDir / "log.jsonl").string(), shot = (mDir / "wall.png").string();
-    const ShellResult r =
-        view(3, "--windowed --no-prefetch --script " + (mDir / "script.json").string() + " --log " +
-                    log + " --screenshot " + shot);
+    const ShellResult r = windowed("--no-prefetch", "script.json", log, shot);
     ASSERT_EQ(r.exitCode, 0) << r.out;
     const auto events = readLog(log);
     ASSERT_FALSE(events.empty());
@@ -150,9 +154,7 @@ TEST_F(ViewMpi, GlNodesDrawIntoTheWindowsThatShareTheirContext) {
     std::ofstream(mDir / "quick.json") << R"({"events": [
   {"type": "wait", "until": "refined", "timeout": 60}, {"type": "quit"}]})";
     const auto log = (mDir / "gl.jsonl").string(), shot = (mDir / "gl.png").string();
-    const ShellResult r =
-        view(3, "--windowed --renderer gl --script " + (mDir / "quick.json").string() + " --log " +
-                    log + " --screenshot " + shot);
+    const ShellResult r = windowed("--renderer gl", "quick.json", log, shot);
     ASSERT_EQ(r.exitCode, 0) << r.out;
     const auto events = readLog(log);
     const auto start = ofType(events, "start");
