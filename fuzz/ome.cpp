@@ -19,8 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (!l) return 0;
         if (l->c < 1 || l->z < 1 || l->t < 1 || l->c * l->z * l->t > pages) __builtin_trap();
         // OME names every stored channel (empty where unnamed); ImageJ names none.
-        if (l->kind == "OME-TIFF" && spp == 1 && int64_t(l->names.size()) != l->c)
-            __builtin_trap();
+        if (l->kind == "OME-TIFF" && spp == 1 && int64_t(l->names.size()) != l->c) __builtin_trap();
         if (l->kind != "OME-TIFF" && !l->names.empty()) __builtin_trap();
         for (int64_t t = 0; t < l->t; ++t)
             for (int64_t z = 0; z < l->z; ++z)

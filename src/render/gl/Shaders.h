@@ -290,8 +290,8 @@ void main() {
 // data's colour on the luminance surface. Multichannel: each listed channel is drawn as a grey
 // volume with its own layer of uChLut and window, and the premultiplied pictures are combined
 // (additive clamped, or max). The ray caster leaps the cells the occupancy calls empty for these
-// settings (one map for all channels drawn: a cell is visible where any of them is). The CPU loop (CpuRayCasterColour.cpp) is
-// the same in C++.
+// settings (one map for all channels drawn: a cell is visible where any of them is). The CPU
+// loop (CpuRayCasterColour.cpp) is the same in C++.
 inline constexpr const char* kColourCommon = R"glsl(
 uniform sampler3D uVolume1;
 uniform sampler3D uVolume2;
