@@ -69,7 +69,8 @@ std::vector<double> triple(const std::string& s) {
     return v;
 }
 
-int run(int argc, char** argv) {
+/// The command line, parsed.
+struct Args {
     std::string raw, tfName = "gray", wallPath, png, type = "uint8", modeName = "composite";
     std::vector<double> dimsD, spacing{1, 1, 1};
     int repeat = 5, col = 0, row = 0;
@@ -82,6 +83,10 @@ int run(int argc, char** argv) {
     std::string interpName;
     std::vector<double> colourWindow;
     view::ViewParams viewParams;
+};
+
+Args parseArgs(int argc, char** argv) {
+    Args o;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto next = [&]() -> std::string {
@@ -89,95 +94,100 @@ int run(int argc, char** argv) {
             return argv[++i];
         };
         if (a == "--raw")
-            raw = next();
+            o.raw = next();
         else if (a == "--dims")
-            dimsD = triple(next());
+            o.dimsD = triple(next());
         else if (a == "--spacing")
-            spacing = triple(next());
+            o.spacing = triple(next());
         else if (a == "--type")
-            type = next();
+            o.type = next();
         else if (a == "--tf")
-            tfName = next();
+            o.tfName = next();
         else if (a == "--wall")
-            wallPath = next();
+            o.wallPath = next();
         else if (a == "--col")
-            col = std::stoi(next());
+            o.col = std::stoi(next());
         else if (a == "--row")
-            row = std::stoi(next());
+            o.row = std::stoi(next());
         else if (a == "--mode")
-            modeName = next();
+            o.modeName = next();
         else if (a == "--repeat")
-            repeat = std::max(1, std::stoi(next()));
+            o.repeat = std::max(1, std::stoi(next()));
         else if (a == "--threads")
-            threads = unsigned(std::stoi(next()));
+            o.threads = unsigned(std::stoi(next()));
         else if (a == "--png")
-            png = next();
+            o.png = next();
         else if (a == "--scalar")
-            scalar = true;
+            o.scalar = true;
         else if (a == "--no-skip")
-            skip = false;
+            o.skip = false;
         else if (a == "--all-tiles")
-            allTiles = true;
+            o.allTiles = true;
         else if (a == "--tile-size") {
             const std::string v = next();
             const auto x = v.find('x');
             if (x == std::string::npos) throw std::runtime_error("--tile-size WxH: " + v);
-            tileW = std::stoi(v.substr(0, x));
-            tileH = std::stoi(v.substr(x + 1));
+            o.tileW = std::stoi(v.substr(0, x));
+            o.tileH = std::stoi(v.substr(x + 1));
         } else if (a == "--zoom")
-            viewParams.zoom = std::stod(next());
+            o.viewParams.zoom = std::stod(next());
         else if (a == "--rotate") {
             const auto r = triple(next());
-            viewParams.rotateDeg = {r[0], r[1], r[2]};
+            o.viewParams.rotateDeg = {r[0], r[1], r[2]};
         } else if (a == "--jitter")
-            jitter = true;
+            o.jitter = true;
         else if (a == "--tf-out")
-            tfOut = next();
+            o.tfOut = next();
         else if (a == "--channels")
-            channels = std::stoi(next());
+            o.channels = std::stoi(next());
         else if (a == "--interp")
-            interpName = next();
+            o.interpName = next();
         else if (a == "--window") {
             const std::string v = next();
             const auto comma = v.find(',');
             if (comma == std::string::npos) throw std::runtime_error("--window LO,HI: " + v);
-            colourWindow = {std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
+            o.colourWindow = {std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
         } else
             throw std::runtime_error("unknown argument " + a);
     }
-    if (raw.empty() || dimsD.empty() || wallPath.empty())
+    if (o.raw.empty() || o.dimsD.empty() || o.wallPath.empty())
         throw std::runtime_error("--raw, --dims and --wall are required");
-    const Vec3i dims{int64_t(dimsD[0]), int64_t(dimsD[1]), int64_t(dimsD[2])};
-    const SampleType st = type == "uint16" ? SampleType::UInt16 : SampleType::UInt8;
-    const uint64_t rss0 = residentBytes();
-    if (channels < 1 || channels > render::kMaxDrawnChannels)
+    if (o.channels < 1 || o.channels > render::kMaxDrawnChannels)
         throw std::runtime_error("--channels: 1 to 16");
-    std::vector<std::byte> samples(size_t(dims.product()) * sampleBytes(st) * size_t(channels));
+    return o;
+}
+
+int run(int argc, char** argv) {
+    const Args o = parseArgs(argc, argv);
+    const Vec3i dims{int64_t(o.dimsD[0]), int64_t(o.dimsD[1]), int64_t(o.dimsD[2])};
+    const SampleType st = o.type == "uint16" ? SampleType::UInt16 : SampleType::UInt8;
+    const uint64_t rss0 = residentBytes();
+    std::vector<std::byte> samples(size_t(dims.product()) * sampleBytes(st) * size_t(o.channels));
     {
-        std::ifstream in(raw, std::ios::binary);
+        std::ifstream in(o.raw, std::ios::binary);
         in.read(reinterpret_cast<char*>(samples.data()), std::streamsize(samples.size()));
-        if (!in) throw std::runtime_error(raw + ": shorter than the given dims");
+        if (!in) throw std::runtime_error(o.raw + ": shorter than the given dims");
     }
     const uint64_t rssLoaded = residentBytes();
 
     render::RenderParams p;
     p.method = render::Method::Raycast;
-    const auto mode = render::parseMode(modeName);
-    if (!mode) throw std::runtime_error("unknown mode " + modeName);
+    const auto mode = render::parseMode(o.modeName);
+    if (!mode) throw std::runtime_error("unknown mode " + o.modeName);
     p.mode = *mode;
-    p.emptySpaceSkipping = skip;
-    p.jitter = jitter;
-    const wall::Wall wall = wall::Wall::resolve(wallPath);
+    p.emptySpaceSkipping = o.skip;
+    p.jitter = o.jitter;
+    const wall::Wall wall = wall::Wall::resolve(o.wallPath);
     const glm::dvec3 extent =
-        glm::dvec3(dims.x, dims.y, dims.z) * glm::dvec3(spacing[0], spacing[1], spacing[2]);
+        glm::dvec3(dims.x, dims.y, dims.z) * glm::dvec3(o.spacing[0], o.spacing[1], o.spacing[2]);
     // The tiles drawn per frame: one, or every tile of the wall (the viewer's fallback frame).
     std::vector<glm::dmat4> views;
-    if (allTiles) {
+    if (o.allTiles) {
         for (int r = 0; r < wall.rows; ++r)
             for (int cl = 0; cl < wall.columns; ++cl)
-                views.push_back(view::tileView(wall, viewParams, extent, cl, r).objectToClip);
+                views.push_back(view::tileView(wall, o.viewParams, extent, cl, r).objectToClip);
     } else {
-        views.push_back(view::tileView(wall, viewParams, extent, col, row).objectToClip);
+        views.push_back(view::tileView(wall, o.viewParams, extent, o.col, o.row).objectToClip);
     }
 
     uint32_t lo = 0xffffffffu, hi = 0;
@@ -190,55 +200,57 @@ int run(int argc, char** argv) {
     else
         range(reinterpret_cast<const uint16_t*>(samples.data()), samples.size() / 2);
     render::VolumeInfo info{dims,
-                            glm::dvec3(spacing[0], spacing[1], spacing[2]),
+                            glm::dvec3(o.spacing[0], o.spacing[1], o.spacing[2]),
                             st,
                             {double(lo), double(hi)},
-                            channels};
-    if (st != SampleType::UInt8 && channels == 1) info.valueRange = {0, 65535};
-    ThreadPool pool(threads);
+                            o.channels};
+    if (st != SampleType::UInt8 && o.channels == 1) info.valueRange = {0, 65535};
+    ThreadPool pool(o.threads);
     render::CpuRayCaster caster(info, &pool);
-    caster.setTransferFunction(render::TransferFunction::resolve(tfName));
-    caster.setSimd(!scalar);
-    if (channels > 1) {
+    caster.setTransferFunction(render::TransferFunction::resolve(o.tfName));
+    caster.setSimd(!o.scalar);
+    if (o.channels > 1) {
         render::ChannelSettings cs;
         const auto parsed =
-            render::parseInterpretation(interpName.empty() ? (channels == 4   ? "rgba"
-                                                              : channels == 3 ? "rgb"
-                                                                              : "multichannel")
-                                                           : interpName);
+            render::parseInterpretation(o.interpName.empty() ? (o.channels == 4   ? "rgba"
+                                                                : o.channels == 3 ? "rgb"
+                                                                                  : "multichannel")
+                                                             : o.interpName);
         if (!parsed || *parsed == render::Interpretation::Grey)
             throw std::runtime_error("--interp rgb|rgba|multichannel");
         cs.interpretation = *parsed;
-        cs.window = colourWindow.empty() ? std::array<double, 2>{0, double(sampleMax(st))}
-                                         : std::array<double, 2>{colourWindow[0], colourWindow[1]};
+        cs.window = o.colourWindow.empty()
+                        ? std::array<double, 2>{0, double(sampleMax(st))}
+                        : std::array<double, 2>{o.colourWindow[0], o.colourWindow[1]};
         if (cs.interpretation == render::Interpretation::Multichannel)
-            for (int ch = 0; ch < channels; ++ch) {
+            for (int ch = 0; ch < o.channels; ++ch) {
                 render::ChannelStyle style;
                 style.tf = caster.transferFunction();
                 const auto win = render::windowOf(info, style.tf);
-                if (colourWindow.empty())
+                if (o.colourWindow.empty())
                     style.tf.setWindow(win[0], win[1]);
                 else
-                    style.tf.setWindow(colourWindow[0], colourWindow[1]);
+                    style.tf.setWindow(o.colourWindow[0], o.colourWindow[1]);
                 cs.channels.push_back(style);
             }
         caster.setChannels(cs);
     }
-    if (!tfOut.empty()) {
+    if (!o.tfOut.empty()) {
         const auto win = render::windowOf(info, caster.transferFunction());
-        std::ofstream(tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
-                             << "\n";
+        std::ofstream(o.tfOut) << caster.transferFunction().toParaView(win[0], win[1]).dump(1)
+                               << "\n";
     }
     // The volume's own empty-space cells, as TileBackend makes them at upload (their scan of the
     // samples happens in the first frame, with the TF's distances).
-    render::CellMap cells(dims, st, samples, pool, channels);
+    render::CellMap cells(dims, st, samples, pool, o.channels);
     const auto level = render::placeLevel(st, 0, {{0, 0, 0}, dims}, dims);
-    const int w = tileW > 0 ? tileW : wall.tileWidthPx, h = tileH > 0 ? tileH : wall.tileHeightPx;
+    const int w = o.tileW > 0 ? o.tileW : wall.tileWidthPx,
+              h = o.tileH > 0 ? o.tileH : wall.tileHeightPx;
     render::FloatImage img{w, h, {}};
     std::vector<double> ms, cpuMs;
     double firstMs = 0;  // the first frame also builds the LUT's tables and the cells' distances
     uint64_t frameSamples = 0;
-    for (int r = 0; r <= repeat; ++r) {  // the first frame builds the tables
+    for (int r = 0; r <= o.repeat; ++r) {  // the first frame builds the tables
         frameSamples = 0;
         const auto t0 = std::chrono::steady_clock::now();
         const double c0 = cpuSeconds();
@@ -259,7 +271,7 @@ int run(int argc, char** argv) {
     std::vector<double> sorted = ms;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
-    if (!png.empty()) render::writePng(png, img.toImage());
+    if (!o.png.empty()) render::writePng(o.png, img.toImage());
     const double sps = double(frameSamples) / (median / 1000.0);
     std::sort(cpuMs.begin(), cpuMs.end());
     const double cpuMedian = cpuMs[cpuMs.size() / 2];
@@ -274,7 +286,7 @@ int run(int argc, char** argv) {
                        {"fps", 1000.0 / median},
                        {"threads", pool.size()},
                        {"samples_per_s_per_thread", sps / double(pool.size())},
-                       {"simd", scalar ? "scalar" : render::CpuRayCaster::simdTarget()},
+                       {"simd", o.scalar ? "scalar" : render::CpuRayCaster::simdTarget()},
                        {"data_bytes", samples.size()},
                        {"rss_before_load", rss0},
                        {"rss_loaded", rssLoaded},
