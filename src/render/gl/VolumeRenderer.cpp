@@ -19,14 +19,21 @@ struct VolumeRenderer::Impl {
     gl::Texture channelLuts;  ///< GL_TEXTURE_1D_ARRAY, one layer per channel (multichannel)
     double channelLutStep = -2, channelLutUnit = -1;  ///< what channelLuts is corrected for
     gl::Texture occupancy;  ///< the empty-space map's visible cells, R8UI, one texel a cell
-    std::vector<uint8_t> occupancyCells;  ///< what `occupancy` holds
+    /// What `occupancy` was uploaded for: mode + 1, iso, the TF's window, the sample maximum
+    /// (all 0: nothing yet).
+    using OccupancyKey = std::array<double, 5>;
+    OccupancyKey occupancyKey{};
     TextureSlicer slicer;
     RayCaster raycaster;
     int planes = 0;
 
-    /// Uploads visible cells `vis` of `map` into `occupancy` (nothing when they are what it
-    /// holds), and has draw `s` leap the empty ones.
-    void useOccupancy(DrawSetup& s, const EmptySpaceMap& map, std::vector<uint8_t> vis) {
+    /// Has draw `s` leap the cells of `map` that `visible()` (one byte a cell) calls empty;
+    /// visible() is asked, and the occupancy uploaded, only when `key` (what decides the cells
+    /// besides the map, the TF and the channel settings, whose changes clear occupancyKey) is
+    /// not what the occupancy holds.
+    template <class Visible>
+    void useOccupancy(DrawSetup& s, const EmptySpaceMap& map, const OccupancyKey& key,
+                      const Visible& visible) {
         const Vec3i g = map.grid();
         if (!occupancy) {
             occupancy = gl::createTexture(GL_TEXTURE_3D);
@@ -34,14 +41,15 @@ struct VolumeRenderer::Impl {
                                GLsizei(g.z));
             glTextureParameteri(occupancy.get(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
             glTextureParameteri(occupancy.get(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-            occupancyCells.clear();
+            occupancyKey = {};
         }
-        if (vis != occupancyCells) {
+        if (key != occupancyKey) {
+            const std::vector<uint8_t> vis = visible();
             glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
             glTextureSubImage3D(occupancy.get(), 0, 0, 0, 0, GLsizei(g.x), GLsizei(g.y),
                                 GLsizei(g.z), GL_RED_INTEGER, GL_UNSIGNED_BYTE, vis.data());
             gl::check("uploading the empty-space map");
-            occupancyCells = std::move(vis);
+            occupancyKey = key;
         }
         const Vec3i c = map.cellSize(), d = map.dims();
         s.gridScale = glm::dvec3(double(d.x) / c.x, double(d.y) / c.y, double(d.z) / c.z);
@@ -98,7 +106,7 @@ void VolumeRenderer::setTransferFunction(const TransferFunction& tf) {
     glTextureSubImage1D(mImpl->lut.get(), 0, 0, TransferFunction::kLutSize, GL_RGBA, GL_FLOAT,
                         mTf.lut().data());
     gl::check("uploading the transfer function");
-    mEmptyKey = {};
+    mImpl->occupancyKey = {};
     mImpl->lutStep = -1;
 }
 
@@ -120,6 +128,7 @@ int VolumeRenderer::lastPlaneCount() const {
 
 void VolumeRenderer::setChannels(const ChannelSettings& settings) {
     mChannels = settings;
+    mImpl->occupancyKey = {};  // the colour cells follow the channel settings
     mImpl->channelLuts = {};
     mImpl->channelLutStep = -2;
     if (settings.interpretation != Interpretation::Multichannel || settings.channels.empty())
@@ -225,9 +234,10 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
         if (c.list.empty()) return;  // every channel hidden: nothing to draw
     }
     if (leapsEmptySpace(params) && mEmptySpace->channels() == texture.channels()) {
-        const ColourCells cells{cs, mTf, window(), params.mode, s.iso * vmax, vmax, c};
-        mImpl->useOccupancy(s, *mEmptySpace, mEmptySpace->visibility(std::cref(cells)));
-        mEmptyKey = {};  // the occupancy no longer holds the grey settings' cells
+        const auto w = window();
+        const ColourCells cells{cs, mTf, w, params.mode, s.iso * vmax, vmax, c};
+        mImpl->useOccupancy(s, *mEmptySpace, {double(params.mode) + 1, s.iso, w[0], w[1], vmax},
+                            [&] { return mEmptySpace->visibility(std::cref(cells)); });
     }
     if (params.method == Method::Slice) {
         mImpl->slicer.drawColour(s, c, target);
@@ -242,7 +252,7 @@ void VolumeRenderer::setEmptySpaceMap(std::shared_ptr<EmptySpaceMap> map) {
     // A map of another grid needs a texture of its size.
     if (map && mEmptySpace && map->grid() != mEmptySpace->grid()) mImpl->occupancy = {};
     mEmptySpace = std::move(map);
-    mEmptyKey = {};
+    mImpl->occupancyKey = {};
 }
 
 void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& objectToClip,
@@ -254,13 +264,9 @@ void VolumeRenderer::render(const VolumeTexture& texture, const glm::dmat4& obje
     const double vmax = sampleMax(texture.sampleType());
 
     if (leapsEmptySpace(params) && mEmptySpace->channels() == 1) {
-        const std::array<double, 4> key{double(params.mode) + 1, s.iso, w[0], w[1]};
-        std::vector<uint8_t> vis = mImpl->occupancyCells;
-        if (key != mEmptyKey) {
-            vis = mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax);
-            mEmptyKey = key;
-        }
-        mImpl->useOccupancy(s, *mEmptySpace, std::move(vis));
+        mImpl->useOccupancy(
+            s, *mEmptySpace, {double(params.mode) + 1, s.iso, w[0], w[1], vmax},
+            [&] { return mEmptySpace->visibility(mTf, w[0], w[1], params.mode, s.iso * vmax); });
     }
 
     if (params.method == Method::Slice) {

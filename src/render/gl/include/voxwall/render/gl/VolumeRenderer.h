@@ -62,7 +62,6 @@ class VolumeRenderer {
     TransferFunction mTf;
     ChannelSettings mChannels;
     std::shared_ptr<EmptySpaceMap> mEmptySpace;
-    std::array<double, 4> mEmptyKey{};  ///< mode, iso, window the map was uploaded for
 };
 
 }  // namespace voxwall::render
