@@ -305,7 +305,9 @@ TEST(TileLoader, ThreeChannelsRefineAndComeBackFromTheCache) {
                     << "pass " << pass << " level " << b.tileLevels[i];
             }
         }
-        if (pass == 1) EXPECT_GT(fromCache, 0);
+        if (pass == 1) {
+            EXPECT_GT(fromCache, 0);
+        }
     }
     fs::remove_all(dir);
 }

@@ -113,6 +113,100 @@ struct ChannelVolume : LaneShifts {
         return k;
     }
 
+#if HWY_TARGET != HWY_SCALAR
+    using D64 = hn::Repartition<uint64_t, DU>;
+    using V64 = hn::Vec<D64>;
+#else
+    using V64 = uint64_t;  // (no 64-bit reads: one lane reads every corner)
+#endif
+    /// The 64-bit reads a lane made for its last sample, per plane (z0, z0 + 1) kPer of them
+    /// (samplePairs: rows y0, y0 + 1; sampleWide: corners x0.., y0..), each as two halves of
+    /// the lanes, and where: off is the byte offset of the sample's (x0, y0, z0), one to one
+    /// with the voxels a sample starts from (x0 <= nx - 2 ...), so off + sz is (x0, y0, z0 + 1).
+    /// Along a ray the next sample often reads the same words, or the upper plane's as its
+    /// lower one (z0 + 1) or the other way round (z0 - 1): the grey loop's linearHeld.
+    template <int kPer>
+    struct Held {
+        VI off;  ///< -1: nothing held (-1 and -1 +- sz are no sample's offset)
+        V64 g[2][kPer][2];
+        Held() : off(hn::Set(DI(), -1)) {
+            for (auto& plane : g)
+                for (auto& item : plane) {
+#if HWY_TARGET != HWY_SCALAR
+                    item[0] = item[1] = hn::Zero(D64());
+#else
+                    item[0] = item[1] = 0;
+#endif
+                }
+        }
+    };
+
+#if HWY_TARGET != HWY_SCALAR
+
+    /// A 32-bit lane mask as the masks of its two halves' 64-bit lanes.
+    HWY_INLINE static void halves(hn::Mask<DI> m, hn::Mask<D64>* out) {
+        const DI di;
+        const hn::Half<DI> dih;
+        const hn::Repartition<int64_t, DI> di64;
+        const VI v = hn::VecFromMask(di, m);
+        out[0] = hn::RebindMask(D64(), hn::MaskFromVec(hn::PromoteTo(di64, hn::LowerHalf(dih, v))));
+        out[1] = hn::RebindMask(D64(), hn::MaskFromVec(hn::PromoteTo(di64, hn::UpperHalf(dih, v))));
+    }
+
+    /// The 64-bit reads of the corners k for the lanes of `act` into h, read by
+    /// read(plane, item, half) only for a plane that some lane of act does not hold.
+    template <int kPer, class Read>
+    HWY_INLINE void hold(const Corners& k, Mask act, Held<kPer>& h, Read&& read) const {
+        const DI di;
+        const auto actI = hn::RebindMask(di, act);
+        const VI off = k.off[0];
+        const auto same = hn::Eq(off, h.off);
+        const auto upOne = hn::Eq(off, hn::Add(h.off, sz));    // lower = old upper
+        const auto downOne = hn::Eq(off, hn::Sub(h.off, sz));  // upper = old lower
+        hn::Mask<D64> up[2], down[2];
+        halves(upOne, up);
+        halves(downOne, down);
+        for (int i = 0; i < kPer; ++i)
+            for (int half = 0; half < 2; ++half) {
+                const V64 lo = h.g[0][i][half], hi = h.g[1][i][half];
+                h.g[0][i][half] = hn::IfThenElse(up[half], hi, lo);
+                h.g[1][i][half] = hn::IfThenElse(down[half], lo, hi);
+            }
+        auto loHeld = hn::Or(same, upOne), upHeld = hn::Or(same, downOne);
+        const auto all = hn::Eq(off, off);
+        if (!hn::AllFalse(di, hn::AndNot(loHeld, actI))) {
+            for (int i = 0; i < kPer; ++i)
+                for (int half = 0; half < 2; ++half) h.g[0][i][half] = read(0, i, half);
+            loHeld = all;
+        }
+        if (!hn::AllFalse(di, hn::AndNot(upHeld, actI))) {
+            for (int i = 0; i < kPer; ++i)
+                for (int half = 0; half < 2; ++half) h.g[1][i][half] = read(1, i, half);
+            upHeld = all;
+        }
+        h.off = hn::IfThenElse(hn::And(loHeld, upHeld), off, hn::Set(di, -1));
+    }
+
+    /// The 64-bit read at the byte offsets of half `half` of off; kSafe: it may pass the end of
+    /// the data (read earlier and shift).
+    template <bool kSafe>
+    HWY_INLINE V64 read64(VI off, int half) const {
+        const hn::Half<DI> dih;
+        const hn::Repartition<int64_t, DI> di64;
+        const D64 du64;
+        const uint64_t* b64 = reinterpret_cast<const uint64_t*>(base);
+        const auto o64 =
+            hn::PromoteTo(di64, half == 0 ? hn::LowerHalf(dih, off) : hn::UpperHalf(dih, off));
+        if constexpr (kSafe) {
+            const auto safe = hn::Min(o64, maxOffset8);
+            return hn::GatherOffset(du64, b64, safe) >>
+                   hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe)));
+        } else {
+            return hn::GatherOffset(du64, b64, o64);
+        }
+    }
+#endif
+
     /// Word w of the corners at `off`. kSafe: the read may be the last voxel's last word, which
     /// can pass the end of the data: read earlier and shift.
     template <bool kSafe>
@@ -128,14 +222,13 @@ struct ChannelVolume : LaneShifts {
         }
     }
 
-    /// The trilinear value of the channel at bit `shift` of the corners' words g.
-    HWY_INLINE VF trilinear(const Corners& k, const VU* g, int shift) const {
+    /// The trilinear value of the channel at bit `bit` of the corners' words g.
+    HWY_INLINE VF trilinear(const Corners& k, const VU* g, int bit) const {
         const DF df;
         const DI di;
         VF e[8];
         for (int i = 0; i < 8; ++i)
-            e[i] =
-                hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRightSame(g[i], shift), mask)));
+            e[i] = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRightSame(g[i], bit), mask)));
         const VF c00 = hn::MulAdd(k.fx, hn::Sub(e[1], e[0]), e[0]);
         const VF c10 = hn::MulAdd(k.fx, hn::Sub(e[3], e[2]), e[2]);
         const VF c01 = hn::MulAdd(k.fx, hn::Sub(e[5], e[4]), e[4]);
@@ -162,57 +255,52 @@ struct ChannelVolume : LaneShifts {
 
 #if HWY_TARGET != HWY_SCALAR
     /// Rgb / rgba uint8 (a voxel of 3 or 4 bytes): channels 0..3 at texel coordinates
-    /// (x, y, z), into v[0..3] (rgb: v[3] unused). Each row's corners x0 and x0 + 1 are one
-    /// 64-bit gather (4 rows, two gathers of half the lanes each: 8 gathers of N / 2 lanes, where
-    /// sample() takes 8 of N), and the filter along x runs in 16-bit integers, a multiply-add of
-    /// a byte pair per channel (SimdVolume::trilinear's, 14-bit weights), two channels a vector.
-    HWY_INLINE void samplePairs(VF x, VF y, VF z, VF* v) const {
+    /// (x, y, z), into v[0..3] (rgb: v[3] unused), for the lanes of act (the others get
+    /// values of no use). Each row's corners x0 and x0 + 1 are one 64-bit read (4 rows, two
+    /// gathers of half the lanes each: 8 gathers of N / 2 lanes, where sample() takes 8 of N;
+    /// none for a plane every lane of act holds in h), and the filter along x runs in 16-bit
+    /// integers, a multiply-add of a byte pair per channel (SimdVolume::trilinear's, 14-bit
+    /// weights), two channels a vector.
+    HWY_INLINE void samplePairs(VF x, VF y, VF z, Mask act, Held<2>& h, VF* v) const {
         const DF df;
         const DI di;
-        const hn::Half<DI> dih;
-        const hn::Repartition<int64_t, DI> di64;
-        const hn::Repartition<uint64_t, DU> du64;
         const hn::Repartition<int16_t, DI> d16;
         const hn::Repartition<uint8_t, DU> d8;
         const Corners k = corners(x, y, z);
-        const uint64_t* b64 = reinterpret_cast<const uint64_t*>(base);
+        hold(k, act, h, [&](int plane, int row, int half) {
+            // Row 3 (y0 + 1, z0 + 1) of rgb: the last voxels' 8-byte read passes the end by 2.
+            const VI off = k.off[4 * plane + 2 * row];
+            return plane == 1 && row == 1 && pairEnd ? read64<true>(off, half)
+                                                     : read64<false>(off, half);
+        });
         const VI q = truncateInRange(hn::MulAdd(k.fx, hn::Set(df, 16384.0f), hn::Set(df, 0.5f)));
         const VI wx = hn::Add(hn::Sub(hn::ShiftLeft<16>(q), q), hn::Set(di, 16384));
         // Half h's 32-bit lane i is channel 2 (i % 2) (+ 1) of its sample h N / 2 + i / 2.
         const VI wxH[2] = {hn::BitCast(di, hn::TableLookupLanes(hn::BitCast(df, wx), spread[0])),
                            hn::BitCast(di, hn::TableLookupLanes(hn::BitCast(df, wx), spread[1]))};
         VF rows[4][2][2];  // [row][half][pair: RG, BA], along x, 16384 x the value
-        for (int r = 0; r < 4; ++r) {
-            const VI off = k.off[2 * r];
-            for (int h = 0; h < 2; ++h) {
-                const auto o64 =
-                    hn::PromoteTo(di64, h == 0 ? hn::LowerHalf(dih, off) : hn::UpperHalf(dih, off));
-                hn::Vec<decltype(du64)> g;
-                if (r == 3 && pairEnd) {  // an rgb pair at the last voxels: 2 bytes past the end
-                    const auto safe = hn::Min(o64, maxOffset8);
-                    g = hn::GatherOffset(du64, b64, safe) >>
-                        hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe)));
-                } else {
-                    g = hn::GatherOffset(du64, b64, o64);
-                }
+        for (int r = 0; r < 4; ++r)
+            for (int hf = 0; hf < 2; ++hf) {
+                const V64 g = h.g[r / 2][r % 2][hf];
                 for (int p = 0; p < 2; ++p) {
                     const auto pair =
                         hn::BitCast(d16, hn::TableLookupBytesOr0(hn::BitCast(d8, g), pairBytes[p]));
                     VI odd = hn::Zero(di);
                     const VI even = hn::ReorderWidenMulAccumulate(
-                        di, pair, hn::BitCast(d16, wxH[h]), hn::Zero(di), odd);
-                    rows[r][h][p] = hn::ConvertTo(df, hn::RearrangeToOddPlusEven(even, odd));
+                        di, pair, hn::BitCast(d16, wxH[hf]), hn::Zero(di), odd);
+                    rows[r][hf][p] = hn::ConvertTo(df, hn::RearrangeToOddPlusEven(even, odd));
                 }
             }
-        }
         VF out[2][2];
-        for (int h = 0; h < 2; ++h) {
-            const VF fy = hn::TableLookupLanes(k.fy, spread[h]);
-            const VF fz = hn::TableLookupLanes(k.fz, spread[h]);
+        for (int hf = 0; hf < 2; ++hf) {
+            const VF fy = hn::TableLookupLanes(k.fy, spread[hf]);
+            const VF fz = hn::TableLookupLanes(k.fz, spread[hf]);
             for (int p = 0; p < 2; ++p) {
-                const VF c0 = hn::MulAdd(fy, hn::Sub(rows[1][h][p], rows[0][h][p]), rows[0][h][p]);
-                const VF c1 = hn::MulAdd(fy, hn::Sub(rows[3][h][p], rows[2][h][p]), rows[2][h][p]);
-                out[h][p] = hn::MulAdd(fz, hn::Sub(c1, c0), c0);
+                const VF c0 =
+                    hn::MulAdd(fy, hn::Sub(rows[1][hf][p], rows[0][hf][p]), rows[0][hf][p]);
+                const VF c1 =
+                    hn::MulAdd(fy, hn::Sub(rows[3][hf][p], rows[2][hf][p]), rows[2][hf][p]);
+                out[hf][p] = hn::MulAdd(fz, hn::Sub(c1, c0), c0);
             }
         }
         const VF unit = hn::Set(df, 1.0f / 16384.0f);
@@ -224,32 +312,24 @@ struct ChannelVolume : LaneShifts {
 #endif
 
 #if HWY_TARGET != HWY_SCALAR
-    /// sample() for voxels of 5 to 8 bytes (3 or 4 channels of uint16, up to 8 of uint8): each
-    /// corner's two words are one 64-bit gather (two of half the lanes each: 16 gathers of N / 2
-    /// lanes, where two words a corner take 16 of N).
-    HWY_INLINE void sampleWide(const Corners& k, uint32_t want, VF* v) const {
+    /// sample() for voxels of 5 to 8 bytes (3 or 4 channels of uint16, up to 8 of uint8) for the
+    /// lanes of act: each corner's two words are one 64-bit read (two gathers of half the lanes
+    /// each: 16 gathers of N / 2 lanes, where two words a corner take 16 of N; none for a plane
+    /// every lane of act holds in h).
+    HWY_INLINE void sampleWide(const Corners& k, uint32_t want, Mask act, Held<4>& h, VF* v) const {
         const DU du;
-        const hn::Half<DI> dih;
-        const hn::Repartition<int64_t, DI> di64;
-        const hn::Repartition<uint64_t, DU> du64;
-        const uint64_t* b64 = reinterpret_cast<const uint64_t*>(base);
         const uint32_t in[2] = {want & ((1u << kPerWord) - 1), want >> kPerWord};
+        hold(k, act, h, [&](int plane, int i, int half) {
+            // Only corner 7 can be the last voxel, whose 8-byte read passes the end.
+            const VI off = k.off[4 * plane + i];
+            return plane == 1 && i == 3 && shortWide ? read64<true>(off, half)
+                                                     : read64<false>(off, half);
+        });
         VU g[2][8];  // [word][corner]
         for (int i = 0; i < 8; ++i) {
-            hn::Vec<decltype(du64)> h[2];
-            for (int half = 0; half < 2; ++half) {
-                const auto o64 = hn::PromoteTo(
-                    di64, half == 0 ? hn::LowerHalf(dih, k.off[i]) : hn::UpperHalf(dih, k.off[i]));
-                if (i == 7 && shortWide) {  // the last voxel's 8-byte read passes the end
-                    const auto safe = hn::Min(o64, maxOffset8);
-                    h[half] = hn::GatherOffset(du64, b64, safe) >>
-                              hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe)));
-                } else {
-                    h[half] = hn::GatherOffset(du64, b64, o64);
-                }
-            }
-            g[0][i] = hn::ConcatEven(du, hn::BitCast(du, h[1]), hn::BitCast(du, h[0]));
-            if (in[1]) g[1][i] = hn::ConcatOdd(du, hn::BitCast(du, h[1]), hn::BitCast(du, h[0]));
+            const V64* c = h.g[i / 4][i % 4];
+            g[0][i] = hn::ConcatEven(du, hn::BitCast(du, c[1]), hn::BitCast(du, c[0]));
+            if (in[1]) g[1][i] = hn::ConcatOdd(du, hn::BitCast(du, c[1]), hn::BitCast(du, c[0]));
         }
         for (int w = 0; w < 2; ++w)
             for (int j = 0; j < kPerWord; ++j)
@@ -257,11 +337,25 @@ struct ChannelVolume : LaneShifts {
     }
 #endif
 
+    /// sample() for the lanes of act, keeping what it reads in h where a voxel is 5 to 8 bytes
+    /// (sampleWide; other voxels read every corner).
+    HWY_INLINE void sampleHeld(VF x, VF y, VF z, uint32_t want, Mask act, Held<4>& h, VF* v) const {
+#if HWY_TARGET != HWY_SCALAR
+        if (words == 2) return sampleWide(corners(x, y, z), want, act, h, v);
+#else
+        (void)act, (void)h;
+#endif
+        sample(x, y, z, want, v);
+    }
+
     /// The channels in `want` (bit c: channel c) at texel coordinates (x, y, z), into v[c].
     HWY_INLINE void sample(VF x, VF y, VF z, uint32_t want, VF* v) const {
         const Corners k = corners(x, y, z);
 #if HWY_TARGET != HWY_SCALAR
-        if (words == 2) return sampleWide(k, want, v);
+        if (words == 2) {
+            Held<4> h;
+            return sampleWide(k, want, hn::FirstN(DF(), hn::Lanes(DF())), h, v);
+        }
 #endif
         for (int w = 0; w < words; ++w) {
             const uint32_t in = (want >> (w * kPerWord)) & ((1u << kPerWord) - 1);
@@ -410,7 +504,7 @@ struct ColourRay {
     }
 
     /// Iso: returns the samples used; done at the surface.
-    HWY_INLINE int iso(VF t, VF y, int count, const Packets& pk, glm::vec3 d, bool& done) {
+    HWY_INLINE int iso(VF t, VF y, int count) {
         const DF df;
         const intptr_t l = hn::FindFirstTrue(
             df, hn::And(hn::FirstN(df, size_t(count)), hn::Ge(y, hn::Set(df, c.isoRaw))));
@@ -453,7 +547,7 @@ struct ColourRay {
             if constexpr (kMode == Mode::Mip)
                 mip(v, lum, count);
             else
-                used = iso(t, lum, count, pk, d, done);
+                used = iso(t, lum, count);
             taken += uint64_t(used);
             pk.advance(used);
         }
@@ -496,7 +590,7 @@ struct ChannelsRay {
         }
     }
 
-    HWY_INLINE int iso(int i, VF t, VF v, int count, const Packets& pk, glm::vec3 d, bool& done) {
+    HWY_INLINE int iso(int i, VF t, VF v, int count, bool& done) {
         const DF df;
         const Pass& P = f.passes[size_t(i)];
         const intptr_t l = hn::FindFirstTrue(
@@ -551,7 +645,7 @@ struct ChannelsRay {
                         hn::GetLane(hn::MaxOfLanes(
                             df, hn::IfThenElseZero(hn::FirstN(df, size_t(count)), v[ch]))));
                 else
-                    used = iso(i, t, v[ch], count, pk, d, done);
+                    used = iso(i, t, v[ch], count, done);
                 taken += uint64_t(used);
                 if (done) live &= ~(1u << i), want &= ~(1u << ch);
             }
@@ -631,6 +725,10 @@ struct LaneMarch {
     int slot[kMax];
     int turns = 0;
     static constexpr int kPrefetchSteps = 8;  ///< how far ahead turn() prefetches, in steps
+    /// What the lanes read for their last samples (the reads are the data's wherever a lane's
+    /// ray is: a lane that takes a new ray keeps them)
+    typename ChannelVolume<T>::template Held<2> heldPairs;
+    typename ChannelVolume<T>::template Held<4> heldWide;
 
     CellLeap cl;
 
@@ -718,10 +816,10 @@ struct LaneMarch {
         VF v[kChannels ? kMaxDrawnChannels : 4];
 #if HWY_TARGET != HWY_SCALAR
         if constexpr (sizeof(T) == 1 && !kChannels)
-            cv.samplePairs(x, y, z, v);
+            cv.samplePairs(x, y, z, take, heldPairs, v);
         else
 #endif
-            cv.sample(x, y, z, kChannels ? want : kRgba ? 0xfu : 0x7u, v);
+            cv.sampleHeld(x, y, z, kChannels ? want : kRgba ? 0xfu : 0x7u, take, heldWide, v);
         if (turns++ % 2 == 0) {
             const VF ta = hn::MulAdd(hn::Set(df, float(kPrefetchSteps)), hn::Load(df, ldt), t);
             cv.prefetch(hn::MulAdd(ta, hn::Load(df, ld[0]), hn::Load(df, lo[0])),

@@ -81,9 +81,11 @@ RenderParams colourParams(Mode mode, bool skip) {
     return p;
 }
 
-glm::dmat4 view(view::Projection proj, int w, int h) {
+/// The test's view, turned (or along z where `turned` is false: rays that stay in a cell or
+/// step to the next plane of voxels, where the loops reuse what a lane read for its last sample).
+glm::dmat4 view(view::Projection proj, int w, int h, bool turned = true) {
     view::ViewParams v;
-    v.rotateDeg = {25, -40, 15};
+    if (turned) v.rotateDeg = {25, -40, 15};
     v.projection = proj;
     return view::tileView(gridWall(1, 1, w, h), v, {1, 1, 1}, 0, 0).objectToClip;
 }
@@ -119,9 +121,11 @@ TEST(CpuColour, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
         for (SampleType type : {SampleType::UInt8, SampleType::UInt16}) {
             const auto vol = coneChannels(dims, nch, type);
             const ChannelSettings cs = settingsFor(nch, type);
-            for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective})
+            for (int v = 0; v < 3; ++v)
                 for (Mode mode : {Mode::Composite, Mode::Mip, Mode::Iso}) {
-                    const auto m = view(proj, w, h);
+                    const auto proj =
+                        v == 1 ? view::Projection::Perspective : view::Projection::Orthographic;
+                    const auto m = view(proj, w, h, v < 2);
                     const Drawn scalar =
                         draw(vol, dims, type, cs, nch, colourParams(mode, false), m, false, w, h);
                     int lit = 0;
@@ -135,17 +139,18 @@ TEST(CpuColour, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
                                                     colourParams(mode, skip), m, true, w, h);
                             EXPECT_LE(maxDiff(scalar.image, simd.image), 1)
                                 << hwy::TargetName(target) << " C " << nch << " "
-                                << sampleTypeName(type) << " " << modeName(mode) << " " << int(proj)
+                                << sampleTypeName(type) << " " << modeName(mode) << " view " << v
                                 << " skip " << skip;
-                            if (!skip && mode == Mode::Mip)
+                            if (!skip && mode == Mode::Mip) {
                                 EXPECT_EQ(simd.samples, scalar.samples);  // every sample taken
+                            }
                             ++compared;
                         }
                     }
                     hwy::SetSupportedTargetsForTest(0);
                 }
         }
-    EXPECT_GE(compared, 5 * 2 * 2 * 3 * 2);
+    EXPECT_GE(compared, 5 * 2 * 3 * 3 * 2);
 }
 
 // Leaping takes fewer samples where the TF leaves space empty (the cones' outside), and the
