@@ -150,26 +150,6 @@ void chessboard(uint8_t* d, int64_t gx, int64_t gy, int64_t gz) {
 
 }  // namespace
 
-CellMap::LutReach::LutReach(const TransferFunction& tf) {
-    // Visible LUT entries counted up to each entry.
-    for (size_t i = 0; i < size_t(TransferFunction::kLutSize); ++i)
-        mPrefix[i + 1] = mPrefix[i] + (tf.lut()[i][3] > 0);
-}
-
-bool CellMap::LutReach::operator()(float lo, float hi, float scale, float offset) const {
-    // GL reads entries floor(u) and floor(u) + 1 (weight u - floor(u)) at LUT position u, and
-    // entry 0 alone where u is clamped to 0 (entry kN - 1 where clamped to the top). The range
-    // is widened by a hundredth of an entry for float rounding.
-    constexpr int kN = TransferFunction::kLutSize;
-    float u0 = (lo * scale + offset) * float(kN - 1), u1 = (hi * scale + offset) * float(kN - 1);
-    if (u1 < u0) std::swap(u0, u1);
-    u0 -= 0.01f;
-    u1 += 0.01f;
-    const int i0 = u0 >= float(kN - 1) ? kN - 1 : int(std::floor(std::max(u0, 0.0f)));
-    const int i1 = u1 <= 0 ? 0 : int(std::ceil(std::min(u1, float(kN - 1))));
-    return mPrefix[size_t(i1) + 1] - mPrefix[size_t(i0)] > 0;
-}
-
 const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
     VOXWALL_CHECK(mChannels == 1);
     if (mHaveKey && key == mKey) return mDist.data();

@@ -12,6 +12,7 @@
 
 #include "CpuRayCasterColour.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/render/CellVisibility.h"
 #include "voxwall/render/cpu/CpuRayCaster.h"
 
 namespace voxwall::render {
@@ -143,48 +144,25 @@ uint64_t hashOn(uint64_t h, const V& v) {
     return h;
 }
 
-/// Whether a cell of the frame may hold a visible sample, from its per-channel ranges (raw
-/// values): Rgba composite by A through the window, Rgb by the bounds of the luminance
-/// through the TF (Y is linear in R, G, B: its range over the cell lies within theirs), Iso by
-/// whether the luminance or a visible channel can reach its iso value, Multichannel composite
-/// by any visible channel's range through its TF. Hidden channels are not passes: they never
+/// Whether a cell of the frame may hold a visible sample: render's ColourCells, the rule GL
+/// leaps by too, over the passes' sampling plans. Hidden channels are not passes: they never
 /// make a cell visible. classId names all that decides it (the map is cached for it).
 struct ColourVisibility {
     const ColourFrame& f;
     Mode mode;
-    std::vector<CellMap::LutReach> reach;  // per pass
+    ColourCells cells;
 
-    ColourVisibility(const ColourFrame& frame, Mode m, const std::vector<TransferFunction>& tfs)
-        : f(frame), mode(m) {
-        for (const auto& tf : tfs) reach.emplace_back(tf);
+    ColourVisibility(const ColourFrame& frame, const ChannelSettings& cs, Mode m, SampleType type,
+                     const std::vector<TransferFunction>& tfs)
+        : f(frame), mode(m), cells(cs, m, drawn(frame, type, tfs)) {}
+    static std::vector<ColourCells::Drawn> drawn(const ColourFrame& f, SampleType type,
+                                                 const std::vector<TransferFunction>& tfs) {
+        std::vector<ColourCells::Drawn> d;
+        for (size_t i = 0; i < f.passes.size(); ++i)
+            d.push_back(ColourCells::drawnOf(f.passes[i].c.s, type, tfs[i], f.passes[i].channel));
+        return d;
     }
-    /// Above any trilinear sample of values up to hi (exactly hi where all are hi).
-    static float upper(uint32_t hi) { return float(hi) * (1 + 1e-6f); }
-    static float lum(const uint32_t* v) {
-        return kLumR * float(v[0]) + kLumG * float(v[1]) + kLumB * float(v[2]);
-    }
-    bool operator()(const uint32_t* lo, const uint32_t* hi) const {
-        const RayContext& c = f.passes[0].c;
-        switch (f.interp) {
-            case Interpretation::Rgba:
-                if (mode == Mode::Composite) return upper(hi[3]) * f.cw.scale + f.cw.offset > 0;
-                [[fallthrough]];
-            case Interpretation::Rgb: {
-                if (mode == Mode::Iso) return lum(hi) * (1 + 1e-6f) + 1e-3f >= c.isoRaw;
-                return reach[0](lum(lo), lum(hi), c.vScale, c.vOffset);
-            }
-            default:
-                for (size_t i = 0; i < f.passes.size(); ++i) {
-                    const Pass& P = f.passes[i];
-                    const int ch = P.channel;
-                    if (mode == Mode::Iso
-                            ? upper(hi[ch]) + 1e-3f >= P.c.isoRaw
-                            : reach[i](float(lo[ch]), float(hi[ch]), P.c.vScale, P.c.vOffset))
-                        return true;
-                }
-                return false;
-        }
-    }
+    bool operator()(const uint32_t* lo, const uint32_t* hi) const { return cells(lo, hi); }
     uint64_t classId(const std::vector<TransferFunction>& tfs) const {
         uint64_t h = 0xcbf29ce484222325ull;
         h = hashOn(hashOn(hashOn(h, f.interp), mode), f.cw.scale);
@@ -254,7 +232,7 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
     if (params.emptySpaceSkipping && params.mode != Mode::Mip && nch <= CellMap::kMaxChannels) {
         VOXWALL_CHECK(!cells || (cells->dims() == level.dims && cells->channels() == nch));
         if (!cells) cells = &own.emplace(level.dims, level.sampleType, samples, *mPool, nch);
-        const ColourVisibility vis(f, params.mode, tfs);
+        const ColourVisibility vis(f, cs, params.mode, level.sampleType, tfs);
         CellMap::Key key;
         key.mode = params.mode;
         key.classId = vis.classId(tfs);

@@ -14,8 +14,6 @@
 
 namespace voxwall::render::cpu {
 
-constexpr float kLumR = 0.2126f, kLumG = 0.7152f, kLumB = 0.0722f;
-
 /// The C interleaved channels of a level volume, read with GL's texture conventions (as Texels):
 /// `n` channels from `first` at once, the trilinear weights computed once for all of them.
 template <class T>

@@ -8,6 +8,7 @@
 #include "RayCaster.h"
 #include "TextureSlicer.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/render/CellVisibility.h"
 #include "voxwall/render/gl/GlUtil.h"
 
 namespace voxwall::render {
@@ -148,51 +149,6 @@ bool VolumeRenderer::leapsEmptySpace(const RenderParams& params) const {
            params.mode != Mode::Mip;
 }
 
-namespace {
-/// Which cells of a colour or multi-channel volume may hold a visible sample, from their
-/// per-channel ranges (stored values), as the colour shaders classify samples: Rgba composite
-/// by A through the colour window; Rgb composite by the luminance's bounds through the TF;
-/// Rgb / Rgba iso where the luminance reaches the iso value; Multichannel where any drawn
-/// channel's range reaches a visible entry of its table (composite) or its iso value. Hidden
-/// channels never make a cell visible.
-struct ColourCells {
-    const ChannelSettings& cs;
-    const TransferFunction& tf;
-    std::array<double, 2> window;  ///< the TF's window over the luminance, stored values
-    Mode mode;
-    double isoStored, vmax;
-    const ColourSetup& c;
-
-    /// Above any trilinear sample of values up to hi (exactly hi where all are hi); iso adds
-    /// a little more (the crossing is refined between samples).
-    static double upper(double hi) { return hi * (1 + 1e-6); }
-    static double isoUpper(double hi) { return upper(hi) + 1e-3; }
-    static double lum(const uint32_t* v) { return 0.2126 * v[0] + 0.7152 * v[1] + 0.0722 * v[2]; }
-    bool operator()(const uint32_t* lo, const uint32_t* hi) const {
-        if (cs.interpretation != Interpretation::Multichannel) {
-            if (cs.interpretation == Interpretation::Rgba && mode == Mode::Composite)
-                return upper(hi[3]) > cs.window[0];
-            if (mode == Mode::Iso) return isoUpper(lum(hi)) >= isoStored;
-            const double span = std::max(window[1] - window[0], 1e-12);
-            return tf.maxAlpha((lum(lo) - window[0]) / span, (upper(lum(hi)) - window[0]) / span) >
-                   0;
-        }
-        for (const int ch : c.list) {
-            const size_t i = size_t(ch);
-            if (mode == Mode::Iso) {
-                if (isoUpper(hi[i]) / vmax >= c.isos[i]) return true;
-                continue;
-            }
-            const glm::vec2 w = c.windows[i];  // u = v / vmax * x + y
-            if (cs.channels[i].tf.maxAlpha(lo[i] / vmax * w.x + w.y,
-                                           upper(hi[i]) / vmax * w.x + w.y) > 0)
-                return true;
-        }
-        return false;
-    }
-};
-}  // namespace
-
 void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4& objectToClip,
                                   const RenderParams& params, Framebuffer& target) {
     const ChannelSettings& cs = mChannels;
@@ -208,6 +164,10 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
     const double w0 = cs.window[0], w1 = cs.window[1];
     c.colourWindow = glm::vec2(float(vmax / (w1 - w0)), float(-w0 / (w1 - w0)));
     c.blend = cs.blend == ChannelBlend::Max ? 1 : 0;
+    // What the empty-space leaping classifies: the luminance through the TF, or the drawn
+    // channels through theirs.
+    std::vector<ColourCells::Drawn> drawn;
+    if (c.interp != 2) drawn.push_back(ColourCells::drawnOf(s, level.sampleType, mTf));
     if (c.interp == 2) {
         VOXWALL_CHECK(int(cs.channels.size()) == texture.channels() && mImpl->channelLuts);
         // The tables, corrected for this step where every ray has it (orthographic composite).
@@ -226,7 +186,11 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
         for (size_t ch = 0; ch < cs.channels.size(); ++ch) {
             const Sampling sc = planSampling(mVolume, cs.channels[ch].tf, level, objectToClip,
                                              params, target.width(), target.height());
-            if (cs.channels[ch].visible) c.list.push_back(int(ch));
+            if (cs.channels[ch].visible) {
+                c.list.push_back(int(ch));
+                drawn.push_back(
+                    ColourCells::drawnOf(sc, level.sampleType, cs.channels[ch].tf, int(ch)));
+            }
             c.windows.emplace_back(glm::vec2(sc.window));
             c.isos.push_back(float(sc.iso));
             c.isoColours.emplace_back(glm::vec3(sc.isoColor));
@@ -235,7 +199,7 @@ void VolumeRenderer::renderColour(const VolumeTexture& texture, const glm::dmat4
     }
     if (leapsEmptySpace(params) && mEmptySpace->channels() == texture.channels()) {
         const auto w = window();
-        const ColourCells cells{cs, mTf, w, params.mode, s.iso * vmax, vmax, c};
+        const ColourCells cells(cs, params.mode, drawn);
         mImpl->useOccupancy(s, *mEmptySpace, {double(params.mode) + 1, s.iso, w[0], w[1], vmax},
                             [&] { return mEmptySpace->visibility(std::cref(cells)); });
     }

@@ -9,8 +9,10 @@
 #include <tuple>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/render/CellVisibility.h"
 #include "voxwall/render/TileBackend.h"
 #include "voxwall/render/cpu/CpuBackend.h"
+#include "voxwall/render/cpu/CpuRayCaster.h"
 #include "voxwall/render/gl/EglContext.h"
 #include "voxwall/render/gl/GlBackend.h"
 #include "voxwall/test/RenderTestUtil.h"
@@ -101,19 +103,30 @@ FloatImage drawWith(const Way& way, const Vol& v, const ChannelSettings& cs,
     return drawWith(way.renderer, v, cs, tf, p, m, w, h, map);
 }
 
+/// The same, with the empty-space map `esm` (or none).
+FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
+                    const RenderParams& p, const glm::dmat4& m, int w, int h,
+                    std::shared_ptr<EmptySpaceMap> esm);
+
 FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
                     const RenderParams& p, const glm::dmat4& m, int w, int h, MapKind map) {
-    VolumeInfo info{v.dims, glm::dvec3(1.0), v.type, {0, double(sampleMax(v.type))}, v.channels};
-    TileBackend* b = backend(r, info);
-    b->setTransferFunction(tf);
-    b->setChannels(cs);
     std::shared_ptr<EmptySpaceMap> esm;
     if (map == MapKind::True)
         esm = std::make_shared<EmptySpaceMap>(
             EmptySpaceMap::fromSamples(v.dims, v.type, v.samples, 8, v.channels));
     else if (map == MapKind::AllZero)
         esm = std::make_shared<EmptySpaceMap>(v.dims, Vec3i{8, 8, 8}, v.channels);
-    b->setEmptySpaceMap(esm);
+    return drawWith(r, v, cs, tf, p, m, w, h, std::move(esm));
+}
+
+FloatImage drawWith(Renderer r, const Vol& v, const ChannelSettings& cs, const TransferFunction& tf,
+                    const RenderParams& p, const glm::dmat4& m, int w, int h,
+                    std::shared_ptr<EmptySpaceMap> esm) {
+    VolumeInfo info{v.dims, glm::dvec3(1.0), v.type, {0, double(sampleMax(v.type))}, v.channels};
+    TileBackend* b = backend(r, info);
+    b->setTransferFunction(tf);
+    b->setChannels(cs);
+    b->setEmptySpaceMap(std::move(esm));
     auto tv = b->upload(LevelData{0, {{0, 0, 0}, v.dims}, v.type, v.channels, v.samples});
     b->begin(w, h);
     b->draw(*tv, m, p);
@@ -527,6 +540,110 @@ TEST(ChannelsSkipping, GlLeapsWhatTheMapCallsEmpty) {
     EXPECT_GT(sum(shown), 10.0);
     EXPECT_EQ(sum(drawWith(Renderer::Gl, two, mc, {}, q, faceOn(), 32, 32, MapKind::AllZero)), 0.0);
     EXPECT_LE(maxAbsDiff(shown, drawWith(Renderer::Gl, two, mc, {}, q, faceOn(), 32, 32)), 1e-6);
+}
+
+/// Opaque from LUT entry 500 up (rising) or up to it (falling), over the stored values
+/// [0, 1023]: stored value v sits on entry v.
+TransferFunction stepTf(bool rising) {
+    const double e = 500.0 / 1023, h = 0.5 / 1023;
+    const float lo = rising ? 0 : 0.5f, hi = rising ? 0.5f : 0;
+    TransferFunction tf("step", {{0.0, 1, 1, 1, lo},
+                                 {e + (rising ? -h : h), 1, 1, 1, lo},
+                                 {e + (rising ? h / 2 : 1.5 * h), 1, 1, 1, hi},
+                                 {1.0, 1, 1, 1, hi}});
+    tf.setWindow(0, 1023);
+    return tf;
+}
+
+// Both backends leap by render's ColourCells. For cells whose every channel holds one value r,
+// the cells ColourCells calls empty (on the bounds where a sample reads the table entry beside
+// its own value, and where a hidden channel is bright) are the ones each backend leaps: GL given
+// a map whose cells range over [r, r] over a volume it would draw (nothing drawn where leapt),
+// the CPU ray caster drawing a volume of r everywhere from its own cells (no sample taken where
+// leapt). The rising and falling edges were classified differently by the two before.
+TEST(ChannelsSkipping, BothBackendsLeapTheCellsColourCellsCallsEmpty) {
+    struct Case {
+        std::string what;
+        ChannelSettings cs;
+        TransferFunction tf;
+        uint16_t r;      ///< every channel's value in every cell
+        uint16_t shown;  ///< every channel's value of the volume GL draws (visible)
+        bool visible;    ///< what ColourCells says, worked out by hand
+    };
+    const TransferFunction up = stepTf(true), down = stepTf(false);
+    ChannelSettings rgb = colourSettings(Interpretation::Rgb, 65535);
+    ChannelSettings rgba = colourSettings(Interpretation::Rgba, 65535);
+    rgba.window = {10, 65535};
+    ChannelSettings mc;
+    mc.interpretation = Interpretation::Multichannel;
+    mc.channels = {style("hidden", {1, 0, 0}, channelRamp({1, 0, 0})),
+                   style("drawn", {0, 1, 0}, up)};
+    mc.channels[0].tf.setWindow(0, 100);  // would be visible at every r below if drawn
+    mc.channels[0].visible = false;
+    const std::vector<Case> cases{
+        {"rgb falling at its edge", rgb, down, 500, 0, true},
+        {"rgb falling one above", rgb, down, 501, 0, true},  // reads entry 500 beside 501
+        {"rgb falling two above", rgb, down, 502, 0, false},
+        {"rgb rising one below", rgb, up, 499, 2000, true},  // reads entry 500 beside 499
+        {"rgb rising two below", rgb, up, 498, 2000, false},
+        {"rgba A at the window", rgba, up, 10, 65535, true},
+        {"rgba A below the window", rgba, up, 9, 65535, false},
+        {"multichannel rising one below", mc, {}, 499, 2000, true},
+        {"multichannel rising two below", mc, {}, 498, 2000, false},
+    };
+    const Vec3i dims{16, 16, 16};
+    RenderParams p;  // composite, trilinear (the CPU's SIMD loop: the one that leaps), leaping
+    const glm::dmat4 m = faceOn();
+    const auto alphaSum = [](const FloatImage& img) {
+        double t = 0;
+        for (size_t i = 3; i < img.rgba.size(); i += 4) t += img.rgba[i];
+        return t;
+    };
+    for (const Case& k : cases) {
+        const int nch = k.cs.interpretation == Interpretation::Rgb    ? 3
+                        : k.cs.interpretation == Interpretation::Rgba ? 4
+                                                                      : 2;
+        const auto fill = [&](uint16_t value) {
+            return makeChannels(dims, nch, SampleType::UInt16, [&](auto, auto, auto, auto* o) {
+                for (int c = 0; c < nch; ++c) o[c] = value;
+            });
+        };
+        // The classification as the draw's sampling plans give it.
+        const VolumeInfo info{dims, glm::dvec3(1.0), SampleType::UInt16, {0, 65535}, nch};
+        const LevelPlacement level = placeLevel(SampleType::UInt16, 0, {{0, 0, 0}, dims}, dims);
+        std::vector<ColourCells::Drawn> drawn;
+        const auto plan = [&](const TransferFunction& tf, int ch) {
+            drawn.push_back(ColourCells::drawnOf(planSampling(info, tf, level, m, p, 16, 16),
+                                                 SampleType::UInt16, tf, ch));
+        };
+        if (nch == 2)
+            plan(k.cs.channels[1].tf, 1);
+        else
+            plan(k.tf, 0);
+        const ColourCells cells(k.cs, p.mode, drawn);
+        const std::vector<uint32_t> range(size_t(nch), k.r);
+        EXPECT_EQ(cells(range.data(), range.data()), k.visible) << k.what;
+
+        auto esm = std::make_shared<EmptySpaceMap>(dims, Vec3i{8, 8, 8}, nch);
+        for (int64_t z = 0; z < 2; ++z)
+            for (int64_t y = 0; y < 2; ++y)
+                for (int64_t x = 0; x < 2; ++x)
+                    for (int c = 0; c < nch; ++c) esm->setRange({x, y, z}, k.r, k.r, c);
+        const Vol shown = fill(k.shown);
+        EXPECT_GT(alphaSum(drawWith(Renderer::Gl, shown, k.cs, k.tf, p, m, 16, 16)), 1.0) << k.what;
+        EXPECT_EQ(alphaSum(drawWith(Renderer::Gl, shown, k.cs, k.tf, p, m, 16, 16, esm)) > 0,
+                  k.visible)
+            << k.what;
+
+        const Vol uniform = fill(k.r);
+        CpuRayCaster caster(info);
+        caster.setTransferFunction(k.tf);
+        caster.setChannels(k.cs);
+        FloatImage img{16, 16, std::vector<float>(16 * 16 * 4, 0.0f)};
+        caster.render(level, uniform.samples, m, p, img);
+        EXPECT_EQ(caster.lastSampleCount() > 0, k.visible)
+            << k.what << ": " << caster.lastSampleCount() << " samples";
+    }
 }
 
 // The checks of setChannels, on each backend (the method does not matter).

@@ -39,6 +39,9 @@ namespace voxwall::render {
 /// The most channels a backend draws (TileBackend::setChannels refuses more).
 inline constexpr int kMaxDrawnChannels = 16;
 
+/// Rgb / Rgba: the luminance's weights (Rec. 709), Y = kLumR R + kLumG G + kLumB B.
+inline constexpr float kLumR = 0.2126f, kLumG = 0.7152f, kLumB = 0.0722f;
+
 /// What the channels are (core/Interpretation.h: the readers' and the manifest's enum).
 using ::voxwall::Interpretation;
 using ::voxwall::parseInterpretation;

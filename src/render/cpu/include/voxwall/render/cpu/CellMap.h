@@ -19,8 +19,7 @@
 //
 // A colour or multichannel level (C interleaved channels) has a range per channel and cell; what
 // makes a cell visible is then the caller's (distances() with a predicate over the C ranges):
-// the CPU ray caster asks for A's range through its window (Rgba), the luminance's bounds
-// through the TF (Rgb), or any visible channel's range through its TF (Multichannel).
+// the CPU ray caster asks render's ColourCells (CellVisibility.h), GL's rule too.
 #pragma once
 
 #include <array>
@@ -33,6 +32,7 @@
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/ThreadPool.h"
 #include "voxwall/core/Vec3.h"
+#include "voxwall/render/CellVisibility.h"
 #include "voxwall/render/RenderParams.h"
 #include "voxwall/render/TransferFunction.h"
 
@@ -81,17 +81,6 @@ class CellMap {
     /// Distances as above with visibility decided by `visible` (every channel's ranges); cached
     /// for `key` (key.classId names the predicate's settings).
     const uint8_t* distances(const Key& key, const Visible& visible);
-
-    /// Whether a range of LUT coordinates [u(lo), u(hi)] (u = v * scale + offset) reaches a
-    /// visible entry of a TF, counting one entry more on each side (GL's linear LUT, rounding).
-    class LutReach {
-      public:
-        explicit LutReach(const TransferFunction& tf);
-        bool operator()(float lo, float hi, float scale, float offset) const;
-
-      private:
-        std::array<int, TransferFunction::kLutSize + 1> mPrefix{};
-    };
 
   private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
