@@ -82,14 +82,24 @@ std::vector<unsigned char> extract(const CliTempDir& t, const std::string& store
     return readBytes(t / name);
 }
 
+/// A store's source bytes (channelBytes(nch, sb)) and the store extracted whole as NIfTI;
+/// extracted as raw, it is checked to be the source byte for byte.
+struct Whole {
+    std::vector<unsigned char> src, nii;
+};
+Whole extractWhole(const CliTempDir& t, const std::string& store, int nch, int sb) {
+    Whole w{channelBytes(nch, sb), {}};
+    EXPECT_EQ(extract(t, store, "all.raw", ""), w.src);
+    w.nii = extract(t, store, "all.nii", "");
+    return w;
+}
+
 }  // namespace
 
 TEST(ChannelsCli, ExtractRgbAllChannelsAndOneChannelByteExact) {
     CliTempDir t;
     const auto store = makeStore(t, "rgb", 3, SampleType::UInt8, io::Interpretation::Rgb);
-    const auto src = channelBytes(3, 1);
-    EXPECT_EQ(extract(t, store, "all.raw", ""), src);
-    const auto nii = extract(t, store, "all.nii", "");
+    const auto [src, nii] = extractWhole(t, store, 3, 1);
     ASSERT_EQ(nii.size(), 352u + src.size());
     EXPECT_EQ(at<int16_t>(nii, 40), 3);    // dim[0]
     EXPECT_EQ(at<int16_t>(nii, 70), 128);  // DT_RGB24
@@ -111,9 +121,7 @@ TEST(ChannelsCli, ExtractRgbAllChannelsAndOneChannelByteExact) {
 TEST(ChannelsCli, ExtractThreeChannelUint16AsFiveDimensionalNifti) {
     CliTempDir t;
     const auto store = makeStore(t, "mc", 3, SampleType::UInt16, io::Interpretation::Multichannel);
-    const auto src = channelBytes(3, 2);
-    EXPECT_EQ(extract(t, store, "all.raw", ""), src);
-    const auto nii = extract(t, store, "all.nii", "");
+    const auto [src, nii] = extractWhole(t, store, 3, 2);
     ASSERT_EQ(nii.size(), 352u + src.size());
     EXPECT_EQ(at<int16_t>(nii, 40), 5);    // dim[0]: x, y, z, t, channel
     EXPECT_EQ(at<int16_t>(nii, 48), 1);    // dim[4] = 1 time point

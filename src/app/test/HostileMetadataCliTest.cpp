@@ -7,7 +7,6 @@
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
-#include <tiffio.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -19,6 +18,7 @@
 
 #include "../../io/test/HostileFiles.h"
 #include "CliTestUtil.h"
+#include "voxwall/test/TiffWrite.h"
 
 namespace voxwall::test {
 namespace {
@@ -75,29 +75,10 @@ void expectRefused(const CliTempDir& t, const fs::path& input, const std::string
 // A grey 8-bit TIFF of `pages` pages of w x h, the first with `description`.
 void writeTiff(const fs::path& p, int w, int h, int pages, const std::string& description,
                float xres = 0) {
-    TIFF* t = TIFFOpen(p.c_str(), "w");
-    ASSERT_TRUE(t);
-    for (int z = 0; z < pages; ++z) {
-        TIFFSetField(t, TIFFTAG_IMAGEWIDTH, uint32_t(w));
-        TIFFSetField(t, TIFFTAG_IMAGELENGTH, uint32_t(h));
-        TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, uint16_t(8));
-        TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, uint16_t(1));
-        TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
-        TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, uint32_t(h));
-        if (xres > 0) {
-            TIFFSetField(t, TIFFTAG_XRESOLUTION, xres);
-            TIFFSetField(t, TIFFTAG_YRESOLUTION, xres);
-        }
-        if (z == 0 && !description.empty())
-            TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description.c_str());
-        std::vector<uint8_t> row(static_cast<size_t>(w));
-        for (int y = 0; y < h; ++y) {
-            for (int x = 0; x < w; ++x) row[size_t(x)] = uint8_t(50 + 10 * z + x + y);
-            TIFFWriteScanline(t, row.data(), uint32_t(y), 0);
-        }
-        TIFFWriteDirectory(t);
-    }
-    TIFFClose(t);
+    test::TiffSpec s{w, h, pages};
+    s.resolution = xres;
+    s.description = description;
+    test::writeTiff8(p, s, [](int, int x, int y, int z) { return uint8_t(50 + 10 * z + x + y); });
 }
 
 std::string omeXml(const std::string& pixelsAttributes, const std::string& inside = "") {

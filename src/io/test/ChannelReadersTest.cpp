@@ -2,9 +2,9 @@
 // TIFF (libtiff: chunky, planar, RGBA), PNG (libpng: RGBA, palette), ImageJ hyperstacks and
 // OME-TIFF (python3-tifffile), NIfTI RGB24 and 5D (nibabel), NRRD with a channel axis.
 #include <png.h>
-#include <tiffio.h>
 
 #include "TestFiles.h"
+#include "voxwall/test/TiffWrite.h"
 
 namespace voxwall::io::test {
 namespace {
@@ -55,34 +55,10 @@ void runPython(const TempDir& dir, const std::string& script) {
 // A TIFF of `pages` pages of spp 8-bit samples f8(c, x, y, z); chunky or planar.
 void writeTiff(const fs::path& p, int w, int h, int pages, int spp, bool planar,
                const std::string& description = "") {
-    TIFF* t = TIFFOpen(p.c_str(), "w");
-    ASSERT_TRUE(t);
-    for (int z = 0; z < pages; ++z) {
-        TIFFSetField(t, TIFFTAG_IMAGEWIDTH, uint32_t(w));
-        TIFFSetField(t, TIFFTAG_IMAGELENGTH, uint32_t(h));
-        TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, uint16_t(8));
-        TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, uint16_t(spp));
-        TIFFSetField(t, TIFFTAG_PHOTOMETRIC, spp >= 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK);
-        if (spp == 4) {
-            const uint16_t extra = EXTRASAMPLE_UNASSALPHA;
-            TIFFSetField(t, TIFFTAG_EXTRASAMPLES, uint16_t(1), &extra);
-        }
-        TIFFSetField(t, TIFFTAG_PLANARCONFIG, planar ? PLANARCONFIG_SEPARATE : PLANARCONFIG_CONTIG);
-        TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, uint32_t(2));
-        if (!description.empty()) TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, description.c_str());
-        std::vector<uint8_t> row(size_t(w * spp));
-        for (int plane = 0; plane < (planar ? spp : 1); ++plane)
-            for (int y = 0; y < h; ++y) {
-                for (int x = 0; x < w; ++x)
-                    if (planar)
-                        row[size_t(x)] = f8(plane, x, y, z);
-                    else
-                        for (int c = 0; c < spp; ++c) row[size_t(x * spp + c)] = f8(c, x, y, z);
-                ASSERT_EQ(TIFFWriteScanline(t, row.data(), uint32_t(y), uint16_t(plane)), 1);
-            }
-        ASSERT_TRUE(TIFFWriteDirectory(t));
-    }
-    TIFFClose(t);
+    voxwall::test::TiffSpec s{w, h, pages, spp, planar, 2};
+    s.description = description;
+    s.describeEveryPage = true;
+    voxwall::test::writeTiff8(p, s, f8);
 }
 
 TEST(ChannelReaders, TiffRgbaChunkyAndPlanarAndChannelChoice) {
@@ -119,20 +95,8 @@ TEST(ChannelReaders, TiffRgbaChunkyAndPlanarAndChannelChoice) {
     // A folder of single-page RGB slices: the channels pass through the slice stack.
     fs::create_directories(dir / "slices");
     for (int z = 0; z < 3; ++z) {
-        TIFF* t = TIFFOpen((dir / "slices" / fmt::format("s{}.tif", z)).c_str(), "w");
-        TIFFSetField(t, TIFFTAG_IMAGEWIDTH, 4u);
-        TIFFSetField(t, TIFFTAG_IMAGELENGTH, 2u);
-        TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, uint16_t(8));
-        TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, uint16_t(3));
-        TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_RGB);
-        TIFFSetField(t, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-        uint8_t row[12];
-        for (int y = 0; y < 2; ++y) {
-            for (int x = 0; x < 4; ++x)
-                for (int c = 0; c < 3; ++c) row[x * 3 + c] = f8(c, x, y, z);
-            ASSERT_EQ(TIFFWriteScanline(t, row, uint32_t(y), 0), 1);
-        }
-        TIFFClose(t);
+        voxwall::test::writeTiff8(dir / "slices" / fmt::format("s{}.tif", z), {4, 2, 1, 3},
+                                  [z](int c, int x, int y, int) { return f8(c, x, y, z); });
     }
     auto s = openVolume(dir / "slices", {});
     EXPECT_EQ(s->info().interpretation, Interpretation::Rgb);

@@ -25,6 +25,14 @@ struct Nifti1Spec {
     bool bigEndian = false;
 };
 
+/// A 3D volume of x * y * z samples of NIfTI datatype `datatype` (bitpix bits each).
+Nifti1Spec spec(int16_t x, int16_t y, int16_t z, int16_t datatype, int16_t bitpix) {
+    Nifti1Spec s;
+    s.dim[1] = x, s.dim[2] = y, s.dim[3] = z;
+    s.datatype = datatype, s.bitpix = bitpix;
+    return s;
+}
+
 template <class T>
 void put(std::vector<uint8_t>& h, size_t off, T v, bool swap) {
     if (swap) {
@@ -101,9 +109,7 @@ TEST(NiftiReader, RealMriHeadLoads) {
 
 TEST(NiftiReader, Uint16NiiAndGzipExactWithSpacing) {
     TempDir dir;
-    Nifti1Spec s;
-    s.dim[1] = 5, s.dim[2] = 4, s.dim[3] = 3;
-    s.datatype = 512, s.bitpix = 16;
+    Nifti1Spec s = spec(5, 4, 3, 512, 16);
     s.pixdim[1] = 0.5f, s.pixdim[2] = 0.75f, s.pixdim[3] = 2.0f;
     const auto data = ramp16(60);
     writeNifti1(dir / "a.nii", s, data);
@@ -119,9 +125,7 @@ TEST(NiftiReader, Uint16NiiAndGzipExactWithSpacing) {
 
 TEST(NiftiReader, AnalyzeStylePairAndBigEndian) {
     TempDir dir;
-    Nifti1Spec s;
-    s.dim[1] = 3, s.dim[2] = 2, s.dim[3] = 4;
-    s.datatype = 512, s.bitpix = 16;
+    Nifti1Spec s = spec(3, 2, 4, 512, 16);
     s.pair = true;
     s.bigEndian = true;
     const auto data = ramp16(24, 1001);
@@ -138,9 +142,7 @@ TEST(NiftiReader, AnalyzeStylePairAndBigEndian) {
 
 TEST(NiftiReader, Int16WithSlopeIsWindowedExactlyAtTheEnds) {
     TempDir dir;
-    Nifti1Spec s;
-    s.dim[1] = 4, s.dim[2] = 1, s.dim[3] = 2;
-    s.datatype = 4, s.bitpix = 16;
+    Nifti1Spec s = spec(4, 1, 2, 4, 16);
     s.sclSlope = 2.0f, s.sclInter = -1024.0f;
     // values: 2*raw - 1024
     const std::vector<int16_t> raw = {0, 312, 512, 712, 1024, -100, 2000, 600};
@@ -167,9 +169,7 @@ TEST(NiftiReader, Int16WithSlopeIsWindowedExactlyAtTheEnds) {
 
 TEST(NiftiReader, Float32DefaultWindowIsThePercentileRange) {
     TempDir dir;
-    Nifti1Spec s;
-    s.dim[1] = 100, s.dim[2] = 10, s.dim[3] = 10;  // 10000 samples
-    s.datatype = 16, s.bitpix = 32;
+    Nifti1Spec s = spec(100, 10, 10, 16, 32);  // 10000 samples
     std::vector<float> data(10000);
     for (size_t i = 0; i < data.size(); ++i) data[i] = float(i) * 0.25f - 100.0f;
     data[5] = -1e6f;  // outliers below 0.1 % and above 99.9 %
@@ -189,9 +189,7 @@ TEST(NiftiReader, Float32DefaultWindowIsThePercentileRange) {
 
 TEST(NiftiReader, Int16DefaultWindowIsTheExactPercentiles) {
     TempDir dir;
-    Nifti1Spec s;
-    s.dim[1] = 100, s.dim[2] = 100, s.dim[3] = 1;
-    s.datatype = 4, s.bitpix = 16;
+    Nifti1Spec s = spec(100, 100, 1, 4, 16);
     s.sclSlope = 1.0f, s.sclInter = -1000.0f;
     std::vector<int16_t> raw(10000);
     for (size_t i = 0; i < raw.size(); ++i)
@@ -251,9 +249,7 @@ TEST(NiftiReader, FourDimensionalNeedsVolume) {
 
 TEST(NiftiReader, RgbAllChannelsOrOne) {
     TempDir dir;
-    Nifti1Spec s;
-    s.dim[1] = 2, s.dim[2] = 1, s.dim[3] = 1;
-    s.datatype = 128, s.bitpix = 24;
+    Nifti1Spec s = spec(2, 1, 1, 128, 24);
     writeNifti1(dir / "rgb.nii", s, std::vector<uint8_t>{1, 2, 3, 4, 5, 6});
     expectRgbOfTwoVoxels(dir / "rgb.nii", 1);
 }

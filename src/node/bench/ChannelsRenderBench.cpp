@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/core/ToolMain.h"
 #include "voxwall/node/TileBackends.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/TileBackend.h"
@@ -203,10 +204,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    try {
-        return run(argc, argv);
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "voxwall_channels_bench: %s\n", e.what());
-        return 1;
-    }
+    return voxwall::toolMain("voxwall_channels_bench", argc, argv, run);
 }

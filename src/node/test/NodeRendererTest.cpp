@@ -40,6 +40,13 @@ struct Fixture {
         config.renderer = render::Renderer::Gl;
         for (size_t i = 0; i < wall.tiles.size(); ++i) config.tiles.push_back(i);
     }
+    /// A frame of the fixture's view that waits for its loads (every tile at its level).
+    FrameState settled() const {
+        FrameState s;
+        s.view = view;
+        s.waitForLoads = true;
+        return s;
+    }
 };
 
 }  // namespace
@@ -51,9 +58,7 @@ TEST(NodeRenderer, PlainFrameShowsEveryTileAtItsPlannedLevel) {
     const auto plan = view::planWall(f.store.manifest(), f.wall, f.view, f.job.plan);
     NodeRenderer node(f.store, f.job, f.config);
     EXPECT_EQ(node.renderer(), render::Renderer::Gl);
-    FrameState s;
-    s.view = f.view;
-    s.waitForLoads = true;
+    FrameState s = f.settled();
     const auto tiles = node.renderFrame(s);
     ASSERT_EQ(tiles.size(), plan.tiles.size());
     for (size_t i = 0; i < tiles.size(); ++i) {
@@ -69,9 +74,7 @@ TEST(NodeRenderer, PlainFrameShowsEveryTileAtItsPlannedLevel) {
 // picture close to GL's.
 TEST(NodeRenderer, CpuBackendDrawsTheSameFrame) {
     Fixture f;
-    FrameState s;
-    s.view = f.view;
-    s.waitForLoads = true;
+    FrameState s = f.settled();
     NodeRenderer gl(f.store, f.job, f.config);
     const auto a = gl.renderFrame(s);
     f.config.renderer = render::Renderer::Cpu;
@@ -138,9 +141,7 @@ TEST(NodeRenderer, TheSameStateReusesThePicturesAndTheCacheServesAReturn) {
     f.config.cacheBytes = 64 << 20;
     f.config.prefetch = false;
     NodeRenderer node(f.store, f.job, f.config);
-    FrameState s;
-    s.view = f.view;
-    s.waitForLoads = true;
+    FrameState s = f.settled();
     const auto first = node.renderFrame(s);
     const auto again = node.renderFrame(s);
     ASSERT_EQ(first.size(), again.size());
@@ -307,9 +308,7 @@ TEST(PlainFrame, CorruptBrickGivesCoarserLevelOrClearError) {
 // at rest hands the same pictures again.
 TEST(NodeRenderer, WithoutReadBackAFrameReadsNothingBackAndHoldsItsPictures) {
     Fixture f;
-    FrameState s;
-    s.view = f.view;
-    s.waitForLoads = true;
+    FrameState s = f.settled();
     NodeRenderer reading(f.store, f.job, f.config);
     const auto expected = reading.renderFrame(s);
     f.config.readBack = false;

@@ -5,16 +5,30 @@
 
 using voxwall::node::RefinementClock;
 
-TEST(RefinementClock, StartsAtTheFallbackLevel) {
-    RefinementClock c(3, 100);
+namespace {
+
+/// A clock from `fallback` stepping every `stepMs`, interacted with at time 0.
+RefinementClock started(int fallback, double stepMs) {
+    RefinementClock c(fallback, stepMs);
     c.interact(0);
-    EXPECT_EQ(c.target(), 3);
-    EXPECT_FALSE(c.refined());
+    return c;
+}
+
+/// Whether the clock's target is `target` and it says `refined`.
+::testing::AssertionResult at(const RefinementClock& c, int target, bool refined) {
+    if (c.target() == target && c.refined() == refined) return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << "target " << c.target() << ", refined " << c.refined()
+                                         << "; expected " << target << ", " << refined;
+}
+
+}  // namespace
+
+TEST(RefinementClock, StartsAtTheFallbackLevel) {
+    EXPECT_TRUE(at(started(3, 100), 3, false));
 }
 
 TEST(RefinementClock, StepsOnlyWhenTheTimerHasRunAndEveryNodeIsReady) {
-    RefinementClock c(3, 100);
-    c.interact(0);
+    RefinementClock c = started(3, 100);
     c.update(50, true, 0);  // too early
     EXPECT_EQ(c.target(), 3);
     c.update(150, false, 0);  // late enough, but a node is still loading
@@ -28,34 +42,27 @@ TEST(RefinementClock, StepsOnlyWhenTheTimerHasRunAndEveryNodeIsReady) {
 }
 
 TEST(RefinementClock, StopsAtTheFinestLevelAnyTileUses) {
-    RefinementClock c(4, 0);
-    c.interact(0);
+    RefinementClock c = started(4, 0);
     int previous = c.target();
     for (int i = 1; i < 10; ++i) {
         c.update(i, true, 2);
         EXPECT_LE(c.target(), previous);  // only finer
         previous = c.target();
     }
-    EXPECT_EQ(c.target(), 2);
-    EXPECT_TRUE(c.refined());
+    EXPECT_TRUE(at(c, 2, true));
 }
 
 TEST(RefinementClock, InteractionGoesBackToTheFallback) {
-    RefinementClock c(2, 0);
-    c.interact(0);
+    RefinementClock c = started(2, 0);
     c.update(1, true, 0);
     c.update(2, true, 0);
-    EXPECT_EQ(c.target(), 0);
-    EXPECT_TRUE(c.refined());
+    EXPECT_TRUE(at(c, 0, true));
     c.interact(3);
-    EXPECT_EQ(c.target(), 2);
-    EXPECT_FALSE(c.refined());
+    EXPECT_TRUE(at(c, 2, false));
 }
 
 TEST(RefinementClock, NoTileWithDataIsRefinedAtOnce) {
-    RefinementClock c(3, 0);
-    c.interact(0);
+    RefinementClock c = started(3, 0);
     c.update(1, true, INT32_MAX);  // no node draws data: nothing to refine
-    EXPECT_EQ(c.target(), 3);
-    EXPECT_TRUE(c.refined());
+    EXPECT_TRUE(at(c, 3, true));
 }

@@ -15,6 +15,7 @@
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/Converter.h"
 #include "voxwall/store/VolumeStore.h"
+#include "voxwall/test/BoxMean.h"
 #include "voxwall/wavelet/ColourTransform.h"
 
 using namespace voxwall;
@@ -100,31 +101,17 @@ void expectBoxMeans(const VolumeStore& store, const std::vector<std::byte>& src,
         const Vec3i ld = v.dims();
         const int64_t s = int64_t{1} << k;
         for (int c = 0; c < nch; ++c) {
-            double sumErr = 0, maxErr = 0;
-            int64_t n = 0;
-            for (int64_t z = 0; z < ld.z; ++z)
-                for (int64_t y = 0; y < ld.y; ++y)
-                    for (int64_t x = 0; x < ld.x; ++x) {
-                        double sum = 0;
-                        for (int64_t cz = 0; cz < s; ++cz)
-                            for (int64_t cy = 0; cy < s; ++cy)
-                                for (int64_t cx = 0; cx < s; ++cx) {
-                                    const int64_t sx = std::min(x * s + cx, d.x - 1),
-                                                  sy = std::min(y * s + cy, d.y - 1),
-                                                  sz = std::min(z * s + cz, d.z - 1);
-                                    sum += sampleAt(src, m.sampleType,
-                                                    size_t((sz * d.y + sy) * d.x + sx) * nch + c);
-                                }
-                        const double mean = sum / double(s * s * s);
-                        const double got = sampleAt(v.data, m.sampleType,
-                                                    size_t((z * ld.y + y) * ld.x + x) * nch + c);
-                        sumErr += got - mean;
-                        maxErr = std::max(maxErr, std::abs(got - mean));
-                        ++n;
-                    }
+            const auto [maxErr, bias] = voxwall::test::boxMeanError(
+                d, s, ld,
+                [&](int64_t x, int64_t y, int64_t z) {
+                    return sampleAt(src, m.sampleType, size_t((z * d.y + y) * d.x + x) * nch + c);
+                },
+                [&](int64_t x, int64_t y, int64_t z) {
+                    return sampleAt(v.data, m.sampleType,
+                                    size_t((z * ld.y + y) * ld.x + x) * nch + c);
+                });
             EXPECT_LE(maxErr, maxTol) << what << " level " << k << " channel " << c;
-            EXPECT_LT(std::abs(sumErr / double(n)), biasTol)
-                << what << " level " << k << " channel " << c;
+            EXPECT_LT(std::abs(bias), biasTol) << what << " level " << k << " channel " << c;
         }
     }
 }

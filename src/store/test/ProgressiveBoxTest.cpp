@@ -10,6 +10,33 @@ using namespace voxwall;
 using namespace voxwall::store;
 using voxwall::test::TempDir;
 
+namespace {
+
+/// A ProgressiveBox of `box` from level 3 refines to exactly what readBox reads at every level
+/// (`channels` channels), reading each touched brick's level-0 prefix exactly once; then it
+/// refuses to refine further.
+void expectRefinesToReadBox(VolumeStore& store, const Box3i& box, int channels,
+                            const std::string& what) {
+    ReadStats progressive;
+    ProgressiveBox pb(store, box, 3, &progressive);
+    for (int k = 3; k >= 0; --k) {
+        ASSERT_EQ(pb.level(), k) << what;
+        const auto direct = store.readBox(k, box);
+        ASSERT_EQ(direct.channels, channels) << what;
+        EXPECT_EQ(pb.volume().channels, channels) << what;
+        EXPECT_EQ(pb.volume().box, direct.box) << "level " << k << what;
+        EXPECT_TRUE(pb.volume().data == direct.data) << "level " << k << what;
+        if (k > 0) pb.refine(&progressive);
+    }
+    uint64_t full = 0;
+    for (const auto& b : store.manifest().bricks)
+        if (!intersect(b.box, box).empty()) full += b.prefixBytes[0];
+    EXPECT_EQ(progressive.bytesRead, full) << what;
+    EXPECT_THROW(pb.refine(), ValueError) << what;
+}
+
+}  // namespace
+
 class ProgressiveBoxTypes : public ::testing::TestWithParam<SampleType> {};
 
 TEST_P(ProgressiveBoxTypes, EveryLevelEqualsReadBoxAndNothingIsReadTwice) {
@@ -17,28 +44,9 @@ TEST_P(ProgressiveBoxTypes, EveryLevelEqualsReadBoxAndNothingIsReadTwice) {
     const Vec3i d{45, 38, 52};
     TempDir tmp;
     auto reader = test::memoryReader(d, type, test::blobVolume(d, type, 21));
-    ConvertOptions opt;
-    opt.depth = 2;
-    opt.levels = 3;
-    opt.quiet = true;
-    const Manifest m = convertVolume(reader, tmp.path / "s", opt);
+    convertVolume(reader, tmp.path / "s", test::quiet(2, 3));
     VolumeStore store(tmp.path / "s");
-    const Box3i box{{3, 10, 7}, {40, 31, 50}};
-    ReadStats progressive;
-    ProgressiveBox pb(store, box, 3, &progressive);
-    for (int k = 3; k >= 0; --k) {
-        ASSERT_EQ(pb.level(), k);
-        const auto direct = store.readBox(k, box);
-        EXPECT_EQ(pb.volume().box, direct.box) << "level " << k;
-        EXPECT_TRUE(pb.volume().data == direct.data) << "level " << k;
-        if (k > 0) pb.refine(&progressive);
-    }
-    // Refining 3 -> 0 read each touched brick's level-0 prefix exactly once.
-    uint64_t full = 0;
-    for (const auto& b : m.bricks)
-        if (!intersect(b.box, box).empty()) full += b.prefixBytes[0];
-    EXPECT_EQ(progressive.bytesRead, full);
-    EXPECT_THROW(pb.refine(), ValueError);
+    ASSERT_NO_FATAL_FAILURE(expectRefinesToReadBox(store, {{3, 10, 7}, {40, 31, 50}}, 1, ""));
 }
 
 INSTANTIATE_TEST_SUITE_P(Store, ProgressiveBoxTypes,
@@ -110,21 +118,7 @@ TEST(ProgressiveBox, ThreeChannelStoresRefineToReadBoxAtEveryLevel) {
         ASSERT_EQ(m.channelCount(), 3);
         ASSERT_EQ(m.rct, k.ct == ColourTransformChoice::Rct);
         VolumeStore store(tmp.path / "s");
-        const Box3i box{{3, 10, 7}, {40, 31, 50}};
-        ReadStats progressive;
-        ProgressiveBox pb(store, box, 3, &progressive);
-        for (int level = 3; level >= 0; --level) {
-            ASSERT_EQ(pb.level(), level);
-            const auto direct = store.readBox(level, box);
-            ASSERT_EQ(direct.channels, 3);
-            EXPECT_EQ(pb.volume().channels, 3);
-            EXPECT_EQ(pb.volume().box, direct.box) << "level " << level;
-            EXPECT_TRUE(pb.volume().data == direct.data) << "level " << level << " rct " << m.rct;
-            if (level > 0) pb.refine(&progressive);
-        }
-        uint64_t full = 0;
-        for (const auto& b : m.bricks)
-            if (!intersect(b.box, box).empty()) full += b.prefixBytes[0];
-        EXPECT_EQ(progressive.bytesRead, full);
+        ASSERT_NO_FATAL_FAILURE(expectRefinesToReadBox(store, {{3, 10, 7}, {40, 31, 50}}, 3,
+                                                       " rct " + std::to_string(m.rct)));
     }
 }

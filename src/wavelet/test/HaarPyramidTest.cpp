@@ -6,6 +6,7 @@
 #include <random>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/test/BoxMean.h"
 #include "voxwall/wavelet/CoefficientCodec.h"
 
 using namespace voxwall;
@@ -62,23 +63,14 @@ TEST(HaarPyramid, CoarseLevelIsUnbiasedBoxMean) {
         const auto coarse = reconstruct(bands, d, levels, level);
         const int64_t s = int64_t{1} << level;
         const Vec3i cd = ceilDiv(d, s);
-        double sumErr = 0, maxErr = 0;
-        for (int64_t z = 0; z < cd.z; ++z)
-            for (int64_t y = 0; y < cd.y; ++y)
-                for (int64_t x = 0; x < cd.x; ++x) {
-                    double mean = 0;
-                    for (int64_t k = 0; k < s; ++k)
-                        for (int64_t j = 0; j < s; ++j)
-                            for (int64_t i = 0; i < s; ++i)
-                                mean +=
-                                    orig[size_t(((z * s + k) * d.y + y * s + j) * d.x + x * s + i)];
-                    mean /= double(s * s * s);
-                    const double err = coarse[size_t((z * cd.y + y) * cd.x + x)] - mean;
-                    sumErr += err;
-                    maxErr = std::max(maxErr, std::abs(err));
-                }
+        const auto [maxErr, bias] = voxwall::test::boxMeanError(
+            d, s, cd,
+            [&](int64_t x, int64_t y, int64_t z) { return orig[size_t((z * d.y + y) * d.x + x)]; },
+            [&](int64_t x, int64_t y, int64_t z) {
+                return coarse[size_t((z * cd.y + y) * cd.x + x)];
+            });
         EXPECT_LE(maxErr, 1.5) << "level " << level;
-        EXPECT_LT(std::abs(sumErr / double(cd.product())), 0.1) << "level " << level;
+        EXPECT_LT(std::abs(bias), 0.1) << "level " << level;
     }
 }
 

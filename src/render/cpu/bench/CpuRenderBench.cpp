@@ -34,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "voxwall/core/ThreadPool.h"
+#include "voxwall/core/ToolMain.h"
 #include "voxwall/render/Channels.h"
 #include "voxwall/render/Image.h"
 #include "voxwall/render/cpu/CellMap.h"
@@ -299,10 +300,5 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    try {
-        return run(argc, argv);
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "voxwall_cpu_bench: %s\n", e.what());
-        return 2;
-    }
+    return voxwall::toolMain("voxwall_cpu_bench", argc, argv, run, 2);
 }
