@@ -179,6 +179,8 @@ const uint8_t* CellMap::distances(const Key& key, const Visible& visible) {
     // 0x80 | its distance R to the nearest empty one (both chessboard, in cells, 1..127): the
     // cells within D - 1 (R - 1) of it are all empty (all visible).
     chessboard(mDist.data(), mGrid.x, mGrid.y, mGrid.z);
+    mEmpty = size_t(std::count_if(mDist.begin(), mDist.begin() + ptrdiff_t(cells),
+                                  [](uint8_t d) { return !(d & 0x80); }));
     mKey = key;
     mHaveKey = true;
     return mDist.data();

@@ -236,10 +236,13 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
         CellMap::Key key;
         key.mode = params.mode;
         key.classId = vis.classId(tfs);
-        RayContext& c = f.passes[0].c;
-        c.dist = cells->distances(key, std::cref(vis));
-        const Vec3i g = cells->grid();
-        c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
+        const uint8_t* dist = cells->distances(key, std::cref(vis));
+        if (cells->worthLeaping()) {  // else little to leap: drawn without the map
+            RayContext& c = f.passes[0].c;
+            c.dist = dist;
+            const Vec3i g = cells->grid();
+            c.gridSize = glm::ivec3(int(g.x), int(g.y), int(g.z));
+        }
     }
     const RayContext& geo = f.passes.front().c;  // the geometry is the same for every pass
 

@@ -226,5 +226,49 @@ TEST(CpuColour, CellMapKeepsARangePerChannel) {
     }
 }
 
+// The map turns leaping off where it finds under 1 cell in CellMap::kLeapShare (16) empty: two
+// channels of 42 (visible, faint: the rays cross the box) with a corner cube of E^3 zeros.
+// A cell reads its 4^3 voxels and one more along each axis, so it is empty where 4 c + 4 < E:
+// E = 16 leaves 3^3 = 27 of the 10^3 cells empty (too few: the frame takes every sample the
+// frame without skipping takes), E = 20 leaves 4^3 = 64 (enough: fewer samples).
+TEST(CpuColour, LeapsOnlyWhereTheMapFindsEnoughToLeap) {
+    const Vec3i dims{40, 40, 40};
+    const int w = 48, h = 48;
+    for (int edge : {16, 20}) {
+        std::vector<std::byte> vol(size_t(dims.product()) * 2, std::byte{42});
+        for (int64_t z = 0; z < edge; ++z)
+            for (int64_t y = 0; y < edge; ++y)
+                for (int64_t x = 0; x < edge; ++x)
+                    for (size_t c = 0; c < 2; ++c)
+                        vol[size_t((z * dims.y + y) * dims.x + x) * 2 + c] = std::byte{0};
+        const ChannelSettings cs = settingsFor(2, SampleType::UInt8);
+        VolumeInfo info{dims, glm::dvec3(1.0), SampleType::UInt8, {0, 255}, 2};
+        CpuRayCaster caster(info);
+        caster.setChannels(cs);
+        CellMap cells(dims, SampleType::UInt8, vol, ThreadPool::shared(), 2);
+        const auto level = placeLevel(SampleType::UInt8, 0, {{0, 0, 0}, dims}, dims);
+        const auto m = view(view::Projection::Perspective, w, h);
+        auto frame = [&](bool skip) {
+            FloatImage img{w, h, std::vector<float>(size_t(w) * size_t(h) * 4, 0.0f)};
+            caster.render(level, vol, m, colourParams(Mode::Composite, skip), img, &cells);
+            return Drawn{img.toImage(), caster.lastSampleCount()};
+        };
+        const Drawn all = frame(false), leapt = frame(true);
+        const size_t empty = size_t(std::pow((edge - 5) / 4 + 1, 3));
+        EXPECT_EQ(cells.emptyCells(), empty) << edge;
+        EXPECT_EQ(cells.worthLeaping(), empty * CellMap::kLeapShare >= 1000) << edge;
+        EXPECT_GT(all.samples, 10000u) << edge;
+        if (edge == 16) {
+            EXPECT_FALSE(cells.worthLeaping());
+            EXPECT_EQ(leapt.samples, all.samples);
+            EXPECT_EQ(leapt.image.rgba, all.image.rgba);
+        } else {
+            EXPECT_TRUE(cells.worthLeaping());
+            EXPECT_LT(leapt.samples, all.samples);
+            EXPECT_LE(maxDiff(all.image, leapt.image), 1);
+        }
+    }
+}
+
 }  // namespace
 }  // namespace voxwall::render::test

@@ -82,6 +82,14 @@ class CellMap {
     /// for `key` (key.classId names the predicate's settings).
     const uint8_t* distances(const Key& key, const Visible& visible);
 
+    /// The empty cells of the last distances() (0 before any).
+    size_t emptyCells() const { return mEmpty; }
+    /// Whether the last distances() found enough to leap: at least 1 cell in kLeapShare empty.
+    /// Below it a colour frame draws without the map: there is little to leap, and the lanes'
+    /// map reads at the edges of the few empty cells cost what their leaps save.
+    static constexpr size_t kLeapShare = 16;
+    bool worthLeaping() const { return mEmpty * kLeapShare >= size_t(mGrid.product()); }
+
   private:
     size_t index(Vec3i c) const { return size_t((c.z * mGrid.y + c.y) * mGrid.x + c.x); }
     /// cell(i, lo, hi) for each cell of slab cz.
@@ -99,6 +107,7 @@ class CellMap {
     std::vector<uint8_t> mDist;
     Key mKey;
     bool mHaveKey = false;
+    size_t mEmpty = 0;  ///< empty cells for mKey
 };
 
 }  // namespace voxwall::render
