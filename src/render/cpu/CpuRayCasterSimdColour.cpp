@@ -172,38 +172,52 @@ struct ChannelVolume : LaneShifts {
                 h.g[0][i][half] = hn::IfThenElse(up[half], hi, lo);
                 h.g[1][i][half] = hn::IfThenElse(down[half], lo, hi);
             }
+        // A plane is read only for the lanes of act that do not hold it (with jittered rays the
+        // lanes step to the next plane on different steps).
         auto loHeld = hn::Or(same, upOne), upHeld = hn::Or(same, downOne);
-        const auto all = hn::Eq(off, off);
-        if (!hn::AllFalse(di, hn::AndNot(loHeld, actI))) {
+        const auto needLo = hn::AndNot(loHeld, actI), needUp = hn::AndNot(upHeld, actI);
+        if (!hn::AllFalse(di, needLo)) {
+            hn::Mask<D64> m[2];
+            halves(needLo, m);
             for (int i = 0; i < kPer; ++i)
-                for (int half = 0; half < 2; ++half) h.g[0][i][half] = read(0, i, half);
-            loHeld = all;
+                for (int half = 0; half < 2; ++half)
+                    h.g[0][i][half] = read(0, i, half, m[half], h.g[0][i][half]);
+            loHeld = hn::Or(loHeld, actI);
         }
-        if (!hn::AllFalse(di, hn::AndNot(upHeld, actI))) {
+        if (!hn::AllFalse(di, needUp)) {
+            hn::Mask<D64> m[2];
+            halves(needUp, m);
             for (int i = 0; i < kPer; ++i)
-                for (int half = 0; half < 2; ++half) h.g[1][i][half] = read(1, i, half);
-            upHeld = all;
+                for (int half = 0; half < 2; ++half)
+                    h.g[1][i][half] = read(1, i, half, m[half], h.g[1][i][half]);
+            upHeld = hn::Or(upHeld, actI);
         }
         h.off = hn::IfThenElse(hn::And(loHeld, upHeld), off, hn::Set(di, -1));
     }
 
-    /// The 64-bit read at the byte offsets of half `half` of off; kSafe: it may pass the end of
-    /// the data (read earlier and shift).
+    /// The 64-bit reads at the byte offsets of half `half` of off for the lanes of m (src
+    /// elsewhere); kSafe: a read may pass the end of the data (read earlier and shift).
     template <bool kSafe>
-    HWY_INLINE V64 read64(VI off, int half) const {
+    HWY_INLINE V64 read64(VI off, int half, hn::Mask<D64> m, V64 src) const {
         const hn::Half<DI> dih;
         const hn::Repartition<int64_t, DI> di64;
         const D64 du64;
         const uint64_t* b64 = reinterpret_cast<const uint64_t*>(base);
-        const auto o64 =
+        auto o64 =
             hn::PromoteTo(di64, half == 0 ? hn::LowerHalf(dih, off) : hn::UpperHalf(dih, off));
+        V64 shift = hn::Zero(du64);
         if constexpr (kSafe) {
             const auto safe = hn::Min(o64, maxOffset8);
-            return hn::GatherOffset(du64, b64, safe) >>
-                   hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe)));
-        } else {
-            return hn::GatherOffset(du64, b64, o64);
+            shift = hn::IfThenElseZero(m, hn::BitCast(du64, hn::ShiftLeft<3>(hn::Sub(o64, safe))));
+            o64 = safe;
         }
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+        // A masked gather: the lanes outside m are not read (Highway 1.0 has none).
+        const V64 g{_mm512_mask_i64gather_epi64(src.raw, m.raw, o64.raw, b64, 1)};
+#else
+        const V64 g = hn::IfThenElse(m, hn::GatherOffset(du64, b64, o64), src);
+#endif
+        return kSafe ? V64(g >> shift) : g;
     }
 #endif
 
@@ -267,11 +281,11 @@ struct ChannelVolume : LaneShifts {
         const hn::Repartition<int16_t, DI> d16;
         const hn::Repartition<uint8_t, DU> d8;
         const Corners k = corners(x, y, z);
-        hold(k, act, h, [&](int plane, int row, int half) {
+        hold(k, act, h, [&](int plane, int row, int half, hn::Mask<D64> m, V64 src) {
             // Row 3 (y0 + 1, z0 + 1) of rgb: the last voxels' 8-byte read passes the end by 2.
             const VI off = k.off[4 * plane + 2 * row];
-            return plane == 1 && row == 1 && pairEnd ? read64<true>(off, half)
-                                                     : read64<false>(off, half);
+            return plane == 1 && row == 1 && pairEnd ? read64<true>(off, half, m, src)
+                                                     : read64<false>(off, half, m, src);
         });
         const VI q = truncateInRange(hn::MulAdd(k.fx, hn::Set(df, 16384.0f), hn::Set(df, 0.5f)));
         const VI wx = hn::Add(hn::Sub(hn::ShiftLeft<16>(q), q), hn::Set(di, 16384));
@@ -319,11 +333,11 @@ struct ChannelVolume : LaneShifts {
     HWY_INLINE void sampleWide(const Corners& k, uint32_t want, Mask act, Held<4>& h, VF* v) const {
         const DU du;
         const uint32_t in[2] = {want & ((1u << kPerWord) - 1), want >> kPerWord};
-        hold(k, act, h, [&](int plane, int i, int half) {
+        hold(k, act, h, [&](int plane, int i, int half, hn::Mask<D64> m, V64 src) {
             // Only corner 7 can be the last voxel, whose 8-byte read passes the end.
             const VI off = k.off[4 * plane + i];
-            return plane == 1 && i == 3 && shortWide ? read64<true>(off, half)
-                                                     : read64<false>(off, half);
+            return plane == 1 && i == 3 && shortWide ? read64<true>(off, half, m, src)
+                                                     : read64<false>(off, half, m, src);
         });
         VU g[2][8];  // [word][corner]
         for (int i = 0; i < 8; ++i) {
