@@ -13,6 +13,18 @@
 
 namespace voxwall::app {
 
+namespace {
+
+/// CLI11's name map of an enum, from its one table of names (core/EnumNames.h).
+template <class E, size_t N>
+std::map<std::string, E> cliNames(const EnumName<E> (&table)[N]) {
+    std::map<std::string, E> names;
+    for (const auto& [value, name] : table) names.emplace(name, value);
+    return names;
+}
+
+}  // namespace
+
 void addViewOptions(CLI::App* sub, ViewCli& c) {
     sub->add_option("--wall", c.wall,
                     "Wall: a preset (" +
@@ -163,11 +175,9 @@ void addChannelOptions(CLI::App* sub, ChannelCli& c) {
                     "Channels of a multichannel store to show: K[,K...] (0-based; default all)")
         ->delimiter(',')
         ->check(CLI::Range(0, 15));
-    const std::map<std::string, render::ChannelBlend> blends{
-        {"additive", render::ChannelBlend::Additive}, {"max", render::ChannelBlend::Max}};
     sub->add_option("--blend", c.blend,
                     "How a multichannel store's channels combine: additive (default) or max")
-        ->transform(CLI::CheckedTransformer(blends, CLI::ignore_case));
+        ->transform(CLI::CheckedTransformer(cliNames(render::kBlendNames), CLI::ignore_case));
     sub->add_option("--channel-window", c.windows,
                     "K:LO,HI: channel K's window in stored values (default: its 0.5-99.5 % "
                     "percentiles); repeatable")
@@ -245,28 +255,20 @@ view::PlanOptions resolvePlanOptions(const ViewCli& c) {
 }
 
 void addRendererOption(CLI::App* sub, render::Renderer& renderer) {
-    using render::Renderer;
-    const std::map<std::string, Renderer> names{
-        {"auto", Renderer::Auto}, {"cpu", Renderer::Cpu}, {"gl", Renderer::Gl}};
     sub->add_option("--renderer", renderer,
                     "cpu, gl or auto: what draws the tiles on each node (auto: gl on a hardware "
                     "GL device, cpu where the only GL is a software rasterizer or there is none)")
-        ->transform(CLI::CheckedTransformer(names, CLI::ignore_case))
-        ->default_str("auto");
+        ->transform(CLI::CheckedTransformer(cliNames(render::kRendererNames), CLI::ignore_case))
+        ->default_str(std::string(render::rendererName(renderer)));
 }
 
 void addMethodModeOptions(CLI::App* sub, render::RenderParams& params,
                           const std::string& methodHelp, const std::string& modeHelp) {
-    using render::Method, render::Mode;
-    const std::map<std::string, Method> methods{{"slice", Method::Slice},
-                                                {"raycast", Method::Raycast}};
-    const std::map<std::string, Mode> modes{
-        {"composite", Mode::Composite}, {"mip", Mode::Mip}, {"iso", Mode::Iso}};
     sub->add_option("--method", params.method, methodHelp)
-        ->transform(CLI::CheckedTransformer(methods, CLI::ignore_case))
+        ->transform(CLI::CheckedTransformer(cliNames(render::kMethodNames), CLI::ignore_case))
         ->default_str(std::string(render::methodName(params.method)));
     sub->add_option("--mode", params.mode, modeHelp)
-        ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case))
+        ->transform(CLI::CheckedTransformer(cliNames(render::kModeNames), CLI::ignore_case))
         ->default_str(std::string(render::modeName(params.mode)));
 }
 

@@ -207,12 +207,8 @@ node::RenderRequest makeRequest(const Store& s, const py::dict& d) {
             request.outputs.tiles.emplace_back(col, row);
         }
     const auto renderer = opt<std::string>(d, "renderer").value_or("cpu");
-    if (renderer == "cpu")
-        request.node.renderer = render::Renderer::Cpu;
-    else if (renderer == "gl")
-        request.node.renderer = render::Renderer::Gl;
-    else if (renderer == "auto")
-        request.node.renderer = render::Renderer::Auto;
+    if (const auto r = enumValue(render::kRendererNames, renderer))
+        request.node.renderer = *r;
     else
         throw ValueError(fmt::format("renderer: '{}' is not cpu, gl or auto", renderer));
     if (const auto iso = opt<double>(d, "iso")) {

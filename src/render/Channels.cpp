@@ -4,18 +4,11 @@
 
 namespace voxwall::render {
 
-namespace {
-constexpr EnumName<ChannelBlend> kBlends[] = {
-    {ChannelBlend::Additive, "additive"},
-    {ChannelBlend::Max, "max"},
-};
-}  // namespace
-
 std::string_view blendName(ChannelBlend b) {
-    return enumName(kBlends, b);
+    return enumName(kBlendNames, b);
 }
 std::optional<ChannelBlend> parseBlend(std::string_view s) {
-    return enumValue(kBlends, s);
+    return enumValue(kBlendNames, s);
 }
 
 TransferFunction channelRamp(const std::array<float, 3>& colour, std::string name) {

@@ -13,9 +13,7 @@
 namespace voxwall::render {
 
 std::string_view rendererName(Renderer r) {
-    constexpr EnumName<Renderer> names[] = {
-        {Renderer::Auto, "auto"}, {Renderer::Cpu, "cpu"}, {Renderer::Gl, "gl"}};
-    return enumName(names, r);
+    return enumName(kRendererNames, r);
 }
 
 bool isSoftwareGl(std::string_view description) {

@@ -23,13 +23,13 @@
 namespace voxwall::app {
 namespace {
 
-/// view's own flags beside the shared ones (JobCli).
+/// view's own flags beside the shared ones (JobCli): the viewer's options, which they set
+/// directly, the node's cache and prefetch, and the web remote.
 struct ViewCommandCli {
     JobCli job;
-    double minFps = 20, settleMs = 150, cacheMb = 256;
-    bool noPrefetch = false, windowed = false, noHud = false, levels = false;
-    int windowWidth = 1280, frames = 0;
-    std::string script, screenshot, log;
+    viewer::ViewerOptions viewer;
+    double cacheMb = 256;
+    bool noPrefetch = false;
     std::string remote, remoteTokenFile;
 };
 
@@ -131,17 +131,7 @@ int runView(const ViewCommandCli& c) {
     // Checked on every rank before the job starts; the server runs on the front-end only.
     std::optional<remote::RemoteOptions> remoteOpts;
     if (!c.remote.empty()) remoteOpts = remoteOptions(c, request.job, manifest);
-    viewer::ViewerOptions o;
-    o.minFps = c.minFps;
-    o.settleMs = c.settleMs;
-    o.windowWidth = c.windowWidth;
-    o.hud = !c.noHud;
-    o.levelOverlay = c.levels;
-    o.frames = c.frames;
-    o.script = c.script;
-    o.screenshot = c.screenshot;
-    o.log = c.log;
-    o.besideTileWindows = c.windowed;
+    viewer::ViewerOptions o = c.viewer;
     const bool cluster = cluster::launchedRanks() > 1;
     request = viewer::viewerRequest(std::move(request), o, cluster);
     if (cluster) return runClusterView(c, request, std::move(o), remoteOpts);
@@ -168,11 +158,11 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
          "Transfer function preset or file (key T cycles the presets)",
          "Max voxels of the fallback texture (default 16M; made coarser until --min-fps holds)",
          "Time between refinement steps after an interaction"});
-    sub->add_option("--min-fps", c->minFps,
+    sub->add_option("--min-fps", c->viewer.minFps,
                     "Frame rate the fallback must reach while the view moves")
         ->check(positiveNumber())
         ->capture_default_str();
-    sub->add_option("--settle-ms", c->settleMs,
+    sub->add_option("--settle-ms", c->viewer.settleMs,
                     "After a wheel notch, still for this long counts as released")
         ->check(nonNegativeNumber())
         ->capture_default_str();
@@ -181,20 +171,23 @@ CommandRegistration reg("view", [](CLI::App& parent) -> CommandRun {
         ->capture_default_str();
     sub->add_flag("--no-prefetch", c->noPrefetch,
                   "Do not prefetch the hull around each tile while idle");
-    sub->add_option("--window-width", c->windowWidth, "Width of the wall in the window, pixels")
+    sub->add_option("--window-width", c->viewer.windowWidth,
+                    "Width of the wall in the window, pixels")
         ->check(numberAtLeast(16))
         ->capture_default_str();
     sub->add_flag(
-        "--windowed", c->windowed,
+        "--windowed", c->viewer.besideTileWindows,
         "Under mpirun: tile windows laid out as on the wall, scaled, instead of fullscreen");
-    sub->add_flag("--no-hud", c->noHud, "Start with the heads-up display off (key H)");
-    sub->add_flag("--levels", c->levels, "Start with the level overlay on (key L)");
-    sub->add_option("--frames", c->frames, "Exit after this many frames (0: until closed)")
+    sub->add_flag_callback(
+        "--no-hud", [c] { c->viewer.hud = false; }, "Start with the heads-up display off (key H)");
+    sub->add_flag("--levels", c->viewer.levelOverlay, "Start with the level overlay on (key L)");
+    sub->add_option("--frames", c->viewer.frames, "Exit after this many frames (0: until closed)")
         ->check(nonNegativeNumber())
         ->capture_default_str();
-    sub->add_option("--script", c->script, "Timed input events, JSON (docs/VIEWER.md)");
-    sub->add_option("--screenshot", c->screenshot, "Write the whole wall to this PNG at exit");
-    sub->add_option("--log", c->log,
+    sub->add_option("--script", c->viewer.script, "Timed input events, JSON (docs/VIEWER.md)");
+    sub->add_option("--screenshot", c->viewer.screenshot,
+                    "Write the whole wall to this PNG at exit");
+    sub->add_option("--log", c->viewer.log,
                     "Write events as JSON lines (frames, refinement steps, cache, prefetch)");
     sub->add_option("--remote", c->remote,
                     "Serve the web remote on [HOST:]PORT (host 127.0.0.1 by default; on rank 0 "

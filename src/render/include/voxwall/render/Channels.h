@@ -31,6 +31,7 @@
 #include <string_view>
 #include <vector>
 
+#include "voxwall/core/EnumNames.h"
 #include "voxwall/core/Interpretation.h"
 #include "voxwall/render/TransferFunction.h"
 
@@ -48,6 +49,8 @@ using ::voxwall::parseInterpretation;
 using ::voxwall::toString;
 
 enum class ChannelBlend { Additive, Max };
+inline constexpr EnumName<ChannelBlend> kBlendNames[] = {{ChannelBlend::Additive, "additive"},
+                                                         {ChannelBlend::Max, "max"}};
 
 std::string_view blendName(ChannelBlend b);  ///< additive, max
 std::optional<ChannelBlend> parseBlend(std::string_view s);

@@ -14,11 +14,19 @@
 #include <string>
 #include <string_view>
 
+#include "voxwall/core/EnumNames.h"
+
 namespace voxwall::render {
 
 enum class Method { Slice, Raycast };
 enum class Mode { Composite, Mip, Iso };
 enum class Interpolation { Linear, Nearest };
+
+/// The names of methods and modes (core/EnumNames.h), for parse*, *Name and the command line.
+inline constexpr EnumName<Method> kMethodNames[] = {{Method::Slice, "slice"},
+                                                    {Method::Raycast, "raycast"}};
+inline constexpr EnumName<Mode> kModeNames[] = {
+    {Mode::Composite, "composite"}, {Mode::Mip, "mip"}, {Mode::Iso, "iso"}};
 
 std::optional<Method> parseMethod(std::string_view s);
 std::optional<Mode> parseMode(std::string_view s);

@@ -15,6 +15,7 @@
 
 #include <glm/glm.hpp>
 
+#include "voxwall/core/EnumNames.h"
 #include "voxwall/core/SampleType.h"
 #include "voxwall/core/Vec3.h"
 #include "voxwall/render/Channels.h"
@@ -29,6 +30,8 @@
 namespace voxwall::render {
 
 enum class Renderer { Auto, Cpu, Gl };
+inline constexpr EnumName<Renderer> kRendererNames[] = {
+    {Renderer::Auto, "auto"}, {Renderer::Cpu, "cpu"}, {Renderer::Gl, "gl"}};
 std::string_view rendererName(Renderer r);  ///< "auto", "cpu", "gl"
 
 /// A level volume as a reader hands it over: the level-`level` voxel box `box` (half-open) of a
