@@ -82,6 +82,18 @@ void InputFile::readAt(uint64_t offset, std::span<std::byte> dst) const {
     }
 }
 
+bool InputFile::mayHoldData(uint64_t begin, uint64_t end) const {
+    if (begin >= end || begin >= mSize) return false;
+#if defined(SEEK_DATA)
+    // lseek moves the descriptor's offset, which pread (readAt) neither uses nor changes.
+    const off_t at = ::lseek(mFd, off_t(begin), SEEK_DATA);
+    if (at < 0) return errno != ENXIO;  // ENXIO: only a hole after begin
+    return uint64_t(at) < end;
+#else
+    return true;
+#endif
+}
+
 std::vector<std::byte> readFile(const fs::path& path) {
     InputFile f(path);
     std::vector<std::byte> data(f.size());

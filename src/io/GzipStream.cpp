@@ -13,6 +13,7 @@
 
 #include "ChannelCopy.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -154,6 +155,25 @@ void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t s
         copyChannels(scratch.data(), channels, keep, samples, sampleBytes,
                      dst.data() + size_t(i) * outSlice, keep.size());
     }
+}
+
+void readChannelRegion(GzipStream& in, uint64_t offset, Vec3i dims, size_t sampleBytes,
+                       size_t channels, std::span<const int> keep, const Box3i& box,
+                       std::span<std::byte> dst, LazyBuffer& scratch) {
+    bool all = keep.size() == channels;
+    for (size_t j = 0; all && j < keep.size(); ++j) all = keep[j] == int(j);
+    const uint64_t inVoxel = channels * sampleBytes, outVoxel = keep.size() * sampleBytes;
+    forEachRegionRun(dims, box, all, [&](uint64_t at, uint64_t n, uint64_t out) {
+        in.seek(offset + at * inVoxel);
+        if (all) {
+            in.read(dst.subspan(size_t(out * outVoxel), size_t(n * outVoxel)));
+            return;
+        }
+        scratch.resize(std::max(scratch.size(), size_t(n * inVoxel)));
+        in.read(scratch.span().first(size_t(n * inVoxel)));
+        copyChannels(scratch.data(), channels, keep, size_t(n), sampleBytes,
+                     dst.data() + out * outVoxel, keep.size());
+    });
 }
 
 }  // namespace voxwall::io

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -15,6 +16,14 @@ void MemoryReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> ds
     VOXWALL_CHECK(z0 >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     std::memcpy(dst.data(), mData.data() + uint64_t(z0) * mInfo.sliceBytes(), dst.size());
+}
+
+void MemoryReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    const uint64_t vb = mInfo.voxelBytes();
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * vb);
+    forEachRegionRun(mInfo.dims, box, true, [&](uint64_t at, uint64_t n, uint64_t out) {
+        std::memcpy(dst.data() + out * vb, mData.data() + at * vb, n * vb);
+    });
 }
 
 GeneratedReader::GeneratedReader(VolumeInfo info, SliceFn fill, std::filesystem::path name)

@@ -9,6 +9,7 @@
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Log.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -336,6 +337,38 @@ void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst
                 copyChannels(mPixels.data(), 1, std::span(&keep0, 1), samples, bytes,
                              dst.data() + size_t(i) * c * plane, c, j);
             }
+    }
+    if (mSwap) byteSwap(dst, bytes);
+}
+
+bool NiftiReader::readsRegions() const {
+    if (mData->compressed()) return false;
+    for (const auto& p : mPlanes)
+        if (p->compressed()) return false;
+    return true;
+}
+
+void NiftiReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    if (!readsRegions()) return SourceReader::readRegion(box, dst);
+    const size_t bytes = scalarBytes(mInfo.type);
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * mKeep.size() * bytes);
+    if (!mPlanar) {
+        readChannelRegion(*mData, mDataOffset, mInfo.dims, bytes, size_t(mChannels), mKeep, box,
+                          dst, mPixels);
+    } else {
+        // Each channel is a series of its own: its samples go to every c-th place of dst.
+        const size_t c = mKeep.size();
+        const int keep0 = 0;
+        forEachRegionRun(mInfo.dims, box, false, [&](uint64_t at, uint64_t n, uint64_t out) {
+            mPixels.resize(std::max(mPixels.size(), size_t(n) * bytes));
+            for (size_t j = 0; j < c; ++j) {
+                GzipStream& in = j == 0 ? *mData : *mPlanes[j - 1];
+                in.seek(mPlaneOffset[j] + at * bytes);
+                in.read(mPixels.span().first(size_t(n) * bytes));
+                copyChannels(mPixels.data(), 1, std::span(&keep0, 1), size_t(n), bytes,
+                             dst.data() + out * c * bytes, c, j);
+            }
+        });
     }
     if (mSwap) byteSwap(dst, bytes);
 }

@@ -391,4 +391,17 @@ void NrrdReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
     if (mSwap) byteSwap(dst, bytes);
 }
 
+bool NrrdReader::readsRegions() const {
+    return !mData->compressed();
+}
+
+void NrrdReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    if (!readsRegions()) return SourceReader::readRegion(box, dst);
+    const size_t bytes = scalarBytes(mInfo.type);
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * mKeep.size() * bytes);
+    readChannelRegion(*mData, mDataOffset, mInfo.dims, bytes, size_t(mChannels), mKeep, box, dst,
+                      mPixels);
+    if (mSwap) byteSwap(dst, bytes);
+}
+
 }  // namespace voxwall::io

@@ -6,6 +6,7 @@
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/io/ReadLimits.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -45,6 +46,36 @@ void RawReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) 
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     mFile.readAt(mHeader + uint64_t(z0) * mInfo.sliceBytes(), dst);
     if (mSwap) byteSwap16(dst);
+}
+
+void RawReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    const uint64_t vb = mInfo.voxelBytes();
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * vb);
+    forEachRegionRun(mInfo.dims, box, true, [&](uint64_t at, uint64_t n, uint64_t out) {
+        mFile.readAt(mHeader + at * vb, dst.subspan(size_t(out * vb), size_t(n * vb)));
+    });
+    if (mSwap) byteSwap16(dst);
+}
+
+std::optional<uint32_t> RawReader::knownValue(const Box3i& box) const {
+    const Box3i b = intersect(box, {{0, 0, 0}, mInfo.dims});
+    if (b.empty()) return std::nullopt;
+    const uint64_t vb = mInfo.voxelBytes();
+    // Per slice, the bytes from the box's first voxel to its last (a run per row would be exact,
+    // but costs a call per row); one range when the box spans whole rows.
+    const bool rows = b.lo.x == 0 && b.hi.x == mInfo.dims.x;
+    const int64_t sx = mInfo.dims.x, sxy = sx * mInfo.dims.y;
+    auto voxel = [&](int64_t x, int64_t y, int64_t z) {
+        return mHeader + uint64_t(z * sxy + y * sx + x) * vb;
+    };
+    if (rows && b.lo.y == 0 && b.hi.y == mInfo.dims.y)
+        return mFile.mayHoldData(voxel(0, 0, b.lo.z), voxel(0, 0, b.hi.z))
+                   ? std::nullopt
+                   : std::optional<uint32_t>(0);
+    for (int64_t z = b.lo.z; z < b.hi.z; ++z)
+        if (mFile.mayHoldData(voxel(b.lo.x, b.lo.y, z), voxel(b.hi.x - 1, b.hi.y - 1, z) + vb))
+            return std::nullopt;
+    return 0;
 }
 
 }  // namespace voxwall::io

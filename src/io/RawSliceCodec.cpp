@@ -6,6 +6,7 @@
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -45,6 +46,23 @@ void RawSliceCodec::decode(const fs::path& file, const SliceLayout&, std::span<s
             mLayout.width, mLayout.height, scalarTypeName(mLayout.type), mHeader + dst.size());
     f.readAt(mHeader, dst);
     if (mSwap) byteSwap(dst, scalarBytes(mLayout.type));
+}
+
+void RawSliceCodec::decodeRegion(const fs::path& file, const SliceLayout&, const Box3i& rect,
+                                 std::span<std::byte> dst) {
+    InputFile f(file);
+    const uint64_t bytes = scalarBytes(mLayout.type);
+    const uint64_t data = uint64_t(mLayout.width * mLayout.height) * bytes;
+    if (f.size() < mHeader || f.size() - mHeader != data)
+        fail<FormatError>(
+            file, "size {} bytes does not match `dims` {},{} of {} ({} bytes expected)", f.size(),
+            mLayout.width, mLayout.height, scalarTypeName(mLayout.type), mHeader + data);
+    const Box3i r{{rect.lo.x, rect.lo.y, 0}, {rect.hi.x, rect.hi.y, 1}};
+    forEachRegionRun(
+        {mLayout.width, mLayout.height, 1}, r, true, [&](uint64_t at, uint64_t n, uint64_t out) {
+            f.readAt(mHeader + at * bytes, dst.subspan(size_t(out * bytes), size_t(n * bytes)));
+        });
+    if (mSwap) byteSwap(dst, size_t(bytes));
 }
 
 }  // namespace voxwall::io

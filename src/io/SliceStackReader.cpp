@@ -6,6 +6,7 @@
 #include <map>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -140,6 +141,22 @@ void SliceStackReader::readSlices(int64_t z0, int64_t count, std::span<std::byte
     for (int64_t i = 0; i < count; ++i)
         mCodec->decode(mFiles[size_t(z0 + i)], mLayout,
                        dst.subspan(size_t(i) * mInfo.sliceBytes(), mInfo.sliceBytes()));
+}
+
+void SliceCodec::decodeRegion(const fs::path& file, const SliceLayout&, const Box3i&,
+                              std::span<std::byte>) {
+    fail<InternalError>(file, "the {} codec does not decode regions", name());
+}
+
+void SliceStackReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    if (!readsRegions() || spansSlices(box, mInfo.dims)) return SourceReader::readRegion(box, dst);
+    VOXWALL_CHECK(box.lo.z >= 0 && box.hi.z <= mInfo.dims.z);
+    const uint64_t slice = uint64_t(box.size().x * box.size().y) * uint64_t(mInfo.channelCount()) *
+                           scalarBytes(mInfo.type);
+    VOXWALL_CHECK(dst.size() == slice * uint64_t(box.size().z));
+    for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+        mCodec->decodeRegion(mFiles[size_t(z)], mLayout, box,
+                             dst.subspan(size_t(uint64_t(z - box.lo.z) * slice), size_t(slice)));
 }
 
 }  // namespace voxwall::io

@@ -16,6 +16,7 @@
 #include "voxwall/io/PngSliceCodec.h"
 #include "voxwall/io/RawReader.h"
 #include "voxwall/io/RawSliceCodec.h"
+#include "voxwall/io/Regions.h"
 #include "voxwall/io/TiffReader.h"
 #include "voxwall/io/WindowedReader.h"
 #include "voxwall/io/ZarrReader.h"
@@ -133,6 +134,16 @@ std::unique_ptr<SourceReader> rawFolder(const fs::path& folder, const ReaderOpti
 }
 
 }  // namespace
+
+void VolumeReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    VOXWALL_CHECK(spansSlices(box, info().dims) && box.lo.z >= 0 && box.hi.z <= info().dims.z);
+    readSlices(box.lo.z, box.size().z, dst);
+}
+
+void SourceReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    VOXWALL_CHECK(spansSlices(box, info().dims) && box.lo.z >= 0 && box.hi.z <= info().dims.z);
+    readSlices(box.lo.z, box.size().z, dst);
+}
 
 std::vector<ChannelInfo> defaultChannels(int count, Interpretation i) {
     VOXWALL_CHECK(count >= 1 && count <= kMaxChannels);

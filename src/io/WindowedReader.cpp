@@ -9,6 +9,7 @@
 
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/io/Regions.h"
 
 namespace voxwall::io {
 
@@ -51,23 +52,54 @@ double lerp(double lo, double hi, double t) {
     return std::clamp(lo * (1.0 - t) + hi * t, lo, hi);
 }
 
+// Pieces of `box` of at most `maxBytes` source bytes each (whole rows, at least one), in order.
+std::vector<Box3i> pieces(const Box3i& box, uint64_t rowBytes, uint64_t maxBytes) {
+    std::vector<Box3i> out;
+    const int64_t rows = std::max<int64_t>(1, int64_t(maxBytes / std::max<uint64_t>(rowBytes, 1)));
+    for (int64_t z = box.lo.z; z < box.hi.z; ++z)
+        for (int64_t y = box.lo.y; y < box.hi.y; y += rows)
+            out.push_back({{box.lo.x, y, z}, {box.hi.x, std::min(box.hi.y, y + rows), z + 1}});
+    return out;
+}
+
+// Calls f(samples) on every piece of the source in order: whole slices, or pieces of at most
+// kPieceBytes where the source reads regions.
+template <class F>
+void forEachPiece(SourceReader& source, LazyBuffer& buf, F&& f) {
+    const SourceInfo& si = source.info();
+    if (!source.readsRegions()) {
+        buf.resize(si.sliceBytes());
+        for (int64_t z = 0; z < si.dims.z; ++z) {
+            source.readSlices(z, 1, buf.span());
+            f(std::span<const std::byte>(buf.span()));
+        }
+        return;
+    }
+    const uint64_t row = si.sliceBytes() / uint64_t(si.dims.y);
+    for (const Box3i& p : pieces({{0, 0, 0}, si.dims}, row, WindowedReader::kPieceBytes)) {
+        const size_t n = size_t(row * uint64_t(p.size().y));
+        buf.resize(std::max(buf.size(), n));
+        source.readRegion(p, buf.span().first(n));
+        f(std::span<const std::byte>(buf.span().first(n)));
+    }
+}
+
 }  // namespace
 
 std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
     const SourceInfo& si = source.info();
-    LazyBuffer slice(si.sliceBytes());
+    LazyBuffer slice;
     // Pass 1: range of the raw samples (finite ones only).
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     uint64_t total = 0;
-    for (int64_t z = 0; z < si.dims.z; ++z) {
-        source.readSlices(z, 1, slice.span());
-        forEachSample(si.type, slice.span(), [&](double v) {
+    forEachPiece(source, slice, [&](std::span<const std::byte> samples) {
+        forEachSample(si.type, samples, [&](double v) {
             if (!std::isfinite(v)) return;
             lo = std::min(lo, v);
             hi = std::max(hi, v);
             ++total;
         });
-    }
+    });
     if (total == 0) fail<FormatError>(source.source(), "no finite sample values to window");
     // Pass 2: histogram. Integer data of range <= 2^20 gets one bin per value (exact).
     // (Integer samples are at most 32-bit: hi - lo is exact there.)
@@ -75,15 +107,14 @@ std::array<double, 2> WindowedReader::percentileWindow(SourceReader& source) {
     const size_t bins = exact ? size_t(hi - lo) + 1 : size_t(1) << 20;
     const bool constant = !(hi > lo);
     std::vector<uint64_t> hist(bins, 0);
-    for (int64_t z = 0; z < si.dims.z; ++z) {
-        source.readSlices(z, 1, slice.span());
-        forEachSample(si.type, slice.span(), [&](double v) {
+    forEachPiece(source, slice, [&](std::span<const std::byte> samples) {
+        forEachSample(si.type, samples, [&](double v) {
             if (!std::isfinite(v)) return;
             const size_t b = exact ? size_t(v - lo)
                                    : std::min(bins - 1, size_t(fraction(v, lo, hi) * double(bins)));
             ++hist[b];
         });
-    }
+    });
     auto rankValue = [&](uint64_t rank, bool upperEdge) {
         uint64_t seen = 0;
         for (size_t b = 0; b < bins; ++b) {
@@ -153,7 +184,7 @@ WindowedReader::WindowedReader(std::unique_ptr<SourceReader> source, const Reade
     mInfo.mapping.intercept = mLo;
     mInfo.mapping.originalType = std::string(scalarTypeName(si.type));
     mInfo.mapping.window = w;
-    mSlice.resize(si.sliceBytes());  // lazily: resident as slices are read
+    // mSlice is sized by the first read: a slice, or a piece of a region.
     // 8/16-bit sources: one table lookup per sample instead of the arithmetic.
     if (scalarBytes(si.type) <= 2) {
         const size_t n = size_t(1) << (8 * scalarBytes(si.type));
@@ -179,31 +210,56 @@ void WindowedReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> 
     }
     const SourceInfo& si = mSource->info();
     const size_t n = si.sliceSamples() * size_t(si.channelCount());
+    mSlice.resize(si.sliceBytes());
+    for (int64_t i = 0; i < count; ++i) {
+        mSource->readSlices(z0 + i, 1, mSlice.span());
+        mapSamples(mSlice.data(), n, dst.data() + size_t(i) * mInfo.sliceBytes());
+    }
+}
+
+void WindowedReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * mInfo.voxelBytes());
+    if (mPassThrough) {
+        mSource->readRegion(box, dst);
+        return;
+    }
+    const SourceInfo& si = mSource->info();
+    const uint64_t channels = uint64_t(si.channelCount());
+    const uint64_t row = uint64_t(box.size().x) * channels * scalarBytes(si.type);
+    size_t done = 0;
+    for (const Box3i& p : pieces(box, row, kPieceBytes)) {
+        const size_t samples = size_t(p.volume()) * size_t(channels);
+        const size_t n = size_t(row * uint64_t(p.size().y));
+        mSlice.resize(std::max(mSlice.size(), n));
+        mSource->readRegion(p, mSlice.span().first(n));
+        mapSamples(mSlice.data(), samples, dst.data() + done);
+        done += samples * sampleBytes(mInfo.sampleType);
+    }
+}
+
+void WindowedReader::mapSamples(const std::byte* src, size_t n, std::byte* out) const {
+    const SourceInfo& si = mSource->info();
     const double maxOut = sampleMax(mInfo.sampleType);
     const double lo = mLo, hi = mHi, slope = si.slope, inter = si.intercept;
     const bool out8 = mInfo.sampleType == SampleType::UInt8;
-    for (int64_t i = 0; i < count; ++i) {
-        mSource->readSlices(z0 + i, 1, mSlice.span());
-        std::byte* out = dst.data() + size_t(i) * mInfo.sliceBytes();
-        auto put = [&](size_t k, uint16_t s) {
-            if (out8)
-                out[k] = std::byte(s);
-            else
-                std::memcpy(out + 2 * k, &s, 2);
-        };
-        if (!mLut.empty()) {
-            if (scalarBytes(si.type) == 1)
-                for (size_t k = 0; k < n; ++k) put(k, mLut[uint8_t(mSlice.data()[k])]);
-            else
-                for (size_t k = 0; k < n; ++k) put(k, mLut[load<uint16_t>(mSlice.data() + 2 * k)]);
-            continue;
-        }
-        size_t k = 0;
-        forEachSample(si.type, mSlice.span(), [&](double raw) {
-            const double v = slope * raw + inter;
-            put(k++, uint16_t(std::lround(fraction(v, lo, hi) * maxOut)));  // NaN -> 0
-        });
+    auto put = [&](size_t k, uint16_t s) {
+        if (out8)
+            out[k] = std::byte(s);
+        else
+            std::memcpy(out + 2 * k, &s, 2);
+    };
+    if (!mLut.empty()) {
+        if (scalarBytes(si.type) == 1)
+            for (size_t k = 0; k < n; ++k) put(k, mLut[uint8_t(src[k])]);
+        else
+            for (size_t k = 0; k < n; ++k) put(k, mLut[load<uint16_t>(src + 2 * k)]);
+        return;
     }
+    size_t k = 0;
+    forEachSample(si.type, std::span(src, n * scalarBytes(si.type)), [&](double raw) {
+        const double v = slope * raw + inter;
+        put(k++, uint16_t(std::lround(fraction(v, lo, hi) * maxOut)));  // NaN -> 0
+    });
 }
 
 std::optional<uint32_t> WindowedReader::knownValue(const Box3i& box) const {

@@ -988,8 +988,8 @@ void copyRun(std::byte* dst, int64_t dstStride, const std::byte* src, int64_t sr
 
 }  // namespace
 
-void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* chunk, int64_t z0,
-                           int64_t count, std::span<std::byte> dst) {
+void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* chunk,
+                           const Box3i& box, std::span<std::byte> dst) {
     const Array& a = *mArray;
     const size_t bytes = scalarBytes(a.type);
     auto originOf = [&](int role) {
@@ -1004,12 +1004,14 @@ void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* c
         const int d = mDimOf[size_t(role)];
         return d < 0 ? int64_t{0} : a.strides[size_t(d)];
     };
-    const int64_t X = mInfo.dims.x, Y = mInfo.dims.y, Z = mInfo.dims.z;
+    // The part of the chunk inside `box` (itself inside the volume), to dst in box order.
+    const int64_t X = box.size().x, Y = box.size().y;
     const int64_t ox = originOf(4), oy = originOf(3), oz = originOf(2), oc = originOf(1),
                   ot = originOf(0);
-    const int64_t xs = ox, xe = std::min(ox + chunkOf(4), X);
-    const int64_t ys = oy, ye = std::min(oy + chunkOf(3), Y);
-    const int64_t zs = std::max(oz, z0), ze = std::min({oz + chunkOf(2), Z, z0 + count});
+    const int64_t xs = std::max(ox, box.lo.x), xe = std::min(ox + chunkOf(4), box.hi.x);
+    const int64_t ys = std::max(oy, box.lo.y), ye = std::min(oy + chunkOf(3), box.hi.y);
+    const int64_t zs = std::max(oz, box.lo.z), ze = std::min(oz + chunkOf(2), box.hi.z);
+    if (xs >= xe || ys >= ye || zs >= ze) return;
     const int64_t C = int64_t(mChannels.size());
     const int64_t tOff = (mTime - ot) * strideOf(0);
     for (int64_t k = 0; k < C; ++k) {
@@ -1019,11 +1021,13 @@ void ZarrReader::copyChunk(const std::vector<int64_t>& index, const std::byte* c
         for (int64_t z = zs; z < ze; ++z)
             for (int64_t y = ys; y < ye; ++y) {
                 std::byte* out =
-                    dst.data() + ((((z - z0) * Y + y) * X + xs) * C + k) * int64_t(bytes);
+                    dst.data() +
+                    ((((z - box.lo.z) * Y + y - box.lo.y) * X + xs - box.lo.x) * C + k) *
+                        int64_t(bytes);
                 const int64_t n = xe - xs;
-                const std::byte* in =
-                    chunk +
-                    (cOff + (z - oz) * strideOf(2) + (y - oy) * strideOf(3)) * int64_t(bytes);
+                const std::byte* in = chunk + (cOff + (z - oz) * strideOf(2) +
+                                               (y - oy) * strideOf(3) + (xs - ox) * strideOf(4)) *
+                                                  int64_t(bytes);
                 switch (bytes) {
                     case 1:
                         copyRun<1>(out, C, in, strideOf(4), n);
@@ -1059,8 +1063,7 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
     const uint64_t rowBytes = uint64_t(nx * ny) * mCChunks.size() * a.chunkBytes;  // < 2^22*16*2^31
     const size_t bytes = scalarBytes(a.type);
     const int64_t C = int64_t(mChannels.size());
-    const bool zeroFill =
-        std::all_of(a.fill.begin(), a.fill.end(), [](std::byte b) { return b == std::byte{0}; });
+    const Box3i slab{{0, 0, z0}, {mInfo.dims.x, mInfo.dims.y, z0 + count}};
     for (int64_t row = z0 / cz; row * cz < z0 + count; ++row) {
         const int64_t rowZ0 = row * cz, rowZ1 = std::min(rowZ0 + cz, mInfo.dims.z);
         const bool whole = z0 <= rowZ0 && z0 + count >= rowZ1;
@@ -1069,12 +1072,7 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
             const int64_t s0 = std::max(rowZ0, z0) - z0, s1 = std::min(rowZ1, z0 + count) - z0;
             std::byte* out =
                 dst.data() + size_t(s0) * size_t(mInfo.sliceSamples()) * size_t(C) * bytes;
-            const size_t samples = size_t(s1 - s0) * size_t(mInfo.sliceSamples()) * size_t(C);
-            if (zeroFill)
-                std::memset(out, 0, samples * bytes);
-            else
-                for (size_t i = 0; i < samples; ++i)
-                    std::memcpy(out + i * bytes, a.fill.data(), bytes);
+            fill(out, size_t(s1 - s0) * size_t(mInfo.sliceSamples()) * size_t(C));
         }
         // Uncompressed chunks are read again rather than kept: a copy costs less than the
         // memory of a row of chunks (and its page faults).
@@ -1114,15 +1112,61 @@ void ZarrReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
                     decodeChunk(idx, buf, present);
                     it = mRowCache.emplace(idx, std::move(buf)).first;
                 }
-                if (it->second.size()) copyChunk(idx, it->second.data(), z0, count, dst);
+                if (it->second.size()) copyChunk(idx, it->second.data(), slab, dst);
             } else {
                 bool present = false;
                 decodeChunk(idx, mChunk, present);
-                if (present) copyChunk(idx, mChunk.data(), z0, count, dst);
+                if (present) copyChunk(idx, mChunk.data(), slab, dst);
             }
         }
         if (cache) mCachedRow = row;
     }
+}
+
+void ZarrReader::fill(std::byte* out, size_t samples) const {
+    const Array& a = *mArray;
+    const size_t bytes = scalarBytes(a.type);
+    if (std::all_of(a.fill.begin(), a.fill.end(), [](std::byte b) { return b == std::byte{0}; }))
+        std::memset(out, 0, samples * bytes);
+    else
+        for (size_t i = 0; i < samples; ++i) std::memcpy(out + i * bytes, a.fill.data(), bytes);
+}
+
+void ZarrReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    VOXWALL_CHECK((!box.empty() && Box3i{{0, 0, 0}, mInfo.dims}.contains(box)));
+    const size_t C = mChannels.size();
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * scalarBytes(mInfo.type) * C);
+    const Array& a = *mArray;
+    auto chunkOf = [&](int role) {
+        const int d = mDimOf[size_t(role)];
+        return d < 0 ? int64_t{1} : a.chunks[size_t(d)];
+    };
+    const int64_t cz = chunkOf(2), cy = chunkOf(3), cx = chunkOf(4), ct = chunkOf(0);
+    fill(dst.data(), size_t(box.volume()) * C);
+    // Every chunk file that meets the box, decoded once for it: a chunk across regions'
+    // borders is decoded again for each (no row of chunks is kept: the memory is the bound's).
+    const int64_t x0 = box.lo.x / cx, x1 = (box.hi.x - 1) / cx;
+    const uint64_t gx = uint64_t(mGridX), gy = uint64_t(mGridY);
+    std::vector<int64_t> idx(a.shape.size(), 0);
+    for (int64_t row = box.lo.z / cz; row <= (box.hi.z - 1) / cz; ++row)
+        for (uint64_t slot = 0; slot < mCChunks.size(); ++slot)
+            for (int64_t y = box.lo.y / cy; y <= (box.hi.y - 1) / cy; ++y) {
+                const uint64_t key0 = (slot * gy + uint64_t(y)) * gx;
+                auto it = std::lower_bound(mPresent.begin(), mPresent.end(),
+                                           std::pair{row, key0 + uint64_t(x0)});
+                for (;
+                     it != mPresent.end() && it->first == row && it->second <= key0 + uint64_t(x1);
+                     ++it) {
+                    const int64_t byRole[5] = {mTime / ct, mCChunks[size_t(slot)], row, y,
+                                               int64_t(it->second - key0)};
+                    for (int role = 0; role < 5; ++role)
+                        if (mDimOf[size_t(role)] >= 0)
+                            idx[size_t(mDimOf[size_t(role)])] = byRole[role];
+                    bool present = false;
+                    decodeChunk(idx, mChunk, present);
+                    if (present) copyChunk(idx, mChunk.data(), box, dst);
+                }
+            }
 }
 
 }  // namespace voxwall::io

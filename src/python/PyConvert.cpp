@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "PyCommon.h"
+#include "voxwall/io/Regions.h"
 #include "voxwall/io/SourceReader.h"
 #include "voxwall/io/WindowedReader.h"
 #include "voxwall/store/Converter.h"
@@ -91,6 +92,13 @@ class ArraySource final : public io::SourceReader {
         VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
         std::memcpy(dst.data(), mData + uint64_t(z0) * mInfo.sliceBytes(), dst.size());
     }
+    bool readsRegions() const override { return true; }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override {
+        const uint64_t vb = mInfo.sliceBytes() / mInfo.sliceSamples();
+        io::forEachRegionRun(mInfo.dims, box, true, [&](uint64_t at, uint64_t n, uint64_t out) {
+            std::memcpy(dst.data() + out * vb, mData + at * vb, n * vb);
+        });
+    }
     const fs::path& source() const override { return mName; }
 
   private:
@@ -100,19 +108,23 @@ class ArraySource final : public io::SourceReader {
 };
 
 /// Slabs from Python: read(z0, n) returns slices z0..z0+n-1 as a C-contiguous array
-/// (n, y, x[, c]) of the source's dtype. Called from the converter's reader thread, with the
-/// GIL taken for the call. A one-pass source (a generator) refuses to be read from the start
-/// again (what the default window would need).
+/// (n, y, x[, c]) of the source's dtype; an array-like also gives regions,
+/// readRegion(z0, z1, y0, y1, x0, x1) its [z0:z1, y0:y1, x0:x1]. Called from the converter's
+/// reader thread, with the GIL taken for the call. A one-pass source (a generator) refuses to be
+/// read from the start again (what the default window would need).
 class SlabSource final : public io::SourceReader {
   public:
-    SlabSource(io::SourceInfo info, py::object read, bool restartable, fs::path name)
+    SlabSource(io::SourceInfo info, py::object read, py::object readRegion, bool restartable,
+               fs::path name)
         : mInfo(std::move(info)),
           mRead(std::move(read)),
+          mReadRegion(std::move(readRegion)),
           mRestartable(restartable),
           mName(std::move(name)) {}
     ~SlabSource() override {
         py::gil_scoped_acquire gil;
         mRead = py::object();
+        mReadRegion = py::object();
     }
     const io::SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override {
@@ -122,25 +134,36 @@ class SlabSource final : public io::SourceReader {
                 "(the default window needs two passes)",
                 mName.string(), io::scalarTypeName(mInfo.type)));
         py::gil_scoped_acquire gil;
-        py::array a = mRead(z0, count);
+        copyOut(mRead(z0, count), {{0, 0, z0}, {mInfo.dims.x, mInfo.dims.y, z0 + count}}, dst);
+        mNext = z0 + count;
+    }
+    bool readsRegions() const override { return !mReadRegion.is_none(); }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override {
+        if (!readsRegions()) return io::SourceReader::readRegion(box, dst);
+        py::gil_scoped_acquire gil;
+        copyOut(mReadRegion(box.lo.z, box.hi.z, box.lo.y, box.hi.y, box.lo.x, box.hi.x), box, dst);
+    }
+    const fs::path& source() const override { return mName; }
+
+  private:
+    // What Python returned for `box`, checked against its shape, into dst.
+    void copyOut(const py::array& a, const Box3i& box, std::span<std::byte> dst) const {
+        const Vec3i n = box.size();
         const auto expect = fmt::format(
-            "({}, {}, {}{})", count, mInfo.dims.y, mInfo.dims.x,
+            "({}, {}, {}{})", n.z, n.y, n.x,
             mInfo.channelCount() > 1 ? fmt::format(", {}", mInfo.channelCount()) : std::string());
         std::string got = "(";
         for (py::ssize_t i = 0; i < a.ndim(); ++i)
             got += fmt::format("{}{}", i ? ", " : "", a.shape(i));
         got += a.ndim() == 1 ? ",)" : ")";
         if (got != expect || !(a.flags() & py::array::c_style) || size_t(a.nbytes()) != dst.size())
-            throw ValueError(fmt::format("{}: slices {}..{} came as an array of shape {}, not {}",
-                                         mName.string(), z0, z0 + count - 1, got, expect));
+            throw ValueError(fmt::format("{}: voxels {} came as an array of shape {}, not {}",
+                                         mName.string(), toString(box), got, expect));
         std::memcpy(dst.data(), a.data(), dst.size());
-        mNext = z0 + count;
     }
-    const fs::path& source() const override { return mName; }
 
-  private:
     io::SourceInfo mInfo;
-    py::object mRead;
+    py::object mRead, mReadRegion;
     bool mRestartable;
     int64_t mNext = 0;
     fs::path mName;
@@ -168,6 +191,10 @@ store::ConvertOptions convertOptions(const py::dict& d) {
     o.threshold = get<uint32_t>(d, "threshold", 0);
     o.threads = get<unsigned>(d, "threads", 0);
     o.zstdLevel = get<int>(d, "zstd_level", 1);
+    o.memoryBytes = get<uint64_t>(d, "memory_mb", store::kDefaultConvertMemoryMb) << 20;
+    const auto layout = get<std::string>(d, "layout", "");
+    if (!layout.empty())
+        o.layout = layout == "files" ? store::BrickLayout::Files : store::BrickLayout::Shards;
     const auto ct = get<std::string>(d, "colour_transform", "none");
     o.colourTransform = ct == "rct"    ? store::ColourTransformChoice::Rct
                         : ct == "auto" ? store::ColourTransformChoice::Auto
@@ -251,10 +278,10 @@ void convertArray(const py::array& array, const std::string& storePath, const py
     runConvert(*reader, storePath, std::move(o), progress);
 }
 
-void convertSlabs(const py::object& read, bool restartable, const std::string& storePath,
-                  const py::dict& d, const py::object& progress) {
+void convertSlabs(const py::object& read, const py::object& readRegion, bool restartable,
+                  const std::string& storePath, const py::dict& d, const py::object& progress) {
     const std::string what = d["what"].cast<std::string>();
-    auto src = std::make_unique<SlabSource>(sourceInfo(volumeArgs(d, what), what), read,
+    auto src = std::make_unique<SlabSource>(sourceInfo(volumeArgs(d, what), what), read, readRegion,
                                             restartable, what);
     auto reader = windowed(std::move(src), d);
     auto o = convertOptions(d);
@@ -301,8 +328,8 @@ void convertPath(const std::string& input, const std::string& storePath, const p
 void bindConvert(py::module_& m) {
     m.def("_convert_array", &convertArray, py::arg("array"), py::arg("store"), py::arg("options"),
           py::arg("progress"));
-    m.def("_convert_slabs", &convertSlabs, py::arg("read"), py::arg("restartable"),
-          py::arg("store"), py::arg("options"), py::arg("progress"));
+    m.def("_convert_slabs", &convertSlabs, py::arg("read"), py::arg("read_region"),
+          py::arg("restartable"), py::arg("store"), py::arg("options"), py::arg("progress"));
     m.def("_convert_path", &convertPath, py::arg("input"), py::arg("store"), py::arg("options"),
           py::arg("progress"));
 }

@@ -24,6 +24,7 @@
 #include "voxwall/core/Progress.h"
 #include "voxwall/core/ThreadPool.h"
 #include "voxwall/core/Utf8.h"
+#include "voxwall/io/Regions.h"
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/OctantPath.h"
 #include "voxwall/store/StoreOutput.h"
@@ -35,12 +36,18 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Where row y of slice z of region `reg` starts, at voxel x (all in volume coordinates): a
+// region's voxels are x fastest, then y, then z.
+inline int64_t regionVoxel(const Box3i& reg, int64_t x, int64_t y, int64_t z) {
+    const Vec3i n = reg.size();
+    return ((z - reg.lo.z) * n.y + (y - reg.lo.y)) * n.x + (x - reg.lo.x);
+}
+
 // rangeTyped for N interleaved channels: each row is scanned as one flat array into K = 16 N
 // running minima and maxima (lane j holds channel j mod N), a plain loop that vectorises; the
 // strided per-channel loop did not (a tenth of a 3-channel convert).
 template <class T, int N>
-void rangeFixed(const T* src, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
-                uint32_t* lo, uint32_t* hi) {
+void rangeFixed(const T* src, const Box3i& reg, const Box3i& box, uint32_t* lo, uint32_t* hi) {
     constexpr int K = 16 * N;
     // uint16 as int16 with the sign bit flipped: SSE2 (the baseline) has signed 16-bit min/max
     // only (pminuw is SSE4.1), so the lanes run in int16 and are flipped back at the end.
@@ -55,7 +62,7 @@ void rangeFixed(const T* src, const io::VolumeInfo& info, const Box3i& box, int6
     const int64_t len = (box.hi.x - box.lo.x) * N;
     for (int64_t z = box.lo.z; z < box.hi.z; ++z)
         for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
-            const T* row = src + (((z - slabZ0) * info.dims.y + y) * info.dims.x + box.lo.x) * N;
+            const T* row = src + regionVoxel(reg, box.lo.x, y, z) * N;
             int64_t i = 0;
             for (; i + K <= len; i += K)
                 for (int j = 0; j < K; ++j) {
@@ -79,20 +86,20 @@ void rangeFixed(const T* src, const io::VolumeInfo& info, const Box3i& box, int6
     }
 }
 
-// Value range of each channel of the brick's voxels inside the volume, straight from the slab
-// (samples interleaved, nch per voxel): empty bricks are recognised without gathering them.
+// Value range of each channel of the brick's voxels inside the volume, straight from the region
+// read (samples interleaved, nch per voxel): empty bricks are recognised without gathering them.
 template <class T>
-void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box, int64_t slabZ0,
-                int nch, uint32_t* lo, uint32_t* hi) {
-    const T* src = reinterpret_cast<const T*>(slab);
+void rangeTyped(const std::byte* region, const Box3i& reg, const Box3i& box, int nch, uint32_t* lo,
+                uint32_t* hi) {
+    const T* src = reinterpret_cast<const T*>(region);
     if (nch == 1) {  // one running minimum and maximum: a reduction the compiler vectorises
         using S = std::conditional_t<std::is_same_v<T, uint16_t>, int16_t, T>;
         constexpr T kFlip = std::is_same_v<T, uint16_t> ? T(0x8000) : T(0);  // as in rangeFixed
         S mn = std::numeric_limits<S>::max(), mx = std::numeric_limits<S>::min();
         for (int64_t z = box.lo.z; z < box.hi.z; ++z)
             for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
-                const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x;
-                for (int64_t x = box.lo.x; x < box.hi.x; ++x) {
+                const T* row = src + regionVoxel(reg, box.lo.x, y, z);
+                for (int64_t x = 0; x < box.hi.x - box.lo.x; ++x) {
                     const S v = S(row[x] ^ kFlip);
                     mn = std::min(mn, v);
                     mx = std::max(mx, v);
@@ -102,16 +109,16 @@ void rangeTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& 
         hi[0] = T(T(mx) ^ kFlip);
         return;
     }
-    if (nch == 2) return rangeFixed<T, 2>(src, info, box, slabZ0, lo, hi);
-    if (nch == 3) return rangeFixed<T, 3>(src, info, box, slabZ0, lo, hi);
-    if (nch == 4) return rangeFixed<T, 4>(src, info, box, slabZ0, lo, hi);
+    if (nch == 2) return rangeFixed<T, 2>(src, reg, box, lo, hi);
+    if (nch == 3) return rangeFixed<T, 3>(src, reg, box, lo, hi);
+    if (nch == 4) return rangeFixed<T, 4>(src, reg, box, lo, hi);
     std::array<T, kMaxStoreChannels> mn, mx;
     mn.fill(std::numeric_limits<T>::max());
     mx.fill(0);
     for (int64_t z = box.lo.z; z < box.hi.z; ++z)
         for (int64_t y = box.lo.y; y < box.hi.y; ++y) {
-            const T* row = src + ((z - slabZ0) * info.dims.y + y) * info.dims.x * nch;
-            for (int64_t x = box.lo.x; x < box.hi.x; ++x)
+            const T* row = src + regionVoxel(reg, box.lo.x, y, z) * nch;
+            for (int64_t x = 0; x < box.hi.x - box.lo.x; ++x)
                 for (int c = 0; c < nch; ++c) {
                     const T v = row[x * nch + c];
                     mn[size_t(c)] = std::min(mn[size_t(c)], v);
@@ -135,19 +142,17 @@ void deinterleave(const T* __restrict row, int64_t nx, C* __restrict dst, size_t
 // are padded with their last voxel so that coarse levels there are not darkened. Channels go to
 // consecutive blocks of bs.product() values (planar), colour transformed when `rct`.
 template <class T, class C>
-void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i& box,
-                 int64_t slabZ0, Vec3i bs, int nch, bool rct, std::vector<C>& out) {
+void gatherTyped(const std::byte* region, const Box3i& reg, const Box3i& box, Vec3i bs, int nch,
+                 bool rct, std::vector<C>& out) {
     const Vec3i n = box.size();
-    const T* src = reinterpret_cast<const T*>(slab);
+    const T* src = reinterpret_cast<const T*>(region);
     const size_t block = size_t(bs.product());
     out.resize(block * size_t(nch));
     if (nch >= 2 && nch <= 4) {
         // All channels of a row in one pass (N fixed), then padding and replication per block.
         for (int64_t z = 0; z < n.z; ++z) {
-            const int64_t sz = box.lo.z + z - slabZ0;
             for (int64_t y = 0; y < n.y; ++y) {
-                const T* row =
-                    src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
+                const T* row = src + regionVoxel(reg, box.lo.x, box.lo.y + y, box.lo.z + z) * nch;
                 const size_t at = size_t((z * bs.y + y) * bs.x);
                 if (nch == 2) deinterleave<T, C, 2>(row, n.x, out.data() + at, block);
                 if (nch == 3) deinterleave<T, C, 3>(row, n.x, out.data() + at, block);
@@ -158,12 +163,11 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
     for (int c = 0; c < nch; ++c) {
         C* blk = out.data() + size_t(c) * block;
         for (int64_t z = 0; z < bs.z; ++z) {
-            const int64_t sz = box.lo.z + std::min(z, n.z - 1) - slabZ0;
             for (int64_t y = 0; y < bs.y; ++y) {
                 C* dst = blk + (z * bs.y + y) * bs.x;
                 if (z < n.z && y < n.y) {
                     const T* row =
-                        src + ((sz * info.dims.y + box.lo.y + y) * info.dims.x + box.lo.x) * nch;
+                        src + regionVoxel(reg, box.lo.x, box.lo.y + y, box.lo.z + z) * nch;
                     if (nch == 1)
                         for (int64_t x = 0; x < n.x; ++x) dst[x] = C(row[x]);
                     else if (nch > 4)  // 2..4: de-interleaved above
@@ -193,7 +197,9 @@ void gatherTyped(const std::byte* slab, const io::VolumeInfo& info, const Box3i&
 // A slab's bytes, uninitialised, 2 MiB aligned and advised onto transparent huge pages.
 class SlabBuffer {
   public:
-    explicit SlabBuffer(size_t bytes) {
+    SlabBuffer() = default;
+    void allocate(size_t bytes) {
+        VOXWALL_CHECK(!mData);
         constexpr size_t kHuge = size_t{2} << 20;
         const size_t rounded = std::max(kHuge, (bytes + kHuge - 1) / kHuge * kHuge);
         mData = static_cast<std::byte*>(std::aligned_alloc(kHuge, rounded));
@@ -334,8 +340,86 @@ Manifest newManifest(const io::VolumeReader& reader, const ConvertOptions& opt, 
 
 }  // namespace
 
-// One convert's state between its steps: the two slabs, the pool, where bricks go (their own
-// files or shards) and the levels above the bricks.
+// A part of a brick layer read and coded at once: bricks [g0, g1) of layer g0.z (x and y) and
+// the voxels they cover inside the volume. A layer's regions come in grid order (row by row of
+// bricks, each row from x = 0), so bricks reach the shards in the order one whole slab gives.
+struct Region {
+    Vec3i g0, g1;
+    Box3i box;
+    bool first = false, last = false;  ///< of its layer
+};
+
+RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt, const Manifest& m,
+                       bool share) {
+    const io::VolumeInfo& info = reader.info();
+    const Vec3i bs = m.brickSize, d = info.dims;
+    const int nch = info.channelCount();
+    const uint64_t vb = info.voxelBytes(), sb = sampleBytes(info.sampleType);
+    const uint64_t threads = opt.threads ? opt.threads : ThreadPool::hardwareThreads();
+    RegionPlan p;
+    p.budgetBytes = opt.memoryBytes;
+    // What the convert holds besides its two region buffers, counted at its most.
+    const uint64_t brickSamples = uint64_t(bs.product()) * uint64_t(nch);
+    const uint64_t coded = brickSamples * sb + 4096;  // a coded brick's reserve (encodeBrick)
+    // Per thread: the gathered brick, its wavelet bands, its coded bytes, and with a threshold
+    // the original and decoded values; 4-byte coefficients for 16-bit samples.
+    const uint64_t coef = info.sampleType == SampleType::UInt8 ? 2 : 4;
+    const uint64_t perThread = brickSamples * coef * (opt.threshold > 0 ? 4 : 2) + coded;
+    const uint64_t trials = 16 * coded;  // the colour transform's trial, both ways
+    const Vec3i bsTop = ceilDiv(bs, int64_t{1} << m.levels), dimsTop = m.levelDims(m.levels);
+    uint64_t upper = 0;
+    if (upperLevelCount(d, m.levels, m.topVoxels) > 0) {
+        upper = uint64_t(ceilDiv(d.x, bs.x) * bsTop.x * ceilDiv(d.y, bs.y) * bsTop.y * bsTop.z +
+                         dimsTop.x * dimsTop.y * bsTop.z) *
+                sb * uint64_t(nch);
+        if (!share) upper += UpperLevelWriter::bytesFor(m);
+    }
+    p.fixedBytes = kConvertBaseBytes + threads * perThread + trials + upper;
+    // Coded bricks wait in a batch for their turn in the shard: at most an eighth of the bound.
+    if (m.layout == BrickLayout::Shards) {
+        const uint64_t want = std::max<uint64_t>(64, 16 * threads);
+        p.batch = std::clamp<uint64_t>(p.budgetBytes / 8 / coded, threads, want);
+        p.fixedBytes += p.batch * coded;
+    }
+    const int64_t nbx = ceilDiv(d.x, bs.x), nby = ceilDiv(d.y, bs.y), nz = std::min(bs.z, d.z);
+    const uint64_t slab = uint64_t(d.x * d.y * nz) * vb;
+    const uint64_t room = p.budgetBytes > p.fixedBytes ? (p.budgetBytes - p.fixedBytes) / 2 : 0;
+    auto mib = [](uint64_t b) { return (b + (uint64_t{1} << 20) - 1) >> 20; };
+    if (slab <= room || !reader.readsRegions()) {
+        if (slab > room)
+            fail<ValueError>(reader.source(),
+                             "{} input cannot be read in parts, and its slabs of {} slices of "
+                             "{}x{} need {} MiB: above the memory bound of {} MiB (--memory-mb)",
+                             info.format, nz, d.x, d.y, mib(p.fixedBytes + 2 * slab),
+                             opt.memoryBytes >> 20);
+        p.rows = nby;
+        p.columns = nbx;
+        p.regionBytes = slab;
+    } else {
+        const uint64_t row = uint64_t(d.x * std::min(bs.y, d.y) * nz) * vb;
+        const uint64_t brick = uint64_t(std::min(bs.x, d.x) * std::min(bs.y, d.y) * nz) * vb;
+        if (row <= room) {
+            p.rows = std::min<int64_t>(nby, int64_t(room / row));
+            p.columns = nbx;
+            p.regionBytes = uint64_t(d.x * std::min(p.rows * bs.y, d.y) * nz) * vb;
+        } else if (brick <= room) {
+            p.rows = 1;
+            p.columns = std::min<int64_t>(nbx, int64_t(room / brick));
+            p.regionBytes =
+                uint64_t(std::min(p.columns * bs.x, d.x) * std::min(bs.y, d.y) * nz) * vb;
+        } else {
+            throw ValueError(fmt::format(
+                "a memory bound of {} MiB (--memory-mb) is below the {} MiB this convert needs "
+                "(bricks of {}, {} threads)",
+                opt.memoryBytes >> 20, mib(p.fixedBytes + 2 * brick), toString(bs), threads));
+        }
+    }
+    p.regionsPerLayer = ceilDiv(nby, p.rows) * ceilDiv(nbx, p.columns);
+    return p;
+}
+
+// One convert's state between its steps: the two region buffers, the pool, where bricks go
+// (their own files or shards) and the levels above the bricks.
 class LayerConverter {
   public:
     LayerConverter(io::VolumeReader& reader, const ConvertOptions& opt, Manifest& m,
@@ -349,10 +433,8 @@ class LayerConverter {
           mNch(int(mInfo.channelCount())),
           mU8(mInfo.sampleType == SampleType::UInt8),
           mBs(m.brickSize),
-          mSlabCap(uint64_t(mBs.z) * mInfo.sliceBytes()),
-          mPool(opt.threads),
-          mCurrent(mSlabCap),
-          mNext(mSlabCap) {
+          mPlan(planRegions(reader, opt, m, share.count > 1)),
+          mPool(opt.threads) {
         const bool rctEligible = m.rct || (mU8 && (m.interpretation == io::Interpretation::Rgb ||
                                                    m.interpretation == io::Interpretation::Rgba));
         mRctDecided = !rctEligible || opt.colourTransform != ColourTransformChoice::Auto;
@@ -371,38 +453,47 @@ class LayerConverter {
             mTopSlab.resize(size_t(mTopX * mTopY * mBsTop.z) * mTopVoxel);
             mTopPlanes.resize(size_t(mDimsTop.x * mDimsTop.y * mBsTop.z) * mTopVoxel);
         }
+        mCurrent.allocate(mPlan.regionBytes);
+        mNext.allocate(mPlan.regionBytes);
     }
 
-    uint64_t slabBytes() const { return mSlabCap; }
+    const RegionPlan& plan() const { return mPlan; }
 
-    // Every layer of this share: read the next slab while this one's bricks are encoded and
-    // stored.
+    // Every layer of this share, region by region: the next region is read while this one's
+    // bricks are encoded and stored.
     void run() {
         Progress progress("convert", mInfo.totalBytes(), mOpt.quiet);
         const int64_t layers = ceilDiv(mInfo.dims.z, mBs.z);  // beyond the volume: nothing
         std::vector<int64_t> mine;
         for (int64_t gz = 0; gz < layers; ++gz)
             if ((gz >> mM.shardDepth()) % mShare.count == mShare.index) mine.push_back(gz);
+        const size_t count = mine.size() * size_t(mPlan.regionsPerLayer);
+        auto region = [&](size_t i) {
+            return regionOf(mine[i / size_t(mPlan.regionsPerLayer)],
+                            int64_t(i % size_t(mPlan.regionsPerLayer)));
+        };
         // The buffer is bound when the read is launched: the buffers swap while it runs.
         std::future<void> pending;
         uint64_t done = 0;
-        if (!mine.empty())
-            pending = std::async(std::launch::async, [this, gz = mine[0], buf = mCurrent.data()] {
-                readSlab(gz, buf);
+        if (count > 0)
+            pending = std::async(std::launch::async, [this, r = region(0), buf = mCurrent.data()] {
+                readRegion(r, buf);
             });
-        for (size_t i = 0; i < mine.size(); ++i) {
-            const int64_t gz = mine[i];
+        for (size_t i = 0; i < count; ++i) {
+            const Region r = region(i);
+            const int64_t gz = r.g0.z;
             pending.get();
-            if (i + 1 < mine.size())
-                pending =
-                    std::async(std::launch::async,
-                               [this, gz = mine[i + 1], buf = mNext.data()] { readSlab(gz, buf); });
-            encodeLayer(gz);
+            if (i + 1 < count)
+                pending = std::async(
+                    std::launch::async,
+                    [this, n = region(i + 1), buf = mNext.data()] { readRegion(n, buf); });
+            if (r.first && mHasUpper) std::fill(mTopSlab.begin(), mTopSlab.end(), std::byte{0});
+            encodeRegion(r);
+            mCurrent.swap(mNext);
+            if (!r.last) continue;
             if (mShards) mShards->finishLayer(gz, gz + 1 == layers);
             if (mHasUpper) addUpperPlanes(gz);
-            mCurrent.swap(mNext);
-            const int64_t z0 = gz * mBs.z, z1 = std::min(z0 + mBs.z, mInfo.dims.z);
-            const uint64_t layerBytes = uint64_t(z1 - z0) * mInfo.sliceBytes();
+            const uint64_t layerBytes = uint64_t(r.box.size().z) * mInfo.sliceBytes();
             progress.advance(layerBytes);
             done += layerBytes;  // this share's input so far (all of it for one process)
             if (mOpt.onLayer) mOpt.onLayer(done, mInfo.totalBytes());
@@ -432,76 +523,115 @@ class LayerConverter {
     }
 
   private:
+    // A brick the colour transform's trial coded both ways, waiting for the decision.
+    struct Trial {
+        Vec3i index;
+        std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
+        std::optional<EncodedBrick> with, without;
+    };
+
     // A box the reader knows to be background without reading it (a sparse input's region with
     // no stored data) is neither read nor scanned: it has no bricks.
     bool knownBackground(const Box3i& box) const {
         const auto v = mReader.knownValue(box);
         return v && *v <= mOpt.background;
     }
-    Box3i layerBox(int64_t gz) const {
-        return {{0, 0, gz * mBs.z},
-                {mInfo.dims.x, mInfo.dims.y, std::min((gz + 1) * mBs.z, mInfo.dims.z)}};
+    // Region j of layer gz (plan: rows of bricks by columns of bricks).
+    Region regionOf(int64_t gz, int64_t j) const {
+        const int64_t nbx = ceilDiv(mInfo.dims.x, mBs.x), nby = ceilDiv(mInfo.dims.y, mBs.y);
+        const int64_t perRow = ceilDiv(nbx, mPlan.columns);
+        Region r;
+        r.g0 = {(j % perRow) * mPlan.columns, (j / perRow) * mPlan.rows, gz};
+        r.g1 = {std::min(nbx, r.g0.x + mPlan.columns), std::min(nby, r.g0.y + mPlan.rows), gz + 1};
+        r.box = intersect({{r.g0.x * mBs.x, r.g0.y * mBs.y, gz * mBs.z},
+                           {r.g1.x * mBs.x, r.g1.y * mBs.y, (gz + 1) * mBs.z}},
+                          {{0, 0, 0}, mInfo.dims});
+        r.first = j == 0;
+        r.last = j + 1 == mPlan.regionsPerLayer;
+        return r;
     }
-    void readSlab(int64_t gz, std::byte* buf) {
-        const int64_t z0 = gz * mBs.z, z1 = std::min(z0 + mBs.z, mInfo.dims.z);
-        if (knownBackground(layerBox(gz))) return;
-        mReader.readSlices(z0, z1 - z0, std::span(buf, size_t(z1 - z0) * mInfo.sliceBytes()));
+    void readRegion(const Region& r, std::byte* buf) {
+        if (knownBackground(r.box)) return;
+        const auto dst = std::span(buf, size_t(uint64_t(r.box.volume()) * mInfo.voxelBytes()));
+        if (io::spansSlices(r.box, mInfo.dims))
+            mReader.readSlices(r.box.lo.z, r.box.size().z, dst);
+        else
+            mReader.readRegion(r.box, dst);
     }
-    // The layer's grid cells that may hold data, in grid order (y, then x).
-    std::vector<Vec3i> cellsOf(int64_t gz) const {
+    // The region's grid cells that may hold data, in grid order (y, then x).
+    std::vector<Vec3i> cellsOf(const Region& r) const {
         std::vector<Vec3i> cells;
-        if (knownBackground(layerBox(gz))) return cells;
-        for (int64_t gy = 0; gy < mM.gridSize(); ++gy)
-            for (int64_t gx = 0; gx < mM.gridSize(); ++gx) {
-                const Box3i box = mM.brickBox({gx, gy, gz});
-                if (!box.empty() && !knownBackground(box)) cells.push_back({gx, gy, gz});
+        if (knownBackground(r.box)) return cells;
+        for (int64_t gy = r.g0.y; gy < r.g1.y; ++gy)
+            for (int64_t gx = r.g0.x; gx < r.g1.x; ++gx) {
+                const Box3i box = mM.brickBox({gx, gy, r.g0.z});
+                if (!box.empty() && !knownBackground(box)) cells.push_back({gx, gy, r.g0.z});
             }
         return cells;
     }
     // Per-channel value ranges; a brick is empty only if every channel is background.
-    bool ranges(const Box3i& box, int64_t slabZ0, uint32_t* lo, uint32_t* hi) const {
+    bool ranges(const Box3i& box, uint32_t* lo, uint32_t* hi) const {
         if (mU8)
-            rangeTyped<uint8_t>(mCurrent.data(), mInfo, box, slabZ0, mNch, lo, hi);
+            rangeTyped<uint8_t>(mCurrent.data(), mRegion, box, mNch, lo, hi);
         else
-            rangeTyped<uint16_t>(mCurrent.data(), mInfo, box, slabZ0, mNch, lo, hi);
+            rangeTyped<uint16_t>(mCurrent.data(), mRegion, box, mNch, lo, hi);
         return *std::max_element(hi, hi + mNch) > mOpt.background;
     }
-    EncodedBrick encode(const Box3i& box, int64_t slabZ0, bool rct) const {
+    EncodedBrick encode(const Box3i& box, bool rct) const {
         thread_local std::vector<int16_t> values8;
         thread_local std::vector<int32_t> values16;
         if (mU8) {
-            gatherTyped<uint8_t>(mCurrent.data(), mInfo, box, slabZ0, mBs, mNch, rct, values8);
+            gatherTyped<uint8_t>(mCurrent.data(), mRegion, box, mBs, mNch, rct, values8);
             return encodeBrick(values8, mBs, mOpt.levels, mInfo.sampleType, mOpt.threshold,
                                mOpt.zstdLevel, mNch, rct);
         }
-        gatherTyped<uint16_t>(mCurrent.data(), mInfo, box, slabZ0, mBs, mNch, rct, values16);
+        gatherTyped<uint16_t>(mCurrent.data(), mRegion, box, mBs, mNch, rct, values16);
         return encodeBrick(values16, mBs, mOpt.levels, mInfo.sampleType, mOpt.threshold,
                            mOpt.zstdLevel, mNch, rct);
     }
-    // The first up to 8 non-empty bricks (in grid order: deterministic) coded both ways; the
-    // transform stays if it makes them smaller. Those bricks, coded the way it chose, go to
-    // `tried` (not coded a third time).
-    void decideColourTransform(const std::vector<Vec3i>& cells, int64_t slabZ0,
+    // The first up to 8 non-empty bricks of a layer (in grid order: deterministic) coded both
+    // ways; the transform stays if it makes them smaller. They may span regions: until 8 are
+    // found or the layer ends, the region's ones wait in mTrials, coded both ways. Decided, the
+    // earlier regions' ones are stored first (every brick between them is empty), this
+    // region's ones go to `tried`, coded the way it chose (not coded a third time).
+    void decideColourTransform(const Region& r, const std::vector<Vec3i>& cells,
                                std::vector<std::optional<EncodedBrick>>& tried) {
-        std::vector<size_t> trial;
-        std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
-        for (size_t c = 0; c < cells.size() && trial.size() < 8; ++c)
-            if (ranges(mM.brickBox(cells[c]), slabZ0, lo.data(), hi.data())) trial.push_back(c);
-        if (trial.empty()) return;
-        std::vector<std::optional<EncodedBrick>> with(trial.size()), without(trial.size());
+        const size_t earlier = mTrials.size();
+        std::vector<size_t> trial;  // of cells
+        for (size_t c = 0; c < cells.size() && earlier + trial.size() < 8; ++c) {
+            Trial t;
+            t.index = cells[c];
+            if (ranges(mM.brickBox(cells[c]), t.lo.data(), t.hi.data())) {
+                trial.push_back(c);
+                mTrials.push_back(std::move(t));
+            }
+        }
         mPool.parallelFor(trial.size(), [&](size_t i) {
-            with[i] = encode(mM.brickBox(cells[trial[i]]), slabZ0, true);
-            without[i] = encode(mM.brickBox(cells[trial[i]]), slabZ0, false);
+            Trial& t = mTrials[earlier + i];
+            t.with = encode(mM.brickBox(t.index), true);
+            t.without = encode(mM.brickBox(t.index), false);
         });
+        if (mTrials.empty() || (mTrials.size() < 8 && !r.last)) return;
         uint64_t a = 0, b = 0;
-        for (size_t i = 0; i < trial.size(); ++i) {
-            a += with[i]->bytes.size();
-            b += without[i]->bytes.size();
+        for (const Trial& t : mTrials) {
+            a += t.with->bytes.size();
+            b += t.without->bytes.size();
         }
         mM.rct = a < b;
         mRctDecided = true;
-        for (size_t i = 0; i < trial.size(); ++i)
-            tried[trial[i]] = std::move(mM.rct ? with[i] : without[i]);
+        std::vector<BrickRecord> records(earlier);
+        std::vector<std::optional<EncodedBrick>> coded(earlier);
+        for (size_t i = 0; i < earlier; ++i) {
+            Trial& t = mTrials[i];
+            coded[i] = std::move(mM.rct ? t.with : t.without);
+            fillRecord(t.index, t.lo.data(), t.hi.data(), *coded[i], records[i]);
+        }
+        store(records, coded);
+        for (size_t i = 0; i < trial.size(); ++i) {
+            Trial& t = mTrials[earlier + i];
+            tried[trial[i]] = std::move(mM.rct ? t.with : t.without);
+        }
+        mTrials.clear();
     }
     // Level `levels` of a stored brick into the layer's plane of that level.
     void decodeTop(const BrickRecord& rec, const EncodedBrick& enc) {
@@ -517,45 +647,62 @@ class LayerConverter {
             decodeBrickSamples(prefix, enc.header, mOpt.levels, mInfo.sampleType, file,
                                reinterpret_cast<uint16_t*>(at), mTopX, mTopX * mTopY);
     }
-    // Encodes cell i of the layer unless it is empty: its record, its bytes (its own file is
-    // written here, in parallel; shards are appended to in grid order by the caller).
-    std::optional<EncodedBrick> encodeCell(Vec3i idx, int64_t slabZ0,
-                                           std::optional<EncodedBrick>& tried, BrickRecord& rec) {
-        const Box3i box = mM.brickBox(idx);
-        std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
-        if (!ranges(box, slabZ0, lo.data(), hi.data())) return std::nullopt;  // empty: reads 0
-        EncodedBrick enc = tried ? std::move(*tried) : encode(box, slabZ0, mM.rct);
+    // A coded brick's record (ranges lo, hi per channel); its level `levels` to the layer's plane.
+    void fillRecord(Vec3i idx, const uint32_t* lo, const uint32_t* hi, const EncodedBrick& enc,
+                    BrickRecord& rec) {
         rec.index = idx;
         rec.path = octantPath(idx, mM.depth);
-        rec.box = box;
-        rec.minValue = *std::min_element(lo.begin(), lo.begin() + mNch);
-        rec.maxValue = *std::max_element(hi.begin(), hi.begin() + mNch);
+        rec.box = mM.brickBox(idx);
+        rec.minValue = *std::min_element(lo, lo + mNch);
+        rec.maxValue = *std::max_element(hi, hi + mNch);
         if (mNch > 1) {
-            rec.channelMin.assign(lo.begin(), lo.begin() + mNch);
-            rec.channelMax.assign(hi.begin(), hi.begin() + mNch);
+            rec.channelMin.assign(lo, lo + mNch);
+            rec.channelMax.assign(hi, hi + mNch);
         }
         for (int k = 0; k <= mOpt.levels; ++k) rec.prefixBytes.push_back(enc.header.prefixBytes(k));
         if (mHasUpper) decodeTop(rec, enc);
         std::lock_guard lock(mRecordsMutex);
         mMaxError = std::max(mMaxError, enc.maxError);
+    }
+    // Encodes cell i of the region unless it is empty: its record, its bytes.
+    std::optional<EncodedBrick> encodeCell(Vec3i idx, std::optional<EncodedBrick>& tried,
+                                           BrickRecord& rec) {
+        std::array<uint32_t, kMaxStoreChannels> lo{}, hi{};
+        if (!ranges(mM.brickBox(idx), lo.data(), hi.data())) return std::nullopt;  // empty: reads 0
+        EncodedBrick enc = tried ? std::move(*tried) : encode(mM.brickBox(idx), mM.rct);
+        fillRecord(idx, lo.data(), hi.data(), enc, rec);
         return enc;
     }
-    // The layer's bricks, encoded in parallel in batches; each batch stored in grid order.
-    void encodeLayer(int64_t gz) {
-        const int64_t slabZ0 = gz * mBs.z;
-        const std::vector<Vec3i> cells = cellsOf(gz);
+    // Coded bricks in grid order: each to its own file (in parallel), or appended to its shard.
+    void store(std::vector<BrickRecord>& records, std::vector<std::optional<EncodedBrick>>& coded) {
+        if (mShards) {
+            for (size_t i = 0; i < coded.size(); ++i)
+                if (coded[i]) mShards->add(std::move(records[i]), coded[i]->bytes);
+            return;
+        }
+        mPool.parallelFor(coded.size(), [&](size_t i) {
+            if (!coded[i]) return;
+            writeFileAtomic(brickFilePath(mWorkDir, records[i].path), coded[i]->bytes);
+            std::lock_guard lock(mRecordsMutex);
+            mM.bricks.push_back(std::move(records[i]));
+        });
+    }
+    // The region's bricks, encoded in parallel in batches; each batch stored in grid order.
+    void encodeRegion(const Region& r) {
+        mRegion = r.box;
+        const std::vector<Vec3i> cells = cellsOf(r);
         std::vector<std::optional<EncodedBrick>> tried(cells.size());
-        if (mHasUpper) std::fill(mTopSlab.begin(), mTopSlab.end(), std::byte{0});
-        if (!mRctDecided) decideColourTransform(cells, slabZ0, tried);
+        if (!mRctDecided) decideColourTransform(r, cells, tried);
+        if (!mRctDecided) return;  // every non-empty brick so far waits in the trial
         // A batch's coded bricks wait in memory for their turn in the shard: a batch is a few
-        // bricks per thread, not the layer.
-        const size_t batch = mShards ? std::max<size_t>(64, 16 * mPool.size()) : cells.size();
+        // bricks per thread, not the region.
+        const size_t batch = mShards ? size_t(mPlan.batch) : cells.size();
         for (size_t b0 = 0; b0 < cells.size(); b0 += batch) {
             const size_t n = std::min(batch, cells.size() - b0);
             std::vector<std::optional<EncodedBrick>> coded(mShards ? n : 0);
             std::vector<BrickRecord> records(n);
             mPool.parallelFor(n, [&](size_t i) {
-                auto enc = encodeCell(cells[b0 + i], slabZ0, tried[b0 + i], records[i]);
+                auto enc = encodeCell(cells[b0 + i], tried[b0 + i], records[i]);
                 if (!enc || mShards) {
                     if (mShards) coded[i] = std::move(enc);
                     return;
@@ -564,9 +711,7 @@ class LayerConverter {
                 std::lock_guard lock(mRecordsMutex);
                 mM.bricks.push_back(std::move(records[i]));
             });
-            if (mShards)
-                for (size_t i = 0; i < n; ++i)
-                    if (coded[i]) mShards->add(std::move(records[i]), coded[i]->bytes);
+            if (mShards) store(records, coded);
         }
     }
     // The layer's planes of level `levels`, cut to that level's dims, to the levels above (a
@@ -595,12 +740,14 @@ class LayerConverter {
     int mNch;
     bool mU8;
     Vec3i mBs;
-    uint64_t mSlabCap;
+    RegionPlan mPlan;
     ThreadPool mPool;
     // Not zero-filled (the reader overwrites every byte) and on huge pages where the kernel
     // has them: zeroing and faulting in two slabs page by page cost a tenth of a convert.
     SlabBuffer mCurrent, mNext;
+    Box3i mRegion;  // what mCurrent holds
     bool mRctDecided = true;
+    std::vector<Trial> mTrials;
     std::mutex mRecordsMutex;
     uint32_t mMaxError = 0;
     std::optional<ShardWriter> mShards;
@@ -617,12 +764,13 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     const auto t0 = std::chrono::steady_clock::now();
     const int depth = checkConvert(reader, opt);
     Manifest m = newManifest(reader, opt, depth);
+    planRegions(reader, opt, m, false);  // a convert that cannot be bounded: before any file
     // Written into STORE.partial, locked, and moved into place at the end (StoreOutput.h).
     StoreOutput output(storeDir, opt.force);
-    uint64_t slabBytes = 0;
+    RegionPlan plan;
     {
         LayerConverter run(reader, opt, m, output.dir());
-        slabBytes = run.slabBytes();
+        plan = run.plan();
         run.run();
     }
     m.saveAtomic(output.dir());
@@ -630,7 +778,7 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     if (stats) {
         stats->seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        stats->slabBytes = slabBytes;
+        stats->plan = plan;
     }
     return m;
 }
@@ -676,7 +824,9 @@ Manifest planConvert(const io::VolumeReader& reader, const ConvertOptions& opt) 
         throw ValueError("a convert in shares writes shards: layout files is for one process");
     ConvertOptions o = opt;
     o.layout = BrickLayout::Shards;
-    return newManifest(reader, o, checkConvert(reader, o));
+    Manifest m = newManifest(reader, o, checkConvert(reader, o));
+    planRegions(reader, o, m, true);
+    return m;
 }
 
 SharePart convertShare(io::VolumeReader& reader, const Manifest& m, const fs::path& workDir,

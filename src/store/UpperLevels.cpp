@@ -132,7 +132,9 @@ UpperLevelWriter::UpperLevelWriter(const Manifest& m, fs::path workDir, int zstd
             s.inX = below.x;
             s.inY = below.y;
             s.pending.resize(size_t(below.x * below.y) * size_t(mImpl->nch));
-            s.slab.resize(size_t(s.dims.x * s.dims.y * kUpperBrickSize.z) * size_t(mImpl->nch));
+            // A level makes dims.z planes in all: a slab of fewer than kUpperBrickSize.z of them.
+            const int64_t planes = std::min(kUpperBrickSize.z, s.dims.z);
+            s.slab.resize(size_t(s.dims.x * s.dims.y * planes) * size_t(mImpl->nch));
         }
     };
     if (m.sampleType == SampleType::UInt8)
@@ -181,6 +183,16 @@ uint64_t UpperLevelWriter::bytesHeld() const {
             return n;
         },
         mImpl->levels);
+}
+
+uint64_t UpperLevelWriter::bytesFor(const Manifest& m) {
+    uint64_t n = 0;
+    const int count = upperLevelCount(m.dims, m.levels, m.topVoxels);
+    for (int i = 0; i < count; ++i) {
+        const Vec3i dims = m.levelDims(m.levels + 1 + i), below = m.levelDims(m.levels + i);
+        n += uint64_t(below.x * below.y + dims.x * dims.y * std::min(kUpperBrickSize.z, dims.z));
+    }
+    return n * uint64_t(m.channelCount()) * sampleBytes(m.sampleType);
 }
 
 }  // namespace voxwall::store

@@ -23,6 +23,7 @@ struct ConvertCli {
     uint32_t background = 0, threshold = 0;
     unsigned threads = 0;
     int scaleLevel = -1;
+    uint64_t memoryMb = store::kDefaultConvertMemoryMb;
 };
 
 // "K[,K...]": 1..kMaxChannels channel indices, each a non-negative integer.
@@ -113,6 +114,7 @@ int runConvert(const ConvertCli& c) {
     opt.threshold = c.threshold;
     opt.threads = c.threads;
     opt.zstdLevel = c.zstdLevel;
+    opt.memoryBytes = c.memoryMb << 20;
     opt.colourTransform = c.colourTransform == "rct"    ? store::ColourTransformChoice::Rct
                           : c.colourTransform == "auto" ? store::ColourTransformChoice::Auto
                                                         : store::ColourTransformChoice::None;
@@ -182,6 +184,10 @@ CommandRegistration reg("convert", [](CLI::App& parent) -> CommandRun {
         ->check(CLI::IsMember({"none", "rct", "auto"}));
     sub->add_option("--zstd-level", c->zstdLevel, "zstd level for brick chunks (default 1)")
         ->check(CLI::Range(1, 19));
+    sub->add_option("--memory-mb", c->memoryMb,
+                    "Memory bound in MiB (default 1024): slabs are read in regions to stay "
+                    "under it; input that cannot be read in parts must fit two slabs")
+        ->check(CLI::Range(uint64_t{1}, uint64_t{1} << 30));
     sub->add_flag("--force", c->force, "Replace an existing store");
     sub->add_flag("--no-progress", c->quiet, "No progress output");
     return [c] { return cluster::guardLaunch([&] { return runConvert(*c); }); };

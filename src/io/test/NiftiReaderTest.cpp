@@ -120,7 +120,10 @@ TEST(NiftiReader, Uint16NiiAndGzipExactWithSpacing) {
         EXPECT_EQ(r->info().sampleType, SampleType::UInt16);
         EXPECT_EQ(r->info().spacing, (std::array<double, 3>{0.5, 0.75, 2.0}));
         EXPECT_EQ(readAllAs<uint16_t>(*r, 2), data) << name;
+        EXPECT_EQ(r->readsRegions(), std::string(name) == "a.nii");
     }
+    auto r = openVolume(dir / "a.nii", {});
+    expectRegionsMatch(*r);
 }
 
 TEST(NiftiReader, AnalyzeStylePairAndBigEndian) {
@@ -137,6 +140,7 @@ TEST(NiftiReader, AnalyzeStylePairAndBigEndian) {
         auto r = openVolume(dir / name, {});
         EXPECT_EQ(r->info().dims, (Vec3i{3, 2, 4}));
         EXPECT_EQ(readAllAs<uint16_t>(*r, 1), data) << name;
+        expectRegionsMatch(*r);
     }
 }
 
@@ -164,6 +168,7 @@ TEST(NiftiReader, Int16WithSlopeIsWindowedExactlyAtTheEnds) {
     auto r8 = openVolume(dir / "ct.nii", o);
     EXPECT_EQ(r8->info().sampleType, SampleType::UInt8);
     const auto v8 = readAllAs<uint8_t>(*r8, 2);
+    expectRegionsMatch(*r8);  // windowed in pieces
     EXPECT_EQ(v8, (std::vector<uint8_t>{0, 0, 128, 255, 255, 0, 255, 184}));
 }
 

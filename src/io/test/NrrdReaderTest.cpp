@@ -99,6 +99,8 @@ TEST(NrrdReader, HandWrittenAttachedAndDetached) {
     auto rd = openVolume(dir / "d.nhdr", {});
     EXPECT_EQ(rd->info().spacing, (std::array<double, 3>{1, 2, 3}));
     EXPECT_EQ(readAllAs<uint16_t>(*rd), data);
+    expectRegionsMatch(*r);  // big-endian: swapped
+    expectRegionsMatch(*rd);
 }
 
 TEST(NrrdReader, ChannelsAndVolumes) {
@@ -109,6 +111,12 @@ TEST(NrrdReader, ChannelsAndVolumes) {
     rgb += std::string("\x01\x02\x03\x04\x05\x06", 6);
     writeText(dir / "rgb.nrrd", rgb);
     expectRgbOfTwoVoxels(dir / "rgb.nrrd", 2);
+    for (const std::vector<int>& keep : {std::vector<int>{}, {2, 0}}) {
+        ReaderOptions o;
+        o.channels = keep;
+        auto r = openVolume(dir / "rgb.nrrd", o);
+        expectRegionsMatch(*r);
+    }
     std::string t = "NRRD0004\ntype: uchar\ndimension: 4\nsizes: 2 1 1 3\nencoding: raw\n\n";
     t += std::string("\x01\x02\x03\x04\x05\x06", 6);
     writeText(dir / "t.nrrd", t);

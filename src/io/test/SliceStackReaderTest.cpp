@@ -38,6 +38,7 @@ TEST(SliceStackReader, RawSlicesInNaturalOrder) {
     EXPECT_EQ(r->info().format, "raw-slices");
     EXPECT_EQ(r->info().dims, (Vec3i{5, 2, 12}));
     EXPECT_EQ(readAllAs<uint16_t>(*r, 5), expected);
+    expectRegionsMatch(*r);
     o.dims = Vec3i{5, 2, 12};
     EXPECT_EQ(openVolume(dir.path(), o)->info().dims.z, 12);
     o.dims = Vec3i{5, 2, 11};

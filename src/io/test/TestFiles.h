@@ -74,6 +74,34 @@ std::vector<std::byte> readAll(Reader& r, int64_t slab = 3) {
     return out;
 }
 
+/// Expects readRegion of boxes of every shape (corners, odd sizes, whole rows, one voxel) to give
+/// what the whole volume holds there, for a reader that reads regions.
+template <class Reader>
+void expectRegionsMatch(Reader& r) {
+    ASSERT_TRUE(r.readsRegions());
+    const Vec3i d = r.info().dims;
+    const uint64_t vb = r.info().sliceBytes() / r.info().sliceSamples();
+    const auto all = readAll(r, d.z);
+    const Box3i boxes[] = {{{0, 0, 0}, {1, 1, 1}},
+                           {{0, 0, 0}, d},
+                           {{0, 0, 0}, {d.x, (d.y + 1) / 2, std::min<int64_t>(d.z, 2)}},
+                           {{d.x / 3, d.y / 4, d.z / 2}, {d.x, d.y, d.z}},
+                           {{1 % d.x, 1 % d.y, 0}, {std::max<int64_t>(2, d.x - 1), d.y, 1}},
+                           {{d.x - 1, d.y - 1, d.z - 1}, d}};
+    for (const Box3i& b0 : boxes) {
+        const Box3i b = intersect(b0, {{0, 0, 0}, d});
+        if (b.empty()) continue;
+        std::vector<std::byte> got(size_t(b.volume()) * vb), want;
+        r.readRegion(b, got);
+        for (int64_t z = b.lo.z; z < b.hi.z; ++z)
+            for (int64_t y = b.lo.y; y < b.hi.y; ++y) {
+                const auto* row = all.data() + size_t(((z * d.y + y) * d.x + b.lo.x) * int64_t(vb));
+                want.insert(want.end(), row, row + size_t(b.size().x) * vb);
+            }
+        EXPECT_TRUE(got == want) << toString(b.lo) << " - " << toString(b.hi);
+    }
+}
+
 template <class T>
 std::vector<T> readAllAs(VolumeReader& r, int64_t slab = 3) {
     auto b = readAll(r, slab);

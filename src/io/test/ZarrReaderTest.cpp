@@ -80,6 +80,8 @@ TEST_F(ZarrReaderTest, EveryCodecDtypeAndOrderMatchesNumpy) {
             EXPECT_EQ(r.info().channelCount(), 1);
             EXPECT_EQ(readAll(r, slab), want) << "slab " << slab;
         }
+        ZarrReader r(fixture(c.name), {});
+        expectRegionsMatch(r);
     }
 }
 
@@ -138,6 +140,7 @@ TEST_F(ZarrReaderTest, OmeZarrMultiscaleChannelsLevelsAndMicrometres) {
     EXPECT_DOUBLE_EQ(r->info().spacing[1], 0.0005);
     EXPECT_DOUBLE_EQ(r->info().spacing[2], 0.002);
     EXPECT_EQ(readAll(*r, 2), readBytes(fixture("ome.zarr.expected")));
+    expectRegionsMatch(*r);
 
     ReaderOptions one;
     one.channels = {1};
@@ -145,6 +148,7 @@ TEST_F(ZarrReaderTest, OmeZarrMultiscaleChannelsLevelsAndMicrometres) {
     ASSERT_EQ(c1->info().channelCount(), 1);
     EXPECT_EQ(c1->info().channels[0].name, "GFP");
     EXPECT_EQ(readAll(*c1, 3), readBytes(fixture("ome.zarr-c1.expected")));
+    expectRegionsMatch(*c1);
 
     ReaderOptions level;
     level.scaleLevel = 1;

@@ -144,3 +144,47 @@ def test_ctrl_c_stops_the_convert_and_leaves_no_store(tmp):
     with pytest.raises(RuntimeError, match="stop here"):
         voxwall.convert(a, tmp / "s.store", depth=2, progress=stop)
     assert os.listdir(tmp) == []
+
+
+class Cuttable(Sliceable):
+    """An array-like cut in z, y and x (as dask, zarr and h5py arrays are)."""
+
+    def __getitem__(self, key):
+        self.reads.append(key)
+        return self.a[key]
+
+
+@pytest.mark.parametrize("layout", ["files", "shards"])
+def test_memory_mb_reads_regions_and_keeps_the_bytes(tmp, layout):
+    # 1024 x 1024 x 16, bricks of 64 x 64 x 8: a slab is 8 MiB, and a bound of 64 MiB leaves
+    # room for regions of some rows of bricks only.
+    a = volume((16, 1024, 1024), np.uint8, seed=3)
+    want = store_files(cli_store(tmp, a, "cli.store", "--layout", layout, "--depth", "4"))
+    voxwall.convert(a, tmp / "array.store", depth=4, layout=layout, memory_mb=64)
+    assert store_files(tmp / "array.store") == want
+    cut = Cuttable(a)
+    voxwall.convert(cut, tmp / "cut.store", depth=4, layout=layout, memory_mb=64)
+    assert store_files(tmp / "cut.store") == want
+    regions = [k for k in cut.reads if isinstance(k, tuple)]
+    assert regions and all(k[1].stop - k[1].start < 1024 for k in regions)
+    whole = Cuttable(a)
+    voxwall.convert(whole, tmp / "whole.store", depth=4, layout=layout)
+    assert not any(isinstance(k, tuple) for k in whole.reads)  # slabs fit the default bound
+
+
+def test_layout_and_memory_mb_are_checked(tmp):
+    a = volume((8, 16, 16), np.uint8)
+    with pytest.raises(ValueError, match="layout: 'tiles' is not"):
+        voxwall.convert(a, tmp / "s", layout="tiles")
+    with pytest.raises(ValueError, match="memory_mb: 0 is not"):
+        voxwall.convert(a, tmp / "s", memory_mb=0)
+    slabs = (a[z:z + 1] for z in range(8))
+    big = volume((8, 1024, 1024), np.uint8)
+    with pytest.raises(ValueError, match="cannot be read in parts"):
+        voxwall.convert((big[z:z + 8] for z in range(0, 8, 8)), tmp / "s", shape=big.shape,
+                        dtype=np.uint8, memory_mb=50)
+    assert not os.path.exists(tmp / "s")
+    voxwall.convert(slabs, tmp / "s", shape=a.shape, dtype=np.uint8, layout="shards")
+    assert any(f.endswith(".vxs") for f in os.listdir(tmp / "s" / "bricks"))
+    voxwall.convert(a, tmp / "f", layout="files")
+    assert not any(f.endswith(".vxs") for f in os.listdir(tmp / "f" / "bricks"))

@@ -174,7 +174,7 @@ def convert(source, store_path, *, spacing=None, levels=3, depth=None, channel_a
             interpretation=None, channel_names=None, window=None, out_dtype=None, dtype=None,
             shape=None,
             background=0, threshold=0, threads=0, zstd_level=1, colour_transform="none",
-            force=False, progress=None, **reader_options):
+            layout=None, memory_mb=1024, force=False, progress=None, **reader_options):
     """Converts `source` into a new store at `store_path` and opens it.
 
     source: a numpy array z, y, x[, c] (uint8 or uint16 as they are; int8, int16, int32, uint32,
@@ -189,14 +189,22 @@ def convert(source, store_path, *, spacing=None, levels=3, depth=None, channel_a
     interpretation: grey, rgb, rgba or multichannel (default: from the channel count).
     channel_names: names, or (name, '#rrggbb') pairs, one per channel.
     progress: a callable(done, total) in input bytes, or True (tqdm if installed).
+    layout: 'files' (one file a brick) or 'shards' (default from depth 6 on), as --layout.
+    memory_mb: the bound on the memory the convert holds, MiB (--memory-mb): slabs are read in
+    regions to stay under it (arrays, array-likes and files that can be read in parts); an
+    iterable of slabs, or a file that cannot be read in parts, must fit two slabs.
     The same bricks and manifest as `voxwall convert` for the same samples and options (the
     manifest's "source" says where they came from).
     """
     store_path = _os.fspath(store_path)
+    if layout not in (None, "files", "shards"):
+        raise ValueError(f"layout: {layout!r} is not 'files' or 'shards'")
+    if isinstance(memory_mb, bool) or not isinstance(memory_mb, int) or not 1 <= memory_mb <= 1 << 30:
+        raise ValueError(f"memory_mb: {memory_mb!r} is not a whole number of MiB, 1..2^30")
     kw = dict(spacing=spacing, levels=levels, depth=depth, interpretation=interpretation,
               channel_names=channel_names, window=window, background=background,
               threshold=threshold, threads=threads, zstd_level=zstd_level,
-              colour_transform=colour_transform, force=force)
+              colour_transform=colour_transform, layout=layout, memory_mb=memory_mb, force=force)
     callback, close, text = _progress_fn(progress)
     kw["text_progress"] = text
     try:
@@ -255,6 +263,17 @@ def _convert_samples(source, store_path, kw, dtype, out_dtype, shape, channel_ax
             if slab.ndim == 4 and slab.shape[3] == 1:
                 slab = slab.reshape(slab.shape[:3])
             return _np.ascontiguousarray(slab, dtype=dt)
+
+        def read_region(z0, z1, y0, y1, x0, x1):
+            if ax is None or ax == 3:
+                part = _np.asarray(source[z0:z1, y0:y1, x0:x1])
+            else:  # the channel axis (1 or 2) stays whole, the others are cut
+                cut = [slice(z0, z1), slice(y0, y1), slice(x0, x1)]
+                cut.insert(ax, slice(None))
+                part = _np.moveaxis(_np.asarray(source[tuple(cut)]), ax, -1)
+            if part.ndim == 4 and part.shape[3] == 1:
+                part = part.reshape(part.shape[:3])
+            return _np.ascontiguousarray(part, dtype=dt)
         if ax not in (None, 1, 2, 3):
             raise ValueError(f"channel_axis: {channel_axis} of an array-like must not be z (0)")
         vshape = full if ax in (None, 3) else tuple(
@@ -263,7 +282,7 @@ def _convert_samples(source, store_path, kw, dtype, out_dtype, shape, channel_ax
             vshape = vshape[:3]
         o = _options(kw, vshape, dt, what)
         o["out_dtype"] = out_dtype
-        _voxwall._convert_slabs(read, True, store_path, o, callback)
+        _voxwall._convert_slabs(read, read_region, True, store_path, o, callback)
         return
     if hasattr(source, "__iter__"):
         if shape is None:
@@ -279,7 +298,7 @@ def _convert_samples(source, store_path, kw, dtype, out_dtype, shape, channel_ax
         stream = _SlabStream(source, vshape, in_dtype, what, channel_axis)
         o = _options(kw, vshape, in_dtype, what)
         o["out_dtype"] = out_dtype
-        _voxwall._convert_slabs(stream, False, store_path, o, callback)
+        _voxwall._convert_slabs(stream, None, False, store_path, o, callback)
         return
     raise ValueError(f"source: a {type(source).__name__} is not an array, an iterable of "
                      "slabs or a path")

@@ -58,6 +58,9 @@ class InputFile {
     const std::filesystem::path& path() const { return mPath; }
     /// Reads exactly dst.size() bytes at offset; FormatError("truncated") if the file is shorter.
     void readAt(uint64_t offset, std::span<std::byte> dst) const;
+    /// Whether bytes [begin, end) may hold data: false only where the file system reports a
+    /// hole of a sparse file (lseek SEEK_DATA), which reads as zeros. Safe beside readAt.
+    bool mayHoldData(uint64_t begin, uint64_t end) const;
 
   private:
     void openAt(int dirFd, const char* name);

@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include "voxwall/core/Vec3.h"
 #include "voxwall/io/ReadLimits.h"
 
 namespace voxwall::io {
@@ -53,6 +54,12 @@ class GzipStream {
 /// swaps them if needed.
 void readChannelSlices(GzipStream& in, uint64_t offset, size_t samples, size_t sampleBytes,
                        size_t channels, std::span<const int> keep, int64_t count,
+                       std::span<std::byte> dst, LazyBuffer& scratch);
+
+/// readChannelSlices for a box of a volume of `dims` voxels that starts at stream offset
+/// `offset` (a Raw stream: seeks are free), into dst in box order; `scratch` holds one row.
+void readChannelRegion(GzipStream& in, uint64_t offset, Vec3i dims, size_t sampleBytes,
+                       size_t channels, std::span<const int> keep, const Box3i& box,
                        std::span<std::byte> dst, LazyBuffer& scratch);
 
 }  // namespace voxwall::io

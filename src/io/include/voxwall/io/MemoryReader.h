@@ -16,6 +16,8 @@ class MemoryReader final : public VolumeReader {
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mName; }
+    bool readsRegions() const override { return true; }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
   private:
     VolumeInfo mInfo;

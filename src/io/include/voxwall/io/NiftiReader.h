@@ -24,6 +24,9 @@ class NiftiReader final : public SourceReader {
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mPath; }
+    /// Uncompressed data only: a gzip stream is read forward.
+    bool readsRegions() const override;
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
     /// True if the file starts like a NIfTI-1/2 header (either byte order, gzipped or not).
     static bool looksLike(const std::filesystem::path& path);

@@ -24,6 +24,9 @@ class NrrdReader final : public SourceReader {
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mPath; }
+    /// Uncompressed data only: a gzip stream is read forward.
+    bool readsRegions() const override;
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
     static bool looksLike(const std::filesystem::path& path);
 

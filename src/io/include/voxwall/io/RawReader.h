@@ -14,6 +14,10 @@ class RawReader final : public VolumeReader {
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mFile.path(); }
+    bool readsRegions() const override { return true; }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
+    /// 0 where the file has a hole (a sparse file's unwritten bytes read as zeros).
+    std::optional<uint32_t> knownValue(const Box3i& box) const override;
 
   private:
     InputFile mFile;

@@ -14,6 +14,9 @@ class RawSliceCodec final : public SliceCodec {
     SliceLayout probe(const std::filesystem::path& file) override;
     void decode(const std::filesystem::path& file, const SliceLayout& layout,
                 std::span<std::byte> dst) override;
+    bool decodesRegions() const override { return true; }
+    void decodeRegion(const std::filesystem::path& file, const SliceLayout& layout,
+                      const Box3i& rect, std::span<std::byte> dst) override;
 
   private:
     SliceLayout mLayout;

@@ -31,9 +31,9 @@ constexpr uint64_t maxInflated(uint64_t compressedBytes) {
 }
 
 /// FormatError naming `file` when one slice of `sliceBytes` bytes (`what`: "100000x100000
-/// uint8") cannot be held in memory: the converter holds two slabs of whole slices, so a slice
-/// may take at most a quarter of the memory this process may use (physical memory, or a lower
-/// ulimit -v / -d).
+/// uint8") cannot be held in memory: a slice may take at most a quarter of the memory this
+/// process may use (physical memory, or a lower ulimit -v / -d), so that two slabs of slices of
+/// a format that cannot be read in parts fit (the converter's own bound is --memory-mb).
 void checkSliceFits(const std::filesystem::path& file, uint64_t sliceBytes,
                     const std::string& what);
 

@@ -50,6 +50,11 @@ class SliceCodec {
     /// Decodes the file's samples into dst (width*height voxels of the probed channels and type).
     virtual void decode(const std::filesystem::path& file, const SliceLayout& layout,
                         std::span<std::byte> dst) = 0;
+    /// Whether decodeRegion decodes only what it is asked for (at most a row or a strip more).
+    virtual bool decodesRegions() const { return false; }
+    /// Decodes the voxels of rect's x and y ranges (its z is ignored) into dst, row by row.
+    virtual void decodeRegion(const std::filesystem::path& file, const SliceLayout& layout,
+                              const Box3i& rect, std::span<std::byte> dst);
 };
 
 /// A stack of slice files, one per z. Every file's header is checked at construction (size and
@@ -61,6 +66,8 @@ class SliceStackReader final : public SourceReader {
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mFolder; }
+    bool readsRegions() const override { return mCodec->decodesRegions(); }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
   private:
     std::filesystem::path mFolder;

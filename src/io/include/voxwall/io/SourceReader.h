@@ -98,6 +98,9 @@ class SourceReader {
     /// with increasing z0, except that a reader may be restarted at z0 = 0.
     virtual void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) = 0;
     virtual const std::filesystem::path& source() const = 0;
+    /// As VolumeReader::readsRegions and readRegion, in the file's samples (native endian).
+    virtual bool readsRegions() const { return false; }
+    virtual void readRegion(const Box3i& box, std::span<std::byte> dst);
     /// For a sparse format: the value every sample of `box` (voxels, every channel) is known to
     /// hold without reading, because no stored data covers it (Zarr chunks without a file are
     /// the fill value). nullopt: not known, read it. Safe to call while readSlices runs.

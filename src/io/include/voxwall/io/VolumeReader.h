@@ -6,6 +6,9 @@
 // (channel fastest, then x, then y, then z), in the stored sample type (uint8 or uint16, native
 // endian). Calls come with increasing z0 (a reader may rely on that to stream a
 // compressed file forward); truncated or corrupt input throws FormatError naming the file.
+// A reader whose file can be read in parts (readsRegions: raw and uncompressed files, slice
+// folders of raw or TIFF slices, tiled or stripped TIFF, Zarr) also hands out regions, x and y
+// ranges of a z-slab, so that the converter's memory does not grow with the slice.
 #pragma once
 
 #include <array>
@@ -79,6 +82,13 @@ class VolumeReader {
     virtual void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) = 0;
     /// The input, for messages.
     virtual const std::filesystem::path& source() const = 0;
+    /// Whether readRegion reads only the region asked for, at a cost in memory of at most a
+    /// row of it; false: only whole slices can be read (a compressed stream, a PNG).
+    virtual bool readsRegions() const { return false; }
+    /// Fills dst (exactly box voxels * voxelBytes()) with the voxels of `box` (inside dims), x
+    /// fastest, then y, then z, channels interleaved. Boxes come with non-decreasing lo.z; those
+    /// of one z range in any order. Without readsRegions, box must span whole slices.
+    virtual void readRegion(const Box3i& box, std::span<std::byte> dst);
     /// The stored value every sample of `box` is known to hold without reading it (a sparse
     /// input's region with no stored data: SourceReader::knownValue); nullopt when not known.
     /// The converter skips such regions of background. Safe to call while readSlices runs.

@@ -7,7 +7,8 @@
 // (after its slope/intercept): LO -> 0, HI -> max, linear and rounded in between, clamped
 // outside, NaN -> 0. The window is options.window, or by default the 0.1 and 99.9 percentiles,
 // found by two streaming passes (min/max, then a histogram of at most 2^20 bins, exact for
-// integer data of smaller range) holding one slice at a time.
+// integer data of smaller range) holding one slice at a time, or, from a source that reads
+// regions, pieces of at most kPieceBytes.
 #pragma once
 
 #include <memory>
@@ -25,13 +26,22 @@ class WindowedReader final : public VolumeReader {
     const VolumeInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mSource->source(); }
+    /// A windowed region is read from the source in pieces of at most kPieceBytes (or a row).
+    bool readsRegions() const override { return mSource->readsRegions(); }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
     /// The source's known value where samples pass through unchanged (uint8, uint16).
     std::optional<uint32_t> knownValue(const Box3i& box) const override;
 
     /// The default window of a source: its 0.1 and 99.9 percentile values.
     static std::array<double, 2> percentileWindow(SourceReader& source);
 
+    /// The most source bytes a windowed region read holds at a time (at least one row).
+    static constexpr uint64_t kPieceBytes = uint64_t{4} << 20;
+
   private:
+    // Windows n source samples at src into out (stored samples).
+    void mapSamples(const std::byte* src, size_t n, std::byte* out) const;
+
     std::unique_ptr<SourceReader> mSource;
     VolumeInfo mInfo;
     bool mPassThrough = true;

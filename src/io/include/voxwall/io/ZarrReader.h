@@ -42,6 +42,9 @@ class ZarrReader final : public SourceReader {
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mPath; }
+    /// Regions decode the chunk files that meet them (none kept between regions).
+    bool readsRegions() const override { return true; }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
     /// True for a folder holding .zarray, .zgroup or zarr.json, or a name ending in .zarr.
     static bool looksLike(const std::filesystem::path& path);
@@ -65,8 +68,11 @@ class ZarrReader final : public SourceReader {
     // Whether a chunk file of z-row `row` has a (c, y, x) key in [lo, hi].
     bool anyPresent(int64_t row, uint64_t lo, uint64_t hi) const;
     void decodeChunk(const std::vector<int64_t>& index, LazyBuffer& out, bool& present);
-    void copyChunk(const std::vector<int64_t>& index, const std::byte* chunk, int64_t z0,
-                   int64_t count, std::span<std::byte> dst);
+    // The part of a decoded chunk inside `box` into dst (box's voxels, channels interleaved).
+    void copyChunk(const std::vector<int64_t>& index, const std::byte* chunk, const Box3i& box,
+                   std::span<std::byte> dst);
+    // `samples` fill values at out.
+    void fill(std::byte* out, size_t samples) const;
 
     std::filesystem::path mPath;
     std::unique_ptr<Array> mArray;

@@ -1,9 +1,13 @@
 // voxwall/store/Converter.h — slices in, octree-wavelet store out (the paper's VolCon + Compress
 // in one streaming pass).
 //
-// The input is read one brick layer (a slab of brickSize.z slices) at a time, so peak memory is
-// about two slabs (the one being encoded and the next one being read) plus one brick of scratch
-// per thread, whatever the volume size. Bricks of a slab are encoded in parallel. The store is
+// The input is read one brick layer (a slab of brickSize.z slices) at a time, and the layer in
+// regions (rows of bricks, or bricks of one row) where the slab does not fit the memory bound
+// (ConvertOptions::memoryBytes) and the reader reads regions: two region buffers (the one being
+// encoded and the next one being read) plus one brick of scratch per thread, a batch of coded
+// bricks and the levels above the bricks' planes of a layer, whatever the volume size. Regions
+// come in grid order, so the store is byte for byte the same whatever the bound. Bricks of a
+// region are encoded in parallel. The store is
 // written into STORE.partial, locked against a second convert, and moved into place by one rename
 // after its manifest (StoreOutput.h): an interrupted convert never leaves a folder that reads as
 // a store, a failed one removes what it wrote, and --force replaces only a proven store.
@@ -34,6 +38,12 @@ namespace voxwall::store {
 /// transform").
 enum class ColourTransformChoice { Auto, None, Rct };
 
+/// --memory-mb's default.
+inline constexpr uint64_t kDefaultConvertMemoryMb = 1024;
+/// What a convert process holds besides its buffers (code, libraries, allocator), counted
+/// against the memory bound.
+inline constexpr uint64_t kConvertBaseBytes = uint64_t{48} << 20;
+
 struct ConvertOptions {
     std::optional<int> depth;  ///< octree depth; default defaultDepth(dims)
     int levels = 3;            ///< wavelet steps: levels 0..levels are stored in every brick
@@ -46,6 +56,10 @@ struct ConvertOptions {
     ColourTransformChoice colourTransform = ColourTransformChoice::None;
     /// One file a brick, or shards (BrickIndex.h); default: shards from kShardsFromDepth on.
     std::optional<BrickLayout> layout;
+    /// The bound on the memory the convert holds, bytes (RegionPlan; --memory-mb N is N MiB);
+    /// ValueError naming the input where its format cannot be read in parts and a whole slab
+    /// does not fit.
+    uint64_t memoryBytes = kDefaultConvertMemoryMb << 20;
     bool force = false;     ///< replace an existing store
     bool quiet = false;     ///< no progress output
     nlohmann::json source;  ///< recorded in the manifest (input path, format, ...)
@@ -56,9 +70,28 @@ struct ConvertOptions {
     std::function<void(uint64_t done, uint64_t total)> onLayer;
 };
 
+/// How a convert's memory is spent: the regions each brick layer is read in, and the bytes
+/// counted against the bound (ConvertOptions::memoryBytes): fixedBytes + 2 * regionBytes <= it.
+struct RegionPlan {
+    uint64_t budgetBytes = 0;  ///< ConvertOptions::memoryBytes
+    uint64_t fixedBytes = 0;   ///< base, scratch per thread, coded batch, levels above
+    uint64_t regionBytes = 0;  ///< one region buffer (the converter holds two)
+    int64_t rows = 0;          ///< brick rows per region
+    int64_t columns = 0;       ///< bricks per region row (all of them, or rows == 1)
+    int64_t regionsPerLayer = 0;
+    uint64_t batch = 0;  ///< coded bricks waiting for their shard at most
+};
+
+/// The plan of a convert of `reader` into m (newManifest's) under options.memoryBytes; `share`: a
+/// convert in shares (no levels above the bricks in the process). ValueError naming the input
+/// when its format cannot be read in parts and two slabs do not fit, or naming the bound when
+/// two regions of one brick do not.
+RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& options,
+                       const Manifest& m, bool share);
+
 struct ConvertStats {
     double seconds = 0;
-    uint64_t slabBytes = 0;  ///< bytes of one input slab (the converter holds two)
+    RegionPlan plan;
 };
 
 /// The manifest's "source" of a convert: {"input", "format", "tool", "created" (UTC, ISO 8601)}.

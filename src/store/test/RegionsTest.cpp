@@ -1,0 +1,202 @@
+// A convert in regions (a memory bound below two slabs): the store is byte for byte the one of
+// whole slabs, for rows of bricks, bricks of one row and single bricks, across brick and shard
+// borders, odd dims, both layouts, 8 and 16 bits, colour with the colour transform's trial
+// spanning regions; and what cannot be bounded is refused before anything is written.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+
+#include "StoreTestUtil.h"
+#include "voxwall/core/Error.h"
+#include "voxwall/io/MemoryReader.h"
+#include "voxwall/store/Converter.h"
+
+using namespace voxwall;
+using namespace voxwall::store;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Every file of a store and its bytes.
+std::map<std::string, std::string> storeFiles(const fs::path& dir) {
+    std::map<std::string, std::string> out;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) {
+        if (!e.is_regular_file()) continue;
+        std::ifstream in(e.path(), std::ios::binary);
+        out[fs::relative(e.path(), dir).string()] = {std::istreambuf_iterator<char>(in), {}};
+    }
+    return out;
+}
+
+// 203 x 157 x 45 at depth 5, 3 levels: 8^3 bricks, 26 x 20 of them a layer (two shards across x
+// and y), 6 layers, the last ones cut by the volume's edges.
+constexpr Vec3i kDims{203, 157, 45};
+
+io::MemoryReader volume(SampleType t, int channels) {
+    io::VolumeInfo info;
+    info.dims = kDims;
+    info.sampleType = t;
+    info.format = "memory";
+    const auto i = channels == 1 ? io::Interpretation::Grey : io::Interpretation::Rgb;
+    info.channels = io::defaultChannels(channels, i);
+    info.interpretation = i;
+    std::vector<std::byte> data;
+    for (int c = 0; c < channels; ++c) {
+        const auto one = test::blobVolume(kDims, t, 7 + uint32_t(c));
+        if (c == 0) data.resize(one.size() * size_t(channels));
+        const size_t sb = sampleBytes(t);
+        for (size_t v = 0; v < one.size() / sb; ++v)
+            std::memcpy(data.data() + (v * size_t(channels) + size_t(c)) * sb, one.data() + v * sb,
+                        sb);
+    }
+    return io::MemoryReader(info, std::move(data));
+}
+
+ConvertOptions options(std::optional<BrickLayout> layout) {
+    auto o = test::quiet(5, 3);
+    o.layout = layout;
+    o.threads = 2;
+    o.topVoxels = 64;  // two levels above the bricks, made from every region's bricks
+    return o;
+}
+
+// What else than its regions a convert of `r` with `o` holds (a convert in a scratch folder).
+uint64_t fixedBytes(io::VolumeReader& r, const ConvertOptions& o) {
+    test::TempDir tmp;
+    ConvertStats st;
+    convertVolume(r, tmp.path / "s", o, &st);
+    return st.plan.fixedBytes;
+}
+
+struct Case {
+    SampleType type;
+    int channels;
+    std::optional<BrickLayout> layout;
+    ColourTransformChoice ct;
+};
+
+class InRegions : public ::testing::TestWithParam<Case> {};
+
+}  // namespace
+
+TEST_P(InRegions, StoreIsByteForByteTheWholeSlabsOne) {
+    const Case c = GetParam();
+    test::TempDir tmp;
+    auto reader = volume(c.type, c.channels);
+    ConvertOptions o = options(c.layout);
+    o.colourTransform = c.ct;
+    ConvertStats whole;
+    convertVolume(reader, tmp.path / "whole", o, &whole);
+    EXPECT_EQ(whole.plan.regionsPerLayer, 1);
+    EXPECT_TRUE(fs::exists(tmp.path / "whole/bricks/u4-0-0-0.vxb"));  // above the bricks
+    const auto ref = storeFiles(tmp.path / "whole");
+    ASSERT_GT(ref.size(), 2u);
+    const uint64_t vb = reader.info().voxelBytes();
+    const uint64_t row = uint64_t(kDims.x) * 8 * 8 * vb, brick = 8 * 8 * 8 * vb;
+    // 3 rows of bricks (7 regions a layer), 3 bricks of a row (9 x 20), one brick (26 x 20).
+    const std::pair<uint64_t, int64_t> shapes[] = {
+        {3 * row, 7}, {3 * brick, 9 * 20}, {brick, 26 * 20}};
+    for (const auto& [bytes, regions] : shapes) {
+        ConvertOptions small = o;
+        small.memoryBytes = whole.plan.fixedBytes + 2 * bytes;
+        ConvertStats st;
+        const fs::path out = tmp.path / ("r" + std::to_string(regions));
+        convertVolume(reader, out, small, &st);
+        EXPECT_EQ(st.plan.regionsPerLayer, regions);
+        EXPECT_LE(st.plan.fixedBytes + 2 * st.plan.regionBytes, small.memoryBytes);
+        EXPECT_TRUE(storeFiles(out) == ref) << regions << " regions a layer";
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Converter, InRegions,
+    ::testing::Values(Case{SampleType::UInt8, 1, BrickLayout::Shards, ColourTransformChoice::None},
+                      Case{SampleType::UInt8, 1, BrickLayout::Files, ColourTransformChoice::None},
+                      Case{SampleType::UInt16, 1, std::nullopt, ColourTransformChoice::None},
+                      Case{SampleType::UInt8, 3, BrickLayout::Shards, ColourTransformChoice::Auto},
+                      Case{SampleType::UInt8, 3, BrickLayout::Files, ColourTransformChoice::Auto}));
+
+namespace {
+// Slices generated on demand: a reader that cannot read regions.
+io::GeneratedReader slicesOnly() {
+    io::VolumeInfo info;
+    info.dims = {512, 512, 64};
+    info.format = "generated";
+    return io::GeneratedReader(
+        info,
+        [](int64_t z, std::span<std::byte> s) { std::fill(s.begin(), s.end(), std::byte(z)); },
+        "slices.gen");
+}
+}  // namespace
+
+TEST(Converter, InputThatCannotBeReadInPartsMustFitTwoSlabs) {
+    test::TempDir tmp;
+    auto reader = slicesOnly();
+    auto o = test::quiet(3, 3);  // slabs of 8 slices of 512 x 512: 2 MiB
+    o.memoryBytes = fixedBytes(reader, o) + 2 * (uint64_t{2} << 20) - 1;
+    try {
+        convertVolume(reader, tmp.path / "s", o);
+        FAIL() << "converted";
+    } catch (const ValueError& e) {
+        EXPECT_NE(std::string(e.what()).find("slices.gen: generated input cannot be read in parts"),
+                  std::string::npos)
+            << e.what();
+    }
+    EXPECT_FALSE(fs::exists(tmp.path / "s"));
+    EXPECT_FALSE(fs::exists(tmp.path / "s.partial"));
+    o.memoryBytes += 1;
+    ConvertStats st;
+    convertVolume(reader, tmp.path / "s", o, &st);
+    EXPECT_EQ(st.plan.regionsPerLayer, 1);
+}
+
+TEST(Converter, ABoundBelowTwoBricksIsRefused) {
+    test::TempDir tmp;
+    auto reader = volume(SampleType::UInt8, 1);
+    auto o = options(BrickLayout::Shards);
+    o.memoryBytes = fixedBytes(reader, o) + 2 * 8 * 8 * 8 - 1;
+    EXPECT_THROW(convertVolume(reader, tmp.path / "s", o), ValueError);
+    EXPECT_FALSE(fs::exists(tmp.path / "s.partial"));
+    o.memoryBytes += 1;
+    ConvertStats st;
+    convertVolume(reader, tmp.path / "s", o, &st);
+    EXPECT_EQ(st.plan.regionsPerLayer, 26 * 20);
+}
+
+TEST(Converter, TheColourTransformsTrialSpansRegions) {
+    // 8 bricks in a row: the first of independent random channels (the transform codes it
+    // larger), the other 7 grey noise (it codes them far smaller): decided on all 8, the
+    // transform stays; on the first region's brick alone it would not.
+    io::VolumeInfo info;
+    info.dims = {64, 8, 8};
+    info.format = "memory";
+    info.channels = io::defaultChannels(3, io::Interpretation::Rgb);
+    info.interpretation = io::Interpretation::Rgb;
+    std::vector<std::byte> data(size_t(info.totalBytes()));
+    std::mt19937 rng(3);
+    for (size_t v = 0; v < data.size() / 3; ++v) {
+        const bool grey = v % 64 >= 8;
+        const auto g = std::byte(rng());
+        for (size_t c = 0; c < 3; ++c) data[v * 3 + c] = grey ? g : std::byte(rng());
+    }
+    io::MemoryReader reader(info, std::move(data));
+    test::TempDir tmp;
+    auto o = test::quiet(3, 3);
+    o.colourTransform = ColourTransformChoice::Auto;
+    for (auto layout : {BrickLayout::Files, BrickLayout::Shards}) {
+        o.layout = layout;
+        o.memoryBytes = kDefaultConvertMemoryMb << 20;
+        ConvertStats whole;
+        const std::string name = layout == BrickLayout::Files ? "files" : "shards";
+        const Manifest m = convertVolume(reader, tmp.path / name, o, &whole);
+        EXPECT_TRUE(m.rct);
+        o.memoryBytes = whole.plan.fixedBytes + 2 * 8 * 8 * 8 * 3;
+        ConvertStats st;
+        convertVolume(reader, tmp.path / (name + "1"), o, &st);
+        EXPECT_EQ(st.plan.regionsPerLayer, 8);
+        EXPECT_TRUE(storeFiles(tmp.path / (name + "1")) == storeFiles(tmp.path / name)) << name;
+    }
+}
