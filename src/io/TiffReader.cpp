@@ -3,8 +3,10 @@
 #include "voxwall/io/TiffReader.h"
 
 #include <tiffio.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdarg>
 #include <cstring>
@@ -140,7 +142,12 @@ struct TiffCloser {
 struct PageLayout {
     SliceLayout slice;
     uint16_t spp = 1, bps = 8, planar = PLANARCONFIG_CONTIG, photometric = PHOTOMETRIC_MINISBLACK;
+    uint16_t compression = COMPRESSION_NONE;
+    bool regions = false;  ///< a part is read at the cost of a row, a tile or a small strip
 };
+
+// The most a strip or tile may decode to for a page to be read in parts (regions).
+constexpr uint64_t kMaxPartBytes = uint64_t{16} << 20;
 
 // Voxel size, where the file records one: ImageJ stacks (pixels per ImageJ unit, "spacing=" for
 // z, in ImageJ's unit, usually microns), else X/YResolution in inch or centimetre units by the
@@ -224,6 +231,10 @@ PageLayout probePage(TIFF* t, const fs::path& path) {
     p.slice.width = w;
     p.slice.height = h;
     p.slice.type = *type;
+    p.compression = compression;
+    // Uncompressed rows are read where they lie; a compressed strip or tile is decoded whole.
+    p.regions = compression == COMPRESSION_NONE ||
+                uint64_t(TIFFIsTiled(t) ? TIFFTileSize64(t) : TIFFStripSize64(t)) <= kMaxPartBytes;
     return p;
 }
 
@@ -243,14 +254,57 @@ void invertMinIsWhite(const PageLayout& p, std::byte* data, size_t samples) {
 
 constexpr int kFirst = 0;
 
-// Decodes one plane of a page (all of a chunky page: spp samples per voxel) and copies samples
-// keep[0..] of it into channels dstFirst.. of dst.
-void decodePlane(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t plane, size_t spp,
-                 std::span<const int> keep, std::span<std::byte> dst, size_t dstChannels,
+// Columns [x0, x1) and rows [y0, y1) of a page.
+struct PageRect {
+    size_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+// Rows of the rect of an uncompressed stripped plane, each read where it lies in the file (one
+// pread a row: a strip of the whole image costs no more than the rows asked for).
+void readRawRows(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t plane, size_t spp,
+                 std::span<const int> keep, const PageRect& r, std::byte* dst, size_t dstChannels,
                  size_t dstFirst) {
     const size_t bytes = scalarBytes(p.slice.type);
-    const size_t w = size_t(p.slice.width), h = size_t(p.slice.height);
+    const size_t w = size_t(p.slice.width), rw = r.x1 - r.x0;
+    uint32_t rps = 0;
+    TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rps);
+    rps = std::min<uint32_t>(std::max<uint32_t>(rps, 1), uint32_t(p.slice.height));
+    LazyBuffer row(rw * spp * bytes);
+    for (size_t y = r.y0; y < r.y1; ++y) {
+        const tstrip_t idx = TIFFComputeStrip(t, uint32_t(y), plane);
+        int err = 0;
+        const uint64_t start = TIFFGetStrileOffsetWithErr(t, idx, &err);
+        const uint64_t len = err ? 0 : TIFFGetStrileByteCountWithErr(t, idx, &err);
+        const uint64_t at = (uint64_t(y % rps) * w + r.x0) * spp * bytes;
+        if (err || at + row.size() > len)
+            fail<FormatError>(path, "truncated TIFF strip {}: {} bytes, row {} needs {}", idx, len,
+                              y, at + row.size());
+        size_t done = 0;
+        while (done < row.size()) {
+            const ssize_t n = ::pread(TIFFFileno(t), row.data() + done, row.size() - done,
+                                      off_t(start + at + done));
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) fail<FormatError>(path, "cannot read TIFF strip {} (row {})", idx, y);
+            done += size_t(n);
+        }
+        if (TIFFIsByteSwapped(t) && bytes > 1) byteSwap(row.span(), bytes);
+        invertMinIsWhite(p, row.data(), rw * spp);
+        copyChannels(row.data(), spp, keep, rw, bytes, dst + (y - r.y0) * rw * dstChannels * bytes,
+                     dstChannels, dstFirst);
+    }
+}
+
+// Decodes one plane of a page (all of a chunky page: spp samples per voxel) and copies samples
+// keep[0..] of its rect `r` into channels dstFirst.. of dst (the rect's voxels, row by row).
+void decodePlane(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t plane, size_t spp,
+                 std::span<const int> keep, const PageRect& r, std::span<std::byte> dst,
+                 size_t dstChannels, size_t dstFirst) {
+    const size_t bytes = scalarBytes(p.slice.type);
+    const size_t w = size_t(p.slice.width), h = size_t(p.slice.height), rw = r.x1 - r.x0;
+    const bool whole = r.x0 == 0 && r.y0 == 0 && r.x1 == w && r.y1 == h;
     tLastError.clear();
+    if (!whole && !TIFFIsTiled(t) && p.compression == COMPRESSION_NONE)
+        return readRawRows(t, path, p, plane, spp, keep, r, dst.data(), dstChannels, dstFirst);
     if (TIFFIsTiled(t)) {
         uint32_t tw = 0, th = 0;
         TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
@@ -261,17 +315,19 @@ void decodePlane(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t pl
         LazyBuffer tile{size_t(tileBytes)};  // checkStriles: its stored bytes can fill it
         if (tile.size() < size_t(tw) * th * spp * bytes)
             fail<FormatError>(path, "inconsistent TIFF tile size");
-        for (uint32_t y0 = 0; y0 < h; y0 += th)
-            for (uint32_t x0 = 0; x0 < w; x0 += tw) {
-                const ttile_t idx = TIFFComputeTile(t, x0, y0, 0, plane);
+        for (size_t y0 = r.y0 / th * th; y0 < r.y1; y0 += th)
+            for (size_t x0 = r.x0 / tw * tw; x0 < r.x1; x0 += tw) {
+                const ttile_t idx = TIFFComputeTile(t, uint32_t(x0), uint32_t(y0), 0, plane);
                 if (TIFFReadEncodedTile(t, idx, tile.data(), tmsize_t(tile.size())) < 0)
                     fail<FormatError>(path, "corrupt or truncated TIFF tile {}: {}", idx,
                                       lastError());
-                const size_t cw = std::min<size_t>(tw, w - x0), chh = std::min<size_t>(th, h - y0);
                 invertMinIsWhite(p, tile.data(), size_t(tw) * th * spp);
-                for (size_t y = 0; y < chh; ++y)
-                    copyChannels(tile.data() + y * tw * spp * bytes, spp, keep, cw, bytes,
-                                 dst.data() + ((y0 + y) * w + x0) * dstChannels * bytes,
+                const size_t cx0 = std::max(x0, r.x0), cx1 = std::min({x0 + tw, w, r.x1});
+                const size_t cy0 = std::max(y0, r.y0), cy1 = std::min({y0 + th, h, r.y1});
+                for (size_t y = cy0; y < cy1; ++y)
+                    copyChannels(tile.data() + ((y - y0) * tw + cx0 - x0) * spp * bytes, spp, keep,
+                                 cx1 - cx0, bytes,
+                                 dst.data() + ((y - r.y0) * rw + cx0 - r.x0) * dstChannels * bytes,
                                  dstChannels, dstFirst);
             }
     } else {
@@ -279,17 +335,25 @@ void decodePlane(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t pl
         TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rps);
         rps = std::min<uint32_t>(std::max<uint32_t>(rps, 1), uint32_t(h));
         LazyBuffer strip(size_t(rps) * w * spp * bytes);  // filled only as it decodes
-        for (uint32_t y0 = 0; y0 < h; y0 += rps) {
-            const tstrip_t idx = TIFFComputeStrip(t, y0, plane);
-            const size_t rows = std::min<size_t>(rps, h - y0);
+        for (size_t y0 = r.y0 / rps * rps; y0 < r.y1; y0 += rps) {
+            const tstrip_t idx = TIFFComputeStrip(t, uint32_t(y0), plane);
+            // The strip's rows up to the rect's last (a decode of the strip's first bytes).
+            const size_t rows = std::min<size_t>({rps, h - y0, r.y1 - y0});
             const tmsize_t want = tmsize_t(rows * w * spp * bytes);
             const tmsize_t got = TIFFReadEncodedStrip(t, idx, strip.data(), want);
             if (got < want)
                 fail<FormatError>(path, "corrupt or truncated TIFF strip {}: {}", idx,
                                   got < 0 ? lastError() : fmt::format("{} of {} bytes", got, want));
             invertMinIsWhite(p, strip.data(), rows * w * spp);
-            copyChannels(strip.data(), spp, keep, rows * w, bytes,
-                         dst.data() + y0 * w * dstChannels * bytes, dstChannels, dstFirst);
+            if (whole) {
+                copyChannels(strip.data(), spp, keep, rows * w, bytes,
+                             dst.data() + y0 * w * dstChannels * bytes, dstChannels, dstFirst);
+                continue;
+            }
+            for (size_t y = std::max(y0, r.y0); y < y0 + rows; ++y)
+                copyChannels(strip.data() + ((y - y0) * w + r.x0) * spp * bytes, spp, keep, rw,
+                             bytes, dst.data() + (y - r.y0) * rw * dstChannels * bytes, dstChannels,
+                             dstFirst);
         }
     }
 }
@@ -298,19 +362,24 @@ void decodePlane(TIFF* t, const fs::path& path, const PageLayout& p, uint16_t pl
 // interleaved samples per voxel. Chunky pages are read once; planar ones (PlanarConfig 2) one
 // plane per kept sample.
 void decodePage(TIFF* t, const fs::path& path, const PageLayout& p, std::span<const int> keep,
-                std::span<std::byte> dst, size_t dstChannels, size_t dstFirst) {
+                const PageRect& r, std::span<std::byte> dst, size_t dstChannels, size_t dstFirst) {
     const size_t bytes = scalarBytes(p.slice.type);
-    const size_t w = size_t(p.slice.width), h = size_t(p.slice.height);
-    VOXWALL_CHECK(dst.size() == w * h * dstChannels * bytes);
+    VOXWALL_CHECK(r.x0 < r.x1 && r.x1 <= size_t(p.slice.width) && r.y0 < r.y1 &&
+                  r.y1 <= size_t(p.slice.height));
+    VOXWALL_CHECK(dst.size() == (r.x1 - r.x0) * (r.y1 - r.y0) * dstChannels * bytes);
     VOXWALL_CHECK(dstFirst + keep.size() <= dstChannels);
     const bool separate = p.planar == PLANARCONFIG_SEPARATE && p.spp > 1;
     if (separate) {
         for (size_t j = 0; j < keep.size(); ++j)
-            decodePlane(t, path, p, uint16_t(keep[j]), 1, std::span(&kFirst, 1), dst, dstChannels,
-                        dstFirst + j);
+            decodePlane(t, path, p, uint16_t(keep[j]), 1, std::span(&kFirst, 1), r, dst,
+                        dstChannels, dstFirst + j);
         return;
     }
-    decodePlane(t, path, p, 0, p.spp, keep, dst, dstChannels, dstFirst);
+    decodePlane(t, path, p, 0, p.spp, keep, r, dst, dstChannels, dstFirst);
+}
+
+PageRect wholePage(const PageLayout& p) {
+    return {0, 0, size_t(p.slice.width), size_t(p.slice.height)};
 }
 
 bool reducedResolution(TIFF* t) {
@@ -412,6 +481,7 @@ void TiffReader::scanPages(const ReaderOptions& options) {
                                   scalarTypeName(p.slice.type), p.spp, first.slice.width,
                                   first.slice.height, scalarTypeName(first.slice.type), first.spp);
             }
+            mRegions = mRegions && p.regions;
             mPages.push_back(dir);
         }
         ++dir;
@@ -483,12 +553,25 @@ TiffReader::~TiffReader() {
 void TiffReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
+    if (count > 0) readPages({{0, 0, z0}, {mInfo.dims.x, mInfo.dims.y, z0 + count}}, dst);
+}
+
+void TiffReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
+    if (!mRegions) return SourceReader::readRegion(box, dst);
+    VOXWALL_CHECK((!box.empty() && Box3i{{0, 0, 0}, mInfo.dims}.contains(box)));
+    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * mInfo.sliceBytes() / mInfo.sliceSamples());
+    readPages(box, dst);
+}
+
+void TiffReader::readPages(const Box3i& box, std::span<std::byte> dst) {
     TIFF* t = static_cast<TIFF*>(mTiff);
     const size_t channels = size_t(mInfo.channelCount());
-    for (int64_t i = 0; i < count; ++i) {
-        const auto slice = dst.subspan(size_t(i) * mInfo.sliceBytes(), mInfo.sliceBytes());
+    const size_t slice = size_t(box.size().x * box.size().y) * channels * scalarBytes(mInfo.type);
+    const PageRect r{size_t(box.lo.x), size_t(box.lo.y), size_t(box.hi.x), size_t(box.hi.y)};
+    for (int64_t z = box.lo.z; z < box.hi.z; ++z) {
+        const auto part = dst.subspan(size_t(z - box.lo.z) * slice, slice);
         for (size_t j = 0; j < mPagesPerZ; ++j) {
-            const int64_t want = mPlanes[size_t(z0 + i) * mPagesPerZ + j];
+            const int64_t want = mPlanes[size_t(z) * mPagesPerZ + j];
             tLastError.clear();
             // The next page is one TIFFReadDirectory away; anything else is a (slower) seek.
             const bool ok = want == mCurrent + 1 ? TIFFReadDirectory(t) == 1
@@ -499,7 +582,7 @@ void TiffReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst)
             if (p.spp != mSpp || p.slice.width != mInfo.dims.x || p.slice.height != mInfo.dims.y ||
                 p.slice.type != mInfo.type)
                 fail<FormatError>(mPath, "TIFF page {} changed since it was first read", want);
-            decodePage(t, mPath, p, mKeep, slice, channels, mPagesPerZ > 1 ? j : 0);
+            decodePage(t, mPath, p, mKeep, r, part, channels, mPagesPerZ > 1 ? j : 0);
         }
     }
 }
@@ -524,6 +607,7 @@ SliceLayout TiffSliceCodec::probe(const fs::path& file) {
         fail<FormatError>(file, "has {} pages; in a folder of TIFF slices each file holds one page",
                           TIFFNumberOfDirectories(c.t));
     l.spacing = tiffSpacing(c.t, file);
+    mRegions = mRegions && p.regions;
     return l;
 }
 
@@ -538,7 +622,23 @@ void TiffSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
                           l.width, l.height, scalarTypeName(l.type), l.channels.size(),
                           layout.width, layout.height, scalarTypeName(layout.type),
                           layout.channels.size());
-    decodePage(c.t, file, p, keep, dst, keep.size(), 0);
+    decodePage(c.t, file, p, keep, wholePage(p), dst, keep.size(), 0);
+}
+
+void TiffSliceCodec::decodeRegion(const fs::path& file, const SliceLayout& layout,
+                                  const Box3i& rect, std::span<std::byte> dst) {
+    TiffCloser c{openTiff(file)};
+    const PageLayout p = probePage(c.t, file);
+    SliceLayout l = p.slice;
+    const std::vector<int> keep = sliceChannels(file, mOptions, p, l);
+    if (!(l == layout))
+        fail<FormatError>(file, "slice is {}x{} {} ({} channels), the others are {}x{} {} ({})",
+                          l.width, l.height, scalarTypeName(l.type), l.channels.size(),
+                          layout.width, layout.height, scalarTypeName(layout.type),
+                          layout.channels.size());
+    decodePage(c.t, file, p, keep,
+               {size_t(rect.lo.x), size_t(rect.lo.y), size_t(rect.hi.x), size_t(rect.hi.y)}, dst,
+               keep.size(), 0);
 }
 
 }  // namespace voxwall::io

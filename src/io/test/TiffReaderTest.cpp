@@ -142,6 +142,9 @@ TEST(TiffReader, MultiPageStripsTilesBigTiffAndCompressions) {
     TiffSpec motorola = deflate;  // big-endian ("MM") file
     motorola.bigEndian = true;
     cases.push_back({"motorola.tif", motorola});
+    TiffSpec motorolaRaw = base;  // big-endian and uncompressed: rows read where they lie
+    motorolaRaw.bigEndian = true;
+    cases.push_back({"motorola-raw.tif", motorolaRaw});
     TiffSpec packbits = base;
     packbits.compression = COMPRESSION_PACKBITS;
     cases.push_back({"packbits.tiff", packbits});
@@ -159,6 +162,8 @@ TEST(TiffReader, MultiPageStripsTilesBigTiffAndCompressions) {
         EXPECT_EQ(r->info().dims, (Vec3i{37, 21, 4})) << c.name;
         EXPECT_EQ(r->info().sampleType, SampleType::UInt16);
         EXPECT_EQ(readAllAs<uint16_t>(*r, 3), expected) << c.name;
+        SCOPED_TRACE(c.name);
+        expectRegionsMatch(*r);
     }
 }
 
@@ -181,6 +186,7 @@ TEST(TiffReader, Folder8BitNaturalOrderAndSpacing) {
     EXPECT_EQ(r->info().dims, (Vec3i{9, 4, 12}));
     EXPECT_EQ(r->info().spacing, (std::array<double, 3>{0.5, 0.25, 2.5}));
     EXPECT_EQ(readAllAs<uint8_t>(*r, 5), expected);
+    expectRegionsMatch(*r);
 }
 
 // X/YResolution by the rule PNG's pHYs follows (Resolution.h): 72 and 96 dpi
@@ -224,7 +230,10 @@ TEST(TiffReader, RgbAllChannelsOrOneContigAndSeparate) {
         auto all = openVolume(p, {});
         EXPECT_EQ(all->info().interpretation, Interpretation::Rgb);
         EXPECT_EQ(readAllAs<uint8_t>(*all), rgb) << p;
+        expectRegionsMatch(*all);
         ReaderOptions o;
+        o.channels = {2, 0};
+        expectRegionsMatch(*openVolume(p, o));
         o.channels = {1};
         EXPECT_EQ(readAllAs<uint8_t>(*openVolume(p, o)),
                   (std::vector<uint8_t>{1, 4, 7, 10, 13, 16}))

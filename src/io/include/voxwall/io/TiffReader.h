@@ -28,11 +28,16 @@ class TiffReader final : public SourceReader {
     const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
     const std::filesystem::path& source() const override { return mPath; }
+    /// Regions: uncompressed pages row by row, compressed ones by the strips or tiles that meet
+    /// them, where a strip or tile decodes to at most 16 MiB.
+    bool readsRegions() const override { return mRegions; }
+    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
     static bool looksLike(const std::filesystem::path& path);
 
   private:
     void scanPages(const ReaderOptions& options);
+    void readPages(const Box3i& box, std::span<std::byte> dst);
 
     std::filesystem::path mPath;
     void* mTiff = nullptr;          // TIFF*, kept out of the header
@@ -42,6 +47,7 @@ class TiffReader final : public SourceReader {
     std::vector<int> mKeep;         // samples of a page read (channels stored in samples)
     size_t mPagesPerZ = 1;          // pages read per slice (channels stored as pages)
     std::vector<uint32_t> mPlanes;  // directory of each (z, page channel), z slowest
+    bool mRegions = true;           // every page can be read in parts
     SourceInfo mInfo;
 };
 
@@ -52,9 +58,14 @@ class TiffSliceCodec final : public SliceCodec {
     SliceLayout probe(const std::filesystem::path& file) override;
     void decode(const std::filesystem::path& file, const SliceLayout& layout,
                 std::span<std::byte> dst) override;
+    /// Every slice probed so far can be read in parts (as TiffReader's pages).
+    bool decodesRegions() const override { return mRegions; }
+    void decodeRegion(const std::filesystem::path& file, const SliceLayout& layout,
+                      const Box3i& rect, std::span<std::byte> dst) override;
 
   private:
     ReaderOptions mOptions;  // channels
+    bool mRegions = true;
 };
 
 }  // namespace voxwall::io
