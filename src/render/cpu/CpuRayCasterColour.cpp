@@ -214,6 +214,14 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
     if (interp == Interpretation::Multichannel) {
         for (int ch = 0; ch < nch; ++ch)
             if (cs.channels[size_t(ch)].visible) pass(cs.channels[size_t(ch)].tf, ch);
+        // One read a sample for alpha and colour where the passes' colour errors fit the budget.
+        float err = 0;
+        for (Pass& p : f.passes) {
+            const float e = packAlphaRgb(p.lut.data(), p.alphaPairs.data(), p.alphaRgb);
+            err = f.additive ? err + e : std::max(err, e);
+        }
+        if (!(err <= kAlphaRgbBudget))
+            for (Pass& p : f.passes) p.alphaRgb = {};
     } else {
         pass(mTf, 0);
     }

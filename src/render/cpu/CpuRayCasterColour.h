@@ -73,7 +73,16 @@ struct Pass {
     int channel = 0;                        ///< Multichannel: the channel marched
     std::vector<uint64_t> rgb;              ///< lut's colours for the SIMD loop (packRgb)
     std::vector<uint32_t> alphaPairs;       ///< lut's alphas for the SIMD loop (packAlphaPairs)
+    /// Multichannel: alphaPairs and lut's colours by half entries (packAlphaRgb), the SIMD
+    /// loop's one read a sample, where every pass's colours are close enough for it
+    /// (kAlphaRgbBudget); empty elsewhere (alphaPairs and rgb).
+    std::vector<uint64_t> alphaRgb;
 };
+
+/// How far the colours of a multichannel frame's passes may be from their LUTs' lerp, summed
+/// over the passes (additive blend; the largest for max) for the SIMD loop to read packAlphaRgb's
+/// half entries: 3/4 of a step of 1/255, the rest of the bound left to the fp16 alphas.
+constexpr float kAlphaRgbBudget = 0.75f / 255.0f;
 
 /// Rgb / Rgba: stored value -> [0, 1] for every colour channel (and alpha).
 struct ColourWindow {

@@ -195,6 +195,35 @@ inline void packAlphaPairs(const float* a, int stride, uint32_t* out) {
                  uint32_t(halfOf(a[std::min(i + 1, kLut - 1) * stride])) << 16;
 }
 
+/// Per half LUT entry j (2 kLut words) one 64-bit word: entry j / 2's fp16 alpha pair (`pairs`,
+/// packAlphaPairs) in the low 32 bits and, in the high 32 (packRgb's bits), the colour at
+/// position j / 2 + 1/4 (j even) or j / 2 + 3/4 (j odd): the middle of the half entry that a
+/// sample at weight wt < 1/2 (>= 1/2) lies in. So the SIMD multichannel pass reads a sample's
+/// alpha pair and colour with one 64-bit gather (16 elements for 16 lanes, where the alpha pair
+/// and packRgb's colour pair took 32). Returns how far that colour is at most from the lerp of
+/// entries i and i + 1 (a quarter of the steepest neighbour step plus the rounding).
+inline float packAlphaRgb(const std::array<float, 4>* lut, const uint32_t* pairs,
+                          std::vector<uint64_t>& out) {
+    out.resize(2 * size_t(kLut));
+    float bound = 0;
+    for (int j = 0; j < 2 * kLut; ++j) {
+        const int i = j / 2, i1 = std::min(i + 1, kLut - 1);
+        const float w0 = 0.5f * float(j % 2);  // the half entry's weights: w0 .. w0 + 1/2
+        uint32_t w = 0;
+        for (int ch = 0, shift = 0; ch < 3; shift += kRgbBits[ch], ++ch) {
+            const float c0 = lut[i][size_t(ch)], dc = lut[i1][size_t(ch)] - c0;
+            const float top = float((1u << kRgbBits[ch]) - 1);
+            const long q = std::lround(std::clamp(c0 + (w0 + 0.25f) * dc, 0.0f, 1.0f) * top);
+            const float got = float(q) / top;
+            bound = std::max(
+                {bound, std::abs(got - (c0 + w0 * dc)), std::abs(got - (c0 + (w0 + 0.5f) * dc))});
+            w |= uint32_t(q) << shift;
+        }
+        out[size_t(j)] = uint64_t(pairs[i]) | uint64_t(w) << 32;
+    }
+    return bound;
+}
+
 /// The opacity over a step of lenUnits opacity units of a sample whose opacity over one unit is
 /// a (the GL shader's correction, pow() per sample).
 inline float correctAlpha(float a, float lenUnits) {

@@ -923,14 +923,17 @@ struct LaneMarch {
             VF wt;
             lutPosition(hn::MulAdd(v[Q.channel], hn::Set(df, Q.c.vScale), hn::Set(df, Q.c.vOffset)),
                         li, wt);
-            VF al = lutAlpha(Q.alphaPairs.data(), li, wt);
+            // Alpha and colour in one read (packAlphaRgb) where the frame allows it.
+            VF rgb[3];
+            const bool both = !Q.alphaRgb.empty();
+            VF al = both ? lutAlphaRgb(Q.alphaRgb.data(), li, wt, rgb)
+                         : lutAlpha(Q.alphaPairs.data(), li, wt);
             if (!(Q.c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
             al = hn::IfThenElseZero(on, al);
             const Mask vis = hn::Gt(al, zero);
             if (hn::AllFalse(df, vis)) continue;
             visible = hn::Or(visible, vis);
-            VF rgb[3];
-            lutColours(Q.rgb.data(), li, wt, rgb[0], rgb[1], rgb[2]);
+            if (!both) lutColours(Q.rgb.data(), li, wt, rgb[0], rgb[1], rgb[2]);
             float(&acc)[4][kMax] = lacc[i];
             const VF accA = hn::Load(df, acc[3]);
             const VF w = hn::Mul(hn::Sub(one, accA), al);

@@ -142,17 +142,54 @@ HWY_INLINE void lutPosition(VF u, VI& i, VF& wt) {
     wt = hn::Sub(u, hn::ConvertTo(df, i));
 }
 
-/// An alpha table's value at entry i + wt from its fp16 pairs (packAlphaPairs: both entries in
-/// one gather).
-HWY_INLINE VF lutAlpha(const uint32_t* pairs, VI i, VF wt) {
+/// The value at weight wt of fp16 alpha pairs w (packAlphaPairs' words).
+HWY_INLINE VF alphaOfPairs(VU w, VF wt) {
     const DF df;
-    const DU du;
-    const VU w = hn::GatherIndex(du, pairs, i);
     const hn::Rebind<uint16_t, DU> du16;
     const hn::Rebind<hwy::float16_t, DF> df16;
     const VF a0 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w)));
     const VF a1 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(w))));
     return hn::MulAdd(wt, hn::Sub(a1, a0), a0);
+}
+
+/// An alpha table's value at entry i + wt from its fp16 pairs (packAlphaPairs: both entries in
+/// one gather).
+HWY_INLINE VF lutAlpha(const uint32_t* pairs, VI i, VF wt) {
+    return alphaOfPairs(hn::GatherIndex(DU(), pairs, i), wt);
+}
+
+/// The alpha at entry i + wt and the colour of its half entry from packAlphaRgb's words: one
+/// 64-bit read a lane (two gathers of half the lanes each).
+HWY_INLINE VF lutAlphaRgb(const uint64_t* words, VI i, VF wt, VF* rgb) {
+    const DF df;
+    const DI di;
+    const DU du;
+    const VI j = hn::Add(
+        hn::ShiftLeft<1>(i),
+        hn::IfThenElseZero(hn::RebindMask(di, hn::Ge(wt, hn::Set(df, 0.5f))), hn::Set(di, 1)));
+    VU pairs, colour;
+#if HWY_TARGET == HWY_SCALAR
+    const uint64_t w = words[hn::GetLane(j)];
+    pairs = hn::Set(du, uint32_t(w));
+    colour = hn::Set(du, uint32_t(w >> 32));
+#else
+    const hn::Half<DI> dih;
+    const hn::Repartition<int64_t, DI> di64;
+    const hn::Repartition<uint64_t, DU> du64;
+    const auto gLo =
+        hn::BitCast(du, hn::GatherIndex(du64, words, hn::PromoteTo(di64, hn::LowerHalf(dih, j))));
+    const auto gHi =
+        hn::BitCast(du, hn::GatherIndex(du64, words, hn::PromoteTo(di64, hn::UpperHalf(dih, j))));
+    pairs = hn::ConcatEven(du, gHi, gLo);
+    colour = hn::ConcatOdd(du, gHi, gLo);
+#endif
+    for (int ch = 0, shift = 0; ch < 3; shift += kRgbBits[ch], ++ch) {
+        const VU mask = hn::Set(du, (1u << kRgbBits[ch]) - 1);
+        rgb[ch] = hn::Mul(
+            hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRightSame(colour, shift), mask))),
+            hn::Set(df, 1.0f / float((1u << kRgbBits[ch]) - 1)));
+    }
+    return alphaOfPairs(pairs, wt);
 }
 
 /// The empty-space map (c.dist, emptyAt in CpuRayCasterKernel.h) read for N lanes at once, each

@@ -153,6 +153,45 @@ TEST(CpuColour, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
     EXPECT_GE(compared, 5 * 2 * 3 * 3 * 2);
 }
 
+// Multichannel passes read alpha and colour with one gather where the frame's colour error
+// budget allows (a colour per half LUT entry: off from the lerp by a quarter of a neighbour step
+// plus rounding, summed over additive passes). TFs whose colours climb from 0 to 1 over 0.3 of
+// the window (0.83/255 an entry): two passes stay in the budget (the one-read tables at about
+// 0.66/255 of their 0.75/255), three do not (the alpha and colour tables); both within 1/255 of
+// the scalar loop on every target.
+TEST(CpuColour, SteepChannelColoursStayWithinOneStep) {
+    const Vec3i dims{22, 19, 24};
+    const int w = 34, h = 30;
+    const TransferFunction steep(
+        "steep",
+        {{0.0, 0, 0, 0, 0}, {0.35, 0, 0, 0, 0.2}, {0.65, 1, 1, 1, 0.5}, {1.0, 1, 1, 1, 0.9}});
+    for (int nch : {2, 3}) {
+        const auto vol = coneChannels(dims, nch, SampleType::UInt16);
+        ChannelSettings cs = settingsFor(nch, SampleType::UInt16);
+        for (ChannelStyle& c : cs.channels) {
+            c.tf = steep;
+            c.tf.setWindow(0, sampleMax(SampleType::UInt16));
+            c.visible = true;
+        }
+        for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective}) {
+            const auto m = view(proj, w, h);
+            const RenderParams p = colourParams(Mode::Composite, true);
+            const Drawn scalar = draw(vol, dims, SampleType::UInt16, cs, nch, p, m, false, w, h);
+            int lit = 0;
+            for (size_t i = 3; i < scalar.image.rgba.size(); i += 4)
+                lit += scalar.image.rgba[i] > 20;
+            EXPECT_GT(lit, 40) << nch;
+            for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+                hwy::SetSupportedTargetsForTest(target);
+                const Drawn simd = draw(vol, dims, SampleType::UInt16, cs, nch, p, m, true, w, h);
+                EXPECT_LE(maxDiff(scalar.image, simd.image), 1)
+                    << hwy::TargetName(target) << " C " << nch << " " << int(proj);
+            }
+            hwy::SetSupportedTargetsForTest(0);
+        }
+    }
+}
+
 // Leaping takes fewer samples where the TF leaves space empty (the cones' outside), and the
 // three-channel case with nearest sampling (the scalar loop) is drawn too.
 TEST(CpuColour, SkippingTakesFewerSamplesInEveryInterpretation) {
