@@ -222,6 +222,14 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
         }
         if (!(err <= kAlphaRgbBudget))
             for (Pass& p : f.passes) p.alphaRgb = {};
+        glm::vec3 top(0.0f);  // the passes' largest colours, summed
+        for (const Pass& p : f.passes) {
+            glm::vec3 m(0.0f);
+            for (const auto& e : p.lut) m = glm::max(m, glm::vec3(e[0], e[1], e[2]));
+            top += m;
+        }
+        f.canFill =
+            f.additive && f.passes.size() > 1 && glm::all(glm::greaterThan(top, glm::vec3(1.0f)));
     } else {
         pass(mTf, 0);
     }

@@ -98,6 +98,9 @@ struct ColourFrame {
     std::vector<Pass> passes;
     ColourWindow cw{1, 0};
     bool additive = true;
+    /// Multichannel, additive: the passes' colours can sum past 1 in red, green and blue (their
+    /// LUTs' largest colours do), so a ray whose sum is full can end (the SIMD lane loop).
+    bool canFill = false;
     int channels = 1;  ///< C, the volume's
     /// Rgba where every ray has one step (s.lutStep > 0): correctAlpha of the windowed A over
     /// [0, 1] in kLut entries (packAlphaPairs), which the SIMD loop lerps where A is at most

@@ -945,6 +945,18 @@ struct LaneMarch {
                 hn::IfThenElseZero(hn::RebindMask(di, hn::Ge(a, hn::Set(df, Q.c.opaque))), bit),
                 passes);
         }
+        if (f.canFill) {
+            // The additive blend clamps the passes' sum to 1 (combineChannels) and later samples
+            // only add to it: a lane whose sum has reached 1 in red, green, blue and alpha is
+            // drawn whatever its passes add, and ends (the same picture, fewer samples).
+            Mask full = take;
+            for (int ch = 0; ch < 4; ++ch) {
+                VF sum = hn::Load(df, lacc[0][ch]);
+                for (int i = 1; i < nPasses; ++i) sum = hn::Add(sum, hn::Load(df, lacc[i][ch]));
+                full = hn::And(full, hn::Ge(sum, one));
+            }
+            passes = hn::IfThenZeroElse(hn::RebindMask(di, full), passes);
+        }
         hn::Store(passes, di, lPasses);
         return hn::RebindMask(df, hn::Ne(passes, hn::Zero(di)));
     }

@@ -192,6 +192,56 @@ TEST(CpuColour, SteepChannelColoursStayWithinOneStep) {
     }
 }
 
+// Additive channels clamp their sum to 1, so a ray whose passes sum to 1 in every component
+// is drawn whatever it adds: the lane loop ends it there. Three faint white channels over
+// overlapping cones fill up and take fewer samples than the scalar loop (which marches every pass
+// until it is opaque) for the same picture; pure red, green and blue channels cannot sum past 1 in
+// any colour (the frame does not look) and take the scalar loop's samples.
+TEST(CpuColour, AdditiveChannelsEndOnceTheirSumIsFull) {
+    const Vec3i dims{40, 36, 44};
+    const int w = 48, h = 40;
+    const auto vol = coneChannels(dims, 3, SampleType::UInt8);
+    for (bool white : {true, false}) {
+        ChannelSettings cs;
+        cs.interpretation = Interpretation::Multichannel;
+        cs.window = {0, 255};
+        cs.blend = ChannelBlend::Additive;
+        for (size_t c = 0; c < 3; ++c) {
+            ChannelStyle& s = cs.channels.emplace_back();
+            s.colour = white ? std::array<float, 3>{1, 1, 1}
+                             : std::array<float, 3>{float(c == 0), float(c == 1), float(c == 2)};
+            const auto [r, g, b] = s.colour;
+            s.tf = TransferFunction("faint", {{0.0, r, g, b, 0}, {1.0, r, g, b, 0.1}});
+            s.tf.setWindow(0.15 * 255, 255);
+            s.visible = true;
+        }
+        for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective}) {
+            const auto m = view(proj, w, h);
+            const RenderParams p = colourParams(Mode::Composite, false);
+            const Drawn scalar = draw(vol, dims, SampleType::UInt8, cs, 3, p, m, false, w, h);
+            EXPECT_GT(scalar.samples, 10000u);
+            int full = 0;  // white pixels: sums that reached 1
+            for (size_t i = 0; i < scalar.image.rgba.size(); i += 4)
+                full += scalar.image.rgba[i] == 255 && scalar.image.rgba[i + 2] == 255 &&
+                        scalar.image.rgba[i + 3] == 255;
+            EXPECT_EQ(full > 200, white) << full;
+            for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+                hwy::SetSupportedTargetsForTest(target);
+                const Drawn simd = draw(vol, dims, SampleType::UInt8, cs, 3, p, m, true, w, h);
+                const std::string what =
+                    fmt::format("{} {} {}", hwy::TargetName(target), white, int(proj));
+                EXPECT_LE(maxDiff(scalar.image, simd.image), 1) << what;
+                const double share = double(simd.samples) / double(scalar.samples);
+                if (white)
+                    EXPECT_LT(share, 0.92) << what;
+                else  // (the loops' termination rounds apart on a few samples)
+                    EXPECT_NEAR(share, 1.0, 1e-4) << what;
+            }
+            hwy::SetSupportedTargetsForTest(0);
+        }
+    }
+}
+
 // Leaping takes fewer samples where the TF leaves space empty (the cones' outside), and the
 // three-channel case with nearest sampling (the scalar loop) is drawn too.
 TEST(CpuColour, SkippingTakesFewerSamplesInEveryInterpretation) {
