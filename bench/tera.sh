@@ -17,7 +17,7 @@
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 VOXWALL=${VOXWALL:-$ROOT/build/voxwall}
-VOXWALL_BEFORE=${VOXWALL_BEFORE:-}
+VOXWALL_BEFORE=${VOXWALL_BEFORE:-}  # a voxwall built before bounded convert memory
 WORK=${1:-/tmp/voxwall-bench-tera}
 mkdir -p "$WORK"
 RAW=$WORK/tera.raw
@@ -124,7 +124,13 @@ vol[vol == 0] = 1  # no empty brick: every one is coded
 vol.tofile(sys.argv[1])
 PY
 cat "$DENSE" > /dev/null  # into the page cache
-/usr/bin/time -f "read dense (page cache, cat): %e s wall for 2147 MB" cat "$DENSE" > /dev/null
+# Reading and writing alone, through a user buffer as the converter does (cat may splice).
+/usr/bin/time -f "read dense from the page cache (dd, 1 MiB blocks): %e s wall, %S s sys for 2147 MB" \
+  dd if="$DENSE" of=/dev/null bs=1M status=none
+mkdir -p "$SHM"
+/usr/bin/time -f "write 876 MB to tmpfs (dd, 1 MiB blocks): %e s wall, %S s sys" \
+  dd if=/dev/zero of="$SHM/w.bin" bs=1M count=836 status=none
+rm -f "$SHM/w.bin"
 mkdir -p "$SHM"
 for round in 1 2; do
   for threads in 1 2; do
@@ -135,4 +141,11 @@ for round in 1 2; do
   done
 done
 echo "  dense store: $(du -sb "$SHM/d.store" | cut -f1) bytes"
+# The same convert from and to the disk (the page cache holds the input; the store is written).
+rm -rf "$WORK/d.store"
+/usr/bin/time -f "convert dense to the disk --threads 2: %e s wall, %U s user, %S s sys" \
+  "$VOXWALL" convert "$DENSE" "$WORK/d.store" --dims 2048,2048,512 --type uint8 --no-progress \
+  --threads 2 | head -n 1
+sync
+rm -rf "$WORK/d.store"
 echo "load at the end: $(uptime | sed 's/.*load average: //')"

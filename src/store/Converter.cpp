@@ -361,11 +361,16 @@ RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt
     // What the convert holds besides its two region buffers, counted at its most.
     const uint64_t brickSamples = uint64_t(bs.product()) * uint64_t(nch);
     const uint64_t coded = brickSamples * sb + 4096;  // a coded brick's reserve (encodeBrick)
-    // Per thread: the gathered brick, its wavelet bands, its coded bytes, and with a threshold
-    // the original and decoded values; 4-byte coefficients for 16-bit samples.
+    // Per thread: the gathered brick, its wavelet bands and their scratch, the bands' byte
+    // planes, zstd's output and the coded bytes (measured: 12 bytes a voxel for 8-bit bricks of
+    // 4 Mi voxels), and with a threshold the original and decoded values; 4-byte coefficients
+    // for 16-bit samples.
     const uint64_t coef = info.sampleType == SampleType::UInt8 ? 2 : 4;
-    const uint64_t perThread = brickSamples * coef * (opt.threshold > 0 ? 4 : 2) + coded;
-    const uint64_t trials = 16 * coded;  // the colour transform's trial, both ways
+    const uint64_t perThread = brickSamples * (coef * (opt.threshold > 0 ? 8 : 6) + 2 * sb) + coded;
+    // The colour transform's trial: 8 bricks coded both ways, where it is to be decided.
+    const bool trial = opt.colourTransform == ColourTransformChoice::Auto &&
+                       info.sampleType == SampleType::UInt8 && (nch == 3 || nch == 4);
+    const uint64_t trials = trial ? 16 * coded : 0;
     const Vec3i bsTop = ceilDiv(bs, int64_t{1} << m.levels), dimsTop = m.levelDims(m.levels);
     uint64_t upper = 0;
     if (upperLevelCount(d, m.levels, m.topVoxels) > 0) {
@@ -374,15 +379,28 @@ RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt
                 sb * uint64_t(nch);
         if (!share) upper += UpperLevelWriter::bytesFor(m);
     }
-    p.fixedBytes = kConvertBaseBytes + threads * perThread + trials + upper;
-    // Coded bricks wait in a batch for their turn in the shard: at most an eighth of the bound.
-    if (m.layout == BrickLayout::Shards) {
-        const uint64_t want = std::max<uint64_t>(64, 16 * threads);
-        p.batch = std::clamp<uint64_t>(p.budgetBytes / 8 / coded, threads, want);
-        p.fixedBytes += p.batch * coded;
-    }
     const int64_t nbx = ceilDiv(d.x, bs.x), nby = ceilDiv(d.y, bs.y), nz = std::min(bs.z, d.z);
     const uint64_t slab = uint64_t(d.x * d.y * nz) * vb;
+    const uint64_t brick = uint64_t(std::min(bs.x, d.x) * std::min(bs.y, d.y) * nz) * vb;
+    // What `n` coding threads hold, with the batch of coded bricks waiting for their turn in the
+    // shard (at most an eighth of the bound, at least a brick a thread).
+    auto fixedFor = [&](uint64_t n) {
+        p.batch = 0;
+        if (m.layout == BrickLayout::Shards)
+            p.batch =
+                std::clamp<uint64_t>(p.budgetBytes / 8 / coded, n, std::max<uint64_t>(64, 16 * n));
+        return kConvertBaseBytes + n * perThread + trials + upper + p.batch * coded;
+    };
+    // Fewer threads where their scratch leaves no room for two regions of a row of bricks (many
+    // small regions cost more than fewer threads), or of one brick where even a row does not fit.
+    const uint64_t row = uint64_t(d.x * std::min(bs.y, d.y) * nz) * vb;
+    uint64_t least = slab;
+    if (reader.readsRegions())
+        least = fixedFor(1) + 2 * std::min(row, slab) <= p.budgetBytes ? std::min(row, slab)
+                                                                       : std::min(brick, slab);
+    p.threads = unsigned(threads);
+    while (p.threads > 1 && fixedFor(p.threads) + 2 * least > p.budgetBytes) --p.threads;
+    p.fixedBytes = fixedFor(p.threads);
     const uint64_t room = p.budgetBytes > p.fixedBytes ? (p.budgetBytes - p.fixedBytes) / 2 : 0;
     auto mib = [](uint64_t b) { return (b + (uint64_t{1} << 20) - 1) >> 20; };
     if (slab <= room || !reader.readsRegions()) {
@@ -396,8 +414,6 @@ RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt
         p.columns = nbx;
         p.regionBytes = slab;
     } else {
-        const uint64_t row = uint64_t(d.x * std::min(bs.y, d.y) * nz) * vb;
-        const uint64_t brick = uint64_t(std::min(bs.x, d.x) * std::min(bs.y, d.y) * nz) * vb;
         if (row <= room) {
             p.rows = std::min<int64_t>(nby, int64_t(room / row));
             p.columns = nbx;
@@ -411,7 +427,7 @@ RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt
             throw ValueError(fmt::format(
                 "a memory bound of {} MiB (--memory-mb) is below the {} MiB this convert needs "
                 "(bricks of {}, {} threads)",
-                opt.memoryBytes >> 20, mib(p.fixedBytes + 2 * brick), toString(bs), threads));
+                opt.memoryBytes >> 20, mib(p.fixedBytes + 2 * brick), toString(bs), p.threads));
         }
     }
     p.regionsPerLayer = ceilDiv(nby, p.rows) * ceilDiv(nbx, p.columns);
@@ -434,7 +450,7 @@ class LayerConverter {
           mU8(mInfo.sampleType == SampleType::UInt8),
           mBs(m.brickSize),
           mPlan(planRegions(reader, opt, m, share.count > 1)),
-          mPool(opt.threads) {
+          mPool(mPlan.threads) {
         const bool rctEligible = m.rct || (mU8 && (m.interpretation == io::Interpretation::Rgb ||
                                                    m.interpretation == io::Interpretation::Rgba));
         mRctDecided = !rctEligible || opt.colourTransform != ColourTransformChoice::Auto;
@@ -764,7 +780,14 @@ Manifest convertVolume(io::VolumeReader& reader, const fs::path& storeDir,
     const auto t0 = std::chrono::steady_clock::now();
     const int depth = checkConvert(reader, opt);
     Manifest m = newManifest(reader, opt, depth);
-    planRegions(reader, opt, m, false);  // a convert that cannot be bounded: before any file
+    // A convert that cannot be bounded is refused before any file is written.
+    const RegionPlan plan0 = planRegions(reader, opt, m, false);
+    spdlog::debug(
+        "{}: memory bound {} MiB: {} region(s) a brick layer ({} row(s) of {} brick(s), {} MiB "
+        "each, two held), {} MiB counted besides, {} coding thread(s)",
+        reader.source().string(), opt.memoryBytes >> 20, plan0.regionsPerLayer, plan0.rows,
+        plan0.columns, (plan0.regionBytes + (1 << 20) - 1) >> 20,
+        (plan0.fixedBytes + (1 << 20) - 1) >> 20, plan0.threads);
     // Written into STORE.partial, locked, and moved into place at the end (StoreOutput.h).
     StoreOutput output(storeDir, opt.force);
     RegionPlan plan;

@@ -106,6 +106,7 @@ TEST_P(InRegions, StoreIsByteForByteTheWholeSlabsOne) {
         const fs::path out = tmp.path / ("r" + std::to_string(regions));
         convertVolume(reader, out, small, &st);
         EXPECT_EQ(st.plan.regionsPerLayer, regions);
+        EXPECT_EQ(st.plan.threads, 2u);
         EXPECT_LE(st.plan.fixedBytes + 2 * st.plan.regionBytes, small.memoryBytes);
         EXPECT_TRUE(storeFiles(out) == ref) << regions << " regions a layer";
     }
@@ -136,6 +137,7 @@ TEST(Converter, InputThatCannotBeReadInPartsMustFitTwoSlabs) {
     test::TempDir tmp;
     auto reader = slicesOnly();
     auto o = test::quiet(3, 3);  // slabs of 8 slices of 512 x 512: 2 MiB
+    o.threads = 1;
     o.memoryBytes = fixedBytes(reader, o) + 2 * (uint64_t{2} << 20) - 1;
     try {
         convertVolume(reader, tmp.path / "s", o);
@@ -153,17 +155,26 @@ TEST(Converter, InputThatCannotBeReadInPartsMustFitTwoSlabs) {
     EXPECT_EQ(st.plan.regionsPerLayer, 1);
 }
 
-TEST(Converter, ABoundBelowTwoBricksIsRefused) {
+TEST(Converter, ABoundBelowTwoBricksCodesWithFewerThreadsOrIsRefused) {
     test::TempDir tmp;
     auto reader = volume(SampleType::UInt8, 1);
     auto o = options(BrickLayout::Shards);
-    o.memoryBytes = fixedBytes(reader, o) + 2 * 8 * 8 * 8 - 1;
+    o.threads = 1;
+    const uint64_t one = fixedBytes(reader, o) + 2 * 8 * 8 * 8;  // 1 thread, two one-brick regions
+    o.memoryBytes = one - 1;
     EXPECT_THROW(convertVolume(reader, tmp.path / "s", o), ValueError);
     EXPECT_FALSE(fs::exists(tmp.path / "s.partial"));
-    o.memoryBytes += 1;
+    o.memoryBytes = one;
     ConvertStats st;
     convertVolume(reader, tmp.path / "s", o, &st);
     EXPECT_EQ(st.plan.regionsPerLayer, 26 * 20);
+    EXPECT_EQ(st.plan.threads, 1u);
+    // Two threads asked for: the bound has room for one.
+    o.threads = 2;
+    convertVolume(reader, tmp.path / "t", o, &st);
+    EXPECT_EQ(st.plan.threads, 1u);
+    EXPECT_LE(st.plan.fixedBytes + 2 * st.plan.regionBytes, o.memoryBytes);
+    EXPECT_TRUE(storeFiles(tmp.path / "t") == storeFiles(tmp.path / "s"));
 }
 
 TEST(Converter, TheColourTransformsTrialSpansRegions) {
@@ -186,6 +197,7 @@ TEST(Converter, TheColourTransformsTrialSpansRegions) {
     test::TempDir tmp;
     auto o = test::quiet(3, 3);
     o.colourTransform = ColourTransformChoice::Auto;
+    o.threads = 1;  // (two would give way to regions of the whole row)
     for (auto layout : {BrickLayout::Files, BrickLayout::Shards}) {
         o.layout = layout;
         o.memoryBytes = kDefaultConvertMemoryMb << 20;

@@ -80,12 +80,15 @@ struct RegionPlan {
     int64_t columns = 0;       ///< bricks per region row (all of them, or rows == 1)
     int64_t regionsPerLayer = 0;
     uint64_t batch = 0;  ///< coded bricks waiting for their shard at most
+    /// Coding threads: ConvertOptions::threads (0: the cores), fewer where their scratch would
+    /// leave no room for two regions of one brick.
+    unsigned threads = 1;
 };
 
 /// The plan of a convert of `reader` into m (newManifest's) under options.memoryBytes; `share`: a
 /// convert in shares (no levels above the bricks in the process). ValueError naming the input
 /// when its format cannot be read in parts and two slabs do not fit, or naming the bound when
-/// two regions of one brick do not.
+/// two regions of one brick do not beside one coding thread.
 RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& options,
                        const Manifest& m, bool share);
 
