@@ -23,8 +23,10 @@
 # Colour (COLOUR=1, the default, with the MRI head in VOLS): the head colourised by
 # bench/colourise.py into RGBA uint8 (R, G, B, A = 255 x the mri TF's colour and opacity at the
 # voxel's intensity: the grey picture, drawn from colour data) and into 3 channels of uint16 (the
-# intensity x 257 and two shifted copies, each through the mri TF), at 640x400, level 0: voxwall
-# CPU on grey, RGBA and 3-channel uint16, and VTK's fixed-point mapper on the RGBA volume (4
+# intensity x 257 and two shifted copies, each through the mri TF; three16rgb: the same channels
+# tinted red, green and blue, voxwall_cpu_bench --tint, whose sum cannot saturate to white as
+# three16's does), at 640x400, level 0: voxwall CPU on grey, RGBA and 3-channel uint16, and VTK's
+# fixed-point mapper on the RGBA volume (4
 # dependent components, IndependentComponentsOff, scalar opacity over A), alternating in ROUNDS
 # rounds; medians of each round's fastest of REPEAT frames and of the CPU time per frame.
 # GREY=0: the colour cases only (the first table is skipped).
@@ -150,6 +152,7 @@ if [ "${COLOUR:-1}" = 1 ] && [[ " $VOLS " == *" mri "* ]]; then
     cb grey --raw "$work/mri.raw"
     cb rgba --raw "$work/mri-rgba.raw" --channels 4
     cb three16 --raw "$work/mri-three16.raw" --type uint16 --channels 3 --interp multichannel --window "$win16"
+    cb three16rgb --raw "$work/mri-three16.raw" --type uint16 --channels 3 --interp multichannel --window "$win16" --tint
     r=$(xvfb-run -a -s "-screen 0 ${w}x${h}x24" "$PY" "$here/render_vtk.py" --mapper fixed --components 4 --raw "$work/mri-rgba.raw" \
         --dims "$dims" --spacing "$spacing" --width "$w" --height "$h" --repeat "$repeat" \
         --png "$work/colour-vtk.png" --compare "$work/colour-rgba.png" | tail -1)
@@ -161,7 +164,7 @@ if [ "${COLOUR:-1}" = 1 ] && [[ " $VOLS " == *" mri "* ]]; then
   echo "| mri ${dims//,/x} at ${w}x$h | ms | CPU-time ms | ms / grey | CPU ms / grey | samples, PSNR |"
   echo "| --- | ---: | ---: | ---: | ---: | --- |"
   g=$(median ${ms[grey]}); gc=$(median ${cpums[grey]})
-  for c in grey rgba three16 vtk; do
+  for c in grey rgba three16 three16rgb vtk; do
     m=$(median ${ms[$c]}); mc=$(median ${cpums[$c]})
     extra=${samples[$c]}
     [ "$c" != grey ] && [ "$c" != vtk ] && extra+=", PSNR vs grey $("$PY" "$here/render_vtk.py" --psnr-only "$work/colour-$c.png" "$work/colour-grey.png") dB"

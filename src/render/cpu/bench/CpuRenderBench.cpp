@@ -7,14 +7,16 @@
 //                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--jitter]
 //                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z]
 //                     [--all-tiles] [--tile-size WxH]
-//                     [--channels C [--interp rgb|rgba|multichannel] [--window LO,HI]]
+//                     [--channels C [--interp rgb|rgba|multichannel] [--window LO,HI] [--tint]]
 // --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
 // --tile-size, e.g. the viewer's window scale), the viewer's whole-wall fallback frame. Empty
 // space is leapt over with the volume's CellMap, as the CPU backend keeps one per uploaded level
 // volume; its scan of the samples is part of the first frame (first_frame_ms).
 // --channels C: the raw file holds C interleaved channels (Channels.h): rgba (C = 4) and rgb
 // (C = 3) by default, their colour window --window (default the sample type's range);
-// multichannel otherwise, every channel shown through --tf (over --window where given).
+// multichannel otherwise, every channel shown through --tf (over --window where given);
+// --tint: channel c's TF colours times red, green, blue in turn (c % 3), distinct colours whose
+// additive sum cannot reach white.
 //
 // Prints one JSON line: median and fastest frame ms, the median frame's CPU time (cpu_ms, every
 // thread: the figure that holds under load), samples per frame, samples/s per thread and per
@@ -82,6 +84,7 @@ struct Args {
     int tileW = 0, tileH = 0;
     int channels = 1;
     std::string interpName;
+    bool tint = false;
     std::vector<double> colourWindow;
     view::ViewParams viewParams;
 };
@@ -143,6 +146,8 @@ Args parseArgs(int argc, char** argv) {
             o.channels = std::stoi(next());
         else if (a == "--interp")
             o.interpName = next();
+        else if (a == "--tint")
+            o.tint = true;
         else if (a == "--window") {
             const std::string v = next();
             const auto comma = v.find(',');
@@ -227,6 +232,16 @@ int run(int argc, char** argv) {
             for (int ch = 0; ch < o.channels; ++ch) {
                 render::ChannelStyle style;
                 style.tf = caster.transferFunction();
+                if (o.tint) {  // the LUT's entries as points, colours times the primary
+                    std::vector<render::TransferFunction::Point> pts;
+                    const auto& lut = style.tf.lut();
+                    for (size_t i = 0; i < lut.size(); ++i)
+                        pts.push_back({double(i) / double(lut.size() - 1),
+                                       ch % 3 == 0 ? lut[i][0] : 0.0f,
+                                       ch % 3 == 1 ? lut[i][1] : 0.0f,
+                                       ch % 3 == 2 ? lut[i][2] : 0.0f, lut[i][3]});
+                    style.tf = render::TransferFunction("tinted", std::move(pts));
+                }
                 const auto win = render::windowOf(info, style.tf);
                 if (o.colourWindow.empty())
                     style.tf.setWindow(win[0], win[1]);
