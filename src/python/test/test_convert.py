@@ -188,3 +188,14 @@ def test_layout_and_memory_mb_are_checked(tmp):
     assert any(f.endswith(".vxs") for f in os.listdir(tmp / "s" / "bricks"))
     voxwall.convert(a, tmp / "f", layout="files")
     assert not any(f.endswith(".vxs") for f in os.listdir(tmp / "f" / "bricks"))
+
+
+def test_regions_of_an_arraylike_with_its_channel_axis_inside(tmp):
+    # z, c, y, x: a region cuts z, y and x and keeps both channels.
+    a = np.stack([volume((16, 1024, 1024), np.uint8, seed=s) for s in (4, 5)], axis=1)
+    voxwall.convert(np.ascontiguousarray(np.moveaxis(a, 1, -1)), tmp / "want.store", depth=4)
+    want = store_files(tmp / "want.store")
+    cut = Cuttable(a)
+    voxwall.convert(cut, tmp / "cut.store", depth=4, channel_axis=1, memory_mb=80)
+    assert any(isinstance(k, tuple) and k[1] == slice(None) for k in cut.reads)
+    assert store_files(tmp / "cut.store") == want
