@@ -121,22 +121,11 @@ void decodeBand(std::span<const std::byte> coded, BandKind kind, int planes, std
     if (got != expected) throw FormatError("coefficient chunk is short");
     const uint8_t* p = shuffled.data();
     const bool detail = kind == BandKind::Detail;
-    switch (planes) {
-        case 1:
-            mergePlanes<C, 1>(p, n, detail, out.data());
-            break;
-        case 2:
-            mergePlanes<C, 2>(p, n, detail, out.data());
-            break;
-        case 3:
-            mergePlanes<C, 3>(p, n, detail, out.data());
-            break;
-        case 4:
-            mergePlanes<C, 4>(p, n, detail, out.data());
-            break;
-        default:
-            VOXWALL_CHECK(planes >= 1 && planes <= 4);
-    }
+    // The plane count is a template argument of the merge: one unrolled loop for each.
+    constexpr void (*kMerge[])(const uint8_t*, size_t, bool, C*) = {
+        &mergePlanes<C, 1>, &mergePlanes<C, 2>, &mergePlanes<C, 3>, &mergePlanes<C, 4>};
+    VOXWALL_CHECK(planes >= 1 && planes <= 4);
+    kMerge[planes - 1](p, n, detail, out.data());
 }
 
 template size_t encodeBand<int16_t>(std::span<const int16_t>, BandKind, int, int,

@@ -75,11 +75,10 @@ T at(const std::vector<unsigned char>& h, size_t off) {
     return v;
 }
 
+/// Level 0 extracted with ARGS.
 std::vector<unsigned char> extract(const CliTempDir& t, const std::string& store,
                                    const std::string& name, const std::string& args) {
-    const auto r = runVoxwall("extract " + store + " " + (t / name) + " --level 0 " + args);
-    EXPECT_EQ(r.exitCode, 0) << r.out;
-    return readBytes(t / name);
+    return extractBytes(t, store, name, "--level 0 " + args);
 }
 
 /// A store's source bytes (channelBytes(nch, sb)) and the store extracted whole as NIfTI;

@@ -72,6 +72,14 @@ inline void expectOneLineError(const CliResult& r, int code, const std::string& 
         << "message should name '" << mention << "': " << r.out;
 }
 
+/// `voxwall extract STORE t/name ARGS` (expected to succeed); the bytes it wrote.
+inline std::vector<unsigned char> extractBytes(const CliTempDir& t, const std::string& store,
+                                               const std::string& name, const std::string& args) {
+    const auto r = runVoxwall("extract " + store + " " + (t / name) + " " + args);
+    EXPECT_EQ(r.exitCode, 0) << r.out;
+    return readBytes(t / name);
+}
+
 /// A small (32^3) Shepp-Logan phantom store made by `voxwall demo` in `t`; returns its path.
 inline std::string phantomStore(const CliTempDir& t) {
     const auto r = runVoxwall("-q demo --out " + (t / "demo") + " --size 32");

@@ -42,20 +42,13 @@ std::string cat(std::initializer_list<std::string_view> parts) {
     return s;
 }
 
-std::vector<unsigned char> extract(const CliTempDir& t, const std::string& store,
-                                   const std::string& name, const std::string& args) {
-    const auto r = runVoxwall("extract " + store + " " + (t / name) + " " + args);
-    EXPECT_EQ(r.exitCode, 0) << r.out;
-    return readBytes(t / name);
-}
-
 }  // namespace
 
 TEST(ExtractCli, ManyLayersRoundTripIsByteEqual) {
     CliTempDir t;
     const auto store = makeStore(t);
-    EXPECT_EQ(extract(t, store, "l0.raw", "--level 0"), layeredVolume());
-    const auto nii = extract(t, store, "l0.nii", "--level 0");
+    EXPECT_EQ(extractBytes(t, store, "l0.raw", "--level 0"), layeredVolume());
+    const auto nii = extractBytes(t, store, "l0.nii", "--level 0");
     ASSERT_EQ(nii.size(), 352u + size_t(kX) * kY * kZ);
     EXPECT_TRUE(std::equal(nii.begin() + 352, nii.end(), layeredVolume().begin()));
 }
@@ -69,21 +62,21 @@ TEST(ExtractCli, LevelIsTheSameWhateverTheLayerCount) {
     const int cuts[] = {0, 8, 20, 44, kZ};
     for (int level = 0; level <= 2; ++level) {
         const std::string l = std::to_string(level), lv = cat({"--level ", l});
-        const auto whole = extract(t, store, cat({"w", l, ".raw"}), lv);
+        const auto whole = extractBytes(t, store, cat({"w", l, ".raw"}), lv);
         std::vector<unsigned char> pieces;
         for (int i = 0; i + 1 < int(std::size(cuts)); ++i) {
             const std::string box =
                 cat({"0,0,", std::to_string(cuts[i]), ",", std::to_string(kX), ",",
                      std::to_string(kY), ",", std::to_string(cuts[i + 1])});
-            const auto p = extract(t, store, cat({"p", l, "_", std::to_string(i), ".raw"}),
-                                   cat({lv, " --box ", box}));
+            const auto p = extractBytes(t, store, cat({"p", l, "_", std::to_string(i), ".raw"}),
+                                        cat({lv, " --box ", box}));
             pieces.insert(pieces.end(), p.begin(), p.end());
         }
         EXPECT_EQ(whole.size(),
                   size_t(((kX >> level)) * (kY >> level) * ((kZ + (1 << level) - 1) >> level)))
             << "level " << level;
         EXPECT_EQ(whole, pieces) << "level " << level;
-        const auto nii = extract(t, store, cat({"w", l, ".nii"}), lv);
+        const auto nii = extractBytes(t, store, cat({"w", l, ".nii"}), lv);
         ASSERT_EQ(nii.size(), 352u + whole.size()) << "level " << level;
         EXPECT_TRUE(std::equal(nii.begin() + 352, nii.end(), whole.begin())) << "level " << level;
     }

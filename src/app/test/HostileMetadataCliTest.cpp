@@ -106,7 +106,7 @@ TEST(HostileMetadataCli, OmeSizeCTheFileCannotHoldIsRefusedBeforeChannelListsAre
         const fs::path p = t / (std::string("c") + sizeC + ".ome.tif");
         writeTiff(p, 4, 3, 1,
                   omeXml(std::string("SizeC=\"") + sizeC + "\" SizeZ=\"1\" SizeT=\"1\""));
-        // It took 2.2 GB and 12 s, or ran out of memory (exit 5, no file named).
+        // Refused from what the file holds, before lists of SizeC channels are built.
         expectRefused(t, p, "but the file has 1");
     }
 }

@@ -219,23 +219,30 @@ tifffile.imwrite(D + '/hst.tif', b, imagej=True, metadata={'axes': 'TZCYX'})
 
 TEST(ChannelReaders, InconsistentHyperstacksAreRefused) {
     TempDir dir;
-    // Says 2 channels x 4 slices = 8 images, has 6 pages.
-    const fs::path bad = dir / "bad.tif";
-    writeTiff(bad, 4, 3, 6, 1, false, "ImageJ=1.53t\nimages=8\nchannels=2\nslices=4\n");
-    expectError<FormatError>([&] { openVolume(bad, {}); }, bad, "channels=2 slices=4");
-    // Channels in pages and samples at once.
-    const fs::path rgb = dir / "rgb.tif";
-    writeTiff(rgb, 4, 3, 2, 3, false, "ImageJ=1.53t\nimages=2\nchannels=2\n");
-    expectError<FormatError>([&] { openVolume(rgb, {}); }, rgb, "3 samples per pixel");
-    // OME-XML that does not match the pages.
-    const fs::path ome = dir / "bad.ome.tif";
-    writeTiff(ome, 4, 3, 5, 1, false,
-              "<?xml version=\"1.0\"?><OME><Image><Pixels DimensionOrder=\"XYCZT\" SizeX=\"4\" "
-              "SizeY=\"3\" SizeC=\"2\" SizeZ=\"3\" SizeT=\"1\" Type=\"uint8\"/></Image></OME>");
-    expectError<FormatError>([&] { openVolume(ome, {}); }, ome, "SizeC=2 SizeZ=3");
-    const fs::path broken = dir / "broken.ome.tif";
-    writeTiff(broken, 4, 3, 1, 1, false, "<?xml version=\"1.0\"?><OME><Image><Pixels SizeX=");
-    expectError<FormatError>([&] { openVolume(broken, {}); }, broken, "not valid XML");
+    struct Bad {
+        const char* name;
+        int pages, spp;
+        std::string description, mention;
+    };
+    for (const Bad& b : {
+             // Says 2 channels x 4 slices = 8 images, has 6 pages.
+             Bad{"bad.tif", 6, 1, "ImageJ=1.53t\nimages=8\nchannels=2\nslices=4\n",
+                 "channels=2 slices=4"},
+             // Channels in pages and samples at once.
+             Bad{"rgb.tif", 2, 3, "ImageJ=1.53t\nimages=2\nchannels=2\n", "3 samples per pixel"},
+             // OME-XML that does not match the pages.
+             Bad{"bad.ome.tif", 5, 1,
+                 "<?xml version=\"1.0\"?><OME><Image><Pixels DimensionOrder=\"XYCZT\" "
+                 "SizeX=\"4\" SizeY=\"3\" SizeC=\"2\" SizeZ=\"3\" SizeT=\"1\" "
+                 "Type=\"uint8\"/></Image></OME>",
+                 "SizeC=2 SizeZ=3"},
+             Bad{"broken.ome.tif", 1, 1,
+                 "<?xml version=\"1.0\"?><OME><Image><Pixels SizeX=", "not valid XML"},
+         }) {
+        const fs::path p = dir / b.name;
+        writeTiff(p, 4, 3, b.pages, b.spp, false, b.description);
+        expectError<FormatError>([&] { openVolume(p, {}); }, p, b.mention);
+    }
     // A consistent one of libtiff's, in XYCZT order: page = c + 2 z.
     const fs::path good = dir / "good.ome.tif";
     writeTiff(good, 4, 3, 6, 1, false,

@@ -47,26 +47,20 @@ TEST(HostileInput, Nifti2DimsWhoseProductWrapsAreRefused) {
 
 TEST(HostileInput, NrrdSizesThatWrapOrSaturateAreRefused) {
     TempDir d;
-    const fs::path p = d / "wrap.nrrd";
-    writeText(p,
-              "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4294967296 4294967296 1\n"
-              "encoding: raw\n\n" +
-                  std::string(64, 'x'));
+    // A uchar NRRD with these sizes and 64 bytes of data.
+    const auto nrrd = [&](const char* name, const std::string& sizes) {
+        const fs::path p = d / name;
+        writeText(p, "NRRD0004\ntype: uchar\ndimension: 3\nsizes: " + sizes +
+                         "\nencoding: raw\n\n" + std::string(64, 'x'));
+        return p;
+    };
+    const fs::path p = nrrd("wrap.nrrd", "4294967296 4294967296 1");
     expectError<FormatError>([&] { openVolume(p, {}); }, p, "4294967296");
-    // strtoll saturates to 2^63-1 without ERANGE: it was "cannot create std::vector larger
-    // than max_size()", exit 1.
-    const fs::path q = d / "huge.nrrd";
-    writeText(q,
-              "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 99999999999999999999 2 1\n"
-              "encoding: raw\n\n" +
-                  std::string(64, 'x'));
+    // strtoll saturates to 2^63-1 without ERANGE: the size is refused, not allocated.
+    const fs::path q = nrrd("huge.nrrd", "99999999999999999999 2 1");
     expectError<FormatError>([&] { openVolume(q, {}); }, q, "99999999999999999999");
     // Each axis in range, but the product is more than can exist.
-    const fs::path r = d / "product.nrrd";
-    writeText(r,
-              "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2147483647 2147483647 2147483647\n"
-              "encoding: raw\n\n" +
-                  std::string(64, 'x'));
+    const fs::path r = nrrd("product.nrrd", "2147483647 2147483647 2147483647");
     expectError<FormatError>([&] { openVolume(r, {}); }, r, "voxels");
 }
 

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include "voxwall/core/EnumNames.h"
 #include "voxwall/core/Error.h"
 
 namespace voxwall::render::gl {
@@ -31,22 +32,12 @@ Texture createTexture(GLenum target) {
 
 namespace {
 
-const char* glErrorName(GLenum e) {
-    switch (e) {
-        case GL_INVALID_ENUM:
-            return "GL_INVALID_ENUM";
-        case GL_INVALID_VALUE:
-            return "GL_INVALID_VALUE";
-        case GL_INVALID_OPERATION:
-            return "GL_INVALID_OPERATION";
-        case GL_INVALID_FRAMEBUFFER_OPERATION:
-            return "GL_INVALID_FRAMEBUFFER_OPERATION";
-        case GL_OUT_OF_MEMORY:
-            return "GL_OUT_OF_MEMORY";
-        default:
-            return "unknown GL error";
-    }
-}
+constexpr EnumName<GLenum> kGlErrors[] = {
+    {GL_INVALID_ENUM, "GL_INVALID_ENUM"},
+    {GL_INVALID_VALUE, "GL_INVALID_VALUE"},
+    {GL_INVALID_OPERATION, "GL_INVALID_OPERATION"},
+    {GL_INVALID_FRAMEBUFFER_OPERATION, "GL_INVALID_FRAMEBUFFER_OPERATION"},
+    {GL_OUT_OF_MEMORY, "GL_OUT_OF_MEMORY"}};
 
 GLuint compile(const std::string& name, GLenum type, const std::string& source) {
     GLuint s = glCreateShader(type);
@@ -102,7 +93,8 @@ void check(const char* what) {
     if (e == GL_NO_ERROR) return;
     while (glGetError() != GL_NO_ERROR) {
     }
-    throw RuntimeError(fmt::format("OpenGL error in {}: {}", what, glErrorName(e)));
+    throw RuntimeError(
+        fmt::format("OpenGL error in {}: {}", what, enumName(kGlErrors, e, "unknown GL error")));
 }
 
 }  // namespace voxwall::render::gl

@@ -22,6 +22,7 @@ using namespace voxwall;
 using namespace voxwall::store;
 using nlohmann::json;
 namespace fs = std::filesystem;
+using test::expectEditRefused;
 using test::quiet;
 using test::TempDir;
 
@@ -312,24 +313,6 @@ fs::path channelStore(const TempDir& tmp) {
     o.colourTransform = ColourTransformChoice::Rct;
     convertVolume(reader, tmp.path / "s", o);
     return tmp.path / "s";
-}
-
-void expectEditRefused(const fs::path& store, const std::string& what,
-                       const std::function<void(json&)>& edit) {
-    const std::string good = readTextFile(store / kManifestName);
-    json j = json::parse(good);
-    edit(j);
-    std::ofstream(store / kManifestName) << j.dump(1);
-    try {
-        VolumeStore{store};
-        ADD_FAILURE() << what << ": loaded";
-    } catch (const FormatError& e) {
-        EXPECT_NE(std::string(e.what()).find(kManifestName), std::string::npos)
-            << what << ": " << e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << what << ": not a FormatError: " << e.what();
-    }
-    std::ofstream(store / kManifestName) << good;
 }
 
 }  // namespace

@@ -20,6 +20,10 @@ using namespace voxwall;
 using namespace voxwall::store;
 using nlohmann::json;
 namespace fs = std::filesystem;
+using test::expectCorrupt;
+using test::expectEditRefused;
+using test::manifestOf;
+using test::writeManifest;
 
 namespace {
 
@@ -33,41 +37,6 @@ fs::path smallStore(const test::TempDir& tmp) {
     o.quiet = true;
     convertVolume(reader, tmp.path / "s", o);
     return tmp.path / "s";
-}
-
-json manifestOf(const fs::path& store) {
-    return json::parse(readTextFile(store / kManifestName));
-}
-
-void writeManifest(const fs::path& store, const json& j) {
-    std::ofstream(store / kManifestName) << j.dump(1);
-}
-
-// Opening the store for reading (Manifest::load, then the first brick) must fail with FormatError
-// naming `mention` (the manifest unless said otherwise).
-void expectCorrupt(const fs::path& store, const std::string& what,
-                   const std::string& mention = kManifestName) {
-    try {
-        VolumeStore{store};
-        ADD_FAILURE() << what << ": loaded";
-    } catch (const FormatError& e) {
-        EXPECT_NE(std::string(e.what()).find(mention), std::string::npos)
-            << what << ": " << e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << what << ": not a FormatError: " << e.what();
-    }
-}
-
-// Applies `edit` to a fresh copy of the store's manifest and expects load to refuse it.
-void expectEditRefused(const fs::path& store, const std::string& what,
-                       const std::function<void(json&)>& edit,
-                       const std::string& mention = kManifestName) {
-    const json good = manifestOf(store);
-    json j = good;
-    edit(j);
-    writeManifest(store, j);
-    expectCorrupt(store, what, mention);
-    writeManifest(store, good);
 }
 
 }  // namespace

@@ -1,15 +1,24 @@
-// Helpers shared by the store tests: volumes in memory, temporary folders, convert options.
+// Helpers shared by the store tests: volumes in memory, temporary folders, convert options,
+// manifests edited to be refused.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
+#include "voxwall/core/Error.h"
+#include "voxwall/core/FileUtil.h"
 #include "voxwall/io/MemoryReader.h"
 #include "voxwall/store/Converter.h"
+#include "voxwall/store/VolumeStore.h"
 
 namespace voxwall::test {
 
@@ -63,6 +72,42 @@ inline store::ConvertOptions quiet(int depth, int levels) {
     o.levels = levels;
     o.quiet = true;
     return o;
+}
+
+inline nlohmann::json manifestOf(const std::filesystem::path& store) {
+    return nlohmann::json::parse(readTextFile(store / store::kManifestName));
+}
+
+inline void writeManifest(const std::filesystem::path& store, const nlohmann::json& j) {
+    std::ofstream(store / store::kManifestName) << j.dump(1);
+}
+
+/// Opening the store for reading (Manifest::load, then the first brick) must fail with
+/// FormatError naming `mention` (the manifest unless said otherwise).
+inline void expectCorrupt(const std::filesystem::path& store, const std::string& what,
+                          const std::string& mention = store::kManifestName) {
+    try {
+        store::VolumeStore{store};
+        ADD_FAILURE() << what << ": loaded";
+    } catch (const FormatError& e) {
+        EXPECT_NE(std::string(e.what()).find(mention), std::string::npos)
+            << what << ": " << e.what();
+    } catch (const std::exception& e) {
+        ADD_FAILURE() << what << ": not a FormatError: " << e.what();
+    }
+}
+
+/// Applies `edit` to the store's manifest, expects opening the store to refuse it
+/// (expectCorrupt), and puts the manifest back.
+inline void expectEditRefused(const std::filesystem::path& store, const std::string& what,
+                              const std::function<void(nlohmann::json&)>& edit,
+                              const std::string& mention = store::kManifestName) {
+    const nlohmann::json good = manifestOf(store);
+    nlohmann::json j = good;
+    edit(j);
+    writeManifest(store, j);
+    expectCorrupt(store, what, mention);
+    writeManifest(store, good);
 }
 
 }  // namespace voxwall::test

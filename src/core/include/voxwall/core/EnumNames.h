@@ -14,12 +14,13 @@ namespace voxwall {
 template <class E>
 using EnumName = std::pair<E, std::string_view>;
 
-/// The name of `value` in `table`; "?" when the table lacks it.
+/// The name of `value` in `table`; `otherwise` when the table lacks it.
 template <class E, size_t N>
-constexpr std::string_view enumName(const EnumName<E> (&table)[N], E value) {
+constexpr std::string_view enumName(const EnumName<E> (&table)[N], E value,
+                                    std::string_view otherwise = "?") {
     for (const auto& [v, name] : table)
         if (v == value) return name;
-    return "?";
+    return otherwise;
 }
 
 /// The value named `name` in `table` (exactly, case and all); nullopt for any other name.
