@@ -10,8 +10,10 @@
 
 #include "CliTestUtil.h"
 #include "voxwall/io/VolumeReader.h"
+#include "voxwall/test/NiftiWrite.h"
 #include "voxwall/test/PngWrite.h"
 #include "voxwall/test/TiffPatch.h"
+#include "voxwall/test/TiffWrite.h"
 
 namespace voxwall::test {
 namespace {
@@ -117,32 +119,9 @@ void expectCliError(const CliTempDir& dir, const std::string& input, const std::
     EXPECT_FALSE(fs::exists(store)) << r.out;
 }
 
-void writeGray(const fs::path& p, uint32_t w, uint32_t hgt, uint16_t spp = 1) {
-    TIFF* t = TIFFOpen(p.c_str(), "w");
-    TIFFSetField(t, TIFFTAG_IMAGEWIDTH, w);
-    TIFFSetField(t, TIFFTAG_IMAGELENGTH, hgt);
-    TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 8);
-    TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, spp);
-    TIFFSetField(t, TIFFTAG_PHOTOMETRIC, spp == 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK);
-    std::vector<unsigned char> row(w * spp, 7);
-    for (uint32_t y = 0; y < hgt; ++y) TIFFWriteScanline(t, row.data(), y, 0);
-    TIFFClose(t);
-}
-
-std::vector<unsigned char> nifti1(int16_t datatype, int16_t bitpix, std::array<int16_t, 5> dim,
-                                  size_t dataBytes) {
-    std::vector<unsigned char> h(352 + dataBytes, 0);
-    const int32_t size = 348;
-    std::memcpy(h.data(), &size, 4);
-    int16_t d[8] = {dim[0], dim[1], dim[2], dim[3], dim[4], 1, 1, 1};
-    std::memcpy(h.data() + 40, d, 16);
-    std::memcpy(h.data() + 70, &datatype, 2);
-    std::memcpy(h.data() + 72, &bitpix, 2);
-    const float pix[8] = {1, 1, 1, 1, 1, 1, 1, 1}, off = 352;
-    std::memcpy(h.data() + 76, pix, 32);
-    std::memcpy(h.data() + 108, &off, 4);
-    std::memcpy(h.data() + 344, "n+1", 4);
-    return h;
+/// One 8-bit page of w x hgt, every sample 7.
+void writeGray(const fs::path& p, int w, int hgt, int spp = 1) {
+    writeTiff8(p, {w, hgt, 1, spp}, [](int, int, int, int) { return uint8_t(7); });
 }
 
 TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
@@ -168,14 +147,14 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
                   .exitCode,
               0);
     // 4D NIfTI without --volume; with it, fine.
-    writeBytes(dir.path / "t.nii", nifti1(2, 8, {4, 2, 2, 2, 3}, 24));
+    writeBytes(dir.path / "t.nii", nifti1File(2, 8, {4, 2, 2, 2, 3}, 24));
     expectCliError(dir, dir / "t.nii", "t.nii", "", "--volume");
     EXPECT_EQ(runVoxwall("convert '" + dir / "t.nii" + "' '" + dir / "t-store" +
                          "' --volume 2 --no-progress")
                   .exitCode,
               0);
     // A truncated NIfTI, plain and gzipped (the latter found while converting).
-    auto full = nifti1(512, 16, {3, 16, 16, 16, 1}, 16 * 16 * 16 * 2);
+    auto full = nifti1File(512, 16, {3, 16, 16, 16, 1}, 16 * 16 * 16 * 2);
     for (size_t i = 352; i < full.size(); ++i) full[i] = (unsigned char)(i * 13);
     writeBytes(dir.path / "cut.nii", std::vector<unsigned char>(full.begin(), full.end() - 100));
     expectCliError(dir, dir / "cut.nii", "cut.nii", "", "truncated");
@@ -184,7 +163,7 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
     gzclose(gz);
     expectCliError(dir, dir / "cut.nii.gz", "cut.nii.gz", "", "truncated");
     // Unsupported datatype and a corrupt header.
-    writeBytes(dir.path / "cplx.nii", nifti1(32, 64, {3, 2, 2, 2, 1}, 64));
+    writeBytes(dir.path / "cplx.nii", nifti1File(32, 64, {3, 2, 2, 2, 1}, 64));
     expectCliError(dir, dir / "cplx.nii", "cplx.nii", "", "datatype");
     writeBytes(dir.path / "junk.nii", std::vector<unsigned char>(400, 'j'));
     expectCliError(dir, dir / "junk.nii", "junk.nii");
@@ -203,7 +182,7 @@ TEST(IoFormatsCli, InputErrorsAreOneLineNamingTheFile) {
 
 TEST(IoFormatsCli, Int16WindowIsRecordedAndExactAtTheEnds) {
     CliTempDir dir;
-    auto h = nifti1(4, 16, {3, 4, 1, 1, 1}, 8);
+    auto h = nifti1File(4, 16, {3, 4, 1, 1, 1}, 8);
     const int16_t v[4] = {-500, -100, 300, 900};
     std::memcpy(h.data() + 352, v, 8);
     writeBytes(dir.path / "ct.nii", h);

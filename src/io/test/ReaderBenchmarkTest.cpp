@@ -17,6 +17,7 @@
 
 #include "TestFiles.h"
 #include "voxwall/io/Phantom.h"
+#include "voxwall/test/NiftiWrite.h"
 #include "voxwall/test/PngWrite.h"
 
 namespace voxwall::io::test {
@@ -25,22 +26,6 @@ namespace {
 std::string env(const char* name, const char* fallback = "") {
     const char* v = std::getenv(name);
     return v ? v : fallback;
-}
-
-std::vector<unsigned char> niftiHeader(Vec3i d) {
-    std::vector<unsigned char> h(352, 0);
-    const int32_t size = 348;
-    std::memcpy(h.data(), &size, 4);
-    const int16_t dim[8] = {3, int16_t(d.x), int16_t(d.y), int16_t(d.z), 1, 1, 1, 1};
-    std::memcpy(h.data() + 40, dim, 16);
-    const int16_t type = 512, bits = 16;
-    std::memcpy(h.data() + 70, &type, 2);
-    std::memcpy(h.data() + 72, &bits, 2);
-    const float pix[8] = {1, 1, 1, 1, 1, 1, 1, 1}, off = 352;
-    std::memcpy(h.data() + 76, pix, 32);
-    std::memcpy(h.data() + 108, &off, 4);
-    std::memcpy(h.data() + 344, "n+1", 4);
-    return h;
 }
 
 void tiffPage(TIFF* t, Vec3i d, const uint16_t* s, uint16_t compression) {
@@ -100,7 +85,8 @@ TEST(ReaderBenchmark, DISABLED_Generate) {
     FILE* nii = std::fopen((dir / "vol.nii").c_str(), "wb");
     FILE* raw = std::fopen((dir / "vol.raw").c_str(), "wb");
     gzFile gz = gzopen((dir / "vol.nii.gz").c_str(), "wb1");
-    const auto h = niftiHeader(d);
+    const auto h =
+        voxwall::test::nifti1File(512, 16, {3, int16_t(d.x), int16_t(d.y), int16_t(d.z), 1});
     std::fwrite(h.data(), 1, h.size(), nii);
     gzwrite(gz, h.data(), unsigned(h.size()));
     TIFF* stack = TIFFOpen((dir / "stack.tif").c_str(), "w8");
