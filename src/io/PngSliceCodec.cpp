@@ -38,8 +38,14 @@ struct PngJob {
     png_color palette[256] = {};
     int paletteSize = 0;
     bool greyPalette = false;  // every entry r = g = b, no tRNS: read as 8-bit grey
-    // decode
+    bool interlaced = false;
+    // decode: the whole image into rows, or (take set) rows 0..rowsTo-1 one at a time into row,
+    // each handed to take(ctx, y, row)
     png_bytep* rows = nullptr;
+    png_uint_32 rowsTo = 0;
+    png_bytep row = nullptr;
+    void (*take)(void* ctx, png_uint_32 y, png_bytep row) = nullptr;
+    void* ctx = nullptr;
 };
 
 extern "C" void pngOnError(png_structp png, png_const_charp msg) {
@@ -90,6 +96,7 @@ bool runPng(PngJob& job, bool decode) {
     int unit = 0;
     if (png_get_pHYs(job.png, job.info, &job.ppmX, &job.ppmY, &unit)) job.physUnit = unit;
     job.hasTrns = png_get_valid(job.png, job.info, PNG_INFO_tRNS) != 0;
+    job.interlaced = png_get_interlace_type(job.png, job.info) != PNG_INTERLACE_NONE;
     png_colorp pal = nullptr;
     int palSize = 0;
     if (job.colorType == PNG_COLOR_TYPE_PALETTE &&
@@ -112,6 +119,13 @@ bool runPng(PngJob& job, bool decode) {
     }
     png_set_interlace_handling(job.png);  // Adam7: png_read_image then runs every pass
     png_read_update_info(job.png, job.info);
+    if (job.take) {  // the first rowsTo rows of a non-interlaced image, no further
+        for (png_uint_32 y = 0; y < job.rowsTo; ++y) {
+            png_read_row(job.png, job.row, nullptr);
+            job.take(job.ctx, y, job.row);
+        }
+        return true;
+    }
     png_read_image(job.png, job.rows);
     png_read_end(job.png, nullptr);
     return true;
@@ -201,7 +215,56 @@ SliceLayout PngSliceCodec::probe(const fs::path& file) {
     PngResult r;
     openPng(file, r);
     if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
+    mRegions = mRegions && !r.job.interlaced;
     return layoutOf(file, r.job, mOptions);
+}
+
+namespace {
+// Where decodeRegion's rows go: the rect's part of each row from y0 on, its channels chosen.
+struct RegionRows {
+    const fs::path* file;
+    const PngJob* job;
+    const std::vector<int>* keep;
+    size_t x0, x1, y0, channels, bytes;
+    std::byte* dst;
+};
+void takeRegionRow(void* ctx, png_uint_32 y, png_bytep row) {
+    auto& c = *static_cast<RegionRows*>(ctx);
+    if (y < c.y0) return;
+    auto* at = reinterpret_cast<std::byte*>(row) + c.x0 * c.channels * c.bytes;
+    const size_t n = c.x1 - c.x0;
+    if (c.job->greyPalette) paletteToGrey(*c.file, *c.job, std::span(at, n));
+    copyChannels(at, c.channels, *c.keep, n, c.bytes,
+                 c.dst + (y - c.y0) * n * c.keep->size() * c.bytes, c.keep->size());
+}
+}  // namespace
+
+void PngSliceCodec::decodeRegion(const fs::path& file, const SliceLayout& layout, const Box3i& rect,
+                                 std::span<std::byte> dst) {
+    PngResult r;
+    openPng(file, r);
+    if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
+    std::vector<int> keep;
+    const SliceLayout l = layoutOf(file, r.job, mOptions, &keep);
+    if (!(l == layout) || r.job.interlaced)
+        fail<FormatError>(file, "slice is {}x{} {}{}, the others are {}x{} {}", l.width, l.height,
+                          scalarTypeName(l.type), r.job.interlaced ? " (interlaced)" : "",
+                          layout.width, layout.height, scalarTypeName(layout.type));
+    png_destroy_read_struct(&r.job.png, &r.job.info, nullptr);
+    r.job.png = nullptr;
+    r.job.info = nullptr;
+    std::rewind(r.job.fp);
+    const size_t bytes = scalarBytes(l.type), ch = size_t(decodedChannels(r.job));
+    VOXWALL_CHECK(dst.size() == size_t(rect.size().x * rect.size().y) * keep.size() * bytes);
+    LazyBuffer row(size_t(l.width) * ch * bytes);
+    RegionRows ctx{
+        &file, &r.job, &keep,     size_t(rect.lo.x), size_t(rect.hi.x), size_t(rect.lo.y),
+        ch,    bytes,  dst.data()};
+    r.job.row = reinterpret_cast<png_bytep>(row.data());
+    r.job.rowsTo = png_uint_32(rect.hi.y);
+    r.job.take = takeRegionRow;
+    r.job.ctx = &ctx;
+    if (!runPng(r.job, true)) fail<FormatError>(file, "corrupt or truncated PNG: {}", r.job.error);
 }
 
 void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,

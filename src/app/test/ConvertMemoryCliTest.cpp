@@ -1,7 +1,7 @@
 // `convert --memory-mb`: a 32768 x 32768 x 64 raw volume (a sparse file of 64 GiB with three
 // patches of data) converts with a peak resident size under the bound, counted by the kernel
 // (wait4's ru_maxrss), where whole slabs would take 16 GiB; input that cannot be read in parts
-// and does not fit is one line naming it, exit 2, and no store.
+// and does not fit (a gzip NRRD) is one line naming it, exit 2, and no store.
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -9,13 +9,14 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "CliTestUtil.h"
-#include "voxwall/test/PngWrite.h"
 
 extern char** environ;
 
@@ -98,16 +99,25 @@ TEST(ConvertMemoryCli, A32768SquaredStackStaysUnderTheBound) {
 
 TEST(ConvertMemoryCli, InputThatCannotBeReadInPartsIsOneLineAndExit2) {
     CliTempDir t;
-    fs::create_directories(t.path / "png");
+    // A gzip NRRD (read forward only) of 1024 x 1024 x 16: slabs of 8 slices, 8 MiB each, two of
+    // them beside 48 MiB and more do not fit 64 MiB.
+    const fs::path nrrd = t.path / "v.nrrd";
+    std::ofstream(nrrd) << "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1024 1024 16\n"
+                           "encoding: gzip\n\n";
+    gzFile gz = gzopen(nrrd.c_str(), "ab");
+    ASSERT_NE(gz, nullptr);
     const std::vector<unsigned char> slice(1024 * 1024, 9);
     for (int z = 0; z < 16; ++z)
-        ASSERT_TRUE(writeGreyPng(t.path / "png" / ("s" + std::to_string(10 + z) + ".png"), 1024,
-                                 1024, slice.data()));
-    const auto r = runVoxwall("convert " + (t / "png") + " " + (t / "s") +
-                              " --depth 0 --memory-mb 64 --no-progress");
-    expectOneLineError(r, 2, (t / "png") + ": png input cannot be read in parts");
+        ASSERT_EQ(gzwrite(gz, slice.data(), unsigned(slice.size())), int(slice.size()));
+    ASSERT_EQ(gzclose(gz), Z_OK);
+    const auto r =
+        runVoxwall("convert " + nrrd.string() + " " + (t / "s") + " --memory-mb 64 --no-progress");
+    expectOneLineError(r, 2, nrrd.string() + ": nrrd input cannot be read in parts");
     EXPECT_NE(r.out.find("above the memory bound of 64 MiB (--memory-mb)"), std::string::npos)
         << r.out;
     EXPECT_FALSE(fs::exists(t.path / "s"));
     EXPECT_FALSE(fs::exists(t.path / "s.partial"));
+    const auto ok =
+        runVoxwall("convert " + nrrd.string() + " " + (t / "s") + " --memory-mb 128 --no-progress");
+    EXPECT_EQ(ok.exitCode, 0) << ok.out;
 }

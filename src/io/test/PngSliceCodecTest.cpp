@@ -34,6 +34,8 @@ TEST(PngSliceCodec, Gray16And8FoldersWithSpacing) {
     auto r8 = openVolume(dir / "g8", {});
     EXPECT_EQ(r8->info().sampleType, SampleType::UInt8);
     EXPECT_EQ(readAllAs<uint8_t>(*r8, 4), expected8);
+    expectRegionsMatch(*r);
+    expectRegionsMatch(*r8);
 }
 
 // ImageMagick and GIMP save grey images with few levels as palette PNGs (here a
@@ -55,6 +57,7 @@ TEST(PngSliceCodec, GreyPalettesReadAsGrey) {
     auto r = openVolume(dir / "p4.png", {});
     EXPECT_EQ(r->info().sampleType, SampleType::UInt8);
     EXPECT_EQ(readAllAs<uint8_t>(*r), expected);
+    expectRegionsMatch(*r);  // a grey palette, one row at a time
     writePng(dir / "p8.png", 5, 3, PNG_COLOR_TYPE_PALETTE, 8, idx, 0, true, pal16);  // Adam7
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "p8.png", {})), expected);
     // An index past the palette (libpng accepts it) is an error, not a guess.
@@ -89,6 +92,7 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     for (size_t i = 0; i < il.size(); ++i) il[i] = uint16_t(i * 509);
     writePng(dir / "adam7.png", 13, 9, PNG_COLOR_TYPE_GRAY, 16, il, 0, true);
     EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "adam7.png", {})), il);
+    EXPECT_FALSE(openVolume(dir / "adam7.png", {})->readsRegions());  // interlaced: read whole
     writePng(dir / "g4.png", 3, 1, PNG_COLOR_TYPE_GRAY, 4, {0, 7, 15});
     // Low bit depths are expanded to 8 bits by bit replication (libpng): 7 -> 0x77, 15 -> 0xff.
     EXPECT_EQ(readAllAs<uint8_t>(*openVolume(dir / "g4.png", {})),
@@ -100,6 +104,8 @@ TEST(PngSliceCodec, LowBitDepthRgbAndGrayAlpha) {
     o.channels = {0};
     EXPECT_EQ(readAllAs<uint16_t>(*openVolume(dir / "ga.png", o)),
               (std::vector<uint16_t>{1000, 2000}));
+    expectRegionsMatch(*openVolume(dir / "ga.png", o));
+    expectRegionsMatch(*openVolume(dir / "rgb.png", {}));
     o.channels = {5};
     expectError<ValueError>([&] { openVolume(dir / "ga.png", o); }, dir / "ga.png", "`channels`");
 }
