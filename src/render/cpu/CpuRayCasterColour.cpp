@@ -205,6 +205,9 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
             level);
         p.lut = p.c.s.lutStep > 0 ? correctedLut(tf, p.c.s.lutStep, params.opacityUnit) : tf.lut();
         p.channel = channel;
+        p.colours = 0;
+        for (const auto& e : p.lut)
+            for (int ch = 0; ch < 3; ++ch) p.colours |= e[size_t(ch)] > 0 ? 1u << ch : 0u;
         p.rgb = packRgb(p.lut.data());
         p.alphaPairs.resize(kLut);
         packAlphaPairs(&p.lut[0][3], 4, p.alphaPairs.data());

@@ -77,6 +77,9 @@ struct Pass {
     /// loop's one read a sample, where every pass's colours are close enough for it
     /// (kAlphaRgbBudget); empty elsewhere (alphaPairs and rgb).
     std::vector<uint64_t> alphaRgb;
+    /// The colour components (bit c: red, green, blue) some LUT entry has above 0: the SIMD
+    /// loop composites only these (a pure red, green or blue channel adds one).
+    uint32_t colours = 7;
 };
 
 /// How far the colours of a multichannel frame's passes may be from their LUTs' lerp, summed

@@ -241,8 +241,11 @@ struct ChannelVolume : LaneShifts {
         const DF df;
         const DI di;
         VF e[8];
-        for (int i = 0; i < 8; ++i)
-            e[i] = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRightSame(g[i], bit), mask)));
+        for (int i = 0; i < 8;
+             ++i) {  // (the top channel of a word needs no mask, the lowest no shift)
+            const VU w = bit == 0 ? g[i] : hn::ShiftRightSame(g[i], bit);
+            e[i] = hn::ConvertTo(df, hn::BitCast(di, bit + kBits == 32 ? w : hn::And(w, mask)));
+        }
         const VF c00 = hn::MulAdd(k.fx, hn::Sub(e[1], e[0]), e[0]);
         const VF c10 = hn::MulAdd(k.fx, hn::Sub(e[3], e[2]), e[2]);
         const VF c01 = hn::MulAdd(k.fx, hn::Sub(e[5], e[4]), e[4]);
@@ -924,9 +927,9 @@ struct LaneMarch {
             lutPosition(hn::MulAdd(v[Q.channel], hn::Set(df, Q.c.vScale), hn::Set(df, Q.c.vOffset)),
                         li, wt);
             // Alpha and colour in one read (packAlphaRgb) where the frame allows it.
-            VF rgb[3];
+            VF rgb[3] = {zero, zero, zero};
             const bool both = !Q.alphaRgb.empty();
-            VF al = both ? lutAlphaRgb(Q.alphaRgb.data(), li, wt, rgb)
+            VF al = both ? lutAlphaRgb(Q.alphaRgb.data(), li, wt, Q.colours, rgb)
                          : lutAlpha(Q.alphaPairs.data(), li, wt);
             if (!(Q.c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
             al = hn::IfThenElseZero(on, al);
@@ -937,8 +940,9 @@ struct LaneMarch {
             float(&acc)[4][kMax] = lacc[i];
             const VF accA = hn::Load(df, acc[3]);
             const VF w = hn::Mul(hn::Sub(one, accA), al);
-            for (int ch = 0; ch < 3; ++ch)
-                hn::Store(hn::MulAdd(w, rgb[ch], hn::Load(df, acc[ch])), df, acc[ch]);
+            for (int ch = 0; ch < 3; ++ch)  // (a component no LUT entry has stays 0)
+                if (Q.colours & (1u << ch))
+                    hn::Store(hn::MulAdd(w, rgb[ch], hn::Load(df, acc[ch])), df, acc[ch]);
             const VF a = hn::Add(accA, w);
             hn::Store(a, df, acc[3]);
             passes = hn::AndNot(

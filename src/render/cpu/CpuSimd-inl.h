@@ -159,8 +159,9 @@ HWY_INLINE VF lutAlpha(const uint32_t* pairs, VI i, VF wt) {
 }
 
 /// The alpha at entry i + wt and the colour of its half entry from packAlphaRgb's words: one
-/// 64-bit read a lane (two gathers of half the lanes each).
-HWY_INLINE VF lutAlphaRgb(const uint64_t* words, VI i, VF wt, VF* rgb) {
+/// 64-bit read a lane (two gathers of half the lanes each); rgb[c] only for the components of
+/// `used` (bit c: red, green, blue), the others left as they are.
+HWY_INLINE VF lutAlphaRgb(const uint64_t* words, VI i, VF wt, uint32_t used, VF* rgb) {
     const DF df;
     const DI di;
     const DU du;
@@ -184,6 +185,7 @@ HWY_INLINE VF lutAlphaRgb(const uint64_t* words, VI i, VF wt, VF* rgb) {
     colour = hn::ConcatOdd(du, gHi, gLo);
 #endif
     for (int ch = 0, shift = 0; ch < 3; shift += kRgbBits[ch], ++ch) {
+        if (!(used & (1u << ch))) continue;
         const VU mask = hn::Set(du, (1u << kRgbBits[ch]) - 1);
         rgb[ch] = hn::Mul(
             hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRightSame(colour, shift), mask))),
