@@ -13,6 +13,7 @@
 #include "voxwall/core/Error.h"
 #include "voxwall/io/MemoryReader.h"
 #include "voxwall/store/Converter.h"
+#include "voxwall/store/StoreOutput.h"
 
 using namespace voxwall;
 using namespace voxwall::store;
@@ -211,4 +212,30 @@ TEST(Converter, TheColourTransformsTrialSpansRegions) {
         EXPECT_EQ(st.plan.regionsPerLayer, 8);
         EXPECT_TRUE(storeFiles(tmp.path / (name + "1")) == storeFiles(tmp.path / name)) << name;
     }
+}
+
+TEST(Converter, SharesInRegionsWriteTheOneProcessStore) {
+    // What `mpirun -np 3 voxwall convert` runs, in one process: three shares under a bound of
+    // single-brick regions, then the merge; the store is the one process's, whole slabs.
+    test::TempDir tmp;
+    auto reader = volume(SampleType::UInt8, 1);
+    auto o = options(BrickLayout::Shards);
+    o.depth = 6;  // bricks of 4x3x1, 51 x 53 a layer; 3 layers of shards of 16 brick layers
+    o.levels = 0;
+    o.threads = 1;
+    convertVolume(reader, tmp.path / "one", o);
+    Manifest m = planConvert(reader, o);
+    o.memoryBytes = planRegions(reader, o, m, true).fixedBytes + 2 * 3 * 4 * 3 * 1;
+    EXPECT_EQ(planRegions(reader, o, m, true).regionsPerLayer, 17 * 53);  // 3 bricks a region
+    {
+        StoreOutput out(tmp.path / "three", false);
+        std::vector<SharePart> parts;
+        for (int i = 0; i < 3; ++i) parts.push_back(convertShare(reader, m, out.dir(), o, {i, 3}));
+        finishShares(m, out.dir(), o, parts, {});
+        m.saveAtomic(out.dir());
+        out.commit();
+    }
+    auto a = storeFiles(tmp.path / "one"), b = storeFiles(tmp.path / "three");
+    EXPECT_GT(a.size(), 4u);
+    EXPECT_TRUE(a == b);
 }
