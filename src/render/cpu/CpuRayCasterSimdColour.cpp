@@ -241,8 +241,8 @@ struct ChannelVolume : LaneShifts {
         const DF df;
         const DI di;
         VF e[8];
-        for (int i = 0; i < 8;
-             ++i) {  // (the top channel of a word needs no mask, the lowest no shift)
+        // (the top channel of a word needs no mask, the lowest no shift)
+        for (int i = 0; i < 8; ++i) {
             const VU w = bit == 0 ? g[i] : hn::ShiftRightSame(g[i], bit);
             e[i] = hn::ConvertTo(df, hn::BitCast(di, bit + kBits == 32 ? w : hn::And(w, mask)));
         }
