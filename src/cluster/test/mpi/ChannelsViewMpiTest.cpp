@@ -24,13 +24,12 @@ namespace fs = std::filesystem;
 using namespace voxwall::test;
 using nlohmann::json;
 
-TEST(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
-    XvfbServer x;
-    ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
-    const fs::path dir = mpiTestDir("channels-mpi");
-    const std::string store = twoChannelStore(dir);
-    ASSERT_FALSE(store.empty());
-    const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();
+class ChannelsViewMpi : public TwoChannelViewTest {
+  protected:
+    ChannelsViewMpi() : TwoChannelViewTest("channels-mpi") {}
+};
+
+TEST_F(ChannelsViewMpi, AChannelKeyReachesEveryNode) {
     std::ofstream(dir / "script.json") << R"({"events": [
   {"type": "wait", "until": "refined", "timeout": 60},
   {"type": "screenshot", "file": ")" + before +

@@ -1,6 +1,7 @@
 // MpiTestUtil.h — launching the built voxwall under mpirun in the multi-rank tests.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -10,6 +11,7 @@
 
 #include "voxwall/test/Shell.h"
 #include "voxwall/test/TestWalls.h"
+#include "voxwall/test/XvfbServer.h"
 
 namespace voxwall::test {
 
@@ -67,5 +69,23 @@ tifffile.imwrite(sys.argv[1] + '/hs.tif', hs, imagej=True, metadata={'axes': 'ZC
         /*bezels=*/false);
     return store;
 }
+
+/// A test of `view` on the two-channel store and its wall (twoChannelStore), made in
+/// mpiTestDir(name), on an Xvfb of its own; before and after: the paths of its screenshots before
+/// and after the change the test makes.
+class TwoChannelViewTest : public ::testing::Test {
+  protected:
+    explicit TwoChannelViewTest(const std::string& name) : dir(mpiTestDir(name)) {}
+    void SetUp() override {
+        ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
+        store = twoChannelStore(dir);
+        ASSERT_FALSE(store.empty());
+    }
+
+    XvfbServer x;
+    const std::filesystem::path dir;
+    std::string store;
+    const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();
+};
 
 }  // namespace voxwall::test

@@ -27,14 +27,13 @@ using nlohmann::json;
 
 const std::string kToken = "mpi-remote-token-0123456789";
 
-TEST(RemoteViewMpi, APostReachesBothNodesInOneFrameState) {
-    XvfbServer x;
-    ASSERT_FALSE(x.display().empty()) << "Xvfb did not start (is it installed?)";
-    const fs::path dir = mpiTestDir("remote-mpi");
-    const std::string store = twoChannelStore(dir);
-    ASSERT_FALSE(store.empty());
+class RemoteViewMpi : public TwoChannelViewTest {
+  protected:
+    RemoteViewMpi() : TwoChannelViewTest("remote-mpi") {}
+};
+
+TEST_F(RemoteViewMpi, APostReachesBothNodesInOneFrameState) {
     std::ofstream(dir / "token") << kToken;
-    const std::string before = (dir / "before.png").string(), after = (dir / "after.png").string();
     std::ofstream(dir / "script.json") << R"({"events": [
   {"type": "wait", "until": "refined", "timeout": 60},
   {"type": "screenshot", "file": ")" + before +
