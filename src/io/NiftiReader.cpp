@@ -178,7 +178,8 @@ bool NiftiReader::looksLike(const fs::path& path) {
     return false;
 }
 
-NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : mPath(input) {
+NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options)
+    : StreamedReader(input) {
     fs::path hdrPath = input;
     {
         std::string s = input.string();
@@ -314,14 +315,11 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options) : 
 }
 
 void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
+    if (!mPlanar) return StreamedReader::readSlices(z0, count, dst);
     VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
     VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
     const size_t bytes = scalarBytes(mInfo.type), samples = size_t(mInfo.sliceSamples());
-    if (!mPlanar) {
-        const uint64_t sliceBytes = samples * uint64_t(mChannels) * bytes;
-        readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, samples, bytes,
-                          size_t(mChannels), mKeep, count, dst, mPixels);
-    } else if (mKeep.size() == 1) {
+    if (mKeep.size() == 1) {
         const int keep0 = 0;
         readChannelSlices(*mData, mPlaneOffset[0] + uint64_t(z0) * samples * bytes, samples, bytes,
                           1, std::span(&keep0, 1), count, dst, mPixels);
@@ -342,34 +340,29 @@ void NiftiReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst
 }
 
 bool NiftiReader::readsRegions() const {
-    if (mData->compressed()) return false;
+    if (!StreamedReader::readsRegions()) return false;
     for (const auto& p : mPlanes)
         if (p->compressed()) return false;
     return true;
 }
 
 void NiftiReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
-    if (!readsRegions()) return SourceReader::readRegion(box, dst);
+    if (!mPlanar || !readsRegions()) return StreamedReader::readRegion(box, dst);
     const size_t bytes = scalarBytes(mInfo.type);
     VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * mKeep.size() * bytes);
-    if (!mPlanar) {
-        readChannelRegion(*mData, mDataOffset, mInfo.dims, bytes, size_t(mChannels), mKeep, box,
-                          dst, mPixels);
-    } else {
-        // Each channel is a series of its own: its samples go to every c-th place of dst.
-        const size_t c = mKeep.size();
-        const int keep0 = 0;
-        forEachRegionRun(mInfo.dims, box, false, [&](uint64_t at, uint64_t n, uint64_t out) {
-            mPixels.resize(std::max(mPixels.size(), size_t(n) * bytes));
-            for (size_t j = 0; j < c; ++j) {
-                GzipStream& in = j == 0 ? *mData : *mPlanes[j - 1];
-                in.seek(mPlaneOffset[j] + at * bytes);
-                in.read(mPixels.span().first(size_t(n) * bytes));
-                copyChannels(mPixels.data(), 1, std::span(&keep0, 1), size_t(n), bytes,
-                             dst.data() + out * c * bytes, c, j);
-            }
-        });
-    }
+    // Each channel is a series of its own: its samples go to every c-th place of dst.
+    const size_t c = mKeep.size();
+    const int keep0 = 0;
+    forEachRegionRun(mInfo.dims, box, false, [&](uint64_t at, uint64_t n, uint64_t out) {
+        mPixels.resize(std::max(mPixels.size(), size_t(n) * bytes));
+        for (size_t j = 0; j < c; ++j) {
+            GzipStream& in = j == 0 ? *mData : *mPlanes[j - 1];
+            in.seek(mPlaneOffset[j] + at * bytes);
+            in.read(mPixels.span().first(size_t(n) * bytes));
+            copyChannels(mPixels.data(), 1, std::span(&keep0, 1), size_t(n), bytes,
+                         dst.data() + out * c * bytes, c, j);
+        }
+    });
     if (mSwap) byteSwap(dst, bytes);
 }
 

@@ -315,7 +315,7 @@ bool NrrdReader::looksLike(const fs::path& path) {
 
 // The header, the axes (channels, dims, spacing, the volume read), the encoding, then the data:
 // where it is, bounded, and checked to be there before anything is allocated for it.
-NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPath(path) {
+NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : StreamedReader(path) {
     const NrrdHeader h = readNrrdHeader(path);
     const auto type = nrrdType(h.need(path, "type"));
     if (!type) fail<FormatError>(path, "unsupported NRRD type '{}'", h.need(path, "type"));
@@ -379,29 +379,6 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : mPa
             data.file, "truncated: header says {} data bytes, the file can inflate to at most {}",
             data.skip + totalBytes, mData->maxSize());
     mDataOffset = data.skip + uint64_t(volume) * volumeBytes;
-}
-
-void NrrdReader::readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) {
-    VOXWALL_CHECK(z0 >= 0 && count >= 0 && z0 + count <= mInfo.dims.z);
-    VOXWALL_CHECK(dst.size() == uint64_t(count) * mInfo.sliceBytes());
-    const size_t bytes = scalarBytes(mInfo.type);
-    const uint64_t sliceBytes = mInfo.sliceSamples() * uint64_t(mChannels) * bytes;
-    readChannelSlices(*mData, mDataOffset + uint64_t(z0) * sliceBytes, mInfo.sliceSamples(), bytes,
-                      size_t(mChannels), mKeep, count, dst, mPixels);
-    if (mSwap) byteSwap(dst, bytes);
-}
-
-bool NrrdReader::readsRegions() const {
-    return !mData->compressed();
-}
-
-void NrrdReader::readRegion(const Box3i& box, std::span<std::byte> dst) {
-    if (!readsRegions()) return SourceReader::readRegion(box, dst);
-    const size_t bytes = scalarBytes(mInfo.type);
-    VOXWALL_CHECK(dst.size() == uint64_t(box.volume()) * mKeep.size() * bytes);
-    readChannelRegion(*mData, mDataOffset, mInfo.dims, bytes, size_t(mChannels), mKeep, box, dst,
-                      mPixels);
-    if (mSwap) byteSwap(dst, bytes);
 }
 
 }  // namespace voxwall::io

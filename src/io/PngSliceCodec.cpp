@@ -220,6 +220,27 @@ SliceLayout PngSliceCodec::probe(const fs::path& file) {
 }
 
 namespace {
+// Opens a slice for decoding: reads its header, checks its layout against the one every slice of
+// the stack shares (and, for a region, that it is not interlaced), then starts again for the
+// decoding pass, now that the layout is known to fit. Returns the layout; `keep` the channels.
+SliceLayout openChecked(const fs::path& file, const ReaderOptions& options,
+                        const SliceLayout& layout, bool region, PngResult& r,
+                        std::vector<int>& keep) {
+    openPng(file, r);
+    if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
+    const SliceLayout l = layoutOf(file, r.job, options, &keep);
+    const bool interlaced = region && r.job.interlaced;
+    if (!(l == layout) || interlaced)
+        fail<FormatError>(file, "slice is {}x{} {}{}, the others are {}x{} {}", l.width, l.height,
+                          scalarTypeName(l.type), interlaced ? " (interlaced)" : "", layout.width,
+                          layout.height, scalarTypeName(layout.type));
+    png_destroy_read_struct(&r.job.png, &r.job.info, nullptr);
+    r.job.png = nullptr;
+    r.job.info = nullptr;
+    std::rewind(r.job.fp);
+    return l;
+}
+
 // Where decodeRegion's rows go: the rect's part of each row from y0 on, its channels chosen.
 struct RegionRows {
     const fs::path* file;
@@ -242,18 +263,8 @@ void takeRegionRow(void* ctx, png_uint_32 y, png_bytep row) {
 void PngSliceCodec::decodeRegion(const fs::path& file, const SliceLayout& layout, const Box3i& rect,
                                  std::span<std::byte> dst) {
     PngResult r;
-    openPng(file, r);
-    if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
     std::vector<int> keep;
-    const SliceLayout l = layoutOf(file, r.job, mOptions, &keep);
-    if (!(l == layout) || r.job.interlaced)
-        fail<FormatError>(file, "slice is {}x{} {}{}, the others are {}x{} {}", l.width, l.height,
-                          scalarTypeName(l.type), r.job.interlaced ? " (interlaced)" : "",
-                          layout.width, layout.height, scalarTypeName(layout.type));
-    png_destroy_read_struct(&r.job.png, &r.job.info, nullptr);
-    r.job.png = nullptr;
-    r.job.info = nullptr;
-    std::rewind(r.job.fp);
+    const SliceLayout l = openChecked(file, mOptions, layout, true, r, keep);
     const size_t bytes = scalarBytes(l.type), ch = size_t(decodedChannels(r.job));
     VOXWALL_CHECK(dst.size() == size_t(rect.size().x * rect.size().y) * keep.size() * bytes);
     LazyBuffer row(size_t(l.width) * ch * bytes);
@@ -270,19 +281,8 @@ void PngSliceCodec::decodeRegion(const fs::path& file, const SliceLayout& layout
 void PngSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
                            std::span<std::byte> dst) {
     PngResult r;
-    openPng(file, r);
-    if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
     std::vector<int> keep;
-    const SliceLayout l = layoutOf(file, r.job, mOptions, &keep);
-    if (!(l == layout))
-        fail<FormatError>(file, "slice is {}x{} {}, the others are {}x{} {}", l.width, l.height,
-                          scalarTypeName(l.type), layout.width, layout.height,
-                          scalarTypeName(layout.type));
-    // Start again for the decoding pass, now that the layout is known to fit.
-    png_destroy_read_struct(&r.job.png, &r.job.info, nullptr);
-    r.job.png = nullptr;
-    r.job.info = nullptr;
-    std::rewind(r.job.fp);
+    const SliceLayout l = openChecked(file, mOptions, layout, false, r, keep);
     const size_t bytes = scalarBytes(l.type), ch = size_t(decodedChannels(r.job)),
                  w = size_t(l.width);
     bool direct = keep.size() == ch;

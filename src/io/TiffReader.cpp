@@ -596,6 +596,21 @@ std::vector<int> sliceChannels(const fs::path& file, const ReaderOptions& option
                                       p.slice.type == ScalarType::UInt8),
                          l);
 }
+
+// Probes a slice file for decoding: its page, and the channels kept (checked against the layout
+// every slice of the stack shares).
+std::vector<int> checkedSlice(TIFF* t, const fs::path& file, const ReaderOptions& options,
+                              const SliceLayout& layout, PageLayout& p) {
+    p = probePage(t, file);
+    SliceLayout l = p.slice;
+    std::vector<int> keep = sliceChannels(file, options, p, l);
+    if (!(l == layout))
+        fail<FormatError>(file, "slice is {}x{} {} ({} channels), the others are {}x{} {} ({})",
+                          l.width, l.height, scalarTypeName(l.type), l.channels.size(),
+                          layout.width, layout.height, scalarTypeName(layout.type),
+                          layout.channels.size());
+    return keep;
+}
 }  // namespace
 
 SliceLayout TiffSliceCodec::probe(const fs::path& file) {
@@ -614,28 +629,16 @@ SliceLayout TiffSliceCodec::probe(const fs::path& file) {
 void TiffSliceCodec::decode(const fs::path& file, const SliceLayout& layout,
                             std::span<std::byte> dst) {
     TiffCloser c{openTiff(file)};
-    const PageLayout p = probePage(c.t, file);
-    SliceLayout l = p.slice;
-    const std::vector<int> keep = sliceChannels(file, mOptions, p, l);
-    if (!(l == layout))
-        fail<FormatError>(file, "slice is {}x{} {} ({} channels), the others are {}x{} {} ({})",
-                          l.width, l.height, scalarTypeName(l.type), l.channels.size(),
-                          layout.width, layout.height, scalarTypeName(layout.type),
-                          layout.channels.size());
+    PageLayout p;
+    const std::vector<int> keep = checkedSlice(c.t, file, mOptions, layout, p);
     decodePage(c.t, file, p, keep, wholePage(p), dst, keep.size(), 0);
 }
 
 void TiffSliceCodec::decodeRegion(const fs::path& file, const SliceLayout& layout,
                                   const Box3i& rect, std::span<std::byte> dst) {
     TiffCloser c{openTiff(file)};
-    const PageLayout p = probePage(c.t, file);
-    SliceLayout l = p.slice;
-    const std::vector<int> keep = sliceChannels(file, mOptions, p, l);
-    if (!(l == layout))
-        fail<FormatError>(file, "slice is {}x{} {} ({} channels), the others are {}x{} {} ({})",
-                          l.width, l.height, scalarTypeName(l.type), l.channels.size(),
-                          layout.width, layout.height, scalarTypeName(layout.type),
-                          layout.channels.size());
+    PageLayout p;
+    const std::vector<int> keep = checkedSlice(c.t, file, mOptions, layout, p);
     decodePage(c.t, file, p, keep,
                {size_t(rect.lo.x), size_t(rect.lo.y), size_t(rect.hi.x), size_t(rect.hi.y)}, dst,
                keep.size(), 0);

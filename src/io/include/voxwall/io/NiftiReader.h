@@ -12,19 +12,15 @@
 #include <memory>
 #include <vector>
 
-#include "voxwall/io/GzipStream.h"
-#include "voxwall/io/SourceReader.h"
-#include "voxwall/io/VolumeReader.h"
+#include "voxwall/io/StreamedReader.h"
 
 namespace voxwall::io {
 
-class NiftiReader final : public SourceReader {
+class NiftiReader final : public StreamedReader {
   public:
     NiftiReader(const std::filesystem::path& path, const ReaderOptions& options);
-    const SourceInfo& info() const override { return mInfo; }
     void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
-    const std::filesystem::path& source() const override { return mPath; }
-    /// Uncompressed data only: a gzip stream is read forward.
+    /// Uncompressed data only (every channel's stream, where channels are planar).
     bool readsRegions() const override;
     void readRegion(const Box3i& box, std::span<std::byte> dst) override;
 
@@ -32,17 +28,9 @@ class NiftiReader final : public SourceReader {
     static bool looksLike(const std::filesystem::path& path);
 
   private:
-    std::filesystem::path mPath;  // the header file, for messages
-    std::unique_ptr<GzipStream> mData;
-    SourceInfo mInfo;
-    uint64_t mDataOffset = 0;  // of the chosen volume, in the (uncompressed) data file
-    bool mSwap = false;
-    int mChannels = 1;                   // interleaved samples per voxel (RGB24/RGBA32)
-    bool mPlanar = false;                // channels in dim[5], each a whole series
-    std::vector<int> mKeep;              // the channels read, in order
-    std::vector<uint64_t> mPlaneOffset;  // planar: where channel mKeep[j] starts
+    bool mPlanar = false;                              // channels in dim[5], each a whole series
+    std::vector<uint64_t> mPlaneOffset;                // planar: where channel mKeep[j] starts
     std::vector<std::unique_ptr<GzipStream>> mPlanes;  // planar: streams of mKeep[1..]
-    LazyBuffer mPixels;  // one file slice, when channels are picked out of it
 };
 
 }  // namespace voxwall::io

@@ -9,36 +9,14 @@
 // "spacings".
 #pragma once
 
-#include <memory>
-#include <vector>
-
-#include "voxwall/io/GzipStream.h"
-#include "voxwall/io/SourceReader.h"
-#include "voxwall/io/VolumeReader.h"
+#include "voxwall/io/StreamedReader.h"
 
 namespace voxwall::io {
 
-class NrrdReader final : public SourceReader {
+class NrrdReader final : public StreamedReader {
   public:
     NrrdReader(const std::filesystem::path& path, const ReaderOptions& options);
-    const SourceInfo& info() const override { return mInfo; }
-    void readSlices(int64_t z0, int64_t count, std::span<std::byte> dst) override;
-    const std::filesystem::path& source() const override { return mPath; }
-    /// Uncompressed data only: a gzip stream is read forward.
-    bool readsRegions() const override;
-    void readRegion(const Box3i& box, std::span<std::byte> dst) override;
-
     static bool looksLike(const std::filesystem::path& path);
-
-  private:
-    std::filesystem::path mPath;
-    std::unique_ptr<GzipStream> mData;
-    SourceInfo mInfo;
-    uint64_t mDataOffset = 0;  // of the chosen volume, in the (uncompressed) data stream
-    bool mSwap = false;
-    int64_t mChannels = 1;   // interleaved samples per voxel in the file
-    std::vector<int> mKeep;  // the ones read, in order
-    LazyBuffer mPixels;
 };
 
 }  // namespace voxwall::io

@@ -10,24 +10,19 @@
 
 namespace voxwall::io {
 
-class PngSliceCodec final : public SliceCodec {
+class PngSliceCodec final : public ImageSliceCodec {
   public:
-    explicit PngSliceCodec(ReaderOptions options) : mOptions(std::move(options)) {}
+    using ImageSliceCodec::ImageSliceCodec;
     std::string name() const override { return "png"; }
     SliceLayout probe(const std::filesystem::path& file) override;
     void decode(const std::filesystem::path& file, const SliceLayout& layout,
                 std::span<std::byte> dst) override;
     /// A region decodes the rows up to its last (rows above it are decoded and dropped: a
     /// region further down a slice costs more), one row held; interlaced PNGs are read whole.
-    bool decodesRegions() const override { return mRegions; }
     void decodeRegion(const std::filesystem::path& file, const SliceLayout& layout,
                       const Box3i& rect, std::span<std::byte> dst) override;
 
     static bool looksLike(const std::filesystem::path& path);
-
-  private:
-    ReaderOptions mOptions;  // channels
-    bool mRegions = true;    // no slice probed so far is interlaced
 };
 
 }  // namespace voxwall::io

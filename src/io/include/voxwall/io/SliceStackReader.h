@@ -57,6 +57,19 @@ class SliceCodec {
                               const Box3i& rect, std::span<std::byte> dst);
 };
 
+/// A codec of image files that record their own layout (TIFF, PNG): the channels are those the
+/// options name (all, by default), and regions are decoded in parts while every slice probed so
+/// far allows it.
+class ImageSliceCodec : public SliceCodec {
+  public:
+    explicit ImageSliceCodec(ReaderOptions options) : mOptions(std::move(options)) {}
+    bool decodesRegions() const override { return mRegions; }
+
+  protected:
+    ReaderOptions mOptions;  // channels
+    bool mRegions = true;    // every slice probed so far can be read in parts
+};
+
 /// A stack of slice files, one per z. Every file's header is checked at construction (size and
 /// type must agree: an error now is better than a half-converted volume).
 class SliceStackReader final : public SourceReader {

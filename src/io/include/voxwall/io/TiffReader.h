@@ -51,21 +51,16 @@ class TiffReader final : public SourceReader {
     SourceInfo mInfo;
 };
 
-class TiffSliceCodec final : public SliceCodec {
+/// Slices are read in parts where they can be as TiffReader's pages.
+class TiffSliceCodec final : public ImageSliceCodec {
   public:
-    explicit TiffSliceCodec(ReaderOptions options) : mOptions(std::move(options)) {}
+    using ImageSliceCodec::ImageSliceCodec;
     std::string name() const override { return "tiff"; }
     SliceLayout probe(const std::filesystem::path& file) override;
     void decode(const std::filesystem::path& file, const SliceLayout& layout,
                 std::span<std::byte> dst) override;
-    /// Every slice probed so far can be read in parts (as TiffReader's pages).
-    bool decodesRegions() const override { return mRegions; }
     void decodeRegion(const std::filesystem::path& file, const SliceLayout& layout,
                       const Box3i& rect, std::span<std::byte> dst) override;
-
-  private:
-    ReaderOptions mOptions;  // channels
-    bool mRegions = true;
 };
 
 }  // namespace voxwall::io
