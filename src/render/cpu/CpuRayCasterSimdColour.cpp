@@ -174,25 +174,18 @@ struct ChannelVolume : LaneShifts {
             }
         // A plane is read only for the lanes of act that do not hold it (with jittered rays the
         // lanes step to the next plane on different steps).
-        auto loHeld = hn::Or(same, upOne), upHeld = hn::Or(same, downOne);
-        const auto needLo = hn::AndNot(loHeld, actI), needUp = hn::AndNot(upHeld, actI);
-        if (!hn::AllFalse(di, needLo)) {
+        hn::Mask<DI> held[2] = {hn::Or(same, upOne), hn::Or(same, downOne)};  // lower, upper
+        for (int p = 0; p < 2; ++p) {
+            const auto need = hn::AndNot(held[p], actI);
+            if (hn::AllFalse(di, need)) continue;
             hn::Mask<D64> m[2];
-            halves(needLo, m);
+            halves(need, m);
             for (int i = 0; i < kPer; ++i)
                 for (int half = 0; half < 2; ++half)
-                    h.g[0][i][half] = read(0, i, half, m[half], h.g[0][i][half]);
-            loHeld = hn::Or(loHeld, actI);
+                    h.g[p][i][half] = read(p, i, half, m[half], h.g[p][i][half]);
+            held[p] = hn::Or(held[p], actI);
         }
-        if (!hn::AllFalse(di, needUp)) {
-            hn::Mask<D64> m[2];
-            halves(needUp, m);
-            for (int i = 0; i < kPer; ++i)
-                for (int half = 0; half < 2; ++half)
-                    h.g[1][i][half] = read(1, i, half, m[half], h.g[1][i][half]);
-            upHeld = hn::Or(upHeld, actI);
-        }
-        h.off = hn::IfThenElse(hn::And(loHeld, upHeld), off, hn::Set(di, -1));
+        h.off = hn::IfThenElse(hn::And(held[0], held[1]), off, hn::Set(di, -1));
     }
 
     /// The 64-bit reads at the byte offsets of half `half` of off for the lanes of m (src

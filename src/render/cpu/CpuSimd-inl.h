@@ -109,26 +109,32 @@ HWY_INLINE VF lutComponent(VU w0, VU w1, VF wt) {
                    hn::Set(df, 1.0f / float((1u << kBits) - 1)));
 }
 
-/// The LUT's colour at entry i + wt from its packed words (packRgb: entries i and i + 1 in one
-/// 64-bit word, two gathers of half the lanes each).
-HWY_INLINE void lutColours(const uint64_t* rgb, VI i, VF wt, VF& red, VF& green, VF& blue) {
+/// The 64-bit words[i] of each lane, split into their low and high 32-bit halves (two gathers of
+/// half the lanes each).
+HWY_INLINE void gatherWordHalves(const uint64_t* words, VI i, VU& lo, VU& hi) {
     const DU du;
-    VU w0, w1;  // the low halves (entry i), the high (i + 1)
 #if HWY_TARGET == HWY_SCALAR
-    const uint64_t pair = rgb[hn::GetLane(i)];
-    w0 = hn::Set(du, uint32_t(pair));
-    w1 = hn::Set(du, uint32_t(pair >> 32));
+    const uint64_t w = words[hn::GetLane(i)];
+    lo = hn::Set(du, uint32_t(w));
+    hi = hn::Set(du, uint32_t(w >> 32));
 #else
     const hn::Half<DI> dih;
     const hn::Repartition<int64_t, DI> di64;
     const hn::Repartition<uint64_t, DU> du64;
     const auto gLo =
-        hn::BitCast(du, hn::GatherIndex(du64, rgb, hn::PromoteTo(di64, hn::LowerHalf(dih, i))));
+        hn::BitCast(du, hn::GatherIndex(du64, words, hn::PromoteTo(di64, hn::LowerHalf(dih, i))));
     const auto gHi =
-        hn::BitCast(du, hn::GatherIndex(du64, rgb, hn::PromoteTo(di64, hn::UpperHalf(dih, i))));
-    w0 = hn::ConcatEven(du, gHi, gLo);
-    w1 = hn::ConcatOdd(du, gHi, gLo);
+        hn::BitCast(du, hn::GatherIndex(du64, words, hn::PromoteTo(di64, hn::UpperHalf(dih, i))));
+    lo = hn::ConcatEven(du, gHi, gLo);
+    hi = hn::ConcatOdd(du, gHi, gLo);
 #endif
+}
+
+/// The LUT's colour at entry i + wt from its packed words (packRgb: entries i and i + 1 in one
+/// 64-bit word, two gathers of half the lanes each).
+HWY_INLINE void lutColours(const uint64_t* rgb, VI i, VF wt, VF& red, VF& green, VF& blue) {
+    VU w0, w1;  // the low halves (entry i), the high (i + 1)
+    gatherWordHalves(rgb, i, w0, w1);
     red = lutComponent<0, kRgbBits[0]>(w0, w1, wt);
     green = lutComponent<kRgbBits[0], kRgbBits[1]>(w0, w1, wt);
     blue = lutComponent<kRgbBits[0] + kRgbBits[1], kRgbBits[2]>(w0, w1, wt);
@@ -169,21 +175,7 @@ HWY_INLINE VF lutAlphaRgb(const uint64_t* words, VI i, VF wt, uint32_t used, VF*
         hn::ShiftLeft<1>(i),
         hn::IfThenElseZero(hn::RebindMask(di, hn::Ge(wt, hn::Set(df, 0.5f))), hn::Set(di, 1)));
     VU pairs, colour;
-#if HWY_TARGET == HWY_SCALAR
-    const uint64_t w = words[hn::GetLane(j)];
-    pairs = hn::Set(du, uint32_t(w));
-    colour = hn::Set(du, uint32_t(w >> 32));
-#else
-    const hn::Half<DI> dih;
-    const hn::Repartition<int64_t, DI> di64;
-    const hn::Repartition<uint64_t, DU> du64;
-    const auto gLo =
-        hn::BitCast(du, hn::GatherIndex(du64, words, hn::PromoteTo(di64, hn::LowerHalf(dih, j))));
-    const auto gHi =
-        hn::BitCast(du, hn::GatherIndex(du64, words, hn::PromoteTo(di64, hn::UpperHalf(dih, j))));
-    pairs = hn::ConcatEven(du, gHi, gLo);
-    colour = hn::ConcatOdd(du, gHi, gLo);
-#endif
+    gatherWordHalves(words, j, pairs, colour);
     for (int ch = 0, shift = 0; ch < 3; shift += kRgbBits[ch], ++ch) {
         if (!(used & (1u << ch))) continue;
         const VU mask = hn::Set(du, (1u << kRgbBits[ch]) - 1);

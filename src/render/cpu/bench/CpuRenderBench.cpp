@@ -31,6 +31,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -89,6 +90,14 @@ struct Args {
     view::ViewParams viewParams;
 };
 
+// A flag's value "A<sep>B" as its two parts; `form` names the expected form for the message.
+std::pair<std::string, std::string> splitPair(const std::string& flag, const char* form,
+                                              const std::string& v, char sep) {
+    const auto at = v.find(sep);
+    if (at == std::string::npos) throw std::runtime_error(flag + " " + form + ": " + v);
+    return {v.substr(0, at), v.substr(at + 1)};
+}
+
 Args parseArgs(int argc, char** argv) {
     Args o;
     for (int i = 1; i < argc; ++i) {
@@ -128,11 +137,9 @@ Args parseArgs(int argc, char** argv) {
         else if (a == "--all-tiles")
             o.allTiles = true;
         else if (a == "--tile-size") {
-            const std::string v = next();
-            const auto x = v.find('x');
-            if (x == std::string::npos) throw std::runtime_error("--tile-size WxH: " + v);
-            o.tileW = std::stoi(v.substr(0, x));
-            o.tileH = std::stoi(v.substr(x + 1));
+            const auto [w, h] = splitPair(a, "WxH", next(), 'x');
+            o.tileW = std::stoi(w);
+            o.tileH = std::stoi(h);
         } else if (a == "--zoom")
             o.viewParams.zoom = std::stod(next());
         else if (a == "--rotate") {
@@ -149,10 +156,8 @@ Args parseArgs(int argc, char** argv) {
         else if (a == "--tint")
             o.tint = true;
         else if (a == "--window") {
-            const std::string v = next();
-            const auto comma = v.find(',');
-            if (comma == std::string::npos) throw std::runtime_error("--window LO,HI: " + v);
-            o.colourWindow = {std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
+            const auto [lo, hi] = splitPair(a, "LO,HI", next(), ',');
+            o.colourWindow = {std::stod(lo), std::stod(hi)};
         } else
             throw std::runtime_error("unknown argument " + a);
     }
