@@ -151,7 +151,7 @@ TEST(WallPlan, ChosenLevelFitsTheBudgetAndTheNextFinerDoesNot) {
     v.zoom = 1.7;
     for (uint64_t budget :
          {uint64_t(1) << 12, uint64_t(1) << 15, uint64_t(1) << 18, uint64_t(1) << 24}) {
-        const WallPlan plan = planWall(m, wall, v, {budget, PlanOptions::Budget});
+        const WallPlan plan = planWall(m, wall, v, {budget, PlanOptions::Budget, {}});
         for (const auto& t : plan.tiles) {
             if (!t.box) continue;
             const int k = *t.level;
@@ -232,7 +232,7 @@ TEST(WallPlan, DeeperOctreeNeverGivesALargerSubvolume) {
         std::optional<WallPlan> previous;
         for (int depth = 1; depth <= 4; ++depth) {
             const WallPlan plan =
-                planWall(makeManifest(dims, depth, 2), wall, v, {1 << 16, PlanOptions::Budget});
+                planWall(makeManifest(dims, depth, 2), wall, v, {1 << 16, PlanOptions::Budget, {}});
             if (previous) {
                 for (size_t i = 0; i < plan.tiles.size(); ++i) {
                     const auto& now = plan.tiles[i];
@@ -257,8 +257,8 @@ TEST(WallPlan, ScreenLodStopsAtPixelSizedVoxels) {
     // (1.56 px per voxel) is the finest that is not smaller than a pixel.
     const auto m = makeManifest({256, 256, 256}, 2, 3);
     const auto wall = makeWall(1, 1);
-    PlanOptions budgetLod{uint64_t(1) << 30, PlanOptions::Budget};
-    PlanOptions screenLod{uint64_t(1) << 30, PlanOptions::Screen};
+    PlanOptions budgetLod{uint64_t(1) << 30, PlanOptions::Budget, {}};
+    PlanOptions screenLod{uint64_t(1) << 30, PlanOptions::Screen, {}};
     const TilePlan b = planWall(m, wall, {}, budgetLod).tiles.at(0);
     const TilePlan s = planWall(m, wall, {}, screenLod).tiles.at(0);
     EXPECT_EQ(b.level, 0);
@@ -270,7 +270,7 @@ TEST(WallPlan, ScreenLodStopsAtPixelSizedVoxels) {
     closer.zoom = 4;  // 1.56 px per voxel: full resolution is visible
     EXPECT_EQ(planWall(m, wall, closer, screenLod).tiles.at(0).level, 0);
     // The budget still wins when it is the coarser one.
-    PlanOptions tight{uint64_t(1) << 12, PlanOptions::Screen};
+    PlanOptions tight{uint64_t(1) << 12, PlanOptions::Screen, {}};
     EXPECT_EQ(planWall(m, wall, {}, tight).tiles.at(0).level, 3);
     EXPECT_TRUE(planWall(m, wall, {}, tight).tiles.at(0).overBudget);  // 32^3 > 2^12
 }

@@ -19,7 +19,7 @@ struct TiffSpec {
     bool planar = false;             ///< PLANARCONFIG_SEPARATE: one plane a sample
     int rowsPerStrip = 0;            ///< 0: one strip a page
     float resolution = 0;            ///< > 0: the X and Y resolution
-    std::string description;         ///< ImageDescription, unless empty
+    std::string description{};       ///< ImageDescription, unless empty
     bool describeEveryPage = false;  ///< else the first page only
 };
 
