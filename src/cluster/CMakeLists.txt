@@ -14,7 +14,7 @@ file(GLOB mpi_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/mpi/*.cpp
 if(mpi_tests)
   add_executable(cluster_mpi_tests ${mpi_tests})
   set_target_properties(cluster_mpi_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  target_link_libraries(cluster_mpi_tests PRIVATE voxwall::render nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_link_libraries(cluster_mpi_tests PRIVATE voxwall::render voxwall::store nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
   target_include_directories(cluster_mpi_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
   target_compile_definitions(cluster_mpi_tests PRIVATE
     VOXWALL_EXE="$<TARGET_FILE:voxwall>"

@@ -235,9 +235,10 @@ nlohmann::json sourceRecord(const std::string& input, const std::string& format,
 namespace {
 
 // Where a share leaves brick layer gz's planes of level `levels` (a temporary name of a brick
-// file: a failed convert's clean-up removes it with the store's own files).
-fs::path planesFileName(int64_t gz) {
-    return fs::path("bricks") / fmt::format("p{}.vxb.tmp-planes", gz);
+// file: a failed convert's clean-up removes it with the store's own files), zero outside the
+// share's shards.
+fs::path planesFileName(int64_t gz, int share) {
+    return fs::path("bricks") / fmt::format("p{}-{}.vxb.tmp-planes", gz, share);
 }
 
 // Options and input checked before anything is written; returns the octree depth.
@@ -341,11 +342,13 @@ Manifest newManifest(const io::VolumeReader& reader, const ConvertOptions& opt, 
 }  // namespace
 
 // A part of a brick layer read and coded at once: bricks [g0, g1) of layer g0.z (x and y) and
-// the voxels they cover inside the volume. A layer's regions come in grid order (row by row of
-// bricks, each row from x = 0), so bricks reach the shards in the order one whole slab gives.
+// the voxels they cover inside the volume. A share's regions of a layer come row by row of
+// bricks over each of its boxes of whole shards, so every shard's bricks reach it in the order
+// one whole slab gives.
 struct Region {
-    Vec3i g0, g1;
-    Box3i box;
+    Vec3i g0, g1;                      ///< the bricks, those of the share's shards coded
+    Box3i box;                         ///< what is read
+    uint64_t bytes = 0;                ///< the input of its coded bricks' boxes
     bool first = false, last = false;  ///< of its layer
 };
 
@@ -441,6 +444,7 @@ class LayerConverter {
     LayerConverter(io::VolumeReader& reader, const ConvertOptions& opt, Manifest& m,
                    fs::path workDir, ConvertShare share = {})
         : mShare(share),
+          mOwn(shareShards(m, share)),
           mReader(reader),
           mInfo(reader.info()),
           mOpt(opt),
@@ -480,36 +484,44 @@ class LayerConverter {
     void run() {
         Progress progress("convert", mInfo.totalBytes(), mOpt.quiet);
         const int64_t layers = ceilDiv(mInfo.dims.z, mBs.z);  // beyond the volume: nothing
-        std::vector<int64_t> mine;
-        for (int64_t gz = 0; gz < layers; ++gz)
-            if ((gz >> mM.shardDepth()) % mShare.count == mShare.index) mine.push_back(gz);
-        const size_t count = mine.size() * size_t(mPlan.regionsPerLayer);
-        auto region = [&](size_t i) {
-            return regionOf(mine[i / size_t(mPlan.regionsPerLayer)],
-                            int64_t(i % size_t(mPlan.regionsPerLayer)));
-        };
+        std::vector<int64_t> mine;  // the brick layers with shards of this share
+        for (int64_t gz = 0; gz < layers; ++gz) {
+            const int64_t layer0 = (gz >> mM.shardDepth()) * mOwn.perLayer;
+            if (mOwn.first < layer0 + mOwn.perLayer && mOwn.end > layer0) mine.push_back(gz);
+        }
         // The buffer is bound when the read is launched: the buffers swap while it runs.
         std::future<void> pending;
         uint64_t done = 0;
-        if (count > 0)
-            pending = std::async(std::launch::async, [this, r = region(0), buf = mCurrent.data()] {
+        std::vector<Region> regions, after;  // of this layer, of the next one
+        if (!mine.empty()) {
+            regions = regionsOf(mine[0]);
+            pending = std::async(std::launch::async, [this, r = regions[0], buf = mCurrent.data()] {
                 readRegion(r, buf);
             });
-        for (size_t i = 0; i < count; ++i) {
-            const Region r = region(i);
-            const int64_t gz = r.g0.z;
-            pending.get();
-            if (i + 1 < count)
-                pending = std::async(
-                    std::launch::async,
-                    [this, n = region(i + 1), buf = mNext.data()] { readRegion(n, buf); });
-            if (r.first && mHasUpper) std::fill(mTopSlab.begin(), mTopSlab.end(), std::byte{0});
-            encodeRegion(r);
-            mCurrent.swap(mNext);
-            if (!r.last) continue;
+        }
+        for (size_t l = 0; l < mine.size(); ++l) {
+            const int64_t gz = mine[l];
+            uint64_t layerBytes = 0;  // this share's part of the layer's input
+            for (size_t j = 0; j < regions.size(); ++j) {
+                const Region r = regions[j];
+                pending.get();
+                if (j + 1 == regions.size() && l + 1 < mine.size()) after = regionsOf(mine[l + 1]);
+                const Region* next = j + 1 < regions.size() ? &regions[j + 1]
+                                     : after.empty()        ? nullptr
+                                                            : &after[0];
+                if (next)
+                    pending = std::async(std::launch::async, [this, n = *next, buf = mNext.data()] {
+                        readRegion(n, buf);
+                    });
+                if (r.first && mHasUpper) std::fill(mTopSlab.begin(), mTopSlab.end(), std::byte{0});
+                encodeRegion(r);
+                mCurrent.swap(mNext);
+                layerBytes += r.bytes;
+            }
+            regions = std::move(after);
+            after.clear();
             if (mShards) mShards->finishLayer(gz, gz + 1 == layers);
             if (mHasUpper) addUpperPlanes(gz);
-            const uint64_t layerBytes = uint64_t(r.box.size().z) * mInfo.sliceBytes();
             progress.advance(layerBytes);
             done += layerBytes;  // this share's input so far (all of it for one process)
             if (mOpt.onLayer) mOpt.onLayer(done, mInfo.totalBytes());
@@ -552,19 +564,66 @@ class LayerConverter {
         const auto v = mReader.knownValue(box);
         return v && *v <= mOpt.background;
     }
-    // Region j of layer gz (plan: rows of bricks by columns of bricks).
-    Region regionOf(int64_t gz, int64_t j) const {
+    // The regions of layer gz holding this share's shards, in grid order within each shard. The
+    // share's run of the layer's shards (y, then x) is a part of a row of shards, whole rows and
+    // a part of a row; each such box of bricks is read in regions of the plan's rows of bricks
+    // by columns of bricks. An input that cannot be read in parts is read as the whole layer
+    // (once: a stream reads forward), of which the share codes its own bricks.
+    std::vector<Region> regionsOf(int64_t gz) const {
         const int64_t nbx = ceilDiv(mInfo.dims.x, mBs.x), nby = ceilDiv(mInfo.dims.y, mBs.y);
-        const int64_t perRow = ceilDiv(nbx, mPlan.columns);
-        Region r;
-        r.g0 = {(j % perRow) * mPlan.columns, (j / perRow) * mPlan.rows, gz};
-        r.g1 = {std::min(nbx, r.g0.x + mPlan.columns), std::min(nby, r.g0.y + mPlan.rows), gz + 1};
-        r.box = intersect({{r.g0.x * mBs.x, r.g0.y * mBs.y, gz * mBs.z},
-                           {r.g1.x * mBs.x, r.g1.y * mBs.y, (gz + 1) * mBs.z}},
-                          {{0, 0, 0}, mInfo.dims});
-        r.first = j == 0;
-        r.last = j + 1 == mPlan.regionsPerLayer;
-        return r;
+        const int64_t side = int64_t{1} << mM.shardDepth(), layer0 = (gz / side) * mOwn.perLayer;
+        const int64_t a = std::max(mOwn.first, layer0) - layer0;
+        const int64_t b = std::min(mOwn.end, layer0 + mOwn.perLayer) - layer0;  // a < b
+        std::vector<Region> regions;
+        auto add = [&](Vec3i g0, Vec3i g1, Box3i box, uint64_t bytes) {
+            Region r;
+            r.g0 = g0;
+            r.g1 = g1;
+            r.box = box;
+            r.bytes = bytes;
+            r.first = regions.empty();
+            regions.push_back(r);
+        };
+        auto boxOf = [&](Vec3i g0, Vec3i g1) {
+            return intersect({{g0.x * mBs.x, g0.y * mBs.y, g0.z * mBs.z},
+                              {g1.x * mBs.x, g1.y * mBs.y, g1.z * mBs.z}},
+                             {{0, 0, 0}, mInfo.dims});
+        };
+        // Brick boxes (x0, y0)-(x1, y1): rows of shards sy0..sy1, shards sx0..sx1 of each.
+        std::vector<std::array<int64_t, 4>> parts;
+        auto part = [&](int64_t sy0, int64_t sy1, int64_t sx0, int64_t sx1) {
+            parts.push_back(
+                {sx0 * side, sy0 * side, std::min(nbx, sx1 * side), std::min(nby, sy1 * side)});
+        };
+        const int64_t n = mOwn.perRow, ya = a / n, yb = (b - 1) / n;
+        if (ya == yb) {
+            part(ya, ya + 1, a % n, (b - 1) % n + 1);
+        } else {
+            if (a % n != 0) part(ya, ya + 1, a % n, n);
+            const int64_t full0 = a % n == 0 ? ya : ya + 1, full1 = b % n == 0 ? yb + 1 : yb;
+            if (full0 < full1) part(full0, full1, 0, n);
+            if (b % n != 0) part(yb, yb + 1, 0, b % n);
+        }
+        if (!mReader.readsRegions()) {
+            uint64_t bytes = 0;
+            for (const auto& p : parts)
+                bytes += uint64_t(boxOf({p[0], p[1], gz}, {p[2], p[3], gz + 1}).volume()) *
+                         mInfo.voxelBytes();
+            add({0, 0, gz}, {nbx, nby, gz + 1}, boxOf({0, 0, gz}, {nbx, nby, gz + 1}), bytes);
+            regions.back().last = true;
+            return regions;
+        }
+        for (const auto& p : parts)
+            for (int64_t y = p[1]; y < p[3]; y += mPlan.rows)
+                for (int64_t x = p[0]; x < p[2]; x += mPlan.columns) {
+                    const Vec3i g0{x, y, gz};
+                    const Vec3i g1{std::min(p[2], x + mPlan.columns),
+                                   std::min(p[3], y + mPlan.rows), gz + 1};
+                    const Box3i box = boxOf(g0, g1);
+                    add(g0, g1, box, uint64_t(box.volume()) * mInfo.voxelBytes());
+                }
+        regions.back().last = true;
+        return regions;
     }
     void readRegion(const Region& r, std::byte* buf) {
         if (knownBackground(r.box)) return;
@@ -580,6 +639,8 @@ class LayerConverter {
         if (knownBackground(r.box)) return cells;
         for (int64_t gy = r.g0.y; gy < r.g1.y; ++gy)
             for (int64_t gx = r.g0.x; gx < r.g1.x; ++gx) {
+                const int sd = mM.shardDepth();
+                if (!mOwn.holds({gx >> sd, gy >> sd, r.g0.z >> sd})) continue;
                 const Box3i box = mM.brickBox({gx, gy, r.g0.z});
                 if (!box.empty() && !knownBackground(box)) cells.push_back({gx, gy, r.g0.z});
             }
@@ -743,11 +804,12 @@ class LayerConverter {
         if (mUpper)
             mUpper->addPlanes(mTopPlanes.data(), nz);
         else
-            writeFileAtomic(mWorkDir / planesFileName(gz),
+            writeFileAtomic(mWorkDir / planesFileName(gz, mShare.index),
                             std::span(mTopPlanes.data(), size_t(nz * mDimsTop.y) * row));
     }
 
     ConvertShare mShare;
+    ShareShards mOwn;
     io::VolumeReader& mReader;
     const io::VolumeInfo& mInfo;
     const ConvertOptions& mOpt;
@@ -838,6 +900,20 @@ SharePart SharePart::fromJson(const nlohmann::json& j) {
     }
 }
 
+ShareShards shareShards(const Manifest& m, ConvertShare share) {
+    const int64_t side = int64_t{1} << m.shardDepth();
+    const Vec3i bricks{ceilDiv(m.dims.x, m.brickSize.x), ceilDiv(m.dims.y, m.brickSize.y),
+                       ceilDiv(m.dims.z, m.brickSize.z)};
+    const Vec3i shards = ceilDiv(bricks, side);
+    const int64_t total = shards.x * shards.y * shards.z;
+    ShareShards s;
+    s.first = total * share.index / share.count;
+    s.end = total * (share.index + 1) / share.count;
+    s.perRow = shards.x;
+    s.perLayer = shards.x * shards.y;
+    return s;
+}
+
 Manifest planConvert(const io::VolumeReader& reader, const ConvertOptions& opt) {
     if (opt.colourTransform == ColourTransformChoice::Auto)
         throw ValueError(
@@ -883,17 +959,27 @@ void finishShares(Manifest& m, const fs::path& workDir, const ConvertOptions& op
         const Vec3i dimsTop = m.levelDims(m.levels);
         const size_t voxel = sampleBytes(m.sampleType) * size_t(m.channelCount());
         const int64_t layers = ceilDiv(m.dims.z, m.brickSize.z);
+        std::vector<ShareShards> shares;
+        for (int i = 0; i < int(parts.size()); ++i)
+            shares.push_back(shareShards(m, {i, int(parts.size())}));
         for (int64_t gz = 0; gz < layers; ++gz) {
             const int64_t nz = std::min(bsTop.z, dimsTop.z - gz * bsTop.z);
-            const InputFile in(workDir / planesFileName(gz));
             const uint64_t want = uint64_t(nz * dimsTop.y * dimsTop.x) * voxel;
-            if (in.size() != want)
-                fail<InternalError>(in.path(), "planes file is {} bytes, the layer has {}",
-                                    in.size(), want);
-            std::vector<std::byte> planes(static_cast<size_t>(want));
-            in.readAt(0, planes);
+            std::vector<std::byte> planes(static_cast<size_t>(want)), share(planes.size());
+            // Every share with shards in the layer left its planes, zero outside its shards.
+            const int64_t layer0 = (gz >> m.shardDepth()) * shares[0].perLayer;
+            for (size_t i = 0; i < shares.size(); ++i) {
+                if (shares[i].first >= layer0 + shares[i].perLayer || shares[i].end <= layer0)
+                    continue;
+                const InputFile in(workDir / planesFileName(gz, int(i)));
+                if (in.size() != want)
+                    fail<InternalError>(in.path(), "planes file is {} bytes, the layer has {}",
+                                        in.size(), want);
+                in.readAt(0, share);
+                for (size_t k = 0; k < planes.size(); ++k) planes[k] |= share[k];
+                fs::remove(in.path());
+            }
             upper.addPlanes(planes.data(), nz);
-            fs::remove(in.path());
             if (afterLayer) afterLayer();
         }
         upper.finish(m);

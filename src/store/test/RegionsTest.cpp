@@ -4,6 +4,7 @@
 // spanning regions; and what cannot be bounded is refused before anything is written.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -214,28 +215,80 @@ TEST(Converter, TheColourTransformsTrialSpansRegions) {
     }
 }
 
+namespace {
+// Shares 0..count-1 of reader's convert with o, one after the other, merged into dir; the
+// shards each share coded.
+std::vector<size_t> convertInShares(io::VolumeReader& reader, const ConvertOptions& o, int count,
+                                    const fs::path& dir) {
+    Manifest m = planConvert(reader, o);
+    StoreOutput out(dir, false);
+    std::vector<SharePart> parts;
+    std::vector<size_t> shards;
+    for (int i = 0; i < count; ++i) {
+        parts.push_back(convertShare(reader, m, out.dir(), o, {i, count}));
+        shards.push_back(parts.back().shards.size());
+    }
+    finishShares(m, out.dir(), o, parts, {});
+    m.saveAtomic(out.dir());
+    out.commit();
+    return shards;
+}
+}  // namespace
+
 TEST(Converter, SharesInRegionsWriteTheOneProcessStore) {
-    // What `mpirun -np 3 voxwall convert` runs, in one process: three shares under a bound of
-    // single-brick regions, then the merge; the store is the one process's, whole slabs.
+    // What `mpirun -np N voxwall convert` runs, in one process: N shares, then the merge; the
+    // store is the one process's, whole slabs. 3 shares take a layer of 16 shards each, 7 cut
+    // layers of shards, both under a bound of 3-brick regions; 48 shares: a shard each, read
+    // as one region.
     test::TempDir tmp;
     auto reader = volume(SampleType::UInt8, 1);
     auto o = options(BrickLayout::Shards);
-    o.depth = 6;  // bricks of 4x3x1, 51 x 53 a layer; 3 layers of shards of 16 brick layers
+    o.depth = 6;  // bricks of 4x3x1, 51 x 53 a layer; 3 layers of 4 x 4 shards
     o.levels = 0;
     o.threads = 1;
     convertVolume(reader, tmp.path / "one", o);
     Manifest m = planConvert(reader, o);
     o.memoryBytes = planRegions(reader, o, m, true).fixedBytes + 2 * 3 * 4 * 3 * 1;
     EXPECT_EQ(planRegions(reader, o, m, true).regionsPerLayer, 17 * 53);  // 3 bricks a region
-    {
-        StoreOutput out(tmp.path / "three", false);
-        std::vector<SharePart> parts;
-        for (int i = 0; i < 3; ++i) parts.push_back(convertShare(reader, m, out.dir(), o, {i, 3}));
-        finishShares(m, out.dir(), o, parts, {});
-        m.saveAtomic(out.dir());
-        out.commit();
-    }
-    auto a = storeFiles(tmp.path / "one"), b = storeFiles(tmp.path / "three");
+    const auto a = storeFiles(tmp.path / "one");
     EXPECT_GT(a.size(), 4u);
-    EXPECT_TRUE(a == b);
+    for (int count : {3, 7, 48}) {
+        const fs::path dir = tmp.path / std::to_string(count);
+        if (count == 48) o.memoryBytes = kDefaultConvertMemoryMb << 20;  // one region a shard
+        const auto shards = convertInShares(reader, o, count, dir);
+        size_t stored = 0;
+        for (int i = 0; i < count; ++i) {
+            const ShareShards s = shareShards(m, {i, count});
+            EXPECT_EQ(s.end - s.first, 48 * (i + 1) / count - 48 * i / count);
+            EXPECT_LE(shards[size_t(i)], size_t(s.end - s.first));
+            if (count < 48) EXPECT_GT(shards[size_t(i)], 0u) << i << " of " << count;
+            stored += shards[size_t(i)];
+        }
+        EXPECT_EQ(stored, size_t(std::count_if(a.begin(), a.end(), [](const auto& f) {
+                      return f.first.ends_with(".vxs");
+                  })));
+        EXPECT_TRUE(storeFiles(dir) == a) << count << " shares";
+    }
+}
+
+TEST(Converter, SharesOfAnInputReadOnlyInSlicesCodeTheirShardsOfEachLayer) {
+    // Every share with shards in a layer reads the whole layer, once, and codes its own.
+    test::TempDir tmp;
+    io::VolumeInfo info;
+    info.dims = {96, 80, 20};
+    info.format = "generated";
+    io::GeneratedReader reader(
+        info,
+        [](int64_t z, std::span<std::byte> s) {
+            for (size_t i = 0; i < s.size(); ++i) s[i] = std::byte((i * 7 + size_t(z) * 3) % 251);
+        },
+        "slices.gen");
+    auto o = test::quiet(6, 0);  // bricks of 2x2x1: 48 x 40 x 20, 3 x 3 x 2 shards
+    o.layout = BrickLayout::Shards;
+    o.threads = 1;
+    o.topVoxels = 64;
+    convertVolume(reader, tmp.path / "one", o);
+    const auto shards = convertInShares(reader, o, 5, tmp.path / "five");
+    EXPECT_EQ(shards, (std::vector<size_t>{3, 4, 3, 4, 4}));  // of 18
+    EXPECT_TRUE(storeFiles(tmp.path / "five") == storeFiles(tmp.path / "one"));
 }

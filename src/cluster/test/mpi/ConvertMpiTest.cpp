@@ -1,6 +1,6 @@
 // `mpirun -np N voxwall convert`: the store of 1, 2 and 3 ranks is byte for byte one process's
-// (the manifest's creation time aside), and a killed or stopped rank ends the job naming it,
-// with no store and no STORE.partial left.
+// (the manifest's creation time aside), also where 3 ranks share one layer of shards, and a killed
+// or stopped rank ends the job naming it, with no store and no STORE.partial left.
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "MpiTestUtil.h"
+#include "voxwall/store/Converter.h"
 
 using namespace voxwall::test;
 namespace fs = std::filesystem;
@@ -38,6 +39,12 @@ class ConvertMpi : public ::testing::Test {
     std::string convert(const std::string& out) const {
         return " convert " + (mDir / "v.raw").string() + " " + (mDir / out).string() +
                " --dims 64,64,1024 --type uint8 --depth 6 --levels 1 --no-progress";
+    }
+    // The first 512 x 256 x 32 voxels of v.raw: one layer of 4 x 4 shards (bricks of 8 x 4 x 2,
+    // one level above the bricks).
+    std::string convertOneLayer(const std::string& out) const {
+        return " convert " + (mDir / "v.raw").string() + " " + (mDir / out).string() +
+               " --dims 512,256,32 --type uint8 --depth 6 --levels 1 --no-progress";
     }
     // Every file of a store: its bytes, the manifest without its "created" time.
     std::map<std::string, std::string> files(const std::string& store) const {
@@ -84,6 +91,28 @@ TEST_F(ConvertMpi, OneTwoAndThreeRanksWriteTheSameStore) {
             ++lines;
         EXPECT_EQ(lines, 1u) << r.out;
     }
+}
+
+TEST_F(ConvertMpi, RanksBeyondTheLayersOfShardsShareALayer) {
+    const auto one = shell(kExe + convertOneLayer("one"));
+    ASSERT_EQ(one.exitCode, 0) << one.out;
+    const auto ref = files("one");
+    const auto r = shell(mpirun(3) + kExe + convertOneLayer("np3"));
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_EQ(files("np3"), ref);
+    // Each rank's share of the 16 shards holds stored shards (the ones it wrote).
+    const auto m = voxwall::store::Manifest::load(mDir / "one");
+    ASSERT_FALSE(m.upperLevels.empty());  // made from the three shares' planes
+    std::vector<int> stored(3, 0);
+    for (const auto& [name, bytes] : ref) {
+        int x = 0, y = 0, z = 0;
+        if (std::sscanf(name.c_str(), "bricks/s-%d-%d-%d.vxs", &x, &y, &z) != 3) continue;
+        for (int rank = 0; rank < 3; ++rank)
+            stored[size_t(rank)] += voxwall::store::shareShards(m, {rank, 3}).holds({x, y, z});
+    }
+    EXPECT_EQ(voxwall::store::shareShards(m, {2, 3}).end, 16);
+    for (int rank = 0; rank < 3; ++rank) EXPECT_GT(stored[size_t(rank)], 0) << "rank " << rank;
+    EXPECT_EQ(stored[0] + stored[1] + stored[2], int(m.sharded.shards));
 }
 
 TEST_F(ConvertMpi, AKilledRankLeavesNoStoreAndNoPartialFolder) {

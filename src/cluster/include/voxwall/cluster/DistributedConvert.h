@@ -3,9 +3,10 @@
 // module (the only one that may use MPI; the store module knows nothing of ranks).
 //
 // Every rank opens the input and plans the same manifest; rank 0 creates OUT.partial (locked,
-// StoreOutput.h) and the ranks meet; rank r codes the layers of shards g with g % N == r, reading
-// only its own slabs and writing its own shard files into OUT.partial; the others send rank 0
-// their progress after every layer and their part at the end; rank 0 shows the whole job's
+// StoreOutput.h) and the ranks meet; rank r codes run r of the shards (store::shareShards: up to
+// as many ranks as shards have work), reading only its shards' regions and writing its own shard
+// files into OUT.partial; the others send rank 0 their progress after their part of every brick
+// layer and their part at the end; rank 0 shows the whole job's
 // progress, merges the parts, makes the levels above the bricks, writes the shard table and the
 // manifest last and renames the store into place: a reader sees the old store, the whole new
 // one, or none. The store is byte for byte what one process writes (the manifest's "created"

@@ -114,11 +114,26 @@ Manifest convertVolume(io::VolumeReader& reader, const std::filesystem::path& st
 // above the bricks and writes the table and the manifest. The store is byte for byte the one
 // convertVolume writes (the manifest's "created" time aside).
 
-/// Layers of shards (2^shardDepth brick layers each) g with g % count == index.
+/// Share `index` of `count`: the shards of shareShards (whole shards: a shard file is written
+/// by one process).
 struct ConvertShare {
     int index = 0;
     int count = 1;
 };
+
+/// The shards of a share, [first, end) of the volume's shards numbered in z, y, x order (x
+/// fastest; the shards the volume's bricks fill, not the whole shard grid): the shards cut into
+/// `count` contiguous runs whose sizes differ by at most one, so that up to as many shares as
+/// there are shards all have work. A share reads only the regions of its shards.
+struct ShareShards {
+    int64_t first = 0, end = 0;
+    int64_t perRow = 0, perLayer = 0;  ///< shards along x, in a layer of shards
+    bool holds(Vec3i shard) const {
+        const int64_t i = shard.z * perLayer + shard.y * perRow + shard.x;
+        return i >= first && i < end;
+    }
+};
+ShareShards shareShards(const Manifest& m, ConvertShare share);
 
 /// What a share wrote into the output folder: its shards' table entries and its totals. The
 /// level-`levels` planes of its brick layers (what the levels above are made from) wait in the
