@@ -210,9 +210,9 @@ int runShare(MpiSession& mpi, const ConvertRequest& req, io::VolumeReader& reade
             store::convertShare(reader, m, partial, opt, {mpi.rank(), mpi.size()});
         // Rank 0 takes it between its own layers: wait as long as a few of them.
         const std::string bytes = part.toJson().dump();
-        MPI_Request req;
-        MPI_Isend(bytes.data(), int(bytes.size()), MPI_BYTE, 0, kTagPart, MPI_COMM_WORLD, &req);
-        std::vector<MPI_Request> reqs{req};
+        MPI_Request sent;
+        MPI_Isend(bytes.data(), int(bytes.size()), MPI_BYTE, 0, kTagPart, MPI_COMM_WORLD, &sent);
+        std::vector<MPI_Request> reqs{sent};
         mpi.waitAll(reqs, {0}, 4 * mpi.deadline(), "did not take this rank's part");
     } catch (const NodeLostError&) {
         throw;

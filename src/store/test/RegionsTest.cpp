@@ -261,7 +261,9 @@ TEST(Converter, SharesInRegionsWriteTheOneProcessStore) {
             const ShareShards s = shareShards(m, {i, count});
             EXPECT_EQ(s.end - s.first, 48 * (i + 1) / count - 48 * i / count);
             EXPECT_LE(shards[size_t(i)], size_t(s.end - s.first));
-            if (count < 48) EXPECT_GT(shards[size_t(i)], 0u) << i << " of " << count;
+            if (count < 48) {
+                EXPECT_GT(shards[size_t(i)], 0u) << i << " of " << count;
+            }
             stored += shards[size_t(i)];
         }
         EXPECT_EQ(stored, size_t(std::count_if(a.begin(), a.end(), [](const auto& f) {
