@@ -293,6 +293,17 @@ TEST(RemoteServer, HostileClientsDoNotSlowTheFrameLoop) {
     };
     const Rate quiet = measure(1.0);
 
+    // The WebSocket flooder connects and is heard before the others start: under load the
+    // connection bound could otherwise refuse its upgrade, and the flood would never happen.
+    auto ws = std::make_unique<Conn>(port);
+    ws->send(wsUpgrade(""));
+    ASSERT_EQ(status(ws->receive()), 101);
+    ws->send(wsFrame(R"({"zoom": 1.1})"));
+    for (const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+         s.counters().wsMessages == 0 && std::chrono::steady_clock::now() < end;)
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_GT(s.counters().wsMessages, 0u);
+
     std::atomic<bool> attacking{true};
     std::vector<std::thread> attackers;
     attackers.emplace_back([&] {  // slow-loris
@@ -314,19 +325,17 @@ TEST(RemoteServer, HostileClientsDoNotSlowTheFrameLoop) {
             std::this_thread::sleep_for(std::chrono::microseconds(500));
         }
     });
-    attackers.emplace_back([&] {  // a WebSocket flood of valid and invalid changes
-        Conn c(port);
-        c.send(wsUpgrade(""));
-        c.receive();
-        const std::string good = wsFrame(R"({"zoom": 1.1})"), bad = wsFrame("not json");
-        while (attacking) {
-            std::string burst;
-            for (int i = 0; i < 100; ++i) burst += i % 2 ? good : bad;
-            if (!c.send(burst)) break;
-            c.receive(0, true);  // the pushes, so the server's writes complete
-            std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        }
-    });
+    attackers.emplace_back(
+        [&, c = std::move(ws)] {  // a WebSocket flood of valid and invalid changes
+            const std::string good = wsFrame(R"({"zoom": 1.1})"), bad = wsFrame("not json");
+            while (attacking) {
+                std::string burst;
+                for (int i = 0; i < 100; ++i) burst += i % 2 ? good : bad;
+                if (!c->send(burst)) break;
+                c->receive(0, true);  // the pushes, so the server's writes complete
+                std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            }
+        });
     attackers.emplace_back([&] {  // 200 concurrent requests, over and over
         while (attacking) {
             std::vector<std::unique_ptr<Conn>> conns;
