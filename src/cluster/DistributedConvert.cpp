@@ -9,6 +9,7 @@
 #include <optional>
 #include <thread>
 
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
 #include "MpiSession.h"
@@ -288,6 +289,10 @@ int runDistributedConvert(const ConvertRequest& req) {
     }
     if (const int rc = mpi->verdict(mpi->meet(made))) return rc;
     if (mpi->rank() != 0) return runShare(*mpi, req, *reader, m, partial);
+    // A share is a run of whole shards (one writer a file): ranks past the shard count idle.
+    if (const int64_t shards = store::shareShards(m, {0, 1}).end; shards < mpi->size())
+        spdlog::warn("convert: {} ranks for {} shard{}: {} of them have nothing to code",
+                     mpi->size(), shards, shards == 1 ? "" : "s", mpi->size() - shards);
     try {
         Coordinator c(*mpi, req, reader->info().totalBytes());
         return c.run(*reader, m, *output, *janitor);

@@ -115,6 +115,24 @@ TEST_F(ConvertMpi, RanksBeyondTheLayersOfShardsShareALayer) {
     EXPECT_EQ(stored[0] + stored[1] + stored[2], int(m.sharded.shards));
 }
 
+TEST_F(ConvertMpi, RanksBeyondTheShardsAreNamedAndTheStoreIsTheSame) {
+    // v.raw as 256 x 256 x 64 at depth 4: 16^3 bricks, one shard, so two of three ranks have
+    // nothing to code.
+    const std::string args =
+        " --dims 256,256,64 --type uint8 --depth 4 --levels 1 --layout shards "
+        "--no-progress";
+    const std::string in = " convert " + (mDir / "v.raw").string() + " ";
+    const auto one = shell(kExe + in + (mDir / "one").string() + args);
+    ASSERT_EQ(one.exitCode, 0) << one.out;
+    const auto r = shell(mpirun(3) + kExe + in + (mDir / "np3").string() + args);
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_NE(r.out.find("convert: 3 ranks for 1 shard: 2 of them have nothing to code"),
+              std::string::npos)
+        << r.out;
+    EXPECT_EQ(one.out.find("nothing to code"), std::string::npos) << one.out;
+    EXPECT_EQ(files("np3"), files("one"));
+}
+
 TEST_F(ConvertMpi, AKilledRankLeavesNoStoreAndNoPartialFolder) {
     const auto r = shell("timeout -k 5 60 </dev/null " +
                          mpirun(3, "-x VOXWALL_DEBUG_FAULT=kill:1:1") + kExe + convert("k"));
