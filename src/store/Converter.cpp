@@ -387,12 +387,12 @@ RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt
     const uint64_t brick = uint64_t(std::min(bs.x, d.x) * std::min(bs.y, d.y) * nz) * vb;
     // What `n` coding threads hold, with the batch of coded bricks waiting for their turn in the
     // shard (at most an eighth of the bound, at least a brick a thread).
+    auto batchFor = [&](uint64_t n) -> uint64_t {
+        if (m.layout != BrickLayout::Shards) return 0;
+        return std::clamp<uint64_t>(p.budgetBytes / 8 / coded, n, std::max<uint64_t>(64, 16 * n));
+    };
     auto fixedFor = [&](uint64_t n) {
-        p.batch = 0;
-        if (m.layout == BrickLayout::Shards)
-            p.batch =
-                std::clamp<uint64_t>(p.budgetBytes / 8 / coded, n, std::max<uint64_t>(64, 16 * n));
-        return kConvertBaseBytes + n * perThread + trials + upper + p.batch * coded;
+        return kConvertBaseBytes + n * perThread + trials + upper + batchFor(n) * coded;
     };
     // Fewer threads where their scratch leaves no room for two regions of a row of bricks (many
     // small regions cost more than fewer threads), or of one brick where even a row does not fit.
@@ -403,6 +403,7 @@ RegionPlan planRegions(const io::VolumeReader& reader, const ConvertOptions& opt
                                                                        : std::min(brick, slab);
     p.threads = unsigned(threads);
     while (p.threads > 1 && fixedFor(p.threads) + 2 * least > p.budgetBytes) --p.threads;
+    p.batch = batchFor(p.threads);
     p.fixedBytes = fixedFor(p.threads);
     const uint64_t room = p.budgetBytes > p.fixedBytes ? (p.budgetBytes - p.fixedBytes) / 2 : 0;
     auto mib = [](uint64_t b) { return (b + (uint64_t{1} << 20) - 1) >> 20; };
