@@ -44,6 +44,15 @@ bool LutReach::operator()(float lo, float hi, float scale, float offset) const {
     return mPrefix[size_t(i1) + 1] - mPrefix[size_t(i0)] > 0;
 }
 
+GreyCells::GreyCells(const TransferFunction& tf, Mode mode, float scale, float offset, float isoRaw)
+    : mReach(tf), mMode(mode), mScale(scale), mOffset(offset), mIsoRaw(isoRaw) {}
+
+bool GreyCells::operator()(const uint32_t* lo, const uint32_t* hi) const {
+    if (mMode == Mode::Mip) return true;
+    if (mMode == Mode::Iso) return upper(float(hi[0])) + 1e-3f >= mIsoRaw;
+    return mReach(float(lo[0]), float(hi[0]), mScale, mOffset);
+}
+
 ColourCells::Drawn ColourCells::drawnOf(const Sampling& s, SampleType type,
                                         const TransferFunction& tf, int channel) {
     const double vmax = sampleMax(type);

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/render/CellVisibility.h"
 
 namespace voxwall::render {
 
@@ -60,13 +61,9 @@ EmptySpaceMap EmptySpaceMap::fromSamples(Vec3i dims, SampleType type,
 
 std::vector<uint8_t> EmptySpaceMap::visibility(const TransferFunction& tf, double windowLo,
                                                double windowHi, Mode mode, double isoValue) const {
-    if (mode == Mode::Mip)  // MIP looks for the largest value: nothing is skippable by range
-        return visibility([](const uint32_t*, const uint32_t*) { return true; });
     const double span = std::max(windowHi - windowLo, 1e-12);
-    return visibility([&](const uint32_t* lo, const uint32_t* hi) {
-        if (mode == Mode::Iso) return *lo <= isoValue && isoValue <= *hi;
-        return tf.maxAlpha((*lo - windowLo) / span, (*hi - windowLo) / span) > 0;
-    });
+    return visibility(
+        GreyCells(tf, mode, float(1 / span), float(-windowLo / span), float(isoValue)));
 }
 
 std::vector<uint8_t> EmptySpaceMap::visibility(const CellTest& visible) const {

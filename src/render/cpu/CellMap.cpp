@@ -153,12 +153,7 @@ void chessboard(uint8_t* d, int64_t gx, int64_t gy, int64_t gz) {
 const uint8_t* CellMap::distances(const Key& key, const TransferFunction& tf) {
     VOXWALL_CHECK(mChannels == 1);
     if (mHaveKey && key == mKey) return mDist.data();
-    // A cell is visible when an entry its range reaches is (Iso: when it reaches isoRaw).
-    const LutReach reach(tf);
-    return distances(key, [&](const uint32_t* lo, const uint32_t* hi) {
-        if (key.mode == Mode::Iso) return float(hi[0]) * (1 + 1e-6f) + 1e-3f >= key.isoRaw;
-        return reach(float(lo[0]), float(hi[0]), key.scale, key.offset);
-    });
+    return distances(key, GreyCells(tf, key.mode, key.scale, key.offset, key.isoRaw));
 }
 
 const uint8_t* CellMap::distances(const Key& key, const Visible& visible) {

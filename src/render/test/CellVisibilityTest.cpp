@@ -6,6 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <tuple>
+#include <vector>
+
+#include "voxwall/render/EmptySpaceMap.h"
 
 namespace voxwall::render::test {
 namespace {
@@ -69,6 +73,39 @@ TEST(CellVisibility, LutReachCountsTheNeighbouringEntriesAndClamps) {
     EXPECT_FALSE(up(0, 50, kScale, offset));
     EXPECT_FALSE(up(kEdge + 100 - 2, kEdge + 100 - 2, kScale, offset));
     EXPECT_TRUE(up(kEdge + 100 - 1, kEdge + 100 - 1, kScale, offset));
+}
+
+// Grey: the range through the TF (LutReach), iso by the upper bound alone (a cell wholly above
+// the iso value holds a hit for a ray that starts inside it), Mip every cell; the store's map
+// (GL) and the CPU's map classify by this one rule.
+TEST(CellVisibility, GreyCellsByTheTfAndTheStoresMapAgrees) {
+    const TransferFunction up = step(true);
+    const auto cell = [](const GreyCells& g, uint32_t lo, uint32_t hi) { return g(&lo, &hi); };
+    const GreyCells composite(up, Mode::Composite, kScale, 0, 0);
+    EXPECT_FALSE(cell(composite, 0, kEdge - 2));
+    EXPECT_TRUE(cell(composite, kEdge - 1, kEdge - 1));
+    const GreyCells iso(up, Mode::Iso, kScale, 0, 100);
+    EXPECT_TRUE(cell(iso, 0, 100));
+    EXPECT_TRUE(cell(iso, 200, 300));  // wholly above: visible
+    EXPECT_FALSE(cell(iso, 0, 99));
+    EXPECT_TRUE(cell(GreyCells(up, Mode::Mip, kScale, 0, 0), 0, 0));
+
+    // A row of 5 cells, one voxel each, with the middle cell's range [lo, hi]: the map marks the
+    // middle cell and its neighbours visible exactly when GreyCells says the cell is (the other
+    // cells are 0: transparent under the rising table, below the iso value).
+    // Window [0, kN - 1] in stored values is the same u = v * kScale.
+    for (const auto& [mode, lo, hi] :
+         std::vector<std::tuple<Mode, uint32_t, uint32_t>>{{Mode::Composite, 0, kEdge - 2},
+                                                           {Mode::Composite, kEdge - 1, kEdge - 1},
+                                                           {Mode::Iso, 200, 300},
+                                                           {Mode::Iso, 0, 99}}) {
+        EmptySpaceMap map({5, 1, 1}, {1, 1, 1});
+        map.setRange({2, 0, 0}, lo, hi);
+        const auto v = map.visibility(up, 0, kN - 1, mode, 100);
+        const bool expect = cell(GreyCells(up, mode, kScale, 0, 100), lo, hi);
+        EXPECT_EQ(v, (std::vector<uint8_t>{0, expect, expect, expect, 0}))
+            << int(mode) << " " << lo << " " << hi;
+    }
 }
 
 ChannelSettings settings(Interpretation interp, std::array<double, 2> window = {0, 255}) {

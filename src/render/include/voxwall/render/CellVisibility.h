@@ -36,6 +36,22 @@ class LutReach {
     std::array<int, TransferFunction::kLutSize + 1> mPrefix{};
 };
 
+/// Which cells of a grey volume may hold a visible sample, from the cell's range [lo, hi] of raw
+/// (stored) values, as both backends' grey loops classify samples: composite where the range
+/// reaches a visible TF entry (LutReach, u = v * scale + offset); iso where hi reaches the iso
+/// value (widened as ColourCells widens it: the crossing is refined between samples, and a ray
+/// that starts inside a cell wholly above the iso value hits at once); Mip every cell.
+class GreyCells {
+  public:
+    GreyCells(const TransferFunction& tf, Mode mode, float scale, float offset, float isoRaw);
+    bool operator()(const uint32_t* lo, const uint32_t* hi) const;
+
+  private:
+    LutReach mReach;
+    Mode mMode;
+    float mScale, mOffset, mIsoRaw;
+};
+
 /// Which cells of a colour or multi-channel volume (Channels.h) may hold a visible sample, from
 /// the cell's range [lo[c], hi[c]] of raw (stored) values of each channel c, as both backends'
 /// colour loops classify samples:
