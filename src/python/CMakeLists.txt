@@ -38,14 +38,18 @@ endforeach()
 # voxwall` finds it without PYTHONPATH.
 set(VOXWALL_PYTHON_INSTALL_DIR ${Python3_SITEARCH} CACHE PATH
   "Where cmake --install puts the voxwall package (default: the interpreter's site-packages)")
+# The DICOM (GDCM) module goes into the package too: the package points the reader at it, so a
+# DICOM convert works once the build tree is gone.
 install(TARGETS voxwall_python LIBRARY DESTINATION ${VOXWALL_PYTHON_INSTALL_DIR}/voxwall)
+install(TARGETS voxwall_gdcm LIBRARY DESTINATION ${VOXWALL_PYTHON_INSTALL_DIR}/voxwall)
 install(FILES ${package_py} DESTINATION ${VOXWALL_PYTHON_INSTALL_DIR}/voxwall)
 
-# pytest over test/, with the module from the build tree and the voxwall command to compare with.
+# pytest over test/, with the module from the build tree and the voxwall command to compare with
+# (and the build tree, to install it into a temporary root).
 add_test(NAME python_tests
   COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test)
 set_tests_properties(python_tests PROPERTIES
   LABELS python
   TIMEOUT 300
-  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;VOXWALL_EXE=$<TARGET_FILE:voxwall>;VOXWALL_MRI_HEAD=${VOXWALL_MRI_HEAD};PYTHONDONTWRITEBYTECODE=1")
+  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;VOXWALL_EXE=$<TARGET_FILE:voxwall>;VOXWALL_MRI_HEAD=${VOXWALL_MRI_HEAD};PYTHONDONTWRITEBYTECODE=1;VOXWALL_BUILD_DIR=${CMAKE_BINARY_DIR};VOXWALL_PYTHON_INSTALL_DIR=${VOXWALL_PYTHON_INSTALL_DIR};VOXWALL_CMAKE=${CMAKE_COMMAND}")
 add_dependencies(voxwall_python voxwall)

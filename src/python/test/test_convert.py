@@ -4,6 +4,8 @@ leaves nothing behind."""
 
 import os
 import signal
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -199,3 +201,49 @@ def test_regions_of_an_arraylike_with_its_channel_axis_inside(tmp):
     voxwall.convert(cut, tmp / "cut.store", depth=4, channel_axis=1, memory_mb=80)
     assert any(isinstance(k, tuple) and k[1] == slice(None) for k in cut.reads)
     assert store_files(tmp / "cut.store") == want
+
+
+PROGRESS = """
+import sys
+if sys.argv[1] == "no-tqdm":
+    sys.modules["tqdm"] = None  # as if tqdm were not installed
+import numpy as np
+import voxwall
+a = (np.arange(40 * 64 * 64) % 251).astype(np.uint8).reshape(40, 64, 64)
+voxwall.convert(a, sys.argv[2], depth=1, progress=True)
+assert (voxwall.open(sys.argv[2]).read() == a).all()
+"""
+
+
+@pytest.mark.parametrize("tqdm", ["tqdm", "no-tqdm"])
+def test_progress_true_is_a_tqdm_bar_where_installed_and_text_lines_where_not(tmp, tqdm):
+    import tqdm as _  # noqa: F401 (installed here: Debian python3-tqdm)
+    r = subprocess.run([sys.executable, "-c", PROGRESS, tqdm, str(tmp / "s.store")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    if tqdm == "tqdm":
+        assert "convert: 100%|" in r.stderr and "164k/164k" in r.stderr, r.stderr
+    else:
+        lines = r.stderr.splitlines()
+        assert lines and lines[-1].startswith("convert: 100% ("), r.stderr
+        assert "|" not in r.stderr, r.stderr
+
+
+def test_a_c_contiguous_array_is_not_copied(tmp):
+    """numpy's allocations are traced by tracemalloc: converting a 16 MiB C-contiguous array
+    allocates no copy of it on the Python side, a Fortran-ordered one needs exactly one."""
+    import tracemalloc
+    a = volume((16, 512, 2048), np.uint8)
+    f = np.asfortranarray(a)
+    tracemalloc.start()
+    try:
+        voxwall.convert(a, tmp / "c.store", depth=3)
+        _, c_peak = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        voxwall.convert(f, tmp / "f.store", depth=3)
+        _, f_peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert c_peak < a.nbytes // 16, c_peak
+    assert a.nbytes <= f_peak < a.nbytes + a.nbytes // 16, f_peak
+    assert store_files(tmp / "c.store") == store_files(tmp / "f.store")

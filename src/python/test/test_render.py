@@ -87,9 +87,13 @@ def test_bad_render_arguments(head):
 def test_two_renders_in_two_threads_overlap(head):
     """Two renders started together in two threads run at the same time, and neither holds the
     GIL while it draws: the main thread keeps running Python inside the middle 80 % of each
-    call's interval. (With the GIL held there, the main thread could not run at all in it; by
-    counting ticks rather than timing, the test does not depend on the machine's load. The
-    CPU renderer draws on every core, so the two calls' wall time against one is not asserted.)"""
+    call's interval. A call holding the GIL would leave no tick there (the other render thread
+    and the main thread would wait), whatever the machine's load: ticks are counted, not timed.
+
+    The two calls' wall time against one call is not asserted: the CPU ray caster draws each
+    frame on every core (one shared worker pool), so two renders in two threads take about twice
+    one render with the GIL released or not, and a wall-clock ratio under other builds' load is
+    not stable (bench/python.py measures it)."""
     s = voxwall.open(head / "s.store")
     kw = dict(size=(480, 300), tf="mri", rotate=(20, 40, 0), samples=4)
     voxwall.render(s, **kw)  # warm

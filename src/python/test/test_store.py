@@ -132,3 +132,24 @@ def test_levels_above_the_bricks_read_as_extract(tmp):
     cli("extract", tmp / "s.store", tmp / "out.raw", "--level", 1)
     assert np.array_equal(s.read(level=1).ravel(), np.fromfile(tmp / "out.raw", np.uint8))
     assert s.read(level=1).shape == s.level_shape(1) == (24, 40, 40)
+
+
+def test_read_hands_over_voxwalls_buffer_without_a_copy(tmp):
+    """The array of a read of every channel is voxwall's own buffer (numpy allocates nothing:
+    tracemalloc traces numpy's allocations); picking channels makes the one array asked for."""
+    import tracemalloc
+    a = volume((16, 256, 512, 2), np.uint16)
+    s = voxwall.convert(a, tmp / "s.store", levels=1)
+    tracemalloc.start()
+    try:
+        r = s.read()
+        _, whole_peak = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        one = s.read(channels=1)
+        _, one_peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert np.array_equal(r, a) and np.array_equal(one, a[..., 1])
+    assert not r.flags.owndata and r.flags.c_contiguous and r.flags.writeable
+    assert whole_peak < a.nbytes // 64, whole_peak
+    assert one_peak < one.nbytes + a.nbytes // 64, one_peak

@@ -26,6 +26,20 @@ __all__ = ["open", "convert", "render", "plan", "read_png", "Store", "FormatErro
 
 _WINDOWED = ("int8", "int16", "int32", "uint32", "float32", "float64")
 
+# An installed package holds the DICOM (GDCM) module beside it (the build tree's module is found
+# by its build path): the reader is pointed at it for a path's convert, unless the user named one.
+_GDCM_MODULE = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), "libvoxwall_gdcm.so")
+
+
+def _convert_path(source, store_path, options, callback):
+    if "VOXWALL_GDCM_MODULE" in _os.environ or not _os.path.isfile(_GDCM_MODULE):
+        return _voxwall._convert_path(source, store_path, options, callback)
+    _os.environ["VOXWALL_GDCM_MODULE"] = _GDCM_MODULE
+    try:
+        return _voxwall._convert_path(source, store_path, options, callback)
+    finally:
+        del _os.environ["VOXWALL_GDCM_MODULE"]
+
 
 def _store_info(self):
     """What `voxwall info --json` prints, as a dict."""
@@ -219,7 +233,7 @@ def convert(source, store_path, *, spacing=None, levels=3, depth=None, channel_a
             o = dict(kw, what=_os.fspath(source), **reader_options)
             if isinstance(o.get("channel"), int):
                 o["channel"] = [o["channel"]]
-            _voxwall._convert_path(_os.fsdecode(source), store_path, o, callback)
+            _convert_path(_os.fsdecode(source), store_path, o, callback)
             return open(store_path)
         if reader_options:
             raise TypeError(f"convert() got unexpected keyword arguments "
