@@ -247,3 +247,16 @@ def test_a_c_contiguous_array_is_not_copied(tmp):
     assert c_peak < a.nbytes // 16, c_peak
     assert a.nbytes <= f_peak < a.nbytes + a.nbytes // 16, f_peak
     assert store_files(tmp / "c.store") == store_files(tmp / "f.store")
+
+
+def test_a_zarr_array_and_one_thread_give_the_cli_bytes(tmp):
+    """A real zarr array (Debian python3-zarr) as the source, read in brick layers, and a
+    one-thread convert: the bytes of `voxwall convert`."""
+    import zarr
+    a = volume((21, 40, 33), np.uint16, seed=9)
+    want = store_files(cli_store(tmp, a, "cli.store", "--depth", "2"))
+    z = zarr.array(a, chunks=(5, 16, 16), store=zarr.DirectoryStore(str(tmp / "a.zarr")))
+    voxwall.convert(z, tmp / "zarr.store", depth=2)
+    assert store_files(tmp / "zarr.store") == want
+    voxwall.convert(a, tmp / "one.store", depth=2, threads=1)
+    assert store_files(tmp / "one.store") == want

@@ -108,6 +108,7 @@ def test_closed_store_and_not_a_store(tmp):
             voxwall.open(path)
         assert str(e.value).startswith(str(path) + ": ") and "\n" not in str(e.value)
         assert str(e.value) in cli("info", path, ok=False).stderr
+    assert sorted(os.listdir(tmp)) == ["empty", "s.store"] and os.listdir(tmp / "empty") == []
     assert issubclass(voxwall.FormatError, ValueError)
 
 
