@@ -132,3 +132,17 @@ def test_a_view_file_with_the_flags_over_it_equals_the_cli(head):
     got = voxwall.render(head / "s.store", scale=0.1, view=head / "v.json", rotate=(0, 60, 0))
     assert np.array_equal(got, voxwall.read_png(head / "view" / "tile_0_0.png"))
     assert voxwall.plan(head / "s.store", view=head / "v.json")["view"]["zoom"] == 1.4
+
+
+def test_channels_blend_and_windows_of_a_multichannel_store_equal_the_cli(tmp_path):
+    a = volume((24, 28, 32, 3), np.uint16, seed=12)
+    s = voxwall.convert(a, tmp_path / "m.store", levels=1, interpretation="multichannel",
+                        channel_names=[("dapi", "#0000ff"), ("gfp", "#00ff00"), ("rfp", "#ff0000")])
+    cli("render", tmp_path / "m.store", "--scale", "0.1", "--renderer", "cpu", "--channels", "0",
+        "2", "--blend", "max", "--channel-window", "2:100,30000", "--rotate", "0,30,0", "--out",
+        tmp_path / "cli")
+    got = voxwall.render(s, scale=0.1, channels=[0, 2], blend="max",
+                         channel_windows={2: (100, 30000)}, rotate=(0, 30, 0))
+    assert np.array_equal(got, voxwall.read_png(tmp_path / "cli" / "tile_0_0.png"))
+    every = voxwall.render(s, scale=0.1, rotate=(0, 30, 0))
+    assert got[..., :3].max() > 0 and not np.array_equal(got, every)  # the picked channels show
