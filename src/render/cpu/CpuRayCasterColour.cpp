@@ -217,14 +217,24 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
     if (interp == Interpretation::Multichannel) {
         for (int ch = 0; ch < nch; ++ch)
             if (cs.channels[size_t(ch)].visible) pass(cs.channels[size_t(ch)].tf, ch);
-        // One read a sample for alpha and colour where the passes' colour errors fit the budget.
+        // One read a sample for alpha and colour where the passes' colour errors fit the budget:
+        // each pass the closer of its hue and shades and its half entries' colours; where their
+        // sum does not fit, the hues that fit a pass's share of it, the others both tables.
+        const size_t n = f.passes.size();
+        std::vector<float> es(n), er(n);
         float err = 0;
-        for (Pass& p : f.passes) {
-            const float e = packAlphaRgb(p.lut.data(), p.alphaPairs.data(), p.alphaRgb);
-            err = f.additive ? err + e : std::max(err, e);
+        for (size_t i = 0; i < n; ++i) {
+            Pass& p = f.passes[i];
+            es[i] = packAlphaShade(p.lut.data(), p.hue, p.alphaShade);
+            er[i] = packAlphaRgb(p.lut.data(), p.alphaPairs.data(), p.alphaRgb);
+            err = f.additive ? err + std::min(es[i], er[i]) : std::max(err, std::min(es[i], er[i]));
         }
-        if (!(err <= kAlphaRgbBudget))
-            for (Pass& p : f.passes) p.alphaRgb = {};
+        const bool fits = err <= kAlphaRgbBudget;
+        for (size_t i = 0; i < n; ++i) {
+            const bool shade = fits ? es[i] <= er[i] : es[i] <= kAlphaRgbBudget / float(n);
+            if (!shade) f.passes[i].alphaShade = {};
+            if (shade || !fits) f.passes[i].alphaRgb = {};
+        }
         glm::vec3 top(0.0f);  // the passes' largest colours, summed
         for (const Pass& p : f.passes) {
             glm::vec3 m(0.0f);

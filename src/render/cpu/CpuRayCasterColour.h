@@ -77,6 +77,11 @@ struct Pass {
     /// loop's one read a sample, where every pass's colours are close enough for it
     /// (kAlphaRgbBudget); empty elsewhere (alphaPairs and rgb).
     std::vector<uint64_t> alphaRgb;
+    /// Multichannel: lut's alphas and shades of one hue (packAlphaShade), the SIMD loop's one
+    /// read a sample from a 4 kB table, where the LUT's colours are one hue (within the budget
+    /// below); empty elsewhere (alphaRgb, or alphaPairs and rgb).
+    std::vector<uint32_t> alphaShade;
+    std::array<float, 3> hue{0, 0, 0};
     /// The colour components (bit c: red, green, blue) some LUT entry has above 0: the SIMD
     /// loop composites only these (a pure red, green or blue channel adds one).
     uint32_t colours = 7;
@@ -84,7 +89,8 @@ struct Pass {
 
 /// How far the colours of a multichannel frame's passes may be from their LUTs' lerp, summed
 /// over the passes (additive blend; the largest for max) for the SIMD loop to read packAlphaRgb's
-/// half entries: 3/4 of a step of 1/255, the rest of the bound left to the fp16 alphas.
+/// half entries or packAlphaShade's hue and shades: 3/4 of a step of 1/255, the rest of the bound
+/// left to the fp16 alphas.
 constexpr float kAlphaRgbBudget = 0.75f / 255.0f;
 
 /// Rgb / Rgba: stored value -> [0, 1] for every colour channel (and alpha).

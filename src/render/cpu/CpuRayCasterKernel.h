@@ -224,6 +224,43 @@ inline float packAlphaRgb(const std::array<float, 4>* lut, const uint32_t* pairs
     return bound;
 }
 
+/// Per LUT entry i one 32-bit word: its fp16 alpha (lut[i][3]) in the low 16 bits and its shade
+/// in the high 16, where the LUT's colours are one hue times a shade (a channel drawn in its
+/// own colour: pure red, green, blue, magenta, white ...): `hue` the colour of the brightest
+/// entry over its largest component, the shade an entry's colour along it in [0, 1] at 16 bits.
+/// Neighbouring entries are neighbouring words, so the SIMD multichannel pass reads both entries
+/// a sample lerps between, alpha and colour, with one 64-bit read at word i from a table of
+/// 4 kB (packAlphaRgb's takes 16 kB; three passes' stay in the first-level cache). Returns how
+/// far hue x shade is at most from an entry's colour (what the lerp of two entries is off by).
+inline float packAlphaShade(const std::array<float, 4>* lut, std::array<float, 3>& hue,
+                            std::vector<uint32_t>& out) {
+    int brightest = 0;
+    float top = 0;
+    for (int i = 0; i < kLut; ++i)
+        for (int ch = 0; ch < 3; ++ch)
+            if (lut[i][size_t(ch)] > top) top = lut[i][size_t(ch)], brightest = i;
+    const float h2 = [&] {
+        float n = 0;
+        for (int ch = 0; ch < 3; ++ch) {
+            hue[size_t(ch)] = top > 0 ? lut[brightest][size_t(ch)] / top : 0.0f;
+            n += hue[size_t(ch)] * hue[size_t(ch)];
+        }
+        return n;
+    }();
+    out.resize(size_t(kLut));
+    float bound = 0;
+    for (int i = 0; i < kLut; ++i) {
+        float along = 0;  // the colour's projection on the hue
+        for (int ch = 0; ch < 3; ++ch) along += lut[i][size_t(ch)] * hue[size_t(ch)];
+        const long q = h2 > 0 ? std::lround(std::clamp(along / h2, 0.0f, 1.0f) * 65535.0f) : 0;
+        for (int ch = 0; ch < 3; ++ch)
+            bound = std::max(
+                bound, std::abs(hue[size_t(ch)] * (float(q) / 65535.0f) - lut[i][size_t(ch)]));
+        out[size_t(i)] = uint32_t(halfOf(lut[i][3])) | uint32_t(q) << 16;
+    }
+    return bound;
+}
+
 /// The opacity over a step of lenUnits opacity units of a sample whose opacity over one unit is
 /// a (the GL shader's correction, pow() per sample).
 inline float correctAlpha(float a, float lenUnits) {

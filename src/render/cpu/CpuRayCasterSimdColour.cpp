@@ -919,17 +919,23 @@ struct LaneMarch {
             VF wt;
             lutPosition(hn::MulAdd(v[Q.channel], hn::Set(df, Q.c.vScale), hn::Set(df, Q.c.vOffset)),
                         li, wt);
-            // Alpha and colour in one read (packAlphaRgb) where the frame allows it.
+            // Alpha and colour in one read (packAlphaShade, packAlphaRgb) where the frame allows.
             VF rgb[3] = {zero, zero, zero};
-            const bool both = !Q.alphaRgb.empty();
-            VF al = both ? lutAlphaRgb(Q.alphaRgb.data(), li, wt, Q.colours, rgb)
-                         : lutAlpha(Q.alphaPairs.data(), li, wt);
+            const bool hued = !Q.alphaShade.empty();
+            const bool both = hued || !Q.alphaRgb.empty();
+            VF shade = zero;
+            VF al = hued   ? lutAlphaShade(Q.alphaShade.data(), li, wt, shade)
+                    : both ? lutAlphaRgb(Q.alphaRgb.data(), li, wt, Q.colours, rgb)
+                           : lutAlpha(Q.alphaPairs.data(), li, wt);
             if (!(Q.c.s.lutStep > 0)) al = correctAlphas(al, hn::Load(df, lLen));
             al = hn::IfThenElseZero(on, al);
             const Mask vis = hn::Gt(al, zero);
             if (hn::AllFalse(df, vis)) continue;
             visible = hn::Or(visible, vis);
             if (!both) lutColours(Q.rgb.data(), li, wt, rgb[0], rgb[1], rgb[2]);
+            if (hued)
+                for (int ch = 0; ch < 3; ++ch)
+                    if (Q.colours & (1u << ch)) rgb[ch] = hn::Mul(shade, hn::Set(df, Q.hue[ch]));
             float(&acc)[4][kMax] = lacc[i];
             const VF accA = hn::Load(df, acc[3]);
             const VF w = hn::Mul(hn::Sub(one, accA), al);

@@ -164,6 +164,41 @@ HWY_INLINE VF lutAlpha(const uint32_t* pairs, VI i, VF wt) {
     return alphaOfPairs(hn::GatherIndex(DU(), pairs, i), wt);
 }
 
+/// The alpha and the shade at entry i + wt from packAlphaShade's words: one 64-bit read a lane
+/// at word i (entries i and i + 1; two gathers of half the lanes each).
+HWY_INLINE VF lutAlphaShade(const uint32_t* words, VI i, VF wt, VF& shade) {
+    const DF df;
+    const DI di;
+    const DU du;
+    VU w0, w1;  // entry i's words, entry i + 1's
+#if HWY_TARGET == HWY_SCALAR
+    const int at = hn::GetLane(i);
+    w0 = hn::Set(du, words[at]);
+    w1 = hn::Set(du, words[at + 1]);
+#else
+    const hn::Half<DI> dih;
+    const hn::Repartition<int64_t, DI> di64;
+    const hn::Repartition<uint64_t, DU> du64;
+    const uint64_t* b64 = reinterpret_cast<const uint64_t*>(words);  // (byte offsets: unaligned)
+    const auto gLo = hn::BitCast(
+        du,
+        hn::GatherOffset(du64, b64, hn::ShiftLeft<2>(hn::PromoteTo(di64, hn::LowerHalf(dih, i)))));
+    const auto gHi = hn::BitCast(
+        du,
+        hn::GatherOffset(du64, b64, hn::ShiftLeft<2>(hn::PromoteTo(di64, hn::UpperHalf(dih, i)))));
+    w0 = hn::ConcatEven(du, gHi, gLo);
+    w1 = hn::ConcatOdd(du, gHi, gLo);
+#endif
+    const hn::Rebind<uint16_t, DU> du16;
+    const hn::Rebind<hwy::float16_t, DF> df16;
+    const VF a0 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w0)));
+    const VF a1 = hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, w1)));
+    const VF s0 = hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<16>(w0)));
+    const VF s1 = hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<16>(w1)));
+    shade = hn::Mul(hn::MulAdd(wt, hn::Sub(s1, s0), s0), hn::Set(df, 1.0f / 65535.0f));
+    return hn::MulAdd(wt, hn::Sub(a1, a0), a0);
+}
+
 /// The alpha at entry i + wt and the colour of its half entry from packAlphaRgb's words: one
 /// 64-bit read a lane (two gathers of half the lanes each); rgb[c] only for the components of
 /// `used` (bit c: red, green, blue), the others left as they are.
