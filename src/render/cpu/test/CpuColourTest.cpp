@@ -7,6 +7,8 @@
 
 #include <hwy/targets.h>
 
+#include "../CpuRayCasterKernel.h"
+
 #include "voxwall/render/cpu/CellMap.h"
 #include "voxwall/render/cpu/CpuRayCaster.h"
 #include "voxwall/test/RenderTestUtil.h"
@@ -154,42 +156,78 @@ TEST(CpuColour, SimdLoopMatchesTheScalarLoopOnEveryTarget) {
 }
 
 // Multichannel passes read alpha and colour with one gather where the frame's colour error
-// budget allows (a colour per half LUT entry: off from the lerp by a quarter of a neighbour step
-// plus rounding, summed over additive passes). TFs whose colours climb from 0 to 1 over 0.3 of
-// the window (0.83/255 an entry): two passes stay in the budget (the one-read tables at about
-// 0.66/255 of their 0.75/255), three do not (the alpha and colour tables); both within 1/255 of
-// the scalar loop on every target.
+// budget allows: a colour per half LUT entry (off from the lerp by a quarter of a neighbour step
+// plus rounding, summed over additive passes), or, where a LUT's colours are one hue, the hue
+// times a 16-bit shade per entry. TFs whose colours climb from 0 to 1 over 0.3 of the window
+// (0.83/255 an entry): of a turning hue (magenta to white), two passes stay in the budget (the
+// half-entry tables at about 0.66/255 of their 0.75/255), three do not (the alpha and colour
+// tables); of one hue (red, green, blue in turn), every pass takes the hue table. All within
+// 1/255 of the scalar loop on every target.
 TEST(CpuColour, SteepChannelColoursStayWithinOneStep) {
     const Vec3i dims{22, 19, 24};
     const int w = 34, h = 30;
-    const TransferFunction steep(
-        "steep",
-        {{0.0, 0, 0, 0, 0}, {0.35, 0, 0, 0, 0.2}, {0.65, 1, 1, 1, 0.5}, {1.0, 1, 1, 1, 0.9}});
-    for (int nch : {2, 3}) {
-        const auto vol = coneChannels(dims, nch, SampleType::UInt16);
-        ChannelSettings cs = settingsFor(nch, SampleType::UInt16);
-        for (ChannelStyle& c : cs.channels) {
-            c.tf = steep;
-            c.tf.setWindow(0, sampleMax(SampleType::UInt16));
-            c.visible = true;
-        }
-        for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective}) {
-            const auto m = view(proj, w, h);
-            const RenderParams p = colourParams(Mode::Composite, true);
-            const Drawn scalar = draw(vol, dims, SampleType::UInt16, cs, nch, p, m, false, w, h);
-            int lit = 0;
-            for (size_t i = 3; i < scalar.image.rgba.size(); i += 4)
-                lit += scalar.image.rgba[i] > 20;
-            EXPECT_GT(lit, 40) << nch;
-            for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
-                hwy::SetSupportedTargetsForTest(target);
-                const Drawn simd = draw(vol, dims, SampleType::UInt16, cs, nch, p, m, true, w, h);
-                EXPECT_LE(maxDiff(scalar.image, simd.image), 1)
-                    << hwy::TargetName(target) << " C " << nch << " " << int(proj);
+    for (bool oneHue : {false, true})
+        for (int nch : {2, 3}) {
+            const auto vol = coneChannels(dims, nch, SampleType::UInt16);
+            ChannelSettings cs = settingsFor(nch, SampleType::UInt16);
+            for (size_t c = 0; c < cs.channels.size(); ++c) {
+                const float r = !oneHue || c % 3 == 0, g = oneHue && c % 3 == 1,
+                            b = !oneHue || c % 3 == 2;
+                cs.channels[c].tf = TransferFunction("steep", {{0.0, 0, 0, 0, 0},
+                                                               {0.35, 0, 0, 0, 0.2},
+                                                               {0.65, r, oneHue ? g : 0.4, b, 0.5},
+                                                               {1.0, r, oneHue ? g : 1, b, 0.9}});
+                cs.channels[c].tf.setWindow(0, sampleMax(SampleType::UInt16));
+                cs.channels[c].visible = true;
             }
-            hwy::SetSupportedTargetsForTest(0);
+            for (auto proj : {view::Projection::Orthographic, view::Projection::Perspective}) {
+                const auto m = view(proj, w, h);
+                const RenderParams p = colourParams(Mode::Composite, true);
+                const Drawn scalar =
+                    draw(vol, dims, SampleType::UInt16, cs, nch, p, m, false, w, h);
+                int lit = 0;
+                for (size_t i = 3; i < scalar.image.rgba.size(); i += 4)
+                    lit += scalar.image.rgba[i] > 20;
+                EXPECT_GT(lit, 40) << nch;
+                for (int64_t target : hwy::SupportedAndGeneratedTargets()) {
+                    hwy::SetSupportedTargetsForTest(target);
+                    const Drawn simd =
+                        draw(vol, dims, SampleType::UInt16, cs, nch, p, m, true, w, h);
+                    EXPECT_LE(maxDiff(scalar.image, simd.image), 1)
+                        << hwy::TargetName(target) << " C " << nch << " " << int(proj)
+                        << " one hue " << oneHue;
+                }
+                hwy::SetSupportedTargetsForTest(0);
+            }
+        }
+}
+
+// packAlphaShade: a LUT of one hue (a channel's own colour ramp: red, magenta) packs into its
+// hue and a shade per entry, off by the 16-bit rounding at most, the entry's fp16 alpha beside
+// it; a LUT whose hue turns (the mri preset: brown to white) is far from any one hue (the loop
+// reads its other tables); colourless entries pack to shade 0.
+TEST(CpuColour, OneHueLutsPackIntoHueAndShade) {
+    for (const std::array<float, 3> colour :
+         {std::array<float, 3>{1, 0, 0}, std::array<float, 3>{1, 0, 1}}) {
+        const TransferFunction tf = channelRamp(colour);
+        const auto& lut = tf.lut();
+        std::array<float, 3> hue{};
+        std::vector<uint32_t> words;
+        const float bound = cpu::packAlphaShade(lut.data(), hue, words);
+        EXPECT_LE(bound, 0.5f / 65535.0f + 1e-6f);
+        for (int ch = 0; ch < 3; ++ch) EXPECT_FLOAT_EQ(hue[size_t(ch)], colour[size_t(ch)]);
+        ASSERT_EQ(words.size(), size_t(cpu::kLut));
+        for (size_t i = 0; i < words.size(); i += 97) {
+            EXPECT_EQ(words[i] & 0xffffu, cpu::halfOf(lut[i][3])) << i;
+            EXPECT_NEAR(float(words[i] >> 16) / 65535.0f, lut[i][0], 0.5f / 65535.0f) << i;
         }
     }
+    std::array<float, 3> hue{};
+    std::vector<uint32_t> words;
+    EXPECT_GT(cpu::packAlphaShade(TransferFunction::preset("mri").lut().data(), hue, words), 0.05f);
+    const TransferFunction dark("dark", {{0.0, 0, 0, 0, 0}, {1.0, 0, 0, 0, 1}});
+    EXPECT_EQ(cpu::packAlphaShade(dark.lut().data(), hue, words), 0.0f);
+    EXPECT_EQ(words.back(), uint32_t(cpu::halfOf(1.0f)));
 }
 
 // Additive channels clamp their sum to 1, so a ray whose passes sum to 1 in every component
