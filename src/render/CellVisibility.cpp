@@ -22,6 +22,14 @@ float luminance(const uint32_t* v) {
     return kLumR * float(v[0]) + kLumG * float(v[1]) + kLumB * float(v[2]);
 }
 
+/// FNV-1a over the bytes of `v`, on from h.
+template <class V>
+uint64_t fnvOn(uint64_t h, const V& v) {
+    const auto* p = reinterpret_cast<const unsigned char*>(&v);
+    for (size_t i = 0; i < sizeof(V); ++i) h = (h ^ p[i]) * 0x100000001b3ull;
+    return h;
+}
+
 }  // namespace
 
 LutReach::LutReach(const TransferFunction& tf) {
@@ -51,6 +59,11 @@ bool GreyCells::operator()(const uint32_t* lo, const uint32_t* hi) const {
     if (mMode == Mode::Mip) return true;
     if (mMode == Mode::Iso) return upper(float(hi[0])) + 1e-3f >= mIsoRaw;
     return mReach(float(lo[0]), float(hi[0]), mScale, mOffset);
+}
+
+uint64_t LutReach::hashOn(uint64_t h) const {
+    for (const int n : mPrefix) h = fnvOn(h, n);
+    return h;
 }
 
 ColourCells::Drawn ColourCells::drawnOf(const Sampling& s, SampleType type,
@@ -90,6 +103,16 @@ bool ColourCells::operator()(const uint32_t* lo, const uint32_t* hi) const {
             return true;
     }
     return false;
+}
+
+uint64_t ColourCells::id() const {
+    uint64_t h =
+        fnvOn(fnvOn(fnvOn(fnvOn(0xcbf29ce484222325ull, mInterp), mMode), mAScale), mAOffset);
+    for (size_t i = 0; i < mDrawn.size(); ++i) {
+        const Drawn& d = mDrawn[i];
+        h = mReach[i].hashOn(fnvOn(fnvOn(fnvOn(fnvOn(h, d.channel), d.scale), d.offset), d.isoRaw));
+    }
+    return h | 1;
 }
 
 }  // namespace voxwall::render

@@ -136,25 +136,16 @@ glm::vec4 castChannels(const std::vector<Pass>& passes, int nch, bool additive,
     return combineChannels(acc, n, additive);
 }
 
-/// FNV-1a over the bytes of `v`, on from h.
-template <class V>
-uint64_t hashOn(uint64_t h, const V& v) {
-    const auto* p = reinterpret_cast<const unsigned char*>(&v);
-    for (size_t i = 0; i < sizeof(V); ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-    return h;
-}
-
 /// Whether a cell of the frame may hold a visible sample: render's ColourCells, the rule GL
 /// leaps by too, over the passes' sampling plans. Hidden channels are not passes: they never
-/// make a cell visible. classId names all that decides it (the map is cached for it).
+/// make a cell visible. classId names all that decides it (ColourCells::id; the map is cached
+/// for it).
 struct ColourVisibility {
-    const ColourFrame& f;
-    Mode mode;
     ColourCells cells;
 
     ColourVisibility(const ColourFrame& frame, const ChannelSettings& cs, Mode m, SampleType type,
                      const std::vector<TransferFunction>& tfs)
-        : f(frame), mode(m), cells(cs, m, drawn(frame, type, tfs)) {}
+        : cells(cs, m, drawn(frame, type, tfs)) {}
     static std::vector<ColourCells::Drawn> drawn(const ColourFrame& f, SampleType type,
                                                  const std::vector<TransferFunction>& tfs) {
         std::vector<ColourCells::Drawn> d;
@@ -163,18 +154,8 @@ struct ColourVisibility {
         return d;
     }
     bool operator()(const uint32_t* lo, const uint32_t* hi) const { return cells(lo, hi); }
-    uint64_t classId(const std::vector<TransferFunction>& tfs) const {
-        uint64_t h = 0xcbf29ce484222325ull;
-        h = hashOn(hashOn(hashOn(h, f.interp), mode), f.cw.scale);
-        h = hashOn(h, f.cw.offset);
-        for (size_t i = 0; i < f.passes.size(); ++i) {
-            const RayContext& c = f.passes[i].c;
-            h = hashOn(hashOn(hashOn(hashOn(h, f.passes[i].channel), c.vScale), c.vOffset),
-                       c.isoRaw);
-            for (const auto& e : tfs[i].lut()) h = hashOn(h, e[3] > 0);
-        }
-        return h | 1;  // never 0
-    }
+    /// The map's key: what decides the classification, from the classifier itself.
+    uint64_t classId() const { return cells.id(); }
 };
 
 }  // namespace
@@ -264,7 +245,7 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
         const ColourVisibility vis(f, cs, params.mode, level.sampleType, tfs);
         CellMap::Key key;
         key.mode = params.mode;
-        key.classId = vis.classId(tfs);
+        key.classId = vis.classId();
         const uint8_t* dist = cells->distances(key, std::cref(vis));
         if (cells->worthLeaping()) {  // else little to leap: drawn without the map
             RayContext& c = f.passes[0].c;

@@ -186,6 +186,38 @@ TEST(CellVisibility, MultichannelByTheDrawnChannelsOnly) {
     EXPECT_TRUE(visible(iso, {0, 0, 0}, {0, 0, 600}));
 }
 
+// The classification's name changes exactly where its answers can: a TF with other colours but
+// the same visible entries keeps it (the cell map is kept), one more visible entry, another
+// channel, offset, mode or interpretation changes it.
+TEST(CellVisibility, TheIdFollowsWhatDecidesVisibility) {
+    const TransferFunction up = step(true);
+    // up's entries as points: in another colour, and opaque from 3 entries lower
+    const auto asPoints = [&](std::array<float, 3> rgb, int from) {
+        std::vector<TransferFunction::Point> pts;
+        for (int i = 0; i < kN; ++i)
+            pts.push_back({double(i) / (kN - 1), rgb[0], rgb[1], rgb[2],
+                           i >= from ? 1.0f : up.lut()[size_t(i)][3]});
+        return TransferFunction("points", pts);
+    };
+    const TransferFunction tinted = asPoints({1, 0.2f, 0}, kN),
+                           wider = asPoints({1, 1, 1}, kEdge - 3);
+    ASSERT_EQ(visibleEntries(tinted), visibleEntries(up));
+    ASSERT_EQ(visibleEntries(wider)[0], kEdge - 3);
+    const auto id = [](const TransferFunction& tf, int channel, float offset, Mode mode,
+                       Interpretation interp = Interpretation::Multichannel) {
+        const std::vector<ColourCells::Drawn> d{{channel, &tf, kScale, offset, 100}};
+        return ColourCells(settings(interp), mode, d).id();
+    };
+    const uint64_t base = id(up, 1, 0, Mode::Composite);
+    EXPECT_NE(base, 0u);
+    EXPECT_EQ(id(tinted, 1, 0, Mode::Composite), base);
+    EXPECT_NE(id(wider, 1, 0, Mode::Composite), base);
+    EXPECT_NE(id(up, 2, 0, Mode::Composite), base);
+    EXPECT_NE(id(up, 1, kScale, Mode::Composite), base);
+    EXPECT_NE(id(up, 1, 0, Mode::Iso), base);
+    EXPECT_NE(id(up, 0, 0, Mode::Composite, Interpretation::Rgb), base);
+}
+
 // drawnOf takes the numbers the backends' loops classify samples with from the sampling plan.
 TEST(CellVisibility, DrawnOfTakesTheSamplingPlansNumbers) {
     Sampling s;

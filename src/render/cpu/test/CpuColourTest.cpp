@@ -173,10 +173,11 @@ TEST(CpuColour, SteepChannelColoursStayWithinOneStep) {
             for (size_t c = 0; c < cs.channels.size(); ++c) {
                 const float r = !oneHue || c % 3 == 0, g = oneHue && c % 3 == 1,
                             b = !oneHue || c % 3 == 2;
-                cs.channels[c].tf = TransferFunction("steep", {{0.0, 0, 0, 0, 0},
-                                                               {0.35, 0, 0, 0, 0.2},
-                                                               {0.65, r, oneHue ? g : 0.4, b, 0.5},
-                                                               {1.0, r, oneHue ? g : 1, b, 0.9}});
+                cs.channels[c].tf =
+                    TransferFunction("steep", {{0.0, 0, 0, 0, 0},
+                                               {0.35, 0, 0, 0, 0.2},
+                                               {0.65, r, oneHue ? g : 0.4f, b, 0.5},
+                                               {1.0, r, oneHue ? g : 1.0f, b, 0.9}});
                 cs.channels[c].tf.setWindow(0, sampleMax(SampleType::UInt16));
                 cs.channels[c].visible = true;
             }

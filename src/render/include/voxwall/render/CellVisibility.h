@@ -31,6 +31,8 @@ class LutReach {
   public:
     explicit LutReach(const TransferFunction& tf);
     bool operator()(float lo, float hi, float scale, float offset) const;
+    /// FNV-1a on from h over what its answers depend on (which entries are visible).
+    uint64_t hashOn(uint64_t h) const;
 
   private:
     std::array<int, TransferFunction::kLutSize + 1> mPrefix{};
@@ -86,6 +88,10 @@ class ColourCells {
 
     /// Whether a cell whose channel c ranges over [lo[c], hi[c]] may hold a visible sample.
     bool operator()(const uint32_t* lo, const uint32_t* hi) const;
+    /// A name for this classification, never 0: a hash of everything its answers depend on (the
+    /// interpretation, mode, window, each drawn quantity's channel, LUT coordinates, iso value
+    /// and LutReach), so that a map made by it can be kept for it.
+    uint64_t id() const;
 
   private:
     Interpretation mInterp;
