@@ -20,6 +20,7 @@
 #include "DicomGdcm.h"
 #include "FileHead.h"
 #include "ForkedCall.h"
+#include "Spacing.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -317,6 +318,16 @@ DicomSeriesReader::DicomSeriesReader(const fs::path& input, const ReaderOptions&
         mFiles.push_back(f.file);
     }
     mInfo = s.info;
+    // A Pixel Spacing or Spacing Between Slices that is no size: a negative one's magnitude,
+    // 0 or NaN the documented 1 mm; either said (Spacing.h).
+    for (size_t a = 0; a < 3; ++a) {
+        double& v = mInfo.spacing[a];
+        const char* tag = a < 2 ? "Pixel Spacing" : "Spacing Between Slices";
+        if (std::isfinite(v) && v < 0)
+            v = statedSize(first, tag, "xyz"[a], v);
+        else if (!(v > 0) || !std::isfinite(v))
+            v = unknownSize(first, fmt::format("{} {}", tag, v), "xyz"[a]);
+    }
     mStored = s.stored;
     mChannels = s.channels;
     mSelected.assign(s.selected.begin(), s.selected.end());

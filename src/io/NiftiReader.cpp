@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "ChannelCopy.h"
+#include "Spacing.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/Log.h"
@@ -256,15 +257,14 @@ NiftiReader::NiftiReader(const fs::path& input, const ReaderOptions& options)
                         : h.xyzUnits == 3 ? 0.001
                                           : 1.0;  // metres, microns
     for (int i = 0; i < 3; ++i) {
-        const double p = std::abs(h.pixdim[i + 1]);
-        if (std::isfinite(p) && p > 0) {
-            mInfo.spacing[size_t(i)] = p * unit;
-        } else {
-            // Writers leave pixdim 0 where they know no size: the documented default, said.
-            mInfo.spacing[size_t(i)] = 1.0;
-            spdlog::warn("{}: pixdim[{}] = {} is no voxel size: {} taken as 1 mm", mPath.string(),
-                         i + 1, h.pixdim[i + 1], "xyz"[i]);
-        }
+        const double p = h.pixdim[i + 1];
+        const std::string field = fmt::format("pixdim[{}]", i + 1);
+        // Writers leave pixdim 0 (or NaN) where they know no size: the documented default,
+        // said; a negative one is its magnitude, said too.
+        mInfo.spacing[size_t(i)] =
+            std::isfinite(p) && p != 0
+                ? statedSize(mPath, field, "xyz"[i], p) * unit
+                : unknownSize(mPath, fmt::format("{} = {}", field, p), "xyz"[i]);
     }
     // scl_slope 0 (or not finite) means "no scaling" per the spec.
     if (std::isfinite(h.sclSlope) && h.sclSlope != 0.0) {

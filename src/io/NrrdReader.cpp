@@ -11,6 +11,7 @@
 
 #include "ChannelCopy.h"
 #include "FileHead.h"
+#include "Spacing.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -100,7 +101,10 @@ std::vector<std::optional<double>> directionLengths(const fs::path& path, const 
             std::replace(inner.begin(), inner.end(), ',', ' ');
             double sum = 0;
             for (const auto& w : words(inner)) {
-                const double c = std::strtod(w.c_str(), nullptr);
+                char* end = nullptr;
+                const double c = std::strtod(w.c_str(), &end);
+                if (end == w.c_str() || *end != '\0' || !std::isfinite(c))
+                    fail<FormatError>(path, "space directions '{}': '{}' is not a number", v, w);
                 sum += c * c;
             }
             out.push_back(std::sqrt(sum));
@@ -207,9 +211,13 @@ NrrdAxes readNrrdAxes(const fs::path& path, const NrrdHeader& h) {
         const auto w = words(h.get("spacings"));
         if (int64_t(w.size()) != ndim)
             fail<FormatError>(path, "'spacings' has {} values for dimension {}", w.size(), ndim);
+        // Kept as written (NaN is the format's "no spacing"): the spatial axes' are checked
+        // once the channel axis is known.
         for (size_t i = 0; i < w.size(); ++i) {
-            const double v = std::strtod(w[i].c_str(), nullptr);
-            if (std::isfinite(v)) a.lengths[i] = std::abs(v);
+            char* end = nullptr;
+            a.lengths[i] = std::strtod(w[i].c_str(), &end);
+            if (end == w[i].c_str() || *end != '\0')
+                fail<FormatError>(path, "'spacings' value '{}' is not a number", w[i]);
         }
     }
     return a;
@@ -333,9 +341,20 @@ NrrdReader::NrrdReader(const fs::path& path, const ReaderOptions& options) : Str
         fail<FormatError>(path, "NRRD with {} axes is not a 2D/3D/4D image", ndim);
     mInfo.dims = {ax.sizes[axis], ax.sizes[axis + 1], spatial >= 3 ? ax.sizes[axis + 2] : 1};
     const int64_t volumes = spatial == 4 ? ax.sizes[axis + 3] : 1;
+    // A spatial axis's size: a space direction's length (0 is a degenerate axis) or a spacing
+    // (negative: its magnitude, said; NaN, the format's "unknown", and `none`: 1 mm, said).
+    // Without either field the axes are 1 mm (docs/FORMATS.md, "Spacing").
+    const bool directions = h.has("space directions");
     for (int i = 0; i < std::min<int>(3, int(spatial)); ++i) {
         const auto& l = ax.lengths[axis + size_t(i)];
-        if (l && *l > 0) mInfo.spacing[size_t(i)] = *l;
+        const char name = "xyz"[i];
+        const char* field = directions ? "space directions" : "spacings";
+        if (!directions && !h.has("spacings")) continue;
+        if (!l || std::isnan(*l))
+            mInfo.spacing[size_t(i)] =
+                unknownSize(path, fmt::format("{} {}", field, l ? "nan" : "none"), name);
+        else
+            mInfo.spacing[size_t(i)] = statedSize(path, field, name, *l);
     }
     std::string k0 = ax.kinds.empty() || axis == 0 ? std::string() : ax.kinds[0];
     std::transform(k0.begin(), k0.end(), k0.begin(),

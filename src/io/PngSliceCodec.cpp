@@ -13,6 +13,7 @@
 #include "ChannelCopy.h"
 #include "FileHead.h"
 #include "Resolution.h"
+#include "Spacing.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/core/FileUtil.h"
@@ -216,6 +217,11 @@ SliceLayout PngSliceCodec::probe(const fs::path& file) {
     openPng(file, r);
     if (!runPng(r.job, false)) fail<FormatError>(file, "corrupt PNG: {}", r.job.error);
     mRegions = mRegions && !r.job.interlaced;
+    // pHYs of 0 pixels per metre is no pixel size: the default, said once for the stack.
+    if (!std::exchange(mProbed, true) && r.job.physUnit == PNG_RESOLUTION_METER &&
+        (r.job.ppmX == 0 || r.job.ppmY == 0))
+        unknownSize(file, fmt::format("pHYs {}/{} pixels per metre", r.job.ppmX, r.job.ppmY),
+                    r.job.ppmX == 0 ? 'x' : 'y');
     return layoutOf(file, r.job, mOptions);
 }
 

@@ -6,6 +6,8 @@
 #include <map>
 #include <string>
 
+#include <spdlog/spdlog.h>
+
 #include "voxwall/core/Error.h"
 
 namespace voxwall::io {
@@ -79,6 +81,20 @@ std::optional<double> lengthUnitMm(std::string_view unit) {
     const auto it = kUnits.find(unit);
     if (it == kUnits.end()) return std::nullopt;
     return it->second;
+}
+
+double statedSize(const std::filesystem::path& file, std::string_view field, char axis, double v) {
+    if (!std::isfinite(v) || v == 0)
+        fail<FormatError>(file, "{} = {} along {} is not a voxel size", field, v, axis);
+    if (v < 0)
+        spdlog::warn("{}: {} = {} along {} is negative: its size {} taken", file.string(), field, v,
+                     axis, -v);
+    return std::abs(v);
+}
+
+double unknownSize(const std::filesystem::path& file, std::string_view what, char axis) {
+    spdlog::warn("{}: {} is no voxel size: {} taken as 1 mm", file.string(), what, axis);
+    return 1.0;
 }
 
 void checkSpacing(const std::filesystem::path& file, const Vec3i& dims,

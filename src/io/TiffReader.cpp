@@ -16,6 +16,7 @@
 #include "ChannelCopy.h"
 #include "FileHead.h"
 #include "Resolution.h"
+#include "Spacing.h"
 #include "TiffLayout.h"
 #include "voxwall/core/Checked.h"
 #include "voxwall/core/Error.h"
@@ -152,12 +153,16 @@ constexpr uint64_t kMaxPartBytes = uint64_t{16} << 20;
 // Voxel size, where the file records one: ImageJ stacks (pixels per ImageJ unit, "spacing=" for
 // z, in ImageJ's unit, usually microns), else X/YResolution in inch or centimetre units by the
 // rule PNG follows too (Resolution.h: 72 and 96 dpi are display defaults, not voxel sizes).
-std::optional<std::array<double, 3>> tiffSpacing(TIFF* t, const fs::path& path) {
+std::optional<std::array<double, 3>> tiffSpacing(TIFF* t, const fs::path& path, bool say = true) {
     float xr = 0, yr = 0;
     uint16_t unit = RESUNIT_INCH;
     TIFFGetFieldDefaulted(t, TIFFTAG_RESOLUTIONUNIT, &unit);
-    const bool haveRes = TIFFGetField(t, TIFFTAG_XRESOLUTION, &xr) &&
-                         TIFFGetField(t, TIFFTAG_YRESOLUTION, &yr) && xr > 0 && yr > 0;
+    const bool stated =
+        TIFFGetField(t, TIFFTAG_XRESOLUTION, &xr) && TIFFGetField(t, TIFFTAG_YRESOLUTION, &yr);
+    const bool haveRes = stated && xr > 0 && yr > 0 && std::isfinite(xr) && std::isfinite(yr);
+    // A resolution of 0 pixels per unit is no pixel size: the default, said.
+    if (say && stated && !haveRes)
+        unknownSize(path, fmt::format("X/YResolution {}/{}", xr, yr), xr > 0 ? 'y' : 'x');
     char* desc = nullptr;
     if (TIFFGetField(t, TIFFTAG_IMAGEDESCRIPTION, &desc) && desc &&
         std::string_view(desc).rfind("ImageJ=", 0) == 0) {
@@ -621,7 +626,7 @@ SliceLayout TiffSliceCodec::probe(const fs::path& file) {
     if (TIFFNumberOfDirectories(c.t) > 1)
         fail<FormatError>(file, "has {} pages; in a folder of TIFF slices each file holds one page",
                           TIFFNumberOfDirectories(c.t));
-    l.spacing = tiffSpacing(c.t, file);
+    l.spacing = tiffSpacing(c.t, file, !std::exchange(mProbed, true));  // said once a stack
     mRegions = mRegions && p.regions;
     return l;
 }

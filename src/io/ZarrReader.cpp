@@ -641,16 +641,14 @@ void applySpacing(const ZarrAxes& axes, const std::array<int, 5>& dimOf, const f
     for (int k = 0; k < 3; ++k) {
         const int d = dimOf[size_t(4 - k)];
         if (d < 0) continue;
-        double s = std::abs(axes.scale[size_t(d)]);
+        // 0, NaN and infinities are refused, a negative scale is its magnitude (said).
+        double s = statedSize(file, "scale", "xyz"[k], axes.scale[size_t(d)]);
         const std::string unit = size_t(d) < axes.units.size() ? axes.units[size_t(d)] : "";
         if (!unit.empty()) {
             const auto mm = lengthUnitMm(unit);
             if (!mm) fail<FormatError>(file, "axis unit '{}' is not a length unit", unit);
             s *= *mm;
         }
-        if (!std::isfinite(s) || !(s > 0))
-            fail<FormatError>(file, "scale {} along {} is not a size above 0",
-                              axes.scale[size_t(d)], "xyz"[k]);
         info.spacing[size_t(k)] = s;
     }
 }

@@ -9,6 +9,7 @@
 #include "ViewOptions.h"
 #include "voxwall/cluster/ClusterRender.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/node/CameraPath.h"
 #include "voxwall/node/RenderBounds.h"
 #include "voxwall/store/Manifest.h"
 
@@ -136,6 +137,9 @@ int runRender(const RenderCli& c) {
     request.outputs.outDir = c.out;
     request.outputs.writeTiles = !c.noTiles;
     request.outputs.cameraPath = c.cameraPath;
+    // A camera path that cannot be read is its one line before any renderer starts (the loop
+    // reads it again where it runs).
+    if (!c.cameraPath.empty()) (void)node::CameraPath::load(c.cameraPath, request.job.view);
     return cluster::runDistributedRender(request);
 }
 

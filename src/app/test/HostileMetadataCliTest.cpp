@@ -314,6 +314,77 @@ TEST(HostileMetadataCli, ZarrChannelLabelsOfManyBytesAreCutAtACharacterBoundary)
     EXPECT_EQ(m["channels"][1]["name"].get<std::string>(), "b");
 }
 
+// The one rule of every reader's stated voxel size (io/Spacing.h): 0, NaN or an infinity is an
+// error naming the file; a negative size is its magnitude and a size the format calls unknown
+// (NRRD nan, NIfTI pixdim 0, a TIFF resolution of 0) is 1 mm, each with a warning line naming
+// the file. NRRD used to turn a spacing of 0 or a zero space direction into 1 mm silently.
+TEST(HostileMetadataCli, StatedSpacingsAreAnErrorOrADefaultThatIsSaid) {
+    CliTempDir t;
+    auto nrrd = [&](const std::string& name, const std::string& fields) {
+        const fs::path p = t / name;
+        std::ofstream(p, std::ios::binary)
+            << "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 3 2\nencoding: raw\n"
+            << fields << "\n\n"
+            << std::string(24, char(50));
+        return p;
+    };
+    int k = 0;
+    for (const auto& [fields, mention] : std::vector<std::pair<std::string, std::string>>{
+             {"spacings: 0 1 1", "spacings = 0 along x is not a voxel size"},
+             {"spacings: 1 inf 1", "spacings = inf along y is not a voxel size"},
+             {"spacings: 1 1 x", "'spacings' value 'x' is not a number"},
+             {"space dimension: 3\nspace directions: (0,0,0) (0,1,0) (0,0,1)",
+              "space directions = 0 along x is not a voxel size"},
+             {"space dimension: 3\nspace directions: (1,0,0) (0,nan,0) (0,0,1)",
+              "'nan' is not a number"}})
+        expectRefused(t, nrrd(fmt::format("r{}.nrrd", k++), fields), mention);
+    struct Said {
+        fs::path input;
+        std::string warning;
+        int axis;
+        double spacing;
+    };
+    std::vector<Said> said{
+        {nrrd("neg.nrrd", "spacings: -2 1 1"), "spacings = -2 along x is negative: its size 2", 0,
+         2.0},
+        {nrrd("nan.nrrd", "spacings: 1 nan 1"), "spacings nan is no voxel size: y taken as 1 mm", 1,
+         1.0},
+        {nrrd("none.nrrd", "space dimension: 3\nspace directions: (3,0,0) (0,1,0) none"),
+         "space directions none is no voxel size: z taken as 1 mm", 2, 1.0}};
+    hostile::Bytes n1 = hostile::nifti1({3, 4, 3, 2, 1, 1, 1, 1}, 2, 8, hostile::Bytes(24, 7));
+    hostile::putAt<float>(n1, 80, -0.5f);  // pixdim[1]
+    writeBytes(t / "neg.nii", std::vector<unsigned char>(n1.begin(), n1.end()));
+    said.push_back({t / "neg.nii", "pixdim[1] = -0.5 along x is negative: its size 0.5", 0, 0.5});
+    writeTiff(t / "res0.tif", 4, 3, 1, "", -1);
+    said.push_back({t / "res0.tif", "X/YResolution 0/0 is no voxel size: x taken as 1 mm", 0, 1});
+    const fs::path g = t / "neg.zarr";
+    const fs::path a = sparseZarr(t, "neg.zarr/0", "[2, 4, 4]", "[2, 4, 4]");
+    std::ofstream(g / ".zgroup") << R"({"zarr_format": 2})";
+    std::ofstream(g / ".zattrs")
+        << R"({"multiscales": [{"version": "0.4", "axes": [{"name": "z", "type": "space"},
+        {"name": "y", "type": "space", "unit": "micrometer"}, {"name": "x", "type": "space"}],
+        "datasets": [{"path": "0", "coordinateTransformations":
+        [{"type": "scale", "scale": [1, -4, 1]}]}]}]})";
+    std::ofstream(a / "0.0.0") << std::string(32, char(9));
+    said.push_back({g, "scale = -4 along y is negative: its size 4", 1, 0.004});
+    for (const Said& s : said) {
+        SCOPED_TRACE(s.input.string());
+        fs::remove_all(t / "said.store");
+        const auto r =
+            runMeasured(t, "-q convert '" + s.input.string() + "' '" + (t / "said.store") + "'");
+        ASSERT_EQ(r.exitCode, 0) << r.out;
+        const fs::path named = fs::is_directory(s.input) ? s.input / ".zattrs" : s.input;
+        EXPECT_NE(r.out.find("warning: " + named.string() + ": " + s.warning), std::string::npos)
+            << r.out;
+        size_t warnings = 0;
+        for (size_t at = r.out.find("warning:"); at != std::string::npos;
+             at = r.out.find("warning:", at + 1))
+            ++warnings;
+        EXPECT_EQ(warnings, 1u) << r.out;
+        EXPECT_DOUBLE_EQ(manifestOf(t / "said.store")["spacing"][s.axis].get<double>(), s.spacing);
+    }
+}
+
 TEST(HostileMetadataCli, ZarrChunksFarLargerThanTheArrayAreRefused) {
     CliTempDir t;
     const fs::path a = sparseZarr(t, "big.zarr", "[1, 1, 1]", "[1, 32768, 65536]");

@@ -121,8 +121,8 @@ Layout layoutOf(const fs::path& file, const gdcm::Image& img, uint32_t frames) {
     l.intercept = img.GetIntercept();
     if (!(l.slope != 0) || !std::isfinite(l.slope)) l.slope = 1;
     if (!std::isfinite(l.intercept)) l.intercept = 0;
-    const double sx = img.GetSpacing(0), sy = img.GetSpacing(1);
-    l.spacing = {sx > 0 ? sx : 1.0, sy > 0 ? sy : 1.0};
+    // As GDCM derives it (1 without a spacing tag); one that is no size is judged by the reader.
+    l.spacing = {img.GetSpacing(0), img.GetSpacing(1)};
     return l;
 }
 
@@ -206,11 +206,15 @@ struct Candidate {
 };
 
 // Pixel Spacing (or Imager / Nominal Scanned Pixel Spacing, as Secondary Capture, CR and DX write
-// it): "row spacing\column spacing", returned as x (column), y (row).
+// it): "row spacing\column spacing", returned as x (column), y (row), as stated: one that is no
+// size (0, negative) is judged by the reader (DicomSeriesReader), not replaced here.
 std::optional<std::array<double, 2>> spacingOf(const std::vector<double>& v) {
-    if (v.size() >= 2 && v[0] > 0 && v[1] > 0 && std::isfinite(v[0]) && std::isfinite(v[1]))
-        return std::array<double, 2>{v[1], v[0]};
+    if (v.size() >= 2) return std::array<double, 2>{v[1], v[0]};
     return std::nullopt;
+}
+
+bool isSize(const std::optional<std::array<double, 2>>& s) {
+    return s && (*s)[0] > 0 && (*s)[1] > 0 && std::isfinite((*s)[0]) && std::isfinite((*s)[1]);
 }
 
 std::string orientationKey(const std::array<double, 6>& o) {
@@ -500,9 +504,12 @@ Candidate fileCandidate(const fs::path& f, const ScanValues& values) {
     const auto in = get(kIntercept);
     c.slope = sl.empty() || sl[0] == 0 || !std::isfinite(sl[0]) ? 1.0 : sl[0];
     c.intercept = in.empty() || !std::isfinite(in[0]) ? 0.0 : in[0];
-    c.spacing = spacingOf(get(kPixelSpacing));
-    if (!c.spacing) c.spacing = spacingOf(get(kImagerPixelSpacing));
-    if (!c.spacing) c.spacing = spacingOf(get(kNominalScannedPixelSpacing));
+    // The first of them that is a size, else the first one stated.
+    for (const gdcm::Tag& t : {kPixelSpacing, kImagerPixelSpacing, kNominalScannedPixelSpacing}) {
+        const auto sp = spacingOf(get(t));
+        if (!c.spacing || isSize(sp)) c.spacing = sp;
+        if (isSize(sp)) break;
+    }
     return c;
 }
 
@@ -630,7 +637,7 @@ std::string chooseVolume(const ScanRequest& r, const VolumeGroups& v, const fs::
 
 // Sorts the stack along its slice normal (by position when every frame has one, else by
 // Instance Number or frame order) and returns the slice spacing: the median gap between
-// positions, else a multi-frame file's Spacing Between Slices, else 1 mm.
+// positions, else a multi-frame file's Spacing Between Slices (as stated), else 1 mm.
 double orderStack(std::vector<Candidate>& stack, bool multiFrame, const ScanValues& values) {
     const auto& o = stack[0].orientation;
     const std::array<double, 3> normal{o[1] * o[5] - o[2] * o[4], o[2] * o[3] - o[0] * o[5],
@@ -661,8 +668,9 @@ double orderStack(std::vector<Candidate>& stack, bool multiFrame, const ScanValu
         return gaps[gaps.size() / 2];
     }
     if (multiFrame) {
+        // As stated, even if it is no size: the reader says so (DicomSeriesReader).
         const auto sbs = numbers(values.get(stack[0].file, kSpacingBetweenSlices));
-        if (!sbs.empty() && sbs[0] > 0 && std::isfinite(sbs[0])) return sbs[0];
+        if (!sbs.empty()) return sbs[0];
     }
     return 1.0;
 }

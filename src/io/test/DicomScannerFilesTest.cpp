@@ -7,6 +7,11 @@
 #include <gdcmImageWriter.h>
 #include <gdcmTrace.h>
 
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
 #include "TestFiles.h"
 #include "voxwall/io/DicomSeriesReader.h"
 
@@ -98,15 +103,15 @@ def rtdose(path):
     ds.PixelData = np.concatenate(px).tobytes()
     ds.save_as(path, write_like_original=False)
 
-def nm(path, windows):
+def nm(path, windows, spacing=(4.5, [4, 4])):
     rows, cols = 3, 4
     per = 3
     ds = base("1.2.840.10008.5.1.4.1.1.20", "NM", rows, cols, per * windows)
     ds.PixelRepresentation = 0
     ds.NumberOfEnergyWindows = windows
     ds.NumberOfDetectors = 1
-    ds.SpacingBetweenSlices = 4.5
-    ds.PixelSpacing = [4, 4]
+    ds.SpacingBetweenSlices = spacing[0]
+    ds.PixelSpacing = spacing[1]
     ds.FrameIncrementPointer = [0x00540010, 0x00540080]
     ds.EnergyWindowVector = [w + 1 for w in range(windows) for _ in range(per)]
     ds.SliceVector = [s + 1 for _ in range(windows) for s in range(per)]
@@ -185,6 +190,8 @@ if kind.startswith("enhanced"): enhanced(path, kind)
 elif kind == "rtdose": rtdose(path)
 elif kind == "nm": nm(path, 1)
 elif kind == "nm2": nm(path, 2)
+elif kind == "nm0": nm(path, 1, (0, [0, 0]))
+elif kind == "nm-": nm(path, 1, (-4.5, [4, 4]))
 elif kind == "us": us(path)
 elif kind.startswith("sc-"): sc(path, kind[3:])
 elif kind == "signed13": signed13(path)
@@ -354,6 +361,31 @@ TEST(DicomScannerFiles, NuclearMedicineFrames) {
     DicomSeriesReader w(q, o);
     EXPECT_EQ(w.info().dims.z, 3);
     EXPECT_EQ(samples<uint16_t>(w)[0], 300);
+}
+
+// A Spacing Between Slices or Pixel Spacing of 0 is no size: 1 mm, said; a negative one is its
+// magnitude, said too (they used to become 1 mm, or stay, without a word).
+TEST(DicomScannerFiles, SpacingsThatAreNoSizesAreSaid) {
+    TempDir dir;
+    std::ostringstream said;
+    const auto before = spdlog::default_logger();
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>(
+        "said", std::make_shared<spdlog::sinks::ostream_sink_st>(said)));
+    const fs::path zero = dir / "nm0.dcm", negative = dir / "nm-.dcm";
+    pydicom(dir, "nm0 " + zero.string());
+    pydicom(dir, "nm- " + negative.string());
+    const DicomSeriesReader z(zero, {});
+    const DicomSeriesReader n(negative, {});
+    spdlog::set_default_logger(before);
+    EXPECT_EQ(z.info().spacing, (std::array<double, 3>{1, 1, 1}));
+    EXPECT_EQ(n.info().spacing, (std::array<double, 3>{4, 4, 4.5}));
+    const std::string log = said.str();
+    for (const std::string& line :
+         {zero.string() + ": Pixel Spacing 0 is no voxel size: x taken as 1 mm",
+          zero.string() + ": Pixel Spacing 0 is no voxel size: y taken as 1 mm",
+          zero.string() + ": Spacing Between Slices 0 is no voxel size: z taken as 1 mm",
+          negative.string() + ": Spacing Between Slices = -4.5 along z is negative: its size 4.5"})
+        EXPECT_NE(log.find(line), std::string::npos) << line << "\n" << log;
 }
 
 // US cine loop: frames are time, read in order as z (spacing unknown: 1).

@@ -3,6 +3,8 @@
 // support, header-only; the test binary links libtiff).
 #pragma once
 
+#include <algorithm>
+
 #include <tiffio.h>
 
 #include <cstdint>
@@ -18,7 +20,7 @@ struct TiffSpec {
     int samplesPerPixel = 1;         ///< 3 or more: RGB; 4: the fourth is alpha (unassociated)
     bool planar = false;             ///< PLANARCONFIG_SEPARATE: one plane a sample
     int rowsPerStrip = 0;            ///< 0: one strip a page
-    float resolution = 0;            ///< > 0: the X and Y resolution
+    float resolution = 0;            ///< > 0: the X and Y resolution; < 0: a stated 0
     std::string description{};       ///< ImageDescription, unless empty
     bool describeEveryPage = false;  ///< else the first page only
 };
@@ -45,9 +47,9 @@ void writeTiff8(const std::filesystem::path& p, const TiffSpec& s, Sample sample
                      s.planar ? PLANARCONFIG_SEPARATE : PLANARCONFIG_CONTIG);
         TIFFSetField(t, TIFFTAG_ROWSPERSTRIP,
                      uint32_t(s.rowsPerStrip > 0 ? s.rowsPerStrip : s.height));
-        if (s.resolution > 0) {
-            TIFFSetField(t, TIFFTAG_XRESOLUTION, s.resolution);
-            TIFFSetField(t, TIFFTAG_YRESOLUTION, s.resolution);
+        if (s.resolution != 0) {
+            TIFFSetField(t, TIFFTAG_XRESOLUTION, std::max(s.resolution, 0.0f));
+            TIFFSetField(t, TIFFTAG_YRESOLUTION, std::max(s.resolution, 0.0f));
         }
         if (!s.description.empty() && (z == 0 || s.describeEveryPage))
             TIFFSetField(t, TIFFTAG_IMAGEDESCRIPTION, s.description.c_str());

@@ -68,6 +68,7 @@ class ImageSliceCodec : public SliceCodec {
   protected:
     ReaderOptions mOptions;  // channels
     bool mRegions = true;    // every slice probed so far can be read in parts
+    bool mProbed = false;    // a slice was probed (what the stack's files share is said once)
 };
 
 /// A stack of slice files, one per z. Every file's header is checked at construction (size and
