@@ -36,13 +36,21 @@ std::string packTiles(const std::vector<TilePacket>& tiles, const NodeStats& sta
     size_t pixels = 0;
     for (const auto& p : tiles) {
         const auto& f = p.frame;
-        nlohmann::json t{{"col", f.col},           {"row", f.row},
-                         {"fallback", f.fallback}, {"voxels", f.voxels},
-                         {"load_ms", f.loadMs},    {"upload_ms", f.uploadMs},
-                         {"clip_ms", f.clipMs},    {"render_ms", f.renderMs},
-                         {"read_ms", f.readMs},    {"warnings", f.warnings},
-                         {"w", f.image.width},     {"h", f.image.height},
-                         {"full_w", p.width},      {"full_h", p.height}};
+        nlohmann::json t{{"col", f.col},
+                         {"row", f.row},
+                         {"fallback", f.fallback},
+                         {"finest", f.finest},
+                         {"voxels", f.voxels},
+                         {"load_ms", f.loadMs},
+                         {"upload_ms", f.uploadMs},
+                         {"clip_ms", f.clipMs},
+                         {"render_ms", f.renderMs},
+                         {"read_ms", f.readMs},
+                         {"warnings", f.warnings},
+                         {"w", f.image.width},
+                         {"h", f.image.height},
+                         {"full_w", p.width},
+                         {"full_h", p.height}};
         t["level"] = f.level ? nlohmann::json(*f.level) : nlohmann::json(nullptr);
         if (f.box)
             t["box"] = {f.box->lo.x, f.box->lo.y, f.box->lo.z,
@@ -108,6 +116,7 @@ FrameTiles unpackTiles(std::string_view bytes, int rank, const std::string& host
             f.col = t.at("col");
             f.row = t.at("row");
             f.fallback = t.at("fallback");
+            f.finest = t.at("finest");
             f.voxels = t.at("voxels");
             f.loadMs = t.at("load_ms");
             f.uploadMs = t.at("upload_ms");

@@ -262,6 +262,7 @@ struct NodeRenderer::Impl {
                 }
             }
             f.level = vol->level();
+            f.finest = *f.level <= t.budgetLevel.value_or(0);
             f.voxels = vol->dims().product();
         }
         // Jittered rays are keyed by the pixel's place on the wall canvas (y up, at this scale),

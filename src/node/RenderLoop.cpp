@@ -31,6 +31,7 @@ nlohmann::json tileJson(const TilePacket& p) {
     t.update({{"width", p.width},
               {"height", p.height},
               {"fallback", f.fallback},
+              {"finest", f.finest},
               {"clip_ms", round3(f.clipMs)},
               {"load_ms", round3(f.loadMs)},
               {"upload_ms", round3(f.uploadMs)},

@@ -20,6 +20,7 @@
 #include <spdlog/spdlog.h>
 
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 
 namespace voxwall::remote {
 
@@ -185,11 +186,9 @@ struct WsSession : std::enable_shared_from_this<WsSession> {
         }
         const std::string text = beast::buffers_to_string(in.data());
         in.consume(in.size());
-        const json j = json::parse(text, nullptr, false);
         try {
-            if (j.is_discarded()) throw FormatError("request: not valid JSON");
             bool full = false;
-            s.enqueue(parseChange(j, s.opt.rules), &full);
+            s.enqueue(parseChange(parseJson(text, "WebSocket message"), s.opt.rules), &full);
         } catch (const std::exception&) {  // a bad message is counted and dropped
             std::lock_guard lock(s.mutex);
             ++s.counters.badRequests;
@@ -353,10 +352,9 @@ struct HttpSession : std::enable_shared_from_this<HttpSession> {
     }
 
     Response post(const Request& req) {
-        const json j = json::parse(req.body(), nullptr, false);
         try {
-            if (j.is_discarded()) throw FormatError("request: not valid JSON");
-            Change c = parseChange(j, s.opt.rules);
+            // The bounded reader every JSON goes through: depth, values and size are limited.
+            Change c = parseChange(parseJson(req.body(), "POST /api/state body"), s.opt.rules);
             bool full = false;
             s.enqueue(std::move(c), &full);
             if (full)

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,26 @@ inline void shade(render::Image& img, int x, int y, int w, int h) {
 
 inline int lineHeight(int scale) {
     return (display::bitmapTextHeight() + 4) * scale;
+}
+
+/// A tile's refinement state as the HUD and the remote's /api/state show it: its label ("NO
+/// DATA", "FALLBACK" while a finer level is to come, else "L<level>": a fallback that is the
+/// finest the tile can have is its level, not a stand-in) and whether it is loading (still
+/// refining, and the tile on the fallback or at the target may get a finer level).
+struct TileState {
+    std::string label;
+    bool fallback = false;  ///< shows the fallback in place of a finer level to come
+    bool loading = false;
+};
+inline TileState tileState(const std::optional<int>& level, bool fallback, bool finest,
+                           bool refining, int target) {
+    TileState s;
+    s.fallback = level && fallback && !finest;
+    s.label = !level       ? std::string("NO DATA")
+              : s.fallback ? std::string("FALLBACK")
+                           : fmt::format("L{}", *level);
+    s.loading = refining && level && !finest && (fallback || *level <= target);
+    return s;
 }
 
 /// A tile's label at its top-left corner (x, y), over a darkened box.

@@ -412,7 +412,8 @@ bool Viewer::Impl::frame(double now) {
 
 std::string Viewer::Impl::statusLine() const {
     const int f = fallbackLevel(), target = clock.target();
-    if (in.interacting) return fmt::format("FALLBACK L{}  MOVING", f);
+    // A fallback at level 0 is the whole volume at its finest: no stand-in.
+    if (in.interacting) return fmt::format("{} L{}  MOVING", f > 0 ? "FALLBACK" : "LEVEL", f);
     if (clock.refined())
         return fmt::format("LEVEL {}  DONE{}", std::min(target, f),
                            nodes.prefetching ? "  PREFETCHING" : "");
@@ -463,12 +464,10 @@ void Viewer::Impl::drawHud(render::Image& img) {
             const auto px = job.wall.tileRectPx(job.wall.tile(p.frame.col, p.frame.row));
             const int x = int(std::lround(px.x * k)), y = int(std::lround(px.y * k));
             const int w = int(std::lround(px.right() * k)) - x;
-            std::string label = !p.frame.level     ? std::string("NO DATA")
-                                : p.frame.fallback ? std::string("FALLBACK")
-                                                   : fmt::format("L{}", *p.frame.level);
-            // Still refining: a tile at the target (or on the fallback) may get the next level.
-            const bool loading =
-                loadingNow && p.frame.level && (p.frame.fallback || *p.frame.level <= target);
+            const hud::TileState ts =
+                hud::tileState(p.frame.level, p.frame.fallback, p.frame.finest, loadingNow, target);
+            std::string label = ts.label;
+            const bool loading = ts.loading;
             if (loading) {
                 const std::string full = fmt::format("{} (L{})", label, target - 1);
                 if (display::bitmapTextWidth(full, sc) + 6 * sc <= w) label = full;
@@ -586,12 +585,15 @@ nlohmann::json Viewer::Impl::remoteState() const {
              {"row", p.frame.row},
              {"rect",
               {r.x / canvas[0], r.y / canvas[1], r.width / canvas[0], r.height / canvas[1]}}});
+        const hud::TileState ts =
+            hud::tileState(p.frame.level, p.frame.fallback, p.frame.finest, loadingNow, target);
         tileState.push_back({{"col", p.frame.col},
                              {"row", p.frame.row},
                              {"level", p.frame.level ? json(*p.frame.level) : json(nullptr)},
-                             {"fallback", p.frame.fallback},
-                             {"loading", loadingNow && p.frame.level &&
-                                             (p.frame.fallback || *p.frame.level <= target)}});
+                             {"fallback", ts.fallback},
+                             {"finest", p.frame.finest},
+                             {"loading", ts.loading},
+                             {"label", ts.label}});
     }
     const InputScript::Status st = status();
     json j{{"view", in.view.toJson()},

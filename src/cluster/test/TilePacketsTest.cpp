@@ -16,6 +16,7 @@ TEST(TilePackets, RoundTripTilesAndNodeStats) {
         f.row = 1;
         f.level = i == 0 ? std::optional<int>(2) : std::nullopt;
         f.fallback = i == 1;
+        f.finest = i == 0;
         f.box = Box3i{{1, 2, 3}, {4, 5, 6 + i}};
         f.voxels = 123 + i;
         f.loadMs = 1.5;
@@ -42,6 +43,7 @@ TEST(TilePackets, RoundTripTilesAndNodeStats) {
         EXPECT_EQ(b.col, a.col);
         EXPECT_EQ(b.level, a.level);
         EXPECT_EQ(b.fallback, a.fallback);
+        EXPECT_EQ(b.finest, a.finest);
         EXPECT_EQ(b.box, a.box);
         EXPECT_EQ(b.voxels, a.voxels);
         EXPECT_EQ(b.warnings, a.warnings);

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cstdlib>
 #include <fstream>
 #include <thread>
@@ -127,6 +129,63 @@ TEST(NodeRenderer, InteractingShowsTheFallbackThenLevelsFollowTheTarget) {
     }
     EXPECT_EQ(frames, fb - node.finestLevel());
     EXPECT_LT(node.finestLevel(), fb);
+}
+
+// A tile drawn from the fallback is `finest` when nothing finer is to come: its budget level is
+// the fallback's or coarser, or the fallback is level 0 (the whole volume fits its budget).
+TEST(NodeRenderer, AFallbackAsFineAsTheTileCanBeIsItsFinestLevel) {
+    Fixture f;
+    // Zoomed in and panned until the tiles see parts of the volume of different sizes (in whole
+    // bricks: 49152 voxels and more), and so need different levels within their budget.
+    f.job.plan.budget = 60000;
+    view::WallPlan plan;
+    int coarsest = 0, finest = INT_MAX;
+    for (const double zoom : {2.0, 3.0, 4.0, 6.0, 8.0}) {
+        f.view.zoom = zoom;
+        f.view.pan = {0.25 * zoom, 0.2 * zoom, 0};
+        plan = view::planWall(f.store.manifest(), f.wall, f.view, f.job.plan);
+        coarsest = 0, finest = INT_MAX;
+        for (const auto& tp : plan.tiles)
+            if (tp.level)
+                coarsest = std::max(coarsest, *tp.level), finest = std::min(finest, *tp.level);
+        if (finest < coarsest) break;
+    }
+    ASSERT_LT(finest, coarsest) << "levels " << finest << ".." << coarsest;
+    // The fallback at the coarsest tile's level: that tile is done, the others refine.
+    f.job.fallbackBudget = uint64_t(f.store.manifest().levelDims(coarsest).product());
+    NodeRenderer node(f.store, f.job, f.config);
+    ASSERT_EQ(node.fallbackLevel(), coarsest);
+    FrameState s;
+    s.view = f.view;
+    s.targetLevel = coarsest;
+    int done = 0, toCome = 0;
+    for (const auto& t : node.renderFrame(s)) {
+        const auto& tp = *std::find_if(plan.tiles.begin(), plan.tiles.end(), [&](const auto& p) {
+            return p.col == t.col && p.row == t.row;
+        });
+        ASSERT_EQ(t.level.has_value(), tp.level.has_value());
+        if (!t.level) continue;
+        EXPECT_TRUE(t.fallback);
+        EXPECT_EQ(t.finest, *tp.level >= coarsest) << t.col << "," << t.row;
+        (t.finest ? done : toCome) += 1;
+    }
+    EXPECT_GT(done, 0);
+    EXPECT_GT(toCome, 0);
+    // The whole volume within the fallback's budget: level 0 everywhere, every tile finest,
+    // still and while moving.
+    f.job.fallbackBudget = uint64_t(f.store.manifest().dims.product());
+    NodeRenderer whole(f.store, f.job, f.config);
+    ASSERT_EQ(whole.fallbackLevel(), 0);
+    s.targetLevel = 0;
+    for (const bool moving : {false, true}) {
+        s.interacting = moving;
+        for (const auto& t : whole.renderFrame(s)) {
+            if (!t.level) continue;
+            EXPECT_EQ(t.level, 0);
+            EXPECT_TRUE(t.fallback);
+            EXPECT_TRUE(t.finest);
+        }
+    }
 }
 
 TEST(NodeRenderer, MosaicTileSizeMatchesWallMosaic) {

@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -123,7 +124,9 @@ TEST(RemoteServer, PostsAreCheckedByTheViewFileReaderAndQueued) {
     EXPECT_EQ(status(ok), 202) << ok;
     EXPECT_EQ(json::parse(body(ok))["accepted"], 1);
     const std::string bad[][2] = {
-        {"{\"zoom\": ", "request: not valid JSON\n"},
+        {"{\"zoom\": ",
+         "POST /api/state body: not valid JSON: parse error at line 1, column 10: syntax error "
+         "while parsing value - unexpected end of input; expected '[', '{', or a literal\n"},
         {R"({"zoom": 2, "colour": 1})", "request: unknown key 'colour'\n"},
         {R"({"zoom": -1})", "request: zoom must be a positive number (got -1)\n"},
         {R"({"rotate": [1, 2]})", "request: 'rotate' must be an array of 3 numbers\n"},
@@ -131,7 +134,11 @@ TEST(RemoteServer, PostsAreCheckedByTheViewFileReaderAndQueued) {
         {R"({"channels": [0]})", "request: 'channels' needs a multichannel store\n"},
         {R"({"input": [{"kind": "jump"}]})",
          "request: input[0]: 'kind' must be press, release, move or wheel\n"},
-        {"[1, 2]", "request: the body must be a JSON object\n"}};
+        {"[1, 2]", "request: the body must be a JSON object\n"},
+        // The bounded reader of every JSON: nesting past its depth is refused before anything
+        // recurses over it.
+        {"{\"zoom\": " + std::string(10000, '[') + std::string(10000, ']') + "}",
+         "POST /api/state body: JSON nested deeper than 64 levels\n"}};
     for (const auto& [b, message] : bad) {
         const std::string r = postBody(b);
         EXPECT_EQ(status(r), 400) << b;
@@ -145,7 +152,7 @@ TEST(RemoteServer, PostsAreCheckedByTheViewFileReaderAndQueued) {
     ASSERT_EQ(changes[0].input.size(), 2u);
     EXPECT_EQ(changes[0].input[1].kind, PointerEvent::Kind::Move);
     EXPECT_DOUBLE_EQ(changes[0].input[1].x, 0.6);
-    EXPECT_EQ(s.counters().badRequests, 8u);
+    EXPECT_EQ(s.counters().badRequests, 9u);
 }
 
 TEST(RemoteServer, AHugeBodyIsRefusedAtItsHeader) {
@@ -242,10 +249,30 @@ TEST(RemoteServer, WebSocketOriginIsCheckedAndStateAndPictureArePushed) {
     }
     ASSERT_EQ(changes.size(), 1u);
     EXPECT_DOUBLE_EQ(changes[0].input.at(0).notches, 1.5);
+    // A message nested past the JSON reader's depth is counted and dropped; the socket lives on.
+    const uint64_t bad = s.counters().badRequests;
+    c.send(wsFrame(std::string(1000, '[') + std::string(1000, ']')));
+    c.send(wsFrame(R"({"zoom": 3})"));
+    changes.clear();
+    for (int i = 0; i < 100 && changes.empty(); ++i) {
+        changes = s.drain();
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(changes.size(), 1u);
+    EXPECT_EQ(changes[0].view, json({{"zoom", 3}}));
+    EXPECT_EQ(s.counters().badRequests, bad + 1);
 }
 
-/// A stand-in for the viewer's loop: drain, publish (a picture every other frame), 15 ms of
-/// "drawing" (a 60 fps loop); counts its frames.
+/// The CPU time this thread has used, in seconds.
+double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+/// A stand-in for the viewer's loop: drain, publish (a picture every other frame), a fixed
+/// amount of "drawing" work, then a wait (a 60 fps loop); counts its frames, the wall time spent
+/// in the server's calls, and its thread's CPU time (all of it, and in the server's calls).
 struct Loop {
     explicit Loop(RemoteServer& s) : server(s), thread([this] { run(); }) {}
     ~Loop() {
@@ -254,14 +281,27 @@ struct Loop {
     }
     void run() {
         const auto pic = std::make_shared<render::Image>(picture(120));
+        std::vector<uint32_t> canvas(4096, 1);  // 16 KiB: the draw stays in the core's cache
         while (!stop) {
             const auto t0 = std::chrono::steady_clock::now();
+            const double c0 = threadCpuSeconds();
             const auto changes = server.drain();
             maxDrained = std::max(maxDrained.load(), changes.size());
             server.publish(json{{"frame", frames.load()}}, frames % 2 ? pic : nullptr);
+            const double c1 = threadCpuSeconds();
             inServer = inServer +
                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::this_thread::sleep_for(std::chrono::milliseconds(15));
+            inServerCpu = inServerCpu + (c1 - c0);
+            // The same work every frame: what a frame costs the loop's own CPU without a server.
+            uint32_t x = uint32_t(frames.load()) | 1u;
+            for (int pass = 0; pass < 300; ++pass)
+                for (auto& v : canvas) {
+                    x ^= x << 13, x ^= x >> 17, x ^= x << 5;
+                    v += x;
+                }
+            sink = canvas[x % canvas.size()];
+            cpu = threadCpuSeconds();
+            std::this_thread::sleep_for(std::chrono::milliseconds(12));
             ++frames;
         }
     }
@@ -269,7 +309,10 @@ struct Loop {
     std::atomic<bool> stop{false};
     std::atomic<int> frames{0};
     std::atomic<size_t> maxDrained{0};
-    std::atomic<double> inServer{0};  ///< seconds spent in drain() and publish()
+    std::atomic<double> inServer{0};     ///< wall seconds spent in drain() and publish()
+    std::atomic<double> inServerCpu{0};  ///< the loop thread's CPU seconds in them
+    std::atomic<double> cpu{0};          ///< the loop thread's CPU seconds in all
+    std::atomic<uint32_t> sink{0};
     std::thread thread;
 };
 
@@ -280,16 +323,21 @@ TEST(RemoteServer, HostileClientsDoNotSlowTheFrameLoop) {
     const int port = s.port();
     Loop loop(s);
     struct Rate {
-        double fps, serverShare;  ///< frames a second; the part of the time in the server's calls
+        double fps;          ///< frames a second (wall clock: this machine's load shows in it)
+        double perCpu;       ///< frames per CPU second of the loop's thread
+        double serverShare;  ///< the part of the wall time in the server's calls
+        double serverCpu;    ///< the part of the loop thread's CPU time in the server's calls
     };
     auto measure = [&](double seconds) {
         const int f0 = loop.frames;
-        const double s0 = loop.inServer;
+        const double s0 = loop.inServer, sc0 = loop.inServerCpu, c0 = loop.cpu;
         const auto t0 = std::chrono::steady_clock::now();
         std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
         const double dt =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        return Rate{(loop.frames - f0) / dt, (loop.inServer - s0) / dt};
+        const double dc = loop.cpu - c0;
+        return Rate{(loop.frames - f0) / dt, (loop.frames - f0) / dc, (loop.inServer - s0) / dt,
+                    (loop.inServerCpu - sc0) / dc};
     };
     const Rate quiet = measure(1.0);
 
@@ -351,9 +399,14 @@ TEST(RemoteServer, HostileClientsDoNotSlowTheFrameLoop) {
 
     // The attackers run on this machine's cores beside the loop (a real attacker's CPU is
     // elsewhere), so the loop's wall-clock rate says more about the machine's load than about the
-    // server. What the server can do to the loop is make its calls (drain, publish) slow: they
-    // take under 10 % of the loop's time, so the loop keeps its rate within 10 % of what it
-    // would be without a server; and it never takes more than drainLimit changes a frame.
+    // server. Counted in the loop thread's own CPU time, which other processes' and the
+    // attackers' threads do not take from it, the loop keeps its rate: frames per CPU second
+    // within 10 % of the quiet rate, and under 10 % of its CPU in the server's calls. Blocking
+    // in those calls (a lock the server holds) costs no CPU: under 10 % of the wall time is spent
+    // in them. And it never takes more than drainLimit changes a frame.
+    EXPECT_GT(attacked.perCpu, 0.9 * quiet.perCpu)
+        << "quiet " << quiet.perCpu << ", attacked " << attacked.perCpu << " frames/CPU s";
+    EXPECT_LT(attacked.serverCpu, 0.1);
     EXPECT_LT(attacked.serverShare, 0.1)
         << "quiet " << quiet.fps << " fps, attacked " << attacked.fps << " fps";
     EXPECT_LE(loop.maxDrained.load(), o.drainLimit);
@@ -364,9 +417,10 @@ TEST(RemoteServer, HostileClientsDoNotSlowTheFrameLoop) {
     EXPECT_GT(n.tooLarge, 0u);
     EXPECT_GT(n.timeouts, 0u);
     std::printf(
-        "frame loop: %.1f fps quiet, %.1f fps attacked; in the server's calls %.2f%% / "
-        "%.2f%% of the time\n",
-        quiet.fps, attacked.fps, 100 * quiet.serverShare, 100 * attacked.serverShare);
+        "frame loop: %.1f fps quiet, %.1f fps attacked; %.1f / %.1f frames per CPU second; in "
+        "the server's calls %.2f%% / %.2f%% of the time, %.2f%% / %.2f%% of the CPU\n",
+        quiet.fps, attacked.fps, quiet.perCpu, attacked.perCpu, 100 * quiet.serverShare,
+        100 * attacked.serverShare, 100 * quiet.serverCpu, 100 * attacked.serverCpu);
     // And the server still answers.
     EXPECT_EQ(status(roundTrip(port, request("GET", "/api/state", bearer()))), 200);
 }

@@ -5,7 +5,9 @@ through Selenium, against `voxwall view --remote` on its own Xvfb.
 Loads the page with the token; drags on the picture (the view /api/state reports and the wall's
 picture both change, and a second tab sees the change); pinches with two touch points (CDP
 Input.dispatchTouchEvent: the zoom grows); takes a screenshot (not empty, and the bezels between
-the tiles are where the wall's layout puts them, in the wall's bezel colour).
+the tiles are where the wall's layout puts them, in the wall's bezel colour); picks a TF preset
+and the slice method and resets the view through the page's controls; reads the tiles' labels
+(a level-0 fallback is L0, not FALLBACK) in /api/state and on the page.
 
 Usage: remote_page_test.py VOXWALL_EXE. Without Chromium, chromedriver or Selenium it says so and
 fails (exit 1).
@@ -297,6 +299,29 @@ def main():
         pinched = wait_state(port, lambda s: s["view"]["zoom"] > zoom0 * 1.5 and s["refined"],
                              "the pinch to zoom in")
         check(True, "the pinch zoomed from %.3f to %.3f" % (zoom0, pinched["view"]["zoom"]))
+
+        # The controls: a TF preset, the method, the view reset, each through the page.
+        from selenium.webdriver.support.ui import Select
+        other = next(n for n in pinched["tf"]["names"] if n != pinched["tf"]["name"])
+        Select(driver.find_element(By.ID, "tf")).select_by_value(other)
+        wait_state(port, lambda s: s["tf"]["name"] == other, "the TF preset " + other)
+        Select(driver.find_element(By.ID, "method")).select_by_visible_text("slice")
+        wait_state(port, lambda s: s["method"] == "slice", "the slice method")
+        driver.find_element(By.ID, "reset").click()
+        wait_state(port, lambda s: s["view"]["zoom"] == before["view"]["zoom"] and
+                   s["view"]["rotate"] == before["view"]["rotate"], "the view reset")
+        # Per tile, the HUD's label: a tile whose level is the finest it can have is never
+        # FALLBACK (this store's fallback is level 0, the whole volume).
+        s = wait_state(port, lambda s: s["refined"], "the reset view to refine")
+        for t in s["tiles"]:
+            check(t["label"] == ("NO DATA" if t["level"] is None else
+                                 "FALLBACK" if t["fallback"] else "L%d" % t["level"]),
+                  "tile label %s" % t)
+            check(not (t["finest"] and t["label"] == "FALLBACK"), "a finest tile: %s" % t)
+        check(any(t["label"] == "L0" and t["finest"] for t in s["tiles"]),
+              "the level-0 fallback reads L0: %s" % s["tiles"])
+        check(driver.execute_script("return state.tiles.map(t => t.label).join(',')") ==
+              ",".join(t["label"] for t in s["tiles"]), "the page shows the same labels")
 
         print("PASS", flush=True)
     finally:

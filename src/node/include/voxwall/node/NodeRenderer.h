@@ -48,6 +48,9 @@ struct TileFrame {
     int col = 0, row = 0;
     std::optional<int> level;  ///< nullopt: the tile shows no data
     bool fallback = false;     ///< drawn from the fallback texture
+    /// The level drawn is the finest this tile will get (its budget level, or level 0 while
+    /// no still view is planned): no refinement is to come, whether or not it is the fallback's.
+    bool finest = false;
     std::optional<Box3i> box;  ///< level-0 voxels of the texture (nullopt: fallback / no data)
     int64_t voxels = 0;
     double loadMs = 0;    ///< loader time spent on the level drawn (0 when reused)
