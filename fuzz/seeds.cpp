@@ -136,5 +136,28 @@ int main(int argc, char** argv) {
     const auto t = encodeShardTable(2, 4, entries);
     table.insert(table.end(), t.begin(), t.end());
     writeFile(out / "shard" / "table_3_shards.bin", table.data(), table.size());
+
+    // shard, mode byte 2: the packed level 1 of a 256 x 256 x 64 store of no wavelet levels, 3 of
+    // its 8 bricks of 64 x 64 x 16 stored.
+    Manifest mu;
+    mu.dims = {256, 256, 64};
+    mu.levels = 0;
+    std::vector<std::byte> level{std::byte{2}};
+    std::vector<UpperBrick> upper;
+    for (int64_t cell : {0, 3, 6}) {
+        const Vec3i size = kUpperBrickSize;
+        const EncodedBrick b =
+            makeBrick<int16_t>(size, 0, SampleType::UInt8, cell % 2 == 1, 0, uint32_t(cell));
+        UpperBrick u;
+        u.index = {cell % 2, cell / 2 % 2, cell / 4};
+        u.bytes = b.bytes.size();
+        u.maxValue = 255;
+        u.offset = level.size() - 1;
+        upper.push_back(u);
+        level.insert(level.end(), b.bytes.begin(), b.bytes.end());
+    }
+    const auto upperIndex = encodeUpperIndex(upper, level.size() - 1, 1, mu);
+    level.insert(level.end(), upperIndex.begin(), upperIndex.end());
+    writeFile(out / "shard" / "level_3_bricks.bin", level.data(), level.size());
     return 0;
 }

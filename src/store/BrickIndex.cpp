@@ -18,6 +18,7 @@ namespace {
 
 constexpr char kTableMagic[4] = {'V', 'X', 'S', 'I'};
 constexpr char kShardMagic[4] = {'V', 'X', 'S', 'H'};
+constexpr char kUpperMagic[4] = {'V', 'X', 'S', 'U'};
 constexpr uint32_t kIndexVersion = 1;
 
 template <class T>
@@ -61,6 +62,10 @@ fs::path shardFileName(Vec3i c) {
 
 fs::path shardTableFileName() {
     return fs::path("bricks") / kShardTableName;
+}
+
+fs::path upperLevelFileName(int level) {
+    return fs::path("bricks") / fmt::format("u{}.vxs", level);
 }
 
 // bricks/index.vxi: "VXSI" u32 version u32 shardDepth u32 entryBytes u64 count u64 0, then per
@@ -253,13 +258,112 @@ std::vector<BrickRecord> parseShardIndex(std::span<const std::byte> tail, uint64
     return out;
 }
 
+// A packed level above the bricks: its bricks' files, then per brick (grid order): u64 cell
+// (linear z, y, x on the level's brick grid) u32 min u32 max u64 offset u64 bytes, then the
+// footer "VXSU" u32 version u32 level u32 recordBytes u64 count u64 indexOffset.
+std::vector<std::byte> encodeUpperIndex(const std::vector<UpperBrick>& bricks, uint64_t indexOffset,
+                                        int level, const Manifest& m) {
+    const Vec3i grid = m.upperGrid(level);
+    std::vector<std::byte> out;
+    out.reserve(bricks.size() * kUpperRecordBytes + kUpperFooter);
+    for (const auto& b : bricks) {
+        put<uint64_t>(out, uint64_t((b.index.z * grid.y + b.index.y) * grid.x + b.index.x));
+        put<uint32_t>(out, b.minValue);
+        put<uint32_t>(out, b.maxValue);
+        put<uint64_t>(out, b.offset);
+        put<uint64_t>(out, b.bytes);
+    }
+    putMagic(out, kUpperMagic);
+    put<uint32_t>(out, kIndexVersion);
+    put<uint32_t>(out, uint32_t(level));
+    put<uint32_t>(out, uint32_t(kUpperRecordBytes));
+    put<uint64_t>(out, bricks.size());
+    put<uint64_t>(out, indexOffset);
+    return out;
+}
+
+std::vector<UpperBrick> parseUpperIndex(std::span<const std::byte> tail, uint64_t tailOffset,
+                                        int level, const Manifest& m, const fs::path& file) {
+    const UpperLevel& u = m.upperLevel(level);
+    const uint64_t indexBytes = u.stored * kUpperRecordBytes;  // stored <= the level's grid
+    if (tail.size() != indexBytes + kUpperFooter)
+        fail<FormatError>(file, "level index is {} bytes, {} bricks need {}", tail.size(), u.stored,
+                          indexBytes + kUpperFooter);
+    const size_t f = size_t(indexBytes);
+    if (!hasMagic(tail, f, kUpperMagic) || get<uint32_t>(tail, f + 4) != kIndexVersion)
+        fail<FormatError>(file, "no voxwall level footer (version {}) at its end", kIndexVersion);
+    if (get<uint32_t>(tail, f + 8) != uint32_t(level) ||
+        get<uint32_t>(tail, f + 12) != kUpperRecordBytes ||
+        get<uint64_t>(tail, f + 16) != u.stored || get<uint64_t>(tail, f + 24) != tailOffset)
+        fail<FormatError>(file,
+                          "level footer (level {}, {}-byte records, {} bricks, index at {}) "
+                          "disagrees with the manifest ({}, {}, {}, {})",
+                          get<uint32_t>(tail, f + 8), get<uint32_t>(tail, f + 12),
+                          get<uint64_t>(tail, f + 16), get<uint64_t>(tail, f + 24), level,
+                          kUpperRecordBytes, u.stored, tailOffset);
+    const Vec3i grid = m.upperGrid(level);
+    const Box3i levelBox{{0, 0, 0}, m.levelDims(level)};
+    const uint64_t headerBytes = BrickHeader::headerBytes(0, m.channelCount());
+    std::vector<UpperBrick> out;
+    out.reserve(size_t(u.stored));
+    int64_t last = -1;
+    uint64_t end = 0;  // where the previous brick ends: bricks neither overlap nor go back
+    for (size_t i = 0; i < u.stored; ++i) {
+        const size_t at = i * size_t(kUpperRecordBytes);
+        const uint64_t cell = get<uint64_t>(tail, at);
+        if (cell >= uint64_t(grid.product()) || int64_t(cell) <= last)
+            fail<FormatError>(file,
+                              "record {}: cell {} is outside the level's {} bricks, listed twice "
+                              "or out of order",
+                              i, cell, toString(grid));
+        last = int64_t(cell);
+        UpperBrick b;
+        b.index = {int64_t(cell) % grid.x, (int64_t(cell) / grid.x) % grid.y,
+                   int64_t(cell) / (grid.x * grid.y)};
+        const Vec3i lo{b.index.x * kUpperBrickSize.x, b.index.y * kUpperBrickSize.y,
+                       b.index.z * kUpperBrickSize.z};
+        b.box = intersect({lo, lo + kUpperBrickSize}, levelBox);
+        b.minValue = get<uint32_t>(tail, at + 8);
+        b.maxValue = get<uint32_t>(tail, at + 12);
+        b.offset = get<uint64_t>(tail, at + 16);
+        b.bytes = get<uint64_t>(tail, at + 24);
+        const uint64_t most = m.maxUpperBrickBytes(b.box);
+        if (b.bytes < headerBytes || b.bytes > most)
+            fail<FormatError>(file, "brick {}: {} bytes is not in {}..{}", toString(b.index),
+                              b.bytes, headerBytes, most);
+        if (b.minValue > b.maxValue || b.minValue < u.minValue || b.maxValue > u.maxValue)
+            fail<FormatError>(file, "brick {}: range {}..{} is not inside the level's {}..{}",
+                              toString(b.index), b.minValue, b.maxValue, u.minValue, u.maxValue);
+        const auto bEnd = addChecked(b.offset, b.bytes);
+        if (b.offset < end || !bEnd || *bEnd > tailOffset)
+            fail<FormatError>(file,
+                              "brick {}: bytes {}..{} overlap the brick before it (ends at {}) "
+                              "or run into the index (at {})",
+                              toString(b.index), b.offset, bEnd.value_or(UINT64_MAX), end,
+                              tailOffset);
+        end = *bEnd;
+        out.push_back(b);
+    }
+    // The bricks lie in [0, tailOffset) without overlapping: adding up to it, they fill it.
+    if (end != tailOffset)
+        fail<FormatError>(file, "the bricks end at byte {}, the manifest's {} bytes do not", end,
+                          tailOffset);
+    return out;
+}
+
 struct BrickIndex::Slot {
     std::once_flag once;
     std::vector<BrickRecord> records;
 };
 
+struct BrickIndex::UpperSlot {
+    std::once_flag once;
+    std::vector<UpperBrick> bricks;
+};
+
 BrickIndex::BrickIndex(const Manifest& m, std::shared_ptr<const Directory> dir)
     : mManifest(m), mDir(std::move(dir)) {
+    if (m.upperPacked()) mUpperSlots = std::make_unique<UpperSlot[]>(m.upperLevels.size());
     if (m.layout == BrickLayout::Files) {
         // Indexed once: a box then touches only its own grid cells, whatever the store's size.
         mFilesIndex.reserve(m.bricks.size());
@@ -391,6 +495,51 @@ fs::path BrickIndex::fileOf(const BrickRecord& b) const {
 uint64_t BrickIndex::fileBytesOf(const BrickRecord& b) const {
     if (mManifest.layout == BrickLayout::Files) return b.fileBytes();
     return mShards.at(b.shard).fileBytes;
+}
+
+const std::vector<UpperBrick>& BrickIndex::upperBricks(int level) const {
+    const Manifest& m = mManifest;
+    if (!m.upperPacked()) return m.upperLevel(level).bricks;
+    (void)m.upperLevel(level);  // a level the store has
+    UpperSlot& slot = mUpperSlots[size_t(level - m.levels - 1)];
+    std::call_once(slot.once, [&] {
+        if (m.upperLevel(level).stored == 0) return;  // no file
+        VOXWALL_CHECK(mDir != nullptr);
+        const InputFile in(*mDir, upperLevelFileName(level));
+        const uint64_t want = m.upperFileBytes(level);
+        if (in.size() != want)
+            fail<FormatError>(in.path(),
+                              "level file is {} bytes, the manifest's {} bricks of {} bytes need "
+                              "{} (truncated or replaced?)",
+                              in.size(), m.upperLevel(level).stored, m.upperLevel(level).bytes,
+                              want);
+        const uint64_t offset = m.upperLevel(level).bytes;
+        std::vector<std::byte> tail(static_cast<size_t>(want - offset));  // bounded by the grid
+        in.readAt(offset, tail);
+        slot.bricks = parseUpperIndex(tail, offset, level, m, in.path());
+        mBytesRead += tail.size();
+        mShardsLoaded += 1;
+        mRecordsHeld += slot.bricks.size();
+        mBytesHeld += slot.bricks.capacity() * sizeof(UpperBrick);
+    });
+    return slot.bricks;
+}
+
+fs::path BrickIndex::upperFileOf(int level, const UpperBrick& b) const {
+    return mManifest.upperPacked() ? upperLevelFileName(level) : upperBrickFileName(level, b.index);
+}
+
+uint64_t BrickIndex::upperFileBytesOf(int level, const UpperBrick& b) const {
+    return mManifest.upperPacked() ? mManifest.upperFileBytes(level) : b.bytes;
+}
+
+uint64_t BrickIndex::upperBytes(int level, const Box3i& box0) const {
+    const Manifest& m = mManifest;
+    const Box3i box = intersect(toLevel(box0, level), {{0, 0, 0}, m.levelDims(level)});
+    uint64_t n = 0;
+    for (const auto& b : upperBricks(level))
+        if (!intersect(b.box, box).empty()) n += b.bytes;
+    return n;
 }
 
 BrickIndex::Stats BrickIndex::stats() const {

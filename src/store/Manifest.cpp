@@ -78,8 +78,67 @@ int requiredChannels(io::Interpretation interpretation) {
     return 0;
 }
 
-// Levels above the bricks: exactly the levels upperLevelCount says (a store has all or none), each
-// brick on its level's grid once, in grid order, its size bounded by what its samples can code to.
+// One level above the bricks listed brick by brick (format_version 3-4, and the files layout):
+// each brick on its level's grid once, in grid order, its size bounded by what its samples can
+// code to.
+UpperLevel parseUpperBricks(const Manifest& m, int level, const json& jb, const fs::path& where) {
+    const Vec3i grid = m.upperGrid(level);
+    const Vec3i d = m.levelDims(level);
+    if (!jb.is_array() || jb.size() > uint64_t(grid.product()))
+        fail<FormatError>(where, "level {}: 'bricks' must be an array of at most {}", level,
+                          grid.product());
+    const uint32_t maxv = sampleMax(m.sampleType);
+    const uint64_t nch = uint64_t(m.channelCount());
+    const uint64_t headerBytes = BrickHeader::headerBytes(0, int(nch));
+    UpperLevel u;
+    int64_t last = -1;
+    for (const auto& r : jb) {
+        if (!r.is_object()) fail<FormatError>(where, "level {}: a brick is not an object", level);
+        UpperBrick b;
+        b.index = vecFrom(r, "index", where);
+        for (int a = 0; a < 3; ++a)
+            if (b.index[a] < 0 || b.index[a] >= grid[a])
+                fail<FormatError>(where, "level {}: brick {} is outside the grid {}", level,
+                                  toString(b.index), toString(grid));
+        const int64_t linear = (b.index.z * grid.y + b.index.y) * grid.x + b.index.x;
+        if (linear <= last)
+            fail<FormatError>(where, "level {}: brick {} is listed twice or out of order", level,
+                              toString(b.index));
+        last = linear;
+        const Vec3i lo{b.index.x * kUpperBrickSize.x, b.index.y * kUpperBrickSize.y,
+                       b.index.z * kUpperBrickSize.z};
+        b.box = intersect({lo, lo + kUpperBrickSize}, {{0, 0, 0}, d});
+        b.bytes = uint64_t(
+            intFrom(r, "bytes", int64_t(headerBytes), int64_t(m.maxUpperBrickBytes(b.box)), where));
+        b.minValue = uint32_t(intFrom(r, "min", 0, maxv, where));
+        b.maxValue = uint32_t(intFrom(r, "max", b.minValue, maxv, where));
+        u.bricks.push_back(b);
+    }
+    summarizeUpperLevel(u);
+    return u;
+}
+
+// One packed level (format_version 5): its totals, bounded by its grid; the bricks are in its
+// file's index (BrickIndex::upperBricks checks them against these totals).
+UpperLevel parseUpperTotals(const Manifest& m, int level, const json& l, const fs::path& where) {
+    const Vec3i grid = m.upperGrid(level);
+    const uint32_t maxv = sampleMax(m.sampleType);
+    UpperLevel u;
+    u.stored = uint64_t(intFrom(l, "bricks", 0, grid.product(), where));
+    // Every brick is at least a header, at most what the grid's largest brick can code to.
+    const Box3i full{{0, 0, 0}, kUpperBrickSize};
+    const uint64_t least = u.stored * BrickHeader::headerBytes(0, m.channelCount());
+    const auto most = mulChecked(int64_t(u.stored), int64_t(m.maxUpperBrickBytes(full)));
+    u.bytes = uint64_t(intFrom(l, "bytes", int64_t(least), most.value_or(INT64_MAX), where));
+    u.minValue = uint32_t(intFrom(l, "min", 0, maxv, where));
+    u.maxValue = uint32_t(intFrom(l, "max", u.minValue, maxv, where));
+    if (u.stored == 0 && (u.minValue != 0 || u.maxValue != 0))
+        fail<FormatError>(where, "level {}: no stored bricks, yet a value range {}..{}", level,
+                          u.minValue, u.maxValue);
+    return u;
+}
+
+// Levels above the bricks: exactly the levels upperLevelCount says (a store has all or none).
 void parseUpperLevels(Manifest& m, const json& ul, const fs::path& where) {
     if (m.formatVersion < kFormatVersionUpper)
         fail<FormatError>(where, "'upper_levels' needs format_version {}, this store is {}",
@@ -95,44 +154,13 @@ void parseUpperLevels(Manifest& m, const json& ul, const fs::path& where) {
                           "'upper_levels' must list {} levels for dims {}, {} levels and "
                           "top_voxels {}",
                           want, toString(m.dims), m.levels, m.topVoxels);
-    const uint32_t maxv = sampleMax(m.sampleType);
-    const uint64_t nch = uint64_t(m.channelCount());
-    const uint64_t headerBytes = BrickHeader::headerBytes(0, int(nch));
     for (size_t i = 0; i < lv.size(); ++i) {
         const int level = m.levels + 1 + int(i);
-        const Vec3i d = m.levelDims(level);
-        const Vec3i grid{ceilDiv(d.x, kUpperBrickSize.x), ceilDiv(d.y, kUpperBrickSize.y),
-                         ceilDiv(d.z, kUpperBrickSize.z)};
-        const json& jb = lv[i].at("bricks");
-        if (!jb.is_array() || jb.size() > uint64_t(grid.product()))
-            fail<FormatError>(where, "level {}: 'bricks' must be an array of at most {}", level,
-                              grid.product());
-        UpperLevel u;
-        int64_t last = -1;
-        for (const auto& r : jb) {
-            if (!r.is_object())
-                fail<FormatError>(where, "level {}: a brick is not an object", level);
-            UpperBrick b;
-            b.index = vecFrom(r, "index", where);
-            for (int a = 0; a < 3; ++a)
-                if (b.index[a] < 0 || b.index[a] >= grid[a])
-                    fail<FormatError>(where, "level {}: brick {} is outside the grid {}", level,
-                                      toString(b.index), toString(grid));
-            const int64_t linear = (b.index.z * grid.y + b.index.y) * grid.x + b.index.x;
-            if (linear <= last)
-                fail<FormatError>(where, "level {}: brick {} is listed twice or out of order",
-                                  level, toString(b.index));
-            last = linear;
-            const Vec3i lo{b.index.x * kUpperBrickSize.x, b.index.y * kUpperBrickSize.y,
-                           b.index.z * kUpperBrickSize.z};
-            b.box = intersect({lo, lo + kUpperBrickSize}, {{0, 0, 0}, d});
-            const uint64_t maxBytes = uint64_t(b.box.volume()) * 8 * nch + 65536 * nch;
-            b.bytes = uint64_t(intFrom(r, "bytes", int64_t(headerBytes), int64_t(maxBytes), where));
-            b.minValue = uint32_t(intFrom(r, "min", 0, maxv, where));
-            b.maxValue = uint32_t(intFrom(r, "max", b.minValue, maxv, where));
-            u.bricks.push_back(b);
-        }
-        m.upperLevels.push_back(std::move(u));
+        if (!lv[i].is_object()) fail<FormatError>(where, "level {}: not an object", level);
+        // A packed level's "bricks" is a count; a listed level's is the list.
+        m.upperLevels.push_back(m.upperPacked()
+                                    ? parseUpperTotals(m, level, lv[i], where)
+                                    : parseUpperBricks(m, level, lv[i].at("bricks"), where));
     }
 }
 
@@ -180,36 +208,41 @@ const char* layoutName(BrickLayout layout) {
     return layout == BrickLayout::Shards ? "shards" : "files";
 }
 
+void summarizeUpperLevel(UpperLevel& u) {
+    u.stored = u.bricks.size();
+    u.bytes = 0;
+    u.minValue = u.bricks.empty() ? 0 : UINT32_MAX;
+    u.maxValue = 0;
+    for (const auto& b : u.bricks) {
+        u.bytes += b.bytes;
+        u.minValue = std::min(u.minValue, b.minValue);
+        u.maxValue = std::max(u.maxValue, b.maxValue);
+    }
+}
+
 uint64_t Manifest::bytesStored() const {
     uint64_t n = layout == BrickLayout::Shards ? sharded.levelBytes.at(0) : 0;
     for (const auto& b : bricks) n += b.fileBytes();
-    for (const auto& u : upperLevels)
-        for (const auto& b : u.bricks) n += b.bytes;
+    for (const auto& u : upperLevels) n += u.bytes;
     return n;
 }
 
 uint64_t Manifest::bytesForLevel(int level) const {
     uint64_t n = 0;
-    if (isUpperLevel(level)) {
-        for (const auto& b : upperLevel(level).bricks) n += b.bytes;
-        return n;
-    }
+    if (isUpperLevel(level)) return upperLevel(level).bytes;
     if (layout == BrickLayout::Shards) return sharded.levelBytes.at(size_t(level));
     for (const auto& b : bricks) n += b.prefixBytes.at(size_t(level));
     return n;
 }
 
-uint64_t Manifest::upperBytes(int level, const Box3i& box0) const {
-    const Box3i box = intersect(toLevel(box0, level), {{0, 0, 0}, levelDims(level)});
-    uint64_t n = 0;
-    for (const auto& b : upperLevel(level).bricks)
-        if (!intersect(b.box, box).empty()) n += b.bytes;
-    return n;
+uint64_t Manifest::upperFileBytes(int level) const {
+    const UpperLevel& u = upperLevel(level);
+    return u.stored == 0 ? 0 : u.bytes + u.stored * kUpperRecordBytes + kUpperFooter;
 }
 
 uint64_t Manifest::filesStored() const {
     uint64_t n = layout == BrickLayout::Shards ? sharded.shards + 1 : bricks.size();
-    for (const auto& u : upperLevels) n += u.bricks.size();
+    for (const auto& u : upperLevels) n += upperPacked() ? (u.stored > 0 ? 1 : 0) : u.stored;
     return n;
 }
 
@@ -225,8 +258,12 @@ uint32_t Manifest::valueMax() const {
 
 uint64_t Manifest::indexBytes() const {
     if (layout != BrickLayout::Shards) return 0;
-    return kShardTableHeader + sharded.shards * (kShardTableEntry + kShardFooter) +
-           sharded.bricks * shardRecordBytes(levels, channelCount());
+    uint64_t n = kShardTableHeader + sharded.shards * (kShardTableEntry + kShardFooter) +
+                 sharded.bricks * shardRecordBytes(levels, channelCount());
+    if (upperPacked())
+        for (const auto& u : upperLevels)
+            if (u.stored > 0) n += u.stored * kUpperRecordBytes + kUpperFooter;
+    return n;
 }
 
 json Manifest::toJson() const {
@@ -234,10 +271,11 @@ json Manifest::toJson() const {
     j["format"] = "voxwall-store";
     // Single-channel stores stay version 1 (voxwall before channels reads them), stores of
     // several channels 2; only a store with levels above the bricks needs a reader that has them.
-    j["format_version"] = layout == BrickLayout::Shards ? kFormatVersionShards
-                          : !upperLevels.empty()        ? kFormatVersionUpper
-                          : channels.size() == 1        ? kFormatVersionSingle
-                                                        : kFormatVersionChannels;
+    j["format_version"] = layout == BrickLayout::Shards
+                              ? std::max(formatVersion, kFormatVersionShards)
+                          : !upperLevels.empty() ? kFormatVersionUpper
+                          : channels.size() == 1 ? kFormatVersionSingle
+                                                 : kFormatVersionChannels;
     j["dims"] = vecJson(dims);
     j["sample_type"] = std::string(sampleTypeName(sampleType));
     j["spacing"] = spacing;
@@ -286,6 +324,13 @@ json Manifest::toJson() const {
     if (!upperLevels.empty()) {
         json levelsJson = json::array();
         for (const auto& u : upperLevels) {
+            if (upperPacked()) {  // the bricks are in the level's file
+                levelsJson.push_back({{"bricks", u.stored},
+                                      {"bytes", u.bytes},
+                                      {"min", u.minValue},
+                                      {"max", u.maxValue}});
+                continue;
+            }
             json ub = json::array();
             for (const auto& b : u.bricks)
                 ub.push_back({{"index", vecJson(b.index)},
@@ -538,6 +583,12 @@ std::string Manifest::recordProblem(const BrickRecord& b) const {
                 k, v, headerBytes, hi);
     }
     return {};
+}
+
+uint64_t Manifest::maxUpperBrickBytes(const Box3i& box) const {
+    // Its samples coded, 8 bytes a coefficient at most, plus zstd's and the header's overhead.
+    const uint64_t nch = channels.size();
+    return uint64_t(box.volume()) * 8 * nch + 65536 * nch;
 }
 
 uint64_t Manifest::maxBrickFileBytes() const {

@@ -14,7 +14,11 @@ namespace voxwall::store {
 
 namespace fs = std::filesystem;
 
-namespace {
+int createNewFile(const fs::path& file) {
+    const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) fail<IoError>(file, "cannot create: {}", std::strerror(errno));
+    return fd;
+}
 
 void writeAll(int fd, std::span<const std::byte> data, const fs::path& file) {
     size_t done = 0;
@@ -26,7 +30,9 @@ void writeAll(int fd, std::span<const std::byte> data, const fs::path& file) {
     }
 }
 
-}  // namespace
+void closeFile(int fd, const fs::path& file) {
+    if (::close(fd) != 0) fail<IoError>(file, "cannot close: {}", std::strerror(errno));
+}
 
 ShardWriter::ShardWriter(const Manifest& m, fs::path workDir) : mWorkDir(std::move(workDir)) {
     mTotals.levelBytes.assign(size_t(m.levels + 1), 0);
@@ -49,8 +55,7 @@ void ShardWriter::add(BrickRecord record, std::span<const std::byte> bytes) {
     Open& open = mOpen[linear];
     if (open.fd < 0) {
         open.file = mWorkDir / shardFileName(cell);
-        open.fd = ::open(open.file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-        if (open.fd < 0) fail<IoError>(open.file, "cannot create: {}", std::strerror(errno));
+        open.fd = createNewFile(open.file);
     }
     writeAll(open.fd, bytes, open.file);
     record.offset = open.bytes;
@@ -68,8 +73,9 @@ void ShardWriter::add(BrickRecord record, std::span<const std::byte> bytes) {
 void ShardWriter::closeShard(int64_t linear, Open& open) {
     const std::vector<std::byte> index = encodeShardIndex(open.records, open.bytes, mManifest);
     writeAll(open.fd, index, open.file);
-    if (::close(open.fd) != 0) fail<IoError>(open.file, "cannot close: {}", std::strerror(errno));
+    const int fd = open.fd;
     open.fd = -1;
+    closeFile(fd, open.file);
     const int64_t grid = mManifest.shardGrid();
     ShardEntry e;
     e.cell = {linear % grid, (linear / grid) % grid, linear / (grid * grid)};
@@ -114,7 +120,7 @@ void writeShardTable(Manifest& m, const fs::path& workDir, ShardWriter::Totals t
     m.sharded.levelBytes = totals.levelBytes;
     m.sharded.minValue = entries.empty() ? 0 : totals.minValue;
     m.sharded.maxValue = totals.maxValue;
-    m.formatVersion = kFormatVersionShards;
+    m.formatVersion = kFormatVersionUpperIndex;
 }
 
 }  // namespace voxwall::store

@@ -18,6 +18,12 @@
 
 namespace voxwall::store {
 
+/// A new file for writing front to back (never one already there: O_EXCL); IoError naming it.
+int createNewFile(const std::filesystem::path& file);
+/// All of `data` at fd's position (short writes resumed), then close; IoError naming `file`.
+void writeAll(int fd, std::span<const std::byte> data, const std::filesystem::path& file);
+void closeFile(int fd, const std::filesystem::path& file);
+
 class ShardWriter {
   public:
     /// For a store of m's depth, levels and channels (its shard depth: m.shardDepth()); files go
@@ -60,7 +66,7 @@ class ShardWriter {
 };
 
 /// Writes bricks/index.vxi of `totals` (the entries of every shard of the store, any order) and
-/// the totals into m (layout, m.sharded, format version).
+/// the totals into m (layout, m.sharded, format version: the levels above the bricks packed).
 void writeShardTable(Manifest& m, const std::filesystem::path& workDir, ShardWriter::Totals totals);
 
 }  // namespace voxwall::store

@@ -1,12 +1,16 @@
 #include "UpperLevels.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstring>
 #include <optional>
 #include <variant>
 
+#include "ShardWriter.h"
 #include "voxwall/core/FileUtil.h"
 #include "voxwall/store/BrickFile.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/wavelet/HaarPyramid.h"
 
 namespace voxwall::store {
@@ -27,6 +31,9 @@ struct LevelState {
     std::vector<T> slab;   ///< planes [slabZ0, slabZ0 + slabPlanes) of this level
     int64_t slabZ0 = 0, slabPlanes = 0;
     UpperLevel out;
+    int fd = -1;  ///< packed: the level's file, once a brick of it is stored
+    std::filesystem::path file;
+    uint64_t written = 0;  ///< packed: bytes in it (where the next brick starts)
 };
 
 }  // namespace
@@ -37,6 +44,7 @@ struct UpperLevelWriter::Impl {
     int zstdLevel = 1;
     ThreadPool* pool = nullptr;
     int nch = 1;
+    bool packed = false;  ///< sharded store: one file a level (BrickIndex.h), else a file a brick
     std::variant<std::vector<LevelState<uint8_t>>, std::vector<LevelState<uint16_t>>> levels;
 
     template <class T>
@@ -45,6 +53,9 @@ struct UpperLevelWriter::Impl {
     void emit(std::vector<LevelState<T>>& ls, size_t li, const T* a, const T* b);
     template <class T>
     void flush(LevelState<T>& s);
+    template <class T>
+    void close(LevelState<T>& s);
+    ~Impl();
 };
 
 template <class T>
@@ -79,6 +90,7 @@ void UpperLevelWriter::Impl::flush(LevelState<T>& s) {
     const int64_t gx = ceilDiv(s.dims.x, bs.x), gy = ceilDiv(s.dims.y, bs.y);
     const int64_t gz = s.slabZ0 / bs.z;
     std::vector<std::optional<UpperBrick>> made(size_t(gx * gy));
+    std::vector<std::vector<std::byte>> coded(packed ? made.size() : 0);
     pool->parallelFor(made.size(), [&](size_t cell) {
         const Vec3i idx{int64_t(cell) % gx, int64_t(cell) / gx, gz};
         const Vec3i lo{idx.x * bs.x, idx.y * bs.y, s.slabZ0};
@@ -104,13 +116,48 @@ void UpperLevelWriter::Impl::flush(LevelState<T>& s) {
         if (mx == 0) return;  // all zero: not stored, reads back as 0
         const EncodedBrick enc =
             encodeBrick(values, d, 0, manifest.sampleType, 0, zstdLevel, nch, false);
-        writeFileAtomic(workDir / upperBrickFileName(s.level, idx), enc.bytes);
         made[cell] = UpperBrick{idx, box, uint64_t(enc.bytes.size()), mn, mx};
+        if (packed)
+            coded[cell] = std::move(enc.bytes);  // appended in grid order below
+        else
+            writeFileAtomic(workDir / upperBrickFileName(s.level, idx), enc.bytes);
     });
-    for (auto& b : made)
-        if (b) s.out.bricks.push_back(*b);
+    for (size_t cell = 0; cell < made.size(); ++cell) {
+        if (!made[cell]) continue;
+        if (packed) {
+            if (s.fd < 0) {
+                s.file = workDir / upperLevelFileName(s.level);
+                s.fd = createNewFile(s.file);
+            }
+            writeAll(s.fd, coded[cell], s.file);
+            made[cell]->offset = s.written;
+            s.written += coded[cell].size();
+            coded[cell] = {};
+        }
+        s.out.bricks.push_back(*made[cell]);
+    }
     s.slabZ0 += s.slabPlanes;
     s.slabPlanes = 0;
+}
+
+// A packed level's file gets its index and footer once its last brick is in.
+template <class T>
+void UpperLevelWriter::Impl::close(LevelState<T>& s) {
+    summarizeUpperLevel(s.out);
+    if (s.fd < 0) return;
+    writeAll(s.fd, encodeUpperIndex(s.out.bricks, s.written, s.level, manifest), s.file);
+    const int fd = s.fd;
+    s.fd = -1;
+    closeFile(fd, s.file);
+}
+
+UpperLevelWriter::Impl::~Impl() {
+    std::visit(
+        [](auto& ls) {
+            for (auto& s : ls)
+                if (s.fd >= 0) ::close(s.fd);
+        },
+        levels);
 }
 
 UpperLevelWriter::UpperLevelWriter(const Manifest& m, fs::path workDir, int zstdLevel,
@@ -122,6 +169,8 @@ UpperLevelWriter::UpperLevelWriter(const Manifest& m, fs::path workDir, int zstd
     mImpl->zstdLevel = zstdLevel;
     mImpl->pool = &pool;
     mImpl->nch = m.channelCount();
+    mImpl->packed = m.layout == BrickLayout::Shards;
+    if (mImpl->packed) fs::create_directories(mImpl->workDir / "bricks");
     auto init = [&](auto& ls) {
         const int count = upperLevelCount(m.dims, m.levels, m.topVoxels);
         for (int i = 0; i < count; ++i) {
@@ -168,9 +217,14 @@ void UpperLevelWriter::finish(Manifest& m) {
                     mImpl->emit(ls, li, s.pending.data(), s.pending.data());
                 }
                 mImpl->flush(s);
+                mImpl->close(s);
             }
             m.upperLevels.clear();
-            for (auto& s : ls) m.upperLevels.push_back(std::move(s.out));
+            for (auto& s : ls) {
+                // A packed level's bricks are in its file's index, not in the manifest.
+                if (mImpl->packed) s.out.bricks = {};
+                m.upperLevels.push_back(std::move(s.out));
+            }
         },
         mImpl->levels);
 }

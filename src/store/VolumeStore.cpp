@@ -213,7 +213,7 @@ void VolumeStore::readUpper(LevelVolume& out, ReadStats* stats, unsigned threads
     const Manifest& m = *mManifest;
     const int level = out.level;
     std::vector<const UpperBrick*> touched;
-    for (const auto& b : m.upperLevel(level).bricks)
+    for (const auto& b : mIndex->upperBricks(level))
         if (!intersect(b.box, out.box).empty()) touched.push_back(&b);
     const int64_t nch = m.channelCount();
     const Vec3i od = out.box.size();
@@ -221,15 +221,14 @@ void VolumeStore::readUpper(LevelVolume& out, ReadStats* stats, unsigned threads
     std::mutex statsMutex;
     auto work = [&](size_t i) {
         const UpperBrick& b = *touched[i];
-        const InputFile in(*mStoreDir, upperBrickFileName(level, b.index));
+        const InputFile in(*mStoreDir, mIndex->upperFileOf(level, b));
         const fs::path& file = in.path();
-        if (in.size() != b.bytes)
-            fail<FormatError>(file,
-                              "brick file is {} bytes, the manifest says {} (truncated or "
-                              "replaced?)",
-                              in.size(), b.bytes);
-        std::vector<std::byte> bytes(size_t(b.bytes));  // bounded by the manifest's check
-        in.readAt(0, bytes);
+        if (in.size() != mIndex->upperFileBytesOf(level, b))
+            fail<FormatError>(
+                file, "{} file is {} bytes, the manifest says {} (truncated or replaced?)",
+                m.upperPacked() ? "level" : "brick", in.size(), mIndex->upperFileBytesOf(level, b));
+        std::vector<std::byte> bytes(size_t(b.bytes));  // bounded by the index's checks
+        in.readAt(b.offset, bytes);
         const BrickHeader h = parseBrickHeader(bytes, file);
         const Vec3i d = b.box.size();
         if (h.dims != d || h.levels != 0 || h.sampleBytes != int(sampleBytes(m.sampleType)) ||

@@ -165,7 +165,7 @@ WallPlan planWall(const store::BrickIndex& index, const wall::Wall& wall, const 
             tp.voxels = toLevel(box, level).volume();
             tp.overBudget = uint64_t(tp.voxels) > options.budget;
             if (manifest.isUpperLevel(level))
-                tp.bytes = manifest.upperBytes(level, box);
+                tp.bytes = index.upperBytes(level, box);
             else
                 for (const store::BrickRecord* b : tp.storedBricks)
                     tp.bytes += b->prefixBytes.at(size_t(level));

@@ -40,7 +40,7 @@ int runInfo(const InfoCli& c) {
         const int64_t side = int64_t{1} << m.shardDepth();
         fmt::print(
             "layout       shards: {} shard files of up to {}^3 bricks, binary index {} B "
-            "(bricks/index.vxi and each shard's records)\n",
+            "(bricks/index.vxi, each shard's and each level's above the bricks records)\n",
             m.sharded.shards, side, m.indexBytes());
     } else {
         fmt::print("layout       files: one file a brick, listed in the manifest\n");
@@ -58,7 +58,7 @@ int runInfo(const InfoCli& c) {
         fmt::print("level {:<2}     {:>14} voxels, {:10.3f} MB to read{}\n", k,
                    toString(m.levelDims(k)), double(m.bytesForLevel(k)) / 1e6,
                    m.isUpperLevel(k)
-                       ? fmt::format(" ({} brick(s) of its own)", m.upperLevel(k).bricks.size())
+                       ? fmt::format(" ({} brick(s) of its own)", m.upperLevel(k).stored)
                        : "");
     return 0;
 }

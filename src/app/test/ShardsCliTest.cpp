@@ -79,3 +79,27 @@ TEST(ShardsCli, ADamagedShardIsOneLineExitFour) {
     expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "out.raw") + " --level 0"), 4,
                        "s-1-1-1.vxs");
 }
+
+TEST(ShardsCli, ADamagedLevelAboveTheBricksIsOneLineExitFour) {
+    // No wavelet levels: level 1 (48 x 40 x 36, 3 bricks of 64 x 64 x 16 or less) is above the
+    // bricks, packed in bricks/u1.vxs.
+    CliTempDir t;
+    writeBytes(t / "v.raw", rampVolume());
+    ASSERT_EQ(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
+                         " --dims 96,80,72 --type uint8 --depth 3 --levels 0 --no-progress "
+                         "--layout shards")
+                  .exitCode,
+              0);
+    const auto info = runVoxwall("info " + (t / "s"));
+    EXPECT_NE(info.out.find("3 brick(s) of its own"), std::string::npos) << info.out;
+    EXPECT_NE(info.out.find("1 above them; 3 files"), std::string::npos) << info.out;
+    const fs::path level = fs::path(t / "s") / "bricks" / "u1.vxs";
+    auto bytes = readBytes(level);
+    ASSERT_GT(bytes.size(), 64u);
+    bytes[bytes.size() - 16] = 0xff;  // the footer's brick count
+    writeBytes(level, bytes);
+    expectOneLineError(runVoxwall("extract " + (t / "s") + " " + (t / "out.raw") + " --level 1"), 4,
+                       "u1.vxs");
+    ASSERT_EQ(runVoxwall("extract " + (t / "s") + " " + (t / "out.raw") + " --level 0").exitCode,
+              0);
+}

@@ -13,6 +13,7 @@
 #include "StoreTestUtil.h"
 #include "voxwall/core/Error.h"
 #include "voxwall/io/MemoryReader.h"
+#include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/Converter.h"
 #include "voxwall/store/StoreOutput.h"
 
@@ -93,7 +94,11 @@ TEST_P(InRegions, StoreIsByteForByteTheWholeSlabsOne) {
     ConvertStats whole;
     convertVolume(reader, tmp.path / "whole", o, &whole);
     EXPECT_EQ(whole.plan.regionsPerLayer, 1);
-    EXPECT_TRUE(fs::exists(tmp.path / "whole/bricks/u4-0-0-0.vxb"));  // above the bricks
+    // Above the bricks: a file a brick, or (sharded) one file a level.
+    EXPECT_TRUE(fs::exists(tmp.path / "whole" /
+                           (Manifest::load(tmp.path / "whole").upperPacked()
+                                ? upperLevelFileName(4)
+                                : upperBrickFileName(4, {0, 0, 0}))));
     const auto ref = storeFiles(tmp.path / "whole");
     ASSERT_GT(ref.size(), 2u);
     const uint64_t vb = reader.info().voxelBytes();
@@ -267,7 +272,7 @@ TEST(Converter, SharesInRegionsWriteTheOneProcessStore) {
             stored += shards[size_t(i)];
         }
         EXPECT_EQ(stored, size_t(std::count_if(a.begin(), a.end(), [](const auto& f) {
-                      return f.first.ends_with(".vxs");
+                      return f.first.starts_with("bricks/s-");
                   })));
         EXPECT_TRUE(storeFiles(dir) == a) << count << " shares";
     }

@@ -5,6 +5,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <functional>
 
 #include "StoreTestUtil.h"
 #include "voxwall/core/Error.h"
@@ -96,24 +97,43 @@ TEST_P(ShardsLayout, ReadsTheSameSamplesAsOneFileABrick) {
     const auto mf = convert(d, type, nch, store::BrickLayout::Files, tmp.path / "f");
     const auto ms = convert(d, type, nch, store::BrickLayout::Shards, tmp.path / "s");
     ASSERT_EQ(ms.layout, store::BrickLayout::Shards);
-    EXPECT_EQ(ms.formatVersion, store::kFormatVersionShards);
+    EXPECT_EQ(ms.formatVersion, store::kFormatVersionUpperIndex);
     EXPECT_TRUE(ms.bricks.empty());
     EXPECT_EQ(ms.storedBricks(), mf.storedBricks());
     EXPECT_EQ(ms.sharded.shards, 8u);
     EXPECT_EQ(ms.valueMax(), mf.valueMax());
     for (int k = 0; k <= mf.levels; ++k) EXPECT_EQ(ms.bytesForLevel(k), mf.bytesForLevel(k)) << k;
-    // No brick list in the manifest; 8 shards and the table instead of a file a brick.
+    // No brick list in the manifest, not even above the bricks: 8 shards, the table and a file a
+    // level above the bricks instead of a file a brick.
     const auto j = store::Manifest::load(tmp.path / "s").toJson();
     EXPECT_FALSE(j.contains("bricks"));
     EXPECT_EQ(j["layout"]["kind"], "shards");
-    const size_t upper = ms.filesStored() - ms.sharded.shards - 1;
-    EXPECT_EQ(filesIn(tmp.path / "s" / "bricks"), 8 + 1 + upper);
-    EXPECT_EQ(filesIn(tmp.path / "f" / "bricks"), mf.bricks.size() + upper);
+    ASSERT_EQ(ms.maxLevel(), mf.maxLevel());
+    ASSERT_GT(ms.maxLevel(), ms.levels);
+    uint64_t upperBricks = 0;
+    for (int k = ms.levels + 1; k <= ms.maxLevel(); ++k) {
+        const auto& l = j["upper_levels"]["levels"][size_t(k - ms.levels - 1)];
+        EXPECT_TRUE(l["bricks"].is_number_unsigned()) << l.dump();
+        EXPECT_EQ(l["bricks"], mf.upperLevel(k).bricks.size());
+        EXPECT_EQ(ms.bytesForLevel(k), mf.bytesForLevel(k)) << k;
+        upperBricks += mf.upperLevel(k).stored;
+    }
+    EXPECT_EQ(filesIn(tmp.path / "s" / "bricks"), ms.filesStored());
+    EXPECT_EQ(ms.filesStored(), 8 + 1 + uint64_t(ms.maxLevel() - ms.levels));
+    EXPECT_EQ(filesIn(tmp.path / "f" / "bricks"), mf.bricks.size() + upperBricks);
+    EXPECT_EQ(ms.indexBytes(), 32 + 8 * (32 + 32) +
+                                   ms.storedBricks() * store::shardRecordBytes(ms.levels, nch) +
+                                   upperBricks * 32 + uint64_t(ms.maxLevel() - ms.levels) * 32);
 
     store::VolumeStore sf(tmp.path / "f"), ss(tmp.path / "s");
     EXPECT_EQ(ss.index().stats().shardsLoaded, 1u);  // the first brick's, checked at open
-    for (int k = 0; k <= mf.maxLevel(); ++k)
-        EXPECT_EQ(ss.readLevel(k).data, sf.readLevel(k).data) << "level " << k;
+    for (int k = 0; k <= mf.maxLevel(); ++k) {
+        store::ReadStats a, b;
+        EXPECT_EQ(ss.readLevel(k, &a).data, sf.readLevel(k, &b).data) << "level " << k;
+        EXPECT_EQ(a, b) << "level " << k;  // the same bricks and bytes, packed or not
+    }
+    // A level's index is read once, when a brick of it is first asked for.
+    EXPECT_EQ(ss.index().stats().shardsLoaded, 8u + uint64_t(ms.maxLevel() - ms.levels));
     // A box across the shard borders (16 bricks of 4 voxels: x = 64) at every brick level.
     const Box3i box{{40, 3, 20}, {69, 50, 40}};
     for (int k = 0; k <= mf.levels; ++k) {
@@ -125,7 +145,6 @@ TEST_P(ShardsLayout, ReadsTheSameSamplesAsOneFileABrick) {
     ps.refineTo(0);
     pf.refineTo(0);
     EXPECT_EQ(ps.volume().data, pf.volume().data);
-    EXPECT_EQ(ss.index().stats().shardsLoaded, 8u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Types, ShardsLayout,
@@ -277,6 +296,190 @@ TEST_F(HostileIndex, TableCountsThatOverflowOrDisagree) {
     b = table;
     b.resize(b.size() - 1);
     expectTableError(b, "shard table is");
+}
+
+// A sharded store's level above the bricks (level 2 of a 301 x 37 x 141 store of 1 level: a grid
+// of 2 x 1 x 3 bricks), its file edited: each edit is one FormatError naming the file, raised
+// before anything is read or allocated by what it says; so is a manifest whose totals of the level
+// its grid cannot hold.
+class HostileUpperIndex : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        auto r = reader({301, 37, 141}, SampleType::UInt8, 1, 5);
+        auto opt = quiet(2, 1);
+        opt.layout = store::BrickLayout::Shards;
+        opt.topVoxels = 600;
+        m = store::convertVolume(r, tmp.path / "s", opt);
+        ASSERT_TRUE(m.upperPacked());
+        ASSERT_EQ(m.maxLevel(), 4);
+        ASSERT_EQ(m.upperGrid(2), (Vec3i{2, 1, 3}));
+        bricks = m.upperLevel(2).stored;
+        ASSERT_GE(bricks, 2u);
+        file = tmp.path / "s" / store::upperLevelFileName(2);
+        level = fileBytes(file);
+        ASSERT_EQ(level.size(), m.upperFileBytes(2));
+        indexAt = size_t(m.upperLevel(2).bytes);
+        footerAt = level.size() - store::kUpperFooter;
+        manifest = m.toJson();
+    }
+    // Reads level 2; the message of the error it stops with.
+    std::string readLevel2() {
+        try {
+            store::VolumeStore s(tmp.path / "s");
+            s.readLevel(2);
+        } catch (const FormatError& e) {
+            return e.what();
+        }
+        return "";
+    }
+    void put64(std::vector<std::byte>& b, size_t at, uint64_t v) {
+        for (int i = 0; i < 8; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
+    }
+    void put32(std::vector<std::byte>& b, size_t at, uint32_t v) {
+        for (int i = 0; i < 4; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
+    }
+    uint64_t get64(const std::vector<std::byte>& b, size_t at) {
+        uint64_t v = 0;
+        for (int i = 0; i < 8; ++i) v |= uint64_t(uint8_t(b[at + size_t(i)])) << (8 * i);
+        return v;
+    }
+    void expectError(std::vector<std::byte> bytes, const std::string& what) {
+        writeBytes(file, bytes);
+        const std::string msg = readLevel2();
+        EXPECT_NE(msg.find("u2.vxs"), std::string::npos) << what << ": " << msg;
+        EXPECT_NE(msg.find(what), std::string::npos) << msg;
+        writeBytes(file, level);
+    }
+    void expectManifestError(const std::function<void(nlohmann::json&)>& edit,
+                             const std::string& what) {
+        auto j = manifest;
+        edit(j["upper_levels"]["levels"][0]);
+        try {
+            store::Manifest::fromJson(j, tmp.path / "s" / "manifest.json");
+            ADD_FAILURE() << what << ": accepted";
+        } catch (const FormatError& e) {
+            EXPECT_NE(std::string(e.what()).find("manifest.json"), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+        }
+    }
+    TempDir tmp;
+    store::Manifest m;
+    nlohmann::json manifest;
+    std::vector<std::byte> level;
+    fs::path file;
+    uint64_t bricks = 0;
+    size_t indexAt = 0, footerAt = 0;
+};
+
+TEST_F(HostileUpperIndex, TheUneditedLevelReadsFromItsIndex) {
+    EXPECT_EQ(readLevel2(), "");
+    store::VolumeStore s(tmp.path / "s");
+    const auto before = s.index().stats();
+    store::ReadStats rs;
+    s.readLevel(2, &rs);
+    EXPECT_EQ(s.index().stats().bytesRead - before.bytesRead, bricks * 32 + 32);
+    EXPECT_EQ(s.index().upperBricks(2).size(), bricks);
+    EXPECT_EQ(rs.bricksRead, bricks);
+    EXPECT_EQ(rs.bytesRead, m.bytesForLevel(2));
+}
+
+TEST_F(HostileUpperIndex, OffsetsPastTheIndexOrOverlapping) {
+    auto b = level;
+    put64(b, indexAt + 16, uint64_t(1) << 62);  // the first brick's offset
+    expectError(b, "run into the index");
+    b = level;
+    put64(b, indexAt + 32 + 16, get64(level, indexAt + 16));  // the second on the first
+    expectError(b, "overlap");
+    b = level;
+    put64(b, indexAt + 16, 1);  // a gap before the first: the last one runs into the index
+    expectError(b, "run into the index");
+}
+
+TEST_F(HostileUpperIndex, CellsOutOfOrderOrOutsideTheGrid) {
+    auto b = level;
+    put64(b, indexAt + 32, get64(level, indexAt));  // the second at the first one's cell
+    expectError(b, "out of order");
+    b = level;
+    put64(b, indexAt, 6);  // the grid has 6 cells
+    expectError(b, "outside the level's");
+}
+
+TEST_F(HostileUpperIndex, SizesAndRangesThatOverflowOrDisagree) {
+    auto b = level;
+    put64(b, indexAt + 24, UINT64_MAX);  // a brick of 2^64 - 1 bytes
+    expectError(b, "is not in");
+    b = level;
+    const size_t lastAt = indexAt + size_t(bricks - 1) * 32;
+    put64(b, lastAt + 24, get64(level, lastAt + 24) - 1);  // the bricks leave a byte unused
+    expectError(b, "do not");
+    b = level;
+    put32(b, indexAt + 8, 0xffffffffu);  // min above max
+    expectError(b, "not inside the level's");
+}
+
+TEST_F(HostileUpperIndex, FooterAndFileSizeThatDisagree) {
+    auto b = level;
+    put64(b, footerAt + 16, UINT64_MAX);  // a count that overflows any size
+    expectError(b, "disagrees with the manifest");
+    b = level;
+    put32(b, footerAt + 8, 3);  // another level's file
+    expectError(b, "disagrees with the manifest");
+    b = level;
+    b.resize(b.size() - 1);
+    expectError(b, "truncated or replaced");
+}
+
+TEST_F(HostileUpperIndex, ManifestTotalsTheGridCannotHold) {
+    expectManifestError([](auto& l) { l["bricks"] = 7; }, "bricks");  // 6 cells
+    expectManifestError([](auto& l) { l["bytes"] = uint64_t(1) << 62; }, "bytes");
+    expectManifestError([](auto& l) { l["bytes"] = 1; }, "bytes");  // less than its headers
+    expectManifestError([](auto& l) { l["min"] = 300; }, "min");
+    expectManifestError(
+        [](auto& l) {
+            l["bricks"] = 0;
+            l["bytes"] = 0;
+        },
+        "no stored bricks");
+    expectManifestError([](auto& l) { l["bricks"] = nlohmann::json::array(); }, "bricks");
+}
+
+// A version-4 store (sharded, its levels above the bricks one file and one manifest record a
+// brick), made from a files-layout store's levels above and a sharded store's shards: it reads the
+// same samples at every level as the version-5 store of the same volume.
+TEST(Shards, Version4StoresStillRead) {
+    TempDir tmp;
+    const Vec3i d{301, 37, 141};
+    auto opt = quiet(2, 1);
+    opt.topVoxels = 600;
+    auto r = reader(d, SampleType::UInt8, 1, 5);
+    opt.layout = store::BrickLayout::Files;
+    const auto mf = store::convertVolume(r, tmp.path / "f", opt);
+    opt.layout = store::BrickLayout::Shards;
+    const auto ms = store::convertVolume(r, tmp.path / "s", opt);
+    fs::copy(tmp.path / "s", tmp.path / "v4", fs::copy_options::recursive);
+    auto j = ms.toJson();
+    j["format_version"] = store::kFormatVersionShards;
+    j["upper_levels"] = mf.toJson()["upper_levels"];
+    for (int k = ms.levels + 1; k <= ms.maxLevel(); ++k) {
+        fs::remove(tmp.path / "v4" / store::upperLevelFileName(k));
+        for (const auto& b : mf.upperLevel(k).bricks)
+            fs::copy_file(tmp.path / "f" / store::upperBrickFileName(k, b.index),
+                          tmp.path / "v4" / store::upperBrickFileName(k, b.index));
+    }
+    const std::string text = j.dump();
+    writeBytes(tmp.path / "v4" / "manifest.json", std::as_bytes(std::span(text)));
+    const store::VolumeStore v4(tmp.path / "v4"), v5(tmp.path / "s");
+    ASSERT_FALSE(v4.manifest().upperPacked());
+    EXPECT_EQ(v4.manifest().formatVersion, 4);
+    EXPECT_EQ(v4.manifest().filesStored(),
+              mf.filesStored() - mf.bricks.size() + ms.sharded.shards + 1);
+    for (int k = 0; k <= ms.maxLevel(); ++k) {
+        store::ReadStats a, b;
+        EXPECT_EQ(v4.readLevel(k, &a).data, v5.readLevel(k, &b).data) << "level " << k;
+        EXPECT_EQ(a, b) << "level " << k;
+        EXPECT_EQ(v4.manifest().bytesForLevel(k), ms.bytesForLevel(k)) << "level " << k;
+    }
+    EXPECT_EQ(v4.manifest().toJson()["format_version"], 4);  // kept as it is
 }
 
 // Ten million stored bricks in 4096 shards: opening reads the manifest, the 131 KB shard table

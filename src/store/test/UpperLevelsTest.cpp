@@ -59,62 +59,71 @@ class UpperLevels : public ::testing::TestWithParam<SampleType> {};
 TEST_P(UpperLevels, EachIsTheHaarLowPassOfTheLevelBelow) {
     // Level 1 (the bricks' coarsest) is 151 x 19 x 71: levels 2, 3, 4 are above the bricks, cut
     // into 64 x 64 x 16 bricks (two along x at level 2, five along z), every dim odd somewhere.
-    const Vec3i d{301, 37, 141};
-    const SampleType t = GetParam();
-    TempDir tmp;
-    auto reader = memoryReader(d, t, blobVolume(d, t, 3));
-    auto opt = quiet(2, 1);
-    opt.topVoxels = 600;  // levels above the bricks down to 19 x 3 x 9 (a store this small)
-    const auto m = store::convertVolume(reader, tmp.path / "s", opt);
-    ASSERT_EQ(m.levels, 1);
-    ASSERT_EQ(m.maxLevel(), 4);
-    EXPECT_EQ(m.formatVersion, store::kFormatVersionUpper);
-    EXPECT_EQ(m.levelDims(4), (Vec3i{19, 3, 9}));
-    EXPECT_EQ(m.upperGrid(2), (Vec3i{2, 1, 3}));
-    EXPECT_GE(m.upperLevel(2).bricks.size(), 2u);  // the blob's corners are zero: not stored
+    // Both layouts: a file and a manifest record a brick, or (sharded) one file a level.
+    for (const auto layout : {store::BrickLayout::Files, store::BrickLayout::Shards}) {
+        SCOPED_TRACE(store::layoutName(layout));
+        const Vec3i d{301, 37, 141};
+        const SampleType t = GetParam();
+        TempDir tmp;
+        auto reader = memoryReader(d, t, blobVolume(d, t, 3));
+        auto opt = quiet(2, 1);
+        opt.topVoxels = 600;  // levels above the bricks down to 19 x 3 x 9 (a store this small)
+        opt.layout = layout;
+        const auto m = store::convertVolume(reader, tmp.path / store::layoutName(layout), opt);
+        ASSERT_EQ(m.levels, 1);
+        ASSERT_EQ(m.maxLevel(), 4);
+        EXPECT_EQ(m.formatVersion, layout == store::BrickLayout::Files
+                                       ? store::kFormatVersionUpper
+                                       : store::kFormatVersionUpperIndex);
+        EXPECT_EQ(m.levelDims(4), (Vec3i{19, 3, 9}));
+        EXPECT_EQ(m.upperGrid(2), (Vec3i{2, 1, 3}));
+        EXPECT_GE(m.upperLevel(2).stored, 2u);  // the blob's corners are zero: not stored
 
-    store::VolumeStore s(tmp.path / "s");
-    EXPECT_EQ(s.manifest().maxLevel(), 4);
-    auto below = samples(s.readLevel(1));
-    for (int k = 2; k <= 4; ++k) {
-        const auto want = lowPass(below, m.levelDims(k - 1));
-        store::ReadStats stats;
-        const auto level = s.readLevel(k, &stats);
-        ASSERT_EQ(level.box.size(), m.levelDims(k));
-        const auto got = samples(level);
-        ASSERT_EQ(got, want) << "level " << k;
-        EXPECT_EQ(stats.bytesRead, m.bytesForLevel(k));
-        EXPECT_EQ(stats.bricksRead, m.upperLevel(k).bricks.size());
-        below = got;
+        store::VolumeStore s(tmp.path / store::layoutName(layout));
+        EXPECT_EQ(s.manifest().maxLevel(), 4);
+        auto below = samples(s.readLevel(1));
+        for (int k = 2; k <= 4; ++k) {
+            const auto want = lowPass(below, m.levelDims(k - 1));
+            store::ReadStats stats;
+            const auto level = s.readLevel(k, &stats);
+            ASSERT_EQ(level.box.size(), m.levelDims(k));
+            const auto got = samples(level);
+            ASSERT_EQ(got, want) << "level " << k;
+            EXPECT_EQ(stats.bytesRead, m.bytesForLevel(k));
+            EXPECT_EQ(stats.bricksRead, m.upperLevel(k).stored);
+            below = got;
+        }
+        EXPECT_THROW(s.readLevel(5), ValueError);
+
+        // A box inside level 2, across its brick border at x = 64: the same samples as the level.
+        const Box3i box0{{100, 3, 40}, {290, 30, 139}};
+        const auto part = s.readBox(2, box0);
+        const auto whole = s.readLevel(2);
+        const Vec3i wd = whole.box.size(), pd = part.box.size();
+        const size_t sb = sampleBytes(t);
+        for (int64_t z = 0; z < pd.z; ++z)
+            for (int64_t y = 0; y < pd.y; ++y)
+                for (int64_t x = 0; x < pd.x; ++x)
+                    for (size_t b = 0; b < sb; ++b)
+                        ASSERT_EQ(
+                            part.data[size_t((z * pd.y + y) * pd.x + x) * sb + b],
+                            whole.data[size_t(((z + part.box.lo.z) * wd.y + y + part.box.lo.y) *
+                                                  wd.x +
+                                              x + part.box.lo.x) *
+                                           sb +
+                                       b]);
+
+        // Refinement starts above the bricks and crosses into them: every level as readBox reads
+        // it.
+        store::ProgressiveBox p(s, box0, 4);
+        for (int k = 4; k >= 0; --k) {
+            if (k < 4) p.refine();
+            ASSERT_EQ(p.level(), k);
+            EXPECT_EQ(p.volume().data, s.readBox(k, box0).data) << "level " << k;
+        }
+        // The tolerant read and the planner's levels reach the top.
+        EXPECT_EQ(store::readLevelOrCoarser(s, 0, m.volumeBox(), {.maxEdge = 40}).volume.level, 3);
     }
-    EXPECT_THROW(s.readLevel(5), ValueError);
-
-    // A box inside level 2, across its brick border at x = 64: the same samples as the level.
-    const Box3i box0{{100, 3, 40}, {290, 30, 139}};
-    const auto part = s.readBox(2, box0);
-    const auto whole = s.readLevel(2);
-    const Vec3i wd = whole.box.size(), pd = part.box.size();
-    const size_t sb = sampleBytes(t);
-    for (int64_t z = 0; z < pd.z; ++z)
-        for (int64_t y = 0; y < pd.y; ++y)
-            for (int64_t x = 0; x < pd.x; ++x)
-                for (size_t b = 0; b < sb; ++b)
-                    ASSERT_EQ(
-                        part.data[size_t((z * pd.y + y) * pd.x + x) * sb + b],
-                        whole.data[size_t(((z + part.box.lo.z) * wd.y + y + part.box.lo.y) * wd.x +
-                                          x + part.box.lo.x) *
-                                       sb +
-                                   b]);
-
-    // Refinement starts above the bricks and crosses into them: every level as readBox reads it.
-    store::ProgressiveBox p(s, box0, 4);
-    for (int k = 4; k >= 0; --k) {
-        if (k < 4) p.refine();
-        ASSERT_EQ(p.level(), k);
-        EXPECT_EQ(p.volume().data, s.readBox(k, box0).data) << "level " << k;
-    }
-    // The tolerant read and the planner's levels reach the top.
-    EXPECT_EQ(store::readLevelOrCoarser(s, 0, m.volumeBox(), {.maxEdge = 40}).volume.level, 3);
 }
 
 INSTANTIATE_TEST_SUITE_P(Types, UpperLevels,

@@ -39,13 +39,17 @@ namespace voxwall::store {
 
 struct BrickHeader;
 
-inline constexpr int kFormatVersion = 4;          ///< the newest version this voxwall reads
+inline constexpr int kFormatVersion = 5;          ///< the newest version this voxwall reads
 inline constexpr int kFormatVersionSingle = 1;    ///< what single-channel stores are written as
 inline constexpr int kFormatVersionChannels = 2;  ///< C > 1, no levels above the bricks
 /// Stores with levels above the brick pyramids ("upper_levels") are written as version 3.
 inline constexpr int kFormatVersionUpper = 3;
-/// Stores whose bricks are packed into shard files (BrickIndex.h) are written as version 4.
+/// Sharded stores (BrickIndex.h) that list the bricks of their levels above the brick pyramids in
+/// the manifest, one file each: version 4 (read, no longer written).
 inline constexpr int kFormatVersionShards = 4;
+/// Sharded stores whose levels above the bricks are packed too, one file a level with a binary
+/// index (BrickIndex.h), so that the manifest lists no brick at all: written as version 5.
+inline constexpr int kFormatVersionUpperIndex = 5;
 inline constexpr int kMaxStoreChannels = 16;
 inline constexpr size_t kMaxChannelName = 64;
 inline constexpr const char* kManifestName = "manifest.json";
@@ -67,10 +71,20 @@ struct UpperBrick {
     Box3i box;                            ///< level-k voxels covered (cut at the level's dims)
     uint64_t bytes = 0;                   ///< the brick file's size
     uint32_t minValue = 0, maxValue = 0;  ///< value range of its samples, all channels
+    uint64_t offset = 0;  ///< where its bytes start in its level's file (0: a file of its own)
 };
 struct UpperLevel {
-    std::vector<UpperBrick> bricks;  ///< stored (not all-zero) bricks, in grid order (z, y, x)
+    /// Stored (not all-zero) bricks in grid order (z, y, x), as the manifest lists them (files
+    /// layout, and format_version 3-4); empty where the level is packed (Manifest::upperPacked:
+    /// BrickIndex::upperBricks reads them from the level's file).
+    std::vector<UpperBrick> bricks;
+    uint64_t stored = 0;                  ///< stored bricks
+    uint64_t bytes = 0;                   ///< their bytes, all together
+    uint32_t minValue = 0, maxValue = 0;  ///< value range of every stored brick (0, 0: none)
 };
+
+/// Sets u's totals (stored, bytes, value range) from its listed bricks.
+void summarizeUpperLevel(UpperLevel& u);
 
 struct BrickRecord {
     std::string path;                     ///< octant path, also the file name stem
@@ -152,6 +166,13 @@ struct Manifest {
     /// The coarsest level: levels 0..maxLevel() are readable, 0..levels inside the bricks.
     int maxLevel() const { return levels + int(upperLevels.size()); }
     bool isUpperLevel(int level) const { return level > levels && level <= maxLevel(); }
+    /// The levels above the bricks are packed, one file a level with its binary index (sharded
+    /// stores of format_version 5), rather than one file and one manifest record a brick.
+    bool upperPacked() const {
+        return layout == BrickLayout::Shards && formatVersion >= kFormatVersionUpperIndex;
+    }
+    /// A packed level's file size: its bricks, then a record each and the footer (0: no file).
+    uint64_t upperFileBytes(int level) const;
     const UpperLevel& upperLevel(int level) const {
         return upperLevels.at(size_t(level - levels - 1));
     }
@@ -175,8 +196,6 @@ struct Manifest {
     uint64_t bytesStored() const;
     /// Bytes to read for level k from every stored brick (of that level, above the bricks).
     uint64_t bytesForLevel(int level) const;
-    /// Bytes to read for level-0 box box0 at a level above the bricks.
-    uint64_t upperBytes(int level, const Box3i& box0) const;
     /// Stored brick files, brick pyramids and levels above them (a shard file counts once,
     /// bricks/index.vxi too).
     uint64_t filesStored() const;
@@ -184,8 +203,8 @@ struct Manifest {
     uint64_t storedBricks() const;
     /// The largest stored value (0 when no brick is stored).
     uint32_t valueMax() const;
-    /// Bytes of the binary index of a sharded store: bricks/index.vxi and every shard's records
-    /// and footer (0 for the files layout).
+    /// Bytes of the binary index of a sharded store: bricks/index.vxi, every shard's records and
+    /// footer, and those of the packed levels above the bricks (0 for the files layout).
     uint64_t indexBytes() const;
     /// Octree levels inside one shard's cube, and the shard grid: 2^(depth - shardDepth) per axis.
     int shardDepth() const { return sharded.shardDepth; }
@@ -194,6 +213,8 @@ struct Manifest {
     /// Bytes a brick file of this store can have at most (its coefficients and zstd's and the
     /// header's overhead).
     uint64_t maxBrickFileBytes() const;
+    /// The same for a brick of a level above the bricks covering `box` (its level's voxels).
+    uint64_t maxUpperBrickBytes(const Box3i& box) const;
     /// "" when a brick record is one this store can hold (value ranges within the sample type
     /// and agreeing with the channel ranges, prefix sizes shrinking toward the coarsest level,
     /// at least a header, at most maxBrickFileBytes); else what is wrong with it.
