@@ -628,11 +628,43 @@ class LayerConverter {
     }
     void readRegion(const Region& r, std::byte* buf) {
         if (knownBackground(r.box)) return;
+        // A sparse input's region (its reader knows background without reading it) of which
+        // most bricks are background: only the others are read, each into its place in the
+        // buffer. The rest of the buffer is never looked at (the region's bricks are cellsOf's),
+        // so a huge layer around a few chunks is not filled with background.
+        if (mReader.readsRegions()) {
+            const std::vector<Vec3i> cells = cellsOf(r);
+            const int64_t bricks = (r.g1.x - r.g0.x) * (r.g1.y - r.g0.y);
+            if (int64_t(cells.size()) * 4 < bricks) return readCells(r, cells, buf);
+        }
         const auto dst = std::span(buf, size_t(uint64_t(r.box.volume()) * mInfo.voxelBytes()));
         if (io::spansSlices(r.box, mInfo.dims))
             mReader.readSlices(r.box.lo.z, r.box.size().z, dst);
         else
             mReader.readRegion(r.box, dst);
+    }
+    void readCells(const Region& r, const std::vector<Vec3i>& cells, std::byte* buf) {
+        const size_t voxel = size_t(mInfo.voxelBytes());
+        const Vec3i rs = r.box.size();
+        std::vector<std::byte> brick;
+        for (const Vec3i& c : cells) {
+            const Box3i b = mM.brickBox(c);
+            const Vec3i s = b.size();
+            brick.resize(size_t(b.volume()) * voxel);
+            if (io::spansSlices(b, mInfo.dims))
+                mReader.readSlices(b.lo.z, s.z, brick);
+            else
+                mReader.readRegion(b, brick);
+            const size_t row = size_t(s.x) * voxel;
+            for (int64_t z = 0; z < s.z; ++z)
+                for (int64_t y = 0; y < s.y; ++y) {
+                    const int64_t at =
+                        ((b.lo.z - r.box.lo.z + z) * rs.y + (b.lo.y - r.box.lo.y + y)) * rs.x +
+                        (b.lo.x - r.box.lo.x);
+                    std::memcpy(buf + size_t(at) * voxel, brick.data() + size_t(z * s.y + y) * row,
+                                row);
+                }
+        }
     }
     // The region's grid cells that may hold data, in grid order (y, then x).
     std::vector<Vec3i> cellsOf(const Region& r) const {

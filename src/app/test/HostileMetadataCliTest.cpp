@@ -293,6 +293,62 @@ TEST(HostileMetadataCli, SparseZarrOfMissingChunksConvertsToAnEmptyStoreInLittle
     EXPECT_LT(r.peakKb, kSmallKb) << r.out;
 }
 
+// A huge layer around one present chunk: the region the plan reads (448 MiB under the default
+// --memory-mb) is not filled with background around it; only the bricks the chunk meets are read.
+// It took 931 MB (two regions filled) and 39 s / 1.5 GB before regions.
+TEST(HostileMetadataCli, ABrickOfMissingChunksInAHugeLayerIsNotMaterialised) {
+    CliTempDir t;
+    const fs::path a = sparseZarr(t, "huge.zarr", "[64, 16384, 16384]", "[64, 64, 64]");
+    std::ofstream(a / "0.100.100", std::ios::binary) << std::string(64 * 64 * 64, char(200));
+    const auto r = runMeasured(
+        t, "-q convert '" + a.string() + "' '" + (t / "huge.store") + "' --no-progress");
+    ASSERT_EQ(r.exitCode, 0) << r.out;
+    EXPECT_LT(r.peakKb, 192 * 1024) << r.out;
+    const auto m = manifestOf(t / "huge.store");
+    EXPECT_EQ(m["layout"]["bricks"], 8) << m["layout"].dump();  // 256x256x8 bricks: one a layer
+}
+
+// The bricks read one by one into their places in a sparse region make the same store, byte for
+// byte, as the same voxels read whole from a dense raw file (chunks unaligned to the bricks).
+TEST(HostileMetadataCli, ASparseRegionReadByBricksIsTheDenseStore) {
+    CliTempDir t;
+    const int64_t nx = 512, ny = 256, nz = 16, c = 40;
+    const fs::path a = sparseZarr(t, "sparse.zarr", "[16, 256, 512]", "[16, 40, 40]");
+    std::vector<unsigned char> dense(size_t(nx * ny * nz), 0);
+    for (const auto& [cy, cx] : std::vector<std::pair<int64_t, int64_t>>{{1, 3}, {4, 9}}) {
+        std::string chunk(size_t(nz * c * c), '\0');
+        for (int64_t z = 0; z < nz; ++z)
+            for (int64_t y = 0; y < c; ++y)
+                for (int64_t x = 0; x < c; ++x) {
+                    const auto v = char(1 + (x * 7 + y * 3 + z * 5) % 250);
+                    chunk[size_t((z * c + y) * c + x)] = v;
+                    dense[size_t((z * ny + cy * c + y) * nx + cx * c + x)] =
+                        static_cast<unsigned char>(v);
+                }
+        std::ofstream(a / fmt::format("0.{}.{}", cy, cx), std::ios::binary) << chunk;
+    }
+    writeBytes(t / "dense.raw", dense);
+    const std::string opts = " --depth 3 --no-progress";
+    ASSERT_EQ(
+        runMeasured(t, "-q convert '" + a.string() + "' '" + (t / "z.store") + "'" + opts).exitCode,
+        0);
+    ASSERT_EQ(runMeasured(t, "-q convert '" + (t / "dense.raw") + "' '" + (t / "d.store") +
+                                 "' --dims 512,256,16 --type uint8" + opts)
+                  .exitCode,
+              0);
+    auto mz = manifestOf(t / "z.store"), md = manifestOf(t / "d.store");
+    mz.erase("source"), md.erase("source");  // the input's name and format
+    EXPECT_EQ(mz, md);
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(t / "d.store/bricks")) {
+        const fs::path other = t / "z.store/bricks" / e.path().filename();
+        ASSERT_TRUE(fs::exists(other)) << other;
+        EXPECT_EQ(readBytes(e.path()), readBytes(other)) << e.path().filename();
+        ++files;
+    }
+    EXPECT_GT(files, 0);
+}
+
 TEST(HostileMetadataCli, ZarrChannelLabelsOfManyBytesAreCutAtACharacterBoundary) {
     CliTempDir t;
     const std::string label = "x" + euros(100);  // 301 bytes: the reader keeps 256, then 64
