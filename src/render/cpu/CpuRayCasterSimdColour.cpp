@@ -45,6 +45,7 @@ struct ChannelVolume : LaneShifts {
     hn::Vec<hn::Repartition<int64_t, DI>> maxOffset8;  ///< bytes - 8
     bool pairEnd;    ///< a pair is 6 bytes (rgb uint8): the last one's 8-byte read passes the end
     bool shortWide;  ///< sampleWide: a voxel is under 8 bytes (its 8-byte read passes it)
+    bool six;        ///< sampleWide: a voxel is 3 channels of uint16 (sampleSix)
 #endif
 
     ChannelVolume(const void* data, size_t bytes, int nx, int ny, int nz, int channels) {
@@ -85,6 +86,7 @@ struct ChannelVolume : LaneShifts {
         maxOffset8 = hn::Set(hn::Repartition<int64_t, DI>(), int64_t(bytes) - 8);
         pairEnd = vb == 3;
         shortWide = vb < 8;
+        six = vb == 6 && sizeof(T) == 2;
 #endif
     }
 
@@ -154,8 +156,10 @@ struct ChannelVolume : LaneShifts {
     }
 
     /// The 64-bit reads of the corners k for the lanes of `act` into h, read by
-    /// read(plane, item, half) only for a plane that some lane of act does not hold.
-    template <int kPer, class Read>
+    /// read(plane, item, half, m, need, src) only for a plane that some lane of act does not
+    /// hold. The items of kWords (bit i: item i) are 32-bit reads of all lanes, kept in half 0
+    /// and read once (half 0, the lanes of need).
+    template <int kPer, uint32_t kWords = 0, class Read>
     HWY_INLINE void hold(const Corners& k, Mask act, Held<kPer>& h, Read&& read) const {
         const DI di;
         const auto actI = hn::RebindMask(di, act);
@@ -166,12 +170,19 @@ struct ChannelVolume : LaneShifts {
         hn::Mask<D64> up[2], down[2];
         halves(upOne, up);
         halves(downOne, down);
-        for (int i = 0; i < kPer; ++i)
+        for (int i = 0; i < kPer; ++i) {
+            if (kWords & (1u << i)) {
+                const VI lo = hn::BitCast(di, h.g[0][i][0]), hi = hn::BitCast(di, h.g[1][i][0]);
+                h.g[0][i][0] = hn::BitCast(D64(), hn::IfThenElse(upOne, hi, lo));
+                h.g[1][i][0] = hn::BitCast(D64(), hn::IfThenElse(downOne, lo, hi));
+                continue;
+            }
             for (int half = 0; half < 2; ++half) {
                 const V64 lo = h.g[0][i][half], hi = h.g[1][i][half];
                 h.g[0][i][half] = hn::IfThenElse(up[half], hi, lo);
                 h.g[1][i][half] = hn::IfThenElse(down[half], lo, hi);
             }
+        }
         // A plane is read only for the lanes of act that do not hold it (with jittered rays the
         // lanes step to the next plane on different steps).
         hn::Mask<DI> held[2] = {hn::Or(same, upOne), hn::Or(same, downOne)};  // lower, upper
@@ -181,8 +192,8 @@ struct ChannelVolume : LaneShifts {
             hn::Mask<D64> m[2];
             halves(need, m);
             for (int i = 0; i < kPer; ++i)
-                for (int half = 0; half < 2; ++half)
-                    h.g[p][i][half] = read(p, i, half, m[half], h.g[p][i][half]);
+                for (int half = 0; half < ((kWords & (1u << i)) ? 1 : 2); ++half)
+                    h.g[p][i][half] = read(p, i, half, m[half], need, h.g[p][i][half]);
             held[p] = hn::Or(held[p], actI);
         }
         h.off = hn::IfThenElse(hn::And(held[0], held[1]), off, hn::Set(di, -1));
@@ -277,7 +288,7 @@ struct ChannelVolume : LaneShifts {
         const hn::Repartition<int16_t, DI> d16;
         const hn::Repartition<uint8_t, DU> d8;
         const Corners k = corners(x, y, z);
-        hold(k, act, h, [&](int plane, int row, int half, hn::Mask<D64> m, V64 src) {
+        hold(k, act, h, [&](int plane, int row, int half, hn::Mask<D64> m, hn::Mask<DI>, V64 src) {
             // Row 3 (y0 + 1, z0 + 1) of rgb: the last voxels' 8-byte read passes the end by 2.
             const VI off = k.off[4 * plane + 2 * row];
             return plane == 1 && row == 1 && pairEnd ? read64<true>(off, half, m, src)
@@ -327,9 +338,10 @@ struct ChannelVolume : LaneShifts {
     /// each: 16 gathers of N / 2 lanes, where two words a corner take 16 of N; none for a plane
     /// every lane of act holds in h).
     HWY_INLINE void sampleWide(const Corners& k, uint32_t want, Mask act, Held<4>& h, VF* v) const {
+        if (six) return sampleSix(k, want, act, h, v);
         const DU du;
         const uint32_t in[2] = {want & ((1u << kPerWord) - 1), want >> kPerWord};
-        hold(k, act, h, [&](int plane, int i, int half, hn::Mask<D64> m, V64 src) {
+        hold(k, act, h, [&](int plane, int i, int half, hn::Mask<D64> m, hn::Mask<DI>, V64 src) {
             // Only corner 7 can be the last voxel, whose 8-byte read passes the end.
             const VI off = k.off[4 * plane + i];
             return plane == 1 && i == 3 && shortWide ? read64<true>(off, half, m, src)
@@ -344,6 +356,60 @@ struct ChannelVolume : LaneShifts {
         for (int w = 0; w < 2; ++w)
             for (int j = 0; j < kPerWord; ++j)
                 if (in[w] & (1u << j)) v[w * kPerWord + j] = trilinear(k, g[w], j * kBits);
+    }
+#endif
+
+#if HWY_TARGET != HWY_SCALAR
+    /// sampleWide for voxels of 6 bytes (3 channels of uint16): a row's corners x0 and x0 + 1
+    /// are 12 bytes, one 64-bit read at x0 (its channels and x0 + 1's first) and one 32-bit read
+    /// at x0 + 8 (x0 + 1's other two): a plane 4 gathers of N / 2 lanes and 2 of N, where a
+    /// 64-bit read a corner takes 8 of N / 2. Held items: per row of the plane (y0, y0 + 1) its
+    /// 64-bit reads, then its 32-bit read.
+    HWY_INLINE void sampleSix(const Corners& k, uint32_t want, Mask act, Held<4>& h, VF* v) const {
+        const DF df;
+        const DI di;
+        const DU du;
+        hold<4, 0b1010u>(
+            k, act, h,
+            [&](int plane, int item, int half, hn::Mask<D64> m, hn::Mask<DI> need, V64 src) {
+                const VI off = k.off[4 * plane + 2 * (item / 2)];
+                if (item % 2 == 0) return read64<false>(off, half, m, src);
+                return hn::BitCast(
+                    D64(), read32(hn::Add(off, hn::Set(di, 8)), need, hn::BitCast(du, src)));
+            });
+        VF rows[3][4];  // [channel][row: y0 + dy + 2 dz], along x
+        for (int r = 0; r < 4; ++r) {
+            const V64* q = h.g[r / 2][2 * (r % 2)];
+            const VU w0 = hn::ConcatEven(du, hn::BitCast(du, q[1]), hn::BitCast(du, q[0]));
+            const VU w1 = hn::ConcatOdd(du, hn::BitCast(du, q[1]), hn::BitCast(du, q[0]));
+            const VU d = hn::BitCast(du, h.g[r / 2][2 * (r % 2) + 1][0]);
+            // channel: (x0, x0 + 1) = (w0 low, w1 high), (w0 high, d low), (w1 low, d high)
+            const VU e[3][2] = {{hn::And(w0, mask), hn::ShiftRight<16>(w1)},
+                                {hn::ShiftRight<16>(w0), hn::And(d, mask)},
+                                { hn::And(w1, mask),
+                                  hn::ShiftRight<16>(d) }};
+            for (int ch = 0; ch < 3; ++ch) {
+                if (!(want & (1u << ch))) continue;
+                const VF a = hn::ConvertTo(df, hn::BitCast(di, e[ch][0]));
+                const VF b = hn::ConvertTo(df, hn::BitCast(di, e[ch][1]));
+                rows[ch][r] = hn::MulAdd(k.fx, hn::Sub(b, a), a);
+            }
+        }
+        for (int ch = 0; ch < 3; ++ch) {
+            if (!(want & (1u << ch))) continue;
+            const VF c0 = hn::MulAdd(k.fy, hn::Sub(rows[ch][1], rows[ch][0]), rows[ch][0]);
+            const VF c1 = hn::MulAdd(k.fy, hn::Sub(rows[ch][3], rows[ch][2]), rows[ch][2]);
+            v[ch] = hn::MulAdd(k.fz, hn::Sub(c1, c0), c0);
+        }
+    }
+
+    /// The 32-bit reads at byte offsets off for the lanes of m (src elsewhere).
+    HWY_INLINE VU read32(VI off, hn::Mask<DI> m, VU src) const {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+        return VU{_mm512_mask_i32gather_epi32(src.raw, m.raw, off.raw, base, 1)};
+#else
+        return hn::IfThenElse(hn::RebindMask(DU(), m), hn::GatherOffset(DU(), base, off), src);
+#endif
     }
 #endif
 
