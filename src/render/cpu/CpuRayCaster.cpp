@@ -13,14 +13,9 @@
 
 namespace voxwall::render {
 
-namespace {
+namespace cpu {
 
-using namespace cpu;
-
-/// The step tables for this view (StepTables): steps sampled over a 9 x 9 grid of rays, widened
-/// by 1% for the rays between; tables built into `storage`, and as fp16 pairs (packAlphaPairs)
-/// into `pairs` (reused while the key holds; a new range builds only the bins it adds).
-StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPool& pool,
+StepTables stepTables(const RayContext& c, const float* alpha, int stride, ThreadPool& pool,
                       std::vector<float>& storage, std::vector<uint32_t>& pairs,
                       std::array<double, 3>& key) {
     float lo = 1e30f, hi = 0;
@@ -59,7 +54,7 @@ StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPoo
         std::vector<float> log1ma(kLut);
         for (int i = 0; i < kLut; ++i)
             log1ma[size_t(i)] =
-                float(std::log2(std::max(1.0 - double(tf.lut()[size_t(i)][3]), 0.0)));
+                float(std::log2(std::max(1.0 - double(alpha[size_t(i) * size_t(stride)]), 0.0)));
         pool.parallelFor(size_t(newHi - newLo + 1), [&](size_t b) {
             const int bin = newLo + int(b);
             if (keep && bin >= heldLo && bin <= heldHi) return;
@@ -79,6 +74,12 @@ StepTables stepTables(const RayContext& c, const TransferFunction& tf, ThreadPoo
     t.alphas = storage.data();
     return t;
 }
+
+}  // namespace cpu
+
+namespace {
+
+using namespace cpu;
 
 template <class T, bool kLinear, Mode kMode>
 uint64_t drawBlock(const RayContext& c, const Texels<T>& vol, int bx, int by, FloatImage& target) {
@@ -140,7 +141,7 @@ void CpuRayCaster::render(const LevelPlacement& level, std::span<const std::byte
     }
 
     if (params.mode == Mode::Composite && s.lutStep <= 0)
-        c.steps = stepTables(c, mTf, *mPool, mStepAlphas, mStepPairs, mStepKey);
+        c.steps = stepTables(c, &mTf.lut()[0][3], 4, *mPool, mStepAlphas, mStepPairs, mStepKey);
 
     // Empty-space leaping over the level's own cells (CellMap.h).
     std::optional<CellMap> own;

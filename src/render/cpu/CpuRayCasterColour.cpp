@@ -235,6 +235,12 @@ void CpuRayCaster::renderColour(const LevelPlacement& level, std::span<const std
         for (int i = 0; i < kLut; ++i) a[size_t(i)] = correctAlpha(float(i) / (kLut - 1), lenUnits);
         f.alphaOfA.resize(kLut);
         packAlphaPairs(a.data(), 1, f.alphaOfA.data());
+    } else if (interp == Interpretation::Rgba && params.mode == Mode::Composite) {
+        std::vector<float> ramp(kLut);  // a over one unit at a
+        for (int i = 0; i < kLut; ++i) ramp[size_t(i)] = float(i) / (kLut - 1);
+        f.aSteps =
+            stepTables(f.passes[0].c, ramp.data(), 1, *mPool, mAStepAlphas, mAStepPairs, mAStepKey);
+        if (f.aSteps.count > 0) f.aStepPairs = mAStepPairs.data();
     }
 
     // Empty-space leaping over the level's own cells, classified by the channel settings.

@@ -116,6 +116,11 @@ struct ColourFrame {
     /// kSteepA (above it the table's lerp is off by up to 1.7/255 for steps under one unit, and
     /// the loop computes pow()).
     std::vector<uint32_t> alphaOfA;
+    /// Rgba composite in perspective (a step per ray): the same per step length (stepTables of
+    /// the opacity a over one unit at a), alphaOfA for each ray from the table of its step;
+    /// aStepPairs nullptr where there are none (pow() per sample).
+    StepTables aSteps;
+    const uint32_t* aStepPairs = nullptr;
     static constexpr float kSteepA = 1.0f - 8.0f / float(kLut - 1);
 };
 

@@ -114,6 +114,17 @@ struct StepTables {
     }
 };
 
+struct RayContext;
+
+/// The step tables for this view (StepTables) of an alpha table (entry i's opacity over one unit
+/// at alpha[i * stride], kLut entries): steps sampled over a 9 x 9 grid of rays, widened by 1%
+/// for the rays between; tables built into `storage`, and as fp16 pairs (packAlphaPairs) into
+/// `pairs` (reused while the key holds; a new range builds only the bins it adds). None (count
+/// 0) for a degenerate view or more than kMaxStepTables bins.
+StepTables stepTables(const RayContext& c, const float* alpha, int stride, ThreadPool& pool,
+                      std::vector<float>& storage, std::vector<uint32_t>& pairs,
+                      std::array<double, 3>& key);
+
 /// Everything the per-ray loop reads, in float as the GL shader has it.
 struct RayContext {
     Sampling s;

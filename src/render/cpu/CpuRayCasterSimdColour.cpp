@@ -795,7 +795,9 @@ struct LaneMarch {
     HWY_ALIGN float lt0[kMax], ldt[kMax], liDt[kMax], lLen[kMax], lLeave[kMax], lo[3][kMax],
         ld[3][kMax], le[3][kMax], lnO[3][kMax], lacc[kAcc][4][kMax];
     /// lPasses: Multichannel, the passes still marching (bit i: pass i)
-    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax], lSeen[kMax], lPasses[kMax];
+    /// lAOff: Rgba in perspective, the offset of the lane's ray's A table in f.aStepPairs (-1:
+    /// none, pow() per sample)
+    HWY_ALIGN int32_t lk[kMax], lkEnd[kMax], lTaken[kMax], lSeen[kMax], lPasses[kMax], lAOff[kMax];
     int nPasses;
     uint32_t want = 0;  ///< the channels the passes draw
     int slot[kMax];
@@ -829,7 +831,7 @@ struct LaneMarch {
             rayTaken[slot[l]] = uint64_t(lTaken[l]);
         }
         slot[l] = -1;
-        lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f, lSeen[l] = 0;
+        lk[l] = 0, lkEnd[l] = -1, lTaken[l] = 0, lLeave[l] = -1e30f, lSeen[l] = 0, lAOff[l] = -1;
         lPasses[l] = int32_t((1u << nPasses) - 1);
         for (int i = 0; i < nPasses; ++i)
             lacc[i][0][l] = lacc[i][1][l] = lacc[i][2][l] = lacc[i][3][l] = 0;
@@ -837,6 +839,8 @@ struct LaneMarch {
         const int r = slot[l] = queue[next++];
         lt0[l] = br.f[F::kT0][r], ldt[l] = br.f[F::kDt][r], liDt[l] = br.f[F::kIDt][r];
         lLen[l] = br.f[F::kLen][r] / c.opacityUnit;
+        if (const float* table = kRgba ? f.aSteps.find(br.f[F::kLen][r]) : nullptr)
+            lAOff[l] = int32_t(table - f.aSteps.alphas);
         lk[l] = br.k[r], lkEnd[l] = br.kEnd[r];
         for (int a = 0; a < 3; ++a) {
             lo[a][l] = br.f[F::kOX + a][r], ld[a][l] = br.f[F::kDX + a][r];
@@ -923,6 +927,7 @@ struct LaneMarch {
     /// is above 0. Returns the lanes not yet opaque.
     HWY_INLINE Mask compositeColour(const VF* v, Mask take, Mask& visible) {
         const DF df;
+        const DI di;
         const VF one = hn::Set(df, 1.0f), zero = hn::Zero(df);
         auto window = [&](VF raw) {
             return hn::Min(
@@ -932,16 +937,24 @@ struct LaneMarch {
         VF al;
         if constexpr (kRgba) {
             const VF a = window(v[3]);
-            if (f.alphaOfA.empty()) {
+            // One step for every ray (orthographic): its table; else the table of each ray's
+            // step. pow() where A is steep or a ray has no table.
+            const uint32_t* table = f.alphaOfA.empty() ? f.aStepPairs : f.alphaOfA.data();
+            if (!table) {
                 al = correctAlphas(a, hn::Load(df, lLen));
-            } else {  // one step for every ray: the table, pow() only where it is steep
+            } else {
                 VI i;
                 VF wt;
                 lutPosition(a, i, wt);
-                al = lutAlpha(f.alphaOfA.data(), i, wt);
-                const Mask steep = hn::Gt(a, hn::Set(df, ColourFrame::kSteepA));
-                if (!hn::AllFalse(df, steep))
-                    al = hn::IfThenElse(steep, correctAlphas(a, hn::Load(df, lLen)), al);
+                Mask slow = hn::Gt(a, hn::Set(df, ColourFrame::kSteepA));
+                if (f.alphaOfA.empty()) {
+                    const VI off = hn::Load(di, lAOff);
+                    i = hn::Add(i, hn::Max(off, hn::Zero(di)));
+                    slow = hn::Or(slow, hn::RebindMask(df, hn::Lt(off, hn::Zero(di))));
+                }
+                al = lutAlpha(table, i, wt);
+                if (!hn::AllFalse(df, slow))
+                    al = hn::IfThenElse(slow, correctAlphas(a, hn::Load(df, lLen)), al);
             }
         } else {
             const VF lum =

@@ -5,7 +5,7 @@
 //   voxwall_cpu_bench --raw F --dims X,Y,Z [--spacing X,Y,Z] [--type uint8|uint16] --tf TF
 //                     --wall WALL.json [--col C --row R] [--mode composite|mip|iso]
 //                     [--repeat N] [--threads T] [--scalar] [--no-skip] [--jitter]
-//                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z]
+//                     [--png OUT] [--tf-out TF.json] [--zoom Z] [--rotate X,Y,Z] [--perspective]
 //                     [--all-tiles] [--tile-size WxH]
 //                     [--channels C [--interp rgb|rgba|multichannel] [--window LO,HI] [--tint]]
 // --wall takes a file or a preset; --all-tiles draws every tile of the wall per frame (at
@@ -145,7 +145,9 @@ Args parseArgs(int argc, char** argv) {
         else if (a == "--rotate") {
             const auto r = triple(next());
             o.viewParams.rotateDeg = {r[0], r[1], r[2]};
-        } else if (a == "--jitter")
+        } else if (a == "--perspective")
+            o.viewParams.projection = view::Projection::Perspective;
+        else if (a == "--jitter")
             o.jitter = true;
         else if (a == "--tf-out")
             o.tfOut = next();

@@ -87,6 +87,10 @@ class CpuRayCaster {
     std::vector<float> mStepAlphas;    ///< perspective: alpha tables per step (CpuRayCaster.cpp)
     std::array<double, 3> mStepKey{};  ///< first bin, count, opacity unit of mStepAlphas
     std::vector<uint32_t> mStepPairs;  ///< mStepAlphas as fp16 pairs (the SIMD loop's)
+    /// Rgba in perspective: the same per step for the windowed A (alpha a over one unit at a)
+    std::vector<float> mAStepAlphas;
+    std::array<double, 3> mAStepKey{};
+    std::vector<uint32_t> mAStepPairs;
     uint64_t mLastSamples = 0;
     bool mSimd = true;
 };
