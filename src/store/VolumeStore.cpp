@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstring>
 #include <limits>
+#include <list>
 #include <mutex>
 #include <type_traits>
 #include <unordered_map>
@@ -47,7 +48,59 @@ void copyOut(const C* brick, Vec3i brickDims, Vec3i brickOrigin, const Box3i& re
 
 }  // namespace
 
-VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mStoreDir(openStoreDir(mDir)) {
+/// The files a sharded store reads its bricks from (shards, level files), kept open: a brick's
+/// read is then one pread, not openat, fstat, pread and close (four calls a brick; a level read
+/// of a large store makes hundreds of thousands). The kOpen most recently used stay open: a box's
+/// bricks come shard by shard (BrickIndex::touching), and a process that holds many stores holds
+/// at most kOpen descriptors for each. A file stays as it was opened: a store replaced at its
+/// path while this one reads is never mixed into it (as the folder, see mStoreDir).
+class VolumeStore::OpenFiles {
+  public:
+    static constexpr size_t kOpen = 16;
+
+    std::shared_ptr<const InputFile> get(const Directory& dir, const fs::path& relative) {
+        const std::string key = relative.native();
+        {
+            const std::lock_guard lock(mMutex);
+            if (auto f = find(key)) return f;
+        }
+        auto opened = std::make_shared<const InputFile>(dir, relative);  // not under the lock
+        const std::lock_guard lock(mMutex);
+        if (auto f = find(key)) return f;  // another thread opened it meanwhile
+        ++mOpened;
+        mRecent.emplace_front(key, opened);
+        if (mRecent.size() > kOpen) mRecent.pop_back();
+        return opened;
+    }
+    uint64_t opened() const {
+        const std::lock_guard lock(mMutex);
+        return mOpened;
+    }
+    void countOne() {
+        const std::lock_guard lock(mMutex);
+        ++mOpened;
+    }
+
+  private:
+    /// The open file of `key`, moved to the front; null if none. Under mMutex.
+    std::shared_ptr<const InputFile> find(const std::string& key) {
+        for (auto it = mRecent.begin(); it != mRecent.end(); ++it)
+            if (it->first == key) {
+                mRecent.splice(mRecent.begin(), mRecent, it);
+                return mRecent.front().second;
+            }
+        return nullptr;
+    }
+
+    mutable std::mutex mMutex;
+    std::list<std::pair<std::string, std::shared_ptr<const InputFile>>> mRecent;  ///< newest first
+    uint64_t mOpened = 0;
+};
+
+VolumeStore::VolumeStore(fs::path dir)
+    : mDir(std::move(dir)),
+      mStoreDir(openStoreDir(mDir)),
+      mOpenFiles(std::make_shared<OpenFiles>()) {
     mManifest = std::make_shared<const Manifest>(Manifest::load(*mStoreDir));
     mManifestBytes = InputFile(*mStoreDir, kManifestName).size();
     mIndex = std::make_shared<const BrickIndex>(*mManifest, mStoreDir);
@@ -59,6 +112,16 @@ VolumeStore::VolumeStore(fs::path dir) : mDir(std::move(dir)), mStoreDir(openSto
         const BrickRecord& b = mIndex->groupBricks(0).front();
         mManifest->checkBrick(*mStoreDir, b, mIndex->fileOf(b), mIndex->fileBytesOf(b));
     }
+}
+
+std::shared_ptr<const InputFile> VolumeStore::brickInput(const fs::path& relative) const {
+    if (mManifest->layout == BrickLayout::Shards) return mOpenFiles->get(*mStoreDir, relative);
+    mOpenFiles->countOne();
+    return std::make_shared<const InputFile>(*mStoreDir, relative);
+}
+
+uint64_t VolumeStore::filesOpened() const {
+    return mOpenFiles->opened();
 }
 
 VolumeStore::BrickPrefix VolumeStore::readPrefix(const BrickRecord& brick, int level,
@@ -75,7 +138,8 @@ BrickHeader VolumeStore::readPrefixInto(const BrickRecord& brick, int level, con
     if (level < 0 || level > m.levels)
         throw ValueError(
             fmt::format("level {} is not in the store (levels 0..{})", level, m.levels));
-    const InputFile in(*mStoreDir, mIndex->fileOf(brick));
+    const auto input = brickInput(mIndex->fileOf(brick));
+    const InputFile& in = *input;
     const uint64_t want = brick.prefixBytes[size_t(level)];
     if (in.size() != mIndex->fileBytesOf(brick))
         fail<FormatError>(file, "{} file is {} bytes, the {} says {} (truncated or replaced?)",
@@ -221,7 +285,8 @@ void VolumeStore::readUpper(LevelVolume& out, ReadStats* stats, unsigned threads
     std::mutex statsMutex;
     auto work = [&](size_t i) {
         const UpperBrick& b = *touched[i];
-        const InputFile in(*mStoreDir, mIndex->upperFileOf(level, b));
+        const auto input = brickInput(mIndex->upperFileOf(level, b));
+        const InputFile& in = *input;
         const fs::path& file = in.path();
         if (in.size() != mIndex->upperFileBytesOf(level, b))
             fail<FormatError>(

@@ -171,6 +171,61 @@ TEST(Shards, DefaultFromDepthSixAndTheSameBytesEveryRun) {
     }
 }
 
+size_t openDescriptors() {
+    size_t n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator("/proc/self/fd")) ++n;
+    return n;
+}
+
+// A sharded store keeps the files it reads from open: a level's hundreds of brick reads open
+// each shard once (then one pread a brick), and reading again opens nothing. A files-layout
+// store opens a brick's file at each read.
+TEST(Shards, AShardIsOpenedOnceForAllItsBricks) {
+    const Vec3i d{70, 69, 67};  // depth 5: 8 shards
+    TempDir tmp;
+    convert(d, SampleType::UInt8, 1, store::BrickLayout::Shards, tmp.path / "s");
+    convert(d, SampleType::UInt8, 1, store::BrickLayout::Files, tmp.path / "f");
+    store::VolumeStore ss(tmp.path / "s"), sf(tmp.path / "f");
+    store::ReadStats a, b;
+    const auto levelS = ss.readLevel(0, &a);
+    EXPECT_GT(a.bricksRead, 1000u);
+    EXPECT_EQ(ss.filesOpened(), 8u);
+    ss.readLevel(1);
+    EXPECT_EQ(ss.filesOpened(), 8u);
+    EXPECT_EQ(sf.readLevel(0, &b).data, levelS.data);
+    EXPECT_EQ(sf.filesOpened(), b.bricksRead);
+}
+
+// At most 16 files stay open a store: 24 shards, one stored brick each, read in one level leave
+// at most 16 more descriptors open than before, and each shard was opened once.
+TEST(Shards, AtMostSixteenShardsStayOpen) {
+    const Vec3i d{256, 96, 32};  // depth 7, bricks of 2^3: shards of 32^3 voxels, 8 x 3 x 1
+    std::vector<std::byte> v(size_t(d.product()));
+    for (int64_t y = 0; y < 3; ++y)
+        for (int64_t x = 0; x < 8; ++x)
+            v[size_t((5 * d.y + 32 * y + 5) * d.x + 32 * x + 5)] = std::byte{200};
+    io::VolumeInfo info;
+    info.dims = d;
+    info.sampleType = SampleType::UInt8;
+    info.format = "memory";
+    info.channels.resize(1);
+    io::MemoryReader r(info, std::move(v));
+    TempDir tmp;
+    auto opt = quiet(7, 1);
+    opt.layout = store::BrickLayout::Shards;
+    const auto m = store::convertVolume(r, tmp.path / "s", opt);
+    ASSERT_EQ(m.sharded.shards, 24u);
+    ASSERT_EQ(m.storedBricks(), 24u);
+    store::VolumeStore s(tmp.path / "s");
+    const size_t before = openDescriptors();
+    store::ReadStats st;
+    const auto level = s.readLevel(0, &st);
+    EXPECT_EQ(st.bricksRead, 24u);
+    EXPECT_EQ(s.filesOpened(), 24u);
+    EXPECT_LE(openDescriptors(), before + 16);
+    EXPECT_EQ(level.data[size_t((5 * d.y + 64 + 5) * d.x + 96 + 5)], std::byte{200});
+}
+
 // The index of a store of 2 shards, edited: each edit is one FormatError naming the file it is
 // in, raised before anything is read or allocated by what it says.
 class HostileIndex : public ::testing::Test {

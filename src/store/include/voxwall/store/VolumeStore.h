@@ -15,6 +15,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -22,6 +23,10 @@
 #include "voxwall/store/BrickFile.h"
 #include "voxwall/store/BrickIndex.h"
 #include "voxwall/store/Manifest.h"
+
+namespace voxwall {
+class InputFile;
+}
 
 namespace voxwall::store {
 
@@ -108,6 +113,9 @@ class VolumeStore {
                                                    uint64_t* emptyTouched = nullptr) const {
         return mIndex->touching(box0, emptyTouched);
     }
+    /// Brick files opened so far (a shard or level file once while it stays open; a files-layout
+    /// brick at each read).
+    uint64_t filesOpened() const;
     /// The file of a stored brick (its own or its shard), named as in errors.
     std::filesystem::path brickFile(const BrickRecord& brick) const {
         return mDir / mIndex->fileOf(brick);
@@ -152,6 +160,10 @@ class VolumeStore {
     template <class T>
     BrickCache::Samples cachedSamples(const BrickRecord& brick, int level, ReadStats* stats) const;
 
+    /// A brick's file (relative to the store), open for reading: kept open across reads in a
+    /// sharded store (OpenFiles), opened for the read in a files-layout one.
+    std::shared_ptr<const InputFile> brickInput(const std::filesystem::path& relative) const;
+
     std::filesystem::path mDir;
     /// The store's folder, opened once: the manifest and every brick are read through it, so a
     /// store replaced at mDir while this one reads is never mixed into it.
@@ -161,6 +173,8 @@ class VolumeStore {
     std::shared_ptr<const BrickIndex> mIndex;
     uint64_t mManifestBytes = 0;
     std::shared_ptr<BrickCache> mCache;
+    class OpenFiles;
+    std::shared_ptr<OpenFiles> mOpenFiles;
 };
 
 }  // namespace voxwall::store
