@@ -7,6 +7,11 @@
 #   bench/view.sh [X,Y,Z] [workdir]      (default 128,128,128 Shepp-Logan phantom)
 #   KIND=histology bench/view.sh ...      the same on an RGBA volume (voxwall synth --kind
 #                                         histology: colour from the data, opacity from A)
+#   KIND=histology-alpha bench/view.sh ... the same volume in grey: its A channel as a uint8
+#                                         volume through a grey TF of alpha A / 255 (a .1dt
+#                                         written here): the RGBA frame's opacity, so the same
+#                                         rays, leaps and stops
+#   TF=PRESET|FILE                        the TF of the viewer and of the CPU table (default gray)
 #
 # Wall: hiperwall (10x5 tiles) in a 1280-px window; cluster runs use --windowed (50 tile
 # windows of 128x80 on the same Xvfb). Session: wait idle, drag, wait idle, reset, wait idle,
@@ -31,12 +36,26 @@ mkdir -p "$WORK"
 KIND=${KIND:-shepp-logan}
 SRC="$WORK/p.nii"
 COLOUR_ARGS=()
-if [ "$KIND" = histology ]; then
-  SRC="$WORK/p.nrrd"  # the RGBA kind is written as NRRD only
-  COLOUR_ARGS=(--channels 4 --interp rgba)
-fi
-"$VOXWALL" synth "$SRC" --dims "$DIMS" --kind "$KIND" --force --no-progress >/dev/null
-"$VOXWALL" convert "$SRC" "$WORK/store" --depth 3 --levels 3 --force --no-progress >/dev/null
+CONVERT_ARGS=()
+case $KIND in
+  histology)
+    SRC="$WORK/p.nrrd"  # the RGBA kind is written as NRRD only
+    COLOUR_ARGS=(--channels 4 --interp rgba) ;;
+  histology-alpha)
+    "$VOXWALL" synth "$WORK/rgba.nrrd" --dims "$DIMS" --kind histology --force --no-progress >/dev/null
+    "$VOXWALL" convert "$WORK/rgba.nrrd" "$WORK/rgba.store" --levels 0 --force --no-progress >/dev/null
+    rm -f "$WORK/rgba.raw"
+    "$VOXWALL" -q extract "$WORK/rgba.store" "$WORK/rgba.raw" --level 0 >/dev/null
+    python3 -c "import sys; open(sys.argv[2], 'wb').write(open(sys.argv[1], 'rb').read()[3::4])" \
+      "$WORK/rgba.raw" "$WORK/p.raw"
+    SRC="$WORK/p.raw"
+    CONVERT_ARGS=(--format raw --dims "$DIMS" --type uint8)
+    # grey and alpha = the value over 255 (the gray preset's alpha tops at 0.5)
+    python3 -c "print(256); [print(*[i / 255] * 4) for i in range(256)]" > "$WORK/alpha.1dt"
+    TF=${TF:-$WORK/alpha.1dt} ;;
+esac
+[ "$KIND" = histology-alpha ] || "$VOXWALL" synth "$SRC" --dims "$DIMS" --kind "$KIND" --force --no-progress >/dev/null
+"$VOXWALL" convert "$SRC" "$WORK/store" "${CONVERT_ARGS[@]}" --depth 3 --levels 3 --force --no-progress >/dev/null
 cat >"$WORK/script.json" <<'JSON'
 {"events": [
   {"type": "wait", "until": "idle", "timeout": 300},
@@ -55,7 +74,7 @@ XPID=$!
 trap 'kill $XPID 2>/dev/null' EXIT
 sleep 1
 export DISPLAY=:97
-ARGS="$WORK/store --wall hiperwall --window-width 1280 --zoom 2.2 --rotate 20,30,0 --budget 64k --refine-ms 40 --script $WORK/script.json"
+ARGS="$WORK/store --wall hiperwall --window-width 1280 --zoom 2.2 --rotate 20,30,0 --budget 64k --refine-ms 40 --script $WORK/script.json${TF:+ --tf $TF}"
 
 echo "| ranks | fallback level | fallback frame ms | drag frame ms (mean) | full detail ms after release (1/2/3/4) | KB read by refinement (1/2/3/4) | KB prefetched |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
