@@ -486,10 +486,8 @@ class LayerConverter {
         Progress progress("convert", mInfo.totalBytes(), mOpt.quiet);
         const int64_t layers = ceilDiv(mInfo.dims.z, mBs.z);  // beyond the volume: nothing
         std::vector<int64_t> mine;  // the brick layers with shards of this share
-        for (int64_t gz = 0; gz < layers; ++gz) {
-            const int64_t layer0 = (gz >> mM.shardDepth()) * mOwn.perLayer;
-            if (mOwn.first < layer0 + mOwn.perLayer && mOwn.end > layer0) mine.push_back(gz);
-        }
+        for (int64_t gz = 0; gz < layers; ++gz)
+            if (!mOwn.layerRun(gz).empty()) mine.push_back(gz);
         // The buffer is bound when the read is launched: the buffers swap while it runs.
         std::future<void> pending;
         uint64_t done = 0;
@@ -572,9 +570,8 @@ class LayerConverter {
     // (once: a stream reads forward), of which the share codes its own bricks.
     std::vector<Region> regionsOf(int64_t gz) const {
         const int64_t nbx = ceilDiv(mInfo.dims.x, mBs.x), nby = ceilDiv(mInfo.dims.y, mBs.y);
-        const int64_t side = int64_t{1} << mM.shardDepth(), layer0 = (gz / side) * mOwn.perLayer;
-        const int64_t a = std::max(mOwn.first, layer0) - layer0;
-        const int64_t b = std::min(mOwn.end, layer0 + mOwn.perLayer) - layer0;  // a < b
+        const int64_t side = int64_t{1} << mM.shardDepth();
+        const auto [a, b] = mOwn.layerRun(gz);  // not empty: a layer of this share
         std::vector<Region> regions;
         auto add = [&](Vec3i g0, Vec3i g1, Box3i box, uint64_t bytes) {
             Region r;
@@ -944,6 +941,7 @@ ShareShards shareShards(const Manifest& m, ConvertShare share) {
     s.end = total * (share.index + 1) / share.count;
     s.perRow = shards.x;
     s.perLayer = shards.x * shards.y;
+    s.shardDepth = m.shardDepth();
     return s;
 }
 
@@ -1000,10 +998,8 @@ void finishShares(Manifest& m, const fs::path& workDir, const ConvertOptions& op
             const uint64_t want = uint64_t(nz * dimsTop.y * dimsTop.x) * voxel;
             std::vector<std::byte> planes(static_cast<size_t>(want)), share(planes.size());
             // Every share with shards in the layer left its planes, zero outside its shards.
-            const int64_t layer0 = (gz >> m.shardDepth()) * shares[0].perLayer;
             for (size_t i = 0; i < shares.size(); ++i) {
-                if (shares[i].first >= layer0 + shares[i].perLayer || shares[i].end <= layer0)
-                    continue;
+                if (shares[i].layerRun(gz).empty()) continue;
                 const InputFile in(workDir / planesFileName(gz, int(i)));
                 if (in.size() != want)
                     fail<InternalError>(in.path(), "planes file is {} bytes, the layer has {}",

@@ -299,3 +299,33 @@ TEST(Converter, SharesOfAnInputReadOnlyInSlicesCodeTheirShardsOfEachLayer) {
     EXPECT_EQ(shards, (std::vector<size_t>{3, 4, 3, 4, 4}));  // of 18
     EXPECT_TRUE(storeFiles(tmp.path / "five") == storeFiles(tmp.path / "one"));
 }
+
+TEST(Converter, ALayersRunsOfSharesTileItsShardsInOrder) {
+    // The volume's shards at depth 5 (16^3 bricks a shard): 2 x 2 x 3 of them, 4 a layer of
+    // shards, 16 brick layers each. Each layer's shards are cut among the shares holding some of
+    // it into consecutive runs, in share order, that together are the layer.
+    Manifest m;
+    m.dims = {100, 90, 150};
+    m.depth = 5;
+    m.levels = 1;
+    m.brickSize = brickSizeFor(m.dims, m.depth, m.levels);  // 4 x 4 x 6: 25 x 23 x 25 bricks
+    m.layout = BrickLayout::Shards;
+    m.sharded.shardDepth = 4;
+    for (int count : {1, 3, 5, 12, 13}) {
+        for (int64_t gz = 0; gz < 25; ++gz) {
+            int64_t at = 0;
+            for (int i = 0; i < count; ++i) {
+                const ShareShards s = shareShards(m, {i, count});
+                const auto run = s.layerRun(gz);
+                // Exactly the run's shards of the layer are the share's.
+                for (int64_t k = 0; k < 4; ++k)
+                    EXPECT_EQ(s.holds({k % 2, k / 2, gz / 16}), k >= run.a && k < run.b)
+                        << count << " shares, share " << i << ", layer " << gz << ", shard " << k;
+                if (run.empty()) continue;
+                EXPECT_EQ(run.a, at) << count << " shares, share " << i << ", layer " << gz;
+                at = run.b;
+            }
+            EXPECT_EQ(at, 4) << count << " shares, layer " << gz;
+        }
+    }
+}

@@ -17,6 +17,7 @@
 // threshold (lossy coding) is for single-channel input only.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -128,9 +129,21 @@ struct ConvertShare {
 struct ShareShards {
     int64_t first = 0, end = 0;
     int64_t perRow = 0, perLayer = 0;  ///< shards along x, in a layer of shards
+    int shardDepth = 0;                ///< brick layers in a layer of shards: 2^shardDepth
     bool holds(Vec3i shard) const {
         const int64_t i = shard.z * perLayer + shard.y * perRow + shard.x;
         return i >= first && i < end;
+    }
+    /// [a, b) of the layer's shards (numbered y, then x, in it): the share's part of the layer
+    /// of shards that brick layer gz lies in; empty (a == b) where it holds none of them.
+    struct Run {
+        int64_t a = 0, b = 0;
+        bool empty() const { return a >= b; }
+    };
+    Run layerRun(int64_t gz) const {
+        const int64_t layer0 = (gz >> shardDepth) * perLayer;
+        const int64_t a = std::clamp(first - layer0, int64_t{0}, perLayer);
+        return {a, std::clamp(end - layer0, a, perLayer)};
     }
 };
 ShareShards shareShards(const Manifest& m, ConvertShare share);
