@@ -34,37 +34,66 @@ render::LevelData levelData(store::LevelVolume&& v) {
     return d;
 }
 
+int emptySpaceCoarsening(const store::Manifest& m) {
+    int s = 0;
+    auto cells = [&](int k) {
+        const Vec3i c = m.brickSize * (int64_t{1} << k);
+        return ceilDiv(m.dims.x, c.x) * ceilDiv(m.dims.y, c.y) * ceilDiv(m.dims.z, c.z);
+    };
+    while (cells(s) > kMaxEmptySpaceCells) ++s;
+    return s;
+}
+
 render::EmptySpaceMap emptySpaceMap(const store::BrickIndex& index) {
     const store::Manifest& m = index.manifest();
     const int nch = m.channelCount();
-    render::EmptySpaceMap map(m.dims, m.brickSize, nch);
+    const int s = emptySpaceCoarsening(m);
+    render::EmptySpaceMap map(m.dims, m.brickSize * (int64_t{1} << s), nch);
     // Bricks that were not stored read as 0: their range stays [0, 0]. A C > 1 store's records
-    // carry each channel's range.
+    // carry each channel's range. A cell of several bricks gets [0, the largest of their
+    // maxima]: some of them may be unstored (0), and 0 may be what is drawn.
     const Vec3i grid = map.grid();
-    auto inside = [&](Vec3i i) { return i.x < grid.x && i.y < grid.y && i.z < grid.z; };
+    const size_t cells = size_t(grid.product());
+    std::vector<uint32_t> hi(s > 0 ? cells * size_t(nch) : 0, 0);
+    auto set = [&](Vec3i brick, uint32_t l, uint32_t h, int c) {
+        const Vec3i cell{brick.x >> s, brick.y >> s, brick.z >> s};
+        if (cell.x >= grid.x || cell.y >= grid.y || cell.z >= grid.z) return;
+        if (s == 0) return map.setRange(cell, l, h, c);
+        const size_t i =
+            size_t((cell.z * grid.y + cell.y) * grid.x + cell.x) * size_t(nch) + size_t(c);
+        hi[i] = std::max(hi[i], h);
+    };
     for (const auto& b : m.bricks) {
-        if (!inside(b.index)) continue;
         if (nch == 1) {
-            map.setRange(b.index, b.minValue, b.maxValue);
+            set(b.index, b.minValue, b.maxValue, 0);
             continue;
         }
         const bool ranged =
             b.channelMin.size() == size_t(nch) && b.channelMax.size() == size_t(nch);
         for (int c = 0; c < nch; ++c)  // a record without them (made in code): the brick's range
-            map.setRange(b.index, ranged ? b.channelMin[size_t(c)] : b.minValue,
-                         ranged ? b.channelMax[size_t(c)] : b.maxValue, c);
+            set(b.index, ranged ? b.channelMin[size_t(c)] : b.minValue,
+                ranged ? b.channelMax[size_t(c)] : b.maxValue, c);
     }
     // A shard's cells get the shard's range over all channels (from the table, no shard index
-    // read): empty space is skipped where a whole shard is empty or below what is drawn.
+    // read): empty space is skipped where a whole shard is empty or below what is drawn. One
+    // brick of each map cell the shard covers is enough to set it.
     const int64_t side = int64_t{1} << m.shardDepth();
-    for (const auto& s : index.shards())
-        for (int64_t z = 0; z < side; ++z)
-            for (int64_t y = 0; y < side; ++y)
-                for (int64_t x = 0; x < side; ++x) {
-                    const Vec3i cell = s.cell * side + Vec3i{x, y, z};
-                    if (!inside(cell)) continue;
-                    for (int c = 0; c < nch; ++c) map.setRange(cell, s.minValue, s.maxValue, c);
-                }
+    const int64_t step = int64_t{1} << std::min(s, m.shardDepth());
+    for (const auto& sh : index.shards())
+        for (int64_t z = 0; z < side; z += step)
+            for (int64_t y = 0; y < side; y += step)
+                for (int64_t x = 0; x < side; x += step)
+                    for (int c = 0; c < nch; ++c)
+                        set(sh.cell * side + Vec3i{x, y, z}, sh.minValue, sh.maxValue, c);
+    if (s > 0)
+        for (int64_t z = 0; z < grid.z; ++z)
+            for (int64_t y = 0; y < grid.y; ++y)
+                for (int64_t x = 0; x < grid.x; ++x)
+                    for (int c = 0; c < nch; ++c) {
+                        const size_t i =
+                            size_t((z * grid.y + y) * grid.x + x) * size_t(nch) + size_t(c);
+                        if (hi[i] > 0) map.setRange({x, y, z}, 0, hi[i], c);
+                    }
     return map;
 }
 

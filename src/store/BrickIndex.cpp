@@ -462,7 +462,19 @@ std::vector<const BrickRecord*> BrickIndex::touching(const Box3i& box0In,
     const Vec3i g1{(box0.hi.x - 1) / m.brickSize.x, (box0.hi.y - 1) / m.brickSize.y,
                    (box0.hi.z - 1) / m.brickSize.z};
     const uint64_t cells = uint64_t((g1 - g0 + Vec3i{1, 1, 1}).product());
-    if (m.layout == BrickLayout::Files) {
+    auto inBox = [&](Vec3i i) {
+        return i.x >= g0.x && i.x <= g1.x && i.y >= g0.y && i.y <= g1.y && i.z >= g0.z &&
+               i.z <= g1.z;
+    };
+    // A box of more grid cells than the store has stored bricks (or shards): those are looked
+    // at instead of every cell, so a deep, sparse store costs what it holds, not its grid.
+    if (m.layout == BrickLayout::Files && cells > m.bricks.size()) {
+        for (const auto& b : m.bricks)
+            if (inBox(b.index)) touched.push_back(&b);
+        std::sort(touched.begin(), touched.end(), [&](const BrickRecord* a, const BrickRecord* b) {
+            return linearCell(a->index, m.gridSize()) < linearCell(b->index, m.gridSize());
+        });
+    } else if (m.layout == BrickLayout::Files) {
         for (int64_t z = g0.z; z <= g1.z; ++z)
             for (int64_t y = g0.y; y <= g1.y; ++y)
                 for (int64_t x = g0.x; x <= g1.x; ++x) {
@@ -472,16 +484,24 @@ std::vector<const BrickRecord*> BrickIndex::touching(const Box3i& box0In,
     } else {
         // The shards the box touches, and in each the records inside the box (grid order).
         const int sd = m.shardDepth();
-        for (int64_t z = g0.z >> sd; z <= g1.z >> sd; ++z)
-            for (int64_t y = g0.y >> sd; y <= g1.y >> sd; ++y)
-                for (int64_t x = g0.x >> sd; x <= g1.x >> sd; ++x) {
-                    const int64_t slot = shardAt({x, y, z});
-                    if (slot < 0) continue;
-                    for (const auto& r : load(size_t(slot)))
-                        if (r.index.x >= g0.x && r.index.x <= g1.x && r.index.y >= g0.y &&
-                            r.index.y <= g1.y && r.index.z >= g0.z && r.index.z <= g1.z)
-                            touched.push_back(&r);
-                }
+        const Vec3i s0{g0.x >> sd, g0.y >> sd, g0.z >> sd}, s1{g1.x >> sd, g1.y >> sd, g1.z >> sd};
+        auto add = [&](size_t slot) {
+            for (const auto& r : load(slot))
+                if (inBox(r.index)) touched.push_back(&r);
+        };
+        if (uint64_t((s1 - s0 + Vec3i{1, 1, 1}).product()) > mShards.size()) {
+            for (size_t slot = 0; slot < mShards.size(); ++slot) {  // ascending cells
+                const Vec3i c = mShards[slot].cell;
+                if (c.x >= s0.x && c.x <= s1.x && c.y >= s0.y && c.y <= s1.y && c.z >= s0.z &&
+                    c.z <= s1.z)
+                    add(slot);
+            }
+        } else {
+            for (int64_t z = s0.z; z <= s1.z; ++z)
+                for (int64_t y = s0.y; y <= s1.y; ++y)
+                    for (int64_t x = s0.x; x <= s1.x; ++x)
+                        if (const int64_t slot = shardAt({x, y, z}); slot >= 0) add(size_t(slot));
+        }
     }
     if (emptyTouched) *emptyTouched = cells - touched.size();
     return touched;

@@ -138,7 +138,7 @@ TEST(StoreCli, InputErrorsAreOneLineWithTheFile) {
     expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") + " --dims 13,x,30"),
                        2, "--dims");
     expectOneLineError(runVoxwall("convert " + (t / "v.raw") + " " + (t / "s") +
-                                  " --dims 13,7,30 --type uint16 --depth 11"),
+                                  " --dims 13,7,30 --type uint16 --depth 13"),
                        2, "--depth");
     // Unknown format.
     writeBytes(t / "mystery.bin", {1, 2, 3, 4});

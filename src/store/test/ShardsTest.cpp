@@ -618,3 +618,25 @@ TEST(Shards, TenMillionBricksOpenWithinTheMemoryBound) {
         EXPECT_NE(std::string(e.what()).find("s-1-0-0.vxs"), std::string::npos) << e.what();
     }
 }
+
+// Depth 10 and 12 (past the old limit of 8): a small volume in bricks of 2^3 voxels converts,
+// sharded by default, reads back lossless at level 0 and has every level of a depth-4 store.
+TEST(Shards, DeepStoresConvertAndReadBack) {
+    const Vec3i d{40, 36, 33};
+    TempDir tmp;
+    auto r = reader(d, SampleType::UInt8, 1, 9);
+    const auto ref = store::convertVolume(r, tmp.path / "d4", quiet(4, 1));
+    const auto want = channelBlob(d, SampleType::UInt8, 1, 9);
+    for (int depth : {10, store::kMaxDepth}) {
+        const auto m = store::convertVolume(r, tmp.path / std::to_string(depth), quiet(depth, 1));
+        EXPECT_EQ(m.depth, depth);
+        EXPECT_EQ(m.layout, store::BrickLayout::Shards);
+        EXPECT_EQ(m.brickSize, (Vec3i{2, 2, 2}));
+        EXPECT_LE(m.sharded.shards, 2u * 2u * 2u);  // 20 x 18 x 17 bricks in cubes of 16
+        ASSERT_EQ(m.maxLevel(), ref.maxLevel());
+        const store::VolumeStore s(tmp.path / std::to_string(depth));
+        EXPECT_EQ(s.readLevel(0).data, want) << depth;
+        for (int k = 1; k <= m.maxLevel(); ++k)
+            EXPECT_EQ(s.readLevel(k).box.size(), m.levelDims(k)) << depth << " level " << k;
+    }
+}

@@ -25,8 +25,15 @@ namespace voxwall::node {
 render::VolumeInfo volumeInfo(const store::Manifest& m);
 /// The samples of a store's level volume as a backend takes them (moved, not copied).
 render::LevelData levelData(store::LevelVolume&& v);
-/// Cell value ranges from the store's bricks (a cell per brick; unstored bricks read 0; a
-/// sharded store's cells take their shard's range, from its shard table).
+/// Most cells of a store's empty-space map: a store of more bricks (a grid above 128^3 bricks,
+/// depth 8 and more) gets cells of 2^k bricks an edge, the smallest k that keeps it within this
+/// (emptySpaceCoarsening), so the map is at most 2^21 cells, 16 MiB a channel (8 bytes a cell)
+/// and 2 MiB of visibility, at any depth; exactly a brick a cell at depth 7 and less.
+inline constexpr int64_t kMaxEmptySpaceCells = int64_t{1} << 21;
+int emptySpaceCoarsening(const store::Manifest& m);
+/// Cell value ranges from the store's bricks (a cell per brick, or per cube of 2^k bricks as
+/// above, the union of their ranges; unstored bricks read 0; a sharded store's cells take their
+/// shard's range, from its shard table).
 /// With C > 1 a cell's range is its brick's range over every channel ("min"/"max"), which
 /// bounds each channel and the luminance: a backend skips a cell only where no visible channel
 /// shows anything in that range (an unstored brick is 0 in every channel).

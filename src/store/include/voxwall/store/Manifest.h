@@ -53,9 +53,17 @@ inline constexpr int kFormatVersionUpperIndex = 5;
 inline constexpr int kMaxStoreChannels = 16;
 inline constexpr size_t kMaxChannelName = 64;
 inline constexpr const char* kManifestName = "manifest.json";
-/// Largest octree depth and number of wavelet levels a store may have (what convert writes):
-/// with dims bounded by checkDims they keep the grid, the padding and every brick size finite.
-inline constexpr int kMaxDepth = 8;
+/// Largest octree depth a store may have (what convert writes). Nothing is sized by the grid
+/// (8^depth cells): the manifest lists no brick (shards), the shard table lists stored shards,
+/// a box's bricks are found among the stored ones, the empty-space map merges bricks into at
+/// most 2^24 cells. At depth 12 (4096^3 cells, 256^3 shards of 16^3 bricks; a shard cell still
+/// fits the table's u64 and a brick's cell in its shard the index's u32) a volume of checkDims'
+/// most voxels (2^48) has bricks of 16^3 = 4096 voxels; deeper, bricks would be smaller than
+/// their records, headers and zstd frames are worth.
+inline constexpr int kMaxDepth = 12;
+/// Largest number of wavelet levels inside a brick: a brick's edge is a multiple of 2^levels, so
+/// 8 levels need bricks of at least 256 voxels an edge. Coarser levels are the levels above the
+/// bricks, not bounded by this: they go on until the coarsest has at most top_voxels voxels.
 inline constexpr int kMaxLevels = 8;
 /// Level-k voxels per brick of a level above the brick pyramids (k > levels); the far bricks of a
 /// level are cut at its dims.
