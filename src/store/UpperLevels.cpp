@@ -53,6 +53,9 @@ struct UpperLevelWriter::Impl {
     void emit(std::vector<LevelState<T>>& ls, size_t li, const T* a, const T* b);
     template <class T>
     void flush(LevelState<T>& s);
+    /// Codes cells [first, first + count) of the slab's grid (y, then x) and stores them.
+    template <class T>
+    void flushCells(LevelState<T>& s, size_t first, size_t count);
     template <class T>
     void close(LevelState<T>& s);
     ~Impl();
@@ -89,9 +92,23 @@ void UpperLevelWriter::Impl::flush(LevelState<T>& s) {
     const Vec3i bs = kUpperBrickSize;
     const int64_t gx = ceilDiv(s.dims.x, bs.x), gy = ceilDiv(s.dims.y, bs.y);
     const int64_t gz = s.slabZ0 / bs.z;
-    std::vector<std::optional<UpperBrick>> made(size_t(gx * gy));
-    std::vector<std::vector<std::byte>> coded(packed ? made.size() : 0);
-    pool->parallelFor(made.size(), [&](size_t cell) {
+    // Packed, a row of bricks at a time: its coded bytes wait to be appended in grid order, so
+    // at most a row's are held (bytesFor counts them).
+    const size_t batch = size_t(packed ? gx : gx * gy);
+    for (size_t first = 0; first < size_t(gx * gy); first += batch) flushCells(s, first, batch);
+    s.slabZ0 += s.slabPlanes;
+    s.slabPlanes = 0;
+}
+
+template <class T>
+void UpperLevelWriter::Impl::flushCells(LevelState<T>& s, size_t first, size_t count) {
+    const Vec3i bs = kUpperBrickSize;
+    const int64_t gx = ceilDiv(s.dims.x, bs.x);
+    const int64_t gz = s.slabZ0 / bs.z;
+    std::vector<std::optional<UpperBrick>> made(count);
+    std::vector<std::vector<std::byte>> coded(packed ? count : 0);
+    pool->parallelFor(count, [&](size_t i) {
+        const size_t cell = first + i;
         const Vec3i idx{int64_t(cell) % gx, int64_t(cell) / gx, gz};
         const Vec3i lo{idx.x * bs.x, idx.y * bs.y, s.slabZ0};
         const Box3i box = intersect({lo, lo + bs}, {{0, 0, 0}, s.dims});
@@ -116,28 +133,26 @@ void UpperLevelWriter::Impl::flush(LevelState<T>& s) {
         if (mx == 0) return;  // all zero: not stored, reads back as 0
         const EncodedBrick enc =
             encodeBrick(values, d, 0, manifest.sampleType, 0, zstdLevel, nch, false);
-        made[cell] = UpperBrick{idx, box, uint64_t(enc.bytes.size()), mn, mx};
+        made[i] = UpperBrick{idx, box, uint64_t(enc.bytes.size()), mn, mx};
         if (packed)
-            coded[cell] = std::move(enc.bytes);  // appended in grid order below
+            coded[i] = std::move(enc.bytes);  // appended in grid order below
         else
             writeFileAtomic(workDir / upperBrickFileName(s.level, idx), enc.bytes);
     });
-    for (size_t cell = 0; cell < made.size(); ++cell) {
-        if (!made[cell]) continue;
+    for (size_t i = 0; i < count; ++i) {
+        if (!made[i]) continue;
         if (packed) {
             if (s.fd < 0) {
                 s.file = workDir / upperLevelFileName(s.level);
                 s.fd = createNewFile(s.file);
             }
-            writeAll(s.fd, coded[cell], s.file);
-            made[cell]->offset = s.written;
-            s.written += coded[cell].size();
-            coded[cell] = {};
+            writeAll(s.fd, coded[i], s.file);
+            made[i]->offset = s.written;
+            s.written += coded[i].size();
+            coded[i] = {};
         }
-        s.out.bricks.push_back(*made[cell]);
+        s.out.bricks.push_back(*made[i]);
     }
-    s.slabZ0 += s.slabPlanes;
-    s.slabPlanes = 0;
 }
 
 // A packed level's file gets its index and footer once its last brick is in.
@@ -240,13 +255,21 @@ uint64_t UpperLevelWriter::bytesHeld() const {
 }
 
 uint64_t UpperLevelWriter::bytesFor(const Manifest& m) {
-    uint64_t n = 0;
+    uint64_t n = 0, row = 0;
     const int count = upperLevelCount(m.dims, m.levels, m.topVoxels);
     for (int i = 0; i < count; ++i) {
         const Vec3i dims = m.levelDims(m.levels + 1 + i), below = m.levelDims(m.levels + i);
         n += uint64_t(below.x * below.y + dims.x * dims.y * std::min(kUpperBrickSize.z, dims.z));
+        // Packed: a row of bricks' coded bytes, at most what each brick can code to.
+        const Box3i rowBox{
+            {0, 0, 0},
+            {dims.x, std::min(kUpperBrickSize.y, dims.y), std::min(kUpperBrickSize.z, dims.z)}};
+        if (m.layout == BrickLayout::Shards)
+            row = std::max(
+                row, m.maxUpperBrickBytes(rowBox) + uint64_t(ceilDiv(dims.x, kUpperBrickSize.x)) *
+                                                        65536 * uint64_t(m.channelCount()));
     }
-    return n * uint64_t(m.channelCount()) * sampleBytes(m.sampleType);
+    return n * uint64_t(m.channelCount()) * sampleBytes(m.sampleType) + row;
 }
 
 }  // namespace voxwall::store

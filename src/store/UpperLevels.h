@@ -30,7 +30,8 @@ class UpperLevelWriter {
     void finish(Manifest& m);
     /// Bytes held (what the pyramid above the bricks costs a convert's memory).
     uint64_t bytesHeld() const;
-    /// What a writer for m holds (bytesHeld), before making one.
+    /// What a writer for m holds at most, before making one: bytesHeld, and (packed) the coded
+    /// bytes of a row of bricks waiting to be appended.
     static uint64_t bytesFor(const Manifest& m);
 
   private:
