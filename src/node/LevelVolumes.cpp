@@ -76,15 +76,24 @@ render::EmptySpaceMap emptySpaceMap(const store::BrickIndex& index) {
     }
     // A shard's cells get the shard's range over all channels (from the table, no shard index
     // read): empty space is skipped where a whole shard is empty or below what is drawn. One
-    // brick of each map cell the shard covers is enough to set it.
+    // brick of each map cell the shard covers is enough to set it. Where the shard holds fewer
+    // bricks than the volume's cells in it, some of its cells were not stored and read as 0:
+    // the range then starts at 0 (a TF may draw 0 where it draws nothing of the stored range).
     const int64_t side = int64_t{1} << m.shardDepth();
     const int64_t step = int64_t{1} << std::min(s, m.shardDepth());
-    for (const auto& sh : index.shards())
+    const Vec3i bricks{ceilDiv(m.dims.x, m.brickSize.x), ceilDiv(m.dims.y, m.brickSize.y),
+                       ceilDiv(m.dims.z, m.brickSize.z)};
+    for (const auto& sh : index.shards()) {
+        int64_t inVolume = 1;
+        for (int a = 0; a < 3; ++a)
+            inVolume *= std::clamp<int64_t>(bricks[a] - sh.cell[a] * side, 0, side);
+        const uint32_t lo = int64_t(sh.bricks) < inVolume ? 0 : sh.minValue;
         for (int64_t z = 0; z < side; z += step)
             for (int64_t y = 0; y < side; y += step)
                 for (int64_t x = 0; x < side; x += step)
                     for (int c = 0; c < nch; ++c)
-                        set(sh.cell * side + Vec3i{x, y, z}, sh.minValue, sh.maxValue, c);
+                        set(sh.cell * side + Vec3i{x, y, z}, lo, sh.maxValue, c);
+    }
     if (s > 0)
         for (int64_t z = 0; z < grid.z; ++z)
             for (int64_t y = 0; y < grid.y; ++y)

@@ -91,7 +91,6 @@ void UpperLevelWriter::Impl::flush(LevelState<T>& s) {
     if (s.slabPlanes == 0) return;
     const Vec3i bs = kUpperBrickSize;
     const int64_t gx = ceilDiv(s.dims.x, bs.x), gy = ceilDiv(s.dims.y, bs.y);
-    const int64_t gz = s.slabZ0 / bs.z;
     // Packed, a row of bricks at a time: its coded bytes wait to be appended in grid order, so
     // at most a row's are held (bytesFor counts them).
     const size_t batch = size_t(packed ? gx : gx * gy);
