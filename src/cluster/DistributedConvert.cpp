@@ -14,6 +14,7 @@
 
 #include "MpiSession.h"
 #include "voxwall/core/Error.h"
+#include "voxwall/core/JsonFile.h"
 #include "voxwall/core/Progress.h"
 #include "voxwall/store/StoreOutput.h"
 
@@ -135,7 +136,10 @@ class Coordinator {
                 std::memcpy(&n, bytes.data(), 8);
                 mProgress.advance(n);
             } else if (st.MPI_TAG == kTagPart) {
-                mParts[size_t(r)] = store::SharePart::fromJson(nlohmann::json::parse(bytes));
+                // Through the bounded reader as every JSON: a part lists a share's shards and
+                // planes, within what a manifest may hold.
+                mParts[size_t(r)] = store::SharePart::fromJson(
+                    parseJson(bytes, fmt::format("rank {}'s part", r), kJsonManifest));
             } else if (st.MPI_TAG == kTagError) {
                 const size_t space = bytes.find(' ');
                 const int code = std::atoi(bytes.substr(0, space).c_str());
