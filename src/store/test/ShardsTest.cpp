@@ -81,6 +81,29 @@ size_t filesIn(const fs::path& dir) {
     return n;
 }
 
+void put64(std::vector<std::byte>& b, size_t at, uint64_t v) {
+    for (int i = 0; i < 8; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
+}
+void put32(std::vector<std::byte>& b, size_t at, uint32_t v) {
+    for (int i = 0; i < 4; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
+}
+uint64_t get64(const std::vector<std::byte>& b, size_t at) {
+    uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) v |= uint64_t(uint8_t(b[at + size_t(i)])) << (8 * i);
+    return v;
+}
+
+/// Opens the store and reads a level; the message of the FormatError it stops with, or "".
+std::string readError(const fs::path& dir, int level) {
+    try {
+        store::VolumeStore s(dir);
+        s.readLevel(level);
+    } catch (const FormatError& e) {
+        return e.what();
+    }
+    return "";
+}
+
 }  // namespace
 
 struct LayoutCase {
@@ -243,26 +266,7 @@ class HostileIndex : public ::testing::Test {
         indexAt = shard.size() - store::kShardFooter - entries[1].bricks * record;
     }
     // Reads every level of every brick; the message of the error it stops with.
-    std::string readAll() {
-        try {
-            store::VolumeStore s(tmp.path / "s");
-            s.readLevel(0);
-        } catch (const FormatError& e) {
-            return e.what();
-        }
-        return "";
-    }
-    void put64(std::vector<std::byte>& b, size_t at, uint64_t v) {
-        for (int i = 0; i < 8; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
-    }
-    void put32(std::vector<std::byte>& b, size_t at, uint32_t v) {
-        for (int i = 0; i < 4; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
-    }
-    uint64_t get64(const std::vector<std::byte>& b, size_t at) {
-        uint64_t v = 0;
-        for (int i = 0; i < 8; ++i) v |= uint64_t(uint8_t(b[at + size_t(i)])) << (8 * i);
-        return v;
-    }
+    std::string readAll() { return readError(tmp.path / "s", 0); }
     void expectShardError(std::vector<std::byte> bytes, const std::string& what) {
         writeBytes(shardFile, bytes);
         const std::string msg = readAll();
@@ -378,26 +382,7 @@ class HostileUpperIndex : public ::testing::Test {
         manifest = m.toJson();
     }
     // Reads level 2; the message of the error it stops with.
-    std::string readLevel2() {
-        try {
-            store::VolumeStore s(tmp.path / "s");
-            s.readLevel(2);
-        } catch (const FormatError& e) {
-            return e.what();
-        }
-        return "";
-    }
-    void put64(std::vector<std::byte>& b, size_t at, uint64_t v) {
-        for (int i = 0; i < 8; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
-    }
-    void put32(std::vector<std::byte>& b, size_t at, uint32_t v) {
-        for (int i = 0; i < 4; ++i) b[at + size_t(i)] = std::byte((v >> (8 * i)) & 0xff);
-    }
-    uint64_t get64(const std::vector<std::byte>& b, size_t at) {
-        uint64_t v = 0;
-        for (int i = 0; i < 8; ++i) v |= uint64_t(uint8_t(b[at + size_t(i)])) << (8 * i);
-        return v;
-    }
+    std::string readLevel2() { return readError(tmp.path / "s", 2); }
     void expectError(std::vector<std::byte> bytes, const std::string& what) {
         writeBytes(file, bytes);
         const std::string msg = readLevel2();
