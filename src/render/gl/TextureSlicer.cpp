@@ -65,9 +65,13 @@ std::vector<glm::vec3> TextureSlicer::slicePolygons(const DrawSetup& s) {
         double angle[12];
         for (int i = 0; i < count; ++i)
             angle[i] = std::atan2(glm::dot(pts[i] - centre, v), glm::dot(pts[i] - centre, u));
+        // By angle around the centre: an insertion sort of the 3..6 points (std::sort over the
+        // fixed array made GCC 12 warn of its 16-element insertion pass at -O2).
         int order[12];
         for (int i = 0; i < count; ++i) order[i] = i;
-        std::sort(order, order + count, [&](int a, int b) { return angle[a] < angle[b]; });
+        for (int i = 1; i < count; ++i)
+            for (int j = i; j > 0 && angle[order[j]] < angle[order[j - 1]]; --j)
+                std::swap(order[j], order[j - 1]);
         for (int i = 1; i + 1 < count; ++i) {
             tris.emplace_back(pts[order[0]]);
             tris.emplace_back(pts[order[i]]);
