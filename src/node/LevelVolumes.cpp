@@ -36,10 +36,8 @@ render::LevelData levelData(store::LevelVolume&& v) {
 
 int emptySpaceCoarsening(const store::Manifest& m) {
     int s = 0;
-    auto cells = [&](int k) {
-        const Vec3i c = m.brickSize * (int64_t{1} << k);
-        return ceilDiv(m.dims.x, c.x) * ceilDiv(m.dims.y, c.y) * ceilDiv(m.dims.z, c.z);
-    };
+    // ceil(ceil(d / b) / 2^k) = ceil(d / (b 2^k)): the cells of 2^k bricks an edge.
+    auto cells = [&](int k) { return ceilDiv(m.volumeGrid(), int64_t{1} << k).product(); };
     while (cells(s) > kMaxEmptySpaceCells) ++s;
     return s;
 }
@@ -81,8 +79,7 @@ render::EmptySpaceMap emptySpaceMap(const store::BrickIndex& index) {
     // the range then starts at 0 (a TF may draw 0 where it draws nothing of the stored range).
     const int64_t side = int64_t{1} << m.shardDepth();
     const int64_t step = int64_t{1} << std::min(s, m.shardDepth());
-    const Vec3i bricks{ceilDiv(m.dims.x, m.brickSize.x), ceilDiv(m.dims.y, m.brickSize.y),
-                       ceilDiv(m.dims.z, m.brickSize.z)};
+    const Vec3i bricks = m.volumeGrid();
     for (const auto& sh : index.shards()) {
         int64_t inVolume = 1;
         for (int a = 0; a < 3; ++a)

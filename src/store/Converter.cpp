@@ -932,9 +932,7 @@ SharePart SharePart::fromJson(const nlohmann::json& j) {
 
 ShareShards shareShards(const Manifest& m, ConvertShare share) {
     const int64_t side = int64_t{1} << m.shardDepth();
-    const Vec3i bricks{ceilDiv(m.dims.x, m.brickSize.x), ceilDiv(m.dims.y, m.brickSize.y),
-                       ceilDiv(m.dims.z, m.brickSize.z)};
-    const Vec3i shards = ceilDiv(bricks, side);
+    const Vec3i shards = ceilDiv(m.volumeGrid(), side);
     const int64_t total = shards.x * shards.y * shards.z;
     ShareShards s;
     s.first = total * share.index / share.count;

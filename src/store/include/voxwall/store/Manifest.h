@@ -191,6 +191,12 @@ struct Manifest {
                 ceilDiv(d.z, kUpperBrickSize.z)};
     }
 
+    /// Bricks of level 0 that cover the volume, per axis: ceil(dims / brickSize) (at most
+    /// gridSize() each; the octree's grid beyond them lies outside the volume).
+    Vec3i volumeGrid() const {
+        return {ceilDiv(dims.x, brickSize.x), ceilDiv(dims.y, brickSize.y),
+                ceilDiv(dims.z, brickSize.z)};
+    }
     int64_t gridSize() const { return int64_t{1} << depth; }
     int64_t bricksTotal() const { return gridSize() * gridSize() * gridSize(); }
     Vec3i levelDims(int level) const { return ceilDiv(dims, int64_t{1} << level); }
